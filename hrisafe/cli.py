@@ -1,0 +1,64 @@
+"""The ``hrisafe`` command line: argparse subcommands, thin.
+
+Each subcommand lives in ``hrisafe.commands.<name>``. Bad input (any ``HrisafeError``) ends with
+a one-line message on stderr and exit code 2; nothing else is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from hrisafe import __version__
+from hrisafe.errors import HrisafeError
+
+# command name -> (module, one-line help). Order is the order of `hrisafe --help`.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "scenarios": ("hrisafe.commands.scenarios", "list the built-in scenarios"),
+    "simulate": ("hrisafe.commands.simulate", "simulate a scenario in Drake and write its logs"),
+    "optimize": ("hrisafe.commands.optimize", "design admittance gains under a force limit"),
+    "iso": ("hrisafe.commands.iso", "ISO/TS 15066 Annex A limits per body region"),
+    "sweep": ("hrisafe.commands.sweep", "run a scenario over a grid of config values"),
+    "reproduce": ("hrisafe.commands.reproduce", "re-run the thesis's experiments in simulation"),
+    "report": ("hrisafe.commands.report", "build a PDF report"),
+    "demo": ("hrisafe.commands.demo", "the main job on the default scenario, with a report"),
+}
+
+
+def _build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, object | None]:
+    parser = argparse.ArgumentParser(
+        prog="hrisafe",
+        description="Safe physical human-robot interaction for the Kinova Gen3 7-DoF arm.",
+    )
+    parser.add_argument("--version", action="version", version=f"hrisafe {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    chosen = next((a for a in argv if not a.startswith("-")), None)
+    module = None
+    for name, (mod_name, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if name == chosen:
+            module = importlib.import_module(mod_name)
+            module.add_arguments(p)
+    return parser, module
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser, module = _build_parser(argv)
+    args = parser.parse_args(argv)
+    if module is None:
+        parser.print_help()
+        return 0 if not argv else 2
+    try:
+        return int(module.run(args) or 0)
+    except HrisafeError as err:
+        print(f"hrisafe {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hrisafe {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

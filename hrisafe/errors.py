@@ -1,0 +1,109 @@
+"""Exceptions raised on bad input.
+
+Every message names the parameter, the bound it breaks and the value received, so a user can fix
+the input without reading the code. All are ``ValueError`` subclasses so callers that only know
+the standard library still catch them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+
+class HrisafeError(ValueError):
+    """Base class of every error hrisafe raises on bad input."""
+
+
+class ParameterError(HrisafeError):
+    """A numeric parameter is out of bounds, non-finite or of the wrong shape."""
+
+
+class UnknownNameError(HrisafeError, KeyError):
+    """A name (body region, table, scenario, config key, law) is not one of the known ones."""
+
+    def __init__(self, kind: str, name: str, known: Iterable[str]):
+        self.kind = kind
+        self.name = name
+        self.known = sorted(known)
+        super().__init__(f"unknown {kind} {name!r}; known: {', '.join(self.known)}")
+
+    def __str__(self) -> str:  # KeyError would otherwise quote the message
+        return self.args[0]
+
+
+class ConfigError(HrisafeError):
+    """A scenario or design file is malformed."""
+
+
+class InfeasibleError(HrisafeError):
+    """An optimisation request that no admissible design can meet."""
+
+
+class SimulationDiverged(RuntimeError):
+    """A simulation produced a NaN state or blew through a joint limit."""
+
+
+def require_finite(name: str, value) -> np.ndarray:
+    """Return ``value`` as a float array, raising if any entry is NaN or infinite."""
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite; got {_fmt(value)}")
+    return arr
+
+
+def require_vector(name: str, value, size: int, *, broadcast_scalar: bool = False) -> np.ndarray:
+    """Return ``value`` as a finite float vector of length ``size``.
+
+    With ``broadcast_scalar`` a scalar is repeated ``size`` times.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a numeric vector of length {size}; got {value!r}") from None
+    if broadcast_scalar and arr.ndim == 0:
+        arr = np.full(size, float(arr))
+    if arr.shape != (size,):
+        raise ParameterError(
+            f"{name} must have length {size}; got shape {arr.shape} ({_fmt(value)})"
+        )
+    return require_finite(name, arr)
+
+
+def require_in_range(
+    name: str,
+    value,
+    *,
+    lower: float | None = None,
+    upper: float | None = None,
+    lower_inclusive: bool = True,
+    upper_inclusive: bool = True,
+) -> np.ndarray:
+    """Check every entry of ``value`` lies within the bounds; return it as a float array."""
+    arr = require_finite(name, value)
+    if lower is not None:
+        bad = arr < lower if lower_inclusive else arr <= lower
+        if np.any(bad):
+            op = ">=" if lower_inclusive else ">"
+            raise ParameterError(f"{name} must be {op} {lower:g}; got {_fmt(value)}")
+    if upper is not None:
+        bad = arr > upper if upper_inclusive else arr >= upper
+        if np.any(bad):
+            op = "<=" if upper_inclusive else "<"
+            raise ParameterError(f"{name} must be {op} {upper:g}; got {_fmt(value)}")
+    return arr
+
+
+def require_positive(name: str, value, *, allow_zero: bool = False) -> np.ndarray:
+    """Check every entry of ``value`` is > 0 (or >= 0 with ``allow_zero``)."""
+    return require_in_range(name, value, lower=0.0, lower_inclusive=allow_zero)
+
+
+def _fmt(value) -> str:
+    arr = np.asarray(value, dtype=object)
+    if arr.ndim == 0:
+        v = arr.item()
+        return f"{v:g}" if isinstance(v, float) and not math.isnan(v) else repr(v)
+    return np.array2string(np.asarray(value, dtype=float), precision=6, separator=", ")
