@@ -62,7 +62,9 @@ def require_vector(name: str, value, size: int, *, broadcast_scalar: bool = Fals
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a numeric vector of length {size}; got {value!r}") from None
+        raise ParameterError(
+            f"{name} must be a numeric vector of length {size}; got {value!r}"
+        ) from None
     if broadcast_scalar and arr.ndim == 0:
         arr = np.full(size, float(arr))
     if arr.shape != (size,):

@@ -89,8 +89,12 @@ def test_translational_jacobian_matches_finite_differences(gen3, seed):
 
     plant.SetPositions(ctx, q)
     J = plant.CalcJacobianSpatialVelocity(
-        ctx, JacobianWrtVariable.kV, g.tool_tip_frame, np.zeros(3),
-        plant.world_frame(), plant.world_frame(),
+        ctx,
+        JacobianWrtVariable.kV,
+        g.tool_tip_frame,
+        np.zeros(3),
+        plant.world_frame(),
+        plant.world_frame(),
     )
     h = 1e-6
     Jv = np.zeros((3, 7))

@@ -16,17 +16,15 @@ Frames (monogram notation, W = world = base_link of a welded arm):
     tool_tip       centre of the spherical tool tip, 0.02 m along +z of end_effector.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
-from pydrake.math import RigidTransform
 
 from hrisafe.errors import require_positive, require_vector
 
@@ -95,7 +93,7 @@ class ActuatorModel:
             setattr(self, name, [float(v) for v in value])
 
     @classmethod
-    def bare(cls) -> ActuatorModel:
+    def bare(cls) -> "ActuatorModel":
         """No rotor inertia and no joint damping: the link model alone."""
         zeros = [0.0] * NUM_JOINTS
         return cls(rotor_inertia=zeros, gear_ratio=zeros, joint_damping=zeros)

@@ -1,0 +1,1 @@
+"""hrisafe.reports."""
