@@ -134,6 +134,16 @@ def region_names(table: str = DEFAULT_TABLE) -> tuple[str, ...]:
     return tuple(_raw()["tables"][table]["regions"])
 
 
+def table_source(table: str = DEFAULT_TABLE) -> str:
+    """Citation of ``table`` as a whole (per-region details are in ``BodyRegion.source``).
+
+    Raises:
+        UnknownNameError: ``table`` is not one of :data:`TABLES`.
+    """
+    _check_table(table)
+    return " ".join(str(_raw()["tables"][table]["source"]).split())
+
+
 def load_region(name: str, table: str = DEFAULT_TABLE) -> BodyRegion:
     """One region of one table as a :class:`BodyRegion`.
 
