@@ -1,0 +1,300 @@
+"""Cartesian admittance filter: a virtual mass-spring-damper driven by the external force.
+
+The filter turns the desired tool trajectory (p_d, v_d) and the force a person exerts on the tool
+into an *admittance reference* (p_adm, v_adm) for the Cartesian position controller, axis by axis:
+
+* ``law="thesis"`` (thesis section 5.4.5, the C++ ``admittance_fcn``; eq. 5.6)::
+
+      a = M^-1 (F - B v_adm - K (p_adm - p_d))
+
+  The damping acts on the admittance velocity itself, so a ramp reference of speed v lags by
+  B v / K in steady state.
+
+* ``law="tracking"`` (thesis eq. 6.1 solved for the acceleration)::
+
+      a = a_d + M^-1 (F - B (v_adm - v_d) - K (p_adm - p_d)),   a_d = 0
+
+  The damping acts on the velocity *error*; no steady lag on a ramp. The filter has no desired
+  acceleration input: a_d is taken as zero (exact for the constant-speed lines of
+  :mod:`hrisafe.systems.trajectories`, an approximation at the corners of other references).
+
+Discretisation: semi-implicit (symplectic) Euler as in the thesis code and eqs. 5.4-5.6, with
+a_k computed from the state and inputs at t_k, then v_{k+1} = v_k + a_k h and
+p_{k+1} = p_k + v_{k+1} h (h = ``time_step``). Per axis this is the linear discrete system::
+
+    x = [p; v],  u = [p_d; v_d; F],  y = [p; v; a]
+    x_{k+1} = A x_k + B u_k,   y_k = C x_k + D u_k
+
+held for all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block).
+The same matrices drive this Python system and the C++ ``LinearSystem`` from
+:meth:`AdmittanceFilter.as_linear_system`: one law, two hosts.
+
+Stability of the discretisation (per axis, with kappa = K h^2 / M and beta = B h / M): the
+eigenvalues of A solve z^2 - (2 - kappa - beta) z + (1 - beta) = 0, so (Jury's test) the filter
+is asymptotically stable iff
+
+    kappa > 0,  beta > 0  and  kappa + 2 beta < 4      i.e.  K h^2 + 2 B h < 4 M.
+
+With complex eigenvalues |z| = sqrt(1 - beta). B = 0 gives det A = 1: a conserved oscillation
+(|z| = 1, the symplectic scheme neither damps nor pumps energy) while K h^2 < 4 M. K = 0 gives
+z = {1, 1 - beta}: the position is neutral (stays where a force pulse leaves it).
+:func:`discrete_spectral_radius` returns max |z| over the axes; the gain optimiser must keep it
+below 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.primitives import LinearSystem
+
+from hrisafe.errors import (
+    ParameterError,
+    UnknownNameError,
+    require_positive,
+    require_vector,
+)
+
+#: Names of the two admittance laws.
+LAWS = ("thesis", "tracking")
+
+_NUM_AXES = 3
+
+
+def _axis_parameters(mass, damping, stiffness, time_step):
+    m = require_vector("mass", mass, _NUM_AXES, broadcast_scalar=True)
+    require_positive("mass", m)
+    b = require_vector("damping", damping, _NUM_AXES, broadcast_scalar=True)
+    require_positive("damping", b, allow_zero=True)
+    k = require_vector("stiffness", stiffness, _NUM_AXES, broadcast_scalar=True)
+    require_positive("stiffness", k, allow_zero=True)
+    h = float(require_positive("time_step", time_step))
+    return m, b, k, h
+
+
+def admittance_matrices(mass, damping, stiffness, time_step=1e-3, law="thesis"):
+    """The discrete matrices (A, B, C, D) of the admittance filter for three axes.
+
+    Args:
+        mass: virtual mass M per axis [kg], > 0 (scalar or 3-vector).
+        damping: virtual damping B per axis [N s/m], >= 0.
+        stiffness: virtual stiffness K per axis [N/m], >= 0.
+        time_step: sample period h [s], > 0.
+        law: ``"thesis"`` or ``"tracking"`` (see the module docstring).
+
+    Returns:
+        A (6, 6), B (6, 9), C (9, 6), D (9, 9) with x = [p; v], u = [p_d; v_d; F],
+        y = [p; v; a].
+    """
+    m, b, k, h = _axis_parameters(mass, damping, stiffness, time_step)
+    if law not in LAWS:
+        raise UnknownNameError("admittance law", law, LAWS)
+    damp_on_vd = b if law == "tracking" else np.zeros(_NUM_AXES)
+    # a = Cp p + Cv v + Dp p_d + Dv v_d + Df F   (diagonal per axis)
+    Ca = np.hstack([np.diag(-k / m), np.diag(-b / m)])  # (3, 6)
+    Da = np.hstack([np.diag(k / m), np.diag(damp_on_vd / m), np.diag(1.0 / m)])  # (3, 9)
+    eye, zero = np.eye(_NUM_AXES), np.zeros((_NUM_AXES, _NUM_AXES))
+    # v+ = v + h a ;  p+ = p + h v+ = p + h v + h^2 a
+    A = np.vstack([np.hstack([eye, h * eye]) + h * h * Ca, np.hstack([zero, eye]) + h * Ca])
+    B = np.vstack([h * h * Da, h * Da])
+    C = np.vstack([np.hstack([eye, zero]), np.hstack([zero, eye]), Ca])
+    D = np.vstack([np.zeros((2 * _NUM_AXES, 3 * _NUM_AXES)), Da])
+    return A, B, C, D
+
+
+def discrete_spectral_radius(mass, damping, stiffness, time_step=1e-3) -> float:
+    """Spectral radius max |eig(A)| of the filter's discrete state matrix (both laws share A).
+
+    < 1: asymptotically stable; == 1: marginal (B = 0 or K = 0); > 1: the 1 kHz
+    discretisation diverges. Closed form of the condition in the module docstring.
+    """
+    A, _, _, _ = admittance_matrices(mass, damping, stiffness, time_step)
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+class AdmittanceFilter(LeafSystem):
+    """Per-axis virtual mass-spring-damper on the 1 kHz loop (semi-implicit Euler).
+
+    .. pydrake_system::
+
+        name: AdmittanceFilter
+        input_ports:
+        - desired_position
+        - desired_velocity
+        - external_force
+        output_ports:
+        - admittance_position
+        - admittance_velocity
+        - admittance_acceleration
+
+    Ports (all 3-vectors in the world frame W):
+        desired_position [m], desired_velocity [m/s]: the reference (p_d, v_d);
+        external_force [N]: force the environment exerts on the tool (design.md sign convention);
+        admittance_position [m], admittance_velocity [m/s]: the discrete state (p_k, v_k), served
+        from state (no Python call, no direct feedthrough);
+        admittance_acceleration [m/s^2]: a_k = C_a x_k + D_a u_k, the acceleration the next update
+        integrates (direct feedthrough from the inputs).
+
+    Args:
+        mass: virtual mass M per axis [kg], > 0; scalar or 3-vector.
+        damping: virtual damping B per axis [N s/m], >= 0.
+        stiffness: virtual stiffness K per axis [N/m], >= 0.
+        law: ``"thesis"`` (damping on v_adm, section 5.4.5) or ``"tracking"`` (damping on
+            v_adm - v_d, eq. 6.1 with a_d = 0).
+        time_step: update period h [s], > 0; 1e-3 for the Gen3's 1 kHz loop.
+        initial_position: default p_0 [m]; v_0 = 0.
+
+    The constructor does not reject an unstable discretisation (it can be worth simulating);
+    check :meth:`is_discretisation_stable` (stability condition in the module docstring).
+    """
+
+    def __init__(
+        self,
+        mass,
+        damping,
+        stiffness,
+        law: str = "thesis",
+        time_step: float = 1e-3,
+        initial_position=(0.0, 0.0, 0.0),
+    ):
+        super().__init__()
+        A, B, C, D = admittance_matrices(mass, damping, stiffness, time_step, law)
+        p0 = require_vector("initial_position", initial_position, _NUM_AXES)
+        self._mass, self._damping, self._stiffness, self._time_step = _axis_parameters(
+            mass, damping, stiffness, time_step
+        )
+        self._law = law
+        self._A, self._B, self._C, self._D = A, B, C, D
+        self._initial_position = p0
+        # Per-tick buffers: z = [x; u] (15), x+ = [A B] z, a = [C_a D_a] z.
+        self._AB = np.hstack([A, B])
+        self._CDa = np.hstack([C[6:9], D[6:9]])
+        self._z = np.zeros(15)
+        self._z_out = np.zeros(15)
+
+        self._desired_position = self.DeclareVectorInputPort("desired_position", 3)
+        self._desired_velocity = self.DeclareVectorInputPort("desired_velocity", 3)
+        self._external_force = self.DeclareVectorInputPort("external_force", 3)
+        self._position_state = self.DeclareDiscreteState(BasicVector(p0))
+        self._velocity_state = self.DeclareDiscreteState(np.zeros(3))
+        self._position_port = self.DeclareStateOutputPort(
+            "admittance_position", self._position_state
+        )
+        self._velocity_port = self.DeclareStateOutputPort(
+            "admittance_velocity", self._velocity_state
+        )
+        self._acceleration_port = self.DeclareVectorOutputPort(
+            "admittance_acceleration", 3, self._calc_acceleration
+        )
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._time_step, offset_sec=0.0, update=self._update
+        )
+
+    # -- per tick ---------------------------------------------------------------------------
+
+    def _update(self, context: Context, discrete_state) -> None:
+        z = self._z
+        p = discrete_state.get_mutable_vector(0).get_mutable_value()
+        v = discrete_state.get_mutable_vector(1).get_mutable_value()
+        z[0:3] = p
+        z[3:6] = v
+        z[6:9] = self._desired_position.Eval(context)
+        z[9:12] = self._desired_velocity.Eval(context)
+        z[12:15] = self._external_force.Eval(context)
+        x_next = self._AB.dot(z)
+        p[:] = x_next[0:3]
+        v[:] = x_next[3:6]
+
+    def _calc_acceleration(self, context: Context, output: BasicVector) -> None:
+        z = self._z_out
+        z[0:3] = context.get_discrete_state(0).get_value()
+        z[3:6] = context.get_discrete_state(1).get_value()
+        z[6:9] = self._desired_position.Eval(context)
+        z[9:12] = self._desired_velocity.Eval(context)
+        z[12:15] = self._external_force.Eval(context)
+        output.SetFromVector(self._CDa.dot(z))
+
+    # -- configuration ----------------------------------------------------------------------
+
+    @property
+    def law(self) -> str:
+        """The admittance law, ``"thesis"`` or ``"tracking"``."""
+        return self._law
+
+    @property
+    def time_step(self) -> float:
+        """Update period [s]."""
+        return self._time_step
+
+    def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Copies of (A, B, C, D): x = [p; v] (6), u = [p_d; v_d; F] (9), y = [p; v; a] (9)."""
+        return self._A.copy(), self._B.copy(), self._C.copy(), self._D.copy()
+
+    def spectral_radius(self) -> float:
+        """max |eig(A)| over the three axes (see the module docstring for the closed form)."""
+        return float(np.max(np.abs(np.linalg.eigvals(self._A))))
+
+    def is_discretisation_stable(self, *, allow_marginal: bool = False, tol: float = 1e-12):
+        """Whether the discrete filter is stable at its time step.
+
+        Args:
+            allow_marginal: accept a spectral radius of 1 (B = 0 or K = 0) within ``tol``.
+            tol: tolerance on the spectral radius [-].
+
+        Returns:
+            ``spectral_radius() < 1 - tol`` (or ``<= 1 + tol`` with ``allow_marginal``).
+        """
+        rho = self.spectral_radius()
+        return rho <= 1.0 + tol if allow_marginal else rho < 1.0 - tol
+
+    def as_linear_system(self) -> LinearSystem:
+        """The same law as Drake's C++ ``LinearSystem`` (no Python on the loop).
+
+        Its single input is u = [p_d; v_d; F] (9) [m; m/s; N] and its single output
+        y = [p; v; a] (9) [m; m/s; m/s^2]; its time period is ``time_step``, its default
+        state [initial_position; 0]. Wire it with ``Multiplexer([3, 3, 3])`` /
+        ``Demultiplexer([3, 3, 3])``; set another initial state with
+        ``context.SetDiscreteState(filter.state_vector(p, v))``.
+        """
+        system = LinearSystem(self._A, self._B, self._C, self._D, self._time_step)
+        system.configure_default_state(self.state_vector(self._initial_position))
+        return system
+
+    @staticmethod
+    def state_vector(position, velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """x = [p; v] (6) [m; m/s], the state layout of :meth:`as_linear_system`."""
+        p = require_vector("position", position, _NUM_AXES)
+        v = require_vector("velocity", velocity, _NUM_AXES)
+        return np.concatenate([p, v])
+
+    def set_initial_state(self, context: Context, position, velocity=(0.0, 0.0, 0.0)) -> None:
+        """Set (p, v) [m, m/s] in this system's ``context``."""
+        x = self.state_vector(position, velocity)
+        if context.num_discrete_state_groups() != 2:
+            raise ParameterError(
+                "context must be an AdmittanceFilter context (2 discrete state groups); got one "
+                f"with {context.num_discrete_state_groups()}: for the LinearSystem use "
+                "context.SetDiscreteState(AdmittanceFilter.state_vector(p, v))"
+            )
+        context.SetDiscreteState(0, x[0:3])
+        context.SetDiscreteState(1, x[3:6])
+
+    # -- ports --------------------------------------------------------------------------------
+
+    def get_desired_position_input_port(self):
+        return self._desired_position
+
+    def get_desired_velocity_input_port(self):
+        return self._desired_velocity
+
+    def get_external_force_input_port(self):
+        return self._external_force
+
+    def get_admittance_position_output_port(self):
+        return self._position_port
+
+    def get_admittance_velocity_output_port(self):
+        return self._velocity_port
+
+    def get_admittance_acceleration_output_port(self):
+        return self._acceleration_port
