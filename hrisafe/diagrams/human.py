@@ -1,0 +1,315 @@
+"""The human body-region contact model: ISO/TS 15066 Annex A's two-body model in Drake.
+
+Annex A (ISO/TS 15066:2016, A.3-A.4) models a contact between the robot and a body region as two
+bodies joined by a spring: the region has an effective mass m_H [kg] and its tissue acts as a
+linear spring of effective constant k [N/m] (Table A.3). In a free (transient) collision at
+relative speed v the spring stores the kinetic energy of the reduced mass mu = (1/m_H + 1/m_R)^-1,
+so the peak force is F = v sqrt(mu k); pressed quasi-statically, F = k * indentation.
+
+This module adds that model to a ``MultibodyPlant``:
+
+* a box body ``human_region`` of mass m_H on a prismatic joint ``human_joint`` whose axis is the
+  approach direction u (the direction the tool moves in when it meets the region; the thesis's
+  task moves along -y). The joint coordinate s [m] is the region's displacement along u; its
+  contact face (normal -u, facing the tool) passes through ``surface_point`` at s = 0;
+* compliant point contact (Drake's default SAP solver, ``lagged`` approximation) between that face
+  and the tool-tip sphere. Drake combines the two geometries' point stiffnesses in series,
+  k = k1 k2 / (k1 + k2); this module gives the tool tip a stiffness of
+  ``TOOL_TIP_STIFFNESS_RATIO`` * k and the region k_r = k k_t / (k_t - k), so the combined
+  stiffness is exactly the region's k;
+* modes: ``collision``, the region free along u with a weak return spring (transient contact);
+  ``clamping``, the region backed by a rigid wall: the joint's upper limit is 0, so the region
+  cannot move away from the tool (quasi-static contact);
+* collision filters so that only the tool tip can touch the region.
+
+The ground-truth force on the tool is read from C++ ports only: the region's generalized contact
+force (``plant.get_generalized_contact_forces_output_port(instance)``, one value: the contact
+force on the region along u, since the contact is frictionless) times -u
+(:func:`add_contact_force_output`).
+
+ASSUMPTION: frictionless tissue contact (Annex A's model is one-dimensional along the normal),
+so the contact force is purely normal and the joint's generalized force carries all of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import (
+    AddContactMaterial,
+    Box,
+    CollisionFilterDeclaration,
+    GeometryId,
+    GeometrySet,
+    ProximityProperties,
+    RoleAssign,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    ModelInstanceIndex,
+    PrismaticJoint,
+    PrismaticSpring,
+    RigidBody,
+    SpatialInertia,
+    UnitInertia,
+)
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import MatrixGain
+
+from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
+from hrisafe.models.gen3 import Gen3
+
+MODES = ("collision", "clamping")
+
+#: Tool-tip point stiffness as a multiple of the region's k [-]; the region's own stiffness is
+#: raised to compensate exactly (see the module docstring), so only conditioning depends on it.
+TOOL_TIP_STIFFNESS_RATIO = 100.0
+#: Hunt-Crossley dissipation of both contact geometries [s/m]. ASSUMPTION: a small value (the
+#: force at 0.1 m/s indentation rate is 2% above k x), so impacts are nearly elastic as in
+#: Annex A's energy balance while contact chatter still dies out.
+CONTACT_DISSIPATION = 0.2
+#: Size of the region's box [m]: depth along u, then the two face dimensions. ASSUMPTION: a
+#: 0.2 m x 0.2 m face, 0.1 m deep; a point contact sees only the face.
+BOX_SIZE = (0.1, 0.2, 0.2)
+#: Collision mode: weak return spring and damping of the free region (ASSUMPTION: so that a
+#: knocked region comes back within ~1 s; 20 N/m and 2 N s/m change a 3 N impact peak by < 1%).
+RETURN_STIFFNESS = 20.0  # [N/m]
+RETURN_DAMPING = 2.0  # [N s/m]
+#: Collision mode: how far the region may be knocked away along u [m] (joint upper limit).
+COLLISION_TRAVEL = 0.5
+#: How far the region may come towards the tool (joint lower limit) [m], both modes.
+BACK_TRAVEL = 0.05
+
+
+@dataclass(frozen=True)
+class HumanRegionSpec:
+    """What :func:`add_human` needs to know about the body region.
+
+    Attributes:
+        name: region name, e.g. ``"neck_front_larynx"``.
+        table: the table it came from (``iso_ts_15066`` or ``thesis_table_1``).
+        stiffness: effective spring constant k [N/m] (ISO/TS 15066 Table A.3 or thesis Table 1 CC).
+        mass: effective mass m_H [kg] (ISO/TS 15066 Table A.3).
+        mode: ``"collision"`` or ``"clamping"``.
+        surface_point: a point of the face that meets the tool, in W [m].
+        approach: direction the tool moves in when it meets the face (normalised here), in W.
+    """
+
+    name: str
+    table: str
+    stiffness: float  # [N/m]
+    mass: float  # [kg]
+    mode: str
+    surface_point: tuple[float, float, float]  # [m]
+    approach: tuple[float, float, float]  # [-] unit vector
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise UnknownNameError("human.mode", self.mode, MODES)
+        require_positive("human region stiffness [N/m]", self.stiffness)
+        require_positive("human region mass [kg]", self.mass)
+        p = require_vector("human.position", self.surface_point, 3)
+        u = require_vector("human approach direction", self.approach, 3)
+        norm = float(np.linalg.norm(u))
+        if norm < 1e-9:
+            raise ParameterError(f"human approach direction must be non-zero; got {u.tolist()}")
+        object.__setattr__(self, "surface_point", tuple(float(v) for v in p))
+        object.__setattr__(self, "approach", tuple(float(v) for v in u / norm))
+
+
+@dataclass(frozen=True)
+class Human:
+    """Handles to the body-region model inside a plant.
+
+    Attributes:
+        spec: the region it models.
+        model_instance: the ``human`` model instance (one prismatic dof).
+        body: the region's rigid body.
+        joint: the prismatic joint; its translation s [m] is the displacement along ``approach``.
+        geometry_id: the region's collision geometry (its contact face is the -x face of the box
+            in the body frame).
+        tool_tip_geometry_id: the tool-tip sphere's collision geometry.
+        approach: unit approach direction u in W.
+        region_stiffness: point stiffness given to the region geometry [N/m].
+        tool_tip_stiffness: point stiffness given to the tool tip [N/m].
+    """
+
+    spec: HumanRegionSpec
+    model_instance: ModelInstanceIndex
+    body: RigidBody
+    joint: PrismaticJoint
+    geometry_id: GeometryId
+    tool_tip_geometry_id: GeometryId
+    approach: np.ndarray
+    region_stiffness: float
+    tool_tip_stiffness: float
+
+    def surface_position(self, plant: MultibodyPlant, plant_context) -> np.ndarray:
+        """Point of the contact face on the approach line through ``surface_point``, W [m]."""
+        s = self.joint.get_translation(plant_context)
+        return np.asarray(self.spec.surface_point) + s * self.approach
+
+    def indentation(self, plant: MultibodyPlant, plant_context, tool_tip_frame) -> float:
+        """Geometric indentation of the tool-tip sphere into the face along u [m] (< 0: apart).
+
+        Computed from the poses alone (sphere centre, radius and the face plane), independently of
+        the contact solver.
+        """
+        from hrisafe.models.gen3 import TOOL_TIP_RADIUS
+
+        p_WT = plant.CalcRelativeTransform(
+            plant_context, plant.world_frame(), tool_tip_frame
+        ).translation()
+        leading = float(p_WT @ self.approach) + TOOL_TIP_RADIUS
+        face = float(self.surface_position(plant, plant_context) @ self.approach)
+        return leading - face
+
+
+def _frame_with_x_along(u: np.ndarray) -> RotationMatrix:
+    """A rotation whose x axis is ``u`` (unit), y and z completing a right-handed frame."""
+    helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    y = np.cross(helper, u)
+    y /= np.linalg.norm(y)
+    z = np.cross(u, y)
+    return RotationMatrix(np.column_stack([u, y, z]))
+
+
+def _tool_tip_geometry(plant: MultibodyPlant, scene_graph: SceneGraph, gen3: Gen3) -> GeometryId:
+    body = gen3.end_effector_frame.body()
+    inspector = scene_graph.model_inspector()
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        if inspector.GetName(gid).split("::")[-1] == "tool_tip":
+            return gid
+    raise RuntimeError("the Gen3 model has no collision geometry named 'tool_tip'")
+
+
+def _contact_properties(stiffness: float, friction: float) -> ProximityProperties:
+    props = ProximityProperties()
+    AddContactMaterial(
+        dissipation=CONTACT_DISSIPATION,
+        point_stiffness=stiffness,
+        friction=CoulombFriction(friction, friction),
+        properties=props,
+    )
+    return props
+
+
+def add_human(
+    plant: MultibodyPlant, scene_graph: SceneGraph, gen3: Gen3, spec: HumanRegionSpec
+) -> Human:
+    """Add the body-region model to an un-finalized ``plant`` (see the module docstring).
+
+    Also replaces the tool tip's proximity properties (stiffness ``TOOL_TIP_STIFFNESS_RATIO`` k,
+    no friction) and filters every other arm geometry against the region.
+
+    Args:
+        plant: the station's plant, registered with ``scene_graph``, not yet finalized.
+        scene_graph: its scene graph.
+        gen3: the arm's handles (already added to ``plant``).
+        spec: the region, its mode and placement.
+
+    Returns:
+        :class:`Human` handles.
+    """
+    k = float(spec.stiffness)  # [N/m]
+    k_tip = TOOL_TIP_STIFFNESS_RATIO * k  # [N/m]
+    k_region = k * k_tip / (k_tip - k)  # [N/m] so that k_region k_tip / (k_region + k_tip) = k
+    u = np.asarray(spec.approach)
+
+    instance = plant.AddModelInstance("human")
+    depth, width, height = BOX_SIZE
+    # Uniform box inertia about its centre; the centre is depth/2 behind the face along +x.
+    G_Bcm = UnitInertia.SolidBox(depth, width, height)
+    M_BBo = SpatialInertia(
+        spec.mass, [depth / 2, 0.0, 0.0], G_Bcm.ShiftFromCenterOfMass([-depth / 2, 0.0, 0.0])
+    )
+    body = plant.AddRigidBody("human_region", instance, M_BBo)
+    X_WF = RigidTransform(_frame_with_x_along(u), np.asarray(spec.surface_point))
+    rest = plant.AddFrame(FixedOffsetFrame("human_rest", plant.world_frame(), X_WF))
+    upper = COLLISION_TRAVEL if spec.mode == "collision" else 0.0
+    joint = plant.AddJoint(
+        PrismaticJoint(
+            "human_joint",
+            rest,
+            body.body_frame(),
+            [1.0, 0.0, 0.0],
+            -BACK_TRAVEL,
+            upper,
+            RETURN_DAMPING if spec.mode == "collision" else 0.0,
+        )
+    )
+    if spec.mode == "collision":
+        plant.AddForceElement(PrismaticSpring(joint, 0.0, RETURN_STIFFNESS))
+    else:
+        # Preload against the wall (ASSUMPTION: 1 N), so the region rests on its limit.
+        plant.AddForceElement(PrismaticSpring(joint, 0.01, 100.0))
+
+    X_BG = RigidTransform([depth / 2, 0.0, 0.0])
+    gid = plant.RegisterCollisionGeometry(
+        body, X_BG, Box(depth, width, height), "human_tissue", _contact_properties(k_region, 0.0)
+    )
+    plant.RegisterVisualGeometry(
+        body, X_BG, Box(depth, width, height), "human_tissue_visual", [0.9, 0.75, 0.65, 0.6]
+    )
+
+    tip_gid = _tool_tip_geometry(plant, scene_graph, gen3)
+    scene_graph.AssignRole(
+        plant.get_source_id(), tip_gid, _contact_properties(k_tip, 0.0), RoleAssign.kReplace
+    )
+    others = []
+    for index in plant.GetBodyIndices(gen3.model_instance):
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            if g != tip_gid:
+                others.append(g)
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeBetween(GeometrySet([gid]), GeometrySet(others))
+    )
+    return Human(spec, instance, body, joint, gid, tip_gid, u, k_region, k_tip)
+
+
+def add_contact_force_output(
+    builder: DiagramBuilder, plant: MultibodyPlant, human: Human
+) -> OutputPort:
+    """Ground-truth force of the region on the tool, in W [N], from C++ systems only.
+
+    The region's generalized contact force f (its one dof, along u) is the normal force the tool
+    exerts on it; the tool feels -f u. Returns the output port of that ``MatrixGain``.
+    """
+    gain = builder.AddNamedSystem("contact_force_truth", MatrixGain(-human.approach.reshape(3, 1)))
+    builder.Connect(
+        plant.get_generalized_contact_forces_output_port(human.model_instance),
+        gain.get_input_port(),
+    )
+    return gain.get_output_port()
+
+
+def tool_tip_operational_mass(plant: MultibodyPlant, plant_context, gen3: Gen3, direction) -> float:
+    """The arm's apparent mass at the tool-tip centre along ``direction`` [kg].
+
+    m_R = 1 / (u^T J_v M^-1 J_v^T u) with J_v the translational Jacobian of the tool-tip centre
+    (frame ``tool_tip``) and M Drake's mass matrix (reflected rotor inertia included). This is the
+    robot mass of Annex A's two-body model for a contact at the tool tip: the normal velocity of
+    the sphere's contact point is that of its centre, whatever the sphere's rotation.
+
+    ``plant`` must hold only the Gen3 (e.g. from ``make_gen3_plant``), positioned in
+    ``plant_context``. :func:`hrisafe.analysis.iso15066.operational_space_mass` is the same at
+    the flange origin, 0.04 m behind the tip's leading point.
+    """
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    u = require_vector("direction", direction, 3)
+    u = u / np.linalg.norm(u)
+    j_v = plant.CalcJacobianTranslationalVelocity(
+        plant_context,
+        JacobianWrtVariable.kV,
+        gen3.tool_tip_frame,
+        np.zeros(3),
+        plant.world_frame(),
+        plant.world_frame(),
+    )  # [m/rad] 3x7
+    w = j_v.T @ u
+    return float(1.0 / (w @ np.linalg.solve(plant.CalcMassMatrix(plant_context), w)))
