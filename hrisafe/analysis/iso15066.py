@@ -1,6 +1,6 @@
 """ISO/TS 15066:2016 Annex A: permissible speeds, energies and pressures per body region.
 
-The maths of Annex A's two-body model of a transient contact (clause A.3.2 of the Annex): the
+The maths of Annex A's two-body model of a transient contact (the basis of its Table A.4): the
 robot (effective mass m_R) and the body region (effective mass m_H, spring constant k) collide;
 the kinetic energy of their relative motion, 1/2 mu v_rel^2 with the reduced mass mu, is stored in
 the region's spring, F^2 / (2k). Setting F to the region's transient force limit gives the energy
@@ -35,12 +35,12 @@ _PA_PER_N_PER_CM2 = 1.0e4  # [Pa per N/cm^2]
 
 
 # --------------------------------------------------------------------------------------------
-# Two-body model (Annex A.3.2)
+# Two-body model (ISO/TS 15066 Annex A)
 # --------------------------------------------------------------------------------------------
 
 
 def reduced_mass(human_mass: float, robot_mass: float) -> float:
-    """Reduced mass of the two-body model, mu = (1/m_H + 1/m_R)^-1 [kg] (ISO/TS 15066 Annex A.3.2).
+    """Reduced mass mu = (1/m_H + 1/m_R)^-1 [kg] (ISO/TS 15066 Annex A, two-body model).
 
     Args:
         human_mass: effective mass of the body region m_H [kg] (Table A.3), > 0.
@@ -52,7 +52,7 @@ def reduced_mass(human_mass: float, robot_mass: float) -> float:
 
 
 def robot_effective_mass(moving_mass: float | None = None, payload: float = 0.0) -> float:
-    """Robot effective mass of Annex A.3.2, m_R = M/2 + m_L [kg].
+    """Robot effective mass of ISO/TS 15066 Annex A, m_R = M/2 + m_L [kg].
 
     Args:
         moving_mass: total mass of the robot's moving parts M [kg]; default
@@ -67,7 +67,7 @@ def robot_effective_mass(moving_mass: float | None = None, payload: float = 0.0)
 
 
 def transferred_energy(reduced_mass_kg: float, relative_speed: float) -> float:
-    """Kinetic energy of the relative motion, E = 1/2 mu v_rel^2 [J] (Annex A.3.2).
+    """Kinetic energy of the relative motion, E = 1/2 mu v_rel^2 [J] (ISO/TS 15066 Annex A).
 
     Args:
         reduced_mass_kg: mu [kg], > 0.
@@ -79,7 +79,7 @@ def transferred_energy(reduced_mass_kg: float, relative_speed: float) -> float:
 
 
 def energy_from_force(force: float, spring_constant: float) -> float:
-    """Energy stored in the body region's spring at force F, E = F^2 / (2k) [J] (Annex A.3.2).
+    """Energy in the body region's spring at force F, E = F^2 / (2k) [J] (ISO/TS 15066 Annex A).
 
     With F the region's transient force limit this is the region's energy limit (Table A.4; e.g.
     back/shoulders 420^2 / (2 * 35000) = 2.52 J).
@@ -94,7 +94,7 @@ def energy_from_force(force: float, spring_constant: float) -> float:
 
 
 def max_relative_speed(force_limit: float, reduced_mass_kg: float, spring_constant: float) -> float:
-    """Largest permissible relative speed, v_rel_max = F_max / sqrt(mu k) [m/s] (Annex A.3.2).
+    """Permissible relative speed v_rel_max = F_max / sqrt(mu k) [m/s] (ISO/TS 15066 Annex A).
 
     Follows from 1/2 mu v^2 = F^2 / (2k).
 
@@ -111,18 +111,13 @@ def max_relative_speed(force_limit: float, reduced_mass_kg: float, spring_consta
 
 def _require_scalar(name: str, value) -> float:
     """``value`` as a finite float, raising :class:`ParameterError` naming ``name`` otherwise."""
-    arr = np.asarray(value, dtype=float) if _is_number(value) else None
-    if arr is None or arr.ndim != 0 or not np.isfinite(arr):
-        raise ParameterError(f"{name} must be a finite number; got {value!r}")
-    return float(arr)
-
-
-def _is_number(value) -> bool:
     try:
-        np.asarray(value, dtype=float)
+        x = float(value)
     except (TypeError, ValueError):
-        return False
-    return True
+        raise ParameterError(f"{name} must be a finite number; got {value!r}") from None
+    if not math.isfinite(x):
+        raise ParameterError(f"{name} must be a finite number; got {value!r}")
+    return x
 
 
 # --------------------------------------------------------------------------------------------
@@ -165,6 +160,8 @@ def operational_space_mass(
 
     A payload m_L is a point mass at the flange origin: M(q) + m_L J_v^T J_v (its kinetic energy
     1/2 m_L |J_v v|^2). ASSUMPTION: no payload rotational inertia, centre of mass at the flange.
+    It raises m_u by at least m_L (exactly m_L when u is a principal direction of the 3x3
+    operational-space inertia).
 
     Args:
         direction: u in the world frame (normalised here), default +y.

@@ -336,5 +336,9 @@ def test_bad_input_names_the_parameter():
         iso.region_limits("chest", body_area="forehead", operational_mass=False)
     with pytest.raises(ParameterError, match="kind must be"):
         iso.assess_episodes([_episode("impact", 1.0)], "chest")
+    with pytest.raises(ParameterError, match="relative_speed must be a finite number"):
+        iso.transferred_energy(1.0, float("nan"))
+    with pytest.raises(ParameterError, match="spring_constant must be > 0"):
+        iso.max_relative_speed(10.0, 1.0, -5.0)
     with pytest.raises(ParameterError, match="times must be strictly increasing"):
         iso.assess_run([0.0, 0.0, 1.0], [0.0, 1.0, 2.0], "chest")
