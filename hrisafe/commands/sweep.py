@@ -1,0 +1,121 @@
+"""``hrisafe sweep``: run a scenario over the Cartesian product of config value grids.
+
+Example::
+
+    hrisafe sweep static_push --grid admittance.stiffness=50,150,300,750,3000 \\
+        --grid admittance.damping=25,250 --set duration=4 --workers 2 --out runs/sweep_k_b
+
+Writes ``rows.jsonl`` (journal), ``results.csv`` (+ ``results.parquet`` with pyarrow),
+``plot_<metric>.png``, ``sweep.json`` and ``scenario.yaml`` into ``--out`` (see
+:mod:`hrisafe.analysis.sweep` for the grid syntax and the table's encoding). Exit codes: 0 every
+point ran, 1 some points failed (their ``error`` cell says why), 2 bad input (nothing run),
+130 interrupted (finished points kept; re-run with ``--resume``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+NAME = "sweep"
+HELP = "run a scenario over a grid of config values"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", help="built-in scenario name or scenario YAML file")
+    parser.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=VALUES",
+        help="a config key and its values, separated by ',' or ';' outside brackets, each a "
+        "YAML value: admittance.stiffness=50,150,3000 or 'admittance.stiffness=[50,50,300];"
+        "[150,150,600]' (a bracketed item is one vector value; a scalar is repeated on every "
+        "axis). Repeat for more keys: the sweep runs their Cartesian product",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config value at every point (dotted key, YAML value)",
+    )
+    parser.add_argument("--config", metavar="FILE", help="YAML merged on top of the scenario")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="local worker processes (default: the machine's CPU count)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask distributed cluster at ADDRESS (tcp://host:8786); "
+        "needs the 'dask' extra",
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", help="output folder (default: runs/sweep/<scenario>)"
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the points already in DIR/rows.jsonl and run only the missing ones",
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print the result table as JSON on stdout (no progress bar)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.sweep import SweepInterrupted, run_sweep
+    from hrisafe.errors import ConfigError
+
+    if not args.grid:
+        raise ConfigError("a sweep needs at least one --grid KEY=VALUES; got none")
+    out = Path(args.out) if args.out else Path("runs") / "sweep" / Path(args.scenario).stem
+    try:
+        result = run_sweep(
+            args.scenario,
+            args.grid,
+            config_file=args.config,
+            overrides=args.overrides,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            out_dir=out,
+            resume=args.resume,
+            progress=not args.json,
+        )
+    except SweepInterrupted as stop:
+        print(f"hrisafe sweep: {stop}", file=sys.stderr)
+        raise
+    if args.json:
+        doc = {
+            "scenario": args.scenario,
+            "out_dir": str(out),
+            "points": len(result.rows),
+            "ran": result.ran,
+            "reused": result.reused,
+            "failed": result.failed,
+            "columns": result.columns,
+            "rows": result.rows,
+            "paths": {name: str(path) for name, path in result.paths.items()},
+        }
+        print(json.dumps(doc, indent=2, allow_nan=False))
+    else:
+        print(
+            f"sweep {args.scenario}: {len(result.rows)} points ({result.ran} run, "
+            f"{result.reused} from the journal, {result.failed} failed) -> {result.paths['csv']}"
+        )
+    if result.failed:
+        print(
+            f"hrisafe sweep: {result.failed} point(s) failed; see the error column of "
+            f"{result.paths['csv']}",
+            file=sys.stderr,
+        )
+        return 1
+    return 0

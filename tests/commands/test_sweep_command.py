@@ -1,0 +1,235 @@
+"""Tests of ``hrisafe sweep``: exit codes, one-line errors, --json, --resume, the table on disk.
+
+The default runner is swapped for :func:`static_deflection_runner` (a top-level function of this
+module, which the sweep's workers import by name): the admittance filter's static deflection
+under a constant push, F / K, so every number checked is a hand computation.
+"""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hrisafe.analysis import sweep
+from hrisafe.cli import main
+
+PUSH_N = 12.0  # [N] push force along +y
+SCENARIO_YAML = f"""\
+name: cli_push
+duration: 0.2
+push:
+  profile: constant
+  force: [0.0, {PUSH_N}, 0.0]
+"""
+
+
+def static_deflection_runner(cfg) -> dict:
+    """x = F / K on the y axis [m]; fails (ValueError) when the damping is exactly 99 N s/m."""
+    k = cfg.admittance.stiffness[1]  # [N/m]
+    b = cfg.admittance.damping[1]  # [N s/m]
+    if b == 99.0:
+        raise ValueError("made-up failure at B=99")
+    return {
+        "scenario": cfg.name,
+        "final_position_error_m": cfg.push.force[1] / k,
+        "peak_contact_force_N": cfg.push.force[1],
+        "settling_time_s": None,
+        "pid": os.getpid(),
+    }
+
+
+@pytest.fixture
+def scenario(tmp_path) -> str:
+    path = tmp_path / "cli_push.yaml"
+    path.write_text(SCENARIO_YAML)
+    return str(path)
+
+
+@pytest.fixture
+def cheap_runner(monkeypatch):
+    monkeypatch.setattr(sweep, "run_scenario_summary", static_deflection_runner)
+
+
+def test_json_output_is_the_table(scenario, tmp_path, cheap_runner, capsys):
+    out = tmp_path / "out"
+    code = main(
+        [
+            "sweep",
+            scenario,
+            "--grid",
+            "admittance.stiffness=50,150,300,750,3000",
+            "--grid",
+            "admittance.damping=25,250",
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert captured.err == ""  # no progress bar with --json
+    doc = json.loads(captured.out)
+    assert (doc["points"], doc["ran"], doc["reused"], doc["failed"]) == (10, 10, 0, 0)
+    assert doc["columns"][:2] == ["admittance.stiffness", "admittance.damping"]
+    ks = [50, 150, 300, 750, 3000]
+    assert [r["admittance.stiffness"] for r in doc["rows"]] == [k for k in ks for _ in range(2)]
+    # 12 N / K, by hand: 0.24, 0.08, 0.04, 0.016, 0.004 m.
+    expected = [0.24, 0.08, 0.04, 0.016, 0.004]
+    assert [r["final_position_error_m"] for r in doc["rows"][::2]] == pytest.approx(expected)
+    assert all(r["settling_time_s"] is None for r in doc["rows"])
+    assert os.getpid() not in {r["pid"] for r in doc["rows"]}  # ran in worker processes
+    with open(doc["paths"]["csv"], newline="") as f:
+        cells = list(csv.DictReader(f))
+    assert [float(c["final_position_error_m"]) for c in cells] == [
+        r["final_position_error_m"] for r in doc["rows"]
+    ]
+    assert all(c["settling_time_s"] == "" for c in cells)
+
+
+def test_progress_summary_line_and_resume(scenario, tmp_path, cheap_runner, capsys):
+    out = tmp_path / "out"
+    args = [
+        "sweep",
+        scenario,
+        "--grid",
+        "admittance.stiffness=[100,200,300];[400,400,400]",
+        "--set",
+        "push.force=[0,8,0]",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+    ]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "2/2 points" in captured.err and "ETA" in captured.err
+    assert captured.out.strip() == (
+        f"sweep {scenario}: 2 points (2 run, 0 from the journal, 0 failed) -> {out / 'results.csv'}"
+    )
+    with open(out / "results.csv", newline="") as f:
+        cells = list(csv.DictReader(f))
+    # Vector grid value JSON-encoded; y stiffness 200 and 400 N/m under the --set 8 N push.
+    assert [json.loads(c["admittance.stiffness"]) for c in cells] == [
+        [100, 200, 300],
+        [400, 400, 400],
+    ]
+    assert [float(c["final_position_error_m"]) for c in cells] == pytest.approx([0.04, 0.02])
+    assert main([*args, "--resume"]) == 0
+    captured = capsys.readouterr()
+    assert "(0 run, 2 from the journal, 0 failed)" in captured.out
+    assert len((out / "rows.jsonl").read_text().splitlines()) == 2
+
+
+@pytest.mark.parametrize(
+    ("grid", "message"),
+    [
+        ("admittance.stifness=50,150", "unknown config key at admittance 'stifness'"),
+        ("admittance.damping=25,-1", "grid point 2 (admittance.damping=-1)"),
+        ("admittance.damping=[1,2]", "admittance.damping must have 3 values"),
+        ("admittance.stiffness=[1,2", "unclosed bracket"),
+    ],
+)
+def test_bad_grid_is_one_line_exit_2_and_nothing_runs(
+    scenario, tmp_path, cheap_runner, capsys, grid, message
+):
+    out = tmp_path / "out"
+    code = main(["sweep", scenario, "--grid", grid, "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("hrisafe sweep: error: ")
+    assert message in lines[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        ([], "at least one --grid"),
+        (["--grid", "admittance.damping=25", "--workers", "0"], "workers must be an integer >= 1"),
+        (
+            ["--grid", "admittance.damping=25", "--set", "admittance.damping=30"],
+            "also given by --set",
+        ),
+    ],
+)
+def test_bad_options_exit_2(scenario, tmp_path, cheap_runner, capsys, extra, message):
+    code = main(["sweep", scenario, *extra, "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 2 and message in captured.err
+    assert len(captured.err.strip().splitlines()) == 1
+
+
+def test_scheduler_without_dask_installed(scenario, tmp_path, cheap_runner, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    code = main(
+        [
+            "sweep",
+            scenario,
+            "--grid",
+            "admittance.damping=25",
+            "--scheduler",
+            "tcp://127.0.0.1:8786",
+            "--out",
+            str(tmp_path / "out"),
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "needs Dask distributed" in err and "pip install 'hrisafe[dask]'" in err
+
+
+def test_failed_point_exits_1_with_an_error_cell(scenario, tmp_path, cheap_runner, capsys):
+    out = tmp_path / "out"
+    code = main(
+        ["sweep", scenario, "--grid", "admittance.damping=25,99", "--out", str(out), "--json"]
+    )
+    captured = capsys.readouterr()
+    assert code == 1
+    doc = json.loads(captured.out)
+    assert [r["error"] for r in doc["rows"]] == ["", "ValueError: made-up failure at B=99"]
+    assert doc["rows"][0]["final_position_error_m"] == pytest.approx(PUSH_N / 150.0)
+    assert "1 point(s) failed" in captured.err
+
+
+def test_real_cli_sweep_of_a_built_in_scenario(tmp_path):
+    """The installed command with the real run_scenario (tiny durations), once it exists."""
+    pytest.importorskip("hrisafe.diagrams.simulate")
+    from hrisafe.config import builtin_scenarios
+
+    if "static_push" not in builtin_scenarios():
+        pytest.skip("built-in scenario static_push not there yet")
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hrisafe",
+            "sweep",
+            "static_push",
+            "--grid",
+            "admittance.stiffness=150,750",
+            "--set",
+            "duration=0.2",
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["failed"] == 0
+    assert [r["sim_time_s"] for r in doc["rows"]] == pytest.approx([0.2, 0.2], abs=1e-9)
+    assert Path(doc["paths"]["csv"]).is_file()
