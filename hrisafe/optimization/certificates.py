@@ -1,0 +1,257 @@
+"""Certificates of a gain design: robust stability and passivity, as SDPs (cvxpy + Clarabel).
+
+**Robust stability of the interaction loop.** The discretised loop in contact with a
+wall-backed body of stiffness k (:func:`reduced_model.interaction_matrices`, 6 states, 1 kHz,
+one sample of PD delay, estimator lag) is ``z+ = A(k) z``, and ``A(k) = A0 + k A1`` is affine in
+k (k enters the plant step and the estimator linearly). We search a common quadratic Lyapunov
+function ``V = z^T P z`` with
+
+    P >= I,   P - A_i^T P A_i >= I   at the vertices A_0 = A(k_a), A_1 = A(k_b)
+
+(homogeneous in P, so feasible iff some common P exists), bisecting [0, k_max] into pieces
+[k_a, k_b] when one P cannot serve the whole interval. Why the vertices suffice: for P > 0,
+``P - I - A^T P A >= 0`` is, by a Schur complement, ``[[P - I, A^T P], [P A, P]] >= 0``, a
+matrix inequality **affine in A**. The set of A satisfying it is therefore convex, and every
+A(k), k in [k_a, k_b], is a convex combination of the two vertices, so one P certifies the whole
+piece. Each piece certifies every constant stiffness in it (and, within a piece, a stiffness
+varying in time); across pieces only constant stiffnesses are covered. States are scaled (forces divided by Kp, to metres) so that I is a sensible
+yardstick.
+
+**Passivity of the admittance port.** The filter maps the force F_k to the velocity
+y_k = v_adm,k+1 with which it moves during the step (the work of F_k over the step is exactly
+``F_k (p_k+1 - p_k) = F_k y_k dt``). Discrete KYP lemma, output-strict form: find P >= 0 with
+
+    Delta V <= F y - t y^2   for every state and input,
+
+an LMI in (P, t); maximise t [N s/m]. t >= 0 is passivity, t > 0 output-strict passivity. For the
+semi-implicit scheme the frequency condition Re(1/G(e^jw)) >= t gives the closed form
+``t_max = min(B - K dt / 2, 2 M / dt - B - K dt / 2)``: the filter is passive iff
+``K dt / 2 <= B <= 2 M / dt - K dt / 2``. With **B = 0 it is not passive** (t = -K dt / 2 < 0):
+the semi-implicit step injects a little energy at low frequency, which only damping removes.
+
+Every certificate passes ``solver=cp.CLARABEL``; any status other than ``optimal`` (also
+``optimal_inaccurate``) is a failure, and the LMIs are re-checked here with numpy eigenvalues at
+the tolerance :data:`EIG_TOL`.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import cvxpy as cp
+import numpy as np
+
+from hrisafe.errors import require_positive
+from hrisafe.optimization import reduced_model as rm
+
+#: Tolerance of the eigenvalue re-check of an LMI (relative to the size of its terms).
+EIG_TOL = 1e-7
+
+
+@dc.dataclass(frozen=True)
+class Certificate:
+    """Outcome of one certificate.
+
+    Attributes:
+        holds: True when the solver reported ``optimal`` and the re-checked LMIs hold.
+        margin: the certified margin (robust stability: certified decay per step
+            min eig(P - A_i^T P A_i) / max eig(P); passivity: the output-strict passivity
+            index t [N s/m]); negative or NaN when the certificate fails.
+        detail: what was checked, the solver status and the independent check.
+    """
+
+    holds: bool
+    margin: float
+    detail: str
+
+
+def _state_scaling(params: rm.LoopParams) -> np.ndarray:
+    # p_adm, v_adm, x, v in m, m/s; u and f_hat in N -> divide by Kp (N/m) to get metres.
+    return np.diag([1.0, 1.0, 1.0, 1.0, 1.0 / params.kp, 1.0 / params.kp])
+
+
+def robust_stability(
+    params: rm.LoopParams,
+    k_max: float | None = None,
+    tol: float = EIG_TOL,
+    max_depth: int = 7,
+) -> Certificate:
+    """Quadratic Lyapunov certificate of the interaction loop for every k in [0, k_max].
+
+    One common P for the whole interval may not exist (the loop at k = 0 and at k = 10 kN/m are
+    far apart), so the interval is bisected until each piece [k_a, k_b] has its own common P
+    (vertices A(k_a), A(k_b)), at most ``2**max_depth`` pieces. This certifies every constant
+    stiffness in [0, k_max]; the stiffness varying in time between pieces is not covered.
+
+    Per piece, the SDP is: P >= I, P <= s I, P - A_i^T P A_i >= I at both vertices, minimise s.
+    The LMI is homogeneous in P, so this is feasible iff a common P exists; the margin is the
+    certified decay per step, ``min eig(P - A^T P A) / max eig(P)`` (V+ <= (1 - margin) V),
+    re-computed with numpy; the smallest over the pieces is reported.
+
+    Args:
+        params: the loop (gains, arm, estimator).
+        k_max: largest body stiffness [N/m]; ``params.human_stiffness`` by default.
+        tol: eigenvalue tolerance of the re-check (relative to max eig(P)).
+        max_depth: bisection depth.
+    """
+    k_max = params.human_stiffness if k_max is None else float(k_max)
+    require_positive("k_max", k_max, allow_zero=True)
+    S = _state_scaling(params)
+    Si = np.linalg.inv(S)
+
+    def A_of(k):
+        return S @ rm.interaction_matrices(params, k)[0] @ Si
+
+    rho = _spectral_radius_grid(params, k_max)
+    indep = f"independent check: max spectral radius over 201 k in [0, {k_max:g}] = {rho:.6f}"
+    pieces = [(0.0, k_max, 0)]
+    margins = []
+    while pieces:
+        a, b, depth = pieces.pop()
+        ok, margin, status = _common_lyapunov([A_of(a), A_of(b)], tol)
+        if ok:
+            margins.append((margin, a, b))
+        elif depth < max_depth and b > a:
+            mid = 0.5 * (a + b)
+            pieces += [(mid, b, depth + 1), (a, mid, depth + 1)]
+        else:
+            rho_ab = max(_rho(A_of(a)), _rho(A_of(b)))
+            return Certificate(
+                False,
+                float("nan") if margin is None else min(margin, 0.0),
+                f"no common quadratic Lyapunov function on k in [{a:g}, {b:g}] N/m after "
+                f"{depth} bisections (Clarabel {status}); spectral radius at its ends "
+                f"{rho_ab:.6f}; {indep}",
+            )
+    worst = min(margins)
+    detail = (
+        f"{len(margins)} piece(s) of [0, {k_max:g}] N/m each with a common P (Clarabel optimal,"
+        f" re-checked: P >= I, P - A_i^T P A_i > 0 at tol {tol:g}); smallest certified decay "
+        f"per step {worst[0]:.3e} on [{worst[1]:g}, {worst[2]:g}]; {indep}"
+    )
+    return Certificate(True, float(worst[0]), detail)
+
+
+def _common_lyapunov(vertices, tol):
+    n = vertices[0].shape[0]
+    eye = np.eye(n)
+    P = cp.Variable((n, n), symmetric=True)
+    s = cp.Variable()
+    cons = [P >> eye, P << s * eye]
+    for A in vertices:
+        lhs = P - A.T @ P @ A
+        cons.append(0.5 * (lhs + lhs.T) >> eye)
+    status = _solve(cp.Problem(cp.Minimize(s), cons))
+    if status != cp.OPTIMAL or P.value is None:
+        return False, None, status
+    Pv = 0.5 * (P.value + P.value.T)
+    ev = np.linalg.eigvalsh(Pv)
+    decay = min(float(np.linalg.eigvalsh(Pv - A.T @ Pv @ A).min()) for A in vertices)
+    ok = ev.min() > 0 and decay > tol * ev.max()
+    return bool(ok), decay / float(ev.max()), status
+
+
+def _rho(A) -> float:
+    return float(np.abs(np.linalg.eigvals(A)).max())
+
+
+def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
+    """Discrete KYP (output-strict) certificate of the admittance port F -> v_adm."""
+    A, B, C, D = rm.admittance_port_matrices(params)
+    # Scale to O(1): input F = (M/dt) F~, storage V = (M/dt) V~, index t = (M/dt) t~.
+    unit = params.mass / params.dt  # [N s/m]
+    Bs, Ds = B * unit, D * unit
+    P = cp.Variable((2, 2), symmetric=True)
+    ts = cp.Variable()
+    lmi = _kyp(A, Bs, C, Ds, P, ts)
+    prob = cp.Problem(cp.Maximize(ts), [P >> 0, lmi << 0, ts <= 4.0])
+    status = _solve(prob)
+    dt, M, K, Bd = params.dt, params.mass, params.stiffness, params.damping
+    closed = min(Bd - K * dt / 2.0, 2.0 * M / dt - Bd - K * dt / 2.0)
+    indep = f"closed form min Re(1/G) = {closed:.6g} N s/m"
+    if status != cp.OPTIMAL or P.value is None:
+        return Certificate(False, float("nan"), f"Clarabel status {status!r}; {indep}")
+    Pv = 0.5 * (P.value + P.value.T)
+    L = _kyp_value(A, Bs, C, Ds, Pv, float(ts.value))
+    scale = max(1.0, float(np.abs(Pv).max()))
+    tv = float(ts.value) * unit  # [N s/m]
+    worst = float(np.linalg.eigvalsh(L).max())
+    lam_p = float(np.linalg.eigvalsh(Pv).min())
+    lmi_ok = worst <= tol * scale and lam_p >= -tol * scale
+    holds = lmi_ok and float(ts.value) > tol * scale
+    if holds:
+        what = "passive (output-strict)"
+    elif lmi_ok and float(ts.value) > -tol * scale:
+        what = "lossless at best: not strictly passive"
+    else:
+        what = "NOT passive: the filter can return more energy than it absorbed"
+    if params.damping == 0.0:
+        what += " (B = 0: no damping removes the energy the semi-implicit step injects)"
+    detail = (
+        f"port F -> v_adm(k+1), KYP LMI: Clarabel {status}, index t = {tv:.6g} N s/m; "
+        f"re-check (scaled by M/dt) max eig(LMI) = {worst:.2e}, min eig(P) = {lam_p:.2e} "
+        f"(tol {tol * scale:.1e});"
+        f" {indep}; {what}"
+    )
+    return Certificate(bool(holds), tv, detail)
+
+
+def certify(params: rm.LoopParams, k_max: float | None = None) -> dict[str, Certificate]:
+    """All certificates of a loop: ``{"robust_stability": ..., "passivity": ...}``."""
+    return {"robust_stability": robust_stability(params, k_max), "passivity": passivity(params)}
+
+
+def certify_design(design, k_max: float | None = None) -> dict[str, Certificate]:
+    """Certificates of a :class:`gain_design.GainDesign` (its motion axis, its body region)."""
+    from hrisafe.models.body_regions import load_region
+
+    region = load_region(design.region, design.table)
+    params = rm.LoopParams(
+        mass=design.mass[1],
+        damping=design.damping[1],
+        stiffness=design.stiffness[1],
+        law=design.law,
+        speed=design.speed,
+        disturbance=design.disturbance,
+        arm_mass=design.arm_mass,
+        human_stiffness=region.spring_constant,
+        human_mass=region.effective_mass,
+    )
+    return certify(params, k_max)
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+def _kyp(A, B, C, D, P, t):
+    """Discrete KYP matrix of Delta V - F y + t y^2 (must be <= 0), affine in (P, t)."""
+    top = cp.hstack([A.T @ P @ A - P, A.T @ P @ B])
+    bot = cp.hstack([B.T @ P @ A, B.T @ P @ B])
+    supply = np.block([[np.zeros((2, 2)), 0.5 * C.T], [0.5 * C, D]])
+    CD = np.hstack([C, D])
+    M = cp.vstack([top, bot]) - supply + t * (CD.T @ CD)
+    return 0.5 * (M + M.T)
+
+
+def _kyp_value(A, B, C, D, P, t):
+    top = np.hstack([A.T @ P @ A - P, A.T @ P @ B])
+    bot = np.hstack([B.T @ P @ A, B.T @ P @ B])
+    supply = np.block([[np.zeros((2, 2)), 0.5 * C.T], [0.5 * C, D]])
+    CD = np.hstack([C, D])
+    M = np.vstack([top, bot]) - supply + t * (CD.T @ CD)
+    return 0.5 * (M + M.T)
+
+
+def _solve(prob: cp.Problem) -> str:
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as err:
+        return f"solver error: {err}"
+    return str(prob.status)
+
+
+def _spectral_radius_grid(params: rm.LoopParams, k_max: float, num: int = 201) -> float:
+    return max(
+        float(np.abs(np.linalg.eigvals(rm.interaction_matrices(params, k)[0])).max())
+        for k in np.linspace(0.0, k_max, num)
+    )
