@@ -65,6 +65,7 @@ import signal
 import sys
 import time
 import types
+import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -443,8 +444,8 @@ class SweepResult:
     Attributes:
         rows: one dict per grid point, in grid order, keyed by :attr:`columns`.
         columns: grid keys, then summary keys (vectors flattened as ``name[i]``), then ``error``.
-        paths: ``journal``, ``csv``, ``manifest``, ``scenario`` and, when written, ``parquet``
-            and one ``plot_<metric>`` per plot.
+        paths: ``journal``, ``csv``, ``manifest`` and, when written, ``scenario`` (the base
+            config validates alone), ``parquet`` (pyarrow importable) and ``plot_<metric>``.
         ran: number of points run by this call.
         reused: number of points taken from the journal (``resume=True``).
         failed: number of points whose runner raised (their ``error`` cell says why).
@@ -517,7 +518,10 @@ def run_sweep(
         SweepInterrupted: on ``KeyboardInterrupt``; finished rows stay in the journal.
     """
     points = resolve_points(scenario, grid, config_file=config_file, overrides=overrides)
-    base_cfg = load_scenario(scenario, config_file, overrides=tuple(overrides))
+    try:  # the base alone may not validate (a grid key may be what makes it valid)
+        base_yaml = dump_scenario(load_scenario(scenario, config_file, overrides=overrides))
+    except HrisafeError:
+        base_yaml = None
     runner_ref = _runner_ref(run_scenario_summary if runner is None else runner)
     if scheduler is None:
         n_workers = _check_workers(workers)
@@ -543,7 +547,8 @@ def run_sweep(
         if p.key not in results and p.key not in todo:
             todo[p.key] = p
 
-    write_text(out / "scenario.yaml", dump_scenario(base_cfg))
+    if base_yaml is not None:
+        write_text(out / "scenario.yaml", base_yaml)
     mode = "a" if resume else "w"
     bar = _Progress(len(todo), enabled=progress)
     ran = 0
@@ -579,7 +584,9 @@ def run_sweep(
 
     records = [results[p.key] for p in points]
     rows, columns = build_table(records, grid_keys)
-    paths = {"journal": journal_path, "scenario": out / "scenario.yaml"}
+    paths = {"journal": journal_path}
+    if base_yaml is not None:
+        paths["scenario"] = out / "scenario.yaml"
     paths["csv"] = write_csv(out / CSV_NAME, rows, columns)
     parquet = write_parquet(out / PARQUET_NAME, rows, columns)
     if parquet is not None:
@@ -694,9 +701,12 @@ def _run_dask(runner, todo: list[SweepPoint], address: str, finished) -> None:
     except (OSError, TimeoutError) as err:
         raise HrisafeError(f"cannot connect to the Dask scheduler at {address!r}: {err}") from None
     futures = []
+    run_id = uuid.uuid4().hex[:12]  # task keys unique to this sweep on a shared cluster
     try:
         futures = [
-            client.submit(_run_point, runner, p.index, p.config, pure=False, key=f"hrisafe-{p.key}")
+            client.submit(
+                _run_point, runner, p.index, p.config, pure=False, key=f"hrisafe-{run_id}-{p.index}"
+            )
             for p in todo
         ]
         for future in distributed.as_completed(futures, loop=client.loop):
@@ -942,6 +952,7 @@ class _Progress:
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.start = time.monotonic()
         self.drawn = False
+        self.width_drawn = 0
         if self.enabled:
             self.update(0)
 
@@ -956,7 +967,8 @@ class _Progress:
             f"{_clock(elapsed)} elapsed, ETA {'?' if eta is None else _clock(eta)}"
         )
         if self.tty:
-            self.stream.write("\r" + line)
+            self.stream.write("\r" + line.ljust(self.width_drawn))
+            self.width_drawn = len(line)
         elif done:
             self.stream.write(line + "\n")
         self.stream.flush()

@@ -54,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--scheduler",
         metavar="ADDRESS",
         help="run on the Dask distributed cluster at ADDRESS (tcp://host:8786); "
-        "needs the 'dask' extra",
+        "needs the 'dask' extra; --workers is then ignored",
     )
     parser.add_argument(
         "--out", metavar="DIR", help="output folder (default: runs/sweep/<scenario>)"
