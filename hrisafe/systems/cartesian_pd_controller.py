@@ -1,0 +1,395 @@
+"""Cartesian PD control of the Gen3's flange through the Jacobian transpose, with gravity
+compensation, torque saturation, a null-space posture term and a latched safe hold.
+
+Control law (thesis section 4.5, corrected):
+
+    F   = Kp e + Kd e_dot,            e = [e_o; e_p],  e_dot = [w_d - w; v_d - v]
+    tau = sat( J_WE^T F - tau_g + tau_ns )
+
+in Drake's spatial order (angular first). The thesis's eq. 4.9 writes ``F = K_D e + K_P e_dot``:
+the gains are swapped there; the form above is the correct one (proportional on the pose error,
+derivative on the velocity error). ``tau_g`` is Drake's generalized gravity force (the gravity
+torque acting on the joints), so compensation *subtracts* it. The desired angular velocity w_d
+is zero (the port list has no angular-velocity input).
+
+* Position error, eq. 4.10: ``e_p = p_d - p_WE``.
+* Orientation error, eq. 4.11: ``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` with
+  ``R = [n s a]``. The same vector is ``1/2 vee(R_d R^T - R R_d^T)``; it is linear in the
+  entries of R, so the controller builds the 3x9 map ``G(R_d)`` once per change of the desired
+  orientation and evaluates ``e_o = G(R_d) vec(R)`` with one product per tick
+  (:func:`orientation_error` is the cross-product form, :func:`orientation_error_vee` the vee
+  form; the tests check all three agree).
+* Default damping, eqs. 5.9-5.10: ``kd_position = 1.6 sqrt(kp_position)``,
+  ``kd_orientation = 0.4 sqrt(kp_orientation)`` (67.9 and 5.66 for the thesis's 1800 / 200).
+* Null-space term for the redundant seventh DoF:
+  ``tau_ns = (I - J^T J^{+T}) (K_ns (q_posture - q) - D_ns v)`` with the damped-least-squares
+  pseudo-inverse ``J^+ = J^T (J J^T + lambda^2 I)^{-1}``, lambda = :data:`DLS_DAMPING`, so
+  ``tau_ns = t0 - J^T (J J^T + lambda^2 I)^{-1} J t0``. It is not the dynamically consistent
+  projector (which would need M^{-1}); it removes the part of t0 that J^T can produce, i.e. the
+  posture torque produces no flange wrench to first order in lambda^2/sigma_min^2 (1e-4/0.025
+  at home).
+* Saturation: every joint torque is clipped to +-``torque_limits`` (the actuators' peak torques).
+
+Timing (one sample of delay, as on the real arm): the torque is discrete state, computed at
+the update at t_k from the state sampled at t_k and applied by the plant during [t_k, t_k+1)
+(zero-order hold; it cannot react to anything inside the interval). In Drake terms: with the
+default sampled output ports (``MultibodyPlantConfig.use_sampled_output_ports``), the discrete
+plant takes its step at each tick before the controllers' discrete updates, so the controller
+samples the state the plant has just reached and the plant applies the result in its next step.
+(With live output ports the plant and controller would update simultaneously and the command
+would lag one more sample.) An initialization event samples the state once at
+``Simulator.Initialize()``, so the first step applies the command for the initial state.
+
+Safe hold: when ``stop`` > 0.5 is first seen, the controller latches the flange pose of that
+sample as its target, with zero desired velocity, and holds there whatever the inputs do later
+(the latch is discrete state; a new context, or ``Simulator.Initialize`` on a reset state,
+clears it).
+
+Stability (measured with ``python benchmarks/controller_loop.py --stability``: 1 ms SAP plant,
+the one-sample delay, thesis gains Kp 1800 / 200, Kd 67.9 / 5.66, 5 cm step, max |v| over the
+last 0.2 s of 1 s):
+
+* default :class:`ActuatorModel` (reflected rotor inertia 0.015 / 0.0193 kg m^2, joint damping
+  1 N m s/rad): stable (max |v| 1.5e-3 rad/s, still settling).
+* bare link model (``ActuatorModel.bare()``), orientation damping applied explicitly by the
+  controller: diverges (max |v| 23.5 rad/s). With joint damping 1 N m s/rad but no rotor
+  inertia it still oscillates (3.6 rad/s). This is the issue's problem: the wrist-roll link has
+  6.7e-4 kg m^2 about its axis, and Kd_o dt / I = 5.66e-3 / 6.7e-4 = 8.4 is far beyond the ~2
+  an explicit 1 ms damping step tolerates.
+* sensitivity: bisecting a common gear ratio N (reflected inertia N^2 rotor_inertia, damping
+  kept), the gains are stable for N >= ~35.2 and unstable at N <= ~34.4, i.e. a reflected
+  inertia of ~1.9e-3 kg m^2 (joints 1-4) / ~2.4e-3 kg m^2 (joints 5-7), 1/8 of the default.
+  At the threshold the wrist-roll total inertia is ~3.0e-3 kg m^2 and Kd_o dt / I ~ 1.9.
+
+The controller holds its own robot-only plant (built from the same ``ActuatorModel`` as the
+simulated plant) and one context of it, written only from the update callback.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RotationMatrix
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+from scipy.linalg.lapack import dposv
+
+from hrisafe.errors import ParameterError, require_positive, require_vector
+from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, NUM_JOINTS
+from hrisafe.systems.robot_sample import (
+    SAMPLE,
+    fill_robot_sample,
+    initial_robot_state,
+    robot_only_plant,
+)
+
+#: Damping lambda [m] of the damped-least-squares pseudo-inverse in the null-space projector.
+#: ASSUMPTION: small next to the smallest singular value of J_WE over the workspace (0.16 at
+#: HOME_Q), large enough to keep J J^T + lambda^2 I well conditioned at a singularity.
+DLS_DAMPING = 0.01
+
+# Levi-Civita symbol eps[k, a, b].
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+
+
+def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
+    """Thesis eq. 4.11: ``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` [rad-like, = sin(angle) axis].
+
+    Args:
+        R: current orientation R_WE (3x3), columns n, s, a.
+        R_d: desired orientation (3x3), columns n_d, s_d, a_d.
+    """
+    R = np.asarray(R, dtype=float)
+    R_d = np.asarray(R_d, dtype=float)
+    return 0.5 * sum(np.cross(R[:, i], R_d[:, i]) for i in range(3))
+
+
+def orientation_error_vee(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
+    """The same error as ``1/2 vee(R_d R^T - R R_d^T)``."""
+    S = np.asarray(R_d, dtype=float) @ np.asarray(R, dtype=float).T
+    return 0.5 * np.array([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]])
+
+
+def orientation_error_map(R_d: np.ndarray) -> np.ndarray:
+    """The 3x9 matrix G with ``e_o = G @ R.reshape(-1)`` (R row-major), for a fixed R_d.
+
+    e_o[k] = 1/2 sum_{a,b,c} eps[k,a,b] R[a,c] R_d[b,c], so G[k, 3a + c] = 1/2 sum_b
+    eps[k,a,b] R_d[b,c].
+    """
+    return 0.5 * np.einsum("kab,bc->kac", _EPS, np.asarray(R_d, dtype=float)).reshape(3, 9)
+
+
+def rotation_from_quaternion(quaternion_wxyz) -> np.ndarray:
+    """Rotation matrix of a (not necessarily unit) quaternion [w, x, y, z]; raises on ~zero."""
+    q = np.asarray(quaternion_wxyz, dtype=float)
+    norm = float(np.sqrt(q @ q))
+    if not np.isfinite(norm) or norm < 1e-9:
+        raise ParameterError(
+            f"desired_orientation must be a finite non-zero quaternion (norm > 1e-9); got {q}"
+        )
+    q = q / norm
+    return RotationMatrix(Quaternion(q[0], q[1], q[2], q[3])).matrix()
+
+
+def _gain(name: str, value, size: int) -> np.ndarray:
+    arr = require_vector(name, value, size, broadcast_scalar=True)
+    return require_positive(name, arr)
+
+
+class CartesianPdController(LeafSystem):
+    """Jacobian-transpose Cartesian PD of the flange E with gravity compensation (module doc).
+
+    .. pydrake_system::
+
+        name: CartesianPdController
+        input_ports:
+        - robot_state
+        - desired_position
+        - desired_velocity
+        - desired_orientation
+        - stop
+        output_ports:
+        - joint_torque
+        - robot_sample
+
+    Ports:
+        robot_state (14): [q; v] of the arm [rad, rad/s].
+        desired_position (3): p_WE desired, of the flange frame E in W [m].
+        desired_velocity (3): desired translational velocity of E in W [m/s].
+        desired_orientation (4): desired R_WE as a quaternion [w, x, y, z] (normalized here).
+        stop (1): > 0.5 latches the safe hold (module docstring).
+        joint_torque (7): the torque command [N m], discrete state (one sample of delay).
+        robot_sample (:data:`~hrisafe.systems.robot_sample.SAMPLE`.size): the robot sample bus
+            of the last update.
+
+    Args:
+        actuator: ``ActuatorModel`` of the simulated arm, or a robot-only plant; default
+            ``ActuatorModel()``.
+        kp_position: translational stiffness, scalar or per axis [N/m] (thesis: 1800).
+        kp_orientation: rotational stiffness, scalar or per axis [N m/rad] (thesis: 200).
+        kd_position: translational damping [N s/m]; default ``1.6 sqrt(kp_position)`` (eq. 5.9).
+        kd_orientation: rotational damping [N m s/rad]; default ``0.4 sqrt(kp_orientation)``
+            (eq. 5.10).
+        nullspace: add the null-space posture term.
+        nullspace_stiffness: K_ns, scalar or per joint [N m/rad]. ASSUMPTION: 10, a soft pull
+            on the elbow's self-motion, small beside the task stiffness.
+        nullspace_damping: D_ns, scalar or per joint [N m s/rad]. ASSUMPTION: 1.
+        q_posture: posture the null-space term pulls to [rad]; default ``HOME_Q``.
+        torque_limits: symmetric saturation per joint [N m]; default ``EFFORT_LIMITS``.
+        time_step: update period [s] (1 kHz on the arm).
+        initial_state: robot state (14) the discrete state starts from (bus sampled there and
+            torque = gravity compensation there) before the first update; default HOME_Q at
+            rest.
+    """
+
+    def __init__(
+        self,
+        actuator=None,
+        *,
+        kp_position=1800.0,
+        kp_orientation=200.0,
+        kd_position=None,
+        kd_orientation=None,
+        nullspace: bool = True,
+        nullspace_stiffness=10.0,
+        nullspace_damping=1.0,
+        q_posture=None,
+        torque_limits=None,
+        time_step: float = 1e-3,
+        initial_state=None,
+    ):
+        super().__init__()
+        require_positive("time_step", time_step)
+        kp_p = _gain("kp_position", kp_position, 3)
+        kp_o = _gain("kp_orientation", kp_orientation, 3)
+        kd_p = 1.6 * np.sqrt(kp_p) if kd_position is None else _gain("kd_position", kd_position, 3)
+        kd_o = (
+            0.4 * np.sqrt(kp_o)
+            if kd_orientation is None
+            else _gain("kd_orientation", kd_orientation, 3)
+        )
+        k_ns = require_positive(
+            "nullspace_stiffness",
+            require_vector("nullspace_stiffness", nullspace_stiffness, 7, broadcast_scalar=True),
+            allow_zero=True,
+        )
+        d_ns = require_positive(
+            "nullspace_damping",
+            require_vector("nullspace_damping", nullspace_damping, 7, broadcast_scalar=True),
+            allow_zero=True,
+        )
+        q_post = require_vector("q_posture", HOME_Q if q_posture is None else q_posture, 7)
+        limits = _gain(
+            "torque_limits", EFFORT_LIMITS if torque_limits is None else torque_limits, 7
+        )
+        self.kp_position, self.kp_orientation = kp_p, kp_o
+        self.kd_position, self.kd_orientation = kd_p, kd_o
+        self.nullspace = bool(nullspace)
+        self.torque_limits = limits.copy()
+        self.time_step = float(time_step)
+
+        self._plant, self._frame_E = robot_only_plant(actuator)
+        # The controller's own plant context. The architecture prefers a cache entry keyed on
+        # the state input; here the periodic/initialization update is the single writer and
+        # the only reader, so a context held by the system is safe and skips the cache
+        # bookkeeping on the 1 kHz path.
+        self._plant_context = self._plant.CreateDefaultContext()
+
+        # Per-tick work buffer: z = [1, p_d (3), v_d (3), bus (SAMPLE.size)], so that the task
+        # wrench and the null-space joint torque come from ONE product with the first 39 entries
+        # [1, p_d, v_d, q, v, p_WE, vec R_WE, w_WE, v_WE]:  [F; t0] = B z[:39].
+        self._buf = np.zeros(_Z0 + SAMPLE.size)
+        self._buf[0] = 1.0
+        self._bus = self._buf[_Z0:]
+        self._pd = self._buf[1:4]
+        self._vd = self._buf[4:7]
+        self._z = self._buf[: _Z0 + SAMPLE.V_WE.stop]
+        self._B = np.zeros((13, self._z.size))
+        rows_o, rows_p, rows_ns = slice(0, 3), slice(3, 6), slice(6, 13)
+        self._B[rows_p, 1:4] = np.diag(kp_p)
+        self._B[rows_p, 4:7] = np.diag(kd_p)
+        self._B[rows_p, _col(SAMPLE.p_WE)] = -np.diag(kp_p)
+        self._B[rows_p, _col(SAMPLE.V_WE)][:, 3:6] = -np.diag(kd_p)
+        self._B[rows_o, _col(SAMPLE.V_WE)][:, 0:3] = -np.diag(kd_o)
+        self._B_R = self._B[rows_o, _col(SAMPLE.R_WE)]  # kp_o G(R_d), rebuilt on change
+        if self.nullspace:
+            self._B[rows_ns, 0] = k_ns * q_post
+            self._B[rows_ns, _col(SAMPLE.q)] = -np.diag(k_ns)
+            self._B[rows_ns, _col(SAMPLE.v)] = -np.diag(d_ns)
+        self._kp_o_col = kp_o[:, None]
+        self._Ft = np.zeros(13)
+        self._F = self._Ft[0:6]
+        self._t0 = self._Ft[6:13]
+        self._J = self._bus[SAMPLE.J_WE].reshape(6, 7)
+        self._x = self._bus[0 : 2 * NUM_JOINTS]
+        self._tau_g = self._bus[SAMPLE.tau_g]
+        self._p_WE = self._bus[SAMPLE.p_WE]
+        self._R_WE = self._bus[SAMPLE.R_WE]
+        self._JJt = np.zeros((6, 6))
+        self._Jt0 = np.zeros(6)
+        self._lambda2_eye = DLS_DAMPING**2 * np.eye(6)
+        self._tau = np.zeros(7)
+        self._neg_limits = -limits
+        # Key (tuple of 4 quaternion or 9 matrix entries) of the desired orientation the map
+        # in self._B was built for; rebuilt only when it changes.
+        self._rot_key = None
+
+        self._frame_W = self._plant.world_frame()
+        bus0 = np.zeros(SAMPLE.size)
+        fill_robot_sample(
+            self._plant,
+            self._plant_context,
+            self._frame_W,
+            self._frame_E,
+            initial_robot_state(initial_state),
+            bus0,
+        )
+        tau0 = np.clip(-bus0[SAMPLE.tau_g], -limits, limits)
+
+        self._state_in = self.DeclareVectorInputPort("robot_state", 2 * NUM_JOINTS)
+        self._position_in = self.DeclareVectorInputPort("desired_position", 3)
+        self._velocity_in = self.DeclareVectorInputPort("desired_velocity", 3)
+        self._orientation_in = self.DeclareVectorInputPort("desired_orientation", 4)
+        self._stop_in = self.DeclareVectorInputPort("stop", 1)
+        self._torque_index = self.DeclareDiscreteState(BasicVector(tau0))
+        self._bus_index = self.DeclareDiscreteState(BasicVector(bus0))
+        # Hold latch: [latched 0/1, p_hold (3) [m], R_hold row-major (9)].
+        self._hold_index = self.DeclareDiscreteState(13)
+        self._torque_out = self.DeclareStateOutputPort("joint_torque", self._torque_index)
+        self._sample_out = self.DeclareStateOutputPort("robot_sample", self._bus_index)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.time_step, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+
+    # Port accessors.
+    def get_robot_state_input_port(self):
+        return self._state_in
+
+    def get_desired_position_input_port(self):
+        return self._position_in
+
+    def get_desired_velocity_input_port(self):
+        return self._velocity_in
+
+    def get_desired_orientation_input_port(self):
+        return self._orientation_in
+
+    def get_stop_input_port(self):
+        return self._stop_in
+
+    def get_joint_torque_output_port(self):
+        return self._torque_out
+
+    def get_robot_sample_output_port(self):
+        return self._sample_out
+
+    def is_holding(self, context: Context) -> bool:
+        """Whether the safe hold has latched in this (system) context."""
+        return bool(context.get_discrete_state(self._hold_index).get_value()[0] > 0.5)
+
+    def hold_pose(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
+        """The latched hold target (p_WE [m], R_WE 3x3); meaningful once :meth:`is_holding`."""
+        h = context.get_discrete_state(self._hold_index).get_value()
+        return h[1:4].copy(), h[4:13].reshape(3, 3).copy()
+
+    def _set_desired_orientation(self, R_d: np.ndarray) -> None:
+        self._B_R[:] = self._kp_o_col * orientation_error_map(R_d)
+
+    def _update(self, context: Context, discrete_state: DiscreteValues):
+        bus = self._bus
+        fill_robot_sample(
+            self._plant,
+            self._plant_context,
+            self._frame_W,
+            self._frame_E,
+            self._state_in.Eval(context),
+            bus,
+        )
+        hold = discrete_state.get_mutable_value(self._hold_index)
+        if hold[0] < 0.5 and self._stop_in.Eval(context)[0] > 0.5:
+            # Rising edge of stop: latch the pose of this sample.
+            hold[0] = 1.0
+            hold[1:4] = self._p_WE
+            hold[4:13] = self._R_WE
+        if hold[0] > 0.5:
+            key = tuple(hold[4:13].tolist())
+            if key != self._rot_key:
+                self._set_desired_orientation(hold[4:13].reshape(3, 3))
+                self._rot_key = key
+            self._pd[:] = hold[1:4]
+            self._vd[:] = 0.0
+        else:
+            quat = self._orientation_in.Eval(context)
+            key = tuple(quat.tolist())
+            if key != self._rot_key:
+                self._set_desired_orientation(rotation_from_quaternion(quat))
+                self._rot_key = key
+            self._pd[:] = self._position_in.Eval(context)
+            self._vd[:] = self._velocity_in.Eval(context)
+        np.matmul(self._B, self._z, out=self._Ft)
+        F, J, tau = self._F, self._J, self._tau
+        if self.nullspace:
+            JJt = self._JJt
+            np.matmul(J, J.T, out=JJt)
+            JJt += self._lambda2_eye
+            np.matmul(J, self._t0, out=self._Jt0)
+            _, y, info = dposv(JJt, self._Jt0, overwrite_a=True, overwrite_b=True)
+            if info == 0:  # always for lambda > 0; never apply a garbage null-space term
+                F -= y
+            np.matmul(F, J, out=tau)
+            tau += self._t0
+        else:
+            np.matmul(F, J, out=tau)
+        tau -= self._tau_g
+        np.maximum(tau, self._neg_limits, out=tau)
+        np.minimum(tau, self.torque_limits, out=tau)
+        discrete_state.get_mutable_value(self._torque_index)[:] = tau
+        discrete_state.get_mutable_value(self._bus_index)[:] = bus
+
+
+_Z0 = 7  # offset of the bus in the controller's work buffer [1, p_d, v_d, bus]
+
+
+def _col(field: slice) -> slice:
+    """Columns of B (entries of the work buffer) holding a bus field."""
+    return slice(_Z0 + field.start, _Z0 + field.stop)
