@@ -20,8 +20,9 @@ stiffens back gradually instead of snapping to its reference) and at most at ``s
 downwards (default infinite: it yields at once to a push). Per tick k, with h = ``time_step``::
 
     K_{k+1} = K_k + clip(K_target(tau_k) - K_k, -softening_rate h, recovery_rate h)
-    a_k = (tau_k - D v_k - K_{k+1} delta_k) / I;  v_{k+1} = v_k + a_k h;  delta_{k+1} = delta_k +
-    v_{k+1} h
+    a_k = (tau_k - D v_k - K_{k+1} delta_k) / I
+    v_{k+1} = v_k + a_k h
+    delta_{k+1} = delta_k + v_{k+1} h
 
 Under a constant torque the joint settles at delta = tau / K_target(tau). The desired state
 [q; v] goes to a joint-space position controller; the other six joints are held at their
