@@ -1,0 +1,90 @@
+"""``hrisafe simulate SCENARIO [--config FILE] [--set key=value ...] [--out DIR] [--json]
+[--replay]``: simulate a scenario in Drake and write its run folder.
+
+The folder (default a new ``runs/<scenario>-<time>``) gets the resolved ``scenario.yaml``,
+``log.npz`` and ``log.csv`` of every logged signal, ``summary.json``, PNG plots and, with
+``--replay``, a self-contained Meshcat ``replay.html``. It is written atomically: bad input
+(unknown scenario, key or region, a wrong vector length, NaN, a goal beyond the 902 mm reach,
+an unreachable start) is a one-line error with exit code 2 and nothing written.
+
+Exit codes: 0 done; 1 the simulation diverged (the folder keeps the log up to the divergence);
+2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "scenario", help="built-in scenario name (see `hrisafe scenarios`) or a YAML file"
+    )
+    parser.add_argument("--config", metavar="FILE", help="YAML file merged over the scenario")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. --set admittance.damping=25 (repeatable)",
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", help="run folder (default: a new one under ./runs/)"
+    )
+    parser.add_argument("--json", action="store_true", help="print summary.json to stdout only")
+    parser.add_argument("--replay", action="store_true", help="also write a Meshcat replay.html")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.config import load_scenario
+    from hrisafe.diagrams.simulate import default_out_dir, run_scenario
+
+    cfg = load_scenario(args.scenario, args.config, args.overrides)
+    out = Path(args.out) if args.out else default_out_dir(cfg.name)
+    result = run_scenario(cfg, out_dir=out, progress=not args.json, replay=args.replay)
+    s = result.summary
+    if args.json:
+        sys.stdout.write((result.out_dir / "summary.json").read_text(encoding="utf-8"))
+    else:
+        print(_text_summary(s))
+        print(f"wrote {result.out_dir}")
+    if result.diverged:
+        print(f"hrisafe simulate: {s['message']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    return str(value)
+
+
+def _text_summary(s: dict) -> str:
+    rows = [
+        ("scenario", s["scenario"]),
+        ("simulated / wall [s]", f"{s['sim_time_s']:.3f} / {s['wall_time_s']:.2f}"),
+        ("realtime factor", s["realtime_factor"]),
+        ("final position [m]", s["final_position_m"]),
+        ("final position error [m]", s["final_position_error_m"]),
+        ("max tracking error [m]", s["max_tracking_error_m"]),
+        ("max admittance deviation [m]", s["max_admittance_deviation_m"]),
+        ("settling time [s]", s["settling_time_s"]),
+        ("peak contact force [N]", s["peak_contact_force_N"]),
+        ("peak estimated force [N]", s["peak_estimated_force_N"]),
+        ("contact type", s["contact_type"]),
+        ("stopped at [s]", s["stop_time_s"] if s["stopped"] else None),
+        ("body region", s["body_region"]),
+        ("within limit", f"{_fmt(s['within_limit'])} ({s['force_limit_N']:g} N)"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {_fmt(v)}" for k, v in rows)

@@ -1,0 +1,422 @@
+"""Run a scenario: build its station, simulate, summarise, and optionally write the run folder.
+
+:func:`run_scenario` is the one entry point for the CLI (``hrisafe simulate``), the demo, sweeps
+and the optimiser's verification. It returns a :class:`RunResult` with
+
+* ``summary``: the ``summary.json`` keys (module :data:`SUMMARY_KEYS`, see issue 3);
+* ``log``: ``{"time": (N,), signal: (N, k)}`` numpy arrays (signals of
+  :mod:`hrisafe.diagrams.station`);
+* ``config``: the resolved :class:`~hrisafe.config.ScenarioConfig`.
+
+With ``out_dir`` the run folder holds ``scenario.yaml`` (resolved), ``log.npz``, ``log.csv``,
+``summary.json``, PNG plots and, with ``replay``, ``replay.html`` (a self-contained Meshcat
+recording). The folder is written into a temporary sibling and renamed into place at the end, so
+a failure leaves nothing half-written.
+
+Divergence: the run advances in chunks; after each it checks the plant state for NaN and the
+joint positions against their limits (+ :data:`JOINT_LIMIT_MARGIN`); a solver failure counts as
+divergence too. A diverged run stops there, keeps the log up to the last finite sample, and says
+so in ``summary["diverged"]`` / ``summary["message"]``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from hrisafe.analysis import metrics
+from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.errors import ConfigError, SimulationDiverged
+from hrisafe.io import write_json, write_npz, write_text
+
+#: How far past a joint limit the state may go before the run counts as diverged [rad].
+#: ASSUMPTION: SAP holds joint limits as stiff constraints; 0.05 rad beyond one is a blow-through.
+JOINT_LIMIT_MARGIN = 0.05
+#: Simulated time between divergence checks and progress updates [s].
+CHUNK = 0.25
+#: Runs of at least this simulated duration get a progress bar when ``progress`` is on [s].
+PROGRESS_MIN_DURATION = 3.0
+
+#: The summary keys issue 3 guarantees (more may follow them).
+SUMMARY_KEYS = (
+    "scenario",
+    "sim_time_s",
+    "wall_time_s",
+    "realtime_factor",
+    "start_position_m",
+    "final_position_m",
+    "final_position_error_m",
+    "max_tracking_error_m",
+    "max_admittance_deviation_m",
+    "max_deviation_from_start_m",
+    "settling_time_s",
+    "peak_contact_force_N",
+    "peak_estimated_force_N",
+    "contact_type",
+    "stopped",
+    "stop_time_s",
+    "max_joint_torque_Nm",
+    "body_region",
+    "force_limit_N",
+    "within_limit",
+)
+
+
+@dataclass
+class RunResult:
+    """What :func:`run_scenario` returns (module docstring)."""
+
+    config: ScenarioConfig
+    summary: dict
+    log: dict = field(default_factory=dict)
+    out_dir: Path | None = None
+
+    @property
+    def diverged(self) -> bool:
+        return bool(self.summary.get("diverged", False))
+
+
+# ----------------------------------------------------------------------------------------------
+# Running
+
+
+class _Progress:
+    """A one-line progress bar on stderr (no dependency)."""
+
+    def __init__(self, total: float, enabled: bool, stream=None):
+        self.total = total
+        self.enabled = enabled
+        self.stream = sys.stderr if stream is None else stream
+        self.t0 = time.perf_counter()
+        self.last = -math.inf
+
+    def update(self, t: float, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if not force and now - self.last < 0.2 and t < self.total:
+            return  # at most five redraws per second
+        self.last = now
+        frac = min(max(t / self.total, 0.0), 1.0)
+        width = 30
+        bar = "#" * int(round(frac * width))
+        wall = time.perf_counter() - self.t0
+        self.stream.write(
+            f"\r[{bar:<{width}}] {t:6.2f}/{self.total:.2f} s simulated, {wall:5.1f} s wall"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _divergence(plant, plant_context, gen3, lower, upper) -> str | None:
+    x = plant.GetPositionsAndVelocities(plant_context)
+    if not np.all(np.isfinite(x)):
+        return "the plant state became NaN or infinite"
+    q = plant.GetPositions(plant_context, gen3.model_instance)
+    bad = np.flatnonzero((q < lower - JOINT_LIMIT_MARGIN) | (q > upper + JOINT_LIMIT_MARGIN))
+    if bad.size:
+        j = int(bad[0])
+        return (
+            f"joint_{j + 1} at {q[j]:.3f} rad blew through its limit "
+            f"[{lower[j]:.3f}, {upper[j]:.3f}] rad"
+        )
+    return None
+
+
+def simulate_station(station, *, progress: bool = False, meshcat=None) -> tuple[dict, dict]:
+    """Advance a built station to ``config.duration``; return (log, run info).
+
+    The run info holds ``sim_time_s``, ``wall_time_s``, ``realtime_factor``, ``diverged`` and
+    ``message`` (None unless diverged).
+    """
+    cfg = station.config
+    plant, gen3 = station.plant, station.gen3
+    simulator = Simulator(station.diagram)
+    context = simulator.get_mutable_context()
+    plant_context = plant.GetMyContextFromRoot(context)
+    lower = plant.GetPositionsFromArray(gen3.model_instance, plant.GetPositionLowerLimits())
+    upper = plant.GetPositionsFromArray(gen3.model_instance, plant.GetPositionUpperLimits())
+    visualizer = station.systems.get("visualizer")
+    if visualizer is not None:
+        visualizer.StartRecording()
+    bar = _Progress(cfg.duration, progress and cfg.duration >= PROGRESS_MIN_DURATION)
+    message = None
+    wall0 = time.perf_counter()
+    try:
+        simulator.Initialize()
+        t = 0.0
+        while t < cfg.duration - 1e-12:
+            t = min(t + CHUNK, cfg.duration)
+            simulator.AdvanceTo(t)
+            bar.update(t)
+            message = _divergence(plant, plant_context, gen3, lower, upper)
+            if message is not None:
+                break
+    except RuntimeError as err:  # SAP failure or a NaN caught by Drake
+        message = f"the simulation failed: {' '.join(str(err).split())[:300]}"
+    wall = time.perf_counter() - wall0
+    bar.close()
+    sim_time = float(context.get_time())
+    if visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+    log = _collect(station, context)
+    if message is not None:
+        log = _truncate_at_nonfinite(log)
+        last = float(log["time"][-1]) if log["time"].size else 0.0
+        message = (
+            f"simulation diverged at t = {sim_time:.3f} s: {message}; log kept to {last:.3f} s"
+        )
+    info = dict(
+        sim_time_s=sim_time,
+        wall_time_s=wall,
+        realtime_factor=sim_time / wall if wall > 0 else math.inf,
+        diverged=message is not None,
+        message=message,
+    )
+    return log, info
+
+
+def _collect(station, context) -> dict:
+    times = None
+    data = {}
+    for name, sink in station.loggers.items():
+        log = sink.FindLog(context)
+        t = log.sample_times().copy()
+        if times is None or t.size < times.size:
+            times = t
+        data[name] = log.data().T.copy()
+    n = 0 if times is None else times.size
+    out = {"time": np.zeros(0) if times is None else times}
+    for name, values in data.items():
+        out[name] = values[:n]
+    return out
+
+
+def _truncate_at_nonfinite(log: dict) -> dict:
+    n = log["time"].size
+    good = np.ones(n, dtype=bool)
+    for name, values in log.items():
+        if name != "time":
+            good &= np.all(np.isfinite(values.reshape(n, -1)), axis=1)
+    bad = np.flatnonzero(~good)
+    keep = int(bad[0]) if bad.size else n
+    return {k: v[:keep] for k, v in log.items()}
+
+
+# ----------------------------------------------------------------------------------------------
+# Summary
+
+
+def _contact_type(times, forces) -> str:
+    from hrisafe.systems.contact_safety_monitor import classify_contact
+
+    magnitude = metrics.norms(forces)
+    if times.size < 2 or not np.any(magnitude > 0):
+        return "none"
+    episodes = classify_contact(times, magnitude)
+    if not episodes:
+        return "none"
+    worst = max(episodes, key=lambda e: e.peak_force)
+    return str(worst.kind)
+
+
+def summarize(station, log: dict, info: dict) -> dict:
+    """The summary dict (keys :data:`SUMMARY_KEYS` first, then extras)."""
+    cfg = station.config
+    t = log["time"]
+    n = t.size
+    actual = log.get("actual_position", np.zeros((n, 3)))
+    desired = log.get("desired_position", np.zeros((n, 3)))
+    admittance = log.get("admittance_position", desired)
+    contact = log.get("contact_force", np.zeros((n, 3)))
+    estimated = log.get("estimated_force", np.zeros((n, 3)))
+    torque = log.get("joint_torque", np.zeros((n, 7)))
+    stop = log.get("stop", np.zeros((n, 1)))
+    start = station.start_position
+    final = actual[-1] if n else start
+    goal = desired[-1] if n else start
+    peak_contact = metrics.peak(t, contact)[0] if n else 0.0
+    peak_est = metrics.peak(t, estimated)[0] if n else 0.0
+    stop_time = metrics.first_crossing(t, stop, 0.5) if n else None
+    region = None
+    region_limit = None
+    if cfg.human.mode != "none":
+        from hrisafe.models.body_regions import load_region
+
+        r = load_region(cfg.human.region, cfg.human.table)
+        region = r.name
+        region_limit = r.quasi_static_force if cfg.human.mode == "clamping" else r.transient_force
+    summary = {
+        "scenario": cfg.name,
+        "sim_time_s": info["sim_time_s"],
+        "wall_time_s": info["wall_time_s"],
+        "realtime_factor": info["realtime_factor"],
+        "start_position_m": np.asarray(start).tolist(),
+        "final_position_m": np.asarray(final).tolist(),
+        "final_position_error_m": float(np.linalg.norm(final - goal)),
+        "max_tracking_error_m": metrics.max_error(actual, desired),
+        "max_admittance_deviation_m": metrics.max_error(admittance, desired),
+        "max_deviation_from_start_m": metrics.max_deviation(actual, start),
+        "settling_time_s": metrics.settling_time(t, actual, goal) if n > 1 else None,
+        "peak_contact_force_N": peak_contact,
+        "peak_estimated_force_N": peak_est,
+        "contact_type": _contact_type(t, contact),
+        "stopped": stop_time is not None,
+        "stop_time_s": stop_time,
+        "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
+        "body_region": region,
+        "force_limit_N": float(cfg.safety.force_limit),
+        "within_limit": bool(peak_contact <= cfg.safety.force_limit),
+        # Extras.
+        "task": cfg.task,
+        "human_mode": cfg.human.mode,
+        "body_region_table": cfg.human.table if region else None,
+        "body_region_limit_N": region_limit,
+        "final_estimation_error_N": float(np.linalg.norm(estimated[-1] - contact[-1]))
+        if n
+        else None,
+        "joint": int(cfg.joint_admittance.joint) if cfg.task == "joint_admittance" else None,
+        "samples": int(n),
+        "log_period_s": float(cfg.log_period),
+        "diverged": bool(info["diverged"]),
+        "message": info["message"],
+    }
+    return summary
+
+
+# ----------------------------------------------------------------------------------------------
+# Output folder
+
+
+def default_out_dir(name: str, root: str | os.PathLike = "runs") -> Path:
+    """A new folder ``runs/<name>-<YYYYmmdd-HHMMSS>`` (suffixed if it exists)."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = Path(root) / f"{name}-{stamp}"
+    path, i = base, 1
+    while path.exists():
+        path = base.with_name(f"{base.name}-{i}")
+        i += 1
+    return path
+
+
+def check_out_dir(out_dir: str | os.PathLike) -> Path:
+    """Raise ``ConfigError`` if ``out_dir`` exists and is not an empty folder or an earlier run."""
+    path = Path(out_dir)
+    if path.exists():
+        if not path.is_dir():
+            raise ConfigError(f"--out {str(path)!r} exists and is not a folder")
+        entries = list(path.iterdir())
+        if entries and not (path / "summary.json").is_file():
+            raise ConfigError(
+                f"--out {str(path)!r} exists and holds files that are not a hrisafe run; "
+                "choose another folder"
+            )
+    return path
+
+
+def log_csv_text(log: dict) -> str:
+    """All logged signals as one CSV table: ``time`` then ``name[i]`` columns."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    names = [k for k in log if k != "time"]
+    header = ["time"]
+    for name in names:
+        header += [f"{name}[{i}]" for i in range(log[name].shape[1])]
+    writer.writerow(header)
+    n = log["time"].size
+    table = np.column_stack([log["time"]] + [log[k].reshape(n, -1) for k in names])
+    for row in table:
+        writer.writerow([f"{v:.9g}" for v in row])
+    return buf.getvalue()
+
+
+def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html: str | None):
+    """Write the run folder atomically (temporary sibling, renamed into place)."""
+    from hrisafe.reports.plots import save_run_plots
+
+    final = check_out_dir(out_dir)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent))
+    try:
+        write_text(tmp / "scenario.yaml", dump_scenario(result.config))
+        write_npz(tmp / "log.npz", **result.log)
+        write_text(tmp / "log.csv", log_csv_text(result.log))
+        write_json(tmp / "summary.json", result.summary)
+        if result.log["time"].size > 1:
+            save_run_plots(result.log, result.summary, tmp)
+        if replay_html is not None:
+            write_text(tmp / "replay.html", replay_html)
+        old = None
+        if final.exists():
+            old = final.with_name(f".{final.name}.old-{os.getpid()}")
+            os.replace(final, old)
+        os.replace(tmp, final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return final
+
+
+def run_scenario(
+    cfg: ScenarioConfig,
+    out_dir: str | os.PathLike | None = None,
+    progress: bool = False,
+    replay: bool = False,
+) -> RunResult:
+    """Build, simulate and summarise ``cfg``; write the run folder if ``out_dir`` is given.
+
+    Bad input (any ``HrisafeError``) is raised before anything is written. A diverged simulation
+    is not an exception: ``result.summary["diverged"]`` is True and ``["message"]`` says why.
+
+    Args:
+        cfg: the scenario (``hrisafe.config.load_scenario``).
+        out_dir: run folder to write, or ``None`` for none.
+        progress: show a progress bar on stderr for runs of >= 3 s simulated.
+        replay: record a Meshcat replay (``replay.html`` in the folder; needs ``out_dir``).
+
+    Returns:
+        The :class:`RunResult`.
+    """
+    from hrisafe.diagrams.station import build_station
+
+    cfg.validate()
+    if out_dir is not None:
+        check_out_dir(out_dir)
+    meshcat = None
+    if replay:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+    station = build_station(cfg, meshcat=meshcat)
+    log, info = simulate_station(station, progress=progress)
+    summary = summarize(station, log, info)
+    result = RunResult(config=cfg, summary=summary, log=log)
+    if out_dir is not None:
+        html = meshcat.StaticHtml() if meshcat is not None else None
+        result.out_dir = write_run_folder(result, out_dir, html)
+    return result
+
+
+def raise_if_diverged(result: RunResult) -> None:
+    """Raise :class:`SimulationDiverged` with the run's message if it diverged."""
+    if result.diverged:
+        raise SimulationDiverged(result.summary["message"])

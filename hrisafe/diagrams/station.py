@@ -1,0 +1,554 @@
+"""The simulation station: Gen3 plant, human contact model, controllers and loggers in one Diagram.
+
+:func:`build_station` turns a :class:`~hrisafe.config.ScenarioConfig` into a Drake ``Diagram``.
+The plant is discrete at ``TIME_STEP`` = 1 ms (the arm's 1 kHz loop) with Drake's default SAP
+solver (``lagged`` approximation) and point contact.
+
+Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tick::
+
+    TrajectorySource (C++) --[p_d; v_d]--> Mux --> admittance LinearSystem (C++) --> Demux
+          ^ cartesian_line                  ^ F_hat                   p_adm, v_adm |
+          |                                 |                                      v
+    ExternalWrenchEstimator (Py) <--bus-- CartesianPdController (Py) --tau--> plant (Gen3 [+ human])
+          | F_hat                              ^ stop                             |
+          +--> ContactSafetyMonitor (Py) ------+            q, v <----------------+
+
+* The PD controller computes the kinematics once per tick and publishes the robot sample bus
+  from discrete state; the estimator reads it (no second kinematics pass).
+* The admittance filter runs as the C++ ``LinearSystem`` of
+  :meth:`AdmittanceFilter.as_linear_system`.
+* Ground truth comes from C++ ports only: the region's generalized contact force (times -u, see
+  :mod:`hrisafe.diagrams.human`), the person's push (:class:`HumanPush` output, plus a C++
+  ``Adder``), and the arm's generalized contact forces (external joint torque of the contact).
+* Loggers are C++ ``VectorLogSink`` s at ``cfg.log_period``.
+
+Joint task (``task: joint_admittance``; thesis section 5.1): Drake's C++
+``JointStiffnessController`` tracks the desired state of the :class:`JointAdmittanceController`
+(joint 6 compliant, the others held); a person's torque on the joint enters the plant's applied
+generalized force (C++ ``TrajectorySource``); a :class:`RobotSampler` and the estimator give the
+controller the external joint torque, as the arm's joint torque sensors would.
+
+Signals logged (:attr:`Station.loggers`, all at ``cfg.log_period``; a logger at t shows what
+its input holds just before the updates at t):
+
+==============================  ====  ==============================================
+``desired_position``            3     trajectory p_d [m]
+``admittance_position``         3     admittance reference p_adm [m]
+``actual_position``             3     flange p_WE [m], from the bus (sampled at t - dt)
+``contact_force``               3     ground-truth force on the tool, W [N]
+``estimated_force``             3     estimator's force on the tool, W [N]
+``joint_torque``                7     torque command [N m]
+``robot_state``                 14    [q; v] [rad; rad/s]
+``contact_joint_torque``        7     ground-truth joint torque of the contact [N m]
+``estimated_joint_torque``      7     estimator's external joint torque [N m]
+``stop``                        1     latched safety stop (0/1)
+``push_force``                  3     the person's push [N] (when a push is configured)
+``human_state``                 2     region displacement s [m], rate [m/s] (with a region)
+``joint_desired_state``         14    joint task: desired [q; v]
+``joint_stiffness``             1     joint task: K(t) [N m/rad]
+``push_torque``                 7     joint task: the person's torque on the joints [N m]
+==============================  ====  ==============================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import SceneGraph
+from pydrake.math import RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.symbolic import MakeVectorVariable, if_then_else
+from pydrake.symbolic import max as symbolic_max
+from pydrake.systems.controllers import JointStiffnessController
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    Demultiplexer,
+    MatrixGain,
+    Multiplexer,
+    SymbolicVectorSystem,
+    TrajectorySource,
+    VectorLogSink,
+)
+from pydrake.trajectories import PiecewisePolynomial
+
+from hrisafe.config import TIME_STEP, ScenarioConfig
+from hrisafe.diagrams.human import Human, HumanRegionSpec, add_contact_force_output, add_human
+from hrisafe.diagrams.ik import flange_pose, solve_flange_position
+from hrisafe.errors import ParameterError
+from hrisafe.models.gen3 import (
+    HOME_Q,
+    NUM_JOINTS,
+    TOOL_TIP_OFFSET,
+    TOOL_TIP_RADIUS,
+    Gen3,
+    add_gen3,
+    make_gen3_plant,
+)
+
+#: Approach direction used when the task does not move the tool (thesis: the person and the
+#: motion are along Y; the tool moves along -y in section 6.2).
+DEFAULT_APPROACH = (0.0, -1.0, 0.0)
+
+#: Joint task: gains of Drake's JointStiffnessController [N m/rad] and [N m s/rad].
+#: ASSUMPTION: a stiff joint-space position loop (the thesis's "high-gain position controller"
+#: of section 5.1); kd gives a damping ratio near 1 for the link inertias at home.
+JOINT_KP = np.array([1000.0, 1000.0, 1000.0, 1000.0, 200.0, 200.0, 200.0])
+JOINT_KD = np.array([40.0, 40.0, 40.0, 40.0, 5.0, 5.0, 5.0])
+
+
+@dataclass
+class Station:
+    """A built scenario diagram and handles into it.
+
+    Attributes:
+        config: the scenario it was built from.
+        diagram: the Diagram.
+        plant, scene_graph: the MultibodyPlant and its SceneGraph.
+        gen3: the arm's handles; ``q0`` [rad] its initial configuration (also the plant's default).
+        human: the body-region handles, or ``None``.
+        systems: the loop's systems by name (``trajectory``, ``admittance``, ``controller``,
+            ``estimator``, ``monitor``, ``push``, ``joint_admittance``, ...).
+        loggers: ``VectorLogSink`` s by signal name (module docstring).
+        approach: unit approach direction u [-].
+        start_position: flange p_WE at ``q0`` [m].
+    """
+
+    config: ScenarioConfig
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    gen3: Gen3
+    q0: np.ndarray
+    human: Human | None
+    systems: dict = field(default_factory=dict)
+    loggers: dict = field(default_factory=dict)
+    approach: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_APPROACH))
+    start_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def log_names(self) -> list[str]:
+        """Names of the logged signals."""
+        return list(self.loggers)
+
+
+def approach_direction(cfg: ScenarioConfig) -> np.ndarray:
+    """Unit direction of the tool's motion: goal - start, or -y when the tool does not move."""
+    d = np.asarray(cfg.trajectory.goal, dtype=float) - np.asarray(cfg.trajectory.start)
+    n = float(np.linalg.norm(d))
+    if cfg.task != "cartesian" or n < 1e-9:
+        return np.array(DEFAULT_APPROACH)
+    return d / n
+
+
+def region_spec(cfg: ScenarioConfig, approach: np.ndarray) -> HumanRegionSpec:
+    """The body region of ``cfg.human`` as a :class:`HumanRegionSpec` (table values in SI)."""
+    from hrisafe.models.body_regions import load_region
+
+    h = cfg.human
+    region = load_region(h.region, h.table)
+    if region.effective_mass is None:
+        raise ParameterError(
+            f"human.region {h.region!r} ({h.table}) has no effective mass; choose a region "
+            "with one (ISO/TS 15066 Table A.3)"
+        )
+    return HumanRegionSpec(
+        name=region.name,
+        table=region.table,
+        stiffness=region.spring_constant,
+        mass=region.effective_mass,
+        mode=h.mode,
+        surface_point=tuple(h.position),
+        approach=tuple(approach),
+    )
+
+
+def _check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) -> None:
+    """The tool tip must start clear of the region's face and meet it on its way (or at rest)."""
+    from hrisafe.diagrams.human import BOX_SIZE
+
+    if cfg.task != "cartesian":
+        raise ParameterError(
+            f"human.mode {cfg.human.mode!r} needs task 'cartesian' (the tool must move to meet "
+            f"the region); got task {cfg.task!r}"
+        )
+    tip = R_WE @ np.array([0.0, 0.0, TOOL_TIP_OFFSET])  # [m] flange -> tool-tip centre, in W
+    start = np.asarray(cfg.trajectory.start) + tip
+    goal = np.asarray(cfg.trajectory.goal) + tip
+    face = np.asarray(cfg.human.position, dtype=float)
+    gap = float((face - start) @ u) - TOOL_TIP_RADIUS  # [m] along u, before contact
+    if gap <= 0.0:
+        raise ParameterError(
+            f"human.position {face.tolist()} must lie ahead of the tool tip along the approach "
+            f"direction {np.round(u, 3).tolist()}; the tool tip starts {-gap:.4f} m inside it"
+        )
+    travel = float((goal - start) @ u)  # [m]
+    lateral = (start + gap * u) - face
+    lateral -= (lateral @ u) * u
+    half = 0.5 * min(BOX_SIZE[1], BOX_SIZE[2])
+    if travel < gap or float(np.linalg.norm(lateral)) > half:
+        raise ParameterError(
+            f"human.position {face.tolist()} is not on the tool's path: the tool tip travels "
+            f"{travel:.4f} m along {np.round(u, 3).tolist()} and would need {gap:.4f} m, "
+            f"{float(np.linalg.norm(lateral)):.4f} m beside the face centre (face half-width "
+            f"{half:g} m)"
+        )
+
+
+def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = False) -> Station:
+    """Build the scenario's diagram (see the module docstring).
+
+    Args:
+        cfg: a validated scenario (``hrisafe.config.load_scenario``).
+        meshcat: optional ``pydrake.geometry.Meshcat``; adds a ``MeshcatVisualizer`` (for replays).
+        online_monitor: put the Python ``ContactSafetyMonitor`` in the loop (its online
+            ``contact_type`` / ``within_limit`` are then logged too). Default: the C++
+            :func:`stop_latch` with the same stop law (measured ~15 us/tick cheaper); the run's
+            contact classification is then made from the log by ``classify_contact``.
+
+    Returns:
+        The :class:`Station`.
+
+    Raises:
+        ParameterError: an unreachable start (or goal), a region off the tool's path, a region
+            without an effective mass.
+    """
+    cfg.validate()
+    R_home = flange_pose(HOME_Q, cfg.actuator)[1]
+    if cfg.task == "cartesian":
+        q0 = solve_flange_position(cfg.trajectory.start, seed=HOME_Q, R_target=R_home)
+        if np.linalg.norm(np.subtract(cfg.trajectory.goal, cfg.trajectory.start)) > 1e-9:
+            solve_flange_position(
+                cfg.trajectory.goal, seed=q0, R_target=R_home, key="trajectory.goal"
+            )
+    else:
+        q0 = HOME_Q.copy()
+    p0, R0 = flange_pose(q0, cfg.actuator)
+    u = approach_direction(cfg)
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
+    )
+    gen3 = add_gen3(plant, cfg.actuator)
+    human = None
+    if cfg.human.mode != "none":
+        _check_region_on_path(cfg, R0, u)
+        human = add_human(plant, scene_graph, gen3, region_spec(cfg, u))
+    plant.Finalize()
+    plant.SetDefaultPositions(gen3.model_instance, q0)
+    station = Station(cfg, None, plant, scene_graph, gen3, q0, human, approach=u, start_position=p0)
+
+    truth_sources: list[OutputPort] = []
+    if human is not None:
+        truth_sources.append(add_contact_force_output(builder, plant, human))
+        _log(builder, station, "human_state", plant.get_state_output_port(human.model_instance))
+    if cfg.task == "cartesian":
+        push = _add_push(builder, station)
+        if push is not None:
+            truth_sources.append(push.force_output)
+        _wire_cartesian(builder, station, R0, online_monitor)
+    else:
+        _wire_joint_task(builder, station)
+    truth = _sum(builder, truth_sources)
+    _log(builder, station, "contact_force", truth)
+    _log(
+        builder,
+        station,
+        "contact_joint_torque",
+        plant.get_generalized_contact_forces_output_port(gen3.model_instance),
+    )
+    _log(builder, station, "robot_state", plant.get_state_output_port(gen3.model_instance))
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+
+        params = MeshcatVisualizerParams()
+        params.publish_period = 1.0 / 32.0
+        station.systems["visualizer"] = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, params
+        )
+    station.diagram = builder.Build()
+    station.diagram.set_name(f"station_{cfg.name}")
+    return station
+
+
+# ----------------------------------------------------------------------------------------------
+# Pieces
+
+
+def _log(builder: DiagramBuilder, station: Station, name: str, port: OutputPort) -> VectorLogSink:
+    sink = builder.AddNamedSystem(
+        f"log_{name}", VectorLogSink(port.size(), station.config.log_period)
+    )
+    builder.Connect(port, sink.get_input_port())
+    station.loggers[name] = sink
+    return sink
+
+
+def _sum(builder: DiagramBuilder, ports: list[OutputPort]) -> OutputPort:
+    if not ports:
+        return builder.AddNamedSystem(
+            "no_contact", ConstantVectorSource(np.zeros(3))
+        ).get_output_port()
+    if len(ports) == 1:
+        return ports[0]
+    adder = builder.AddNamedSystem("contact_force_sum", Adder(len(ports), 3))
+    for i, p in enumerate(ports):
+        builder.Connect(p, adder.get_input_port(i))
+    return adder.get_output_port()
+
+
+def _add_push(builder: DiagramBuilder, station: Station):
+    from hrisafe.systems.human_push import HumanPush
+
+    p = station.config.push
+    if p.profile == "none":
+        return None
+    ee_body = station.gen3.end_effector_frame.body()
+    push = builder.AddNamedSystem(
+        "push",
+        HumanPush(
+            p.profile,
+            p.force,
+            p.start,
+            p.duration,
+            ee_body.index(),
+            p_BoBq_B=[0.0, 0.0, TOOL_TIP_OFFSET],
+            time_step=TIME_STEP,
+        ),
+    )
+    builder.Connect(
+        push.spatial_forces_output, station.plant.get_applied_spatial_force_input_port()
+    )
+    station.systems["push"] = push
+    _log(builder, station, "push_force", push.force_output)
+    return push
+
+
+def _selector(rows: slice, size: int) -> np.ndarray:
+    S = np.zeros((rows.stop - rows.start, size))
+    S[np.arange(rows.stop - rows.start), np.arange(rows.start, rows.stop)] = 1.0
+    return S
+
+
+def _make_estimator(cfg: ScenarioConfig):
+    from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
+
+    e = cfg.estimator
+    return ExternalWrenchEstimator(
+        actuator=cfg.actuator,
+        gain=e.gain,
+        noise_std=e.noise_std,
+        bias=e.bias,
+        cutoff_hz=e.cutoff_hz,
+        deadband=e.deadband,
+        seed=cfg.seed,
+    )
+
+
+def stop_latch(force_limit: float, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
+    """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > force_limit]).
+
+    The same law as ``ContactSafetyMonitor``'s ``stop`` output (latched 0/1 the first tick the
+    force magnitude passes ``force_limit`` [N], served from discrete state), without a Python
+    callback on the 1 kHz loop. Input: the force (3) [N]; output: stop (1).
+    """
+    stop = MakeVectorVariable(1, "stop")
+    force = MakeVectorVariable(3, "force")
+    limit2 = float(force_limit) ** 2  # [N^2]
+    latch = symbolic_max(stop[0], if_then_else(force.dot(force) > limit2, 1.0, 0.0))
+    return SymbolicVectorSystem(
+        state=stop, input=force, dynamics=[latch], output=stop, time_period=time_step
+    )
+
+
+def _wire_cartesian(
+    builder: DiagramBuilder, station: Station, R0: np.ndarray, online_monitor: bool
+) -> None:
+    from hrisafe.systems.admittance_filter import AdmittanceFilter
+    from hrisafe.systems.cartesian_pd_controller import CartesianPdController
+    from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
+    from hrisafe.systems.robot_sample import SAMPLE
+    from hrisafe.systems.trajectories import cartesian_line
+
+    cfg, plant, gen3 = station.config, station.plant, station.gen3
+    t = cfg.trajectory
+    line = cartesian_line(t.start, t.goal, t.speed, t.start_time)
+    traj = builder.AddNamedSystem("trajectory", TrajectorySource(line, output_derivative_order=1))
+    a = cfg.admittance
+    admittance = AdmittanceFilter(
+        a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=t.start
+    )
+    linear = builder.AddNamedSystem("admittance", admittance.as_linear_system())
+    mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
+    demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
+    builder.Connect(traj.get_output_port(), mux.get_input_port(0))
+    builder.Connect(mux.get_output_port(0), linear.get_input_port())
+    builder.Connect(linear.get_output_port(), demux.get_input_port(0))
+
+    pd_cfg = cfg.cartesian_pd
+    x0 = np.concatenate([station.q0, np.zeros(NUM_JOINTS)])
+    pd = builder.AddNamedSystem(
+        "controller",
+        CartesianPdController(
+            actuator=cfg.actuator,
+            kp_position=pd_cfg.kp_position,
+            kp_orientation=pd_cfg.kp_orientation,
+            kd_position=pd_cfg.kd_position,
+            kd_orientation=pd_cfg.kd_orientation,
+            nullspace=pd_cfg.nullspace,
+            q_posture=station.q0,
+            time_step=TIME_STEP,
+            initial_state=x0,
+        ),
+    )
+    quat = RotationMatrix(R0).ToQuaternion()
+    orientation = builder.AddNamedSystem(
+        "desired_orientation",
+        ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
+    )
+    builder.Connect(
+        plant.get_state_output_port(gen3.model_instance), pd.GetInputPort("robot_state")
+    )
+    builder.Connect(demux.get_output_port(0), pd.GetInputPort("desired_position"))
+    builder.Connect(demux.get_output_port(1), pd.GetInputPort("desired_velocity"))
+    builder.Connect(orientation.get_output_port(), pd.GetInputPort("desired_orientation"))
+    builder.Connect(
+        pd.GetOutputPort("joint_torque"), plant.get_actuation_input_port(gen3.model_instance)
+    )
+
+    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg))
+    builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
+    builder.Connect(pd.GetOutputPort("joint_torque"), estimator.GetInputPort("joint_torque"))
+    force_hat = estimator.GetOutputPort("external_force")
+    builder.Connect(force_hat, mux.get_input_port(1))
+
+    if online_monitor:
+        region = None
+        if cfg.human.mode != "none":
+            from hrisafe.models.body_regions import load_region
+
+            region = load_region(cfg.human.region, cfg.human.table)
+        monitor = builder.AddNamedSystem(
+            "monitor",
+            ContactSafetyMonitor(
+                force_limit=cfg.safety.force_limit, region=region, time_step=TIME_STEP
+            ),
+        )
+        builder.Connect(force_hat, monitor.GetInputPort("contact_force"))
+        stop_port = monitor.GetOutputPort("stop")
+        _log(builder, station, "monitor_contact_type", monitor.GetOutputPort("contact_type"))
+        _log(builder, station, "monitor_within_limit", monitor.GetOutputPort("within_limit"))
+    else:
+        monitor = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.force_limit))
+        builder.Connect(force_hat, monitor.get_input_port())
+        stop_port = monitor.get_output_port()
+    if cfg.safety.stop:
+        builder.Connect(stop_port, pd.GetInputPort("stop"))
+    else:
+        never = builder.AddNamedSystem("no_stop", ConstantVectorSource(np.zeros(1)))
+        builder.Connect(never.get_output_port(), pd.GetInputPort("stop"))
+
+    station.systems.update(
+        trajectory=traj,
+        admittance=linear,
+        admittance_filter=admittance,
+        controller=pd,
+        estimator=estimator,
+        monitor=monitor,
+    )
+    desired = builder.AddNamedSystem("desired_split", Demultiplexer([3, 3]))
+    builder.Connect(traj.get_output_port(), desired.get_input_port(0))
+    _log(builder, station, "desired_position", desired.get_output_port(0))
+    _log(builder, station, "admittance_position", demux.get_output_port(0))
+    p_WE = builder.AddNamedSystem(
+        "actual_position", MatrixGain(_selector(SAMPLE.p_WE, SAMPLE.size))
+    )
+    builder.Connect(pd.GetOutputPort("robot_sample"), p_WE.get_input_port())
+    _log(builder, station, "actual_position", p_WE.get_output_port())
+    _log(builder, station, "estimated_force", force_hat)
+    _log(
+        builder, station, "estimated_joint_torque", estimator.GetOutputPort("external_joint_torque")
+    )
+    _log(builder, station, "joint_torque", pd.GetOutputPort("joint_torque"))
+    _log(builder, station, "stop", stop_port)
+
+
+def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
+    from hrisafe.systems.joint_admittance_controller import JointAdmittanceController
+    from hrisafe.systems.robot_sample import SAMPLE, RobotSampler
+
+    cfg, plant, gen3 = station.config, station.plant, station.gen3
+    j = cfg.joint_admittance
+    control_plant, _ = make_gen3_plant(cfg.actuator)
+    station.systems["control_plant"] = control_plant  # keep alive: the controller refers to it
+    holder = builder.AddNamedSystem(
+        "joint_controller", JointStiffnessController(control_plant, JOINT_KP, JOINT_KD)
+    )
+    admittance = builder.AddNamedSystem(
+        "joint_admittance",
+        JointAdmittanceController(
+            joint=j.joint,
+            q_ref=station.q0,
+            inertia=j.inertia,
+            damping=j.damping,
+            stiffness=j.stiffness,
+            min_stiffness=j.min_stiffness,
+            softening_torque=j.softening_torque,
+            recovery_rate=j.recovery_rate,
+            time_step=TIME_STEP,
+        ),
+    )
+    x0 = np.concatenate([station.q0, np.zeros(NUM_JOINTS)])
+    sampler = builder.AddNamedSystem(
+        "sampler", RobotSampler(cfg.actuator, time_step=TIME_STEP, initial_state=x0)
+    )
+    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg))
+    state = plant.get_state_output_port(gen3.model_instance)
+    builder.Connect(state, holder.get_input_port_estimated_state())
+    builder.Connect(state, sampler.GetInputPort("robot_state"))
+    builder.Connect(
+        admittance.GetOutputPort("desired_state"), holder.get_input_port_desired_state()
+    )
+    builder.Connect(
+        holder.get_output_port_actuation(), plant.get_actuation_input_port(gen3.model_instance)
+    )
+    builder.Connect(sampler.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
+    builder.Connect(holder.get_output_port_actuation(), estimator.GetInputPort("joint_torque"))
+    builder.Connect(
+        estimator.GetOutputPort("external_joint_torque"),
+        admittance.GetInputPort("external_joint_torque"),
+    )
+    # The person's torque on the joint: a zero-order-hold profile, C++ TrajectorySource.
+    tau = np.zeros((plant.num_velocities(), 4))
+    index = gen3.plant.GetJointByName(f"joint_{j.joint}", gen3.model_instance).velocity_start()
+    tau[index, 1] = j.push_torque
+    t_on, t_off = j.push_start, j.push_start + j.push_duration
+    knots = [0.0, max(t_on, 1e-9), max(t_off, 2e-9), max(t_off, 2e-9) + 1.0]
+    torque = builder.AddNamedSystem(
+        "push_torque", TrajectorySource(PiecewisePolynomial.ZeroOrderHold(knots, tau))
+    )
+    builder.Connect(torque.get_output_port(), plant.get_applied_generalized_force_input_port())
+    station.systems.update(
+        joint_controller=holder,
+        joint_admittance=admittance,
+        sampler=sampler,
+        estimator=estimator,
+        push_torque=torque,
+    )
+    p_WE = builder.AddNamedSystem(
+        "actual_position", MatrixGain(_selector(SAMPLE.p_WE, SAMPLE.size))
+    )
+    builder.Connect(sampler.GetOutputPort("robot_sample"), p_WE.get_input_port())
+    start = builder.AddNamedSystem("desired_position", ConstantVectorSource(station.start_position))
+    _log(builder, station, "desired_position", start.get_output_port())
+    _log(builder, station, "actual_position", p_WE.get_output_port())
+    _log(builder, station, "estimated_force", estimator.GetOutputPort("external_force"))
+    _log(
+        builder, station, "estimated_joint_torque", estimator.GetOutputPort("external_joint_torque")
+    )
+    _log(builder, station, "joint_torque", holder.get_output_port_actuation())
+    _log(builder, station, "joint_desired_state", admittance.GetOutputPort("desired_state"))
+    _log(builder, station, "joint_stiffness", admittance.GetOutputPort("stiffness"))
+    _log(builder, station, "push_torque", torque.get_output_port())
