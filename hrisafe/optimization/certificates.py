@@ -14,8 +14,8 @@ function ``V = z^T P z`` with
 matrix inequality **affine in A**. The set of A satisfying it is therefore convex, and every
 A(k), k in [k_a, k_b], is a convex combination of the two vertices, so one P certifies the whole
 piece. Each piece certifies every constant stiffness in it (and, within a piece, a stiffness
-varying in time); across pieces only constant stiffnesses are covered. States are scaled (forces divided by Kp, to metres) so that I is a sensible
-yardstick.
+varying in time); across pieces only constant stiffnesses are covered. States are scaled
+(forces divided by Kp, to metres) so that I is a sensible yardstick.
 
 **Passivity of the admittance port.** The filter maps the force F_k to the velocity
 y_k = v_adm,k+1 with which it moves during the step (the work of F_k over the step is exactly

@@ -259,7 +259,7 @@ _UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
 
 
 @dc.dataclass
-class _Problem:
+class DesignProblem:
     loop: rm.LoopParams
     lim_clamp: float
     lim_coll: float
@@ -276,7 +276,9 @@ class _Problem:
     time_weight: float
     notes: list[str]
 
-    def nlp_params(self, off_clamp: float, fac_coll: float, t_use: float, margin: float):
+    def nlp_params(
+        self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
+    ):
         lp = self.loop
         values = dict(
             Kp=lp.kp,
@@ -288,7 +290,7 @@ class _Problem:
             L=lp.path_length,
             s_clamp=self.clamp_position,
             c_thesis=1.0 if lp.law == "thesis" else 0.0,
-            rely=1.0 if self.rely_on_stop else 0.0,
+            rely=1.0 if stop_branch else 0.0,
             T_use=t_use,
             tau=rm.detection_delay(lp.estimator_gain, lp.dt),
             off_clamp=off_clamp,
@@ -322,30 +324,32 @@ def _region_limits(region: str, table: str, notes: list[str]):
     return r.quasi_static_force, transient, r.spring_constant, m_h
 
 
-def _make_problem(
-    force_limit,
-    region,
-    table,
-    speed,
-    law,
-    mass,
-    rely_on_stop,
-    stop_threshold,
-    min_stop_threshold,
-    disturbance,
-    clamp_position,
-    collision_position,
-    zeta_bounds,
-    bandwidth_ratio,
-    stiffness_bounds,
-    damping_bounds,
-    mass_bounds,
-    speed_bounds,
-    optimise_mass,
-    optimise_speed,
-    time_weight,
-    loop_overrides,
-) -> _Problem:
+def make_problem(
+    force_limit: float | None = 35.0,
+    region: str = "neck_front_larynx",
+    table: str = "thesis_table_1",
+    speed: float = 0.03,
+    law: str = "thesis",
+    mass: float = 2.0,
+    optimise_mass: bool = False,
+    optimise_speed: bool = False,
+    *,
+    rely_on_stop: bool = True,
+    stop_threshold: float | None = None,
+    min_stop_threshold: float = 10.0,
+    disturbance: float = rm.DEFAULT_DISTURBANCE,
+    clamp_position: float = 0.0,
+    collision_position: float = 0.5 * rm.PATH_LENGTH,
+    zeta_bounds: tuple[float, float] = (0.7, 2.0),
+    bandwidth_ratio: float = 1.0,
+    stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS,
+    damping_bounds: tuple[float, float] = DAMPING_BOUNDS,
+    mass_bounds: tuple[float, float] = MASS_BOUNDS,
+    speed_bounds: tuple[float, float] = SPEED_BOUNDS,
+    time_weight: float = 1e-4,
+    loop_overrides: dict | None = None,
+) -> DesignProblem:
+    """The design problem of :func:`design_gains` (same arguments), for :func:`evaluate`."""
     notes: list[str] = []
     qs, tr, k_h, m_h = _region_limits(region, table, notes)
     if force_limit is None:
@@ -366,17 +370,16 @@ def _make_problem(
     require_in_range("clamp_position", clamp_position, lower=0.0, upper=rm.PATH_LENGTH)
     require_in_range("collision_position", collision_position, lower=0.0, upper=rm.PATH_LENGTH)
     bounds = {}
-    for name, value, b in (
-        ("stiffness", None, stiffness_bounds),
-        ("damping", None, damping_bounds),
-        ("mass", mass, mass_bounds if optimise_mass else (mass, mass)),
-        ("speed", speed, speed_bounds if optimise_speed else (speed, speed)),
+    for name, b in (
+        ("stiffness", stiffness_bounds),
+        ("damping", damping_bounds),
+        ("mass", mass_bounds if optimise_mass else (mass, mass)),
+        ("speed", speed_bounds if optimise_speed else (speed, speed)),
     ):
         lo, hi = (float(x) for x in b)
         require_positive(f"{name} lower bound", lo)
         require_in_range(f"{name} upper bound", hi, lower=lo)
         bounds[name] = (lo, hi)
-        del value
     loop = rm.LoopParams(
         mass=mass,
         law=law,
@@ -386,7 +389,7 @@ def _make_problem(
         speed=speed,
         **(loop_overrides or {}),
     )
-    return _Problem(
+    return DesignProblem(
         loop=loop,
         lim_clamp=lim_clamp,
         lim_coll=lim_coll,
@@ -421,7 +424,7 @@ class Evaluation:
     stopped: bool
 
 
-def _loop_for(problem: _Problem, K, B, M, v, threshold) -> rm.LoopParams:
+def _loop_for(problem: DesignProblem, K, B, M, v, threshold) -> rm.LoopParams:
     lp = problem.loop
     return dc.replace(
         lp,
@@ -433,14 +436,21 @@ def _loop_for(problem: _Problem, K, B, M, v, threshold) -> rm.LoopParams:
     )
 
 
-def _sim_peaks(problem: _Problem, loop: rm.LoopParams) -> tuple[float, float, bool]:
+def _sim_peaks(problem: DesignProblem, loop: rm.LoopParams) -> tuple[float, float, bool]:
     clamp = rm.simulate(loop, "clamping", problem.clamp_position)
-    coll = rm.simulate(loop, "collision", problem.collision_position)
+    coll = rm.simulate(loop, "collision", _rest_position(loop) + problem.collision_position)
     return clamp.peak_force, coll.peak_force, clamp.stopped
 
 
-def evaluate(problem: _Problem, K, B, M=None, v=None, threshold=None) -> Evaluation:
-    """Objective and simulated peaks of a gain set, and whether it meets every constraint."""
+def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Evaluation:
+    """Objective and simulated peaks of a gain set, and whether it meets every constraint.
+
+    Args:
+        problem: from :func:`make_problem`.
+        K, B: stiffness [N/m] and damping [N s/m] (M [kg], v [m/s]: the problem's if None).
+        threshold: stop threshold [N] when the problem relies on the stop; the problem's fixed
+            threshold if None (no stop when it has none).
+    """
     M = problem.loop.mass if M is None else M
     v = problem.loop.speed if v is None else v
     if not problem.rely_on_stop:
@@ -457,10 +467,10 @@ def evaluate(problem: _Problem, K, B, M=None, v=None, threshold=None) -> Evaluat
     ok = (
         pc <= problem.lim_clamp
         and ph <= problem.lim_coll
-        and problem.zeta[0] - 1e-9 <= zeta <= problem.zeta[1] + 1e-9
+        and problem.zeta[0] * (1 - 1e-6) <= zeta <= problem.zeta[1] * (1 + 1e-6)
         and b <= 2.0 - JURY_MARGIN
         and 4.0 - 2.0 * b - kap >= JURY_MARGIN
-        and K * loop.arm_mass <= problem.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-9)
+        and K * loop.arm_mass <= problem.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-6)
     )
     return Evaluation(err, pc, ph, zeta, bool(ok), stopped)
 
@@ -470,7 +480,7 @@ def evaluate(problem: _Problem, K, B, M=None, v=None, threshold=None) -> Evaluat
 
 
 def _solve_nlp(
-    problem: _Problem, P: np.ndarray, starts, verbose: bool = False
+    problem: DesignProblem, P: np.ndarray, starts, verbose: bool = False
 ) -> tuple[np.ndarray, dict, list]:
     solver, _ = _nlp(verbose)
     b = problem.bounds
@@ -494,7 +504,7 @@ def _solve_nlp(
     return best[2], best[3], times
 
 
-def _starts(problem: _Problem):
+def _starts(problem: DesignProblem):
     b = problem.bounds
     M0 = math.sqrt(b["mass"][0] * b["mass"][1])
     v0 = math.sqrt(b["speed"][0] * b["speed"][1])
@@ -552,7 +562,8 @@ def design_gains(
             the disturbance and noise cannot trip it).
         disturbance: constant force on the tool |F_d| [N] (ASSUMPTION, 2 N).
         clamp_position: where along the path the body meets the tool in clamping [m].
-        collision_position: where the tool meets the free body [m].
+        collision_position: distance [m] from the tool's rest position at the start (offset
+            by the disturbance) to the free body's surface.
         zeta_bounds: admissible damping ratios.
         bandwidth_ratio: sqrt(K/M) <= ratio * sqrt(Kp/Lambda).
         max_rounds: simulate-and-correct rounds.
@@ -566,35 +577,64 @@ def design_gains(
         InfeasibleError: no admissible gains meet the limits; the message gives the lowest
             limit that can be met at this speed and the highest speed for this limit.
     """
-    problem = _make_problem(
+    problem = make_problem(
         force_limit,
         region,
         table,
         speed,
         law,
         mass,
-        rely_on_stop,
-        stop_threshold,
-        min_stop_threshold,
-        disturbance,
-        clamp_position,
-        collision_position,
-        zeta_bounds,
-        bandwidth_ratio,
-        stiffness_bounds,
-        damping_bounds,
-        mass_bounds,
-        speed_bounds,
         optimise_mass,
         optimise_speed,
-        time_weight,
-        loop_overrides,
+        rely_on_stop=rely_on_stop,
+        stop_threshold=stop_threshold,
+        min_stop_threshold=min_stop_threshold,
+        disturbance=disturbance,
+        clamp_position=clamp_position,
+        collision_position=collision_position,
+        zeta_bounds=zeta_bounds,
+        bandwidth_ratio=bandwidth_ratio,
+        stiffness_bounds=stiffness_bounds,
+        damping_bounds=damping_bounds,
+        mass_bounds=mass_bounds,
+        speed_bounds=speed_bounds,
+        time_weight=time_weight,
+        loop_overrides=loop_overrides,
     )
     return _design(problem, max_rounds, verbose)
 
 
-def _design(problem: _Problem, max_rounds: int = 8, verbose: bool = False) -> GainDesign:
+def _design(problem: DesignProblem, max_rounds: int = 8, verbose: bool = False) -> GainDesign:
+    """Solve; with the stop trusted, also try the branch where the force never reaches it."""
     _check_collision_feasible(problem)
+    branches = [True, False] if problem.rely_on_stop else [False]
+    found = []
+    times: list[float] = []
+    last = None
+    for stop_branch in branches:
+        res = _design_branch(problem, stop_branch, max_rounds, verbose)
+        times += res[-1]
+        last = res
+        K, B, M, v, threshold, pc, ph, stats, _ = res
+        if stats.get("success", False) and pc <= problem.lim_clamp and ph <= problem.lim_coll:
+            err = rm.steady_error(problem.loop.disturbance, K, problem.loop.kp) + rm.ramp_lag(
+                B, v, K, problem.loop.law, problem.loop.kp, problem.loop.arm_damping
+            )
+            found.append((err + problem.time_weight * problem.loop.path_length / v, res))
+    if not found:
+        K, B, M, v, threshold, pc, ph, stats, _ = last
+        raise InfeasibleError(_infeasible_message(problem, pc, ph, stats))
+    K, B, M, v, threshold, pc, ph, stats, _ = min(found, key=lambda item: item[0])[1]
+    return _result(problem, K, B, M, v, threshold, pc, ph, stats, times)
+
+
+def _design_branch(problem: DesignProblem, stop_branch: bool, max_rounds: int, verbose: bool):
+    """One branch of the clamping bound.
+
+    ``stop_branch`` True: the stop fires (peak = T + F_d + rise during the delay). False: the
+    peak is the quasi-static force at the end of the path, which the stop never needs to cut
+    (with ``rely_on_stop`` this is the soft-gain branch; without, the failed-stop bound).
+    """
     t_fixed = problem.stop_threshold
     t_use = problem.min_stop_threshold if t_fixed is None else t_fixed
     off, fac = 0.0, 1.0
@@ -602,9 +642,10 @@ def _design(problem: _Problem, max_rounds: int = 8, verbose: bool = False) -> Ga
     times: list[float] = []
     starts = _starts(problem)
     _, parts = _nlp()
+    tau = rm.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
     last = None
     for _ in range(max_rounds):
-        P = problem.nlp_params(off, fac, t_use, margin)
+        P = problem.nlp_params(off, fac, t_use, margin, stop_branch)
         w, stats, t = _solve_nlp(problem, P, starts, verbose)
         times += t
         K, B, M, v = np.exp(w)
@@ -616,7 +657,12 @@ def _design(problem: _Problem, max_rounds: int = 8, verbose: bool = False) -> Ga
             threshold = t_fixed
             if t_fixed is None:
                 # Highest threshold keeping the peak under the limit (the NLP ensured >= T_min).
-                threshold = problem.lim_clamp * (1 - margin) - off - (clamp_sur - t_use)
+                if stop_branch:
+                    threshold = problem.lim_clamp * (1 - margin) - off - (clamp_sur - t_use)
+                else:
+                    rate = v / (1 / K + 1 / problem.loop.kp + 1 / problem.loop.human_stiffness)
+                    threshold = problem.lim_clamp * (1 - margin) - problem.loop.disturbance
+                    threshold -= rate * tau
                 threshold = max(threshold, problem.min_stop_threshold)
         loop = _loop_for(problem, K, B, M, v, threshold)
         pc, ph, _stopped = _sim_peaks(problem, loop)
@@ -624,18 +670,19 @@ def _design(problem: _Problem, max_rounds: int = 8, verbose: bool = False) -> Ga
         ok = ok and ph <= problem.lim_coll
         last = (K, B, M, v, threshold, pc, ph, stats)
         # Feedback: what the closed forms miss, measured on the discrete model.
-        sur_at_sim = clamp_sur if threshold is None else clamp_sur - t_use + threshold
+        sur_at_sim = clamp_sur
+        if stop_branch and threshold is not None:
+            sur_at_sim = clamp_sur - t_use + threshold
         new_off = pc - sur_at_sim
         new_fac = fac * ph / max(coll_sur, 1e-12)
         converged = abs(new_off - off) < 2e-4 * problem.lim_clamp and abs(new_fac - fac) < 2e-4
         off, fac = new_off, max(new_fac, 1e-6)
         if ok and (converged or not active):
             break
+        if not stats.get("success", False):
+            break  # infeasible branch: more rounds will not help
         starts = [np.exp(w)] + _starts(problem)
-    K, B, M, v, threshold, pc, ph, stats = last
-    if not (stats.get("success", False) and pc <= problem.lim_clamp and ph <= problem.lim_coll):
-        raise InfeasibleError(_infeasible_message(problem, pc, ph, stats))
-    return _result(problem, K, B, M, v, threshold, pc, ph, stats, times)
+    return (*last, times)
 
 
 def _result(problem, K, B, M, v, threshold, pc, ph, stats, times) -> GainDesign:
@@ -694,21 +741,33 @@ def _result(problem, K, B, M, v, threshold, pc, ph, stats, times) -> GainDesign:
 # Infeasibility: what would be feasible
 
 
-def _collision_peak(problem: _Problem, v: float) -> float:
+def _collision_peak(problem: DesignProblem, v: float) -> float:
     """Simulated collision peak at speed v [N], with the thesis's final gains (B 25, K 150).
 
     The transient peak is close to v sqrt(mu k_H) and depends little on the admittance gains.
+    The body is placed where the tool has reached cruise speed (1.5 s into the motion, or the
+    problem's collision position if nearer), so slow speeds need no long run.
     """
     lp = problem.loop
     loop = _loop_for(problem, 150.0, 25.0, lp.mass, v, None)
-    return rm.simulate(loop, "collision", problem.collision_position).peak_force
+    ahead = min(problem.collision_position, 1.5 * v)
+    n = int(math.ceil((ahead / v + 1.0) / lp.dt))
+    return rm.simulate(loop, "collision", _rest_position(loop) + ahead, num_steps=n).peak_force
 
 
-def _highest_speed(problem: _Problem, limit: float) -> float:
-    lo, hi = problem.bounds["speed"][0], max(problem.loop.speed, problem.bounds["speed"][1])
+def _rest_position(loop: rm.LoopParams) -> float:
+    """Tool position at rest at the start of the path [m] (offset by the disturbance)."""
+    return float(rm.equilibrium_state(loop, "free", 0.0)[rm.IDX["x"]])
+
+
+def _highest_speed(problem: DesignProblem, limit: float) -> float:
+    """Largest speed [m/s] (within 1e-3 .. 0.5 m/s) whose collision peak meets ``limit``."""
+    lo, hi = 1e-3, 0.5
     if _collision_peak(problem, lo) > limit:
         return 0.0
-    for _ in range(12):
+    if _collision_peak(problem, hi) <= limit:
+        return hi
+    for _ in range(14):
         mid = math.sqrt(lo * hi)
         if _collision_peak(problem, mid) <= limit:
             lo = mid
@@ -717,7 +776,7 @@ def _highest_speed(problem: _Problem, limit: float) -> float:
     return lo
 
 
-def _check_collision_feasible(problem: _Problem) -> None:
+def _check_collision_feasible(problem: DesignProblem) -> None:
     v = problem.bounds["speed"][0]  # the speed itself unless optimise_speed
     peak = _collision_peak(problem, v)
     if peak > problem.lim_coll:
@@ -730,7 +789,7 @@ def _check_collision_feasible(problem: _Problem) -> None:
         )
 
 
-def _lowest_clamping_limit(problem: _Problem) -> tuple[float, float]:
+def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
     """Lowest clamping peak over a small grid of admissible designs: (peak [N], K [N/m])."""
     lp = problem.loop
     lo, hi = problem.bounds["stiffness"]
@@ -749,16 +808,19 @@ def _lowest_clamping_limit(problem: _Problem) -> tuple[float, float]:
     return best
 
 
-def _infeasible_message(problem: _Problem, pc: float, ph: float, stats: dict) -> str:
+def _infeasible_message(problem: DesignProblem, pc: float, ph: float, stats: dict) -> str:
     low, K = _lowest_clamping_limit(problem)
     vmax = _highest_speed(problem, problem.lim_coll)
     how = "with the stop" if problem.rely_on_stop else "if the stop fails"
+    best = ""
+    if stats.get("success", False):
+        best = f"; best design simulated at {pc:.1f} N clamping, {ph:.1f} N collision"
     return (
         f"no admittance gains keep the clamping force <= {problem.lim_clamp:g} N {how} at "
-        f"{problem.loop.speed:g} m/s (IPOPT: {stats.get('return_status', '?')}; best design "
-        f"simulated at {pc:.1f} N clamping, {ph:.1f} N collision); the lowest clamping limit "
-        f"that can be met at this speed is about {low:.1f} N (K = {K:.3g} N/m); the collision "
-        f"limit {problem.lim_coll:g} N allows speeds up to {vmax:.4f} m/s"
+        f"{problem.loop.speed:g} m/s (IPOPT: {stats.get('return_status', '?')}{best}); the "
+        f"lowest clamping limit that can be met at this speed is about {low:.1f} N "
+        f"(K = {K:.3g} N/m); the collision limit {problem.lim_coll:g} N allows speeds up to "
+        f"{vmax:.4f} m/s"
     )
 
 

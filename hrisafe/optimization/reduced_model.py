@@ -71,7 +71,13 @@ import math
 import casadi as ca
 import numpy as np
 
-from hrisafe.errors import UnknownNameError, require_in_range, require_positive, require_vector
+from hrisafe.errors import (
+    ParameterError,
+    UnknownNameError,
+    require_in_range,
+    require_positive,
+    require_vector,
+)
 
 #: Loop period [s] (Kinova's 1 kHz low-level loop; hrisafe.config.TIME_STEP).
 DT = 1e-3
@@ -592,6 +598,11 @@ def simulate(
     if z0 is None:
         z0 = equilibrium_state(params, mode, s_c)
     z0 = require_vector("z0", z0, NX)
+    if mode == "collision" and z0[IDX["x"]] > z0[IDX["x_h"]]:
+        raise ParameterError(
+            f"contact_position must be ahead of the tool at rest ({z0[IDX['x']]:.6g} m) in "
+            f"collision mode; got {z0[IDX['x_h']]:.6g}"
+        )
     Z = np.array(simulator(n)(z0, params.vector(mode)))
     states = np.vstack([z0[None, :], Z.T])
     if mode == "free":

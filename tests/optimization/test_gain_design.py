@@ -1,0 +1,136 @@
+"""Gain design against a brute-force grid on the reduced model, closed-form optima, infeasible
+requests, the Pareto front's monotonicity and the config round trip."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hrisafe.errors import InfeasibleError, ParameterError, UnknownNameError
+from hrisafe.optimization import gain_design as gd
+from hrisafe.optimization import reduced_model as rm
+
+
+def _grid_check(kwargs, design, Ks, zetas, rel=0.01):
+    """No grid point is feasible on the reduced model and better than the optimum."""
+    problem = gd.make_problem(**kwargs)
+    threshold = design.stop_threshold
+    n_feasible = 0
+    for K in Ks:
+        for z in zetas:
+            B = z * 2.0 * math.sqrt(K * design.mass[1])
+            ev = gd.evaluate(problem, K, B, threshold=threshold)
+            if ev.feasible:
+                n_feasible += 1
+                assert ev.steady_error >= design.steady_error * (1 - rel), (K, B, ev)
+    return n_feasible
+
+
+def test_failed_stop_design_beats_a_brute_force_grid():
+    kwargs = dict(rely_on_stop=False)
+    d = gd.design_gains(**kwargs)
+    # Its constraints, re-checked on the discrete model.
+    ev = gd.evaluate(gd.make_problem(**kwargs), d.stiffness[1], d.damping[1])
+    assert ev.feasible and ev.peak_force_clamping <= 35.0
+    assert 0.7 - 1e-6 <= d.damping_ratio <= 2.0
+    n = _grid_check(kwargs, d, Ks=np.geomspace(90.0, 220.0, 9), zetas=np.linspace(0.7, 2.0, 6))
+    assert n > 0  # the grid is not vacuous
+    # The clamping bound is active: 3 % more stiffness at the same zeta breaks it.
+    K2 = 1.03 * d.stiffness[1]
+    B2 = d.damping_ratio * 2 * math.sqrt(K2 * d.mass[1])
+    assert not gd.evaluate(gd.make_problem(**kwargs), K2, B2).feasible
+
+
+def test_trusted_stop_design_is_the_closed_form_optimum():
+    # With the stop trusted, e(K, B) = F_d (1/K + 1/Kp) + B v / K + b v / Kp falls with K and
+    # rises with B, so the optimum sits on the bandwidth bound K = Kp M / Lambda with the
+    # lowest damping ratio, B = 2 * 0.7 sqrt(K M).
+    d = gd.design_gains()
+    K_bw = rm.KP_POSITION * 2.0 / d.arm_mass
+    assert d.stiffness[1] == pytest.approx(K_bw, rel=1e-4)
+    assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_bw * 2.0), rel=1e-4)
+    expected = 2.0 * (1 / K_bw + 1 / 1800.0) + d.damping[1] * 0.03 / K_bw
+    expected += rm.LoopParams().arm_damping * 0.03 / 1800.0
+    assert d.steady_error == pytest.approx(expected, rel=1e-6)
+    assert d.peak_force_clamping <= 35.0 and d.peak_force_collision <= 35.0
+    assert d.stop_threshold is not None and d.stop_threshold < 35.0 - 2.0  # F_d + overshoot
+    # The threshold it returns is tight: 0.5 N higher breaks the limit.
+    ev = gd.evaluate(
+        gd.make_problem(), d.stiffness[1], d.damping[1], threshold=d.stop_threshold + 0.5
+    )
+    assert ev.peak_force_clamping > 35.0
+
+
+def test_fixed_threshold_design_beats_grid():
+    kwargs = dict(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0))
+    d = gd.design_gains(**kwargs)
+    assert d.stop_threshold == 25.0
+    _grid_check(kwargs, d, Ks=np.geomspace(200.0, 1200.0, 6), zetas=np.linspace(0.7, 2.0, 4))
+
+
+def test_ipopt_solves_fast():
+    d = gd.design_gains(rely_on_stop=False)
+    assert gd.median_solve_time(d) < 1.0
+    assert d.solver_status == "Solve_Succeeded" and d.iterations > 0
+
+
+def test_infeasible_collision_limit_says_the_highest_speed():
+    with pytest.raises(InfeasibleError, match="highest speed") as err:
+        gd.design_gains(force_limit=1.0)
+    vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
+    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
+    mu = rm.reduced_mass(1.2, rm.LoopParams().arm_mass)
+    assert rm.transient_peak(vmax, 1.2, rm.LoopParams().arm_mass, 1e4) == pytest.approx(
+        1.0, rel=0.1
+    )
+    assert vmax * math.sqrt(mu * 1e4) < 1.1
+    # Below that speed the collision limit holds (no disturbance: F_d = 2 N alone would exceed
+    # a 1 N clamping limit, see the next test).
+    d = gd.design_gains(force_limit=1.0, speed=0.95 * vmax, disturbance=0.0)
+    assert d.peak_force_collision <= 1.0
+
+
+def test_infeasible_clamping_limit_says_the_lowest_limit():
+    # F_d = 2 N presses the body even at rest, so 1.5 N cannot hold if the stop fails.
+    kw = dict(speed=0.005, rely_on_stop=False)
+    with pytest.raises(InfeasibleError, match="lowest clamping limit") as err:
+        gd.design_gains(force_limit=1.5, **kw)
+    low = float(str(err.value).split("is about ")[1].split(" N")[0])
+    assert low > 1.5
+    d = gd.design_gains(force_limit=1.1 * low, **kw)
+    assert d.peak_force_clamping <= 1.1 * low
+
+
+def test_pareto_front_is_monotone():
+    rows = gd.pareto_front(limits=(20.0, 30.0, 45.0, 70.0), rely_on_stop=False)
+    errors = [r[1] for r in rows]
+    assert all(np.isfinite(errors))
+    assert all(b <= a * (1 + 1e-6) for a, b in zip(errors, errors[1:], strict=False))
+    assert all(r[2] <= r[0] for r in rows)  # peak <= limit
+
+
+def test_design_yaml_loads_as_a_scenario_config(tmp_path):
+    from hrisafe.config import load_scenario
+
+    d = gd.design_gains()
+    path = tmp_path / "design.yaml"
+    d.write_yaml(path)
+    cfg = load_scenario("move_to_position", config_file=path)
+    assert cfg.admittance.stiffness == pytest.approx(d.stiffness)
+    assert cfg.admittance.damping == pytest.approx(d.damping)
+    assert cfg.admittance.law == d.law
+    assert cfg.safety.force_limit == pytest.approx(d.stop_threshold)
+    assert set(d.to_config_overrides()) >= {
+        "admittance.mass",
+        "admittance.damping",
+        "admittance.stiffness",
+    }
+
+
+def test_bad_requests_name_the_parameter():
+    with pytest.raises(ParameterError, match="force_limit"):
+        gd.design_gains(force_limit=-1.0)
+    with pytest.raises(UnknownNameError, match="neck_front_larynx"):
+        gd.design_gains(region="nek")
+    with pytest.raises(UnknownNameError, match="tracking"):
+        gd.design_gains(law="nope")

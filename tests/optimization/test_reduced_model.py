@@ -1,0 +1,157 @@
+"""The reduced loop model against closed forms, an independent Drake computation of Lambda, and
+the first-order lag's exact ramp delay."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hrisafe.errors import ParameterError, UnknownNameError
+from hrisafe.optimization import reduced_model as rm
+
+KP = rm.KP_POSITION
+
+
+@pytest.mark.parametrize("K, B", [(150.0, 25.0), (1500.0, 25.0), (36.0, 12.0)])
+def test_free_steady_error_is_series_springs(K, B):
+    p = rm.LoopParams(stiffness=K, damping=B, disturbance=2.0, stop_threshold=None)
+    tr = rm.simulate(p, "free", num_steps=rm.horizon_steps(p, settle=6.0))
+    err = tr.column("x")[-1] - p.path_length
+    # e = F_d (1/K + 1/Kp), hand-written: F_d = 2 N.
+    assert err == pytest.approx(2.0 * (1.0 / K + 1.0 / KP), rel=1e-5)
+    assert rm.steady_error(2.0, K) == pytest.approx(2.0 * (1.0 / K + 1.0 / KP))
+
+
+@pytest.mark.parametrize("law", ["thesis", "tracking"])
+def test_ramp_lag(law):
+    K, B, v = 150.0, 25.0, 0.03
+    p = rm.LoopParams(stiffness=K, damping=B, speed=v, disturbance=0.0, law=law)
+    tr = rm.simulate(p, "free", num_steps=5000)  # 5 s: mid-path, transient long gone
+    k = 4500
+    lag = v * k * p.dt - tr.column("x")[k]
+    expected = (B * v / K if law == "thesis" else 0.0) + p.arm_damping * v / KP
+    assert lag == pytest.approx(expected, rel=1e-5, abs=1e-9)
+    assert rm.ramp_lag(B, v, K, law, KP, p.arm_damping) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("F_d", [0.0, 2.0])
+def test_quasi_static_clamping_force(F_d):
+    K, k_h, s_c = 150.0, 10000.0, 0.1
+    p = rm.LoopParams(stiffness=K, human_stiffness=k_h, disturbance=F_d, stop_threshold=None)
+    tr = rm.simulate(p, "clamping", s_c, num_steps=rm.horizon_steps(p, settle=6.0))
+    depth = p.path_length - s_c
+    c_ctrl = 1 / K + 1 / KP
+    expected = (depth + F_d * c_ctrl) / (c_ctrl + 1 / k_h)
+    assert tr.force[-1] == pytest.approx(expected, rel=1e-5)
+    assert rm.clamping_force(depth, K, k_h, KP, F_d) == pytest.approx(expected)
+
+
+def test_admittance_frequency_and_damping_from_simulation():
+    # An underdamped filter: zeta = 0.1. Its free response to the disturbance step (estimator
+    # starts at 0) oscillates at omega_n sqrt(1 - zeta^2) and decays at zeta omega_n.
+    M, K = 2.0, 800.0
+    B = 0.1 * 2 * math.sqrt(K * M)
+    p = rm.LoopParams(mass=M, stiffness=K, damping=B, disturbance=1.0, speed=0.0)
+    z0 = np.zeros(rm.NX)
+    z0[rm.IDX["x_h"]] = 1e9
+    z0[rm.IDX["p_hold"]] = -1e9
+    tr = rm.simulate(p, "free", num_steps=4000, z0=z0)
+    y = tr.column("p_adm") - 1.0 / K
+    t = tr.time
+    peaks = [i for i in range(1, len(y) - 1) if y[i] > y[i - 1] and y[i] >= y[i + 1]]
+    peaks = [i for i in peaks if y[i] > 0]
+    period = np.mean(np.diff(t[peaks[:5]]))
+    decay = np.log(y[peaks[0]] / y[peaks[4]]) / (t[peaks[4]] - t[peaks[0]])
+    wn, zeta = rm.natural_frequency(K, M), rm.damping_ratio(B, K, M)
+    assert wn == pytest.approx(20.0) and zeta == pytest.approx(0.1)
+    assert 2 * math.pi / period == pytest.approx(wn * math.sqrt(1 - zeta**2), rel=0.01)
+    assert decay == pytest.approx(zeta * wn, rel=0.02)
+
+
+def test_two_body_transient_peak():
+    # A free tool (PD off, no damping) at 0.3 m/s hitting the free body mass: v sqrt(mu k_H).
+    v0 = 0.3
+    p = rm.LoopParams(
+        kp=1e-9, kd=0.0, arm_damping=0.0, disturbance=0.0, speed=0.0, stop_threshold=None
+    )
+    z0 = rm.equilibrium_state(p, "collision", 0.0)
+    z0[rm.IDX["x"]] = -0.005
+    z0[rm.IDX["v"]] = v0
+    tr = rm.simulate(p, "collision", 0.0, num_steps=300, z0=z0)
+    mu = 1 / (1 / 1.2 + 1 / p.arm_mass)
+    assert tr.peak_force == pytest.approx(v0 * math.sqrt(mu * 10000.0), rel=0.01)
+    assert rm.transient_peak(v0, 1.2, p.arm_mass, 10000.0) == pytest.approx(
+        v0 * math.sqrt(mu * 1e4)
+    )
+
+
+def test_operational_mass_matches_finite_difference_jacobian_and_inverse_dynamics():
+    from pydrake.multibody.tree import MultibodyForces
+
+    from hrisafe.models.gen3 import HOME_Q, make_gen3_plant
+
+    axis = rm.arm_axis((0.0, -1.0, 0.0))
+    plant, gen3 = make_gen3_plant()
+    ctx = plant.CreateDefaultContext()
+
+    def p_WE(q):
+        plant.SetPositions(ctx, q)
+        return plant.CalcRelativeTransform(
+            ctx, plant.world_frame(), gen3.end_effector_frame
+        ).translation()
+
+    h = 1e-6
+    J = np.column_stack(
+        [(p_WE(HOME_Q + h * e) - p_WE(HOME_Q - h * e)) / (2 * h) for e in np.eye(7)]
+    )
+    plant.SetPositions(ctx, HOME_Q)
+    plant.SetVelocities(ctx, np.zeros(7))
+    forces = MultibodyForces(plant)
+    tau0 = plant.CalcInverseDynamics(ctx, np.zeros(7), forces)
+    M = np.column_stack([plant.CalcInverseDynamics(ctx, e, forces) - tau0 for e in np.eye(7)])
+    u = np.array([0.0, -1.0, 0.0])
+    lam = 1.0 / (u @ J @ np.linalg.solve(M, J.T @ u))
+    assert axis.mass == pytest.approx(lam, rel=1e-6)
+    # Reflected rotor inertia makes the arm heavier than the bare link model.
+    from hrisafe.models.gen3 import ActuatorModel
+
+    assert rm.arm_axis(u, actuator=ActuatorModel.bare()).mass < axis.mass
+
+
+def test_interaction_matrix_is_affine_in_body_stiffness():
+    p = rm.LoopParams()
+    A0, _ = rm.interaction_matrices(p, 0.0)
+    A1, _ = rm.interaction_matrices(p, 1.0)
+    A5k, _ = rm.interaction_matrices(p, 5000.0)
+    np.testing.assert_allclose(A5k, A0 + 5000.0 * (A1 - A0), rtol=1e-12, atol=1e-12)
+    # The filter block is the semi-implicit scheme: char. poly z^2 - (2 - b - kap) z + (1 - b).
+    b, kap = p.damping * p.dt / p.mass, p.stiffness * p.dt**2 / p.mass
+    roots = np.roots([1.0, -(2.0 - b - kap), 1.0 - b])
+    np.testing.assert_allclose(
+        np.sort_complex(np.linalg.eigvals(A0[:2, :2])), np.sort_complex(roots), rtol=1e-12
+    )
+
+
+def test_stop_sees_the_ramp_one_over_g_late():
+    # F_d = 0, stop at 20 N: the first-order lag F_hat += a (F - F_hat) follows a ramp exactly
+    # 1/a samples late, a = g dt = 0.2 -> 5 ms; the stop latches one sample after F_hat > T.
+    p = rm.LoopParams(stiffness=1500.0, disturbance=0.0, stop_threshold=20.0)
+    tr = rm.simulate(p, "clamping", 0.05)
+    f, f_hat = tr.force, -tr.column("f_hat")
+    k_true = int(np.argmax(f > 20.0))
+    k_hat = int(np.argmax(f_hat > 20.0))
+    assert k_hat - k_true == pytest.approx(1.0 / (p.estimator_gain * p.dt), abs=1)
+    k_stop = int(np.argmax(tr.column("stop") > 0.5))
+    assert k_stop == k_hat + 1
+    # After the hold the tool comes to rest and the force never grows past its peak again.
+    assert abs(tr.column("v")[-1]) < 1e-6
+    assert tr.force[-1] <= tr.peak_force
+
+
+def test_bad_input_names_the_parameter():
+    with pytest.raises(ParameterError, match="stiffness"):
+        rm.LoopParams(stiffness=-1.0)
+    with pytest.raises(UnknownNameError, match="thesis"):
+        rm.LoopParams(law="nope")
+    with pytest.raises(UnknownNameError, match="collision"):
+        rm.simulate(rm.LoopParams(), "squash", 0.1)
