@@ -677,7 +677,9 @@ def assess_run(
 
     Args:
         times: sample times [s], (N,), strictly increasing.
-        contact_forces: contact force [N], (N,) magnitudes or (N, 3) vectors (their norm is used).
+        contact_forces: contact force [N]: (N, 3) vectors (their norm is used) or (N,) values
+            (magnitudes or one signed component; the absolute value is used, as the classifier
+            does).
         region: region name in ``table`` or a :class:`BodyRegion`.
         table: table of ``region``.
         contact_threshold: force [N] above which the tool is in contact; default: the
@@ -687,14 +689,12 @@ def assess_run(
     """
     t = _require_times("times", times)
     f = np.asarray(require_in_range("contact_forces", contact_forces), dtype=float)
-    if f.ndim == 2 and f.shape[1] == 3:
-        f = np.linalg.norm(f, axis=1)
+    f = np.linalg.norm(f, axis=1) if f.ndim == 2 and f.shape[1] == 3 else np.abs(f)
     if f.shape != t.shape:
         raise ParameterError(
             f"contact_forces must have shape ({t.size},) or ({t.size}, 3) to match times; "
             f"got {np.shape(contact_forces)}"
         )
-    require_positive("contact_forces", f, allow_zero=True)
     kwargs = {}
     if contact_threshold is not None:
         kwargs["contact_threshold"] = float(

@@ -303,7 +303,7 @@ def test_assess_run_on_synthetic_traces():
     # A 0.1 s triangular impact peaking at 300 N at t = 0.55 s (transient: it rises and falls by
     # far more than 5 N within 0.5 s), then a 1.2 s plateau at 100 N (spread 0 N over > 0.5 s).
     hit = (t >= 0.5) & (t <= 0.6)
-    f[hit] = 300.0 * (1.0 - np.abs(t[hit] - 0.55) / 0.05)
+    f[hit] = np.maximum(300.0 * (1.0 - np.abs(t[hit] - 0.55) / 0.05), 0.0)
     f[(t >= 1.2) & (t < 2.4)] = 100.0
     ok = iso.assess_run(t, f, "back_shoulders", contact_threshold=5.0)
     kinds = [e.kind for e in ok.episodes]
@@ -315,6 +315,12 @@ def test_assess_run_on_synthetic_traces():
     bad = iso.assess_run(t, np.column_stack([f2, 0 * f2, 0 * f2]), "chest", contact_threshold=5.0)
     # 300 N > 2 x 140 = 280 N transient, and 150 N > 140 N quasi-static (Table A.2).
     assert [e.passed for e in bad.episodes] == [False, False] and not bad.passed
+    # A signed force component gives the same episodes as its magnitude.
+    assert iso.assess_run(t, -f, "back_shoulders", contact_threshold=5.0) == ok
+    # The impact on the neck: transient contact not permitted there; the plateau passes.
+    neck = iso.assess_run(t, f, "neck", contact_threshold=5.0)
+    assert [e.passed for e in neck.episodes] == [False, True] and not neck.passed
+    assert neck.episodes[0].force_limit_N is None
     assert bad.episodes[-1].force_margin_N == pytest.approx(-10.0)
 
 
