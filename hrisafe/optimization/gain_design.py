@@ -40,6 +40,16 @@ latched stop), and the difference between simulated peak and closed form is fed 
 offset; the NLP is re-solved until the simulated peaks meet the limits (normally 2-3 rounds).
 The solver's status is never trusted alone.
 
+Thesis eqs. 6.4-6.7, corrected. Eq. 6.4 (a = 0, F_ext = 0, B = 2 zeta sqrt(K M)) is the
+ramp-lag balance ``K (p_d - p_adm) = B v``, so ``p_d - p_adm = 2 zeta v sqrt(M / K)`` and a 1 mm
+lag needs ``K = (2 zeta v sqrt(M) / 1 mm)^2``: 72 N/m for the thesis's zeta = 0.1 (which is a
+damping ratio, not an overshoot), 3528 N/m for zeta = 0.7, not 9000; and B = 2 zeta sqrt(K M) is
+then 2.4 N s/m, not 25. Eq. 6.5 (35 N in place of F_ext) is again a force balance; it fixes an
+offset, not a bound on K, and eqs. 6.6-6.7 do not follow from it (their terms do not even share
+units). The relation that does bound the force is the series-spring clamping force
+``f = (delta + F_d (1/K + 1/Kp)) / (1/K + 1/Kp + 1/k_H)`` for a reference driven a depth delta
+past the contact, plus, with a stop, the overshoot F_d + r (1/g + 3 dt) above its threshold.
+
 The other axes (x, z) get the same M, B, K as the motion axis: the thesis uses equal values, a
 person may be met along any axis, and on the other axes the reference does not move, so their
 clamping depth and lag are smaller than on the motion axis.
