@@ -127,8 +127,8 @@ class JointAdmittanceConfig:
     damping: float = 2.0  # [N m s/rad]
     stiffness: float = 20.0  # [N m/rad] nominal (released) stiffness
     min_stiffness: float = 2.0  # [N m/rad] softest, reached under large torque
-    softening_torque: float = 2.0  # [N m] |tau_ext| at which stiffness has halved
-    recovery_rate: float = 20.0  # [N m/rad/s] fastest stiffness change
+    softening_torque: float = 2.0  # [N m] |tau_ext| at which K is midway between K_0 and K_min
+    recovery_rate: float = 20.0  # [N m/rad/s] fastest stiffness rise after release
     push_torque: float = 1.5  # [N m] external torque a person applies on the joint
     push_start: float = 0.5  # [s]
     push_duration: float = 2.0  # [s]
@@ -206,9 +206,9 @@ class ScenarioConfig:
         j = self.joint_admittance
         if j.joint not in range(1, 8):
             raise ParameterError(f"joint_admittance.joint must be in 1..7; got {j.joint}")
-        for key in ("inertia", "stiffness", "min_stiffness", "softening_torque", "recovery_rate"):
+        keys = ("inertia", "damping", "stiffness", "min_stiffness", "softening_torque")
+        for key in (*keys, "recovery_rate"):
             _check_positive(f"joint_admittance.{key}", getattr(j, key))
-        _check_positive("joint_admittance.damping", j.damping, allow_zero=True)
         if j.min_stiffness > j.stiffness:
             raise ParameterError(
                 f"joint_admittance.min_stiffness must be <= joint_admittance.stiffness "
