@@ -383,8 +383,8 @@ class CartesianPdController(LeafSystem):
         tau -= self._tau_g
         np.maximum(tau, self._neg_limits, out=tau)
         np.minimum(tau, self.torque_limits, out=tau)
-        discrete_state.get_mutable_value(self._torque_index)[:] = tau
-        discrete_state.get_mutable_value(self._bus_index)[:] = bus
+        discrete_state.set_value(self._torque_index, tau)
+        discrete_state.set_value(self._bus_index, bus)
 
 
 _Z0 = 7  # offset of the bus in the controller's work buffer [1, p_d, v_d, bus]

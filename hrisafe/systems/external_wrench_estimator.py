@@ -258,13 +258,13 @@ class ExternalWrenchEstimator(LeafSystem):
                 f = out[3:6]
                 norm = float(np.sqrt(f @ f))
                 f *= 0.0 if norm <= self.deadband else 1.0 - self.deadband / norm
-            discrete_state.get_mutable_value(self._tau_index)[:] = self._r
-            discrete_state.get_mutable_value(self._wrench_index)[:] = out
-            discrete_state.get_mutable_value(self._force_index)[:] = out[3:6]
+            discrete_state.set_value(self._tau_index, self._r)
+            discrete_state.set_value(self._wrench_index, out)
+            discrete_state.set_value(self._force_index, out[3:6])
         # Shift the history: torque of this tick, and this sample as the previous one.
         self._up[:] = u
         self._vp[:] = self._v
         np.multiply(self._M, self._inv_dt, out=self._Mp)
         np.subtract(self._c, self._g, out=self._cg)
         s[_COUNT] = count + 1.0  # ticks since the start (also the noise stream's counter)
-        discrete_state.get_mutable_value(self._internal_index)[:] = s
+        discrete_state.set_value(self._internal_index, s)
