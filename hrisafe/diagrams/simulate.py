@@ -124,10 +124,14 @@ class _Progress:
             self.stream.flush()
 
 
-def _divergence(plant, plant_context, gen3, lower, upper) -> str | None:
+def _divergence(diagram, context, plant, plant_context, gen3, lower, upper) -> str | None:
     x = plant.GetPositionsAndVelocities(plant_context)
     if not np.all(np.isfinite(x)):
         return "the plant state became NaN or infinite"
+    state = context.get_discrete_state()
+    for i in range(state.num_groups()):
+        if not np.all(np.isfinite(state.get_vector(i).value())):
+            return "a controller state became NaN or infinite"
     q = plant.GetPositions(plant_context, gen3.model_instance)
     bad = np.flatnonzero((q < lower - JOINT_LIMIT_MARGIN) | (q > upper + JOINT_LIMIT_MARGIN))
     if bad.size:
@@ -165,7 +169,9 @@ def simulate_station(station, *, progress: bool = False, meshcat=None) -> tuple[
             t = min(t + CHUNK, cfg.duration)
             simulator.AdvanceTo(t)
             bar.update(t)
-            message = _divergence(plant, plant_context, gen3, lower, upper)
+            message = _divergence(
+                station.diagram, context, plant, plant_context, gen3, lower, upper
+            )
             if message is not None:
                 break
     except RuntimeError as err:  # SAP failure or a NaN caught by Drake
@@ -178,11 +184,19 @@ def simulate_station(station, *, progress: bool = False, meshcat=None) -> tuple[
         visualizer.PublishRecording()
     log = _collect(station, context)
     if message is not None:
+        full = log["time"].size
         log = _truncate_at_nonfinite(log)
-        last = float(log["time"][-1]) if log["time"].size else 0.0
-        message = (
-            f"simulation diverged at t = {sim_time:.3f} s: {message}; log kept to {last:.3f} s"
+        n = log["time"].size
+        last = float(log["time"][-1]) if n else 0.0
+        onset = _limit_crossing(log, lower, upper)
+        if n < full:
+            onset = float(_collect_times(station, context)[n])
+        where = (
+            f"near t = {onset:.3f} s (detected at {sim_time:.3f} s)"
+            if onset
+            else (f"at t = {sim_time:.3f} s")
         )
+        message = f"simulation diverged {where}: {message}; log kept to {last:.3f} s"
     info = dict(
         sim_time_s=sim_time,
         wall_time_s=wall,
@@ -207,6 +221,22 @@ def _collect(station, context) -> dict:
     for name, values in data.items():
         out[name] = values[:n]
     return out
+
+
+def _collect_times(station, context) -> np.ndarray:
+    sink = next(iter(station.loggers.values()))
+    return sink.FindLog(context).sample_times()
+
+
+def _limit_crossing(log: dict, lower, upper) -> float | None:
+    """First logged time a joint is beyond its limit by more than the margin, or None."""
+    if "robot_state" not in log or not log["time"].size:
+        return None
+    q = log["robot_state"][:, : len(lower)]
+    bad = np.flatnonzero(
+        np.any((q < lower - JOINT_LIMIT_MARGIN) | (q > upper + JOINT_LIMIT_MARGIN), axis=1)
+    )
+    return float(log["time"][bad[0]]) if bad.size else None
 
 
 def _truncate_at_nonfinite(log: dict) -> dict:
@@ -238,7 +268,16 @@ def _contact_type(times, forces) -> str:
 
 
 def summarize(station, log: dict, info: dict) -> dict:
-    """The summary dict (keys :data:`SUMMARY_KEYS` first, then extras)."""
+    """The summary dict (keys :data:`SUMMARY_KEYS` first, then extras).
+
+    Values that overflow (a diverged run's huge, still finite samples) come out as inf and are
+    written as null in ``summary.json``.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _summarize(station, log, info)
+
+
+def _summarize(station, log: dict, info: dict) -> dict:
     cfg = station.config
     t = log["time"]
     n = t.size

@@ -357,7 +357,8 @@ def stop_latch(force_limit: float, time_step: float = TIME_STEP) -> SymbolicVect
     stop = MakeVectorVariable(1, "stop")
     force = MakeVectorVariable(3, "force")
     limit2 = float(force_limit) ** 2  # [N^2]
-    latch = symbolic_max(stop[0], if_then_else(force.dot(force) > limit2, 1.0, 0.0))
+    norm2 = force[0] * force[0] + force[1] * force[1] + force[2] * force[2]  # [N^2]
+    latch = symbolic_max(stop[0], if_then_else(norm2 > limit2, 1.0, 0.0))
     return SymbolicVectorSystem(
         state=stop, input=force, dynamics=[latch], output=stop, time_period=time_step
     )

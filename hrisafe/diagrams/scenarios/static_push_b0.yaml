@@ -2,7 +2,8 @@
 #
 # Thesis section 6.1.1 (B = 0): the person moves the tool along +y and releases it; with no
 # virtual damping the admittance reference oscillates after the release (thesis Figure 35).
-# K = 150 N/m, M = 2 kg: an undamped 1.4 Hz oscillation of the reference.
+# K = 150 N/m, M = 2 kg: the reference swings undamped at sqrt(K / M) = 8.66 rad/s (1.4 Hz);
+# released after half a period it keeps oscillating with amplitude 2 F / K = 6.7 cm.
 task: cartesian
 duration: 6.0
 trajectory:
@@ -16,6 +17,6 @@ admittance:
   stiffness: [150.0, 150.0, 150.0]  # [N/m]
 push:
   profile: hold_release
-  force: [0.0, 10.0, 0.0]        # [N]
+  force: [0.0, 5.0, 0.0]         # [N]
   start: 0.5                     # [s]
-  duration: 1.5                  # [s] then released
+  duration: 0.363                # [s] half a period pi sqrt(M / K): released at the far end

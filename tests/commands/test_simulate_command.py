@@ -1,0 +1,149 @@
+"""`hrisafe simulate` and `hrisafe scenarios`: outputs, JSON, progress, and bad input (exit 2)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from hrisafe.cli import main
+from hrisafe.config import builtin_scenarios, dump_scenario, load_scenario
+from hrisafe.diagrams.simulate import SUMMARY_KEYS
+
+
+def _files(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_scenarios_lists_every_builtin(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out] == builtin_scenarios()
+    assert all(len(line.split(maxsplit=1)) == 2 for line in out)  # each has a description
+
+
+def test_simulate_json_writes_the_run_folder(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", "static_push", "--set", "duration=0.8", "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    assert rc == 0
+    assert captured.err == ""  # no progress bar with --json
+    summary = json.loads(captured.out)  # exactly one JSON object on stdout
+    assert list(summary)[: len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
+    assert summary["scenario"] == "static_push" and summary["sim_time_s"] == pytest.approx(0.8)
+    assert len(summary["max_joint_torque_Nm"]) == 7
+    assert summary["contact_type"] in ("none", "transient", "quasi_static")
+    files = _files(out)
+    for name in (
+        "scenario.yaml",
+        "log.npz",
+        "log.csv",
+        "summary.json",
+        "positions.png",
+        "forces.png",
+    ):
+        assert name in files
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp left
+    # The resolved scenario reloads to the same config.
+    again = load_scenario(out / "scenario.yaml")
+    again.name = "static_push"
+    assert dump_scenario(again) == dump_scenario(
+        load_scenario("static_push", None, ["duration=0.8"])
+    )
+    # log.npz and log.csv hold the same signals and samples.
+    log = np.load(out / "log.npz")
+    header = (out / "log.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "time"
+    columns = ["time"] + [
+        f"{k}[{i}]" for k in log.files if k != "time" for i in range(log[k].shape[1])
+    ]
+    assert header == columns
+    csv = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
+    assert csv.shape[0] == log["time"].size
+    assert np.allclose(csv[:, 0], log["time"])
+    assert json.loads((out / "summary.json").read_text()) == summary
+
+
+def test_progress_bar_on_stderr_for_longer_runs(tmp_path, capsys):
+    rc = main(["simulate", "static_push", "--set", "duration=3.0", "--out", str(tmp_path / "r")])
+    captured = capsys.readouterr()
+    assert rc == 0
+    assert "3.00/3.00 s simulated" in captured.err
+    assert "realtime factor" in captured.out and "wrote" in captured.out
+
+
+def test_replay_writes_a_self_contained_html(tmp_path, capsys):
+    out = tmp_path / "replay"
+    rc = main(
+        [
+            "simulate",
+            "static_push",
+            "--set",
+            "duration=0.3",
+            "--out",
+            str(out),
+            "--json",
+            "--replay",
+        ]
+    )
+    assert rc == 0
+    html = (out / "replay.html").read_text()
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:200].lower()
+    assert "meshcat" in html.lower() and len(html) > 100_000  # the viewer is inlined
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["nope"], "unknown scenario 'nope'"),
+        (["static_push", "--set", "admittance.dampin=3"], "dampin"),
+        (["collision", "--set", "human.region=nek"], "nek"),
+        (["move_to_position", "--set", "trajectory.goal=[0.4, 0.1]"], "trajectory.goal"),
+        (["move_to_position", "--set", "admittance.damping=.nan"], "admittance.damping"),
+        (["move_to_position", "--set", "trajectory.goal=[1.5, 0.0, 0.3]"], "0.902"),
+        (["move_to_position", "--set", "trajectory.start=[0.0, 0.0, 1.15]"], "not reachable"),
+        (["move_to_position", "--set", "duration=abc"], "duration"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, args, needle):
+    out = tmp_path / "run"
+    rc = main(["simulate", *args, "--out", str(out)])
+    captured = capsys.readouterr()
+    assert rc == 2
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("hrisafe simulate: error:")
+    assert needle in lines[0]
+    assert captured.out == ""
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_that_is_not_a_run_is_refused(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    rc = main(["simulate", "static_push", "--set", "duration=0.2", "--out", str(out)])
+    assert rc == 2
+    assert _files(out) == ["notes.txt"] and (out / "notes.txt").read_text() == "keep me"
+
+
+def test_a_diverged_run_exits_1_and_keeps_its_log(tmp_path, capsys):
+    out = tmp_path / "div"
+    rc = main(
+        [
+            "simulate",
+            "static_push",
+            "--set",
+            "duration=1.5",
+            "--set",
+            "admittance.stiffness=10000000.0",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    captured = capsys.readouterr()
+    assert rc == 1
+    assert "diverged" in captured.err.strip().splitlines()[-1]
+    summary = json.loads(captured.out)
+    assert summary["diverged"] and summary["sim_time_s"] < 1.5
+    log = np.load(out / "log.npz")
+    assert 0.5 < log["time"][-1] < 1.5 and np.all(np.isfinite(log["admittance_position"]))
