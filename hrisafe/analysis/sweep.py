@@ -582,7 +582,8 @@ def run_sweep(
         finally:
             bar.close()
 
-    records = [results[p.key] for p in points]
+    # Two points may resolve to one config (150 and [150, 150, 150]): one run, each its row.
+    records = [{**results[p.key], "point": _plain(p.values)} for p in points]
     rows, columns = build_table(records, grid_keys)
     paths = {"journal": journal_path}
     if base_yaml is not None:

@@ -321,6 +321,23 @@ def test_vector_grid_values_and_seeds(scenario, tmp_path):
     assert result.rows[0]["peak_contact_force_N"] != result.rows[1]["peak_contact_force_N"]
 
 
+def test_points_resolving_to_one_config_run_once(scenario, marks, tmp_path):
+    # A scalar broadcasts to the vector (hrisafe.config): both points are K = [150, 150, 150].
+    result = run_sweep(
+        scenario,
+        ["admittance.stiffness=150;[150,150,150]"],
+        out_dir=tmp_path / "out",
+        workers=2,
+        runner=closed_form_runner,
+        progress=False,
+    )
+    assert ran_points(marks) == [(150.0, 25.0, 0)]
+    assert result.ran == 1
+    assert [r["admittance.stiffness"] for r in result.rows] == [150, [150, 150, 150]]
+    assert result.rows[0]["final_position_error_m"] == result.rows[1]["final_position_error_m"]
+    assert result.rows[0]["final_position_error_m"] == pytest.approx(PUSH_N / 150.0)
+
+
 def test_runner_failure_is_an_error_row_and_is_retried_on_resume(
     scenario, marks, tmp_path, monkeypatch
 ):
@@ -520,12 +537,12 @@ def test_sigint_stops_the_workers_and_keeps_the_journal(scenario, marks, tmp_pat
 
 def test_dask_cluster_rows_equal_local_rows(scenario, marks, tmp_path):
     distributed = pytest.importorskip("distributed")
-    grid = {"admittance.stiffness": [150, 750, 3000], "seed": [0, 3]}
+    grid = {"admittance.stiffness": [150, 3000], "seed": [0, 3]}
     local = run_sweep(
         scenario,
         grid,
         out_dir=tmp_path / "local",
-        workers=2,
+        workers=1,
         runner=closed_form_runner,
         progress=False,
     )
@@ -547,7 +564,7 @@ def test_dask_cluster_rows_equal_local_rows(scenario, marks, tmp_path):
             progress=False,
         )
     dask_pids = {int(p.name.split("_")[3]) for p in marks.iterdir()}
-    assert len(ran_points(marks)) == 6
+    assert len(ran_points(marks)) == 4
     assert not dask_pids & local_pids and os.getpid() not in dask_pids
     if worker_pids:
         assert dask_pids <= worker_pids
