@@ -1,0 +1,889 @@
+"""The PDF report: what a person signing off a collaborative application reads.
+
+:func:`build_report` turns a design folder (``hrisafe optimize --out``) and run folders
+(``hrisafe simulate --out``) into one PDF. Pages, in order (each title is in the page header;
+long sections continue on pages titled ``<title> (continued)``):
+
+1. ``Summary``: what was assessed (scenarios, body region, table, force limit, speed), the
+   overall verdict and every check behind it, date, package versions, sha256 of every resolved
+   config (``scenario.yaml`` of each run, ``design.yaml``).
+2. ``Gain design`` (with a design): the gains, predicted beside verified, the verified numbers
+   per scenario, the Pareto front (``pareto.csv``) as a plot and a table.
+3. ``Certificates`` (with a design): each certificate, its verdict, margin and detail.
+4. ``Run: <scenario>`` per run: the run's summary, positions (desired / admittance / actual),
+   forces (contact truth and estimate, with the stop limit), joint torques (with the actuator
+   limits) and the largest torque per joint against its limit.
+5. ``ISO/TS 15066 assessment``: each run's contact force trace assessed against the run's body
+   region with :func:`hrisafe.analysis.iso15066.assess_run` (per region, per contact episode,
+   pass/fail), and the task speed against the region's Annex A speed limit.
+6. ``Annex A limits: <table>`` per body-region table used: every region's force, speed, energy
+   and pressure limits (:func:`hrisafe.analysis.iso15066.all_region_limits`).
+7. ``Appendix: configurations``: the text of every ``scenario.yaml`` and of ``design.yaml``.
+
+Numbers are taken from the files as they are (``summary.json``, ``design.json``,
+``pareto.csv``), never retyped, and printed with the one formatter
+:func:`hrisafe.reports.formatting.fmt`. The ISO/TS 15066 episodes are computed from each run's
+``log.npz``, as ``assess_run`` does; everything else is read.
+
+The overall verdict is PASS when every check passes: the design within its force limit, every
+certificate holding, design.yaml being the one design.json was made from, and for every run: no
+divergence, the peak contact force within the run's stop limit, the ISO/TS 15066 assessment and
+the Annex A speed check (and, for the design's own runs, the designed gains and the design's
+copy of the run's numbers).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from hrisafe import __version__
+from hrisafe.errors import HrisafeError
+from hrisafe.reports.document import Document
+from hrisafe.reports.formatting import fmt, verdict
+from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder, RunFolder
+
+REPORT_TITLE = "hrisafe safety assessment: Kinova Gen3 admittance control"
+#: Packages whose versions the title page lists (distribution names).
+VERSION_PACKAGES = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
+#: Page titles (the run and table pages add their name after ": ").
+SUMMARY = "Summary"
+GAIN_DESIGN = "Gain design"
+CERTIFICATES = "Certificates"
+RUN = "Run"
+ISO_ASSESSMENT = "ISO/TS 15066 assessment"
+ANNEX_A = "Annex A limits"
+APPENDIX = "Appendix: configurations"
+#: Resolution of the run plots (raster images of hrisafe.reports.plots figures) [dpi].
+PLOT_DPI = 130
+#: Relative tolerance for "the run used the designed gains" [-].
+GAIN_RTOL = 1e-9
+#: Summary keys shown on a run page, with their units (in the order shown).
+RUN_KEYS = (
+    ("scenario", None),
+    ("task", None),
+    ("human_mode", None),
+    ("body_region", None),
+    ("body_region_table", None),
+    ("body_region_limit_N", "N"),
+    ("sim_time_s", "s"),
+    ("peak_contact_force_N", "N"),
+    ("peak_estimated_force_N", "N"),
+    ("force_limit_N", "N"),
+    ("within_limit", None),
+    ("contact_type", None),
+    ("stopped", None),
+    ("stop_time_s", "s"),
+    ("final_position_error_m", "m"),
+    ("max_tracking_error_m", "m"),
+    ("max_admittance_deviation_m", "m"),
+    ("settling_time_s", "s"),
+    ("final_estimation_error_N", "N"),
+    ("diverged", None),
+    ("message", None),
+    ("wall_time_s", "s"),
+)
+#: Columns of the per-scenario verified table (those present are shown).
+VERIFIED_RUN_KEYS = (
+    ("peak_contact_force_N", "peak F [N]"),
+    ("peak_estimated_force_N", "peak F_hat [N]"),
+    ("steady_error_m", "steady err [m]"),
+    ("final_position_error_m", "final err [m]"),
+    ("settling_time_s", "settling [s]"),
+    ("stopped", "stopped"),
+    ("within_limit", "within limit"),
+)
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check behind the overall verdict.
+
+    Attributes:
+        what: what was checked, in words.
+        passed: True / False (None: not applicable, shown but not counted).
+        source: the file (and key) the values come from.
+    """
+
+    what: str
+    passed: bool | None
+    source: str
+
+
+@dataclass
+class RegionAssessment:
+    """A run's contact trace against one body region (``assessment`` None when impossible)."""
+
+    run: RunFolder
+    region: str | None
+    table: str | None
+    basis: str  # where the region came from
+    assessment: object | None = None  # iso15066.RunAssessment
+    limits: object | None = None  # iso15066.RegionLimits
+    error: str | None = None
+    speed: float | None = None  # [m/s] the task speed (trajectory.speed)
+
+
+@dataclass
+class ReportResult:
+    """What :func:`build_report` wrote.
+
+    Attributes:
+        path: the PDF.
+        pages: its page count.
+        page_titles: the title of every page.
+        passed: the overall verdict.
+        checks: every check behind it.
+    """
+
+    path: Path
+    pages: int
+    page_titles: list[str]
+    passed: bool
+    checks: list[Check] = field(default_factory=list)
+
+
+# ----------------------------------------------------------------------------------------------
+# Environment
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of :data:`VERSION_PACKAGES` installed here, and of Python."""
+    out = {}
+    for name in VERSION_PACKAGES:
+        if name == "hrisafe":
+            out[name] = __version__
+            continue
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    out["python"] = platform.python_version()
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Assessment
+
+
+def _run_region(run: RunFolder, design: DesignFolder | None) -> tuple[str | None, str | None, str]:
+    s = run.summary
+    if s.get("body_region"):
+        table = s.get("body_region_table") or run.config.human.table
+        return str(s["body_region"]), str(table), "the run's body region (summary.json)"
+    if design is not None and design.design.get("region"):
+        d = design.design
+        return (
+            str(d["region"]),
+            str(d.get("table") or run.config.human.table),
+            "the run has no body region; assessed for the design's region (design.json)",
+        )
+    return None, None, "the run has no body region and no design names one: not assessed"
+
+
+def assess_runs(runs: Sequence[RunFolder], design: DesignFolder | None) -> list[RegionAssessment]:
+    """Each run's contact force trace against its body region (ISO/TS 15066 Annex A).
+
+    The region is the run's own (``summary["body_region"]``); a run without one (no person on
+    the path) is assessed for the design's region. The trace is ``log["contact_force"]`` (the
+    simulated ground truth, not the estimate).
+    """
+    from hrisafe.analysis import iso15066
+
+    out = []
+    limits_cache: dict[tuple[str, str], object] = {}
+    for run in runs:
+        region, table, basis = _run_region(run, design)
+        ra = RegionAssessment(run, region, table, basis, speed=float(run.config.trajectory.speed))
+        if region is not None:
+            try:
+                ra.assessment = iso15066.assess_run(
+                    run.log["time"], run.log["contact_force"], region, table=table
+                )
+                key = (region, table)
+                if key not in limits_cache:
+                    limits_cache[key] = iso15066.region_limits(
+                        region, table=table, operational_mass=False
+                    )
+                ra.limits = limits_cache[key]
+            except HrisafeError as err:
+                ra.error = " ".join(str(err).split())
+        out.append(ra)
+    return out
+
+
+def _gains_match(run: RunFolder, gains: dict) -> bool:
+    a = run.config.admittance
+    for key, values in (("mass", a.mass), ("damping", a.damping), ("stiffness", a.stiffness)):
+        if not np.allclose(values, gains[key], rtol=GAIN_RTOL, atol=0.0):
+            return False
+    return True
+
+
+def collect_checks(
+    design: DesignFolder | None,
+    runs: Sequence[RunFolder],
+    assessments: Sequence[RegionAssessment],
+) -> list[Check]:
+    """Every check behind the overall verdict (module docstring), in report order."""
+    checks: list[Check] = []
+    if design is not None:
+        d = design.design
+        limit = d.get("force_limit_N")
+        if "within_limit" in d:
+            checks.append(
+                Check(
+                    f"design: verified peak contact force within the force limit {fmt(limit, 'N')}",
+                    bool(d["within_limit"]),
+                    "design.json within_limit",
+                )
+            )
+        for name, cert in d["certificates"].items():
+            checks.append(
+                Check(
+                    f"certificate {name} holds (margin {fmt(cert.get('margin'))})",
+                    bool(cert["holds"]),
+                    f"design.json certificates.{name}",
+                )
+            )
+        recorded = d.get("config_hash")
+        checks.append(
+            Check(
+                "design.yaml is the file design.json was made from (sha256)",
+                None if recorded is None else recorded == design.config_hash,
+                "design.json config_hash" if recorded else "design.json has no config_hash",
+            )
+        )
+    design_runs = {p.resolve() for p in design.run_dirs} if design is not None else set()
+    verified_runs = (design.design["verified"].get("runs") or {}) if design is not None else {}
+    for run, ra in zip(runs, assessments, strict=True):
+        s = run.summary
+        src = "summary.json"
+        checks.append(
+            Check(
+                f"run {run.name}: simulation did not diverge",
+                not bool(s.get("diverged", False)),
+                f"{src} diverged",
+            )
+        )
+        in_design = run.path.resolve() in design_runs
+        if in_design and design.design.get("force_limit_N") is not None:
+            # The design's runs stop at a threshold below the design limit (the force
+            # overshoots the threshold by design): the design limit is the one to meet.
+            limit = design.design["force_limit_N"]
+            checks.append(
+                Check(
+                    f"run {run.name}: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
+                    f"within the design's force limit {fmt(limit, 'N')}",
+                    s["peak_contact_force_N"] <= limit,
+                    f"{src} peak_contact_force_N; design.json force_limit_N",
+                )
+            )
+        else:
+            checks.append(
+                Check(
+                    f"run {run.name}: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
+                    f"within the run's limit {fmt(s['force_limit_N'], 'N')}",
+                    bool(s["within_limit"]),
+                    f"{src} within_limit",
+                )
+            )
+        if ra.region is None:
+            checks.append(Check(f"run {run.name}: ISO/TS 15066 assessment", None, ra.basis))
+        elif ra.assessment is None:
+            checks.append(
+                Check(
+                    f"run {run.name}: ISO/TS 15066 assessment ({ra.region}, {ra.table}) failed: "
+                    f"{ra.error}",
+                    False,
+                    "log.npz",
+                )
+            )
+        else:
+            checks.append(
+                Check(
+                    f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} "
+                    f"({ra.table})",
+                    bool(ra.assessment.passed),
+                    "log.npz contact_force; assess_run",
+                )
+            )
+            v_max = ra.limits.max_speed_m_s
+            checks.append(
+                Check(
+                    f"run {run.name}: task speed {fmt(ra.speed, 'm/s')} within the Annex A "
+                    f"speed limit {fmt(v_max, 'm/s')} of {ra.region}"
+                    + ("" if v_max is not None else " (transient contact not permitted)"),
+                    v_max is not None and ra.speed <= v_max,
+                    "scenario.yaml trajectory.speed; Annex A",
+                )
+            )
+        if in_design:
+            gains = design.design["gains"]
+            checks.append(
+                Check(
+                    f"run {run.name}: simulated with the designed gains",
+                    _gains_match(run, gains),
+                    "scenario.yaml admittance; design.json gains",
+                )
+            )
+            copy = verified_runs.get(run.name)
+            if isinstance(copy, dict):
+                same = all(copy[k] == s[k] for k in copy if k in s)
+                checks.append(
+                    Check(
+                        f"run {run.name}: design.json's verified numbers are this run's",
+                        same,
+                        f"design.json verified.runs.{run.name}; summary.json",
+                    )
+                )
+    return checks
+
+
+def overall_verdict(checks: Sequence[Check]) -> bool:
+    """True when there is at least one applicable check and every applicable one passed."""
+    applicable = [c.passed for c in checks if c.passed is not None]
+    return bool(applicable) and all(applicable)
+
+
+# ----------------------------------------------------------------------------------------------
+# Pages
+
+
+def _summary_page(
+    doc: Document,
+    design: DesignFolder | None,
+    runs: Sequence[RunFolder],
+    assessments: Sequence[RegionAssessment],
+    checks: Sequence[Check],
+    passed: bool,
+    generated: str,
+    command: str | None,
+) -> None:
+    doc.new_page(SUMMARY)
+    doc.paragraph("Safety assessment report", size=18, weight="bold")
+    doc.paragraph(
+        "Physical human-robot interaction with the Kinova Gen3 7-DoF arm under admittance "
+        "control, simulated in Drake and assessed against ISO/TS 15066:2016 Annex A "
+        "(power and force limiting). Every number in this report is read from the design and "
+        "run files listed below, which record exactly what produced them.",
+        size=9,
+    )
+    doc.space(4)
+    word = verdict(passed)
+    doc.paragraph(
+        f"Overall verdict: {word}",
+        size=16,
+        weight="bold",
+        color="#1a7f37" if passed else "#c62828",
+    )
+    failed = [c for c in checks if c.passed is False]
+    if failed:
+        doc.paragraph(
+            f"{len(failed)} of {sum(c.passed is not None for c in checks)} checks failed: "
+            + "; ".join(c.what for c in failed),
+            size=8.5,
+        )
+    doc.heading("What was assessed")
+    pairs = [("scenarios", ", ".join(r.name for r in runs) or "none (design only)")]
+    regions = sorted({(a.region, a.table) for a in assessments if a.region is not None})
+    if design is not None:
+        d = design.design
+        if d.get("region"):
+            regions = sorted(set(regions) | {(str(d["region"]), str(d.get("table")))})
+        pairs.append(("design", str(design.path)))
+        pairs.append(("force limit", fmt(d.get("force_limit_N"), "N") + " (design.json)"))
+        if "speed_m_s" in d:
+            pairs.append(("task speed", fmt(d["speed_m_s"], "m/s") + " (design.json)"))
+        if "law" in d:
+            pairs.append(("admittance law", str(d["law"])))
+    pairs.append(("body region (table)", ", ".join(f"{r} ({t})" for r, t in regions) or "none"))
+    for run in runs:
+        pairs.append(
+            (
+                f"run {run.name}",
+                f"{run.path}; stop limit {fmt(run.summary['force_limit_N'], 'N')}, "
+                f"person: {run.summary.get('human_mode', run.config.human.mode)}",
+            )
+        )
+    doc.key_values(pairs)
+    doc.heading("Checks behind the verdict")
+    doc.paragraph(
+        "Each check, its verdict and [the file and key its values come from]; a run's files "
+        "are in its run folder (above). '-': not applicable, not counted.",
+        size=7.5,
+    )
+    for c in checks:
+        doc.lines([f"{verdict(c.passed):<4}  {c.what} [{c.source}]"], size=7, indent=2)
+    doc.space(4)
+    doc.heading("Provenance")
+    doc.key_values(
+        [
+            ("generated", generated),
+            ("command", command or "-"),
+            ("platform", platform.platform()),
+        ]
+    )
+    mine = package_versions()
+    theirs = (design.design.get("versions") or {}) if design is not None else {}
+    header = ("package", "this report")
+    rows = []
+    names = list(mine) + [n for n in theirs if n not in mine]
+    if theirs:
+        header = ("package", "this report", "design (design.json versions)")
+        rows = [(n, mine.get(n, "-"), str(theirs.get(n, "-"))) for n in names]
+    else:
+        rows = [(n, mine[n]) for n in names]
+    doc.table(header, rows, align="lll")
+    doc.heading("Resolved configurations (sha256 of the file text)")
+    hashes = [(str(r.path / "scenario.yaml"), r.config_hash) for r in runs]
+    if design is not None:
+        hashes.append((str(design.path / "design.yaml"), design.config_hash))
+    doc.table(("file", "sha256"), hashes, align="ll", size=6.5)
+
+
+def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
+    d = design.design
+    g = d["gains"]
+    doc.new_page(GAIN_DESIGN)
+    doc.paragraph(
+        f"Admittance gains designed by hrisafe optimize ({design.path / 'design.json'}). "
+        "Predicted: the reduced loop model the optimiser solves; verified: the Drake "
+        "simulations of the verification scenarios.",
+        size=8.5,
+    )
+    doc.heading("Gains per Cartesian axis")
+    doc.table(
+        ("gain", "x", "y", "z", "unit"),
+        [
+            ("mass M", *(fmt(v) for v in g["mass"]), "kg"),
+            ("damping B", *(fmt(v) for v in g["damping"]), "N s/m"),
+            ("stiffness K", *(fmt(v) for v in g["stiffness"]), "N/m"),
+        ],
+        align="lrrrl",
+    )
+    pairs = []
+    for key, unit in (
+        ("law", None),
+        ("speed_m_s", "m/s"),
+        ("force_limit_N", "N"),
+        ("within_limit", None),
+        ("region", None),
+        ("table", None),
+        ("iterations", None),
+        ("redesigns", None),
+        ("solve_time_s", "s"),
+        ("verify_time_s", "s"),
+    ):
+        if key in d:
+            pairs.append((key, fmt(d[key], unit)))
+    doc.key_values(pairs)
+    doc.heading("Predicted beside verified")
+    units = {"steady_error_m": "m", "peak_contact_force_N": "N", "settling_time_s": "s"}
+    doc.table(
+        ("quantity", "predicted", "verified", "unit"),
+        [
+            (k, fmt(d["predicted"].get(k)), fmt(d["verified"].get(k)), units[k])
+            for k in DESIGN_METRICS
+        ],
+        align="lrrl",
+    )
+    per_run = d["verified"].get("runs") or {}
+    if per_run:
+        present = [
+            (k, label)
+            for k, label in VERIFIED_RUN_KEYS
+            if any(isinstance(v, dict) and k in v for v in per_run.values())
+        ]
+        doc.heading("Verified per scenario (design.json verified.runs)")
+        doc.table(
+            ("scenario", *(label for _, label in present)),
+            [
+                (name, *(fmt(v.get(k)) for k, _ in present))
+                for name, v in per_run.items()
+                if isinstance(v, dict)
+            ],
+        )
+    doc.heading("Pareto front (pareto.csv)")
+    if not design.pareto_header:
+        doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
+        return
+    header, rows = design.pareto_header, design.pareto_rows
+    doc.plot(230.0, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
+    doc.table(header, [[fmt(v) for v in r] for r in rows])
+
+
+def _pareto_columns(header: Sequence[str]) -> tuple[int, int, int | None]:
+    low = [h.lower() for h in header]
+
+    def find(word, default):
+        return next((i for i, h in enumerate(low) if word in h), default)
+
+    x = find("limit", 0)
+    err = find("error", 1 if len(header) > 1 else 0)
+    peak = find("peak", None)
+    return x, err, peak
+
+
+def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
+    x_i, e_i, p_i = _pareto_columns(header)
+    data = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    left, bottom, width, height = rect
+    ax = fig.add_axes((left + 0.08 * width, bottom + 0.17 * height, 0.38 * width, 0.75 * height))
+    ax.plot(data[:, x_i], data[:, e_i], "o-", color="#1f77b4", label="front")
+    limit = design.get("force_limit_N")
+    err = design.get("predicted", {}).get("steady_error_m")
+    if limit is not None and err is not None:
+        ax.plot([limit], [err], "s", color="#d62728", ms=8, label="this design (predicted)")
+    ax.set_xlabel(header[x_i])
+    ax.set_ylabel(header[e_i])
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small")
+    if p_i is not None:
+        ax2 = fig.add_axes(
+            (left + 0.6 * width, bottom + 0.17 * height, 0.38 * width, 0.75 * height)
+        )
+        ax2.plot(data[:, x_i], data[:, p_i], "o-", color="#2ca02c", label="peak force")
+        lim = data[:, x_i]
+        ax2.plot(lim, lim, "--", color="#444444", lw=1.0, label="limit")
+        ax2.set_xlabel(header[x_i])
+        ax2.set_ylabel(header[p_i])
+        ax2.grid(True, alpha=0.3)
+        ax2.legend(fontsize="x-small")
+    for a in fig.axes[-2:]:
+        a.tick_params(labelsize=7)
+        a.xaxis.label.set_size(7.5)
+        a.yaxis.label.set_size(7.5)
+
+
+def _certificates_page(doc: Document, design: DesignFolder) -> None:
+    certs = design.design["certificates"]
+    doc.new_page(CERTIFICATES)
+    doc.paragraph(
+        "Certificates of the design (design.json certificates), computed by "
+        "hrisafe.optimization.certificates with cvxpy + Clarabel and re-checked with numpy "
+        "eigenvalues. Margins as that module defines them: robust_stability is the certified "
+        "decay of a common quadratic Lyapunov function per 1 ms step over the body stiffness "
+        "range [-]; passivity is the output-strict passivity index t of the admittance port "
+        "F -> v [N s/m] (t > 0: passive).",
+        size=8.5,
+    )
+    doc.table(
+        ("certificate", "verdict", "margin"),
+        [(n, verdict(bool(c["holds"])), fmt(c.get("margin"))) for n, c in certs.items()],
+        align="llr",
+    )
+    for name, c in certs.items():
+        doc.heading(name, size=10)
+        doc.paragraph(str(c.get("detail") or "-"), size=8)
+
+
+def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
+    from hrisafe.diagrams.station import approach_direction
+    from hrisafe.models.gen3 import EFFORT_LIMITS
+    from hrisafe.reports import plots
+
+    s = run.summary
+    doc.new_page(title)
+    u = approach_direction(run.config)
+    doc.paragraph(
+        f"Run folder {run.path} (summary.json, log.npz, scenario.yaml). The tool moves along "
+        f"u = {fmt([float(x) for x in u])} (trajectory start -> goal); forces are magnitudes; "
+        "the contact force is the simulated ground truth, the estimate is what the arm's "
+        "joint-torque-based observer reports and what the stop acts on.",
+        size=8,
+    )
+    doc.key_values([(k, fmt(s[k], unit)) for k, unit in RUN_KEYS if k in s])
+    log = run.log
+    name = run.name
+    if log["time"].size < 2:
+        doc.paragraph("The log holds fewer than two samples: nothing to plot.")
+        return
+    if {"desired_position", "actual_position"} <= set(log):
+        doc.image_of(plots.plot_positions(log, title=f"{name}: tool position"), dpi=dpi)
+    doc.image_of(
+        plots.plot_forces(
+            log, s.get("force_limit_N"), s.get("stop_time_s"), title=f"{name}: force on the tool"
+        ),
+        dpi=dpi,
+    )
+    doc.image_of(plots.plot_joint_torques(log, title=f"{name}: joint torques"), dpi=dpi)
+    if s.get("task") == "joint_admittance" and "robot_state" in log:
+        joint = int(run.config.joint_admittance.joint)
+        doc.image_of(
+            plots.plot_joint_admittance(log, joint, title=f"{name}: joint {joint}"), dpi=dpi
+        )
+    doc.heading("Largest joint torque against the actuator limit", size=10)
+    tau = s["max_joint_torque_Nm"]
+    doc.table(
+        ("joint", "max |tau| [N m]", "limit [N m]", "share of limit [%]"),
+        [
+            (
+                f"joint_{j + 1}",
+                fmt(tau[j]),
+                fmt(float(EFFORT_LIMITS[j])),
+                fmt(100.0 * float(tau[j]) / float(EFFORT_LIMITS[j])),
+            )
+            for j in range(min(len(tau), len(EFFORT_LIMITS)))
+        ],
+    )
+    doc.paragraph(
+        "Limits: peak actuator torques of Kinova's GEN3_URDF_V12 (39 N m joints 1-4, 9 N m "
+        "joints 5-7); max |tau| from summary.json max_joint_torque_Nm.",
+        size=7.5,
+    )
+
+
+def _iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> None:
+    from hrisafe.analysis.iso15066 import TRANSIENT
+
+    doc.new_page(ISO_ASSESSMENT)
+    doc.paragraph(
+        "Each run's contact force trace (log.npz contact_force, the simulated truth) is split "
+        "into contact episodes, each classified transient or quasi-static (IFA definitions), "
+        "and checked against the body region's limit for its kind: force, and the mean "
+        "pressure under the spherical tool tip at the peak force (ISO/TS 15066 Annex A; "
+        "hrisafe.analysis.iso15066.assess_run). Margin = limit - value; a run passes when every "
+        "episode passes (also when there was no contact).",
+        size=8,
+    )
+    groups: dict[tuple, list[RegionAssessment]] = {}
+    for ra in assessments:
+        groups.setdefault((ra.region, ra.table), []).append(ra)
+    for (region, table), items in groups.items():
+        if region is None:
+            doc.heading("Runs without a body region", size=10)
+            for ra in items:
+                doc.paragraph(f"{ra.run.name}: {ra.basis}.", size=8)
+            continue
+        lim = next((ra.limits for ra in items if ra.limits is not None), None)
+        doc.heading(f"{region} ({table})", size=10)
+        if lim is not None:
+            doc.key_values(
+                [
+                    ("quasi-static force limit", fmt(lim.quasi_static_force_N, "N")),
+                    (
+                        "transient force limit",
+                        fmt(lim.transient_force_N, "N")
+                        if lim.transient_permitted
+                        else "none: transient contact not permitted",
+                    ),
+                    ("spring constant k", fmt(lim.spring_constant_N_per_m, "N/m")),
+                    ("effective mass m_H", fmt(lim.effective_mass_kg, "kg")),
+                    (
+                        "pressure limit (quasi-static)",
+                        fmt(lim.quasi_static_pressure_limit_N_per_cm2, "N/cm^2")
+                        + f" ({lim.pressure_body_area})",
+                    ),
+                    ("Annex A speed limit v_max", fmt(lim.max_speed_m_s, "m/s")),
+                ]
+            )
+        rows = []
+        for ra in items:
+            if ra.assessment is None:
+                rows.append((ra.run.name, "error", "-", "-", "-", "-", "-", "-", "-", "FAIL"))
+                continue
+            if not ra.assessment.episodes:
+                rows.append((ra.run.name, "no contact", "-", "-", "-", "-", "-", "-", "-", "PASS"))
+            for e in ra.assessment.episodes:
+                rows.append(
+                    (
+                        ra.run.name,
+                        "transient" if e.kind == TRANSIENT else "quasi-static",
+                        f"{fmt(e.start_time_s)}-{fmt(e.end_time_s)}",
+                        fmt(e.peak_force_N),
+                        fmt(e.force_limit_N),
+                        fmt(e.force_margin_N),
+                        fmt(e.peak_pressure_N_per_cm2),
+                        fmt(e.pressure_limit_N_per_cm2),
+                        fmt(e.pressure_margin_N_per_cm2),
+                        verdict(e.passed),
+                    )
+                )
+        doc.table(
+            (
+                "run",
+                "episode",
+                "time [s]",
+                "peak F [N]",
+                "limit [N]",
+                "margin [N]",
+                "p [N/cm^2]",
+                "p_lim",
+                "p margin",
+                "verdict",
+            ),
+            rows,
+            align="lllrrrrrrl",
+        )
+        for ra in items:
+            if ra.error:
+                doc.paragraph(f"{ra.run.name}: could not be assessed: {ra.error}", size=8)
+            elif ra.assessment is not None:
+                notes = [e.note for e in ra.assessment.episodes if e.note]
+                v_max = ra.limits.max_speed_m_s
+                doc.paragraph(
+                    f"{ra.run.name}: {verdict(ra.assessment.passed)} against {region}; task "
+                    f"speed {fmt(ra.speed, 'm/s')} vs Annex A v_max {fmt(v_max, 'm/s')}: "
+                    f"{verdict(v_max is not None and ra.speed <= v_max)} (region: {ra.basis})."
+                    + (f" Notes: {'; '.join(notes)}." if notes else ""),
+                    size=8,
+                )
+
+
+def _annex_a_page(doc: Document, table: str, highlight: set[str]) -> None:
+    from hrisafe.analysis import iso15066
+    from hrisafe.models import gen3
+    from hrisafe.models.body_regions import table_source
+
+    doc.new_page(f"{ANNEX_A}: {table}")
+    limits = iso15066.all_region_limits(table)
+    m_r = limits[0].robot_effective_mass_kg if limits else None
+    doc.paragraph(
+        "Permissible force, relative speed and energy per body region from ISO/TS 15066 "
+        "Annex A's two-body model: reduced mass mu = (1/m_H + 1/m_R)^-1, "
+        "v_max = F_tr / sqrt(mu k), E_max = F_tr^2 / (2 k). Robot: Annex A "
+        f"m_R = M/2 + m_L = {fmt(gen3.MOVING_MASS)}/2 + 0 = {fmt(m_r, 'kg')} (M: moving links "
+        "of Kinova's GEN3_URDF_V12); v_max(m_u) uses instead the Drake operational-space mass "
+        "at the flange along u = (0, 1, 0) at HOME_Q. p_lim: the most restrictive body area's "
+        "quasi-static pressure. '-': transient contact not permitted. '*': region assessed "
+        "in this report.",
+        size=8,
+    )
+    doc.paragraph(f"Source: {table_source(table)}", size=7.5)
+    rows = []
+    for lim in limits:
+        rows.append(
+            (
+                ("* " if lim.region in highlight else "  ") + lim.region,
+                fmt(lim.quasi_static_force_N),
+                fmt(lim.transient_force_N),
+                fmt(lim.spring_constant_N_per_m / 1000.0),
+                fmt(lim.effective_mass_kg),
+                fmt(lim.reduced_mass_kg),
+                fmt(lim.max_speed_m_s),
+                fmt(lim.operational_max_speed_m_s),
+                fmt(lim.energy_limit_J),
+                fmt(lim.quasi_static_pressure_limit_N_per_cm2),
+            )
+        )
+    doc.table(
+        (
+            "region",
+            "F_qs [N]",
+            "F_tr [N]",
+            "k [N/mm]",
+            "m_H [kg]",
+            "mu [kg]",
+            "v_max [m/s]",
+            "v_max(m_u)",
+            "E_max [J]",
+            "p_lim [N/cm^2]",
+        ),
+        rows,
+    )
+
+
+def _appendix(doc: Document, design: DesignFolder | None, runs: Sequence[RunFolder]) -> None:
+    doc.new_page(APPENDIX)
+    doc.paragraph(
+        "The resolved configuration of every run (scenario.yaml as written by the run, "
+        "loadable with hrisafe simulate) and the design (design.yaml, loadable with "
+        "hrisafe simulate SCENARIO --config design.yaml), verbatim.",
+        size=8,
+    )
+    files = []
+    if design is not None:
+        files.append((design.path / "design.yaml", design.design_yaml, design.config_hash))
+    files += [(r.path / "scenario.yaml", r.scenario_text, r.config_hash) for r in runs]
+    for path, text, digest in files:
+        doc.heading(str(path), size=9.5)
+        doc.paragraph(f"sha256 {digest}", size=7)
+        doc.lines(text.rstrip("\n").splitlines(), size=7)
+        doc.space(8)
+
+
+# ----------------------------------------------------------------------------------------------
+# Entry point
+
+
+def run_titles(runs: Sequence[RunFolder]) -> list[str]:
+    """Page title of each run: ``Run: <name>``, numbered when a name repeats."""
+    titles, seen = [], {}
+    for r in runs:
+        seen[r.name] = seen.get(r.name, 0) + 1
+        titles.append(f"{RUN}: {r.name}" + (f" ({seen[r.name]})" if seen[r.name] > 1 else ""))
+    return titles
+
+
+def build_report(
+    out: str | os.PathLike,
+    design: DesignFolder | None = None,
+    runs: Sequence[RunFolder] = (),
+    *,
+    now: datetime | None = None,
+    dpi: int = PLOT_DPI,
+    command: str | None = None,
+) -> ReportResult:
+    """Write the PDF report of ``design`` and ``runs`` to ``out`` (atomically).
+
+    Args:
+        out: the PDF path.
+        design: a design folder (:func:`hrisafe.reports.inputs.load_design`), or None.
+        runs: run folders (:func:`hrisafe.reports.inputs.load_run`), in the order shown.
+        now: the report's date (default: now, UTC).
+        dpi: resolution of the run plots [dots per inch].
+        command: the command line that asked for the report (shown on the title page).
+
+    Returns:
+        :class:`ReportResult`.
+
+    Raises:
+        ConfigError: nothing to report (no design and no runs).
+    """
+    from hrisafe.errors import ConfigError
+
+    if design is None and not runs:
+        raise ConfigError("nothing to report: give a design (--design) or runs (--run, --scenario)")
+    now = datetime.now(UTC) if now is None else now
+    generated = now.strftime("%Y-%m-%d %H:%M:%S %Z").strip()
+    assessments = assess_runs(runs, design)
+    checks = collect_checks(design, runs, assessments)
+    passed = overall_verdict(checks)
+    anchor = design.config_hash if design is not None else runs[0].config_hash
+    doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
+    _summary_page(doc, design, runs, assessments, checks, passed, generated, command)
+    if design is not None:
+        _gain_design_pages(doc, design)
+        _certificates_page(doc, design)
+    for run, title in zip(runs, run_titles(runs), strict=True):
+        _run_pages(doc, run, title, dpi)
+    if runs:
+        _iso_pages(doc, assessments)
+    tables: dict[str, set[str]] = {}
+    for ra in assessments:
+        if ra.table is not None:
+            tables.setdefault(ra.table, set()).add(ra.region)
+    if design is not None and design.design.get("table"):
+        t = str(design.design["table"])
+        tables.setdefault(t, set()).add(str(design.design.get("region")))
+    for table, regions in tables.items():
+        _annex_a_page(doc, table, regions)
+    _appendix(doc, design, runs)
+    path = Path(out)
+    pages = doc.save(
+        path,
+        metadata={
+            "Subject": f"verdict {verdict(passed)}",
+            "CreationDate": now,
+            "Keywords": "ISO/TS 15066; Kinova Gen3; admittance control; hrisafe",
+        },
+    )
+    return ReportResult(path, pages, doc.page_titles(), passed, list(checks))
