@@ -11,7 +11,7 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
           |                                 |                                      v
     ExternalWrenchEstimator (Py) <--bus-- CartesianPdController (Py) --tau--> plant (Gen3 [+ human])
           | F_hat                              ^ stop                             |
-          +--> ContactSafetyMonitor (Py) ------+            q, v <----------------+
+          +--> stop latch (C++) ---------------+            q, v <----------------+
 
 * The PD controller computes the kinematics once per tick and publishes the robot sample bus
   from discrete state; the estimator reads it (no second kinematics pass).
@@ -21,6 +21,11 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
   :mod:`hrisafe.diagrams.human`), the person's push (:class:`HumanPush` output, plus a C++
   ``Adder``), and the arm's generalized contact forces (external joint torque of the contact).
 * Loggers are C++ ``VectorLogSink`` s at ``cfg.log_period``.
+* The 35 N stop is :func:`stop_latch`, a C++ ``SymbolicVectorSystem`` with the stop law of
+  ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.force_limit``); the Python
+  monitor itself costs ~14 us/tick of work (``make bench``) and can be put in the loop with
+  ``build_station(..., online_monitor=True)``. Contact classification (transient /
+  quasi-static) is made from the log with the monitor module's ``classify_contact``.
 
 Joint task (``task: joint_admittance``; thesis section 5.1): Drake's C++
 ``JointStiffnessController`` tracks the desired state of the :class:`JointAdmittanceController`

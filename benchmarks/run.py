@@ -1,0 +1,168 @@
+"""`make bench`: speed of the full scenario stacks against a C++-only floor, measured in one run.
+
+Printed, never asserted (issue 3). For each of ``move_to_position`` and ``clamping`` the whole
+stack runs as ``hrisafe simulate`` runs it (``run_scenario``: plant, human model, trajectory,
+admittance LinearSystem, Cartesian PD, wrench estimator, stop latch, every logger), for the
+scenario's full duration. The floor is the same plant (1 ms SAP, point contact, the Gen3 with its
+ActuatorModel) held at home by Drake's C++ ``JointStiffnessController``, no Python in the loop;
+it is timed before and after the stacks and the faster (less disturbed) of the two is used.
+
+Also printed: the per-tick work of each Python system of the loop (its update callback called
+directly on a live context, so without the framework's dispatch cost), the stack with the Python
+``ContactSafetyMonitor`` in the loop instead of the C++ stop latch, and the controller-loop
+breakdown of ``benchmarks/controller_loop.py`` (the PD engineer's).
+
+Targets (issue 3): each stack >= 12x real time, and >= half the floor's realtime factor
+(per-tick ratio stack / floor <= 2).
+
+Usage: ``python benchmarks/run.py [--quick]`` (``--quick``: 3 s windows instead of full runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import JointStiffnessController
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.diagrams.simulate import run_scenario, simulate_station
+from hrisafe.diagrams.station import JOINT_KD, JOINT_KP, build_station
+from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
+
+STACKS = ("move_to_position", "clamping")
+TARGET_RTF = 12.0  # [-] issue 3
+TARGET_FLOOR_FRACTION = 0.5  # [-] issue 3
+
+
+def floor_seconds_per_tick(seconds: float = 5.0) -> float:
+    """Wall time per 1 ms tick of the floor [s]: the station's plant held at HOME_Q in C++."""
+    actuator = ActuatorModel()
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
+    )
+    gen3 = add_gen3(plant, actuator)
+    plant.Finalize()
+    plant.SetDefaultPositions(gen3.model_instance, HOME_Q)
+    control_plant, _ = make_gen3_plant(actuator)
+    holder = builder.AddSystem(JointStiffnessController(control_plant, JOINT_KP, JOINT_KD))
+    builder.Connect(plant.get_state_output_port(), holder.get_input_port_estimated_state())
+    builder.Connect(holder.get_output_port_actuation(), plant.get_actuation_input_port())
+    desired = builder.AddSystem(ConstantVectorSource(np.r_[HOME_Q, np.zeros(NUM_JOINTS)]))
+    builder.Connect(desired.get_output_port(), holder.get_input_port_desired_state())
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    simulator.AdvanceTo(0.05)
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(0.05 + seconds)
+    return (time.perf_counter() - t0) / (seconds / TIME_STEP)
+
+
+def stack_seconds_per_tick(name: str, duration: float | None) -> tuple[float, float, dict]:
+    """(wall per tick [s], simulated time [s], summary) of a full ``run_scenario`` run."""
+    overrides = [] if duration is None else [f"duration={duration}"]
+    result = run_scenario(load_scenario(name, overrides=overrides))
+    s = result.summary
+    return s["wall_time_s"] / (s["sim_time_s"] / TIME_STEP), s["sim_time_s"], s
+
+
+def online_monitor_seconds_per_tick(name: str, seconds: float) -> float:
+    """The same stack with the Python ContactSafetyMonitor in the loop (not the C++ latch)."""
+    cfg = load_scenario(name, overrides=[f"duration={seconds}"])
+    station = build_station(cfg, online_monitor=True)
+    _, info = simulate_station(station)
+    return info["wall_time_s"] / (info["sim_time_s"] / TIME_STEP)
+
+
+def python_work_per_tick(name: str = "clamping", repeats: int = 2000) -> dict[str, float]:
+    """Work of each Python update callback [s per call], called directly on a live context."""
+    cfg = load_scenario(name, overrides=["duration=1.0"])
+    station = build_station(cfg, online_monitor=True)
+    simulator = Simulator(station.diagram)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.5)
+    context = simulator.get_context()
+    out = {}
+    for key in ("controller", "estimator", "monitor"):
+        system = station.systems[key]
+        update = getattr(system, "_update", None)
+        if update is None:
+            continue
+        sub = system.GetMyContextFromRoot(context)
+        state = sub.get_discrete_state().Clone()
+        update(sub, state)
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            update(sub, state)
+        out[type(system).__name__] = (time.perf_counter() - t0) / repeats
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="3 s windows instead of full runs")
+    args = parser.parse_args(argv)
+    duration = 3.0 if args.quick else None
+
+    floors = [floor_seconds_per_tick()]
+    stacks = {}
+    for name in STACKS:
+        stacks[name] = stack_seconds_per_tick(name, duration)
+    floors.append(floor_seconds_per_tick())
+    floor = min(floors)
+
+    print("hrisafe bench: 1 ms SAP plant, one process (figures printed, not asserted)")
+    print(
+        f"floor (plant + C++ JointStiffnessController at home): {floor * 1e6:6.1f} us/tick, "
+        f"{TIME_STEP / floor:5.1f}x real time (runs: "
+        + ", ".join(f"{f * 1e6:.1f}" for f in floors)
+        + " us/tick)"
+    )
+    print(
+        f"{'stack':<18}{'sim [s]':>8}{'us/tick':>9}{'x real':>8}{'/floor':>8}"
+        f"{'>=12x':>7}{'>=floor/2':>11}"
+    )
+    for name, (per_tick, sim, _summary) in stacks.items():
+        rtf = TIME_STEP / per_tick
+        ratio = per_tick / floor
+        print(
+            f"{name:<18}{sim:8.2f}{per_tick * 1e6:9.1f}{rtf:8.1f}{ratio:8.2f}"
+            f"{'yes' if rtf >= TARGET_RTF else 'no':>7}"
+            f"{'yes' if ratio <= 1 / TARGET_FLOOR_FRACTION else 'no':>11}"
+        )
+
+    online = online_monitor_seconds_per_tick("clamping", 3.0)
+    print(
+        f"clamping with the Python ContactSafetyMonitor in the loop (3 s): "
+        f"{online * 1e6:.1f} us/tick ({TIME_STEP / online:.1f}x real time)"
+    )
+    work = python_work_per_tick()
+    print("Python update work per tick (direct calls, no framework dispatch):")
+    for key, seconds in work.items():
+        print(f"  {key:<28}{seconds * 1e6:7.1f} us")
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    try:
+        import controller_loop
+    except ImportError:
+        return 0
+    print("controller loop at home (benchmarks/controller_loop.py, median of 3 x 2 s):")
+    rows = controller_loop.measure(seconds=2.0, repeats=3)
+    for config, row in rows.items():
+        print(
+            f"  {config:<16}{row['us_per_tick']:7.1f} us/tick {row['realtime_factor']:6.1f}x "
+            f"real time, {row['ratio_to_floor']:.2f} x its floor"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
