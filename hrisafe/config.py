@@ -327,12 +327,24 @@ def _apply_override(data: dict, item: str) -> None:
                 value = yaml_load(data=f"value: {text}")["value"]
             except RuntimeError as err:
                 raise ConfigError(f"cannot parse value of {key}: {text!r} ({err})") from None
-            node[part] = value
+            node[part] = _coerce_numbers(value) if hint is not str else value
         else:
             if not dc.is_dataclass(hint):
                 raise ConfigError(f"{'.'.join(parts[: i + 1])} is not a section; got {key!r}")
             node = node.setdefault(part, {})
             hints = _field_types(hint)
+
+
+def _coerce_numbers(value):
+    """YAML 1.1 reads ``1e3`` as a string; turn such strings (and lists of them) into floats."""
+    if isinstance(value, list):
+        return [_coerce_numbers(v) for v in value]
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def _field_types(cls) -> dict[str, object]:
