@@ -78,9 +78,10 @@ def _float(x: float) -> str:
         # Rounding may carry into a new digit (9.99996 -> 10.0000): drop the extra decimal.
         if abs(float(text)) >= 10.0 ** (exponent + 1) and decimals > 0:
             text = f"{x:.{decimals - 1}f}"
-        if "." in text:
-            text = text.rstrip("0").rstrip(".")
-        return "0" if text in ("-0", "") else text
+        if abs(float(text)) < FIXED_MAX:  # else it rounded up to 1e5: scientific below
+            if "." in text:
+                text = text.rstrip("0").rstrip(".")
+            return text
     mantissa, _, exp = f"{x:.{SIGNIFICANT - 1}e}".partition("e")
     if "." in mantissa:
         mantissa = mantissa.rstrip("0").rstrip(".")

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrisafe.errors import ConfigError, HrisafeError
+from hrisafe.errors import ConfigError
 
 #: Keys of ``summary.json`` the report reads (a subset of simulate.SUMMARY_KEYS).
 REQUIRED_SUMMARY_KEYS = (
@@ -158,7 +158,7 @@ def load_run(path: str | os.PathLike, what: str = "--run") -> RunFolder:
     text = _read_text(yaml_path, what)
     try:
         cfg = load_scenario(yaml_path)
-    except HrisafeError as err:
+    except (ValueError, RuntimeError) as err:  # HrisafeError, or the YAML schema loader's own
         raise ConfigError(f"{what}: {str(yaml_path)!r}: {_one_line(err)}") from None
     summary_path = folder / "summary.json"
     summary = _read_json(summary_path, what)

@@ -1,0 +1,153 @@
+"""``hrisafe report [--design DIR_OR_design.json] [--scenario NAME ...] [--run RUN_DIR ...]
+[--out report.pdf]``: a PDF report of a gain design and its verification runs.
+
+Example::
+
+    hrisafe optimize --out runs/design
+    hrisafe report --design runs/design --out runs/design/report.pdf
+    hrisafe report --run runs/clamping-20260101-120000 --scenario collision --out collision.pdf
+
+Inputs:
+
+* ``--design``: a folder written by ``hrisafe optimize --out`` (or its ``design.json``). Its
+  verification runs (``DIR/runs/<scenario>/``) are included.
+* ``--scenario NAME`` (repeatable): simulate the named scenario (built-in name or YAML file),
+  with the design's ``design.yaml`` merged over it when ``--design`` is given, into a run folder
+  ``<out stem>-runs/<name>/`` beside the PDF, and include it.
+* ``--run DIR`` (repeatable): include an existing run folder (``hrisafe simulate --out``).
+
+Every input is read and checked before anything is simulated or written: a missing or corrupt
+file is a one-line error, exit code 2, and no PDF. The PDF is written atomically. Its pages are
+described in :mod:`hrisafe.reports.report`. Prints the PDF's path, page count and verdict.
+
+Exit codes: 0 the PDF was written (whatever its verdict); 1 a requested simulation diverged
+(the PDF is still written and shows it); 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+NAME = "report"
+HELP = "build a PDF report"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--design",
+        metavar="DIR_OR_JSON",
+        help="design folder of `hrisafe optimize --out` (or its design.json); its runs are "
+        "included",
+    )
+    parser.add_argument(
+        "--scenario",
+        dest="scenarios",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="simulate this scenario (with the design's config when --design is given) into a "
+        "run folder beside the PDF and include it (repeatable)",
+    )
+    parser.add_argument(
+        "--run",
+        dest="runs",
+        action="append",
+        default=[],
+        metavar="RUN_DIR",
+        help="include an existing run folder (repeatable)",
+    )
+    parser.add_argument(
+        "--out", default="report.pdf", metavar="FILE", help="the PDF (default report.pdf)"
+    )
+
+
+def _check_out(out: str):
+    from hrisafe.errors import ConfigError
+
+    path = Path(out)
+    if path.suffix.lower() != ".pdf":
+        raise ConfigError(f"--out must name a .pdf file; got {out!r}")
+    if path.is_dir():
+        raise ConfigError(f"--out {out!r} is a folder; it must name a .pdf file")
+    return path
+
+
+def _load_scenarios(names, design):
+    """Resolve every ``--scenario`` before anything runs (bad names fail here)."""
+    from hrisafe.config import load_scenario
+    from hrisafe.errors import ConfigError, HrisafeError
+
+    config_file = None if design is None else design.path / "design.yaml"
+    configs = []
+    for name in dict.fromkeys(names):  # each name once, in order
+        try:
+            configs.append(load_scenario(name, config_file))
+        except HrisafeError as err:
+            raise ConfigError(f"--scenario {name!r}: {err}") from None
+        except ValueError as err:  # the YAML schema loader's own errors
+            msg = " ".join(str(err).split())
+            raise ConfigError(f"--scenario {name!r}: bad config: {msg}") from None
+    return configs
+
+
+def run_dir_for(out: Path, name: str) -> Path:
+    """Run folder of ``--scenario name`` for the PDF ``out``: ``<out stem>-runs/<name>``."""
+    return out.with_name(f"{out.stem}-runs") / Path(name).stem
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command as the options were understood (for the report's title page)."""
+    parts = ["hrisafe", "report"]
+    if args.design is not None:
+        parts += ["--design", args.design]
+    for name in args.scenarios:
+        parts += ["--scenario", name]
+    for path in args.runs:
+        parts += ["--run", path]
+    parts += ["--out", args.out]
+    return shlex.join(parts)
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.errors import ConfigError
+    from hrisafe.reports.inputs import load_design, load_run
+    from hrisafe.reports.report import build_report
+
+    out = _check_out(args.out)
+    if args.design is None and not args.scenarios and not args.runs:
+        raise ConfigError("nothing to report: give --design, --scenario or --run")
+    design = None if args.design is None else load_design(args.design)
+    runs = []
+    seen = set()
+    if design is not None:
+        for path in design.run_dirs:
+            runs.append(load_run(path, what=f"--design run {path.name!r}"))
+            seen.add(path.resolve())
+    for path in args.runs:
+        if Path(path).resolve() in seen:
+            continue
+        runs.append(load_run(path))
+        seen.add(Path(path).resolve())
+    configs = _load_scenarios(args.scenarios, design)
+    diverged = False
+    if configs:
+        from hrisafe.diagrams.simulate import check_out_dir, run_scenario
+
+        for cfg in configs:
+            check_out_dir(run_dir_for(out, cfg.name))
+        for cfg in configs:
+            folder = run_dir_for(out, cfg.name)
+            print(f"simulating {cfg.name} ({cfg.duration:g} s) into {folder}", file=sys.stderr)
+            result = run_scenario(cfg, out_dir=folder, progress=True)
+            diverged |= result.diverged
+            if folder.resolve() not in seen:
+                runs.append(load_run(folder, what=f"--scenario {cfg.name!r}"))
+                seen.add(folder.resolve())
+    command = _command_line(args)
+    result = build_report(out, design, runs, command=command)
+    word = "PASS" if result.passed else "FAIL"
+    print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
+    return 1 if diverged else 0

@@ -1,0 +1,142 @@
+"""The PDF report built from a design folder and its runs, read back with pypdf.
+
+Truths: the numbers are the JSON files' own, formatted by the shared formatter (the test reads
+the JSON and formats it itself); the config hashes are sha256 of the files' bytes computed
+here with hashlib; the ISO/TS 15066 episode peak is the largest norm of the logged contact
+force, computed here with numpy; the expected page sequence is written out.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+
+import numpy as np
+import pypdf
+import pytest
+
+from hrisafe.errors import ConfigError
+from hrisafe.reports.formatting import fmt
+from hrisafe.reports.inputs import load_design, load_run
+from hrisafe.reports.report import build_report
+
+EXPECTED_SECTIONS = [
+    "Summary",
+    "Gain design",
+    "Certificates",
+    "Run: move_to_position",
+    "Run: clamping",
+    "ISO/TS 15066 assessment",
+    "Annex A limits: thesis_table_1",
+    "Appendix: configurations",
+]
+
+
+@pytest.fixture(scope="module")
+def report(design_dir, tmp_path_factory):
+    design = load_design(design_dir)
+    runs = [load_run(p) for p in design.run_dirs]
+    out = tmp_path_factory.mktemp("pdf") / "report.pdf"
+    result = build_report(out, design, runs, dpi=40)
+    pages = [p.extract_text() for p in pypdf.PdfReader(out).pages]
+    return result, pages
+
+
+def test_pages_open_with_titles_in_order_and_numbered(report):
+    result, pages = report
+    assert len(pages) == result.pages
+    n = len(pages)
+    for i, text in enumerate(pages, start=1):
+        assert f"page {i} of {n}" in text
+    sections = [t.removesuffix(" (continued)") for t in result.page_titles]
+    assert list(dict.fromkeys(sections)) == EXPECTED_SECTIONS
+    for text, title in zip(pages, result.page_titles, strict=True):
+        assert title in text  # the header carries the page's title
+    # A run takes two pages (summary and positions; forces, torques and the torque table).
+    assert sections.count("Run: clamping") == 2
+
+
+def test_design_numbers_appear_exactly_as_in_design_json(report, design_dir):
+    _, pages = report
+    design = json.loads((design_dir / "design.json").read_text())
+    text = "\n".join(pages)
+    gains = design["gains"]
+    gain_page = next(p for p in pages if "Gains per Cartesian axis" in p)
+    rows = {line.split()[0]: line.split() for line in gain_page.splitlines() if line}
+    assert rows["mass"][2:5] == [fmt(v) for v in gains["mass"]]
+    assert rows["damping"][2:5] == [fmt(v) for v in gains["damping"]]
+    assert rows["stiffness"][2:5] == [fmt(v) for v in gains["stiffness"]]
+    peak = design["verified"]["peak_contact_force_N"]
+    line = next(ln for ln in gain_page.splitlines() if ln.startswith("peak_contact_force_N"))
+    assert line.split()[1:] == [fmt(design["predicted"]["peak_contact_force_N"]), fmt(peak), "N"]
+    for name, cert in design["certificates"].items():
+        assert re.search(rf"{name}\s+PASS\s+{re.escape(fmt(cert['margin']))}", text)
+    assert "Overall verdict: PASS" in pages[0]
+
+
+def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
+    _, pages = report
+    text = "\n".join(pages)
+    for name in ("move_to_position", "clamping"):
+        run = design_dir / "runs" / name
+        summary = json.loads((run / "summary.json").read_text())
+        run_text = "\n".join(p for p in pages if f"Run: {name}" in p)
+        assert re.search(
+            rf"peak_contact_force_N\s+{re.escape(fmt(summary['peak_contact_force_N'], 'N'))}",
+            run_text,
+        )
+        for j, tau in enumerate(summary["max_joint_torque_Nm"], start=1):
+            assert re.search(rf"joint_{j}\s+{re.escape(fmt(tau))}\s", run_text)
+        digest = hashlib.sha256((run / "scenario.yaml").read_bytes()).hexdigest()
+        assert digest in text
+    digest = hashlib.sha256((design_dir / "design.yaml").read_bytes()).hexdigest()
+    assert digest in text
+    # The clamping run's one episode peaks at the largest logged contact-force norm.
+    with np.load(design_dir / "runs" / "clamping" / "log.npz") as log:
+        peak = float(np.max(np.linalg.norm(log["contact_force"], axis=1)))
+    iso = "\n".join(p for p in pages if "ISO/TS 15066 assessment" in p)
+    row = next(ln for ln in iso.splitlines() if ln.startswith("clamping "))
+    assert row.split()[1] == "quasi-static"
+    assert row.split()[3] == fmt(peak)
+    assert row.split()[-1] == "PASS"
+    assert re.search(r"move_to_position\s+no contact", iso)
+
+
+def test_appendix_holds_every_config_verbatim(report, design_dir):
+    _, pages = report
+    appendix = "\n".join(p for p in pages if "Appendix: configurations" in p)
+    for line in (design_dir / "design.yaml").read_text().splitlines():
+        assert line.strip() in appendix
+    scenario = (design_dir / "runs" / "clamping" / "scenario.yaml").read_text()
+    for line in scenario.splitlines()[:20]:
+        assert line.strip() in appendix
+
+
+def test_a_failed_check_turns_the_verdict(design_dir, tmp_path):
+    copy = shutil.copytree(design_dir, tmp_path / "design")
+    data = json.loads((copy / "design.json").read_text())
+    data["certificates"]["passivity"]["holds"] = False
+    (copy / "design.json").write_text(json.dumps(data))
+    design = load_design(copy)
+    result = build_report(tmp_path / "r.pdf", design, [], dpi=40)
+    assert not result.passed
+    failed = [c.what for c in result.checks if c.passed is False]
+    assert len(failed) == 1 and failed[0].startswith("certificate passivity holds")
+    first = pypdf.PdfReader(tmp_path / "r.pdf").pages[0].extract_text()
+    assert "Overall verdict: FAIL" in first
+    # Without runs: no run, ISO assessment pages; the design's table is still shown.
+    assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
+        "Summary",
+        "Gain design",
+        "Certificates",
+        "Annex A limits: thesis_table_1",
+        "Appendix: configurations",
+    ]
+
+
+def test_nothing_to_report_is_an_error(tmp_path):
+    with pytest.raises(ConfigError, match="nothing to report"):
+        build_report(tmp_path / "r.pdf")
+    assert not (tmp_path / "r.pdf").exists()
