@@ -62,7 +62,7 @@ ISO_ASSESSMENT = "ISO/TS 15066 assessment"
 ANNEX_A = "Annex A limits"
 APPENDIX = "Appendix: configurations"
 #: Resolution of the run plots (raster images of hrisafe.reports.plots figures) [dpi].
-PLOT_DPI = 130
+PLOT_DPI = 110
 #: Relative tolerance for "the run used the designed gains" [-].
 GAIN_RTOL = 1e-9
 #: Summary keys shown on a run page, with their units (in the order shown).
