@@ -386,6 +386,16 @@ def log_csv_text(log: dict) -> str:
     return buf.getvalue()
 
 
+def _normal_permissions(folder: Path) -> None:
+    """Give the folder and its files the usual umask permissions (mkdtemp/mkstemp use 0700/0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(folder, 0o777 & ~umask)
+    for path in folder.iterdir():
+        if path.is_file():
+            os.chmod(path, 0o666 & ~umask)
+
+
 def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html: str | None):
     """Write the run folder atomically (temporary sibling, renamed into place)."""
     from hrisafe.reports.plots import save_run_plots
@@ -402,6 +412,7 @@ def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html:
             save_run_plots(result.log, result.summary, tmp)
         if replay_html is not None:
             write_text(tmp / "replay.html", replay_html)
+        _normal_permissions(tmp)
         old = None
         if final.exists():
             old = final.with_name(f".{final.name}.old-{os.getpid()}")
