@@ -69,8 +69,14 @@ def plot_forces(
     force_limit: float | None = None,
     stop_time: float | None = None,
     title: str | None = None,
+    region_limit: float | None = None,
+    region_name: str | None = None,
 ) -> Figure:
-    """Contact (ground truth) and estimated force magnitudes [N], the limit and the stop."""
+    """Contact (ground truth) and estimated force magnitudes [N], the limit and the stop.
+
+    ``force_limit`` is the stop threshold (dashed); ``region_limit`` the body region's own limit
+    for the contact kind (dash-dotted), drawn when it differs.
+    """
     t = log["time"]
     fig, (ax,) = _figure(1, height=3.2)
     if "contact_force" in log:
@@ -78,7 +84,8 @@ def plot_forces(
             t,
             np.linalg.norm(log["contact_force"], axis=1),
             color=TRUTH_COLOR,
-            lw=1.6,
+            lw=2.6,
+            alpha=0.7,
             label="contact force (simulated truth)",
         )
     if "estimated_force" in log:
@@ -86,13 +93,21 @@ def plot_forces(
             t,
             np.linalg.norm(log["estimated_force"], axis=1),
             color=ACTUAL_COLOR,
-            lw=1.0,
-            ls="-",
+            lw=1.2,
+            ls="--",
             label="estimated force",
         )
     if force_limit is not None:
         ax.axhline(
             force_limit, color=LIMIT_COLOR, ls="--", lw=1.2, label=f"limit {force_limit:g} N"
+        )
+    if region_limit is not None and region_limit != force_limit:
+        ax.axhline(
+            region_limit,
+            color=LIMIT_COLOR,
+            ls="-.",
+            lw=1.0,
+            label=f"{region_name or 'region'} limit {region_limit:g} N",
         )
     if stop_time is not None:
         ax.axvline(
@@ -182,6 +197,8 @@ def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list
                 summary.get("force_limit_N"),
                 summary.get("stop_time_s"),
                 title=f"{name}: force on the tool",
+                region_limit=summary.get("body_region_limit_N"),
+                region_name=summary.get("body_region"),
             ),
         ),
     ]
