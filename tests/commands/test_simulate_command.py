@@ -147,3 +147,28 @@ def test_a_diverged_run_exits_1_and_keeps_its_log(tmp_path, capsys):
     assert summary["diverged"] and summary["sim_time_s"] < 1.5
     log = np.load(out / "log.npz")
     assert 0.5 < log["time"][-1] < 1.5 and np.all(np.isfinite(log["admittance_position"]))
+
+
+def test_config_file_and_default_out_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    design = tmp_path / "design.yaml"
+    design.write_text("admittance:\n  stiffness: 300.0\n  damping: [30.0, 40.0, 50.0]\n")
+    rc = main(
+        [
+            "simulate",
+            "static_push",
+            "--config",
+            str(design),
+            "--set",
+            "duration=0.2",
+            "--set",
+            "admittance.damping=[31.0, 41.0, 51.0]",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    (run,) = list((tmp_path / "runs").iterdir())  # the default: a new folder under ./runs/
+    assert run.name.startswith("static_push-")
+    cfg = load_scenario(run / "scenario.yaml")
+    assert cfg.admittance.stiffness == [300.0, 300.0, 300.0]  # scalar broadcast from the file
+    assert cfg.admittance.damping == [31.0, 41.0, 51.0]  # --set wins over --config
