@@ -358,6 +358,7 @@ def make_problem(
     speed_bounds: tuple[float, float] = SPEED_BOUNDS,
     time_weight: float = 1e-4,
     loop_overrides: dict | None = None,
+    limit_margin: float = 0.0,
 ) -> DesignProblem:
     """The design problem of :func:`design_gains` (same arguments), for :func:`evaluate`."""
     notes: list[str] = []
@@ -367,6 +368,13 @@ def make_problem(
     else:
         require_positive("force_limit", force_limit)
         lim_clamp = lim_coll = float(force_limit)
+    require_in_range("limit_margin", limit_margin, lower=0.0, upper=1.0, upper_inclusive=False)
+    if limit_margin > 0.0:
+        lim_clamp, lim_coll = (lim * (1.0 - limit_margin) for lim in (lim_clamp, lim_coll))
+        notes.append(
+            f"designed against limits tightened by a margin of {100 * limit_margin:.2f} %: "
+            f"{lim_clamp:.3f} N clamping, {lim_coll:.3f} N collision"
+        )
     require_positive("speed", speed)
     require_positive("mass", mass)
     require_positive("disturbance magnitude", abs(disturbance), allow_zero=True)
@@ -552,6 +560,7 @@ def design_gains(
     max_rounds: int = 8,
     verbose: bool = False,
     loop_overrides: dict | None = None,
+    limit_margin: float = 0.0,
 ) -> GainDesign:
     """Design admittance gains (B, K; optionally M and v) for the thesis task under a limit.
 
@@ -579,6 +588,9 @@ def design_gains(
         max_rounds: simulate-and-correct rounds.
         verbose: print IPOPT's iterations.
         loop_overrides: extra :class:`reduced_model.LoopParams` fields (kp, arm_mass, ...).
+        limit_margin: design against ``limit * (1 - limit_margin)`` (both limits), in [0, 1);
+            :func:`hrisafe.optimization.verify.verify_design` raises it when a full Drake
+            simulation breaks the limit. The design's ``force_limit_*`` are the tightened ones.
 
     Returns:
         :class:`GainDesign`.
@@ -610,6 +622,7 @@ def design_gains(
         speed_bounds=speed_bounds,
         time_weight=time_weight,
         loop_overrides=loop_overrides,
+        limit_margin=limit_margin,
     )
     return _design(problem, max_rounds, verbose)
 

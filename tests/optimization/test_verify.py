@@ -1,0 +1,142 @@
+"""Verification of gain designs in Drake against closed forms: the 2 % settling time of an
+exponential, the face placement by Drake's own signed distance, the stopped clamping peak
+T + F_d + r (1/g + 3 dt), the one-sample stop latch, the two-body transient peak v sqrt(mu k_H),
+the series-spring goal offset F_d (1/K + 1/Kp), and the re-design loop against a disturbance the
+design did not expect."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hrisafe.config import load_scenario
+from hrisafe.errors import ParameterError, UnknownNameError
+from hrisafe.optimization import gain_design as gd
+from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization import verify as vf
+
+KP = 1800.0  # [N/m] thesis section 6, the scenarios' cartesian_pd.kp_position
+DT = 1e-3  # [s]
+GAIN = 200.0  # [1/s] estimator bandwidth (EstimatorConfig.gain)
+K_H = 10000.0  # [N/m] thesis Table 1, neck front: CC 10 N/mm
+M_H = 1.2  # [kg] ISO/TS 15066 Table A.3, neck
+
+
+@pytest.fixture(scope="module")
+def design():
+    return gd.design_gains()
+
+
+def test_settling_after_is_the_two_percent_time_of_an_exponential():
+    # x(t) = x_f + A exp(-(t - t_end) / tau) after t_end: inside 2 % of A from tau ln 50.
+    tau, t_end, dt = 0.08, 1.0, 1e-3
+    t = np.arange(0.0, 3.0, dt)
+    x = np.where(t < t_end, 0.01 * t, 0.01 + 0.002 * np.exp(-(t - t_end) / tau))
+    ts = vf._settling_after(t, x, t_end)
+    assert ts == pytest.approx(tau * math.log(50.0), abs=2 * dt)
+    # Not settled (still decaying at the end): None.
+    assert vf._settling_after(t[t < 1.2], x[t < 1.2], t_end) is None
+
+
+def test_prediction_measures_the_reduced_model_like_the_drake_run(design):
+    p = vf.prediction(design)
+    K = design.stiffness[1]
+    # At the goal the series springs (filter, PD) carry F_d: e = F_d (1/K + 1/Kp).
+    assert p["reduced_model"]["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=1e-3)
+    # During the ramp the lag B v / K + b v / Kp adds to it (thesis law; start overshoot aside).
+    lag = design.damping[1] * 0.03 / K + rm.LoopParams().arm_damping * 0.03 / KP
+    assert p["reduced_model"]["steady_error_m"] >= 2.0 * (1 / K + 1 / KP) + lag - 1e-6
+    assert p["steady_error_m"] == pytest.approx(design.steady_error)
+    assert p["peak_contact_force_N"] == max(design.peak_force_clamping, design.peak_force_collision)
+
+
+def test_face_sits_the_requested_gap_ahead_of_the_tool_tip(design):
+    # Drake's own geometry query (SceneGraph signed distance at the start configuration) against
+    # the gap asked for.
+    from hrisafe.diagrams.station import build_station
+
+    overrides = [f"admittance.stiffness={design.stiffness[1]!r}"]
+    base = load_scenario("clamping", None, overrides)
+    gap = 0.0314  # [m]
+    cfg = load_scenario("clamping", None, [*overrides, vf._face_override(base, gap)])
+    station = build_station(cfg)
+    context = station.diagram.CreateDefaultContext()
+    sg_context = station.scene_graph.GetMyContextFromRoot(context)
+    query = station.scene_graph.get_query_output_port().Eval(sg_context)
+    h = station.human
+    d = query.ComputeSignedDistancePairClosestPoints(h.geometry_id, h.tool_tip_geometry_id)
+    assert d.distance == pytest.approx(gap, abs=2e-5)  # IK tolerance on the start position
+
+
+def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_path):
+    v = vf.verify_design(design, scenarios=("clamping",), out_dir=tmp_path)
+    run = v.verified["runs"]["clamping"]
+    T, K = design.stop_threshold, design.stiffness[1]
+    # The force rises quasi-statically at r = v / (1/K + 1/Kp + 1/k_H) through the threshold
+    # plus F_d (the estimator sees F_d - f) and for the detection delay 1/g + 3 dt after it.
+    r = 0.03 / (1 / K + 1 / KP + 1 / K_H)  # [N/s]
+    closed = T + 2.0 + r * (1 / GAIN + 3 * DT)
+    assert run["peak_body_force_N"] == pytest.approx(closed, abs=0.1)
+    assert run["peak_body_force_N"] < 35.0 and v.within_limit and v.redesigns == 0
+    assert run["stopped"] and run["shortened"] and run["rerun"] is None
+    # The stop latches one sample after the estimate crosses the threshold (the design's
+    # assumption), and the estimate trails the true external force by about 1/g.
+    assert run["latch_delay_s"] == pytest.approx(DT, abs=1e-9)
+    assert 1 / GAIN - DT <= run["estimator_lag_s"] <= 1 / GAIN + 2 * DT
+    # The run folder reproduces the run: the design's gains and threshold, the 2 N push.
+    cfg = load_scenario(tmp_path / "runs" / "clamping" / "scenario.yaml")
+    assert cfg.admittance.stiffness == pytest.approx(design.stiffness)
+    assert cfg.safety.force_limit == pytest.approx(T)
+    assert np.linalg.norm(cfg.push.force) == pytest.approx(2.0)
+    assert cfg.push.force[1] < 0  # into the body: the motion is along -y
+    assert (tmp_path / "runs" / "clamping" / "summary.json").is_file()
+
+
+def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit(design):
+    # Verified against a 3 N disturbance the 2 N design did not expect: the stopped peak is
+    # ~1 N above the closed form's 35 N, so the loop must lower the threshold by about that.
+    v = vf.verify_design(design, scenarios=("clamping",), disturbance=3.0)
+    first, last = v.history[0], v.history[-1]
+    assert first["peaks_N"]["clamping"] > 35.0 and not first["within_limit"]
+    assert v.redesigns >= 1 and v.margin > 0.0 and v.within_limit
+    assert last["peaks_N"]["clamping"] <= 35.0
+    excess = first["peaks_N"]["clamping"] - 35.0
+    assert v.design.stop_threshold <= design.stop_threshold - excess
+    assert any("re-designed" in n for n in v.notes)
+
+
+@pytest.mark.slow
+def test_default_design_holds_35_N_in_the_full_drake_scenarios(design):
+    v = vf.verify_design(design, workers=2)
+    runs = v.verified["runs"]
+    assert set(runs) == set(vf.SCENARIOS) and not v.diverged
+    assert v.verified["peak_contact_force_N"] < 35.0 and v.within_limit
+    K = design.stiffness[1]
+    # Goal offset: series springs (filter + PD) carrying F_d = 2 N.
+    assert v.verified["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=0.06)
+    # Collision: the ISO/TS 15066 Annex A two-body peak v sqrt(mu k_H).
+    lam = design.arm_mass
+    mu = 1.0 / (1.0 / M_H + 1.0 / lam)
+    assert runs["collision"]["transient_peak_N"] == pytest.approx(
+        0.03 * math.sqrt(mu * K_H), rel=0.1
+    )
+    assert v.verified["settling_time_s"] is not None
+
+
+@pytest.mark.slow
+def test_shortened_runs_give_the_full_runs_answer(design):
+    short = vf.verify_design(design, scenarios=("clamping", "collision"), workers=2)
+    full = vf.verify_design(design, scenarios=("clamping", "collision"), workers=2, shorten=False)
+    for name in ("clamping", "collision"):
+        a, b = short.verified["runs"][name], full.verified["runs"][name]
+        assert a["shortened"] and not b["shortened"]
+        assert a["peak_body_force_N"] == pytest.approx(b["peak_body_force_N"], rel=1e-9)
+
+
+def test_bad_arguments_name_the_parameter(design):
+    with pytest.raises(UnknownNameError, match="move_to_position"):
+        vf.verify_design(design, scenarios=("static_push",))
+    with pytest.raises(ParameterError, match="max_redesigns"):
+        vf.verify_design(design, scenarios=("clamping",), max_redesigns=-1)
+    with pytest.raises(ParameterError, match="collision_position"):
+        vf.verify_design(design, scenarios=("collision",), collision_position=1.0)
