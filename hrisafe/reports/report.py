@@ -92,13 +92,23 @@ RUN_KEYS = (
 )
 #: Columns of the per-scenario verified table (those present are shown).
 VERIFIED_RUN_KEYS = (
-    ("peak_contact_force_N", "peak F [N]"),
-    ("peak_estimated_force_N", "peak F_hat [N]"),
+    ("peak_body_force_N", "body F [N]"),
+    ("limit_N", "limit [N]"),
+    ("within_design_limit", "within"),
+    ("peak_contact_force_N", "F_ext [N]"),
+    ("peak_estimated_force_N", "F_hat [N]"),
     ("steady_error_m", "steady err [m]"),
-    ("final_position_error_m", "final err [m]"),
     ("settling_time_s", "settling [s]"),
     ("stopped", "stopped"),
-    ("within_limit", "within limit"),
+)
+#: Keys by which design.json's copy of a run (verified.runs) is matched to its summary.json:
+#: the run's own outputs, which the verification does not redefine.
+RUN_IDENTITY_KEYS = (
+    "sim_time_s",
+    "final_position_m",
+    "peak_contact_force_N",
+    "peak_estimated_force_N",
+    "max_joint_torque_Nm",
 )
 
 
@@ -188,12 +198,26 @@ def _run_region(run: RunFolder, design: DesignFolder | None) -> tuple[str | None
     return None, None, "the run has no body region and no design names one: not assessed"
 
 
+def body_force(log: dict) -> np.ndarray:
+    """The body region's force on the tool [N], (N, 3): ``contact_force - push_force``.
+
+    The logged ``contact_force`` is the sum of every external force on the tool (the station's
+    ground truth), so it includes a configured push (``push_force``; in the verification runs
+    of ``hrisafe optimize`` a constant disturbance standing for a payload); the push is not a
+    contact with the body region and is taken out, as :mod:`hrisafe.optimization.verify` does.
+    """
+    force = np.asarray(log["contact_force"], dtype=float)
+    if "push_force" in log:
+        force = force - np.asarray(log["push_force"], dtype=float)
+    return force
+
+
 def assess_runs(runs: Sequence[RunFolder], design: DesignFolder | None) -> list[RegionAssessment]:
     """Each run's contact force trace against its body region (ISO/TS 15066 Annex A).
 
     The region is the run's own (``summary["body_region"]``); a run without one (no person on
-    the path) is assessed for the design's region. The trace is ``log["contact_force"]`` (the
-    simulated ground truth, not the estimate).
+    the path) is assessed for the design's region. The trace is the body region's force on the
+    tool, :func:`body_force` (the simulated ground truth, not the estimate).
     """
     from hrisafe.analysis import iso15066
 
@@ -205,7 +229,7 @@ def assess_runs(runs: Sequence[RunFolder], design: DesignFolder | None) -> list[
         if region is not None:
             try:
                 ra.assessment = iso15066.assess_run(
-                    run.log["time"], run.log["contact_force"], region, table=table
+                    run.log["time"], body_force(run.log), region, table=table
                 )
                 key = (region, table)
                 if key not in limits_cache:
@@ -274,7 +298,21 @@ def collect_checks(
             )
         )
         in_design = run.path.resolve() in design_runs
-        if in_design and design.design.get("force_limit_N") is not None:
+        record = verified_runs.get(run.name) if in_design else None
+        if isinstance(record, dict) and "within_design_limit" in record:
+            # hrisafe optimize's own verdict on the body-region force of this run.
+            within = record["within_design_limit"]
+            checks.append(
+                Check(
+                    f"run {run.name}: peak body-region force "
+                    f"{fmt(record.get('peak_body_force_N'), 'N')} within its limit "
+                    f"{fmt(record.get('limit_N'), 'N')}"
+                    + (" (no body region in this scenario)" if within is None else ""),
+                    None if within is None else bool(within),
+                    f"design.json verified.runs.{run.name} within_design_limit",
+                )
+            )
+        elif in_design and design.design.get("force_limit_N") is not None:
             # The design's runs stop at a threshold below the design limit (the force
             # overshoots the threshold by design): the design limit is the one to meet.
             limit = design.design["force_limit_N"]
@@ -312,7 +350,7 @@ def collect_checks(
                     f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} "
                     f"({ra.table})",
                     bool(ra.assessment.passed),
-                    "log.npz contact_force; assess_run",
+                    "log.npz contact_force - push_force; assess_run",
                 )
             )
             v_max = ra.limits.max_speed_m_s
@@ -336,11 +374,12 @@ def collect_checks(
             )
             copy = verified_runs.get(run.name)
             if isinstance(copy, dict):
-                same = all(copy[k] == s[k] for k in copy if k in s)
+                keys = [k for k in RUN_IDENTITY_KEYS if k in copy and k in s]
                 checks.append(
                     Check(
-                        f"run {run.name}: design.json's verified numbers are this run's",
-                        same,
+                        f"run {run.name}: design.json's verified run is this run folder "
+                        f"({', '.join(keys)})",
+                        bool(keys) and all(copy[k] == s[k] for k in keys),
                         f"design.json verified.runs.{run.name}; summary.json",
                     )
                 )
@@ -486,13 +525,15 @@ def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
             pairs.append((key, fmt(d[key], unit)))
     doc.key_values(pairs)
     doc.heading("Predicted beside verified")
-    units = {"steady_error_m": "m", "peak_contact_force_N": "N", "settling_time_s": "s"}
+    pred, ver = d["predicted"], d["verified"]
+    shared = [
+        k
+        for k in pred
+        if k in ver and k not in DESIGN_METRICS and _is_scalar(pred[k]) and _is_scalar(ver[k])
+    ]
     doc.table(
         ("quantity", "predicted", "verified", "unit"),
-        [
-            (k, fmt(d["predicted"].get(k)), fmt(d["verified"].get(k)), units[k])
-            for k in DESIGN_METRICS
-        ],
+        [(k, fmt(pred.get(k)), fmt(ver.get(k)), _unit(k)) for k in (*DESIGN_METRICS, *shared)],
         align="lrrl",
     )
     per_run = d["verified"].get("runs") or {}
@@ -520,6 +561,18 @@ def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
     doc.table(header, [[fmt(v) for v in r] for r in rows])
 
 
+def _is_scalar(value) -> bool:
+    return value is None or (isinstance(value, int | float) and not isinstance(value, bool))
+
+
+def _unit(key: str) -> str:
+    """The unit a key's suffix names (``steady_error_m`` -> ``m``), else ``-``."""
+    for suffix, unit in (("_m_s", "m/s"), ("_m", "m"), ("_N", "N"), ("_s", "s"), ("_J", "J")):
+        if key.endswith(suffix):
+            return unit
+    return "-"
+
+
 def _pareto_columns(header: Sequence[str]) -> tuple[int, int, int | None]:
     low = [h.lower() for h in header]
 
@@ -542,6 +595,14 @@ def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
     err = design.get("predicted", {}).get("steady_error_m")
     if limit is not None and err is not None:
         ax.plot([limit], [err], "s", color="#d62728", ms=8, label="this design (predicted)")
+    ys = data[:, e_i][np.isfinite(data[:, e_i])]
+    if err is not None:
+        ys = np.append(ys, err)
+    if ys.size and np.ptp(ys) <= 1e-3 * np.max(np.abs(ys)):
+        # A flat front: show it flat, not a 1e-12 spread under an offset label.
+        mid = float(np.mean(ys))
+        ax.set_ylim(mid - 0.05 * abs(mid) - 1e-12, mid + 0.05 * abs(mid) + 1e-12)
+    ax.ticklabel_format(axis="y", useOffset=False)
     ax.set_xlabel(header[x_i])
     ax.set_ylabel(header[e_i])
     ax.grid(True, alpha=0.3)
@@ -610,7 +671,12 @@ def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
         doc.image_of(plots.plot_positions(log, title=f"{name}: tool position"), dpi=dpi)
     doc.image_of(
         plots.plot_forces(
-            log, s.get("force_limit_N"), s.get("stop_time_s"), title=f"{name}: force on the tool"
+            log,
+            s.get("force_limit_N"),
+            s.get("stop_time_s"),
+            title=f"{name}: force on the tool",
+            region_limit=s.get("body_region_limit_N"),
+            region_name=s.get("body_region"),
         ),
         dpi=dpi,
     )
@@ -646,7 +712,8 @@ def _iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> None:
 
     doc.new_page(ISO_ASSESSMENT)
     doc.paragraph(
-        "Each run's contact force trace (log.npz contact_force, the simulated truth) is split "
+        "Each run's body-region force trace (log.npz contact_force - push_force: the simulated "
+        "truth, without a configured push standing for a payload or a hand) is split "
         "into contact episodes, each classified transient or quasi-static (IFA definitions), "
         "and checked against the body region's limit for its kind: force, and the mean "
         "pressure under the spherical tool tip at the peak force (ISO/TS 15066 Annex A; "

@@ -1,0 +1,83 @@
+"""``hrisafe demo [--out DIR]``: the main job on the built-in default scenario, with its report.
+
+The thesis question (section 6.2): which admittance gains move the Gen3's tool 0.254 m at 3 cm/s
+(``move_to_position``) with the smallest position error while a person pressed against the
+path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N? The demo
+
+1. designs the gains for it with ``hrisafe optimize``'s defaults (35 N, 0.03 m/s,
+   move_to_position) and verifies them in the Drake scenarios ``move_to_position``,
+   ``clamping`` and ``collision``, writing the optimiser's output layout under ``DIR``
+   (``design.json``, ``design.yaml``, ``pareto.csv``, ``pareto.png``, ``runs/<scenario>/``);
+2. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
+
+It prints what it did and where (a few lines on stdout; progress on stderr). ``make demo`` runs
+``hrisafe demo --out runs/demo``.
+
+Exit codes: those of ``hrisafe optimize``: 0 done; 1 a verified peak above its limit or a
+diverged run (the report is still written and says so); 2 bad input (nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from pathlib import Path
+
+NAME = "demo"
+HELP = "the main job on the default scenario, with a report"
+
+DEFAULT_OUT = "runs/demo"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})"
+    )
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _optimize(out: Path) -> int:
+    """``hrisafe optimize --out DIR`` with its defaults; what it prints goes to stderr."""
+    from hrisafe.commands import optimize
+
+    parser = argparse.ArgumentParser(prog="hrisafe optimize")
+    optimize.add_arguments(parser)
+    args = parser.parse_args(["--out", str(out)])
+    with contextlib.redirect_stdout(sys.stderr):
+        return int(optimize.run(args) or 0)
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.reports.formatting import fmt
+    from hrisafe.reports.inputs import load_design, load_run
+    from hrisafe.reports.report import build_report
+
+    out = Path(args.out)
+    _say(f"optimize: hrisafe optimize --out {out}")
+    rc = _optimize(out)
+    if rc not in (0, 1):  # 1: verified above the limit or diverged, still written
+        return rc
+    design = load_design(out)
+    runs = [load_run(p, what=f"run {p.name!r}") for p in design.run_dirs]
+    d = design.design
+    g = d["gains"]
+    print(
+        f"designed: M {fmt(g['mass'][1], 'kg')}, B {fmt(g['damping'][1], 'N s/m')}, "
+        f"K {fmt(g['stiffness'][1], 'N/m')} for {fmt(d.get('force_limit_N'), 'N')} at "
+        f"{fmt(d.get('speed_m_s'), 'm/s')}"
+    )
+    print(
+        f"verified in {len(runs)} Drake runs ({', '.join(r.name for r in runs)}): peak body "
+        f"force {fmt(d['verified'].get('peak_contact_force_N'), 'N')}, within the limit: "
+        f"{fmt(d.get('within_limit'))}; files in {out}"
+    )
+    _say("report: building the PDF")
+    pdf = out / "report.pdf"
+    result = build_report(pdf, design, runs, command=f"hrisafe demo --out {out}")
+    word = "PASS" if result.passed else "FAIL"
+    print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
+    return rc
