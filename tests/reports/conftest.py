@@ -15,16 +15,29 @@ import hashlib
 import io
 from importlib import metadata
 
+import numpy as np
 import pytest
 
 #: Short verification runs: (scenario, overrides). The region's face sits 2.2 cm ahead of the
 #: flange (5 mm ahead of the tool tip), so the contact starts near 0.4 s, the stop trips near
 #: 1.4 s and the held force stays flat long enough (> 0.5 s) to count as quasi-static.
+#: As in hrisafe optimize's verification, a constant 2 N push on the tool stands for a payload:
+#: against the motion (+y) in move_to_position, into the body (-y) in clamping.
 SHORT_RUNS = (
-    ("move_to_position", ["duration=0.8"]),
+    (
+        "move_to_position",
+        ["duration=0.8", "push.profile=constant", "push.force=[0, 2, 0]", "push.start=0"],
+    ),
     (
         "clamping",
-        ["duration=2.0", "trajectory.start_time=0.2", "human.position=[0.447, -0.022, 0.431]"],
+        [
+            "duration=2.0",
+            "trajectory.start_time=0.2",
+            "human.position=[0.447, -0.022, 0.431]",
+            "push.profile=constant",
+            "push.force=[0, -2, 0]",
+            "push.start=0",
+        ],
     ),
 )
 PARETO_LIMITS = (30.0, 35.0, 50.0)  # [N]
@@ -58,14 +71,23 @@ def make_design_folder(root, runs=SHORT_RUNS, pareto_limits=PARETO_LIMITS):
     for name, overrides in runs:
         cfg = load_scenario(name, config_file=out / "design.yaml", overrides=overrides)
         result = run_scenario(cfg, out_dir=out / "runs" / name)
-        summaries[name] = result.summary
+        log = result.log
+        body = np.linalg.norm(log["contact_force"] - log["push_force"], axis=1)  # [N]
+        limit = 35.0 if cfg.human.mode != "none" else None  # [N]
+        summaries[name] = {
+            **result.summary,
+            # The verification's own keys (hrisafe.optimization.verify.analyse_run).
+            "peak_body_force_N": float(body.max()),
+            "limit_N": limit,
+            "within_design_limit": None if limit is None else bool(body.max() <= limit),
+        }
     rows = pareto_front(limits=pareto_limits, speed=0.03)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(["force_limit_N", "steady_error_m", "peak_force_N", "B_N_s_per_m", "K_N_per_m"])
     writer.writerows(rows)
     write_text(out / "pareto.csv", buf.getvalue())
-    peak = max(s["peak_contact_force_N"] for s in summaries.values())
+    peak = max(s["peak_body_force_N"] for s in summaries.values())
     first = next(iter(summaries.values()))
     design = {
         "gains": {"mass": d.mass, "damping": d.damping, "stiffness": d.stiffness},

@@ -93,15 +93,25 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
         assert digest in text
     digest = hashlib.sha256((design_dir / "design.yaml").read_bytes()).hexdigest()
     assert digest in text
-    # The clamping run's one episode peaks at the largest logged contact-force norm.
+    # The clamping run's one episode peaks at the largest norm of the body region's force,
+    # the logged contact force less the 2 N push (which is not a contact with the body).
     with np.load(design_dir / "runs" / "clamping" / "log.npz") as log:
-        peak = float(np.max(np.linalg.norm(log["contact_force"], axis=1)))
+        body = log["contact_force"] - log["push_force"]
+        peak = float(np.max(np.linalg.norm(body, axis=1)))
+        with_push = float(np.max(np.linalg.norm(log["contact_force"], axis=1)))
+    assert abs(with_push - peak) > 1.0  # the push matters: the test tells them apart
     iso = "\n".join(p for p in pages if "ISO/TS 15066 assessment" in p)
     row = next(ln for ln in iso.splitlines() if ln.startswith("clamping "))
     assert row.split()[1] == "quasi-static"
     assert row.split()[3] == fmt(peak)
     assert row.split()[-1] == "PASS"
     assert re.search(r"move_to_position\s+no contact", iso)
+    # The verification's own verdict per run, as design.json has it.
+    record = json.loads((design_dir / "design.json").read_text())["verified"]["runs"]["clamping"]
+    assert (
+        f"PASS  run clamping: peak body-region force {fmt(record['peak_body_force_N'], 'N')} "
+        f"within its limit {fmt(record['limit_N'], 'N')}"
+    ) in text.replace("\n", " ")
 
 
 def test_appendix_holds_every_config_verbatim(report, design_dir):
