@@ -467,6 +467,26 @@ def _noop() -> None:
     return None
 
 
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel queued runs and end the pool's workers now (on an error or an interrupt)."""
+    import contextlib
+
+    terminate = getattr(pool, "terminate_workers", None)  # public from Python 3.14
+    if terminate is not None:
+        terminate()
+        return
+    # Python < 3.14 has no public way to end running workers; CPython keeps them in the
+    # pool's `_processes` dict (pid -> multiprocessing.Process).
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=5.0)
+
+
 def _run_jobs(jobs, workers: int, executor: Executor | None, progress, meanwhile) -> list[dict]:
     """Run the jobs, longest first; call ``meanwhile`` once they run; report each as it ends."""
     from concurrent.futures import as_completed
@@ -488,6 +508,7 @@ def _run_jobs(jobs, workers: int, executor: Executor | None, progress, meanwhile
     own = None
     if executor is None:
         own = executor = verification_workers(min(workers, len(order)))
+    clean = False
     try:
         futures = [executor.submit(_run_job, job) for job in order]
         if meanwhile is not None:
@@ -501,9 +522,13 @@ def _run_jobs(jobs, workers: int, executor: Executor | None, progress, meanwhile
                 ) from None
             say(_done_line(r))
             results.append(r)
+        clean = True
     finally:
         if own is not None:
-            own.shutdown(wait=True, cancel_futures=True)
+            if clean:
+                own.shutdown(wait=True)
+            else:
+                stop_workers(own)
     return sorted(results, key=lambda r: [j.scenario for j in jobs].index(r["scenario"]))
 
 

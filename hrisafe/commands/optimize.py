@@ -1,0 +1,514 @@
+"""``hrisafe optimize [--region NAME] [--table NAME] [--force-limit N] [--speed M_S] [--law NAME]
+[--out DIR] [--json] [--no-verify]``: design admittance gains under a contact-force limit and
+verify them in the full Drake scenarios.
+
+With no options it answers the thesis's question (section 6.2): the move_to_position task at
+3 cm/s, the body region ``neck_front_larynx`` of ``thesis_table_1``, whose quasi-static and
+transient limits are both the thesis's 35 N. The gains come from
+:func:`hrisafe.optimization.gain_design.design_gains` (IPOPT on the reduced model), the
+certificates from :mod:`hrisafe.optimization.certificates`, the verification from
+:func:`hrisafe.optimization.verify.verify_design` (``move_to_position``, ``clamping`` and
+``collision`` in Drake, run in two worker processes, with a bounded re-design if a simulated peak
+breaks the limit).
+
+Limits and tables: ``--table`` is ``thesis_table_1`` unless given, whether or not ``--region``
+is (so naming a region never switches tables behind your back; ``--table iso_ts_15066`` selects
+the standard's Annex A values). Without ``--force-limit`` the limits are the region's own: its
+quasi-static limit for clamping and its transient limit for collision (the quasi-static one
+where the table permits no transient contact). ``--force-limit`` sets both.
+
+Output folder (default a new ``runs/optimize-<time>``), written into a temporary sibling and
+renamed into place when complete:
+
+* ``design.yaml``: the design as a scenario config fragment (``admittance.*``,
+  ``trajectory.speed``, ``safety.force_limit`` / ``safety.stop`` for the stop threshold the
+  design assumes, ``human.region`` / ``human.table``): ``hrisafe simulate SCENARIO --config
+  DIR/design.yaml``;
+* ``design.json``: what ``--json`` prints (keys in :data:`JSON_KEYS`);
+* ``pareto.csv`` / ``pareto.png``: the design re-solved with the force limit as a parameter;
+* ``runs/<scenario>/``: one ``hrisafe simulate`` run folder per verification scenario.
+
+Exit codes: 0 designed (and verified within the limit); 1 the verification found a peak above
+its limit after the re-designs, or a run diverged (everything is still written); 2 bad input or
+an infeasible request (a one-line message saying what is feasible; nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import io
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+#: Keys of design.json (the contract shared with the report builder).
+JSON_KEYS = (
+    "gains",
+    "predicted",
+    "verified",
+    "force_limit_N",
+    "within_limit",
+    "certificates",
+    "solve_time_s",
+    "verify_time_s",
+    "iterations",
+    "region",
+    "table",
+    "law",
+    "speed_m_s",
+    "redesigns",
+    "versions",
+    "config_hash",
+)
+DEFAULT_REGION = "neck_front_larynx"
+DEFAULT_TABLE = "thesis_table_1"
+DEFAULT_SPEED = 0.03  # [m/s] thesis section 6.2
+#: Force limits of the Pareto front [N] (the design's own limit is added).
+PARETO_LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
+#: Worker processes of the verification runs.
+VERIFY_WORKERS = 2
+#: Packages whose versions design.json records.
+VERSIONED = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = (
+        "defaults: the thesis's question, 35 N (neck_front_larynx of thesis_table_1: 35 N\n"
+        "quasi-static and transient), 3 cm/s, the move_to_position task, law 'thesis'.\n"
+        "exit codes: 0 done, 1 verification above the limit or diverged, 2 bad input or\n"
+        "infeasible."
+    )
+    parser.add_argument(
+        "--region",
+        metavar="NAME",
+        help=f"body region the tool may meet (default {DEFAULT_REGION}); its spring constant and "
+        "effective mass shape the contact, and without --force-limit its limits are used",
+    )
+    parser.add_argument(
+        "--table",
+        metavar="NAME",
+        help=f"body-region table: thesis_table_1 or iso_ts_15066 (default {DEFAULT_TABLE}, also "
+        "when --region is given: pass --table iso_ts_15066 for ISO/TS 15066 Annex A)",
+    )
+    parser.add_argument(
+        "--force-limit",
+        type=float,
+        metavar="N",
+        help="contact-force limit [N] for both clamping and collision (default: the region's "
+        "quasi-static limit for clamping, its transient limit for collision)",
+    )
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=DEFAULT_SPEED,
+        metavar="M_S",
+        help=f"tool speed along the path [m/s] (default {DEFAULT_SPEED:g}, thesis section 6.2)",
+    )
+    parser.add_argument(
+        "--law",
+        default="thesis",
+        metavar="NAME",
+        help="admittance law: thesis (damping on the admittance velocity, section 5.4.5) or "
+        "tracking (damping on the velocity error, eq. 6.1); default thesis",
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", help="output folder (default: a new one under ./runs/)"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print design.json to stdout only (no progress)"
+    )
+    parser.add_argument(
+        "--no-verify",
+        action="store_true",
+        help="skip the Drake verification runs (design.json's verified is then null)",
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# Input
+
+
+def design_kwargs(args: argparse.Namespace) -> dict:
+    """The ``design_gains`` keyword arguments of the command line, checked (bad input raises)."""
+    from hrisafe.config import ADMITTANCE_LAWS, MAX_TOOL_SPEED
+    from hrisafe.errors import UnknownNameError, require_in_range, require_positive
+
+    region = args.region or DEFAULT_REGION
+    table = args.table or DEFAULT_TABLE
+    _check_region(region, table, named=args.region is not None)
+    if args.law not in ADMITTANCE_LAWS:
+        raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
+    require_in_range(
+        "--speed [m/s]", args.speed, lower=0.0, upper=MAX_TOOL_SPEED, lower_inclusive=False
+    )
+    if args.force_limit is not None:
+        require_positive("--force-limit [N]", args.force_limit)
+    return dict(
+        force_limit=None if args.force_limit is None else float(args.force_limit),
+        region=region,
+        table=table,
+        speed=float(args.speed),
+        law=args.law,
+    )
+
+
+def _check_region(region: str, table: str, named: bool) -> None:
+    """The region must be in the table; say which table has it, or that --region is needed."""
+    from hrisafe.errors import ParameterError, UnknownNameError
+    from hrisafe.models.body_regions import TABLES, region_names
+
+    if table not in TABLES:
+        raise UnknownNameError("--table", table, TABLES)
+    names = region_names(table)
+    if region in names:
+        return
+    known = ", ".join(names)
+    if not named:
+        raise ParameterError(
+            f"--table {table} has no region {region!r} (the default --region); name one with "
+            f"--region (known: {known})"
+        )
+    others = [t for t in TABLES if t != table and region in region_names(t)]
+    where = f"; it is in {others[0]}: add --table {others[0]}" if others else ""
+    raise ParameterError(
+        f"--region {region!r} is not a region of --table {table} (known: {known}){where}"
+    )
+
+
+def _check_out(path: Path) -> Path:
+    from hrisafe.errors import ConfigError
+
+    if path.exists():
+        if not path.is_dir():
+            raise ConfigError(f"--out {str(path)!r} exists and is not a folder")
+        if any(path.iterdir()) and not (path / "design.json").is_file():
+            raise ConfigError(
+                f"--out {str(path)!r} exists and holds files that are not a hrisafe optimize "
+                "output; choose another folder"
+            )
+    return path
+
+
+# ----------------------------------------------------------------------------------------------
+# Output
+
+
+def design_yaml(design) -> str:
+    """design.yaml: the design's config keys plus its body region, as YAML text."""
+    from pydrake.common.yaml import yaml_dump
+
+    data = design.to_config_dict()
+    data["human"] = {"region": design.region, "table": design.table}
+    head = (
+        "# hrisafe optimize: admittance design (hrisafe.optimization.gain_design).\n"
+        "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
+        "# safety.force_limit is the stop threshold the design assumes (below the force limit:\n"
+        "# the force overshoots the threshold by the disturbance and the detection delay).\n"
+    )
+    return head + yaml_dump(data)
+
+
+def versions() -> dict[str, str | None]:
+    """Installed versions of the packages in :data:`VERSIONED`."""
+    from importlib import metadata
+
+    out = {}
+    for name in VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def pareto_csv(rows) -> str:
+    """The Pareto rows as CSV text (one header line, SI units in the names)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["force_limit_N", "steady_error_m", "peak_force_N", "damping_Ns_m", "stiffness_N_m"])
+    for row in rows:
+        w.writerow(["" if not math.isfinite(v) else f"{v:.9g}" for v in row])
+    return buf.getvalue()
+
+
+def pareto_figure(rows, design_limit: float):
+    """Steady error and peak force against the force limit (infeasible limits left out)."""
+    from matplotlib.figure import Figure
+
+    ok = [r for r in rows if all(math.isfinite(v) for v in r)]
+    fig = Figure(figsize=(8.0, 3.4), layout="constrained")
+    ax_e, ax_f = fig.subplots(1, 2)
+    lim = [r[0] for r in ok]
+    ax_e.plot(lim, [1e3 * r[1] for r in ok], "o-", color="#1f77b4")
+    ax_e.set_xlabel("force limit [N]")
+    ax_e.set_ylabel("worst position error [mm]")
+    ax_e.set_title("steady error against the limit")
+    ax_f.plot(lim, [r[2] for r in ok], "o-", color="#d62728", label="peak clamping force")
+    if lim:
+        ax_f.plot([min(lim), max(lim)], [min(lim), max(lim)], "--", color="#444444", label="limit")
+    ax_f.set_xlabel("force limit [N]")
+    ax_f.set_ylabel("force [N]")
+    ax_f.set_title("reduced-model peak force")
+    ax_f.legend(loc="upper left")
+    for ax in (ax_e, ax_f):
+        ax.axvline(design_limit, color="#888888", lw=0.8)
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
+def design_record(design, kwargs, certificates, verification, solve) -> dict:
+    """The design.json object (without ``config_hash``, added by the writer)."""
+    from hrisafe.optimization.verify import prediction
+
+    if verification is not None:
+        predicted, verified = verification.predicted, verification.verified
+        within = verification.within_limit
+        limits = verification.force_limits
+        redesigns, margin, verify_time = (
+            verification.redesigns,
+            verification.margin,
+            verification.verify_time_s,
+        )
+        notes = list(design.notes) + list(verification.notes)
+        history = verification.history
+    else:
+        predicted, verified = prediction(design), None
+        limits = {
+            "clamping": design.force_limit_clamping,
+            "collision": design.force_limit_collision,
+        }
+        within = (
+            design.peak_force_clamping <= limits["clamping"]
+            and design.peak_force_collision <= limits["collision"]
+        )
+        redesigns, margin, verify_time, history = 0, 0.0, None, []
+        notes = list(design.notes) + ["not verified in Drake (--no-verify)"]
+    return {
+        "gains": {
+            "mass": list(design.mass),
+            "damping": list(design.damping),
+            "stiffness": list(design.stiffness),
+        },
+        "predicted": predicted,
+        "verified": verified,
+        "force_limit_N": limits.get("clamping", design.force_limit_clamping),
+        "within_limit": bool(within),
+        "certificates": {
+            name: {"holds": c.holds, "margin": c.margin, "detail": c.detail}
+            for name, c in certificates.items()
+        },
+        "solve_time_s": solve["ipopt_total_s"],
+        "verify_time_s": verify_time,
+        "iterations": design.iterations,
+        "region": design.region,
+        "table": design.table,
+        "law": design.law,
+        "speed_m_s": design.speed,
+        "redesigns": redesigns,
+        "versions": versions(),
+        # Extras (after the contract's keys).
+        "force_limits_N": limits,
+        "force_limit_given": kwargs.get("force_limit") is not None,
+        "stop_threshold_N": design.stop_threshold,
+        "rely_on_stop": design.rely_on_stop,
+        "disturbance_N": design.disturbance,
+        "margin": margin,
+        "design_time_s": solve["design_s"],
+        "ipopt_solves": len(design.solve_times),
+        "ipopt_last_solve_s": design.solve_time,
+        "solver_status": design.solver_status,
+        "damping_ratio": design.damping_ratio,
+        "natural_frequency_rad_s": design.natural_frequency,
+        "history": history,
+        "notes": notes,
+    }
+
+
+def write_output(out: Path, build) -> tuple[Path, str]:
+    """Write the folder atomically: ``build(tmp)`` fills a temporary sibling, renamed onto out.
+
+    Returns:
+        (the folder, the design.json text).
+    """
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    try:
+        text = build(tmp)
+        old = None
+        if out.exists():
+            old = out.with_name(f".{out.name}.old-{os.getpid()}")
+            os.replace(out, old)
+        os.replace(tmp, out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out, text
+
+
+# ----------------------------------------------------------------------------------------------
+# Run
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.diagrams.simulate import default_out_dir
+
+    kwargs = design_kwargs(args)
+    out = _check_out(Path(args.out) if args.out else default_out_dir("optimize"))
+    quiet = args.json
+
+    def say(message: str) -> None:
+        if not quiet:
+            print(f"hrisafe optimize: {message}", file=sys.stderr, flush=True)
+
+    if args.no_verify:
+        return _run(args, kwargs, out, say, None)
+    from hrisafe.optimization.verify import stop_workers, verification_workers
+
+    pool = verification_workers(VERIFY_WORKERS)  # the workers import Drake during the design
+    try:
+        code = _run(args, kwargs, out, say, pool)
+    except BaseException:
+        stop_workers(pool)  # bad input, infeasible, interrupted: do not wait for the workers
+        raise
+    pool.shutdown(wait=True)
+    return code
+
+
+def _run(args, kwargs, out: Path, say, pool) -> int:
+    from hrisafe.io import save_figure, write_json, write_text
+    from hrisafe.optimization import gain_design as gd
+    from hrisafe.optimization.certificates import certify_design
+
+    t0 = time.perf_counter()
+    design = gd.design_gains(**kwargs)
+    design_s = time.perf_counter() - t0
+    say(
+        f"design: K = {design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, "
+        f"M = {design.mass[1]:g} kg (zeta {design.damping_ratio:.2f}), stop threshold "
+        f"{_num(design.stop_threshold)} N; predicted peaks {design.peak_force_clamping:.2f} N "
+        f"clamping, {design.peak_force_collision:.2f} N collision; worst error "
+        f"{1e3 * design.steady_error:.3f} mm ({len(design.solve_times)} IPOPT solves, "
+        f"{sum(design.solve_times):.3f} s; design {design_s:.2f} s)"
+    )
+    extra: dict = {}
+
+    def meanwhile() -> None:
+        limit = kwargs["force_limit"] or design.force_limit_clamping
+        limits = sorted(set(PARETO_LIMITS) | {float(limit)})
+        rest = {k: v for k, v in kwargs.items() if k != "force_limit"}
+        extra["pareto"] = gd.pareto_front(limits=limits, **rest)
+        extra["limit"] = float(limit)
+        extra["certified"] = _gains(design)
+        extra["certificates"] = certify_design(design)
+
+    def build(tmp: Path) -> str:
+        nonlocal design
+        verification = None
+        if not args.no_verify:
+            from hrisafe.optimization.verify import verify_design
+
+            verification = verify_design(
+                design,
+                out_dir=tmp,
+                design_kwargs=kwargs,
+                executor=pool,
+                progress=say,
+                meanwhile=meanwhile,
+            )
+            design = verification.design
+        else:
+            meanwhile()
+        if extra["certified"] != _gains(design):
+            extra["certificates"] = certify_design(design)  # the re-design changed the gains
+        solve = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
+        record = design_record(design, kwargs, extra["certificates"], verification, solve)
+        yaml_text = design_yaml(design)
+        write_text(tmp / "design.yaml", yaml_text)
+        record["config_hash"] = hashlib.sha256(yaml_text.encode("utf-8")).hexdigest()
+        write_json(tmp / "design.json", record)
+        write_text(tmp / "pareto.csv", pareto_csv(extra["pareto"]))
+        save_figure(pareto_figure(extra["pareto"], extra["limit"]), tmp / "pareto.png", dpi=110)
+        return (tmp / "design.json").read_text(encoding="utf-8")
+
+    folder, text = write_output(out, build)
+    record = json.loads(text)
+    if args.json:
+        sys.stdout.write(text)
+    else:
+        print(_text_summary(record))
+        print(f"wrote {folder}")
+    if not record["within_limit"] or _diverged(record):
+        print(
+            "hrisafe optimize: the verification found a peak above its limit or a diverged run; "
+            f"see {folder / 'design.json'}",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _gains(design) -> tuple:
+    return (tuple(design.mass), tuple(design.damping), tuple(design.stiffness))
+
+
+def _diverged(record: dict) -> bool:
+    verified = record.get("verified") or {}
+    return any(r.get("diverged", False) for r in verified.get("runs", {}).values())
+
+
+def _num(value, digits: int = 2) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _text_summary(r: dict) -> str:
+    p, v = r["predicted"], r["verified"] or {}
+    g = r["gains"]
+
+    def mm(x):
+        return "-" if x is None else f"{1e3 * x:.3f}"
+
+    rows = [
+        (
+            "gains M [kg] / B [N s/m] / K [N/m]",
+            f"{g['mass'][1]:g} / {g['damping'][1]:.2f} / {g['stiffness'][1]:.1f} (every axis)",
+        ),
+        ("stop threshold [N]", _num(r["stop_threshold_N"])),
+        ("region", f"{r['region']} ({r['table']}), limit {r['force_limit_N']:g} N"),
+        ("", "predicted     verified"),
+        (
+            "worst position error [mm]",
+            f"{mm(p['steady_error_m']):>9}  {mm(v.get('steady_error_m')):>11}",
+        ),
+        ("goal error [mm]", f"{mm(p['goal_error_m']):>9}  {mm(v.get('goal_error_m')):>11}"),
+        (
+            "peak body force [N]",
+            f"{_num(p['peak_contact_force_N']):>9}  {_num(v.get('peak_contact_force_N')):>11}",
+        ),
+        (
+            "settling time (2 %) [s]",
+            f"{_num(p['settling_time_s'], 3):>9}  {_num(v.get('settling_time_s'), 3):>11}",
+        ),
+        ("within limit", "yes" if r["within_limit"] else "NO"),
+        ("re-designs", str(r["redesigns"])),
+        (
+            "certificates",
+            ", ".join(
+                f"{k} {'holds' if c['holds'] else 'FAILS'}" for k, c in r["certificates"].items()
+            ),
+        ),
+        ("IPOPT / verification [s]", f"{r['solve_time_s']:.3f} / {_num(r['verify_time_s'], 1)}"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {val}" for k, val in rows)

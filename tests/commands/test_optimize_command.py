@@ -1,0 +1,155 @@
+"""``hrisafe optimize``: design.yaml loads as a scenario config with the designed gains (checked
+against the closed-form optimum K = Kp M / Lambda, B = 2 * 0.7 sqrt(K M)), design.json carries
+every key of the contract, bad input and infeasible requests exit 2 naming the parameter, and
+the default run (slow) verifies under 35 N in Drake."""
+
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hrisafe.cli import main
+from hrisafe.config import load_scenario
+
+KP = 1800.0  # [N/m] thesis section 6
+M = 2.0  # [kg] thesis Table 7
+
+#: The design.json contract (issue 4), written out here on purpose.
+CONTRACT = {
+    "gains",
+    "predicted",
+    "verified",
+    "force_limit_N",
+    "within_limit",
+    "certificates",
+    "solve_time_s",
+    "verify_time_s",
+    "iterations",
+    "region",
+    "table",
+    "law",
+    "speed_m_s",
+    "redesigns",
+    "versions",
+    "config_hash",
+}
+METRICS = {"steady_error_m", "peak_contact_force_N", "settling_time_s"}
+VERSIONS = {"hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy"}
+
+
+def _arm_mass() -> float:
+    from hrisafe.optimization import reduced_model as rm
+
+    return rm.LoopParams().arm_mass
+
+
+def test_design_yaml_loads_with_the_designed_gains(tmp_path):
+    out = tmp_path / "opt"
+    assert main(["optimize", "--no-verify", "--out", str(out)]) == 0
+    record = json.loads((out / "design.json").read_text())
+    cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
+    # With the stop trusted the optimum sits on the bandwidth bound K = Kp M / Lambda at the
+    # lowest damping ratio 0.7 (the error falls with K and rises with B).
+    K = KP * M / _arm_mass()
+    assert cfg.admittance.stiffness == pytest.approx([K] * 3, rel=1e-4)
+    assert cfg.admittance.damping == pytest.approx([1.4 * math.sqrt(K * M)] * 3, rel=1e-4)
+    assert cfg.admittance.mass == pytest.approx([M] * 3)
+    assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
+    assert cfg.safety.stop and cfg.safety.force_limit == pytest.approx(record["stop_threshold_N"])
+    assert cfg.trajectory.speed == pytest.approx(0.03)
+    assert (cfg.human.region, cfg.human.table) == ("neck_front_larynx", "thesis_table_1")
+    text = (out / "design.yaml").read_text()
+    assert record["config_hash"] == hashlib.sha256(text.encode()).hexdigest()
+    # The Pareto table: the force limit column holds the thesis's 35 N; peaks within limits.
+    rows = np.genfromtxt(out / "pareto.csv", delimiter=",", names=True)
+    assert 35.0 in rows["force_limit_N"]
+    assert np.all(rows["peak_force_N"] <= rows["force_limit_N"])
+    assert (out / "pareto.png").stat().st_size > 0
+
+
+def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
+    out = tmp_path / "opt"
+    assert main(["optimize", "--no-verify", "--json", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""  # --json: no progress lines
+    record = json.loads(captured.out)
+    assert record == json.loads((out / "design.json").read_text())
+    assert CONTRACT <= set(record)
+    for key in ("mass", "damping", "stiffness"):
+        assert len(record["gains"][key]) == 3
+    assert METRICS <= set(record["predicted"])
+    assert record["verified"] is None  # --no-verify
+    assert set(record["versions"]) == VERSIONS
+    assert set(record["certificates"]) == {"robust_stability", "passivity"}
+    for cert in record["certificates"].values():
+        assert set(cert) == {"holds", "margin", "detail"}
+    assert record["force_limit_N"] == 35.0 and record["speed_m_s"] == pytest.approx(0.03)
+    assert (record["region"], record["table"], record["law"]) == (
+        "neck_front_larynx",
+        "thesis_table_1",
+        "thesis",
+    )
+    assert record["redesigns"] == 0 and record["solve_time_s"] < 1.0
+
+
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--force-limit", "-5"], "--force-limit"),
+        (["--speed", "0.9"], "--speed"),
+        (["--speed", "0"], "--speed"),
+        (["--law", "nope"], "--law"),
+        (["--region", "nek"], "--region"),
+        (["--region", "neck"], "--table iso_ts_15066"),  # neck is an ISO/TS 15066 region
+        (["--table", "nope"], "--table"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, named):
+    out = tmp_path / "opt"
+    assert main(["optimize", *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and named in err
+    assert argv[1] in err  # the value received
+    assert not out.exists()
+
+
+def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
+    out = tmp_path / "opt"
+    assert main(["optimize", "--force-limit", "1", "--no-verify", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "highest speed" in err
+    # The speed it offers meets 1 N by the two-body peak v sqrt(mu k_H) (ISO/TS 15066 Annex A).
+    vmax = float(err.split("about ")[1].split(" m/s")[0])
+    mu = 1.0 / (1.0 / 1.2 + 1.0 / _arm_mass())
+    assert vmax * math.sqrt(mu * 1e4) == pytest.approx(1.0, rel=0.1)
+    assert not out.exists()
+
+
+def test_out_folder_with_foreign_files_is_refused(tmp_path, capsys):
+    out = tmp_path / "opt"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["optimize", "--no-verify", "--out", str(out)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+@pytest.mark.slow
+def test_default_optimize_verifies_under_35_N(tmp_path, capsys):
+    from hrisafe.diagrams.simulate import SUMMARY_KEYS
+
+    out = tmp_path / "opt"
+    assert main(["optimize", "--json", "--out", str(out)]) == 0
+    record = json.loads(capsys.readouterr().out)
+    v = record["verified"]
+    assert METRICS <= set(v) and record["within_limit"]
+    assert v["peak_contact_force_N"] < 35.0
+    assert set(v["runs"]) == {"move_to_position", "clamping", "collision"}
+    for name, run in v["runs"].items():
+        assert set(SUMMARY_KEYS) <= set(run)
+        folder = out / "runs" / name
+        for f in ("scenario.yaml", "summary.json", "log.npz", "log.csv", "positions.png"):
+            assert (folder / f).is_file(), (name, f)
+    assert record["verify_time_s"] > 0.0
