@@ -18,8 +18,9 @@ This module adds that model to a ``MultibodyPlant``:
   ``TOOL_TIP_STIFFNESS_RATIO`` * k and the region k_r = k k_t / (k_t - k), so the combined
   stiffness is exactly the region's k;
 * modes: ``collision``, the region free along u with a weak return spring (transient contact);
-  ``clamping``, the region backed by a rigid wall: the joint's upper limit is 0, so the region
-  cannot move away from the tool (quasi-static contact);
+  ``clamping``, the region backed by a rigid wall (quasi-static contact): the joint carries a
+  viscous wall of ``WALL_DAMPING`` (creep below 2 um in a run), see that constant for why not a
+  joint limit;
 * collision filters so that only the tool tip can touch the region.
 
 The ground-truth force on the tool is read from C++ ports only: the region's generalized contact
@@ -81,8 +82,14 @@ RETURN_STIFFNESS = 20.0  # [N/m]
 RETURN_DAMPING = 2.0  # [N s/m]
 #: Collision mode: how far the region may be knocked away along u [m] (joint upper limit).
 COLLISION_TRAVEL = 0.5
-#: How far the region may come towards the tool (joint lower limit) [m], both modes.
+#: Collision mode: how far the region may come back towards the tool (lower limit) [m].
 BACK_TRAVEL = 0.05
+#: Clamping mode: viscous "wall" on the region's joint [N s/m]. Drake's SAP treats joint damping
+#: implicitly (unconditionally stable), so a huge value holds the region still: under 150 N it
+#: creeps 0.15 um/s, i.e. < 2 um over a 10 s run. A joint-limit wall (the region resting on its
+#: limit) does the same but keeps a limit constraint active in every SAP step, which measured
+#: ~100 us/tick more here (``make bench``).
+WALL_DAMPING = 1.0e9
 
 
 @dataclass(frozen=True)
@@ -230,23 +237,17 @@ def add_human(
     body = plant.AddRigidBody("human_region", instance, M_BBo)
     X_WF = RigidTransform(_frame_with_x_along(u), np.asarray(spec.surface_point))
     rest = plant.AddFrame(FixedOffsetFrame("human_rest", plant.world_frame(), X_WF))
-    upper = COLLISION_TRAVEL if spec.mode == "collision" else 0.0
+    if spec.mode == "collision":
+        limits = (-BACK_TRAVEL, COLLISION_TRAVEL)  # [m]
+        damping = RETURN_DAMPING  # [N s/m]
+    else:
+        limits = (-np.inf, np.inf)
+        damping = WALL_DAMPING  # [N s/m]
     joint = plant.AddJoint(
-        PrismaticJoint(
-            "human_joint",
-            rest,
-            body.body_frame(),
-            [1.0, 0.0, 0.0],
-            -BACK_TRAVEL,
-            upper,
-            RETURN_DAMPING if spec.mode == "collision" else 0.0,
-        )
+        PrismaticJoint("human_joint", rest, body.body_frame(), [1.0, 0.0, 0.0], *limits, damping)
     )
     if spec.mode == "collision":
         plant.AddForceElement(PrismaticSpring(joint, 0.0, RETURN_STIFFNESS))
-    else:
-        # Preload against the wall (ASSUMPTION: 1 N), so the region rests on its limit.
-        plant.AddForceElement(PrismaticSpring(joint, 0.01, 100.0))
 
     X_BG = RigidTransform([depth / 2, 0.0, 0.0])
     gid = plant.RegisterCollisionGeometry(

@@ -135,6 +135,8 @@ def test_slow_quasi_static_press_force_is_k_times_indentation():
             assert force == pytest.approx(K_LARYNX * indentation, rel=0.02)
             checked += 1
     assert checked >= 9
+    # The wall holds: under > 20 N for ~2.5 s the region moved by less than 1 um.
+    assert abs(human.joint.get_translation(plant_context)) < 1e-6
     log = logger.FindLog(context)
     assert np.max(np.linalg.norm(log.data(), axis=0)) > 20.0  # it really pressed (> 20 N)
 
