@@ -42,20 +42,41 @@ TARGET_RTF = 12.0  # [-] issue 3
 TARGET_FLOOR_FRACTION = 0.5  # [-] issue 3
 
 
-def floor_seconds_per_tick(seconds: float = 5.0) -> float:
-    """Wall time per 1 ms tick of the floor [s]: the station's plant held at HOME_Q in C++."""
+def floor_seconds_per_tick(seconds: float = 5.0, pressed: bool = False) -> float:
+    """Wall time per 1 ms tick of the floor [s]: the station's plant held at HOME_Q in C++.
+
+    With ``pressed`` the plant also holds the clamping scenario's region (thesis_table_1
+    neck_front_larynx, k = 10 N/mm) with its face 2 mm inside the tool tip: the same C++-only
+    loop with one SAP contact, to show what the contact itself costs.
+    """
     actuator = ActuatorModel()
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(
+    plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
     )
     gen3 = add_gen3(plant, actuator)
+    if pressed:
+        from hrisafe.diagrams.human import HumanRegionSpec, add_human
+        from hrisafe.diagrams.ik import flange_pose
+        from hrisafe.models.gen3 import TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
+
+        p, R = flange_pose(HOME_Q, actuator)
+        u = np.array([0.0, -1.0, 0.0])
+        face = p + R @ [0.0, 0.0, TOOL_TIP_OFFSET] + (TOOL_TIP_RADIUS - 0.002) * u
+        spec = HumanRegionSpec(
+            "neck_front_larynx", "thesis_table_1", 10e3, 1.2, "clamping", tuple(face), tuple(u)
+        )
+        add_human(plant, scene_graph, gen3, spec)
     plant.Finalize()
     plant.SetDefaultPositions(gen3.model_instance, HOME_Q)
     control_plant, _ = make_gen3_plant(actuator)
     holder = builder.AddSystem(JointStiffnessController(control_plant, JOINT_KP, JOINT_KD))
-    builder.Connect(plant.get_state_output_port(), holder.get_input_port_estimated_state())
-    builder.Connect(holder.get_output_port_actuation(), plant.get_actuation_input_port())
+    builder.Connect(
+        plant.get_state_output_port(gen3.model_instance), holder.get_input_port_estimated_state()
+    )
+    builder.Connect(
+        holder.get_output_port_actuation(), plant.get_actuation_input_port(gen3.model_instance)
+    )
     desired = builder.AddSystem(ConstantVectorSource(np.r_[HOME_Q, np.zeros(NUM_JOINTS)]))
     builder.Connect(desired.get_output_port(), holder.get_input_port_desired_state())
     simulator = Simulator(builder.Build())
@@ -139,6 +160,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{'yes' if ratio <= 1 / TARGET_FLOOR_FRACTION else 'no':>11}"
         )
 
+    pressed = floor_seconds_per_tick(3.0, pressed=True)
+    print(
+        f"floor with one clamped SAP contact (C++ only, region pressed 2 mm): "
+        f"{pressed * 1e6:.1f} us/tick ({TIME_STEP / pressed:.1f}x real time): the contact "
+        f"alone costs {(pressed - floor) * 1e6:.0f} us/tick"
+    )
     online = online_monitor_seconds_per_tick("clamping", 3.0)
     print(
         f"clamping with the Python ContactSafetyMonitor in the loop (3 s): "

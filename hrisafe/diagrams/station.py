@@ -114,8 +114,12 @@ class Station:
         plant, scene_graph: the MultibodyPlant and its SceneGraph.
         gen3: the arm's handles; ``q0`` [rad] its initial configuration (also the plant's default).
         human: the body-region handles, or ``None``.
-        systems: the loop's systems by name (``trajectory``, ``admittance``, ``controller``,
-            ``estimator``, ``monitor``, ``push``, ``joint_admittance``, ...).
+        systems: the loop's systems by name. Cartesian task: ``trajectory``, ``admittance``
+            (the C++ LinearSystem), ``controller``, ``estimator``, ``monitor`` (the stop latch,
+            or the ContactSafetyMonitor with ``online_monitor``), ``push`` (with a push); also
+            ``admittance_filter``, the ``AdmittanceFilter`` whose matrices the LinearSystem
+            runs (not itself in the diagram). Joint task: ``joint_controller``,
+            ``joint_admittance``, ``sampler``, ``estimator``, ``push_torque``.
         loggers: ``VectorLogSink`` s by signal name (module docstring).
         approach: unit approach direction u [-].
         start_position: flange p_WE at ``q0`` [m].
