@@ -201,6 +201,11 @@ def test_clamped_static_force_is_the_series_spring_law():
     assert s["contact_type"] == "quasi_static" and s["within_limit"] and not s["stopped"]
     err = np.linalg.norm(log["estimated_force"] - log["contact_force"], axis=1)
     assert np.max(err[log["time"] > 2.5]) < 0.01 * expected
+    # External joint torques: estimate vs the plant's generalized contact force on the arm.
+    tau_true = log["contact_joint_torque"][-1]
+    assert np.allclose(
+        log["estimated_joint_torque"][-1], tau_true, atol=1e-3 * np.linalg.norm(tau_true)
+    )
 
 
 def test_clamping_stop_latches_at_the_force_limit():
