@@ -480,7 +480,7 @@ def _summary_page(
         rows = [(n, mine.get(n, "-"), str(theirs.get(n, "-"))) for n in names]
     else:
         rows = [(n, mine[n]) for n in names]
-    doc.table(header, rows, align="lll")
+    doc.table(header, rows, align="l" * len(header))
     doc.heading("Resolved configurations (sha256 of the file text)")
     hashes = [(str(r.path / "scenario.yaml"), r.config_hash) for r in runs]
     if design is not None:

@@ -150,3 +150,23 @@ def test_nothing_to_report_is_an_error(tmp_path):
     with pytest.raises(ConfigError, match="nothing to report"):
         build_report(tmp_path / "r.pdf")
     assert not (tmp_path / "r.pdf").exists()
+
+
+def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
+    run = load_run(design_dir / "runs" / "clamping")
+    result = build_report(tmp_path / "r.pdf", None, [run], dpi=30)
+    assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
+        "Summary",
+        "Run: clamping",
+        "ISO/TS 15066 assessment",
+        "Annex A limits: thesis_table_1",
+        "Appendix: configurations",
+    ]
+    first = pypdf.PdfReader(tmp_path / "r.pdf").pages[0].extract_text()
+    # Without a design, the run's own stop limit and within_limit (summary.json) are checked.
+    s = run.summary
+    verdict = "PASS" if s["within_limit"] else "FAIL"
+    assert (
+        f"{verdict}  run clamping: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
+        f"within the run's limit {fmt(s['force_limit_N'], 'N')}"
+    ) in first.replace("\n", " ")
