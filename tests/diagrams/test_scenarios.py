@@ -235,3 +235,18 @@ def test_divergence_is_reported_and_the_log_kept():
     assert s["diverged"] and "diverged" in s["message"] and "NaN or infinite" in s["message"]
     assert 0.5 < r.log["time"][-1] < 1.5
     assert all(np.all(np.isfinite(v)) for v in r.log.values())
+
+
+def test_joint_limit_blow_through_is_dated_from_the_log():
+    from hrisafe.diagrams.simulate import JOINT_LIMIT_MARGIN, _limit_crossing
+
+    lower = np.array([-np.inf, -2.24, -np.inf, -2.57, -np.inf, -2.09, -np.inf])  # [rad] URDF
+    upper = -lower
+    t = np.arange(0.0, 1.0, 0.002)
+    q = np.zeros((t.size, 14))
+    q[:, 5] = 2.0 + 0.5 * t  # joint 6 passes 2.09 + margin at t = (0.09 + margin) / 0.5
+    log = {"time": t, "robot_state": q}
+    onset = _limit_crossing(log, lower, upper)
+    assert onset == pytest.approx((0.09 + JOINT_LIMIT_MARGIN) / 0.5, abs=0.002 + 1e-9)
+    q[:, 5] = 2.0  # inside: no crossing
+    assert _limit_crossing(log, lower, upper) is None
