@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import matplotlib
 import matplotlib.image
 import matplotlib.lines
+import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 
@@ -342,4 +343,5 @@ def _render_png(fig: Figure, dpi: int):
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     buf.seek(0)
-    return matplotlib.image.imread(buf, format="png")
+    rgba = matplotlib.image.imread(buf, format="png")  # float32 in [0, 1]
+    return (np.clip(rgba, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)  # a quarter of the memory

@@ -658,7 +658,10 @@ def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
         f"Run folder {run.path} (summary.json, log.npz, scenario.yaml). The tool moves along "
         f"u = {fmt([float(x) for x in u])} (trajectory start -> goal); forces are magnitudes; "
         "the contact force is the simulated ground truth, the estimate is what the arm's "
-        "joint-torque-based observer reports and what the stop acts on.",
+        "joint-torque-based observer reports and what the stop acts on. The keys below are "
+        "summary.json's: force_limit_N is the run's stop threshold and within_limit compares "
+        "peak_contact_force_N (every external force on the tool, a configured push included) "
+        "with it; the body region's limits are assessed on the ISO/TS 15066 page.",
         size=8,
     )
     doc.key_values([(k, fmt(s[k], unit)) for k, unit in RUN_KEYS if k in s])
