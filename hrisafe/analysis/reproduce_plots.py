@@ -1,0 +1,348 @@
+"""Figures of ``hrisafe reproduce``, in the thesis's colours (desired yellow, admittance red,
+real blue; :mod:`hrisafe.reports.plots`).
+
+Every function takes decimated traces (``{"time": (N,), signal: (N, k)}`` as written by
+:mod:`hrisafe.analysis.reproduce_runs`) and returns a matplotlib ``Figure``; the caller saves it
+with ``hrisafe.io.save_figure``. Positions are plotted in metres, errors in millimetres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from hrisafe.models.gen3 import EFFORT_LIMITS
+
+# Thesis colours (reports.plots): desired yellow, admittance red, real blue. Imported lazily by
+# the functions so that this analysis module does not load the report layer at import time.
+
+
+def _colours():
+    from hrisafe.reports import plots
+
+    return plots
+
+
+AXES = ("X", "Y", "Z")
+_CYCLE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+
+
+def _fig(rows: int, cols: int = 1, height: float = 2.4, width: float = 8.0):
+    fig = Figure(figsize=(width, 0.7 + height * rows), layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False)
+    return fig, axes
+
+
+def plot_tracking(trace: dict, axis: int, title: str) -> Figure:
+    """Desired / admittance / real position on one axis, and the errors to desired and to the
+    admittance reference [mm] (thesis Figures 25-27 style)."""
+    c = _colours()
+    t = trace["time"]
+    fig, axes = _fig(2)
+    ax = axes[0, 0]
+    ax.plot(t, trace["desired_position"][:, axis], color=c.DESIRED_COLOR, lw=2.0, label="desired")
+    ax.plot(
+        t,
+        trace["admittance_position"][:, axis],
+        color=c.ADMITTANCE_COLOR,
+        lw=1.3,
+        label="admittance",
+    )
+    ax.plot(t, trace["actual_position"][:, axis], color=c.ACTUAL_COLOR, lw=1.1, label="real")
+    ax.set_ylabel(f"{AXES[axis]} position [m]")
+    ax.legend(loc="best", fontsize="small")
+    ax = axes[1, 0]
+    e_d = 1e3 * (trace["actual_position"][:, axis] - trace["desired_position"][:, axis])
+    e_a = 1e3 * (trace["actual_position"][:, axis] - trace["admittance_position"][:, axis])
+    ax.plot(t, e_d, color=c.DESIRED_COLOR, lw=1.4, label="real - desired")
+    ax.plot(t, e_a, color=c.ADMITTANCE_COLOR, lw=1.1, label="real - admittance")
+    ax.set_ylabel(f"{AXES[axis]} error [mm]")
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="best", fontsize="small")
+    for a in axes[:, 0]:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(title)
+    return fig
+
+
+def plot_error_overlay(traces: Sequence[dict], labels: Sequence[str], title: str) -> Figure:
+    """|real - admittance| and |real - desired| [mm] of several runs on one figure."""
+    fig, axes = _fig(2)
+    for i, (tr, label) in enumerate(zip(traces, labels, strict=True)):
+        t = tr["time"]
+        colour = _CYCLE[i % len(_CYCLE)]
+        e_a = 1e3 * np.linalg.norm(tr["actual_position"] - tr["admittance_position"], axis=1)
+        e_d = 1e3 * np.linalg.norm(tr["actual_position"] - tr["desired_position"], axis=1)
+        axes[0, 0].plot(t, e_a, color=colour, lw=1.1, label=label)
+        axes[1, 0].plot(t, e_d, color=colour, lw=1.1, label=label)
+    axes[0, 0].set_ylabel("|real - admittance| [mm]")
+    axes[1, 0].set_ylabel("|real - desired| [mm]")
+    axes[1, 0].set_xlabel("time [s]")
+    for a in axes[:, 0]:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize="small")
+    fig.suptitle(title)
+    return fig
+
+
+def plot_table7(traces: Sequence[dict], labels: Sequence[str], title: str) -> Figure:
+    """Per row: Y position (desired / admittance / real), Z error [mm], and a 60 ms full-rate
+    window of the wrist torques (joints 5-7) that shows a loop-rate limit cycle."""
+    c = _colours()
+    n = len(traces)
+    fig, axes = _fig(n, 3, height=2.3, width=13.0)
+    for r, (tr, label) in enumerate(zip(traces, labels, strict=True)):
+        t = tr["time"]
+        ax = axes[r, 0]
+        ax.plot(t, tr["desired_position"][:, 1], color=c.DESIRED_COLOR, lw=2.0, label="desired")
+        ax.plot(
+            t,
+            tr["admittance_position"][:, 1],
+            color=c.ADMITTANCE_COLOR,
+            lw=1.2,
+            label="admittance",
+        )
+        ax.plot(t, tr["actual_position"][:, 1], color=c.ACTUAL_COLOR, lw=1.0, label="real")
+        ax.set_ylabel("Y [m]")
+        ax.set_title(label, fontsize="small", loc="left")
+        ax = axes[r, 1]
+        ax.plot(
+            t,
+            1e3 * (tr["actual_position"][:, 2] - tr["desired_position"][:, 2]),
+            color=c.ACTUAL_COLOR,
+            lw=1.0,
+        )
+        ax.set_ylabel("Z real - desired [mm]")
+        ax = axes[r, 2]
+        tw = tr["torque_window_time"]
+        for j in (4, 5, 6):
+            ax.plot(tw, tr["torque_window"][:, j], lw=0.9, marker=".", ms=2, label=f"joint {j + 1}")
+        ax.axhline(EFFORT_LIMITS[4], color=c.LIMIT_COLOR, ls="--", lw=0.8)
+        ax.axhline(-EFFORT_LIMITS[4], color=c.LIMIT_COLOR, ls="--", lw=0.8)
+        ax.set_ylabel("torque [N m]")
+        for a in axes[r]:
+            a.grid(True, alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize="x-small")
+    axes[0, 2].legend(loc="best", fontsize="x-small")
+    for k in range(3):
+        axes[-1, k].set_xlabel("time [s]")
+    fig.suptitle(title)
+    return fig
+
+
+def plot_release(
+    traces: Sequence[dict],
+    labels: Sequence[str],
+    axis: int,
+    origin: float,
+    release_times: Sequence[float],
+    predicted: Sequence[float],
+    predicted_label: str,
+    title: str,
+) -> Figure:
+    """Displacement of the admittance reference (red) and the real tool (blue) after a push and
+    release, one panel per run, with the closed-form level(s) dashed (thesis Figures 35-37)."""
+    c = _colours()
+    fig, axes = _fig(len(traces))
+    for r, (tr, label) in enumerate(zip(traces, labels, strict=True)):
+        ax = axes[r, 0]
+        t = tr["time"]
+        ax.plot(
+            t,
+            tr["desired_position"][:, axis] - origin,
+            color=c.DESIRED_COLOR,
+            lw=2.0,
+            label="desired",
+        )
+        ax.plot(
+            t,
+            tr["admittance_position"][:, axis] - origin,
+            color=c.ADMITTANCE_COLOR,
+            lw=1.3,
+            label="admittance",
+        )
+        ax.plot(
+            t, tr["actual_position"][:, axis] - origin, color=c.ACTUAL_COLOR, lw=1.0, label="real"
+        )
+        ax.axvline(release_times[r], color=c.LIMIT_COLOR, ls=":", lw=1.0, label="release")
+        for sign in (1.0, -1.0) if predicted_label.startswith("+-") else (1.0,):
+            ax.axhline(
+                sign * predicted[r],
+                color=c.TRUTH_COLOR,
+                ls="--",
+                lw=1.0,
+                label=predicted_label if sign > 0 else None,
+            )
+        ax.set_ylabel(f"{AXES[axis]} - home [m]")
+        ax.set_title(label, fontsize="small", loc="left")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize="x-small", ncol=3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(title)
+    return fig
+
+
+def plot_force_vs_k(
+    stiffness: Sequence[float],
+    series: dict[str, Sequence[float]],
+    capacity: float | None,
+    limit: float | None,
+    title: str,
+) -> Figure:
+    """Force [N] against the admittance stiffness K (log axis), one marker line per series."""
+    c = _colours()
+    fig, axes = _fig(1, height=3.6, width=7.5)
+    ax = axes[0, 0]
+    markers = ("s", "o", "^", "x", "d")
+    for i, (name, values) in enumerate(series.items()):
+        v = np.array([np.nan if x is None else x for x in values], dtype=float)
+        ax.plot(stiffness, v, marker=markers[i % len(markers)], lw=1.2, label=name)
+    if capacity is not None:
+        ax.axhline(
+            capacity,
+            color=c.LIMIT_COLOR,
+            ls="-.",
+            lw=1.0,
+            label=f"static push capacity {capacity:.0f} N",
+        )
+    if limit is not None:
+        ax.axhline(limit, color=c.ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"{limit:g} N limit")
+    ax.set_xscale("log")
+    ax.set_xlabel("admittance stiffness K [N/m]")
+    ax.set_ylabel("force [N]")
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(loc="best", fontsize="small")
+    ax.set_title(title)
+    return fig
+
+
+def plot_force_traces(
+    traces: Sequence[dict], labels: Sequence[str], limit: float | None, title: str
+) -> Figure:
+    """Ground-truth contact force magnitude [N] of several runs against time."""
+    c = _colours()
+    fig, axes = _fig(1, height=3.4)
+    ax = axes[0, 0]
+    for i, (tr, label) in enumerate(zip(traces, labels, strict=True)):
+        ax.plot(
+            tr["time"],
+            np.linalg.norm(tr["contact_force"], axis=1),
+            color=_CYCLE[i % len(_CYCLE)],
+            lw=1.2,
+            label=label,
+        )
+    if limit is not None:
+        ax.axhline(limit, color=c.LIMIT_COLOR, ls="--", lw=1.0, label=f"{limit:g} N")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("contact force [N]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    ax.set_title(title)
+    return fig
+
+
+def plot_axis_positions(
+    traces: Sequence[dict], labels: Sequence[str], axis: int, title: str
+) -> Figure:
+    """One axis of the real position for several runs, with the desired one (thesis Figures
+    42-44: "X/Y/Z-Position by increasing K")."""
+    c = _colours()
+    fig, axes = _fig(1, height=3.4)
+    ax = axes[0, 0]
+    ax.plot(
+        traces[0]["time"],
+        traces[0]["desired_position"][:, axis],
+        color=c.DESIRED_COLOR,
+        lw=2.2,
+        label="desired",
+    )
+    for i, (tr, label) in enumerate(zip(traces, labels, strict=True)):
+        ax.plot(
+            tr["time"],
+            tr["actual_position"][:, axis],
+            color=_CYCLE[i % len(_CYCLE)],
+            lw=1.1,
+            label=f"real, {label}",
+        )
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"{AXES[axis]} position [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    ax.set_title(title)
+    return fig
+
+
+def plot_final_position(trace: dict, axis: int, goal: float, title: str) -> Figure:
+    """The admittance reference and the real tool near the goal [mm from the goal] (thesis
+    Figure 41, the mass-spring-damper check of the analytic design)."""
+    c = _colours()
+    fig, axes = _fig(1, height=3.4)
+    ax = axes[0, 0]
+    t = trace["time"]
+    ax.plot(
+        t,
+        1e3 * (trace["desired_position"][:, axis] - goal),
+        color=c.DESIRED_COLOR,
+        lw=2.0,
+        label="desired",
+    )
+    ax.plot(
+        t,
+        1e3 * (trace["admittance_position"][:, axis] - goal),
+        color=c.ADMITTANCE_COLOR,
+        lw=1.3,
+        label="admittance (mass-spring-damper)",
+    )
+    ax.plot(
+        t,
+        1e3 * (trace["actual_position"][:, axis] - goal),
+        color=c.ACTUAL_COLOR,
+        lw=1.0,
+        label="real",
+    )
+    ax.set_ylim(-5.0, 5.0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"{AXES[axis]} - goal [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    ax.set_title(title)
+    return fig
+
+
+def plot_classes(
+    points: Sequence[tuple[str, float, float]], force_limit: float, error_limit: float, title: str
+) -> Figure:
+    """Peak clamping force [N] against final position error [mm] for the K rows of Table 9, with
+    the class thresholds as lines (lower-left: safe without error, etc.)."""
+    c = _colours()
+    fig, axes = _fig(1, height=3.8, width=7.0)
+    ax = axes[0, 0]
+    for i, (label, force, error) in enumerate(points):
+        ax.plot(
+            max(error * 1e3, 1e-4),
+            force,
+            marker="o",
+            ms=7,
+            color=_CYCLE[i % len(_CYCLE)],
+            ls="",
+            label=label,
+        )
+    ax.axhline(
+        force_limit, color=c.ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"safe: <= {force_limit:g} N"
+    )
+    ax.axvline(
+        error_limit * 1e3,
+        color=c.LIMIT_COLOR,
+        ls="--",
+        lw=1.0,
+        label=f"error: > {error_limit * 1e3:g} mm",
+    )
+    ax.set_xscale("log")
+    ax.set_xlabel("final position error after the move [mm] (log)")
+    ax.set_ylabel("peak clamping force [N]")
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(loc="best", fontsize="small")
+    ax.set_title(title)
+    return fig

@@ -1,0 +1,76 @@
+"""``hrisafe reproduce [--out DIR] [--only NAME ...] [--workers N] [--quick] [--json]``: re-run
+the thesis's experiments (chapters 5.3.1 and 6) in simulation.
+
+Writes, into ``--out`` (default a new ``runs/reproduce-<time>``), one folder per experiment with
+its CSV table and PNG figures beside the thesis's values, ``runs/<family>/`` with the sweeps that
+produced them, ``reproduce.md`` (per experiment: thesis value, simulated value, agree/disagree
+and the likely cause of a difference) and ``reproduce.json`` (the same as data). See
+:mod:`hrisafe.analysis.reproduce` for the experiments and the agreement rules.
+
+Exit codes: 0 every run finished; 1 some run failed or diverged (its row says why; the rest is
+written); 2 bad input (unknown experiment, bad --workers, --out holding other files), nothing run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from hrisafe.analysis.reproduce import experiment_names
+
+    parser.add_argument(
+        "--out", metavar="DIR", help="output folder (default: a new one under ./runs/)"
+    )
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        help=f"run only these experiments (of: {', '.join(experiment_names())}); runs they "
+        "depend on are run too",
+    )
+    parser.add_argument(
+        "--workers", type=int, metavar="N", help="worker processes (default: the CPU count)"
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="shortened runs (for tests; numbers differ)"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print reproduce.json on stdout (no progress)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.reproduce import check_only, check_reproduce_out_dir, reproduce
+    from hrisafe.diagrams.simulate import default_out_dir
+
+    check_only(args.only)  # bad names fail before a folder is chosen
+    out = Path(args.out) if args.out else default_out_dir("reproduce")
+    check_reproduce_out_dir(out)
+    result = reproduce(
+        out, args.only, workers=args.workers, quick=args.quick, progress=not args.json
+    )
+    if args.json:
+        sys.stdout.write(result.paths["json"].read_text(encoding="utf-8"))
+    else:
+        for r in result.reports:
+            agree = sum(1 for c in r.comparisons if c.agree is True)
+            disagree = sum(1 for c in r.comparisons if c.agree is False)
+            checks = sum(1 for c in r.checks if c.passed)
+            print(
+                f"{r.name:<13} {agree} agree, {disagree} disagree; closed-form checks "
+                f"{checks}/{len(r.checks)} passed"
+            )
+        print(
+            f"{result.runs} runs ({result.failed_runs} failed), {result.wall_time_s:.0f} s; "
+            f"wrote {result.paths['markdown']}"
+        )
+    if result.failed_runs:
+        print(
+            f"hrisafe reproduce: {result.failed_runs} run(s) failed or diverged; see the CSVs",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
