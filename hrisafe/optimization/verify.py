@@ -350,7 +350,7 @@ def _run_job(job: _Job) -> dict:
         extras, conclusive = analyse_run(
             job.scenario, result, job.limit, shortened=duration < job.full_duration
         )
-        if conclusive or k == len(durations) - 1 or result.diverged:
+        if conclusive is True or k == len(durations) - 1 or result.diverged:
             break
         rerun = f"{job.scenario}: a {duration:g} s run was inconclusive ({conclusive!r})"
     extras.update(

@@ -140,3 +140,23 @@ def test_bad_arguments_name_the_parameter(design):
         vf.verify_design(design, scenarios=("clamping",), max_redesigns=-1)
     with pytest.raises(ParameterError, match="collision_position"):
         vf.verify_design(design, scenarios=("collision",), collision_position=1.0)
+
+
+@pytest.mark.slow
+def test_a_shortened_run_that_has_not_settled_is_rerun_at_full_length(design):
+    # The thesis's K = 36 N/m, B = 25 N s/m settles too slowly for the 1.5 s tail.
+    import dataclasses as dc
+
+    slow = dc.replace(design, damping=[25.0] * 3, stiffness=[36.0] * 3, stop_threshold=35.0)
+    v = vf.verify_design(slow, scenarios=("move_to_position",), max_redesigns=0)
+    run = v.verified["runs"]["move_to_position"]
+    assert run["rerun"] is not None and not run["shortened"] and run["duration_s"] == 12.0
+    # Closed form of the filter after the ramp stops: M y'' + B y' + K y = 0 with the ramp lag
+    # y(0) = -B v / K and y'(0) = v; the slow mode falls to 2 % of |y(0)| at t_2.
+    M, B, K, v_ref = 2.0, 25.0, 36.0, 0.03
+    roots = np.roots([M, B, K]).real  # overdamped: two real poles [1/s]
+    s1, s2 = roots.max(), roots.min()  # slow, fast
+    y0, dy0 = -B * v_ref / K, v_ref
+    c1 = (dy0 - s2 * y0) / (s1 - s2)  # amplitude of the slow mode [m]
+    t_2 = math.log(abs(c1) / (0.02 * abs(y0))) / -s1
+    assert run["settling_time_2pct_s"] == pytest.approx(t_2, rel=0.15)
