@@ -1,10 +1,16 @@
 """The human body-region contact model: ISO/TS 15066 Annex A's two-body model in Drake.
 
-Annex A (ISO/TS 15066:2016, A.3-A.4) models a contact between the robot and a body region as two
-bodies joined by a spring: the region has an effective mass m_H [kg] and its tissue acts as a
-linear spring of effective constant k [N/m] (Table A.3). In a free (transient) collision at
+ISO/TS 15066:2016 Annex A models a contact between the robot and a body region as two bodies
+joined by a spring: the region has an effective mass m_H [kg] and its tissue acts as a linear
+spring of effective constant k [N/m] (both from Table A.3). In a free (transient) collision at
 relative speed v the spring stores the kinetic energy of the reduced mass mu = (1/m_H + 1/m_R)^-1,
 so the peak force is F = v sqrt(mu k); pressed quasi-statically, F = k * indentation.
+
+Measured with this model (tests/diagrams/test_human.py): a slow press gives F = k x to solver
+precision; a free-arm impact peaks ~10% below v sqrt(mu k) (m_R: the arm's operational-space
+mass at the tool tip, :func:`tool_tip_operational_mass`), the energy SAP's implicit 1 ms step
+removes during a ~20 ms contact (omega dt ~ 0.15). Driven by the Cartesian PD, which keeps
+pushing during the contact, the peak comes out 5-8% above it (tests/diagrams/test_scenarios.py).
 
 This module adds that model to a ``MultibodyPlant``:
 
