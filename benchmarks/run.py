@@ -7,10 +7,12 @@ scenario's full duration. The floor is the same plant (1 ms SAP, point contact, 
 ActuatorModel) held at home by Drake's C++ ``JointStiffnessController``, no Python in the loop;
 it is timed before and after the stacks and the faster (less disturbed) of the two is used.
 
-Also printed: the per-tick work of each Python system of the loop (its update callback called
-directly on a live context, so without the framework's dispatch cost), the stack with the Python
-``ContactSafetyMonitor`` in the loop instead of the C++ stop latch, and the controller-loop
-breakdown of ``benchmarks/controller_loop.py`` (the PD engineer's).
+Also printed: the floor with one clamped SAP contact (what the contact itself costs), the
+``move_to_position`` stack with the PD's and estimator's callbacks idle (the station's own wiring,
+loggers and dispatch), the stack with the Python ``ContactSafetyMonitor`` in the loop instead of
+the C++ stop latch, the per-tick work of each Python system of the loop (its update callback
+called directly on a live context, without the framework's dispatch cost), and the
+controller-loop breakdown of ``benchmarks/controller_loop.py`` (the PD engineer's).
 
 Targets (issue 3): each stack >= 12x real time, and >= half the floor's realtime factor
 (per-tick ratio stack / floor <= 2).
@@ -103,6 +105,33 @@ def online_monitor_seconds_per_tick(name: str, seconds: float) -> float:
     return info["wall_time_s"] / (info["sim_time_s"] / TIME_STEP)
 
 
+def wiring_seconds_per_tick(name: str, seconds: float = 2.0) -> float:
+    """The stack with the PD's and the estimator's update work removed (their callbacks return at
+    once; ports, events and every C++ system stay): the station's own wiring and dispatch cost.
+    """
+    import hrisafe.systems.cartesian_pd_controller as pd_module
+    import hrisafe.systems.external_wrench_estimator as est_module
+
+    classes = pd_module.CartesianPdController, est_module.ExternalWrenchEstimator
+
+    class IdlePd(classes[0]):
+        def _update(self, context, discrete_state):
+            return None
+
+    class IdleEstimator(classes[1]):
+        def _update(self, context, discrete_state):
+            return None
+
+    pd_module.CartesianPdController = IdlePd
+    est_module.ExternalWrenchEstimator = IdleEstimator
+    try:
+        cfg = load_scenario(name, overrides=[f"duration={seconds}"])
+        _, info = simulate_station(build_station(cfg))
+    finally:
+        pd_module.CartesianPdController, est_module.ExternalWrenchEstimator = classes
+    return info["wall_time_s"] / (info["sim_time_s"] / TIME_STEP)
+
+
 def python_work_per_tick(name: str = "clamping", repeats: int = 2000) -> dict[str, float]:
     """Work of each Python update callback [s per call], called directly on a live context."""
     cfg = load_scenario(name, overrides=["duration=1.0"])
@@ -165,6 +194,11 @@ def main(argv: list[str] | None = None) -> int:
         f"floor with one clamped SAP contact (C++ only, region pressed 2 mm): "
         f"{pressed * 1e6:.1f} us/tick ({TIME_STEP / pressed:.1f}x real time): the contact "
         f"alone costs {(pressed - floor) * 1e6:.0f} us/tick"
+    )
+    idle = wiring_seconds_per_tick("move_to_position")
+    print(
+        f"move_to_position wiring alone (PD and estimator callbacks idle, 2 s): "
+        f"{idle * 1e6:.1f} us/tick = floor + {(idle - floor) * 1e6:.0f} us/tick"
     )
     online = online_monitor_seconds_per_tick("clamping", 3.0)
     print(
