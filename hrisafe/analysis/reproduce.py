@@ -107,6 +107,9 @@ THESIS_TABLE_7 = (
         "behaviour": "Good following of the trajectory. The gravity is completely compensated.",
     },
 )
+#: Table 7 row 1 re-run with eq. 5.10's K_D,ori = 0.4 sqrt(100) = 4 N m s/rad (a diagnostic: is
+#: the printed K_D,ori = 30 what makes row 1 misbehave?).
+TABLE7_DIAGNOSTIC_KD_ORI = 4.0  # [N m s/rad]
 #: Figures 25-27 (section 5.3.1): K_P,pos [N/m] along Y, K_P,ori = 200 N m/rad.
 THESIS_FIGURE_KP = (200.0, 1800.0, 3200.0)
 #: Table 8 (section 6.1.3, B = 250 N s/m): K [N/m] -> "actuator force" [N].
@@ -354,10 +357,10 @@ def families(plan: Plan) -> dict[str, Family]:
                     f"cartesian_pd.kp_position={r1['kp'][0]}",
                     f"cartesian_pd.kp_orientation={r1['kp'][1]}",
                     f"cartesian_pd.kd_position={r1['kd'][0]}",
-                    f"cartesian_pd.kd_orientation={r1['kd'][1]}",
                 ]
             ),
-            {"admittance.stiffness": [r1["K"]]},
+            # The printed K_D,ori and, as a diagnostic, eq. 5.10's 0.4 sqrt(K_P,ori).
+            {"cartesian_pd.kd_orientation": [r1["kd"][1], TABLE7_DIAGNOSTIC_KD_ORI]},
         )
     )
     r2 = THESIS_TABLE_7[1]
@@ -637,10 +640,11 @@ def _analyse_table7(ctx: _Context) -> ExperimentReport:
     r1 = ctx.runs["table7_row1"]
     r23 = ctx.runs["table7_rows23"]
     runs = [
-        (THESIS_TABLE_7[0], r1, r1.row(admittance__stiffness=THESIS_TABLE_7[0]["K"])),
+        (THESIS_TABLE_7[0], r1, r1.row(cartesian_pd__kd_orientation=THESIS_TABLE_7[0]["kd"][1])),
         (THESIS_TABLE_7[1], r23, r23.row(admittance__stiffness=THESIS_TABLE_7[1]["K"])),
         (THESIS_TABLE_7[2], r23, r23.row(admittance__stiffness=THESIS_TABLE_7[2]["K"])),
     ]
+    diag_row = r1.row(cartesian_pd__kd_orientation=TABLE7_DIAGNOSTIC_KD_ORI)
     rows, comparisons, traces, labels = [], [], [], []
     for spec, fam, row in runs:
         follow, gravity = rm.table7_words(
@@ -678,6 +682,10 @@ def _analyse_table7(ctx: _Context) -> ExperimentReport:
                 "diverged": bool(row.get("diverged")),
             }
         )
+        if spec["row"] == 1:
+            rows[-1]["diagnostic_kd_orientation_4_torque_step_rms_Nm"] = _f(
+                diag_row, "torque_step_rms_Nm"
+            )
         tr = fam.trace(row)
         if tr is not None:
             traces.append(tr)
@@ -686,16 +694,28 @@ def _analyse_table7(ctx: _Context) -> ExperimentReport:
                 f"KP={list(spec['kp'])}, KD={list(spec['kd'])}"
             )
     a, b, c = rows
+    diag = r1.row(cartesian_pd__kd_orientation=TABLE7_DIAGNOSTIC_KD_ORI)
+    diag_words = rm.table7_words(
+        _f(diag, "saturation_fraction"),
+        _f(diag, "torque_step_rms_Nm"),
+        _f(diag, "max_error_to_admittance_m"),
+        _f(diag, "final_z_error_m"),
+        bool(diag.get("diverged")) or bool(diag.get("error")),
+    )
     # Row 1: following.
     if a["derived_following"] == rm.FOLLOW_BAD:
         cause = (
-            f"Same words, and the simulation shows why: with K_D,ori = 30 N m s/rad at the 1 ms "
-            f"loop the torque command of joints {a['buzzing_joints'] or '-'} alternates tick to "
-            f"tick (RMS step {a['torque_step_rms_Nm']:.3g} N m, saturated on "
-            f"{100 * a['saturation_fraction']:.3g}% of the ticks): a loop-rate limit cycle, "
-            "explicit damping beyond what the wrist's inertia tolerates at 1 kHz (see "
-            "CartesianPdController's stability notes). The thesis does not say what the "
-            f"difficulty looked like; the final z error is {_mm(a['final_z_error_m'])}."
+            f"Same words, and the simulation shows a mechanism: the torque command of joints "
+            f"{a['buzzing_joints'] or '-'} alternates tick to tick (RMS step "
+            f"{a['torque_step_rms_Nm']:.3g} N m, a joint at its limit on "
+            f"{100 * a['saturation_fraction']:.3g}% of the ticks): a loop-rate limit cycle. The "
+            f"printed K_D,ori = 30 N m s/rad causes it: the same row with eq. 5.10's K_D,ori = "
+            f"{TABLE7_DIAGNOSTIC_KD_ORI:g} gives RMS step {_f(diag, 'torque_step_rms_Nm'):.2g} "
+            f"N m and '{diag_words[0]}' (explicit damping beyond what the wrist's inertia "
+            "tolerates at a 1 ms step; see CartesianPdController's stability notes). On the real "
+            "arm this would be felt as buzzing; the thesis does not say what the difficulty "
+            f"looked like. Final z error {_mm(a['final_z_error_m'])} (the saturation leaves "
+            "gravity partly uncompensated)."
         )
     else:
         cause = (
@@ -1157,13 +1177,16 @@ def _analyse_k0(ctx: _Context) -> ExperimentReport:
                 for o, r in zip(overs, rows, strict=True)
             ),
             any(small),
-            "The thesis law with K = 0 is first order in the velocity once the push ends (v "
-            "decays as exp(-B t / M)), so the reference itself cannot pass its final value. "
-            "The real tool can: the arm's PD overshoots a reference that stops quickly "
-            "(within M / B = "
-            + ", ".join(f"{1e3 * MASS / r['B_Ns_per_m']:.0f}" for r in rows)
-            + " ms). The thesis's overshoot also holds the real arm's friction and the hand "
-            "letting go, which the force-profile person and ideal joints do not have.",
+            "The reference itself cannot pass its final value (after the push its velocity "
+            "decays as exp(-B t / M)). The real tool can: the push acts on the arm too, so "
+            f"while it is held the tool runs about F / Kp = {1e3 * PUSH_FORCE / KP_POSITION:.2g} "
+            "mm ahead of its reference; after the release the reference coasts F M / B^2 = "
+            + ", ".join(
+                f"{1e3 * PUSH_FORCE * MASS / r['B_Ns_per_m'] ** 2:.2g} mm (B = {r['B_Ns_per_m']:g})"
+                for r in rows
+            )
+            + ": where it coasts less than the lead, the tool falls back onto it, an "
+            "overshoot. The thesis's hand letting go and the real arm's friction come on top.",
         ),
     ]
     figures = []
@@ -1248,6 +1271,7 @@ def table8_rows(runs: FamilyRuns) -> list[dict]:
                 "saturation_fraction": _f(row, "saturation_fraction"),
                 "max_lateral_drift_m": _f(row, "max_lateral_drift_m"),
                 "within_capacity": bool(series < capacity),
+                "max_joint_speed_rad_per_s": _f(row, "max_joint_speed_rad_per_s"),
                 "thesis_implied_depth_m": thesis_force * (1.0 / k + 1.0 / KP_POSITION + 1.0 / k_h),
                 "error": _failed(row) or "",
             }
@@ -1289,9 +1313,12 @@ def _analyse_table8(ctx: _Context) -> ExperimentReport:
                 f"{r['push_capacity_N']:.3g} N (39 N m / {geometry.lever:.3f} m;"
                 f" the series closed form asks {r['series_closed_form_N']:.3g} N). The simulated "
                 f"command saturated on {100 * r['saturation_fraction']:.3g}% of the ticks, "
-                f"per-joint clipping turned the wrench sideways and the tool slid "
-                f"{_mm(r['max_lateral_drift_m'])} along the frictionless face; the force peaked "
-                f"at {_n(r['peak_force_N'])}. The thesis's {r['thesis_force_N']:g} N would need "
+                f"per-joint clipping turned the wrench sideways and the tool slid up to "
+                f"{_mm(r['max_lateral_drift_m'])} along x on the frictionless face (towards the "
+                "base the lever shortens, so the force could climb above the static bound) "
+                f"until it lost the face; the force peaked at {_n(r['peak_force_N'])}, joint "
+                f"speeds reached {r['max_joint_speed_rad_per_s']:.3g} rad/s. The thesis's "
+                f"{r['thesis_force_N']:g} N would need "
                 f"{r['thesis_force_N'] * geometry.lever:.3g} N m at joint 1: it cannot be a "
                 "static force the actuators produced (a person overpowering the arm, or a "
                 "wrench estimate that includes the backdriven joints' friction)."
@@ -1382,7 +1409,7 @@ def _analyse_table8(ctx: _Context) -> ExperimentReport:
                 _n(r["series_closed_form_N"]),
                 "within push capacity"
                 if r["within_capacity"]
-                else f"saturated; capacity {capacity:.3g} N; tool slid off",
+                else f"saturated (capacity {capacity:.3g} N); slid {_mm(r['max_lateral_drift_m'])}",
             ]
         )
     setup = (
@@ -1796,7 +1823,11 @@ def _analyse_table10(ctx: _Context) -> ExperimentReport:
         figures.append(
             ctx.figure(
                 rp.plot_final_position(
-                    tr9, 1, goal_y, "Figure 41: final position, K = 9000, B = 25"
+                    tr9,
+                    1,
+                    goal_y,
+                    0.5 + ctx.plan.move_distance / SPEED,
+                    "Figure 41: final position, K = 9000, B = 25",
                 ),
                 "fig41_final_position.png",
             )

@@ -274,9 +274,10 @@ def plot_axis_positions(
     return fig
 
 
-def plot_final_position(trace: dict, axis: int, goal: float, title: str) -> Figure:
+def plot_final_position(trace: dict, axis: int, goal: float, t_arrive: float, title: str) -> Figure:
     """The admittance reference and the real tool near the goal [mm from the goal] (thesis
-    Figure 41, the mass-spring-damper check of the analytic design)."""
+    Figure 41, the mass-spring-damper check of the analytic design), from 0.5 s before p_d
+    reaches the goal at ``t_arrive`` [s]."""
     c = _colours()
     fig, axes = _fig(1, height=3.4)
     ax = axes[0, 0]
@@ -302,7 +303,9 @@ def plot_final_position(trace: dict, axis: int, goal: float, title: str) -> Figu
         lw=1.0,
         label="real",
     )
-    ax.set_ylim(-5.0, 5.0)
+    ax.axvline(t_arrive, color=c.LIMIT_COLOR, ls=":", lw=1.0, label="p_d reaches the goal")
+    ax.set_xlim(t_arrive - 0.5, t[-1])
+    ax.set_ylim(-1.5, 1.5)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"{AXES[axis]} - goal [mm]")
     ax.grid(True, alpha=0.3)

@@ -163,6 +163,7 @@ def run_metrics(cfg: ScenarioConfig, log: dict, summary: dict) -> dict:
         "quasi_static_force_N": float(np.mean(force[window])),
         "final_contact_force_N": float(force[-1]),
         "max_lateral_drift_m": float(np.max(np.abs(p[:, 0] - p[0, 0]), initial=0.0)),
+        "max_joint_speed_rad_per_s": float(np.max(np.abs(log["robot_state"][:, 7:]), initial=0.0)),
         "max_orientation_error_rad": _orientation_errors(cfg, t, log["robot_state"]),
     }
     if cfg.push.profile == "hold_release":

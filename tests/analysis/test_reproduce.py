@@ -205,11 +205,12 @@ def test_table8_force_is_monotone_and_matches_the_series_springs(quick):
         series = rp.PRESS_DEPTH / (1 / r["K_N_per_m"] + 1 / K_P + 1 / K_HAND)
         if series < capacity:  # 50, 300, 750 N/m: the statics hold within 2 %
             assert r["quasi_static_force_N"] == pytest.approx(series, rel=0.02)
-        else:  # 3000 N/m: asks 111 N; the arm saturates and cannot deliver it
+        else:  # 3000 N/m asks 111 N: the arm saturates, slides along the face, cannot hold it
             assert r["K_N_per_m"] == 3000.0
             assert r["saturation_fraction"] > 0.0
             assert r["peak_force_N"] < series
-            assert r["peak_force_N"] < 1.2 * capacity
+            assert r["quasi_static_force_N"] < 0.9 * series
+            assert r["max_lateral_drift_m"] > 0.01
 
 
 def _expected_class(row, plan):
