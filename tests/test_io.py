@@ -7,7 +7,7 @@ import stat
 import numpy as np
 import pytest
 
-from hrisafe.io import atomic_open, write_json, write_npz, write_text
+from hrisafe.io import atomic_folder, atomic_open, write_json, write_npz, write_text
 
 
 def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
@@ -49,3 +49,24 @@ def test_read_mode_is_refused(tmp_path):
         atomic_open(tmp_path / "x", "r"),
     ):
         pass
+
+
+def test_atomic_folder_replaces_whole_or_not_at_all(tmp_path):
+    out = tmp_path / "run"
+    with atomic_folder(out) as tmp:
+        (tmp / "a.txt").write_text("first")
+    with pytest.raises(RuntimeError), atomic_folder(out) as tmp:
+        (tmp / "b.txt").write_text("second, unfinished")
+        raise RuntimeError("boom")
+    assert sorted(p.name for p in out.iterdir()) == ["a.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    with atomic_folder(out) as tmp:
+        (tmp / "b.txt").write_text("second")
+    assert sorted(p.name for p in out.iterdir()) == ["b.txt"]
+    assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~_current_umask()
+
+
+def _current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -41,12 +41,11 @@ import hashlib
 import io
 import json
 import math
-import os
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
+
+from hrisafe.io import atomic_folder
 
 #: Keys of design.json (the contract shared with the report builder).
 JSON_KEYS = (
@@ -338,20 +337,8 @@ def write_output(out: Path, build) -> tuple[Path, str]:
     Returns:
         (the folder, the design.json text).
     """
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
+    with atomic_folder(out) as tmp:
         text = build(tmp)
-        old = None
-        if out.exists():
-            old = out.with_name(f".{out.name}.old-{os.getpid()}")
-            os.replace(out, old)
-        os.replace(tmp, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out, text
 
 

@@ -174,6 +174,8 @@ class GainDesign:
         if self.stop_threshold is not None:
             out["safety.force_limit"] = self.stop_threshold
             out["safety.stop"] = True
+        elif not self.rely_on_stop:
+            out["safety.stop"] = False
         return out
 
     def to_config_dict(self) -> dict:

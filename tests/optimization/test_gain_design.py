@@ -125,6 +125,19 @@ def test_design_yaml_loads_as_a_scenario_config(tmp_path):
         "admittance.damping",
         "admittance.stiffness",
     }
+    assert cfg.safety.stop is True
+
+
+def test_design_that_does_not_trust_the_stop_disarms_it(tmp_path):
+    # The design was checked with the reference going on to the goal (no stop); a design.yaml
+    # that left the 35 N stop armed would run a different loop than the one designed.
+    d = gd.design_gains(rely_on_stop=False)
+    assert d.stop_threshold is None
+    path = tmp_path / "design.yaml"
+    d.write_yaml(path)
+    from hrisafe.config import load_scenario
+
+    assert load_scenario("clamping", config_file=path).safety.stop is False
 
 
 def test_bad_requests_name_the_parameter():
