@@ -25,9 +25,7 @@ import csv
 import io
 import math
 import os
-import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -39,7 +37,7 @@ from pydrake.systems.analysis import Simulator
 from hrisafe.analysis import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.errors import ConfigError, SimulationDiverged
-from hrisafe.io import write_json, write_npz, write_text
+from hrisafe.io import atomic_folder, write_json, write_npz, write_text
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
 #: ASSUMPTION: SAP holds joint limits as stiff constraints; 0.05 rad beyond one is a blow-through.
@@ -386,24 +384,13 @@ def log_csv_text(log: dict) -> str:
     return buf.getvalue()
 
 
-def _normal_permissions(folder: Path) -> None:
-    """Give the folder and its files the usual umask permissions (mkdtemp/mkstemp use 0700/0600)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(folder, 0o777 & ~umask)
-    for path in folder.iterdir():
-        if path.is_file():
-            os.chmod(path, 0o666 & ~umask)
-
-
 def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html: str | None):
-    """Write the run folder atomically (temporary sibling, renamed into place)."""
+    """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
+    renamed into place, usual umask permissions)."""
     from hrisafe.reports.plots import save_run_plots
 
     final = check_out_dir(out_dir)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent))
-    try:
+    with atomic_folder(final) as tmp:
         write_text(tmp / "scenario.yaml", dump_scenario(result.config))
         write_npz(tmp / "log.npz", **result.log)
         write_text(tmp / "log.csv", log_csv_text(result.log))
@@ -412,17 +399,6 @@ def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html:
             save_run_plots(result.log, result.summary, tmp)
         if replay_html is not None:
             write_text(tmp / "replay.html", replay_html)
-        _normal_permissions(tmp)
-        old = None
-        if final.exists():
-            old = final.with_name(f".{final.name}.old-{os.getpid()}")
-            os.replace(final, old)
-        os.replace(tmp, final)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return final
 
 

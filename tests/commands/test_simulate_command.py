@@ -1,6 +1,7 @@
 """`hrisafe simulate` and `hrisafe scenarios`: outputs, JSON, progress, and bad input (exit 2)."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -43,6 +44,10 @@ def test_simulate_json_writes_the_run_folder(tmp_path, capsys):
     ):
         assert name in files
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp left
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (out / "summary.json").stat().st_mode & 0o777 == 0o666 & ~umask  # not mkstemp's 0600
+    assert out.stat().st_mode & 0o777 == 0o777 & ~umask
     # The resolved scenario reloads to the same config.
     again = load_scenario(out / "scenario.yaml")
     again.name = "static_push"
