@@ -594,18 +594,6 @@ def _n(x) -> str:
     return "-" if x is None or not np.isfinite(x) else f"{float(x):.3g} N"
 
 
-def _num(x, digits: int = 4) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, int | np.integer):
-        return str(int(x))
-    if isinstance(x, float | np.floating):
-        return f"{float(x):.{digits}g}" if np.isfinite(x) else "-"
-    return str(x)
-
-
 def _agree_value(thesis: float, simulated: float) -> bool:
     return abs(simulated - thesis) <= AGREE_RELATIVE * abs(thesis)
 
@@ -727,7 +715,7 @@ def _analyse_table7(ctx: _Context) -> ExperimentReport:
     comparisons.append(
         Comparison(
             "row 1 (B 20, K 200, KP [1000, 100], KD [500, 30]): following",
-            spec_words(THESIS_TABLE_7[0]),
+            THESIS_TABLE_7[0]["behaviour"],
             f"{a['derived_following']} (max |real - admittance| "
             f"{_mm(a['max_error_to_admittance_m'])}, torque step RMS "
             f"{a['torque_step_rms_Nm']:.3g} N m)",
@@ -834,10 +822,6 @@ def _analyse_table7(ctx: _Context) -> ExperimentReport:
         display=display,
         figures=figures,
     )
-
-
-def spec_words(spec: dict) -> str:
-    return spec["behaviour"]
 
 
 def plan_goal_text(plan: Plan) -> str:
@@ -1700,9 +1684,12 @@ def _analyse_table10(ctx: _Context) -> ExperimentReport:
                 "put (our joints have viscous damping only)."
             )
         elif ok and k == 150.0:
+            inside = _in_band(e_end, (error_band[0], error_band[1] / (1.0 + BAND_TOLERANCE)))
             cause = (
-                f"B v / K = {_mm(r['closed_form_lag_m'])} exactly, at the band's upper edge; "
-                f"relaxes to {_mm(r['final_error_m'])} afterwards."
+                f"{_mm(e_end)} = the admittance lag B v / K = {_mm(r['closed_form_lag_m'])} (the "
+                f"band's upper edge) plus {_mm(r['tracking_error_end_of_line_m'])} of PD tracking "
+                + ("lag." if inside else "lag: inside the band only with its 10% edge tolerance.")
+                + f" It relaxes to {_mm(r['final_error_m'])} afterwards."
             )
         elif not ok:
             cause = (
@@ -1846,18 +1833,29 @@ def _analyse_table10(ctx: _Context) -> ExperimentReport:
                 )
             )
     cl = ctx.runs["table10_clamp"]
-    ctraces, clabels = [], []
-    for k in order:
+    ctraces, clabels, cstyles = [], [], []
+    for i, k in enumerate(order):
         for stop in (True, False):
             tr = cl.trace(cl.row(admittance__stiffness=k, safety__stop=stop))
             if tr is not None:
                 ctraces.append(tr)
                 clabels.append(f"K = {k:g}, stop {'armed' if stop else 'off'}")
+                cstyles.append(
+                    {
+                        "color": rp.LINE_COLOURS[i % len(rp.LINE_COLOURS)],
+                        "ls": "-" if stop else "--",
+                        "lw": 1.8 if stop else 1.1,
+                    }
+                )
     if ctraces:
         figures.append(
             ctx.figure(
                 rp.plot_force_traces(
-                    ctraces, clabels, rm.SAFE_FORCE, "Table 10: clamping force (B = 25)"
+                    ctraces,
+                    clabels,
+                    rm.SAFE_FORCE,
+                    "Table 10: clamping force (B = 25)",
+                    styles=cstyles,
                 ),
                 "table10_forces.png",
             )

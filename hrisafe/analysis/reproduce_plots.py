@@ -26,7 +26,9 @@ def _colours():
 
 
 AXES = ("X", "Y", "Z")
-_CYCLE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+#: Line colours for several runs on one axis.
+LINE_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+_CYCLE = LINE_COLOURS
 
 
 def _fig(rows: int, cols: int = 1, height: float = 2.4, width: float = 8.0):
@@ -219,20 +221,22 @@ def plot_force_vs_k(
 
 
 def plot_force_traces(
-    traces: Sequence[dict], labels: Sequence[str], limit: float | None, title: str
+    traces: Sequence[dict],
+    labels: Sequence[str],
+    limit: float | None,
+    title: str,
+    styles: Sequence[dict] | None = None,
 ) -> Figure:
-    """Ground-truth contact force magnitude [N] of several runs against time."""
+    """Ground-truth contact force magnitude [N] of several runs against time; ``styles`` are
+    optional matplotlib line keywords per run (default: one colour per run)."""
     c = _colours()
     fig, axes = _fig(1, height=3.4)
     ax = axes[0, 0]
     for i, (tr, label) in enumerate(zip(traces, labels, strict=True)):
-        ax.plot(
-            tr["time"],
-            np.linalg.norm(tr["contact_force"], axis=1),
-            color=_CYCLE[i % len(_CYCLE)],
-            lw=1.2,
-            label=label,
-        )
+        style = {"color": LINE_COLOURS[i % len(LINE_COLOURS)], "lw": 1.2}
+        if styles is not None:
+            style.update(styles[i])
+        ax.plot(tr["time"], np.linalg.norm(tr["contact_force"], axis=1), label=label, **style)
     if limit is not None:
         ax.axhline(limit, color=c.LIMIT_COLOR, ls="--", lw=1.0, label=f"{limit:g} N")
     ax.set_xlabel("time [s]")
