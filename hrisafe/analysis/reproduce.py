@@ -1696,8 +1696,9 @@ def _analyse_table10(ctx: _Context) -> ExperimentReport:
                 f"The admittance reference lags B v / K = {_mm(r['closed_form_lag_m'])} as the "
                 f"thesis law predicts (simulated {_mm(r['admittance_error_end_of_line_m'])}); the "
                 f"simulated arm adds {_mm(r['tracking_error_end_of_line_m'])} of its own PD "
-                "tracking lag at 3 cm/s (joint damping and the null-space posture term pull "
-                "against the motion; Kp = 1800 N/m), which puts the sum outside the thesis's "
+                "tracking lag at 3 cm/s (mostly the actuators' viscous joint damping, 1 N m s/rad "
+                "in ActuatorModel, resisting the motion through Kp = 1800 N/m; a little from the "
+                "null-space posture term), which puts the sum outside the thesis's "
                 f"band. By the end of the run the error is {_mm(r['final_error_m'])}. The real "
                 "arm's Kortex loop evidently tracked its reference more tightly."
             )
