@@ -1,5 +1,5 @@
 """Figures of ``hrisafe reproduce``, in the thesis's colours (desired yellow, admittance red,
-real blue; :mod:`hrisafe.reports.plots`).
+real blue; :mod:`hrisafe.diagrams.plots`).
 
 Every function takes decimated traces (``{"time": (N,), signal: (N, k)}`` as written by
 :mod:`hrisafe.analysis.reproduce_runs`) and returns a matplotlib ``Figure``; the caller saves it
@@ -15,12 +15,12 @@ from matplotlib.figure import Figure
 
 from hrisafe.models.gen3 import EFFORT_LIMITS
 
-# Thesis colours (reports.plots): desired yellow, admittance red, real blue. Imported lazily by
-# the functions so that this analysis module does not load the report layer at import time.
+# Thesis colours (diagrams.plots): desired yellow, admittance red, real blue. Imported lazily by
+# the functions so that importing this module does not load matplotlib's pyplot machinery early.
 
 
 def _colours():
-    from hrisafe.reports import plots
+    from hrisafe.diagrams import plots
 
     return plots
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrisafe.analysis import metrics as mt
+from hrisafe import metrics as mt
 from hrisafe.analysis import reproduce_metrics as rm
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.io import write_npz, write_text

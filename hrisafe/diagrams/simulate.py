@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from hrisafe.analysis import metrics
+from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.errors import ConfigError, SimulationDiverged
 from hrisafe.io import atomic_folder, write_json, write_npz, write_text
@@ -387,7 +387,7 @@ def log_csv_text(log: dict) -> str:
 def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html: str | None):
     """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
     renamed into place, usual umask permissions)."""
-    from hrisafe.reports.plots import save_run_plots
+    from hrisafe.diagrams.plots import save_run_plots
 
     final = check_out_dir(out_dir)
     with atomic_folder(final) as tmp:

@@ -26,7 +26,7 @@ default, the worst case; Drake needs a gap, so at least :data:`MIN_CLAMP_GAP`), 
 ``collision_position`` (default half the path) ahead of the tool tip's **rest** position, i.e. the
 start offset by the push, F_d (1/K + 1/Kp).
 
-What is measured (metrics of :mod:`hrisafe.analysis.metrics` on the run's log):
+What is measured (metrics of :mod:`hrisafe.metrics` on the run's log):
 
 * **steady error** [m]: ``move_to_position``'s largest |p_WE - p_d| over the run, the quantity
   the design's objective bounds (the worst position error over the task, ramp lag plus the
@@ -180,7 +180,7 @@ def design_loop(design: gd.GainDesign, disturbance: float | None = None) -> rm.L
 
 def _settling_after(t, x, t_end) -> float | None:
     """2 % settling time after ``t_end`` [s] (module docstring), or None."""
-    from hrisafe.analysis import metrics
+    from hrisafe import metrics
 
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
@@ -384,7 +384,7 @@ def analyse_run(
         (extras, conclusive): ``conclusive`` is True, or a string saying why the run cannot
         decide (then it is re-run at full length).
     """
-    from hrisafe.analysis import metrics
+    from hrisafe import metrics
 
     log, cfg = result.log, result.config
     t = log["time"]
@@ -444,9 +444,9 @@ def analyse_run(
 def _init_worker() -> None:
     """Worker start-up: leave Ctrl-C to the parent; import Drake and the station once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import hrisafe.diagrams.plots  # noqa: F401
     import hrisafe.diagrams.simulate  # noqa: F401
     import hrisafe.diagrams.station  # noqa: F401
-    import hrisafe.reports.plots  # noqa: F401
 
 
 def verification_workers(workers: int = 2) -> ProcessPoolExecutor:

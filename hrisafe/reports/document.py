@@ -216,7 +216,7 @@ class Document:
     ) -> None:
         """A matplotlib figure as a raster image ``width`` [pt] wide (aspect kept).
 
-        Used for figures made elsewhere (``hrisafe.reports.plots``), which cannot be moved onto
+        Used for figures made elsewhere (``hrisafe.diagrams.plots``), which cannot be moved onto
         a page's figure. An image that does not fit in the rest of the page is shrunk to fit
         if that keeps at least ``min_scale`` of its size, else it goes on a new page (shrunk
         to the body if taller than a whole page).

@@ -61,7 +61,7 @@ RUN = "Run"
 ISO_ASSESSMENT = "ISO/TS 15066 assessment"
 ANNEX_A = "Annex A limits"
 APPENDIX = "Appendix: configurations"
-#: Resolution of the run plots (raster images of hrisafe.reports.plots figures) [dpi].
+#: Resolution of the run plots (raster images of hrisafe.diagrams.plots figures) [dpi].
 PLOT_DPI = 110
 #: Relative tolerance for "the run used the designed gains" [-].
 GAIN_RTOL = 1e-9
@@ -647,9 +647,9 @@ def _certificates_page(doc: Document, design: DesignFolder) -> None:
 
 
 def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
+    from hrisafe.diagrams import plots
     from hrisafe.diagrams.station import approach_direction
     from hrisafe.models.gen3 import EFFORT_LIMITS
-    from hrisafe.reports import plots
 
     s = run.summary
     doc.new_page(title)

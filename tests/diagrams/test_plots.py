@@ -3,7 +3,7 @@
 import numpy as np
 from matplotlib.colors import to_hex
 
-from hrisafe.reports import plots
+from hrisafe.diagrams import plots
 
 T = np.linspace(0.0, 2.0, 201)  # [s]
 

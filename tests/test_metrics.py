@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hrisafe.analysis import metrics
+from hrisafe import metrics
 from hrisafe.errors import ParameterError
 
 DT = 1e-3  # [s]
