@@ -274,9 +274,30 @@ def config_from_dict(data: dict) -> ScenarioConfig:
     data = _broadcast_vectors(ScenarioConfig, dict(data), prefix="")
     try:
         cfg = yaml_load_typed(schema=ScenarioConfig, data=yaml_dump(data))
-    except RuntimeError as err:
-        raise ConfigError(f"bad scenario config: {err}") from None
+    except (RuntimeError, ValueError, TypeError) as err:
+        # pydrake raises RuntimeError on shape mismatches and ValueError/TypeError when a value
+        # cannot be converted (``duration: abc``); name the offending key in every case.
+        raise ConfigError(f"bad scenario config: {_explain(err, data)}") from None
     return cfg.validate()
+
+
+def _explain(err: Exception, data: dict) -> str:
+    """The loader's message, prefixed with the key whose value it could not convert."""
+    text = str(err)
+    if isinstance(err, RuntimeError):
+        return text
+    for key, value in _flatten(data):
+        if isinstance(value, str) and repr(value) in text:
+            return f"{key}: {text}"
+    return text
+
+
+def _flatten(data: dict, prefix: str = ""):
+    for key, value in data.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
 
 
 def dump_scenario(cfg: ScenarioConfig) -> str:

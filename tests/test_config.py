@@ -71,6 +71,7 @@ def test_unknown_keys_list_the_valid_ones():
         ("human.region=nek", UnknownNameError, "unknown body region 'nek'"),
         ("admittance=3", ConfigError, "admittance must be a mapping"),
         ("duration", ConfigError, "--set takes dotted.key=value"),
+        ("duration=abc", ConfigError, "bad scenario config: duration: could not convert"),
     ],
 )
 def test_bad_values_name_the_key_and_bound(override, error, match):
