@@ -38,6 +38,7 @@ from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.errors import ConfigError, SimulationDiverged
 from hrisafe.io import atomic_folder, write_json, write_npz, write_text
+from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
 #: ASSUMPTION: SAP holds joint limits as stiff constraints; 0.05 rad beyond one is a blow-through.
@@ -286,6 +287,8 @@ def _summarize(station, log: dict, info: dict) -> dict:
     estimated = log.get("estimated_force", np.zeros((n, 3)))
     torque = log.get("joint_torque", np.zeros((n, 7)))
     stop = log.get("stop", np.zeros((n, 1)))
+    speed = np.abs(log.get("robot_state", np.zeros((n, 14)))[:, NUM_JOINTS:])  # [rad/s]
+    max_speed = np.max(speed, axis=0, initial=0.0)
     start = station.start_position
     final = actual[-1] if n else start
     goal = desired[-1] if n else start
@@ -330,6 +333,10 @@ def _summarize(station, log: dict, info: dict) -> dict:
         if n
         else None,
         "joint": int(cfg.joint_admittance.joint) if cfg.task == "joint_admittance" else None,
+        # The Gen3 faults above its joint speed limits; the simulated arm does not, so a run
+        # that needed more than the limits is flagged here (not a numerical divergence).
+        "max_joint_speed_rad_s": max_speed.tolist(),
+        "joint_speed_limit_exceeded": bool(np.any(max_speed > VELOCITY_LIMITS)),
         "samples": int(n),
         "log_period_s": float(cfg.log_period),
         "diverged": bool(info["diverged"]),

@@ -9,6 +9,7 @@ import pytest
 from hrisafe.cli import main
 from hrisafe.config import builtin_scenarios, dump_scenario, load_scenario
 from hrisafe.diagrams.simulate import SUMMARY_KEYS
+from hrisafe.models.gen3 import VELOCITY_LIMITS
 
 
 def _files(folder):
@@ -66,6 +67,10 @@ def test_simulate_json_writes_the_run_folder(tmp_path, capsys):
     assert csv.shape[0] == log["time"].size
     assert np.allclose(csv[:, 0], log["time"])
     assert json.loads((out / "summary.json").read_text()) == summary
+    # Joint speeds in the summary are the logged ones, checked against the Gen3's limits.
+    v = np.abs(log["robot_state"][:, 7:])
+    assert summary["max_joint_speed_rad_s"] == pytest.approx(v.max(axis=0).tolist())
+    assert summary["joint_speed_limit_exceeded"] is bool(np.any(v.max(axis=0) > VELOCITY_LIMITS))
 
 
 def test_progress_bar_on_stderr_for_longer_runs(tmp_path, capsys):
