@@ -8,16 +8,20 @@ ActuatorModel) held at home by Drake's C++ ``JointStiffnessController``, no Pyth
 it is timed before and after the stacks and the faster (less disturbed) of the two is used.
 
 Also printed: the floor with one clamped SAP contact (what the contact itself costs), the
-``move_to_position`` stack with the PD's and estimator's callbacks idle (the station's own wiring,
-loggers and dispatch), the stack with the Python ``ContactSafetyMonitor`` in the loop instead of
-the C++ stop latch, the per-tick work of each Python system of the loop (its update callback
-called directly on a live context, without the framework's dispatch cost), and the
+``move_to_position`` stack with the PD's update and the estimator's Python wrench map idle (the
+station's own wiring, loggers, the estimator's C++ chain and dispatch), the stack with the
+Python ``ContactSafetyMonitor`` in the loop instead of the C++ stop latch, the per-tick work of
+each Python system of the loop (its callback called directly on a live context, without the
+framework's dispatch cost), and the
 controller-loop breakdown of ``benchmarks/controller_loop.py`` (the PD engineer's).
 
 Targets (issue 3): each stack >= 12x real time, and >= half the floor's realtime factor
 (per-tick ratio stack / floor <= 2).
 
-Usage: ``python benchmarks/run.py [--quick]`` (``--quick``: 3 s windows instead of full runs).
+Each stack runs ``--repeats`` times (default 3), interleaved; the median is printed with the runs.
+
+Usage: ``python benchmarks/run.py [--quick] [--repeats N]`` (``--quick``: 3 s windows instead of
+full runs).
 """
 
 from __future__ import annotations
@@ -106,68 +110,85 @@ def online_monitor_seconds_per_tick(name: str, seconds: float) -> float:
 
 
 def wiring_seconds_per_tick(name: str, seconds: float = 2.0) -> float:
-    """The stack with the PD's and the estimator's update work removed (their callbacks return at
-    once; ports, events and every C++ system stay): the station's own wiring and dispatch cost.
+    """The stack with the Python work removed: the PD's update returns at once and the
+    estimator's Python wrench map writes zeros (ports, events and every C++ system, the
+    estimator's C++ chain included, stay): the station's own wiring and dispatch cost.
     """
     import hrisafe.systems.cartesian_pd_controller as pd_module
     import hrisafe.systems.external_wrench_estimator as est_module
 
-    classes = pd_module.CartesianPdController, est_module.ExternalWrenchEstimator
+    pd_update = pd_module.CartesianPdController._update
+    map_calc = est_module._WrenchMap._calc
+    zeros = np.zeros(6)
 
-    class IdlePd(classes[0]):
-        def _update(self, context, discrete_state):
-            return None
+    def idle_update(self, context, discrete_state):
+        return None
 
-    class IdleEstimator(classes[1]):
-        def _update(self, context, discrete_state):
-            return None
+    def idle_calc(self, context, output):
+        output.SetFromVector(zeros)
 
-    pd_module.CartesianPdController = IdlePd
-    est_module.ExternalWrenchEstimator = IdleEstimator
+    pd_module.CartesianPdController._update = idle_update
+    est_module._WrenchMap._calc = idle_calc
     try:
         cfg = load_scenario(name, overrides=[f"duration={seconds}"])
         _, info = simulate_station(build_station(cfg))
     finally:
-        pd_module.CartesianPdController, est_module.ExternalWrenchEstimator = classes
+        pd_module.CartesianPdController._update = pd_update
+        est_module._WrenchMap._calc = map_calc
     return info["wall_time_s"] / (info["sim_time_s"] / TIME_STEP)
 
 
 def python_work_per_tick(name: str = "clamping", repeats: int = 2000) -> dict[str, float]:
-    """Work of each Python update callback [s per call], called directly on a live context."""
+    """Work of each Python callback of the loop [s per call], called directly on a live context:
+    the PD's and the monitor's update, the estimator's wrench-map output."""
+    from pydrake.systems.framework import BasicVector
+
     cfg = load_scenario(name, overrides=["duration=1.0"])
     station = build_station(cfg, online_monitor=True)
     simulator = Simulator(station.diagram)
     simulator.Initialize()
     simulator.AdvanceTo(0.5)
     context = simulator.get_context()
-    out = {}
-    for key in ("controller", "estimator", "monitor"):
+    calls = {}
+    for key in ("controller", "monitor"):
         system = station.systems[key]
-        update = getattr(system, "_update", None)
-        if update is None:
-            continue
         sub = system.GetMyContextFromRoot(context)
         state = sub.get_discrete_state().Clone()
-        update(sub, state)
+        calls[f"{type(system).__name__}._update"] = (system._update, sub, state)
+    wrench_map = station.systems["estimator"].GetSubsystemByName("wrench_map")
+    calls["ExternalWrenchEstimator map"] = (
+        wrench_map._calc,
+        wrench_map.GetMyContextFromRoot(context),
+        BasicVector(6),
+    )
+    out = {}
+    for label, (fn, sub, arg) in calls.items():
+        fn(sub, arg)
         t0 = time.perf_counter()
         for _ in range(repeats):
-            update(sub, state)
-        out[type(system).__name__] = (time.perf_counter() - t0) / repeats
+            fn(sub, arg)
+        out[label] = (time.perf_counter() - t0) / repeats
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 s windows instead of full runs")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each stack (median)")
     args = parser.parse_args(argv)
     duration = 3.0 if args.quick else None
 
     floors = [floor_seconds_per_tick()]
-    stacks = {}
-    for name in STACKS:
-        stacks[name] = stack_seconds_per_tick(name, duration)
+    runs: dict[str, list] = {name: [] for name in STACKS}
+    for _ in range(args.repeats):
+        for name in STACKS:
+            runs[name].append(stack_seconds_per_tick(name, duration))
     floors.append(floor_seconds_per_tick())
     floor = min(floors)
+    stacks = {}
+    for name, rows in runs.items():
+        per_ticks = [r[0] for r in rows]
+        stacks[name] = (float(np.median(per_ticks)), rows[0][1], per_ticks)
 
     print("hrisafe bench: 1 ms SAP plant, one process (figures printed, not asserted)")
     print(
@@ -180,13 +201,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{'stack':<18}{'sim [s]':>8}{'us/tick':>9}{'x real':>8}{'/floor':>8}"
         f"{'>=12x':>7}{'>=floor/2':>11}"
     )
-    for name, (per_tick, sim, _summary) in stacks.items():
+    for name, (per_tick, sim, all_runs) in stacks.items():
         rtf = TIME_STEP / per_tick
         ratio = per_tick / floor
         print(
             f"{name:<18}{sim:8.2f}{per_tick * 1e6:9.1f}{rtf:8.1f}{ratio:8.2f}"
             f"{'yes' if rtf >= TARGET_RTF else 'no':>7}"
             f"{'yes' if ratio <= 1 / TARGET_FLOOR_FRACTION else 'no':>11}"
+            f"   (median of {len(all_runs)}: " + ", ".join(f"{t * 1e6:.1f}" for t in all_runs) + ")"
         )
 
     pressed = floor_seconds_per_tick(3.0, pressed=True)
@@ -197,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     idle = wiring_seconds_per_tick("move_to_position")
     print(
-        f"move_to_position wiring alone (PD and estimator callbacks idle, 2 s): "
+        f"move_to_position wiring alone (PD update and wrench map idle, 2 s): "
         f"{idle * 1e6:.1f} us/tick = floor + {(idle - floor) * 1e6:.0f} us/tick"
     )
     online = online_monitor_seconds_per_tick("clamping", 3.0)

@@ -236,12 +236,14 @@ class CartesianPdController(LeafSystem):
         # bookkeeping on the 1 kHz path.
         self._plant_context = self._plant.CreateDefaultContext()
 
-        # Per-tick work buffer: z = [1, p_d (3), v_d (3), bus (SAMPLE.size)], so that the task
-        # wrench and the null-space joint torque come from ONE product with the first 39 entries
-        # [1, p_d, v_d, q, v, p_WE, vec R_WE, w_WE, v_WE]:  [F; t0] = B z[:39].
-        self._buf = np.zeros(_Z0 + SAMPLE.size)
+        # Per-tick work buffer: z = [1, p_d (3), v_d (3), bus (SAMPLE.size), tau_g (7)], so that
+        # the task wrench and the null-space joint torque come from ONE product with the first 39
+        # entries [1, p_d, v_d, q, v, p_WE, vec R_WE, w_WE, v_WE]:  [F; t0] = B z[:39]. The
+        # gravity force tau_g [N m] sits after the bus: the controller needs it, the bus does not.
+        self._buf = np.zeros(_Z0 + SAMPLE.size + NUM_JOINTS)
         self._buf[0] = 1.0
-        self._bus = self._buf[_Z0:]
+        self._bus_g = self._buf[_Z0:]
+        self._bus = self._buf[_Z0 : _Z0 + SAMPLE.size]
         self._pd = self._buf[1:4]
         self._vd = self._buf[4:7]
         self._z = self._buf[: _Z0 + SAMPLE.V_WE.stop]
@@ -263,7 +265,7 @@ class CartesianPdController(LeafSystem):
         self._t0 = self._Ft[6:13]
         self._J = self._bus[SAMPLE.J_WE].reshape(6, 7)
         self._x = self._bus[0 : 2 * NUM_JOINTS]
-        self._tau_g = self._bus[SAMPLE.tau_g]
+        self._tau_g = self._bus_g[SAMPLE.size :]
         self._p_WE = self._bus[SAMPLE.p_WE]
         self._R_WE = self._bus[SAMPLE.R_WE]
         self._JJt = np.zeros((6, 6))
@@ -276,16 +278,18 @@ class CartesianPdController(LeafSystem):
         self._rot_key = None
 
         self._frame_W = self._plant.world_frame()
-        bus0 = np.zeros(SAMPLE.size)
+        bus_g0 = np.zeros(SAMPLE.size + NUM_JOINTS)
         fill_robot_sample(
             self._plant,
             self._plant_context,
             self._frame_W,
             self._frame_E,
             initial_robot_state(initial_state),
-            bus0,
+            bus_g0,
+            with_gravity=True,
         )
-        tau0 = np.clip(-bus0[SAMPLE.tau_g], -limits, limits)
+        bus0 = bus_g0[: SAMPLE.size]
+        tau0 = np.clip(-bus_g0[SAMPLE.size :], -limits, limits)
 
         self._state_in = self.DeclareVectorInputPort("robot_state", 2 * NUM_JOINTS)
         self._position_in = self.DeclareVectorInputPort("desired_position", 3)
@@ -343,7 +347,8 @@ class CartesianPdController(LeafSystem):
             self._frame_W,
             self._frame_E,
             self._state_in.Eval(context),
-            bus,
+            self._bus_g,
+            with_gravity=True,
         )
         hold = discrete_state.get_mutable_value(self._hold_index)
         if hold[0] < 0.5 and self._stop_in.Eval(context)[0] > 0.5:

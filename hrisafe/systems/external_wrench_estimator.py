@@ -1,51 +1,74 @@
 """External joint torque and tool wrench of the Gen3 from its joint torques: a discrete
-generalized-momentum observer.
+first-order momentum-residual estimator whose dynamics run in Drake's C++ systems.
 
 The Gen3 has joint torque sensors and no wrist force/torque sensor, so the wrench a person or a
 body region exerts on the tool is estimated from the joint torques.
 
-Observer. With the generalized momentum p = M(q) v the arm's dynamics read
+Estimate. Drake's discrete (SAP) plant takes the step j -> j+1 of length dt as
 
-    p_dot = tau + tau_g - C(q, v) v + M_dot v - D v + tau_ext
+    M_j (v_{j+1} - v_j) / dt = tau_j + tau_g_j - (C v)_j - D v_{j+1} + tau_ext_j
 
-(``tau_g`` Drake's generalized gravity force, ``C v`` Drake's bias term, D the ActuatorModel's
-viscous joint damping; the reflected rotor inertia is already inside Drake's M). The residual r
-obeys ``r_dot = K (tau_ext - r)`` with K = ``gain`` [1/s]. Discretized over one step j -> j+1
-of the 1 ms plant, with ``M_dot v`` taken as the backward difference (M_{j+1} - M_j) v_{j+1} / dt,
-the momentum balance reduces to the one-step generalized-momentum residual
+(``M``, ``C v``, ``tau_g`` at the state x_j; the ActuatorModel's viscous joint damping D is
+implicit, at v_{j+1}; the reflected rotor inertia is inside Drake's M). So the external joint
+torque of the step is the residual
 
-    tau_ext_j = [p_{j+1} - p_j - (M_{j+1} - M_j) v_{j+1}] / dt - (tau_j + tau_g_j - (C v)_j
-                - D v_{j+1})
-              = M_j (v_{j+1} - v_j) / dt - tau_j - tau_g_j + (C v)_j + D v_{j+1}
+    tau_ext_j = ID(x_j, a_j) + D (v_{j+1} - v_j) - tau_j,     a_j = (v_{j+1} - v_j) / dt
 
-which is exact for Drake's discrete (SAP) step, whose joint damping is implicit (D v_{j+1}),
-and the residual is the exact zero-order-hold discretization of the first-order filter:
+where ``ID(x, a) = M(q) a + C(q, v) v - tau_g(q) + D v`` is Drake's C++ ``InverseDynamics``
+(``pydrake.systems.controllers``, mode ``kInverseDynamics``) on a robot-only continuous plant
+built from the same ActuatorModel. What that system includes was checked (and is tested in
+``tests/systems/test_external_wrench_estimator.py``): the mass matrix with the reflected rotor
+inertia, the bias term, gravity, and the joints' viscous damping at the evaluated velocity v_j
+(hence the added ``D (v_{j+1} - v_j)``, which makes the damping implicit as in SAP). The
+residual r follows the first-order filter ``r_dot = K (tau_ext - r)`` (K = ``gain`` [1/s]),
+discretized exactly (zero-order hold):
 
     r <- r + (1 - exp(-K dt)) (tau_ext_j - r)
 
 so a step of tau_ext gives r(n dt) = (1 - exp(-K n dt)) tau_ext at the samples.
 
+Equivalence with the generalized-momentum observer. The momentum observer with p = M v,
+``r = K (p - p_0 - int (tau + tau_g - C v + M_dot v - D v + r) dt)``, has the same first-order
+response ``r_dot = K (tau_ext - r)``. Discretized over one plant step with ``M_dot v`` taken as
+the backward difference (M_{j+1} - M_j) v_{j+1} / dt, its momentum balance reduces algebraically
+to the one-step residual above: the same first-order estimate. Where they differ: the momentum
+observer integrates the momentum and needs no acceleration, whereas this form finite-differences
+the velocity; for Drake's discrete plant the two coincide (the plant itself advances v by this
+finite difference), for a continuous-time arm the finite difference is O(dt) from the true
+acceleration.
+
+C++ chain (one tick): ``sample_hold`` (``ZeroOrderHold``) keeps the previous pair (bus, torque);
+``acceleration`` (``MatrixGain``) forms a_j from the held and the current velocity;
+``inverse_dynamics`` evaluates ID at the held state; ``residual_step`` (a state-less
+``AffineSystem``) forms (1 - alpha) r + alpha (ID + D dv - tau_j - b - n_j); ``residual``
+(``ZeroOrderHold`` first updated at t = dt) holds r. The first tick (t = 0) only fills the hold,
+as the estimate needs two samples. Only the map to the tool wrench (and the optional noise and
+deadband) is Python.
+
 Timing: with Drake's default sampled plant output ports, the discrete plant takes its step at
 each tick before the controllers' discrete updates run; the PD controller (or RobotSampler) then
 samples the new state x_k into the bus and computes the torque tau_k, which the plant applies
 over its next step x_k -> x_{k+1}. At its update the estimator therefore reads the pair
-(x_k, tau_k); it keeps the previous pair (x_{k-1}, tau_{k-1}) and evaluates the residual of the
-step x_{k-1} -> x_k. The first tick only fills this history. ``joint_torque`` must be sampled
-like the bus (the PD controller's ``joint_torque`` output, a discrete state).
+(x_k, tau_k); the hold keeps the previous pair (x_{k-1}, tau_{k-1}) and the residual is that of
+the step x_{k-1} -> x_k. ``joint_torque`` must be sampled like the bus (the PD controller's
+``joint_torque`` output, a discrete state).
 
 Wrench. The external joint torque maps to the wrench at E's origin expressed in W,
 F_E_W = [m; f] (Drake's order), through tau_ext = J_WE^T F. F is the damped least-squares
 solution F = (J J^T + lambda^2 I)^{-1} J tau_ext (lambda = :data:`DLS_DAMPING`; with lambda -> 0
-this is the Moore-Penrose pseudo-inverse of J^T, exact when tau_ext lies in the range of J^T).
+this is the Moore-Penrose pseudo-inverse of J^T, exact when tau_ext lies in the range of J^T),
+with J that of the held sample x_k (the state the residual ends at). It is a Python output port
+(direct feedthrough of two C++ states, computed once per tick).
 
-Imperfections (all off by default):
+Imperfections (all off by default; each adds its system only when on):
 
 * ``noise_std`` [N m]: white Gaussian noise on every joint-torque sample, from a counter-based
   stream: the noise of tick n depends only on (seed, n), so a run is reproducible whatever was
-  simulated before.
-* ``bias`` [N m]: a constant offset on the joint-torque signal (scalar or per joint).
+  simulated before (a small Python source, :meth:`ExternalWrenchEstimator.torque_noise`).
+* ``bias`` [N m]: a constant offset on the joint-torque signal (scalar or per joint), a
+  constant of ``residual_step``.
 * ``cutoff_hz`` [Hz]: first-order low-pass on the wrench (exact discretization,
-  pole exp(-2 pi f_c dt)); 0 = off.
+  pole exp(-2 pi f_c dt)), a C++ ``LinearSystem``; 0 = off.
 * ``deadband`` [N]: forces with magnitude below it read 0; above it the magnitude is reduced by
   the deadband (continuous soft threshold, f (1 - d/|f|), so the admittance loop sees no jump).
   Applied after the low-pass, to the force only; the moment passes.
@@ -54,11 +77,20 @@ Imperfections (all off by default):
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import (
+    AffineSystem,
+    Demultiplexer,
+    LinearSystem,
+    MatrixGain,
+    Multiplexer,
+    ZeroOrderHold,
+)
 from scipy.linalg.lapack import dposv
 
-from hrisafe.errors import require_positive, require_vector
-from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel
+from hrisafe.errors import ParameterError, require_positive, require_vector
+from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems.robot_sample import SAMPLE
 
 #: Damping lambda of the least-squares map from joint torques to the wrench. ASSUMPTION: small
@@ -67,21 +99,130 @@ from hrisafe.systems.robot_sample import SAMPLE
 DLS_DAMPING = 1e-3
 
 _NOISE_BLOCK = 1024  # ticks of noise drawn at once
-
-# Internal state layout: [count, r (7), u_prev (7), v_prev (7), M_prev / dt (49),
-# (C v - tau_g)_prev (7), wrench low-pass state (6)].
-_COUNT = 0
-_R = slice(1, 8)
-_UP = slice(8, 15)
-_VP = slice(15, 22)
-_MP = slice(22, 71)
-_CG = slice(71, 78)
-_LP = slice(78, 84)
-_SIZE = 84
+_N = NUM_JOINTS
+_HELD = SAMPLE.size + _N  # the hold's vector: [bus, joint torque]
 
 
-class ExternalWrenchEstimator(LeafSystem):
-    """Generalized-momentum observer of the external joint torque and tool wrench (module doc).
+class _CounterNoise:
+    """Counter-based Gaussian noise [N m]: the sample of tick n depends only on (seed, n)."""
+
+    def __init__(self, noise_std: float, seed: int):
+        self.noise_std = noise_std
+        self.seed = seed
+        self._block_index = -1
+        self._block = np.zeros((_NOISE_BLOCK, _N))
+
+    def __call__(self, tick: int) -> np.ndarray:
+        block, row = divmod(int(tick), _NOISE_BLOCK)
+        if block != self._block_index:
+            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, block])))
+            self._block = self.noise_std * rng.standard_normal((_NOISE_BLOCK, _N))
+            self._block_index = block
+        return self._block[row]
+
+
+class _TorqueNoise(LeafSystem):
+    """Joint-torque noise n_k [N m] of the torque sampled at tick k, held as discrete state.
+
+    .. pydrake_system::
+
+        name: _TorqueNoise
+        output_ports:
+        - noise
+    """
+
+    def __init__(self, noise: _CounterNoise, time_step: float):
+        super().__init__()
+        self._noise = noise
+        self._count_index = self.DeclareDiscreteState(1)  # ticks sampled so far
+        self._noise_index = self.DeclareDiscreteState(_N)  # [N m]
+        self._out = self.DeclareStateOutputPort("noise", self._noise_index)
+        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+
+    def _update(self, context: Context, discrete_state):
+        count = context.get_discrete_state(self._count_index).get_value()[0]
+        discrete_state.set_value(self._noise_index, self._noise(int(count)))
+        discrete_state.set_value(self._count_index, [count + 1.0])
+
+
+class _WrenchMap(LeafSystem):
+    """Damped least-squares map of the external joint torque to the tool wrench (module doc).
+
+    .. pydrake_system::
+
+        name: _WrenchMap
+        input_ports:
+        - external_joint_torque
+        - held_sample
+        output_ports:
+        - external_wrench
+
+    Ports:
+        external_joint_torque (7): r [N m].
+        held_sample (SAMPLE.size + 7): [bus, torque] held by ``sample_hold``; J_WE is read.
+        external_wrench (6): F_E_W = [m; f] [N m; N], with the soft deadband on f if > 0.
+    """
+
+    def __init__(self, deadband: float):
+        super().__init__()
+        self._deadband = float(deadband)
+        self._tau_in = self.DeclareVectorInputPort("external_joint_torque", _N)
+        self._held_in = self.DeclareVectorInputPort("held_sample", _HELD)
+        self._JJt = np.zeros((6, 6))
+        self._Jr = np.zeros(6)
+        self._lambda2_eye = DLS_DAMPING**2 * np.eye(6)
+        self._out = self.DeclareVectorOutputPort("external_wrench", 6, self._calc)
+
+    def _calc(self, context: Context, output: BasicVector):
+        J = self._held_in.Eval(context)[SAMPLE.J_WE].reshape(6, _N)
+        np.matmul(J, J.T, out=self._JJt)
+        self._JJt += self._lambda2_eye
+        np.matmul(J, self._tau_in.Eval(context), out=self._Jr)
+        _, w, info = dposv(self._JJt, self._Jr, overwrite_a=True, overwrite_b=True)
+        if info != 0:
+            w[:] = 0.0
+        if self._deadband > 0.0:
+            _apply_deadband(w, self._deadband)
+        output.SetFromVector(w)
+
+
+class _ForceDeadband(LeafSystem):
+    """The soft force deadband after the C++ low-pass (only with both ``cutoff_hz`` and
+    ``deadband`` on).
+
+    .. pydrake_system::
+
+        name: _ForceDeadband
+        input_ports:
+        - wrench
+        output_ports:
+        - wrench_deadband
+    """
+
+    def __init__(self, deadband: float):
+        super().__init__()
+        self._deadband = float(deadband)
+        self._w = np.zeros(6)
+        self._in = self.DeclareVectorInputPort("wrench", 6)
+        self._out = self.DeclareVectorOutputPort("wrench_deadband", 6, self._calc)
+
+    def _calc(self, context: Context, output: BasicVector):
+        w = self._w
+        w[:] = self._in.Eval(context)
+        _apply_deadband(w, self._deadband)
+        output.SetFromVector(w)
+
+
+def _apply_deadband(w: np.ndarray, deadband: float) -> None:
+    """f <- f (1 - d/|f|) if |f| > d else 0, on the force part w[3:6] [N], in place."""
+    f = w[3:6]
+    norm = float(np.sqrt(f @ f))
+    f *= 0.0 if norm <= deadband else 1.0 - deadband / norm
+
+
+class ExternalWrenchEstimator(Diagram):
+    """First-order momentum-residual estimate of the external joint torque and tool wrench
+    (module doc): a Diagram of Drake C++ systems with a Python map to the wrench.
 
     .. pydrake_system::
 
@@ -99,15 +240,15 @@ class ExternalWrenchEstimator(LeafSystem):
         joint_torque (7): the joint torque applied to the arm [N m] (the command, as the
             joint torque sensors would read it).
         external_joint_torque (7): estimated tau_ext, joint torque the environment applies
-            [N m].
+            [N m] (discrete state of the C++ ``residual`` hold).
         external_wrench (6): estimated wrench on the tool at E's origin, in W, [m; f]
             [N m; N].
         external_force (3): its force part f [N]: the force the environment exerts on the tool.
 
     Args:
-        actuator: ``ActuatorModel`` of the simulated arm (its ``joint_damping`` enters the
-            observer); default ``ActuatorModel()``.
-        gain: observer bandwidth K [1/s]; the residual's time constant is 1/K.
+        actuator: ``ActuatorModel`` of the simulated arm (its reflected rotor inertia and
+            ``joint_damping`` enter the inverse dynamics); default ``ActuatorModel()``.
+        gain: bandwidth K [1/s]; the residual's time constant is 1/K.
         time_step: update period [s]; must equal the plant's step for the exact cancellation.
         noise_std: standard deviation of the joint-torque noise [N m], >= 0.
         bias: constant joint-torque bias [N m], scalar or 7; default 0.
@@ -131,65 +272,121 @@ class ExternalWrenchEstimator(LeafSystem):
         super().__init__()
         actuator = ActuatorModel() if actuator is None else actuator
         if not isinstance(actuator, ActuatorModel):
-            from hrisafe.errors import ParameterError
-
             raise ParameterError(
                 f"actuator must be an ActuatorModel or None; got {type(actuator)!r}"
             )
         self.gain = float(require_positive("gain", gain))
         self.time_step = float(require_positive("time_step", time_step))
         self.noise_std = float(require_positive("noise_std", noise_std, allow_zero=True))
-        self.bias = require_vector(
-            "bias", 0.0 if bias is None else bias, NUM_JOINTS, broadcast_scalar=True
-        )
+        self.bias = require_vector("bias", 0.0 if bias is None else bias, _N, broadcast_scalar=True)
         self.cutoff_hz = float(require_positive("cutoff_hz", cutoff_hz, allow_zero=True))
         self.deadband = float(require_positive("deadband", deadband, allow_zero=True))
         if not isinstance(seed, int | np.integer) or seed < 0:
-            from hrisafe.errors import ParameterError
-
             raise ParameterError(f"seed must be a non-negative integer; got {seed!r}")
         self.seed = int(seed)
         self.damping = np.asarray(actuator.joint_damping, dtype=float)  # [N m s/rad]
+        self._noise = _CounterNoise(self.noise_std, self.seed)
 
         dt = self.time_step
-        self._alpha = 1.0 - np.exp(-self.gain * dt)  # residual update weight [-]
-        self._beta = 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * dt)  # low-pass weight [-]
-        self._inv_dt = 1.0 / dt
-        self._has_bias = bool(np.any(self.bias != 0.0))
-        self._noise_block_index = -1
-        self._noise_block = np.zeros((_NOISE_BLOCK, NUM_JOINTS))
+        alpha = 1.0 - np.exp(-self.gain * dt)  # residual update weight [-]
+        # Kept alive with the diagram: InverseDynamics refers to it.
+        self._plant, _ = make_gen3_plant(actuator)
 
-        # Preallocated per-tick buffers: the internal state is copied in and out of one array
-        # with views made here.
-        self._s = np.zeros(_SIZE)
-        self._r, self._up = self._s[_R], self._s[_UP]
-        self._vp, self._cg, self._lp = self._s[_VP], self._s[_CG], self._s[_LP]
-        self._Mp = self._s[_MP].reshape(NUM_JOINTS, NUM_JOINTS)
-        self._bus = np.zeros(SAMPLE.size)
-        self._v = self._bus[SAMPLE.v]
-        self._M = self._bus[SAMPLE.M].reshape(NUM_JOINTS, NUM_JOINTS)
-        self._g = self._bus[SAMPLE.tau_g]
-        self._c = self._bus[SAMPLE.bias]
-        self._J = self._bus[SAMPLE.J_WE].reshape(6, NUM_JOINTS)
-        self._u = np.zeros(NUM_JOINTS)
-        self._dv = np.zeros(NUM_JOINTS)
-        self._e = np.zeros(NUM_JOINTS)
-        self._tmp7 = np.zeros(NUM_JOINTS)
-        self._JJt = np.zeros((6, 6))
-        self._Jr = np.zeros(6)
-        self._lambda2_eye = DLS_DAMPING**2 * np.eye(6)
-        self._w = np.zeros(6)
+        b = DiagramBuilder()
+        pair = b.AddNamedSystem("sample_and_torque", Multiplexer([SAMPLE.size, _N]))
+        hold = b.AddNamedSystem("sample_hold", ZeroOrderHold(dt, _HELD))
+        both = b.AddNamedSystem("current_and_held", Multiplexer([_HELD, _HELD]))
+        split = b.AddNamedSystem("held_state", Demultiplexer([2 * _N, _HELD - 2 * _N]))
+        sample_index = b.ExportInput(pair.get_input_port(0), "robot_sample")
+        torque_index = b.ExportInput(pair.get_input_port(1), "joint_torque")
+        b.Connect(pair.get_output_port(0), hold.get_input_port())
+        b.Connect(pair.get_output_port(0), both.get_input_port(0))
+        b.Connect(hold.get_output_port(), both.get_input_port(1))
+        b.Connect(hold.get_output_port(), split.get_input_port(0))
 
-        self._sample_in = self.DeclareVectorInputPort("robot_sample", SAMPLE.size)
-        self._torque_in = self.DeclareVectorInputPort("joint_torque", NUM_JOINTS)
-        self._tau_index = self.DeclareDiscreteState(NUM_JOINTS)
-        self._wrench_index = self.DeclareDiscreteState(6)
-        self._force_index = self.DeclareDiscreteState(3)
-        self._internal_index = self.DeclareDiscreteState(BasicVector(np.zeros(_SIZE)))
-        self._tau_out = self.DeclareStateOutputPort("external_joint_torque", self._tau_index)
-        self._wrench_out = self.DeclareStateOutputPort("external_wrench", self._wrench_index)
-        self._force_out = self.DeclareStateOutputPort("external_force", self._force_index)
-        self.DeclarePeriodicDiscreteUpdateEvent(dt, 0.0, self._update)
+        # Columns of [current (bus, tau), held (bus, tau)] for v_{k}, v_{k-1}, tau_{k-1}.
+        v_now = np.arange(SAMPLE.v.start, SAMPLE.v.stop)
+        v_held = _HELD + v_now
+        tau_held = _HELD + SAMPLE.size + np.arange(_N)
+        rows = np.arange(_N)
+        G_acc = np.zeros((_N, 2 * _HELD))  # a = (v_k - v_{k-1}) / dt [rad/s^2]
+        G_acc[rows, v_now] = 1.0 / dt
+        G_acc[rows, v_held] = -1.0 / dt
+        acceleration = b.AddNamedSystem("acceleration", MatrixGain(G_acc))
+        b.Connect(both.get_output_port(0), acceleration.get_input_port())
+        inverse_dynamics = b.AddNamedSystem(
+            "inverse_dynamics",
+            InverseDynamics(self._plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics),
+        )
+        b.Connect(split.get_output_port(0), inverse_dynamics.get_input_port_estimated_state())
+        b.Connect(
+            acceleration.get_output_port(), inverse_dynamics.get_input_port_desired_acceleration()
+        )
+
+        # residual_step input: [r (7), ID (7), current and held (2 * _HELD), noise (7)?].
+        sizes = [_N, _N, 2 * _HELD] + ([_N] if self.noise_std > 0.0 else [])
+        inputs = b.AddNamedSystem("residual_inputs", Multiplexer(sizes))
+        D = np.zeros((_N, sum(sizes)))
+        D[rows, rows] = 1.0 - alpha  # (1 - alpha) r
+        D[rows, _N + rows] = alpha  # + alpha ID(x_{k-1}, a)
+        D[rows, 2 * _N + v_now] += alpha * self.damping  # + alpha D (v_k - v_{k-1})
+        D[rows, 2 * _N + v_held] -= alpha * self.damping
+        D[rows, 2 * _N + tau_held] = -alpha  # - alpha tau_{k-1}
+        if self.noise_std > 0.0:
+            D[rows, 2 * _N + 2 * _HELD + rows] = -alpha  # - alpha n_{k-1}
+        step = b.AddNamedSystem(
+            "residual_step",
+            AffineSystem(
+                np.zeros((0, 0)),
+                np.zeros((0, D.shape[1])),
+                np.zeros(0),
+                np.zeros((_N, 0)),
+                D,
+                -alpha * self.bias,  # - alpha b
+            ),
+        )
+        residual = b.AddNamedSystem("residual", ZeroOrderHold(dt, _N, offset_sec=dt))
+        b.Connect(residual.get_output_port(), inputs.get_input_port(0))
+        b.Connect(inverse_dynamics.get_output_port_generalized_force(), inputs.get_input_port(1))
+        b.Connect(both.get_output_port(0), inputs.get_input_port(2))
+        if self.noise_std > 0.0:
+            noise = b.AddNamedSystem("torque_noise", _TorqueNoise(self._noise, dt))
+            b.Connect(noise.get_output_port(0), inputs.get_input_port(3))
+        b.Connect(inputs.get_output_port(0), step.get_input_port())
+        b.Connect(step.get_output_port(), residual.get_input_port())
+
+        wrench_map = b.AddNamedSystem(
+            "wrench_map", _WrenchMap(self.deadband if self.cutoff_hz == 0.0 else 0.0)
+        )
+        b.Connect(residual.get_output_port(), wrench_map.get_input_port(0))
+        b.Connect(hold.get_output_port(), wrench_map.get_input_port(1))
+        wrench = wrench_map.get_output_port(0)
+        if self.cutoff_hz > 0.0:
+            beta = 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * dt)  # low-pass weight [-]
+            eye = np.eye(6)
+            # y_k = lp_{k-1} + beta (w_k - lp_{k-1}) is both the output and the next state.
+            low_pass = b.AddNamedSystem(
+                "low_pass",
+                LinearSystem((1 - beta) * eye, beta * eye, (1 - beta) * eye, beta * eye, dt),
+            )
+            b.Connect(wrench, low_pass.get_input_port())
+            wrench = low_pass.get_output_port()
+            if self.deadband > 0.0:
+                dead = b.AddNamedSystem("deadband", _ForceDeadband(self.deadband))
+                b.Connect(wrench, dead.get_input_port(0))
+                wrench = dead.get_output_port(0)
+        force = b.AddNamedSystem("force_part", Demultiplexer([3, 3]))
+        b.Connect(wrench, force.get_input_port(0))
+        tau_index = b.ExportOutput(residual.get_output_port(), "external_joint_torque")
+        wrench_index = b.ExportOutput(wrench, "external_wrench")
+        force_index = b.ExportOutput(force.get_output_port(1), "external_force")
+        b.BuildInto(self)
+        # Port handles from the indices the exports returned.
+        self._sample_in = self.get_input_port(sample_index)
+        self._torque_in = self.get_input_port(torque_index)
+        self._tau_out = self.get_output_port(tau_index)
+        self._wrench_out = self.get_output_port(wrench_index)
+        self._force_out = self.get_output_port(force_index)
 
     def get_robot_sample_input_port(self):
         return self._sample_in
@@ -207,64 +404,5 @@ class ExternalWrenchEstimator(LeafSystem):
         return self._force_out
 
     def torque_noise(self, tick: int) -> np.ndarray:
-        """The joint-torque noise [N m] (7) added at update number ``tick`` (0, 1, ...)."""
-        block, row = divmod(int(tick), _NOISE_BLOCK)
-        if block != self._noise_block_index:
-            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, block])))
-            self._noise_block = self.noise_std * rng.standard_normal((_NOISE_BLOCK, NUM_JOINTS))
-            self._noise_block_index = block
-        return self._noise_block[row]
-
-    def _update(self, context: Context, discrete_state: DiscreteValues):
-        s = self._s
-        s[:] = discrete_state.get_value(self._internal_index)
-        self._bus[:] = self._sample_in.Eval(context)
-        u = self._u
-        u[:] = self._torque_in.Eval(context)
-        count = s[_COUNT]
-        if self.noise_std > 0.0:
-            u += self.torque_noise(int(count))
-        if self._has_bias:
-            u += self.bias
-        if count >= 1.0:
-            # One-step momentum residual of the step (previous sample -> this sample).
-            e = self._e
-            np.subtract(self._v, self._vp, out=self._dv)
-            np.matmul(self._Mp, self._dv, out=e)
-            e += self._cg
-            np.multiply(self.damping, self._v, out=self._tmp7)
-            e += self._tmp7
-            e -= self._up
-            e -= self._r
-            e *= self._alpha
-            self._r += e
-            # Wrench at E in W by damped least squares through J^T.
-            J = self._J
-            np.matmul(J, J.T, out=self._JJt)
-            self._JJt += self._lambda2_eye
-            np.matmul(J, self._r, out=self._Jr)
-            _, w, info = dposv(self._JJt, self._Jr, overwrite_a=True, overwrite_b=True)
-            if info != 0:
-                w = self._Jr * 0.0
-            if self.cutoff_hz > 0.0:
-                lp = self._lp
-                w -= lp
-                w *= self._beta
-                lp += w
-                w = lp
-            out = self._w
-            out[:] = w
-            if self.deadband > 0.0:
-                f = out[3:6]
-                norm = float(np.sqrt(f @ f))
-                f *= 0.0 if norm <= self.deadband else 1.0 - self.deadband / norm
-            discrete_state.set_value(self._tau_index, self._r)
-            discrete_state.set_value(self._wrench_index, out)
-            discrete_state.set_value(self._force_index, out[3:6])
-        # Shift the history: torque of this tick, and this sample as the previous one.
-        self._up[:] = u
-        self._vp[:] = self._v
-        np.multiply(self._M, self._inv_dt, out=self._Mp)
-        np.subtract(self._c, self._g, out=self._cg)
-        s[_COUNT] = count + 1.0  # ticks since the start (also the noise stream's counter)
-        discrete_state.set_value(self._internal_index, s)
+        """The joint-torque noise [N m] (7) added to the torque sampled at tick ``tick``."""
+        return self._noise(tick)

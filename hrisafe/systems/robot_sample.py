@@ -1,6 +1,6 @@
-"""The robot sample bus: the Gen3's kinematics and dynamics at one tick, as one plain vector.
+"""The robot sample bus: the Gen3's state and flange kinematics at one tick, as one plain vector.
 
-Every 1 kHz tick, the plant's kinematics and dynamics are computed once (inside the Cartesian PD
+Every 1 kHz tick, the plant's kinematics are computed once (inside the Cartesian PD
 controller's discrete update, or inside :class:`RobotSampler` when a diagram has no Cartesian
 controller) and written into a vector held in discrete state. A ``DeclareStateOutputPort``
 serves it, so downstream readers (the wrench estimator, loggers) cost no Python call to produce
@@ -17,17 +17,16 @@ field       size   meaning [unit]
 ``R_WE``    9      orientation of E in W, rotation matrix row-major [-]
 ``V_WE``    6      spatial velocity of E in W, ``[w_WE; v_WE]`` [rad/s; m/s] (= J_WE v)
 ``J_WE``    42     6x7 spatial-velocity Jacobian of E's origin, in W, row-major [m or -]
-``M``       49     7x7 mass matrix, reflected rotor inertia included [kg m^2]
-``tau_g``   7      Drake's generalized gravity force (``CalcGravityGeneralizedForces``):
-                   the gravity torque acting on the joints; compensation subtracts it [N m]
-``bias``    7      Drake's bias term ``C(q, v) v`` (``CalcBiasTerm``): Coriolis and
-                   centripetal generalized forces [N m]
 ==========  =====  =====================================================================
 
-What the momentum observer needs: with p = M v, the dynamics give
-p_dot = tau + tau_g - C v + M_dot v - D v + tau_ext. The bus carries ``C v`` (one Drake call);
-the observer forms ``M_dot v`` from two consecutive samples of ``M``, so neither ``C^T v`` nor
-an autodiff of ``M`` is needed (see ``external_wrench_estimator.py``).
+The bus carries what its readers need and nothing more: the PD controller (pose, twist, J),
+the wrench estimator (the state [q; v] for its C++ inverse dynamics, J for the map to the tool
+wrench) and the loggers (p_WE). The mass matrix and the bias term are not on it: the estimator
+gets its dynamics from Drake's C++ ``InverseDynamics`` (``external_wrench_estimator.py``).
+The PD controller also needs Drake's generalized gravity force ``tau_g`` [N m]
+(``CalcGravityGeneralizedForces``: the gravity torque acting on the joints); with
+``with_gravity`` :func:`fill_robot_sample` writes it right after the bus, in the caller's own
+buffer, without putting it on the bus.
 
 Timing: the bus is discrete state written at each tick from the state the plant has just
 reached (with Drake's default sampled plant output ports the plant steps before the controllers'
@@ -55,22 +54,19 @@ class RobotSampleLayout:
     R_WE = slice(17, 26)
     V_WE = slice(26, 32)
     J_WE = slice(32, 74)
-    M = slice(74, 123)
-    tau_g = slice(123, 130)
-    bias = slice(130, 137)
     #: Total length of the bus.
-    size = 137
+    size = 74
     #: Field names in bus order.
-    fields = ("q", "v", "p_WE", "R_WE", "V_WE", "J_WE", "M", "tau_g", "bias")
+    fields = ("q", "v", "p_WE", "R_WE", "V_WE", "J_WE")
 
     def view(self, sample: np.ndarray, name: str) -> np.ndarray:
-        """A view of one field of ``sample``, shaped (3, 3), (6, 7), (7, 7) or flat."""
+        """A view of one field of ``sample``, shaped (3, 3), (6, 7) or flat."""
         if name not in self.fields:
             from hrisafe.errors import UnknownNameError
 
             raise UnknownNameError("robot sample field", name, self.fields)
         part = sample[getattr(self, name)]
-        shape = {"R_WE": (3, 3), "J_WE": (6, 7), "M": (7, 7)}.get(name)
+        shape = {"R_WE": (3, 3), "J_WE": (6, 7)}.get(name)
         return part if shape is None else part.reshape(shape)
 
 
@@ -88,11 +84,13 @@ def fill_robot_sample(
     frame_E: Frame,
     robot_state: np.ndarray,
     out: np.ndarray,
+    *,
+    with_gravity: bool = False,
 ) -> None:
     """Set ``plant_context`` to ``robot_state`` and fill the bus ``out`` from it, in place.
 
-    One call per tick: five Drake queries on the one context (pose, Jacobian, mass matrix,
-    gravity, bias) and one ``np.concatenate`` into ``out``; nothing is looked up by name.
+    One call per tick: two Drake queries on the one context (pose, Jacobian; three with
+    ``with_gravity``) and one ``np.concatenate`` into ``out``; nothing is looked up by name.
 
     Args:
         plant: a finalized robot-only plant with 7 generalized positions and velocities.
@@ -100,24 +98,24 @@ def fill_robot_sample(
         frame_W: ``plant.world_frame()`` (passed in to skip the lookup on the 1 kHz path).
         frame_E: the frame E (the flange ``end_effector``) the bus describes.
         robot_state: [q; v] (14) [rad, rad/s].
-        out: the preallocated bus, length :data:`SAMPLE`.size, written in place.
+        out: the preallocated bus, length :data:`SAMPLE`.size, written in place; with
+            ``with_gravity`` length :data:`SAMPLE`.size + 7, the last 7 entries receiving
+            Drake's generalized gravity force tau_g [N m].
+        with_gravity: also compute tau_g (``CalcGravityGeneralizedForces``).
     """
     plant.SetPositionsAndVelocities(plant_context, robot_state)
     X_WE = plant.CalcRelativeTransform(plant_context, frame_W, frame_E).GetAsMatrix34()
     J_WE = plant.CalcJacobianSpatialVelocity(plant_context, _KV, frame_E, _ZERO3, frame_W, frame_W)
-    np.concatenate(
-        (
-            robot_state,
-            X_WE[:, 3],
-            X_WE[:, :3].reshape(-1),
-            J_WE @ robot_state[NUM_JOINTS:],
-            J_WE.reshape(-1),
-            plant.CalcMassMatrix(plant_context).reshape(-1),
-            plant.CalcGravityGeneralizedForces(plant_context),
-            plant.CalcBiasTerm(plant_context),
-        ),
-        out=out,
+    parts = (
+        robot_state,
+        X_WE[:, 3],
+        X_WE[:, :3].reshape(-1),
+        J_WE @ robot_state[NUM_JOINTS:],
+        J_WE.reshape(-1),
     )
+    if with_gravity:
+        parts += (plant.CalcGravityGeneralizedForces(plant_context),)
+    np.concatenate(parts, out=out)
 
 
 def robot_only_plant(actuator) -> tuple[MultibodyPlant, Frame]:
@@ -175,7 +173,7 @@ class RobotSampler(LeafSystem):
 
     Args:
         actuator: ``ActuatorModel`` of the simulated arm (or a robot-only plant); default
-            ``ActuatorModel()``. The mass matrix includes its reflected rotor inertia.
+            ``ActuatorModel()`` (kinematics only: the bus does not depend on the drives).
         time_step: update period [s], > 0.
         initial_state: robot state (14) the bus starts from before the first update; default
             HOME_Q at rest.

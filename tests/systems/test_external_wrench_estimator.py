@@ -12,6 +12,7 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, VectorLogSink
 
@@ -149,13 +150,74 @@ def test_free_motion_reads_no_wrench():
     sim, _, _, (est,), (logs,), sample_log = _build(offset=(0.0, 0.10, -0.05), log=True)
     sim.AdvanceTo(0.8)
     ctx = sim.get_context()
-    v = sample_log.FindLog(ctx).data()[SAMPLE.v]
-    bias = sample_log.FindLog(ctx).data()[SAMPLE.bias]
+    x = sample_log.FindLog(ctx).data()[0:14]
+    v = x[SAMPLE.v]
+    # The bus no longer carries the bias term; Drake's C v at the logged states instead.
+    kin, _ = make_gen3_plant()
+    kctx = kin.CreateDefaultContext()
+    bias = []
+    for k in range(0, x.shape[1], 10):
+        kin.SetPositionsAndVelocities(kctx, x[:, k])
+        bias.append(kin.CalcBiasTerm(kctx))
     assert np.abs(v).max() > 0.3  # [rad/s]: a real motion
     assert np.abs(bias).max() > 0.05  # [N m]: Coriolis/centripetal terms are not negligible
     f = logs["force"].FindLog(ctx).data()
     assert np.abs(f).max() < 1e-2  # [N]
     assert np.abs(logs["tau"].FindLog(ctx).data()).max() < 5e-3  # [N m]
+
+
+def _inverse_dynamics(actuator, q, v, a):
+    plant, _ = make_gen3_plant(actuator)
+    ids = InverseDynamics(plant)
+    ctx = ids.CreateDefaultContext()
+    ids.get_input_port_estimated_state().FixValue(ctx, np.r_[q, v])
+    ids.get_input_port_desired_acceleration().FixValue(ctx, a)
+    return ids.get_output_port_generalized_force().Eval(ctx).copy()
+
+
+def test_inverse_dynamics_includes_reflected_inertia_and_joint_damping():
+    # What the estimator's C++ InverseDynamics contains, against the ActuatorModel's own numbers:
+    # with the arm at rest, the difference to the bare link model is exactly N^2 I_rotor a on
+    # the diagonal; at rest with a = 0 both give -tau_g, and with v the damped model adds D v.
+    act = ActuatorModel()
+    rng = np.random.default_rng(5)
+    a = rng.uniform(-2.0, 2.0, 7)  # [rad/s^2]
+    zero = np.zeros(7)
+    d_inertia = _inverse_dynamics(act, HOME_Q, zero, a) - _inverse_dynamics(
+        ActuatorModel(joint_damping=0.0, rotor_inertia=0.0), HOME_Q, zero, a
+    )
+    np.testing.assert_allclose(d_inertia, act.reflected_inertia() * a, atol=1e-12)
+    v = rng.uniform(-1.0, 1.0, 7)  # [rad/s]
+    d_damping = _inverse_dynamics(act, HOME_Q, v, a) - _inverse_dynamics(
+        ActuatorModel(joint_damping=0.0), HOME_Q, v, a
+    )
+    np.testing.assert_allclose(d_damping, np.asarray(act.joint_damping) * v, atol=1e-12)
+
+
+def test_inverse_dynamics_bias_follows_lagrange_from_the_mass_matrix():
+    # ID(q, v, 0) + tau_g(q) - D v = C(q, v) v = M_dot v - dT/dq with T = 1/2 v^T M(q) v, both
+    # by central differences of Drake's M; tau_g from the potential energy's gradient.
+    act = ActuatorModel()
+    plant, _ = make_gen3_plant(act)
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    q = HOME_Q + rng.uniform(-0.3, 0.3, 7)
+    v = rng.uniform(-1.0, 1.0, 7)
+    h = 1e-6
+
+    def M(qq):
+        plant.SetPositions(ctx, qq)
+        return plant.CalcMassMatrix(ctx)
+
+    def V(qq):
+        plant.SetPositions(ctx, qq)
+        return plant.CalcPotentialEnergy(ctx)
+
+    Mdot = (M(q + h * v) - M(q - h * v)) / (2 * h)
+    dT = np.array([0.5 * v @ ((M(q + h * e) - M(q - h * e)) / (2 * h)) @ v for e in np.eye(7)])
+    tau_g = -np.array([(V(q + h * e) - V(q - h * e)) / (2 * h) for e in np.eye(7)])
+    Cv = _inverse_dynamics(act, q, v, np.zeros(7)) + tau_g - np.asarray(act.joint_damping) * v
+    np.testing.assert_allclose(Cv, Mdot @ v - dT, atol=1e-6)
 
 
 def test_bias_shifts_the_estimate_by_minus_the_bias():

@@ -1,5 +1,6 @@
 """The robot sample bus against independent truths: published home pose, finite differences of
-forward kinematics, kinetic and potential energy, Lagrange's equations for the bias term."""
+forward kinematics, the potential energy's gradient for the gravity force. (The mass matrix and
+bias term left the bus; their checks moved to the estimator's inverse dynamics tests.)"""
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from hrisafe.errors import ParameterError, UnknownNameError
-from hrisafe.models.gen3 import HOME_Q, ActuatorModel, add_gen3, make_gen3_plant
+from hrisafe.models.gen3 import HOME_Q, add_gen3, make_gen3_plant
 from hrisafe.systems.robot_sample import SAMPLE, RobotSampler, fill_robot_sample
 
 
@@ -36,7 +37,7 @@ def test_layout_is_contiguous_and_complete():
         sl = getattr(SAMPLE, name)
         assert sl.start == stops
         stops = sl.stop
-    assert stops == SAMPLE.size == 7 + 7 + 3 + 9 + 6 + 42 + 49 + 7 + 7
+    assert stops == SAMPLE.size == 7 + 7 + 3 + 9 + 6 + 42
 
 
 def test_fills_every_entry_and_state(kin):
@@ -74,34 +75,20 @@ def test_spatial_velocity_and_jacobian_match_finite_differences(kin, seed):
     np.testing.assert_allclose(SAMPLE.view(s, "J_WE") @ v, s[SAMPLE.V_WE], atol=1e-12)
 
 
-def test_mass_matrix_gives_kinetic_energy_and_reflected_inertia():
-    # Kinetic energy of a single joint's motion from the bare links, plus the rotor's
-    # 1/2 N^2 I_rotor w^2: the reflected-inertia difference is exactly N^2 I_rotor on the diagonal.
-    act = ActuatorModel()
-    plant, gen3 = make_gen3_plant(act)
-    bare, bgen3 = make_gen3_plant(ActuatorModel.bare())
-    out, out_bare = np.zeros(SAMPLE.size), np.zeros(SAMPLE.size)
-    x = np.r_[HOME_Q, np.zeros(7)]
-    fill_robot_sample(
-        plant, plant.CreateDefaultContext(), plant.world_frame(), gen3.end_effector_frame, x, out
-    )
-    fill_robot_sample(
-        bare, bare.CreateDefaultContext(), bare.world_frame(), bgen3.end_effector_frame, x, out_bare
-    )
-    dM = SAMPLE.view(out, "M") - SAMPLE.view(out_bare, "M")
-    np.testing.assert_allclose(dM, np.diag(act.reflected_inertia()), atol=1e-12)
-    # 1/2 v^T M v equals the plant's kinetic energy of the bare links at a random velocity.
-    ctx = bare.CreateDefaultContext()
-    v = np.linspace(-1, 1, 7)
-    bare.SetPositionsAndVelocities(ctx, np.r_[HOME_Q, v])
-    M = SAMPLE.view(out_bare, "M")
-    assert 0.5 * v @ M @ v == pytest.approx(bare.CalcKineticEnergy(ctx), rel=1e-12)
-
-
 def test_gravity_is_minus_gradient_of_potential(kin):
-    plant, _, ctx = kin
+    plant, gen3, ctx = kin
     q = HOME_Q + 0.2
-    s = _sample(kin, q, np.zeros(7))
+    s = np.full(SAMPLE.size + 7, np.nan)
+    fill_robot_sample(
+        plant,
+        ctx,
+        plant.world_frame(),
+        gen3.end_effector_frame,
+        np.r_[q, np.zeros(7)],
+        s,
+        with_gravity=True,
+    )
+    np.testing.assert_array_equal(s[: SAMPLE.size], _sample(kin, q, np.zeros(7)))
     h = 1e-6
 
     def V(qq):
@@ -109,23 +96,7 @@ def test_gravity_is_minus_gradient_of_potential(kin):
         return plant.CalcPotentialEnergy(ctx)
 
     grad = np.array([(V(q + h * e) - V(q - h * e)) / (2 * h) for e in np.eye(7)])
-    np.testing.assert_allclose(s[SAMPLE.tau_g], -grad, atol=1e-6)
-
-
-def test_bias_term_follows_lagrange_from_the_mass_matrix(kin):
-    # C(q, v) v = M_dot v - dT/dq with T = 1/2 v^T M(q) v, both by central differences of M.
-    rng = np.random.default_rng(3)
-    q = HOME_Q + rng.uniform(-0.3, 0.3, 7)
-    v = rng.uniform(-1.0, 1.0, 7)
-    s = _sample(kin, q, v)
-    h = 1e-6
-
-    def M(qq):
-        return SAMPLE.view(_sample(kin, qq, np.zeros(7)), "M").copy()
-
-    Mdot = (M(q + h * v) - M(q - h * v)) / (2 * h)
-    dT = np.array([0.5 * v @ ((M(q + h * e) - M(q - h * e)) / (2 * h)) @ v for e in np.eye(7)])
-    np.testing.assert_allclose(s[SAMPLE.bias], Mdot @ v - dT, atol=1e-6)
+    np.testing.assert_allclose(s[SAMPLE.size :], -grad, atol=1e-6)
 
 
 def test_sampler_in_a_diagram_samples_the_state_the_plant_reached():
