@@ -9,12 +9,14 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
     TrajectorySource (C++) --[p_d; v_d]--> Mux --> admittance LinearSystem (C++) --> Demux
           ^ cartesian_line                  ^ F_hat                   p_adm, v_adm |
           |                                 |                                      v
-    ExternalWrenchEstimator (Py) <--bus-- CartesianPdController (Py) --tau--> plant (Gen3 [+ human])
+    ExternalWrenchEstimator (C++, Py map) <--bus-- CartesianPdController (Py) --tau--> plant
           | F_hat                              ^ stop                             |
           +--> stop latch (C++) ---------------+            q, v <----------------+
 
 * The PD controller computes the kinematics once per tick and publishes the robot sample bus
-  from discrete state; the estimator reads it (no second kinematics pass).
+  from discrete state; the estimator reads it (no second kinematics pass); the estimator's
+  dynamics are Drake C++ systems (``InverseDynamics`` residual, hold and filter), only its map
+  to the tool wrench is Python.
 * The admittance filter runs as the C++ ``LinearSystem`` of
   :meth:`AdmittanceFilter.as_linear_system`.
 * Ground truth comes from C++ ports only: the region's generalized contact force (times -u, see
