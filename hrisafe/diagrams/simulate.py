@@ -292,6 +292,7 @@ def _summarize(station, log: dict, info: dict) -> dict:
     start = station.start_position
     final = actual[-1] if n else start
     goal = desired[-1] if n else start
+    body = log.get("body_force", np.zeros((n, 3)))
     peak_contact = metrics.peak(t, contact)[0] if n else 0.0
     peak_est = metrics.peak(t, estimated)[0] if n else 0.0
     stop_time = metrics.first_crossing(t, stop, 0.5) if n else None
@@ -317,7 +318,7 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "settling_time_s": metrics.settling_time(t, actual, goal) if n > 1 else None,
         "peak_contact_force_N": peak_contact,
         "peak_estimated_force_N": peak_est,
-        "contact_type": _contact_type(t, contact),
+        "contact_type": _contact_type(t, body if region else contact),
         "stopped": stop_time is not None,
         "stop_time_s": stop_time,
         "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
@@ -329,6 +330,14 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "human_mode": cfg.human.mode,
         "body_region_table": cfg.human.table if region else None,
         "body_region_limit_N": region_limit,
+        # The region's own force (contact_force less the person's push), which the region's
+        # ISO/TS 15066 limit applies to; None without a region.
+        "peak_body_force_N": (metrics.peak(t, body)[0] if n else 0.0) if region else None,
+        "within_body_region_limit": (
+            None
+            if region is None
+            else bool(region_limit is not None and n and metrics.peak(t, body)[0] <= region_limit)
+        ),
         "final_estimation_error_N": float(np.linalg.norm(estimated[-1] - contact[-1]))
         if n
         else None,

@@ -50,6 +50,9 @@ its input holds just before the updates at t):
 ``estimated_joint_torque``      7     estimator's external joint torque [N m]
 ``stop``                        1     latched safety stop (0/1)
 ``push_force``                  3     the person's push [N] (when a push is configured)
+``body_force``                  3     the body region's force on the tool alone, W [N] (with a
+                                      region): what ISO/TS 15066 limits (contact_force minus
+                                      the push)
 ``human_state``                 2     region displacement s [m], rate [m/s] (with a region)
 ``joint_desired_state``         14    joint task: desired [q; v]
 ``joint_stiffness``             1     joint task: K(t) [N m/rad]
@@ -253,7 +256,9 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
 
     truth_sources: list[OutputPort] = []
     if human is not None:
-        truth_sources.append(add_contact_force_output(builder, plant, human))
+        body_force = add_contact_force_output(builder, plant, human)
+        truth_sources.append(body_force)
+        _log(builder, station, "body_force", body_force)
         _log(builder, station, "human_state", plant.get_state_output_port(human.model_instance))
     if cfg.task == "cartesian":
         push = _add_push(builder, station)
