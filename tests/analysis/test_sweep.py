@@ -524,11 +524,22 @@ def test_sigint_stops_the_workers_and_keeps_the_journal(scenario, marks, tmp_pat
     kept = len(read_journal(journal))
     assert stdout.split() == ["interrupted", str(kept)]
     assert 2 <= kept < 10
-    # The workers (the pids that ran points) were stopped, not left running the queue.
-    time.sleep(0.2)
-    for pid in {int(p.name.split("_")[3]) for p in marks.iterdir()}:
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
+    # The workers (the pids that ran points) were stopped, not left running the queue. They
+    # may take a moment to be reaped on a loaded machine: poll rather than sleep a fixed time.
+    pids = {int(p.name.split("_")[3]) for p in marks.iterdir()}
+    deadline = time.monotonic() + 10.0
+    while pids and time.monotonic() < deadline:
+        pids = {pid for pid in pids if _alive(pid)}
+        time.sleep(0.05)
+    assert not pids, f"worker processes still running: {sorted(pids)}"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 # ----------------------------------------------------------------------------------------------
