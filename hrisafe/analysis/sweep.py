@@ -75,6 +75,7 @@ from typing import IO, Any
 from hrisafe.config import ScenarioConfig, dump_scenario, load_scenario
 from hrisafe.errors import ConfigError, HrisafeError, ParameterError
 from hrisafe.io import atomic_open, save_figure, write_json, write_text
+from hrisafe.processes import stop_pool
 
 #: Journal, table and manifest file names inside the sweep's output folder.
 JOURNAL_NAME = "rows.jsonl"
@@ -673,25 +674,7 @@ def _run_local(runner, todo: list[SweepPoint], workers: int, finished) -> None:
         if clean:
             pool.shutdown(wait=True)
         else:
-            _stop_pool(pool)
-
-
-def _stop_pool(pool: ProcessPoolExecutor) -> None:
-    """Cancel queued points and stop the workers now, without waiting for running points."""
-    terminate = getattr(pool, "terminate_workers", None)  # public from Python 3.14
-    if terminate is not None:
-        terminate()
-        return
-    # Python < 3.14 has no public way to stop a pool's running workers; CPython keeps them in
-    # the pool's `_processes` dict (pid -> multiprocessing.Process), cleared by shutdown().
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        with contextlib.suppress(Exception):
-            proc.terminate()
-    for proc in procs:
-        with contextlib.suppress(Exception):
-            proc.join(timeout=5.0)
+            stop_pool(pool)
 
 
 def _run_dask(runner, todo: list[SweepPoint], address: str, finished) -> None:

@@ -82,6 +82,7 @@ import numpy as np
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.processes import stop_pool
 
 #: The scenarios a design is verified in (built-in scenario names).
 SCENARIOS = ("move_to_position", "clamping", "collision")
@@ -469,22 +470,7 @@ def _noop() -> None:
 
 def stop_workers(pool: ProcessPoolExecutor) -> None:
     """Cancel queued runs and end the pool's workers now (on an error or an interrupt)."""
-    import contextlib
-
-    terminate = getattr(pool, "terminate_workers", None)  # public from Python 3.14
-    if terminate is not None:
-        terminate()
-        return
-    # Python < 3.14 has no public way to end running workers; CPython keeps them in the
-    # pool's `_processes` dict (pid -> multiprocessing.Process).
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        with contextlib.suppress(Exception):
-            proc.terminate()
-    for proc in procs:
-        with contextlib.suppress(Exception):
-            proc.join(timeout=5.0)
+    stop_pool(pool)
 
 
 def _run_jobs(jobs, workers: int, executor: Executor | None, progress, meanwhile) -> list[dict]:
