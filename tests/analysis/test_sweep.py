@@ -481,7 +481,12 @@ def test_interrupt_from_callback_then_resume(scenario, marks, tmp_path):
 
 
 DRIVER = """\
+import signal
 import sys
+# A shell starts background jobs with SIGINT ignored, and Python then installs no
+# KeyboardInterrupt handler; restore the terminal's default so the test sees what a user's
+# Ctrl-C does whatever launched pytest.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.path.insert(0, {test_dir!r})
 from test_sweep import closed_form_runner
 from hrisafe.analysis.sweep import SweepInterrupted, run_sweep
