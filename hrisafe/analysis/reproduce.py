@@ -586,6 +586,21 @@ class _Context:
 # Formatting
 
 
+def _saturation_story(drift: float, peak: float) -> str:
+    """What a saturated press did, from the run: held its line, or slid along the face."""
+    if drift > 1e-3:  # [m]
+        return (
+            f"the tool slid {_mm(drift)} along the frictionless face while saturated and the "
+            f"force peaked at {_n(peak)}."
+        )
+    return (
+        "the controller scaled its task torque into the limits, keeping the wrench's direction,"
+        f" so the tool held its line (lateral drift {_mm(drift)}) and the force levelled at "
+        f"{_n(peak)}: the first joint to reach its limit caps the whole task wrench, below the "
+        "bound joint 1 alone would allow."
+    )
+
+
 def _mm(x) -> str:
     return "-" if x is None or not np.isfinite(x) else f"{1e3 * float(x):.3g} mm"
 
@@ -702,8 +717,13 @@ def _analyse_table7(ctx: _Context) -> ExperimentReport:
             f"N m and '{diag_words[0]}' (explicit damping beyond what the wrist's inertia "
             "tolerates at a 1 ms step; see CartesianPdController's stability notes). On the real "
             "arm this would be felt as buzzing; the thesis does not say what the difficulty "
-            f"looked like. Final z error {_mm(a['final_z_error_m'])} (the saturation leaves "
-            "gravity partly uncompensated)."
+            f"looked like. Final z error {_mm(a['final_z_error_m'])}"
+            + (
+                " (within tolerance: the saturation scales the task torque and keeps gravity "
+                "compensated)."
+                if abs(a["final_z_error_m"]) <= rm.GRAVITY_SAG_TOLERANCE
+                else " (the saturation leaves gravity partly uncompensated)."
+            )
         )
     else:
         cause = (
@@ -1296,12 +1316,9 @@ def _analyse_table8(ctx: _Context) -> ExperimentReport:
                 f"contact force's moment, so a static tool force is at most "
                 f"{r['push_capacity_N']:.3g} N (39 N m / {geometry.lever:.3f} m;"
                 f" the series closed form asks {r['series_closed_form_N']:.3g} N). The simulated "
-                f"command saturated on {100 * r['saturation_fraction']:.3g}% of the ticks, "
-                f"per-joint clipping turned the wrench sideways and the tool slid up to "
-                f"{_mm(r['max_lateral_drift_m'])} along x on the frictionless face (towards the "
-                "base the lever shortens, so the force could climb above the static bound) "
-                f"until it lost the face; the force peaked at {_n(r['peak_force_N'])}, joint "
-                f"speeds reached {r['max_joint_speed_rad_per_s']:.3g} rad/s. The thesis's "
+                f"command saturated on {100 * r['saturation_fraction']:.3g}% of the ticks; "
+                + _saturation_story(r["max_lateral_drift_m"], r["peak_force_N"])
+                + f" Joint speeds reached {r['max_joint_speed_rad_per_s']:.3g} rad/s. The thesis's "
                 f"{r['thesis_force_N']:g} N would need "
                 f"{r['thesis_force_N'] * geometry.lever:.3g} N m at joint 1: it cannot be a "
                 "static force the actuators produced (a person overpowering the arm, or a "
@@ -1726,9 +1743,9 @@ def _analyse_table10(ctx: _Context) -> ExperimentReport:
                 f"{geometry.depth:.3g} m past the touch would need the series closed form's "
                 f"{_n(r['series_closed_form_N'])}, beyond the arm's "
                 f"{_n(r['push_capacity_N'])} push capacity along y: the command saturated on "
-                f"{100 * r['saturation_fraction_no_stop']:.3g}% of the ticks and the force "
-                f"peaked at {_n(f_sim)} (the tool slid {_mm(r['max_lateral_drift_no_stop_m'])} "
-                "sideways). No Gen3 reading of 1500 N is possible at p_home."
+                f"{100 * r['saturation_fraction_no_stop']:.3g}% of the ticks; "
+                + _saturation_story(r["max_lateral_drift_no_stop_m"], f_sim)
+                + " No Gen3 reading of 1500 N is possible at p_home."
             )
         else:
             f_cause = (

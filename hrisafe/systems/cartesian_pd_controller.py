@@ -28,7 +28,14 @@ is zero (the port list has no angular-velocity input).
   projector (which would need M^{-1}); it removes the part of t0 that J^T can produce, i.e. the
   posture torque produces no flange wrench to first order in lambda^2/sigma_min^2 (1e-4/0.025
   at home).
-* Saturation: every joint torque is clipped to +-``torque_limits`` (the actuators' peak torques).
+* Saturation, direction-preserving: the task torque tau_t = J^T F + tau_ns is scaled by the
+  largest alpha in [0, 1] for which tau = alpha tau_t - tau_g stays within +-``torque_limits``
+  (the actuators' peak torques) on every joint, so gravity stays compensated and the flange
+  wrench keeps its direction when the command saturates. Clipping each joint on its own
+  instead turns the wrench: pressed hard against a frictionless body region, the tool then
+  slides sideways across it (seen in the thesis reproduction's K = 3000 press). Should gravity
+  alone exceed a limit (never on the Gen3: its largest gravity torque is well under 39 N m),
+  the command is clipped there as a last resort.
 
 Timing (one sample of delay, as on the real arm): the torque is discrete state, computed at
 the update at t_k from the state sampled at t_k and applied by the plant during [t_k, t_k+1)
@@ -272,7 +279,7 @@ class CartesianPdController(LeafSystem):
         self._Jt0 = np.zeros(6)
         self._lambda2_eye = DLS_DAMPING**2 * np.eye(6)
         self._tau = np.zeros(7)
-        self._neg_limits = -limits
+        self._room = np.zeros(7)  # work buffer of _scale_into_limits
         # Key (tuple of 4 quaternion or 9 matrix entries) of the desired orientation the map
         # in self._B was built for; rebuilt only when it changes.
         self._rot_key = None
@@ -385,14 +392,39 @@ class CartesianPdController(LeafSystem):
             tau += self._t0
         else:
             np.matmul(F, J, out=tau)
-        tau -= self._tau_g
-        np.maximum(tau, self._neg_limits, out=tau)
-        np.minimum(tau, self.torque_limits, out=tau)
+        _scale_into_limits(tau, self._tau_g, self.torque_limits, self._room)
         discrete_state.set_value(self._torque_index, tau)
         discrete_state.set_value(self._bus_index, bus)
 
 
 _Z0 = 7  # offset of the bus in the controller's work buffer [1, p_d, v_d, bus]
+
+
+def _scale_into_limits(tau: np.ndarray, tau_g: np.ndarray, limits: np.ndarray, room) -> None:
+    """In place: tau <- alpha tau - tau_g, alpha in [0, 1] the largest keeping |tau| <= limits.
+
+    Args:
+        tau: the task torque (7) [N m] on entry, the command on return.
+        tau_g: Drake's generalized gravity force (7) [N m] (compensation subtracts it).
+        limits: symmetric torque limits (7) [N m], > 0.
+        room: a work buffer (7).
+    """
+    # Joint i allows alpha * tau_i up to L_i + g_i on the side tau_i points to. (A plain loop:
+    # on seven entries it is faster than numpy's masked divide, 5.7 against 8.8 us.)
+    np.copysign(limits, tau, out=room)
+    room += tau_g
+    alpha = 1.0
+    for i in range(NUM_JOINTS):
+        t = tau[i]
+        if t != 0.0:
+            a = room[i] / t
+            if a < alpha:
+                alpha = a
+    if alpha < 0.0:
+        alpha = 0.0
+    tau *= alpha
+    tau -= tau_g
+    np.clip(tau, -limits, limits, out=tau)
 
 
 def _col(field: slice) -> slice:

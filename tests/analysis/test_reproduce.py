@@ -205,12 +205,14 @@ def test_table8_force_is_monotone_and_matches_the_series_springs(quick):
         series = rp.PRESS_DEPTH / (1 / r["K_N_per_m"] + 1 / K_P + 1 / K_HAND)
         if series < capacity:  # 50, 300, 750 N/m: the statics hold within 2 %
             assert r["quasi_static_force_N"] == pytest.approx(series, rel=0.02)
-        else:  # 3000 N/m asks 111 N: the arm saturates, slides along the face, cannot hold it
+        else:  # 3000 N/m asks 111 N: more than the arm can push along y
             assert r["K_N_per_m"] == 3000.0
             assert r["saturation_fraction"] > 0.0
-            assert r["peak_force_N"] < series
+            assert r["peak_force_N"] < capacity < series
             assert r["quasi_static_force_N"] < 0.9 * series
-            assert r["max_lateral_drift_m"] > 0.01
+            # The saturated command keeps the wrench's direction, so the tool holds its line on
+            # the frictionless face instead of sliding off it sideways.
+            assert r["max_lateral_drift_m"] < 1e-3
 
 
 def _expected_class(row, plan):

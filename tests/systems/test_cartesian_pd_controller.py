@@ -303,3 +303,26 @@ def test_bad_input():
         _one_update(
             CartesianPdController(), np.r_[HOME_Q, np.zeros(7)], [0.4, 0, 0.4], [0, 0, 0, 0]
         )
+
+
+def test_saturation_scales_the_task_torque_and_keeps_gravity_compensated():
+    from hrisafe.systems.cartesian_pd_controller import _scale_into_limits
+
+    rng = np.random.default_rng(3)
+    room = np.zeros(7)
+    alphas = np.linspace(0.0, 1.0, 20001)
+    for _ in range(300):
+        task = rng.normal(0.0, 40.0, 7)  # [N m], often beyond the 39 / 9 N m limits
+        tau_g = rng.uniform(-0.9, 0.9, 7) * EFFORT_LIMITS  # gravity within the limits
+        tau = task.copy()
+        _scale_into_limits(tau, tau_g, EFFORT_LIMITS, room)
+        # Independent truth: the largest alpha on a fine grid with |alpha task - tau_g| <= L.
+        ok = np.all(np.abs(alphas[:, None] * task - tau_g) <= EFFORT_LIMITS, axis=1)
+        best = alphas[ok].max()
+        np.testing.assert_allclose(tau, best * task - tau_g, atol=np.abs(task).max() * 5e-5)
+        assert np.all(np.abs(tau) <= EFFORT_LIMITS * (1 + 1e-12))
+        # The task part keeps its direction (what per-joint clipping would not do).
+        part = tau + tau_g
+        if np.linalg.norm(part) > 1e-9:
+            cos = part @ task / (np.linalg.norm(part) * np.linalg.norm(task))
+            assert cos == pytest.approx(1.0, abs=1e-12)
