@@ -81,6 +81,7 @@ from pydrake.systems.primitives import (
     SymbolicVectorSystem,
     TrajectorySource,
     VectorLogSink,
+    ZeroOrderHold,
 )
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -528,11 +529,14 @@ def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
     builder.Connect(
         admittance.GetOutputPort("desired_state"), holder.get_input_port_desired_state()
     )
-    builder.Connect(
-        holder.get_output_port_actuation(), plant.get_actuation_input_port(gen3.model_instance)
-    )
+    # One sample of delay between reading the state and applying the torque, as on the arm (and
+    # as the Cartesian PD holds its command): the joint controller's output is held for a tick.
+    delay = builder.AddNamedSystem("torque_delay", ZeroOrderHold(TIME_STEP, NUM_JOINTS))
+    builder.Connect(holder.get_output_port_actuation(), delay.get_input_port())
+    applied = delay.get_output_port()
+    builder.Connect(applied, plant.get_actuation_input_port(gen3.model_instance))
     builder.Connect(sampler.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
-    builder.Connect(holder.get_output_port_actuation(), estimator.GetInputPort("joint_torque"))
+    builder.Connect(applied, estimator.GetInputPort("joint_torque"))
     builder.Connect(
         estimator.GetOutputPort("external_joint_torque"),
         admittance.GetInputPort("external_joint_torque"),
@@ -565,7 +569,7 @@ def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
     _log(
         builder, station, "estimated_joint_torque", estimator.GetOutputPort("external_joint_torque")
     )
-    _log(builder, station, "joint_torque", holder.get_output_port_actuation())
+    _log(builder, station, "joint_torque", applied)
     _log(builder, station, "joint_desired_state", admittance.GetOutputPort("desired_state"))
     _log(builder, station, "joint_stiffness", admittance.GetOutputPort("stiffness"))
     _log(builder, station, "push_torque", torque.get_output_port())
