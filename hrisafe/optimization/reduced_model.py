@@ -150,7 +150,16 @@ class ArmAxis:
     Attributes:
         direction: unit vector u in the world frame [-].
         mass: operational-space mass Lambda_u = 1/(u^T J_v M^-1 J_v^T u) [kg].
-        damping: joint viscous damping seen at the flange along u [N s/m].
+        damping: joint viscous damping seen at the flange along u in a steady motion [N s/m]:
+            the flange moves at constant velocity along u with its orientation held (the
+            controller holds it), and the joints take the least-dissipation velocities that do
+            it, min qd^T D qd subject to J qd = [0; u] (J the 6x7 spatial Jacobian, D the joint
+            damping): b = [0; u]^T (J D^-1 J^T)^-1 [0; u]. This is the force the PD must supply
+            per unit speed, so the ramp lag is b v / Kp. (The inertia-weighted projection
+            Lambda^2 u^T J_v M^-1 D M^-1 J_v^T u, which the first version used, describes an
+            impulse, not a steady motion: 8.8 against 34.7 N s/m along -y at home; Drake's
+            ramp lag follows the steady value.) The null-space term adds damping only to self-
+            motion, which the constraint rules out, so it does not enter.
         q: the configuration [rad].
     """
 
@@ -206,9 +215,40 @@ def _arm_axis(u: np.ndarray, q: tuple | None, actuator) -> ArmAxis:
     )
     Minv_Jt_u = np.linalg.solve(M, J.T @ u)
     lam = 1.0 / float(u @ J @ Minv_Jt_u)
-    D = np.diag(actuator.joint_damping)
-    damping = lam**2 * float(Minv_Jt_u @ D @ Minv_Jt_u)
+    J6 = plant.CalcJacobianSpatialVelocity(
+        ctx,
+        JacobianWrtVariable.kV,
+        gen3.end_effector_frame,
+        np.zeros(3),
+        plant.world_frame(),
+        plant.world_frame(),
+    )
+    damping = steady_damping(J6, np.asarray(actuator.joint_damping), u)
     return ArmAxis(tuple(float(c) for c in u), lam, damping, tuple(float(c) for c in qv))
+
+
+def steady_damping(J6: np.ndarray, joint_damping: np.ndarray, u: np.ndarray) -> float:
+    """Least viscous force per unit speed to move the flange along u with orientation held.
+
+    Solves min qd^T D qd subject to J6 qd = [0; u] through its KKT system (valid when some joint
+    dampings are zero, where (J D^-1 J^T)^-1 is not defined): the multiplier is the flange
+    wrench, and b = [0; u] . wrench [N s/m].
+
+    Args:
+        J6: 6x7 spatial-velocity Jacobian of the flange ([w; v] rows) [-, m].
+        joint_damping: viscous damping per joint (7) [N m s/rad], >= 0.
+        u: unit direction (3).
+    """
+    if not np.any(joint_damping > 0.0):
+        return 0.0
+    n = J6.shape[1]
+    e = np.concatenate([np.zeros(3), u])
+    kkt = np.zeros((n + 6, n + 6))
+    kkt[:n, :n] = np.diag(joint_damping)  # D qd - J^T w = 0
+    kkt[:n, n:] = -J6.T
+    kkt[n:, :n] = J6  # J qd = e
+    sol = np.linalg.lstsq(kkt, np.concatenate([np.zeros(n), e]), rcond=None)[0]
+    return float(e @ sol[n:])
 
 
 # ----------------------------------------------------------------------------------------------

@@ -155,3 +155,41 @@ def test_bad_input_names_the_parameter():
         rm.LoopParams(law="nope")
     with pytest.raises(UnknownNameError, match="collision"):
         rm.simulate(rm.LoopParams(), "squash", 0.1)
+
+
+def test_steady_arm_damping_is_the_least_dissipation_motion():
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from hrisafe.models.gen3 import HOME_Q, make_gen3_plant
+
+    plant, gen3 = make_gen3_plant()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, HOME_Q)
+    J6 = plant.CalcJacobianSpatialVelocity(
+        ctx,
+        JacobianWrtVariable.kV,
+        gen3.end_effector_frame,
+        np.zeros(3),
+        plant.world_frame(),
+        plant.world_frame(),
+    )
+    u = np.array([0.0, -1.0, 0.0])
+    e = np.concatenate([np.zeros(3), u])
+    d = np.array([1.0, 2.0, 0.5, 1.0, 3.0, 1.0, 0.2])  # [N m s/rad] unequal on purpose
+    b = rm.steady_damping(J6, d, u)
+    # Independent truth 1: the closed form with D invertible, [0; u]^T (J D^-1 J^T)^-1 [0; u].
+    assert b == pytest.approx(e @ np.linalg.solve(J6 @ np.diag(1 / d) @ J6.T, e), rel=1e-9)
+    # Independent truth 2: the dissipation qd^T D qd of the minimiser equals b (power balance:
+    # the flange wrench times the unit speed), and no other feasible qd dissipates less:
+    # qd = qd* + null-space directions only adds dissipation.
+    qd_star = np.diag(1 / d) @ J6.T @ np.linalg.solve(J6 @ np.diag(1 / d) @ J6.T, e)
+    assert qd_star @ np.diag(d) @ qd_star == pytest.approx(b, rel=1e-9)
+    null = np.linalg.svd(J6)[2][-1]  # J6 null @ ~ 0
+    for s in (-0.5, 0.3, 1.0):
+        qd = qd_star + s * null
+        assert qd @ np.diag(d) @ qd >= b - 1e-12
+    # The default ActuatorModel (1 N m s/rad on every joint) gives what arm_axis reports.
+    assert rm.arm_axis((0.0, -1.0, 0.0)).damping == pytest.approx(
+        rm.steady_damping(J6, np.ones(7), u), rel=1e-9
+    )
+    assert rm.steady_damping(J6, np.zeros(7), u) == 0.0
