@@ -5,11 +5,10 @@ import math
 
 import numpy as np
 import pytest
+from _impact import first_impact
 
 from hrisafe.config import load_scenario
-from hrisafe.diagrams.human import tool_tip_operational_mass
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.models.gen3 import make_gen3_plant
 
 pytestmark = pytest.mark.slow
 
@@ -51,27 +50,8 @@ def test_full_clamping_settles_at_the_series_spring_force():
 
 def test_full_collision_first_impact_follows_annex_a():
     r = run_scenario(load_scenario("collision"))
-    log = r.log
-    force = np.linalg.norm(log["contact_force"], axis=1)
-    i0 = int(np.flatnonzero(force > 0)[0])
-    plant, gen3 = make_gen3_plant(r.config.actuator)
-    ctx = plant.CreateDefaultContext()
-    x = log["robot_state"][i0 - 1]
-    plant.SetPositionsAndVelocities(ctx, x)
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    j_v = plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.tool_tip_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
-    u = np.array([0.0, -1.0, 0.0])
-    v = float(u @ j_v @ x[7:])
-    mu = 1 / (1 / 1.2 + 1 / tool_tip_operational_mass(plant, ctx, gen3, u))
-    peak = float(np.max(force[i0 : i0 + 100]))
+    v, m_r, peak = first_impact(r)  # [m/s], [kg], [N]
+    mu = 1 / (1 / 1.2 + 1 / m_r)
     assert v == pytest.approx(0.03, rel=0.1)
     assert peak == pytest.approx(v * math.sqrt(mu * 10e3), rel=0.15)
     assert r.summary["within_limit"]

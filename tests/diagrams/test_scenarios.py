@@ -10,12 +10,11 @@ import math
 
 import numpy as np
 import pytest
+from _impact import first_impact
 
 from hrisafe.config import builtin_scenarios, load_scenario
-from hrisafe.diagrams.human import tool_tip_operational_mass
 from hrisafe.diagrams.simulate import SUMMARY_KEYS, run_scenario
 from hrisafe.diagrams.station import JOINT_KP, build_station
-from hrisafe.models.gen3 import make_gen3_plant
 
 REQUIRED = {
     "static_push",
@@ -154,28 +153,9 @@ def test_collision_peak_follows_annex_a_with_the_controller():
         "human.position=[0.447, -0.04, 0.431]",
         "safety.stop=false",
     )
-    log, s = r.log, r.summary
-    force = np.linalg.norm(log["contact_force"], axis=1)
-    i0 = int(np.flatnonzero(force > 0)[0])
-    plant, gen3 = make_gen3_plant(r.config.actuator)
-    ctx = plant.CreateDefaultContext()
-    x = log["robot_state"][i0 - 1]
-    plant.SetPositionsAndVelocities(ctx, x)
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    j_v = plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.tool_tip_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
-    u = np.array([0.0, -1.0, 0.0])
-    v = float(u @ j_v @ x[7:])  # [m/s]
-    m_r = tool_tip_operational_mass(plant, ctx, gen3, u)  # [kg]
+    s = r.summary
+    v, m_r, peak = first_impact(r)  # [m/s] speed before contact, [kg], [N] first-impact peak
     mu = 1 / (1 / m_h + 1 / m_r)
-    peak = float(np.max(force[i0 : i0 + 100]))  # first impact, 0.2 s window
     assert v == pytest.approx(0.1, rel=0.05)
     assert peak == pytest.approx(v * math.sqrt(mu * k), rel=0.15)
     assert s["body_region"] == "neck_front_larynx" and s["force_limit_N"] == 35.0
