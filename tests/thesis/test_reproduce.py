@@ -181,13 +181,9 @@ SAFE_N = 35.0  # [N] thesis 6.2.2
 ONE_MM = 1e-3  # [m] thesis 6.2.1
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    """One quick reproduction of Tables 8 and 9 (12 runs on 2 workers, ~30 s)."""
-    out = tmp_path_factory.mktemp("reproduce")
-    result = rp.reproduce(out, ["table8", "table9"], workers=2, quick=True)
-    assert result.failed_runs == 0
-    return result
+@pytest.fixture
+def quick(quick_tables_8_9):
+    return quick_tables_8_9
 
 
 def _report(result, name):
@@ -285,8 +281,8 @@ def test_quick_outputs_are_written(quick):
 
 
 @pytest.mark.slow
-def test_full_quick_reproduction_passes_its_closed_form_checks(tmp_path):
-    result = rp.reproduce(tmp_path / "all", workers=2, quick=True)
+def test_full_quick_reproduction_passes_its_closed_form_checks(quick_all):
+    result = quick_all
     assert [r.name for r in result.reports] == rp.experiment_names()
     assert result.failed_runs == 0
     for report in result.reports:
