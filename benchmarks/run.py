@@ -38,10 +38,11 @@ from pydrake.systems.controllers import JointStiffnessController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario, simulate_station
 from hrisafe.diagrams.station import JOINT_KD, JOINT_KP, build_station
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
+from hrisafe.thesis.constants import TIME_STEP
 
 STACKS = ("move_to_position", "clamping")
 TARGET_RTF = 12.0  # [-] issue 3

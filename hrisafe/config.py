@@ -25,19 +25,25 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load
 
 from hrisafe.errors import ConfigError, ParameterError, UnknownNameError
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.thesis.constants import (
+    ADMITTANCE_LAWS,
+    DAMPING,
+    FORCE_LIMIT,
+    KP_ORIENTATION,
+    KP_POSITION,
+    SPEED,
+    STIFFNESS,
+    THESIS_P_DESIRED,
+    THESIS_P_HOME,
+    VIRTUAL_MASS,
+)
 
-#: Period of the arm's low-level loop and of the discrete plant [s] (Kinova: 1 kHz).
-TIME_STEP = 1e-3
 #: Centre of joint 2 (the shoulder) in the base frame at any configuration [m]: joint_1 z
 #: 0.15643 + joint_2 0.12838 (GEN3_URDF_V12). Reach (902 mm) is measured from here.
 SHOULDER_POINT = (0.0, 0.0, 0.15643 + 0.12838)
-#: Thesis section 6.2: p_home and p_desired [m].
-THESIS_P_HOME = (0.447, 0.003, 0.431)
-THESIS_P_DESIRED = (0.447, -0.251, 0.431)
 #: Kinova's maximum Cartesian translation speed [m/s] (thesis Table 2).
 MAX_TOOL_SPEED = 0.5
 
-ADMITTANCE_LAWS = ("thesis", "tracking")
 PUSH_PROFILES = ("none", "impulse", "constant", "hold_release")
 HUMAN_MODES = ("none", "collision", "clamping")
 TASKS = ("cartesian", "joint_admittance")
@@ -52,9 +58,9 @@ def _vec3(x: float, y: float | None = None, z: float | None = None):
 class AdmittanceConfig:
     """Virtual dynamics of the admittance filter, per Cartesian axis (x, y, z)."""
 
-    mass: list[float] = _vec3(2.0)  # [kg] virtual mass M (thesis Table 7)
-    damping: list[float] = _vec3(25.0)  # [N s/m] B (thesis section 6.2.3)
-    stiffness: list[float] = _vec3(150.0)  # [N/m] K (thesis section 6.2.3)
+    mass: list[float] = _vec3(VIRTUAL_MASS)  # [kg] virtual mass M (thesis Table 7)
+    damping: list[float] = _vec3(DAMPING)  # [N s/m] B (thesis section 6.2.3)
+    stiffness: list[float] = _vec3(STIFFNESS)  # [N/m] K (thesis section 6.2.3)
     law: str = "thesis"  # "thesis" (section 5.4.5 code) or "tracking" (eq. 6.1)
 
 
@@ -62,8 +68,8 @@ class AdmittanceConfig:
 class CartesianPdConfig:
     """Cartesian PD gains (thesis section 6: kp_pos 1800, kp_ori 200; eqs. 5.9-5.10)."""
 
-    kp_position: float = 1800.0  # [N/m]
-    kp_orientation: float = 200.0  # [N m/rad]
+    kp_position: float = KP_POSITION  # [N/m]
+    kp_orientation: float = KP_ORIENTATION  # [N m/rad]
     kd_position: float | None = None  # [N s/m]; None: 1.6 sqrt(kp_position), eq. 5.9
     kd_orientation: float | None = None  # [N m s/rad]; None: 0.4 sqrt(kp_orientation), eq. 5.10
     nullspace: bool = True  # null-space posture/damping term for the redundant joint
@@ -75,7 +81,7 @@ class TrajectoryConfig:
 
     start: list[float] = dc.field(default_factory=lambda: list(THESIS_P_HOME))  # [m]
     goal: list[float] = dc.field(default_factory=lambda: list(THESIS_P_DESIRED))  # [m]
-    speed: float = 0.03  # [m/s] (thesis section 6.2: 3 cm/s)
+    speed: float = SPEED  # [m/s] (thesis section 6.2: 3 cm/s)
     start_time: float = 0.5  # [s] hold at start before moving
 
 
@@ -103,7 +109,7 @@ class HumanConfig:
 
 @dc.dataclass
 class SafetyConfig:
-    force_limit: float = 35.0  # [N] stop threshold (thesis section 6.2.2)
+    force_limit: float = FORCE_LIMIT  # [N] stop threshold (thesis section 6.2.2)
     stop: bool = True  # latch a stop when the estimated contact force passes force_limit
 
 

@@ -47,9 +47,16 @@ from pathlib import Path
 import numpy as np
 
 from hrisafe.analysis import reproduce_metrics as rm
-from hrisafe.config import THESIS_P_DESIRED, THESIS_P_HOME
 from hrisafe.errors import ConfigError, ParameterError, UnknownNameError
 from hrisafe.io import save_figure, write_json, write_text
+from hrisafe.thesis.constants import (
+    KP_ORIENTATION,
+    KP_POSITION,
+    SPEED,
+    THESIS_P_DESIRED,
+    THESIS_P_HOME,
+    VIRTUAL_MASS,
+)
 
 #: A thesis number and a simulated one agree within this relative difference [-].
 AGREE_RELATIVE = 0.25
@@ -60,13 +67,7 @@ CHECK_RELATIVE = 0.05
 
 #: Base scenario of every family; every value that matters is overridden (module docstring).
 BASE_SCENARIO = "move_to_position"
-#: Cartesian PD of thesis chapter 6 (kp_pos 1800 N/m, kp_ori 200 N m/rad; Kd from eqs. 5.9-5.10).
-KP_POSITION = 1800.0  # [N/m]
-KP_ORIENTATION = 200.0  # [N m/rad]
-#: Virtual mass of Table 7 (2 kg per axis, kept in all of chapter 6).
-MASS = 2.0  # [kg]
-#: Thesis section 6.2: speed of the move [m/s].
-SPEED = 0.03  # [m/s]
+MASS = VIRTUAL_MASS  # [kg]
 
 # ----------------------------------------------------------------------------------------------
 # The thesis's numbers (000_7a30b0b52b2b1847.txt)

@@ -46,6 +46,7 @@ import time
 from pathlib import Path
 
 from hrisafe.io import atomic_folder
+from hrisafe.thesis.constants import SPEED
 
 #: Keys of design.json (the contract shared with the report builder).
 JSON_KEYS = (
@@ -68,7 +69,7 @@ JSON_KEYS = (
 )
 DEFAULT_REGION = "neck_front_larynx"
 DEFAULT_TABLE = "thesis_table_1"
-DEFAULT_SPEED = 0.03  # [m/s] thesis section 6.2
+DEFAULT_SPEED = SPEED  # [m/s] thesis section 6.2
 #: Force limits of the Pareto front [N] (the design's own limit is added).
 PARETO_LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
 #: Worker processes of the verification runs.
@@ -137,8 +138,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def design_kwargs(args: argparse.Namespace) -> dict:
     """The ``design_gains`` keyword arguments of the command line, checked (bad input raises)."""
-    from hrisafe.config import ADMITTANCE_LAWS, MAX_TOOL_SPEED
+    from hrisafe.config import MAX_TOOL_SPEED
     from hrisafe.errors import UnknownNameError, require_in_range, require_positive
+    from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
     region = args.region or DEFAULT_REGION
     table = args.table or DEFAULT_TABLE

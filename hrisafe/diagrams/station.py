@@ -85,7 +85,7 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from hrisafe.config import TIME_STEP, ScenarioConfig
+from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.human import Human, HumanRegionSpec, add_contact_force_output, add_human
 from hrisafe.diagrams.ik import flange_pose, solve_flange_position
 from hrisafe.errors import ParameterError
@@ -98,6 +98,7 @@ from hrisafe.models.gen3 import (
     add_gen3,
     make_gen3_plant,
 )
+from hrisafe.thesis.constants import TIME_STEP
 
 #: Approach direction used when the task does not move the tool (thesis: the person and the
 #: motion are along Y; the tool moves along -y in section 6.2).

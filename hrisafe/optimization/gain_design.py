@@ -68,6 +68,7 @@ import numpy as np
 
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.thesis.constants import FORCE_LIMIT, SPEED, VIRTUAL_MASS
 
 #: Default box bounds.
 STIFFNESS_BOUNDS = (1.0, 5000.0)  # [N/m] ASSUMPTION: range the thesis explored (50-9000 cut)
@@ -337,12 +338,12 @@ def _region_limits(region: str, table: str, notes: list[str]):
 
 
 def make_problem(
-    force_limit: float | None = 35.0,
+    force_limit: float | None = FORCE_LIMIT,
     region: str = "neck_front_larynx",
     table: str = "thesis_table_1",
-    speed: float = 0.03,
+    speed: float = SPEED,
     law: str = "thesis",
-    mass: float = 2.0,
+    mass: float = VIRTUAL_MASS,
     optimise_mass: bool = False,
     optimise_speed: bool = False,
     *,
@@ -537,12 +538,12 @@ def _starts(problem: DesignProblem):
 
 
 def design_gains(
-    force_limit: float | None = 35.0,
+    force_limit: float | None = FORCE_LIMIT,
     region: str = "neck_front_larynx",
     table: str = "thesis_table_1",
-    speed: float = 0.03,
+    speed: float = SPEED,
     law: str = "thesis",
-    mass: float = 2.0,
+    mass: float = VIRTUAL_MASS,
     optimise_mass: bool = False,
     optimise_speed: bool = False,
     *,

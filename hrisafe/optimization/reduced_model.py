@@ -78,22 +78,25 @@ from hrisafe.errors import (
     require_positive,
     require_vector,
 )
+from hrisafe.thesis.constants import (
+    ADMITTANCE_LAWS,
+    FORCE_LIMIT,
+    KD_POSITION_FACTOR,
+    KP_POSITION,
+    SPEED,
+    TIME_STEP,
+    VIRTUAL_MASS,
+)
 
-#: Loop period [s] (Kinova's 1 kHz low-level loop; hrisafe.config.TIME_STEP).
-DT = 1e-3
-#: Inner Cartesian PD gains (thesis section 6: kp_pos = 1800; eq. 5.9: kd = 1.6 sqrt(kp)).
-KP_POSITION = 1800.0  # [N/m]
-KD_POSITION = 1.6 * math.sqrt(KP_POSITION)  # [N s/m] = 67.88
+#: Inner Cartesian PD damping (the thesis, eq. 5.9: kd = 1.6 sqrt(kp)).
+KD_POSITION = KD_POSITION_FACTOR * math.sqrt(KP_POSITION)  # [N s/m] = 67.88
 #: Generalised-momentum observer bandwidth [1/s] (hrisafe.config.EstimatorConfig.gain).
 ESTIMATOR_GAIN = 200.0
 #: ASSUMPTION: constant unmodelled force on the tool [N] (payload / gravity-compensation error).
 DEFAULT_DISTURBANCE = 2.0
 #: Thesis section 6.2: p_home -> p_desired, 0.254 m along -y.
-THESIS_P_HOME = (0.447, 0.003, 0.431)  # [m]
-THESIS_P_DESIRED = (0.447, -0.251, 0.431)  # [m]
 PATH_LENGTH = 0.254  # [m]
 
-LAWS = ("thesis", "tracking")
 MODES = ("free", "clamping", "collision")
 STOP_MODES = ("hold", "freeze_reference")
 
@@ -262,7 +265,7 @@ class LoopParams:
     ``arm_mass`` / ``arm_damping`` None: taken from :func:`arm_axis` at HOME_Q along -y.
     """
 
-    mass: float = 2.0  # [kg] admittance M (thesis Table 7)
+    mass: float = VIRTUAL_MASS  # [kg] admittance M (thesis Table 7)
     damping: float = 25.0  # [N s/m] admittance B (thesis section 6.2.3)
     stiffness: float = 150.0  # [N/m] admittance K (thesis section 6.2.3)
     law: str = "thesis"
@@ -273,16 +276,16 @@ class LoopParams:
     human_stiffness: float = 10000.0  # [N/m] k_H (thesis Table 1 neck front CC 10 N/mm)
     human_mass: float | None = 1.2  # [kg] m_H (ISO/TS 15066 Table A.3 neck); None: wall
     disturbance: float = DEFAULT_DISTURBANCE  # [N] along +s (into the body)
-    speed: float = 0.03  # [m/s] (thesis section 6.2)
+    speed: float = SPEED  # [m/s] (thesis section 6.2)
     path_length: float = PATH_LENGTH  # [m]
-    stop_threshold: float | None = 35.0  # [N] None: no stop
+    stop_threshold: float | None = FORCE_LIMIT  # [N] None: no stop
     stop_mode: str = "hold"
     estimator_gain: float = ESTIMATOR_GAIN  # [1/s]
-    dt: float = DT  # [s]
+    dt: float = TIME_STEP  # [s]
 
     def __post_init__(self):
-        if self.law not in LAWS:
-            raise UnknownNameError("admittance law", self.law, LAWS)
+        if self.law not in ADMITTANCE_LAWS:
+            raise UnknownNameError("admittance law", self.law, ADMITTANCE_LAWS)
         if self.stop_mode not in STOP_MODES:
             raise UnknownNameError("stop mode", self.stop_mode, STOP_MODES)
         require_positive("mass", self.mass)
@@ -393,7 +396,7 @@ def transient_peak(speed, m_h, m_r, human_stiffness):
     return speed * (reduced_mass(m_h, m_r) * human_stiffness) ** 0.5
 
 
-def detection_delay(estimator_gain=ESTIMATOR_GAIN, dt=DT) -> float:
+def detection_delay(estimator_gain=ESTIMATOR_GAIN, dt=TIME_STEP) -> float:
     """Time [s] from a ramping contact force crossing the threshold to the held stop torque.
 
     The first-order lag sees a ramp 1/(g dt) samples late (= 1/g); the monitor latches one

@@ -54,9 +54,7 @@ from hrisafe.errors import (
     require_positive,
     require_vector,
 )
-
-#: Names of the two admittance laws.
-LAWS = ("thesis", "tracking")
+from hrisafe.thesis.constants import ADMITTANCE_LAWS, TIME_STEP
 
 _NUM_AXES = 3
 
@@ -72,7 +70,7 @@ def _axis_parameters(mass, damping, stiffness, time_step):
     return m, b, k, h
 
 
-def admittance_matrices(mass, damping, stiffness, time_step=1e-3, law="thesis"):
+def admittance_matrices(mass, damping, stiffness, time_step=TIME_STEP, law="thesis"):
     """The discrete matrices (A, B, C, D) of the admittance filter for three axes.
 
     Args:
@@ -87,8 +85,8 @@ def admittance_matrices(mass, damping, stiffness, time_step=1e-3, law="thesis"):
         y = [p; v; a].
     """
     m, b, k, h = _axis_parameters(mass, damping, stiffness, time_step)
-    if law not in LAWS:
-        raise UnknownNameError("admittance law", law, LAWS)
+    if law not in ADMITTANCE_LAWS:
+        raise UnknownNameError("admittance law", law, ADMITTANCE_LAWS)
     damp_on_vd = b if law == "tracking" else np.zeros(_NUM_AXES)
     # a = Cp p + Cv v + Dp p_d + Dv v_d + Df F   (diagonal per axis)
     Ca = np.hstack([np.diag(-k / m), np.diag(-b / m)])  # (3, 6)
@@ -102,7 +100,7 @@ def admittance_matrices(mass, damping, stiffness, time_step=1e-3, law="thesis"):
     return A, B, C, D
 
 
-def discrete_spectral_radius(mass, damping, stiffness, time_step=1e-3) -> float:
+def discrete_spectral_radius(mass, damping, stiffness, time_step=TIME_STEP) -> float:
     """Spectral radius max |eig(A)| of the filter's discrete state matrix (both laws share A).
 
     < 1: asymptotically stable; == 1: marginal (B = 0 or K = 0); > 1: the 1 kHz
@@ -154,7 +152,7 @@ class AdmittanceFilter(LeafSystem):
         damping,
         stiffness,
         law: str = "thesis",
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
         initial_position=(0.0, 0.0, 0.0),
     ):
         super().__init__()

@@ -88,6 +88,13 @@ from hrisafe.systems.robot_sample import (
     initial_robot_state,
     robot_only_plant,
 )
+from hrisafe.thesis.constants import (
+    KD_ORIENTATION_FACTOR,
+    KD_POSITION_FACTOR,
+    KP_ORIENTATION,
+    KP_POSITION,
+    TIME_STEP,
+)
 
 #: Damping lambda [m] of the damped-least-squares pseudo-inverse in the null-space projector.
 #: ASSUMPTION: small next to the smallest singular value of J_WE over the workspace (0.16 at
@@ -194,8 +201,8 @@ class CartesianPdController(LeafSystem):
         self,
         actuator=None,
         *,
-        kp_position=1800.0,
-        kp_orientation=200.0,
+        kp_position=KP_POSITION,
+        kp_orientation=KP_ORIENTATION,
         kd_position=None,
         kd_orientation=None,
         nullspace: bool = True,
@@ -203,16 +210,20 @@ class CartesianPdController(LeafSystem):
         nullspace_damping=1.0,
         q_posture=None,
         torque_limits=None,
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
         initial_state=None,
     ):
         super().__init__()
         require_positive("time_step", time_step)
         kp_p = _gain("kp_position", kp_position, 3)
         kp_o = _gain("kp_orientation", kp_orientation, 3)
-        kd_p = 1.6 * np.sqrt(kp_p) if kd_position is None else _gain("kd_position", kd_position, 3)
+        kd_p = (
+            KD_POSITION_FACTOR * np.sqrt(kp_p)
+            if kd_position is None
+            else _gain("kd_position", kd_position, 3)
+        )
         kd_o = (
-            0.4 * np.sqrt(kp_o)
+            KD_ORIENTATION_FACTOR * np.sqrt(kp_o)
             if kd_orientation is None
             else _gain("kd_orientation", kd_orientation, 3)
         )

@@ -38,6 +38,7 @@ import numpy as np
 from pydrake.systems.framework import Context, LeafSystem
 
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive
+from hrisafe.thesis.constants import FORCE_LIMIT, TIME_STEP
 
 #: Ways ``within_limit`` picks the limit a force is compared with.
 LIMIT_KINDS = ("auto", "quasi_static", "transient")
@@ -353,10 +354,10 @@ class ContactSafetyMonitor(LeafSystem):
 
     def __init__(
         self,
-        force_limit: float = 35.0,
+        force_limit: float = FORCE_LIMIT,
         region=None,
         contact_threshold: float = 2.0,
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
         window: float = 0.5,
         spread: float = 5.0,
         limit_kind: str = "auto",

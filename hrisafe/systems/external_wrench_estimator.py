@@ -92,6 +92,7 @@ from scipy.linalg.lapack import dposv
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems.robot_sample import SAMPLE
+from hrisafe.thesis.constants import TIME_STEP
 
 #: Damping lambda of the least-squares map from joint torques to the wrench. ASSUMPTION: small
 #: next to the smallest singular value of J_WE (0.16 at HOME_Q): relative bias ~ lambda^2 /
@@ -262,7 +263,7 @@ class ExternalWrenchEstimator(Diagram):
         actuator: ActuatorModel | None = None,
         *,
         gain: float = 200.0,
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
         noise_std: float = 0.0,
         bias=None,
         cutoff_hz: float = 0.0,

@@ -34,6 +34,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 
 from hrisafe.errors import UnknownNameError, require_positive, require_vector
+from hrisafe.thesis.constants import TIME_STEP
 
 PROFILES = ("none", "impulse", "constant", "hold_release")
 
@@ -42,7 +43,7 @@ _ONE_SHOT_PERIOD = 1.0e9
 
 
 def push_force(
-    profile: str, force, start: float, duration: float, t: float, time_step: float = 1e-3
+    profile: str, force, start: float, duration: float, t: float, time_step: float = TIME_STEP
 ) -> np.ndarray:
     """The profile's force at time ``t`` [s], as :class:`HumanPush` applies it (held samples).
 
@@ -99,7 +100,7 @@ class HumanPush(LeafSystem):
         duration: float,
         body_index: BodyIndex,
         p_BoBq_B=(0.0, 0.0, 0.0),
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
     ):
         """Build the source.
 

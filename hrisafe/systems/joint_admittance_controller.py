@@ -43,6 +43,7 @@ from pydrake.systems.framework import Context, LeafSystem
 from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS
 from hrisafe.systems.admittance_filter import discrete_spectral_radius
+from hrisafe.thesis.constants import TIME_STEP
 
 
 class JointAdmittanceController(LeafSystem):
@@ -93,7 +94,7 @@ class JointAdmittanceController(LeafSystem):
         softening_torque: float = 3.0,
         recovery_rate: float = 20.0,
         softening_rate: float = math.inf,
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
     ):
         super().__init__()
         if isinstance(joint, bool) or not isinstance(joint, int | np.integer):

@@ -43,6 +43,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
+from hrisafe.thesis.constants import TIME_STEP
 
 
 class RobotSampleLayout:
@@ -179,7 +180,7 @@ class RobotSampler(LeafSystem):
             HOME_Q at rest.
     """
 
-    def __init__(self, actuator=None, *, time_step: float = 1e-3, initial_state=None):
+    def __init__(self, actuator=None, *, time_step: float = TIME_STEP, initial_state=None):
         super().__init__()
         require_positive("time_step", time_step)
         self._plant, self._frame_E = robot_only_plant(actuator)
