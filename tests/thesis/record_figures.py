@@ -1,0 +1,73 @@
+"""Re-record the figures ``test_recorded_figures.py`` compares with: the explicit step a deliberate
+change to the reproduction's or the design's figures needs.
+
+    .venv/bin/python tests/thesis/record_figures.py [quick] [full] [design]
+
+(default: all three; the full reproduction takes about a minute on 2 cores). Commit the changed
+files in tests/thesis/data with a message saying what changed and why.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+from _recorded import DATA, design_figures, document_figures, mask_wall_time
+
+from hrisafe.analysis.reproduce import reproduce
+from hrisafe.cli import main
+
+#: Sweep-row columns that are not figures (wall time; the trace file, named by a config hash).
+UNRECORDED_ROW_KEYS = ("trace", "wall_time_s")
+
+
+def _write(name: str, about: str, content: dict) -> None:
+    path = DATA / f"{name}.json"
+    path.write_text(json.dumps({"about": about, **content}, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {path}")
+
+
+def record_reproduction(plan: str) -> None:
+    """Run ``hrisafe reproduce`` (``plan`` quick or full) and record its figures and rows."""
+    with tempfile.TemporaryDirectory() as tmp:
+        result = reproduce(Path(tmp) / "out", quick=plan == "quick", workers=2)
+        markdown = result.paths["markdown"].read_text(encoding="utf-8")
+    rows = {
+        fid: [{k: v for k, v in row.items() if k not in UNRECORDED_ROW_KEYS} for row in fam.rows]
+        for fid, fam in result.family_runs.items()
+    }
+    flag = " --quick" if plan == "quick" else ""
+    _write(
+        f"reproduce_{plan}",
+        f"hrisafe reproduce{flag} (every experiment); regenerate only on purpose: "
+        "python tests/thesis/record_figures.py",
+        {
+            "document": document_figures(result.document),
+            "markdown": mask_wall_time(markdown),
+            "family_rows": rows,
+        },
+    )
+
+
+def record_design() -> None:
+    """Run ``hrisafe optimize --no-verify --json`` and record the default design."""
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()) as out:
+        code = main(["optimize", "--no-verify", "--json", "--out", str(Path(tmp) / "design")])
+    if code != 0:
+        raise SystemExit(f"hrisafe optimize exited {code}")
+    _write(
+        "design_default",
+        "hrisafe optimize --no-verify --json (the default design); regenerate only on purpose: "
+        "python tests/thesis/record_figures.py",
+        {"design": design_figures(json.loads(out.getvalue()))},
+    )
+
+
+if __name__ == "__main__":
+    wanted = sys.argv[1:] or ["quick", "full", "design"]
+    for what in wanted:
+        record_design() if what == "design" else record_reproduction(what)
