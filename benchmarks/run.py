@@ -171,6 +171,14 @@ def python_work_per_tick(name: str = "clamping", repeats: int = 2000) -> dict[st
     return out
 
 
+def ipopt_solve_seconds() -> list[float]:
+    """Wall time of every IPOPT solve of the thesis request's failed-stop design [s]."""
+    from hrisafe.optimization.gain_design import DesignSpec, design_gains
+
+    design_gains(DesignSpec(rely_on_stop=False))  # build the NLP once (CasADi code generation)
+    return design_gains(DesignSpec(rely_on_stop=False)).solve_times
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 s windows instead of full runs")
@@ -231,6 +239,11 @@ def main(argv: list[str] | None = None) -> int:
     print("Python update work per tick (direct calls, no framework dispatch):")
     for key, seconds in work.items():
         print(f"  {key:<28}{seconds * 1e6:7.1f} us")
+    solves = ipopt_solve_seconds()
+    print(
+        f"gain design (failed-stop bound, thesis request): median IPOPT solve "
+        f"{np.median(solves) * 1e3:.2f} ms over {len(solves)} solves (target < 1 s)"
+    )
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     try:

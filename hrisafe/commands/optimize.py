@@ -24,7 +24,8 @@ renamed into place when complete:
   ``trajectory.speed``, ``safety.force_limit`` / ``safety.stop`` for the stop threshold the
   design assumes, ``human.region`` / ``human.table``): ``hrisafe simulate SCENARIO --config
   DIR/design.yaml``;
-* ``design.json``: what ``--json`` prints (keys in :data:`JSON_KEYS`);
+* ``design.json``: what ``--json`` prints (keys in
+  :data:`hrisafe.optimization.design_io.JSON_KEYS`);
 * ``pareto.csv`` / ``pareto.png``: the design re-solved with the force limit as a parameter;
 * ``runs/<scenario>/``: one ``hrisafe simulate`` run folder per verification scenario.
 
@@ -36,36 +37,14 @@ an infeasible request (a one-line message saying what is feasible; nothing writt
 from __future__ import annotations
 
 import argparse
-import csv
-import hashlib
-import io
+import dataclasses
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
 from hrisafe.io import atomic_folder
 
-#: Keys of design.json (the contract shared with the report builder).
-JSON_KEYS = (
-    "gains",
-    "predicted",
-    "verified",
-    "force_limit_N",
-    "within_limit",
-    "certificates",
-    "solve_time_s",
-    "verify_time_s",
-    "iterations",
-    "region",
-    "table",
-    "law",
-    "speed_m_s",
-    "redesigns",
-    "versions",
-    "config_hash",
-)
 DEFAULT_REGION = "neck_front_larynx"
 DEFAULT_TABLE = "thesis_table_1"
 DEFAULT_SPEED = 0.03  # [m/s] thesis section 6.2
@@ -73,8 +52,6 @@ DEFAULT_SPEED = 0.03  # [m/s] thesis section 6.2
 PARETO_LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
 #: Worker processes of the verification runs.
 VERIFY_WORKERS = 2
-#: Packages whose versions design.json records.
-VERSIONED = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -135,10 +112,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 # Input
 
 
-def design_kwargs(args: argparse.Namespace) -> dict:
-    """The ``design_gains`` keyword arguments of the command line, checked (bad input raises)."""
+def design_spec(args: argparse.Namespace):
+    """The :class:`~hrisafe.optimization.design_spec.DesignSpec` of the command line, checked."""
     from hrisafe.config import ADMITTANCE_LAWS, MAX_TOOL_SPEED
     from hrisafe.errors import UnknownNameError, require_in_range, require_positive
+    from hrisafe.optimization.design_spec import DesignSpec
 
     region = args.region or DEFAULT_REGION
     table = args.table or DEFAULT_TABLE
@@ -150,7 +128,7 @@ def design_kwargs(args: argparse.Namespace) -> dict:
     )
     if args.force_limit is not None:
         require_positive("--force-limit [N]", args.force_limit)
-    return dict(
+    return DesignSpec(
         force_limit=None if args.force_limit is None else float(args.force_limit),
         region=region,
         table=table,
@@ -200,49 +178,11 @@ def _check_out(path: Path) -> Path:
 # Output
 
 
-def design_yaml(design) -> str:
-    """design.yaml: the design's config keys plus its body region, as YAML text."""
-    from pydrake.common.yaml import yaml_dump
-
-    data = design.to_config_dict()
-    data["human"] = {"region": design.region, "table": design.table}
-    head = (
-        "# hrisafe optimize: admittance design (hrisafe.optimization.gain_design).\n"
-        "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
-        "# safety.force_limit is the stop threshold the design assumes (below the force limit:\n"
-        "# the force overshoots the threshold by the disturbance and the detection delay).\n"
-    )
-    return head + yaml_dump(data)
-
-
-def versions() -> dict[str, str | None]:
-    """Installed versions of the packages in :data:`VERSIONED`."""
-    from importlib import metadata
-
-    out = {}
-    for name in VERSIONED:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def pareto_csv(rows) -> str:
-    """The Pareto rows as CSV text (one header line, SI units in the names)."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["force_limit_N", "steady_error_m", "peak_force_N", "damping_Ns_m", "stiffness_N_m"])
-    for row in rows:
-        w.writerow(["" if not math.isfinite(v) else f"{v:.9g}" for v in row])
-    return buf.getvalue()
-
-
 def pareto_figure(rows, design_limit: float):
     """Steady error and peak force against the force limit (infeasible limits left out)."""
     from matplotlib.figure import Figure
 
-    ok = [r for r in rows if all(math.isfinite(v) for v in r)]
+    ok = [dataclasses.astuple(p) for p in rows if p.feasible]
     fig = Figure(figsize=(8.0, 3.4), layout="constrained")
     ax_e, ax_f = fig.subplots(1, 2)
     lim = [r[0] for r in ok]
@@ -263,74 +203,6 @@ def pareto_figure(rows, design_limit: float):
     return fig
 
 
-def design_record(design, kwargs, certificates, verification, solve) -> dict:
-    """The design.json object (without ``config_hash``, added by the writer)."""
-    from hrisafe.optimization.verify import prediction
-
-    if verification is not None:
-        predicted, verified = verification.predicted, verification.verified
-        within = verification.within_limit
-        limits = verification.force_limits
-        redesigns, margin, verify_time = (
-            verification.redesigns,
-            verification.margin,
-            verification.verify_time_s,
-        )
-        notes = list(design.notes) + list(verification.notes)
-        history = verification.history
-    else:
-        predicted, verified = prediction(design), None
-        limits = {
-            "clamping": design.force_limit_clamping,
-            "collision": design.force_limit_collision,
-        }
-        within = (
-            design.peak_force_clamping <= limits["clamping"]
-            and design.peak_force_collision <= limits["collision"]
-        )
-        redesigns, margin, verify_time, history = 0, 0.0, None, []
-        notes = list(design.notes) + ["not verified in Drake (--no-verify)"]
-    return {
-        "gains": {
-            "mass": list(design.mass),
-            "damping": list(design.damping),
-            "stiffness": list(design.stiffness),
-        },
-        "predicted": predicted,
-        "verified": verified,
-        "force_limit_N": limits.get("clamping", design.force_limit_clamping),
-        "within_limit": bool(within),
-        "certificates": {
-            name: {"holds": c.holds, "margin": c.margin, "detail": c.detail}
-            for name, c in certificates.items()
-        },
-        "solve_time_s": solve["ipopt_total_s"],
-        "verify_time_s": verify_time,
-        "iterations": design.iterations,
-        "region": design.region,
-        "table": design.table,
-        "law": design.law,
-        "speed_m_s": design.speed,
-        "redesigns": redesigns,
-        "versions": versions(),
-        # Extras (after the contract's keys).
-        "force_limits_N": limits,
-        "force_limit_given": kwargs.get("force_limit") is not None,
-        "stop_threshold_N": design.stop_threshold,
-        "rely_on_stop": design.rely_on_stop,
-        "disturbance_N": design.disturbance,
-        "margin": margin,
-        "design_time_s": solve["design_s"],
-        "ipopt_solves": len(design.solve_times),
-        "ipopt_last_solve_s": design.solve_time,
-        "solver_status": design.solver_status,
-        "damping_ratio": design.damping_ratio,
-        "natural_frequency_rad_s": design.natural_frequency,
-        "history": history,
-        "notes": notes,
-    }
-
-
 def write_output(out: Path, build) -> tuple[Path, str]:
     """Write the folder atomically: ``build(tmp)`` fills a temporary sibling, renamed onto out.
 
@@ -349,7 +221,7 @@ def write_output(out: Path, build) -> tuple[Path, str]:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.diagrams.simulate import default_out_dir
 
-    kwargs = design_kwargs(args)
+    spec = design_spec(args)
     out = _check_out(Path(args.out) if args.out else default_out_dir("optimize"))
     quiet = args.json
 
@@ -358,12 +230,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"hrisafe optimize: {message}", file=sys.stderr, flush=True)
 
     if args.no_verify:
-        return _run(args, kwargs, out, say, None)
+        return _run(args, spec, out, say, None)
     from hrisafe.optimization.verify import stop_workers, verification_workers
 
     pool = verification_workers(VERIFY_WORKERS)  # the workers import Drake during the design
     try:
-        code = _run(args, kwargs, out, say, pool)
+        code = _run(args, spec, out, say, pool)
     except BaseException:
         stop_workers(pool)  # bad input, infeasible, interrupted: do not wait for the workers
         raise
@@ -371,13 +243,14 @@ def run(args: argparse.Namespace) -> int:
     return code
 
 
-def _run(args, kwargs, out: Path, say, pool) -> int:
-    from hrisafe.io import save_figure, write_json, write_text
+def _run(args, spec, out: Path, say, pool) -> int:
+    from hrisafe.io import save_figure
+    from hrisafe.optimization import design_io
     from hrisafe.optimization import gain_design as gd
     from hrisafe.optimization.certificates import certify_design
 
     t0 = time.perf_counter()
-    design = gd.design_gains(**kwargs)
+    design = gd.design_gains(spec)
     design_s = time.perf_counter() - t0
     say(
         f"design: K = {design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, "
@@ -390,10 +263,9 @@ def _run(args, kwargs, out: Path, say, pool) -> int:
     extra: dict = {}
 
     def meanwhile() -> None:
-        limit = kwargs["force_limit"] or design.force_limit_clamping
+        limit = spec.force_limit or design.force_limit_clamping
         limits = sorted(set(PARETO_LIMITS) | {float(limit)})
-        rest = {k: v for k, v in kwargs.items() if k != "force_limit"}
-        extra["pareto"] = gd.pareto_front(limits=limits, **rest)
+        extra["pareto"] = gd.pareto_front(spec, limits=limits)
         extra["limit"] = float(limit)
         extra["certified"] = _gains(design)
         extra["certificates"] = certify_design(design)
@@ -407,7 +279,6 @@ def _run(args, kwargs, out: Path, say, pool) -> int:
             verification = verify_design(
                 design,
                 out_dir=tmp,
-                design_kwargs=kwargs,
                 executor=pool,
                 progress=say,
                 meanwhile=meanwhile,
@@ -417,15 +288,11 @@ def _run(args, kwargs, out: Path, say, pool) -> int:
             meanwhile()
         if extra["certified"] != _gains(design):
             extra["certificates"] = certify_design(design)  # the re-design changed the gains
-        solve = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
-        record = design_record(design, kwargs, extra["certificates"], verification, solve)
-        yaml_text = design_yaml(design)
-        write_text(tmp / "design.yaml", yaml_text)
-        record["config_hash"] = hashlib.sha256(yaml_text.encode("utf-8")).hexdigest()
-        write_json(tmp / "design.json", record)
-        write_text(tmp / "pareto.csv", pareto_csv(extra["pareto"]))
+        timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
+        record = design_io.design_record(design, extra["certificates"], verification, timing)
+        text = design_io.write_design_files(tmp, design, record, extra["pareto"])
         save_figure(pareto_figure(extra["pareto"], extra["limit"]), tmp / "pareto.png", dpi=110)
-        return (tmp / "design.json").read_text(encoding="utf-8")
+        return text
 
     folder, text = write_output(out, build)
     record = json.loads(text)

@@ -62,6 +62,7 @@ its input holds just before the updates at t):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -127,8 +128,12 @@ class Station:
             runs (not itself in the diagram). Joint task: ``joint_controller``,
             ``joint_admittance``, ``sampler``, ``estimator``, ``push_torque``.
         loggers: ``VectorLogSink`` s by signal name (module docstring).
+        ports: the output port each logged signal comes from, by the same names (connect
+            your own systems to them before the diagram is built).
         approach: unit approach direction u [-].
         start_position: flange p_WE at ``q0`` [m].
+        builder: the ``DiagramBuilder`` while the station is open (``build_station(...,
+            build=False)``); None once :meth:`build` has made ``diagram``.
     """
 
     config: ScenarioConfig
@@ -140,12 +145,23 @@ class Station:
     human: Human | None
     systems: dict = field(default_factory=dict)
     loggers: dict = field(default_factory=dict)
+    ports: dict = field(default_factory=dict)
     approach: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_APPROACH))
     start_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    builder: DiagramBuilder | None = None
 
     def log_names(self) -> list[str]:
         """Names of the logged signals."""
         return list(self.loggers)
+
+    def build(self) -> Station:
+        """Build the open station's diagram (after adding your own systems); returns self."""
+        if self.builder is None:
+            raise ParameterError("the station is already built (build_station(..., build=True))")
+        self.diagram = self.builder.Build()
+        self.diagram.set_name(f"station_{self.config.name}")
+        self.builder = None
+        return self
 
 
 def approach_direction(cfg: ScenarioConfig) -> np.ndarray:
@@ -211,8 +227,21 @@ def _check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) 
         )
 
 
-def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = False) -> Station:
+def build_station(
+    cfg: ScenarioConfig,
+    *,
+    meshcat=None,
+    online_monitor: bool = False,
+    prebuild: Callable[[DiagramBuilder, Station], None] | None = None,
+    build: bool = True,
+) -> Station:
     """Build the scenario's diagram (see the module docstring).
+
+    The station is open to extension before ``Build()``: ``prebuild(builder, station)`` is
+    called with every system added and wired (add loggers or systems, connect them to
+    ``station.ports`` / ``station.systems``); or ``build=False`` returns the station open,
+    with ``station.builder``, and ``station.build()`` finishes it. The command line uses the
+    closed form.
 
     Args:
         cfg: a validated scenario (``hrisafe.config.load_scenario``).
@@ -221,6 +250,9 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
             ``contact_type`` / ``within_limit`` are then logged too). Default: the C++
             :func:`stop_latch` with the same stop law (measured ~15 us/tick cheaper); the run's
             contact classification is then made from the log by ``classify_contact``.
+        prebuild: called as ``prebuild(builder, station)`` just before ``Build()``.
+        build: False returns the station open (``station.diagram`` None until
+            ``station.build()``).
 
     Returns:
         The :class:`Station`.
@@ -285,9 +317,10 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
         station.systems["visualizer"] = MeshcatVisualizer.AddToBuilder(
             builder, scene_graph, meshcat, params
         )
-    station.diagram = builder.Build()
-    station.diagram.set_name(f"station_{cfg.name}")
-    return station
+    station.builder = builder
+    if prebuild is not None:
+        prebuild(builder, station)
+    return station.build() if build else station
 
 
 # ----------------------------------------------------------------------------------------------
@@ -300,6 +333,7 @@ def _log(builder: DiagramBuilder, station: Station, name: str, port: OutputPort)
     )
     builder.Connect(port, sink.get_input_port())
     station.loggers[name] = sink
+    station.ports[name] = port
     return sink
 
 

@@ -66,14 +66,11 @@ import time
 import casadi as ca
 import numpy as np
 
-from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
+from hrisafe.errors import InfeasibleError, require_positive
+from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.design_spec import DesignSpec, GainDesign, require_spec
 
-#: Default box bounds.
-STIFFNESS_BOUNDS = (1.0, 5000.0)  # [N/m] ASSUMPTION: range the thesis explored (50-9000 cut)
-DAMPING_BOUNDS = (0.1, 2000.0)  # [N s/m]
-MASS_BOUNDS = (0.5, 10.0)  # [kg]
-SPEED_BOUNDS = (0.005, 0.25)  # [m/s]
 #: Jury-condition margin of the filter's stability constraints [-].
 JURY_MARGIN = 0.05
 
@@ -101,109 +98,6 @@ _NLP_PARAMS = (
     "time_weight",
     "reg",
 )
-
-
-@dc.dataclass
-class GainDesign:
-    """A designed admittance (per axis x, y, z) and what the reduced model predicts for it.
-
-    Attributes:
-        mass, damping, stiffness: M [kg], B [N s/m], K [N/m] per axis.
-        law: admittance law the design is for.
-        speed: task speed [m/s].
-        steady_error: the objective, worst position error over the task [m].
-        goal_error: free-motion error at the goal F_d (1/K + 1/Kp) [m].
-        ramp_lag: lag while moving [m].
-        peak_force_clamping / peak_force_collision: simulated peaks [N].
-        force_limit_clamping / force_limit_collision: the limits used [N].
-        stop_threshold: stop threshold the design assumes [N] (None: stop assumed failed).
-        rely_on_stop: whether the clamping bound trusts the stop.
-        settling_time: 2 % settling time of the slowest closed-loop mode (free motion) [s].
-        damping_ratio, natural_frequency: of the admittance filter [-], [rad/s].
-        spectral_radius: max over k in [0, k_H] of the discrete closed-loop spectral radius.
-        solver_status, iterations, solve_time: of the last IPOPT solve ([s] wall).
-        solve_times: wall time of every IPOPT solve of this design [s].
-        region, table: body region used.
-        disturbance: F_d [N]; arm_mass: Lambda [kg].
-        notes: decisions taken on the way (fallbacks, conservative choices).
-    """
-
-    mass: list[float]
-    damping: list[float]
-    stiffness: list[float]
-    law: str
-    speed: float
-    steady_error: float
-    goal_error: float
-    ramp_lag: float
-    peak_force_clamping: float
-    peak_force_collision: float
-    force_limit_clamping: float
-    force_limit_collision: float
-    stop_threshold: float | None
-    rely_on_stop: bool
-    settling_time: float
-    damping_ratio: float
-    natural_frequency: float
-    spectral_radius: float
-    solver_status: str
-    iterations: int
-    solve_time: float
-    solve_times: list[float]
-    region: str
-    table: str
-    disturbance: float
-    arm_mass: float
-    notes: list[str] = dc.field(default_factory=list)
-
-    def to_config_overrides(self) -> dict[str, object]:
-        """Dotted ``hrisafe.config`` keys this design sets.
-
-        ``admittance.*`` always; ``trajectory.speed`` (the design holds for this speed); and
-        ``safety.force_limit`` / ``safety.stop`` for the stop the design assumes (the threshold
-        it computed, or a disabled stop when ``rely_on_stop`` is False: the case it was checked
-        for).
-        """
-        out: dict[str, object] = {
-            "admittance.mass": list(self.mass),
-            "admittance.damping": list(self.damping),
-            "admittance.stiffness": list(self.stiffness),
-            "admittance.law": self.law,
-            "trajectory.speed": self.speed,
-        }
-        if self.stop_threshold is not None:
-            out["safety.force_limit"] = self.stop_threshold
-            out["safety.stop"] = True
-        elif not self.rely_on_stop:
-            out["safety.stop"] = False
-        return out
-
-    def to_config_dict(self) -> dict:
-        """The overrides as a nested mapping (a partial scenario, for ``--config``)."""
-        nested: dict = {}
-        for key, value in self.to_config_overrides().items():
-            node = nested
-            *head, last = key.split(".")
-            for part in head:
-                node = node.setdefault(part, {})
-            node[last] = value
-        return nested
-
-    def to_yaml(self) -> str:
-        """YAML text loadable as ``hrisafe simulate --config design.yaml``."""
-        from pydrake.common.yaml import yaml_dump
-
-        return yaml_dump(self.to_config_dict())
-
-    def write_yaml(self, path) -> None:
-        """Write :meth:`to_yaml` atomically."""
-        from hrisafe.io import write_text
-
-        write_text(path, self.to_yaml())
-
-    def summary(self) -> dict:
-        """Plain dict of every field (JSON-ready)."""
-        return dc.asdict(self)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -272,21 +166,54 @@ _UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
 
 @dc.dataclass
 class DesignProblem:
+    """A :class:`DesignSpec` made numeric: its reduced loop, limits [N] and box bounds."""
+
+    spec: DesignSpec
     loop: rm.LoopParams
-    lim_clamp: float
-    lim_coll: float
-    region: str
-    table: str
-    rely_on_stop: bool
-    stop_threshold: float | None  # fixed threshold, or None (designed)
-    min_stop_threshold: float
-    clamp_position: float
-    collision_position: float
-    zeta: tuple[float, float]
-    bandwidth_ratio: float
+    lim_clamp: float  # [N]
+    lim_coll: float  # [N]
     bounds: dict[str, tuple[float, float]]
-    time_weight: float
     notes: list[str]
+
+    @property
+    def region(self) -> str:
+        return self.spec.region
+
+    @property
+    def table(self) -> str:
+        return self.spec.table
+
+    @property
+    def rely_on_stop(self) -> bool:
+        return self.spec.rely_on_stop
+
+    @property
+    def stop_threshold(self) -> float | None:
+        return self.spec.stop_threshold
+
+    @property
+    def min_stop_threshold(self) -> float:
+        return self.spec.min_stop_threshold
+
+    @property
+    def clamp_position(self) -> float:
+        return float(self.spec.clamp_position)
+
+    @property
+    def collision_position(self) -> float:
+        return float(self.spec.collision_position)
+
+    @property
+    def zeta(self) -> tuple[float, float]:
+        return (float(self.spec.zeta_bounds[0]), float(self.spec.zeta_bounds[1]))
+
+    @property
+    def bandwidth_ratio(self) -> float:
+        return float(self.spec.bandwidth_ratio)
+
+    @property
+    def time_weight(self) -> float:
+        return float(self.spec.time_weight)
 
     def nlp_params(
         self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
@@ -319,111 +246,49 @@ class DesignProblem:
         return np.array([values[n] for n in _NLP_PARAMS])
 
 
-def _region_limits(region: str, table: str, notes: list[str]):
-    from hrisafe.models.body_regions import load_region
-
-    r = load_region(region, table)
+def _region_limits(spec: DesignSpec, notes: list[str]):
+    """(quasi-static limit [N], transient limit [N], k_H [N/m], m_H [kg]) of the spec's region."""
+    r = load_region(spec.region, spec.table)
     transient = r.transient_force
     if transient is None:
         transient = r.quasi_static_force
         notes.append(
-            f"{table} gives no transient limit for {region!r} (transient contact not permitted);"
-            f" the collision case uses the quasi-static limit {transient:g} N (conservative)"
+            f"{spec.table} gives no transient limit for {spec.region!r} (transient contact not "
+            f"permitted); the collision case uses the quasi-static limit {transient:g} N"
         )
-    m_h = r.effective_mass
-    if m_h is None:
-        raise UnknownNameError(f"body region with an effective mass in {table}", region, ())
-    return r.quasi_static_force, transient, r.spring_constant, m_h
+    return r.quasi_static_force, transient, r.spring_constant, r.effective_mass
 
 
-def make_problem(
-    force_limit: float | None = 35.0,
-    region: str = "neck_front_larynx",
-    table: str = "thesis_table_1",
-    speed: float = 0.03,
-    law: str = "thesis",
-    mass: float = 2.0,
-    optimise_mass: bool = False,
-    optimise_speed: bool = False,
-    *,
-    rely_on_stop: bool = True,
-    stop_threshold: float | None = None,
-    min_stop_threshold: float = 10.0,
-    disturbance: float = rm.DEFAULT_DISTURBANCE,
-    clamp_position: float = 0.0,
-    collision_position: float = 0.5 * rm.PATH_LENGTH,
-    zeta_bounds: tuple[float, float] = (0.7, 2.0),
-    bandwidth_ratio: float = 1.0,
-    stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS,
-    damping_bounds: tuple[float, float] = DAMPING_BOUNDS,
-    mass_bounds: tuple[float, float] = MASS_BOUNDS,
-    speed_bounds: tuple[float, float] = SPEED_BOUNDS,
-    time_weight: float = 1e-4,
-    loop_overrides: dict | None = None,
-    limit_margin: float = 0.0,
-) -> DesignProblem:
-    """The design problem of :func:`design_gains` (same arguments), for :func:`evaluate`."""
+def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
+    """The design problem of ``spec`` (:func:`design_gains`), for :func:`evaluate`."""
+    spec = require_spec(spec)
     notes: list[str] = []
-    qs, tr, k_h, m_h = _region_limits(region, table, notes)
-    if force_limit is None:
+    qs, tr, k_h, m_h = _region_limits(spec, notes)
+    if spec.force_limit is None:
         lim_clamp, lim_coll = qs, tr
     else:
-        require_positive("force_limit", force_limit)
-        lim_clamp = lim_coll = float(force_limit)
-    require_in_range("limit_margin", limit_margin, lower=0.0, upper=1.0, upper_inclusive=False)
-    if limit_margin > 0.0:
-        lim_clamp, lim_coll = (lim * (1.0 - limit_margin) for lim in (lim_clamp, lim_coll))
+        lim_clamp = lim_coll = float(spec.force_limit)
+    if spec.limit_margin > 0.0:
+        lim_clamp, lim_coll = (lim * (1.0 - spec.limit_margin) for lim in (lim_clamp, lim_coll))
         notes.append(
-            f"designed against limits tightened by a margin of {100 * limit_margin:.2f} %: "
+            f"designed against limits tightened by a margin of {100 * spec.limit_margin:.2f} %: "
             f"{lim_clamp:.3f} N clamping, {lim_coll:.3f} N collision"
         )
-    require_positive("speed", speed)
-    require_positive("mass", mass)
-    require_positive("disturbance magnitude", abs(disturbance), allow_zero=True)
-    zmin, zmax = (float(z) for z in zeta_bounds)
-    require_positive("zeta_bounds[0]", zmin)
-    require_in_range("zeta_bounds[1]", zmax, lower=zmin)
-    require_positive("bandwidth_ratio", bandwidth_ratio)
-    require_positive("min_stop_threshold", min_stop_threshold)
-    if stop_threshold is not None:
-        require_positive("stop_threshold", stop_threshold)
-    require_in_range("clamp_position", clamp_position, lower=0.0, upper=rm.PATH_LENGTH)
-    require_in_range("collision_position", collision_position, lower=0.0, upper=rm.PATH_LENGTH)
-    bounds = {}
-    for name, b in (
-        ("stiffness", stiffness_bounds),
-        ("damping", damping_bounds),
-        ("mass", mass_bounds if optimise_mass else (mass, mass)),
-        ("speed", speed_bounds if optimise_speed else (speed, speed)),
-    ):
-        lo, hi = (float(x) for x in b)
-        require_positive(f"{name} lower bound", lo)
-        require_in_range(f"{name} upper bound", hi, lower=lo)
-        bounds[name] = (lo, hi)
     loop = rm.LoopParams(
-        mass=mass,
-        law=law,
+        mass=spec.mass,
+        law=spec.law,
         human_stiffness=k_h,
         human_mass=m_h,
-        disturbance=abs(disturbance),
-        speed=speed,
-        **(loop_overrides or {}),
+        disturbance=abs(spec.disturbance),
+        speed=spec.speed,
+        **(spec.loop_overrides or {}),
     )
     return DesignProblem(
+        spec=spec,
         loop=loop,
         lim_clamp=lim_clamp,
         lim_coll=lim_coll,
-        region=region,
-        table=table,
-        rely_on_stop=rely_on_stop,
-        stop_threshold=stop_threshold,
-        min_stop_threshold=min_stop_threshold,
-        clamp_position=float(clamp_position),
-        collision_position=float(collision_position),
-        zeta=(zmin, zmax),
-        bandwidth_ratio=float(bandwidth_ratio),
-        bounds=bounds,
-        time_weight=float(time_weight),
+        bounds=spec.box_bounds(),
         notes=notes,
     )
 
@@ -537,123 +402,77 @@ def _starts(problem: DesignProblem):
 
 
 def design_gains(
-    force_limit: float | None = 35.0,
-    region: str = "neck_front_larynx",
-    table: str = "thesis_table_1",
-    speed: float = 0.03,
-    law: str = "thesis",
-    mass: float = 2.0,
-    optimise_mass: bool = False,
-    optimise_speed: bool = False,
-    *,
-    rely_on_stop: bool = True,
-    stop_threshold: float | None = None,
-    min_stop_threshold: float = 10.0,
-    disturbance: float = rm.DEFAULT_DISTURBANCE,
-    clamp_position: float = 0.0,
-    collision_position: float = 0.5 * rm.PATH_LENGTH,
-    zeta_bounds: tuple[float, float] = (0.7, 2.0),
-    bandwidth_ratio: float = 1.0,
-    stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS,
-    damping_bounds: tuple[float, float] = DAMPING_BOUNDS,
-    mass_bounds: tuple[float, float] = MASS_BOUNDS,
-    speed_bounds: tuple[float, float] = SPEED_BOUNDS,
-    time_weight: float = 1e-4,
-    max_rounds: int = 8,
-    verbose: bool = False,
-    loop_overrides: dict | None = None,
-    limit_margin: float = 0.0,
+    spec: DesignSpec | None = None, *, max_rounds: int = 8, verbose: bool = False
 ) -> GainDesign:
     """Design admittance gains (B, K; optionally M and v) for the thesis task under a limit.
 
     Args:
-        force_limit: limit on the contact force [N] for both clamping and collision; None
-            takes the region's quasi-static limit (clamping) and transient limit (collision)
-            from ``table``.
-        region, table: body region (``hrisafe.models.body_regions``): k_H, m_H and limits.
-        speed: task speed [m/s] (start value if ``optimise_speed``).
-        law: ``thesis`` or ``tracking``.
-        mass: virtual mass M [kg] (start value if ``optimise_mass``).
-        optimise_mass, optimise_speed: make M / v decision variables (the objective then adds
-            ``time_weight * L / v`` [m], ``time_weight`` in m/s: 1e-4 trades 1 mm for 10 s).
-        rely_on_stop: trust the stop (True) or bound the force as if it failed (False).
-        stop_threshold: fixed stop threshold [N]; None: the design returns the highest
-            threshold that keeps the clamping peak under the limit (at least
-            ``min_stop_threshold`` [N], ASSUMPTION: 10 N, above F_d and the IFA's 5 N band, so
-            the disturbance and noise cannot trip it).
-        disturbance: constant force on the tool |F_d| [N] (ASSUMPTION, 2 N).
-        clamp_position: where along the path the body meets the tool in clamping [m].
-        collision_position: distance [m] from the tool's rest position at the start (offset
-            by the disturbance) to the free body's surface.
-        zeta_bounds: admissible damping ratios.
-        bandwidth_ratio: sqrt(K/M) <= ratio * sqrt(Kp/Lambda).
+        spec: the request (:class:`DesignSpec`; None: the thesis's, 35 N at 3 cm/s).
         max_rounds: simulate-and-correct rounds.
         verbose: print IPOPT's iterations.
-        loop_overrides: extra :class:`reduced_model.LoopParams` fields (kp, arm_mass, ...).
-        limit_margin: design against ``limit * (1 - limit_margin)`` (both limits), in [0, 1);
-            :func:`hrisafe.optimization.verify.verify_design` raises it when a full Drake
-            simulation breaks the limit. The design's ``force_limit_*`` are the tightened ones.
 
     Returns:
-        :class:`GainDesign`.
+        :class:`GainDesign` (``design.spec`` is ``spec``); its ``force_limit_*`` are the limits
+        designed against (tightened by ``spec.limit_margin``).
 
     Raises:
         InfeasibleError: no admissible gains meet the limits; the message gives the lowest
             limit that can be met at this speed and the highest speed for this limit.
     """
-    problem = make_problem(
-        force_limit,
-        region,
-        table,
-        speed,
-        law,
-        mass,
-        optimise_mass,
-        optimise_speed,
-        rely_on_stop=rely_on_stop,
-        stop_threshold=stop_threshold,
-        min_stop_threshold=min_stop_threshold,
-        disturbance=disturbance,
-        clamp_position=clamp_position,
-        collision_position=collision_position,
-        zeta_bounds=zeta_bounds,
-        bandwidth_ratio=bandwidth_ratio,
-        stiffness_bounds=stiffness_bounds,
-        damping_bounds=damping_bounds,
-        mass_bounds=mass_bounds,
-        speed_bounds=speed_bounds,
-        time_weight=time_weight,
-        loop_overrides=loop_overrides,
-        limit_margin=limit_margin,
-    )
-    return _design(problem, max_rounds, verbose)
+    require_positive("max_rounds", max_rounds)
+    return _design(make_problem(spec), int(max_rounds), verbose)
+
+
+@dc.dataclass
+class _Branch:
+    """The outcome of one branch of the clamping bound (:func:`_design_branch`)."""
+
+    stiffness: float  # [N/m]
+    damping: float  # [N s/m]
+    mass: float  # [kg]
+    speed: float  # [m/s]
+    threshold: float | None  # [N] stop threshold (None: no stop)
+    peak_clamping: float  # [N] simulated on the reduced model
+    peak_collision: float  # [N]
+    stats: dict  # IPOPT's stats of the last solve
+    solve_times: list[float] = dc.field(default_factory=list)  # [s] every IPOPT solve
+
+    @property
+    def solved(self) -> bool:
+        return bool(self.stats.get("success", False))
+
+    def meets(self, problem: DesignProblem) -> bool:
+        """IPOPT succeeded and the simulated peaks are within the problem's limits."""
+        return (
+            self.solved
+            and self.peak_clamping <= problem.lim_clamp
+            and self.peak_collision <= problem.lim_coll
+        )
+
+    def objective(self, problem: DesignProblem) -> float:
+        """The design objective at this branch's gains [m]."""
+        lp = problem.loop
+        err = rm.steady_error(lp.disturbance, self.stiffness, lp.kp)
+        err += rm.ramp_lag(self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping)
+        return err + problem.time_weight * lp.path_length / self.speed
 
 
 def _design(problem: DesignProblem, max_rounds: int = 8, verbose: bool = False) -> GainDesign:
     """Solve; with the stop trusted, also try the branch where the force never reaches it."""
     _check_collision_feasible(problem)
     branches = [True, False] if problem.rely_on_stop else [False]
-    found = []
-    times: list[float] = []
-    last = None
-    for stop_branch in branches:
-        res = _design_branch(problem, stop_branch, max_rounds, verbose)
-        times += res[-1]
-        last = res
-        K, B, M, v, threshold, pc, ph, stats, _ = res
-        if stats.get("success", False) and pc <= problem.lim_clamp and ph <= problem.lim_coll:
-            err = rm.steady_error(problem.loop.disturbance, K, problem.loop.kp) + rm.ramp_lag(
-                B, v, K, problem.loop.law, problem.loop.kp, problem.loop.arm_damping
-            )
-            found.append((err + problem.time_weight * problem.loop.path_length / v, res))
+    results = [_design_branch(problem, b, max_rounds, verbose) for b in branches]
+    times = [t for r in results for t in r.solve_times]
+    found = [r for r in results if r.meets(problem)]
     if not found:
-        K, B, M, v, threshold, pc, ph, stats, _ = last
-        raise InfeasibleError(_infeasible_message(problem, pc, ph, stats))
-    K, B, M, v, threshold, pc, ph, stats, _ = min(found, key=lambda item: item[0])[1]
-    return _result(problem, K, B, M, v, threshold, pc, ph, stats, times)
+        raise InfeasibleError(_infeasible_message(problem, results[-1]))
+    best = min(found, key=lambda r: r.objective(problem))
+    return _result(problem, best, times)
 
 
-def _design_branch(problem: DesignProblem, stop_branch: bool, max_rounds: int, verbose: bool):
+def _design_branch(
+    problem: DesignProblem, stop_branch: bool, max_rounds: int, verbose: bool
+) -> _Branch:
     """One branch of the clamping bound.
 
     ``stop_branch`` True: the stop fires (peak = T + F_d + rise during the delay). False: the
@@ -691,9 +510,7 @@ def _design_branch(problem: DesignProblem, stop_branch: bool, max_rounds: int, v
                 threshold = max(threshold, problem.min_stop_threshold)
         loop = _loop_for(problem, K, B, M, v, threshold)
         pc, ph, _stopped = _sim_peaks(problem, loop)
-        ok = bool(stats.get("success", False)) and pc <= problem.lim_clamp
-        ok = ok and ph <= problem.lim_coll
-        last = (K, B, M, v, threshold, pc, ph, stats)
+        last = _Branch(float(K), float(B), float(M), float(v), threshold, pc, ph, dict(stats))
         # Feedback: what the closed forms miss, measured on the discrete model.
         sur_at_sim = clamp_sur
         if stop_branch and threshold is not None:
@@ -702,16 +519,19 @@ def _design_branch(problem: DesignProblem, stop_branch: bool, max_rounds: int, v
         new_fac = fac * ph / max(coll_sur, 1e-12)
         converged = abs(new_off - off) < 2e-4 * problem.lim_clamp and abs(new_fac - fac) < 2e-4
         off, fac = new_off, max(new_fac, 1e-6)
-        if ok and (converged or not active):
+        if last.meets(problem) and (converged or not active):
             break
-        if not stats.get("success", False):
+        if not last.solved:
             break  # infeasible branch: more rounds will not help
         starts = [np.exp(w)] + _starts(problem)
-    return (*last, times)
+    last.solve_times = times
+    return last
 
 
-def _result(problem, K, B, M, v, threshold, pc, ph, stats, times) -> GainDesign:
+def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDesign:
     lp = problem.loop
+    K, B, M, v, threshold = best.stiffness, best.damping, best.mass, best.speed, best.threshold
+    stats = best.stats
     loop = _loop_for(problem, K, B, M, v, threshold)
     goal = rm.steady_error(lp.disturbance, K, lp.kp)
     lag = rm.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
@@ -740,8 +560,8 @@ def _result(problem, K, B, M, v, threshold, pc, ph, stats, times) -> GainDesign:
         steady_error=float(goal + lag),
         goal_error=float(goal),
         ramp_lag=float(lag),
-        peak_force_clamping=float(pc),
-        peak_force_collision=float(ph),
+        peak_force_clamping=float(best.peak_clamping),
+        peak_force_collision=float(best.peak_collision),
         force_limit_clamping=problem.lim_clamp,
         force_limit_collision=problem.lim_coll,
         stop_threshold=None if threshold is None else float(threshold),
@@ -758,6 +578,7 @@ def _result(problem, K, B, M, v, threshold, pc, ph, stats, times) -> GainDesign:
         table=problem.table,
         disturbance=float(lp.disturbance),
         arm_mass=float(lp.arm_mass),
+        spec=problem.spec,
         notes=notes,
     )
 
@@ -833,13 +654,17 @@ def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
     return best
 
 
-def _infeasible_message(problem: DesignProblem, pc: float, ph: float, stats: dict) -> str:
+def _infeasible_message(problem: DesignProblem, last: _Branch) -> str:
     low, K = _lowest_clamping_limit(problem)
     vmax = _highest_speed(problem, problem.lim_coll)
     how = "with the stop" if problem.rely_on_stop else "if the stop fails"
+    stats = last.stats
     best = ""
-    if stats.get("success", False):
-        best = f"; best design simulated at {pc:.1f} N clamping, {ph:.1f} N collision"
+    if last.solved:
+        best = (
+            f"; best design simulated at {last.peak_clamping:.1f} N clamping, "
+            f"{last.peak_collision:.1f} N collision"
+        )
     return (
         f"no admittance gains keep the clamping force <= {problem.lim_clamp:g} N {how} at "
         f"{problem.loop.speed:g} m/s (IPOPT: {stats.get('return_status', '?')}{best}); the "
@@ -853,25 +678,40 @@ def _infeasible_message(problem: DesignProblem, pc: float, ph: float, stats: dic
 # Pareto front and solve-time measurement
 
 
-def pareto_front(limits=(20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0), **kwargs):
-    """Re-solve with the force limit as a parameter.
+@dc.dataclass(frozen=True)
+class ParetoPoint:
+    """One point of :func:`pareto_front` (NaNs where no design meets the limit)."""
 
-    Returns:
-        rows ``(limit [N], steady error [m], peak clamping force [N], B [N s/m], K [N/m])``;
-        a limit no design can meet gives a row with NaNs.
-    """
-    rows = []
+    force_limit: float  # [N]
+    steady_error: float  # [m]
+    peak_force: float  # [N] simulated clamping peak
+    damping: float  # [N s/m]
+    stiffness: float  # [N/m]
+
+    @property
+    def feasible(self) -> bool:
+        return math.isfinite(self.steady_error)
+
+
+def pareto_front(
+    spec: DesignSpec | None = None, limits=(20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
+) -> list[ParetoPoint]:
+    """Re-solve ``spec`` with the force limit as a parameter (one point per limit)."""
+    spec = require_spec(spec)
+    points = []
     for lim in limits:
         require_positive("limit", lim)
         try:
-            d = design_gains(force_limit=float(lim), **kwargs)
+            d = design_gains(dc.replace(spec, force_limit=float(lim)))
         except InfeasibleError:
-            rows.append((float(lim), math.nan, math.nan, math.nan, math.nan))
+            points.append(ParetoPoint(float(lim), math.nan, math.nan, math.nan, math.nan))
             continue
-        rows.append(
-            (float(lim), d.steady_error, d.peak_force_clamping, d.damping[1], d.stiffness[1])
+        points.append(
+            ParetoPoint(
+                float(lim), d.steady_error, d.peak_force_clamping, d.damping[1], d.stiffness[1]
+            )
         )
-    return rows
+    return points
 
 
 def median_solve_time(design: GainDesign) -> float:

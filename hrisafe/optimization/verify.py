@@ -2,9 +2,10 @@
 
 :func:`verify_design` runs the built-in scenarios ``move_to_position``, ``clamping`` and
 ``collision`` (:func:`hrisafe.diagrams.simulate.run_scenario`, the full 7-DoF Gen3 with SAP
-contact at 1 kHz) with exactly the design's config keys (:meth:`GainDesign.to_config_overrides`:
-admittance M, B, K and law, ``trajectory.speed``, and the stop threshold the design assumes as
-``safety.force_limit``), and compares, per scenario, the steady error, the peak force on the body
+contact at 1 kHz) with exactly the design's loop (:meth:`GainDesign.apply_to`: admittance M, B,
+K and law, ``trajectory.speed``, the body region, the stop threshold the design assumes as
+``safety.force_limit``, and the disturbance push below; :func:`scenario_config` builds each
+run's config), and compares, per scenario, the steady error, the peak force on the body
 region and the settling time with what the design predicted.
 
 Like with like. The design assumes a constant disturbance F_d on the tool (payload or
@@ -79,7 +80,12 @@ from pathlib import Path
 
 import numpy as np
 
+from hrisafe.config import ScenarioConfig, load_scenario
+from hrisafe.diagrams.ik import flange_pose
+from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.diagrams.station import approach_direction
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
+from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.processes import stop_pool
@@ -128,7 +134,7 @@ class Verification:
         history: one entry per round: margin, stop threshold, gains and peaks.
         verify_time_s: wall time of the whole verification, re-designs included [s].
         run_dirs: scenario -> run folder (when ``out_dir`` was given).
-        overrides: scenario -> the ``--set`` strings its last run was built with.
+        configs: scenario -> the config its last run was built with.
         notes: what was done on the way (disturbance, shortening, re-runs, re-designs).
     """
 
@@ -142,7 +148,7 @@ class Verification:
     history: list[dict]
     verify_time_s: float
     run_dirs: dict[str, Path] = dc.field(default_factory=dict)
-    overrides: dict[str, list[str]] = dc.field(default_factory=dict)
+    configs: dict[str, ScenarioConfig] = dc.field(default_factory=dict)
     notes: list[str] = dc.field(default_factory=list)
 
     @property
@@ -246,23 +252,62 @@ def _predicted_stop_time(design: gd.GainDesign, clamp_position: float) -> float 
 @dc.dataclass
 class _Job:
     scenario: str
-    overrides: list[str]
-    gap: float | None  # [m] tool tip to face along the approach, or None (no body)
-    duration: float  # [s] (shortened) run length
+    config: ScenarioConfig  # the design applied, face placed, run length set
     full_duration: float  # [s] the scenario's own
     limit: float | None  # [N] limit of the body force
     out_dir: str | None
 
+    @property
+    def duration(self) -> float:
+        """Simulated time of the (possibly shortened) run [s]."""
+        return float(self.config.duration)
 
-def _fmt(value) -> str:
-    """A config value as YAML for ``--set``."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_fmt(v) for v in value) + "]"
-    if isinstance(value, float):
-        return repr(float(value))
-    return str(value)
+
+def _motion_end(cfg: ScenarioConfig) -> float:
+    """Time the tool reaches the goal [s]."""
+    t = cfg.trajectory
+    return t.start_time + float(np.linalg.norm(np.subtract(t.goal, t.start))) / t.speed
+
+
+def scenario_config(
+    design: gd.GainDesign,
+    scenario: str,
+    *,
+    disturbance: float | None = None,
+    clamp_position: float | None = None,
+    collision_position: float | None = None,
+) -> ScenarioConfig:
+    """The built-in ``scenario`` as the verification runs it, at the scenario's full length.
+
+    :meth:`GainDesign.apply_to` (gains, region, stop, the disturbance push, of magnitude
+    ``disturbance`` if given), and the body's face placed as the design assumed (module
+    docstring): ``clamp_position`` / ``collision_position`` [m], the spec's by default.
+    """
+    spec = design.spec
+    clamp = spec.clamp_position if clamp_position is None else float(clamp_position)
+    coll = spec.collision_position if collision_position is None else float(collision_position)
+    f_d = design.disturbance if disturbance is None else float(disturbance)
+    cfg = design.apply_to(load_scenario(scenario))
+    cfg = dc.replace(cfg, push=design.disturbance_push(cfg, f_d))
+    if scenario == "collision":
+        rest = abs(f_d) * (1.0 / design.stiffness[1] + 1.0 / cfg.cartesian_pd.kp_position)
+        cfg = place_face(cfg, coll + rest)  # ahead of the tool's rest position
+    elif scenario == "clamping":
+        cfg = dc.replace(place_face(cfg, max(clamp, MIN_CLAMP_GAP)), log_period=CLAMP_LOG_PERIOD)
+    return cfg
+
+
+def _shortened(design: gd.GainDesign, name: str, cfg: ScenarioConfig, clamp: float) -> float:
+    """Run length [s] after which the answer of scenario ``name`` cannot change."""
+    t_end = _motion_end(cfg)
+    if name == "move_to_position":
+        return t_end + MOVE_TAIL
+    if name == "collision":
+        return t_end + COLLISION_TAIL
+    t_stop = _predicted_stop_time(design, clamp)
+    if t_stop is None:
+        return float(cfg.duration)
+    return cfg.trajectory.start_time + t_stop + CLAMP_TAIL
 
 
 def _jobs(
@@ -275,76 +320,39 @@ def _jobs(
     limits: dict[str, float],
     shorten: bool,
 ) -> list[_Job]:
-    from hrisafe.config import load_scenario
-
-    base = [f"{k}={_fmt(v)}" for k, v in design.to_config_overrides().items()]
-    if not design.rely_on_stop:
-        base.append("safety.stop=false")  # the case the design was checked for
     jobs = []
     for name in scenarios:
-        cfg = load_scenario(name, None, base)
-        t = cfg.trajectory
-        path = float(np.linalg.norm(np.subtract(t.goal, t.start)))  # [m]
-        t_end = t.start_time + path / t.speed  # [s] end of the motion
-        u = np.subtract(t.goal, t.start) / path  # approach direction
-        sign = -1.0 if name == "move_to_position" else 1.0  # against / along the motion
-        push = (sign * abs(disturbance) * u).tolist()
-        ov = list(base)
-        if abs(disturbance) > 0.0:
-            ov += ["push.profile=constant", f"push.force={_fmt(push)}", "push.start=0.0"]
-        else:
-            ov += ["push.profile=none"]
-        ov += [f"human.region={design.region}", f"human.table={design.table}"]
-        gap = None
+        cfg = scenario_config(
+            design,
+            name,
+            disturbance=disturbance,
+            clamp_position=clamp_position,
+            collision_position=collision_position,
+        )
         full = float(cfg.duration)
-        duration = full
-        if name == "move_to_position":
-            duration = t_end + MOVE_TAIL
-        elif name == "collision":
-            kp = cfg.cartesian_pd.kp_position
-            rest = abs(disturbance) * (1.0 / design.stiffness[1] + 1.0 / kp)  # [m] push offset
-            gap = collision_position + rest
-            duration = t_end + COLLISION_TAIL
-        elif name == "clamping":
-            gap = max(clamp_position, MIN_CLAMP_GAP)
-            ov.append(f"log_period={CLAMP_LOG_PERIOD!r}")
-            t_stop = _predicted_stop_time(design, clamp_position)
-            if t_stop is not None:
-                duration = t.start_time + t_stop + CLAMP_TAIL
-        if not shorten:
-            duration = full
-        duration = min(duration, full)
+        duration = min(_shortened(design, name, cfg, clamp_position), full) if shorten else full
         run_dir = None if out_dir is None else str(Path(out_dir) / "runs" / name)
-        jobs.append(_Job(name, ov, gap, float(duration), full, limits.get(name), run_dir))
+        jobs.append(
+            _Job(name, dc.replace(cfg, duration=float(duration)), full, limits.get(name), run_dir)
+        )
     return jobs
 
 
-def _face_override(cfg, gap: float) -> str:
-    """``human.position`` placing the region's face ``gap`` [m] ahead of the tool tip."""
-    from hrisafe.diagrams.ik import flange_pose
-    from hrisafe.diagrams.station import approach_direction
-    from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
-
+def place_face(cfg: ScenarioConfig, gap: float) -> ScenarioConfig:
+    """``cfg`` with the body region's face ``gap`` [m] ahead of the tool tip along the motion."""
     u = approach_direction(cfg)
     R_WE = flange_pose(HOME_Q, cfg.actuator)[1]  # the station holds this orientation
     tip = np.asarray(cfg.trajectory.start) + R_WE @ np.array([0.0, 0.0, TOOL_TIP_OFFSET])
     face = tip + (gap + TOOL_TIP_RADIUS) * u
-    return f"human.position={_fmt([float(v) for v in face])}"
+    return dc.replace(cfg, human=dc.replace(cfg.human, position=[float(v) for v in face]))
 
 
 def _run_job(job: _Job) -> dict:
     """Run one verification scenario (a worker's task); re-run at full length if inconclusive."""
-    from hrisafe.config import load_scenario
-    from hrisafe.diagrams.simulate import run_scenario
-
-    ov = list(job.overrides)
-    if job.gap is not None:
-        ov.append(_face_override(load_scenario(job.scenario, None, ov), job.gap))
     durations = [job.duration] + ([job.full_duration] if job.duration < job.full_duration else [])
     rerun = None
     for k, duration in enumerate(durations):
-        final_ov = ov + [f"duration={duration!r}"]
-        cfg = load_scenario(job.scenario, None, final_ov)
+        cfg = dc.replace(job.config, duration=float(duration))
         wall0 = time.perf_counter()
         result = run_scenario(cfg, out_dir=job.out_dir)
         wall = time.perf_counter() - wall0
@@ -365,7 +373,7 @@ def _run_job(job: _Job) -> dict:
         "scenario": job.scenario,
         "summary": dict(result.summary),
         "extras": extras,
-        "overrides": final_ov,
+        "config": cfg,
         "out_dir": None if result.out_dir is None else str(result.out_dir),
     }
 
@@ -403,9 +411,7 @@ def analyse_run(
         "within_design_limit": None if limit is None else bool(peak <= limit),
     }
     conclusive: bool | str = True
-    tr = cfg.trajectory
-    path = float(np.linalg.norm(np.subtract(tr.goal, tr.start)))
-    t_end = tr.start_time + path / tr.speed
+    t_end = _motion_end(cfg)
     if scenario == "move_to_position" and n:
         actual, desired = log["actual_position"], log["desired_position"]
         err = metrics.norms(actual - desired)
@@ -546,20 +552,6 @@ def _limits(design: gd.GainDesign, margin0: float, scenarios) -> dict[str, float
     return out
 
 
-def _default_kwargs(design: gd.GainDesign) -> dict:
-    same = math.isclose(design.force_limit_clamping, design.force_limit_collision)
-    return dict(
-        force_limit=design.force_limit_clamping if same else None,
-        region=design.region,
-        table=design.table,
-        speed=design.speed,
-        law=design.law,
-        mass=design.mass[1],
-        disturbance=design.disturbance,
-        rely_on_stop=design.rely_on_stop,
-    )
-
-
 def _verified(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool]:
     runs = {}
     for r in results:
@@ -585,7 +577,6 @@ def verify_design(
     out_dir: str | os.PathLike | None = None,
     max_redesigns: int = 3,
     *,
-    design_kwargs: dict | None = None,
     disturbance: float | None = None,
     clamp_position: float | None = None,
     collision_position: float | None = None,
@@ -602,12 +593,9 @@ def verify_design(
         scenarios: any of :data:`SCENARIOS`.
         out_dir: folder whose ``runs/<scenario>/`` receive the run folders; None: none written.
         max_redesigns: bound on the re-design loop (0: verify only).
-        design_kwargs: the keyword arguments ``design_gains`` was called with (a re-design
-            re-solves with them and a ``limit_margin``); by default rebuilt from the design's
-            fields (limit, region, table, speed, law, mass, disturbance, stop trust).
         disturbance: |F_d| pushed on the tool in the runs [N]; the design's by default.
         clamp_position, collision_position: where the body meets the tool [m] (module
-            docstring); ``design_kwargs``' values, else gain_design's defaults (0 and L/2).
+            docstring); the design spec's by default.
         shorten: shorten the runs where the answer cannot change (module docstring).
         workers: processes for the runs when no ``executor`` is given (1: in this process).
         executor: a pool from :func:`verification_workers` to run them on.
@@ -629,12 +617,10 @@ def verify_design(
         raise UnknownNameError("verification scenario", "(none)", SCENARIOS)
     require_positive("max_redesigns", max_redesigns, allow_zero=True)
     require_positive("workers", workers)
-    kwargs = dict(_default_kwargs(design) if design_kwargs is None else design_kwargs)
-    margin = float(kwargs.pop("limit_margin", 0.0))
-    kwargs.pop("verbose", None)
-    clamp = float(kwargs.get("clamp_position", 0.0) if clamp_position is None else clamp_position)
-    coll = kwargs.get("collision_position", 0.5 * rm.PATH_LENGTH)
-    coll = float(coll if collision_position is None else collision_position)
+    margin = float(design.spec.limit_margin)
+    clamp = float(design.spec.clamp_position if clamp_position is None else clamp_position)
+    coll = design.spec.collision_position if collision_position is None else collision_position
+    coll = float(coll)
     require_in_range("clamp_position", clamp, lower=0.0, upper=rm.PATH_LENGTH)
     require_in_range("collision_position", coll, lower=0.0, upper=rm.PATH_LENGTH)
     f_d = float(design.disturbance if disturbance is None else disturbance)
@@ -675,7 +661,7 @@ def verify_design(
         )
         try:
             t_d = time.perf_counter()
-            new = gd.design_gains(**kwargs, limit_margin=new_margin)
+            new = gd.design_gains(dc.replace(design.spec, limit_margin=new_margin))
         except InfeasibleError as err:
             notes.append(f"re-design with margin {100 * new_margin:.2f} % is infeasible: {err}")
             break
@@ -713,6 +699,6 @@ def verify_design(
         history=history,
         verify_time_s=time.perf_counter() - t0,
         run_dirs={r["scenario"]: Path(r["out_dir"]) for r in results if r["out_dir"]},
-        overrides={r["scenario"]: r["overrides"] for r in results},
+        configs={r["scenario"]: r["config"] for r in results},
         notes=notes,
     )

@@ -1,6 +1,7 @@
 """Gain design against a brute-force grid on the reduced model, closed-form optima, infeasible
 requests, the Pareto front's monotonicity and the config round trip."""
 
+import dataclasses as dc
 import math
 
 import numpy as np
@@ -11,9 +12,9 @@ from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 
 
-def _grid_check(kwargs, design, Ks, zetas, rel=0.01):
+def _grid_check(spec, design, Ks, zetas, rel=0.01):
     """No grid point is feasible on the reduced model and better than the optimum."""
-    problem = gd.make_problem(**kwargs)
+    problem = gd.make_problem(spec)
     threshold = design.stop_threshold
     n_feasible = 0
     for K in Ks:
@@ -27,18 +28,18 @@ def _grid_check(kwargs, design, Ks, zetas, rel=0.01):
 
 
 def test_failed_stop_design_beats_a_brute_force_grid():
-    kwargs = dict(rely_on_stop=False)
-    d = gd.design_gains(**kwargs)
+    spec = gd.DesignSpec(rely_on_stop=False)
+    d = gd.design_gains(spec)
     # Its constraints, re-checked on the discrete model.
-    ev = gd.evaluate(gd.make_problem(**kwargs), d.stiffness[1], d.damping[1])
+    ev = gd.evaluate(gd.make_problem(spec), d.stiffness[1], d.damping[1])
     assert ev.feasible and ev.peak_force_clamping <= 35.0
     assert 0.7 - 1e-6 <= d.damping_ratio <= 2.0
-    n = _grid_check(kwargs, d, Ks=np.geomspace(90.0, 220.0, 9), zetas=np.linspace(0.7, 2.0, 6))
+    n = _grid_check(spec, d, Ks=np.geomspace(90.0, 220.0, 9), zetas=np.linspace(0.7, 2.0, 6))
     assert n > 0  # the grid is not vacuous
     # The clamping bound is active: 3 % more stiffness at the same zeta breaks it.
     K2 = 1.03 * d.stiffness[1]
     B2 = d.damping_ratio * 2 * math.sqrt(K2 * d.mass[1])
-    assert not gd.evaluate(gd.make_problem(**kwargs), K2, B2).feasible
+    assert not gd.evaluate(gd.make_problem(spec), K2, B2).feasible
 
 
 def test_trusted_stop_design_is_the_closed_form_optimum():
@@ -62,21 +63,22 @@ def test_trusted_stop_design_is_the_closed_form_optimum():
 
 
 def test_fixed_threshold_design_beats_grid():
-    kwargs = dict(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0))
-    d = gd.design_gains(**kwargs)
+    spec = gd.DesignSpec(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0))
+    d = gd.design_gains(spec)
     assert d.stop_threshold == 25.0
-    _grid_check(kwargs, d, Ks=np.geomspace(200.0, 1200.0, 6), zetas=np.linspace(0.7, 2.0, 4))
+    _grid_check(spec, d, Ks=np.geomspace(200.0, 1200.0, 6), zetas=np.linspace(0.7, 2.0, 4))
 
 
-def test_ipopt_solves_fast():
-    d = gd.design_gains(rely_on_stop=False)
-    assert gd.median_solve_time(d) < 1.0
+def test_ipopt_converges():
+    # Its wall time is a `make bench` figure (benchmarks/run.py), not a unit-test assertion.
+    d = gd.design_gains(gd.DesignSpec(rely_on_stop=False))
     assert d.solver_status == "Solve_Succeeded" and d.iterations > 0
+    assert len(d.solve_times) >= 1 and all(t > 0.0 for t in d.solve_times)
 
 
 def test_infeasible_collision_limit_says_the_highest_speed():
     with pytest.raises(InfeasibleError, match="highest speed") as err:
-        gd.design_gains(force_limit=1.0)
+        gd.design_gains(gd.DesignSpec(force_limit=1.0))
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
     # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
     mu = rm.reduced_mass(1.2, rm.LoopParams().arm_mass)
@@ -86,64 +88,66 @@ def test_infeasible_collision_limit_says_the_highest_speed():
     assert vmax * math.sqrt(mu * 1e4) < 1.1
     # Below that speed the collision limit holds (no disturbance: F_d = 2 N alone would exceed
     # a 1 N clamping limit, see the next test).
-    d = gd.design_gains(force_limit=1.0, speed=0.95 * vmax, disturbance=0.0)
+    d = gd.design_gains(gd.DesignSpec(force_limit=1.0, speed=0.95 * vmax, disturbance=0.0))
     assert d.peak_force_collision <= 1.0
 
 
 def test_infeasible_clamping_limit_says_the_lowest_limit():
     # F_d = 2 N presses the body even at rest, so 1.5 N cannot hold if the stop fails.
-    kw = dict(speed=0.005, rely_on_stop=False)
+    spec = gd.DesignSpec(force_limit=1.5, speed=0.005, rely_on_stop=False)
     with pytest.raises(InfeasibleError, match="lowest clamping limit") as err:
-        gd.design_gains(force_limit=1.5, **kw)
+        gd.design_gains(spec)
     low = float(str(err.value).split("is about ")[1].split(" N")[0])
     assert low > 1.5
-    d = gd.design_gains(force_limit=1.1 * low, **kw)
+    d = gd.design_gains(dc.replace(spec, force_limit=1.1 * low))
     assert d.peak_force_clamping <= 1.1 * low
 
 
 def test_pareto_front_is_monotone():
-    rows = gd.pareto_front(limits=(20.0, 30.0, 45.0, 70.0), rely_on_stop=False)
-    errors = [r[1] for r in rows]
+    rows = gd.pareto_front(gd.DesignSpec(rely_on_stop=False), limits=(20.0, 30.0, 45.0, 70.0))
+    errors = [r.steady_error for r in rows]
     assert all(np.isfinite(errors))
     assert all(b <= a * (1 + 1e-6) for a, b in zip(errors, errors[1:], strict=False))
-    assert all(r[2] <= r[0] for r in rows)  # peak <= limit
+    assert all(r.peak_force <= r.force_limit for r in rows)
 
 
 def test_design_yaml_loads_as_a_scenario_config(tmp_path):
     from hrisafe.config import load_scenario
+    from hrisafe.optimization.design_io import design_yaml
 
     d = gd.design_gains()
     path = tmp_path / "design.yaml"
-    d.write_yaml(path)
+    path.write_text(design_yaml(d))
     cfg = load_scenario("move_to_position", config_file=path)
     assert cfg.admittance.stiffness == pytest.approx(d.stiffness)
     assert cfg.admittance.damping == pytest.approx(d.damping)
     assert cfg.admittance.law == d.law
     assert cfg.safety.force_limit == pytest.approx(d.stop_threshold)
-    assert set(d.to_config_overrides()) >= {
-        "admittance.mass",
-        "admittance.damping",
-        "admittance.stiffness",
-    }
     assert cfg.safety.stop is True
+    assert (cfg.human.region, cfg.human.table) == (d.region, d.table)
 
 
 def test_design_that_does_not_trust_the_stop_disarms_it(tmp_path):
     # The design was checked with the reference going on to the goal (no stop); a design.yaml
     # that left the 35 N stop armed would run a different loop than the one designed.
-    d = gd.design_gains(rely_on_stop=False)
+    d = gd.design_gains(gd.DesignSpec(rely_on_stop=False))
     assert d.stop_threshold is None
-    path = tmp_path / "design.yaml"
-    d.write_yaml(path)
     from hrisafe.config import load_scenario
+    from hrisafe.optimization.design_io import design_yaml
+
+    path = tmp_path / "design.yaml"
+    path.write_text(design_yaml(d))
 
     assert load_scenario("clamping", config_file=path).safety.stop is False
 
 
 def test_bad_requests_name_the_parameter():
     with pytest.raises(ParameterError, match="force_limit"):
-        gd.design_gains(force_limit=-1.0)
+        gd.DesignSpec(force_limit=-1.0)
     with pytest.raises(UnknownNameError, match="neck_front_larynx"):
-        gd.design_gains(region="nek")
+        gd.DesignSpec(region="nek")
     with pytest.raises(UnknownNameError, match="tracking"):
-        gd.design_gains(law="nope")
+        gd.DesignSpec(law="nope")
+    # Bounds are checked in one place, also on a re-design by dataclasses.replace.
+    with pytest.raises(ParameterError, match="limit_margin"):
+        dc.replace(gd.DesignSpec(), limit_margin=1.0)

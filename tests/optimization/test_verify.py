@@ -55,10 +55,9 @@ def test_face_sits_the_requested_gap_ahead_of_the_tool_tip(design):
     # the gap asked for.
     from hrisafe.diagrams.station import build_station
 
-    overrides = [f"admittance.stiffness={design.stiffness[1]!r}"]
-    base = load_scenario("clamping", None, overrides)
+    base = design.apply_to(load_scenario("clamping"))
     gap = 0.0314  # [m]
-    cfg = load_scenario("clamping", None, [*overrides, vf._face_override(base, gap)])
+    cfg = vf.place_face(base, gap)
     station = build_station(cfg)
     context = station.diagram.CreateDefaultContext()
     sg_context = station.scene_graph.GetMyContextFromRoot(context)

@@ -11,6 +11,7 @@ region is moved close to the start so that the contact and the stop happen withi
 from __future__ import annotations
 
 import csv
+import dataclasses as dc
 import hashlib
 import io
 from importlib import metadata
@@ -58,13 +59,12 @@ def make_design_folder(root, runs=SHORT_RUNS, pareto_limits=PARETO_LIMITS):
     from hrisafe.diagrams.simulate import run_scenario
     from hrisafe.io import write_json, write_text
     from hrisafe.optimization.certificates import certify_design
-    from hrisafe.optimization.gain_design import design_gains, pareto_front
+    from hrisafe.optimization.gain_design import DesignSpec, design_gains, pareto_front
 
     out = root / "design"
-    d = design_gains(force_limit=35.0, speed=0.03)
+    d = design_gains(DesignSpec(force_limit=35.0, speed=0.03))
     certs = certify_design(d)
     config = d.to_config_dict()
-    config["human"] = {"region": d.region, "table": d.table}
     yaml_text = yaml_dump(config)
     write_text(out / "design.yaml", yaml_text)
     summaries = {}
@@ -81,7 +81,7 @@ def make_design_folder(root, runs=SHORT_RUNS, pareto_limits=PARETO_LIMITS):
             "limit_N": limit,
             "within_design_limit": None if limit is None else bool(body.max() <= limit),
         }
-    rows = pareto_front(limits=pareto_limits, speed=0.03)
+    rows = [dc.astuple(p) for p in pareto_front(DesignSpec(speed=0.03), limits=pareto_limits)]
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(["force_limit_N", "steady_error_m", "peak_force_N", "B_N_s_per_m", "K_N_per_m"])

@@ -1,0 +1,49 @@
+"""Design admittance gains for a request, run the design in Drake, and read its verdict.
+
+The Python front door of hrisafe in a few lines: a :class:`hrisafe.DesignSpec` (the request),
+:func:`hrisafe.design_gains` (IPOPT on the reduced model), :meth:`GainDesign.apply_to` (the
+scenario run with the design's gains, body region, stop threshold and disturbance push, as the
+verification runs it), :func:`hrisafe.run_scenario` (Drake), and :func:`hrisafe.assess` (the one
+verdict). ``--verify`` also runs the full verification (three Drake scenarios).
+
+    python examples/design_and_verify.py [--force-limit N] [--speed M_S] [--duration S] [--verify]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+import hrisafe
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--force-limit", type=float, default=35.0, help="[N] (thesis: 35 N)")
+    parser.add_argument("--speed", type=float, default=0.03, help="[m/s] (thesis: 0.03 m/s)")
+    parser.add_argument("--duration", type=float, help="[s] simulated time of the clamping run")
+    parser.add_argument("--verify", action="store_true", help="also run the full verification")
+    args = parser.parse_args(argv)
+
+    design = hrisafe.design_gains(
+        hrisafe.DesignSpec(force_limit=args.force_limit, speed=args.speed)
+    )
+    cfg = design.apply_to(hrisafe.load_scenario("clamping"))  # gains, region, stop, push
+    if args.duration is not None:
+        cfg = dataclasses.replace(cfg, duration=args.duration)
+    run = hrisafe.run_scenario(cfg)
+    print(
+        f"K = {design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, stop threshold "
+        f"{design.stop_threshold:.2f} N; clamping peak body force "
+        f"{run.summary['peak_body_force_N']:.2f} N (limit {args.force_limit:g} N)"
+    )
+    out = {"design": design, "config": cfg, "run": run}
+    if args.verify:
+        verification = hrisafe.verify_design(design, workers=2)
+        out["verification"] = verification
+        print(verification.assessment.text())
+    return out
+
+
+if __name__ == "__main__":
+    main()

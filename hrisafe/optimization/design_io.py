@@ -1,0 +1,380 @@
+"""The design folder (``hrisafe optimize --out DIR``): what it holds, written and read in one place.
+
+A design folder holds
+
+* ``design.yaml``: the design as a partial scenario (:meth:`GainDesign.to_config_dict`),
+  loadable with ``hrisafe simulate SCENARIO --config DIR/design.yaml``;
+* ``design.json``: the design record (:func:`design_record`; keys :data:`JSON_KEYS` first, then
+  extras), with ``config_hash``, the sha256 of ``design.yaml``, and ``assessment``, the verdict
+  of :func:`hrisafe.analysis.assessment.assess` and every check behind it;
+* ``pareto.csv``: the design re-solved with the force limit as a parameter;
+* ``runs/<scenario>/``: one run folder per verification scenario.
+
+:func:`load_design` reads a folder back and checks it; every problem raises
+:class:`~hrisafe.errors.ConfigError` with one line naming the file and what was found.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses as dc
+import hashlib
+import io
+import json
+import math
+import os
+from importlib import metadata
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump
+
+from hrisafe.errors import ConfigError
+from hrisafe.io import write_json, write_text
+from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.design_spec import GainDesign
+from hrisafe.optimization.verify import prediction
+
+#: Keys of design.json (the contract shared with the report builder).
+JSON_KEYS = (
+    "gains",
+    "predicted",
+    "verified",
+    "force_limit_N",
+    "within_limit",
+    "certificates",
+    "solve_time_s",
+    "verify_time_s",
+    "iterations",
+    "region",
+    "table",
+    "law",
+    "speed_m_s",
+    "redesigns",
+    "versions",
+    "config_hash",
+)
+#: Keys of ``design.json`` a reader needs.
+REQUIRED_DESIGN_KEYS = ("gains", "predicted", "verified", "force_limit_N", "certificates")
+#: The three metrics ``predicted`` and ``verified`` of design.json carry.
+DESIGN_METRICS = ("steady_error_m", "peak_contact_force_N", "settling_time_s")
+#: Packages whose versions design.json records.
+VERSIONED = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
+#: Columns of pareto.csv (SI units in the names), the fields of ``gain_design.ParetoPoint``.
+PARETO_COLUMNS = (
+    "force_limit_N",
+    "steady_error_m",
+    "peak_force_N",
+    "damping_Ns_m",
+    "stiffness_N_m",
+)
+DESIGN_YAML_HEADER = (
+    "# hrisafe optimize: admittance design (hrisafe.optimization.gain_design).\n"
+    "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
+    "# safety.force_limit is the stop threshold the design assumes (below the force limit:\n"
+    "# the force overshoots the threshold by the disturbance and the detection delay).\n"
+    "# The verification also pushes the tool with the design's constant disturbance\n"
+    "# (GainDesign.apply_to); this file cannot carry it (its direction depends on the scenario).\n"
+)
+
+
+def sha256_text(text: str) -> str:
+    """sha256 (hex) of ``text`` encoded as UTF-8."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def versions() -> dict[str, str | None]:
+    """Installed versions of the packages in :data:`VERSIONED`."""
+    out = {}
+    for name in VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def design_yaml(design: GainDesign) -> str:
+    """design.yaml: the design's scenario keys (gains, speed, region, stop), as YAML text."""
+    return DESIGN_YAML_HEADER + yaml_dump(design.to_config_dict())
+
+
+def pareto_csv(points) -> str:
+    """The Pareto points (``gain_design.ParetoPoint``) as CSV text, :data:`PARETO_COLUMNS`."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(PARETO_COLUMNS)
+    for point in points:
+        w.writerow(["" if not math.isfinite(v) else f"{v:.9g}" for v in dc.astuple(point)])
+    return buf.getvalue()
+
+
+def design_record(design: GainDesign, certificates: dict, verification, timing: dict) -> dict:
+    """The design.json object, without ``config_hash`` and ``assessment`` (added on writing).
+
+    Args:
+        design: the design (the re-designed one after a verification that re-designed).
+        certificates: name -> ``certificates.Certificate`` of this design.
+        verification: the ``verify.Verification``, or None (not verified).
+        timing: ``ipopt_total_s`` and ``design_s`` [s].
+    """
+    if verification is not None:
+        predicted, verified = verification.predicted, verification.verified
+        limits = dict(verification.force_limits)
+        within = verification.within_limit
+        redesigns, margin = verification.redesigns, verification.margin
+        verify_time, history = verification.verify_time_s, verification.history
+        notes = list(design.notes) + list(verification.notes)
+    else:
+        predicted, verified = prediction(design), None
+        limits = {
+            "clamping": design.force_limit_clamping,
+            "collision": design.force_limit_collision,
+        }
+        within = (
+            design.peak_force_clamping <= limits["clamping"]
+            and design.peak_force_collision <= limits["collision"]
+        )
+        redesigns, margin, verify_time, history = 0, 0.0, None, []
+        notes = list(design.notes) + ["not verified in Drake"]
+    return {
+        "gains": {
+            "mass": list(design.mass),
+            "damping": list(design.damping),
+            "stiffness": list(design.stiffness),
+        },
+        "predicted": predicted,
+        "verified": verified,
+        "force_limit_N": limits.get("clamping", design.force_limit_clamping),
+        "within_limit": bool(within),
+        "certificates": {
+            name: {"holds": c.holds, "margin": c.margin, "detail": c.detail}
+            for name, c in certificates.items()
+        },
+        "solve_time_s": timing["ipopt_total_s"],
+        "verify_time_s": verify_time,
+        "iterations": design.iterations,
+        "region": design.region,
+        "table": design.table,
+        "law": design.law,
+        "speed_m_s": design.speed,
+        "redesigns": redesigns,
+        "versions": versions(),
+        # Extras (after the contract's keys).
+        "force_limits_N": limits,
+        "force_limit_given": design.spec.force_limit is not None,
+        "stop_threshold_N": design.stop_threshold,
+        "rely_on_stop": design.rely_on_stop,
+        "disturbance_N": design.disturbance,
+        "path_length_m": design_path_length(design),
+        "margin": margin,
+        "design_time_s": timing["design_s"],
+        "ipopt_solves": len(design.solve_times),
+        "ipopt_last_solve_s": design.solve_time,
+        "solver_status": design.solver_status,
+        "damping_ratio": design.damping_ratio,
+        "natural_frequency_rad_s": design.natural_frequency,
+        "spectral_radius": design.spectral_radius,
+        "history": history,
+        "notes": notes,
+    }
+
+
+def design_path_length(design: GainDesign) -> float:
+    """Length of the task's path [m] the design was made for."""
+    overrides = design.spec.loop_overrides or {}
+    return float(overrides.get("path_length", rm.PATH_LENGTH))
+
+
+def write_design_files(folder: Path, design: GainDesign, record: dict, pareto=None) -> str:
+    """Write design.yaml, design.json (with ``config_hash``) and pareto.csv into ``folder``.
+
+    Returns:
+        The design.json text.
+    """
+    folder = Path(folder)
+    text = design_yaml(design)
+    write_text(folder / "design.yaml", text)
+    record = {**record, "config_hash": sha256_text(text)}
+    write_json(folder / "design.json", record)
+    if pareto is not None:
+        write_text(folder / "pareto.csv", pareto_csv(pareto))
+    return (folder / "design.json").read_text(encoding="utf-8")
+
+
+# ----------------------------------------------------------------------------------------------
+# Reading
+
+
+@dc.dataclass
+class DesignFolder:
+    """A design folder, read and checked.
+
+    Attributes:
+        path: the folder.
+        design: ``design.json``.
+        design_yaml: ``design.yaml`` text.
+        config_hash: sha256 (hex) of ``design_yaml`` (UTF-8).
+        pareto_header, pareto_rows: ``pareto.csv`` (rows as floats; NaN for empty cells);
+            empty when the folder has no ``pareto.csv``.
+        run_dirs: the folders ``runs/<scenario>/`` holding a ``summary.json``, in the order of
+            ``design["verified"]["runs"]`` (then any others, by name).
+    """
+
+    path: Path
+    design: dict
+    design_yaml: str
+    config_hash: str
+    pareto_header: list[str] = dc.field(default_factory=list)
+    pareto_rows: list[list[float]] = dc.field(default_factory=list)
+    run_dirs: list[Path] = dc.field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        """The folder's name (how a design is named in reports and exports)."""
+        return self.path.resolve().name
+
+
+def one_line(err) -> str:
+    """An exception's message on one line."""
+    return " ".join(str(err).split())
+
+
+def read_text(path: Path, what: str) -> str:
+    """The text of ``path``; ConfigError (naming ``what``) if missing or unreadable."""
+    if not path.is_file():
+        raise ConfigError(f"{what}: {str(path)!r} is missing")
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError(f"{what}: cannot read {str(path)!r}: {one_line(err)}") from None
+
+
+def read_json(path: Path, what: str) -> dict:
+    """The JSON object in ``path``; ConfigError if it is not one."""
+    text = read_text(path, what)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ConfigError(
+            f"{what}: {str(path)!r} is not valid JSON (line {err.lineno}, column {err.colno}: "
+            f"{err.msg})"
+        ) from None
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"{what}: {str(path)!r} must hold a JSON object; got {type(data).__name__}"
+        )
+    return data
+
+
+def require_keys(data: dict, keys, path: Path, what: str) -> None:
+    """ConfigError naming the keys of ``keys`` that ``data`` (read from ``path``) lacks."""
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ConfigError(
+            f"{what}: {str(path)!r} lacks key(s) {', '.join(missing)}; "
+            f"has {', '.join(sorted(data)) or 'none'}"
+        )
+
+
+def is_number(value) -> bool:
+    """An int or float (not a bool)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def load_design(path: str | os.PathLike, what: str = "--design") -> DesignFolder:
+    """Read and check a design folder or its ``design.json`` (module docstring).
+
+    ``design.json`` and ``design.yaml`` are required; ``pareto.csv`` is read when present.
+
+    Raises:
+        ConfigError: one line naming the file and the problem.
+    """
+    p = Path(path)
+    if p.is_dir():
+        folder, json_path = p, p / "design.json"
+    elif p.suffix == ".json":
+        folder, json_path = p.parent, p
+    else:
+        raise ConfigError(
+            f"{what} must be a design folder or its design.json; got {str(p)!r}"
+            + ("" if p.exists() else " (does not exist)")
+        )
+    design = read_json(json_path, what)
+    _check_record(design, json_path, what)
+    yaml_text = read_text(folder / "design.yaml", what)
+    header, rows = [], []
+    pareto = folder / "pareto.csv"
+    if pareto.exists():
+        header, rows = _read_pareto(pareto, what)
+    return DesignFolder(
+        path=folder,
+        design=design,
+        design_yaml=yaml_text,
+        config_hash=sha256_text(yaml_text),
+        pareto_header=header,
+        pareto_rows=rows,
+        run_dirs=_design_runs(folder, design),
+    )
+
+
+def _check_record(design: dict, json_path: Path, what: str) -> None:
+    require_keys(design, REQUIRED_DESIGN_KEYS, json_path, what)
+    gains = design["gains"]
+    if not isinstance(gains, dict):
+        raise ConfigError(f"{what}: {str(json_path)!r} 'gains' must be an object; got {gains!r}")
+    for key in ("mass", "damping", "stiffness"):
+        values = gains.get(key)
+        if not (isinstance(values, list) and len(values) == 3 and all(map(is_number, values))):
+            raise ConfigError(
+                f"{what}: {str(json_path)!r} gains.{key} must be 3 numbers; got {values!r}"
+            )
+    for part in ("predicted", "verified"):
+        block = design[part]
+        if block is None and part == "verified":
+            continue  # not verified in Drake
+        if not isinstance(block, dict):
+            raise ConfigError(f"{what}: {str(json_path)!r} '{part}' must be an object")
+        require_keys(block, DESIGN_METRICS, json_path, f"{what} ({part})")
+    if not isinstance(design["certificates"], dict):
+        raise ConfigError(f"{what}: {str(json_path)!r} 'certificates' must be an object")
+    for name, cert in design["certificates"].items():
+        if not isinstance(cert, dict) or "holds" not in cert:
+            raise ConfigError(
+                f"{what}: {str(json_path)!r} certificates.{name} must be an object with 'holds'"
+                f", 'margin' and 'detail'; got {cert!r}"
+            )
+
+
+def _read_pareto(path: Path, what: str) -> tuple[list[str], list[list[float]]]:
+    text = read_text(path, what)
+    table = [r for r in csv.reader(text.splitlines()) if r]
+    if not table:
+        raise ConfigError(f"{what}: {str(path)!r} is empty; expected a header and rows")
+    header = [h.strip() for h in table[0]]
+    rows = []
+    for i, r in enumerate(table[1:], start=2):
+        if len(r) != len(header):
+            raise ConfigError(
+                f"{what}: {str(path)!r} line {i} has {len(r)} cells; the header has {len(header)}"
+            )
+        row = []
+        for cell in r:
+            cell = cell.strip()
+            try:
+                row.append(math.nan if cell in ("", "nan", "NaN", "null") else float(cell))
+            except ValueError:
+                raise ConfigError(
+                    f"{what}: {str(path)!r} line {i}: {cell!r} is not a number"
+                ) from None
+        rows.append(row)
+    return header, rows
+
+
+def _design_runs(folder: Path, design: dict) -> list[Path]:
+    root = folder / "runs"
+    if not root.is_dir():
+        return []
+    found = {p.name: p for p in sorted(root.iterdir()) if (p / "summary.json").is_file()}
+    order = list((design.get("verified") or {}).get("runs") or {})
+    names = [n for n in order if n in found] + [n for n in found if n not in order]
+    return [found[n] for n in names]

@@ -1,0 +1,260 @@
+"""What a gain design is asked for (:class:`DesignSpec`) and what it answers (:class:`GainDesign`).
+
+A :class:`DesignSpec` holds every input of :func:`hrisafe.optimization.gain_design.design_gains`
+and checks its bounds in one place, when it is made (also by ``dataclasses.replace``). A
+:class:`GainDesign` keeps the spec it was designed for, so a re-design is
+``design_gains(dataclasses.replace(design.spec, ...))``, and :meth:`GainDesign.apply_to` turns a
+scenario into the loop the design was checked for: its gains, body region and stop threshold,
+plus the constant disturbance push the design assumes (thesis section 6.2; the push stands for
+the payload or gravity-compensation error F_d of the reduced model).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+from hrisafe.config import ADMITTANCE_LAWS, PushConfig, ScenarioConfig
+from hrisafe.diagrams.station import approach_direction
+from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
+from hrisafe.models.body_regions import load_region
+from hrisafe.optimization import reduced_model as rm
+
+#: Default box bounds.
+STIFFNESS_BOUNDS = (1.0, 5000.0)  # [N/m] ASSUMPTION: range the thesis explored (50-9000 cut)
+DAMPING_BOUNDS = (0.1, 2000.0)  # [N s/m]
+MASS_BOUNDS = (0.5, 10.0)  # [kg]
+SPEED_BOUNDS = (0.005, 0.25)  # [m/s]
+
+
+@dc.dataclass(frozen=True)
+class DesignSpec:
+    """The design request (thesis section 6.2 by default: 35 N, 3 cm/s, neck front, thesis law).
+
+    Attributes:
+        force_limit: limit on the contact force [N] for clamping and collision; None takes the
+            region's quasi-static (clamping) and transient (collision) limits from ``table``.
+        region, table: body region (``hrisafe.models.body_regions``): k_H, m_H and limits.
+        speed: task speed [m/s] (start value if ``optimise_speed``).
+        law: ``thesis`` or ``tracking``.
+        mass: virtual mass M [kg] (start value if ``optimise_mass``).
+        optimise_mass, optimise_speed: make M / v decision variables (the objective then adds
+            ``time_weight * L / v`` [m], ``time_weight`` in m/s: 1e-4 trades 1 mm for 10 s).
+        rely_on_stop: trust the stop (True) or bound the force as if it failed (False).
+        stop_threshold: fixed stop threshold [N]; None: the design returns the highest
+            threshold that keeps the clamping peak under the limit (at least
+            ``min_stop_threshold`` [N], ASSUMPTION: 10 N, above F_d and the IFA's 5 N band, so
+            the disturbance and noise cannot trip it).
+        disturbance: constant force on the tool |F_d| [N] (ASSUMPTION, 2 N).
+        clamp_position: where along the path the body meets the tool in clamping [m].
+        collision_position: distance [m] from the tool's rest position at the start (offset
+            by the disturbance) to the free body's surface.
+        zeta_bounds: admissible damping ratios [-].
+        bandwidth_ratio: sqrt(K/M) <= ratio * sqrt(Kp/Lambda) [-].
+        stiffness_bounds, damping_bounds, mass_bounds, speed_bounds: box bounds (SI).
+        time_weight: weight of the task time in the objective [m/s].
+        loop_overrides: extra :class:`reduced_model.LoopParams` fields (kp, arm_mass, ...).
+        limit_margin: design against ``limit * (1 - limit_margin)`` (both limits), in [0, 1);
+            the verification raises it when a full Drake simulation breaks the limit.
+    """
+
+    force_limit: float | None = 35.0
+    region: str = "neck_front_larynx"
+    table: str = "thesis_table_1"
+    speed: float = 0.03
+    law: str = "thesis"
+    mass: float = 2.0
+    optimise_mass: bool = False
+    optimise_speed: bool = False
+    rely_on_stop: bool = True
+    stop_threshold: float | None = None
+    min_stop_threshold: float = 10.0
+    disturbance: float = rm.DEFAULT_DISTURBANCE
+    clamp_position: float = 0.0
+    collision_position: float = 0.5 * rm.PATH_LENGTH
+    zeta_bounds: tuple[float, float] = (0.7, 2.0)
+    bandwidth_ratio: float = 1.0
+    stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS
+    damping_bounds: tuple[float, float] = DAMPING_BOUNDS
+    mass_bounds: tuple[float, float] = MASS_BOUNDS
+    speed_bounds: tuple[float, float] = SPEED_BOUNDS
+    time_weight: float = 1e-4
+    loop_overrides: dict | None = None
+    limit_margin: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.law not in ADMITTANCE_LAWS:
+            raise UnknownNameError("admittance law", self.law, ADMITTANCE_LAWS)
+        if load_region(self.region, self.table).effective_mass is None:
+            raise UnknownNameError(
+                f"body region with an effective mass in {self.table}", self.region, ()
+            )
+        if self.force_limit is not None:
+            require_positive("force_limit", self.force_limit)
+        require_in_range(
+            "limit_margin", self.limit_margin, lower=0.0, upper=1.0, upper_inclusive=False
+        )
+        require_positive("speed", self.speed)
+        require_positive("mass", self.mass)
+        require_positive("disturbance magnitude", abs(self.disturbance), allow_zero=True)
+        zmin, zmax = self.zeta_bounds
+        require_positive("zeta_bounds[0]", zmin)
+        require_in_range("zeta_bounds[1]", zmax, lower=zmin)
+        require_positive("bandwidth_ratio", self.bandwidth_ratio)
+        require_positive("min_stop_threshold", self.min_stop_threshold)
+        if self.stop_threshold is not None:
+            require_positive("stop_threshold", self.stop_threshold)
+        require_in_range("clamp_position", self.clamp_position, lower=0.0, upper=rm.PATH_LENGTH)
+        require_in_range(
+            "collision_position", self.collision_position, lower=0.0, upper=rm.PATH_LENGTH
+        )
+        require_positive("time_weight", self.time_weight, allow_zero=True)
+        for name, (lo, hi) in self.box_bounds().items():
+            require_positive(f"{name} lower bound", lo)
+            require_in_range(f"{name} upper bound", hi, lower=lo)
+
+    def box_bounds(self) -> dict[str, tuple[float, float]]:
+        """Bounds of the decision variables K, B, M, v (M and v fixed unless optimised)."""
+        mass = self.mass_bounds if self.optimise_mass else (self.mass, self.mass)
+        speed = self.speed_bounds if self.optimise_speed else (self.speed, self.speed)
+        pairs = {
+            "stiffness": self.stiffness_bounds,
+            "damping": self.damping_bounds,
+            "mass": mass,
+            "speed": speed,
+        }
+        return {name: (float(b[0]), float(b[1])) for name, b in pairs.items()}
+
+
+@dc.dataclass
+class GainDesign:
+    """A designed admittance (per axis x, y, z) and what the reduced model predicts for it.
+
+    Attributes:
+        mass, damping, stiffness: M [kg], B [N s/m], K [N/m] per axis.
+        law: admittance law the design is for.
+        speed: task speed [m/s].
+        steady_error: the objective, worst position error over the task [m].
+        goal_error: free-motion error at the goal F_d (1/K + 1/Kp) [m].
+        ramp_lag: lag while moving [m].
+        peak_force_clamping / peak_force_collision: simulated peaks [N].
+        force_limit_clamping / force_limit_collision: the limits used [N].
+        stop_threshold: stop threshold the design assumes [N] (None: stop assumed failed).
+        rely_on_stop: whether the clamping bound trusts the stop.
+        settling_time: 2 % settling time of the slowest closed-loop mode (free motion) [s].
+        damping_ratio, natural_frequency: of the admittance filter [-], [rad/s].
+        spectral_radius: max over k in [0, k_H] of the discrete closed-loop spectral radius.
+        solver_status, iterations, solve_time: of the last IPOPT solve ([s] wall).
+        solve_times: wall time of every IPOPT solve of this design [s].
+        region, table: body region used.
+        disturbance: F_d [N]; arm_mass: Lambda [kg].
+        spec: the request it answers.
+        notes: decisions taken on the way (fallbacks, conservative choices).
+    """
+
+    mass: list[float]
+    damping: list[float]
+    stiffness: list[float]
+    law: str
+    speed: float
+    steady_error: float
+    goal_error: float
+    ramp_lag: float
+    peak_force_clamping: float
+    peak_force_collision: float
+    force_limit_clamping: float
+    force_limit_collision: float
+    stop_threshold: float | None
+    rely_on_stop: bool
+    settling_time: float
+    damping_ratio: float
+    natural_frequency: float
+    spectral_radius: float
+    solver_status: str
+    iterations: int
+    solve_time: float
+    solve_times: list[float]
+    region: str
+    table: str
+    disturbance: float
+    arm_mass: float
+    spec: DesignSpec = dc.field(default_factory=DesignSpec)
+    notes: list[str] = dc.field(default_factory=list)
+
+    def to_config_dict(self) -> dict:
+        """The scenario keys this design sets, as a nested mapping (a partial scenario).
+
+        ``admittance`` (M, B, K, law), ``trajectory.speed`` (the design holds for this speed),
+        ``human.region`` / ``human.table`` and ``safety``: the stop threshold the design
+        assumes, or a disabled stop when ``rely_on_stop`` is False (the case it was checked
+        for). The disturbance push is left out: its direction depends on the scenario
+        (:meth:`apply_to` adds it).
+        """
+        safety: dict[str, object] = {}
+        if self.stop_threshold is not None:
+            safety = {"force_limit": float(self.stop_threshold), "stop": True}
+        elif not self.rely_on_stop:
+            safety = {"stop": False}
+        out: dict = {
+            "admittance": {
+                "mass": [float(v) for v in self.mass],
+                "damping": [float(v) for v in self.damping],
+                "stiffness": [float(v) for v in self.stiffness],
+                "law": self.law,
+            },
+            "trajectory": {"speed": float(self.speed)},
+            "human": {"region": self.region, "table": self.table},
+        }
+        if safety:
+            out["safety"] = safety
+        return out
+
+    def apply_to(self, cfg: ScenarioConfig) -> ScenarioConfig:
+        """``cfg`` run with this design, as the verification runs it (a new, validated config).
+
+        Sets the admittance gains and law, the task speed, the body region and the stop (see
+        :meth:`to_config_dict`), and the disturbance push :meth:`disturbance_push`.
+        """
+        keys = self.to_config_dict()
+        out = dc.replace(
+            cfg,
+            admittance=dc.replace(cfg.admittance, **keys["admittance"]),
+            trajectory=dc.replace(cfg.trajectory, **keys["trajectory"]),
+            human=dc.replace(cfg.human, **keys["human"]),
+            safety=dc.replace(cfg.safety, **keys.get("safety", {})),
+        )
+        return dc.replace(out, push=self.disturbance_push(out)).validate()
+
+    def disturbance_push(self, cfg: ScenarioConfig, magnitude: float | None = None) -> PushConfig:
+        """The constant push |F_d| on the tool tip from t = 0 that the design assumes.
+
+        ``magnitude`` [N] replaces the design's |F_d| (a verification against another push).
+
+        Without a body region (``human.mode`` none) it opposes the motion, the sign for which
+        the design's error bound is the worst case; with one it points along the motion, into
+        the body, the sign its force bounds assume (the estimate, which sees F_d - f, trips
+        the stop only after the force has passed the threshold plus F_d).
+        """
+        f_d = abs(self.disturbance if magnitude is None else float(magnitude))  # [N]
+        if f_d == 0.0:
+            return dc.replace(cfg.push, profile="none")
+        sign = -1.0 if cfg.human.mode == "none" else 1.0
+        force = sign * f_d * approach_direction(cfg)
+        return PushConfig(
+            profile="constant",
+            force=[float(f) for f in force],
+            start=0.0,
+            duration=cfg.push.duration,
+        )
+
+    def summary(self) -> dict:
+        """Plain dict of every field (JSON-ready)."""
+        return dc.asdict(self)
+
+
+def require_spec(spec) -> DesignSpec:
+    """``spec`` itself if it is a :class:`DesignSpec` (None: the default request)."""
+    if spec is None:
+        return DesignSpec()
+    if not isinstance(spec, DesignSpec):
+        raise ParameterError(f"spec must be a DesignSpec; got {type(spec).__name__}")
+    return spec

@@ -1,0 +1,41 @@
+"""The example scripts run as shown and say what the library says: examples/design_and_verify.py
+designs the thesis's request (the closed-form optimum K = Kp M / Lambda), applies it to the
+clamping scenario with the design's stop and 2 N push into the body, and the Drake run stops
+with the body force between the stop threshold and the 35 N limit."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+KP = 1800.0  # [N/m] thesis section 6
+M = 2.0  # [kg] thesis Table 7
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_design_and_verify_example(capsys):
+    from hrisafe.optimization import reduced_model as rm
+
+    out = _load("design_and_verify").main(["--duration", "5.5"])
+    design, cfg, run = out["design"], out["config"], out["run"]
+    assert design.stiffness[1] == pytest.approx(KP * M / rm.LoopParams().arm_mass, rel=1e-4)
+    assert design.damping[1] == pytest.approx(1.4 * math.sqrt(design.stiffness[1] * M), rel=1e-4)
+    # apply_to: the gains, the stop at the design's threshold, the 2 N push along the motion.
+    assert cfg.admittance.stiffness == design.stiffness
+    assert cfg.safety.stop and cfg.safety.force_limit == design.stop_threshold
+    assert cfg.push.profile == "constant" and cfg.push.start == 0.0
+    u = np.subtract(cfg.trajectory.goal, cfg.trajectory.start)
+    assert np.asarray(cfg.push.force) == pytest.approx(2.0 * u / np.linalg.norm(u))
+    s = run.summary
+    assert s["stopped"] and not s["diverged"]
+    assert design.stop_threshold < s["peak_body_force_N"] < 35.0
+    assert f"{s['peak_body_force_N']:.2f} N" in capsys.readouterr().out
