@@ -1,6 +1,7 @@
 """The figures of ``hrisafe reproduce`` and the default design recorded before the reproduction
 moved to ``hrisafe/thesis``, and the comparison the behaviour tests make against them.
 
+Every recorded key must be there with its value; keys added since (a new figure) are allowed.
 Tolerances (stated once, used by every test):
 
 * :data:`EXACT` (1e-9 relative): numbers that are a deterministic function of their inputs: the
@@ -91,8 +92,8 @@ def _text_mismatch(a: str, b: str, rel: float) -> bool:
 def mismatches(recorded, new, rel: float, abs_: float = 0.0, exact_text: bool = True, at=""):
     """Every place where ``new`` differs from ``recorded`` beyond the tolerance, as text."""
     if isinstance(recorded, dict) and isinstance(new, dict):
-        if set(recorded) != set(new):
-            return [f"{at}: keys {sorted(set(recorded) ^ set(new))} added or missing"]
+        if not set(recorded) <= set(new):  # a figure added since is no changed figure
+            return [f"{at}: keys {sorted(set(recorded) - set(new))} missing"]
         out = []
         for key in recorded:
             out += mismatches(recorded[key], new[key], rel, abs_, exact_text, f"{at}.{key}")

@@ -43,6 +43,8 @@ def test_the_comparison_catches_a_changed_figure_and_allows_rounding():
     assert mismatches(recorded, {"a": [1.0 + 1e-12, text], "ok": True}, EXACT) == []
     assert mismatches(recorded, {"a": [1.0 + 1e-6, text], "ok": True}, EXACT)
     assert mismatches(recorded, {"a": [1.0, text], "ok": False}, EXACT)
+    assert mismatches(recorded, {"a": [1.0, text]}, EXACT)  # a figure gone
+    assert mismatches(recorded, {"a": [1.0, text], "ok": True, "new": 2.0}, EXACT) == []
     # Simulated: a rounding flip of the last printed digit passes; a real change or a word fails.
     loose = {"rel": SIMULATED_REL, "abs_": SIMULATED_ABS, "exact_text": False}
     assert mismatches(recorded, {"a": [1.00001, "peak 35 N, 2.8 mm"], "ok": True}, **loose) == []
