@@ -1,12 +1,17 @@
-"""Scenario configuration: dataclasses with defaults, loaded strictly from YAML.
+"""Scenario configuration: typed sections with defaults, loaded in layers as Drake loads YAML.
 
-A scenario is described by :class:`ScenarioConfig`. Files are read with
-``pydrake.common.yaml.yaml_load_typed`` (unknown keys are errors) and written back with
-``yaml_dump_typed`` next to every result, so every result says exactly what produced it.
+A scenario is one :class:`ScenarioConfig`. It is resolved as a stack of layers, each read with
+``pydrake.common.yaml.yaml_load_typed(..., defaults=<the stack so far>)`` (the way Drake's
+``examples/hardware_sim`` stacks a scenario file and ``--scenario_text``): the dataclass
+defaults, then a built-in scenario (``hrisafe/scenarios/<name>.yaml``) or a YAML file, then an
+optional ``--config`` file, then each ``--set dotted.key=value`` as a nested one-key YAML layer.
+A layer names only the keys it changes; a section it mentions keeps its other keys, and a list
+is replaced whole.
 
-Loading order: the defaults below, then a built-in scenario (``hrisafe/diagrams/scenarios``) or
-a YAML file, then an optional ``--config`` file, then ``--set dotted.key=value`` overrides.
-Vector fields (3-vectors) also accept a scalar, which is repeated on every axis.
+Each layer is checked against the schema before it is merged (unknown keys, wrong types, a
+scalar for a 3-vector is repeated on every axis), and the result is checked section by section
+(``validate``, with the ``require_*`` rules of :mod:`hrisafe.errors`) before anything is built.
+Every error names the key, and where it was set: ``file.yaml:12:14`` or ``--set key=value``.
 
 Defaults reproduce the thesis's set-up: Cartesian PD gains of section 6 (Kp = 1800 position,
 200 orientation; Kd from eqs. 5.9-5.10), virtual mass 2 kg (Table 7), the final admittance design
@@ -15,18 +20,31 @@ move-to-position task of section 6.2 (p_home -> p_desired along -y at 3 cm/s).
 """
 
 import dataclasses as dc
-import math
+import types
 import typing
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_data, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
 
-from hrisafe.errors import ConfigError, ParameterError, UnknownNameError
+from hrisafe.errors import (
+    ConfigError,
+    HrisafeError,
+    ParameterError,
+    UnknownNameError,
+    require_choice,
+    require_in_range,
+    require_integer,
+    require_positive,
+    require_vector,
+)
+from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
 
-#: Period of the arm's low-level loop and of the discrete plant [s] (Kinova: 1 kHz).
+#: Period of the arm's low-level loop (controllers, estimator, monitor) [s] (Kinova: 1 kHz).
 TIME_STEP = 1e-3
 #: Centre of joint 2 (the shoulder) in the base frame at any configuration [m]: joint_1 z
 #: 0.15643 + joint_2 0.12838 (GEN3_URDF_V12). Reach (902 mm) is measured from here.
@@ -36,16 +54,68 @@ THESIS_P_HOME = (0.447, 0.003, 0.431)
 THESIS_P_DESIRED = (0.447, -0.251, 0.431)
 #: Kinova's maximum Cartesian translation speed [m/s] (thesis Table 2).
 MAX_TOOL_SPEED = 0.5
+#: Longest simulated duration a command runs without ``--force`` [s]: ten times the longest
+#: built-in scenario (12 s); a run simulates at about real time, so more is minutes of waiting.
+MAX_DURATION = 120.0
+#: Largest discrete plant step accepted [s]: ten arm-loop periods.
+MAX_PLANT_TIME_STEP = 10 * TIME_STEP
 
 ADMITTANCE_LAWS = ("thesis", "tracking")
 PUSH_PROFILES = ("none", "impulse", "constant", "hold_release")
 HUMAN_MODES = ("none", "collision", "clamping")
 TASKS = ("cartesian", "joint_admittance")
+#: MultibodyPlantConfig.contact_model values.
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+#: MultibodyPlantConfig.discrete_contact_approximation values solved by SAP (TAMSI, Drake's
+#: deprecated solver, is left out on purpose).
+SAP_APPROXIMATIONS = ("sap", "similar", "lagged")
 
 
 def _vec3(x: float, y: float | None = None, z: float | None = None):
     values = [x, x if y is None else y, x if z is None else z]
     return dc.field(default_factory=lambda: list(values))
+
+
+# ----------------------------------------------------------------------------------------------
+# Sections. Each has ``validate(key)``, ``key`` being the section's name in the scenario.
+
+
+@dc.dataclass
+class PlantConfig:
+    """The discrete MultibodyPlant: the fields of Drake's ``MultibodyPlantConfig`` we set.
+
+    Defaults are the plant every hrisafe result so far was computed with: a 1 ms step (the
+    arm's 1 kHz loop), point contact, and Drake's SAP solver with its lagged approximation
+    (the default ``MultibodyPlantConfig`` of drake 1.51, written out so that a newer Drake
+    with other defaults simulates the same plant).
+    """
+
+    time_step: float = TIME_STEP  # [s] discrete plant period
+    contact_model: str = "point"  # point | hydroelastic | hydroelastic_with_fallback
+    discrete_contact_approximation: str = "lagged"  # sap | similar | lagged (all solved by SAP)
+    penetration_allowance: float = 1e-3  # [m]
+    stiction_tolerance: float = 1e-4  # [m/s]
+
+    def validate(self, key: str = "plant") -> None:
+        require_in_range(
+            f"{key}.time_step [s]",
+            self.time_step,
+            lower=0.0,
+            upper=MAX_PLANT_TIME_STEP,
+            lower_inclusive=False,
+        )
+        require_choice(f"{key}.contact_model", self.contact_model, CONTACT_MODELS)
+        require_choice(
+            f"{key}.discrete_contact_approximation",
+            self.discrete_contact_approximation,
+            SAP_APPROXIMATIONS,
+        )
+        require_positive(f"{key}.penetration_allowance", self.penetration_allowance)
+        require_positive(f"{key}.stiction_tolerance", self.stiction_tolerance)
+
+    def multibody_plant_config(self) -> MultibodyPlantConfig:
+        """The same settings as Drake's ``MultibodyPlantConfig`` (for ``AddMultibodyPlant``)."""
+        return MultibodyPlantConfig(**dc.asdict(self))
 
 
 @dc.dataclass
@@ -56,6 +126,13 @@ class AdmittanceConfig:
     damping: list[float] = _vec3(25.0)  # [N s/m] B (thesis section 6.2.3)
     stiffness: list[float] = _vec3(150.0)  # [N/m] K (thesis section 6.2.3)
     law: str = "thesis"  # "thesis" (section 5.4.5 code) or "tracking" (eq. 6.1)
+
+    def validate(self, key: str = "admittance") -> None:
+        require_choice(f"{key}.law", self.law, ADMITTANCE_LAWS)
+        require_positive(f"{key}.mass", require_vector(f"{key}.mass", self.mass, 3))
+        for name in ("damping", "stiffness"):
+            value = require_vector(f"{key}.{name}", getattr(self, name), 3)
+            require_positive(f"{key}.{name}", value, allow_zero=True)
 
 
 @dc.dataclass
@@ -68,6 +145,13 @@ class CartesianPdConfig:
     kd_orientation: float | None = None  # [N m s/rad]; None: 0.4 sqrt(kp_orientation), eq. 5.10
     nullspace: bool = True  # null-space posture/damping term for the redundant joint
 
+    def validate(self, key: str = "cartesian_pd") -> None:
+        require_positive(f"{key}.kp_position", self.kp_position)
+        require_positive(f"{key}.kp_orientation", self.kp_orientation)
+        for name in ("kd_position", "kd_orientation"):
+            if getattr(self, name) is not None:
+                require_positive(f"{key}.{name}", getattr(self, name), allow_zero=True)
+
 
 @dc.dataclass
 class TrajectoryConfig:
@@ -78,6 +162,29 @@ class TrajectoryConfig:
     speed: float = 0.03  # [m/s] (thesis section 6.2: 3 cm/s)
     start_time: float = 0.5  # [s] hold at start before moving
 
+    def validate(self, key: str = "trajectory") -> None:
+        for name in ("start", "goal"):
+            _require_reachable(f"{key}.{name}", getattr(self, name))
+        require_in_range(
+            f"{key}.speed [m/s] (Kinova's Cartesian limit)",
+            self.speed,
+            lower=0.0,
+            upper=MAX_TOOL_SPEED,
+            lower_inclusive=False,
+        )
+        require_positive(f"{key}.start_time", self.start_time, allow_zero=True)
+
+
+def _require_reachable(key: str, point) -> None:
+    p = require_vector(key, point, 3)
+    reach = float(np.linalg.norm(p - np.asarray(SHOULDER_POINT)))
+    if reach > MAX_REACH:
+        raise ParameterError(
+            f"{key} {p.tolist()} is {reach:.3f} m from the shoulder; "
+            f"the Gen3 reaches at most {MAX_REACH} m",
+            key=key,
+        )
+
 
 @dc.dataclass
 class PushConfig:
@@ -87,6 +194,12 @@ class PushConfig:
     force: list[float] = dc.field(default_factory=lambda: [0.0, 10.0, 0.0])  # [N]
     start: float = 0.5  # [s]
     duration: float = 2.0  # [s] how long the force acts (impulse: its width)
+
+    def validate(self, key: str = "push") -> None:
+        require_choice(f"{key}.profile", self.profile, PUSH_PROFILES)
+        require_vector(f"{key}.force", self.force, 3)
+        require_positive(f"{key}.start", self.start, allow_zero=True)
+        require_positive(f"{key}.duration", self.duration)
 
 
 @dc.dataclass
@@ -100,11 +213,23 @@ class HumanConfig:
         default_factory=lambda: [0.447, -0.12, 0.431]
     )  # [m] point on the region's surface facing the tool
 
+    def validate(self, key: str = "human") -> None:
+        require_choice(f"{key}.mode", self.mode, HUMAN_MODES)
+        require_vector(f"{key}.position", self.position, 3)
+        try:
+            load_region(self.region, self.table)  # the error lists the valid names
+        except UnknownNameError as err:
+            err.key = f"{key}.table" if err.name == self.table else f"{key}.region"
+            raise
+
 
 @dc.dataclass
 class SafetyConfig:
     force_limit: float = 35.0  # [N] stop threshold (thesis section 6.2.2)
     stop: bool = True  # latch a stop when the estimated contact force passes force_limit
+
+    def validate(self, key: str = "safety") -> None:
+        require_positive(f"{key}.force_limit", self.force_limit)
 
 
 @dc.dataclass
@@ -116,6 +241,12 @@ class EstimatorConfig:
     bias: list[float] = dc.field(default_factory=lambda: [0.0] * 7)  # [N m] per joint
     cutoff_hz: float = 0.0  # [Hz] first-order low-pass on the force; 0: none
     deadband: float = 0.0  # [N] forces below this magnitude read as zero
+
+    def validate(self, key: str = "estimator") -> None:
+        require_positive(f"{key}.gain", self.gain)
+        require_vector(f"{key}.bias", self.bias, 7)
+        for name in ("noise_std", "cutoff_hz", "deadband"):
+            require_positive(f"{key}.{name}", getattr(self, name), allow_zero=True)
 
 
 @dc.dataclass
@@ -133,6 +264,22 @@ class JointAdmittanceConfig:
     push_start: float = 0.5  # [s]
     push_duration: float = 2.0  # [s]
 
+    def validate(self, key: str = "joint_admittance") -> None:
+        require_integer(f"{key}.joint", self.joint, lower=1, upper=7)
+        positive = ("inertia", "damping", "stiffness", "softening_torque", "recovery_rate")
+        for name in positive:
+            require_positive(f"{key}.{name}", getattr(self, name))
+        require_in_range(
+            f"{key}.min_stiffness (<= {key}.stiffness)",
+            self.min_stiffness,
+            lower=0.0,
+            upper=self.stiffness,
+            lower_inclusive=False,
+        )
+        require_in_range(f"{key}.push_torque", self.push_torque)
+        require_positive(f"{key}.push_start", self.push_start, allow_zero=True)
+        require_positive(f"{key}.push_duration", self.push_duration)
+
 
 @dc.dataclass
 class ScenarioConfig:
@@ -141,8 +288,9 @@ class ScenarioConfig:
     name: str = "custom"
     task: str = "cartesian"  # cartesian | joint_admittance
     duration: float = 10.0  # [s] simulated time
-    seed: int = 0
+    seed: int = 0  # seed of the random generators (sensor noise)
     log_period: float = 0.002  # [s] sample period of the loggers
+    plant: PlantConfig = dc.field(default_factory=PlantConfig)
     admittance: AdmittanceConfig = dc.field(default_factory=AdmittanceConfig)
     cartesian_pd: CartesianPdConfig = dc.field(default_factory=CartesianPdConfig)
     trajectory: TrajectoryConfig = dc.field(default_factory=TrajectoryConfig)
@@ -154,81 +302,152 @@ class ScenarioConfig:
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
 
     def validate(self) -> "ScenarioConfig":
-        """Check every bound; raise a ``HrisafeError`` naming the key, its bound and the value."""
-        _check_choice("task", self.task, TASKS)
-        _check_positive("duration", self.duration)
-        _check_positive("log_period", self.log_period)
-        a = self.admittance
-        _check_choice("admittance.law", a.law, ADMITTANCE_LAWS)
-        _check_vec("admittance.mass", a.mass, lower=0.0, strict=True)
-        _check_vec("admittance.damping", a.damping, lower=0.0)
-        _check_vec("admittance.stiffness", a.stiffness, lower=0.0)
-        pd = self.cartesian_pd
-        _check_positive("cartesian_pd.kp_position", pd.kp_position)
-        _check_positive("cartesian_pd.kp_orientation", pd.kp_orientation)
-        for key in ("kd_position", "kd_orientation"):
-            if getattr(pd, key) is not None:
-                _check_positive(f"cartesian_pd.{key}", getattr(pd, key), allow_zero=True)
-        t = self.trajectory
-        for key in ("start", "goal"):
-            p = _check_vec(f"trajectory.{key}", getattr(t, key))
-            reach = float(np.linalg.norm(p - np.asarray(SHOULDER_POINT)))
-            if reach > MAX_REACH:
-                raise ParameterError(
-                    f"trajectory.{key} {p.tolist()} is {reach:.3f} m from the shoulder; "
-                    f"the Gen3 reaches at most {MAX_REACH} m"
-                )
-        _check_positive("trajectory.speed", t.speed)
-        if t.speed > MAX_TOOL_SPEED:
+        """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""
+        if not self.name or any(c in self.name for c in "/\\") or self.name in (".", ".."):
             raise ParameterError(
-                f"trajectory.speed must be <= {MAX_TOOL_SPEED} m/s (Kinova's Cartesian limit); "
-                f"got {t.speed:g}"
+                f"name must be a non-empty word without path separators; got {self.name!r}",
+                key="name",
             )
-        _check_positive("trajectory.start_time", t.start_time, allow_zero=True)
-        p = self.push
-        _check_choice("push.profile", p.profile, PUSH_PROFILES)
-        _check_vec("push.force", p.force)
-        _check_positive("push.start", p.start, allow_zero=True)
-        _check_positive("push.duration", p.duration)
-        h = self.human
-        _check_choice("human.mode", h.mode, HUMAN_MODES)
-        _check_vec("human.position", h.position)
-        from hrisafe.models.body_regions import load_region
-
-        load_region(h.region, h.table)  # raises UnknownNameError listing the valid names
-        _check_positive("safety.force_limit", self.safety.force_limit)
-        e = self.estimator
-        _check_positive("estimator.gain", e.gain)
-        _check_positive("estimator.noise_std", e.noise_std, allow_zero=True)
-        _check_vec("estimator.bias", e.bias, size=7)
-        _check_positive("estimator.cutoff_hz", e.cutoff_hz, allow_zero=True)
-        _check_positive("estimator.deadband", e.deadband, allow_zero=True)
-        j = self.joint_admittance
-        if j.joint not in range(1, 8):
-            raise ParameterError(f"joint_admittance.joint must be in 1..7; got {j.joint}")
-        keys = ("inertia", "damping", "stiffness", "min_stiffness", "softening_torque")
-        for key in (*keys, "recovery_rate"):
-            _check_positive(f"joint_admittance.{key}", getattr(j, key))
-        if j.min_stiffness > j.stiffness:
-            raise ParameterError(
-                f"joint_admittance.min_stiffness must be <= joint_admittance.stiffness "
-                f"({j.stiffness:g}); got {j.min_stiffness:g}"
-            )
+        require_choice("task", self.task, TASKS)
+        require_positive("duration [s]", self.duration)
+        require_integer("seed", self.seed, lower=0, upper=2**32 - 1)
+        require_positive("log_period [s]", self.log_period)
+        for field in dc.fields(self):
+            section = getattr(self, field.name)
+            if dc.is_dataclass(section):
+                section.validate(field.name)
         return self
 
 
 # ----------------------------------------------------------------------------------------------
-# Loading and dumping
+# Layers
+
+
+@dc.dataclass(frozen=True)
+class ConfigLayer:
+    """One YAML mapping of config keys and where it came from (for error messages)."""
+
+    source: str  # a file name, or "--set key=value"
+    data: dict
+    marks: dict[str, str] = dc.field(default_factory=dict)  # dotted key -> "line:column"
+
+    def where(self, key: str | None) -> str:
+        mark = self.marks.get(key or "")
+        return f"{self.source}:{mark}" if mark else self.source
+
+    def leaf_keys(self) -> list[str]:
+        return list(_leaf_keys(self.data))
 
 
 def scenario_dir() -> Path:
     """Folder of the built-in scenario library (package data)."""
-    return Path(str(resources.files("hrisafe.diagrams").joinpath("scenarios")))
+    return Path(str(resources.files("hrisafe").joinpath("scenarios")))
 
 
 def builtin_scenarios() -> list[str]:
     """Names of the built-in scenarios, sorted."""
     return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+def scenario_layer(scenario: str | Path) -> ConfigLayer:
+    """The layer of a built-in scenario name or a scenario YAML file (``name`` defaulted)."""
+    path = Path(scenario)
+    if path.suffix in (".yaml", ".yml"):
+        layer = file_layer(path, what="scenario file")
+    else:
+        names = builtin_scenarios()
+        if str(scenario) not in names:
+            raise UnknownNameError("scenario", str(scenario), names)
+        layer = file_layer(scenario_dir() / f"{scenario}.yaml", what="scenario")
+    if "name" not in layer.data:
+        layer.data["name"] = path.stem
+    return layer
+
+
+def file_layer(path: str | Path, what: str = "config file") -> ConfigLayer:
+    """A YAML file as a layer; a missing, unreadable or malformed file is a ``ConfigError``."""
+    path = Path(path)
+    if not path.is_file():
+        state = "is a folder" if path.is_dir() else "does not exist"
+        raise ConfigError(f"{what} {str(path)!r} {state}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise ConfigError(f"cannot read {what} {str(path)!r}: {err.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} {str(path)!r} is not UTF-8 text") from None
+    return text_layer(text, source=str(path))
+
+
+def text_layer(text: str, source: str = "config text") -> ConfigLayer:
+    """YAML text as a layer; syntax errors name the line and column."""
+    try:
+        data = yaml_load_data(text)
+        marks = _marks(yaml.compose(text, Loader=yaml.SafeLoader))
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark else source
+        problem = err.problem or err.context or "malformed"
+        raise ConfigError(f"{where}: YAML syntax error: {problem}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{source}: YAML error: {' '.join(str(err).split())}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"{source} must hold a mapping of config keys; got a {_kind(data)} ({data!r:.40})"
+        )
+    return ConfigLayer(source=source, data=data, marks=marks)
+
+
+def override_layer(item: str) -> ConfigLayer:
+    """``--set dotted.key=value`` as the nested one-key layer ``{dotted: {key: value}}``.
+
+    The value is YAML (``25``, ``[10, 20, 30]``, ``impulse``, ``true``).
+    """
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(f"--set takes dotted.key=value; got {item!r}")
+    source = f"--set {item}"
+    try:
+        value = yaml_load_data(text) if text.strip() else None
+    except yaml.YAMLError:
+        raise ConfigError(f"{source}: the value {text!r} is not a YAML value") from None
+    for part in reversed(key.split(".")):
+        value = {part: value}
+    return ConfigLayer(source=source, data=value)
+
+
+def apply_layer(cfg: ScenarioConfig, layer: ConfigLayer) -> ScenarioConfig:
+    """``cfg`` with ``layer`` merged on top (``yaml_load_typed`` with ``defaults=cfg``)."""
+    try:
+        data = _checked_mapping(type(cfg), layer.data, prefix="")
+    except HrisafeError as err:
+        raise err.at(layer.where(err.key)) from None
+    try:
+        return yaml_load_typed(schema=type(cfg), data=yaml_dump(data), defaults=cfg)
+    except (RuntimeError, ValueError, TypeError) as err:  # not expected after the check
+        raise ConfigError(f"{layer.source}: {' '.join(str(err).split())}") from None
+
+
+def stack_layers(
+    layers: typing.Iterable[ConfigLayer], base: ScenarioConfig | None = None
+) -> ScenarioConfig:
+    """Merge ``layers`` in order onto ``base`` (default: the defaults), then validate.
+
+    A bound broken by the merged result names the layer that set the key.
+    """
+    cfg = ScenarioConfig() if base is None else base
+    origin: dict[str, str] = {}
+    for layer in layers:
+        cfg = apply_layer(cfg, layer)
+        origin.update({key: layer.where(key) for key in layer.leaf_keys()})
+    try:
+        return cfg.validate()
+    except HrisafeError as err:
+        where = origin.get(err.key or "")
+        raise (err.at(where) if where else err) from None
 
 
 def load_scenario(
@@ -247,57 +466,26 @@ def load_scenario(
     Returns:
         The validated :class:`ScenarioConfig`.
     """
-    path = Path(scenario)
-    if path.suffix in (".yaml", ".yml"):
-        if not path.is_file():
-            raise ConfigError(f"scenario file {str(path)!r} does not exist")
-        data = _read_yaml_mapping(path)
-        data.setdefault("name", path.stem)
-    else:
-        names = builtin_scenarios()
-        if str(scenario) not in names:
-            raise UnknownNameError("scenario", str(scenario), names)
-        data = _read_yaml_mapping(scenario_dir() / f"{scenario}.yaml")
-        data.setdefault("name", str(scenario))
+    layers = [scenario_layer(scenario)]
     if config_file is not None:
-        config_path = Path(config_file)
-        if not config_path.is_file():
-            raise ConfigError(f"config file {str(config_path)!r} does not exist")
-        _deep_merge(data, _read_yaml_mapping(config_path), prefix="")
-    for item in overrides:
-        _apply_override(data, item)
-    return config_from_dict(data)
+        layers.append(file_layer(config_file, what="config file"))
+    layers += [override_layer(item) for item in overrides]
+    return stack_layers(layers)
 
 
 def config_from_dict(data: dict) -> ScenarioConfig:
     """Build and validate a :class:`ScenarioConfig` from a plain mapping (strict keys)."""
-    data = _broadcast_vectors(ScenarioConfig, dict(data), prefix="")
-    try:
-        cfg = yaml_load_typed(schema=ScenarioConfig, data=yaml_dump(data))
-    except (RuntimeError, ValueError, TypeError) as err:
-        # pydrake raises RuntimeError on shape mismatches and ValueError/TypeError when a value
-        # cannot be converted (``duration: abc``); name the offending key in every case.
-        raise ConfigError(f"bad scenario config: {_explain(err, data)}") from None
-    return cfg.validate()
+    return stack_layers([ConfigLayer(source="config", data=dict(data))])
 
 
-def _explain(err: Exception, data: dict) -> str:
-    """The loader's message, prefixed with the key whose value it could not convert."""
-    text = str(err)
-    if isinstance(err, RuntimeError):
-        return text
-    for key, value in _flatten(data):
-        if isinstance(value, str) and repr(value) in text:
-            return f"{key}: {text}"
-    return text
-
-
-def _flatten(data: dict, prefix: str = ""):
-    for key, value in data.items():
-        if isinstance(value, dict):
-            yield from _flatten(value, f"{prefix}{key}.")
-        else:
-            yield f"{prefix}{key}", value
+def check_duration(cfg: ScenarioConfig, force: bool = False) -> None:
+    """Refuse a simulated ``duration`` above :data:`MAX_DURATION` unless ``force``."""
+    if cfg.duration > MAX_DURATION and not force:
+        raise ParameterError(
+            f"duration must be <= {MAX_DURATION:g} s (about as long in wall time) unless "
+            f"--force is given; got {cfg.duration:g}",
+            key="duration",
+        )
 
 
 def dump_scenario(cfg: ScenarioConfig) -> str:
@@ -310,107 +498,116 @@ def to_dict(cfg) -> dict:
     return dc.asdict(cfg)
 
 
-def _read_yaml_mapping(path: Path) -> dict:
-    try:
-        data = yaml_load(filename=str(path))
-    except RuntimeError as err:
-        raise ConfigError(f"cannot parse {str(path)!r}: {err}") from None
+# ----------------------------------------------------------------------------------------------
+# Schema check of a raw layer (before yaml_load_typed sees it)
+
+
+def _checked_mapping(schema, data, prefix: str) -> dict:
+    """``data`` checked against the dataclass ``schema``: known keys, values of the right type.
+
+    Returns a copy with numbers as floats (YAML 1.1 reads ``1e3`` as text) and a scalar given
+    for a vector repeated to the default's length.
+    """
+    section = prefix.rstrip(".") or "the top level"
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{str(path)!r} must hold a mapping of config keys")
-    return data
+        raise ConfigError(
+            f"{section} must be a mapping of keys; got {data!r}", key=prefix.rstrip(".")
+        )
+    hints = typing.get_type_hints(schema)
+    defaults = schema()
+    out = {}
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if key not in hints:
+            raise UnknownNameError(f"config key in {section}", str(key), hints, key=path)
+        out[key] = _checked_value(path, hints[key], value, getattr(defaults, key))
+    return out
 
 
-def _deep_merge(base: dict, extra: dict, prefix: str) -> None:
-    for key, value in extra.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            _deep_merge(base[key], value, prefix=f"{prefix}{key}.")
-        else:
-            base[key] = value
+def _checked_value(key: str, hint, value, default):
+    if dc.is_dataclass(hint):
+        return _checked_mapping(hint, value, prefix=f"{key}.")
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if value is None:
+            return None
+        return _checked_value(key, args[0], value, default)
+    if typing.get_origin(hint) is list:
+        (item,) = typing.get_args(hint)
+        if isinstance(value, list):
+            return [_checked_value(f"{key}[{i}]", item, v, None) for i, v in enumerate(value)]
+        size = len(default)
+        scalar = _number(value) if item is float else None
+        if scalar is None:
+            raise ConfigError(
+                f"{key} must be a list of {size} numbers (or one number for all); "
+                f"got {_shown(value)}",
+                key=key,
+            )
+        return [scalar] * size
+    if hint is float:
+        number = _number(value)
+        if number is None:
+            raise ConfigError(f"{key} must be a number; got {_shown(value)}", key=key)
+        return number
+    if hint is int:
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key} must be an integer; got {_shown(value)}", key=key)
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key} must be true or false; got {_shown(value)}", key=key)
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key} must be a name (text); got {_shown(value)}", key=key)
+        return value
+    return value
 
 
-def _apply_override(data: dict, item: str) -> None:
-    if "=" not in item:
-        raise ConfigError(f"--set takes dotted.key=value; got {item!r}")
-    key, _, text = item.partition("=")
-    parts = key.strip().split(".")
-    hints = _field_types(ScenarioConfig)
-    node = data
-    for i, part in enumerate(parts):
-        if part not in hints:
-            known = sorted(hints)
-            where = ".".join(parts[:i]) or "the top level"
-            raise UnknownNameError(f"config key at {where}", part, known)
-        hint = hints[part]
-        if i == len(parts) - 1:
-            try:
-                value = yaml_load(data=f"value: {text}")["value"]
-            except RuntimeError as err:
-                raise ConfigError(f"cannot parse value of {key}: {text!r} ({err})") from None
-            node[part] = _coerce_numbers(value) if hint is not str else value
-        else:
-            if not dc.is_dataclass(hint):
-                raise ConfigError(f"{'.'.join(parts[: i + 1])} is not a section; got {key!r}")
-            node = node.setdefault(part, {})
-            hints = _field_types(hint)
-
-
-def _coerce_numbers(value):
-    """YAML 1.1 reads ``1e3`` as a string; turn such strings (and lists of them) into floats."""
-    if isinstance(value, list):
-        return [_coerce_numbers(v) for v in value]
+def _number(value) -> float | None:
+    """``value`` as a float if it is a number or numeric text (not a bool), else None."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int | float):
+        return float(value)
     if isinstance(value, str):
         try:
             return float(value)
         except ValueError:
-            return value
-    return value
+            return None
+    return None
 
 
-def _field_types(cls) -> dict[str, object]:
-    return typing.get_type_hints(cls)
+def _shown(value) -> str:
+    if value is None:
+        return "nothing"
+    if isinstance(value, dict):
+        return f"a mapping {value!r:.60}"
+    return f"{value!r:.60}"
 
 
-def _broadcast_vectors(cls, data: dict, prefix: str) -> dict:
-    """Repeat scalars given for 3-vector fields; recurse into sections; reject unknown keys."""
-    hints = _field_types(cls)
-    for key, value in list(data.items()):
-        if key not in hints:
-            raise UnknownNameError(
-                f"config key in {prefix.rstrip('.') or 'the top level'}", key, hints
-            )
-        hint = hints[key]
-        if dc.is_dataclass(hint):
-            if not isinstance(value, dict):
-                raise ConfigError(f"{prefix}{key} must be a mapping of keys; got {value!r}")
-            data[key] = _broadcast_vectors(hint, dict(value), prefix=f"{prefix}{key}.")
-        elif typing.get_origin(hint) is list and isinstance(value, int | float):
-            size = len(getattr(cls(), key))
-            data[key] = [float(value)] * size
-    return data
+def _kind(value) -> str:
+    return {list: "list", str: "text"}.get(type(value), type(value).__name__)
 
 
-def _check_choice(key: str, value: str, choices: typing.Sequence[str]) -> None:
-    if value not in choices:
-        raise UnknownNameError(key, value, choices)
+def _marks(node, prefix: str = "") -> dict[str, str]:
+    """Dotted key -> "line:column" (1-based) of its value, for every key of a YAML node."""
+    out: dict[str, str] = {}
+    if isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            key = f"{prefix}{key_node.value}"
+            out[key] = f"{value_node.start_mark.line + 1}:{value_node.start_mark.column + 1}"
+            out.update(_marks(value_node, f"{key}."))
+    return out
 
 
-def _check_positive(key: str, value: float, allow_zero: bool = False) -> None:
-    if not isinstance(value, int | float) or not math.isfinite(value):
-        raise ParameterError(f"{key} must be a finite number; got {value!r}")
-    if value < 0 or (value == 0 and not allow_zero):
-        raise ParameterError(f"{key} must be {'>=' if allow_zero else '>'} 0; got {value:g}")
-
-
-def _check_vec(key: str, value, size: int = 3, lower: float | None = None, strict=False):
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (size,):
-        raise ParameterError(f"{key} must have {size} values; got {len(value)} ({value!r})")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{key} must be finite; got {value!r}")
-    if lower is not None:
-        bad = arr <= lower if strict else arr < lower
-        if np.any(bad):
-            raise ParameterError(f"{key} must be {'>' if strict else '>='} {lower:g}; got {value}")
-    return arr
+def _leaf_keys(data: dict, prefix: str = ""):
+    for key, value in data.items():
+        if isinstance(value, dict):
+            yield from _leaf_keys(value, f"{prefix}{key}.")
+        yield f"{prefix}{key}"

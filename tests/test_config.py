@@ -62,16 +62,23 @@ def test_unknown_keys_list_the_valid_ones():
 @pytest.mark.parametrize(
     "override, error, match",
     [
-        ("admittance.damping=[1, 2]", ParameterError, "admittance.damping must have 3 values"),
+        ("admittance.damping=[1, 2]", ParameterError, "admittance.damping must have length 3"),
         ("admittance.mass=0", ParameterError, "admittance.mass must be > 0"),
         ("admittance.stiffness=-1", ParameterError, "admittance.stiffness must be >= 0"),
-        ("duration=.nan", ParameterError, "duration must be a finite number"),
-        ("trajectory.speed=0.6", ParameterError, "trajectory.speed must be <= 0.5"),
+        ("duration=.nan", ParameterError, r"duration \[s\] must be finite"),
+        ("trajectory.speed=0.6", ParameterError, r"trajectory.speed \[m/s\].* must be <= 0.5"),
         ("admittance.law=fast", UnknownNameError, "unknown admittance.law 'fast'"),
         ("human.region=nek", UnknownNameError, "unknown body region 'nek'"),
         ("admittance=3", ConfigError, "admittance must be a mapping"),
         ("duration", ConfigError, "--set takes dotted.key=value"),
-        ("duration=abc", ConfigError, "bad scenario config: duration: could not convert"),
+        ("duration=abc", ConfigError, "^--set duration=abc: duration must be a number; got 'abc'"),
+        ("seed=1.5", ConfigError, "seed must be an integer; got 1.5"),
+        ("safety.stop=maybe", ConfigError, "safety.stop must be true or false; got 'maybe'"),
+        ("admittance.damping=nan,1,2", ConfigError, "admittance.damping must be a list of 3"),
+        ("actuator.joint_damping=-1", ParameterError, "actuator.joint_damping must be >= 0"),
+        ("plant.time_step=0", ParameterError, r"plant.time_step \[s\] must be > 0"),
+        ("plant.discrete_contact_approximation=tamsi", UnknownNameError, "known: lagged, sap"),
+        ("joint_admittance.joint=9", ParameterError, "joint_admittance.joint must be in 1..7"),
     ],
 )
 def test_bad_values_name_the_key_and_bound(override, error, match):
@@ -109,3 +116,89 @@ def test_config_file_merges_on_top(tmp_path):
 def test_errors_are_value_errors():
     # Callers that only know the standard library can still catch bad input.
     assert issubclass(HrisafeError, ValueError)
+
+
+def test_layers_stack_like_drake_defaults(tmp_path):
+    # Each layer is read with yaml_load_typed(defaults=<stack so far>): a section a layer names
+    # keeps the keys it does not name, and a list is replaced whole.
+    from hrisafe.config import apply_layer, override_layer, text_layer
+
+    base = load_scenario("clamping")
+    layer = text_layer("admittance:\n  damping: 40\nplant:\n  time_step: 0.0005\n")
+    cfg = apply_layer(base, layer)
+    assert cfg.admittance.damping == [40.0] * 3
+    assert cfg.admittance.stiffness == base.admittance.stiffness
+    assert cfg.plant.time_step == 0.0005
+    assert cfg.plant.contact_model == base.plant.contact_model
+    assert base.admittance.damping != [40.0] * 3  # the defaults object is not mutated
+    # --set is the same kind of layer: the nested one-key mapping.
+    assert override_layer("human.region=neck").data == {"human": {"region": "neck"}}
+    assert apply_layer(cfg, override_layer("seed=4")).seed == 4
+
+
+def test_yaml_errors_name_the_line_and_column(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("duration: 3\nadmittance:\n  damping: [1, 2\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml:4:1: YAML syntax error"):
+        load_scenario(bad)
+    typed = tmp_path / "typed.yaml"
+    typed.write_text("duration: 3\nadmittance:\n  law: thesis\n  damping: fast\n")
+    with pytest.raises(ConfigError, match=r"typed\.yaml:4:12: admittance\.damping must be a list"):
+        load_scenario(typed)
+    bound = tmp_path / "bound.yaml"  # a bound broken after merging names the line that set it
+    bound.write_text("safety:\n  force_limit: -3\n")
+    with pytest.raises(ParameterError, match=r"bound\.yaml:2:16: safety\.force_limit must be > 0"):
+        load_scenario("clamping", config_file=bound)
+    listed = tmp_path / "list.yaml"
+    listed.write_text("- 1\n- 2\n")
+    with pytest.raises(ConfigError, match="must hold a mapping of config keys; got a list"):
+        load_scenario(listed)
+
+
+def test_plant_section_reaches_drake():
+    # The plant config is part of the scenario: the station's MultibodyPlant gets its time step.
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from hrisafe.diagrams.station import build_station
+
+    cfg = load_scenario("static_push", overrides=["plant.time_step=0.0005", "duration=0.01"])
+    station = build_station(cfg)
+    plants = [s for s in station.diagram.GetSystems() if isinstance(s, MultibodyPlant)]
+    assert [p.time_step() for p in plants] == [0.0005]
+    mbp = cfg.plant.multibody_plant_config()
+    assert (mbp.contact_model, mbp.discrete_contact_approximation) == ("point", "lagged")
+
+
+def _leaf_fields(schema, prefix=""):
+    import dataclasses as dc
+    import typing
+
+    for key, hint in typing.get_type_hints(schema).items():
+        if dc.is_dataclass(hint):
+            yield from _leaf_fields(hint, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", hint
+
+
+LEAVES = list(_leaf_fields(ScenarioConfig))
+NUMERIC = [k for k, h in LEAVES if h in (float, float | None, list[float])]
+
+
+def test_the_schema_has_the_keys_the_scenarios_use():
+    assert len(LEAVES) >= 50 and len(NUMERIC) >= 35
+    assert {"plant.time_step", "admittance.damping", "actuator.joint_damping"} <= set(NUMERIC)
+
+
+@pytest.mark.parametrize("key", [k for k, _ in LEAVES])
+def test_every_key_rejects_a_mapping_naming_the_key(key):
+    with pytest.raises(HrisafeError) as err:
+        load_scenario("static_push", overrides=[f"{key}={{a: 1}}"])
+    assert f": {key} must be" in str(err.value)
+
+
+@pytest.mark.parametrize("key", NUMERIC)
+def test_every_numeric_key_rejects_nan_naming_the_key(key):
+    with pytest.raises(ParameterError) as err:
+        load_scenario("static_push", overrides=[f"{key}=.nan"])
+    assert str(err.value).startswith(f"--set {key}=.nan: {key}")
+    assert "finite" in str(err.value)

@@ -87,9 +87,6 @@ def _load_scenarios(names, design):
             configs.append(load_scenario(name, config_file))
         except HrisafeError as err:
             raise ConfigError(f"--scenario {name!r}: {err}") from None
-        except ValueError as err:  # the YAML schema loader's own errors
-            msg = " ".join(str(err).split())
-            raise ConfigError(f"--scenario {name!r}: bad config: {msg}") from None
     return configs
 
 

@@ -39,9 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.config import load_scenario
     from hrisafe.diagrams.simulate import default_out_dir, run_scenario
 
-    cfg = _load(args.scenario, args.config, args.overrides)
+    cfg = load_scenario(args.scenario, args.config, args.overrides)
     out = Path(args.out) if args.out else default_out_dir(cfg.name)
     result = run_scenario(cfg, out_dir=out, progress=not args.json, replay=args.replay)
     s = result.summary
@@ -54,31 +55,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"hrisafe simulate: {s['message']}", file=sys.stderr)
         return 1
     return 0
-
-
-def _load(scenario, config_file, overrides):
-    """``load_scenario``, with a plain ValueError of the YAML schema loader turned into a
-    one-line ``ConfigError`` naming the offending ``--set`` (workaround: ``config.py`` lets
-    ``yaml_load_typed``'s ValueError through, e.g. for ``--set duration=abc``)."""
-    from hrisafe.config import load_scenario
-    from hrisafe.errors import ConfigError, HrisafeError
-
-    try:
-        return load_scenario(scenario, config_file, overrides)
-    except HrisafeError:
-        raise
-    except ValueError as err:
-        culprit = None
-        for item in overrides:
-            try:
-                load_scenario(scenario, config_file, [item])
-            except HrisafeError:
-                pass
-            except ValueError:
-                culprit = item
-                break
-        where = f"--set {culprit}" if culprit else "the scenario config"
-        raise ConfigError(f"bad value in {where}: {err}") from None
 
 
 def _fmt(value) -> str:

@@ -1,8 +1,9 @@
 """The simulation station: Gen3 plant, human contact model, controllers and loggers in one Diagram.
 
 :func:`build_station` turns a :class:`~hrisafe.config.ScenarioConfig` into a Drake ``Diagram``.
-The plant is discrete at ``TIME_STEP`` = 1 ms (the arm's 1 kHz loop) with Drake's default SAP
-solver (``lagged`` approximation) and point contact.
+The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``; default discrete
+at 1 ms with SAP's ``lagged`` approximation and point contact); the controllers run at
+``TIME_STEP`` = 1 ms, the arm's 1 kHz loop.
 
 Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tick::
 
@@ -67,7 +68,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.math import RotationMatrix
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.symbolic import MakeVectorVariable, if_then_else
 from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.controllers import JointStiffnessController
@@ -243,9 +244,7 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
     u = approach_direction(cfg)
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
-    )
+    plant, scene_graph = AddMultibodyPlant(cfg.plant.multibody_plant_config(), builder)
     gen3 = add_gen3(plant, cfg.actuator)
     human = None
     if cfg.human.mode != "none":

@@ -129,9 +129,9 @@ def test_progress_summary_line_and_resume(scenario, tmp_path, cheap_runner, caps
 @pytest.mark.parametrize(
     ("grid", "message"),
     [
-        ("admittance.stifness=50,150", "unknown config key at admittance 'stifness'"),
+        ("admittance.stifness=50,150", "unknown config key in admittance 'stifness'"),
         ("admittance.damping=25,-1", "grid point 2 (admittance.damping=-1)"),
-        ("admittance.damping=[1,2]", "admittance.damping must have 3 values"),
+        ("admittance.damping=[1,2]", "admittance.damping must have length 3"),
         ("admittance.stiffness=[1,2", "unclosed bracket"),
     ],
 )

@@ -85,11 +85,15 @@ class ActuatorModel:
     joint_damping: list[float] = field(default_factory=lambda: [1.0] * NUM_JOINTS)  # [N m s/rad]
 
     def __post_init__(self):
+        self.validate()
+
+    def validate(self, key: str = "actuator") -> None:
+        """Check each per-joint list (a scalar is repeated on every joint); all must be >= 0."""
         for name in ("rotor_inertia", "gear_ratio", "joint_damping"):
             value = require_vector(
-                f"actuator.{name}", getattr(self, name), NUM_JOINTS, broadcast_scalar=True
+                f"{key}.{name}", getattr(self, name), NUM_JOINTS, broadcast_scalar=True
             )
-            require_positive(f"actuator.{name}", value, allow_zero=True)
+            require_positive(f"{key}.{name}", value, allow_zero=True)
             setattr(self, name, [float(v) for v in value])
 
     @classmethod
