@@ -1,10 +1,19 @@
-"""Per-tick cost of the 1 kHz control loop: the C++ floor, + Cartesian PD, + wrench estimator.
+"""Per-tick cost of the 1 kHz control loop: the C++ floor, + Cartesian PD, + wrench estimator,
+each as Python systems or compiled kernels.
 
 Run ``python benchmarks/controller_loop.py`` (figures printed, never asserted). Each
 configuration simulates the Gen3 (1 ms SAP plant) holding HOME_Q for ``seconds`` of simulated
-time, three times; the median wall time gives the realtime factor and the microseconds per tick,
-and the ratio to the floor (the plant held by Drake's C++ ``JointStiffnessController``) measured
-in the same run.
+time, three times, interleaved; the median wall time gives the realtime factor and the
+microseconds per tick, and the ratio to the floor (the plant held by Drake's C++
+``JointStiffnessController``) measured in the same run. Configurations (:data:`CONFIGS`):
+
+* ``floor``: the plant and the C++ controller only.
+* ``pd``, ``pd+estimator``: the Python ``CartesianPdController`` (and ``ExternalWrenchEstimator``:
+  C++ residual chain, Python wrench map).
+* ``pd kernel+estimator``: the PD as a compiled kernel system, the same estimator.
+* ``separate kernels``: the PD and the estimator each a compiled kernel system.
+* ``fused kernel``: :class:`~hrisafe.systems.loop_kernels.CartesianLoop`, one kernel for both
+  (what the station uses).
 
 ``--stability`` instead runs the stability study of the thesis's gains (Kp 1800 / 200,
 Kd 67.9 / 5.66): default ActuatorModel, the bare link model with the orientation damping applied
@@ -17,20 +26,31 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import JointStiffnessController
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
 
+from hrisafe.codegen import compile_kernel
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
-from hrisafe.systems.cartesian_pd_controller import CartesianPdController
+from hrisafe.systems import loop_kernels as lk
+from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
+from hrisafe.systems.loop_kernels import CartesianLoop
 
 TIME_STEP = 1e-3  # [s]
-CONFIGS = ("floor", "pd", "pd+estimator")
+CONFIGS = (
+    "floor",
+    "pd",
+    "pd+estimator",
+    "pd kernel+estimator",
+    "separate kernels",
+    "fused kernel",
+)
 
 
 def home_pose(actuator: ActuatorModel | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -64,30 +84,116 @@ def build(
         src = builder.AddSystem(ConstantVectorSource(np.r_[HOME_Q, np.zeros(NUM_JOINTS)]))
         builder.Connect(src.get_output_port(), ctrl.get_input_port_desired_state())
         builder.Connect(ctrl.get_output_port_actuation(), plant.get_actuation_input_port())
+    elif config not in CONFIGS:
+        from hrisafe.errors import UnknownNameError
+
+        raise UnknownNameError("benchmark config", config, CONFIGS)
     else:
-        ctrl = builder.AddSystem(CartesianPdController(actuator, **(controller_kwargs or {})))
+        loop = _add_loop(builder, config, actuator, controller_kwargs or {})
+        ctrl = loop.controller
         p, quat = home_pose(actuator)
-        builder.Connect(plant.get_state_output_port(), ctrl.get_robot_state_input_port())
-        builder.Connect(ctrl.get_joint_torque_output_port(), plant.get_actuation_input_port())
+        builder.Connect(plant.get_state_output_port(), loop.robot_state)
+        builder.Connect(loop.joint_torque, plant.get_actuation_input_port())
         for port, value in (
-            (ctrl.get_desired_position_input_port(), p + np.asarray(offset)),
-            (ctrl.get_desired_velocity_input_port(), np.zeros(3)),
-            (ctrl.get_desired_orientation_input_port(), quat),
-            (ctrl.get_stop_input_port(), [0.0]),
+            (loop.desired_position, p + np.asarray(offset)),
+            (loop.desired_velocity, np.zeros(3)),
+            (loop.desired_orientation, quat),
+            (loop.stop, [0.0]),
         ):
             builder.Connect(builder.AddSystem(ConstantVectorSource(value)).get_output_port(), port)
-        if config == "pd+estimator":
-            est = builder.AddSystem(ExternalWrenchEstimator(actuator))
-            builder.Connect(ctrl.get_robot_sample_output_port(), est.get_robot_sample_input_port())
-            builder.Connect(ctrl.get_joint_torque_output_port(), est.get_joint_torque_input_port())
-        elif config != "pd":
-            from hrisafe.errors import UnknownNameError
-
-            raise UnknownNameError("benchmark config", config, CONFIGS)
     simulator = Simulator(builder.Build())
     plant.SetPositions(plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()), HOME_Q)
     simulator.Initialize()
     return simulator, plant, ctrl
+
+
+@dataclass(frozen=True)
+class LoopPorts:
+    """The controller side of a benchmark diagram: its ports and the PD-like system."""
+
+    controller: object
+    robot_state: InputPort
+    desired_position: InputPort
+    desired_velocity: InputPort
+    desired_orientation: InputPort
+    stop: InputPort
+    joint_torque: OutputPort
+
+
+def _add_loop(builder, config: str, actuator: ActuatorModel, kwargs: dict) -> LoopPorts:
+    if config == "fused kernel":
+        loop = builder.AddSystem(CartesianLoop(actuator, gains=PdGains.resolve(**kwargs)))
+        builder.Connect(
+            loop.GetOutputPort("joint_torque"), loop.GetInputPort("measured_joint_torque")
+        )
+        return _ports(loop, loop, loop.GetOutputPort("joint_torque"))
+    if config in ("pd", "pd+estimator"):
+        ctrl = builder.AddSystem(CartesianPdController(actuator, **kwargs))
+        ports = _ports(ctrl, ctrl, ctrl.GetOutputPort("joint_torque"))
+        bus = ctrl.GetOutputPort("robot_sample")
+    else:
+        ports, bus = _pd_kernel_system(builder, actuator, kwargs)
+    if config == "pd":
+        return ports
+    if config == "separate kernels":
+        _add_estimator_kernel(builder, actuator, bus, ports.joint_torque)
+    else:
+        est = builder.AddSystem(ExternalWrenchEstimator(actuator))
+        builder.Connect(bus, est.get_robot_sample_input_port())
+        builder.Connect(ports.joint_torque, est.get_joint_torque_input_port())
+    return ports
+
+
+def _ports(controller, inputs, joint_torque) -> LoopPorts:
+    """The ports of ``inputs`` (a system with named inputs, or a multiplexer in PD_INPUT order)."""
+    names = ("robot_state", "desired_position", "desired_velocity", "desired_orientation", "stop")
+    if isinstance(inputs, Multiplexer):
+        ports = [inputs.get_input_port(i) for i in range(len(names))]
+    else:
+        ports = [inputs.GetInputPort(n) for n in names]
+    return LoopPorts(controller, *ports, joint_torque)
+
+
+def _pd_kernel_system(builder, actuator, kwargs):
+    """The PD as its own kernel system: (ports, bus output)."""
+    gains = PdGains.resolve(**kwargs)
+    memory0 = lk.initial_memory(actuator, gains, None)[: lk.PD_MEMORY.size]
+    kernel = builder.AddSystem(
+        lk.KernelSystem(
+            compile_kernel(lk.pd_kernel_function()),
+            memory0,
+            gains.vector(),
+            TIME_STEP,
+            initialize=True,
+        )
+    )
+    gather = builder.AddSystem(Multiplexer(lk.PD_INPUT.sizes()))
+    builder.Connect(gather.get_output_port(0), kernel.get_input_port(0))
+    split = builder.AddSystem(Demultiplexer(lk.PD_MEMORY.sizes()))
+    builder.Connect(kernel.get_output_port(0), split.get_input_port(0))
+    field = lk.PD_MEMORY.fields.index
+    ports = _ports(kernel, gather, split.get_output_port(field("tau")))
+    return ports, split.get_output_port(field("bus"))
+
+
+def _add_estimator_kernel(builder, actuator, bus, joint_torque) -> None:
+    settings = lk.EstimatorSettings()
+    memory0 = lk.initial_memory(actuator, PdGains.resolve(), None)[lk.PD_MEMORY.size :]
+    kernel = builder.AddSystem(
+        lk.KernelSystem(
+            compile_kernel(lk.estimator_kernel_function()),
+            memory0,
+            settings.vector(actuator, TIME_STEP),
+            TIME_STEP,
+            initialize=False,
+        )
+    )
+    gather = builder.AddSystem(Multiplexer(lk.EST_INPUT.sizes()))
+    builder.Connect(bus, gather.get_input_port(0))
+    builder.Connect(joint_torque, gather.get_input_port(1))
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(NUM_JOINTS)))
+    builder.Connect(zero.get_output_port(), gather.get_input_port(2))
+    builder.Connect(gather.get_output_port(0), kernel.get_input_port(0))
 
 
 def _time_once(config: str, seconds: float) -> float:
@@ -184,10 +290,10 @@ def main(argv: list[str] | None = None) -> int:
         stability()
         return 0
     results = measure(args.seconds)
-    print(f"{'config':14s} {'us/tick':>9s} {'x realtime':>11s} {'x floor':>8s} {'+us/tick':>9s}")
+    print(f"{'config':22s} {'us/tick':>9s} {'x realtime':>11s} {'x floor':>8s} {'+us/tick':>9s}")
     for config, r in results.items():
         print(
-            f"{config:14s} {r['us_per_tick']:9.1f} {r['realtime_factor']:11.1f} "
+            f"{config:22s} {r['us_per_tick']:9.1f} {r['realtime_factor']:11.1f} "
             f"{r['ratio_to_floor']:8.2f} {r['over_floor_us']:9.1f}"
         )
     return 0

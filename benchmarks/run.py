@@ -1,59 +1,74 @@
-"""`make bench`: speed of the full scenario stacks against a C++-only floor, measured in one run.
+"""`make bench`: speed of the full scenario stacks against C++-only floors, measured in one run.
 
-Printed, never asserted (issue 3). For each of ``move_to_position`` and ``clamping`` the whole
-stack runs as ``hrisafe simulate`` runs it (``run_scenario``: plant, human model, trajectory,
-admittance LinearSystem, Cartesian PD, wrench estimator, stop latch, every logger), for the
-scenario's full duration. The floor is the same plant (1 ms SAP, point contact, the Gen3 with its
-ActuatorModel) held at home by Drake's C++ ``JointStiffnessController``, no Python in the loop;
-it is timed before and after the stacks and the faster (less disturbed) of the two is used.
+Printed, never asserted. Every variant below is timed ``--repeats`` times (default 5),
+interleaved in one process, and the median is printed with the ratio to its floor from the
+same rounds, because the machine is shared and absolute figures drift with its load.
 
-Also printed: the floor with one clamped SAP contact (what the contact itself costs), the
-``move_to_position`` stack with the PD's update and the estimator's Python wrench map idle (the
-station's own wiring, loggers, the estimator's C++ chain and dispatch), the stack with the
-Python ``ContactSafetyMonitor`` in the loop instead of the C++ stop latch, the per-tick work of
-each Python system of the loop (its callback called directly on a live context, without the
-framework's dispatch cost), and the
-controller-loop breakdown of ``benchmarks/controller_loop.py`` (the PD engineer's).
+* floor: the station's plant (1 ms SAP, point contact, the Gen3 with its ActuatorModel) held at
+  home by Drake's C++ ``JointStiffnessController``, no Python in the loop;
+* pressed floor: the same with the clamping scenario's region pressed 2 mm against the tool;
+* ``move_to_position`` full stack, as ``hrisafe simulate`` runs it (``run_scenario``: every
+  system, the loggers, the human model) for the scenario's whole duration, with the compiled
+  loop kernel (the default) and with the Python reference systems;
+* ``clamping`` full stack in a window with the tool pressed into the region (6-9 s), against the
+  pressed floor.
 
-Targets (issue 3): each stack >= 12x real time, and >= half the floor's realtime factor
-(per-tick ratio stack / floor <= 2).
+Targets: ``move_to_position`` >= 15x real time and <= 2.0x the floor's cost per tick; clamping
+<= 1.6x the pressed floor.
 
-Each stack runs ``--repeats`` times (default 3), interleaved; the median is printed with the runs.
+Then the per-tick breakdown of the ``move_to_position`` stack (a 1-3 s window, both loop
+implementations): the floor (plant step + a C++ controller), the station's C++ wiring and
+dispatch (the stack with its Python callbacks idle and no loggers, minus the floor), the
+loggers (the stack minus the stack logging once per run), each Python callback (in the loop:
+the stack minus the stack with that callback idle; and its body called directly on a live
+context), and the controller-loop configurations of ``benchmarks/controller_loop.py`` (Python,
+separate kernels, fused kernel).
 
-Usage: ``python benchmarks/run.py [--quick] [--repeats N]`` (``--quick``: 3 s windows instead of
-full runs).
+Usage: ``python benchmarks/run.py [--quick] [--repeats N]`` (``--quick``: 3 s instead of the
+full ``move_to_position`` run, 3 repeats).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import statistics
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import JointStiffnessController
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import BasicVector, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from hrisafe.codegen import MODE_ENV
 from hrisafe.config import TIME_STEP, load_scenario
-from hrisafe.diagrams.simulate import run_scenario, simulate_station
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.diagrams.station import JOINT_KD, JOINT_KP, build_station
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
+from hrisafe.systems import cartesian_pd_controller as pd_module
+from hrisafe.systems import external_wrench_estimator as est_module
+from hrisafe.systems import loop_kernels
 
-STACKS = ("move_to_position", "clamping")
-TARGET_RTF = 12.0  # [-] issue 3
-TARGET_FLOOR_FRACTION = 0.5  # [-] issue 3
+TARGET_RTF = 15.0  # [-] move_to_position, x real time
+TARGET_FLOOR_RATIO = 2.0  # [-] move_to_position per tick / floor per tick
+TARGET_PRESSED_RATIO = 1.6  # [-] clamping (pressed window) per tick / pressed floor per tick
+CLAMP_WINDOW = (6.0, 3.0)  # [s] start, length: the tool pressed into the region
+BREAKDOWN_WINDOW = (1.0, 2.0)  # [s] start, length: move_to_position moving
+QUIET_LOG_PERIOD = 100.0  # [s] loggers that record once per window
 
 
-def floor_seconds_per_tick(seconds: float = 5.0, pressed: bool = False) -> float:
+def floor_seconds_per_tick(seconds: float = 3.0, pressed: bool = False) -> float:
     """Wall time per 1 ms tick of the floor [s]: the station's plant held at HOME_Q in C++.
 
     With ``pressed`` the plant also holds the clamping scenario's region (thesis_table_1
     neck_front_larynx, k = 10 N/mm) with its face 2 mm inside the tool tip: the same C++-only
-    loop with one SAP contact, to show what the contact itself costs.
+    loop with one SAP contact.
     """
     actuator = ActuatorModel()
     builder = DiagramBuilder()
@@ -93,158 +108,245 @@ def floor_seconds_per_tick(seconds: float = 5.0, pressed: bool = False) -> float
     return (time.perf_counter() - t0) / (seconds / TIME_STEP)
 
 
-def stack_seconds_per_tick(name: str, duration: float | None) -> tuple[float, float, dict]:
-    """(wall per tick [s], simulated time [s], summary) of a full ``run_scenario`` run."""
-    overrides = [] if duration is None else [f"duration={duration}"]
-    result = run_scenario(load_scenario(name, overrides=overrides))
-    s = result.summary
-    return s["wall_time_s"] / (s["sim_time_s"] / TIME_STEP), s["sim_time_s"], s
-
-
-def online_monitor_seconds_per_tick(name: str, seconds: float) -> float:
-    """The same stack with the Python ContactSafetyMonitor in the loop (not the C++ latch)."""
-    cfg = load_scenario(name, overrides=[f"duration={seconds}"])
-    station = build_station(cfg, online_monitor=True)
-    _, info = simulate_station(station)
-    return info["wall_time_s"] / (info["sim_time_s"] / TIME_STEP)
-
-
-def wiring_seconds_per_tick(name: str, seconds: float = 2.0) -> float:
-    """The stack with the Python work removed: the PD's update returns at once and the
-    estimator's Python wrench map writes zeros (ports, events and every C++ system, the
-    estimator's C++ chain included, stay): the station's own wiring and dispatch cost.
-    """
-    import hrisafe.systems.cartesian_pd_controller as pd_module
-    import hrisafe.systems.external_wrench_estimator as est_module
-
-    pd_update = pd_module.CartesianPdController._update
-    map_calc = est_module._WrenchMap._calc
-    zeros = np.zeros(6)
-
-    def idle_update(self, context, discrete_state):
-        return None
-
-    def idle_calc(self, context, output):
-        output.SetFromVector(zeros)
-
-    pd_module.CartesianPdController._update = idle_update
-    est_module._WrenchMap._calc = idle_calc
+@contextlib.contextmanager
+def kernel_mode(mode: str) -> Iterator[None]:
+    """Build stations with ``kernels=mode`` (through the environment, as a user would)."""
+    before = os.environ.get(MODE_ENV)
+    os.environ[MODE_ENV] = mode
     try:
-        cfg = load_scenario(name, overrides=[f"duration={seconds}"])
-        _, info = simulate_station(build_station(cfg))
+        yield
     finally:
-        pd_module.CartesianPdController._update = pd_update
-        est_module._WrenchMap._calc = map_calc
-    return info["wall_time_s"] / (info["sim_time_s"] / TIME_STEP)
+        if before is None:
+            del os.environ[MODE_ENV]
+        else:
+            os.environ[MODE_ENV] = before
 
 
-def python_work_per_tick(name: str = "clamping", repeats: int = 2000) -> dict[str, float]:
-    """Work of each Python callback of the loop [s per call], called directly on a live context:
-    the PD's and the monitor's update, the estimator's wrench-map output."""
-    from pydrake.systems.framework import BasicVector
+def full_stack_seconds_per_tick(name: str, mode: str, duration: float | None) -> float:
+    """Wall time per tick [s] of a whole ``run_scenario`` run (its own timing of the loop)."""
+    overrides = [] if duration is None else [f"duration={duration}"]
+    with kernel_mode(mode):
+        s = run_scenario(load_scenario(name, overrides=overrides)).summary
+    return s["wall_time_s"] / (s["sim_time_s"] / TIME_STEP)
 
-    cfg = load_scenario(name, overrides=["duration=1.0"])
-    station = build_station(cfg, online_monitor=True)
+
+def window_seconds_per_tick(
+    name: str, mode: str, window: tuple[float, float], *, quiet_loggers: bool = False
+) -> float:
+    """Wall time per tick [s] of the stack over ``window`` (start, length) [s] of the run."""
+    start, seconds = window
+    overrides = [f"duration={start + seconds}"]
+    if quiet_loggers:
+        overrides.append(f"log_period={QUIET_LOG_PERIOD}")
+    with kernel_mode(mode):
+        station = build_station(load_scenario(name, overrides=overrides))
     simulator = Simulator(station.diagram)
     simulator.Initialize()
-    simulator.AdvanceTo(0.5)
-    context = simulator.get_context()
-    calls = {}
-    for key in ("controller", "monitor"):
-        system = station.systems[key]
-        sub = system.GetMyContextFromRoot(context)
-        state = sub.get_discrete_state().Clone()
-        calls[f"{type(system).__name__}._update"] = (system._update, sub, state)
-    wrench_map = station.systems["estimator"].GetSubsystemByName("wrench_map")
-    calls["ExternalWrenchEstimator map"] = (
-        wrench_map._calc,
-        wrench_map.GetMyContextFromRoot(context),
-        BasicVector(6),
-    )
+    simulator.AdvanceTo(start)
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(start + seconds)
+    return (time.perf_counter() - t0) / (seconds / TIME_STEP)
+
+
+@contextlib.contextmanager
+def idle(*callbacks: tuple[type, str, Callable]) -> Iterator[None]:
+    """Replace methods (class, name, replacement) for the duration: callbacks that do nothing."""
+    saved = [(cls, name, getattr(cls, name)) for cls, name, _ in callbacks]
+    for cls, name, replacement in callbacks:
+        setattr(cls, name, replacement)
+    try:
+        yield
+    finally:
+        for cls, name, original in saved:
+            setattr(cls, name, original)
+
+
+def _no_update(self, context, discrete_state):
+    return None
+
+
+_ZEROS6 = np.zeros(6)
+
+
+def _zero_wrench(self, context, output):
+    output.SetFromVector(_ZEROS6)
+
+
+IDLE_KERNEL = ((loop_kernels.KernelSystem, "_update", _no_update),)
+IDLE_PD = ((pd_module.CartesianPdController, "_update", _no_update),)
+IDLE_MAP = ((est_module._WrenchMap, "_calc", _zero_wrench),)
+
+
+def direct_callback_seconds(repeats: int = 2000) -> dict[str, float]:
+    """Each Python callback's body [s per call], called directly on a live context of the
+    ``move_to_position`` stack (no framework dispatch), and the bare kernel call."""
     out = {}
-    for label, (fn, sub, arg) in calls.items():
-        fn(sub, arg)
-        t0 = time.perf_counter()
-        for _ in range(repeats):
+    for mode in ("on", "off"):
+        with kernel_mode(mode):
+            station = build_station(load_scenario("move_to_position", overrides=["duration=2"]))
+        simulator = Simulator(station.diagram)
+        simulator.Initialize()
+        simulator.AdvanceTo(1.0)
+        context = simulator.get_context()
+        controller = station.systems["controller"]
+        if mode == "on":
+            kernel = controller.GetSubsystemByName("kernel")
+            sub = kernel.GetMyContextFromRoot(context)
+            calls = {
+                "kernel system update": (kernel._update, sub, sub.get_discrete_state().Clone()),
+                "compiled kernel call alone": (_call_kernel, kernel._kernel, None),
+            }
+        else:
+            wrench_map = station.systems["estimator"].GetSubsystemByName("wrench_map")
+            sub = controller.GetMyContextFromRoot(context)
+            calls = {
+                "Python PD update": (controller._update, sub, sub.get_discrete_state().Clone()),
+                "Python wrench map": (
+                    wrench_map._calc,
+                    wrench_map.GetMyContextFromRoot(context),
+                    BasicVector(6),
+                ),
+            }
+        for label, (fn, sub, arg) in calls.items():
             fn(sub, arg)
-        out[label] = (time.perf_counter() - t0) / repeats
+            t0 = time.perf_counter()
+            for _ in range(repeats):
+                fn(sub, arg)
+            out[label] = (time.perf_counter() - t0) / repeats
     return out
+
+
+def _call_kernel(kernel, _unused) -> None:
+    kernel()
+
+
+def interleave(variants: dict[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
+    """Run every variant ``repeats`` times, round-robin; the runs of each."""
+    runs: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(repeats):
+        for name, run in variants.items():
+            runs[name].append(run())
+    return runs
+
+
+def _us(seconds: float) -> str:
+    return f"{seconds * 1e6:7.1f}"
+
+
+def _row(label: str, runs: list[float], reference: float | None = None) -> str:
+    med = statistics.median(runs)
+    ratio = f"{med / reference:6.2f}" if reference else "      "
+    spread = ", ".join(f"{r * 1e6:.0f}" for r in runs)
+    return f"  {label:<46}{_us(med)}{TIME_STEP / med:8.1f}{ratio}   ({spread})"
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="3 s windows instead of full runs")
-    parser.add_argument("--repeats", type=int, default=3, help="runs of each stack (median)")
+    parser.add_argument("--quick", action="store_true", help="3 s stack runs, 3 repeats")
+    parser.add_argument("--repeats", type=int, default=None, help="rounds (median)")
     args = parser.parse_args(argv)
+    repeats = args.repeats or (3 if args.quick else 5)
     duration = 3.0 if args.quick else None
 
-    floors = [floor_seconds_per_tick()]
-    runs: dict[str, list] = {name: [] for name in STACKS}
-    for _ in range(args.repeats):
-        for name in STACKS:
-            runs[name].append(stack_seconds_per_tick(name, duration))
-    floors.append(floor_seconds_per_tick())
-    floor = min(floors)
-    stacks = {}
-    for name, rows in runs.items():
-        per_ticks = [r[0] for r in rows]
-        stacks[name] = (float(np.median(per_ticks)), rows[0][1], per_ticks)
+    # Compile (or load) the kernel before timing anything.
+    window_seconds_per_tick("move_to_position", "on", (0.0, 0.01))
+    stacks = interleave(
+        {
+            "floor": lambda: floor_seconds_per_tick(),
+            "move_to_position kernel": lambda: full_stack_seconds_per_tick(
+                "move_to_position", "on", duration
+            ),
+            "move_to_position python": lambda: full_stack_seconds_per_tick(
+                "move_to_position", "off", duration
+            ),
+            "pressed floor": lambda: floor_seconds_per_tick(pressed=True),
+            "clamping kernel": lambda: window_seconds_per_tick("clamping", "on", CLAMP_WINDOW),
+            "clamping python": lambda: window_seconds_per_tick("clamping", "off", CLAMP_WINDOW),
+        },
+        repeats,
+    )
+    med = {name: statistics.median(runs) for name, runs in stacks.items()}
+    floor, pressed = med["floor"], med["pressed floor"]
+    print(f"hrisafe bench: 1 ms SAP plant, one process, medians of {repeats} interleaved rounds")
+    print(f"  {'':<46}{'us/tick':>7}{'x real':>8}{'/floor':>6}   (runs, us/tick)")
+    print(_row("floor: plant + C++ JointStiffnessController", stacks["floor"], floor))
+    label = "move_to_position full stack" + (" (3 s)" if args.quick else "")
+    print(_row(f"{label}, kernel", stacks["move_to_position kernel"], floor))
+    print(_row(f"{label}, Python systems", stacks["move_to_position python"], floor))
+    print(_row("pressed floor: one SAP contact, C++ only", stacks["pressed floor"], pressed))
+    print(_row("clamping, tool pressed (6-9 s), kernel", stacks["clamping kernel"], pressed))
+    print(_row("clamping, tool pressed (6-9 s), Python", stacks["clamping python"], pressed))
+    mtp = med["move_to_position kernel"]
+    clamp = med["clamping kernel"]
+    print(
+        f"targets: move_to_position {TIME_STEP / mtp:.1f}x real time (>= {TARGET_RTF:.0f}x: "
+        f"{'yes' if TIME_STEP / mtp >= TARGET_RTF else 'no'}), {mtp / floor:.2f}x the floor "
+        f"(<= {TARGET_FLOOR_RATIO}: {'yes' if mtp / floor <= TARGET_FLOOR_RATIO else 'no'}); "
+        f"clamping {clamp / pressed:.2f}x the pressed floor (<= {TARGET_PRESSED_RATIO}: "
+        f"{'yes' if clamp / pressed <= TARGET_PRESSED_RATIO else 'no'})"
+    )
 
-    print("hrisafe bench: 1 ms SAP plant, one process (figures printed, not asserted)")
-    print(
-        f"floor (plant + C++ JointStiffnessController at home): {floor * 1e6:6.1f} us/tick, "
-        f"{TIME_STEP / floor:5.1f}x real time (runs: "
-        + ", ".join(f"{f * 1e6:.1f}" for f in floors)
-        + " us/tick)"
+    window = BREAKDOWN_WINDOW
+    mtp_name = "move_to_position"
+    parts = interleave(
+        {
+            "floor": lambda: floor_seconds_per_tick(window[1]),
+            "kernel stack": lambda: window_seconds_per_tick(mtp_name, "on", window),
+            "kernel quiet": lambda: window_seconds_per_tick(
+                mtp_name, "on", window, quiet_loggers=True
+            ),
+            "kernel idle": lambda: _idle_window(IDLE_KERNEL, "on", window),
+            "python stack": lambda: window_seconds_per_tick(mtp_name, "off", window),
+            "python quiet": lambda: window_seconds_per_tick(
+                mtp_name, "off", window, quiet_loggers=True
+            ),
+            "python pd idle": lambda: _idle_window(IDLE_PD, "off", window),
+            "python map idle": lambda: _idle_window(IDLE_MAP, "off", window),
+            "python idle": lambda: _idle_window(IDLE_PD + IDLE_MAP, "off", window),
+        },
+        repeats,
     )
+    m = {name: statistics.median(runs) for name, runs in parts.items()}
+    direct = direct_callback_seconds()
     print(
-        f"{'stack':<18}{'sim [s]':>8}{'us/tick':>9}{'x real':>8}{'/floor':>8}"
-        f"{'>=12x':>7}{'>=floor/2':>11}"
+        f"per-tick breakdown, move_to_position {window[0]:.0f}-{sum(window):.0f} s "
+        f"(medians of {repeats}; differences of interleaved variants) [us/tick]:"
     )
-    for name, (per_tick, sim, all_runs) in stacks.items():
-        rtf = TIME_STEP / per_tick
-        ratio = per_tick / floor
+    for path, idle_key in (("kernel", "kernel idle"), ("python", "python idle")):
+        wiring = m[idle_key] - m["floor"]
+        loggers = m[f"{path} stack"] - m[f"{path} quiet"]
+        callbacks = m[f"{path} quiet"] - m[idle_key]
         print(
-            f"{name:<18}{sim:8.2f}{per_tick * 1e6:9.1f}{rtf:8.1f}{ratio:8.2f}"
-            f"{'yes' if rtf >= TARGET_RTF else 'no':>7}"
-            f"{'yes' if ratio <= 1 / TARGET_FLOOR_FRACTION else 'no':>11}"
-            f"   (median of {len(all_runs)}: " + ", ".join(f"{t * 1e6:.1f}" for t in all_runs) + ")"
+            f"  {path:<7} stack {_us(m[f'{path} stack'])} = plant step + C++ controller "
+            f"(floor) {_us(m['floor'])} + C++ wiring and dispatch {_us(wiring)} + Python "
+            f"callbacks {_us(callbacks)} + loggers {_us(loggers)}"
         )
-
-    pressed = floor_seconds_per_tick(3.0, pressed=True)
     print(
-        f"floor with one clamped SAP contact (C++ only, region pressed 2 mm): "
-        f"{pressed * 1e6:.1f} us/tick ({TIME_STEP / pressed:.1f}x real time): the contact "
-        f"alone costs {(pressed - floor) * 1e6:.0f} us/tick"
+        f"  Python path, each callback in the loop: PD update "
+        f"{_us(m['python stack'] - m['python pd idle'])}, wrench map "
+        f"{_us(m['python stack'] - m['python map idle'])}"
     )
-    idle = wiring_seconds_per_tick("move_to_position")
-    print(
-        f"move_to_position wiring alone (PD update and wrench map idle, 2 s): "
-        f"{idle * 1e6:.1f} us/tick = floor + {(idle - floor) * 1e6:.0f} us/tick"
-    )
-    online = online_monitor_seconds_per_tick("clamping", 3.0)
-    print(
-        f"clamping with the Python ContactSafetyMonitor in the loop (3 s): "
-        f"{online * 1e6:.1f} us/tick ({TIME_STEP / online:.1f}x real time)"
-    )
-    work = python_work_per_tick()
-    print("Python update work per tick (direct calls, no framework dispatch):")
-    for key, seconds in work.items():
-        print(f"  {key:<28}{seconds * 1e6:7.1f} us")
+    print("  callback bodies called directly on a live context (no dispatch) [us/call]:")
+    for label, seconds in direct.items():
+        print(f"    {label:<32}{_us(seconds)}")
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    try:
-        import controller_loop
-    except ImportError:
-        return 0
-    print("controller loop at home (benchmarks/controller_loop.py, median of 3 x 2 s):")
-    rows = controller_loop.measure(seconds=2.0, repeats=3)
+    import controller_loop
+
+    print(f"controller loop at home (benchmarks/controller_loop.py, median of {repeats} x 2 s):")
+    rows = controller_loop.measure(seconds=2.0, repeats=repeats)
     for config, row in rows.items():
         print(
-            f"  {config:<16}{row['us_per_tick']:7.1f} us/tick {row['realtime_factor']:6.1f}x "
+            f"  {config:<22}{row['us_per_tick']:7.1f} us/tick {row['realtime_factor']:6.1f}x "
             f"real time, {row['ratio_to_floor']:.2f} x its floor"
         )
     return 0
+
+
+def _idle_window(callbacks, mode: str, window: tuple[float, float]) -> float:
+    """The stack with ``callbacks`` idle and quiet loggers: wiring and dispatch only."""
+    with idle(*callbacks):
+        return window_seconds_per_tick("move_to_position", mode, window, quiet_loggers=True)
 
 
 if __name__ == "__main__":

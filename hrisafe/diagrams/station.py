@@ -71,7 +71,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Multibody
 from pydrake.symbolic import MakeVectorVariable, if_then_else
 from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.controllers import JointStiffnessController
-from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import (
     Adder,
     ConstantVectorSource,
@@ -85,6 +85,7 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
+from hrisafe.codegen import kernels_enabled
 from hrisafe.config import TIME_STEP, ScenarioConfig
 from hrisafe.diagrams.human import Human, HumanRegionSpec, add_contact_force_output, add_human
 from hrisafe.diagrams.ik import flange_pose, solve_flange_position
@@ -211,7 +212,13 @@ def _check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) 
         )
 
 
-def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = False) -> Station:
+def build_station(
+    cfg: ScenarioConfig,
+    *,
+    meshcat=None,
+    online_monitor: bool = False,
+    kernels: str | None = None,
+) -> Station:
     """Build the scenario's diagram (see the module docstring).
 
     Args:
@@ -221,6 +228,9 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
             ``contact_type`` / ``within_limit`` are then logged too). Default: the C++
             :func:`stop_latch` with the same stop law (measured ~15 us/tick cheaper); the run's
             contact classification is then made from the log by ``classify_contact``.
+        kernels: ``auto``, ``on`` or ``off`` (default ``$HRISAFE_KERNELS`` or ``auto``): run the
+            Cartesian PD and the estimator as one compiled kernel (:class:`CartesianLoop`)
+            instead of their Python systems; same results to rounding (``hrisafe.codegen``).
 
     Returns:
         The :class:`Station`.
@@ -265,7 +275,7 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
         push = _add_push(builder, station)
         if push is not None:
             truth_sources.append(push.force_output)
-        _wire_cartesian(builder, station, R0, online_monitor)
+        _wire_cartesian(builder, station, R0, online_monitor, kernels_enabled(kernels))
     else:
         _wire_joint_task(builder, station)
     truth = _sum(builder, truth_sources)
@@ -349,12 +359,21 @@ def _selector(rows: slice, size: int) -> np.ndarray:
     return S
 
 
-def _make_estimator(cfg: ScenarioConfig):
+def _make_estimator(cfg: ScenarioConfig, initial_state: np.ndarray, initial_torque=None):
+    """The estimator of ``cfg``, its sample hold starting from the initial (state, torque)."""
     from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
 
-    e = cfg.estimator
     return ExternalWrenchEstimator(
         actuator=cfg.actuator,
+        initial_state=initial_state,
+        initial_torque=initial_torque,
+        **_estimator_settings(cfg),
+    )
+
+
+def _estimator_settings(cfg: ScenarioConfig) -> dict:
+    e = cfg.estimator
+    return dict(
         gain=e.gain,
         noise_std=e.noise_std,
         bias=e.bias,
@@ -381,11 +400,103 @@ def stop_latch(force_limit: float, time_step: float = TIME_STEP) -> SymbolicVect
     )
 
 
+@dataclass(frozen=True)
+class _CartesianController:
+    """The ports of the Cartesian loop's controller side (the PD and the estimator), whichever
+    systems compute them; ``systems`` are the handles for :attr:`Station.systems`."""
+
+    robot_state: InputPort
+    desired_position: InputPort
+    desired_velocity: InputPort
+    desired_orientation: InputPort
+    stop: InputPort
+    joint_torque: OutputPort
+    robot_sample: OutputPort
+    external_force: OutputPort
+    external_joint_torque: OutputPort
+    systems: dict
+
+    @classmethod
+    def of(cls, controller, estimator, systems: dict) -> _CartesianController:
+        """The ports by name: the PD's on ``controller``, the estimate's on ``estimator``."""
+        inputs = ("robot_state", "desired_position", "desired_velocity", "desired_orientation")
+        return cls(
+            *(controller.GetInputPort(name) for name in (*inputs, "stop")),
+            joint_torque=controller.GetOutputPort("joint_torque"),
+            robot_sample=controller.GetOutputPort("robot_sample"),
+            external_force=estimator.GetOutputPort("external_force"),
+            external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
+            systems=systems,
+        )
+
+
+def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
+    pd_cfg = cfg.cartesian_pd
+    return dict(
+        kp_position=pd_cfg.kp_position,
+        kp_orientation=pd_cfg.kp_orientation,
+        kd_position=pd_cfg.kd_position,
+        kd_orientation=pd_cfg.kd_orientation,
+        nullspace=pd_cfg.nullspace,
+        q_posture=q_posture,
+    )
+
+
+def _add_python_loop(
+    builder: DiagramBuilder, station: Station, x0: np.ndarray
+) -> _CartesianController:
+    """The reference: the Python ``CartesianPdController`` and the ``ExternalWrenchEstimator``
+    (its dynamics in C++), the estimator reading the PD's command as its measured torque."""
+    from hrisafe.systems.cartesian_pd_controller import CartesianPdController
+
+    cfg = station.config
+    pd = builder.AddNamedSystem(
+        "controller",
+        CartesianPdController(
+            actuator=cfg.actuator,
+            time_step=TIME_STEP,
+            initial_state=x0,
+            **_pd_gains(cfg, station.q0),
+        ),
+    )
+    # The PD starts with the gravity compensation at x0, the estimator's default torque.
+    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg, x0))
+    builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
+    builder.Connect(pd.GetOutputPort("joint_torque"), estimator.GetInputPort("joint_torque"))
+    return _CartesianController.of(pd, estimator, {"controller": pd, "estimator": estimator})
+
+
+def _add_loop_kernel(
+    builder: DiagramBuilder, station: Station, x0: np.ndarray
+) -> _CartesianController:
+    """The same laws as :func:`_add_python_loop` in one compiled kernel (``CartesianLoop``);
+    its measured joint torque is its own command, as the Python estimator reads it."""
+    from hrisafe.systems.cartesian_pd_controller import PdGains
+    from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings
+
+    cfg = station.config
+    loop = builder.AddNamedSystem(
+        "loop",
+        CartesianLoop(
+            cfg.actuator,
+            gains=PdGains.resolve(**_pd_gains(cfg, station.q0)),
+            estimator=EstimatorSettings(**_estimator_settings(cfg)),
+            time_step=TIME_STEP,
+            initial_state=x0,
+        ),
+    )
+    builder.Connect(loop.GetOutputPort("joint_torque"), loop.GetInputPort("measured_joint_torque"))
+    return _CartesianController.of(loop, loop, {"controller": loop, "estimator": loop})
+
+
 def _wire_cartesian(
-    builder: DiagramBuilder, station: Station, R0: np.ndarray, online_monitor: bool
+    builder: DiagramBuilder,
+    station: Station,
+    R0: np.ndarray,
+    online_monitor: bool,
+    use_kernels: bool,
 ) -> None:
     from hrisafe.systems.admittance_filter import AdmittanceFilter
-    from hrisafe.systems.cartesian_pd_controller import CartesianPdController
     from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
     from hrisafe.systems.robot_sample import SAMPLE
     from hrisafe.systems.trajectories import cartesian_line
@@ -405,41 +516,19 @@ def _wire_cartesian(
     builder.Connect(mux.get_output_port(0), linear.get_input_port())
     builder.Connect(linear.get_output_port(), demux.get_input_port(0))
 
-    pd_cfg = cfg.cartesian_pd
     x0 = np.concatenate([station.q0, np.zeros(NUM_JOINTS)])
-    pd = builder.AddNamedSystem(
-        "controller",
-        CartesianPdController(
-            actuator=cfg.actuator,
-            kp_position=pd_cfg.kp_position,
-            kp_orientation=pd_cfg.kp_orientation,
-            kd_position=pd_cfg.kd_position,
-            kd_orientation=pd_cfg.kd_orientation,
-            nullspace=pd_cfg.nullspace,
-            q_posture=station.q0,
-            time_step=TIME_STEP,
-            initial_state=x0,
-        ),
-    )
+    ctrl = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, x0)
     quat = RotationMatrix(R0).ToQuaternion()
     orientation = builder.AddNamedSystem(
         "desired_orientation",
         ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
     )
-    builder.Connect(
-        plant.get_state_output_port(gen3.model_instance), pd.GetInputPort("robot_state")
-    )
-    builder.Connect(demux.get_output_port(0), pd.GetInputPort("desired_position"))
-    builder.Connect(demux.get_output_port(1), pd.GetInputPort("desired_velocity"))
-    builder.Connect(orientation.get_output_port(), pd.GetInputPort("desired_orientation"))
-    builder.Connect(
-        pd.GetOutputPort("joint_torque"), plant.get_actuation_input_port(gen3.model_instance)
-    )
-
-    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg))
-    builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
-    builder.Connect(pd.GetOutputPort("joint_torque"), estimator.GetInputPort("joint_torque"))
-    force_hat = estimator.GetOutputPort("external_force")
+    builder.Connect(plant.get_state_output_port(gen3.model_instance), ctrl.robot_state)
+    builder.Connect(demux.get_output_port(0), ctrl.desired_position)
+    builder.Connect(demux.get_output_port(1), ctrl.desired_velocity)
+    builder.Connect(orientation.get_output_port(), ctrl.desired_orientation)
+    builder.Connect(ctrl.joint_torque, plant.get_actuation_input_port(gen3.model_instance))
+    force_hat = ctrl.external_force
     builder.Connect(force_hat, mux.get_input_port(1))
 
     if online_monitor:
@@ -463,18 +552,17 @@ def _wire_cartesian(
         builder.Connect(force_hat, monitor.get_input_port())
         stop_port = monitor.get_output_port()
     if cfg.safety.stop:
-        builder.Connect(stop_port, pd.GetInputPort("stop"))
+        builder.Connect(stop_port, ctrl.stop)
     else:
         never = builder.AddNamedSystem("no_stop", ConstantVectorSource(np.zeros(1)))
-        builder.Connect(never.get_output_port(), pd.GetInputPort("stop"))
+        builder.Connect(never.get_output_port(), ctrl.stop)
 
     station.systems.update(
         trajectory=traj,
         admittance=linear,
         admittance_filter=admittance,
-        controller=pd,
-        estimator=estimator,
         monitor=monitor,
+        **ctrl.systems,
     )
     desired = builder.AddNamedSystem("desired_split", Demultiplexer([3, 3]))
     builder.Connect(traj.get_output_port(), desired.get_input_port(0))
@@ -483,13 +571,11 @@ def _wire_cartesian(
     p_WE = builder.AddNamedSystem(
         "actual_position", MatrixGain(_selector(SAMPLE.p_WE, SAMPLE.size))
     )
-    builder.Connect(pd.GetOutputPort("robot_sample"), p_WE.get_input_port())
+    builder.Connect(ctrl.robot_sample, p_WE.get_input_port())
     _log(builder, station, "actual_position", p_WE.get_output_port())
     _log(builder, station, "estimated_force", force_hat)
-    _log(
-        builder, station, "estimated_joint_torque", estimator.GetOutputPort("external_joint_torque")
-    )
-    _log(builder, station, "joint_torque", pd.GetOutputPort("joint_torque"))
+    _log(builder, station, "estimated_joint_torque", ctrl.external_joint_torque)
+    _log(builder, station, "joint_torque", ctrl.joint_torque)
     _log(builder, station, "stop", stop_port)
 
 
@@ -522,7 +608,10 @@ def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
     sampler = builder.AddNamedSystem(
         "sampler", RobotSampler(cfg.actuator, time_step=TIME_STEP, initial_state=x0)
     )
-    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg))
+    # The held joint-controller torque starts at zero (the torque_delay hold's initial value).
+    estimator = builder.AddNamedSystem(
+        "estimator", _make_estimator(cfg, x0, initial_torque=np.zeros(NUM_JOINTS))
+    )
     state = plant.get_state_output_port(gen3.model_instance)
     builder.Connect(state, holder.get_input_port_estimated_state())
     builder.Connect(state, sampler.GetInputPort("robot_state"))

@@ -74,6 +74,8 @@ simulated plant) and one context of it, written only from the update callback.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
@@ -144,6 +146,78 @@ def _gain(name: str, value, size: int) -> np.ndarray:
     return require_positive(name, arr)
 
 
+@dataclass(frozen=True)
+class PdGains:
+    """The controller's gains, checked and defaulted (see :class:`CartesianPdController`'s
+    Args for each one's meaning, unit and default)."""
+
+    kp_position: np.ndarray  # [N/m]
+    kd_position: np.ndarray  # [N s/m]
+    kp_orientation: np.ndarray  # [N m/rad]
+    kd_orientation: np.ndarray  # [N m s/rad]
+    nullspace: bool
+    nullspace_stiffness: np.ndarray  # [N m/rad]
+    nullspace_damping: np.ndarray  # [N m s/rad]
+    q_posture: np.ndarray  # [rad]
+    torque_limits: np.ndarray  # [N m]
+
+    @classmethod
+    def resolve(
+        cls,
+        *,
+        kp_position=1800.0,
+        kp_orientation=200.0,
+        kd_position=None,
+        kd_orientation=None,
+        nullspace: bool = True,
+        nullspace_stiffness=10.0,
+        nullspace_damping=1.0,
+        q_posture=None,
+        torque_limits=None,
+    ) -> PdGains:
+        """Check the gains; default Kd from eqs. 5.9-5.10, the posture HOME_Q, the limits
+        EFFORT_LIMITS."""
+        kp_p = _gain("kp_position", kp_position, 3)
+        kp_o = _gain("kp_orientation", kp_orientation, 3)
+        kd_p = 1.6 * np.sqrt(kp_p) if kd_position is None else _gain("kd_position", kd_position, 3)
+        kd_o = (
+            0.4 * np.sqrt(kp_o)
+            if kd_orientation is None
+            else _gain("kd_orientation", kd_orientation, 3)
+        )
+        k_ns, d_ns = (
+            require_positive(
+                name, require_vector(name, value, 7, broadcast_scalar=True), allow_zero=True
+            )
+            for name, value in (
+                ("nullspace_stiffness", nullspace_stiffness),
+                ("nullspace_damping", nullspace_damping),
+            )
+        )
+        q_post = require_vector("q_posture", HOME_Q if q_posture is None else q_posture, 7)
+        limits = _gain(
+            "torque_limits", EFFORT_LIMITS if torque_limits is None else torque_limits, 7
+        )
+        return cls(kp_p, kd_p, kp_o, kd_o, bool(nullspace), k_ns, d_ns, q_post, limits)
+
+    def vector(self) -> np.ndarray:
+        """Every gain in one vector: Kp_p, Kd_p, Kp_o, Kd_o, K_ns, D_ns, q_posture, limits,
+        nullspace (1/0) (the compiled loop's parameter order)."""
+        return np.concatenate(
+            [
+                self.kp_position,
+                self.kd_position,
+                self.kp_orientation,
+                self.kd_orientation,
+                self.nullspace_stiffness,
+                self.nullspace_damping,
+                self.q_posture,
+                self.torque_limits,
+                [1.0 if self.nullspace else 0.0],
+            ]
+        )
+
+
 class CartesianPdController(LeafSystem):
     """Jacobian-transpose Cartesian PD of the flange E with gravity compensation (module doc).
 
@@ -173,6 +247,11 @@ class CartesianPdController(LeafSystem):
     Args:
         actuator: ``ActuatorModel`` of the simulated arm, or a robot-only plant; default
             ``ActuatorModel()``.
+        time_step: update period [s] (1 kHz on the arm).
+        initial_state: robot state (14) the discrete state starts from (bus sampled there and
+            torque = gravity compensation there) before the first update; default HOME_Q at
+            rest.
+        gains: keywords of :meth:`PdGains.resolve`, each checked there:
         kp_position: translational stiffness, scalar or per axis [N/m] (thesis: 1800).
         kp_orientation: rotational stiffness, scalar or per axis [N m/rad] (thesis: 200).
         kd_position: translational damping [N s/m]; default ``1.6 sqrt(kp_position)`` (eq. 5.9).
@@ -184,55 +263,20 @@ class CartesianPdController(LeafSystem):
         nullspace_damping: D_ns, scalar or per joint [N m s/rad]. ASSUMPTION: 1.
         q_posture: posture the null-space term pulls to [rad]; default ``HOME_Q``.
         torque_limits: symmetric saturation per joint [N m]; default ``EFFORT_LIMITS``.
-        time_step: update period [s] (1 kHz on the arm).
-        initial_state: robot state (14) the discrete state starts from (bus sampled there and
-            torque = gravity compensation there) before the first update; default HOME_Q at
-            rest.
     """
 
-    def __init__(
-        self,
-        actuator=None,
-        *,
-        kp_position=1800.0,
-        kp_orientation=200.0,
-        kd_position=None,
-        kd_orientation=None,
-        nullspace: bool = True,
-        nullspace_stiffness=10.0,
-        nullspace_damping=1.0,
-        q_posture=None,
-        torque_limits=None,
-        time_step: float = 1e-3,
-        initial_state=None,
-    ):
+    def __init__(self, actuator=None, *, time_step: float = 1e-3, initial_state=None, **gains):
         super().__init__()
         require_positive("time_step", time_step)
-        kp_p = _gain("kp_position", kp_position, 3)
-        kp_o = _gain("kp_orientation", kp_orientation, 3)
-        kd_p = 1.6 * np.sqrt(kp_p) if kd_position is None else _gain("kd_position", kd_position, 3)
-        kd_o = (
-            0.4 * np.sqrt(kp_o)
-            if kd_orientation is None
-            else _gain("kd_orientation", kd_orientation, 3)
-        )
-        k_ns = require_positive(
-            "nullspace_stiffness",
-            require_vector("nullspace_stiffness", nullspace_stiffness, 7, broadcast_scalar=True),
-            allow_zero=True,
-        )
-        d_ns = require_positive(
-            "nullspace_damping",
-            require_vector("nullspace_damping", nullspace_damping, 7, broadcast_scalar=True),
-            allow_zero=True,
-        )
-        q_post = require_vector("q_posture", HOME_Q if q_posture is None else q_posture, 7)
-        limits = _gain(
-            "torque_limits", EFFORT_LIMITS if torque_limits is None else torque_limits, 7
-        )
+        gains = PdGains.resolve(**gains)
+        kp_p, kp_o = gains.kp_position, gains.kp_orientation
+        kd_p, kd_o = gains.kd_position, gains.kd_orientation
+        k_ns, d_ns = gains.nullspace_stiffness, gains.nullspace_damping
+        q_post, limits = gains.q_posture, gains.torque_limits
+        self.gains = gains
         self.kp_position, self.kp_orientation = kp_p, kp_o
         self.kd_position, self.kd_orientation = kd_p, kd_o
-        self.nullspace = bool(nullspace)
+        self.nullspace = gains.nullspace
         self.torque_limits = limits.copy()
         self.time_step = float(time_step)
 

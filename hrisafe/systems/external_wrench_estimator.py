@@ -37,13 +37,19 @@ the velocity; for Drake's discrete plant the two coincide (the plant itself adva
 finite difference), for a continuous-time arm the finite difference is O(dt) from the true
 acceleration.
 
-C++ chain (one tick): ``sample_hold`` (``ZeroOrderHold``) keeps the previous pair (bus, torque);
+C++ chain (one tick): ``sample_hold`` (a discrete ``LinearSystem`` x <- u, y = x, i.e. a
+zero-order hold whose initial value can be set) keeps the previous pair (bus, torque);
 ``acceleration`` (``MatrixGain``) forms a_j from the held and the current velocity;
 ``inverse_dynamics`` evaluates ID at the held state; ``residual_step`` (a state-less
 ``AffineSystem``) forms (1 - alpha) r + alpha (ID + D dv - tau_j - b - n_j); ``residual``
-(``ZeroOrderHold`` first updated at t = dt) holds r. The first tick (t = 0) only fills the hold,
-as the estimate needs two samples. Only the map to the tool wrench (and the optional noise and
-deadband) is Python.
+(``ZeroOrderHold``) holds r. Every hold updates on the plant's own ticks (offset 0): a hold at an
+offset of one period fires at ``offset + n period``, which rounds one ulp away from the plant's
+``n period`` at about a quarter of the ticks, so the simulator would take an extra step there
+and the estimate's delay would not be uniform. The sample hold starts from the initial pair
+(the initial state's bus and the torque applied at the start, ``initial_state`` and
+``initial_torque``), so the residual of the first tick is that of a step from the initial state
+to itself (zero at rest). Only the map to the tool wrench (and the optional noise and deadband)
+is Python.
 
 Timing: with Drake's default sampled plant output ports, the discrete plant takes its step at
 each tick before the controllers' discrete updates run; the PD controller (or RobotSampler) then
@@ -91,7 +97,7 @@ from scipy.linalg.lapack import dposv
 
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
-from hrisafe.systems.robot_sample import SAMPLE
+from hrisafe.systems.robot_sample import SAMPLE, fill_robot_sample, initial_robot_state
 
 #: Damping lambda of the least-squares map from joint torques to the wrench. ASSUMPTION: small
 #: next to the smallest singular value of J_WE (0.16 at HOME_Q): relative bias ~ lambda^2 /
@@ -103,7 +109,7 @@ _N = NUM_JOINTS
 _HELD = SAMPLE.size + _N  # the hold's vector: [bus, joint torque]
 
 
-class _CounterNoise:
+class CounterNoise:
     """Counter-based Gaussian noise [N m]: the sample of tick n depends only on (seed, n)."""
 
     def __init__(self, noise_std: float, seed: int):
@@ -121,17 +127,17 @@ class _CounterNoise:
         return self._block[row]
 
 
-class _TorqueNoise(LeafSystem):
+class TorqueNoise(LeafSystem):
     """Joint-torque noise n_k [N m] of the torque sampled at tick k, held as discrete state.
 
     .. pydrake_system::
 
-        name: _TorqueNoise
+        name: TorqueNoise
         output_ports:
         - noise
     """
 
-    def __init__(self, noise: _CounterNoise, time_step: float):
+    def __init__(self, noise: CounterNoise, time_step: float):
         super().__init__()
         self._noise = noise
         self._count_index = self.DeclareDiscreteState(1)  # ticks sampled so far
@@ -220,6 +226,33 @@ def _apply_deadband(w: np.ndarray, deadband: float) -> None:
     f *= 0.0 if norm <= deadband else 1.0 - deadband / norm
 
 
+def initial_held_pair(plant, initial_state=None, initial_torque=None) -> np.ndarray:
+    """The sample hold's initial [bus, torque] (``SAMPLE.size`` + 7) (see the class's Args).
+
+    Args:
+        plant: a robot-only plant of the arm (its kinematics fill the bus).
+        initial_state: [q; v] (14) [rad, rad/s]; default HOME_Q at rest.
+        initial_torque: (7) [N m]; default the gravity compensation -tau_g at the state.
+    """
+    held = np.zeros(_HELD + _N)  # the bus, then tau_g after it, then room for the torque
+    bus_g = held[: SAMPLE.size + _N]
+    fill_robot_sample(
+        plant,
+        plant.CreateDefaultContext(),
+        plant.world_frame(),
+        plant.GetFrameByName("end_effector"),
+        initial_robot_state(initial_state),
+        bus_g,
+        with_gravity=True,
+    )
+    if initial_torque is None:
+        torque = -bus_g[SAMPLE.size :]
+    else:
+        torque = require_vector("initial_torque", initial_torque, _N)
+    held[SAMPLE.size : _HELD] = torque
+    return held[:_HELD].copy()
+
+
 class ExternalWrenchEstimator(Diagram):
     """First-order momentum-residual estimate of the external joint torque and tool wrench
     (module doc): a Diagram of Drake C++ systems with a Python map to the wrench.
@@ -255,6 +288,11 @@ class ExternalWrenchEstimator(Diagram):
         cutoff_hz: low-pass cutoff on the wrench [Hz], >= 0 (0 = off).
         deadband: force deadband [N], >= 0.
         seed: seed of the noise stream.
+        initial_state: robot state [q; v] (14) [rad, rad/s] the sample hold starts from;
+            default HOME_Q at rest.
+        initial_torque: joint torque (7) [N m] the sample hold starts from, the torque applied
+            at the start; default the gravity compensation at ``initial_state`` (what the
+            Cartesian PD starts with).
     """
 
     def __init__(
@@ -268,6 +306,8 @@ class ExternalWrenchEstimator(Diagram):
         cutoff_hz: float = 0.0,
         deadband: float = 0.0,
         seed: int = 0,
+        initial_state=None,
+        initial_torque=None,
     ):
         super().__init__()
         actuator = ActuatorModel() if actuator is None else actuator
@@ -285,7 +325,7 @@ class ExternalWrenchEstimator(Diagram):
             raise ParameterError(f"seed must be a non-negative integer; got {seed!r}")
         self.seed = int(seed)
         self.damping = np.asarray(actuator.joint_damping, dtype=float)  # [N m s/rad]
-        self._noise = _CounterNoise(self.noise_std, self.seed)
+        self._noise = CounterNoise(self.noise_std, self.seed)
 
         dt = self.time_step
         alpha = 1.0 - np.exp(-self.gain * dt)  # residual update weight [-]
@@ -294,7 +334,11 @@ class ExternalWrenchEstimator(Diagram):
 
         b = DiagramBuilder()
         pair = b.AddNamedSystem("sample_and_torque", Multiplexer([SAMPLE.size, _N]))
-        hold = b.AddNamedSystem("sample_hold", ZeroOrderHold(dt, _HELD))
+        eye = np.eye(_HELD)
+        hold = b.AddNamedSystem(
+            "sample_hold", LinearSystem(0.0 * eye, eye, eye, 0.0 * eye, time_period=dt)
+        )
+        hold.configure_default_state(initial_held_pair(self._plant, initial_state, initial_torque))
         both = b.AddNamedSystem("current_and_held", Multiplexer([_HELD, _HELD]))
         split = b.AddNamedSystem("held_state", Demultiplexer([2 * _N, _HELD - 2 * _N]))
         sample_index = b.ExportInput(pair.get_input_port(0), "robot_sample")
@@ -345,12 +389,12 @@ class ExternalWrenchEstimator(Diagram):
                 -alpha * self.bias,  # - alpha b
             ),
         )
-        residual = b.AddNamedSystem("residual", ZeroOrderHold(dt, _N, offset_sec=dt))
+        residual = b.AddNamedSystem("residual", ZeroOrderHold(dt, _N))
         b.Connect(residual.get_output_port(), inputs.get_input_port(0))
         b.Connect(inverse_dynamics.get_output_port_generalized_force(), inputs.get_input_port(1))
         b.Connect(both.get_output_port(0), inputs.get_input_port(2))
         if self.noise_std > 0.0:
-            noise = b.AddNamedSystem("torque_noise", _TorqueNoise(self._noise, dt))
+            noise = b.AddNamedSystem("torque_noise", TorqueNoise(self._noise, dt))
             b.Connect(noise.get_output_port(0), inputs.get_input_port(3))
         b.Connect(inputs.get_output_port(0), step.get_input_port())
         b.Connect(step.get_output_port(), residual.get_input_port())

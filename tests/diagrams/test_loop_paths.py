@@ -1,0 +1,71 @@
+"""Whole scenarios through both implementations of the Cartesian loop, the compiled kernel and
+the Python reference systems: the same trajectories to rounding, one simulator step per tick,
+and the Python fallback when no compiler is found."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from hrisafe import codegen
+from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.diagrams.station import build_station
+from hrisafe.systems.cartesian_pd_controller import CartesianPdController
+from hrisafe.systems.loop_kernels import CartesianLoop
+
+TOL = 1e-12  # relative to each signal's largest magnitude
+
+
+def _run(name: str, seconds: float, kernels: str):
+    cfg = load_scenario(name, overrides=[f"duration={seconds}"])
+    station = build_station(cfg, kernels=kernels)
+    sim = Simulator(station.diagram)
+    sim.Initialize()
+    sim.AdvanceTo(seconds)
+    logs = {k: s.FindLog(sim.get_context()).data() for k, s in station.loggers.items()}
+    return station, sim, logs
+
+
+def _assert_same_logs(reference: dict, other: dict) -> None:
+    assert reference.keys() == other.keys()
+    for key, ref in reference.items():
+        scale = max(1.0, float(np.abs(ref).max()))
+        np.testing.assert_allclose(other[key], ref, atol=TOL * scale, rtol=0, err_msg=key)
+
+
+@pytest.mark.parametrize(
+    ("name", "seconds"),
+    # clamping: the tool reaches the region at ~4.1 s; 5 s includes the contact's onset.
+    [("move_to_position", 4.0), ("clamping", 5.0)],
+)
+def test_kernel_and_python_paths_give_the_same_run(name, seconds):
+    python_station, python_sim, python = _run(name, seconds, "off")
+    kernel_station, kernel_sim, kernel = _run(name, seconds, "on")
+    assert isinstance(python_station.systems["controller"], CartesianPdController)
+    assert isinstance(kernel_station.systems["controller"], CartesianLoop)
+    _assert_same_logs(python, kernel)
+    if name == "clamping":
+        assert np.linalg.norm(kernel["body_force"], axis=0).max() > 1.0  # the contact happened
+    # Every system updates on the plant's ticks: one simulator step per 1 ms tick.
+    ticks = round(seconds / TIME_STEP)
+    assert python_sim.get_num_steps_taken() == ticks
+    assert kernel_sim.get_num_steps_taken() == ticks
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["move_to_position", "clamping", "collision"])
+def test_kernel_and_python_paths_full_scenarios(name):
+    seconds = load_scenario(name).duration
+    _, _, python = _run(name, seconds, "off")
+    _, _, kernel = _run(name, seconds, "on")
+    _assert_same_logs(python, kernel)
+
+
+def test_without_a_compiler_the_station_runs_the_python_loop(monkeypatch):
+    _, _, kernel = _run("clamping", 0.5, "on")
+    monkeypatch.setenv("PATH", "")
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(codegen, "_warned_no_compiler", False)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        station, _, fallback = _run("clamping", 0.5, "auto")
+    assert isinstance(station.systems["controller"], CartesianPdController)
+    _assert_same_logs(fallback, kernel)
