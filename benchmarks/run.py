@@ -216,6 +216,14 @@ def direct_callback_seconds(repeats: int = 2000) -> dict[str, float]:
     return out
 
 
+def ipopt_solve_seconds() -> list[float]:
+    """Wall time of every IPOPT solve of the thesis request's failed-stop design [s]."""
+    from hrisafe.optimization.gain_design import DesignSpec, design_gains
+
+    design_gains(DesignSpec(rely_on_stop=False))  # build the NLP once (CasADi code generation)
+    return design_gains(DesignSpec(rely_on_stop=False)).solve_times
+
+
 def _call_kernel(kernel, _unused) -> None:
     kernel()
 
@@ -329,6 +337,11 @@ def main(argv: list[str] | None = None) -> int:
     print("  callback bodies called directly on a live context (no dispatch) [us/call]:")
     for label, seconds in direct.items():
         print(f"    {label:<32}{_us(seconds)}")
+    solves = ipopt_solve_seconds()
+    print(
+        f"gain design (failed-stop bound, thesis request): median IPOPT solve "
+        f"{np.median(solves) * 1e3:.2f} ms over {len(solves)} solves (target < 1 s)"
+    )
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import controller_loop

@@ -1,8 +1,9 @@
 """The simulation station: Gen3 plant, human contact model, controllers and loggers in one Diagram.
 
 :func:`build_station` turns a :class:`~hrisafe.config.ScenarioConfig` into a Drake ``Diagram``.
-The plant is discrete at ``TIME_STEP`` = 1 ms (the arm's 1 kHz loop) with Drake's default SAP
-solver (``lagged`` approximation) and point contact.
+The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``; default discrete
+at 1 ms with SAP's ``lagged`` approximation and point contact); the controllers run at
+``TIME_STEP`` = 1 ms, the arm's 1 kHz loop.
 
 Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tick::
 
@@ -62,12 +63,13 @@ its input holds just before the updates at t):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.math import RotationMatrix
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.symbolic import MakeVectorVariable, if_then_else
 from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.controllers import JointStiffnessController
@@ -128,8 +130,12 @@ class Station:
             runs (not itself in the diagram). Joint task: ``joint_controller``,
             ``joint_admittance``, ``sampler``, ``estimator``, ``push_torque``.
         loggers: ``VectorLogSink`` s by signal name (module docstring).
+        ports: the output port each logged signal comes from, by the same names (connect
+            your own systems to them before the diagram is built).
         approach: unit approach direction u [-].
         start_position: flange p_WE at ``q0`` [m].
+        builder: the ``DiagramBuilder`` while the station is open (``build_station(...,
+            build=False)``); None once :meth:`build` has made ``diagram``.
     """
 
     config: ScenarioConfig
@@ -141,12 +147,23 @@ class Station:
     human: Human | None
     systems: dict = field(default_factory=dict)
     loggers: dict = field(default_factory=dict)
+    ports: dict = field(default_factory=dict)
     approach: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_APPROACH))
     start_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    builder: DiagramBuilder | None = None
 
     def log_names(self) -> list[str]:
         """Names of the logged signals."""
         return list(self.loggers)
+
+    def build(self) -> Station:
+        """Build the open station's diagram (after adding your own systems); returns self."""
+        if self.builder is None:
+            raise ParameterError("the station is already built (build_station(..., build=True))")
+        self.diagram = self.builder.Build()
+        self.diagram.set_name(f"station_{self.config.name}")
+        self.builder = None
+        return self
 
 
 def approach_direction(cfg: ScenarioConfig) -> np.ndarray:
@@ -218,8 +235,16 @@ def build_station(
     meshcat=None,
     online_monitor: bool = False,
     kernels: str | None = None,
+    prebuild: Callable[[DiagramBuilder, Station], None] | None = None,
+    build: bool = True,
 ) -> Station:
     """Build the scenario's diagram (see the module docstring).
+
+    The station is open to extension before ``Build()``: ``prebuild(builder, station)`` is
+    called with every system added and wired (add loggers or systems, connect them to
+    ``station.ports`` / ``station.systems``); or ``build=False`` returns the station open,
+    with ``station.builder``, and ``station.build()`` finishes it. The command line uses the
+    closed form.
 
     Args:
         cfg: a validated scenario (``hrisafe.config.load_scenario``).
@@ -231,6 +256,9 @@ def build_station(
         kernels: ``auto``, ``on`` or ``off`` (default ``$HRISAFE_KERNELS`` or ``auto``): run the
             Cartesian PD and the estimator as one compiled kernel (:class:`CartesianLoop`)
             instead of their Python systems; same results to rounding (``hrisafe.codegen``).
+        prebuild: called as ``prebuild(builder, station)`` just before ``Build()``.
+        build: False returns the station open (``station.diagram`` None until
+            ``station.build()``).
 
     Returns:
         The :class:`Station`.
@@ -253,9 +281,7 @@ def build_station(
     u = approach_direction(cfg)
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
-    )
+    plant, scene_graph = AddMultibodyPlant(cfg.plant.multibody_plant_config(), builder)
     gen3 = add_gen3(plant, cfg.actuator)
     human = None
     if cfg.human.mode != "none":
@@ -295,9 +321,10 @@ def build_station(
         station.systems["visualizer"] = MeshcatVisualizer.AddToBuilder(
             builder, scene_graph, meshcat, params
         )
-    station.diagram = builder.Build()
-    station.diagram.set_name(f"station_{cfg.name}")
-    return station
+    station.builder = builder
+    if prebuild is not None:
+        prebuild(builder, station)
+    return station.build() if build else station
 
 
 # ----------------------------------------------------------------------------------------------
@@ -310,6 +337,7 @@ def _log(builder: DiagramBuilder, station: Station, name: str, port: OutputPort)
     )
     builder.Connect(port, sink.get_input_port())
     station.loggers[name] = sink
+    station.ports[name] = port
     return sink
 
 
