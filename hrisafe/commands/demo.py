@@ -4,8 +4,8 @@ The thesis question (section 6.2): which admittance gains move the Gen3's tool 0
 (``move_to_position``) with the smallest position error while a person pressed against the
 path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N? The demo
 
-1. designs the gains for it with ``hrisafe optimize``'s defaults (35 N, 0.03 m/s,
-   move_to_position) and verifies them in the Drake scenarios ``move_to_position``,
+1. designs the gains for it with ``hrisafe optimize --table thesis_table_1 --region
+   neck_front_larynx`` (35 N, 0.03 m/s, move_to_position) and verifies them in the Drake scenarios ``move_to_position``,
    ``clamping`` and ``collision``, writing the optimiser's output layout under ``DIR``
    (``design.json``, ``design.yaml``, ``pareto.csv``, ``pareto.png``, ``runs/<scenario>/``);
 2. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
@@ -28,6 +28,8 @@ NAME = "demo"
 HELP = "the main job on the default scenario, with a report"
 
 DEFAULT_OUT = "runs/demo"
+#: The thesis's question (section 6.2), asked of ``hrisafe optimize``: Table 1 row 1.4, 35 N.
+THESIS_QUESTION = ("--table", "thesis_table_1", "--region", "neck_front_larynx")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,12 +43,12 @@ def _say(message: str) -> None:
 
 
 def _optimize(out: Path) -> int:
-    """``hrisafe optimize --out DIR`` with its defaults; what it prints goes to stderr."""
+    """``hrisafe optimize --out DIR`` on the thesis's question; what it prints goes to stderr."""
     from hrisafe.commands import optimize
 
     parser = argparse.ArgumentParser(prog="hrisafe optimize")
     optimize.add_arguments(parser)
-    args = parser.parse_args(["--out", str(out)])
+    args = parser.parse_args(["--out", str(out), *THESIS_QUESTION])
     with contextlib.redirect_stdout(sys.stderr):
         return int(optimize.run(args) or 0)
 
@@ -57,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.reports.report import build_report
 
     out = Path(args.out)
-    _say(f"optimize: hrisafe optimize --out {out}")
+    _say(f"optimize: hrisafe optimize --out {out} {' '.join(THESIS_QUESTION)}")
     rc = _optimize(out)
     if rc not in (0, 1):  # 1: verified above the limit or diverged, still written
         return rc

@@ -2,18 +2,21 @@
 [--out DIR] [--json] [--no-verify]``: design admittance gains under a contact-force limit and
 verify them in the full Drake scenarios.
 
-With no options it answers the thesis's question (section 6.2): the move_to_position task at
-3 cm/s, the body region ``neck_front_larynx`` of ``thesis_table_1``, whose quasi-static and
-transient limits are both the thesis's 35 N. The gains come from
+With no options it designs for the move_to_position task at 3 cm/s (thesis section 6.2) against
+the ``neck`` of ISO/TS 15066 Annex A (``iso_ts_15066``, the one default table of every command).
+The thesis's own question, 35 N at the front of the neck, is ``--table thesis_table_1 --region
+neck_front_larynx`` (what ``hrisafe demo`` runs): Table 1's row 1.4, whose quasi-static and
+transient limits are both 35 N. The gains come from
 :func:`hrisafe.optimization.gain_design.design_gains` (IPOPT on the reduced model), the
 certificates from :mod:`hrisafe.optimization.certificates`, the verification from
 :func:`hrisafe.optimization.verify.verify_design` (``move_to_position``, ``clamping`` and
 ``collision`` in Drake, run in two worker processes, with a bounded re-design if a simulated peak
 breaks the limit).
 
-Limits and tables: ``--table`` is ``thesis_table_1`` unless given, whether or not ``--region``
-is (so naming a region never switches tables behind your back; ``--table iso_ts_15066`` selects
-the standard's Annex A values). Without ``--force-limit`` the limits are the region's own: its
+Limits and tables: ``--table`` is ``iso_ts_15066`` unless given, whether or not ``--region``
+is (naming a region never switches tables behind your back; ``--table thesis_table_1`` selects
+the thesis's Table 1). A region may be named by any of its aliases (``hand_finger``,
+``neck_front_larynx``, ...; :mod:`hrisafe.models.body_regions`). Without ``--force-limit`` the limits are the region's own: its
 quasi-static limit for clamping and its transient limit for collision (the quasi-static one
 where the table permits no transient contact). ``--force-limit`` sets both.
 
@@ -46,6 +49,7 @@ import time
 from pathlib import Path
 
 from hrisafe.io import atomic_folder
+from hrisafe.models import body_regions
 
 #: Keys of design.json (the contract shared with the report builder).
 JSON_KEYS = (
@@ -66,8 +70,8 @@ JSON_KEYS = (
     "versions",
     "config_hash",
 )
-DEFAULT_REGION = "neck_front_larynx"
-DEFAULT_TABLE = "thesis_table_1"
+DEFAULT_REGION = "neck"
+DEFAULT_TABLE = body_regions.DEFAULT_TABLE
 DEFAULT_SPEED = 0.03  # [m/s] thesis section 6.2
 #: Force limits of the Pareto front [N] (the design's own limit is added).
 PARETO_LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
@@ -80,8 +84,9 @@ VERSIONED = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = (
-        "defaults: the thesis's question, 35 N (neck_front_larynx of thesis_table_1: 35 N\n"
-        "quasi-static and transient), 3 cm/s, the move_to_position task, law 'thesis'.\n"
+        "defaults: the neck of ISO/TS 15066 (iso_ts_15066), 3 cm/s, the move_to_position\n"
+        "task, law 'thesis'. The thesis's question (35 N): --table thesis_table_1\n"
+        "--region neck_front_larynx (what hrisafe demo runs).\n"
         "exit codes: 0 done, 1 verification above the limit or diverged, 2 bad input or\n"
         "infeasible."
     )
@@ -94,8 +99,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--table",
         metavar="NAME",
-        help=f"body-region table: thesis_table_1 or iso_ts_15066 (default {DEFAULT_TABLE}, also "
-        "when --region is given: pass --table iso_ts_15066 for ISO/TS 15066 Annex A)",
+        help=f"body-region table: iso_ts_15066 or thesis_table_1 (default {DEFAULT_TABLE}, also "
+        "when --region is given: pass --table thesis_table_1 for the thesis's Table 1)",
     )
     parser.add_argument(
         "--force-limit",
@@ -142,7 +147,7 @@ def design_kwargs(args: argparse.Namespace) -> dict:
 
     region = args.region or DEFAULT_REGION
     table = args.table or DEFAULT_TABLE
-    _check_region(region, table, named=args.region is not None)
+    region = _check_region(region, table, named=args.region is not None)
     if args.law not in ADMITTANCE_LAWS:
         raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
     require_in_range(
@@ -159,17 +164,21 @@ def design_kwargs(args: argparse.Namespace) -> dict:
     )
 
 
-def _check_region(region: str, table: str, named: bool) -> None:
-    """The region must be in the table; say which table has it, or that --region is needed."""
+def _check_region(region: str, table: str, named: bool) -> str:
+    """The region's canonical name; it must be in the table (say which table has it, or that
+    --region is needed)."""
     from hrisafe.errors import ParameterError, UnknownNameError
-    from hrisafe.models.body_regions import TABLES, region_names
+    from hrisafe.models.body_regions import TABLES, aliases, region_names
 
     if table not in TABLES:
         raise UnknownNameError("--table", table, TABLES)
     names = region_names(table)
     if region in names:
-        return
-    known = ", ".join(names)
+        return region
+    if region in aliases(table):
+        return aliases(table)[region]
+    listed = ", ".join(f"{a} -> {c}" for a, c in sorted(aliases(table).items()))
+    known = ", ".join(names) + (f"; aliases: {listed}" if listed else "")
     if not named:
         raise ParameterError(
             f"--table {table} has no region {region!r} (the default --region); name one with "

@@ -11,6 +11,11 @@ Two published tables are held, never merged (see the YAML's header for every col
 All values in :class:`BodyRegion` are SI except pressures, which stay in N/cm^2 as both tables
 print them (the unit is in every name that carries one).
 
+Names: each body part has one canonical name in both tables (``hand_fingers``, ``abdomen``,
+``neck``, ...); a row's ``aliases`` (the other table's name for the part, e.g. ``hand_finger``,
+``belly``, or a finer part the row covers, e.g. ``neck_front_larynx`` in ISO/TS 15066's one neck
+row) select it too. :func:`canonical_name` resolves a name; records carry the canonical one.
+
 Example:
     >>> from hrisafe.models.body_regions import load_region
     >>> load_region("neck").spring_constant  # [N/m]
@@ -43,7 +48,7 @@ class BodyRegion:
     """One body region of one table, in SI units (pressures in N/cm^2).
 
     Attributes:
-        name: region key in its table (e.g. ``"neck"``, ``"neck_front_larynx"``).
+        name: canonical region name (e.g. ``"neck"``, ``"hand_fingers"``).
         table: the table it comes from, one of :data:`TABLES`.
         quasi_static_force: maximum permissible quasi-static (clamping) force [N].
         transient_force: maximum permissible transient (impact) force [N]; ``None`` when
@@ -124,6 +129,54 @@ def _check_table(table: str) -> None:
         raise UnknownNameError("body-region table", table, TABLES)
 
 
+def aliases(table: str = DEFAULT_TABLE) -> dict[str, str]:
+    """Every alias of ``table``'s regions, mapped to the canonical region name.
+
+    Raises:
+        UnknownNameError: ``table`` is not one of :data:`TABLES`.
+    """
+    return dict(_aliases(table))
+
+
+@functools.cache
+def _aliases(table: str) -> tuple[tuple[str, str], ...]:
+    _check_table(table)
+    regions = _raw()["tables"][table]["regions"]
+    out: dict[str, str] = {}
+    for name, entry in regions.items():
+        for alias in entry.get("aliases") or ():
+            if alias in regions or alias in out:
+                raise ConfigError(
+                    f"{DATA_PATH}: alias {alias!r} of {table}.{name} is already a region or an "
+                    "alias of that table"
+                )
+            out[str(alias)] = name
+    return tuple(out.items())
+
+
+def canonical_name(name: str, table: str = DEFAULT_TABLE) -> str:
+    """The canonical name of region ``name`` (a canonical name or an alias) in ``table``.
+
+    Raises:
+        UnknownNameError: the table or the name is unknown; the message lists the regions of
+            the table and its aliases ("unknown body region 'nek' in table iso_ts_15066; known:
+            abdomen, ...; aliases: belly -> abdomen, ...").
+    """
+    names = region_names(table)
+    if name in names:
+        return name
+    table_aliases = aliases(table)
+    if name in table_aliases:
+        return table_aliases[name]
+    err = UnknownNameError("body region", name, names)
+    listed = ", ".join(f"{a} -> {c}" for a, c in sorted(table_aliases.items()))
+    err.args = (
+        f"unknown body region {name!r} in table {table}; known: {', '.join(names)}"
+        + (f"; aliases: {listed}" if listed else ""),
+    )
+    raise err
+
+
 def region_names(table: str = DEFAULT_TABLE) -> tuple[str, ...]:
     """Names of the regions of ``table``, in the file's order (head to feet).
 
@@ -145,19 +198,15 @@ def table_source(table: str = DEFAULT_TABLE) -> str:
 
 
 def load_region(name: str, table: str = DEFAULT_TABLE) -> BodyRegion:
-    """One region of one table as a :class:`BodyRegion`.
+    """One region of one table as a :class:`BodyRegion`; ``name`` may be an alias.
+
+    The record's ``name`` is the canonical one (:func:`canonical_name`).
 
     Raises:
         UnknownNameError: the table or the region is unknown; the message lists the valid names
-            ("unknown body region 'nek' in table iso_ts_15066; known: abdomen, ...").
+            and aliases (:func:`canonical_name`).
     """
-    regions = load_table(table)
-    if name not in regions:
-        err = UnknownNameError("body region", name, regions)
-        # Same record, with the table named: "unknown body region 'nek' in table ...; known: ..."
-        err.args = (f"unknown body region {name!r} in table {table}; known: {', '.join(regions)}",)
-        raise err
-    return regions[name]
+    return load_table(table)[canonical_name(name, table)]
 
 
 def _build_table(table: str) -> dict[str, BodyRegion]:
@@ -186,6 +235,9 @@ def _iso_region(name: str, entry: dict, source: str) -> BodyRegion:
     qs = float(entry["quasi_static_force"])  # [N] Table A.2
     factor = entry["transient_factor"]  # [-] Table A.2 multiplier, or None
     factor = None if factor is None else float(factor)
+    note = entry.get("note")
+    if note:
+        source = f"{source} ({' '.join(str(note).split())})"
     return BodyRegion(
         name=name,
         table="iso_ts_15066",
@@ -234,7 +286,6 @@ def iso_region_of(name: str) -> str:
     Raises:
         UnknownNameError: ``name`` is not a region of ``thesis_table_1``.
     """
-    regions = _raw()["tables"]["thesis_table_1"]["regions"]
-    if name not in regions:
-        raise UnknownNameError("body region", name, regions)
-    return regions[name]["iso_region"]
+    return _raw()["tables"]["thesis_table_1"]["regions"][canonical_name(name, "thesis_table_1")][
+        "iso_region"
+    ]

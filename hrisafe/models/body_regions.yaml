@@ -25,7 +25,9 @@
 #                            keyed by the body area's name in Table A.2. For hands/fingers the
 #                            dominant-hand values are kept.
 #
-# Table thesis_table_1 - Table 1 of the thesis (000_7a30b0b52b2b1847.txt, section 2), which
+# Table thesis_table_1 - Table 1 of the thesis (A. Abbate, "Development of a robot control system
+#   for safe and natural Human-Robot interaction", Master's thesis, Politecnico di Torino, 2021,
+#   section 2.4 "Injury Severity Criteria"), which
 #   reproduces the IFA/BGIA body model (BG/BGIA recommendations, 15 individual body regions):
 #   csf  clamping/squeezing force [N]      -> BodyRegion.quasi_static_force
 #   imf  impact force [N]                  -> BodyRegion.transient_force
@@ -36,6 +38,16 @@
 #   Table 1 gives no effective masses. `iso_region` names the ISO/TS 15066 region whose Table A.3
 #   m_H is used instead; `mass_note` says why when the match is not one-to-one (ASSUMPTION).
 #   Region 1.4 "neck (front/larynx)" CSF = 35 N is the thesis's 35 N stop threshold.
+#
+# Names. Each body part has one canonical name in both tables: the ISO/TS 15066 name where both
+# tables have the part (hand_fingers, abdomen, lower_arm_wrist, thighs_knees, lower_legs), the
+# thesis's where only Table 1 has it (neck_sides, neck_front_larynx, buttocks, feet_toes). Each row
+# lists `aliases`, other names that select it in that table: the other table's name for the same
+# part (hand_finger, belly, ...), and, where a table has one row for a part the other splits, the
+# finer parts it covers. ISO/TS 15066 Table A.2 has one neck row (neck muscle, seventh neck
+# muscle): neck_front_larynx and neck_sides select it there. The thesis's Table 1 splits the neck
+# into sides (1.3) and front/larynx (1.4): an unqualified `neck` selects the front/larynx row,
+# the more restrictive one (35 N). Aliases never name a region of their own table.
 
 default_table: iso_ts_15066
 
@@ -61,6 +73,10 @@ tables:
         pressure:
           masticatory_muscle: 110
       neck:
+        aliases: [neck_front_larynx, neck_sides]  # Table A.2 has one neck row
+        note: >-
+          Table A.2 has one neck row (neck muscle, seventh neck muscle); the front of the neck
+          (larynx) and its sides are not separate regions there
         quasi_static_force: 150   # [N] Table A.2, neck
         transient_factor: null    # Table A.2: not confirmed -> transient contact not permitted
         spring_constant: 50       # [N/mm] Table A.3, neck
@@ -85,6 +101,7 @@ tables:
           sternum: 120
           pectoral_muscle: 170
       abdomen:
+        aliases: [belly]
         quasi_static_force: 110   # [N] Table A.2, abdomen
         transient_factor: 2       # Table A.2, transient multiplier
         spring_constant: 10       # [N/mm] Table A.3, abdomen
@@ -107,6 +124,7 @@ tables:
           deltoid_muscle: 190
           humerus: 220
       lower_arm_wrist:
+        aliases: [lower_arm_hand_joint]
         quasi_static_force: 160   # [N] Table A.2, lower arms and wrist joints
         transient_factor: 2       # Table A.2, transient multiplier
         spring_constant: 40       # [N/mm] Table A.3, lower arms and wrist joints
@@ -116,6 +134,7 @@ tables:
           forearm_muscle: 180
           arm_nerve: 180
       hand_fingers:
+        aliases: [hand_finger]
         quasi_static_force: 140   # [N] Table A.2, hands and fingers
         transient_factor: 2       # Table A.2, transient multiplier
         spring_constant: 75       # [N/mm] Table A.3, hands and fingers
@@ -127,6 +146,7 @@ tables:
           palm: 260
           back_of_hand: 200
       thighs_knees:
+        aliases: [thigh_knee]
         quasi_static_force: 220   # [N] Table A.2, thighs and knees
         transient_factor: 2       # Table A.2, transient multiplier
         spring_constant: 50       # [N/mm] Table A.3, thighs and knees
@@ -135,6 +155,7 @@ tables:
           thigh_muscle: 250
           kneecap: 220
       lower_legs:
+        aliases: [lower_leg]
         quasi_static_force: 130   # [N] Table A.2, lower legs
         transient_factor: 2       # Table A.2, transient multiplier
         spring_constant: 60       # [N/mm] Table A.3, lower legs
@@ -145,7 +166,9 @@ tables:
 
   thesis_table_1:
     source: >-
-      Thesis (000_7a30b0b52b2b1847) Table 1, IFA/BGIA body model: CSF, IMF, PSP, CC; effective
+      A. Abbate, "Development of a robot control system for safe and natural Human-Robot
+      interaction", Master's thesis, Politecnico di Torino, 2021, section 2.4, Table 1 (IFA/BGIA
+      body model): CSF, IMF, PSP, CC; effective
       masses m_H from ISO/TS 15066:2016 Table A.3 of the matching ISO region
     regions:
       # Columns of Table 1: csf [N], imf [N], psp [N/cm^2], cc [N/mm]; row codes in comments.
@@ -155,14 +178,14 @@ tables:
         {csf: 65, imf: 90, psp: 20, cc: 75, iso_region: face}
       neck_sides:           # 1.3 Neck (sides/neck)
         {csf: 145, imf: 190, psp: 50, cc: 50, iso_region: neck}
-      neck_front_larynx:    # 1.4 Neck (front/larynx)
-        {csf: 35, imf: 35, psp: 10, cc: 10, iso_region: neck}
+      neck_front_larynx:    # 1.4 Neck (front/larynx); the table's most restrictive neck row
+        {csf: 35, imf: 35, psp: 10, cc: 10, iso_region: neck, aliases: [neck]}
       back_shoulders:       # 2.1 Back/Shoulders
         {csf: 210, imf: 250, psp: 70, cc: 35, iso_region: back_shoulders}
       chest:                # 2.2 Chest
         {csf: 140, imf: 210, psp: 45, cc: 25, iso_region: chest}
-      belly:                # 2.3 Belly
-        {csf: 110, imf: 160, psp: 35, cc: 10, iso_region: abdomen}
+      abdomen:              # 2.3 Belly
+        {csf: 110, imf: 160, psp: 35, cc: 10, iso_region: abdomen, aliases: [belly]}
       pelvis:               # 2.4 Pelvis
         {csf: 180, imf: 250, psp: 75, cc: 25, iso_region: pelvis}
       buttocks:             # 2.5 Buttocks
@@ -176,15 +199,21 @@ tables:
           buttocks belong to, is used
       upper_arm_elbow:      # 3.1 Upper arm/Elbow joint
         {csf: 150, imf: 190, psp: 50, cc: 30, iso_region: upper_arm_elbow}
-      lower_arm_hand_joint:  # 3.2 Lower arm/Hand joint
-        {csf: 160, imf: 220, psp: 50, cc: 40, iso_region: lower_arm_wrist}
-      hand_finger:          # 3.3 Hand/Finger
-        {csf: 135, imf: 180, psp: 60, cc: 75, iso_region: hand_fingers}
-      thigh_knee:           # 4.1 Thigh/Knee
-        {csf: 220, imf: 250, psp: 80, cc: 50, iso_region: thighs_knees}
-      lower_leg:            # 4.2 Lower leg
-        {csf: 140, imf: 170, psp: 45, cc: 60, iso_region: lower_legs}
-      feet_toes_joint:      # 4.3 Feet/Toes/Joint
+      lower_arm_wrist:      # 3.2 Lower arm/Hand joint
+        csf: 160
+        imf: 220
+        psp: 50
+        cc: 40
+        iso_region: lower_arm_wrist
+        aliases: [lower_arm_hand_joint]
+      hand_fingers:         # 3.3 Hand/Finger
+        {csf: 135, imf: 180, psp: 60, cc: 75, iso_region: hand_fingers, aliases: [hand_finger]}
+      thighs_knees:         # 4.1 Thigh/Knee
+        {csf: 220, imf: 250, psp: 80, cc: 50, iso_region: thighs_knees, aliases: [thigh_knee]}
+      lower_legs:           # 4.2 Lower leg
+        {csf: 140, imf: 170, psp: 45, cc: 60, iso_region: lower_legs, aliases: [lower_leg]}
+      feet_toes:            # 4.3 Feet/Toes/Joint
+        aliases: [feet_toes_joint]
         csf: 125
         imf: 160
         psp: 45

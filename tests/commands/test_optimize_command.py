@@ -15,6 +15,8 @@ from hrisafe.config import load_scenario
 
 KP = 1800.0  # [N/m] thesis section 6
 M = 2.0  # [kg] thesis Table 7
+#: The thesis's question (section 6.2): Table 1 row 1.4, neck front/larynx, 35 N.
+THESIS = ["--table", "thesis_table_1", "--region", "neck_front_larynx"]
 
 #: The design.json contract (issue 4), written out here on purpose.
 CONTRACT = {
@@ -47,7 +49,7 @@ def _arm_mass() -> float:
 
 def test_design_yaml_loads_with_the_designed_gains(tmp_path):
     out = tmp_path / "opt"
-    assert main(["optimize", "--no-verify", "--out", str(out)]) == 0
+    assert main(["optimize", "--no-verify", *THESIS, "--out", str(out)]) == 0
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
     # With the stop trusted the optimum sits on the bandwidth bound K = Kp M / Lambda at the
@@ -71,7 +73,7 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path):
 
 def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
     out = tmp_path / "opt"
-    assert main(["optimize", "--no-verify", "--json", "--out", str(out)]) == 0
+    assert main(["optimize", "--no-verify", "--json", *THESIS, "--out", str(out)]) == 0
     captured = capsys.readouterr()
     assert captured.err == ""  # --json: no progress lines
     record = json.loads(captured.out)
@@ -102,7 +104,7 @@ def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
         (["--speed", "0"], "--speed"),
         (["--law", "nope"], "--law"),
         (["--region", "nek"], "--region"),
-        (["--region", "neck"], "--table iso_ts_15066"),  # neck is an ISO/TS 15066 region
+        (["--region", "buttocks"], "--table thesis_table_1"),  # only in the thesis's Table 1
         (["--table", "nope"], "--table"),
     ],
 )
@@ -115,9 +117,27 @@ def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, named):
     assert not out.exists()
 
 
+def test_default_table_is_iso_ts_15066_and_aliases_are_accepted(tmp_path, capsys):
+    # One default table for every command: ISO/TS 15066 (the neck: Table A.2 150 N, no
+    # transient multiplier); the thesis's name of a part selects the same row.
+    out = tmp_path / "opt"
+    assert main(["optimize", "--no-verify", "--json", "--out", str(out)]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert (record["region"], record["table"]) == ("neck", "iso_ts_15066")
+    assert record["force_limit_N"] == 150.0
+    out2 = tmp_path / "opt2"
+    assert (
+        main(["optimize", "--no-verify", "--json", "--region", "hand_finger", "--out", str(out2)])
+        == 0
+    )
+    record = json.loads(capsys.readouterr().out)
+    assert (record["region"], record["table"]) == ("hand_fingers", "iso_ts_15066")
+
+
 def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     out = tmp_path / "opt"
-    assert main(["optimize", "--force-limit", "1", "--no-verify", "--out", str(out)]) == 2
+    argv = ["optimize", "--force-limit", "1", "--no-verify", *THESIS, "--out", str(out)]
+    assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "highest speed" in err
     # The speed it offers meets 1 N by the two-body peak v sqrt(mu k_H) (ISO/TS 15066 Annex A).
@@ -141,7 +161,7 @@ def test_default_optimize_verifies_under_35_N(tmp_path, capsys):
     from hrisafe.diagrams.simulate import SUMMARY_KEYS
 
     out = tmp_path / "opt"
-    assert main(["optimize", "--json", "--out", str(out)]) == 0
+    assert main(["optimize", "--json", *THESIS, "--out", str(out)]) == 0
     record = json.loads(capsys.readouterr().out)
     v = record["verified"]
     assert METRICS <= set(v) and record["within_limit"]

@@ -9,6 +9,8 @@ from hrisafe.models.body_regions import (
     DEFAULT_TABLE,
     TABLES,
     BodyRegion,
+    aliases,
+    canonical_name,
     iso_region_of,
     load_region,
     load_table,
@@ -42,15 +44,15 @@ THESIS_TABLE_1 = {
     "neck_front_larynx": (35, 35, 10, 10, "neck"),
     "back_shoulders": (210, 250, 70, 35, "back_shoulders"),
     "chest": (140, 210, 45, 25, "chest"),
-    "belly": (110, 160, 35, 10, "abdomen"),
+    "abdomen": (110, 160, 35, 10, "abdomen"),  # "belly"
     "pelvis": (180, 250, 75, 25, "pelvis"),
     "buttocks": (210, 250, 80, 15, "pelvis"),
     "upper_arm_elbow": (150, 190, 50, 30, "upper_arm_elbow"),
-    "lower_arm_hand_joint": (160, 220, 50, 40, "lower_arm_wrist"),
-    "hand_finger": (135, 180, 60, 75, "hand_fingers"),
-    "thigh_knee": (220, 250, 80, 50, "thighs_knees"),
-    "lower_leg": (140, 170, 45, 60, "lower_legs"),
-    "feet_toes_joint": (125, 160, 45, 75, "lower_legs"),
+    "lower_arm_wrist": (160, 220, 50, 40, "lower_arm_wrist"),  # "lower arm/hand joint"
+    "hand_fingers": (135, 180, 60, 75, "hand_fingers"),  # "hand/finger"
+    "thighs_knees": (220, 250, 80, 50, "thighs_knees"),  # "thigh/knee"
+    "lower_legs": (140, 170, 45, 60, "lower_legs"),  # "lower leg"
+    "feet_toes": (125, 160, 45, 75, "lower_legs"),  # "feet/toes/joint"
 }
 
 
@@ -138,7 +140,7 @@ def test_thesis_mass_mapping_spot_values_and_assumptions():
     assert load_region("belly", "thesis_table_1").effective_mass == 40.0  # abdomen
     assert load_region("hand_finger", "thesis_table_1").effective_mass == 0.6
     # The two regions without an ISO counterpart are marked as assumptions.
-    for name in ("buttocks", "feet_toes_joint"):
+    for name in ("buttocks", "feet_toes"):
         assert "ASSUMPTION" in load_region(name, "thesis_table_1").source
     assert "ASSUMPTION" not in larynx.source
 
@@ -181,3 +183,60 @@ def test_unknown_table_lists_valid_names():
             call()
     with pytest.raises(UnknownNameError, match="thesis_table_1"):
         region_names("iso")
+
+
+# One vocabulary: (alias, table) -> the canonical row it selects. The thesis's Table 1 names
+# (section 2.4) and ISO/TS 15066 Annex A's name the same parts differently; ISO's one neck row
+# covers the thesis's two (sides 1.3, front/larynx 1.4); the thesis's unqualified neck is its
+# most restrictive neck row (35 N).
+ALIASES = {
+    ("hand_finger", "iso_ts_15066"): ("hand_fingers", 140.0),
+    ("hand_finger", "thesis_table_1"): ("hand_fingers", 135.0),
+    ("belly", "iso_ts_15066"): ("abdomen", 110.0),
+    ("belly", "thesis_table_1"): ("abdomen", 110.0),
+    ("neck_front_larynx", "iso_ts_15066"): ("neck", 150.0),
+    ("neck_sides", "iso_ts_15066"): ("neck", 150.0),
+    ("neck", "thesis_table_1"): ("neck_front_larynx", 35.0),
+    ("lower_arm_hand_joint", "iso_ts_15066"): ("lower_arm_wrist", 160.0),
+    ("thigh_knee", "thesis_table_1"): ("thighs_knees", 220.0),
+    ("lower_leg", "iso_ts_15066"): ("lower_legs", 130.0),
+    ("feet_toes_joint", "thesis_table_1"): ("feet_toes", 125.0),
+}
+
+
+@pytest.mark.parametrize(("alias", "table"), list(ALIASES))
+def test_alias_selects_the_canonical_row(alias, table):
+    canonical, csf = ALIASES[(alias, table)]
+    assert canonical_name(alias, table) == canonical
+    r = load_region(alias, table)
+    assert r == load_region(canonical, table)
+    assert r.name == canonical and r.quasi_static_force == csf
+
+
+def test_names_shared_by_both_tables_are_the_same_part():
+    # Every canonical name of one table resolves in the other, except the parts ISO/TS 15066
+    # does not cover (buttocks, feet); the pairs agree on the spring constant where the tables
+    # describe the same body part (Table A.3 and Table 1 CC share most values).
+    iso, thesis = region_names("iso_ts_15066"), region_names("thesis_table_1")
+    for name in thesis:
+        if name in ("buttocks", "feet_toes"):
+            with pytest.raises(UnknownNameError):
+                canonical_name(name, "iso_ts_15066")
+            continue
+        assert canonical_name(name, "iso_ts_15066") in iso
+    for name in iso:
+        assert canonical_name(name, "thesis_table_1") in thesis
+    for name in ("hand_fingers", "abdomen", "lower_arm_wrist", "thighs_knees", "lower_legs"):
+        a, b = load_region(name, "iso_ts_15066"), load_region(name, "thesis_table_1")
+        assert a.spring_constant == b.spring_constant
+
+
+def test_unknown_region_lists_the_aliases():
+    with pytest.raises(UnknownNameError) as err:
+        load_region("hand", "iso_ts_15066")
+    msg = str(err.value)
+    assert "aliases: " in msg and "hand_finger -> hand_fingers" in msg
+    assert "neck_front_larynx -> neck" in msg
+    with pytest.raises(UnknownNameError, match="neck -> neck_front_larynx"):
+        load_region("nek", "thesis_table_1")
+    assert set(aliases("iso_ts_15066")).isdisjoint(region_names("iso_ts_15066"))
