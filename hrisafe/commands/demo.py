@@ -5,9 +5,10 @@ The thesis question (section 6.2): which admittance gains move the Gen3's tool 0
 path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N? The demo
 
 1. designs the gains for it with ``hrisafe optimize --table thesis_table_1 --region
-   neck_front_larynx`` (35 N, 0.03 m/s, move_to_position) and verifies them in the Drake scenarios ``move_to_position``,
-   ``clamping`` and ``collision``, writing the optimiser's output layout under ``DIR``
-   (``design.json``, ``design.yaml``, ``pareto.csv``, ``pareto.png``, ``runs/<scenario>/``);
+   neck_front_larynx`` (35 N, 0.03 m/s, move_to_position) and verifies them in the Drake
+   scenarios ``move_to_position``, ``clamping`` and ``collision``, writing the optimiser's
+   output layout under ``DIR`` (``design.json``, ``design.yaml``, ``pareto.csv``,
+   ``pareto.png``, ``runs/<scenario>/``);
 2. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
 
 It prints what it did and where (a few lines on stdout; progress on stderr). ``make demo`` runs

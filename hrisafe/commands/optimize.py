@@ -16,9 +16,10 @@ breaks the limit).
 Limits and tables: ``--table`` is ``iso_ts_15066`` unless given, whether or not ``--region``
 is (naming a region never switches tables behind your back; ``--table thesis_table_1`` selects
 the thesis's Table 1). A region may be named by any of its aliases (``hand_finger``,
-``neck_front_larynx``, ...; :mod:`hrisafe.models.body_regions`). Without ``--force-limit`` the limits are the region's own: its
-quasi-static limit for clamping and its transient limit for collision (the quasi-static one
-where the table permits no transient contact). ``--force-limit`` sets both.
+``neck_front_larynx``, ...; :mod:`hrisafe.models.body_regions`). Without ``--force-limit`` the
+limits are the region's own: its quasi-static limit for clamping and its transient limit for
+collision (the quasi-static one where the table permits no transient contact). ``--force-limit``
+sets both.
 
 Output folder (default a new ``runs/optimize-<time>``), written into a temporary sibling and
 renamed into place when complete:
