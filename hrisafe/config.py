@@ -103,8 +103,20 @@ class HumanConfig:
 
 @dc.dataclass
 class SafetyConfig:
-    force_limit: float = 35.0  # [N] stop threshold (thesis section 6.2.2)
-    stop: bool = True  # latch a stop when the estimated contact force passes force_limit
+    """The force stop, and the contact-force limit it protects (two different numbers).
+
+    ``stop_threshold`` is what the stop acts on: the estimated force magnitude that latches it.
+    ``force_limit`` is the limit on the force the person feels, which the threshold must keep
+    the contact below (the force overshoots the threshold while the arm stops); ``None`` means
+    the body region's own limit for the contact kind (quasi-static for clamping, transient for
+    collision). Files written before this split used ``force_limit`` for the threshold; a
+    ``safety`` section that gives ``force_limit`` without ``stop_threshold`` is therefore
+    refused as ambiguous (:func:`config_from_dict`).
+    """
+
+    stop_threshold: float = 35.0  # [N] |F_hat| that latches the stop (thesis section 6.2.2)
+    force_limit: float | None = None  # [N] limit the stop protects; None: the region's limit
+    stop: bool = True  # latch a stop when the estimated contact force passes stop_threshold
 
 
 @dc.dataclass
@@ -196,7 +208,9 @@ class ScenarioConfig:
         from hrisafe.models.body_regions import load_region
 
         load_region(h.region, h.table)  # raises UnknownNameError listing the valid names
-        _check_positive("safety.force_limit", self.safety.force_limit)
+        _check_positive("safety.stop_threshold", self.safety.stop_threshold)
+        if self.safety.force_limit is not None:
+            _check_positive("safety.force_limit", self.safety.force_limit)
         e = self.estimator
         _check_positive("estimator.gain", e.gain)
         _check_positive("estimator.noise_std", e.noise_std, allow_zero=True)
@@ -252,6 +266,7 @@ def load_scenario(
         if not path.is_file():
             raise ConfigError(f"scenario file {str(path)!r} does not exist")
         data = _read_yaml_mapping(path)
+        _check_safety_keys(data, repr(str(path)))
         data.setdefault("name", path.stem)
     else:
         names = builtin_scenarios()
@@ -263,14 +278,20 @@ def load_scenario(
         config_path = Path(config_file)
         if not config_path.is_file():
             raise ConfigError(f"config file {str(config_path)!r} does not exist")
-        _deep_merge(data, _read_yaml_mapping(config_path), prefix="")
+        extra = _read_yaml_mapping(config_path)
+        _check_safety_keys(extra, repr(str(config_path)))
+        _deep_merge(data, extra, prefix="")
+    given: dict = {}
     for item in overrides:
         _apply_override(data, item)
+        _apply_override(given, item)
+    _check_safety_keys(given, "--set")
     return config_from_dict(data)
 
 
 def config_from_dict(data: dict) -> ScenarioConfig:
     """Build and validate a :class:`ScenarioConfig` from a plain mapping (strict keys)."""
+    _check_safety_keys(data)
     data = _broadcast_vectors(ScenarioConfig, dict(data), prefix="")
     try:
         cfg = yaml_load_typed(schema=ScenarioConfig, data=yaml_dump(data))
@@ -279,6 +300,21 @@ def config_from_dict(data: dict) -> ScenarioConfig:
         # cannot be converted (``duration: abc``); name the offending key in every case.
         raise ConfigError(f"bad scenario config: {_explain(err, data)}") from None
     return cfg.validate()
+
+
+def _check_safety_keys(data: dict, where: str = "the config") -> None:
+    """Refuse ``safety.force_limit`` without ``safety.stop_threshold`` in one source (a file,
+    or the ``--set`` overrides): ambiguous (:class:`SafetyConfig`), older files meant the stop
+    threshold by it."""
+    safety = data.get("safety")
+    if isinstance(safety, dict) and "force_limit" in safety and "stop_threshold" not in safety:
+        raise ConfigError(
+            f"{where} gives safety.force_limit ({safety['force_limit']!r}) without "
+            "safety.stop_threshold: safety.force_limit is now the contact-force limit the stop "
+            "protects and safety.stop_threshold the force that trips the stop (files from "
+            "before the split used safety.force_limit for the threshold: rename it to "
+            "safety.stop_threshold); give safety.stop_threshold too"
+        )
 
 
 def _explain(err: Exception, data: dict) -> str:

@@ -21,7 +21,7 @@ def test_defaults_are_the_thesis_setup():
     assert (cfg.cartesian_pd.kp_position, cfg.cartesian_pd.kp_orientation) == (1800.0, 200.0)
     assert cfg.admittance.mass == [2.0] * 3
     assert (cfg.admittance.damping, cfg.admittance.stiffness) == ([25.0] * 3, [150.0] * 3)
-    assert cfg.safety.force_limit == 35.0
+    assert (cfg.safety.stop_threshold, cfg.safety.force_limit) == (35.0, None)
     assert cfg.trajectory.speed == 0.03
     assert cfg.trajectory.start == [0.447, 0.003, 0.431]
     assert cfg.trajectory.goal == [0.447, -0.251, 0.431]
@@ -109,3 +109,28 @@ def test_config_file_merges_on_top(tmp_path):
 def test_errors_are_value_errors():
     # Callers that only know the standard library can still catch bad input.
     assert issubclass(HrisafeError, ValueError)
+
+
+def test_stop_threshold_and_the_limit_it_protects_are_separate_keys(tmp_path):
+    cfg = load_scenario("clamping", overrides=["safety.stop_threshold=30", "safety.force_limit=35"])
+    assert (cfg.safety.stop_threshold, cfg.safety.force_limit) == (30.0, 35.0)
+    # A file from before the split (safety.force_limit meant the threshold) is ambiguous:
+    # refused with the new key named, not silently read one way or the other.
+    old = tmp_path / "old_design.yaml"
+    old.write_text("safety:\n  force_limit: 32.7008\n  stop: true\n")
+    with pytest.raises(ConfigError, match="safety.stop_threshold") as err:
+        load_scenario("clamping", config_file=old)
+    assert "32.7008" in str(err.value) and "rename it" in str(err.value)
+    with pytest.raises(ConfigError, match="safety.stop_threshold"):
+        load_scenario("clamping", overrides=["safety.force_limit=50"])
+    with pytest.raises(ParameterError, match="safety.force_limit must be > 0; got -1"):
+        load_scenario("clamping", overrides=["safety.stop_threshold=30", "safety.force_limit=-1"])
+
+
+def test_region_aliases_select_the_row_in_either_table():
+    # simulate clamping --set human.table=iso_ts_15066: neck_front_larynx (the scenario's
+    # region, thesis Table 1 row 1.4) is within ISO/TS 15066's one neck row.
+    cfg = load_scenario("clamping", overrides=["human.table=iso_ts_15066"])
+    assert cfg.human.region == "neck_front_larynx"
+    with pytest.raises(UnknownNameError, match="hand_finger -> hand_fingers"):
+        load_scenario("clamping", overrides=["human.region=hand"])

@@ -70,3 +70,45 @@ def test_bad_shapes_are_named():
         metrics.settling_time(T, T, 0.0, band=0.0)
     with pytest.raises(ParameterError, match="same shape"):
         metrics.max_error(np.zeros((4, 3)), np.zeros((5, 3)))
+
+
+def _sampled(f, duration=4.0, dt=0.002):
+    t = np.arange(0.0, duration + dt / 2, dt)
+    q, v = f(t)
+    return t, np.column_stack([q, np.zeros_like(q)]), np.column_stack([v, np.zeros_like(v)])
+
+
+def test_sustained_oscillation_of_a_steady_sine():
+    # q = (A / w) sin(w t), v = A cos(w t): a 2 Hz swing of 0.2 rad/s that never decays.
+    a, w = 0.2, 2 * math.pi * 2.0
+    t, q, v = _sampled(lambda t: (a / w * np.sin(w * t), a * np.cos(w * t)))
+    osc = metrics.sustained_oscillation(t, q, v)
+    assert osc.sustained and osc.resolved and osc.component == 0
+    assert osc.amplitude == pytest.approx(a, rel=1e-3)
+    assert osc.crossings == pytest.approx(2 * 2.0 * 2.0, abs=1)  # 2 per period, 2 Hz, 2 s
+
+
+def test_a_ring_down_or_a_steady_motion_is_not_sustained():
+    # exp(-t / 0.2 s) decay: the last quarter of the 2 s window swings < 1 % of the first.
+    a, w, tau = 0.5, 2 * math.pi * 3.0, 0.2
+    t, q, v = _sampled(
+        lambda t: (np.zeros_like(t), a * np.exp(-(t - 2.0) / tau) * np.cos(w * t)), duration=4.0
+    )
+    q = np.cumsum(v, axis=0) * 0.002  # consistent positions
+    assert not metrics.sustained_oscillation(t, q, v).sustained
+    # Constant speed: no swing, positions move with the velocity.
+    t, q, v = _sampled(lambda t: (0.3 * t, np.full_like(t, 0.3)))
+    osc = metrics.sustained_oscillation(t, q, v)
+    assert not osc.sustained and osc.amplitude == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_chatter_faster_than_the_log_is_found():
+    # A period-2 chatter of the 1 kHz loop (+-1.56 rad/s every 1 ms) logged every 2 ms reads
+    # as a constant 1.56 rad/s while the joint does not move: unresolved, amplitude 1.56.
+    t, q, v = _sampled(lambda t: (np.full_like(t, 0.7), np.full_like(t, 1.56)))
+    osc = metrics.sustained_oscillation(t, q, v)
+    assert osc.sustained and not osc.resolved
+    assert osc.amplitude == pytest.approx(1.56, rel=1e-9)
+    # Below the amplitude threshold it does not count.
+    t, q, v = _sampled(lambda t: (np.full_like(t, 0.7), np.full_like(t, 0.01)))
+    assert not metrics.sustained_oscillation(t, q, v).sustained

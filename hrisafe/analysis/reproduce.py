@@ -226,7 +226,7 @@ def _base(name: str) -> list[str]:
         "trajectory.start_time=0.5",
         "push.profile=none",
         "human.mode=none",
-        "safety.force_limit=35.0",
+        "safety.stop_threshold=35.0",
         "safety.stop=false",
         "estimator.gain=200.0",
         "estimator.noise_std=0.0",

@@ -112,6 +112,7 @@ _KEY_UNITS = {
     "trajectory.speed": "m/s",
     "push.force": "N",
     "push.duration": "s",
+    "safety.stop_threshold": "N",
     "safety.force_limit": "N",
     "estimator.gain": "1/s",
     "estimator.cutoff_hz": "Hz",

@@ -25,7 +25,7 @@ Output folder (default a new ``runs/optimize-<time>``), written into a temporary
 renamed into place when complete:
 
 * ``design.yaml``: the design as a scenario config fragment (``admittance.*``,
-  ``trajectory.speed``, ``safety.force_limit`` / ``safety.stop`` for the stop threshold the
+  ``trajectory.speed``, ``safety.stop_threshold`` / ``safety.stop`` for the stop threshold the
   design assumes, ``human.region`` / ``human.table``): ``hrisafe simulate SCENARIO --config
   DIR/design.yaml``;
 * ``design.json``: what ``--json`` prints (keys in :data:`JSON_KEYS`);
@@ -219,8 +219,9 @@ def design_yaml(design) -> str:
     head = (
         "# hrisafe optimize: admittance design (hrisafe.optimization.gain_design).\n"
         "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
-        "# safety.force_limit is the stop threshold the design assumes (below the force limit:\n"
-        "# the force overshoots the threshold by the disturbance and the detection delay).\n"
+        "# safety.stop_threshold is the stop threshold the design assumes, below the force\n"
+        "# limit safety.force_limit it protects (the force overshoots the threshold by the\n"
+        "# disturbance and the detection delay).\n"
     )
     return head + yaml_dump(data)
 

@@ -93,6 +93,35 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def _timed(value, time_s) -> str | None:
+    """``value at t s`` (or None)."""
+    if value is None:
+        return None
+    return f"{_fmt(value)}" + (f" at {time_s:.3f} s" if time_s is not None else "")
+
+
+def _region_text(s: dict) -> str | None:
+    if s.get("body_region") is None:
+        return None
+    return f"{s['body_region']} ({s.get('body_region_table')})"
+
+
+def _limit_text(s: dict) -> str | None:
+    if s.get("force_limit_N") is None and s.get("force_limit_source") is None:
+        return None
+    return f"{_fmt(s.get('force_limit_N'))} ({s.get('force_limit_source')})"
+
+
+def _oscillation_text(s: dict) -> str:
+    if not s.get("sustained_oscillation"):
+        return "no"
+    how = "" if s.get("oscillation_resolved_in_log") else ", faster than the log resolves"
+    return (
+        f"YES: joint {s.get('oscillation_joint')}, "
+        f"{_fmt(s.get('oscillation_amplitude_rad_s'))} rad/s{how}"
+    )
+
+
 def _text_summary(s: dict) -> str:
     rows = [
         ("scenario", s["scenario"]),
@@ -107,8 +136,21 @@ def _text_summary(s: dict) -> str:
         ("peak estimated force [N]", s["peak_estimated_force_N"]),
         ("contact type", s["contact_type"]),
         ("stopped at [s]", s["stop_time_s"] if s["stopped"] else None),
-        ("body region", s["body_region"]),
-        ("within limit", f"{_fmt(s['within_limit'])} ({s['force_limit_N']:g} N)"),
+        ("stop threshold [N]", s["stop_threshold_N"]),
+        ("body region", _region_text(s)),
+        (
+            "peak body force [N]",
+            _timed(s.get("peak_body_force_N"), s.get("peak_body_force_time_s")),
+        ),
+        ("  at the impact [N]", _timed(s.get("impact_peak_body_force_N"), s.get("impact_time_s"))),
+        (
+            "  after the impact [N]",
+            _timed(s.get("after_impact_peak_body_force_N"), s.get("after_impact_peak_time_s")),
+        ),
+        ("  at the end [N]", s.get("final_body_force_N")),
+        ("force limit [N]", _limit_text(s)),
+        ("within the force limit", s["within_force_limit"]),
+        ("sustained oscillation", _oscillation_text(s)),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {_fmt(v)}" for k, v in rows)

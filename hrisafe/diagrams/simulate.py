@@ -68,8 +68,9 @@ SUMMARY_KEYS = (
     "stop_time_s",
     "max_joint_torque_Nm",
     "body_region",
+    "stop_threshold_N",
     "force_limit_N",
-    "within_limit",
+    "within_force_limit",
 )
 
 
@@ -266,6 +267,68 @@ def _contact_type(times, forces) -> str:
     return str(worst.kind)
 
 
+def _protected_limit(cfg: ScenarioConfig, region) -> tuple[float | None, str | None]:
+    """(the contact-force limit the stop protects [N] or None, where it comes from).
+
+    ``safety.force_limit`` when given, else the body region's limit for the contact kind of the
+    run's mode (quasi-static for clamping, transient for collision); ``None`` without a region,
+    or when the region permits no transient contact (any collision then breaks the limit).
+    """
+    if cfg.safety.force_limit is not None:
+        return float(cfg.safety.force_limit), "safety.force_limit"
+    if region is None:
+        return None, None
+    where = f"{region.name} ({region.table})"
+    if cfg.human.mode == "clamping":
+        return region.quasi_static_force, f"quasi-static limit of {where}"
+    if region.transient_force is None:
+        return None, f"transient contact with {where} not permitted"
+    return region.transient_force, f"transient limit of {where}"
+
+
+def _within(peak: float | None, limit: float | None, permitted: bool = True) -> bool | None:
+    """peak <= limit; with no limit: True only when nothing touched (``permitted`` False) or
+    None when there is nothing to compare."""
+    if peak is None:
+        return None
+    if limit is None:
+        return None if permitted else bool(peak <= 0.0)
+    return bool(peak <= limit)
+
+
+def _body_force_summary(t: np.ndarray, body: np.ndarray) -> dict:
+    """The body region's force: overall peak, the impact (the first contact episode) and what
+    came after it, and the force left at the end (e.g. a person still clamped after a stop)."""
+    from hrisafe.systems.contact_safety_monitor import classify_contact
+
+    peak, peak_t = metrics.peak(t, body) if t.size else (0.0, None)
+    episodes = classify_contact(t, metrics.norms(body)) if t.size > 1 else []
+    impact = episodes[0] if episodes else None
+    later = max(episodes[1:], key=lambda e: e.peak_force, default=None)
+    return {
+        "peak_body_force_N": peak,
+        "peak_body_force_time_s": peak_t,
+        "impact_peak_body_force_N": None if impact is None else float(impact.peak_force),
+        "impact_time_s": None if impact is None else float(impact.peak_time),
+        "after_impact_peak_body_force_N": None if later is None else float(later.peak_force),
+        "after_impact_peak_time_s": None if later is None else float(later.peak_time),
+        "final_body_force_N": float(metrics.norms(body)[-1]) if t.size else 0.0,
+    }
+
+
+def _oscillation_summary(t: np.ndarray, state: np.ndarray) -> dict:
+    """The sustained-oscillation verdict on the joint speeds (``metrics.sustained_oscillation``)."""
+    if t.size < 2:
+        return {"sustained_oscillation": False, "oscillation_amplitude_rad_s": 0.0}
+    osc = metrics.sustained_oscillation(t, state[:, :NUM_JOINTS], state[:, NUM_JOINTS:])
+    return {
+        "sustained_oscillation": osc.sustained,
+        "oscillation_amplitude_rad_s": osc.amplitude,
+        "oscillation_joint": osc.component + 1 if osc.sustained else None,
+        "oscillation_resolved_in_log": osc.resolved if osc.sustained else None,
+    }
+
+
 def summarize(station, log: dict, info: dict) -> dict:
     """The summary dict (keys :data:`SUMMARY_KEYS` first, then extras).
 
@@ -296,14 +359,21 @@ def _summarize(station, log: dict, info: dict) -> dict:
     peak_contact = metrics.peak(t, contact)[0] if n else 0.0
     peak_est = metrics.peak(t, estimated)[0] if n else 0.0
     stop_time = metrics.first_crossing(t, stop, 0.5) if n else None
-    region = None
-    region_limit = None
+    r = None
     if cfg.human.mode != "none":
         from hrisafe.models.body_regions import load_region
 
         r = load_region(cfg.human.region, cfg.human.table)
-        region = r.name
+    region = None if r is None else r.name
+    region_limit = None
+    if r is not None:
         region_limit = r.quasi_static_force if cfg.human.mode == "clamping" else r.transient_force
+    permitted = cfg.human.mode != "collision" or (r is not None and r.transient_permitted)
+    limit, limit_source = _protected_limit(cfg, r)
+    body_summary = _body_force_summary(t, body) if region else {}
+    peak_body = body_summary.get("peak_body_force_N")
+    threshold = float(cfg.safety.stop_threshold)
+    state = log.get("robot_state", np.zeros((n, 2 * NUM_JOINTS)))
     summary = {
         "scenario": cfg.name,
         "sim_time_s": info["sim_time_s"],
@@ -315,7 +385,9 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "max_tracking_error_m": metrics.max_error(actual, desired),
         "max_admittance_deviation_m": metrics.max_error(admittance, desired),
         "max_deviation_from_start_m": metrics.max_deviation(actual, start),
-        "settling_time_s": metrics.settling_time(t, actual, goal) if n > 1 else None,
+        # When the tool comes to rest: within 1 mm of where it ends up, for good (whether or
+        # not that is the goal: a held push settles off it; final_position_error_m says how far).
+        "settling_time_s": metrics.settling_time(t, actual, final) if n > 1 else None,
         "peak_contact_force_N": peak_contact,
         "peak_estimated_force_N": peak_est,
         "contact_type": _contact_type(t, body if region else contact),
@@ -323,21 +395,23 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "stop_time_s": stop_time,
         "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
         "body_region": region,
-        "force_limit_N": float(cfg.safety.force_limit),
-        "within_limit": bool(peak_contact <= cfg.safety.force_limit),
+        # The stop acts on the estimate; the limit it protects applies to the body region's
+        # own force (contact_force less the person's push), peak_body_force_N.
+        "stop_threshold_N": threshold if cfg.safety.stop else None,
+        "force_limit_N": limit,
+        "within_force_limit": _within(peak_body, limit, permitted) if region else None,
         # Extras.
+        "force_limit_source": limit_source,
+        "stop_threshold_within_force_limit": (
+            None if limit is None or not cfg.safety.stop else bool(threshold <= limit)
+        ),
         "task": cfg.task,
         "human_mode": cfg.human.mode,
-        "body_region_table": cfg.human.table if region else None,
+        "body_region_table": r.table if r is not None else None,
         "body_region_limit_N": region_limit,
-        # The region's own force (contact_force less the person's push), which the region's
-        # ISO/TS 15066 limit applies to; None without a region.
-        "peak_body_force_N": (metrics.peak(t, body)[0] if n else 0.0) if region else None,
-        "within_body_region_limit": (
-            None
-            if region is None
-            else bool(region_limit is not None and n and metrics.peak(t, body)[0] <= region_limit)
-        ),
+        **body_summary,
+        "within_body_region_limit": _within(peak_body, region_limit, permitted) if region else None,
+        **_oscillation_summary(t, state),
         "final_estimation_error_N": float(np.linalg.norm(estimated[-1] - contact[-1]))
         if n
         else None,

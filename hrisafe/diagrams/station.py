@@ -24,7 +24,7 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
   ``Adder``), and the arm's generalized contact forces (external joint torque of the contact).
 * Loggers are C++ ``VectorLogSink`` s at ``cfg.log_period``.
 * The 35 N stop is :func:`stop_latch`, a C++ ``SymbolicVectorSystem`` with the stop law of
-  ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.force_limit``); the Python
+  ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.stop_threshold``); the Python
   monitor itself costs ~14 us/tick of work (``make bench``) and can be put in the loop with
   ``build_station(..., online_monitor=True)``. Contact classification (transient /
   quasi-static) is made from the log with the monitor module's ``classify_contact``.
@@ -451,7 +451,7 @@ def _wire_cartesian(
         monitor = builder.AddNamedSystem(
             "monitor",
             ContactSafetyMonitor(
-                force_limit=cfg.safety.force_limit, region=region, time_step=TIME_STEP
+                force_limit=cfg.safety.stop_threshold, region=region, time_step=TIME_STEP
             ),
         )
         builder.Connect(force_hat, monitor.GetInputPort("contact_force"))
@@ -459,7 +459,7 @@ def _wire_cartesian(
         _log(builder, station, "monitor_contact_type", monitor.GetOutputPort("contact_type"))
         _log(builder, station, "monitor_within_limit", monitor.GetOutputPort("within_limit"))
     else:
-        monitor = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.force_limit))
+        monitor = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.stop_threshold))
         builder.Connect(force_hat, monitor.get_input_port())
         stop_port = monitor.get_output_port()
     if cfg.safety.stop:

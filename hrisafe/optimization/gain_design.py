@@ -160,9 +160,10 @@ class GainDesign:
         """Dotted ``hrisafe.config`` keys this design sets.
 
         ``admittance.*`` always; ``trajectory.speed`` (the design holds for this speed); and
-        ``safety.force_limit`` / ``safety.stop`` for the stop the design assumes (the threshold
-        it computed, or a disabled stop when ``rely_on_stop`` is False: the case it was checked
-        for).
+        ``safety.stop_threshold`` / ``safety.stop`` for the stop the design assumes (the
+        threshold it computed, or a disabled stop when ``rely_on_stop`` is False: the case it
+        was checked for), with ``safety.force_limit``, the limit that threshold protects, when
+        clamping and collision share one (else each scenario's region limit applies).
         """
         out: dict[str, object] = {
             "admittance.mass": list(self.mass),
@@ -172,7 +173,9 @@ class GainDesign:
             "trajectory.speed": self.speed,
         }
         if self.stop_threshold is not None:
-            out["safety.force_limit"] = self.stop_threshold
+            out["safety.stop_threshold"] = self.stop_threshold
+            if math.isclose(self.force_limit_clamping, self.force_limit_collision):
+                out["safety.force_limit"] = self.force_limit_clamping
             out["safety.stop"] = True
         elif not self.rely_on_stop:
             out["safety.stop"] = False

@@ -4,7 +4,7 @@
 ``collision`` (:func:`hrisafe.diagrams.simulate.run_scenario`, the full 7-DoF Gen3 with SAP
 contact at 1 kHz) with exactly the design's config keys (:meth:`GainDesign.to_config_overrides`:
 admittance M, B, K and law, ``trajectory.speed``, and the stop threshold the design assumes as
-``safety.force_limit``), and compares, per scenario, the steady error, the peak force on the body
+``safety.stop_threshold``), and compares, per scenario, the steady error, the peak force on the body
 region and the settling time with what the design predicted.
 
 Like with like. The design assumes a constant disturbance F_d on the tool (payload or
@@ -425,7 +425,7 @@ def analyse_run(
             out["first_contact_s"] = None  # the tool never met the region
             out["transient_peak_N"] = 0.0
     if scenario == "clamping" and n:
-        threshold = float(cfg.safety.force_limit)
+        threshold = float(cfg.safety.stop_threshold)
         f_ext = metrics.norms(log["contact_force"])  # what the estimator should see
         f_hat = metrics.norms(log["estimated_force"])
         stop = log["stop"][:, 0]

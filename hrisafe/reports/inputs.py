@@ -30,8 +30,9 @@ REQUIRED_SUMMARY_KEYS = (
     "scenario",
     "peak_contact_force_N",
     "peak_estimated_force_N",
+    "stop_threshold_N",
     "force_limit_N",
-    "within_limit",
+    "within_force_limit",
     "stopped",
     "stop_time_s",
     "max_joint_torque_Nm",
@@ -163,7 +164,7 @@ def load_run(path: str | os.PathLike, what: str = "--run") -> RunFolder:
     summary_path = folder / "summary.json"
     summary = _read_json(summary_path, what)
     _require_keys(summary, REQUIRED_SUMMARY_KEYS, summary_path, what)
-    for key in ("peak_contact_force_N", "peak_estimated_force_N", "force_limit_N"):
+    for key in ("peak_contact_force_N", "peak_estimated_force_N"):
         if not _is_number(summary[key]):
             raise ConfigError(
                 f"{what}: {str(summary_path)!r} key {key} must be a number; got {summary[key]!r}"

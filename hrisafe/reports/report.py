@@ -324,13 +324,32 @@ def collect_checks(
                     f"{src} peak_contact_force_N; design.json force_limit_N",
                 )
             )
-        else:
+        elif s.get("within_force_limit") is not None:
             checks.append(
                 Check(
-                    f"run {run.name}: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
-                    f"within the run's limit {fmt(s['force_limit_N'], 'N')}",
-                    bool(s["within_limit"]),
-                    f"{src} within_limit",
+                    f"run {run.name}: peak body-region force "
+                    f"{fmt(s.get('peak_body_force_N'), 'N')} within the force limit "
+                    f"{fmt(s['force_limit_N'], 'N')} ({s.get('force_limit_source')})",
+                    bool(s["within_force_limit"]),
+                    f"{src} within_force_limit",
+                )
+            )
+        if s.get("stop_threshold_within_force_limit") is False:
+            checks.append(
+                Check(
+                    f"run {run.name}: stop threshold {fmt(s['stop_threshold_N'], 'N')} at or "
+                    f"below the force limit {fmt(s['force_limit_N'], 'N')} it protects",
+                    False,
+                    f"{src} stop_threshold_within_force_limit",
+                )
+            )
+        if "sustained_oscillation" in s:
+            checks.append(
+                Check(
+                    f"run {run.name}: no sustained oscillation at the end of the run "
+                    f"(largest joint-speed swing {fmt(s.get('oscillation_amplitude_rad_s'), 'rad/s')})",
+                    not bool(s["sustained_oscillation"]),
+                    f"{src} sustained_oscillation",
                 )
             )
         if ra.region is None:

@@ -92,9 +92,9 @@ def closed_form_runner(cfg) -> dict:
         "settling_time_s": settling,
         "peak_contact_force_N": force,
         "max_joint_torque_Nm": np.arange(1.0, 8.0) * k / 1000.0,
-        "stopped": bool(force > cfg.safety.force_limit),
+        "stopped": bool(force > cfg.safety.stop_threshold),
         "contact_type": "quasi_static",
-        "force_limit_N": cfg.safety.force_limit,
+        "force_limit_N": cfg.safety.stop_threshold,
     }
 
 

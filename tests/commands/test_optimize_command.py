@@ -59,7 +59,9 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path):
     assert cfg.admittance.damping == pytest.approx([1.4 * math.sqrt(K * M)] * 3, rel=1e-4)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
-    assert cfg.safety.stop and cfg.safety.force_limit == pytest.approx(record["stop_threshold_N"])
+    assert cfg.safety.stop
+    assert cfg.safety.stop_threshold == pytest.approx(record["stop_threshold_N"])
+    assert cfg.safety.force_limit == pytest.approx(record["force_limit_N"])
     assert cfg.trajectory.speed == pytest.approx(0.03)
     assert (cfg.human.region, cfg.human.table) == ("neck_front_larynx", "thesis_table_1")
     text = (out / "design.yaml").read_text()

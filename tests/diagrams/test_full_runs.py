@@ -44,7 +44,7 @@ def test_full_clamping_settles_at_the_series_spring_force():
     assert f_end == pytest.approx(expected, rel=0.02)
     err = np.linalg.norm(log["estimated_force"][-1] - log["contact_force"][-1])
     assert err < 0.01 * expected
-    assert s["contact_type"] == "quasi_static" and s["within_limit"] and not s["stopped"]
+    assert s["contact_type"] == "quasi_static" and s["within_force_limit"] and not s["stopped"]
     assert s["body_region"] == "neck_front_larynx"
 
 
@@ -54,7 +54,10 @@ def test_full_collision_first_impact_follows_annex_a():
     mu = 1 / (1 / 1.2 + 1 / m_r)
     assert v == pytest.approx(0.03, rel=0.1)
     assert peak == pytest.approx(v * math.sqrt(mu * 10e3), rel=0.15)
-    assert r.summary["within_limit"]
+    s = r.summary
+    assert s["within_force_limit"] and s["force_limit_N"] == 35.0  # Table 1 row 1.4 IMF
+    # The impact is the first contact episode, named apart from any later push.
+    assert s["impact_peak_body_force_N"] == pytest.approx(peak, rel=0.05)
 
 
 def test_full_static_pushes():

@@ -112,7 +112,9 @@ def test_k0_reference_stays_where_the_push_left_it():
     moved = _at(log, "admittance_position", 2.2)[1] - P_HOME[1]
     assert moved == pytest.approx(np.sum(log["estimated_force"][:, 1]) * dt / b, rel=0.01)
     assert moved == pytest.approx(5.0 * 0.6 / b, rel=0.03)  # the push: 5 N for 0.6 s
-    assert r.summary["settling_time_s"] is None  # it never returns to p_home
+    # It never returns to p_home, but it comes to rest there: it settles, off the goal.
+    assert r.summary["final_position_error_m"] == pytest.approx(abs(moved), rel=0.05)
+    assert r.summary["settling_time_s"] is not None and r.summary["settling_time_s"] > 1.1
 
 
 def test_b0_oscillation_is_conserved():
@@ -178,7 +180,7 @@ def test_clamped_static_force_is_the_series_spring_law():
     expected = k_adm * d / (1 + k_adm / k + k_adm / KP)  # [N] 13.66
     f_end = np.linalg.norm(log["contact_force"][-1])
     assert f_end == pytest.approx(expected, rel=0.02)
-    assert s["contact_type"] == "quasi_static" and s["within_limit"] and not s["stopped"]
+    assert s["contact_type"] == "quasi_static" and s["within_force_limit"] and not s["stopped"]
     err = np.linalg.norm(log["estimated_force"] - log["contact_force"], axis=1)
     assert np.max(err[log["time"] > 2.5]) < 0.01 * expected
     # External joint torques: estimate vs the plant's generalized contact force on the arm.
@@ -188,14 +190,14 @@ def test_clamped_static_force_is_the_series_spring_law():
     )
 
 
-def test_clamping_stop_latches_at_the_force_limit():
+def test_clamping_stop_latches_at_the_stop_threshold():
     limit = 8.0  # [N]
     r = _run(
         "clamping",
         "duration=2.5",
         "trajectory.speed=0.1",
         "human.position=[0.447, -0.02, 0.431]",
-        f"safety.force_limit={limit}",
+        f"safety.stop_threshold={limit}",
     )
     log, s = r.log, r.summary
     assert s["stopped"]
@@ -205,7 +207,10 @@ def test_clamping_stop_latches_at_the_force_limit():
     # The safe hold keeps the force near the limit instead of letting it ramp on.
     after = log["time"] > s["stop_time_s"] + 0.3
     assert np.max(np.linalg.norm(log["contact_force"][after], axis=1)) < 1.3 * limit
-    assert s["force_limit_N"] == limit
+    assert s["stop_threshold_N"] == limit
+    # The limit protected is the region's (thesis Table 1 row 1.4 CSF, 35 N), not the threshold.
+    assert (s["force_limit_N"], s["body_region"]) == (35.0, "neck_front_larynx")
+    assert s["within_force_limit"] is (s["peak_body_force_N"] <= 35.0)
 
 
 def test_divergence_is_reported_and_the_log_kept():
@@ -230,3 +235,44 @@ def test_joint_limit_blow_through_is_dated_from_the_log():
     assert onset == pytest.approx((0.09 + JOINT_LIMIT_MARGIN) / 0.5, abs=0.002 + 1e-9)
     q[:, 5] = 2.0  # inside: no crossing
     assert _limit_crossing(log, lower, upper) is None
+
+
+def test_collision_summary_names_the_impact_and_what_came_after():
+    # The body force of a free region: a 6 ms impact of 2.174 N at 4.13 s, then the region,
+    # pushed along, presses 2.645 N at 9.64 s (IFA: > 0.5 s within 5 N, quasi-static).
+    from hrisafe.diagrams.simulate import _body_force_summary
+
+    t = np.arange(0.0, 12.0, 0.002)
+    f = np.zeros_like(t)
+    f[np.abs(t - 4.13) < 0.003] = 2.174
+    ramp = (t > 8.0) & (t < 9.64)
+    f[ramp] = 2.1 + 0.545 * (t[ramp] - 8.0) / 1.64
+    f[np.abs(t - 9.64) < 0.001] = 2.645
+    s = _body_force_summary(t, np.column_stack([np.zeros_like(f), f, np.zeros_like(f)]))
+    assert s["impact_peak_body_force_N"] == pytest.approx(2.174)
+    assert s["impact_time_s"] == pytest.approx(4.13, abs=0.003)
+    assert s["after_impact_peak_body_force_N"] == pytest.approx(2.645)
+    assert s["after_impact_peak_time_s"] == pytest.approx(9.64, abs=0.002)
+    assert s["peak_body_force_N"] == pytest.approx(2.645)  # the overall peak is the later one
+    assert s["final_body_force_N"] == 0.0
+
+
+def test_a_chattering_arm_is_a_sustained_oscillation_not_a_quiet_run():
+    # Below a gear ratio of ~35 the thesis's orientation gains chatter at the 1 kHz loop's
+    # period 2 (docs/design.md, drive-train sensitivity): the run does not diverge, but joint 7
+    # swings by more than a rad/s for good. The default drive train stays quiet.
+    r = _run("static_push", "duration=2.5", "push.profile=none", "actuator.gear_ratio=30")
+    s = r.summary
+    assert not s["diverged"]
+    assert s["sustained_oscillation"] and s["oscillation_joint"] == 7
+    assert s["oscillation_amplitude_rad_s"] > 1.0 and s["oscillation_resolved_in_log"] is False
+    quiet = _run("static_push", "duration=2.5", "push.profile=none").summary
+    assert not quiet["sustained_oscillation"] and quiet["oscillation_amplitude_rad_s"] < 1e-3
+
+
+def test_a_static_push_that_settles_has_a_settling_time():
+    # A held 10 N push against K = 150 N/m settles 10 / 150 = 6.7 cm off p_home: the response
+    # settles (to its own rest point, not the goal).
+    s = _run("static_push", "duration=3", "push.profile=constant").summary
+    assert s["final_position_error_m"] == pytest.approx(10.0 / 150.0, rel=0.1)
+    assert s["settling_time_s"] is not None and 0.5 < s["settling_time_s"] < 2.0

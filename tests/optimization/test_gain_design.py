@@ -119,7 +119,9 @@ def test_design_yaml_loads_as_a_scenario_config(tmp_path):
     assert cfg.admittance.stiffness == pytest.approx(d.stiffness)
     assert cfg.admittance.damping == pytest.approx(d.damping)
     assert cfg.admittance.law == d.law
-    assert cfg.safety.force_limit == pytest.approx(d.stop_threshold)
+    assert cfg.safety.stop_threshold == pytest.approx(d.stop_threshold)
+    # The limit the threshold protects travels with it: the thesis's 35 N (both kinds).
+    assert cfg.safety.force_limit == pytest.approx(35.0)
     assert set(d.to_config_overrides()) >= {
         "admittance.mass",
         "admittance.damping",

@@ -86,7 +86,7 @@ def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_pat
     # The run folder reproduces the run: the design's gains and threshold, the 2 N push.
     cfg = load_scenario(tmp_path / "runs" / "clamping" / "scenario.yaml")
     assert cfg.admittance.stiffness == pytest.approx(design.stiffness)
-    assert cfg.safety.force_limit == pytest.approx(T)
+    assert cfg.safety.stop_threshold == pytest.approx(T)
     assert np.linalg.norm(cfg.push.force) == pytest.approx(2.0)
     assert cfg.push.force[1] < 0  # into the body: the motion is along -y
     assert (tmp_path / "runs" / "clamping" / "summary.json").is_file()

@@ -163,10 +163,12 @@ def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
         "Appendix: configurations",
     ]
     first = pypdf.PdfReader(tmp_path / "r.pdf").pages[0].extract_text()
-    # Without a design, the run's own stop limit and within_limit (summary.json) are checked.
+    # Without a design, the run's body force against the limit its stop protects (summary.json
+    # within_force_limit; the region's quasi-static limit, thesis Table 1 row 1.4: 35 N).
     s = run.summary
-    verdict = "PASS" if s["within_limit"] else "FAIL"
+    assert s["force_limit_N"] == 35.0
+    verdict = "PASS" if s["peak_body_force_N"] <= 35.0 else "FAIL"
     assert (
-        f"{verdict}  run clamping: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
-        f"within the run's limit {fmt(s['force_limit_N'], 'N')}"
+        f"{verdict}  run clamping: peak body-region force {fmt(s['peak_body_force_N'], 'N')} "
+        f"within the force limit {fmt(35.0, 'N')}"
     ) in first.replace("\n", " ")

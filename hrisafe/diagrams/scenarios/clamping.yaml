@@ -17,5 +17,5 @@ human:
   table: thesis_table_1
   position: [0.447, -0.12, 0.431]  # [m] point of the region's face, on the path
 safety:
-  force_limit: 35.0              # [N] thesis section 6.2.2
+  stop_threshold: 35.0           # [N] thesis section 6.2.2
   stop: true

@@ -18,5 +18,5 @@ admittance:
   stiffness: [150.0, 150.0, 150.0]  # [N/m] section 6.2.3
   law: thesis
 safety:
-  force_limit: 35.0              # [N] section 6.2.2
+  stop_threshold: 35.0           # [N] section 6.2.2
   stop: true
