@@ -347,7 +347,7 @@ def collect_checks(
             checks.append(
                 Check(
                     f"run {run.name}: no sustained oscillation at the end of the run "
-                    f"(largest joint-speed swing {fmt(s.get('oscillation_amplitude_rad_s'), 'rad/s')})",
+                    f"(joint speeds: {fmt(s.get('oscillation_amplitude_rad_s'), 'rad/s')})",
                     not bool(s["sustained_oscillation"]),
                     f"{src} sustained_oscillation",
                 )
