@@ -186,13 +186,20 @@ class GainDesign:
 
         ``admittance`` (M, B, K, law), ``trajectory.speed`` (the design holds for this speed),
         ``human.region`` / ``human.table`` and ``safety``: the stop threshold the design
-        assumes, or a disabled stop when ``rely_on_stop`` is False (the case it was checked
-        for). The disturbance push is left out: its direction depends on the scenario
-        (:meth:`apply_to` adds it).
+        assumes with the force limit the request named (``safety.force_limit``; without one
+        each scenario's body-region limit applies), or a disabled stop when ``rely_on_stop``
+        is False (the case it was checked for). The disturbance push is left out: its
+        direction depends on the scenario (:meth:`apply_to` adds it).
         """
         safety: dict[str, object] = {}
         if self.stop_threshold is not None:
-            safety = {"force_limit": float(self.stop_threshold), "stop": True}
+            safety = {
+                "stop_threshold": float(self.stop_threshold),
+                "force_limit": None
+                if self.spec.force_limit is None
+                else float(self.spec.force_limit),
+                "stop": True,
+            }
         elif not self.rely_on_stop:
             safety = {"stop": False}
         out: dict = {

@@ -4,7 +4,7 @@
 ``collision`` (:func:`hrisafe.diagrams.simulate.run_scenario`, the full 7-DoF Gen3 with SAP
 contact at 1 kHz) with exactly the design's loop (:meth:`GainDesign.apply_to`: admittance M, B,
 K and law, ``trajectory.speed``, the body region, the stop threshold the design assumes as
-``safety.force_limit``, and the disturbance push below; :func:`scenario_config` builds each
+``safety.stop_threshold``, and the disturbance push below; :func:`scenario_config` builds each
 run's config), and compares, per scenario, the steady error, the peak force on the body
 region and the settling time with what the design predicted.
 
@@ -431,7 +431,7 @@ def analyse_run(
             out["first_contact_s"] = None  # the tool never met the region
             out["transient_peak_N"] = 0.0
     if scenario == "clamping" and n:
-        threshold = float(cfg.safety.force_limit)
+        threshold = float(cfg.safety.stop_threshold)
         f_ext = metrics.norms(log["contact_force"])  # what the estimator should see
         f_hat = metrics.norms(log["estimated_force"])
         stop = log["stop"][:, 0]

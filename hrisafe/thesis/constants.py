@@ -35,7 +35,8 @@ VIRTUAL_MASS = 2.0
 #: of the text after Table 10).
 DAMPING = 25.0
 STIFFNESS = 150.0
-#: Stop threshold on the contact force [N]: the thesis, section 6.2.2 ("a force greater than
+#: The thesis's contact-force limit [N] and the stop threshold its code trips at: section 6.2.2
+#: ("stop the movement of the arm whenever the force sensor perceives a force greater than
 #: 35 N").
 FORCE_LIMIT = 35.0
 #: The admittance laws: "thesis" (damping on the admittance velocity, the code of the thesis,
