@@ -41,6 +41,17 @@ DESIGN_UNRECORDED = (
 )
 #: Keys of reproduce.json that are not figures.
 DOCUMENT_UNRECORDED = ("wall_time_s", "workers")
+#: The design the thesis asks for (section 6.2: 35 N at the neck front, 3 cm/s), the default of
+#: ``hrisafe optimize`` when it was recorded (its default region is now ISO/TS 15066's neck).
+THESIS_DESIGN = (
+    "optimize",
+    "--table",
+    "thesis_table_1",
+    "--region",
+    "neck_front_larynx",
+    "--no-verify",
+    "--json",
+)
 RERECORD = "if this change is intended, re-record: .venv/bin/python tests/thesis/record_figures.py"
 
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")

@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _recorded import DATA, design_figures, document_figures, mask_wall_time
+from _recorded import DATA, THESIS_DESIGN, design_figures, document_figures, mask_wall_time
 
 from hrisafe.analysis.reproduce import reproduce
 from hrisafe.cli import main
@@ -54,14 +54,15 @@ def record_reproduction(plan: str) -> None:
 
 
 def record_design() -> None:
-    """Run ``hrisafe optimize --no-verify --json`` and record the default design."""
+    """Run ``hrisafe optimize`` on the thesis's question and record the design."""
     with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()) as out:
-        code = main(["optimize", "--no-verify", "--json", "--out", str(Path(tmp) / "design")])
+        code = main([*THESIS_DESIGN, "--out", str(Path(tmp) / "design")])
     if code != 0:
         raise SystemExit(f"hrisafe optimize exited {code}")
     _write(
         "design_default",
-        "hrisafe optimize --no-verify --json (the default design); regenerate only on purpose: "
+        f"hrisafe {' '.join(THESIS_DESIGN)} (the thesis's design, the default when first "
+        "recorded); regenerate only on purpose: "
         "python tests/thesis/record_figures.py",
         {"design": design_figures(json.loads(out.getvalue()))},
     )

@@ -15,6 +15,7 @@ from _recorded import (
     EXACT,
     SIMULATED_ABS,
     SIMULATED_REL,
+    THESIS_DESIGN,
     design_figures,
     document_figures,
     load,
@@ -115,8 +116,8 @@ def test_the_full_reproduction_gives_every_recorded_figure(tmp_path):
     assert not found, report(found)
 
 
-def test_the_default_design_is_the_recorded_one(tmp_path, capsys):
-    code = main(["optimize", "--no-verify", "--json", "--out", str(tmp_path / "design")])
+def test_the_thesis_design_is_the_recorded_one(tmp_path, capsys):
+    code = main([*THESIS_DESIGN, "--out", str(tmp_path / "design")])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     new = design_figures(json.loads(captured.out))
