@@ -1,12 +1,14 @@
 """The ``hrisafe`` command line: argparse subcommands, thin.
 
-Each subcommand lives in ``hrisafe.commands.<name>``. Bad input (any ``HrisafeError``) ends with
-a one-line message on stderr and exit code 2; nothing else is printed.
+Each subcommand lives in ``hrisafe.commands.<name>``. Bad input (a flag argparse rejects or any
+``HrisafeError``) ends with one line on stderr, ``hrisafe <command>: error: <message>``, and exit
+code 2; nothing else is printed.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import sys
 
@@ -26,34 +28,58 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def _build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, object | None]:
-    parser = argparse.ArgumentParser(
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors on one line (argparse prints the usage block first)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {_one_line(message)}\n")
+
+
+def _one_line(message: str) -> str:
+    return " ".join(str(message).split())
+
+
+@dataclasses.dataclass
+class _Cli:
+    parser: argparse.ArgumentParser  # the top-level parser
+    module: object | None  # the chosen command's module
+    command_parser: argparse.ArgumentParser | None  # its sub-parser
+
+
+def _build_parser(argv: list[str]) -> _Cli:
+    parser = _Parser(
         prog="hrisafe",
         description="Safe physical human-robot interaction for the Kinova Gen3 7-DoF arm.",
     )
     parser.add_argument("--version", action="version", version=f"hrisafe {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     chosen = next((a for a in argv if not a.startswith("-")), None)
-    module = None
+    cli = _Cli(parser, None, None)
     for name, (mod_name, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         if name == chosen:
-            module = importlib.import_module(mod_name)
-            module.add_arguments(p)
-    return parser, module
+            cli.module = importlib.import_module(mod_name)
+            cli.module.add_arguments(p)
+            cli.command_parser = p
+    return cli
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser, module = _build_parser(argv)
-    args = parser.parse_args(argv)
-    if module is None:
-        parser.print_help()
+    cli = _build_parser(argv)
+    try:
+        args, extra = cli.parser.parse_known_args(argv)
+        if extra:  # reported by the command's parser, under its name
+            (cli.command_parser or cli.parser).error(f"unrecognized arguments: {' '.join(extra)}")
+    except SystemExit as stop:  # --help, --version, or a usage error already printed
+        return int(stop.code or 0)
+    if cli.module is None:
+        cli.parser.print_help()
         return 0 if not argv else 2
     try:
-        return int(module.run(args) or 0)
+        return int(cli.module.run(args) or 0)
     except HrisafeError as err:
-        print(f"hrisafe {args.command}: error: {err}", file=sys.stderr)
+        print(f"hrisafe {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"hrisafe {args.command}: interrupted", file=sys.stderr)

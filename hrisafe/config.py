@@ -385,10 +385,7 @@ def text_layer(text: str, source: str = "config text") -> ConfigLayer:
         data = yaml_load_data(text)
         marks = _marks(yaml.compose(text, Loader=yaml.SafeLoader))
     except yaml.MarkedYAMLError as err:
-        mark = err.problem_mark or err.context_mark
-        where = f"{source}:{mark.line + 1}:{mark.column + 1}" if mark else source
-        problem = err.problem or err.context or "malformed"
-        raise ConfigError(f"{where}: YAML syntax error: {problem}") from None
+        raise ConfigError(_yaml_syntax_message(err, source)) from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{source}: YAML error: {' '.join(str(err).split())}") from None
     if data is None:
@@ -398,6 +395,20 @@ def text_layer(text: str, source: str = "config text") -> ConfigLayer:
             f"{source} must hold a mapping of config keys; got a {_kind(data)} ({data!r:.40})"
         )
     return ConfigLayer(source=source, data=data, marks=marks)
+
+
+def _yaml_syntax_message(err: yaml.MarkedYAMLError, source: str) -> str:
+    """``file:line:column: YAML syntax error: <problem> (<context> at line:column)``."""
+
+    def at(mark) -> str:
+        return f"{mark.line + 1}:{mark.column + 1}"
+
+    mark = err.problem_mark or err.context_mark
+    where = f"{source}:{at(mark)}" if mark else source
+    text = f"{where}: YAML syntax error: {err.problem or err.context or 'malformed'}"
+    if err.problem and err.context and err.context_mark:
+        text += f" ({err.context} at {at(err.context_mark)})"
+    return text
 
 
 def override_layer(item: str) -> ConfigLayer:

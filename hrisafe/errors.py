@@ -130,14 +130,17 @@ def require_choice(name: str, value: str, choices: Iterable[str]) -> str:
 
 def require_integer(name: str, value, *, lower: int | None = None, upper: int | None = None):
     """Check ``value`` is an integer (not a bool) within the inclusive bounds; return it."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ParameterError(f"{name} must be an integer; got {value!r}", key=_key(name))
-    if (lower is not None and value < lower) or (upper is not None and value > upper):
+    if lower is not None and upper is not None:
+        span = f"an integer in {lower}..{upper}"
+    elif lower is not None or upper is not None:
         span = (
-            f"in {lower}..{upper}"
-            if lower is not None and upper is not None
-            else (f">= {lower}" if lower is not None else f"<= {upper}")
+            f"an integer {'>=' if lower is not None else '<='} {lower if upper is None else upper}"
         )
+    else:
+        span = "an integer"
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ParameterError(f"{name} must be {span}; got {value!r}", key=_key(name))
+    if (lower is not None and value < lower) or (upper is not None and value > upper):
         raise ParameterError(f"{name} must be {span}; got {value}", key=_key(name))
     return int(value)
 

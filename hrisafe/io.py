@@ -1,7 +1,17 @@
-"""Atomic file output: a reader never sees a half-written file, and a failed run loses nothing.
+"""Output folders and atomic writes: no result is ever lost, and a reader never sees half a file.
 
-Every writer goes to a temporary file in the destination folder and renames it into place
-(``os.replace`` is atomic on POSIX within one file system).
+The folder policy of every command lives here:
+
+* without ``--out`` a command writes a new folder ``runs/<command>/<name>-<UTC time>`` (a
+  counter is added on a collision), the way Hydra and MLflow name runs;
+* an explicit ``--out`` must be a new or empty folder; one that holds anything is refused (exit
+  code 2, nothing touched) unless ``--overwrite`` is given, which renames it to
+  ``<out>.old-<UTC time>`` (nothing is deleted);
+* a path that is a file, lies under a file, or is in a folder that cannot be written is refused
+  before anything runs.
+
+Every writer goes to a temporary file or folder beside the destination and renames it into
+place (``os.replace`` is atomic on POSIX within one file system).
 """
 
 from __future__ import annotations
@@ -12,8 +22,139 @@ import os
 import shutil
 import tempfile
 from collections.abc import Iterator
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import IO, Any
+
+from hrisafe.errors import ConfigError
+
+#: Folder under which the default output folders are made (relative to the working directory).
+RUNS_ROOT = Path("runs")
+
+
+# ----------------------------------------------------------------------------------------------
+# Output folder policy
+
+
+def utc_stamp() -> str:
+    """The current UTC time as ``YYYYmmddTHHMMSSZ`` (sorts by time, no characters to quote)."""
+    return datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+
+
+def _unused(base: Path) -> Path:
+    """``base``, or ``base-2``, ``base-3``, ... whichever does not exist yet."""
+    path, n = base, 2
+    while path.exists() or path.is_symlink():
+        path = base.with_name(f"{base.name}-{n}")
+        n += 1
+    return path
+
+
+def new_out_dir(command: str, name: str, root: str | os.PathLike = RUNS_ROOT) -> Path:
+    """A folder that does not exist yet: ``root/<command>/<name>-<UTC time>[-n]``."""
+    return _unused(Path(root) / command / f"{name}-{utc_stamp()}")
+
+
+def check_writable(path: str | os.PathLike, flag: str = "--out") -> Path:
+    """Refuse a ``path`` under a file or in a folder this process cannot create entries in.
+
+    The nearest existing ancestor must be a folder in which a probe folder can be made (and is
+    removed at once): a real test, right also for root and read-only mounts.
+    """
+    path = Path(path)
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(f"{flag} {str(path)!r}: {str(parent)!r} is a file, not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".hrisafe-probe-", dir=parent))
+    except OSError as err:
+        raise ConfigError(
+            f"{flag} {str(path)!r}: cannot write in {str(parent)!r} ({err.strerror})"
+        ) from None
+    return path
+
+
+def check_out_dir(path: str | os.PathLike, *, overwrite: bool = False, flag: str = "--out") -> Path:
+    """Check ``path`` can be this call's output folder; raise ``ConfigError`` if not.
+
+    It may be missing or an empty folder; a folder holding anything needs ``overwrite`` (it is
+    then moved aside when the output is complete, see :func:`atomic_folder`).
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{flag} {str(path)!r} exists and is a file, not a folder")
+    if path.is_dir() and any(path.iterdir()):
+        if not overwrite:
+            raise ConfigError(
+                f"{flag} {str(path)!r} exists and is not empty; choose a new folder, or add "
+                f"--overwrite to move it aside to {path.name}.old-<time>"
+            )
+        _check_movable(path, flag)
+    return check_writable(path, flag)
+
+
+def check_out_file(
+    path: str | os.PathLike, *, overwrite: bool = False, flag: str = "--out"
+) -> Path:
+    """Check ``path`` can be this call's output file (existing one: needs ``overwrite``)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{flag} {str(path)!r} is a folder; it must name a file")
+    if path.exists() and not overwrite:
+        raise ConfigError(
+            f"{flag} {str(path)!r} exists; choose a new name, or add --overwrite to move it "
+            f"aside to {path.name}.old-<time>"
+        )
+    return check_writable(path, flag)
+
+
+def _check_movable(path: Path, flag: str) -> None:
+    here = Path.cwd().resolve()
+    target = path.resolve()
+    if target == here or target in here.parents:
+        raise ConfigError(
+            f"{flag} {str(path)!r} holds the working folder; --overwrite cannot move it aside"
+        )
+
+
+def resolve_out_dir(
+    out: str | os.PathLike | None,
+    *,
+    command: str,
+    name: str,
+    overwrite: bool = False,
+    flag: str = "--out",
+) -> Path:
+    """This call's output folder: ``out`` checked (:func:`check_out_dir`), or a new default one."""
+    if out is None:
+        return check_writable(new_out_dir(command, name), flag)
+    return check_out_dir(out, overwrite=overwrite, flag=flag)
+
+
+def move_aside(path: str | os.PathLike) -> Path | None:
+    """Rename an existing ``path`` to ``<path>.old-<UTC time>[-n]``; return the new name."""
+    path = Path(path)
+    if not (path.exists() or path.is_symlink()):
+        return None
+    aside = _unused(path.with_name(f"{path.name}.old-{utc_stamp()}"))
+    os.replace(path, aside)
+    return aside
+
+
+def make_out_dir(path: str | os.PathLike, *, overwrite: bool = False) -> Path:
+    """Create ``path`` empty for a command that writes into it as it goes (sweep, reproduce).
+
+    An existing empty folder is used as it is; one that holds anything is moved aside with
+    ``overwrite`` and refused without (checked again here: it may have changed since).
+    """
+    path = Path(path)
+    check_out_dir(path, overwrite=overwrite)
+    if path.is_dir() and any(path.iterdir()):
+        move_aside(path)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 @contextlib.contextmanager
@@ -42,11 +183,15 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[
 
 
 @contextlib.contextmanager
-def atomic_folder(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary sibling folder of ``path``; on success it replaces ``path`` whole.
+def atomic_folder(path: str | os.PathLike, *, overwrite: bool = False) -> Iterator[Path]:
+    """Yield a temporary sibling folder of ``path``; on success it is renamed to ``path``.
 
-    The folder and everything in it get the usual umask permissions (``mkdtemp`` makes 0700).
-    On an exception the temporary folder is removed and ``path`` is left as it was.
+    ``path`` may be missing or an empty folder. One that holds anything is moved aside to
+    ``<path>.old-<time>`` with ``overwrite``; without it (it filled up while the command ran)
+    the new output is kept as ``<path>.new-<time>`` and a ``ConfigError`` says so. Nothing is
+    deleted but this call's own temporary folder. The folder and everything in it get the
+    usual umask permissions (``mkdtemp`` makes 0700). On an exception the temporary folder is
+    removed and ``path`` is left as it was.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -58,16 +203,21 @@ def atomic_folder(path: str | os.PathLike) -> Iterator[Path]:
             os.chmod(root, 0o777 & ~mask)
             for name in files:
                 os.chmod(os.path.join(root, name), 0o666 & ~mask)
-        old = None
-        if path.exists():
-            old = path.with_name(f".{path.name}.old-{os.getpid()}")
-            os.replace(path, old)
-        os.replace(tmp, path)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    if path.is_dir() and not any(path.iterdir()):
+        path.rmdir()
+    elif path.exists() or path.is_symlink():
+        if not overwrite:
+            kept = _unused(path.with_name(f"{path.name}.new-{utc_stamp()}"))
+            os.replace(tmp, kept)
+            raise ConfigError(
+                f"{str(path)!r} was filled by someone else while this ran; the output is in "
+                f"{str(kept)!r}"
+            )
+        move_aside(path)
+    os.replace(tmp, path)
 
 
 def _umask() -> int:

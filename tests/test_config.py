@@ -78,7 +78,11 @@ def test_unknown_keys_list_the_valid_ones():
         ("actuator.joint_damping=-1", ParameterError, "actuator.joint_damping must be >= 0"),
         ("plant.time_step=0", ParameterError, r"plant.time_step \[s\] must be > 0"),
         ("plant.discrete_contact_approximation=tamsi", UnknownNameError, "known: lagged, sap"),
-        ("joint_admittance.joint=9", ParameterError, "joint_admittance.joint must be in 1..7"),
+        (
+            "joint_admittance.joint=9",
+            ParameterError,
+            "joint_admittance.joint must be an integer in 1..7",
+        ),
     ],
 )
 def test_bad_values_name_the_key_and_bound(override, error, match):

@@ -1,4 +1,5 @@
-"""Atomic writers: all-or-nothing replacement, usual permissions, JSON without NaN."""
+"""Atomic writers and the output-folder policy: all-or-nothing writes, usual permissions, JSON
+without NaN, new default folders, refusals that touch nothing, nothing ever deleted."""
 
 import json
 import os
@@ -6,7 +7,10 @@ import stat
 
 import numpy as np
 import pytest
+from _tree import tree_digest
 
+import hrisafe.io as hio
+from hrisafe.errors import ConfigError
 from hrisafe.io import atomic_folder, atomic_open, write_json, write_npz, write_text
 
 
@@ -51,19 +55,101 @@ def test_read_mode_is_refused(tmp_path):
         pass
 
 
-def test_atomic_folder_replaces_whole_or_not_at_all(tmp_path):
+def test_atomic_folder_writes_whole_or_not_at_all_and_never_deletes(tmp_path):
     out = tmp_path / "run"
     with atomic_folder(out) as tmp:
         (tmp / "a.txt").write_text("first")
-    with pytest.raises(RuntimeError), atomic_folder(out) as tmp:
+    with pytest.raises(RuntimeError), atomic_folder(out, overwrite=True) as tmp:
         (tmp / "b.txt").write_text("second, unfinished")
         raise RuntimeError("boom")
     assert sorted(p.name for p in out.iterdir()) == ["a.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
-    with atomic_folder(out) as tmp:
-        (tmp / "b.txt").write_text("second")
-    assert sorted(p.name for p in out.iterdir()) == ["b.txt"]
+    # A folder that filled up while the command ran is kept; the new output goes beside it.
+    with pytest.raises(ConfigError, match=r"filled by someone else.*run\.new-"):
+        with atomic_folder(out) as tmp:
+            (tmp / "b.txt").write_text("second")
+    (kept,) = [p for p in tmp_path.iterdir() if p.name.startswith("run.new-")]
+    assert (kept / "b.txt").read_text() == "second" and (out / "a.txt").read_text() == "first"
+    # --overwrite: the earlier folder is moved aside, whole.
+    with atomic_folder(out, overwrite=True) as tmp:
+        (tmp / "c.txt").write_text("third")
+    (aside,) = [p for p in tmp_path.iterdir() if p.name.startswith("run.old-")]
+    assert sorted(p.name for p in out.iterdir()) == ["c.txt"]
+    assert (aside / "a.txt").read_text() == "first"
     assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~_current_umask()
+
+
+def test_default_folders_are_new_every_call_with_a_counter(tmp_path, monkeypatch):
+    monkeypatch.setattr(hio, "utc_stamp", lambda: "20260101T000000Z")
+    first = hio.new_out_dir("simulate", "clamping", root=tmp_path)
+    assert first == tmp_path / "simulate" / "clamping-20260101T000000Z"
+    first.mkdir(parents=True)
+    second = hio.new_out_dir("simulate", "clamping", root=tmp_path)
+    assert second.name == "clamping-20260101T000000Z-2"
+    second.mkdir()
+    assert hio.new_out_dir("simulate", "clamping", root=tmp_path).name.endswith("Z-3")
+
+
+def test_utc_stamp_is_utc():
+    from datetime import UTC, datetime
+
+    before = datetime.now(UTC).replace(microsecond=0)
+    stamp = datetime.strptime(hio.utc_stamp(), "%Y%m%dT%H%M%SZ").replace(tzinfo=UTC)
+    assert abs((stamp - before).total_seconds()) <= 2
+
+
+@pytest.mark.parametrize(
+    ("make", "flag_path", "message"),
+    [
+        (lambda d: (d / "afile").write_text("x"), "afile", "exists and is a file"),
+        (lambda d: (d / "afile").write_text("x"), "afile/sub", "afile' is a file, not a folder"),
+        (
+            lambda d: (d / "full").mkdir() or (d / "full" / "n.txt").write_text("x"),
+            "full",
+            "exists and is not empty.*--overwrite",
+        ),
+    ],
+)
+def test_out_dir_refusals_touch_nothing(tmp_path, make, flag_path, message):
+    make(tmp_path)
+    before = tree_digest(tmp_path)
+    with pytest.raises(ConfigError, match=message):
+        hio.check_out_dir(tmp_path / flag_path)
+    assert tree_digest(tmp_path) == before
+
+
+def test_unwritable_places_are_refused():
+    with pytest.raises(ConfigError, match=r"cannot write in '/sys'"):
+        hio.check_out_dir("/sys/hrisafe-out")
+
+
+def test_make_out_dir_moves_a_full_folder_aside(tmp_path):
+    out = tmp_path / "sweep"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError):
+        hio.make_out_dir(out)
+    made = hio.make_out_dir(out, overwrite=True)
+    assert made == out and list(out.iterdir()) == []
+    (aside,) = [p for p in tmp_path.iterdir() if p.name.startswith("sweep.old-")]
+    assert (aside / "notes.txt").read_text() == "mine"
+
+
+def test_overwrite_refuses_to_move_the_working_folder(tmp_path, monkeypatch):
+    (tmp_path / "x.txt").write_text("x")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match="holds the working folder"):
+        hio.check_out_dir(".", overwrite=True)
+
+
+def test_out_file_exists_needs_overwrite(tmp_path):
+    pdf = tmp_path / "report.pdf"
+    pdf.write_bytes(b"old")
+    with pytest.raises(ConfigError, match="exists; choose a new name"):
+        hio.check_out_file(pdf)
+    assert hio.check_out_file(pdf, overwrite=True) == pdf
+    aside = hio.move_aside(pdf)
+    assert aside.name.startswith("report.pdf.old-") and aside.read_bytes() == b"old"
 
 
 def _current_umask() -> int:

@@ -1,5 +1,38 @@
 """One module per ``hrisafe`` subcommand.
 
-Each module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
-Modules are imported only when their command runs, so ``hrisafe --help`` stays fast.
+Each module defines ``add_arguments(parser)`` and ``run(args) -> int``. Modules are imported
+only when their command runs, so ``hrisafe --help`` stays fast. The flags every writing command
+shares (``--out``, ``--overwrite``, ``--force``) are declared here once; what they mean is the
+output-folder policy of :mod:`hrisafe.io`.
 """
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_out_arguments(parser: argparse.ArgumentParser, default: str, metavar: str = "DIR") -> None:
+    """``--out`` (default: a new ``default``, never an existing one) and ``--overwrite``."""
+    thing = "file" if metavar == "FILE" else "folder"
+    parser.add_argument(
+        "--out",
+        metavar=metavar,
+        help=f"output {thing}: new or empty (default: a new {default})",
+    )
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help=f"if the --out {thing} exists, move it aside to <out>.old-<UTC time> first "
+        "(nothing is deleted)",
+    )
+
+
+def add_force_argument(parser: argparse.ArgumentParser) -> None:
+    """``--force``: run a scenario longer than :data:`hrisafe.config.MAX_DURATION`."""
+    from hrisafe.config import MAX_DURATION
+
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help=f"run a simulated duration above {MAX_DURATION:g} s (refused without it)",
+    )

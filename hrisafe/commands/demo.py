@@ -1,4 +1,4 @@
-"""``hrisafe demo [--out DIR]``: the main job on the built-in default scenario, with its report.
+"""``hrisafe demo [--out DIR] [--overwrite]``: the main job on the default scenario, with a report.
 
 The thesis question (section 6.2): which admittance gains move the Gen3's tool 0.254 m at 3 cm/s
 (``move_to_position``) with the smallest position error while a person pressed against the
@@ -10,8 +10,10 @@ path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N?
    (``design.json``, ``design.yaml``, ``pareto.csv``, ``pareto.png``, ``runs/<scenario>/``);
 2. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
 
-It prints what it did and where (a few lines on stdout; progress on stderr). ``make demo`` runs
-``hrisafe demo --out runs/demo``.
+It prints what it did and where (a few lines on stdout; progress on stderr). The folder is a new
+``runs/demo/<region>-<UTC time>`` unless ``--out`` names one (new or empty, or moved aside with
+``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
+``hrisafe demo --out runs/demo --overwrite``.
 
 Exit codes: those of ``hrisafe optimize``: 0 done; 1 a verified peak above its limit or a
 diverged run (the report is still written and says so); 2 bad input (nothing written).
@@ -24,41 +26,41 @@ import contextlib
 import sys
 from pathlib import Path
 
+from hrisafe.commands import add_out_arguments
+
 NAME = "demo"
 HELP = "the main job on the default scenario, with a report"
 
-DEFAULT_OUT = "runs/demo"
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})"
-    )
+    add_out_arguments(parser, "runs/demo/<region>-<UTC time>")
 
 
 def _say(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def _optimize(out: Path) -> int:
+def _optimize(out: Path, overwrite: bool) -> int:
     """``hrisafe optimize --out DIR`` with its defaults; what it prints goes to stderr."""
     from hrisafe.commands import optimize
 
     parser = argparse.ArgumentParser(prog="hrisafe optimize")
     optimize.add_arguments(parser)
-    args = parser.parse_args(["--out", str(out)])
+    args = parser.parse_args(["--out", str(out)] + (["--overwrite"] if overwrite else []))
     with contextlib.redirect_stdout(sys.stderr):
         return int(optimize.run(args) or 0)
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.commands.optimize import DEFAULT_REGION
+    from hrisafe.io import resolve_out_dir
     from hrisafe.reports.formatting import fmt
     from hrisafe.reports.inputs import load_design, load_run
     from hrisafe.reports.report import build_report
 
-    out = Path(args.out)
+    out = resolve_out_dir(args.out, command="demo", name=DEFAULT_REGION, overwrite=args.overwrite)
     _say(f"optimize: hrisafe optimize --out {out}")
-    rc = _optimize(out)
+    rc = _optimize(out, args.overwrite)
     if rc not in (0, 1):  # 1: verified above the limit or diverged, still written
         return rc
     design = load_design(out)

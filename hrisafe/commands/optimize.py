@@ -1,6 +1,6 @@
 """``hrisafe optimize [--region NAME] [--table NAME] [--force-limit N] [--speed M_S] [--law NAME]
-[--out DIR] [--json] [--no-verify]``: design admittance gains under a contact-force limit and
-verify them in the full Drake scenarios.
+[--out DIR] [--overwrite] [--json] [--no-verify]``: design admittance gains under a contact-force
+limit and verify them in the full Drake scenarios.
 
 With no options it answers the thesis's question (section 6.2): the move_to_position task at
 3 cm/s, the body region ``neck_front_larynx`` of ``thesis_table_1``, whose quasi-static and
@@ -17,7 +17,8 @@ the standard's Annex A values). Without ``--force-limit`` the limits are the reg
 quasi-static limit for clamping and its transient limit for collision (the quasi-static one
 where the table permits no transient contact). ``--force-limit`` sets both.
 
-Output folder (default a new ``runs/optimize-<time>``), written into a temporary sibling and
+Output folder (default a new ``runs/optimize/<region>-<UTC time>``; an explicit ``--out`` must be
+new or empty unless ``--overwrite``, see :mod:`hrisafe.io`), written into a temporary sibling and
 renamed into place when complete:
 
 * ``design.yaml``: the design as a scenario config fragment (``admittance.*``,
@@ -43,6 +44,7 @@ import sys
 import time
 from pathlib import Path
 
+from hrisafe.commands import add_out_arguments
 from hrisafe.io import atomic_folder
 
 DEFAULT_REGION = "neck_front_larynx"
@@ -95,9 +97,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="admittance law: thesis (damping on the admittance velocity, section 5.4.5) or "
         "tracking (damping on the velocity error, eq. 6.1); default thesis",
     )
-    parser.add_argument(
-        "--out", metavar="DIR", help="output folder (default: a new one under ./runs/)"
-    )
+    add_out_arguments(parser, "runs/optimize/<region>-<UTC time>")
     parser.add_argument(
         "--json", action="store_true", help="print design.json to stdout only (no progress)"
     )
@@ -160,20 +160,6 @@ def _check_region(region: str, table: str, named: bool) -> None:
     )
 
 
-def _check_out(path: Path) -> Path:
-    from hrisafe.errors import ConfigError
-
-    if path.exists():
-        if not path.is_dir():
-            raise ConfigError(f"--out {str(path)!r} exists and is not a folder")
-        if any(path.iterdir()) and not (path / "design.json").is_file():
-            raise ConfigError(
-                f"--out {str(path)!r} exists and holds files that are not a hrisafe optimize "
-                "output; choose another folder"
-            )
-    return path
-
-
 # ----------------------------------------------------------------------------------------------
 # Output
 
@@ -203,13 +189,14 @@ def pareto_figure(rows, design_limit: float):
     return fig
 
 
-def write_output(out: Path, build) -> tuple[Path, str]:
-    """Write the folder atomically: ``build(tmp)`` fills a temporary sibling, renamed onto out.
+def write_output(out: Path, build, overwrite: bool = False) -> tuple[Path, str]:
+    """Write the folder atomically: ``build(tmp)`` fills a temporary sibling, renamed onto out
+    (an earlier ``out`` moved aside with ``overwrite``).
 
     Returns:
         (the folder, the design.json text).
     """
-    with atomic_folder(out) as tmp:
+    with atomic_folder(out, overwrite=overwrite) as tmp:
         text = build(tmp)
     return out, text
 
@@ -219,10 +206,10 @@ def write_output(out: Path, build) -> tuple[Path, str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.diagrams.simulate import default_out_dir
+    from hrisafe.io import resolve_out_dir
 
     spec = design_spec(args)
-    out = _check_out(Path(args.out) if args.out else default_out_dir("optimize"))
+    out = resolve_out_dir(args.out, command="optimize", name=spec.region, overwrite=args.overwrite)
     quiet = args.json
 
     def say(message: str) -> None:
@@ -294,7 +281,7 @@ def _run(args, spec, out: Path, say, pool) -> int:
         save_figure(pareto_figure(extra["pareto"], extra["limit"]), tmp / "pareto.png", dpi=110)
         return text
 
-    folder, text = write_output(out, build)
+    folder, text = write_output(out, build, overwrite=args.overwrite)
     record = json.loads(text)
     if args.json:
         sys.stdout.write(text)

@@ -1,5 +1,6 @@
-"""``hrisafe report [--design DIR_OR_design.json] [--scenario NAME ...] [--run RUN_DIR ...]
-[--out report.pdf]``: a PDF report of a gain design and its verification runs.
+"""``hrisafe report [--design DIR_OR_design.json] [--scenario NAME] [--run RUN_DIR]
+[--out FILE.pdf] [--overwrite] [--force]``: a PDF report of a gain design and its verification
+runs (``--scenario`` and ``--run`` repeat: ``--run A --run B``).
 
 Example::
 
@@ -17,8 +18,11 @@ Inputs:
 * ``--run DIR`` (repeatable): include an existing run folder (``hrisafe simulate --out``).
 
 Every input is read and checked before anything is simulated or written: a missing or corrupt
-file is a one-line error, exit code 2, and no PDF. The PDF is written atomically. Its pages are
-described in :mod:`hrisafe.reports.report`. Prints the PDF's path, page count and verdict.
+file is a one-line error, exit code 2, and no PDF. The PDF (default a new
+``runs/report/<name>-<UTC time>/report.pdf``) is written atomically; an existing ``--out`` file
+or non-empty run folder is refused unless ``--overwrite``, which moves it aside (see
+:mod:`hrisafe.io`). Its pages are described in :mod:`hrisafe.reports.report`. Prints the PDF's
+path, page count and verdict.
 
 Exit codes: 0 the PDF was written (whatever its verdict); 1 a requested simulation diverged
 (the PDF is still written and shows it); 2 bad input.
@@ -30,6 +34,8 @@ import argparse
 import shlex
 import sys
 from pathlib import Path
+
+from hrisafe.commands import add_force_argument, add_out_arguments
 
 NAME = "report"
 HELP = "build a PDF report"
@@ -59,20 +65,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="RUN_DIR",
         help="include an existing run folder (repeatable)",
     )
-    parser.add_argument(
-        "--out", default="report.pdf", metavar="FILE", help="the PDF (default report.pdf)"
-    )
+    add_out_arguments(parser, "runs/report/<name>-<UTC time>/report.pdf", metavar="FILE")
+    add_force_argument(parser)
 
 
-def _check_out(out: str):
+def _out_file(args: argparse.Namespace) -> Path:
+    """The PDF path: ``--out`` checked, or ``report.pdf`` in a new folder named after the input."""
     from hrisafe.errors import ConfigError
+    from hrisafe.io import check_out_file, new_out_dir
 
-    path = Path(out)
+    if args.out is None:
+        first = args.design or next(iter(args.runs + args.scenarios), "report")
+        name = Path(first).stem if Path(first).suffix else Path(first).name
+        return check_out_file(new_out_dir("report", name or "report") / "report.pdf")
+    path = Path(args.out)
     if path.suffix.lower() != ".pdf":
-        raise ConfigError(f"--out must name a .pdf file; got {out!r}")
-    if path.is_dir():
-        raise ConfigError(f"--out {out!r} is a folder; it must name a .pdf file")
-    return path
+        raise ConfigError(f"--out must name a .pdf file; got {args.out!r}")
+    return check_out_file(path, overwrite=args.overwrite)
 
 
 def _load_scenarios(names, design):
@@ -104,7 +113,8 @@ def _command_line(args: argparse.Namespace) -> str:
         parts += ["--scenario", name]
     for path in args.runs:
         parts += ["--run", path]
-    parts += ["--out", args.out]
+    if args.out is not None:
+        parts += ["--out", args.out]
     return shlex.join(parts)
 
 
@@ -113,7 +123,6 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.reports.inputs import load_design, load_run
     from hrisafe.reports.report import build_report
 
-    out = _check_out(args.out)
     if args.design is None and not args.scenarios and not args.runs:
         raise ConfigError("nothing to report: give --design, --scenario or --run")
     design = None if args.design is None else load_design(args.design)
@@ -129,21 +138,29 @@ def run(args: argparse.Namespace) -> int:
         runs.append(load_run(path))
         seen.add(Path(path).resolve())
     configs = _load_scenarios(args.scenarios, design)
+    out = _out_file(args)  # inputs first, then the output: all before anything is written
     diverged = False
     if configs:
-        from hrisafe.diagrams.simulate import check_out_dir, run_scenario
+        from hrisafe.config import check_duration
+        from hrisafe.diagrams.simulate import run_scenario
+        from hrisafe.io import check_out_dir
 
         for cfg in configs:
-            check_out_dir(run_dir_for(out, cfg.name))
+            check_duration(cfg, args.force)
+            check_out_dir(run_dir_for(out, cfg.name), overwrite=args.overwrite, flag="run folder")
         for cfg in configs:
             folder = run_dir_for(out, cfg.name)
             print(f"simulating {cfg.name} ({cfg.duration:g} s) into {folder}", file=sys.stderr)
-            result = run_scenario(cfg, out_dir=folder, progress=True)
+            result = run_scenario(cfg, out_dir=folder, progress=True, overwrite=args.overwrite)
             diverged |= result.diverged
             if folder.resolve() not in seen:
                 runs.append(load_run(folder, what=f"--scenario {cfg.name!r}"))
                 seen.add(folder.resolve())
     command = _command_line(args)
+    if args.overwrite:
+        from hrisafe.io import move_aside
+
+        move_aside(out)  # an earlier PDF is kept as <name>.old-<time>
     result = build_report(out, design, runs, command=command)
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")

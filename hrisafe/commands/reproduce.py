@@ -1,29 +1,30 @@
-"""``hrisafe reproduce [--out DIR] [--only NAME ...] [--workers N] [--quick] [--json]``: re-run
-the thesis's experiments (chapters 5.3.1 and 6) in simulation.
+"""``hrisafe reproduce [--out DIR] [--overwrite] [--only NAME ...] [--workers N] [--quick]
+[--json]``: re-run the thesis's experiments (chapters 5.3.1 and 6) in simulation.
 
-Writes, into ``--out`` (default a new ``runs/reproduce-<time>``), one folder per experiment with
+Writes, into ``--out`` (default a new ``runs/reproduce/<experiments>-<UTC time>``; an explicit one
+must be new or empty unless ``--overwrite`` moves it aside, so the folder holds this call's
+results only, see :mod:`hrisafe.io`), one folder per experiment with
 its CSV table and PNG figures beside the thesis's values, ``runs/<family>/`` with the sweeps that
 produced them, ``reproduce.md`` (per experiment: thesis value, simulated value, agree/disagree
 and the likely cause of a difference) and ``reproduce.json`` (the same as data). See
 :mod:`hrisafe.analysis.reproduce` for the experiments and the agreement rules.
 
 Exit codes: 0 every run finished; 1 some run failed or diverged (its row says why; the rest is
-written); 2 bad input (unknown experiment, bad --workers, --out holding other files), nothing run.
+written); 2 bad input (unknown experiment, bad --workers, --out not empty), nothing run.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from hrisafe.commands import add_out_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from hrisafe.analysis.reproduce import experiment_names
 
-    parser.add_argument(
-        "--out", metavar="DIR", help="output folder (default: a new one under ./runs/)"
-    )
+    add_out_arguments(parser, "runs/reproduce/<experiments>-<UTC time>")
     parser.add_argument(
         "--only",
         nargs="+",
@@ -43,12 +44,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.analysis.reproduce import check_only, check_reproduce_out_dir, reproduce
-    from hrisafe.diagrams.simulate import default_out_dir
+    from hrisafe.analysis.reproduce import check_only, reproduce
+    from hrisafe.errors import require_integer
+    from hrisafe.io import make_out_dir, resolve_out_dir
 
     check_only(args.only)  # bad names fail before a folder is chosen
-    out = Path(args.out) if args.out else default_out_dir("reproduce")
-    check_reproduce_out_dir(out)
+    if args.workers is not None:
+        require_integer("--workers", args.workers, lower=1)
+    name = "+".join(args.only) if args.only else "all"
+    out = resolve_out_dir(args.out, command="reproduce", name=name, overwrite=args.overwrite)
+    out = make_out_dir(out, overwrite=args.overwrite)  # this call's own, empty folder
     result = reproduce(
         out, args.only, workers=args.workers, quick=args.quick, progress=not args.json
     )

@@ -1,11 +1,13 @@
-"""``hrisafe simulate SCENARIO [--config FILE] [--set key=value ...] [--out DIR] [--json]
-[--replay]``: simulate a scenario in Drake and write its run folder.
+"""``hrisafe simulate SCENARIO [--config FILE] [--set key=value ...] [--out DIR] [--overwrite]
+[--force] [--json] [--replay]``: simulate a scenario in Drake and write its run folder.
 
-The folder (default a new ``runs/<scenario>-<time>``) gets the resolved ``scenario.yaml``,
+The folder (default a new ``runs/simulate/<scenario>-<UTC time>``; an explicit ``--out`` must be
+new or empty unless ``--overwrite``, see :mod:`hrisafe.io`) gets the resolved ``scenario.yaml``,
 ``log.npz`` and ``log.csv`` of every logged signal, ``summary.json``, PNG plots and, with
 ``--replay``, a self-contained Meshcat ``replay.html``. It is written atomically: bad input
 (unknown scenario, key or region, a wrong vector length, NaN, a goal beyond the 902 mm reach,
-an unreachable start) is a one-line error with exit code 2 and nothing written.
+an unreachable start, a duration above 120 s without ``--force``) is a one-line error with exit
+code 2 and nothing written.
 
 Exit codes: 0 done; 1 the simulation diverged (the folder keeps the log up to the divergence);
 2 bad input.
@@ -15,7 +17,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from hrisafe.commands import add_force_argument, add_out_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,23 +34,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="override a config key, e.g. --set admittance.damping=25 (repeatable)",
     )
-    parser.add_argument(
-        "--out", metavar="DIR", help="run folder (default: a new one under ./runs/)"
-    )
+    add_out_arguments(parser, "runs/simulate/<scenario>-<UTC time>")
+    add_force_argument(parser)
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout only")
     parser.add_argument("--replay", action="store_true", help="also write a Meshcat replay.html")
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.config import load_scenario
-    from hrisafe.diagrams.simulate import default_out_dir, run_scenario
+    from hrisafe.config import check_duration, load_scenario
+    from hrisafe.diagrams.simulate import run_scenario
+    from hrisafe.io import resolve_out_dir
 
     cfg = load_scenario(args.scenario, args.config, args.overrides)
-    out = Path(args.out) if args.out else default_out_dir(cfg.name)
-    result = run_scenario(cfg, out_dir=out, progress=not args.json, replay=args.replay)
+    check_duration(cfg, args.force)
+    out = resolve_out_dir(args.out, command="simulate", name=cfg.name, overwrite=args.overwrite)
+    result = run_scenario(
+        cfg, out_dir=out, progress=not args.json, replay=args.replay, overwrite=args.overwrite
+    )
     s = result.summary
     if args.json:
         sys.stdout.write((result.out_dir / "summary.json").read_text(encoding="utf-8"))
+        print(f"wrote {result.out_dir}", file=sys.stderr)
     else:
         print(_text_summary(s))
         print(f"wrote {result.out_dir}")

@@ -6,10 +6,13 @@ Example::
         --grid admittance.damping=25,250 --set duration=4 --workers 2 --out runs/sweep_k_b
 
 Writes ``rows.jsonl`` (journal), ``results.csv`` (+ ``results.parquet`` with pyarrow),
-``plot_<metric>.png``, ``sweep.json`` and ``scenario.yaml`` into ``--out`` (see
-:mod:`hrisafe.analysis.sweep` for the grid syntax and the table's encoding). Exit codes: 0 every
-point ran, 1 some points failed (their ``error`` cell says why), 2 bad input (nothing run),
-130 interrupted (finished points kept; re-run with ``--resume``).
+``plot_<metric>.png``, ``sweep.json`` and ``scenario.yaml`` into ``--out`` (default a new
+``runs/sweep/<scenario>-<UTC time>``; an explicit one must be new or empty unless
+``--overwrite``, see :mod:`hrisafe.io`), or into the earlier sweep folder named by ``--resume DIR``
+(its finished points are kept, the rest run). See :mod:`hrisafe.analysis.sweep` for the grid
+syntax and the table's encoding. Every point is resolved and checked before a folder is touched.
+Exit codes: 0 every point ran, 1 some points failed (their ``error`` cell says why), 2 bad input
+(nothing run), 130 interrupted (finished points kept; continue with ``--resume DIR``).
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+from hrisafe.commands import add_force_argument, add_out_arguments
 
 NAME = "sweep"
 HELP = "run a scenario over a grid of config values"
@@ -56,14 +61,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run on the Dask distributed cluster at ADDRESS (tcp://host:8786); "
         "needs the 'dask' extra; --workers is then ignored",
     )
-    parser.add_argument(
-        "--out", metavar="DIR", help="output folder (default: runs/sweep/<scenario>)"
-    )
+    add_out_arguments(parser, "runs/sweep/<scenario>-<UTC time>")
     parser.add_argument(
         "--resume",
-        action="store_true",
-        help="keep the points already in DIR/rows.jsonl and run only the missing ones",
+        metavar="DIR",
+        help="continue the sweep in DIR (an earlier --out): keep the points in DIR/rows.jsonl "
+        "and run only the missing ones",
     )
+    add_force_argument(parser)
     parser.add_argument(
         "--json",
         action="store_true",
@@ -72,12 +77,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.analysis.sweep import SweepInterrupted, run_sweep
-    from hrisafe.errors import ConfigError
+    from hrisafe.analysis.sweep import SweepInterrupted, resolve_points, run_sweep
+    from hrisafe.config import check_duration
+    from hrisafe.errors import ConfigError, require_integer
 
     if not args.grid:
         raise ConfigError("a sweep needs at least one --grid KEY=VALUES; got none")
-    out = Path(args.out) if args.out else Path("runs") / "sweep" / Path(args.scenario).stem
+    if args.workers is not None:
+        require_integer("--workers", args.workers, lower=1)
+    points = resolve_points(
+        args.scenario, args.grid, config_file=args.config, overrides=args.overrides
+    )
+    for point in points:
+        check_duration(point.config, args.force)
+    out = _out_dir(args)
     try:
         result = run_sweep(
             args.scenario,
@@ -87,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             out_dir=out,
-            resume=args.resume,
+            resume=args.resume is not None,
             progress=not args.json,
         )
     except SweepInterrupted as stop:
@@ -119,3 +132,21 @@ def run(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def _out_dir(args: argparse.Namespace) -> Path:
+    """The sweep's folder: the one ``--resume`` names, or this call's new one."""
+    from hrisafe.errors import ConfigError
+    from hrisafe.io import check_writable, make_out_dir, resolve_out_dir
+
+    if args.resume is not None:
+        if args.out is not None or args.overwrite:
+            raise ConfigError("--resume DIR names the sweep to continue; drop --out/--overwrite")
+        path = Path(args.resume)
+        if not (path / "rows.jsonl").is_file():
+            raise ConfigError(f"--resume {args.resume!r} is not a sweep folder (no rows.jsonl)")
+        check_writable(path / "rows.jsonl", flag="--resume")
+        return path
+    name = Path(args.scenario).stem
+    out = resolve_out_dir(args.out, command="sweep", name=name, overwrite=args.overwrite)
+    return make_out_dir(out, overwrite=True) if args.overwrite else out

@@ -11,7 +11,8 @@ and the optimiser's verification. It returns a :class:`RunResult` with
 With ``out_dir`` the run folder holds ``scenario.yaml`` (resolved), ``log.npz``, ``log.csv``,
 ``summary.json``, PNG plots and, with ``replay``, ``replay.html`` (a self-contained Meshcat
 recording). The folder is written into a temporary sibling and renamed into place at the end, so
-a failure leaves nothing half-written.
+a failure leaves nothing half-written; an existing folder that holds anything is refused, or with
+``overwrite`` moved aside (the policy of :mod:`hrisafe.io`).
 
 Divergence: the run advances in chunks; after each it checks the plant state for NaN and the
 joint positions against their limits (+ :data:`JOINT_LIMIT_MARGIN`); a solver failure counts as
@@ -28,7 +29,6 @@ import os
 import sys
 import time
 from dataclasses import dataclass, field
-from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -36,8 +36,8 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
-from hrisafe.errors import ConfigError, SimulationDiverged
-from hrisafe.io import atomic_folder, write_json, write_npz, write_text
+from hrisafe.errors import SimulationDiverged
+from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
@@ -114,6 +114,7 @@ class _Progress:
         wall = time.perf_counter() - self.t0
         self.stream.write(
             f"\r[{bar:<{width}}] {t:6.2f}/{self.total:.2f} s simulated, {wall:5.1f} s wall"
+            f"{_eta(wall, t, self.total)}"
         )
         self.stream.flush()
 
@@ -121,6 +122,16 @@ class _Progress:
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def _eta(wall: float, t: float, total: float) -> str:
+    """``", ETA 1:23"``: the wall time left at the rate so far (``-:--`` until there is one)."""
+    if t >= total:
+        return ", ETA 0:00"
+    if t <= 0.0 or wall < 0.5:
+        return ", ETA -:--"
+    left = int(round(wall / t * (total - t)))
+    return f", ETA {left // 60}:{left % 60:02d}"
 
 
 def _divergence(diagram, context, plant, plant_context, gen3, lower, upper) -> str | None:
@@ -358,32 +369,6 @@ def _summarize(station, log: dict, info: dict) -> dict:
 # Output folder
 
 
-def default_out_dir(name: str, root: str | os.PathLike = "runs") -> Path:
-    """A new folder ``runs/<name>-<YYYYmmdd-HHMMSS>`` (suffixed if it exists)."""
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = Path(root) / f"{name}-{stamp}"
-    path, i = base, 1
-    while path.exists():
-        path = base.with_name(f"{base.name}-{i}")
-        i += 1
-    return path
-
-
-def check_out_dir(out_dir: str | os.PathLike) -> Path:
-    """Raise ``ConfigError`` if ``out_dir`` exists and is not an empty folder or an earlier run."""
-    path = Path(out_dir)
-    if path.exists():
-        if not path.is_dir():
-            raise ConfigError(f"--out {str(path)!r} exists and is not a folder")
-        entries = list(path.iterdir())
-        if entries and not (path / "summary.json").is_file():
-            raise ConfigError(
-                f"--out {str(path)!r} exists and holds files that are not a hrisafe run; "
-                "choose another folder"
-            )
-    return path
-
-
 def log_csv_text(log: dict) -> str:
     """All logged signals as one CSV table: ``time`` then ``name[i]`` columns."""
     buf = io.StringIO()
@@ -400,13 +385,19 @@ def log_csv_text(log: dict) -> str:
     return buf.getvalue()
 
 
-def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html: str | None):
+def write_run_folder(
+    result: RunResult,
+    out_dir: str | os.PathLike,
+    replay_html: str | None,
+    overwrite: bool = False,
+) -> Path:
     """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
-    renamed into place, usual umask permissions)."""
+    renamed into place, usual umask permissions; an earlier folder moved aside with
+    ``overwrite``)."""
     from hrisafe.diagrams.plots import save_run_plots
 
-    final = check_out_dir(out_dir)
-    with atomic_folder(final) as tmp:
+    final = check_out_dir(out_dir, overwrite=overwrite)
+    with atomic_folder(final, overwrite=overwrite) as tmp:
         write_text(tmp / "scenario.yaml", dump_scenario(result.config))
         write_npz(tmp / "log.npz", **result.log)
         write_text(tmp / "log.csv", log_csv_text(result.log))
@@ -423,6 +414,7 @@ def run_scenario(
     out_dir: str | os.PathLike | None = None,
     progress: bool = False,
     replay: bool = False,
+    overwrite: bool = False,
 ) -> RunResult:
     """Build, simulate and summarise ``cfg``; write the run folder if ``out_dir`` is given.
 
@@ -434,6 +426,8 @@ def run_scenario(
         out_dir: run folder to write, or ``None`` for none.
         progress: show a progress bar on stderr for runs of >= 3 s simulated.
         replay: record a Meshcat replay (``replay.html`` in the folder; needs ``out_dir``).
+        overwrite: move an ``out_dir`` that holds anything aside (``<out>.old-<time>``) instead
+            of refusing it.
 
     Returns:
         The :class:`RunResult`.
@@ -442,7 +436,7 @@ def run_scenario(
 
     cfg.validate()
     if out_dir is not None:
-        check_out_dir(out_dir)
+        check_out_dir(out_dir, overwrite=overwrite)
     meshcat = None
     if replay:
         from pydrake.geometry import Meshcat
@@ -454,7 +448,7 @@ def run_scenario(
     result = RunResult(config=cfg, summary=summary, log=log)
     if out_dir is not None:
         html = meshcat.StaticHtml() if meshcat is not None else None
-        result.out_dir = write_run_folder(result, out_dir, html)
+        result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite)
     return result
 
 

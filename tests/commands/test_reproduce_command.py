@@ -55,5 +55,5 @@ def test_out_holding_other_files_is_refused(tmp_path, capsys):
     (out / "thesis.pdf").write_text("not ours")
     code = main(["reproduce", "--quick", "--only", "k0", "--out", str(out)])
     assert code == 2
-    assert "not a hrisafe reproduction" in capsys.readouterr().err
+    assert "exists and is not empty" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["thesis.pdf"]

@@ -28,7 +28,7 @@ def test_simulate_json_writes_the_run_folder(tmp_path, capsys):
     rc = main(["simulate", "static_push", "--set", "duration=0.8", "--out", str(out), "--json"])
     captured = capsys.readouterr()
     assert rc == 0
-    assert captured.err == ""  # no progress bar with --json
+    assert captured.err == f"wrote {out}\n"  # no progress bar with --json, only where it wrote
     summary = json.loads(captured.out)  # exactly one JSON object on stdout
     assert list(summary)[: len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
     assert summary["scenario"] == "static_push" and summary["sim_time_s"] == pytest.approx(0.8)
@@ -177,8 +177,8 @@ def test_config_file_and_default_out_folder(tmp_path, capsys, monkeypatch):
         ]
     )
     assert rc == 0
-    (run,) = list((tmp_path / "runs").iterdir())  # the default: a new folder under ./runs/
-    assert run.name.startswith("static_push-")
+    (run,) = list((tmp_path / "runs" / "simulate").iterdir())  # default: a new folder
+    assert run.name.startswith("static_push-") and run.name.endswith("Z")
     cfg = load_scenario(run / "scenario.yaml")
     assert cfg.admittance.stiffness == [300.0, 300.0, 300.0]  # scalar broadcast from the file
     assert cfg.admittance.damping == [31.0, 41.0, 51.0]  # --set wins over --config

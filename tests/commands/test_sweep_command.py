@@ -120,7 +120,7 @@ def test_progress_summary_line_and_resume(scenario, tmp_path, cheap_runner, caps
         [400, 400, 400],
     ]
     assert [float(c["final_position_error_m"]) for c in cells] == pytest.approx([0.04, 0.02])
-    assert main([*args, "--resume"]) == 0
+    assert main([*args[:-2], "--resume", str(out)]) == 0
     captured = capsys.readouterr()
     assert "(0 run, 2 from the journal, 0 failed)" in captured.out
     assert len((out / "rows.jsonl").read_text().splitlines()) == 2
