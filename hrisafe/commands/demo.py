@@ -4,15 +4,16 @@ The thesis question (section 6.2): which admittance gains move the Gen3's tool 0
 (``move_to_position``) with the smallest position error while a person pressed against the
 path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N? The demo
 
-1. designs the gains for it with ``hrisafe optimize``'s defaults (35 N, 0.03 m/s,
-   move_to_position) and verifies them in the Drake scenarios ``move_to_position``,
-   ``clamping`` and ``collision``, writing the optimiser's output layout under ``DIR``
-   (``design.json``, ``design.yaml``, ``pareto.csv``, ``pareto.png``, ``runs/<scenario>/``);
+1. designs the gains for it with ``hrisafe optimize --table thesis_table_1 --region
+   neck_front_larynx`` (35 N, 0.03 m/s, move_to_position) and verifies them in the Drake
+   scenarios ``move_to_position``, ``clamping`` and ``collision``, writing the optimiser's
+   output layout under ``DIR`` (``design.json``, ``design.yaml``, ``pareto.csv``,
+   ``pareto.png``, ``runs/<scenario>/``);
 2. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
 
 It prints what it did and where (a few lines on stdout; progress on stderr). The folder is a new
-``runs/demo/<region>-<UTC time>`` unless ``--out`` names one (new or empty, or moved aside with
-``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
+``runs/demo/thesis_question-<UTC time>`` unless ``--out`` names one (new or empty, or moved aside
+with ``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
 ``hrisafe demo --out runs/demo --overwrite``.
 
 Exit codes: those of ``hrisafe optimize``: 0 done; 1 a verified peak above its limit or a
@@ -31,9 +32,12 @@ from hrisafe.commands import add_out_arguments
 NAME = "demo"
 HELP = "the main job on the default scenario, with a report"
 
+#: The thesis's question (section 6.2), asked of ``hrisafe optimize``: Table 1 row 1.4, 35 N.
+THESIS_QUESTION = ("--table", "thesis_table_1", "--region", "neck_front_larynx")
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_out_arguments(parser, "runs/demo/<region>-<UTC time>")
+    add_out_arguments(parser, "runs/demo/thesis_question-<UTC time>")
 
 
 def _say(message: str) -> None:
@@ -41,25 +45,27 @@ def _say(message: str) -> None:
 
 
 def _optimize(out: Path, overwrite: bool) -> int:
-    """``hrisafe optimize --out DIR`` with its defaults; what it prints goes to stderr."""
+    """``hrisafe optimize --out DIR`` on the thesis's question; what it prints goes to stderr."""
     from hrisafe.commands import optimize
 
     parser = argparse.ArgumentParser(prog="hrisafe optimize")
     optimize.add_arguments(parser)
-    args = parser.parse_args(["--out", str(out)] + (["--overwrite"] if overwrite else []))
+    flags = ["--out", str(out), *THESIS_QUESTION] + (["--overwrite"] if overwrite else [])
+    args = parser.parse_args(flags)
     with contextlib.redirect_stdout(sys.stderr):
         return int(optimize.run(args) or 0)
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.commands.optimize import DEFAULT_REGION
     from hrisafe.io import resolve_out_dir
     from hrisafe.reports.formatting import fmt
     from hrisafe.reports.inputs import load_design, load_run
     from hrisafe.reports.report import build_report
 
-    out = resolve_out_dir(args.out, command="demo", name=DEFAULT_REGION, overwrite=args.overwrite)
-    _say(f"optimize: hrisafe optimize --out {out}")
+    out = resolve_out_dir(
+        args.out, command="demo", name="thesis_question", overwrite=args.overwrite
+    )
+    _say(f"optimize: hrisafe optimize --out {out} {' '.join(THESIS_QUESTION)}")
     rc = _optimize(out, args.overwrite)
     if rc not in (0, 1):  # 1: verified above the limit or diverged, still written
         return rc

@@ -70,8 +70,9 @@ PARETO_COLUMNS = (
 DESIGN_YAML_HEADER = (
     "# hrisafe optimize: admittance design (hrisafe.optimization.gain_design).\n"
     "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
-    "# safety.force_limit is the stop threshold the design assumes (below the force limit:\n"
-    "# the force overshoots the threshold by the disturbance and the detection delay).\n"
+    "# safety.stop_threshold is the stop threshold the design assumes, below the force limit\n"
+    "# safety.force_limit it protects (null: the body region's own limit); the force overshoots\n"
+    "# the threshold by the disturbance and the detection delay.\n"
     "# The verification also pushes the tool with the design's constant disturbance\n"
     "# (GainDesign.apply_to); this file cannot carry it (its direction depends on the scenario).\n"
 )
