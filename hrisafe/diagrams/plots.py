@@ -1,15 +1,20 @@
-"""Plots of a simulated run in the thesis's style (PNG; reused by the report builder).
+"""Plots of a simulated run in the thesis's style (PNG files; vector panels in the report).
 
 The thesis plots the desired position in yellow, the admittance position in red and the real
 (actual) position in blue against time (its Figures 35-37 and 42-44); :func:`plot_positions`
-does the same per axis. :func:`plot_forces` shows the ground-truth contact force and the
-estimated force (magnitudes) with the stop limit as a dashed line and the stop instant;
-:func:`plot_joint_torques` the torque commands against the actuator limits;
-:func:`plot_joint_admittance` the joint task (thesis section 5.1).
+does the same per axis, as the deviation from the start in mm (the motion of interest is
+millimetres on top of positions of ~0.4 m), with the tracking error below.
+:func:`plot_forces` shows the force the verdict is about, the body region's own force, beside
+the total contact force and the estimate the stop acts on, with the stop threshold and the
+force limit it protects as two labelled lines, the peak and the force left after a stop;
+:func:`plot_joint_torques` the torque commands, one panel per actuator size with that size's
+limit drawn and labelled; :func:`plot_joint_admittance` the joint task (thesis section 5.1).
 
 Every function takes the run's ``log`` dict (``{"time": (N,), signal: (N, k)}``, see
-:mod:`hrisafe.diagrams.simulate`) and returns a matplotlib ``Figure``; :func:`save_run_plots`
-writes the applicable ones with ``hrisafe.io.save_figure`` (atomic).
+:mod:`hrisafe.diagrams.simulate`). With ``fig=None`` it returns a new matplotlib ``Figure``
+(constrained layout, for the PNG files); given a ``Figure`` or ``SubFigure`` it draws into it
+with fixed margins (the report places them as vector graphics on its pages).
+:func:`save_run_plots` writes the applicable PNGs with ``hrisafe.io.save_figure`` (atomic).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import os
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, FigureBase
 
 from hrisafe.io import save_figure
 from hrisafe.models.gen3 import EFFORT_LIMITS
@@ -28,125 +33,199 @@ DESIRED_COLOR = "#e6b800"
 ADMITTANCE_COLOR = "#d62728"
 ACTUAL_COLOR = "#1f77b4"
 TRUTH_COLOR = "#2ca02c"
+BODY_COLOR = "#9467bd"
 LIMIT_COLOR = "#444444"
 AXES = ("X", "Y", "Z")
+M_TO_MM = 1000.0  # [mm/m]
+#: Figure width of the PNG files [in]; panel height per row [in].
+FIG_WIDTH = 8.0
+ROW_HEIGHT = 2.2
+#: A body force left after the stop above this is remarked on the force plot [N].
+RESIDUAL_FORCE = 0.5
 
 
-def _figure(rows: int, height: float = 2.4) -> tuple[Figure, list]:
-    fig = Figure(figsize=(8.0, 0.6 + height * rows), layout="constrained")
-    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
-    return fig, list(axes)
+def _panels(fig: FigureBase | None, rows: int, height: float = ROW_HEIGHT):
+    """(figure, axes): a new constrained figure, or ``fig`` with fixed margins."""
+    if fig is None:
+        fig = Figure(figsize=(FIG_WIDTH, 0.7 + height * rows), layout="constrained")
+        grid = fig.add_gridspec(rows, 1)
+    else:  # fractions of the sub-figure: room for the title, the labels and the time axis
+        grid = fig.add_gridspec(rows, 1, left=0.12, right=0.98, bottom=0.1, top=0.9, hspace=0.3)
+    first = fig.add_subplot(grid[0])
+    axes = [first] + [fig.add_subplot(grid[i], sharex=first) for i in range(1, rows)]
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    return fig, axes
 
 
-def plot_positions(log: dict, title: str | None = None) -> Figure:
-    """Desired (yellow), admittance (red) and actual (blue) tool position per axis [m]."""
-    t = log["time"]
-    fig, axes = _figure(3)
-    for i, ax in enumerate(axes):
-        if "desired_position" in log:
-            ax.plot(t, log["desired_position"][:, i], color=DESIRED_COLOR, lw=2.0, label="desired")
-        if "admittance_position" in log:
-            ax.plot(
-                t,
-                log["admittance_position"][:, i],
-                color=ADMITTANCE_COLOR,
-                lw=1.4,
-                label="admittance",
-            )
-        if "actual_position" in log:
-            ax.plot(t, log["actual_position"][:, i], color=ACTUAL_COLOR, lw=1.2, label="real")
-        ax.set_ylabel(f"{AXES[i]} position [m]")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="best", fontsize="small")
+def _finish(fig, axes, title: str | None) -> None:
     axes[-1].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize="medium")
+
+
+def plot_positions(log: dict, title: str | None = None, fig: FigureBase | None = None):
+    """Per axis: desired (yellow), admittance (red), real (blue) tool position as the deviation
+    from the real start position [mm]; last panel: the tracking error |real - desired| [mm]."""
+    t = log["time"]
+    fig, axes = _panels(fig, 4, height=1.7)
+    start = log["actual_position"][0] if "actual_position" in log else log["desired_position"][0]
+    series = (
+        ("desired_position", "desired", DESIRED_COLOR, 2.0),
+        ("admittance_position", "admittance", ADMITTANCE_COLOR, 1.4),
+        ("actual_position", "real", ACTUAL_COLOR, 1.1),
+    )
+    for i, ax in enumerate(axes[:3]):
+        for key, label, color, width in series:
+            if key in log:
+                ax.plot(
+                    t, M_TO_MM * (log[key][:, i] - start[i]), color=color, lw=width, label=label
+                )
+        ax.set_ylabel(f"{AXES[i]} - {M_TO_MM * start[i]:.1f} mm\n[mm]", fontsize="small")
+    axes[0].legend(loc="best", fontsize="x-small", ncol=3)
+    if {"actual_position", "desired_position"} <= set(log):
+        err = np.linalg.norm(log["actual_position"] - log["desired_position"], axis=1)
+        axes[3].plot(t, M_TO_MM * err, color=ACTUAL_COLOR, lw=1.1, label="|real - desired|")
+        axes[3].legend(loc="best", fontsize="x-small")
+    axes[3].set_ylabel("tracking error\n[mm]", fontsize="small")
+    _finish(fig, axes, title)
     return fig
 
 
 def plot_forces(
     log: dict,
+    *,
+    stop_threshold: float | None = None,
     force_limit: float | None = None,
+    limit_label: str | None = None,
     stop_time: float | None = None,
     title: str | None = None,
-    region_limit: float | None = None,
-    region_name: str | None = None,
-) -> Figure:
-    """Contact (ground truth) and estimated force magnitudes [N], the limit and the stop.
-
-    ``force_limit`` is the stop threshold (dashed); ``region_limit`` the body region's own limit
-    for the contact kind (dash-dotted), drawn when it differs.
-    """
+    fig: FigureBase | None = None,
+):
+    """Force magnitudes [N]: the body region's own force (what its limit applies to), the total
+    contact force (simulated truth), the estimate (what the stop acts on); the stop threshold
+    (dashed) and the force limit it protects (dash-dotted), the stop instant, the peak body
+    force and the body force left after a stop."""
     t = log["time"]
-    fig, (ax,) = _figure(1, height=3.2)
+    fig, (ax,) = _panels(fig, 1, height=3.0)
+    body = np.linalg.norm(log["body_force"], axis=1) if "body_force" in log else None
     if "contact_force" in log:
         ax.plot(
             t,
             np.linalg.norm(log["contact_force"], axis=1),
             color=TRUTH_COLOR,
-            lw=2.6,
-            alpha=0.7,
-            label="contact force (simulated truth)",
+            lw=2.4,
+            alpha=0.5,
+            label="contact force (simulated truth, push included)",
         )
+    if body is not None:
+        ax.plot(t, body, color=BODY_COLOR, lw=1.4, label="body-region force (the limit applies)")
     if "estimated_force" in log:
         ax.plot(
             t,
             np.linalg.norm(log["estimated_force"], axis=1),
             color=ACTUAL_COLOR,
-            lw=1.2,
+            lw=1.0,
             ls="--",
-            label="estimated force",
+            label="estimated force (the stop acts on it)",
+        )
+    if stop_threshold is not None:
+        ax.axhline(
+            stop_threshold,
+            color=LIMIT_COLOR,
+            ls="--",
+            lw=1.0,
+            label=f"stop threshold {stop_threshold:.4g} N",
         )
     if force_limit is not None:
         ax.axhline(
-            force_limit, color=LIMIT_COLOR, ls="--", lw=1.2, label=f"limit {force_limit:g} N"
-        )
-    if region_limit is not None and region_limit != force_limit:
-        ax.axhline(
-            region_limit,
-            color=LIMIT_COLOR,
+            force_limit,
+            color=ADMITTANCE_COLOR,
             ls="-.",
-            lw=1.0,
-            label=f"{region_name or 'region'} limit {region_limit:g} N",
+            lw=1.2,
+            label=f"force limit {force_limit:.4g} N" + (f" ({limit_label})" if limit_label else ""),
         )
     if stop_time is not None:
         ax.axvline(
             stop_time, color=ADMITTANCE_COLOR, ls=":", lw=1.2, label=f"stop at {stop_time:.3f} s"
         )
-    ax.set_xlabel("time [s]")
+    if body is not None and np.any(body > 0):
+        i = int(np.argmax(body))
+        ax.plot([t[i]], [body[i]], "o", color=BODY_COLOR, ms=5)
+        ax.annotate(
+            f"peak body force {body[i]:.2f} N at {t[i]:.3f} s",
+            (t[i], body[i]),
+            textcoords="offset points",
+            xytext=(6, -10),
+            ha="left",
+            fontsize="x-small",
+            color=BODY_COLOR,
+        )
+        if stop_time is not None and body[-1] > RESIDUAL_FORCE:
+            ax.annotate(
+                f"held after the stop: {body[-1]:.2f} N at the end",
+                (t[-1], body[-1]),
+                textcoords="offset points",
+                xytext=(-4, 8),
+                ha="right",
+                fontsize="x-small",
+            )
+    top = max([*ax.get_ylim(), 1.0])
+    ax.set_ylim(0.0, 1.45 * top)  # head room for the legend above the traces
     ax.set_ylabel("force magnitude [N]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    if title:
-        ax.set_title(title)
+    ax.legend(loc="upper left", fontsize="x-small", ncol=2)
+    _finish(fig, [ax], title)
     return fig
 
 
-def plot_joint_torques(log: dict, title: str | None = None) -> Figure:
-    """Torque command per joint [N m] with the actuators' peak torques (dashed)."""
+def torque_groups() -> list[tuple[float, list[int]]]:
+    """(limit [N m], 0-based joints) per actuator size of the Gen3 (Kinova's GEN3_URDF_V12)."""
+    out: dict[float, list[int]] = {}
+    for j, limit in enumerate(EFFORT_LIMITS):
+        out.setdefault(float(limit), []).append(j)
+    return list(out.items())
+
+
+def plot_joint_torques(log: dict, title: str | None = None, fig: FigureBase | None = None):
+    """Torque command per joint [N m], one panel per actuator size with its peak torque (the
+    actuator limit) drawn and labelled."""
     t = log["time"]
-    fig, (ax,) = _figure(1, height=3.2)
     tau = log["joint_torque"]
-    for j in range(tau.shape[1]):
-        (line,) = ax.plot(t, tau[:, j], lw=1.0, label=f"joint {j + 1}")
-        ax.axhline(EFFORT_LIMITS[j], color=line.get_color(), ls="--", lw=0.6, alpha=0.5)
-        ax.axhline(-EFFORT_LIMITS[j], color=line.get_color(), ls="--", lw=0.6, alpha=0.5)
-    lim = 1.2 * max(float(np.max(np.abs(tau), initial=0.0)), 1.0)
-    ax.set_ylim(-lim, lim)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("joint torque [N m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="x-small", ncol=4)
-    if title:
-        ax.set_title(title)
+    groups = torque_groups()
+    fig, axes = _panels(fig, len(groups), height=1.9)
+    colors = [f"C{j}" for j in range(tau.shape[1])]
+    for ax, (limit, joints) in zip(axes, groups, strict=True):
+        for j in joints:
+            ax.plot(t, tau[:, j], lw=1.0, color=colors[j], label=f"joint {j + 1}")
+        names = (
+            f"joints {joints[0] + 1}-{joints[-1] + 1}"
+            if len(joints) > 1
+            else f"joint {joints[0] + 1}"
+        )
+        for sign in (1.0, -1.0):
+            ax.axhline(
+                sign * limit,
+                color=LIMIT_COLOR,
+                ls="--",
+                lw=1.0,
+                label=f"limit +-{limit:g} N m ({names})" if sign > 0 else None,
+            )
+        ax.set_ylim(-1.15 * limit, 1.15 * limit)
+        ax.set_ylabel("torque [N m]")
+        ax.legend(loc="upper left", fontsize="x-small", ncol=len(joints) + 1)
+    _finish(fig, axes, title)
     return fig
 
 
-def plot_joint_admittance(log: dict, joint: int, title: str | None = None) -> Figure:
+def plot_joint_admittance(
+    log: dict, joint: int, title: str | None = None, fig: FigureBase | None = None
+):
     """Joint task: joint angle (desired red, actual blue), stiffness, and the torques."""
     t = log["time"]
     j = joint - 1
-    fig, axes = _figure(3)
+    fig, axes = _panels(fig, 3)
     if "joint_desired_state" in log:
         axes[0].plot(
             t,
@@ -171,12 +250,18 @@ def plot_joint_admittance(log: dict, joint: int, title: str | None = None) -> Fi
         )
     axes[2].set_ylabel(f"external torque, joint {joint} [N m]")
     axes[2].legend(loc="best", fontsize="small")
-    axes[-1].set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    if title:
-        fig.suptitle(title)
+    _finish(fig, axes, title)
     return fig
+
+
+def force_plot_arguments(summary: dict) -> dict:
+    """The :func:`plot_forces` keywords a run's ``summary.json`` gives."""
+    return dict(
+        stop_threshold=summary.get("stop_threshold_N"),
+        force_limit=summary.get("force_limit_N"),
+        limit_label=summary.get("force_limit_source"),
+        stop_time=summary.get("stop_time_s"),
+    )
 
 
 def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list[Path]:
@@ -192,14 +277,7 @@ def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list
         ("positions.png", plot_positions(log, title=f"{name}: tool position")),
         (
             "forces.png",
-            plot_forces(
-                log,
-                summary.get("force_limit_N"),
-                summary.get("stop_time_s"),
-                title=f"{name}: force on the tool",
-                region_limit=summary.get("body_region_limit_N"),
-                region_name=summary.get("body_region"),
-            ),
+            plot_forces(log, title=f"{name}: force on the tool", **force_plot_arguments(summary)),
         ),
     ]
     if "joint_torque" in log:

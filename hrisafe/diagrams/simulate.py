@@ -10,8 +10,9 @@ and the optimiser's verification. It returns a :class:`RunResult` with
 
 With ``out_dir`` the run folder holds ``scenario.yaml`` (resolved), ``log.npz``, ``log.csv``,
 ``summary.json``, PNG plots and, with ``replay``, ``replay.html`` (a self-contained Meshcat
-recording). The folder is written into a temporary sibling and renamed into place at the end, so
-a failure leaves nothing half-written.
+recording framed on the tool and the person, :mod:`hrisafe.diagrams.replay`). The folder is
+written into a temporary sibling and renamed into place at the end, so a failure leaves nothing
+half-written.
 
 Divergence: the run advances in chunks; after each it checks the plant state for NaN and the
 joint positions against their limits (+ :data:`JOINT_LIMIT_MARGIN`); a solver failure counts as
@@ -36,6 +37,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.errors import ConfigError, SimulationDiverged
 from hrisafe.io import atomic_folder, write_json, write_npz, write_text
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
@@ -517,17 +519,13 @@ def run_scenario(
     cfg.validate()
     if out_dir is not None:
         check_out_dir(out_dir)
-    meshcat = None
-    if replay:
-        from pydrake.geometry import Meshcat
-
-        meshcat = Meshcat()
+    meshcat = recording_meshcat() if replay else None
     station = build_station(cfg, meshcat=meshcat)
     log, info = simulate_station(station, progress=progress)
     summary = summarize(station, log, info)
     result = RunResult(config=cfg, summary=summary, log=log)
     if out_dir is not None:
-        html = meshcat.StaticHtml() if meshcat is not None else None
+        html = replay_html(meshcat, cfg, log) if meshcat is not None else None
         result.out_dir = write_run_folder(result, out_dir, html)
     return result
 

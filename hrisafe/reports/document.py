@@ -1,10 +1,11 @@
 """A small flow-layout PDF document on matplotlib's ``PdfPages``: A4 pages, headers, footers.
 
 Content is added top to bottom (headings, wrapped paragraphs, monospace tables and text,
-raster images of figures, vector plots); what does not fit on a page flows onto a new page
-with the same title and ``(continued)``. Nothing is drawn until :meth:`Document.save`, which
-knows the page count and writes every page's header (report title, page title) and footer
-(``page n of N``) before writing the file atomically (``hrisafe.io.atomic_open``).
+vector figures drawn into a sub-figure of the page, raster images); what does not fit on a
+page flows onto a new page with the same title and ``(continued)``. Nothing is drawn until
+:meth:`Document.save`, which knows the page count and writes every page's header (report
+title, page title) and footer (``page n of N``) before writing the file atomically
+(``hrisafe.io.atomic_open``).
 
 Lengths are in PDF points (1/72 in) unless said otherwise. Text is drawn with DejaVu Sans
 (matplotlib's bundled font) and DejaVu Sans Mono for tables, embedded as TrueType
@@ -24,7 +25,7 @@ import matplotlib.image
 import matplotlib.lines
 import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, FigureBase
 
 from hrisafe.io import atomic_open
 
@@ -243,6 +244,35 @@ class Document:
         self._place(height, draw)
         self.space(4.0)
 
+    def figure(self, height: float, draw: Callable[[FigureBase], object]) -> None:
+        """A vector figure ``height`` [pt] tall over the body width.
+
+        ``draw(subfigure)`` draws into a matplotlib ``SubFigure`` that covers the area (e.g. a
+        ``hrisafe.diagrams.plots`` function given ``fig=``); its lines and text stay vector
+        graphics in the PDF, and its text stays searchable.
+        """
+        self._ensure(height)
+
+        def placed(page_fig: Figure, y: float) -> None:
+            # A sub-figure fills its grid cell (grid margins do not apply to it): carve the
+            # area out of a 3 x 3 grid whose middle cell it is.
+            grid = page_fig.add_gridspec(
+                3,
+                3,
+                width_ratios=(MARGIN_LEFT, BODY_WIDTH, MARGIN_RIGHT),
+                height_ratios=(y, height, max(PAGE_HEIGHT - y - height, 1e-6)),
+                left=0.0,
+                right=1.0,
+                bottom=0.0,
+                top=1.0,
+                wspace=0.0,
+                hspace=0.0,
+            )
+            draw(page_fig.add_subfigure(grid[1, 1]))
+
+        self._place(height, placed)
+        self.space(4.0)
+
     def plot(self, height: float, draw: Callable[[Figure, tuple], None]) -> None:
         """A vector plot ``height`` [pt] tall over the body width.
 
@@ -265,6 +295,15 @@ class Document:
 
     # ------------------------------------------------------------------------------------------
     # Output
+
+    def page_fill(self) -> list[float]:
+        """How much of each page's body its content covers, in [0, 1]."""
+        body = BODY_BOTTOM - BODY_TOP
+        out = []
+        for page in self.pages:
+            bottom = max((item.y + item.height for item in page.items), default=BODY_TOP)
+            out.append(min((bottom - BODY_TOP) / body, 1.0))
+        return out
 
     def page_titles(self) -> list[str]:
         """The title of every page, in order."""

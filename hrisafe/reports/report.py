@@ -4,21 +4,28 @@
 (``hrisafe simulate --out``) into one PDF. Pages, in order (each title is in the page header;
 long sections continue on pages titled ``<title> (continued)``):
 
-1. ``Summary``: what was assessed (scenarios, body region, table, force limit, speed), the
-   overall verdict and every check behind it, date, package versions, sha256 of every resolved
-   config (``scenario.yaml`` of each run, ``design.yaml``).
+1. ``Summary``: what was assessed (scenarios, body region, table, stop threshold and force
+   limit, speed), the overall verdict and every check behind it.
 2. ``Gain design`` (with a design): the gains, predicted beside verified, the verified numbers
-   per scenario, the Pareto front (``pareto.csv``) as a plot and a table.
-3. ``Certificates`` (with a design): each certificate, its verdict, margin and detail.
-4. ``Run: <scenario>`` per run: the run's summary, positions (desired / admittance / actual),
-   forces (contact truth and estimate, with the stop limit), joint torques (with the actuator
-   limits) and the largest torque per joint against its limit.
+   per scenario (with how long each run was simulated), the Pareto front
+   (``pareto.csv``) as a plot with named axes and a table.
+3. ``Certificates`` (with a design): each certificate, its verdict, margin and detail; the
+   notes of the design and its verification (``design.json`` notes: shortened runs, re-runs).
+4. ``Run: <scenario>`` per run: remarks a reviewer must not miss (a shortened run, a person left
+   clamped after the stop, a sustained oscillation), the run's summary, and vector plots:
+   positions as deviations from the start in mm with the tracking error; forces (the body
+   region's own force behind the verdict, the contact truth, the estimate, the stop threshold
+   and the force limit as two lines, the peak, the force held after a stop); joint torques, one
+   panel per actuator size with its limit; the largest torque per joint against its limit.
 5. ``ISO/TS 15066 assessment``: each run's contact force trace assessed against the run's body
    region with :func:`hrisafe.analysis.iso15066.assess_run` (per region, per contact episode,
    pass/fail), and the task speed against the region's Annex A speed limit.
 6. ``Annex A limits: <table>`` per body-region table used: every region's force, speed, energy
-   and pressure limits (:func:`hrisafe.analysis.iso15066.all_region_limits`).
-7. ``Appendix: configurations``: the text of every ``scenario.yaml`` and of ``design.yaml``.
+   and pressure limits (:func:`hrisafe.analysis.iso15066.all_region_limits`), with the table's
+   citation.
+7. ``Appendix: configurations``: provenance (date, command, package versions, the sha256 of
+   every resolved config), then every ``scenario.yaml`` and ``design.yaml`` with its numbers
+   printed by :func:`hrisafe.reports.formatting.fmt`.
 
 Numbers are taken from the files as they are (``summary.json``, ``design.json``,
 ``pareto.csv``), never retyped, and printed with the one formatter
@@ -27,15 +34,18 @@ Numbers are taken from the files as they are (``summary.json``, ``design.json``,
 
 The overall verdict is PASS when every check passes: the design within its force limit, every
 certificate holding, design.yaml being the one design.json was made from, and for every run: no
-divergence, the peak contact force within the run's stop limit, the ISO/TS 15066 assessment and
-the Annex A speed check (and, for the design's own runs, the designed gains and the design's
-copy of the run's numbers).
+divergence, the peak body-region force within the force limit its stop protects, the stop
+threshold not above that limit, no sustained oscillation, the ISO/TS 15066 assessment and the
+Annex A speed check (and, for the design's own runs, the designed gains and the design's copy
+of the run's numbers).
 """
 
 from __future__ import annotations
 
 import os
 import platform
+import re
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -47,7 +57,7 @@ import numpy as np
 from hrisafe import __version__
 from hrisafe.errors import HrisafeError
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt, verdict
+from hrisafe.reports.formatting import SIGNIFICANT, fmt, verdict
 from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder, RunFolder
 
 REPORT_TITLE = "hrisafe safety assessment: Kinova Gen3 admittance control"
@@ -61,8 +71,17 @@ RUN = "Run"
 ISO_ASSESSMENT = "ISO/TS 15066 assessment"
 ANNEX_A = "Annex A limits"
 APPENDIX = "Appendix: configurations"
-#: Resolution of the run plots (raster images of hrisafe.diagrams.plots figures) [dpi].
-PLOT_DPI = 110
+#: Heights of the run plots on the page [pt] (vector graphics, hrisafe.diagrams.plots).
+POSITIONS_HEIGHT = 330.0
+FORCES_HEIGHT = 250.0
+TORQUES_HEIGHT = 250.0
+JOINT_TASK_HEIGHT = 300.0
+#: The appendix's configuration text: font size [pt] and characters per column (two columns
+#: fill the body width at this size in DejaVu Sans Mono).
+APPENDIX_SIZE = 6.5
+APPENDIX_COLUMN = 61
+#: A body-region force left at the end of a stopped run above this is remarked on [N].
+RESIDUAL_REMARK_N = 0.5
 #: Relative tolerance for "the run used the designed gains" [-].
 GAIN_RTOL = 1e-9
 #: Summary keys shown on a run page, with their units (in the order shown).
@@ -74,10 +93,20 @@ RUN_KEYS = (
     ("body_region_table", None),
     ("body_region_limit_N", "N"),
     ("sim_time_s", "s"),
+    ("stop_threshold_N", "N"),
+    ("force_limit_N", "N"),
+    ("force_limit_source", None),
+    ("peak_body_force_N", "N"),
+    ("peak_body_force_time_s", "s"),
+    ("within_force_limit", None),
+    ("within_body_region_limit", None),
+    ("impact_peak_body_force_N", "N"),
+    ("impact_time_s", "s"),
+    ("after_impact_peak_body_force_N", "N"),
+    ("after_impact_peak_time_s", "s"),
+    ("final_body_force_N", "N"),
     ("peak_contact_force_N", "N"),
     ("peak_estimated_force_N", "N"),
-    ("force_limit_N", "N"),
-    ("within_limit", None),
     ("contact_type", None),
     ("stopped", None),
     ("stop_time_s", "s"),
@@ -86,6 +115,8 @@ RUN_KEYS = (
     ("max_admittance_deviation_m", "m"),
     ("settling_time_s", "s"),
     ("final_estimation_error_N", "N"),
+    ("sustained_oscillation", None),
+    ("oscillation_amplitude_rad_s", "rad/s"),
     ("diverged", None),
     ("message", None),
     ("wall_time_s", "s"),
@@ -94,13 +125,29 @@ RUN_KEYS = (
 VERIFIED_RUN_KEYS = (
     ("peak_body_force_N", "body F [N]"),
     ("limit_N", "limit [N]"),
-    ("within_design_limit", "within"),
+    ("within_design_limit", "within limit"),
     ("peak_contact_force_N", "F_ext [N]"),
     ("peak_estimated_force_N", "F_hat [N]"),
     ("steady_error_m", "steady err [m]"),
     ("settling_time_s", "settling [s]"),
     ("stopped", "stopped"),
+    ("duration_s", "simulated [s]"),
+    ("full_duration_s", "of [s]"),
 )
+#: Labels of design.json keys on the gain design page.
+DESIGN_LABELS = {
+    "within_limit": "verified peaks within their limits",
+    "force_limit_N": "force limit",
+    "speed_m_s": "task speed",
+}
+#: Axis labels of pareto.csv columns (the column name where none is listed).
+PARETO_LABELS = {
+    "force_limit_N": "force limit of the design [N]",
+    "steady_error_m": "worst steady position error [m]",
+    "peak_force_N": "predicted peak body force [N]",
+    "damping_Ns_m": "damping B [N s/m]",
+    "stiffness_N_m": "stiffness K [N/m]",
+}
 #: Keys by which design.json's copy of a run (verified.runs) is matched to its summary.json:
 #: the run's own outputs, which the verification does not redefine.
 RUN_IDENTITY_KEYS = (
@@ -151,6 +198,7 @@ class ReportResult:
         page_titles: the title of every page.
         passed: the overall verdict.
         checks: every check behind it.
+        page_fill: how much of each page's body is covered, in [0, 1].
     """
 
     path: Path
@@ -158,6 +206,7 @@ class ReportResult:
     page_titles: list[str]
     passed: bool
     checks: list[Check] = field(default_factory=list)
+    page_fill: list[float] = field(default_factory=list)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -422,8 +471,6 @@ def _summary_page(
     assessments: Sequence[RegionAssessment],
     checks: Sequence[Check],
     passed: bool,
-    generated: str,
-    command: str | None,
 ) -> None:
     doc.new_page(SUMMARY)
     doc.paragraph("Safety assessment report", size=18, weight="bold")
@@ -467,7 +514,8 @@ def _summary_page(
         pairs.append(
             (
                 f"run {run.name}",
-                f"{run.path}; stop limit {fmt(run.summary['force_limit_N'], 'N')}, "
+                f"{run.path}; stop threshold {fmt(run.summary.get('stop_threshold_N'), 'N')}, "
+                f"force limit {fmt(run.summary.get('force_limit_N'), 'N')}, "
                 f"person: {run.summary.get('human_mode', run.config.human.mode)}",
             )
         )
@@ -480,7 +528,20 @@ def _summary_page(
     )
     for c in checks:
         doc.lines([f"{verdict(c.passed):<4}  {c.what} [{c.source}]"], size=7, indent=2)
-    doc.space(4)
+    doc.paragraph(
+        "Provenance (date, command, package versions, the sha256 of every configuration) is in "
+        "the appendix.",
+        size=7.5,
+    )
+
+
+def _provenance(
+    doc: Document,
+    design: DesignFolder | None,
+    runs: Sequence[RunFolder],
+    generated: str,
+    command: str | None,
+) -> None:
     doc.heading("Provenance")
     doc.key_values(
         [
@@ -541,7 +602,7 @@ def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
         ("verify_time_s", "s"),
     ):
         if key in d:
-            pairs.append((key, fmt(d[key], unit)))
+            pairs.append((DESIGN_LABELS.get(key, key), fmt(d[key], unit)))
     doc.key_values(pairs)
     doc.heading("Predicted beside verified")
     pred, ver = d["predicted"], d["verified"]
@@ -576,8 +637,16 @@ def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
         doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
         return
     header, rows = design.pareto_header, design.pareto_rows
-    doc.plot(230.0, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
     doc.table(header, [[fmt(v) for v in r] for r in rows])
+    doc.plot(230.0, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
+
+
+def _design_notes(doc: Document, d: dict) -> None:
+    notes = [str(n) for n in d.get("notes") or ()]
+    if notes:
+        doc.heading("Notes of the design and its verification (design.json notes)", size=10)
+        for note in notes:
+            doc.paragraph(f"- {note}", size=7.5)
 
 
 def _is_scalar(value) -> bool:
@@ -590,6 +659,10 @@ def _unit(key: str) -> str:
         if key.endswith(suffix):
             return unit
     return "-"
+
+
+def _pareto_label(column: str) -> str:
+    return PARETO_LABELS.get(column, column)
 
 
 def _pareto_columns(header: Sequence[str]) -> tuple[int, int, int | None]:
@@ -622,8 +695,8 @@ def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
         mid = float(np.mean(ys))
         ax.set_ylim(mid - 0.05 * abs(mid) - 1e-12, mid + 0.05 * abs(mid) + 1e-12)
     ax.ticklabel_format(axis="y", useOffset=False)
-    ax.set_xlabel(header[x_i])
-    ax.set_ylabel(header[e_i])
+    ax.set_xlabel(_pareto_label(header[x_i]))
+    ax.set_ylabel(_pareto_label(header[e_i]))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="x-small")
     if p_i is not None:
@@ -633,8 +706,8 @@ def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
         ax2.plot(data[:, x_i], data[:, p_i], "o-", color="#2ca02c", label="peak force")
         lim = data[:, x_i]
         ax2.plot(lim, lim, "--", color="#444444", lw=1.0, label="limit")
-        ax2.set_xlabel(header[x_i])
-        ax2.set_ylabel(header[p_i])
+        ax2.set_xlabel(_pareto_label(header[x_i]))
+        ax2.set_ylabel(_pareto_label(header[p_i]))
         ax2.grid(True, alpha=0.3)
         ax2.legend(fontsize="x-small")
     for a in fig.axes[-2:]:
@@ -663,9 +736,10 @@ def _certificates_page(doc: Document, design: DesignFolder) -> None:
     for name, c in certs.items():
         doc.heading(name, size=10)
         doc.paragraph(str(c.get("detail") or "-"), size=8)
+    _design_notes(doc, design.design)
 
 
-def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
+def _run_pages(doc: Document, run: RunFolder, title: str) -> None:
     from hrisafe.diagrams import plots
     from hrisafe.diagrams.station import approach_direction
     from hrisafe.models.gen3 import EFFORT_LIMITS
@@ -675,14 +749,18 @@ def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
     u = approach_direction(run.config)
     doc.paragraph(
         f"Run folder {run.path} (summary.json, log.npz, scenario.yaml). The tool moves along "
-        f"u = {fmt([float(x) for x in u])} (trajectory start -> goal); forces are magnitudes; "
-        "the contact force is the simulated ground truth, the estimate is what the arm's "
-        "joint-torque-based observer reports and what the stop acts on. The keys below are "
-        "summary.json's: force_limit_N is the run's stop threshold and within_limit compares "
-        "peak_contact_force_N (every external force on the tool, a configured push included) "
-        "with it; the body region's limits are assessed on the ISO/TS 15066 page.",
+        f"u = {fmt([float(x) for x in u])} (trajectory start -> goal); forces are magnitudes. "
+        "The contact force is the simulated ground truth of every external force on the tool "
+        "(a configured push included); the body-region force is the region's own part of it, "
+        "which the force limit applies to; the estimate is what the arm's "
+        "joint-torque-based observer reports and what the stop acts on. The stop threshold "
+        "(stop_threshold_N) is what trips the stop; the force limit (force_limit_N, from "
+        "force_limit_source) is what it protects; within_force_limit compares the peak "
+        "body-region force with it. The ISO/TS 15066 page assesses every contact episode.",
         size=8,
     )
+    for remark in run_remarks(run):
+        doc.paragraph(remark, size=8, weight="bold")
     doc.key_values([(k, fmt(s[k], unit)) for k, unit in RUN_KEYS if k in s])
     log = run.log
     name = run.name
@@ -690,23 +768,27 @@ def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
         doc.paragraph("The log holds fewer than two samples: nothing to plot.")
         return
     if {"desired_position", "actual_position"} <= set(log):
-        doc.image_of(plots.plot_positions(log, title=f"{name}: tool position"), dpi=dpi)
-    doc.image_of(
-        plots.plot_forces(
-            log,
-            s.get("force_limit_N"),
-            s.get("stop_time_s"),
-            title=f"{name}: force on the tool",
-            region_limit=s.get("body_region_limit_N"),
-            region_name=s.get("body_region"),
+        doc.figure(
+            POSITIONS_HEIGHT,
+            lambda fig: plots.plot_positions(log, title=f"{name}: tool position", fig=fig),
+        )
+    doc.figure(
+        FORCES_HEIGHT,
+        lambda fig: plots.plot_forces(
+            log, title=f"{name}: force on the tool", fig=fig, **plots.force_plot_arguments(s)
         ),
-        dpi=dpi,
     )
-    doc.image_of(plots.plot_joint_torques(log, title=f"{name}: joint torques"), dpi=dpi)
+    doc.figure(
+        TORQUES_HEIGHT,
+        lambda fig: plots.plot_joint_torques(log, title=f"{name}: joint torques", fig=fig),
+    )
     if s.get("task") == "joint_admittance" and "robot_state" in log:
         joint = int(run.config.joint_admittance.joint)
-        doc.image_of(
-            plots.plot_joint_admittance(log, joint, title=f"{name}: joint {joint}"), dpi=dpi
+        doc.figure(
+            JOINT_TASK_HEIGHT,
+            lambda fig: plots.plot_joint_admittance(
+                log, joint, title=f"{name}: joint {joint}", fig=fig
+            ),
         )
     doc.heading("Largest joint torque against the actuator limit", size=10)
     tau = s["max_joint_torque_Nm"]
@@ -727,6 +809,45 @@ def _run_pages(doc: Document, run: RunFolder, title: str, dpi: int) -> None:
         "joints 5-7); max |tau| from summary.json max_joint_torque_Nm.",
         size=7.5,
     )
+
+
+def run_remarks(run: RunFolder) -> list[str]:
+    """What a reviewer must not miss about a run: a shortened simulation, a person left clamped
+    after the stop, a sustained oscillation, a stop threshold above the limit it protects."""
+    from hrisafe.config import builtin_scenarios, load_scenario
+
+    s = run.summary
+    out = []
+    simulated = s.get("sim_time_s")
+    if run.name in builtin_scenarios() and simulated is not None:
+        full = load_scenario(run.name).duration
+        if simulated < full - 1e-9:
+            out.append(
+                f"Shortened run: {fmt(simulated, 's')} simulated of the {run.name} scenario's "
+                f"{fmt(full, 's')} (the verification ends a run once its outcome cannot change; "
+                "see the design's notes)."
+            )
+    residual = s.get("final_body_force_N")
+    if s.get("stopped") and residual is not None and residual > RESIDUAL_REMARK_N:
+        out.append(
+            f"After the stop at {fmt(s.get('stop_time_s'), 's')} the arm holds where it stopped "
+            f"and the person stays clamped: {fmt(residual, 'N')} on the body region at the end "
+            f"of the run ({fmt(simulated, 's')}). Nothing in the simulated stack backs the "
+            "tool off; releasing the person is left to the application."
+        )
+    if s.get("sustained_oscillation"):
+        how = "" if s.get("oscillation_resolved_in_log") else " (faster than the log resolves)"
+        out.append(
+            f"Sustained oscillation at the end of the run: joint {s.get('oscillation_joint')}, "
+            f"{fmt(s.get('oscillation_amplitude_rad_s'), 'rad/s')}{how}. The run did not "
+            "diverge, but the arm does not come to rest."
+        )
+    if s.get("stop_threshold_within_force_limit") is False:
+        out.append(
+            f"The stop threshold {fmt(s.get('stop_threshold_N'), 'N')} is above the force limit "
+            f"{fmt(s.get('force_limit_N'), 'N')} it protects."
+        )
+    return out
 
 
 def _iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> None:
@@ -880,12 +1001,22 @@ def _annex_a_page(doc: Document, table: str, highlight: set[str]) -> None:
     )
 
 
-def _appendix(doc: Document, design: DesignFolder | None, runs: Sequence[RunFolder]) -> None:
+def _appendix(
+    doc: Document,
+    design: DesignFolder | None,
+    runs: Sequence[RunFolder],
+    generated: str,
+    command: str | None,
+) -> None:
     doc.new_page(APPENDIX)
+    _provenance(doc, design, runs, generated, command)
+    doc.heading("Configurations")
     doc.paragraph(
         "The resolved configuration of every run (scenario.yaml as written by the run, "
         "loadable with hrisafe simulate) and the design (design.yaml, loadable with "
-        "hrisafe simulate SCENARIO --config design.yaml), verbatim.",
+        "hrisafe simulate SCENARIO --config design.yaml). Numbers are shown with "
+        f"{SIGNIFICANT} significant digits; the sha256 is that of the file as written, whose "
+        "numbers are exact.",
         size=8,
     )
     files = []
@@ -895,8 +1026,33 @@ def _appendix(doc: Document, design: DesignFolder | None, runs: Sequence[RunFold
     for path, text, digest in files:
         doc.heading(str(path), size=9.5)
         doc.paragraph(f"sha256 {digest}", size=7)
-        doc.lines(text.rstrip("\n").splitlines(), size=7)
+        lines = rounded_yaml(text).rstrip("\n").splitlines()
+        doc.lines(two_columns(lines, APPENDIX_COLUMN), size=APPENDIX_SIZE)
         doc.space(8)
+
+
+def two_columns(lines: Sequence[str], width: int, gap: int = 3) -> list[str]:
+    """``lines`` set in two columns ``width`` characters wide (longer lines wrap with an
+    indent), the first half on the left, read down then across."""
+    cells: list[str] = []
+    for line in lines:
+        indent = " " * (len(line) - len(line.lstrip()) + 4)
+        cells += textwrap.wrap(line, width, subsequent_indent=indent, drop_whitespace=False) or [""]
+    half = (len(cells) + 1) // 2
+    left, right = cells[:half], cells[half:]
+    return [
+        f"{a.rstrip():<{width}}{' ' * gap}{b.rstrip()}".rstrip()
+        for a, b in zip(left, right + [""] * (half - len(right)), strict=True)
+    ]
+
+
+def rounded_yaml(text: str) -> str:
+    """``text`` with every decimal number printed by :func:`fmt` (comments and keys kept)."""
+    return _DECIMAL.sub(lambda m: fmt(float(m.group(0))), text)
+
+
+#: A decimal number in YAML text (a digit and a point; not part of a word or a version).
+_DECIMAL = re.compile(r"(?<![\w.])-?(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?(?![\w.])")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -918,7 +1074,6 @@ def build_report(
     runs: Sequence[RunFolder] = (),
     *,
     now: datetime | None = None,
-    dpi: int = PLOT_DPI,
     command: str | None = None,
 ) -> ReportResult:
     """Write the PDF report of ``design`` and ``runs`` to ``out`` (atomically).
@@ -928,7 +1083,6 @@ def build_report(
         design: a design folder (:func:`hrisafe.reports.inputs.load_design`), or None.
         runs: run folders (:func:`hrisafe.reports.inputs.load_run`), in the order shown.
         now: the report's date (default: now, UTC).
-        dpi: resolution of the run plots [dots per inch].
         command: the command line that asked for the report (shown on the title page).
 
     Returns:
@@ -948,12 +1102,12 @@ def build_report(
     passed = overall_verdict(checks)
     anchor = design.config_hash if design is not None else runs[0].config_hash
     doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
-    _summary_page(doc, design, runs, assessments, checks, passed, generated, command)
+    _summary_page(doc, design, runs, assessments, checks, passed)
     if design is not None:
         _gain_design_pages(doc, design)
         _certificates_page(doc, design)
     for run, title in zip(runs, run_titles(runs), strict=True):
-        _run_pages(doc, run, title, dpi)
+        _run_pages(doc, run, title)
     if runs:
         _iso_pages(doc, assessments)
     tables: dict[str, set[str]] = {}
@@ -965,7 +1119,7 @@ def build_report(
         tables.setdefault(t, set()).add(str(design.design.get("region")))
     for table, regions in tables.items():
         _annex_a_page(doc, table, regions)
-    _appendix(doc, design, runs)
+    _appendix(doc, design, runs, generated, command)
     path = Path(out)
     pages = doc.save(
         path,
@@ -975,4 +1129,4 @@ def build_report(
             "Keywords": "ISO/TS 15066; Kinova Gen3; admittance control; hrisafe",
         },
     )
-    return ReportResult(path, pages, doc.page_titles(), passed, list(checks))
+    return ReportResult(path, pages, doc.page_titles(), passed, list(checks), doc.page_fill())

@@ -21,34 +21,75 @@ def _log():
     }
 
 
-def test_positions_are_drawn_per_axis_in_thesis_colours():
+def test_positions_are_deviations_in_mm_per_axis_in_thesis_colours():
     log = _log()
     fig = plots.plot_positions(log)
     axes = fig.get_axes()
-    assert len(axes) == 3
-    for i, ax in enumerate(axes):
+    assert len(axes) == 4  # X, Y, Z and the tracking error
+    start = log["actual_position"][0]
+    for i, ax in enumerate(axes[:3]):
         lines = {line.get_label(): line for line in ax.get_lines()}
         assert to_hex(lines["desired"].get_color()) == plots.DESIRED_COLOR
         assert to_hex(lines["admittance"].get_color()) == plots.ADMITTANCE_COLOR
         assert to_hex(lines["real"].get_color()) == plots.ACTUAL_COLOR
-        assert np.array_equal(lines["real"].get_ydata(), log["actual_position"][:, i])
+        # Deviation from the real start, in mm (Y: -30 mm/s; X, Z: constant offsets).
+        expected = 1000.0 * (log["actual_position"][:, i] - start[i])
+        assert np.allclose(lines["real"].get_ydata(), expected)
         assert np.array_equal(lines["desired"].get_xdata(), T)
+        assert f"{1000.0 * start[i]:.1f} mm" in ax.get_ylabel()
+    assert np.allclose(
+        lines["desired"].get_ydata(), 1000.0 * (log["desired_position"][:, 2] - start[2])
+    )
+    (err,) = axes[3].get_lines()
+    assert np.allclose(err.get_ydata(), 1000.0 * np.hypot(0.006, 0.001))  # |real - desired|
 
 
-def test_forces_are_magnitudes_with_the_limit_and_stop():
+def test_forces_show_the_body_force_the_threshold_and_the_limit_apart():
     log = _log()
-    fig = plots.plot_forces(log, force_limit=35.0, stop_time=1.25, region_limit=150.0)
+    log["body_force"] = log["contact_force"] - [0.0, 2.0, 0.0]  # less a 2 N push along y
+    fig = plots.plot_forces(
+        log, stop_threshold=32.7, force_limit=35.0, limit_label="quasi-static", stop_time=1.25
+    )
     (ax,) = fig.get_axes()
     lines = {line.get_label().split(" (")[0]: line for line in ax.get_lines()}
     assert np.allclose(lines["contact force"].get_ydata(), 5.0 * T)  # |(0, 3t, 4t)|
     assert np.allclose(lines["estimated force"].get_ydata(), np.hypot(2.9 * T, 4.0 * T))
-    assert np.allclose(lines["limit 35 N"].get_ydata(), 35.0)
-    assert np.allclose(lines["region limit 150 N"].get_ydata(), 150.0)
+    assert np.allclose(lines["body-region force"].get_ydata(), np.hypot(3.0 * T - 2.0, 4.0 * T))
+    assert np.allclose(lines["stop threshold 32.7 N"].get_ydata(), 32.7)
+    assert np.allclose(lines["force limit 35 N"].get_ydata(), 35.0)
     assert np.allclose(lines["stop at 1.250 s"].get_xdata(), 1.25)
+    texts = [t.get_text() for t in ax.texts]
+    peak = float(np.max(np.hypot(3.0 * T - 2.0, 4.0 * T)))
+    assert f"peak body force {peak:.2f} N at 2.000 s" in texts
+    # Stopped with the body still pressed at the end: remarked on the plot.
+    assert any(t.startswith("held after the stop:") for t in texts)
+
+
+def test_each_actuator_size_has_its_own_labelled_limit():
+    fig = plots.plot_joint_torques(_log())
+    axes = fig.get_axes()
+    assert len(axes) == 2  # GEN3_URDF_V12: 39 N m joints 1-4, 9 N m joints 5-7
+    for ax, (limit, joints) in zip(axes, ([39.0, (1, 2, 3, 4)], [9.0, (5, 6, 7)]), strict=True):
+        labels = [line.get_label() for line in ax.get_lines()]
+        assert [f"joint {j}" for j in joints] == labels[: len(joints)]
+        first, last = joints[0], joints[-1]
+        assert f"limit +-{limit:g} N m (joints {first}-{last})" in labels
+        ys = {float(line.get_ydata()[0]) for line in ax.get_lines()[len(joints) :]}
+        assert ys == {limit, -limit}
+        assert ax.get_ylim()[1] > limit  # the limit is inside the panel
+
+
+def test_a_figure_can_be_drawn_into_a_given_subfigure():
+    from matplotlib.figure import Figure
+
+    page = Figure(figsize=(8, 11))
+    sub = page.add_subfigure(page.add_gridspec(2, 1)[0])
+    assert plots.plot_forces(_log(), stop_threshold=35.0, fig=sub) is sub
+    assert len(sub.get_axes()) == 1 and sub.get_axes()[0].figure is sub
 
 
 def test_save_run_plots_writes_the_applicable_files(tmp_path):
-    summary = {"scenario": "x", "force_limit_N": 35.0, "stop_time_s": None, "task": "cartesian"}
+    summary = {"scenario": "x", "stop_threshold_N": 35.0, "stop_time_s": None, "task": "cartesian"}
     paths = plots.save_run_plots(_log(), summary, tmp_path)
     assert sorted(p.name for p in paths) == ["forces.png", "joint_torques.png", "positions.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)

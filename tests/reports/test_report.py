@@ -16,11 +16,12 @@ import shutil
 import numpy as np
 import pypdf
 import pytest
+import yaml
 
 from hrisafe.errors import ConfigError
 from hrisafe.reports.formatting import fmt
 from hrisafe.reports.inputs import load_design, load_run
-from hrisafe.reports.report import build_report
+from hrisafe.reports.report import APPENDIX_COLUMN, build_report, rounded_yaml
 
 EXPECTED_SECTIONS = [
     "Summary",
@@ -39,7 +40,7 @@ def report(design_dir, tmp_path_factory):
     design = load_design(design_dir)
     runs = [load_run(p) for p in design.run_dirs]
     out = tmp_path_factory.mktemp("pdf") / "report.pdf"
-    result = build_report(out, design, runs, dpi=40)
+    result = build_report(out, design, runs)
     pages = [p.extract_text() for p in pypdf.PdfReader(out).pages]
     return result, pages
 
@@ -54,8 +55,8 @@ def test_pages_open_with_titles_in_order_and_numbered(report):
     assert list(dict.fromkeys(sections)) == EXPECTED_SECTIONS
     for text, title in zip(pages, result.page_titles, strict=True):
         assert title in text  # the header carries the page's title
-    # A run takes two pages (summary and positions; forces, torques and the torque table).
-    assert sections.count("Run: clamping") == 2
+    # A run takes two or three pages (summary, positions, forces, torques, the torque table).
+    assert 2 <= sections.count("Run: clamping") <= 3
 
 
 def test_design_numbers_appear_exactly_as_in_design_json(report, design_dir):
@@ -114,14 +115,107 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
     ) in text.replace("\n", " ")
 
 
-def test_appendix_holds_every_config_verbatim(report, design_dir):
+def test_appendix_holds_every_config_with_its_numbers_rounded(report, design_dir):
     _, pages = report
     appendix = "\n".join(p for p in pages if "Appendix: configurations" in p)
-    for line in (design_dir / "design.yaml").read_text().splitlines():
-        assert line.strip() in appendix
+    design_yaml = (design_dir / "design.yaml").read_text()
     scenario = (design_dir / "runs" / "clamping" / "scenario.yaml").read_text()
-    for line in scenario.splitlines()[:20]:
-        assert line.strip() in appendix
+    assert re.search(r"\d\.\d{9,}", design_yaml)  # the files hold 17-digit floats...
+    assert not re.search(r"\d\.\d{9,}", appendix)  # ...the appendix does not
+    # Every line, numbers printed by fmt (5 significant digits): the damping 124.519... reads
+    # 124.52 (set in two columns, so short lines are checked as they stand).
+    damping = yaml.safe_load(design_yaml)["admittance"]["damping"]
+    assert f"damping: [{', '.join(fmt(v) for v in damping)}]" in appendix
+    for text in (design_yaml, scenario):
+        for line in rounded_yaml(text).splitlines():
+            if len(line) <= APPENDIX_COLUMN:
+                assert line.strip() in appendix
+    assert "Provenance" in appendix
+
+
+def test_the_text_has_no_contradictory_verdicts(report):
+    # Extracted text only: whatever the report says passed or failed must agree with its
+    # overall verdict, and no within_* key is left without naming what it compares with.
+    result, pages = report
+    assert_consistent_verdicts(pages)
+    runs = "\n".join(p for p, t in zip(pages, result.page_titles, strict=True) if "Run:" in t)
+    assert not re.search(r"^within_limit\b", runs, flags=re.M)  # said nothing of what against
+    assert re.search(r"^within_force_limit\s+(yes|no)$", runs, flags=re.M)
+    assert re.search(r"^stop_threshold_N\s+\d", runs, flags=re.M)
+
+
+def assert_consistent_verdicts(pages):
+    text = "\n".join(pages)
+    (overall,) = re.findall(r"Overall verdict: (PASS|FAIL)", pages[0])
+    checks = re.findall(r"^(PASS|FAIL|-)\s{2}(?:design|certificate|run)", pages[0], flags=re.M)
+    failed_checks = checks.count("FAIL")
+    bad_keys = re.findall(
+        r"^(within_force_limit|within_body_region_limit)\s+no$|"
+        r"^(sustained_oscillation|diverged)\s+yes$",
+        text,
+        flags=re.M,
+    )
+    iso_fail = re.findall(r"^\S+\s+(?:transient|quasi-static|no contact).*\sFAIL$", text, re.M)
+    if overall == "PASS":
+        assert failed_checks == 0 and not bad_keys and not iso_fail, (bad_keys, iso_fail)
+    else:
+        assert failed_checks > 0
+    return overall
+
+
+def test_a_failing_run_key_fails_the_report_in_its_text(design_dir, tmp_path):
+    # within_force_limit false in a run's summary.json: the report's verdict follows it.
+    copy = shutil.copytree(design_dir, tmp_path / "design")
+    path = copy / "runs" / "clamping" / "summary.json"
+    summary = json.loads(path.read_text())
+    summary.update(within_force_limit=False, sustained_oscillation=True)
+    path.write_text(json.dumps(summary))
+    run = load_run(copy / "runs" / "clamping")
+    result = build_report(tmp_path / "r.pdf", None, [run])
+    pages = [p.extract_text() for p in pypdf.PdfReader(tmp_path / "r.pdf").pages]
+    assert not result.passed and assert_consistent_verdicts(pages) == "FAIL"
+    assert "FAIL  run clamping: no sustained oscillation" in pages[0].replace("\n", " ")
+
+
+def test_no_near_empty_pages_and_vector_run_plots(report):
+    result, pages = report
+    # Every page but the last covers at least a quarter of its body.
+    fill = dict(zip(result.page_titles, result.page_fill, strict=True))
+    assert min(result.page_fill[:-1]) >= 0.25, fill
+    reader = pypdf.PdfReader(result.path)
+    for page, title in zip(reader.pages, result.page_titles, strict=True):
+        if title.startswith("Run:"):
+            assert not page.images, title  # drawn as vector graphics, not embedded rasters
+    run_text = "\n".join(p for p, t in zip(pages, result.page_titles, strict=True) if "Run:" in t)
+    # The plots' own text is in the PDF: deviations in mm, each actuator size's limit, the
+    # body force behind the verdict, the stop threshold and the limit it protects.
+    for label in (
+        "X - 447.0 mm",
+        "tracking error",
+        "limit +-39 N m (joints 1-4)",
+        "limit +-9 N m (joints 5-7)",
+        "body-region force (the limit applies)",
+        "stop threshold",
+        "force limit 35 N",
+        "peak body force",
+    ):
+        assert label in run_text, label
+    pareto = "\n".join(p for p in pages if "Pareto front" in p)
+    assert "force limit of the design [N]" in pareto and "worst steady position error [m]" in pareto
+
+
+def test_shortened_runs_and_a_person_left_clamped_are_remarked(report, design_dir):
+    # The fixture's runs are 0.8 s and 2.0 s of the scenarios' 12 s; the clamping run stops and
+    # the arm holds the person against the wall to the end.
+    result, pages = report
+    clamping = "\n".join(p for p in pages if "Run: clamping" in p).replace("\n", " ")
+    summary = json.loads((design_dir / "runs" / "clamping" / "summary.json").read_text())
+    assert "Shortened run: 2 s simulated of the clamping scenario's 12 s" in clamping
+    assert summary["stopped"] and summary["final_body_force_N"] > 0.5
+    assert f"stays clamped: {fmt(summary['final_body_force_N'], 'N')}" in clamping
+    annex = "\n".join(p for p in pages if "Annex A limits" in p).replace("\n", " ")
+    assert "A. Abbate" in annex and "section 2.4, Table 1" in annex
+    assert "7a30b0b5" not in "\n".join(pages)
 
 
 def test_a_failed_check_turns_the_verdict(design_dir, tmp_path):
@@ -130,7 +224,7 @@ def test_a_failed_check_turns_the_verdict(design_dir, tmp_path):
     data["certificates"]["passivity"]["holds"] = False
     (copy / "design.json").write_text(json.dumps(data))
     design = load_design(copy)
-    result = build_report(tmp_path / "r.pdf", design, [], dpi=40)
+    result = build_report(tmp_path / "r.pdf", design, [])
     assert not result.passed
     failed = [c.what for c in result.checks if c.passed is False]
     assert len(failed) == 1 and failed[0].startswith("certificate passivity holds")
@@ -154,7 +248,7 @@ def test_nothing_to_report_is_an_error(tmp_path):
 
 def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
     run = load_run(design_dir / "runs" / "clamping")
-    result = build_report(tmp_path / "r.pdf", None, [run], dpi=30)
+    result = build_report(tmp_path / "r.pdf", None, [run])
     assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
         "Summary",
         "Run: clamping",
