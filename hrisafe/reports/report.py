@@ -471,6 +471,7 @@ def _summary_page(
     assessments: Sequence[RegionAssessment],
     checks: Sequence[Check],
     passed: bool,
+    generated: str,
 ) -> None:
     doc.new_page(SUMMARY)
     doc.paragraph("Safety assessment report", size=18, weight="bold")
@@ -497,7 +498,10 @@ def _summary_page(
             size=8.5,
         )
     doc.heading("What was assessed")
-    pairs = [("scenarios", ", ".join(r.name for r in runs) or "none (design only)")]
+    pairs = [
+        ("generated", generated),
+        ("scenarios", ", ".join(r.name for r in runs) or "none (design only)"),
+    ]
     regions = sorted({(a.region, a.table) for a in assessments if a.region is not None})
     if design is not None:
         d = design.design
@@ -1102,7 +1106,9 @@ def build_report(
     passed = overall_verdict(checks)
     anchor = design.config_hash if design is not None else runs[0].config_hash
     doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
-    _summary_page(doc, design, runs, assessments, checks, passed)
+    _summary_page(
+        doc, design, runs, assessments, checks, passed, f"{generated} by {command or '-'}"
+    )
     if design is not None:
         _gain_design_pages(doc, design)
         _certificates_page(doc, design)
