@@ -55,7 +55,7 @@ THESIS_P_DESIRED = (0.447, -0.251, 0.431)
 #: Kinova's maximum Cartesian translation speed [m/s] (thesis Table 2).
 MAX_TOOL_SPEED = 0.5
 #: Longest simulated duration a command runs without ``--force`` [s]: ten times the longest
-#: built-in scenario (12 s); a run simulates at about real time, so more is minutes of waiting.
+#: built-in scenario (12 s). A typo such as ``duration=1e9`` would otherwise run for days.
 MAX_DURATION = 120.0
 #: Largest discrete plant step accepted [s]: ten arm-loop periods.
 MAX_PLANT_TIME_STEP = 10 * TIME_STEP
@@ -541,8 +541,8 @@ def check_duration(cfg: ScenarioConfig, force: bool = False) -> None:
     """Refuse a simulated ``duration`` above :data:`MAX_DURATION` unless ``force``."""
     if cfg.duration > MAX_DURATION and not force:
         raise ParameterError(
-            f"duration must be <= {MAX_DURATION:g} s (about as long in wall time) unless "
-            f"--force is given; got {cfg.duration:g}",
+            f"duration must be <= {MAX_DURATION:g} s unless --force is given (ten times the "
+            f"longest built-in scenario); got {cfg.duration:g}",
             key="duration",
         )
 

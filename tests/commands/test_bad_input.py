@@ -9,7 +9,7 @@ that does not parse or is not a mapping. Its tree is hashed before and after eve
 import pytest
 from _tree import tree_digest
 
-from hrisafe.cli import main
+from hrisafe.cli import COMMANDS, main
 
 FAST = ["--set", "duration=0.2"]
 GRID = ["--grid", "admittance.stiffness=100,200"]
@@ -48,6 +48,8 @@ CASES = [
     (["simulate", "static_push", "--set", "joint_admittance.joint=9"], "joint_admittance.joint"),
     (["simulate", "static_push", "--set", "estimator.bias=[0, 0, 0]"], "estimator.bias"),
     (["simulate", "static_push", "--set", "push.profile=punch"], "push.profile"),
+    (["simulate", "static_push", "--set", "name=../elsewhere"], "name"),
+    (["simulate", "static_push", "--set", "log_period=0"], "log_period"),
     (["simulate", "static_push", "--config", "syntax.yaml"], "syntax.yaml:4:1: YAML syntax error"),
     (["simulate", "static_push", "--config", "list.yaml"], "list.yaml"),
     (["simulate", "static_push", "--config", "typed.yaml"], "typed.yaml:2:12: admittance.damping"),
@@ -73,6 +75,9 @@ CASES = [
     # iso
     (["iso", "--region", "nek"], "nek"),
     (["iso", "--payload", "heavy"], "--payload"),
+    (["iso", "--payload", "nan"], "--payload"),
+    (["iso", "--direction", "up"], "--direction"),
+    (["scenarios", "--bogus"], "--bogus"),
     # sweep
     (["sweep", "static_push"], "--grid"),
     (["sweep", "static_push", "--grid", "admittance.stifness=1,2"], "stifness"),
@@ -133,7 +138,7 @@ def workdir(tmp_path, monkeypatch):
 def test_the_table_covers_every_command():
     assert len(CASES) >= 40
     commands = {argv[0] for argv, _ in CASES}
-    assert {"simulate", "optimize", "iso", "sweep", "reproduce", "report", "demo"} <= commands
+    assert set(COMMANDS) <= commands
 
 
 @pytest.mark.parametrize(("argv", "word"), CASES, ids=[" ".join(a) for a, _ in CASES])
