@@ -126,7 +126,20 @@ def _add_loop(builder, config: str, actuator: ActuatorModel, kwargs: dict) -> Lo
         builder.Connect(
             loop.GetOutputPort("joint_torque"), loop.GetInputPort("measured_joint_torque")
         )
-        return _ports(loop, loop, loop.GetOutputPort("joint_torque"))
+        # The reference [p_d; v_d] gathered from the two desired inputs (no admittance filter).
+        reference = builder.AddSystem(Multiplexer([3, 3]))
+        builder.Connect(reference.get_output_port(0), loop.GetInputPort("reference"))
+        names = ("robot_state", "desired_orientation", "stop")
+        state, orientation, stop = (loop.GetInputPort(n) for n in names)
+        return LoopPorts(
+            loop,
+            state,
+            reference.get_input_port(0),
+            reference.get_input_port(1),
+            orientation,
+            stop,
+            loop.GetOutputPort("joint_torque"),
+        )
     if config in ("pd", "pd+estimator"):
         ctrl = builder.AddSystem(CartesianPdController(actuator, **kwargs))
         ports = _ports(ctrl, ctrl, ctrl.GetOutputPort("joint_torque"))

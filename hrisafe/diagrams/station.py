@@ -429,33 +429,41 @@ def stop_latch(force_limit: float, time_step: float = TIME_STEP) -> SymbolicVect
 
 
 @dataclass(frozen=True)
-class _CartesianController:
-    """The ports of the Cartesian loop's controller side (the PD and the estimator), whichever
-    systems compute them; ``systems`` are the handles for :attr:`Station.systems`."""
+class _CartesianLoop:
+    """The ports of the Cartesian loop (admittance filter, PD, estimator, stop latch), whichever
+    systems compute them.
+
+    Attributes:
+        robot_state: the measured [q; v] input.
+        stop: the PD's stop input still to be wired (``None`` when it obeys the latch inside).
+        joint_torque, robot_sample: the PD's command and bus.
+        external_force, external_joint_torque: the estimator's outputs.
+        admittance_position: the admittance filter's p [m].
+        latch: the stop latch's output (0/1).
+        systems: handles for :attr:`Station.systems`.
+    """
 
     robot_state: InputPort
-    desired_position: InputPort
-    desired_velocity: InputPort
-    desired_orientation: InputPort
-    stop: InputPort
+    stop: InputPort | None
     joint_torque: OutputPort
     robot_sample: OutputPort
     external_force: OutputPort
     external_joint_torque: OutputPort
+    admittance_position: OutputPort
+    latch: OutputPort
     systems: dict
 
-    @classmethod
-    def of(cls, controller, estimator, systems: dict) -> _CartesianController:
-        """The ports by name: the PD's on ``controller``, the estimate's on ``estimator``."""
-        inputs = ("robot_state", "desired_position", "desired_velocity", "desired_orientation")
-        return cls(
-            *(controller.GetInputPort(name) for name in (*inputs, "stop")),
-            joint_torque=controller.GetOutputPort("joint_torque"),
-            robot_sample=controller.GetOutputPort("robot_sample"),
-            external_force=estimator.GetOutputPort("external_force"),
-            external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
-            systems=systems,
-        )
+
+@dataclass(frozen=True)
+class _LoopInputs:
+    """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the filter,
+    the initial state (14), and whether the PD obeys the stop latch."""
+
+    reference: OutputPort
+    orientation: OutputPort
+    admittance: object  # AdmittanceFilter
+    x0: np.ndarray
+    obey_latch: bool
 
 
 def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
@@ -471,32 +479,64 @@ def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
 
 
 def _add_python_loop(
-    builder: DiagramBuilder, station: Station, x0: np.ndarray
-) -> _CartesianController:
-    """The reference: the Python ``CartesianPdController`` and the ``ExternalWrenchEstimator``
-    (its dynamics in C++), the estimator reading the PD's command as its measured torque."""
+    builder: DiagramBuilder, station: Station, inputs: _LoopInputs
+) -> _CartesianLoop:
+    """The reference: the admittance ``LinearSystem``, the Python ``CartesianPdController``,
+    the ``ExternalWrenchEstimator`` (its dynamics in C++; it reads the PD's command as its
+    measured torque) and the C++ :func:`stop_latch`."""
     from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 
     cfg = station.config
+    linear = builder.AddNamedSystem("admittance", inputs.admittance.as_linear_system())
+    mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
+    demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
+    builder.Connect(inputs.reference, mux.get_input_port(0))
+    builder.Connect(mux.get_output_port(0), linear.get_input_port())
+    builder.Connect(linear.get_output_port(), demux.get_input_port(0))
     pd = builder.AddNamedSystem(
         "controller",
         CartesianPdController(
             actuator=cfg.actuator,
             time_step=TIME_STEP,
-            initial_state=x0,
+            initial_state=inputs.x0,
             **_pd_gains(cfg, station.q0),
         ),
     )
+    builder.Connect(demux.get_output_port(0), pd.GetInputPort("desired_position"))
+    builder.Connect(demux.get_output_port(1), pd.GetInputPort("desired_velocity"))
+    builder.Connect(inputs.orientation, pd.GetInputPort("desired_orientation"))
     # The PD starts with the gravity compensation at x0, the estimator's default torque.
-    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg, x0))
+    estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg, inputs.x0))
     builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
     builder.Connect(pd.GetOutputPort("joint_torque"), estimator.GetInputPort("joint_torque"))
-    return _CartesianController.of(pd, estimator, {"controller": pd, "estimator": estimator})
+    force_hat = estimator.GetOutputPort("external_force")
+    builder.Connect(force_hat, mux.get_input_port(1))
+    latch = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.force_limit))
+    builder.Connect(force_hat, latch.get_input_port())
+    stop = pd.GetInputPort("stop")
+    if inputs.obey_latch:
+        builder.Connect(latch.get_output_port(), stop)
+    return _CartesianLoop(
+        robot_state=pd.GetInputPort("robot_state"),
+        stop=None if inputs.obey_latch else stop,
+        joint_torque=pd.GetOutputPort("joint_torque"),
+        robot_sample=pd.GetOutputPort("robot_sample"),
+        external_force=force_hat,
+        external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
+        admittance_position=demux.get_output_port(0),
+        latch=latch.get_output_port(),
+        systems={
+            "admittance": linear,
+            "controller": pd,
+            "estimator": estimator,
+            "monitor": latch,
+        },
+    )
 
 
 def _add_loop_kernel(
-    builder: DiagramBuilder, station: Station, x0: np.ndarray
-) -> _CartesianController:
+    builder: DiagramBuilder, station: Station, inputs: _LoopInputs
+) -> _CartesianLoop:
     """The same laws as :func:`_add_python_loop` in one compiled kernel (``CartesianLoop``);
     its measured joint torque is its own command, as the Python estimator reads it."""
     from hrisafe.systems.cartesian_pd_controller import PdGains
@@ -509,12 +549,33 @@ def _add_loop_kernel(
             cfg.actuator,
             gains=PdGains.resolve(**_pd_gains(cfg, station.q0)),
             estimator=EstimatorSettings(**_estimator_settings(cfg)),
+            admittance=inputs.admittance,
+            force_limit=cfg.safety.force_limit,
+            stop_from_latch=inputs.obey_latch,
             time_step=TIME_STEP,
-            initial_state=x0,
+            initial_state=inputs.x0,
         ),
     )
+    builder.Connect(inputs.reference, loop.GetInputPort("reference"))
+    builder.Connect(inputs.orientation, loop.GetInputPort("desired_orientation"))
     builder.Connect(loop.GetOutputPort("joint_torque"), loop.GetInputPort("measured_joint_torque"))
-    return _CartesianController.of(loop, loop, {"controller": loop, "estimator": loop})
+    stop = loop.GetInputPort("stop")
+    if inputs.obey_latch:  # the stop input is not read; it still needs a value
+        idle = builder.AddNamedSystem("stop_input_unused", ConstantVectorSource(np.zeros(1)))
+        builder.Connect(idle.get_output_port(), stop)
+    adm = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
+    builder.Connect(loop.GetOutputPort("admittance_output"), adm.get_input_port(0))
+    return _CartesianLoop(
+        robot_state=loop.GetInputPort("robot_state"),
+        stop=None if inputs.obey_latch else stop,
+        joint_torque=loop.GetOutputPort("joint_torque"),
+        robot_sample=loop.GetOutputPort("robot_sample"),
+        external_force=loop.GetOutputPort("external_force"),
+        external_joint_torque=loop.GetOutputPort("external_joint_torque"),
+        admittance_position=adm.get_output_port(0),
+        latch=loop.GetOutputPort("stop"),
+        systems={"admittance": loop, "controller": loop, "estimator": loop, "monitor": loop},
+    )
 
 
 def _wire_cartesian(
@@ -537,28 +598,25 @@ def _wire_cartesian(
     admittance = AdmittanceFilter(
         a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=t.start
     )
-    linear = builder.AddNamedSystem("admittance", admittance.as_linear_system())
-    mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
-    demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
-    builder.Connect(traj.get_output_port(), mux.get_input_port(0))
-    builder.Connect(mux.get_output_port(0), linear.get_input_port())
-    builder.Connect(linear.get_output_port(), demux.get_input_port(0))
-
-    x0 = np.concatenate([station.q0, np.zeros(NUM_JOINTS)])
-    ctrl = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, x0)
     quat = RotationMatrix(R0).ToQuaternion()
     orientation = builder.AddNamedSystem(
         "desired_orientation",
         ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
     )
-    builder.Connect(plant.get_state_output_port(gen3.model_instance), ctrl.robot_state)
-    builder.Connect(demux.get_output_port(0), ctrl.desired_position)
-    builder.Connect(demux.get_output_port(1), ctrl.desired_velocity)
-    builder.Connect(orientation.get_output_port(), ctrl.desired_orientation)
-    builder.Connect(ctrl.joint_torque, plant.get_actuation_input_port(gen3.model_instance))
-    force_hat = ctrl.external_force
-    builder.Connect(force_hat, mux.get_input_port(1))
+    inputs = _LoopInputs(
+        reference=traj.get_output_port(),
+        orientation=orientation.get_output_port(),
+        admittance=admittance,
+        x0=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
+        obey_latch=cfg.safety.stop and not online_monitor,
+    )
+    loop = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, inputs)
+    builder.Connect(plant.get_state_output_port(gen3.model_instance), loop.robot_state)
+    builder.Connect(loop.joint_torque, plant.get_actuation_input_port(gen3.model_instance))
+    force_hat = loop.external_force
+    station.systems.update(trajectory=traj, admittance_filter=admittance, **loop.systems)
 
+    stop_port = loop.latch
     if online_monitor:
         region = None
         if cfg.human.mode != "none":
@@ -566,44 +624,35 @@ def _wire_cartesian(
 
             region = load_region(cfg.human.region, cfg.human.table)
         monitor = builder.AddNamedSystem(
-            "monitor",
+            "monitor_online",
             ContactSafetyMonitor(
                 force_limit=cfg.safety.force_limit, region=region, time_step=TIME_STEP
             ),
         )
         builder.Connect(force_hat, monitor.GetInputPort("contact_force"))
         stop_port = monitor.GetOutputPort("stop")
+        station.systems["monitor"] = monitor
         _log(builder, station, "monitor_contact_type", monitor.GetOutputPort("contact_type"))
         _log(builder, station, "monitor_within_limit", monitor.GetOutputPort("within_limit"))
-    else:
-        monitor = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.force_limit))
-        builder.Connect(force_hat, monitor.get_input_port())
-        stop_port = monitor.get_output_port()
-    if cfg.safety.stop:
-        builder.Connect(stop_port, ctrl.stop)
-    else:
-        never = builder.AddNamedSystem("no_stop", ConstantVectorSource(np.zeros(1)))
-        builder.Connect(never.get_output_port(), ctrl.stop)
+    if loop.stop is not None:
+        if cfg.safety.stop:
+            builder.Connect(stop_port, loop.stop)
+        else:
+            never = builder.AddNamedSystem("no_stop", ConstantVectorSource(np.zeros(1)))
+            builder.Connect(never.get_output_port(), loop.stop)
 
-    station.systems.update(
-        trajectory=traj,
-        admittance=linear,
-        admittance_filter=admittance,
-        monitor=monitor,
-        **ctrl.systems,
-    )
     desired = builder.AddNamedSystem("desired_split", Demultiplexer([3, 3]))
     builder.Connect(traj.get_output_port(), desired.get_input_port(0))
     _log(builder, station, "desired_position", desired.get_output_port(0))
-    _log(builder, station, "admittance_position", demux.get_output_port(0))
+    _log(builder, station, "admittance_position", loop.admittance_position)
     p_WE = builder.AddNamedSystem(
         "actual_position", MatrixGain(_selector(SAMPLE.p_WE, SAMPLE.size))
     )
-    builder.Connect(ctrl.robot_sample, p_WE.get_input_port())
+    builder.Connect(loop.robot_sample, p_WE.get_input_port())
     _log(builder, station, "actual_position", p_WE.get_output_port())
     _log(builder, station, "estimated_force", force_hat)
-    _log(builder, station, "estimated_joint_torque", ctrl.external_joint_torque)
-    _log(builder, station, "joint_torque", ctrl.joint_torque)
+    _log(builder, station, "estimated_joint_torque", loop.external_joint_torque)
+    _log(builder, station, "joint_torque", loop.joint_torque)
     _log(builder, station, "stop", stop_port)
 
 

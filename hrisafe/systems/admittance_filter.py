@@ -257,8 +257,12 @@ class AdmittanceFilter(LeafSystem):
         ``context.SetDiscreteState(filter.state_vector(p, v))``.
         """
         system = LinearSystem(self._A, self._B, self._C, self._D, self._time_step)
-        system.configure_default_state(self.state_vector(self._initial_position))
+        system.configure_default_state(self.initial_state())
         return system
+
+    def initial_state(self) -> np.ndarray:
+        """The state [p_0; 0] (6) [m; m/s] the filter starts from (:meth:`state_vector`)."""
+        return self.state_vector(self._initial_position)
 
     @staticmethod
     def state_vector(position, velocity=(0.0, 0.0, 0.0)) -> np.ndarray:

@@ -33,7 +33,12 @@ from functools import cache
 import casadi as ca
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Multiplexer
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    Demultiplexer,
+    MatrixGain,
+    Multiplexer,
+)
 
 from hrisafe.codegen import CompiledKernel, compile_kernel
 from hrisafe.errors import ParameterError, require_positive, require_vector
@@ -112,11 +117,38 @@ def _layout_fields(layout: Layout) -> list[tuple[str, int]]:
     return list(zip(layout.fields, layout.sizes(), strict=True))
 
 
-#: The fused loop: the PD's inputs, then the estimator's measured torque and noise; the memories
-#: and parameters of both parts.
-LOOP_INPUT = Layout(*_layout_fields(PD_INPUT), ("tau_meas", _N), ("noise", _N))
-LOOP_MEMORY = Layout(*_layout_fields(PD_MEMORY), *_layout_fields(EST_MEMORY))
-LOOP_PARAMS = Layout(*_layout_fields(PD_PARAMS), *_layout_fields(EST_PARAMS))
+#: The admittance filter's discrete LinearSystem (``AdmittanceFilter.as_linear_system``):
+#: state [p; v] (6) [m; m/s], input [p_d; v_d; F] (9), output [p; v; a] (9); the matrices are
+#: parameters, column-major.
+ADM_STATES, ADM_INPUTS, ADM_OUTPUTS = 6, 9, 9
+ADM_PARAMS = Layout(
+    ("A", ADM_STATES * ADM_STATES),
+    ("B", ADM_STATES * ADM_INPUTS),
+    ("C", ADM_OUTPUTS * ADM_STATES),
+    ("D", ADM_OUTPUTS * ADM_INPUTS),
+)
+#: The stop latch: the force limit [N], and whether the PD obeys the latch (1) or the stop
+#: input (0).
+STOP_PARAMS = Layout(("force_limit", 1), ("internal_stop", 1))
+
+#: The fused loop: the measured state, the reference motion [p_d; v_d] the admittance filter
+#: tracks, the desired orientation, an external stop, the measured torque and the noise; the
+#: memories and parameters of the PD, the estimator, the admittance filter and the stop latch.
+LOOP_INPUT = Layout(
+    ("x", 2 * _N), ("reference", 6), ("quat", 4), ("stop", 1), ("tau_meas", _N), ("noise", _N)
+)
+LOOP_MEMORY = Layout(
+    *_layout_fields(PD_MEMORY),
+    *_layout_fields(EST_MEMORY),
+    ("admittance", ADM_STATES),
+    ("latch", 1),
+)
+LOOP_PARAMS = Layout(
+    *_layout_fields(PD_PARAMS),
+    *_layout_fields(EST_PARAMS),
+    *_layout_fields(ADM_PARAMS),
+    *_layout_fields(STOP_PARAMS),
+)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -250,18 +282,43 @@ def _function(name: str, inputs: Layout, memory: Layout, params: Layout, law) ->
     return ca.Function(name, [u, m, p, estimate], [m_new], {"cse": True})
 
 
+def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> dict:
+    """One tick of the whole loop, every part reading the others' last outputs (the memory):
+    the admittance filter and the stop latch read the last force estimate, the PD reads the
+    filter's output and the latch, the estimator the last bus and the measured torque."""
+    force = m["wrench"][3:6]  # [N], the estimate served since the last tick
+    adm_u = ca.vertcat(u["reference"], force)
+    A = ca.reshape(p["A"], ADM_STATES, ADM_STATES)
+    B = ca.reshape(p["B"], ADM_STATES, ADM_INPUTS)
+    C = ca.reshape(p["C"], ADM_OUTPUTS, ADM_STATES)
+    D = ca.reshape(p["D"], ADM_OUTPUTS, ADM_INPUTS)
+    y = C @ m["admittance"] + D @ adm_u  # the filter's output, the PD's desired motion
+    limit = p["force_limit"][0]
+    tripped = ca.if_else(ca.dot(force, force) > limit * limit, 1.0, 0.0)
+    stop = ca.if_else(p["internal_stop"][0] > 0.5, m["latch"], u["stop"])
+    pd_u = {"x": u["x"], "p_d": y[0:3], "v_d": y[3:6], "quat": u["quat"], "stop": stop}
+    new = pd_step(arm, pd_u, m, p)
+    est_u = {"bus": m["bus"], "tau_meas": u["tau_meas"], "noise": u["noise"]}
+    new.update(estimator_step(arm, est_u, m, p, periodic))
+    # The filter and the latch update on the periodic ticks only (not at initialization).
+    tick = periodic > 0.5
+    new["admittance"] = ca.if_else(tick, A @ m["admittance"] + B @ adm_u, m["admittance"])
+    new["latch"] = ca.if_else(tick, ca.fmax(m["latch"], tripped), m["latch"])
+    return new
+
+
 @cache
 def loop_kernel_function() -> ca.Function:
-    """``loop_step(u, m, p, estimate) -> m'``: the PD and the estimator in one update."""
+    """``loop_step(u, m, p, periodic) -> m'``: the admittance filter, the stop latch, the PD and
+    the estimator in one update (:func:`loop_step`)."""
     arm = symbolic_arm()
-
-    def law(u, m, p, estimate):
-        new = pd_step(arm, u, m, p)
-        est_u = {"bus": m["bus"], "tau_meas": u["tau_meas"], "noise": u["noise"]}
-        new.update(estimator_step(arm, est_u, m, p, estimate))
-        return new
-
-    return _function("hrisafe_loop_step", LOOP_INPUT, LOOP_MEMORY, LOOP_PARAMS, law)
+    return _function(
+        "hrisafe_loop_step",
+        LOOP_INPUT,
+        LOOP_MEMORY,
+        LOOP_PARAMS,
+        lambda u, m, p, periodic: loop_step(arm, u, m, p, periodic),
+    )
 
 
 @cache
@@ -366,7 +423,10 @@ class KernelSystem(LeafSystem):
         self._kernel = kernel
         self._check = check
         u_size, m_size, p_size, _ = kernel.signature.inputs
-        kernel.inputs[2][:] = require_vector("params", params, p_size)
+        params = np.asarray(params, dtype=float)
+        if params.shape != (p_size,) or np.isnan(params).any():
+            raise ParameterError(f"params must be {p_size} numbers; got shape {params.shape}")
+        kernel.inputs[2][:] = params  # an infinite entry is allowed (a latch never tripping)
         self._u, self._m, self._flag = kernel.inputs[0], kernel.inputs[1], kernel.inputs[3]
         self._m_new = kernel.outputs[0]
         self._in = self.DeclareVectorInputPort("input", u_size)
@@ -399,16 +459,17 @@ class KernelSystem(LeafSystem):
 
 
 class CartesianLoop(Diagram):
-    """The Cartesian PD controller and the wrench estimator computed by one compiled kernel:
-    the ports, laws and timing of ``CartesianPdController`` + ``ExternalWrenchEstimator``.
+    """The admittance filter, the stop latch, the Cartesian PD controller and the wrench
+    estimator computed by one compiled kernel, with the laws and timing of the station's
+    ``LinearSystem`` filter, ``stop_latch``, ``CartesianPdController`` and
+    ``ExternalWrenchEstimator``.
 
     .. pydrake_system::
 
         name: CartesianLoop
         input_ports:
         - robot_state
-        - desired_position
-        - desired_velocity
+        - reference
         - desired_orientation
         - stop
         - measured_joint_torque
@@ -418,22 +479,33 @@ class CartesianLoop(Diagram):
         - external_joint_torque
         - external_wrench
         - external_force
+        - stop
+        - admittance_output
 
     Ports:
         robot_state (14): measured [q; v] of the arm [rad, rad/s].
-        desired_position (3), desired_velocity (3), desired_orientation (4), stop (1): as the
-            PD controller's.
+        reference (6): [p_d; v_d] [m; m/s], the motion the admittance filter tracks (without a
+            filter: the PD's desired position and velocity).
+        desired_orientation (4), stop (1): as the PD controller's (``stop`` is obeyed unless
+            ``stop_from_latch``).
         measured_joint_torque (7): the joint torque the estimator reads [N m] (wire the
             ``joint_torque`` output to it for the command as the sensors would read it).
         joint_torque (7), robot_sample (``SAMPLE.size``): as the PD controller's.
         external_joint_torque (7), external_wrench (6), external_force (3): as the
             estimator's.
+        stop (1): the stop latch, 1 from the tick after |external_force| first exceeded
+            ``force_limit`` (as ``stop_latch``).
+        admittance_output (9): the filter's [p; v; a] [m; m/s; m/s^2] (C++ feedthrough).
 
     Args:
         actuator: the model's drive train (reflected inertia, joint damping); default
             ``ActuatorModel()``.
         gains: the PD's gains (``PdGains.resolve(...)``); default the controller's defaults.
         estimator: the estimator's settings; default :class:`EstimatorSettings`.
+        admittance: the ``AdmittanceFilter`` whose discrete matrices and initial state the
+            kernel runs; ``None``: the reference goes straight to the PD.
+        force_limit: the stop latch's force limit [N]; default inf (never trips).
+        stop_from_latch: the PD obeys the latch instead of the ``stop`` input.
         time_step: update period [s].
         initial_state: robot state (14) the states start from; default HOME_Q at rest.
     """
@@ -444,6 +516,9 @@ class CartesianLoop(Diagram):
         *,
         gains: pd_law.PdGains | None = None,
         estimator: EstimatorSettings | None = None,
+        admittance=None,
+        force_limit: float = np.inf,
+        stop_from_latch: bool = False,
         time_step: float = 1e-3,
         initial_state=None,
     ):
@@ -452,8 +527,20 @@ class CartesianLoop(Diagram):
         gains = pd_law.PdGains.resolve() if gains is None else gains
         estimator = EstimatorSettings() if estimator is None else estimator
         dt = float(require_positive("time_step", time_step))
-        params = np.concatenate([gains.vector(), estimator.vector(actuator, dt)])
+        limit = float(force_limit)
+        if not limit > 0.0:  # inf allowed: a latch that never trips
+            raise ParameterError(f"force_limit must be > 0 [N]; got {force_limit!r}")
+        A, B, C, D, z0 = _admittance_matrices(admittance)
+        params = np.concatenate(
+            [
+                gains.vector(),
+                estimator.vector(actuator, dt),
+                *(M.reshape(-1, order="F") for M in (A, B, C, D)),
+                [limit, 1.0 if stop_from_latch else 0.0],
+            ]
+        )
         memory0 = initial_memory(actuator, gains, initial_state)
+        memory0[LOOP_MEMORY.admittance] = z0
         kernel = KernelSystem(
             compile_kernel(loop_kernel_function()),
             memory0,
@@ -468,9 +555,8 @@ class CartesianLoop(Diagram):
         b.AddNamedSystem("kernel", kernel)
         gather = b.AddNamedSystem("inputs", Multiplexer(LOOP_INPUT.sizes()))
         b.Connect(gather.get_output_port(0), kernel.get_input_port(0))
-        names = ("robot_state", "desired_position", "desired_velocity", "desired_orientation")
-        names += ("stop", "measured_joint_torque")
-        for i, name in enumerate(names):
+        names = ("robot_state", "reference", "desired_orientation", "stop")
+        for i, name in enumerate((*names, "measured_joint_torque")):
             b.ExportInput(gather.get_input_port(i), name)
         noise_port = gather.get_input_port(LOOP_INPUT.fields.index("noise"))
         if estimator.noise_std > 0.0:
@@ -487,11 +573,20 @@ class CartesianLoop(Diagram):
             ("robot_sample", "bus"),
             ("external_joint_torque", "r"),
             ("external_wrench", "wrench"),
+            ("stop", "latch"),
         ):
             b.ExportOutput(split.get_output_port(field(out)), name)
         force = b.AddNamedSystem("force_part", Demultiplexer([3, 3]))
         b.Connect(split.get_output_port(field("wrench")), force.get_input_port(0))
         b.ExportOutput(force.get_output_port(1), "external_force")
+        # The filter's output y = C z + D [reference; force], served without a Python call.
+        output_in = b.AddNamedSystem("admittance_terms", Multiplexer([ADM_STATES, 6, 3]))
+        b.Connect(split.get_output_port(field("admittance")), output_in.get_input_port(0))
+        b.ConnectInput("reference", output_in.get_input_port(1))
+        b.Connect(force.get_output_port(1), output_in.get_input_port(2))
+        output = b.AddNamedSystem("admittance_output", MatrixGain(np.hstack([C, D])))
+        b.Connect(output_in.get_output_port(0), output.get_input_port())
+        b.ExportOutput(output.get_output_port(), "admittance_output")
         b.BuildInto(self)
 
     def memory(self, context: Context) -> dict[str, np.ndarray]:
@@ -524,6 +619,20 @@ def initial_memory(actuator: ActuatorModel, gains: pd_law.PdGains, initial_state
     memory[LOOP_MEMORY.quat_norm2] = 1.0
     memory[LOOP_MEMORY.held] = held
     return memory
+
+
+def _admittance_matrices(admittance):
+    """(A, B, C, D, z0) of ``admittance`` (an ``AdmittanceFilter``), or of the pass-through
+    y = [p_d; v_d; 0] when it is None."""
+    if admittance is None:
+        D = np.zeros((ADM_OUTPUTS, ADM_INPUTS))
+        D[:6, :6] = np.eye(6)
+        A = np.zeros((ADM_STATES, ADM_STATES))
+        B = np.zeros((ADM_STATES, ADM_INPUTS))
+        C = np.zeros((ADM_OUTPUTS, ADM_STATES))
+        return A, B, C, D, np.zeros(ADM_STATES)
+    A, B, C, D = admittance.discrete_matrices()
+    return A, B, C, D, admittance.initial_state()
 
 
 def _check_quaternion(memory: np.ndarray) -> None:

@@ -15,9 +15,9 @@ from hrisafe.systems.loop_kernels import CartesianLoop
 TOL = 1e-12  # relative to each signal's largest magnitude
 
 
-def _run(name: str, seconds: float, kernels: str):
-    cfg = load_scenario(name, overrides=[f"duration={seconds}"])
-    station = build_station(cfg, kernels=kernels)
+def _run(name: str, seconds: float, kernels: str, overrides=(), online_monitor=False):
+    cfg = load_scenario(name, overrides=[f"duration={seconds}", *overrides])
+    station = build_station(cfg, kernels=kernels, online_monitor=online_monitor)
     sim = Simulator(station.diagram)
     sim.Initialize()
     sim.AdvanceTo(seconds)
@@ -49,6 +49,25 @@ def test_kernel_and_python_paths_give_the_same_run(name, seconds):
     ticks = round(seconds / TIME_STEP)
     assert python_sim.get_num_steps_taken() == ticks
     assert kernel_sim.get_num_steps_taken() == ticks
+
+
+@pytest.mark.parametrize(
+    ("overrides", "online_monitor", "stops"),
+    [
+        (["safety.force_limit=0.5"], False, True),  # the latch trips, the PD holds
+        (["safety.force_limit=0.5", "safety.stop=false"], False, False),  # logged, not obeyed
+        (["safety.force_limit=0.5"], True, True),  # the Python monitor's stop
+    ],
+    ids=["latch", "stop_off", "online_monitor"],
+)
+def test_both_paths_stop_alike(overrides, online_monitor, stops):
+    runs = [_run("clamping", 4.3, mode, overrides, online_monitor) for mode in ("off", "on")]
+    _assert_same_logs(runs[0][2], runs[1][2])
+    for station, sim, logs in runs:
+        assert logs["stop"].max() == 1.0  # the latch (or the monitor) fired
+        controller = station.systems["controller"]
+        holding = controller.is_holding(controller.GetMyContextFromRoot(sim.get_context()))
+        assert holding == stops
 
 
 @pytest.mark.slow

@@ -59,7 +59,7 @@ def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, 
             loop.GetOutputPort("joint_torque"), loop.GetInputPort("measured_joint_torque")
         )
     # The same port names on both: the PD's on ``loop``, the estimate's on ``est``.
-    names = ("robot_state", "desired_position", "desired_velocity", "desired_orientation", "stop")
+    names = ("robot_state", "desired_orientation", "stop")
     inputs = {n: loop.GetInputPort(n) for n in names}
     outputs = {
         "tau": loop.GetOutputPort("joint_torque"),
@@ -75,10 +75,13 @@ def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, 
         [0.0, seconds], np.column_stack([p0, p0 + np.asarray(offset)])
     )
     traj = builder.AddSystem(TrajectorySource(path, output_derivative_order=1))
-    split = builder.AddSystem(Demultiplexer([3, 3]))
-    builder.Connect(traj.get_output_port(), split.get_input_port(0))
-    builder.Connect(split.get_output_port(0), inputs["desired_position"])
-    builder.Connect(split.get_output_port(1), inputs["desired_velocity"])
+    if kind == "python":
+        split = builder.AddSystem(Demultiplexer([3, 3]))
+        builder.Connect(traj.get_output_port(), split.get_input_port(0))
+        builder.Connect(split.get_output_port(0), loop.GetInputPort("desired_position"))
+        builder.Connect(split.get_output_port(1), loop.GetInputPort("desired_velocity"))
+    else:  # no admittance filter: the reference is the PD's desired motion
+        builder.Connect(traj.get_output_port(), loop.GetInputPort("reference"))
     builder.Connect(
         builder.AddSystem(ConstantVectorSource(quat)).get_output_port(),
         inputs["desired_orientation"],
@@ -155,8 +158,7 @@ def test_kernel_loop_refuses_a_zero_quaternion():
     ctx = sim.get_mutable_context()
     for name, value in (
         ("robot_state", np.r_[HOME_Q, np.zeros(7)]),
-        ("desired_position", np.zeros(3)),
-        ("desired_velocity", np.zeros(3)),
+        ("reference", np.zeros(6)),
         ("desired_orientation", np.zeros(4)),
         ("stop", [0.0]),
         ("measured_joint_torque", np.zeros(7)),
