@@ -1,11 +1,13 @@
-"""``hrisafe simulate SCENARIO [--config FILE] [--set key=value ...] [--out DIR] [--json]
-[--replay]``: simulate a scenario in Drake and write its run folder.
+"""``hrisafe simulate SCENARIO [--config FILE] [--set key=value ...] [--out DIR] [--overwrite]
+[--force] [--json] [--replay]``: simulate a scenario in Drake and write its run folder.
 
-The folder (default a new ``runs/<scenario>-<time>``) gets the resolved ``scenario.yaml``,
+The folder (default a new ``runs/simulate/<scenario>-<UTC time>``; an explicit ``--out`` must be
+new or empty unless ``--overwrite``, see :mod:`hrisafe.io`) gets the resolved ``scenario.yaml``,
 ``log.npz`` and ``log.csv`` of every logged signal, ``summary.json``, PNG plots and, with
 ``--replay``, a self-contained Meshcat ``replay.html``. It is written atomically: bad input
 (unknown scenario, key or region, a wrong vector length, NaN, a goal beyond the 902 mm reach,
-an unreachable start) is a one-line error with exit code 2 and nothing written.
+an unreachable start, a duration above 120 s without ``--force``) is a one-line error with exit
+code 2 and nothing written.
 
 Exit codes: 0 done; 1 the simulation diverged (the folder keeps the log up to the divergence);
 2 bad input.
@@ -15,7 +17,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from hrisafe.commands import add_force_argument, add_out_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,23 +34,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="override a config key, e.g. --set admittance.damping=25 (repeatable)",
     )
-    parser.add_argument(
-        "--out", metavar="DIR", help="run folder (default: a new one under ./runs/)"
-    )
+    add_out_arguments(parser, "runs/simulate/<scenario>-<UTC time>")
+    add_force_argument(parser)
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout only")
     parser.add_argument("--replay", action="store_true", help="also write a Meshcat replay.html")
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.config import load_scenario
-    from hrisafe.diagrams.simulate import default_out_dir, run_scenario
+    from hrisafe.config import check_duration, load_scenario
+    from hrisafe.diagrams.simulate import run_scenario
+    from hrisafe.io import resolve_out_dir
 
     cfg = load_scenario(args.scenario, args.config, args.overrides)
-    out = Path(args.out) if args.out else default_out_dir(cfg.name)
-    result = run_scenario(cfg, out_dir=out, progress=not args.json, replay=args.replay)
+    check_duration(cfg, args.force)
+    out = resolve_out_dir(args.out, command="simulate", name=cfg.name, overwrite=args.overwrite)
+    result = run_scenario(
+        cfg, out_dir=out, progress=not args.json, replay=args.replay, overwrite=args.overwrite
+    )
     s = result.summary
     if args.json:
         sys.stdout.write((result.out_dir / "summary.json").read_text(encoding="utf-8"))
+        print(f"wrote {result.out_dir}", file=sys.stderr)
     else:
         print(_text_summary(s))
         print(f"wrote {result.out_dir}")
@@ -69,6 +76,35 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def _timed(value, time_s) -> str | None:
+    """``value at t s`` (or None)."""
+    if value is None:
+        return None
+    return f"{_fmt(value)}" + (f" at {time_s:.3f} s" if time_s is not None else "")
+
+
+def _region_text(s: dict) -> str | None:
+    if s.get("body_region") is None:
+        return None
+    return f"{s['body_region']} ({s.get('body_region_table')})"
+
+
+def _limit_text(s: dict) -> str | None:
+    if s.get("force_limit_N") is None and s.get("force_limit_source") is None:
+        return None
+    return f"{_fmt(s.get('force_limit_N'))} ({s.get('force_limit_source')})"
+
+
+def _oscillation_text(s: dict) -> str:
+    if not s.get("sustained_oscillation"):
+        return "no"
+    how = "" if s.get("oscillation_resolved_in_log") else ", faster than the log resolves"
+    return (
+        f"YES: joint {s.get('oscillation_joint')}, "
+        f"{_fmt(s.get('oscillation_amplitude_rad_s'))} rad/s{how}"
+    )
+
+
 def _text_summary(s: dict) -> str:
     rows = [
         ("scenario", s["scenario"]),
@@ -83,8 +119,21 @@ def _text_summary(s: dict) -> str:
         ("peak estimated force [N]", s["peak_estimated_force_N"]),
         ("contact type", s["contact_type"]),
         ("stopped at [s]", s["stop_time_s"] if s["stopped"] else None),
-        ("body region", s["body_region"]),
-        ("within limit", f"{_fmt(s['within_limit'])} ({s['force_limit_N']:g} N)"),
+        ("stop threshold [N]", s["stop_threshold_N"]),
+        ("body region", _region_text(s)),
+        (
+            "peak body force [N]",
+            _timed(s.get("peak_body_force_N"), s.get("peak_body_force_time_s")),
+        ),
+        ("  at the impact [N]", _timed(s.get("impact_peak_body_force_N"), s.get("impact_time_s"))),
+        (
+            "  after the impact [N]",
+            _timed(s.get("after_impact_peak_body_force_N"), s.get("after_impact_peak_time_s")),
+        ),
+        ("  at the end [N]", s.get("final_body_force_N")),
+        ("force limit [N]", _limit_text(s)),
+        ("within the force limit", s["within_force_limit"]),
+        ("sustained oscillation", _oscillation_text(s)),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {_fmt(v)}" for k, v in rows)

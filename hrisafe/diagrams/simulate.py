@@ -11,7 +11,8 @@ and the optimiser's verification. It returns a :class:`RunResult` with
 With ``out_dir`` the run folder holds ``scenario.yaml`` (resolved), ``log.npz``, ``log.csv``,
 ``summary.json``, PNG plots and, with ``replay``, ``replay.html`` (a self-contained Meshcat
 recording). The folder is written into a temporary sibling and renamed into place at the end, so
-a failure leaves nothing half-written.
+a failure leaves nothing half-written; an existing folder that holds anything is refused, or with
+``overwrite`` moved aside (the policy of :mod:`hrisafe.io`).
 
 Divergence: the run advances in chunks; after each it checks the plant state for NaN and the
 joint positions against their limits (+ :data:`JOINT_LIMIT_MARGIN`); a solver failure counts as
@@ -28,7 +29,6 @@ import os
 import sys
 import time
 from dataclasses import dataclass, field
-from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -36,8 +36,8 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
-from hrisafe.errors import ConfigError, SimulationDiverged
-from hrisafe.io import atomic_folder, write_json, write_npz, write_text
+from hrisafe.errors import SimulationDiverged
+from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
@@ -68,8 +68,9 @@ SUMMARY_KEYS = (
     "stop_time_s",
     "max_joint_torque_Nm",
     "body_region",
+    "stop_threshold_N",
     "force_limit_N",
-    "within_limit",
+    "within_force_limit",
 )
 
 
@@ -114,6 +115,7 @@ class _Progress:
         wall = time.perf_counter() - self.t0
         self.stream.write(
             f"\r[{bar:<{width}}] {t:6.2f}/{self.total:.2f} s simulated, {wall:5.1f} s wall"
+            f"{_eta(wall, t, self.total)}"
         )
         self.stream.flush()
 
@@ -121,6 +123,16 @@ class _Progress:
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def _eta(wall: float, t: float, total: float) -> str:
+    """``", ETA 1:23"``: the wall time left at the rate so far (``-:--`` until there is one)."""
+    if t >= total:
+        return ", ETA 0:00"
+    if t <= 0.0 or wall < 0.5:
+        return ", ETA -:--"
+    left = int(round(wall / t * (total - t)))
+    return f", ETA {left // 60}:{left % 60:02d}"
 
 
 def _divergence(diagram, context, plant, plant_context, gen3, lower, upper) -> str | None:
@@ -266,6 +278,68 @@ def _contact_type(times, forces) -> str:
     return str(worst.kind)
 
 
+def _protected_limit(cfg: ScenarioConfig, region) -> tuple[float | None, str | None]:
+    """(the contact-force limit the stop protects [N] or None, where it comes from).
+
+    ``safety.force_limit`` when given, else the body region's limit for the contact kind of the
+    run's mode (quasi-static for clamping, transient for collision); ``None`` without a region,
+    or when the region permits no transient contact (any collision then breaks the limit).
+    """
+    if cfg.safety.force_limit is not None:
+        return float(cfg.safety.force_limit), "safety.force_limit"
+    if region is None:
+        return None, None
+    where = f"{region.name} ({region.table})"
+    if cfg.human.mode == "clamping":
+        return region.quasi_static_force, f"quasi-static limit of {where}"
+    if region.transient_force is None:
+        return None, f"transient contact with {where} not permitted"
+    return region.transient_force, f"transient limit of {where}"
+
+
+def _within(peak: float | None, limit: float | None, permitted: bool = True) -> bool | None:
+    """peak <= limit; with no limit: True only when nothing touched (``permitted`` False) or
+    None when there is nothing to compare."""
+    if peak is None:
+        return None
+    if limit is None:
+        return None if permitted else bool(peak <= 0.0)
+    return bool(peak <= limit)
+
+
+def _body_force_summary(t: np.ndarray, body: np.ndarray) -> dict:
+    """The body region's force: overall peak, the impact (the first contact episode) and what
+    came after it, and the force left at the end (e.g. a person still clamped after a stop)."""
+    from hrisafe.systems.contact_safety_monitor import classify_contact
+
+    peak, peak_t = metrics.peak(t, body) if t.size else (0.0, None)
+    episodes = classify_contact(t, metrics.norms(body)) if t.size > 1 else []
+    impact = episodes[0] if episodes else None
+    later = max(episodes[1:], key=lambda e: e.peak_force, default=None)
+    return {
+        "peak_body_force_N": peak,
+        "peak_body_force_time_s": peak_t,
+        "impact_peak_body_force_N": None if impact is None else float(impact.peak_force),
+        "impact_time_s": None if impact is None else float(impact.peak_time),
+        "after_impact_peak_body_force_N": None if later is None else float(later.peak_force),
+        "after_impact_peak_time_s": None if later is None else float(later.peak_time),
+        "final_body_force_N": float(metrics.norms(body)[-1]) if t.size else 0.0,
+    }
+
+
+def _oscillation_summary(t: np.ndarray, state: np.ndarray) -> dict:
+    """The sustained-oscillation verdict on the joint speeds (``metrics.sustained_oscillation``)."""
+    if t.size < 2:
+        return {"sustained_oscillation": False, "oscillation_amplitude_rad_s": 0.0}
+    osc = metrics.sustained_oscillation(t, state[:, :NUM_JOINTS], state[:, NUM_JOINTS:])
+    return {
+        "sustained_oscillation": osc.sustained,
+        "oscillation_amplitude_rad_s": osc.amplitude,
+        "oscillation_joint": osc.component + 1 if osc.sustained else None,
+        "oscillation_resolved_in_log": osc.resolved if osc.sustained else None,
+    }
+
+
 def summarize(station, log: dict, info: dict) -> dict:
     """The summary dict (keys :data:`SUMMARY_KEYS` first, then extras).
 
@@ -296,14 +370,21 @@ def _summarize(station, log: dict, info: dict) -> dict:
     peak_contact = metrics.peak(t, contact)[0] if n else 0.0
     peak_est = metrics.peak(t, estimated)[0] if n else 0.0
     stop_time = metrics.first_crossing(t, stop, 0.5) if n else None
-    region = None
-    region_limit = None
+    r = None
     if cfg.human.mode != "none":
         from hrisafe.models.body_regions import load_region
 
         r = load_region(cfg.human.region, cfg.human.table)
-        region = r.name
+    region = None if r is None else r.name
+    region_limit = None
+    if r is not None:
         region_limit = r.quasi_static_force if cfg.human.mode == "clamping" else r.transient_force
+    permitted = cfg.human.mode != "collision" or (r is not None and r.transient_permitted)
+    limit, limit_source = _protected_limit(cfg, r)
+    body_summary = _body_force_summary(t, body) if region else {}
+    peak_body = body_summary.get("peak_body_force_N")
+    threshold = float(cfg.safety.stop_threshold)
+    state = log.get("robot_state", np.zeros((n, 2 * NUM_JOINTS)))
     summary = {
         "scenario": cfg.name,
         "sim_time_s": info["sim_time_s"],
@@ -315,7 +396,9 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "max_tracking_error_m": metrics.max_error(actual, desired),
         "max_admittance_deviation_m": metrics.max_error(admittance, desired),
         "max_deviation_from_start_m": metrics.max_deviation(actual, start),
-        "settling_time_s": metrics.settling_time(t, actual, goal) if n > 1 else None,
+        # When the tool comes to rest: within 1 mm of where it ends up, for good (whether or
+        # not that is the goal: a held push settles off it; final_position_error_m says how far).
+        "settling_time_s": metrics.settling_time(t, actual, final) if n > 1 else None,
         "peak_contact_force_N": peak_contact,
         "peak_estimated_force_N": peak_est,
         "contact_type": _contact_type(t, body if region else contact),
@@ -323,21 +406,23 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "stop_time_s": stop_time,
         "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
         "body_region": region,
-        "force_limit_N": float(cfg.safety.force_limit),
-        "within_limit": bool(peak_contact <= cfg.safety.force_limit),
+        # The stop acts on the estimate; the limit it protects applies to the body region's
+        # own force (contact_force less the person's push), peak_body_force_N.
+        "stop_threshold_N": threshold if cfg.safety.stop else None,
+        "force_limit_N": limit,
+        "within_force_limit": _within(peak_body, limit, permitted) if region else None,
         # Extras.
+        "force_limit_source": limit_source,
+        "stop_threshold_within_force_limit": (
+            None if limit is None or not cfg.safety.stop else bool(threshold <= limit)
+        ),
         "task": cfg.task,
         "human_mode": cfg.human.mode,
-        "body_region_table": cfg.human.table if region else None,
+        "body_region_table": r.table if r is not None else None,
         "body_region_limit_N": region_limit,
-        # The region's own force (contact_force less the person's push), which the region's
-        # ISO/TS 15066 limit applies to; None without a region.
-        "peak_body_force_N": (metrics.peak(t, body)[0] if n else 0.0) if region else None,
-        "within_body_region_limit": (
-            None
-            if region is None
-            else bool(region_limit is not None and n and metrics.peak(t, body)[0] <= region_limit)
-        ),
+        **body_summary,
+        "within_body_region_limit": _within(peak_body, region_limit, permitted) if region else None,
+        **_oscillation_summary(t, state),
         "final_estimation_error_N": float(np.linalg.norm(estimated[-1] - contact[-1]))
         if n
         else None,
@@ -358,32 +443,6 @@ def _summarize(station, log: dict, info: dict) -> dict:
 # Output folder
 
 
-def default_out_dir(name: str, root: str | os.PathLike = "runs") -> Path:
-    """A new folder ``runs/<name>-<YYYYmmdd-HHMMSS>`` (suffixed if it exists)."""
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = Path(root) / f"{name}-{stamp}"
-    path, i = base, 1
-    while path.exists():
-        path = base.with_name(f"{base.name}-{i}")
-        i += 1
-    return path
-
-
-def check_out_dir(out_dir: str | os.PathLike) -> Path:
-    """Raise ``ConfigError`` if ``out_dir`` exists and is not an empty folder or an earlier run."""
-    path = Path(out_dir)
-    if path.exists():
-        if not path.is_dir():
-            raise ConfigError(f"--out {str(path)!r} exists and is not a folder")
-        entries = list(path.iterdir())
-        if entries and not (path / "summary.json").is_file():
-            raise ConfigError(
-                f"--out {str(path)!r} exists and holds files that are not a hrisafe run; "
-                "choose another folder"
-            )
-    return path
-
-
 def log_csv_text(log: dict) -> str:
     """All logged signals as one CSV table: ``time`` then ``name[i]`` columns."""
     buf = io.StringIO()
@@ -400,13 +459,19 @@ def log_csv_text(log: dict) -> str:
     return buf.getvalue()
 
 
-def write_run_folder(result: RunResult, out_dir: str | os.PathLike, replay_html: str | None):
+def write_run_folder(
+    result: RunResult,
+    out_dir: str | os.PathLike,
+    replay_html: str | None,
+    overwrite: bool = False,
+) -> Path:
     """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
-    renamed into place, usual umask permissions)."""
+    renamed into place, usual umask permissions; an earlier folder moved aside with
+    ``overwrite``)."""
     from hrisafe.diagrams.plots import save_run_plots
 
-    final = check_out_dir(out_dir)
-    with atomic_folder(final) as tmp:
+    final = check_out_dir(out_dir, overwrite=overwrite)
+    with atomic_folder(final, overwrite=overwrite) as tmp:
         write_text(tmp / "scenario.yaml", dump_scenario(result.config))
         write_npz(tmp / "log.npz", **result.log)
         write_text(tmp / "log.csv", log_csv_text(result.log))
@@ -423,6 +488,7 @@ def run_scenario(
     out_dir: str | os.PathLike | None = None,
     progress: bool = False,
     replay: bool = False,
+    overwrite: bool = False,
 ) -> RunResult:
     """Build, simulate and summarise ``cfg``; write the run folder if ``out_dir`` is given.
 
@@ -434,6 +500,8 @@ def run_scenario(
         out_dir: run folder to write, or ``None`` for none.
         progress: show a progress bar on stderr for runs of >= 3 s simulated.
         replay: record a Meshcat replay (``replay.html`` in the folder; needs ``out_dir``).
+        overwrite: move an ``out_dir`` that holds anything aside (``<out>.old-<time>``) instead
+            of refusing it.
 
     Returns:
         The :class:`RunResult`.
@@ -442,7 +510,7 @@ def run_scenario(
 
     cfg.validate()
     if out_dir is not None:
-        check_out_dir(out_dir)
+        check_out_dir(out_dir, overwrite=overwrite)
     meshcat = None
     if replay:
         from pydrake.geometry import Meshcat
@@ -454,7 +522,7 @@ def run_scenario(
     result = RunResult(config=cfg, summary=summary, log=log)
     if out_dir is not None:
         html = meshcat.StaticHtml() if meshcat is not None else None
-        result.out_dir = write_run_folder(result, out_dir, html)
+        result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite)
     return result
 
 

@@ -25,7 +25,7 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
   ``Adder``), and the arm's generalized contact forces (external joint torque of the contact).
 * Loggers are C++ ``VectorLogSink`` s at ``cfg.log_period``.
 * The 35 N stop is :func:`stop_latch`, a C++ ``SymbolicVectorSystem`` with the stop law of
-  ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.force_limit``); the Python
+  ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.stop_threshold``); the Python
   monitor itself costs ~14 us/tick of work (``make bench``) and can be put in the loop with
   ``build_station(..., online_monitor=True)``. Contact classification (transient /
   quasi-static) is made from the log with the monitor module's ``classify_contact``.
@@ -511,7 +511,7 @@ def _add_python_loop(
     builder.Connect(pd.GetOutputPort("joint_torque"), estimator.GetInputPort("joint_torque"))
     force_hat = estimator.GetOutputPort("external_force")
     builder.Connect(force_hat, mux.get_input_port(1))
-    latch = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.force_limit))
+    latch = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.stop_threshold))
     builder.Connect(force_hat, latch.get_input_port())
     stop = pd.GetInputPort("stop")
     if inputs.obey_latch:
@@ -550,7 +550,7 @@ def _add_loop_kernel(
             gains=PdGains.resolve(**_pd_gains(cfg, station.q0)),
             estimator=EstimatorSettings(**_estimator_settings(cfg)),
             admittance=inputs.admittance,
-            force_limit=cfg.safety.force_limit,
+            force_limit=cfg.safety.stop_threshold,
             stop_from_latch=inputs.obey_latch,
             time_step=TIME_STEP,
             initial_state=inputs.x0,
@@ -626,7 +626,7 @@ def _wire_cartesian(
         monitor = builder.AddNamedSystem(
             "monitor_online",
             ContactSafetyMonitor(
-                force_limit=cfg.safety.force_limit, region=region, time_step=TIME_STEP
+                force_limit=cfg.safety.stop_threshold, region=region, time_step=TIME_STEP
             ),
         )
         builder.Connect(force_hat, monitor.GetInputPort("contact_force"))

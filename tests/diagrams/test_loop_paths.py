@@ -54,9 +54,9 @@ def test_kernel_and_python_paths_give_the_same_run(name, seconds):
 @pytest.mark.parametrize(
     ("overrides", "online_monitor", "stops"),
     [
-        (["safety.force_limit=0.5"], False, True),  # the latch trips, the PD holds
-        (["safety.force_limit=0.5", "safety.stop=false"], False, False),  # logged, not obeyed
-        (["safety.force_limit=0.5"], True, True),  # the Python monitor's stop
+        (["safety.stop_threshold=0.5"], False, True),  # the latch trips, the PD holds
+        (["safety.stop_threshold=0.5", "safety.stop=false"], False, False),  # logged, not obeyed
+        (["safety.stop_threshold=0.5"], True, True),  # the Python monitor's stop
     ],
     ids=["latch", "stop_off", "online_monitor"],
 )
