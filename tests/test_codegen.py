@@ -18,12 +18,16 @@ def _function(name: str, scale: float) -> ca.Function:
     return ca.Function(name, [x, y], [scale * ca.sin(x) * y[0] + y[1], ca.dot(x, x) * y])
 
 
+needs_compiler = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler on PATH")
+
+
 @pytest.fixture()
 def cache(tmp_path, monkeypatch):
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
     return tmp_path / "kernels"
 
 
+@needs_compiler
 def test_compiled_kernel_equals_casadi_evaluation(cache):
     f = _function("kernel_test_eval", 2.0)
     kernel = compile_kernel(f)
@@ -40,6 +44,7 @@ def test_compiled_kernel_equals_casadi_evaluation(cache):
         np.testing.assert_allclose(out0, 2.0 * np.sin(x) * y[0] + y[1], rtol=1e-15)
 
 
+@needs_compiler
 def test_cache_is_keyed_on_content(cache):
     first = compile_kernel(_function("kernel_test_cache", 1.0)).path
     same = compile_kernel(_function("kernel_test_cache", 1.0)).path  # a new, equal function
@@ -76,6 +81,7 @@ def test_mode_is_checked(monkeypatch):
     assert kernels_enabled() is False
 
 
+@needs_compiler
 def test_compiler_failure_is_reported(cache, monkeypatch):
     monkeypatch.setattr(codegen, "generate_source", lambda f: "this is not C;")
     with pytest.raises(KernelBuildError, match="failed on kernel"):

@@ -13,6 +13,8 @@ from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 from hrisafe.systems.loop_kernels import CartesianLoop
 
 TOL = 1e-12  # relative to each signal's largest magnitude
+HAVE_COMPILER = codegen.find_compiler() is not None
+needs_compiler = pytest.mark.skipif(not HAVE_COMPILER, reason="no C compiler on PATH")
 
 
 def _run(name: str, seconds: float, kernels: str, overrides=(), online_monitor=False):
@@ -32,6 +34,7 @@ def _assert_same_logs(reference: dict, other: dict) -> None:
         np.testing.assert_allclose(other[key], ref, atol=TOL * scale, rtol=0, err_msg=key)
 
 
+@needs_compiler
 @pytest.mark.parametrize(
     ("name", "seconds"),
     # clamping: the tool reaches the region at ~4.1 s; 5 s includes the contact's onset.
@@ -51,6 +54,7 @@ def test_kernel_and_python_paths_give_the_same_run(name, seconds):
     assert kernel_sim.get_num_steps_taken() == ticks
 
 
+@needs_compiler
 @pytest.mark.parametrize(
     ("overrides", "online_monitor", "stops"),
     [
@@ -70,6 +74,7 @@ def test_both_paths_stop_alike(overrides, online_monitor, stops):
         assert holding == stops
 
 
+@needs_compiler
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["move_to_position", "clamping", "collision"])
 def test_kernel_and_python_paths_full_scenarios(name):
@@ -80,11 +85,12 @@ def test_kernel_and_python_paths_full_scenarios(name):
 
 
 def test_without_a_compiler_the_station_runs_the_python_loop(monkeypatch):
-    _, _, kernel = _run("clamping", 0.5, "on")
+    # The reference: the kernel's run where a compiler exists, else the Python systems' own.
+    _, _, reference = _run("clamping", 0.5, "on" if HAVE_COMPILER else "off")
     monkeypatch.setenv("PATH", "")
     monkeypatch.delenv("CC", raising=False)
     monkeypatch.setattr(codegen, "_warned_no_compiler", False)
     with pytest.warns(RuntimeWarning, match="no C compiler"):
         station, _, fallback = _run("clamping", 0.5, "auto")
     assert isinstance(station.systems["controller"], CartesianPdController)
-    _assert_same_logs(fallback, kernel)
+    _assert_same_logs(fallback, reference)

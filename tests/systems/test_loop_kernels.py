@@ -23,12 +23,15 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
+from hrisafe.codegen import find_compiler
 from hrisafe.diagrams.ik import flange_pose
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import HOME_Q, ActuatorModel, add_gen3
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
 from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings
+
+pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler on PATH")
 
 DT = 1e-3  # [s]
 F_APPLIED = np.array([6.0, -9.0, 14.0])  # [N] at the flange, in W
