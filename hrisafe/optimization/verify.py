@@ -69,9 +69,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
-import multiprocessing
 import os
-import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -79,10 +77,11 @@ from pathlib import Path
 
 import numpy as np
 
+from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
-from hrisafe.processes import stop_pool
+from hrisafe.processes import SIMULATION_MODULES, start_pool, stop_pool
 
 #: The scenarios a design is verified in (built-in scenario names).
 SCENARIOS = ("move_to_position", "clamping", "collision")
@@ -442,80 +441,39 @@ def analyse_run(
     return out, conclusive
 
 
-def _init_worker() -> None:
-    """Worker start-up: leave Ctrl-C to the parent; import Drake and the station once."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import hrisafe.diagrams.plots  # noqa: F401
-    import hrisafe.diagrams.simulate  # noqa: F401
-    import hrisafe.diagrams.station  # noqa: F401
-
-
 def verification_workers(workers: int = 2) -> ProcessPoolExecutor:
-    """A spawn-started process pool for :func:`verify_design` (``executor=``).
+    """A warm worker pool for :func:`verify_design` (``executor=``): Drake imported once each.
 
     Start it early (e.g. before the design solve): its workers import Drake meanwhile. The
-    caller shuts it down (use it as a context manager).
+    caller ends it: ``shutdown()`` when done, :func:`stop_workers` on an error or interrupt.
     """
     require_positive("workers", workers)
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx, initializer=_init_worker)
-    for _ in range(int(workers)):
-        pool.submit(_noop)  # start the workers now
-    return pool
+    return start_pool(int(workers), SIMULATION_MODULES)
 
 
-def _noop() -> None:
-    return None
-
-
-def stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel queued runs and end the pool's workers now (on an error or an interrupt)."""
-    stop_pool(pool)
+#: Cancel queued runs and end the pool's workers now (on an error or an interrupt).
+stop_workers = stop_pool
 
 
 def _run_jobs(jobs, workers: int, executor: Executor | None, progress, meanwhile) -> list[dict]:
-    """Run the jobs, longest first; call ``meanwhile`` once they run; report each as it ends."""
-    from concurrent.futures import as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
+    """Run the jobs on the run engine, longest first; call ``meanwhile`` once they run; report
+    each as it ends. Results in the order of ``jobs``."""
     order = sorted(jobs, key=lambda j: -j.duration)
     say = progress or (lambda _msg: None)
     for job in order:
         say(f"verify {job.scenario}: queued, {job.duration:.2f} s to simulate")
-    results = []
-    if executor is None and workers <= 1:
-        if meanwhile is not None:
-            meanwhile()
-        for job in order:
-            r = _run_job(job)
-            say(_done_line(r))
-            results.append(r)
-        return results
-    own = None
-    if executor is None:
-        own = executor = verification_workers(min(workers, len(order)))
-    clean = False
-    try:
-        futures = [executor.submit(_run_job, job) for job in order]
-        if meanwhile is not None:
-            meanwhile()
-        for fut in as_completed(futures):
-            try:
-                r = fut.result()
-            except BrokenProcessPool:
-                raise RuntimeError(
-                    "a verification worker process died (crashed or was killed)"
-                ) from None
-            say(_done_line(r))
-            results.append(r)
-        clean = True
-    finally:
-        if own is not None:
-            if clean:
-                own.shutdown(wait=True)
-            else:
-                stop_workers(own)
-    return sorted(results, key=lambda r: [j.scenario for j in jobs].index(r["scenario"]))
+    results = run_jobs(
+        [Job(job, {"scenario": job.scenario}) for job in order],
+        _run_job,
+        workers=0 if workers <= 1 else workers,
+        pool=executor,
+        preload=SIMULATION_MODULES,
+        on_result=lambda r: say(_done_line(r.summary)),
+        meanwhile=meanwhile,
+        capture_errors=False,
+    )
+    by_scenario = {r.job.config.scenario: r.summary for r in results}
+    return [by_scenario[job.scenario] for job in jobs]
 
 
 def _done_line(r: dict) -> str:

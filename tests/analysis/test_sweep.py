@@ -1,9 +1,9 @@
-"""Tests of hrisafe.analysis.sweep: grids, the process pool, the Dask path, journal and resume.
+"""Tests of hrisafe.analysis.sweep: points, the process pool, the Dask path, journal and resume.
 
 Most tests use :func:`closed_form_runner`, a cheap deterministic stand-in for ``run_scenario``:
 the admittance filter's y axis (M x'' + B x' + K x = F) under the push force, in closed form.
 It is a top-level function of this module; the sweep ships it to spawned workers by module name
-and the folder it was imported from (``hrisafe.analysis.sweep._RunnerRef``). Environment
+and the folder it was imported from (``hrisafe.analysis.batch.RunnerRef``). Environment
 variables (inherited by the workers) let a test watch and steer it:
 
 * ``HRISAFE_TEST_SWEEP_MARKS``: a folder; every call writes one marker file there, so a test
@@ -29,14 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrisafe.analysis.sweep import (
-    SweepInterrupted,
-    expand_grid,
-    parse_grid_spec,
-    read_journal,
-    run_sweep,
-    write_parquet,
-)
+from hrisafe.analysis.sweep import SweepInterrupted, read_journal, run_sweep
 from hrisafe.config import load_scenario
 from hrisafe.errors import ConfigError, HrisafeError, ParameterError
 
@@ -131,44 +124,6 @@ def read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
 def same_table(rows_a, rows_b, skip=()) -> bool:
     strip = [{k: v for k, v in r.items() if k not in skip} for r in rows_a]
     return strip == [{k: v for k, v in r.items() if k not in skip} for r in rows_b]
-
-
-# ----------------------------------------------------------------------------------------------
-# Grid parsing and expansion
-
-
-def test_expand_grid_is_the_cartesian_product_first_key_slowest():
-    points = expand_grid({"a": [1, 2, 3], "b": ["x", "y"]})
-    assert points == [
-        {"a": 1, "b": "x"},
-        {"a": 1, "b": "y"},
-        {"a": 2, "b": "x"},
-        {"a": 2, "b": "y"},
-        {"a": 3, "b": "x"},
-        {"a": 3, "b": "y"},
-    ]
-    # The same grid written as command-line specs.
-    assert expand_grid(["a=1,2,3", "b=x;y"]) == points
-    assert len(expand_grid(GRID)) == 10
-
-
-def test_parse_grid_spec_vectors_separators_and_numbers():
-    key, items = parse_grid_spec("admittance.stiffness=[50,50,300];[150, 150, 600],750")
-    assert key == "admittance.stiffness"
-    assert [v for v, _ in items] == [[50, 50, 300], [150, 150, 600], 750]
-    assert parse_grid_spec("k=[1,2],[3,4]")[1] == [([1, 2], "[1,2]"), ([3, 4], "[3,4]")]
-    # Exponent notation is a number (YAML 1.1 would read '3e3' as a string).
-    (_, items) = parse_grid_spec("admittance.stiffness=3e3,1.5e-1")
-    assert [v for v, _ in items] == [3000, 0.15]
-    assert [v for v, _ in parse_grid_spec("admittance.law=thesis,tracking")[1]] == [
-        "thesis",
-        "tracking",
-    ]
-    for bad in ("admittance.stiffness", "=1,2", "k=", "k=1,,2", "k=[1,2", "k=1]"):
-        with pytest.raises(ConfigError):
-            parse_grid_spec(bad)
-    with pytest.raises(ConfigError, match="given twice"):
-        expand_grid(["k=1", "k=2"])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -601,29 +556,6 @@ def test_scheduler_without_distributed_is_a_clear_error(scenario, tmp_path, monk
             runner=closed_form_runner,
         )
     assert not (tmp_path / "out").exists()
-
-
-# ----------------------------------------------------------------------------------------------
-# Parquet
-
-
-def test_parquet_only_when_pyarrow_importable(tmp_path, monkeypatch):
-    rows = [
-        {"k": 50, "v": [1.0, 2.0], "f": 0.2, "s": None, "b": True, "e": ""},
-        {"k": 150, "v": [3.0, 4.0], "f": 1 / 15, "s": 0.64, "b": False, "e": ""},
-    ]
-    columns = ["k", "v", "f", "s", "b", "e"]
-    monkeypatch.setitem(sys.modules, "pyarrow", None)
-    assert write_parquet(tmp_path / "none.parquet", rows, columns) is None
-    assert not (tmp_path / "none.parquet").exists()
-    monkeypatch.delitem(sys.modules, "pyarrow")
-    pq = pytest.importorskip("pyarrow.parquet")
-    path = write_parquet(tmp_path / "t.parquet", rows, columns)
-    table = pq.read_table(path).to_pylist()
-    assert table == [
-        {"k": 50.0, "v": "[1.0, 2.0]", "f": 0.2, "s": None, "b": True, "e": ""},
-        {"k": 150.0, "v": "[3.0, 4.0]", "f": 1 / 15, "s": 0.64, "b": False, "e": ""},
-    ]
 
 
 # ----------------------------------------------------------------------------------------------

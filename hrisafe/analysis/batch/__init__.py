@@ -1,0 +1,36 @@
+"""The run engine shared by sweeps, design verification and campaigns.
+
+:func:`run_jobs` runs a list of :class:`Job` on a local process pool (its own, or a warm one the
+command started once), in this process, or on a Dask cluster, with a journal for resume, a
+progress bar, and Ctrl-C that keeps the finished results; results come back in job order.
+``grid`` parses sweep grids, ``tables`` writes the result table (CSV, Parquet), ``plots`` draws
+a sweep's metrics.
+"""
+
+from hrisafe.analysis.batch.engine import (
+    Job,
+    JobResult,
+    RunnerRef,
+    RunsInterrupted,
+    run_jobs,
+    runner_ref,
+)
+from hrisafe.analysis.batch.grid import config_key
+from hrisafe.analysis.batch.journal import Journal, read_journal
+from hrisafe.analysis.batch.tables import build_table, plain, write_csv, write_parquet
+
+__all__ = [
+    "Job",
+    "JobResult",
+    "Journal",
+    "RunnerRef",
+    "RunsInterrupted",
+    "build_table",
+    "config_key",
+    "plain",
+    "read_journal",
+    "run_jobs",
+    "runner_ref",
+    "write_csv",
+    "write_parquet",
+]

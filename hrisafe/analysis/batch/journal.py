@@ -1,0 +1,69 @@
+"""The run journal: one JSON record per finished job, appended and fsync'ed as each finishes.
+
+An interrupted or crashed set of runs keeps every finished job in its journal; a resumed one
+reads it back and runs only the jobs whose key has no record without an error. Each record holds
+``key`` (the job's identity, e.g. the SHA-256 of its resolved config), ``point`` (the job's
+label: a sweep's grid values), ``summary`` (the runner's result) and ``error``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import IO, Any
+
+
+class Journal:
+    """An open journal file: :meth:`append` writes one record and flushes it to disk.
+
+    Args:
+        path: the journal file (its folder must exist).
+        resume: append to an existing journal; otherwise it is started anew.
+    """
+
+    def __init__(self, path: str | os.PathLike, resume: bool = False):
+        self.path = Path(path)
+        self._file: IO[str] = open(self.path, "a" if resume else "w", encoding="utf-8")
+
+    def append(self, record: dict[str, Any]) -> None:
+        self._file.write(json.dumps(record, allow_nan=False) + "\n")
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> Journal:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def read_journal(path: str | os.PathLike) -> list[dict]:
+    """The records of a journal; a torn last line (a killed write) is skipped."""
+    records = []
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if isinstance(record, dict) and "key" in record:
+                records.append(record)
+    return records
+
+
+def finished_records(path: str | os.PathLike, keys) -> dict[str, dict]:
+    """``{key: record}`` of the journal's records without an error whose key is in ``keys``."""
+    wanted = set(keys)
+    out = {}
+    if Path(path).is_file():
+        for record in read_journal(path):
+            if record.get("key") in wanted and record.get("error") is None:
+                out[record["key"]] = record
+    return out

@@ -1,0 +1,54 @@
+"""Tests of hrisafe.processes: worker counts, warm spawn-started pools, stopping them."""
+
+import os
+import time
+
+import pytest
+
+from hrisafe.errors import ParameterError
+from hrisafe.processes import check_workers, start_pool, stop_pool, worker_pool
+
+
+def test_check_workers():
+    assert check_workers(None) == (os.cpu_count() or 1)
+    assert check_workers(3) == 3
+    assert check_workers(0, allow_zero=True) == 0
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ParameterError, match=r"workers must be an integer >= 1"):
+            check_workers(bad)
+
+
+def _pid_after(seconds: float) -> int:
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_pool_starts_every_worker_now_and_stop_ends_running_jobs():
+    pool = start_pool(2, wait_ready=True)
+    try:
+        procs = dict(pool._processes)  # CPython's pid -> Process of the pool
+        assert len(procs) == 2  # both started before any job was submitted
+        assert all(p._start_method == "spawn" for p in procs.values())
+        for _ in range(3):
+            pool.submit(_pid_after, 30.0)  # two run, one is queued
+        time.sleep(0.2)
+    finally:
+        stop_pool(pool)
+    deadline = time.monotonic() + 10.0
+    while any(_alive(pid) for pid in procs) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in procs)
+
+
+def test_worker_pool_context_reuses_its_workers():
+    with worker_pool(1) as pool:
+        pids = {pool.submit(_pid_after, 0.0).result() for _ in range(4)}
+    assert len(pids) == 1 and os.getpid() not in pids
