@@ -182,3 +182,16 @@ def test_config_file_and_default_out_folder(tmp_path, capsys, monkeypatch):
     cfg = load_scenario(run / "scenario.yaml")
     assert cfg.admittance.stiffness == [300.0, 300.0, 300.0]  # scalar broadcast from the file
     assert cfg.admittance.damping == [31.0, 41.0, 51.0]  # --set wins over --config
+
+
+def test_clamping_runs_against_the_iso_table_by_the_same_region_name(tmp_path, capsys):
+    # The scenario names Table 1's neck_front_larynx; in ISO/TS 15066 that is the one neck row:
+    # Table A.2 150 N quasi-static, Table A.3 50 N/mm.
+    out = tmp_path / "run"
+    argv = ["simulate", "clamping", "--set", "human.table=iso_ts_15066", "--set", "duration=0.6"]
+    assert main([*argv, "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert (summary["body_region"], summary["body_region_table"]) == ("neck", "iso_ts_15066")
+    assert summary["force_limit_N"] == 150.0 and summary["stop_threshold_N"] == 35.0
+    assert summary["force_limit_source"] == "quasi-static limit of neck (iso_ts_15066)"
+    assert load_scenario(out / "scenario.yaml").human.region == "neck_front_larynx"
