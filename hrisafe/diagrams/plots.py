@@ -101,13 +101,15 @@ def plot_forces(
     force_limit: float | None = None,
     limit_label: str | None = None,
     stop_time: float | None = None,
+    impact: tuple[float, float] | None = None,
     title: str | None = None,
     fig: FigureBase | None = None,
 ):
     """Force magnitudes [N]: the body region's own force (what its limit applies to), the total
     contact force (simulated truth), the estimate (what the stop acts on); the stop threshold
     (dashed) and the force limit it protects (dash-dotted), the stop instant, the peak body
-    force and the body force left after a stop."""
+    force and the body force left after a stop; ``impact`` (time [s], force [N]), the first
+    contact's peak, is marked when it is not the overall peak."""
     t = log["time"]
     fig, (ax,) = _panels(fig, 1, height=3.0)
     body = np.linalg.norm(log["body_force"], axis=1) if "body_force" in log else None
@@ -145,7 +147,8 @@ def plot_forces(
             color=ADMITTANCE_COLOR,
             ls="-.",
             lw=1.2,
-            label=f"force limit {force_limit:.4g} N" + (f" ({limit_label})" if limit_label else ""),
+            label=f"force limit {force_limit:.4g} N"
+            + (f"\n({limit_label})" if limit_label else ""),
         )
     if stop_time is not None:
         ax.axvline(
@@ -154,15 +157,27 @@ def plot_forces(
     if body is not None and np.any(body > 0):
         i = int(np.argmax(body))
         ax.plot([t[i]], [body[i]], "o", color=BODY_COLOR, ms=5)
+        late = t[i] > t[0] + 0.6 * (t[-1] - t[0])  # label on the side with room for it
         ax.annotate(
             f"peak body force {body[i]:.2f} N at {t[i]:.3f} s",
             (t[i], body[i]),
             textcoords="offset points",
-            xytext=(6, -10),
-            ha="left",
+            xytext=(-6, 6) if late else (6, -10),
+            ha="right" if late else "left",
             fontsize="x-small",
             color=BODY_COLOR,
         )
+        if impact is not None and None not in impact and abs(impact[0] - t[i]) > 1e-9:
+            ax.plot([impact[0]], [impact[1]], "v", color=BODY_COLOR, ms=5)
+            ax.annotate(
+                f"impact {impact[1]:.2f} N at {impact[0]:.3f} s",
+                impact,
+                textcoords="offset points",
+                xytext=(0, 8),
+                ha="center",
+                fontsize="x-small",
+                color=BODY_COLOR,
+            )
         if stop_time is not None and body[-1] > RESIDUAL_FORCE:
             ax.annotate(
                 f"held after the stop: {body[-1]:.2f} N at the end",
@@ -261,6 +276,7 @@ def force_plot_arguments(summary: dict) -> dict:
         force_limit=summary.get("force_limit_N"),
         limit_label=summary.get("force_limit_source"),
         stop_time=summary.get("stop_time_s"),
+        impact=(summary.get("impact_time_s"), summary.get("impact_peak_body_force_N")),
     )
 
 

@@ -48,7 +48,12 @@ def test_forces_show_the_body_force_the_threshold_and_the_limit_apart():
     log = _log()
     log["body_force"] = log["contact_force"] - [0.0, 2.0, 0.0]  # less a 2 N push along y
     fig = plots.plot_forces(
-        log, stop_threshold=32.7, force_limit=35.0, limit_label="quasi-static", stop_time=1.25
+        log,
+        stop_threshold=32.7,
+        force_limit=35.0,
+        limit_label="quasi-static",
+        stop_time=1.25,
+        impact=(0.5, 2.2),
     )
     (ax,) = fig.get_axes()
     lines = {line.get_label().split(" (")[0]: line for line in ax.get_lines()}
@@ -61,6 +66,7 @@ def test_forces_show_the_body_force_the_threshold_and_the_limit_apart():
     texts = [t.get_text() for t in ax.texts]
     peak = float(np.max(np.hypot(3.0 * T - 2.0, 4.0 * T)))
     assert f"peak body force {peak:.2f} N at 2.000 s" in texts
+    assert "impact 2.20 N at 0.500 s" in texts  # the first contact, apart from the peak
     # Stopped with the body still pressed at the end: remarked on the plot.
     assert any(t.startswith("held after the stop:") for t in texts)
 
