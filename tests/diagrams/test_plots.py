@@ -56,7 +56,7 @@ def test_forces_show_the_body_force_the_threshold_and_the_limit_apart():
         impact=(0.5, 2.2),
     )
     (ax,) = fig.get_axes()
-    lines = {line.get_label().split(" (")[0]: line for line in ax.get_lines()}
+    lines = {line.get_label().split("\n")[0].split(" (")[0]: line for line in ax.get_lines()}
     assert np.allclose(lines["contact force"].get_ydata(), 5.0 * T)  # |(0, 3t, 4t)|
     assert np.allclose(lines["estimated force"].get_ydata(), np.hypot(2.9 * T, 4.0 * T))
     assert np.allclose(lines["body-region force"].get_ydata(), np.hypot(3.0 * T - 2.0, 4.0 * T))
