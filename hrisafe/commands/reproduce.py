@@ -7,7 +7,7 @@ results only, see :mod:`hrisafe.io`), one folder per experiment with
 its CSV table and PNG figures beside the thesis's values, ``runs/<family>/`` with the sweeps that
 produced them, ``reproduce.md`` (per experiment: thesis value, simulated value, agree/disagree
 and the likely cause of a difference) and ``reproduce.json`` (the same as data). See
-:mod:`hrisafe.analysis.reproduce` for the experiments and the agreement rules.
+:mod:`hrisafe.thesis` for the experiments and the agreement rules.
 
 Exit codes: 0 every run finished; 1 some run failed or diverged (its row says why; the rest is
 written); 2 bad input (unknown experiment, bad --workers, --out not empty), nothing run.
@@ -22,7 +22,7 @@ from hrisafe.commands import add_out_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from hrisafe.analysis.reproduce import experiment_names
+    from hrisafe.thesis.runner import experiment_names
 
     add_out_arguments(parser, "runs/reproduce/<experiments>-<UTC time>")
     parser.add_argument(
@@ -44,9 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.analysis.reproduce import check_only, reproduce
     from hrisafe.errors import require_integer
     from hrisafe.io import make_out_dir, resolve_out_dir
+    from hrisafe.thesis.runner import check_only, reproduce
 
     check_only(args.only)  # bad names fail before a folder is chosen
     if args.workers is not None:

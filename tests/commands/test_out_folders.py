@@ -110,7 +110,7 @@ def test_reproduce_writes_one_coherent_folder(tmp_path, monkeypatch):
         paths = {"markdown": out / "reproduce.md", "json": out / "reproduce.json"}
         return SimpleNamespace(reports=[], runs=0, failed_runs=0, wall_time_s=0.0, paths=paths)
 
-    monkeypatch.setattr("hrisafe.analysis.reproduce.reproduce", fake_reproduce)
+    monkeypatch.setattr("hrisafe.thesis.runner.reproduce", fake_reproduce)
     out = tmp_path / "rep"
     before = _user_folder(out, "table7.csv")
     assert main(["reproduce", "--only", "k0", "--out", str(out), "--overwrite"]) == 0

@@ -18,8 +18,10 @@ from pathlib import Path
 
 from _recorded import DATA, THESIS_DESIGN, design_figures, document_figures, mask_wall_time
 
-from hrisafe.analysis.reproduce import reproduce
 from hrisafe.cli import main
+from hrisafe.thesis import runner
+from hrisafe.thesis.runner import reproduce
+from hrisafe.thesis.setup import make_plan
 
 #: Sweep-row columns that are not figures (wall time; the trace file, named by a config hash).
 UNRECORDED_ROW_KEYS = ("trace", "wall_time_s")
@@ -40,6 +42,10 @@ def record_reproduction(plan: str) -> None:
         fid: [{k: v for k, v in row.items() if k not in UNRECORDED_ROW_KEYS} for row in fam.rows]
         for fid, fam in result.family_runs.items()
     }
+    families = {
+        fid: {"scenario": f.scenario, "overrides": list(f.overrides), "grid": f.grid}
+        for fid, f in runner.families(make_plan(plan == "quick")).items()
+    }
     flag = " --quick" if plan == "quick" else ""
     _write(
         f"reproduce_{plan}",
@@ -48,6 +54,7 @@ def record_reproduction(plan: str) -> None:
         {
             "document": document_figures(result.document),
             "markdown": mask_wall_time(markdown),
+            "families": families,
             "family_rows": rows,
         },
     )

@@ -24,8 +24,11 @@ from _recorded import (
     report,
 )
 
-from hrisafe.analysis import reproduce as rp
 from hrisafe.cli import main
+from hrisafe.thesis import runner
+from hrisafe.thesis.markdown import render_markdown
+from hrisafe.thesis.results import FamilyRuns
+from hrisafe.thesis.setup import make_plan
 
 
 def _plain(value):
@@ -58,19 +61,13 @@ def test_the_comparison_catches_a_changed_figure_and_allows_rounding():
 def test_the_analysis_of_the_recorded_runs_gives_every_recorded_figure(plan, tmp_path):
     recorded = load(f"reproduce_{plan}")
     doc = recorded["document"]
-    plan_ = rp.make_plan(doc["quick"])
-    families = rp.families(plan_)
+    plan_ = make_plan(doc["quick"])
+    families = runner.families(plan_)
     runs = {
-        fid: rp.FamilyRuns(families[fid], rows, tmp_path / "no-traces")
+        fid: FamilyRuns(families[fid], rows, tmp_path / "no-traces")
         for fid, rows in recorded["family_rows"].items()
     }
-    reports = []
-    for name, experiment in rp.EXPERIMENTS.items():
-        folder = tmp_path / name
-        folder.mkdir()
-        report_ = experiment.analyse(rp._Context(plan_, runs, folder))
-        report_.csv = f"{name}.csv"
-        reports.append(report_)
+    reports, _ = runner.analyse(runner.experiment_names(), plan_, runs, tmp_path)
     new = [_without_figure_files(_plain(r.as_dict())) for r in reports]
     old = [_without_figure_files(e) for e in doc["experiments"]]
     found = mismatches(old, new, EXACT)
@@ -78,8 +75,21 @@ def test_the_analysis_of_the_recorded_runs_gives_every_recorded_figure(plan, tmp
     # reproduce.md, with the recorded figure files (the runs' traces were not kept).
     for r, e in zip(reports, doc["experiments"], strict=True):
         r.figures = e["figures"]
-    markdown = rp.render_markdown(reports, {**doc, "wall_time_s": 0.0})
+    markdown = render_markdown(reports, {**doc, "wall_time_s": 0.0})
     assert mask_wall_time(markdown) == recorded["markdown"], report(["reproduce.md's text"])
+
+
+@pytest.mark.parametrize("plan", ["quick", "full"])
+def test_every_run_is_configured_as_recorded(plan):
+    """The families' scenario, overrides and grid: what produced the recorded figures."""
+    recorded = load(f"reproduce_{plan}")["families"]
+    families = runner.families(make_plan(plan == "quick"))
+    new = {
+        fid: {"scenario": f.scenario, "overrides": list(f.overrides), "grid": f.grid}
+        for fid, f in families.items()
+    }
+    found = mismatches(recorded, _plain(new), EXACT)
+    assert not found and list(new) == list(recorded), report(found)
 
 
 def _simulated(document: dict, recorded: dict, names) -> list[str]:
@@ -103,16 +113,16 @@ def test_quick_tables_8_and_9_give_the_recorded_figures(quick_tables_8_9):
 def test_the_quick_reproduction_gives_every_recorded_figure(quick_all):
     recorded = document_figures(load("reproduce_quick")["document"])
     assert quick_all.runs == recorded["runs"] and quick_all.failed_runs == recorded["failed_runs"]
-    found = _simulated(quick_all.document, recorded, rp.experiment_names())
+    found = _simulated(quick_all.document, recorded, runner.experiment_names())
     assert not found, report(found)
 
 
 @pytest.mark.slow
 def test_the_full_reproduction_gives_every_recorded_figure(tmp_path):
-    result = rp.reproduce(tmp_path / "full", workers=2)
+    result = runner.reproduce(tmp_path / "full", workers=2)
     recorded = document_figures(load("reproduce_full")["document"])
     assert result.runs == recorded["runs"] and result.failed_runs == recorded["failed_runs"]
-    found = _simulated(result.document, recorded, rp.experiment_names())
+    found = _simulated(result.document, recorded, runner.experiment_names())
     assert not found, report(found)
 
 

@@ -1,4 +1,4 @@
-"""Tests of hrisafe.analysis.reproduce: closed forms and metrics against hand-derived truths,
+"""Tests of the thesis reproduction (hrisafe.thesis): closed forms and metrics against hand-derived truths,
 and the quick-plan reproduction's Table 8 / Table 9 against the reduced cases' closed forms.
 
 Every expected value is computed here from the physics, not taken from the module under test:
@@ -12,9 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from hrisafe.analysis import reproduce as rp
-from hrisafe.analysis import reproduce_metrics as rm
 from hrisafe.systems.admittance_filter import admittance_matrices
+from hrisafe.thesis import b0, k0, table8
+from hrisafe.thesis import metrics as rm
+from hrisafe.thesis.constants import VIRTUAL_MASS
+from hrisafe.thesis.runner import experiment_names, reproduce
+from hrisafe.thesis.setup import PUSH_FORCE, make_plan
 
 # ----------------------------------------------------------------------------------------------
 # Closed forms and metrics (no simulation)
@@ -60,7 +63,7 @@ def test_k0_displacement_is_impulse_over_damping_in_the_discrete_filter():
     y = _filter_response(2.0, 25.0, 0.0, np.zeros(n), force)
     assert rm.k0_displacement(3.0, 25.0) == pytest.approx(0.12)
     assert y[-1] == pytest.approx(3.0 / 25.0, rel=1e-6)
-    assert rp.k0_impulse(0.6, 5.0) == pytest.approx(3.0)
+    assert k0.impulse(0.6, 5.0) == pytest.approx(3.0)
 
 
 def _ramp_hold_error(m, b, k, distance, v, t):
@@ -149,12 +152,12 @@ def test_stiffness_classes_use_the_stated_thresholds():
 
 
 def test_contact_geometry_of_the_press():
-    g = rp.press_geometry()
+    g = table8.press_geometry()
     # Home orientation: the tool tip sits 0.02 m along +x of the flange (tool along world x),
     # the 0.02 m sphere leads by its radius along -y.
     assert g.leading_point == pytest.approx([0.447 + 0.02, 0.003 - 0.02, 0.431], abs=1e-5)
     assert g.face[1] == pytest.approx(0.003 - 0.02 - 0.005, abs=1e-6)
-    assert g.depth == pytest.approx(rp.PRESS_DEPTH)
+    assert g.depth == pytest.approx(table8.PRESS_DEPTH)
     assert g.lever == pytest.approx(0.467, abs=1e-5)
 
 
@@ -162,13 +165,13 @@ def test_unknown_experiment_and_bad_workers_are_named(tmp_path):
     from hrisafe.errors import HrisafeError, UnknownNameError
 
     with pytest.raises(UnknownNameError, match="'tabel8'.*table8"):
-        rp.reproduce(tmp_path / "out", ["tabel8"])
+        reproduce(tmp_path / "out", ["tabel8"])
     with pytest.raises(HrisafeError, match="--workers must be an integer >= 1; got 0"):
-        rp.reproduce(tmp_path / "out", ["k0"], workers=0)
+        reproduce(tmp_path / "out", ["k0"], workers=0)
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
     with pytest.raises(HrisafeError, match="not a hrisafe reproduction"):
-        rp.reproduce(tmp_path / "other", ["k0"])
+        reproduce(tmp_path / "other", ["k0"])
     assert not (tmp_path / "out").exists()
 
 
@@ -198,7 +201,7 @@ def test_table8_force_is_monotone_and_matches_the_series_springs(quick):
     assert all(b > a for a, b in zip(peaks, peaks[1:], strict=False))
     capacity = 39.0 / 0.467  # [N] joint 1's peak torque over its lever along y at p_home
     for r in rows:
-        series = rp.PRESS_DEPTH / (1 / r["K_N_per_m"] + 1 / K_P + 1 / K_HAND)
+        series = table8.PRESS_DEPTH / (1 / r["K_N_per_m"] + 1 / K_P + 1 / K_HAND)
         if series < capacity:  # 50, 300, 750 N/m: the statics hold within 2 %
             assert r["quasi_static_force_N"] == pytest.approx(series, rel=0.02)
         else:  # 3000 N/m asks 111 N: more than the arm can push along y
@@ -214,14 +217,14 @@ def test_table8_force_is_monotone_and_matches_the_series_springs(quick):
 def _expected_class(row, plan):
     b, k = row["B_Ns_per_m"], row["K_N_per_m"]
     if b == 0.0:
-        w = math.sqrt(k / rp.MASS)
-        amp = 2 * rp.PUSH_FORCE / k * abs(math.sin(w * rp.B0_HOLD / 2))
+        w = math.sqrt(k / VIRTUAL_MASS)
+        amp = 2 * PUSH_FORCE / k * abs(math.sin(w * b0.HOLD / 2))
         return rm.OSCILLATION if amp > ONE_MM else rm.RETURNS
     if k == 0.0:
-        return rm.UNCONTROLLED if rp.PUSH_FORCE * rp.K0_HOLD / b > ONE_MM else rm.RETURNS
-    force = min(rp.PRESS_DEPTH / (1 / k + 1 / K_P + 1 / K_HAND), 39.0 / 0.467)
+        return rm.UNCONTROLLED if PUSH_FORCE * k0.HOLD / b > ONE_MM else rm.RETURNS
+    force = min(table8.PRESS_DEPTH / (1 / k + 1 / K_P + 1 / K_HAND), 39.0 / 0.467)
     duration = math.ceil((0.5 + plan.move_distance / 0.03 + plan.move_settle) * 100) / 100
-    error = abs(_ramp_hold_error(rp.MASS, b, k, plan.move_distance, 0.03, duration - 0.5))
+    error = abs(_ramp_hold_error(VIRTUAL_MASS, b, k, plan.move_distance, 0.03, duration - 0.5))
     safe, err = force <= SAFE_N, error > ONE_MM
     return {
         (True, True): rm.SAFE_WITH_ERROR,
@@ -232,7 +235,7 @@ def _expected_class(row, plan):
 
 
 def test_table9_classes_match_the_closed_forms(quick):
-    plan = rp.make_plan(quick=True)
+    plan = make_plan(quick=True)
     rows = _report(quick, "table9").rows
     assert [(r["B_Ns_per_m"], r["K_N_per_m"]) for r in rows] == [
         (0.0, 150.0),
@@ -249,7 +252,7 @@ def test_table9_classes_match_the_closed_forms(quick):
     # The reduced cases quantitatively: K = 0 ends J / B away and at rest.
     for r in rows[2:4]:
         assert r["final_displacement_m"] == pytest.approx(
-            rp.PUSH_FORCE * rp.K0_HOLD / r["B_Ns_per_m"], rel=0.02
+            PUSH_FORCE * k0.HOLD / r["B_Ns_per_m"], rel=0.02
         )
     # B = 0 keeps oscillating: the last second keeps nearly all of the first swing.
     for r in rows[:2]:
@@ -258,9 +261,9 @@ def test_table9_classes_match_the_closed_forms(quick):
 
 def test_b0_amplitude_matches_the_undamped_closed_form(quick):
     fam = quick.family_runs["b0"]
-    for k in rp.B0_STIFFNESS:
+    for k in b0.STIFFNESS:
         row = fam.row(admittance__stiffness=k)
-        expected = _undamped_release(rp.PUSH_FORCE, k, rp.MASS, rp.B0_HOLD)
+        expected = _undamped_release(PUSH_FORCE, k, VIRTUAL_MASS, b0.HOLD)
         assert row["adm_first_amplitude_m"] == pytest.approx(expected, rel=0.02)
         assert row["adm_persistence"] == pytest.approx(1.0, abs=0.02)
 
@@ -283,7 +286,7 @@ def test_quick_outputs_are_written(quick):
 @pytest.mark.slow
 def test_full_quick_reproduction_passes_its_closed_form_checks(quick_all):
     result = quick_all
-    assert [r.name for r in result.reports] == rp.experiment_names()
+    assert [r.name for r in result.reports] == experiment_names()
     assert result.failed_runs == 0
     for report in result.reports:
         assert report.rows, report.name

@@ -1,6 +1,6 @@
-"""Closed forms, run metrics and behaviour classes for ``hrisafe reproduce`` (plain numpy/scipy).
+"""Closed forms, run metrics and behaviour classes of the reproduction (plain numpy).
 
-The thesis (000_7a30b0b52b2b1847.txt, chapters 5.3.1 and 6) describes its experiments in words
+The thesis (chapters 5.3.1 and 6) describes its experiments in words
 ("oscillations", "non-controlled error in position", "safety condition"). This module turns
 simulated runs into those words with **stated thresholds**, and gives the closed forms the
 reduced cases obey, so that a derived class can be checked against what the model predicts.
@@ -30,6 +30,20 @@ import math
 import numpy as np
 
 from hrisafe.errors import ParameterError, require_positive
+from hrisafe.thesis.constants import (
+    FOLLOW_BAD,
+    FOLLOW_GOOD,
+    FORCE_LIMIT,
+    GRAVITY_OK,
+    GRAVITY_SAG,
+    OSCILLATION,
+    RETURNS,
+    SAFE_WITH_ERROR,
+    SAFE_WITHOUT_ERROR,
+    UNCONTROLLED,
+    UNSAFE_WITH_ERROR,
+    UNSAFE_WITHOUT_ERROR,
+)
 
 #: Velocity reversals count as oscillation only where |displacement| exceeds this [m].
 #: ASSUMPTION: 1 mm, the thesis's position accuracy (section 6.2.1).
@@ -42,7 +56,7 @@ OSCILLATION_PERSISTENCE = 0.5
 #: A final position error above this is an "error in position" [m] (thesis 6.2.1: 1 mm).
 POSITION_ERROR_THRESHOLD = 1e-3
 #: A peak contact force at or below this is a "safety condition" [N] (thesis 6.2.2: 35 N).
-SAFE_FORCE = 35.0
+SAFE_FORCE = FORCE_LIMIT
 #: A displacement that keeps more than this fraction of its peak did "not return" [-].
 NO_RETURN_FRACTION = 0.5
 #: Quasi-static force: the mean contact force over the last this many seconds of a run [s].
@@ -85,7 +99,11 @@ def k0_displacement(impulse: float, damping: float) -> float:
 def series_force(depth: float, stiffness: float, kp: float, human_stiffness: float) -> float:
     """Quasi-static force [N] of three springs in series pressed ``depth`` [m]: admittance K,
     Cartesian PD Kp and the body region k_H [N/m each]."""
-    for name, value in (("stiffness", stiffness), ("kp", kp), ("human_stiffness", human_stiffness)):
+    for name, value in (
+        ("stiffness", stiffness),
+        ("kp", kp),
+        ("human_stiffness", human_stiffness),
+    ):
         require_positive(name, value)
     return max(depth, 0.0) / (1.0 / stiffness + 1.0 / kp + 1.0 / human_stiffness)
 
@@ -97,7 +115,12 @@ def ramp_lag(damping: float, speed: float, stiffness: float) -> float:
 
 
 def thesis_law_error(
-    mass: float, damping: float, stiffness: float, distance: float, speed: float, elapsed: float
+    mass: float,
+    damping: float,
+    stiffness: float,
+    distance: float,
+    speed: float,
+    elapsed: float,
 ) -> float:
     """Reference error p_adm - p_d [m] along a line, ``elapsed`` [s] after the line starts.
 
@@ -199,15 +222,7 @@ def oscillation_metrics(
 
 
 # ----------------------------------------------------------------------------------------------
-# Behaviour classes (thesis Table 9 and Table 7 words)
-
-OSCILLATION = "oscillations (no safety condition)"
-UNCONTROLLED = "non-controlled error in position"
-SAFE_WITH_ERROR = "safety condition with error in position"
-UNSAFE_WITHOUT_ERROR = "non safety condition without error in position"
-SAFE_WITHOUT_ERROR = "safety condition without error in position"
-UNSAFE_WITH_ERROR = "non safety condition with error in position"
-RETURNS = "returns to the home position"
+# Behaviour classes (the words of the thesis's Tables 7 and 9, in hrisafe.thesis.constants)
 
 
 def is_oscillating(reversals: int, persistence: float) -> bool:
@@ -216,7 +231,10 @@ def is_oscillating(reversals: int, persistence: float) -> bool:
 
 
 def classify_release(
-    reversals: int, persistence: float, final_displacement: float, max_displacement: float
+    reversals: int,
+    persistence: float,
+    final_displacement: float,
+    max_displacement: float,
 ) -> str:
     """Class of a push-and-release run: oscillation, non-controlled error, or return.
 
@@ -244,12 +262,6 @@ def classify_stiffness(peak_force: float, final_error: float) -> tuple[bool, boo
         (False, True): UNSAFE_WITH_ERROR,
     }[(safe, error)]
     return safe, error, label
-
-
-FOLLOW_GOOD = "good following of the trajectory"
-FOLLOW_BAD = "difficulty by moving along the path"
-GRAVITY_OK = "gravity completely compensated"
-GRAVITY_SAG = "gravity not completely compensated"
 
 
 def table7_words(

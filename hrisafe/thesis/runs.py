@@ -1,4 +1,4 @@
-"""The worker side of ``hrisafe reproduce``: run one scenario, measure it, keep a light trace.
+"""The worker side of the reproduction: run one scenario, measure it, keep a light trace.
 
 :class:`TraceRunner` is the runner handed to :func:`hrisafe.analysis.sweep.run_sweep`: in a
 worker process it simulates a config with :func:`hrisafe.diagrams.simulate.run_scenario`, computes
@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from hrisafe import metrics as mt
-from hrisafe.analysis import reproduce_metrics as rm
 from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.io import write_npz, write_text
-from hrisafe.models.gen3 import EFFORT_LIMITS
+from hrisafe.models.gen3 import EFFORT_LIMITS, NUM_JOINTS, make_gen3_plant
+from hrisafe.thesis import metrics as tm
 
 #: Traces keep at most this many samples (the metrics use the full log) [-].
 TRACE_SAMPLES = 2400
@@ -61,8 +62,6 @@ def _index_at(times: np.ndarray, t: float) -> int:
 
 def _orientation_errors(cfg: ScenarioConfig, times: np.ndarray, state: np.ndarray) -> float:
     """Max angle [rad] between R_WE(t) and R_WE(0), by FK every ORIENTATION_PERIOD."""
-    from hrisafe.models.gen3 import NUM_JOINTS, make_gen3_plant
-
     plant, gen3 = make_gen3_plant(cfg.actuator)
     ctx = plant.CreateDefaultContext()
     step = max(1, int(round(ORIENTATION_PERIOD / cfg.log_period)))
@@ -100,7 +99,7 @@ def _push_metrics(cfg: ScenarioConfig, log: dict) -> dict:
     for tag, signal in (("adm", "admittance_position"), ("act", "actual_position")):
         d = (log[signal] - start) @ u  # [m] displacement along the push
         centre = 0.0 if k_axis > 0.0 else float(d[-1])
-        osc = rm.oscillation_metrics(t, d, t_release, centre=centre)
+        osc = tm.oscillation_metrics(t, d, t_release, centre=centre)
         last = t >= t[-1] - 1.0
         out.update(
             {
@@ -139,7 +138,7 @@ def run_metrics(cfg: ScenarioConfig, log: dict, summary: dict) -> dict:
     at_limit = np.abs(tau) >= EFFORT_LIMITS - 1e-6
     step_rms = np.sqrt(np.mean(np.diff(tau, axis=0) ** 2, axis=0)) if t.size > 1 else np.zeros(7)
     force = mt.norms(log["contact_force"])
-    window = t >= t[-1] - rm.QUASI_STATIC_WINDOW
+    window = t >= t[-1] - tm.QUASI_STATIC_WINDOW
     out = {
         "line_start_s": t0,
         "line_end_s": t1,
@@ -222,8 +221,6 @@ class TraceRunner:
     trace_dir: str
 
     def __call__(self, cfg: ScenarioConfig) -> dict:
-        from hrisafe.diagrams.simulate import run_scenario
-
         result = run_scenario(cfg)
         key = config_key(cfg)
         folder = Path(self.trace_dir)

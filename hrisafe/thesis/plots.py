@@ -1,8 +1,8 @@
-"""Figures of ``hrisafe reproduce``, in the thesis's colours (desired yellow, admittance red,
+"""Figures of the reproduction, in the thesis's colours (desired yellow, admittance red,
 real blue; :mod:`hrisafe.diagrams.plots`).
 
 Every function takes decimated traces (``{"time": (N,), signal: (N, k)}`` as written by
-:mod:`hrisafe.analysis.reproduce_runs`) and returns a matplotlib ``Figure``; the caller saves it
+:mod:`hrisafe.thesis.runs`) and returns a matplotlib ``Figure``; the caller saves it
 with ``hrisafe.io.save_figure``. Positions are plotted in metres, errors in millimetres.
 """
 
@@ -13,17 +13,14 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from hrisafe.diagrams.plots import (
+    ACTUAL_COLOR,
+    ADMITTANCE_COLOR,
+    DESIRED_COLOR,
+    LIMIT_COLOR,
+    TRUTH_COLOR,
+)
 from hrisafe.models.gen3 import EFFORT_LIMITS
-
-# Thesis colours (diagrams.plots): desired yellow, admittance red, real blue. Imported lazily by
-# the functions so that importing this module does not load matplotlib's pyplot machinery early.
-
-
-def _colours():
-    from hrisafe.diagrams import plots
-
-    return plots
-
 
 AXES = ("X", "Y", "Z")
 #: Line colours for several runs on one axis.
@@ -40,26 +37,31 @@ def _fig(rows: int, cols: int = 1, height: float = 2.4, width: float = 8.0):
 def plot_tracking(trace: dict, axis: int, title: str) -> Figure:
     """Desired / admittance / real position on one axis, and the errors to desired and to the
     admittance reference [mm] (thesis Figures 25-27 style)."""
-    c = _colours()
     t = trace["time"]
     fig, axes = _fig(2)
     ax = axes[0, 0]
-    ax.plot(t, trace["desired_position"][:, axis], color=c.DESIRED_COLOR, lw=2.0, label="desired")
+    ax.plot(
+        t,
+        trace["desired_position"][:, axis],
+        color=DESIRED_COLOR,
+        lw=2.0,
+        label="desired",
+    )
     ax.plot(
         t,
         trace["admittance_position"][:, axis],
-        color=c.ADMITTANCE_COLOR,
+        color=ADMITTANCE_COLOR,
         lw=1.3,
         label="admittance",
     )
-    ax.plot(t, trace["actual_position"][:, axis], color=c.ACTUAL_COLOR, lw=1.1, label="real")
+    ax.plot(t, trace["actual_position"][:, axis], color=ACTUAL_COLOR, lw=1.1, label="real")
     ax.set_ylabel(f"{AXES[axis]} position [m]")
     ax.legend(loc="best", fontsize="small")
     ax = axes[1, 0]
     e_d = 1e3 * (trace["actual_position"][:, axis] - trace["desired_position"][:, axis])
     e_a = 1e3 * (trace["actual_position"][:, axis] - trace["admittance_position"][:, axis])
-    ax.plot(t, e_d, color=c.DESIRED_COLOR, lw=1.4, label="real - desired")
-    ax.plot(t, e_a, color=c.ADMITTANCE_COLOR, lw=1.1, label="real - admittance")
+    ax.plot(t, e_d, color=DESIRED_COLOR, lw=1.4, label="real - desired")
+    ax.plot(t, e_a, color=ADMITTANCE_COLOR, lw=1.1, label="real - admittance")
     ax.set_ylabel(f"{AXES[axis]} error [mm]")
     ax.set_xlabel("time [s]")
     ax.legend(loc="best", fontsize="small")
@@ -92,37 +94,49 @@ def plot_error_overlay(traces: Sequence[dict], labels: Sequence[str], title: str
 def plot_table7(traces: Sequence[dict], labels: Sequence[str], title: str) -> Figure:
     """Per row: Y position (desired / admittance / real), Z error [mm], and a 60 ms full-rate
     window of the wrist torques (joints 5-7) that shows a loop-rate limit cycle."""
-    c = _colours()
     n = len(traces)
     fig, axes = _fig(n, 3, height=2.3, width=13.0)
     for r, (tr, label) in enumerate(zip(traces, labels, strict=True)):
         t = tr["time"]
         ax = axes[r, 0]
-        ax.plot(t, tr["desired_position"][:, 1], color=c.DESIRED_COLOR, lw=2.0, label="desired")
+        ax.plot(
+            t,
+            tr["desired_position"][:, 1],
+            color=DESIRED_COLOR,
+            lw=2.0,
+            label="desired",
+        )
         ax.plot(
             t,
             tr["admittance_position"][:, 1],
-            color=c.ADMITTANCE_COLOR,
+            color=ADMITTANCE_COLOR,
             lw=1.2,
             label="admittance",
         )
-        ax.plot(t, tr["actual_position"][:, 1], color=c.ACTUAL_COLOR, lw=1.0, label="real")
+        ax.plot(t, tr["actual_position"][:, 1], color=ACTUAL_COLOR, lw=1.0, label="real")
         ax.set_ylabel("Y [m]")
         ax.set_title(label, fontsize="small", loc="left")
         ax = axes[r, 1]
         ax.plot(
             t,
             1e3 * (tr["actual_position"][:, 2] - tr["desired_position"][:, 2]),
-            color=c.ACTUAL_COLOR,
+            color=ACTUAL_COLOR,
             lw=1.0,
         )
         ax.set_ylabel("Z real - desired [mm]")
         ax = axes[r, 2]
         tw = tr["torque_window_time"]
         for j in (4, 5, 6):
-            ax.plot(tw, tr["torque_window"][:, j], lw=0.9, marker=".", ms=2, label=f"joint {j + 1}")
-        ax.axhline(EFFORT_LIMITS[4], color=c.LIMIT_COLOR, ls="--", lw=0.8)
-        ax.axhline(-EFFORT_LIMITS[4], color=c.LIMIT_COLOR, ls="--", lw=0.8)
+            ax.plot(
+                tw,
+                tr["torque_window"][:, j],
+                lw=0.9,
+                marker=".",
+                ms=2,
+                label=f"joint {j + 1}",
+            )
+        ax.axhline(EFFORT_LIMITS[4], color=LIMIT_COLOR, ls="--", lw=0.8)
+        ax.axhline(-EFFORT_LIMITS[4], color=LIMIT_COLOR, ls="--", lw=0.8)
         ax.set_ylabel("torque [N m]")
         for a in axes[r]:
             a.grid(True, alpha=0.3)
@@ -146,7 +160,6 @@ def plot_release(
 ) -> Figure:
     """Displacement of the admittance reference (red) and the real tool (blue) after a push and
     release, one panel per run, with the closed-form level(s) dashed (thesis Figures 35-37)."""
-    c = _colours()
     fig, axes = _fig(len(traces))
     for r, (tr, label) in enumerate(zip(traces, labels, strict=True)):
         ax = axes[r, 0]
@@ -154,25 +167,29 @@ def plot_release(
         ax.plot(
             t,
             tr["desired_position"][:, axis] - origin,
-            color=c.DESIRED_COLOR,
+            color=DESIRED_COLOR,
             lw=2.0,
             label="desired",
         )
         ax.plot(
             t,
             tr["admittance_position"][:, axis] - origin,
-            color=c.ADMITTANCE_COLOR,
+            color=ADMITTANCE_COLOR,
             lw=1.3,
             label="admittance",
         )
         ax.plot(
-            t, tr["actual_position"][:, axis] - origin, color=c.ACTUAL_COLOR, lw=1.0, label="real"
+            t,
+            tr["actual_position"][:, axis] - origin,
+            color=ACTUAL_COLOR,
+            lw=1.0,
+            label="real",
         )
-        ax.axvline(release_times[r], color=c.LIMIT_COLOR, ls=":", lw=1.0, label="release")
+        ax.axvline(release_times[r], color=LIMIT_COLOR, ls=":", lw=1.0, label="release")
         for sign in (1.0, -1.0) if predicted_label.startswith("+-") else (1.0,):
             ax.axhline(
                 sign * predicted[r],
-                color=c.TRUTH_COLOR,
+                color=TRUTH_COLOR,
                 ls="--",
                 lw=1.0,
                 label=predicted_label if sign > 0 else None,
@@ -194,7 +211,6 @@ def plot_force_vs_k(
     title: str,
 ) -> Figure:
     """Force [N] against the admittance stiffness K (log axis), one marker line per series."""
-    c = _colours()
     fig, axes = _fig(1, height=3.6, width=7.5)
     ax = axes[0, 0]
     markers = ("s", "o", "^", "x", "d")
@@ -204,13 +220,13 @@ def plot_force_vs_k(
     if capacity is not None:
         ax.axhline(
             capacity,
-            color=c.LIMIT_COLOR,
+            color=LIMIT_COLOR,
             ls="-.",
             lw=1.0,
             label=f"static push capacity {capacity:.0f} N",
         )
     if limit is not None:
-        ax.axhline(limit, color=c.ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"{limit:g} N limit")
+        ax.axhline(limit, color=ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"{limit:g} N limit")
     ax.set_xscale("log")
     ax.set_xlabel("admittance stiffness K [N/m]")
     ax.set_ylabel("force [N]")
@@ -229,16 +245,20 @@ def plot_force_traces(
 ) -> Figure:
     """Ground-truth contact force magnitude [N] of several runs against time; ``styles`` are
     optional matplotlib line keywords per run (default: one colour per run)."""
-    c = _colours()
     fig, axes = _fig(1, height=3.4)
     ax = axes[0, 0]
     for i, (tr, label) in enumerate(zip(traces, labels, strict=True)):
         style = {"color": LINE_COLOURS[i % len(LINE_COLOURS)], "lw": 1.2}
         if styles is not None:
             style.update(styles[i])
-        ax.plot(tr["time"], np.linalg.norm(tr["contact_force"], axis=1), label=label, **style)
+        ax.plot(
+            tr["time"],
+            np.linalg.norm(tr["contact_force"], axis=1),
+            label=label,
+            **style,
+        )
     if limit is not None:
-        ax.axhline(limit, color=c.LIMIT_COLOR, ls="--", lw=1.0, label=f"{limit:g} N")
+        ax.axhline(limit, color=LIMIT_COLOR, ls="--", lw=1.0, label=f"{limit:g} N")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("contact force [N]")
     ax.grid(True, alpha=0.3)
@@ -252,13 +272,12 @@ def plot_axis_positions(
 ) -> Figure:
     """One axis of the real position for several runs, with the desired one (thesis Figures
     42-44: "X/Y/Z-Position by increasing K")."""
-    c = _colours()
     fig, axes = _fig(1, height=3.4)
     ax = axes[0, 0]
     ax.plot(
         traces[0]["time"],
         traces[0]["desired_position"][:, axis],
-        color=c.DESIRED_COLOR,
+        color=DESIRED_COLOR,
         lw=2.2,
         label="desired",
     )
@@ -282,32 +301,31 @@ def plot_final_position(trace: dict, axis: int, goal: float, t_arrive: float, ti
     """The admittance reference and the real tool near the goal [mm from the goal] (thesis
     Figure 41, the mass-spring-damper check of the analytic design), from 0.5 s before p_d
     reaches the goal at ``t_arrive`` [s]."""
-    c = _colours()
     fig, axes = _fig(1, height=3.4)
     ax = axes[0, 0]
     t = trace["time"]
     ax.plot(
         t,
         1e3 * (trace["desired_position"][:, axis] - goal),
-        color=c.DESIRED_COLOR,
+        color=DESIRED_COLOR,
         lw=2.0,
         label="desired",
     )
     ax.plot(
         t,
         1e3 * (trace["admittance_position"][:, axis] - goal),
-        color=c.ADMITTANCE_COLOR,
+        color=ADMITTANCE_COLOR,
         lw=1.3,
         label="admittance (mass-spring-damper)",
     )
     ax.plot(
         t,
         1e3 * (trace["actual_position"][:, axis] - goal),
-        color=c.ACTUAL_COLOR,
+        color=ACTUAL_COLOR,
         lw=1.0,
         label="real",
     )
-    ax.axvline(t_arrive, color=c.LIMIT_COLOR, ls=":", lw=1.0, label="p_d reaches the goal")
+    ax.axvline(t_arrive, color=LIMIT_COLOR, ls=":", lw=1.0, label="p_d reaches the goal")
     ax.set_xlim(t_arrive - 0.5, t[-1])
     ax.set_ylim(-1.5, 1.5)
     ax.set_xlabel("time [s]")
@@ -319,11 +337,13 @@ def plot_final_position(trace: dict, axis: int, goal: float, t_arrive: float, ti
 
 
 def plot_classes(
-    points: Sequence[tuple[str, float, float]], force_limit: float, error_limit: float, title: str
+    points: Sequence[tuple[str, float, float]],
+    force_limit: float,
+    error_limit: float,
+    title: str,
 ) -> Figure:
     """Peak clamping force [N] against final position error [mm] for the K rows of Table 9, with
     the class thresholds as lines (lower-left: safe without error, etc.)."""
-    c = _colours()
     fig, axes = _fig(1, height=3.8, width=7.0)
     ax = axes[0, 0]
     for i, (label, force, error) in enumerate(points):
@@ -337,11 +357,15 @@ def plot_classes(
             label=label,
         )
     ax.axhline(
-        force_limit, color=c.ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"safe: <= {force_limit:g} N"
+        force_limit,
+        color=ADMITTANCE_COLOR,
+        ls="--",
+        lw=1.0,
+        label=f"safe: <= {force_limit:g} N",
     )
     ax.axvline(
         error_limit * 1e3,
-        color=c.LIMIT_COLOR,
+        color=LIMIT_COLOR,
         ls="--",
         lw=1.0,
         label=f"error: > {error_limit * 1e3:g} mm",
