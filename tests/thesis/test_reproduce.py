@@ -1,5 +1,6 @@
-"""Tests of the thesis reproduction (hrisafe.thesis): closed forms and metrics against hand-derived truths,
-and the quick-plan reproduction's Table 8 / Table 9 against the reduced cases' closed forms.
+"""Tests of the thesis reproduction (hrisafe.thesis): closed forms and metrics against
+hand-derived truths, and the quick-plan reproduction's Table 8 / Table 9 against the reduced
+cases' closed forms.
 
 Every expected value is computed here from the physics, not taken from the module under test:
 the undamped oscillator's release amplitude, the discrete admittance recursion (systems layer),
