@@ -1,4 +1,4 @@
-"""Closed forms, run metrics and behaviour classes of the reproduction (plain numpy).
+"""Closed forms, run metrics and behaviour classes of the reproduction (numpy, scipy).
 
 The thesis (chapters 5.3.1 and 6) describes its experiments in words
 ("oscillations", "non-controlled error in position", "safety condition"). This module turns
@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import expm
 
 from hrisafe.errors import ParameterError, require_positive
 from hrisafe.thesis.constants import (
@@ -128,8 +129,6 @@ def thesis_law_error(
     holds. Exact solution of M e'' = -B (e' + v_d) - K e (the thesis law with e = p_adm - p_d,
     v_d the desired speed, piecewise constant) by matrix exponentials. Negative = behind.
     """
-    from scipy.linalg import expm
-
     require_positive("mass", mass)
     require_positive("damping", damping, allow_zero=True)
     require_positive("stiffness", stiffness, allow_zero=True)

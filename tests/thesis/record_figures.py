@@ -1,9 +1,10 @@
 """Re-record the figures ``test_recorded_figures.py`` compares with: the explicit step a deliberate
 change to the reproduction's or the design's figures needs.
 
-    .venv/bin/python tests/thesis/record_figures.py [quick] [full] [design]
+    .venv/bin/python tests/thesis/record_figures.py [quick] [full] [design] [text]
 
-(default: all three; the full reproduction takes about a minute on 2 cores). Commit the changed
+(default: the first three; the full reproduction takes one to four minutes on 2 cores; ``text``
+re-renders only reproduce.md from the recorded rows, for a change of words). Commit the changed
 files in tests/thesis/data with a message saying what changed and why.
 """
 
@@ -20,6 +21,8 @@ from _recorded import DATA, THESIS_DESIGN, design_figures, document_figures, mas
 
 from hrisafe.cli import main
 from hrisafe.thesis import runner
+from hrisafe.thesis.markdown import render_markdown
+from hrisafe.thesis.results import FamilyRuns
 from hrisafe.thesis.runner import reproduce
 from hrisafe.thesis.setup import make_plan
 
@@ -60,6 +63,27 @@ def record_reproduction(plan: str) -> None:
     )
 
 
+def rerender_markdown(plan: str) -> None:
+    """Re-render the recorded reproduce.md from the recorded rows (a change to the text only)."""
+    path = DATA / f"reproduce_{plan}.json"
+    recorded = json.loads(path.read_text(encoding="utf-8"))
+    doc = recorded["document"]
+    plan_ = make_plan(doc["quick"])
+    families = runner.families(plan_)
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = {
+            fid: FamilyRuns(families[fid], rows, Path(tmp) / "no-traces")
+            for fid, rows in recorded["family_rows"].items()
+        }
+        reports, _ = runner.analyse(runner.experiment_names(), plan_, runs, Path(tmp))
+    for r, e in zip(reports, doc["experiments"], strict=True):
+        r.figures = e["figures"]
+    markdown = render_markdown(reports, {**doc, "wall_time_s": 0.0})
+    recorded["markdown"] = mask_wall_time(markdown)
+    path.write_text(json.dumps(recorded, indent=1) + "\n", encoding="utf-8")
+    print(f"re-rendered reproduce.md in {path}")
+
+
 def record_design() -> None:
     """Run ``hrisafe optimize`` on the thesis's question and record the design."""
     with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()) as out:
@@ -78,4 +102,10 @@ def record_design() -> None:
 if __name__ == "__main__":
     wanted = sys.argv[1:] or ["quick", "full", "design"]
     for what in wanted:
-        record_design() if what == "design" else record_reproduction(what)
+        if what == "design":
+            record_design()
+        elif what == "text":  # reproduce.md's words changed, no figure: no simulation needed
+            rerender_markdown("quick")
+            rerender_markdown("full")
+        else:
+            record_reproduction(what)
