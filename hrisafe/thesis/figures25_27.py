@@ -61,7 +61,8 @@ def _result_row(kp: float, row: dict) -> dict:
 
 def _comparisons(rows: list[dict]) -> list[Comparison]:
     e = {r["kp_position_N_per_m"]: r["max_error_to_admittance_m"] for r in rows}
-    diff = abs(e[1800.0] - e[3200.0])
+    low, kept, high = THESIS_FIGURE_KP  # [N/m] 200, 1800 (the thesis keeps it), 3200
+    diff = abs(e[kept] - e[high])
     small = diff < tm.POSITION_ERROR_THRESHOLD
     return [
         Comparison(
@@ -69,8 +70,8 @@ def _comparisons(rows: list[dict]) -> list[Comparison]:
             "minimal",
             _T(
                 "difference_simulated",
-                e1800=e[1800.0],
-                e3200=e[3200.0],
+                e1800=e[kept],
+                e3200=e[high],
                 difference=diff,
             ),
             small,
@@ -81,11 +82,11 @@ def _comparisons(rows: list[dict]) -> list[Comparison]:
             "worse (implied by the choice)",
             _T(
                 "low_kp_simulated",
-                e200=e[200.0],
-                e1800=e[1800.0],
-                ratio=e[200.0] / max(e[1800.0], 1e-12),
+                e200=e[low],
+                e1800=e[kept],
+                ratio=e[low] / max(e[kept], 1e-12),
             ),
-            e[200.0] > 2.0 * e[1800.0],
+            e[low] > 2.0 * e[kept],
             "",
         ),
     ]
