@@ -191,7 +191,10 @@ def _pd_kernel_system(builder, actuator, kwargs):
 
 def _add_estimator_kernel(builder, actuator, bus, joint_torque) -> None:
     settings = lk.EstimatorSettings()
-    memory0 = lk.initial_memory(actuator, PdGains.resolve(), None)[lk.PD_MEMORY.size :]
+    start = lk.PD_MEMORY.size  # the loop's memory: the PD's, then the estimator's
+    memory0 = lk.initial_memory(actuator, PdGains.resolve(), None)[
+        start : start + lk.EST_MEMORY.size
+    ]
     kernel = builder.AddSystem(
         lk.KernelSystem(
             compile_kernel(lk.estimator_kernel_function()),
@@ -218,7 +221,8 @@ def _time_once(config: str, seconds: float) -> float:
 
 
 def measure(seconds: float = 3.0, repeats: int = 3) -> dict[str, dict[str, float]]:
-    """Median wall time of ``repeats`` runs per config, interleaved; figures per config.
+    """Median wall time of ``repeats`` runs per config, interleaved; figures per config (the
+    ratio to the floor is the median of the rounds' ratios).
 
     Returns:
         ``{config: {"us_per_tick", "realtime_factor", "ratio_to_floor", "over_floor_us"}}``.
@@ -232,10 +236,13 @@ def measure(seconds: float = 3.0, repeats: int = 3) -> dict[str, dict[str, float
     floor = statistics.median(walls["floor"])
     for config in CONFIGS:
         wall = statistics.median(walls[config])
+        # The ratio is the median of each round's ratio: a shared machine's load drifts
+        # between rounds far more than within one.
+        ratios = [w / f for w, f in zip(walls[config], walls["floor"], strict=True)]
         out[config] = {
             "us_per_tick": wall / ticks * 1e6,
             "realtime_factor": seconds / wall,
-            "ratio_to_floor": wall / floor,
+            "ratio_to_floor": statistics.median(ratios),
             "over_floor_us": (wall - floor) / ticks * 1e6,
         }
     return out

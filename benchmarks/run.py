@@ -1,8 +1,9 @@
 """`make bench`: speed of the full scenario stacks against C++-only floors, measured in one run.
 
 Printed, never asserted. Every variant below is timed ``--repeats`` times (default 5),
-interleaved in one process, and the median is printed with the ratio to its floor from the
-same rounds, because the machine is shared and absolute figures drift with its load.
+interleaved in one process; the median is printed with the ratio to its floor, the median over
+rounds of each round's ratio, because the machine is shared and absolute figures drift with its
+load between rounds.
 
 * floor: the station's plant (1 ms SAP, point contact, the Gen3 with its ActuatorModel) held at
   home by Drake's C++ ``JointStiffnessController``, no Python in the loop;
@@ -241,11 +242,17 @@ def _us(seconds: float) -> str:
     return f"{seconds * 1e6:7.1f}"
 
 
-def _row(label: str, runs: list[float], reference: float | None = None) -> str:
+def round_ratio(runs: list[float], reference: list[float]) -> float:
+    """The median over rounds of each round's ratio runs / reference: the machine's load
+    drifts between rounds far more than within one."""
+    return statistics.median(r / f for r, f in zip(runs, reference, strict=True))
+
+
+def _row(label: str, runs: list[float], reference: list[float]) -> str:
     med = statistics.median(runs)
-    ratio = f"{med / reference:6.2f}" if reference else "      "
     spread = ", ".join(f"{r * 1e6:.0f}" for r in runs)
-    return f"  {label:<46}{_us(med)}{TIME_STEP / med:8.1f}{ratio}   ({spread})"
+    ratio = round_ratio(runs, reference)
+    return f"  {label:<46}{_us(med)}{TIME_STEP / med:8.1f}{ratio:6.2f}   ({spread})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -273,25 +280,25 @@ def main(argv: list[str] | None = None) -> int:
         },
         repeats,
     )
-    med = {name: statistics.median(runs) for name, runs in stacks.items()}
-    floor, pressed = med["floor"], med["pressed floor"]
+    floor, pressed = stacks["floor"], stacks["pressed floor"]
     print(f"hrisafe bench: 1 ms SAP plant, one process, medians of {repeats} interleaved rounds")
     print(f"  {'':<46}{'us/tick':>7}{'x real':>8}{'/floor':>6}   (runs, us/tick)")
-    print(_row("floor: plant + C++ JointStiffnessController", stacks["floor"], floor))
+    print(_row("floor: plant + C++ JointStiffnessController", floor, floor))
     label = "move_to_position full stack" + (" (3 s)" if args.quick else "")
     print(_row(f"{label}, kernel", stacks["move_to_position kernel"], floor))
     print(_row(f"{label}, Python systems", stacks["move_to_position python"], floor))
-    print(_row("pressed floor: one SAP contact, C++ only", stacks["pressed floor"], pressed))
+    print(_row("pressed floor: one SAP contact, C++ only", pressed, pressed))
     print(_row("clamping, tool pressed (6-9 s), kernel", stacks["clamping kernel"], pressed))
     print(_row("clamping, tool pressed (6-9 s), Python", stacks["clamping python"], pressed))
-    mtp = med["move_to_position kernel"]
-    clamp = med["clamping kernel"]
+    rtf = TIME_STEP / statistics.median(stacks["move_to_position kernel"])
+    mtp = round_ratio(stacks["move_to_position kernel"], floor)
+    clamp = round_ratio(stacks["clamping kernel"], pressed)
     print(
-        f"targets: move_to_position {TIME_STEP / mtp:.1f}x real time (>= {TARGET_RTF:.0f}x: "
-        f"{'yes' if TIME_STEP / mtp >= TARGET_RTF else 'no'}), {mtp / floor:.2f}x the floor "
-        f"(<= {TARGET_FLOOR_RATIO}: {'yes' if mtp / floor <= TARGET_FLOOR_RATIO else 'no'}); "
-        f"clamping {clamp / pressed:.2f}x the pressed floor (<= {TARGET_PRESSED_RATIO}: "
-        f"{'yes' if clamp / pressed <= TARGET_PRESSED_RATIO else 'no'})"
+        f"targets (ratios: medians of the rounds' ratios): move_to_position {rtf:.1f}x real time "
+        f"(>= {TARGET_RTF:.0f}x: {'yes' if rtf >= TARGET_RTF else 'no'}), {mtp:.2f}x the floor "
+        f"(<= {TARGET_FLOOR_RATIO}: {'yes' if mtp <= TARGET_FLOOR_RATIO else 'no'}); "
+        f"clamping {clamp:.2f}x the pressed floor (<= {TARGET_PRESSED_RATIO}: "
+        f"{'yes' if clamp <= TARGET_PRESSED_RATIO else 'no'})"
     )
 
     window = BREAKDOWN_WINDOW
@@ -314,25 +321,28 @@ def main(argv: list[str] | None = None) -> int:
         },
         repeats,
     )
-    m = {name: statistics.median(runs) for name, runs in parts.items()}
     direct = direct_callback_seconds()
+
+    def gap(a: str, b: str) -> float:
+        """Median over rounds of a - b (paired within each round)."""
+        return statistics.median(x - y for x, y in zip(parts[a], parts[b], strict=True))
+
     print(
-        f"per-tick breakdown, move_to_position {window[0]:.0f}-{sum(window):.0f} s "
-        f"(medians of {repeats}; differences of interleaved variants) [us/tick]:"
+        f"per-tick breakdown, move_to_position {window[0]:.0f}-{sum(window):.0f} s [us/tick] "
+        f"(medians over {repeats} rounds of each round's difference between variants):"
     )
     for path, idle_key in (("kernel", "kernel idle"), ("python", "python idle")):
-        wiring = m[idle_key] - m["floor"]
-        loggers = m[f"{path} stack"] - m[f"{path} quiet"]
-        callbacks = m[f"{path} quiet"] - m[idle_key]
         print(
-            f"  {path:<7} stack {_us(m[f'{path} stack'])} = plant step + C++ controller "
-            f"(floor) {_us(m['floor'])} + C++ wiring and dispatch {_us(wiring)} + Python "
-            f"callbacks {_us(callbacks)} + loggers {_us(loggers)}"
+            f"  {path:<7} stack {_us(statistics.median(parts[f'{path} stack']))} = plant step "
+            f"+ C++ controller (floor) {_us(statistics.median(parts['floor']))} + C++ wiring and "
+            f"dispatch {_us(gap(idle_key, 'floor'))} + Python callbacks "
+            f"{_us(gap(f'{path} quiet', idle_key))} + loggers "
+            f"{_us(gap(f'{path} stack', f'{path} quiet'))}"
         )
     print(
         f"  Python path, each callback in the loop: PD update "
-        f"{_us(m['python stack'] - m['python pd idle'])}, wrench map "
-        f"{_us(m['python stack'] - m['python map idle'])}"
+        f"{_us(gap('python stack', 'python pd idle'))}, wrench map "
+        f"{_us(gap('python stack', 'python map idle'))}"
     )
     print("  callback bodies called directly on a live context (no dispatch) [us/call]:")
     for label, seconds in direct.items():

@@ -5,7 +5,11 @@ The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``;
 at 1 ms with SAP's ``lagged`` approximation and point contact); the controllers run at
 ``TIME_STEP`` = 1 ms, the arm's 1 kHz loop.
 
-Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tick::
+Cartesian task (``task: cartesian``; thesis sections 6.1-6.2). With a C compiler (the default
+``kernels="auto"``) the admittance filter, the PD, the estimator and the stop latch below run as
+one compiled kernel, :class:`~hrisafe.systems.loop_kernels.CartesianLoop`, with the same laws,
+states and update times; without one (or with ``kernels="off"``) as these systems, the
+reference. Data flow per tick::
 
     TrajectorySource (C++) --[p_d; v_d]--> Mux --> admittance LinearSystem (C++) --> Demux
           ^ cartesian_line                  ^ F_hat                   p_adm, v_adm |

@@ -1,7 +1,8 @@
-"""The per-tick math of the Cartesian loop (PD controller and wrench estimator) as CasADi
-expressions, compiled into C kernels that run inside Drake LeafSystems.
+"""The per-tick math of the Cartesian loop (admittance filter, stop latch, PD controller, wrench
+estimator) as CasADi expressions, compiled into C kernels that run inside Drake LeafSystems.
 
-The laws are those of :mod:`hrisafe.systems.cartesian_pd_controller` (Jacobian-transpose PD,
+The laws are those of the admittance filter's discrete ``LinearSystem``, the station's
+``stop_latch``, :mod:`hrisafe.systems.cartesian_pd_controller` (Jacobian-transpose PD,
 null-space posture term, direction-preserving saturation, latched safe hold) and
 :mod:`hrisafe.systems.external_wrench_estimator` (one-step momentum residual with the implicit
 joint damping, first-order filter, damped least-squares wrench map, bias, noise, low-pass and
@@ -16,10 +17,10 @@ The controllers see only measured signals and the model: their inputs are the ro
 uses (wired by default from the command, as the joint torque sensors would read it), so a
 sensing system can sit between the plant and the loop.
 
-:class:`KernelSystem` runs one kernel ``step(u, m, p, estimate) -> m'`` as the periodic
+:class:`KernelSystem` runs one kernel ``step(u, m, p, periodic) -> m'`` as the periodic
 discrete update of its state m (one vector: every output is a slice of it, served by C++
 demultiplexers without a Python call). :class:`CartesianLoop` is the Diagram with the named
-ports of the controller and the estimator around one kernel computing both parts; the
+ports of the loop around one kernel computing every part; the
 separate kernels (:func:`pd_kernel_function`, :func:`estimator_kernel_function`) exist for the
 benchmark that chose the fused one (``docs/design.md``).
 """
@@ -244,7 +245,7 @@ def _deadband(w: ca.SX, deadband: ca.SX) -> ca.SX:
     return ca.vertcat(w[0:3], f * scale)
 
 
-def estimator_step(arm: SymbolicArm, u: dict, m: dict, p: dict, estimate: ca.SX) -> dict:
+def estimator_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> dict:
     """One update of the wrench estimator (the laws of ``external_wrench_estimator``)."""
     held = m["held"]
     q_h, v_h = held[SAMPLE.q], held[SAMPLE.v]
@@ -269,17 +270,18 @@ def estimator_step(arm: SymbolicArm, u: dict, m: dict, p: dict, estimate: ca.SX)
     y = (1.0 - beta) * lp + beta * w_map
     wrench = ca.if_else(low_pass, _deadband(y, p["deadband"][0]), w_map)
     new = {"held": new_held, "r": r, "w_map": w_map, "lp": lp, "wrench": wrench}
-    return {k: ca.if_else(estimate > 0.5, new[k], m[k]) for k in EST_MEMORY.fields}
+    # The estimator does not update at initialization (periodic = 0), as its systems do not.
+    return {k: ca.if_else(periodic > 0.5, new[k], m[k]) for k in EST_MEMORY.fields}
 
 
 def _function(name: str, inputs: Layout, memory: Layout, params: Layout, law) -> ca.Function:
     u = ca.SX.sym("u", inputs.size)
     m = ca.SX.sym("m", memory.size)
     p = ca.SX.sym("p", params.size)
-    estimate = ca.SX.sym("estimate")
-    new = law(inputs.split(u), memory.split(m), params.split(p), estimate)
+    periodic = ca.SX.sym("periodic")  # 1 on the periodic ticks, 0 at initialization
+    new = law(inputs.split(u), memory.split(m), params.split(p), periodic)
     m_new = ca.vertcat(*(new[k] for k in memory.fields))
-    return ca.Function(name, [u, m, p, estimate], [m_new], {"cse": True})
+    return ca.Function(name, [u, m, p, periodic], [m_new], {"cse": True})
 
 
 def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> dict:
@@ -323,27 +325,27 @@ def loop_kernel_function() -> ca.Function:
 
 @cache
 def pd_kernel_function() -> ca.Function:
-    """``pd_step(u, m, p, estimate) -> m'``: the PD alone (``estimate`` unused)."""
+    """``pd_step(u, m, p, periodic) -> m'``: the PD alone (``periodic`` unused)."""
     arm = symbolic_arm()
     return _function(
         "hrisafe_pd_step",
         PD_INPUT,
         PD_MEMORY,
         PD_PARAMS,
-        lambda u, m, p, estimate: pd_step(arm, u, m, p),
+        lambda u, m, p, periodic: pd_step(arm, u, m, p),
     )
 
 
 @cache
 def estimator_kernel_function() -> ca.Function:
-    """``estimator_step(u, m, p, estimate) -> m'``: the estimator alone."""
+    """``estimator_step(u, m, p, periodic) -> m'``: the estimator alone."""
     arm = symbolic_arm()
     return _function(
         "hrisafe_estimator_step",
         EST_INPUT,
         EST_MEMORY,
         EST_PARAMS,
-        lambda u, m, p, estimate: estimator_step(arm, u, m, p, estimate),
+        lambda u, m, p, periodic: estimator_step(arm, u, m, p, periodic),
     )
 
 
@@ -385,7 +387,7 @@ class EstimatorSettings:
 
 
 class KernelSystem(LeafSystem):
-    """One compiled kernel ``step(u, m, p, estimate) -> m'`` as a periodic discrete update.
+    """One compiled kernel ``step(u, m, p, periodic) -> m'`` as a periodic discrete update.
 
     .. pydrake_system::
 
@@ -405,7 +407,7 @@ class KernelSystem(LeafSystem):
         params: the kernel's p (constant).
         time_step: update period [s].
         initialize: also run the update once at ``Simulator.Initialize()`` with
-            ``estimate`` = 0 (the PD samples the initial state; the estimator does not update).
+            ``periodic`` = 0 (the PD samples the initial state; nothing else updates).
         check: called with the new state after every update (raise there on bad input).
     """
 
@@ -442,10 +444,10 @@ class KernelSystem(LeafSystem):
         """The state m in this system's context (a copy)."""
         return context.get_discrete_state(self._state).get_value().copy()
 
-    def _step(self, context: Context, discrete_state, estimate: float) -> None:
+    def _step(self, context: Context, discrete_state, periodic: float) -> None:
         self._u[:] = self._in.Eval(context)
         self._m[:] = context.get_discrete_state(self._state).get_value()
-        self._flag[0] = estimate
+        self._flag[0] = periodic
         self._kernel()
         if self._check is not None:
             self._check(self._m_new)
