@@ -28,6 +28,7 @@ import numpy as np
 from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
 from hrisafe.models import gen3
 from hrisafe.models.body_regions import DEFAULT_TABLE, BodyRegion, load_region, load_table
+from hrisafe.models.contact_classification import classify_contact
 
 TRANSIENT = "transient"
 QUASI_STATIC = "quasi_static"
@@ -584,7 +585,7 @@ def assess_episodes(
 
     Each episode (anything with ``start_time``, ``end_time``, ``peak_time``, ``peak_force`` [N]
     and ``kind`` "transient" | "quasi_static", such as
-    :class:`hrisafe.systems.contact_safety_monitor.ContactEpisode`) is compared with the
+    :class:`hrisafe.models.contact_classification.ContactEpisode`) is compared with the
     region's limit for its kind: quasi-static force and pressure (Table A.2), or transient force
     and pressure (Table A.2 multiplier; thesis table: IMF and PSP). The pressure is the tool
     sphere's mean pressure at the peak force (:func:`contact_pressure`).
@@ -672,7 +673,7 @@ def assess_run(
     """Assess a simulated run's contact force trace against a body region (Annex A limits).
 
     The trace is split into contact episodes and each is classified transient or quasi-static
-    by :func:`hrisafe.systems.contact_safety_monitor.classify_contact` (IFA definitions, thesis
+    by :func:`hrisafe.models.contact_classification.classify_contact` (IFA definitions, thesis
     section 2.4); each episode is then checked by :func:`assess_episodes`.
 
     Args:
@@ -700,8 +701,6 @@ def assess_run(
         kwargs["contact_threshold"] = float(
             require_positive("contact_threshold", contact_threshold)
         )
-    from hrisafe.systems.contact_safety_monitor import classify_contact
-
     episodes = classify_contact(t, f, **kwargs)
     return assess_episodes(
         episodes, region, table=table, body_area=body_area, tool_radius=tool_radius

@@ -38,6 +38,7 @@ from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.errors import ConfigError, SimulationDiverged
 from hrisafe.io import atomic_folder, write_json, write_npz, write_text
+from hrisafe.models.contact_classification import classify_contact
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
@@ -254,8 +255,6 @@ def _truncate_at_nonfinite(log: dict) -> dict:
 
 
 def _contact_type(times, forces) -> str:
-    from hrisafe.systems.contact_safety_monitor import classify_contact
-
     magnitude = metrics.norms(forces)
     if times.size < 2 or not np.any(magnitude > 0):
         return "none"

@@ -27,7 +27,8 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
   ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.force_limit``); the Python
   monitor itself costs ~14 us/tick of work (``make bench``) and can be put in the loop with
   ``build_station(..., online_monitor=True)``. Contact classification (transient /
-  quasi-static) is made from the log with the monitor module's ``classify_contact``.
+  quasi-static) is made from the log with ``classify_contact``
+  (:mod:`hrisafe.models.contact_classification`).
 
 Joint task (``task: joint_admittance``; thesis section 5.1): Drake's C++
 ``JointStiffnessController`` tracks the desired state of the :class:`JointAdmittanceController`
