@@ -32,6 +32,7 @@ _EXPORTS = {
     "design_gains": "hrisafe.optimization.gain_design",
     "verify_design": "hrisafe.optimization.verify",
     "run_sweep": "hrisafe.analysis.sweep",
+    "assess": "hrisafe.analysis.assessment",
 }
 
 __all__ = [*_EXPORTS, "__version__"]

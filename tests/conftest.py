@@ -12,3 +12,20 @@ import pytest  # noqa: E402
 def _close_figures():
     yield
     plt.close("all")
+
+
+#: The request of the shared optimize run: the thesis's (35 N, neck front of thesis_table_1,
+#: law thesis) at 0.1 m/s, so that the verification's Drake runs are short (about 4.5 s
+#: simulated each instead of 10.5 s at 0.03 m/s).
+OPTIMIZE_ARGS = ("--speed", "0.1")
+
+
+@pytest.fixture(scope="session")
+def optimize_folder(tmp_path_factory):
+    """A design folder written by one real ``hrisafe optimize`` run, verified in Drake."""
+    from hrisafe.cli import main
+
+    out = tmp_path_factory.mktemp("optimize") / "design"
+    code = main(["optimize", *OPTIMIZE_ARGS, "--json", "--out", str(out)])
+    assert code in (0, 1), code  # a verdict either way; the tests read it from design.json
+    return out

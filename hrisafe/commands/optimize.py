@@ -29,9 +29,14 @@ renamed into place when complete:
 * ``pareto.csv`` / ``pareto.png``: the design re-solved with the force limit as a parameter;
 * ``runs/<scenario>/``: one ``hrisafe simulate`` run folder per verification scenario.
 
-Exit codes: 0 designed (and verified within the limit); 1 the verification found a peak above
-its limit after the re-designs, or a run diverged (everything is still written); 2 bad input or
-an infeasible request (a one-line message saying what is feasible; nothing written).
+The verdict is :func:`hrisafe.analysis.assessment.assess`'s over the design record and the
+verification runs (design.json ``assessment``: every check behind it), the same function
+``hrisafe report`` uses. A design that fails its own checks (a certificate, a stop threshold at
+or above the limit, a predicted peak, pressure or error out of bounds) is not run in Drake.
+
+Exit codes: 0 PASS; 1 FAIL (a failing check: the reason is printed; everything is still
+written); 2 bad input or an infeasible request, such as a limit the body-region table does not
+permit (a one-line message saying what is feasible; nothing written).
 """
 
 from __future__ import annotations
@@ -244,11 +249,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args, spec, out: Path, say, pool) -> int:
+    from hrisafe.analysis.assessment import assess, require_permitted
     from hrisafe.io import save_figure
     from hrisafe.optimization import design_io
     from hrisafe.optimization import gain_design as gd
     from hrisafe.optimization.certificates import certify_design
 
+    require_permitted(spec.region, spec.table, spec.force_limit)
     t0 = time.perf_counter()
     design = gd.design_gains(spec)
     design_s = time.perf_counter() - t0
@@ -260,6 +267,13 @@ def _run(args, spec, out: Path, say, pool) -> int:
         f"{1e3 * design.steady_error:.3f} mm ({len(design.solve_times)} IPOPT solves, "
         f"{sum(design.solve_times):.3f} s; design {design_s:.2f} s)"
     )
+    timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
+    own = assess(design_io.design_record(design, {}, None, timing))
+    verify = not args.no_verify and own.passed
+    skipped = None
+    if not args.no_verify and not own.passed:
+        skipped = f"not verified in Drake: the design fails its own checks ({own.reason()})"
+        say(skipped)
     extra: dict = {}
 
     def meanwhile() -> None:
@@ -273,23 +287,23 @@ def _run(args, spec, out: Path, say, pool) -> int:
     def build(tmp: Path) -> str:
         nonlocal design
         verification = None
-        if not args.no_verify:
+        if verify:
             from hrisafe.optimization.verify import verify_design
 
             verification = verify_design(
-                design,
-                out_dir=tmp,
-                executor=pool,
-                progress=say,
-                meanwhile=meanwhile,
+                design, out_dir=tmp, executor=pool, progress=say, meanwhile=meanwhile
             )
             design = verification.design
         else:
             meanwhile()
         if extra["certified"] != _gains(design):
             extra["certificates"] = certify_design(design)  # the re-design changed the gains
-        timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
+        timing["ipopt_total_s"] = float(sum(design.solve_times))
         record = design_io.design_record(design, extra["certificates"], verification, timing)
+        if skipped:
+            record["notes"].append(skipped)
+        runs = verification.runs if verification is not None else ()
+        record["assessment"] = assess(record, runs).to_dict()
         text = design_io.write_design_files(tmp, design, record, extra["pareto"])
         save_figure(pareto_figure(extra["pareto"], extra["limit"]), tmp / "pareto.png", dpi=110)
         return text
@@ -301,11 +315,10 @@ def _run(args, spec, out: Path, say, pool) -> int:
     else:
         print(_text_summary(record))
         print(f"wrote {folder}")
-    if not record["within_limit"] or _diverged(record):
+    verdict = record["assessment"]
+    if not verdict["passed"]:
         print(
-            "hrisafe optimize: the verification found a peak above its limit or a diverged run; "
-            f"see {folder / 'design.json'}",
-            file=sys.stderr,
+            f"hrisafe optimize: {verdict['reason']}; see {folder / 'design.json'}", file=sys.stderr
         )
         return 1
     return 0
@@ -313,11 +326,6 @@ def _run(args, spec, out: Path, say, pool) -> int:
 
 def _gains(design) -> tuple:
     return (tuple(design.mass), tuple(design.damping), tuple(design.stiffness))
-
-
-def _diverged(record: dict) -> bool:
-    verified = record.get("verified") or {}
-    return any(r.get("diverged", False) for r in verified.get("runs", {}).values())
 
 
 def _num(value, digits: int = 2) -> str:
@@ -355,6 +363,7 @@ def _text_summary(r: dict) -> str:
             f"{_num(p['settling_time_s'], 3):>9}  {_num(v.get('settling_time_s'), 3):>11}",
         ),
         ("within limit", "yes" if r["within_limit"] else "NO"),
+        ("verdict", r["assessment"]["reason"]),
         ("re-designs", str(r["redesigns"])),
         (
             "certificates",

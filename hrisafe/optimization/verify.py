@@ -80,6 +80,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hrisafe.analysis.assessment import RunEvidence
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.ik import flange_pose
 from hrisafe.diagrams.simulate import run_scenario
@@ -135,6 +136,9 @@ class Verification:
         verify_time_s: wall time of the whole verification, re-designs included [s].
         run_dirs: scenario -> run folder (when ``out_dir`` was given).
         configs: scenario -> the config its last run was built with.
+        runs: the last round's runs as :class:`~hrisafe.analysis.assessment.RunEvidence`
+            (summary with the verification's extras, config, log), for
+            :func:`~hrisafe.analysis.assessment.assess`.
         notes: what was done on the way (disturbance, shortening, re-runs, re-designs).
     """
 
@@ -149,6 +153,7 @@ class Verification:
     verify_time_s: float
     run_dirs: dict[str, Path] = dc.field(default_factory=dict)
     configs: dict[str, ScenarioConfig] = dc.field(default_factory=dict)
+    runs: list[RunEvidence] = dc.field(default_factory=list)
     notes: list[str] = dc.field(default_factory=list)
 
     @property
@@ -374,6 +379,7 @@ def _run_job(job: _Job) -> dict:
         "summary": dict(result.summary),
         "extras": extras,
         "config": cfg,
+        "log": result.log,
         "out_dir": None if result.out_dir is None else str(result.out_dir),
     }
 
@@ -700,5 +706,9 @@ def verify_design(
         verify_time_s=time.perf_counter() - t0,
         run_dirs={r["scenario"]: Path(r["out_dir"]) for r in results if r["out_dir"]},
         configs={r["scenario"]: r["config"] for r in results},
+        runs=[
+            RunEvidence(r["scenario"], verified["runs"][r["scenario"]], r["config"], r["log"], True)
+            for r in results
+        ],
         notes=notes,
     )

@@ -25,11 +25,9 @@ Numbers are taken from the files as they are (``summary.json``, ``design.json``,
 :func:`hrisafe.reports.formatting.fmt`. The ISO/TS 15066 episodes are computed from each run's
 ``log.npz``, as ``assess_run`` does; everything else is read.
 
-The overall verdict is PASS when every check passes: the design within its force limit, every
-certificate holding, design.yaml being the one design.json was made from, and for every run: no
-divergence, the peak contact force within the run's stop limit, the ISO/TS 15066 assessment and
-the Annex A speed check (and, for the design's own runs, the designed gains and the design's
-copy of the run's numbers).
+The overall verdict and every check behind it come from
+:func:`hrisafe.analysis.assessment.assess`, the one function that decides PASS/FAIL for every
+command; this module only lays them out.
 """
 
 from __future__ import annotations
@@ -45,7 +43,8 @@ from pathlib import Path
 import numpy as np
 
 from hrisafe import __version__
-from hrisafe.errors import HrisafeError
+from hrisafe.analysis import assessment
+from hrisafe.analysis.assessment import Check, RegionAssessment
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt, verdict
 from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder, RunFolder
@@ -63,8 +62,6 @@ ANNEX_A = "Annex A limits"
 APPENDIX = "Appendix: configurations"
 #: Resolution of the run plots (raster images of hrisafe.diagrams.plots figures) [dpi].
 PLOT_DPI = 110
-#: Relative tolerance for "the run used the designed gains" [-].
-GAIN_RTOL = 1e-9
 #: Summary keys shown on a run page, with their units (in the order shown).
 RUN_KEYS = (
     ("scenario", None),
@@ -101,44 +98,6 @@ VERIFIED_RUN_KEYS = (
     ("settling_time_s", "settling [s]"),
     ("stopped", "stopped"),
 )
-#: Keys by which design.json's copy of a run (verified.runs) is matched to its summary.json:
-#: the run's own outputs, which the verification does not redefine.
-RUN_IDENTITY_KEYS = (
-    "sim_time_s",
-    "final_position_m",
-    "peak_contact_force_N",
-    "peak_estimated_force_N",
-    "max_joint_torque_Nm",
-)
-
-
-@dataclass(frozen=True)
-class Check:
-    """One check behind the overall verdict.
-
-    Attributes:
-        what: what was checked, in words.
-        passed: True / False (None: not applicable, shown but not counted).
-        source: the file (and key) the values come from.
-    """
-
-    what: str
-    passed: bool | None
-    source: str
-
-
-@dataclass
-class RegionAssessment:
-    """A run's contact trace against one body region (``assessment`` None when impossible)."""
-
-    run: RunFolder
-    region: str | None
-    table: str | None
-    basis: str  # where the region came from
-    assessment: object | None = None  # iso15066.RunAssessment
-    limits: object | None = None  # iso15066.RegionLimits
-    error: str | None = None
-    speed: float | None = None  # [m/s] the task speed (trajectory.speed)
 
 
 @dataclass
@@ -183,213 +142,18 @@ def package_versions() -> dict[str, str]:
 # Assessment
 
 
-def _run_region(run: RunFolder, design: DesignFolder | None) -> tuple[str | None, str | None, str]:
-    s = run.summary
-    if s.get("body_region"):
-        table = s.get("body_region_table") or run.config.human.table
-        return str(s["body_region"]), str(table), "the run's body region (summary.json)"
-    if design is not None and design.design.get("region"):
-        d = design.design
-        return (
-            str(d["region"]),
-            str(d.get("table") or run.config.human.table),
-            "the run has no body region; assessed for the design's region (design.json)",
-        )
-    return None, None, "the run has no body region and no design names one: not assessed"
-
-
-def body_force(log: dict) -> np.ndarray:
-    """The body region's force on the tool [N], (N, 3): ``contact_force - push_force``.
-
-    The logged ``contact_force`` is the sum of every external force on the tool (the station's
-    ground truth), so it includes a configured push (``push_force``; in the verification runs
-    of ``hrisafe optimize`` a constant disturbance standing for a payload); the push is not a
-    contact with the body region and is taken out, as :mod:`hrisafe.optimization.verify` does.
-    """
-    force = np.asarray(log["contact_force"], dtype=float)
-    if "push_force" in log:
-        force = force - np.asarray(log["push_force"], dtype=float)
-    return force
-
-
-def assess_runs(runs: Sequence[RunFolder], design: DesignFolder | None) -> list[RegionAssessment]:
-    """Each run's contact force trace against its body region (ISO/TS 15066 Annex A).
-
-    The region is the run's own (``summary["body_region"]``); a run without one (no person on
-    the path) is assessed for the design's region. The trace is the body region's force on the
-    tool, :func:`body_force` (the simulated ground truth, not the estimate).
-    """
-    from hrisafe.analysis import iso15066
-
-    out = []
-    limits_cache: dict[tuple[str, str], object] = {}
-    for run in runs:
-        region, table, basis = _run_region(run, design)
-        ra = RegionAssessment(run, region, table, basis, speed=float(run.config.trajectory.speed))
-        if region is not None:
-            try:
-                ra.assessment = iso15066.assess_run(
-                    run.log["time"], body_force(run.log), region, table=table
-                )
-                key = (region, table)
-                if key not in limits_cache:
-                    limits_cache[key] = iso15066.region_limits(
-                        region, table=table, operational_mass=False
-                    )
-                ra.limits = limits_cache[key]
-            except HrisafeError as err:
-                ra.error = " ".join(str(err).split())
-        out.append(ra)
-    return out
-
-
-def _gains_match(run: RunFolder, gains: dict) -> bool:
-    a = run.config.admittance
-    for key, values in (("mass", a.mass), ("damping", a.damping), ("stiffness", a.stiffness)):
-        if not np.allclose(values, gains[key], rtol=GAIN_RTOL, atol=0.0):
-            return False
-    return True
-
-
-def collect_checks(
-    design: DesignFolder | None,
-    runs: Sequence[RunFolder],
-    assessments: Sequence[RegionAssessment],
-) -> list[Check]:
-    """Every check behind the overall verdict (module docstring), in report order."""
-    checks: list[Check] = []
-    if design is not None:
-        d = design.design
-        limit = d.get("force_limit_N")
-        if "within_limit" in d:
-            checks.append(
-                Check(
-                    f"design: verified peak contact force within the force limit {fmt(limit, 'N')}",
-                    bool(d["within_limit"]),
-                    "design.json within_limit",
-                )
-            )
-        for name, cert in d["certificates"].items():
-            checks.append(
-                Check(
-                    f"certificate {name} holds (margin {fmt(cert.get('margin'))})",
-                    bool(cert["holds"]),
-                    f"design.json certificates.{name}",
-                )
-            )
-        recorded = d.get("config_hash")
-        checks.append(
-            Check(
-                "design.yaml is the file design.json was made from (sha256)",
-                None if recorded is None else recorded == design.config_hash,
-                "design.json config_hash" if recorded else "design.json has no config_hash",
-            )
-        )
+def assess_folders(design: DesignFolder | None, runs: Sequence[RunFolder]) -> assessment.Assessment:
+    """The one verdict (:func:`hrisafe.analysis.assessment.assess`) over the folders read."""
     design_runs = {p.resolve() for p in design.run_dirs} if design is not None else set()
-    verified_runs = (design.design["verified"].get("runs") or {}) if design is not None else {}
-    for run, ra in zip(runs, assessments, strict=True):
-        s = run.summary
-        src = "summary.json"
-        checks.append(
-            Check(
-                f"run {run.name}: simulation did not diverge",
-                not bool(s.get("diverged", False)),
-                f"{src} diverged",
-            )
+    evidence = [
+        assessment.RunEvidence(
+            r.name, r.summary, r.config, r.log, in_design=r.path.resolve() in design_runs
         )
-        in_design = run.path.resolve() in design_runs
-        record = verified_runs.get(run.name) if in_design else None
-        if isinstance(record, dict) and "within_design_limit" in record:
-            # hrisafe optimize's own verdict on the body-region force of this run.
-            within = record["within_design_limit"]
-            checks.append(
-                Check(
-                    f"run {run.name}: peak body-region force "
-                    f"{fmt(record.get('peak_body_force_N'), 'N')} within its limit "
-                    f"{fmt(record.get('limit_N'), 'N')}"
-                    + (" (no body region in this scenario)" if within is None else ""),
-                    None if within is None else bool(within),
-                    f"design.json verified.runs.{run.name} within_design_limit",
-                )
-            )
-        elif in_design and design.design.get("force_limit_N") is not None:
-            # The design's runs stop at a threshold below the design limit (the force
-            # overshoots the threshold by design): the design limit is the one to meet.
-            limit = design.design["force_limit_N"]
-            checks.append(
-                Check(
-                    f"run {run.name}: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
-                    f"within the design's force limit {fmt(limit, 'N')}",
-                    s["peak_contact_force_N"] <= limit,
-                    f"{src} peak_contact_force_N; design.json force_limit_N",
-                )
-            )
-        else:
-            checks.append(
-                Check(
-                    f"run {run.name}: peak contact force {fmt(s['peak_contact_force_N'], 'N')} "
-                    f"within the run's limit {fmt(s['force_limit_N'], 'N')}",
-                    bool(s["within_limit"]),
-                    f"{src} within_limit",
-                )
-            )
-        if ra.region is None:
-            checks.append(Check(f"run {run.name}: ISO/TS 15066 assessment", None, ra.basis))
-        elif ra.assessment is None:
-            checks.append(
-                Check(
-                    f"run {run.name}: ISO/TS 15066 assessment ({ra.region}, {ra.table}) failed: "
-                    f"{ra.error}",
-                    False,
-                    "log.npz",
-                )
-            )
-        else:
-            checks.append(
-                Check(
-                    f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} "
-                    f"({ra.table})",
-                    bool(ra.assessment.passed),
-                    "log.npz contact_force - push_force; assess_run",
-                )
-            )
-            v_max = ra.limits.max_speed_m_s
-            checks.append(
-                Check(
-                    f"run {run.name}: task speed {fmt(ra.speed, 'm/s')} within the Annex A "
-                    f"speed limit {fmt(v_max, 'm/s')} of {ra.region}"
-                    + ("" if v_max is not None else " (transient contact not permitted)"),
-                    v_max is not None and ra.speed <= v_max,
-                    "scenario.yaml trajectory.speed; Annex A",
-                )
-            )
-        if in_design:
-            gains = design.design["gains"]
-            checks.append(
-                Check(
-                    f"run {run.name}: simulated with the designed gains",
-                    _gains_match(run, gains),
-                    "scenario.yaml admittance; design.json gains",
-                )
-            )
-            copy = verified_runs.get(run.name)
-            if isinstance(copy, dict):
-                keys = [k for k in RUN_IDENTITY_KEYS if k in copy and k in s]
-                checks.append(
-                    Check(
-                        f"run {run.name}: design.json's verified run is this run folder "
-                        f"({', '.join(keys)})",
-                        bool(keys) and all(copy[k] == s[k] for k in keys),
-                        f"design.json verified.runs.{run.name}; summary.json",
-                    )
-                )
-    return checks
-
-
-def overall_verdict(checks: Sequence[Check]) -> bool:
-    """True when there is at least one applicable check and every applicable one passed."""
-    applicable = [c.passed for c in checks if c.passed is not None]
-    return bool(applicable) and all(applicable)
+        for r in runs
+    ]
+    if design is None:
+        return assessment.assess(None, evidence)
+    return assessment.assess(design.design, evidence, design_yaml_hash=design.config_hash)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -525,7 +289,7 @@ def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
             pairs.append((key, fmt(d[key], unit)))
     doc.key_values(pairs)
     doc.heading("Predicted beside verified")
-    pred, ver = d["predicted"], d["verified"]
+    pred, ver = d["predicted"], d["verified"] or {}  # None: not verified in Drake
     shared = [
         k
         for k in pred
@@ -536,7 +300,7 @@ def _gain_design_pages(doc: Document, design: DesignFolder) -> None:
         [(k, fmt(pred.get(k)), fmt(ver.get(k)), _unit(k)) for k in (*DESIGN_METRICS, *shared)],
         align="lrrl",
     )
-    per_run = d["verified"].get("runs") or {}
+    per_run = (d["verified"] or {}).get("runs") or {}
     if per_run:
         present = [
             (k, label)
@@ -924,9 +688,8 @@ def build_report(
         raise ConfigError("nothing to report: give a design (--design) or runs (--run, --scenario)")
     now = datetime.now(UTC) if now is None else now
     generated = now.strftime("%Y-%m-%d %H:%M:%S %Z").strip()
-    assessments = assess_runs(runs, design)
-    checks = collect_checks(design, runs, assessments)
-    passed = overall_verdict(checks)
+    verdict_ = assess_folders(design, runs)
+    assessments, checks, passed = verdict_.regions, verdict_.checks, verdict_.passed
     anchor = design.config_hash if design is not None else runs[0].config_hash
     doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
     _summary_page(doc, design, runs, assessments, checks, passed, generated, command)

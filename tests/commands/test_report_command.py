@@ -1,12 +1,10 @@
 """``hrisafe report``: exit codes, the one-line errors, no PDF on bad input, --scenario runs.
 
-The design folder comes from ``tests/reports/conftest.py`` (``make_design_folder``, the layout
-of ``hrisafe optimize --out``), here with the clamping run only.
+The design folder is the one of the shared real ``hrisafe optimize`` run (``tests/conftest.py``).
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -16,18 +14,10 @@ import pytest
 
 from hrisafe.cli import main
 
-_spec = importlib.util.spec_from_file_location(
-    "report_fixtures", Path(__file__).parents[1] / "reports" / "conftest.py"
-)
-fixtures = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(fixtures)
-
 
 @pytest.fixture(scope="module")
-def design(tmp_path_factory):
-    root = tmp_path_factory.mktemp("cmd")
-    clamping = [r for r in fixtures.SHORT_RUNS if r[0] == "clamping"]
-    return fixtures.make_design_folder(root, runs=clamping)
+def design(optimize_folder):
+    return optimize_folder
 
 
 def _texts(pdf: Path) -> list[str]:
@@ -44,7 +34,8 @@ def test_report_of_a_design_folder(design, tmp_path, capsys):
     pages = _texts(pdf)
     assert out == f"wrote {pdf} ({len(pages)} pages); verdict PASS\n"
     assert sum("Run: clamping" in p and "(continued)" not in p for p in pages) == 1
-    assert "hrisafe report --design" in pages[0]  # the command line on the title page
+    summary = "\n".join(p for p in pages if p.splitlines()[0].endswith(("Summary", "(continued)")))
+    assert "hrisafe report --design" in summary  # the command line on the summary page
     verified = json.loads((design / "design.json").read_text())["verified"]
     from hrisafe.reports.formatting import fmt
 

@@ -28,6 +28,7 @@ EXPECTED_SECTIONS = [
     "Certificates",
     "Run: move_to_position",
     "Run: clamping",
+    "Run: collision",
     "ISO/TS 15066 assessment",
     "Annex A limits: thesis_table_1",
     "Appendix: configurations",
@@ -101,16 +102,18 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
         with_push = float(np.max(np.linalg.norm(log["contact_force"], axis=1)))
     assert abs(with_push - peak) > 1.0  # the push matters: the test tells them apart
     iso = "\n".join(p for p in pages if "ISO/TS 15066 assessment" in p)
-    row = next(ln for ln in iso.splitlines() if ln.startswith("clamping "))
-    assert row.split()[1] == "quasi-static"
-    assert row.split()[3] == fmt(peak)
-    assert row.split()[-1] == "PASS"
+    rows = [ln.split() for ln in iso.splitlines() if ln.startswith("clamping ")]
+    assert all(r[1] in ("quasi-static", "transient") for r in rows)  # one row per episode
+    assert fmt(peak) in [r[3] for r in rows]  # the largest episode's peak
+    assert all(r[-1] == "PASS" for r in rows)
     assert re.search(r"move_to_position\s+no contact", iso)
-    # The verification's own verdict per run, as design.json has it.
-    record = json.loads((design_dir / "design.json").read_text())["verified"]["runs"]["clamping"]
+    # The body-region peak against the design's clamping limit, from the log, as optimize's
+    # verification measured it (design.json's copy of the run).
+    record = json.loads((design_dir / "design.json").read_text())
+    assert record["verified"]["runs"]["clamping"]["peak_body_force_N"] == pytest.approx(peak)
     assert (
-        f"PASS  run clamping: peak body-region force {fmt(record['peak_body_force_N'], 'N')} "
-        f"within its limit {fmt(record['limit_N'], 'N')}"
+        f"PASS  run clamping: peak body-region force {fmt(peak, 'N')} within the design's "
+        f"clamping limit {fmt(record['force_limits_N']['clamping'], 'N')}"
     ) in text.replace("\n", " ")
 
 

@@ -1,0 +1,606 @@
+"""One verdict: a design's record and its runs turned into PASS or FAIL, with every check behind it.
+
+:func:`assess` is the one place that decides; ``hrisafe optimize``, the verification, the report
+and the tests call it, so they cannot disagree. The verdict is PASS when there is at least one
+applicable check and every applicable one passes, so it is never more optimistic than any of
+its parts. The checks:
+
+* **the request** (a design record, the ``design.json`` object of
+  :mod:`hrisafe.optimization.design_io`): every certificate holds; the discrete closed loop is
+  stable; the stop threshold lies below the force limit (a stop at or above the limit cannot hold
+  it: the force overshoots the threshold); the limits are ones the body-region table permits
+  (the clamping limit within the region's quasi-static limit, the collision limit within its
+  transient limit, and transient contact permitted at all: ISO/TS 15066 permits none with the
+  face, skull or neck); the predicted peaks within the design's limits; the tool pressure at the
+  predicted peaks within the region's pressure limits (the sphere-on-tissue pressure of
+  :func:`hrisafe.analysis.iso15066.contact_pressure`, as the runs are judged); the worst
+  position error (predicted, and verified) smaller than the path; the task speed within Annex
+  A's speed limit; ``design.yaml`` being the file the record was made from;
+* **each run** (:class:`RunEvidence`): no divergence; the body region's peak force within its
+  limit (the design's limit for the design's own runs, else the run's stop limit); the ISO/TS
+  15066 force and pressure limits per contact episode of its log
+  (:func:`hrisafe.analysis.iso15066.assess_run`); the task speed within Annex A's limit; a
+  free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
+  and, for the design's own runs, the designed gains and the record's copy of the run.
+
+A campaign of many runs calls :func:`assess` once with all of them (or :func:`run_checks` per
+run, to aggregate as it goes).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hrisafe.analysis import iso15066
+from hrisafe.config import ScenarioConfig
+from hrisafe.errors import HrisafeError, InfeasibleError
+from hrisafe.formatting import fmt, verdict
+from hrisafe.models.body_regions import load_region
+from hrisafe.models.contact_classification import ContactEpisode
+
+#: Relative tolerance for "the run used the designed gains" [-].
+GAIN_RTOL = 1e-9
+#: Keys by which a design record's copy of a run (verified.runs) is matched to the run's summary:
+#: the run's own outputs, which the verification does not redefine.
+RUN_IDENTITY_KEYS = (
+    "sim_time_s",
+    "final_position_m",
+    "peak_contact_force_N",
+    "peak_estimated_force_N",
+    "max_joint_torque_Nm",
+)
+#: Scenario name -> the kind of limit its body force is checked against.
+CONTACT_LIMITS = {"clamping": "clamping", "collision": "collision"}
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check behind a verdict.
+
+    Attributes:
+        what: what was checked, in words (numbers through :func:`hrisafe.formatting.fmt`).
+        passed: True / False (None: not applicable, shown but not counted).
+        source: the file (and key) the values come from.
+    """
+
+    what: str
+    passed: bool | None
+    source: str
+
+    def to_dict(self) -> dict:
+        return {"what": self.what, "passed": self.passed, "source": self.source}
+
+
+@dataclass(frozen=True)
+class RunEvidence:
+    """One simulated run, as :func:`assess` reads it.
+
+    Attributes:
+        name: the scenario name (``summary["scenario"]``).
+        summary: its summary (``summary.json``; a verification run's extras included).
+        config: the config it ran (``scenario.yaml``).
+        log: its time series (``log.npz``); None: judged on the summary alone.
+        in_design: one of the design's own verification runs.
+    """
+
+    name: str
+    summary: Mapping
+    config: ScenarioConfig
+    log: Mapping | None = None
+    in_design: bool = False
+
+
+@dataclass
+class RegionAssessment:
+    """A run's contact trace against one body region (``assessment`` None when impossible)."""
+
+    run: RunEvidence
+    region: str | None
+    table: str | None
+    basis: str  # where the region came from
+    assessment: iso15066.RunAssessment | None = None
+    limits: iso15066.RegionLimits | None = None
+    error: str | None = None
+    speed: float | None = None  # [m/s] the task speed (trajectory.speed)
+
+
+@dataclass
+class Assessment:
+    """The verdict of :func:`assess`.
+
+    Attributes:
+        passed: True when there is at least one applicable check and every one passed.
+        checks: every check, request first, then per run.
+        regions: each run's contact trace against its body region (for the report's pages).
+    """
+
+    passed: bool
+    checks: list[Check] = field(default_factory=list)
+    regions: list[RegionAssessment] = field(default_factory=list)
+
+    @property
+    def verdict(self) -> str:
+        """``"PASS"`` or ``"FAIL"``."""
+        return verdict(self.passed)
+
+    @property
+    def failures(self) -> list[Check]:
+        """The checks that failed, in order."""
+        return [c for c in self.checks if c.passed is False]
+
+    def reason(self) -> str:
+        """One line: PASS, or FAIL and what failed."""
+        if self.passed:
+            return "PASS"
+        failed = self.failures
+        if not failed:
+            return "FAIL: nothing applicable was checked"
+        return "FAIL: " + "; ".join(c.what for c in failed)
+
+    def text(self) -> str:
+        """Every check on its own line, the verdict last."""
+        lines = [f"{verdict(c.passed):>4}  {c.what}" for c in self.checks]
+        return "\n".join([*lines, f"verdict: {self.reason()}"])
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``passed``, ``verdict``, ``reason`` and ``checks``."""
+        return {
+            "passed": self.passed,
+            "verdict": self.verdict,
+            "reason": self.reason(),
+            "checks": [c.to_dict() for c in self.checks],
+        }
+
+
+def overall(checks: Sequence[Check]) -> bool:
+    """True when there is at least one applicable check and every applicable one passed."""
+    applicable = [c.passed for c in checks if c.passed is not None]
+    return bool(applicable) and all(applicable)
+
+
+def assess(
+    design: Mapping | None = None,
+    runs: Sequence[RunEvidence] = (),
+    *,
+    design_yaml_hash: str | None = None,
+) -> Assessment:
+    """The one verdict over a design record and runs (module docstring).
+
+    Args:
+        design: the design record (``design.json``), or None (runs only).
+        runs: the runs to judge; those with ``in_design`` are the design's own.
+        design_yaml_hash: sha256 of the design.yaml read beside the record (checked against
+            the record's ``config_hash``); None: not checked.
+
+    Returns:
+        The :class:`Assessment`.
+    """
+    checks: list[Check] = []
+    if design is not None:
+        checks += request_checks(design, design_yaml_hash)
+        checks += _record_run_checks(design, {r.name for r in runs if r.in_design})
+    regions = []
+    for run in runs:
+        region = assess_region(run, design)
+        regions.append(region)
+        checks += run_checks(run, region, design)
+    return Assessment(overall(checks), checks, regions)
+
+
+# ----------------------------------------------------------------------------------------------
+# The request
+
+
+def require_permitted(region: str, table: str, force_limit: float | None = None) -> None:
+    """Raise InfeasibleError for a request the body-region table does not permit.
+
+    A region with which the table permits no transient contact cannot be met in a collision
+    at any speed; a ``force_limit`` [N] above the region's quasi-static or transient limit is
+    one the table does not permit.
+    """
+    r = load_region(region, table)
+    if r.transient_force is None:
+        raise InfeasibleError(
+            f"{region}: {table} permits no transient contact; no speed is permissible for a "
+            "collision; plan to avoid contact or choose another region"
+        )
+    if force_limit is not None:
+        highest = min(r.quasi_static_force, r.transient_force)
+        if force_limit > highest:
+            raise InfeasibleError(
+                f"force limit {fmt(force_limit, 'N')} is above what {table} permits for "
+                f"{region} (quasi-static {fmt(r.quasi_static_force, 'N')}, transient "
+                f"{fmt(r.transient_force, 'N')}); use at most {fmt(highest, 'N')}"
+            )
+
+
+def _limits(design: Mapping) -> dict[str, float]:
+    """Scenario kind -> the design's force limit [N] (``force_limits_N``, else the one limit)."""
+    limits = dict(design.get("force_limits_N") or {})
+    limit = design.get("force_limit_N")
+    for kind in ("clamping", "collision"):
+        if kind not in limits and limit is not None:
+            limits[kind] = float(limit)
+    return limits
+
+
+def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list[Check]:
+    """The checks of the request and the design's own claims (module docstring)."""
+    checks = [
+        Check(
+            f"certificate {name} holds (margin {fmt(cert.get('margin'))})",
+            bool(cert["holds"]),
+            f"design.json certificates.{name}",
+        )
+        for name, cert in design.get("certificates", {}).items()
+    ]
+    rho = design.get("spectral_radius")
+    if rho is not None:
+        checks.append(
+            Check(
+                f"discrete closed loop stable over the region's stiffness range (spectral "
+                f"radius {fmt(rho)} < 1)",
+                rho < 1.0,
+                "design.json spectral_radius",
+            )
+        )
+    limits = _limits(design)
+    checks += _stop_checks(design, limits)
+    region, table = design.get("region"), design.get("table")
+    if region and table:
+        checks += _standard_checks(design, str(region), str(table), limits)
+    checks += _error_checks(design)
+    recorded = design.get("config_hash")
+    if design_yaml_hash is not None:
+        checks.append(
+            Check(
+                "design.yaml is the file design.json was made from (sha256)",
+                None if recorded is None else recorded == design_yaml_hash,
+                "design.json config_hash" if recorded else "design.json has no config_hash",
+            )
+        )
+    if design.get("verified") is None:
+        checks.append(Check("verified in Drake: not run", None, "design.json verified"))
+    return checks
+
+
+def _stop_checks(design: Mapping, limits: dict[str, float]) -> list[Check]:
+    threshold = design.get("stop_threshold_N")
+    limit = limits.get("clamping")
+    if threshold is None or limit is None:
+        return []
+    return [
+        Check(
+            f"stop threshold {fmt(threshold, 'N')} below the force limit {fmt(limit, 'N')}",
+            threshold < limit,
+            "design.json stop_threshold_N; force_limits_N",
+        )
+    ]
+
+
+def _standard_checks(design: Mapping, region: str, table: str, limits) -> list[Check]:
+    """The limits against the table's, the predicted peaks, pressures and the task speed."""
+    r = load_region(region, table)
+    checks = []
+    clamp, coll = limits.get("clamping"), limits.get("collision")
+    if clamp is not None:
+        checks.append(
+            Check(
+                f"clamping limit {fmt(clamp, 'N')} within the quasi-static limit "
+                f"{fmt(r.quasi_static_force, 'N')} of {region} ({table})",
+                clamp <= r.quasi_static_force,
+                f"design.json force_limits_N; {table}",
+            )
+        )
+    if coll is not None:
+        if r.transient_force is None:
+            checks.append(
+                Check(
+                    f"collision: {table} permits no transient contact with {region}; no speed "
+                    "is permissible for a collision (plan to avoid contact or choose another "
+                    "region)",
+                    False,
+                    table,
+                )
+            )
+        else:
+            checks.append(
+                Check(
+                    f"collision limit {fmt(coll, 'N')} within the transient limit "
+                    f"{fmt(r.transient_force, 'N')} of {region} ({table})",
+                    coll <= r.transient_force,
+                    f"design.json force_limits_N; {table}",
+                )
+            )
+    predicted = design.get("predicted") or {}
+    peaks = {
+        "clamping": predicted.get("peak_force_clamping_N"),
+        "collision": predicted.get("peak_force_collision_N"),
+    }
+    for kind, peak in peaks.items():
+        if peak is not None and kind in limits:
+            checks.append(
+                Check(
+                    f"predicted {kind} peak {fmt(peak, 'N')} within the {kind} limit "
+                    f"{fmt(limits[kind], 'N')}",
+                    peak <= limits[kind],
+                    f"design.json predicted.peak_force_{kind}_N",
+                )
+            )
+    checks += _pressure_checks(peaks, r)
+    speed = design.get("speed_m_s")
+    if speed is not None:
+        checks.append(_speed_check("design", float(speed), region, table, "design.json speed_m_s"))
+    return checks
+
+
+def _pressure_checks(peaks: Mapping, region) -> list[Check]:
+    """Tool pressure at the predicted peaks, judged as a run's episodes are (assess_episodes)."""
+    kinds = {"clamping": iso15066.QUASI_STATIC, "collision": iso15066.TRANSIENT}
+    episodes = [
+        ContactEpisode(0.0, 0.0, 0.0, float(peaks[k]), kinds[k])
+        for k in kinds
+        if peaks.get(k) is not None
+    ]
+    if not episodes:
+        return []
+    result = iso15066.assess_episodes(episodes, region)
+    checks = []
+    for e in result.episodes:
+        if e.force_limit_N is None:
+            continue  # transient contact not permitted: its own check says so
+        checks.append(
+            Check(
+                f"predicted {e.kind} tool pressure {fmt(e.peak_pressure_N_per_cm2, 'N/cm^2')} "
+                f"within the limit {fmt(e.pressure_limit_N_per_cm2, 'N/cm^2')} of "
+                f"{result.region} ({result.pressure_body_area})",
+                bool(e.pressure_ok),
+                f"design.json predicted; {result.table}",
+            )
+        )
+    return checks
+
+
+def _error_checks(design: Mapping) -> list[Check]:
+    path = design.get("path_length_m")
+    if path is None:
+        return []
+    checks = []
+    for part in ("predicted", "verified"):
+        err = (design.get(part) or {}).get("steady_error_m")
+        if err is not None:
+            checks.append(
+                Check(
+                    f"{part} worst position error {fmt(err, 'm')} smaller than the path "
+                    f"{fmt(path, 'm')}",
+                    err < path,
+                    f"design.json {part}.steady_error_m; path_length_m",
+                )
+            )
+    return checks
+
+
+def _speed_check(who: str, speed: float, region: str, table: str, source: str) -> Check:
+    v_max = iso15066.region_limits(region, table=table, operational_mass=False).max_speed_m_s
+    return Check(
+        f"{who}: task speed {fmt(speed, 'm/s')} within the Annex A speed limit "
+        f"{fmt(v_max, 'm/s')} of {region}"
+        + ("" if v_max is not None else " (transient contact not permitted)"),
+        v_max is not None and speed <= v_max,
+        f"{source}; Annex A",
+    )
+
+
+def _record_run_checks(design: Mapping, given: set[str]) -> list[Check]:
+    """The record's own verdict on the verification runs not given as evidence."""
+    runs = (design.get("verified") or {}).get("runs") or {}
+    checks = []
+    for name, rec in runs.items():
+        if name in given or not isinstance(rec, Mapping):
+            continue
+        checks.append(
+            Check(
+                f"run {name} (design.json): simulation did not diverge",
+                not bool(rec.get("diverged", False)),
+                f"design.json verified.runs.{name}.diverged",
+            )
+        )
+        within = rec.get("within_design_limit")
+        if within is not None:
+            checks.append(
+                Check(
+                    f"run {name} (design.json): peak body-region force "
+                    f"{fmt(rec.get('peak_body_force_N'), 'N')} within its limit "
+                    f"{fmt(rec.get('limit_N'), 'N')}",
+                    bool(within),
+                    f"design.json verified.runs.{name}.within_design_limit",
+                )
+            )
+    return checks
+
+
+# ----------------------------------------------------------------------------------------------
+# Runs
+
+
+def body_force(log: Mapping) -> np.ndarray:
+    """The body region's force on the tool [N], (N, 3): ``contact_force - push_force``.
+
+    The logged ``contact_force`` is the sum of every external force on the tool (the station's
+    ground truth), so it includes a configured push (in the verification runs a constant
+    disturbance standing for a payload); the push is not a contact with the body region.
+    """
+    force = np.asarray(log["contact_force"], dtype=float)
+    if "push_force" in log:
+        force = force - np.asarray(log["push_force"], dtype=float)
+    return force
+
+
+def _run_region(run: RunEvidence, design: Mapping | None) -> tuple[str | None, str | None, str]:
+    s = run.summary
+    if s.get("body_region"):
+        table = s.get("body_region_table") or run.config.human.table
+        return str(s["body_region"]), str(table), "the run's body region (summary.json)"
+    if design is not None and design.get("region"):
+        return (
+            str(design["region"]),
+            str(design.get("table") or run.config.human.table),
+            "the run has no body region; assessed for the design's region (design.json)",
+        )
+    return None, None, "the run has no body region and no design names one: not assessed"
+
+
+def assess_region(run: RunEvidence, design: Mapping | None = None) -> RegionAssessment:
+    """The run's contact trace against its body region (ISO/TS 15066 Annex A).
+
+    The region is the run's own; a run without one (no person on the path) is assessed for the
+    design's region. The trace is :func:`body_force` (the simulated ground truth).
+    """
+    region, table, basis = _run_region(run, design)
+    ra = RegionAssessment(run, region, table, basis, speed=float(run.config.trajectory.speed))
+    if region is None:
+        return ra
+    if run.log is None:
+        ra.error = "no log to assess"
+        return ra
+    try:
+        ra.assessment = iso15066.assess_run(
+            run.log["time"], body_force(run.log), region, table=table
+        )
+        ra.limits = iso15066.region_limits(region, table=table, operational_mass=False)
+    except HrisafeError as err:
+        ra.error = " ".join(str(err).split())
+    return ra
+
+
+def _gains_match(config: ScenarioConfig, gains: Mapping) -> bool:
+    a = config.admittance
+    for key, values in (("mass", a.mass), ("damping", a.damping), ("stiffness", a.stiffness)):
+        if not np.allclose(values, gains[key], rtol=GAIN_RTOL, atol=0.0):
+            return False
+    return True
+
+
+def _motion_end(config: ScenarioConfig) -> float:
+    """Time the reference reaches the goal [s]."""
+    t = config.trajectory
+    return t.start_time + float(np.linalg.norm(np.subtract(t.goal, t.start))) / t.speed
+
+
+def run_checks(
+    run: RunEvidence, region: RegionAssessment | None = None, design: Mapping | None = None
+) -> list[Check]:
+    """The checks of one run (module docstring); ``region`` from :func:`assess_region`."""
+    region = assess_region(run, design) if region is None else region
+    s = run.summary
+    checks = [
+        Check(
+            f"run {run.name}: simulation did not diverge",
+            not bool(s.get("diverged", False)),
+            "summary.json diverged",
+        )
+    ]
+    checks.append(_force_check(run, design))
+    checks += _region_checks(run, region)
+    if run.in_design and run.config.human.mode == "none":
+        end = _motion_end(run.config)
+        sim = s.get("sim_time_s")
+        checks.append(
+            Check(
+                f"run {run.name}: lasted {fmt(sim, 's')}, past the end of the motion at "
+                f"{fmt(end, 's')} (errors are not taken mid-motion)",
+                sim is not None and sim >= end,
+                "summary.json sim_time_s; scenario.yaml trajectory",
+            )
+        )
+    if run.in_design and design is not None:
+        checks += _provenance_checks(run, design)
+    return checks
+
+
+def _force_check(run: RunEvidence, design: Mapping | None) -> Check:
+    """The body region's peak force against the design's limit, or the run's own stop limit."""
+    s = run.summary
+    kind = CONTACT_LIMITS.get(run.name) if run.config.human.mode != "none" else None
+    limit = _limits(design).get(kind) if (run.in_design and design and kind) else None
+    if limit is not None:
+        peak = s.get("peak_body_force_N")
+        source = "summary.json peak_body_force_N"
+        if run.log is not None and "contact_force" in run.log and len(run.log["time"]):
+            peak = float(np.linalg.norm(body_force(run.log), axis=1).max())
+            source = "log.npz contact_force - push_force"
+        return Check(
+            f"run {run.name}: peak body-region force {fmt(peak, 'N')} within the design's "
+            f"{kind} limit {fmt(limit, 'N')}",
+            peak is not None and peak <= limit,
+            f"{source}; design.json force_limits_N",
+        )
+    if run.in_design and design is not None:
+        return Check(
+            f"run {run.name}: no body region on the path (no body-force limit applies)",
+            None,
+            "scenario.yaml human.mode",
+        )
+    return Check(
+        f"run {run.name}: peak contact force {fmt(s.get('peak_contact_force_N'), 'N')} "
+        f"within the run's limit {fmt(s.get('force_limit_N'), 'N')}",
+        bool(s.get("within_limit", False)),
+        "summary.json within_limit",
+    )
+
+
+def _region_checks(run: RunEvidence, ra: RegionAssessment) -> list[Check]:
+    if ra.region is None:
+        return [Check(f"run {run.name}: ISO/TS 15066 assessment", None, ra.basis)]
+    if ra.assessment is None:
+        return [
+            Check(
+                f"run {run.name}: ISO/TS 15066 assessment ({ra.region}, {ra.table}) failed: "
+                f"{ra.error}",
+                False,
+                "log.npz",
+            )
+        ]
+    return [
+        Check(
+            f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} ({ra.table})",
+            bool(ra.assessment.passed),
+            "log.npz contact_force - push_force; assess_run",
+        ),
+        _speed_check(f"run {run.name}", ra.speed, ra.region, ra.table, "scenario.yaml speed"),
+    ]
+
+
+def _provenance_checks(run: RunEvidence, design: Mapping) -> list[Check]:
+    checks = []
+    gains = design.get("gains")
+    if gains is not None:
+        checks.append(
+            Check(
+                f"run {run.name}: simulated with the designed gains",
+                _gains_match(run.config, gains),
+                "scenario.yaml admittance; design.json gains",
+            )
+        )
+    copy = ((design.get("verified") or {}).get("runs") or {}).get(run.name)
+    if isinstance(copy, Mapping):
+        keys = [k for k in RUN_IDENTITY_KEYS if k in copy and k in run.summary]
+        checks.append(
+            Check(
+                f"run {run.name}: design.json's verified run is this run ({', '.join(keys)})",
+                bool(keys) and all(_same(copy[k], run.summary[k]) for k in keys),
+                f"design.json verified.runs.{run.name}; summary.json",
+            )
+        )
+    return checks
+
+
+def _same(a, b) -> bool:
+    """Equal, with NaN equal to NaN and sequences compared element-wise."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
