@@ -14,6 +14,17 @@ def _close_figures():
     plt.close("all")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _kernel_cache(tmp_path_factory):
+    """Compiled loop kernels go to one folder per test session (never the user's cache): a
+    session compiles each kernel once, the first time a diagram needs it."""
+    from hrisafe.codegen import CACHE_ENV
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(CACHE_ENV, str(tmp_path_factory.mktemp("hrisafe-cache")))
+        yield
+
+
 #: The request of the shared optimize run: the thesis's (35 N, neck front of thesis_table_1,
 #: law thesis) at 0.1 m/s, so that the verification's Drake runs are short (about 4.5 s
 #: simulated each instead of 10.5 s at 0.03 m/s).
