@@ -15,6 +15,8 @@ import argparse
 import dataclasses
 
 import hrisafe
+from hrisafe.analysis.assessment import RunEvidence
+from hrisafe.optimization.design_io import assess_design
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -37,11 +39,14 @@ def main(argv: list[str] | None = None) -> dict:
         f"{design.stop_threshold:.2f} N; clamping peak body force "
         f"{run.summary['peak_body_force_N']:.2f} N (limit {args.force_limit:g} N)"
     )
-    out = {"design": design, "config": cfg, "run": run}
-    if args.verify:
+    # The one verdict over the design and this run (the report and optimize use the same).
+    verdict = assess_design(design, runs=[RunEvidence.from_run(run)])
+    print(verdict.reason())
+    out = {"design": design, "config": cfg, "run": run, "verdict": verdict}
+    if args.verify:  # the three verification scenarios, as hrisafe optimize runs them
         verification = hrisafe.verify_design(design, workers=2)
         out["verification"] = verification
-        print(verification.assessment.text())
+        print(assess_design(verification.design, verification=verification).text())
     return out
 
 

@@ -22,6 +22,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("hrisafe.commands.sweep", "run a scenario over a grid of config values"),
     "reproduce": ("hrisafe.commands.reproduce", "re-run the thesis's experiments in simulation"),
     "report": ("hrisafe.commands.report", "build a PDF report"),
+    "export": (
+        "hrisafe.commands.export",
+        "write a design's gains for a ros2 admittance controller",
+    ),
     "demo": ("hrisafe.commands.demo", "the main job on the default scenario, with a report"),
 }
 

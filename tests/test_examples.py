@@ -1,7 +1,7 @@
 """The example scripts run as shown and say what the library says: examples/design_and_verify.py
 designs the thesis's request (the closed-form optimum K = Kp M / Lambda), applies it to the
-clamping scenario with the design's stop and 2 N push into the body, and the Drake run stops
-with the body force between the stop threshold and the 35 N limit."""
+clamping scenario with the design's stop and 2 N push into the body, the Drake run stops with
+the body force between the stop threshold and the 35 N limit, and the verdict passes."""
 
 import importlib.util
 import math
@@ -38,4 +38,9 @@ def test_design_and_verify_example(capsys):
     s = run.summary
     assert s["stopped"] and not s["diverged"]
     assert design.stop_threshold < s["peak_body_force_N"] < 35.0
-    assert f"{s['peak_body_force_N']:.2f} N" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert f"{s['peak_body_force_N']:.2f} N" in printed
+    # The verdict over the design and this run: a stop below the limit, the body force within it.
+    verdict = out["verdict"]
+    assert verdict.passed and verdict.reason() in printed, verdict.text()
+    assert any("run clamping: peak body-region force" in c.what for c in verdict.checks)

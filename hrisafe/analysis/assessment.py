@@ -93,6 +93,12 @@ class RunEvidence:
     log: Mapping | None = None
     in_design: bool = False
 
+    @classmethod
+    def from_run(cls, result, in_design: bool = True) -> RunEvidence:
+        """From a ``hrisafe.diagrams.simulate.RunResult`` (``run_scenario``'s)."""
+        summary = result.summary
+        return cls(str(summary["scenario"]), summary, result.config, result.log, in_design)
+
 
 @dataclass
 class RegionAssessment:

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     _say(f"optimize: hrisafe optimize --out {out}")
     rc = _optimize(out)
-    if rc not in (0, 1):  # 1: verified above the limit or diverged, still written
+    if rc not in (0, 1):  # 1: the verdict is FAIL; everything is still written
         return rc
     design = load_design(out)
     runs = [load_run(p, what=f"run {p.name!r}") for p in design.run_dirs]
@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     )
     print(
         f"verified in {len(runs)} Drake runs ({', '.join(r.name for r in runs)}): peak body "
-        f"force {fmt(d['verified'].get('peak_contact_force_N'), 'N')}, within the limit: "
+        f"force {fmt((d['verified'] or {}).get('peak_contact_force_N'), 'N')}, within the limit: "
         f"{fmt(d.get('within_limit'))}; files in {out}"
     )
     _say("report: building the PDF")

@@ -1,0 +1,75 @@
+"""``hrisafe export``: the ros2_controllers admittance_controller parameter file of a real optimize
+run parses as YAML with six entries per key; the damping ratio is the design's
+zeta = D / (2 sqrt(K M)), computed here by hand from design.json (and, for the thesis's request,
+the design's lower bound 0.7); the comment block names the design, its verdict, the stop
+threshold and the law; --format yaml|json give the plain design; bad input exits 2."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+from pydrake.common.yaml import yaml_load
+
+from hrisafe.cli import main
+from hrisafe.formatting import fmt
+
+
+def _export(capsys, *argv) -> str:
+    assert main(["export", *argv]) == 0
+    return capsys.readouterr().out
+
+
+def test_ros2_admittance_file(optimize_folder, capsys):
+    text = _export(capsys, str(optimize_folder))
+    record = json.loads((optimize_folder / "design.json").read_text())
+    g = record["gains"]
+    params = yaml_load(data=text)["admittance_controller"]["ros__parameters"]["admittance"]
+    assert set(params) == {"selected_axes", "mass", "damping_ratio", "stiffness"}
+    assert all(len(v) == 6 for v in params.values())
+    assert params["selected_axes"] == [True, True, True, False, False, False]
+    assert params["mass"][:3] == g["mass"] and params["stiffness"][:3] == g["stiffness"]
+    for axis in range(3):
+        m, d, k = g["mass"][axis], g["damping"][axis], g["stiffness"][axis]
+        zeta = params["damping_ratio"][axis]
+        assert zeta == pytest.approx(d / (2.0 * math.sqrt(k * m)), rel=1e-12)
+        assert 2.0 * zeta * math.sqrt(k * m) == pytest.approx(d, rel=1e-12)  # D back
+        assert zeta == pytest.approx(0.7, rel=1e-6)  # the design's lowest damping ratio
+    comments = [ln for ln in text.splitlines() if ln.startswith("#")]
+    head = "\n".join(comments)
+    assert f"design '{optimize_folder.name}': verdict {record['assessment']['verdict']}" in head
+    assert fmt(record["stop_threshold_N"], "N") in head and "safety stop" in head
+    assert f"admittance law '{record['law']}'" in head
+
+
+def test_plain_design_as_yaml_and_json(optimize_folder, capsys, tmp_path):
+    as_json = json.loads(_export(capsys, str(optimize_folder), "--format", "json"))
+    as_yaml = yaml_load(data=_export(capsys, str(optimize_folder), "--format", "yaml"))
+    assert as_yaml.keys() == as_json.keys()
+    record = json.loads((optimize_folder / "design.json").read_text())
+    assert as_json["stiffness_N_per_m"] == record["gains"]["stiffness"]
+    assert as_yaml["damping_N_s_per_m"] == pytest.approx(record["gains"]["damping"])
+    assert as_json["verdict"] == record["assessment"]["verdict"]
+    out = tmp_path / "design.json"
+    assert main(["export", str(optimize_folder), "--format", "json", "--out", str(out)]) == 0
+    assert json.loads(out.read_text()) == as_json
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--format", "urdf"], "--format"),
+        (["--out", "{existing}"], "exists"),
+    ],
+)
+def test_bad_input_exits_2(optimize_folder, tmp_path, capsys, argv, message):
+    existing = tmp_path / "taken.yaml"
+    existing.write_text("mine\n")
+    argv = [a.replace("{existing}", str(existing)) for a in argv]
+    assert main(["export", str(optimize_folder), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err
+    assert existing.read_text() == "mine\n"  # nothing replaced
+    assert main(["export", str(tmp_path)]) == 2  # not a design folder
+    assert "design.json" in capsys.readouterr().err
