@@ -17,7 +17,8 @@ its parts. The checks:
   position error (predicted, and verified) smaller than the path; the task speed within Annex
   A's speed limit; ``design.yaml`` being the file the record was made from;
 * **each run** (:class:`RunEvidence`): no divergence; the body region's peak force within its
-  limit (the design's limit for the design's own runs, else the run's stop limit); the ISO/TS
+  limit (the design's limit for the design's own runs, else the run's own ``force_limit_N``);
+  the run's stop threshold at or below that limit; no sustained oscillation; the ISO/TS
   15066 force and pressure limits per contact episode of its log
   (:func:`hrisafe.analysis.iso15066.assess_run`); the task speed within Annex A's limit; a
   free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
@@ -511,6 +512,24 @@ def run_checks(
         )
     ]
     checks.append(_force_check(run, design))
+    if s.get("stop_threshold_within_force_limit") is False:
+        checks.append(
+            Check(
+                f"run {run.name}: stop threshold {fmt(s.get('stop_threshold_N'), 'N')} at or "
+                f"below the force limit {fmt(s.get('force_limit_N'), 'N')} it protects",
+                False,
+                "summary.json stop_threshold_within_force_limit",
+            )
+        )
+    if "sustained_oscillation" in s:
+        checks.append(
+            Check(
+                f"run {run.name}: no sustained oscillation at the end of the run "
+                f"(joint speeds: {fmt(s.get('oscillation_amplitude_rad_s'), 'rad/s')})",
+                not bool(s["sustained_oscillation"]),
+                "summary.json sustained_oscillation",
+            )
+        )
     checks += _region_checks(run, region)
     if run.in_design and run.config.human.mode == "none":
         end = _motion_end(run.config)
@@ -545,17 +564,18 @@ def _force_check(run: RunEvidence, design: Mapping | None) -> Check:
             peak is not None and peak <= limit,
             f"{source}; design.json force_limits_N",
         )
-    if run.in_design and design is not None:
+    if s.get("within_force_limit") is None:
         return Check(
             f"run {run.name}: no body region on the path (no body-force limit applies)",
             None,
             "scenario.yaml human.mode",
         )
     return Check(
-        f"run {run.name}: peak contact force {fmt(s.get('peak_contact_force_N'), 'N')} "
-        f"within the run's limit {fmt(s.get('force_limit_N'), 'N')}",
-        bool(s.get("within_limit", False)),
-        "summary.json within_limit",
+        f"run {run.name}: peak body-region force {fmt(s.get('peak_body_force_N'), 'N')} "
+        f"within the force limit {fmt(s.get('force_limit_N'), 'N')} "
+        f"({s.get('force_limit_source')})",
+        bool(s["within_force_limit"]),
+        "summary.json within_force_limit",
     )
 
 
