@@ -121,13 +121,14 @@ def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, named):
 
 
 def test_default_table_is_iso_ts_15066_and_aliases_are_accepted(tmp_path, capsys):
-    # One default table for every command: ISO/TS 15066 (the neck: Table A.2 150 N, no
-    # transient multiplier); the thesis's name of a part selects the same row.
+    # One default table for every command: ISO/TS 15066, whose neck row (Table A.2 150 N) has
+    # no transient multiplier: the standard permits no transient contact with the neck, so the
+    # default request (which includes a collision) is refused as infeasible, naming why.
     out = tmp_path / "opt"
-    assert main(["optimize", "--no-verify", "--json", "--out", str(out)]) == 0
-    record = json.loads(capsys.readouterr().out)
-    assert (record["region"], record["table"]) == ("neck", "iso_ts_15066")
-    assert record["force_limit_N"] == 150.0
+    assert main(["optimize", "--no-verify", "--json", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "neck: iso_ts_15066 permits no transient contact" in err and not out.exists()
+    # The thesis's name of a part selects the same row.
     out2 = tmp_path / "opt2"
     assert (
         main(["optimize", "--no-verify", "--json", "--region", "hand_finger", "--out", str(out2)])

@@ -16,11 +16,17 @@ from hrisafe.reports.inputs import load_design, load_run
 from hrisafe.reports.report import assess_folders, build_report
 
 #: (optimize arguments, expected exit code, a phrase of the binding reason).
+THESIS = ["--table", "thesis_table_1", "--region", "neck_front_larynx"]
 REQUESTS = [
-    (["--force-limit", "4", "--no-verify"], 1, "stop threshold 10 N below the force limit 4 N"),
-    (["--force-limit", "2.5", "--no-verify"], 1, "smaller than the path 0.254 m"),
     (
-        ["--region", "hand_finger", "--force-limit", "100", "--speed", "0.1"],
+        [*THESIS, "--force-limit", "4", "--no-verify"],
+        1,
+        "stop threshold 10 N below the force limit",
+    ),
+    ([*THESIS, "--force-limit", "2.5", "--no-verify"], 1, "smaller than the path 0.254 m"),
+    (
+        ["--table", "thesis_table_1", "--region", "hand_finger", "--force-limit", "100"]
+        + ["--speed", "0.1"],
         1,
         "tool pressure",
     ),
