@@ -293,51 +293,48 @@ def _standard_checks(design: Mapping, region: str, table: str, limits) -> list[C
     """The limits against the table's, the predicted peaks, pressures and the task speed."""
     r = load_region(region, table)
     checks = []
-    clamp, coll = limits.get("clamping"), limits.get("collision")
-    if clamp is not None:
+    table_limits = {"clamping": r.quasi_static_force, "collision": r.transient_force}
+    kinds = {"clamping": "quasi-static", "collision": "transient"}
+    if "collision" in limits and r.transient_force is None:
         checks.append(
             Check(
-                f"clamping limit {fmt(clamp, 'N')} within the quasi-static limit "
-                f"{fmt(r.quasi_static_force, 'N')} of {region} ({table})",
-                clamp <= r.quasi_static_force,
+                f"collision: {table} permits no transient contact with {region}; no speed is "
+                "permissible for a collision (plan to avoid contact or choose another region)",
+                False,
+                table,
+            )
+        )
+    within = {k: v for k, v in limits.items() if k in table_limits and table_limits[k] is not None}
+    if within:
+        checks.append(
+            Check(
+                "limits within those "
+                + f"{table} permits for {region}: "
+                + ", ".join(
+                    f"{k} {fmt(v, 'N')} (its {kinds[k]} limit {fmt(table_limits[k], 'N')})"
+                    for k, v in within.items()
+                ),
+                all(v <= table_limits[k] for k, v in within.items()),
                 f"design.json force_limits_N; {table}",
             )
         )
-    if coll is not None:
-        if r.transient_force is None:
-            checks.append(
-                Check(
-                    f"collision: {table} permits no transient contact with {region}; no speed "
-                    "is permissible for a collision (plan to avoid contact or choose another "
-                    "region)",
-                    False,
-                    table,
-                )
-            )
-        else:
-            checks.append(
-                Check(
-                    f"collision limit {fmt(coll, 'N')} within the transient limit "
-                    f"{fmt(r.transient_force, 'N')} of {region} ({table})",
-                    coll <= r.transient_force,
-                    f"design.json force_limits_N; {table}",
-                )
-            )
     predicted = design.get("predicted") or {}
     peaks = {
         "clamping": predicted.get("peak_force_clamping_N"),
         "collision": predicted.get("peak_force_collision_N"),
     }
-    for kind, peak in peaks.items():
-        if peak is not None and kind in limits:
-            checks.append(
-                Check(
-                    f"predicted {kind} peak {fmt(peak, 'N')} within the {kind} limit "
-                    f"{fmt(limits[kind], 'N')}",
-                    peak <= limits[kind],
-                    f"design.json predicted.peak_force_{kind}_N",
-                )
+    judged = {k: p for k, p in peaks.items() if p is not None and k in limits}
+    if judged:
+        checks.append(
+            Check(
+                "predicted peaks within the design's limits: "
+                + ", ".join(
+                    f"{k} {fmt(p, 'N')} (limit {fmt(limits[k], 'N')})" for k, p in judged.items()
+                ),
+                all(p <= limits[k] for k, p in judged.items()),
+                "design.json predicted.peak_force_*_N; force_limits_N",
             )
+        )
     checks += _pressure_checks(peaks, r)
     speed = design.get("speed_m_s")
     if speed is not None:
@@ -356,39 +353,41 @@ def _pressure_checks(peaks: Mapping, region) -> list[Check]:
     if not episodes:
         return []
     result = iso15066.assess_episodes(episodes, region)
-    checks = []
-    for e in result.episodes:
-        if e.force_limit_N is None:
-            continue  # transient contact not permitted: its own check says so
-        checks.append(
-            Check(
-                f"predicted {e.kind} tool pressure {fmt(e.peak_pressure_N_per_cm2, 'N/cm^2')} "
-                f"within the limit {fmt(e.pressure_limit_N_per_cm2, 'N/cm^2')} of "
-                f"{result.region} ({result.pressure_body_area})",
-                bool(e.pressure_ok),
-                f"design.json predicted; {result.table}",
-            )
+    judged = [e for e in result.episodes if e.force_limit_N is not None]  # else: not permitted
+    if not judged:
+        return []
+    parts = ", ".join(
+        f"{e.kind} {fmt(e.peak_pressure_N_per_cm2, 'N/cm^2')} (limit "
+        f"{fmt(e.pressure_limit_N_per_cm2, 'N/cm^2')})"
+        for e in judged
+    )
+    return [
+        Check(
+            f"predicted tool pressure at the peaks within the limits of {result.region} "
+            f"({result.pressure_body_area}): {parts}",
+            all(e.pressure_ok for e in judged),
+            f"design.json predicted; {result.table}",
         )
-    return checks
+    ]
 
 
 def _error_checks(design: Mapping) -> list[Check]:
     path = design.get("path_length_m")
-    if path is None:
+    errors = {
+        part: (design.get(part) or {}).get("steady_error_m") for part in ("predicted", "verified")
+    }
+    errors = {part: err for part, err in errors.items() if err is not None}
+    if path is None or not errors:
         return []
-    checks = []
-    for part in ("predicted", "verified"):
-        err = (design.get(part) or {}).get("steady_error_m")
-        if err is not None:
-            checks.append(
-                Check(
-                    f"{part} worst position error {fmt(err, 'm')} smaller than the path "
-                    f"{fmt(path, 'm')}",
-                    err < path,
-                    f"design.json {part}.steady_error_m; path_length_m",
-                )
-            )
-    return checks
+    return [
+        Check(
+            "worst position error "
+            + ", ".join(f"{part} {fmt(err, 'm')}" for part, err in errors.items())
+            + f", smaller than the path {fmt(path, 'm')}",
+            all(err < path for err in errors.values()),
+            "design.json " + ", ".join(f"{p}.steady_error_m" for p in errors) + "; path_length_m",
+        )
+    ]
 
 
 def _speed_check(who: str, speed: float, region: str, table: str, source: str) -> Check:
@@ -530,7 +529,10 @@ def run_checks(
                 "summary.json sustained_oscillation",
             )
         )
-    checks += _region_checks(run, region)
+    speed = None
+    if run.in_design and design is not None and region.region == design.get("region"):
+        speed = design.get("speed_m_s")
+    checks += _region_checks(run, region, speed)
     if run.in_design and run.config.human.mode == "none":
         end = _motion_end(run.config)
         sim = s.get("sim_time_s")
@@ -579,7 +581,11 @@ def _force_check(run: RunEvidence, design: Mapping | None) -> Check:
     )
 
 
-def _region_checks(run: RunEvidence, ra: RegionAssessment) -> list[Check]:
+def _region_checks(
+    run: RunEvidence, ra: RegionAssessment, speed_checked: float | None = None
+) -> list[Check]:
+    """ISO/TS 15066 limits of the run's log and its Annex A speed (unless ``speed_checked``,
+    the design's speed already checked for the same region, is the run's)."""
     if ra.region is None:
         return [Check(f"run {run.name}: ISO/TS 15066 assessment", None, ra.basis)]
     if ra.assessment is None:
@@ -591,38 +597,41 @@ def _region_checks(run: RunEvidence, ra: RegionAssessment) -> list[Check]:
                 "log.npz",
             )
         ]
-    return [
+    checks = [
         Check(
             f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} ({ra.table})",
             bool(ra.assessment.passed),
             "log.npz contact_force - push_force; assess_run",
-        ),
-        _speed_check(f"run {run.name}", ra.speed, ra.region, ra.table, "scenario.yaml speed"),
+        )
     ]
+    if speed_checked is None or ra.speed != speed_checked:
+        checks.append(
+            _speed_check(f"run {run.name}", ra.speed, ra.region, ra.table, "scenario.yaml speed")
+        )
+    return checks
 
 
 def _provenance_checks(run: RunEvidence, design: Mapping) -> list[Check]:
-    checks = []
+    """The run used the designed gains and is the run the record describes."""
     gains = design.get("gains")
-    if gains is not None:
-        checks.append(
-            Check(
-                f"run {run.name}: simulated with the designed gains",
-                _gains_match(run.config, gains),
-                "scenario.yaml admittance; design.json gains",
-            )
-        )
     copy = ((design.get("verified") or {}).get("runs") or {}).get(run.name)
+    parts, ok = [], True
+    if gains is not None:
+        parts.append("with the designed gains")
+        ok = ok and _gains_match(run.config, gains)
     if isinstance(copy, Mapping):
         keys = [k for k in RUN_IDENTITY_KEYS if k in copy and k in run.summary]
-        checks.append(
-            Check(
-                f"run {run.name}: design.json's verified run is this run ({', '.join(keys)})",
-                bool(keys) and all(_same(copy[k], run.summary[k]) for k in keys),
-                f"design.json verified.runs.{run.name}; summary.json",
-            )
+        parts.append("the run design.json describes")
+        ok = ok and bool(keys) and all(_same(copy[k], run.summary[k]) for k in keys)
+    if not parts:
+        return []
+    return [
+        Check(
+            f"run {run.name}: simulated " + " and is ".join(parts),
+            ok,
+            "scenario.yaml admittance; design.json gains, verified.runs; summary.json",
         )
-    return checks
+    ]
 
 
 def _same(a, b) -> bool:

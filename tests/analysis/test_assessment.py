@@ -57,14 +57,14 @@ def test_the_thesis_request_passes_and_each_broken_part_fails_it():
         "stop threshold 10 N below the force limit 4 N": _record(
             stop_threshold_N=10.0, force_limit_N=4.0, force_limits_N={}
         ),
-        "predicted clamping peak 35.5 N within the clamping limit 35 N": _record(
+        "predicted peaks within the design's limits: clamping 35.5 N (limit 35 N)": _record(
             predicted={**_record()["predicted"], "peak_force_clamping_N": 35.5}
         ),
         # Thesis Table 1: neck front/larynx is 35 N quasi-static; a 50 N limit is not permitted.
-        "clamping limit 50 N within the quasi-static limit 35 N": _record(
+        "clamping 50 N (its quasi-static limit 35 N)": _record(
             force_limit_N=50.0, force_limits_N={}, stop_threshold_N=40.0
         ),
-        "predicted worst position error 0.27667 m smaller than the path 0.254 m": _record(
+        "worst position error predicted 0.27667 m, smaller than the path 0.254 m": _record(
             predicted={**_record()["predicted"], "steady_error_m": 0.27667}
         ),
     }
@@ -118,8 +118,8 @@ def test_tool_pressure_at_the_predicted_peak_is_checked_as_the_runs_are():
         predicted = {"steady_error_m": 0.005, "peak_force_clamping_N": force}
         result = assess(_record(predicted=predicted, **base))
         assert result.passed is passes, result.text()
-        line = next(c for c in result.checks if "quasi_static tool pressure" in c.what)
-        assert f"{pressure(force):.3f}"[:5] in line.what
+        line = next(c for c in result.checks if "predicted tool pressure" in c.what)
+        assert f"quasi_static {pressure(force):.3f}"[:18] in line.what
 
 
 def test_a_free_motion_run_that_ends_mid_motion_fails():

@@ -36,7 +36,7 @@ REQUESTS = [
 def _report_verdict(folder, tmp_path) -> bool:
     design = load_design(folder)
     runs = [load_run(p) for p in design.run_dirs]
-    result = build_report(tmp_path / "report.pdf", design, runs, dpi=20)
+    result = build_report(tmp_path / "report.pdf", design, runs)
     assert result.passed == assess_folders(design, runs).passed
     return result.passed
 

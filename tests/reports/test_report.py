@@ -208,12 +208,16 @@ def test_no_near_empty_pages_and_vector_run_plots(report):
 
 
 def test_shortened_runs_and_a_person_left_clamped_are_remarked(report, design_dir):
-    # The fixture's runs are 0.8 s and 2.0 s of the scenarios' 12 s; the clamping run stops and
-    # the arm holds the person against the wall to the end.
+    # The verification shortens its clamping run to shortly after the stop (of the scenario's
+    # 12 s); the run stops and the arm holds the person against the wall to the end.
     result, pages = report
     clamping = "\n".join(p for p in pages if "Run: clamping" in p).replace("\n", " ")
     summary = json.loads((design_dir / "runs" / "clamping" / "summary.json").read_text())
-    assert "Shortened run: 2 s simulated of the clamping scenario's 12 s" in clamping
+    simulated = summary["sim_time_s"]
+    assert simulated < 12.0
+    assert f"Shortened run: {fmt(simulated, 's')} simulated of the clamping scenario's 12 s" in (
+        clamping
+    )
     assert summary["stopped"] and summary["final_body_force_N"] > 0.5
     assert f"stays clamped: {fmt(summary['final_body_force_N'], 'N')}" in clamping
     annex = "\n".join(p for p in pages if "Annex A limits" in p).replace("\n", " ")
