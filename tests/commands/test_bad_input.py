@@ -104,6 +104,10 @@ CASES = [
     (["report", "--scenario", "static_push", "--out", "x.txt"], "--out"),
     (["report", "--scenario", "static_push", "--out", "old.pdf"], "--overwrite"),
     (["report", "--scenario", "static_push", "--out", "full.pdf"], "--out"),
+    # export: the design folder, the format
+    (["export"], "DESIGN_DIR"),
+    (["export", "nowhere"], "DESIGN_DIR"),
+    (["export", "nowhere", "--format", "urdf"], "--format"),
     # demo
     (["demo", "--out", "full"], "--out"),
     (["demo", "--out", "afile"], "--out"),
