@@ -43,15 +43,23 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.thesis.constants import (
+    ADMITTANCE_LAWS,
+    DAMPING,
+    FORCE_LIMIT,
+    KP_ORIENTATION,
+    KP_POSITION,
+    SPEED,
+    STIFFNESS,
+    THESIS_P_DESIRED,
+    THESIS_P_HOME,
+    TIME_STEP,
+    VIRTUAL_MASS,
+)
 
-#: Period of the arm's low-level loop (controllers, estimator, monitor) [s] (Kinova: 1 kHz).
-TIME_STEP = 1e-3
 #: Centre of joint 2 (the shoulder) in the base frame at any configuration [m]: joint_1 z
 #: 0.15643 + joint_2 0.12838 (GEN3_URDF_V12). Reach (902 mm) is measured from here.
 SHOULDER_POINT = (0.0, 0.0, 0.15643 + 0.12838)
-#: Thesis section 6.2: p_home and p_desired [m].
-THESIS_P_HOME = (0.447, 0.003, 0.431)
-THESIS_P_DESIRED = (0.447, -0.251, 0.431)
 #: Kinova's maximum Cartesian translation speed [m/s] (thesis Table 2).
 MAX_TOOL_SPEED = 0.5
 #: Longest simulated duration a command runs without ``--force`` [s]: ten times the longest
@@ -60,7 +68,6 @@ MAX_DURATION = 120.0
 #: Largest discrete plant step accepted [s]: ten arm-loop periods.
 MAX_PLANT_TIME_STEP = 10 * TIME_STEP
 
-ADMITTANCE_LAWS = ("thesis", "tracking")
 PUSH_PROFILES = ("none", "impulse", "constant", "hold_release")
 HUMAN_MODES = ("none", "collision", "clamping")
 TASKS = ("cartesian", "joint_admittance")
@@ -122,9 +129,9 @@ class PlantConfig:
 class AdmittanceConfig:
     """Virtual dynamics of the admittance filter, per Cartesian axis (x, y, z)."""
 
-    mass: list[float] = _vec3(2.0)  # [kg] virtual mass M (thesis Table 7)
-    damping: list[float] = _vec3(25.0)  # [N s/m] B (thesis section 6.2.3)
-    stiffness: list[float] = _vec3(150.0)  # [N/m] K (thesis section 6.2.3)
+    mass: list[float] = _vec3(VIRTUAL_MASS)  # [kg] virtual mass M (thesis Table 7)
+    damping: list[float] = _vec3(DAMPING)  # [N s/m] B (thesis section 6.2.3)
+    stiffness: list[float] = _vec3(STIFFNESS)  # [N/m] K (thesis section 6.2.3)
     law: str = "thesis"  # "thesis" (section 5.4.5 code) or "tracking" (eq. 6.1)
 
     def validate(self, key: str = "admittance") -> None:
@@ -139,8 +146,8 @@ class AdmittanceConfig:
 class CartesianPdConfig:
     """Cartesian PD gains (thesis section 6: kp_pos 1800, kp_ori 200; eqs. 5.9-5.10)."""
 
-    kp_position: float = 1800.0  # [N/m]
-    kp_orientation: float = 200.0  # [N m/rad]
+    kp_position: float = KP_POSITION  # [N/m]
+    kp_orientation: float = KP_ORIENTATION  # [N m/rad]
     kd_position: float | None = None  # [N s/m]; None: 1.6 sqrt(kp_position), eq. 5.9
     kd_orientation: float | None = None  # [N m s/rad]; None: 0.4 sqrt(kp_orientation), eq. 5.10
     nullspace: bool = True  # null-space posture/damping term for the redundant joint
@@ -159,7 +166,7 @@ class TrajectoryConfig:
 
     start: list[float] = dc.field(default_factory=lambda: list(THESIS_P_HOME))  # [m]
     goal: list[float] = dc.field(default_factory=lambda: list(THESIS_P_DESIRED))  # [m]
-    speed: float = 0.03  # [m/s] (thesis section 6.2: 3 cm/s)
+    speed: float = SPEED  # [m/s] (thesis section 6.2: 3 cm/s)
     start_time: float = 0.5  # [s] hold at start before moving
 
     def validate(self, key: str = "trajectory") -> None:
@@ -236,7 +243,7 @@ class SafetyConfig:
     refused as ambiguous (:func:`check_safety_keys`).
     """
 
-    stop_threshold: float = 35.0  # [N] |F_hat| that latches the stop (thesis section 6.2.2)
+    stop_threshold: float = FORCE_LIMIT  # [N] |F_hat| that latches the stop (thesis section 6.2.2)
     force_limit: float | None = None  # [N] limit the stop protects; None: the region's limit
     stop: bool = True  # latch a stop when the estimated contact force passes stop_threshold
 

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import dataclasses as dc
 
-from hrisafe.config import ADMITTANCE_LAWS, PushConfig, ScenarioConfig
+from hrisafe.config import PushConfig, ScenarioConfig
 from hrisafe.diagrams.station import approach_direction
 from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
 from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.thesis.constants import ADMITTANCE_LAWS, FORCE_LIMIT, SPEED, VIRTUAL_MASS
 
 #: Default box bounds.
 STIFFNESS_BOUNDS = (1.0, 5000.0)  # [N/m] ASSUMPTION: range the thesis explored (50-9000 cut)
@@ -57,12 +58,12 @@ class DesignSpec:
             the verification raises it when a full Drake simulation breaks the limit.
     """
 
-    force_limit: float | None = 35.0
+    force_limit: float | None = FORCE_LIMIT  # [N] (the thesis, section 6.2.2)
     region: str = "neck_front_larynx"
     table: str = "thesis_table_1"
-    speed: float = 0.03
+    speed: float = SPEED  # [m/s] (the thesis, section 6.2)
     law: str = "thesis"
-    mass: float = 2.0
+    mass: float = VIRTUAL_MASS  # [kg] (the thesis, Table 7)
     optimise_mass: bool = False
     optimise_speed: bool = False
     rely_on_stop: bool = True

@@ -28,6 +28,7 @@ from hrisafe.models.contact_classification import (  # noqa: F401 (classify_cont
     classify_step,
     initial_bookkeeping,
 )
+from hrisafe.thesis.constants import FORCE_LIMIT, TIME_STEP
 
 #: Ways ``within_limit`` picks the limit a force is compared with.
 LIMIT_KINDS = ("auto", "quasi_static", "transient")
@@ -106,10 +107,10 @@ class ContactSafetyMonitor(LeafSystem):
 
     def __init__(
         self,
-        force_limit: float = 35.0,
+        force_limit: float = FORCE_LIMIT,
         region=None,
         contact_threshold: float = 2.0,
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
         window: float = 0.5,
         spread: float = 5.0,
         limit_kind: str = "auto",
