@@ -42,6 +42,8 @@ FIG_WIDTH = 8.0
 ROW_HEIGHT = 2.2
 #: A body force left after the stop above this is remarked on the force plot [N].
 RESIDUAL_FORCE = 0.5
+#: Deviations beyond this are not drawn (a diverged signal, kept in the log) [mm].
+MAX_DEVIATION_MM = 1e6
 
 
 def _panels(fig: FigureBase | None, rows: int, height: float = ROW_HEIGHT):
@@ -81,17 +83,27 @@ def plot_positions(log: dict, title: str | None = None, fig: FigureBase | None =
         for key, label, color, width in series:
             if key in log:
                 ax.plot(
-                    t, M_TO_MM * (log[key][:, i] - start[i]), color=color, lw=width, label=label
+                    t, _deviation_mm(log[key][:, i], start[i]), color=color, lw=width, label=label
                 )
         ax.set_ylabel(f"{AXES[i]} - {M_TO_MM * start[i]:.1f} mm\n[mm]", fontsize="small")
     axes[0].legend(loc="best", fontsize="x-small", ncol=3)
     if {"actual_position", "desired_position"} <= set(log):
         err = np.linalg.norm(log["actual_position"] - log["desired_position"], axis=1)
-        axes[3].plot(t, M_TO_MM * err, color=ACTUAL_COLOR, lw=1.1, label="|real - desired|")
+        axes[3].plot(
+            t, _deviation_mm(err, 0.0), color=ACTUAL_COLOR, lw=1.1, label="|real - desired|"
+        )
         axes[3].legend(loc="best", fontsize="x-small")
     axes[3].set_ylabel("tracking error\n[mm]", fontsize="small")
     _finish(fig, axes, title)
     return fig
+
+
+def _deviation_mm(values, origin: float) -> np.ndarray:
+    """``values - origin`` in mm [m -> mm], NaN (not drawn) beyond :data:`MAX_DEVIATION_MM`."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = M_TO_MM * (np.asarray(values, dtype=float) - origin)
+    out[~(np.abs(out) <= MAX_DEVIATION_MM)] = np.nan
+    return out
 
 
 def plot_forces(

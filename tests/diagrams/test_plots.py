@@ -99,3 +99,14 @@ def test_save_run_plots_writes_the_applicable_files(tmp_path):
     paths = plots.save_run_plots(_log(), summary, tmp_path)
     assert sorted(p.name for p in paths) == ["forces.png", "joint_torques.png", "positions.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
+
+
+def test_a_diverged_signal_is_not_drawn_past_a_kilometre():
+    # A diverged admittance (kept in the log to the last finite sample) would overflow the
+    # axis ticks in mm; what lies beyond 1e6 mm is left out, the rest is drawn.
+    log = _log()
+    log["admittance_position"][-5:, 1] = 1e300  # [m]
+    fig = plots.plot_positions(log)
+    lines = {line.get_label(): line for line in fig.get_axes()[1].get_lines()}
+    y = lines["admittance"].get_ydata()
+    assert np.all(np.isnan(y[-5:])) and np.all(np.isfinite(y[:-5]))
