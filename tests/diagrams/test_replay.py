@@ -5,6 +5,7 @@ animation (what its controls play); the recording prints no "Meshcat listening" 
 
 from __future__ import annotations
 
+import logging
 import shutil
 import subprocess
 
@@ -93,13 +94,14 @@ def _box(image, centre, half=14) -> np.ndarray:
     return image[max(r - half, 0) : r + half, max(c - half, 0) : c + half]
 
 
-def test_replay_frames_the_tool_and_shows_it_move(tmp_path, capfd):
+def test_replay_frames_the_tool_and_shows_it_move(tmp_path, caplog):
     cfg = load_scenario(
         "clamping",
         overrides=["duration=3", "trajectory.speed=0.1", "human.position=[0.447, -0.2, 0.431]"],
     )
+    caplog.set_level(logging.INFO, logger="drake")
     result = run_scenario(cfg, out_dir=tmp_path / "run", replay=True)
-    assert "listening" not in capfd.readouterr().err  # the server is gone when the run ends
+    assert "listening" not in caplog.text  # the server is gone when the run ends
     html = (tmp_path / "run" / "replay.html").read_text()
     log = result.log
     pose = replay_camera(cfg, log["actual_position"])
