@@ -55,10 +55,6 @@ class InfeasibleError(HrisafeError):
     """An optimisation request that no admissible design can meet."""
 
 
-class SimulationDiverged(RuntimeError):
-    """A simulation produced a NaN state or blew through a joint limit."""
-
-
 def require_finite(name: str, value) -> np.ndarray:
     """Return ``value`` as a float array, raising if any entry is NaN or infinite."""
     arr = np.asarray(value, dtype=float)

@@ -129,12 +129,6 @@ def settling_time(
     return float(t[first])
 
 
-def final_value(values) -> np.ndarray:
-    """The last row of a signal."""
-    a = np.asarray(values, dtype=float)
-    return a[-1].copy()
-
-
 @dataclass(frozen=True)
 class Oscillation:
     """What :func:`sustained_oscillation` found in the final window of a log.

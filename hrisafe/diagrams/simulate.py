@@ -27,7 +27,6 @@ import csv
 import io
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,9 +37,9 @@ from pydrake.systems.analysis import Simulator
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
-from hrisafe.errors import SimulationDiverged
 from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
+from hrisafe.progress import ProgressBar
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
 #: ASSUMPTION: SAP holds joint limits as stiff constraints; 0.05 rad beyond one is a blow-through.
@@ -94,50 +93,7 @@ class RunResult:
 # Running
 
 
-class _Progress:
-    """A one-line progress bar on stderr (no dependency)."""
-
-    def __init__(self, total: float, enabled: bool, stream=None):
-        self.total = total
-        self.enabled = enabled
-        self.stream = sys.stderr if stream is None else stream
-        self.t0 = time.perf_counter()
-        self.last = -math.inf
-
-    def update(self, t: float, force: bool = False) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if not force and now - self.last < 0.2 and t < self.total:
-            return  # at most five redraws per second
-        self.last = now
-        frac = min(max(t / self.total, 0.0), 1.0)
-        width = 30
-        bar = "#" * int(round(frac * width))
-        wall = time.perf_counter() - self.t0
-        self.stream.write(
-            f"\r[{bar:<{width}}] {t:6.2f}/{self.total:.2f} s simulated, {wall:5.1f} s wall"
-            f"{_eta(wall, t, self.total)}"
-        )
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def _eta(wall: float, t: float, total: float) -> str:
-    """``", ETA 1:23"``: the wall time left at the rate so far (``-:--`` until there is one)."""
-    if t >= total:
-        return ", ETA 0:00"
-    if t <= 0.0 or wall < 0.5:
-        return ", ETA -:--"
-    left = int(round(wall / t * (total - t)))
-    return f", ETA {left // 60}:{left % 60:02d}"
-
-
-def _divergence(diagram, context, plant, plant_context, gen3, lower, upper) -> str | None:
+def _divergence(context, plant, plant_context, gen3, lower, upper) -> str | None:
     x = plant.GetPositionsAndVelocities(plant_context)
     if not np.all(np.isfinite(x)):
         return "the plant state became NaN or infinite"
@@ -156,7 +112,7 @@ def _divergence(diagram, context, plant, plant_context, gen3, lower, upper) -> s
     return None
 
 
-def simulate_station(station, *, progress: bool = False, meshcat=None) -> tuple[dict, dict]:
+def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     """Advance a built station to ``config.duration``; return (log, run info).
 
     The run info holds ``sim_time_s``, ``wall_time_s``, ``realtime_factor``, ``diverged`` and
@@ -172,7 +128,9 @@ def simulate_station(station, *, progress: bool = False, meshcat=None) -> tuple[
     visualizer = station.systems.get("visualizer")
     if visualizer is not None:
         visualizer.StartRecording()
-    bar = _Progress(cfg.duration, progress and cfg.duration >= PROGRESS_MIN_DURATION)
+    bar = ProgressBar(
+        cfg.duration, unit="s simulated", enabled=progress and cfg.duration >= PROGRESS_MIN_DURATION
+    )
     message = None
     wall0 = time.perf_counter()
     try:
@@ -182,9 +140,7 @@ def simulate_station(station, *, progress: bool = False, meshcat=None) -> tuple[
             t = min(t + CHUNK, cfg.duration)
             simulator.AdvanceTo(t)
             bar.update(t)
-            message = _divergence(
-                station.diagram, context, plant, plant_context, gen3, lower, upper
-            )
+            message = _divergence(context, plant, plant_context, gen3, lower, upper)
             if message is not None:
                 break
     except RuntimeError as err:  # SAP failure or a NaN caught by Drake
@@ -522,9 +478,3 @@ def run_scenario(
         html = replay_html(meshcat, cfg, log) if meshcat is not None else None
         result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite)
     return result
-
-
-def raise_if_diverged(result: RunResult) -> None:
-    """Raise :class:`SimulationDiverged` with the run's message if it diverged."""
-    if result.diverged:
-        raise SimulationDiverged(result.summary["message"])

@@ -23,7 +23,6 @@ import io
 import json
 import math
 import os
-from importlib import metadata
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump
@@ -33,6 +32,7 @@ from hrisafe.io import write_json, write_text
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_spec import GainDesign
 from hrisafe.optimization.verify import prediction
+from hrisafe.provenance import versions
 
 #: Keys of design.json (the contract shared with the report builder).
 JSON_KEYS = (
@@ -57,8 +57,6 @@ JSON_KEYS = (
 REQUIRED_DESIGN_KEYS = ("gains", "predicted", "verified", "force_limit_N", "certificates")
 #: The three metrics ``predicted`` and ``verified`` of design.json carry.
 DESIGN_METRICS = ("steady_error_m", "peak_contact_force_N", "settling_time_s")
-#: Packages whose versions design.json records.
-VERSIONED = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
 #: Columns of pareto.csv (SI units in the names), the fields of ``gain_design.ParetoPoint``.
 PARETO_COLUMNS = (
     "force_limit_N",
@@ -81,17 +79,6 @@ DESIGN_YAML_HEADER = (
 def sha256_text(text: str) -> str:
     """sha256 (hex) of ``text`` encoded as UTF-8."""
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def versions() -> dict[str, str | None]:
-    """Installed versions of the packages in :data:`VERSIONED`."""
-    out = {}
-    for name in VERSIONED:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
 
 
 def design_yaml(design: GainDesign) -> str:

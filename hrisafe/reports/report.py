@@ -49,20 +49,17 @@ import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
-from hrisafe import __version__
 from hrisafe.errors import HrisafeError
+from hrisafe.provenance import versions
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import SIGNIFICANT, fmt, verdict
 from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder, RunFolder
 
 REPORT_TITLE = "hrisafe safety assessment: Kinova Gen3 admittance control"
-#: Packages whose versions the title page lists (distribution names).
-VERSION_PACKAGES = ("hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy")
 #: Page titles (the run and table pages add their name after ": ").
 SUMMARY = "Summary"
 GAIN_DESIGN = "Gain design"
@@ -214,16 +211,9 @@ class ReportResult:
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of :data:`VERSION_PACKAGES` installed here, and of Python."""
-    out = {}
-    for name in VERSION_PACKAGES:
-        if name == "hrisafe":
-            out[name] = __version__
-            continue
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
+    """Versions of the packages installed here (:func:`hrisafe.provenance.versions`) and of
+    Python."""
+    out = {name: version or "not installed" for name, version in versions().items()}
     out["python"] = platform.python_version()
     return out
 

@@ -14,7 +14,6 @@ import csv
 import dataclasses as dc
 import hashlib
 import io
-from importlib import metadata
 
 import numpy as np
 import pytest
@@ -44,13 +43,6 @@ SHORT_RUNS = (
 PARETO_LIMITS = (30.0, 35.0, 50.0)  # [N]
 
 
-def versions() -> dict:
-    out = {"hrisafe": __import__("hrisafe").__version__}
-    for name in ("drake", "casadi", "cvxpy", "clarabel", "numpy"):
-        out[name] = metadata.version(name)
-    return out
-
-
 def make_design_folder(root, runs=SHORT_RUNS, pareto_limits=PARETO_LIMITS):
     """Write a design folder under ``root`` (see the module docstring); return its path."""
     from pydrake.common.yaml import yaml_dump
@@ -60,6 +52,7 @@ def make_design_folder(root, runs=SHORT_RUNS, pareto_limits=PARETO_LIMITS):
     from hrisafe.io import write_json, write_text
     from hrisafe.optimization.certificates import certify_design
     from hrisafe.optimization.gain_design import DesignSpec, design_gains, pareto_front
+    from hrisafe.provenance import versions
 
     out = root / "design"
     d = design_gains(DesignSpec(force_limit=35.0, speed=0.03))
