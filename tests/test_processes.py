@@ -1,12 +1,19 @@
 """Tests of hrisafe.processes: worker counts, warm spawn-started pools, stopping them."""
 
 import os
+import signal
 import time
 
 import pytest
 
 from hrisafe.errors import ParameterError
-from hrisafe.processes import check_workers, start_pool, stop_pool, worker_pool
+from hrisafe.processes import (
+    check_workers,
+    deferred_interrupt,
+    start_pool,
+    stop_pool,
+    worker_pool,
+)
 
 
 def test_check_workers():
@@ -52,3 +59,22 @@ def test_worker_pool_context_reuses_its_workers():
     with worker_pool(1) as pool:
         pids = {pool.submit(_pid_after, 0.0).result() for _ in range(4)}
     assert len(pids) == 1 and os.getpid() not in pids
+
+
+def test_deferred_interrupt_holds_ctrl_c_to_the_end_of_the_block():
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        steps = []
+        with pytest.raises(KeyboardInterrupt):
+            with deferred_interrupt():
+                os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C
+                time.sleep(0.05)
+                steps.append("after the signal")
+            steps.append("after the block")  # not reached: the held interrupt is raised
+        assert steps == ["after the signal"]
+        with deferred_interrupt():  # nothing held, nothing raised
+            steps.append("quiet")
+        assert steps[-1] == "quiet"
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -37,7 +37,7 @@ from hrisafe.analysis.batch.journal import Journal, finished_records
 from hrisafe.analysis.batch.tables import plain
 from hrisafe.config import ScenarioConfig
 from hrisafe.errors import HrisafeError, ParameterError
-from hrisafe.processes import check_workers, start_pool, stop_pool
+from hrisafe.processes import check_workers, deferred_interrupt, start_pool, stop_pool
 from hrisafe.progress import ProgressBar
 
 #: Called with each finished job's ``(index, summary, error)``.
@@ -261,10 +261,12 @@ class _Collector:
     def finished(self, index: int, summary: Mapping | None, error: str | None) -> None:
         job = self.jobs[index]
         result = JobResult(index, job, None if summary is None else dict(summary), error)
-        if self.journal is not None:
-            self.journal.append(result.record())
-        for i in (index, *self.followers[index]):
-            self.results[i] = dc.replace(result, index=i, job=self.jobs[i])
+        record = result.record()
+        with deferred_interrupt():  # journaled means kept: a Ctrl-C cannot fall in between
+            if self.journal is not None:
+                self.journal.append(record)
+            for i in (index, *self.followers[index]):
+                self.results[i] = dc.replace(result, index=i, job=self.jobs[i])
         self.ran += 1
         self.bar.update(self.ran)
         if self.on_result is not None:
