@@ -129,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
         f"simulated, admittance.stiffness={grid['admittance.stiffness']}"
     )
     if all(isinstance(s, float) for s in sims):
-        print(f"  per-point simulation wall time (1 worker): median {statistics.median(sims):.2f} s")
+        median_sim = statistics.median(sims)
+        print(f"  per-point simulation wall time (1 worker): median {median_sim:.2f} s")
     print(f"  1 worker : {t1:7.2f} s wall (median of {', '.join(f'{t:.2f}' for t in times1)})")
     print(f"  2 workers: {t2:7.2f} s wall (median of {', '.join(f'{t:.2f}' for t in times2)})")
     print(f"  speed-up : {t1 / t2:7.2f}x  (ideal 2.00x on 2 free cores; target 1.8x)")
