@@ -51,10 +51,11 @@ from pathlib import Path
 from hrisafe.commands import add_out_arguments
 from hrisafe.io import atomic_folder
 from hrisafe.models import body_regions
+from hrisafe.thesis.constants import SPEED
 
 DEFAULT_REGION = "neck"
 DEFAULT_TABLE = body_regions.DEFAULT_TABLE
-DEFAULT_SPEED = 0.03  # [m/s] thesis section 6.2
+DEFAULT_SPEED = SPEED  # [m/s] thesis section 6.2
 #: Force limits of the Pareto front [N] (the design's own limit is added).
 PARETO_LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
 #: Worker processes of the verification runs.
@@ -120,9 +121,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def design_spec(args: argparse.Namespace):
     """The :class:`~hrisafe.optimization.design_spec.DesignSpec` of the command line, checked."""
-    from hrisafe.config import ADMITTANCE_LAWS, MAX_TOOL_SPEED
+    from hrisafe.config import MAX_TOOL_SPEED
     from hrisafe.errors import UnknownNameError, require_in_range, require_positive
     from hrisafe.optimization.design_spec import DesignSpec
+    from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
     region = args.region or DEFAULT_REGION
     table = args.table or DEFAULT_TABLE

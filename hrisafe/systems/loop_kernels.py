@@ -47,6 +47,7 @@ from hrisafe.models.gen3.symbolic import SymbolicArm, symbolic_arm
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
 from hrisafe.systems.robot_sample import SAMPLE
+from hrisafe.thesis.constants import TIME_STEP
 
 _N = NUM_JOINTS
 _HELD = SAMPLE.size + _N  # the estimator's held pair [bus, torque]
@@ -519,7 +520,7 @@ class CartesianLoop(Diagram):
         admittance=None,
         force_limit: float = np.inf,
         stop_from_latch: bool = False,
-        time_step: float = 1e-3,
+        time_step: float = TIME_STEP,
         initial_state=None,
     ):
         super().__init__()
