@@ -5,7 +5,11 @@ The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``;
 at 1 ms with SAP's ``lagged`` approximation and point contact); the controllers run at
 ``TIME_STEP`` = 1 ms, the arm's 1 kHz loop.
 
-Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tick::
+Cartesian task (``task: cartesian``; thesis sections 6.1-6.2). With a C compiler (the default
+``kernels="auto"``) the admittance filter, the PD, the estimator and the stop latch below run as
+one compiled kernel, :class:`~hrisafe.systems.loop_kernels.CartesianLoop`, with the same laws,
+states and update times; without one (or with ``kernels="off"``) as these systems, the
+reference. Data flow per tick::
 
     TrajectorySource (C++) --[p_d; v_d]--> Mux --> admittance LinearSystem (C++) --> Demux
           ^ cartesian_line                  ^ F_hat                   p_adm, v_adm |
@@ -28,7 +32,8 @@ Cartesian task (``task: cartesian``; thesis sections 6.1-6.2), data flow per tic
   ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.stop_threshold``); the Python
   monitor itself costs ~14 us/tick of work (``make bench``) and can be put in the loop with
   ``build_station(..., online_monitor=True)``. Contact classification (transient /
-  quasi-static) is made from the log with the monitor module's ``classify_contact``.
+  quasi-static) is made from the log with ``classify_contact``
+  (:mod:`hrisafe.models.contact_classification`).
 
 Joint task (``task: joint_admittance``; thesis section 5.1): Drake's C++
 ``JointStiffnessController`` tracks the desired state of the :class:`JointAdmittanceController`
