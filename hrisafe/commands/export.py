@@ -5,7 +5,7 @@ integrators use them.
 ``admittance_controller`` (``admittance.selected_axes``, ``mass``, ``damping_ratio`` with
 zeta = D / (2 sqrt(K M)), ``stiffness``; six entries each) with a comment block naming the
 design, its verdict and what the file cannot carry (the stop threshold, the law); ``yaml`` and
-``json`` give the plain design (:func:`hrisafe.optimization.design_io.plain_design`). The text
+``json`` give the plain design (:func:`hrisafe.optimization.design_export.plain_design`). The text
 goes to stdout, or to ``--out FILE`` (written atomically; an existing file is not replaced).
 
 Exit codes: 0 written; 2 bad input (a folder that is not a design folder, an unknown format, an
@@ -28,7 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.errors import ConfigError, UnknownNameError
     from hrisafe.io import write_text
-    from hrisafe.optimization.design_io import EXPORT_FORMATS, export_design, load_design
+    from hrisafe.optimization.design_export import EXPORT_FORMATS, export_design
+    from hrisafe.optimization.design_io import load_design
 
     if args.format not in EXPORT_FORMATS:
         raise UnknownNameError("--format", args.format, EXPORT_FORMATS)

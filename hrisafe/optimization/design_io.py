@@ -29,8 +29,7 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_dump
 
 from hrisafe.analysis.assessment import assess
-from hrisafe.errors import ConfigError, UnknownNameError
-from hrisafe.formatting import fmt
+from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import certify_design
@@ -399,107 +398,3 @@ def _design_runs(folder: Path, design: dict) -> list[Path]:
     order = list((design.get("verified") or {}).get("runs") or {})
     names = [n for n in order if n in found] + [n for n in found if n not in order]
     return [found[n] for n in names]
-
-
-# ----------------------------------------------------------------------------------------------
-# Export: the gains where integrators use them
-
-#: Formats of :func:`export_design`.
-EXPORT_FORMATS = ("ros2-admittance", "yaml", "json")
-#: Node name of the ros2_controllers parameter file.
-ROS2_CONTROLLER = "admittance_controller"
-#: Entries of the rotational axes rx, ry, rz in the ros2 file (mass [kg m^2], damping ratio
-#: [-], stiffness [N m/rad]): placeholders within the controller's bounds. The design has no
-#: rotational admittance (the orientation is held by the Cartesian PD), so these axes are left
-#: out of ``selected_axes`` and their values are not used.
-ROTATIONAL_PLACEHOLDER = {"mass": 1.0, "damping_ratio": 1.0, "stiffness": 1.0}
-
-
-def damping_ratios(gains: dict) -> list[float]:
-    """zeta = D / (2 sqrt(K M)) per translational axis (the ros2 admittance_controller's zeta).
-
-    Raises:
-        ConfigError: an axis with K M <= 0 (no damping ratio is defined).
-    """
-    out = []
-    triples = zip(gains["mass"], gains["damping"], gains["stiffness"], strict=True)
-    for axis, (m, d, k) in enumerate(triples):
-        if not (m > 0.0 and k > 0.0):
-            raise ConfigError(
-                f"gains of axis {'xyz'[axis]}: the damping ratio D / (2 sqrt(K M)) needs K > 0 "
-                f"and M > 0; got K = {k!r} N/m, M = {m!r} kg"
-            )
-        out.append(float(d) / (2.0 * math.sqrt(float(k) * float(m))))
-    return out
-
-
-def plain_design(folder: DesignFolder) -> dict:
-    """The design itself: name, verdict, request, gains (SI), stop threshold and law."""
-    d = folder.design
-    verdict = (d.get("assessment") or {}).get("verdict", "not assessed")
-    return {
-        "design": folder.name,
-        "verdict": verdict,
-        "region": d.get("region"),
-        "table": d.get("table"),
-        "force_limit_N": d.get("force_limit_N"),
-        "speed_m_s": d.get("speed_m_s"),
-        "law": d.get("law"),
-        "stop_threshold_N": d.get("stop_threshold_N"),
-        "mass_kg": list(d["gains"]["mass"]),
-        "damping_N_s_per_m": list(d["gains"]["damping"]),
-        "stiffness_N_per_m": list(d["gains"]["stiffness"]),
-        "damping_ratio": damping_ratios(d["gains"]),
-    }
-
-
-def ros2_admittance_parameters(folder: DesignFolder) -> dict:
-    """The ``admittance`` block of ros2_controllers' admittance_controller for this design.
-
-    Six entries each (x, y, z, rx, ry, rz): the design's M [kg] and K [N/m] on x, y, z with the
-    damping ratio zeta = D / (2 sqrt(K M)) that the controller turns back into D; the
-    rotational axes not selected (:data:`ROTATIONAL_PLACEHOLDER`).
-    """
-    g = folder.design["gains"]
-    rot = ROTATIONAL_PLACEHOLDER
-    return {
-        "selected_axes": [True, True, True, False, False, False],
-        "mass": [float(v) for v in g["mass"]] + [rot["mass"]] * 3,
-        "damping_ratio": damping_ratios(g) + [rot["damping_ratio"]] * 3,
-        "stiffness": [float(v) for v in g["stiffness"]] + [rot["stiffness"]] * 3,
-    }
-
-
-def _ros2_comment(folder: DesignFolder) -> str:
-    d = plain_design(folder)
-    threshold = d["stop_threshold_N"]
-    stop = "none (the design assumes it fails)" if threshold is None else fmt(threshold, "N")
-    lines = [
-        f"hrisafe design {d['design']!r}: verdict {d['verdict']}",
-        f"request: {d['region']} ({d['table']}), force limit {fmt(d['force_limit_N'], 'N')}, "
-        f"speed {fmt(d['speed_m_s'], 'm/s')}",
-        "axes x, y, z (base frame): the design's M [kg], K [N/m] and zeta = D / (2 sqrt(K M))",
-        f"[-] (D = {fmt(d['damping_N_s_per_m'][1], 'N s/m')}); rx, ry, rz are not admittance",
-        "axes in this design (the orientation is held by the Cartesian PD): not selected,",
-        "their entries are placeholders.",
-        "What this file cannot carry (set it up elsewhere, or the loop is not the one verified):",
-        f"- the safety stop: a latched hold once the estimated contact force exceeds {stop};",
-        f"- the admittance law {d['law']!r} ('thesis' damps the admittance velocity itself,",
-        "  'tracking' its difference to the reference velocity);",
-        "- the Cartesian PD, the wrench estimator and the disturbance the design assumed.",
-    ]
-    return "".join(f"# {line}\n" for line in lines)
-
-
-def export_design(folder: DesignFolder, fmt: str) -> str:
-    """The design as text in ``fmt`` (:data:`EXPORT_FORMATS`)."""
-    if fmt == "ros2-admittance":
-        params = {
-            ROS2_CONTROLLER: {"ros__parameters": {"admittance": ros2_admittance_parameters(folder)}}
-        }
-        return _ros2_comment(folder) + yaml_dump(params)
-    if fmt == "yaml":
-        return yaml_dump(plain_design(folder))
-    if fmt == "json":
-        return json.dumps(plain_design(folder), indent=2) + "\n"
-    raise UnknownNameError("--format", fmt, EXPORT_FORMATS)

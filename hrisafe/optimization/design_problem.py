@@ -1,0 +1,313 @@
+"""The gain-design problem made numeric: its NLP, the problem of a request, a gain set evaluated.
+
+:func:`nlp` is the IPOPT problem over w = ln(K, B, M, v) built once from the smooth closed forms
+of the reduced model (:func:`surrogates`; the problem is stated in
+:mod:`hrisafe.optimization.gain_design`); :func:`make_problem` turns a :class:`DesignSpec` into
+a :class:`DesignProblem` (its reduced loop, limits and box bounds); :func:`evaluate` checks one
+gain set on the discrete reduced model.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import functools
+
+import casadi as ca
+import numpy as np
+
+from hrisafe.models.body_regions import load_region
+from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.design_spec import DesignSpec, require_spec
+
+#: Jury-condition margin of the filter's stability constraints [-].
+JURY_MARGIN = 0.05
+
+NLP_PARAMS = (
+    "Kp",
+    "Lam",
+    "b_arm",
+    "k_h",
+    "m_h",
+    "F_d",
+    "L",
+    "s_clamp",
+    "c_thesis",
+    "rely",
+    "T_use",
+    "tau",
+    "off_clamp",
+    "fac_coll",
+    "lim_clamp",
+    "lim_coll",
+    "zeta_min",
+    "zeta_max",
+    "bw2",
+    "dt",
+    "time_weight",
+    "reg",
+)
+
+
+# ----------------------------------------------------------------------------------------------
+# The NLP (built once)
+
+
+def surrogates(w, P):
+    """Closed forms of the objective and constraints in the log variables w = ln(K, B, M, v)."""
+    K, B, M, v = (ca.exp(w[i]) for i in range(4))
+    p = {n: P[i] for i, n in enumerate(NLP_PARAMS)}
+    c_ctrl = 1.0 / K + 1.0 / p["Kp"]
+    c_tot = c_ctrl + 1.0 / p["k_h"]
+    rate = v / c_tot  # [N/s] quasi-static rise of the clamping force
+    f_stop = p["T_use"] + p["F_d"] + rate * p["tau"]
+    f_end = (p["L"] - p["s_clamp"] + p["F_d"] * c_ctrl) / c_tot
+    clamp = p["rely"] * f_stop + (1.0 - p["rely"]) * f_end
+    mu = 1.0 / (1.0 / p["m_h"] + 1.0 / p["Lam"])
+    coll = p["fac_coll"] * v * ca.sqrt(mu * p["k_h"])
+    zeta = B / (2.0 * ca.sqrt(K * M))
+    err = p["F_d"] * c_ctrl + p["c_thesis"] * B * v / K + p["b_arm"] * v / p["Kp"]
+    obj = err + p["time_weight"] * p["L"] / v + p["reg"] * (ca.log(zeta)) ** 2
+    b = B * p["dt"] / M
+    kap = K * p["dt"] ** 2 / M
+    g = ca.vertcat(
+        clamp + p["off_clamp"] - p["lim_clamp"],  # <= 0
+        coll - p["lim_coll"],  # <= 0
+        zeta - p["zeta_min"],  # >= 0
+        p["zeta_max"] - zeta,  # >= 0
+        2.0 - JURY_MARGIN - b,  # >= 0
+        4.0 - 2.0 * b - kap - JURY_MARGIN,  # >= 0
+        ca.log(p["bw2"] * p["Kp"] * M) - ca.log(K * p["Lam"]),  # >= 0 (bandwidth)
+    )
+    return obj, g, err, clamp, coll
+
+
+@functools.cache
+def nlp(verbose: bool = False):
+    w = ca.SX.sym("w", 4)
+    P = ca.SX.sym("P", len(NLP_PARAMS))
+    obj, g, err, clamp, coll = surrogates(w, P)
+    solver = ca.nlpsol(
+        "gain_design",
+        "ipopt",
+        {"x": w, "p": P, "f": 1e3 * obj, "g": g},  # objective in mm for IPOPT's scaling
+        {
+            "ipopt.print_level": 5 if verbose else 0,
+            "ipopt.sb": "yes",
+            "print_time": verbose,
+            "ipopt.tol": 1e-10,
+            "ipopt.max_iter": 200,
+        },
+    )
+    parts = ca.Function(
+        "parts", [w, P], [err, clamp, coll, g], ["w", "P"], ["err", "clamp", "coll", "g"]
+    )
+    return solver, parts
+
+
+LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0])
+UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
+
+
+# ----------------------------------------------------------------------------------------------
+# Problem set-up
+
+
+@dc.dataclass
+class DesignProblem:
+    """A :class:`DesignSpec` made numeric: its reduced loop, limits [N] and box bounds."""
+
+    spec: DesignSpec
+    loop: rm.LoopParams
+    lim_clamp: float  # [N]
+    lim_coll: float  # [N]
+    bounds: dict[str, tuple[float, float]]
+    notes: list[str]
+
+    @property
+    def region(self) -> str:
+        return self.spec.region
+
+    @property
+    def table(self) -> str:
+        return self.spec.table
+
+    @property
+    def rely_on_stop(self) -> bool:
+        return self.spec.rely_on_stop
+
+    @property
+    def stop_threshold(self) -> float | None:
+        return self.spec.stop_threshold
+
+    @property
+    def min_stop_threshold(self) -> float:
+        return self.spec.min_stop_threshold
+
+    @property
+    def clamp_position(self) -> float:
+        return float(self.spec.clamp_position)
+
+    @property
+    def collision_position(self) -> float:
+        return float(self.spec.collision_position)
+
+    @property
+    def zeta(self) -> tuple[float, float]:
+        return (float(self.spec.zeta_bounds[0]), float(self.spec.zeta_bounds[1]))
+
+    @property
+    def bandwidth_ratio(self) -> float:
+        return float(self.spec.bandwidth_ratio)
+
+    @property
+    def time_weight(self) -> float:
+        return float(self.spec.time_weight)
+
+    def nlp_params(
+        self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
+    ):
+        lp = self.loop
+        values = dict(
+            Kp=lp.kp,
+            Lam=lp.arm_mass,
+            b_arm=lp.arm_damping,
+            k_h=lp.human_stiffness,
+            m_h=lp.human_mass,
+            F_d=abs(lp.disturbance),
+            L=lp.path_length,
+            s_clamp=self.clamp_position,
+            c_thesis=1.0 if lp.law == "thesis" else 0.0,
+            rely=1.0 if stop_branch else 0.0,
+            T_use=t_use,
+            tau=rm.detection_delay(lp.estimator_gain, lp.dt),
+            off_clamp=off_clamp,
+            fac_coll=fac_coll,
+            lim_clamp=self.lim_clamp * (1.0 - margin),
+            lim_coll=self.lim_coll * (1.0 - margin),
+            zeta_min=self.zeta[0],
+            zeta_max=self.zeta[1],
+            bw2=self.bandwidth_ratio**2,
+            dt=lp.dt,
+            time_weight=self.time_weight,
+            reg=1e-7 if lp.law == "tracking" else 1e-9,
+        )
+        return np.array([values[n] for n in NLP_PARAMS])
+
+
+def _region_limits(spec: DesignSpec, notes: list[str]):
+    """(quasi-static limit [N], transient limit [N], k_H [N/m], m_H [kg]) of the spec's region."""
+    r = load_region(spec.region, spec.table)
+    transient = r.transient_force
+    if transient is None:
+        transient = r.quasi_static_force
+        notes.append(
+            f"{spec.table} gives no transient limit for {spec.region!r} (transient contact not "
+            f"permitted); the collision case uses the quasi-static limit {transient:g} N"
+        )
+    return r.quasi_static_force, transient, r.spring_constant, r.effective_mass
+
+
+def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
+    """The design problem of ``spec`` (:func:`design_gains`), for :func:`evaluate`."""
+    spec = require_spec(spec)
+    notes: list[str] = []
+    qs, tr, k_h, m_h = _region_limits(spec, notes)
+    if spec.force_limit is None:
+        lim_clamp, lim_coll = qs, tr
+    else:
+        lim_clamp = lim_coll = float(spec.force_limit)
+    if spec.limit_margin > 0.0:
+        lim_clamp, lim_coll = (lim * (1.0 - spec.limit_margin) for lim in (lim_clamp, lim_coll))
+        notes.append(
+            f"designed against limits tightened by a margin of {100 * spec.limit_margin:.2f} %: "
+            f"{lim_clamp:.3f} N clamping, {lim_coll:.3f} N collision"
+        )
+    loop = rm.LoopParams(
+        mass=spec.mass,
+        law=spec.law,
+        human_stiffness=k_h,
+        human_mass=m_h,
+        disturbance=abs(spec.disturbance),
+        speed=spec.speed,
+        **(spec.loop_overrides or {}),
+    )
+    return DesignProblem(
+        spec=spec,
+        loop=loop,
+        lim_clamp=lim_clamp,
+        lim_coll=lim_coll,
+        bounds=spec.box_bounds(),
+        notes=notes,
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# Evaluation on the reduced model
+
+
+@dc.dataclass
+class Evaluation:
+    """A gain set checked on the reduced model."""
+
+    steady_error: float  # [m]
+    peak_force_clamping: float  # [N]
+    peak_force_collision: float  # [N]
+    damping_ratio: float
+    feasible: bool
+    stopped: bool
+
+
+def loop_for(problem: DesignProblem, K, B, M, v, threshold) -> rm.LoopParams:
+    lp = problem.loop
+    return dc.replace(
+        lp,
+        stiffness=float(K),
+        damping=float(B),
+        mass=float(M),
+        speed=float(v),
+        stop_threshold=threshold,
+    )
+
+
+def sim_peaks(problem: DesignProblem, loop: rm.LoopParams) -> tuple[float, float, bool]:
+    clamp = rm.simulate(loop, "clamping", problem.clamp_position)
+    coll = rm.simulate(loop, "collision", rest_position(loop) + problem.collision_position)
+    return clamp.peak_force, coll.peak_force, clamp.stopped
+
+
+def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Evaluation:
+    """Objective and simulated peaks of a gain set, and whether it meets every constraint.
+
+    Args:
+        problem: from :func:`make_problem`.
+        K, B: stiffness [N/m] and damping [N s/m] (M [kg], v [m/s]: the problem's if None).
+        threshold: stop threshold [N] when the problem relies on the stop; the problem's fixed
+            threshold if None (no stop when it has none).
+    """
+    M = problem.loop.mass if M is None else M
+    v = problem.loop.speed if v is None else v
+    if not problem.rely_on_stop:
+        threshold = None
+    elif threshold is None:
+        threshold = problem.stop_threshold
+    loop = loop_for(problem, K, B, M, v, threshold)
+    pc, ph, stopped = sim_peaks(problem, loop)
+    err = rm.steady_error(loop.disturbance, K, loop.kp) + rm.ramp_lag(
+        B, v, K, loop.law, loop.kp, loop.arm_damping
+    )
+    zeta = rm.damping_ratio(B, K, M)
+    b, kap = B * loop.dt / M, K * loop.dt**2 / M
+    ok = (
+        pc <= problem.lim_clamp
+        and ph <= problem.lim_coll
+        and problem.zeta[0] * (1 - 1e-6) <= zeta <= problem.zeta[1] * (1 + 1e-6)
+        and b <= 2.0 - JURY_MARGIN
+        and 4.0 - 2.0 * b - kap >= JURY_MARGIN
+        and K * loop.arm_mass <= problem.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-6)
+    )
+    return Evaluation(err, pc, ph, zeta, bool(ok), stopped)
+
+
+def rest_position(loop: rm.LoopParams) -> float:
+    """Tool position at rest at the start of the path [m] (offset by the disturbance)."""
+    return float(rm.equilibrium_state(loop, "free", 0.0)[rm.IDX["x"]])
