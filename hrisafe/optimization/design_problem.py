@@ -123,46 +123,6 @@ class DesignProblem:
     bounds: dict[str, tuple[float, float]]
     notes: list[str]
 
-    @property
-    def region(self) -> str:
-        return self.spec.region
-
-    @property
-    def table(self) -> str:
-        return self.spec.table
-
-    @property
-    def rely_on_stop(self) -> bool:
-        return self.spec.rely_on_stop
-
-    @property
-    def stop_threshold(self) -> float | None:
-        return self.spec.stop_threshold
-
-    @property
-    def min_stop_threshold(self) -> float:
-        return self.spec.min_stop_threshold
-
-    @property
-    def clamp_position(self) -> float:
-        return float(self.spec.clamp_position)
-
-    @property
-    def collision_position(self) -> float:
-        return float(self.spec.collision_position)
-
-    @property
-    def zeta(self) -> tuple[float, float]:
-        return (float(self.spec.zeta_bounds[0]), float(self.spec.zeta_bounds[1]))
-
-    @property
-    def bandwidth_ratio(self) -> float:
-        return float(self.spec.bandwidth_ratio)
-
-    @property
-    def time_weight(self) -> float:
-        return float(self.spec.time_weight)
-
     def nlp_params(
         self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
     ):
@@ -175,7 +135,7 @@ class DesignProblem:
             m_h=lp.human_mass,
             F_d=abs(lp.disturbance),
             L=lp.path_length,
-            s_clamp=self.clamp_position,
+            s_clamp=self.spec.clamp_position,
             c_thesis=1.0 if lp.law == "thesis" else 0.0,
             rely=1.0 if stop_branch else 0.0,
             T_use=t_use,
@@ -184,11 +144,11 @@ class DesignProblem:
             fac_coll=fac_coll,
             lim_clamp=self.lim_clamp * (1.0 - margin),
             lim_coll=self.lim_coll * (1.0 - margin),
-            zeta_min=self.zeta[0],
-            zeta_max=self.zeta[1],
-            bw2=self.bandwidth_ratio**2,
+            zeta_min=self.spec.zeta_bounds[0],
+            zeta_max=self.spec.zeta_bounds[1],
+            bw2=self.spec.bandwidth_ratio**2,
             dt=lp.dt,
-            time_weight=self.time_weight,
+            time_weight=self.spec.time_weight,
             reg=1e-7 if lp.law == "tracking" else 1e-9,
         )
         return np.array([values[n] for n in NLP_PARAMS])
@@ -270,8 +230,8 @@ def loop_for(problem: DesignProblem, K, B, M, v, threshold) -> rm.LoopParams:
 
 
 def sim_peaks(problem: DesignProblem, loop: rm.LoopParams) -> tuple[float, float, bool]:
-    clamp = rm.simulate(loop, "clamping", problem.clamp_position)
-    coll = rm.simulate(loop, "collision", rest_position(loop) + problem.collision_position)
+    clamp = rm.simulate(loop, "clamping", problem.spec.clamp_position)
+    coll = rm.simulate(loop, "collision", rest_position(loop) + problem.spec.collision_position)
     return clamp.peak_force, coll.peak_force, clamp.stopped
 
 
@@ -286,24 +246,27 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
     """
     M = problem.loop.mass if M is None else M
     v = problem.loop.speed if v is None else v
-    if not problem.rely_on_stop:
+    if not problem.spec.rely_on_stop:
         threshold = None
     elif threshold is None:
-        threshold = problem.stop_threshold
+        threshold = problem.spec.stop_threshold
     loop = loop_for(problem, K, B, M, v, threshold)
     pc, ph, stopped = sim_peaks(problem, loop)
     err = rm.steady_error(loop.disturbance, K, loop.kp) + rm.ramp_lag(
         B, v, K, loop.law, loop.kp, loop.arm_damping
     )
     zeta = rm.damping_ratio(B, K, M)
+    zeta_min, zeta_max = problem.spec.zeta_bounds
     b, kap = B * loop.dt / M, K * loop.dt**2 / M
     ok = (
         pc <= problem.lim_clamp
         and ph <= problem.lim_coll
-        and problem.zeta[0] * (1 - 1e-6) <= zeta <= problem.zeta[1] * (1 + 1e-6)
+        and problem.spec.zeta_bounds[0] * (1 - 1e-6)
+        <= zeta
+        <= problem.spec.zeta_bounds[1] * (1 + 1e-6)
         and b <= 2.0 - JURY_MARGIN
         and 4.0 - 2.0 * b - kap >= JURY_MARGIN
-        and K * loop.arm_mass <= problem.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-6)
+        and K * loop.arm_mass <= problem.spec.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-6)
     )
     return Evaluation(err, pc, ph, zeta, bool(ok), stopped)
 

@@ -175,13 +175,13 @@ class _Branch:
         lp = problem.loop
         err = rm.steady_error(lp.disturbance, self.stiffness, lp.kp)
         err += rm.ramp_lag(self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping)
-        return err + problem.time_weight * lp.path_length / self.speed
+        return err + problem.spec.time_weight * lp.path_length / self.speed
 
 
 def _design(problem: DesignProblem, max_rounds: int = 8, verbose: bool = False) -> GainDesign:
     """Solve; with the stop trusted, also try the branch where the force never reaches it."""
     _check_collision_feasible(problem)
-    branches = [True, False] if problem.rely_on_stop else [False]
+    branches = [True, False] if problem.spec.rely_on_stop else [False]
     results = [_design_branch(problem, b, max_rounds, verbose) for b in branches]
     times = [t for r in results for t in r.solve_times]
     found = [r for r in results if r.meets(problem)]
@@ -200,8 +200,8 @@ def _design_branch(
     peak is the quasi-static force at the end of the path, which the stop never needs to cut
     (with ``rely_on_stop`` this is the soft-gain branch; without, the failed-stop bound).
     """
-    t_fixed = problem.stop_threshold
-    t_use = problem.min_stop_threshold if t_fixed is None else t_fixed
+    t_fixed = problem.spec.stop_threshold
+    t_use = problem.spec.min_stop_threshold if t_fixed is None else t_fixed
     off, fac = 0.0, 1.0
     margin = 1e-3  # aim 0.1 % under the limits, so the simulated peaks end at or below them
     times: list[float] = []
@@ -218,7 +218,7 @@ def _design_branch(
         clamp_sur, coll_sur = float(clamp_sur), float(coll_sur)
         active = float(g[0]) > -1e-3 * problem.lim_clamp
         threshold = None
-        if problem.rely_on_stop:
+        if problem.spec.rely_on_stop:
             threshold = t_fixed
             if t_fixed is None:
                 # Highest threshold keeping the peak under the limit (the NLP ensured >= T_min).
@@ -228,7 +228,7 @@ def _design_branch(
                     rate = v / (1 / K + 1 / problem.loop.kp + 1 / problem.loop.human_stiffness)
                     threshold = problem.lim_clamp * (1 - margin) - problem.loop.disturbance
                     threshold -= rate * tau
-                threshold = max(threshold, problem.min_stop_threshold)
+                threshold = max(threshold, problem.spec.min_stop_threshold)
         loop = loop_for(problem, K, B, M, v, threshold)
         pc, ph, _stopped = sim_peaks(problem, loop)
         last = _Branch(float(K), float(B), float(M), float(v), threshold, pc, ph, dict(stats))
@@ -263,14 +263,14 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
     )
     settle = math.log(50.0) * lp.dt / -math.log(rho_free) if rho_free < 1 else math.inf
     notes = list(problem.notes)
-    if problem.rely_on_stop and problem.stop_threshold is None:
+    if problem.spec.rely_on_stop and problem.spec.stop_threshold is None:
         notes.append(
             f"stop threshold set to {threshold:.2f} N so that the clamping peak stays under "
             f"{problem.lim_clamp:g} N (the force overshoots the threshold by F_d plus the rise"
             f" during the {1e3 * rm.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
             " delay)"
         )
-    if not problem.rely_on_stop:
+    if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
     return GainDesign(
         mass=[float(M)] * 3,
@@ -286,7 +286,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         force_limit_clamping=problem.lim_clamp,
         force_limit_collision=problem.lim_coll,
         stop_threshold=None if threshold is None else float(threshold),
-        rely_on_stop=problem.rely_on_stop,
+        rely_on_stop=problem.spec.rely_on_stop,
         settling_time=float(settle),
         damping_ratio=float(rm.damping_ratio(B, K, M)),
         natural_frequency=float(rm.natural_frequency(K, M)),
@@ -295,8 +295,8 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         iterations=int(stats.get("iter_count", -1)),
         solve_time=float(times[-1]) if times else float("nan"),
         solve_times=[float(t) for t in times],
-        region=problem.region,
-        table=problem.table,
+        region=problem.spec.region,
+        table=problem.spec.table,
         disturbance=float(lp.disturbance),
         arm_mass=float(lp.arm_mass),
         spec=problem.spec,
@@ -317,7 +317,7 @@ def _collision_peak(problem: DesignProblem, v: float) -> float:
     """
     lp = problem.loop
     loop = loop_for(problem, 150.0, 25.0, lp.mass, v, None)
-    ahead = min(problem.collision_position, 1.5 * v)
+    ahead = min(problem.spec.collision_position, 1.5 * v)
     n = int(math.ceil((ahead / v + 1.0) / lp.dt))
     return rm.simulate(loop, "collision", rest_position(loop) + ahead, num_steps=n).peak_force
 
@@ -356,16 +356,20 @@ def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
     lp = problem.loop
     lo, hi = problem.bounds["stiffness"]
     best = (math.inf, lo)
-    k_bw = problem.bandwidth_ratio**2 * lp.kp * lp.mass / lp.arm_mass
-    if problem.rely_on_stop:
-        T = problem.min_stop_threshold if problem.stop_threshold is None else problem.stop_threshold
+    k_bw = problem.spec.bandwidth_ratio**2 * lp.kp * lp.mass / lp.arm_mass
+    if problem.spec.rely_on_stop:
+        T = (
+            problem.spec.min_stop_threshold
+            if problem.spec.stop_threshold is None
+            else problem.spec.stop_threshold
+        )
     else:
         T = None
     for K in np.geomspace(lo, min(hi, k_bw), 8):
-        B = max(problem.zeta[0], 1.0) * 2.0 * math.sqrt(K * lp.mass)
-        B = min(B, problem.zeta[1] * 2.0 * math.sqrt(K * lp.mass))
+        B = max(problem.spec.zeta_bounds[0], 1.0) * 2.0 * math.sqrt(K * lp.mass)
+        B = min(B, problem.spec.zeta_bounds[1] * 2.0 * math.sqrt(K * lp.mass))
         loop = loop_for(problem, K, B, lp.mass, lp.speed, T)
-        peak = rm.simulate(loop, "clamping", problem.clamp_position).peak_force
+        peak = rm.simulate(loop, "clamping", problem.spec.clamp_position).peak_force
         best = min(best, (peak, float(K)))
     return best
 
@@ -373,7 +377,7 @@ def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
 def _infeasible_message(problem: DesignProblem, last: _Branch) -> str:
     low, K = _lowest_clamping_limit(problem)
     vmax = _highest_speed(problem, problem.lim_coll)
-    how = "with the stop" if problem.rely_on_stop else "if the stop fails"
+    how = "with the stop" if problem.spec.rely_on_stop else "if the stop fails"
     stats = last.stats
     best = ""
     if last.solved:
