@@ -25,6 +25,8 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load, yaml_load
 
 from hrisafe.errors import ConfigError, ParameterError, UnknownNameError
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.world import WorldConfig
+from hrisafe.systems.joint_sensors import SensingConfig
 
 #: Period of the arm's low-level loop and of the discrete plant [s] (Kinova: 1 kHz).
 TIME_STEP = 1e-3
@@ -99,6 +101,12 @@ class HumanConfig:
     position: list[float] = dc.field(
         default_factory=lambda: [0.447, -0.12, 0.431]
     )  # [m] point on the region's surface facing the tool
+    # The person as they really are, within bands around the table's values (ISO/TS 15066
+    # Annex A gives one value per region; people differ):
+    stiffness_scale: float = 1.0  # [-] true / table effective spring constant
+    mass_scale: float = 1.0  # [-] true / table effective mass
+    contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
+    approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
 
 
 @dc.dataclass
@@ -152,6 +160,8 @@ class ScenarioConfig:
     estimator: EstimatorConfig = dc.field(default_factory=EstimatorConfig)
     joint_admittance: JointAdmittanceConfig = dc.field(default_factory=JointAdmittanceConfig)
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
+    world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
+    sensing: SensingConfig = dc.field(default_factory=SensingConfig)
 
     def validate(self) -> "ScenarioConfig":
         """Check every bound; raise a ``HrisafeError`` naming the key, its bound and the value."""
@@ -193,6 +203,13 @@ class ScenarioConfig:
         h = self.human
         _check_choice("human.mode", h.mode, HUMAN_MODES)
         _check_vec("human.position", h.position)
+        _check_positive("human.stiffness_scale", h.stiffness_scale)
+        _check_positive("human.mass_scale", h.mass_scale)
+        _check_vec("human.contact_offset", h.contact_offset)
+        if not math.isfinite(h.approach_angle) or abs(h.approach_angle) >= math.pi / 2:
+            raise ParameterError(
+                f"human.approach_angle must be in (-pi/2, pi/2) rad; got {h.approach_angle!r}"
+            )
         from hrisafe.models.body_regions import load_region
 
         load_region(h.region, h.table)  # raises UnknownNameError listing the valid names
@@ -203,6 +220,8 @@ class ScenarioConfig:
         _check_vec("estimator.bias", e.bias, size=7)
         _check_positive("estimator.cutoff_hz", e.cutoff_hz, allow_zero=True)
         _check_positive("estimator.deadband", e.deadband, allow_zero=True)
+        self.world.validate("world")
+        self.sensing.validate("sensing")
         j = self.joint_admittance
         if j.joint not in range(1, 8):
             raise ParameterError(f"joint_admittance.joint must be in 1..7; got {j.joint}")

@@ -88,6 +88,12 @@ from pydrake.trajectories import PiecewisePolynomial
 from hrisafe.config import TIME_STEP, ScenarioConfig
 from hrisafe.diagrams.human import Human, HumanRegionSpec, add_contact_force_output, add_human
 from hrisafe.diagrams.ik import flange_pose, solve_flange_position
+from hrisafe.diagrams.sensing import (
+    add_joint_friction,
+    encoder_sensor,
+    measured_signal,
+    torque_sensor,
+)
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import (
     HOME_Q,
@@ -95,9 +101,9 @@ from hrisafe.models.gen3 import (
     TOOL_TIP_OFFSET,
     TOOL_TIP_RADIUS,
     Gen3,
-    add_gen3,
     make_gen3_plant,
 )
+from hrisafe.models.world import add_world_gen3
 
 #: Approach direction used when the task does not move the tool (thesis: the person and the
 #: motion are along Y; the tool moves along -y in section 6.2).
@@ -142,6 +148,7 @@ class Station:
     loggers: dict = field(default_factory=dict)
     approach: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_APPROACH))
     start_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    generalized_forces: list = field(default_factory=list)  # joint-torque sources [N m]
 
     def log_names(self) -> list[str]:
         """Names of the logged signals."""
@@ -171,12 +178,23 @@ def region_spec(cfg: ScenarioConfig, approach: np.ndarray) -> HumanRegionSpec:
     return HumanRegionSpec(
         name=region.name,
         table=region.table,
-        stiffness=region.spring_constant,
-        mass=region.effective_mass,
+        stiffness=region.spring_constant * h.stiffness_scale,
+        mass=region.effective_mass * h.mass_scale,
         mode=h.mode,
-        surface_point=tuple(h.position),
-        approach=tuple(approach),
+        surface_point=tuple(face_point(cfg)),
+        approach=tuple(_tilted(approach, h.approach_angle)),
     )
+
+
+def face_point(cfg: ScenarioConfig) -> np.ndarray:
+    """The point of the face the tool meets: ``human.position`` + ``contact_offset`` [m]."""
+    return np.add(cfg.human.position, cfg.human.contact_offset)
+
+
+def _tilted(u: np.ndarray, angle: float) -> np.ndarray:
+    """``u`` turned by ``angle`` [rad] about the world z axis (the face's approach angle)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.asarray(u, dtype=float)
 
 
 def _check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) -> None:
@@ -191,7 +209,7 @@ def _check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) 
     tip = R_WE @ np.array([0.0, 0.0, TOOL_TIP_OFFSET])  # [m] flange -> tool-tip centre, in W
     start = np.asarray(cfg.trajectory.start) + tip
     goal = np.asarray(cfg.trajectory.goal) + tip
-    face = np.asarray(cfg.human.position, dtype=float)
+    face = face_point(cfg)
     gap = float((face - start) @ u) - TOOL_TIP_RADIUS  # [m] along u, before contact
     if gap <= 0.0:
         raise ParameterError(
@@ -246,7 +264,7 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
     )
-    gen3 = add_gen3(plant, cfg.actuator)
+    gen3 = add_world_gen3(plant, cfg.actuator, cfg.world)  # the true arm; controllers: the model
     human = None
     if cfg.human.mode != "none":
         _check_region_on_path(cfg, R0, u)
@@ -268,6 +286,7 @@ def build_station(cfg: ScenarioConfig, *, meshcat=None, online_monitor: bool = F
         _wire_cartesian(builder, station, R0, online_monitor)
     else:
         _wire_joint_task(builder, station)
+    _apply_generalized_forces(builder, station)
     truth = _sum(builder, truth_sources)
     _log(builder, station, "contact_force", truth)
     _log(
@@ -341,6 +360,55 @@ def _add_push(builder: DiagramBuilder, station: Station):
     station.systems["push"] = push
     _log(builder, station, "push_force", push.force_output)
     return push
+
+
+def _apply_generalized_forces(builder: DiagramBuilder, station: Station) -> None:
+    """Sum what acts on the joints besides the actuators (a person's joint torque, the world's
+    joint friction) into the plant's applied generalized force input."""
+    sources = list(station.generalized_forces)
+    if station.config.world.has_coulomb_friction():
+        sources.append(add_joint_friction(builder, station.gen3, station.config.world))
+    if not sources:
+        return
+    port = sources[0]
+    if len(sources) > 1:
+        adder = builder.AddNamedSystem("generalized_force_sum", Adder(len(sources), port.size()))
+        for i, source in enumerate(sources):
+            builder.Connect(source, adder.get_input_port(i))
+        port = adder.get_output_port()
+    builder.Connect(port, station.plant.get_applied_generalized_force_input_port())
+
+
+def _measured_state(builder: DiagramBuilder, station: Station) -> OutputPort:
+    """The joint state [q; v] as the arm's encoders report it (``sensing``)."""
+    cfg = station.config
+    return measured_signal(
+        builder,
+        station.plant.get_state_output_port(station.gen3.model_instance),
+        name="state",
+        initial=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
+        sensing=cfg.sensing,
+        sensor=encoder_sensor(cfg.sensing),
+        seed=cfg.seed,
+        time_step=TIME_STEP,
+    )
+
+
+def _measured_torque(
+    builder: DiagramBuilder, station: Station, applied: OutputPort, initial: np.ndarray
+) -> OutputPort:
+    """The applied joint torque as the joint torque sensors report it (``sensing``)."""
+    cfg = station.config
+    return measured_signal(
+        builder,
+        applied,
+        name="torque",
+        initial=initial,
+        sensing=cfg.sensing,
+        sensor=torque_sensor(cfg.sensing),
+        seed=cfg.seed,
+        time_step=TIME_STEP,
+    )
 
 
 def _selector(rows: slice, size: int) -> np.ndarray:
@@ -426,9 +494,7 @@ def _wire_cartesian(
         "desired_orientation",
         ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
     )
-    builder.Connect(
-        plant.get_state_output_port(gen3.model_instance), pd.GetInputPort("robot_state")
-    )
+    builder.Connect(_measured_state(builder, station), pd.GetInputPort("robot_state"))
     builder.Connect(demux.get_output_port(0), pd.GetInputPort("desired_position"))
     builder.Connect(demux.get_output_port(1), pd.GetInputPort("desired_velocity"))
     builder.Connect(orientation.get_output_port(), pd.GetInputPort("desired_orientation"))
@@ -438,7 +504,11 @@ def _wire_cartesian(
 
     estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg))
     builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
-    builder.Connect(pd.GetOutputPort("joint_torque"), estimator.GetInputPort("joint_torque"))
+    tau0 = pd.GetOutputPort("joint_torque").Eval(pd.CreateDefaultContext())
+    builder.Connect(
+        _measured_torque(builder, station, pd.GetOutputPort("joint_torque"), tau0),
+        estimator.GetInputPort("joint_torque"),
+    )
     force_hat = estimator.GetOutputPort("external_force")
     builder.Connect(force_hat, mux.get_input_port(1))
 
@@ -523,7 +593,7 @@ def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
         "sampler", RobotSampler(cfg.actuator, time_step=TIME_STEP, initial_state=x0)
     )
     estimator = builder.AddNamedSystem("estimator", _make_estimator(cfg))
-    state = plant.get_state_output_port(gen3.model_instance)
+    state = _measured_state(builder, station)
     builder.Connect(state, holder.get_input_port_estimated_state())
     builder.Connect(state, sampler.GetInputPort("robot_state"))
     builder.Connect(
@@ -536,7 +606,10 @@ def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
     applied = delay.get_output_port()
     builder.Connect(applied, plant.get_actuation_input_port(gen3.model_instance))
     builder.Connect(sampler.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
-    builder.Connect(applied, estimator.GetInputPort("joint_torque"))
+    builder.Connect(
+        _measured_torque(builder, station, applied, np.zeros(NUM_JOINTS)),
+        estimator.GetInputPort("joint_torque"),
+    )
     builder.Connect(
         estimator.GetOutputPort("external_joint_torque"),
         admittance.GetInputPort("external_joint_torque"),
@@ -550,7 +623,7 @@ def _wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
     torque = builder.AddNamedSystem(
         "push_torque", TrajectorySource(PiecewisePolynomial.ZeroOrderHold(knots, tau))
     )
-    builder.Connect(torque.get_output_port(), plant.get_applied_generalized_force_input_port())
+    station.generalized_forces.append(torque.get_output_port())
     station.systems.update(
         joint_controller=holder,
         joint_admittance=admittance,

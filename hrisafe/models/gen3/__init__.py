@@ -124,6 +124,7 @@ def add_gen3(
     *,
     X_WB: RigidTransform | None = None,
     model_name: str = "gen3",
+    model_text: str | None = None,
 ) -> Gen3:
     """Parse the Gen3 into ``plant`` (not yet finalized), weld its base and set the drives.
 
@@ -132,13 +133,18 @@ def add_gen3(
             (identity by default).
         actuator: drive-train parameters; ``ActuatorModel()`` by default.
         model_name: name of the model instance.
+        model_text: URDF text to parse instead of the model file (a variant of it, such as the
+            true arm of :func:`hrisafe.models.world.add_world_gen3`).
 
     Returns:
         :class:`Gen3` handles. Call ``plant.Finalize()`` afterwards.
     """
     actuator = ActuatorModel() if actuator is None else actuator
     parser = Parser(plant, model_name)
-    (instance,) = parser.AddModels(str(MODEL_PATH))
+    if model_text is None:
+        (instance,) = parser.AddModels(str(MODEL_PATH))
+    else:
+        (instance,) = parser.AddModelsFromString(model_text, "urdf")
     base = plant.GetFrameByName("base_link", instance)
     plant.WeldFrames(plant.world_frame(), base, RigidTransform() if X_WB is None else X_WB)
     for i, name in enumerate(JOINT_NAMES):

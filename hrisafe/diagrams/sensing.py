@@ -1,0 +1,149 @@
+"""Between the world and the controllers: what the arm measures, and the friction it does not.
+
+The controllers and the estimator see only measured signals:
+
+* the joint state [q; v] the controllers read is the plant's state through
+  :func:`measured_signal`: a delay line of ``sensing.latency_steps`` samples (a C++
+  ``LinearSystem`` shift register, seeded with the initial state) and, when the encoders are
+  imperfect or samples are dropped, a :class:`~hrisafe.systems.joint_sensors.SampledSignalSensor`
+  (position quantized to ``encoder_resolution``; velocity as the drive reports it);
+* the joint torque the estimator reads is the torque applied to the arm through the same delay
+  line (so each measured torque stays paired with the measured state it was applied from) and a
+  sensor with the torque sensors' bias, noise and resolution.
+
+Where the torque is measured: at the actuator's output, before the joint friction. Friction
+(:class:`~hrisafe.models.world.WorldConfig`) therefore reaches neither the reading nor the
+estimator's nominal model, and shows up in the estimate as an external torque, as it does on an
+arm whose friction model is imperfect. :func:`add_joint_friction` applies it to the plant as a
+C++ ``SymbolicVectorSystem`` on the true state.
+
+With the ideal sensing and world (the defaults) none of these systems is added.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.symbolic import MakeVectorVariable, tanh
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
+
+from hrisafe.models.gen3 import NUM_JOINTS, Gen3
+from hrisafe.models.world import WorldConfig
+from hrisafe.systems.joint_sensors import SampledSignalSensor, SensingConfig
+
+
+def delay_line(initial: np.ndarray, steps: int, time_step: float) -> LinearSystem:
+    """A discrete shift register: y_k = u_{k - steps}, seeded with ``initial`` before any sample.
+
+    State [u_{k-1}; ...; u_{k-steps}] (``steps`` >= 1), output its last block; a C++ system.
+    """
+    x0 = np.asarray(initial, dtype=float)
+    m = x0.size
+    n = m * steps
+    A = np.zeros((n, n))
+    A[m:, :-m] = np.eye(n - m)
+    B = np.zeros((n, m))
+    B[:m, :] = np.eye(m)
+    C = np.zeros((m, n))
+    C[:, n - m :] = np.eye(m)
+    system = LinearSystem(A, B, C, np.zeros((m, m)), time_step)
+    system.configure_default_state(np.tile(x0, steps))
+    return system
+
+
+def measured_signal(
+    builder: DiagramBuilder,
+    port: OutputPort,
+    *,
+    name: str,
+    initial: np.ndarray,
+    sensing: SensingConfig,
+    sensor: dict | None,
+    seed: int,
+    time_step: float,
+) -> OutputPort:
+    """``port`` as measured: delayed by ``sensing.latency_steps``, then corrupted by a sensor.
+
+    Args:
+        name: prefix of the added systems' names (``<name>_latency``, ``<name>_sensor``).
+        initial: the signal's value before the first sample (what the delay line holds).
+        sensor: keyword arguments of :class:`SampledSignalSensor` (noise, bias, resolution)
+            or ``None`` for an exact reading; the drop rate comes from ``sensing``.
+
+    Returns:
+        The measured signal's port (``port`` itself when the measurement is exact).
+    """
+    out = port
+    if sensing.latency_steps > 0:
+        line = builder.AddNamedSystem(
+            f"{name}_latency", delay_line(initial, sensing.latency_steps, time_step)
+        )
+        builder.Connect(out, line.get_input_port())
+        out = line.get_output_port()
+    if sensor is not None or sensing.drop_rate > 0.0:
+        system = builder.AddNamedSystem(
+            f"{name}_sensor",
+            SampledSignalSensor(
+                port.size(),
+                drop_rate=sensing.drop_rate,
+                seed=seed,
+                time_step=time_step,
+                **(sensor or {}),
+            ),
+        )
+        builder.Connect(out, system.get_signal_input_port())
+        out = system.get_measured_output_port()
+    return out
+
+
+def encoder_sensor(sensing: SensingConfig) -> dict | None:
+    """Sensor keywords of the joint state [q; v]: q quantized to the encoder resolution."""
+    if sensing.encoder_resolution <= 0.0:
+        return None
+    resolution = np.zeros(2 * NUM_JOINTS)
+    resolution[:NUM_JOINTS] = sensing.encoder_resolution
+    return {"resolution": resolution}
+
+
+def torque_sensor(sensing: SensingConfig) -> dict | None:
+    """Sensor keywords of the joint torques: bias, white noise and resolution."""
+    exact = (
+        sensing.torque_noise_std == 0.0
+        and not np.any(sensing.torque_bias)
+        and sensing.torque_resolution == 0.0
+    )
+    if exact:
+        return None
+    return {
+        "noise_std": sensing.torque_noise_std,
+        "bias": np.asarray(sensing.torque_bias, dtype=float),
+        "resolution": sensing.torque_resolution,
+    }
+
+
+def joint_friction_system(world: WorldConfig, velocity_indices, num_velocities: int):
+    """The Coulomb friction of ``world`` as a C++ system: arm state (14) -> generalized force.
+
+    tau_f,i = -f_i tanh(v_i / v_s) on the arm's velocity ``velocity_indices[i]`` of a plant with
+    ``num_velocities`` velocities, zero elsewhere (:data:`hrisafe.models.world.FRICTION_VELOCITY`).
+    """
+    x = MakeVectorVariable(2 * NUM_JOINTS, "x")
+    output = [0.0 * x[0]] * num_velocities
+    for i, index in enumerate(velocity_indices):
+        f = float(world.coulomb_friction[i])  # [N m]
+        output[index] = -f * tanh(x[NUM_JOINTS + i] / world.friction_velocity)
+    return SymbolicVectorSystem(input=x, output=output)
+
+
+def add_joint_friction(builder: DiagramBuilder, gen3: Gen3, world: WorldConfig) -> OutputPort:
+    """Add the joint friction on ``gen3``'s true state; returns its generalized-force port."""
+    plant = gen3.plant
+    indices = [
+        plant.GetJointByName(f"joint_{i + 1}", gen3.model_instance).velocity_start()
+        for i in range(NUM_JOINTS)
+    ]
+    friction = builder.AddNamedSystem(
+        "joint_friction", joint_friction_system(world, indices, plant.num_velocities())
+    )
+    builder.Connect(plant.get_state_output_port(gen3.model_instance), friction.get_input_port())
+    return friction.get_output_port()

@@ -1,0 +1,183 @@
+"""What the arm's sensors report: joint encoders and joint torque sensors, with their faults.
+
+:class:`SensingConfig` describes how badly the arm measures (torque noise, bias and resolution,
+encoder resolution, latency in whole samples, dropped samples). :class:`SampledSignalSensor` is the
+per-tick corruption of one sampled vector signal: an additive bias, white Gaussian noise,
+quantization to a resolution, and dropped samples that hold the last reading. The latency is not
+here: it is a chain of C++ ``ZeroOrderHold`` s (:mod:`hrisafe.diagrams.sensing`).
+
+Random draws are counter-based, as the estimator's own noise: the noise and the drop decision of
+tick n depend only on (seed, stream, n), so a run is reproducible whatever ran before it, and two
+sensors given the same seed drop the same ticks (a dropped packet loses the state and the torque
+of that sample together).
+"""
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
+from hrisafe.models.gen3 import NUM_JOINTS
+
+#: Ticks of random draws made at once [-].
+BLOCK = 1024
+#: Stream numbers of the counter-based draws (distinct from each other and from the estimator's).
+DROP_STREAM = 1
+NOISE_STREAM = 2
+#: Largest latency a scenario may ask for [samples] (a latency of 50 ms is a broken arm).
+MAX_LATENCY_STEPS = 50
+
+
+@dc.dataclass
+class SensingConfig:
+    """What the arm measures and how badly. Defaults: perfect sensors, no extra latency.
+
+    The loop's own one sample of delay (the torque held for a tick, see the Cartesian PD) is
+    always there; ``latency_steps`` is latency beyond it.
+    """
+
+    torque_noise_std: float = 0.0  # [N m] white noise on each joint torque sample
+    torque_bias: list[float] = dc.field(default_factory=lambda: [0.0] * NUM_JOINTS)  # [N m]
+    torque_resolution: float = 0.0  # [N m] quantum of the torque reading; 0: exact
+    encoder_resolution: float = 0.0  # [rad] quantum of the joint position reading; 0: exact
+    latency_steps: int = 0  # [samples] delay of every measurement beyond the loop's own
+    drop_rate: float = 0.0  # [-] probability that a sample is lost (the last one is held)
+
+    def validate(self, prefix: str = "sensing") -> "SensingConfig":
+        """Check every bound; raise a ``ParameterError`` naming the key, bound and value."""
+        for key in ("torque_noise_std", "torque_resolution", "encoder_resolution"):
+            require_positive(f"{prefix}.{key}", getattr(self, key), allow_zero=True)
+        require_vector(f"{prefix}.torque_bias", self.torque_bias, NUM_JOINTS)
+        steps = self.latency_steps
+        if isinstance(steps, bool) or not isinstance(steps, int | np.integer):
+            raise ParameterError(f"{prefix}.latency_steps must be a whole number; got {steps!r}")
+        require_in_range(f"{prefix}.latency_steps", steps, lower=0, upper=MAX_LATENCY_STEPS)
+        require_in_range(f"{prefix}.drop_rate", self.drop_rate, lower=0.0, upper=0.5)
+        return self
+
+
+class _CounterDraws:
+    """Blocks of draws keyed by (seed, stream, block): row n of the stream depends only on n."""
+
+    def __init__(self, seed: int, stream: int, draw):
+        self._seed = int(seed)
+        self._stream = int(stream)
+        self._draw = draw  # (rng, rows) -> array of ``rows`` rows
+        self._index = -1
+        self._block = None
+
+    def __call__(self, tick: int):
+        block, row = divmod(int(tick), BLOCK)
+        if block != self._index:
+            seq = np.random.SeedSequence([self._seed, self._stream, block])
+            self._block = self._draw(np.random.Generator(np.random.PCG64(seq)), BLOCK)
+            self._index = block
+        return self._block[row]
+
+
+def dropped_ticks(seed: int, drop_rate: float):
+    """The drop decisions of a sensor: ``draws(n)`` is True if tick n's sample is lost."""
+    return _CounterDraws(seed, DROP_STREAM, lambda rng, n: rng.random(n) < drop_rate)
+
+
+def _quantize(x: np.ndarray, resolution: np.ndarray, mask: np.ndarray) -> None:
+    """x <- resolution * round(x / resolution) where ``mask``, in place."""
+    x[mask] = resolution[mask] * np.round(x[mask] / resolution[mask])
+
+
+class SampledSignalSensor(LeafSystem):
+    """One sampled signal as a sensor reports it: ``y_k = Q(u_k + b + n_k)`` or, when sample k is
+    dropped, the last reading ``y_{k-1}``.
+
+    .. pydrake_system::
+
+        name: SampledSignalSensor
+        input_ports:
+        - signal
+        output_ports:
+        - measured
+
+    Ports:
+        signal (size): the true sampled signal at tick k (units of the signal).
+        measured (size): the reading at tick k (direct feedthrough; no added delay). Between
+            ticks it holds that value's formula on the current input, so only read it at ticks.
+
+    Args:
+        size: length of the signal.
+        noise_std: per entry (or scalar) standard deviation of white Gaussian noise, >= 0.
+        bias: per entry (or scalar) constant offset.
+        resolution: per entry (or scalar) quantum, >= 0 (0: no quantization).
+        drop_rate: probability that a sample is lost, in [0, 0.5].
+        seed: seed of the counter-based draws (noise and drops).
+        time_step: the sampling period [s].
+    """
+
+    def __init__(
+        self,
+        size: int,
+        *,
+        noise_std=0.0,
+        bias=0.0,
+        resolution=0.0,
+        drop_rate: float = 0.0,
+        seed: int = 0,
+        time_step: float = 1e-3,
+    ):
+        super().__init__()
+        self._size = int(size)
+        self._noise_std = require_positive(
+            "noise_std",
+            require_vector("noise_std", noise_std, size, broadcast_scalar=True),
+            allow_zero=True,
+        )
+        self._bias = require_vector("bias", bias, size, broadcast_scalar=True)
+        self._resolution = require_positive(
+            "resolution",
+            require_vector("resolution", resolution, size, broadcast_scalar=True),
+            allow_zero=True,
+        )
+        self._quantized = self._resolution > 0.0
+        self._drop_rate = float(require_in_range("drop_rate", drop_rate, lower=0.0, upper=0.5))
+        self._time_step = float(require_positive("time_step", time_step))
+        self._noise = _CounterDraws(
+            seed, NOISE_STREAM, lambda rng, n: rng.standard_normal((n, self._size))
+        )
+        self._dropped = dropped_ticks(seed, self._drop_rate)
+        self._y = np.zeros(self._size)
+        self._in = self.DeclareVectorInputPort("signal", self._size)
+        self._last = self.DeclareDiscreteState(self._size)  # the reading of the last tick
+        self._has_last = self.DeclareDiscreteState(1)  # 0 until the first reading
+        self._out = self.DeclareVectorOutputPort("measured", self._size, self._calc)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._time_step, 0.0, self._update)
+
+    def _tick(self, context: Context) -> int:
+        return int(round(context.get_time() / self._time_step))
+
+    def _reading(self, context: Context) -> np.ndarray:
+        tick = self._tick(context)
+        y = self._y
+        if self._drop_rate > 0.0 and context.get_discrete_state(self._has_last).get_value()[0]:
+            if self._dropped(tick):
+                y[:] = context.get_discrete_state(self._last).get_value()
+                return y
+        y[:] = self._in.Eval(context)
+        y += self._bias
+        if np.any(self._noise_std):
+            y += self._noise_std * self._noise(tick)
+        if self._quantized.any():
+            _quantize(y, self._resolution, self._quantized)
+        return y
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._reading(context))
+
+    def _update(self, context: Context, discrete_state) -> None:
+        discrete_state.set_value(self._last, self._reading(context))
+        discrete_state.set_value(self._has_last, [1.0])
+
+    def get_signal_input_port(self):
+        return self._in
+
+    def get_measured_output_port(self):
+        return self._out

@@ -1,0 +1,83 @@
+# A realistic Kinova Gen3 and person: what the arm, its sensors and the person may really be,
+# around the nominal model the controllers and the estimator use. Every value names its source
+# or says ASSUMPTION and why. Units are those of the scenario keys (hrisafe/config.py).
+name: gen3_realistic
+description: >-
+  Kinova Gen3 with joint torque sensing: latency of 0-2 samples beyond the loop's own one,
+  torque noise up to 0.1 N m std and bias up to 0.2 N m per joint, an unknown payload up to
+  0.5 kg, unmodelled Coulomb friction up to 0.5 N m per joint, reflected rotor inertia off by
+  up to 30 %, and the person's region stiffness and effective mass within +-25 % of the table.
+parameters:
+  sensing.latency_steps:
+    distribution: integer
+    low: 0
+    high: 2
+    source: >-
+      ASSUMPTION: the Gen3's low-level loop runs at 1 kHz over Ethernet (Kinova's specification,
+      thesis Table 2); a cyclic client sees its feedback one to two cycles late when a frame is
+      queued behind another, so up to 2 samples beyond the loop's own one.
+  sensing.torque_noise_std:
+    distribution: uniform
+    low: 0.0
+    high: 0.1
+    source: >-
+      ASSUMPTION: Kinova publishes no noise figure for its actuators' joint torque sensors; 0.1 N m
+      std is about 1 % of the small actuators' 9 N m peak torque (GEN3_URDF_V12 effort limit), the
+      order of strain-gauge joint torque sensors of lightweight arms.
+  sensing.torque_bias:
+    distribution: uniform
+    low: -0.2
+    high: 0.2
+    per_joint: true
+    source: >-
+      ASSUMPTION: offset drift of a strain-gauge torque sensor between calibrations (zeroing at
+      start-up); 0.2 N m is about 2 % of the small actuators' 9 N m peak torque.
+  world.payload_mass:
+    distribution: uniform
+    low: 0.0
+    high: 0.5
+    source: >-
+      ASSUMPTION: an unmodelled tool or adapter at the flange, up to 1/8 of the 4 kg rated
+      continuous payload (Kinova, thesis Table 2); the controller compensates only the nominal
+      gravity.
+  world.coulomb_friction:
+    distribution: uniform
+    low: 0.0
+    high: 0.5
+    per_joint: true
+    source: >-
+      ASSUMPTION: residual friction of a harmonic-drive joint after the drive's own friction
+      compensation, not in the estimator's model; 0.5 N m is about 1.3 % of the large actuators'
+      39 N m peak torque (GEN3_URDF_V12 effort limit).
+  world.rotor_inertia_scale:
+    distribution: uniform
+    low: 0.7
+    high: 1.3
+    per_joint: true
+    source: >-
+      ASSUMPTION: the nominal rotor inertia is the MuJoCo Menagerie Gen3 armature and the gear
+      ratio of 100 is assumed (hrisafe.models.gen3.ActuatorModel); +-30 % of the reflected
+      inertia covers both. The thesis's gains stay stable down to about 1/8 of it.
+  human.stiffness_scale:
+    distribution: uniform
+    low: 0.75
+    high: 1.25
+    source: >-
+      ASSUMPTION: ISO/TS 15066 Annex A (Table A.3) gives one effective spring constant per body
+      region, from a study population; people differ around it. +-25 % is this project's band.
+  human.mass_scale:
+    distribution: uniform
+    low: 0.75
+    high: 1.25
+    source: >-
+      ASSUMPTION: ISO/TS 15066 Annex A (Table A.3) gives one effective mass per body region;
+      +-25 % for people who differ from the study population.
+corners:
+  all_at_worst:
+    sensing.latency_steps: 2
+    sensing.torque_noise_std: 0.1
+    sensing.torque_bias: -0.2
+    world.payload_mass: 0.5
+    world.coulomb_friction: 0.5
+    human.stiffness_scale: 1.25
+    human.mass_scale: 1.25

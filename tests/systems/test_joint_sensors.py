@@ -1,0 +1,75 @@
+"""The joint sensors against hand-computed readings: bias and quantization, dropped samples
+holding the last reading, counter-based reproducibility, and the latency line's shift."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource, VectorLogSink
+from pydrake.trajectories import PiecewisePolynomial
+
+from hrisafe.diagrams.sensing import delay_line
+from hrisafe.errors import ParameterError
+from hrisafe.systems.joint_sensors import SampledSignalSensor, dropped_ticks
+
+DT = 1e-3  # [s]
+
+
+def _run(system_factory, ticks: int = 40):
+    """Feed u_k = [k, -2k] (a ramp sampled at the ticks) through a system; log it at the ticks."""
+    builder = DiagramBuilder()
+    times = np.arange(ticks + 1) * DT
+    ramp = PiecewisePolynomial.FirstOrderHold(times, np.vstack([times / DT, -2 * times / DT]))
+    source = builder.AddSystem(TrajectorySource(ramp))
+    system = builder.AddSystem(system_factory())
+    log = builder.AddSystem(VectorLogSink(2, DT))
+    builder.Connect(source.get_output_port(), system.get_input_port())
+    builder.Connect(system.get_output_port(), log.get_input_port())
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    sim.AdvanceTo((ticks - 1) * DT + DT / 2)
+    return log.FindLog(sim.get_context()).data().T  # (ticks, 2)
+
+
+def test_bias_and_resolution_give_the_rounded_reading():
+    y = _run(lambda: SampledSignalSensor(2, bias=[0.3, 0.0], resolution=[1.0, 4.0]))
+    k = np.arange(y.shape[0])
+    np.testing.assert_array_equal(y[:, 0], np.round(k + 0.3))
+    np.testing.assert_array_equal(y[:, 1], 4.0 * np.round(-2 * k / 4.0))
+
+
+def test_dropped_samples_hold_the_last_reading():
+    seed, rate = 3, 0.3
+    y = _run(lambda: SampledSignalSensor(2, drop_rate=rate, seed=seed))
+    dropped = dropped_ticks(seed, rate)
+    expected = []
+    last = None
+    for k in range(y.shape[0]):
+        last = float(k) if last is None or not dropped(k) else last
+        expected.append(last)
+    assert 3 <= sum(dropped(k) for k in range(1, y.shape[0])) <= 25  # some, not all, dropped
+    np.testing.assert_array_equal(y[:, 0], expected)
+
+
+def test_noise_depends_only_on_seed_and_tick():
+    a = _run(lambda: SampledSignalSensor(2, noise_std=0.5, seed=7))
+    b = _run(lambda: SampledSignalSensor(2, noise_std=0.5, seed=7), ticks=20)
+    c = _run(lambda: SampledSignalSensor(2, noise_std=0.5, seed=8), ticks=20)
+    np.testing.assert_array_equal(a[:20], b)
+    assert not np.allclose(b, c)
+    k = np.arange(a.shape[0])
+    noise = a - np.column_stack([k, -2 * k])
+    assert 0.3 < noise.std() < 0.7
+
+
+def test_delay_line_shifts_by_whole_samples_and_starts_at_its_seed():
+    y = _run(lambda: delay_line(np.array([9.0, 9.0]), 3, DT))
+    np.testing.assert_array_equal(y[:3, 0], [9.0, 9.0, 9.0])
+    np.testing.assert_array_equal(y[3:, 0], np.arange(y.shape[0] - 3))
+
+
+def test_bad_sensor_arguments_name_the_parameter():
+    with pytest.raises(ParameterError, match="drop_rate"):
+        SampledSignalSensor(2, drop_rate=0.7)
+    with pytest.raises(ParameterError, match="resolution"):
+        SampledSignalSensor(2, resolution=-1.0)
