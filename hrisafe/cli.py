@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "optimize": ("hrisafe.commands.optimize", "design admittance gains under a force limit"),
     "iso": ("hrisafe.commands.iso", "ISO/TS 15066 Annex A limits per body region"),
     "sweep": ("hrisafe.commands.sweep", "run a scenario over a grid of config values"),
+    "verify": ("hrisafe.commands.verify", "Monte Carlo verification of a design"),
     "reproduce": ("hrisafe.commands.reproduce", "re-run the thesis's experiments in simulation"),
     "report": ("hrisafe.commands.report", "build a PDF report"),
     "demo": ("hrisafe.commands.demo", "the main job on the default scenario, with a report"),

@@ -1,0 +1,481 @@
+"""Monte Carlo verification campaigns: a design's scenarios over the corners and sampled worlds
+of an uncertainty set, and what they say about the chance of hurting someone.
+
+A campaign runs every scenario of a design (its verification configs) in the nominal world, in
+each corner of the uncertainty set and in N worlds sampled from it
+(:mod:`hrisafe.analysis.uncertainty`), on the sweep engine's worker processes or Dask cluster.
+Each run is judged from its log:
+
+* **violation**: the body region's peak force on the tool is above the scenario's limit [N];
+* **false stop**: the stop tripped while nobody touched the arm (no body-region force before
+  the stop: the estimate alone tripped it, from bias, noise, payload or friction);
+* **missed stop**: the true force on the tool passed the stop threshold and the stop never
+  tripped;
+* **stop latency** [s]: from the true force passing the threshold to the stop.
+
+The probability statement is the scenario approach for a fixed design: with N sampled worlds of
+which k violate (in any scenario), P(violation) <= ``violation_probability_bound`` with
+confidence ``1 - beta`` (the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are
+checked, not counted: a violation in any corner fails the campaign whatever the bound.
+
+Determinism: a run's config depends only on (design, uncertainty set, seed, world), never on
+the number of workers or the order runs finish in, and rows are written in plan order; the
+table omits wall-clock figures, so the same seed gives the same CSV bytes.
+"""
+
+import dataclasses as dc
+import hashlib
+import json
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hrisafe.analysis import sweep
+from hrisafe.analysis.uncertainty import UncertaintySet, World, violation_bound
+from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.errors import ParameterError, require_in_range
+from hrisafe.io import write_json
+
+#: Output names inside the campaign folder.
+JOURNAL_NAME = "runs.jsonl"
+CSV_NAME = "campaign.csv"
+PARQUET_NAME = "campaign.parquet"
+JSON_NAME = "campaign.json"
+WORST_NAME = "worst_run"
+#: A shortened run whose peak falls this close to its end is re-run at full length [s].
+INCONCLUSIVE_TAIL = 0.25
+#: A body-region force below this counts as no touch [N] (the contact solver's idle force is 0).
+TOUCH_FORCE = 1e-3
+#: Percentiles reported for the peak force, the margin and the stop latency [%].
+PERCENTILES = (50, 90, 99)
+#: Default confidence 1 - beta of the probability bound.
+DEFAULT_CONFIDENCE = 0.99
+#: Per-run metrics in the table, in order (after the world columns).
+METRICS = (
+    "peak_body_force_N",
+    "limit_N",
+    "margin_N",
+    "violation",
+    "stop_threshold_N",
+    "stopped",
+    "stop_time_s",
+    "true_crossing_s",
+    "stop_latency_s",
+    "false_stop",
+    "missed_stop",
+    "peak_estimated_force_N",
+    "max_tracking_error_m",
+    "diverged",
+    "rerun_full",
+)
+
+
+@dc.dataclass(frozen=True)
+class CampaignScenario:
+    """One scenario of the design, as its verification ran it.
+
+    Attributes:
+        name: scenario name (``clamping``).
+        config: the verification's resolved config (the design's gains, region, push, stop).
+        limit: the body region's force limit the design must keep [N]; None without a region.
+        full_duration: the scenario's full length [s], for re-running an inconclusive
+            shortened run; None: never re-run.
+    """
+
+    name: str
+    config: ScenarioConfig
+    limit: float | None
+    full_duration: float | None = None
+
+
+@dc.dataclass(frozen=True)
+class CampaignRun:
+    """One planned run: a scenario in a world."""
+
+    index: int
+    scenario: str
+    world: World
+    config: ScenarioConfig
+    key: str  # SHA-256 of the resolved config YAML: the run's identity in the journal
+
+
+@dc.dataclass
+class CampaignResult:
+    """What :func:`run_campaign` produced."""
+
+    summary: dict
+    rows: list[dict]
+    columns: list[str]
+    paths: dict[str, Path]
+    ran: int
+    reused: int
+
+
+# ----------------------------------------------------------------------------------------------
+# Plan
+
+
+def _affects(key: str, cfg: ScenarioConfig) -> bool:
+    """False for a key that cannot change the run (a person's band when nobody is there)."""
+    return not (key.startswith("human.") and cfg.human.mode == "none")
+
+
+def plan_campaign(
+    scenarios: Sequence[CampaignScenario], uncertainty: UncertaintySet, samples: int, seed: int
+) -> list[CampaignRun]:
+    """Every run of the campaign in a fixed order: per scenario the nominal world, the corners,
+    then sampled worlds 0..samples-1 (corners that change nothing in a scenario are left out)."""
+    require_in_range("samples", samples, lower=0)
+    runs = []
+    for sc in scenarios:
+        worlds = [World("nominal", None, {})]
+        worlds += [
+            w
+            for w in uncertainty.corners(sc.config)
+            if any(_affects(k, sc.config) for k in w.values)
+        ]
+        worlds += [uncertainty.sample(sc.config, seed, i) for i in range(samples)]
+        for world in worlds:
+            values = {
+                k: v for k, v in world.values.items() if k == "seed" or _affects(k, sc.config)
+            }
+            cfg = uncertainty.apply(sc.config, dc.replace(world, values=values))
+            key = hashlib.sha256(f"{sc.name}\n{dump_scenario(cfg)}".encode()).hexdigest()
+            runs.append(CampaignRun(len(runs), sc.name, world, cfg, key))
+    return runs
+
+
+# ----------------------------------------------------------------------------------------------
+# One run (in a worker)
+
+
+def _first_time(t: np.ndarray, mask: np.ndarray) -> float | None:
+    return float(t[np.argmax(mask)]) if mask.any() else None
+
+
+def judge_log(log: Mapping[str, np.ndarray], summary: Mapping, threshold: float) -> dict:
+    """The stop's behaviour in one run: true crossing, stop latency, false and missed stops."""
+    t = np.asarray(log["time"])
+    force = np.linalg.norm(np.asarray(log["contact_force"]), axis=1)  # [N] true, on the tool
+    body = log.get("body_force")
+    touched = np.zeros(t.size, bool) if body is None else np.linalg.norm(body, axis=1) > TOUCH_FORCE
+    stop = summary.get("stop_time_s")
+    crossing = _first_time(t, force > threshold)
+    first_touch = _first_time(t, touched)
+    return {
+        "stop_threshold_N": float(threshold),
+        "stopped": bool(summary.get("stopped")),
+        "stop_time_s": stop,
+        "true_crossing_s": crossing,
+        "stop_latency_s": None if stop is None or crossing is None else float(stop - crossing),
+        "false_stop": bool(stop is not None and (first_touch is None or first_touch > stop)),
+        "missed_stop": bool(crossing is not None and stop is None),
+    }
+
+
+@dc.dataclass(frozen=True)
+class CampaignRunner:
+    """The worker's runner: simulate, judge the log, re-run a shortened run at full length if its
+    peak came in its last :data:`INCONCLUSIVE_TAIL` (picklable; the sweep engine sends it)."""
+
+    full_durations: dict  # scenario name -> full duration [s] or None
+
+    def __call__(self, cfg: ScenarioConfig) -> dict:
+        from hrisafe.diagrams.simulate import run_scenario
+
+        result = run_scenario(cfg)
+        full = self.full_durations.get(cfg.name)
+        rerun = False
+        peak_time = _peak_time(result.log)
+        if (
+            full is not None
+            and cfg.duration < full
+            and peak_time > cfg.duration - INCONCLUSIVE_TAIL
+        ):
+            result = run_scenario(dc.replace(cfg, duration=float(full)))
+            rerun = True
+        s = result.summary
+        threshold = cfg.safety.force_limit if cfg.safety.stop else math.inf
+        return {
+            "peak_body_force_N": s.get("peak_body_force_N"),
+            "peak_estimated_force_N": s.get("peak_estimated_force_N"),
+            "max_tracking_error_m": s.get("max_tracking_error_m"),
+            "diverged": bool(s.get("diverged")),
+            "rerun_full": rerun,
+            **judge_log(result.log, s, threshold),
+        }
+
+
+def _peak_time(log: Mapping[str, np.ndarray]) -> float:
+    body = log.get("body_force")
+    if body is None or not len(log["time"]):
+        return -math.inf
+    return float(log["time"][np.argmax(np.linalg.norm(body, axis=1))])
+
+
+# ----------------------------------------------------------------------------------------------
+# The engine (the sweep's worker pool, journal and progress bar)
+
+
+def execute_runs(
+    runner: Callable,
+    runs: Sequence[CampaignRun],
+    *,
+    workers: int,
+    scheduler: str | None,
+    finished: Callable[[int, dict | None, str | None], None],
+) -> None:
+    """Run ``runs`` on local worker processes or a Dask cluster; ``finished(index, summary,
+    error)`` is called in this process as each completes. The one place the campaign touches the
+    run engine."""
+    points = [sweep.SweepPoint(r.index, {}, (), r.config, r.key) for r in runs]
+    ref = sweep._runner_ref(runner)
+    if scheduler is None:
+        sweep._run_local(ref, points, workers, finished)
+    else:
+        sweep._import_distributed()
+        sweep._run_dask(ref, points, scheduler, finished)
+
+
+# ----------------------------------------------------------------------------------------------
+# Rows and the summary
+
+
+def _world_columns(uncertainty: UncertaintySet) -> list[str]:
+    return sorted(p.key for p in uncertainty.parameters)
+
+
+def _row(run: CampaignRun, metrics: dict | None, error: str | None, limit, keys) -> dict:
+    cfg = run.config
+    row: dict[str, Any] = {
+        "run": run.index,
+        "scenario": run.scenario,
+        "world": run.world.name,
+        "sample": run.world.sample,
+        "seed": cfg.seed,
+    }
+    for key in keys:
+        node = cfg
+        for part in key.split("."):
+            node = getattr(node, part)
+        row[key] = json.dumps(node) if isinstance(node, list) else node
+    m = dict(metrics or {})
+    peak = m.get("peak_body_force_N")
+    m["limit_N"] = limit
+    m["margin_N"] = None if limit is None or peak is None else float(limit - peak)
+    m["violation"] = bool(limit is not None and peak is not None and peak > limit)
+    for name in METRICS:
+        row[name] = m.get(name)
+    row["error"] = error or ""
+    return row
+
+
+def _percentiles(values: Sequence[float]) -> dict | None:
+    x = np.asarray([v for v in values if v is not None], dtype=float)
+    if x.size == 0:
+        return None
+    return {f"p{p}": float(np.percentile(x, p)) for p in PERCENTILES} | {
+        "min": float(x.min()),
+        "max": float(x.max()),
+    }
+
+
+def _bad(row: dict) -> bool:
+    """A run that says nothing reliable (failed or diverged): counted against the design."""
+    return bool(row["error"]) or bool(row["diverged"])
+
+
+def scenario_summary(rows: Sequence[dict]) -> dict:
+    """campaign.json's entry for one scenario's rows."""
+    peaks = [r["peak_body_force_N"] for r in rows]
+    worst = None
+    for r in rows:
+        if r["peak_body_force_N"] is not None and (
+            worst is None or r["peak_body_force_N"] > worst["peak_body_force_N"]
+        ):
+            worst = r
+    return {
+        "runs": len(rows),
+        "violations": sum(bool(r["violation"]) for r in rows),
+        "failed_or_diverged": sum(_bad(r) for r in rows),
+        "worst_peak_body_force_N": None if worst is None else worst["peak_body_force_N"],
+        "worst_sample": None if worst is None else worst["world"],
+        "worst_run": None if worst is None else worst["run"],
+        "limit_N": rows[0]["limit_N"] if rows else None,
+        "peak_body_force_N": _percentiles(peaks),
+        "margin_N": _percentiles([r["margin_N"] for r in rows]),
+        "false_stops": sum(bool(r["false_stop"]) for r in rows),
+        "missed_stops": sum(bool(r["missed_stop"]) for r in rows),
+        "stop_latency_s": _percentiles([r["stop_latency_s"] for r in rows]),
+    }
+
+
+def campaign_verdict(parts: Mapping[str, bool]) -> str:
+    """PASS only if every part holds: never more optimistic than any of them."""
+    return "PASS" if parts and all(parts.values()) else "FAIL"
+
+
+def summarize_campaign(
+    rows: Sequence[dict],
+    *,
+    samples: int,
+    confidence: float,
+    uncertainty: UncertaintySet,
+    seed: int,
+    design_ok: bool | None = None,
+) -> dict:
+    """campaign.json: per scenario figures, the probability bound and the verdict."""
+    beta = 1.0 - confidence
+    names = list(dict.fromkeys(r["scenario"] for r in rows))
+    per_scenario = {n: scenario_summary([r for r in rows if r["scenario"] == n]) for n in names}
+    sampled = [r for r in rows if r["sample"] is not None]
+    violating = {r["sample"] for r in sampled if r["violation"] or _bad(r)}
+    corners = [r for r in rows if r["sample"] is None]
+    n = len({r["sample"] for r in sampled})
+    k = len(violating)
+    parts = {
+        "no_violation_in_corners": not any(r["violation"] for r in corners),
+        "no_violation_in_samples": k == 0,
+        "no_missed_stop": not any(r["missed_stop"] for r in rows),
+        "every_run_finished": not any(_bad(r) for r in rows),
+        "all_planned_runs_done": n == samples,
+    }
+    if design_ok is not None:
+        parts["design_verified"] = bool(design_ok)
+    return {
+        "uncertainty_set": uncertainty.name,
+        "seed": int(seed),
+        "samples": n,
+        "corners": len({r["world"] for r in corners}),
+        "runs": len(rows),
+        "scenarios": per_scenario,
+        "violating_samples": k,
+        "violation_probability_bound": violation_bound(n, k, beta) if n else 1.0,
+        "confidence": confidence,
+        "parts": parts,
+        "verdict": campaign_verdict(parts),
+    }
+
+
+# ----------------------------------------------------------------------------------------------
+# The campaign
+
+
+def run_campaign(
+    scenarios: Sequence[CampaignScenario],
+    uncertainty: UncertaintySet,
+    *,
+    samples: int,
+    seed: int = 0,
+    out_dir: str | os.PathLike,
+    workers: int = 1,
+    scheduler: str | None = None,
+    resume: bool = False,
+    confidence: float = DEFAULT_CONFIDENCE,
+    progress: bool = True,
+    design_ok: bool | None = None,
+    worst_run_folder: bool = True,
+) -> CampaignResult:
+    """Plan, run (journaled, resumable) and summarise a campaign into ``out_dir``.
+
+    Raises:
+        ParameterError: bad ``samples``, ``workers`` or ``confidence`` (nothing has run).
+        sweep.SweepInterrupted: on Ctrl-C; the finished runs are in the journal
+            (``resume=True`` runs only the rest).
+    """
+    require_in_range(
+        "confidence", confidence, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
+    )
+    if scheduler is None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ParameterError(f"workers must be an integer >= 1; got {workers!r}")
+    runs = plan_campaign(scenarios, uncertainty, samples, seed)
+    limits = {sc.name: sc.limit for sc in scenarios}
+    runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios})
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    journal_path = out / JOURNAL_NAME
+    done: dict[str, dict] = {}
+    if resume and journal_path.is_file():
+        wanted = {r.key for r in runs}
+        for record in sweep.read_journal(journal_path):
+            if record.get("key") in wanted and record.get("error") is None:
+                done[record["key"]] = record
+    reused = len(done)
+    todo = list({r.key: r for r in runs if r.key not in done}.values())
+    bar = sweep._Progress(len(todo), enabled=progress)
+    ran = 0
+    with open(journal_path, "a" if resume else "w", encoding="utf-8") as journal:
+
+        def finished(index: int, metrics: dict | None, error: str | None) -> None:
+            nonlocal ran
+            record = {"key": runs[index].key, "summary": metrics, "error": error}
+            sweep._append_record(journal, record)
+            done[record["key"]] = record
+            ran += 1
+            bar.update(ran)
+
+        try:
+            if todo:
+                execute_runs(runner, todo, workers=workers, scheduler=scheduler, finished=finished)
+        except KeyboardInterrupt:
+            bar.close()
+            raise sweep.SweepInterrupted(len(done), len(runs), journal_path) from None
+        finally:
+            bar.close()
+
+    keys = _world_columns(uncertainty)
+    rows = [
+        _row(r, done[r.key]["summary"], done[r.key]["error"], limits[r.scenario], keys)
+        for r in runs
+    ]
+    columns = list(rows[0]) if rows else []
+    paths = {"journal": journal_path, "csv": sweep.write_csv(out / CSV_NAME, rows, columns)}
+    parquet = sweep.write_parquet(out / PARQUET_NAME, rows, columns)
+    if parquet is not None:
+        paths["parquet"] = parquet
+    summary = summarize_campaign(
+        rows,
+        samples=samples,
+        confidence=confidence,
+        uncertainty=uncertainty,
+        seed=seed,
+        design_ok=design_ok,
+    )
+    if worst_run_folder:
+        worst = _worst_run(rows)
+        if worst is not None:
+            paths["worst_run"] = _write_worst(runs[worst["run"]], worst, out / WORST_NAME, runner)
+            summary["worst_run"] = {
+                "scenario": worst["scenario"],
+                "world": worst["world"],
+                "peak_body_force_N": worst["peak_body_force_N"],
+                "margin_N": worst["margin_N"],
+                "folder": WORST_NAME,
+            }
+    paths["json"] = write_json(out / JSON_NAME, summary)
+    return CampaignResult(summary, rows, columns, paths, ran=ran, reused=reused)
+
+
+def _worst_run(rows: Sequence[dict]) -> dict | None:
+    """The run with the smallest margin to its limit (the largest peak where no limit)."""
+    judged = [r for r in rows if r["margin_N"] is not None]
+    if judged:
+        return min(judged, key=lambda r: (r["margin_N"], r["run"]))
+    return None
+
+
+def _write_worst(run: CampaignRun, row: dict, folder: Path, runner: CampaignRunner) -> Path:
+    """The worst run's full run folder (log, plots, scenario.yaml), re-simulated in this process
+    at the length its row was judged on (``run_scenario`` writes it atomically)."""
+    from hrisafe.diagrams.simulate import run_scenario
+
+    cfg = run.config
+    if row["rerun_full"]:
+        cfg = dc.replace(cfg, duration=float(runner.full_durations[cfg.name]))
+    return run_scenario(cfg, out_dir=folder).out_dir

@@ -1,0 +1,172 @@
+"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--samples N] [--seed S] [--workers N]
+[--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo campaign of a design.
+
+Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
+``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
+each corner of the uncertainty set and in N worlds sampled from it
+(:mod:`hrisafe.analysis.campaign`). Writes into ``--out`` (default
+``DESIGN_DIR/verify-<set>``): ``runs.jsonl`` (journal), ``campaign.csv`` (+ ``.parquet`` with
+pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's full run folder).
+
+Exit codes: 0 PASS; 1 FAIL (a violation, a missed stop, a failed run or a design that did not
+verify; everything is still written); 2 bad input (nothing run); 130 interrupted (finished runs
+kept in the journal; re-run with ``--resume``).
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+NAME = "verify"
+HELP = "Monte Carlo verification of a design over an uncertainty set"
+#: Scenarios of a design folder, in the order they run.
+DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("design_dir", metavar="DESIGN_DIR", help="folder written by optimize")
+    parser.add_argument(
+        "--uncertainty",
+        default="gen3_realistic",
+        metavar="NAME|FILE",
+        help="built-in uncertainty set or YAML file (default: gen3_realistic)",
+    )
+    parser.add_argument("--samples", type=int, default=20, metavar="N", help="sampled worlds")
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="sampling seed")
+    parser.add_argument(
+        "--confidence",
+        type=float,
+        default=0.99,
+        metavar="C",
+        help="confidence 1 - beta of the violation probability bound (default 0.99)",
+    )
+    parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes")
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS instead"
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="keep the finished runs of DIR/runs.jsonl"
+    )
+    parser.add_argument("--out", metavar="DIR", help="output folder")
+    parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
+
+
+def design_scenarios(design_dir: Path):
+    """The design's verification scenarios and whether the design verified (``design.json``)."""
+    from hrisafe.analysis.campaign import CampaignScenario
+    from hrisafe.config import load_scenario
+    from hrisafe.errors import ConfigError
+
+    record_path = design_dir / "design.json"
+    if not record_path.is_file():
+        raise ConfigError(
+            f"DESIGN_DIR {str(design_dir)!r} holds no design.json; give a folder written by "
+            "hrisafe optimize"
+        )
+    try:
+        record = json.loads(record_path.read_text())
+    except json.JSONDecodeError as err:
+        raise ConfigError(f"{str(record_path)!r} is not valid JSON: {err}") from None
+    verified = (record.get("verified") or {}).get("runs") or {}
+    scenarios = []
+    for name in DESIGN_SCENARIOS:
+        folder = design_dir / "runs" / name
+        if not (folder / "scenario.yaml").is_file():
+            continue
+        cfg = load_scenario(folder / "scenario.yaml")
+        run = verified.get(name) or json.loads((folder / "summary.json").read_text())
+        limit = run.get("limit_N", run.get("body_region_limit_N"))
+        if cfg.human.mode != "none" and limit is None:
+            raise ConfigError(
+                f"{str(record_path)!r} gives no force limit for {name!r}, which has a body "
+                "region; a campaign cannot judge it"
+            )
+        scenarios.append(CampaignScenario(name, cfg, limit, run.get("full_duration_s")))
+    if not scenarios:
+        raise ConfigError(
+            f"DESIGN_DIR {str(design_dir)!r} has no verification runs under runs/ "
+            f"({', '.join(DESIGN_SCENARIOS)}); re-run hrisafe optimize with verification"
+        )
+    return scenarios, bool(record.get("within_limit"))
+
+
+def _check_out(out: Path, resume: bool) -> None:
+    from hrisafe.analysis.campaign import JOURNAL_NAME
+    from hrisafe.errors import ConfigError
+
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} exists and is not a folder")
+    if (out / JOURNAL_NAME).is_file():
+        if not resume:
+            raise ConfigError(
+                f"--out {str(out)!r} holds an earlier campaign; give --resume to finish it or "
+                "another --out"
+            )
+    elif any(out.iterdir()):
+        raise ConfigError(f"--out {str(out)!r} exists and is not a campaign folder")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.campaign import run_campaign
+    from hrisafe.analysis.sweep import SweepInterrupted
+    from hrisafe.analysis.uncertainty import load_uncertainty
+    from hrisafe.errors import ParameterError, require_in_range
+
+    design_dir = Path(args.design_dir)
+    require_in_range("--samples", args.samples, lower=0)
+    if args.scheduler is None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1; got {args.workers}")
+    scenarios, design_ok = design_scenarios(design_dir)
+    uncertainty = load_uncertainty(args.uncertainty, scenarios[0].config)
+    out = Path(args.out) if args.out else design_dir / f"verify-{uncertainty.name}"
+    _check_out(out, args.resume)
+    try:
+        result = run_campaign(
+            scenarios,
+            uncertainty,
+            samples=args.samples,
+            seed=args.seed,
+            out_dir=out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            confidence=args.confidence,
+            progress=not args.json,
+            design_ok=design_ok,
+        )
+    except SweepInterrupted as stop:
+        print(f"hrisafe verify: {stop}", file=sys.stderr)
+        raise
+    s = result.summary
+    if args.json:
+        print(json.dumps(s, indent=2, allow_nan=False))
+    else:
+        print(_text(s, result.paths["json"]))
+    return 0 if s["verdict"] == "PASS" else 1
+
+
+def _text(s: dict, path: Path) -> str:
+    lines = [
+        f"campaign {s['uncertainty_set']} (seed {s['seed']}): {s['runs']} runs, "
+        f"{s['samples']} sampled worlds, {s['corners']} corners"
+    ]
+    for name, sc in s["scenarios"].items():
+        worst = sc["worst_peak_body_force_N"]
+        peak = "-" if worst is None else f"{worst:.3f} N"
+        limit = "" if sc["limit_N"] is None else f" (limit {sc['limit_N']:.1f} N)"
+        lines.append(
+            f"  {name:<17} runs {sc['runs']:>4}  violations {sc['violations']:>3}  "
+            f"worst peak {peak}{limit}  worst world {sc['worst_sample']}  "
+            f"false stops {sc['false_stops']}  missed stops {sc['missed_stops']}"
+        )
+    lines.append(
+        f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
+        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate)"
+    )
+    failed = [k for k, ok in s["parts"].items() if not ok]
+    lines.append(f"verdict {s['verdict']}" + (f" ({', '.join(failed)})" if failed else ""))
+    lines.append(f"wrote {path}")
+    return "\n".join(lines)

@@ -1,0 +1,138 @@
+"""Campaigns: the stop's judgement of a log by hand, the per-scenario and overall summary from
+hand-made rows, and determinism: the same seed gives the same CSV bytes with 1 and 2 workers
+and after resuming an interrupted campaign."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hrisafe.analysis.campaign import (
+    CSV_NAME,
+    JOURNAL_NAME,
+    CampaignScenario,
+    judge_log,
+    run_campaign,
+    summarize_campaign,
+)
+from hrisafe.analysis.uncertainty import parse_uncertainty, violation_bound
+from hrisafe.config import load_scenario
+
+#: A short clamping run: the face 5 mm ahead of the tool tip, contact from ~0.4 s.
+SHORT_CLAMPING = [
+    "duration=0.6",
+    "trajectory.start_time=0.2",
+    "human.position=[0.447, -0.022, 0.431]",
+]
+
+
+def _log(force_y, body_y=None, dt=1e-3):
+    n = len(force_y)
+    log = {"time": np.arange(n) * dt, "contact_force": np.zeros((n, 3))}
+    log["contact_force"][:, 1] = force_y
+    if body_y is not None:
+        log["body_force"] = np.zeros((n, 3))
+        log["body_force"][:, 1] = body_y
+    return log
+
+
+def test_judge_log_by_hand():
+    ramp = np.linspace(0.0, 50.0, 51)  # [N], 1 N per ms
+    # True force passes 35 N at t = 36 ms; the stop at 40 ms: latency 4 ms, not false, not missed.
+    j = judge_log(_log(ramp, ramp), {"stopped": True, "stop_time_s": 0.040}, 35.0)
+    assert j["true_crossing_s"] == pytest.approx(0.036)
+    assert j["stop_latency_s"] == pytest.approx(0.004)
+    assert not j["false_stop"] and not j["missed_stop"]
+    # No stop at all: missed.
+    j = judge_log(_log(ramp, ramp), {"stopped": False, "stop_time_s": None}, 35.0)
+    assert j["missed_stop"] and j["stop_latency_s"] is None
+    # A stop with nobody there (no body force before it): false.
+    quiet = np.zeros(51)
+    j = judge_log(_log(quiet + 2.0, quiet), {"stopped": True, "stop_time_s": 0.01}, 35.0)
+    assert j["false_stop"] and not j["missed_stop"]
+    j = judge_log(_log(quiet), {"stopped": True, "stop_time_s": 0.01}, 35.0)  # no region at all
+    assert j["false_stop"]
+
+
+def _row(run, scenario, world, sample, peak, limit=35.0, **extra):
+    row = {
+        "run": run,
+        "scenario": scenario,
+        "world": world,
+        "sample": sample,
+        "peak_body_force_N": peak,
+        "limit_N": limit,
+        "margin_N": None if peak is None else limit - peak,
+        "violation": peak is not None and peak > limit,
+        "false_stop": False,
+        "missed_stop": False,
+        "stop_latency_s": 0.005,
+        "diverged": False,
+        "error": "",
+    }
+    return row | extra
+
+
+TINY = {
+    "name": "tiny",
+    "parameters": {
+        "sensing.torque_noise_std": {"distribution": "uniform", "low": 0.0, "high": 0.1},
+    },
+}
+
+
+def test_summary_counts_bound_and_verdict():
+    base = load_scenario("clamping")
+    u = parse_uncertainty(TINY, base)
+    rows = [_row(0, "clamping", "nominal", None, 30.0)]
+    rows += [_row(1 + i, "clamping", f"sample_{i}", i, 30.0 + 0.1 * i) for i in range(10)]
+    s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
+    c = s["scenarios"]["clamping"]
+    assert (c["runs"], c["violations"], c["worst_sample"]) == (11, 0, "sample_9")
+    assert c["worst_peak_body_force_N"] == pytest.approx(30.9)
+    assert c["margin_N"]["min"] == pytest.approx(35.0 - 30.9)
+    assert s["verdict"] == "PASS"
+    assert s["violation_probability_bound"] == pytest.approx(1 - 0.01 ** (1 / 10))
+    # Two sampled worlds violate: the binomial bound, and FAIL.
+    rows[3]["peak_body_force_N"], rows[3]["violation"] = 36.0, True
+    rows[5]["peak_body_force_N"], rows[5]["violation"] = 35.5, True
+    s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
+    assert s["violating_samples"] == 2 and s["verdict"] == "FAIL"
+    assert s["violation_probability_bound"] == pytest.approx(violation_bound(10, 2, 0.01))
+    # A corner's violation fails the campaign even with every sample clean; so does a design
+    # that did not verify, and a missed stop.
+    clean = [r | {"violation": False, "peak_body_force_N": 30.0} for r in rows]
+    bad_corner = [clean[0] | {"violation": True, "peak_body_force_N": 40.0}, *clean[1:]]
+    for case, kwargs in ((bad_corner, {}), (clean, {"design_ok": False})):
+        s = summarize_campaign(case, samples=10, confidence=0.99, uncertainty=u, seed=0, **kwargs)
+        assert s["verdict"] == "FAIL"
+        assert s["violation_probability_bound"] < 1.0
+    missed = [clean[0] | {"missed_stop": True}, *clean[1:]]
+    assert (
+        summarize_campaign(missed, samples=10, confidence=0.99, uncertainty=u, seed=0)["verdict"]
+        == "FAIL"
+    )
+
+
+def test_same_seed_same_csv_with_1_and_2_workers_and_after_resume(tmp_path):
+    cfg = load_scenario("clamping", overrides=SHORT_CLAMPING)
+    scenario = CampaignScenario("clamping", cfg, 35.0)
+    u = parse_uncertainty(TINY, cfg)
+    kwargs = dict(samples=2, seed=4, progress=False, worst_run_folder=False)
+    one = run_campaign([scenario], u, out_dir=tmp_path / "one", workers=1, **kwargs)
+    assert one.ran == 4  # nominal, the noise corner, two samples
+    text = (tmp_path / "one" / CSV_NAME).read_bytes()
+    noise = [r["sensing.torque_noise_std"] for r in one.rows]
+    assert noise[:2] == [0.0, 0.1] and len(set(noise)) == 4
+    assert all(r["peak_body_force_N"] > 1.0 for r in one.rows)  # the contact happened
+    # Interrupted after two runs (and a torn third line): resume on two workers.
+    (tmp_path / "two").mkdir()
+    lines = (tmp_path / "one" / JOURNAL_NAME).read_text().splitlines()
+    (tmp_path / "two" / JOURNAL_NAME).write_text("\n".join(lines[:2]) + "\n" + lines[2][:20])
+    two = run_campaign([scenario], u, out_dir=tmp_path / "two", workers=2, resume=True, **kwargs)
+    assert (two.ran, two.reused) == (2, 2)
+    assert (tmp_path / "two" / CSV_NAME).read_bytes() == text
+    summary = json.loads((tmp_path / "two" / "campaign.json").read_text())
+    assert summary["samples"] == 2 and summary["runs"] == 4
+    assert math.isclose(summary["confidence"], 0.99)

@@ -1,0 +1,91 @@
+"""``hrisafe verify``: bad input is one line and exit 2 with nothing written; a real campaign
+on a design folder writes the table, campaign.json and the worst run's folder."""
+
+import json
+
+import pytest
+
+from hrisafe.cli import main
+from hrisafe.config import dump_scenario, load_scenario
+from hrisafe.io import write_json, write_text
+
+
+def _design(root, limit=35.0):
+    """A design folder in optimize's layout with one short clamping verification run."""
+    cfg = load_scenario(
+        "clamping",
+        overrides=[
+            "duration=0.6",
+            "trajectory.start_time=0.2",
+            "human.position=[0.447, -0.022, 0.431]",
+        ],
+    )
+    write_text(root / "runs" / "clamping" / "scenario.yaml", dump_scenario(cfg))
+    write_json(root / "runs" / "clamping" / "summary.json", {"body_region_limit_N": 35.0})
+    write_json(
+        root / "design.json",
+        {"within_limit": True, "verified": {"runs": {"clamping": {"limit_N": limit}}}},
+    )
+    return root
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--samples", "-1"], "--samples"),
+        (["--uncertainty", "nope"], "uncertainty set 'nope'"),
+        (["--confidence", "1.5"], "confidence"),
+    ],
+)
+def test_bad_options_exit_2_with_one_line(tmp_path, capsys, extra, message):
+    design = _design(tmp_path / "d")
+    assert main(["verify", str(design), "--out", str(tmp_path / "c"), *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not (tmp_path / "c" / "campaign.json").exists()
+
+
+def test_not_a_design_folder_exits_2(tmp_path, capsys):
+    assert main(["verify", str(tmp_path)]) == 2
+    assert "design.json" in capsys.readouterr().err
+
+
+def test_refuses_to_overwrite_an_earlier_campaign_without_resume(tmp_path, capsys):
+    design = _design(tmp_path / "d")
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / "runs.jsonl").write_text("")
+    assert main(["verify", str(design), "--out", str(out)]) == 2
+    assert "--resume" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_campaign_on_a_design_folder(tmp_path, capsys):
+    design = _design(tmp_path / "d", limit=1.0)  # a limit the contact breaks: FAIL, exit 1
+    spec = tmp_path / "u.yaml"
+    spec.write_text(
+        "parameters:\n  world.payload_mass: {distribution: uniform, low: 0, high: 0.5}\n"
+    )
+    out = tmp_path / "c"
+    code = main(
+        [
+            "verify",
+            str(design),
+            "--uncertainty",
+            str(spec),
+            "--samples",
+            "1",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    s = json.loads(capsys.readouterr().out)
+    assert code == 1 and s["verdict"] == "FAIL"
+    assert s["scenarios"]["clamping"]["runs"] == 3  # nominal, payload 0.5 kg, one sample
+    assert s["scenarios"]["clamping"]["violations"] == 3
+    assert (out / "worst_run" / "summary.json").is_file()
+    worst = json.loads((out / "worst_run" / "summary.json").read_text())
+    assert worst["peak_body_force_N"] == pytest.approx(s["worst_run"]["peak_body_force_N"])
