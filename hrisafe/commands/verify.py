@@ -53,34 +53,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def design_scenarios(design_dir: Path):
-    """The design's verification scenarios and whether the design verified (``design.json``)."""
+    """The design's verification scenarios, and whether the design itself holds (verified
+    within its limits and every certificate holds): the campaign's verdict cannot be better."""
     from hrisafe.analysis.campaign import CampaignScenario
     from hrisafe.config import load_scenario
     from hrisafe.errors import ConfigError
+    from hrisafe.optimization.design_io import load_design, read_json
 
-    record_path = design_dir / "design.json"
-    if not record_path.is_file():
-        raise ConfigError(
-            f"DESIGN_DIR {str(design_dir)!r} holds no design.json; give a folder written by "
-            "hrisafe optimize"
-        )
-    try:
-        record = json.loads(record_path.read_text())
-    except json.JSONDecodeError as err:
-        raise ConfigError(f"{str(record_path)!r} is not valid JSON: {err}") from None
+    folder = load_design(design_dir, what="DESIGN_DIR")
+    record = folder.design
     verified = (record.get("verified") or {}).get("runs") or {}
     scenarios = []
-    for name in DESIGN_SCENARIOS:
-        folder = design_dir / "runs" / name
-        if not (folder / "scenario.yaml").is_file():
+    for run_dir in folder.run_dirs:
+        name = run_dir.name
+        if name not in DESIGN_SCENARIOS or not (run_dir / "scenario.yaml").is_file():
             continue
-        cfg = load_scenario(folder / "scenario.yaml")
-        run = verified.get(name) or json.loads((folder / "summary.json").read_text())
+        cfg = load_scenario(run_dir / "scenario.yaml")
+        run = verified.get(name) or read_json(run_dir / "summary.json", "DESIGN_DIR")
         limit = run.get("limit_N", run.get("body_region_limit_N"))
         if cfg.human.mode != "none" and limit is None:
             raise ConfigError(
-                f"{str(record_path)!r} gives no force limit for {name!r}, which has a body "
-                "region; a campaign cannot judge it"
+                f"DESIGN_DIR: {str(folder.path / 'design.json')!r} gives no force limit for "
+                f"{name!r}, which has a body region; a campaign cannot judge it"
             )
         scenarios.append(CampaignScenario(name, cfg, limit, run.get("full_duration_s")))
     if not scenarios:
@@ -88,7 +82,11 @@ def design_scenarios(design_dir: Path):
             f"DESIGN_DIR {str(design_dir)!r} has no verification runs under runs/ "
             f"({', '.join(DESIGN_SCENARIOS)}); re-run hrisafe optimize with verification"
         )
-    return scenarios, bool(record.get("within_limit"))
+    certificates = record.get("certificates") or {}
+    design_ok = bool(record.get("within_limit")) and all(
+        bool(c.get("holds")) for c in certificates.values()
+    )
+    return scenarios, design_ok
 
 
 def _check_out(out: Path, resume: bool) -> None:

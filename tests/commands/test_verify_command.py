@@ -22,10 +22,19 @@ def _design(root, limit=35.0):
     )
     write_text(root / "runs" / "clamping" / "scenario.yaml", dump_scenario(cfg))
     write_json(root / "runs" / "clamping" / "summary.json", {"body_region_limit_N": 35.0})
+    metrics = {"steady_error_m": 0.001, "peak_contact_force_N": 30.0, "settling_time_s": 1.0}
     write_json(
         root / "design.json",
-        {"within_limit": True, "verified": {"runs": {"clamping": {"limit_N": limit}}}},
+        {
+            "gains": {"mass": [2.0] * 3, "damping": [25.0] * 3, "stiffness": [150.0] * 3},
+            "predicted": metrics,
+            "verified": metrics | {"runs": {"clamping": {"limit_N": limit}}},
+            "force_limit_N": 35.0,
+            "within_limit": True,
+            "certificates": {"passivity": {"holds": True, "margin": 1.0, "detail": ""}},
+        },
     )
+    write_text(root / "design.yaml", "admittance:\n  stiffness: [150.0, 150.0, 150.0]\n")
     return root
 
 
