@@ -17,6 +17,7 @@ from hrisafe.diagrams.station import build_station
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import make_gen3_plant
 from hrisafe.systems.external_wrench_estimator import DLS_DAMPING
+from hrisafe.systems.robot_sample import SAMPLE, fill_robot_sample
 
 G = 9.81  # [m/s^2] Drake's default gravity
 
@@ -32,19 +33,12 @@ def _at_rest(*overrides):
 
 def _dls_force(q: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """The damped least-squares tool force of joint torques tau at q [N], computed here."""
-    from pydrake.multibody.tree import JacobianWrtVariable
-
     plant, gen3 = make_gen3_plant()
+    bus = np.zeros(SAMPLE.size)
+    state = np.concatenate([q, np.zeros(7)])
     ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    J = plant.CalcJacobianSpatialVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.end_effector_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
+    fill_robot_sample(plant, ctx, plant.world_frame(), gen3.end_effector_frame, state, bus)
+    J = bus[SAMPLE.J_WE].reshape(6, 7)
     return np.linalg.solve(J @ J.T + DLS_DAMPING**2 * np.eye(6), J @ tau)[3:]
 
 
