@@ -17,7 +17,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
+from hrisafe.errors import require_in_range, require_integer, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS
 
 #: Ticks of random draws made at once [-].
@@ -49,10 +49,9 @@ class SensingConfig:
         for key in ("torque_noise_std", "torque_resolution", "encoder_resolution"):
             require_positive(f"{prefix}.{key}", getattr(self, key), allow_zero=True)
         require_vector(f"{prefix}.torque_bias", self.torque_bias, NUM_JOINTS)
-        steps = self.latency_steps
-        if isinstance(steps, bool) or not isinstance(steps, int | np.integer):
-            raise ParameterError(f"{prefix}.latency_steps must be a whole number; got {steps!r}")
-        require_in_range(f"{prefix}.latency_steps", steps, lower=0, upper=MAX_LATENCY_STEPS)
+        require_integer(
+            f"{prefix}.latency_steps", self.latency_steps, lower=0, upper=MAX_LATENCY_STEPS
+        )
         require_in_range(f"{prefix}.drop_rate", self.drop_rate, lower=0.0, upper=0.5)
         return self
 
