@@ -245,11 +245,25 @@ class HumanConfig:
 
 @dc.dataclass
 class SafetyConfig:
-    force_limit: float = 35.0  # [N] stop threshold (thesis section 6.2.2)
-    stop: bool = True  # latch a stop when the estimated contact force passes force_limit
+    """The force stop, and the contact-force limit it protects (two different numbers).
+
+    ``stop_threshold`` is what the stop acts on: the estimated force magnitude that latches it.
+    ``force_limit`` is the limit on the force the person feels, which the threshold must keep
+    the contact below (the force overshoots the threshold while the arm stops); ``None`` means
+    the body region's own limit for the contact kind (quasi-static for clamping, transient for
+    collision). Files written before this split used ``force_limit`` for the threshold, so a
+    file (or the ``--set`` overrides) giving ``force_limit`` without ``stop_threshold`` is
+    refused as ambiguous (:func:`check_safety_keys`).
+    """
+
+    stop_threshold: float = 35.0  # [N] |F_hat| that latches the stop (thesis section 6.2.2)
+    force_limit: float | None = None  # [N] limit the stop protects; None: the region's limit
+    stop: bool = True  # latch a stop when the estimated contact force passes stop_threshold
 
     def validate(self, key: str = "safety") -> None:
-        require_positive(f"{key}.force_limit", self.force_limit)
+        require_positive(f"{key}.stop_threshold", self.stop_threshold)
+        if self.force_limit is not None:
+            require_positive(f"{key}.force_limit", self.force_limit)
 
 
 @dc.dataclass
@@ -491,13 +505,47 @@ def load_scenario(
     layers = [scenario_layer(scenario)]
     if config_file is not None:
         layers.append(file_layer(config_file, what="config file"))
-    layers += [override_layer(item) for item in overrides]
-    return stack_layers(layers)
+    sets = [override_layer(item) for item in overrides]
+    cfg = stack_layers(layers + sets)  # malformed values first, named by their layer
+    for layer in layers:
+        check_safety_keys(layer.data, layer.source)
+    check_safety_keys(_merged(layer.data for layer in sets), "--set")
+    return cfg
 
 
 def config_from_dict(data: dict) -> ScenarioConfig:
     """Build and validate a :class:`ScenarioConfig` from a plain mapping (strict keys)."""
-    return stack_layers([ConfigLayer(source="config", data=dict(data))])
+    cfg = stack_layers([ConfigLayer(source="config", data=dict(data))])
+    check_safety_keys(data, "config")
+    return cfg
+
+
+def check_safety_keys(data: dict, source: str) -> None:
+    """Refuse ``safety.force_limit`` without ``safety.stop_threshold`` in one source (a file, or
+    the ``--set`` overrides together): ambiguous, since files from before the split
+    (:class:`SafetyConfig`) meant the stop threshold by ``safety.force_limit``."""
+    safety = data.get("safety") if isinstance(data, dict) else None
+    if isinstance(safety, dict) and "force_limit" in safety and "stop_threshold" not in safety:
+        raise ConfigError(
+            f"{source}: safety.force_limit ({safety['force_limit']!r}) is given without "
+            "safety.stop_threshold: safety.force_limit is now the contact-force limit the stop "
+            "protects and safety.stop_threshold the force that trips the stop (files from "
+            "before the split used safety.force_limit for the threshold: rename it to "
+            "safety.stop_threshold); give safety.stop_threshold too",
+            key="safety.force_limit",
+        )
+
+
+def _merged(parts: typing.Iterable[dict]) -> dict:
+    """Nested mappings merged in order (later keys win), as plain dicts."""
+    out: dict = {}
+    for part in parts:
+        for key, value in part.items():
+            if isinstance(value, dict) and isinstance(out.get(key), dict):
+                out[key] = _merged([out[key], value])
+            else:
+                out[key] = value
+    return out
 
 
 def check_duration(cfg: ScenarioConfig, force: bool = False) -> None:

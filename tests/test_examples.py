@@ -31,7 +31,7 @@ def test_design_and_verify_example(capsys):
     assert design.damping[1] == pytest.approx(1.4 * math.sqrt(design.stiffness[1] * M), rel=1e-4)
     # apply_to: the gains, the stop at the design's threshold, the 2 N push along the motion.
     assert cfg.admittance.stiffness == design.stiffness
-    assert cfg.safety.stop and cfg.safety.force_limit == design.stop_threshold
+    assert cfg.safety.stop and cfg.safety.stop_threshold == design.stop_threshold
     assert cfg.push.profile == "constant" and cfg.push.start == 0.0
     u = np.subtract(cfg.trajectory.goal, cfg.trajectory.start)
     assert np.asarray(cfg.push.force) == pytest.approx(2.0 * u / np.linalg.norm(u))
