@@ -199,7 +199,7 @@ class CampaignRunner:
             result = run_scenario(dc.replace(cfg, duration=float(full)))
             rerun = True
         s = result.summary
-        threshold = cfg.safety.force_limit if cfg.safety.stop else math.inf
+        threshold = cfg.safety.stop_threshold if cfg.safety.stop else math.inf
         return {
             "peak_body_force_N": s.get("peak_body_force_N"),
             "peak_estimated_force_N": s.get("peak_estimated_force_N"),

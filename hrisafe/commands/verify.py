@@ -70,7 +70,9 @@ def design_scenarios(design_dir: Path):
             continue
         cfg = load_scenario(run_dir / "scenario.yaml")
         run = verified.get(name) or read_json(run_dir / "summary.json", "DESIGN_DIR")
-        limit = run.get("limit_N", run.get("body_region_limit_N"))
+        limit = run.get("limit_N", cfg.safety.force_limit)
+        if limit is None:
+            limit = run.get("body_region_limit_N")
         if cfg.human.mode != "none" and limit is None:
             raise ConfigError(
                 f"DESIGN_DIR: {str(folder.path / 'design.json')!r} gives no force limit for "
