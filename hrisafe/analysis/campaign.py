@@ -478,4 +478,4 @@ def _write_worst(run: CampaignRun, row: dict, folder: Path, runner: CampaignRunn
     cfg = run.config
     if row["rerun_full"]:
         cfg = dc.replace(cfg, duration=float(runner.full_durations[cfg.name]))
-    return run_scenario(cfg, out_dir=folder).out_dir
+    return run_scenario(cfg, out_dir=folder, overwrite=True).out_dir  # a resume's: moved aside

@@ -5,8 +5,9 @@ Runs the design's verification scenarios (the run folders ``hrisafe optimize`` w
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
 (:mod:`hrisafe.analysis.campaign`). Writes into ``--out`` (default
-``DESIGN_DIR/verify-<set>``): ``runs.jsonl`` (journal), ``campaign.csv`` (+ ``.parquet`` with
-pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's full run folder).
+``runs/verify/<design>-<UTC time>``; an existing one needs ``--overwrite``, which moves it
+aside, or ``--resume``, which finishes it): ``runs.jsonl`` (journal), ``campaign.csv``
+(+ ``.parquet`` with pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's folder).
 
 Exit codes: 0 PASS; 1 FAIL (a violation, a missed stop, a failed run or a design that did not
 verify; everything is still written); 2 bad input (nothing run); 130 interrupted (finished runs
@@ -46,9 +47,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS instead"
     )
     parser.add_argument(
-        "--resume", action="store_true", help="keep the finished runs of DIR/runs.jsonl"
+        "--resume", action="store_true", help="finish the campaign in --out (its runs.jsonl)"
     )
-    parser.add_argument("--out", metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--out", metavar="DIR", help="output folder (default: runs/verify/<design>-<UTC time>)"
+    )
+    parser.add_argument(
+        "--overwrite", action="store_true", help="move an existing --out aside first"
+    )
     parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
 
 
@@ -91,22 +97,25 @@ def design_scenarios(design_dir: Path):
     return scenarios, design_ok
 
 
-def _check_out(out: Path, resume: bool) -> None:
+def _out_dir(args: argparse.Namespace, design_name: str) -> Path:
+    """The campaign's folder: with ``--resume`` the earlier campaign in ``--out``; otherwise
+    this call's new folder (the project's policy, :mod:`hrisafe.io`)."""
     from hrisafe.analysis.campaign import JOURNAL_NAME
     from hrisafe.errors import ConfigError
+    from hrisafe.io import check_writable, make_out_dir, resolve_out_dir
 
-    if not out.exists():
-        return
-    if not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r} exists and is not a folder")
-    if (out / JOURNAL_NAME).is_file():
-        if not resume:
+    if args.resume:
+        if args.out is None or args.overwrite:
             raise ConfigError(
-                f"--out {str(out)!r} holds an earlier campaign; give --resume to finish it or "
-                "another --out"
+                "--resume continues the campaign in --out DIR; give --out, not --overwrite"
             )
-    elif any(out.iterdir()):
-        raise ConfigError(f"--out {str(out)!r} exists and is not a campaign folder")
+        path = Path(args.out)
+        if not (path / JOURNAL_NAME).is_file():
+            raise ConfigError(f"--out {args.out!r} is not a campaign folder (no {JOURNAL_NAME})")
+        check_writable(path / JOURNAL_NAME)
+        return path
+    out = resolve_out_dir(args.out, command="verify", name=design_name, overwrite=args.overwrite)
+    return make_out_dir(out, overwrite=True) if args.overwrite else out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -121,8 +130,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
     scenarios, design_ok = design_scenarios(design_dir)
     uncertainty = load_uncertainty(args.uncertainty, scenarios[0].config)
-    out = Path(args.out) if args.out else design_dir / f"verify-{uncertainty.name}"
-    _check_out(out, args.resume)
+    out = _out_dir(args, design_dir.resolve().name)
     try:
         result = run_campaign(
             scenarios,

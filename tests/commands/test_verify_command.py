@@ -65,7 +65,10 @@ def test_refuses_to_overwrite_an_earlier_campaign_without_resume(tmp_path, capsy
     out.mkdir()
     (out / "runs.jsonl").write_text("")
     assert main(["verify", str(design), "--out", str(out)]) == 2
-    assert "--resume" in capsys.readouterr().err
+    assert "--overwrite" in capsys.readouterr().err
+    assert main(["verify", str(design), "--resume"]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert (out / "runs.jsonl").read_text() == ""  # untouched
 
 
 @pytest.mark.slow
