@@ -104,6 +104,13 @@ CASES = [
     (["report", "--scenario", "static_push", "--out", "x.txt"], "--out"),
     (["report", "--scenario", "static_push", "--out", "old.pdf"], "--overwrite"),
     (["report", "--scenario", "static_push", "--out", "full.pdf"], "--out"),
+    # verify
+    (["verify", "missing"], "missing"),
+    (["verify", "full"], "design.json"),
+    (["verify", "afile"], "DESIGN_DIR"),
+    (["verify", "full", "--samples", "-1"], "--samples"),
+    (["verify", "full", "--workers", "0"], "--workers"),
+    (["verify", "full", "--samples", "many"], "--samples"),
     # demo
     (["demo", "--out", "full"], "--out"),
     (["demo", "--out", "afile"], "--out"),
