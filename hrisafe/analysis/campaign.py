@@ -3,7 +3,8 @@ of an uncertainty set, and what they say about the chance of hurting someone.
 
 A campaign runs every scenario of a design (its verification configs) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
-(:mod:`hrisafe.analysis.uncertainty`), on the sweep engine's worker processes or Dask cluster.
+(:mod:`hrisafe.analysis.uncertainty`), on the run engine (:func:`hrisafe.analysis.batch.run_jobs`:
+worker processes or a Dask cluster, journal, resume, progress bar).
 Each run is judged from its log:
 
 * **violation**: the body region's peak force on the tool is above the scenario's limit [N];
@@ -28,16 +29,16 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hrisafe.analysis import sweep
+from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
 from hrisafe.analysis.uncertainty import UncertaintySet, World, violation_bound
 from hrisafe.config import ScenarioConfig, dump_scenario
-from hrisafe.errors import ParameterError, require_in_range
+from hrisafe.errors import require_in_range
 from hrisafe.io import write_json
 
 #: Output names inside the campaign folder.
@@ -218,30 +219,6 @@ def _peak_time(log: Mapping[str, np.ndarray]) -> float:
 
 
 # ----------------------------------------------------------------------------------------------
-# The engine (the sweep's worker pool, journal and progress bar)
-
-
-def execute_runs(
-    runner: Callable,
-    runs: Sequence[CampaignRun],
-    *,
-    workers: int,
-    scheduler: str | None,
-    finished: Callable[[int, dict | None, str | None], None],
-) -> None:
-    """Run ``runs`` on local worker processes or a Dask cluster; ``finished(index, summary,
-    error)`` is called in this process as each completes. The one place the campaign touches the
-    run engine."""
-    points = [sweep.SweepPoint(r.index, {}, (), r.config, r.key) for r in runs]
-    ref = sweep._runner_ref(runner)
-    if scheduler is None:
-        sweep._run_local(ref, points, workers, finished)
-    else:
-        sweep._import_distributed()
-        sweep._run_dask(ref, points, scheduler, finished)
-
-
-# ----------------------------------------------------------------------------------------------
 # Rows and the summary
 
 
@@ -384,59 +361,38 @@ def run_campaign(
 
     Raises:
         ParameterError: bad ``samples``, ``workers`` or ``confidence`` (nothing has run).
-        sweep.SweepInterrupted: on Ctrl-C; the finished runs are in the journal
+        RunsInterrupted: on Ctrl-C; the finished runs are in the journal
             (``resume=True`` runs only the rest).
     """
     require_in_range(
         "confidence", confidence, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
-    if scheduler is None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise ParameterError(f"workers must be an integer >= 1; got {workers!r}")
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
     limits = {sc.name: sc.limit for sc in scenarios}
     runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     journal_path = out / JOURNAL_NAME
-    done: dict[str, dict] = {}
-    if resume and journal_path.is_file():
-        wanted = {r.key for r in runs}
-        for record in sweep.read_journal(journal_path):
-            if record.get("key") in wanted and record.get("error") is None:
-                done[record["key"]] = record
-    reused = len(done)
-    todo = list({r.key: r for r in runs if r.key not in done}.values())
-    bar = sweep._Progress(len(todo), enabled=progress)
-    ran = 0
-    with open(journal_path, "a" if resume else "w", encoding="utf-8") as journal:
-
-        def finished(index: int, metrics: dict | None, error: str | None) -> None:
-            nonlocal ran
-            record = {"key": runs[index].key, "summary": metrics, "error": error}
-            sweep._append_record(journal, record)
-            done[record["key"]] = record
-            ran += 1
-            bar.update(ran)
-
-        try:
-            if todo:
-                execute_runs(runner, todo, workers=workers, scheduler=scheduler, finished=finished)
-        except KeyboardInterrupt:
-            bar.close()
-            raise sweep.SweepInterrupted(len(done), len(runs), journal_path) from None
-        finally:
-            bar.close()
-
+    jobs = [Job(r.config, {"scenario": r.scenario, "world": r.world.name}, r.key) for r in runs]
+    results = run_jobs(
+        jobs,
+        runner,
+        workers=workers,
+        scheduler=scheduler,
+        journal=journal_path,
+        resume=resume,
+        progress=progress,
+    )
+    ran = sum(not r.reused for r in results)
+    reused = len(results) - ran
     keys = _world_columns(uncertainty)
     rows = [
-        _row(r, done[r.key]["summary"], done[r.key]["error"], limits[r.scenario], keys)
-        for r in runs
+        _row(run, result.summary, result.error, limits[run.scenario], keys)
+        for run, result in zip(runs, results, strict=True)
     ]
     columns = list(rows[0]) if rows else []
-    paths = {"journal": journal_path, "csv": sweep.write_csv(out / CSV_NAME, rows, columns)}
-    parquet = sweep.write_parquet(out / PARQUET_NAME, rows, columns)
+    paths = {"journal": journal_path, "csv": write_csv(out / CSV_NAME, rows, columns)}
+    parquet = write_parquet(out / PARQUET_NAME, rows, columns)
     if parquet is not None:
         paths["parquet"] = parquet
     summary = summarize_campaign(

@@ -119,8 +119,8 @@ def _out_dir(args: argparse.Namespace, design_name: str) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.batch import RunsInterrupted
     from hrisafe.analysis.campaign import run_campaign
-    from hrisafe.analysis.sweep import SweepInterrupted
     from hrisafe.analysis.uncertainty import load_uncertainty
     from hrisafe.errors import ParameterError, require_in_range
 
@@ -145,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
             progress=not args.json,
             design_ok=design_ok,
         )
-    except SweepInterrupted as stop:
+    except RunsInterrupted as stop:
         print(f"hrisafe verify: {stop}", file=sys.stderr)
         raise
     s = result.summary
