@@ -111,6 +111,10 @@ CASES = [
     (["verify", "full", "--samples", "-1"], "--samples"),
     (["verify", "full", "--workers", "0"], "--workers"),
     (["verify", "full", "--samples", "many"], "--samples"),
+    # export: the design folder, the format
+    (["export"], "DESIGN_DIR"),
+    (["export", "nowhere"], "DESIGN_DIR"),
+    (["export", "nowhere", "--format", "urdf"], "--format"),
     # demo
     (["demo", "--out", "full"], "--out"),
     (["demo", "--out", "afile"], "--out"),
