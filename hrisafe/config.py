@@ -44,8 +44,8 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
-from hrisafe.systems.joint_sensors import SensingConfig
 from hrisafe.thesis.constants import (
     ADMITTANCE_LAWS,
     DAMPING,

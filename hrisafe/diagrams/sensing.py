@@ -28,8 +28,9 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
 
 from hrisafe.models.gen3 import NUM_JOINTS, Gen3
+from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
-from hrisafe.systems.joint_sensors import SampledSignalSensor, SensingConfig
+from hrisafe.systems.joint_sensors import SampledSignalSensor
 
 
 def delay_line(initial: np.ndarray, steps: int, time_step: float) -> LinearSystem:

@@ -1,7 +1,8 @@
 """What the arm's sensors report: joint encoders and joint torque sensors, with their faults.
 
-:class:`SensingConfig` describes how badly the arm measures (torque noise, bias and resolution,
-encoder resolution, latency in whole samples, dropped samples). :class:`SampledSignalSensor` is the
+:class:`~hrisafe.models.sensing.SensingConfig` describes how badly the arm measures (torque
+noise, bias and resolution, encoder resolution, latency in whole samples, dropped samples).
+:class:`SampledSignalSensor` is the
 per-tick corruption of one sampled vector signal: an additive bias, white Gaussian noise,
 quantization to a resolution, and dropped samples that hold the last reading. The latency is not
 here: it is a chain of C++ ``ZeroOrderHold`` s (:mod:`hrisafe.diagrams.sensing`).
@@ -12,48 +13,16 @@ sensors given the same seed drop the same ticks (a dropped packet loses the stat
 of that sample together).
 """
 
-import dataclasses as dc
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from hrisafe.errors import require_in_range, require_integer, require_positive, require_vector
-from hrisafe.models.gen3 import NUM_JOINTS
+from hrisafe.errors import require_in_range, require_positive, require_vector
 
 #: Ticks of random draws made at once [-].
 BLOCK = 1024
 #: Stream numbers of the counter-based draws (distinct from each other and from the estimator's).
 DROP_STREAM = 1
 NOISE_STREAM = 2
-#: Largest latency a scenario may ask for [samples] (a latency of 50 ms is a broken arm).
-MAX_LATENCY_STEPS = 50
-
-
-@dc.dataclass
-class SensingConfig:
-    """What the arm measures and how badly. Defaults: perfect sensors, no extra latency.
-
-    The loop's own one sample of delay (the torque held for a tick, see the Cartesian PD) is
-    always there; ``latency_steps`` is latency beyond it.
-    """
-
-    torque_noise_std: float = 0.0  # [N m] white noise on each joint torque sample
-    torque_bias: list[float] = dc.field(default_factory=lambda: [0.0] * NUM_JOINTS)  # [N m]
-    torque_resolution: float = 0.0  # [N m] quantum of the torque reading; 0: exact
-    encoder_resolution: float = 0.0  # [rad] quantum of the joint position reading; 0: exact
-    latency_steps: int = 0  # [samples] delay of every measurement beyond the loop's own
-    drop_rate: float = 0.0  # [-] probability that a sample is lost (the last one is held)
-
-    def validate(self, prefix: str = "sensing") -> "SensingConfig":
-        """Check every bound; raise a ``ParameterError`` naming the key, bound and value."""
-        for key in ("torque_noise_std", "torque_resolution", "encoder_resolution"):
-            require_positive(f"{prefix}.{key}", getattr(self, key), allow_zero=True)
-        require_vector(f"{prefix}.torque_bias", self.torque_bias, NUM_JOINTS)
-        require_integer(
-            f"{prefix}.latency_steps", self.latency_steps, lower=0, upper=MAX_LATENCY_STEPS
-        )
-        require_in_range(f"{prefix}.drop_rate", self.drop_rate, lower=0.0, upper=0.5)
-        return self
 
 
 class _CounterDraws:
