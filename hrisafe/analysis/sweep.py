@@ -36,14 +36,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
-from hrisafe.analysis.batch.engine import (
-    Job,
-    JobResult,
-    RunsInterrupted,
-    check_backend,
-    run_jobs,
-    runner_ref,
-)
+from hrisafe.analysis.batch.engine import Job, JobResult, RunsInterrupted, check_backend, run_jobs
 from hrisafe.analysis.batch.grid import (
     SweepPoint,
     expand_grid,
@@ -61,6 +54,7 @@ from hrisafe.analysis.batch.tables import (
     write_csv,
     write_parquet,
 )
+from hrisafe.analysis.batch.workers import runner_ref
 from hrisafe.config import ScenarioConfig, dump_scenario, load_scenario
 from hrisafe.errors import HrisafeError
 from hrisafe.io import write_json, write_text

@@ -7,17 +7,11 @@ progress bar, and Ctrl-C that keeps the finished results; results come back in j
 a sweep's metrics.
 """
 
-from hrisafe.analysis.batch.engine import (
-    Job,
-    JobResult,
-    RunnerRef,
-    RunsInterrupted,
-    run_jobs,
-    runner_ref,
-)
+from hrisafe.analysis.batch.engine import Job, JobResult, RunsInterrupted, run_jobs
 from hrisafe.analysis.batch.grid import config_key
 from hrisafe.analysis.batch.journal import Journal, read_journal
 from hrisafe.analysis.batch.tables import build_table, plain, write_csv, write_parquet
+from hrisafe.analysis.batch.workers import RunnerRef, runner_ref
 
 __all__ = [
     "Job",

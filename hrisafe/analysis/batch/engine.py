@@ -21,27 +21,26 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses as dc
-import importlib
-import pickle
-import sys
-import types
-import uuid
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, wait
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
 from hrisafe.analysis.batch.grid import config_key
 from hrisafe.analysis.batch.journal import Journal, finished_records
 from hrisafe.analysis.batch.tables import plain
+from hrisafe.analysis.batch.workers import (
+    Call,
+    import_distributed,
+    run_dask,
+    run_here,
+    run_pool,
+    runner_ref,
+)
 from hrisafe.config import ScenarioConfig
-from hrisafe.errors import HrisafeError, ParameterError
+from hrisafe.errors import ParameterError
 from hrisafe.processes import check_workers, deferred_interrupt, start_pool, stop_pool
 from hrisafe.progress import ProgressBar
-
-#: Called with each finished job's ``(index, summary, error)``.
-Finished = Callable[[int, Mapping | None, str | None], None]
 
 
 @dc.dataclass(frozen=True)
@@ -160,7 +159,7 @@ def run_jobs(
         RunsInterrupted: on ``KeyboardInterrupt``, with the finished results (journaled).
     """
     jobs = _check_jobs(jobs, journal)
-    call = _Call(runner_ref(runner), capture_errors)
+    call = Call(runner_ref(runner), capture_errors)
     n_workers = check_backend(workers, scheduler, pool)
     journal_path = None if journal is None else Path(journal)
     reused = {}
@@ -177,15 +176,15 @@ def run_jobs(
                 if meanwhile is not None:
                     meanwhile()
             elif scheduler is not None:
-                _run_dask(call, jobs, todo, scheduler, collect.finished, meanwhile)
+                run_dask(call, jobs, todo, scheduler, collect.finished, meanwhile)
             elif pool is not None:
-                _run_pool(call, jobs, todo, pool, collect.finished, meanwhile)
+                run_pool(call, jobs, todo, pool, collect.finished, meanwhile)
             elif n_workers == 0:
-                _run_here(call, jobs, todo, collect.finished, meanwhile)
+                run_here(call, jobs, todo, collect.finished, meanwhile)
             else:
                 own = start_pool(min(n_workers, len(todo)), preload)
                 try:
-                    _run_pool(call, jobs, todo, own, collect.finished, meanwhile)
+                    run_pool(call, jobs, todo, own, collect.finished, meanwhile)
                 except BaseException:
                     stop_pool(own)
                     raise
@@ -274,183 +273,3 @@ class _Collector:
 
     def in_order(self) -> list[JobResult]:
         return [self.results[i] for i in sorted(self.results)]
-
-
-# ----------------------------------------------------------------------------------------------
-# Runners
-
-
-@dc.dataclass(frozen=True)
-class RunnerRef:
-    """A top-level function named by module and qualified name, importable in any worker.
-
-    Spawned processes and Dask workers import a pickled function's module by name; a module that
-    is importable in the parent only because of how it was loaded (a test file that pytest put on
-    ``sys.path``) would fail there. The reference carries the folder its module was imported from
-    and puts it on the worker's ``sys.path`` before importing.
-    """
-
-    module: str
-    qualname: str
-    root: str | None
-
-    def resolve(self) -> Callable[[Any], Mapping]:
-        try:
-            mod = importlib.import_module(self.module)
-        except ImportError:
-            if self.root is None or self.root in sys.path:
-                raise
-            sys.path.insert(0, self.root)
-            mod = importlib.import_module(self.module)
-        obj: Any = mod
-        for part in self.qualname.split("."):
-            obj = getattr(obj, part)
-        return obj
-
-    def __call__(self, config: Any) -> Mapping:
-        return self.resolve()(config)
-
-
-def runner_ref(runner) -> Callable:
-    """Check ``runner`` can be sent to a worker; wrap plain functions in a :class:`RunnerRef`.
-
-    Raises:
-        ParameterError: not callable, a lambda or nested function, or not picklable.
-    """
-    if not callable(runner):
-        raise ParameterError(f"runner must be callable (config) -> dict; got {runner!r}")
-    if isinstance(runner, types.FunctionType):
-        if "<" in runner.__qualname__:  # lambdas and nested functions: '<lambda>', '<locals>'
-            raise ParameterError(
-                "runner must be a top-level function (picklable by name); "
-                f"got {runner.__module__}.{runner.__qualname__}"
-            )
-        if runner.__module__ != "__main__":
-            return RunnerRef(runner.__module__, runner.__qualname__, _import_root(runner))
-    try:
-        pickle.dumps(runner)
-    except Exception as err:
-        raise ParameterError(f"runner must be picklable; got {runner!r} ({err})") from None
-    return runner
-
-
-def _import_root(func: types.FunctionType) -> str | None:
-    """The folder ``func``'s top-level package (or module) was imported from."""
-    file = getattr(sys.modules.get(func.__module__), "__file__", None)
-    if file is None:
-        return None
-    root = Path(file).resolve().parent
-    for _ in range(func.__module__.count(".")):
-        root = root.parent
-    return str(root)
-
-
-@dc.dataclass(frozen=True)
-class _Call:
-    """One job's call in a worker: ``(index, summary, None)`` or ``(index, None, error text)``.
-
-    With ``capture`` an exception of the runner becomes the error text; ``KeyboardInterrupt``
-    always propagates.
-    """
-
-    runner: Callable[[Any], Mapping]
-    capture: bool
-
-    def __call__(self, index: int, config: Any) -> tuple[int, Mapping | None, str | None]:
-        try:
-            summary = self.runner(config)
-            if not isinstance(summary, Mapping):
-                raise TypeError(f"runner returned {type(summary).__name__}, not a mapping")
-            return index, {str(k): v for k, v in summary.items()}, None
-        except Exception as err:
-            if not self.capture:
-                raise
-            return index, None, f"{type(err).__name__}: {err}"
-
-
-# ----------------------------------------------------------------------------------------------
-# Backends
-
-
-def _run_here(call: _Call, jobs, todo: list[int], finished: Finished, meanwhile) -> None:
-    if meanwhile is not None:
-        meanwhile()
-    for i in todo:
-        finished(*call(i, jobs[i].config))
-
-
-def _run_pool(call: _Call, jobs, todo: list[int], pool: Executor, finished: Finished, meanwhile):
-    """Run ``todo`` on ``pool``; journal each batch that completes in job order."""
-    futures = {pool.submit(call, i, jobs[i].config): i for i in todo}
-    pending = set(futures)
-    try:
-        if meanwhile is not None:
-            meanwhile()
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            interrupted = False
-            # Journal every finished job of this batch before acting on an interrupt raised by
-            # one of them.
-            for future in sorted(done, key=futures.__getitem__):
-                try:
-                    outcome = future.result()
-                except KeyboardInterrupt:
-                    interrupted = True
-                    continue
-                except BrokenProcessPool:
-                    raise HrisafeError(
-                        "a worker process died (crashed or was killed); the finished runs are "
-                        "in the journal, if any: re-run with --resume"
-                    ) from None
-                finished(*outcome)
-            if interrupted:
-                raise KeyboardInterrupt
-    except BaseException:
-        for future in pending:
-            future.cancel()
-        raise
-
-
-def import_distributed():
-    """The ``distributed`` module, or a clear error naming the extra to install."""
-    try:
-        import distributed  # an optional extra: imported only when a scheduler is given
-    except ImportError:
-        raise HrisafeError(
-            "--scheduler needs Dask distributed, which is not installed; "
-            "install it with: pip install 'hrisafe[dask]'"
-        ) from None
-    return distributed
-
-
-def _run_dask(call: _Call, jobs, todo: list[int], address: str, finished: Finished, meanwhile):
-    """Run ``todo`` as tasks on the Dask cluster at ``address``."""
-    distributed = import_distributed()
-    try:
-        client = distributed.Client(address, timeout="10s", set_as_default=False)
-    except (OSError, TimeoutError) as err:
-        raise HrisafeError(f"cannot connect to the Dask scheduler at {address!r}: {err}") from None
-    futures = []
-    run_id = uuid.uuid4().hex[:12]  # task keys unique to this call on a shared cluster
-    try:
-        futures = [
-            client.submit(call, i, jobs[i].config, pure=False, key=f"hrisafe-{run_id}-{i}")
-            for i in todo
-        ]
-        if meanwhile is not None:
-            meanwhile()
-        for future in distributed.as_completed(futures, loop=client.loop):
-            if future.status == "error":
-                exc = future.exception()
-                if isinstance(exc, KeyboardInterrupt):
-                    raise KeyboardInterrupt
-                if not call.capture:
-                    raise exc
-                raise HrisafeError(f"a task failed on the Dask cluster: {exc!r}")
-            finished(*future.result())
-    except BaseException:
-        with contextlib.suppress(Exception):
-            client.cancel(futures)
-        raise
-    finally:
-        client.close()
