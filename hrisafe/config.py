@@ -597,14 +597,11 @@ def _checked_value(key: str, hint, value, default):
         (item,) = typing.get_args(hint)
         if isinstance(value, list):
             return [_checked_value(f"{key}[{i}]", item, v, None) for i, v in enumerate(value)]
-        size = len(default)
-        scalar = _number(value) if item is float else None
+        size = len(default) if isinstance(default, list) else 0
+        scalar = _number(value) if item is float and size else None
         if scalar is None:
-            raise ConfigError(
-                f"{key} must be a list of {size} numbers (or one number for all); "
-                f"got {_shown(value)}",
-                key=key,
-            )
+            want = f"a list of {size} numbers (or one number for all)" if size else "a list"
+            raise ConfigError(f"{key} must be {want}; got {_shown(value)}", key=key)
         return [scalar] * size
     if hint is float:
         number = _number(value)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -30,6 +31,8 @@ from hrisafe.errors import ConfigError
 
 #: Folder under which the default output folders are made (relative to the working directory).
 RUNS_ROOT = Path("runs")
+#: The ``-<UTC time>[-n]`` tail :func:`new_out_dir` gives a folder name.
+_STAMPED = re.compile(r"-\d{8}T\d{6}Z(-\d+)?$")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -51,7 +54,11 @@ def _unused(base: Path) -> Path:
 
 
 def new_out_dir(command: str, name: str, root: str | os.PathLike = RUNS_ROOT) -> Path:
-    """A folder that does not exist yet: ``root/<command>/<name>-<UTC time>[-n]``."""
+    """A folder that does not exist yet: ``root/<command>/<name>-<UTC time>[-n]``.
+
+    A ``name`` taken from an earlier output folder loses that folder's time stamp first.
+    """
+    name = _STAMPED.sub("", name) or command
     return _unused(Path(root) / command / f"{name}-{utc_stamp()}")
 
 

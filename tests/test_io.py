@@ -88,6 +88,9 @@ def test_default_folders_are_new_every_call_with_a_counter(tmp_path, monkeypatch
     assert second.name == "clamping-20260101T000000Z-2"
     second.mkdir()
     assert hio.new_out_dir("simulate", "clamping", root=tmp_path).name.endswith("Z-3")
+    # A report named after an earlier run folder does not stack two time stamps.
+    again = hio.new_out_dir("report", "clamping-20251231T235959Z-2", root=tmp_path)
+    assert again.name == "clamping-20260101T000000Z"
 
 
 def test_utc_stamp_is_utc():
