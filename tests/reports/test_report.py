@@ -29,6 +29,7 @@ EXPECTED_SECTIONS = [
     "Certificates",
     "Run: move_to_position",
     "Run: clamping",
+    "Run: collision",
     "ISO/TS 15066 assessment",
     "Annex A limits: thesis_table_1",
     "Appendix: configurations",
@@ -102,16 +103,18 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
         with_push = float(np.max(np.linalg.norm(log["contact_force"], axis=1)))
     assert abs(with_push - peak) > 1.0  # the push matters: the test tells them apart
     iso = "\n".join(p for p in pages if "ISO/TS 15066 assessment" in p)
-    row = next(ln for ln in iso.splitlines() if ln.startswith("clamping "))
-    assert row.split()[1] == "quasi-static"
-    assert row.split()[3] == fmt(peak)
-    assert row.split()[-1] == "PASS"
+    rows = [ln.split() for ln in iso.splitlines() if ln.startswith("clamping ")]
+    assert all(r[1] in ("quasi-static", "transient") for r in rows)  # one row per episode
+    assert fmt(peak) in [r[3] for r in rows]  # the largest episode's peak
+    assert all(r[-1] == "PASS" for r in rows)
     assert re.search(r"move_to_position\s+no contact", iso)
-    # The verification's own verdict per run, as design.json has it.
-    record = json.loads((design_dir / "design.json").read_text())["verified"]["runs"]["clamping"]
+    # The body-region peak against the design's clamping limit, from the log, as optimize's
+    # verification measured it (design.json's copy of the run).
+    record = json.loads((design_dir / "design.json").read_text())
+    assert record["verified"]["runs"]["clamping"]["peak_body_force_N"] == pytest.approx(peak)
     assert (
-        f"PASS  run clamping: peak body-region force {fmt(record['peak_body_force_N'], 'N')} "
-        f"within its limit {fmt(record['limit_N'], 'N')}"
+        f"PASS  run clamping: peak body-region force {fmt(peak, 'N')} within the design's "
+        f"clamping limit {fmt(record['force_limits_N']['clamping'], 'N')}"
     ) in text.replace("\n", " ")
 
 
@@ -205,12 +208,16 @@ def test_no_near_empty_pages_and_vector_run_plots(report):
 
 
 def test_shortened_runs_and_a_person_left_clamped_are_remarked(report, design_dir):
-    # The fixture's runs are 0.8 s and 2.0 s of the scenarios' 12 s; the clamping run stops and
-    # the arm holds the person against the wall to the end.
+    # The verification shortens its clamping run to shortly after the stop (of the scenario's
+    # 12 s); the run stops and the arm holds the person against the wall to the end.
     result, pages = report
     clamping = "\n".join(p for p in pages if "Run: clamping" in p).replace("\n", " ")
     summary = json.loads((design_dir / "runs" / "clamping" / "summary.json").read_text())
-    assert "Shortened run: 2 s simulated of the clamping scenario's 12 s" in clamping
+    simulated = summary["sim_time_s"]
+    assert simulated < 12.0
+    assert f"Shortened run: {fmt(simulated, 's')} simulated of the clamping scenario's 12 s" in (
+        clamping
+    )
     assert summary["stopped"] and summary["final_body_force_N"] > 0.5
     assert f"stays clamped: {fmt(summary['final_body_force_N'], 'N')}" in clamping
     annex = "\n".join(p for p in pages if "Annex A limits" in p).replace("\n", " ")
