@@ -12,12 +12,11 @@ import argparse
 
 
 def add_out_arguments(parser: argparse.ArgumentParser, default: str, metavar: str = "DIR") -> None:
-    """``--out`` (default: a new ``default``, never an existing one) and ``--overwrite``."""
+    """``--out`` (``default`` says what is written without it) and ``--overwrite``."""
     thing = "file" if metavar == "FILE" else "folder"
+    state = "new" if metavar == "FILE" else "new or empty"
     parser.add_argument(
-        "--out",
-        metavar=metavar,
-        help=f"output {thing}: new or empty (default: a new {default})",
+        "--out", metavar=metavar, help=f"output {thing}: {state} (default: {default})"
     )
     parser.add_argument(
         "--overwrite",

@@ -37,7 +37,7 @@ THESIS_QUESTION = ("--table", "thesis_table_1", "--region", "neck_front_larynx")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_out_arguments(parser, "runs/demo/thesis_question-<UTC time>")
+    add_out_arguments(parser, "a new runs/demo/thesis_question-<UTC time>")
 
 
 def _say(message: str) -> None:

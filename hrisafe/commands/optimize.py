@@ -109,7 +109,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="admittance law: thesis (damping on the admittance velocity, section 5.4.5) or "
         "tracking (damping on the velocity error, eq. 6.1); default thesis",
     )
-    add_out_arguments(parser, "runs/optimize/<region>-<UTC time>")
+    add_out_arguments(parser, "a new runs/optimize/<region>-<UTC time>")
     parser.add_argument(
         "--json", action="store_true", help="print design.json to stdout only (no progress)"
     )

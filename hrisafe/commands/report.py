@@ -65,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="RUN_DIR",
         help="include an existing run folder (repeatable)",
     )
-    add_out_arguments(parser, "runs/report/<name>-<UTC time>/report.pdf", metavar="FILE")
+    add_out_arguments(parser, "a new runs/report/<name>-<UTC time>/report.pdf", metavar="FILE")
     add_force_argument(parser)
 
 

@@ -24,7 +24,7 @@ from hrisafe.commands import add_out_arguments
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from hrisafe.thesis.runner import experiment_names
 
-    add_out_arguments(parser, "runs/reproduce/<experiments>-<UTC time>")
+    add_out_arguments(parser, "a new runs/reproduce/<experiments>-<UTC time>")
     parser.add_argument(
         "--only",
         nargs="+",

@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="override a config key, e.g. --set admittance.damping=25 (repeatable)",
     )
-    add_out_arguments(parser, "runs/simulate/<scenario>-<UTC time>")
+    add_out_arguments(parser, "a new runs/simulate/<scenario>-<UTC time>")
     add_force_argument(parser)
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout only")
     parser.add_argument("--replay", action="store_true", help="also write a Meshcat replay.html")

@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run on the Dask distributed cluster at ADDRESS (tcp://host:8786); "
         "needs the 'dask' extra; --workers is then ignored",
     )
-    add_out_arguments(parser, "runs/sweep/<scenario>-<UTC time>")
+    add_out_arguments(parser, "a new runs/sweep/<scenario>-<UTC time>")
     parser.add_argument(
         "--resume",
         metavar="DIR",

@@ -108,6 +108,8 @@ CASES = [
     (["export"], "DESIGN_DIR"),
     (["export", "nowhere"], "DESIGN_DIR"),
     (["export", "nowhere", "--format", "urdf"], "--format"),
+    (["export", "nowhere", "--out", "afile/gains.yaml"], "--out"),
+    (["export", "nowhere", "--out", "old.pdf"], "--overwrite"),
     # demo
     (["demo", "--out", "full"], "--out"),
     (["demo", "--out", "afile"], "--out"),
