@@ -20,6 +20,7 @@ move-to-position task of section 6.2 (p_home -> p_desired along -y at 3 cm/s).
 """
 
 import dataclasses as dc
+import math
 import types
 import typing
 from importlib import resources
@@ -43,6 +44,8 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.sensing import SensingConfig
+from hrisafe.models.world import WorldConfig
 from hrisafe.thesis.constants import (
     ADMITTANCE_LAWS,
     DAMPING,
@@ -219,10 +222,27 @@ class HumanConfig:
     position: list[float] = dc.field(
         default_factory=lambda: [0.447, -0.12, 0.431]
     )  # [m] point on the region's surface facing the tool
+    # The person as they really are, within bands around the table's values (ISO/TS 15066
+    # Annex A gives one value per region; people differ):
+    stiffness_scale: float = 1.0  # [-] true / table effective spring constant
+    mass_scale: float = 1.0  # [-] true / table effective mass
+    contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
+    approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
 
     def validate(self, key: str = "human") -> None:
         require_choice(f"{key}.mode", self.mode, HUMAN_MODES)
         require_vector(f"{key}.position", self.position, 3)
+        require_positive(f"{key}.stiffness_scale", self.stiffness_scale)
+        require_positive(f"{key}.mass_scale", self.mass_scale)
+        require_vector(f"{key}.contact_offset", self.contact_offset, 3)
+        require_in_range(
+            f"{key}.approach_angle [rad]",
+            self.approach_angle,
+            lower=-math.pi / 2,
+            upper=math.pi / 2,
+            lower_inclusive=False,
+            upper_inclusive=False,
+        )
         try:
             load_region(self.region, self.table)  # the error lists the valid names
         except UnknownNameError as err:
@@ -321,6 +341,8 @@ class ScenarioConfig:
     estimator: EstimatorConfig = dc.field(default_factory=EstimatorConfig)
     joint_admittance: JointAdmittanceConfig = dc.field(default_factory=JointAdmittanceConfig)
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
+    world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
+    sensing: SensingConfig = dc.field(default_factory=SensingConfig)
 
     def validate(self) -> "ScenarioConfig":
         """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""

@@ -1,0 +1,180 @@
+"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--samples N] [--seed S] [--workers N]
+[--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo campaign of a design.
+
+Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
+``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
+each corner of the uncertainty set and in N worlds sampled from it
+(:mod:`hrisafe.analysis.campaign`). Writes into ``--out`` (default
+``runs/verify/<design>-<UTC time>``; an existing one needs ``--overwrite``, which moves it
+aside, or ``--resume``, which finishes it): ``runs.jsonl`` (journal), ``campaign.csv``
+(+ ``.parquet`` with pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's folder).
+
+Exit codes: 0 PASS; 1 FAIL (a violation, a missed stop, a failed run or a design that did not
+verify; everything is still written); 2 bad input (nothing run); 130 interrupted (finished runs
+kept in the journal; re-run with ``--resume``).
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+NAME = "verify"
+HELP = "Monte Carlo verification of a design over an uncertainty set"
+#: Scenarios of a design folder, in the order they run.
+DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("design_dir", metavar="DESIGN_DIR", help="folder written by optimize")
+    parser.add_argument(
+        "--uncertainty",
+        default="gen3_realistic",
+        metavar="NAME|FILE",
+        help="built-in uncertainty set or YAML file (default: gen3_realistic)",
+    )
+    parser.add_argument("--samples", type=int, default=20, metavar="N", help="sampled worlds")
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="sampling seed")
+    parser.add_argument(
+        "--confidence",
+        type=float,
+        default=0.99,
+        metavar="C",
+        help="confidence 1 - beta of the violation probability bound (default 0.99)",
+    )
+    parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes")
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS instead"
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="finish the campaign in --out (its runs.jsonl)"
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", help="output folder (default: runs/verify/<design>-<UTC time>)"
+    )
+    parser.add_argument(
+        "--overwrite", action="store_true", help="move an existing --out aside first"
+    )
+    parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
+
+
+def design_scenarios(design_dir: Path):
+    """The design's verification scenarios, and whether the design itself holds (verified
+    within its limits and every certificate holds): the campaign's verdict cannot be better."""
+    from hrisafe.analysis.campaign import CampaignScenario
+    from hrisafe.config import load_scenario
+    from hrisafe.errors import ConfigError
+    from hrisafe.optimization.design_io import load_design, read_json
+
+    folder = load_design(design_dir, what="DESIGN_DIR")
+    record = folder.design
+    verified = (record.get("verified") or {}).get("runs") or {}
+    scenarios = []
+    for run_dir in folder.run_dirs:
+        name = run_dir.name
+        if name not in DESIGN_SCENARIOS or not (run_dir / "scenario.yaml").is_file():
+            continue
+        cfg = load_scenario(run_dir / "scenario.yaml")
+        run = verified.get(name) or read_json(run_dir / "summary.json", "DESIGN_DIR")
+        limit = run.get("limit_N", cfg.safety.force_limit)
+        if limit is None:
+            limit = run.get("body_region_limit_N")
+        if cfg.human.mode != "none" and limit is None:
+            raise ConfigError(
+                f"DESIGN_DIR: {str(folder.path / 'design.json')!r} gives no force limit for "
+                f"{name!r}, which has a body region; a campaign cannot judge it"
+            )
+        scenarios.append(CampaignScenario(name, cfg, limit, run.get("full_duration_s")))
+    if not scenarios:
+        raise ConfigError(
+            f"DESIGN_DIR {str(design_dir)!r} has no verification runs under runs/ "
+            f"({', '.join(DESIGN_SCENARIOS)}); re-run hrisafe optimize with verification"
+        )
+    certificates = record.get("certificates") or {}
+    design_ok = bool(record.get("within_limit")) and all(
+        bool(c.get("holds")) for c in certificates.values()
+    )
+    return scenarios, design_ok
+
+
+def _out_dir(args: argparse.Namespace, design_name: str) -> Path:
+    """The campaign's folder: with ``--resume`` the earlier campaign in ``--out``; otherwise
+    this call's new folder (the project's policy, :mod:`hrisafe.io`)."""
+    from hrisafe.analysis.campaign import JOURNAL_NAME
+    from hrisafe.errors import ConfigError
+    from hrisafe.io import check_writable, make_out_dir, resolve_out_dir
+
+    if args.resume:
+        if args.out is None or args.overwrite:
+            raise ConfigError(
+                "--resume continues the campaign in --out DIR; give --out, not --overwrite"
+            )
+        path = Path(args.out)
+        if not (path / JOURNAL_NAME).is_file():
+            raise ConfigError(f"--out {args.out!r} is not a campaign folder (no {JOURNAL_NAME})")
+        check_writable(path / JOURNAL_NAME)
+        return path
+    out = resolve_out_dir(args.out, command="verify", name=design_name, overwrite=args.overwrite)
+    return make_out_dir(out, overwrite=True) if args.overwrite else out
+
+
+def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.batch import RunsInterrupted
+    from hrisafe.analysis.campaign import run_campaign
+    from hrisafe.analysis.uncertainty import load_uncertainty
+    from hrisafe.errors import ParameterError, require_in_range
+
+    design_dir = Path(args.design_dir)
+    require_in_range("--samples", args.samples, lower=0)
+    if args.scheduler is None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1; got {args.workers}")
+    scenarios, design_ok = design_scenarios(design_dir)
+    uncertainty = load_uncertainty(args.uncertainty, scenarios[0].config)
+    out = _out_dir(args, design_dir.resolve().name)
+    try:
+        result = run_campaign(
+            scenarios,
+            uncertainty,
+            samples=args.samples,
+            seed=args.seed,
+            out_dir=out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            confidence=args.confidence,
+            progress=not args.json,
+            design_ok=design_ok,
+        )
+    except RunsInterrupted as stop:
+        print(f"hrisafe verify: {stop}", file=sys.stderr)
+        raise
+    s = result.summary
+    if args.json:
+        print(json.dumps(s, indent=2, allow_nan=False))
+    else:
+        print(_text(s, result.paths["json"]))
+    return 0 if s["verdict"] == "PASS" else 1
+
+
+def _text(s: dict, path: Path) -> str:
+    lines = [
+        f"campaign {s['uncertainty_set']} (seed {s['seed']}): {s['runs']} runs, "
+        f"{s['samples']} sampled worlds, {s['corners']} corners"
+    ]
+    for name, sc in s["scenarios"].items():
+        worst = sc["worst_peak_body_force_N"]
+        peak = "-" if worst is None else f"{worst:.3f} N"
+        limit = "" if sc["limit_N"] is None else f" (limit {sc['limit_N']:.1f} N)"
+        lines.append(
+            f"  {name:<17} runs {sc['runs']:>4}  violations {sc['violations']:>3}  "
+            f"worst peak {peak}{limit}  worst world {sc['worst_sample']}  "
+            f"false stops {sc['false_stops']}  missed stops {sc['missed_stops']}"
+        )
+    lines.append(
+        f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
+        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate)"
+    )
+    failed = [k for k, ok in s["parts"].items() if not ok]
+    lines.append(f"verdict {s['verdict']}" + (f" ({', '.join(failed)})" if failed else ""))
+    lines.append(f"wrote {path}")
+    return "\n".join(lines)
