@@ -1,0 +1,310 @@
+"""The Cartesian task's loop (thesis sections 6.1-6.2): admittance filter, PD, estimator, stop.
+
+Two paths compute the same laws with the same states and update times: the compiled kernel
+(:class:`~hrisafe.systems.loop_kernels.CartesianLoop`) and the Python/C++ systems it is checked
+against; :func:`wire_cartesian` picks one and wires the trajectory, the optional online monitor,
+the person's push and the loggers around it (data flow: :mod:`hrisafe.diagrams.station`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RotationMatrix
+from pydrake.symbolic import MakeVectorVariable, if_then_else
+from pydrake.symbolic import max as symbolic_max
+from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    Demultiplexer,
+    MatrixGain,
+    Multiplexer,
+    SymbolicVectorSystem,
+    TrajectorySource,
+)
+
+from hrisafe.config import ScenarioConfig
+from hrisafe.diagrams.station_parts import (
+    Station,
+    estimator_settings,
+    log_signal,
+    make_estimator,
+    measured_state,
+    measured_torque,
+    selector,
+)
+from hrisafe.models.body_regions import load_region
+from hrisafe.models.gen3 import NUM_JOINTS, TOOL_TIP_OFFSET
+from hrisafe.systems.admittance_filter import AdmittanceFilter
+from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
+from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
+from hrisafe.systems.human_push import HumanPush
+from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings
+from hrisafe.systems.robot_sample import SAMPLE
+from hrisafe.systems.trajectories import cartesian_line
+from hrisafe.thesis.constants import TIME_STEP
+
+
+def add_push(builder: DiagramBuilder, station: Station):
+    """The person's push on the tool tip (``cfg.push``), logged; None without one."""
+    p = station.config.push
+    if p.profile == "none":
+        return None
+    ee_body = station.gen3.end_effector_frame.body()
+    push = builder.AddNamedSystem(
+        "push",
+        HumanPush(
+            p.profile,
+            p.force,
+            p.start,
+            p.duration,
+            ee_body.index(),
+            p_BoBq_B=[0.0, 0.0, TOOL_TIP_OFFSET],
+            time_step=TIME_STEP,
+        ),
+    )
+    builder.Connect(
+        push.spatial_forces_output, station.plant.get_applied_spatial_force_input_port()
+    )
+    station.systems["push"] = push
+    log_signal(builder, station, "push_force", push.force_output)
+    return push
+
+
+def stop_latch(force_limit: float, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
+    """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > force_limit]).
+
+    The same law as ``ContactSafetyMonitor``'s ``stop`` output (latched 0/1 the first tick the
+    force magnitude passes ``force_limit`` [N], served from discrete state), without a Python
+    callback on the 1 kHz loop. Input: the force (3) [N]; output: stop (1).
+    """
+    stop = MakeVectorVariable(1, "stop")
+    force = MakeVectorVariable(3, "force")
+    limit2 = float(force_limit) ** 2  # [N^2]
+    norm2 = force[0] * force[0] + force[1] * force[1] + force[2] * force[2]  # [N^2]
+    latch = symbolic_max(stop[0], if_then_else(norm2 > limit2, 1.0, 0.0))
+    return SymbolicVectorSystem(
+        state=stop, input=force, dynamics=[latch], output=stop, time_period=time_step
+    )
+
+
+@dataclass(frozen=True)
+class _CartesianLoop:
+    """The ports of the Cartesian loop (admittance filter, PD, estimator, stop latch), whichever
+    systems compute them.
+
+    Attributes:
+        robot_state: the measured [q; v] input.
+        stop: the PD's stop input still to be wired (``None`` when it obeys the latch inside).
+        joint_torque, robot_sample: the PD's command and bus.
+        external_force, external_joint_torque: the estimator's outputs.
+        admittance_position: the admittance filter's p [m].
+        latch: the stop latch's output (0/1).
+        systems: handles for :attr:`Station.systems`.
+    """
+
+    robot_state: InputPort
+    stop: InputPort | None
+    joint_torque: OutputPort
+    robot_sample: OutputPort
+    external_force: OutputPort
+    external_joint_torque: OutputPort
+    admittance_position: OutputPort
+    latch: OutputPort
+    systems: dict
+
+
+@dataclass(frozen=True)
+class _LoopInputs:
+    """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the filter,
+    the initial state (14), and whether the PD obeys the stop latch."""
+
+    reference: OutputPort
+    orientation: OutputPort
+    admittance: object  # AdmittanceFilter
+    x0: np.ndarray
+    obey_latch: bool
+
+
+def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
+    pd_cfg = cfg.cartesian_pd
+    return dict(
+        kp_position=pd_cfg.kp_position,
+        kp_orientation=pd_cfg.kp_orientation,
+        kd_position=pd_cfg.kd_position,
+        kd_orientation=pd_cfg.kd_orientation,
+        nullspace=pd_cfg.nullspace,
+        q_posture=q_posture,
+    )
+
+
+def _add_python_loop(
+    builder: DiagramBuilder, station: Station, inputs: _LoopInputs
+) -> _CartesianLoop:
+    """The reference: the admittance ``LinearSystem``, the Python ``CartesianPdController``,
+    the ``ExternalWrenchEstimator`` (its dynamics in C++; it reads the PD's command as its
+    measured torque) and the C++ :func:`stop_latch`."""
+    cfg = station.config
+    linear = builder.AddNamedSystem("admittance", inputs.admittance.as_linear_system())
+    mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
+    demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
+    builder.Connect(inputs.reference, mux.get_input_port(0))
+    builder.Connect(mux.get_output_port(0), linear.get_input_port())
+    builder.Connect(linear.get_output_port(), demux.get_input_port(0))
+    pd = builder.AddNamedSystem(
+        "controller",
+        CartesianPdController(
+            actuator=cfg.actuator,
+            time_step=TIME_STEP,
+            initial_state=inputs.x0,
+            **_pd_gains(cfg, station.q0),
+        ),
+    )
+    builder.Connect(demux.get_output_port(0), pd.GetInputPort("desired_position"))
+    builder.Connect(demux.get_output_port(1), pd.GetInputPort("desired_velocity"))
+    builder.Connect(inputs.orientation, pd.GetInputPort("desired_orientation"))
+    # The PD starts with the gravity compensation at x0, the estimator's default torque.
+    estimator = builder.AddNamedSystem("estimator", make_estimator(cfg, inputs.x0))
+    builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
+    builder.Connect(
+        measured_torque(builder, station, pd.GetOutputPort("joint_torque")),
+        estimator.GetInputPort("joint_torque"),
+    )
+    force_hat = estimator.GetOutputPort("external_force")
+    builder.Connect(force_hat, mux.get_input_port(1))
+    latch = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.stop_threshold))
+    builder.Connect(force_hat, latch.get_input_port())
+    stop = pd.GetInputPort("stop")
+    if inputs.obey_latch:
+        builder.Connect(latch.get_output_port(), stop)
+    return _CartesianLoop(
+        robot_state=pd.GetInputPort("robot_state"),
+        stop=None if inputs.obey_latch else stop,
+        joint_torque=pd.GetOutputPort("joint_torque"),
+        robot_sample=pd.GetOutputPort("robot_sample"),
+        external_force=force_hat,
+        external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
+        admittance_position=demux.get_output_port(0),
+        latch=latch.get_output_port(),
+        systems={
+            "admittance": linear,
+            "controller": pd,
+            "estimator": estimator,
+            "monitor": latch,
+        },
+    )
+
+
+def _add_loop_kernel(
+    builder: DiagramBuilder, station: Station, inputs: _LoopInputs
+) -> _CartesianLoop:
+    """The same laws as :func:`_add_python_loop` in one compiled kernel (``CartesianLoop``);
+    its measured joint torque is its own command, as the Python estimator reads it."""
+    cfg = station.config
+    loop = builder.AddNamedSystem(
+        "loop",
+        CartesianLoop(
+            cfg.actuator,
+            gains=PdGains.resolve(**_pd_gains(cfg, station.q0)),
+            estimator=EstimatorSettings(**estimator_settings(cfg)),
+            admittance=inputs.admittance,
+            force_limit=cfg.safety.stop_threshold,
+            stop_from_latch=inputs.obey_latch,
+            time_step=TIME_STEP,
+            initial_state=inputs.x0,
+        ),
+    )
+    builder.Connect(inputs.reference, loop.GetInputPort("reference"))
+    builder.Connect(inputs.orientation, loop.GetInputPort("desired_orientation"))
+    builder.Connect(
+        measured_torque(builder, station, loop.GetOutputPort("joint_torque")),
+        loop.GetInputPort("measured_joint_torque"),
+    )
+    stop = loop.GetInputPort("stop")
+    if inputs.obey_latch:  # the stop input is not read; it still needs a value
+        idle = builder.AddNamedSystem("stop_input_unused", ConstantVectorSource(np.zeros(1)))
+        builder.Connect(idle.get_output_port(), stop)
+    adm = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
+    builder.Connect(loop.GetOutputPort("admittance_output"), adm.get_input_port(0))
+    return _CartesianLoop(
+        robot_state=loop.GetInputPort("robot_state"),
+        stop=None if inputs.obey_latch else stop,
+        joint_torque=loop.GetOutputPort("joint_torque"),
+        robot_sample=loop.GetOutputPort("robot_sample"),
+        external_force=loop.GetOutputPort("external_force"),
+        external_joint_torque=loop.GetOutputPort("external_joint_torque"),
+        admittance_position=adm.get_output_port(0),
+        latch=loop.GetOutputPort("stop"),
+        systems={"admittance": loop, "controller": loop, "estimator": loop, "monitor": loop},
+    )
+
+
+def wire_cartesian(
+    builder: DiagramBuilder,
+    station: Station,
+    R0: np.ndarray,
+    online_monitor: bool,
+    use_kernels: bool,
+) -> None:
+    """Wire the Cartesian task: trajectory, loop (kernel or Python), stop and loggers."""
+    cfg, plant, gen3 = station.config, station.plant, station.gen3
+    t = cfg.trajectory
+    line = cartesian_line(t.start, t.goal, t.speed, t.start_time)
+    traj = builder.AddNamedSystem("trajectory", TrajectorySource(line, output_derivative_order=1))
+    a = cfg.admittance
+    admittance = AdmittanceFilter(
+        a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=t.start
+    )
+    quat = RotationMatrix(R0).ToQuaternion()
+    orientation = builder.AddNamedSystem(
+        "desired_orientation",
+        ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
+    )
+    inputs = _LoopInputs(
+        reference=traj.get_output_port(),
+        orientation=orientation.get_output_port(),
+        admittance=admittance,
+        x0=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
+        obey_latch=cfg.safety.stop and not online_monitor,
+    )
+    loop = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, inputs)
+    builder.Connect(measured_state(builder, station), loop.robot_state)
+    builder.Connect(loop.joint_torque, plant.get_actuation_input_port(gen3.model_instance))
+    force_hat = loop.external_force
+    station.systems.update(trajectory=traj, admittance_filter=admittance, **loop.systems)
+
+    stop_port = loop.latch
+    if online_monitor:
+        region = None
+        if cfg.human.mode != "none":
+            region = load_region(cfg.human.region, cfg.human.table)
+        monitor = builder.AddNamedSystem(
+            "monitor_online",
+            ContactSafetyMonitor(
+                force_limit=cfg.safety.stop_threshold, region=region, time_step=TIME_STEP
+            ),
+        )
+        builder.Connect(force_hat, monitor.GetInputPort("contact_force"))
+        stop_port = monitor.GetOutputPort("stop")
+        station.systems["monitor"] = monitor
+        log_signal(builder, station, "monitor_contact_type", monitor.GetOutputPort("contact_type"))
+        log_signal(builder, station, "monitor_within_limit", monitor.GetOutputPort("within_limit"))
+    if loop.stop is not None:
+        if cfg.safety.stop:
+            builder.Connect(stop_port, loop.stop)
+        else:
+            never = builder.AddNamedSystem("no_stop", ConstantVectorSource(np.zeros(1)))
+            builder.Connect(never.get_output_port(), loop.stop)
+
+    desired = builder.AddNamedSystem("desired_split", Demultiplexer([3, 3]))
+    builder.Connect(traj.get_output_port(), desired.get_input_port(0))
+    log_signal(builder, station, "desired_position", desired.get_output_port(0))
+    log_signal(builder, station, "admittance_position", loop.admittance_position)
+    p_WE = builder.AddNamedSystem("actual_position", MatrixGain(selector(SAMPLE.p_WE, SAMPLE.size)))
+    builder.Connect(loop.robot_sample, p_WE.get_input_port())
+    log_signal(builder, station, "actual_position", p_WE.get_output_port())
+    log_signal(builder, station, "estimated_force", force_hat)
+    log_signal(builder, station, "estimated_joint_torque", loop.external_joint_torque)
+    log_signal(builder, station, "joint_torque", loop.joint_torque)
+    log_signal(builder, station, "stop", stop_port)

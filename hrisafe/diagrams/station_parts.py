@@ -1,0 +1,193 @@
+"""The :class:`Station` handle and the wiring pieces both tasks' loops share.
+
+Split from :mod:`hrisafe.diagrams.station` so the Cartesian and the joint-task wiring can use
+the same logger, sensor and estimator helpers without importing the station's entry point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import SceneGraph
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Adder, ConstantVectorSource, VectorLogSink
+
+from hrisafe.config import ScenarioConfig
+from hrisafe.diagrams.human import Human
+from hrisafe.diagrams.placement import DEFAULT_APPROACH
+from hrisafe.diagrams.sensing import (
+    add_joint_friction,
+    encoder_sensor,
+    measured_signal,
+    torque_sensor,
+)
+from hrisafe.errors import ParameterError
+from hrisafe.models.gen3 import NUM_JOINTS, Gen3
+from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
+from hrisafe.thesis.constants import TIME_STEP
+
+
+@dataclass
+class Station:
+    """A built scenario diagram and handles into it.
+
+    Attributes:
+        config: the scenario it was built from.
+        diagram: the Diagram.
+        plant, scene_graph: the MultibodyPlant and its SceneGraph.
+        gen3: the arm's handles; ``q0`` [rad] its initial configuration (also the plant's default).
+        human: the body-region handles, or ``None``.
+        systems: the loop's systems by name. Cartesian task: ``trajectory``, ``admittance``
+            (the C++ LinearSystem), ``controller``, ``estimator``, ``monitor`` (the stop latch,
+            or the ContactSafetyMonitor with ``online_monitor``), ``push`` (with a push); also
+            ``admittance_filter``, the ``AdmittanceFilter`` whose matrices the LinearSystem
+            runs (not itself in the diagram). Joint task: ``joint_controller``,
+            ``joint_admittance``, ``sampler``, ``estimator``, ``push_torque``.
+        loggers: ``VectorLogSink`` s by signal name (module docstring).
+        ports: the output port each logged signal comes from, by the same names (connect
+            your own systems to them before the diagram is built).
+        approach: unit approach direction u [-].
+        start_position: flange p_WE at ``q0`` [m].
+        builder: the ``DiagramBuilder`` while the station is open (``build_station(...,
+            build=False)``); None once :meth:`build` has made ``diagram``.
+    """
+
+    config: ScenarioConfig
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    gen3: Gen3
+    q0: np.ndarray
+    human: Human | None
+    systems: dict = field(default_factory=dict)
+    loggers: dict = field(default_factory=dict)
+    ports: dict = field(default_factory=dict)
+    approach: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_APPROACH))
+    start_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    generalized_forces: list = field(default_factory=list)  # joint-torque sources [N m]
+    builder: DiagramBuilder | None = None
+
+    def log_names(self) -> list[str]:
+        """Names of the logged signals."""
+        return list(self.loggers)
+
+    def build(self) -> Station:
+        """Build the open station's diagram (after adding your own systems); returns self."""
+        if self.builder is None:
+            raise ParameterError("the station is already built (build_station(..., build=True))")
+        self.diagram = self.builder.Build()
+        self.diagram.set_name(f"station_{self.config.name}")
+        self.builder = None
+        return self
+
+
+def log_signal(
+    builder: DiagramBuilder, station: Station, name: str, port: OutputPort
+) -> VectorLogSink:
+    """Log ``port`` as signal ``name`` at ``log_period``; record the sink and the port."""
+    sink = builder.AddNamedSystem(
+        f"log_{name}", VectorLogSink(port.size(), station.config.log_period)
+    )
+    builder.Connect(port, sink.get_input_port())
+    station.loggers[name] = sink
+    station.ports[name] = port
+    return sink
+
+
+def sum_forces(builder: DiagramBuilder, ports: list[OutputPort]) -> OutputPort:
+    """The sum of the 3-vector force ``ports`` [N] (a zero source when there are none)."""
+    if not ports:
+        return builder.AddNamedSystem(
+            "no_contact", ConstantVectorSource(np.zeros(3))
+        ).get_output_port()
+    if len(ports) == 1:
+        return ports[0]
+    adder = builder.AddNamedSystem("contact_force_sum", Adder(len(ports), 3))
+    for i, p in enumerate(ports):
+        builder.Connect(p, adder.get_input_port(i))
+    return adder.get_output_port()
+
+
+def apply_generalized_forces(builder: DiagramBuilder, station: Station) -> None:
+    """Sum what acts on the joints besides the actuators (a person's joint torque, the world's
+    joint friction) into the plant's applied generalized force input."""
+    sources = list(station.generalized_forces)
+    if station.config.world.has_coulomb_friction():
+        sources.append(add_joint_friction(builder, station.gen3, station.config.world))
+    if not sources:
+        return
+    port = sources[0]
+    if len(sources) > 1:
+        adder = builder.AddNamedSystem("generalized_force_sum", Adder(len(sources), port.size()))
+        for i, source in enumerate(sources):
+            builder.Connect(source, adder.get_input_port(i))
+        port = adder.get_output_port()
+    builder.Connect(port, station.plant.get_applied_generalized_force_input_port())
+
+
+def measured_state(builder: DiagramBuilder, station: Station) -> OutputPort:
+    """The joint state [q; v] as the arm's encoders report it (``sensing``)."""
+    cfg = station.config
+    return measured_signal(
+        builder,
+        station.plant.get_state_output_port(station.gen3.model_instance),
+        name="state",
+        initial=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
+        sensing=cfg.sensing,
+        sensor=encoder_sensor(cfg.sensing),
+        seed=cfg.seed,
+        time_step=TIME_STEP,
+    )
+
+
+def measured_torque(
+    builder: DiagramBuilder, station: Station, applied: OutputPort, initial=None
+) -> OutputPort:
+    """The applied joint torque as the joint torque sensors report it (``sensing``); before
+    the first sample the latency line holds ``initial`` (default: the value of ``applied`` in
+    its system's default context, the command the controller starts with)."""
+    cfg = station.config
+    if initial is None and cfg.sensing.latency_steps > 0:
+        initial = applied.Eval(applied.get_system().CreateDefaultContext())
+    return measured_signal(
+        builder,
+        applied,
+        name="torque",
+        initial=initial,
+        sensing=cfg.sensing,
+        sensor=torque_sensor(cfg.sensing),
+        seed=cfg.seed,
+        time_step=TIME_STEP,
+    )
+
+
+def selector(rows: slice, size: int) -> np.ndarray:
+    """The 0/1 matrix that picks ``rows`` out of a vector of ``size``."""
+    S = np.zeros((rows.stop - rows.start, size))
+    S[np.arange(rows.stop - rows.start), np.arange(rows.start, rows.stop)] = 1.0
+    return S
+
+
+def make_estimator(cfg: ScenarioConfig, initial_state: np.ndarray, initial_torque=None):
+    """The estimator of ``cfg``, its sample hold starting from the initial (state, torque)."""
+    return ExternalWrenchEstimator(
+        actuator=cfg.actuator,
+        initial_state=initial_state,
+        initial_torque=initial_torque,
+        **estimator_settings(cfg),
+    )
+
+
+def estimator_settings(cfg: ScenarioConfig) -> dict:
+    """The estimator keyword arguments of ``cfg`` (shared by both loop paths)."""
+    e = cfg.estimator
+    return dict(
+        gain=e.gain,
+        noise_std=e.noise_std,
+        bias=e.bias,
+        cutoff_hz=e.cutoff_hz,
+        deadband=e.deadband,
+        seed=cfg.seed,
+    )
