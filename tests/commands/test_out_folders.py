@@ -15,6 +15,7 @@ from _tree import tree_digest
 
 from hrisafe.analysis import sweep
 from hrisafe.cli import main
+from hrisafe.commands.demo import THESIS_QUESTION
 from hrisafe.io import write_text
 
 NOTES = "the user's notes\n"
@@ -72,7 +73,9 @@ def test_sweep_overwrite_and_resume_keep_user_files(tmp_path, monkeypatch, capsy
 def test_optimize_overwrite_moves_the_earlier_design_aside(tmp_path):
     out = tmp_path / "opt"
     before = _user_folder(out, "design.json")
-    assert main(["optimize", "--no-verify", "--out", str(out), "--overwrite", "--json"]) == 0
+    # The thesis's question: ISO/TS 15066's neck permits no collision, so the bare default exits 2.
+    argv = ["optimize", "--no-verify", *THESIS_QUESTION, "--out", str(out), "--overwrite", "--json"]
+    assert main(argv) == 0
     assert tree_digest(_aside(out)) == before
     assert json.loads((out / "design.json").read_text())["gains"]
 
