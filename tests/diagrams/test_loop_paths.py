@@ -13,6 +13,10 @@ from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 from hrisafe.systems.loop_kernels import CartesianLoop
 
 TOL = 1e-12  # relative to each signal's largest magnitude
+#: Whole 12 s contact scenarios: rounding differences between the two loops grow through the SAP
+#: contact: measured at most 2.1e-11 (clamping) and 8.5e-12 (collision) of each signal's largest
+#: magnitude, against 1e-12 in the shorter runs above; 1e-10 still catches a real change of law.
+TOL_FULL_CONTACT_RUN = 1e-10
 HAVE_COMPILER = codegen.find_compiler() is not None
 needs_compiler = pytest.mark.skipif(not HAVE_COMPILER, reason="no C compiler on PATH")
 
@@ -27,11 +31,11 @@ def _run(name: str, seconds: float, kernels: str, overrides=(), online_monitor=F
     return station, sim, logs
 
 
-def _assert_same_logs(reference: dict, other: dict) -> None:
+def _assert_same_logs(reference: dict, other: dict, tol: float = TOL) -> None:
     assert reference.keys() == other.keys()
     for key, ref in reference.items():
         scale = max(1.0, float(np.abs(ref).max()))
-        np.testing.assert_allclose(other[key], ref, atol=TOL * scale, rtol=0, err_msg=key)
+        np.testing.assert_allclose(other[key], ref, atol=tol * scale, rtol=0, err_msg=key)
 
 
 @needs_compiler
@@ -81,7 +85,7 @@ def test_kernel_and_python_paths_full_scenarios(name):
     seconds = load_scenario(name).duration
     _, _, python = _run(name, seconds, "off")
     _, _, kernel = _run(name, seconds, "on")
-    _assert_same_logs(python, kernel)
+    _assert_same_logs(python, kernel, TOL if name == "move_to_position" else TOL_FULL_CONTACT_RUN)
 
 
 def test_without_a_compiler_the_station_runs_the_python_loop(monkeypatch):
