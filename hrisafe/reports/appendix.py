@@ -1,0 +1,120 @@
+"""The appendix: provenance (date, command, versions, config hashes) and every configuration.
+
+Each ``scenario.yaml`` and ``design.yaml`` is printed in two columns with its decimal numbers
+rounded by :func:`hrisafe.reports.formatting.fmt`; the sha256 shown is that of the exact file.
+"""
+
+from __future__ import annotations
+
+import platform
+import re
+import textwrap
+from collections.abc import Sequence
+
+from hrisafe.provenance import versions
+from hrisafe.reports.document import Document
+from hrisafe.reports.formatting import SIGNIFICANT, fmt
+from hrisafe.reports.inputs import DesignFolder, RunFolder
+
+#: Page title.
+APPENDIX = "Appendix: configurations"
+#: The appendix's configuration text: font size [pt] and characters per column (two columns
+#: fill the body width at this size in DejaVu Sans Mono).
+APPENDIX_SIZE = 6.5
+APPENDIX_COLUMN = 61
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of the packages installed here (:func:`hrisafe.provenance.versions`) and of
+    Python."""
+    out = {name: version or "not installed" for name, version in versions().items()}
+    out["python"] = platform.python_version()
+    return out
+
+
+def _provenance(
+    doc: Document,
+    design: DesignFolder | None,
+    runs: Sequence[RunFolder],
+    generated: str,
+    command: str | None,
+) -> None:
+    doc.heading("Provenance")
+    doc.key_values(
+        [
+            ("generated", generated),
+            ("command", command or "-"),
+            ("platform", platform.platform()),
+        ]
+    )
+    mine = package_versions()
+    theirs = (design.design.get("versions") or {}) if design is not None else {}
+    header = ("package", "this report")
+    rows = []
+    names = list(mine) + [n for n in theirs if n not in mine]
+    if theirs:
+        header = ("package", "this report", "design (design.json versions)")
+        rows = [(n, mine.get(n, "-"), str(theirs.get(n, "-"))) for n in names]
+    else:
+        rows = [(n, mine[n]) for n in names]
+    doc.table(header, rows, align="l" * len(header))
+    doc.heading("Resolved configurations (sha256 of the file text)")
+    hashes = [(str(r.path / "scenario.yaml"), r.config_hash) for r in runs]
+    if design is not None:
+        hashes.append((str(design.path / "design.yaml"), design.config_hash))
+    doc.table(("file", "sha256"), hashes, align="ll", size=6.5)
+
+
+def add_appendix(
+    doc: Document,
+    design: DesignFolder | None,
+    runs: Sequence[RunFolder],
+    generated: str,
+    command: str | None,
+) -> None:
+    """Add the appendix: provenance, then every configuration."""
+    doc.new_page(APPENDIX)
+    _provenance(doc, design, runs, generated, command)
+    doc.heading("Configurations")
+    doc.paragraph(
+        "The resolved configuration of every run (scenario.yaml as written by the run, "
+        "loadable with hrisafe simulate) and the design (design.yaml, loadable with "
+        "hrisafe simulate SCENARIO --config design.yaml). Numbers are shown with "
+        f"{SIGNIFICANT} significant digits; the sha256 is that of the file as written, whose "
+        "numbers are exact.",
+        size=8,
+    )
+    files = []
+    if design is not None:
+        files.append((design.path / "design.yaml", design.design_yaml, design.config_hash))
+    files += [(r.path / "scenario.yaml", r.scenario_text, r.config_hash) for r in runs]
+    for path, text, digest in files:
+        doc.heading(str(path), size=9.5)
+        doc.paragraph(f"sha256 {digest}", size=7)
+        lines = rounded_yaml(text).rstrip("\n").splitlines()
+        doc.lines(two_columns(lines, APPENDIX_COLUMN), size=APPENDIX_SIZE)
+        doc.space(8)
+
+
+def two_columns(lines: Sequence[str], width: int, gap: int = 3) -> list[str]:
+    """``lines`` set in two columns ``width`` characters wide (longer lines wrap with an
+    indent), the first half on the left, read down then across."""
+    cells: list[str] = []
+    for line in lines:
+        indent = " " * (len(line) - len(line.lstrip()) + 4)
+        cells += textwrap.wrap(line, width, subsequent_indent=indent, drop_whitespace=False) or [""]
+    half = (len(cells) + 1) // 2
+    left, right = cells[:half], cells[half:]
+    return [
+        f"{a.rstrip():<{width}}{' ' * gap}{b.rstrip()}".rstrip()
+        for a, b in zip(left, right + [""] * (half - len(right)), strict=True)
+    ]
+
+
+def rounded_yaml(text: str) -> str:
+    """``text`` with every decimal number printed by :func:`fmt` (comments and keys kept)."""
+    return _DECIMAL.sub(lambda m: fmt(float(m.group(0))), text)
+
+
+#: A decimal number in YAML text (a digit and a point; not part of a word or a version).
+_DECIMAL = re.compile(r"(?<![\w.])-?(?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?(?![\w.])")

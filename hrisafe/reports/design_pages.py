@@ -1,0 +1,219 @@
+"""The design's pages: its gains, predicted beside verified, the Pareto front, its certificates.
+
+Everything is read from the design folder (``design.json``, ``pareto.csv``) as written by
+``hrisafe optimize``; the Pareto front is drawn as a vector plot with named axes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from hrisafe.reports.document import Document
+from hrisafe.reports.formatting import fmt, verdict
+from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder
+
+#: Page titles.
+GAIN_DESIGN = "Gain design"
+CERTIFICATES = "Certificates"
+#: Columns of the per-scenario verified table (those present are shown).
+VERIFIED_RUN_KEYS = (
+    ("peak_body_force_N", "body F [N]"),
+    ("limit_N", "limit [N]"),
+    ("within_design_limit", "within limit"),
+    ("peak_contact_force_N", "F_ext [N]"),
+    ("peak_estimated_force_N", "F_hat [N]"),
+    ("steady_error_m", "steady err [m]"),
+    ("settling_time_s", "settling [s]"),
+    ("stopped", "stopped"),
+    ("duration_s", "simulated [s]"),
+    ("full_duration_s", "of [s]"),
+)
+#: Labels of design.json keys on the gain design page.
+DESIGN_LABELS = {
+    "within_limit": "verified peaks within their limits",
+    "force_limit_N": "force limit",
+    "speed_m_s": "task speed",
+}
+#: Axis labels of pareto.csv columns (the column name where none is listed).
+PARETO_LABELS = {
+    "force_limit_N": "force limit of the design [N]",
+    "steady_error_m": "worst steady position error [m]",
+    "peak_force_N": "predicted peak body force [N]",
+    "damping_Ns_m": "damping B [N s/m]",
+    "stiffness_N_m": "stiffness K [N/m]",
+}
+
+
+def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
+    """Add the gain design pages: gains, predicted beside verified, the Pareto front."""
+    d = design.design
+    g = d["gains"]
+    doc.new_page(GAIN_DESIGN)
+    doc.paragraph(
+        f"Admittance gains designed by hrisafe optimize ({design.path / 'design.json'}). "
+        "Predicted: the reduced loop model the optimiser solves; verified: the Drake "
+        "simulations of the verification scenarios.",
+        size=8.5,
+    )
+    doc.heading("Gains per Cartesian axis")
+    doc.table(
+        ("gain", "x", "y", "z", "unit"),
+        [
+            ("mass M", *(fmt(v) for v in g["mass"]), "kg"),
+            ("damping B", *(fmt(v) for v in g["damping"]), "N s/m"),
+            ("stiffness K", *(fmt(v) for v in g["stiffness"]), "N/m"),
+        ],
+        align="lrrrl",
+    )
+    pairs = []
+    for key, unit in (
+        ("law", None),
+        ("speed_m_s", "m/s"),
+        ("force_limit_N", "N"),
+        ("within_limit", None),
+        ("region", None),
+        ("table", None),
+        ("iterations", None),
+        ("redesigns", None),
+        ("solve_time_s", "s"),
+        ("verify_time_s", "s"),
+    ):
+        if key in d:
+            pairs.append((DESIGN_LABELS.get(key, key), fmt(d[key], unit)))
+    doc.key_values(pairs)
+    doc.heading("Predicted beside verified")
+    pred, ver = d["predicted"], d["verified"] or {}  # None: not verified in Drake
+    shared = [
+        k
+        for k in pred
+        if k in ver and k not in DESIGN_METRICS and _is_scalar(pred[k]) and _is_scalar(ver[k])
+    ]
+    doc.table(
+        ("quantity", "predicted", "verified", "unit"),
+        [(k, fmt(pred.get(k)), fmt(ver.get(k)), _unit(k)) for k in (*DESIGN_METRICS, *shared)],
+        align="lrrl",
+    )
+    per_run = (d["verified"] or {}).get("runs") or {}
+    if per_run:
+        present = [
+            (k, label)
+            for k, label in VERIFIED_RUN_KEYS
+            if any(isinstance(v, dict) and k in v for v in per_run.values())
+        ]
+        doc.heading("Verified per scenario (design.json verified.runs)")
+        doc.table(
+            ("scenario", *(label for _, label in present)),
+            [
+                (name, *(fmt(v.get(k)) for k, _ in present))
+                for name, v in per_run.items()
+                if isinstance(v, dict)
+            ],
+        )
+    doc.heading("Pareto front (pareto.csv)")
+    if not design.pareto_header:
+        doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
+        return
+    header, rows = design.pareto_header, design.pareto_rows
+    doc.table(header, [[fmt(v) for v in r] for r in rows])
+    doc.plot(230.0, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
+
+
+def _design_notes(doc: Document, d: dict) -> None:
+    notes = [str(n) for n in d.get("notes") or ()]
+    if notes:
+        doc.heading("Notes of the design and its verification (design.json notes)", size=10)
+        for note in notes:
+            doc.paragraph(f"- {note}", size=7.5)
+
+
+def _is_scalar(value) -> bool:
+    return value is None or (isinstance(value, int | float) and not isinstance(value, bool))
+
+
+def _unit(key: str) -> str:
+    """The unit a key's suffix names (``steady_error_m`` -> ``m``), else ``-``."""
+    for suffix, unit in (("_m_s", "m/s"), ("_m", "m"), ("_N", "N"), ("_s", "s"), ("_J", "J")):
+        if key.endswith(suffix):
+            return unit
+    return "-"
+
+
+def _pareto_label(column: str) -> str:
+    return PARETO_LABELS.get(column, column)
+
+
+def _pareto_columns(header: Sequence[str]) -> tuple[int, int, int | None]:
+    low = [h.lower() for h in header]
+
+    def find(word, default):
+        return next((i for i, h in enumerate(low) if word in h), default)
+
+    x = find("limit", 0)
+    err = find("error", 1 if len(header) > 1 else 0)
+    peak = find("peak", None)
+    return x, err, peak
+
+
+def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
+    x_i, e_i, p_i = _pareto_columns(header)
+    data = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    left, bottom, width, height = rect
+    ax = fig.add_axes((left + 0.08 * width, bottom + 0.17 * height, 0.38 * width, 0.75 * height))
+    ax.plot(data[:, x_i], data[:, e_i], "o-", color="#1f77b4", label="front")
+    limit = design.get("force_limit_N")
+    err = design.get("predicted", {}).get("steady_error_m")
+    if limit is not None and err is not None:
+        ax.plot([limit], [err], "s", color="#d62728", ms=8, label="this design (predicted)")
+    ys = data[:, e_i][np.isfinite(data[:, e_i])]
+    if err is not None:
+        ys = np.append(ys, err)
+    if ys.size and np.ptp(ys) <= 1e-3 * np.max(np.abs(ys)):
+        # A flat front: show it flat, not a 1e-12 spread under an offset label.
+        mid = float(np.mean(ys))
+        ax.set_ylim(mid - 0.05 * abs(mid) - 1e-12, mid + 0.05 * abs(mid) + 1e-12)
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.set_xlabel(_pareto_label(header[x_i]))
+    ax.set_ylabel(_pareto_label(header[e_i]))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small")
+    if p_i is not None:
+        ax2 = fig.add_axes(
+            (left + 0.6 * width, bottom + 0.17 * height, 0.38 * width, 0.75 * height)
+        )
+        ax2.plot(data[:, x_i], data[:, p_i], "o-", color="#2ca02c", label="peak force")
+        lim = data[:, x_i]
+        ax2.plot(lim, lim, "--", color="#444444", lw=1.0, label="limit")
+        ax2.set_xlabel(_pareto_label(header[x_i]))
+        ax2.set_ylabel(_pareto_label(header[p_i]))
+        ax2.grid(True, alpha=0.3)
+        ax2.legend(fontsize="x-small")
+    for a in fig.axes[-2:]:
+        a.tick_params(labelsize=7)
+        a.xaxis.label.set_size(7.5)
+        a.yaxis.label.set_size(7.5)
+
+
+def add_certificates_page(doc: Document, design: DesignFolder) -> None:
+    """Add the certificates page, with the notes of the design and its verification."""
+    certs = design.design["certificates"]
+    doc.new_page(CERTIFICATES)
+    doc.paragraph(
+        "Certificates of the design (design.json certificates), computed by "
+        "hrisafe.optimization.certificates with cvxpy + Clarabel and re-checked with numpy "
+        "eigenvalues. Margins as that module defines them: robust_stability is the certified "
+        "decay of a common quadratic Lyapunov function per 1 ms step over the body stiffness "
+        "range [-]; passivity is the output-strict passivity index t of the admittance port "
+        "F -> v [N s/m] (t > 0: passive).",
+        size=8.5,
+    )
+    doc.table(
+        ("certificate", "verdict", "margin"),
+        [(n, verdict(bool(c["holds"])), fmt(c.get("margin"))) for n, c in certs.items()],
+        align="llr",
+    )
+    for name, c in certs.items():
+        doc.heading(name, size=10)
+        doc.paragraph(str(c.get("detail") or "-"), size=8)
+    _design_notes(doc, design.design)
