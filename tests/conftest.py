@@ -7,6 +7,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
+from hrisafe.commands.demo import THESIS_QUESTION  # noqa: E402
+
 
 @pytest.fixture(autouse=True)
 def _close_figures():
@@ -28,7 +30,7 @@ def _kernel_cache(tmp_path_factory):
 #: The request of the shared optimize run: the thesis's (35 N, neck front of thesis_table_1,
 #: law thesis) at 0.1 m/s, so that the verification's Drake runs are short (about 4.5 s
 #: simulated each instead of 10.5 s at 0.03 m/s).
-OPTIMIZE_ARGS = ("--table", "thesis_table_1", "--region", "neck_front_larynx", "--speed", "0.1")
+OPTIMIZE_ARGS = (*THESIS_QUESTION, "--speed", "0.1")
 
 
 @pytest.fixture(scope="session")

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from hrisafe.cli import main
+from hrisafe.commands.demo import THESIS_QUESTION as THESIS
 from hrisafe.config import load_scenario
 
 KP = 1800.0  # [N/m] thesis section 6
 M = 2.0  # [kg] thesis Table 7
 #: The thesis's question (section 6.2): Table 1 row 1.4, neck front/larynx, 35 N.
-THESIS = ["--table", "thesis_table_1", "--region", "neck_front_larynx"]
 
 #: The design.json contract (issue 4), written out here on purpose.
 CONTRACT = {

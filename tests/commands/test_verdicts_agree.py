@@ -12,11 +12,11 @@ import json
 import pytest
 
 from hrisafe.cli import main
+from hrisafe.commands.demo import THESIS_QUESTION as THESIS
 from hrisafe.reports.inputs import load_design, load_run
 from hrisafe.reports.report import assess_folders, build_report
 
 #: (optimize arguments, expected exit code, a phrase of the binding reason).
-THESIS = ["--table", "thesis_table_1", "--region", "neck_front_larynx"]
 REQUESTS = [
     (
         [*THESIS, "--force-limit", "4", "--no-verify"],
