@@ -235,7 +235,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.no_verify:
         return _run(args, spec, out, say, None)
-    from hrisafe.optimization.verify import stop_workers, verification_workers
+    from hrisafe.optimization.verify_runs import stop_workers, verification_workers
 
     pool = verification_workers(VERIFY_WORKERS)  # the workers import Drake during the design
     try:

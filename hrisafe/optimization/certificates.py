@@ -1,7 +1,7 @@
 """Certificates of a gain design: robust stability and passivity, as SDPs (cvxpy + Clarabel).
 
 **Robust stability of the interaction loop.** The discretised loop in contact with a
-wall-backed body of stiffness k (:func:`reduced_model.interaction_matrices`, 6 states, 1 kHz,
+wall-backed body of stiffness k (:func:`loop_matrices.interaction_matrices`, 6 states, 1 kHz,
 one sample of PD delay, estimator lag) is ``z+ = A(k) z``, and ``A(k) = A0 + k A1`` is affine in
 k (k enters the plant step and the estimator linearly). We search a common quadratic Lyapunov
 function ``V = z^T P z`` with
@@ -42,6 +42,7 @@ import cvxpy as cp
 import numpy as np
 
 from hrisafe.errors import require_positive
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
 
 #: Tolerance of the eigenvalue re-check of an LMI (relative to the size of its terms).
@@ -100,7 +101,7 @@ def robust_stability(
     Si = np.linalg.inv(S)
 
     def A_of(k):
-        return S @ rm.interaction_matrices(params, k)[0] @ Si
+        return S @ lm.interaction_matrices(params, k)[0] @ Si
 
     rho = _spectral_radius_grid(params, k_max)
     indep = f"independent check: max spectral radius over 201 k in [0, {k_max:g}] = {rho:.6f}"
@@ -157,7 +158,7 @@ def _rho(A) -> float:
 
 def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
     """Discrete KYP (output-strict) certificate of the admittance port F -> v_adm."""
-    A, B, C, D = rm.admittance_port_matrices(params)
+    A, B, C, D = lm.admittance_port_matrices(params)
     # Scale to O(1): input F = (M/dt) F~, storage V = (M/dt) V~, index t = (M/dt) t~.
     unit = params.mass / params.dt  # [N s/m]
     Bs, Ds = B * unit, D * unit
@@ -252,6 +253,6 @@ def _solve(prob: cp.Problem) -> str:
 
 def _spectral_radius_grid(params: rm.LoopParams, k_max: float, num: int = 201) -> float:
     return max(
-        float(np.abs(np.linalg.eigvals(rm.interaction_matrices(params, k)[0])).max())
+        float(np.abs(np.linalg.eigvals(lm.interaction_matrices(params, k)[0])).max())
         for k in np.linspace(0.0, k_max, num)
     )

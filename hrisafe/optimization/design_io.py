@@ -33,7 +33,7 @@ from hrisafe.io import write_json, write_text
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import certify_design
 from hrisafe.optimization.design_spec import GainDesign
-from hrisafe.optimization.verify import prediction
+from hrisafe.optimization.verify_prediction import prediction
 from hrisafe.provenance import versions
 
 #: Keys of design.json (the contract shared with the report builder).

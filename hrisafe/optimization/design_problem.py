@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from hrisafe.models.body_regions import load_region
+from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_spec import DesignSpec, require_spec
 
@@ -139,7 +140,7 @@ class DesignProblem:
             c_thesis=1.0 if lp.law == "thesis" else 0.0,
             rely=1.0 if stop_branch else 0.0,
             T_use=t_use,
-            tau=rm.detection_delay(lp.estimator_gain, lp.dt),
+            tau=cf.detection_delay(lp.estimator_gain, lp.dt),
             off_clamp=off_clamp,
             fac_coll=fac_coll,
             lim_clamp=self.lim_clamp * (1.0 - margin),
@@ -252,10 +253,10 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
         threshold = problem.spec.stop_threshold
     loop = loop_for(problem, K, B, M, v, threshold)
     pc, ph, stopped = sim_peaks(problem, loop)
-    err = rm.steady_error(loop.disturbance, K, loop.kp) + rm.ramp_lag(
+    err = cf.steady_error(loop.disturbance, K, loop.kp) + cf.ramp_lag(
         B, v, K, loop.law, loop.kp, loop.arm_damping
     )
-    zeta = rm.damping_ratio(B, K, M)
+    zeta = cf.damping_ratio(B, K, M)
     zeta_min, zeta_max = problem.spec.zeta_bounds
     b, kap = B * loop.dt / M, K * loop.dt**2 / M
     ok = (

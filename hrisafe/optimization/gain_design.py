@@ -65,6 +65,8 @@ import time
 import numpy as np
 
 from hrisafe.errors import InfeasibleError, require_positive
+from hrisafe.optimization import closed_forms as cf
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re-exported)
     JURY_MARGIN,
@@ -173,8 +175,8 @@ class _Branch:
     def objective(self, problem: DesignProblem) -> float:
         """The design objective at this branch's gains [m]."""
         lp = problem.loop
-        err = rm.steady_error(lp.disturbance, self.stiffness, lp.kp)
-        err += rm.ramp_lag(self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping)
+        err = cf.steady_error(lp.disturbance, self.stiffness, lp.kp)
+        err += cf.ramp_lag(self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping)
         return err + problem.spec.time_weight * lp.path_length / self.speed
 
 
@@ -207,7 +209,7 @@ def _design_branch(
     times: list[float] = []
     starts = _starts(problem)
     _, parts = nlp()
-    tau = rm.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
+    tau = cf.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
     last = None
     for _ in range(max_rounds):
         P = problem.nlp_params(off, fac, t_use, margin, stop_branch)
@@ -254,11 +256,11 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
     K, B, M, v, threshold = best.stiffness, best.damping, best.mass, best.speed, best.threshold
     stats = best.stats
     loop = loop_for(problem, K, B, M, v, threshold)
-    goal = rm.steady_error(lp.disturbance, K, lp.kp)
-    lag = rm.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
-    rho_free = max(abs(np.linalg.eigvals(rm.interaction_matrices(loop, 0.0)[0])))
+    goal = cf.steady_error(lp.disturbance, K, lp.kp)
+    lag = cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
+    rho_free = max(abs(np.linalg.eigvals(lm.interaction_matrices(loop, 0.0)[0])))
     rho = max(
-        max(abs(np.linalg.eigvals(rm.interaction_matrices(loop, k)[0])))
+        max(abs(np.linalg.eigvals(lm.interaction_matrices(loop, k)[0])))
         for k in np.linspace(0.0, lp.human_stiffness, 9)
     )
     settle = math.log(50.0) * lp.dt / -math.log(rho_free) if rho_free < 1 else math.inf
@@ -267,7 +269,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         notes.append(
             f"stop threshold set to {threshold:.2f} N so that the clamping peak stays under "
             f"{problem.lim_clamp:g} N (the force overshoots the threshold by F_d plus the rise"
-            f" during the {1e3 * rm.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
+            f" during the {1e3 * cf.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
             " delay)"
         )
     if not problem.spec.rely_on_stop:
@@ -288,8 +290,8 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         stop_threshold=None if threshold is None else float(threshold),
         rely_on_stop=problem.spec.rely_on_stop,
         settling_time=float(settle),
-        damping_ratio=float(rm.damping_ratio(B, K, M)),
-        natural_frequency=float(rm.natural_frequency(K, M)),
+        damping_ratio=float(cf.damping_ratio(B, K, M)),
+        natural_frequency=float(cf.natural_frequency(K, M)),
         spectral_radius=float(rho),
         solver_status=str(stats.get("return_status", "")),
         iterations=int(stats.get("iter_count", -1)),

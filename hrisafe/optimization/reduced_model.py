@@ -9,11 +9,8 @@ The model keeps, along one Cartesian axis (the motion axis of the task), every e
   with ``c = 0`` for the ``thesis`` law (damping on the absolute admittance velocity) and
   ``c = 1`` for the ``tracking`` law (eq. 6.1 with a_d = 0: the filter has no acceleration
   input, and the straight line at constant speed has a_d = 0 except at its two corners);
-* the **tool**: the arm's operational-space mass Lambda [kg] along the axis,
-  ``Lambda_u = 1 / (u^T J_v M(q)^-1 J_v^T u)``, computed from the Drake plant (M(q) includes
-  the reflected rotor inertia of :class:`hrisafe.models.gen3.ActuatorModel`), and the joint
-  viscous damping D seen at the tool, ``b_u = Lambda_u^2 u^T J_v M^-1 D M^-1 J_v^T u`` [N s/m]
-  (the task-space projection of -D qdot for a motion qdot = M^-1 J^T Lambda xdot);
+* the **tool**: the arm's operational-space mass Lambda [kg] and the joint viscous damping
+  b_u [N s/m] seen at the flange along the axis (:mod:`hrisafe.optimization.arm_axis`);
 * the **inner Cartesian PD** (Kp 1800 N/m, Kd = 1.6 sqrt(Kp) = 67.9 N s/m, thesis section 6 and
   eq. 5.9) with **one sample of delay**: the force applied during the plant step k was computed
   from the state sampled at step k-1 (as ``CartesianPdController`` does);
@@ -40,23 +37,9 @@ Coordinates: s [m] is the distance along the motion direction from the start of 
 the reference runs from 0 to L at speed v, a positive force pushes the tool forward, and the
 person (surface at s_c) pushes back with -f.
 
-Closed forms (derived here, tested against the discrete simulation):
-
-* Free-motion steady error under F_d (series springs). At rest, the estimator reads F_hat = F_d;
-  the filter settles where ``K (p_adm - p_d) = F_d``; the PD holds the tool where
-  ``Kp (p_adm - x) + F_d = 0`` i.e. ``x - p_adm = F_d / Kp``. The two offsets add like two
-  springs in series carrying the same force: ``e = x - p_d = F_d (1/K + 1/Kp)``.
-* Ramp lag of the thesis law: at constant reference speed v, a = 0 and v_adm = v, so
-  ``K (p_d - p_adm) = B v``: the reference lags by ``B v / K``. The tool lags the filter by a
-  further ``b_u v / Kp`` (the PD must push against the joint damping). The tracking law has no
-  B-lag (B multiplies v_adm - v_d = 0).
-* Quasi-static clamping force, reference a depth delta = p_d - s_c past the contact (F_d = 0):
-  filter, PD and body are three springs in series carrying f:
-  ``f = delta / (1/K + 1/Kp + 1/k_H)``; with F_d: ``f = (delta + F_d (1/K + 1/Kp)) / c_total``.
-* Admittance filter: ``omega_n = sqrt(K / M)`` [rad/s], ``zeta = B / (2 sqrt(K M))``.
-* Two-body transient peak (free tool of mass m_R at speed v hitting a free body mass m_H behind
-  k_H): energy balance ``1/2 mu v^2 = f^2 / (2 k_H)`` with ``mu = (1/m_H + 1/m_R)^-1``, so
-  ``f_peak = v sqrt(mu k_H)`` (ISO/TS 15066 Annex A, eq. A.5 rearranged).
+Closed forms of this loop are in :mod:`hrisafe.optimization.closed_forms`, the arm along the
+axis in :mod:`hrisafe.optimization.arm_axis`, the linearised loop in
+:mod:`hrisafe.optimization.loop_matrices`.
 
 Each CasADi :class:`casadi.Function` is built once (per horizon length) and re-evaluated with
 numeric parameters.
@@ -78,6 +61,8 @@ from hrisafe.errors import (
     require_positive,
     require_vector,
 )
+from hrisafe.optimization.arm_axis import arm_axis
+from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN, clamping_force
 from hrisafe.thesis.constants import (
     ADMITTANCE_LAWS,
     FORCE_LIMIT,
@@ -90,8 +75,6 @@ from hrisafe.thesis.constants import (
 
 #: Inner Cartesian PD damping (the thesis, eq. 5.9: kd = 1.6 sqrt(kp)).
 KD_POSITION = KD_POSITION_FACTOR * math.sqrt(KP_POSITION)  # [N s/m] = 67.88
-#: Generalised-momentum observer bandwidth [1/s] (hrisafe.config.EstimatorConfig.gain).
-ESTIMATOR_GAIN = 200.0
 #: ASSUMPTION: constant unmodelled force on the tool [N] (payload / gravity-compensation error).
 DEFAULT_DISTURBANCE = 2.0
 #: Thesis section 6.2: p_home -> p_desired, 0.254 m along -y.
@@ -140,118 +123,6 @@ PARAM_NAMES = (
     "dt",  # [s]
 )
 NP = len(PARAM_NAMES)
-
-
-# ----------------------------------------------------------------------------------------------
-# The arm along one axis (Drake)
-
-
-@dc.dataclass(frozen=True)
-class ArmAxis:
-    """The Gen3 seen at its flange along one unit direction.
-
-    Attributes:
-        direction: unit vector u in the world frame [-].
-        mass: operational-space mass Lambda_u = 1/(u^T J_v M^-1 J_v^T u) [kg].
-        damping: joint viscous damping seen at the flange along u in a steady motion [N s/m]:
-            the flange moves at constant velocity along u with its orientation held (the
-            controller holds it), and the joints take the least-dissipation velocities that do
-            it, min qd^T D qd subject to J qd = [0; u] (J the 6x7 spatial Jacobian, D the joint
-            damping): b = [0; u]^T (J D^-1 J^T)^-1 [0; u]. This is the force the PD must supply
-            per unit speed, so the ramp lag is b v / Kp. (The inertia-weighted projection
-            Lambda^2 u^T J_v M^-1 D M^-1 J_v^T u, which the first version used, describes an
-            impulse, not a steady motion: 8.8 against 34.7 N s/m along -y at home; Drake's
-            ramp lag follows the steady value.) The null-space term adds damping only to self-
-            motion, which the constraint rules out, so it does not enter.
-        q: the configuration [rad].
-    """
-
-    direction: tuple[float, float, float]
-    mass: float  # [kg]
-    damping: float  # [N s/m]
-    q: tuple[float, ...]
-
-
-def arm_axis(direction=(0.0, -1.0, 0.0), q=None, actuator=None) -> ArmAxis:
-    """Operational-space mass and damping of the Gen3's ``end_effector`` along ``direction``.
-
-    Computed from :func:`hrisafe.models.gen3.make_gen3_plant` (reflected rotor inertia in the
-    mass matrix, joint damping from the same :class:`ActuatorModel`), at ``HOME_Q`` by default.
-
-    Args:
-        direction: a non-zero 3-vector; normalised here. Default -y, the thesis task's motion.
-        q: joint positions [rad] (7); ``HOME_Q`` if None.
-        actuator: an ``ActuatorModel``; the default one if None.
-    """
-    u = require_vector("direction", direction, 3)
-    norm = float(np.linalg.norm(u))
-    require_positive("|direction|", norm)
-    key_q = None if q is None else tuple(float(v) for v in require_vector("q", q, 7))
-    if actuator is None:
-        return _arm_axis_cached(tuple(u / norm), key_q)
-    return _arm_axis(u / norm, key_q, actuator)
-
-
-@functools.lru_cache(maxsize=32)
-def _arm_axis_cached(u: tuple, q: tuple | None) -> ArmAxis:
-    return _arm_axis(np.asarray(u), q, None)
-
-
-def _arm_axis(u: np.ndarray, q: tuple | None, actuator) -> ArmAxis:
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    from hrisafe.models.gen3 import HOME_Q, ActuatorModel, make_gen3_plant
-
-    actuator = ActuatorModel() if actuator is None else actuator
-    plant, gen3 = make_gen3_plant(actuator)
-    ctx = plant.CreateDefaultContext()
-    qv = HOME_Q if q is None else np.asarray(q)
-    plant.SetPositions(ctx, qv)
-    M = plant.CalcMassMatrix(ctx)  # includes gear_ratio^2 * rotor_inertia on the diagonal
-    J = plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.end_effector_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
-    Minv_Jt_u = np.linalg.solve(M, J.T @ u)
-    lam = 1.0 / float(u @ J @ Minv_Jt_u)
-    J6 = plant.CalcJacobianSpatialVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.end_effector_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
-    damping = steady_damping(J6, np.asarray(actuator.joint_damping), u)
-    return ArmAxis(tuple(float(c) for c in u), lam, damping, tuple(float(c) for c in qv))
-
-
-def steady_damping(J6: np.ndarray, joint_damping: np.ndarray, u: np.ndarray) -> float:
-    """Least viscous force per unit speed to move the flange along u with orientation held.
-
-    Solves min qd^T D qd subject to J6 qd = [0; u] through its KKT system (valid when some joint
-    dampings are zero, where (J D^-1 J^T)^-1 is not defined): the multiplier is the flange
-    wrench, and b = [0; u] . wrench [N s/m].
-
-    Args:
-        J6: 6x7 spatial-velocity Jacobian of the flange ([w; v] rows) [-, m].
-        joint_damping: viscous damping per joint (7) [N m s/rad], >= 0.
-        u: unit direction (3).
-    """
-    if not np.any(joint_damping > 0.0):
-        return 0.0
-    n = J6.shape[1]
-    e = np.concatenate([np.zeros(3), u])
-    kkt = np.zeros((n + 6, n + 6))
-    kkt[:n, :n] = np.diag(joint_damping)  # D qd - J^T w = 0
-    kkt[:n, n:] = -J6.T
-    kkt[n:, :n] = J6  # J qd = e
-    sol = np.linalg.lstsq(kkt, np.concatenate([np.zeros(n), e]), rcond=None)[0]
-    return float(e @ sol[n:])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -350,67 +221,10 @@ class LoopParams:
 
 
 # ----------------------------------------------------------------------------------------------
-# Closed forms
-
-
-def natural_frequency(stiffness, mass):
-    """sqrt(K / M) [rad/s] of the admittance filter (works on floats and CasADi symbols)."""
-    return (stiffness / mass) ** 0.5
-
-
-def damping_ratio(damping, stiffness, mass):
-    """B / (2 sqrt(K M)) [-] of the admittance filter."""
-    return damping / (2.0 * (stiffness * mass) ** 0.5)
-
-
-def steady_error(disturbance, stiffness, kp=KP_POSITION):
-    """Free-motion steady position error [m] under a constant force: F_d (1/K + 1/Kp)."""
-    return disturbance * (1.0 / stiffness + 1.0 / kp)
-
-
-def ramp_lag(damping, speed, stiffness, law="thesis", kp=KP_POSITION, arm_damping=0.0):
-    """Tool lag behind a reference moving at constant ``speed`` [m] (no disturbance).
-
-    Thesis law: ``B v / K + b_u v / Kp``; tracking law: ``b_u v / Kp``.
-    """
-    lag = arm_damping * speed / kp
-    return lag + damping * speed / stiffness if law == "thesis" else lag
-
-
-def clamping_force(depth, stiffness, human_stiffness, kp=KP_POSITION, disturbance=0.0):
-    """Quasi-static clamping force [N] with the reference ``depth`` [m] past the contact.
-
-    ``(depth + F_d (1/K + 1/Kp)) / (1/K + 1/Kp + 1/k_H)`` (three springs in series).
-    """
-    c_ctrl = 1.0 / stiffness + 1.0 / kp
-    return (depth + disturbance * c_ctrl) / (c_ctrl + 1.0 / human_stiffness)
-
-
-def reduced_mass(m_h, m_r):
-    """Two-body reduced mass (1/m_H + 1/m_R)^-1 [kg] (ISO/TS 15066 Annex A)."""
-    return 1.0 / (1.0 / m_h + 1.0 / m_r)
-
-
-def transient_peak(speed, m_h, m_r, human_stiffness):
-    """Two-body transient peak force v sqrt(mu k_H) [N] (ISO/TS 15066 Annex A)."""
-    return speed * (reduced_mass(m_h, m_r) * human_stiffness) ** 0.5
-
-
-def detection_delay(estimator_gain=ESTIMATOR_GAIN, dt=TIME_STEP) -> float:
-    """Time [s] from a ramping contact force crossing the threshold to the held stop torque.
-
-    The first-order lag sees a ramp 1/(g dt) samples late (= 1/g); the monitor latches one
-    sample later, the controller acts on the next sample, and its torque is applied one sample
-    after that.
-    """
-    return 1.0 / estimator_gain + 3.0 * dt
-
-
-# ----------------------------------------------------------------------------------------------
 # The discrete loop in CasADi
 
 
-def _step_expr(z, p, linear: bool = False):
+def step_expr(z, p, linear: bool = False):
     """One 1 ms tick of the loop: every part updates from the same pre-update state."""
     P = {n: p[i] for i, n in enumerate(PARAM_NAMES)}
     S = {n: z[i] for i, n in enumerate(STATE_NAMES)}
@@ -481,7 +295,7 @@ def step_function() -> ca.Function:
     """The tick as a CasADi Function ``step(z[12], p[18]) -> z_next[12]`` (built once)."""
     z = ca.SX.sym("z", NX)
     p = ca.SX.sym("p", NP)
-    return ca.Function("step", [z, p], [_step_expr(z, p)], ["z", "p"], ["z_next"])
+    return ca.Function("step", [z, p], [step_expr(z, p)], ["z", "p"], ["z_next"])
 
 
 @functools.cache
@@ -496,62 +310,6 @@ def simulator(num_steps: int) -> ca.Function:
     p = ca.MX.sym("p", NP)
     Z = acc(z0, ca.repmat(p, 1, int(num_steps)))
     return ca.Function(f"sim_{num_steps}", [z0, p], [Z], ["z0", "p"], ["Z"])
-
-
-@functools.cache
-def _linear_matrices_function() -> ca.Function:
-    """``(p, k_h) -> (A, Bs)``: Jacobians of the contact-engaged, stop-free tick (6 states)."""
-    z = ca.SX.sym("z", NX)
-    p = ca.SX.sym("p", NP)
-    k = ca.SX.sym("k")
-    p_k = ca.vertcat(p[: PARAM_NAMES.index("k_h")], k, p[PARAM_NAMES.index("k_h") + 1 :])
-    zn = _step_expr(z, p_k, linear=True)
-    keep = [IDX[n] for n in LINEAR_STATES]
-    zs = ca.vertcat(*[z[i] for i in keep])
-    zns = ca.vertcat(*[zn[i] for i in keep])
-    A = ca.jacobian(zns, zs)
-    Bs = ca.jacobian(zns, z[IDX["s_ref"]])  # reference position input
-    A = ca.substitute(A, z, ca.DM.zeros(NX))
-    Bs = ca.substitute(Bs, z, ca.DM.zeros(NX))
-    return ca.Function("linear_tick", [p, k], [A, Bs], ["p", "k_h"], ["A", "B"])
-
-
-#: State of the linear interaction loop (clamping against a wall, contact engaged, no stop).
-LINEAR_STATES = ("p_adm", "v_adm", "x", "v", "u", "f_hat")
-
-
-def interaction_matrices(params: LoopParams, human_stiffness: float):
-    """Discrete closed-loop matrices of the interaction loop at body stiffness k [N/m].
-
-    States :data:`LINEAR_STATES` (the body is a wall-backed spring, contact engaged, stop off);
-    ``z+ = A(k) z + B s_ref``. ``A(k)`` is affine in k: ``A(k) = A(0) + k (A(1) - A(0))``.
-
-    Returns:
-        (A (6x6), B (6x1)) as numpy arrays.
-    """
-    require_positive("human_stiffness", human_stiffness, allow_zero=True)
-    A, B = _linear_matrices_function()(params.vector("clamping"), float(human_stiffness))
-    return np.array(A), np.array(B)
-
-
-def admittance_port_matrices(params: LoopParams):
-    """The admittance filter alone as the discrete port F -> v_adm (reference fixed at 0).
-
-    State (p_adm, v_adm); input F_hat [N]; output y_k = v_adm,k+1 [m/s], the velocity with
-    which the filter moves during the step the force acts over (the work of F_k over the step is
-    exactly F_k (p_k+1 - p_k) = F_k y_k dt, so this output gives the discrete power pairing).
-
-    Returns:
-        (A 2x2, B 2x1, C 1x2, D 1x1) numpy arrays.
-    """
-    M, B, K, dt = params.mass, params.damping, params.stiffness, params.dt
-    # v+ = v + dt/M (F - B v - K p);  p+ = p + dt v+
-    Av = np.array([[-dt * K / M, 1.0 - dt * B / M]])
-    Bv = np.array([[dt / M]])
-    A = np.vstack([np.array([[1.0, 0.0]]) + dt * Av, Av])
-    Bm = np.vstack([dt * Bv, Bv])
-    C, D = Av, Bv  # y = v_adm,k+1
-    return A, Bm, C, D
 
 
 # ----------------------------------------------------------------------------------------------

@@ -144,7 +144,7 @@ def workdir(tmp_path, monkeypatch):
 
     monkeypatch.setattr("hrisafe.diagrams.station.build_station", refuse)
     monkeypatch.setattr("hrisafe.optimization.gain_design.design_gains", refuse)
-    monkeypatch.setattr("hrisafe.optimization.verify.verification_workers", refuse)
+    monkeypatch.setattr("hrisafe.optimization.verify_runs.verification_workers", refuse)
     return tmp_path
 
 

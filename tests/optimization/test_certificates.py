@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 from hrisafe.optimization import certificates as ce
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
 
 
 def _max_rho(p, k_max=10000.0, num=401):
     return max(
-        np.abs(np.linalg.eigvals(rm.interaction_matrices(p, k)[0])).max()
+        np.abs(np.linalg.eigvals(lm.interaction_matrices(p, k)[0])).max()
         for k in np.linspace(0.0, k_max, num)
     )
 
@@ -45,7 +46,7 @@ def test_passivity_index_matches_frequency_domain(M, B, K):
     p = rm.LoopParams(mass=M, damping=B, stiffness=K)
     cert = ce.passivity(p)
     # Independent: min over the unit circle of Re(1/G), G(z) = F -> v_adm(k+1), by sampling.
-    A, Bm, C, D = rm.admittance_port_matrices(p)
+    A, Bm, C, D = lm.admittance_port_matrices(p)
     theta = np.linspace(1e-6, math.pi, 20001)
     re = [
         (1.0 / (C @ np.linalg.solve(np.exp(1j * th) * np.eye(2) - A, Bm) + D)).real.item()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hrisafe.errors import InfeasibleError, ParameterError, UnknownNameError
+from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 
@@ -81,8 +82,8 @@ def test_infeasible_collision_limit_says_the_highest_speed():
         gd.design_gains(gd.DesignSpec(force_limit=1.0))
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
     # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
-    mu = rm.reduced_mass(1.2, rm.LoopParams().arm_mass)
-    assert rm.transient_peak(vmax, 1.2, rm.LoopParams().arm_mass, 1e4) == pytest.approx(
+    mu = cf.reduced_mass(1.2, rm.LoopParams().arm_mass)
+    assert cf.transient_peak(vmax, 1.2, rm.LoopParams().arm_mass, 1e4) == pytest.approx(
         1.0, rel=0.1
     )
     assert vmax * math.sqrt(mu * 1e4) < 1.1

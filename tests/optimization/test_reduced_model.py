@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 
 from hrisafe.errors import ParameterError, UnknownNameError
+from hrisafe.optimization import arm_axis as ax
+from hrisafe.optimization import closed_forms as cf
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
 
 KP = rm.KP_POSITION
@@ -19,7 +22,7 @@ def test_free_steady_error_is_series_springs(K, B):
     err = tr.column("x")[-1] - p.path_length
     # e = F_d (1/K + 1/Kp), hand-written: F_d = 2 N.
     assert err == pytest.approx(2.0 * (1.0 / K + 1.0 / KP), rel=1e-5)
-    assert rm.steady_error(2.0, K) == pytest.approx(2.0 * (1.0 / K + 1.0 / KP))
+    assert cf.steady_error(2.0, K) == pytest.approx(2.0 * (1.0 / K + 1.0 / KP))
 
 
 @pytest.mark.parametrize("law", ["thesis", "tracking"])
@@ -31,7 +34,7 @@ def test_ramp_lag(law):
     lag = v * k * p.dt - tr.column("x")[k]
     expected = (B * v / K if law == "thesis" else 0.0) + p.arm_damping * v / KP
     assert lag == pytest.approx(expected, rel=1e-5, abs=1e-9)
-    assert rm.ramp_lag(B, v, K, law, KP, p.arm_damping) == pytest.approx(expected)
+    assert cf.ramp_lag(B, v, K, law, KP, p.arm_damping) == pytest.approx(expected)
 
 
 @pytest.mark.parametrize("F_d", [0.0, 2.0])
@@ -43,7 +46,7 @@ def test_quasi_static_clamping_force(F_d):
     c_ctrl = 1 / K + 1 / KP
     expected = (depth + F_d * c_ctrl) / (c_ctrl + 1 / k_h)
     assert tr.force[-1] == pytest.approx(expected, rel=1e-5)
-    assert rm.clamping_force(depth, K, k_h, KP, F_d) == pytest.approx(expected)
+    assert cf.clamping_force(depth, K, k_h, KP, F_d) == pytest.approx(expected)
 
 
 def test_admittance_frequency_and_damping_from_simulation():
@@ -62,7 +65,7 @@ def test_admittance_frequency_and_damping_from_simulation():
     peaks = [i for i in peaks if y[i] > 0]
     period = np.mean(np.diff(t[peaks[:5]]))
     decay = np.log(y[peaks[0]] / y[peaks[4]]) / (t[peaks[4]] - t[peaks[0]])
-    wn, zeta = rm.natural_frequency(K, M), rm.damping_ratio(B, K, M)
+    wn, zeta = cf.natural_frequency(K, M), cf.damping_ratio(B, K, M)
     assert wn == pytest.approx(20.0) and zeta == pytest.approx(0.1)
     assert 2 * math.pi / period == pytest.approx(wn * math.sqrt(1 - zeta**2), rel=0.01)
     assert decay == pytest.approx(zeta * wn, rel=0.02)
@@ -80,7 +83,7 @@ def test_two_body_transient_peak():
     tr = rm.simulate(p, "collision", 0.0, num_steps=300, z0=z0)
     mu = 1 / (1 / 1.2 + 1 / p.arm_mass)
     assert tr.peak_force == pytest.approx(v0 * math.sqrt(mu * 10000.0), rel=0.01)
-    assert rm.transient_peak(v0, 1.2, p.arm_mass, 10000.0) == pytest.approx(
+    assert cf.transient_peak(v0, 1.2, p.arm_mass, 10000.0) == pytest.approx(
         v0 * math.sqrt(mu * 1e4)
     )
 
@@ -90,7 +93,7 @@ def test_operational_mass_matches_finite_difference_jacobian_and_inverse_dynamic
 
     from hrisafe.models.gen3 import HOME_Q, make_gen3_plant
 
-    axis = rm.arm_axis((0.0, -1.0, 0.0))
+    axis = ax.arm_axis((0.0, -1.0, 0.0))
     plant, gen3 = make_gen3_plant()
     ctx = plant.CreateDefaultContext()
 
@@ -115,14 +118,14 @@ def test_operational_mass_matches_finite_difference_jacobian_and_inverse_dynamic
     # Reflected rotor inertia makes the arm heavier than the bare link model.
     from hrisafe.models.gen3 import ActuatorModel
 
-    assert rm.arm_axis(u, actuator=ActuatorModel.bare()).mass < axis.mass
+    assert ax.arm_axis(u, actuator=ActuatorModel.bare()).mass < axis.mass
 
 
 def test_interaction_matrix_is_affine_in_body_stiffness():
     p = rm.LoopParams()
-    A0, _ = rm.interaction_matrices(p, 0.0)
-    A1, _ = rm.interaction_matrices(p, 1.0)
-    A5k, _ = rm.interaction_matrices(p, 5000.0)
+    A0, _ = lm.interaction_matrices(p, 0.0)
+    A1, _ = lm.interaction_matrices(p, 1.0)
+    A5k, _ = lm.interaction_matrices(p, 5000.0)
     np.testing.assert_allclose(A5k, A0 + 5000.0 * (A1 - A0), rtol=1e-12, atol=1e-12)
     # The filter block is the semi-implicit scheme: char. poly z^2 - (2 - b - kap) z + (1 - b).
     b, kap = p.damping * p.dt / p.mass, p.stiffness * p.dt**2 / p.mass
@@ -176,7 +179,7 @@ def test_steady_arm_damping_is_the_least_dissipation_motion():
     u = np.array([0.0, -1.0, 0.0])
     e = np.concatenate([np.zeros(3), u])
     d = np.array([1.0, 2.0, 0.5, 1.0, 3.0, 1.0, 0.2])  # [N m s/rad] unequal on purpose
-    b = rm.steady_damping(J6, d, u)
+    b = ax.steady_damping(J6, d, u)
     # Independent truth 1: the closed form with D invertible, [0; u]^T (J D^-1 J^T)^-1 [0; u].
     assert b == pytest.approx(e @ np.linalg.solve(J6 @ np.diag(1 / d) @ J6.T, e), rel=1e-9)
     # Independent truth 2: the dissipation qd^T D qd of the minimiser equals b (power balance:
@@ -189,7 +192,7 @@ def test_steady_arm_damping_is_the_least_dissipation_motion():
         qd = qd_star + s * null
         assert qd @ np.diag(d) @ qd >= b - 1e-12
     # The default ActuatorModel (1 N m s/rad on every joint) gives what arm_axis reports.
-    assert rm.arm_axis((0.0, -1.0, 0.0)).damping == pytest.approx(
-        rm.steady_damping(J6, np.ones(7), u), rel=1e-9
+    assert ax.arm_axis((0.0, -1.0, 0.0)).damping == pytest.approx(
+        ax.steady_damping(J6, np.ones(7), u), rel=1e-9
     )
-    assert rm.steady_damping(J6, np.zeros(7), u) == 0.0
+    assert ax.steady_damping(J6, np.zeros(7), u) == 0.0

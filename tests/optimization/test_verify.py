@@ -14,6 +14,8 @@ from hrisafe.errors import ParameterError, UnknownNameError
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import verify as vf
+from hrisafe.optimization import verify_prediction as vp
+from hrisafe.optimization import verify_runs as vr
 
 KP = 1800.0  # [N/m] thesis section 6, the scenarios' cartesian_pd.kp_position
 DT = 1e-3  # [s]
@@ -32,14 +34,14 @@ def test_settling_after_is_the_two_percent_time_of_an_exponential():
     tau, t_end, dt = 0.08, 1.0, 1e-3
     t = np.arange(0.0, 3.0, dt)
     x = np.where(t < t_end, 0.01 * t, 0.01 + 0.002 * np.exp(-(t - t_end) / tau))
-    ts = vf._settling_after(t, x, t_end)
+    ts = vp.settling_after(t, x, t_end)
     assert ts == pytest.approx(tau * math.log(50.0), abs=2 * dt)
     # Not settled (still decaying at the end): None.
-    assert vf._settling_after(t[t < 1.2], x[t < 1.2], t_end) is None
+    assert vp.settling_after(t[t < 1.2], x[t < 1.2], t_end) is None
 
 
 def test_prediction_measures_the_reduced_model_like_the_drake_run(design):
-    p = vf.prediction(design)
+    p = vp.prediction(design)
     K = design.stiffness[1]
     # At the goal the series springs (filter, PD) carry F_d: e = F_d (1/K + 1/Kp).
     assert p["reduced_model"]["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=1e-3)
@@ -57,7 +59,7 @@ def test_face_sits_the_requested_gap_ahead_of_the_tool_tip(design):
 
     base = design.apply_to(load_scenario("clamping"))
     gap = 0.0314  # [m]
-    cfg = vf.place_face(base, gap)
+    cfg = vr.place_face(base, gap)
     station = build_station(cfg)
     context = station.diagram.CreateDefaultContext()
     sg_context = station.scene_graph.GetMyContextFromRoot(context)
@@ -108,7 +110,7 @@ def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit(design):
 def test_default_design_holds_35_N_in_the_full_drake_scenarios(design):
     v = vf.verify_design(design, workers=2)
     runs = v.verified["runs"]
-    assert set(runs) == set(vf.SCENARIOS) and not v.diverged
+    assert set(runs) == set(vr.SCENARIOS) and not v.diverged
     assert v.verified["peak_contact_force_N"] < 35.0 and v.within_limit
     K = design.stiffness[1]
     # Goal offset: series springs (filter + PD) carrying F_d = 2 N.
