@@ -37,6 +37,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, Mult
 
 from hrisafe.codegen import compile_kernel
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
+from hrisafe.systems import kernel_laws as kl
 from hrisafe.systems import loop_kernels as lk
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
@@ -170,41 +171,41 @@ def _ports(controller, inputs, joint_torque) -> LoopPorts:
 def _pd_kernel_system(builder, actuator, kwargs):
     """The PD as its own kernel system: (ports, bus output)."""
     gains = PdGains.resolve(**kwargs)
-    memory0 = lk.initial_memory(actuator, gains, None)[: lk.PD_MEMORY.size]
+    memory0 = lk.initial_memory(actuator, gains, None)[: kl.PD_MEMORY.size]
     kernel = builder.AddSystem(
         lk.KernelSystem(
-            compile_kernel(lk.pd_kernel_function()),
+            compile_kernel(kl.pd_kernel_function()),
             memory0,
             gains.vector(),
             TIME_STEP,
             initialize=True,
         )
     )
-    gather = builder.AddSystem(Multiplexer(lk.PD_INPUT.sizes()))
+    gather = builder.AddSystem(Multiplexer(kl.PD_INPUT.sizes()))
     builder.Connect(gather.get_output_port(0), kernel.get_input_port(0))
-    split = builder.AddSystem(Demultiplexer(lk.PD_MEMORY.sizes()))
+    split = builder.AddSystem(Demultiplexer(kl.PD_MEMORY.sizes()))
     builder.Connect(kernel.get_output_port(0), split.get_input_port(0))
-    field = lk.PD_MEMORY.fields.index
+    field = kl.PD_MEMORY.fields.index
     ports = _ports(kernel, gather, split.get_output_port(field("tau")))
     return ports, split.get_output_port(field("bus"))
 
 
 def _add_estimator_kernel(builder, actuator, bus, joint_torque) -> None:
     settings = lk.EstimatorSettings()
-    start = lk.PD_MEMORY.size  # the loop's memory: the PD's, then the estimator's
+    start = kl.PD_MEMORY.size  # the loop's memory: the PD's, then the estimator's
     memory0 = lk.initial_memory(actuator, PdGains.resolve(), None)[
-        start : start + lk.EST_MEMORY.size
+        start : start + kl.EST_MEMORY.size
     ]
     kernel = builder.AddSystem(
         lk.KernelSystem(
-            compile_kernel(lk.estimator_kernel_function()),
+            compile_kernel(kl.estimator_kernel_function()),
             memory0,
             settings.vector(actuator, TIME_STEP),
             TIME_STEP,
             initialize=False,
         )
     )
-    gather = builder.AddSystem(Multiplexer(lk.EST_INPUT.sizes()))
+    gather = builder.AddSystem(Multiplexer(kl.EST_INPUT.sizes()))
     builder.Connect(bus, gather.get_input_port(0))
     builder.Connect(joint_torque, gather.get_input_port(1))
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(NUM_JOINTS)))
