@@ -20,7 +20,7 @@ its parts. The checks:
   limit (the design's limit for the design's own runs, else the run's own ``force_limit_N``);
   the run's stop threshold at or below that limit; no sustained oscillation; the ISO/TS
   15066 force and pressure limits per contact episode of its log
-  (:func:`hrisafe.analysis.iso15066.assess_run`); the task speed within Annex A's limit; a
+  (:func:`hrisafe.analysis.iso15066_runs.assess_run`); the task speed within Annex A's limit; a
   free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
   and, for the design's own runs, the designed gains and the record's copy of the run.
 
@@ -33,7 +33,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from hrisafe.analysis import iso15066
+from hrisafe.analysis import iso15066, iso15066_runs
 from hrisafe.analysis.run_checks import (  # noqa: F401 (the run's records, re-exported)
     Check,
     RegionAssessment,
@@ -277,7 +277,7 @@ def _pressure_checks(peaks: Mapping, region) -> list[Check]:
     ]
     if not episodes:
         return []
-    result = iso15066.assess_episodes(episodes, region)
+    result = iso15066_runs.assess_episodes(episodes, region)
     judged = [e for e in result.episodes if e.force_limit_N is not None]  # else: not permitted
     if not judged:
         return []

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hrisafe.analysis import iso15066
+from hrisafe.analysis import iso15066_limits, iso15066_runs
 from hrisafe.config import ScenarioConfig
 from hrisafe.errors import HrisafeError
 from hrisafe.formatting import fmt
@@ -88,8 +88,8 @@ class RegionAssessment:
     region: str | None
     table: str | None
     basis: str  # where the region came from
-    assessment: iso15066.RunAssessment | None = None
-    limits: iso15066.RegionLimits | None = None
+    assessment: iso15066_runs.RunAssessment | None = None
+    limits: iso15066_limits.RegionLimits | None = None
     error: str | None = None
     speed: float | None = None  # [m/s] the task speed (trajectory.speed)
 
@@ -105,7 +105,7 @@ def design_limits(design: Mapping) -> dict[str, float]:
 
 
 def speed_check(who: str, speed: float, region: str, table: str, source: str) -> Check:
-    v_max = iso15066.region_limits(region, table=table, operational_mass=False).max_speed_m_s
+    v_max = iso15066_limits.region_limits(region, table=table, operational_mass=False).max_speed_m_s
     return Check(
         f"{who}: task speed {fmt(speed, 'm/s')} within the Annex A speed limit "
         f"{fmt(v_max, 'm/s')} of {region}"
@@ -156,10 +156,10 @@ def assess_region(run: RunEvidence, design: Mapping | None = None) -> RegionAsse
         ra.error = "no log to assess"
         return ra
     try:
-        ra.assessment = iso15066.assess_run(
+        ra.assessment = iso15066_runs.assess_run(
             run.log["time"], body_force(run.log), region, table=table
         )
-        ra.limits = iso15066.region_limits(region, table=table, operational_mass=False)
+        ra.limits = iso15066_limits.region_limits(region, table=table, operational_mass=False)
     except HrisafeError as err:
         ra.error = " ".join(str(err).split())
     return ra

@@ -21,7 +21,7 @@ import json
 
 import numpy as np
 
-from hrisafe.analysis import iso15066
+from hrisafe.analysis import iso15066, iso15066_limits
 from hrisafe.errors import ParameterError, require_positive
 from hrisafe.models import gen3
 from hrisafe.models.body_regions import DEFAULT_TABLE, TABLES, load_table, table_source
@@ -68,7 +68,7 @@ def parse_direction(text: str) -> np.ndarray:
     if len(values) != 3:
         raise ParameterError(f"--direction must be three numbers x,y,z; got {text!r}")
     try:
-        return iso15066.unit_direction(values)
+        return iso15066_limits.unit_direction(values)
     except ParameterError:
         raise ParameterError(
             f"--direction must be a non-zero finite vector; got {text!r}"
@@ -81,12 +81,14 @@ def run(args: argparse.Namespace) -> int:
         require_positive("--effective-mass", args.effective_mass)
     u = parse_direction(args.direction)
     regions = load_table(args.table)  # raises UnknownNameError for a bad table
-    m_u = iso15066.operational_space_mass(u, payload=payload)
+    m_u = iso15066_limits.operational_space_mass(u, payload=payload)
     kwargs = dict(table=args.table, effective_mass=args.effective_mass, operational_mass=m_u)
     if args.region is not None:
-        limits = [iso15066.region_limits(args.region, None, payload, u, **kwargs)]
+        limits = [iso15066_limits.region_limits(args.region, None, payload, u, **kwargs)]
     else:
-        limits = [iso15066.region_limits(r, None, payload, u, **kwargs) for r in regions.values()]
+        limits = [
+            iso15066_limits.region_limits(r, None, payload, u, **kwargs) for r in regions.values()
+        ]
     if args.json:
         print(json.dumps([lim.to_dict() for lim in limits], indent=2, allow_nan=False))
     else:

@@ -303,8 +303,8 @@ def tool_tip_operational_mass(plant: MultibodyPlant, plant_context, gen3: Gen3, 
     the sphere's contact point is that of its centre, whatever the sphere's rotation.
 
     ``plant`` must hold only the Gen3 (e.g. from ``make_gen3_plant``), positioned in
-    ``plant_context``. :func:`hrisafe.analysis.iso15066.operational_space_mass` is the same at
-    the flange origin, 0.04 m behind the tip's leading point.
+    ``plant_context``. :func:`hrisafe.analysis.iso15066_limits.operational_space_mass` is the
+    same at the flange origin, 0.04 m behind the tip's leading point.
     """
     from pydrake.multibody.tree import JacobianWrtVariable
 

@@ -1,6 +1,6 @@
 """The ISO/TS 15066 pages: each run's contact episodes against its body region, and Annex A.
 
-The episodes come from :func:`hrisafe.analysis.iso15066.assess_run` (through the one
+The episodes come from :func:`hrisafe.analysis.iso15066_runs.assess_run` (through the one
 assessment); the Annex A table of every body-region table used lists each region's force,
 speed, energy and pressure limits with the table's citation.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from hrisafe.analysis import iso15066
+from hrisafe.analysis import iso15066_limits
 from hrisafe.analysis.assessment import RegionAssessment
 from hrisafe.analysis.iso15066 import TRANSIENT
 from hrisafe.models import gen3
@@ -31,8 +31,8 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
         "into contact episodes, each classified transient or quasi-static (IFA definitions), "
         "and checked against the body region's limit for its kind: force, and the mean "
         "pressure under the spherical tool tip at the peak force (ISO/TS 15066 Annex A; "
-        "hrisafe.analysis.iso15066.assess_run). Margin = limit - value; a run passes when every "
-        "episode passes (also when there was no contact).",
+        "hrisafe.analysis.iso15066_runs.assess_run). Margin = limit - value; a run passes when "
+        "every episode passes (also when there was no contact).",
         size=8,
     )
     groups: dict[tuple, list[RegionAssessment]] = {}
@@ -122,7 +122,7 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
 def add_annex_a_page(doc: Document, table: str, highlight: set[str]) -> None:
     """Add the Annex A limits of ``table``, the regions in ``highlight`` marked."""
     doc.new_page(f"{ANNEX_A}: {table}")
-    limits = iso15066.all_region_limits(table)
+    limits = iso15066_limits.all_region_limits(table)
     m_r = limits[0].robot_effective_mass_kg if limits else None
     doc.paragraph(
         "Permissible force, relative speed and energy per body region from ISO/TS 15066 "

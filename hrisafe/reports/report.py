@@ -18,11 +18,11 @@ long sections continue on pages titled ``<title> (continued)``):
    and the force limit as two lines, the peak, the force held after a stop); joint torques, one
    panel per actuator size with its limit; the largest torque per joint against its limit.
 5. ``ISO/TS 15066 assessment``: each run's contact force trace assessed against the run's body
-   region with :func:`hrisafe.analysis.iso15066.assess_run` (per region, per contact episode,
+   region with :func:`hrisafe.analysis.iso15066_runs.assess_run` (per region, per contact episode,
    pass/fail), and the task speed against the region's Annex A speed limit.
 6. ``Annex A limits: <table>`` per body-region table used: every region's force, speed, energy
-   and pressure limits (:func:`hrisafe.analysis.iso15066.all_region_limits`), with the table's
-   citation.
+   and pressure limits (:func:`hrisafe.analysis.iso15066_limits.all_region_limits`), with the
+   table's citation.
 7. ``Appendix: configurations``: provenance (date, command, package versions, the sha256 of
    every resolved config), then every ``scenario.yaml`` and ``design.yaml`` with its numbers
    printed by :func:`hrisafe.reports.formatting.fmt`.

@@ -12,6 +12,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlan
 from pydrake.multibody.tree import JacobianWrtVariable, RotationalInertia, SpatialInertia
 
 from hrisafe.analysis import iso15066 as iso
+from hrisafe.analysis import iso15066_limits, iso15066_runs
 from hrisafe.errors import ParameterError, UnknownNameError
 from hrisafe.models import gen3
 
@@ -37,7 +38,7 @@ def test_reduced_mass_neck_by_hand():
 
 
 def test_back_shoulders_limits_by_hand():
-    lim = iso.region_limits("back_shoulders", operational_mass=False)
+    lim = iso15066_limits.region_limits("back_shoulders", operational_mass=False)
     # F_tr = 2 * 210 = 420 N (Table A.2), k = 35 N/mm = 35000 N/m (Table A.3), m_H = 40 kg.
     assert lim.transient_force_N == 420.0
     assert lim.spring_constant_N_per_m == 35000.0
@@ -53,7 +54,9 @@ def test_back_shoulders_limits_by_hand():
 
 
 def test_thesis_larynx_limits_by_hand():
-    lim = iso.region_limits("neck_front_larynx", table="thesis_table_1", operational_mass=False)
+    lim = iso15066_limits.region_limits(
+        "neck_front_larynx", table="thesis_table_1", operational_mass=False
+    )
     # IMF = 35 N, CC = 10 N/mm = 10000 N/m (thesis Table 1); m_H = 1.2 kg (neck, Table A.3).
     # E = 35^2 / (2 * 10000) = 1225 / 20000 = 0.06125 J
     assert lim.energy_limit_J == pytest.approx(0.06125, abs=1e-12)
@@ -76,7 +79,7 @@ TABLE_A4_DERIVED = {
 
 
 def test_energy_limits_and_energy_balance_for_all_regions():
-    limits = {lim.region: lim for lim in iso.all_region_limits(operational_mass=False)}
+    limits = {lim.region: lim for lim in iso15066_limits.all_region_limits(operational_mass=False)}
     for name, energy in TABLE_A4_DERIVED.items():
         lim = limits[name]
         assert lim.energy_limit_J == pytest.approx(energy, rel=1e-12)
@@ -99,12 +102,14 @@ def test_energy_and_speed_formulas():
 
 
 def test_effective_mass_override_and_payload():
-    lim = iso.region_limits("chest", effective_mass=10.0, operational_mass=False)
+    lim = iso15066_limits.region_limits("chest", effective_mass=10.0, operational_mass=False)
     # mu = 40 * 10 / 50 = 8 kg; v = 280 / sqrt(8 * 25000) = 280 / 447.214 = 0.626099 m/s
     assert lim.robot_effective_mass_kg == 10.0 and lim.moving_mass_kg is None
     assert lim.reduced_mass_kg == pytest.approx(8.0)
     assert lim.max_speed_m_s == pytest.approx(280 / math.sqrt(200000.0), rel=1e-12)
-    lim = iso.region_limits("chest", robot_mass=8.0, payload=1.0, operational_mass=False)
+    lim = iso15066_limits.region_limits(
+        "chest", robot_mass=8.0, payload=1.0, operational_mass=False
+    )
     assert lim.robot_effective_mass_kg == 5.0  # 8 / 2 + 1
 
 
@@ -164,23 +169,25 @@ def test_operational_space_mass_matches_forward_dynamics(u, q):
     u_hat = np.asarray(u) / np.linalg.norm(u)
     a = _flange_acceleration_under_unit_force(u_hat, q)
     expected = 1.0 / float(u_hat @ a)  # m_u = F / (u . a) with |F| = 1 N
-    assert iso.operational_space_mass(u, q=q) == pytest.approx(expected, rel=1e-8)
+    assert iso15066_limits.operational_space_mass(u, q=q) == pytest.approx(expected, rel=1e-8)
 
 
 def test_operational_space_mass_with_payload_matches_welded_body():
     u = np.array([0.0, 1.0, 0.0])
     a = _flange_acceleration_under_unit_force(u, gen3.HOME_Q, payload=1.5)
-    assert iso.operational_space_mass(u, payload=1.5) == pytest.approx(1.0 / (u @ a), rel=1e-8)
+    assert iso15066_limits.operational_space_mass(u, payload=1.5) == pytest.approx(
+        1.0 / (u @ a), rel=1e-8
+    )
     # With L the 3x3 operational-space inertia, a point mass adds m_L I to L (Woodbury), so
     # f(m) = 1 / (u^T (L + m I)^-1 u) has f' = f^2 u^T (L + m I)^-2 u >= 1 (Cauchy-Schwarz):
     # the payload adds at least m_L (exactly m_L along an eigenvector of L).
-    m0 = iso.operational_space_mass(u)
-    assert iso.operational_space_mass(u, payload=1.5) >= m0 + 1.5 - 1e-9
+    m0 = iso15066_limits.operational_space_mass(u)
+    assert iso15066_limits.operational_space_mass(u, payload=1.5) >= m0 + 1.5 - 1e-9
 
 
 def test_operational_space_mass_includes_reflected_rotor_inertia():
-    bare = iso.operational_space_mass((0, 1, 0), actuator=gen3.ActuatorModel.bare())
-    assert iso.operational_space_mass((0, 1, 0)) > bare * 1.2
+    bare = iso15066_limits.operational_space_mass((0, 1, 0), actuator=gen3.ActuatorModel.bare())
+    assert iso15066_limits.operational_space_mass((0, 1, 0)) > bare * 1.2
 
 
 # --- pressure under the spherical tool tip ---------------------------------------------------
@@ -230,19 +237,19 @@ def test_pressure_limited_force_inverts_pressure(p_lim, k):
 def test_temple_pressure_exceeded_at_any_force():
     # k / (2 pi R) = 150000 / (2 pi 0.02) = 1.19366e6 Pa = 119.4 N/cm^2 > temple 110 N/cm^2
     assert iso.pressure_limited_force(110.0, 150000.0) == 0.0
-    lim = iso.region_limits("skull_forehead", operational_mass=False)
+    lim = iso15066_limits.region_limits("skull_forehead", operational_mass=False)
     assert lim.pressure_body_area == "temple"
     assert lim.quasi_static_pressure_limited_force_N == 0.0
     assert not lim.pressure_ok_at_quasi_static_force_limit
     assert "exceeds" in lim.note
-    forehead = iso.region_limits(
+    forehead = iso15066_limits.region_limits(
         "skull_forehead", body_area="middle_of_forehead", operational_mass=False
     )
     assert forehead.pressure_ok_at_quasi_static_force_limit
 
 
 def test_transient_pressure_limit_is_twice_quasi_static():
-    lim = iso.region_limits("chest", operational_mass=False)
+    lim = iso15066_limits.region_limits("chest", operational_mass=False)
     assert lim.pressure_body_area == "sternum"
     assert lim.quasi_static_pressure_limit_N_per_cm2 == 120.0
     assert lim.transient_pressure_limit_N_per_cm2 == 240.0
@@ -258,7 +265,7 @@ def _episode(kind, peak, t0=0.0):
 
 
 def test_assess_episodes_pass_and_fail_on_chest():
-    run = iso.assess_episodes(
+    run = iso15066_runs.assess_episodes(
         [_episode("quasi_static", 100.0), _episode("transient", 300.0, 1.0)], "chest"
     )
     qs, tr = run.episodes
@@ -278,18 +285,20 @@ def test_assess_episodes_pass_and_fail_on_chest():
 
 
 def test_assess_episodes_transient_on_neck_not_permitted():
-    run = iso.assess_episodes([_episode("transient", 10.0)], "neck")
+    run = iso15066_runs.assess_episodes([_episode("transient", 10.0)], "neck")
     (ep,) = run.episodes
     assert not ep.passed and ep.force_limit_N is None and ep.force_ratio == math.inf
     assert "not permitted" in ep.note
-    assert iso.assess_episodes([_episode("quasi_static", 10.0)], "neck").passed
-    assert iso.assess_episodes([], "neck").passed
+    assert iso15066_runs.assess_episodes([_episode("quasi_static", 10.0)], "neck").passed
+    assert iso15066_runs.assess_episodes([], "neck").passed
 
 
 def test_assess_episodes_thesis_table_uses_psp():
     # belly: CSF 110 N, PSP 35 N/cm^2, CC 10 N/mm. 100 N: d = 0.01 m,
     # A = pi 0.01 0.03 = 9.42478e-4 m^2, p = 106103 Pa = 10.61 N/cm^2 <= 35
-    run = iso.assess_episodes([_episode("quasi_static", 100.0)], "belly", table="thesis_table_1")
+    run = iso15066_runs.assess_episodes(
+        [_episode("quasi_static", 100.0)], "belly", table="thesis_table_1"
+    )
     assert run.passed and run.pressure_body_area == "psp"
     assert run.episodes[0].peak_pressure_N_per_cm2 == pytest.approx(10.6103, abs=1e-3)
 
@@ -305,20 +314,22 @@ def test_assess_run_on_synthetic_traces():
     hit = (t >= 0.5) & (t <= 0.6)
     f[hit] = np.maximum(300.0 * (1.0 - np.abs(t[hit] - 0.55) / 0.05), 0.0)
     f[(t >= 1.2) & (t < 2.4)] = 100.0
-    ok = iso.assess_run(t, f, "back_shoulders", contact_threshold=5.0)
+    ok = iso15066_runs.assess_run(t, f, "back_shoulders", contact_threshold=5.0)
     kinds = [e.kind for e in ok.episodes]
     assert kinds == ["transient", "quasi_static"]
     assert ok.episodes[0].peak_force_N == pytest.approx(300.0, abs=1.0)
     assert ok.passed  # 300 <= 420 N transient, 100 <= 210 N quasi-static
     # Same trace on the chest with a 150 N plateau: quasi-static limit 140 N is broken.
     f2 = np.where(f == 100.0, 150.0, f)
-    bad = iso.assess_run(t, np.column_stack([f2, 0 * f2, 0 * f2]), "chest", contact_threshold=5.0)
+    bad = iso15066_runs.assess_run(
+        t, np.column_stack([f2, 0 * f2, 0 * f2]), "chest", contact_threshold=5.0
+    )
     # 300 N > 2 x 140 = 280 N transient, and 150 N > 140 N quasi-static (Table A.2).
     assert [e.passed for e in bad.episodes] == [False, False] and not bad.passed
     # A signed force component gives the same episodes as its magnitude.
-    assert iso.assess_run(t, -f, "back_shoulders", contact_threshold=5.0) == ok
+    assert iso15066_runs.assess_run(t, -f, "back_shoulders", contact_threshold=5.0) == ok
     # The impact on the neck: transient contact not permitted there; the plateau passes.
-    neck = iso.assess_run(t, f, "neck", contact_threshold=5.0)
+    neck = iso15066_runs.assess_run(t, f, "neck", contact_threshold=5.0)
     assert [e.passed for e in neck.episodes] == [False, True] and not neck.passed
     assert neck.episodes[0].force_limit_N is None
     assert bad.episodes[-1].force_margin_N == pytest.approx(-10.0)
@@ -329,22 +340,22 @@ def test_assess_run_on_synthetic_traces():
 
 def test_bad_input_names_the_parameter():
     with pytest.raises(ParameterError, match="payload must be >= 0; got -1"):
-        iso.region_limits("chest", payload=-1.0)
+        iso15066_limits.region_limits("chest", payload=-1.0)
     with pytest.raises(ParameterError, match="effective_mass must be > 0"):
-        iso.region_limits("chest", effective_mass=0.0)
+        iso15066_limits.region_limits("chest", effective_mass=0.0)
     with pytest.raises(ParameterError, match="direction must be a non-zero"):
-        iso.operational_space_mass((0, 0, 0))
+        iso15066_limits.operational_space_mass((0, 0, 0))
     with pytest.raises(ParameterError, match="direction must have length 3"):
-        iso.operational_space_mass((0, 1))
+        iso15066_limits.operational_space_mass((0, 1))
     with pytest.raises(UnknownNameError, match="unknown body region 'nek'"):
-        iso.region_limits("nek")
+        iso15066_limits.region_limits("nek")
     with pytest.raises(UnknownNameError, match="sternum"):
-        iso.region_limits("chest", body_area="forehead", operational_mass=False)
+        iso15066_limits.region_limits("chest", body_area="forehead", operational_mass=False)
     with pytest.raises(ParameterError, match="kind must be"):
-        iso.assess_episodes([_episode("impact", 1.0)], "chest")
+        iso15066_runs.assess_episodes([_episode("impact", 1.0)], "chest")
     with pytest.raises(ParameterError, match="relative_speed must be a finite number"):
         iso.transferred_energy(1.0, float("nan"))
     with pytest.raises(ParameterError, match="spring_constant must be > 0"):
         iso.max_relative_speed(10.0, 1.0, -5.0)
     with pytest.raises(ParameterError, match="times must be strictly increasing"):
-        iso.assess_run([0.0, 0.0, 1.0], [0.0, 1.0, 2.0], "chest")
+        iso15066_runs.assess_run([0.0, 0.0, 1.0], [0.0, 1.0, 2.0], "chest")

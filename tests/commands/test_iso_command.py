@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from hrisafe.analysis import iso15066
+from hrisafe.analysis import iso15066_limits
 from hrisafe.cli import main
 from hrisafe.models.body_regions import region_names
 
@@ -19,7 +19,7 @@ def _json(capsys, *argv):
 def test_json_all_regions_match_analysis(capsys):
     rows = _json(capsys)
     assert [r["region"] for r in rows] == list(region_names("iso_ts_15066"))
-    expected = {lim.region: lim.to_dict() for lim in iso15066.all_region_limits()}
+    expected = {lim.region: lim.to_dict() for lim in iso15066_limits.all_region_limits()}
     for row in rows:
         for key in ("max_speed_m_s", "energy_limit_J", "quasi_static_force_N", "transient_force_N"):
             assert key in row
@@ -55,7 +55,7 @@ def test_payload_effective_mass_direction_and_table(capsys):
     (row,) = _json(capsys, "--region", "chest", "--payload", "0.5")
     assert row["robot_effective_mass_kg"] == pytest.approx(6.4915 / 2 + 0.5)
     assert row["operational_space_mass_kg"] == pytest.approx(
-        iso15066.operational_space_mass((0, 1, 0), payload=0.5), rel=1e-12
+        iso15066_limits.operational_space_mass((0, 1, 0), payload=0.5), rel=1e-12
     )
     (row,) = _json(capsys, "--region", "chest", "--effective-mass", "10")
     # mu = 40 * 10 / 50 = 8 kg; v = 280 / sqrt(8 * 25000)
@@ -64,7 +64,7 @@ def test_payload_effective_mass_direction_and_table(capsys):
     (row,) = _json(capsys, "--region", "chest", "--direction", "0,0,2")
     assert row["direction"] == [0.0, 0.0, 1.0]
     assert row["operational_space_mass_kg"] == pytest.approx(
-        iso15066.operational_space_mass((0, 0, 1)), rel=1e-12
+        iso15066_limits.operational_space_mass((0, 0, 1)), rel=1e-12
     )
     (row,) = _json(capsys, "--table", "thesis_table_1", "--region", "neck_front_larynx")
     # IMF 35 N, CC 10 N/mm: E = 35^2 / (2 * 10000) = 0.06125 J
