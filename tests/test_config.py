@@ -240,7 +240,7 @@ def test_schema_check_handles_sections_a_new_engineer_may_add():
     # Lists of any length, lists of sections and optional sections are checked by the same walk.
     import dataclasses as dc
 
-    from hrisafe.config import _checked_mapping
+    from hrisafe.config.schema import checked_mapping
 
     @dc.dataclass
     class Person:
@@ -252,11 +252,11 @@ def test_schema_check_handles_sections_a_new_engineer_may_add():
         offsets: list[float] = dc.field(default_factory=list)  # [m], any length
         seed: int | None = None
 
-    ok = _checked_mapping(World, {"people": [{"mass": "8e1"}], "offsets": [1, 2]}, "world.")
+    ok = checked_mapping(World, {"people": [{"mass": "8e1"}], "offsets": [1, 2]}, "world.")
     assert ok == {"people": [{"mass": 80.0}], "offsets": [1.0, 2.0]}
     with pytest.raises(ConfigError, match=r"world\.people\[0\]\.mass must be a number"):
-        _checked_mapping(World, {"people": [{"mass": "heavy"}]}, "world.")
+        checked_mapping(World, {"people": [{"mass": "heavy"}]}, "world.")
     with pytest.raises(ConfigError, match=r"world\.offsets must be a list; got 3"):
-        _checked_mapping(World, {"offsets": 3}, "world.")
+        checked_mapping(World, {"offsets": 3}, "world.")
     with pytest.raises(ConfigError, match=r"world\.seed must be an integer; got 'x'"):
-        _checked_mapping(World, {"seed": "x"}, "world.")
+        checked_mapping(World, {"seed": "x"}, "world.")
