@@ -5,10 +5,10 @@ the schema the layers are checked against (:mod:`hrisafe.config.schema`) and mer
 (:mod:`hrisafe.config.layers`). Each section checks its bounds with the ``require_*`` rules of
 :mod:`hrisafe.errors`.
 
-
 Defaults reproduce the thesis's set-up: Cartesian PD gains of section 6 (Kp = 1800 position,
 200 orientation; Kd from eqs. 5.9-5.10), virtual mass 2 kg (Table 7), the final admittance design
 of section 6.2.3 (B = 25 N s/m, K = 150 N/m), the 35 N stop of section 6.2.2, and the
+move-to-position task of section 6.2 (p_home -> p_desired along -y at 3 cm/s).
 """
 
 import dataclasses as dc
