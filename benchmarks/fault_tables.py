@@ -15,6 +15,7 @@ from pathlib import Path
 from hrisafe.analysis.campaign import run_campaign
 from hrisafe.analysis.uncertainty import UncertaintySet
 from hrisafe.commands.verify import design_scenarios
+from hrisafe.optimization.design_io import load_design
 
 #: The faults, each alone: (row label, config values).
 FAULTS = (
@@ -40,7 +41,7 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", default="runs/fault_tables")
     args = parser.parse_args(argv)
-    scenarios, _ = design_scenarios(Path(args.design_dir))
+    scenarios = design_scenarios(load_design(Path(args.design_dir), what="DESIGN_DIR"))
     scenarios = [s for s in scenarios if s.config.human.mode != "none"]
     faults = UncertaintySet("single_faults", "each fault alone", (), dict(FAULTS))
     result = run_campaign(

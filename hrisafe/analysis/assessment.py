@@ -24,8 +24,10 @@ its parts. The checks:
   free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
   and, for the design's own runs, the designed gains and the record's copy of the run.
 
-A campaign of many runs calls :func:`assess` once with all of them (or :func:`run_checks` per
-run, to aggregate as it goes).
+* **a campaign** (``campaign``, the facts of ``campaign.json``): no violation in the nominal
+  world or a corner, none in the sampled worlds, no missed or false stop, every run finished and
+  passing its own run checks (:func:`run_checks`, applied per run in the campaign's workers),
+  every planned world run (:mod:`hrisafe.analysis.campaign_checks`).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from hrisafe.analysis import iso15066
+from hrisafe.analysis.campaign_checks import campaign_checks
 from hrisafe.analysis.run_checks import (  # noqa: F401 (the run's records, re-exported)
     Check,
     RegionAssessment,
@@ -109,14 +112,16 @@ def assess(
     runs: Sequence[RunEvidence] = (),
     *,
     design_yaml_hash: str | None = None,
+    campaign: Mapping | None = None,
 ) -> Assessment:
-    """The one verdict over a design record and runs (module docstring).
+    """The one verdict over a design record, runs and a campaign (module docstring).
 
     Args:
         design: the design record (``design.json``), or None (runs only).
         runs: the runs to judge; those with ``in_design`` are the design's own.
         design_yaml_hash: sha256 of the design.yaml read beside the record (checked against
             the record's ``config_hash``); None: not checked.
+        campaign: a campaign's summary (``campaign.json``), or None.
 
     Returns:
         The :class:`Assessment`.
@@ -130,6 +135,8 @@ def assess(
         region = assess_region(run, design)
         regions.append(region)
         checks += run_checks(run, region, design)
+    if campaign is not None:
+        checks += campaign_checks(campaign)
     return Assessment(overall(checks), checks, regions)
 
 

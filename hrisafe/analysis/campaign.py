@@ -19,6 +19,13 @@ which k violate (in any scenario), P(violation) <= ``violation_probability_bound
 confidence ``1 - beta`` (the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are
 checked, not counted: a violation in any corner fails the campaign whatever the bound.
 
+Each run is also judged by the run checks every verification run gets
+(:func:`hrisafe.analysis.run_checks.run_checks`: divergence, the body-region force limit,
+oscillation, ISO/TS 15066 force and pressure per contact episode, speed), in the worker, on its
+log. The verdict is :func:`hrisafe.analysis.assessment.assess` over the design's record, its own
+verification runs and these facts (:mod:`hrisafe.analysis.campaign_checks`), so a campaign is
+never more optimistic than the design it verifies.
+
 Determinism: a run's config depends only on (design, uncertainty set, seed, world), never on
 the number of workers or the order runs finish in, and rows are written in plan order; the
 table omits wall-clock figures, so the same seed gives the same CSV bytes.
@@ -35,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from hrisafe.analysis.assessment import RunEvidence, assess, run_checks
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
 from hrisafe.analysis.uncertainty import UncertaintySet, World, violation_bound
 from hrisafe.config import ScenarioConfig, dump_scenario
@@ -72,6 +80,7 @@ METRICS = (
     "max_tracking_error_m",
     "diverged",
     "rerun_full",
+    "failed_checks",
 )
 
 
@@ -180,10 +189,12 @@ def judge_log(log: Mapping[str, np.ndarray], summary: Mapping, threshold: float)
 
 @dc.dataclass(frozen=True)
 class CampaignRunner:
-    """The worker's runner: simulate, judge the log, re-run a shortened run at full length if its
-    peak came in its last :data:`INCONCLUSIVE_TAIL` (picklable; the sweep engine sends it)."""
+    """The worker's runner: simulate, judge the log (the stop, and the run checks against the
+    design record), re-run a shortened run at full length if its peak came in its last
+    :data:`INCONCLUSIVE_TAIL` (picklable; the sweep engine sends it)."""
 
     full_durations: dict  # scenario name -> full duration [s] or None
+    design: Mapping | None = None  # the design record (design.json) the runs are judged with
 
     def __call__(self, cfg: ScenarioConfig) -> dict:
         from hrisafe.diagrams.simulate import run_scenario
@@ -201,12 +212,15 @@ class CampaignRunner:
             rerun = True
         s = result.summary
         threshold = cfg.safety.stop_threshold if cfg.safety.stop else math.inf
+        evidence = RunEvidence.from_run(result, in_design=False)
+        failed = [c.what for c in run_checks(evidence, design=self.design) if c.passed is False]
         return {
             "peak_body_force_N": s.get("peak_body_force_N"),
             "peak_estimated_force_N": s.get("peak_estimated_force_N"),
             "max_tracking_error_m": s.get("max_tracking_error_m"),
             "diverged": bool(s.get("diverged")),
             "rerun_full": rerun,
+            "failed_checks": "; ".join(failed),
             **judge_log(result.log, s, threshold),
         }
 
@@ -291,9 +305,18 @@ def scenario_summary(rows: Sequence[dict]) -> dict:
     }
 
 
-def campaign_verdict(parts: Mapping[str, bool]) -> str:
-    """PASS only if every part holds: never more optimistic than any of them."""
-    return "PASS" if parts and all(parts.values()) else "FAIL"
+def _fails(row: dict) -> bool:
+    """A run that counts against the design: a violation, a failed run or a failed run check."""
+    return bool(row["violation"]) or _bad(row) or bool(row.get("failed_checks"))
+
+
+def _violation_entry(row: dict) -> dict:
+    return {
+        "scenario": row["scenario"],
+        "world": row["world"],
+        "peak_body_force_N": row["peak_body_force_N"],
+        "limit_N": row["limit_N"],
+    }
 
 
 def summarize_campaign(
@@ -303,39 +326,48 @@ def summarize_campaign(
     confidence: float,
     uncertainty: UncertaintySet,
     seed: int,
-    design_ok: bool | None = None,
+    design: Mapping | None = None,
+    evidence: Sequence[RunEvidence] = (),
+    design_yaml_hash: str | None = None,
 ) -> dict:
-    """campaign.json: per scenario figures, the probability bound and the verdict."""
+    """campaign.json: per scenario figures, the probability bound, and the verdict of
+    :func:`hrisafe.analysis.assessment.assess` over the design record, its own verification
+    runs (``evidence``) and these facts."""
     beta = 1.0 - confidence
     names = list(dict.fromkeys(r["scenario"] for r in rows))
     per_scenario = {n: scenario_summary([r for r in rows if r["scenario"] == n]) for n in names}
     sampled = [r for r in rows if r["sample"] is not None]
-    violating = {r["sample"] for r in sampled if r["violation"] or _bad(r)}
     corners = [r for r in rows if r["sample"] is None]
     n = len({r["sample"] for r in sampled})
-    k = len(violating)
-    parts = {
-        "no_violation_in_corners": not any(r["violation"] for r in corners),
-        "no_violation_in_samples": k == 0,
-        "no_missed_stop": not any(r["missed_stop"] for r in rows),
-        "every_run_finished": not any(_bad(r) for r in rows),
-        "all_planned_runs_done": n == samples,
-    }
-    if design_ok is not None:
-        parts["design_verified"] = bool(design_ok)
-    return {
+    k = len({r["sample"] for r in sampled if _fails(r)})
+    summary = {
         "uncertainty_set": uncertainty.name,
         "seed": int(seed),
         "samples": n,
+        "planned_samples": int(samples),
         "corners": len({r["world"] for r in corners}),
         "runs": len(rows),
         "scenarios": per_scenario,
+        "corner_violations": [_violation_entry(r) for r in corners if r["violation"]],
+        "sample_violations": [_violation_entry(r) for r in sampled if r["violation"]],
+        "runs_failing_checks": [
+            {
+                "run": r["run"],
+                "scenario": r["scenario"],
+                "world": r["world"],
+                "failed": r["failed_checks"],
+            }
+            for r in rows
+            if r.get("failed_checks")
+        ],
         "violating_samples": k,
         "violation_probability_bound": violation_bound(n, k, beta) if n else 1.0,
         "confidence": confidence,
-        "parts": parts,
-        "verdict": campaign_verdict(parts),
     }
+    verdict = assess(design, evidence, design_yaml_hash=design_yaml_hash, campaign=summary)
+    summary["assessment"] = verdict.to_dict()
+    summary["verdict"] = verdict.verdict
+    return summary
 
 
 # ----------------------------------------------------------------------------------------------
@@ -354,10 +386,16 @@ def run_campaign(
     resume: bool = False,
     confidence: float = DEFAULT_CONFIDENCE,
     progress: bool = True,
-    design_ok: bool | None = None,
+    design: Mapping | None = None,
+    evidence: Sequence[RunEvidence] = (),
+    design_yaml_hash: str | None = None,
     worst_run_folder: bool = True,
 ) -> CampaignResult:
     """Plan, run (journaled, resumable) and summarise a campaign into ``out_dir``.
+
+    ``design`` (the design record, design.json), ``evidence`` (its own verification runs) and
+    ``design_yaml_hash`` go to :func:`hrisafe.analysis.assessment.assess` with the campaign's
+    facts: the verdict is the design's and the campaign's together.
 
     Raises:
         ParameterError: bad ``samples``, ``workers`` or ``confidence`` (nothing has run).
@@ -369,7 +407,7 @@ def run_campaign(
     )
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
     limits = {sc.name: sc.limit for sc in scenarios}
-    runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios})
+    runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios}, design)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     journal_path = out / JOURNAL_NAME
@@ -401,7 +439,9 @@ def run_campaign(
         confidence=confidence,
         uncertainty=uncertainty,
         seed=seed,
-        design_ok=design_ok,
+        design=design,
+        evidence=evidence,
+        design_yaml_hash=design_yaml_hash,
     )
     if worst_run_folder:
         worst = _worst_run(rows)

@@ -9,9 +9,14 @@ each corner of the uncertainty set and in N worlds sampled from it
 aside, or ``--resume``, which finishes it): ``runs.jsonl`` (journal), ``campaign.csv``
 (+ ``.parquet`` with pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's folder).
 
-Exit codes: 0 PASS; 1 FAIL (a violation, a missed stop, a failed run or a design that did not
-verify; everything is still written); 2 bad input (nothing run); 130 interrupted (finished runs
-kept in the journal; re-run with ``--resume``).
+The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
+verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
+``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
+design that fails its own checks.
+
+Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, or
+a design that fails its own checks; everything is still written); 2 bad input (nothing run);
+130 interrupted (finished runs kept in the journal; re-run with ``--resume``).
 """
 
 import argparse
@@ -58,17 +63,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
 
 
-def design_scenarios(design_dir: Path):
-    """The design's verification scenarios, and whether the design itself holds (verified
-    within its limits and every certificate holds): the campaign's verdict cannot be better."""
+def design_scenarios(folder):
+    """The verification scenarios of a design folder (:class:`DesignFolder`), with the force
+    limit each is judged against."""
     from hrisafe.analysis.campaign import CampaignScenario
     from hrisafe.config import load_scenario
     from hrisafe.errors import ConfigError
-    from hrisafe.optimization.design_io import load_design, read_json
+    from hrisafe.optimization.design_io import read_json
 
-    folder = load_design(design_dir, what="DESIGN_DIR")
-    record = folder.design
-    verified = (record.get("verified") or {}).get("runs") or {}
+    verified = (folder.design.get("verified") or {}).get("runs") or {}
     scenarios = []
     for run_dir in folder.run_dirs:
         name = run_dir.name
@@ -87,14 +90,20 @@ def design_scenarios(design_dir: Path):
         scenarios.append(CampaignScenario(name, cfg, limit, run.get("full_duration_s")))
     if not scenarios:
         raise ConfigError(
-            f"DESIGN_DIR {str(design_dir)!r} has no verification runs under runs/ "
+            f"DESIGN_DIR {str(folder.path)!r} has no verification runs under runs/ "
             f"({', '.join(DESIGN_SCENARIOS)}); re-run hrisafe optimize with verification"
         )
-    certificates = record.get("certificates") or {}
-    design_ok = bool(record.get("within_limit")) and all(
-        bool(c.get("holds")) for c in certificates.values()
-    )
-    return scenarios, design_ok
+    return scenarios
+
+
+def design_evidence(folder):
+    """The design's own verification runs, read and checked as ``hrisafe report`` reads them
+    (:func:`hrisafe.reports.report.run_evidence`): the campaign's verdict includes theirs."""
+    from hrisafe.reports.inputs import load_run
+    from hrisafe.reports.report import run_evidence
+
+    runs = [load_run(p, what=f"DESIGN_DIR run {p.name!r}") for p in folder.run_dirs]
+    return run_evidence(folder, runs)
 
 
 def _out_dir(args: argparse.Namespace, design_name: str) -> Path:
@@ -123,13 +132,24 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.campaign import run_campaign
     from hrisafe.analysis.uncertainty import load_uncertainty
     from hrisafe.errors import ParameterError, require_in_range
+    from hrisafe.optimization.design_io import load_design
 
     design_dir = Path(args.design_dir)
     require_in_range("--samples", args.samples, lower=0)
+    require_in_range(
+        "--confidence",
+        args.confidence,
+        lower=0.0,
+        upper=1.0,
+        lower_inclusive=False,
+        upper_inclusive=False,
+    )
     if args.scheduler is None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
-    scenarios, design_ok = design_scenarios(design_dir)
+    folder = load_design(design_dir, what="DESIGN_DIR")
+    scenarios = design_scenarios(folder)
     uncertainty = load_uncertainty(args.uncertainty, scenarios[0].config)
+    evidence = design_evidence(folder)
     out = _out_dir(args, design_dir.resolve().name)
     try:
         result = run_campaign(
@@ -143,7 +163,9 @@ def run(args: argparse.Namespace) -> int:
             resume=args.resume,
             confidence=args.confidence,
             progress=not args.json,
-            design_ok=design_ok,
+            design=folder.design,
+            evidence=evidence,
+            design_yaml_hash=folder.config_hash,
         )
     except RunsInterrupted as stop:
         print(f"hrisafe verify: {stop}", file=sys.stderr)
@@ -174,7 +196,6 @@ def _text(s: dict, path: Path) -> str:
         f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
         f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate)"
     )
-    failed = [k for k, ok in s["parts"].items() if not ok]
-    lines.append(f"verdict {s['verdict']}" + (f" ({', '.join(failed)})" if failed else ""))
+    lines.append(f"verdict {s['assessment']['reason']}")
     lines.append(f"wrote {path}")
     return "\n".join(lines)

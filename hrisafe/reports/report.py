@@ -141,18 +141,30 @@ class ReportResult:
     page_fill: list[float] = field(default_factory=list)
 
 
-def assess_folders(design: DesignFolder | None, runs: Sequence[RunFolder]) -> assessment.Assessment:
-    """The one verdict (:func:`hrisafe.analysis.assessment.assess`) over the folders read."""
+def run_evidence(
+    design: DesignFolder | None, runs: Sequence[RunFolder]
+) -> list[assessment.RunEvidence]:
+    """The run folders as the assessment reads them (the design's own marked ``in_design``)."""
     design_runs = {p.resolve() for p in design.run_dirs} if design is not None else set()
-    evidence = [
+    return [
         assessment.RunEvidence(
             r.name, r.summary, r.config, r.log, in_design=r.path.resolve() in design_runs
         )
         for r in runs
     ]
+
+
+def assess_folders(
+    design: DesignFolder | None, runs: Sequence[RunFolder], campaign: dict | None = None
+) -> assessment.Assessment:
+    """The one verdict (:func:`hrisafe.analysis.assessment.assess`) over the folders read (and
+    a campaign's ``campaign.json``)."""
+    evidence = run_evidence(design, runs)
     if design is None:
-        return assessment.assess(None, evidence)
-    return assessment.assess(design.design, evidence, design_yaml_hash=design.config_hash)
+        return assessment.assess(None, evidence, campaign=campaign)
+    return assessment.assess(
+        design.design, evidence, design_yaml_hash=design.config_hash, campaign=campaign
+    )
 
 
 def build_report(

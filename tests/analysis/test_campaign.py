@@ -100,19 +100,38 @@ def test_summary_counts_bound_and_verdict():
     s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
     assert s["violating_samples"] == 2 and s["verdict"] == "FAIL"
     assert s["violation_probability_bound"] == pytest.approx(violation_bound(10, 2, 0.01))
-    # A corner's violation fails the campaign even with every sample clean; so does a design
-    # that did not verify, and a missed stop.
+    # A corner's violation fails the campaign even with every sample clean; so do a design
+    # that fails its own checks (its certificate), a missed stop, a false stop, a run failing
+    # its run checks, and a campaign cut short. Each part's check is the one that fails.
     clean = [r | {"violation": False, "peak_body_force_N": 30.0} for r in rows]
-    bad_corner = [clean[0] | {"violation": True, "peak_body_force_N": 40.0}, *clean[1:]]
-    for case, kwargs in ((bad_corner, {}), (clean, {"design_ok": False})):
-        s = summarize_campaign(case, samples=10, confidence=0.99, uncertainty=u, seed=0, **kwargs)
-        assert s["verdict"] == "FAIL"
+    kw = dict(samples=10, confidence=0.99, uncertainty=u, seed=0)
+    assert summarize_campaign(clean, **kw)["verdict"] == "PASS"
+    failing_design = {"certificates": {"passivity": {"holds": False, "margin": -1.0}}}
+    cases = [
+        ([clean[0] | {"violation": True, "peak_body_force_N": 40.0}, *clean[1:]], {}, "corners"),
+        (clean, {"design": failing_design}, "certificate passivity holds"),
+        ([clean[0] | {"missed_stop": True}, *clean[1:]], {}, "no missed stop"),
+        ([*clean[:4], clean[4] | {"false_stop": True}, *clean[5:]], {}, "no false stop"),
+        ([clean[0] | {"failed_checks": "run clamping: x"}, *clean[1:]], {}, "its own checks"),
+        (clean, {"samples": 11}, "every planned sampled world ran (10 of 11)"),
+    ]
+    for case, extra, phrase in cases:
+        s = summarize_campaign(case, **(kw | extra))
+        assert s["verdict"] == "FAIL" and s["assessment"]["passed"] is False
+        failed = [c["what"] for c in s["assessment"]["checks"] if c["passed"] is False]
+        assert len(failed) == 1 and phrase in failed[0], (phrase, failed)
         assert s["violation_probability_bound"] < 1.0
-    missed = [clean[0] | {"missed_stop": True}, *clean[1:]]
-    assert (
-        summarize_campaign(missed, samples=10, confidence=0.99, uncertainty=u, seed=0)["verdict"]
-        == "FAIL"
-    )
+    # A sampled world failing a run check counts against the bound like a violation.
+    s = summarize_campaign([*clean[:2], clean[2] | {"failed_checks": "x"}, *clean[3:]], **kw)
+    assert s["violating_samples"] == 1
+    assert s["violation_probability_bound"] == pytest.approx(violation_bound(10, 1, 0.01))
+    # The verdict is assess's over the same facts: the same checks, the same answer.
+    from hrisafe.analysis.assessment import assess
+
+    again = assess(failing_design, campaign=s)
+    failed = [c.what for c in again.failures]
+    assert again.verdict == "FAIL" and len(failed) == 3  # the certificate, the sample, the run
+    assert "certificate" in failed[0] and "1 violate" in failed[1] and "x" in failed[2]
 
 
 def test_same_seed_same_csv_with_1_and_2_workers_and_after_resume(tmp_path):

@@ -3,15 +3,31 @@ on a design folder writes the table, campaign.json and the worst run's folder.""
 
 import json
 
+import numpy as np
 import pytest
 
 from hrisafe.cli import main
 from hrisafe.config import dump_scenario, load_scenario
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.io import write_json, write_text
+from hrisafe.reports.inputs import REQUIRED_SIGNALS, REQUIRED_SUMMARY_KEYS
 
 
-def _design(root, limit=35.0):
-    """A design folder in optimize's layout with one short clamping verification run."""
+def _placeholder_run(folder, cfg):
+    """A run folder with the files and keys a report reads, and no simulation behind it."""
+    write_text(folder / "scenario.yaml", dump_scenario(cfg))
+    keys = dict.fromkeys(REQUIRED_SUMMARY_KEYS, 0.0) | {"scenario": "clamping"}
+    write_json(folder / "summary.json", keys | {"body_region_limit_N": 35.0})
+    np.savez(
+        folder / "log.npz",
+        **{s: np.zeros((2, 1 if s == "time" else 3)) for s in REQUIRED_SIGNALS}
+        | {"time": np.zeros(2)},
+    )
+
+
+def _design(root, limit=35.0, simulate=False):
+    """A design folder in optimize's layout with one short clamping verification run (simulated,
+    or a placeholder for the tests that stop before anything runs)."""
     cfg = load_scenario(
         "clamping",
         overrides=[
@@ -20,8 +36,10 @@ def _design(root, limit=35.0):
             "human.position=[0.447, -0.022, 0.431]",
         ],
     )
-    write_text(root / "runs" / "clamping" / "scenario.yaml", dump_scenario(cfg))
-    write_json(root / "runs" / "clamping" / "summary.json", {"body_region_limit_N": 35.0})
+    if simulate:
+        run_scenario(cfg, out_dir=root / "runs" / "clamping")
+    else:
+        _placeholder_run(root / "runs" / "clamping", cfg)
     metrics = {"steady_error_m": 0.001, "peak_contact_force_N": 30.0, "settling_time_s": 1.0}
     write_json(
         root / "design.json",
@@ -73,7 +91,7 @@ def test_refuses_to_overwrite_an_earlier_campaign_without_resume(tmp_path, capsy
 
 @pytest.mark.slow
 def test_campaign_on_a_design_folder(tmp_path, capsys):
-    design = _design(tmp_path / "d", limit=1.0)  # a limit the contact breaks: FAIL, exit 1
+    design = _design(tmp_path / "d", limit=1.0, simulate=True)  # a limit the contact breaks
     spec = tmp_path / "u.yaml"
     spec.write_text(
         "parameters:\n  world.payload_mass: {distribution: uniform, low: 0, high: 0.5}\n"

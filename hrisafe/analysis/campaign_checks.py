@@ -1,0 +1,118 @@
+"""The checks of a Monte Carlo campaign, read from its summary (``campaign.json``).
+
+A campaign's facts (:func:`hrisafe.analysis.campaign.summarize_campaign`: violations in the
+corners and in the sampled worlds, the probability bound, missed and false stops, failed runs,
+each run's own failed checks) become :class:`~hrisafe.analysis.run_checks.Check` records here,
+so that :func:`hrisafe.analysis.assessment.assess` decides a campaign's verdict like every other:
+``hrisafe verify`` and ``hrisafe report --campaign`` read the same facts and cannot disagree.
+
+Corners are checked, not counted: one violation in the nominal world or any corner fails. The
+sampled worlds fail on any violation too (the bound is reported beside it, it does not excuse
+one). A false stop (the estimate alone tripped the stop while nobody touched the arm) fails: the
+estimator the stop relies on was wrong by more than the threshold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from hrisafe.analysis.run_checks import Check
+from hrisafe.formatting import fmt
+
+#: Where every campaign check's values come from.
+SOURCE = "campaign.json"
+#: How many failing runs a check names before it only counts.
+NAMED = 3
+
+
+def _scenario_total(summary: Mapping, key: str) -> int:
+    return sum(int(sc.get(key) or 0) for sc in (summary.get("scenarios") or {}).values())
+
+
+def _named(items, describe) -> str:
+    shown = [describe(i) for i in items[:NAMED]]
+    more = len(items) - len(shown)
+    return "; ".join(shown) + (f"; and {more} more" if more > 0 else "")
+
+
+def _violation(v: Mapping) -> str:
+    return (
+        f"{v['scenario']} {fmt(v['peak_body_force_N'], 'N')} in {v['world']} "
+        f"(limit {fmt(v['limit_N'], 'N')})"
+    )
+
+
+def _corner_check(summary: Mapping) -> Check:
+    bad = list(summary.get("corner_violations") or [])
+    what = (
+        "campaign: no violation in the nominal world and the uncertainty set's corners "
+        f"({summary.get('corners')} worlds)"
+    )
+    return Check(what + (f": {_named(bad, _violation)}" if bad else ""), not bad, SOURCE)
+
+
+def _sample_check(summary: Mapping) -> Check:
+    n, k = int(summary.get("samples") or 0), int(summary.get("violating_samples") or 0)
+    if n == 0:
+        return Check(
+            "campaign: no sampled worlds, so no bound on P(violation)", None, "--samples 0"
+        )
+    bound = (
+        f"P(violation) <= {fmt(summary.get('violation_probability_bound'))} with confidence "
+        f"{fmt(summary.get('confidence'))}"
+    )
+    bad = list(summary.get("sample_violations") or [])
+    detail = f": {_named(bad, _violation)}" if bad else ""
+    return Check(
+        f"campaign: no violation in {n} sampled worlds ({k} violate; {bound}){detail}",
+        k == 0,
+        SOURCE,
+    )
+
+
+def _count_check(summary: Mapping, key: str, what: str) -> Check:
+    count = _scenario_total(summary, key)
+    return Check(f"campaign: {what} in {summary.get('runs')} runs ({count})", count == 0, SOURCE)
+
+
+def _planned_check(summary: Mapping) -> Check:
+    n, planned = summary.get("samples"), summary.get("planned_samples")
+    return Check(
+        f"campaign: every planned sampled world ran ({n} of {planned})",
+        planned is not None and n == planned,
+        SOURCE,
+    )
+
+
+def _run_checks_check(summary: Mapping) -> Check:
+    bad = list(summary.get("runs_failing_checks") or [])
+
+    def describe(r: Mapping) -> str:
+        return f"{r['scenario']} in {r['world']}: {r['failed']}"
+
+    return Check(
+        "campaign: every run passes its own checks (divergence, body-region force limit, "
+        "oscillation, ISO/TS 15066 force and pressure, speed)"
+        + (f": {len(bad)} fail: {_named(bad, describe)}" if bad else ""),
+        not bad,
+        SOURCE + " runs_failing_checks",
+    )
+
+
+def campaign_checks(summary: Mapping) -> list[Check]:
+    """Every check of a campaign summary (module docstring), in a fixed order."""
+    return [
+        _corner_check(summary),
+        _sample_check(summary),
+        _count_check(
+            summary, "missed_stops", "no missed stop (true force over the threshold and no stop)"
+        ),
+        _count_check(
+            summary, "false_stops", "no false stop (the stop tripped while nobody touched the arm)"
+        ),
+        _count_check(
+            summary, "failed_or_diverged", "every run finished without an error or a divergence"
+        ),
+        _run_checks_check(summary),
+        _planned_check(summary),
+    ]
