@@ -3,7 +3,7 @@
 The admittance filter (M, B, K) feeds the Cartesian PD (Kp, Kd), which acts with one sample of
 delay (plus ``latency`` samples of measurement delay) on the arm's operational-space mass
 Lambda along the axis (with the reflected rotor inertia and the joint damping b seen at the
-tool, :func:`reduced_model.arm_axis`). The person presses back with the region's spring k
+tool, :func:`arm_axis.arm_axis`). The person presses back with the region's spring k
 (wall-backed in clamping, a free mass m_H behind it in collision), and the momentum observer
 (first-order, ``alpha = 1 - exp(-g dt)`` per tick as ``ExternalWrenchEstimator`` discretises it,
 optionally followed by its low-pass) closes the loop: it reports the contact force plus what its
@@ -36,7 +36,10 @@ import math
 import numpy as np
 
 from hrisafe.errors import require_in_range, require_positive
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.arm_axis import arm_axis
+from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
+from hrisafe.optimization.reduced_model import KD_POSITION
+from hrisafe.thesis.constants import KP_POSITION, TIME_STEP
 
 #: Stated stability margin: spectral radius <= 1 - DECAY_MARGIN per tick (every mode's
 #: amplitude time constant under dt / DECAY_MARGIN = 10 s at 1 kHz).
@@ -63,14 +66,14 @@ class AxisLoop:
     arm_damping: float  # [N s/m] true joint damping seen at the tool
     human_stiffness: float  # [N/m] k, contact engaged
     human_mass: float | None = None  # [kg] m_H behind the spring; None: wall-backed (clamping)
-    kp: float = rm.KP_POSITION  # [N/m]
-    kd: float = rm.KD_POSITION  # [N s/m]
+    kp: float = KP_POSITION  # [N/m]
+    kd: float = KD_POSITION  # [N s/m]
     model_arm_mass: float | None = None  # [kg] the observer's Lambda
     model_arm_damping: float | None = None  # [N s/m] the observer's b
-    estimator_alpha: float = 1.0 - math.exp(-rm.ESTIMATOR_GAIN * rm.TIME_STEP)  # [-] per tick
+    estimator_alpha: float = 1.0 - math.exp(-ESTIMATOR_GAIN * TIME_STEP)  # [-] per tick
     lowpass_alpha: float = 0.0  # [-] per tick, 1 - exp(-2 pi f_c dt); 0: no low-pass
     latency: int = 0  # [samples] of measurement delay beyond the loop's own one
-    dt: float = rm.TIME_STEP  # [s]
+    dt: float = TIME_STEP  # [s]
 
 
 @dc.dataclass(frozen=True)
@@ -213,11 +216,11 @@ class LoopBands:
     latencies: tuple[int, ...]
     human_stiffness_max: float
     human_masses: tuple[float | None, ...] = (None,)
-    kp: float = rm.KP_POSITION
-    kd: float = rm.KD_POSITION
-    estimator_alpha: float = 1.0 - math.exp(-rm.ESTIMATOR_GAIN * rm.TIME_STEP)
+    kp: float = KP_POSITION
+    kd: float = KD_POSITION
+    estimator_alpha: float = 1.0 - math.exp(-ESTIMATOR_GAIN * TIME_STEP)
     lowpass_alpha: float = 0.0
-    dt: float = rm.TIME_STEP
+    dt: float = TIME_STEP
 
     def loops(self, mass: float, damping: float) -> list[AxisLoop]:
         """One :class:`AxisLoop` per corner at K = 0, k = 0 (the affine parts carry K and k)."""
@@ -265,7 +268,7 @@ def axis_bands(
     """
     require_positive("human_stiffness_max", human_stiffness_max, allow_zero=True)
     require_positive("payload_max", payload_max, allow_zero=True)
-    nominal = rm.arm_axis(direction)
+    nominal = arm_axis(direction)
     lo, hi = (_scaled_arm_mass(direction, s) for s in rotor_inertia_scale)
     masses: tuple[float | None, ...] = (None,)
     if human_mass is not None:
@@ -287,7 +290,7 @@ def _scaled_arm_mass(direction: tuple, scale: float) -> float:
 
     base = ActuatorModel()
     scaled = dc.replace(base, rotor_inertia=[scale * r for r in base.rotor_inertia])
-    return rm.arm_axis(direction, actuator=scaled).mass
+    return arm_axis(direction, actuator=scaled).mass
 
 
 def _human_grid(bands: LoopBands) -> np.ndarray:
@@ -323,7 +326,7 @@ def _corner_parts(bands: LoopBands, mass: float, damping: float) -> list:
     return [(*_parts(loop), loop.human_mass is not None) for loop in bands.loops(mass, damping)]
 
 
-def filter_jury_limit(mass: float, damping: float, dt: float = rm.TIME_STEP) -> float:
+def filter_jury_limit(mass: float, damping: float, dt: float = TIME_STEP) -> float:
     """K [N/m] at which the semi-implicit filter alone reaches the unit circle (Jury, order 2).
 
     Characteristic polynomial z^2 - (2 - b - kap) z + (1 - b), b = B dt/M, kap = K dt^2/M:

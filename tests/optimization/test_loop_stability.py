@@ -6,6 +6,7 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import reduced_model as rm
 
@@ -30,9 +31,9 @@ def test_tick_equals_the_reduced_models_casadi_jacobian(K, k):
     # hand. Same law (estimator alpha = g dt as rm uses), so the shared block must be equal.
     loop = _loop(stiffness=K, human_stiffness=k)
     lp = rm.LoopParams(damping=loop.damping, stiffness=K)
-    A_rm = rm.interaction_matrices(lp, k)[0]
+    A_rm = lm.interaction_matrices(lp, k)[0]
     names = ls.state_names(loop)
-    keep = [names.index(n) for n in rm.LINEAR_STATES]
+    keep = [names.index(n) for n in lm.LINEAR_STATES]
     A = ls.tick_matrix(loop)
     np.testing.assert_allclose(A[np.ix_(keep, keep)], A_rm, rtol=0, atol=1e-12)
     # The extra state (v_prev) only feeds the observer error, which is zero here.
