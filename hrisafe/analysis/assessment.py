@@ -122,7 +122,9 @@ def assess(
         The :class:`Assessment`.
     """
     checks: list[Check] = []
-    if design is not None:
+    if design is not None and design.get("kind") == "schedule":
+        checks += schedule_checks(design)
+    elif design is not None:
         checks += request_checks(design, design_yaml_hash)
         checks += _record_run_checks(design, {r.name for r in runs if r.in_design})
     regions = []
@@ -131,6 +133,52 @@ def assess(
         regions.append(region)
         checks += run_checks(run, region, design)
     return Assessment(overall(checks), checks, regions)
+
+
+# ----------------------------------------------------------------------------------------------
+# A gain schedule
+
+
+def schedule_checks(schedule: Mapping) -> list[Check]:
+    """The checks of a gain schedule (``schedule.json``): each designed region's own verdict,
+    the regions without a design (no contact admitted: not judged here), the fallback gains
+    against every region, and the switching certificate."""
+    checks = []
+    for entry in schedule.get("regions", ()):
+        region = entry.get("region")
+        if entry.get("record") is None:
+            checks.append(
+                Check(
+                    f"{region}: {entry.get('status')} ({entry.get('reason')}); "
+                    f"{entry.get('action')} while it is nearest the tool: no contact admitted, "
+                    "not judged here",
+                    None,
+                    f"schedule.json regions.{region}",
+                )
+            )
+            continue
+        own = assess(entry["record"])
+        checks.append(
+            Check(f"{region}: design {own.reason()}", own.passed, f"schedule.json {region}")
+        )
+    fallback = schedule.get("conservative") or {}
+    checks.append(
+        Check(
+            f"fallback gains while the perception is uncertain: {fallback.get('why')}",
+            bool(fallback.get("safe_for_all")),
+            "schedule.json conservative",
+        )
+    )
+    switching = schedule.get("switching")
+    checks.append(
+        Check(
+            "switching between the scheduled gains is stable: "
+            + ("no gain set designed" if switching is None else switching["detail"]),
+            None if switching is None else bool(switching["holds"]),
+            "schedule.json switching",
+        )
+    )
+    return checks
 
 
 # ----------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """``hrisafe optimize [--region NAME] [--table NAME] [--force-limit N] [--speed M_S] [--law NAME]
 [--out DIR] [--overwrite] [--json] [--no-verify]``: design admittance gains under a contact-force
-limit and verify them in the full Drake scenarios.
+limit and verify them in the full Drake scenarios. ``--schedule [--regions NAME,...|--all]``
+designs a gain schedule instead (:mod:`hrisafe.commands.optimize_schedule`).
 
 With no options it designs for the move_to_position task at 3 cm/s (thesis section 6.2) against
 the ``neck`` of ISO/TS 15066 Annex A (``iso_ts_15066``, the one default table of every command).
@@ -118,6 +119,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="skip the Drake verification runs (design.json's verified is then null)",
     )
+    parser.add_argument(
+        "--schedule",
+        action="store_true",
+        help="design a gain schedule: (B, K, stop threshold) per body region for the same task, "
+        "with its fallback and switching certificate (schedule.json; not run in Drake)",
+    )
+    parser.add_argument(
+        "--regions",
+        metavar="NAME,...",
+        help="with --schedule: the regions of the schedule, comma-separated (default: --all)",
+    )
+    parser.add_argument(
+        "--all", action="store_true", help="with --schedule: every region of the table"
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -223,8 +238,12 @@ def write_output(out: Path, build, overwrite: bool = False) -> tuple[Path, str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.commands import optimize_schedule
     from hrisafe.io import resolve_out_dir
 
+    optimize_schedule.check_arguments(args)
+    if args.schedule:
+        return optimize_schedule.run(args, args.table or DEFAULT_TABLE)
     spec = design_spec(args)
     out = resolve_out_dir(args.out, command="optimize", name=spec.region, overwrite=args.overwrite)
     quiet = args.json

@@ -42,6 +42,7 @@ import cvxpy as cp
 import numpy as np
 
 from hrisafe.errors import require_positive
+from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import reduced_model as rm
 
 #: Tolerance of the eigenvalue re-check of an LMI (relative to the size of its terms).
@@ -65,7 +66,8 @@ class Certificate:
     detail: str
 
 
-def _state_scaling(params: rm.LoopParams) -> np.ndarray:
+def state_scaling(params: rm.LoopParams) -> np.ndarray:
+    """Scaling of the interaction loop's states to metres (forces divided by Kp)."""
     # p_adm, v_adm, x, v in m, m/s; u and f_hat in N -> divide by Kp (N/m) to get metres.
     return np.diag([1.0, 1.0, 1.0, 1.0, 1.0 / params.kp, 1.0 / params.kp])
 
@@ -96,7 +98,7 @@ def robust_stability(
     """
     k_max = params.human_stiffness if k_max is None else float(k_max)
     require_positive("k_max", k_max, allow_zero=True)
-    S = _state_scaling(params)
+    S = state_scaling(params)
     Si = np.linalg.inv(S)
 
     def A_of(k):
@@ -104,32 +106,71 @@ def robust_stability(
 
     rho = _spectral_radius_grid(params, k_max)
     indep = f"independent check: max spectral radius over 201 k in [0, {k_max:g}] = {rho:.6f}"
-    pieces = [(0.0, k_max, 0)]
-    margins = []
+    found = piecewise_common_lyapunov(lambda k: [A_of(k)], k_max, tol, max_depth)
+    if not found.holds:
+        a, b = found.failed_piece
+        rho_ab = max(_rho(A_of(a)), _rho(A_of(b)))
+        return Certificate(
+            False,
+            found.margin,
+            f"no common quadratic Lyapunov function on k in [{a:g}, {b:g}] N/m after "
+            f"{found.depth} bisections (Clarabel {found.status}); spectral radius at its ends "
+            f"{rho_ab:.6f}; {indep}",
+        )
+    worst, a, b = min(found.pieces)
+    detail = (
+        f"{len(found.pieces)} piece(s) of [0, {k_max:g}] N/m each with a common P (Clarabel "
+        f"optimal, re-checked: P >= I, P - A_i^T P A_i > 0 at tol {tol:g}); smallest certified "
+        f"decay per step {worst:.3e} on [{a:g}, {b:g}]; {indep}"
+    )
+    return Certificate(True, float(worst), detail)
+
+
+@dc.dataclass(frozen=True)
+class PiecewiseLyapunov:
+    """Outcome of :func:`piecewise_common_lyapunov`.
+
+    Attributes:
+        holds: every piece of [0, k_max] has a common P.
+        pieces: (certified decay per step, k_a [N/m], k_b [N/m]) of every certified piece.
+        margin: the smallest certified decay (NaN or <= 0 when it fails).
+        failed_piece: (k_a, k_b) [N/m] of the piece without a common P at the depth limit.
+        depth: bisections of the failed piece; status: the solver's status there.
+    """
+
+    holds: bool
+    pieces: tuple[tuple[float, float, float], ...]
+    margin: float
+    failed_piece: tuple[float, float] | None = None
+    depth: int = 0
+    status: str = ""
+
+
+def piecewise_common_lyapunov(
+    vertices_at, k_max: float, tol: float = EIG_TOL, max_depth: int = 7
+) -> PiecewiseLyapunov:
+    """A common quadratic Lyapunov function per piece of the stiffness range [0, k_max].
+
+    ``vertices_at(k)`` gives the closed-loop matrices (scaled states) at body stiffness k
+    [N/m]: one per gain set. A piece [k_a, k_b] is certified when one P serves every matrix at
+    both ends (each matrix is affine in k, so by the convexity argument of the module docstring
+    it serves every k in the piece, and every switching among the gain sets there); a piece
+    without one is bisected, at most ``max_depth`` times.
+    """
+    pieces = [(0.0, float(k_max), 0)]
+    certified = []
     while pieces:
         a, b, depth = pieces.pop()
-        ok, margin, status = _common_lyapunov([A_of(a), A_of(b)], tol)
+        ok, margin, status = _common_lyapunov([*vertices_at(a), *vertices_at(b)], tol)
         if ok:
-            margins.append((margin, a, b))
+            certified.append((margin, a, b))
         elif depth < max_depth and b > a:
             mid = 0.5 * (a + b)
             pieces += [(mid, b, depth + 1), (a, mid, depth + 1)]
         else:
-            rho_ab = max(_rho(A_of(a)), _rho(A_of(b)))
-            return Certificate(
-                False,
-                float("nan") if margin is None else min(margin, 0.0),
-                f"no common quadratic Lyapunov function on k in [{a:g}, {b:g}] N/m after "
-                f"{depth} bisections (Clarabel {status}); spectral radius at its ends "
-                f"{rho_ab:.6f}; {indep}",
-            )
-    worst = min(margins)
-    detail = (
-        f"{len(margins)} piece(s) of [0, {k_max:g}] N/m each with a common P (Clarabel optimal,"
-        f" re-checked: P >= I, P - A_i^T P A_i > 0 at tol {tol:g}); smallest certified decay "
-        f"per step {worst[0]:.3e} on [{worst[1]:g}, {worst[2]:g}]; {indep}"
-    )
-    return Certificate(True, float(worst[0]), detail)
+            failed = float("nan") if margin is None else min(margin, 0.0)
+            return PiecewiseLyapunov(False, tuple(certified), failed, (a, b), depth, status)
+    return PiecewiseLyapunov(True, tuple(certified), float(min(certified)[0]))
 
 
 def _common_lyapunov(vertices, tol):
@@ -141,7 +182,7 @@ def _common_lyapunov(vertices, tol):
     for A in vertices:
         lhs = P - A.T @ P @ A
         cons.append(0.5 * (lhs + lhs.T) >> eye)
-    status = _solve(cp.Problem(cp.Minimize(s), cons))
+    status = solve_clarabel(cp.Problem(cp.Minimize(s), cons))
     if status != cp.OPTIMAL or P.value is None:
         return False, None, status
     Pv = 0.5 * (P.value + P.value.T)
@@ -165,7 +206,7 @@ def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
     ts = cp.Variable()
     lmi = _kyp(A, Bs, C, Ds, P, ts)
     prob = cp.Problem(cp.Maximize(ts), [P >> 0, lmi << 0, ts <= 4.0])
-    status = _solve(prob)
+    status = solve_clarabel(prob)
     dt, M, K, Bd = params.dt, params.mass, params.stiffness, params.damping
     closed = min(Bd - K * dt / 2.0, 2.0 * M / dt - Bd - K * dt / 2.0)
     indep = f"closed form min Re(1/G) = {closed:.6g} N s/m"
@@ -203,10 +244,13 @@ def certify(params: rm.LoopParams, k_max: float | None = None) -> dict[str, Cert
 
 def certify_design(design, k_max: float | None = None) -> dict[str, Certificate]:
     """Certificates of a :class:`gain_design.GainDesign` (its motion axis, its body region)."""
-    from hrisafe.models.body_regions import load_region
+    return certify(design_loop(design), k_max)
 
+
+def design_loop(design) -> rm.LoopParams:
+    """The reduced loop of a design along its motion axis, with its region's k_H and m_H."""
     region = load_region(design.region, design.table)
-    params = rm.LoopParams(
+    return rm.LoopParams(
         mass=design.mass[1],
         damping=design.damping[1],
         stiffness=design.stiffness[1],
@@ -216,8 +260,8 @@ def certify_design(design, k_max: float | None = None) -> dict[str, Certificate]
         arm_mass=design.arm_mass,
         human_stiffness=region.spring_constant,
         human_mass=region.effective_mass,
+        stop_threshold=design.stop_threshold,
     )
-    return certify(params, k_max)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -242,7 +286,8 @@ def _kyp_value(A, B, C, D, P, t):
     return 0.5 * (M + M.T)
 
 
-def _solve(prob: cp.Problem) -> str:
+def solve_clarabel(prob: cp.Problem) -> str:
+    """Solve with Clarabel; its status, or the solver error as text."""
     try:
         prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as err:

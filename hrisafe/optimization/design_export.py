@@ -5,7 +5,9 @@
 ``stiffness``: six entries each, x y z rx ry rz; key names from its
 ``admittance_controller_parameters.yaml``) with a comment block naming the design, its verdict
 and what the file cannot carry (the stop threshold, the admittance law), or the plain design
-(:func:`plain_design`) as YAML or JSON.
+(:func:`plain_design`) as YAML or JSON. A gain schedule exports as its plain table
+(:func:`plain_schedule`), or as its fallback region's ros2 parameters with the schedule listed
+in the comment block (:func:`export_schedule`).
 """
 
 from __future__ import annotations
@@ -118,3 +120,68 @@ def export_design(folder: DesignFolder, fmt: str) -> str:
     if fmt == "json":
         return json.dumps(plain_design(folder), indent=2) + "\n"
     raise UnknownNameError("--format", fmt, EXPORT_FORMATS)
+
+
+# ----------------------------------------------------------------------------------------------
+# A gain schedule
+
+
+def plain_schedule(record: dict, name: str) -> dict:
+    """The schedule itself: name, verdict, request, per region its gains (SI) and stop
+    threshold or its protective stop, the fallback region and the smallest switch interval."""
+    regions = {}
+    for e in record["regions"]:
+        item = {"action": e["action"], "status": e["status"]}
+        if e.get("gains") is not None:
+            item.update(
+                mass_kg=list(e["gains"]["mass"]),
+                damping_N_s_per_m=list(e["gains"]["damping"]),
+                stiffness_N_per_m=list(e["gains"]["stiffness"]),
+                damping_ratio=damping_ratios(e["gains"]),
+                stop_threshold_N=e["stop_threshold_N"],
+                law=e["law"],
+            )
+        else:
+            item["reason"] = e["reason"]
+        regions[e["region"]] = item
+    return {
+        "schedule": name,
+        "verdict": (record.get("assessment") or {}).get("verdict", "not assessed"),
+        "table": record["table"],
+        "speed_m_s": record["speed_m_s"],
+        "fallback": record["conservative"]["region"],
+        "min_switch_interval_s": record["min_switch_interval_s"],
+        "switching": (record.get("switching") or {}).get("kind"),
+        "regions": regions,
+    }
+
+
+def export_schedule(record: dict, name: str, fallback: DesignFolder | None, form: str) -> str:
+    """A schedule as text in format ``form`` (:data:`EXPORT_FORMATS`); ``ros2-admittance``
+    carries the fallback region's gains (the controller has one gain set) and lists the
+    schedule in its comment block."""
+    plain = plain_schedule(record, name)
+    if form == "yaml":
+        return yaml_dump(plain)
+    if form == "json":
+        return json.dumps(plain, indent=2) + "\n"
+    if form != "ros2-admittance":
+        raise UnknownNameError("--format", form, EXPORT_FORMATS)
+    if fallback is None:
+        raise ConfigError(f"schedule {name!r} has no designed region: no gains to export")
+    lines = [
+        f"hrisafe gain schedule {name!r}: verdict {plain['verdict']}; these are the gains of the",
+        f"fallback region {plain['fallback']!r} (used while the perception is uncertain).",
+        "The schedule (switch the gains with the perceived region, keeping each set at least",
+        f"{fmt(plain['min_switch_interval_s'])} s): region: K [N/m], B [N s/m], stop [N]",
+    ]
+    for region, item in plain["regions"].items():
+        if "stiffness_N_per_m" in item:
+            lines.append(
+                f"  {region}: {item['stiffness_N_per_m'][1]:.1f}, "
+                f"{item['damping_N_s_per_m'][1]:.2f}, {fmt(item['stop_threshold_N'])}"
+            )
+        else:
+            lines.append(f"  {region}: {item['action']} ({item['status']})")
+    comment = "".join(f"# {line}\n" for line in lines)
+    return comment + export_design(fallback, "ros2-admittance")
