@@ -31,6 +31,7 @@ import cvxpy as cp
 import numpy as np
 
 from hrisafe.errors import ParameterError, require_positive
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import (
     EIG_TOL,
@@ -49,7 +50,7 @@ ClosedLoop = Callable[[rm.LoopParams, float], np.ndarray]
 
 def reduced_closed_loop(params: rm.LoopParams, k: float) -> np.ndarray:
     """The reduced interaction loop's closed-loop matrix at body stiffness k [N/m]."""
-    return rm.interaction_matrices(params, k)[0]
+    return lm.interaction_matrices(params, k)[0]
 
 
 @dc.dataclass(frozen=True)

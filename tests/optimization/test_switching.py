@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import switching as sw
 from hrisafe.optimization.certificates import state_scaling
@@ -23,7 +24,7 @@ PAIR = (_loop(50.0, 0.3), _loop(5000.0, 0.3))
 def _matrices(loops, k=0.0):
     """Closed-loop matrices in scaled states (forces / Kp, all in metres)."""
     S = state_scaling(loops[0])
-    return [S @ rm.interaction_matrices(p, k)[0] @ np.linalg.inv(S) for p in loops]
+    return [S @ lm.interaction_matrices(p, k)[0] @ np.linalg.inv(S) for p in loops]
 
 
 def _rho(A):
