@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import re
 import shutil
@@ -26,6 +27,8 @@ from collections.abc import Iterator
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import IO, Any
+
+import numpy as np
 
 from hrisafe.errors import ConfigError
 
@@ -247,8 +250,6 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
 
 def write_npz(path: str | os.PathLike, **arrays) -> Path:
     """Write numpy arrays to a compressed ``.npz`` atomically."""
-    import numpy as np
-
     with atomic_open(path, "wb") as f:
         np.savez_compressed(f, **arrays)
     return Path(path)
@@ -264,10 +265,6 @@ def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
 
 def _json_safe(obj: Any) -> Any:
     """Turn numpy scalars/arrays into plain Python, and non-finite floats into None."""
-    import math
-
-    import numpy as np
-
     if isinstance(obj, dict):
         return {str(k): _json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):

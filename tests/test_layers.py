@@ -130,3 +130,59 @@ def test_the_checker_sees_upward_imports(source, module, expected):
         if layer_of(name) is None or layer_of(name) > layer_of(module)
     ]
     assert bool(found) is expected, found
+
+
+#: Packages whose modules may import inside functions without saying why: a command imports its
+#: engine when it runs, so that ``hrisafe --help`` and argument errors load no Drake.
+DEFERRED_ANYWHERE = ("hrisafe.commands", "hrisafe.cli", "hrisafe.__main__")
+
+
+def unexplained_deferred_imports(source: str) -> list[int]:
+    """Lines of the imports inside a function that no comment explains.
+
+    An import belongs at the module's top; one inside a function (an import cycle, an optional
+    or heavy dependency loaded only where it is used) says why in a comment on its line or on
+    the line just above it.
+    """
+    lines = source.splitlines()
+    found = []
+    for func in ast.walk(ast.parse(source)):
+        if not isinstance(func, ast.FunctionDef | ast.AsyncFunctionDef):
+            continue
+        for node in ast.walk(func):
+            if not isinstance(node, ast.Import | ast.ImportFrom):
+                continue
+            here = lines[node.lineno - 1]
+            above = lines[node.lineno - 2].strip() if node.lineno > 1 else ""
+            if "#" not in here and not above.startswith("#"):
+                found.append(node.lineno)
+    return sorted(set(found))
+
+
+def test_imports_inside_functions_say_why():
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = module_name(path)
+        if module.startswith(DEFERRED_ANYWHERE):
+            continue
+        lines = unexplained_deferred_imports(path.read_text(encoding="utf-8"))
+        found += [f"{module}:{line}" for line in lines]
+    assert not found, (
+        "imports inside functions without a comment saying why (move them to the top, or say "
+        "why they wait: an import cycle, an optional or heavy dependency):\n" + "\n".join(found)
+    )
+
+
+@pytest.mark.parametrize(
+    ("source", "expected"),
+    [
+        ("import numpy as np\n\ndef f():\n    return np\n", []),
+        ("def f():\n    import numpy as np\n    return np\n", [2]),
+        ("def f():\n    import pyarrow  # optional extra\n", []),
+        ("def f():\n    # an import cycle: y imports this module\n    from x import y\n", []),
+        ("class A:\n    def m(self):\n        from x import (\n            y,\n        )\n", [3]),
+        ("def f():\n    def g():\n        import os\n", [3]),
+    ],
+)
+def test_the_checker_sees_unexplained_deferred_imports(source, expected):
+    assert unexplained_deferred_imports(source) == expected

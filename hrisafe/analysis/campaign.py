@@ -46,6 +46,7 @@ from hrisafe.analysis.assessment import RunEvidence, assess, run_checks
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
 from hrisafe.analysis.uncertainty import UncertaintySet, World, violation_bound
 from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import require_in_range
 from hrisafe.io import write_json
 
@@ -197,8 +198,6 @@ class CampaignRunner:
     design: Mapping | None = None  # the design record (design.json) the runs are judged with
 
     def __call__(self, cfg: ScenarioConfig) -> dict:
-        from hrisafe.diagrams.simulate import run_scenario
-
         result = run_scenario(cfg)
         full = self.full_durations.get(cfg.name)
         rerun = False
@@ -469,8 +468,6 @@ def _worst_run(rows: Sequence[dict]) -> dict | None:
 def _write_worst(run: CampaignRun, row: dict, folder: Path, runner: CampaignRunner) -> Path:
     """The worst run's full run folder (log, plots, scenario.yaml), re-simulated in this process
     at the length its row was judged on (``run_scenario`` writes it atomically)."""
-    from hrisafe.diagrams.simulate import run_scenario
-
     cfg = run.config
     if row["rerun_full"]:
         cfg = dc.replace(cfg, duration=float(runner.full_durations[cfg.name]))

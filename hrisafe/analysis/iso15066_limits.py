@@ -14,6 +14,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from hrisafe.analysis.iso15066 import (
     contact_pressure,
@@ -79,8 +80,6 @@ def operational_space_mass(
     Returns:
         m_u [kg].
     """
-    from pydrake.multibody.tree import JacobianWrtVariable
-
     u = unit_direction(direction)
     q = gen3.HOME_Q if q is None else require_vector("q", q, gen3.NUM_JOINTS)
     m_l = float(require_positive("payload", payload, allow_zero=True))

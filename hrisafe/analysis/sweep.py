@@ -56,6 +56,7 @@ from hrisafe.analysis.batch.tables import (
 )
 from hrisafe.analysis.batch.workers import runner_ref
 from hrisafe.config import ScenarioConfig, dump_scenario, load_scenario
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import HrisafeError
 from hrisafe.io import write_json, write_text
 from hrisafe.processes import SIMULATION_MODULES, START_METHOD, check_workers, worker_pool
@@ -92,13 +93,7 @@ MANIFEST_NAME = "sweep.json"
 
 
 def run_scenario_summary(cfg: ScenarioConfig) -> dict:
-    """The default runner: ``hrisafe.diagrams.simulate.run_scenario(cfg).summary``.
-
-    Imported when called, so that the analysis layer does not load Drake's systems until a
-    point runs (in a worker, which imports them once when it starts).
-    """
-    from hrisafe.diagrams.simulate import run_scenario
-
+    """The default runner: ``hrisafe.diagrams.simulate.run_scenario(cfg).summary``."""
     return dict(run_scenario(cfg).summary)
 
 

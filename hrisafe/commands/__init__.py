@@ -26,6 +26,13 @@ def add_out_arguments(parser: argparse.ArgumentParser, default: str, metavar: st
     )
 
 
+def add_set_argument(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--set KEY=VALUE`` (repeatable) into ``args.overrides``."""
+    parser.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help
+    )
+
+
 def add_force_argument(parser: argparse.ArgumentParser) -> None:
     """``--force``: run a scenario longer than :data:`hrisafe.config.MAX_DURATION`."""
     from hrisafe.config import MAX_DURATION

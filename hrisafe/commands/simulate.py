@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hrisafe.commands import add_force_argument, add_out_arguments
+from hrisafe.commands import add_force_argument, add_out_arguments, add_set_argument
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,14 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "scenario", help="built-in scenario name (see `hrisafe scenarios`) or a YAML file"
     )
     parser.add_argument("--config", metavar="FILE", help="YAML file merged over the scenario")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config key, e.g. --set admittance.damping=25 (repeatable)",
-    )
+    add_set_argument(parser, "override a config key, e.g. --set admittance.damping=25 (repeatable)")
     add_out_arguments(parser, "a new runs/simulate/<scenario>-<UTC time>")
     add_force_argument(parser)
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout only")

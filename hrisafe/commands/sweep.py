@@ -22,7 +22,7 @@ import json
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_force_argument, add_out_arguments
+from hrisafe.commands import add_force_argument, add_out_arguments, add_set_argument
 
 NAME = "sweep"
 HELP = "run a scenario over a grid of config values"
@@ -40,14 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "[150,150,600]' (a bracketed item is one vector value; a scalar is repeated on every "
         "axis). Repeat for more keys: the sweep runs their Cartesian product",
     )
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config value at every point (dotted key, YAML value)",
-    )
+    add_set_argument(parser, "override a config value at every point (dotted key, YAML value)")
     parser.add_argument("--config", metavar="FILE", help="YAML merged on top of the scenario")
     parser.add_argument(
         "--workers",

@@ -57,6 +57,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
+    JacobianWrtVariable,
     ModelInstanceIndex,
     PrismaticJoint,
     PrismaticSpring,
@@ -68,7 +69,7 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import MatrixGain
 
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
-from hrisafe.models.gen3 import Gen3
+from hrisafe.models.gen3 import TOOL_TIP_RADIUS, Gen3
 
 MODES = ("collision", "clamping")
 
@@ -172,8 +173,6 @@ class Human:
         Computed from the poses alone (sphere centre, radius and the face plane), independently of
         the contact solver.
         """
-        from hrisafe.models.gen3 import TOOL_TIP_RADIUS
-
         p_WT = plant.CalcRelativeTransform(
             plant_context, plant.world_frame(), tool_tip_frame
         ).translation()
@@ -306,8 +305,6 @@ def tool_tip_operational_mass(plant: MultibodyPlant, plant_context, gen3: Gen3, 
     ``plant_context``. :func:`hrisafe.analysis.iso15066_limits.operational_space_mass` is the
     same at the flange origin, 0.04 m behind the tip's leading point.
     """
-    from pydrake.multibody.tree import JacobianWrtVariable
-
     u = require_vector("direction", direction, 3)
     u = u / np.linalg.norm(u)
     j_v = plant.CalcJacobianTranslationalVelocity(

@@ -146,22 +146,11 @@ def plot_forces(
             label="estimated force (the stop acts on it)",
         )
     if stop_threshold is not None:
-        ax.axhline(
-            stop_threshold,
-            color=LIMIT_COLOR,
-            ls="--",
-            lw=1.0,
-            label=f"stop threshold {stop_threshold:.4g} N",
-        )
+        label = f"stop threshold {stop_threshold:.4g} N"
+        ax.axhline(stop_threshold, color=LIMIT_COLOR, ls="--", lw=1.0, label=label)
     if force_limit is not None:
-        ax.axhline(
-            force_limit,
-            color=ADMITTANCE_COLOR,
-            ls="-.",
-            lw=1.2,
-            label=f"force limit {force_limit:.4g} N"
-            + (f"\n({limit_label})" if limit_label else ""),
-        )
+        label = f"force limit {force_limit:.4g} N" + (f"\n({limit_label})" if limit_label else "")
+        ax.axhline(force_limit, color=ADMITTANCE_COLOR, ls="-.", lw=1.2, label=label)
     if stop_time is not None:
         ax.axvline(
             stop_time, color=ADMITTANCE_COLOR, ls=":", lw=1.2, label=f"stop at {stop_time:.3f} s"

@@ -37,7 +37,9 @@ from pydrake.systems.analysis import Simulator
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
+from hrisafe.diagrams.station import build_station
 from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
+from hrisafe.models.body_regions import load_region
 from hrisafe.models.contact_classification import classify_contact
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
 from hrisafe.progress import ProgressBar
@@ -267,8 +269,6 @@ def _within(peak: float | None, limit: float | None, permitted: bool = True) -> 
 def _body_force_summary(t: np.ndarray, body: np.ndarray) -> dict:
     """The body region's force: overall peak, the impact (the first contact episode) and what
     came after it, and the force left at the end (e.g. a person still clamped after a stop)."""
-    from hrisafe.systems.contact_safety_monitor import classify_contact
-
     peak, peak_t = metrics.peak(t, body) if t.size else (0.0, None)
     episodes = classify_contact(t, metrics.norms(body)) if t.size > 1 else []
     impact = episodes[0] if episodes else None
@@ -329,8 +329,6 @@ def _summarize(station, log: dict, info: dict) -> dict:
     stop_time = metrics.first_crossing(t, stop, 0.5) if n else None
     r = None
     if cfg.human.mode != "none":
-        from hrisafe.models.body_regions import load_region
-
         r = load_region(cfg.human.region, cfg.human.table)
     region = None if r is None else r.name
     region_limit = None
@@ -425,7 +423,7 @@ def write_run_folder(
     """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
     renamed into place, usual umask permissions; an earlier folder moved aside with
     ``overwrite``)."""
-    from hrisafe.diagrams.plots import save_run_plots
+    from hrisafe.diagrams.plots import save_run_plots  # matplotlib (~1 s) only to write plots
 
     final = check_out_dir(out_dir, overwrite=overwrite)
     with atomic_folder(final, overwrite=overwrite) as tmp:
@@ -463,8 +461,6 @@ def run_scenario(
     Returns:
         The :class:`RunResult`.
     """
-    from hrisafe.diagrams.station import build_station
-
     cfg.validate()
     if out_dir is not None:
         check_out_dir(out_dir, overwrite=overwrite)

@@ -13,8 +13,10 @@ import dataclasses as dc
 import functools
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from hrisafe.errors import require_positive, require_vector
+from hrisafe.models.gen3 import HOME_Q, ActuatorModel, make_gen3_plant
 
 
 @dc.dataclass(frozen=True)
@@ -69,34 +71,18 @@ def _arm_axis_cached(u: tuple, q: tuple | None) -> ArmAxis:
 
 
 def _arm_axis(u: np.ndarray, q: tuple | None, actuator) -> ArmAxis:
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    from hrisafe.models.gen3 import HOME_Q, ActuatorModel, make_gen3_plant
-
     actuator = ActuatorModel() if actuator is None else actuator
     plant, gen3 = make_gen3_plant(actuator)
     ctx = plant.CreateDefaultContext()
     qv = HOME_Q if q is None else np.asarray(q)
     plant.SetPositions(ctx, qv)
     M = plant.CalcMassMatrix(ctx)  # includes gear_ratio^2 * rotor_inertia on the diagonal
-    J = plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.end_effector_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
+    W = plant.world_frame()
+    flange = (ctx, JacobianWrtVariable.kV, gen3.end_effector_frame, np.zeros(3), W, W)
+    J = plant.CalcJacobianTranslationalVelocity(*flange)
     Minv_Jt_u = np.linalg.solve(M, J.T @ u)
     lam = 1.0 / float(u @ J @ Minv_Jt_u)
-    J6 = plant.CalcJacobianSpatialVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.end_effector_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
+    J6 = plant.CalcJacobianSpatialVelocity(*flange)
     damping = steady_damping(J6, np.asarray(actuator.joint_damping), u)
     return ArmAxis(tuple(float(c) for c in u), lam, damping, tuple(float(c) for c in qv))
 

@@ -214,7 +214,7 @@ def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
     if status != cp.OPTIMAL or P.value is None:
         return Certificate(False, float("nan"), f"Clarabel status {status!r}; {indep}")
     Pv = 0.5 * (P.value + P.value.T)
-    L = _kyp_value(A, Bs, C, Ds, Pv, float(ts.value))
+    L = _kyp(A, Bs, C, Ds, Pv, float(ts.value), xp=np)
     scale = max(1.0, float(np.abs(Pv).max()))
     tv = float(ts.value) * unit  # [N s/m]
     worst = float(np.linalg.eigvalsh(L).max())
@@ -248,8 +248,16 @@ def certify_design(design, k_max: float | None = None) -> dict[str, Certificate]
     return certify(design_loop(design), k_max)
 
 
-def design_loop(design) -> rm.LoopParams:
-    """The reduced loop of a design along its motion axis, with its region's k_H and m_H."""
+def design_loop(design, disturbance: float | None = None) -> rm.LoopParams:
+    """The reduced loop of a design along its motion axis, with its region's k_H and m_H.
+
+    Args:
+        design: a :class:`~hrisafe.optimization.design_spec.GainDesign`.
+        disturbance: F_d along the motion [N] (signed); the design's by default.
+
+    The stop threshold is the design's when it relies on the stop, else none (the certificates'
+    linear loop has no stop, so it does not change them).
+    """
     region = load_region(design.region, design.table)
     return rm.LoopParams(
         mass=design.mass[1],
@@ -257,33 +265,27 @@ def design_loop(design) -> rm.LoopParams:
         stiffness=design.stiffness[1],
         law=design.law,
         speed=design.speed,
-        disturbance=design.disturbance,
+        disturbance=design.disturbance if disturbance is None else float(disturbance),
         arm_mass=design.arm_mass,
         human_stiffness=region.spring_constant,
         human_mass=region.effective_mass,
-        stop_threshold=design.stop_threshold,
+        stop_threshold=design.stop_threshold if design.rely_on_stop else None,
     )
 
 
 # ----------------------------------------------------------------------------------------------
 
 
-def _kyp(A, B, C, D, P, t):
-    """Discrete KYP matrix of Delta V - F y + t y^2 (must be <= 0), affine in (P, t)."""
-    top = cp.hstack([A.T @ P @ A - P, A.T @ P @ B])
-    bot = cp.hstack([B.T @ P @ A, B.T @ P @ B])
+def _kyp(A, B, C, D, P, t, xp=cp):
+    """Discrete KYP matrix of Delta V - F y + t y^2 (must be <= 0), affine in (P, t).
+
+    ``xp`` stacks the blocks: ``cp`` for the SDP's variables, ``np`` for the value at a solution.
+    """
+    top = xp.hstack([A.T @ P @ A - P, A.T @ P @ B])
+    bot = xp.hstack([B.T @ P @ A, B.T @ P @ B])
     supply = np.block([[np.zeros((2, 2)), 0.5 * C.T], [0.5 * C, D]])
     CD = np.hstack([C, D])
-    M = cp.vstack([top, bot]) - supply + t * (CD.T @ CD)
-    return 0.5 * (M + M.T)
-
-
-def _kyp_value(A, B, C, D, P, t):
-    top = np.hstack([A.T @ P @ A - P, A.T @ P @ B])
-    bot = np.hstack([B.T @ P @ A, B.T @ P @ B])
-    supply = np.block([[np.zeros((2, 2)), 0.5 * C.T], [0.5 * C, D]])
-    CD = np.hstack([C, D])
-    M = np.vstack([top, bot]) - supply + t * (CD.T @ CD)
+    M = xp.vstack([top, bot]) - supply + t * (CD.T @ CD)
     return 0.5 * (M + M.T)
 
 

@@ -36,6 +36,7 @@ import math
 import numpy as np
 
 from hrisafe.errors import require_in_range, require_positive
+from hrisafe.models.gen3 import ActuatorModel
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
 from hrisafe.optimization.reduced_model import KD_POSITION
@@ -286,8 +287,6 @@ def axis_bands(
 
 @functools.lru_cache(maxsize=16)
 def _scaled_arm_mass(direction: tuple, scale: float) -> float:
-    from hrisafe.models.gen3 import ActuatorModel
-
     base = ActuatorModel()
     scaled = dc.replace(base, rotor_inertia=[scale * r for r in base.rotor_inertia])
     return arm_axis(direction, actuator=scaled).mass

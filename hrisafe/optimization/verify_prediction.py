@@ -1,10 +1,10 @@
 """What a gain design predicts, in the terms its Drake verification measures.
 
 The reduced model (:mod:`hrisafe.optimization.reduced_model`) of a design along its motion axis
-with its body region (:func:`design_loop`), its free-motion run measured like the Drake run
-(:func:`prediction`), the 2 % settling time after the motion (:func:`settling_after`, applied to
-both) and the time of the reduced clamping run's latched stop (:func:`predicted_stop_time`,
-which sets how long the shortened clamping run lasts).
+with its body region (:func:`hrisafe.optimization.certificates.design_loop`): its free-motion
+run measured like the Drake run (:func:`prediction`), the 2 % settling time after the motion
+(:func:`settling_after`, applied to both) and the time of the reduced clamping run's latched
+stop (:func:`predicted_stop_time`, which sets how long the shortened clamping run lasts).
 
 Settling time [s]: after the end of the motion, the time until the position stays within
 :data:`SETTLE_FRACTION` (2 %) of the end-of-motion transient around its final value (at least
@@ -18,9 +18,9 @@ import math
 import numpy as np
 
 from hrisafe import metrics
-from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.certificates import design_loop
 
 #: Simulated time after the end of the motion [s], of the prediction and of the Drake
 #: ``move_to_position`` run alike. ASSUMPTION: enough for the 2 % settling plus its 0.5 s hold
@@ -30,28 +30,6 @@ MOVE_TAIL = 1.5
 #: Settling band: a fraction of the end-of-motion transient [-], with a floor [m].
 SETTLE_FRACTION = 0.02
 SETTLE_FLOOR = 1e-6
-
-
-def design_loop(design: gd.GainDesign, disturbance: float | None = None) -> rm.LoopParams:
-    """The reduced loop of a design along its motion axis, with its body region.
-
-    Args:
-        design: the design.
-        disturbance: F_d along the motion [N] (signed); the design's by default.
-    """
-    region = load_region(design.region, design.table)
-    return rm.LoopParams(
-        mass=design.mass[1],
-        damping=design.damping[1],
-        stiffness=design.stiffness[1],
-        law=design.law,
-        speed=design.speed,
-        disturbance=design.disturbance if disturbance is None else float(disturbance),
-        arm_mass=design.arm_mass,
-        human_stiffness=region.spring_constant,
-        human_mass=region.effective_mass,
-        stop_threshold=design.stop_threshold if design.rely_on_stop else None,
-    )
 
 
 def settling_after(t, x, t_end) -> float | None:

@@ -10,6 +10,7 @@ import platform
 import re
 import textwrap
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 from hrisafe.provenance import versions
 from hrisafe.reports.document import Document
@@ -32,18 +33,23 @@ def package_versions() -> dict[str, str]:
     return out
 
 
-def _provenance(
-    doc: Document,
-    design: DesignFolder | None,
-    runs: Sequence[RunFolder],
-    generated: str,
-    command: str | None,
-) -> None:
+@dataclass(frozen=True)
+class ReportSources:
+    """What a report was made from, as its appendix records it."""
+
+    design: DesignFolder | None
+    runs: Sequence[RunFolder]
+    generated: str  # the report's date (UTC), as printed
+    command: str | None  # the command line that asked for the report
+
+
+def _provenance(doc: Document, sources: ReportSources) -> None:
+    design, runs = sources.design, sources.runs
     doc.heading("Provenance")
     doc.key_values(
         [
-            ("generated", generated),
-            ("command", command or "-"),
+            ("generated", sources.generated),
+            ("command", sources.command or "-"),
             ("platform", platform.platform()),
         ]
     )
@@ -65,16 +71,11 @@ def _provenance(
     doc.table(("file", "sha256"), hashes, align="ll", size=6.5)
 
 
-def add_appendix(
-    doc: Document,
-    design: DesignFolder | None,
-    runs: Sequence[RunFolder],
-    generated: str,
-    command: str | None,
-) -> None:
+def add_appendix(doc: Document, sources: ReportSources) -> None:
     """Add the appendix: provenance, then every configuration."""
+    design, runs = sources.design, sources.runs
     doc.new_page(APPENDIX)
-    _provenance(doc, design, runs, generated, command)
+    _provenance(doc, sources)
     doc.heading("Configurations")
     doc.paragraph(
         "The resolved configuration of every run (scenario.yaml as written by the run, "

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hrisafe.config import load_scenario
 from hrisafe.errors import ConfigError
 from hrisafe.optimization.design_io import (  # noqa: F401 (the design folder, re-exported)
     DESIGN_METRICS,
@@ -86,8 +87,6 @@ def load_run(path: str | os.PathLike, what: str = "--run") -> RunFolder:
     Raises:
         ConfigError: one line naming the file and the problem.
     """
-    from hrisafe.config import load_scenario
-
     folder = Path(path)
     if not folder.is_dir():
         raise ConfigError(f"{what} {str(folder)!r} is not a folder")

@@ -55,6 +55,7 @@ from hrisafe.reports.appendix import (
     APPENDIX,
     APPENDIX_COLUMN,
     APPENDIX_SIZE,
+    ReportSources,
     add_appendix,
     package_versions,
     rounded_yaml,
@@ -217,7 +218,7 @@ def build_report(
         tables.setdefault(t, set()).add(str(design.design.get("region")))
     for table, regions in tables.items():
         add_annex_a_page(doc, table, regions)
-    add_appendix(doc, design, runs, generated, command)
+    add_appendix(doc, ReportSources(design, tuple(runs), generated, command))
     path = Path(out)
     pages = doc.save(
         path,

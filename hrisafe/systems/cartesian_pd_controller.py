@@ -87,7 +87,7 @@ from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, NUM_JOINTS
 from hrisafe.systems.robot_sample import (
     SAMPLE,
     fill_robot_sample,
-    initial_robot_state,
+    initial_robot_sample,
     robot_only_plant,
 )
 from hrisafe.thesis.constants import (
@@ -340,15 +340,8 @@ class CartesianPdController(LeafSystem):
         self._rot_key = None
 
         self._frame_W = self._plant.world_frame()
-        bus_g0 = np.zeros(SAMPLE.size + NUM_JOINTS)
-        fill_robot_sample(
-            self._plant,
-            self._plant_context,
-            self._frame_W,
-            self._frame_E,
-            initial_robot_state(initial_state),
-            bus_g0,
-            with_gravity=True,
+        bus_g0 = initial_robot_sample(
+            self._plant, self._plant_context, self._frame_E, initial_state, with_gravity=True
         )
         bus0 = bus_g0[: SAMPLE.size]
         tau0 = np.clip(-bus_g0[SAMPLE.size :], -limits, limits)

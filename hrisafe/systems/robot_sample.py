@@ -41,7 +41,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from hrisafe.errors import ParameterError, require_positive, require_vector
+from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.thesis.constants import TIME_STEP
 
@@ -63,8 +63,6 @@ class RobotSampleLayout:
     def view(self, sample: np.ndarray, name: str) -> np.ndarray:
         """A view of one field of ``sample``, shaped (3, 3), (6, 7) or flat."""
         if name not in self.fields:
-            from hrisafe.errors import UnknownNameError
-
             raise UnknownNameError("robot sample field", name, self.fields)
         part = sample[getattr(self, name)]
         shape = {"R_WE": (3, 3), "J_WE": (6, 7)}.get(name)
@@ -152,6 +150,23 @@ def initial_robot_state(initial_state) -> np.ndarray:
     return require_vector("initial_state", initial_state, 2 * NUM_JOINTS)
 
 
+def initial_robot_sample(
+    plant: MultibodyPlant,
+    plant_context: Context,
+    frame_E: Frame,
+    initial_state=None,
+    *,
+    with_gravity: bool = False,
+) -> np.ndarray:
+    """The bus at ``initial_state`` (default HOME_Q at rest), and with ``with_gravity`` the
+    gravity torques after it [N m], as :func:`fill_robot_sample` fills them."""
+    out = np.zeros(SAMPLE.size + (NUM_JOINTS if with_gravity else 0))
+    state = initial_robot_state(initial_state)
+    W = plant.world_frame()
+    fill_robot_sample(plant, plant_context, W, frame_E, state, out, with_gravity=with_gravity)
+    return out
+
+
 class RobotSampler(LeafSystem):
     """Samples the Gen3's kinematics and dynamics into the robot sample bus every tick.
 
@@ -188,15 +203,7 @@ class RobotSampler(LeafSystem):
         # writer): cheaper than a cache entry's bookkeeping on this 1 kHz path.
         self._plant_context = self._plant.CreateDefaultContext()
         self._frame_W = self._plant.world_frame()
-        bus0 = np.zeros(SAMPLE.size)
-        fill_robot_sample(
-            self._plant,
-            self._plant_context,
-            self._frame_W,
-            self._frame_E,
-            initial_robot_state(initial_state),
-            bus0,
-        )
+        bus0 = initial_robot_sample(self._plant, self._plant_context, self._frame_E, initial_state)
         self._state_in = self.DeclareVectorInputPort("robot_state", 2 * NUM_JOINTS)
         self._bus_index = self.DeclareDiscreteState(BasicVector(bus0))
         self._sample_out = self.DeclareStateOutputPort("robot_sample", self._bus_index)

@@ -6,20 +6,14 @@ from __future__ import annotations
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis.constants import VIRTUAL_MASS
 from hrisafe.thesis.prose import mm, templates
-from hrisafe.thesis.release import release_checks, release_class, release_figure
-from hrisafe.thesis.results import (
-    Comparison,
-    Context,
-    ExperimentReport,
-    value,
+from hrisafe.thesis.release import (
+    ReleaseAnalysis,
+    ReleaseExperiment,
+    analyse_release,
+    release_class,
 )
-from hrisafe.thesis.setup import (
-    PUSH_FORCE,
-    Family,
-    Plan,
-    family,
-    static_push_overrides,
-)
+from hrisafe.thesis.results import Comparison, Context, ExperimentReport, value
+from hrisafe.thesis.setup import PUSH_FORCE, Family, Plan
 
 #: Hold before the release [s] (ASSUMPTION: 0.25 s, releasing both K = 150 and K = 600
 #: references mid-swing, |sin(omega T / 2)| = 0.88 and 0.83).
@@ -38,12 +32,28 @@ DISPLAY_HEADER = [
     "derived class",
 ]
 _T = templates("b0")
+EXPERIMENT = ReleaseExperiment(
+    name="b0",
+    title=TITLE,
+    family_title="6.1.1 B = 0",
+    zero="admittance.damping=0",
+    swept="admittance.stiffness",
+    values=STIFFNESS,
+    hold=HOLD,
+    run_label="B = 0, K = {:g} N/m",
+    check=(
+        "K = {K_N_per_m:g}: reference amplitude after the release",
+        "closed_form_amplitude_m",
+        "admittance_first_amplitude_m",
+    ),
+    closed_form_legend="+- closed-form amplitude 2F/K |sin(wT/2)|",
+    figure_title="6.1.1 (B = 0): push and release (thesis Figure 35)",
+)
 
 
 def families(plan: Plan) -> list[Family]:
     """The push and release at B = 0, over K."""
-    overrides = static_push_overrides("thesis_b0", plan, HOLD) + ["admittance.damping=0"]
-    return [family("b0", "6.1.1 B = 0", overrides, {"admittance.stiffness": list(STIFFNESS)})]
+    return EXPERIMENT.families(plan)
 
 
 def release_amplitude(stiffness: float) -> float:
@@ -75,7 +85,8 @@ def _result_row(k: float, row: dict) -> dict:
     }
 
 
-def _comparisons(lo: dict, hi: dict) -> list[Comparison]:
+def _comparisons(rows: list[dict]) -> list[Comparison]:
+    lo, hi = rows
     after = lo["max_real_vs_admittance_after_release_m"]
     before = lo["max_real_vs_admittance_before_release_m"]
     return [
@@ -126,46 +137,20 @@ def _comparisons(lo: dict, hi: dict) -> list[Comparison]:
     ]
 
 
-def _display(rows: list[dict]) -> list[list[str]]:
-    display = [DISPLAY_HEADER]
-    for r in rows:
-        display.append(
-            [
-                f"{r['K_N_per_m']:g}",
-                mm(r["closed_form_amplitude_m"]),
-                mm(r["real_first_amplitude_m"]),
-                mm(r["real_last_second_amplitude_m"]),
-                f"{r['real_persistence']:.3g}",
-                str(r["real_reversals"]),
-                r["derived_class"],
-            ]
-        )
-    return display
+def _display_row(r: dict) -> list[str]:
+    return [
+        f"{r['K_N_per_m']:g}",
+        mm(r["closed_form_amplitude_m"]),
+        mm(r["real_first_amplitude_m"]),
+        mm(r["real_last_second_amplitude_m"]),
+        f"{r['real_persistence']:.3g}",
+        str(r["real_reversals"]),
+        r["derived_class"],
+    ]
 
 
 def analyse(ctx: Context) -> ExperimentReport:
     """The two release runs against the thesis's oscillation words."""
-    fam = ctx.runs["b0"]
-    runs = [fam.row(admittance__stiffness=k) for k in STIFFNESS]
-    rows = [_result_row(k, row) for k, row in zip(STIFFNESS, runs, strict=True)]
-    checks = release_checks(
-        rows,
-        "K = {K_N_per_m:g}: reference amplitude after the release",
-        "closed_form_amplitude_m",
-        "admittance_first_amplitude_m",
-    )
-    figures = release_figure(
-        ctx,
-        [fam.trace(row) for row in runs],
-        [f"B = 0, K = {k:g} N/m" for k in STIFFNESS],
-        HOLD,
-        (
-            [r["closed_form_amplitude_m"] for r in rows],
-            "+- closed-form amplitude 2F/K |sin(wT/2)|",
-        ),
-        "6.1.1 (B = 0): push and release (thesis Figure 35)",
-        "b0_release.png",
-    )
     setup = _T(
         "setup",
         mass=VIRTUAL_MASS,
@@ -175,14 +160,5 @@ def analyse(ctx: Context) -> ExperimentReport:
         amplitude=tm.OSCILLATION_AMPLITUDE,
         persistence=tm.OSCILLATION_PERSISTENCE,
     )
-    return ExperimentReport(
-        "b0",
-        TITLE,
-        setup,
-        list(rows[0]),
-        rows,
-        _comparisons(*rows),
-        checks=checks,
-        display=_display(rows),
-        figures=figures,
-    )
+    parts = ReleaseAnalysis(_result_row, _comparisons, DISPLAY_HEADER, _display_row, setup)
+    return analyse_release(ctx, EXPERIMENT, parts)

@@ -6,20 +6,14 @@ from __future__ import annotations
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis.constants import KP_POSITION, TIME_STEP, VIRTUAL_MASS
 from hrisafe.thesis.prose import mm, templates
-from hrisafe.thesis.release import release_checks, release_class, release_figure
-from hrisafe.thesis.results import (
-    Comparison,
-    Context,
-    ExperimentReport,
-    value,
+from hrisafe.thesis.release import (
+    ReleaseAnalysis,
+    ReleaseExperiment,
+    analyse_release,
+    release_class,
 )
-from hrisafe.thesis.setup import (
-    PUSH_FORCE,
-    Family,
-    Plan,
-    family,
-    static_push_overrides,
-)
+from hrisafe.thesis.results import Comparison, Context, ExperimentReport, value
+from hrisafe.thesis.setup import PUSH_FORCE, Family, Plan
 
 #: Hold before the release [s] (ASSUMPTION; the thesis gives no timing).
 HOLD = 0.6
@@ -36,12 +30,28 @@ DISPLAY_HEADER = [
     "derived class",
 ]
 _T = templates("k0")
+EXPERIMENT = ReleaseExperiment(
+    name="k0",
+    title=TITLE,
+    family_title="6.1.2 K = 0",
+    zero="admittance.stiffness=0",
+    swept="admittance.damping",
+    values=DAMPING,
+    hold=HOLD,
+    run_label="K = 0, B = {:g} N s/m",
+    check=(
+        "B = {B_Ns_per_m:g}: final displacement J / B",
+        "closed_form_displacement_m",
+        "real_final_displacement_m",
+    ),
+    closed_form_legend="closed form J / B",
+    figure_title="6.1.2 (K = 0): push and release (thesis Figures 36-37)",
+)
 
 
 def families(plan: Plan) -> list[Family]:
     """The push and release at K = 0, over B."""
-    overrides = static_push_overrides("thesis_k0", plan, HOLD) + ["admittance.stiffness=0"]
-    return [family("k0", "6.1.2 K = 0", overrides, {"admittance.damping": list(DAMPING)})]
+    return EXPERIMENT.families(plan)
 
 
 def impulse(hold: float = HOLD, force: float = PUSH_FORCE, dt: float = TIME_STEP) -> float:
@@ -131,42 +141,19 @@ def _comparisons(rows: list[dict]) -> list[Comparison]:
     ]
 
 
-def _display(rows: list[dict]) -> list[list[str]]:
-    display = [DISPLAY_HEADER]
-    for r in rows:
-        display.append(
-            [
-                f"{r['B_Ns_per_m']:g}",
-                mm(r["closed_form_displacement_m"]),
-                mm(r["real_final_displacement_m"]),
-                mm(r["real_max_displacement_m"]),
-                f"{100 * r['real_overshoot_fraction']:.3g}%",
-                r["derived_class"],
-            ]
-        )
-    return display
+def _display_row(r: dict) -> list[str]:
+    return [
+        f"{r['B_Ns_per_m']:g}",
+        mm(r["closed_form_displacement_m"]),
+        mm(r["real_final_displacement_m"]),
+        mm(r["real_max_displacement_m"]),
+        f"{100 * r['real_overshoot_fraction']:.3g}%",
+        r["derived_class"],
+    ]
 
 
 def analyse(ctx: Context) -> ExperimentReport:
     """The two release runs against the thesis's 'no return'."""
-    fam = ctx.runs["k0"]
-    runs = [fam.row(admittance__damping=b) for b in DAMPING]
-    rows = [_result_row(b, row) for b, row in zip(DAMPING, runs, strict=True)]
-    checks = release_checks(
-        rows,
-        "B = {B_Ns_per_m:g}: final displacement J / B",
-        "closed_form_displacement_m",
-        "real_final_displacement_m",
-    )
-    figures = release_figure(
-        ctx,
-        [fam.trace(row) for row in runs],
-        [f"K = 0, B = {b:g} N s/m" for b in DAMPING],
-        HOLD,
-        ([r["closed_form_displacement_m"] for r in rows], "closed form J / B"),
-        "6.1.2 (K = 0): push and release (thesis Figures 36-37)",
-        "k0_release.png",
-    )
     setup = _T(
         "setup",
         mass=VIRTUAL_MASS,
@@ -176,14 +163,5 @@ def analyse(ctx: Context) -> ExperimentReport:
         threshold=tm.POSITION_ERROR_THRESHOLD,
         kept=tm.NO_RETURN_FRACTION,
     )
-    return ExperimentReport(
-        "k0",
-        TITLE,
-        setup,
-        list(rows[0]),
-        rows,
-        _comparisons(rows),
-        checks=checks,
-        display=_display(rows),
-        figures=figures,
-    )
+    parts = ReleaseAnalysis(_result_row, _comparisons, DISPLAY_HEADER, _display_row, setup)
+    return analyse_release(ctx, EXPERIMENT, parts)

@@ -218,21 +218,11 @@ def plot_force_vs_k(
         v = np.array([np.nan if x is None else x for x in values], dtype=float)
         ax.plot(stiffness, v, marker=markers[i % len(markers)], lw=1.2, label=name)
     if capacity is not None:
-        ax.axhline(
-            capacity,
-            color=LIMIT_COLOR,
-            ls="-.",
-            lw=1.0,
-            label=f"static push capacity {capacity:.0f} N",
-        )
+        label = f"static push capacity {capacity:.0f} N"
+        ax.axhline(capacity, color=LIMIT_COLOR, ls="-.", lw=1.0, label=label)
     if limit is not None:
         ax.axhline(limit, color=ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"{limit:g} N limit")
-    ax.set_xscale("log")
-    ax.set_xlabel("admittance stiffness K [N/m]")
-    ax.set_ylabel("force [N]")
-    ax.grid(True, alpha=0.3, which="both")
-    ax.legend(loc="best", fontsize="small")
-    ax.set_title(title)
+    _log_x_axes(ax, "admittance stiffness K [N/m]", "force [N]", title)
     return fig
 
 
@@ -356,24 +346,20 @@ def plot_classes(
             ls="",
             label=label,
         )
-    ax.axhline(
-        force_limit,
-        color=ADMITTANCE_COLOR,
-        ls="--",
-        lw=1.0,
-        label=f"safe: <= {force_limit:g} N",
-    )
-    ax.axvline(
-        error_limit * 1e3,
-        color=LIMIT_COLOR,
-        ls="--",
-        lw=1.0,
-        label=f"error: > {error_limit * 1e3:g} mm",
-    )
+    label = f"safe: <= {force_limit:g} N"
+    ax.axhline(force_limit, color=ADMITTANCE_COLOR, ls="--", lw=1.0, label=label)
+    label = f"error: > {error_limit * 1e3:g} mm"
+    ax.axvline(error_limit * 1e3, color=LIMIT_COLOR, ls="--", lw=1.0, label=label)
+    xlabel = "final position error after the move [mm] (log)"
+    _log_x_axes(ax, xlabel, "peak clamping force [N]", title)
+    return fig
+
+
+def _log_x_axes(ax, xlabel: str, ylabel: str, title: str) -> None:
+    """A log x axis, the axis labels, a grid on both decades and ticks, the legend, the title."""
     ax.set_xscale("log")
-    ax.set_xlabel("final position error after the move [mm] (log)")
-    ax.set_ylabel("peak clamping force [N]")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3, which="both")
     ax.legend(loc="best", fontsize="small")
     ax.set_title(title)
-    return fig

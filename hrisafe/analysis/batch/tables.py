@@ -120,8 +120,8 @@ def write_parquet(
     here and not at the top of the module.
     """
     try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow as pa  # an optional extra (the docstring)
+        import pyarrow.parquet as pq  # the same extra
     except ImportError:
         return None
     arrays = {}

@@ -24,7 +24,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame, ModelInstanceIndex
+from pydrake.multibody.tree import FixedOffsetFrame, Frame, ModelInstanceIndex
 
 from hrisafe.errors import require_positive, require_vector
 
@@ -165,8 +165,6 @@ def add_gen3(
 
 
 def _fixed_offset_frame(name: str, parent: Frame, X_PF: RigidTransform):
-    from pydrake.multibody.tree import FixedOffsetFrame
-
     return FixedOffsetFrame(name, parent, X_PF)
 
 

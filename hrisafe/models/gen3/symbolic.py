@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import RevoluteJoint, WeldJoint
+from pydrake.multibody.tree import JointIndex, RevoluteJoint, WeldJoint
 
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
@@ -283,8 +283,6 @@ def arm_from_plant(
 
 
 def _joint_index(index: int):
-    from pydrake.multibody.tree import JointIndex
-
     return JointIndex(index)
 
 
