@@ -25,6 +25,13 @@ the stack minus the stack with that callback idle; and its body called directly 
 context), and the controller-loop configurations of ``benchmarks/controller_loop.py`` (Python,
 separate kernels, fused kernel).
 
+Then the worker pool and the command: a real 12-point sweep (``benchmarks/sweep_speedup.py``:
+``static_push`` at its own 4 s over 12 stiffnesses, 1 and 2 workers alternating, 3 each, from
+the warm fork server) and its speed-up (target >= 1.8x on 2 workers); and ``hrisafe optimize``
+on the thesis's question (``hrisafe.commands.demo.THESIS_QUESTION``) with its Drake
+verification, as a user runs it (a fresh interpreter each time), median of 3 (target < 8 s).
+The machine's load average is printed at the start and the end.
+
 Usage: ``python benchmarks/run.py [--quick] [--repeats N]`` (``--quick``: 3 s instead of the
 full ``move_to_position`` run, 3 repeats).
 """
@@ -35,7 +42,9 @@ import argparse
 import contextlib
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -48,6 +57,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from hrisafe.codegen import MODE_ENV
+from hrisafe.commands.demo import THESIS_QUESTION
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.diagrams.station import JOINT_KD, JOINT_KP, build_station
@@ -60,6 +70,12 @@ from hrisafe.thesis.constants import TIME_STEP
 TARGET_RTF = 15.0  # [-] move_to_position, x real time
 TARGET_FLOOR_RATIO = 2.0  # [-] move_to_position per tick / floor per tick
 TARGET_PRESSED_RATIO = 1.6  # [-] clamping (pressed window) per tick / pressed floor per tick
+TARGET_SWEEP_SPEEDUP = 1.8  # [-] 12-point sweep, 1 worker's wall time / 2 workers'
+TARGET_OPTIMIZE_S = 8.0  # [s] hrisafe optimize with verification, wall time
+COMMAND_REPEATS = 3  # sweeps of each worker count, optimize runs (median)
+SWEEP_GRID = {
+    "admittance.stiffness": [150, 300, 750, 3000, 50, 1500, 100, 500, 200, 1000, 400, 2000]
+}
 CLAMP_WINDOW = (6.0, 3.0)  # [s] start, length: the tool pressed into the region
 BREAKDOWN_WINDOW = (1.0, 2.0)  # [s] start, length: move_to_position moving
 QUIET_LOG_PERIOD = 100.0  # [s] loggers that record once per window
@@ -226,6 +242,19 @@ def ipopt_solve_seconds() -> list[float]:
     return design_gains(DesignSpec(rely_on_stop=False)).solve_times
 
 
+def optimize_wall_seconds(out: Path) -> tuple[float, int]:
+    """Wall time [s] and exit code of ``hrisafe optimize`` on the thesis's question with its
+    verification, in a fresh interpreter as a user runs it."""
+    command = [sys.executable, "-m", "hrisafe", "optimize", *THESIS_QUESTION, "--out", str(out)]
+    t0 = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    return time.perf_counter() - t0, done.returncode
+
+
+def _load() -> str:
+    return ", ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
 def _call_kernel(kernel, _unused) -> None:
     kernel()
 
@@ -263,6 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 5)
     duration = 3.0 if args.quick else None
+    print(f"load average (1, 5, 15 min) at the start: {_load()} ({os.cpu_count()} cores)")
 
     # Compile (or load) the kernel before timing anything.
     window_seconds_per_tick("move_to_position", "on", (0.0, 0.01))
@@ -364,6 +394,27 @@ def main(argv: list[str] | None = None) -> int:
             f"  {config:<22}{row['us_per_tick']:7.1f} us/tick {row['realtime_factor']:6.1f}x "
             f"real time, {row['ratio_to_floor']:.2f} x its floor"
         )
+
+    import sweep_speedup
+
+    grid = {"admittance.stiffness": list(sweep_speedup.STIFFNESSES)}
+    with tempfile.TemporaryDirectory(prefix="hrisafe-bench-") as tmp:
+        speed = sweep_speedup.measure_speedup("static_push", grid, [], COMMAND_REPEATS, Path(tmp))
+        print("\n".join(sweep_speedup.report_lines(speed, "static_push", grid)))
+        runs = [optimize_wall_seconds(Path(tmp) / f"optimize{i}") for i in range(COMMAND_REPEATS)]
+    walls = [wall for wall, _ in runs]
+    optimize_s = statistics.median(walls)
+    print(
+        f"hrisafe optimize {' '.join(THESIS_QUESTION)} (with verification, fresh interpreter): "
+        f"{optimize_s:.2f} s wall, median of {', '.join(f'{w:.2f}' for w in walls)} "
+        f"(exit codes {', '.join(str(code) for _, code in runs)})"
+    )
+    print(
+        f"targets: sweep speed-up {speed.ratio:.2f}x on 2 workers (>= {TARGET_SWEEP_SPEEDUP}: "
+        f"{'yes' if speed.ratio >= TARGET_SWEEP_SPEEDUP else 'no'}); optimize {optimize_s:.2f} s "
+        f"(< {TARGET_OPTIMIZE_S:.0f} s: {'yes' if optimize_s < TARGET_OPTIMIZE_S else 'no'})"
+    )
+    print(f"load average (1, 5, 15 min) at the end: {_load()}")
     return 0
 
 

@@ -1,10 +1,14 @@
 """Worker-process pools shared by sweeps, design verification and campaigns.
 
-Drake's Python systems hold the GIL, so parallel simulations run in processes. Pools start with
-the ``spawn`` method: forking a process that has loaded Drake is not safe. A pool is started once
-per command and kept warm across its runs: each worker imports the modules it will need (Drake,
-the station) once, when it starts, and Ctrl-C is left to the parent, which cancels the queue and
-ends the workers (:func:`stop_pool`).
+Drake's Python systems hold the GIL, so parallel simulations run in processes. On Linux the
+workers are forked from a fork server (``forkserver``), a fresh single-threaded interpreter
+started once per command that imports Drake and the station (:data:`SIMULATION_MODULES`) while
+the command goes on: every worker after it starts in milliseconds with Drake loaded, whatever
+threads the command itself runs (a plain ``fork`` of the command would copy locks held by its
+other threads). Elsewhere (macOS, Windows) the workers are spawned and import the modules
+themselves. The method is chosen explicitly (:data:`START_METHOD`), since Python 3.14 changed the
+default. A pool is kept warm across the runs of one command, and Ctrl-C is left to the parent,
+which cancels the queue and ends the workers (:func:`stop_pool`).
 """
 
 from __future__ import annotations
@@ -14,19 +18,25 @@ import importlib
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, wait
+from multiprocessing import forkserver
 
 from hrisafe.errors import ParameterError
 
-#: Start method of the local worker processes: never fork a process that has loaded Drake.
-START_METHOD = "spawn"
-#: Modules a simulation worker imports when it starts (Drake, the station and its plots).
+#: Start methods a pool may be given: a fork server (Linux) or a fresh interpreter per worker.
+START_METHODS = ("forkserver", "spawn")
+#: Start method of the local worker processes.
+START_METHOD = "forkserver" if sys.platform.startswith("linux") else "spawn"
+#: Modules a simulation worker imports when it starts (Drake, the station, its plots, and the
+#: loop kernel built); the fork server imports them once for all the workers it forks.
 SIMULATION_MODULES = (
     "hrisafe.diagrams.simulate",
     "hrisafe.diagrams.station",
     "hrisafe.diagrams.plots",
+    "hrisafe.diagrams.worker_warmup",
 )
 
 
@@ -44,9 +54,40 @@ def check_workers(workers, *, name: str = "workers", allow_zero: bool = False) -
     return workers
 
 
-def init_worker(preload: Sequence[str] = ()) -> None:
-    """Worker start-up: leave Ctrl-C to the parent; import the ``preload`` modules once."""
+def check_start_method(method: str) -> str:
+    """``method`` if it is one of :data:`START_METHODS` this platform has.
+
+    Raises:
+        ParameterError: another name, or one the platform lacks.
+    """
+    available = [m for m in START_METHODS if m in multiprocessing.get_all_start_methods()]
+    if method not in available:
+        raise ParameterError(f"start method must be one of {', '.join(available)}; got {method!r}")
+    return method
+
+
+def prepare_workers(method: str = START_METHOD) -> None:
+    """Start the fork server now (``forkserver``) so that it imports :data:`SIMULATION_MODULES`
+    while the caller goes on; nothing for ``spawn``. Returns at once; later calls do nothing.
+
+    The server is started from a fresh interpreter (never forked from this process), keeps the
+    modules of its first start for the life of this process, and ends with it.
+    """
+    if check_start_method(method) != "forkserver":
+        return
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(SIMULATION_MODULES))
+    forkserver.ensure_running()
+
+
+def init_worker(preload: Sequence[str] = (), environment: dict[str, str] | None = None) -> None:
+    """Worker start-up: leave Ctrl-C to the parent, take the parent's ``environment`` (a worker
+    forked from the fork server has the server's, from the time it started), import the
+    ``preload`` modules once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if environment is not None and environment != os.environ:
+        os.environ.clear()
+        os.environ.update(environment)
     for module in preload:
         importlib.import_module(module)
 
@@ -56,29 +97,41 @@ def _ready() -> int:
 
 
 def start_pool(
-    workers: int, preload: Sequence[str] = (), *, wait_ready: bool = False
+    workers: int,
+    preload: Sequence[str] = (),
+    *,
+    wait_ready: bool = False,
+    method: str = START_METHOD,
 ) -> ProcessPoolExecutor:
-    """A spawn-started pool of ``workers`` processes, every one of them started now.
+    """A pool of ``workers`` processes started with ``method``.
 
-    Each worker runs :func:`init_worker` (``preload`` imported) while the caller goes on with
-    other work. The caller ends the pool: ``shutdown()`` when done, :func:`stop_pool` on an error
-    or an interrupt (or use :func:`worker_pool`).
+    ``spawn``: every worker is started now and imports ``preload`` while the caller goes on.
+    ``forkserver``: the fork server is started now (:func:`prepare_workers`), and the workers are
+    forked from it as the jobs arrive (milliseconds each, Drake already imported), so the caller
+    is not held up while the server imports. Each worker runs :func:`init_worker` (``preload``
+    imported, if the server has not). The caller ends the pool: ``shutdown()`` when done,
+    :func:`stop_pool` on an error or an interrupt (or use :func:`worker_pool`).
 
     Args:
         workers: number of processes (>= 1).
         preload: modules each worker imports when it starts.
         wait_ready: return only once every worker has started and imported ``preload``.
+        method: ``forkserver`` or ``spawn`` (:data:`START_METHODS`).
     """
     workers = check_workers(workers)
-    ctx = multiprocessing.get_context(START_METHOD)
+    prepare_workers(method)
     pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=init_worker, initargs=(tuple(preload),)
+        max_workers=workers,
+        mp_context=multiprocessing.get_context(method),
+        initializer=init_worker,
+        initargs=(tuple(preload), dict(os.environ)),
     )
-    # The executor spawns a process per submission while none is idle: one task per worker
-    # starts them all now rather than at the first real job.
-    started = [pool.submit(_ready) for _ in range(workers)]
-    if wait_ready:
-        wait(started)
+    if method == "spawn" or wait_ready:
+        # The executor starts a process per submission while none is idle: one task per worker
+        # starts them all now rather than at the first real job.
+        started = [pool.submit(_ready) for _ in range(workers)]
+        if wait_ready:
+            wait(started)
     return pool
 
 
@@ -101,7 +154,9 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
 
 
 @contextlib.contextmanager
-def worker_pool(workers: int, preload: Sequence[str] = ()) -> Iterator[ProcessPoolExecutor]:
+def worker_pool(
+    workers: int, preload: Sequence[str] = (), *, method: str = START_METHOD
+) -> Iterator[ProcessPoolExecutor]:
     """:func:`start_pool` as a context: shut down cleanly on exit, stopped at once on an error.
 
     Example::
@@ -110,7 +165,7 @@ def worker_pool(workers: int, preload: Sequence[str] = ()) -> Iterator[ProcessPo
             first = run_sweep(..., pool=pool)
             second = run_sweep(..., pool=pool)  # the same warm workers
     """
-    pool = start_pool(workers, preload)
+    pool = start_pool(workers, preload, method=method)
     try:
         yield pool
     except BaseException:

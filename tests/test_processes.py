@@ -8,6 +8,7 @@ import pytest
 
 from hrisafe.errors import ParameterError
 from hrisafe.processes import (
+    START_METHOD,
     check_workers,
     deferred_interrupt,
     start_pool,
@@ -43,7 +44,7 @@ def test_pool_starts_every_worker_now_and_stop_ends_running_jobs():
     try:
         procs = dict(pool._processes)  # CPython's pid -> Process of the pool
         assert len(procs) == 2  # both started before any job was submitted
-        assert all(p._start_method == "spawn" for p in procs.values())
+        assert all(p._start_method == START_METHOD for p in procs.values())
         for _ in range(3):
             pool.submit(_pid_after, 30.0)  # two run, one is queued
         time.sleep(0.2)

@@ -18,6 +18,7 @@ import csv
 import importlib.util
 import json
 import math
+import multiprocessing
 import os
 import signal
 import subprocess
@@ -32,6 +33,7 @@ import pytest
 from hrisafe.analysis.sweep import SweepInterrupted, read_journal, run_sweep
 from hrisafe.config import load_scenario
 from hrisafe.errors import ConfigError, HrisafeError, ParameterError
+from hrisafe.processes import SIMULATION_MODULES, START_METHODS, worker_pool
 
 PUSH_N = 10.0  # [N] push force along +y in the test scenario
 MASS_KG = 2.0  # [kg] virtual mass (the config default, thesis Table 7)
@@ -562,12 +564,20 @@ def test_scheduler_without_distributed_is_a_clear_error(scenario, tmp_path, monk
 # The real simulation through the pool
 
 
-def test_real_run_scenario_through_the_pool_matches_in_process(tmp_path):
+@pytest.mark.parametrize("method", START_METHODS)
+def test_real_run_scenario_same_rows_with_each_start_method_as_in_process(method, tmp_path):
+    """The workers' start method (forked from the fork server, or spawned) changes nothing:
+    every summary value of a real Drake run equals the one run in this process, exactly."""
+    if method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"this platform has no {method!r} start method")
     simulate = pytest.importorskip("hrisafe.diagrams.simulate")
     path = tmp_path / "push.yaml"
     path.write_text(SCENARIO_YAML)
     grid = {"admittance.stiffness": [150, 750]}
-    result = run_sweep(path, grid, out_dir=tmp_path / "out", workers=2, progress=False)
+    with worker_pool(2, SIMULATION_MODULES, method=method) as pool:
+        result = run_sweep(path, grid, out_dir=tmp_path / "out", pool=pool, progress=False)
+        methods = {p._start_method for p in pool._processes.values()}  # CPython's pid -> Process
+    assert methods == {method}
     assert result.failed == 0, [r["error"] for r in result.rows]
     wall_clock = {"wall_time_s", "realtime_factor"}
     for row, k in zip(result.rows, grid["admittance.stiffness"], strict=True):

@@ -260,9 +260,11 @@ class _Collector:
     def finished(self, index: int, summary: Mapping | None, error: str | None) -> None:
         job = self.jobs[index]
         result = JobResult(index, job, None if summary is None else dict(summary), error)
-        record = result.record()
+        # The record (JSON-able: every array as lists) only when it is journaled; a
+        # verification run's summary carries its whole log.
+        record = None if self.journal is None else result.record()
         with deferred_interrupt():  # journaled means kept: a Ctrl-C cannot fall in between
-            if self.journal is not None:
+            if record is not None:
                 self.journal.append(record)
             for i in (index, *self.followers[index]):
                 self.results[i] = dc.replace(result, index=i, job=self.jobs[i])
