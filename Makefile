@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench lint clean
+.PHONY: demo test test-nocc test-all bench lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -17,6 +17,22 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# The fast suite as on a machine without a C compiler: PATH holds links to every program on it
+# but the C compilers, $$CC is unset and the kernel cache is a new empty folder (a cached
+# library would otherwise be loaded), so the loop runs its Python systems throughout.
+test-nocc: $(STAMP)
+	@set -e; tmp=$$(mktemp -d); mkdir "$$tmp/bin" "$$tmp/cache"; \
+	for dir in $$(echo "$$PATH" | tr ':' ' '); do \
+	  for prog in "$$dir"/*; do \
+	    name=$${prog##*/}; \
+	    case "$$name" in cc|c89*|c99*|gcc*|*-gcc*|clang*|tcc) continue;; esac; \
+	    if [ -x "$$prog" ] && [ ! -e "$$tmp/bin/$$name" ]; then ln -s "$$prog" "$$tmp/bin/$$name"; fi; \
+	  done; \
+	done; \
+	status=0; env -u CC PATH="$$tmp/bin" HRISAFE_CACHE_DIR="$$tmp/cache" \
+	  $(PY) -m pytest -q $(PYTEST_ARGS) || status=$$?; \
+	rm -rf "$$tmp"; exit $$status
 
 test-all: $(STAMP)
 	$(PY) -m pytest -q -m ''

@@ -9,6 +9,27 @@ import pytest  # noqa: E402
 
 from hrisafe.commands.demo import THESIS_QUESTION  # noqa: E402
 
+#: Why a test marked ``needs_compiler`` is skipped (``make test-nocc`` runs the suite so).
+NO_COMPILER = (
+    "needs a C compiler to build the loop kernel (cc, gcc or clang on PATH, or $CC) and none is "
+    "found: the Python systems' fallback is what runs"
+)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "needs_compiler: builds a compiled kernel (else skipped)")
+
+
+def pytest_collection_modifyitems(config, items):
+    from hrisafe.codegen import find_compiler
+
+    if find_compiler() is not None:
+        return
+    skip = pytest.mark.skip(reason=NO_COMPILER)
+    for item in items:
+        if "needs_compiler" in item.keywords:
+            item.add_marker(skip)
+
 
 @pytest.fixture(autouse=True)
 def _close_figures():

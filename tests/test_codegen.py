@@ -18,7 +18,7 @@ def _function(name: str, scale: float) -> ca.Function:
     return ca.Function(name, [x, y], [scale * ca.sin(x) * y[0] + y[1], ca.dot(x, x) * y])
 
 
-needs_compiler = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler on PATH")
+needs_compiler = pytest.mark.needs_compiler
 
 
 @pytest.fixture()

@@ -2,13 +2,16 @@
 
 import os
 import signal
+import sys
 import time
 
 import pytest
 
+from hrisafe import codegen
 from hrisafe.errors import ParameterError
 from hrisafe.processes import (
     START_METHOD,
+    check_start_method,
     check_workers,
     deferred_interrupt,
     start_pool,
@@ -60,6 +63,27 @@ def test_worker_pool_context_reuses_its_workers():
     with worker_pool(1) as pool:
         pids = {pool.submit(_pid_after, 0.0).result() for _ in range(4)}
     assert len(pids) == 1 and os.getpid() not in pids
+
+
+def test_start_method_is_checked():
+    assert check_start_method("spawn") == "spawn"
+    for bad in ("fork", "threads", None):
+        with pytest.raises(ParameterError, match=r"start method must be one of .*spawn.*; got"):
+            check_start_method(bad)
+
+
+def _warm_state() -> tuple[bool, int]:
+    """(the station's modules imported, compiled kernels loaded) in this process."""
+    return "hrisafe.diagrams.station" in sys.modules, len(codegen._libraries)
+
+
+@pytest.mark.skipif(START_METHOD != "forkserver", reason="workers are spawned on this platform")
+def test_a_forked_worker_starts_with_drake_and_the_loop_kernel_loaded():
+    # The pool asks for no preload: what the worker has, it has from the fork server.
+    with worker_pool(1) as pool:
+        imported, kernels = pool.submit(_warm_state).result()
+    assert imported
+    assert kernels == (0 if codegen.find_compiler() is None else 1)
 
 
 def test_deferred_interrupt_holds_ctrl_c_to_the_end_of_the_block():

@@ -2,7 +2,7 @@
 
 Each job is a built-in scenario as :func:`scenario_config` builds it (the design applied by
 :meth:`GainDesign.apply_to`, the disturbance push, the body's face placed), run by
-:func:`hrisafe.diagrams.simulate.run_scenario` in a spawned worker of the run engine
+:func:`hrisafe.diagrams.simulate.run_scenario` in a worker process of the run engine
 (:func:`hrisafe.analysis.batch.run_jobs`) and measured by :func:`analyse_run`.
 
 The body region is the design's (``human.region`` / ``human.table``); its face is placed on the
@@ -41,7 +41,7 @@ change, and re-run at full length when a shortened run is inconclusive:
   :data:`COLLISION_TAIL` after the motion (the scenarios keep 3 s); ``move_to_position`` is
   inconclusive if it has not settled by then.
 
-Runs go to ``out_dir/runs/<scenario>/`` (``run_scenario``'s own writer), in parallel spawn-started
+Runs go to ``out_dir/runs/<scenario>/`` (``run_scenario``'s own writer), in parallel worker
 processes when ``workers > 1`` (Drake's Python systems hold the GIL).
 """
 

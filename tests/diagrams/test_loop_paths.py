@@ -18,7 +18,7 @@ TOL = 1e-12  # relative to each signal's largest magnitude
 #: magnitude, against 1e-12 in the shorter runs above; 1e-10 still catches a real change of law.
 TOL_FULL_CONTACT_RUN = 1e-10
 HAVE_COMPILER = codegen.find_compiler() is not None
-needs_compiler = pytest.mark.skipif(not HAVE_COMPILER, reason="no C compiler on PATH")
+needs_compiler = pytest.mark.needs_compiler
 
 
 def _run(name: str, seconds: float, kernels: str, overrides=(), online_monitor=False):

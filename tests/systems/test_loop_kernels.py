@@ -23,7 +23,6 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from hrisafe.codegen import find_compiler
 from hrisafe.diagrams.ik import flange_pose
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import HOME_Q, ActuatorModel, add_gen3
@@ -31,7 +30,7 @@ from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGai
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
 from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings
 
-pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler on PATH")
+needs_compiler = pytest.mark.needs_compiler
 
 DT = 1e-3  # [s]
 F_APPLIED = np.array([6.0, -9.0, 14.0])  # [N] at the flange, in W
@@ -130,6 +129,7 @@ OPTIONS = {
 }
 
 
+@needs_compiler
 @pytest.mark.parametrize("name", list(OPTIONS))
 def test_kernel_loop_reproduces_the_python_systems(name):
     python, _, _ = _run("python", estimator=OPTIONS[name])
@@ -140,6 +140,7 @@ def test_kernel_loop_reproduces_the_python_systems(name):
         np.testing.assert_allclose(kernel["force"][:, -1], F_APPLIED, atol=0.05)
 
 
+@needs_compiler
 def test_kernel_loop_latches_the_same_hold():
     python, pd, pd_ctx = _run("python", stop_at=0.15)
     kernel, loop, loop_ctx = _run("kernel", stop_at=0.15)
@@ -155,6 +156,7 @@ def test_kernel_loop_latches_the_same_hold():
     assert abs(tick * DT - 0.15) <= 2 * DT
 
 
+@needs_compiler
 def test_kernel_loop_refuses_a_zero_quaternion():
     loop = CartesianLoop()
     sim = Simulator(loop)

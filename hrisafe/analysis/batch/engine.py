@@ -5,8 +5,8 @@ Sweeps, design verification and Monte Carlo campaigns all run through :func:`run
 sweeps and campaigns) plus a label (the row values: grid point, sample) and a key (its identity in
 the journal). The engine
 
-* runs the jobs on a local spawn-started process pool (its own, or a warm one the command
-  started once, :func:`hrisafe.processes.start_pool`), in this process (``workers=0``), or as
+* runs the jobs on a local process pool (its own, or a warm one the command started once,
+  :func:`hrisafe.processes.start_pool`), in this process (``workers=0``), or as
   tasks on a Dask distributed cluster (``scheduler``; optional extra ``hrisafe[dask]``);
 * runs jobs that share a key once, and with a journal and ``resume`` skips the keys already
   finished there;
