@@ -20,7 +20,7 @@ its parts. The checks:
   limit (the design's limit for the design's own runs, else the run's own ``force_limit_N``);
   the run's stop threshold at or below that limit; no sustained oscillation; the ISO/TS
   15066 force and pressure limits per contact episode of its log
-  (:func:`hrisafe.analysis.iso15066.assess_run`); the task speed within Annex A's limit; a
+  (:func:`hrisafe.analysis.iso15066_runs.assess_run`); the task speed within Annex A's limit; a
   free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
   and, for the design's own runs, the designed gains and the record's copy of the run.
 
@@ -35,7 +35,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from hrisafe.analysis import iso15066
+from hrisafe.analysis import iso15066, iso15066_runs
 from hrisafe.analysis.campaign_checks import campaign_checks
 from hrisafe.analysis.run_checks import (  # noqa: F401 (the run's records, re-exported)
     Check,
@@ -127,7 +127,9 @@ def assess(
         The :class:`Assessment`.
     """
     checks: list[Check] = []
-    if design is not None:
+    if design is not None and design.get("kind") == "schedule":
+        checks += schedule_checks(design)
+    elif design is not None:
         checks += request_checks(design, design_yaml_hash)
         checks += _record_run_checks(design, {r.name for r in runs if r.in_design})
     regions = []
@@ -138,6 +140,52 @@ def assess(
     if campaign is not None:
         checks += campaign_checks(campaign)
     return Assessment(overall(checks), checks, regions)
+
+
+# ----------------------------------------------------------------------------------------------
+# A gain schedule
+
+
+def schedule_checks(schedule: Mapping) -> list[Check]:
+    """The checks of a gain schedule (``schedule.json``): each designed region's own verdict,
+    the regions without a design (no contact admitted: not judged here), the fallback gains
+    against every region, and the switching certificate."""
+    checks = []
+    for entry in schedule.get("regions", ()):
+        region = entry.get("region")
+        if entry.get("record") is None:
+            checks.append(
+                Check(
+                    f"{region}: {entry.get('status')} ({entry.get('reason')}); "
+                    f"{entry.get('action')} while it is nearest the tool: no contact admitted, "
+                    "not judged here",
+                    None,
+                    f"schedule.json regions.{region}",
+                )
+            )
+            continue
+        own = assess(entry["record"])
+        checks.append(
+            Check(f"{region}: design {own.reason()}", own.passed, f"schedule.json {region}")
+        )
+    fallback = schedule.get("conservative") or {}
+    checks.append(
+        Check(
+            f"fallback gains while the perception is uncertain: {fallback.get('why')}",
+            bool(fallback.get("safe_for_all")),
+            "schedule.json conservative",
+        )
+    )
+    switching = schedule.get("switching")
+    checks.append(
+        Check(
+            "switching between the scheduled gains is stable: "
+            + ("no gain set designed" if switching is None else switching["detail"]),
+            None if switching is None else bool(switching["holds"]),
+            "schedule.json switching",
+        )
+    )
+    return checks
 
 
 # ----------------------------------------------------------------------------------------------
@@ -284,7 +332,7 @@ def _pressure_checks(peaks: Mapping, region) -> list[Check]:
     ]
     if not episodes:
         return []
-    result = iso15066.assess_episodes(episodes, region)
+    result = iso15066_runs.assess_episodes(episodes, region)
     judged = [e for e in result.episodes if e.force_limit_N is not None]  # else: not permitted
     if not judged:
         return []
