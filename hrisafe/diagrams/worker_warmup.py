@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 
 from hrisafe import codegen
-from hrisafe.systems.loop_kernels import loop_kernel_function
+from hrisafe.systems.kernel_laws import loop_kernel_function
 
 
 def warm_loop_kernel() -> bool:
