@@ -6,12 +6,7 @@ from __future__ import annotations
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis.constants import KP_POSITION, TIME_STEP, VIRTUAL_MASS
 from hrisafe.thesis.prose import mm, templates
-from hrisafe.thesis.release import (
-    ReleaseAnalysis,
-    ReleaseExperiment,
-    analyse_release,
-    release_class,
-)
+from hrisafe.thesis.release import ReleaseExperiment, ReleaseParts, analyse_release, release_class
 from hrisafe.thesis.results import Comparison, Context, ExperimentReport, value
 from hrisafe.thesis.setup import PUSH_FORCE, Family, Plan
 
@@ -163,5 +158,5 @@ def analyse(ctx: Context) -> ExperimentReport:
         threshold=tm.POSITION_ERROR_THRESHOLD,
         kept=tm.NO_RETURN_FRACTION,
     )
-    parts = ReleaseAnalysis(_result_row, _comparisons, DISPLAY_HEADER, _display_row, setup)
+    parts = ReleaseParts(_result_row, _comparisons, DISPLAY_HEADER, _display_row, setup)
     return analyse_release(ctx, EXPERIMENT, parts)

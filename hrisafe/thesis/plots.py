@@ -222,7 +222,7 @@ def plot_force_vs_k(
         ax.axhline(capacity, color=LIMIT_COLOR, ls="-.", lw=1.0, label=label)
     if limit is not None:
         ax.axhline(limit, color=ADMITTANCE_COLOR, ls="--", lw=1.0, label=f"{limit:g} N limit")
-    _log_x_axes(ax, "admittance stiffness K [N/m]", "force [N]", title)
+    _finish_axes(ax, "admittance stiffness K [N/m]", "force [N]", title, log_x=True)
     return fig
 
 
@@ -249,11 +249,7 @@ def plot_force_traces(
         )
     if limit is not None:
         ax.axhline(limit, color=LIMIT_COLOR, ls="--", lw=1.0, label=f"{limit:g} N")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("contact force [N]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    ax.set_title(title)
+    _finish_axes(ax, "time [s]", "contact force [N]", title)
     return fig
 
 
@@ -279,11 +275,7 @@ def plot_axis_positions(
             lw=1.1,
             label=f"real, {label}",
         )
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"{AXES[axis]} position [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    ax.set_title(title)
+    _finish_axes(ax, "time [s]", f"{AXES[axis]} position [m]", title)
     return fig
 
 
@@ -318,11 +310,7 @@ def plot_final_position(trace: dict, axis: int, goal: float, t_arrive: float, ti
     ax.axvline(t_arrive, color=LIMIT_COLOR, ls=":", lw=1.0, label="p_d reaches the goal")
     ax.set_xlim(t_arrive - 0.5, t[-1])
     ax.set_ylim(-1.5, 1.5)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"{AXES[axis]} - goal [mm]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    ax.set_title(title)
+    _finish_axes(ax, "time [s]", f"{AXES[axis]} - goal [mm]", title)
     return fig
 
 
@@ -351,15 +339,16 @@ def plot_classes(
     label = f"error: > {error_limit * 1e3:g} mm"
     ax.axvline(error_limit * 1e3, color=LIMIT_COLOR, ls="--", lw=1.0, label=label)
     xlabel = "final position error after the move [mm] (log)"
-    _log_x_axes(ax, xlabel, "peak clamping force [N]", title)
+    _finish_axes(ax, xlabel, "peak clamping force [N]", title, log_x=True)
     return fig
 
 
-def _log_x_axes(ax, xlabel: str, ylabel: str, title: str) -> None:
-    """A log x axis, the axis labels, a grid on both decades and ticks, the legend, the title."""
-    ax.set_xscale("log")
+def _finish_axes(ax, xlabel: str, ylabel: str, title: str, *, log_x: bool = False) -> None:
+    """The axis labels, a grid (on the minor ticks too on a log x axis), the legend, the title."""
+    if log_x:
+        ax.set_xscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3, which="both")
+    ax.grid(True, alpha=0.3, which="both" if log_x else "major")
     ax.legend(loc="best", fontsize="small")
     ax.set_title(title)

@@ -62,7 +62,7 @@ class ReleaseExperiment:
 
 
 @dc.dataclass(frozen=True)
-class ReleaseAnalysis:
+class ReleaseParts:
     """The experiment's own parts of its report (its rows, comparisons, display and set-up)."""
 
     result_row: Callable[[float, dict], dict]  # (swept value, sweep row) -> result row
@@ -107,9 +107,7 @@ def release_figure(
     return [ctx.figure(fig, name)]
 
 
-def analyse_release(
-    ctx: Context, exp: ReleaseExperiment, parts: ReleaseAnalysis
-) -> ExperimentReport:
+def analyse_release(ctx: Context, exp: ReleaseExperiment, parts: ReleaseParts) -> ExperimentReport:
     """The experiment's runs against the thesis's words, its closed forms and its figure."""
     fam = ctx.runs[exp.name]
     grid_key = exp.swept.replace(".", "__")

@@ -221,7 +221,7 @@ def resolve_points(
         point_overrides = overrides + grid_overrides
         try:
             cfg = load_scenario(scenario, config_file, overrides=point_overrides)
-        except (ValueError, TypeError) as err:  # HrisafeError, or a value config.py lets by
+        except (ValueError, TypeError) as err:  # HrisafeError, or a value the config lets by
             raise _point_error(index, values, err) from None
         points.append(SweepPoint(index, values, point_overrides, cfg, config_key(cfg)))
     return points
