@@ -12,7 +12,8 @@ schedule needs beyond its entries:
   entries, the one whose gains keep every designed region's limits on the reduced model, with
   the largest smallest margin (checked against each region, not assumed);
 * the **switching certificate** (:mod:`hrisafe.optimization.switching`) over the designed gain
-  sets, for body stiffnesses up to the stiffest scheduled region's.
+  sets on the coupled 1 kHz loop (:mod:`hrisafe.optimization.loop_stability`), for body
+  stiffnesses up to the stiffest scheduled region's.
 """
 
 from __future__ import annotations
@@ -28,7 +29,11 @@ from hrisafe.optimization.certificates import Certificate, certify_design, desig
 from hrisafe.optimization.design_problem import evaluate, make_problem
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign
 from hrisafe.optimization.gain_design import design_gains
-from hrisafe.optimization.switching import SwitchingCertificate, switching_certificate
+from hrisafe.optimization.switching import (
+    SwitchingCertificate,
+    coupled_closed_loop,
+    switching_certificate,
+)
 
 #: Status of a schedule entry.
 DESIGNED, NOT_PERMITTED, INFEASIBLE = "designed", "not_permitted", "infeasible"
@@ -174,7 +179,10 @@ def design_schedule(
         loops = [design_loop(e.design) for e in designed]
         stiffnesses = [lp.human_stiffness for lp in loops]
         switching = switching_certificate(
-            distinct_gains(loops), max(stiffnesses), stiffnesses=stiffnesses
+            distinct_gains(loops),
+            max(stiffnesses),
+            stiffnesses=stiffnesses,
+            closed_loop=coupled_closed_loop,
         )
     return GainSchedule(table, base.speed, law, force_limit, entries, conservative, switching)
 

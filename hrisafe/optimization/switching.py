@@ -32,6 +32,7 @@ import numpy as np
 
 from hrisafe.errors import ParameterError, require_positive
 from hrisafe.optimization import loop_matrices as lm
+from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import (
     EIG_TOL,
@@ -46,11 +47,35 @@ MAX_DWELL_STEPS = 20000
 MAX_DEPTH = 5
 
 ClosedLoop = Callable[[rm.LoopParams, float], np.ndarray]
+#: States of the coupled loop that are forces [N] (scaled by 1 / Kp to metres).
+FORCE_STATES = ("u", "f_hat", "f_lp")
 
 
 def reduced_closed_loop(params: rm.LoopParams, k: float) -> np.ndarray:
-    """The reduced interaction loop's closed-loop matrix at body stiffness k [N/m]."""
-    return lm.interaction_matrices(params, k)[0]
+    """The reduced interaction loop's tick at body stiffness k [N/m], states scaled to metres
+    (:func:`certificates.state_scaling`)."""
+    S = state_scaling(params)
+    return S @ lm.interaction_matrices(params, k)[0] @ np.linalg.inv(S)
+
+
+def coupled_closed_loop(params: rm.LoopParams, k: float) -> np.ndarray:
+    """The coupled 1 kHz loop's tick (:func:`loop_stability.tick_matrix`: the filter, the PD
+    delayed on Lambda, the observer with the arm's velocity history, the wall-backed person) at
+    body stiffness k [N/m], nominal arm and no extra latency, force states scaled by 1 / Kp."""
+    loop = ls.AxisLoop(
+        mass=params.mass,
+        damping=params.damping,
+        stiffness=params.stiffness,
+        arm_mass=params.arm_mass,
+        arm_damping=params.arm_damping,
+        human_stiffness=float(k),
+        kp=params.kp,
+        kd=params.kd,
+        estimator_alpha=1.0 - math.exp(-params.estimator_gain * params.dt),
+        dt=params.dt,
+    )
+    scale = [1.0 / params.kp if n in FORCE_STATES else 1.0 for n in ls.state_names(loop)]
+    return np.diag(scale) @ ls.tick_matrix(loop) @ np.diag(1.0 / np.asarray(scale))
 
 
 @dc.dataclass(frozen=True)
@@ -102,7 +127,8 @@ def switching_certificate(
         k_max: largest body stiffness the tool may meet [N/m].
         stiffnesses: body stiffnesses [N/m] (e.g. the scheduled regions') at which a dwell time
             is computed, beside 0 and ``k_max``.
-        closed_loop: ``(params, k) -> A``, the loop's closed-loop matrix.
+        closed_loop: ``(params, k) -> A``, the loop's tick in scaled states (affine in k);
+            :func:`reduced_closed_loop` or :func:`coupled_closed_loop`.
         tol: eigenvalue tolerance of the re-checks (relative to max eig(P)).
         max_depth: bisection depth of the arbitrary-switching search.
         max_dwell_steps: longest dwell time searched [ticks].
@@ -110,17 +136,18 @@ def switching_certificate(
     if not loops:
         raise ParameterError("switching certificate needs at least one gain set; got none")
     require_positive("k_max", k_max, allow_zero=True)
-    S = state_scaling(loops[0])
-    Si = np.linalg.inv(S)
 
     def matrices(k: float) -> list[np.ndarray]:
-        return [S @ closed_loop(p, k) @ Si for p in loops]
+        return [closed_loop(p, k) for p in loops]
 
     grid = sorted({0.0, float(k_max), *(float(k) for k in stiffnesses if 0.0 <= k <= k_max)})
     rho = max(_rho(A) for k in np.linspace(0.0, k_max, 51) for A in matrices(float(k)))
     rho = max(rho, *(_rho(A) for k in grid for A in matrices(k)))
     found = piecewise_common_lyapunov(matrices, k_max, tol, max_depth)
-    indep = f"largest spectral radius of one gain set over k in [0, {k_max:g}] N/m: {rho:.6f}"
+    indep = (
+        f"largest spectral radius of one gain set over k in [0, {k_max:g}] N/m: {rho:.6f} "
+        f"(loop model {closed_loop.__name__})"
+    )
     if found.holds:
         return SwitchingCertificate(
             True,

@@ -24,7 +24,10 @@ PAIR = (_loop(50.0, 0.3), _loop(5000.0, 0.3))
 def _matrices(loops, k=0.0):
     """Closed-loop matrices in scaled states (forces / Kp, all in metres)."""
     S = state_scaling(loops[0])
-    return [S @ lm.interaction_matrices(p, k)[0] @ np.linalg.inv(S) for p in loops]
+    out = [S @ lm.interaction_matrices(p, k)[0] @ np.linalg.inv(S) for p in loops]
+    for A, p in zip(out, loops, strict=True):
+        assert np.array_equal(A, sw.reduced_closed_loop(p, k))
+    return out
 
 
 def _rho(A):
@@ -93,3 +96,15 @@ def test_unstable_gain_set_has_no_certificate():
     cert = sw.switching_certificate([bad, _loop(150.0, 0.7)], 10000.0)
     assert not cert.holds and cert.kind == "none"
     assert cert.spectral_radius > 1.0
+
+
+def test_coupled_loop_needs_the_same_dwell():
+    # The coupled loop (observer on the arm's velocity history) in free motion: no common P
+    # either, and the dwell time that restores stability is computed on its own matrices.
+    cert = sw.switching_certificate(PAIR, 0.0, closed_loop=sw.coupled_closed_loop)
+    assert cert.kind == "dwell_time" and cert.holds
+    assert "coupled_closed_loop" in cert.detail
+    mats = [sw.coupled_closed_loop(p, 0.0) for p in PAIR]
+    n = cert.dwell_steps
+    assert _period_rho(mats, 113, 31) > 1.0  # fast switching grows here too
+    assert max(_period_rho(mats, n1, n) for n1 in range(n, n + 400, 17)) < 1.0
