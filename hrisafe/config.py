@@ -6,7 +6,7 @@ A scenario is one :class:`ScenarioConfig`. It is resolved as a stack of layers, 
 defaults, then a built-in scenario (``hrisafe/scenarios/<name>.yaml``) or a YAML file, then an
 optional ``--config`` file, then each ``--set dotted.key=value`` as a nested one-key YAML layer.
 A layer names only the keys it changes; a section it mentions keeps its other keys, and a list
-is replaced whole.
+is replaced whole (so is a schedule's ``regions``: two schedules never mix).
 
 Each layer is checked against the schema before it is merged (unknown keys, wrong types, a
 scalar for a 3-vector is repeated on every axis), and the result is checked section by section
@@ -44,6 +44,7 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.perception import GainScheduleConfig, PerceptionConfig, check_perception
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
 from hrisafe.thesis.constants import (
@@ -343,6 +344,8 @@ class ScenarioConfig:
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
     world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
     sensing: SensingConfig = dc.field(default_factory=SensingConfig)
+    perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)  # thesis 7.2
+    schedule: GainScheduleConfig = dc.field(default_factory=GainScheduleConfig)
 
     def validate(self) -> "ScenarioConfig":
         """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""
@@ -359,6 +362,7 @@ class ScenarioConfig:
             section = getattr(self, field.name)
             if dc.is_dataclass(section):
                 section.validate(field.name)
+        check_perception(self.perception, self.schedule)
         return self
 
 
@@ -479,6 +483,8 @@ def apply_layer(cfg: ScenarioConfig, layer: ConfigLayer) -> ScenarioConfig:
         data = _checked_mapping(type(cfg), layer.data, prefix="")
     except HrisafeError as err:
         raise err.at(layer.where(err.key)) from None
+    if "regions" in (data.get("schedule") or {}):  # a schedule's regions are replaced whole
+        cfg = dc.replace(cfg, schedule=dc.replace(cfg.schedule, regions={}))
     try:
         return yaml_load_typed(schema=type(cfg), data=yaml_dump(data), defaults=cfg)
     except (RuntimeError, ValueError, TypeError) as err:  # not expected after the check
@@ -622,6 +628,11 @@ def _checked_value(key: str, hint, value, default):
         if value is None:
             return None
         return _checked_value(key, args[0], value, default)
+    if typing.get_origin(hint) is dict:
+        _, item = typing.get_args(hint)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key} must be a mapping; got {_shown(value)}", key=key)
+        return {k: _checked_value(f"{key}.{k}", item, v, None) for k, v in value.items()}
     if typing.get_origin(hint) is list:
         (item,) = typing.get_args(hint)
         if isinstance(value, list):

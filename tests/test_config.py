@@ -1,5 +1,7 @@
 """Scenario config: strict loading, overrides, scalar broadcast, bounds, dump/load round trip."""
 
+import typing
+
 import numpy as np
 import pytest
 
@@ -199,7 +201,9 @@ def test_the_schema_has_the_keys_the_scenarios_use():
 def test_every_key_rejects_a_mapping_naming_the_key(key):
     with pytest.raises(HrisafeError) as err:
         load_scenario("static_push", overrides=[f"{key}={{a: 1}}"])
-    assert f": {key} must be" in str(err.value)
+    # A mapping is what a map key (schedule.regions) takes: its entry a is what is wrong.
+    inner = f"{key}.a" if dict in (typing.get_origin(dict(LEAVES)[key]),) else key
+    assert f": {inner} must be" in str(err.value)
 
 
 @pytest.mark.parametrize("key", NUMERIC)
@@ -260,3 +264,26 @@ def test_schema_check_handles_sections_a_new_engineer_may_add():
         _checked_mapping(World, {"offsets": 3}, "world.")
     with pytest.raises(ConfigError, match=r"world\.seed must be an integer; got 'x'"):
         _checked_mapping(World, {"seed": "x"}, "world.")
+
+
+def test_schedule_regions_replace_whole_and_are_checked(tmp_path):
+    """A --config schedule replaces the scenario's regions (two schedules never mix); the
+    perception's regions must be scheduled; the fallback must have gains."""
+    from hrisafe.config import load_scenario
+
+    gains = "{admittance: {mass: 2, damping: 100, stiffness: 1000}, stop_threshold: 100}"
+    other = tmp_path / "s.yaml"
+    other.write_text(
+        "schedule:\n  fallback: chest\n  regions:\n"
+        f"    chest: {gains}\n    hand_fingers: {gains}\n    lower_arm_wrist: {gains}\n"
+        "    face: {action: protective_stop}\n"
+    )
+    cfg = load_scenario("region_switch", config_file=other)
+    assert sorted(cfg.schedule.regions) == ["chest", "face", "hand_fingers", "lower_arm_wrist"]
+    assert cfg.schedule.regions["chest"].stop_threshold == 100.0
+    missing = tmp_path / "m.yaml"
+    missing.write_text(f"schedule:\n  fallback: chest\n  regions:\n    chest: {gains}\n")
+    with pytest.raises(HrisafeError, match="not in the schedule"):
+        load_scenario("region_switch", config_file=missing)
+    with pytest.raises(HrisafeError, match="fallback"):
+        load_scenario("region_switch", overrides=["schedule.fallback=face"])

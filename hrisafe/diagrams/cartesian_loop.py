@@ -25,6 +25,12 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.config import ScenarioConfig
+from hrisafe.diagrams.gain_schedule import (
+    add_gain_schedule,
+    fallback_admittance,
+    require_kernel_loop,
+    scheduled,
+)
 from hrisafe.diagrams.station_parts import (
     Station,
     estimator_settings,
@@ -40,7 +46,7 @@ from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
 from hrisafe.systems.human_push import HumanPush
-from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings
+from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings, loop_parameters
 from hrisafe.systems.robot_sample import SAMPLE
 from hrisafe.systems.trajectories import cartesian_line
 from hrisafe.thesis.constants import TIME_STEP
@@ -146,6 +152,7 @@ def _add_python_loop(
     the ``ExternalWrenchEstimator`` (its dynamics in C++; it reads the PD's command as its
     measured torque) and the C++ :func:`stop_latch`."""
     cfg = station.config
+    require_kernel_loop(cfg)
     linear = builder.AddNamedSystem("admittance", inputs.admittance.as_linear_system())
     mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
     demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
@@ -202,19 +209,30 @@ def _add_loop_kernel(
     """The same laws as :func:`_add_python_loop` in one compiled kernel (``CartesianLoop``);
     its measured joint torque is its own command, as the Python estimator reads it."""
     cfg = station.config
+    gains = PdGains.resolve(**_pd_gains(cfg, station.q0))
+    estimator = EstimatorSettings(**estimator_settings(cfg))
     loop = builder.AddNamedSystem(
         "loop",
         CartesianLoop(
             cfg.actuator,
-            gains=PdGains.resolve(**_pd_gains(cfg, station.q0)),
-            estimator=EstimatorSettings(**estimator_settings(cfg)),
+            gains=gains,
+            estimator=estimator,
             admittance=inputs.admittance,
             force_limit=cfg.safety.stop_threshold,
             stop_from_latch=inputs.obey_latch,
             time_step=TIME_STEP,
             initial_state=inputs.x0,
+            params_input=scheduled(cfg),
         ),
     )
+    if scheduled(cfg):
+
+        def parameters(admittance, threshold):
+            return loop_parameters(
+                cfg.actuator, gains, estimator, admittance, threshold, inputs.obey_latch, TIME_STEP
+            )
+
+        add_gain_schedule(builder, station, loop.GetInputPort("params"), parameters)
     builder.Connect(inputs.reference, loop.GetInputPort("reference"))
     builder.Connect(inputs.orientation, loop.GetInputPort("desired_orientation"))
     builder.Connect(
@@ -252,7 +270,7 @@ def wire_cartesian(
     t = cfg.trajectory
     line = cartesian_line(t.start, t.goal, t.speed, t.start_time)
     traj = builder.AddNamedSystem("trajectory", TrajectorySource(line, output_derivative_order=1))
-    a = cfg.admittance
+    a = fallback_admittance(cfg) if scheduled(cfg) else cfg.admittance
     admittance = AdmittanceFilter(
         a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=t.start
     )

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure, FigureBase
 
+from hrisafe.diagrams.schedule_plots import plot_schedule
 from hrisafe.io import save_figure
 from hrisafe.models.gen3 import EFFORT_LIMITS
 
@@ -296,7 +297,8 @@ def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list
     """Write the run's plots into ``out_dir``; returns the paths written.
 
     ``positions.png`` and ``forces.png`` always; ``joint_torques.png`` when torques are logged;
-    ``joint_admittance.png`` for the joint task (``summary["task"] == "joint_admittance"``).
+    ``joint_admittance.png`` for the joint task (``summary["task"] == "joint_admittance"``);
+    ``schedule.png`` when the gains follow a perceived region (:func:`plot_schedule`).
     """
     out = Path(out_dir)
     name = summary.get("scenario", "run")
@@ -315,6 +317,9 @@ def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list
         figures.append(
             ("joint_admittance.png", plot_joint_admittance(log, joint, f"{name}: joint {joint}"))
         )
+    if "gain_set" in log:
+        regions = summary.get("schedule_regions")
+        figures.append(("schedule.png", plot_schedule(log, regions, f"{name}: gain schedule")))
     for filename, fig in figures:
         paths.append(save_figure(fig, out / filename, dpi=120))
     return paths

@@ -37,6 +37,7 @@ from pydrake.systems.analysis import Simulator
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
+from hrisafe.diagrams.schedule_plots import schedule_summary
 from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
 from hrisafe.models.contact_classification import classify_contact
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
@@ -472,6 +473,7 @@ def run_scenario(
     station = build_station(cfg, meshcat=meshcat)
     log, info = simulate_station(station, progress=progress)
     summary = summarize(station, log, info)
+    summary.update(schedule_summary(station.config, log))
     result = RunResult(config=cfg, summary=summary, log=log)
     if out_dir is not None:
         html = replay_html(meshcat, cfg, log) if meshcat is not None else None

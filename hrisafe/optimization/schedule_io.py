@@ -4,7 +4,8 @@
   (gains, stop threshold, limits, predicted peaks, certificates and verdict, or the reason it
   has no design and its fallback), the conservative gains, the switching certificate and the
   schedule's verdict (:func:`hrisafe.analysis.assessment.assess`);
-* ``schedule.yaml``: what a controller switching the gains needs, per region: the admittance
+* ``schedule.yaml``: the scenario section ``schedule`` (``hrisafe simulate region_switch
+  --config schedule.yaml``), what a controller switching the gains needs, per region: the admittance
   (M, B, K, law) and stop threshold, or ``protective_stop``; the fallback region and the
   smallest time between two gain changes (the dwell time the certificate needs);
 * ``regions/<region>/``: each designed region's design folder (design.json, design.yaml), which
@@ -43,6 +44,7 @@ SCHEDULE_KEYS = (
 SCHEDULE_YAML_HEADER = (
     "# hrisafe optimize --schedule: admittance gains per body region "
     "(hrisafe.optimization.schedule).\n"
+    "# Use with: hrisafe simulate region_switch --config schedule.yaml\n"
     "# regions.<name>: the gains while that region is nearest the tool; protective_stop: no\n"
     "# contact admitted (hold). fallback: the region whose gains serve while the perception is\n"
     "# uncertain or stale. min_switch_interval_s: keep each gain set at least this long (the\n"
@@ -126,7 +128,7 @@ def schedule_yaml(record: dict) -> str:
         "min_switch_interval_s": record["min_switch_interval_s"],
         "regions": regions,
     }
-    return SCHEDULE_YAML_HEADER + yaml_dump(body)
+    return SCHEDULE_YAML_HEADER + yaml_dump({"schedule": body})
 
 
 def write_schedule_files(folder: Path, schedule: GainSchedule) -> str:

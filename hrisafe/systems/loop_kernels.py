@@ -410,6 +410,8 @@ class KernelSystem(LeafSystem):
         initialize: also run the update once at ``Simulator.Initialize()`` with
             ``periodic`` = 0 (the PD samples the initial state; nothing else updates).
         check: called with the new state after every update (raise there on bad input).
+        params_input: read p from an input port ``params`` before every update (gains that
+            change during a run); ``params`` is then only the value before it is connected.
     """
 
     def __init__(
@@ -421,6 +423,7 @@ class KernelSystem(LeafSystem):
         *,
         initialize: bool,
         check: Callable[[np.ndarray], None] | None = None,
+        params_input: bool = False,
     ):
         super().__init__()
         self._kernel = kernel
@@ -431,8 +434,10 @@ class KernelSystem(LeafSystem):
             raise ParameterError(f"params must be {p_size} numbers; got shape {params.shape}")
         kernel.inputs[2][:] = params  # an infinite entry is allowed (a latch never tripping)
         self._u, self._m, self._flag = kernel.inputs[0], kernel.inputs[1], kernel.inputs[3]
+        self._p = kernel.inputs[2]
         self._m_new = kernel.outputs[0]
         self._in = self.DeclareVectorInputPort("input", u_size)
+        self._params_in = self.DeclareVectorInputPort("params", p_size) if params_input else None
         self._state = self.DeclareDiscreteState(
             BasicVector(require_vector("memory0", memory0, m_size))
         )
@@ -447,6 +452,8 @@ class KernelSystem(LeafSystem):
 
     def _step(self, context: Context, discrete_state, periodic: float) -> None:
         self._u[:] = self._in.Eval(context)
+        if self._params_in is not None:
+            self._p[:] = self._params_in.Eval(context)
         self._m[:] = context.get_discrete_state(self._state).get_value()
         self._flag[0] = periodic
         self._kernel()
@@ -511,6 +518,9 @@ class CartesianLoop(Diagram):
         stop_from_latch: the PD obeys the latch instead of the ``stop`` input.
         time_step: update period [s].
         initial_state: robot state (14) the states start from; default HOME_Q at rest.
+        params_input: add an input ``params`` carrying the kernel's parameters each tick
+            (:func:`loop_parameters`: scheduled gains and stop threshold); the admittance's
+            output port keeps ``admittance``'s C and D (its p and v rows do not depend on them).
     """
 
     def __init__(
@@ -524,6 +534,7 @@ class CartesianLoop(Diagram):
         stop_from_latch: bool = False,
         time_step: float = TIME_STEP,
         initial_state=None,
+        params_input: bool = False,
     ):
         super().__init__()
         actuator = ActuatorModel() if actuator is None else actuator
@@ -534,14 +545,7 @@ class CartesianLoop(Diagram):
         if not limit > 0.0:  # inf allowed: a latch that never trips
             raise ParameterError(f"force_limit must be > 0 [N]; got {force_limit!r}")
         A, B, C, D, z0 = _admittance_matrices(admittance)
-        params = np.concatenate(
-            [
-                gains.vector(),
-                estimator.vector(actuator, dt),
-                *(M.reshape(-1, order="F") for M in (A, B, C, D)),
-                [limit, 1.0 if stop_from_latch else 0.0],
-            ]
-        )
+        params = loop_parameters(actuator, gains, estimator, admittance, limit, stop_from_latch, dt)
         memory0 = initial_memory(actuator, gains, initial_state)
         memory0[LOOP_MEMORY.admittance] = z0
         kernel = KernelSystem(
@@ -551,6 +555,7 @@ class CartesianLoop(Diagram):
             dt,
             initialize=True,
             check=_check_quaternion,
+            params_input=params_input,
         )
         self._kernel = kernel
 
@@ -558,6 +563,8 @@ class CartesianLoop(Diagram):
         b.AddNamedSystem("kernel", kernel)
         gather = b.AddNamedSystem("inputs", Multiplexer(LOOP_INPUT.sizes()))
         b.Connect(gather.get_output_port(0), kernel.get_input_port(0))
+        if params_input:
+            b.ExportInput(kernel.GetInputPort("params"), "params")
         names = ("robot_state", "reference", "desired_orientation", "stop")
         for i, name in enumerate((*names, "measured_joint_torque")):
             b.ExportInput(gather.get_input_port(i), name)
@@ -605,6 +612,29 @@ class CartesianLoop(Diagram):
         """The latched hold target (p_WE [m], R_WE 3x3)."""
         hold = self.memory(context)["hold"]
         return hold[1:4].copy(), hold[4:13].reshape(3, 3).copy()
+
+
+def loop_parameters(
+    actuator: ActuatorModel,
+    gains: pd_law.PdGains,
+    estimator: EstimatorSettings,
+    admittance,
+    force_limit: float,
+    stop_from_latch: bool,
+    time_step: float,
+) -> np.ndarray:
+    """The kernel's p: the PD's gains, the estimator's settings, the admittance's discrete
+    matrices (A, B, C, D) and the stop latch's force limit [N] (arguments as
+    :class:`CartesianLoop`'s)."""
+    A, B, C, D, _ = _admittance_matrices(admittance)
+    return np.concatenate(
+        [
+            gains.vector(),
+            estimator.vector(actuator, time_step),
+            *(M.reshape(-1, order="F") for M in (A, B, C, D)),
+            [float(force_limit), 1.0 if stop_from_latch else 0.0],
+        ]
+    )
 
 
 def initial_memory(actuator: ActuatorModel, gains: pd_law.PdGains, initial_state) -> np.ndarray:

@@ -31,7 +31,7 @@ def test_schedule_folder(schedule_folder):
         assert e["stop_threshold_N"] < e["force_limits_N"]["clamping"]
     assert record["switching"]["kind"] in ("arbitrary", "dwell_time")
     assert record["assessment"]["verdict"] == "PASS"
-    runtime = yaml_load(filename=str(schedule_folder / "schedule.yaml"))
+    runtime = yaml_load(filename=str(schedule_folder / "schedule.yaml"))["schedule"]
     assert runtime["fallback"] == record["conservative"]["region"]
     assert runtime["regions"]["neck"] == {"action": "protective_stop"}
     assert runtime["regions"]["chest"]["stop_threshold"] == record["regions"][1]["stop_threshold_N"]

@@ -1,0 +1,156 @@
+"""Gains that follow the body region (thesis 7.2): perception, scheduler and the loop's gains.
+
+With ``perception.enabled`` the station adds a :class:`RegionPerception` (the camera naming the
+region nearest the tool, from the ``perception`` section) and a :class:`GainScheduler` over the
+``schedule`` section's regions, and the compiled loop reads its parameters (the admittance's
+discrete matrices and the stop threshold) from the scheduler every tick. A protective stop
+(a region the table permits no contact with) is a gain set whose stop threshold is 0 N: the
+stop latches on the first estimated force. Until the first certain report, and whenever the
+report is uncertain or stale, the fallback region's gains serve.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder, InputPort
+
+from hrisafe.config import AdmittanceConfig, ScenarioConfig
+from hrisafe.diagrams.station_parts import Station, log_signal
+from hrisafe.errors import ConfigError
+from hrisafe.systems.admittance_filter import AdmittanceFilter
+from hrisafe.systems.gain_scheduler import GainScheduler
+from hrisafe.systems.region_perception import RegionPerception
+from hrisafe.thesis.constants import TIME_STEP
+
+#: Stop threshold of a protective-stop gain set [N]: any estimated force latches the stop.
+PROTECTIVE_STOP_THRESHOLD = 0.0
+
+
+def scheduled(cfg: ScenarioConfig) -> bool:
+    """Whether the run's gains follow the perceived region."""
+    return bool(cfg.perception.enabled)
+
+
+def fallback_admittance(cfg: ScenarioConfig) -> AdmittanceConfig:
+    """The admittance the run starts with: the schedule's fallback region's."""
+    adm = cfg.schedule.regions[cfg.schedule.fallback].admittance
+    return AdmittanceConfig(
+        mass=list(adm.mass), damping=list(adm.damping), stiffness=list(adm.stiffness), law=adm.law
+    )
+
+
+@dc.dataclass(frozen=True)
+class ScheduleTable:
+    """The schedule as the scheduler holds it.
+
+    Attributes:
+        regions: region names, in the order of the perception's indices.
+        params: (sets, p) the loop's parameters per gain set.
+        summary: (sets, 3) [K [N/m], B [N s/m], stop threshold [N]] per set (motion axis y).
+        region_sets: the set of each region.
+        fallback: the fallback region's set.
+    """
+
+    regions: tuple[str, ...]
+    params: np.ndarray
+    summary: np.ndarray
+    region_sets: tuple[int, ...]
+    fallback: int
+
+
+def schedule_table(cfg: ScenarioConfig, parameters) -> ScheduleTable:
+    """The gain sets of ``cfg.schedule``; ``parameters(admittance_filter, stop_threshold)`` gives
+    the loop's parameter vector of one set (:func:`loop_kernels.loop_parameters`)."""
+    sched = cfg.schedule
+    regions = tuple(sched.regions)
+    rows, summary, sets = [], [], []
+    fallback = sched.regions[sched.fallback]
+    for name in regions:
+        entry = sched.regions[name]
+        stop = entry.action == "protective_stop"
+        gains = fallback if stop else entry
+        adm = gains.admittance
+        threshold = PROTECTIVE_STOP_THRESHOLD if stop else float(entry.stop_threshold)
+        filt = AdmittanceFilter(
+            adm.mass,
+            adm.damping,
+            adm.stiffness,
+            law=adm.law,
+            time_step=TIME_STEP,
+            initial_position=cfg.trajectory.start,
+        )
+        sets.append(len(rows))
+        rows.append(parameters(filt, threshold))
+        summary.append([adm.stiffness[1], adm.damping[1], threshold])
+    return ScheduleTable(
+        regions,
+        np.array(rows),
+        np.array(summary),
+        tuple(sets),
+        sets[regions.index(sched.fallback)],
+    )
+
+
+def add_gain_schedule(
+    builder: DiagramBuilder, station: Station, params: InputPort, parameters
+) -> ScheduleTable:
+    """Add the perception and the scheduler, feed ``params`` (the loop's), log their signals."""
+    cfg = station.config
+    table = schedule_table(cfg, parameters)
+    p = cfg.perception
+    index = {name: i for i, name in enumerate(table.regions)}
+    camera = builder.AddNamedSystem(
+        "perception",
+        RegionPerception(
+            [n.start for n in p.nearest],
+            [index[n.region] for n in p.nearest],
+            len(table.regions),
+            frame_period=frame_period(p.frame_rate),
+            latency=p.latency,
+            misclassification_rate=p.misclassification_rate,
+            drop_rate=p.drop_rate,
+            vote_frames=p.vote_frames,
+            stale_timeout=p.stale_timeout,
+            seed=cfg.seed,
+        ),
+    )
+    scheduler = builder.AddNamedSystem(
+        "gain_scheduler",
+        GainScheduler(
+            table.params,
+            table.summary,
+            table.region_sets,
+            table.fallback,
+            min_interval=cfg.schedule.min_switch_interval_s,
+            time_step=TIME_STEP,
+        ),
+    )
+    builder.Connect(camera.GetOutputPort("region"), scheduler.GetInputPort("region"))
+    builder.Connect(scheduler.GetOutputPort("params"), params)
+    station.systems.update(perception=camera, gain_scheduler=scheduler)
+    for name, port in (
+        ("perceived_region", camera.GetOutputPort("region")),
+        ("frame_region", camera.GetOutputPort("frame_region")),
+        ("true_region", camera.GetOutputPort("true_region")),
+        ("gain_set", scheduler.GetOutputPort("gain_set")),
+        ("scheduled_gains", scheduler.GetOutputPort("gains")),
+    ):
+        log_signal(builder, station, name, port)
+    return table
+
+
+def frame_period(frame_rate: float) -> float:
+    """The camera's frame period [s], a whole number of loop ticks (so frames fall on ticks)."""
+    ticks = max(1, round(1.0 / (frame_rate * TIME_STEP)))
+    return ticks * TIME_STEP
+
+
+def require_kernel_loop(cfg: ScenarioConfig) -> None:
+    """A scheduled run needs the compiled loop (its gains change during the run)."""
+    if scheduled(cfg):
+        raise ConfigError(
+            "perception.enabled: the gain schedule runs on the compiled loop kernel; this run "
+            "uses the Python systems (no C compiler, or HRISAFE_KERNELS=off)"
+        )

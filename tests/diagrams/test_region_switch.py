@@ -1,0 +1,60 @@
+"""The region_switch scenario: the gains the compiled loop runs follow the perceived region
+(each logged gain set is the report's region's, or the fallback's while uncertain), and a
+scheduled protective stop latches the loop's stop within a few ticks of the first report
+naming that region (the kernel reads its scheduled threshold), not before."""
+
+import dataclasses as dc
+
+import numpy as np
+import pytest
+
+from hrisafe.config import load_scenario
+from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.errors import ConfigError
+from hrisafe.models.perception import ScheduledGains
+
+
+@pytest.fixture(scope="module")
+def base():
+    return dc.replace(load_scenario("region_switch"), duration=4.0)
+
+
+def test_gains_follow_the_report(base):
+    run = run_scenario(base)
+    log, s = run.log, run.summary
+    regions = s["schedule_regions"]
+    fallback = regions.index(s["schedule_fallback"])
+    report = log["perceived_region"][:, 0]
+    active = log["gain_set"][:, 0]
+    # The scheduler acts on the tick after the report: compare with the previous sample.
+    want = np.where(report[:-1] < 0, fallback, report[:-1])
+    same = active[1:] == want
+    assert np.mean(same) > 0.99  # all but the samples at a change
+    threshold = log["scheduled_gains"][:, 2]
+    forearm = base.schedule.regions["lower_arm_wrist"].stop_threshold
+    t = log["time"]
+    assert np.any(np.isclose(threshold[t > 3.2], forearm))  # the forearm's 157.6 N
+    assert np.all(threshold[t < 3.0] < forearm)  # never before the forearm is near
+    assert s["gain_switches"] > 0 and not s["diverged"]
+
+
+def test_protective_stop_latches_on_the_report(base):
+    regions = dict(base.schedule.regions)
+    regions["lower_arm_wrist"] = ScheduledGains(action="protective_stop")
+    cfg = dc.replace(base, schedule=dc.replace(base.schedule, regions=regions)).validate()
+    run = run_scenario(cfg)
+    log = run.log
+    t = log["time"]
+    forearm = list(cfg.schedule.regions).index("lower_arm_wrist")
+    first = t[np.argmax(log["perceived_region"][:, 0] == forearm)]
+    stop = log["stop"][:, 0]
+    assert np.all(stop[t < first] == 0)
+    stopped = t[np.argmax(stop > 0.5)]
+    assert first <= stopped <= first + 0.01  # within 10 ms (report, scheduler, latch ticks)
+
+
+def test_python_loop_refuses_a_schedule(base):
+    from hrisafe.diagrams.station import build_station
+
+    with pytest.raises(ConfigError, match="compiled loop kernel"):
+        build_station(base, kernels="off")
