@@ -6,6 +6,7 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
+from hrisafe.optimization import arm_axis as ax
 from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import reduced_model as rm
@@ -116,7 +117,7 @@ def test_observer_mass_error_reads_acceleration_as_force():
 
 def test_axis_bands_follow_the_realistic_set():
     bands = ls.axis_bands(12500.0, human_mass=1.2)
-    nominal = rm.arm_axis()
+    nominal = ax.arm_axis()
     lo, hi = bands.arm_masses
     assert lo < nominal.mass < hi
     assert hi > nominal.mass + 0.5  # payload 0.5 kg on top of +30 % rotor inertia
