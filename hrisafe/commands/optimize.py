@@ -141,21 +141,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def design_spec(args: argparse.Namespace):
     """The :class:`~hrisafe.optimization.design_spec.DesignSpec` of the command line, checked."""
-    from hrisafe.config import MAX_TOOL_SPEED
-    from hrisafe.errors import UnknownNameError, require_in_range, require_positive
     from hrisafe.optimization.design_spec import DesignSpec
-    from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
     region = args.region or DEFAULT_REGION
     table = args.table or DEFAULT_TABLE
     region = _check_region(region, table, named=args.region is not None)
-    if args.law not in ADMITTANCE_LAWS:
-        raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
-    require_in_range(
-        "--speed [m/s]", args.speed, lower=0.0, upper=MAX_TOOL_SPEED, lower_inclusive=False
-    )
-    if args.force_limit is not None:
-        require_positive("--force-limit [N]", args.force_limit)
+    check_task_arguments(args)
     return DesignSpec(
         force_limit=None if args.force_limit is None else float(args.force_limit),
         region=region,
@@ -163,6 +154,21 @@ def design_spec(args: argparse.Namespace):
         speed=float(args.speed),
         law=args.law,
     )
+
+
+def check_task_arguments(args: argparse.Namespace) -> None:
+    """--law, --speed and --force-limit (the task every design of the command shares)."""
+    from hrisafe.config import MAX_TOOL_SPEED
+    from hrisafe.errors import UnknownNameError, require_in_range, require_positive
+    from hrisafe.thesis.constants import ADMITTANCE_LAWS
+
+    if args.law not in ADMITTANCE_LAWS:
+        raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
+    require_in_range(
+        "--speed [m/s]", args.speed, lower=0.0, upper=MAX_TOOL_SPEED, lower_inclusive=False
+    )
+    if args.force_limit is not None:
+        require_positive("--force-limit [N]", args.force_limit)
 
 
 def _check_region(region: str, table: str, named: bool) -> str:
@@ -327,17 +333,21 @@ def _run(args, spec, out: Path, say, pool) -> int:
         return text
 
     folder, text = write_output(out, build, overwrite=args.overwrite)
+    return finish(text, folder / "design.json", args.json, _text_summary, "hrisafe optimize")
+
+
+def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -> int:
+    """Print the record (``text``, its JSON) or its ``summary(record)`` and where it is; the
+    exit code of its verdict (1 with the reason on stderr when it fails)."""
     record = json.loads(text)
-    if args.json:
+    if as_json:
         sys.stdout.write(text)
     else:
-        print(_text_summary(record))
-        print(f"wrote {folder}")
+        print(summary(record))
+        print(f"wrote {record_file.parent}")
     verdict = record["assessment"]
     if not verdict["passed"]:
-        print(
-            f"hrisafe optimize: {verdict['reason']}; see {folder / 'design.json'}", file=sys.stderr
-        )
+        print(f"{command}: {verdict['reason']}; see {record_file}", file=sys.stderr)
         return 1
     return 0
 

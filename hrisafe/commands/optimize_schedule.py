@@ -15,7 +15,6 @@ Exit codes: 0 PASS; 1 FAIL (the reason is printed; everything is written); 2 bad
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 
@@ -48,25 +47,18 @@ def schedule_regions(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace, table: str) -> int:
-    from hrisafe.config import MAX_TOOL_SPEED
-    from hrisafe.errors import UnknownNameError, require_in_range, require_positive
+    from hrisafe.commands.optimize import check_task_arguments, finish
+    from hrisafe.errors import UnknownNameError
     from hrisafe.io import atomic_folder, resolve_out_dir
     from hrisafe.models.body_regions import TABLES
     from hrisafe.optimization.schedule import design_schedule
     from hrisafe.optimization.schedule_io import write_schedule_files
-    from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
     if table not in TABLES:
         raise UnknownNameError("--table", table, TABLES)
     args.table = table
     regions = schedule_regions(args)
-    if args.law not in ADMITTANCE_LAWS:
-        raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
-    require_in_range(
-        "--speed [m/s]", args.speed, lower=0.0, upper=MAX_TOOL_SPEED, lower_inclusive=False
-    )
-    if args.force_limit is not None:
-        require_positive("--force-limit [N]", args.force_limit)
+    check_task_arguments(args)
     out = resolve_out_dir(
         args.out, command="optimize", name=f"schedule-{table}", overwrite=args.overwrite
     )
@@ -85,20 +77,9 @@ def run(args: argparse.Namespace, table: str) -> int:
     )
     with atomic_folder(out, overwrite=args.overwrite) as tmp:
         text = write_schedule_files(tmp, schedule)
-    record = json.loads(text)
-    if args.json:
-        sys.stdout.write(text)
-    else:
-        print(summary_text(record))
-        print(f"wrote {out}")
-    verdict = record["assessment"]
-    if not verdict["passed"]:
-        print(
-            f"hrisafe optimize --schedule: {verdict['reason']}; see {out / 'schedule.json'}",
-            file=sys.stderr,
-        )
-        return 1
-    return 0
+    return finish(
+        text, out / "schedule.json", args.json, summary_text, "hrisafe optimize --schedule"
+    )
 
 
 def summary_text(record: dict) -> str:

@@ -165,31 +165,14 @@ def switching_certificate(
     a, b = found.failed_piece
     no_common = f"no common quadratic Lyapunov function on k in [{a:g}, {b:g}] N/m"
     if rho >= 1.0:
-        return SwitchingCertificate(
-            False,
-            "none",
-            math.nan,
-            None,
-            None,
-            grid,
-            rho,
-            f"{no_common}; a gain set is unstable by itself, which no dwell time restores; {indep}",
-        )
+        why = "a gain set is unstable by itself, which no dwell time restores"
+        return _no_certificate(grid, rho, f"{no_common}; {why}; {indep}")
     dt = loops[0].dt
     steps = [min_dwell_steps(matrices(k), tol, max_dwell_steps) for k in grid]
     if any(n is None for n in steps):
         worst = grid[steps.index(None)]
-        return SwitchingCertificate(
-            False,
-            "none",
-            math.nan,
-            None,
-            None,
-            grid,
-            rho,
-            f"{no_common}; no dwell time up to {max_dwell_steps} ticks certifies k = "
-            f"{worst:g} N/m; {indep}",
-        )
+        why = f"no dwell time up to {max_dwell_steps} ticks certifies k = {worst:g} N/m"
+        return _no_certificate(grid, rho, f"{no_common}; {why}; {indep}")
     n = max(steps)
     at = ", ".join(f"{k:g}: {s}" for k, s in zip(grid, steps, strict=True))
     return SwitchingCertificate(
@@ -205,6 +188,10 @@ def switching_certificate(
         f"P_i - (A_i^N)^T P_j A_i^N > 0 (Clarabel optimal, re-checked at tol {tol:g}) at the "
         f"constant body stiffnesses [N/m]: ticks {{{at}}}; {indep}",
     )
+
+
+def _no_certificate(grid: list[float], rho: float, detail: str) -> SwitchingCertificate:
+    return SwitchingCertificate(False, "none", math.nan, None, None, grid, rho, detail)
 
 
 def min_dwell_steps(
