@@ -12,8 +12,9 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# Exit 1 is a FAIL verdict with everything written (the report says why): the demo did its job.
 demo: $(STAMP)
-	$(PY) -m hrisafe demo --out runs/demo --overwrite
+	$(PY) -m hrisafe demo --out runs/demo --overwrite || test $$? -eq 1
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -42,3 +42,25 @@ def optimize_folder(tmp_path_factory):
     code = main(["optimize", *OPTIMIZE_ARGS, "--json", "--out", str(out)])
     assert code in (0, 1), code  # a verdict either way; the tests read it from design.json
     return out
+
+
+#: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
+#: ``--samples 0`` is the design's own runs in the nominal world (3 runs).
+NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
+
+
+@pytest.fixture(scope="session")
+def demo_folder(optimize_folder, tmp_path_factory):
+    """The shared design folder in ``hrisafe demo``'s layout: a copy with the demo's campaign
+    step run into ``campaign/`` (on a nominal-only set, so that it is 3 runs)."""
+    import shutil
+
+    from hrisafe.commands import demo
+
+    root = tmp_path_factory.mktemp("demo")
+    spec = root / "nominal.yaml"
+    spec.write_text(NOMINAL_ONLY)
+    folder = shutil.copytree(optimize_folder, root / "design")
+    code = demo.campaign(folder, samples=0, extra=("--uncertainty", str(spec), "--workers", "1"))
+    assert code in (0, 1), code
+    return folder

@@ -9,15 +9,20 @@ path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N?
    scenarios ``move_to_position``, ``clamping`` and ``collision``, writing the optimiser's
    output layout under ``DIR`` (``design.json``, ``design.yaml``, ``pareto.csv``,
    ``pareto.png``, ``runs/<scenario>/``);
-2. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
+2. runs a small Monte Carlo campaign of the design, ``hrisafe verify DIR --samples
+   DEMO_SAMPLES --out DIR/campaign`` (the ``gen3_realistic`` set's corners and a few sampled
+   worlds: a realistic arm, its sensors and the person; :mod:`hrisafe.commands.verify`);
+3. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`), with the
+   campaign's page: how many worlds it covered and the bound on P(violation) that gives.
 
 It prints what it did and where (a few lines on stdout; progress on stderr). The folder is a new
 ``runs/demo/thesis_question-<UTC time>`` unless ``--out`` names one (new or empty, or moved aside
 with ``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
 ``hrisafe demo --out runs/demo --overwrite``.
 
-Exit codes: those of ``hrisafe optimize``: 0 done; 1 a verified peak above its limit or a
-diverged run (the report is still written and says so); 2 bad input (nothing written).
+Exit codes: 0 the verdict is PASS; 1 it is FAIL (a verified peak above its limit, a diverged
+run, or a campaign that found a violation; everything is still written and the report says
+why); 2 bad input (nothing written).
 """
 
 from __future__ import annotations
@@ -34,6 +39,11 @@ HELP = "the main job on the default scenario, with a report"
 
 #: The thesis's question (section 6.2), asked of ``hrisafe optimize``: Table 1 row 1.4, 35 N.
 THESIS_QUESTION = ("--table", "thesis_table_1", "--region", "neck_front_larynx")
+#: Sampled worlds of the demo's campaign (besides every corner): a small campaign that shows
+#: the page and its bound in reasonable time; a sign-off campaign takes hundreds.
+DEMO_SAMPLES = 4
+#: The demo's campaign folder inside the design folder (``hrisafe report`` finds it there).
+CAMPAIGN_FOLDER = "campaign"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -56,8 +66,23 @@ def _optimize(out: Path, overwrite: bool) -> int:
         return int(optimize.run(args) or 0)
 
 
+def campaign(design_dir: Path, samples: int = DEMO_SAMPLES, extra: tuple = ()) -> int:
+    """``hrisafe verify DESIGN_DIR --samples N --out DESIGN_DIR/campaign``; what it prints goes
+    to stderr. Returns its exit code."""
+    from hrisafe.commands import verify
+
+    parser = argparse.ArgumentParser(prog="hrisafe verify")
+    verify.add_arguments(parser)
+    out = design_dir / CAMPAIGN_FOLDER
+    args = parser.parse_args([str(design_dir), "--samples", str(samples), "--out", str(out),
+                              *extra])  # fmt: skip
+    with contextlib.redirect_stdout(sys.stderr):
+        return int(verify.run(args) or 0)
+
+
 def run(args: argparse.Namespace) -> int:
     from hrisafe.io import resolve_out_dir
+    from hrisafe.reports.campaign_page import load_campaign
     from hrisafe.reports.formatting import fmt
     from hrisafe.reports.inputs import load_design, load_run
     from hrisafe.reports.report import build_report
@@ -71,6 +96,12 @@ def run(args: argparse.Namespace) -> int:
         return rc
     design = load_design(out)
     runs = [load_run(p, what=f"run {p.name!r}") for p in design.run_dirs]
+    found = None
+    if runs:  # a design that failed its own checks was not verified: nothing to vary
+        _say(f"campaign: hrisafe verify {out} --samples {DEMO_SAMPLES} --out "
+             f"{out / CAMPAIGN_FOLDER}")  # fmt: skip
+        rc = max(rc, campaign(out))
+        found = load_campaign(out / CAMPAIGN_FOLDER)
     d = design.design
     g = d["gains"]
     print(
@@ -83,9 +114,16 @@ def run(args: argparse.Namespace) -> int:
         f"force {fmt((d['verified'] or {}).get('peak_contact_force_N'), 'N')}, within the limit: "
         f"{fmt(d.get('within_limit'))}; files in {out}"
     )
+    if found is not None:
+        c = found.summary
+        print(
+            f"campaign of {c['runs']} runs ({c['corners']} fixed worlds, {c['samples']} sampled):"
+            f" P(violation) <= {fmt(c['violation_probability_bound'])} with confidence "
+            f"{fmt(c['confidence'])}; verdict {c['verdict']}"
+        )
     _say("report: building the PDF")
     pdf = out / "report.pdf"
-    result = build_report(pdf, design, runs, command=f"hrisafe demo --out {out}")
+    result = build_report(pdf, design, runs, campaign=found, command=f"hrisafe demo --out {out}")
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
-    return rc
+    return max(rc, 0 if result.passed else 1)

@@ -1,6 +1,6 @@
-"""``hrisafe report [--design DIR_OR_design.json] [--scenario NAME] [--run RUN_DIR]
-[--out FILE.pdf] [--overwrite] [--force]``: a PDF report of a gain design and its verification
-runs (``--scenario`` and ``--run`` repeat: ``--run A --run B``).
+"""``hrisafe report [--design DIR_OR_design.json] [--campaign DIR] [--scenario NAME]
+[--run RUN_DIR] [--out FILE.pdf] [--overwrite] [--force]``: a PDF report of a gain design, its
+verification runs and its campaign (``--scenario`` and ``--run`` repeat: ``--run A --run B``).
 
 Example::
 
@@ -12,6 +12,9 @@ Inputs:
 
 * ``--design``: a folder written by ``hrisafe optimize --out`` (or its ``design.json``). Its
   verification runs (``DIR/runs/<scenario>/``) are included.
+* ``--campaign DIR``: a campaign folder written by ``hrisafe verify --out`` (campaign.json,
+  campaign.csv, worst_run/); without it, the design folder's own ``campaign/`` when it holds
+  one (``hrisafe demo`` writes it). Its checks join the verdict and its pages are added.
 * ``--scenario NAME`` (repeatable): simulate the named scenario (built-in name or YAML file),
   with the design's ``design.yaml`` merged over it when ``--design`` is given, into a run folder
   ``<out stem>-runs/<name>/`` beside the PDF, and include it.
@@ -47,6 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR_OR_JSON",
         help="design folder of `hrisafe optimize --out` (or its design.json); its runs are "
         "included",
+    )
+    parser.add_argument(
+        "--campaign",
+        metavar="DIR",
+        help="campaign folder of `hrisafe verify --out` (default: the design folder's "
+        "campaign/ when it has one)",
     )
     parser.add_argument(
         "--scenario",
@@ -99,6 +108,16 @@ def _load_scenarios(names, design):
     return configs
 
 
+def _campaign(path, design):
+    """The campaign folder of ``--campaign``, else the design folder's own, else None."""
+    from hrisafe.reports.campaign_page import find_campaign, load_campaign
+
+    if path is not None:
+        return load_campaign(path)
+    found = None if design is None else find_campaign(design.path)
+    return None if found is None else load_campaign(found, what="--design campaign")
+
+
 def run_dir_for(out: Path, name: str) -> Path:
     """Run folder of ``--scenario name`` for the PDF ``out``: ``<out stem>-runs/<name>``."""
     return out.with_name(f"{out.stem}-runs") / Path(name).stem
@@ -109,6 +128,8 @@ def _command_line(args: argparse.Namespace) -> str:
     parts = ["hrisafe", "report"]
     if args.design is not None:
         parts += ["--design", args.design]
+    if args.campaign is not None:
+        parts += ["--campaign", args.campaign]
     for name in args.scenarios:
         parts += ["--scenario", name]
     for path in args.runs:
@@ -126,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
     if args.design is None and not args.scenarios and not args.runs:
         raise ConfigError("nothing to report: give --design, --scenario or --run")
     design = None if args.design is None else load_design(args.design)
+    campaign = _campaign(args.campaign, design)
     runs = []
     seen = set()
     if design is not None:
@@ -161,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
         from hrisafe.io import move_aside
 
         move_aside(out)  # an earlier PDF is kept as <name>.old-<time>
-    result = build_report(out, design, runs, command=command)
+    result = build_report(out, design, runs, campaign=campaign, command=command)
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
     return 1 if diverged else 0

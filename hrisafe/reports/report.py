@@ -11,6 +11,10 @@ long sections continue on pages titled ``<title> (continued)``):
    (``pareto.csv``) as a plot with named axes and a table.
 3. ``Certificates`` (with a design): each certificate, its verdict, margin and detail; the
    notes of the design and its verification (``design.json`` notes: shortened runs, re-runs).
+   ``Campaign: <uncertainty set>`` (with a campaign, ``hrisafe verify``'s folder): the worlds
+   covered and the bound they give, per scenario violations, margins, false and missed stops
+   and stop latency, the histogram of peak body force against the limit, and the worst run
+   with what made it worst and its plots (:mod:`hrisafe.reports.campaign_page`).
 4. ``Run: <scenario>`` per run: remarks a reviewer must not miss (a shortened run, a person left
    clamped after the stop, a sustained oscillation), the run's summary, and vector plots:
    positions as deviations from the start in mm with the tracking error; forces (the body
@@ -60,6 +64,7 @@ from hrisafe.reports.appendix import (
     rounded_yaml,
     two_columns,
 )
+from hrisafe.reports.campaign_page import CampaignFolder, add_campaign_pages
 from hrisafe.reports.design_pages import (
     CERTIFICATES,
     DESIGN_LABELS,
@@ -172,6 +177,7 @@ def build_report(
     design: DesignFolder | None = None,
     runs: Sequence[RunFolder] = (),
     *,
+    campaign: CampaignFolder | None = None,
     now: datetime | None = None,
     command: str | None = None,
 ) -> ReportResult:
@@ -181,6 +187,8 @@ def build_report(
         out: the PDF path.
         design: a design folder (:func:`hrisafe.reports.inputs.load_design`), or None.
         runs: run folders (:func:`hrisafe.reports.inputs.load_run`), in the order shown.
+        campaign: a campaign folder (:func:`hrisafe.reports.campaign_page.load_campaign`):
+            its checks join the verdict and its pages follow the design's.
         now: the report's date (default: now, UTC).
         command: the command line that asked for the report (shown on the title page).
 
@@ -194,7 +202,7 @@ def build_report(
         raise ConfigError("nothing to report: give a design (--design) or runs (--run, --scenario)")
     now = datetime.now(UTC) if now is None else now
     generated = now.strftime("%Y-%m-%d %H:%M:%S %Z").strip()
-    verdict_ = assess_folders(design, runs)
+    verdict_ = assess_folders(design, runs, None if campaign is None else campaign.summary)
     assessments, checks, passed = verdict_.regions, verdict_.checks, verdict_.passed
     anchor = design.config_hash if design is not None else runs[0].config_hash
     doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
@@ -204,6 +212,8 @@ def build_report(
     if design is not None:
         add_gain_design_pages(doc, design)
         add_certificates_page(doc, design)
+    if campaign is not None:
+        add_campaign_pages(doc, campaign)
     for run, title in zip(runs, run_titles(runs), strict=True):
         add_run_pages(doc, run, title)
     if runs:

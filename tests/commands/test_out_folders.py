@@ -84,7 +84,7 @@ def test_report_keeps_files_beside_the_pdf_and_moves_an_old_pdf_aside(
     tmp_path, monkeypatch, capsys
 ):
     # The folder policy, not the pages (tests/commands/test_report_command.py builds real PDFs).
-    def fake_build_report(out, design, runs, command):
+    def fake_build_report(out, design, runs, command, campaign=None):
         write_text(out, f"%PDF {len(runs)} run(s)")
         return SimpleNamespace(path=out, pages=1, passed=True)
 

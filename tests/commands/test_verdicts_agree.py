@@ -89,42 +89,27 @@ def test_a_passing_design_passes_everywhere(optimize_folder, tmp_path):
     assert record["assessment"]["passed"] and _report_verdict(optimize_folder, tmp_path)
 
 
-#: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
-#: ``--samples 0`` is the design's own runs in the nominal world.
-NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
-
-
-def test_verify_agrees_with_optimize_and_report(optimize_folder, tmp_path, capsys):
-    """verify's verdict is assess's over design.json, the design's runs and campaign.json: the
-    report's over the same files, and never better than optimize's."""
-    spec = tmp_path / "nominal.yaml"
-    spec.write_text(NOMINAL_ONLY)
-    out = tmp_path / "campaign"
-    argv = ["verify", str(optimize_folder), "--uncertainty", str(spec), "--samples", "0"]
-    code = main([*argv, "--workers", "1", "--out", str(out), "--json"])
-    summary = json.loads(capsys.readouterr().out)
+def test_verify_agrees_with_optimize_and_report(demo_folder):
+    """verify's verdict (the demo's campaign step, ``hrisafe verify DIR --out DIR/campaign``)
+    is assess's over design.json, the design's runs and campaign.json: the report's over the
+    same files, and never better than optimize's."""
+    summary = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
     assert summary["runs"] == 3 and summary["samples"] == 0
-    record = json.loads((optimize_folder / "design.json").read_text())
+    record = json.loads((demo_folder / "design.json").read_text())
     campaign = summary["assessment"]
-    assert code == (0 if campaign["passed"] else 1) and campaign["verdict"] == summary["verdict"]
+    assert campaign["verdict"] == summary["verdict"]
     # Every check of optimize's verdict is in the campaign's, with the same answer: so the
     # campaign cannot pass what optimize fails.
     theirs = {c["what"]: c["passed"] for c in campaign["checks"]}
     mine = {c["what"]: c["passed"] for c in record["assessment"]["checks"]}
     assert mine.items() <= theirs.items()
-    assert campaign["passed"] == (
-        record["assessment"]["passed"]
-        and all(
-            c["passed"] is not False
-            for c in campaign["checks"]
-            if c["what"].startswith("campaign:")
-        )
-    )
-    # The report over the same folders and campaign.json: the same checks, the same verdict.
-    design = load_design(optimize_folder)
+    own = [c["passed"] for c in campaign["checks"] if c["what"].startswith("campaign:")]
+    assert campaign["passed"] == (record["assessment"]["passed"] and False not in own)
+    # The report's verdict over the same folders and campaign.json: the same checks (the PDF
+    # itself, found by `hrisafe report --design`, in tests/reports/test_campaign_page.py).
+    design = load_design(demo_folder)
     runs = [load_run(p) for p in design.run_dirs]
-    on_file = json.loads((out / "campaign.json").read_text())
-    report = assess_folders(design, runs, campaign=on_file)
+    report = assess_folders(design, runs, campaign=summary)
     assert [c.to_dict() for c in report.checks] == campaign["checks"]
     # A design that fails its own checks fails with the same campaign.
     broken = dict(design.design)
@@ -133,4 +118,4 @@ def test_verify_agrees_with_optimize_and_report(optimize_folder, tmp_path, capsy
     }
     from dataclasses import replace
 
-    assert not assess_folders(replace(design, design=broken), runs, campaign=on_file).passed
+    assert not assess_folders(replace(design, design=broken), runs, campaign=summary).passed

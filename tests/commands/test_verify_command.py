@@ -119,3 +119,22 @@ def test_campaign_on_a_design_folder(tmp_path, capsys):
     assert (out / "worst_run" / "summary.json").is_file()
     worst = json.loads((out / "worst_run" / "summary.json").read_text())
     assert worst["peak_body_force_N"] == pytest.approx(s["worst_run"]["peak_body_force_N"])
+
+
+def test_the_demo_layout_is_a_design_folder_verify_reads(demo_folder):
+    """``hrisafe verify runs/demo`` after ``make demo``: the demo's folder (a design folder with
+    its campaign in campaign/) gives verify the design's three scenarios and their runs."""
+    from hrisafe.commands.verify import DESIGN_SCENARIOS, design_evidence, design_scenarios
+    from hrisafe.optimization.design_io import load_design
+
+    assert (demo_folder / "campaign" / "campaign.json").is_file()
+    folder = load_design(demo_folder, what="DESIGN_DIR")
+    scenarios = design_scenarios(folder)
+    assert tuple(s.name for s in scenarios) == DESIGN_SCENARIOS
+    verified = json.loads((demo_folder / "design.json").read_text())["verified"]["runs"]
+    assert {s.name: s.limit for s in scenarios if s.config.human.mode != "none"} == {
+        name: verified[name]["limit_N"] for name in ("clamping", "collision")
+    }
+    evidence = design_evidence(folder)
+    assert [e.name for e in evidence] == list(DESIGN_SCENARIOS)
+    assert all(e.in_design and e.log is not None for e in evidence)

@@ -1,0 +1,250 @@
+"""The report's campaign pages: what a Monte Carlo campaign (``hrisafe verify``) found.
+
+A campaign folder holds ``campaign.json`` (the facts and the verdict's checks), ``campaign.csv``
+(one row per run) and ``worst_run/`` (the run with the smallest margin, re-simulated as a full
+run folder). The pages show how many worlds the campaign covered and the probability bound they
+give, per scenario the runs, violations, worst peak, margin, false and missed stops and stop
+latency, a histogram of the peak body-region force against the limit, and the worst run: the
+world that made it worst (its values unlike the nominal world's) and its plots. The verdict is
+not decided here: the campaign's checks are :func:`hrisafe.analysis.assessment.assess`'s, on the
+summary page.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from hrisafe.analysis.campaign import CSV_NAME, JSON_NAME, WORST_NAME
+from hrisafe.analysis.uncertainty import samples_needed
+from hrisafe.errors import ConfigError
+from hrisafe.reports.document import Document
+from hrisafe.reports.formatting import fmt
+from hrisafe.reports.inputs import RunFolder, load_run, read_json, require_keys
+from hrisafe.reports.run_pages import add_run_pages
+
+CAMPAIGN = "Campaign"
+#: Keys of campaign.json the pages read.
+REQUIRED_KEYS = (
+    "uncertainty_set",
+    "seed",
+    "samples",
+    "corners",
+    "runs",
+    "scenarios",
+    "violation_probability_bound",
+    "confidence",
+)
+#: Height of the histograms [pt].
+HISTOGRAM_HEIGHT = 210.0
+#: The probability the page says how many clean worlds would bound P(violation) below [-].
+TARGET_EPSILON = 0.01
+#: Columns of campaign.csv that are not world values.
+_NOT_WORLD = {"run", "scenario", "world", "sample", "seed", "error"}
+
+
+@dataclass
+class CampaignFolder:
+    """A campaign folder, read and checked.
+
+    Attributes:
+        path: the folder.
+        summary: ``campaign.json``.
+        rows: ``campaign.csv``, one dict per run (cells as text).
+        worst: ``worst_run/`` read as a run folder, or None when the campaign has none.
+    """
+
+    path: Path
+    summary: dict
+    rows: list[dict]
+    worst: RunFolder | None
+
+
+def find_campaign(design_dir: str | os.PathLike) -> Path | None:
+    """The campaign a design folder holds (``DIR/campaign/campaign.json``, as ``hrisafe demo``
+    writes it), or None."""
+    folder = Path(design_dir) / "campaign"
+    return folder if (folder / JSON_NAME).is_file() else None
+
+
+def load_campaign(path: str | os.PathLike, what: str = "--campaign") -> CampaignFolder:
+    """Read and check a campaign folder (module docstring).
+
+    Raises:
+        ConfigError: one line naming the file and the problem.
+    """
+    folder = Path(path)
+    if not folder.is_dir():
+        raise ConfigError(f"{what} {str(folder)!r} is not a folder")
+    summary = read_json(folder / JSON_NAME, what)
+    require_keys(summary, REQUIRED_KEYS, folder / JSON_NAME, what)
+    csv_path = folder / CSV_NAME
+    if not csv_path.is_file():
+        raise ConfigError(f"{what}: {str(csv_path)!r} is missing")
+    with csv_path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    worst_dir = folder / WORST_NAME
+    worst = load_run(worst_dir, what=f"{what} worst run") if worst_dir.is_dir() else None
+    return CampaignFolder(folder, summary, rows, worst)
+
+
+def _number(text: str | None) -> float | None:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def coverage_text(s: Mapping) -> str:
+    """How many worlds the campaign covered and the bound that gives, in one paragraph."""
+    n, beta = int(s["samples"]), 1.0 - float(s["confidence"])
+    needed = samples_needed(TARGET_EPSILON, beta)
+    text = (
+        f"The campaign ran {s['runs']} runs: the design's scenarios in the nominal world and "
+        f"the corners of the uncertainty set {s['uncertainty_set']} ({s['corners']} fixed "
+        f"worlds, each checked) and in {n} worlds sampled from it (seed {s['seed']}). "
+    )
+    if n:
+        text += (
+            f"With {s.get('violating_samples', 0)} of {n} sampled worlds violating, "
+            f"P(violation) <= {fmt(s['violation_probability_bound'])} with confidence "
+            f"{fmt(s['confidence'])} (the exact binomial bound of the scenario approach). "
+        )
+    else:
+        text += "Without sampled worlds the campaign bounds no probability. "
+    return text + (
+        f"Bounding P(violation) <= {fmt(TARGET_EPSILON)} at that confidence takes {needed} "
+        "sampled worlds without a violation (N >= ln(beta) / ln(1 - epsilon))."
+    )
+
+
+def _scenario_rows(s: Mapping) -> list[tuple[str, ...]]:
+    out = []
+    for name, sc in s["scenarios"].items():
+        margin = sc.get("margin_N") or {}
+        latency = sc.get("stop_latency_s") or {}
+        out.append(
+            (
+                name,
+                fmt(sc.get("runs")),
+                fmt(sc.get("violations")),
+                fmt(sc.get("worst_peak_body_force_N"), "N"),
+                fmt(sc.get("limit_N"), "N"),
+                fmt(margin.get("min"), "N"),
+                fmt(margin.get("p50"), "N"),
+                fmt(sc.get("false_stops")),
+                fmt(sc.get("missed_stops")),
+                fmt(None if latency.get("p50") is None else 1e3 * latency["p50"], "ms"),
+                fmt(None if latency.get("max") is None else 1e3 * latency["max"], "ms"),
+            )
+        )
+    return out
+
+
+def _histograms(campaign: CampaignFolder):
+    """Per scenario with a limit: the peak body-region forces, its limit and stop threshold."""
+    out = []
+    for name, sc in campaign.summary["scenarios"].items():
+        if sc.get("limit_N") is None:
+            continue
+        rows = [r for r in campaign.rows if r["scenario"] == name]
+        peaks = [p for p in (_number(r.get("peak_body_force_N")) for r in rows) if p is not None]
+        thresholds = {_number(r.get("stop_threshold_N")) for r in rows} - {None}
+        if peaks:
+            out.append((name, peaks, float(sc["limit_N"]), min(thresholds, default=None)))
+    return out
+
+
+def _draw_histograms(fig, panels) -> None:
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (name, peaks, limit, threshold) in zip(axes, panels, strict=True):
+        ax.hist(peaks, bins=min(30, max(5, len(peaks) // 2)), color="#4c72b0")
+        ax.axvline(limit, color="#c62828", lw=1.5, label=f"limit {fmt(limit, 'N')}")
+        if threshold is not None:
+            ax.axvline(
+                threshold,
+                color="#555555",
+                ls="--",
+                lw=1.0,
+                label=f"stop threshold {fmt(threshold, 'N')}",
+            )
+        ax.set_title(f"{name}: peak body-region force", fontsize=8)
+        ax.set_xlabel("peak body-region force [N]", fontsize=7)
+        ax.set_ylabel("runs", fontsize=7)
+        ax.tick_params(labelsize=6.5)
+        ax.legend(fontsize=6.5)
+
+
+def worst_world(campaign: CampaignFolder) -> list[tuple[str, str]]:
+    """The worst run's world values that differ from its scenario's nominal world, as (key,
+    value) pairs: what made it worst."""
+    worst = campaign.summary.get("worst_run") or {}
+    rows = [r for r in campaign.rows if r["scenario"] == worst.get("scenario")]
+    mine = next((r for r in rows if r["world"] == worst.get("world")), None)
+    nominal = next((r for r in rows if r["world"] == "nominal"), None)
+    if mine is None or nominal is None:
+        return []
+    keys = [k for k in mine if "." in k and k not in _NOT_WORLD]
+    return [(k, mine[k]) for k in keys if mine[k] != nominal[k]]
+
+
+def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
+    """Add the campaign's pages (module docstring)."""
+    s = campaign.summary
+    doc.new_page(f"{CAMPAIGN}: {s['uncertainty_set']}")
+    doc.paragraph(f"Campaign folder {campaign.path} (campaign.json, campaign.csv).", size=8)
+    doc.paragraph(coverage_text(s), size=8.5)
+    doc.table(
+        (
+            "scenario",
+            "runs",
+            "violations",
+            "worst peak",
+            "limit",
+            "margin min",
+            "margin p50",
+            "false stops",
+            "missed stops",
+            "latency p50",
+            "latency max",
+        ),
+        _scenario_rows(s),
+    )
+    doc.paragraph(
+        "Margin: the limit minus the run's peak body-region force (negative: a violation). "
+        "False stop: the stop tripped while nobody touched the arm. Missed stop: the true "
+        "force passed the stop threshold and the stop never tripped. Stop latency: from the "
+        "true force passing the threshold to the stop.",
+        size=7.5,
+    )
+    panels = _histograms(campaign)
+    if panels:
+        doc.figure(HISTOGRAM_HEIGHT, lambda fig: _draw_histograms(fig, panels))
+    _worst_section(doc, campaign)
+
+
+def _worst_section(doc: Document, campaign: CampaignFolder) -> None:
+    worst = campaign.summary.get("worst_run")
+    if not worst:
+        return
+    doc.heading("The worst run")
+    made = worst_world(campaign)
+    doc.paragraph(
+        f"{worst['scenario']} in the world {worst['world']}: peak body-region force "
+        f"{fmt(worst.get('peak_body_force_N'), 'N')}, margin {fmt(worst.get('margin_N'), 'N')}. "
+        + (
+            "What made it worst (the values unlike the nominal world's): "
+            + "; ".join(f"{k} = {v}" for k, v in made)
+            + "."
+            if made
+            else "It is the nominal world: no uncertain value made it worse."
+        ),
+        size=8.5,
+    )
+    if campaign.worst is not None:
+        add_run_pages(doc, campaign.worst, f"{CAMPAIGN}: worst run, {worst['scenario']}")

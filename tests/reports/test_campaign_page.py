@@ -1,0 +1,68 @@
+"""The report's campaign pages: the coverage sentence's arithmetic by hand, what made the worst
+run worst from hand-made rows, and the pages of a real (nominal-only) campaign in the demo's
+layout, found by ``hrisafe report`` in the design folder."""
+
+from __future__ import annotations
+
+import json
+
+import pypdf
+
+from hrisafe.cli import main
+from hrisafe.reports.campaign_page import (
+    CAMPAIGN,
+    CampaignFolder,
+    coverage_text,
+    find_campaign,
+    load_campaign,
+    worst_world,
+)
+from hrisafe.reports.formatting import fmt
+
+
+def test_coverage_text_by_hand():
+    s = {"runs": 60, "uncertainty_set": "u", "corners": 16, "samples": 10, "seed": 0}
+    s |= {"violating_samples": 0, "violation_probability_bound": 0.36904, "confidence": 0.99}
+    text = coverage_text(s)
+    # ln(0.01) / ln(0.99) = 458.2: 459 clean worlds bound P(violation) <= 0.01 at 0.99.
+    assert "takes 459 sampled worlds" in text
+    assert "0 of 10 sampled worlds violating, P(violation) <= 0.36904 with confidence 0.99" in text
+    assert "Without sampled worlds" in coverage_text(s | {"samples": 0})
+
+
+def test_worst_world_names_the_values_unlike_nominal():
+    base = {"run": "0", "scenario": "clamping", "world": "nominal", "sample": "", "seed": "0",
+            "sensing.latency_steps": "0", "world.payload_mass": "0.0", "error": ""}  # fmt: skip
+    rows = [
+        base,
+        base | {"run": "1", "world": "sensing.latency_steps=2", "sensing.latency_steps": "2"},
+        base | {"run": "2", "scenario": "collision"},
+    ]
+    summary = {"worst_run": {"scenario": "clamping", "world": "sensing.latency_steps=2"}}
+    assert worst_world(CampaignFolder(None, summary, rows, None)) == [
+        ("sensing.latency_steps", "2")
+    ]
+    summary = {"worst_run": {"scenario": "clamping", "world": "nominal"}}
+    assert worst_world(CampaignFolder(None, summary, rows, None)) == []
+
+
+def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
+    assert find_campaign(demo_folder) == demo_folder / "campaign"
+    campaign = load_campaign(demo_folder / "campaign")
+    s = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
+    assert campaign.summary == s and len(campaign.rows) == s["runs"] == 3
+    # `hrisafe report --design DIR` finds the campaign in DIR/campaign by itself.
+    pdf = tmp_path / "r.pdf"
+    assert main(["report", "--design", str(demo_folder), "--out", str(pdf)]) == 0
+    assert capsys.readouterr().out.strip().endswith(f"verdict {s['verdict']}")
+    pages = [" ".join(p.extract_text().split()) for p in pypdf.PdfReader(pdf).pages]
+    text = " ".join(pages)
+    assert f"{CAMPAIGN}: {s['uncertainty_set']}" in text
+    assert f"{CAMPAIGN}: worst run, {s['worst_run']['scenario']}" in text
+    assert f"The campaign ran {s['runs']} runs" in text
+    clamping = s["scenarios"]["clamping"]
+    assert fmt(clamping["worst_peak_body_force_N"], "N") in text
+    assert "It is the nominal world" in text  # nothing but the nominal world ran
+    # The campaign's checks are on the summary page, the verdict theirs.
+    assert f"Overall verdict: {s['verdict']}" in pages[0]
+    assert all(c["what"] in text for c in s["assessment"]["checks"] if "campaign:" in c["what"])
