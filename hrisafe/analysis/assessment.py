@@ -205,13 +205,25 @@ def _stop_checks(design: Mapping, limits: dict[str, float]) -> list[Check]:
     limit = limits.get("clamping")
     if threshold is None or limit is None:
         return []
-    return [
+    checks = [
         Check(
             f"stop threshold {fmt(threshold, 'N')} below the force limit {fmt(limit, 'N')}",
             threshold < limit,
             "design.json stop_threshold_N; force_limits_N",
         )
     ]
+    robust = design.get("robustness") or {}
+    floor = robust.get("floor_N")
+    if floor is not None:
+        checks.append(
+            Check(
+                f"stop threshold {fmt(threshold, 'N')} above the false-stop floor "
+                f"{fmt(floor, 'N')} of {robust.get('set_name')} (free motion cannot trip it)",
+                threshold >= floor,
+                "design.json stop_threshold_N; robustness.floor_N",
+            )
+        )
+    return checks
 
 
 def _standard_checks(design: Mapping, region: str, table: str, limits) -> list[Check]:

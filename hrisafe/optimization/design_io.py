@@ -165,6 +165,7 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
         "natural_frequency_rad_s": design.natural_frequency,
         "spectral_radius": design.spectral_radius,
         "history": history,
+        "robustness": design.robustness,
         "notes": notes,
     }
 

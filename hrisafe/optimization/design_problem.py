@@ -15,9 +15,12 @@ import functools
 import casadi as ca
 import numpy as np
 
+from hrisafe.analysis.iso15066 import pressure_limited_force
 from hrisafe.models.body_regions import load_region
+from hrisafe.models.gen3 import TOOL_TIP_RADIUS
 from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.design_spec import DesignSpec, require_spec
+from hrisafe.optimization.design_spec import NOMINAL_MIN_THRESHOLD, DesignSpec, require_spec
+from hrisafe.optimization.robust_bounds import RobustBounds, robust_bounds
 
 #: Jury-condition margin of the filter's stability constraints [-].
 JURY_MARGIN = 0.05
@@ -45,6 +48,7 @@ NLP_PARAMS = (
     "dt",
     "time_weight",
     "reg",
+    "max_err",
 )
 
 
@@ -77,6 +81,7 @@ def surrogates(w, P):
         2.0 - JURY_MARGIN - b,  # >= 0
         4.0 - 2.0 * b - kap - JURY_MARGIN,  # >= 0
         ca.log(p["bw2"] * p["Kp"] * M) - ca.log(K * p["Lam"]),  # >= 0 (bandwidth)
+        p["max_err"] - err,  # >= 0 (the error stays within what the request admits)
     )
     return obj, g, err, clamp, coll
 
@@ -104,8 +109,8 @@ def nlp(verbose: bool = False):
     return solver, parts
 
 
-LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0])
-UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
+LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf, np.inf])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -114,7 +119,11 @@ UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
 
 @dc.dataclass
 class DesignProblem:
-    """A :class:`DesignSpec` made numeric: its reduced loop, limits [N] and box bounds."""
+    """A :class:`DesignSpec` made numeric: its reduced loop, limits [N] and box bounds.
+
+    With an uncertainty set, ``loop`` is its worst world for the forces (the region's stiffness
+    and mass at the top of their bands) and ``robust`` holds the set's bounds on the estimate.
+    """
 
     spec: DesignSpec
     loop: rm.LoopParams
@@ -122,6 +131,34 @@ class DesignProblem:
     lim_coll: float  # [N]
     bounds: dict[str, tuple[float, float]]
     notes: list[str]
+    robust: RobustBounds | None = None
+    limit_sources: dict[str, str] = dc.field(default_factory=dict)  # kind -> why it is lower
+
+    @property
+    def max_error(self) -> float:
+        """Largest admissible worst position error [m] (the path's length unless asked)."""
+        return self.loop.path_length if self.spec.max_error is None else self.spec.max_error
+
+    def stop_floor(self, peak_acceleration: float = 0.0) -> float:
+        """Lowest admissible stop threshold [N] at a free-motion peak acceleration [m/s^2]."""
+        if self.spec.min_stop_threshold is not None:
+            floor = self.spec.min_stop_threshold
+        elif self.robust is None:
+            floor = NOMINAL_MIN_THRESHOLD
+        else:
+            floor = 0.0
+        if self.robust is not None:
+            floor = max(floor, self.robust.floor_at(peak_acceleration))
+        return float(floor)
+
+    def clamping_rate(self, K: float, v: float) -> float:
+        """Quasi-static rise of the clamping force [N/s]: v / (1/K + 1/Kp + 1/k_H)."""
+        lp = self.loop
+        return float(v / (1.0 / K + 1.0 / lp.kp + 1.0 / lp.human_stiffness))
+
+    def robust_overshoot(self, K: float, v: float) -> float:
+        """How far the worst world's stop lets the peak pass the nominal estimate's [N]."""
+        return 0.0 if self.robust is None else self.robust.overshoot(self.clamping_rate(K, v))
 
     def nlp_params(
         self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
@@ -150,6 +187,7 @@ class DesignProblem:
             dt=lp.dt,
             time_weight=self.spec.time_weight,
             reg=1e-7 if lp.law == "tracking" else 1e-9,
+            max_err=self.max_error,
         )
         return np.array([values[n] for n in NLP_PARAMS])
 
@@ -167,6 +205,38 @@ def _region_limits(spec: DesignSpec, notes: list[str]):
     return r.quasi_static_force, transient, r.spring_constant, r.effective_mass
 
 
+def _pressure_capped(spec: DesignSpec, lim_clamp: float, lim_coll: float, sources: dict):
+    """The force limits lowered to where the tool pressure reaches the region's limits.
+
+    The pressure under the tool sphere grows with the force (``iso15066.contact_pressure``, the
+    model the runs are judged with), so the pressure limit is a force limit too. ``sources``
+    gets, per contact kind, why its limit is lower than the force limit.
+    """
+    r = load_region(spec.region, spec.table)
+    out = []
+    for kind, limit, transient in (("clamping", lim_clamp, False), ("collision", lim_coll, True)):
+        p_lim = r.pressure_limit(transient=transient)
+        force = limit if p_lim is None else pressure_limited_force(p_lim, r.spring_constant)
+        if force < limit:
+            sources[kind] = (
+                f"the tool pressure reaches {p_lim:g} N/cm^2 under the "
+                f"{1e3 * TOOL_TIP_RADIUS:g} mm tool sphere at {force:.2f} N, below the "
+                f"{limit:g} N force limit"
+            )
+        out.append(min(force, limit))
+    return out[0], out[1]
+
+
+def _robust_note(b: RobustBounds) -> str:
+    unmodelled = f"; not bounded here (left to the campaign): {', '.join(b.unmodelled)}"
+    return (
+        f"robust over {b.set_name}: region stiffness x{b.stiffness_scale:g} and mass "
+        f"x{b.mass_scale:g}, {b.latency_steps} samples of extra latency, the estimate reading "
+        f"up to {b.bias_axis:.2f} N low (bias) and {b.noise_axis:.3f} N noise std along the "
+        f"task axis; false-stop floor {b.floor:.2f} N" + (unmodelled if b.unmodelled else "")
+    )
+
+
 def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
     """The design problem of ``spec`` (:func:`design_gains`), for :func:`evaluate`."""
     spec = require_spec(spec)
@@ -176,6 +246,9 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         lim_clamp, lim_coll = qs, tr
     else:
         lim_clamp = lim_coll = float(spec.force_limit)
+    limit_sources: dict[str, str] = {}
+    lim_clamp, lim_coll = _pressure_capped(spec, lim_clamp, lim_coll, limit_sources)
+    notes += [f"{kind}: {why}; designed against it" for kind, why in limit_sources.items()]
     if spec.limit_margin > 0.0:
         lim_clamp, lim_coll = (lim * (1.0 - spec.limit_margin) for lim in (lim_clamp, lim_coll))
         notes.append(
@@ -191,6 +264,19 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         speed=spec.speed,
         **(spec.loop_overrides or {}),
     )
+    robust = None
+    if spec.uncertainty is not None:
+        robust = robust_bounds(
+            spec.uncertainty,
+            disturbance=loop.disturbance,
+            estimator_gain=loop.estimator_gain,
+            dt=loop.dt,
+        )
+        loop = loop.replace(
+            human_stiffness=loop.human_stiffness * robust.stiffness_scale,
+            human_mass=loop.human_mass * robust.mass_scale,
+        )
+        notes.append(_robust_note(robust))
     return DesignProblem(
         spec=spec,
         loop=loop,
@@ -198,6 +284,8 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         lim_coll=lim_coll,
         bounds=spec.box_bounds(),
         notes=notes,
+        robust=robust,
+        limit_sources=limit_sources,
     )
 
 
@@ -230,9 +318,23 @@ def loop_for(problem: DesignProblem, K, B, M, v, threshold) -> rm.LoopParams:
 
 
 def sim_peaks(problem: DesignProblem, loop: rm.LoopParams) -> tuple[float, float, bool]:
+    """Clamping and collision peaks [N] on the reduced loop and whether the stop tripped.
+
+    When the stop trips, the clamping peak adds the worst world's overshoot
+    (:meth:`DesignProblem.robust_overshoot`): that world's estimate trips it later.
+    """
     clamp = rm.simulate(loop, "clamping", problem.spec.clamp_position)
     coll = rm.simulate(loop, "collision", rest_position(loop) + problem.spec.collision_position)
-    return clamp.peak_force, coll.peak_force, clamp.stopped
+    peak = clamp.peak_force
+    if clamp.stopped:
+        peak += problem.robust_overshoot(loop.stiffness, loop.speed)
+    return peak, coll.peak_force, clamp.stopped
+
+
+def free_peak_acceleration(loop: rm.LoopParams) -> float:
+    """Largest tool acceleration of the free motion on the reduced loop [m/s^2]."""
+    v = rm.simulate(loop.replace(stop_threshold=None), "free").column("v")
+    return float(np.max(np.abs(np.diff(v)))) / loop.dt
 
 
 def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Evaluation:
@@ -267,6 +369,7 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
         and b <= 2.0 - JURY_MARGIN
         and 4.0 - 2.0 * b - kap >= JURY_MARGIN
         and K * loop.arm_mass <= problem.spec.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-6)
+        and err <= problem.max_error
     )
     return Evaluation(err, pc, ph, zeta, bool(ok), stopped)
 

@@ -25,6 +25,11 @@ STIFFNESS_BOUNDS = (1.0, 5000.0)  # [N/m] ASSUMPTION: range the thesis explored 
 DAMPING_BOUNDS = (0.1, 2000.0)  # [N s/m]
 MASS_BOUNDS = (0.5, 10.0)  # [kg]
 SPEED_BOUNDS = (0.005, 0.25)  # [m/s]
+#: The uncertainty set a design must hold over unless the request names another (or None).
+DEFAULT_UNCERTAINTY = "gen3_realistic"
+#: Lowest stop threshold without an uncertainty set [N]. ASSUMPTION: above F_d and the IFA's
+#: 5 N band, so the disturbance and noise cannot trip it.
+NOMINAL_MIN_THRESHOLD = 10.0
 
 
 @dc.dataclass(frozen=True)
@@ -42,9 +47,15 @@ class DesignSpec:
             ``time_weight * L / v`` [m], ``time_weight`` in m/s: 1e-4 trades 1 mm for 10 s).
         rely_on_stop: trust the stop (True) or bound the force as if it failed (False).
         stop_threshold: fixed stop threshold [N]; None: the design returns the highest
-            threshold that keeps the clamping peak under the limit (at least
-            ``min_stop_threshold`` [N], ASSUMPTION: 10 N, above F_d and the IFA's 5 N band, so
-            the disturbance and noise cannot trip it).
+            threshold that keeps the clamping peak under the limit over the uncertainty set
+            (at least ``min_stop_threshold``).
+        min_stop_threshold: lowest admissible threshold [N]; None: the uncertainty set's
+            false-stop floor (:mod:`hrisafe.optimization.robust_bounds`), or without a set
+            :data:`NOMINAL_MIN_THRESHOLD`.
+        uncertainty: the uncertainty set the force limit and the no-false-stop condition must
+            hold over (a built-in name or a YAML file; :mod:`hrisafe.analysis.uncertainty`);
+            None designs for the nominal world only.
+        max_error: largest admissible worst position error [m]; None: the path's length.
         disturbance: constant force on the tool |F_d| [N] (ASSUMPTION, 2 N).
         clamp_position: where along the path the body meets the tool in clamping [m].
         collision_position: distance [m] from the tool's rest position at the start (offset
@@ -68,7 +79,9 @@ class DesignSpec:
     optimise_speed: bool = False
     rely_on_stop: bool = True
     stop_threshold: float | None = None
-    min_stop_threshold: float = 10.0
+    min_stop_threshold: float | None = None
+    uncertainty: str | None = DEFAULT_UNCERTAINTY
+    max_error: float | None = None
     disturbance: float = rm.DEFAULT_DISTURBANCE
     clamp_position: float = 0.0
     collision_position: float = 0.5 * rm.PATH_LENGTH
@@ -101,7 +114,12 @@ class DesignSpec:
         require_positive("zeta_bounds[0]", zmin)
         require_in_range("zeta_bounds[1]", zmax, lower=zmin)
         require_positive("bandwidth_ratio", self.bandwidth_ratio)
-        require_positive("min_stop_threshold", self.min_stop_threshold)
+        if self.min_stop_threshold is not None:
+            require_positive("min_stop_threshold", self.min_stop_threshold)
+        if self.max_error is not None:
+            require_positive("max_error", self.max_error)
+        if self.uncertainty is not None and not str(self.uncertainty):
+            raise ParameterError("uncertainty must name a set or a YAML file; got ''")
         if self.stop_threshold is not None:
             require_positive("stop_threshold", self.stop_threshold)
         require_in_range("clamp_position", self.clamp_position, lower=0.0, upper=rm.PATH_LENGTH)
@@ -150,6 +168,8 @@ class GainDesign:
         disturbance: F_d [N]; arm_mass: Lambda [kg].
         spec: the request it answers.
         notes: decisions taken on the way (fallbacks, conservative choices).
+        robustness: the uncertainty set's bounds the design holds over
+            (:meth:`RobustBounds.summary` plus the threshold window), None for a nominal one.
     """
 
     mass: list[float]
@@ -180,6 +200,7 @@ class GainDesign:
     arm_mass: float
     spec: DesignSpec = dc.field(default_factory=DesignSpec)
     notes: list[str] = dc.field(default_factory=list)
+    robustness: dict | None = None
 
     def to_config_dict(self) -> dict:
         """The scenario keys this design sets, as a nested mapping (a partial scenario).

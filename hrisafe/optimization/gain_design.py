@@ -65,6 +65,7 @@ import time
 import numpy as np
 
 from hrisafe.errors import InfeasibleError, require_positive
+from hrisafe.optimization import feasibility
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re-exported)
     JURY_MARGIN,
@@ -73,6 +74,7 @@ from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re
     DesignProblem,
     Evaluation,
     evaluate,
+    free_peak_acceleration,
     loop_for,
     make_problem,
     nlp,
@@ -80,6 +82,9 @@ from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re
     sim_peaks,
 )
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign, require_spec
+
+#: The NLP aims this fraction under the limits, so the simulated peaks end at or below them.
+AIM_MARGIN = 1e-3
 
 # ----------------------------------------------------------------------------------------------
 # Solve
@@ -163,30 +168,40 @@ class _Branch:
         return bool(self.stats.get("success", False))
 
     def meets(self, problem: DesignProblem) -> bool:
-        """IPOPT succeeded and the simulated peaks are within the problem's limits."""
+        """IPOPT succeeded, the simulated peaks are within the limits, the error admitted and
+        the stop threshold below the limit."""
         return (
             self.solved
             and self.peak_clamping <= problem.lim_clamp
             and self.peak_collision <= problem.lim_coll
+            and self.error(problem) <= problem.max_error * (1 + 1e-6)
+            and (self.threshold is None or self.threshold < problem.lim_clamp)
+        )
+
+    def error(self, problem: DesignProblem) -> float:
+        """Worst position error over the task at this branch's gains [m]."""
+        lp = problem.loop
+        err = rm.steady_error(lp.disturbance, self.stiffness, lp.kp)
+        return err + rm.ramp_lag(
+            self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping
         )
 
     def objective(self, problem: DesignProblem) -> float:
         """The design objective at this branch's gains [m]."""
-        lp = problem.loop
-        err = rm.steady_error(lp.disturbance, self.stiffness, lp.kp)
-        err += rm.ramp_lag(self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping)
-        return err + problem.spec.time_weight * lp.path_length / self.speed
+        task_time = problem.loop.path_length / self.speed  # [s]
+        return self.error(problem) + problem.spec.time_weight * task_time
 
 
 def _design(problem: DesignProblem, max_rounds: int = 8, verbose: bool = False) -> GainDesign:
     """Solve; with the stop trusted, also try the branch where the force never reaches it."""
-    _check_collision_feasible(problem)
+    feasibility.check_threshold(problem)
+    feasibility.check_collision_feasible(problem)
     branches = [True, False] if problem.spec.rely_on_stop else [False]
     results = [_design_branch(problem, b, max_rounds, verbose) for b in branches]
     times = [t for r in results for t in r.solve_times]
     found = [r for r in results if r.meets(problem)]
     if not found:
-        raise InfeasibleError(_infeasible_message(problem, results[-1]))
+        raise feasibility.infeasible(problem, results[-1].stats.get("return_status", "?"))
     best = min(found, key=lambda r: r.objective(problem))
     return _result(problem, best, times)
 
@@ -201,13 +216,13 @@ def _design_branch(
     (with ``rely_on_stop`` this is the soft-gain branch; without, the failed-stop bound).
     """
     t_fixed = problem.spec.stop_threshold
-    t_use = problem.spec.min_stop_threshold if t_fixed is None else t_fixed
+    floor = problem.stop_floor()
+    t_use = floor if t_fixed is None else t_fixed
     off, fac = 0.0, 1.0
-    margin = 1e-3  # aim 0.1 % under the limits, so the simulated peaks end at or below them
+    margin = AIM_MARGIN
     times: list[float] = []
     starts = _starts(problem)
     _, parts = nlp()
-    tau = rm.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
     last = None
     for _ in range(max_rounds):
         P = problem.nlp_params(off, fac, t_use, margin, stop_branch)
@@ -217,18 +232,13 @@ def _design_branch(
         _, clamp_sur, coll_sur, g = parts(w, P)
         clamp_sur, coll_sur = float(clamp_sur), float(coll_sur)
         active = float(g[0]) > -1e-3 * problem.lim_clamp
+        floor = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
         threshold = None
         if problem.spec.rely_on_stop:
             threshold = t_fixed
             if t_fixed is None:
-                # Highest threshold keeping the peak under the limit (the NLP ensured >= T_min).
-                if stop_branch:
-                    threshold = problem.lim_clamp * (1 - margin) - off - (clamp_sur - t_use)
-                else:
-                    rate = v / (1 / K + 1 / problem.loop.kp + 1 / problem.loop.human_stiffness)
-                    threshold = problem.lim_clamp * (1 - margin) - problem.loop.disturbance
-                    threshold -= rate * tau
-                threshold = max(threshold, problem.spec.min_stop_threshold)
+                threshold = _highest_threshold(problem, K, v, off, clamp_sur - t_use, stop_branch)
+                threshold = max(threshold, floor)
         loop = loop_for(problem, K, B, M, v, threshold)
         pc, ph, _stopped = sim_peaks(problem, loop)
         last = _Branch(float(K), float(B), float(M), float(v), threshold, pc, ph, dict(stats))
@@ -240,13 +250,35 @@ def _design_branch(
         new_fac = fac * ph / max(coll_sur, 1e-12)
         converged = abs(new_off - off) < 2e-4 * problem.lim_clamp and abs(new_fac - fac) < 2e-4
         off, fac = new_off, max(new_fac, 1e-6)
-        if last.meets(problem) and (converged or not active):
+        settled = converged or not active
+        if last.meets(problem) and settled and (threshold is None or threshold >= floor):
             break
+        if t_fixed is None:
+            t_use = max(t_use, floor)  # the floor rose with the new gains' acceleration
         if not last.solved:
             break  # infeasible branch: more rounds will not help
         starts = [np.exp(w)] + _starts(problem)
     last.solve_times = times
     return last
+
+
+def _highest_threshold(
+    problem: DesignProblem, K: float, v: float, off: float, rise: float, stop_branch: bool
+) -> float:
+    """Highest stop threshold [N] that keeps the clamping peak under the limit.
+
+    Stop branch: the limit less the offset the discrete model adds and the closed form's rise
+    above the threshold (F_d plus the rise during the detection delay). Other branch: the limit
+    less F_d and the rise during the delay. Both less the worst world's overshoot
+    (:meth:`DesignProblem.robust_overshoot`), which ``off`` holds already on the stop branch.
+    """
+    margin = AIM_MARGIN
+    if stop_branch:
+        return problem.lim_clamp * (1 - margin) - off - rise
+    tau = rm.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
+    rate = problem.clamping_rate(K, v)
+    threshold = problem.lim_clamp * (1 - margin) - problem.loop.disturbance - rate * tau
+    return threshold - problem.robust_overshoot(K, v)
 
 
 def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDesign:
@@ -268,7 +300,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
             f"stop threshold set to {threshold:.2f} N so that the clamping peak stays under "
             f"{problem.lim_clamp:g} N (the force overshoots the threshold by F_d plus the rise"
             f" during the {1e3 * rm.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
-            " delay)"
+            f" delay{_worst_overshoot(problem, K, v)})"
         )
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
@@ -301,97 +333,29 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         arm_mass=float(lp.arm_mass),
         spec=problem.spec,
         notes=notes,
+        robustness=_robustness(problem, K, B, M, v, threshold),
     )
 
 
-# ----------------------------------------------------------------------------------------------
-# Infeasibility: what would be feasible
-
-
-def _collision_peak(problem: DesignProblem, v: float) -> float:
-    """Simulated collision peak at speed v [N], with the thesis's final gains (B 25, K 150).
-
-    The transient peak is close to v sqrt(mu k_H) and depends little on the admittance gains.
-    The body is placed where the tool has reached cruise speed (1.5 s into the motion, or the
-    problem's collision position if nearer), so slow speeds need no long run.
-    """
-    lp = problem.loop
-    loop = loop_for(problem, 150.0, 25.0, lp.mass, v, None)
-    ahead = min(problem.spec.collision_position, 1.5 * v)
-    n = int(math.ceil((ahead / v + 1.0) / lp.dt))
-    return rm.simulate(loop, "collision", rest_position(loop) + ahead, num_steps=n).peak_force
-
-
-def _highest_speed(problem: DesignProblem, limit: float) -> float:
-    """Largest speed [m/s] (within 1e-3 .. 0.5 m/s) whose collision peak meets ``limit``."""
-    lo, hi = 1e-3, 0.5
-    if _collision_peak(problem, lo) > limit:
-        return 0.0
-    if _collision_peak(problem, hi) <= limit:
-        return hi
-    for _ in range(14):
-        mid = math.sqrt(lo * hi)
-        if _collision_peak(problem, mid) <= limit:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-def _check_collision_feasible(problem: DesignProblem) -> None:
-    v = problem.bounds["speed"][0]  # the speed itself unless optimise_speed
-    peak = _collision_peak(problem, v)
-    if peak > problem.lim_coll:
-        vmax = _highest_speed(problem, problem.lim_coll)
-        raise InfeasibleError(
-            f"collision limit {problem.lim_coll:g} N cannot be met at speed {v:g} m/s "
-            f"(transient peak {peak:.1f} N, close to v sqrt(mu k_H) and nearly independent of "
-            f"the admittance gains); the highest speed meeting it is about {vmax:.4f} m/s, "
-            f"or raise force_limit to at least {peak:.1f} N"
-        )
-
-
-def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
-    """Lowest clamping peak over a small grid of admissible designs: (peak [N], K [N/m])."""
-    lp = problem.loop
-    lo, hi = problem.bounds["stiffness"]
-    best = (math.inf, lo)
-    k_bw = problem.spec.bandwidth_ratio**2 * lp.kp * lp.mass / lp.arm_mass
-    if problem.spec.rely_on_stop:
-        T = (
-            problem.spec.min_stop_threshold
-            if problem.spec.stop_threshold is None
-            else problem.spec.stop_threshold
-        )
-    else:
-        T = None
-    for K in np.geomspace(lo, min(hi, k_bw), 8):
-        B = max(problem.spec.zeta_bounds[0], 1.0) * 2.0 * math.sqrt(K * lp.mass)
-        B = min(B, problem.spec.zeta_bounds[1] * 2.0 * math.sqrt(K * lp.mass))
-        loop = loop_for(problem, K, B, lp.mass, lp.speed, T)
-        peak = rm.simulate(loop, "clamping", problem.spec.clamp_position).peak_force
-        best = min(best, (peak, float(K)))
-    return best
-
-
-def _infeasible_message(problem: DesignProblem, last: _Branch) -> str:
-    low, K = _lowest_clamping_limit(problem)
-    vmax = _highest_speed(problem, problem.lim_coll)
-    how = "with the stop" if problem.spec.rely_on_stop else "if the stop fails"
-    stats = last.stats
-    best = ""
-    if last.solved:
-        best = (
-            f"; best design simulated at {last.peak_clamping:.1f} N clamping, "
-            f"{last.peak_collision:.1f} N collision"
-        )
+def _worst_overshoot(problem: DesignProblem, K: float, v: float) -> str:
+    if problem.robust is None:
+        return ""
     return (
-        f"no admittance gains keep the clamping force <= {problem.lim_clamp:g} N {how} at "
-        f"{problem.loop.speed:g} m/s (IPOPT: {stats.get('return_status', '?')}{best}); the "
-        f"lowest clamping limit that can be met at this speed is about {low:.1f} N "
-        f"(K = {K:.3g} N/m); the collision limit {problem.lim_coll:g} N allows speeds up to "
-        f"{vmax:.4f} m/s"
+        f", plus {problem.robust_overshoot(K, v):.2f} N in the worst world of "
+        f"{problem.robust.set_name}: latency, bias and noise; window "
+        f"{problem.stop_floor():.2f} N (false-stop floor) to the threshold"
     )
+
+
+def _robustness(problem: DesignProblem, K, B, M, v, threshold) -> dict | None:
+    """The set's bounds and the stop threshold's window at the design's gains."""
+    if problem.robust is None:
+        return None
+    out = problem.robust.summary()
+    out["floor_N"] = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
+    out["overshoot_N"] = problem.robust_overshoot(K, v)
+    out["threshold_N"] = threshold
+    return out
 
 
 # ----------------------------------------------------------------------------------------------

@@ -3,7 +3,8 @@ assessment), the verification's runs and ``hrisafe report`` on the same folder a
 request that should fail exits 0. The requests include the ones an audit found passing wrongly:
 limits of 2.5-5 N with --no-verify (a failing certificate, a 10 N stop above the limit, a worst
 error larger than the 254 mm path), the face of ISO/TS 15066 (no transient contact permitted),
-and the hand at 100 N and 0.1 m/s (tool pressure over the thesis table's 60 N/cm^2)."""
+and the hand at 100 N and 0.1 m/s (tool pressure over the thesis table's 60 N/cm^2): all are
+now refused (exit 2) with the binding reason and the nearest feasible request."""
 
 from __future__ import annotations
 
@@ -16,19 +17,23 @@ from hrisafe.commands.demo import THESIS_QUESTION as THESIS
 from hrisafe.reports.inputs import load_design, load_run
 from hrisafe.reports.report import assess_folders, build_report
 
-#: (optimize arguments, expected exit code, a phrase of the binding reason).
-REQUESTS = [
+#: (optimize arguments, phrases of the binding reason and of the nearest feasible request).
+REFUSED = [
     (
         [*THESIS, "--force-limit", "4", "--no-verify"],
-        1,
-        "stop threshold 10 N below the force limit",
+        ("must stay above", "no threshold lets free motion run"),
+        "the lowest limit met at 0.03 m/s is",
     ),
-    ([*THESIS, "--force-limit", "2.5", "--no-verify"], 1, "smaller than the path 0.254 m"),
+    (
+        [*THESIS, "--force-limit", "2.5", "--no-verify"],
+        ("collision limit 2.5 N cannot be met",),
+        "raise force_limit to at least",
+    ),
     (
         ["--table", "thesis_table_1", "--region", "hand_finger", "--force-limit", "100"]
         + ["--speed", "0.1"],
-        1,
-        "tool pressure",
+        ("tool pressure reaches 60 N/cm^2",),
+        "a higher force limit would not lift the pressure limit",
     ),
 ]
 
@@ -41,18 +46,19 @@ def _report_verdict(folder, tmp_path) -> bool:
     return result.passed
 
 
-@pytest.mark.parametrize(("argv", "code", "reason"), REQUESTS)
-def test_failing_requests_fail_everywhere(argv, code, reason, tmp_path, capsys):
+@pytest.mark.parametrize(("argv", "reasons", "nearest"), REFUSED)
+def test_infeasible_requests_are_refused_with_the_nearest_feasible_one(
+    argv, reasons, nearest, tmp_path, capsys
+):
+    # The audit found these passing (exit 0) or failing late; the design cannot meet them, so
+    # optimize refuses them before writing anything: exit 2, one line, the binding reason and
+    # what would be feasible.
     out = tmp_path / "opt"
-    assert main(["optimize", *argv, "--out", str(out)]) == code
+    assert main(["optimize", *argv, "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    record = json.loads((out / "design.json").read_text())
-    verdict = record["assessment"]
-    assert verdict["passed"] is False and verdict["verdict"] == "FAIL"
-    assert reason in verdict["reason"] and reason in err  # the binding reason is printed
-    if record["verified"] is None:  # failing its own checks, it was not run in Drake
-        assert not (out / "runs").exists()
-    assert _report_verdict(out, tmp_path) is False
+    assert err.count("\n") == 1
+    assert all(r in err for r in reasons) and nearest in err
+    assert not out.exists()
 
 
 def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):

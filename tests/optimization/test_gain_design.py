@@ -77,30 +77,52 @@ def test_ipopt_converges():
 
 
 def test_infeasible_collision_limit_says_the_highest_speed():
+    # No disturbance (F_d = 2 N alone would exceed a 1 N clamping limit, see the next test) and
+    # the stop disarmed (the set's false-stop floor is far above 1 N): the collision binds.
+    spec = gd.DesignSpec(force_limit=1.0, disturbance=0.0, rely_on_stop=False)
     with pytest.raises(InfeasibleError, match="highest speed") as err:
-        gd.design_gains(gd.DesignSpec(force_limit=1.0))
+        gd.design_gains(spec)
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
-    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
-    mu = rm.reduced_mass(1.2, rm.LoopParams().arm_mass)
-    assert rm.transient_peak(vmax, 1.2, rm.LoopParams().arm_mass, 1e4) == pytest.approx(
-        1.0, rel=0.1
-    )
-    assert vmax * math.sqrt(mu * 1e4) < 1.1
-    # Below that speed the collision limit holds (no disturbance: F_d = 2 N alone would exceed
-    # a 1 N clamping limit, see the next test).
-    d = gd.design_gains(gd.DesignSpec(force_limit=1.0, speed=0.95 * vmax, disturbance=0.0))
-    assert d.peak_force_collision <= 1.0
+    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N, in
+    # the worst world of the uncertainty set (the region's k_H and m_H at the top of their band).
+    robust = gd.make_problem(spec).robust
+    m_h, k_h = 1.2 * robust.mass_scale, 1e4 * robust.stiffness_scale
+    lam = rm.LoopParams().arm_mass
+    assert rm.transient_peak(vmax, m_h, lam, k_h) == pytest.approx(1.0, rel=0.1)
+    # Below that speed both limits hold.
+    d = gd.design_gains(dc.replace(spec, speed=0.95 * vmax))
+    assert d.peak_force_collision <= 1.0 and d.peak_force_clamping <= 1.0
+
+
+def _lowest_suggested(err) -> float:
+    return float(str(err.value).split("lowest limit met at ")[1].split(" is ")[1].split(" N")[0])
 
 
 def test_infeasible_clamping_limit_says_the_lowest_limit():
     # F_d = 2 N presses the body even at rest, so 1.5 N cannot hold if the stop fails.
     spec = gd.DesignSpec(force_limit=1.5, speed=0.005, rely_on_stop=False)
-    with pytest.raises(InfeasibleError, match="lowest clamping limit") as err:
+    with pytest.raises(InfeasibleError, match="lowest limit met") as err:
         gd.design_gains(spec)
-    low = float(str(err.value).split("is about ")[1].split(" N")[0])
+    low = _lowest_suggested(err)
     assert low > 1.5
     d = gd.design_gains(dc.replace(spec, force_limit=1.1 * low))
     assert d.peak_force_clamping <= 1.1 * low
+
+
+def test_low_limit_with_the_stop_names_the_floor_and_a_feasible_limit():
+    # 4 N at 3 cm/s (the audit's request): the stop threshold cannot go below the false-stop
+    # floor, and soft gains that keep the force under 4 N leave an error above the path.
+    with pytest.raises(InfeasibleError) as err:
+        gd.design_gains(gd.DesignSpec(force_limit=4.0))
+    text = str(err.value)
+    floor = gd.make_problem(gd.DesignSpec(force_limit=4.0)).stop_floor()
+    assert f"{floor:.3f}" in text or f"{floor:.4g}" in text
+    low = _lowest_suggested(err)
+    assert 4.0 < low
+    # The suggestion is feasible: a design at it exists and keeps its limit.
+    d = gd.design_gains(gd.DesignSpec(force_limit=1.01 * low))
+    assert d.peak_force_clamping <= 1.01 * low
+    assert d.stop_threshold is not None and floor <= d.stop_threshold < 1.01 * low
 
 
 def test_pareto_front_is_monotone():
