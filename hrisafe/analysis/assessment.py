@@ -205,25 +205,25 @@ def _stop_checks(design: Mapping, limits: dict[str, float]) -> list[Check]:
     limit = limits.get("clamping")
     if threshold is None or limit is None:
         return []
-    checks = [
-        Check(
-            f"stop threshold {fmt(threshold, 'N')} below the force limit {fmt(limit, 'N')}",
-            threshold < limit,
-            "design.json stop_threshold_N; force_limits_N",
-        )
-    ]
     robust = design.get("robustness") or {}
     floor = robust.get("floor_N")
-    if floor is not None:
-        checks.append(
+    if floor is None:
+        return [
             Check(
-                f"stop threshold {fmt(threshold, 'N')} above the false-stop floor "
-                f"{fmt(floor, 'N')} of {robust.get('set_name')} (free motion cannot trip it)",
-                threshold >= floor,
-                "design.json stop_threshold_N; robustness.floor_N",
+                f"stop threshold {fmt(threshold, 'N')} below the force limit {fmt(limit, 'N')}",
+                threshold < limit,
+                "design.json stop_threshold_N; force_limits_N",
             )
+        ]
+    # Over an uncertainty set the threshold also clears what free motion makes the estimate read.
+    return [
+        Check(
+            f"stop threshold {fmt(threshold, 'N')} in [false-stop floor {fmt(floor, 'N')}, "
+            f"limit {fmt(limit, 'N')})",
+            floor <= threshold < limit,
+            "design.json robustness",
         )
-    return checks
+    ]
 
 
 def _standard_checks(design: Mapping, region: str, table: str, limits) -> list[Check]:

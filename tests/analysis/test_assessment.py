@@ -67,6 +67,11 @@ def test_the_thesis_request_passes_and_each_broken_part_fails_it():
         "worst position error predicted 0.27667 m, smaller than the path 0.254 m": _record(
             predicted={**_record()["predicted"], "steady_error_m": 0.27667}
         ),
+        # Over an uncertainty set free motion may make the estimate read up to the floor: a
+        # threshold under it trips the stop with nobody there.
+        "stop threshold 15 N in [false-stop floor 17.9 N, limit 35 N)": _record(
+            stop_threshold_N=15.0, robustness={"floor_N": 17.9, "set_name": "gen3_realistic"}
+        ),
     }
     for expected, record in cases.items():
         result = assess(record)

@@ -143,12 +143,15 @@ def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     argv = ["optimize", "--force-limit", "1", "--no-verify", *THESIS, "--out", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "highest speed" in err
-    # The speed it offers meets 1 N by the two-body peak v sqrt(mu k_H) (ISO/TS 15066 Annex A).
-    vmax = float(err.split("about ")[1].split(" m/s")[0])
-    mu = 1.0 / (1.0 / 1.2 + 1.0 / _arm_mass())
-    assert vmax * math.sqrt(mu * 1e4) == pytest.approx(1.0, rel=0.1)
+    assert len(err.splitlines()) == 1 and "collision limit 1 N cannot be met" in err
     assert not out.exists()
+    # The limit it offers instead is feasible: optimize designs it (and writes the folder).
+    offered = float(err.split("raise force_limit to at least ")[1].split(" N")[0])
+    limit = f"{1.01 * offered:.2f}"
+    argv = ["optimize", "--force-limit", limit, "--no-verify", *THESIS, "--out", str(out)]
+    assert main(argv) == 0
+    record = json.loads((out / "design.json").read_text())
+    assert record["predicted"]["peak_force_clamping_N"] <= float(limit)
 
 
 def test_out_folder_with_foreign_files_is_refused(tmp_path, capsys):

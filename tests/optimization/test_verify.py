@@ -91,9 +91,11 @@ def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_pat
     assert (tmp_path / "runs" / "clamping" / "summary.json").is_file()
 
 
-def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit(design):
+def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit():
     # Verified against a 3 N disturbance the 2 N design did not expect: the stopped peak is
     # ~1 N above the closed form's 35 N, so the loop must lower the threshold by about that.
+    # (A nominal design: one robust over gen3_realistic keeps ~2.9 N for the worst world.)
+    design = gd.design_gains(gd.DesignSpec(uncertainty=None))
     v = vf.verify_design(design, scenarios=("clamping",), disturbance=3.0)
     first, last = v.history[0], v.history[-1]
     assert first["peaks_N"]["clamping"] > 35.0 and not first["within_limit"]
