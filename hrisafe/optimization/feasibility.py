@@ -23,6 +23,7 @@ import numpy as np
 
 from hrisafe.errors import InfeasibleError
 from hrisafe.formatting import fmt
+from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_problem import DesignProblem, loop_for, rest_position
 
@@ -130,8 +131,8 @@ def lowest_clamping_limit(
     best = LowestLimit(math.inf, math.nan, False)
     for K in np.geomspace(lo, max(lo, hi), GRID_POINTS):
         B = zeta * 2.0 * math.sqrt(K * lp.mass)
-        err = rm.steady_error(lp.disturbance, K, lp.kp)
-        err += rm.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
+        err = cf.steady_error(lp.disturbance, K, lp.kp)
+        err += cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
         if err > problem.max_error:
             continue
         loop = loop_for(problem, K, B, lp.mass, v, threshold)

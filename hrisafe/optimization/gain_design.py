@@ -65,8 +65,9 @@ import time
 import numpy as np
 
 from hrisafe.errors import InfeasibleError, require_positive
+from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import feasibility
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re-exported)
     JURY_MARGIN,
     LBG,
@@ -181,8 +182,8 @@ class _Branch:
     def error(self, problem: DesignProblem) -> float:
         """Worst position error over the task at this branch's gains [m]."""
         lp = problem.loop
-        err = rm.steady_error(lp.disturbance, self.stiffness, lp.kp)
-        return err + rm.ramp_lag(
+        err = cf.steady_error(lp.disturbance, self.stiffness, lp.kp)
+        return err + cf.ramp_lag(
             self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping
         )
 
@@ -275,7 +276,7 @@ def _highest_threshold(
     margin = AIM_MARGIN
     if stop_branch:
         return problem.lim_clamp * (1 - margin) - off - rise
-    tau = rm.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
+    tau = cf.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
     rate = problem.clamping_rate(K, v)
     threshold = problem.lim_clamp * (1 - margin) - problem.loop.disturbance - rate * tau
     return threshold - problem.robust_overshoot(K, v)
@@ -286,11 +287,11 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
     K, B, M, v, threshold = best.stiffness, best.damping, best.mass, best.speed, best.threshold
     stats = best.stats
     loop = loop_for(problem, K, B, M, v, threshold)
-    goal = rm.steady_error(lp.disturbance, K, lp.kp)
-    lag = rm.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
-    rho_free = max(abs(np.linalg.eigvals(rm.interaction_matrices(loop, 0.0)[0])))
+    goal = cf.steady_error(lp.disturbance, K, lp.kp)
+    lag = cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
+    rho_free = max(abs(np.linalg.eigvals(lm.interaction_matrices(loop, 0.0)[0])))
     rho = max(
-        max(abs(np.linalg.eigvals(rm.interaction_matrices(loop, k)[0])))
+        max(abs(np.linalg.eigvals(lm.interaction_matrices(loop, k)[0])))
         for k in np.linspace(0.0, lp.human_stiffness, 9)
     )
     settle = math.log(50.0) * lp.dt / -math.log(rho_free) if rho_free < 1 else math.inf
@@ -299,7 +300,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         notes.append(
             f"stop threshold set to {threshold:.2f} N so that the clamping peak stays under "
             f"{problem.lim_clamp:g} N (the force overshoots the threshold by F_d plus the rise"
-            f" during the {1e3 * rm.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
+            f" during the {1e3 * cf.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
             f" delay{_worst_overshoot(problem, K, v)})"
         )
     if not problem.spec.rely_on_stop:
@@ -320,8 +321,8 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         stop_threshold=None if threshold is None else float(threshold),
         rely_on_stop=problem.spec.rely_on_stop,
         settling_time=float(settle),
-        damping_ratio=float(rm.damping_ratio(B, K, M)),
-        natural_frequency=float(rm.natural_frequency(K, M)),
+        damping_ratio=float(cf.damping_ratio(B, K, M)),
+        natural_frequency=float(cf.natural_frequency(K, M)),
         spectral_radius=float(rho),
         solver_status=str(stats.get("return_status", "")),
         iterations=int(stats.get("iter_count", -1)),

@@ -18,11 +18,11 @@ long sections continue on pages titled ``<title> (continued)``):
    and the force limit as two lines, the peak, the force held after a stop); joint torques, one
    panel per actuator size with its limit; the largest torque per joint against its limit.
 5. ``ISO/TS 15066 assessment``: each run's contact force trace assessed against the run's body
-   region with :func:`hrisafe.analysis.iso15066.assess_run` (per region, per contact episode,
+   region with :func:`hrisafe.analysis.iso15066_runs.assess_run` (per region, per contact episode,
    pass/fail), and the task speed against the region's Annex A speed limit.
 6. ``Annex A limits: <table>`` per body-region table used: every region's force, speed, energy
-   and pressure limits (:func:`hrisafe.analysis.iso15066.all_region_limits`), with the table's
-   citation.
+   and pressure limits (:func:`hrisafe.analysis.iso15066_limits.all_region_limits`), with the
+   table's citation.
 7. ``Appendix: configurations``: provenance (date, command, package versions, the sha256 of
    every resolved config), then every ``scenario.yaml`` and ``design.yaml`` with its numbers
    printed by :func:`hrisafe.reports.formatting.fmt`.
@@ -141,18 +141,30 @@ class ReportResult:
     page_fill: list[float] = field(default_factory=list)
 
 
-def assess_folders(design: DesignFolder | None, runs: Sequence[RunFolder]) -> assessment.Assessment:
-    """The one verdict (:func:`hrisafe.analysis.assessment.assess`) over the folders read."""
+def run_evidence(
+    design: DesignFolder | None, runs: Sequence[RunFolder]
+) -> list[assessment.RunEvidence]:
+    """The run folders as the assessment reads them (the design's own marked ``in_design``)."""
     design_runs = {p.resolve() for p in design.run_dirs} if design is not None else set()
-    evidence = [
+    return [
         assessment.RunEvidence(
             r.name, r.summary, r.config, r.log, in_design=r.path.resolve() in design_runs
         )
         for r in runs
     ]
+
+
+def assess_folders(
+    design: DesignFolder | None, runs: Sequence[RunFolder], campaign: dict | None = None
+) -> assessment.Assessment:
+    """The one verdict (:func:`hrisafe.analysis.assessment.assess`) over the folders read (and
+    a campaign's ``campaign.json``)."""
+    evidence = run_evidence(design, runs)
     if design is None:
-        return assessment.assess(None, evidence)
-    return assessment.assess(design.design, evidence, design_yaml_hash=design.config_hash)
+        return assessment.assess(None, evidence, campaign=campaign)
+    return assessment.assess(
+        design.design, evidence, design_yaml_hash=design.config_hash, campaign=campaign
+    )
 
 
 def build_report(

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hrisafe.errors import InfeasibleError, ParameterError, UnknownNameError
+from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 
@@ -88,7 +89,7 @@ def test_infeasible_collision_limit_says_the_highest_speed():
     robust = gd.make_problem(spec).robust
     m_h, k_h = 1.2 * robust.mass_scale, 1e4 * robust.stiffness_scale
     lam = rm.LoopParams().arm_mass
-    assert rm.transient_peak(vmax, m_h, lam, k_h) == pytest.approx(1.0, rel=0.1)
+    assert cf.transient_peak(vmax, m_h, lam, k_h) == pytest.approx(1.0, rel=0.1)
     # Below that speed both limits hold.
     d = gd.design_gains(dc.replace(spec, speed=0.95 * vmax))
     assert d.peak_force_collision <= 1.0 and d.peak_force_clamping <= 1.0

@@ -10,6 +10,7 @@ from hrisafe.analysis.uncertainty import parse_uncertainty, with_values
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.models.gen3 import HOME_Q
+from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import robust_bounds as rb
@@ -107,7 +108,7 @@ def test_robust_threshold_gives_up_the_worst_overshoot():
     expected = 2 * 1e-3 * rate + b.bias_axis + rb.OVERSHOOT_SIGMAS * b.noise_axis
     # The worst k_H also steepens the rise during the nominal delay (1/g + 3 dt).
     rate_nominal = v / (1 / K + 1 / rm.KP_POSITION + 1e-4)
-    expected += (rate - rate_nominal) * rm.detection_delay()
+    expected += (rate - rate_nominal) * cf.detection_delay()
     drop = nominal.stop_threshold - robust.stop_threshold
     assert drop == pytest.approx(expected, abs=0.05)
     assert robust.stop_threshold >= robust.robustness["floor_N"]
