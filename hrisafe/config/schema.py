@@ -47,6 +47,11 @@ def _checked_value(key: str, hint, value, default):
         if value is None:
             return None
         return _checked_value(key, args[0], value, default)
+    if typing.get_origin(hint) is dict:
+        _, item = typing.get_args(hint)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key} must be a mapping; got {_shown(value)}", key=key)
+        return {k: _checked_value(f"{key}.{k}", item, v, None) for k, v in value.items()}
     if typing.get_origin(hint) is list:
         (item,) = typing.get_args(hint)
         if isinstance(value, list):

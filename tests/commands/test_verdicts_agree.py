@@ -3,7 +3,8 @@ assessment), the verification's runs and ``hrisafe report`` on the same folder a
 request that should fail exits 0. The requests include the ones an audit found passing wrongly:
 limits of 2.5-5 N with --no-verify (a failing certificate, a 10 N stop above the limit, a worst
 error larger than the 254 mm path), the face of ISO/TS 15066 (no transient contact permitted),
-and the hand at 100 N and 0.1 m/s (tool pressure over the thesis table's 60 N/cm^2)."""
+and the hand at 100 N and 0.1 m/s (tool pressure over the thesis table's 60 N/cm^2): all are
+now refused (exit 2) with the binding reason and the nearest feasible request."""
 
 from __future__ import annotations
 
@@ -16,19 +17,23 @@ from hrisafe.commands.demo import THESIS_QUESTION as THESIS
 from hrisafe.reports.inputs import load_design, load_run
 from hrisafe.reports.report import assess_folders, build_report
 
-#: (optimize arguments, expected exit code, a phrase of the binding reason).
-REQUESTS = [
+#: (optimize arguments, phrases of the binding reason and of the nearest feasible request).
+REFUSED = [
     (
         [*THESIS, "--force-limit", "4", "--no-verify"],
-        1,
-        "stop threshold 10 N below the force limit",
+        ("must stay above", "no threshold lets free motion run"),
+        "the lowest limit met at 0.03 m/s is",
     ),
-    ([*THESIS, "--force-limit", "2.5", "--no-verify"], 1, "smaller than the path 0.254 m"),
+    (
+        [*THESIS, "--force-limit", "2.5", "--no-verify"],
+        ("collision limit 2.5 N cannot be met",),
+        "raise force_limit to at least",
+    ),
     (
         ["--table", "thesis_table_1", "--region", "hand_finger", "--force-limit", "100"]
         + ["--speed", "0.1"],
-        1,
-        "tool pressure",
+        ("tool pressure reaches 60 N/cm^2",),
+        "a higher force limit would not lift the pressure limit",
     ),
 ]
 
@@ -41,18 +46,19 @@ def _report_verdict(folder, tmp_path) -> bool:
     return result.passed
 
 
-@pytest.mark.parametrize(("argv", "code", "reason"), REQUESTS)
-def test_failing_requests_fail_everywhere(argv, code, reason, tmp_path, capsys):
+@pytest.mark.parametrize(("argv", "reasons", "nearest"), REFUSED)
+def test_infeasible_requests_are_refused_with_the_nearest_feasible_one(
+    argv, reasons, nearest, tmp_path, capsys
+):
+    # The audit found these passing (exit 0) or failing late; the design cannot meet them, so
+    # optimize refuses them before writing anything: exit 2, one line, the binding reason and
+    # what would be feasible.
     out = tmp_path / "opt"
-    assert main(["optimize", *argv, "--out", str(out)]) == code
+    assert main(["optimize", *argv, "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    record = json.loads((out / "design.json").read_text())
-    verdict = record["assessment"]
-    assert verdict["passed"] is False and verdict["verdict"] == "FAIL"
-    assert reason in verdict["reason"] and reason in err  # the binding reason is printed
-    if record["verified"] is None:  # failing its own checks, it was not run in Drake
-        assert not (out / "runs").exists()
-    assert _report_verdict(out, tmp_path) is False
+    assert err.count("\n") == 1
+    assert all(r in err for r in reasons) and nearest in err
+    assert not out.exists()
 
 
 def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
@@ -89,42 +95,27 @@ def test_a_passing_design_passes_everywhere(optimize_folder, tmp_path):
     assert record["assessment"]["passed"] and _report_verdict(optimize_folder, tmp_path)
 
 
-#: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
-#: ``--samples 0`` is the design's own runs in the nominal world.
-NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
-
-
-def test_verify_agrees_with_optimize_and_report(optimize_folder, tmp_path, capsys):
-    """verify's verdict is assess's over design.json, the design's runs and campaign.json: the
-    report's over the same files, and never better than optimize's."""
-    spec = tmp_path / "nominal.yaml"
-    spec.write_text(NOMINAL_ONLY)
-    out = tmp_path / "campaign"
-    argv = ["verify", str(optimize_folder), "--uncertainty", str(spec), "--samples", "0"]
-    code = main([*argv, "--workers", "1", "--out", str(out), "--json"])
-    summary = json.loads(capsys.readouterr().out)
+def test_verify_agrees_with_optimize_and_report(demo_folder):
+    """verify's verdict (the demo's campaign step, ``hrisafe verify DIR --out DIR/campaign``)
+    is assess's over design.json, the design's runs and campaign.json: the report's over the
+    same files, and never better than optimize's."""
+    summary = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
     assert summary["runs"] == 3 and summary["samples"] == 0
-    record = json.loads((optimize_folder / "design.json").read_text())
+    record = json.loads((demo_folder / "design.json").read_text())
     campaign = summary["assessment"]
-    assert code == (0 if campaign["passed"] else 1) and campaign["verdict"] == summary["verdict"]
+    assert campaign["verdict"] == summary["verdict"]
     # Every check of optimize's verdict is in the campaign's, with the same answer: so the
     # campaign cannot pass what optimize fails.
     theirs = {c["what"]: c["passed"] for c in campaign["checks"]}
     mine = {c["what"]: c["passed"] for c in record["assessment"]["checks"]}
     assert mine.items() <= theirs.items()
-    assert campaign["passed"] == (
-        record["assessment"]["passed"]
-        and all(
-            c["passed"] is not False
-            for c in campaign["checks"]
-            if c["what"].startswith("campaign:")
-        )
-    )
-    # The report over the same folders and campaign.json: the same checks, the same verdict.
-    design = load_design(optimize_folder)
+    own = [c["passed"] for c in campaign["checks"] if c["what"].startswith("campaign:")]
+    assert campaign["passed"] == (record["assessment"]["passed"] and False not in own)
+    # The report's verdict over the same folders and campaign.json: the same checks (the PDF
+    # itself, found by `hrisafe report --design`, in tests/reports/test_campaign_page.py).
+    design = load_design(demo_folder)
     runs = [load_run(p) for p in design.run_dirs]
-    on_file = json.loads((out / "campaign.json").read_text())
-    report = assess_folders(design, runs, campaign=on_file)
+    report = assess_folders(design, runs, campaign=summary)
     assert [c.to_dict() for c in report.checks] == campaign["checks"]
     # A design that fails its own checks fails with the same campaign.
     broken = dict(design.design)
@@ -133,4 +124,4 @@ def test_verify_agrees_with_optimize_and_report(optimize_folder, tmp_path, capsy
     }
     from dataclasses import replace
 
-    assert not assess_folders(replace(design, design=broken), runs, campaign=on_file).passed
+    assert not assess_folders(replace(design, design=broken), runs, campaign=summary).passed
