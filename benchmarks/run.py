@@ -1,9 +1,11 @@
 """`make bench`: speed of the full scenario stacks against C++-only floors, measured in one run.
 
 Printed, never asserted. Every variant below is timed ``--repeats`` times (default 5),
-interleaved in one process; the median is printed with the ratio to its floor, the median over
-rounds of each round's ratio, because the machine is shared and absolute figures drift with its
-load between rounds.
+interleaved in one process, in wall time and in the process's CPU time; the median is printed
+with the ratio to its floor, the median over rounds of each round's ratio, because the machine
+is shared and absolute figures drift with its load between rounds. The CPU-time ratio is the
+cost that load changes least (a process waiting for a core uses none); wall-time ratios are
+printed beside it.
 
 * floor: the station's plant (1 ms SAP, point contact, the Gen3 with its ActuatorModel) held at
   home by Drake's C++ ``JointStiffnessController``, no Python in the loop;
@@ -40,6 +42,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses as dc
+import json
 import os
 import statistics
 import subprocess
@@ -59,7 +63,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from hrisafe.codegen import MODE_ENV
 from hrisafe.commands.demo import THESIS_QUESTION
 from hrisafe.config import load_scenario
-from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.diagrams.simulate import simulate_station
 from hrisafe.diagrams.station import JOINT_KD, JOINT_KP, build_station
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
 from hrisafe.systems import cartesian_pd_controller as pd_module
@@ -81,8 +85,31 @@ BREAKDOWN_WINDOW = (1.0, 2.0)  # [s] start, length: move_to_position moving
 QUIET_LOG_PERIOD = 100.0  # [s] loggers that record once per window
 
 
-def floor_seconds_per_tick(seconds: float = 3.0, pressed: bool = False) -> float:
-    """Wall time per 1 ms tick of the floor [s]: the station's plant held at HOME_Q in C++.
+@dc.dataclass(frozen=True)
+class Cost:
+    """Time per 1 ms tick [s]: wall clock, and this process's CPU time, which the other load on
+    a shared machine changes far less (it waits for no core; caches are still shared)."""
+
+    wall: float
+    cpu: float
+
+
+class Stopwatch:
+    """Wall clock and process CPU time from its creation."""
+
+    def __init__(self):
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+
+    def per_tick(self, simulated: float) -> Cost:
+        """The cost per tick of ``simulated`` seconds run since the start."""
+        ticks = simulated / TIME_STEP
+        return Cost(
+            (time.perf_counter() - self.wall) / ticks, (time.process_time() - self.cpu) / ticks
+        )
+
+
+def floor_cost(seconds: float = 3.0, pressed: bool = False) -> Cost:
+    """Cost per 1 ms tick of the floor: the station's plant held at HOME_Q in C++.
 
     With ``pressed`` the plant also holds the clamping scenario's region (thesis_table_1
     neck_front_larynx, k = 10 N/mm) with its face 2 mm inside the tool tip: the same C++-only
@@ -121,9 +148,9 @@ def floor_seconds_per_tick(seconds: float = 3.0, pressed: bool = False) -> float
     simulator = Simulator(builder.Build())
     simulator.Initialize()
     simulator.AdvanceTo(0.05)
-    t0 = time.perf_counter()
+    clock = Stopwatch()
     simulator.AdvanceTo(0.05 + seconds)
-    return (time.perf_counter() - t0) / (seconds / TIME_STEP)
+    return clock.per_tick(seconds)
 
 
 @contextlib.contextmanager
@@ -140,18 +167,22 @@ def kernel_mode(mode: str) -> Iterator[None]:
             os.environ[MODE_ENV] = before
 
 
-def full_stack_seconds_per_tick(name: str, mode: str, duration: float | None) -> float:
-    """Wall time per tick [s] of a whole ``run_scenario`` run (its own timing of the loop)."""
+def full_stack_cost(name: str, mode: str, duration: float | None) -> Cost:
+    """Cost per tick of a whole run as ``run_scenario`` simulates it (``simulate_station``: the
+    station's every system, loggers and human, its divergence checks; what its summary's
+    ``wall_time_s`` times)."""
     overrides = [] if duration is None else [f"duration={duration}"]
     with kernel_mode(mode):
-        s = run_scenario(load_scenario(name, overrides=overrides)).summary
-    return s["wall_time_s"] / (s["sim_time_s"] / TIME_STEP)
+        station = build_station(load_scenario(name, overrides=overrides))
+    clock = Stopwatch()
+    _, info = simulate_station(station)
+    return clock.per_tick(info["sim_time_s"])
 
 
-def window_seconds_per_tick(
+def window_cost(
     name: str, mode: str, window: tuple[float, float], *, quiet_loggers: bool = False
-) -> float:
-    """Wall time per tick [s] of the stack over ``window`` (start, length) [s] of the run."""
+) -> Cost:
+    """Cost per tick of the stack over ``window`` (start, length) [s] of the run."""
     start, seconds = window
     overrides = [f"duration={start + seconds}"]
     if quiet_loggers:
@@ -161,9 +192,9 @@ def window_seconds_per_tick(
     simulator = Simulator(station.diagram)
     simulator.Initialize()
     simulator.AdvanceTo(start)
-    t0 = time.perf_counter()
+    clock = Stopwatch()
     simulator.AdvanceTo(start + seconds)
-    return (time.perf_counter() - t0) / (seconds / TIME_STEP)
+    return clock.per_tick(seconds)
 
 
 @contextlib.contextmanager
@@ -196,8 +227,8 @@ IDLE_MAP = ((est_module._WrenchMap, "_calc", _zero_wrench),)
 
 
 def direct_callback_seconds(repeats: int = 2000) -> dict[str, float]:
-    """Each Python callback's body [s per call], called directly on a live context of the
-    ``move_to_position`` stack (no framework dispatch), and the bare kernel call."""
+    """Each Python callback's body [s of CPU per call], called directly on a live context of
+    the ``move_to_position`` stack (no framework dispatch), and the bare kernel call."""
     out = {}
     for mode in ("on", "off"):
         with kernel_mode(mode):
@@ -227,10 +258,10 @@ def direct_callback_seconds(repeats: int = 2000) -> dict[str, float]:
             }
         for label, (fn, sub, arg) in calls.items():
             fn(sub, arg)
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for _ in range(repeats):
                 fn(sub, arg)
-            out[label] = (time.perf_counter() - t0) / repeats
+            out[label] = (time.process_time() - t0) / repeats
     return out
 
 
@@ -242,13 +273,25 @@ def ipopt_solve_seconds() -> list[float]:
     return design_gains(DesignSpec(rely_on_stop=False)).solve_times
 
 
-def optimize_wall_seconds(out: Path) -> tuple[float, int]:
-    """Wall time [s] and exit code of ``hrisafe optimize`` on the thesis's question with its
-    verification, in a fresh interpreter as a user runs it."""
+@dc.dataclass(frozen=True)
+class CommandRun:
+    """One run of a command: wall time [s], CPU time of its whole process tree [s], exit code."""
+
+    wall: float
+    cpu: float
+    returncode: int
+
+
+def optimize_run(out: Path) -> CommandRun:
+    """``hrisafe optimize`` on the thesis's question with its verification, in a fresh
+    interpreter as a user runs it, under ``tree_cpu.py`` (which counts its workers' CPU too)."""
     command = [sys.executable, "-m", "hrisafe", "optimize", *THESIS_QUESTION, "--out", str(out)]
-    t0 = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, text=True, check=False)
-    return time.perf_counter() - t0, done.returncode
+    tree_cpu = Path(__file__).resolve().parent / "tree_cpu.py"
+    done = subprocess.run(
+        [sys.executable, str(tree_cpu), *command], capture_output=True, text=True, check=True
+    )
+    record = json.loads(done.stdout)
+    return CommandRun(record["wall_s"], record["cpu_s"], record["returncode"])
 
 
 def _load() -> str:
@@ -259,9 +302,9 @@ def _call_kernel(kernel, _unused) -> None:
     kernel()
 
 
-def interleave(variants: dict[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
+def interleave(variants: dict[str, Callable[[], Cost]], repeats: int) -> dict[str, list[Cost]]:
     """Run every variant ``repeats`` times, round-robin; the runs of each."""
-    runs: dict[str, list[float]] = {name: [] for name in variants}
+    runs: dict[str, list[Cost]] = {name: [] for name in variants}
     for _ in range(repeats):
         for name, run in variants.items():
             runs[name].append(run())
@@ -272,17 +315,29 @@ def _us(seconds: float) -> str:
     return f"{seconds * 1e6:7.1f}"
 
 
-def round_ratio(runs: list[float], reference: list[float]) -> float:
-    """The median over rounds of each round's ratio runs / reference: the machine's load
-    drifts between rounds far more than within one."""
-    return statistics.median(r / f for r, f in zip(runs, reference, strict=True))
+def round_ratio(runs: list[Cost], reference: list[Cost], clock: str = "cpu") -> float:
+    """The median over rounds of each round's ratio runs / reference (``clock``: ``wall`` or
+    ``cpu``): the machine's load drifts between rounds far more than within one."""
+    pairs = zip(runs, reference, strict=True)
+    return statistics.median(getattr(r, clock) / getattr(f, clock) for r, f in pairs)
 
 
-def _row(label: str, runs: list[float], reference: list[float]) -> str:
-    med = statistics.median(runs)
-    spread = ", ".join(f"{r * 1e6:.0f}" for r in runs)
-    ratio = round_ratio(runs, reference)
-    return f"  {label:<46}{_us(med)}{TIME_STEP / med:8.1f}{ratio:6.2f}   ({spread})"
+def _median(runs: list[Cost], clock: str) -> float:
+    return statistics.median(getattr(r, clock) for r in runs)
+
+
+def _row(label: str, runs: list[Cost], reference: list[Cost]) -> str:
+    wall, cpu = _median(runs, "wall"), _median(runs, "cpu")
+    spread = ", ".join(f"{r.cpu * 1e6:.0f}" for r in runs)
+    wall_ratio = round_ratio(runs, reference, "wall")
+    return (
+        f"  {label:<44}{_us(wall)}{TIME_STEP / wall:7.1f}{wall_ratio:6.2f}"
+        f"{_us(cpu)}{round_ratio(runs, reference):6.2f}   ({spread})"
+    )
+
+
+def _verdict(value: float, ok: bool) -> str:
+    return f"{value:.2f} ({'yes' if ok else 'no'})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -295,25 +350,24 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average (1, 5, 15 min) at the start: {_load()} ({os.cpu_count()} cores)")
 
     # Compile (or load) the kernel before timing anything.
-    window_seconds_per_tick("move_to_position", "on", (0.0, 0.01))
+    window_cost("move_to_position", "on", (0.0, 0.01))
     stacks = interleave(
         {
-            "floor": lambda: floor_seconds_per_tick(),
-            "move_to_position kernel": lambda: full_stack_seconds_per_tick(
-                "move_to_position", "on", duration
-            ),
-            "move_to_position python": lambda: full_stack_seconds_per_tick(
-                "move_to_position", "off", duration
-            ),
-            "pressed floor": lambda: floor_seconds_per_tick(pressed=True),
-            "clamping kernel": lambda: window_seconds_per_tick("clamping", "on", CLAMP_WINDOW),
-            "clamping python": lambda: window_seconds_per_tick("clamping", "off", CLAMP_WINDOW),
+            "floor": lambda: floor_cost(),
+            "move_to_position kernel": lambda: full_stack_cost("move_to_position", "on", duration),
+            "move_to_position python": lambda: full_stack_cost("move_to_position", "off", duration),
+            "pressed floor": lambda: floor_cost(pressed=True),
+            "clamping kernel": lambda: window_cost("clamping", "on", CLAMP_WINDOW),
+            "clamping python": lambda: window_cost("clamping", "off", CLAMP_WINDOW),
         },
         repeats,
     )
     floor, pressed = stacks["floor"], stacks["pressed floor"]
     print(f"hrisafe bench: 1 ms SAP plant, one process, medians of {repeats} interleaved rounds")
-    print(f"  {'':<46}{'us/tick':>7}{'x real':>8}{'/floor':>6}   (runs, us/tick)")
+    print(
+        f"  {'':<44}{'wall us':>7}{'x real':>7}{'/floor':>6}{'CPU us':>7}{'/floor':>6}   "
+        "(runs, CPU us/tick)"
+    )
     print(_row("floor: plant + C++ JointStiffnessController", floor, floor))
     label = "move_to_position full stack" + (" (3 s)" if args.quick else "")
     print(_row(f"{label}, kernel", stacks["move_to_position kernel"], floor))
@@ -321,31 +375,29 @@ def main(argv: list[str] | None = None) -> int:
     print(_row("pressed floor: one SAP contact, C++ only", pressed, pressed))
     print(_row("clamping, tool pressed (6-9 s), kernel", stacks["clamping kernel"], pressed))
     print(_row("clamping, tool pressed (6-9 s), Python", stacks["clamping python"], pressed))
-    rtf = TIME_STEP / statistics.median(stacks["move_to_position kernel"])
-    mtp = round_ratio(stacks["move_to_position kernel"], floor)
-    clamp = round_ratio(stacks["clamping kernel"], pressed)
+    rtf = TIME_STEP / _median(stacks["move_to_position kernel"], "wall")
+    mtp = {c: round_ratio(stacks["move_to_position kernel"], floor, c) for c in ("cpu", "wall")}
+    clamp = {c: round_ratio(stacks["clamping kernel"], pressed, c) for c in ("cpu", "wall")}
     print(
-        f"targets (ratios: medians of the rounds' ratios): move_to_position {rtf:.1f}x real time "
-        f"(>= {TARGET_RTF:.0f}x: {'yes' if rtf >= TARGET_RTF else 'no'}), {mtp:.2f}x the floor "
-        f"(<= {TARGET_FLOOR_RATIO}: {'yes' if mtp <= TARGET_FLOOR_RATIO else 'no'}); "
-        f"clamping {clamp:.2f}x the pressed floor (<= {TARGET_PRESSED_RATIO}: "
-        f"{'yes' if clamp <= TARGET_PRESSED_RATIO else 'no'})"
+        f"targets (ratios: medians of the rounds' ratios, CPU time / wall time): "
+        f"move_to_position {rtf:.1f}x real time (>= {TARGET_RTF:.0f}x: "
+        f"{'yes' if rtf >= TARGET_RTF else 'no'}), the floor x "
+        + " / ".join(_verdict(mtp[c], mtp[c] <= TARGET_FLOOR_RATIO) for c in ("cpu", "wall"))
+        + f" (<= {TARGET_FLOOR_RATIO}); clamping, the pressed floor x "
+        + " / ".join(_verdict(clamp[c], clamp[c] <= TARGET_PRESSED_RATIO) for c in ("cpu", "wall"))
+        + f" (<= {TARGET_PRESSED_RATIO})"
     )
 
     window = BREAKDOWN_WINDOW
     mtp_name = "move_to_position"
     parts = interleave(
         {
-            "floor": lambda: floor_seconds_per_tick(window[1]),
-            "kernel stack": lambda: window_seconds_per_tick(mtp_name, "on", window),
-            "kernel quiet": lambda: window_seconds_per_tick(
-                mtp_name, "on", window, quiet_loggers=True
-            ),
+            "floor": lambda: floor_cost(window[1]),
+            "kernel stack": lambda: window_cost(mtp_name, "on", window),
+            "kernel quiet": lambda: window_cost(mtp_name, "on", window, quiet_loggers=True),
             "kernel idle": lambda: _idle_window(IDLE_KERNEL, "on", window),
-            "python stack": lambda: window_seconds_per_tick(mtp_name, "off", window),
-            "python quiet": lambda: window_seconds_per_tick(
-                mtp_name, "off", window, quiet_loggers=True
-            ),
+            "python stack": lambda: window_cost(mtp_name, "off", window),
+            "python quiet": lambda: window_cost(mtp_name, "off", window, quiet_loggers=True),
             "python pd idle": lambda: _idle_window(IDLE_PD, "off", window),
             "python map idle": lambda: _idle_window(IDLE_MAP, "off", window),
             "python idle": lambda: _idle_window(IDLE_PD + IDLE_MAP, "off", window),
@@ -355,17 +407,17 @@ def main(argv: list[str] | None = None) -> int:
     direct = direct_callback_seconds()
 
     def gap(a: str, b: str) -> float:
-        """Median over rounds of a - b (paired within each round)."""
-        return statistics.median(x - y for x, y in zip(parts[a], parts[b], strict=True))
+        """Median over rounds of a - b in CPU time (paired within each round)."""
+        return statistics.median(x.cpu - y.cpu for x, y in zip(parts[a], parts[b], strict=True))
 
     print(
-        f"per-tick breakdown, move_to_position {window[0]:.0f}-{sum(window):.0f} s [us/tick] "
+        f"per-tick breakdown, move_to_position {window[0]:.0f}-{sum(window):.0f} s [CPU us/tick] "
         f"(medians over {repeats} rounds of each round's difference between variants):"
     )
     for path, idle_key in (("kernel", "kernel idle"), ("python", "python idle")):
         print(
-            f"  {path:<7} stack {_us(statistics.median(parts[f'{path} stack']))} = plant step "
-            f"+ C++ controller (floor) {_us(statistics.median(parts['floor']))} + C++ wiring and "
+            f"  {path:<7} stack {_us(_median(parts[f'{path} stack'], 'cpu'))} = plant step "
+            f"+ C++ controller (floor) {_us(_median(parts['floor'], 'cpu'))} + C++ wiring and "
             f"dispatch {_us(gap(idle_key, 'floor'))} + Python callbacks "
             f"{_us(gap(f'{path} quiet', idle_key))} + loggers "
             f"{_us(gap(f'{path} stack', f'{path} quiet'))}"
@@ -375,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{_us(gap('python stack', 'python pd idle'))}, wrench map "
         f"{_us(gap('python stack', 'python map idle'))}"
     )
-    print("  callback bodies called directly on a live context (no dispatch) [us/call]:")
+    print("  callback bodies called directly on a live context (no dispatch) [CPU us/call]:")
     for label, seconds in direct.items():
         print(f"    {label:<32}{_us(seconds)}")
     solves = ipopt_solve_seconds()
@@ -401,13 +453,14 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="hrisafe-bench-") as tmp:
         speed = sweep_speedup.measure_speedup("static_push", grid, [], COMMAND_REPEATS, Path(tmp))
         print("\n".join(sweep_speedup.report_lines(speed, "static_push", grid)))
-        runs = [optimize_wall_seconds(Path(tmp) / f"optimize{i}") for i in range(COMMAND_REPEATS)]
-    walls = [wall for wall, _ in runs]
-    optimize_s = statistics.median(walls)
+        runs = [optimize_run(Path(tmp) / f"optimize{i}") for i in range(COMMAND_REPEATS)]
+    optimize_s = statistics.median(r.wall for r in runs)
     print(
         f"hrisafe optimize {' '.join(THESIS_QUESTION)} (with verification, fresh interpreter): "
-        f"{optimize_s:.2f} s wall, median of {', '.join(f'{w:.2f}' for w in walls)} "
-        f"(exit codes {', '.join(str(code) for _, code in runs)})"
+        f"{optimize_s:.2f} s wall, median of {', '.join(f'{r.wall:.2f}' for r in runs)}; CPU "
+        f"of its process tree {statistics.median(r.cpu for r in runs):.2f} s (median of "
+        f"{', '.join(f'{r.cpu:.2f}' for r in runs)}; exit codes "
+        f"{', '.join(str(r.returncode) for r in runs)})"
     )
     print(
         f"targets: sweep speed-up {speed.ratio:.2f}x on 2 workers (>= {TARGET_SWEEP_SPEEDUP}: "
@@ -418,10 +471,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _idle_window(callbacks, mode: str, window: tuple[float, float]) -> float:
+def _idle_window(callbacks, mode: str, window: tuple[float, float]) -> Cost:
     """The stack with ``callbacks`` idle and quiet loggers: wiring and dispatch only."""
     with idle(*callbacks):
-        return window_seconds_per_tick("move_to_position", mode, window, quiet_loggers=True)
+        return window_cost("move_to_position", mode, window, quiet_loggers=True)
 
 
 if __name__ == "__main__":

@@ -411,8 +411,8 @@ def log_csv_text(log: dict) -> str:
     writer.writerow(header)
     n = log["time"].size
     table = np.column_stack([log["time"]] + [log[k].reshape(n, -1) for k in names])
-    for row in table:
-        writer.writerow([f"{v:.9g}" for v in row])
+    row_format = ",".join(["%.9g"] * len(header)) + "\n"  # numbers need no CSV quoting
+    buf.writelines(row_format % tuple(row) for row in table.tolist())
     return buf.getvalue()
 
 
