@@ -12,7 +12,7 @@ import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import Adder, ConstantVectorSource, VectorLogSink
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Multiplexer, VectorLogSink
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.human import Human
@@ -27,6 +27,34 @@ from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import NUM_JOINTS, Gen3
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
 from hrisafe.thesis.constants import TIME_STEP
+
+
+@dataclass(frozen=True)
+class SignalSamples:
+    """One signal's part of a log: its rows of the log's data, sample by sample."""
+
+    log: object  # the VectorLog of the station's log sink
+    rows: slice
+
+    def sample_times(self) -> np.ndarray:
+        """The sample times [s]."""
+        return self.log.sample_times()
+
+    def data(self) -> np.ndarray:
+        """The signal's values, (signal size, samples), as ``VectorLog.data()``."""
+        return self.log.data()[self.rows]
+
+
+@dataclass(frozen=True)
+class SignalLog:
+    """One signal of the station's shared log sink, read as a ``VectorLogSink`` is read:
+    ``FindLog(context)`` gives its ``sample_times()`` and ``data()``."""
+
+    sink: VectorLogSink
+    rows: slice
+
+    def FindLog(self, context) -> SignalSamples:  # VectorLogSink's name for it
+        return SignalSamples(self.sink.FindLog(context), self.rows)
 
 
 @dataclass
@@ -45,9 +73,14 @@ class Station:
             ``admittance_filter``, the ``AdmittanceFilter`` whose matrices the LinearSystem
             runs (not itself in the diagram). Joint task: ``joint_controller``,
             ``joint_admittance``, ``sampler``, ``estimator``, ``push_torque``.
-        loggers: ``VectorLogSink`` s by signal name (module docstring).
+        loggers: the logged signals by name (module docstring), once built: each reads like a
+            ``VectorLogSink`` (``FindLog(context)`` -> ``sample_times()``, ``data()``). The
+            station's own signals are :class:`SignalLog` s of one shared sink (one periodic
+            event per sample for all of them, not one per signal); a ``VectorLogSink`` you add
+            (before building) is collected with them.
         ports: the output port each logged signal comes from, by the same names (connect
             your own systems to them before the diagram is built).
+        logged: the signals :func:`log_signal` recorded for the shared sink, in order.
         approach: unit approach direction u [-].
         start_position: flange p_WE at ``q0`` [m].
         builder: the ``DiagramBuilder`` while the station is open (``build_station(...,
@@ -67,33 +100,53 @@ class Station:
     approach: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_APPROACH))
     start_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
     generalized_forces: list = field(default_factory=list)  # joint-torque sources [N m]
+    logged: list = field(default_factory=list)  # (name, OutputPort) for the shared log sink
     builder: DiagramBuilder | None = None
 
     def log_names(self) -> list[str]:
         """Names of the logged signals."""
+        if self.diagram is None:  # open: the station's signals are not in loggers yet
+            return [name for name, _ in self.logged] + list(self.loggers)
         return list(self.loggers)
 
     def build(self) -> Station:
         """Build the open station's diagram (after adding your own systems); returns self."""
         if self.builder is None:
             raise ParameterError("the station is already built (build_station(..., build=True))")
+        self._add_log_sink()
         self.diagram = self.builder.Build()
         self.diagram.set_name(f"station_{self.config.name}")
         self.builder = None
         return self
 
+    def _add_log_sink(self) -> None:
+        """One ``VectorLogSink`` at ``log_period`` for every signal :func:`log_signal` recorded
+        (through a ``Multiplexer``): each sink costs its own periodic event per step, ~4 us/tick
+        of CPU for each of a station's 11 (``make bench``'s clamping window). The station's
+        signals come first in :attr:`loggers`, in the order they were recorded, then any sink
+        added by the caller."""
+        if not self.logged:
+            return
+        sizes = [port.size() for _, port in self.logged]
+        mux = self.builder.AddNamedSystem("log_signals", Multiplexer(sizes))
+        for i, (_, port) in enumerate(self.logged):
+            self.builder.Connect(port, mux.get_input_port(i))
+        sink = self.builder.AddNamedSystem("log", VectorLogSink(sum(sizes), self.config.log_period))
+        self.builder.Connect(mux.get_output_port(0), sink.get_input_port())
+        views, start = {}, 0
+        for (name, _), size in zip(self.logged, sizes, strict=True):
+            views[name] = SignalLog(sink, slice(start, start + size))
+            start += size
+        added = {name: log for name, log in self.loggers.items() if name not in views}
+        self.loggers = {**views, **added}
 
-def log_signal(
-    builder: DiagramBuilder, station: Station, name: str, port: OutputPort
-) -> VectorLogSink:
-    """Log ``port`` as signal ``name`` at ``log_period``; record the sink and the port."""
-    sink = builder.AddNamedSystem(
-        f"log_{name}", VectorLogSink(port.size(), station.config.log_period)
-    )
-    builder.Connect(port, sink.get_input_port())
-    station.loggers[name] = sink
+
+def log_signal(builder: DiagramBuilder, station: Station, name: str, port: OutputPort) -> None:
+    """Log ``port`` as signal ``name`` at ``log_period``: the station's shared log sink records
+    it (:meth:`Station.build`); ``station.ports[name]`` is the port."""
+    del builder  # the sink is added when the station is built
+    station.logged.append((name, port))
     station.ports[name] = port
-    return sink
 
 
 def sum_forces(builder: DiagramBuilder, ports: list[OutputPort]) -> OutputPort:

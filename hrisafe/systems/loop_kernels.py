@@ -337,8 +337,12 @@ def _admittance_matrices(admittance):
     return A, B, C, D, admittance.initial_state()
 
 
+#: Where the kernel's state holds |desired quaternion|^2 (an int: read every tick).
+_QUAT_NORM2 = LOOP_MEMORY.quat_norm2.start
+
+
 def _check_quaternion(memory: np.ndarray) -> None:
-    norm2 = memory[LOOP_MEMORY.quat_norm2.start]
+    norm2 = memory[_QUAT_NORM2]
     if not norm2 > 1e-18:  # also catches NaN
         raise ParameterError(
             "desired_orientation must be a finite non-zero quaternion (norm > 1e-9); "
