@@ -14,8 +14,8 @@ function ``V = z^T P z`` with
 matrix inequality **affine in A**. The set of A satisfying it is therefore convex, and every
 A(k), k in [k_a, k_b], is a convex combination of the two vertices, so one P certifies the whole
 piece. Each piece certifies every constant stiffness in it (and, within a piece, a stiffness
-varying in time); across pieces only constant stiffnesses are covered. States are scaled
-(forces divided by Kp, to metres) so that I is a sensible yardstick.
+varying in time); across pieces only constant stiffnesses are covered. States are balanced
+(a diagonal similarity from LAPACK's gebal) so that I is a sensible yardstick.
 
 **Passivity of the admittance port.** The filter maps the force F_k to the velocity
 y_k = v_adm,k+1 with which it moves during the step (the work of F_k over the step is exactly
@@ -40,6 +40,7 @@ import dataclasses as dc
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg
 
 from hrisafe.errors import require_positive
 from hrisafe.optimization import loop_matrices as lm
@@ -66,9 +67,16 @@ class Certificate:
     detail: str
 
 
-def _state_scaling(params: rm.LoopParams) -> np.ndarray:
-    # p_adm, v_adm, x, v in m, m/s; u and f_hat in N -> divide by Kp (N/m) to get metres.
-    return np.diag([1.0, 1.0, 1.0, 1.0, 1.0 / params.kp, 1.0 / params.kp])
+def _state_scaling(params: rm.LoopParams, k_max: float) -> np.ndarray:
+    """Diagonal S with S A S^-1 balanced (LAPACK's gebal on A(k_max), powers of 2).
+
+    A fixed metre/newton scaling is not enough once K reaches 1e6 N/m (v_adm ~ 1e3 p_adm at
+    the filter's 1000 rad/s): Clarabel then reports the LMIs inaccurate. A similarity does not
+    change whether a common P exists.
+    """
+    A = lm.interaction_matrices(params, k_max)[0]
+    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    return np.diag(1.0 / scale)
 
 
 def robust_stability(
@@ -97,7 +105,7 @@ def robust_stability(
     """
     k_max = params.human_stiffness if k_max is None else float(k_max)
     require_positive("k_max", k_max, allow_zero=True)
-    S = _state_scaling(params)
+    S = _state_scaling(params, k_max)
     Si = np.linalg.inv(S)
 
     def A_of(k):
@@ -159,7 +167,13 @@ def _rho(A) -> float:
 def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
     """Discrete KYP (output-strict) certificate of the admittance port F -> v_adm."""
     A, B, C, D = lm.admittance_port_matrices(params)
-    # Scale to O(1): input F = (M/dt) F~, storage V = (M/dt) V~, index t = (M/dt) t~.
+    # Scale to O(1): input F = (M/dt) F~, storage V = (M/dt) V~, index t = (M/dt) t~; and
+    # for a fast filter (omega dt > 0.1, omega = sqrt(K/M)) the state p = p~ / omega (p~ in
+    # m/s, as v): at K = 1e6 N/m the LMI's entries otherwise span six orders and Clarabel is
+    # inaccurate (the KYP LMI is invariant under the state change).
+    omega = (params.stiffness / params.mass) ** 0.5  # [rad/s]
+    T = np.diag([1.0 / omega if omega * params.dt > 0.1 else 1.0, 1.0])
+    A, B, C = np.linalg.solve(T, A @ T), np.linalg.solve(T, B), C @ T
     unit = params.mass / params.dt  # [N s/m]
     Bs, Ds = B * unit, D * unit
     P = cp.Variable((2, 2), symmetric=True)

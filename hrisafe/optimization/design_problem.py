@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import functools
+import math
 
 import casadi as ca
 import numpy as np
@@ -18,6 +19,7 @@ import numpy as np
 from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization import stiffness_boundary as sb
 from hrisafe.optimization.design_spec import DesignSpec, require_spec
 
 #: Jury-condition margin of the filter's stability constraints [-].
@@ -42,21 +44,37 @@ NLP_PARAMS = (
     "lim_coll",
     "zeta_min",
     "zeta_max",
-    "bw2",
+    "u_m0",  # the stiffness bound's table: u_M = (ln M - u_m0) u_m_scale, likewise for B
+    "u_m_scale",
+    "u_b0",
+    "u_b_scale",
     "dt",
     "time_weight",
     "reg",
 )
 
 
+#: Length of the stiffness bound's table at the end of the parameter vector.
+NUM_TABLE = 2 * sb.NUM_MASSES * sb.NUM_DAMPINGS
+
 # ----------------------------------------------------------------------------------------------
 # The NLP (built once)
+
+
+@functools.cache
+def _k_limit_interpolant() -> ca.Function:
+    """ln K(u_M, u_B) from a table passed as a parameter (bilinear, column-major values)."""
+    grid = [np.linspace(0.0, 1.0, sb.NUM_MASSES), np.linspace(0.0, 1.0, sb.NUM_DAMPINGS)]
+    return ca.interpolant("k_limit", "linear", [list(g) for g in grid])
 
 
 def surrogates(w, P):
     """Closed forms of the objective and constraints in the log variables w = ln(K, B, M, v)."""
     K, B, M, v = (ca.exp(w[i]) for i in range(4))
     p = {n: P[i] for i, n in enumerate(NLP_PARAMS)}
+    n_table = NUM_TABLE // 2
+    table_low = P[len(NLP_PARAMS) : len(NLP_PARAMS) + n_table]
+    table_high = P[len(NLP_PARAMS) + n_table :]
     c_ctrl = 1.0 / K + 1.0 / p["Kp"]
     c_tot = c_ctrl + 1.0 / p["k_h"]
     rate = v / c_tot  # [N/s] quasi-static rise of the clamping force
@@ -70,6 +88,9 @@ def surrogates(w, P):
     obj = err + p["time_weight"] * p["L"] / v + p["reg"] * (ca.log(zeta)) ** 2
     b = B * p["dt"] / M
     kap = K * p["dt"] ** 2 / M
+    u = ca.vertcat((w[2] - p["u_m0"]) * p["u_m_scale"], (w[1] - p["u_b0"]) * p["u_b_scale"])
+    log_k_low = _k_limit_interpolant()(u, table_low)
+    log_k_high = _k_limit_interpolant()(u, table_high)
     g = ca.vertcat(
         clamp + p["off_clamp"] - p["lim_clamp"],  # <= 0
         coll - p["lim_coll"],  # <= 0
@@ -77,7 +98,8 @@ def surrogates(w, P):
         p["zeta_max"] - zeta,  # >= 0
         2.0 - JURY_MARGIN - b,  # >= 0
         4.0 - 2.0 * b - kap - JURY_MARGIN,  # >= 0
-        ca.log(p["bw2"] * p["Kp"] * M) - ca.log(K * p["Lam"]),  # >= 0 (bandwidth)
+        w[0] - log_k_low,  # >= 0: K within the coupled loop's robustly stable interval
+        log_k_high - w[0],  # >= 0
     )
     return obj, g, err, clamp, coll
 
@@ -85,7 +107,7 @@ def surrogates(w, P):
 @functools.cache
 def nlp(verbose: bool = False):
     w = ca.SX.sym("w", 4)
-    P = ca.SX.sym("P", len(NLP_PARAMS))
+    P = ca.SX.sym("P", len(NLP_PARAMS) + NUM_TABLE)
     obj, g, err, clamp, coll = surrogates(w, P)
     solver = ca.nlpsol(
         "gain_design",
@@ -105,8 +127,8 @@ def nlp(verbose: bool = False):
     return solver, parts
 
 
-LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0])
-UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
+LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf, np.inf])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -123,6 +145,7 @@ class DesignProblem:
     lim_coll: float  # [N]
     bounds: dict[str, tuple[float, float]]
     notes: list[str]
+    boundary: sb.StiffnessBoundary  # stable K(M, B) of the coupled loop (filled where needed)
 
     def nlp_params(
         self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
@@ -147,12 +170,23 @@ class DesignProblem:
             lim_coll=self.lim_coll * (1.0 - margin),
             zeta_min=self.spec.zeta_bounds[0],
             zeta_max=self.spec.zeta_bounds[1],
-            bw2=self.spec.bandwidth_ratio**2,
+            **self._table_coordinates(),
             dt=lp.dt,
             time_weight=self.spec.time_weight,
             reg=1e-7 if lp.law == "tracking" else 1e-9,
         )
-        return np.array([values[n] for n in NLP_PARAMS])
+        scalars = np.array([values[n] for n in NLP_PARAMS])
+        low, high = self.boundary.tables()
+        return np.concatenate([scalars, low.ravel(order="F"), high.ravel(order="F")])
+
+    def _table_coordinates(self) -> dict[str, float]:
+        """Offsets and scales mapping ln M, ln B to the table's unit grid (0 scale: one M)."""
+        out = {}
+        for key, grid in (("m", self.boundary.masses), ("b", self.boundary.dampings)):
+            span = math.log(grid[-1] / grid[0])
+            out[f"u_{key}0"] = math.log(grid[0])
+            out[f"u_{key}_scale"] = 0.0 if span == 0.0 else 1.0 / span
+        return out
 
 
 def _region_limits(spec: DesignSpec, notes: list[str]):
@@ -192,13 +226,18 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         speed=spec.speed,
         **(spec.loop_overrides or {}),
     )
+    bounds = spec.box_bounds()
+    boundary = sb.boundary_for(
+        sb.loop_axes(loop), bounds["mass"], bounds["damping"], bounds["stiffness"]
+    )
     return DesignProblem(
         spec=spec,
         loop=loop,
         lim_clamp=lim_clamp,
         lim_coll=lim_coll,
-        bounds=spec.box_bounds(),
+        bounds=bounds,
         notes=notes,
+        boundary=boundary,
     )
 
 
@@ -267,7 +306,7 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
         <= problem.spec.zeta_bounds[1] * (1 + 1e-6)
         and b <= 2.0 - JURY_MARGIN
         and 4.0 - 2.0 * b - kap >= JURY_MARGIN
-        and K * loop.arm_mass <= problem.spec.bandwidth_ratio**2 * loop.kp * M * (1 + 1e-6)
+        and problem.boundary.stable(M, B, K)
     )
     return Evaluation(err, pc, ph, zeta, bool(ok), stopped)
 

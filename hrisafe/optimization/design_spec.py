@@ -21,8 +21,12 @@ from hrisafe.optimization import reduced_model as rm
 from hrisafe.thesis.constants import ADMITTANCE_LAWS, FORCE_LIMIT, SPEED, VIRTUAL_MASS
 
 #: Default box bounds.
-STIFFNESS_BOUNDS = (1.0, 5000.0)  # [N/m] ASSUMPTION: range the thesis explored (50-9000 cut)
-DAMPING_BOUNDS = (0.1, 2000.0)  # [N s/m]
+#: K's box bound is not what caps it: the coupled loop's robust bound and the filter's Jury
+#: bound (K < 4 M / dt^2 = 4e7 N/m for M = 10 kg at 1 kHz) do; 1e8 only keeps ln K finite.
+STIFFNESS_BOUNDS = (1.0, 1e8)  # [N/m]
+#: B is capped by the filter's passivity and Jury bound B < 2 M / dt - K dt / 2 (4000 N s/m at
+#: M = 2 kg), which the NLP keeps; the box only keeps ln B finite.
+DAMPING_BOUNDS = (0.1, 1e5)  # [N s/m]
 MASS_BOUNDS = (0.5, 10.0)  # [kg]
 SPEED_BOUNDS = (0.005, 0.25)  # [m/s]
 
@@ -50,7 +54,6 @@ class DesignSpec:
         collision_position: distance [m] from the tool's rest position at the start (offset
             by the disturbance) to the free body's surface.
         zeta_bounds: admissible damping ratios [-].
-        bandwidth_ratio: sqrt(K/M) <= ratio * sqrt(Kp/Lambda) [-].
         stiffness_bounds, damping_bounds, mass_bounds, speed_bounds: box bounds (SI).
         time_weight: weight of the task time in the objective [m/s].
         loop_overrides: extra :class:`reduced_model.LoopParams` fields (kp, arm_mass, ...).
@@ -73,7 +76,6 @@ class DesignSpec:
     clamp_position: float = 0.0
     collision_position: float = 0.5 * rm.PATH_LENGTH
     zeta_bounds: tuple[float, float] = (0.7, 2.0)
-    bandwidth_ratio: float = 1.0
     stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS
     damping_bounds: tuple[float, float] = DAMPING_BOUNDS
     mass_bounds: tuple[float, float] = MASS_BOUNDS
@@ -100,7 +102,6 @@ class DesignSpec:
         zmin, zmax = self.zeta_bounds
         require_positive("zeta_bounds[0]", zmin)
         require_in_range("zeta_bounds[1]", zmax, lower=zmin)
-        require_positive("bandwidth_ratio", self.bandwidth_ratio)
         require_positive("min_stop_threshold", self.min_stop_threshold)
         if self.stop_threshold is not None:
             require_positive("stop_threshold", self.stop_threshold)

@@ -29,9 +29,14 @@ subject to, on the reduced model of :mod:`hrisafe.optimization.reduced_model`:
 * damping ratio in [zeta_min, zeta_max] (default 0.7-2: no oscillation, thesis 6.1.1);
 * stability of the 1 kHz semi-implicit filter: ``B dt / M <= 2 - m`` and
   ``4 - 2 B dt / M - K dt^2 / M >= m`` (Jury conditions of its characteristic polynomial);
-* bandwidth: ``sqrt(K / M) <= bandwidth_ratio * sqrt(Kp / Lambda)``. ASSUMPTION: the virtual
-  dynamics is rendered only if the inner PD loop is at least as fast as the filter it tracks;
-  default ratio 1. This bound, not the force limit, caps K when the stop is trusted;
+* robust stability of the coupled loop: ``K <= K_max(M, B)``, the bound of
+  :mod:`hrisafe.optimization.loop_stability` (filter, delayed PD on Lambda, observer, the
+  person's stiffness range, over the uncertainty bands and the three axes), a table
+  interpolated in (ln M, ln B) (:mod:`hrisafe.optimization.stiffness_boundary`) whose values are
+  computed where a solution lands outside the robustly stable set; the solution is re-checked at
+  its own gains every round. With zeta >= 0.7 the loop's unstable band (low damping) is out of
+  reach and K is capped by the filter's own Jury bound below, which it meets at about
+  K dt^2 / M = 4 - 2 B dt / M;
 * positivity and box bounds on K, B (and M, v).
 
 The inequalities use smooth closed forms of the reduced model (above). After each IPOPT solve
@@ -67,7 +72,9 @@ import numpy as np
 from hrisafe.errors import InfeasibleError, require_positive
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import loop_matrices as lm
+from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization import stiffness_boundary as sb
 from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re-exported)
     JURY_MARGIN,
     LBG,
@@ -159,6 +166,7 @@ class _Branch:
     peak_collision: float  # [N]
     stats: dict  # IPOPT's stats of the last solve
     solve_times: list[float] = dc.field(default_factory=list)  # [s] every IPOPT solve
+    stable: bool = True  # robustly stable coupled loop (problem.boundary.refine found it so)
 
     @property
     def solved(self) -> bool:
@@ -168,6 +176,7 @@ class _Branch:
         """IPOPT succeeded and the simulated peaks are within the problem's limits."""
         return (
             self.solved
+            and self.stable
             and self.peak_clamping <= problem.lim_clamp
             and self.peak_collision <= problem.lim_coll
         )
@@ -216,6 +225,7 @@ def _design_branch(
         w, stats, t = _solve_nlp(problem, P, starts, verbose)
         times += t
         K, B, M, v = np.exp(w)
+        stable = not problem.boundary.refine(M, B, K)  # False: the table now excludes (M, B, K)
         _, clamp_sur, coll_sur, g = parts(w, P)
         clamp_sur, coll_sur = float(clamp_sur), float(coll_sur)
         active = float(g[0]) > -1e-3 * problem.lim_clamp
@@ -234,6 +244,7 @@ def _design_branch(
         loop = loop_for(problem, K, B, M, v, threshold)
         pc, ph, _stopped = sim_peaks(problem, loop)
         last = _Branch(float(K), float(B), float(M), float(v), threshold, pc, ph, dict(stats))
+        last.stable = stable
         # Feedback: what the closed forms miss, measured on the discrete model.
         sur_at_sim = clamp_sur
         if stop_branch and threshold is not None:
@@ -244,7 +255,7 @@ def _design_branch(
         off, fac = new_off, max(new_fac, 1e-6)
         if last.meets(problem) and (converged or not active):
             break
-        if not last.solved:
+        if not last.solved and stable:
             break  # infeasible branch: more rounds will not help
         starts = [np.exp(w)] + _starts(problem)
     last.solve_times = times
@@ -274,6 +285,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         )
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
+    notes += _other_axes_notes(lp, M, B, K)
     return GainDesign(
         mass=[float(M)] * 3,
         damping=[float(B)] * 3,
@@ -304,6 +316,21 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         spec=problem.spec,
         notes=notes,
     )
+
+
+def _other_axes_notes(lp, M: float, B: float, K: float) -> list[str]:
+    """A note for each other axis along which these gains are not robustly stable."""
+    notes = []
+    for name, bands in zip(("x", "z"), sb.other_axes(lp), strict=True):
+        if not ls.robustly_stable(bands, M, B, K):
+            rho = ls.robust_radius(bands, M, B, K)
+            notes.append(
+                f"along {name} (Lambda {bands.model_arm_mass:.2f} kg, b {bands.arm_damping:.1f}"
+                f" N s/m) these gains are not robustly stable in contact: spectral radius up to"
+                f" {rho:.5f} over the uncertainty bands; the stability bound is designed along"
+                " the motion axis only"
+            )
+    return notes
 
 
 # ----------------------------------------------------------------------------------------------
@@ -358,7 +385,6 @@ def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
     lp = problem.loop
     lo, hi = problem.bounds["stiffness"]
     best = (math.inf, lo)
-    k_bw = problem.spec.bandwidth_ratio**2 * lp.kp * lp.mass / lp.arm_mass
     if problem.spec.rely_on_stop:
         T = (
             problem.spec.min_stop_threshold
@@ -367,9 +393,11 @@ def _lowest_clamping_limit(problem: DesignProblem) -> tuple[float, float]:
         )
     else:
         T = None
-    for K in np.geomspace(lo, min(hi, k_bw), 8):
+    for K in np.geomspace(lo, hi, 8):
         B = max(problem.spec.zeta_bounds[0], 1.0) * 2.0 * math.sqrt(K * lp.mass)
         B = min(B, problem.spec.zeta_bounds[1] * 2.0 * math.sqrt(K * lp.mass))
+        if not problem.boundary.stable(lp.mass, B, K):
+            continue  # past the coupled loop's robust bound (or the filter's Jury bound)
         loop = loop_for(problem, K, B, lp.mass, lp.speed, T)
         peak = rm.simulate(loop, "clamping", problem.spec.clamp_position).peak_force
         best = min(best, (peak, float(K)))

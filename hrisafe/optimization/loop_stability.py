@@ -36,6 +36,7 @@ import math
 import numpy as np
 
 from hrisafe.errors import require_in_range, require_positive
+from hrisafe.models.gen3 import ActuatorModel
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
 from hrisafe.optimization.reduced_model import KD_POSITION
@@ -48,6 +49,10 @@ DECAY_MARGIN = 1e-4
 K_RESOLUTION = 0.01
 #: Samples of the person's stiffness range [0, k_max] checked per corner.
 NUM_STIFFNESS_SAMPLES = 13
+#: Points per decade of the coarse K scan before bisection (an unstable band narrower than a
+#: factor 10**(1/SCAN_PER_DECADE) in K can fall between two points; the final design is
+#: checked at its own gains by :func:`robust_radius` and certified by Clarabel).
+SCAN_PER_DECADE = 6
 #: Largest K the scan looks at [N/m] (beyond every filter's Jury bound for M <= 10 kg).
 K_SCAN_MAX = 1e9
 
@@ -255,6 +260,8 @@ def axis_bands(
     rotor_inertia_scale: tuple[float, float] = (0.7, 1.3),
     latencies: tuple[int, ...] = (0, 1, 2),
     human_mass_scale: tuple[float, float] = (0.75, 1.25),
+    arm_mass: float | None = None,
+    arm_damping: float | None = None,
     **controller,
 ) -> LoopBands:
     """The bands of the ``gen3_realistic`` uncertainty set along ``direction`` at HOME_Q.
@@ -264,19 +271,23 @@ def axis_bands(
     translational operational-space mass matrix; along one axis this is an upper bound).
     ``human_stiffness_max`` [N/m] is the top of the person's range (the caller scales it);
     ``human_mass`` [kg] None: wall-backed only, else also the free body at its mass band.
-    ``controller``: kp, kd, estimator_alpha, lowpass_alpha, dt for :class:`LoopBands`.
+    ``arm_mass`` / ``arm_damping``: the nominal Lambda [kg] and b [N s/m] if not the Drake
+    arm's (the band keeps its ratios to the nominal). ``controller``: kp, kd,
+    estimator_alpha, lowpass_alpha, dt for :class:`LoopBands`.
     """
     require_positive("human_stiffness_max", human_stiffness_max, allow_zero=True)
     require_positive("payload_max", payload_max, allow_zero=True)
+    direction = tuple(float(c) for c in direction)
     nominal = arm_axis(direction)
-    lo, hi = (_scaled_arm_mass(direction, s) for s in rotor_inertia_scale)
+    lam = nominal.mass if arm_mass is None else float(arm_mass)
+    lo, hi = (_scaled_arm_mass(direction, s) * lam / nominal.mass for s in rotor_inertia_scale)
     masses: tuple[float | None, ...] = (None,)
     if human_mass is not None:
         masses = (None,) + tuple(human_mass * s for s in human_mass_scale)
     return LoopBands(
         arm_masses=(min(lo, hi), max(lo, hi) + payload_max),
-        model_arm_mass=nominal.mass,
-        arm_damping=nominal.damping,
+        model_arm_mass=lam,
+        arm_damping=nominal.damping if arm_damping is None else float(arm_damping),
         latencies=tuple(int(v) for v in latencies),
         human_stiffness_max=float(human_stiffness_max),
         human_masses=masses,
@@ -286,8 +297,6 @@ def axis_bands(
 
 @functools.lru_cache(maxsize=16)
 def _scaled_arm_mass(direction: tuple, scale: float) -> float:
-    from hrisafe.models.gen3 import ActuatorModel
-
     base = ActuatorModel()
     scaled = dc.replace(base, rotor_inertia=[scale * r for r in base.rotor_inertia])
     return arm_axis(direction, actuator=scaled).mass
@@ -297,23 +306,34 @@ def _human_grid(bands: LoopBands) -> np.ndarray:
     return np.linspace(0.0, bands.human_stiffness_max, NUM_STIFFNESS_SAMPLES)
 
 
-def _batched_radius(parts, stiffnesses: np.ndarray, human: np.ndarray) -> np.ndarray:
-    """Robust spectral radius for each K of ``stiffnesses`` (max over corners and ``human``).
+def _batched_radius(parts, stiffnesses: np.ndarray, human: np.ndarray, margin: float = 0.0):
+    """Robust margin radius for each K of ``stiffnesses`` (max over corners and ``human``).
 
-    A free body (``parts`` of a loop with a body mass) is checked at k > 0 only: detached, it
-    drifts (two eigenvalues at 1), which is no property of the loop.
+    The radius of an eigenvalue is |z|, except that a positive real one counts as
+    ``z - margin``: slow real modes (an overdamped filter creeping back, time constant B/K)
+    need only be inside the unit circle, while oscillating and alternating modes, the ones
+    that go unstable in this loop, must keep the margin. ``margin = 0`` gives the spectral
+    radius. A free body (``parts`` of a loop with a body mass) is checked at k > 0 only:
+    detached, it drifts (two eigenvalues at 1), which is no property of the loop.
     """
     worst = np.zeros(stiffnesses.size)
     for A0, AK, Ak, free_body in parts:
-        human = human[human > 0.0] if free_body else human
+        k = human[human > 0.0] if free_body else human
         A = (
             A0[None, None]
             + stiffnesses[:, None, None, None] * AK[None, None]
-            + human[None, :, None, None] * Ak[None, None]
+            + k[None, :, None, None] * Ak[None, None]
         )
-        rho = np.abs(np.linalg.eigvals(A)).max(axis=-1).max(axis=-1)
-        worst = np.maximum(worst, rho)
+        z = np.linalg.eigvals(A)
+        radius = np.abs(z)
+        slow = (np.abs(z.imag) <= 1e-12) & (z.real > 0.0)
+        radius = np.where(slow, radius - margin, radius)
+        worst = np.maximum(worst, radius.max(axis=-1).max(axis=-1))
     return worst
+
+
+def _corner_parts(bands: LoopBands, mass: float, damping: float) -> list:
+    return [(*_parts(loop), loop.human_mass is not None) for loop in bands.loops(mass, damping)]
 
 
 def robust_radius(bands: LoopBands, mass: float, damping: float, stiffness: float) -> float:
@@ -322,8 +342,14 @@ def robust_radius(bands: LoopBands, mass: float, damping: float, stiffness: floa
     return float(_batched_radius(parts, np.array([float(stiffness)]), _human_grid(bands))[0])
 
 
-def _corner_parts(bands: LoopBands, mass: float, damping: float) -> list:
-    return [(*_parts(loop), loop.human_mass is not None) for loop in bands.loops(mass, damping)]
+def robustly_stable(
+    bands: LoopBands, mass: float, damping: float, stiffness: float, margin: float = DECAY_MARGIN
+) -> bool:
+    """Every corner and sampled k keeps every oscillating mode within ``1 - margin`` (and every
+    real one inside the unit circle)."""
+    parts = _corner_parts(bands, mass, damping)
+    radius = _batched_radius(parts, np.array([float(stiffness)]), _human_grid(bands), margin)
+    return bool(radius[0] <= 1.0 - margin)
 
 
 def filter_jury_limit(mass: float, damping: float, dt: float = TIME_STEP) -> float:
@@ -336,45 +362,72 @@ def filter_jury_limit(mass: float, damping: float, dt: float = TIME_STEP) -> flo
     return max(0.0, (4.0 - 2.0 * b) * mass / dt**2)
 
 
-def stiffness_limit(
+@dc.dataclass(frozen=True)
+class StiffnessInterval:
+    """The first robustly stable interval of K at fixed (M, B) [N/m]; empty if low > high."""
+
+    low: float  # [N/m]
+    high: float  # [N/m]
+
+    @property
+    def empty(self) -> bool:
+        return self.low > self.high
+
+
+def stiffness_interval(
     bands: LoopBands,
     mass: float,
     damping: float,
     margin: float = DECAY_MARGIN,
     resolution: float = K_RESOLUTION,
     k_min: float = 1.0,
-) -> float:
-    """Largest K [N/m] up to which the loop is robustly stable, scanning up from ``k_min``.
+    k_top: float = K_SCAN_MAX,
+) -> StiffnessInterval:
+    """The lowest interval [low, high] of K in [``k_min``, top] where the loop is robustly stable.
 
-    The robust spectral radius (every corner of ``bands``, the person's stiffness on
-    :data:`NUM_STIFFNESS_SAMPLES` points of [0, max]) is evaluated on a log grid of K (8 per
-    decade) from ``k_min`` to the filter's Jury bound; the first K past the first stable one
-    where it exceeds ``1 - margin`` is bisected (in log K) to ``resolution``. Slow modes at the
-    bottom of the grid (time constant B/K over dt/margin) do not end the scan; if no K of the
-    grid is stable, returns ``k_min``.
+    The test is :func:`robustly_stable` (every corner of ``bands``, the person's stiffness on
+    :data:`NUM_STIFFNESS_SAMPLES` points of [0, max]), on a log grid of K
+    (:data:`SCAN_PER_DECADE`) from ``k_min`` to top, the lower of ``k_top`` and the filter's
+    Jury bound; both ends are bisected in log K to ``resolution`` (inwards: every K of the
+    returned interval passed). Below ``low`` the damping is too small for the lagged contact
+    stiffness (B under about k_eff times the estimator's and the loop's delays); above
+    ``high`` the filter's mode meets the PD's contact mode, or the filter's Jury bound.
     """
     require_positive("mass", mass)
     require_positive("damping", damping, allow_zero=True)
     require_in_range("margin", margin, lower=0.0, upper=1.0, upper_inclusive=False)
     require_positive("resolution", resolution)
-    top = min(K_SCAN_MAX, filter_jury_limit(mass, damping, bands.dt))
+    top = min(k_top, filter_jury_limit(mass, damping, bands.dt))
     if top <= k_min:
-        return float(k_min)
+        return StiffnessInterval(math.inf, 0.0)
     parts = _corner_parts(bands, mass, damping)
     human = _human_grid(bands)
-    grid = np.geomspace(k_min, top, max(2, int(math.ceil(8 * math.log10(top / k_min))) + 1))
-    ok = _batched_radius(parts, grid, human) <= 1.0 - margin
+
+    def stable(k: float) -> bool:
+        radius = _batched_radius(parts, np.array([k]), human, margin)[0]
+        return bool(radius <= 1.0 - margin)
+
+    def edge(good: float, bad: float) -> float:
+        while max(good, bad) / min(good, bad) > 1.0 + resolution:
+            mid = math.sqrt(good * bad)
+            good, bad = (mid, bad) if stable(mid) else (good, mid)
+        return good
+
+    num = max(2, int(math.ceil(SCAN_PER_DECADE * math.log10(top / k_min))) + 1)
+    grid = np.geomspace(k_min, top, num)
+    ok = _batched_radius(parts, grid, human, margin) <= 1.0 - margin
     if not ok.any():
-        return float(k_min)
+        return StiffnessInterval(math.inf, 0.0)
     first = int(np.argmax(ok))
-    bad = np.flatnonzero(~ok[first:])
-    if bad.size == 0:
-        return float(grid[-1])
-    lo, hi = float(grid[first + bad[0] - 1]), float(grid[first + bad[0]])
-    while hi / lo > 1.0 + resolution:
-        mid = math.sqrt(lo * hi)
-        if _batched_radius(parts, np.array([mid]), human)[0] <= 1.0 - margin:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    low = float(grid[0]) if first == 0 else edge(float(grid[first]), float(grid[first - 1]))
+    after = np.flatnonzero(~ok[first:])
+    if after.size == 0:
+        return StiffnessInterval(low, float(top))
+    j = first + int(after[0])
+    return StiffnessInterval(low, edge(float(grid[j - 1]), float(grid[j])))
+
+
+def stiffness_limit(bands: LoopBands, mass: float, damping: float, **kwargs) -> float:
+    """The top of :func:`stiffness_interval` [N/m] (0 when no K is robustly stable)."""
+    interval = stiffness_interval(bands, mass, damping, **kwargs)
+    return 0.0 if interval.empty else interval.high

@@ -52,11 +52,13 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path):
     assert main(["optimize", "--no-verify", *THESIS, "--out", str(out)]) == 0
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
-    # With the stop trusted the optimum sits on the bandwidth bound K = Kp M / Lambda at the
-    # lowest damping ratio 0.7 (the error falls with K and rises with B).
-    K = KP * M / _arm_mass()
-    assert cfg.admittance.stiffness == pytest.approx([K] * 3, rel=1e-4)
-    assert cfg.admittance.damping == pytest.approx([1.4 * math.sqrt(K * M)] * 3, rel=1e-4)
+    # With the stop trusted the optimum has the lowest damping ratio 0.7 and the largest K the
+    # 1 kHz filter's Jury condition allows with its margin (the error falls with K, rises
+    # with B): 4 - 2 B dt / M - K dt^2 / M = 0.05.
+    K, B = cfg.admittance.stiffness[1], cfg.admittance.damping[1]
+    assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
+    assert 4.0 - 2.0 * B * 1e-3 / M - K * 1e-6 / M == pytest.approx(0.05, abs=1e-4)
+    assert cfg.admittance.stiffness == pytest.approx([K] * 3)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
     assert cfg.safety.stop

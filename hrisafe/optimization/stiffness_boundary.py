@@ -1,0 +1,190 @@
+"""The robust bound K_max(M, B) of the coupled loop as a table the gain design can use.
+
+:class:`StiffnessBoundary` holds ln K_max on a log grid of virtual masses and dampings, the
+smallest :func:`loop_stability.stiffness_limit` over the axes it is built for, interpolated
+bilinearly in (ln M, ln B) the same way by the NLP (a CasADi interpolant whose values are NLP
+parameters) and by :meth:`StiffnessBoundary.limit`. Grid values are computed where a design
+lands (:meth:`StiffnessBoundary.refine`), so a bound that does not bind costs one stability
+check of the final gains, not a whole table.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from hrisafe.optimization.loop_stability import (
+    DECAY_MARGIN,
+    LoopBands,
+    StiffnessInterval,
+    axis_bands,
+    robustly_stable,
+    stiffness_interval,
+)
+from hrisafe.optimization.reduced_model import LoopParams
+
+#: Size of the NLP's table (fixed: the NLP is built once): masses x dampings, log-spaced over
+#: the design's box bounds (a fixed mass fills every row).
+NUM_MASSES = 3
+NUM_DAMPINGS = 25
+#: The person's stiffness range the bound holds over is [0, scale k_H]: the top of
+#: ``gen3_realistic``'s ``human.stiffness_scale`` band.
+HUMAN_STIFFNESS_SCALE = 1.25
+#: The task's motion axis (world frame), along which the bound is a design constraint.
+MOTION_AXIS = (0.0, -1.0, 0.0)
+#: The other axes, checked and reported (:func:`other_axes`): along x the arm is three times
+#: heavier (2.67 kg at HOME_Q) and less damped (12.5 N s/m), so its PD contact mode is slower
+#: and lightly damped, and low-damping gains the motion axis accepts can oscillate there.
+OTHER_AXES = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+
+
+class StiffnessBoundary:
+    """The robustly stable K(M, B) [N/m] on a log grid, filled where the design looks.
+
+    At grid point (``masses[i]`` [kg], ``dampings[j]`` [N s/m]), ``log_low[i, j]`` and
+    ``log_high[i, j]`` are ln of the ends of the stable interval of K, the intersection over
+    ``axes`` of :func:`loop_stability.stiffness_interval`; between grid points both are
+    interpolated bilinearly in (ln M, ln B), the same way by :meth:`interval` and by the NLP
+    (:meth:`tables`, :meth:`unit_coordinates`). A grid value is computed the first time a
+    design lands next to it unstable (:meth:`refine`); until then it is the box (no
+    constraint). Computing every value up front would cost ~0.1-0.5 s per (axis, M, B) for a
+    bound that binds only at low damping ratios.
+    """
+
+    def __init__(self, axes, masses, dampings, k_box: tuple[float, float], margin=DECAY_MARGIN):
+        self.axes = tuple(axes)
+        self.masses = tuple(float(m) for m in masses)
+        self.dampings = tuple(float(b) for b in dampings)
+        self.k_box = (float(k_box[0]), float(k_box[1]))  # [N/m]
+        self.margin = float(margin)
+        shape = (len(self.masses), len(self.dampings))
+        self.log_low = np.full(shape, math.log(self.k_box[0]))
+        self.log_high = np.full(shape, math.log(self.k_box[1]))
+        self.computed = np.zeros(shape, dtype=bool)
+
+    def unit_coordinates(self, mass, damping):
+        """(u_M, u_B): the point's position on the ln-spaced grid, 0 to 1 (floats or CasADi)."""
+        u = []
+        for grid, value in ((self.masses, mass), (self.dampings, damping)):
+            span = math.log(grid[-1] / grid[0]) if len(grid) > 1 else 0.0
+            u.append(0.0 * value if span == 0.0 else (_log(value) - math.log(grid[0])) / span)
+        return tuple(u)
+
+    def tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ln low, ln high), :data:`NUM_MASSES` rows (a single mass repeated) x the dampings."""
+        out = []
+        for rows in (self.log_low, self.log_high):
+            out.append(np.repeat(rows, NUM_MASSES, axis=0) if rows.shape[0] == 1 else rows.copy())
+        return out[0], out[1]
+
+    def interval(self, mass: float, damping: float) -> StiffnessInterval:
+        """The stable K interval [N/m] at (M, B), interpolated as the NLP does."""
+        u_m, u_b = (min(max(float(u), 0.0), 1.0) for u in self.unit_coordinates(mass, damping))
+        ends = []
+        for tab in self.tables():
+            ub = np.linspace(0.0, 1.0, tab.shape[1])
+            per_mass = np.array([np.interp(u_b, ub, row) for row in tab])
+            um = np.linspace(0.0, 1.0, tab.shape[0])
+            ends.append(float(math.exp(np.interp(u_m, um, per_mass))))
+        return StiffnessInterval(ends[0], ends[1])
+
+    def stable(self, mass: float, damping: float, stiffness: float) -> bool:
+        """:func:`robustly_stable` on every axis, at these gains."""
+        return all(robustly_stable(b, mass, damping, stiffness, self.margin) for b in self.axes)
+
+    def exact_interval(self, mass: float, damping: float) -> StiffnessInterval:
+        """The intersection over the axes of their stable intervals at (M, B), in the box."""
+        low, high = self.k_box
+        for bands in self.axes:
+            iv = stiffness_interval(
+                bands, mass, damping, self.margin, k_min=self.k_box[0], k_top=self.k_box[1]
+            )
+            low, high = max(low, iv.low), min(high, iv.high)
+        return StiffnessInterval(low, high)
+
+    def refine(self, mass: float, damping: float, stiffness: float) -> bool:
+        """Make the tables exclude (M, B, K) if the loop is not robustly stable there.
+
+        Computes the grid values around (M, B) not yet computed; when all were, narrows them
+        to the exact interval at (M, B) (a flat cut through the cell). Returns True if the
+        tables changed (the design must be solved again), False if the gains are robustly
+        stable.
+        """
+        if self.stable(mass, damping, stiffness):
+            return False
+        cell = [
+            (i, j)
+            for i in self._bracket(self.masses, mass)
+            for j in self._bracket(self.dampings, damping)
+        ]
+        todo = [(i, j) for i, j in cell if not self.computed[i, j]]
+        for i, j in todo:
+            self._set(i, j, self.exact_interval(self.masses[i], self.dampings[j]))
+            self.computed[i, j] = True
+        if not todo:
+            here = self.exact_interval(mass, damping)
+            for i, j in cell:
+                lo = max(math.exp(self.log_low[i, j]), here.low)
+                hi = min(math.exp(self.log_high[i, j]), here.high)
+                self._set(i, j, StiffnessInterval(lo, hi))
+        return True
+
+    def _set(self, i: int, j: int, iv: StiffnessInterval) -> None:
+        if iv.empty:  # nothing stable: an inverted interval one e-fold outside the box
+            iv = StiffnessInterval(math.e * self.k_box[1], self.k_box[0] / math.e)
+        self.log_low[i, j], self.log_high[i, j] = math.log(iv.low), math.log(iv.high)
+
+    @staticmethod
+    def _bracket(grid: tuple[float, ...], value: float) -> list[int]:
+        j = int(np.searchsorted(grid, value))
+        return sorted({min(max(j - 1, 0), len(grid) - 1), min(j, len(grid) - 1)})
+
+
+def _log(value):
+    return math.log(value) if isinstance(value, (int, float, np.floating)) else value.log()
+
+
+def _controller(loop: LoopParams) -> dict:
+    return dict(
+        kp=loop.kp,
+        kd=loop.kd,
+        estimator_alpha=1.0 - math.exp(-loop.estimator_gain * loop.dt),
+        dt=loop.dt,
+    )
+
+
+def loop_axes(loop: LoopParams) -> tuple[LoopBands, ...]:
+    """The bands along the motion axis of a reduced loop (its PD, estimator, body region,
+    its Lambda and b), as the design's constraint holds them."""
+    k_max = HUMAN_STIFFNESS_SCALE * loop.human_stiffness
+    bands = axis_bands(
+        k_max,
+        loop.human_mass,
+        MOTION_AXIS,
+        arm_mass=loop.arm_mass,
+        arm_damping=loop.arm_damping,
+        **_controller(loop),
+    )
+    return (bands,)
+
+
+def other_axes(loop: LoopParams) -> tuple[LoopBands, ...]:
+    """The bands of :data:`OTHER_AXES` (the arm's own Lambda and b there)."""
+    k_max = HUMAN_STIFFNESS_SCALE * loop.human_stiffness
+    return tuple(axis_bands(k_max, loop.human_mass, d, **_controller(loop)) for d in OTHER_AXES)
+
+
+@functools.lru_cache(maxsize=32)
+def boundary_for(
+    axes: tuple[LoopBands, ...],
+    mass_bounds: tuple[float, float],
+    damping_bounds: tuple[float, float],
+    k_box: tuple[float, float],
+) -> StiffnessBoundary:
+    """The (shared, lazily filled) boundary of these axes over the design's box bounds."""
+    lo, hi = mass_bounds
+    masses = (lo,) if hi == lo else tuple(np.geomspace(lo, hi, NUM_MASSES))
+    dampings = tuple(np.geomspace(*damping_bounds, NUM_DAMPINGS))
+    return StiffnessBoundary(axes, masses, dampings, k_box)
