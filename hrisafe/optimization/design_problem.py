@@ -21,6 +21,7 @@ from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import stiffness_boundary as sb
 from hrisafe.optimization.design_spec import DesignSpec, require_spec
+from hrisafe.optimization.force_capacity import force_capacity
 
 #: Jury-condition margin of the filter's stability constraints [-].
 JURY_MARGIN = 0.05
@@ -217,7 +218,9 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
             f"designed against limits tightened by a margin of {100 * spec.limit_margin:.2f} %: "
             f"{lim_clamp:.3f} N clamping, {lim_coll:.3f} N collision"
         )
+    capacity = force_capacity(sb.MOTION_AXIS)
     loop = rm.LoopParams(
+        force_capacity=(capacity.forward, capacity.backward),
         mass=spec.mass,
         law=spec.law,
         human_stiffness=k_h,

@@ -149,6 +149,9 @@ class GainDesign:
         solve_times: wall time of every IPOPT solve of this design [s].
         region, table: body region used.
         disturbance: F_d [N]; arm_mass: Lambda [kg].
+        force_capacity: the largest flange force the actuators deliver along the motion and
+            against it [N] (joint torque limits, gravity compensated; the reduced model's PD
+            force saturates there), None if the reduced model had no limit.
         spec: the request it answers.
         notes: decisions taken on the way (fallbacks, conservative choices).
     """
@@ -181,6 +184,7 @@ class GainDesign:
     arm_mass: float
     spec: DesignSpec = dc.field(default_factory=DesignSpec)
     notes: list[str] = dc.field(default_factory=list)
+    force_capacity: list[float] | None = None  # [N] largest PD force along +s, -s (None: any)
 
     def to_config_dict(self) -> dict:
         """The scenario keys this design sets, as a nested mapping (a partial scenario).

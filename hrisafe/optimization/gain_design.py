@@ -286,6 +286,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
     notes += _other_axes_notes(lp, M, B, K)
+    notes += _saturation_notes(lp, best.peak_clamping)
     return GainDesign(
         mass=[float(M)] * 3,
         damping=[float(B)] * 3,
@@ -315,7 +316,19 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         arm_mass=float(lp.arm_mass),
         spec=problem.spec,
         notes=notes,
+        force_capacity=None if lp.force_capacity is None else list(lp.force_capacity),
     )
+
+
+def _saturation_notes(lp, peak_clamping: float) -> list[str]:
+    """A note when the predicted clamping peak is the actuators' limit, not the controller's."""
+    if lp.force_capacity is None or peak_clamping < lp.force_capacity[0]:
+        return []
+    return [
+        f"the actuators saturate: the arm pushes at most {lp.force_capacity[0]:.1f} N along the"
+        " motion (joint torque limits, gravity compensated, HOME_Q), so the predicted clamping"
+        f" peak {peak_clamping:.1f} N is that limit plus F_d, not the admittance's force"
+    ]
 
 
 def _other_axes_notes(lp, M: float, B: float, K: float) -> list[str]:

@@ -81,6 +81,8 @@ DEFAULT_DISTURBANCE = 2.0
 PATH_LENGTH = 0.254  # [m]
 
 MODES = ("free", "clamping", "collision")
+#: PD force bound standing for "no saturation" [N].
+_UNLIMITED = 1e12
 STOP_MODES = ("hold", "freeze_reference")
 
 #: Names of the simulation state, in order.
@@ -121,6 +123,8 @@ PARAM_NAMES = (
     "hold_on",  # [0/1] 1: PD holds the latched tool position after the stop
     "alpha",  # [-] estimator gain * dt
     "dt",  # [s]
+    "u_fwd",  # [N] largest PD force along +s the actuators deliver
+    "u_back",  # [N] largest along -s
 )
 NP = len(PARAM_NAMES)
 
@@ -153,6 +157,10 @@ class LoopParams:
     stop_mode: str = "hold"
     estimator_gain: float = ESTIMATOR_GAIN  # [1/s]
     dt: float = TIME_STEP  # [s]
+    #: Largest PD force [N] the actuators deliver along +s and -s (force_capacity.py); None:
+    #: unlimited. Beyond it the PD force is held there, as the arm's direction-preserving
+    #: torque saturation holds the flange force.
+    force_capacity: tuple[float, float] | None = None
 
     def __post_init__(self):
         if self.law not in ADMITTANCE_LAWS:
@@ -182,6 +190,10 @@ class LoopParams:
                 self.arm_damping = axis.damping
         require_positive("arm_mass", self.arm_mass)
         require_positive("arm_damping", self.arm_damping, allow_zero=True)
+        if self.force_capacity is not None:
+            self.force_capacity = tuple(float(f) for f in self.force_capacity)
+            for name, f in zip(("forward", "backward"), self.force_capacity, strict=True):
+                require_positive(f"force_capacity {name}", f)
 
     def replace(self, **changes) -> LoopParams:
         """A copy with some fields changed (validated again)."""
@@ -215,6 +227,8 @@ class LoopParams:
             stop_on=0.0 if self.stop_threshold is None else 1.0,
             hold_on=1.0 if self.stop_mode == "hold" else 0.0,
             alpha=self.estimator_gain * self.dt,
+            u_fwd=_UNLIMITED if self.force_capacity is None else self.force_capacity[0],
+            u_back=_UNLIMITED if self.force_capacity is None else self.force_capacity[1],
             dt=self.dt,
         )
         return np.array([values[n] for n in PARAM_NAMES], dtype=float)
@@ -268,6 +282,8 @@ def step_expr(z, p, linear: bool = False):
     u_track = P["Kp"] * (S["p_adm"] - S["x"]) + P["Kd"] * (S["v_adm"] - S["v"])
     u_hold = P["Kp"] * (p_hold_now - S["x"]) - P["Kd"] * S["v"]
     u_n = (1.0 - holding) * u_track + holding * u_hold
+    if not linear:  # the actuators' torque limits (force_capacity); the linear tick has none
+        u_n = ca.fmin(ca.fmax(u_n, -P["u_back"]), P["u_fwd"])
     # Plant: semi-implicit Euler, contact force at the start of the step, torque held from k-1.
     v_n = S["v"] + dt * (S["u"] + P["F_d"] - f - P["b_arm"] * S["v"]) / P["Lam"]
     x_n = S["x"] + dt * v_n

@@ -30,6 +30,14 @@ MOVE_TAIL = 1.5
 #: Settling band: a fraction of the end-of-motion transient [-], with a floor [m].
 SETTLE_FRACTION = 0.02
 SETTLE_FLOOR = 1e-6
+#: Stated tolerance of the settling prediction: Drake settles within [1, SETTLING_FACTOR] x the
+#: reduced model's time [-]. Measured on the thesis's question: 0.371 s in Drake against
+#: 0.104 s predicted (K 3955, B 124.5; ratio 3.6) and 0.514 s against 0.154 s (K 2.13e6,
+#: B 2887; 3.3; along the motion axis alone 0.472 s, 3.1). Why: the axis model's arm lets its
+#: ramp lag b v / Kp go through the PD's mode ((Kd + b) / (2 Lambda) = 56 1/s); the 7-joint
+#: arm's lag sits in its joints' damped self-motion, which first grows (0.32 to 0.34 mm over
+#: the 50-100 ms after the motion ends) and only then decays. A one-axis mass cannot hold it.
+SETTLING_FACTOR = 4.0
 
 
 def design_loop(design: gd.GainDesign, disturbance: float | None = None) -> rm.LoopParams:
@@ -51,6 +59,7 @@ def design_loop(design: gd.GainDesign, disturbance: float | None = None) -> rm.L
         human_stiffness=region.spring_constant,
         human_mass=region.effective_mass,
         stop_threshold=design.stop_threshold if design.rely_on_stop else None,
+        force_capacity=design.force_capacity,
     )
 
 
@@ -75,6 +84,7 @@ def prediction(design: gd.GainDesign, tail: float = MOVE_TAIL) -> dict:
     ``goal_error_m``, ``peak_contact_force_N`` (max of the two simulated peaks below),
     ``peak_force_clamping_N``, ``peak_force_collision_N``, ``settling_time_s`` (the reduced
     model's 2 % settling after the motion, the metric applied to Drake),
+    ``settling_time_upper_s`` (:data:`SETTLING_FACTOR` times it, the stated upper bound),
     ``settling_time_slowest_mode_s`` (the design's), ``stop_threshold_N`` and ``reduced_model``:
     the reduced model's own free-motion simulation with F_d against the motion, measured like
     the Drake run (``steady_error_m``, ``goal_error_m``, ``settling_time_s``).
@@ -93,6 +103,7 @@ def prediction(design: gd.GainDesign, tail: float = MOVE_TAIL) -> dict:
         "peak_force_clamping_N": float(design.peak_force_clamping),
         "peak_force_collision_N": float(design.peak_force_collision),
         "settling_time_s": settle,
+        "settling_time_upper_s": None if settle is None else SETTLING_FACTOR * settle,
         "settling_time_slowest_mode_s": float(design.settling_time),
         "stop_threshold_N": design.stop_threshold,
         "reduced_model": {
