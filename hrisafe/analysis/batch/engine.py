@@ -5,8 +5,8 @@ Sweeps, design verification and Monte Carlo campaigns all run through :func:`run
 sweeps and campaigns) plus a label (the row values: grid point, sample) and a key (its identity in
 the journal). The engine
 
-* runs the jobs on a local spawn-started process pool (its own, or a warm one the command
-  started once, :func:`hrisafe.processes.start_pool`), in this process (``workers=0``), or as
+* runs the jobs on a local process pool (its own, or a warm one the command started once,
+  :func:`hrisafe.processes.start_pool`), in this process (``workers=0``), or as
   tasks on a Dask distributed cluster (``scheduler``; optional extra ``hrisafe[dask]``);
 * runs jobs that share a key once, and with a journal and ``resume`` skips the keys already
   finished there;
@@ -260,9 +260,11 @@ class _Collector:
     def finished(self, index: int, summary: Mapping | None, error: str | None) -> None:
         job = self.jobs[index]
         result = JobResult(index, job, None if summary is None else dict(summary), error)
-        record = result.record()
+        # The record (JSON-able: every array as lists) only when it is journaled; a
+        # verification run's summary carries its whole log.
+        record = None if self.journal is None else result.record()
         with deferred_interrupt():  # journaled means kept: a Ctrl-C cannot fall in between
-            if self.journal is not None:
+            if record is not None:
                 self.journal.append(record)
             for i in (index, *self.followers[index]):
                 self.results[i] = dc.replace(result, index=i, job=self.jobs[i])
