@@ -19,8 +19,10 @@ import dataclasses as dc
 import functools
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from hrisafe.errors import require_positive, require_vector
+from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, make_gen3_plant
 
 
 @dc.dataclass(frozen=True)
@@ -42,10 +44,6 @@ def force_capacity(direction=(0.0, -1.0, 0.0), q=None) -> ForceCapacity:
 
 @functools.lru_cache(maxsize=32)
 def _capacity(u: tuple, q: tuple | None) -> ForceCapacity:
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, make_gen3_plant
-
     plant, gen3 = make_gen3_plant()
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, HOME_Q if q is None else np.asarray(q))

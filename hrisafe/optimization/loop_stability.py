@@ -13,18 +13,19 @@ Linearised with the contact engaged (and the stop off), one tick is ``z+ = A z``
 stable iff the spectral radius of A is below 1.
 
 A is affine in K and in k for fixed (B, M, arm, estimator, latency), so a batch of (K, k) pairs
-costs one batched eigenvalue call. :func:`stiffness_limit` scans K upward at fixed (B, M) over
-every corner of :class:`LoopBands` (arm-mass band, latency samples, body mass band) and a grid of
-the person's stiffness range, and returns the first K where the robust spectral radius exceeds
-``1 - margin`` (:data:`DECAY_MARGIN`: every mode decays with a time constant under 10 s),
-bisected to :data:`K_RESOLUTION`. Two mechanisms set it: at low damping the filter's mode
-sqrt((K + k_eff)/M) meets the PD's contact mode sqrt((Kp + k)/Lambda), and the estimator's lag
-and the delays pump energy into it (an unstable band of K); at any damping the semi-implicit
-filter itself leaves the unit circle at ``K dt^2 / M = 4 - 2 B dt / M`` (its Jury bound).
+costs one batched eigenvalue call. :func:`stiffness_interval` scans K upward at fixed (B, M)
+over every corner of :class:`LoopBands` (arm-mass band, latency samples, body mass band) and a
+grid of the person's stiffness range, and returns the first interval of K where every
+oscillating mode stays inside ``1 - margin`` (:data:`DECAY_MARGIN`) and every real one inside
+the unit circle, its ends bisected to :data:`K_RESOLUTION`. Below it the damping is too small
+for the lagged contact stiffness; above it, at low damping, the filter's mode sqrt((K + k)/M)
+meets the PD's contact mode sqrt((Kp + k)/Lambda) and the estimator's lag and the delays pump
+energy into it (an unstable band of K); at any damping the semi-implicit filter itself leaves
+the unit circle at ``K dt^2 / M = 4 - 2 B dt / M`` (its Jury bound).
 
 The other axes differ only through Lambda and b (at HOME_Q: 0.91 kg, 34.7 N s/m along -y;
 2.67 kg, 12.5 N s/m along x; 0.89 kg, 24.7 N s/m along z): :func:`axis_bands` builds the bands
-of any axis, and a design's bound is the smallest over the axes it is checked on.
+of any axis.
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
 from hrisafe.optimization.reduced_model import KD_POSITION
 from hrisafe.thesis.constants import KP_POSITION, TIME_STEP
 
-#: Stated stability margin: spectral radius <= 1 - DECAY_MARGIN per tick (every mode's
-#: amplitude time constant under dt / DECAY_MARGIN = 10 s at 1 kHz).
+#: Stated stability margin: every oscillating or alternating mode inside 1 - DECAY_MARGIN
+#: per tick (its amplitude time constant under dt / DECAY_MARGIN = 10 s at 1 kHz); slow real
+#: modes (an overdamped filter creeping back) need only be inside the unit circle.
 DECAY_MARGIN = 1e-4
 #: Relative resolution of the bisected stiffness bound [-].
 K_RESOLUTION = 0.01
