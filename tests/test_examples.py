@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-KP = 1800.0  # [N/m] thesis section 6
 M = 2.0  # [kg] thesis Table 7
 
 
@@ -23,12 +22,13 @@ def _load(name: str):
 
 
 def test_design_and_verify_example(capsys):
-    from hrisafe.optimization import reduced_model as rm
-
     out = _load("design_and_verify").main(["--duration", "5.5"])
     design, cfg, run = out["design"], out["config"], out["run"]
-    assert design.stiffness[1] == pytest.approx(KP * M / rm.LoopParams().arm_mass, rel=1e-4)
-    assert design.damping[1] == pytest.approx(1.4 * math.sqrt(design.stiffness[1] * M), rel=1e-4)
+    # The lowest damping ratio 0.7 and the largest K the filter's Jury condition allows with
+    # its 0.05 margin (tests/optimization/test_gain_design.py solves it in closed form).
+    K, B = design.stiffness[1], design.damping[1]
+    assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
+    assert 4.0 - 2.0 * B * 1e-3 / M - K * 1e-6 / M == pytest.approx(0.05, abs=1e-4)
     # apply_to: the gains, the stop at the design's threshold, the 2 N push along the motion.
     assert cfg.admittance.stiffness == design.stiffness
     assert cfg.safety.stop and cfg.safety.stop_threshold == design.stop_threshold

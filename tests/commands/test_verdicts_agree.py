@@ -23,7 +23,6 @@ REQUESTS = [
         1,
         "stop threshold 10 N below the force limit",
     ),
-    ([*THESIS, "--force-limit", "2.5", "--no-verify"], 1, "smaller than the path 0.254 m"),
     (
         ["--table", "thesis_table_1", "--region", "hand_finger", "--force-limit", "100"]
         + ["--speed", "0.1"],
@@ -53,6 +52,20 @@ def test_failing_requests_fail_everywhere(argv, code, reason, tmp_path, capsys):
     if record["verified"] is None:  # failing its own checks, it was not run in Drake
         assert not (out / "runs").exists()
     assert _report_verdict(out, tmp_path) is False
+
+
+def test_a_limit_no_stable_gains_can_meet_is_refused_with_its_reason(tmp_path, capsys):
+    # 2.5 N: the gains that would keep it (soft, barely damped) are outside the coupled loop's
+    # robustly stable set, so no design is returned (it used to return one with a failing
+    # certificate and a 1067 mm error); exit 2, one line naming the reason, nothing written.
+    out = tmp_path / "opt"
+    assert (
+        main(["optimize", *THESIS, "--force-limit", "2.5", "--no-verify", "--out", str(out)]) == 2
+    )
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "clamping force <= 2.5 N" in err and "lowest clamping limit" in err
+    assert not out.exists()
 
 
 def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
