@@ -376,6 +376,18 @@ class StiffnessInterval:
         return self.low > self.high
 
 
+def jury_stiffness_at_zeta(
+    mass: float, zeta: float, margin: float = 0.0, dt: float = TIME_STEP
+) -> float:
+    """The K [N/m] where B = 2 zeta sqrt(K M) meets the filter's Jury bound with ``margin``.
+
+    K dt^2/M = 4 - 2 B dt/M - margin with B = 2 zeta sqrt(K M): in x = sqrt(K),
+    (dt^2/M) x^2 + (4 zeta dt / sqrt(M)) x - (4 - margin) = 0, the positive root squared.
+    """
+    a, b, c = dt**2 / mass, 4.0 * zeta * dt / math.sqrt(mass), -(4.0 - margin)
+    return ((-b + math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)) ** 2
+
+
 def stiffness_interval(
     bands: LoopBands,
     mass: float,
