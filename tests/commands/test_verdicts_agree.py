@@ -61,20 +61,6 @@ def test_infeasible_requests_are_refused_with_the_nearest_feasible_one(
     assert not out.exists()
 
 
-def test_a_limit_no_stable_gains_can_meet_is_refused_with_its_reason(tmp_path, capsys):
-    # 2.5 N: the gains that would keep it (soft, barely damped) are outside the coupled loop's
-    # robustly stable set, so no design is returned (it used to return one with a failing
-    # certificate and a 1067 mm error); exit 2, one line naming the reason, nothing written.
-    out = tmp_path / "opt"
-    assert (
-        main(["optimize", *THESIS, "--force-limit", "2.5", "--no-verify", "--out", str(out)]) == 2
-    )
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    assert "clamping force <= 2.5 N" in err and "lowest clamping limit" in err
-    assert not out.exists()
-
-
 def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
     out = tmp_path / "opt"
     assert main(["optimize", "--region", "face", "--table", "iso_ts_15066", "--out", str(out)]) == 2

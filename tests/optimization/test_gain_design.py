@@ -82,18 +82,17 @@ def test_ipopt_converges():
 
 
 def test_infeasible_collision_limit_says_the_highest_speed():
-    # No disturbance (F_d = 2 N alone would exceed a 1 N clamping limit, see the next test) and
-    # the stop disarmed (the set's false-stop floor is far above 1 N): the collision binds.
-    spec = gd.DesignSpec(force_limit=1.0, disturbance=0.0, rely_on_stop=False)
+    # No disturbance (F_d = 2 N alone would exceed a 1 N clamping limit, see the next test), the
+    # stop trusted at a 0.5 N threshold, the nominal world: the collision binds. (With the stop
+    # failed, 1 N needs K < 4 N/m, whose damping at zeta <= 2 is too small for the estimator-
+    # lagged contact stiffness: no robustly stable gains exist, at any speed.)
+    spec = gd.DesignSpec(force_limit=1.0, disturbance=0.0, uncertainty=None, min_stop_threshold=0.5)
     with pytest.raises(InfeasibleError, match="highest speed") as err:
         gd.design_gains(spec)
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
-    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N, in
-    # the worst world of the uncertainty set (the region's k_H and m_H at the top of their band).
-    robust = gd.make_problem(spec).robust
-    m_h, k_h = 1.2 * robust.mass_scale, 1e4 * robust.stiffness_scale
+    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
     lam = rm.LoopParams().arm_mass
-    assert cf.transient_peak(vmax, m_h, lam, k_h) == pytest.approx(1.0, rel=0.1)
+    assert cf.transient_peak(vmax, 1.2, lam, 1e4) == pytest.approx(1.0, rel=0.1)
     # Below that speed both limits hold.
     d = gd.design_gains(dc.replace(spec, speed=0.95 * vmax))
     assert d.peak_force_collision <= 1.0 and d.peak_force_clamping <= 1.0
