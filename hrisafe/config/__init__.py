@@ -6,7 +6,7 @@ A scenario is one :class:`ScenarioConfig`. It is resolved as a stack of layers, 
 defaults, then a built-in scenario (``hrisafe/scenarios/<name>.yaml``) or a YAML file, then an
 optional ``--config`` file, then each ``--set dotted.key=value`` as a nested one-key YAML layer.
 A layer names only the keys it changes; a section it mentions keeps its other keys, and a list
-is replaced whole.
+is replaced whole (so is a schedule's ``regions``: two schedules never mix).
 
 Each layer is checked against the schema before it is merged (unknown keys, wrong types, a
 scalar for a 3-vector is repeated on every axis), and the result is checked section by section
