@@ -24,8 +24,14 @@ import numpy as np
 from hrisafe.errors import InfeasibleError
 from hrisafe.formatting import fmt
 from hrisafe.optimization import closed_forms as cf
+from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.design_problem import DesignProblem, loop_for, rest_position
+from hrisafe.optimization.design_problem import (
+    JURY_MARGIN,
+    DesignProblem,
+    loop_for,
+    rest_position,
+)
 
 #: Stiffnesses [N/m] tried for the lowest clamping limit (log-spaced over the admissible box).
 GRID_POINTS = 10
@@ -118,22 +124,23 @@ def lowest_clamping_limit(
     The search ends at the first design whose peak is at most ``enough`` [N] (when only
     whether a limit can be met matters).
 
-    Admissible: stiffness in the box (and under the bandwidth bound), the lowest admissible
-    damping ratio, worst error within the problem's bound, and the stop threshold at the
-    false-stop floor (the lowest it may be), which the limit must exceed.
+    Admissible: stiffness in the box up to the filter's Jury bound at the lowest admissible
+    damping ratio, robustly stable (the problem's boundary), worst error within the problem's
+    bound, and the stop threshold at the false-stop floor (the lowest it may be), which the
+    limit must exceed.
     """
     lp = problem.loop
     v = lp.speed if v is None else float(v)
     lo, hi = problem.bounds["stiffness"]
-    hi = min(hi, problem.spec.bandwidth_ratio**2 * lp.kp * lp.mass / lp.arm_mass)
     zeta = problem.spec.zeta_bounds[0]
+    hi = min(hi, ls.jury_stiffness_at_zeta(lp.mass, zeta, JURY_MARGIN, lp.dt))
     threshold = _lowest_threshold(problem)
     best = LowestLimit(math.inf, math.nan, False)
     for K in np.geomspace(lo, max(lo, hi), GRID_POINTS):
         B = zeta * 2.0 * math.sqrt(K * lp.mass)
         err = cf.steady_error(lp.disturbance, K, lp.kp)
         err += cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
-        if err > problem.max_error:
+        if err > problem.max_error or not problem.boundary.stable(lp.mass, B, K):
             continue
         loop = loop_for(problem, K, B, lp.mass, v, threshold)
         clamp = rm.simulate(loop, "clamping", problem.spec.clamp_position)
