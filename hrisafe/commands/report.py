@@ -1,6 +1,9 @@
 """``hrisafe report [--design DIR_OR_design.json] [--campaign DIR] [--scenario NAME]
 [--run RUN_DIR] [--out FILE.pdf] [--overwrite] [--force]``: a PDF report of a gain design, its
 verification runs and its campaign (``--scenario`` and ``--run`` repeat: ``--run A --run B``).
+``--design SCHEDULE_DIR [--campaign DIR]`` reports a gain schedule
+(:mod:`hrisafe.reports.schedule_pages`: the schedule table, the switching certificate, the
+campaign and its worst run).
 
 Example::
 
@@ -141,11 +144,14 @@ def _command_line(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from hrisafe.errors import ConfigError
+    from hrisafe.optimization.schedule_io import is_schedule_folder
     from hrisafe.reports.inputs import load_design, load_run
     from hrisafe.reports.report import build_report
 
     if args.design is None and not args.scenarios and not args.runs:
         raise ConfigError("nothing to report: give --design, --scenario or --run")
+    if args.design is not None and is_schedule_folder(args.design):
+        return _schedule_report(args)
     design = None if args.design is None else load_design(args.design)
     campaign = _campaign(args.campaign, design)
     runs = []
@@ -187,3 +193,27 @@ def run(args: argparse.Namespace) -> int:
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
     return 1 if diverged else 0
+
+
+def _schedule_report(args: argparse.Namespace) -> int:
+    """The report of a schedule folder (:mod:`hrisafe.reports.schedule_pages`)."""
+    from hrisafe.errors import ConfigError
+    from hrisafe.optimization.schedule_io import load_schedule
+    from hrisafe.reports.campaign_page import load_campaign
+    from hrisafe.reports.schedule_pages import build_schedule_report
+
+    if args.scenarios or args.runs:
+        raise ConfigError("a schedule's report takes --campaign, not --scenario or --run")
+    folder = Path(args.design)
+    record = load_schedule(folder, what="--design")
+    campaign = None if args.campaign is None else load_campaign(args.campaign)
+    out = _out_file(args)
+    if args.overwrite:
+        from hrisafe.io import move_aside
+
+        move_aside(out)
+    pages, verdict = build_schedule_report(
+        out, folder, record, campaign, command=_command_line(args)
+    )
+    print(f"wrote {out} ({pages} pages); verdict {verdict.verdict}")
+    return 0

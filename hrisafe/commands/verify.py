@@ -1,6 +1,12 @@
 """``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--samples N] [--seed S] [--workers N]
 [--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo campaign of a design.
 
+A schedule folder (``hrisafe optimize --schedule``) runs each designed region's scheduled
+clamping and collision (:mod:`hrisafe.optimization.schedule_runs`: the gains from the whole
+schedule through the simulated camera) over ``schedule_perception`` by default
+(misclassification, latency, lost frames), judged against that region's limits; the verdict is
+the schedule's (switching certificate, fallback, each region) with the campaign's facts.
+
 Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
@@ -26,6 +32,9 @@ from pathlib import Path
 
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
+#: Default uncertainty sets of a design folder and of a schedule folder.
+DESIGN_UNCERTAINTY = "gen3_realistic"
+SCHEDULE_UNCERTAINTY = "schedule_perception"
 #: Scenarios of a design folder, in the order they run.
 DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
 
@@ -34,9 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("design_dir", metavar="DESIGN_DIR", help="folder written by optimize")
     parser.add_argument(
         "--uncertainty",
-        default="gen3_realistic",
         metavar="NAME|FILE",
-        help="built-in uncertainty set or YAML file (default: gen3_realistic)",
+        help=f"built-in uncertainty set or YAML file (default: {DESIGN_UNCERTAINTY}; for a "
+        f"schedule folder, {SCHEDULE_UNCERTAINTY})",
     )
     parser.add_argument("--samples", type=int, default=20, metavar="N", help="sampled worlds")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="sampling seed")
@@ -96,6 +105,18 @@ def design_scenarios(folder):
     return scenarios
 
 
+def schedule_campaign(folder: Path):
+    """(schedule.json, the campaign scenarios) of a schedule folder: every designed region's
+    scheduled clamping and collision, judged against that region's limits."""
+    from hrisafe.analysis.campaign import CampaignScenario
+    from hrisafe.optimization.schedule_io import load_schedule
+    from hrisafe.optimization.schedule_runs import load_scheduled_runs
+
+    record = load_schedule(folder, what="DESIGN_DIR")
+    runs = load_scheduled_runs(folder, record)
+    return record, [CampaignScenario(r.name, r.config, r.limit, None) for r in runs]
+
+
 def design_evidence(folder):
     """The design's own verification runs, read and checked as ``hrisafe report`` reads them
     (:func:`hrisafe.reports.report.run_evidence`): the campaign's verdict includes theirs."""
@@ -133,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.uncertainty import load_uncertainty
     from hrisafe.errors import ParameterError, require_in_range
     from hrisafe.optimization.design_io import load_design
+    from hrisafe.optimization.schedule_io import is_schedule_folder
 
     design_dir = Path(args.design_dir)
     require_in_range("--samples", args.samples, lower=0)
@@ -146,10 +168,15 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.scheduler is None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
-    folder = load_design(design_dir, what="DESIGN_DIR")
-    scenarios = design_scenarios(folder)
-    uncertainty = load_uncertainty(args.uncertainty, scenarios[0].config)
-    evidence = design_evidence(folder)
+    if is_schedule_folder(design_dir):
+        record, scenarios = schedule_campaign(design_dir)
+        name, evidence, yaml_hash = args.uncertainty or SCHEDULE_UNCERTAINTY, (), None
+    else:
+        folder = load_design(design_dir, what="DESIGN_DIR")
+        record, scenarios = folder.design, design_scenarios(folder)
+        name, evidence = args.uncertainty or DESIGN_UNCERTAINTY, design_evidence(folder)
+        yaml_hash = folder.config_hash
+    uncertainty = load_uncertainty(name, scenarios[0].config)
     out = _out_dir(args, design_dir.resolve().name)
     try:
         result = run_campaign(
@@ -163,9 +190,9 @@ def run(args: argparse.Namespace) -> int:
             resume=args.resume,
             confidence=args.confidence,
             progress=not args.json,
-            design=folder.design,
+            design=record,
             evidence=evidence,
-            design_yaml_hash=folder.config_hash,
+            design_yaml_hash=yaml_hash,
         )
     except RunsInterrupted as stop:
         print(f"hrisafe verify: {stop}", file=sys.stderr)

@@ -9,7 +9,9 @@
   (M, B, K, law) and stop threshold, or ``protective_stop``; the fallback region and the
   smallest time between two gain changes (the dwell time the certificate needs);
 * ``regions/<region>/``: each designed region's design folder (design.json, design.yaml), which
-  ``hrisafe simulate --config``, ``hrisafe verify`` and ``hrisafe export`` read.
+  ``hrisafe simulate --config``, ``hrisafe verify`` and ``hrisafe export`` read, and its
+  ``scheduled/<scenario>.yaml``, the runs of the schedule's campaign
+  (:mod:`hrisafe.optimization.schedule_runs`).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
 from hrisafe.optimization import design_io
 from hrisafe.optimization.schedule import GainSchedule, ScheduleEntry
+from hrisafe.optimization.schedule_runs import scheduled_configs, write_scheduled_configs
 from hrisafe.provenance import versions
 
 #: What identifies a schedule record (``kind``).
@@ -141,6 +144,7 @@ def write_schedule_files(folder: Path, schedule: GainSchedule) -> str:
     record = schedule_record(schedule)
     for entry in schedule.designed:
         design_io.write_design_files(folder / "regions" / entry.region, entry.design, entry.record)
+    write_scheduled_configs(folder, scheduled_configs(schedule, record))
     write_text(folder / "schedule.yaml", schedule_yaml(record))
     write_json(folder / "schedule.json", record)
     return (folder / "schedule.json").read_text(encoding="utf-8")

@@ -67,3 +67,51 @@ def test_bad_schedule_flags(argv, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "error" in err[0]
     assert not out.exists()
+
+
+def test_report_of_a_schedule(schedule_folder, tmp_path, capsys):
+    out = tmp_path / "schedule.pdf"
+    assert main(["report", "--design", str(schedule_folder), "--out", str(out)]) == 0
+    record = json.loads((schedule_folder / "schedule.json").read_text())
+    printed = capsys.readouterr().out
+    assert out.is_file() and out.read_bytes().startswith(b"%PDF")
+    assert f"verdict {record['assessment']['verdict']}" in printed  # the one verdict
+
+
+@pytest.mark.slow
+def test_campaign_of_a_schedule_finds_the_misclassified_neck(tmp_path, capsys):
+    """Thesis Table 1: the front of the neck (35 N) beside the forearm (160 N). A camera naming
+    a wrong region on every frame (the uncertainty set's one corner) makes the neck's clamping
+    run on the forearm's threshold: the campaign reports the violation and FAILs."""
+    folder = tmp_path / "s"
+    argv = ["optimize", "--schedule", "--table", "thesis_table_1"]
+    assert (
+        main([*argv, "--regions", "neck_front_larynx,lower_arm_wrist", "--out", str(folder)]) == 0
+    )
+    bad_camera = tmp_path / "camera.yaml"
+    bad_camera.write_text(
+        "name: bad_camera\nparameters:\n  perception.misclassification_rate:\n"
+        "    distribution: uniform\n    low: 0.0\n    high: 1.0\n    source: test\n"
+    )
+    out = tmp_path / "c"
+    code = main(
+        [
+            "verify",
+            str(folder),
+            "--uncertainty",
+            str(bad_camera),
+            "--samples",
+            "0",
+            "--workers",
+            "1",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    campaign = json.loads(capsys.readouterr().out)
+    assert code == 1 and campaign["verdict"] == "FAIL"
+    worst = campaign["corner_violations"]
+    assert any(v["scenario"] == "neck_front_larynx-clamping" for v in worst)
+    nominal = campaign["scenarios"]["neck_front_larynx-clamping"]
+    assert nominal["runs"] == 2
