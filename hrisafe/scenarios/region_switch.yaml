@@ -24,7 +24,7 @@ human:
   table: iso_ts_15066
   position: [0.447, -0.20, 0.431]  # [m] the chest's surface, on the path
 safety:
-  stop_threshold: 137.58         # [N] the chest's scheduled threshold (the region touched)
+  stop_threshold: 134.68         # [N] the chest's scheduled threshold (the region touched)
   stop: true
 perception:
   enabled: true
@@ -50,18 +50,18 @@ schedule:
         damping: [124.51953146495349, 124.51953146495349, 124.51953146495349]  # [N s/m]
         stiffness: [3955.386265039874, 3955.386265039874, 3955.386265039874]  # [N/m]
         law: thesis
-      stop_threshold: 137.56792569116016                 # [N]
+      stop_threshold: 134.63685424159019                 # [N]
     lower_arm_wrist:
       admittance:
         mass: [2.0, 2.0, 2.0]
         damping: [124.51953146495349, 124.51953146495349, 124.51953146495349]
         stiffness: [3955.386265039874, 3955.386265039874, 3955.386265039874]
         law: thesis
-      stop_threshold: 157.55201452525353
+      stop_threshold: 154.65107627463706
     chest:
       admittance:
         mass: [2.0, 2.0, 2.0]
         damping: [124.51953146495349, 124.51953146495349, 124.51953146495349]
         stiffness: [3955.386265039874, 3955.386265039874, 3955.386265039874]
         law: thesis
-      stop_threshold: 137.57710635406158
+      stop_threshold: 134.67668032921503
