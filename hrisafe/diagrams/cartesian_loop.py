@@ -253,8 +253,9 @@ def wire_cartesian(
     line = cartesian_line(t.start, t.goal, t.speed, t.start_time)
     traj = builder.AddNamedSystem("trajectory", TrajectorySource(line, output_derivative_order=1))
     a = cfg.admittance
+    start = t.start if a.law == "thesis" else None  # tracking: starts on the line (offset 0)
     admittance = AdmittanceFilter(
-        a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=t.start
+        a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=start
     )
     quat = RotationMatrix(R0).ToQuaternion()
     orientation = builder.AddNamedSystem(

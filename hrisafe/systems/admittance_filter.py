@@ -10,20 +10,26 @@ into an *admittance reference* (p_adm, v_adm) for the Cartesian position control
   The damping acts on the admittance velocity itself, so a ramp reference of speed v lags by
   B v / K in steady state.
 
-* ``law="tracking"`` (thesis eq. 6.1 solved for the acceleration)::
+* ``law="tracking"`` (thesis eq. 6.1) in error coordinates: the filter's state is the offset
+  e = p_adm - p_d from the desired motion, and::
 
-      a = a_d + M^-1 (F - B (v_adm - v_d) - K (p_adm - p_d)),   a_d = 0
+      M e'' + B e' + K e = F,    p_adm = p_d + e,   v_adm = v_d + e'
 
-  The damping acts on the velocity *error*; no steady lag on a ramp. The filter has no desired
-  acceleration input: a_d is taken as zero (exact for the constant-speed lines of
-  :mod:`hrisafe.systems.trajectories`, an approximation at the corners of other references).
+  The damping acts on the velocity *error*; no steady lag on a ramp. With no force the offset
+  stays exactly zero, so the reference *is* the desired trajectory, at its corners and velocity
+  steps too (no desired acceleration is needed: the law never differentiates p_d). Its state
+  starts at zero: the reference starts on the desired motion. ``admittance_acceleration`` is
+  then the offset's acceleration e''.
 
 Discretisation: semi-implicit (symplectic) Euler as in the thesis code and eqs. 5.4-5.6, with
 a_k computed from the state and inputs at t_k, then v_{k+1} = v_k + a_k h and
-p_{k+1} = p_k + v_{k+1} h (h = ``time_step``). Per axis this is the linear discrete system::
+p_{k+1} = p_k + v_{k+1} h (h = ``time_step``), on (p, v) for the thesis law and on (e, e') for
+the tracking law. Per axis this is the linear discrete system::
 
-    x = [p; v],  u = [p_d; v_d; F],  y = [p; v; a]
+    x = [p; v] (thesis) or [e; e'] (tracking),  u = [p_d; v_d; F],  y = [p_adm; v_adm; a]
     x_{k+1} = A x_k + B u_k,   y_k = C x_k + D u_k
+
+(for the tracking law B acts on F alone and D passes p_d and v_d to the output).
 
 held for all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block).
 The same matrices drive this Python system and the C++ ``LinearSystem`` from
@@ -87,16 +93,20 @@ def admittance_matrices(mass, damping, stiffness, time_step=TIME_STEP, law="thes
     m, b, k, h = _axis_parameters(mass, damping, stiffness, time_step)
     if law not in ADMITTANCE_LAWS:
         raise UnknownNameError("admittance law", law, ADMITTANCE_LAWS)
-    damp_on_vd = b if law == "tracking" else np.zeros(_NUM_AXES)
-    # a = Cp p + Cv v + Dp p_d + Dv v_d + Df F   (diagonal per axis)
-    Ca = np.hstack([np.diag(-k / m), np.diag(-b / m)])  # (3, 6)
-    Da = np.hstack([np.diag(k / m), np.diag(damp_on_vd / m), np.diag(1.0 / m)])  # (3, 9)
     eye, zero = np.eye(_NUM_AXES), np.zeros((_NUM_AXES, _NUM_AXES))
+    # a = Cp x_p + Cv x_v + Dp p_d + Dv v_d + Df F   (diagonal per axis)
+    Ca = np.hstack([np.diag(-k / m), np.diag(-b / m)])  # (3, 6)
+    if law == "tracking":  # x = [e; e']: M e'' = F - B e' - K e; y = [p_d + e; v_d + e'; e'']
+        Da = np.hstack([zero, zero, np.diag(1.0 / m)])  # (3, 9)
+        passed = np.hstack([np.eye(2 * _NUM_AXES), np.zeros((2 * _NUM_AXES, _NUM_AXES))])
+    else:  # x = [p; v]: M a = F - B v - K (p - p_d); y = [p; v; a]
+        Da = np.hstack([np.diag(k / m), zero, np.diag(1.0 / m)])  # (3, 9)
+        passed = np.zeros((2 * _NUM_AXES, 3 * _NUM_AXES))
     # v+ = v + h a ;  p+ = p + h v+ = p + h v + h^2 a
     A = np.vstack([np.hstack([eye, h * eye]) + h * h * Ca, np.hstack([zero, eye]) + h * Ca])
     B = np.vstack([h * h * Da, h * Da])
-    C = np.vstack([np.hstack([eye, zero]), np.hstack([zero, eye]), Ca])
-    D = np.vstack([np.zeros((2 * _NUM_AXES, 3 * _NUM_AXES)), Da])
+    C = np.vstack([np.eye(2 * _NUM_AXES), Ca])
+    D = np.vstack([passed, Da])
     return A, B, C, D
 
 
@@ -137,10 +147,11 @@ class AdmittanceFilter(LeafSystem):
         mass: virtual mass M per axis [kg], > 0; scalar or 3-vector.
         damping: virtual damping B per axis [N s/m], >= 0.
         stiffness: virtual stiffness K per axis [N/m], >= 0.
-        law: ``"thesis"`` (damping on v_adm, section 5.4.5) or ``"tracking"`` (damping on
-            v_adm - v_d, eq. 6.1 with a_d = 0).
+        law: ``"thesis"`` (damping on v_adm, section 5.4.5) or ``"tracking"`` (eq. 6.1 in
+            error coordinates: the offset from the desired motion, which starts at zero).
         time_step: update period h [s], > 0; 1e-3 for the Gen3's 1 kHz loop.
-        initial_position: default p_0 [m]; v_0 = 0.
+        initial_position: default p_0 [m] of the thesis law (v_0 = 0); None: the origin. The
+            tracking law starts on the desired motion and takes none.
 
     The constructor does not reject an unstable discretisation (it can be worth simulating);
     check :meth:`is_discretisation_stable` (stability condition in the module docstring).
@@ -153,20 +164,28 @@ class AdmittanceFilter(LeafSystem):
         stiffness,
         law: str = "thesis",
         time_step: float = TIME_STEP,
-        initial_position=(0.0, 0.0, 0.0),
+        initial_position=None,
     ):
         super().__init__()
         A, B, C, D = admittance_matrices(mass, damping, stiffness, time_step, law)
-        p0 = require_vector("initial_position", initial_position, _NUM_AXES)
+        if law == "tracking" and initial_position is not None:
+            raise ParameterError(
+                "initial_position: the tracking law's state is the offset from the desired "
+                "motion and starts at zero (the reference starts at p_d); give none"
+            )
+        p0 = require_vector(
+            "initial_position", np.zeros(_NUM_AXES) if initial_position is None else
+            initial_position, _NUM_AXES,
+        )  # fmt: skip
         self._mass, self._damping, self._stiffness, self._time_step = _axis_parameters(
             mass, damping, stiffness, time_step
         )
         self._law = law
         self._A, self._B, self._C, self._D = A, B, C, D
         self._initial_position = p0
-        # Per-tick buffers: z = [x; u] (15), x+ = [A B] z, a = [C_a D_a] z.
+        # Per-tick buffers: z = [x; u] (15), x+ = [A B] z, y = [C D] z.
         self._AB = np.hstack([A, B])
-        self._CDa = np.hstack([C[6:9], D[6:9]])
+        self._CD = np.hstack([C, D])
         self._z = np.zeros(15)
         self._z_out = np.zeros(15)
 
@@ -175,14 +194,22 @@ class AdmittanceFilter(LeafSystem):
         self._external_force = self.DeclareVectorInputPort("external_force", 3)
         self._position_state = self.DeclareDiscreteState(BasicVector(p0))
         self._velocity_state = self.DeclareDiscreteState(np.zeros(3))
-        self._position_port = self.DeclareStateOutputPort(
-            "admittance_position", self._position_state
-        )
-        self._velocity_port = self.DeclareStateOutputPort(
-            "admittance_velocity", self._velocity_state
-        )
+        if law == "tracking":  # p_adm = p_d + e, v_adm = v_d + e': through from the inputs
+            self._position_port = self.DeclareVectorOutputPort(
+                "admittance_position", 3, lambda context, out: self._calc(context, out, 0)
+            )
+            self._velocity_port = self.DeclareVectorOutputPort(
+                "admittance_velocity", 3, lambda context, out: self._calc(context, out, 1)
+            )
+        else:  # the state itself
+            self._position_port = self.DeclareStateOutputPort(
+                "admittance_position", self._position_state
+            )
+            self._velocity_port = self.DeclareStateOutputPort(
+                "admittance_velocity", self._velocity_state
+            )
         self._acceleration_port = self.DeclareVectorOutputPort(
-            "admittance_acceleration", 3, self._calc_acceleration
+            "admittance_acceleration", 3, lambda context, out: self._calc(context, out, 2)
         )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._time_step, offset_sec=0.0, update=self._update
@@ -203,14 +230,15 @@ class AdmittanceFilter(LeafSystem):
         p[:] = x_next[0:3]
         v[:] = x_next[3:6]
 
-    def _calc_acceleration(self, context: Context, output: BasicVector) -> None:
+    def _calc(self, context: Context, output: BasicVector, block: int) -> None:
+        """Output block 0 (position), 1 (velocity) or 2 (acceleration) of y = C x + D u."""
         z = self._z_out
         z[0:3] = context.get_discrete_state(0).get_value()
         z[3:6] = context.get_discrete_state(1).get_value()
         z[6:9] = self._desired_position.Eval(context)
         z[9:12] = self._desired_velocity.Eval(context)
         z[12:15] = self._external_force.Eval(context)
-        output.SetFromVector(self._CDa.dot(z))
+        output.SetFromVector(self._CD[3 * block : 3 * block + 3].dot(z))
 
     # -- configuration ----------------------------------------------------------------------
 
@@ -225,7 +253,8 @@ class AdmittanceFilter(LeafSystem):
         return self._time_step
 
     def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Copies of (A, B, C, D): x = [p; v] (6), u = [p_d; v_d; F] (9), y = [p; v; a] (9)."""
+        """Copies of (A, B, C, D): x = [p; v] (thesis) or [e; e'] (tracking) (6),
+        u = [p_d; v_d; F] (9), y = [p_adm; v_adm; a] (9)."""
         return self._A.copy(), self._B.copy(), self._C.copy(), self._D.copy()
 
     def spectral_radius(self) -> float:
@@ -249,8 +278,8 @@ class AdmittanceFilter(LeafSystem):
         """The same law as Drake's C++ ``LinearSystem`` (no Python on the loop).
 
         Its single input is u = [p_d; v_d; F] (9) [m; m/s; N] and its single output
-        y = [p; v; a] (9) [m; m/s; m/s^2]; its time period is ``time_step``, its default
-        state [initial_position; 0]. Wire it with ``Multiplexer([3, 3, 3])`` /
+        y = [p_adm; v_adm; a] (9) [m; m/s; m/s^2]; its time period is ``time_step``, its
+        default state :meth:`initial_state`. Wire it with ``Multiplexer([3, 3, 3])`` /
         ``Demultiplexer([3, 3, 3])``; set another initial state with
         ``context.SetDiscreteState(filter.state_vector(p, v))``.
         """
@@ -259,18 +288,23 @@ class AdmittanceFilter(LeafSystem):
         return system
 
     def initial_state(self) -> np.ndarray:
-        """The state [p_0; 0] (6) [m; m/s] the filter starts from (:meth:`state_vector`)."""
+        """The state the filter starts from (:meth:`state_vector`): [p_0; 0] (6) [m; m/s] for
+        the thesis law, the zero offset for the tracking law."""
+        if self._law == "tracking":
+            return np.zeros(2 * _NUM_AXES)
         return self.state_vector(self._initial_position)
 
     @staticmethod
     def state_vector(position, velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
-        """x = [p; v] (6) [m; m/s], the state layout of :meth:`as_linear_system`."""
+        """x = [p; v] (6) [m; m/s], the state layout of :meth:`as_linear_system` (for the
+        tracking law the offset: p = e = p_adm - p_d, v = e')."""
         p = require_vector("position", position, _NUM_AXES)
         v = require_vector("velocity", velocity, _NUM_AXES)
         return np.concatenate([p, v])
 
     def set_initial_state(self, context: Context, position, velocity=(0.0, 0.0, 0.0)) -> None:
-        """Set (p, v) [m, m/s] in this system's ``context``."""
+        """Set the state (p, v) [m, m/s] in this system's ``context`` (tracking law: the
+        offset (e, e') from the desired motion)."""
         x = self.state_vector(position, velocity)
         if context.num_discrete_state_groups() != 2:
             raise ParameterError(

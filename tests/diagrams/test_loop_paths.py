@@ -98,3 +98,18 @@ def test_without_a_compiler_the_station_runs_the_python_loop(monkeypatch):
         station, _, fallback = _run("clamping", 0.5, "auto")
     assert isinstance(station.systems["controller"], CartesianPdController)
     _assert_same_logs(fallback, reference)
+
+
+@needs_compiler
+def test_tracking_law_follows_the_line_exactly_in_both_paths():
+    """The tracking law in error coordinates, kernel and Python: the same run, and with no
+    contact (the ideal world's estimate is ~1e-14 N) the admittance reference is the line,
+    through the velocity steps at its start and its end (0.254 m at 0.25 m/s, 0.5 s to 1.52 s)."""
+    overrides = ["admittance.law=tracking", "trajectory.speed=0.25"]
+    _, _, python = _run("move_to_position", 2.0, "off", overrides)
+    _, _, kernel = _run("move_to_position", 2.0, "on", overrides)
+    _assert_same_logs(python, kernel)
+    for logs in (python, kernel):
+        deviation = np.abs(logs["admittance_position"] - logs["desired_position"]).max()
+        assert deviation < 1e-9  # [m]
+        assert np.abs(np.diff(logs["desired_position"][:, 1])).max() > 0  # the line moved

@@ -23,8 +23,9 @@ ZERO3 = np.zeros(3)
 def run(filt, n, *, pd=None, vd=None, force=None, p0=None, v0=None):
     """Step ``filt`` n ticks in a Simulator; inputs per tick k are functions of k.
 
-    Returns p (n+1, 3), v (n+1, 3) and a (n, 3): x_k for k = 0..n and the a_k that the update at
-    t_k integrated.
+    Returns p (n+1, 3), v (n+1, 3) and a (n, 3): the outputs at t_k, k = 0..n (the state for the
+    thesis law, p_d + e and v_d + e' for the tracking law, from the inputs of tick k) and the a_k
+    that the update at t_k integrated.
     """
     ctx = filt.CreateDefaultContext()
     if p0 is not None:
@@ -45,6 +46,8 @@ def run(filt, n, *, pd=None, vd=None, force=None, p0=None, v0=None):
         V.append(filt.get_admittance_velocity_output_port().Eval(ctx))
         Acc.append(filt.get_admittance_acceleration_output_port().Eval(ctx))
         sim.AdvanceTo((k + 1) * H)
+    for port, fn in zip(ports, fns, strict=True):  # y_n from x_n and u_n, as every y_k
+        port.FixValue(ctx, fn(n))
     P.append(filt.get_admittance_position_output_port().Eval(ctx))
     V.append(filt.get_admittance_velocity_output_port().Eval(ctx))
     return np.array(P), np.array(V), np.array(Acc)
@@ -116,16 +119,24 @@ def test_matches_the_thesis_code_recursion(law):
     def force(i):
         return np.array([5.0 * math.sin(7.0 * i * H), 2.0 if i < 300 else 0.0, -1.0])
 
-    P, V, Acc = run(
-        AdmittanceFilter(M, B, K, law=law), n, pd=pd, vd=vd, force=force, p0=p_adm, v0=v_adm
-    )
+    if law == "thesis":  # the state is (p_adm, v_adm)
+        x0, v0 = p_adm, v_adm
+    else:  # the state is the offset (e, e') = (p_adm - p_d, v_adm - v_d)
+        x0, v0 = p_adm - pd(0), v_adm - vd(0)
+    P, V, Acc = run(AdmittanceFilter(M, B, K, law=law), n, pd=pd, vd=vd, force=force, p0=x0, v0=v0)
     p, v = p_adm.copy(), v_adm.copy()
+    e, de = p_adm - pd(0), v_adm - vd(0)
     for i in range(n):
-        damping_velocity = v - vd(i) if law == "tracking" else v
-        a = (force(i) - B * damping_velocity - K * (p - pd(i))) / M
+        if law == "thesis":  # a = M^-1 (F - B v - K (p - p_d)), on (p, v)
+            a = (force(i) - B * v - K * (p - pd(i))) / M
+            v = v + a * H
+            p = p + v * H
+        else:  # M e'' = F - B e' - K e, on (e, e'); p = p_d + e, v = v_d + e'
+            a = (force(i) - B * de - K * e) / M
+            de = de + a * H
+            e = e + de * H
+            p, v = pd(i + 1) + e, vd(i + 1) + de
         np.testing.assert_allclose(Acc[i], a, rtol=1e-12, atol=1e-12)
-        v = v + a * H
-        p = p + v * H
         np.testing.assert_allclose(V[i + 1], v, rtol=1e-12, atol=1e-13)
         np.testing.assert_allclose(P[i + 1], p, rtol=1e-12, atol=1e-13)
 
@@ -195,10 +206,11 @@ def test_zero_stiffness_stays_displaced_by_impulse_over_damping():
     np.testing.assert_allclose(V[-1], 0.0, atol=1e-9)
 
 
-def test_linear_system_and_leaf_system_give_identical_trajectories():
+@pytest.mark.parametrize("law", ["thesis", "tracking"])
+def test_linear_system_and_leaf_system_give_identical_trajectories(law):
     M, B, K = [2.0, 1.0, 3.0], [40.0, 5.0, 25.0], [800.0, 50.0, 0.0]
     p0 = np.array([0.447, 0.003, 0.431])
-    filt = AdmittanceFilter(M, B, K, law="tracking", initial_position=p0)
+    filt = AdmittanceFilter(M, B, K, law=law, initial_position=p0 if law == "thesis" else None)
     rng = np.random.default_rng(3)
     times = np.linspace(0.0, 1.0, 21)
     samples = rng.normal(size=(9, times.size))  # u = [p_d; v_d; F]
@@ -229,7 +241,8 @@ def test_linear_system_and_leaf_system_give_identical_trajectories():
     linear_y = logs[3].FindLog(ctx).data()
     assert leaf_y.shape == linear_y.shape and leaf_y.shape[1] >= 1000
     np.testing.assert_allclose(leaf_y, linear_y, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(linear_y[0:3, 0], p0)  # default state carried over
+    # The default state carried over: p_0 (thesis), or the start of the desired motion.
+    np.testing.assert_allclose(linear_y[0:3, 0], p0 if law == "thesis" else samples[0:3, 0])
 
 
 def test_spectral_radius_against_the_closed_form_condition():
@@ -252,15 +265,68 @@ def test_spectral_radius_against_the_closed_form_condition():
     assert not AdmittanceFilter(m, 100.0, 3.9e6).is_discretisation_stable(allow_marginal=True)
 
 
-def test_matrices_of_the_two_laws_differ_only_in_the_desired_velocity_column():
+def test_matrices_of_the_two_laws():
+    """Both laws share the dynamics (A, C); the thesis law's state is driven by p_d (K / M in
+    the acceleration), the tracking law's offset by the force alone, and its output adds p_d and
+    v_d to the offset."""
     A1, B1, C1, D1 = admittance_matrices(2.0, 30.0, 400.0, law="thesis")
     A2, B2, C2, D2 = admittance_matrices(2.0, 30.0, 400.0, law="tracking")
     np.testing.assert_array_equal(A1, A2)
     np.testing.assert_array_equal(C1, C2)
-    # d a / d v_d = B / M = 15 for tracking, 0 for thesis; v+ gets h times it, p+ h^2 times it.
-    np.testing.assert_allclose(D2[6:9, 3:6] - D1[6:9, 3:6], 15.0 * np.eye(3))
-    np.testing.assert_allclose(B2[3:6, 3:6] - B1[3:6, 3:6], 15.0 * H * np.eye(3))
-    np.testing.assert_allclose(B2[0:3, 3:6] - B1[0:3, 3:6], 15.0 * H * H * np.eye(3))
+    np.testing.assert_array_equal(B2[:, 6:9], B1[:, 6:9])  # the force: 1 / M, h and h^2 times
+    np.testing.assert_array_equal(B2[:, 0:6], 0.0)  # the offset does not see p_d or v_d
+    np.testing.assert_allclose(D1[6:9, 0:3], 200.0 * np.eye(3))  # K / M
+    np.testing.assert_array_equal(D1[0:6], 0.0)  # the thesis state is the output
+    np.testing.assert_array_equal(D2[0:6, 0:6], np.eye(6))  # p_adm = p_d + e, v_adm = v_d + e'
+    np.testing.assert_array_equal(D2[6:9, 0:6], 0.0)
+
+
+def _polyline():
+    """A desired motion with corners and velocity steps [m, s]: rest, 3 cm/s along -y, a corner
+    to 0.25 m/s along +x, a stop, 0.1 m/s diagonally, rest again."""
+    times = [0.0, 0.1, 0.4, 0.5, 0.6, 0.9, 1.0]
+    points = np.array(
+        [
+            [0.447, 0.003, 0.431],
+            [0.447, 0.003, 0.431],
+            [0.447, -0.006, 0.431],
+            [0.472, -0.006, 0.431],
+            [0.472, -0.006, 0.431],
+            [0.472 + 0.03 / np.sqrt(2), -0.006 - 0.03 / np.sqrt(2), 0.431],
+            [0.472 + 0.03 / np.sqrt(2), -0.006 - 0.03 / np.sqrt(2), 0.431],
+        ]
+    ).T
+    path = PiecewisePolynomial.FirstOrderHold(times, points)
+    velocity = path.derivative()
+    return (lambda k: path.value(k * H).ravel()), (lambda k: velocity.value(k * H).ravel())
+
+
+def test_tracking_reference_is_the_desired_motion_without_force():
+    """With no force the tracking law's reference is p_d exactly, through the corners and the
+    velocity steps; the thesis law lags by B v / K, and the same law with the desired
+    acceleration taken as zero (the state (p, v), eq. 6.1 before) leaves a transient at every
+    step."""
+    pd, vd = _polyline()
+    n = 1000
+    M, B, K = 2.0, 124.52, 3955.4  # the default design's gains [kg, N s/m, N/m]
+    P, V, _ = run(AdmittanceFilter(M, B, K, law="tracking"), n, pd=pd, vd=vd)
+    desired = np.array([pd(k) for k in range(n + 1)])
+    np.testing.assert_array_equal(P, desired)  # zero deviation, to the last bit
+    np.testing.assert_array_equal(V, np.array([vd(k) for k in range(n + 1)]))
+    P_thesis, _, _ = run(AdmittanceFilter(M, B, K, initial_position=pd(0)), n, pd=pd, vd=vd)
+    lag = np.abs(P_thesis - desired).max()
+    assert lag == pytest.approx(B * 0.25 / K, rel=0.1)  # 7.9 mm behind the 0.25 m/s segment
+    p, v, worst = pd(0).copy(), np.zeros(3), 0.0
+    for k in range(n):  # a = M^-1 (-B (v - v_d) - K (p - p_d)) on the reference itself
+        v = v + (-B * (v - vd(k)) - K * (p - pd(k))) / M * H
+        p = p + v * H
+        worst = max(worst, float(np.abs(p - pd(k + 1)).max()))
+    assert worst > 2e-3  # [m]: the transient the error coordinates remove (measured 2.54 mm)
+
+
+def test_tracking_law_takes_no_initial_position():
+    with pytest.raises(HrisafeError, match="initial_position"):
+        AdmittanceFilter(2.0, 30.0, 400.0, law="tracking", initial_position=[0.4, 0.0, 0.4])
 
 
 @pytest.mark.parametrize(
