@@ -36,10 +36,13 @@ change, and re-run at full length when a shortened run is inconclusive:
 * ``clamping`` ends :data:`CLAMP_TAIL` after the stop the reduced model predicts (after the
   latched hold the force can only relax); inconclusive if Drake did not stop or the peak falls in
   the last :data:`metrics.SETTLING_HOLD` of the run. A design whose force never reaches the stop
-  runs the scenario's full duration.
+  runs its full length.
 * ``move_to_position`` and ``collision`` run the whole path and end :data:`MOVE_TAIL` /
-  :data:`COLLISION_TAIL` after the motion (the scenarios keep 3 s); ``move_to_position`` is
-  inconclusive if it has not settled by then.
+  :data:`COLLISION_TAIL` after the motion; ``move_to_position`` is inconclusive if it has not
+  settled by then.
+* The full length follows the task at any speed (:func:`full_duration`: the motion, path length
+  / speed after its start, then :data:`FULL_TAIL`; at least the scenario's own duration), so
+  no run, shortened or full, ends before the line does.
 
 Runs go to ``out_dir/runs/<scenario>/`` (``run_scenario``'s own writer), in parallel worker
 processes when ``workers > 1`` (Drake's Python systems hold the GIL).
@@ -81,13 +84,17 @@ MIN_CLAMP_GAP = 1e-5
 TRANSIENT_WINDOW = 0.2
 #: Log period of the clamping run [s]: 1 ms, so the stop timing is resolved to one sample.
 CLAMP_LOG_PERIOD = 1e-3
+#: Simulated time a full-length run keeps after the end of the motion, at any speed [s]: what
+#: the built-in scenarios' 12 s leave after the thesis's 0.254 m at 3 cm/s from 0.5 s (3.03 s),
+#: room for the settling and the stop's aftermath that the shortened runs' tails bound.
+FULL_TAIL = 3.0
 
 
 @dc.dataclass
 class _Job:
     scenario: str
     config: ScenarioConfig  # the design applied, face placed, run length set
-    full_duration: float  # [s] the scenario's own
+    full_duration: float  # [s] the run's full length (full_duration)
     limit: float | None  # [N] limit of the body force
     out_dir: str | None
 
@@ -103,6 +110,13 @@ def _motion_end(cfg: ScenarioConfig) -> float:
     return t.start_time + float(np.linalg.norm(np.subtract(t.goal, t.start))) / t.speed
 
 
+def full_duration(cfg: ScenarioConfig) -> float:
+    """A verification run's full length [s]: the task's, its motion (start time + path length /
+    speed) and :data:`FULL_TAIL` after it, and never less than the scenario's own duration; so a
+    slow motion is never cut off mid-line (0.02 m/s needs 13.2 s for the thesis's path)."""
+    return max(float(cfg.duration), _motion_end(cfg) + FULL_TAIL)
+
+
 def scenario_config(
     design: gd.GainDesign,
     scenario: str,
@@ -111,7 +125,8 @@ def scenario_config(
     clamp_position: float | None = None,
     collision_position: float | None = None,
 ) -> ScenarioConfig:
-    """The built-in ``scenario`` as the verification runs it, at the scenario's full length.
+    """The built-in ``scenario`` as the verification runs it, at its full length
+    (:func:`full_duration`: the whole motion and its aftermath, at any speed).
 
     :meth:`GainDesign.apply_to` (gains, region, stop, the disturbance push, of magnitude
     ``disturbance`` if given), and the body's face placed as the design assumed (module
@@ -128,7 +143,7 @@ def scenario_config(
         cfg = place_face(cfg, coll + rest)  # ahead of the tool's rest position
     elif scenario == "clamping":
         cfg = dc.replace(place_face(cfg, max(clamp, MIN_CLAMP_GAP)), log_period=CLAMP_LOG_PERIOD)
-    return cfg
+    return dc.replace(cfg, duration=full_duration(cfg))
 
 
 def _shortened(design: gd.GainDesign, name: str, cfg: ScenarioConfig, clamp: float) -> float:
@@ -140,7 +155,7 @@ def _shortened(design: gd.GainDesign, name: str, cfg: ScenarioConfig, clamp: flo
         return t_end + COLLISION_TAIL
     t_stop = predicted_stop_time(design, clamp)
     if t_stop is None:
-        return float(cfg.duration)
+        return full_duration(cfg)
     return cfg.trajectory.start_time + t_stop + CLAMP_TAIL
 
 

@@ -163,3 +163,50 @@ def test_a_shortened_run_that_has_not_settled_is_rerun_at_full_length(design):
     c1 = (dy0 - s2 * y0) / (s1 - s2)  # amplitude of the slow mode [m]
     t_2 = math.log(abs(c1) / (0.02 * abs(y0))) / -s1
     assert run["settling_time_2pct_s"] == pytest.approx(t_2, rel=0.15)
+
+
+@pytest.mark.parametrize("speed", [0.01, 0.02, 0.25])
+def test_runs_follow_the_task_at_any_speed(speed):
+    """Every verification run lasts past the end of its motion (start time + path / speed) by
+    its tail: the settling of move_to_position, the collision's aftermath, and a full length
+    with FULL_TAIL after the motion; at 0.02 m/s the thesis's 0.254 m takes to 13.2 s, past the
+    scenarios' 12 s."""
+    design = gd.design_gains(gd.DesignSpec(speed=speed))
+    spec = design.spec
+    jobs = vr.make_jobs(
+        design, vr.SCENARIOS, None, design.disturbance, spec.clamp_position,
+        spec.collision_position, {}, shorten=True,
+    )  # fmt: skip
+    end = 0.5 + 0.254 / speed  # [s] the scenarios' start time + the thesis's path / speed
+    tails = {"move_to_position": vp.MOVE_TAIL, "collision": vr.COLLISION_TAIL}
+    for job in jobs:
+        assert job.full_duration == pytest.approx(max(12.0, end + vr.FULL_TAIL), abs=1e-3)
+        if job.scenario in tails:
+            assert job.duration == pytest.approx(end + tails[job.scenario], abs=1e-3)
+        assert job.duration <= job.full_duration <= 120.0  # --force is never needed
+
+
+@pytest.mark.slow
+def test_at_2_cm_s_the_goal_error_is_taken_after_the_line_ends():
+    """0.02 m/s: the line ends at 13.2 s; the run lasts past it and its goal error is the settled
+    one, without the ramp lag it would read mid-motion; the one verdict agrees."""
+    from hrisafe.analysis.assessment import RunEvidence, run_checks
+
+    design = gd.design_gains(gd.DesignSpec(speed=0.02))
+    v = vf.verify_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=1)
+    run = v.verified["runs"]["move_to_position"]
+    end = 0.5 + 0.254 / 0.02
+    assert run["sim_time_s"] >= end + vp.MOVE_TAIL - 1e-9
+    # Settled at the goal: the series-spring offset of the 2 N disturbance push, F_d (1/K + 1/Kp)
+    # (as at 3 cm/s); mid-motion the thesis law's ramp lag B v / K would come on top of it.
+    K = design.stiffness[1]
+    offset, lag = 2.0 * (1 / K + 1 / KP), design.damping[1] * 0.02 / K  # [m]
+    assert run["goal_error_m"] == pytest.approx(offset, rel=0.06)
+    assert run["steady_error_m"] >= offset + 0.9 * lag
+    cfg = load_scenario("move_to_position", overrides=["trajectory.speed=0.02"])
+    summary = {"sim_time_s": run["sim_time_s"], "scenario": "move_to_position"}
+    lasted = [
+        c for c in run_checks(RunEvidence("move_to_position", summary, cfg, in_design=True))
+        if "past the end of the motion" in c.what
+    ]  # fmt: skip
+    assert len(lasted) == 1 and lasted[0].passed
