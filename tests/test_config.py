@@ -260,3 +260,19 @@ def test_schema_check_handles_sections_a_new_engineer_may_add():
         checked_mapping(World, {"offsets": 3}, "world.")
     with pytest.raises(ConfigError, match=r"world\.seed must be an integer; got 'x'"):
         checked_mapping(World, {"seed": "x"}, "world.")
+
+
+def test_the_torque_signals_noise_and_bias_have_one_place(tmp_path):
+    """estimator.noise_std / estimator.bias duplicated sensing.*: the sensing section is the
+    one place; an old file is refused with the new key named and where it was written."""
+    cfg = load_scenario(
+        "static_push", overrides=["sensing.torque_noise_std=0.05", "sensing.torque_bias=0.1"]
+    )
+    assert cfg.sensing.torque_noise_std == 0.05 and cfg.sensing.torque_bias == [0.1] * 7
+    assert not hasattr(cfg.estimator, "noise_std") and not hasattr(cfg.estimator, "bias")
+    old = tmp_path / "old.yaml"
+    old.write_text("estimator:\n  gain: 200.0\n  noise_std: 0.05\n")
+    with pytest.raises(ConfigError, match="estimator.noise_std is now sensing.torque_noise_std"):
+        load_scenario("static_push", config_file=old)
+    with pytest.raises(ConfigError, match="estimator.bias is now sensing.torque_bias"):
+        load_scenario("static_push", overrides=["estimator.bias=[0.1, 0, 0, 0, 0, 0, 0]"])

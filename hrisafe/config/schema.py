@@ -14,6 +14,14 @@ import yaml
 
 from hrisafe.errors import ConfigError, UnknownNameError
 
+#: Keys that moved, old dotted key -> the one that replaces it: an old file gets an error that
+#: names the new key instead of an unknown-key list. The torque signal's imperfections are the
+#: sensing section's (what the arm measures), not the estimator's.
+MOVED_KEYS = {
+    "estimator.noise_std": "sensing.torque_noise_std",
+    "estimator.bias": "sensing.torque_bias",
+}
+
 
 def checked_mapping(schema, data, prefix: str) -> dict:
     """``data`` checked against the dataclass ``schema``: known keys, values of the right type.
@@ -33,6 +41,13 @@ def checked_mapping(schema, data, prefix: str) -> dict:
     out = {}
     for key, value in data.items():
         path = f"{prefix}{key}"
+        if key not in hints and path in MOVED_KEYS:
+            raise ConfigError(
+                f"{path} is now {MOVED_KEYS[path]} (the joint torque sensors' imperfections "
+                f"live in the sensing section, one place for them): rename the key; got "
+                f"{path}: {value!r}",
+                key=path,
+            )
         if key not in hints:
             raise UnknownNameError(f"config key in {section}", str(key), hints, key=path)
         out[key] = _checked_value(path, hints[key], value, getattr(defaults, key))

@@ -262,15 +262,14 @@ class EstimatorConfig:
     """Generalised-momentum observer and the imperfections of the joint torque signals."""
 
     gain: float = 200.0  # [1/s] observer bandwidth
-    noise_std: float = 0.0  # [N m] white noise on the joint torque signal
-    bias: list[float] = dc.field(default_factory=lambda: [0.0] * 7)  # [N m] per joint
     cutoff_hz: float = 0.0  # [Hz] first-order low-pass on the force; 0: none
     deadband: float = 0.0  # [N] forces below this magnitude read as zero
+    # The torque signal's noise and bias are the sensors' (sensing.torque_noise_std,
+    # sensing.torque_bias): what the arm measures, not what the estimator does.
 
     def validate(self, key: str = "estimator") -> None:
         require_positive(f"{key}.gain", self.gain)
-        require_vector(f"{key}.bias", self.bias, 7)
-        for name in ("noise_std", "cutoff_hz", "deadband"):
+        for name in ("cutoff_hz", "deadband"):
             require_positive(f"{key}.{name}", getattr(self, name), allow_zero=True)
 
 

@@ -185,8 +185,6 @@ def estimator_settings(cfg: ScenarioConfig) -> dict:
     e = cfg.estimator
     return dict(
         gain=e.gain,
-        noise_std=e.noise_std,
-        bias=e.bias,
         cutoff_hz=e.cutoff_hz,
         deadband=e.deadband,
         seed=cfg.seed,

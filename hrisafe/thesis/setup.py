@@ -132,10 +132,10 @@ def base_overrides(name: str) -> list[str]:
         f"safety.stop_threshold={FORCE_LIMIT}",
         "safety.stop=false",
         "estimator.gain=200.0",
-        "estimator.noise_std=0.0",
         "estimator.cutoff_hz=0.0",
         "estimator.deadband=0.0",
-        "estimator.bias=[0,0,0,0,0,0,0]",
+        "sensing.torque_noise_std=0.0",
+        "sensing.torque_bias=[0,0,0,0,0,0,0]",
     ]
 
 

@@ -46,7 +46,13 @@ CASES = [
     (["simulate", "static_push", "--set", "trajectory.goal=[2, 0, 0.4]"], "trajectory.goal"),
     (["simulate", "static_push", "--set", "trajectory.speed=0.6"], "trajectory.speed"),
     (["simulate", "static_push", "--set", "joint_admittance.joint=9"], "joint_admittance.joint"),
-    (["simulate", "static_push", "--set", "estimator.bias=[0, 0, 0]"], "estimator.bias"),
+    (["simulate", "static_push", "--set", "sensing.torque_bias=[0, 0, 0]"], "sensing.torque_bias"),
+    # The torque signal's noise and bias moved to the sensing section: the message names it.
+    (["simulate", "static_push", "--set", "estimator.bias=0.1"], "is now sensing.torque_bias"),
+    (
+        ["simulate", "static_push", "--set", "estimator.noise_std=0.1"],
+        "is now sensing.torque_noise_std",
+    ),
     (["simulate", "static_push", "--set", "push.profile=punch"], "push.profile"),
     (["simulate", "static_push", "--set", "name=../elsewhere"], "name"),
     (["simulate", "static_push", "--set", "log_period=0"], "log_period"),
