@@ -18,7 +18,6 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import (
     ConstantVectorSource,
     Demultiplexer,
-    MatrixGain,
     Multiplexer,
     SymbolicVectorSystem,
     TrajectorySource,
@@ -35,10 +34,10 @@ from hrisafe.diagrams.station_parts import (
     Station,
     estimator_settings,
     log_signal,
+    log_tool_position,
     make_estimator,
     measured_state,
     measured_torque,
-    selector,
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import NUM_JOINTS, TOOL_TIP_OFFSET
@@ -47,7 +46,6 @@ from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGai
 from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
 from hrisafe.systems.human_push import HumanPush
 from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings, loop_parameters
-from hrisafe.systems.robot_sample import SAMPLE
 from hrisafe.systems.trajectories import cartesian_line
 from hrisafe.thesis.constants import TIME_STEP
 
@@ -320,9 +318,7 @@ def wire_cartesian(
     builder.Connect(traj.get_output_port(), desired.get_input_port(0))
     log_signal(builder, station, "desired_position", desired.get_output_port(0))
     log_signal(builder, station, "admittance_position", loop.admittance_position)
-    p_WE = builder.AddNamedSystem("actual_position", MatrixGain(selector(SAMPLE.p_WE, SAMPLE.size)))
-    builder.Connect(loop.robot_sample, p_WE.get_input_port())
-    log_signal(builder, station, "actual_position", p_WE.get_output_port())
+    log_tool_position(builder, station, loop.robot_sample)
     log_signal(builder, station, "estimated_force", force_hat)
     log_signal(builder, station, "estimated_joint_torque", loop.external_joint_torque)
     log_signal(builder, station, "joint_torque", loop.joint_torque)

@@ -13,7 +13,6 @@ from pydrake.systems.controllers import JointStiffnessController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource,
-    MatrixGain,
     TrajectorySource,
     ZeroOrderHold,
 )
@@ -22,14 +21,14 @@ from pydrake.trajectories import PiecewisePolynomial
 from hrisafe.diagrams.station_parts import (
     Station,
     log_signal,
+    log_tool_position,
     make_estimator,
     measured_state,
     measured_torque,
-    selector,
 )
 from hrisafe.models.gen3 import NUM_JOINTS, make_gen3_plant
 from hrisafe.systems.joint_admittance_controller import JointAdmittanceController
-from hrisafe.systems.robot_sample import SAMPLE, RobotSampler
+from hrisafe.systems.robot_sample import RobotSampler
 from hrisafe.thesis.constants import TIME_STEP
 
 #: Joint task: gains of Drake's JointStiffnessController [N m/rad] and [N m s/rad].
@@ -108,11 +107,9 @@ def wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
         estimator=estimator,
         push_torque=torque,
     )
-    p_WE = builder.AddNamedSystem("actual_position", MatrixGain(selector(SAMPLE.p_WE, SAMPLE.size)))
-    builder.Connect(sampler.GetOutputPort("robot_sample"), p_WE.get_input_port())
     start = builder.AddNamedSystem("desired_position", ConstantVectorSource(station.start_position))
     log_signal(builder, station, "desired_position", start.get_output_port())
-    log_signal(builder, station, "actual_position", p_WE.get_output_port())
+    log_tool_position(builder, station, sampler.GetOutputPort("robot_sample"))
     log_signal(builder, station, "estimated_force", estimator.GetOutputPort("external_force"))
     log_signal(
         builder, station, "estimated_joint_torque", estimator.GetOutputPort("external_joint_torque")

@@ -97,6 +97,16 @@ def measured_signal(
     return out
 
 
+def exact_state(sensing: SensingConfig) -> bool:
+    """Whether the measured joint state is the plant's state itself (no latency, exact
+    encoders, no dropped samples): :func:`measured_signal` then adds nothing."""
+    return (
+        sensing.latency_steps == 0
+        and encoder_sensor(sensing) is None
+        and (sensing.drop_rate == 0.0)
+    )
+
+
 def encoder_sensor(sensing: SensingConfig) -> dict | None:
     """Sensor keywords of the joint state [q; v]: q quantized to the encoder resolution."""
     if sensing.encoder_resolution <= 0.0:

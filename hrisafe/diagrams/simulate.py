@@ -39,6 +39,7 @@ from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.diagrams.schedule_plots import schedule_summary
 from hrisafe.diagrams.station import build_station
+from hrisafe.diagrams.station_parts import true_flange_positions
 from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.contact_classification import classify_contact
@@ -156,6 +157,8 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
         visualizer.StopRecording()
         visualizer.PublishRecording()
     log = _collect(station, context)
+    if "measured_position" in log:  # imperfect sensing: the true flange position, from the state
+        log["actual_position"] = true_flange_positions(station, log["robot_state"])
     if message is not None:
         full = log["time"].size
         log = _truncate_at_nonfinite(log)

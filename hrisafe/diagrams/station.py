@@ -47,7 +47,10 @@ its input holds just before the updates at t):
 ==============================  ====  ==============================================
 ``desired_position``            3     trajectory p_d [m]
 ``admittance_position``         3     admittance reference p_adm [m]
-``actual_position``             3     flange p_WE [m], from the bus (sampled at t - dt)
+``actual_position``             3     flange p_WE [m], the truth (of ``robot_state``)
+``measured_position``           3     flange p_WE [m] as the controllers measured it (the
+                                      bus's), when the sensing changes the state (latency,
+                                      encoders, drops)
 ``contact_force``               3     ground-truth force on the tool, W [N]
 ``estimated_force``             3     estimator's force on the tool, W [N]
 ``joint_torque``                7     torque command [N m]

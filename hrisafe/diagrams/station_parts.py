@@ -12,7 +12,13 @@ import numpy as np
 from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import Adder, ConstantVectorSource, Multiplexer, VectorLogSink
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    MatrixGain,
+    Multiplexer,
+    VectorLogSink,
+)
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.human import Human
@@ -20,12 +26,14 @@ from hrisafe.diagrams.placement import DEFAULT_APPROACH
 from hrisafe.diagrams.sensing import (
     add_joint_friction,
     encoder_sensor,
+    exact_state,
     measured_signal,
     torque_sensor,
 )
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import NUM_JOINTS, Gen3
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
+from hrisafe.systems.robot_sample import SAMPLE
 from hrisafe.thesis.constants import TIME_STEP
 
 
@@ -214,6 +222,35 @@ def measured_torque(
         seed=cfg.seed,
         time_step=TIME_STEP,
     )
+
+
+def log_tool_position(builder: DiagramBuilder, station: Station, bus: OutputPort) -> None:
+    """Log the flange position p_WE [m]: ``actual_position`` is the truth, what the plots and
+    the metrics use; with sensing that changes the measured state (latency, encoders, drops)
+    the bus's own position, what the controllers saw, is logged as ``measured_position``.
+
+    The bus holds the state the loop sampled, which a logger sees at the same instant as the
+    plant's state (``robot_state``). With exact sensing that is the true state, so the bus's
+    position is the truth; otherwise the truth is computed from the logged ``robot_state`` after
+    the run (:func:`true_flange_positions`), so nothing is added to the loop.
+    """
+    name = "actual_position" if exact_state(station.config.sensing) else "measured_position"
+    p_WE = builder.AddNamedSystem(name, MatrixGain(selector(SAMPLE.p_WE, SAMPLE.size)))
+    builder.Connect(bus, p_WE.get_input_port())
+    log_signal(builder, station, name, p_WE.get_output_port())
+
+
+def true_flange_positions(station: Station, states: np.ndarray) -> np.ndarray:
+    """p_WE [m] (N, 3) of the arm's logged true states [q; v] (N, 14), from the station's plant."""
+    plant, gen3 = station.plant, station.gen3
+    context = plant.CreateDefaultContext()
+    out = np.empty((len(states), 3))
+    for i, x in enumerate(states):
+        plant.SetPositions(context, gen3.model_instance, x[:NUM_JOINTS])
+        out[i] = plant.CalcRelativeTransform(
+            context, plant.world_frame(), gen3.end_effector_frame
+        ).translation()
+    return out
 
 
 def selector(rows: slice, size: int) -> np.ndarray:
