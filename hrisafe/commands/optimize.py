@@ -115,6 +115,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", action="store_true", help="print design.json to stdout only (no progress)"
     )
     parser.add_argument(
+        "--fronts",
+        action="store_true",
+        help="also re-solve along the precision fronts (force limit, tolerated latency, "
+        "tolerated torque bias and noise) and verify their gains in Drake's move_to_position; "
+        "fronts.png, design.json fronts",
+    )
+    parser.add_argument(
+        "--neighbours",
+        action="store_true",
+        help="also run the design and its neighbours (K x 0.8/1.25, B x 0.8/1.25) in the nominal "
+        "and the worst world in Drake (30 runs) and say whether one dominates it; design.json "
+        "neighbours",
+    )
+    parser.add_argument(
         "--no-verify",
         action="store_true",
         help="skip the Drake verification runs (design.json's verified is then null)",
@@ -321,6 +335,7 @@ def _run(args, spec, out: Path, say, pool) -> int:
         if skipped:
             record["notes"].append(skipped)
         runs = verification.runs if verification is not None else ()
+        record.update(_optional_studies(args, design, tmp, pool, say))
         record["assessment"] = assess(record, runs).to_dict()
         text = design_io.write_design_files(tmp, design, record, extra["pareto"])
         save_figure(pareto_figure(extra["pareto"], extra["limit"]), tmp / "pareto.png", dpi=110)
@@ -340,6 +355,34 @@ def _run(args, spec, out: Path, say, pool) -> int:
         )
         return 1
     return 0
+
+
+def _optional_studies(args, design, folder: Path, pool, say) -> dict:
+    """``--fronts`` and ``--neighbours``: their design.json entries (fronts.png written)."""
+    from hrisafe.io import save_figure
+
+    out: dict = {}
+    if args.fronts:
+        from hrisafe.optimization import fronts
+
+        say("fronts: re-solving along the force limit, latency and estimate error")
+        found = fronts.design_fronts(design.spec)
+        if not args.no_verify:
+            fronts.verify_fronts(found, pool=pool, workers=VERIFY_WORKERS)
+        out["fronts"] = fronts.front_records(design.spec, found)
+        save_figure(fronts.fronts_figure(out["fronts"]), folder / "fronts.png", dpi=110)
+        for axis, rec in out["fronts"].items():
+            if rec["flat_reason"]:
+                say(f"front {axis}: {rec['flat_reason']}")
+    if args.neighbours:
+        from hrisafe.optimization import neighbours
+
+        say("neighbours: the design and K x 0.8/1.25, B x 0.8/1.25 in the nominal and worst world")
+        rows = neighbours.neighbour_table(design, pool=pool, workers=VERIFY_WORKERS)
+        out["neighbours"] = neighbours.neighbour_record(rows)
+        who = out["neighbours"]["dominated_by"]
+        say("neighbours: " + (f"dominated by {', '.join(who)}" if who else "none dominates"))
+    return out
 
 
 def _gains(design) -> tuple:

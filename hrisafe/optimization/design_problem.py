@@ -272,7 +272,7 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
             disturbance=loop.disturbance,
             estimator_gain=loop.estimator_gain,
             dt=loop.dt,
-        )
+        ).scaled(**(spec.robust_overrides or {}))
         loop = loop.replace(
             human_stiffness=loop.human_stiffness * robust.stiffness_scale,
             human_mass=loop.human_mass * robust.mass_scale,

@@ -27,6 +27,8 @@ MASS_BOUNDS = (0.5, 10.0)  # [kg]
 SPEED_BOUNDS = (0.005, 0.25)  # [m/s]
 #: The uncertainty set a design must hold over unless the request names another (or None).
 DEFAULT_UNCERTAINTY = "gen3_realistic"
+#: Keys of ``DesignSpec.robust_overrides`` (``RobustBounds.scaled``'s arguments).
+ROBUST_OVERRIDES = ("latency_steps", "estimate_error_scale")
 #: Lowest stop threshold without an uncertainty set [N]. ASSUMPTION: above F_d and the IFA's
 #: 5 N band, so the disturbance and noise cannot trip it.
 NOMINAL_MIN_THRESHOLD = 10.0
@@ -56,6 +58,8 @@ class DesignSpec:
             hold over (a built-in name or a YAML file; :mod:`hrisafe.analysis.uncertainty`);
             None designs for the nominal world only.
         max_error: largest admissible worst position error [m]; None: the path's length.
+        robust_overrides: changes to the set's bounds (``latency_steps`` [samples],
+            ``estimate_error_scale`` [-] on the torque bias and noise), for robustness fronts.
         disturbance: constant force on the tool |F_d| [N] (ASSUMPTION, 2 N).
         clamp_position: where along the path the body meets the tool in clamping [m].
         collision_position: distance [m] from the tool's rest position at the start (offset
@@ -82,6 +86,7 @@ class DesignSpec:
     min_stop_threshold: float | None = None
     uncertainty: str | None = DEFAULT_UNCERTAINTY
     max_error: float | None = None
+    robust_overrides: dict | None = None
     disturbance: float = rm.DEFAULT_DISTURBANCE
     clamp_position: float = 0.0
     collision_position: float = 0.5 * rm.PATH_LENGTH
@@ -118,6 +123,9 @@ class DesignSpec:
             require_positive("min_stop_threshold", self.min_stop_threshold)
         if self.max_error is not None:
             require_positive("max_error", self.max_error)
+        unknown = set(self.robust_overrides or {}) - set(ROBUST_OVERRIDES)
+        if unknown:
+            raise UnknownNameError("robust_overrides key", sorted(unknown)[0], ROBUST_OVERRIDES)
         if self.uncertainty is not None and not str(self.uncertainty):
             raise ParameterError("uncertainty must name a set or a YAML file; got ''")
         if self.stop_threshold is not None:

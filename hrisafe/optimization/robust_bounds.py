@@ -52,6 +52,9 @@ OVERSHOOT_SIGMAS = 3.0
 #: per independent sample; a 12 s run at the observer's 5 ms correlation holds ~2,400 of them.
 FLOOR_SIGMAS = 4.5
 
+#: The floor's terms that come from the torque sensors (scaled by ``RobustBounds.scaled``).
+SENSOR_FLOOR_PARTS = ("bias", "noise")
+
 #: Which set keys each bound reads (the sensing chain's and the estimator's own both count).
 LATENCY_KEYS = ("sensing.latency_steps",)
 BIAS_KEYS = ("sensing.torque_bias", "estimator.bias")
@@ -134,6 +137,26 @@ class RobustBounds:
         """
         late = rate * self.latency_steps * self.dt
         return late + self.bias_axis + OVERSHOOT_SIGMAS * self.noise_axis
+
+    def scaled(
+        self, latency_steps: int | None = None, estimate_error_scale: float = 1.0
+    ) -> RobustBounds:
+        """These bounds with another latency [samples] and the torque sensors' bias and noise
+        scaled by ``estimate_error_scale`` [-] (what a robustness front sweeps)."""
+        require_positive("estimate_error_scale", estimate_error_scale, allow_zero=True)
+        parts = dict(self.floor_parts)
+        for key in SENSOR_FLOOR_PARTS:
+            parts[key] = estimate_error_scale * parts.get(key, 0.0)
+        latency = self.latency_steps if latency_steps is None else int(latency_steps)
+        require_positive("latency_steps", latency, allow_zero=True)
+        return dc.replace(
+            self,
+            latency_steps=latency,
+            bias_axis=estimate_error_scale * self.bias_axis,
+            noise_axis=estimate_error_scale * self.noise_axis,
+            floor=float(sum(parts.values())),
+            floor_parts=parts,
+        )
 
     def summary(self) -> dict:
         """JSON-ready record (design.json ``robustness``)."""

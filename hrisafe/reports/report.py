@@ -74,6 +74,10 @@ from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
 from hrisafe.reports.iso_pages import ANNEX_A, ISO_ASSESSMENT, add_annex_a_page, add_iso_pages
+from hrisafe.reports.robust_pages import (
+    add_robustness_page,
+    add_threshold_window,
+)
 from hrisafe.reports.run_pages import (
     FORCES_HEIGHT,
     JOINT_TASK_HEIGHT,
@@ -205,6 +209,8 @@ def build_report(
     if design is not None:
         add_gain_design_pages(doc, design)
         add_certificates_page(doc, design)
+        add_threshold_window(doc, design)
+        add_robustness_page(doc, design)
     for run, title in zip(runs, run_titles(runs), strict=True):
         add_run_pages(doc, run, title)
     if runs:

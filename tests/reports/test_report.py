@@ -273,3 +273,30 @@ def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
         f"{verdict}  run clamping: peak body-region force {fmt(s['peak_body_force_N'], 'N')} "
         f"within the force limit {fmt(35.0, 'N')}"
     ) in first.replace("\n", " ")
+
+
+def test_fronts_and_neighbours_get_their_page_with_the_json_figures(design_dir, tmp_path):
+    # optimize --fronts / --neighbours add design.json entries; the report lays them out as
+    # written (numbers through the shared formatter) and says who dominates.
+    folder = tmp_path / "design"
+    shutil.copytree(design_dir, folder)
+    record = json.loads((folder / "design.json").read_text())
+    point = {"axis": "latency_steps", "stiffness": 3955.4, "damping": 124.52}
+    point |= {"stop_threshold": 29.8, "predicted_error_m": 3.1e-3, "verified_error_m": 3.3e-3}
+    points = [{**point, "value": v, "infeasible": None} for v in (0.0, 2.0)]
+    record["fronts"] = {
+        "latency_steps": {"label": "latency", "points": points, "flat_reason": "flat: held"}
+    }
+    row = {"name": "design", "stiffness": 3955.4, "damping": 124.52, "world": "nominal"}
+    row |= {"error_m": 3.2864e-3, "clamping_N": 32.04, "collision_N": 2.567}
+    row |= {"false_stop": False, "diverged": False, "within": True}
+    record["neighbours"] = {"rows": [row], "dominated_by": [], "worlds": ["nominal"]}
+    (folder / "design.json").write_text(json.dumps(record))
+    design = load_design(folder)
+    out = tmp_path / "report.pdf"
+    result = build_report(out, design, [load_run(p) for p in design.run_dirs])
+    assert "Robustness: fronts and neighbours" in result.page_titles
+    text = "\n".join(p.extract_text() for p in pypdf.PdfReader(out).pages)
+    assert "flat: held" in text and "none dominates" in text
+    assert fmt(1e3 * row["error_m"]) in text and fmt(row["clamping_N"]) in text
+    assert f"false-stop floor {fmt(record['robustness']['floor_N'], 'N')}" in text

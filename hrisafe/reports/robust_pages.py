@@ -1,0 +1,81 @@
+"""The design's robustness on the report: the stop threshold's window over the uncertainty set,
+the precision fronts and the neighbour-dominance table (when ``optimize --fronts`` /
+``--neighbours`` computed them). Everything is read from ``design.json``."""
+
+from __future__ import annotations
+
+from hrisafe.optimization.fronts import draw_fronts
+from hrisafe.reports.document import Document
+from hrisafe.reports.formatting import fmt
+from hrisafe.reports.inputs import DesignFolder
+
+#: Page title of the fronts and neighbours.
+ROBUSTNESS = "Robustness: fronts and neighbours"
+
+
+def add_threshold_window(doc: Document, design: DesignFolder) -> None:
+    """The stop threshold between the false-stop floor and the limit minus the worst overshoot."""
+    d = design.design
+    r = d.get("robustness")
+    if not r:
+        return
+    doc.heading(f"Stop threshold over {r['set_name']} (design.json robustness)", size=10)
+    parts = ", ".join(f"{k} {fmt(v, 'N')}" for k, v in r["floor_parts"].items())
+    doc.key_values(
+        [
+            ("false-stop floor", f"{fmt(r['floor_N'], 'N')} ({parts}, + unmodelled mass x accel.)"),
+            ("stop threshold", fmt(d.get("stop_threshold_N"), "N")),
+            (
+                "worst overshoot",
+                f"{fmt(r['overshoot_N'], 'N')} ({r['latency_steps']} samples of latency, bias "
+                f"{fmt(r['bias_axis'], 'N')}, {r['overshoot_sigmas']:g} x noise "
+                f"{fmt(r['noise_axis'], 'N')})",
+            ),
+            ("region bands", f"k_H x {r['stiffness_scale']:g}, m_H x {r['mass_scale']:g}"),
+        ],
+        size=7,
+    )
+
+
+def add_robustness_page(doc: Document, design: DesignFolder) -> None:
+    """The fronts and the neighbour table, on their own page (only when design.json has them)."""
+    d = design.design
+    fronts, neighbours = d.get("fronts"), d.get("neighbours")
+    if not fronts and not neighbours:
+        return
+    doc.new_page(ROBUSTNESS)
+    if fronts:
+        doc.paragraph(
+            "Precision fronts: the request re-solved along each axis (design.json fronts); "
+            "predicted worst error beside Drake's move_to_position; dotted: infeasible.",
+            size=8.5,
+        )
+        doc.figure(190.0, lambda sub: draw_fronts(sub, fronts))
+        for axis, rec in fronts.items():
+            if rec["flat_reason"]:
+                doc.paragraph(f"- {axis}: {rec['flat_reason']}", size=7.5)
+    if neighbours:
+        doc.heading("Neighbour dominance (full Drake; design.json neighbours)", size=10)
+        doc.table(
+            ("gains", "K [N/m]", "B [N s/m]", "world", "error [mm]", "clamp [N]", "coll [N]", "ok"),
+            [
+                (
+                    r["name"],
+                    fmt(r["stiffness"]),
+                    fmt(r["damping"]),
+                    r["world"],
+                    fmt(1e3 * r["error_m"]),
+                    fmt(r["clamping_N"]),
+                    fmt(r["collision_N"]),
+                    "yes" if r["within"] else "NO",
+                )
+                for r in neighbours["rows"]
+            ],
+            align="lrrlrrrl",
+        )
+        who = neighbours["dominated_by"]
+        doc.paragraph(
+            "A neighbour dominates when it is within the limits with a lower error in every "
+            "world: " + (f"dominated by {', '.join(who)}." if who else "none dominates."),
+            size=8,
+        )
