@@ -133,6 +133,8 @@ def apply_layer(cfg: ScenarioConfig, layer: ConfigLayer) -> ScenarioConfig:
         data = checked_mapping(type(cfg), layer.data, prefix="")
     except HrisafeError as err:
         raise err.at(layer.where(err.key)) from None
+    if "regions" in (data.get("schedule") or {}):  # a schedule's regions are replaced whole
+        cfg = dc.replace(cfg, schedule=dc.replace(cfg.schedule, regions={}))
     try:
         return yaml_load_typed(schema=type(cfg), data=yaml_dump(data), defaults=cfg)
     except (RuntimeError, ValueError, TypeError) as err:  # not expected after the check

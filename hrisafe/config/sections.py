@@ -28,6 +28,7 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.perception import GainScheduleConfig, PerceptionConfig, check_perception
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
 from hrisafe.thesis.constants import (
@@ -327,6 +328,8 @@ class ScenarioConfig:
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
     world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
     sensing: SensingConfig = dc.field(default_factory=SensingConfig)
+    perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)  # thesis 7.2
+    schedule: GainScheduleConfig = dc.field(default_factory=GainScheduleConfig)
 
     def validate(self) -> "ScenarioConfig":
         """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""
@@ -343,4 +346,5 @@ class ScenarioConfig:
             section = getattr(self, field.name)
             if dc.is_dataclass(section):
                 section.validate(field.name)
+        check_perception(self.perception, self.schedule)
         return self
