@@ -16,6 +16,8 @@ import dataclasses as dc
 import math
 from collections.abc import Sequence
 
+from matplotlib.figure import Figure
+
 from hrisafe.analysis.assessment import require_permitted
 from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.analysis.campaign import CampaignRunner
@@ -174,8 +176,6 @@ def front_records(spec: DesignSpec, fronts: dict[str, list]) -> dict:
 
 def fronts_figure(records: dict):
     """Predicted and verified worst error along each front (one panel per axis)."""
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=(3.2 * len(records) + 0.8, 3.2), layout="constrained")
     draw_fronts(fig, records)
     return fig
