@@ -45,13 +45,17 @@ def test_failed_stop_design_beats_a_brute_force_grid():
 
 def test_trusted_stop_design_is_the_closed_form_optimum():
     # With the stop trusted, e(K, B) = F_d (1/K + 1/Kp) + B v / K + b v / Kp falls with K and
-    # rises with B, so the optimum sits on the bandwidth bound K = Kp M / Lambda with the
-    # lowest damping ratio, B = 2 * 0.7 sqrt(K M).
+    # rises with B, so the optimum has the lowest damping ratio, B = 2 * 0.7 sqrt(K M), and the
+    # largest K the coupled loop allows. Its robust bound is out of reach at zeta 0.7, so K sits
+    # on the filter's Jury condition with its margin, K dt^2/M = 4 - 2 B dt/M - 0.05: with
+    # x = sqrt(K), (dt^2/M) x^2 + (2.8 dt / sqrt(M)) x - 3.95 = 0.
     d = gd.design_gains()
-    K_bw = rm.KP_POSITION * 2.0 / d.arm_mass
-    assert d.stiffness[1] == pytest.approx(K_bw, rel=1e-4)
-    assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_bw * 2.0), rel=1e-4)
-    expected = 2.0 * (1 / K_bw + 1 / 1800.0) + d.damping[1] * 0.03 / K_bw
+    M, dt = 2.0, 1e-3
+    a, b, c = dt**2 / M, 2.8 * dt / math.sqrt(M), -(4.0 - gd.JURY_MARGIN)
+    K_jury = ((-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)) ** 2
+    assert d.stiffness[1] == pytest.approx(K_jury, rel=1e-4)
+    assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_jury * 2.0), rel=1e-4)
+    expected = 2.0 * (1 / K_jury + 1 / 1800.0) + d.damping[1] * 0.03 / K_jury
     expected += rm.LoopParams().arm_damping * 0.03 / 1800.0
     assert d.steady_error == pytest.approx(expected, rel=1e-6)
     assert d.peak_force_clamping <= 35.0 and d.peak_force_collision <= 35.0
@@ -78,18 +82,17 @@ def test_ipopt_converges():
 
 
 def test_infeasible_collision_limit_says_the_highest_speed():
-    # No disturbance (F_d = 2 N alone would exceed a 1 N clamping limit, see the next test) and
-    # the stop disarmed (the set's false-stop floor is far above 1 N): the collision binds.
-    spec = gd.DesignSpec(force_limit=1.0, disturbance=0.0, rely_on_stop=False)
+    # No disturbance (F_d = 2 N alone would exceed a 1 N clamping limit, see the next test), the
+    # stop trusted at a 0.5 N threshold, the nominal world: the collision binds. (With the stop
+    # failed, 1 N needs K < 4 N/m, whose damping at zeta <= 2 is too small for the estimator-
+    # lagged contact stiffness: no robustly stable gains exist, at any speed.)
+    spec = gd.DesignSpec(force_limit=1.0, disturbance=0.0, uncertainty=None, min_stop_threshold=0.5)
     with pytest.raises(InfeasibleError, match="highest speed") as err:
         gd.design_gains(spec)
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
-    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N, in
-    # the worst world of the uncertainty set (the region's k_H and m_H at the top of their band).
-    robust = gd.make_problem(spec).robust
-    m_h, k_h = 1.2 * robust.mass_scale, 1e4 * robust.stiffness_scale
+    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
     lam = rm.LoopParams().arm_mass
-    assert cf.transient_peak(vmax, m_h, lam, k_h) == pytest.approx(1.0, rel=0.1)
+    assert cf.transient_peak(vmax, 1.2, lam, 1e4) == pytest.approx(1.0, rel=0.1)
     # Below that speed both limits hold.
     d = gd.design_gains(dc.replace(spec, speed=0.95 * vmax))
     assert d.peak_force_collision <= 1.0 and d.peak_force_clamping <= 1.0
