@@ -303,10 +303,8 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         **(spec.loop_overrides or {}),
     )
     bounds = spec.box_bounds()
-    boundary = sb.boundary_for(
-        sb.loop_axes(loop), bounds["mass"], bounds["damping"], bounds["stiffness"]
-    )
     robust = None
+    latencies = (0, 1, 2)  # [samples] the stability bound's own default without a set
     if spec.uncertainty is not None:
         robust = robust_bounds(
             spec.uncertainty,
@@ -314,6 +312,11 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
             estimator_gain=loop.estimator_gain,
             dt=loop.dt,
         ).scaled(**(spec.robust_overrides or {}))
+        latencies = tuple(range(robust.latency_steps + 1))
+    boundary = sb.boundary_for(
+        sb.loop_axes(loop, latencies), bounds["mass"], bounds["damping"], bounds["stiffness"]
+    )
+    if robust is not None:
         loop = loop.replace(
             human_stiffness=loop.human_stiffness * robust.stiffness_scale,
             human_mass=loop.human_mass * robust.mass_scale,

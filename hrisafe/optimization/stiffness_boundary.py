@@ -155,14 +155,16 @@ def _controller(loop: LoopParams) -> dict:
     )
 
 
-def loop_axes(loop: LoopParams) -> tuple[LoopBands, ...]:
+def loop_axes(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tuple[LoopBands, ...]:
     """The bands along the motion axis of a reduced loop (its PD, estimator, body region,
-    its Lambda and b), as the design's constraint holds them."""
+    its Lambda and b), as the design's constraint holds them; ``latencies`` [samples]: the
+    extra latencies it must stay stable with (the uncertainty set's, from the design)."""
     k_max = HUMAN_STIFFNESS_SCALE * loop.human_stiffness
     bands = axis_bands(
         k_max,
         loop.human_mass,
         MOTION_AXIS,
+        latencies=tuple(latencies),
         arm_mass=loop.arm_mass,
         arm_damping=loop.arm_damping,
         **_controller(loop),
