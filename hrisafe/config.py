@@ -44,6 +44,7 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
 from hrisafe.thesis.constants import (
@@ -228,9 +229,18 @@ class HumanConfig:
     mass_scale: float = 1.0  # [-] true / table effective mass
     contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
     approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
+    # Where on the arm the region is met: the tool tip (at ``position``), or a moving link, the
+    # region then placed ``link_gap`` ahead of the link's surface at ``link_point`` (see
+    # hrisafe.diagrams.link_placement); ``position`` is then not used.
+    link: str = TOOL  # tool | shoulder_link .. bracelet_link
+    link_point: list[float] = _vec3(0.0)  # [m] point in the link's frame (onto its cylinder axis)
+    link_gap: float = 0.03  # [m] link surface to the region's face at the start, along the motion
 
     def validate(self, key: str = "human") -> None:
         require_choice(f"{key}.mode", self.mode, HUMAN_MODES)
+        require_choice(f"{key}.link", self.link, CONTACT_PARTS)
+        require_vector(f"{key}.link_point", self.link_point, 3)
+        require_positive(f"{key}.link_gap [m]", self.link_gap)
         require_vector(f"{key}.position", self.position, 3)
         require_positive(f"{key}.stiffness_scale", self.stiffness_scale)
         require_positive(f"{key}.mass_scale", self.mass_scale)

@@ -21,6 +21,7 @@ from hrisafe.analysis import iso15066
 from hrisafe.config import ScenarioConfig
 from hrisafe.errors import HrisafeError
 from hrisafe.formatting import fmt
+from hrisafe.models.gen3.links import contact_radius
 
 #: Relative tolerance for "the run used the designed gains" [-].
 GAIN_RTOL = 1e-9
@@ -146,7 +147,9 @@ def assess_region(run: RunEvidence, design: Mapping | None = None) -> RegionAsse
     """The run's contact trace against its body region (ISO/TS 15066 Annex A).
 
     The region is the run's own; a run without one (no person on the path) is assessed for the
-    design's region. The trace is :func:`body_force` (the simulated ground truth).
+    design's region. The trace is :func:`body_force` (the simulated ground truth); the pressure
+    is that of the part the region meets (the tool tip, or a link's cylinder, taken as a sphere
+    of its radius: a smaller patch than the cylinder's, so never a lower pressure).
     """
     region, table, basis = _run_region(run, design)
     ra = RegionAssessment(run, region, table, basis, speed=float(run.config.trajectory.speed))
@@ -157,7 +160,11 @@ def assess_region(run: RunEvidence, design: Mapping | None = None) -> RegionAsse
         return ra
     try:
         ra.assessment = iso15066.assess_run(
-            run.log["time"], body_force(run.log), region, table=table
+            run.log["time"],
+            body_force(run.log),
+            region,
+            table=table,
+            tool_radius=contact_radius(run.config.human.link),
         )
         ra.limits = iso15066.region_limits(region, table=table, operational_mass=False)
     except HrisafeError as err:

@@ -27,7 +27,9 @@ This module adds that model to a ``MultibodyPlant``:
   ``clamping``, the region backed by a rigid wall (quasi-static contact): the joint carries a
   viscous wall of ``WALL_DAMPING`` (creep below 2 um in a run), see that constant for why not a
   joint limit;
-* collision filters so that only the tool tip can touch the region.
+* collision filters so that only the tool tip can touch the region, or, with a link contact
+  (``contact_part``, :mod:`hrisafe.diagrams.link_placement`), only that link's collision
+  cylinder, which then gets the tool tip's stiffness (the same compliant contact).
 
 The ground-truth force on the tool is read from C++ ports only: the region's generalized contact
 force (``plant.get_generalized_contact_forces_output_port(instance)``, one value: the contact
@@ -69,6 +71,7 @@ from pydrake.systems.primitives import MatrixGain
 
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
 from hrisafe.models.gen3 import Gen3
+from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
 
 MODES = ("collision", "clamping")
 
@@ -110,6 +113,8 @@ class HumanRegionSpec:
         mode: ``"collision"`` or ``"clamping"``.
         surface_point: a point of the face that meets the tool, in W [m].
         approach: direction the tool moves in when it meets the face (normalised here), in W.
+        contact_part: the part of the arm that meets the face: ``"tool"`` (the tool-tip
+            sphere) or a moving link's name (its collision cylinder).
     """
 
     name: str
@@ -119,10 +124,13 @@ class HumanRegionSpec:
     mode: str
     surface_point: tuple[float, float, float]  # [m]
     approach: tuple[float, float, float]  # [-] unit vector
+    contact_part: str = TOOL
 
     def __post_init__(self):
         if self.mode not in MODES:
             raise UnknownNameError("human.mode", self.mode, MODES)
+        if self.contact_part not in CONTACT_PARTS:
+            raise UnknownNameError("human.link", self.contact_part, CONTACT_PARTS)
         require_positive("human region stiffness [N/m]", self.stiffness)
         require_positive("human region mass [kg]", self.mass)
         p = require_vector("human.position", self.surface_point, 3)
@@ -145,7 +153,8 @@ class Human:
         joint: the prismatic joint; its translation s [m] is the displacement along ``approach``.
         geometry_id: the region's collision geometry (its contact face is the -x face of the box
             in the body frame).
-        tool_tip_geometry_id: the tool-tip sphere's collision geometry.
+        tool_tip_geometry_id: the collision geometry of the arm that meets the region: the
+            tool-tip sphere, or the link's cylinder (``spec.contact_part``).
         approach: unit approach direction u in W.
         region_stiffness: point stiffness given to the region geometry [N/m].
         tool_tip_stiffness: point stiffness given to the tool tip [N/m].
@@ -191,7 +200,14 @@ def _frame_with_x_along(u: np.ndarray) -> RotationMatrix:
     return RotationMatrix(np.column_stack([u, y, z]))
 
 
-def _tool_tip_geometry(plant: MultibodyPlant, scene_graph: SceneGraph, gen3: Gen3) -> GeometryId:
+def _contact_geometry(
+    plant: MultibodyPlant, scene_graph: SceneGraph, gen3: Gen3, part: str
+) -> GeometryId:
+    """The arm's collision geometry that meets the region: the tool tip, or a link's cylinder."""
+    if part != TOOL:
+        body = plant.GetBodyByName(part, gen3.model_instance)
+        (gid,) = plant.GetCollisionGeometriesForBody(body)
+        return gid
     body = gen3.end_effector_frame.body()
     inspector = scene_graph.model_inspector()
     for gid in plant.GetCollisionGeometriesForBody(body):
@@ -216,8 +232,9 @@ def add_human(
 ) -> Human:
     """Add the body-region model to an un-finalized ``plant`` (see the module docstring).
 
-    Also replaces the tool tip's proximity properties (stiffness ``TOOL_TIP_STIFFNESS_RATIO`` k,
-    no friction) and filters every other arm geometry against the region.
+    Also replaces the proximity properties of the geometry that meets the region (the tool
+    tip, or the link of ``spec.contact_part``: stiffness ``TOOL_TIP_STIFFNESS_RATIO`` k, no
+    friction) and filters every other arm geometry against the region.
 
     Args:
         plant: the station's plant, registered with ``scene_graph``, not yet finalized.
@@ -263,7 +280,7 @@ def add_human(
         body, X_BG, Box(depth, width, height), "human_tissue_visual", [0.9, 0.75, 0.65, 0.6]
     )
 
-    tip_gid = _tool_tip_geometry(plant, scene_graph, gen3)
+    tip_gid = _contact_geometry(plant, scene_graph, gen3, spec.contact_part)
     scene_graph.AssignRole(
         plant.get_source_id(), tip_gid, _contact_properties(k_tip, 0.0), RoleAssign.kReplace
     )

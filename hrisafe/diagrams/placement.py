@@ -29,8 +29,9 @@ def approach_direction(cfg: ScenarioConfig) -> np.ndarray:
     return d / n
 
 
-def region_spec(cfg: ScenarioConfig, approach: np.ndarray) -> HumanRegionSpec:
-    """The body region of ``cfg.human`` as a :class:`HumanRegionSpec` (table values in SI)."""
+def region_spec(cfg: ScenarioConfig, approach: np.ndarray, surface_point=None) -> HumanRegionSpec:
+    """The body region of ``cfg.human`` as a :class:`HumanRegionSpec` (table values in SI);
+    its face through ``surface_point`` [m] (default :func:`face_point`, the tool's)."""
     h = cfg.human
     region = load_region(h.region, h.table)
     if region.effective_mass is None:
@@ -44,8 +45,9 @@ def region_spec(cfg: ScenarioConfig, approach: np.ndarray) -> HumanRegionSpec:
         stiffness=region.spring_constant * h.stiffness_scale,
         mass=region.effective_mass * h.mass_scale,
         mode=h.mode,
-        surface_point=tuple(face_point(cfg)),
+        surface_point=tuple(face_point(cfg) if surface_point is None else surface_point),
         approach=tuple(_tilted(approach, h.approach_angle)),
+        contact_part=h.link,
     )
 
 

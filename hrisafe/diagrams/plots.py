@@ -300,12 +300,14 @@ def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list
     """
     out = Path(out_dir)
     name = summary.get("scenario", "run")
+    part = summary.get("contact_part") or "tool"
+    where = "the tool" if part == "tool" else f"the {part} (a link contact)"
     paths = []
     figures = [
         ("positions.png", plot_positions(log, title=f"{name}: tool position")),
         (
             "forces.png",
-            plot_forces(log, title=f"{name}: force on the tool", **force_plot_arguments(summary)),
+            plot_forces(log, title=f"{name}: force on {where}", **force_plot_arguments(summary)),
         ),
     ]
     if "joint_torque" in log:

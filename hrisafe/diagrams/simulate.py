@@ -363,6 +363,7 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "stop_time_s": stop_time,
         "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
         "body_region": region,
+        "contact_part": cfg.human.link if region else None,  # tool, or the link met
         # The stop acts on the estimate; the limit it protects applies to the body region's
         # own force (contact_force less the person's push), peak_body_force_N.
         "stop_threshold_N": threshold if cfg.safety.stop else None,

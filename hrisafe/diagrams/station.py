@@ -78,9 +78,10 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from hrisafe.codegen import kernels_enabled
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.cartesian_loop import add_push, stop_latch, wire_cartesian
-from hrisafe.diagrams.human import add_contact_force_output, add_human
+from hrisafe.diagrams.human import HumanRegionSpec, add_contact_force_output, add_human
 from hrisafe.diagrams.ik import flange_pose, solve_flange_position
 from hrisafe.diagrams.joint_task import JOINT_KD, JOINT_KP, wire_joint_task
+from hrisafe.diagrams.link_placement import place_link_region
 from hrisafe.diagrams.placement import (
     DEFAULT_APPROACH,
     approach_direction,
@@ -95,6 +96,7 @@ from hrisafe.diagrams.station_parts import (
     sum_forces,
 )
 from hrisafe.models.gen3 import HOME_Q
+from hrisafe.models.gen3.links import TOOL
 from hrisafe.models.world import add_world_gen3
 
 #: The names this module has always offered (the pieces now live in the modules above).
@@ -109,6 +111,17 @@ __all__ = [
     "region_spec",
     "stop_latch",
 ]
+
+
+def _placed_region(cfg: ScenarioConfig, q0, R0, u) -> HumanRegionSpec:
+    """The region of ``cfg.human`` on the tool's path, or across its link point's path."""
+    if cfg.human.link == TOOL:
+        check_region_on_path(cfg, R0, u)
+        return region_spec(cfg, u)
+    if cfg.task != "cartesian":
+        check_region_on_path(cfg, R0, u)  # the same error: the arm must move to meet it
+    placed = place_link_region(cfg, q0, R0)
+    return region_spec(cfg, placed.approach, placed.face_point)
 
 
 def build_station(
@@ -167,8 +180,9 @@ def build_station(
     gen3 = add_world_gen3(plant, cfg.actuator, cfg.world)  # the true arm; controllers: the model
     human = None
     if cfg.human.mode != "none":
-        check_region_on_path(cfg, R0, u)
-        human = add_human(plant, scene_graph, gen3, region_spec(cfg, u))
+        human = add_human(plant, scene_graph, gen3, _placed_region(cfg, q0, R0, u))
+        if cfg.human.link != TOOL:
+            u = human.approach  # the link point's direction of motion
     plant.Finalize()
     plant.SetDefaultPositions(gen3.model_instance, q0)
     station = Station(cfg, None, plant, scene_graph, gen3, q0, human, approach=u, start_position=p0)
