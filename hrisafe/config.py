@@ -45,6 +45,7 @@ from hrisafe.errors import (
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
 from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
+from hrisafe.models.reaction import ReactionConfig
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
 from hrisafe.thesis.constants import (
@@ -353,6 +354,7 @@ class ScenarioConfig:
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
     world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
     sensing: SensingConfig = dc.field(default_factory=SensingConfig)
+    reaction: ReactionConfig = dc.field(default_factory=ReactionConfig)  # link contacts
 
     def validate(self) -> "ScenarioConfig":
         """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""

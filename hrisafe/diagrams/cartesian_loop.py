@@ -16,6 +16,7 @@ from pydrake.symbolic import MakeVectorVariable, if_then_else
 from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import (
+    Adder,
     ConstantVectorSource,
     Demultiplexer,
     MatrixGain,
@@ -25,6 +26,7 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.config import ScenarioConfig
+from hrisafe.diagrams.reaction import LinkReaction
 from hrisafe.diagrams.station_parts import (
     Station,
     estimator_settings,
@@ -118,13 +120,31 @@ class _CartesianLoop:
 @dataclass(frozen=True)
 class _LoopInputs:
     """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the filter,
-    the initial state (14), and whether the PD obeys the stop latch."""
+    the initial state (14), whether the PD obeys the stop latch, and a torque added to its
+    command (the link reaction's yield; None: none)."""
 
     reference: OutputPort
     orientation: OutputPort
     admittance: object  # AdmittanceFilter
     x0: np.ndarray
     obey_latch: bool
+    extra_torque: OutputPort | None = None
+
+
+def _applied_torque(
+    builder: DiagramBuilder, station: Station, command: OutputPort, extra: OutputPort | None
+) -> tuple[OutputPort, OutputPort]:
+    """(applied, measured): the torque the plant gets, the loop's command plus ``extra`` (both
+    held in discrete state), and that torque as the joint torque sensors read it, so the
+    estimator takes the extra torque as applied, not as contact."""
+    if extra is None:
+        return command, measured_torque(builder, station, command)
+    adder = builder.AddNamedSystem("applied_torque", Adder(2, NUM_JOINTS))
+    builder.Connect(command, adder.get_input_port(0))
+    builder.Connect(extra, adder.get_input_port(1))
+    initial = command.Eval(command.get_system().CreateDefaultContext())  # extra starts at 0
+    applied = adder.get_output_port()
+    return applied, measured_torque(builder, station, applied, initial=initial)
 
 
 def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
@@ -167,10 +187,10 @@ def _add_python_loop(
     # The PD starts with the gravity compensation at x0, the estimator's default torque.
     estimator = builder.AddNamedSystem("estimator", make_estimator(cfg, inputs.x0))
     builder.Connect(pd.GetOutputPort("robot_sample"), estimator.GetInputPort("robot_sample"))
-    builder.Connect(
-        measured_torque(builder, station, pd.GetOutputPort("joint_torque")),
-        estimator.GetInputPort("joint_torque"),
+    applied, measured = _applied_torque(
+        builder, station, pd.GetOutputPort("joint_torque"), inputs.extra_torque
     )
+    builder.Connect(measured, estimator.GetInputPort("joint_torque"))
     force_hat = estimator.GetOutputPort("external_force")
     builder.Connect(force_hat, mux.get_input_port(1))
     latch = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.stop_threshold))
@@ -181,7 +201,7 @@ def _add_python_loop(
     return _CartesianLoop(
         robot_state=pd.GetInputPort("robot_state"),
         stop=None if inputs.obey_latch else stop,
-        joint_torque=pd.GetOutputPort("joint_torque"),
+        joint_torque=applied,
         robot_sample=pd.GetOutputPort("robot_sample"),
         external_force=force_hat,
         external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
@@ -217,10 +237,10 @@ def _add_loop_kernel(
     )
     builder.Connect(inputs.reference, loop.GetInputPort("reference"))
     builder.Connect(inputs.orientation, loop.GetInputPort("desired_orientation"))
-    builder.Connect(
-        measured_torque(builder, station, loop.GetOutputPort("joint_torque")),
-        loop.GetInputPort("measured_joint_torque"),
+    applied, measured = _applied_torque(
+        builder, station, loop.GetOutputPort("joint_torque"), inputs.extra_torque
     )
+    builder.Connect(measured, loop.GetInputPort("measured_joint_torque"))
     stop = loop.GetInputPort("stop")
     if inputs.obey_latch:  # the stop input is not read; it still needs a value
         idle = builder.AddNamedSystem("stop_input_unused", ConstantVectorSource(np.zeros(1)))
@@ -230,7 +250,7 @@ def _add_loop_kernel(
     return _CartesianLoop(
         robot_state=loop.GetInputPort("robot_state"),
         stop=None if inputs.obey_latch else stop,
-        joint_torque=loop.GetOutputPort("joint_torque"),
+        joint_torque=applied,
         robot_sample=loop.GetOutputPort("robot_sample"),
         external_force=loop.GetOutputPort("external_force"),
         external_joint_torque=loop.GetOutputPort("external_joint_torque"),
@@ -261,15 +281,19 @@ def wire_cartesian(
         "desired_orientation",
         ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
     )
+    reaction = LinkReaction.add(builder, station)
     inputs = _LoopInputs(
         reference=traj.get_output_port(),
         orientation=orientation.get_output_port(),
         admittance=admittance,
         x0=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
-        obey_latch=cfg.safety.stop and not online_monitor,
+        obey_latch=cfg.safety.stop and not online_monitor and not cfg.reaction.stops,
+        extra_torque=reaction.torque,
     )
     loop = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, inputs)
-    builder.Connect(measured_state(builder, station), loop.robot_state)
+    state = measured_state(builder, station)
+    builder.Connect(state, loop.robot_state)
+    reaction.connect(builder, state, loop.external_joint_torque)
     builder.Connect(loop.joint_torque, plant.get_actuation_input_port(gen3.model_instance))
     force_hat = loop.external_force
     station.systems.update(trajectory=traj, admittance_filter=admittance, **loop.systems)
@@ -291,9 +315,11 @@ def wire_cartesian(
         log_signal(builder, station, "monitor_contact_type", monitor.GetOutputPort("contact_type"))
         log_signal(builder, station, "monitor_within_limit", monitor.GetOutputPort("within_limit"))
     if loop.stop is not None:
-        if cfg.safety.stop:
-            builder.Connect(stop_port, loop.stop)
-        else:
+        obeyed = reaction.stop_with(builder, stop_port if cfg.safety.stop else None)
+        if obeyed is not None:
+            builder.Connect(obeyed, loop.stop)
+            stop_port = obeyed
+        else:  # the latch still shows (in the log) when the stop would have come
             never = builder.AddNamedSystem("no_stop", ConstantVectorSource(np.zeros(1)))
             builder.Connect(never.get_output_port(), loop.stop)
 

@@ -36,10 +36,12 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.diagrams.link_summary import isolation_summary
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
 from hrisafe.models.contact_classification import classify_contact
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
+from hrisafe.models.gen3.links import TOOL
 from hrisafe.progress import ProgressBar
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
@@ -363,7 +365,6 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "stop_time_s": stop_time,
         "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
         "body_region": region,
-        "contact_part": cfg.human.link if region else None,  # tool, or the link met
         # The stop acts on the estimate; the limit it protects applies to the body region's
         # own force (contact_force less the person's push), peak_body_force_N.
         "stop_threshold_N": threshold if cfg.safety.stop else None,
@@ -376,6 +377,8 @@ def _summarize(station, log: dict, info: dict) -> dict:
         ),
         "task": cfg.task,
         "human_mode": cfg.human.mode,
+        "contact_part": cfg.human.link if region else None,  # tool, or the link met
+        **(isolation_summary(cfg, log) if region and cfg.human.link != TOOL else {}),
         "body_region_table": r.table if r is not None else None,
         "body_region_limit_N": region_limit,
         **body_summary,

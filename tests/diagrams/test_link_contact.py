@@ -9,6 +9,7 @@ from hrisafe.analysis.run_checks import RunEvidence, assess_region
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.ik import flange_pose
 from hrisafe.diagrams.link_placement import link_pose
+from hrisafe.diagrams.link_summary import isolation_summary
 from hrisafe.diagrams.simulate import simulate_station, summarize
 from hrisafe.diagrams.station import build_station
 from hrisafe.errors import ParameterError
@@ -90,6 +91,24 @@ def test_iso_assessment_judges_the_link_force_with_the_link_radius(clamped):
     assert verdict.passed == (peak <= region.quasi_static_force and ra.assessment.passed)
 
 
+def test_isolation_from_the_residual_finds_the_forearm_the_force_and_the_point(clamped):
+    """From the estimator's joint torques alone, at the peak: the link, |f| within 5 %, the
+    point within 2 cm of the cylinder's leading point (closed form, as above)."""
+    cfg, station, log, summary = clamped
+    i = int(np.argmax(np.linalg.norm(log["body_force"], axis=1)))
+    assert summary["isolated_time_s"] == pytest.approx(log["time"][i])
+    assert summary["isolated_part"] == "forearm_link"
+    assert summary["isolated_force_N"] == pytest.approx(summary["peak_body_force_N"], rel=0.05)
+    u = np.asarray(station.human.spec.approach)
+    c = link_cylinder("forearm_link")
+    X = link_pose(log["robot_state"][i, :NUM_JOINTS], "forearm_link")
+    a = X.rotation() @ c.axis_L
+    radial = u - (u @ a) * a
+    leading = X @ c.centre_L + np.sign(a @ u) * 0.5 * c.length * a
+    leading = leading + c.radius * radial / np.linalg.norm(radial)
+    assert np.linalg.norm(np.asarray(summary["isolated_point_m"]) - leading) < 0.02
+
+
 def test_tool_contact_is_unchanged_by_the_link_keys():
     """The default part is the tool: the flange orientation and placement keep their meaning."""
     cfg = load_scenario("clamping")
@@ -98,3 +117,14 @@ def test_tool_contact_is_unchanged_by_the_link_keys():
     assert station.human.spec.contact_part == "tool"
     assert np.allclose(station.approach, [0.0, -1.0, 0.0])
     assert np.allclose(flange_pose(station.q0)[0], cfg.trajectory.start, atol=1e-6)
+
+
+def test_a_tool_contact_is_isolated_as_the_tool():
+    cfg = load_scenario("clamping", overrides=["duration=5.5"])
+    station = build_station(cfg)
+    log, info = simulate_station(station)
+    s = summarize(station, log, info)
+    assert s["peak_body_force_N"] > 5.0 and "isolated_part" not in s  # tool runs skip it
+    found = isolation_summary(cfg, log)
+    assert found["isolated_part"] == "tool"
+    assert found["isolated_force_N"] == pytest.approx(s["peak_body_force_N"], rel=0.05)

@@ -75,22 +75,28 @@ class LinkCylinder:
             return self.axis_point(p_L)
         return self.axis_point(p_L) + self.radius * radial / norm
 
+    def surface_at(self, z, phi) -> tuple[np.ndarray, np.ndarray]:
+        """Lateral-surface points at axial positions ``z`` [m] (from the centre, along the axis)
+        and angles ``phi`` [rad] about it (arrays of one shape), with their outward unit
+        normals: two (N, 3) arrays in L."""
+        z, phi = np.broadcast_arrays(np.ravel(z), np.ravel(phi))
+        normals_G = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=-1)
+        points_G = self.radius * normals_G
+        points_G[:, 2] = z
+        R = self.X_LG.rotation().matrix()
+        return points_G @ R.T + self.centre_L, normals_G @ R.T
+
     def surface_grid(self, spacing: float) -> tuple[np.ndarray, np.ndarray]:
-        """Points of the lateral surface about ``spacing`` [m] apart, with their outward unit
-        normals, both (N, 3) in L (the end caps are left out: the links' ends meet their
-        neighbours)."""
+        """The lateral surface sampled about ``spacing`` [m] apart: axial positions z [m] and
+        angles phi [rad] of the samples (the end caps are left out: the links' ends meet their
+        neighbours), each (N,)."""
         h = float(require_positive("spacing [m]", spacing))
         n_axial = max(2, int(np.ceil(self.length / h)) + 1)
         n_around = max(8, int(np.ceil(2 * np.pi * self.radius / h)))
         z = np.linspace(-self.length / 2, self.length / 2, n_axial)
         phi = np.arange(n_around) * (2 * np.pi / n_around)
         zz, pp = np.meshgrid(z, phi, indexing="ij")
-        normals_G = np.stack([np.cos(pp), np.sin(pp), np.zeros_like(pp)], axis=-1).reshape(-1, 3)
-        points_G = self.radius * normals_G + np.stack(
-            [np.zeros(zz.size), np.zeros(zz.size), zz.ravel()], axis=-1
-        )
-        R = self.X_LG.rotation().matrix()
-        return points_G @ R.T + self.centre_L, normals_G @ R.T
+        return zz.ravel(), pp.ravel()
 
 
 @lru_cache(maxsize=1)
