@@ -29,7 +29,7 @@ This module adds that model to a ``MultibodyPlant``:
   joint limit;
 * collision filters so that only the tool tip can touch the region, or, with a link contact
   (``contact_part``, :mod:`hrisafe.diagrams.link_placement`), only that link's collision
-  cylinder, which then gets the tool tip's stiffness (the same compliant contact).
+  capsule, which then gets the tool tip's stiffness (the same compliant contact).
 
 The ground-truth force on the tool is read from C++ ports only: the region's generalized contact
 force (``plant.get_generalized_contact_forces_output_port(instance)``, one value: the contact
@@ -114,7 +114,10 @@ class HumanRegionSpec:
         surface_point: a point of the face that meets the tool, in W [m].
         approach: direction the tool moves in when it meets the face (normalised here), in W.
         contact_part: the part of the arm that meets the face: ``"tool"`` (the tool-tip
-            sphere) or a moving link's name (its collision cylinder).
+            sphere) or a moving link's name (its collision capsule).
+        box_size: the region's box [m]: depth along u, then the face's two sides (a link
+            contact takes a face larger than the link, so the link meets the face, not an
+            edge of the box).
     """
 
     name: str
@@ -125,6 +128,7 @@ class HumanRegionSpec:
     surface_point: tuple[float, float, float]  # [m]
     approach: tuple[float, float, float]  # [-] unit vector
     contact_part: str = TOOL
+    box_size: tuple[float, float, float] = BOX_SIZE  # [m]
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -154,7 +158,7 @@ class Human:
         geometry_id: the region's collision geometry (its contact face is the -x face of the box
             in the body frame).
         tool_tip_geometry_id: the collision geometry of the arm that meets the region: the
-            tool-tip sphere, or the link's cylinder (``spec.contact_part``).
+            tool-tip sphere, or the link's capsule (``spec.contact_part``).
         approach: unit approach direction u in W.
         region_stiffness: point stiffness given to the region geometry [N/m].
         tool_tip_stiffness: point stiffness given to the tool tip [N/m].
@@ -191,7 +195,7 @@ class Human:
         return leading - face
 
 
-def _frame_with_x_along(u: np.ndarray) -> RotationMatrix:
+def frame_with_x_along(u: np.ndarray) -> RotationMatrix:
     """A rotation whose x axis is ``u`` (unit), y and z completing a right-handed frame."""
     helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
     y = np.cross(helper, u)
@@ -203,7 +207,7 @@ def _frame_with_x_along(u: np.ndarray) -> RotationMatrix:
 def _contact_geometry(
     plant: MultibodyPlant, scene_graph: SceneGraph, gen3: Gen3, part: str
 ) -> GeometryId:
-    """The arm's collision geometry that meets the region: the tool tip, or a link's cylinder."""
+    """The arm's collision geometry that meets the region: the tool tip, or a link's capsule."""
     if part != TOOL:
         body = plant.GetBodyByName(part, gen3.model_instance)
         (gid,) = plant.GetCollisionGeometriesForBody(body)
@@ -251,14 +255,14 @@ def add_human(
     u = np.asarray(spec.approach)
 
     instance = plant.AddModelInstance("human")
-    depth, width, height = BOX_SIZE
+    depth, width, height = spec.box_size
     # Uniform box inertia about its centre; the centre is depth/2 behind the face along +x.
     G_Bcm = UnitInertia.SolidBox(depth, width, height)
     M_BBo = SpatialInertia(
         spec.mass, [depth / 2, 0.0, 0.0], G_Bcm.ShiftFromCenterOfMass([-depth / 2, 0.0, 0.0])
     )
     body = plant.AddRigidBody("human_region", instance, M_BBo)
-    X_WF = RigidTransform(_frame_with_x_along(u), np.asarray(spec.surface_point))
+    X_WF = RigidTransform(frame_with_x_along(u), np.asarray(spec.surface_point))
     rest = plant.AddFrame(FixedOffsetFrame("human_rest", plant.world_frame(), X_WF))
     if spec.mode == "collision":
         limits = (-BACK_TRAVEL, COLLISION_TRAVEL)  # [m]

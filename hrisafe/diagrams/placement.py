@@ -29,9 +29,12 @@ def approach_direction(cfg: ScenarioConfig) -> np.ndarray:
     return d / n
 
 
-def region_spec(cfg: ScenarioConfig, approach: np.ndarray, surface_point=None) -> HumanRegionSpec:
+def region_spec(
+    cfg: ScenarioConfig, approach: np.ndarray, surface_point=None, box_size=BOX_SIZE
+) -> HumanRegionSpec:
     """The body region of ``cfg.human`` as a :class:`HumanRegionSpec` (table values in SI);
-    its face through ``surface_point`` [m] (default :func:`face_point`, the tool's)."""
+    its face through ``surface_point`` [m] (default :func:`face_point`, the tool's), its box
+    ``box_size`` [m]."""
     h = cfg.human
     region = load_region(h.region, h.table)
     if region.effective_mass is None:
@@ -48,6 +51,7 @@ def region_spec(cfg: ScenarioConfig, approach: np.ndarray, surface_point=None) -
         surface_point=tuple(face_point(cfg) if surface_point is None else surface_point),
         approach=tuple(_tilted(approach, h.approach_angle)),
         contact_part=h.link,
+        box_size=tuple(box_size),
     )
 
 

@@ -121,7 +121,7 @@ def _placed_region(cfg: ScenarioConfig, q0, R0, u) -> HumanRegionSpec:
     if cfg.task != "cartesian":
         check_region_on_path(cfg, R0, u)  # the same error: the arm must move to meet it
     placed = place_link_region(cfg, q0, R0)
-    return region_spec(cfg, placed.approach, placed.face_point)
+    return region_spec(cfg, placed.approach, placed.face_point, placed.box_size)
 
 
 def build_station(

@@ -28,7 +28,8 @@ class ReactionConfig:
 
     mode: str = "none"  # none | stop | yield_then_stop
     joint_threshold: list[float] = dc.field(default_factory=lambda: list(JOINT_THRESHOLD))  # [N m]
-    yield_gain: float = 3.0  # [-] null-space torque per unit of residual
+    yield_gain: float = 10.0  # [-] null-space torque per unit of residual (ASSUMPTION: where
+    # link_clamping's yield reaches YIELD_LIMIT; 3 lowers its force at 3.5 s by 16 %, 10 by 36 %)
     yield_deadband: float = 0.5  # [N m] residual read as zero by the yield (per joint)
 
     def validate(self, prefix: str = "reaction") -> "ReactionConfig":

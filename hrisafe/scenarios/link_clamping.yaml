@@ -2,7 +2,7 @@
 # section 7.1: contact away from the tool).
 #
 # move_to_position (thesis 6.2); the person's hand (ISO/TS 15066 hand_fingers: quasi-static
-# 140 N, k 75 N/mm, m_H 0.6 kg) rests against a wall 2 cm ahead of the forearm link's wrist end,
+# 140 N, k 75 N/mm, m_H 0.6 kg) rests against a wall 2 cm ahead of the forearm link near the elbow,
 # across the path that point sweeps during the move; the forearm's collision cylinder presses it
 # through the same compliant contact as the tool tip would. The 35 N tool-force stop is armed:
 # it acts on the estimator's tool force, which reads a link contact wrongly (contact isolation
@@ -19,7 +19,7 @@ human:
   region: hand_fingers
   table: iso_ts_15066
   link: forearm_link
-  link_point: [0.0, -0.18, 0.0]  # [m] forearm frame: near the wrist end (the link is 0.21 m)
+  link_point: [0.0, -0.05, 0.0]  # [m] forearm frame: near the elbow (the link is 0.21 m long)
   link_gap: 0.02                 # [m] forearm surface to the hand at the start
 safety:
   stop_threshold: 35.0           # [N] thesis section 6.2.2

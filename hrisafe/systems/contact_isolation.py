@@ -10,12 +10,13 @@ tool pushed sideways, its line through the joint-7 axis), so the parts from that
 are all candidates.
 
 On each candidate part the contact point is found by least squares over candidate points of its
-collision surface (:mod:`hrisafe.models.gen3.links`), the force at each being along the
-surface's inward normal, f = lambda (-n), lambda >= 0 (ASSUMPTION: frictionless contact, as the
+collision capsule (:mod:`hrisafe.models.gen3.links`). On the lateral surface the force is along
+the inward normal, f = lambda (-n), lambda >= 0 (ASSUMPTION: frictionless contact, as the
 project's tissue model, Annex A's one-dimensional spring): lambda = max(0, a.r / a.a) with
-a = -J_p^T n, and the point's misfit |r - lambda a|. The best point is refined on a finer grid
-around it. The tool tip is a sphere: any force through its centre c fits it, f from
-J_c^T f = r by least squares, the point c - R f/|f|. The most proximal part whose misfit is
+a = -J_p^T n, and the point's misfit |r - lambda a|; the best few points are refined by least
+squares over the surface coordinates. A sphere (a hemisphere of the capsule, the tool tip) is
+met by any force through its centre c: f from J_c^T f = r by least squares, the point
+c - R f/|f|. The most proximal part whose misfit is
 within ``tie`` of the best wins (the last-joint rule when the data cannot tell).
 
 A link reached by fewer than three joints (the shoulder, the first half-arm) gives one or two
@@ -35,7 +36,7 @@ from scipy.optimize import least_squares
 
 from hrisafe.errors import require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, TOOL_TIP_RADIUS, ActuatorModel, make_gen3_plant
-from hrisafe.models.gen3.links import MOVING_LINKS, TOOL, link_cylinder
+from hrisafe.models.gen3.links import MOVING_LINKS, TOOL, link_capsule
 
 #: Default significance threshold on each joint's residual [N m]. ASSUMPTION: 10x the Gen3
 #: torque sensors' noise the uncertainty set samples (0.05 N m), well above the observer's
@@ -114,9 +115,7 @@ class ContactIsolator:
         self.tie = float(require_positive("tie", tie, allow_zero=True))
         self._plant, self._gen3 = make_gen3_plant(actuator)
         self._context = self._plant.CreateDefaultContext()
-        self._grids = {
-            link: link_cylinder(link).surface_grid(self.spacing) for link in MOVING_LINKS
-        }
+        self._grids = {link: link_capsule(link).surface_grid(self.spacing) for link in MOVING_LINKS}
 
     def last_joint(self, residual) -> int:
         """The last joint (1-based) whose |r_i| passes its threshold; 0 when none does."""
@@ -169,91 +168,94 @@ class ContactIsolator:
         return _Fit(TOOL, point, f, misfit)
 
     def _fit_link(self, link: str, r: np.ndarray, hint) -> _Fit:
-        """The best force over the link's candidate points (its lateral surface and the rims
-        of its ends), each refined by least squares from the best few of the grid."""
+        """The best force on the link's capsule: over its lateral surface (candidate points,
+        the best few refined by least squares) and its two hemispheres."""
         frame = self._plant.GetBodyByName(link, self._gen3.model_instance).body_frame()
         X_WL = self._plant.CalcRelativeTransform(self._context, self._plant.world_frame(), frame)
-        surface = _LinkSurface(link_cylinder(link), X_WL, *self._jacobians(frame))
+        surface = _LinkSurface(link_capsule(link), X_WL, *self._jacobians(frame))
         scale = max(float(np.linalg.norm(r)), EXACT)  # [N m]
         z, phi = self._grids[link]
-        half = surface.cylinder.length / 2
-        rim_phi = np.unique(phi)
-        rim_z = np.concatenate([np.full(rim_phi.size, -half), np.full(rim_phi.size, half)])
-        best = None
-        for zs, ps, rim in ((z, phi, False), (rim_z, np.tile(rim_phi, 2), True)):
-            fit = _cone_fit(surface.generators(zs, ps, rim)[0], r)
-            misfit = fit[1]
-            if hint is None:
-                starts = np.argsort(misfit)[:STARTS]
-            else:  # the candidates nearest the hint among those that fit
-                near = np.linalg.norm(surface.points(zs, ps) - hint, axis=1)
-                fitting = np.flatnonzero(misfit <= misfit.min() + FIT_TOLERANCE * scale)
-                starts = fitting[np.argsort(near[fitting])[:STARTS]]
-            for i in starts:
-                candidate = surface.refine(r, zs[i], ps[i], rim, hint, scale)
-                if best is None or _better(candidate, best, hint, scale):
-                    best = candidate
+        lam, misfit = _normal_fit(surface.rows(z, phi), r)
+        if hint is None:
+            starts = np.argsort(misfit)[:STARTS]
+        else:  # the candidates nearest the hint among those that fit
+            near = np.linalg.norm(surface.points(z, phi) - hint, axis=1)
+            fitting = np.flatnonzero(misfit <= misfit.min() + FIT_TOLERANCE * scale)
+            starts = fitting[np.argsort(near[fitting])[:STARTS]]
+        fits = [surface.refine(r, z[i], phi[i], hint, scale) for i in starts]
+        fits += [f for f in (surface.cap_fit(r, end) for end in (0, 1)) if f is not None]
+        best = fits[0]
+        for fit in fits[1:]:
+            if _better(fit, best, hint, scale):
+                best = fit
         return _Fit(link, *best)
 
 
 @dataclass(frozen=True)
 class _LinkSurface:
-    """A link's cylinder at one configuration, with its frame's Jacobians (for the fits).
+    """A link's capsule at one configuration, with its frame's Jacobians (for the fits).
 
-    A lateral point takes a force along its inward normal; a point of an end's rim any
-    non-negative mix of the inward radial and axial normals (the edge's normal cone).
+    A lateral point takes a force along its inward normal; a hemisphere any force through its
+    centre that points into it (as the tool-tip sphere).
     """
 
-    cylinder: object  # LinkCylinder
+    capsule: object  # LinkCapsule
     X_WL: object  # RigidTransform
     J_w: np.ndarray  # [-] 3x7
     J_v: np.ndarray  # [m] 3x7, of the link frame's origin
     origin: np.ndarray  # [m] W
 
     def points(self, z, phi) -> np.ndarray:
-        p_L, _ = self.cylinder.surface_at(z, phi)
+        p_L, _ = self.capsule.surface_at(z, phi)
         return p_L @ self.X_WL.rotation().matrix().T + self.X_WL.translation()
 
-    def generators(self, z, phi, rim: bool):
-        """Torque generators a = -J_p^T n (N, m, 7), points (N, 3) and outward normals
-        (N, m, 3) in W; m = 1 on the lateral surface, 2 on a rim (radial, axial)."""
-        p_L, n_L = self.cylinder.surface_at(z, phi)
+    def rows(self, z, phi, with_geometry: bool = False):
+        """a_i = -J_p^T n_i = -(J_v^T n_i + J_w^T ((p_i - o) x n_i)), one row per lateral
+        point; with the points and their outward normals in W."""
+        p_L, n_L = self.capsule.surface_at(z, phi)
         R = self.X_WL.rotation().matrix()
-        p_W = p_L @ R.T + self.X_WL.translation()
-        normals = [n_L @ R.T]
-        if rim:
-            ends = np.sign(np.broadcast_to(np.ravel(z), (p_W.shape[0],)))[:, None]
-            normals.append(ends * (R @ self.cylinder.axis_L))
-        n_W = np.stack(normals, axis=1)  # (N, m, 3)
-        lever = np.cross((p_W - self.origin)[:, None, :], n_W)  # (N, m, 3)
-        A = -(n_W @ self.J_v + lever @ self.J_w)  # (N, m, 7)
-        return A, p_W, n_W
+        p_W, n_W = p_L @ R.T + self.X_WL.translation(), n_L @ R.T
+        A = -(n_W @ self.J_v + np.cross(p_W - self.origin, n_W) @ self.J_w)
+        return (A, p_W, n_W) if with_geometry else A
 
-    def refine(self, r, z0, phi0, rim: bool, hint, scale):
-        """Least squares over (z, phi) from (z0, phi0) (over phi alone on a rim); with a
-        hint, a weak pull towards it (HINT_WEIGHT of the torque scale per metre) picks the
-        nearest exact fit. Returns (point, force, misfit)."""
-        half = self.cylinder.length / 2
-
-        def unpack(x):
-            return (z0, x[0]) if rim else (x[0], x[1])
+    def refine(self, r, z0, phi0, hint, scale):
+        """Least squares over (z, phi) from (z0, phi0); with a hint, a weak pull towards it
+        (HINT_WEIGHT of the torque scale per metre) picks the nearest exact fit. Returns
+        (point, force, misfit)."""
+        half = self.capsule.length / 2
 
         def residual(x):
-            A, p_W, _ = self.generators(*unpack(x), rim)
-            coefficients, _ = _cone_fit(A, r)
-            out = r - coefficients[0] @ A[0]
+            A, p_W, _ = self.rows(x[0], x[1], with_geometry=True)
+            lam, _ = _normal_fit(A, r)
+            out = r - lam[0] * A[0]
             if hint is None:
                 return out
             return np.concatenate([out, HINT_WEIGHT * scale * (p_W[0] - hint)])
 
-        if rim:
-            x = least_squares(residual, [phi0]).x
-        else:
-            x0 = [np.clip(z0, -half, half), phi0]
-            x = least_squares(residual, x0, bounds=([-half, -np.inf], [half, np.inf])).x
-        A, p_W, n_W = self.generators(*unpack(x), rim)
-        coefficients, misfit = _cone_fit(A, r)
-        return p_W[0], -(coefficients[0] @ n_W[0]), float(misfit[0])
+        x0 = [np.clip(z0, -half, half), phi0]
+        x = least_squares(residual, x0, bounds=([-half, -np.inf], [half, np.inf])).x
+        A, p_W, n_W = self.rows(x[0], x[1], with_geometry=True)
+        lam, misfit = _normal_fit(A, r)
+        return p_W[0], -lam[0] * n_W[0], float(misfit[0])
+
+    def cap_fit(self, r, end: int):
+        """A force through hemisphere ``end``'s centre c (J_c^T f = r by least squares), or
+        None when it does not point into that hemisphere. Returns (point, force, misfit)."""
+        R = self.X_WL.rotation().matrix()
+        c = R @ self.capsule.ends_L[end] + self.X_WL.translation()
+        outward = (1.0 if end else -1.0) * (R @ self.capsule.axis_L)
+        J_c = self.J_v - _skew(c - self.origin) @ self.J_w
+        f = np.linalg.lstsq(J_c.T, r, rcond=None)[0]
+        magnitude = float(np.linalg.norm(f))
+        if magnitude == 0.0 or f @ outward > 0.0:  # pulls, or leaves through the lateral side
+            return None
+        point = c - self.capsule.radius * f / magnitude
+        return point, f, float(np.linalg.norm(r - J_c.T @ f))
+
+
+def _skew(x: np.ndarray) -> np.ndarray:
+    """The cross-product matrix [x]: [x] y = x cross y."""
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
 def _better(fit, best, hint, scale) -> bool:
@@ -263,24 +265,10 @@ def _better(fit, best, hint, scale) -> bool:
     return fit[2] < best[2]
 
 
-def _cone_fit(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Non-negative least squares r ~ sum_j c_j A[:, j] per point, for m = 1 or 2 generators
-    (A: (N, m, 7)): the coefficients (N, m) and the misfits |r - c A| (N,) [N m]."""
-    n, m, _ = A.shape
-    single = np.zeros((n, m, m))
-    misfits = np.empty((n, m))
-    for j in range(m):  # each generator alone, clipped at zero
-        aa = np.einsum("ij,ij->i", A[:, j], A[:, j])
-        c = np.maximum(A[:, j] @ r, 0.0) / np.where(aa > 0.0, aa, 1.0)
-        single[:, j, j] = c
-        misfits[:, j] = np.linalg.norm(r - c[:, None] * A[:, j], axis=1)
-    pick = np.argmin(misfits, axis=1)
-    coefficients = single[np.arange(n), pick]
-    misfit = misfits[np.arange(n), pick]
-    if m == 2:  # both together, where the unconstrained solution is non-negative
-        gram = np.einsum("nik,njk->nij", A, A) + 1e-12 * np.eye(2)
-        both = np.linalg.solve(gram, (A @ r)[..., None])[..., 0]
-        fit = np.linalg.norm(r - np.einsum("ni,nik->nk", both, A), axis=1)
-        better = np.all(both >= 0.0, axis=1) & (fit < misfit)
-        coefficients[better], misfit[better] = both[better], fit[better]
-    return coefficients, misfit
+def _normal_fit(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row a of A: lambda = max(0, a.r / a.a) and the misfit |r - lambda a| [N m]."""
+    aa = np.einsum("ij,ij->i", A, A)
+    ar = A @ r
+    lam = np.where(aa > 0.0, np.maximum(ar, 0.0) / np.where(aa > 0.0, aa, 1.0), 0.0)
+    misfit2 = r @ r - 2.0 * lam * ar + lam * lam * aa
+    return lam, np.sqrt(np.maximum(misfit2, 0.0))

@@ -15,19 +15,15 @@ from hrisafe.diagrams.station import build_station
 from hrisafe.errors import ParameterError
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import NUM_JOINTS
-from hrisafe.models.gen3.links import link_cylinder
+from hrisafe.models.gen3.links import link_capsule
 
 
 def _leading_depth(q, link, face_point, u) -> float:
-    """How far the link's cylinder reaches past the face plane along u [m] (closed form: the
-    furthest point of a cylinder along u is an end of its axis plus the radius across it)."""
-    c = link_cylinder(link)
+    """How far the link's capsule reaches past the face plane along u [m], from 1 mm samples
+    of its surface (lateral and hemispheres)."""
     X = link_pose(q, link)
-    a = X.rotation() @ c.axis_L
-    centre = X @ c.centre_L
-    au = float(a @ u)
-    reach = float(centre @ u) + 0.5 * c.length * abs(au) + c.radius * np.sqrt(1.0 - au * au)
-    return reach - float(np.asarray(face_point) @ u)
+    p_W = link_capsule(link).surface_samples(1e-3) @ X.rotation().matrix().T + X.translation()
+    return float((p_W @ u).max() - np.asarray(face_point) @ u)
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +43,7 @@ def test_region_is_placed_link_gap_ahead_of_the_link_surface():
     assert abs(u[2]) < 1e-12 and np.isclose(np.linalg.norm(u), 1.0)
     assert spec.contact_part == "forearm_link"
     depth = _leading_depth(station.q0, "forearm_link", spec.surface_point, u)
-    assert depth == pytest.approx(-cfg.human.link_gap, abs=2e-3)  # the end cap may lead by mm
+    assert depth == pytest.approx(-cfg.human.link_gap, abs=1e-4)
 
 
 def test_a_gap_the_link_never_closes_is_refused():
@@ -83,7 +79,7 @@ def test_iso_assessment_judges_the_link_force_with_the_link_radius(clamped):
     peak = float(np.linalg.norm(log["body_force"], axis=1).max())
     assert episode.peak_force_N == pytest.approx(peak)
     assert episode.force_limit_N == region.quasi_static_force  # 140 N, ISO/TS 15066 Table A.2
-    radius = link_cylinder("forearm_link").radius
+    radius = link_capsule("forearm_link").radius
     assert ra.assessment.tool_tip_radius_m == radius
     expected = contact_pressure(peak, region.spring_constant, radius)
     assert episode.peak_pressure_N_per_cm2 == pytest.approx(expected)
@@ -100,7 +96,7 @@ def test_isolation_from_the_residual_finds_the_forearm_the_force_and_the_point(c
     assert summary["isolated_part"] == "forearm_link"
     assert summary["isolated_force_N"] == pytest.approx(summary["peak_body_force_N"], rel=0.05)
     u = np.asarray(station.human.spec.approach)
-    c = link_cylinder("forearm_link")
+    c = link_capsule("forearm_link")
     X = link_pose(log["robot_state"][i, :NUM_JOINTS], "forearm_link")
     a = X.rotation() @ c.axis_L
     radial = u - (u @ a) * a

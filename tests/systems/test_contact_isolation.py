@@ -5,7 +5,7 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_RADIUS, make_gen3_plant
-from hrisafe.models.gen3.links import MOVING_LINKS, link_cylinder
+from hrisafe.models.gen3.links import MOVING_LINKS, link_capsule
 from hrisafe.systems.contact_isolation import ContactIsolator
 
 #: A generic configuration (no joint at a singular or symmetric angle).
@@ -37,7 +37,7 @@ def _torque(plant, context, frame, p_F, f_W) -> np.ndarray:
 def _pressed(plant, gen3, context, link, z_frac, phi):
     """A normal push of FORCE into the link's surface at (axial fraction, angle): the point in
     W, the force on the arm in W, the joint torques."""
-    c = link_cylinder(link)
+    c = link_capsule(link)
     (p_L,), (n_L,) = c.surface_at(c.length * (z_frac - 0.5), phi)
     frame = plant.GetBodyByName(link, gen3.model_instance).body_frame()
     X = plant.CalcRelativeTransform(context, plant.world_frame(), frame)

@@ -4,7 +4,9 @@
      (ros_kortex, kortex_description/arms/gen3/7dof), as collected in
      shared/reference/kinova_gen3_7dof.yaml. Position and velocity limits: Kinova's newer
      description (ros2_kortex gen3_macro.xacro), operational values. Geometry (cylinders and the
-     spherical tool tip) is this project's own simplification, sized like the real links.
+     spherical tool tip) is this project's own simplification, sized like the real links; each
+     link collides as a capsule (the cylinder's segment with hemispherical ends), whose point
+     contact with a person's face is smooth everywhere (a cylinder's rim is not).
      Actuators: one per joint, joint torque in [N m]; rotor inertia, gear ratio and joint damping
      are set by hrisafe.models.gen3.ActuatorModel at load time (see that module for sources). -->
 <robot name="gen3_7dof">
@@ -21,7 +23,7 @@
     </visual>
     <collision name="base_link_collision">
       <origin xyz="0 0 0.078215" rpy="-0.000000 0.000000 0"/>
-      <geometry><cylinder radius="0.045" length="0.156430"/></geometry>
+      <geometry><drake:capsule radius="0.045" length="0.156430"/></geometry>
     </collision>
   </link>
   <link name="shoulder_link">
@@ -37,7 +39,7 @@
     </visual>
     <collision name="shoulder_link_collision">
       <origin xyz="0 0.0026875 -0.06419" rpy="-0.041843 3.141593 0"/>
-      <geometry><cylinder radius="0.045" length="0.128492"/></geometry>
+      <geometry><drake:capsule radius="0.045" length="0.128492"/></geometry>
     </collision>
   </link>
   <link name="half_arm_1_link">
@@ -53,7 +55,7 @@
     </visual>
     <collision name="half_arm_1_link_collision">
       <origin xyz="0 -0.10519 -0.0031875" rpy="1.540503 3.141593 0"/>
-      <geometry><cylinder radius="0.045" length="0.210477"/></geometry>
+      <geometry><drake:capsule radius="0.045" length="0.210477"/></geometry>
     </collision>
   </link>
   <link name="half_arm_2_link">
@@ -69,7 +71,7 @@
     </visual>
     <collision name="half_arm_2_link_collision">
       <origin xyz="0 0.0031875 -0.10519" rpy="-0.030293 3.141593 0"/>
-      <geometry><cylinder radius="0.045" length="0.210477"/></geometry>
+      <geometry><drake:capsule radius="0.045" length="0.210477"/></geometry>
     </collision>
   </link>
   <link name="forearm_link">
@@ -85,7 +87,7 @@
     </visual>
     <collision name="forearm_link_collision">
       <origin xyz="0 -0.104215 -0.0031875" rpy="1.540220 3.141593 0"/>
-      <geometry><cylinder radius="0.04" length="0.208527"/></geometry>
+      <geometry><drake:capsule radius="0.04" length="0.208527"/></geometry>
     </collision>
   </link>
   <link name="spherical_wrist_1_link">
@@ -101,7 +103,7 @@
     </visual>
     <collision name="spherical_wrist_1_link_collision">
       <origin xyz="0 8.7525e-05 -0.052965" rpy="-0.001653 3.141593 0"/>
-      <geometry><cylinder radius="0.035" length="0.105930"/></geometry>
+      <geometry><drake:capsule radius="0.035" length="0.105930"/></geometry>
     </collision>
   </link>
   <link name="spherical_wrist_2_link">
@@ -117,7 +119,7 @@
     </visual>
     <collision name="spherical_wrist_2_link_collision">
       <origin xyz="0 -0.052965 -8.7525e-05" rpy="1.569144 3.141593 0"/>
-      <geometry><cylinder radius="0.035" length="0.105930"/></geometry>
+      <geometry><drake:capsule radius="0.035" length="0.105930"/></geometry>
     </collision>
   </link>
   <link name="bracelet_link">
@@ -133,7 +135,7 @@
     </visual>
     <collision name="bracelet_link_collision">
       <origin xyz="0 0 -0.0307625" rpy="-0.000000 3.141593 0"/>
-      <geometry><cylinder radius="0.035" length="0.061525"/></geometry>
+      <geometry><drake:capsule radius="0.035" length="0.061525"/></geometry>
     </collision>
   </link>
   <link name="end_effector">

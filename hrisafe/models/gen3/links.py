@@ -1,12 +1,13 @@
-"""The Gen3's link collision cylinders, read from the model file, and points on their surfaces.
+"""The Gen3's link collision capsules, read from the model file, and points on their surfaces.
 
-Every moving link of ``gen3_7dof.urdf`` carries one collision cylinder (the project's own
-geometry, sized like the link). A person can meet any of them, not only the tool tip: the
+Every moving link of ``gen3_7dof.urdf`` carries one collision capsule (the project's own
+geometry: the link's cylinder, whose segment of ``length`` gets hemispherical ends of its
+``radius``). A person can meet any of them, not only the tool tip: the
 link-contact scenarios place a body region against one, and contact isolation searches the
-candidate points of their lateral surfaces. Both read the cylinders from here, so the geometry
+candidate points of their surfaces. Both read the capsules from here, so the geometry
 Drake collides and the geometry the estimator searches are the same file's.
 
-Frames: L is the link's body frame; G the cylinder's frame, axis along G's z, centred on G's
+Frames: L is the link's body frame; G the capsule's frame, axis along G's z, centred on G's
 origin (URDF convention); ``X_LG`` its pose in L.
 """
 
@@ -33,14 +34,14 @@ CONTACT_PARTS = (TOOL, *MOVING_LINKS)
 
 
 @dataclass(frozen=True)
-class LinkCylinder:
-    """One link's collision cylinder.
+class LinkCapsule:
+    """One link's collision capsule.
 
     Attributes:
         link: the link (body) name.
         radius: [m].
-        length: [m] along the axis (G z).
-        X_LG: pose of the cylinder frame G in the link frame L.
+        length: [m] of the axis segment (G z) between the hemispheres' centres.
+        X_LG: pose of the capsule frame G in the link frame L.
     """
 
     link: str
@@ -50,12 +51,12 @@ class LinkCylinder:
 
     @property
     def axis_L(self) -> np.ndarray:
-        """Unit axis of the cylinder in L [-]."""
+        """Unit axis of the capsule in L [-]."""
         return self.X_LG.rotation().col(2).copy()
 
     @property
     def centre_L(self) -> np.ndarray:
-        """Centre of the cylinder in L [m]."""
+        """Centre of the capsule in L [m]."""
         return self.X_LG.translation().copy()
 
     def axis_point(self, p_L) -> np.ndarray:
@@ -75,6 +76,28 @@ class LinkCylinder:
             return self.axis_point(p_L)
         return self.axis_point(p_L) + self.radius * radial / norm
 
+    @property
+    def ends_L(self) -> np.ndarray:
+        """The hemispheres' centres, the axis segment's ends, (2, 3) in L [m]."""
+        half = 0.5 * self.length * self.axis_L
+        return np.stack([self.centre_L - half, self.centre_L + half])
+
+    def surface_samples(self, spacing: float) -> np.ndarray:
+        """Points of the whole surface (lateral and both hemispheres) about ``spacing`` [m]
+        apart: (N, 3) in L."""
+        z, phi = self.surface_grid(spacing)
+        n = max(8, int(np.ceil(np.pi * self.radius / spacing)))
+        theta, psi = np.meshgrid(np.linspace(0, np.pi / 2, n), np.linspace(0, 2 * np.pi, 4 * n))
+        dome = np.stack(
+            [np.sin(theta) * np.cos(psi), np.sin(theta) * np.sin(psi), np.cos(theta)], axis=-1
+        ).reshape(-1, 3)
+        R = self.X_LG.rotation().matrix()
+        caps = [
+            end + self.radius * (sign * dome) @ R.T
+            for sign, end in zip((-1, 1), self.ends_L, strict=True)
+        ]
+        return np.concatenate([self.surface_at(z, phi)[0], *caps])
+
     def surface_at(self, z, phi) -> tuple[np.ndarray, np.ndarray]:
         """Lateral-surface points at axial positions ``z`` [m] (from the centre, along the axis)
         and angles ``phi`` [rad] about it (arrays of one shape), with their outward unit
@@ -88,8 +111,7 @@ class LinkCylinder:
 
     def surface_grid(self, spacing: float) -> tuple[np.ndarray, np.ndarray]:
         """The lateral surface sampled about ``spacing`` [m] apart: axial positions z [m] and
-        angles phi [rad] of the samples (the end caps are left out: the links' ends meet their
-        neighbours), each (N,)."""
+        angles phi [rad] of the samples, each (N,) (the hemispheres: :attr:`ends_L`)."""
         h = float(require_positive("spacing [m]", spacing))
         n_axial = max(2, int(np.ceil(self.length / h)) + 1)
         n_around = max(8, int(np.ceil(2 * np.pi * self.radius / h)))
@@ -100,8 +122,8 @@ class LinkCylinder:
 
 
 @lru_cache(maxsize=1)
-def _cylinders() -> dict[str, LinkCylinder]:
-    """Each moving link's collision cylinder, as Drake parses the model file."""
+def _capsules() -> dict[str, LinkCapsule]:
+    """Each moving link's collision capsule, as Drake parses the model file."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     (instance,) = Parser(plant).AddModels(str(MODEL_PATH))
@@ -111,23 +133,21 @@ def _cylinders() -> dict[str, LinkCylinder]:
     for name in MOVING_LINKS:
         (gid,) = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, instance))
         shape = inspector.GetShape(gid)
-        out[name] = LinkCylinder(
-            name, shape.radius(), shape.length(), inspector.GetPoseInFrame(gid)
-        )
+        out[name] = LinkCapsule(name, shape.radius(), shape.length(), inspector.GetPoseInFrame(gid))
     return out
 
 
-def link_cylinder(link: str) -> LinkCylinder:
-    """The collision cylinder of a moving link (``MOVING_LINKS``)."""
+def link_capsule(link: str) -> LinkCapsule:
+    """The collision capsule of a moving link (``MOVING_LINKS``)."""
     if link not in MOVING_LINKS:
         raise UnknownNameError("human.link", link, CONTACT_PARTS)
-    return _cylinders()[link]
+    return _capsules()[link]
 
 
 def contact_radius(part: str) -> float:
     """Radius [m] of the geometry of ``part`` that meets a person: the tool-tip sphere's, or the
-    link cylinder's (the curvature the ISO/TS 15066 pressure model presses into the tissue)."""
-    return TOOL_TIP_RADIUS if part == TOOL else link_cylinder(part).radius
+    link capsule's (the curvature the ISO/TS 15066 pressure model presses into the tissue)."""
+    return TOOL_TIP_RADIUS if part == TOOL else link_capsule(part).radius
 
 
 def link_index(part: str) -> int:
