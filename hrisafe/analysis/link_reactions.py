@@ -14,12 +14,15 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import ParameterError
 from hrisafe.formatting import fmt
+from hrisafe.models.gen3.links import TOOL
 from hrisafe.models.reaction import REACTIONS
 
 
@@ -59,7 +62,7 @@ class ReactionRow:
 
 def compare_reactions(cfg: ScenarioConfig, modes: Sequence[str] = REACTIONS) -> list[ReactionRow]:
     """Run ``cfg`` once per reaction mode (module docstring)."""
-    if cfg.human.mode == "none" or cfg.human.link == "tool":
+    if not is_link_run(cfg):
         raise ParameterError(
             f"compare_reactions needs a link contact (human.mode and human.link); got "
             f"human.mode {cfg.human.mode!r}, human.link {cfg.human.link!r}"
@@ -69,44 +72,70 @@ def compare_reactions(cfg: ScenarioConfig, modes: Sequence[str] = REACTIONS) -> 
         run_cfg = dataclasses.replace(cfg, reaction=dataclasses.replace(cfg.reaction, mode=mode))
         run_cfg.validate()
         result = run_scenario(run_cfg)
-        rows.append(_row(mode, result))
+        rows.append(reaction_row(result.config, result.summary, result.log))
     return rows
 
 
-def _row(mode: str, result) -> ReactionRow:
-    s, log = result.summary, result.log
+def is_link_run(config: ScenarioConfig) -> bool:
+    """Whether a run's person is met by a link (a run the comparison can take)."""
+    return config.human.mode != "none" and config.human.link != TOOL
+
+
+def reaction_row(config: ScenarioConfig, summary, log) -> ReactionRow:
+    """One run (its config, ``summary.json`` and log) as a row, judged by :func:`assess`."""
+    s = summary
     link_stop = None
     if "link_stop" in log:
-        fired = log["link_stop"][:, 0] > 0.5
+        fired = np.asarray(log["link_stop"])[:, 0] > 0.5
         link_stop = float(log["time"][fired.argmax()]) if fired.any() else None
-    verdict = assess(runs=[RunEvidence.from_run(result, in_design=False)]).verdict
+    run = RunEvidence(str(s["scenario"]), s, config, log, in_design=False)
     return ReactionRow(
-        reaction=mode,
-        tool_stop=bool(result.config.safety.stop),
+        reaction=config.reaction.mode,
+        tool_stop=bool(config.safety.stop),
         peak_force_N=float(s["peak_body_force_N"]),
         force_limit_N=s.get("body_region_limit_N"),
         max_tool_error_m=float(s["max_tracking_error_m"]),
         final_tool_error_m=float(s["final_position_error_m"]),
-        stop_time_s=s.get("stop_time_s") if result.config.safety.stop or link_stop else None,
+        stop_time_s=s.get("stop_time_s") if config.safety.stop or link_stop else None,
         link_stop_time_s=link_stop,
         isolated_part=s.get("isolated_part"),
-        verdict=verdict,
+        verdict=assess(runs=[run]).verdict,
     )
+
+
+#: Column titles of the comparison (the report's table and the Markdown one).
+COLUMNS = (
+    "reaction",
+    "tool stop",
+    "peak link force",
+    "limit",
+    "force / limit",
+    "max tool error",
+    "final tool error",
+    "stop at",
+    "isolated",
+    "verdict",
+)
+
+
+def row_cells(r: ReactionRow) -> list[str]:
+    """A row's cells as text, in :data:`COLUMNS` order."""
+    return [
+        r.reaction,
+        "armed" if r.tool_stop else "off",
+        fmt(r.peak_force_N, "N"),
+        fmt(r.force_limit_N, "N"),
+        fmt(r.force_ratio),
+        fmt(1e3 * r.max_tool_error_m, "mm"),
+        fmt(1e3 * r.final_tool_error_m, "mm"),
+        fmt(r.stop_time_s, "s"),
+        r.isolated_part or "-",
+        r.verdict,
+    ]
 
 
 def reaction_table(rows: Sequence[ReactionRow]) -> str:
     """The rows as a Markdown table."""
-    lines = [
-        "| reaction | tool stop | peak link force | limit | force / limit | max tool error "
-        "| final tool error | stop at | isolated | verdict |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for r in rows:
-        lines.append(
-            f"| {r.reaction} | {'armed' if r.tool_stop else 'off'} | {fmt(r.peak_force_N, 'N')} "
-            f"| {fmt(r.force_limit_N, 'N')} | {fmt(r.force_ratio)} "
-            f"| {fmt(1e3 * r.max_tool_error_m, 'mm')} | {fmt(1e3 * r.final_tool_error_m, 'mm')} "
-            f"| {fmt(r.stop_time_s, 's')} "
-            f"| {r.isolated_part or '-'} | {r.verdict} |"
-        )
+    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + " --- |" * len(COLUMNS)]
+    lines += ["| " + " | ".join(row_cells(r)) + " |" for r in rows]
     return "\n".join(lines)

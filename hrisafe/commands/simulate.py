@@ -105,6 +105,12 @@ def _oscillation_text(s: dict) -> str:
     )
 
 
+def _isolated_text(s: dict) -> str:
+    if s.get("isolated_part") is None:
+        return "no joint's residual above its threshold"
+    return f"{s['isolated_part']}, {_fmt(s.get('isolated_force_N'))} N"
+
+
 def _text_summary(s: dict) -> str:
     rows = [
         ("scenario", s["scenario"]),
@@ -135,5 +141,10 @@ def _text_summary(s: dict) -> str:
         ("within the force limit", s["within_force_limit"]),
         ("sustained oscillation", _oscillation_text(s)),
     ]
+    if s.get("contact_part") not in (None, "tool"):
+        rows[14:14] = [
+            ("met by", s["contact_part"]),
+            ("isolated (residual) at peak", _isolated_text(s)),
+        ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {_fmt(v)}" for k, v in rows)

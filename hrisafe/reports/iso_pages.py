@@ -30,7 +30,8 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
         "truth, without a configured push standing for a payload or a hand) is split "
         "into contact episodes, each classified transient or quasi-static (IFA definitions), "
         "and checked against the body region's limit for its kind: force, and the mean "
-        "pressure under the spherical tool tip at the peak force (ISO/TS 15066 Annex A; "
+        "pressure under the spherical tool tip (a link: a sphere of its capsule's radius) at "
+        "the peak force (ISO/TS 15066 Annex A; "
         "hrisafe.analysis.iso15066_runs.assess_run). Margin = limit - value; a run passes when "
         "every episode passes (also when there was no contact).",
         size=8,

@@ -20,6 +20,8 @@ long sections continue on pages titled ``<title> (continued)``):
 5. ``ISO/TS 15066 assessment``: each run's contact force trace assessed against the run's body
    region with :func:`hrisafe.analysis.iso15066_runs.assess_run` (per region, per contact episode,
    pass/fail), and the task speed against the region's Annex A speed limit.
+   ``Link reactions`` (with link-contact runs under two or more reactions): their peak link
+   forces, tool errors, stops and verdicts side by side (:mod:`~hrisafe.reports.reaction_page`).
 6. ``Annex A limits: <table>`` per body-region table used: every region's force, speed, energy
    and pressure limits (:func:`hrisafe.analysis.iso15066_limits.all_region_limits`), with the
    table's citation.
@@ -73,6 +75,7 @@ from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
 from hrisafe.reports.iso_pages import ANNEX_A, ISO_ASSESSMENT, add_annex_a_page, add_iso_pages
+from hrisafe.reports.reaction_page import LINK_REACTIONS, add_reaction_page
 from hrisafe.reports.run_pages import (
     FORCES_HEIGHT,
     JOINT_TASK_HEIGHT,
@@ -97,6 +100,7 @@ __all__ = [
     "FORCES_HEIGHT",
     "GAIN_DESIGN",
     "ISO_ASSESSMENT",
+    "LINK_REACTIONS",
     "JOINT_TASK_HEIGHT",
     "PARETO_LABELS",
     "POSITIONS_HEIGHT",
@@ -208,6 +212,7 @@ def build_report(
         add_run_pages(doc, run, title)
     if runs:
         add_iso_pages(doc, assessments)
+        add_reaction_page(doc, runs)
     tables: dict[str, set[str]] = {}
     for ra in assessments:
         if ra.table is not None:

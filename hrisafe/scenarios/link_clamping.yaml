@@ -1,9 +1,8 @@
-# Move to position with a hand pinned between the forearm and a fixed surface (the thesis,
-# section 7.1: contact away from the tool).
+# Move to position; a hand is pinned between the forearm and a wall (thesis 7.1).
 #
 # move_to_position (thesis 6.2); the person's hand (ISO/TS 15066 hand_fingers: quasi-static
 # 140 N, k 75 N/mm, m_H 0.6 kg) rests against a wall 2 cm ahead of the forearm link near the elbow,
-# across the path that point sweeps during the move; the forearm's collision cylinder presses it
+# across the path that point sweeps during the move; the forearm's collision capsule presses it
 # through the same compliant contact as the tool tip would. The 35 N tool-force stop is armed:
 # it acts on the estimator's tool force, which reads a link contact wrongly (contact isolation
 # and the link reactions are the `reaction` section).

@@ -1,5 +1,4 @@
-# Move to position with the forearm sweeping into a person's free upper arm (the
-# thesis, section 7.1: contact away from the tool).
+# Move to position; the forearm sweeps into a person's free upper arm (thesis 7.1).
 #
 # move_to_position (thesis 6.2); the person's upper arm (ISO/TS 15066 upper_arm_elbow: transient
 # 300 N, k 30 N/mm, m_H 3 kg) stands free 2 cm ahead of the forearm link towards the wrist, across
