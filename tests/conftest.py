@@ -9,6 +9,27 @@ import pytest  # noqa: E402
 
 from hrisafe.commands.demo import THESIS_QUESTION  # noqa: E402
 
+#: Why a test marked ``needs_compiler`` is skipped (``make test-nocc`` runs the suite so).
+NO_COMPILER = (
+    "needs a C compiler to build the loop kernel (cc, gcc or clang on PATH, or $CC) and none is "
+    "found: the Python systems' fallback is what runs"
+)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "needs_compiler: builds a compiled kernel (else skipped)")
+
+
+def pytest_collection_modifyitems(config, items):
+    from hrisafe.codegen import find_compiler
+
+    if find_compiler() is not None:
+        return
+    skip = pytest.mark.skip(reason=NO_COMPILER)
+    for item in items:
+        if "needs_compiler" in item.keywords:
+            item.add_marker(skip)
+
 
 @pytest.fixture(autouse=True)
 def _close_figures():
@@ -42,3 +63,25 @@ def optimize_folder(tmp_path_factory):
     code = main(["optimize", *OPTIMIZE_ARGS, "--json", "--out", str(out)])
     assert code in (0, 1), code  # a verdict either way; the tests read it from design.json
     return out
+
+
+#: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
+#: ``--samples 0`` is the design's own runs in the nominal world (3 runs).
+NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
+
+
+@pytest.fixture(scope="session")
+def demo_folder(optimize_folder, tmp_path_factory):
+    """The shared design folder in ``hrisafe demo``'s layout: a copy with the demo's campaign
+    step run into ``campaign/`` (on a nominal-only set, so that it is 3 runs)."""
+    import shutil
+
+    from hrisafe.commands import demo
+
+    root = tmp_path_factory.mktemp("demo")
+    spec = root / "nominal.yaml"
+    spec.write_text(NOMINAL_ONLY)
+    folder = shutil.copytree(optimize_folder, root / "design")
+    code = demo.campaign(folder, samples=0, extra=("--uncertainty", str(spec), "--workers", "1"))
+    assert code in (0, 1), code
+    return folder
