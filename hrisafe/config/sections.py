@@ -29,6 +29,7 @@ from hrisafe.errors import (
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
 from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
+from hrisafe.models.perception import GainScheduleConfig, PerceptionConfig, check_perception
 from hrisafe.models.reaction import ReactionConfig
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
@@ -339,6 +340,8 @@ class ScenarioConfig:
     world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
     sensing: SensingConfig = dc.field(default_factory=SensingConfig)
     reaction: ReactionConfig = dc.field(default_factory=ReactionConfig)  # link contacts
+    perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)  # thesis 7.2
+    schedule: GainScheduleConfig = dc.field(default_factory=GainScheduleConfig)
 
     def validate(self) -> "ScenarioConfig":
         """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""
@@ -355,4 +358,5 @@ class ScenarioConfig:
             section = getattr(self, field.name)
             if dc.is_dataclass(section):
                 section.validate(field.name)
+        check_perception(self.perception, self.schedule)
         return self
