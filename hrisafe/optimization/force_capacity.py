@@ -47,13 +47,9 @@ def _capacity(u: tuple, q: tuple | None) -> ForceCapacity:
     plant, gen3 = make_gen3_plant()
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, HOME_Q if q is None else np.asarray(q))
+    W = plant.world_frame()
     J = plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.end_effector_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
+        ctx, JacobianWrtVariable.kV, gen3.end_effector_frame, np.zeros(3), W, W
     )
     g = plant.CalcGravityGeneralizedForces(ctx)
     t = J.T @ np.asarray(u)
