@@ -77,7 +77,7 @@ class CrossCheck:
     peak_force_collision: float  # [N]
     limit_clamping: float  # [N]
     limit_collision: float  # [N]
-    feasible: bool  # every limit and the design's other constraints met
+    feasible: bool  # both limits met and the gains stable over the region's stiffness band
 
     @property
     def margin(self) -> float:
@@ -224,13 +224,21 @@ def cross_check(design: GainDesign, other: GainDesign) -> CrossCheck:
         design.speed,
         design.stop_threshold,
     )
+    # What depends on the other region: its limits and its stiffness band's stability. The
+    # gains' own constraints (damping ratio, the filter's Jury bound, the error) are the
+    # design's, checked by its own assessment (evaluate's margins would reject a design that
+    # sits on its Jury bound within IPOPT's tolerance).
+    within = (
+        ev.peak_force_clamping <= problem.lim_clamp and ev.peak_force_collision <= problem.lim_coll
+    )
+    stable = problem.boundary.stable(design.mass[1], design.damping[1], design.stiffness[1])
     return CrossCheck(
         other.region,
         ev.peak_force_clamping,
         ev.peak_force_collision,
         problem.lim_clamp,
         problem.lim_coll,
-        ev.feasible,
+        bool(within and stable),
     )
 
 

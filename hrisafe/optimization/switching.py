@@ -143,11 +143,24 @@ def switching_certificate(
     grid = sorted({0.0, float(k_max), *(float(k) for k in stiffnesses if 0.0 <= k <= k_max)})
     rho = max(_rho(A) for k in np.linspace(0.0, k_max, 51) for A in matrices(float(k)))
     rho = max(rho, *(_rho(A) for k in grid for A in matrices(k)))
-    found = piecewise_common_lyapunov(matrices, k_max, tol, max_depth)
     indep = (
         f"largest spectral radius of one gain set over k in [0, {k_max:g}] N/m: {rho:.6f} "
         f"(loop model {closed_loop.__name__})"
     )
+    if len(loops) == 1 and rho < 1.0:
+        return SwitchingCertificate(
+            True,
+            "arbitrary",
+            math.nan,
+            0,
+            0.0,
+            [],
+            rho,
+            f"one distinct gain set: nothing switches (the stop thresholds differ, which the "
+            f"linear loop does not see); its stability over the stiffness range is the design's "
+            f"robust_stability certificate; {indep}",
+        )
+    found = piecewise_common_lyapunov(matrices, k_max, tol, max_depth)
     if found.holds:
         return SwitchingCertificate(
             True,
