@@ -36,6 +36,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.diagrams.link_summary import isolation_summary
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.diagrams.schedule_plots import schedule_summary
 from hrisafe.diagrams.station import build_station
@@ -44,6 +45,7 @@ from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, writ
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.contact_classification import classify_contact
 from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
+from hrisafe.models.gen3.links import TOOL
 from hrisafe.progress import ProgressBar
 
 #: How far past a joint limit the state may go before the run counts as diverged [rad].
@@ -377,6 +379,8 @@ def _summarize(station, log: dict, info: dict) -> dict:
         ),
         "task": cfg.task,
         "human_mode": cfg.human.mode,
+        "contact_part": cfg.human.link if region else None,  # tool, or the link met
+        **(isolation_summary(cfg, log) if region and cfg.human.link != TOOL else {}),
         "body_region_table": r.table if r is not None else None,
         "body_region_limit_N": region_limit,
         **body_summary,
