@@ -6,11 +6,11 @@
 # transient contact). A simulated camera (30 frames/s, 0.1 s latency, 5 % of frames naming a
 # wrong region, 2 % lost) names the nearest region; three agreeing frames make it certain, and
 # while it is uncertain or stale (no frame for 0.2 s) the fallback region's gains serve.
-# The schedule is `hrisafe optimize --schedule --regions hand_fingers,lower_arm_wrist,chest`
-# (ISO/TS 15066, 3 cm/s): the same K and B for the three (the design's bound on K binds for
-# each), stop thresholds from each region's quasi-static limit (140, 160, 140 N), fallback
-# hand_fingers (its gains keep every region's limits), arbitrary switching certified.
-# Load another schedule with --config SCHEDULE_DIR/schedule.yaml.
+# The schedule below is `hrisafe optimize --schedule --regions hand_fingers,lower_arm_wrist,chest`
+# (ISO/TS 15066, 3 cm/s) as designed under the bandwidth cap on K: the same K and B for the
+# three, stop thresholds from each region's quasi-static limit (140, 160, 140 N), fallback
+# hand_fingers (its gains keep every region's limits), arbitrary switching certified. Run a
+# current design with --config SCHEDULE_DIR/schedule.yaml (its regions replace these).
 task: cartesian
 duration: 12.0
 trajectory:

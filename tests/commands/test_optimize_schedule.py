@@ -88,6 +88,7 @@ def test_campaign_of_a_schedule_finds_the_misclassified_neck(tmp_path, capsys):
     assert (
         main([*argv, "--regions", "neck_front_larynx,lower_arm_wrist", "--out", str(folder)]) == 0
     )
+    capsys.readouterr()  # optimize's table
     bad_camera = tmp_path / "camera.yaml"
     bad_camera.write_text(
         "name: bad_camera\nparameters:\n  perception.misclassification_rate:\n"
