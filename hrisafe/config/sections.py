@@ -28,7 +28,9 @@ from hrisafe.errors import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
+from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
 from hrisafe.models.perception import GainScheduleConfig, PerceptionConfig, check_perception
+from hrisafe.models.reaction import ReactionConfig
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
 from hrisafe.thesis.constants import (
@@ -213,9 +215,18 @@ class HumanConfig:
     mass_scale: float = 1.0  # [-] true / table effective mass
     contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
     approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
+    # Where on the arm the region is met: the tool tip (at ``position``), or a moving link, the
+    # region then placed ``link_gap`` ahead of the link's surface at ``link_point`` (see
+    # hrisafe.diagrams.link_placement); ``position`` is then not used.
+    link: str = TOOL  # tool | shoulder_link .. bracelet_link
+    link_point: list[float] = _vec3(0.0)  # [m] point in the link's frame (onto its capsule axis)
+    link_gap: float = 0.03  # [m] link surface to the region's face at the start, along the motion
 
     def validate(self, key: str = "human") -> None:
         require_choice(f"{key}.mode", self.mode, HUMAN_MODES)
+        require_choice(f"{key}.link", self.link, CONTACT_PARTS)
+        require_vector(f"{key}.link_point", self.link_point, 3)
+        require_positive(f"{key}.link_gap [m]", self.link_gap)
         require_vector(f"{key}.position", self.position, 3)
         require_positive(f"{key}.stiffness_scale", self.stiffness_scale)
         require_positive(f"{key}.mass_scale", self.mass_scale)
@@ -327,6 +338,7 @@ class ScenarioConfig:
     actuator: ActuatorModel = dc.field(default_factory=ActuatorModel)
     world: WorldConfig = dc.field(default_factory=WorldConfig)  # the true arm (not the model)
     sensing: SensingConfig = dc.field(default_factory=SensingConfig)
+    reaction: ReactionConfig = dc.field(default_factory=ReactionConfig)  # link contacts
     perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)  # thesis 7.2
     schedule: GainScheduleConfig = dc.field(default_factory=GainScheduleConfig)
 
