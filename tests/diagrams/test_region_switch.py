@@ -13,6 +13,9 @@ from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import ConfigError
 from hrisafe.models.perception import ScheduledGains
 
+#: The gain schedule runs on the compiled loop kernel only (the Python path refuses it).
+pytestmark = pytest.mark.needs_compiler
+
 
 @pytest.fixture(scope="module")
 def base():
