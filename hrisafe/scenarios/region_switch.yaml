@@ -6,11 +6,12 @@
 # transient contact). A simulated camera (30 frames/s, 0.1 s latency, 5 % of frames naming a
 # wrong region, 2 % lost) names the nearest region; three agreeing frames make it certain, and
 # while it is uncertain or stale (no frame for 0.2 s) the fallback region's gains serve.
-# The schedule below is `hrisafe optimize --schedule --regions hand_fingers,lower_arm_wrist,chest`
-# (ISO/TS 15066, 3 cm/s) as designed under the bandwidth cap on K: the same K and B for the
-# three, stop thresholds from each region's quasi-static limit (140, 160, 140 N), fallback
-# hand_fingers (its gains keep every region's limits), arbitrary switching certified. Run a
-# current design with --config SCHEDULE_DIR/schedule.yaml (its regions replace these).
+# The schedule below is `hrisafe optimize --schedule --regions hand_fingers,lower_arm_wrist,chest
+# --table iso_ts_15066` (3 cm/s): the hand gets a softer filter (K 6.27e5 N/m) than the forearm
+# and chest (K 2.13e6 N/m, the filter's Jury bound at damping ratio 0.7), stop thresholds from each
+# region's quasi-static limit (140, 160, 140 N), fallback hand_fingers (its gains keep every
+# region's limits). No common Lyapunov function exists for the three, so each gain set is kept at
+# least the certificate's dwell time, 2 ticks. Run another design with --config DIR/schedule.yaml.
 task: cartesian
 duration: 12.0
 trajectory:
@@ -24,7 +25,7 @@ human:
   table: iso_ts_15066
   position: [0.447, -0.20, 0.431]  # [m] the chest's surface, on the path
 safety:
-  stop_threshold: 134.68         # [N] the chest's scheduled threshold (the region touched)
+  stop_threshold: 137.45         # [N] the chest's scheduled threshold (the region touched)
   stop: true
 perception:
   enabled: true
@@ -39,29 +40,32 @@ perception:
   vote_frames: 3
   stale_timeout: 0.2             # [s]
 schedule:
-  table: iso_ts_15066
-  speed: 0.03                    # [m/s]
   fallback: hand_fingers
-  min_switch_interval_s: 0.0     # [s] arbitrary switching certified
+  min_switch_interval_s: 0.002   # [s] the switching certificate's dwell time (2 ticks)
   regions:
-    hand_fingers:
-      admittance:
-        mass: [2.0, 2.0, 2.0]                            # [kg]
-        damping: [124.51953146495349, 124.51953146495349, 124.51953146495349]  # [N s/m]
-        stiffness: [3955.386265039874, 3955.386265039874, 3955.386265039874]  # [N/m]
-        law: thesis
-      stop_threshold: 134.63685424159019                 # [N]
-    lower_arm_wrist:
-      admittance:
-        mass: [2.0, 2.0, 2.0]
-        damping: [124.51953146495349, 124.51953146495349, 124.51953146495349]
-        stiffness: [3955.386265039874, 3955.386265039874, 3955.386265039874]
-        law: thesis
-      stop_threshold: 154.65107627463706
     chest:
+      action: own_gains
       admittance:
-        mass: [2.0, 2.0, 2.0]
-        damping: [124.51953146495349, 124.51953146495349, 124.51953146495349]
-        stiffness: [3955.386265039874, 3955.386265039874, 3955.386265039874]
+        damping: [2886.9376252623188, 2886.9376252623188, 2886.9376252623188]
         law: thesis
-      stop_threshold: 134.67668032921503
+        mass: [2.0, 2.0, 2.0]
+        stiffness: [2126124.767336648, 2126124.767336648, 2126124.767336648]
+      stop_threshold: 137.45185470893995
+    hand_fingers:
+      action: own_gains
+      admittance:
+        damping: [1567.2394055917082, 1567.2394055917082, 1567.2394055917082]
+        law: thesis
+        mass: [2.0, 2.0, 2.0]
+        stiffness: [626591.6898206, 626591.6898206, 626591.6898206]
+      stop_threshold: 134.47292133780314
+    lower_arm_wrist:
+      action: own_gains
+      admittance:
+        damping: [2886.9376252623188, 2886.9376252623188, 2886.9376252623188]
+        law: thesis
+        mass: [2.0, 2.0, 2.0]
+        stiffness: [2126124.767336648, 2126124.767336648, 2126124.767336648]
+      stop_threshold: 157.42335206429044
+  speed: 0.03
+  table: iso_ts_15066
