@@ -46,6 +46,13 @@ ROW_HEIGHT = 2.2
 #: (A constrained layout costs ~40 % of drawing and saving a figure, measured on a run's plots.)
 PNG_MARGINS = {"left": 0.95, "right": 0.2, "top": 0.45, "bottom": 0.5}
 PNG_HSPACE = 0.12
+SUBFIGURE_HSPACE = 0.3  # [-] the report's panels: room for a legend between them
+#: Head room above the traces for a legend drawn inside the axes, as a multiple of the range
+#: the data needs [-]: the legend then sits above the data, not on it.
+FORCE_HEADROOM = 1.45
+TORQUE_HEADROOM = 1.75  # [-] top of a torque panel / its actuator limit
+#: Behind an annotation: a white box, so that it reads over the lines it crosses.
+LABEL_BOX = {"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8}
 #: A body force left after the stop above this is remarked on the force plot [N].
 RESIDUAL_FORCE = 0.5
 #: Deviations beyond this are not drawn (a diverged signal, kept in the log) [mm].
@@ -53,27 +60,35 @@ MAX_DEVIATION_MM = 1e6
 
 
 def _panels(fig: FigureBase | None, rows: int, height: float = ROW_HEIGHT):
-    """(figure, axes): a new figure with :data:`PNG_MARGINS`, or ``fig`` with fixed margins."""
+    """(figure, axes): a new figure, or ``fig`` (a report's sub-figure), with the axes inside
+    :data:`PNG_MARGINS` [in], so that labels and tick labels stay inside the figure's area
+    whatever its size."""
     if fig is None:
-        fig_height = 0.7 + height * rows  # [in]
-        fig = Figure(figsize=(FIG_WIDTH, fig_height))
-        m = PNG_MARGINS
-        grid = fig.add_gridspec(
-            rows,
-            1,
-            left=m["left"] / FIG_WIDTH,
-            right=1.0 - m["right"] / FIG_WIDTH,
-            bottom=m["bottom"] / fig_height,
-            top=1.0 - m["top"] / fig_height,
-            hspace=PNG_HSPACE,
-        )
-    else:  # fractions of the sub-figure: room for the title, the labels and the time axis
-        grid = fig.add_gridspec(rows, 1, left=0.12, right=0.98, bottom=0.1, top=0.9, hspace=0.3)
+        fig = Figure(figsize=(FIG_WIDTH, 0.7 + height * rows))  # [in]
+        hspace = PNG_HSPACE
+    else:
+        hspace = SUBFIGURE_HSPACE
+    width, fig_height = _size_in(fig)
+    m = PNG_MARGINS
+    grid = fig.add_gridspec(
+        rows,
+        1,
+        left=m["left"] / width,
+        right=1.0 - m["right"] / width,
+        bottom=m["bottom"] / fig_height,
+        top=1.0 - m["top"] / fig_height,
+        hspace=hspace,
+    )
     first = fig.add_subplot(grid[0])
     axes = [first] + [fig.add_subplot(grid[i], sharex=first) for i in range(1, rows)]
     for ax in axes[:-1]:
         ax.tick_params(labelbottom=False)
     return fig, axes
+
+
+def _size_in(fig: FigureBase) -> tuple[float, float]:
+    """(width, height) of a figure or sub-figure [in]."""
+    return fig.bbox.width / fig.dpi, fig.bbox.height / fig.dpi
 
 
 def _finish(fig, axes, title: str | None) -> None:
@@ -102,14 +117,16 @@ def plot_positions(log: dict, title: str | None = None, fig: FigureBase | None =
                     t, _deviation_mm(log[key][:, i], start[i]), color=color, lw=width, label=label
                 )
         ax.set_ylabel(f"{AXES[i]} - {M_TO_MM * start[i]:.1f} mm\n[mm]", fontsize="small")
-    axes[0].legend(loc="best", fontsize="x-small", ncol=3)
+    # Above the top panel, right-aligned (the title is centred above it): off the data.
+    axes[0].legend(
+        loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="x-small", ncol=3, frameon=False
+    )
     if {"actual_position", "desired_position"} <= set(log):
         err = np.linalg.norm(log["actual_position"] - log["desired_position"], axis=1)
         axes[3].plot(
             t, _deviation_mm(err, 0.0), color=ACTUAL_COLOR, lw=1.1, label="|real - desired|"
         )
-        axes[3].legend(loc="best", fontsize="x-small")
-    axes[3].set_ylabel("tracking error\n[mm]", fontsize="small")
+    axes[3].set_ylabel("tracking error\n|real - desired| [mm]", fontsize="small")
     _finish(fig, axes, title)
     return fig
 
@@ -167,6 +184,8 @@ def plot_forces(
     if force_limit is not None:
         label = f"force limit {force_limit:.4g} N" + (f"\n({limit_label})" if limit_label else "")
         ax.axhline(force_limit, color=ADMITTANCE_COLOR, ls="-.", lw=1.2, label=label)
+    else:  # say so, rather than leave the reader looking for the line
+        ax.plot([], [], " ", label="no force limit given for this run")
     if stop_time is not None:
         ax.axvline(
             stop_time, color=ADMITTANCE_COLOR, ls=":", lw=1.2, label=f"stop at {stop_time:.3f} s"
@@ -182,6 +201,7 @@ def plot_forces(
             xytext=(-6, 6) if late else (6, -10),
             ha="right" if late else "left",
             fontsize="x-small",
+            bbox=LABEL_BOX,
             color=BODY_COLOR,
         )
         if impact is not None and None not in impact and abs(impact[0] - t[i]) > 1e-9:
@@ -193,6 +213,7 @@ def plot_forces(
                 xytext=(0, 8),
                 ha="center",
                 fontsize="x-small",
+                bbox=LABEL_BOX,
                 color=BODY_COLOR,
             )
         if stop_time is not None and body[-1] > RESIDUAL_FORCE:
@@ -203,9 +224,10 @@ def plot_forces(
                 xytext=(-4, 8),
                 ha="right",
                 fontsize="x-small",
+                bbox=LABEL_BOX,
             )
     top = max([*ax.get_ylim(), 1.0])
-    ax.set_ylim(0.0, 1.45 * top)  # head room for the legend above the traces
+    ax.set_ylim(0.0, FORCE_HEADROOM * top)  # head room for the legend above the traces
     ax.set_ylabel("force magnitude [N]")
     ax.legend(loc="upper left", fontsize="x-small", ncol=2)
     _finish(fig, [ax], title)
@@ -244,7 +266,7 @@ def plot_joint_torques(log: dict, title: str | None = None, fig: FigureBase | No
                 lw=1.0,
                 label=f"limit +-{limit:g} N m ({names})" if sign > 0 else None,
             )
-        ax.set_ylim(-1.15 * limit, 1.15 * limit)
+        ax.set_ylim(-1.15 * limit, TORQUE_HEADROOM * limit)  # the legend above the limit
         ax.set_ylabel("torque [N m]")
         ax.legend(loc="upper left", fontsize="x-small", ncol=len(joints) + 1)
     _finish(fig, axes, title)

@@ -19,6 +19,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from hrisafe.analysis.campaign import CSV_NAME, JSON_NAME, WORST_NAME
 from hrisafe.analysis.uncertainty import samples_needed
 from hrisafe.errors import ConfigError
@@ -41,6 +43,11 @@ REQUIRED_KEYS = (
 )
 #: Height of the histograms [pt].
 HISTOGRAM_HEIGHT = 210.0
+#: Bins over the peaks' range; the smallest bin as a share of the span the axis shows [-].
+HISTOGRAM_BINS = 12
+MIN_BIN_SHARE = 0.025
+#: Top of a histogram / its tallest bar [-]: room for the legend above the bars.
+HISTOGRAM_HEADROOM = 1.6
 #: The probability the page says how many clean worlds would bound P(violation) below [-].
 TARGET_EPSILON = 0.01
 #: Columns of campaign.csv that are not world values.
@@ -123,24 +130,53 @@ def coverage_text(s: Mapping) -> str:
     )
 
 
-def _scenario_rows(s: Mapping) -> list[tuple[str, ...]]:
+#: The per-scenario tables (units in the header, numbers alone in the cells): the peaks
+#: against the limit, then the stop.
+FORCE_HEADER = (
+    "scenario",
+    "runs",
+    "violations",
+    "worst peak [N]",
+    "limit [N]",
+    "margin min [N]",
+    "margin p50 [N]",
+)
+STOP_HEADER = ("scenario", "false stops", "missed stops", "latency p50 [ms]", "latency max [ms]")
+
+
+def _ms(seconds: float | None) -> float | None:
+    return None if seconds is None else 1e3 * seconds  # [s -> ms]
+
+
+def _force_rows(s: Mapping) -> list[tuple[str, ...]]:
     out = []
     for name, sc in s["scenarios"].items():
         margin = sc.get("margin_N") or {}
-        latency = sc.get("stop_latency_s") or {}
         out.append(
             (
                 name,
                 fmt(sc.get("runs")),
                 fmt(sc.get("violations")),
-                fmt(sc.get("worst_peak_body_force_N"), "N"),
-                fmt(sc.get("limit_N"), "N"),
-                fmt(margin.get("min"), "N"),
-                fmt(margin.get("p50"), "N"),
+                fmt(sc.get("worst_peak_body_force_N")),
+                fmt(sc.get("limit_N")),
+                fmt(margin.get("min")),
+                fmt(margin.get("p50")),
+            )
+        )
+    return out
+
+
+def _stop_rows(s: Mapping) -> list[tuple[str, ...]]:
+    out = []
+    for name, sc in s["scenarios"].items():
+        latency = sc.get("stop_latency_s") or {}
+        out.append(
+            (
+                name,
                 fmt(sc.get("false_stops")),
                 fmt(sc.get("missed_stops")),
-                fmt(None if latency.get("p50") is None else 1e3 * latency["p50"], "ms"),
-                fmt(None if latency.get("max") is None else 1e3 * latency["max"], "ms"),
+                fmt(_ms(latency.get("p50"))),
+                fmt(_ms(latency.get("max"))),
             )
         )
     return out
@@ -160,10 +196,25 @@ def _histograms(campaign: CampaignFolder):
     return out
 
 
+def histogram_bins(peaks, limit: float, threshold: float | None) -> np.ndarray:
+    """Bin edges [N] over the peaks, each bin at least :data:`MIN_BIN_SHARE` of the span the
+    axis shows (the peaks, the threshold and the limit), so that a tight cluster of peaks far
+    below the limit is drawn as a bar, not a hairline."""
+    low, high = float(min(peaks)), float(max(peaks))
+    shown = [low, high, limit] + ([] if threshold is None else [threshold])
+    width = max((high - low) / HISTOGRAM_BINS, MIN_BIN_SHARE * (max(shown) - min(shown)), 1e-9)
+    count = max(int(np.ceil((high - low) / width)), 1)
+    middle = 0.5 * (low + high)
+    return middle + width * (np.arange(count + 1) - 0.5 * count)
+
+
 def _draw_histograms(fig, panels) -> None:
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.2, top=0.88, wspace=0.3)
     for ax, (name, peaks, limit, threshold) in zip(axes, panels, strict=True):
-        ax.hist(peaks, bins=min(30, max(5, len(peaks) // 2)), color="#4c72b0")
+        counts, _, _ = ax.hist(
+            peaks, bins=histogram_bins(peaks, limit, threshold), color="#4c72b0", label="runs"
+        )
         ax.axvline(limit, color="#c62828", lw=1.5, label=f"limit {fmt(limit, 'N')}")
         if threshold is not None:
             ax.axvline(
@@ -173,11 +224,12 @@ def _draw_histograms(fig, panels) -> None:
                 lw=1.0,
                 label=f"stop threshold {fmt(threshold, 'N')}",
             )
+        ax.set_ylim(0.0, HISTOGRAM_HEADROOM * max(float(np.max(counts)), 1.0))
         ax.set_title(f"{name}: peak body-region force", fontsize=8)
         ax.set_xlabel("peak body-region force [N]", fontsize=7)
-        ax.set_ylabel("runs", fontsize=7)
+        ax.set_ylabel("runs (count)", fontsize=7)
         ax.tick_params(labelsize=6.5)
-        ax.legend(fontsize=6.5)
+        ax.legend(loc="upper left", fontsize=6.5)
 
 
 def worst_world(campaign: CampaignFolder) -> list[tuple[str, str]]:
@@ -197,24 +249,16 @@ def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
     """Add the campaign's pages (module docstring)."""
     s = campaign.summary
     doc.new_page(f"{CAMPAIGN}: {s['uncertainty_set']}")
-    doc.paragraph(f"Campaign folder {campaign.path} (campaign.json, campaign.csv).", size=8)
-    doc.paragraph(coverage_text(s), size=8.5)
-    doc.table(
-        (
-            "scenario",
-            "runs",
-            "violations",
-            "worst peak",
-            "limit",
-            "margin min",
-            "margin p50",
-            "false stops",
-            "missed stops",
-            "latency p50",
-            "latency max",
-        ),
-        _scenario_rows(s),
+    doc.paragraph(
+        "The design's verification scenarios re-run in worlds unlike the nominal model (the "
+        "arm's payload, friction and drive train, its sensors, the person): whether the "
+        "design keeps the person under the limit when the world is not what the controller "
+        f"assumes. Campaign folder {campaign.path} (campaign.json, campaign.csv).",
+        size=8,
     )
+    doc.paragraph(coverage_text(s), size=8.5)
+    doc.table(FORCE_HEADER, _force_rows(s))
+    doc.table(STOP_HEADER, _stop_rows(s))
     doc.paragraph(
         "Margin: the limit minus the run's peak body-region force (negative: a violation). "
         "False stop: the stop tripped while nobody touched the arm. Missed stop: the true "

@@ -11,12 +11,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt, verdict
+from hrisafe.reports.formatting import fmt, key_header, key_unit, verdict
 from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder
 
 #: Page titles.
 GAIN_DESIGN = "Gain design"
 CERTIFICATES = "Certificates"
+#: Height of the Pareto front's plots [pt].
+PARETO_HEIGHT = 200.0
 #: Columns of the per-scenario verified table (those present are shown).
 VERIFIED_RUN_KEYS = (
     ("peak_body_force_N", "body F [N]"),
@@ -25,7 +27,7 @@ VERIFIED_RUN_KEYS = (
     ("peak_contact_force_N", "F_ext [N]"),
     ("peak_estimated_force_N", "F_hat [N]"),
     ("steady_error_m", "steady err [m]"),
-    ("settling_time_s", "settling [s]"),
+    ("settling_time_s", "settled at [s]"),
     ("stopped", "stopped"),
     ("duration_s", "simulated [s]"),
     ("full_duration_s", "of [s]"),
@@ -35,7 +37,15 @@ DESIGN_LABELS = {
     "within_limit": "verified peaks within their limits",
     "force_limit_N": "force limit",
     "speed_m_s": "task speed",
+    "law": "admittance law",
+    "table": "body-region table",
+    "iterations": "IPOPT iterations",
+    "redesigns": "re-designs after verification",
+    "solve_time_s": "solve time",
+    "verify_time_s": "verification time",
 }
+#: Units of each certificate's margin (hrisafe.optimization.certificates).
+CERTIFICATE_UNITS = {"robust_stability": "- (decay per step)", "passivity": "N s/m"}
 #: Axis labels of pareto.csv columns (the column name where none is listed).
 PARETO_LABELS = {
     "force_limit_N": "force limit of the design [N]",
@@ -92,7 +102,10 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     ]
     doc.table(
         ("quantity", "predicted", "verified", "unit"),
-        [(k, fmt(pred.get(k)), fmt(ver.get(k)), _unit(k)) for k in (*DESIGN_METRICS, *shared)],
+        [
+            (k, fmt(pred.get(k)), fmt(ver.get(k)), key_unit(k) or "-")
+            for k in (*DESIGN_METRICS, *shared)
+        ],
         align="lrrl",
     )
     per_run = (d["verified"] or {}).get("runs") or {}
@@ -116,8 +129,14 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
         doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
         return
     header, rows = design.pareto_header, design.pareto_rows
-    doc.table(header, [[fmt(v) for v in r] for r in rows])
-    doc.plot(230.0, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
+    doc.paragraph(
+        "Each row re-solves the design for another force limit, everything else the same: "
+        "what a tighter limit costs in position error, and where the limit stops binding "
+        "(the peak then stays under it).",
+        size=8,
+    )
+    doc.table([key_header(h) for h in header], [[fmt(v) for v in r] for r in rows])
+    doc.plot(PARETO_HEIGHT, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
 
 
 def _design_notes(doc: Document, d: dict) -> None:
@@ -130,14 +149,6 @@ def _design_notes(doc: Document, d: dict) -> None:
 
 def _is_scalar(value) -> bool:
     return value is None or (isinstance(value, int | float) and not isinstance(value, bool))
-
-
-def _unit(key: str) -> str:
-    """The unit a key's suffix names (``steady_error_m`` -> ``m``), else ``-``."""
-    for suffix, unit in (("_m_s", "m/s"), ("_m", "m"), ("_N", "N"), ("_s", "s"), ("_J", "J")):
-        if key.endswith(suffix):
-            return unit
-    return "-"
 
 
 def _pareto_label(column: str) -> str:
@@ -209,9 +220,12 @@ def add_certificates_page(doc: Document, design: DesignFolder) -> None:
         size=8.5,
     )
     doc.table(
-        ("certificate", "verdict", "margin"),
-        [(n, verdict(bool(c["holds"])), fmt(c.get("margin"))) for n, c in certs.items()],
-        align="llr",
+        ("certificate", "verdict", "margin", "unit"),
+        [
+            (n, verdict(bool(c["holds"])), fmt(c.get("margin")), CERTIFICATE_UNITS.get(n, "-"))
+            for n, c in certs.items()
+        ],
+        align="llrl",
     )
     for name, c in certs.items():
         doc.heading(name, size=10)

@@ -4,8 +4,10 @@
 (``hrisafe simulate --out``) into one PDF. Pages, in order (each title is in the page header;
 long sections continue on pages titled ``<title> (continued)``):
 
-1. ``Summary``: what was assessed (scenarios, body region, table, stop threshold and force
-   limit, speed), the overall verdict and every check behind it.
+1. ``Summary``: the overall verdict and what it does not claim, the key results (each run's
+   peak body-region force, limit, margin, stop threshold; the campaign's bound, its confidence
+   and number of worlds), the pages that follow, what was assessed (scenarios, body region,
+   table, stop threshold and force limit, speed). ``Checks behind the verdict``: every check.
 2. ``Gain design`` (with a design): the gains, predicted beside verified, the verified numbers
    per scenario (with how long each run was simulated), the Pareto front
    (``pareto.csv``) as a plot with named axes and a table.
@@ -98,7 +100,7 @@ from hrisafe.reports.run_pages import (
     run_remarks,
     run_titles,
 )
-from hrisafe.reports.summary_page import SUMMARY, add_summary_page
+from hrisafe.reports.summary_page import CHECKS, SUMMARY, add_summary_page
 
 __all__ = [
     "ANNEX_A",
@@ -106,6 +108,7 @@ __all__ = [
     "APPENDIX_COLUMN",
     "APPENDIX_SIZE",
     "CERTIFICATES",
+    "CHECKS",
     "DESIGN_LABELS",
     "FORCES_HEIGHT",
     "GAIN_DESIGN",
@@ -216,7 +219,14 @@ def build_report(
     anchor = design.config_hash if design is not None else runs[0].config_hash
     doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
     add_summary_page(
-        doc, design, runs, assessments, checks, passed, f"{generated} by {command or '-'}"
+        doc,
+        design,
+        runs,
+        assessments,
+        checks,
+        passed,
+        f"{generated} by {command or '-'}",
+        campaign=None if campaign is None else campaign.summary,
     )
     if design is not None:
         add_gain_design_pages(doc, design)

@@ -20,10 +20,9 @@ def add_threshold_window(doc: Document, design: DesignFolder) -> None:
     if not r:
         return
     doc.heading(f"Stop threshold over {r['set_name']} (design.json robustness)", size=10)
-    parts = ", ".join(f"{k} {fmt(v, 'N')}" for k, v in r["floor_parts"].items())
     doc.key_values(
         [
-            ("false-stop floor", f"{fmt(r['floor_N'], 'N')} ({parts}, + unmodelled mass x accel.)"),
+            ("false-stop floor", floor_text(r)),
             ("stop threshold", fmt(d.get("stop_threshold_N"), "N")),
             (
                 "worst overshoot",
@@ -79,3 +78,20 @@ def add_robustness_page(doc: Document, design: DesignFolder) -> None:
             "world: " + (f"dominated by {', '.join(who)}." if who else "none dominates."),
             size=8,
         )
+
+
+def floor_text(robustness: dict) -> str:
+    """The false-stop floor as its parts add up: what the estimate may read with nobody touching
+    the arm (design.json robustness ``floor``, the sum the design's notes quote) plus the
+    unmodelled mass times the free motion's peak acceleration (``floor_N``, the floor)."""
+    r = robustness
+    parts = " + ".join(f"{k} {fmt(v, 'N')}" for k, v in r["floor_parts"].items())
+    static = r.get("floor")
+    if static is None:
+        return f"{fmt(r['floor_N'], 'N')} ({parts}, + unmodelled mass x acceleration)"
+    moving = float(r["floor_N"]) - float(static)
+    mass = fmt(r.get("unmodelled_mass"), "kg")
+    return (
+        f"{fmt(r['floor_N'], 'N')} = {fmt(static, 'N')} ({parts}) + {fmt(moving, 'N')} "
+        f"(unmodelled mass {mass} x the free motion's peak acceleration)"
+    )

@@ -1,4 +1,6 @@
-"""The report's first page: what was assessed, the overall verdict and every check behind it.
+"""The report's first pages: the overall verdict, the key results (each run's peak body-region
+force against its limit, the campaign's bound with its confidence and number of worlds), what
+the rest of the report shows, what was assessed; then every check behind the verdict.
 
 The verdict and checks come from :func:`hrisafe.analysis.assessment.assess` (through
 :func:`hrisafe.reports.report.assess_folders`); this page only lays them out.
@@ -6,7 +8,7 @@ The verdict and checks come from :func:`hrisafe.analysis.assessment.assess` (thr
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 from hrisafe.analysis.assessment import Check, RegionAssessment
 from hrisafe.reports.document import Document
@@ -14,6 +16,67 @@ from hrisafe.reports.formatting import fmt, verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
 
 SUMMARY = "Summary"
+CHECKS = "Checks behind the verdict"
+
+
+#: The key results table: one row per run, its peak body-region force against its limit.
+KEY_RESULTS_HEADER = (
+    "run",
+    "peak body force [N]",
+    "force limit [N]",
+    "margin [N]",
+    "stop threshold [N]",
+    "stopped",
+)
+
+
+def key_result_rows(runs: Sequence[RunFolder]) -> list[tuple[str, ...]]:
+    """Per run (summary.json): its peak body-region force, the limit it is held to, the margin
+    (limit - peak), the stop threshold and whether the stop tripped; '-' where no body
+    region was touched or no limit applies."""
+    rows = []
+    for run in runs:
+        s = run.summary
+        peak, limit = s.get("peak_body_force_N"), s.get("force_limit_N")
+        margin = None if peak is None or limit is None else float(limit) - float(peak)
+        rows.append(
+            (
+                run.name,
+                fmt(peak),
+                fmt(limit),
+                fmt(margin),
+                fmt(s.get("stop_threshold_N")),
+                fmt(s.get("stopped")),
+            )
+        )
+    return rows
+
+
+def campaign_headline(summary: Mapping) -> str:
+    """The campaign in one sentence: runs, worlds, violations and the bound with its confidence
+    and the number of sampled worlds it rests on."""
+    n = int(summary.get("samples") or 0)
+    violations = sum(int(sc.get("violations") or 0) for sc in summary["scenarios"].values())
+    text = (
+        f"Campaign over {summary['uncertainty_set']}: {summary['runs']} runs over the nominal "
+        f"world, {summary['corners']} fixed worlds and {n} sampled worlds, {violations} of the "
+        "runs over the limit"
+        + (f" ({summary.get('violating_samples', 0)} of the {n} sampled worlds). " if n else ". ")
+    )
+    worst = summary.get("worst_run")
+    if worst:
+        text += (
+            f"Worst run: {worst['scenario']} in the world {worst['world']}, peak body-region "
+            f"force {fmt(worst.get('peak_body_force_N'), 'N')}, margin "
+            f"{fmt(worst.get('margin_N'), 'N')}. "
+        )
+    if not n:
+        return text + "Without sampled worlds it bounds no probability of a violation."
+    return text + (
+        f"From these {n} sampled worlds, P(violation) <= "
+        f"{fmt(summary['violation_probability_bound'])} with confidence "
+        f"{fmt(summary['confidence'])}; a smaller bound needs more sampled worlds (campaign page)."
+    )
 
 
 def add_summary_page(
@@ -24,8 +87,10 @@ def add_summary_page(
     checks: Sequence[Check],
     passed: bool,
     generated: str,
+    campaign: Mapping | None = None,
 ) -> None:
-    """Add the summary page: what was assessed, the verdict and every check."""
+    """Add the summary page (the verdict, the key results, what was assessed) and the checks
+    page (every check behind the verdict)."""
     doc.new_page(SUMMARY)
     doc.paragraph("Safety assessment report", size=18, weight="bold")
     doc.paragraph(
@@ -50,6 +115,19 @@ def add_summary_page(
             + "; ".join(c.what for c in failed),
             size=8.5,
         )
+    doc.paragraph(
+        ("PASS: every check listed below holds" if passed else "FAIL: a check below fails")
+        + ", in the simulated worlds it names. This is evidence for a risk assessment, not a "
+        "measurement on the physical cell (ISO/TS 15066 asks for force and pressure measured "
+        "on the real application).",
+        size=8,
+    )
+    if runs:
+        doc.heading("Key results")
+        doc.table(KEY_RESULTS_HEADER, key_result_rows(runs))
+    if campaign is not None:
+        doc.paragraph(campaign_headline(campaign), size=8.5)
+    doc.paragraph(contents_text(design is not None, bool(runs), campaign is not None), size=8)
     doc.heading("What was assessed")
     pairs = [
         ("generated", generated),
@@ -77,11 +155,12 @@ def add_summary_page(
             )
         )
     doc.key_values(pairs)
-    doc.heading("Checks behind the verdict")
+    doc.new_page(CHECKS)
     doc.paragraph(
-        "Each check, its verdict and [the file and key its values come from]; a run's files "
-        "are in its run folder (above). '-': not applicable, not counted.",
-        size=7.5,
+        f"Every check behind the overall verdict ({word}), its own verdict and [the file and "
+        "key its values come from]; a run's files are in its run folder (Summary). '-': not "
+        "applicable, not counted.",
+        size=8,
     )
     for c in checks:
         doc.lines([f"{verdict(c.passed):<4}  {c.what} [{c.source}]"], size=7, indent=2)
@@ -89,4 +168,27 @@ def add_summary_page(
         "Provenance (date, command, package versions, the sha256 of every configuration) is in "
         "the appendix.",
         size=7.5,
+    )
+
+
+def contents_text(design: bool, runs: bool, campaign: bool) -> str:
+    """What the pages after the summary show, in their order."""
+    parts = []
+    if design:
+        parts.append(
+            "the gain design (the gains, predicted beside verified, the Pareto front) and its "
+            "certificates"
+        )
+    if campaign:
+        parts.append("the campaign (the design in uncertain worlds) and its worst run")
+    if runs:
+        parts.append(
+            "each verification run (positions, forces against the threshold and the limit, "
+            "joint torques), then the ISO/TS 15066 assessment of every contact"
+        )
+    parts.append("the Annex A limits of the body-region table and the configurations")
+    return (
+        "The next page lists every check behind the verdict; the pages after it show "
+        + "; ".join(parts)
+        + "."
     )

@@ -25,6 +25,7 @@ from hrisafe.reports.report import APPENDIX_COLUMN, build_report, rounded_yaml
 
 EXPECTED_SECTIONS = [
     "Summary",
+    "Checks behind the verdict",
     "Gain design",
     "Certificates",
     "Run: move_to_position",
@@ -102,7 +103,8 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
         peak = float(np.max(np.linalg.norm(body, axis=1)))
         with_push = float(np.max(np.linalg.norm(log["contact_force"], axis=1)))
     assert abs(with_push - peak) > 1.0  # the push matters: the test tells them apart
-    iso = "\n".join(p for p in pages if "ISO/TS 15066 assessment" in p)
+    titles = report[0].page_titles
+    iso = "\n".join(p for p, t in zip(pages, titles, strict=True) if t.startswith("ISO/TS"))
     rows = [ln.split() for ln in iso.splitlines() if ln.startswith("clamping ")]
     assert all(r[1] in ("quasi-static", "transient") for r in rows)  # one row per episode
     assert fmt(peak) in [r[3] for r in rows]  # the largest episode's peak
@@ -150,7 +152,8 @@ def test_the_text_has_no_contradictory_verdicts(report):
 def assert_consistent_verdicts(pages):
     text = "\n".join(pages)
     (overall,) = re.findall(r"Overall verdict: (PASS|FAIL)", pages[0])
-    checks = re.findall(r"^(PASS|FAIL|-)\s{2}(?:design|certificate|run)", pages[0], flags=re.M)
+    checks_text = "\n".join(p for p in pages if "Checks behind the verdict" in p)
+    checks = re.findall(r"^(PASS|FAIL|-)\s{2}(?:design|certificate|run)", checks_text, flags=re.M)
     failed_checks = checks.count("FAIL")
     bad_keys = re.findall(
         r"^(within_force_limit|within_body_region_limit)\s+no$|"
@@ -177,7 +180,7 @@ def test_a_failing_run_key_fails_the_report_in_its_text(design_dir, tmp_path):
     result = build_report(tmp_path / "r.pdf", None, [run])
     pages = [p.extract_text() for p in pypdf.PdfReader(tmp_path / "r.pdf").pages]
     assert not result.passed and assert_consistent_verdicts(pages) == "FAIL"
-    assert "FAIL  run clamping: no sustained oscillation" in pages[0].replace("\n", " ")
+    assert "FAIL  run clamping: no sustained oscillation" in pages[1].replace("\n", " ")
 
 
 def test_no_near_empty_pages_and_vector_run_plots(report):
@@ -240,6 +243,7 @@ def test_a_failed_check_turns_the_verdict(design_dir, tmp_path):
     # Without runs: no run, ISO assessment pages; the design's table is still shown.
     assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
         "Summary",
+        "Checks behind the verdict",
         "Gain design",
         "Certificates",
         "Annex A limits: thesis_table_1",
@@ -258,12 +262,13 @@ def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
     result = build_report(tmp_path / "r.pdf", None, [run])
     assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
         "Summary",
+        "Checks behind the verdict",
         "Run: clamping",
         "ISO/TS 15066 assessment",
         "Annex A limits: thesis_table_1",
         "Appendix: configurations",
     ]
-    first = pypdf.PdfReader(tmp_path / "r.pdf").pages[0].extract_text()
+    checks = pypdf.PdfReader(tmp_path / "r.pdf").pages[1].extract_text()
     # Without a design, the run's body force against the limit its stop protects (summary.json
     # within_force_limit; the region's quasi-static limit, thesis Table 1 row 1.4: 35 N).
     s = run.summary
@@ -272,7 +277,7 @@ def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
     assert (
         f"{verdict}  run clamping: peak body-region force {fmt(s['peak_body_force_N'], 'N')} "
         f"within the force limit {fmt(35.0, 'N')}"
-    ) in first.replace("\n", " ")
+    ) in checks.replace("\n", " ")
 
 
 def test_fronts_and_neighbours_get_their_page_with_the_json_figures(design_dir, tmp_path):

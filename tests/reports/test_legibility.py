@@ -1,0 +1,232 @@
+"""The report as a reader sees it: the demo's report (a design, its runs and a campaign) is built
+once, every page's figure and every table kept as drawn, and checked against what a reader
+needs: axes named with their units, legends off the data, text inside its figure's area,
+tables with units in their headers (and not in their cells).
+
+Truths: the artists' own extents as matplotlib's renderer places them on the page (a legend's
+box, a bar's rectangle, a line's points in display coordinates), and the tables' cells as the
+pages pass them to ``Document.table``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pypdf
+import pytest
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
+
+from hrisafe.reports import document
+from hrisafe.reports.campaign_page import load_campaign
+from hrisafe.reports.formatting import fmt
+from hrisafe.reports.inputs import load_design, load_run
+from hrisafe.reports.report import assess_folders, build_report
+from hrisafe.reports.robust_pages import floor_text
+
+#: A unit in brackets at the end of an axis label: ``time [s]``, ``torque [N m]``.
+UNIT = re.compile(r"\[[^\]]+\]\s*$")
+#: A number followed by a unit in a table cell: the unit belongs in the header.
+NUMBER_WITH_UNIT = re.compile(r"^-?\d[\d.]*(e[+-]?\d+)?\s+[A-Za-z%/]")
+#: Axis labels that count things (no unit to give).
+COUNTS = ("runs (count)",)
+#: Share of a straight reference line (a limit, a threshold) a legend may cover [-].
+REFERENCE_COVER = 0.3
+
+
+@dataclass
+class Drawn:
+    """The demo folder's report as built: its page figures and tables as drawn, its PDF."""
+
+    figures: list
+    tables: list
+    pdf: Path
+
+
+@pytest.fixture(scope="module")
+def drawn(demo_folder, tmp_path_factory) -> Drawn:
+    """The demo folder's report (its design, runs and campaign), kept as drawn."""
+    figures, tables = [], []
+    save, table = PdfPages.savefig, document.Document.table
+
+    def keep_figure(pdf, fig, *args, **kwargs):
+        save(pdf, fig, *args, **kwargs)
+        FigureCanvasAgg(fig).draw()  # a renderer that gives every artist its extent
+        figures.append(fig)
+
+    def keep_table(doc, header, rows, **kwargs):
+        tables.append((doc.pages[-1].title, list(header), [list(r) for r in rows]))
+        return table(doc, header, rows, **kwargs)
+
+    design = load_design(demo_folder)
+    runs = [load_run(p) for p in design.run_dirs]
+    campaign = load_campaign(demo_folder / "campaign")
+    out = tmp_path_factory.mktemp("legibility") / "report.pdf"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(PdfPages, "savefig", keep_figure)
+        mp.setattr(document.Document, "table", keep_table)
+        build_report(out, design, runs, campaign=campaign)
+    return Drawn(figures, tables, out)
+
+
+def _areas(fig):
+    """(figure area, its plotted axes) of a page and each of its sub-figures."""
+    yield fig, [ax for ax in fig.axes if ax.axison]
+    for sub in fig.subfigs:
+        yield from _areas(sub)
+
+
+def _plotted_axes(figures) -> list[Axes]:
+    return [ax for fig in figures for _, axes in _areas(fig) for ax in axes]
+
+
+def test_the_report_has_the_figures_a_reader_expects(drawn):
+    # Per run: positions (4 panels), forces (1), torques (2); two histograms; the Pareto front.
+    figures = drawn.figures
+    axes = _plotted_axes(figures)
+    assert len(axes) >= 4 * (4 + 1 + 2) + 2 + 2
+
+
+def test_every_axis_is_named_with_its_unit(drawn):
+    figures = drawn.figures
+    for ax in _plotted_axes(figures):
+        y = ax.get_ylabel().replace("\n", " ")
+        assert UNIT.search(y) or y in COUNTS, (ax.get_title(), y)
+        shows_x = any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
+        if shows_x:  # panels stacked over a shared time axis name it once, at the bottom
+            assert UNIT.search(ax.get_xlabel()), (ax.get_title(), y, ax.get_xlabel())
+
+
+def _line_points(line: Line2D, renderer) -> np.ndarray:
+    """A line's points in display coordinates, each segment sampled (a straight reference
+    line is two points at the axes' edges)."""
+    xy = line.get_transform().transform(np.asarray(line.get_xydata(), dtype=float))
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if len(xy) < 2:
+        return xy
+    s = np.linspace(0.0, 1.0, 50)[:, None]
+    return np.concatenate([a + s * (b - a) for a, b in zip(xy[:-1], xy[1:], strict=True)])
+
+
+def _inside(points: np.ndarray, box) -> np.ndarray:
+    return (
+        (points[:, 0] > box.x0)
+        & (points[:, 0] < box.x1)
+        & (points[:, 1] > box.y0)
+        & (points[:, 1] < box.y1)
+    )
+
+
+def test_legends_do_not_hide_the_data(drawn):
+    figures = drawn.figures
+    renderer = figures[0].canvas.get_renderer()  # the same dpi for every page
+    checked = 0
+    for ax in _plotted_axes(figures):
+        legend = ax.get_legend()
+        if legend is None:
+            continue
+        box = legend.get_window_extent(renderer)
+        frame = ax.get_window_extent(renderer)
+        for line in ax.get_lines():
+            points = _line_points(line, renderer)
+            points = points[_inside(points, frame.padded(-1.0))]  # what the axes show
+            if not len(points) or not line.get_visible() or line.get_linestyle() == "None":
+                continue
+            covered = float(np.mean(_inside(points, box)))
+            straight = len(line.get_xydata()) == 2
+            limit = REFERENCE_COVER if straight else 0.0
+            assert covered <= limit, (ax.get_title(), ax.get_ylabel(), line.get_label(), covered)
+        for patch in ax.patches:
+            if isinstance(patch, Rectangle) and patch.get_height() > 0:
+                assert not box.overlaps(patch.get_window_extent(renderer)), ax.get_title()
+        checked += 1
+    assert checked >= 10
+
+
+def test_text_stays_inside_its_figure_area(drawn):
+    # A run's plots are stacked on the page: a time axis' label or tick labels outside its
+    # sub-figure run into the next plot (or off the page).
+    figures = drawn.figures
+    renderer = figures[0].canvas.get_renderer()  # the same dpi for every page
+    for fig in figures:
+        for area, axes in _areas(fig):
+            if area is fig:
+                continue
+            outer = area.bbox.padded(1.0)
+            for ax in axes:
+                box = ax.get_tightbbox(renderer)
+                assert outer.containsx(box.x0) and outer.containsx(box.x1), ax.get_title()
+                assert outer.containsy(box.y0) and outer.containsy(box.y1), (
+                    ax.get_title(),
+                    ax.get_ylabel(),
+                    box,
+                    outer,
+                )
+            for text in area.texts:  # a sub-figure's title
+                box = text.get_window_extent(renderer)
+                assert outer.containsy(box.y0) and outer.containsy(box.y1), text.get_text()
+
+
+def _numeric(cell: str) -> float | None:
+    try:
+        return float(cell)
+    except ValueError:
+        return None
+
+
+def test_tables_give_units_in_their_headers_not_in_their_cells(drawn):
+    tables = drawn.tables
+    assert len(tables) >= 8
+    for page, header, rows in tables:
+        for i, name in enumerate(header):
+            cells = [r[i] for r in rows]
+            assert not any(NUMBER_WITH_UNIT.match(c) for c in cells), (page, name, cells)
+            measured = [v for v in map(_numeric, cells) if v is not None and v != int(v)]
+            if measured and header[-1] != "unit":  # a table with a unit column gives it there
+                assert "[" in name, (page, header, name, cells)
+
+
+def test_the_first_page_gives_the_verdict_and_the_key_results_as_assessed(drawn, demo_folder):
+    # The verdict is assess()'s over the same folders; the key results are each run's
+    # summary.json numbers (margin = limit - peak, computed here); the campaign sentence
+    # gives the bound with its confidence and the number of sampled worlds it rests on.
+    design = load_design(demo_folder)
+    runs = [load_run(p) for p in design.run_dirs]
+    campaign = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
+    verdict = assess_folders(design, runs, campaign).verdict
+    first = " ".join(pypdf.PdfReader(drawn.pdf).pages[0].extract_text().split())
+    assert f"Overall verdict: {verdict}" in first and verdict == campaign["verdict"]
+    for run in runs:
+        s = run.summary
+        if s.get("peak_body_force_N") is None:
+            continue
+        margin = s["force_limit_N"] - s["peak_body_force_N"]
+        row = f"{run.name} {fmt(s['peak_body_force_N'])} {fmt(s['force_limit_N'])} {fmt(margin)}"
+        assert row in first, row
+    n = campaign["samples"]
+    assert f"{campaign['runs']} runs" in first
+    assert (
+        f"From these {n} sampled worlds, P(violation) <= "
+        f"{fmt(campaign['violation_probability_bound'])} with confidence "
+        f"{fmt(campaign['confidence'])}" in first
+    ) == (n > 0)
+
+
+def test_the_false_stop_floor_reads_as_its_parts_add_up(demo_folder):
+    # design.json robustness: floor (the notes' number) is the sum of floor_parts; floor_N is
+    # it plus the unmodelled mass's share in motion. The text's numbers add up the same way.
+    r = json.loads((demo_folder / "design.json").read_text())["robustness"]
+    text = floor_text(r)
+    numbers = [float(x) for x in re.findall(r"(-?\d+(?:\.\d+)?(?:e-?\d+)?) N\b", text)]
+    total, static, *parts, moving = numbers
+    assert total == pytest.approx(static + moving, abs=1e-3)
+    assert static == pytest.approx(sum(parts), abs=1e-3)
+    assert static == pytest.approx(r["floor"], rel=1e-4)
+    assert total == pytest.approx(r["floor_N"], rel=1e-4)
