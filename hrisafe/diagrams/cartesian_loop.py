@@ -26,10 +26,11 @@ from pydrake.systems.primitives import (
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.gain_schedule import (
+    ScheduledParts,
     add_gain_schedule,
     fallback_admittance,
-    require_kernel_loop,
     scheduled,
+    scheduled_parts,
 )
 from hrisafe.diagrams.reaction import LinkReaction
 from hrisafe.diagrams.station_parts import (
@@ -78,20 +79,22 @@ def add_push(builder: DiagramBuilder, station: Station):
     return push
 
 
-def stop_latch(force_limit: float, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
+def stop_latch(force_limit: float | None, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
     """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > force_limit]).
 
     The same law as ``ContactSafetyMonitor``'s ``stop`` output (latched 0/1 the first tick the
     force magnitude passes ``force_limit`` [N], served from discrete state), without a Python
-    callback on the 1 kHz loop. Input: the force (3) [N]; output: stop (1).
+    callback on the 1 kHz loop. Input: the force (3) [N], and with ``force_limit`` None the
+    threshold [N] as a fourth entry (a scheduled threshold); output: stop (1).
     """
     stop = MakeVectorVariable(1, "stop")
-    force = MakeVectorVariable(3, "force")
-    limit2 = float(force_limit) ** 2  # [N^2]
-    norm2 = force[0] * force[0] + force[1] * force[1] + force[2] * force[2]  # [N^2]
+    scheduled_limit = force_limit is None
+    u = MakeVectorVariable(4 if scheduled_limit else 3, "u")  # [force [N]; threshold [N]]
+    limit2 = u[3] * u[3] if scheduled_limit else float(force_limit) ** 2  # [N^2]
+    norm2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]  # [N^2]
     latch = symbolic_max(stop[0], if_then_else(norm2 > limit2, 1.0, 0.0))
     return SymbolicVectorSystem(
-        state=stop, input=force, dynamics=[latch], output=stop, time_period=time_step
+        state=stop, input=u, dynamics=[latch], output=stop, time_period=time_step
     )
 
 
@@ -124,8 +127,9 @@ class _CartesianLoop:
 @dataclass(frozen=True)
 class _LoopInputs:
     """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the filter,
-    the initial state (14), whether the PD obeys the stop latch, and a torque added to its
-    command (the link reaction's yield; None: none)."""
+    the initial state (14), whether the PD obeys the stop latch, a torque added to its command
+    (the link reaction's yield; None: none), and in a scheduled run the scheduler's parameter
+    vector with its scheduled parts (None: the gains are the filter's and the config's)."""
 
     reference: OutputPort
     orientation: OutputPort
@@ -133,6 +137,8 @@ class _LoopInputs:
     x0: np.ndarray
     obey_latch: bool
     extra_torque: OutputPort | None = None
+    params: OutputPort | None = None
+    scheduled: ScheduledParts | None = None
 
 
 def _applied_torque(
@@ -166,17 +172,12 @@ def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
 def _add_python_loop(
     builder: DiagramBuilder, station: Station, inputs: _LoopInputs
 ) -> _CartesianLoop:
-    """The reference: the admittance ``LinearSystem``, the Python ``CartesianPdController``,
-    the ``ExternalWrenchEstimator`` (its dynamics in C++; it reads the PD's command as its
-    measured torque) and the C++ :func:`stop_latch`."""
+    """The reference: the admittance ``LinearSystem`` (or, with scheduled gains, the
+    ``AdmittanceFilter`` reading its matrices from the scheduler), the Python
+    ``CartesianPdController``, the ``ExternalWrenchEstimator`` (its dynamics in C++; it reads
+    the PD's command as its measured torque) and the C++ :func:`stop_latch`."""
     cfg = station.config
-    require_kernel_loop(cfg)
-    linear = builder.AddNamedSystem("admittance", inputs.admittance.as_linear_system())
-    mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
-    demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
-    builder.Connect(inputs.reference, mux.get_input_port(0))
-    builder.Connect(mux.get_output_port(0), linear.get_input_port())
-    builder.Connect(linear.get_output_port(), demux.get_input_port(0))
+    admittance = _python_admittance(builder, inputs)
     pd = builder.AddNamedSystem(
         "controller",
         CartesianPdController(
@@ -186,8 +187,8 @@ def _add_python_loop(
             **_pd_gains(cfg, station.q0),
         ),
     )
-    builder.Connect(demux.get_output_port(0), pd.GetInputPort("desired_position"))
-    builder.Connect(demux.get_output_port(1), pd.GetInputPort("desired_velocity"))
+    builder.Connect(admittance.position, pd.GetInputPort("desired_position"))
+    builder.Connect(admittance.velocity, pd.GetInputPort("desired_velocity"))
     builder.Connect(inputs.orientation, pd.GetInputPort("desired_orientation"))
     # The PD starts with the gravity compensation at x0, the estimator's default torque.
     estimator = builder.AddNamedSystem("estimator", make_estimator(cfg, inputs.x0))
@@ -197,9 +198,8 @@ def _add_python_loop(
     )
     builder.Connect(measured, estimator.GetInputPort("joint_torque"))
     force_hat = estimator.GetOutputPort("external_force")
-    builder.Connect(force_hat, mux.get_input_port(1))
-    latch = builder.AddNamedSystem("monitor", stop_latch(cfg.safety.stop_threshold))
-    builder.Connect(force_hat, latch.get_input_port())
+    builder.Connect(force_hat, admittance.force)
+    latch = _python_latch(builder, force_hat, cfg.safety.stop_threshold, inputs.scheduled)
     stop = pd.GetInputPort("stop")
     if inputs.obey_latch:
         builder.Connect(latch.get_output_port(), stop)
@@ -210,15 +210,70 @@ def _add_python_loop(
         robot_sample=pd.GetOutputPort("robot_sample"),
         external_force=force_hat,
         external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
-        admittance_position=demux.get_output_port(0),
+        admittance_position=admittance.position,
         latch=latch.get_output_port(),
         systems={
-            "admittance": linear,
+            "admittance": admittance.system,
             "controller": pd,
             "estimator": estimator,
             "monitor": latch,
         },
     )
+
+
+@dataclass(frozen=True)
+class _PythonAdmittance:
+    """The Python path's admittance filter: its force input, its p [m] and v [m/s] outputs."""
+
+    force: InputPort
+    position: OutputPort
+    velocity: OutputPort
+    system: object
+
+
+def _python_admittance(builder: DiagramBuilder, inputs: _LoopInputs) -> _PythonAdmittance:
+    """The filter's ``LinearSystem`` (C++, fixed gains), or with scheduled gains the
+    ``AdmittanceFilter`` itself, its ``matrices`` input fed by the scheduler."""
+    if inputs.scheduled is None:
+        linear = builder.AddNamedSystem("admittance", inputs.admittance.as_linear_system())
+        mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
+        demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
+        builder.Connect(inputs.reference, mux.get_input_port(0))
+        builder.Connect(mux.get_output_port(0), linear.get_input_port())
+        builder.Connect(linear.get_output_port(), demux.get_input_port(0))
+        position, velocity = demux.get_output_port(0), demux.get_output_port(1)
+        return _PythonAdmittance(mux.get_input_port(1), position, velocity, linear)
+    filt = builder.AddNamedSystem("admittance", inputs.admittance)
+    reference = builder.AddNamedSystem("admittance_reference", Demultiplexer([3, 3]))
+    builder.Connect(inputs.reference, reference.get_input_port(0))
+    builder.Connect(reference.get_output_port(0), filt.get_desired_position_input_port())
+    builder.Connect(reference.get_output_port(1), filt.get_desired_velocity_input_port())
+    builder.Connect(inputs.scheduled.admittance, filt.get_matrices_input_port())
+    return _PythonAdmittance(
+        filt.get_external_force_input_port(),
+        filt.get_admittance_position_output_port(),
+        filt.get_admittance_velocity_output_port(),
+        filt,
+    )
+
+
+def _python_latch(
+    builder: DiagramBuilder,
+    force: OutputPort,
+    threshold: float,
+    schedule: ScheduledParts | None,
+):
+    """The C++ :func:`stop_latch` on ``force``: at ``threshold`` [N], or at the scheduled one."""
+    if schedule is None:
+        latch = builder.AddNamedSystem("monitor", stop_latch(threshold))
+        builder.Connect(force, latch.get_input_port())
+        return latch
+    latch = builder.AddNamedSystem("monitor", stop_latch(None))
+    terms = builder.AddNamedSystem("monitor_input", Multiplexer([3, 1]))
+    builder.Connect(force, terms.get_input_port(0))
+    builder.Connect(schedule.stop_threshold, terms.get_input_port(1))
+    builder.Connect(terms.get_output_port(0), latch.get_input_port())
+    return latch
 
 
 def _add_loop_kernel(
@@ -240,17 +295,11 @@ def _add_loop_kernel(
             stop_from_latch=inputs.obey_latch,
             time_step=TIME_STEP,
             initial_state=inputs.x0,
-            params_input=scheduled(cfg),
+            params_input=inputs.params is not None,
         ),
     )
-    if scheduled(cfg):
-
-        def parameters(admittance, threshold):
-            return loop_parameters(
-                cfg.actuator, gains, estimator, admittance, threshold, inputs.obey_latch, TIME_STEP
-            )
-
-        add_gain_schedule(builder, station, loop.GetInputPort("params"), parameters)
+    if inputs.params is not None:
+        builder.Connect(inputs.params, loop.GetInputPort("params"))
     builder.Connect(inputs.reference, loop.GetInputPort("reference"))
     builder.Connect(inputs.orientation, loop.GetInputPort("desired_orientation"))
     applied, measured = _applied_torque(
@@ -276,6 +325,21 @@ def _add_loop_kernel(
     )
 
 
+def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -> OutputPort:
+    """The perception and the gain scheduler; returns the scheduler's loop parameters, each
+    set's from :func:`loop_parameters` with the run's PD gains and estimator settings."""
+    cfg = station.config
+    gains = PdGains.resolve(**_pd_gains(cfg, station.q0))
+    estimator = EstimatorSettings(**estimator_settings(cfg))
+
+    def parameters(admittance, threshold):
+        return loop_parameters(
+            cfg.actuator, gains, estimator, admittance, threshold, obey_latch, TIME_STEP
+        )
+
+    return add_gain_schedule(builder, station, parameters).params
+
+
 def wire_cartesian(
     builder: DiagramBuilder,
     station: Station,
@@ -291,7 +355,13 @@ def wire_cartesian(
     a = fallback_admittance(cfg) if scheduled(cfg) else cfg.admittance
     start = t.start if a.law == "thesis" else None  # tracking: starts on the line (offset 0)
     admittance = AdmittanceFilter(
-        a.mass, a.damping, a.stiffness, law=a.law, time_step=TIME_STEP, initial_position=start
+        a.mass,
+        a.damping,
+        a.stiffness,
+        law=a.law,
+        time_step=TIME_STEP,
+        initial_position=start,
+        matrices_input=scheduled(cfg),
     )
     quat = RotationMatrix(R0).ToQuaternion()
     orientation = builder.AddNamedSystem(
@@ -299,13 +369,17 @@ def wire_cartesian(
         ConstantVectorSource(np.array([quat.w(), quat.x(), quat.y(), quat.z()])),
     )
     reaction = LinkReaction.add(builder, station)
+    obey_latch = cfg.safety.stop and not online_monitor and not cfg.reaction.stops
+    params = _add_schedule(builder, station, obey_latch) if scheduled(cfg) else None
     inputs = _LoopInputs(
         reference=traj.get_output_port(),
         orientation=orientation.get_output_port(),
         admittance=admittance,
         x0=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
-        obey_latch=cfg.safety.stop and not online_monitor and not cfg.reaction.stops,
+        obey_latch=obey_latch,
         extra_torque=reaction.torque,
+        params=params,
+        scheduled=None if params is None else scheduled_parts(builder, params),
     )
     loop = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, inputs)
     state = measured_state(builder, station)
@@ -323,10 +397,15 @@ def wire_cartesian(
         monitor = builder.AddNamedSystem(
             "monitor_online",
             ContactSafetyMonitor(
-                force_limit=cfg.safety.stop_threshold, region=region, time_step=TIME_STEP
+                force_limit=cfg.safety.stop_threshold,
+                region=region,
+                time_step=TIME_STEP,
+                threshold_input=inputs.scheduled is not None,
             ),
         )
         builder.Connect(force_hat, monitor.GetInputPort("contact_force"))
+        if inputs.scheduled is not None:
+            builder.Connect(inputs.scheduled.stop_threshold, monitor.GetInputPort("threshold"))
         stop_port = monitor.GetOutputPort("stop")
         station.systems["monitor"] = monitor
         log_signal(builder, station, "monitor_contact_type", monitor.GetOutputPort("contact_type"))

@@ -2,11 +2,14 @@
 
 With ``perception.enabled`` the station adds a :class:`RegionPerception` (the camera naming the
 region nearest the tool, from the ``perception`` section) and a :class:`GainScheduler` over the
-``schedule`` section's regions, and the compiled loop reads its parameters (the admittance's
-discrete matrices and the stop threshold) from the scheduler every tick. A protective stop
-(a region the table permits no contact with) is a gain set whose stop threshold is 0 N: the
-stop latches on the first estimated force. Until the first certain report, and whenever the
-report is uncertain or stale, the fallback region's gains serve.
+``schedule`` section's regions. The scheduler serves each gain set as the compiled loop's
+parameter vector (:func:`~hrisafe.systems.loop_kernels.loop_parameters`, the one meaning of a
+set): the compiled loop reads it whole every tick; on the Python systems path C++
+demultiplexers hand its admittance matrices to the ``AdmittanceFilter`` and its stop threshold
+to the stop latch (:func:`scheduled_parts`). A protective stop (a region the table permits no
+contact with) is a gain set whose stop threshold is 0 N: the stop latches on the first
+estimated force. Until the first certain report, and whenever the report is uncertain or
+stale, the fallback region's gains serve.
 """
 
 from __future__ import annotations
@@ -14,13 +17,14 @@ from __future__ import annotations
 import dataclasses as dc
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPort
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Demultiplexer
 
 from hrisafe.config import AdmittanceConfig, ScenarioConfig
 from hrisafe.diagrams.station_parts import Station, log_signal
-from hrisafe.errors import ConfigError
 from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.gain_scheduler import GainScheduler
+from hrisafe.systems.kernel_laws import LOOP_PARAMS
 from hrisafe.systems.region_perception import RegionPerception
 from hrisafe.thesis.constants import TIME_STEP
 
@@ -73,13 +77,8 @@ def schedule_table(cfg: ScenarioConfig, parameters) -> ScheduleTable:
         gains = fallback if stop else entry
         adm = gains.admittance
         threshold = PROTECTIVE_STOP_THRESHOLD if stop else float(entry.stop_threshold)
-        filt = AdmittanceFilter(
-            adm.mass,
-            adm.damping,
-            adm.stiffness,
-            law=adm.law,
-            time_step=TIME_STEP,
-            initial_position=cfg.trajectory.start,
+        filt = AdmittanceFilter(  # its matrices only: the run's filter holds the state
+            adm.mass, adm.damping, adm.stiffness, law=adm.law, time_step=TIME_STEP
         )
         sets.append(len(rows))
         rows.append(parameters(filt, threshold))
@@ -93,10 +92,23 @@ def schedule_table(cfg: ScenarioConfig, parameters) -> ScheduleTable:
     )
 
 
-def add_gain_schedule(
-    builder: DiagramBuilder, station: Station, params: InputPort, parameters
-) -> ScheduleTable:
-    """Add the perception and the scheduler, feed ``params`` (the loop's), log their signals."""
+@dc.dataclass(frozen=True)
+class GainSchedule:
+    """The schedule in a diagram.
+
+    Attributes:
+        table: the gain sets.
+        params: the scheduler's output: the active set's loop parameters
+            (:func:`~hrisafe.systems.loop_kernels.loop_parameters`).
+    """
+
+    table: ScheduleTable
+    params: OutputPort
+
+
+def add_gain_schedule(builder: DiagramBuilder, station: Station, parameters) -> GainSchedule:
+    """Add the perception and the scheduler and log their signals; ``parameters`` as
+    :func:`schedule_table`'s. The caller wires the returned ``params``."""
     cfg = station.config
     table = schedule_table(cfg, parameters)
     p = cfg.perception
@@ -128,7 +140,6 @@ def add_gain_schedule(
         ),
     )
     builder.Connect(camera.GetOutputPort("region"), scheduler.GetInputPort("region"))
-    builder.Connect(scheduler.GetOutputPort("params"), params)
     station.systems.update(perception=camera, gain_scheduler=scheduler)
     for name, port in (
         ("perceived_region", camera.GetOutputPort("region")),
@@ -138,19 +149,38 @@ def add_gain_schedule(
         ("scheduled_gains", scheduler.GetOutputPort("gains")),
     ):
         log_signal(builder, station, name, port)
-    return table
+    return GainSchedule(table, scheduler.GetOutputPort("params"))
+
+
+@dc.dataclass(frozen=True)
+class ScheduledParts:
+    """What the Python systems read of the loop's parameter vector.
+
+    Attributes:
+        admittance: the admittance filter's (A, B, C, D), flattened as
+            :func:`~hrisafe.systems.admittance_filter.flatten_matrices` does
+            (``AdmittanceFilter``'s ``matrices`` input).
+        stop_threshold: the stop latch's threshold [N] (1).
+    """
+
+    admittance: OutputPort
+    stop_threshold: OutputPort
+
+
+def scheduled_parts(builder: DiagramBuilder, params: OutputPort) -> ScheduledParts:
+    """Split the parameter vector ``params`` (:data:`LOOP_PARAMS`) in C++: the admittance's
+    matrices and the stop threshold; the PD's and the estimator's entries are not scheduled."""
+    admittance = slice(LOOP_PARAMS.A.start, LOOP_PARAMS.D.stop)
+    threshold = LOOP_PARAMS.force_limit
+    ends = (admittance.start, admittance.stop, threshold.start, threshold.stop)
+    cuts = sorted({0, *ends, LOOP_PARAMS.size})  # the pieces, in order
+    split = builder.AddNamedSystem("scheduled_parameters", Demultiplexer(np.diff(cuts).tolist()))
+    builder.Connect(params, split.get_input_port(0))
+    port = {start: split.get_output_port(i) for i, start in enumerate(cuts[:-1])}
+    return ScheduledParts(port[admittance.start], port[threshold.start])
 
 
 def frame_period(frame_rate: float) -> float:
     """The camera's frame period [s], a whole number of loop ticks (so frames fall on ticks)."""
     ticks = max(1, round(1.0 / (frame_rate * TIME_STEP)))
     return ticks * TIME_STEP
-
-
-def require_kernel_loop(cfg: ScenarioConfig) -> None:
-    """A scheduled run needs the compiled loop (its gains change during the run)."""
-    if scheduled(cfg):
-        raise ConfigError(
-            "perception.enabled: the gain schedule runs on the compiled loop kernel; this run "
-            "uses the Python systems (no C compiler, or HRISAFE_KERNELS=off)"
-        )

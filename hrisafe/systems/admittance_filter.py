@@ -33,7 +33,10 @@ the tracking law. Per axis this is the linear discrete system::
 
 held for all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block).
 The same matrices drive this Python system and the C++ ``LinearSystem`` from
-:meth:`AdmittanceFilter.as_linear_system`: one law, two hosts.
+:meth:`AdmittanceFilter.as_linear_system`: one law, two hosts. Gains that change during a run
+(a gain schedule) come as those matrices too: with ``matrices_input`` the filter reads them,
+flattened by :func:`flatten_matrices` (the layout of the compiled loop's parameters), from an
+input port before every update.
 
 Stability of the discretisation (per axis, with kappa = K h^2 / M and beta = B h / M): the
 eigenvalues of A solve z^2 - (2 - kappa - beta) z + (1 - beta) = 0, so (Jury's test) the filter
@@ -63,6 +66,12 @@ from hrisafe.errors import (
 from hrisafe.thesis.constants import ADMITTANCE_LAWS, TIME_STEP
 
 _NUM_AXES = 3
+
+#: The discrete matrices' shapes (x 6, u 9, y 9), in the order :func:`flatten_matrices` lays
+#: them out.
+MATRIX_SHAPES = {"A": (6, 6), "B": (6, 9), "C": (9, 6), "D": (9, 9)}
+#: Entries of the flattened matrices (the ``matrices`` input's size).
+MATRICES_SIZE = sum(rows * cols for rows, cols in MATRIX_SHAPES.values())
 
 
 def _axis_parameters(mass, damping, stiffness, time_step):
@@ -110,6 +119,23 @@ def admittance_matrices(mass, damping, stiffness, time_step=TIME_STEP, law="thes
     return A, B, C, D
 
 
+def flatten_matrices(A, B, C, D) -> np.ndarray:
+    """(A, B, C, D) as one vector: each matrix column-major, in that order (``MATRICES_SIZE``)."""
+    return np.concatenate([np.asarray(M, dtype=float).reshape(-1, order="F") for M in (A, B, C, D)])
+
+
+def unflatten_matrices(vector) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The inverse of :func:`flatten_matrices`: (A, B, C, D) from their vector."""
+    v = np.asarray(vector, dtype=float)
+    if v.shape != (MATRICES_SIZE,):
+        raise ParameterError(f"matrices must be {MATRICES_SIZE} numbers; got shape {v.shape}")
+    out, start = [], 0
+    for rows, cols in MATRIX_SHAPES.values():
+        out.append(v[start : start + rows * cols].reshape(rows, cols, order="F"))
+        start += rows * cols
+    return tuple(out)
+
+
 def discrete_spectral_radius(mass, damping, stiffness, time_step=TIME_STEP) -> float:
     """Spectral radius max |eig(A)| of the filter's discrete state matrix (both laws share A).
 
@@ -130,6 +156,7 @@ class AdmittanceFilter(LeafSystem):
         - desired_position
         - desired_velocity
         - external_force
+        - matrices (with matrices_input)
         output_ports:
         - admittance_position
         - admittance_velocity
@@ -142,6 +169,9 @@ class AdmittanceFilter(LeafSystem):
         from state (no Python call, no direct feedthrough);
         admittance_acceleration [m/s^2]: a_k = C_a x_k + D_a u_k, the acceleration the next update
         integrates (direct feedthrough from the inputs).
+        matrices (``MATRICES_SIZE``), only with ``matrices_input``: the (A, B, C, D) in force
+        (:func:`flatten_matrices`), read at every update and output (gains that change during
+        the run: a gain scheduler's); the constructor's gains then only give the initial state.
 
     Args:
         mass: virtual mass M per axis [kg], > 0; scalar or 3-vector.
@@ -152,6 +182,8 @@ class AdmittanceFilter(LeafSystem):
         time_step: update period h [s], > 0; 1e-3 for the Gen3's 1 kHz loop.
         initial_position: default p_0 [m] of the thesis law (v_0 = 0); None: the origin. The
             tracking law starts on the desired motion and takes none.
+        matrices_input: declare the ``matrices`` input (a scheduled run); without it the
+            filter runs its own matrices and costs nothing more.
 
     The constructor does not reject an unstable discretisation (it can be worth simulating);
     check :meth:`is_discretisation_stable` (stability condition in the module docstring).
@@ -165,6 +197,8 @@ class AdmittanceFilter(LeafSystem):
         law: str = "thesis",
         time_step: float = TIME_STEP,
         initial_position=None,
+        *,
+        matrices_input: bool = False,
     ):
         super().__init__()
         A, B, C, D = admittance_matrices(mass, damping, stiffness, time_step, law)
@@ -192,6 +226,10 @@ class AdmittanceFilter(LeafSystem):
         self._desired_position = self.DeclareVectorInputPort("desired_position", 3)
         self._desired_velocity = self.DeclareVectorInputPort("desired_velocity", 3)
         self._external_force = self.DeclareVectorInputPort("external_force", 3)
+        self._matrices = (
+            self.DeclareVectorInputPort("matrices", MATRICES_SIZE) if matrices_input else None
+        )
+        self._matrices_in_force = flatten_matrices(A, B, C, D)  # what _AB and _CD hold
         self._position_state = self.DeclareDiscreteState(BasicVector(p0))
         self._velocity_state = self.DeclareDiscreteState(np.zeros(3))
         if law == "tracking":  # p_adm = p_d + e, v_adm = v_d + e': through from the inputs
@@ -217,7 +255,20 @@ class AdmittanceFilter(LeafSystem):
 
     # -- per tick ---------------------------------------------------------------------------
 
+    def _follow_matrices(self, context: Context) -> None:
+        """Take the ``matrices`` input's (A, B, C, D) when they differ from those in force."""
+        if self._matrices is None:
+            return
+        matrices = self._matrices.Eval(context)
+        if np.array_equal(matrices, self._matrices_in_force):
+            return
+        A, B, C, D = unflatten_matrices(matrices)
+        self._AB = np.hstack([A, B])
+        self._CD = np.hstack([C, D])
+        self._matrices_in_force = matrices.copy()
+
     def _update(self, context: Context, discrete_state) -> None:
+        self._follow_matrices(context)
         z = self._z
         p = discrete_state.get_mutable_vector(0).get_mutable_value()
         v = discrete_state.get_mutable_vector(1).get_mutable_value()
@@ -232,6 +283,7 @@ class AdmittanceFilter(LeafSystem):
 
     def _calc(self, context: Context, output: BasicVector, block: int) -> None:
         """Output block 0 (position), 1 (velocity) or 2 (acceleration) of y = C x + D u."""
+        self._follow_matrices(context)
         z = self._z_out
         z[0:3] = context.get_discrete_state(0).get_value()
         z[3:6] = context.get_discrete_state(1).get_value()
@@ -325,6 +377,15 @@ class AdmittanceFilter(LeafSystem):
 
     def get_external_force_input_port(self):
         return self._external_force
+
+    def get_matrices_input_port(self):
+        """The ``matrices`` input (declared with ``matrices_input`` only)."""
+        if self._matrices is None:
+            raise ParameterError(
+                "matrices_input: this AdmittanceFilter runs its own matrices (built without "
+                "matrices_input=True); it has no matrices input"
+            )
+        return self._matrices
 
     def get_admittance_position_output_port(self):
         return self._position_port

@@ -64,6 +64,7 @@ class ContactSafetyMonitor(LeafSystem):
         name: ContactSafetyMonitor
         input_ports:
         - contact_force
+        - threshold (with threshold_input)
         output_ports:
         - stop
         - contact_type
@@ -72,6 +73,8 @@ class ContactSafetyMonitor(LeafSystem):
 
     Ports (outputs served from discrete state, updated every ``time_step``):
         contact_force (3) [N]: force on the tool (its magnitude is what is judged).
+        threshold (1) [N], only with ``threshold_input``: the stop threshold in force, read
+        every tick (a gain scheduler's); ``force_limit`` is then not the stop's.
         stop (1): 0, latched to 1 the first tick |F| > ``force_limit`` (the thesis's 35 N stop,
         section 6.2.2).
         contact_type (1): 0 no contact; 1 in contact, transient (not, or not yet, quasi-static);
@@ -103,6 +106,7 @@ class ContactSafetyMonitor(LeafSystem):
         window: IFA time span [s], > 0 (0.5 s).
         spread: IFA force spread [N], > 0 (5 N).
         limit_kind: one of ``LIMIT_KINDS``.
+        threshold_input: declare the ``threshold`` input (scheduled stop thresholds).
     """
 
     def __init__(
@@ -114,6 +118,8 @@ class ContactSafetyMonitor(LeafSystem):
         window: float = 0.5,
         spread: float = 5.0,
         limit_kind: str = "auto",
+        *,
+        threshold_input: bool = False,
     ):
         super().__init__()
         self._force_limit = float(require_positive("force_limit", force_limit))
@@ -133,6 +139,9 @@ class ContactSafetyMonitor(LeafSystem):
         self._capacity = int(math.ceil(self._window / self._h - 1e-9)) + 2
 
         self._force_port = self.DeclareVectorInputPort("contact_force", 3)
+        self._threshold_port = (
+            self.DeclareVectorInputPort("threshold", 1) if threshold_input else None
+        )
         self._stop_index = self.DeclareDiscreteState(np.zeros(1))
         self._type_index = self.DeclareDiscreteState(np.zeros(1))
         self._peak_index = self.DeclareDiscreteState(np.zeros(1))
@@ -181,7 +190,10 @@ class ContactSafetyMonitor(LeafSystem):
         in_contact = s[IN_CONTACT] > 0.5
         quasi = s[EP_QUASI] > 0.5
         # Outputs are written only when they change.
-        if f > self._force_limit:
+        threshold = self._force_limit
+        if self._threshold_port is not None:
+            threshold = self._threshold_port.Eval(context)[0]
+        if f > threshold:
             discrete_state.get_mutable_vector(self._stop_i).SetAtIndex(0, 1.0)
         contact_type = (2.0 if quasi else 1.0) if in_contact else 0.0
         if contact_type != s[_HOST_TYPE]:

@@ -28,6 +28,7 @@ from hrisafe.models.gen3 import NUM_JOINTS
 from hrisafe.models.gen3.symbolic import SymbolicArm, symbolic_arm
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
+from hrisafe.systems.admittance_filter import MATRIX_SHAPES
 from hrisafe.systems.robot_sample import SAMPLE
 
 _N = NUM_JOINTS
@@ -101,14 +102,10 @@ def _layout_fields(layout: Layout) -> list[tuple[str, int]]:
 
 #: The admittance filter's discrete LinearSystem (``AdmittanceFilter.as_linear_system``):
 #: state [p; v] (6) [m; m/s], input [p_d; v_d; F] (9), output [p; v; a] (9); the matrices are
-#: parameters, column-major.
-ADM_STATES, ADM_INPUTS, ADM_OUTPUTS = 6, 9, 9
-ADM_PARAMS = Layout(
-    ("A", ADM_STATES * ADM_STATES),
-    ("B", ADM_STATES * ADM_INPUTS),
-    ("C", ADM_OUTPUTS * ADM_STATES),
-    ("D", ADM_OUTPUTS * ADM_INPUTS),
-)
+#: parameters, laid out as :func:`~hrisafe.systems.admittance_filter.flatten_matrices` does.
+ADM_STATES, ADM_INPUTS = MATRIX_SHAPES["B"]
+ADM_OUTPUTS = MATRIX_SHAPES["C"][0]
+ADM_PARAMS = Layout(*((name, rows * cols) for name, (rows, cols) in MATRIX_SHAPES.items()))
 #: The stop latch: the force limit [N], and whether the PD obeys the latch (1) or the stop
 #: input (0).
 STOP_PARAMS = Layout(("force_limit", 1), ("internal_stop", 1))

@@ -37,6 +37,7 @@ from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
+from hrisafe.systems.admittance_filter import flatten_matrices
 from hrisafe.systems.kernel_laws import (
     ADM_INPUTS,
     ADM_OUTPUTS,
@@ -332,7 +333,7 @@ def loop_parameters(
         [
             gains.vector(),
             estimator.vector(actuator, time_step),
-            *(M.reshape(-1, order="F") for M in (A, B, C, D)),
+            flatten_matrices(A, B, C, D),
             [float(force_limit), 1.0 if stop_from_latch else 0.0],
         ]
     )

@@ -1,6 +1,8 @@
 """Whole scenarios through both implementations of the Cartesian loop, the compiled kernel and
 the Python reference systems: the same trajectories to rounding, one simulator step per tick,
-and the Python fallback when no compiler is found."""
+the same gain schedule, and the Python fallback when no compiler is found."""
+
+import dataclasses as dc
 
 import numpy as np
 import pytest
@@ -9,6 +11,8 @@ from pydrake.systems.analysis import Simulator
 from hrisafe import codegen
 from hrisafe.config import TIME_STEP, load_scenario
 from hrisafe.diagrams.station import build_station
+from hrisafe.models.perception import ScheduledGains
+from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 from hrisafe.systems.loop_kernels import CartesianLoop
 
@@ -23,10 +27,14 @@ needs_compiler = pytest.mark.needs_compiler
 
 def _run(name: str, seconds: float, kernels: str, overrides=(), online_monitor=False):
     cfg = load_scenario(name, overrides=[f"duration={seconds}", *overrides])
+    return _simulate(cfg, kernels, online_monitor)
+
+
+def _simulate(cfg, kernels: str, online_monitor=False):
     station = build_station(cfg, kernels=kernels, online_monitor=online_monitor)
     sim = Simulator(station.diagram)
     sim.Initialize()
-    sim.AdvanceTo(seconds)
+    sim.AdvanceTo(cfg.duration)
     logs = {k: s.FindLog(sim.get_context()).data() for k, s in station.loggers.items()}
     return station, sim, logs
 
@@ -113,3 +121,104 @@ def test_tracking_law_follows_the_line_exactly_in_both_paths():
         deviation = np.abs(logs["admittance_position"] - logs["desired_position"]).max()
         assert deviation < 1e-9  # [m]
         assert np.abs(np.diff(logs["desired_position"][:, 1])).max() > 0  # the line moved
+
+
+#: region_switch with the chest nearest from 3.7 s, made a protective stop: the hand's gains (the
+#: fallback) until the first certain forearm report (3.17 s), then the forearm's and the
+#: fallback's as the report comes and goes, and the 0 N stop from the first chest report.
+SCHEDULED_SECONDS, CHEST_NEAREST = 4.2, 3.7  # [s]
+
+
+def _scheduled_config():
+    base = load_scenario("region_switch", overrides=[f"duration={SCHEDULED_SECONDS}"])
+    regions = dict(base.schedule.regions)
+    regions["chest"] = ScheduledGains(action="protective_stop")
+    nearest = [
+        dc.replace(n, start=CHEST_NEAREST) if n.region == "chest" else n
+        for n in base.perception.nearest
+    ]
+    return dc.replace(
+        base,
+        schedule=dc.replace(base.schedule, regions=regions),
+        perception=dc.replace(base.perception, nearest=nearest),
+    ).validate()
+
+
+@pytest.fixture(scope="module")
+def python_schedule():
+    return _simulate(_scheduled_config(), "off")
+
+
+@needs_compiler
+def test_both_paths_run_the_schedule_alike(python_schedule):
+    """Scheduled gains and a scheduled 0 N stop: the Python systems (the AdmittanceFilter reading
+    its matrices, the latch its threshold, from the scheduler) and the compiled loop (reading the
+    whole parameter vector) log the same run (measured: 3.2e-13 of each signal's largest)."""
+    station, _, python = python_schedule
+    assert isinstance(station.systems["admittance"], AdmittanceFilter)
+    kernel_station, _, kernel = _simulate(_scheduled_config(), "on")
+    assert isinstance(kernel_station.systems["controller"], CartesianLoop)
+    _assert_same_logs(python, kernel)
+    assert np.count_nonzero(np.diff(kernel["gain_set"][0])) >= 4  # the gains did change
+    assert kernel["stop"].max() == 1.0
+
+
+def test_python_path_runs_the_scheduled_gains(python_schedule):
+    """On the Python systems, the gains in force are the logged set's: with no contact (the
+    ideal world's estimate is ~1e-14 N) the thesis law trails the 3 cm/s line by B v / K of that
+    set once its transient has died (the forearm's filter pole at z = -0.965: 0.3 s leave
+    0.965^300 ~ 2e-5 of the 34 um step between the hand's 75 um and the forearm's 41 um lag).
+    The stop waits for the protective stop's set (0 N), then latches on the next tick (logged
+    every 2 ms)."""
+    station, sim, logs = python_schedule
+    t = station.loggers["stop"].FindLog(sim.get_context()).sample_times()
+    cfg = station.config
+    direction = np.subtract(cfg.trajectory.goal, cfg.trajectory.start)
+    direction /= np.linalg.norm(direction)
+    lag = direction @ (logs["admittance_position"] - logs["desired_position"])  # [m]
+    stiffness, damping, threshold = logs["scheduled_gains"]  # [N/m], [N s/m], [N]
+    active, held = logs["gain_set"]  # set index, time since it was taken [s]
+    settled = (held >= 0.3) & (t > cfg.trajectory.start_time + 0.3)
+    expected = -damping * cfg.trajectory.speed / stiffness
+    np.testing.assert_allclose(lag[settled], expected[settled], rtol=0, atol=1e-9)
+    regions = list(cfg.schedule.regions)
+    sets = {regions[i] for i in np.unique(active[settled]).astype(int)}
+    assert {"hand_fingers", "lower_arm_wrist"} <= sets  # both gain sets were checked
+    hand, forearm = (
+        cfg.schedule.regions[r].admittance for r in ("hand_fingers", "lower_arm_wrist")
+    )
+    gap = hand.damping[1] / hand.stiffness[1] - forearm.damping[1] / forearm.stiffness[1]  # [s]
+    assert gap * cfg.trajectory.speed > 3e-5  # [m] the two lags differ by 34 um
+    stop = logs["stop"][0]
+    chest = regions.index("chest")
+    first = t[np.argmax(logs["gain_set"][0] == chest)]
+    assert np.all(threshold[t < first] > 100.0) and np.all(stop[t < first] == 0.0)
+    stopped = t[np.argmax(stop > 0.5)]
+    assert first <= stopped <= first + 2 * TIME_STEP + 1e-9  # the latch's tick after the set's
+
+
+def test_online_monitor_stops_at_the_scheduled_threshold():
+    """The online ContactSafetyMonitor (in place of the latch) reads the scheduled threshold too:
+    the forearm nearest from the start and a protective stop (0 N), so its stop waits for that
+    set and comes on the next tick, on each path there is, alike on both."""
+    base = load_scenario("region_switch", overrides=["duration=0.5"])
+    regions = dict(base.schedule.regions)
+    regions["lower_arm_wrist"] = ScheduledGains(action="protective_stop")
+    forearm_first = dc.replace(base.perception.nearest[0], region="lower_arm_wrist", start=0.0)
+    perception = dc.replace(base.perception, nearest=[forearm_first])
+    cfg = dc.replace(
+        base, schedule=dc.replace(base.schedule, regions=regions), perception=perception
+    ).validate()
+    runs = [
+        _simulate(cfg, mode, online_monitor=True) for mode in ("off", "on")[: 1 + HAVE_COMPILER]
+    ]
+    forearm = list(cfg.schedule.regions).index("lower_arm_wrist")
+    for station, sim, logs in runs:
+        assert "monitor_online" in {s.get_name() for s in station.diagram.GetSystems()}
+        t = station.loggers["stop"].FindLog(sim.get_context()).sample_times()
+        first = t[np.argmax(logs["gain_set"][0] == forearm)]
+        assert 0.1 < first < 0.4  # [s] the camera's latency and votes
+        stopped = t[np.argmax(logs["stop"][0] > 0.5)]
+        assert first <= stopped <= first + 2 * TIME_STEP + 1e-9
+    if len(runs) == 2:
+        _assert_same_logs(runs[0][2], runs[1][2])

@@ -1,7 +1,8 @@
-"""The region_switch scenario: the gains the compiled loop runs follow the perceived region
-(each logged gain set is the report's region's, or the fallback's while uncertain), and a
-scheduled protective stop latches the loop's stop within a few ticks of the first report
-naming that region (the kernel reads its scheduled threshold), not before."""
+"""The region_switch scenario: the gains the loop runs (compiled, or the Python systems without
+a compiler) follow the perceived region (each logged gain set is the report's region's, or the
+fallback's while uncertain), and a scheduled protective stop latches the loop's stop within a
+few ticks of the first report naming that region (the loop reads its scheduled threshold), not
+before."""
 
 import dataclasses as dc
 
@@ -10,11 +11,7 @@ import pytest
 
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.errors import ConfigError
 from hrisafe.models.perception import ScheduledGains
-
-#: The gain schedule runs on the compiled loop kernel only (the Python path refuses it).
-pytestmark = pytest.mark.needs_compiler
 
 
 @pytest.fixture(scope="module")
@@ -54,10 +51,3 @@ def test_protective_stop_latches_on_the_report(base):
     assert np.all(stop[t < first] == 0)
     stopped = t[np.argmax(stop > 0.5)]
     assert first <= stopped <= first + 0.01  # within 10 ms (report, scheduler, latch ticks)
-
-
-def test_python_loop_refuses_a_schedule(base):
-    from hrisafe.diagrams.station import build_station
-
-    with pytest.raises(ConfigError, match="compiled loop kernel"):
-        build_station(base, kernels="off")

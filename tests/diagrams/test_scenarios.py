@@ -12,11 +12,9 @@ import numpy as np
 import pytest
 from _impact import first_impact
 
-from hrisafe.codegen import find_compiler
 from hrisafe.config import builtin_scenarios, load_scenario
 from hrisafe.diagrams.simulate import SUMMARY_KEYS, run_scenario
 from hrisafe.diagrams.station import JOINT_KP, build_station
-from hrisafe.errors import ConfigError
 
 REQUIRED = {
     "static_push",
@@ -44,14 +42,8 @@ def _at(log, name, t):
 
 def test_builtin_library_holds_the_thesis_scenarios():
     assert REQUIRED <= set(builtin_scenarios())
-    compiled = find_compiler() is not None
     for name in builtin_scenarios():
         cfg = load_scenario(name)
-        if cfg.perception.enabled and not compiled:
-            # The gain schedule needs the compiled loop: without a compiler it is refused by name.
-            with pytest.raises(ConfigError, match="compiled loop kernel"):
-                build_station(cfg)
-            continue
         station = build_station(cfg)
         assert station.diagram is not None
         # The start configuration (IK near home) puts the flange on trajectory.start.

@@ -52,7 +52,6 @@ def test_configs_see_their_region_through_the_schedule(scheduled, tmp_path):
         )
 
 
-@pytest.mark.needs_compiler  # the gain schedule runs on the compiled loop kernel only
 def test_misclassified_neck_is_clamped_past_its_limit(scheduled):
     schedule, _, configs = scheduled
     cfg = configs["neck_front_larynx"]["clamping"]

@@ -9,19 +9,23 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from hrisafe.errors import HrisafeError, UnknownNameError
+from hrisafe.errors import HrisafeError, ParameterError, UnknownNameError
 from hrisafe.systems.admittance_filter import (
+    MATRICES_SIZE,
     AdmittanceFilter,
     admittance_matrices,
     discrete_spectral_radius,
+    flatten_matrices,
+    unflatten_matrices,
 )
 
 H = 1e-3  # [s]
 ZERO3 = np.zeros(3)
 
 
-def run(filt, n, *, pd=None, vd=None, force=None, p0=None, v0=None):
-    """Step ``filt`` n ticks in a Simulator; inputs per tick k are functions of k.
+def run(filt, n, *, pd=None, vd=None, force=None, p0=None, v0=None, matrices=None):
+    """Step ``filt`` n ticks in a Simulator; inputs per tick k are functions of k (``matrices``:
+    the ``matrices`` input's, for a filter built with ``matrices_input``).
 
     Returns p (n+1, 3), v (n+1, 3) and a (n, 3): the outputs at t_k, k = 0..n (the state for the
     thesis law, p_d + e and v_d + e' for the tracking law, from the inputs of tick k) and the a_k
@@ -32,12 +36,15 @@ def run(filt, n, *, pd=None, vd=None, force=None, p0=None, v0=None):
         filt.set_initial_state(ctx, p0, ZERO3 if v0 is None else v0)
     sim = Simulator(filt, ctx)
     sim.Initialize()
-    ports = (
+    ports = [
         filt.get_desired_position_input_port(),
         filt.get_desired_velocity_input_port(),
         filt.get_external_force_input_port(),
-    )
+    ]
     fns = [f if f is not None else (lambda k: ZERO3) for f in (pd, vd, force)]
+    if matrices is not None:
+        ports.append(filt.get_matrices_input_port())
+        fns.append(matrices)
     P, V, Acc = [], [], []
     for k in range(n):
         for port, fn in zip(ports, fns, strict=True):
@@ -100,6 +107,29 @@ def test_step_force_matches_continuous_solution_to_first_order():
     assert errs[0] / errs[1] == pytest.approx(2.0, rel=0.05)
 
 
+class ThesisCode:
+    """Section 5.4.5's admittance_fcn, written out per tick: a, then v += a dt, then p += v dt;
+    the thesis law on (p, v), the tracking law on the offset (e, e') = (p - p_d, v - v_d)."""
+
+    def __init__(self, law, p_adm, v_adm, pd, vd):
+        self.law, self.pd, self.vd = law, pd, vd
+        self.p, self.v = np.array(p_adm, dtype=float), np.array(v_adm, dtype=float)
+        self.e, self.de = self.p - pd(0), self.v - vd(0)
+
+    def tick(self, i, M, B, K, force):
+        """Tick i with gains (M, B, K) and ``force``; returns a_i, leaves (p, v) at i + 1."""
+        if self.law == "thesis":  # a = M^-1 (F - B v - K (p - p_d)), on (p, v)
+            a = (force - B * self.v - K * (self.p - self.pd(i))) / M
+            self.v = self.v + a * H
+            self.p = self.p + self.v * H
+        else:  # M e'' = F - B e' - K e, on (e, e'); p = p_d + e, v = v_d + e'
+            a = (force - B * self.de - K * self.e) / M
+            self.de = self.de + a * H
+            self.e = self.e + self.de * H
+            self.p, self.v = self.pd(i + 1) + self.e, self.vd(i + 1) + self.de
+        return a
+
+
 @pytest.mark.parametrize("law", ["thesis", "tracking"])
 def test_matches_the_thesis_code_recursion(law):
     """Section 5.4.5's admittance_fcn, written out per tick: a, then v += a dt, then p += v dt."""
@@ -124,21 +154,62 @@ def test_matches_the_thesis_code_recursion(law):
     else:  # the state is the offset (e, e') = (p_adm - p_d, v_adm - v_d)
         x0, v0 = p_adm - pd(0), v_adm - vd(0)
     P, V, Acc = run(AdmittanceFilter(M, B, K, law=law), n, pd=pd, vd=vd, force=force, p0=x0, v0=v0)
-    p, v = p_adm.copy(), v_adm.copy()
-    e, de = p_adm - pd(0), v_adm - vd(0)
+    code = ThesisCode(law, p_adm, v_adm, pd, vd)
     for i in range(n):
-        if law == "thesis":  # a = M^-1 (F - B v - K (p - p_d)), on (p, v)
-            a = (force(i) - B * v - K * (p - pd(i))) / M
-            v = v + a * H
-            p = p + v * H
-        else:  # M e'' = F - B e' - K e, on (e, e'); p = p_d + e, v = v_d + e'
-            a = (force(i) - B * de - K * e) / M
-            de = de + a * H
-            e = e + de * H
-            p, v = pd(i + 1) + e, vd(i + 1) + de
+        a = code.tick(i, M, B, K, force(i))
         np.testing.assert_allclose(Acc[i], a, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(V[i + 1], v, rtol=1e-12, atol=1e-13)
-        np.testing.assert_allclose(P[i + 1], p, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(V[i + 1], code.v, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(P[i + 1], code.p, rtol=1e-12, atol=1e-13)
+
+
+@pytest.mark.parametrize("law", ["thesis", "tracking"])
+def test_matrices_input_switches_the_gains_from_that_tick_on(law):
+    """Scheduled gains: the filter runs the matrices on its input, so it is the thesis code's
+    recursion with (M, B, K) switched at tick 250, from the state the first gains left."""
+    # (M [kg], B [N s/m], K [N/m]) per axis, before and after the switch.
+    first = np.array([[2.0, 1.0, 4.0], [20.0, 10.0, 8.0], [200.0, 400.0, 100.0]])
+    second = np.array([[1.0, 3.0, 2.0], [5.0, 30.0, 40.0], [900.0, 50.0, 600.0]])
+    switch, n = 250, 500
+    flat = [flatten_matrices(*admittance_matrices(*gains, H, law)) for gains in (first, second)]
+
+    def pd(i):
+        return np.array([0.45, 0.003 - 0.03 * i * H, 0.43])
+
+    def vd(i):
+        return np.array([0.0, -0.03, 0.0])
+
+    def force(i):
+        return np.array([5.0 * math.sin(7.0 * i * H), 2.0, -1.0])
+
+    p0 = pd(0) if law == "thesis" else None  # the tracking law starts on the line
+    filt = AdmittanceFilter(*first, law=law, initial_position=p0, matrices_input=True)
+    P, V, Acc = run(filt, n, pd=pd, vd=vd, force=force, matrices=lambda i: flat[i >= switch])
+    code = ThesisCode(law, pd(0), vd(0) if law == "tracking" else ZERO3, pd, vd)
+    for i in range(n):
+        a = code.tick(i, *(first if i < switch else second), force(i))
+        # The matrices form K p - K p_d: rounding K |p| eps ~ 1e-13 m/s^2 a tick, summed.
+        np.testing.assert_allclose(Acc[i], a, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(V[i + 1], code.v, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(P[i + 1], code.p, rtol=0, atol=1e-13)
+    # Had the filter kept its first gains, it would have left that recursion at the switch.
+    kept, _, _ = run(filt, n, pd=pd, vd=vd, force=force, matrices=lambda i: flat[0])
+    np.testing.assert_allclose(kept[: switch + 1], P[: switch + 1], rtol=0, atol=1e-13)
+    assert np.abs(kept[switch + 50] - P[switch + 50]).max() > 1e-5  # [m]
+
+
+def test_matrices_round_trip_and_the_input_only_when_asked_for():
+    matrices = admittance_matrices([1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0])
+    flat = flatten_matrices(*matrices)
+    assert flat.shape == (MATRICES_SIZE,) and MATRICES_SIZE == 36 + 54 + 54 + 81
+    for back, original in zip(unflatten_matrices(flat), matrices, strict=True):
+        np.testing.assert_array_equal(back, original)
+    with pytest.raises(ParameterError, match="matrices must be 225 numbers"):
+        unflatten_matrices(flat[:-1])
+    plain = AdmittanceFilter(1.0, 4.0, 7.0)
+    assert plain.num_input_ports() == 3  # an unscheduled filter has no matrices input
+    with pytest.raises(ParameterError, match="matrices_input"):
+        plain.get_matrices_input_port()
+    assert AdmittanceFilter(1.0, 4.0, 7.0, matrices_input=True).num_input_ports() == 4
 
 
 def test_static_deflection_is_force_over_stiffness():

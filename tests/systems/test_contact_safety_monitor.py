@@ -59,6 +59,25 @@ def test_single_tick_above_the_limit_latches_stop():
     assert monitor_run(ContactSafetyMonitor(force_limit=35.0), f35)["stop"].max() == 0.0
 
 
+def test_scheduled_threshold_input_is_the_stop_threshold():
+    """With ``threshold_input`` the stop compares |F| with the input's threshold at each tick:
+    a steady 20 N under a 30 N threshold (the constructor's 5 N ignored) latches the tick the
+    threshold drops to 19.5 N, and stays latched when it rises again."""
+    monitor = ContactSafetyMonitor(force_limit=5.0, threshold_input=True)
+    ctx = monitor.CreateDefaultContext()
+    sim = Simulator(monitor, ctx)
+    threshold = np.where((np.arange(300) >= 120) & (np.arange(300) < 150), 19.5, 30.0)  # [N]
+    stop = []
+    for k, limit in enumerate(threshold):
+        monitor.get_contact_force_input_port().FixValue(ctx, [0.0, 20.0, 0.0])
+        monitor.GetInputPort("threshold").FixValue(ctx, [limit])
+        sim.AdvanceTo((k + 1) * H)
+        stop.append(monitor.get_stop_output_port().Eval(ctx)[0])
+    np.testing.assert_array_equal(stop[:120], 0.0)
+    np.testing.assert_array_equal(stop[120:], 1.0)
+    assert ContactSafetyMonitor(force_limit=5.0).num_input_ports() == 1  # no input unasked
+
+
 def test_plateau_of_36_newtons_held_one_second_is_quasi_static():
     t, f = signal(1.5, (0.1, 1.1, 36.0))
     out = monitor_run(ContactSafetyMonitor(), f)
