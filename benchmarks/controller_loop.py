@@ -208,8 +208,6 @@ def _add_estimator_kernel(builder, actuator, bus, joint_torque) -> None:
     gather = builder.AddSystem(Multiplexer(kl.EST_INPUT.sizes()))
     builder.Connect(bus, gather.get_input_port(0))
     builder.Connect(joint_torque, gather.get_input_port(1))
-    zero = builder.AddSystem(ConstantVectorSource(np.zeros(NUM_JOINTS)))
-    builder.Connect(zero.get_output_port(), gather.get_input_port(2))
     builder.Connect(gather.get_output_port(0), kernel.get_input_port(0))
 
 

@@ -42,6 +42,7 @@ from scipy.special import ndtr, ndtri
 from scipy.stats import beta as beta_distribution
 
 from hrisafe.config import ScenarioConfig
+from hrisafe.config.schema import refuse_moved_key
 from hrisafe.errors import ConfigError, ParameterError, UnknownNameError, require_in_range
 
 DISTRIBUTIONS = ("uniform", "integer", "normal", "fixed")
@@ -151,6 +152,7 @@ def with_values(cfg: ScenarioConfig, values: typing.Mapping[str, typing.Any]) ->
     """A copy of ``cfg`` with dotted ``key: value`` pairs set (a scalar fills a list key)."""
     out = cfg
     for key, value in values.items():
+        refuse_moved_key(key, value)  # an old estimator key names its sensing replacement
         out = _replace(out, key.split("."), value, key)
     return out.validate()
 
@@ -236,6 +238,7 @@ def parse_uncertainty(data, base: ScenarioConfig, where: str = "uncertainty set"
 
 
 def _parameter(key: str, spec, base: ScenarioConfig) -> Parameter:
+    refuse_moved_key(key, spec)
     if not isinstance(spec, dict):
         raise ConfigError(f"parameter {key}: give a mapping with 'distribution'; got {spec!r}")
     unknown = set(spec) - _PARAMETER_KEYS

@@ -23,6 +23,17 @@ MOVED_KEYS = {
 }
 
 
+def refuse_moved_key(path: str, value) -> None:
+    """Raise the error naming the new key if dotted ``path`` is one of :data:`MOVED_KEYS`."""
+    if path in MOVED_KEYS:
+        raise ConfigError(
+            f"{path} is now {MOVED_KEYS[path]} (the joint torque sensors' imperfections "
+            f"live in the sensing section, one place for them): rename the key; got "
+            f"{path}: {value!r}",
+            key=path,
+        )
+
+
 def checked_mapping(schema, data, prefix: str) -> dict:
     """``data`` checked against the dataclass ``schema``: known keys, values of the right type.
 
@@ -41,14 +52,8 @@ def checked_mapping(schema, data, prefix: str) -> dict:
     out = {}
     for key, value in data.items():
         path = f"{prefix}{key}"
-        if key not in hints and path in MOVED_KEYS:
-            raise ConfigError(
-                f"{path} is now {MOVED_KEYS[path]} (the joint torque sensors' imperfections "
-                f"live in the sensing section, one place for them): rename the key; got "
-                f"{path}: {value!r}",
-                key=path,
-            )
         if key not in hints:
+            refuse_moved_key(path, value)
             raise UnknownNameError(f"config key in {section}", str(key), hints, key=path)
         out[key] = _checked_value(path, hints[key], value, getattr(defaults, key))
     return out

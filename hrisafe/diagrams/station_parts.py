@@ -277,5 +277,4 @@ def estimator_settings(cfg: ScenarioConfig) -> dict:
         gain=e.gain,
         cutoff_hz=e.cutoff_hz,
         deadband=e.deadband,
-        seed=cfg.seed,
     )

@@ -55,10 +55,10 @@ FLOOR_SIGMAS = 4.5
 #: The floor's terms that come from the torque sensors (scaled by ``RobustBounds.scaled``).
 SENSOR_FLOOR_PARTS = ("bias", "noise")
 
-#: Which set keys each bound reads (the sensing chain's and the estimator's own both count).
+#: Which set keys each bound reads (the torque samples are corrupted in one place: the sensors).
 LATENCY_KEYS = ("sensing.latency_steps",)
-BIAS_KEYS = ("sensing.torque_bias", "estimator.bias")
-NOISE_KEYS = ("sensing.torque_noise_std", "estimator.noise_std")
+BIAS_KEYS = ("sensing.torque_bias",)
+NOISE_KEYS = ("sensing.torque_noise_std",)
 PAYLOAD_KEYS = ("world.payload_mass",)
 FRICTION_KEYS = ("world.coulomb_friction",)
 ROTOR_KEYS = ("world.rotor_inertia_scale",)

@@ -40,16 +40,15 @@ acceleration.
 C++ chain (one tick): ``sample_hold`` (a discrete ``LinearSystem`` x <- u, y = x, i.e. a
 zero-order hold whose initial value can be set) keeps the previous pair (bus, torque);
 ``acceleration`` (``MatrixGain``) forms a_j from the held and the current velocity;
-``inverse_dynamics`` evaluates ID at the held state; ``residual_step`` (a state-less
-``AffineSystem``) forms (1 - alpha) r + alpha (ID + D dv - tau_j - b - n_j); ``residual``
+``inverse_dynamics`` evaluates ID at the held state; ``residual_step`` (a ``MatrixGain``)
+forms (1 - alpha) r + alpha (ID + D dv - tau_j); ``residual``
 (``ZeroOrderHold``) holds r. Every hold updates on the plant's own ticks (offset 0): a hold at an
 offset of one period fires at ``offset + n period``, which rounds one ulp away from the plant's
 ``n period`` at about a quarter of the ticks, so the simulator would take an extra step there
 and the estimate's delay would not be uniform. The sample hold starts from the initial pair
 (the initial state's bus and the torque applied at the start, ``initial_state`` and
 ``initial_torque``), so the residual of the first tick is that of a step from the initial state
-to itself (zero at rest). Only the map to the tool wrench (and the optional noise and deadband)
-is Python.
+to itself (zero at rest). Only the map to the tool wrench (and the optional deadband) is Python.
 
 Timing: with Drake's default sampled plant output ports, the discrete plant takes its step at
 each tick before the controllers' discrete updates run; the PD controller (or RobotSampler) then
@@ -66,18 +65,17 @@ this is the Moore-Penrose pseudo-inverse of J^T, exact when tau_ext lies in the 
 with J that of the held sample x_k (the state the residual ends at). It is a Python output port
 (direct feedthrough of two C++ states, computed once per tick).
 
-Imperfections (all off by default; each adds its system only when on):
+Options (off by default; each adds its system only when on):
 
-* ``noise_std`` [N m]: white Gaussian noise on every joint-torque sample, from a counter-based
-  stream: the noise of tick n depends only on (seed, n), so a run is reproducible whatever was
-  simulated before (a small Python source, :meth:`ExternalWrenchEstimator.torque_noise`).
-* ``bias`` [N m]: a constant offset on the joint-torque signal (scalar or per joint), a
-  constant of ``residual_step``.
 * ``cutoff_hz`` [Hz]: first-order low-pass on the wrench (exact discretization,
   pole exp(-2 pi f_c dt)), a C++ ``LinearSystem``; 0 = off.
 * ``deadband`` [N]: forces with magnitude below it read 0; above it the magnitude is reduced by
   the deadband (continuous soft threshold, f (1 - d/|f|), so the admittance loop sees no jump).
   Applied after the low-pass, to the force only; the moment passes.
+
+The estimator knows only its nominal model and the signals it is given: the torque sensors'
+noise, bias and resolution belong to what feeds ``joint_torque`` (the sensing layer,
+:class:`~hrisafe.systems.joint_sensors.SampledSignalSensor`), not to the estimator.
 """
 
 from __future__ import annotations
@@ -86,7 +84,6 @@ import numpy as np
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import (
-    AffineSystem,
     Demultiplexer,
     LinearSystem,
     MatrixGain,
@@ -105,51 +102,8 @@ from hrisafe.thesis.constants import TIME_STEP
 #: sigma^2 < 4e-5 there.
 DLS_DAMPING = 1e-3
 
-_NOISE_BLOCK = 1024  # ticks of noise drawn at once
 _N = NUM_JOINTS
 _HELD = SAMPLE.size + _N  # the hold's vector: [bus, joint torque]
-
-
-class CounterNoise:
-    """Counter-based Gaussian noise [N m]: the sample of tick n depends only on (seed, n)."""
-
-    def __init__(self, noise_std: float, seed: int):
-        self.noise_std = noise_std
-        self.seed = seed
-        self._block_index = -1
-        self._block = np.zeros((_NOISE_BLOCK, _N))
-
-    def __call__(self, tick: int) -> np.ndarray:
-        block, row = divmod(int(tick), _NOISE_BLOCK)
-        if block != self._block_index:
-            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, block])))
-            self._block = self.noise_std * rng.standard_normal((_NOISE_BLOCK, _N))
-            self._block_index = block
-        return self._block[row]
-
-
-class TorqueNoise(LeafSystem):
-    """Joint-torque noise n_k [N m] of the torque sampled at tick k, held as discrete state.
-
-    .. pydrake_system::
-
-        name: TorqueNoise
-        output_ports:
-        - noise
-    """
-
-    def __init__(self, noise: CounterNoise, time_step: float):
-        super().__init__()
-        self._noise = noise
-        self._count_index = self.DeclareDiscreteState(1)  # ticks sampled so far
-        self._noise_index = self.DeclareDiscreteState(_N)  # [N m]
-        self._out = self.DeclareStateOutputPort("noise", self._noise_index)
-        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
-
-    def _update(self, context: Context, discrete_state):
-        count = context.get_discrete_state(self._count_index).get_value()[0]
-        discrete_state.set_value(self._noise_index, self._noise(int(count)))
-        discrete_state.set_value(self._count_index, [count + 1.0])
 
 
 class _WrenchMap(LeafSystem):
@@ -284,11 +238,8 @@ class ExternalWrenchEstimator(Diagram):
             ``joint_damping`` enter the inverse dynamics); default ``ActuatorModel()``.
         gain: bandwidth K [1/s]; the residual's time constant is 1/K.
         time_step: update period [s]; must equal the plant's step for the exact cancellation.
-        noise_std: standard deviation of the joint-torque noise [N m], >= 0.
-        bias: constant joint-torque bias [N m], scalar or 7; default 0.
         cutoff_hz: low-pass cutoff on the wrench [Hz], >= 0 (0 = off).
         deadband: force deadband [N], >= 0.
-        seed: seed of the noise stream.
         initial_state: robot state [q; v] (14) [rad, rad/s] the sample hold starts from;
             default HOME_Q at rest.
         initial_torque: joint torque (7) [N m] the sample hold starts from, the torque applied
@@ -302,11 +253,8 @@ class ExternalWrenchEstimator(Diagram):
         *,
         gain: float = 200.0,
         time_step: float = TIME_STEP,
-        noise_std: float = 0.0,
-        bias=None,
         cutoff_hz: float = 0.0,
         deadband: float = 0.0,
-        seed: int = 0,
         initial_state=None,
         initial_torque=None,
     ):
@@ -318,15 +266,9 @@ class ExternalWrenchEstimator(Diagram):
             )
         self.gain = float(require_positive("gain", gain))
         self.time_step = float(require_positive("time_step", time_step))
-        self.noise_std = float(require_positive("noise_std", noise_std, allow_zero=True))
-        self.bias = require_vector("bias", 0.0 if bias is None else bias, _N, broadcast_scalar=True)
         self.cutoff_hz = float(require_positive("cutoff_hz", cutoff_hz, allow_zero=True))
         self.deadband = float(require_positive("deadband", deadband, allow_zero=True))
-        if not isinstance(seed, int | np.integer) or seed < 0:
-            raise ParameterError(f"seed must be a non-negative integer; got {seed!r}")
-        self.seed = int(seed)
         self.damping = np.asarray(actuator.joint_damping, dtype=float)  # [N m s/rad]
-        self._noise = CounterNoise(self.noise_std, self.seed)
 
         dt = self.time_step
         alpha = 1.0 - np.exp(-self.gain * dt)  # residual update weight [-]
@@ -368,8 +310,8 @@ class ExternalWrenchEstimator(Diagram):
             acceleration.get_output_port(), inverse_dynamics.get_input_port_desired_acceleration()
         )
 
-        # residual_step input: [r (7), ID (7), current and held (2 * _HELD), noise (7)?].
-        sizes = [_N, _N, 2 * _HELD] + ([_N] if self.noise_std > 0.0 else [])
+        # residual_step input: [r (7), ID (7), current and held (2 * _HELD)].
+        sizes = [_N, _N, 2 * _HELD]
         inputs = b.AddNamedSystem("residual_inputs", Multiplexer(sizes))
         D = np.zeros((_N, sum(sizes)))
         D[rows, rows] = 1.0 - alpha  # (1 - alpha) r
@@ -377,26 +319,11 @@ class ExternalWrenchEstimator(Diagram):
         D[rows, 2 * _N + v_now] += alpha * self.damping  # + alpha D (v_k - v_{k-1})
         D[rows, 2 * _N + v_held] -= alpha * self.damping
         D[rows, 2 * _N + tau_held] = -alpha  # - alpha tau_{k-1}
-        if self.noise_std > 0.0:
-            D[rows, 2 * _N + 2 * _HELD + rows] = -alpha  # - alpha n_{k-1}
-        step = b.AddNamedSystem(
-            "residual_step",
-            AffineSystem(
-                np.zeros((0, 0)),
-                np.zeros((0, D.shape[1])),
-                np.zeros(0),
-                np.zeros((_N, 0)),
-                D,
-                -alpha * self.bias,  # - alpha b
-            ),
-        )
+        step = b.AddNamedSystem("residual_step", MatrixGain(D))
         residual = b.AddNamedSystem("residual", ZeroOrderHold(dt, _N))
         b.Connect(residual.get_output_port(), inputs.get_input_port(0))
         b.Connect(inverse_dynamics.get_output_port_generalized_force(), inputs.get_input_port(1))
         b.Connect(both.get_output_port(0), inputs.get_input_port(2))
-        if self.noise_std > 0.0:
-            noise = b.AddNamedSystem("torque_noise", TorqueNoise(self._noise, dt))
-            b.Connect(noise.get_output_port(0), inputs.get_input_port(3))
         b.Connect(inputs.get_output_port(0), step.get_input_port())
         b.Connect(step.get_output_port(), residual.get_input_port())
 
@@ -447,7 +374,3 @@ class ExternalWrenchEstimator(Diagram):
 
     def get_external_force_output_port(self):
         return self._force_out
-
-    def torque_noise(self, tick: int) -> np.ndarray:
-        """The joint-torque noise [N m] (7) added to the torque sampled at tick ``tick``."""
-        return self._noise(tick)

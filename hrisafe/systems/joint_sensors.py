@@ -5,10 +5,10 @@ noise, bias and resolution, encoder resolution, latency in whole samples, droppe
 :class:`SampledSignalSensor` is the
 per-tick corruption of one sampled vector signal: an additive bias, white Gaussian noise,
 quantization to a resolution, and dropped samples that hold the last reading. The latency is not
-here: it is a chain of C++ ``ZeroOrderHold`` s (:mod:`hrisafe.diagrams.sensing`).
+here: it is a C++ shift register (:func:`hrisafe.diagrams.sensing.delay_line`).
 
-Random draws are counter-based, as the estimator's own noise: the noise and the drop decision of
-tick n depend only on (seed, stream, n), so a run is reproducible whatever ran before it, and two
+Random draws are counter-based: the noise and the drop decision of tick n depend only on
+(seed, stream, n), so a run is reproducible whatever ran before it, and two
 sensors given the same seed drop the same ticks (a dropped packet loses the state and the torque
 of that sample together).
 """
@@ -20,7 +20,7 @@ from hrisafe.errors import require_in_range, require_positive, require_vector
 
 #: Ticks of random draws made at once [-].
 BLOCK = 1024
-#: Stream numbers of the counter-based draws (distinct from each other and from the estimator's).
+#: Stream numbers of the counter-based draws (distinct from each other).
 DROP_STREAM = 1
 NOISE_STREAM = 2
 

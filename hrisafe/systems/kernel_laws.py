@@ -4,8 +4,8 @@ The laws are those of the admittance filter's discrete ``LinearSystem``, the sta
 ``stop_latch``, :mod:`hrisafe.systems.cartesian_pd_controller` (Jacobian-transpose PD,
 null-space posture term, direction-preserving saturation, latched safe hold) and
 :mod:`hrisafe.systems.external_wrench_estimator` (one-step momentum residual with the implicit
-joint damping, first-order filter, damped least-squares wrench map, bias, noise, low-pass and
-soft deadband), with the same discrete states updated at the same ticks, so a diagram built
+joint damping, first-order filter, damped least-squares wrench map, low-pass and soft
+deadband), with the same discrete states updated at the same ticks, so a diagram built
 from these kernels reproduces the Python systems' trajectories to rounding. The arm's
 kinematics and dynamics come from :func:`hrisafe.models.gen3.symbolic.symbolic_arm`: the
 model's links, read from its Drake plant; the drive train (reflected inertia, joint damping)
@@ -66,9 +66,8 @@ PD_INPUT = Layout(("x", 2 * _N), ("p_d", 3), ("v_d", 3), ("quat", 4), ("stop", 1
 #: The PD part's memory: torque command [N m], the robot sample bus, the hold latch
 #: [latched, p_hold [m], R_hold row-major], and the squared norm of the desired quaternion.
 PD_MEMORY = Layout(("tau", _N), ("bus", SAMPLE.size), ("hold", 13), ("quat_norm2", 1))
-#: The estimator's inputs: the bus of the last PD update, the measured joint torque [N m] and
-#: the torque noise of the previous tick [N m].
-EST_INPUT = Layout(("bus", SAMPLE.size), ("tau_meas", _N), ("noise", _N))
+#: The estimator's inputs: the bus of the last PD update and the measured joint torque [N m].
+EST_INPUT = Layout(("bus", SAMPLE.size), ("tau_meas", _N))
 #: The estimator's memory: the held [bus, torque], the residual r [N m], the wrench map's
 #: output [N m; N], the low-pass state and the wrench served [N m; N].
 EST_MEMORY = Layout(("held", _HELD), ("r", _N), ("w_map", 6), ("lp", 6), ("wrench", 6))
@@ -88,7 +87,6 @@ EST_PARAMS = Layout(
     ("dt", 1),
     ("reflected_inertia", _N),
     ("damping", _N),
-    ("bias", _N),
     ("deadband", 1),
     ("beta", 1),
     ("low_pass", 1),
@@ -114,11 +112,9 @@ ADM_PARAMS = Layout(
 STOP_PARAMS = Layout(("force_limit", 1), ("internal_stop", 1))
 
 #: The fused loop: the measured state, the reference motion [p_d; v_d] the admittance filter
-#: tracks, the desired orientation, an external stop, the measured torque and the noise; the
+#: tracks, the desired orientation, an external stop and the measured torque; the
 #: memories and parameters of the PD, the estimator, the admittance filter and the stop latch.
-LOOP_INPUT = Layout(
-    ("x", 2 * _N), ("reference", 6), ("quat", 4), ("stop", 1), ("tau_meas", _N), ("noise", _N)
-)
+LOOP_INPUT = Layout(("x", 2 * _N), ("reference", 6), ("quat", 4), ("stop", 1), ("tau_meas", _N))
 LOOP_MEMORY = Layout(
     *_layout_fields(PD_MEMORY),
     *_layout_fields(EST_MEMORY),
@@ -233,7 +229,7 @@ def estimator_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX)
     inverse_dynamics = (
         arm.rigid_inverse_dynamics(q_h, v_h, a) + p["reflected_inertia"] * a + p["damping"] * v_h
     )
-    residual = inverse_dynamics + p["damping"] * dv - tau_h - p["bias"] - u["noise"]
+    residual = inverse_dynamics + p["damping"] * dv - tau_h
     alpha = p["alpha"][0]
     r = (1.0 - alpha) * m["r"] + alpha * residual
     new_held = ca.vertcat(u["bus"], u["tau_meas"])
@@ -277,7 +273,7 @@ def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> d
     stop = ca.if_else(p["internal_stop"][0] > 0.5, m["latch"], u["stop"])
     pd_u = {"x": u["x"], "p_d": y[0:3], "v_d": y[3:6], "quat": u["quat"], "stop": stop}
     new = pd_step(arm, pd_u, m, p)
-    est_u = {"bus": m["bus"], "tau_meas": u["tau_meas"], "noise": u["noise"]}
+    est_u = {"bus": m["bus"], "tau_meas": u["tau_meas"]}
     new.update(estimator_step(arm, est_u, m, p, periodic))
     # The filter and the latch update on the periodic ticks only (not at initialization).
     tick = periodic > 0.5

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import (
-    ConstantVectorSource,
     Demultiplexer,
     MatrixGain,
     Multiplexer,
@@ -60,25 +59,20 @@ class EstimatorSettings:
     """The estimator's settings, as ``ExternalWrenchEstimator`` takes them (its Args)."""
 
     gain: float = 200.0  # [1/s]
-    noise_std: float = 0.0  # [N m]
-    bias: np.ndarray | float = 0.0  # [N m]
     cutoff_hz: float = 0.0  # [Hz]
     deadband: float = 0.0  # [N]
-    seed: int = 0
 
     def vector(self, actuator: ActuatorModel, time_step: float) -> np.ndarray:
         """The estimator's entries of the kernel's parameter vector (:data:`EST_PARAMS`)."""
         gain = float(require_positive("gain", self.gain))
         cutoff = float(require_positive("cutoff_hz", self.cutoff_hz, allow_zero=True))
         deadband = float(require_positive("deadband", self.deadband, allow_zero=True))
-        bias = require_vector("bias", self.bias, _N, broadcast_scalar=True)
         beta = 1.0 - np.exp(-2.0 * np.pi * cutoff * time_step) if cutoff > 0.0 else 0.0
         return np.concatenate(
             [
                 [1.0 - np.exp(-gain * time_step), time_step],
                 actuator.reflected_inertia(),
                 actuator.joint_damping,
-                bias,
                 [deadband, beta, 1.0 if cutoff > 0.0 else 0.0],
             ]
         )
@@ -269,13 +263,6 @@ class CartesianLoop(Diagram):
         names = ("robot_state", "reference", "desired_orientation", "stop")
         for i, name in enumerate((*names, "measured_joint_torque")):
             b.ExportInput(gather.get_input_port(i), name)
-        noise_port = gather.get_input_port(LOOP_INPUT.fields.index("noise"))
-        if estimator.noise_std > 0.0:
-            noise = estimator_law.CounterNoise(float(estimator.noise_std), int(estimator.seed))
-            source = b.AddNamedSystem("torque_noise", estimator_law.TorqueNoise(noise, dt))
-        else:
-            source = b.AddNamedSystem("no_noise", ConstantVectorSource(np.zeros(_N)))
-        b.Connect(source.get_output_port(0), noise_port)
         split = b.AddNamedSystem("memory", Demultiplexer(LOOP_MEMORY.sizes()))
         b.Connect(kernel.get_output_port(0), split.get_input_port(0))
         field = LOOP_MEMORY.fields.index

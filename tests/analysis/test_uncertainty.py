@@ -129,6 +129,18 @@ def test_truncated_normal_matches_its_moments():
             },
             "latency_steps",
         ),
+        # The torque samples are corrupted in one place, the sensors: the old keys say so.
+        (
+            {"parameters": {"estimator.noise_std": {"distribution": "fixed", "value": 0.1}}},
+            "is now sensing.torque_noise_std",
+        ),
+        (
+            {
+                "parameters": {"world.payload_mass": {"distribution": "fixed", "value": 0}},
+                "corners": {"biased": {"estimator.bias": 0.2}},
+            },
+            "is now sensing.torque_bias",
+        ),
     ],
 )
 def test_bad_sets_name_the_key(data, match):

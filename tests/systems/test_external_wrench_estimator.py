@@ -1,6 +1,7 @@
 """The external wrench estimator against independent truths: a known wrench applied to the
 plant at the flange, the closed-form first-order step response, free motion with no contact,
-noise statistics, and closed forms of the bias, deadband and low-pass."""
+a torque sensor's bias and noise (the sensing layer's, in front of the estimator) seen through
+it, and closed forms of the deadband and low-pass."""
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import HOME_Q, ActuatorModel, add_gen3, make_gen3_plant
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
+from hrisafe.systems.joint_sensors import SampledSignalSensor
 from hrisafe.systems.robot_sample import SAMPLE
 
 DT = 1e-3  # [s]
@@ -36,7 +38,11 @@ def _build(
     controller_kwargs=None,
     log=False,
 ):
-    """Plant + PD holding (home + offset) + estimators; optional constant force at E's origin."""
+    """Plant + PD holding (home + offset) + estimators; optional constant force at E's origin.
+
+    Each entry of ``estimators`` is the estimator's keyword arguments; its optional ``sensor``
+    entry puts a ``SampledSignalSensor`` with those arguments between the PD's torque and the
+    estimator (the joint torque sensors, as the sensing layer wires them)."""
     actuator = ActuatorModel() if actuator is None else actuator
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=DT), builder)
@@ -68,9 +74,16 @@ def _build(
         builder.Connect(src.get_output_port(), plant.get_applied_generalized_force_input_port())
     ests, logs = [], []
     for kwargs in estimators:
+        kwargs = dict(kwargs)
+        sensor = kwargs.pop("sensor", None)
         est = builder.AddSystem(ExternalWrenchEstimator(actuator, **kwargs))
         builder.Connect(ctrl.get_robot_sample_output_port(), est.get_robot_sample_input_port())
-        builder.Connect(ctrl.get_joint_torque_output_port(), est.get_joint_torque_input_port())
+        torque = ctrl.get_joint_torque_output_port()
+        if sensor is not None:
+            reading = builder.AddSystem(SampledSignalSensor(7, time_step=DT, **sensor))
+            builder.Connect(torque, reading.get_signal_input_port())
+            torque = reading.get_measured_output_port()
+        builder.Connect(torque, est.get_joint_torque_input_port())
         ests.append(est)
         if log:
             sinks = {}
@@ -220,9 +233,11 @@ def test_inverse_dynamics_bias_follows_lagrange_from_the_mass_matrix():
     np.testing.assert_allclose(Cv, Mdot @ v - dT, atol=1e-6)
 
 
-def test_bias_shifts_the_estimate_by_minus_the_bias():
+def test_sensor_bias_shifts_the_estimate_by_minus_the_bias():
     bias = np.array([0.2, -0.1, 0.05, 0.3, 0.0, -0.02, 0.01])  # [N m]
-    sim, _, _, (plain, biased), _, _ = _build(force=F_APPLIED, estimators=({}, {"bias": bias}))
+    sim, _, _, (plain, biased), _, _ = _build(
+        force=F_APPLIED, estimators=({}, {"sensor": {"bias": bias}})
+    )
     sim.AdvanceTo(0.5)
     # A sensor reading tau + b makes the observer attribute -b to the environment.
     np.testing.assert_allclose(_out(biased, sim, "tau") - _out(plain, sim, "tau"), -bias, atol=1e-6)
@@ -264,43 +279,31 @@ def test_low_pass_is_the_discrete_first_order_filter_of_the_raw_estimate():
     assert np.linalg.norm(y[3:, k]) < 0.75 * np.linalg.norm(x[3:, k])
 
 
-def test_noise_statistics_and_determinism():
-    est = ExternalWrenchEstimator(noise_std=0.5, seed=7)
-    samples = np.array([est.torque_noise(k) for k in range(6000)])
-    assert samples.mean() == pytest.approx(0.0, abs=0.02)  # 5 sigma of the mean: 0.5/sqrt(42000)*5
-    assert samples.std() == pytest.approx(0.5, rel=0.02)
-    # Counter-based: tick k's noise is the same whatever was drawn before.
-    again = ExternalWrenchEstimator(noise_std=0.5, seed=7)
-    np.testing.assert_array_equal(again.torque_noise(4321), samples[4321])
-    other = ExternalWrenchEstimator(noise_std=0.5, seed=8)
-    assert not np.array_equal(other.torque_noise(10), samples[10])
-    # In a simulation: same seed, same outputs; different seed, different outputs.
+def test_sensor_noise_reaches_the_estimate_reproducibly():
+    # Same seed, same outputs; another seed, other outputs; the noise does reach the estimate.
     sim, _, _, (a, b, c), _, _ = _build(
         estimators=(
-            {"noise_std": 0.5, "seed": 1},
-            {"noise_std": 0.5, "seed": 1},
-            {"noise_std": 0.5, "seed": 2},
+            {"sensor": {"noise_std": 0.5, "seed": 1}},
+            {"sensor": {"noise_std": 0.5, "seed": 1}},
+            {"sensor": {"noise_std": 0.5, "seed": 2}},
         )
     )
     sim.AdvanceTo(0.1)
     np.testing.assert_array_equal(_out(a, sim, "wrench"), _out(b, sim, "wrench"))
     assert not np.array_equal(_out(a, sim, "wrench"), _out(c, sim, "wrench"))
-    assert np.abs(_out(a, sim, "tau")).max() > 1e-3  # the noise does reach the estimate
+    assert np.abs(_out(a, sim, "tau")).max() > 1e-3
 
 
 def test_bad_input():
     with pytest.raises(ParameterError, match="gain"):
         ExternalWrenchEstimator(gain=0.0)
-    with pytest.raises(ParameterError, match="noise_std"):
-        ExternalWrenchEstimator(noise_std=-1.0)
-    with pytest.raises(ParameterError, match="bias"):
-        ExternalWrenchEstimator(bias=[1.0, 2.0])
     with pytest.raises(ParameterError, match="cutoff_hz"):
         ExternalWrenchEstimator(cutoff_hz=-5.0)
     with pytest.raises(ParameterError, match="deadband"):
         ExternalWrenchEstimator(deadband=-0.1)
-    with pytest.raises(ParameterError, match="seed"):
-        ExternalWrenchEstimator(seed=-1)
+    # The torque sensors' imperfections are the sensing layer's, not the estimator's.
+    with pytest.raises(TypeError, match="noise_std"):
+        ExternalWrenchEstimator(noise_std=0.1)
     with pytest.raises(ParameterError, match="time_step"):
         ExternalWrenchEstimator(time_step=0.0)
     with pytest.raises(ParameterError, match="actuator"):

@@ -62,6 +62,31 @@ def test_noise_depends_only_on_seed_and_tick():
     assert 0.3 < noise.std() < 0.7
 
 
+def test_noise_statistics_are_white_gaussian_of_the_stated_std():
+    # Read the sensor at given ticks (the context's time) with a zero signal: y_k = n_k.
+    sigma, ticks = 0.5, 6000
+    sensor = SampledSignalSensor(7, noise_std=sigma, seed=7, time_step=DT)
+    context = sensor.CreateDefaultContext()
+    sensor.get_signal_input_port().FixValue(context, np.zeros(7))
+
+    def reading(system, ctx, k):
+        ctx.SetTime(k * DT)
+        return system.get_measured_output_port().Eval(ctx).copy()
+
+    n = np.array([reading(sensor, context, k) for k in range(ticks)])
+    # 42,000 draws: the mean within 5 standard errors, the std within 2 % (~6 standard errors).
+    assert abs(n.mean()) < 5 * sigma / np.sqrt(n.size)
+    assert n.std() == pytest.approx(sigma, rel=0.02)
+    # Consecutive ticks uncorrelated (white): |rho_1| within 5 standard errors of 0.
+    rho = np.mean(n[1:] * n[:-1]) / n.var()
+    assert abs(rho) < 5 / np.sqrt(n.size)
+    # Tick 4321's draw is the same in a fresh sensor that read nothing before it.
+    fresh = SampledSignalSensor(7, noise_std=sigma, seed=7, time_step=DT)
+    fresh_context = fresh.CreateDefaultContext()
+    fresh.get_signal_input_port().FixValue(fresh_context, np.zeros(7))
+    np.testing.assert_array_equal(reading(fresh, fresh_context, 4321), n[4321])
+
+
 def test_delay_line_shifts_by_whole_samples_and_starts_at_its_seed():
     y = _run(lambda: delay_line(np.array([9.0, 9.0]), 3, DT))
     np.testing.assert_array_equal(y[:3, 0], [9.0, 9.0, 9.0])

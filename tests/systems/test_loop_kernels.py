@@ -28,6 +28,7 @@ from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import HOME_Q, ActuatorModel, add_gen3
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
+from hrisafe.systems.joint_sensors import SampledSignalSensor
 from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings
 
 needs_compiler = pytest.mark.needs_compiler
@@ -39,9 +40,11 @@ TOL = 1e-12
 
 def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, -0.03)):
     """Plant + the loop (``python`` or ``kernel``) holding home + offset, pushed at the flange;
-    returns the logs and the loop's handles."""
+    returns the logs and the loop's handles. ``estimator``: the estimator's settings, and under
+    ``sensor`` a torque sensor's (``SampledSignalSensor``) between the command and the estimate."""
     actuator = ActuatorModel()
-    estimator = {} if estimator is None else estimator
+    estimator = {} if estimator is None else dict(estimator)
+    sensor = estimator.pop("sensor", None)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=DT), builder)
     gen3 = add_gen3(plant, actuator)
@@ -52,14 +55,20 @@ def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, 
         loop = builder.AddSystem(CartesianPdController(actuator))
         est = builder.AddSystem(ExternalWrenchEstimator(actuator, **estimator))
         builder.Connect(loop.get_robot_sample_output_port(), est.get_robot_sample_input_port())
-        builder.Connect(loop.get_joint_torque_output_port(), est.get_joint_torque_input_port())
+        command, measured_in = loop.get_joint_torque_output_port(), est.GetInputPort("joint_torque")
     else:
         loop = est = builder.AddSystem(
             CartesianLoop(actuator, estimator=EstimatorSettings(**estimator))
         )
-        builder.Connect(
-            loop.GetOutputPort("joint_torque"), loop.GetInputPort("measured_joint_torque")
+        command, measured_in = (
+            loop.GetOutputPort("joint_torque"),
+            loop.GetInputPort("measured_joint_torque"),
         )
+    if sensor is not None:
+        reading = builder.AddSystem(SampledSignalSensor(7, time_step=DT, **sensor))
+        builder.Connect(command, reading.get_signal_input_port())
+        command = reading.get_measured_output_port()
+    builder.Connect(command, measured_in)
     # The same port names on both: the PD's on ``loop``, the estimate's on ``est``.
     names = ("robot_state", "desired_orientation", "stop")
     inputs = {n: loop.GetInputPort(n) for n in names}
@@ -122,10 +131,13 @@ def _assert_same(a, b, tol=TOL):
 
 OPTIONS = {
     "plain": {},
-    "bias_gain": {"bias": [0.3, -0.2, 0.1, 0.0, 0.05, -0.05, 0.02], "gain": 80.0},
+    "sensor_bias_gain": {
+        "sensor": {"bias": [0.3, -0.2, 0.1, 0.0, 0.05, -0.05, 0.02]},
+        "gain": 80.0,
+    },
     "deadband": {"deadband": 4.0},
     "low_pass_deadband": {"cutoff_hz": 20.0, "deadband": 3.0},
-    "noise": {"noise_std": 0.2, "seed": 3},
+    "sensor_noise": {"sensor": {"noise_std": 0.2, "seed": 3}},
 }
 
 
@@ -176,7 +188,7 @@ def test_kernel_loop_refuses_a_zero_quaternion():
 def test_estimator_settings_are_checked():
     with pytest.raises(ParameterError, match="gain"):
         CartesianLoop(estimator=EstimatorSettings(gain=0.0))
-    with pytest.raises(ParameterError, match="bias"):
-        CartesianLoop(estimator=EstimatorSettings(bias=[1.0, 2.0]))
+    with pytest.raises(ParameterError, match="deadband"):
+        CartesianLoop(estimator=EstimatorSettings(deadband=-1.0))
     with pytest.raises(ParameterError, match="kp_position"):
         PdGains.resolve(kp_position=-1.0)
