@@ -16,6 +16,7 @@ import numpy as np
 
 from hrisafe.errors import require_positive
 from hrisafe.optimization.reduced_model import IDX, NP, NX, PARAM_NAMES, LoopParams, step_expr
+from hrisafe.systems.admittance_filter import axis_law
 
 
 @functools.cache
@@ -37,7 +38,7 @@ def _linear_matrices_function() -> ca.Function:
 
 
 #: State of the linear interaction loop (clamping against a wall, contact engaged, no stop).
-LINEAR_STATES = ("p_adm", "v_adm", "x", "v", "u", "f_hat")
+LINEAR_STATES = ("filter_p", "filter_v", "x", "v", "u", "f_hat")
 
 
 def interaction_matrices(params: LoopParams, human_stiffness: float):
@@ -57,18 +58,17 @@ def interaction_matrices(params: LoopParams, human_stiffness: float):
 def admittance_port_matrices(params: LoopParams):
     """The admittance filter alone as the discrete port F -> v_adm (reference fixed at 0).
 
-    State (p_adm, v_adm); input F_hat [N]; output y_k = v_adm,k+1 [m/s], the velocity with
-    which the filter moves during the step the force acts over (the work of F_k over the step is
-    exactly F_k (p_k+1 - p_k) = F_k y_k dt, so this output gives the discrete power pairing).
+    State (p_adm, v_adm) (either law's, the reference being 0); input F_hat [N]; output
+    y_k = v_adm,k+1 [m/s], the velocity with which the filter moves during the step the force
+    acts over (the work of F_k over the step is exactly F_k (p_k+1 - p_k) = F_k y_k dt, so this
+    output gives the discrete power pairing). The law is the arm's
+    (:func:`hrisafe.systems.admittance_filter.axis_law`).
 
     Returns:
         (A 2x2, B 2x1, C 1x2, D 1x1) numpy arrays.
     """
-    M, B, K, dt = params.mass, params.damping, params.stiffness, params.dt
-    # v+ = v + dt/M (F - B v - K p);  p+ = p + dt v+
-    Av = np.array([[-dt * K / M, 1.0 - dt * B / M]])
-    Bv = np.array([[dt / M]])
-    A = np.vstack([np.array([[1.0, 0.0]]) + dt * Av, Av])
-    Bm = np.vstack([dt * Bv, Bv])
-    C, D = Av, Bv  # y = v_adm,k+1
+    law = axis_law(params.mass, params.damping, params.stiffness, params.dt, 0.0)
+    A = np.array(law.A, dtype=float)
+    Bm = np.array([[law.B[0][2]], [law.B[1][2]]])  # the force column of B
+    C, D = A[1:2, :], Bm[1:2, :]  # y = v_adm,k+1, the next state's velocity
     return A, Bm, C, D

@@ -93,7 +93,7 @@ class _Layout:
 
     @property
     def names(self) -> tuple[str, ...]:
-        names = ["p_adm", "v_adm", "x", "v", "v_prev", "u", "f_hat"]
+        names = ["filter_p", "filter_v", "x", "v", "v_prev", "u", "f_hat"]
         names += ["f_lp"] if self.lowpass else []
         names += ["x_h", "v_h"] if self.body else []
         for i in range(1, self.latency + 1):
@@ -141,17 +141,23 @@ def _parts(loop: AxisLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         add("0", "f_lp", "f_lp", 1.0 - beta)
         add("0", "f_lp", "f_hat", beta)
         force_in = "f_lp"
-    # Filter (semi-implicit Euler, reference at 0): v_adm+ = v_adm + dt/M (F - B v_adm - K p).
+    # Filter (semi-implicit Euler, reference at 0, where either law's state is (p_adm, v_adm)):
+    # v+ = v + dt/M (F - B v - K p).
     M, B = loop.mass, loop.damping
-    v_adm_row = {force_in: dt / M, "v_adm": 1.0 - dt * B / M}
-    for col, val in v_adm_row.items():
-        add("0", "v_adm", col, val)
-        add("0", "p_adm", col, dt * val)
-    add("0", "p_adm", "p_adm", 1.0)
-    add("K", "v_adm", "p_adm", -dt / M)
-    add("K", "p_adm", "p_adm", -dt * dt / M)
+    filter_v_row = {force_in: dt / M, "filter_v": 1.0 - dt * B / M}
+    for col, val in filter_v_row.items():
+        add("0", "filter_v", col, val)
+        add("0", "filter_p", col, dt * val)
+    add("0", "filter_p", "filter_p", 1.0)
+    add("K", "filter_v", "filter_p", -dt / M)
+    add("K", "filter_p", "filter_p", -dt * dt / M)
     # PD from the measured state, held for the next plant step.
-    for col, val in {"p_adm": loop.kp, x_m: -loop.kp, "v_adm": loop.kd, v_m: -loop.kd}.items():
+    for col, val in {
+        "filter_p": loop.kp,
+        x_m: -loop.kp,
+        "filter_v": loop.kd,
+        v_m: -loop.kd,
+    }.items():
         add("0", "u", col, val)
     # Plant: v+ = v + dt/Lambda (u - f - b v); x+ = x + dt v+.
     for col, val in {"v": 1.0 - dt * loop.arm_damping / lam, "u": dt / lam}.items():

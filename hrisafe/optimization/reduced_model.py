@@ -3,12 +3,13 @@
 The model keeps, along one Cartesian axis (the motion axis of the task), every element of the
 1 kHz loop that sets the contact force and the position error, and nothing else:
 
-* the **admittance filter** (virtual mass M [kg], damping B [N s/m], stiffness K [N/m]) in the
-  semi-implicit Euler form the arm runs (thesis eqs. 5.4-5.6 and the code of section 5.4.5):
-  ``a = (F_hat - B (v_adm - c v_d) - K (p_adm - p_d)) / M;  v_adm += a dt;  p_adm += v_adm dt``
-  with ``c = 0`` for the ``thesis`` law (damping on the absolute admittance velocity) and
-  ``c = 1`` for the ``tracking`` law (eq. 6.1 with a_d = 0: the filter has no acceleration
-  input, and the straight line at constant speed has a_d = 0 except at its two corners);
+* the **admittance filter** (virtual mass M [kg], damping B [N s/m], stiffness K [N/m]): the
+  arm's own discrete law, :func:`hrisafe.systems.admittance_filter.axis_law` (semi-implicit
+  Euler, thesis eqs. 5.4-5.6 and the code of section 5.4.5). The ``thesis`` law runs on
+  (p_adm, v_adm): ``a = (F_hat - B v_adm - K (p_adm - p_d)) / M``; the ``tracking`` law (eq. 6.1)
+  in error coordinates on the offset e = p_adm - p_d: ``M e'' + B e' + K e = F_hat`` and the
+  reference is ``p_d + e``, so with no force it is the path itself, at its two corners (the
+  speed steps) too;
 * the **tool**: the arm's operational-space mass Lambda [kg] and the joint viscous damping
   b_u [N s/m] seen at the flange along the axis (:mod:`hrisafe.optimization.arm_axis`);
 * the **inner Cartesian PD** (Kp 1800 N/m, Kd = 1.6 sqrt(Kp) = 67.9 N s/m, thesis section 6 and
@@ -63,6 +64,7 @@ from hrisafe.errors import (
 )
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN, clamping_force
+from hrisafe.systems.admittance_filter import axis_law
 from hrisafe.thesis.constants import (
     ADMITTANCE_LAWS,
     FORCE_LIMIT,
@@ -88,8 +90,8 @@ STOP_MODES = ("hold", "freeze_reference")
 #: Names of the simulation state, in order.
 STATE_NAMES = (
     "t",  # [s] time since the start of the motion
-    "p_adm",  # [m] admittance position
-    "v_adm",  # [m/s] admittance velocity
+    "filter_p",  # [m] filter state: p_adm (thesis law), the offset e = p_adm - p_d (tracking)
+    "filter_v",  # [m/s] filter state: v_adm (thesis law), e' = v_adm - v_d (tracking)
     "x",  # [m] tool position
     "v",  # [m/s] tool velocity
     "u",  # [N] PD force held for the next plant step (one sample of delay)
@@ -99,6 +101,7 @@ STATE_NAMES = (
     "stop",  # [0/1] latched stop
     "p_hold",  # [m] tool position latched at the stop
     "s_ref",  # [m] reference as last used (frozen after the stop)
+    "p_adm",  # [m] admittance reference the PD tracked on the last tick
 )
 NX = len(STATE_NAMES)
 IDX = {name: i for i, name in enumerate(STATE_NAMES)}
@@ -264,12 +267,12 @@ def step_expr(z, p, linear: bool = False):
     else:
         trip = ca.logic_and(P["stop_on"] > 0.5, ca.fabs(S["f_hat"]) > P["T"])
         stop_n = ca.fmax(stopped, ca.if_else(trip, 1.0, 0.0))
-    # Admittance filter (semi-implicit Euler).
-    acc = (
-        S["f_hat"] - P["B"] * (S["v_adm"] - P["c_track"] * v_cmd) - P["K"] * (S["p_adm"] - s_cmd)
-    ) / P["M"]
-    v_adm_n = S["v_adm"] + dt * acc
-    p_adm_n = S["p_adm"] + dt * v_adm_n
+    # Admittance filter: the arm's law (thesis: state (p_adm, v_adm); tracking: the offset).
+    law = axis_law(P["M"], P["B"], P["K"], dt, P["c_track"])
+    filter_x = (S["filter_p"], S["filter_v"])
+    filter_u = (s_cmd, v_cmd, S["f_hat"])
+    p_adm, v_adm, _ = law.output(filter_x, filter_u)
+    filter_p_n, filter_v_n = law.next_state(filter_x, filter_u)
     # Cartesian PD (its output is held for the next plant step) with the latched safe hold.
     holding = 0.0 if linear else P["hold_on"] * stopped
     if linear:
@@ -279,7 +282,7 @@ def step_expr(z, p, linear: bool = False):
         latched = S["p_hold"] > -1e8  # -1e9 marks "not latched"
         p_hold_now = ca.if_else(latched, S["p_hold"], S["x"])  # latch this sample's position
         p_hold_n = ca.if_else(stopped > 0.5, p_hold_now, -1e9)
-    u_track = P["Kp"] * (S["p_adm"] - S["x"]) + P["Kd"] * (S["v_adm"] - S["v"])
+    u_track = P["Kp"] * (p_adm - S["x"]) + P["Kd"] * (v_adm - S["v"])
     u_hold = P["Kp"] * (p_hold_now - S["x"]) - P["Kd"] * S["v"]
     u_n = (1.0 - holding) * u_track + holding * u_hold
     if not linear:  # the actuators' torque limits (force_capacity); the linear tick has none
@@ -292,8 +295,8 @@ def step_expr(z, p, linear: bool = False):
     x_h_n = S["x_h"] + dt * v_h_n
     return ca.vertcat(
         t + dt,
-        p_adm_n,
-        v_adm_n,
+        filter_p_n,
+        filter_v_n,
         x_n,
         v_n,
         u_n,
@@ -303,12 +306,13 @@ def step_expr(z, p, linear: bool = False):
         stop_n,
         p_hold_n,
         s_cmd,
+        p_adm,
     )
 
 
 @functools.cache
 def step_function() -> ca.Function:
-    """The tick as a CasADi Function ``step(z[12], p[18]) -> z_next[12]`` (built once)."""
+    """The tick as a CasADi Function ``step(z[NX], p[NP]) -> z_next[NX]`` (built once)."""
     z = ca.SX.sym("z", NX)
     p = ca.SX.sym("p", NP)
     return ca.Function("step", [z, p], [step_expr(z, p)], ["z", "p"], ["z_next"])
@@ -347,9 +351,10 @@ def equilibrium_state(params: LoopParams, mode: str, contact_position: float) ->
             clamping_force(-contact_position, K, params.human_stiffness, Kp, F_d),
         )
     f_hat = F_d - f0
-    p_adm = f_hat / K
+    p_adm = f_hat / K  # at s = 0 the offset of the tracking law is p_adm too
     x = p_adm + f_hat / Kp
     z = np.zeros(NX)
+    z[IDX["filter_p"]] = p_adm
     z[IDX["p_adm"]] = p_adm
     z[IDX["x"]] = x
     z[IDX["u"]] = -f_hat

@@ -50,6 +50,8 @@ below 1.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 from pydrake.systems.primitives import LinearSystem
@@ -76,6 +78,59 @@ def _axis_parameters(mass, damping, stiffness, time_step):
     return m, b, k, h
 
 
+@dataclasses.dataclass(frozen=True)
+class AxisLaw:
+    """The discrete filter on one axis: x = [p; v] (thesis) or [e; e'] (tracking),
+    u = [p_d; v_d; F], y = [p_adm; v_adm; a]; x_{k+1} = A x_k + B u_k, y_k = C x_k + D u_k.
+
+    Entries are whatever :func:`axis_law` was given: floats, numpy arrays (one entry per axis)
+    or CasADi expressions (the optimiser's reduced model runs this same law symbolically).
+    """
+
+    A: tuple[tuple, tuple]  # 2 x 2
+    B: tuple[tuple, tuple]  # 2 x 3
+    C: tuple[tuple, tuple, tuple]  # 3 x 2
+    D: tuple[tuple, tuple, tuple]  # 3 x 3
+
+    def next_state(self, x, u) -> tuple:
+        """x_{k+1} = A x_k + B u_k (x: 2 entries, u: 3)."""
+        return tuple(_dot(a, x) + _dot(b, u) for a, b in zip(self.A, self.B, strict=True))
+
+    def output(self, x, u) -> tuple:
+        """y_k = C x_k + D u_k = (p_adm, v_adm, a)."""
+        return tuple(_dot(c, x) + _dot(d, u) for c, d in zip(self.C, self.D, strict=True))
+
+
+def _dot(row, vector):
+    total = row[0] * vector[0]
+    for r, v in zip(row[1:], vector[1:], strict=True):
+        total = total + r * v
+    return total
+
+
+def axis_law(mass, damping, stiffness, time_step, tracking) -> AxisLaw:
+    """The filter's discrete law on one axis (the module docstring), arithmetic only.
+
+    Args:
+        mass, damping, stiffness: M [kg], B [N s/m], K [N/m] (numbers, arrays or symbols).
+        time_step: h [s].
+        tracking: 1 for the tracking law in error coordinates, 0 for the thesis law (a number
+            or a symbol that is 0 or 1).
+
+    a = Ca x + Da u with Ca = [-K/M, -B/M], Da = [(1 - c) K/M, 0, 1/M]; v+ = v + h a,
+    p+ = p + h v+; the output passes c p_d and c v_d (p_adm = p_d + e, v_adm = v_d + e').
+    """
+    h, c = time_step, tracking
+    ca = (-stiffness / mass, -damping / mass)
+    da = ((1.0 - c) * stiffness / mass, 0.0, 1.0 / mass)
+    return AxisLaw(  # A = [[1, h], [0, 1]] + [h^2; h] Ca, B = [h^2; h] Da
+        A=((1.0 + h * h * ca[0], h + h * h * ca[1]), (0.0 + h * ca[0], 1.0 + h * ca[1])),
+        B=(tuple(h * h * d for d in da), tuple(h * d for d in da)),
+        C=((1.0, 0.0), (0.0, 1.0), ca),
+        D=((c, 0.0, 0.0), (0.0, c, 0.0), da),
+    )
+
+
 def admittance_matrices(mass, damping, stiffness, time_step=TIME_STEP, law="thesis"):
     """The discrete matrices (A, B, C, D) of the admittance filter for three axes.
 
@@ -88,26 +143,20 @@ def admittance_matrices(mass, damping, stiffness, time_step=TIME_STEP, law="thes
 
     Returns:
         A (6, 6), B (6, 9), C (9, 6), D (9, 9) with x = [p; v], u = [p_d; v_d; F],
-        y = [p; v; a].
+        y = [p; v; a]: :func:`axis_law` on each axis, blocks ordered [x y z].
     """
     m, b, k, h = _axis_parameters(mass, damping, stiffness, time_step)
     if law not in ADMITTANCE_LAWS:
         raise UnknownNameError("admittance law", law, ADMITTANCE_LAWS)
-    eye, zero = np.eye(_NUM_AXES), np.zeros((_NUM_AXES, _NUM_AXES))
-    # a = Cp x_p + Cv x_v + Dp p_d + Dv v_d + Df F   (diagonal per axis)
-    Ca = np.hstack([np.diag(-k / m), np.diag(-b / m)])  # (3, 6)
-    if law == "tracking":  # x = [e; e']: M e'' = F - B e' - K e; y = [p_d + e; v_d + e'; e'']
-        Da = np.hstack([zero, zero, np.diag(1.0 / m)])  # (3, 9)
-        passed = np.hstack([np.eye(2 * _NUM_AXES), np.zeros((2 * _NUM_AXES, _NUM_AXES))])
-    else:  # x = [p; v]: M a = F - B v - K (p - p_d); y = [p; v; a]
-        Da = np.hstack([np.diag(k / m), zero, np.diag(1.0 / m)])  # (3, 9)
-        passed = np.zeros((2 * _NUM_AXES, 3 * _NUM_AXES))
-    # v+ = v + h a ;  p+ = p + h v+ = p + h v + h^2 a
-    A = np.vstack([np.hstack([eye, h * eye]) + h * h * Ca, np.hstack([zero, eye]) + h * Ca])
-    B = np.vstack([h * h * Da, h * Da])
-    C = np.vstack([np.eye(2 * _NUM_AXES), Ca])
-    D = np.vstack([passed, Da])
-    return A, B, C, D
+    per_axis = axis_law(m, b, k, h, 1.0 if law == "tracking" else 0.0)
+    return tuple(_block_diagonal(M) for M in (per_axis.A, per_axis.B, per_axis.C, per_axis.D))
+
+
+def _block_diagonal(rows) -> np.ndarray:
+    """The three-axis matrix of a per-axis one: entry (i, j) becomes a diagonal 3 x 3 block."""
+    return np.block(
+        [[np.diag(np.broadcast_to(np.asarray(e, dtype=float), _NUM_AXES)) for e in r] for r in rows]
+    )
 
 
 def discrete_spectral_radius(mass, damping, stiffness, time_step=TIME_STEP) -> float:

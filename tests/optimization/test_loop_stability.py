@@ -26,12 +26,14 @@ def _loop(**changes) -> ls.AxisLoop:
     return dc.replace(base, **changes)
 
 
+@pytest.mark.parametrize("law", ["thesis", "tracking"])
 @pytest.mark.parametrize("K, k", [(150.0, 0.0), (20000.0, 7000.0), (4000.0, 10000.0)])
-def test_tick_equals_the_reduced_models_casadi_jacobian(K, k):
+def test_tick_equals_the_reduced_models_casadi_jacobian(K, k, law):
     # Independent: rm differentiates its nonlinear CasADi tick; here the matrix is assembled by
     # hand. Same law (estimator alpha = g dt as rm uses), so the shared block must be equal.
+    # With the reference held, the tracking law's offset coordinates give the same loop.
     loop = _loop(stiffness=K, human_stiffness=k)
-    lp = rm.LoopParams(damping=loop.damping, stiffness=K)
+    lp = rm.LoopParams(damping=loop.damping, stiffness=K, law=law)
     A_rm = lm.interaction_matrices(lp, k)[0]
     names = ls.state_names(loop)
     keep = [names.index(n) for n in lm.LINEAR_STATES]

@@ -6,11 +6,14 @@ import math
 import numpy as np
 import pytest
 
+from hrisafe.config import load_scenario
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import ParameterError, UnknownNameError
 from hrisafe.optimization import arm_axis as ax
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.systems.admittance_filter import admittance_matrices
 
 KP = rm.KP_POSITION
 
@@ -59,7 +62,7 @@ def test_admittance_frequency_and_damping_from_simulation():
     z0[rm.IDX["x_h"]] = 1e9
     z0[rm.IDX["p_hold"]] = -1e9
     tr = rm.simulate(p, "free", num_steps=4000, z0=z0)
-    y = tr.column("p_adm") - 1.0 / K
+    y = tr.column("filter_p") - 1.0 / K
     t = tr.time
     peaks = [i for i in range(1, len(y) - 1) if y[i] > y[i - 1] and y[i] >= y[i + 1]]
     peaks = [i for i in peaks if y[i] > 0]
@@ -196,3 +199,80 @@ def test_steady_arm_damping_is_the_least_dissipation_motion():
         ax.steady_damping(J6, np.ones(7), u), rel=1e-9
     )
     assert ax.steady_damping(J6, np.zeros(7), u) == 0.0
+
+
+def _free_run(law: str, disturbance: float = 0.0, speed: float = 0.25) -> rm.Trajectory:
+    p = rm.LoopParams(law=law, disturbance=disturbance, speed=speed, stop_threshold=None)
+    return rm.simulate(p, "free", num_steps=int((p.path_length / speed + 0.5) / p.dt))
+
+
+def test_tracking_reference_is_the_path_bit_for_bit_through_its_speed_steps():
+    # No force at all (F_d = 0, no body): the tracking law's offset stays exactly 0, so the
+    # reference the PD tracks is p_d itself, through the 0 -> v step at the start and the
+    # v -> 0 step at the goal. (Row k + 1 holds what tick k used.)
+    tr = _free_run("tracking")
+    assert np.abs(tr.column("f_hat")).max() == 0.0
+    s_cmd, p_adm = tr.column("s_ref")[1:], tr.column("p_adm")[1:]
+    assert s_cmd.max() == rm.PATH_LENGTH and s_cmd[0] == 0.0  # both steps are in the run
+    np.testing.assert_array_equal(p_adm, s_cmd)
+    # The thesis law on the same run lags by B v / K (25 x 0.25 / 150 = 42 mm): not the path.
+    thesis = _free_run("thesis")
+    assert np.abs(thesis.column("p_adm")[1:] - s_cmd).max() > 0.04
+
+
+def test_reduced_filter_is_the_arms_filter():
+    # The same (p_d, v_d, F_hat) the reduced model fed its filter, through the arm's
+    # AdmittanceFilter matrices (the C++ LinearSystem's): the same reference at every tick.
+    # A disturbance makes the force non-zero (the offset moves).
+    for law in ("thesis", "tracking"):
+        tr = _free_run(law, disturbance=2.0)
+        p = rm.LoopParams(law=law)
+        A, B, C, D = admittance_matrices(p.mass, p.damping, p.stiffness, p.dt, law)
+        z = tr.states
+        x = np.zeros(6)
+        x[[1, 4]] = z[0, rm.IDX["filter_p"]], z[0, rm.IDX["filter_v"]]  # the axis: y
+        t = tr.time[:-1]
+        v_d = np.where((t >= 0.0) & (p.speed * t < p.path_length), p.speed, 0.0)  # [m/s]
+        reference = []
+        for k in range(len(z) - 1):
+            u = np.zeros(9)
+            u[1], u[4], u[7] = z[k + 1, rm.IDX["s_ref"]], v_d[k], z[k, rm.IDX["f_hat"]]
+            reference.append((C @ x + D @ u)[1])
+            x = A @ x + B @ u
+        np.testing.assert_allclose(z[1:, rm.IDX["p_adm"]], reference, rtol=0, atol=1e-12)
+
+
+def test_tracking_law_prediction_follows_drake_through_the_speed_steps():
+    # move_to_position with the tracking law at 0.25 m/s (K 150, B 25, M 2; no force in the
+    # ideal world): Drake's tool lag along the line against the reduced model's (F_d = 0). The
+    # arm's reference is the path itself, so the lag at the steps is the PD's and the arm's.
+    # Measured: Drake's peak 5.81 mm; the reduced model's 4.81 mm (the a_d = 0 form on
+    # (p_adm, v_adm) gave 17.15 mm, its filter lurching at each step); worst gap at the start
+    # step 1.45 mm (was 11.58), rms gap over the run 0.95 mm (was 4.71).
+    start = 0.2  # [s] the line starts
+    cfg = load_scenario(
+        "move_to_position",
+        overrides=[
+            "admittance.law=tracking",
+            "trajectory.speed=0.25",
+            f"trajectory.start_time={start}",
+            "duration=2.2",
+            "log_period=0.001",
+        ],
+    )
+    run = run_scenario(cfg)
+    t = cfg.trajectory
+    line = np.asarray(t.goal) - np.asarray(t.start)
+    u = line / np.linalg.norm(line)
+    drake = (run.log["desired_position"] - run.log["actual_position"]) @ u  # [m]
+    drake = drake[run.log["time"] >= start - 1e-9]
+    p = rm.LoopParams(
+        law="tracking", disturbance=0.0, speed=t.speed, path_length=float(np.linalg.norm(line))
+    )
+    tr = rm.simulate(p.replace(stop_threshold=None), "free", num_steps=len(drake) - 1)
+    model = np.clip(p.speed * tr.time, 0.0, p.path_length) - tr.column("x")
+    gap = np.abs(model - drake)
+    at_start = tr.time < 0.5  # [s] the 0 -> v step and what follows it
+    assert np.abs(model).max() == pytest.approx(np.abs(drake).max(), rel=0.2)
+    assert gap[at_start].max() < 0.3 * np.abs(drake).max()
+    assert np.sqrt(np.mean(gap**2)) < 0.2 * np.abs(drake).max()
