@@ -31,12 +31,13 @@ the tracking law. Per axis this is the linear discrete system::
 
 (for the tracking law B acts on F alone and D passes p_d and v_d to the output).
 
-held for all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block).
-The same matrices drive this Python system and the C++ ``LinearSystem`` from
-:meth:`AdmittanceFilter.as_linear_system`: one law, two hosts. Gains that change during a run
-(a gain schedule) come as those matrices too: with ``matrices_input`` the filter reads them,
-flattened by :func:`flatten_matrices` (the layout of the compiled loop's parameters), from an
-input port before every update.
+held for all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block),
+assembled from the one-axis law :func:`axis_law`. The same matrices drive this Python system and
+the C++ ``LinearSystem`` from :meth:`AdmittanceFilter.as_linear_system`, and ``axis_law`` itself
+runs symbolically in the optimiser's reduced model: one law, three hosts. Gains that change
+during a run (a gain schedule) come as those matrices too: with ``matrices_input`` the filter
+reads them, flattened by :func:`flatten_matrices` (the layout of the compiled loop's
+parameters), from an input port before every update.
 
 Stability of the discretisation (per axis, with kappa = K h^2 / M and beta = B h / M): the
 eigenvalues of A solve z^2 - (2 - kappa - beta) z + (1 - beta) = 0, so (Jury's test) the filter
@@ -132,7 +133,9 @@ def axis_law(mass, damping, stiffness, time_step, tracking) -> AxisLaw:
     h, c = time_step, tracking
     ca = (-stiffness / mass, -damping / mass)
     da = ((1.0 - c) * stiffness / mass, 0.0, 1.0 / mass)
-    return AxisLaw(  # A = [[1, h], [0, 1]] + [h^2; h] Ca, B = [h^2; h] Da
+    # A = [[1, h], [0, 1]] + [h^2; h] Ca, B = [h^2; h] Da (the 0.0 + keeps that entry +0.0 at
+    # K = 0, as the three-axis matrices always had it).
+    return AxisLaw(
         A=((1.0 + h * h * ca[0], h + h * h * ca[1]), (0.0 + h * ca[0], 1.0 + h * ca[1])),
         B=(tuple(h * h * d for d in da), tuple(h * d for d in da)),
         C=((1.0, 0.0), (0.0, 1.0), ca),
