@@ -210,7 +210,7 @@ def plot_forces(
                 f"impact {impact[1]:.2f} N at {impact[0]:.3f} s",
                 impact,
                 textcoords="offset points",
-                xytext=(0, 8),
+                xytext=(0, 18),  # above the peak's label, which may run to the left
                 ha="center",
                 fontsize="x-small",
                 bbox=LABEL_BOX,

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from hrisafe.models.body_regions import load_region
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt, key_header, key_unit, verdict
 from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder
@@ -227,7 +228,29 @@ def add_certificates_page(doc: Document, design: DesignFolder) -> None:
         ],
         align="llrl",
     )
+    coverage = certificate_coverage(design.design)
+    if coverage:
+        doc.paragraph(coverage, size=8, weight="bold")
     for name, c in certs.items():
         doc.heading(name, size=10)
         doc.paragraph(str(c.get("detail") or "-"), size=8)
     _design_notes(doc, design.design)
+
+
+def certificate_coverage(d: dict) -> str | None:
+    """What the certificates cover against what the uncertainty set spans: they are computed
+    over the region's table stiffness [0, k] (hrisafe.optimization.certificates), while a
+    robust design's set scales k by its band, and the stiffer worlds are covered by the
+    optimiser's spectral-radius bound and the campaign only. None without a region or a set."""
+    r, region, table = d.get("robustness"), d.get("region"), d.get("table")
+    if not r or not region or not table or float(r.get("stiffness_scale", 1.0)) <= 1.0:
+        return None
+    k = load_region(str(region), str(table)).spring_constant
+    scale = float(r["stiffness_scale"])
+    return (
+        f"Coverage: the certificates hold for body stiffness in [0, {fmt(k)}] N/m ({region}, "
+        f"{table}); the uncertainty set {r['set_name']} reaches k_H x {scale:g} = "
+        f"{fmt(k * scale)} N/m. Above {fmt(k)} N/m the design's stability rests on the "
+        "optimiser's spectral-radius bound over the set's bands and on the campaign's "
+        "simulations, not on a Lyapunov certificate."
+    )

@@ -110,3 +110,29 @@ def test_a_diverged_signal_is_not_drawn_past_a_kilometre():
     lines = {line.get_label(): line for line in fig.get_axes()[1].get_lines()}
     y = lines["admittance"].get_ydata()
     assert np.all(np.isnan(y[-5:])) and np.all(np.isfinite(y[:-5]))
+
+
+def test_the_impact_and_peak_labels_do_not_overprint_each_other():
+    # A collision: a small impact mid-run, the peak late and a little higher (the demo's
+    # collision: 2.19 N at 4.76 s, 2.57 N at 9.16 s of 10 s). The peak's label runs left from
+    # the peak towards the impact's; drawn at the report's size, their boxes must not overlap.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    t = np.linspace(0.0, 10.0, 1001)  # [s]
+    body = np.where(t > 4.76, 2.19 + 0.087 * (t - 4.76), 0.0)  # [N], 2.57 N at 9.16 s
+    body[t > 9.16] = 2.57
+    log = _log() | {"time": t, "body_force": np.column_stack([0 * t, body, 0 * t])}
+    log = {
+        k: (v if k in ("time", "body_force") else v[:1].repeat(t.size, axis=0))
+        for k, v in log.items()
+    }
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(499.3 / 72, 250.0 / 72))  # the report's forces plot [in]
+    plots.plot_forces(log, stop_threshold=29.68, force_limit=35.0, impact=(4.764, 2.19), fig=fig)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    (ax,) = fig.get_axes()
+    boxes = [a.get_window_extent(canvas.get_renderer()) for a in ax.texts]
+    assert len(boxes) == 2
+    assert not boxes[0].overlaps(boxes[1]), [a.get_text() for a in ax.texts]

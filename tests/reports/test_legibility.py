@@ -26,6 +26,7 @@ from matplotlib.patches import Rectangle
 
 from hrisafe.reports import document
 from hrisafe.reports.campaign_page import load_campaign
+from hrisafe.reports.design_pages import certificate_coverage
 from hrisafe.reports.formatting import fmt
 from hrisafe.reports.inputs import load_design, load_run
 from hrisafe.reports.report import assess_folders, build_report
@@ -230,3 +231,32 @@ def test_the_false_stop_floor_reads_as_its_parts_add_up(demo_folder):
     assert static == pytest.approx(sum(parts), abs=1e-3)
     assert static == pytest.approx(r["floor"], rel=1e-4)
     assert total == pytest.approx(r["floor_N"], rel=1e-4)
+
+
+def test_the_certificates_coverage_is_the_range_they_were_computed_over(demo_folder):
+    # The robust_stability certificate's own detail names the stiffness range it covers
+    # (hrisafe.optimization.certificates); the report's coverage sentence must name the same
+    # range and the set's band above it (k_H x stiffness_scale), not claim the band covered.
+    d = json.loads((demo_folder / "design.json").read_text())
+    (k_max,) = re.findall(
+        r"of \[0, ([\d.e+]+)\] N/m", d["certificates"]["robust_stability"]["detail"]
+    )
+    text = certificate_coverage(d)
+    scale = d["robustness"]["stiffness_scale"]
+    assert scale > 1.0 and f"[0, {fmt(float(k_max))}] N/m" in text
+    assert f"x {scale:g} = {fmt(float(k_max) * scale)} N/m" in text
+
+
+def test_annotations_do_not_overlap_each_other(drawn):
+    # The force plot names its peak, the first impact and the force held after a stop: each
+    # must be readable, not printed over another.
+    figures = drawn.figures
+    renderer = figures[0].canvas.get_renderer()
+    annotated = 0
+    for ax in _plotted_axes(figures):
+        boxes = [t.get_window_extent(renderer) for t in ax.texts if t.get_text()]
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1 :]:
+                assert not a.overlaps(b), (ax.get_title(), [t.get_text() for t in ax.texts])
+        annotated += len(boxes) >= 2
+    assert annotated >= 2  # the clamping runs (peak, held) and the collision (impact, peak)
