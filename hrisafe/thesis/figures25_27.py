@@ -96,10 +96,10 @@ def _figures(ctx: Context, traces: list) -> list[str]:
     figures = []
     for number, kp, tr in zip((25, 26, 27), THESIS_FIGURE_KP, traces, strict=True):
         if tr is not None:
-            fig = tp.plot_tracking(tr, 1, f"Figure {number}: Y axis, Kp position = {kp:g}")
+            fig = tp.plot_tracking(tr, 1, f"Figure {number}: Y axis, K_P,pos = {kp:g} N/m")
             figures.append(ctx.figure(fig, f"fig{number}_kp{kp:g}.png"))
     if all(tr is not None for tr in traces):
-        labels = [f"Kp = {kp:g}" for kp in THESIS_FIGURE_KP]
+        labels = [f"K_P,pos = {kp:g} N/m" for kp in THESIS_FIGURE_KP]
         fig = tp.plot_error_overlay(traces, labels, "Figures 25-27: tracking errors")
         figures.append(ctx.figure(fig, "figures25_27_errors.png"))
     return figures

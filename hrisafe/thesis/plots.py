@@ -141,7 +141,10 @@ def plot_table7(traces: Sequence[dict], labels: Sequence[str], title: str) -> Fi
         for a in axes[r]:
             a.grid(True, alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize="x-small")
-    axes[0, 2].legend(loc="best", fontsize="x-small")
+    # Above the panel: a limit cycle fills the whole window, no corner of it is free.
+    axes[0, 2].legend(
+        loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3, fontsize="x-small", frameon=False
+    )
     for k in range(3):
         axes[-1, k].set_xlabel("time [s]")
     fig.suptitle(title)

@@ -204,8 +204,9 @@ def _figures(ctx: Context, runs: list[tuple[Table7Row, FamilyRuns, dict]]) -> li
         if tr is not None:
             traces.append(tr)
             labels.append(
-                f"row {spec.row}: B={spec.damping:g}, K={spec.stiffness:g}, "
-                f"KP={list(spec.kp)}, KD={list(spec.kd)}"
+                f"row {spec.row}: B = {spec.damping:g} N s/m, K = {spec.stiffness:g} N/m, "
+                f"K_P = [{spec.kp[0]:g} N/m, {spec.kp[1]:g} N m/rad], "
+                f"K_D = [{spec.kd[0]:g} N s/m, {spec.kd[1]:g} N m s/rad]"
             )
     if len(traces) != 3:
         return []
