@@ -17,6 +17,7 @@ from hrisafe.analysis.assessment import assess
 from hrisafe.formatting import fmt, verdict
 from hrisafe.reports.campaign_page import CampaignFolder, add_campaign_pages
 from hrisafe.reports.document import Document
+from hrisafe.reports.summary_page import add_verdict_line
 
 TITLE = "hrisafe gain schedule: Kinova Gen3 admittance gains per body region"
 SCHEDULE = "Gain schedule"
@@ -44,16 +45,35 @@ def schedule_rows(record: dict) -> list[tuple[str, ...]]:
     return rows
 
 
-def add_schedule_page(doc: Document, record: dict, checks, passed: bool, folder: Path) -> None:
-    """The schedule page (module docstring)."""
+def add_schedule_page(
+    doc: Document, record: dict, checks, passed: bool, folder: Path, simulated: bool = False
+) -> None:
+    """The schedule page (module docstring); ``simulated``: a campaign (Drake runs) follows."""
     doc.new_page(SCHEDULE)
+    add_verdict_line(doc, passed)
     doc.paragraph(
-        f"Schedule folder {folder} ({record['table']}, {fmt(record['speed_m_s'], 'm/s')}, law "
-        f"{record['law']}): verdict {verdict(passed)}.",
+        f"Admittance gains per body region for one task ({record['table']}, "
+        f"{fmt(record['speed_m_s'], 'm/s')}, law {record['law']}; schedule folder {folder}): "
+        "the arm switches to a region's gains when the camera names the region it is about "
+        "to touch, and to the fallback gains while the camera is unsure. "
+        + (
+            "Each region's design is checked on the reduced loop model only: nothing here was "
+            "simulated in Drake (hrisafe verify SCHEDULE_DIR runs the scheduled arm)."
+            if not simulated
+            else "The campaign's pages follow: the scheduled arm simulated in Drake."
+        ),
         size=8.5,
     )
     doc.table(
-        ("region", "status", "K [N/m]", "B [N s/m]", "stop [N]", "limits [N]", "verdict"),
+        (
+            "region",
+            "status",
+            "K [N/m]",
+            "B [N s/m]",
+            "stop threshold [N]",
+            "clamping / collision limit [N]",
+            "verdict",
+        ),
         schedule_rows(record),
         align="llrrrrl",
     )
@@ -87,7 +107,9 @@ def build_schedule_report(
     generated = now.strftime("%Y-%m-%d %H:%M:%S %Z").strip()
     verdict_ = assess(record, campaign=None if campaign is None else campaign.summary)
     doc = Document(TITLE, footer=f"{generated} by {command or '-'}")
-    add_schedule_page(doc, record, verdict_.checks, verdict_.passed, folder)
+    add_schedule_page(
+        doc, record, verdict_.checks, verdict_.passed, folder, simulated=campaign is not None
+    )
     if campaign is not None:
         add_campaign_pages(doc, campaign)
     pages = doc.save(

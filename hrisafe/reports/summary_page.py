@@ -79,6 +79,17 @@ def campaign_headline(summary: Mapping) -> str:
     )
 
 
+def add_verdict_line(doc: Document, passed: bool) -> None:
+    """``Overall verdict: PASS`` (green) or ``FAIL`` (red), large: what a reader looks for
+    first."""
+    doc.paragraph(
+        f"Overall verdict: {verdict(passed)}",
+        size=16,
+        weight="bold",
+        color="#1a7f37" if passed else "#c62828",
+    )
+
+
 def add_summary_page(
     doc: Document,
     design: DesignFolder | None,
@@ -102,12 +113,7 @@ def add_summary_page(
     )
     doc.space(4)
     word = verdict(passed)
-    doc.paragraph(
-        f"Overall verdict: {word}",
-        size=16,
-        weight="bold",
-        color="#1a7f37" if passed else "#c62828",
-    )
+    add_verdict_line(doc, passed)
     failed = [c for c in checks if c.passed is False]
     if failed:
         doc.paragraph(

@@ -3,7 +3,9 @@ design folder per designed region, the switching certificate and the verdict; ex
 schedule; flags that do not fit exit 2 with nothing written."""
 
 import json
+import re
 
+import pypdf
 import pytest
 from pydrake.common.yaml import yaml_load
 
@@ -76,6 +78,13 @@ def test_report_of_a_schedule(schedule_folder, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert out.is_file() and out.read_bytes().startswith(b"%PDF")
     assert f"verdict {record['assessment']['verdict']}" in printed  # the one verdict
+    # The page leads with that verdict and says what it rests on: the regions' designs on the
+    # reduced model, no Drake run (optimize --schedule simulates nothing; verify does).
+    first = " ".join(pypdf.PdfReader(out).pages[0].extract_text().split())
+    assert re.findall(r"Overall verdict: (PASS|FAIL)", first) == [record["assessment"]["verdict"]]
+    assert "nothing here was simulated in Drake" in first
+    assert not any((schedule_folder / e["design_dir"] / "runs").exists()
+                   for e in record["regions"] if e.get("design_dir"))  # fmt: skip
 
 
 @pytest.mark.slow
