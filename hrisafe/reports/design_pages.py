@@ -63,9 +63,10 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     g = d["gains"]
     doc.new_page(GAIN_DESIGN)
     doc.paragraph(
-        f"Admittance gains designed by hrisafe optimize ({design.path / 'design.json'}). "
-        "Predicted: the reduced loop model the optimiser solves; verified: the Drake "
-        "simulations of the verification scenarios.",
+        f"Admittance gains designed by hrisafe optimize ({design.path / 'design.json'}): the "
+        "values to set on the arm's controller. Predicted: the reduced loop model the "
+        "optimiser solves; verified: the Drake simulations of the verification scenarios. "
+        "How far the two agree says how far the optimiser's margins can be trusted.",
         size=8.5,
     )
     doc.heading("Gains per Cartesian axis")
@@ -212,6 +213,8 @@ def add_certificates_page(doc: Document, design: DesignFolder) -> None:
     certs = design.design["certificates"]
     doc.new_page(CERTIFICATES)
     doc.paragraph(
+        "What simulations cannot show: that the loop is stable and the admittance port "
+        "passive for every body stiffness in a range, not only at the ones simulated. "
         "Certificates of the design (design.json certificates), computed by "
         "hrisafe.optimization.certificates with cvxpy + Clarabel and re-checked with numpy "
         "eigenvalues. Margins as that module defines them: robust_stability is the certified "
