@@ -30,8 +30,9 @@ or non-empty run folder is refused unless ``--overwrite``, which moves it aside 
 :mod:`hrisafe.io`). Its pages are described in :mod:`hrisafe.reports.report`. Prints the PDF's
 path, page count and verdict.
 
-Exit codes: 0 the PDF was written (whatever its verdict); 1 a requested simulation diverged
-(the PDF is still written and shows it); 2 bad input.
+Exit codes, as ``optimize`` and ``verify`` give them for the same files: 0 the verdict is PASS;
+1 it is FAIL, or a requested simulation diverged (the PDF is still written and says why); 2 bad
+input (no PDF).
 """
 
 from __future__ import annotations
@@ -143,6 +144,7 @@ def _command_line(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.assessment import Assessment
     from hrisafe.errors import ConfigError
     from hrisafe.optimization.schedule_io import is_schedule_folder
     from hrisafe.reports.inputs import load_design, load_run
@@ -192,7 +194,17 @@ def run(args: argparse.Namespace) -> int:
     result = build_report(out, design, runs, campaign=campaign, command=command)
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
-    return 1 if diverged else 0
+    failed = _say_failure(Assessment(result.passed, result.checks), result.path)
+    return 1 if diverged or failed else 0
+
+
+def _say_failure(verdict, pdf: Path) -> bool:
+    """On a FAIL verdict (an :class:`~hrisafe.analysis.assessment.Assessment`), its reason on
+    stderr as ``optimize`` says it; True when it failed."""
+    if verdict.passed:
+        return False
+    print(f"hrisafe report: {verdict.reason()}; see {pdf}", file=sys.stderr)
+    return True
 
 
 def _schedule_report(args: argparse.Namespace) -> int:
@@ -216,4 +228,4 @@ def _schedule_report(args: argparse.Namespace) -> int:
         out, folder, record, campaign, command=_command_line(args)
     )
     print(f"wrote {out} ({pages} pages); verdict {verdict.verdict}")
-    return 0
+    return 1 if _say_failure(verdict, out) else 0

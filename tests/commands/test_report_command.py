@@ -105,3 +105,21 @@ def test_scenario_is_simulated_with_the_design_config_beside_the_pdf(design, tmp
     assert sum("Run: short_move" in p and "(continued)" not in p for p in pages) == 1
     assert not any("Run: clamping" in p for p in pages)  # the copy has no runs/
     assert "simulating short_move" in err
+
+
+def test_a_fail_verdict_exits_1_as_optimize_and_verify_do(design, tmp_path, capsys):
+    # A design.yaml edited after optimize wrote it is not the file design.json was made from:
+    # the one assessment fails that folder. The PDF is still written and says FAIL, and the
+    # exit code is optimize's and verify's for a FAIL (it was 0: a FAIL report looked like a
+    # success to a script).
+    edited = shutil.copytree(design, tmp_path / "design")
+    with (edited / "design.yaml").open("a") as f:
+        f.write("# softened by hand\n")
+    pdf = tmp_path / "report.pdf"
+    rc = main(["report", "--design", str(edited), "--out", str(pdf)])
+    out, err = capsys.readouterr()
+    assert rc == 1
+    assert out == f"wrote {pdf} ({len(_texts(pdf))} pages); verdict FAIL\n"
+    assert err == f"hrisafe report: FAIL: design.yaml is the file design.json was made from " \
+        f"(sha256); see {pdf}\n"  # fmt: skip
+    assert "Overall verdict: FAIL" in _texts(pdf)[0]
