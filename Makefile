@@ -12,9 +12,15 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# Exit 1 is a FAIL verdict with everything written (the report says why): the demo did its job.
+# The demo's exit status is its verdict's: 0 PASS; on a FAIL (hrisafe demo exits 1 with
+# everything written) make says so, names the report that says why, and fails.
+DEMO_OUT := runs/demo
 demo: $(STAMP)
-	$(PY) -m hrisafe demo --out runs/demo --overwrite || test $$? -eq 1
+	@status=0; $(PY) -m hrisafe demo --out $(DEMO_OUT) --overwrite || status=$$?; \
+	if [ $$status -eq 1 ]; then \
+	  echo "make demo: the verdict is FAIL; everything is written, $(DEMO_OUT)/report.pdf says why" >&2; \
+	fi; \
+	exit $$status
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -9,6 +9,8 @@ output-folder policy of :mod:`hrisafe.io`.
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 
 def add_out_arguments(parser: argparse.ArgumentParser, default: str, metavar: str = "DIR") -> None:
@@ -42,3 +44,13 @@ def add_force_argument(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help=f"run a simulated duration above {MAX_DURATION:g} s (refused without it)",
     )
+
+
+def say_failure(command: str, verdict, where: Path) -> bool:
+    """On a FAIL ``verdict`` (an :class:`~hrisafe.analysis.assessment.Assessment`), its reason
+    on stderr, ``hrisafe <command>: FAIL: <what failed>; see <where>``, as every command that
+    gives a verdict says it. True when it failed."""
+    if verdict.passed:
+        return False
+    print(f"hrisafe {command}: {verdict.reason()}; see {where}", file=sys.stderr)
+    return True

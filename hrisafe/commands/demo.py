@@ -32,7 +32,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments
+from hrisafe.commands import add_out_arguments, say_failure
 
 NAME = "demo"
 HELP = "the main job on the default scenario, with a report"
@@ -81,6 +81,7 @@ def campaign(design_dir: Path, samples: int = DEMO_SAMPLES, extra: tuple = ()) -
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.analysis.assessment import Assessment
     from hrisafe.io import resolve_out_dir
     from hrisafe.reports.campaign_page import load_campaign
     from hrisafe.reports.formatting import fmt
@@ -126,4 +127,5 @@ def run(args: argparse.Namespace) -> int:
     result = build_report(pdf, design, runs, campaign=found, command=f"hrisafe demo --out {out}")
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
-    return max(rc, 0 if result.passed else 1)
+    failed = say_failure("demo", Assessment(result.passed, result.checks), result.path)
+    return max(rc, 1 if failed else 0)

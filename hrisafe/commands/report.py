@@ -42,7 +42,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_force_argument, add_out_arguments
+from hrisafe.commands import add_force_argument, add_out_arguments, say_failure
 
 NAME = "report"
 HELP = "build a PDF report"
@@ -194,17 +194,8 @@ def run(args: argparse.Namespace) -> int:
     result = build_report(out, design, runs, campaign=campaign, command=command)
     word = "PASS" if result.passed else "FAIL"
     print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
-    failed = _say_failure(Assessment(result.passed, result.checks), result.path)
+    failed = say_failure("report", Assessment(result.passed, result.checks), result.path)
     return 1 if diverged or failed else 0
-
-
-def _say_failure(verdict, pdf: Path) -> bool:
-    """On a FAIL verdict (an :class:`~hrisafe.analysis.assessment.Assessment`), its reason on
-    stderr as ``optimize`` says it; True when it failed."""
-    if verdict.passed:
-        return False
-    print(f"hrisafe report: {verdict.reason()}; see {pdf}", file=sys.stderr)
-    return True
 
 
 def _schedule_report(args: argparse.Namespace) -> int:
@@ -228,4 +219,4 @@ def _schedule_report(args: argparse.Namespace) -> int:
         out, folder, record, campaign, command=_command_line(args)
     )
     print(f"wrote {out} ({pages} pages); verdict {verdict.verdict}")
-    return 1 if _say_failure(verdict, out) else 0
+    return 1 if say_failure("report", verdict, out) else 0
