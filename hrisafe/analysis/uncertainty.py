@@ -37,12 +37,17 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load
 from scipy.special import ndtr, ndtri
 from scipy.stats import beta as beta_distribution
 
-from hrisafe.config import ScenarioConfig
-from hrisafe.errors import ConfigError, ParameterError, UnknownNameError, require_in_range
+from hrisafe.config import ScenarioConfig, yaml_file_data
+from hrisafe.errors import (
+    ConfigError,
+    HrisafeError,
+    ParameterError,
+    UnknownNameError,
+    require_in_range,
+)
 
 DISTRIBUTIONS = ("uniform", "integer", "normal", "fixed")
 _PARAMETER_KEYS = {"distribution", "low", "high", "mean", "std", "value", "per_joint", "source"}
@@ -198,13 +203,13 @@ def load_uncertainty(name_or_path: str | Path, base: ScenarioConfig | None = Non
         if str(name_or_path) not in names:
             raise UnknownNameError("uncertainty set", str(name_or_path), names)
         path = uncertainty_dir() / f"{name_or_path}.yaml"
-    elif not path.is_file():
-        raise ConfigError(f"uncertainty file {str(path)!r} does not exist")
+    data = yaml_file_data(path, what="uncertainty file")
     try:
-        data = yaml_load(filename=str(path))
-    except RuntimeError as err:
-        raise ConfigError(f"cannot parse {str(path)!r}: {err}") from None
-    return parse_uncertainty(data, base or ScenarioConfig(), where=str(path))
+        return parse_uncertainty(data, base or ScenarioConfig(), where=str(path))
+    except HrisafeError as err:
+        if str(path) in str(err):
+            raise
+        raise err.at(str(path)) from None  # which file, for every error of its content
 
 
 def parse_uncertainty(data, base: ScenarioConfig, where: str = "uncertainty set"):

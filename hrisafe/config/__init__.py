@@ -35,6 +35,7 @@ from hrisafe.config.layers import (
     stack_layers,
     text_layer,
     to_dict,
+    yaml_file_data,
 )
 from hrisafe.config.sections import (
     CONTACT_MODELS,
@@ -95,4 +96,5 @@ __all__ = [
     "stack_layers",
     "text_layer",
     "to_dict",
+    "yaml_file_data",
 ]

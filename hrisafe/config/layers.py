@@ -7,6 +7,7 @@ YAML file, an optional ``--config`` file and each ``--set dotted.key=value``
 names the key and the layer that set it (``file.yaml:12:14``, ``--set key=value``).
 """
 
+import contextlib
 import dataclasses as dc
 import typing
 from importlib import resources
@@ -63,28 +64,45 @@ def scenario_layer(scenario: str | Path) -> ConfigLayer:
 
 def file_layer(path: str | Path, what: str = "config file") -> ConfigLayer:
     """A YAML file as a layer; a missing, unreadable or malformed file is a ``ConfigError``."""
+    return text_layer(_file_text(path, what), source=str(path))
+
+
+def yaml_file_data(path: str | Path, what: str) -> object:
+    """The data of a YAML file (any shape), with the errors of :func:`file_layer`."""
+    text = _file_text(path, what)
+    with _yaml_errors(str(path)):
+        return yaml_load_data(text)
+
+
+def _file_text(path: str | Path, what: str) -> str:
     path = Path(path)
     if not path.is_file():
         state = "is a folder" if path.is_dir() else "does not exist"
         raise ConfigError(f"{what} {str(path)!r} {state}")
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except OSError as err:
         raise ConfigError(f"cannot read {what} {str(path)!r}: {err.strerror}") from None
     except UnicodeDecodeError:
         raise ConfigError(f"{what} {str(path)!r} is not UTF-8 text") from None
-    return text_layer(text, source=str(path))
 
 
-def text_layer(text: str, source: str = "config text") -> ConfigLayer:
-    """YAML text as a layer; syntax errors name the line and column."""
+@contextlib.contextmanager
+def _yaml_errors(source: str):
+    """A YAML parse error as a one-line ``ConfigError`` naming ``source`` (and line:column)."""
     try:
-        data = yaml_load_data(text)
-        marks = yaml_marks(yaml.compose(text, Loader=yaml.SafeLoader))
+        yield
     except yaml.MarkedYAMLError as err:
         raise ConfigError(_yaml_syntax_message(err, source)) from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{source}: YAML error: {' '.join(str(err).split())}") from None
+
+
+def text_layer(text: str, source: str = "config text") -> ConfigLayer:
+    """YAML text as a layer; syntax errors name the line and column."""
+    with _yaml_errors(source):
+        data = yaml_load_data(text)
+        marks = yaml_marks(yaml.compose(text, Loader=yaml.SafeLoader))
     if data is None:
         data = {}
     if not isinstance(data, dict):

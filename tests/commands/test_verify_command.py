@@ -72,6 +72,33 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys, extra, message):
     assert not (tmp_path / "c" / "campaign.json").exists()
 
 
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        # A YAML syntax error was a PyYAML traceback and exit 1.
+        ("parameters: [\n", "set.yaml:2:1: YAML syntax error"),
+        ("- a\n- b\n", "set.yaml must hold a mapping with 'parameters'"),
+        (
+            "parameters:\n  human.stiffnes_scale: {distribution: fixed, value: 1}\n",
+            "set.yaml: unknown config key in 'human.stiffnes_scale' 'stiffnes_scale'",
+        ),
+        (
+            "parameters:\n  human.stiffness_scale: {distribution: uniform, low: 2, high: 1}\n",
+            "set.yaml: parameter human.stiffness_scale high must be >= 2; got 1",
+        ),
+    ],
+)
+def test_a_malformed_uncertainty_file_exits_2_naming_it(tmp_path, capsys, text, message):
+    design = _design(tmp_path / "d")
+    (tmp_path / "set.yaml").write_text(text)
+    argv = ["verify", str(design), "--uncertainty", str(tmp_path / "set.yaml")]
+    assert main([*argv, "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("hrisafe verify: error: ")
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "c").exists()
+
+
 def test_not_a_design_folder_exits_2(tmp_path, capsys):
     assert main(["verify", str(tmp_path)]) == 2
     assert "design.json" in capsys.readouterr().err
