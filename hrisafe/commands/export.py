@@ -9,22 +9,46 @@ design, its verdict and what the file cannot carry (the stop threshold, the law)
 goes to stdout, or to ``--out FILE`` (written atomically; an existing file is refused, or moved
 aside with ``--overwrite``: the policy of :mod:`hrisafe.io`).
 
-Exit codes: 0 written; 2 bad input (a folder that is not a design folder, an unknown format, an
-existing ``--out``).
+The verdict the file states is the folder's as ``hrisafe report --design DIR`` gives it (the one
+assessment over design.json, design.yaml, the verification runs and the folder's ``campaign/``),
+not the one design.json recorded when optimize wrote it: a design.yaml edited since, or a
+campaign that found a violation, fails it.
+
+Exit codes: 0 written, verdict PASS; 1 written, verdict FAIL (the reason on stderr: gains that
+failed their checks are not gains to put on a robot near a person); 2 bad input (a folder that
+is not a design folder, an unknown format, an existing ``--out``).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
+from pathlib import Path
 
-from hrisafe.commands import add_out_arguments
+from hrisafe.commands import add_out_arguments, say_failure
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("design", metavar="DESIGN_DIR", help="folder of `hrisafe optimize --out`")
-    parser.add_argument("--format", default="ros2-admittance", help="ros2-admittance, yaml or json")
+    parser.add_argument(
+        "design", metavar="DESIGN_DIR", help="folder of `hrisafe optimize --out` (or --schedule)"
+    )
+    parser.add_argument(
+        "--format",
+        default="ros2-admittance",
+        help="ros2-admittance (a ros2_controllers admittance_controller parameter file), yaml or "
+        "json (the plain design); default ros2-admittance",
+    )
     add_out_arguments(parser, "stdout", metavar="FILE")
+
+
+@dataclasses.dataclass
+class Export:
+    """What ``hrisafe export`` writes: the text, and the verdict it states (an
+    :class:`~hrisafe.analysis.assessment.Assessment`)."""
+
+    text: str
+    verdict: object
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,31 +59,45 @@ def run(args: argparse.Namespace) -> int:
     if args.format not in EXPORT_FORMATS:
         raise UnknownNameError("--format", args.format, EXPORT_FORMATS)
     out = None if args.out is None else check_out_file(args.out, overwrite=args.overwrite)
-    text = _export(args.design, args.format)
+    export = _export(args.design, args.format)
     if out is None:
-        sys.stdout.write(text)
+        sys.stdout.write(export.text)
     else:
         if args.overwrite:
             move_aside(out)  # an earlier file is kept as <name>.old-<time>
-        write_text(out, text)
+        write_text(out, export.text)
         print(f"wrote {out}")
-    return 0
+    return 1 if say_failure("export", export.verdict, Path(args.design)) else 0
 
 
-def _export(folder: str, fmt: str) -> str:
-    """The export text of a design folder, or of a schedule folder (``schedule.json``)."""
-    from pathlib import Path
-
+def _export(folder: str, fmt: str) -> Export:
+    """The export of a design folder, or of a schedule folder (``schedule.json``)."""
+    from hrisafe.analysis.assessment import assess
     from hrisafe.optimization.design_export import export_design, export_schedule
     from hrisafe.optimization.design_io import load_design
     from hrisafe.optimization.schedule_io import is_schedule_folder, load_schedule
 
     if not is_schedule_folder(folder):
-        return export_design(load_design(folder, what="DESIGN_DIR"), fmt)
+        design = load_design(folder, what="DESIGN_DIR")
+        verdict = _folder_verdict(design)
+        return Export(export_design(design, fmt, verdict.verdict), verdict)
     record = load_schedule(folder, what="DESIGN_DIR")
     name = Path(folder).resolve().name
     region = record["conservative"]["region"]
     fallback = None
     if region is not None and fmt == "ros2-admittance":
         fallback = load_design(Path(folder) / "regions" / region, what="DESIGN_DIR")
-    return export_schedule(record, name, fallback, fmt)
+    return Export(export_schedule(record, name, fallback, fmt), assess(record))
+
+
+def _folder_verdict(design):
+    """The verdict ``hrisafe report --design DIR`` gives the design folder: design.json,
+    design.yaml, its verification runs and its ``campaign/`` (when it holds one)."""
+    from hrisafe.reports.campaign_page import find_campaign, load_campaign
+    from hrisafe.reports.inputs import load_run
+    from hrisafe.reports.report import assess_folders
+
+    runs = [load_run(p, what=f"DESIGN_DIR run {p.name!r}") for p in design.run_dirs]
+    found = find_campaign(design.path)
+    campaign = None if found is None else load_campaign(found, what="DESIGN_DIR campaign").summary
+    return assess_folders(design, runs, campaign=campaign)

@@ -50,10 +50,15 @@ def damping_ratios(gains: dict) -> list[float]:
     return out
 
 
-def plain_design(folder: DesignFolder) -> dict:
-    """The design itself: name, verdict, request, gains (SI), stop threshold and law."""
+def plain_design(folder: DesignFolder, verdict: str | None = None) -> dict:
+    """The design itself: name, verdict, request, gains (SI), stop threshold and law.
+
+    ``verdict`` is the folder's as its report gives it (``hrisafe export`` passes it); None:
+    the one design.json recorded when it was written.
+    """
     d = folder.design
-    verdict = (d.get("assessment") or {}).get("verdict", "not assessed")
+    if verdict is None:
+        verdict = _recorded_verdict(d)
     return {
         "design": folder.name,
         "verdict": verdict,
@@ -87,8 +92,12 @@ def ros2_admittance_parameters(folder: DesignFolder) -> dict:
     }
 
 
-def _ros2_comment(folder: DesignFolder) -> str:
-    d = plain_design(folder)
+def _recorded_verdict(record: dict) -> str:
+    return (record.get("assessment") or {}).get("verdict", "not assessed")
+
+
+def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
+    d = plain_design(folder, verdict)
     threshold = d["stop_threshold_N"]
     stop = "none (the design assumes it fails)" if threshold is None else fmt(threshold, "N")
     lines = [
@@ -108,17 +117,18 @@ def _ros2_comment(folder: DesignFolder) -> str:
     return "".join(f"# {line}\n" for line in lines)
 
 
-def export_design(folder: DesignFolder, fmt: str) -> str:
-    """The design as text in ``fmt`` (:data:`EXPORT_FORMATS`)."""
+def export_design(folder: DesignFolder, fmt: str, verdict: str | None = None) -> str:
+    """The design as text in ``fmt`` (:data:`EXPORT_FORMATS`), stating ``verdict``
+    (:func:`plain_design`)."""
     if fmt == "ros2-admittance":
         params = {
             ROS2_CONTROLLER: {"ros__parameters": {"admittance": ros2_admittance_parameters(folder)}}
         }
-        return _ros2_comment(folder) + yaml_dump(params)
+        return _ros2_comment(folder, verdict) + yaml_dump(params)
     if fmt == "yaml":
-        return yaml_dump(plain_design(folder))
+        return yaml_dump(plain_design(folder, verdict))
     if fmt == "json":
-        return json.dumps(plain_design(folder), indent=2) + "\n"
+        return json.dumps(plain_design(folder, verdict), indent=2) + "\n"
     raise UnknownNameError("--format", fmt, EXPORT_FORMATS)
 
 
@@ -146,7 +156,7 @@ def plain_schedule(record: dict, name: str) -> dict:
         regions[e["region"]] = item
     return {
         "schedule": name,
-        "verdict": (record.get("assessment") or {}).get("verdict", "not assessed"),
+        "verdict": _recorded_verdict(record),
         "table": record["table"],
         "speed_m_s": record["speed_m_s"],
         "fallback": record["conservative"]["region"],

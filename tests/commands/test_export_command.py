@@ -73,3 +73,22 @@ def test_bad_input_exits_2(optimize_folder, tmp_path, capsys, argv, message):
     assert existing.read_text() == "mine\n"  # nothing replaced
     assert main(["export", str(tmp_path)]) == 2  # not a design folder
     assert "design.json" in capsys.readouterr().err
+
+
+def test_the_verdict_is_the_folders_and_a_fail_exits_1(optimize_folder, tmp_path, capsys):
+    # design.json recorded PASS when optimize wrote it; a design.yaml edited since is not the
+    # file it was made from, so the folder's verdict (hrisafe report's) is FAIL. The export
+    # said "verdict PASS" and exited 0: gains that fail their checks, ready for the robot.
+    import shutil
+
+    edited = shutil.copytree(optimize_folder, tmp_path / "edited")
+    with (edited / "design.yaml").open("a") as f:
+        f.write("# softened by hand\n")
+    assert json.loads((edited / "design.json").read_text())["assessment"]["verdict"] == "PASS"
+    for form, verdict in (("ros2-admittance", "# hrisafe design 'edited': verdict FAIL\n"),
+                          ("json", '"verdict": "FAIL"')):  # fmt: skip
+        assert main(["export", str(edited), "--format", form]) == 1
+        out, err = capsys.readouterr()
+        assert verdict in out
+        assert err == f"hrisafe export: FAIL: design.yaml is the file design.json was made " \
+            f"from (sha256); see {edited}\n"  # fmt: skip
