@@ -74,8 +74,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "defaults: the neck of ISO/TS 15066 (iso_ts_15066), 3 cm/s, the move_to_position\n"
         "task, law 'thesis'. The thesis's question (35 N): --table thesis_table_1\n"
         "--region neck_front_larynx (what hrisafe demo runs).\n"
-        "exit codes: 0 done, 1 verification above the limit or diverged, 2 bad input or\n"
-        "infeasible."
+        "exit codes: 0 PASS; 1 FAIL (a failing check, printed; everything is written);\n"
+        "2 bad input or an infeasible request (nothing written)."
     )
     parser.add_argument(
         "--region",

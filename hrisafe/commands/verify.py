@@ -30,6 +30,8 @@ import json
 import sys
 from pathlib import Path
 
+from hrisafe.commands import add_out_arguments
+
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
 #: Default uncertainty sets of a design folder and of a schedule folder.
@@ -47,28 +49,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"built-in uncertainty set or YAML file (default: {DESIGN_UNCERTAINTY}; for a "
         f"schedule folder, {SCHEDULE_UNCERTAINTY})",
     )
-    parser.add_argument("--samples", type=int, default=20, metavar="N", help="sampled worlds")
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="sampling seed")
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=20,
+        metavar="N",
+        help="worlds sampled from the set, besides the nominal one and every corner (default 20)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="sampling seed (default 0)"
+    )
     parser.add_argument(
         "--confidence",
         type=float,
         default=0.99,
         metavar="C",
-        help="confidence 1 - beta of the violation probability bound (default 0.99)",
+        help="confidence 1 - beta of the violation probability bound, in (0, 1) (default 0.99)",
     )
-    parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes")
     parser.add_argument(
-        "--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS instead"
+        "--workers", type=int, default=2, metavar="N", help="worker processes (default 2)"
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster at ADDRESS (tcp://host:8786) instead (default: local "
+        "worker processes)",
     )
     parser.add_argument(
         "--resume", action="store_true", help="finish the campaign in --out (its runs.jsonl)"
     )
-    parser.add_argument(
-        "--out", metavar="DIR", help="output folder (default: runs/verify/<design>-<UTC time>)"
-    )
-    parser.add_argument(
-        "--overwrite", action="store_true", help="move an existing --out aside first"
-    )
+    add_out_arguments(parser, "a new runs/verify/<design>-<UTC time>")
     parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
 
 

@@ -1,0 +1,25 @@
+"""``hrisafe CMD --help``: every option that has a default says what it is (found missing on
+verify --samples/--seed/--workers and export --format), checked on each command's parser."""
+
+import argparse
+import importlib
+
+import pytest
+
+from hrisafe.cli import COMMANDS
+
+
+def _options(command: str) -> list[argparse.Action]:
+    parser = argparse.ArgumentParser(prog=f"hrisafe {command}")
+    importlib.import_module(COMMANDS[command][0]).add_arguments(parser)
+    return [a for a in parser._actions if a.option_strings and a.help != argparse.SUPPRESS]
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_option_with_a_default_names_it(command):
+    for action in _options(command):
+        if isinstance(action, argparse._HelpAction) or action.default in (None, False, []):
+            continue  # a flag, or an option whose absence the help text describes
+        assert action.help and "default" in action.help, (command, action.option_strings)
+        shown = f"{action.default:g}" if isinstance(action.default, float) else action.default
+        assert str(shown) in action.help, (command, action.option_strings, action.default)
