@@ -120,7 +120,8 @@ def format_table(limits, table: str, m_u: float, u, payload: float, effective_ma
         "rotor inertia (used for v_max(m_u) only)",
         f"tool:   sphere R = {gen3.TOOL_TIP_RADIUS:g} m; p = F / (pi d (2R - d)), d = F/k "
         "(ASSUMPTION: rigid sphere into linear tissue); p_lim is the most restrictive body area",
-        "'-': transient contact not permitted (no transient limit in the table)",
+        "'-': transient contact not permitted (no transient limit in the table); "
+        "'!': tool pressure at F_qs above p_lim",
         "",
     ]
     header = (
@@ -132,10 +133,10 @@ def format_table(limits, table: str, m_u: float, u, payload: float, effective_ma
         "m_R [kg]",
         "mu [kg]",
         "v_max [m/s]",
-        "v_max(m_u)",
+        "v_max(m_u) [m/s]",
         "E_max [J]",
         "p_lim [N/cm^2]",
-        "p_tool@F_qs",
+        "p_tool@F_qs [N/cm^2]",
     )
     rows = []
     notes = []
@@ -176,6 +177,6 @@ def format_table(limits, table: str, m_u: float, u, payload: float, effective_ma
     lines.extend(fmt(r) for r in rows)
     if notes:
         lines.append("")
-        lines.append("notes ('!' = tool pressure above the limit):")
+        lines.append("notes:")
         lines.extend(f"  {n}" for n in notes)
     return "\n".join(lines)

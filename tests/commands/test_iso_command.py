@@ -80,6 +80,11 @@ def test_text_table(capsys):
     header = next(line for line in out.splitlines() if line.startswith("region"))
     for col in ("F_qs [N]", "F_tr [N]", "k [N/mm]", "m_H [kg]", "mu [kg]", "v_max [m/s]"):
         assert col in header
+    # Every numeric column carries its unit (v_max(m_u) and p_tool@F_qs had none).
+    columns = header.split("  ")
+    columns = [c.strip() for c in columns if c.strip()]
+    assert columns[0] == "region" and all(c.endswith("]") for c in columns[1:]), columns
+    assert "v_max(m_u) [m/s]" in columns and "p_tool@F_qs [N/cm^2]" in columns
     row = next(line for line in out.splitlines() if line.startswith("back_shoulders"))
     cells = row.split()
     assert cells[1:4] == ["210", "420", "35"]
