@@ -44,7 +44,7 @@ from hrisafe.analysis.batch.grid import (
     parse_grid_spec,
     resolve_points,
 )
-from hrisafe.analysis.batch.journal import finished_records, read_journal
+from hrisafe.analysis.batch.journal import check_resumable, finished_records, read_journal
 from hrisafe.analysis.batch.plots import PLOT_METRICS, metrics_present, plot_metric, plot_sweep
 from hrisafe.analysis.batch.tables import (
     ENCODING,
@@ -192,6 +192,8 @@ def run_sweep(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     journal = out / JOURNAL_NAME
+    if resume:  # before scenario.yaml is written: another sweep's folder is left as it was
+        check_resumable(journal, {p.key for p in points})
     paths = {"journal": journal}
     if base_yaml is not None:
         paths["scenario"] = write_text(out / "scenario.yaml", base_yaml)

@@ -124,6 +124,16 @@ def test_progress_summary_line_and_resume(scenario, tmp_path, cheap_runner, caps
     captured = capsys.readouterr()
     assert "(0 run, 2 from the journal, 0 failed)" in captured.out
     assert len((out / "rows.jsonl").read_text().splitlines()) == 2
+    # Resuming it with another grid would replace its table and scenario.yaml with another
+    # sweep's: refused, one line, the folder untouched.
+    from _tree import tree_digest
+
+    before = tree_digest(out)
+    other = [*args[:2], "--grid", "admittance.stiffness=500", *args[4:-2], "--resume", str(out)]
+    assert main(other) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--resume: " in err and "not among this call's 1" in err
+    assert tree_digest(out) == before
 
 
 @pytest.mark.parametrize(

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from hrisafe.analysis.batch.grid import config_key
-from hrisafe.analysis.batch.journal import Journal, finished_records
+from hrisafe.analysis.batch.journal import Journal, check_resumable, finished_records
 from hrisafe.analysis.batch.tables import plain
 from hrisafe.analysis.batch.workers import (
     Call,
@@ -164,6 +164,7 @@ def run_jobs(
     journal_path = None if journal is None else Path(journal)
     reused = {}
     if resume and journal_path is not None:
+        check_resumable(journal_path, {j.key for j in jobs})
         reused = finished_records(journal_path, {j.key for j in jobs})
     collect = _Collector(jobs, reused, progress, on_result)
     todo = collect.todo

@@ -13,6 +13,8 @@ import os
 from pathlib import Path
 from typing import IO, Any
 
+from hrisafe.errors import ConfigError
+
 
 class Journal:
     """An open journal file: :meth:`append` writes one record and flushes it to disk.
@@ -67,3 +69,25 @@ def finished_records(path: str | os.PathLike, keys) -> dict[str, dict]:
             if record.get("key") in wanted and record.get("error") is None:
                 out[record["key"]] = record
     return out
+
+
+def check_resumable(path: str | os.PathLike, keys) -> None:
+    """Refuse to resume a journal holding runs that are not among ``keys`` (this call's jobs).
+
+    Such a journal belongs to another set of runs (another design, uncertainty set, seed,
+    sample count, scenario or grid): resuming would replace that folder's tables and summary
+    with this call's, which it did not write.
+
+    Raises:
+        ConfigError: naming the journal and how many of its runs are foreign.
+    """
+    if not Path(path).is_file():
+        return
+    records = read_journal(path)
+    foreign = {r["key"] for r in records} - set(keys)
+    if foreign:
+        raise ConfigError(
+            f"--resume: {str(path)!r} holds {len(foreign)} run(s) that are not among this call's "
+            f"{len(set(keys))} (another design, uncertainty set, seed, sample count, scenario "
+            "or grid); resume with the options it was started with, or choose a new --out"
+        )

@@ -23,7 +23,7 @@ from hrisafe.analysis.batch import (
     write_csv,
 )
 from hrisafe.config import load_scenario
-from hrisafe.errors import ParameterError
+from hrisafe.errors import ConfigError, ParameterError
 from hrisafe.processes import start_pool, stop_pool
 
 FORCE_N = 10.0  # [N] the made-up load of spring_runner
@@ -177,3 +177,18 @@ def test_bad_arguments_are_clear_errors(tmp_path):
     with pytest.raises(ParameterError, match="top-level"):
         run_jobs(jobs, lambda cfg: {})
     assert not (tmp_path / "j.jsonl").exists()
+
+
+def test_resume_refuses_a_journal_of_other_runs(marks, tmp_path):
+    # A journal holding runs this call would not make is another set of runs (another design,
+    # seed, grid): resuming it replaced that folder's tables with this call's. Refused before
+    # anything runs, the journal untouched; the same jobs, or more of them, still resume.
+    journal = tmp_path / "runs.jsonl"
+    run_jobs(jobs_for([150.0, 300.0]), spring_runner, workers=0, journal=journal)
+    before = journal.read_bytes()
+    with pytest.raises(ConfigError, match=r"holds 1 run\(s\) that are not among this call's 2"):
+        run_jobs(jobs_for([150.0, 750.0]), spring_runner, workers=0, journal=journal, resume=True)
+    assert journal.read_bytes() == before and len(calls(marks)) == 2
+    more = run_jobs(jobs_for([150.0, 300.0, 750.0]), spring_runner, workers=0, journal=journal,
+                    resume=True)  # fmt: skip
+    assert [r.reused for r in more] == [True, True, False]
