@@ -405,6 +405,13 @@ def _num(value, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
+def _unverified(record: dict) -> str:
+    """What a verdict without the Drake runs leaves out (empty when they ran)."""
+    if record["verified"] is not None:
+        return ""
+    return " (not verified in Drake: run optimize without --no-verify before trusting the gains)"
+
+
 def _text_summary(r: dict) -> str:
     p, v = r["predicted"], r["verified"] or {}
     g = r["gains"]
@@ -434,7 +441,7 @@ def _text_summary(r: dict) -> str:
             f"{_num(p['settling_time_s'], 3):>9}  {_num(v.get('settling_time_s'), 3):>11}",
         ),
         ("within limit", "yes" if r["within_limit"] else "NO"),
-        ("verdict", r["assessment"]["reason"]),
+        ("verdict", r["assessment"]["reason"] + _unverified(r)),
         ("re-designs", str(r["redesigns"])),
         (
             "certificates",

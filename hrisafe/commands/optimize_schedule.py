@@ -29,6 +29,9 @@ def check_arguments(args: argparse.Namespace) -> None:
         return
     if args.region is not None:
         raise ParameterError("--schedule takes --regions NAME,... or --all, not --region")
+    for flag, value in (("--fronts", args.fronts), ("--neighbours", args.neighbours)):
+        if value:  # it would be ignored: a schedule's designs are not re-solved or run here
+            raise ParameterError(f"{flag} studies one design; --schedule does not take it")
     if args.regions is not None and args.all:
         raise ParameterError("--regions and --all exclude each other; got both")
 

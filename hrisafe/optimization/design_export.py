@@ -101,7 +101,8 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
     threshold = d["stop_threshold_N"]
     stop = "none (the design assumes it fails)" if threshold is None else fmt(threshold, "N")
     lines = [
-        f"hrisafe design {d['design']!r}: verdict {d['verdict']}",
+        f"hrisafe design {d['design']!r}: verdict {d['verdict']}"
+        + ("" if folder.design.get("verified") else " (not verified in Drake: --no-verify)"),
         f"request: {d['region']} ({d['table']}), force limit {fmt(d['force_limit_N'], 'N')}, "
         f"speed {fmt(d['speed_m_s'], 'm/s')}",
         "axes x, y, z (base frame): the design's M [kg], K [N/m] and zeta = D / (2 sqrt(K M))",

@@ -78,6 +78,8 @@ CASES = [
     (["optimize", "--law", "fast"], "--law"),
     (["optimize", "--out", "afile"], "--out"),
     (["optimize", "--out", "full"], "--out"),
+    (["optimize", "--schedule", "--fronts"], "--fronts"),  # was silently ignored
+    (["optimize", "--schedule", "--neighbours"], "--neighbours"),
     # iso
     (["iso", "--region", "nek"], "nek"),
     (["iso", "--payload", "heavy"], "--payload"),

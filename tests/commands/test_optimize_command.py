@@ -47,9 +47,19 @@ def _arm_mass() -> float:
     return rm.LoopParams().arm_mass
 
 
-def test_design_yaml_loads_with_the_designed_gains(tmp_path):
+def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     out = tmp_path / "opt"
     assert main(["optimize", "--no-verify", *THESIS, "--out", str(out)]) == 0
+    # Its PASS leaves the Drake runs out, and says so (it read as a plain PASS), as does the
+    # export's header.
+    verdict = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("verdict"))
+    assert verdict.split(None, 1)[1] == (
+        "PASS (not verified in Drake: run optimize without --no-verify before trusting the gains)"
+    )
+    assert main(["export", str(out)]) == 0
+    assert capsys.readouterr().out.startswith(
+        "# hrisafe design 'opt': verdict PASS (not verified in Drake: --no-verify)\n"
+    )
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
     # With the stop trusted the optimum has the lowest damping ratio 0.7 and the largest K the
