@@ -3,9 +3,11 @@
 limit and verify them in the full Drake scenarios. ``--schedule [--regions NAME,...|--all]``
 designs a gain schedule instead (:mod:`hrisafe.commands.optimize_schedule`).
 
-With no options it designs for the move_to_position task at 3 cm/s (thesis section 6.2) against
-the ``neck`` of ISO/TS 15066 Annex A (``iso_ts_15066``, the one default table of every command).
-The thesis's own question, 35 N at the front of the neck, is ``--table thesis_table_1 --region
+The task is the move_to_position one at 3 cm/s (thesis section 6.2) unless ``--speed`` says
+otherwise. The default region is the ``neck`` of ISO/TS 15066 Annex A (``iso_ts_15066``, the one
+default table of every command), which permits no transient contact with it: with no options
+the request is refused (exit 2) with the regions and the question to ask instead. The thesis's
+own question, 35 N at the front of the neck, is ``--table thesis_table_1 --region
 neck_front_larynx`` (what ``hrisafe demo`` runs): Table 1's row 1.4, whose quasi-static and
 transient limits are both 35 N. The gains come from
 :func:`hrisafe.optimization.gain_design.design_gains` (IPOPT on the reduced model), the
@@ -72,8 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = (
         "defaults: the neck of ISO/TS 15066 (iso_ts_15066), 3 cm/s, the move_to_position\n"
-        "task, law 'thesis'. The thesis's question (35 N): --table thesis_table_1\n"
-        "--region neck_front_larynx (what hrisafe demo runs).\n"
+        "task, law 'thesis'. ISO/TS 15066 permits no transient contact with the neck, so name\n"
+        "a region (--region hand_fingers, chest, ...) or ask the thesis's question (35 N):\n"
+        "--table thesis_table_1 --region neck_front_larynx (what hrisafe demo runs).\n"
         "exit codes: 0 PASS; 1 FAIL (a failing check, printed; everything is written);\n"
         "2 bad input or an infeasible request (nothing written)."
     )
@@ -185,6 +188,24 @@ def check_task_arguments(args: argparse.Namespace) -> None:
         require_positive("--force-limit [N]", args.force_limit)
 
 
+def _check_default_region(region: str, table: str) -> None:
+    """The default region, which the user did not name, must be one the table permits contact
+    with; else say so and what to ask instead (ISO/TS 15066 permits no transient contact with
+    its neck, so a bare ``hrisafe optimize`` is refused)."""
+    from hrisafe.analysis.assessment import require_permitted
+    from hrisafe.commands.demo import THESIS_QUESTION
+    from hrisafe.errors import InfeasibleError
+
+    try:
+        require_permitted(region, table)
+    except InfeasibleError as err:
+        raise InfeasibleError(
+            f"no --region given, and the default one cannot be designed for: {err}; name the "
+            f"region the tool may meet (--region hand_fingers, chest, ...), or ask the thesis's "
+            f"question: {' '.join(THESIS_QUESTION)}"
+        ) from None
+
+
 def _check_region(region: str, table: str, named: bool) -> str:
     """The region's canonical name; it must be in the table (say which table has it, or that
     --region is needed)."""
@@ -266,6 +287,8 @@ def run(args: argparse.Namespace) -> int:
         return optimize_schedule.run(args, args.table or DEFAULT_TABLE)
     spec = design_spec(args)
     out = resolve_out_dir(args.out, command="optimize", name=spec.region, overwrite=args.overwrite)
+    if args.region is None:  # after the flags given, so that their errors come first
+        _check_default_region(spec.region, spec.table)
     quiet = args.json
 
     def say(message: str) -> None:

@@ -68,6 +68,8 @@ CASES = [
     (["simulate", "static_push", *FAST, "--out", "full"], "--overwrite"),
     (["simulate", "static_push", *FAST, "--out", "/sys/hrisafe-run"], "--out"),
     # optimize
+    # With no options: ISO/TS 15066 permits no transient contact with its neck, the default.
+    (["optimize"], "no --region given, and the default one cannot be designed for: neck"),
     (["optimize", "--speed", "fast"], "--speed"),
     (["optimize", "--speed", "nan"], "--speed"),
     (["optimize", "--speed", "-0.1"], "--speed"),
