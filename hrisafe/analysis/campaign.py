@@ -44,7 +44,13 @@ import numpy as np
 
 from hrisafe.analysis.assessment import RunEvidence, assess, run_checks
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
-from hrisafe.analysis.uncertainty import UncertaintySet, World, violation_bound
+from hrisafe.analysis.uncertainty import (
+    UncertaintySet,
+    World,
+    applicable,
+    applies,
+    violation_bound,
+)
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import require_in_range
@@ -130,11 +136,6 @@ class CampaignResult:
 # Plan
 
 
-def _affects(key: str, cfg: ScenarioConfig) -> bool:
-    """False for a key that cannot change the run (a person's band when nobody is there)."""
-    return not (key.startswith("human.") and cfg.human.mode == "none")
-
-
 def plan_campaign(
     scenarios: Sequence[CampaignScenario], uncertainty: UncertaintySet, samples: int, seed: int
 ) -> list[CampaignRun]:
@@ -147,14 +148,12 @@ def plan_campaign(
         worlds += [
             w
             for w in uncertainty.corners(sc.config)
-            if any(_affects(k, sc.config) for k in w.values)
+            if any(applies(k, sc.config) for k in w.values)
         ]
         worlds += [uncertainty.sample(sc.config, seed, i) for i in range(samples)]
-        for world in worlds:
-            values = {
-                k: v for k, v in world.values.items() if k == "seed" or _affects(k, sc.config)
-            }
-            cfg = uncertainty.apply(sc.config, dc.replace(world, values=values))
+        for drawn in worlds:
+            world = dc.replace(drawn, values=applicable(drawn.values, sc.config))
+            cfg = uncertainty.apply(sc.config, world)
             key = hashlib.sha256(f"{sc.name}\n{dump_scenario(cfg)}".encode()).hexdigest()
             runs.append(CampaignRun(len(runs), sc.name, world, cfg, key))
     return runs

@@ -128,8 +128,22 @@ class UncertaintySet:
         return worlds
 
     def apply(self, base: ScenarioConfig, world: World) -> ScenarioConfig:
-        """``base`` with the world's values (lists broadcast from scalars), validated."""
-        return with_values(base, world.values)
+        """``base`` with the world's values that apply to it (:func:`applies`; lists broadcast
+        from scalars), validated."""
+        return with_values(base, applicable(world.values, base))
+
+
+def applies(key: str, cfg: ScenarioConfig) -> bool:
+    """Whether ``key`` can change a run of ``cfg``: a person's band needs a person there, and the
+    clamping gap (``human.wall_gap``) a person who is clamped."""
+    if key.startswith("human.") and cfg.human.mode == "none":
+        return False
+    return not (key == "human.wall_gap" and cfg.human.mode != "clamping")
+
+
+def applicable(values: typing.Mapping[str, typing.Any], cfg: ScenarioConfig) -> dict:
+    """The entries of ``values`` that apply to ``cfg`` (the noise ``seed`` always does)."""
+    return {k: v for k, v in values.items() if k == "seed" or applies(k, cfg)}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -218,6 +232,8 @@ def parse_uncertainty(data, base: ScenarioConfig, where: str = "uncertainty set"
     if not isinstance(raw, dict) or not raw:
         raise ConfigError(f"{where}: 'parameters' must map config keys to distributions")
     parameters = tuple(_parameter(key, spec, base) for key, spec in raw.items())
+    # Values are checked on a clamped person, so that every key applies and is checked.
+    base = dc.replace(base, human=dc.replace(base.human, mode="clamping"))
     corners = data.get("corners") or {}
     if not isinstance(corners, dict):
         raise ConfigError(f"{where}: 'corners' must map names to {{key: value}} mappings")

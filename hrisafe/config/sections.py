@@ -27,6 +27,7 @@ from hrisafe.errors import (
     require_vector,
 )
 from hrisafe.models.body_regions import load_region
+from hrisafe.models.clamping import require_wall_gap
 from hrisafe.models.gen3 import MAX_REACH, ActuatorModel
 from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
 from hrisafe.models.perception import GainScheduleConfig, PerceptionConfig, check_perception
@@ -215,6 +216,9 @@ class HumanConfig:
     mass_scale: float = 1.0  # [-] true / table effective mass
     contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
     approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
+    # The clamping gap: clamping only, how far the region moves freely along the approach before
+    # its wall stops it (a hand resting near a table, not on it); 0: pinned from the start.
+    wall_gap: float = 0.0  # [m]
     # Where on the arm the region is met: the tool tip (at ``position``), or a moving link, the
     # region then placed ``link_gap`` ahead of the link's surface at ``link_point`` (see
     # hrisafe.diagrams.link_placement); ``position`` is then not used.
@@ -231,6 +235,7 @@ class HumanConfig:
         require_positive(f"{key}.stiffness_scale", self.stiffness_scale)
         require_positive(f"{key}.mass_scale", self.mass_scale)
         require_vector(f"{key}.contact_offset", self.contact_offset, 3)
+        require_wall_gap(self.wall_gap, self.mode, f"{key}.wall_gap")
         require_in_range(
             f"{key}.approach_angle [rad]",
             self.approach_angle,

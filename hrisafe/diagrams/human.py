@@ -26,7 +26,10 @@ This module adds that model to a ``MultibodyPlant``:
 * modes: ``collision``, the region free along u with a weak return spring (transient contact);
   ``clamping``, the region backed by a rigid wall (quasi-static contact): the joint carries a
   viscous wall of ``WALL_DAMPING`` (creep below 2 um in a run), see that constant for why not a
-  joint limit;
+  joint limit. A clamping region may also start a ``wall_gap`` [m] in front of its wall (the
+  clamping gap: a hand resting near a table, not on it): it is then free, as in collision mode,
+  until it has moved ``wall_gap`` along u, where the joint's upper limit (Drake's near-rigid
+  limit constraint) pins it: an impact first, a clamp after;
 * collision filters so that only the tool tip can touch the region, or, with a link contact
   (``contact_part``, :mod:`hrisafe.diagrams.link_placement`), only that link's collision
   capsule, which then gets the tool tip's stiffness (the same compliant contact).
@@ -71,6 +74,7 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import MatrixGain
 
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
+from hrisafe.models.clamping import MAX_WALL_GAP, require_wall_gap
 from hrisafe.models.gen3 import TOOL_TIP_RADIUS, Gen3
 from hrisafe.models.gen3.links import CONTACT_PARTS, TOOL
 
@@ -91,7 +95,7 @@ BOX_SIZE = (0.1, 0.2, 0.2)
 RETURN_STIFFNESS = 20.0  # [N/m]
 RETURN_DAMPING = 2.0  # [N s/m]
 #: Collision mode: how far the region may be knocked away along u [m] (joint upper limit).
-COLLISION_TRAVEL = 0.5
+COLLISION_TRAVEL = MAX_WALL_GAP
 #: Collision mode: how far the region may come back towards the tool (lower limit) [m].
 BACK_TRAVEL = 0.05
 #: Clamping mode: viscous "wall" on the region's joint [N s/m]. Drake's SAP treats joint damping
@@ -119,6 +123,8 @@ class HumanRegionSpec:
         box_size: the region's box [m]: depth along u, then the face's two sides (a link
             contact takes a face larger than the link, so the link meets the face, not an
             edge of the box).
+        wall_gap: clamping only: how far the region moves freely along u before its wall
+            stops it [m]; 0 (default) pins it from the start.
     """
 
     name: str
@@ -130,6 +136,7 @@ class HumanRegionSpec:
     approach: tuple[float, float, float]  # [-] unit vector
     contact_part: str = TOOL
     box_size: tuple[float, float, float] = BOX_SIZE  # [m]
+    wall_gap: float = 0.0  # [m]
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -138,6 +145,7 @@ class HumanRegionSpec:
             raise UnknownNameError("human.link", self.contact_part, CONTACT_PARTS)
         require_positive("human region stiffness [N/m]", self.stiffness)
         require_positive("human region mass [kg]", self.mass)
+        require_wall_gap(self.wall_gap, self.mode)
         p = require_vector("human.position", self.surface_point, 3)
         u = require_vector("human approach direction", self.approach, 3)
         norm = float(np.linalg.norm(u))
@@ -263,16 +271,18 @@ def add_human(
     body = plant.AddRigidBody("human_region", instance, M_BBo)
     X_WF = RigidTransform(frame_with_x_along(u), np.asarray(spec.surface_point))
     rest = plant.AddFrame(FixedOffsetFrame("human_rest", plant.world_frame(), X_WF))
+    free = spec.mode == "collision" or spec.wall_gap > 0.0
     if spec.mode == "collision":
         limits = (-BACK_TRAVEL, COLLISION_TRAVEL)  # [m]
-        damping = RETURN_DAMPING  # [N s/m]
+    elif free:
+        limits = (-BACK_TRAVEL, spec.wall_gap)  # [m] the upper limit is the wall
     else:
         limits = (-np.inf, np.inf)
-        damping = WALL_DAMPING  # [N s/m]
+    damping = RETURN_DAMPING if free else WALL_DAMPING  # [N s/m]
     joint = plant.AddJoint(
         PrismaticJoint("human_joint", rest, body.body_frame(), [1.0, 0.0, 0.0], *limits, damping)
     )
-    if spec.mode == "collision":
+    if free:
         plant.AddForceElement(PrismaticSpring(joint, 0.0, RETURN_STIFFNESS))
 
     X_BG = RigidTransform([depth / 2, 0.0, 0.0])

@@ -52,6 +52,7 @@ def region_spec(
         approach=tuple(_tilted(approach, h.approach_angle)),
         contact_part=h.link,
         box_size=tuple(box_size),
+        wall_gap=h.wall_gap,
     )
 
 

@@ -6,7 +6,8 @@ description: >-
   Kinova Gen3 with joint torque sensing: latency of 0-2 samples beyond the loop's own one,
   torque noise up to 0.1 N m std and bias up to 0.2 N m per joint, an unknown payload up to
   0.5 kg, unmodelled Coulomb friction up to 0.5 N m per joint, reflected rotor inertia off by
-  up to 30 %, and the person's region stiffness and effective mass within +-25 % of the table.
+  up to 30 %, the person's region stiffness and effective mass within +-25 % of the table, and
+  a clamped region resting up to 2 cm in front of its support.
 parameters:
   sensing.latency_steps:
     distribution: integer
@@ -72,6 +73,15 @@ parameters:
     source: >-
       ASSUMPTION: ISO/TS 15066 Annex A (Table A.3) gives one effective mass per body region;
       +-25 % for people who differ from the study population.
+  human.wall_gap:
+    distribution: uniform
+    low: 0.0
+    high: 0.02
+    source: >-
+      ASSUMPTION: the clamping gap (clamping scenarios only): a hand or forearm resting near
+      the table or fixture that clamps it rather than on it; up to 2 cm, about a finger's
+      thickness. 0 (pinned from the start) is the nominal, the thesis's setting and, for a
+      press the admittance yields to, the worst case: the gap shortens the press by its width.
 corners:
   all_at_worst:
     sensing.latency_steps: 2

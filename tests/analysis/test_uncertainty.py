@@ -61,9 +61,27 @@ def test_builtin_set_covers_the_required_faults_with_sources():
         "human.stiffness_scale=1.25",
         "human.mass_scale=0.75",
         "human.mass_scale=1.25",
+        "human.wall_gap=0.02",
     ):
         assert corner in names
     assert "sensing.latency_steps=0" not in names  # the nominal value is no fault
+
+
+def test_the_clamping_gap_applies_to_clamped_people_only():
+    """``human.wall_gap`` is drawn for every world but set only where a region is clamped: a
+    collision's region is free anyway (the config refuses a gap there), and nobody is there in
+    free motion."""
+    u = load_uncertainty("gen3_realistic", BASE)
+    for name, expect_gap in (("clamping", True), ("collision", False), ("move_to_position", False)):
+        base = load_scenario(name)
+        world = u.sample(base, seed=3, index=0)
+        assert 0.0 <= world.values["human.wall_gap"] <= 0.02
+        applied = u.apply(base, world)
+        assert applied.human.wall_gap == (world.values["human.wall_gap"] if expect_gap else 0.0)
+        if name != "move_to_position":  # the other person keys still apply
+            assert applied.human.mass_scale == world.values["human.mass_scale"]
+    with pytest.raises(HrisafeError, match="needs human.mode 'clamping'"):
+        load_scenario("collision", overrides=["human.wall_gap=0.01"])
 
 
 def test_sampling_is_deterministic_per_index_and_within_bounds():

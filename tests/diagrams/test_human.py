@@ -8,9 +8,12 @@ with mu from m_H and the arm's operational-space mass at the tool tip computed f
 matrix.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import JointStiffnessController
 from pydrake.systems.framework import DiagramBuilder
@@ -18,6 +21,8 @@ from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
 from hrisafe.diagrams.human import (
+    RETURN_DAMPING,
+    RETURN_STIFFNESS,
     HumanRegionSpec,
     add_contact_force_output,
     add_human,
@@ -39,8 +44,49 @@ def _tool_tip_at_home(actuator):
     return plant, arm, ctx, p
 
 
-def _station(mode, gap, kp, kd, desired, actuator, stiffness=K_LARYNX, mass=M_NECK):
-    """Gen3 + region (face ``gap`` [m] ahead of the tool tip along U) + joint-space controller.
+#: Joint stiffness and damping of the slow presses [N m/rad], [N m s/rad] (moderate damping).
+PRESS_KP = np.array([4000.0] * 4 + [1000.0] * 3)
+PRESS_KD = 0.5 * 2 * np.sqrt(PRESS_KP * 0.05)
+
+
+def _tip_jacobian(plant, arm, ctx):
+    """Translational Jacobian of the tool-tip centre in W [m/rad], 3x7."""
+    return plant.CalcJacobianTranslationalVelocity(
+        ctx,
+        JacobianWrtVariable.kV,
+        arm.tool_tip_frame,
+        np.zeros(3),
+        plant.world_frame(),
+        plant.world_frame(),
+    )
+
+
+def _press_reference(actuator, speed, t_end):
+    """Desired joint positions moving the tool tip at ``speed`` [m/s] along U for ``t_end`` [s]
+    (first order in the joints: the tip's speed is exact at the start)."""
+    control_plant, arm0, ctx, _ = _tool_tip_at_home(actuator)
+    qdot = np.linalg.pinv(_tip_jacobian(control_plant, arm0, ctx)) @ (speed * U)  # [rad/s]
+    return PiecewisePolynomial.FirstOrderHold(
+        [0.0, t_end], np.column_stack([HOME_Q, HOME_Q + t_end * qdot])
+    )
+
+
+@dataclass
+class Rig:
+    """The test station: its diagram, the plant and the handles, and two loggers (every step):
+    the force on the tool [N] (3) and the region's joint state (2)."""
+
+    diagram: object
+    plant: object
+    arm: object
+    human: object
+    force_logger: object
+    region_logger: object
+
+
+def _station(mode, gap, kp, kd, desired, actuator, stiffness=K_LARYNX, mass=M_NECK, wall_gap=0.0):
+    """Gen3 + region (face ``gap`` [m] ahead of the tool tip along U, its wall ``wall_gap`` [m]
+    behind the face) + joint-space controller.
 
     ``desired`` is a PiecewisePolynomial of the desired joint positions (its derivative is the
     desired velocity).
@@ -51,7 +97,14 @@ def _station(mode, gap, kp, kd, desired, actuator, stiffness=K_LARYNX, mass=M_NE
     arm = add_gen3(plant, actuator)
     surface = p_tip + (TOOL_TIP_RADIUS + gap) * U
     spec = HumanRegionSpec(
-        "neck_front_larynx", "thesis_table_1", stiffness, mass, mode, tuple(surface), tuple(U)
+        "neck_front_larynx",
+        "thesis_table_1",
+        stiffness,
+        mass,
+        mode,
+        tuple(surface),
+        tuple(U),
+        wall_gap=wall_gap,
     )
     human = add_human(plant, scene_graph, arm, spec)
     plant.Finalize()
@@ -67,8 +120,11 @@ def _station(mode, gap, kp, kd, desired, actuator, stiffness=K_LARYNX, mass=M_NE
     force = add_contact_force_output(builder, plant, human)
     logger = builder.AddSystem(VectorLogSink(3, 0.0))  # every publish: every plant step
     builder.Connect(force, logger.get_input_port())
-    diagram = builder.Build()
-    return diagram, plant, arm, human, logger
+    region_logger = builder.AddSystem(VectorLogSink(2, 0.0))  # [s [m], ds/dt [m/s]]
+    builder.Connect(
+        plant.get_state_output_port(human.model_instance), region_logger.get_input_port()
+    )
+    return Rig(builder.Build(), plant, arm, human, logger, region_logger)
 
 
 def test_only_the_tool_tip_can_touch_the_region():
@@ -99,26 +155,11 @@ def test_only_the_tool_tip_can_touch_the_region():
 def test_slow_quasi_static_press_force_is_k_times_indentation():
     """Clamping: the tool presses slowly (about 2 mm/s) into a region backed by a wall."""
     actuator = ActuatorModel()
-    control_plant, arm0, ctx, _ = _tool_tip_at_home(actuator)
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    j_v = control_plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        arm0.tool_tip_frame,
-        np.zeros(3),
-        control_plant.world_frame(),
-        control_plant.world_frame(),
-    )
-    qdot = np.linalg.pinv(j_v) @ (0.002 * U)  # [rad/s] tool tip at 2 mm/s along U
     t_end = 3.0  # [s]: the reference goes 6 mm along U, 1 mm of it before the face
-    desired = PiecewisePolynomial.FirstOrderHold(
-        [0.0, t_end], np.column_stack([HOME_Q, HOME_Q + t_end * qdot])
-    )
-    kp = np.array([4000.0] * 4 + [1000.0] * 3)  # [N m/rad]
-    kd = 0.5 * 2 * np.sqrt(kp * 0.05)  # [N m s/rad], moderate damping
-    diagram, plant, arm, human, logger = _station("clamping", 0.001, kp, kd, desired, actuator)
-    sim = Simulator(diagram)
+    desired = _press_reference(actuator, 0.002, t_end)
+    rig = _station("clamping", 0.001, PRESS_KP, PRESS_KD, desired, actuator)
+    plant, arm, human, logger = rig.plant, rig.arm, rig.human, rig.force_logger
+    sim = Simulator(rig.diagram)
     context = sim.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, arm.model_instance, HOME_Q)
@@ -141,6 +182,43 @@ def test_slow_quasi_static_press_force_is_k_times_indentation():
     assert np.max(np.linalg.norm(log.data(), axis=0)) > 20.0  # it really pressed (> 20 N)
 
 
+def test_clamping_gap_region_moves_freely_then_is_pinned_by_its_wall():
+    """A clamping region 2 mm in front of its wall: the same slow press first pushes it along
+    (Newton's law on the region: only the tool's force, the weak return spring and damping act),
+    then the wall pins it at s = wall_gap and the force is k times the indentation."""
+    actuator = ActuatorModel()
+    wall_gap = 0.002  # [m]
+    desired = _press_reference(actuator, 0.002, 3.0)  # 6 mm of reference, 1 mm before the face
+    rig = _station("clamping", 0.001, PRESS_KP, PRESS_KD, desired, actuator, wall_gap=wall_gap)
+    sim = Simulator(rig.diagram)
+    context = sim.get_mutable_context()
+    plant_context = rig.plant.GetMyMutableContextFromRoot(context)
+    rig.plant.SetPositions(plant_context, rig.arm.model_instance, HOME_Q)
+    sim.AdvanceTo(3.5)
+    forces = rig.force_logger.FindLog(context)
+    on_region = -(forces.data().T @ U)  # [N] the tool's force on the region along u
+    s, v = rig.region_logger.FindLog(context).data()  # [m], [m/s]
+    dt = 1e-3  # [s] the plant step
+
+    # Free phase (clear of the wall's constraint): the force logged after step n -> n+1 is that
+    # step's; SAP's momentum balance m (v_n+1 - v_n) / dt = f - b v_n+1 - k s_n+1.
+    free = np.flatnonzero(s[1:] < 0.95 * wall_gap)
+    acceleration_force = M_NECK * np.diff(v)[free] / dt  # [N]
+    applied = on_region[1:][free] - RETURN_DAMPING * v[1:][free] - RETURN_STIFFNESS * s[1:][free]
+    assert np.max(np.abs(on_region[1:][free])) > 0.05  # the tool did push it
+    assert np.max(np.abs(acceleration_force - applied)) < 1e-3
+    # It was pushed along, not pressed: half way to the wall the force is under 1 N (pinned
+    # from the start, the same tool travel presses k * 1 mm = 10 N).
+    half = np.flatnonzero(s > 0.5 * wall_gap)[0]
+    assert on_region[half] < 1.0
+
+    # Pinned: the region sits on its wall and F = k * indentation (geometry) to 0.1%.
+    assert rig.human.joint.get_translation(plant_context) == pytest.approx(wall_gap, abs=2e-8)
+    indentation = rig.human.indentation(rig.plant, plant_context, rig.arm.tool_tip_frame)
+    assert indentation > 1e-3  # [m] the press went 1 mm past the wall's reach
+    assert on_region[-1] == pytest.approx(K_LARYNX * indentation, rel=1e-3)
+
+
 @pytest.mark.parametrize(
     ("speed", "stiffness", "mass"),
     [(0.1, K_LARYNX, M_NECK), (0.25, K_LARYNX, M_NECK), (0.1, 50e3, M_NECK)],
@@ -151,16 +229,7 @@ def test_collision_peak_follows_annex_a(speed, stiffness, mass):
     control_plant, arm0, ctx, _ = _tool_tip_at_home(actuator)
     m_r = tool_tip_operational_mass(control_plant, ctx, arm0, U)  # [kg]
     mu = 1.0 / (1.0 / mass + 1.0 / m_r)  # [kg] Annex A reduced mass
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    j_v = control_plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        arm0.tool_tip_frame,
-        np.zeros(3),
-        control_plant.world_frame(),
-        control_plant.world_frame(),
-    )
+    j_v = _tip_jacobian(control_plant, arm0, ctx)
     mass_matrix = control_plant.CalcMassMatrix(ctx)
     # Dynamically consistent joint velocity: the motion an impulse along U would start; the tool
     # tip moves at `speed` along U.
@@ -168,10 +237,9 @@ def test_collision_peak_follows_annex_a(speed, stiffness, mass):
     assert j_v @ v0 @ U == pytest.approx(speed, rel=1e-9)
     zero = np.zeros(7)  # kp = kd = 0: the controller only compensates gravity
     desired = PiecewisePolynomial.ZeroOrderHold([0.0, 1.0], np.zeros((7, 2)))
-    diagram, plant, arm, human, logger = _station(
-        "collision", 0.0002, zero, zero, desired, actuator, stiffness, mass
-    )
-    sim = Simulator(diagram)
+    rig = _station("collision", 0.0002, zero, zero, desired, actuator, stiffness, mass)
+    plant, arm, logger = rig.plant, rig.arm, rig.force_logger
+    sim = Simulator(rig.diagram)
     context = sim.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, arm.model_instance, HOME_Q)
@@ -204,3 +272,7 @@ def test_spec_rejects_bad_input():
         HumanRegionSpec(**{**good, "surface_point": (0.4, float("nan"), 0.4)})
     with pytest.raises(ParameterError, match="approach"):
         HumanRegionSpec(**{**good, "approach": (0, 0, 0)})
+    with pytest.raises(ParameterError, match=r"human.wall_gap \[m\].*needs human.mode 'clamp"):
+        HumanRegionSpec(**{**good, "wall_gap": 0.01})
+    with pytest.raises(ParameterError, match=r"human.wall_gap \[m\].*0.5"):
+        HumanRegionSpec(**{**good, "mode": "clamping", "wall_gap": 0.6})
