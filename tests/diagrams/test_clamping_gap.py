@@ -41,9 +41,7 @@ def test_final_press_force_is_the_series_springs_times_the_depth_past_the_wall(w
     )  # [N/m]
     depth = (FACE_Y - GOAL_Y) + TOOL_TIP_RADIUS  # [m] the tip's leading point past the face
     assert summary["stopped"] is False
-    assert summary["final_body_force_N"] == pytest.approx(
-        k_series * (depth - wall_gap), rel=2e-3
-    )
+    assert summary["final_body_force_N"] == pytest.approx(k_series * (depth - wall_gap), rel=2e-3)
     if wall_gap > 0.0:
         # Free first: the first contact is a transient impact well below the final clamp.
         assert summary["after_impact_peak_body_force_N"] is not None
