@@ -1,6 +1,6 @@
 """What single faults do to the stop: peak body force and stop latency of a design's contact
 scenarios against sensing latency 0-5 samples, torque noise, torque bias, an unknown payload
-joint friction and the clamping gap, each alone (the other keys nominal; the gap on the
+joint friction, the face's approach angle and the clamping gap, each alone (the other keys nominal; the gap on the
 clamping run only).
 
     .venv/bin/python benchmarks/fault_tables.py DESIGN_DIR [--workers N] [--out DIR]
@@ -29,6 +29,7 @@ FAULTS = (
     ("payload 0.5 kg", {"world.payload_mass": 0.5}),
     ("Coulomb friction 0.25 N m", {"world.coulomb_friction": 0.25}),
     ("Coulomb friction 0.5 N m", {"world.coulomb_friction": 0.5}),
+    ("approach angle 0.26 rad", {"human.approach_angle": 0.26}),
     ("clamping gap 10 mm", {"human.wall_gap": 0.01}),
     ("clamping gap 20 mm", {"human.wall_gap": 0.02}),
 )

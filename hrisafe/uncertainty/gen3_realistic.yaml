@@ -6,8 +6,9 @@ description: >-
   Kinova Gen3 with joint torque sensing: latency of 0-2 samples beyond the loop's own one,
   torque noise up to 0.1 N m std and bias up to 0.2 N m per joint, an unknown payload up to
   0.5 kg, unmodelled Coulomb friction up to 0.5 N m per joint, reflected rotor inertia off by
-  up to 30 %, the person's region stiffness and effective mass within +-25 % of the table, and
-  a clamped region resting up to 2 cm in front of its support.
+  up to 30 %, the person's region stiffness and effective mass within +-25 % of the table,
+  the body's face up to 15 degrees off square to the path, and a clamped region resting up to
+  2 cm in front of its support.
 parameters:
   sensing.latency_steps:
     distribution: integer
@@ -73,6 +74,14 @@ parameters:
     source: >-
       ASSUMPTION: ISO/TS 15066 Annex A (Table A.3) gives one effective mass per body region;
       +-25 % for people who differ from the study population.
+  human.approach_angle:
+    distribution: uniform
+    low: -0.26
+    high: 0.26
+    source: >-
+      ASSUMPTION: a person does not present the body square to the tool's path; the face's
+      normal within 15 degrees (0.26 rad) of the approach, about the vertical. The thesis's
+      setup and ISO/TS 15066 Annex A's one-dimensional model take it square (0).
   human.wall_gap:
     distribution: uniform
     low: 0.0

@@ -62,6 +62,8 @@ def test_builtin_set_covers_the_required_faults_with_sources():
         "human.mass_scale=0.75",
         "human.mass_scale=1.25",
         "human.wall_gap=0.02",
+        "human.approach_angle=-0.26",
+        "human.approach_angle=0.26",
     ):
         assert corner in names
     assert "sensing.latency_steps=0" not in names  # the nominal value is no fault
