@@ -149,7 +149,10 @@ def workdir(tmp_path, monkeypatch):
         raise AssertionError("bad input reached the simulation or the optimiser")
 
     monkeypatch.setattr("hrisafe.diagrams.station.build_station", refuse)
-    monkeypatch.setattr("hrisafe.optimization.gain_design.design_gains", refuse)
+    # Also where a module holds the function by name: patching those imports the module with
+    # the real one first, so a module first imported under the patch cannot keep ``refuse``.
+    for where in ("schedule", "fronts", "gain_design"):  # the holders first
+        monkeypatch.setattr(f"hrisafe.optimization.{where}.design_gains", refuse)
     monkeypatch.setattr("hrisafe.optimization.verify_runs.verification_workers", refuse)
     return tmp_path
 
