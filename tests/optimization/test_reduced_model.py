@@ -248,7 +248,7 @@ def test_tracking_law_prediction_follows_drake_through_the_speed_steps():
     # arm's reference is the path itself, so the lag at the steps is the PD's and the arm's.
     # Measured: Drake's peak 5.81 mm; the reduced model's 4.81 mm (the a_d = 0 form on
     # (p_adm, v_adm) gave 17.15 mm, its filter lurching at each step); worst gap at the start
-    # step 1.45 mm (was 11.58), rms gap over the run 0.95 mm (was 4.71).
+    # step 1.45 mm (was 11.58), rms gap over this run 1.06 mm (was 5.27).
     start = 0.2  # [s] the line starts
     cfg = load_scenario(
         "move_to_position",
