@@ -268,7 +268,7 @@ def test_schema_check_handles_sections_a_new_engineer_may_add():
 
 def test_schedule_regions_replace_whole_and_are_checked(tmp_path):
     """A --config schedule replaces the scenario's regions (two schedules never mix); the
-    perception's regions must be scheduled; the fallback must have gains."""
+    perception's regions must be scheduled; the fallback must have gains; one law for all."""
     from hrisafe.config import load_scenario
 
     gains = "{admittance: {mass: 2, damping: 100, stiffness: 1000}, stop_threshold: 100}"
@@ -287,6 +287,18 @@ def test_schedule_regions_replace_whole_and_are_checked(tmp_path):
         load_scenario("region_switch", config_file=missing)
     with pytest.raises(HrisafeError, match="fallback"):
         load_scenario("region_switch", overrides=["schedule.fallback=face"])
+    mixed = tmp_path / "mixed.yaml"
+    tracking = gains.replace("stiffness: 1000", "stiffness: 1000, law: tracking")
+    mixed.write_text(
+        "schedule:\n  fallback: chest\n  regions:\n"
+        f"    chest: {gains}\n    hand_fingers: {tracking}\n    lower_arm_wrist: {gains}\n"
+    )
+    with pytest.raises(
+        ConfigError,
+        match=r"schedule\.regions: .*law must be the same.*"
+        "hand_fingers: tracking",
+    ):
+        load_scenario("region_switch", config_file=mixed)
 
 
 def test_the_torque_signals_noise_and_bias_have_one_place(tmp_path):

@@ -138,6 +138,7 @@ class GainScheduleConfig:
             )
         if self.regions[self.fallback].action != "own_gains":
             raise ConfigError(f"{key}.fallback {self.fallback!r} must have its own gains")
+        _check_one_law(key, self.regions)
         if self.min_switch_interval_s is None:
             raise ConfigError(
                 f"{key}.min_switch_interval_s is null: the schedule's switching is not certified"
@@ -156,6 +157,18 @@ def _check_gains(where: str, gains: ScheduledGains) -> None:
     if gains.stop_threshold is None:
         raise ConfigError(f"{where}.stop_threshold must be a force [N]; got null")
     require_positive(f"{where}.stop_threshold [N]", gains.stop_threshold)
+
+
+def _check_one_law(key: str, regions: dict[str, ScheduledGains]) -> None:
+    """Every set runs one admittance law: the filter's state is p under ``thesis`` and the offset
+    p - p_d under ``tracking``, so a switch between them would make the reference jump."""
+    laws = {n: g.admittance.law for n, g in regions.items() if g.action == "own_gains"}
+    if len(set(laws.values())) > 1:
+        named = ", ".join(f"{n}: {law}" for n, law in laws.items())
+        raise ConfigError(
+            f"{key}.regions: every region's admittance.law must be the same (the filter's state "
+            f"means p under 'thesis', p - p_d under 'tracking'); got {named}"
+        )
 
 
 def check_perception(perception: PerceptionConfig, schedule: GainScheduleConfig) -> None:

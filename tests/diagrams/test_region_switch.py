@@ -51,3 +51,18 @@ def test_protective_stop_latches_on_the_report(base):
     assert np.all(stop[t < first] == 0)
     stopped = t[np.argmax(stop > 0.5)]
     assert first <= stopped <= first + 0.01  # within 10 ms (report, scheduler, latch ticks)
+
+
+def test_a_tracking_law_schedule_follows_the_line(base):
+    """Every set on the tracking law (error coordinates, starting on the line): with no contact
+    (the ideal world's estimate is ~1e-14 N) the reference is the line itself, through the
+    line's start at 0.5 s and the gains the report brings."""
+    regions = {
+        name: dc.replace(g, admittance=dc.replace(g.admittance, law="tracking"))
+        for name, g in base.schedule.regions.items()
+    }
+    cfg = dc.replace(base, duration=1.2, schedule=dc.replace(base.schedule, regions=regions))
+    log = run_scenario(cfg.validate()).log
+    deviation = np.abs(log["admittance_position"] - log["desired_position"]).max()
+    assert deviation < 1e-9  # [m]
+    assert np.ptp(log["desired_position"][:, 1]) > 0.01  # [m] the line moved
