@@ -37,13 +37,18 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load
 from scipy.special import ndtr, ndtri
 from scipy.stats import beta as beta_distribution
 
-from hrisafe.config import ScenarioConfig
+from hrisafe.config import ScenarioConfig, yaml_file_data
 from hrisafe.config.schema import refuse_moved_key
-from hrisafe.errors import ConfigError, ParameterError, UnknownNameError, require_in_range
+from hrisafe.errors import (
+    ConfigError,
+    HrisafeError,
+    ParameterError,
+    UnknownNameError,
+    require_in_range,
+)
 
 DISTRIBUTIONS = ("uniform", "integer", "normal", "fixed")
 _PARAMETER_KEYS = {"distribution", "low", "high", "mean", "std", "value", "per_joint", "source"}
@@ -129,8 +134,22 @@ class UncertaintySet:
         return worlds
 
     def apply(self, base: ScenarioConfig, world: World) -> ScenarioConfig:
-        """``base`` with the world's values (lists broadcast from scalars), validated."""
-        return with_values(base, world.values)
+        """``base`` with the world's values that apply to it (:func:`applies`; lists broadcast
+        from scalars), validated."""
+        return with_values(base, applicable(world.values, base))
+
+
+def applies(key: str, cfg: ScenarioConfig) -> bool:
+    """Whether ``key`` can change a run of ``cfg``: a person's band needs a person there, and the
+    clamping gap (``human.wall_gap``) a person who is clamped."""
+    if key.startswith("human.") and cfg.human.mode == "none":
+        return False
+    return not (key == "human.wall_gap" and cfg.human.mode != "clamping")
+
+
+def applicable(values: typing.Mapping[str, typing.Any], cfg: ScenarioConfig) -> dict:
+    """The entries of ``values`` that apply to ``cfg`` (the noise ``seed`` always does)."""
+    return {k: v for k, v in values.items() if k == "seed" or applies(k, cfg)}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -200,13 +219,13 @@ def load_uncertainty(name_or_path: str | Path, base: ScenarioConfig | None = Non
         if str(name_or_path) not in names:
             raise UnknownNameError("uncertainty set", str(name_or_path), names)
         path = uncertainty_dir() / f"{name_or_path}.yaml"
-    elif not path.is_file():
-        raise ConfigError(f"uncertainty file {str(path)!r} does not exist")
+    data = yaml_file_data(path, what="uncertainty file")
     try:
-        data = yaml_load(filename=str(path))
-    except RuntimeError as err:
-        raise ConfigError(f"cannot parse {str(path)!r}: {err}") from None
-    return parse_uncertainty(data, base or ScenarioConfig(), where=str(path))
+        return parse_uncertainty(data, base or ScenarioConfig(), where=str(path))
+    except HrisafeError as err:
+        if str(path) in str(err):
+            raise
+        raise err.at(str(path)) from None  # which file, for every error of its content
 
 
 def parse_uncertainty(data, base: ScenarioConfig, where: str = "uncertainty set"):
@@ -220,6 +239,8 @@ def parse_uncertainty(data, base: ScenarioConfig, where: str = "uncertainty set"
     if not isinstance(raw, dict) or not raw:
         raise ConfigError(f"{where}: 'parameters' must map config keys to distributions")
     parameters = tuple(_parameter(key, spec, base) for key, spec in raw.items())
+    # Values are checked on a clamped person, so that every key applies and is checked.
+    base = dc.replace(base, human=dc.replace(base.human, mode="clamping"))
     corners = data.get("corners") or {}
     if not isinstance(corners, dict):
         raise ConfigError(f"{where}: 'corners' must map names to {{key: value}} mappings")
