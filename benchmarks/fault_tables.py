@@ -1,7 +1,7 @@
 """What single faults do to the stop: peak body force and stop latency of a design's contact
-scenarios against sensing latency 0-5 samples, torque noise, torque bias, an unknown payload
-joint friction, the face's approach angle and the clamping gap, each alone (the other keys nominal; the gap on the
-clamping run only).
+scenarios against sensing latency 0-5 samples, torque noise, torque bias, an unknown payload,
+joint friction, the face's approach angle and the clamping gap, each alone (the other keys
+nominal; the gap on the clamping run only).
 
     .venv/bin/python benchmarks/fault_tables.py DESIGN_DIR [--workers N] [--out DIR]
 
