@@ -23,6 +23,7 @@ import numpy as np
 
 from hrisafe.analysis.campaign import CSV_NAME, JSON_NAME, WORST_NAME
 from hrisafe.analysis.uncertainty import samples_needed
+from hrisafe.config.units import key_unit as config_unit
 from hrisafe.errors import ConfigError
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt
@@ -245,6 +246,12 @@ def worst_world(campaign: CampaignFolder) -> list[tuple[str, str]]:
     return [(k, mine[k]) for k in keys if mine[k] != nominal[k]]
 
 
+def with_unit(key: str, value: str) -> str:
+    """A world value with its scenario key's unit (``0.5 kg``; a ``[-]`` key: the value)."""
+    unit = config_unit(key)
+    return f"{value} {unit}" if unit and unit != "-" else value
+
+
 def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
     """Add the campaign's pages (module docstring)."""
     s = campaign.summary
@@ -283,7 +290,7 @@ def _worst_section(doc: Document, campaign: CampaignFolder) -> None:
         f"{fmt(worst.get('peak_body_force_N'), 'N')}, margin {fmt(worst.get('margin_N'), 'N')}. "
         + (
             "What made it worst (the values unlike the nominal world's): "
-            + "; ".join(f"{k} = {v}" for k, v in made)
+            + "; ".join(f"{k} = {with_unit(k, v)}" for k, v in made)
             + "."
             if made
             else "It is the nominal world: no uncertain value made it worse."

@@ -15,6 +15,7 @@ from hrisafe.reports.campaign_page import (
     coverage_text,
     find_campaign,
     load_campaign,
+    with_unit,
     worst_world,
 )
 from hrisafe.reports.formatting import fmt
@@ -44,6 +45,9 @@ def test_worst_world_names_the_values_unlike_nominal():
     ]
     summary = {"worst_run": {"scenario": "clamping", "world": "nominal"}}
     assert worst_world(CampaignFolder(None, summary, rows, None)) == []
+    # Printed with the key's unit (its field's comment: latency in whole samples), a ratio bare.
+    assert with_unit("sensing.latency_steps", "2") == "2 samples"
+    assert with_unit("human.mass_scale", "1.25") == "1.25"
 
 
 def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
