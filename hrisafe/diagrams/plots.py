@@ -116,7 +116,8 @@ def plot_positions(log: dict, title: str | None = None, fig: FigureBase | None =
                 ax.plot(
                     t, _deviation_mm(log[key][:, i], start[i]), color=color, lw=width, label=label
                 )
-        ax.set_ylabel(f"{AXES[i]} - {M_TO_MM * start[i]:.1f} mm\n[mm]", fontsize="small")
+        # Short: a label longer than its panel runs into the next one's.
+        ax.set_ylabel(f"{AXES[i]} - {M_TO_MM * start[i]:.1f}\n[mm]", fontsize="small")
     # Above the top panel, right-aligned (the title is centred above it): off the data.
     axes[0].legend(
         loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="x-small", ncol=3, frameon=False
@@ -126,7 +127,7 @@ def plot_positions(log: dict, title: str | None = None, fig: FigureBase | None =
         axes[3].plot(
             t, _deviation_mm(err, 0.0), color=ACTUAL_COLOR, lw=1.1, label="|real - desired|"
         )
-    axes[3].set_ylabel("tracking error\n|real - desired| [mm]", fontsize="small")
+    axes[3].set_ylabel("tracking\nerror [mm]", fontsize="small")  # |real - desired|
     _finish(fig, axes, title)
     return fig
 

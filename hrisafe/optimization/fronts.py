@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+import textwrap
 from collections.abc import Sequence
 
 from matplotlib.figure import Figure
@@ -40,6 +41,8 @@ AXES = {
 }
 #: Relative spread of the errors below which a front reads as flat [-].
 FLAT_SPREAD = 0.01
+#: An axis label wider than this wraps [characters] (three panels share a page's width).
+FRONT_LABEL_WIDTH = 28
 
 
 @dc.dataclass
@@ -196,6 +199,8 @@ def fronts_figure(records: dict):
 def draw_fronts(fig, records: dict) -> None:
     """Draw the fronts into ``fig`` (a matplotlib Figure or SubFigure), one panel per axis."""
     axes = fig.subplots(1, len(records), squeeze=False)[0]
+    if fig.get_layout_engine() is None:  # a report's sub-figure: room for every panel's labels
+        fig.subplots_adjust(left=0.08, right=0.99, bottom=0.24, top=0.96, wspace=0.42)
     for ax, rec in zip(axes, records.values(), strict=True):
         pts = [p for p in rec["points"] if p["infeasible"] is None]
         x = [p["value"] for p in pts]
@@ -206,7 +211,7 @@ def draw_fronts(fig, records: dict) -> None:
         for p in rec["points"]:
             if p["infeasible"] is not None:
                 ax.axvline(p["value"], color="#c62828", lw=0.6, ls=":")
-        ax.set_xlabel(rec["label"], fontsize=7.5)
+        ax.set_xlabel(textwrap.fill(rec["label"], FRONT_LABEL_WIDTH), fontsize=7.5)
         ax.set_ylabel("worst position error [mm]", fontsize=7.5)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)

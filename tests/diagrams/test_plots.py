@@ -36,7 +36,7 @@ def test_positions_are_deviations_in_mm_per_axis_in_thesis_colours():
         expected = 1000.0 * (log["actual_position"][:, i] - start[i])
         assert np.allclose(lines["real"].get_ydata(), expected)
         assert np.array_equal(lines["desired"].get_xdata(), T)
-        assert f"{1000.0 * start[i]:.1f} mm" in ax.get_ylabel()
+        assert ax.get_ylabel() == f"{plots.AXES[i]} - {1000.0 * start[i]:.1f}\n[mm]"
     assert np.allclose(
         lines["desired"].get_ydata(), 1000.0 * (log["desired_position"][:, 2] - start[2])
     )

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,7 @@ from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
+from hrisafe.optimization import fronts
 from hrisafe.reports import document
 from hrisafe.reports.campaign_page import load_campaign
 from hrisafe.reports.design_pages import certificate_coverage
@@ -66,15 +68,37 @@ def drawn(demo_folder, tmp_path_factory) -> Drawn:
         tables.append((doc.pages[-1].title, list(header), [list(r) for r in rows]))
         return table(doc, header, rows, **kwargs)
 
-    design = load_design(demo_folder)
+    root = tmp_path_factory.mktemp("legibility")
+    design = load_design(_with_fronts(demo_folder, root / "design"))
     runs = [load_run(p) for p in design.run_dirs]
     campaign = load_campaign(demo_folder / "campaign")
-    out = tmp_path_factory.mktemp("legibility") / "report.pdf"
+    out = root / "report.pdf"
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(PdfPages, "savefig", keep_figure)
         mp.setattr(document.Document, "table", keep_table)
         build_report(out, design, runs, campaign=campaign)
     return Drawn(figures, tables, out)
+
+
+def _with_fronts(folder: Path, copy: Path) -> Path:
+    """A copy of the design folder whose design.json has precision fronts (as optimize
+    --fronts writes them), so that their page is drawn too: three panels across the page."""
+    shutil.copytree(folder, copy)
+    record = json.loads((copy / "design.json").read_text())
+    record["fronts"] = {
+        axis: {
+            "label": label,
+            "flat_reason": None,
+            "points": [
+                {"value": v, "infeasible": "infeasible" if i == 3 else None}
+                | {"predicted_error_m": 1e-3 * (1.7 + 0.1 * i), "verified_error_m": 1.9e-3}
+                for i, v in enumerate((0.0, 1.0, 2.0, 3.0))
+            ],
+        }
+        for axis, label in fronts.AXES.items()
+    }
+    (copy / "design.json").write_text(json.dumps(record))
+    return copy
 
 
 def _areas(fig):
@@ -173,6 +197,47 @@ def test_text_stays_inside_its_figure_area(drawn):
             for text in area.texts:  # a sub-figure's title
                 box = text.get_window_extent(renderer)
                 assert outer.containsy(box.y0) and outer.containsy(box.y1), text.get_text()
+
+
+def _labels(ax, renderer) -> list:
+    """An axes' own labels and drawn tick labels (what runs into a neighbour; matplotlib keeps
+    tick labels outside the view limits, undrawn)."""
+    frame = ax.get_window_extent(renderer).padded(1.0)
+    shown = [ax.xaxis.label, ax.yaxis.label]
+    shown += [t for t in ax.get_xticklabels() if frame.containsx(_middle(t, renderer)[0])]
+    shown += [t for t in ax.get_yticklabels() if frame.containsy(_middle(t, renderer)[1])]
+    return [t for t in shown if t.get_visible() and t.get_text()]
+
+
+def _middle(text, renderer) -> tuple[float, float]:
+    box = text.get_window_extent(renderer)
+    return 0.5 * (box.x0 + box.x1), 0.5 * (box.y0 + box.y1)
+
+
+def test_panels_side_by_side_keep_their_labels_apart(drawn):
+    # Panels in one figure (the fronts, the histograms, stacked run panels): no label or tick
+    # label of one axes lies on another axes' frame or labels.
+    figures = drawn.figures
+    renderer = figures[0].canvas.get_renderer()
+    clashes, pairs = [], 0
+    for fig in figures:
+        for _, axes in _areas(fig):
+            for i, a in enumerate(axes):
+                for b in axes[i + 1 :]:
+                    pairs += 1
+                    for one, other in ((a, b), (b, a)):
+                        frame = other.get_window_extent(renderer)
+                        theirs = [
+                            (t.get_text(), t.get_window_extent(renderer))
+                            for t in _labels(other, renderer)
+                        ]
+                        for t in _labels(one, renderer):
+                            box = t.get_window_extent(renderer)
+                            if box.overlaps(frame):
+                                clashes.append((t.get_text(), "frame of", other.get_ylabel()))
+                            clashes += [(t.get_text(), u) for u, o in theirs if box.overlaps(o)]
+    assert pairs >= 10
+    assert clashes == []
 
 
 def _numeric(cell: str) -> float | None:

@@ -196,8 +196,8 @@ def test_no_near_empty_pages_and_vector_run_plots(report):
     # The plots' own text is in the PDF: deviations in mm, each actuator size's limit, the
     # body force behind the verdict, the stop threshold and the limit it protects.
     for label in (
-        "X - 447.0 mm",
-        "tracking error",
+        "X - 447.0",
+        "tracking",
         "limit +-39 N m (joints 1-4)",
         "limit +-9 N m (joints 5-7)",
         "body-region force (the limit applies)",
