@@ -153,7 +153,11 @@ def workdir(tmp_path, monkeypatch):
         raise AssertionError("bad input reached the simulation or the optimiser")
 
     monkeypatch.setattr("hrisafe.diagrams.station.build_station", refuse)
-    monkeypatch.setattr("hrisafe.optimization.gain_design.design_gains", refuse)
+    # The modules that bind design_gains by name are patched too, and imported (by the patch)
+    # before gain_design is: one first imported during a case would keep the refusing stand-in
+    # for the rest of the session (tests/commands alone failed in test_optimize_schedule).
+    for module in ("schedule", "fronts", "gain_design"):
+        monkeypatch.setattr(f"hrisafe.optimization.{module}.design_gains", refuse)
     monkeypatch.setattr("hrisafe.optimization.verify_runs.verification_workers", refuse)
     return tmp_path
 
