@@ -27,7 +27,8 @@ its parts. The checks:
 * **a campaign** (``campaign``, the facts of ``campaign.json``): no violation in the nominal
   world or a corner, none in the sampled worlds, no missed or false stop, every run finished and
   passing its own run checks (:func:`run_checks`, applied per run in the campaign's workers),
-  every planned world run (:mod:`hrisafe.analysis.campaign_checks`).
+  every planned world run, and (with the design folder's design.yaml) that it ran that design
+  (:mod:`hrisafe.analysis.campaign_checks`).
 """
 
 from __future__ import annotations
@@ -138,7 +139,7 @@ def assess(
         regions.append(region)
         checks += run_checks(run, region, design)
     if campaign is not None:
-        checks += campaign_checks(campaign)
+        checks += campaign_checks(campaign, design_yaml_hash)
     return Assessment(overall(checks), checks, regions)
 
 

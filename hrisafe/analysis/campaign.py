@@ -361,6 +361,7 @@ def summarize_campaign(
         "violating_samples": k,
         "violation_probability_bound": violation_bound(n, k, beta) if n else 1.0,
         "confidence": confidence,
+        "design_yaml_sha256": design_yaml_hash,  # the design it ran (the report checks it)
     }
     verdict = assess(design, evidence, design_yaml_hash=design_yaml_hash, campaign=summary)
     summary["assessment"] = verdict.to_dict()

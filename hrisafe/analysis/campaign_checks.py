@@ -99,9 +99,23 @@ def _run_checks_check(summary: Mapping) -> Check:
     )
 
 
-def campaign_checks(summary: Mapping) -> list[Check]:
-    """Every check of a campaign summary (module docstring), in a fixed order."""
-    return [
+def design_check(summary: Mapping, design_yaml_hash: str) -> Check:
+    """The campaign ran this design: the sha256 of the design.yaml it ran, which campaign.json
+    records, is the one of the design folder judged with it (a campaign of another design, or
+    of this folder before its design.yaml changed, says nothing about this one)."""
+    ran = summary.get("design_yaml_sha256")
+    if ran is None:
+        what = "campaign: ran this design (campaign.json records no design.yaml sha256: re-run it)"
+    else:
+        what = "campaign: ran this design (the design.yaml sha256 it records is the folder's)"
+    return Check(what, ran == design_yaml_hash, SOURCE + " design_yaml_sha256")
+
+
+def campaign_checks(summary: Mapping, design_yaml_hash: str | None = None) -> list[Check]:
+    """Every check of a campaign summary (module docstring), in a fixed order; with
+    ``design_yaml_hash`` (the judged folder's design.yaml), that the campaign ran it."""
+    identity = [] if design_yaml_hash is None else [design_check(summary, design_yaml_hash)]
+    return identity + [
         _corner_check(summary),
         _sample_check(summary),
         _count_check(

@@ -125,3 +125,38 @@ def test_verify_agrees_with_optimize_and_report(demo_folder):
     from dataclasses import replace
 
     assert not assess_folders(replace(design, design=broken), runs, campaign=summary).passed
+
+
+IDENTITY = "campaign: ran this design (the design.yaml sha256 it records is the folder's)"
+
+
+def test_a_campaign_of_another_design_fails_it(demo_folder, tmp_path):
+    """campaign.json records the design.yaml it ran; the report of another design with it
+    (``report --design OTHER --campaign DIR``) took the campaign's clean result as the other
+    design's. ``other`` is a consistent folder (design.json's config_hash is its design.yaml's),
+    so its own checks pass and only the pairing fails."""
+    import hashlib
+    import shutil
+
+    summary = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
+    text = (demo_folder / "design.yaml").read_text()
+    assert summary["design_yaml_sha256"] == hashlib.sha256(text.encode()).hexdigest()
+    other = shutil.copytree(
+        demo_folder, tmp_path / "other", ignore=shutil.ignore_patterns("campaign")
+    )
+    text += "# another design\n"
+    (other / "design.yaml").write_text(text)
+    record = json.loads((other / "design.json").read_text())
+    record["config_hash"] = hashlib.sha256(text.encode()).hexdigest()
+    (other / "design.json").write_text(json.dumps(record))
+    own = {c["what"]: c["passed"] for c in summary["assessment"]["checks"]}
+    assert own[IDENTITY] is True  # the demo's own folder and campaign
+    design = load_design(other)
+    runs = [load_run(p) for p in design.run_dirs]
+    assert assess_folders(design, runs).passed == record["assessment"]["passed"]
+    paired = assess_folders(design, runs, campaign=summary)
+    assert not paired.passed and IDENTITY in [c.what for c in paired.failures]
+    del summary["design_yaml_sha256"]  # a campaign that does not say which design it ran
+    design = load_design(demo_folder)
+    unknown = assess_folders(design, [load_run(p) for p in design.run_dirs], campaign=summary)
+    assert not unknown.passed and any("records no design.yaml" in c.what for c in unknown.failures)
