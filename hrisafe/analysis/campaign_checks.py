@@ -100,14 +100,18 @@ def _run_checks_check(summary: Mapping) -> Check:
 
 
 def design_check(summary: Mapping, design_yaml_hash: str) -> Check:
-    """The campaign ran this design: the sha256 of the design.yaml it ran, which campaign.json
-    records, is the one of the design folder judged with it (a campaign of another design, or
-    of this folder before its design.yaml changed, says nothing about this one)."""
+    """The campaign ran this design: the sha256 of the design.yaml it ran (a schedule's
+    schedule.yaml), which campaign.json records, is the one of the folder judged with it (a
+    campaign of another design, or of this folder before that file changed, says nothing about
+    this one)."""
     ran = summary.get("design_yaml_sha256")
     if ran is None:
-        what = "campaign: ran this design (campaign.json records no design.yaml sha256: re-run it)"
+        what = "campaign: ran this design (campaign.json records no design's sha256: re-run it)"
     else:
-        what = "campaign: ran this design (the design.yaml sha256 it records is the folder's)"
+        what = (
+            "campaign: ran this design (the sha256 of the design.yaml or schedule.yaml it "
+            "records is the folder's)"
+        )
     return Check(what, ran == design_yaml_hash, SOURCE + " design_yaml_sha256")
 
 

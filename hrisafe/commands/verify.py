@@ -164,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.uncertainty import load_uncertainty
     from hrisafe.errors import ParameterError, require_in_range
     from hrisafe.optimization.design_io import load_design
-    from hrisafe.optimization.schedule_io import is_schedule_folder
+    from hrisafe.optimization.schedule_io import is_schedule_folder, schedule_yaml_hash
 
     design_dir = Path(args.design_dir)
     require_in_range("--samples", args.samples, lower=0)
@@ -180,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
     if is_schedule_folder(design_dir):
         record, scenarios = schedule_campaign(design_dir)
-        name, evidence, yaml_hash = args.uncertainty or SCHEDULE_UNCERTAINTY, (), None
+        name, evidence = args.uncertainty or SCHEDULE_UNCERTAINTY, ()
+        yaml_hash = schedule_yaml_hash(design_dir, what="DESIGN_DIR")
     else:
         folder = load_design(design_dir, what="DESIGN_DIR")
         record, scenarios = folder.design, design_scenarios(folder)

@@ -155,6 +155,15 @@ def is_schedule_folder(path) -> bool:
     return (Path(path) / "schedule.json").is_file()
 
 
+def schedule_yaml_hash(path, what: str = "SCHEDULE_DIR") -> str:
+    """sha256 of the folder's schedule.yaml: the schedule a campaign of it ran, as a design
+    folder's design.yaml is the design's (:func:`hrisafe.analysis.campaign_checks.design_check`)."""
+    yaml_path = Path(path) / "schedule.yaml"
+    if not yaml_path.is_file():
+        raise ConfigError(f"{what}: {str(yaml_path)!r} is missing")
+    return design_io.sha256_text(yaml_path.read_text(encoding="utf-8"))
+
+
 def load_schedule(path, what: str = "SCHEDULE_DIR") -> dict:
     """schedule.json of a schedule folder, checked (ConfigError naming the file and problem)."""
     json_path = Path(path) / "schedule.json"

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from hrisafe.analysis.assessment import assess
 from hrisafe.formatting import fmt, verdict
+from hrisafe.optimization.schedule_io import schedule_yaml_hash
 from hrisafe.reports.campaign_page import CampaignFolder, add_campaign_pages
 from hrisafe.reports.document import Document
 from hrisafe.reports.summary_page import add_verdict_line
@@ -105,7 +106,11 @@ def build_schedule_report(
     """Write the schedule's PDF to ``out``; returns (pages, the verdict's Assessment)."""
     now = datetime.now(UTC) if now is None else now
     generated = now.strftime("%Y-%m-%d %H:%M:%S %Z").strip()
-    verdict_ = assess(record, campaign=None if campaign is None else campaign.summary)
+    verdict_ = assess(
+        record,
+        design_yaml_hash=schedule_yaml_hash(folder, what="--design"),
+        campaign=None if campaign is None else campaign.summary,
+    )
     doc = Document(TITLE, footer=f"{generated} by {command or '-'}")
     add_schedule_page(
         doc, record, verdict_.checks, verdict_.passed, folder, simulated=campaign is not None

@@ -87,6 +87,19 @@ def test_report_of_a_schedule(schedule_folder, tmp_path, capsys):
                    for e in record["regions"] if e.get("design_dir"))  # fmt: skip
 
 
+def test_a_campaign_of_something_else_fails_the_schedule(schedule_folder, demo_folder, tmp_path,
+                                                         capsys):  # fmt: skip
+    # The demo's campaign ran a design, not this schedule: campaign.json's design_yaml_sha256 is
+    # that design.yaml's, not this schedule.yaml's, so the schedule's report cannot pass on it.
+    out = tmp_path / "paired.pdf"
+    campaign = demo_folder / "campaign"
+    assert main(["report", "--design", str(schedule_folder), "--campaign", str(campaign),
+                 "--out", str(out)]) == 1  # fmt: skip
+    stdout, stderr = capsys.readouterr()
+    assert stdout.endswith("verdict FAIL\n") and out.is_file()
+    assert "campaign: ran this design (the sha256 of the design.yaml or schedule.yaml" in stderr
+
+
 @pytest.mark.slow
 def test_campaign_of_a_schedule_finds_the_misclassified_neck(tmp_path, capsys):
     """Thesis Table 1: the front of the neck (35 N) beside the forearm (160 N). A camera naming

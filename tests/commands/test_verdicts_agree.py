@@ -127,7 +127,10 @@ def test_verify_agrees_with_optimize_and_report(demo_folder):
     assert not assess_folders(replace(design, design=broken), runs, campaign=summary).passed
 
 
-IDENTITY = "campaign: ran this design (the design.yaml sha256 it records is the folder's)"
+IDENTITY = (
+    "campaign: ran this design (the sha256 of the design.yaml or schedule.yaml it records is the "
+    "folder's)"
+)
 
 
 def test_a_campaign_of_another_design_fails_it(demo_folder, tmp_path):
@@ -159,4 +162,5 @@ def test_a_campaign_of_another_design_fails_it(demo_folder, tmp_path):
     del summary["design_yaml_sha256"]  # a campaign that does not say which design it ran
     design = load_design(demo_folder)
     unknown = assess_folders(design, [load_run(p) for p in design.run_dirs], campaign=summary)
-    assert not unknown.passed and any("records no design.yaml" in c.what for c in unknown.failures)
+    assert not unknown.passed
+    assert any("records no design's sha256" in c.what for c in unknown.failures)
