@@ -83,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
     )
     for point in points:
         check_duration(point.config, args.force)
+    if args.scheduler is not None:  # an unreachable one before the folder is made
+        from hrisafe.analysis.batch.workers import check_scheduler
+
+        check_scheduler(args.scheduler)
     out = _out_dir(args)
     try:
         result = run_sweep(

@@ -188,6 +188,10 @@ def run(args: argparse.Namespace) -> int:
         name, evidence = args.uncertainty or DESIGN_UNCERTAINTY, design_evidence(folder)
         yaml_hash = folder.config_hash
     uncertainty = load_uncertainty(name, scenarios[0].config)
+    if args.scheduler is not None:  # an unreachable one before the folder is made
+        from hrisafe.analysis.batch.workers import check_scheduler
+
+        check_scheduler(args.scheduler)
     out = _out_dir(args, design_dir.resolve().name)
     try:
         result = run_campaign(

@@ -99,6 +99,22 @@ def test_a_malformed_uncertainty_file_exits_2_naming_it(tmp_path, capsys, text, 
     assert not (tmp_path / "c").exists()
 
 
+@pytest.mark.parametrize("command", ["verify", "sweep"])
+def test_an_unreachable_scheduler_leaves_no_folder(tmp_path, capsys, monkeypatch, command):
+    # The folder was made (with an empty journal) before the connection failed, so the same
+    # --out was then refused as "not empty" once the address was fixed.
+    pytest.importorskip("distributed")
+    monkeypatch.setattr("hrisafe.analysis.batch.workers.CONNECT_TIMEOUT", "0.5s")
+    what = [str(_design(tmp_path / "d"))] if command == "verify" else ["static_push", "--grid",
+                                                                      "duration=0.1"]  # fmt: skip
+    out = tmp_path / "c"
+    argv = [command, *what, "--scheduler", "tcp://127.0.0.1:1", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot connect to the Dask scheduler at" in err
+    assert not out.exists()
+
+
 def test_not_a_design_folder_exits_2(tmp_path, capsys):
     assert main(["verify", str(tmp_path)]) == 2
     assert "design.json" in capsys.readouterr().err

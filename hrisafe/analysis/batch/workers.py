@@ -163,6 +163,10 @@ def run_pool(call: Call, jobs, todo: list[int], pool: Executor, finished: Finish
         raise
 
 
+#: How long connecting to a Dask scheduler may take (a Dask duration string).
+CONNECT_TIMEOUT = "10s"
+
+
 def import_distributed():
     """The ``distributed`` module, or a clear error naming the extra to install."""
     try:
@@ -175,13 +179,26 @@ def import_distributed():
     return distributed
 
 
+def connect(address: str):
+    """A client of the Dask scheduler at ``address``; HrisafeError when it cannot be reached
+    within :data:`CONNECT_TIMEOUT`."""
+    distributed = import_distributed()
+    try:
+        return distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError) as err:
+        raise HrisafeError(f"cannot connect to the Dask scheduler at {address!r}: {err}") from None
+
+
+def check_scheduler(address: str) -> None:
+    """Connect to the scheduler at ``address`` and leave: a command refuses an unreachable one
+    before it makes its output folder (which would then hold an empty journal)."""
+    connect(address).close()
+
+
 def run_dask(call: Call, jobs, todo: list[int], address: str, finished: Finished, meanwhile):
     """Run ``todo`` as tasks on the Dask cluster at ``address``."""
     distributed = import_distributed()
-    try:
-        client = distributed.Client(address, timeout="10s", set_as_default=False)
-    except (OSError, TimeoutError) as err:
-        raise HrisafeError(f"cannot connect to the Dask scheduler at {address!r}: {err}") from None
+    client = connect(address)
     futures = []
     run_id = uuid.uuid4().hex[:12]  # task keys unique to this call on a shared cluster
     try:
