@@ -54,6 +54,11 @@ def scenario_layer(scenario: str | Path) -> ConfigLayer:
         layer = file_layer(path, what="scenario file")
     else:
         names = builtin_scenarios()
+        if str(scenario) not in names and path.exists():  # a file or folder, not a name
+            raise ConfigError(
+                f"scenario {str(scenario)!r} is a {'folder' if path.is_dir() else 'file'}, not a "
+                "built-in scenario name or a .yaml scenario file"
+            )
         if str(scenario) not in names:
             raise UnknownNameError("scenario", str(scenario), names)
         layer = file_layer(scenario_dir() / f"{scenario}.yaml", what="scenario")

@@ -63,6 +63,8 @@ CASES = [
     (["simulate", "static_push", "--config", "binary.yaml"], "binary.yaml"),
     (["simulate", "static_push", "--config", "full"], "full"),
     (["simulate", "syntax.yaml"], "syntax.yaml:4:1: YAML syntax error"),
+    (["simulate", "afile"], "scenario 'afile' is a file, not a built-in scenario name or a .yaml"),
+    (["simulate", "full"], "scenario 'full' is a folder"),
     (["simulate", "static_push", *FAST, "--out", "afile"], "--out"),
     (["simulate", "static_push", *FAST, "--out", "afile/sub"], "--out"),
     (["simulate", "static_push", *FAST, "--out", "full"], "--overwrite"),
