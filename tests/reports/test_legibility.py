@@ -61,8 +61,9 @@ def drawn(demo_folder, tmp_path_factory) -> Drawn:
 
     def keep_figure(pdf, fig, *args, **kwargs):
         save(pdf, fig, *args, **kwargs)
-        FigureCanvasAgg(fig).draw()  # a renderer that gives every artist its extent
-        figures.append(fig)
+        if fig.axes or fig.subfigs:  # a page with plots (text-only pages are not redrawn)
+            FigureCanvasAgg(fig).draw()  # a renderer that gives every artist its extent
+            figures.append(fig)
 
     def keep_table(doc, header, rows, **kwargs):
         tables.append((doc.pages[-1].title, list(header), [list(r) for r in rows]))
