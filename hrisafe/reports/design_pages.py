@@ -17,22 +17,28 @@ from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder
 
 #: Page titles.
 GAIN_DESIGN = "Gain design"
+PARETO = "Pareto front"
 CERTIFICATES = "Certificates"
 #: Height of the Pareto front's plots [pt].
 PARETO_HEIGHT = 200.0
 #: Columns of the per-scenario verified table (those present are shown).
-VERIFIED_RUN_KEYS = (
-    ("peak_body_force_N", "body F [N]"),
+#: Columns of the per-scenario verified tables (those present are shown): the forces, then
+#: the motion (two tables: one would be set too small to read).
+VERIFIED_FORCE_KEYS = (
+    ("peak_body_force_N", "body peak [N]"),
     ("limit_N", "limit [N]"),
     ("within_design_limit", "within limit"),
-    ("peak_contact_force_N", "F_ext [N]"),
-    ("peak_estimated_force_N", "F_hat [N]"),
-    ("steady_error_m", "steady err [m]"),
-    ("settling_time_s", "settled at [s]"),
+    ("peak_contact_force_N", "contact peak [N]"),
+    ("peak_estimated_force_N", "estimate peak [N]"),
     ("stopped", "stopped"),
-    ("duration_s", "simulated [s]"),
-    ("full_duration_s", "of [s]"),
 )
+VERIFIED_MOTION_KEYS = (
+    ("steady_error_m", "steady error [m]"),
+    ("settling_time_s", "settled at [s]"),
+    ("duration_s", "simulated [s]"),
+    ("full_duration_s", "full run [s]"),
+)
+VERIFIED_RUN_KEYS = VERIFIED_FORCE_KEYS + VERIFIED_MOTION_KEYS
 #: Labels of design.json keys on the gain design page.
 DESIGN_LABELS = {
     "within_limit": "verified peaks within their limits",
@@ -110,29 +116,27 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
         ],
         align="lrrl",
     )
-    per_run = (d["verified"] or {}).get("runs") or {}
+    per_run = {
+        name: v
+        for name, v in ((d["verified"] or {}).get("runs") or {}).items()
+        if isinstance(v, dict)
+    }
     if per_run:
-        present = [
-            (k, label)
-            for k, label in VERIFIED_RUN_KEYS
-            if any(isinstance(v, dict) and k in v for v in per_run.values())
-        ]
         doc.heading("Verified per scenario (design.json verified.runs)")
-        doc.table(
-            ("scenario", *(label for _, label in present)),
-            [
-                (name, *(fmt(v.get(k)) for k, _ in present))
-                for name, v in per_run.items()
-                if isinstance(v, dict)
-            ],
-        )
-    doc.heading("Pareto front (pareto.csv)")
+        for keys in (VERIFIED_FORCE_KEYS, VERIFIED_MOTION_KEYS):
+            present = [(k, label) for k, label in keys if any(k in v for v in per_run.values())]
+            doc.table(
+                ("scenario", *(label for _, label in present)),
+                [(name, *(fmt(v.get(k)) for k, _ in present)) for name, v in per_run.items()],
+            )
+    doc.new_page(PARETO)
     if not design.pareto_header:
         doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
         return
     header, rows = design.pareto_header, design.pareto_rows
     doc.paragraph(
-        "Each row re-solves the design for another force limit, everything else the same: "
+        f"The Pareto front ({design.path / 'pareto.csv'}): each row re-solves the design "
+        "for another force limit, everything else the same: "
         "what a tighter limit costs in position error, and where the limit stops binding "
         "(the peak then stays under it).",
         size=8,

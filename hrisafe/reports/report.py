@@ -9,8 +9,8 @@ long sections continue on pages titled ``<title> (continued)``):
    and number of worlds), the pages that follow, what was assessed (scenarios, body region,
    table, stop threshold and force limit, speed). ``Checks behind the verdict``: every check.
 2. ``Gain design`` (with a design): the gains, predicted beside verified, the verified numbers
-   per scenario (with how long each run was simulated), the Pareto front
-   (``pareto.csv``) as a plot with named axes and a table.
+   per scenario (with how long each run was simulated); ``Pareto front``: ``pareto.csv`` as a
+   table and a plot with named axes.
 3. ``Certificates`` (with a design): each certificate, its verdict, margin and detail; the
    notes of the design and its verification (``design.json`` notes: shortened runs, re-runs).
    ``Campaign: <uncertainty set>`` (with a campaign, ``hrisafe verify``'s folder): the worlds
@@ -74,6 +74,7 @@ from hrisafe.reports.design_pages import (
     CERTIFICATES,
     DESIGN_LABELS,
     GAIN_DESIGN,
+    PARETO,
     PARETO_LABELS,
     VERIFIED_RUN_KEYS,
     add_certificates_page,
@@ -115,6 +116,7 @@ __all__ = [
     "ISO_ASSESSMENT",
     "LINK_REACTIONS",
     "JOINT_TASK_HEIGHT",
+    "PARETO",
     "PARETO_LABELS",
     "POSITIONS_HEIGHT",
     "REPORT_TITLE",
