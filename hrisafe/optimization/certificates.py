@@ -61,11 +61,14 @@ class Certificate:
             min eig(P - A_i^T P A_i) / max eig(P); passivity: the output-strict passivity
             index t [N s/m]); negative or NaN when the certificate fails.
         detail: what was checked, the solver status and the independent check.
+        stiffness_max: the certificate covers body stiffness in [0, stiffness_max] [N/m];
+            None for one that does not depend on the body (passivity of the arm's port).
     """
 
     holds: bool
     margin: float
     detail: str
+    stiffness_max: float | None = None  # [N/m]
 
 
 def state_scaling(params: rm.LoopParams) -> np.ndarray:
@@ -130,6 +133,7 @@ def robust_stability(
             f"no common quadratic Lyapunov function on k in [{a:g}, {b:g}] N/m after "
             f"{found.depth} bisections (Clarabel {found.status}); spectral radius at its ends "
             f"{rho_ab:.6f}; {indep}",
+            k_max,
         )
     worst, a, b = min(found.pieces)
     detail = (
@@ -137,7 +141,7 @@ def robust_stability(
         f"optimal, re-checked: P >= I, P - A_i^T P A_i > 0 at tol {tol:g}); smallest certified "
         f"decay per step {worst:.3e} on [{a:g}, {b:g}]; {indep}"
     )
-    return Certificate(True, float(worst), detail)
+    return Certificate(True, float(worst), detail, k_max)
 
 
 @dc.dataclass(frozen=True)
@@ -263,8 +267,18 @@ def certify(params: rm.LoopParams, k_max: float | None = None) -> dict[str, Cert
 
 
 def certify_design(design, k_max: float | None = None) -> dict[str, Certificate]:
-    """Certificates of a :class:`gain_design.GainDesign` (its motion axis, its body region)."""
-    return certify(design_loop(design), k_max)
+    """Certificates of a :class:`gain_design.GainDesign` (its motion axis, its body region),
+    over body stiffness [0, ``k_max``] [N/m]: by default :func:`certified_stiffness`."""
+    return certify(design_loop(design), certified_stiffness(design) if k_max is None else k_max)
+
+
+def certified_stiffness(design) -> float:
+    """The stiffest body the design's certificates must cover [N/m]: its region's k_H (the
+    table's), times the uncertainty set's band on it (``robustness["stiffness_scale"]``, e.g.
+    1.25 for ``gen3_realistic``) when the design is robust over a set."""
+    k = load_region(design.region, design.table).spring_constant  # [N/m]
+    band = (design.robustness or {}).get("stiffness_scale", 1.0)
+    return float(k * max(1.0, float(band)))
 
 
 def design_loop(design, disturbance: float | None = None) -> rm.LoopParams:

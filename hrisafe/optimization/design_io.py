@@ -138,6 +138,7 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
         "within_limit": bool(within),
         "certificates": {
             name: {"holds": c.holds, "margin": c.margin, "detail": c.detail}
+            | ({} if c.stiffness_max is None else {"stiffness_max_N_per_m": c.stiffness_max})
             for name, c in certificates.items()
         },
         "solve_time_s": timing["ipopt_total_s"],

@@ -25,7 +25,12 @@ from hrisafe.analysis.assessment import assess, require_permitted
 from hrisafe.errors import InfeasibleError, ParameterError
 from hrisafe.models.body_regions import canonical_name, region_names
 from hrisafe.optimization import design_io
-from hrisafe.optimization.certificates import Certificate, certify_design, design_loop
+from hrisafe.optimization.certificates import (
+    Certificate,
+    certified_stiffness,
+    certify_design,
+    design_loop,
+)
 from hrisafe.optimization.design_problem import evaluate, make_problem
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign
 from hrisafe.optimization.gain_design import design_gains
@@ -177,7 +182,7 @@ def design_schedule(
     switching = None
     if designed:
         loops = [design_loop(e.design) for e in designed]
-        stiffnesses = [lp.human_stiffness for lp in loops]
+        stiffnesses = [certified_stiffness(e.design) for e in designed]  # the sets' bands too
         switching = switching_certificate(
             distinct_gains(loops),
             max(stiffnesses),

@@ -241,19 +241,29 @@ def add_certificates_page(doc: Document, design: DesignFolder) -> None:
 
 
 def certificate_coverage(d: dict) -> str | None:
-    """What the certificates cover against what the uncertainty set spans: they are computed
-    over the region's table stiffness [0, k] (hrisafe.optimization.certificates), while a
-    robust design's set scales k by its band, and the stiffer worlds are covered by the
-    optimiser's spectral-radius bound and the campaign only. None without a region or a set."""
+    """What the certificates cover against what the uncertainty set spans. A robust design's
+    set scales the region's table stiffness k by its band, and the certificates are computed
+    over [0, k x band] (``certificates.certified_stiffness``; design.json records the range as
+    ``stiffness_max_N_per_m``). A record without it was certified over [0, k] only: the stiffer
+    worlds then rest on the optimiser's spectral-radius bound and the campaign. None without a
+    region or a set."""
     r, region, table = d.get("robustness"), d.get("region"), d.get("table")
     if not r or not region or not table or float(r.get("stiffness_scale", 1.0)) <= 1.0:
         return None
-    k = load_region(str(region), str(table)).spring_constant
+    k = load_region(str(region), str(table)).spring_constant  # [N/m]
     scale = float(r["stiffness_scale"])
+    stability = (d.get("certificates") or {}).get("robust_stability") or {}
+    covered = float(stability.get("stiffness_max_N_per_m", k))  # [N/m]
+    if covered >= k * scale * (1.0 - 1e-12):
+        return (
+            f"Coverage: the certificates hold for body stiffness in [0, {fmt(covered)}] N/m: "
+            f"{region}'s k_H {fmt(k)} N/m ({table}) times the band x {scale:g} of the "
+            f"uncertainty set {r['set_name']}."
+        )
     return (
-        f"Coverage: the certificates hold for body stiffness in [0, {fmt(k)}] N/m ({region}, "
-        f"{table}); the uncertainty set {r['set_name']} reaches k_H x {scale:g} = "
-        f"{fmt(k * scale)} N/m. Above {fmt(k)} N/m the design's stability rests on the "
+        f"Coverage: the certificates hold for body stiffness in [0, {fmt(covered)}] N/m "
+        f"({region}, {table}); the uncertainty set {r['set_name']} reaches k_H x {scale:g} = "
+        f"{fmt(k * scale)} N/m. Above {fmt(covered)} N/m the design's stability rests on the "
         "optimiser's spectral-radius bound over the set's bands and on the campaign's "
         "simulations, not on a Lyapunov certificate."
     )

@@ -24,6 +24,7 @@ from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
+from hrisafe.models.body_regions import load_region
 from hrisafe.reports import document
 from hrisafe.reports.campaign_page import load_campaign
 from hrisafe.reports.design_pages import certificate_coverage
@@ -235,16 +236,23 @@ def test_the_false_stop_floor_reads_as_its_parts_add_up(demo_folder):
 
 def test_the_certificates_coverage_is_the_range_they_were_computed_over(demo_folder):
     # The robust_stability certificate's own detail names the stiffness range it covers
-    # (hrisafe.optimization.certificates); the report's coverage sentence must name the same
-    # range and the set's band above it (k_H x stiffness_scale), not claim the band covered.
+    # (hrisafe.optimization.certificates); the design records it, it spans the set's band
+    # (k_H x stiffness_scale), and the report's sentence names that range.
     d = json.loads((demo_folder / "design.json").read_text())
-    (k_max,) = re.findall(
-        r"of \[0, ([\d.e+]+)\] N/m", d["certificates"]["robust_stability"]["detail"]
-    )
-    text = certificate_coverage(d)
+    stability = d["certificates"]["robust_stability"]
+    (k_max,) = re.findall(r"of \[0, ([\d.e+]+)\] N/m", stability["detail"])
     scale = d["robustness"]["stiffness_scale"]
-    assert scale > 1.0 and f"[0, {fmt(float(k_max))}] N/m" in text
-    assert f"x {scale:g} = {fmt(float(k_max) * scale)} N/m" in text
+    k = load_region(d["region"], d["table"]).spring_constant
+    assert scale > 1.0
+    assert float(k_max) == pytest.approx(k * scale, rel=1e-5)
+    assert stability["stiffness_max_N_per_m"] == pytest.approx(k * scale, rel=1e-12)
+    text = certificate_coverage(d)
+    assert f"[0, {fmt(k * scale)}] N/m" in text and f"x {scale:g}" in text
+    assert "not on a Lyapunov certificate" not in text
+    # A record certified over the table's k only (no recorded range) says what is not covered.
+    del stability["stiffness_max_N_per_m"]
+    text = certificate_coverage(d)
+    assert f"[0, {fmt(k)}] N/m" in text and "not on a Lyapunov certificate" in text
 
 
 def test_annotations_do_not_overlap_each_other(drawn):
