@@ -101,7 +101,11 @@ def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
     assert set(record["versions"]) == VERSIONS
     assert set(record["certificates"]) == {"robust_stability", "passivity"}
     for cert in record["certificates"].values():
-        assert set(cert) == {"holds", "margin", "detail"}
+        assert {"holds", "margin", "detail"} <= set(cert)
+    # Robust stability covers the set's band on the body's stiffness (thesis Table 1's 10 N/mm
+    # for the larynx, x1.25 in gen3_realistic); passivity does not depend on the body.
+    assert record["certificates"]["robust_stability"]["stiffness_max_N_per_m"] == 12500.0
+    assert "stiffness_max_N_per_m" not in record["certificates"]["passivity"]
     assert record["force_limit_N"] == 35.0 and record["speed_m_s"] == pytest.approx(0.03)
     assert (record["region"], record["table"], record["law"]) == (
         "neck_front_larynx",
