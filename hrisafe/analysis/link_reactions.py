@@ -103,16 +103,17 @@ def reaction_row(config: ScenarioConfig, summary, log) -> ReactionRow:
     )
 
 
-#: Column titles of the comparison (the report's table and the Markdown one).
+#: Column titles of the comparison (the report's table and the Markdown one): units in the
+#: titles, numbers alone in the cells.
 COLUMNS = (
     "reaction",
     "tool stop",
-    "peak link force",
-    "limit",
-    "force / limit",
-    "max tool error",
-    "final tool error",
-    "stop at",
+    "peak link force [N]",
+    "limit [N]",
+    "force / limit [-]",
+    "max tool error [mm]",
+    "final tool error [mm]",
+    "stop at [s]",
     "isolated",
     "verdict",
 )
@@ -123,12 +124,12 @@ def row_cells(r: ReactionRow) -> list[str]:
     return [
         r.reaction,
         "armed" if r.tool_stop else "off",
-        fmt(r.peak_force_N, "N"),
-        fmt(r.force_limit_N, "N"),
+        fmt(r.peak_force_N),
+        fmt(r.force_limit_N),
         fmt(r.force_ratio),
-        fmt(1e3 * r.max_tool_error_m, "mm"),
-        fmt(1e3 * r.final_tool_error_m, "mm"),
-        fmt(r.stop_time_s, "s"),
+        fmt(1e3 * r.max_tool_error_m),  # [m -> mm]
+        fmt(1e3 * r.final_tool_error_m),
+        fmt(r.stop_time_s),
         r.isolated_part or "-",
         r.verdict,
     ]

@@ -65,13 +65,18 @@ RUN_KEYS = (
 )
 
 
-def run_titles(runs: Sequence[RunFolder]) -> list[str]:
-    """Page title of each run: ``Run: <name>``, numbered when a name repeats."""
-    titles, seen = [], {}
+def run_labels(runs: Sequence[RunFolder]) -> list[str]:
+    """Each run's name, numbered when a name repeats: ``clamping``, ``clamping (2)``."""
+    labels, seen = [], {}
     for r in runs:
         seen[r.name] = seen.get(r.name, 0) + 1
-        titles.append(f"{RUN}: {r.name}" + (f" ({seen[r.name]})" if seen[r.name] > 1 else ""))
-    return titles
+        labels.append(r.name + (f" ({seen[r.name]})" if seen[r.name] > 1 else ""))
+    return labels
+
+
+def run_titles(runs: Sequence[RunFolder]) -> list[str]:
+    """Page title of each run: ``Run: <name>``, numbered when a name repeats."""
+    return [f"{RUN}: {label}" for label in run_labels(runs)]
 
 
 def add_run_pages(doc: Document, run: RunFolder, title: str) -> None:

@@ -14,6 +14,7 @@ from hrisafe.analysis.assessment import Check, RegionAssessment
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt, verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
+from hrisafe.reports.run_pages import run_labels
 
 SUMMARY = "Summary"
 CHECKS = "Checks behind the verdict"
@@ -35,13 +36,13 @@ def key_result_rows(runs: Sequence[RunFolder]) -> list[tuple[str, ...]]:
     (limit - peak), the stop threshold and whether the stop tripped; '-' where no body
     region was touched or no limit applies."""
     rows = []
-    for run in runs:
+    for run, label in zip(runs, run_labels(runs), strict=True):  # as their pages are titled
         s = run.summary
         peak, limit = s.get("peak_body_force_N"), s.get("force_limit_N")
         margin = None if peak is None or limit is None else float(limit) - float(peak)
         rows.append(
             (
-                run.name,
+                label,
                 fmt(peak),
                 fmt(limit),
                 fmt(margin),
