@@ -16,6 +16,7 @@ from hrisafe.models import gen3
 from hrisafe.models.body_regions import table_source
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt, verdict
+from hrisafe.reports.run_pages import numbered
 
 #: Page titles (the Annex A page adds its table's name after ": ").
 ISO_ASSESSMENT = "ISO/TS 15066 assessment"
@@ -36,16 +37,18 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
         "every episode passes (also when there was no contact).",
         size=8,
     )
-    groups: dict[tuple, list[RegionAssessment]] = {}
-    for ra in assessments:
-        groups.setdefault((ra.region, ra.table), []).append(ra)
+    # Runs named as their pages are (a repeated name numbered), grouped by body region.
+    names = numbered([ra.run.name for ra in assessments])
+    groups: dict[tuple, list[tuple[RegionAssessment, str]]] = {}
+    for ra, name in zip(assessments, names, strict=True):
+        groups.setdefault((ra.region, ra.table), []).append((ra, name))
     for (region, table), items in groups.items():
         if region is None:
             doc.heading("Runs without a body region", size=10)
-            for ra in items:
-                doc.paragraph(f"{ra.run.name}: {ra.basis}.", size=8)
+            for ra, name in items:
+                doc.paragraph(f"{name}: {ra.basis}.", size=8)
             continue
-        lim = next((ra.limits for ra in items if ra.limits is not None), None)
+        lim = next((ra.limits for ra, _ in items if ra.limits is not None), None)
         doc.heading(f"{region} ({table})", size=10)
         if lim is not None:
             doc.key_values(
@@ -68,16 +71,16 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
                 ]
             )
         rows = []
-        for ra in items:
+        for ra, name in items:
             if ra.assessment is None:
-                rows.append((ra.run.name, "error", "-", "-", "-", "-", "-", "-", "-", "FAIL"))
+                rows.append((name, "error", "-", "-", "-", "-", "-", "-", "-", "FAIL"))
                 continue
             if not ra.assessment.episodes:
-                rows.append((ra.run.name, "no contact", "-", "-", "-", "-", "-", "-", "-", "PASS"))
+                rows.append((name, "no contact", "-", "-", "-", "-", "-", "-", "-", "PASS"))
             for e in ra.assessment.episodes:
                 rows.append(
                     (
-                        ra.run.name,
+                        name,
                         "transient" if e.kind == TRANSIENT else "quasi-static",
                         f"{fmt(e.start_time_s)}-{fmt(e.end_time_s)}",
                         fmt(e.peak_force_N),
@@ -105,14 +108,14 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
             rows,
             align="lllrrrrrrl",
         )
-        for ra in items:
+        for ra, name in items:
             if ra.error:
-                doc.paragraph(f"{ra.run.name}: could not be assessed: {ra.error}", size=8)
+                doc.paragraph(f"{name}: could not be assessed: {ra.error}", size=8)
             elif ra.assessment is not None:
                 notes = [e.note for e in ra.assessment.episodes if e.note]
                 v_max = ra.limits.max_speed_m_s
                 doc.paragraph(
-                    f"{ra.run.name}: {verdict(ra.assessment.passed)} against {region}; task "
+                    f"{name}: {verdict(ra.assessment.passed)} against {region}; task "
                     f"speed {fmt(ra.speed, 'm/s')} vs Annex A v_max {fmt(v_max, 'm/s')}: "
                     f"{verdict(v_max is not None and ra.speed <= v_max)} (region: {ra.basis})."
                     + (f" Notes: {'; '.join(notes)}." if notes else ""),

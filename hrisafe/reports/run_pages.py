@@ -65,13 +65,18 @@ RUN_KEYS = (
 )
 
 
-def run_labels(runs: Sequence[RunFolder]) -> list[str]:
-    """Each run's name, numbered when a name repeats: ``clamping``, ``clamping (2)``."""
+def numbered(names: Sequence[str]) -> list[str]:
+    """The names, numbered from the second time one repeats: ``clamping``, ``clamping (2)``."""
     labels, seen = [], {}
-    for r in runs:
-        seen[r.name] = seen.get(r.name, 0) + 1
-        labels.append(r.name + (f" ({seen[r.name]})" if seen[r.name] > 1 else ""))
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        labels.append(name + (f" ({seen[name]})" if seen[name] > 1 else ""))
     return labels
+
+
+def run_labels(runs: Sequence[RunFolder]) -> list[str]:
+    """Each run's name, numbered when a name repeats (:func:`numbered`)."""
+    return numbered([r.name for r in runs])
 
 
 def run_titles(runs: Sequence[RunFolder]) -> list[str]:
