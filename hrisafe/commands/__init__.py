@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 
 
@@ -47,10 +48,15 @@ def add_force_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def say_failure(command: str, verdict, where: Path) -> bool:
-    """On a FAIL ``verdict`` (an :class:`~hrisafe.analysis.assessment.Assessment`), its reason
-    on stderr, ``hrisafe <command>: FAIL: <what failed>; see <where>``, as every command that
-    gives a verdict says it. True when it failed."""
-    if verdict.passed:
+    """On a FAIL ``verdict`` (an :class:`~hrisafe.analysis.assessment.Assessment`, or its JSON
+    form: the ``assessment`` of design.json or campaign.json), its reason on stderr,
+    ``hrisafe <command>: FAIL: <what failed>; see <where>``, as every command that gives a
+    verdict says it. True when it failed."""
+    if isinstance(verdict, Mapping):
+        passed, reason = verdict["passed"], verdict["reason"]
+    else:
+        passed, reason = verdict.passed, verdict.reason()
+    if passed:
         return False
-    print(f"hrisafe {command}: {verdict.reason()}; see {where}", file=sys.stderr)
+    print(f"hrisafe {command}: {reason}; see {where}", file=sys.stderr)
     return True

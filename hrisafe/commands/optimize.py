@@ -56,7 +56,7 @@ import sys
 import time
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments
+from hrisafe.commands import add_out_arguments, say_failure
 from hrisafe.io import atomic_folder
 from hrisafe.models import body_regions
 from hrisafe.thesis.constants import SPEED
@@ -371,7 +371,7 @@ def _run(args, spec, out: Path, say, pool) -> int:
         return text
 
     folder, text = write_output(out, build, overwrite=args.overwrite)
-    return finish(text, folder / "design.json", args.json, _text_summary, "hrisafe optimize")
+    return finish(text, folder / "design.json", args.json, _text_summary, "optimize")
 
 
 def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -> int:
@@ -383,11 +383,7 @@ def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -
     else:
         print(summary(record))
         print(f"wrote {record_file.parent}")
-    verdict = record["assessment"]
-    if not verdict["passed"]:
-        print(f"{command}: {verdict['reason']}; see {record_file}", file=sys.stderr)
-        return 1
-    return 0
+    return 1 if say_failure(command, record["assessment"], record_file) else 0
 
 
 def _optional_studies(args, design, folder: Path, pool, say) -> dict:

@@ -80,9 +80,7 @@ def run(args: argparse.Namespace, table: str) -> int:
     )
     with atomic_folder(out, overwrite=args.overwrite) as tmp:
         text = write_schedule_files(tmp, schedule)
-    return finish(
-        text, out / "schedule.json", args.json, summary_text, "hrisafe optimize --schedule"
-    )
+    return finish(text, out / "schedule.json", args.json, summary_text, "optimize --schedule")
 
 
 def summary_text(record: dict) -> str:

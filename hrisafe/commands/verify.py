@@ -30,7 +30,7 @@ import json
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments
+from hrisafe.commands import add_out_arguments, say_failure
 
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
@@ -137,7 +137,13 @@ def design_evidence(folder):
     return run_evidence(folder, runs)
 
 
-def _out_dir(args: argparse.Namespace, design_name: str) -> Path:
+def _holds(folder: Path, inner: Path) -> bool:
+    """Whether ``folder`` is ``inner`` or one of its parents."""
+    inner = inner.resolve()
+    return folder.resolve() in (inner, *inner.parents)
+
+
+def _out_dir(args: argparse.Namespace, design_dir: Path) -> Path:
     """The campaign's folder: with ``--resume`` the earlier campaign in ``--out``; otherwise
     this call's new folder (the project's policy, :mod:`hrisafe.io`)."""
     from hrisafe.analysis.campaign import JOURNAL_NAME
@@ -154,7 +160,15 @@ def _out_dir(args: argparse.Namespace, design_name: str) -> Path:
             raise ConfigError(f"--out {args.out!r} is not a campaign folder (no {JOURNAL_NAME})")
         check_writable(path / JOURNAL_NAME)
         return path
-    out = resolve_out_dir(args.out, command="verify", name=design_name, overwrite=args.overwrite)
+    if args.out is not None and _holds(Path(args.out), design_dir):
+        raise ConfigError(
+            f"--out {args.out!r} holds DESIGN_DIR {str(design_dir)!r}: the campaign would be "
+            "written over the design it verifies; choose a folder outside it (or inside: "
+            "DESIGN_DIR/campaign)"
+        )
+    out = resolve_out_dir(
+        args.out, command="verify", name=design_dir.resolve().name, overwrite=args.overwrite
+    )
     return make_out_dir(out, overwrite=True) if args.overwrite else out
 
 
@@ -192,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
         from hrisafe.analysis.batch.workers import check_scheduler
 
         check_scheduler(args.scheduler)
-    out = _out_dir(args, design_dir.resolve().name)
+    out = _out_dir(args, design_dir)
     try:
         result = run_campaign(
             scenarios,
@@ -217,7 +231,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(s, indent=2, allow_nan=False))
     else:
         print(_text(s, result.paths["json"]))
-    return 0 if s["verdict"] == "PASS" else 1
+    return 1 if say_failure("verify", s["assessment"], result.paths["json"]) else 0
 
 
 def _text(s: dict, path: Path) -> str:

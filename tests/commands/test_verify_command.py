@@ -132,6 +132,21 @@ def test_refuses_to_overwrite_an_earlier_campaign_without_resume(tmp_path, capsy
     assert (out / "runs.jsonl").read_text() == ""  # untouched
 
 
+@pytest.mark.parametrize("inside", [".", ".."])
+def test_out_may_not_hold_the_design_folder(tmp_path, capsys, inside):
+    # --out DESIGN_DIR --overwrite moved the design itself aside and wrote the campaign in its
+    # place; refused, the design untouched.
+    from _tree import tree_digest
+
+    design = _design(tmp_path / "d")
+    before = tree_digest(tmp_path)
+    argv = ["verify", str(design), "--out", str(design / inside), "--overwrite"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds DESIGN_DIR" in err
+    assert tree_digest(tmp_path) == before
+
+
 @pytest.mark.slow
 def test_campaign_on_a_design_folder(tmp_path, capsys):
     design = _design(tmp_path / "d", limit=1.0, simulate=True)  # a limit the contact breaks
@@ -155,8 +170,13 @@ def test_campaign_on_a_design_folder(tmp_path, capsys):
             "--json",
         ]
     )
-    s = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    s = json.loads(captured.out)
     assert code == 1 and s["verdict"] == "FAIL"
+    # The reason on stderr, as optimize and report give it (also with --json).
+    assert captured.err.splitlines()[-1] == (
+        f"hrisafe verify: {s['assessment']['reason']}; see {out / 'campaign.json'}"
+    )
     assert s["scenarios"]["clamping"]["runs"] == 3  # nominal, payload 0.5 kg, one sample
     assert s["scenarios"]["clamping"]["violations"] == 3
     assert (out / "worst_run" / "summary.json").is_file()
