@@ -22,7 +22,7 @@ import json
 import numpy as np
 
 from hrisafe.analysis import iso15066, iso15066_limits
-from hrisafe.errors import ParameterError, require_positive
+from hrisafe.errors import ParameterError, require_in_range, require_positive
 from hrisafe.models import gen3
 from hrisafe.models.body_regions import DEFAULT_TABLE, TABLES, load_table, table_source
 
@@ -41,7 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"body-region table: {', '.join(TABLES)} (default {DEFAULT_TABLE})",
     )
     parser.add_argument(
-        "--payload", type=float, default=0.0, metavar="KG", help="payload m_L [kg] (default 0)"
+        "--payload",
+        type=float,
+        default=0.0,
+        metavar="KG",
+        help=f"payload m_L [kg], 0 to the arm's rated {gen3.MAX_PAYLOAD:g} kg (default 0)",
     )
     parser.add_argument(
         "--effective-mass",
@@ -76,7 +80,9 @@ def parse_direction(text: str) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
-    payload = float(require_positive("--payload", args.payload, allow_zero=True))
+    payload = float(
+        require_in_range("--payload [kg]", args.payload, lower=0.0, upper=gen3.MAX_PAYLOAD)
+    )
     if args.effective_mass is not None:
         require_positive("--effective-mass", args.effective_mass)
     u = parse_direction(args.direction)

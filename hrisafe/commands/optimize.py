@@ -104,7 +104,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=DEFAULT_SPEED,
         metavar="M_S",
-        help=f"tool speed along the path [m/s] (default {DEFAULT_SPEED:g}, thesis section 6.2)",
+        help=f"tool speed along the path [m/s], 0.005 to 0.5 (default {DEFAULT_SPEED:g}, thesis "
+        "section 6.2)",
     )
     parser.add_argument(
         "--law",
@@ -177,13 +178,15 @@ def check_task_arguments(args: argparse.Namespace) -> None:
     """--law, --speed and --force-limit (the task every design of the command shares)."""
     from hrisafe.config import MAX_TOOL_SPEED
     from hrisafe.errors import UnknownNameError, require_in_range, require_positive
+    from hrisafe.optimization.design_spec import SPEED_BOUNDS
     from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
     if args.law not in ADMITTANCE_LAWS:
         raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
-    require_in_range(
-        "--speed [m/s]", args.speed, lower=0.0, upper=MAX_TOOL_SPEED, lower_inclusive=False
-    )
+    # The slowest speed the design considers: below it the reduced model's horizon (the path
+    # over the speed) grows without bound (1e-5 m/s filled the memory until the process was
+    # killed).
+    require_in_range("--speed [m/s]", args.speed, lower=SPEED_BOUNDS[0], upper=MAX_TOOL_SPEED)
     if args.force_limit is not None:
         require_positive("--force-limit [N]", args.force_limit)
 

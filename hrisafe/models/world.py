@@ -23,7 +23,15 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
 from hrisafe.errors import require_in_range, require_positive, require_vector
-from hrisafe.models.gen3 import LINK_NAMES, MODEL_PATH, NUM_JOINTS, ActuatorModel, Gen3, add_gen3
+from hrisafe.models.gen3 import (
+    LINK_NAMES,
+    MAX_PAYLOAD,
+    MODEL_PATH,
+    NUM_JOINTS,
+    ActuatorModel,
+    Gen3,
+    add_gen3,
+)
 
 #: Regularisation speed of the Coulomb friction [rad/s]. ASSUMPTION: the friction is evaluated at
 #: the start of each 1 ms step, so its slope f / v_s acts as an explicit damping; with f = 0.5 N m
@@ -61,7 +69,7 @@ class WorldConfig:
 
     def validate(self, prefix: str = "world") -> "WorldConfig":
         """Check every bound; raise a ``ParameterError`` naming the key, bound and value."""
-        require_positive(f"{prefix}.payload_mass", self.payload_mass, allow_zero=True)
+        require_in_range(f"{prefix}.payload_mass", self.payload_mass, lower=0.0, upper=MAX_PAYLOAD)
         require_vector(f"{prefix}.payload_com", self.payload_com, 3)
         require_in_range(f"{prefix}.payload_com", self.payload_com, lower=-0.5, upper=0.5)
         for key in ("link_mass_scale", "gear_ratio_scale", "rotor_inertia_scale"):

@@ -75,6 +75,8 @@ CASES = [
     (["optimize", "--speed", "fast"], "--speed"),
     (["optimize", "--speed", "nan"], "--speed"),
     (["optimize", "--speed", "-0.1"], "--speed"),
+    # 1e-5 m/s: the reduced model's horizon filled the memory until the process was killed.
+    (["optimize", "--speed", "1e-5"], "--speed [m/s] must be >= 0.005; got 1e-05"),
     (["optimize", "--force-limit", "inf"], "--force-limit"),
     (["optimize", "--force-limit", "0"], "--force-limit"),
     (["optimize", "--region", "nek"], "--region"),
@@ -88,6 +90,8 @@ CASES = [
     (["iso", "--region", "nek"], "nek"),
     (["iso", "--payload", "heavy"], "--payload"),
     (["iso", "--payload", "nan"], "--payload"),
+    (["iso", "--payload", "1e308"], "--payload [kg] must be <= 4; got 1e+308"),  # a traceback
+    (["simulate", "static_push", "--set", "world.payload_mass=5"], "world.payload_mass"),
     (["iso", "--direction", "up"], "--direction"),
     (["scenarios", "--bogus"], "--bogus"),
     # sweep

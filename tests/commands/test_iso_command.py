@@ -112,7 +112,7 @@ def test_text_table(capsys):
     [
         (["--region", "nek"], "unknown body region 'nek' in table iso_ts_15066; known: "),
         (["--table", "iso"], "unknown body-region table 'iso'; known: iso_ts_15066"),
-        (["--payload", "-1"], "--payload must be >= 0; got -1"),
+        (["--payload", "-1"], "--payload [kg] must be >= 0; got -1"),
         (["--effective-mass", "0"], "--effective-mass must be > 0; got 0"),
         (["--direction", "0,0"], "--direction must be three numbers"),
         (["--direction", "0,0,0"], "--direction must be a non-zero"),

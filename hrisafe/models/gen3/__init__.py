@@ -53,6 +53,9 @@ VELOCITY_LIMITS = np.array([1.3963, 1.3963, 1.3963, 1.3963, 1.2218, 1.2218, 1.22
 MOVING_MASS = 1.3773 + 1.1636 + 1.1636 + 0.9302 + 0.6781 + 0.6781 + 0.5006
 #: Maximum reach [m] (thesis Table 2, Kinova specification).
 MAX_REACH = 0.902
+#: Maximum payload [kg]: mid-range continuous, no gripper (thesis Table 2, section 3.1, Kinova
+#: specification; 2.0 kg at full reach). A larger payload is outside what the arm is rated for.
+MAX_PAYLOAD = 4.0
 #: Tool-tip sphere: radius [m] and centre offset along end_effector +z [m] (this project's tool).
 TOOL_TIP_RADIUS = 0.02
 TOOL_TIP_OFFSET = 0.02
