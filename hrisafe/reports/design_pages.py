@@ -17,22 +17,28 @@ from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder
 
 #: Page titles.
 GAIN_DESIGN = "Gain design"
+PARETO = "Pareto front"
 CERTIFICATES = "Certificates"
 #: Height of the Pareto front's plots [pt].
 PARETO_HEIGHT = 200.0
 #: Columns of the per-scenario verified table (those present are shown).
-VERIFIED_RUN_KEYS = (
-    ("peak_body_force_N", "body F [N]"),
+#: Columns of the per-scenario verified tables (those present are shown): the forces, then
+#: the motion (two tables: one would be set too small to read).
+VERIFIED_FORCE_KEYS = (
+    ("peak_body_force_N", "body peak [N]"),
     ("limit_N", "limit [N]"),
     ("within_design_limit", "within limit"),
-    ("peak_contact_force_N", "F_ext [N]"),
-    ("peak_estimated_force_N", "F_hat [N]"),
-    ("steady_error_m", "steady err [m]"),
-    ("settling_time_s", "settled at [s]"),
+    ("peak_contact_force_N", "contact peak [N]"),
+    ("peak_estimated_force_N", "estimate peak [N]"),
     ("stopped", "stopped"),
-    ("duration_s", "simulated [s]"),
-    ("full_duration_s", "of [s]"),
 )
+VERIFIED_MOTION_KEYS = (
+    ("steady_error_m", "steady error [m]"),
+    ("settling_time_s", "settled at [s]"),
+    ("duration_s", "simulated [s]"),
+    ("full_duration_s", "full run [s]"),
+)
+VERIFIED_RUN_KEYS = VERIFIED_FORCE_KEYS + VERIFIED_MOTION_KEYS
 #: Labels of design.json keys on the gain design page.
 DESIGN_LABELS = {
     "within_limit": "verified peaks within their limits",
@@ -110,29 +116,27 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
         ],
         align="lrrl",
     )
-    per_run = (d["verified"] or {}).get("runs") or {}
+    per_run = {
+        name: v
+        for name, v in ((d["verified"] or {}).get("runs") or {}).items()
+        if isinstance(v, dict)
+    }
     if per_run:
-        present = [
-            (k, label)
-            for k, label in VERIFIED_RUN_KEYS
-            if any(isinstance(v, dict) and k in v for v in per_run.values())
-        ]
         doc.heading("Verified per scenario (design.json verified.runs)")
-        doc.table(
-            ("scenario", *(label for _, label in present)),
-            [
-                (name, *(fmt(v.get(k)) for k, _ in present))
-                for name, v in per_run.items()
-                if isinstance(v, dict)
-            ],
-        )
-    doc.heading("Pareto front (pareto.csv)")
+        for keys in (VERIFIED_FORCE_KEYS, VERIFIED_MOTION_KEYS):
+            present = [(k, label) for k, label in keys if any(k in v for v in per_run.values())]
+            doc.table(
+                ("scenario", *(label for _, label in present)),
+                [(name, *(fmt(v.get(k)) for k, _ in present)) for name, v in per_run.items()],
+            )
+    doc.new_page(PARETO)
     if not design.pareto_header:
         doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
         return
     header, rows = design.pareto_header, design.pareto_rows
     doc.paragraph(
-        "Each row re-solves the design for another force limit, everything else the same: "
+        f"The Pareto front ({design.path / 'pareto.csv'}): each row re-solves the design "
+        "for another force limit, everything else the same: "
         "what a tighter limit costs in position error, and where the limit stops binding "
         "(the peak then stays under it).",
         size=8,
@@ -241,19 +245,29 @@ def add_certificates_page(doc: Document, design: DesignFolder) -> None:
 
 
 def certificate_coverage(d: dict) -> str | None:
-    """What the certificates cover against what the uncertainty set spans: they are computed
-    over the region's table stiffness [0, k] (hrisafe.optimization.certificates), while a
-    robust design's set scales k by its band, and the stiffer worlds are covered by the
-    optimiser's spectral-radius bound and the campaign only. None without a region or a set."""
+    """What the certificates cover against what the uncertainty set spans. A robust design's
+    set scales the region's table stiffness k by its band, and the certificates are computed
+    over [0, k x band] (``certificates.certified_stiffness``; design.json records the range as
+    ``stiffness_max_N_per_m``). A record without it was certified over [0, k] only: the stiffer
+    worlds then rest on the optimiser's spectral-radius bound and the campaign. None without a
+    region or a set."""
     r, region, table = d.get("robustness"), d.get("region"), d.get("table")
     if not r or not region or not table or float(r.get("stiffness_scale", 1.0)) <= 1.0:
         return None
-    k = load_region(str(region), str(table)).spring_constant
+    k = load_region(str(region), str(table)).spring_constant  # [N/m]
     scale = float(r["stiffness_scale"])
+    stability = (d.get("certificates") or {}).get("robust_stability") or {}
+    covered = float(stability.get("stiffness_max_N_per_m", k))  # [N/m]
+    if covered >= k * scale * (1.0 - 1e-12):
+        return (
+            f"Coverage: the certificates hold for body stiffness in [0, {fmt(covered)}] N/m: "
+            f"{region}'s k_H {fmt(k)} N/m ({table}) times the band x {scale:g} of the "
+            f"uncertainty set {r['set_name']}."
+        )
     return (
-        f"Coverage: the certificates hold for body stiffness in [0, {fmt(k)}] N/m ({region}, "
-        f"{table}); the uncertainty set {r['set_name']} reaches k_H x {scale:g} = "
-        f"{fmt(k * scale)} N/m. Above {fmt(k)} N/m the design's stability rests on the "
+        f"Coverage: the certificates hold for body stiffness in [0, {fmt(covered)}] N/m "
+        f"({region}, {table}); the uncertainty set {r['set_name']} reaches k_H x {scale:g} = "
+        f"{fmt(k * scale)} N/m. Above {fmt(covered)} N/m the design's stability rests on the "
         "optimiser's spectral-radius bound over the set's bands and on the campaign's "
         "simulations, not on a Lyapunov certificate."
     )
