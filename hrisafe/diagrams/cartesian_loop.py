@@ -26,6 +26,7 @@ from pydrake.systems.primitives import (
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.gain_schedule import (
+    GainSchedule,
     ScheduledParts,
     add_gain_schedule,
     fallback_admittance,
@@ -129,7 +130,8 @@ class _LoopInputs:
     """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the filter,
     the initial state (14), whether the PD obeys the stop latch, a torque added to its command
     (the link reaction's yield; None: none), and in a scheduled run the scheduler's parameter
-    vector with its scheduled parts (None: the gains are the filter's and the config's)."""
+    vector and, where the Python systems or the online monitor read them, its scheduled parts
+    (None: the gains are the filter's and the config's)."""
 
     reference: OutputPort
     orientation: OutputPort
@@ -325,9 +327,9 @@ def _add_loop_kernel(
     )
 
 
-def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -> OutputPort:
-    """The perception and the gain scheduler; returns the scheduler's loop parameters, each
-    set's from :func:`loop_parameters` with the run's PD gains and estimator settings."""
+def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -> GainSchedule:
+    """The perception and the gain scheduler, each set's loop parameters from
+    :func:`loop_parameters` with the run's PD gains and estimator settings."""
     cfg = station.config
     gains = PdGains.resolve(**_pd_gains(cfg, station.q0))
     estimator = EstimatorSettings(**estimator_settings(cfg))
@@ -337,7 +339,7 @@ def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -
             cfg.actuator, gains, estimator, admittance, threshold, obey_latch, TIME_STEP
         )
 
-    return add_gain_schedule(builder, station, parameters).params
+    return add_gain_schedule(builder, station, parameters)
 
 
 def wire_cartesian(
@@ -370,7 +372,7 @@ def wire_cartesian(
     )
     reaction = LinkReaction.add(builder, station)
     obey_latch = cfg.safety.stop and not online_monitor and not cfg.reaction.stops
-    params = _add_schedule(builder, station, obey_latch) if scheduled(cfg) else None
+    schedule = _add_schedule(builder, station, obey_latch) if scheduled(cfg) else None
     inputs = _LoopInputs(
         reference=traj.get_output_port(),
         orientation=orientation.get_output_port(),
@@ -378,8 +380,13 @@ def wire_cartesian(
         x0=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
         obey_latch=obey_latch,
         extra_torque=reaction.torque,
-        params=params,
-        scheduled=None if params is None else scheduled_parts(builder, params),
+        params=None if schedule is None else schedule.params,
+        # The compiled loop reads the whole vector; the Python systems and the monitor, parts.
+        scheduled=(
+            scheduled_parts(builder, schedule)
+            if schedule is not None and (online_monitor or not use_kernels)
+            else None
+        ),
     )
     loop = (_add_loop_kernel if use_kernels else _add_python_loop)(builder, station, inputs)
     state = measured_state(builder, station)

@@ -22,9 +22,10 @@ from pydrake.systems.primitives import Demultiplexer
 
 from hrisafe.config import AdmittanceConfig, ScenarioConfig
 from hrisafe.diagrams.station_parts import Station, log_signal
+from hrisafe.errors import ParameterError
 from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.gain_scheduler import GainScheduler
-from hrisafe.systems.kernel_laws import LOOP_PARAMS
+from hrisafe.systems.kernel_laws import ADM_PARAMS, LOOP_PARAMS
 from hrisafe.systems.region_perception import RegionPerception
 from hrisafe.thesis.constants import TIME_STEP
 
@@ -167,15 +168,30 @@ class ScheduledParts:
     stop_threshold: OutputPort
 
 
-def scheduled_parts(builder: DiagramBuilder, params: OutputPort) -> ScheduledParts:
-    """Split the parameter vector ``params`` (:data:`LOOP_PARAMS`) in C++: the admittance's
-    matrices and the stop threshold; the PD's and the estimator's entries are not scheduled."""
+def scheduled_parts(builder: DiagramBuilder, schedule: GainSchedule) -> ScheduledParts:
+    """Split the scheduler's parameter vector (:data:`LOOP_PARAMS`) in C++: the admittance's
+    matrices and the stop threshold. The sets must agree on every other entry (the PD's gains,
+    the estimator's settings): the Python systems and the online monitor hold those constant
+    (:class:`ParameterError` naming the entries otherwise)."""
     admittance = slice(LOOP_PARAMS.A.start, LOOP_PARAMS.D.stop)
     threshold = LOOP_PARAMS.force_limit
+    params = schedule.table.params
+    differ = [
+        name
+        for name, entries in LOOP_PARAMS.slices.items()
+        if name not in ADM_PARAMS.fields + ("force_limit",)
+        and np.any(params[:, entries] != params[0, entries])
+    ]
+    if differ:
+        raise ParameterError(
+            f"schedule: the gain sets differ in {', '.join(differ)}, which the Python systems "
+            "and the online monitor hold constant: only the admittance's matrices and the stop "
+            "threshold may change between sets"
+        )
     ends = (admittance.start, admittance.stop, threshold.start, threshold.stop)
     cuts = sorted({0, *ends, LOOP_PARAMS.size})  # the pieces, in order
     split = builder.AddNamedSystem("scheduled_parameters", Demultiplexer(np.diff(cuts).tolist()))
-    builder.Connect(params, split.get_input_port(0))
+    builder.Connect(schedule.params, split.get_input_port(0))
     port = {start: split.get_output_port(i) for i, start in enumerate(cuts[:-1])}
     return ScheduledParts(port[admittance.start], port[threshold.start])
 

@@ -2,16 +2,22 @@
 a compiler) follow the perceived region (each logged gain set is the report's region's, or the
 fallback's while uncertain), and a scheduled protective stop latches the loop's stop within a
 few ticks of the first report naming that region (the loop reads its scheduled threshold), not
-before."""
+before; a schedule on the tracking law follows the line; the Python systems refuse sets that
+differ in more than the parts they read."""
 
 import dataclasses as dc
 
 import numpy as np
 import pytest
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 
 from hrisafe.config import load_scenario
+from hrisafe.diagrams.gain_schedule import GainSchedule, ScheduleTable, scheduled_parts
 from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.errors import ParameterError
 from hrisafe.models.perception import ScheduledGains
+from hrisafe.systems.kernel_laws import LOOP_PARAMS
 
 
 @pytest.fixture(scope="module")
@@ -66,3 +72,27 @@ def test_a_tracking_law_schedule_follows_the_line(base):
     deviation = np.abs(log["admittance_position"] - log["desired_position"]).max()
     assert deviation < 1e-9  # [m]
     assert np.ptp(log["desired_position"][:, 1]) > 0.01  # [m] the line moved
+
+
+def test_python_systems_take_only_the_matrices_and_the_threshold():
+    """The Python systems read two parts of each set's loop parameters; sets that differ
+    elsewhere (here a PD gain) are refused by name instead of running the first set's."""
+    rows = np.zeros((2, LOOP_PARAMS.size))
+    rows[1, LOOP_PARAMS.A] = 1.0  # the admittance's matrices and the threshold may differ
+    rows[1, LOOP_PARAMS.force_limit] = 50.0  # [N]
+
+    def parts(params):
+        builder = DiagramBuilder()
+        source = builder.AddSystem(ConstantVectorSource(params[1]))
+        table = ScheduleTable(("a", "b"), params, np.zeros((2, 3)), (0, 1), 0)
+        return scheduled_parts(builder, GainSchedule(table, source.get_output_port()))
+
+    got = parts(rows)
+    assert got.admittance.size() == LOOP_PARAMS.D.stop - LOOP_PARAMS.A.start
+    assert got.stop_threshold.size() == 1
+    context = got.stop_threshold.get_system().CreateDefaultContext()
+    got.stop_threshold.get_system().get_input_port(0).FixValue(context, rows[1])
+    assert got.stop_threshold.Eval(context)[0] == 50.0
+    rows[1, LOOP_PARAMS.kp_p] = 1800.0  # [N/m]
+    with pytest.raises(ParameterError, match="differ in kp_p"):
+        parts(rows)
