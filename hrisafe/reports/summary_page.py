@@ -123,8 +123,12 @@ def add_summary_page(
             size=8.5,
         )
     doc.paragraph(
-        ("PASS: every check listed below holds" if passed else "FAIL: a check below fails")
-        + ", in the simulated worlds it names. This is evidence for a risk assessment, not a "
+        (
+            "PASS: every check behind the verdict holds (next page)"
+            if passed
+            else "FAIL: the checks named above fail (every check: next page)"
+        )
+        + ", in the simulated worlds they name. This is evidence for a risk assessment, not a "
         "measurement on the physical cell (ISO/TS 15066 asks for force and pressure measured "
         "on the real application).",
         size=8,

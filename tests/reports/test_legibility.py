@@ -334,3 +334,20 @@ def test_annotations_do_not_overlap_each_other(drawn):
                 assert not a.overlaps(b), (ax.get_title(), [t.get_text() for t in ax.texts])
         annotated += len(boxes) >= 2
     assert annotated >= 2  # the clamping runs (peak, held) and the collision (impact, peak)
+
+
+def test_a_failing_report_names_its_failed_checks_on_the_first_page(demo_folder, tmp_path):
+    # A certificate that does not hold (design.json edited): the first page says FAIL, names
+    # that check, and the checks page lists it as FAIL.
+    folder = shutil.copytree(demo_folder, tmp_path / "design")
+    record = json.loads((folder / "design.json").read_text())
+    record["certificates"]["passivity"]["holds"] = False
+    (folder / "design.json").write_text(json.dumps(record))
+    result = build_report(tmp_path / "r.pdf", load_design(folder), [])
+    first, checks = (
+        " ".join(p.extract_text().split()) for p in pypdf.PdfReader(result.path).pages[:2]
+    )
+    (failed,) = [c.what for c in result.checks if c.passed is False]
+    assert "Overall verdict: FAIL" in first and "1 of" in first and failed[:40] in first
+    assert "FAIL: the checks named above fail" in first
+    assert f"FAIL {failed[:40]}" in checks
