@@ -137,6 +137,20 @@ def design_evidence(folder):
     return run_evidence(folder, runs)
 
 
+def _say_if_failing(record, evidence, yaml_hash) -> None:
+    """Before the campaign runs: if the design already fails its own checks, say so (its
+    verdict will be FAIL whatever the worlds show; the campaign still runs, for its facts)."""
+    from hrisafe.analysis.assessment import assess
+
+    own = assess(record, evidence, design_yaml_hash=yaml_hash)
+    if not own.passed:
+        print(
+            f"hrisafe verify: the design already fails its own checks ({own.reason()}); the "
+            "campaign runs, and its verdict is FAIL whatever it finds",
+            file=sys.stderr,
+        )
+
+
 def _holds(folder: Path, inner: Path) -> bool:
     """Whether ``folder`` is ``inner`` or one of its parents."""
     inner = inner.resolve()
@@ -207,6 +221,7 @@ def run(args: argparse.Namespace) -> int:
 
         check_scheduler(args.scheduler)
     out = _out_dir(args, design_dir)
+    _say_if_failing(record, evidence, yaml_hash)  # after every input check: one error line
     try:
         result = run_campaign(
             scenarios,

@@ -115,6 +115,25 @@ def test_an_unreachable_scheduler_leaves_no_folder(tmp_path, capsys, monkeypatch
     assert not out.exists()
 
 
+def test_a_design_failing_its_own_checks_is_said_before_the_campaign(tmp_path, capsys,
+                                                                     monkeypatch):  # fmt: skip
+    # A campaign of minutes ran before saying FAIL for a reason known at the start. Here the
+    # user stops it (Ctrl-C) as it starts: the note is already on stderr.
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("hrisafe.analysis.campaign.run_campaign", interrupted)
+    design = _design(tmp_path / "d")
+    record = json.loads((design / "design.json").read_text())
+    record["certificates"]["passivity"]["holds"] = False
+    write_json(design / "design.json", record)
+    assert main(["verify", str(design), "--out", str(tmp_path / "c")]) == 130
+    note = capsys.readouterr().err.splitlines()[0]
+    assert note.startswith("hrisafe verify: the design already fails its own checks (FAIL: ")
+    assert "certificate passivity holds" in note
+    assert note.endswith("verdict is FAIL whatever it finds")
+
+
 def test_not_a_design_folder_exits_2(tmp_path, capsys):
     assert main(["verify", str(tmp_path)]) == 2
     assert "design.json" in capsys.readouterr().err
