@@ -65,13 +65,23 @@ RUN_KEYS = (
 )
 
 
+def numbered(names: Sequence[str]) -> list[str]:
+    """The names, numbered from the second time one repeats: ``clamping``, ``clamping (2)``."""
+    labels, seen = [], {}
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        labels.append(name + (f" ({seen[name]})" if seen[name] > 1 else ""))
+    return labels
+
+
+def run_labels(runs: Sequence[RunFolder]) -> list[str]:
+    """Each run's name, numbered when a name repeats (:func:`numbered`)."""
+    return numbered([r.name for r in runs])
+
+
 def run_titles(runs: Sequence[RunFolder]) -> list[str]:
     """Page title of each run: ``Run: <name>``, numbered when a name repeats."""
-    titles, seen = [], {}
-    for r in runs:
-        seen[r.name] = seen.get(r.name, 0) + 1
-        titles.append(f"{RUN}: {r.name}" + (f" ({seen[r.name]})" if seen[r.name] > 1 else ""))
-    return titles
+    return [f"{RUN}: {label}" for label in run_labels(runs)]
 
 
 def add_run_pages(doc: Document, run: RunFolder, title: str) -> None:
