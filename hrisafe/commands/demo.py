@@ -33,12 +33,13 @@ import sys
 from pathlib import Path
 
 from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.commands.optimize import THESIS_REGION, THESIS_TABLE
 
 NAME = "demo"
 HELP = "the main job on the default scenario, with a report"
 
 #: The thesis's question (section 6.2), asked of ``hrisafe optimize``: Table 1 row 1.4, 35 N.
-THESIS_QUESTION = ("--table", "thesis_table_1", "--region", "neck_front_larynx")
+THESIS_QUESTION = ("--table", THESIS_TABLE, "--region", THESIS_REGION)
 #: Sampled worlds of the demo's campaign (besides every corner): a small campaign that shows
 #: the page and its bound in reasonable time; a sign-off campaign takes hundreds.
 DEMO_SAMPLES = 4

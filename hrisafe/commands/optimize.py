@@ -4,12 +4,12 @@ limit and verify them in the full Drake scenarios. ``--schedule [--regions NAME,
 designs a gain schedule instead (:mod:`hrisafe.commands.optimize_schedule`).
 
 The task is the move_to_position one at 3 cm/s (thesis section 6.2) unless ``--speed`` says
-otherwise. The default region is the ``neck`` of ISO/TS 15066 Annex A (``iso_ts_15066``, the one
-default table of every command), which permits no transient contact with it: with no options
-the request is refused (exit 2) with the regions and the question to ask instead. The thesis's
-own question, 35 N at the front of the neck, is ``--table thesis_table_1 --region
-neck_front_larynx`` (what ``hrisafe demo`` runs): Table 1's row 1.4, whose quasi-static and
-transient limits are both 35 N. The gains come from
+otherwise. With neither ``--region`` nor ``--table`` the request is the thesis's own question,
+35 N at the front of the neck: ``--table thesis_table_1 --region neck_front_larynx`` (what
+``hrisafe demo`` runs), Table 1's row 1.4, whose quasi-static and transient limits are both
+35 N. A ``--table`` without ``--region`` takes that table's ``neck``; ISO/TS 15066 Annex A
+permits no transient contact with it, so that request is refused (exit 2) with the regions and
+the question to ask instead. The gains come from
 :func:`hrisafe.optimization.gain_design.design_gains` (IPOPT on the reduced model), the
 certificates from :mod:`hrisafe.optimization.certificates`, the verification from
 :func:`hrisafe.optimization.verify.verify_design` (``move_to_position``, ``clamping`` and
@@ -61,6 +61,11 @@ from hrisafe.io import atomic_folder
 from hrisafe.models import body_regions
 from hrisafe.thesis.constants import SPEED
 
+#: The question asked with neither --region nor --table: the thesis's, 35 N at the front of
+#: the neck (its Table 1, row 1.4; section 6.2).
+THESIS_TABLE = "thesis_table_1"
+THESIS_REGION = "neck_front_larynx"
+#: The region of a --table given without --region.
 DEFAULT_REGION = "neck"
 DEFAULT_TABLE = body_regions.DEFAULT_TABLE
 DEFAULT_SPEED = SPEED  # [m/s] thesis section 6.2
@@ -73,24 +78,26 @@ VERIFY_WORKERS = 2
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = (
-        "defaults: the neck of ISO/TS 15066 (iso_ts_15066), 3 cm/s, the move_to_position\n"
-        "task, law 'thesis'. ISO/TS 15066 permits no transient contact with the neck, so name\n"
-        "a region (--region hand_fingers, chest, ...) or ask the thesis's question (35 N):\n"
-        "--table thesis_table_1 --region neck_front_larynx (what hrisafe demo runs).\n"
+        "defaults: the thesis's question, 35 N at the front of the neck (--table\n"
+        "thesis_table_1 --region neck_front_larynx, what hrisafe demo runs), 3 cm/s, the\n"
+        "move_to_position task, law 'thesis'. --region alone uses iso_ts_15066; --table alone\n"
+        "its neck (ISO/TS 15066 permits no transient contact with it: name a region).\n"
         "exit codes: 0 PASS; 1 FAIL (a failing check, printed; everything is written);\n"
         "2 bad input or an infeasible request (nothing written)."
     )
     parser.add_argument(
         "--region",
         metavar="NAME",
-        help=f"body region the tool may meet (default {DEFAULT_REGION}); its spring constant and "
-        "effective mass shape the contact, and without --force-limit its limits are used",
+        help=f"body region the tool may meet (default {THESIS_REGION} of {THESIS_TABLE} with no "
+        f"--table, else {DEFAULT_REGION}); its spring constant and effective mass shape the "
+        "contact, and without --force-limit its limits are used",
     )
     parser.add_argument(
         "--table",
         metavar="NAME",
-        help=f"body-region table: iso_ts_15066 or thesis_table_1 (default {DEFAULT_TABLE}, also "
-        "when --region is given: pass --table thesis_table_1 for the thesis's Table 1)",
+        help=f"body-region table: iso_ts_15066 or thesis_table_1 (default {THESIS_TABLE} with "
+        f"no --region, {DEFAULT_TABLE} when --region is given: naming a region never switches "
+        "to the thesis's Table 1)",
     )
     parser.add_argument(
         "--force-limit",
@@ -161,8 +168,10 @@ def design_spec(args: argparse.Namespace):
     """The :class:`~hrisafe.optimization.design_spec.DesignSpec` of the command line, checked."""
     from hrisafe.optimization.design_spec import DesignSpec
 
-    region = args.region or DEFAULT_REGION
-    table = args.table or DEFAULT_TABLE
+    if args.region is None and args.table is None:
+        region, table = THESIS_REGION, THESIS_TABLE  # the default question: 35 N
+    else:
+        region, table = args.region or DEFAULT_REGION, args.table or DEFAULT_TABLE
     region = _check_region(region, table, named=args.region is not None)
     check_task_arguments(args)
     return DesignSpec(
@@ -194,18 +203,17 @@ def check_task_arguments(args: argparse.Namespace) -> None:
 def _check_default_region(region: str, table: str) -> None:
     """The default region, which the user did not name, must be one the table permits contact
     with; else say so and what to ask instead (ISO/TS 15066 permits no transient contact with
-    its neck, so a bare ``hrisafe optimize`` is refused)."""
+    its neck, so ``hrisafe optimize --table iso_ts_15066`` is refused)."""
     from hrisafe.analysis.assessment import require_permitted
-    from hrisafe.commands.demo import THESIS_QUESTION
     from hrisafe.errors import InfeasibleError
 
     try:
         require_permitted(region, table)
     except InfeasibleError as err:
         raise InfeasibleError(
-            f"no --region given, and the default one cannot be designed for: {err}; name the "
-            f"region the tool may meet (--region hand_fingers, chest, ...), or ask the thesis's "
-            f"question: {' '.join(THESIS_QUESTION)}"
+            f"no --region given, and --table {table}'s {region} cannot be designed for: {err}; "
+            f"name the region the tool may meet (--region hand_fingers, chest, ...), or ask the "
+            f"thesis's question: --table {THESIS_TABLE} --region {THESIS_REGION}"
         ) from None
 
 
@@ -290,13 +298,19 @@ def run(args: argparse.Namespace) -> int:
         return optimize_schedule.run(args, args.table or DEFAULT_TABLE)
     spec = design_spec(args)
     out = resolve_out_dir(args.out, command="optimize", name=spec.region, overwrite=args.overwrite)
-    if args.region is None:  # after the flags given, so that their errors come first
+    if args.region is None and args.table is not None:  # after the flags' own errors
         _check_default_region(spec.region, spec.table)
     quiet = args.json
 
     def say(message: str) -> None:
         if not quiet:
             print(f"hrisafe optimize: {message}", file=sys.stderr, flush=True)
+
+    if args.region is None and args.table is None:
+        say(
+            f"no --region or --table: the thesis's question, 35 N at the front of the neck "
+            f"(--table {THESIS_TABLE} --region {THESIS_REGION}, its Table 1 row 1.4)"
+        )
 
     if args.no_verify:
         return _run(args, spec, out, say, None)

@@ -70,8 +70,11 @@ CASES = [
     (["simulate", "static_push", *FAST, "--out", "full"], "--overwrite"),
     (["simulate", "static_push", *FAST, "--out", "/sys/hrisafe-run"], "--out"),
     # optimize
-    # With no options: ISO/TS 15066 permits no transient contact with its neck, the default.
-    (["optimize"], "no --region given, and the default one cannot be designed for: neck"),
+    # --table alone takes its neck: ISO/TS 15066 permits no transient contact with it.
+    (
+        ["optimize", "--table", "iso_ts_15066"],
+        "no --region given, and --table iso_ts_15066's neck cannot be designed for",
+    ),
     (["optimize", "--speed", "fast"], "--speed"),
     (["optimize", "--speed", "nan"], "--speed"),
     (["optimize", "--speed", "-0.1"], "--speed"),

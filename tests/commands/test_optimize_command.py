@@ -136,12 +136,20 @@ def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, named):
     assert not out.exists()
 
 
-def test_default_table_is_iso_ts_15066_and_aliases_are_accepted(tmp_path, capsys):
-    # One default table for every command: ISO/TS 15066, whose neck row (Table A.2 150 N) has
-    # no transient multiplier: the standard permits no transient contact with the neck, so the
-    # default request (which includes a collision) is refused as infeasible, naming why.
+def test_defaults_ask_the_thesis_question_and_a_named_region_uses_iso(tmp_path, capsys):
+    # Nothing named: the thesis's question, 35 N at the front of the neck (its Table 1, row 1.4).
+    out0 = tmp_path / "opt0"
+    assert main(["optimize", "--no-verify", "--json", "--out", str(out0)]) == 0
+    captured = capsys.readouterr()
+    record = json.loads(captured.out)
+    assert (record["region"], record["table"]) == ("neck_front_larynx", "thesis_table_1")
+    assert record["force_limit_N"] == 35.0
+    # A --table alone takes its neck. ISO/TS 15066's neck row (Table A.2 150 N) has no transient
+    # multiplier: the standard permits no transient contact with the neck, so the request
+    # (which includes a collision) is refused as infeasible, naming why.
     out = tmp_path / "opt"
-    assert main(["optimize", "--no-verify", "--json", "--out", str(out)]) == 2
+    argv = ["optimize", "--no-verify", "--json", "--table", "iso_ts_15066", "--out", str(out)]
+    assert main(argv) == 2
     err = capsys.readouterr().err
     assert "neck: iso_ts_15066 permits no transient contact" in err and not out.exists()
     # The thesis's name of a part selects the same row.

@@ -73,7 +73,6 @@ def test_sweep_overwrite_and_resume_keep_user_files(tmp_path, monkeypatch, capsy
 def test_optimize_overwrite_moves_the_earlier_design_aside(tmp_path):
     out = tmp_path / "opt"
     before = _user_folder(out, "design.json")
-    # The thesis's question: ISO/TS 15066's neck permits no collision, so the bare default exits 2.
     argv = ["optimize", "--no-verify", *THESIS_QUESTION, "--out", str(out), "--overwrite", "--json"]
     assert main(argv) == 0
     assert tree_digest(_aside(out)) == before
