@@ -86,6 +86,15 @@ def main(argv: list[str] | None = None) -> int:
     except HrisafeError as err:
         print(f"hrisafe {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+    except OSError as err:  # the system refused a file (disk full, permissions): one line
+        where = f" {err.filename!r}" if err.filename else ""
+        print(
+            f"hrisafe {args.command}: error: cannot write or read{where}: "
+            f"{err.strerror or _one_line(err)}; outputs are written atomically, so nothing "
+            "half-written was left",
+            file=sys.stderr,
+        )
+        return 2
     except KeyboardInterrupt:
         print(f"hrisafe {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -216,18 +216,27 @@ def atomic_folder(path: str | os.PathLike, *, overwrite: bool = False) -> Iterat
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    if path.is_dir() and not any(path.iterdir()):
-        path.rmdir()
-    elif path.exists() or path.is_symlink():
-        if not overwrite:
-            kept = _unused(path.with_name(f"{path.name}.new-{utc_stamp()}"))
-            os.replace(tmp, kept)
-            raise ConfigError(
-                f"{str(path)!r} was filled by someone else while this ran; the output is in "
-                f"{str(kept)!r}"
-            )
-        move_aside(path)
-    os.replace(tmp, path)
+    aside = None
+    try:
+        if path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        elif path.exists() or path.is_symlink():
+            if not overwrite:
+                kept = _unused(path.with_name(f"{path.name}.new-{utc_stamp()}"))
+                os.replace(tmp, kept)
+                raise ConfigError(
+                    f"{str(path)!r} was filled by someone else while this ran; the output is "
+                    f"in {str(kept)!r}"
+                )
+            aside = move_aside(path)
+        os.replace(tmp, path)
+    except OSError:
+        # The system refused the rename (a full disk, permissions): this call's temporary
+        # folder goes, and what this call moved aside comes back.
+        shutil.rmtree(tmp, ignore_errors=True)
+        if aside is not None and not (path.exists() or path.is_symlink()):
+            os.replace(aside, path)
+        raise
 
 
 def _umask() -> int:

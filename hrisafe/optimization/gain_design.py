@@ -312,7 +312,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
             f"stop threshold set to {threshold:.2f} N so that the clamping peak stays under "
             f"{problem.lim_clamp:g} N (the force overshoots the threshold by F_d plus the rise"
             f" during the {1e3 * cf.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
-            f" delay{_worst_overshoot(problem, K, v)})"
+            f" delay{_worst_overshoot(problem, K, B, M, v)})"
         )
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
@@ -378,13 +378,18 @@ def _other_axes_notes(lp, M: float, B: float, K: float) -> list[str]:
     return notes
 
 
-def _worst_overshoot(problem: DesignProblem, K: float, v: float) -> str:
+def _worst_overshoot(problem: DesignProblem, K: float, B: float, M: float, v: float) -> str:
+    """The note's robust part: the worst world's overshoot and the threshold's window, from the
+    false-stop floor the threshold was held above (at these gains' free-motion acceleration)."""
     if problem.robust is None:
         return ""
+    static = problem.stop_floor()
+    floor = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
     return (
         f", plus {problem.robust_overshoot(K, v):.2f} N in the worst world of "
         f"{problem.robust.set_name}: latency, bias and noise; window "
-        f"{problem.stop_floor():.2f} N (false-stop floor) to the threshold"
+        f"{floor:.2f} N (false-stop floor: {static:.2f} N at rest plus the unmodelled mass's "
+        f"{floor - static:.2f} N in motion) to the threshold"
     )
 
 

@@ -50,6 +50,32 @@ def test_simulate_default_folders_are_new_and_overwrite_moves_aside(tmp_path, mo
     assert (out / "summary.json").read_text() != "an earlier result\n"
 
 
+def test_a_full_disk_is_one_line_and_leaves_the_folder_as_it_was(tmp_path, monkeypatch, capsys):
+    # The system refuses the last rename of the run folder (as a full disk or a read-only
+    # mount would): exit 2, one line naming the file and the reason; the user's folder is back
+    # where it was, as it was (--overwrite moves it aside only for a finished output), and no
+    # temporary folder is left.
+    import errno
+    import os
+
+    out = tmp_path / "mine"
+    before = _user_folder(out, "summary.json")
+    real_replace = os.replace
+
+    def full_disk(src, dst, *args, **kwargs):
+        if Path(dst) == out and str(src).endswith(".tmp"):  # the output, not a move back
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
+        return real_replace(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "replace", full_disk)
+    argv = ["simulate", "static_push", "--set", "duration=0.05", "--out", str(out), "--overwrite"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "No space left on device" in err and str(out) in err
+    assert tree_digest(out) == before
+    assert [p.name for p in tmp_path.iterdir()] == ["mine"]
+
+
 def _sweep_runner(cfg) -> dict:
     return {"scenario": cfg.name, "stiffness_N_m": cfg.admittance.stiffness[1]}
 

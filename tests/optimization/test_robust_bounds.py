@@ -2,6 +2,7 @@
 a Drake run with biased and noisy torque sensors, and the nominal design's threshold."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -113,3 +114,11 @@ def test_robust_threshold_gives_up_the_worst_overshoot():
     assert drop == pytest.approx(expected, abs=0.05)
     assert robust.stop_threshold >= robust.robustness["floor_N"]
     assert robust.peak_force_clamping <= 35.0
+    # The note's window starts at the floor the threshold was held above: at rest plus the
+    # unmodelled mass in motion (the recorded floor_N), not the floor at rest alone.
+    (note,) = [n for n in robust.notes if "window" in n]
+    found = re.search(r"window ([\d.]+) N .*?: ([\d.]+) N .*?([\d.]+) N", note)
+    window, static, moving = (float(x) for x in found.groups())
+    assert window == pytest.approx(robust.robustness["floor_N"], abs=5e-3)
+    assert static == pytest.approx(robust.robustness["floor"], abs=5e-3)
+    assert window == pytest.approx(static + moving, abs=1.5e-2)
