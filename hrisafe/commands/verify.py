@@ -260,7 +260,7 @@ def _text(s: dict, path: Path) -> str:
         limit = "" if sc["limit_N"] is None else f" (limit {sc['limit_N']:.1f} N)"
         lines.append(
             f"  {name:<17} runs {sc['runs']:>4}  violations {sc['violations']:>3}  "
-            f"worst peak {peak}{limit}  worst world {sc['worst_sample']}  "
+            f"worst peak {peak}{limit}  worst world {sc['worst_sample'] or '-'}  "
             f"false stops {sc['false_stops']}  missed stops {sc['missed_stops']}"
         )
     lines.append(

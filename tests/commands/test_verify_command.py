@@ -220,3 +220,25 @@ def test_the_demo_layout_is_a_design_folder_verify_reads(demo_folder):
     evidence = design_evidence(folder)
     assert [e.name for e in evidence] == list(DESIGN_SCENARIOS)
     assert all(e.in_design and e.log is not None for e in evidence)
+
+
+def test_summary_text_has_no_python_none_for_a_scenario_without_contact(tmp_path):
+    # Free motion touches nobody: its worst peak and worst world read "-", as in the report.
+    from hrisafe.commands.verify import _text
+
+    free = {"runs": 3, "violations": 0, "worst_peak_body_force_N": None, "limit_N": None,
+            "worst_sample": None, "false_stops": 0, "missed_stops": 0}  # fmt: skip
+    clamp = {**free, "worst_peak_body_force_N": 33.1314, "limit_N": 35.0,
+             "worst_sample": "sensing.torque_bias=-0.2"}  # fmt: skip
+    scenarios = {"move_to_position": free, "clamping": clamp}
+    summary = {"uncertainty_set": "gen3_realistic", "seed": 0, "runs": 6, "samples": 1,
+               "corners": 2, "scenarios": scenarios, "violation_probability_bound": 0.99,
+               "confidence": 0.99, "violating_samples": 0,
+               "assessment": {"reason": "PASS"}}  # fmt: skip
+    lines = _text(summary, tmp_path / "campaign.json").splitlines()
+    free_line = next(line for line in lines if "move_to_position" in line)
+    assert "None" not in free_line
+    assert "worst peak -" in free_line and "worst world -" in free_line
+    clamp_line = next(line for line in lines if line.lstrip().startswith("clamping"))
+    assert "worst peak 33.131 N (limit 35.0 N)" in clamp_line
+    assert "worst world sensing.torque_bias=-0.2" in clamp_line
