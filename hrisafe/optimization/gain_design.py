@@ -298,6 +298,8 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
     K, B, M, v, threshold = best.stiffness, best.damping, best.mass, best.speed, best.threshold
     stats = best.stats
     loop = loop_for(problem, K, B, M, v, threshold)
+    # The false-stop floor the threshold was held above: at these gains' free-motion peak.
+    floor = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
     goal = cf.steady_error(lp.disturbance, K, lp.kp)
     lag = cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
     rho_free = max(abs(np.linalg.eigvals(lm.interaction_matrices(loop, 0.0)[0])))
@@ -312,7 +314,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
             f"stop threshold set to {threshold:.2f} N so that the clamping peak stays under "
             f"{problem.lim_clamp:g} N (the force overshoots the threshold by F_d plus the rise"
             f" during the {1e3 * cf.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection"
-            f" delay{_worst_overshoot(problem, K, B, M, v)})"
+            f" delay{_worst_overshoot(problem, K, v, floor)})"
         )
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
@@ -348,7 +350,7 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         spec=problem.spec,
         notes=notes,
         force_capacity=None if lp.force_capacity is None else list(lp.force_capacity),
-        robustness=_robustness(problem, K, B, M, v, threshold),
+        robustness=_robustness(problem, K, v, threshold, floor),
     )
 
 
@@ -378,13 +380,12 @@ def _other_axes_notes(lp, M: float, B: float, K: float) -> list[str]:
     return notes
 
 
-def _worst_overshoot(problem: DesignProblem, K: float, B: float, M: float, v: float) -> str:
-    """The note's robust part: the worst world's overshoot and the threshold's window, from the
-    false-stop floor the threshold was held above (at these gains' free-motion acceleration)."""
+def _worst_overshoot(problem: DesignProblem, K: float, v: float, floor: float) -> str:
+    """The note's robust part: the worst world's overshoot and the threshold's window, from
+    ``floor`` [N], the false-stop floor the threshold was held above."""
     if problem.robust is None:
         return ""
     static = problem.stop_floor()
-    floor = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
     return (
         f", plus {problem.robust_overshoot(K, v):.2f} N in the worst world of "
         f"{problem.robust.set_name}: latency, bias and noise; window "
@@ -393,12 +394,12 @@ def _worst_overshoot(problem: DesignProblem, K: float, B: float, M: float, v: fl
     )
 
 
-def _robustness(problem: DesignProblem, K, B, M, v, threshold) -> dict | None:
-    """The set's bounds and the stop threshold's window at the design's gains."""
+def _robustness(problem: DesignProblem, K, v, threshold, floor: float) -> dict | None:
+    """The set's bounds and the stop threshold's window [``floor``, ``threshold``] [N]."""
     if problem.robust is None:
         return None
     out = problem.robust.summary()
-    out["floor_N"] = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
+    out["floor_N"] = floor
     out["overshoot_N"] = problem.robust_overshoot(K, v)
     out["threshold_N"] = threshold
     return out
