@@ -338,13 +338,18 @@ def tool_tip_operational_mass(plant: MultibodyPlant, plant_context, gen3: Gen3, 
     """
     u = require_vector("direction", direction, 3)
     u = u / np.linalg.norm(u)
-    j_v = plant.CalcJacobianTranslationalVelocity(
+    w = tool_tip_jacobian(plant, plant_context, gen3).T @ u
+    return float(1.0 / (w @ np.linalg.solve(plant.CalcMassMatrix(plant_context), w)))
+
+
+def tool_tip_jacobian(plant: MultibodyPlant, plant_context, gen3: Gen3) -> np.ndarray:
+    """Translational Jacobian of the tool-tip sphere's centre in W [m/rad], 3 x 7 (w.r.t. the
+    joint velocities); what presses on a region is this point's motion."""
+    return plant.CalcJacobianTranslationalVelocity(
         plant_context,
         JacobianWrtVariable.kV,
         gen3.tool_tip_frame,
         np.zeros(3),
         plant.world_frame(),
         plant.world_frame(),
-    )  # [m/rad] 3x7
-    w = j_v.T @ u
-    return float(1.0 / (w @ np.linalg.solve(plant.CalcMassMatrix(plant_context), w)))
+    )

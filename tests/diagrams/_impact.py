@@ -1,9 +1,8 @@
 """Annex A inputs read off a simulated collision: shared by the collision tests."""
 
 import numpy as np
-from pydrake.multibody.tree import JacobianWrtVariable
 
-from hrisafe.diagrams.human import tool_tip_operational_mass
+from hrisafe.diagrams.human import tool_tip_jacobian, tool_tip_operational_mass
 from hrisafe.models.gen3 import make_gen3_plant
 
 
@@ -19,14 +18,7 @@ def first_impact(result, u=(0.0, -1.0, 0.0), window=100):
     ctx = plant.CreateDefaultContext()
     x = log["robot_state"][i0 - 1]
     plant.SetPositionsAndVelocities(ctx, x)
-    j_v = plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        gen3.tool_tip_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
+    j_v = tool_tip_jacobian(plant, ctx, gen3)
     speed = float(u @ j_v @ x[7:])
     mass = tool_tip_operational_mass(plant, ctx, gen3, u)
     return speed, mass, float(np.max(force[i0 : i0 + window]))

@@ -6,9 +6,9 @@ be the region's force (Newton's third law), at the angle from the approach direc
 
 import numpy as np
 import pytest
-from pydrake.multibody.tree import JacobianWrtVariable
 
 from hrisafe.config import load_scenario
+from hrisafe.diagrams.human import tool_tip_jacobian
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.diagrams.station import approach_direction
 from hrisafe.models.gen3 import make_gen3_plant
@@ -23,10 +23,7 @@ def _arm_side_force(log) -> np.ndarray:
     out = []
     for q, tau in zip(log["robot_state"][:, :7], log["contact_joint_torque"], strict=True):
         plant.SetPositions(ctx, q)
-        j_v = plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kV, arm.tool_tip_frame, np.zeros(3),
-            plant.world_frame(), plant.world_frame(),
-        )  # fmt: skip
+        j_v = tool_tip_jacobian(plant, ctx, arm)
         out.append(np.linalg.lstsq(j_v.T, tau, rcond=None)[0])  # tau = J_v^T F
     return np.array(out)
 

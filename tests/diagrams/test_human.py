@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import JointStiffnessController
 from pydrake.systems.framework import DiagramBuilder
@@ -26,6 +25,7 @@ from hrisafe.diagrams.human import (
     HumanRegionSpec,
     add_contact_force_output,
     add_human,
+    tool_tip_jacobian,
     tool_tip_operational_mass,
 )
 from hrisafe.errors import ParameterError, UnknownNameError
@@ -49,23 +49,11 @@ PRESS_KP = np.array([4000.0] * 4 + [1000.0] * 3)
 PRESS_KD = 0.5 * 2 * np.sqrt(PRESS_KP * 0.05)
 
 
-def _tip_jacobian(plant, arm, ctx):
-    """Translational Jacobian of the tool-tip centre in W [m/rad], 3x7."""
-    return plant.CalcJacobianTranslationalVelocity(
-        ctx,
-        JacobianWrtVariable.kV,
-        arm.tool_tip_frame,
-        np.zeros(3),
-        plant.world_frame(),
-        plant.world_frame(),
-    )
-
-
 def _press_reference(actuator, speed, t_end):
     """Desired joint positions moving the tool tip at ``speed`` [m/s] along U for ``t_end`` [s]
     (first order in the joints: the tip's speed is exact at the start)."""
     control_plant, arm0, ctx, _ = _tool_tip_at_home(actuator)
-    qdot = np.linalg.pinv(_tip_jacobian(control_plant, arm0, ctx)) @ (speed * U)  # [rad/s]
+    qdot = np.linalg.pinv(tool_tip_jacobian(control_plant, ctx, arm0)) @ (speed * U)  # [rad/s]
     return PiecewisePolynomial.FirstOrderHold(
         [0.0, t_end], np.column_stack([HOME_Q, HOME_Q + t_end * qdot])
     )
@@ -229,7 +217,7 @@ def test_collision_peak_follows_annex_a(speed, stiffness, mass):
     control_plant, arm0, ctx, _ = _tool_tip_at_home(actuator)
     m_r = tool_tip_operational_mass(control_plant, ctx, arm0, U)  # [kg]
     mu = 1.0 / (1.0 / mass + 1.0 / m_r)  # [kg] Annex A reduced mass
-    j_v = _tip_jacobian(control_plant, arm0, ctx)
+    j_v = tool_tip_jacobian(control_plant, ctx, arm0)
     mass_matrix = control_plant.CalcMassMatrix(ctx)
     # Dynamically consistent joint velocity: the motion an impulse along U would start; the tool
     # tip moves at `speed` along U.
