@@ -80,18 +80,18 @@ def add_push(builder: DiagramBuilder, station: Station):
     return push
 
 
-def stop_latch(force_limit: float | None, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
-    """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > force_limit]).
+def stop_latch(stop_threshold: float | None, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
+    """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > stop_threshold]).
 
     The same law as ``ContactSafetyMonitor``'s ``stop`` output (latched 0/1 the first tick the
-    force magnitude passes ``force_limit`` [N], served from discrete state), without a Python
-    callback on the 1 kHz loop. Input: the force (3) [N], and with ``force_limit`` None the
+    force magnitude passes ``stop_threshold`` [N], served from discrete state), without a Python
+    callback on the 1 kHz loop. Input: the force (3) [N], and with ``stop_threshold`` None the
     threshold [N] as a fourth entry (a scheduled threshold); output: stop (1).
     """
     stop = MakeVectorVariable(1, "stop")
-    scheduled_limit = force_limit is None
+    scheduled_limit = stop_threshold is None
     u = MakeVectorVariable(4 if scheduled_limit else 3, "u")  # [force [N]; threshold [N]]
-    limit2 = u[3] * u[3] if scheduled_limit else float(force_limit) ** 2  # [N^2]
+    limit2 = u[3] * u[3] if scheduled_limit else float(stop_threshold) ** 2  # [N^2]
     norm2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]  # [N^2]
     latch = symbolic_max(stop[0], if_then_else(norm2 > limit2, 1.0, 0.0))
     return SymbolicVectorSystem(
@@ -293,7 +293,7 @@ def _add_loop_kernel(
             gains=gains,
             estimator=estimator,
             admittance=inputs.admittance,
-            force_limit=cfg.safety.stop_threshold,
+            stop_threshold=cfg.safety.stop_threshold,
             stop_from_latch=inputs.obey_latch,
             time_step=TIME_STEP,
             initial_state=inputs.x0,
@@ -404,7 +404,7 @@ def wire_cartesian(
         monitor = builder.AddNamedSystem(
             "monitor_online",
             ContactSafetyMonitor(
-                force_limit=cfg.safety.stop_threshold,
+                stop_threshold=cfg.safety.stop_threshold,
                 region=region,
                 time_step=TIME_STEP,
                 threshold_input=inputs.scheduled is not None,

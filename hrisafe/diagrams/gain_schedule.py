@@ -174,12 +174,12 @@ def scheduled_parts(builder: DiagramBuilder, schedule: GainSchedule) -> Schedule
     the estimator's settings): the Python systems and the online monitor hold those constant
     (:class:`ParameterError` naming the entries otherwise)."""
     admittance = slice(LOOP_PARAMS.A.start, LOOP_PARAMS.D.stop)
-    threshold = LOOP_PARAMS.force_limit
+    threshold = LOOP_PARAMS.stop_threshold
     params = schedule.table.params
     differ = [
         name
         for name, entries in LOOP_PARAMS.slices.items()
-        if name not in ADM_PARAMS.fields + ("force_limit",)
+        if name not in ADM_PARAMS.fields + ("stop_threshold",)
         and np.any(params[:, entries] != params[0, entries])
     ]
     if differ:

@@ -38,10 +38,10 @@ _HOST_PEAK = BOOK_SIZE  # [N]
 _HOST_TYPE = BOOK_SIZE + 1
 
 
-def _region_limits(region, force_limit):
-    """(quasi-static limit [N], transient limit [N] or None) of ``region`` (None: force_limit)."""
+def _region_limits(region, stop_threshold):
+    """(quasi-static limit [N], transient limit [N] or None) of ``region`` (None: the threshold)."""
     if region is None:
-        return force_limit, force_limit
+        return stop_threshold, stop_threshold
     try:
         qs = region.quasi_static_force
         tr = region.transient_force
@@ -74,8 +74,8 @@ class ContactSafetyMonitor(LeafSystem):
     Ports (outputs served from discrete state, updated every ``time_step``):
         contact_force (3) [N]: force on the tool (its magnitude is what is judged).
         threshold (1) [N], only with ``threshold_input``: the stop threshold in force, read
-        every tick (a gain scheduler's); ``force_limit`` is then not the stop's.
-        stop (1): 0, latched to 1 the first tick |F| > ``force_limit`` (the thesis's 35 N stop,
+        every tick (a gain scheduler's); ``stop_threshold`` is then not the stop's.
+        stop (1): 0, latched to 1 the first tick |F| > ``stop_threshold`` (the thesis's 35 N stop,
         section 6.2.2).
         contact_type (1): 0 no contact; 1 in contact, transient (not, or not yet, quasi-static);
         2 the current episode has become quasi-static (stays 2 until the episode ends).
@@ -84,7 +84,7 @@ class ContactSafetyMonitor(LeafSystem):
         the first violation.
 
     What counts as a violation, with Q = quasi-static and T = transient limit of ``region``
-    (both ``force_limit`` when ``region`` is None; T None = transient contact not permitted):
+    (both ``stop_threshold`` when ``region`` is None; T None = transient contact not permitted):
 
     * ``limit_kind="auto"``: |F| above max(Q, T) at any tick (it breaks the limit of either
       kind); |F| > Q while the episode is quasi-static; an impact confirmed before the episode
@@ -96,7 +96,7 @@ class ContactSafetyMonitor(LeafSystem):
     * ``"transient"``: |F| > T at any tick in contact (any contact, if T is None).
 
     Args:
-        force_limit: stop threshold [N], > 0 (35 N: thesis Table 1 CSF of the neck front /
+        stop_threshold: stop threshold [N], > 0 (35 N: thesis Table 1 CSF of the neck front /
             larynx, the limit of its experiments).
         region: a ``hrisafe.models.body_regions.BodyRegion`` (any object with
             ``quasi_static_force`` [N] and ``transient_force`` [N] or None), or None.
@@ -111,7 +111,7 @@ class ContactSafetyMonitor(LeafSystem):
 
     def __init__(
         self,
-        force_limit: float = FORCE_LIMIT,
+        stop_threshold: float = FORCE_LIMIT,
         region=None,
         contact_threshold: float = 2.0,
         time_step: float = TIME_STEP,
@@ -122,7 +122,7 @@ class ContactSafetyMonitor(LeafSystem):
         threshold_input: bool = False,
     ):
         super().__init__()
-        self._force_limit = float(require_positive("force_limit", force_limit))
+        self._stop_threshold = float(require_positive("stop_threshold", stop_threshold))
         self._threshold, self._window, self._spread = check_classifier_parameters(
             contact_threshold, window, spread
         )
@@ -130,7 +130,7 @@ class ContactSafetyMonitor(LeafSystem):
         if limit_kind not in LIMIT_KINDS:
             raise UnknownNameError("limit kind", limit_kind, LIMIT_KINDS)
         self._limit_kind = limit_kind
-        self._qs_limit, self._tr_limit = _region_limits(region, self._force_limit)
+        self._qs_limit, self._tr_limit = _region_limits(region, self._stop_threshold)
         self._tr_permitted = self._tr_limit is not None
         tr = self._tr_limit if self._tr_permitted else -math.inf
         self._tr_value = tr  # [N]; -inf: every transient contact violates
@@ -190,7 +190,7 @@ class ContactSafetyMonitor(LeafSystem):
         in_contact = s[IN_CONTACT] > 0.5
         quasi = s[EP_QUASI] > 0.5
         # Outputs are written only when they change.
-        threshold = self._force_limit
+        threshold = self._stop_threshold
         if self._threshold_port is not None:
             threshold = self._threshold_port.Eval(context)[0]
         if f > threshold:

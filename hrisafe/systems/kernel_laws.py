@@ -104,9 +104,9 @@ def _layout_fields(layout: Layout) -> list[tuple[str, int]]:
 ADM_STATES, ADM_INPUTS = MATRIX_SHAPES["B"]
 ADM_OUTPUTS = MATRIX_SHAPES["C"][0]
 ADM_PARAMS = Layout(*((name, rows * cols) for name, (rows, cols) in MATRIX_SHAPES.items()))
-#: The stop latch: the force limit [N], and whether the PD obeys the latch (1) or the stop
+#: The stop latch: the stop threshold [N], and whether the PD obeys the latch (1) or the stop
 #: input (0).
-STOP_PARAMS = Layout(("force_limit", 1), ("internal_stop", 1))
+STOP_PARAMS = Layout(("stop_threshold", 1), ("internal_stop", 1))
 
 #: The fused loop: the measured state, the reference motion [p_d; v_d] the admittance filter
 #: tracks, the desired orientation, an external stop and the measured torque; the
@@ -265,7 +265,7 @@ def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> d
     C = ca.reshape(p["C"], ADM_OUTPUTS, ADM_STATES)
     D = ca.reshape(p["D"], ADM_OUTPUTS, ADM_INPUTS)
     y = C @ m["admittance"] + D @ adm_u  # the filter's output, the PD's desired motion
-    limit = p["force_limit"][0]
+    limit = p["stop_threshold"][0]
     tripped = ca.if_else(ca.dot(force, force) > limit * limit, 1.0, 0.0)
     stop = ca.if_else(p["internal_stop"][0] > 0.5, m["latch"], u["stop"])
     pd_u = {"x": u["x"], "p_d": y[0:3], "v_d": y[3:6], "quat": u["quat"], "stop": stop}

@@ -200,7 +200,7 @@ class CartesianLoop(Diagram):
         external_joint_torque (7), external_wrench (6), external_force (3): as the
             estimator's.
         stop (1): the stop latch, 1 from the tick after |external_force| first exceeded
-            ``force_limit`` (as ``stop_latch``).
+            ``stop_threshold`` (as ``stop_latch``).
         admittance_output (9): the filter's [p; v; a] [m; m/s; m/s^2] (C++ feedthrough).
 
     Args:
@@ -210,7 +210,7 @@ class CartesianLoop(Diagram):
         estimator: the estimator's settings; default :class:`EstimatorSettings`.
         admittance: the ``AdmittanceFilter`` whose discrete matrices and initial state the
             kernel runs; ``None``: the reference goes straight to the PD.
-        force_limit: the stop latch's force limit [N]; default inf (never trips).
+        stop_threshold: the stop latch's threshold [N]; default inf (never trips).
         stop_from_latch: the PD obeys the latch instead of the ``stop`` input.
         time_step: update period [s].
         initial_state: robot state (14) the states start from; default HOME_Q at rest.
@@ -226,7 +226,7 @@ class CartesianLoop(Diagram):
         gains: pd_law.PdGains | None = None,
         estimator: EstimatorSettings | None = None,
         admittance=None,
-        force_limit: float = np.inf,
+        stop_threshold: float = np.inf,
         stop_from_latch: bool = False,
         time_step: float = TIME_STEP,
         initial_state=None,
@@ -237,11 +237,11 @@ class CartesianLoop(Diagram):
         gains = pd_law.PdGains.resolve() if gains is None else gains
         estimator = EstimatorSettings() if estimator is None else estimator
         dt = float(require_positive("time_step", time_step))
-        limit = float(force_limit)
-        if not limit > 0.0:  # inf allowed: a latch that never trips
-            raise ParameterError(f"force_limit must be > 0 [N]; got {force_limit!r}")
+        threshold = float(stop_threshold)
+        if not threshold > 0.0:  # inf allowed: a latch that never trips
+            raise ParameterError(f"stop_threshold must be > 0 [N]; got {stop_threshold!r}")
         A, B, C, D, z0 = _admittance_matrices(admittance)
-        params = loop_parameters(actuator, gains, estimator, admittance, limit, stop_from_latch, dt)
+        params = loop_parameters(actuator, gains, estimator, admittance, threshold, stop_from_latch, dt)
         memory0 = initial_memory(actuator, gains, initial_state)
         memory0[LOOP_MEMORY.admittance] = z0
         kernel = KernelSystem(
@@ -308,12 +308,12 @@ def loop_parameters(
     gains: pd_law.PdGains,
     estimator: EstimatorSettings,
     admittance,
-    force_limit: float,
+    stop_threshold: float,
     stop_from_latch: bool,
     time_step: float,
 ) -> np.ndarray:
     """The kernel's p: the PD's gains, the estimator's settings, the admittance's discrete
-    matrices (A, B, C, D) and the stop latch's force limit [N] (arguments as
+    matrices (A, B, C, D) and the stop latch's threshold [N] (arguments as
     :class:`CartesianLoop`'s)."""
     A, B, C, D, _ = _admittance_matrices(admittance)
     return np.concatenate(
@@ -321,7 +321,7 @@ def loop_parameters(
             gains.vector(),
             estimator.vector(actuator, time_step),
             flatten_matrices(A, B, C, D),
-            [float(force_limit), 1.0 if stop_from_latch else 0.0],
+            [float(stop_threshold), 1.0 if stop_from_latch else 0.0],
         ]
     )
 

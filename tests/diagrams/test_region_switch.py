@@ -79,7 +79,7 @@ def test_python_systems_take_only_the_matrices_and_the_threshold():
     elsewhere (here a PD gain) are refused by name instead of running the first set's."""
     rows = np.zeros((2, LOOP_PARAMS.size))
     rows[1, LOOP_PARAMS.A] = 1.0  # the admittance's matrices and the threshold may differ
-    rows[1, LOOP_PARAMS.force_limit] = 50.0  # [N]
+    rows[1, LOOP_PARAMS.stop_threshold] = 50.0  # [N]
 
     def parts(params):
         builder = DiagramBuilder()

@@ -50,20 +50,20 @@ def monitor_run(monitor, f, direction=(0.0, 1.0, 0.0)):
 
 def test_single_tick_above_the_limit_latches_stop():
     t, f = signal(0.6, (0.1, 0.1 + H, 35.5))  # one sample of 35.5 N at t = 0.1 s
-    out = monitor_run(ContactSafetyMonitor(force_limit=35.0), f, direction=(1.0, -2.0, 0.5))
+    out = monitor_run(ContactSafetyMonitor(stop_threshold=35.0), f, direction=(1.0, -2.0, 0.5))
     k = int(round(0.1 / H))
     np.testing.assert_array_equal(out["stop"][:k], 0.0)
     np.testing.assert_array_equal(out["stop"][k:], 1.0)
     # Exactly at the limit is not above it.
     _, f35 = signal(0.3, (0.1, 0.2, 35.0))
-    assert monitor_run(ContactSafetyMonitor(force_limit=35.0), f35)["stop"].max() == 0.0
+    assert monitor_run(ContactSafetyMonitor(stop_threshold=35.0), f35)["stop"].max() == 0.0
 
 
 def test_scheduled_threshold_input_is_the_stop_threshold():
     """With ``threshold_input`` the stop compares |F| with the input's threshold at each tick:
     a steady 20 N under a 30 N threshold (the constructor's 5 N ignored) latches the tick the
     threshold drops to 19.5 N, and stays latched when it rises again."""
-    monitor = ContactSafetyMonitor(force_limit=5.0, threshold_input=True)
+    monitor = ContactSafetyMonitor(stop_threshold=5.0, threshold_input=True)
     ctx = monitor.CreateDefaultContext()
     sim = Simulator(monitor, ctx)
     threshold = np.where((np.arange(300) >= 120) & (np.arange(300) < 150), 19.5, 30.0)  # [N]
@@ -75,7 +75,7 @@ def test_scheduled_threshold_input_is_the_stop_threshold():
         stop.append(monitor.get_stop_output_port().Eval(ctx)[0])
     np.testing.assert_array_equal(stop[:120], 0.0)
     np.testing.assert_array_equal(stop[120:], 1.0)
-    assert ContactSafetyMonitor(force_limit=5.0).num_input_ports() == 1  # no input unasked
+    assert ContactSafetyMonitor(stop_threshold=5.0).num_input_ports() == 1  # no input unasked
 
 
 def test_plateau_of_36_newtons_held_one_second_is_quasi_static():
@@ -143,7 +143,7 @@ def test_forces_below_the_contact_threshold_are_no_contact():
 
 def test_peak_force_is_the_running_maximum():
     t, f = signal(1.0, (0.1, 0.2, 10.0), (0.3, 0.4, 30.0), (0.5, 0.6, 20.0))
-    out = monitor_run(ContactSafetyMonitor(force_limit=100.0), f)
+    out = monitor_run(ContactSafetyMonitor(stop_threshold=100.0), f)
     assert out["peak"][150] == 10.0 and out["peak"][350] == 30.0
     np.testing.assert_array_equal(out["peak"][300:], 30.0)
     episodes = classify_contact(t, f)
@@ -167,7 +167,7 @@ def test_peak_force_is_the_running_maximum():
 )
 def test_within_limit_against_region_limits(region, pieces, within):
     _, f = signal(1.5, *pieces)
-    out = monitor_run(ContactSafetyMonitor(force_limit=1000.0, region=region), f)
+    out = monitor_run(ContactSafetyMonitor(stop_threshold=1000.0, region=region), f)
     assert out["within"][-1] == within
     if within == 0.0:  # latched: once 0, stays 0
         first = int(np.argmax(out["within"] == 0.0))
@@ -176,7 +176,7 @@ def test_within_limit_against_region_limits(region, pieces, within):
 
 def test_clamping_over_the_limit_is_flagged_once_quasi_static():
     _, f = signal(1.2, (0.1, 1.1, 150.0))  # chest: 150 N is a legal transient, an illegal clamp
-    out = monitor_run(ContactSafetyMonitor(force_limit=1000.0, region=CHEST), f)
+    out = monitor_run(ContactSafetyMonitor(stop_threshold=1000.0, region=CHEST), f)
     np.testing.assert_array_equal(out["within"][:601], 1.0)
     np.testing.assert_array_equal(out["within"][601:], 0.0)
 
@@ -186,8 +186,8 @@ def test_region_from_the_iso_table_and_the_fixed_limit_kinds():
     assert ContactSafetyMonitor(region=chest).limits == (140.0, 280.0)
     _, spike = signal(0.5, (0.1, 0.15, 200.0))
     _, clamp = signal(1.5, (0.1, 1.1, 150.0))
-    qs_only = ContactSafetyMonitor(force_limit=1000.0, region=chest, limit_kind="quasi_static")
-    tr_only = ContactSafetyMonitor(force_limit=1000.0, region=chest, limit_kind="transient")
+    qs_only = ContactSafetyMonitor(stop_threshold=1000.0, region=chest, limit_kind="quasi_static")
+    tr_only = ContactSafetyMonitor(stop_threshold=1000.0, region=chest, limit_kind="transient")
     assert monitor_run(qs_only, spike)["within"][-1] == 0.0  # 200 > 140
     assert monitor_run(tr_only, clamp)["within"][-1] == 1.0  # 150 <= 280
     face_tr = ContactSafetyMonitor(region=FACE, limit_kind="transient")
@@ -218,8 +218,8 @@ def test_online_and_offline_classification_agree():
 @pytest.mark.parametrize(
     ("kwargs", "words"),
     [
-        (dict(force_limit=0.0), ["force_limit", "> 0"]),
-        (dict(force_limit=math.nan), ["force_limit", "finite"]),
+        (dict(stop_threshold=0.0), ["stop_threshold", "> 0"]),
+        (dict(stop_threshold=math.nan), ["stop_threshold", "finite"]),
         (dict(contact_threshold=-1.0), ["contact_threshold", ">= 0", "-1"]),
         (dict(window=0.0), ["window", "> 0"]),
         (dict(spread=-5.0), ["spread", "> 0", "-5"]),
@@ -320,7 +320,7 @@ def test_slow_ramp_online_with_the_band_longer_than_the_buffer():
     # 2 N/s from t = 0.1 s: in contact from the first sample above 2 N (t = 1.101 s); a 5 N band
     # lasts 2.5 s, longer than the one-window ring buffer, so quasi-static 0.5 s after onset.
     _, f = signal(4.0, (0.1, 4.0, lambda t: 2.0 * (t - 0.1)))
-    out = monitor_run(ContactSafetyMonitor(force_limit=100.0), f)
+    out = monitor_run(ContactSafetyMonitor(stop_threshold=100.0), f)
     on = int(np.argmax(out["type"] > 0))
     assert on == 1101
     assert int(np.argmax(out["type"] == 2.0)) == on + 501
