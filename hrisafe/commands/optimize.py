@@ -57,9 +57,9 @@ import time
 from pathlib import Path
 
 from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.defaults import SPEED
 from hrisafe.io import atomic_folder
 from hrisafe.models import body_regions
-from hrisafe.thesis.constants import SPEED
 
 #: The question asked with neither --region nor --table: the thesis's, 35 N at the front of
 #: the neck (its Table 1, row 1.4; section 6.2).
@@ -186,9 +186,9 @@ def design_spec(args: argparse.Namespace):
 def check_task_arguments(args: argparse.Namespace) -> None:
     """--law, --speed and --force-limit (the task every design of the command shares)."""
     from hrisafe.config import MAX_TOOL_SPEED
+    from hrisafe.defaults import ADMITTANCE_LAWS
     from hrisafe.errors import UnknownNameError, require_in_range, require_positive
     from hrisafe.optimization.design_spec import SPEED_BOUNDS
-    from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
     if args.law not in ADMITTANCE_LAWS:
         raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)

@@ -58,7 +58,7 @@ from hrisafe.config.sections import (
     ScenarioConfig,
     TrajectoryConfig,
 )
-from hrisafe.thesis.constants import TIME_STEP  # the arm's 1 kHz period, as before the split
+from hrisafe.defaults import TIME_STEP
 
 __all__ = [
     "CONTACT_MODELS",

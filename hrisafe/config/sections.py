@@ -17,6 +17,19 @@ import math
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
+from hrisafe.defaults import (
+    ADMITTANCE_LAWS,
+    DAMPING,
+    FORCE_LIMIT,
+    KP_ORIENTATION,
+    KP_POSITION,
+    SPEED,
+    STIFFNESS,
+    THESIS_P_DESIRED,
+    THESIS_P_HOME,
+    TIME_STEP,
+    VIRTUAL_MASS,
+)
 from hrisafe.errors import (
     ParameterError,
     UnknownNameError,
@@ -34,19 +47,6 @@ from hrisafe.models.perception import GainScheduleConfig, PerceptionConfig, chec
 from hrisafe.models.reaction import ReactionConfig
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
-from hrisafe.thesis.constants import (
-    ADMITTANCE_LAWS,
-    DAMPING,
-    FORCE_LIMIT,
-    KP_ORIENTATION,
-    KP_POSITION,
-    SPEED,
-    STIFFNESS,
-    THESIS_P_DESIRED,
-    THESIS_P_HOME,
-    TIME_STEP,
-    VIRTUAL_MASS,
-)
 
 #: Centre of joint 2 (the shoulder) in the base frame at any configuration [m]: joint_1 z
 #: 0.15643 + joint_2 0.12838 (GEN3_URDF_V12). Reach (902 mm) is measured from here.

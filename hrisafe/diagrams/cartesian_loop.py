@@ -25,6 +25,7 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.config import ScenarioConfig
+from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.gain_schedule import (
     GainSchedule,
     ScheduledParts,
@@ -51,7 +52,6 @@ from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
 from hrisafe.systems.human_push import HumanPush
 from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings, loop_parameters
 from hrisafe.systems.trajectories import cartesian_line
-from hrisafe.thesis.constants import TIME_STEP
 
 
 def add_push(builder: DiagramBuilder, station: Station):

@@ -21,13 +21,13 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Demultiplexer
 
 from hrisafe.config import AdmittanceConfig, ScenarioConfig
+from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import Station, log_signal
 from hrisafe.errors import ParameterError
 from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.gain_scheduler import GainScheduler
 from hrisafe.systems.kernel_laws import ADM_PARAMS, LOOP_PARAMS
 from hrisafe.systems.region_perception import RegionPerception
-from hrisafe.thesis.constants import TIME_STEP
 
 #: Stop threshold of a protective-stop gain set [N]: any estimated force latches the stop.
 PROTECTIVE_STOP_THRESHOLD = 0.0

@@ -18,6 +18,7 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import (
     Station,
     log_signal,
@@ -29,7 +30,6 @@ from hrisafe.diagrams.station_parts import (
 from hrisafe.models.gen3 import NUM_JOINTS, make_gen3_plant
 from hrisafe.systems.joint_admittance_controller import JointAdmittanceController
 from hrisafe.systems.robot_sample import RobotSampler
-from hrisafe.thesis.constants import TIME_STEP
 
 #: Joint task: gains of Drake's JointStiffnessController [N m/rad] and [N m s/rad].
 #: ASSUMPTION: a stiff joint-space position loop (the thesis's "high-gain position controller"

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Multiplexer
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import Station, log_signal
 from hrisafe.systems.link_reaction import NullSpaceYield, any_stop, residual_latch
-from hrisafe.thesis.constants import TIME_STEP
 
 
 @dataclass

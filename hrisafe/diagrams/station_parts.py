@@ -21,6 +21,7 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.config import ScenarioConfig
+from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.human import Human
 from hrisafe.diagrams.placement import DEFAULT_APPROACH
 from hrisafe.diagrams.sensing import (
@@ -34,7 +35,6 @@ from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import NUM_JOINTS, Gen3
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
 from hrisafe.systems.robot_sample import SAMPLE
-from hrisafe.thesis.constants import TIME_STEP
 
 
 @dataclass(frozen=True)

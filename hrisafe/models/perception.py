@@ -14,6 +14,7 @@ Pure data, two sections of a scenario:
 
 import dataclasses as dc
 
+from hrisafe.defaults import ADMITTANCE_LAWS
 from hrisafe.errors import (
     ConfigError,
     UnknownNameError,
@@ -24,7 +25,6 @@ from hrisafe.errors import (
     require_vector,
 )
 from hrisafe.models.body_regions import canonical_name
-from hrisafe.thesis.constants import ADMITTANCE_LAWS
 
 #: Actions of a scheduled region: its own gains, or a protective stop (no contact admitted).
 SCHEDULE_ACTIONS = ("own_gains", "protective_stop")

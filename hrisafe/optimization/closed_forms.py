@@ -19,7 +19,7 @@
 
 from __future__ import annotations
 
-from hrisafe.thesis.constants import KP_POSITION, TIME_STEP
+from hrisafe.defaults import KP_POSITION, TIME_STEP
 
 #: Generalised-momentum observer bandwidth [1/s] (hrisafe.config.EstimatorConfig.gain).
 ESTIMATOR_GAIN = 200.0

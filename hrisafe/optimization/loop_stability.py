@@ -36,12 +36,12 @@ import math
 
 import numpy as np
 
+from hrisafe.defaults import KP_POSITION, TIME_STEP
 from hrisafe.errors import require_in_range, require_positive
 from hrisafe.models.gen3 import ActuatorModel
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
 from hrisafe.optimization.reduced_model import KD_POSITION
-from hrisafe.thesis.constants import KP_POSITION, TIME_STEP
 
 #: Stated stability margin: every oscillating or alternating mode inside 1 - DECAY_MARGIN
 #: per tick (its amplitude time constant under dt / DECAY_MARGIN = 10 s at 1 kHz); slow real

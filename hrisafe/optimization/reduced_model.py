@@ -55,6 +55,15 @@ import math
 import casadi as ca
 import numpy as np
 
+from hrisafe.defaults import (
+    ADMITTANCE_LAWS,
+    FORCE_LIMIT,
+    KD_POSITION_FACTOR,
+    KP_POSITION,
+    SPEED,
+    TIME_STEP,
+    VIRTUAL_MASS,
+)
 from hrisafe.errors import (
     ParameterError,
     UnknownNameError,
@@ -65,15 +74,6 @@ from hrisafe.errors import (
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN, clamping_force
 from hrisafe.systems.admittance_filter import axis_law
-from hrisafe.thesis.constants import (
-    ADMITTANCE_LAWS,
-    FORCE_LIMIT,
-    KD_POSITION_FACTOR,
-    KP_POSITION,
-    SPEED,
-    TIME_STEP,
-    VIRTUAL_MASS,
-)
 
 #: Inner Cartesian PD damping (the thesis, eq. 5.9: kd = 1.6 sqrt(kp)).
 KD_POSITION = KD_POSITION_FACTOR * math.sqrt(KP_POSITION)  # [N s/m] = 67.88

@@ -36,12 +36,12 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from hrisafe.analysis.uncertainty import UncertaintySet, load_uncertainty
+from hrisafe.defaults import THESIS_P_DESIRED, THESIS_P_HOME
 from hrisafe.diagrams.ik import solve_flange_position
 from hrisafe.errors import require_positive
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.systems.external_wrench_estimator import DLS_DAMPING
-from hrisafe.thesis.constants import THESIS_P_DESIRED, THESIS_P_HOME
 
 #: Standard gravity [m/s^2] (ISO 80000-3).
 GRAVITY = 9.80665

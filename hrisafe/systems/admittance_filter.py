@@ -60,13 +60,13 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
+from hrisafe.defaults import ADMITTANCE_LAWS, TIME_STEP
 from hrisafe.errors import (
     ParameterError,
     UnknownNameError,
     require_positive,
     require_vector,
 )
-from hrisafe.thesis.constants import ADMITTANCE_LAWS, TIME_STEP
 
 _NUM_AXES = 3
 

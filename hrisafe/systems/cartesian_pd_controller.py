@@ -82,6 +82,13 @@ from pydrake.math import RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 from scipy.linalg.lapack import dposv
 
+from hrisafe.defaults import (
+    KD_ORIENTATION_FACTOR,
+    KD_POSITION_FACTOR,
+    KP_ORIENTATION,
+    KP_POSITION,
+    TIME_STEP,
+)
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, NUM_JOINTS
 from hrisafe.systems.robot_sample import (
@@ -89,13 +96,6 @@ from hrisafe.systems.robot_sample import (
     fill_robot_sample,
     initial_robot_sample,
     robot_only_plant,
-)
-from hrisafe.thesis.constants import (
-    KD_ORIENTATION_FACTOR,
-    KD_POSITION_FACTOR,
-    KP_ORIENTATION,
-    KP_POSITION,
-    TIME_STEP,
 )
 
 #: Damping lambda [m] of the damped-least-squares pseudo-inverse in the null-space projector.

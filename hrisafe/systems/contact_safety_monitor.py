@@ -14,6 +14,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import Context, LeafSystem
 
+from hrisafe.defaults import FORCE_LIMIT, TIME_STEP
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive
 from hrisafe.models.contact_classification import (  # noqa: F401 (classify_contact re-exported)
     BOOK_SIZE,
@@ -28,7 +29,6 @@ from hrisafe.models.contact_classification import (  # noqa: F401 (classify_cont
     classify_step,
     initial_bookkeeping,
 )
-from hrisafe.thesis.constants import FORCE_LIMIT, TIME_STEP
 
 #: Ways ``within_limit`` picks the limit a force is compared with.
 LIMIT_KINDS = ("auto", "quasi_static", "transient")

@@ -92,10 +92,10 @@ from pydrake.systems.primitives import (
 )
 from scipy.linalg.lapack import dposv
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems.robot_sample import SAMPLE, fill_robot_sample, initial_robot_state
-from hrisafe.thesis.constants import TIME_STEP
 
 #: Damping lambda of the least-squares map from joint torques to the wrench. ASSUMPTION: small
 #: next to the smallest singular value of J_WE (0.16 at HOME_Q): relative bias ~ lambda^2 /

@@ -33,8 +33,8 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import UnknownNameError, require_positive, require_vector
-from hrisafe.thesis.constants import TIME_STEP
 
 PROFILES = ("none", "impulse", "constant", "hold_release")
 

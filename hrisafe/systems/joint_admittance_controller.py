@@ -40,10 +40,10 @@ import math
 import numpy as np
 from pydrake.systems.framework import Context, LeafSystem
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS
 from hrisafe.systems.admittance_filter import discrete_spectral_radius
-from hrisafe.thesis.constants import TIME_STEP
 
 
 class JointAdmittanceController(LeafSystem):

@@ -26,10 +26,10 @@ from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import SymbolicVectorSystem
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import require_positive, require_vector
 from hrisafe.models.gen3 import EFFORT_LIMITS, NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems.cartesian_pd_controller import DLS_DAMPING
-from hrisafe.thesis.constants import TIME_STEP
 
 #: Largest yield torque, as a fraction of each actuator's peak torque [-]. ASSUMPTION: a
 #: quarter, so the yield never takes the torque the task and gravity need.

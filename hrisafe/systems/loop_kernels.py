@@ -32,6 +32,7 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.codegen import CompiledKernel, compile_kernel
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems import cartesian_pd_controller as pd_law
@@ -46,7 +47,6 @@ from hrisafe.systems.kernel_laws import (
     loop_kernel_function,
 )
 from hrisafe.systems.robot_sample import SAMPLE
-from hrisafe.thesis.constants import TIME_STEP
 
 _N = NUM_JOINTS
 
@@ -241,7 +241,9 @@ class CartesianLoop(Diagram):
         if not threshold > 0.0:  # inf allowed: a latch that never trips
             raise ParameterError(f"stop_threshold must be > 0 [N]; got {stop_threshold!r}")
         A, B, C, D, z0 = _admittance_matrices(admittance)
-        params = loop_parameters(actuator, gains, estimator, admittance, threshold, stop_from_latch, dt)
+        params = loop_parameters(
+            actuator, gains, estimator, admittance, threshold, stop_from_latch, dt
+        )
         memory0 = initial_memory(actuator, gains, initial_state)
         memory0[LOOP_MEMORY.admittance] = z0
         kernel = KernelSystem(

@@ -41,9 +41,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
-from hrisafe.thesis.constants import TIME_STEP
 
 
 class RobotSampleLayout:

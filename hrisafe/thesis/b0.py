@@ -3,8 +3,8 @@ undamped reference swings, beside its closed-form amplitude."""
 
 from __future__ import annotations
 
+from hrisafe.defaults import VIRTUAL_MASS
 from hrisafe.thesis import metrics as tm
-from hrisafe.thesis.constants import VIRTUAL_MASS
 from hrisafe.thesis.prose import mm, templates
 from hrisafe.thesis.release import ReleaseExperiment, ReleaseParts, analyse_release, release_class
 from hrisafe.thesis.results import Comparison, Context, ExperimentReport, value

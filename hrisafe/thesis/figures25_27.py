@@ -5,15 +5,10 @@ from __future__ import annotations
 
 import math
 
+from hrisafe.defaults import KD_ORIENTATION_FACTOR, KD_POSITION_FACTOR, KP_ORIENTATION
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
-from hrisafe.thesis.constants import (
-    KD_ORIENTATION_FACTOR,
-    KD_POSITION_FACTOR,
-    KP_ORIENTATION,
-    THESIS_FIGURE_KP,
-    THESIS_TABLE_7,
-)
+from hrisafe.thesis.constants import THESIS_FIGURE_KP, THESIS_TABLE_7
 from hrisafe.thesis.prose import mm, templates
 from hrisafe.thesis.results import Comparison, Context, ExperimentReport, value
 from hrisafe.thesis.setup import Family, Plan, family, move_overrides

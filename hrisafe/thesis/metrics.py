@@ -30,11 +30,11 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
+from hrisafe.defaults import FORCE_LIMIT
 from hrisafe.errors import ParameterError, require_positive
 from hrisafe.thesis.constants import (
     FOLLOW_BAD,
     FOLLOW_GOOD,
-    FORCE_LIMIT,
     GRAVITY_OK,
     GRAVITY_SAG,
     OSCILLATION,

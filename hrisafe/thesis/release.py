@@ -11,8 +11,8 @@ from __future__ import annotations
 import dataclasses as dc
 from collections.abc import Callable
 
+from hrisafe.defaults import THESIS_P_HOME
 from hrisafe.thesis import plots as tp
-from hrisafe.thesis.constants import THESIS_P_HOME
 from hrisafe.thesis.metrics import classify_release
 from hrisafe.thesis.results import (
     CHECK_RELATIVE,

@@ -13,12 +13,7 @@ import math
 
 import numpy as np
 
-from hrisafe.diagrams.ik import flange_pose, solve_flange_position
-from hrisafe.errors import ParameterError
-from hrisafe.models.body_regions import load_region
-from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
-from hrisafe.thesis import metrics as tm
-from hrisafe.thesis.constants import (
+from hrisafe.defaults import (
     FORCE_LIMIT,
     KP_ORIENTATION,
     KP_POSITION,
@@ -27,6 +22,11 @@ from hrisafe.thesis.constants import (
     THESIS_P_HOME,
     VIRTUAL_MASS,
 )
+from hrisafe.diagrams.ik import flange_pose, solve_flange_position
+from hrisafe.errors import ParameterError
+from hrisafe.models.body_regions import load_region
+from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
+from hrisafe.thesis import metrics as tm
 
 #: Base scenario of every family; every value that matters is overridden (module docstring).
 BASE_SCENARIO = "move_to_position"

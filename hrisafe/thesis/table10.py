@@ -6,16 +6,14 @@ from __future__ import annotations
 
 import math
 
+from hrisafe.defaults import SPEED, THESIS_P_HOME, VIRTUAL_MASS
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
 from hrisafe.thesis import table10_clamping as clamping
 from hrisafe.thesis.constants import (
-    SPEED,
     THESIS_ANALYTIC_K,
-    THESIS_P_HOME,
     THESIS_TABLE_10,
     THESIS_TABLE_10_DAMPING,
-    VIRTUAL_MASS,
     Table10Row,
 )
 from hrisafe.thesis.prose import mm, newton, templates

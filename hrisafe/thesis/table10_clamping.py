@@ -4,15 +4,10 @@ series springs and the arm's push capacity, and what the thesis's printed forces
 
 from __future__ import annotations
 
+from hrisafe.defaults import KP_POSITION, THESIS_P_DESIRED
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
-from hrisafe.thesis.constants import (
-    KP_POSITION,
-    THESIS_P_DESIRED,
-    THESIS_TABLE_10,
-    THESIS_TABLE_10_DAMPING,
-    Table10Row,
-)
+from hrisafe.thesis.constants import THESIS_TABLE_10, THESIS_TABLE_10_DAMPING, Table10Row
 from hrisafe.thesis.prose import templates
 from hrisafe.thesis.results import (
     CHECK_RELATIVE,

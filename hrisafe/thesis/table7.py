@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import math
 
+from hrisafe.defaults import SPEED
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
-from hrisafe.thesis.constants import SPEED, THESIS_TABLE_7, Table7Row
+from hrisafe.thesis.constants import THESIS_TABLE_7, Table7Row
 from hrisafe.thesis.prose import mm, templates
 from hrisafe.thesis.results import (
     Comparison,

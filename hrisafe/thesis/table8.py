@@ -3,9 +3,10 @@ tool into a person's hand, beside three springs in series and the arm's push cap
 
 from __future__ import annotations
 
+from hrisafe.defaults import KP_POSITION
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
-from hrisafe.thesis.constants import KP_POSITION, THESIS_TABLE_8, THESIS_TABLE_8_DAMPING
+from hrisafe.thesis.constants import THESIS_TABLE_8, THESIS_TABLE_8_DAMPING
 from hrisafe.thesis.prose import newton, templates
 from hrisafe.thesis.results import (
     CHECK_RELATIVE,

@@ -4,16 +4,11 @@ model's closed forms give."""
 
 from __future__ import annotations
 
+from hrisafe.defaults import KP_POSITION, SPEED, VIRTUAL_MASS
 from hrisafe.thesis import b0, k0, table8
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
-from hrisafe.thesis.constants import (
-    KP_POSITION,
-    SPEED,
-    THESIS_TABLE_8,
-    THESIS_TABLE_8_DAMPING,
-    VIRTUAL_MASS,
-)
+from hrisafe.thesis.constants import THESIS_TABLE_8, THESIS_TABLE_8_DAMPING
 from hrisafe.thesis.prose import templates
 from hrisafe.thesis.release import release_class
 from hrisafe.thesis.results import (

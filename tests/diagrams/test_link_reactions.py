@@ -6,9 +6,9 @@ import pytest
 from hrisafe import codegen
 from hrisafe.analysis.link_reactions import compare_reactions
 from hrisafe.config import load_scenario
+from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.simulate import run_scenario, simulate_station, summarize
 from hrisafe.diagrams.station import build_station
-from hrisafe.thesis.constants import TIME_STEP
 
 #: The default design's admittance (docs/design.md) and the tool stop off: the link alone.
 STIFF = ["admittance.stiffness=3955.4", "admittance.damping=124.52", "safety.stop=false"]

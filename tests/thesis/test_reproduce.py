@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
+from hrisafe.defaults import VIRTUAL_MASS
 from hrisafe.systems.admittance_filter import admittance_matrices
 from hrisafe.thesis import b0, k0, table8
 from hrisafe.thesis import metrics as rm
-from hrisafe.thesis.constants import VIRTUAL_MASS
 from hrisafe.thesis.runner import experiment_names, reproduce
 from hrisafe.thesis.setup import PUSH_FORCE, make_plan
 

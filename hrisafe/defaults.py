@@ -1,0 +1,38 @@
+"""Package-wide defaults: the loop period, the task, the PD gains, the admittance and the stop.
+
+Each value cites where it comes from (most from the thesis, whose reproduction lives in
+:mod:`hrisafe.thesis`). This module imports nothing from hrisafe, so every layer may import it.
+"""
+
+from __future__ import annotations
+
+# The set-up every experiment shares
+
+#: Period of the arm's low-level loop and of the discrete plant [s]: the thesis, section 5.1
+#: ("low-level ... at a frequency of 1000 Hz") and Table 2 ("real-time 1 kHz control").
+TIME_STEP = 1e-3
+#: Start and end of the move to position [m], world frame: the thesis, section 6.2.
+THESIS_P_HOME = (0.447, 0.003, 0.431)
+THESIS_P_DESIRED = (0.447, -0.251, 0.431)
+#: Speed of the move to position [m/s]: the thesis, section 6.2 ("v_desired = 3 cm/sec").
+SPEED = 0.03
+#: Cartesian PD stiffness kept through chapter 6: the thesis, chapter 6 (k_pPos, k_pOri).
+KP_POSITION = 1800.0  # [N/m]
+KP_ORIENTATION = 200.0  # [N m/rad]
+#: Cartesian PD damping as a multiple of sqrt(stiffness): the thesis, eqs. 5.9 and 5.10
+#: (k_DPos = 1.6 sqrt(k_PPos), k_DOri = 0.4 sqrt(k_POri)).
+KD_POSITION_FACTOR = 1.6
+KD_ORIENTATION_FACTOR = 0.4
+#: Virtual mass of the admittance per axis [kg]: the thesis, Table 7 (kept in all of chapter 6).
+VIRTUAL_MASS = 2.0
+#: The final admittance design [N s/m], [N/m]: the thesis, section 6.2.3 (B = 25 and the K = 150
+#: of the text after Table 10).
+DAMPING = 25.0
+STIFFNESS = 150.0
+#: The thesis's contact-force limit [N] and the stop threshold its code trips at: section 6.2.2
+#: ("stop the movement of the arm whenever the force sensor perceives a force greater than
+#: 35 N").
+FORCE_LIMIT = 35.0
+#: The admittance laws: "thesis" (damping on the admittance velocity, the code of the thesis,
+#: section 5.4.5) and "tracking" (damping on the velocity error, the thesis, eq. 6.1).
+ADMITTANCE_LAWS = ("thesis", "tracking")
