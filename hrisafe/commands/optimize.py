@@ -51,12 +51,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.commands import add_out_arguments, check_task_arguments, finish
 from hrisafe.defaults import SPEED
 from hrisafe.io import atomic_folder
 from hrisafe.models import body_regions
@@ -181,23 +180,6 @@ def design_spec(args: argparse.Namespace):
         speed=float(args.speed),
         law=args.law,
     )
-
-
-def check_task_arguments(args: argparse.Namespace) -> None:
-    """--law, --speed and --force-limit (the task every design of the command shares)."""
-    from hrisafe.config import MAX_TOOL_SPEED
-    from hrisafe.defaults import ADMITTANCE_LAWS
-    from hrisafe.errors import UnknownNameError, require_in_range, require_positive
-    from hrisafe.optimization.design_spec import SPEED_BOUNDS
-
-    if args.law not in ADMITTANCE_LAWS:
-        raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)
-    # The slowest speed the design considers: below it the reduced model's horizon (the path
-    # over the speed) grows without bound (1e-5 m/s filled the memory until the process was
-    # killed).
-    require_in_range("--speed [m/s]", args.speed, lower=SPEED_BOUNDS[0], upper=MAX_TOOL_SPEED)
-    if args.force_limit is not None:
-        require_positive("--force-limit [N]", args.force_limit)
 
 
 def _check_default_region(region: str, table: str) -> None:
@@ -389,18 +371,6 @@ def _run(args, spec, out: Path, say, pool) -> int:
 
     folder, text = write_output(out, build, overwrite=args.overwrite)
     return finish(text, folder / "design.json", args.json, _text_summary, "optimize")
-
-
-def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -> int:
-    """Print the record (``text``, its JSON) or its ``summary(record)`` and where it is; the
-    exit code of its verdict (1 with the reason on stderr when it fails)."""
-    record = json.loads(text)
-    if as_json:
-        sys.stdout.write(text)
-    else:
-        print(summary(record))
-        print(f"wrote {record_file.parent}")
-    return 1 if say_failure(command, record["assessment"], record_file) else 0
 
 
 def _optional_studies(args, design, folder: Path, pool, say) -> dict:

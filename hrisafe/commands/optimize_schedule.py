@@ -50,7 +50,7 @@ def schedule_regions(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace, table: str) -> int:
-    from hrisafe.commands.optimize import check_task_arguments, finish
+    from hrisafe.commands import check_task_arguments, finish
     from hrisafe.errors import UnknownNameError
     from hrisafe.io import atomic_folder, resolve_out_dir
     from hrisafe.models.body_regions import TABLES
