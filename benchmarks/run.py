@@ -64,8 +64,9 @@ from hrisafe.codegen import MODE_ENV
 from hrisafe.commands.demo import THESIS_QUESTION
 from hrisafe.config import load_scenario
 from hrisafe.defaults import TIME_STEP
+from hrisafe.diagrams.joint_task import JOINT_KD, JOINT_KP
 from hrisafe.diagrams.simulate import simulate_station
-from hrisafe.diagrams.station import JOINT_KD, JOINT_KP, build_station
+from hrisafe.diagrams.station import build_station
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, add_gen3, make_gen3_plant
 from hrisafe.systems import cartesian_pd_controller as pd_module
 from hrisafe.systems import external_wrench_estimator as est_module

@@ -1,72 +1,25 @@
 """The simulation station: Gen3 plant, human contact model, controllers and loggers in one Diagram.
 
 :func:`build_station` turns a :class:`~hrisafe.config.ScenarioConfig` into a Drake ``Diagram``.
-The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``; default discrete
-at 1 ms with SAP's ``lagged`` approximation and point contact); the controllers run at
-``TIME_STEP`` = 1 ms, the arm's 1 kHz loop.
+The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``); the
+controllers run at the arm's 1 kHz loop.
 
-Cartesian task (``task: cartesian``; thesis sections 6.1-6.2). With a C compiler (the default
-``kernels="auto"``) the admittance filter, the PD, the estimator and the stop latch below run as
-one compiled kernel, :class:`~hrisafe.systems.loop_kernels.CartesianLoop`, with the same laws,
-states and update times; without one (or with ``kernels="off"``) as these systems, the
-reference. Data flow per tick::
+* Cartesian task (``task: cartesian``; thesis sections 6.1-6.2): the admittance filter, the
+  Cartesian PD, the wrench estimator and the stop latch, as one compiled kernel
+  (:class:`~hrisafe.systems.loop_kernels.CartesianLoop`, ``kernels="auto"`` with a C compiler)
+  or as their Drake systems (``kernels="off"``), with the same laws, states and update times.
+  The stop is :func:`~hrisafe.diagrams.cartesian_loop.stop_latch` (latched the first tick
+  |F_hat| > ``safety.stop_threshold``), or the Python ``ContactSafetyMonitor`` with
+  ``online_monitor=True``.
+* Joint task (``task: joint_admittance``; thesis section 5.1): Drake's C++
+  ``JointStiffnessController`` tracks the :class:`JointAdmittanceController`'s desired state
+  (joint 6 compliant, the others held), fed the estimated external joint torque.
+* Ground truth (the contact force, the person's push, the body region's own force) comes from
+  C++ ports only; every signal is logged at ``cfg.log_period`` through one shared sink
+  (:attr:`Station.loggers`).
 
-    TrajectorySource (C++) --[p_d; v_d]--> Mux --> admittance LinearSystem (C++) --> Demux
-          ^ cartesian_line                  ^ F_hat                   p_adm, v_adm |
-          |                                 |                                      v
-    ExternalWrenchEstimator (C++, Py map) <--bus-- CartesianPdController (Py) --tau--> plant
-          | F_hat                              ^ stop                             |
-          +--> stop latch (C++) ---------------+            q, v <----------------+
-
-* The PD controller computes the kinematics once per tick and publishes the robot sample bus
-  from discrete state; the estimator reads it (no second kinematics pass); the estimator's
-  dynamics are Drake C++ systems (``InverseDynamics`` residual, hold and filter), only its map
-  to the tool wrench is Python.
-* The admittance filter runs as the C++ ``LinearSystem`` of
-  :meth:`AdmittanceFilter.as_linear_system`.
-* Ground truth comes from C++ ports only: the region's generalized contact force (times -u, see
-  :mod:`hrisafe.diagrams.human`), the person's push (:class:`HumanPush` output, plus a C++
-  ``Adder``), and the arm's generalized contact forces (external joint torque of the contact).
-* Loggers are C++ ``VectorLogSink`` s at ``cfg.log_period``.
-* The 35 N stop is :func:`stop_latch`, a C++ ``SymbolicVectorSystem`` with the stop law of
-  ``ContactSafetyMonitor`` (latched the first tick |F_hat| > ``safety.stop_threshold``); the Python
-  monitor itself costs ~14 us/tick of work (``make bench``) and can be put in the loop with
-  ``build_station(..., online_monitor=True)``. Contact classification (transient /
-  quasi-static) is made from the log with ``classify_contact``
-  (:mod:`hrisafe.models.contact_classification`).
-
-Joint task (``task: joint_admittance``; thesis section 5.1): Drake's C++
-``JointStiffnessController`` tracks the desired state of the :class:`JointAdmittanceController`
-(joint 6 compliant, the others held); a person's torque on the joint enters the plant's applied
-generalized force (C++ ``TrajectorySource``); a :class:`RobotSampler` and the estimator give the
-controller the external joint torque, as the arm's joint torque sensors would.
-
-Signals logged (:attr:`Station.loggers`, all at ``cfg.log_period``; a logger at t shows what
-its input holds just before the updates at t):
-
-==============================  ====  ==============================================
-``desired_position``            3     trajectory p_d [m]
-``admittance_position``         3     admittance reference p_adm [m]
-``actual_position``             3     flange p_WE [m], the truth (of ``robot_state``)
-``measured_position``           3     flange p_WE [m] as the controllers measured it (the
-                                      bus's), when the sensing changes the state (latency,
-                                      encoders, drops)
-``contact_force``               3     ground-truth force on the tool, W [N]
-``estimated_force``             3     estimator's force on the tool, W [N]
-``joint_torque``                7     torque command [N m]
-``robot_state``                 14    [q; v] [rad; rad/s]
-``contact_joint_torque``        7     ground-truth joint torque of the contact [N m]
-``estimated_joint_torque``      7     estimator's external joint torque [N m]
-``stop``                        1     latched safety stop (0/1)
-``push_force``                  3     the person's push [N] (when a push is configured)
-``body_force``                  3     the body region's force on the tool alone, W [N] (with a
-                                      region): what ISO/TS 15066 limits (contact_force minus
-                                      the push)
-``human_state``                 2     region displacement s [m], rate [m/s] (with a region)
-``joint_desired_state``         14    joint task: desired [q; v]
-``joint_stiffness``             1     joint task: K(t) [N m/rad]
-``push_torque``                 7     joint task: the person's torque on the joints [N m]
-==============================  ====  ==============================================
+The data flow per tick is in docs/design.md, section "The station"; the logged signals, their
+sizes and units in docs/outputs.md, section "Logged signals".
 """
 
 from __future__ import annotations
@@ -80,16 +33,14 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from hrisafe.codegen import kernels_enabled
 from hrisafe.config import ScenarioConfig
-from hrisafe.diagrams.cartesian_loop import add_push, stop_latch, wire_cartesian
+from hrisafe.diagrams.cartesian_loop import add_push, wire_cartesian
 from hrisafe.diagrams.human import HumanRegionSpec, add_contact_force_output, add_human
 from hrisafe.diagrams.ik import flange_pose, solve_flange_position
-from hrisafe.diagrams.joint_task import JOINT_KD, JOINT_KP, wire_joint_task
+from hrisafe.diagrams.joint_task import wire_joint_task
 from hrisafe.diagrams.link_placement import place_link_region
 from hrisafe.diagrams.placement import (
-    DEFAULT_APPROACH,
     approach_direction,
     check_region_on_path,
-    face_point,
     region_spec,
 )
 from hrisafe.diagrams.station_parts import (
@@ -101,19 +52,6 @@ from hrisafe.diagrams.station_parts import (
 from hrisafe.models.gen3 import HOME_Q
 from hrisafe.models.gen3.links import TOOL
 from hrisafe.models.world import add_world_gen3
-
-#: The names this module has always offered (the pieces now live in the modules above).
-__all__ = [
-    "DEFAULT_APPROACH",
-    "JOINT_KD",
-    "JOINT_KP",
-    "Station",
-    "approach_direction",
-    "build_station",
-    "face_point",
-    "region_spec",
-    "stop_latch",
-]
 
 
 def _placed_region(cfg: ScenarioConfig, q0, R0, u) -> HumanRegionSpec:

@@ -15,7 +15,7 @@ import dataclasses as dc
 
 from hrisafe.config import PushConfig, ScenarioConfig
 from hrisafe.defaults import ADMITTANCE_LAWS, FORCE_LIMIT, SPEED, VIRTUAL_MASS
-from hrisafe.diagrams.station import approach_direction
+from hrisafe.diagrams.placement import approach_direction
 from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
 from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import reduced_model as rm

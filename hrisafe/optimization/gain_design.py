@@ -1,63 +1,28 @@
 """Admittance gain design under a contact-force limit (IPOPT through CasADi).
 
-The problem (thesis section 6.2, stated exactly). Move the tool L = 0.254 m at speed v; choose
-the admittance damping B [N s/m] and stiffness K [N/m] (mass M fixed at 2 kg unless
-``optimise_mass``; speed fixed unless ``optimise_speed``) to
+:func:`design_gains` chooses the admittance damping B [N s/m] and stiffness K [N/m] (mass M
+[kg] fixed unless ``optimise_mass``; speed v [m/s] fixed unless ``optimise_speed``) for the
+task of thesis section 6.2 to minimise the largest position error [m] over the task,
 
-    minimise   e(K, B) = F_d (1/K + 1/Kp) + [thesis law] B v / K + b_u v / Kp
-
-i.e. the free-motion steady error at the goal under the disturbance F_d, **plus** the tracking
-lag while moving. We use the **sum**, not the max: while the tool moves both offsets are present
-at once, and when the disturbance points against the motion they add (the worst case over the
-disturbance's sign, which is unknown); at the goal only the first remains. The sum is therefore
-the largest position error over the whole task. ``b_u v / Kp`` (the PD pushing against the
-joint damping) does not depend on the design and is kept so the number is the model's error.
+    e(K, B) = F_d (1/K + 1/Kp) + [thesis law] B v / K + b_u v / Kp
 
 subject to, on the reduced model of :mod:`hrisafe.optimization.reduced_model`:
 
-* peak **clamping** force <= the limit (region backed by a wall), with the stop and its
-  detection delay. ``rely_on_stop=True``: the stop works; the force rises to the threshold T
-  (plus F_d, which the estimator subtracts: it sees F_d - f), keeps rising for the detection
-  delay 1/g + 3 dt at the quasi-static rate r = v / (1/K + 1/Kp + 1/k_H), and the hold stops it.
-  The design also returns the highest threshold that keeps the peak under the limit (a stop at
-  the limit itself can never hold the limit: the force always overshoots it).
-  ``rely_on_stop=False``: the stop fails; the reference goes on to the goal, so the body is
-  pressed to the quasi-static force of a depth L - s_c past the contact (s_c = ``clamp_position``,
-  default 0: ASSUMPTION, the worst case, the body in contact at the start of the path).
-* peak **collision** force <= the transient limit (free body mass m_H behind k_H, the tool
-  arriving at cruise speed at ``collision_position``, default mid-path).
-* damping ratio in [zeta_min, zeta_max] (default 0.7-2: no oscillation, thesis 6.1.1);
-* stability of the 1 kHz semi-implicit filter: ``B dt / M <= 2 - m`` and
-  ``4 - 2 B dt / M - K dt^2 / M >= m`` (Jury conditions of its characteristic polynomial);
-* robust stability of the coupled loop: ``K <= K_max(M, B)``, the bound of
-  :mod:`hrisafe.optimization.loop_stability` (filter, delayed PD on Lambda, observer, the
-  person's stiffness range, over the uncertainty bands and the three axes), a table
-  interpolated in (ln M, ln B) (:mod:`hrisafe.optimization.stiffness_boundary`) whose values are
-  computed where a solution lands outside the robustly stable set; the solution is re-checked at
-  its own gains every round. With zeta >= 0.7 the loop's unstable band (low damping) is out of
-  reach and K is capped by the filter's own Jury bound below, which it meets at about
-  K dt^2 / M = 4 - 2 B dt / M;
+* peak clamping force <= the limit [N] (region backed by a wall), with the stop and its
+  detection delay (``rely_on_stop=True``) or with the stop failed (``rely_on_stop=False``:
+  pressed to the quasi-static force of the remaining path); the design also returns the
+  highest stop threshold [N] that keeps the peak under the limit;
+* peak collision force <= the transient limit [N];
+* damping ratio in [zeta_min, zeta_max] (default 0.7-2, thesis 6.1.1);
+* stability of the 1 kHz filter (Jury conditions) and robust stability of the coupled loop,
+  ``K <= K_max(M, B)`` (:mod:`hrisafe.optimization.loop_stability`);
 * positivity and box bounds on K, B (and M, v).
 
-The inequalities use smooth closed forms of the reduced model (above). After each IPOPT solve
-the design is re-simulated in the discrete reduced model (1 kHz, delays, unilateral contact,
-latched stop), and the difference between simulated peak and closed form is fed back as an
-offset; the NLP is re-solved until the simulated peaks meet the limits (normally 2-3 rounds).
-The solver's status is never trusted alone.
-
-Thesis eqs. 6.4-6.7, corrected. Eq. 6.4 (a = 0, F_ext = 0, B = 2 zeta sqrt(K M)) is the
-ramp-lag balance ``K (p_d - p_adm) = B v``, so ``p_d - p_adm = 2 zeta v sqrt(M / K)`` and a 1 mm
-lag needs ``K = (2 zeta v sqrt(M) / 1 mm)^2``: 72 N/m for the thesis's zeta = 0.1 (which is a
-damping ratio, not an overshoot), 3528 N/m for zeta = 0.7, not 9000; and B = 2 zeta sqrt(K M) is
-then 2.4 N s/m, not 25. Eq. 6.5 (35 N in place of F_ext) is again a force balance; it fixes an
-offset, not a bound on K, and eqs. 6.6-6.7 do not follow from it (their terms do not even share
-units). The relation that does bound the force is the series-spring clamping force
-``f = (delta + F_d (1/K + 1/Kp)) / (1/K + 1/Kp + 1/k_H)`` for a reference driven a depth delta
-past the contact, plus, with a stop, the overshoot F_d + r (1/g + 3 dt) above its threshold.
-
-The other axes (x, z) get the same M, B, K as the motion axis: the thesis uses equal values, a
-person may be met along any axis, and on the other axes the reference does not move, so their
-clamping depth and lag are smaller than on the motion axis.
+Each IPOPT solve is re-simulated in the discrete reduced model and the NLP re-solved with the
+simulated peaks' offsets until they meet the limits; x and z get the motion axis's gains.
+Raises :class:`~hrisafe.errors.InfeasibleError` when no design meets the request (naming the
+binding reason and the nearest feasible request). Derivations (the objective, the constraints'
+closed forms, thesis eqs. 6.4-6.7 corrected): docs/derivations.md, section "Gain design".
 """
 
 from __future__ import annotations
@@ -75,18 +40,14 @@ from hrisafe.optimization import feasibility
 from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import stiffness_boundary as sb
-from hrisafe.optimization.design_problem import (  # noqa: F401 (the problem, re-exported)
-    JURY_MARGIN,
+from hrisafe.optimization.design_problem import (
     LBG,
     UBG,
     DesignProblem,
-    Evaluation,
-    evaluate,
     free_peak_acceleration,
     loop_for,
     make_problem,
     nlp,
-    rest_position,
     sim_peaks,
 )
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign, require_spec

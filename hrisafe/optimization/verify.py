@@ -45,6 +45,7 @@ from hrisafe.config import ScenarioConfig
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.design_spec import GainDesign
 from hrisafe.optimization.verify_prediction import prediction
 from hrisafe.optimization.verify_runs import SCENARIOS, make_jobs, run_verification_jobs
 
@@ -79,7 +80,7 @@ class Verification:
         notes: what was done on the way (disturbance, shortening, re-runs, re-designs).
     """
 
-    design: gd.GainDesign
+    design: GainDesign
     predicted: dict
     verified: dict
     force_limits: dict[str, float]
@@ -99,7 +100,7 @@ class Verification:
         return any(r.get("diverged", False) for r in self.verified["runs"].values())
 
 
-def _limits(design: gd.GainDesign, margin0: float, scenarios) -> dict[str, float]:
+def _limits(design: GainDesign, margin0: float, scenarios) -> dict[str, float]:
     scale = 1.0 / (1.0 - margin0)
     out = {}
     if "clamping" in scenarios:
@@ -129,7 +130,7 @@ def _verified(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool
 
 
 def verify_design(
-    design: gd.GainDesign,
+    design: GainDesign,
     scenarios: Sequence[str] = SCENARIOS,
     out_dir: str | os.PathLike | None = None,
     max_redesigns: int = 3,

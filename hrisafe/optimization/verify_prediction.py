@@ -18,9 +18,9 @@ import math
 import numpy as np
 
 from hrisafe import metrics
-from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import design_loop
+from hrisafe.optimization.design_spec import GainDesign
 
 #: Simulated time after the end of the motion [s], of the prediction and of the Drake
 #: ``move_to_position`` run alike. ASSUMPTION: enough for the 2 % settling plus its 0.5 s hold
@@ -54,7 +54,7 @@ def settling_after(t, x, t_end) -> float | None:
     return None if ts is None else float(ts - t_end)
 
 
-def prediction(design: gd.GainDesign, tail: float = MOVE_TAIL) -> dict:
+def prediction(design: GainDesign, tail: float = MOVE_TAIL) -> dict:
     """What the design predicts, in the verification's terms.
 
     Keys: ``steady_error_m`` (the design's objective, worst error over the task),
@@ -91,7 +91,7 @@ def prediction(design: gd.GainDesign, tail: float = MOVE_TAIL) -> dict:
     }
 
 
-def predicted_stop_time(design: gd.GainDesign, clamp_position: float) -> float | None:
+def predicted_stop_time(design: GainDesign, clamp_position: float) -> float | None:
     """Time from the start of the motion to the latched stop in the reduced clamping run [s]."""
     if not design.rely_on_stop or design.stop_threshold is None:
         return None

@@ -62,11 +62,11 @@ from hrisafe import metrics
 from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.ik import flange_pose
+from hrisafe.diagrams.placement import approach_direction
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.diagrams.station import approach_direction
 from hrisafe.errors import require_positive
 from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
-from hrisafe.optimization import gain_design as gd
+from hrisafe.optimization.design_spec import GainDesign
 from hrisafe.optimization.verify_prediction import MOVE_TAIL, predicted_stop_time, settling_after
 from hrisafe.processes import SIMULATION_MODULES, start_pool, stop_pool
 
@@ -118,7 +118,7 @@ def full_duration(cfg: ScenarioConfig) -> float:
 
 
 def scenario_config(
-    design: gd.GainDesign,
+    design: GainDesign,
     scenario: str,
     *,
     disturbance: float | None = None,
@@ -146,7 +146,7 @@ def scenario_config(
     return dc.replace(cfg, duration=full_duration(cfg))
 
 
-def _shortened(design: gd.GainDesign, name: str, cfg: ScenarioConfig, clamp: float) -> float:
+def _shortened(design: GainDesign, name: str, cfg: ScenarioConfig, clamp: float) -> float:
     """Run length [s] after which the answer of scenario ``name`` cannot change."""
     t_end = _motion_end(cfg)
     if name == "move_to_position":
@@ -160,7 +160,7 @@ def _shortened(design: gd.GainDesign, name: str, cfg: ScenarioConfig, clamp: flo
 
 
 def make_jobs(
-    design: gd.GainDesign,
+    design: GainDesign,
     scenarios: Sequence[str],
     out_dir: Path | None,
     disturbance: float,

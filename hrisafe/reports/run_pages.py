@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 from hrisafe.config import builtin_scenarios, load_scenario
 from hrisafe.diagrams import plots
-from hrisafe.diagrams.station import approach_direction
+from hrisafe.diagrams.placement import approach_direction
 from hrisafe.models.gen3 import EFFORT_LIMITS
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt

@@ -1,75 +1,28 @@
 """Cartesian PD control of the Gen3's flange through the Jacobian transpose, with gravity
 compensation, torque saturation, a null-space posture term and a latched safe hold.
 
-Control law (thesis section 4.5, corrected):
+Control law (thesis section 4.5, corrected: its eq. 4.9 swaps the gains), in Drake's spatial
+order (angular first)::
 
     F   = Kp e + Kd e_dot,            e = [e_o; e_p],  e_dot = [w_d - w; v_d - v]
     tau = sat( J_WE^T F - tau_g + tau_ns )
 
-in Drake's spatial order (angular first). The thesis's eq. 4.9 writes ``F = K_D e + K_P e_dot``:
-the gains are swapped there; the form above is the correct one (proportional on the pose error,
-derivative on the velocity error). ``tau_g`` is Drake's generalized gravity force (the gravity
-torque acting on the joints), so compensation *subtracts* it. The desired angular velocity w_d
-is zero (the port list has no angular-velocity input).
+* ``e_p = p_d - p_WE`` [m] (eq. 4.10); ``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` with
+  ``R = [n s a]`` (eq. 4.11) [rad]; w_d = 0. ``tau_g`` is Drake's generalized gravity force.
+* Defaults, eqs. 5.9-5.10: ``kd_position = 1.6 sqrt(kp_position)``,
+  ``kd_orientation = 0.4 sqrt(kp_orientation)``.
+* ``tau_ns``: the posture torque with the part J^T can produce removed (damped least squares,
+  :data:`DLS_DAMPING`). ``sat``: the task torque is scaled by the largest alpha in [0, 1] that
+  keeps every joint within ``torque_limits`` [N m], so the flange wrench keeps its direction.
+* Timing: the torque is discrete state, computed at t_k from the state sampled at t_k and
+  applied during [t_k, t_k+1) (one sample of delay, as on the arm).
+* Safe hold: when ``stop`` > 0.5 is first seen, the flange pose of that sample is latched as
+  the target, with zero desired velocity, until a new context or ``Simulator.Initialize``.
 
-* Position error, eq. 4.10: ``e_p = p_d - p_WE``.
-* Orientation error, eq. 4.11: ``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` with
-  ``R = [n s a]``. The same vector is ``1/2 vee(R_d R^T - R R_d^T)``; it is linear in the
-  entries of R, so the controller builds the 3x9 map ``G(R_d)`` once per change of the desired
-  orientation and evaluates ``e_o = G(R_d) vec(R)`` with one product per tick
-  (:func:`orientation_error` is the cross-product form, :func:`orientation_error_vee` the vee
-  form; the tests check all three agree).
-* Default damping, eqs. 5.9-5.10: ``kd_position = 1.6 sqrt(kp_position)``,
-  ``kd_orientation = 0.4 sqrt(kp_orientation)`` (67.9 and 5.66 for the thesis's 1800 / 200).
-* Null-space term for the redundant seventh DoF:
-  ``tau_ns = (I - J^T J^{+T}) (K_ns (q_posture - q) - D_ns v)`` with the damped-least-squares
-  pseudo-inverse ``J^+ = J^T (J J^T + lambda^2 I)^{-1}``, lambda = :data:`DLS_DAMPING`, so
-  ``tau_ns = t0 - J^T (J J^T + lambda^2 I)^{-1} J t0``. It is not the dynamically consistent
-  projector (which would need M^{-1}); it removes the part of t0 that J^T can produce, i.e. the
-  posture torque produces no flange wrench to first order in lambda^2/sigma_min^2 (1e-4/0.025
-  at home).
-* Saturation, direction-preserving: the task torque tau_t = J^T F + tau_ns is scaled by the
-  largest alpha in [0, 1] for which tau = alpha tau_t - tau_g stays within +-``torque_limits``
-  (the actuators' peak torques) on every joint, so gravity stays compensated and the flange
-  wrench keeps its direction when the command saturates. Clipping each joint on its own
-  instead turns the wrench: pressed hard against a frictionless body region, the tool then
-  slides sideways across it (seen in the thesis reproduction's K = 3000 press). Should gravity
-  alone exceed a limit (never on the Gen3: its largest gravity torque is well under 39 N m),
-  the command is clipped there as a last resort.
-
-Timing (one sample of delay, as on the real arm): the torque is discrete state, computed at
-the update at t_k from the state sampled at t_k and applied by the plant during [t_k, t_k+1)
-(zero-order hold; it cannot react to anything inside the interval). In Drake terms: with the
-default sampled output ports (``MultibodyPlantConfig.use_sampled_output_ports``), the discrete
-plant takes its step at each tick before the controllers' discrete updates, so the controller
-samples the state the plant has just reached and the plant applies the result in its next step.
-(With live output ports the plant and controller would update simultaneously and the command
-would lag one more sample.) An initialization event samples the state once at
-``Simulator.Initialize()``, so the first step applies the command for the initial state.
-
-Safe hold: when ``stop`` > 0.5 is first seen, the controller latches the flange pose of that
-sample as its target, with zero desired velocity, and holds there whatever the inputs do later
-(the latch is discrete state; a new context, or ``Simulator.Initialize`` on a reset state,
-clears it).
-
-Stability (measured with ``python benchmarks/controller_loop.py --stability``: 1 ms SAP plant,
-the one-sample delay, thesis gains Kp 1800 / 200, Kd 67.9 / 5.66, 5 cm step, max |v| over the
-last 0.2 s of 1 s):
-
-* default :class:`ActuatorModel` (reflected rotor inertia 0.015 / 0.0193 kg m^2, joint damping
-  1 N m s/rad): stable (max |v| 1.5e-3 rad/s, still settling).
-* bare link model (``ActuatorModel.bare()``), orientation damping applied explicitly by the
-  controller: diverges (max |v| 23.5 rad/s). With joint damping 1 N m s/rad but no rotor
-  inertia it still oscillates (3.6 rad/s). This is the issue's problem: the wrist-roll link has
-  6.7e-4 kg m^2 about its axis, and Kd_o dt / I = 5.66e-3 / 6.7e-4 = 8.4 is far beyond the ~2
-  an explicit 1 ms damping step tolerates.
-* sensitivity: bisecting a common gear ratio N (reflected inertia N^2 rotor_inertia, damping
-  kept), the gains are stable for N >= ~35.2 and unstable at N <= ~34.4, i.e. a reflected
-  inertia of ~1.9e-3 kg m^2 (joints 1-4) / ~2.4e-3 kg m^2 (joints 5-7), 1/8 of the default.
-  At the threshold the wrist-roll total inertia is ~3.0e-3 kg m^2 and Kd_o dt / I ~ 1.9.
-
-The controller holds its own robot-only plant (built from the same ``ActuatorModel`` as the
-simulated plant) and one context of it, written only from the update callback.
+The controller holds its own robot-only plant (the simulated plant's ``ActuatorModel``) and one
+context of it, written only from the update callback. Derivations (orientation error as a
+linear map, the null-space projector, saturation, sampling order, stability with the drive
+train): docs/derivations.md, section "Cartesian PD controller".
 """
 
 from __future__ import annotations

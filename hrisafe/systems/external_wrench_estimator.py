@@ -1,81 +1,27 @@
-"""External joint torque and tool wrench of the Gen3 from its joint torques: a discrete
-first-order momentum-residual estimator whose dynamics run in Drake's C++ systems.
+"""External joint torque and tool wrench of the Gen3 from its joint torques (it has joint torque
+sensors and no wrist force/torque sensor): a discrete first-order momentum-residual estimator
+whose dynamics run in Drake's C++ systems.
 
-The Gen3 has joint torque sensors and no wrist force/torque sensor, so the wrench a person or a
-body region exerts on the tool is estimated from the joint torques.
+* Residual of the plant step x_j -> x_{j+1}, with Drake's C++ ``InverseDynamics`` ID on a
+  robot-only plant of the same ``ActuatorModel`` [N m]::
 
-Estimate. Drake's discrete (SAP) plant takes the step j -> j+1 of length dt as
+      tau_ext_j = ID(x_j, a_j) + D (v_{j+1} - v_j) - tau_j,     a_j = (v_{j+1} - v_j) / dt
 
-    M_j (v_{j+1} - v_j) / dt = tau_j + tau_g_j - (C v)_j - D v_{j+1} + tau_ext_j
-
-(``M``, ``C v``, ``tau_g`` at the state x_j; the ActuatorModel's viscous joint damping D is
-implicit, at v_{j+1}; the reflected rotor inertia is inside Drake's M). So the external joint
-torque of the step is the residual
-
-    tau_ext_j = ID(x_j, a_j) + D (v_{j+1} - v_j) - tau_j,     a_j = (v_{j+1} - v_j) / dt
-
-where ``ID(x, a) = M(q) a + C(q, v) v - tau_g(q) + D v`` is Drake's C++ ``InverseDynamics``
-(``pydrake.systems.controllers``, mode ``kInverseDynamics``) on a robot-only continuous plant
-built from the same ActuatorModel. What that system includes was checked (and is tested in
-``tests/systems/test_external_wrench_estimator.py``): the mass matrix with the reflected rotor
-inertia, the bias term, gravity, and the joints' viscous damping at the evaluated velocity v_j
-(hence the added ``D (v_{j+1} - v_j)``, which makes the damping implicit as in SAP). The
-residual r follows the first-order filter ``r_dot = K (tau_ext - r)`` (K = ``gain`` [1/s]),
-discretized exactly (zero-order hold):
-
-    r <- r + (1 - exp(-K dt)) (tau_ext_j - r)
-
-so a step of tau_ext gives r(n dt) = (1 - exp(-K n dt)) tau_ext at the samples.
-
-Equivalence with the generalized-momentum observer. The momentum observer with p = M v,
-``r = K (p - p_0 - int (tau + tau_g - C v + M_dot v - D v + r) dt)``, has the same first-order
-response ``r_dot = K (tau_ext - r)``. Discretized over one plant step with ``M_dot v`` taken as
-the backward difference (M_{j+1} - M_j) v_{j+1} / dt, its momentum balance reduces algebraically
-to the one-step residual above: the same first-order estimate. Where they differ: the momentum
-observer integrates the momentum and needs no acceleration, whereas this form finite-differences
-the velocity; for Drake's discrete plant the two coincide (the plant itself advances v by this
-finite difference), for a continuous-time arm the finite difference is O(dt) from the true
-acceleration.
-
-C++ chain (one tick): ``sample_hold`` (a discrete ``LinearSystem`` x <- u, y = x, i.e. a
-zero-order hold whose initial value can be set) keeps the previous pair (bus, torque);
-``acceleration`` (``MatrixGain``) forms a_j from the held and the current velocity;
-``inverse_dynamics`` evaluates ID at the held state; ``residual_step`` (a ``MatrixGain``)
-forms (1 - alpha) r + alpha (ID + D dv - tau_j); ``residual``
-(``ZeroOrderHold``) holds r. Every hold updates on the plant's own ticks (offset 0): a hold at an
-offset of one period fires at ``offset + n period``, which rounds one ulp away from the plant's
-``n period`` at about a quarter of the ticks, so the simulator would take an extra step there
-and the estimate's delay would not be uniform. The sample hold starts from the initial pair
-(the initial state's bus and the torque applied at the start, ``initial_state`` and
-``initial_torque``), so the residual of the first tick is that of a step from the initial state
-to itself (zero at rest). Only the map to the tool wrench (and the optional deadband) is Python.
-
-Timing: with Drake's default sampled plant output ports, the discrete plant takes its step at
-each tick before the controllers' discrete updates run; the PD controller (or RobotSampler) then
-samples the new state x_k into the bus and computes the torque tau_k, which the plant applies
-over its next step x_k -> x_{k+1}. At its update the estimator therefore reads the pair
-(x_k, tau_k); the hold keeps the previous pair (x_{k-1}, tau_{k-1}) and the residual is that of
-the step x_{k-1} -> x_k. ``joint_torque`` must be sampled like the bus (the PD controller's
-``joint_torque`` output, a discrete state).
-
-Wrench. The external joint torque maps to the wrench at E's origin expressed in W,
-F_E_W = [m; f] (Drake's order), through tau_ext = J_WE^T F. F is the damped least-squares
-solution F = (J J^T + lambda^2 I)^{-1} J tau_ext (lambda = :data:`DLS_DAMPING`; with lambda -> 0
-this is the Moore-Penrose pseudo-inverse of J^T, exact when tau_ext lies in the range of J^T),
-with J that of the held sample x_k (the state the residual ends at). It is a Python output port
-(direct feedthrough of two C++ states, computed once per tick).
-
-Options (off by default; each adds its system only when on):
-
-* ``cutoff_hz`` [Hz]: first-order low-pass on the wrench (exact discretization,
-  pole exp(-2 pi f_c dt)), a C++ ``LinearSystem``; 0 = off.
-* ``deadband`` [N]: forces with magnitude below it read 0; above it the magnitude is reduced by
-  the deadband (continuous soft threshold, f (1 - d/|f|), so the admittance loop sees no jump).
-  Applied after the low-pass, to the force only; the moment passes.
+* Filter ``r_dot = K (tau_ext - r)`` (K = ``gain`` [1/s]) discretised exactly:
+  ``r <- r + (1 - exp(-K dt)) (tau_ext_j - r)``; it equals the generalized-momentum observer's.
+* Wrench at E's origin in W, F_E_W = [m; f] [N m; N]: the damped least-squares solution of
+  tau_ext = J_WE^T F (:data:`DLS_DAMPING`), with J of the held sample; the only Python part.
+* Options, off by default: ``cutoff_hz`` [Hz], a first-order low-pass on the wrench (0 = off);
+  ``deadband`` [N], a soft threshold on the force, f (1 - d/|f|) above d, 0 below.
+* Timing: at the update of tick k the estimator reads (x_k, tau_k) and holds the previous pair,
+  so the residual is that of the step x_{k-1} -> x_k; ``joint_torque`` must be sampled like the
+  bus (the PD controller's discrete ``joint_torque`` output).
 
 The estimator knows only its nominal model and the signals it is given: the torque sensors'
-noise, bias and resolution belong to what feeds ``joint_torque`` (the sensing layer,
-:class:`~hrisafe.systems.joint_sensors.SampledSignalSensor`), not to the estimator.
+noise, bias and resolution belong to what feeds ``joint_torque``
+(:class:`~hrisafe.systems.joint_sensors.SampledSignalSensor`). Derivations (the residual from
+SAP's step, the momentum observer, the C++ chain and its hold times): docs/derivations.md,
+section "External wrench estimator".
 """
 
 from __future__ import annotations

@@ -9,8 +9,8 @@ import pytest
 
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.human import tool_tip_jacobian
+from hrisafe.diagrams.placement import approach_direction
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.diagrams.station import approach_direction
 from hrisafe.models.gen3 import make_gen3_plant
 
 ANGLE = 0.3  # [rad]

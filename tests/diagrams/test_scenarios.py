@@ -13,8 +13,9 @@ import pytest
 from _impact import first_impact
 
 from hrisafe.config import builtin_scenarios, load_scenario
+from hrisafe.diagrams.joint_task import JOINT_KP
 from hrisafe.diagrams.simulate import SUMMARY_KEYS, run_scenario
-from hrisafe.diagrams.station import JOINT_KP, build_station
+from hrisafe.diagrams.station import build_station
 
 REQUIRED = {
     "static_push",

@@ -5,9 +5,11 @@ import dataclasses as dc
 
 import pytest
 
+from hrisafe.optimization import design_problem as dp
 from hrisafe.optimization import fronts as fr
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import neighbours as nb
+from hrisafe.optimization.design_spec import DesignSpec
 from hrisafe.optimization.robust_bounds import OVERSHOOT_SIGMAS
 
 
@@ -15,12 +17,12 @@ def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_ra
     # More latency to tolerate: the gains stay on their upper bound (the filter's Jury bound; the
     # coupled loop stays stable with the extra samples), so the error is flat, and
     # the threshold drops by the force's rise during the extra samples, rate x dt per sample.
-    spec = gd.DesignSpec()
+    spec = DesignSpec()
     points = fr.front(spec, "latency_steps", (0, 2, 4))
     assert all(p.feasible for p in points)
     assert len({round(p.predicted_error_m, 12) for p in points}) == 1
     K, v = points[0].stiffness, spec.speed
-    problem = gd.make_problem(spec)
+    problem = dp.make_problem(spec)
     rate = problem.clamping_rate(K, v)  # [N/s]
     drops = [a.stop_threshold - b.stop_threshold for a, b in zip(points, points[1:], strict=False)]
     assert drops == pytest.approx([2 * 1e-3 * rate] * 2, rel=0.02)
@@ -32,12 +34,12 @@ def test_estimate_error_front_bends_where_the_stop_window_closes():
     # Three times the set's bias and noise lift the false-stop floor and the overshoot until no
     # stop threshold fits under 35 N with the stiff gains: the design turns soft (lower K), and
     # the error grows; below that it is flat.
-    spec = gd.DesignSpec()
+    spec = DesignSpec()
     points = fr.front(spec, "estimate_error_scale", (0.0, 1.0, 3.0))
     stiff, soft = points[1], points[2]
     assert soft.feasible and soft.stiffness < 0.1 * stiff.stiffness
     assert soft.predicted_error_m > 5 * stiff.predicted_error_m
-    b1 = gd.make_problem(spec).robust
+    b1 = dp.make_problem(spec).robust
     b3 = b1.scaled(estimate_error_scale=3.0)
     assert b3.bias_axis == pytest.approx(3 * b1.bias_axis)
     assert b3.overshoot(0.0) == pytest.approx(3 * (b1.bias_axis + OVERSHOOT_SIGMAS * b1.noise_axis))
@@ -46,7 +48,7 @@ def test_estimate_error_front_bends_where_the_stop_window_closes():
 
 
 def test_limit_front_refuses_limits_the_table_does_not_permit():
-    points = fr.front(gd.DesignSpec(), "force_limit", (30.0, 50.0))  # thesis neck: 35 N
+    points = fr.front(DesignSpec(), "force_limit", (30.0, 50.0))  # thesis neck: 35 N
     assert points[0].feasible
     assert not points[1].feasible and "use at most 35 N" in points[1].infeasible
 

@@ -9,19 +9,21 @@ import pytest
 
 from hrisafe.errors import InfeasibleError, ParameterError, UnknownNameError
 from hrisafe.optimization import closed_forms as cf
+from hrisafe.optimization import design_problem as dp
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.design_spec import DesignSpec
 
 
 def _grid_check(spec, design, Ks, zetas, rel=0.01):
     """No grid point is feasible on the reduced model and better than the optimum."""
-    problem = gd.make_problem(spec)
+    problem = dp.make_problem(spec)
     threshold = design.stop_threshold
     n_feasible = 0
     for K in Ks:
         for z in zetas:
             B = z * 2.0 * math.sqrt(K * design.mass[1])
-            ev = gd.evaluate(problem, K, B, threshold=threshold)
+            ev = dp.evaluate(problem, K, B, threshold=threshold)
             if ev.feasible:
                 n_feasible += 1
                 assert ev.steady_error >= design.steady_error * (1 - rel), (K, B, ev)
@@ -29,10 +31,10 @@ def _grid_check(spec, design, Ks, zetas, rel=0.01):
 
 
 def test_failed_stop_design_beats_a_brute_force_grid():
-    spec = gd.DesignSpec(rely_on_stop=False)
+    spec = DesignSpec(rely_on_stop=False)
     d = gd.design_gains(spec)
     # Its constraints, re-checked on the discrete model.
-    ev = gd.evaluate(gd.make_problem(spec), d.stiffness[1], d.damping[1])
+    ev = dp.evaluate(dp.make_problem(spec), d.stiffness[1], d.damping[1])
     assert ev.feasible and ev.peak_force_clamping <= 35.0
     assert 0.7 - 1e-6 <= d.damping_ratio <= 2.0
     n = _grid_check(spec, d, Ks=np.geomspace(90.0, 220.0, 9), zetas=np.linspace(0.7, 2.0, 6))
@@ -40,7 +42,7 @@ def test_failed_stop_design_beats_a_brute_force_grid():
     # The clamping bound is active: 3 % more stiffness at the same zeta breaks it.
     K2 = 1.03 * d.stiffness[1]
     B2 = d.damping_ratio * 2 * math.sqrt(K2 * d.mass[1])
-    assert not gd.evaluate(gd.make_problem(spec), K2, B2).feasible
+    assert not dp.evaluate(dp.make_problem(spec), K2, B2).feasible
 
 
 def test_trusted_stop_design_is_the_closed_form_optimum():
@@ -51,7 +53,7 @@ def test_trusted_stop_design_is_the_closed_form_optimum():
     # x = sqrt(K), (dt^2/M) x^2 + (2.8 dt / sqrt(M)) x - 3.95 = 0.
     d = gd.design_gains()
     M, dt = 2.0, 1e-3
-    a, b, c = dt**2 / M, 2.8 * dt / math.sqrt(M), -(4.0 - gd.JURY_MARGIN)
+    a, b, c = dt**2 / M, 2.8 * dt / math.sqrt(M), -(4.0 - dp.JURY_MARGIN)
     K_jury = ((-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)) ** 2
     assert d.stiffness[1] == pytest.approx(K_jury, rel=1e-4)
     assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_jury * 2.0), rel=1e-4)
@@ -61,14 +63,14 @@ def test_trusted_stop_design_is_the_closed_form_optimum():
     assert d.peak_force_clamping <= 35.0 and d.peak_force_collision <= 35.0
     assert d.stop_threshold is not None and d.stop_threshold < 35.0 - 2.0  # F_d + overshoot
     # The threshold it returns is tight: 0.5 N higher breaks the limit.
-    ev = gd.evaluate(
-        gd.make_problem(), d.stiffness[1], d.damping[1], threshold=d.stop_threshold + 0.5
+    ev = dp.evaluate(
+        dp.make_problem(), d.stiffness[1], d.damping[1], threshold=d.stop_threshold + 0.5
     )
     assert ev.peak_force_clamping > 35.0
 
 
 def test_fixed_threshold_design_beats_grid():
-    spec = gd.DesignSpec(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0))
+    spec = DesignSpec(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0))
     d = gd.design_gains(spec)
     assert d.stop_threshold == 25.0
     _grid_check(spec, d, Ks=np.geomspace(200.0, 1200.0, 6), zetas=np.linspace(0.7, 2.0, 4))
@@ -76,7 +78,7 @@ def test_fixed_threshold_design_beats_grid():
 
 def test_ipopt_converges():
     # Its wall time is a `make bench` figure (benchmarks/run.py), not a unit-test assertion.
-    d = gd.design_gains(gd.DesignSpec(rely_on_stop=False))
+    d = gd.design_gains(DesignSpec(rely_on_stop=False))
     assert d.solver_status == "Solve_Succeeded" and d.iterations > 0
     assert len(d.solve_times) >= 1 and all(t > 0.0 for t in d.solve_times)
 
@@ -86,7 +88,7 @@ def test_infeasible_collision_limit_says_the_highest_speed():
     # stop trusted at a 0.5 N threshold, the nominal world: the collision binds. (With the stop
     # failed, 1 N needs K < 4 N/m, whose damping at zeta <= 2 is too small for the estimator-
     # lagged contact stiffness: no robustly stable gains exist, at any speed.)
-    spec = gd.DesignSpec(force_limit=1.0, disturbance=0.0, uncertainty=None, min_stop_threshold=0.5)
+    spec = DesignSpec(force_limit=1.0, disturbance=0.0, uncertainty=None, min_stop_threshold=0.5)
     with pytest.raises(InfeasibleError, match="highest speed") as err:
         gd.design_gains(spec)
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
@@ -104,7 +106,7 @@ def _lowest_suggested(err) -> float:
 
 def test_infeasible_clamping_limit_says_the_lowest_limit():
     # F_d = 2 N presses the body even at rest, so 1.5 N cannot hold if the stop fails.
-    spec = gd.DesignSpec(force_limit=1.5, speed=0.005, rely_on_stop=False)
+    spec = DesignSpec(force_limit=1.5, speed=0.005, rely_on_stop=False)
     with pytest.raises(InfeasibleError, match="lowest limit met") as err:
         gd.design_gains(spec)
     low = _lowest_suggested(err)
@@ -117,20 +119,20 @@ def test_low_limit_with_the_stop_names_the_floor_and_a_feasible_limit():
     # 4 N at 3 cm/s (the audit's request): the stop threshold cannot go below the false-stop
     # floor, and soft gains that keep the force under 4 N leave an error above the path.
     with pytest.raises(InfeasibleError) as err:
-        gd.design_gains(gd.DesignSpec(force_limit=4.0))
+        gd.design_gains(DesignSpec(force_limit=4.0))
     text = str(err.value)
-    floor = gd.make_problem(gd.DesignSpec(force_limit=4.0)).stop_floor()
+    floor = dp.make_problem(DesignSpec(force_limit=4.0)).stop_floor()
     assert f"{floor:.3f}" in text or f"{floor:.4g}" in text
     low = _lowest_suggested(err)
     assert 4.0 < low
     # The suggestion is feasible: a design at it exists and keeps its limit.
-    d = gd.design_gains(gd.DesignSpec(force_limit=1.01 * low))
+    d = gd.design_gains(DesignSpec(force_limit=1.01 * low))
     assert d.peak_force_clamping <= 1.01 * low
     assert d.stop_threshold is not None and floor <= d.stop_threshold < 1.01 * low
 
 
 def test_pareto_front_is_monotone():
-    rows = gd.pareto_front(gd.DesignSpec(rely_on_stop=False), limits=(20.0, 30.0, 45.0, 70.0))
+    rows = gd.pareto_front(DesignSpec(rely_on_stop=False), limits=(20.0, 30.0, 45.0, 70.0))
     errors = [r.steady_error for r in rows]
     assert all(np.isfinite(errors))
     assert all(b <= a * (1 + 1e-6) for a, b in zip(errors, errors[1:], strict=False))
@@ -158,7 +160,7 @@ def test_design_yaml_loads_as_a_scenario_config(tmp_path):
 def test_design_that_does_not_trust_the_stop_disarms_it(tmp_path):
     # The design was checked with the reference going on to the goal (no stop); a design.yaml
     # that left the 35 N stop armed would run a different loop than the one designed.
-    d = gd.design_gains(gd.DesignSpec(rely_on_stop=False))
+    d = gd.design_gains(DesignSpec(rely_on_stop=False))
     assert d.stop_threshold is None
     from hrisafe.config import load_scenario
     from hrisafe.optimization.design_io import design_yaml
@@ -171,11 +173,11 @@ def test_design_that_does_not_trust_the_stop_disarms_it(tmp_path):
 
 def test_bad_requests_name_the_parameter():
     with pytest.raises(ParameterError, match="force_limit"):
-        gd.DesignSpec(force_limit=-1.0)
+        DesignSpec(force_limit=-1.0)
     with pytest.raises(UnknownNameError, match="neck_front_larynx"):
-        gd.DesignSpec(region="nek")
+        DesignSpec(region="nek")
     with pytest.raises(UnknownNameError, match="tracking"):
-        gd.DesignSpec(law="nope")
+        DesignSpec(law="nope")
     # Bounds are checked in one place, also on a re-design by dataclasses.replace.
     with pytest.raises(ParameterError, match="limit_margin"):
-        dc.replace(gd.DesignSpec(), limit_margin=1.0)
+        dc.replace(DesignSpec(), limit_margin=1.0)

@@ -12,9 +12,11 @@ from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.models.gen3 import HOME_Q
 from hrisafe.optimization import closed_forms as cf
+from hrisafe.optimization import design_problem as dp
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import robust_bounds as rb
+from hrisafe.optimization.design_spec import DesignSpec
 
 
 def test_observer_noise_factor_matches_a_monte_carlo_filter():
@@ -90,7 +92,7 @@ def test_biased_noisy_torque_sensors_read_as_the_bounds_say():
     sigma = 0.1 * rb.observer_noise_factor(200.0, 1e-3) * np.linalg.norm(A, axis=1)
     assert force.std(axis=0) == pytest.approx(sigma, rel=0.1)
     # The design's bounds cover both along the task axis (-y).
-    b = gd.make_problem().robust
+    b = dp.make_problem().robust
     assert abs(force.mean(axis=0)[1]) <= b.bias_axis
     assert force.std(axis=0)[1] <= 1.1 * b.noise_axis
 
@@ -100,9 +102,9 @@ def test_robust_threshold_gives_up_the_worst_overshoot():
     # bound sets them either way), the threshold drops by the worst world's overshoot, whose
     # closed form is latency x rate + bias + 3 sigma, and stays above the false-stop floor.
     robust = gd.design_gains()
-    nominal = gd.design_gains(gd.DesignSpec(uncertainty=None))
+    nominal = gd.design_gains(DesignSpec(uncertainty=None))
     assert robust.stiffness[1] == pytest.approx(nominal.stiffness[1], rel=1e-6)
-    problem = gd.make_problem()
+    problem = dp.make_problem()
     K, v = robust.stiffness[1], robust.speed
     rate = v / (1 / K + 1 / rm.KP_POSITION + 1 / (1e4 * problem.robust.stiffness_scale))
     b = problem.robust

@@ -16,6 +16,7 @@ from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import verify as vf
 from hrisafe.optimization import verify_prediction as vp
 from hrisafe.optimization import verify_runs as vr
+from hrisafe.optimization.design_spec import DesignSpec
 
 KP = 1800.0  # [N/m] thesis section 6, the scenarios' cartesian_pd.kp_position
 DT = 1e-3  # [s]
@@ -97,7 +98,7 @@ def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit():
     # Verified against a 3 N disturbance the 2 N design did not expect: the stopped peak is
     # ~1 N above the closed form's 35 N, so the loop must lower the threshold by about that.
     # (A nominal design: one robust over gen3_realistic keeps ~2.9 N for the worst world.)
-    design = gd.design_gains(gd.DesignSpec(uncertainty=None))
+    design = gd.design_gains(DesignSpec(uncertainty=None))
     v = vf.verify_design(design, scenarios=("clamping",), disturbance=3.0)
     first, last = v.history[0], v.history[-1]
     assert first["peaks_N"]["clamping"] > 35.0 and not first["within_limit"]
@@ -171,7 +172,7 @@ def test_runs_follow_the_task_at_any_speed(speed):
     its tail: the settling of move_to_position, the collision's aftermath, and a full length
     with FULL_TAIL after the motion; at 0.02 m/s the thesis's 0.254 m takes to 13.2 s, past the
     scenarios' 12 s."""
-    design = gd.design_gains(gd.DesignSpec(speed=speed))
+    design = gd.design_gains(DesignSpec(speed=speed))
     spec = design.spec
     jobs = vr.make_jobs(
         design, vr.SCENARIOS, None, design.disturbance, spec.clamp_position,
@@ -192,7 +193,7 @@ def test_at_2_cm_s_the_goal_error_is_taken_after_the_line_ends():
     one, without the ramp lag it would read mid-motion; the one verdict agrees."""
     from hrisafe.analysis.assessment import RunEvidence, run_checks
 
-    design = gd.design_gains(gd.DesignSpec(speed=0.02))
+    design = gd.design_gains(DesignSpec(speed=0.02))
     v = vf.verify_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=1)
     run = v.verified["runs"]["move_to_position"]
     end = 0.5 + 0.254 / 0.02
