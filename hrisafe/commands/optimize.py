@@ -1,50 +1,25 @@
-"""``hrisafe optimize [--region NAME] [--table NAME] [--force-limit N] [--speed M_S] [--law NAME]
-[--out DIR] [--overwrite] [--json] [--no-verify]``: design admittance gains under a contact-force
-limit and verify them in the full Drake scenarios. ``--schedule [--regions NAME,...|--all]``
-designs a gain schedule instead (:mod:`hrisafe.commands.optimize_schedule`).
+"""``hrisafe optimize``: design admittance gains under a contact-force limit and verify them in the
+full Drake scenarios; ``--schedule`` designs a gain schedule instead
+(:mod:`hrisafe.commands.optimize_schedule`). Flags: ``hrisafe optimize --help`` and
+docs/commands.md; the design folder's files: docs/outputs.md, section "The design folder".
 
-The task is the move_to_position one at 3 cm/s (thesis section 6.2) unless ``--speed`` says
-otherwise. With neither ``--region`` nor ``--table`` the request is the thesis's own question,
-35 N at the front of the neck: ``--table thesis_table_1 --region neck_front_larynx`` (what
-``hrisafe demo`` runs), Table 1's row 1.4, whose quasi-static and transient limits are both
-35 N. A ``--table`` without ``--region`` takes that table's ``neck``; ISO/TS 15066 Annex A
-permits no transient contact with it, so that request is refused (exit 2) with the regions and
-the question to ask instead. The gains come from
-:func:`hrisafe.optimization.gain_design.design_gains` (IPOPT on the reduced model), the
-certificates from :mod:`hrisafe.optimization.certificates`, the verification from
-:func:`hrisafe.optimization.verify.verify_design` (``move_to_position``, ``clamping`` and
-``collision`` in Drake, run in two worker processes, with a bounded re-design if a simulated peak
-breaks the limit).
+The task is move_to_position at ``--speed`` [m/s] (default 3 cm/s, thesis section 6.2). With
+neither ``--region`` nor ``--table`` the request is the thesis's own question, 35 N at the front
+of the neck (``--table thesis_table_1 --region neck_front_larynx``, Table 1's row 1.4). The table
+is ``iso_ts_15066`` unless given: naming a region never switches tables. A ``--table`` without
+``--region`` takes that table's ``neck``. Without ``--force-limit`` [N] the limits are the
+region's own: quasi-static for clamping, transient for collision (the quasi-static one where
+the table permits no transient contact); ``--force-limit`` sets both.
 
-Limits and tables: ``--table`` is ``iso_ts_15066`` unless given, whether or not ``--region``
-is (naming a region never switches tables behind your back; ``--table thesis_table_1`` selects
-the thesis's Table 1). A region may be named by any of its aliases (``hand_finger``,
-``neck_front_larynx``, ...; :mod:`hrisafe.models.body_regions`). Without ``--force-limit`` the
-limits are the region's own: its quasi-static limit for clamping and its transient limit for
-collision (the quasi-static one where the table permits no transient contact). ``--force-limit``
-sets both.
+The gains come from :func:`hrisafe.optimization.gain_design.design_gains`, the certificates from
+:mod:`hrisafe.optimization.certificates`, the verification from
+:func:`hrisafe.optimization.verify.verify_design`; the verdict is
+:func:`hrisafe.analysis.assessment.assess`'s over the design record and the verification runs.
+A design that fails its own checks is not run in Drake.
 
-Output folder (default a new ``runs/optimize/<region>-<UTC time>``; an explicit ``--out`` must be
-new or empty unless ``--overwrite``, see :mod:`hrisafe.io`), written into a temporary sibling and
-renamed into place when complete:
-
-* ``design.yaml``: the design as a scenario config fragment (``admittance.*``,
-  ``trajectory.speed``, ``safety.stop_threshold`` / ``safety.stop`` for the stop threshold the
-  design assumes, ``human.region`` / ``human.table``): ``hrisafe simulate SCENARIO --config
-  DIR/design.yaml``;
-* ``design.json``: what ``--json`` prints (keys in
-  :data:`hrisafe.optimization.design_io.JSON_KEYS`);
-* ``pareto.csv`` / ``pareto.png``: the design re-solved with the force limit as a parameter;
-* ``runs/<scenario>/``: one ``hrisafe simulate`` run folder per verification scenario.
-
-The verdict is :func:`hrisafe.analysis.assessment.assess`'s over the design record and the
-verification runs (design.json ``assessment``: every check behind it), the same function
-``hrisafe report`` uses. A design that fails its own checks (a certificate, a stop threshold at
-or above the limit, a predicted peak, pressure or error out of bounds) is not run in Drake.
-
-Exit codes: 0 PASS; 1 FAIL (a failing check: the reason is printed; everything is still
-written); 2 bad input or an infeasible request, such as a limit the body-region table does not
-permit (a one-line message saying what is feasible; nothing written).
+Exit codes: 0 PASS; 1 FAIL (the reason printed, everything written); 2 bad input or an
+infeasible request, such as a limit the body-region table does not permit (one line saying what
+is feasible; nothing written).
 """
 
 from __future__ import annotations

@@ -1,51 +1,22 @@
 """The Drake runs of a design's verification: one job per scenario, its config, its metrics.
 
 Each job is a built-in scenario as :func:`scenario_config` builds it (the design applied by
-:meth:`GainDesign.apply_to`, the disturbance push, the body's face placed), run by
-:func:`hrisafe.diagrams.simulate.run_scenario` in a worker process of the run engine
-(:func:`hrisafe.analysis.batch.run_jobs`) and measured by :func:`analyse_run`.
+:meth:`GainDesign.apply_to`, the disturbance push, the body's face placed on the path as the
+design assumed), run by :func:`hrisafe.diagrams.simulate.run_scenario` in a worker process of
+the run engine (:func:`hrisafe.analysis.batch.run_jobs`) and measured by :func:`analyse_run`:
 
-The body region is the design's (``human.region`` / ``human.table``); its face is placed on the
-path as the design assumed: for clamping ``clamp_position`` past the tool tip's start (0 by
-default, the worst case; Drake needs a gap, so at least :data:`MIN_CLAMP_GAP`), for collision
-``collision_position`` (default half the path) ahead of the tool tip's **rest** position, i.e. the
-start offset by the push, F_d (1/K + 1/Kp).
+* steady error [m]: ``move_to_position``'s largest |p_WE - p_d| over the run;
+* peak force [N]: the body region's own force on the tool, |contact_force - push_force|,
+  against its scenario's limit (quasi-static in clamping, transient in collision);
+* settling time [s]: the flange's 2 % settling time after the end of the motion;
+* the stop timing (``clamping``): estimator lag and latch delay [s].
 
-What is measured (metrics of :mod:`hrisafe.metrics` on the run's log):
-
-* **steady error** [m]: ``move_to_position``'s largest |p_WE - p_d| over the run, the quantity
-  the design's objective bounds (the worst position error over the task, ramp lag plus the
-  disturbance offset); ``goal_error_m`` is the error at the end of the run;
-* **peak force** [N]: the largest force of the **body region** on the tool,
-  |contact_force - push_force| (the logged ``contact_force`` is the sum of every external force
-  on the tool, push included), checked against the limit of its scenario: the region's
-  quasi-static limit in clamping, its transient limit in collision (both the ``--force-limit``
-  when one is given); ``collision`` also reports the transient peak within
-  :data:`TRANSIENT_WINDOW` of the first contact;
-* **settling time** [s]: after the end of the motion, the flange's 2 % settling time
-  (:func:`~hrisafe.optimization.verify_prediction.settling_after`). The reduced model's prediction
-  (``predicted.reduced_model``) is the same metric on its own simulated trajectory; the design's
-  ``settling_time`` (the 2 % decay time of the slowest discrete mode) is kept beside it.
-* the stop timing (``clamping``, logged at 1 ms): estimator lag from the true external force
-  crossing the threshold to the estimate crossing it (the reduced model: ~1/g), and the latch
-  delay from the estimate crossing to the stop (the design assumes one sample).
-
-Shortened runs (so that ``hrisafe optimize`` verifies in seconds), only where the answer cannot
-change, and re-run at full length when a shortened run is inconclusive:
-
-* ``clamping`` ends :data:`CLAMP_TAIL` after the stop the reduced model predicts (after the
-  latched hold the force can only relax); inconclusive if Drake did not stop or the peak falls in
-  the last :data:`metrics.SETTLING_HOLD` of the run. A design whose force never reaches the stop
-  runs its full length.
-* ``move_to_position`` and ``collision`` run the whole path and end :data:`MOVE_TAIL` /
-  :data:`COLLISION_TAIL` after the motion; ``move_to_position`` is inconclusive if it has not
-  settled by then.
-* The full length follows the task at any speed (:func:`full_duration`: the motion, path length
-  / speed after its start, then :data:`FULL_TAIL`; at least the scenario's own duration), so
-  no run, shortened or full, ends before the line does.
-
-Runs go to ``out_dir/runs/<scenario>/`` (``run_scenario``'s own writer), in parallel worker
-processes when ``workers > 1`` (Drake's Python systems hold the GIL).
+Runs are shortened only where the answer cannot change (``clamping`` ends :data:`CLAMP_TAIL`
+after the predicted stop, the others :data:`MOVE_TAIL` / :data:`COLLISION_TAIL` after the
+motion) and re-run at :func:`full_duration` when a shortened run is inconclusive. They go to
+``out_dir/runs/<scenario>/``, in parallel worker processes when ``workers > 1``. The metrics'
+definitions, the face placement and when a run is inconclusive: docs/derivations.md, section
+"Verification runs".
 """
 
 from __future__ import annotations

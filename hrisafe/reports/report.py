@@ -1,51 +1,21 @@
 """The PDF report: what a person signing off a collaborative application reads.
 
-:func:`build_report` turns a design folder (``hrisafe optimize --out``) and run folders
-(``hrisafe simulate --out``) into one PDF. Pages, in order (each title is in the page header;
-long sections continue on pages titled ``<title> (continued)``):
-
-1. ``Summary``: the overall verdict and what it does not claim, the key results (each run's
-   peak body-region force, limit, margin, stop threshold; the campaign's bound, its confidence
-   and number of worlds), the pages that follow, what was assessed (scenarios, body region,
-   table, stop threshold and force limit, speed). ``Checks behind the verdict``: every check.
-2. ``Gain design`` (with a design): the gains, predicted beside verified, the verified numbers
-   per scenario (with how long each run was simulated); ``Pareto front``: ``pareto.csv`` as a
-   table and a plot with named axes.
-3. ``Certificates`` (with a design): each certificate, its verdict, margin and detail; the
-   notes of the design and its verification (``design.json`` notes: shortened runs, re-runs).
-   ``Campaign: <uncertainty set>`` (with a campaign, ``hrisafe verify``'s folder): the worlds
-   covered and the bound they give, per scenario violations, margins, false and missed stops
-   and stop latency, the histogram of peak body force against the limit, and the worst run
-   with what made it worst and its plots (:mod:`hrisafe.reports.campaign_page`).
-4. ``Run: <scenario>`` per run: remarks a reviewer must not miss (a shortened run, a person left
-   clamped after the stop, a sustained oscillation), the run's summary, and vector plots:
-   positions as deviations from the start in mm with the tracking error; forces (the body
-   region's own force behind the verdict, the contact truth, the estimate, the stop threshold
-   and the force limit as two lines, the peak, the force held after a stop); joint torques, one
-   panel per actuator size with its limit; the largest torque per joint against its limit.
-5. ``ISO/TS 15066 assessment``: each run's contact force trace assessed against the run's body
-   region with :func:`hrisafe.analysis.iso15066_runs.assess_run` (per region, per contact episode,
-   pass/fail), and the task speed against the region's Annex A speed limit.
-   ``Link reactions`` (with link-contact runs under two or more reactions): their peak link
-   forces, tool errors, stops and verdicts side by side (:mod:`~hrisafe.reports.reaction_page`).
-6. ``Annex A limits: <table>`` per body-region table used: every region's force, speed, energy
-   and pressure limits (:func:`hrisafe.analysis.iso15066_limits.all_region_limits`), with the
-   table's citation.
-7. ``Appendix: configurations``: provenance (date, command, package versions, the sha256 of
-   every resolved config), then every ``scenario.yaml`` and ``design.yaml`` with its numbers
-   printed by :func:`hrisafe.reports.formatting.fmt`.
+:func:`build_report` turns a design folder (``hrisafe optimize --out``), a campaign folder
+(``hrisafe verify --out``) and run folders (``hrisafe simulate --out``) into one PDF. The pages,
+in order, and what each shows are listed in docs/outputs.md, section "The report".
 
 Numbers are taken from the files as they are (``summary.json``, ``design.json``,
 ``pareto.csv``), never retyped, and printed with the one formatter
 :func:`hrisafe.reports.formatting.fmt`. The ISO/TS 15066 episodes are computed from each run's
-``log.npz``, as ``assess_run`` does; everything else is read.
+``log.npz``, as :func:`hrisafe.analysis.iso15066_runs.assess_run` does; everything else is read.
 
 The overall verdict and every check behind it come from
 :func:`hrisafe.analysis.assessment.assess`, the one function that decides PASS/FAIL for every
 command; the page modules only lay them out: :mod:`hrisafe.reports.summary_page`,
 :mod:`~hrisafe.reports.design_pages`, :mod:`~hrisafe.reports.run_pages`,
-:mod:`~hrisafe.reports.iso_pages`, :mod:`~hrisafe.reports.appendix`. This module assembles
-them; the names the commands and tests use are importable from here.
+:mod:`~hrisafe.reports.iso_pages`, :mod:`~hrisafe.reports.campaign_page`,
+:mod:`~hrisafe.reports.reaction_page`, :mod:`~hrisafe.reports.appendix`. This module assembles
+them.
 """
 
 from __future__ import annotations
@@ -60,81 +30,28 @@ from hrisafe.analysis import assessment
 from hrisafe.analysis.assessment import Check
 from hrisafe.errors import ConfigError
 from hrisafe.reports.appendix import (
-    APPENDIX,
-    APPENDIX_COLUMN,
-    APPENDIX_SIZE,
     ReportSources,
     add_appendix,
-    package_versions,
-    rounded_yaml,
-    two_columns,
 )
 from hrisafe.reports.campaign_page import CampaignFolder, add_campaign_pages
 from hrisafe.reports.design_pages import (
-    CERTIFICATES,
-    DESIGN_LABELS,
-    GAIN_DESIGN,
-    PARETO,
-    PARETO_LABELS,
-    VERIFIED_RUN_KEYS,
     add_certificates_page,
     add_gain_design_pages,
 )
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
-from hrisafe.reports.iso_pages import ANNEX_A, ISO_ASSESSMENT, add_annex_a_page, add_iso_pages
-from hrisafe.reports.reaction_page import LINK_REACTIONS, add_reaction_page
+from hrisafe.reports.iso_pages import add_annex_a_page, add_iso_pages
+from hrisafe.reports.reaction_page import add_reaction_page
 from hrisafe.reports.robust_pages import (
     add_robustness_page,
     add_threshold_window,
 )
 from hrisafe.reports.run_pages import (
-    FORCES_HEIGHT,
-    JOINT_TASK_HEIGHT,
-    POSITIONS_HEIGHT,
-    RESIDUAL_REMARK_N,
-    RUN,
-    RUN_KEYS,
-    TORQUES_HEIGHT,
     add_run_pages,
-    run_remarks,
     run_titles,
 )
-from hrisafe.reports.summary_page import CHECKS, SUMMARY, add_summary_page
-
-__all__ = [
-    "ANNEX_A",
-    "APPENDIX",
-    "APPENDIX_COLUMN",
-    "APPENDIX_SIZE",
-    "CERTIFICATES",
-    "CHECKS",
-    "DESIGN_LABELS",
-    "FORCES_HEIGHT",
-    "GAIN_DESIGN",
-    "ISO_ASSESSMENT",
-    "LINK_REACTIONS",
-    "JOINT_TASK_HEIGHT",
-    "PARETO",
-    "PARETO_LABELS",
-    "POSITIONS_HEIGHT",
-    "REPORT_TITLE",
-    "RESIDUAL_REMARK_N",
-    "RUN",
-    "RUN_KEYS",
-    "SUMMARY",
-    "TORQUES_HEIGHT",
-    "VERIFIED_RUN_KEYS",
-    "ReportResult",
-    "assess_folders",
-    "build_report",
-    "package_versions",
-    "rounded_yaml",
-    "run_remarks",
-    "run_titles",
-    "two_columns",
-]
+from hrisafe.reports.summary_page import add_summary_page
 
 REPORT_TITLE = "hrisafe safety assessment: Kinova Gen3 admittance control"
 

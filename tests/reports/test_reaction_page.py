@@ -7,8 +7,8 @@ from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.reports.formatting import fmt
 from hrisafe.reports.inputs import load_run
-from hrisafe.reports.reaction_page import reaction_runs
-from hrisafe.reports.report import LINK_REACTIONS, build_report
+from hrisafe.reports.reaction_page import LINK_REACTIONS, reaction_runs
+from hrisafe.reports.report import build_report
 
 STIFF = ["admittance.stiffness=3955.4", "admittance.damping=124.52", "safety.stop=false"]
 
