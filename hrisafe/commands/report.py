@@ -1,38 +1,27 @@
-"""``hrisafe report [--design DIR_OR_design.json] [--campaign DIR] [--scenario NAME]
-[--run RUN_DIR] [--out FILE.pdf] [--overwrite] [--force]``: a PDF report of a gain design, its
-verification runs and its campaign (``--scenario`` and ``--run`` repeat: ``--run A --run B``).
-``--design SCHEDULE_DIR [--campaign DIR]`` reports a gain schedule
-(:mod:`hrisafe.reports.schedule_pages`: the schedule table, the switching certificate, the
-campaign and its worst run).
-
-Example::
+"""``hrisafe report``: a PDF report of a gain design, its verification runs, its campaign and run
+folders; ``--design SCHEDULE_DIR`` reports a gain schedule
+(:mod:`hrisafe.reports.schedule_pages`). Flags: ``hrisafe report --help`` and docs/commands.md;
+the pages: docs/outputs.md, section "The report". Example::
 
     hrisafe optimize --out runs/design
     hrisafe report --design runs/design --out runs/design/report.pdf
     hrisafe report --run runs/clamping-20260101-120000 --scenario collision --out collision.pdf
 
-Inputs:
+* ``--design``: a folder of ``hrisafe optimize --out`` (or its ``design.json``), with its
+  verification runs (``DIR/runs/<scenario>/``).
+* ``--campaign DIR``: a folder of ``hrisafe verify --out``; without it, the design folder's own
+  ``campaign/`` when it holds one. Its checks join the verdict and its pages are added.
+* ``--scenario NAME`` (repeatable): simulate the scenario (with the design's ``design.yaml``
+  merged over it when ``--design`` is given) into ``<out stem>-runs/<name>/`` beside the PDF.
+* ``--run DIR`` (repeatable): include an existing run folder.
 
-* ``--design``: a folder written by ``hrisafe optimize --out`` (or its ``design.json``). Its
-  verification runs (``DIR/runs/<scenario>/``) are included.
-* ``--campaign DIR``: a campaign folder written by ``hrisafe verify --out`` (campaign.json,
-  campaign.csv, worst_run/); without it, the design folder's own ``campaign/`` when it holds
-  one (``hrisafe demo`` writes it). Its checks join the verdict and its pages are added.
-* ``--scenario NAME`` (repeatable): simulate the named scenario (built-in name or YAML file),
-  with the design's ``design.yaml`` merged over it when ``--design`` is given, into a run folder
-  ``<out stem>-runs/<name>/`` beside the PDF, and include it.
-* ``--run DIR`` (repeatable): include an existing run folder (``hrisafe simulate --out``).
-
-Every input is read and checked before anything is simulated or written: a missing or corrupt
-file is a one-line error, exit code 2, and no PDF. The PDF (default a new
-``runs/report/<name>-<UTC time>/report.pdf``) is written atomically; an existing ``--out`` file
-or non-empty run folder is refused unless ``--overwrite``, which moves it aside (see
-:mod:`hrisafe.io`). Its pages are described in :mod:`hrisafe.reports.report`. Prints the PDF's
-path, page count and verdict.
+Every input is read and checked before anything is simulated or written. The PDF (default a new
+``runs/report/<name>-<UTC time>/report.pdf``) is written atomically under the rules of
+:mod:`hrisafe.io`. Prints the PDF's path, page count and verdict.
 
 Exit codes, as ``optimize`` and ``verify`` give them for the same files: 0 the verdict is PASS;
 1 it is FAIL, or a requested simulation diverged (the PDF is still written and says why); 2 bad
-input (no PDF).
+input, such as a missing or corrupt file (one line, no PDF).
 """
 
 from __future__ import annotations

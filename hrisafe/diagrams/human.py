@@ -1,46 +1,27 @@
 """The human body-region contact model: ISO/TS 15066 Annex A's two-body model in Drake.
 
-ISO/TS 15066:2016 Annex A models a contact between the robot and a body region as two bodies
-joined by a spring: the region has an effective mass m_H [kg] and its tissue acts as a linear
-spring of effective constant k [N/m] (both from Table A.3). In a free (transient) collision at
-relative speed v the spring stores the kinetic energy of the reduced mass mu = (1/m_H + 1/m_R)^-1,
-so the peak force is F = v sqrt(mu k); pressed quasi-statically, F = k * indentation.
+Annex A models a contact as two bodies joined by a spring: the region's effective mass m_H [kg]
+and its tissue's effective spring constant k [N/m] (Table A.3). A free collision at relative
+speed v [m/s] peaks at F = v sqrt(mu k) [N] (mu the reduced mass); a quasi-static press at
+F = k x. This module adds that model to a ``MultibodyPlant``:
 
-Measured with this model (tests/diagrams/test_human.py): a slow press gives F = k x to solver
-precision; a free-arm impact peaks ~10% below v sqrt(mu k) (m_R: the arm's operational-space
-mass at the tool tip, :func:`tool_tip_operational_mass`), the energy SAP's implicit 1 ms step
-removes during a ~20 ms contact (omega dt ~ 0.15). Driven by the Cartesian PD, which keeps
-pushing during the contact, the peak comes out 5-8% above it (tests/diagrams/test_scenarios.py).
+* a box body ``human_region`` of mass m_H on a prismatic joint ``human_joint`` along the
+  approach direction u; the joint coordinate s [m] is the region's displacement along u; its
+  contact face (normal -u) passes through ``surface_point`` at s = 0;
+* compliant point contact (SAP) between that face and the tool-tip sphere, the two point
+  stiffnesses chosen so that their series combination is exactly k
+  (``TOOL_TIP_STIFFNESS_RATIO``);
+* modes: ``collision``, the region free along u with a weak return spring; ``clamping``, backed
+  by a wall (a viscous joint of ``WALL_DAMPING``), optionally ``wall_gap`` [m] ahead of it (free
+  until it has moved that far, then pinned by the joint's upper limit: an impact, then a clamp);
+* collision filters so that only the tool tip, or a named link's capsule (``contact_part``), can
+  touch the region.
 
-This module adds that model to a ``MultibodyPlant``:
-
-* a box body ``human_region`` of mass m_H on a prismatic joint ``human_joint`` whose axis is the
-  approach direction u (the direction the tool moves in when it meets the region; the thesis's
-  task moves along -y). The joint coordinate s [m] is the region's displacement along u; its
-  contact face (normal -u, facing the tool) passes through ``surface_point`` at s = 0;
-* compliant point contact (Drake's default SAP solver, ``lagged`` approximation) between that face
-  and the tool-tip sphere. Drake combines the two geometries' point stiffnesses in series,
-  k = k1 k2 / (k1 + k2); this module gives the tool tip a stiffness of
-  ``TOOL_TIP_STIFFNESS_RATIO`` * k and the region k_r = k k_t / (k_t - k), so the combined
-  stiffness is exactly the region's k;
-* modes: ``collision``, the region free along u with a weak return spring (transient contact);
-  ``clamping``, the region backed by a rigid wall (quasi-static contact): the joint carries a
-  viscous wall of ``WALL_DAMPING`` (creep below 2 um in a run), see that constant for why not a
-  joint limit. A clamping region may also start a ``wall_gap`` [m] in front of its wall (the
-  clamping gap: a hand resting near a table, not on it): it is then free, as in collision mode,
-  until it has moved ``wall_gap`` along u, where the joint's upper limit (Drake's near-rigid
-  limit constraint) pins it: an impact first, a clamp after;
-* collision filters so that only the tool tip can touch the region, or, with a link contact
-  (``contact_part``, :mod:`hrisafe.diagrams.link_placement`), only that link's collision
-  capsule, which then gets the tool tip's stiffness (the same compliant contact).
-
-The ground-truth force on the tool is read from C++ ports only: the region's generalized contact
-force (``plant.get_generalized_contact_forces_output_port(instance)``, one value: the contact
-force on the region along u, since the contact is frictionless) times -u
-(:func:`add_contact_force_output`).
-
-ASSUMPTION: frictionless tissue contact (Annex A's model is one-dimensional along the normal),
-so the contact force is purely normal and the joint's generalized force carries all of it.
+The ground-truth force on the tool is the region's generalized contact force times -u, read
+from C++ ports (:func:`add_contact_force_output`). ASSUMPTION: frictionless tissue (Annex A's
+model is one-dimensional along the normal), so the joint's generalized force carries all of it.
+How the model compares with v sqrt(mu k) and the series stiffness: docs/derivations.md,
+section "Human contact model".
 """
 
 from __future__ import annotations

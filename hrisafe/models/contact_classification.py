@@ -1,34 +1,23 @@
 """Contact classification after the IFA definitions, on a force trace: no Drake, no state.
 
-Definitions (IFA, thesis section 2.4; ``shared/reference/body_regions.yaml`` header):
+Definitions (IFA, thesis section 2.4): an impact (transient force) is a force whose peak differs
+from the forces before and after it by more than 5 N (``spread``) within 0.5 s (``window``) or
+less; a clamping (quasi-static) force is one whose spread stays within 5 N over more than 0.5 s.
+Applied to a force magnitude signal |F|(t_k) [N]:
 
-* an *impact* (transient force) is a force whose peak differs from the forces before and after it
-  by more than 5 N (``spread``) within 0.5 s (``window``) or less;
-* a *clamping* (quasi-static) force is one whose spread stays within 5 N over more than 0.5 s.
+* a contact episode is a maximal run of samples with |F| > ``contact_threshold`` [N];
+* an episode is quasi-static once it contains an interval longer than ``window`` over which
+  max - min <= ``spread``; otherwise it is transient (the two kinds are exhaustive);
+* an impact is confirmed on the episode's running peak p at t_p when a sample lower than
+  p - spread exists within ``window`` before t_p and the force falls below p - spread within
+  ``window`` after it. ASSUMPTION: exact for peaks above contact_threshold + spread (7 N); the
+  rise of a smaller one may be missed, immaterial as such peaks are far below every limit.
 
-How this module applies them to a force magnitude signal |F|(t_k):
-
-* A *contact episode* is a maximal run of samples with |F| > ``contact_threshold``.
-* An episode is **quasi-static** once it contains an interval longer than ``window`` (all in
-  contact) over which max - min <= ``spread``; otherwise it is **transient**. The two kinds are
-  exhaustive: an episode that never settles into a 5 N band for more than 0.5 s is transient
-  (short or fast-varying), whatever its length. A slow ramp (< spread / window = 10 N/s) is
-  quasi-static; an impact followed by clamping is quasi-static (its peak is the impact's).
-* An *impact* is confirmed on the episode's running peak p at t_p when a sample lower than
-  p - spread exists within ``window`` before t_p (the rise) and the force falls below p - spread
-  within ``window`` after t_p (the fall). The rise is found in O(1) from the sample that bounds
-  the current 5 N band and from the last sample before the episode; this is exact for peaks
-  above contact_threshold + spread (7 N) and may miss the rise of a smaller one (ASSUMPTION:
-  immaterial, such peaks are far below every limit).
-
-The longest trailing interval with max - min <= ``spread`` (the *band*) is tracked with two
-monotonic deques of its maximum and minimum candidates (the sliding-window extremum method):
-amortised O(1) per sample, in fixed-size rings one window long (the band is truncated to the
-ring, which changes no decision). The same step function (:func:`classify_step`) runs in
-:func:`classify_contact`, on a recorded trace, and in the online
-``hrisafe.systems.contact_safety_monitor.ContactSafetyMonitor``, with its memory in the Drake
-context's discrete state. It lives in ``models`` (the lowest layer) so that both the monitor
-(``systems``) and the assessment (``analysis``) import it downward.
+The same step function (:func:`classify_step`) runs in :func:`classify_contact`, on a recorded
+trace, and in the online ``ContactSafetyMonitor``, with its memory in the Drake context's
+discrete state, at amortised O(1) per sample. It lives in ``models`` (the lowest layer) so that
+both the monitor (``systems``) and the assessment (``analysis``) import it downward. How the
+band and the rise are tracked: docs/derivations.md, section "Contact classification".
 """
 
 from __future__ import annotations

@@ -1,37 +1,23 @@
 """Certificates of a gain design: robust stability and passivity, as SDPs (cvxpy + Clarabel).
 
-**Robust stability of the interaction loop.** The discretised loop in contact with a
-wall-backed body of stiffness k (:func:`loop_matrices.interaction_matrices`, 6 states, 1 kHz,
-one sample of PD delay, estimator lag) is ``z+ = A(k) z``, and ``A(k) = A0 + k A1`` is affine in
-k (k enters the plant step and the estimator linearly). We search a common quadratic Lyapunov
-function ``V = z^T P z`` with
+* Robust stability of the interaction loop: the discretised loop in contact with a
+  wall-backed body of stiffness k [N/m] (:func:`loop_matrices.interaction_matrices`, 1 kHz, one
+  sample of PD delay, estimator lag) is ``z+ = A(k) z`` with ``A(k) = A0 + k A1``. A common
+  quadratic Lyapunov function ``V = z^T P z`` with
 
-    P >= I,   P - A_i^T P A_i >= I   at the vertices A_0 = A(k_a), A_1 = A(k_b)
+      P >= I,   P - A_i^T P A_i >= I   at the vertices A(k_a), A(k_b)
 
-(homogeneous in P, so feasible iff some common P exists), bisecting [0, k_max] into pieces
-[k_a, k_b] when one P cannot serve the whole interval. Why the vertices suffice: for P > 0,
-``P - I - A^T P A >= 0`` is, by a Schur complement, ``[[P - I, A^T P], [P A, P]] >= 0``, a
-matrix inequality **affine in A**. The set of A satisfying it is therefore convex, and every
-A(k), k in [k_a, k_b], is a convex combination of the two vertices, so one P certifies the whole
-piece. Each piece certifies every constant stiffness in it (and, within a piece, a stiffness
-varying in time); across pieces only constant stiffnesses are covered. States are balanced
-(a diagonal similarity from LAPACK's gebal) so that I is a sensible yardstick.
-
-**Passivity of the admittance port.** The filter maps the force F_k to the velocity
-y_k = v_adm,k+1 with which it moves during the step (the work of F_k over the step is exactly
-``F_k (p_k+1 - p_k) = F_k y_k dt``). Discrete KYP lemma, output-strict form: find P >= 0 with
-
-    Delta V <= F y - t y^2   for every state and input,
-
-an LMI in (P, t); maximise t [N s/m]. t >= 0 is passivity, t > 0 output-strict passivity. For the
-semi-implicit scheme the frequency condition Re(1/G(e^jw)) >= t gives the closed form
-``t_max = min(B - K dt / 2, 2 M / dt - B - K dt / 2)``: the filter is passive iff
-``K dt / 2 <= B <= 2 M / dt - K dt / 2``. With **B = 0 it is not passive** (t = -K dt / 2 < 0):
-the semi-implicit step injects a little energy at low frequency, which only damping removes.
+  certifies every constant stiffness in [k_a, k_b] (and, within a piece, a stiffness varying in
+  time); [0, k_max] is bisected into pieces when one P cannot serve the whole interval.
+* Passivity of the admittance port (force F [N] to the velocity v_adm [m/s] with which the
+  filter moves during the step): the discrete KYP lemma in output-strict form,
+  ``Delta V <= F y - t y^2``, an LMI in (P, t); maximise t [N s/m]. t >= 0 is passivity, t > 0
+  output-strict passivity.
 
 Every certificate passes ``solver=cp.CLARABEL``; any status other than ``optimal`` (also
-``optimal_inaccurate``) is a failure, and the LMIs are re-checked here with numpy eigenvalues at
-the tolerance :data:`EIG_TOL`.
+``optimal_inaccurate``) is a failure, and the LMIs are re-checked with numpy eigenvalues at the
+tolerance :data:`EIG_TOL`. Why the vertices suffice, the state balancing and the passivity
+closed form: docs/derivations.md, section "Certificates".
 """
 
 from __future__ import annotations

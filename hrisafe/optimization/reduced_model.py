@@ -1,49 +1,25 @@
 """A reduced, per-axis model of the admittance-controlled Gen3 in contact with a body region.
 
-The model keeps, along one Cartesian axis (the motion axis of the task), every element of the
-1 kHz loop that sets the contact force and the position error, and nothing else:
+Along the task's motion axis it keeps every element of the 1 kHz loop that sets the contact
+force and the position error, and nothing else:
 
-* the **admittance filter** (virtual mass M [kg], damping B [N s/m], stiffness K [N/m]): the
-  arm's own discrete law, :func:`hrisafe.systems.admittance_filter.axis_law` (semi-implicit
-  Euler, thesis eqs. 5.4-5.6 and the code of section 5.4.5). The ``thesis`` law runs on
-  (p_adm, v_adm): ``a = (F_hat - B v_adm - K (p_adm - p_d)) / M``; the ``tracking`` law (eq. 6.1)
-  in error coordinates on the offset e = p_adm - p_d: ``M e'' + B e' + K e = F_hat`` and the
-  reference is ``p_d + e``, so with no force it is the path itself, at its two corners (the
-  speed steps) too;
-* the **tool**: the arm's operational-space mass Lambda [kg] and the joint viscous damping
-  b_u [N s/m] seen at the flange along the axis (:mod:`hrisafe.optimization.arm_axis`);
-* the **inner Cartesian PD** (Kp 1800 N/m, Kd = 1.6 sqrt(Kp) = 67.9 N s/m, thesis section 6 and
-  eq. 5.9) with **one sample of delay**: the force applied during the plant step k was computed
-  from the state sampled at step k-1 (as ``CartesianPdController`` does);
-* the **plant step** as Drake's discrete plant integrates free motion (semi-implicit Euler:
-  ``v += dt (u + F_d - f - b_u v) / Lambda;  x += v dt``), the contact force f evaluated at the
-  start of the step;
-* the **body region** (ISO/TS 15066 Annex A two-body model): ``clamping`` = a spring k_H
-  backed by a rigid wall at the contact position s_c, ``f = k_H max(0, x - s_c)``;
-  ``collision`` = a free mass m_H behind the spring k_H, ``f = k_H max(0, x - x_H)``;
-* the **force estimator** (generalised-momentum observer of bandwidth g = 200 1/s,
-  ``EstimatorConfig.gain``) as a first-order discrete lag ``F_hat += g dt (F_ext - F_hat)`` of
-  the total unmodelled force ``F_ext = F_d - f`` (the observer cannot tell a payload or
-  gravity-compensation error F_d from a person);
-* the **safety stop**: latched when ``|F_hat| > T`` (``ContactSafetyMonitor``); the reference
-  freezes, and in the default ``hold`` mode the PD latches the tool position of that sample with
-  zero desired velocity (``CartesianPdController``'s safe hold). Detection delay: the
-  estimator's lag 1/g (a ramp is seen 1/(g dt) samples late) plus one sample for the monitor's
-  latch, one for the controller, one for the torque hold;
-* a **constant disturbance** F_d [N] on the tool (payload or gravity-compensation error).
-  ASSUMPTION: 2 N by default (:data:`DEFAULT_DISTURBANCE`), about 0.2 kg of unmodelled payload;
-  no source gives the Gen3's gravity-compensation error.
+* the admittance filter (M [kg], B [N s/m], K [N/m]): the arm's own discrete law,
+  :func:`hrisafe.systems.admittance_filter.axis_law`, for the ``thesis`` and ``tracking`` laws;
+* the tool: the operational-space mass Lambda [kg] and joint damping b_u [N s/m] at the flange
+  (:mod:`hrisafe.optimization.arm_axis`), stepped as Drake's discrete plant steps free motion;
+* the inner Cartesian PD (Kp [N/m], Kd = 1.6 sqrt(Kp)) with one sample of delay;
+* the body region (ISO/TS 15066 Annex A): ``clamping``, a spring k_H [N/m] backed by a wall at
+  s_c; ``collision``, a free mass m_H [kg] behind k_H; unilateral contact;
+* the force estimator as a first-order discrete lag of bandwidth g [1/s] of the total
+  unmodelled force F_d - f, and the latched stop at |F_hat| > T [N] with its detection delay;
+* a constant disturbance F_d [N] on the tool. ASSUMPTION: 2 N (:data:`DEFAULT_DISTURBANCE`),
+  about 0.2 kg of unmodelled payload; no source gives the Gen3's gravity-compensation error.
 
-Coordinates: s [m] is the distance along the motion direction from the start of the path, so
-the reference runs from 0 to L at speed v, a positive force pushes the tool forward, and the
-person (surface at s_c) pushes back with -f.
-
-Closed forms of this loop are in :mod:`hrisafe.optimization.closed_forms`, the arm along the
-axis in :mod:`hrisafe.optimization.arm_axis`, the linearised loop in
+Coordinates: s [m] is the distance along the motion direction from the start of the path. Each
+CasADi :class:`casadi.Function` is built once (per horizon length) and re-evaluated with numeric
+parameters. The equations of each element: docs/derivations.md, section "Reduced model"; closed
+forms in :mod:`hrisafe.optimization.closed_forms`, the linearised loop in
 :mod:`hrisafe.optimization.loop_matrices`.
-
-Each CasADi :class:`casadi.Function` is built once (per horizon length) and re-evaluated with
-numeric parameters.
 """
 
 from __future__ import annotations

@@ -1,34 +1,22 @@
 """Verification of a gain design in the full Drake scenarios, beside the reduced model's prediction.
 
 :func:`verify_design` runs the built-in scenarios ``move_to_position``, ``clamping`` and
-``collision`` (:func:`hrisafe.diagrams.simulate.run_scenario`, the full 7-DoF Gen3 with SAP
-contact at 1 kHz) with exactly the design's loop (:meth:`GainDesign.apply_to`: admittance M, B,
-K and law, ``trajectory.speed``, the body region, the stop threshold the design assumes as
-``safety.stop_threshold``, and the disturbance push below;
-:func:`~hrisafe.optimization.verify_runs.scenario_config` builds each run's config), and
-compares, per scenario, the steady error, the peak force on the body region and the settling
-time with what the design predicted.
+``collision`` (:func:`hrisafe.diagrams.simulate.run_scenario`: the full 7-DoF Gen3 with SAP
+contact at 1 kHz) with exactly the design's loop (:meth:`GainDesign.apply_to`), and compares,
+per scenario, the steady error [m], the peak force on the body region [N] and the settling time
+[s] with what the design predicted.
 
-Like with like. The design assumes a constant disturbance F_d on the tool (payload or
-gravity-compensation error, :data:`reduced_model.DEFAULT_DISTURBANCE`, 2 N) that the estimator
-also sees; the Drake plant has exact gravity compensation. So every verification run applies a
-**constant push** of |F_d| on the tool tip from t = 0 (``push.profile: constant``, the person
-model of :mod:`hrisafe.systems.human_push`; the tool settles into its offset during the 0.5 s
-hold before the motion starts):
-
-* ``move_to_position``: the push **opposes the motion** (the sign for which the design's error
-  bound F_d (1/K + 1/Kp) + B v / K + b v / Kp is the worst case);
-* ``clamping`` and ``collision``: the push points **along the motion, into the body** (the sign
-  the design's force bounds assume: the clamping force reaches the threshold plus F_d before
-  the estimate, which sees F_d - f, trips the stop).
+Like with like: the design assumes a constant disturbance F_d [N] on the tool
+(:data:`reduced_model.DEFAULT_DISTURBANCE`) that the estimator also sees, and the Drake plant
+has exact gravity compensation, so every run applies a constant push of |F_d| on the tool tip
+from t = 0: against the motion in ``move_to_position``, along the motion into the body in
+``clamping`` and ``collision`` (the signs the design's bounds take as the worst case).
 
 If a verified peak breaks its limit, the design is re-solved against ``limit * (1 - margin)``
 with a margin grown from the observed overshoot (``1 - (1 - margin) * limit / peak`` times
 ``1 - MARGIN_STEP``), at most ``max_redesigns`` times; every round is kept in ``history``.
-
-The runs (:mod:`hrisafe.optimization.verify_runs`: each scenario's config, the face placement,
-the shortened runs, what is measured) and the prediction beside them
-(:mod:`hrisafe.optimization.verify_prediction`) live in their own modules; this one is the loop.
+The runs are :mod:`hrisafe.optimization.verify_runs`, the prediction
+:mod:`hrisafe.optimization.verify_prediction`; this module is the loop.
 """
 
 from __future__ import annotations

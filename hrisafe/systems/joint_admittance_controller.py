@@ -1,23 +1,15 @@
 """Single-joint adaptive admittance (thesis section 5.1: joint 6, "similar to a human elbow").
 
 The thesis commands joint 6's position at 1 kHz from an admittance driven by the external torque
-on that joint, with a stiffness that adapts to the applied torque (its Figures 19-20 give the
-block diagram; it states no law and no numbers). This module makes that concrete:
-
-Admittance (per tick, semi-implicit Euler as in the thesis's eqs. 5.4-5.6), with the deflection
-delta = q - q_ref of the controlled joint::
+on that joint, with a stiffness that adapts to the applied torque (its Figures 19-20; it states
+no law and no numbers). With the deflection delta = q - q_ref [rad] of the controlled joint::
 
     I delta'' + D delta' + K(t) delta = tau_ext
+    K_target(tau) = K_min + (K_0 - K_min) / (1 + (tau / tau_half)^2)      (this project's law)
 
-Adaptive stiffness (this project's law): a softening that depends on |tau_ext| and relaxes when
-the joint is released::
-
-    K_target(tau) = K_min + (K_0 - K_min) / (1 + (tau / tau_half)^2)
-
-so K_target = K_0 unloaded, (K_0 + K_min) / 2 at |tau| = tau_half and -> K_min under a large
-torque. K(t) follows K_target at most at ``recovery_rate`` [N m/rad/s] upwards (a released joint
-stiffens back gradually instead of snapping to its reference) and at most at ``softening_rate``
-downwards (default infinite: it yields at once to a push). Per tick k, with h = ``time_step``::
+I [kg m^2], D [N m s/rad], K [N m/rad], tau [N m]. K(t) follows K_target at most at
+``recovery_rate`` [N m/rad/s] upwards (a released joint stiffens back gradually) and at most at
+``softening_rate`` downwards (default infinite). Per tick k, with h = ``time_step`` [s]::
 
     K_{k+1} = K_k + clip(K_target(tau_k) - K_k, -softening_rate h, recovery_rate h)
     a_k = (tau_k - D v_k - K_{k+1} delta_k) / I
@@ -26,11 +18,9 @@ downwards (default infinite: it yields at once to a push). Per tick k, with h = 
 
 Under a constant torque the joint settles at delta = tau / K_target(tau). The desired state
 [q; v] goes to a joint-space position controller; the other six joints are held at their
-reference with zero velocity.
-
-Discretisation stability (the frozen-K condition of
-:mod:`hrisafe.systems.admittance_filter`): K h^2 + 2 D h < 4 I for every K in [K_min, K_0];
-the constructor checks it at K_0 (the binding end).
+reference with zero velocity. The constructor raises ``ParameterError`` unless
+K_0 h^2 + 2 D h < 4 I, the frozen-K stability condition of the semi-implicit step (binding at
+K_0 over [K_min, K_0]).
 """
 
 from __future__ import annotations

@@ -1,10 +1,8 @@
 """The robot sample bus: the Gen3's state and flange kinematics at one tick, as one plain vector.
 
-Every 1 kHz tick, the plant's kinematics are computed once (inside the Cartesian PD
-controller's discrete update, or inside :class:`RobotSampler` when a diagram has no Cartesian
-controller) and written into a vector held in discrete state. A ``DeclareStateOutputPort``
-serves it, so downstream readers (the wrench estimator, loggers) cost no Python call to produce
-it.
+Every 1 kHz tick the plant's kinematics are computed once (in the Cartesian PD controller's
+discrete update, or in :class:`RobotSampler` when a diagram has no Cartesian controller) and
+written into discrete state, served by a ``DeclareStateOutputPort`` (no Python call to read).
 
 Layout (:data:`SAMPLE`, slices into the vector; matrices row-major):
 
@@ -19,19 +17,12 @@ field       size   meaning [unit]
 ``J_WE``    42     6x7 spatial-velocity Jacobian of E's origin, in W, row-major [m or -]
 ==========  =====  =====================================================================
 
-The bus carries what its readers need and nothing more: the PD controller (pose, twist, J),
-the wrench estimator (the state [q; v] for its C++ inverse dynamics, J for the map to the tool
-wrench) and the loggers (p_WE). The mass matrix and the bias term are not on it: the estimator
-gets its dynamics from Drake's C++ ``InverseDynamics`` (``external_wrench_estimator.py``).
-The PD controller also needs Drake's generalized gravity force ``tau_g`` [N m]
-(``CalcGravityGeneralizedForces``: the gravity torque acting on the joints); with
-``with_gravity`` :func:`fill_robot_sample` writes it right after the bus, in the caller's own
-buffer, without putting it on the bus.
-
-Timing: the bus is discrete state written at each tick from the state the plant has just
-reached (with Drake's default sampled plant output ports the plant steps before the controllers'
-discrete updates). During the next tick, readers see this sample x_k together with the torque
-command computed from it, which the plant applies over its step x_k -> x_{k+1}.
+The bus carries what its readers need: the PD controller (pose, twist, J), the wrench
+estimator (the state for its C++ inverse dynamics, J for the wrench map) and the loggers.
+With ``with_gravity`` :func:`fill_robot_sample` also writes Drake's generalized gravity force
+``tau_g`` [N m] right after the bus, in the caller's buffer, not on the bus. The bus is written
+at each tick from the state the plant has just reached; during the next tick readers see this
+sample x_k with the torque computed from it, which the plant applies over x_k -> x_{k+1}.
 """
 
 from __future__ import annotations
