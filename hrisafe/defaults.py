@@ -36,3 +36,6 @@ FORCE_LIMIT = 35.0
 #: The admittance laws: "thesis" (damping on the admittance velocity, the code of the thesis,
 #: section 5.4.5) and "tracking" (damping on the velocity error, the thesis, eq. 6.1).
 ADMITTANCE_LAWS = ("thesis", "tracking")
+#: The faults of the force estimate (``faults.estimate``): intact, stuck at zero, frozen at its
+#: value when the fault starts; the compiled loop codes each by its index here.
+ESTIMATE_FAULTS = ("none", "zero", "frozen")

@@ -39,6 +39,7 @@ from hrisafe.config.layers import (
 )
 from hrisafe.config.sections import (
     CONTACT_MODELS,
+    ESTIMATE_FAULTS,
     HUMAN_MODES,
     MAX_DURATION,
     MAX_PLANT_TIME_STEP,
@@ -50,6 +51,7 @@ from hrisafe.config.sections import (
     AdmittanceConfig,
     CartesianPdConfig,
     EstimatorConfig,
+    FaultsConfig,
     HumanConfig,
     JointAdmittanceConfig,
     PlantConfig,
@@ -62,6 +64,7 @@ from hrisafe.defaults import TIME_STEP
 
 __all__ = [
     "CONTACT_MODELS",
+    "ESTIMATE_FAULTS",
     "HUMAN_MODES",
     "MAX_DURATION",
     "MAX_PLANT_TIME_STEP",
@@ -75,6 +78,7 @@ __all__ = [
     "CartesianPdConfig",
     "ConfigLayer",
     "EstimatorConfig",
+    "FaultsConfig",
     "HumanConfig",
     "JointAdmittanceConfig",
     "PlantConfig",

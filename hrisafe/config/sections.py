@@ -20,6 +20,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from hrisafe.defaults import (
     ADMITTANCE_LAWS,
     DAMPING,
+    ESTIMATE_FAULTS,
     FORCE_LIMIT,
     KP_ORIENTATION,
     KP_POSITION,
@@ -291,6 +292,40 @@ class EstimatorConfig:
 
 
 @dc.dataclass
+class FaultsConfig:
+    """One injected fault of a protective measure, from ``start_time`` to the end of the run.
+
+    Each field is a fault of its own (the single-fault table sets one at a time; several may be
+    combined). From the first control tick at or after ``start_time``:
+
+    * ``estimate``: the estimated contact force the admittance filter and the stop read (and
+      the log shows) is ``zero``, or ``frozen`` at its value on that tick; ``none``: intact.
+    * ``lost_joint``: that joint's (1-based) measured torque signal reads 0 N m.
+    * ``missed_cycles``: that many consecutive control cycles never reach the arm, which keeps
+      the last torque it received (zero-order hold); the controllers keep computing on what
+      they measure, the held torque included.
+
+    Only the Cartesian task has these protections; the joint task refuses a fault.
+    """
+
+    estimate: str = "none"  # none | zero | frozen
+    lost_joint: int | None = None  # 1..7; None: every torque signal intact
+    missed_cycles: int = 0  # [control ticks] length of the burst; 0: none
+    start_time: float = 0.0  # [s] when the fault begins
+
+    def validate(self, key: str = "faults") -> None:
+        require_choice(f"{key}.estimate", self.estimate, ESTIMATE_FAULTS)
+        if self.lost_joint is not None:
+            require_integer(f"{key}.lost_joint", self.lost_joint, lower=1, upper=7)
+        require_integer(f"{key}.missed_cycles", self.missed_cycles, lower=0)
+        require_positive(f"{key}.start_time [s]", self.start_time, allow_zero=True)
+
+    def any(self) -> bool:
+        """Whether any fault is injected."""
+        return self.estimate != "none" or self.lost_joint is not None or self.missed_cycles > 0
+
+
+@dc.dataclass
 class JointAdmittanceConfig:
     """Single-joint adaptive admittance (thesis section 5.1; joint 6)."""
 
@@ -346,6 +381,7 @@ class ScenarioConfig:
     reaction: ReactionConfig = dc.field(default_factory=ReactionConfig)  # link contacts
     perception: PerceptionConfig = dc.field(default_factory=PerceptionConfig)  # thesis 7.2
     schedule: GainScheduleConfig = dc.field(default_factory=GainScheduleConfig)
+    faults: FaultsConfig = dc.field(default_factory=FaultsConfig)  # injected faults
 
     def validate(self) -> "ScenarioConfig":
         """Check every key; raise a ``HrisafeError`` naming the key, its bound and the value."""
@@ -363,4 +399,10 @@ class ScenarioConfig:
             if dc.is_dataclass(section):
                 section.validate(field.name)
         check_perception(self.perception, self.schedule)
+        if self.task != "cartesian" and self.faults.any():
+            raise ParameterError(
+                f"faults apply to the cartesian task's protections; task is {self.task!r}: "
+                "remove the faults section or use task: cartesian",
+                key="faults",
+            )
         return self

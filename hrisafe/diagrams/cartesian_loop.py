@@ -26,6 +26,7 @@ from pydrake.systems.primitives import (
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.defaults import TIME_STEP
+from hrisafe.diagrams.faults import estimate_fault, fault_tick, missed_cycles_hold
 from hrisafe.diagrams.gain_schedule import (
     GainSchedule,
     ScheduledParts,
@@ -148,15 +149,42 @@ def _applied_torque(
 ) -> tuple[OutputPort, OutputPort]:
     """(applied, measured): the torque the plant gets, the loop's command plus ``extra`` (both
     held in discrete state), and that torque as the joint torque sensors read it, so the
-    estimator takes the extra torque as applied, not as contact."""
-    if extra is None:
+    estimator takes the extra torque as applied, not as contact. With ``faults.missed_cycles``
+    the arm holds the last torque it received over the burst (:func:`missed_cycles_hold`): the
+    sensors read what it applies."""
+    faults = station.config.faults
+    if extra is None and faults.missed_cycles == 0:
         return command, measured_torque(builder, station, command)
-    adder = builder.AddNamedSystem("applied_torque", Adder(2, NUM_JOINTS))
-    builder.Connect(command, adder.get_input_port(0))
-    builder.Connect(extra, adder.get_input_port(1))
     initial = command.Eval(command.get_system().CreateDefaultContext())  # extra starts at 0
-    applied = adder.get_output_port()
+    applied = command
+    if extra is not None:
+        adder = builder.AddNamedSystem("applied_torque", Adder(2, NUM_JOINTS))
+        builder.Connect(command, adder.get_input_port(0))
+        builder.Connect(extra, adder.get_input_port(1))
+        applied = adder.get_output_port()
+    if faults.missed_cycles > 0:
+        start = fault_tick(faults.start_time, TIME_STEP)
+        hold = builder.AddNamedSystem(
+            "missed_cycles", missed_cycles_hold(faults.missed_cycles, start, TIME_STEP, initial)
+        )
+        builder.Connect(applied, hold.get_input_port())
+        applied = hold.get_output_port()
     return applied, measured_torque(builder, station, applied, initial=initial)
+
+
+def _faulted_estimate(builder: DiagramBuilder, station: Station, force: OutputPort) -> OutputPort:
+    """The force estimate the filter and the stop read: ``force`` itself, or under
+    ``faults.estimate`` the C++ :func:`estimate_fault` of it (the Python path; the kernel
+    applies the same law inside)."""
+    faults = station.config.faults
+    if faults.estimate == "none":
+        return force
+    start = fault_tick(faults.start_time, TIME_STEP)
+    fault = builder.AddNamedSystem(
+        "estimate_fault", estimate_fault(faults.estimate, start, TIME_STEP)
+    )
+    builder.Connect(force, fault.get_input_port())
+    return fault.get_output_port()
 
 
 def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
@@ -199,7 +227,7 @@ def _add_python_loop(
         builder, station, pd.GetOutputPort("joint_torque"), inputs.extra_torque
     )
     builder.Connect(measured, estimator.GetInputPort("joint_torque"))
-    force_hat = estimator.GetOutputPort("external_force")
+    force_hat = _faulted_estimate(builder, station, estimator.GetOutputPort("external_force"))
     builder.Connect(force_hat, admittance.force)
     latch = _python_latch(builder, force_hat, cfg.safety.stop_threshold, inputs.scheduled)
     stop = pd.GetInputPort("stop")
@@ -298,6 +326,7 @@ def _add_loop_kernel(
             time_step=TIME_STEP,
             initial_state=inputs.x0,
             params_input=inputs.params is not None,
+            **_kernel_faults(cfg),
         ),
     )
     if inputs.params is not None:
@@ -327,6 +356,14 @@ def _add_loop_kernel(
     )
 
 
+def _kernel_faults(cfg: ScenarioConfig) -> dict:
+    """The compiled loop's fault arguments of ``cfg.faults`` (the estimate fault)."""
+    return dict(
+        estimate_fault=cfg.faults.estimate,
+        fault_tick=fault_tick(cfg.faults.start_time, TIME_STEP),
+    )
+
+
 def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -> GainSchedule:
     """The perception and the gain scheduler, each set's loop parameters from
     :func:`loop_parameters` with the run's PD gains and estimator settings."""
@@ -336,7 +373,14 @@ def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -
 
     def parameters(admittance, threshold):
         return loop_parameters(
-            cfg.actuator, gains, estimator, admittance, threshold, obey_latch, TIME_STEP
+            cfg.actuator,
+            gains,
+            estimator,
+            admittance,
+            threshold,
+            obey_latch,
+            TIME_STEP,
+            **_kernel_faults(cfg),
         )
 
     return add_gain_schedule(builder, station, parameters)

@@ -52,8 +52,10 @@ its input holds just before the updates at t):
                                       bus's), when the sensing changes the state (latency,
                                       encoders, drops)
 ``contact_force``               3     ground-truth force on the tool, W [N]
-``estimated_force``             3     estimator's force on the tool, W [N]
-``joint_torque``                7     torque command [N m]
+``estimated_force``             3     estimator's force on the tool, W [N], as the filter
+                                      and the stop read it (``faults.estimate`` included)
+``joint_torque``                7     torque the arm gets [N m]: the command (held over
+                                      a burst of ``faults.missed_cycles``)
 ``robot_state``                 14    [q; v] [rad; rad/s]
 ``contact_joint_torque``        7     ground-truth joint torque of the contact [N m]
 ``estimated_joint_torque``      7     estimator's external joint torque [N m]

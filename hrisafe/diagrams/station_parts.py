@@ -22,6 +22,7 @@ from pydrake.systems.primitives import (
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.defaults import TIME_STEP
+from hrisafe.diagrams.faults import fault_tick, lost_signal
 from hrisafe.diagrams.human import Human
 from hrisafe.diagrams.placement import DEFAULT_APPROACH
 from hrisafe.diagrams.sensing import (
@@ -208,11 +209,13 @@ def measured_torque(
 ) -> OutputPort:
     """The applied joint torque as the joint torque sensors report it (``sensing``); before
     the first sample the latency line holds ``initial`` (default: the value of ``applied`` in
-    its system's default context, the command the controller starts with)."""
+    its system's default context, the command the controller starts with). With
+    ``faults.lost_joint`` that joint's reading is 0 from the fault's tick
+    (:func:`~hrisafe.diagrams.faults.lost_signal`)."""
     cfg = station.config
     if initial is None and cfg.sensing.latency_steps > 0:
         initial = applied.Eval(applied.get_system().CreateDefaultContext())
-    return measured_signal(
+    measured = measured_signal(
         builder,
         applied,
         name="torque",
@@ -222,6 +225,15 @@ def measured_torque(
         seed=cfg.seed,
         time_step=TIME_STEP,
     )
+    joint = cfg.faults.lost_joint
+    if joint is None:
+        return measured
+    start = fault_tick(cfg.faults.start_time, TIME_STEP)
+    lost = builder.AddNamedSystem(
+        "lost_torque_signal", lost_signal(NUM_JOINTS, joint - 1, start, TIME_STEP)
+    )
+    builder.Connect(measured, lost.get_input_port())
+    return lost.get_output_port()
 
 
 def log_tool_position(builder: DiagramBuilder, station: Station, bus: OutputPort) -> None:

@@ -107,6 +107,9 @@ ADM_PARAMS = Layout(*((name, rows * cols) for name, (rows, cols) in MATRIX_SHAPE
 #: The stop latch: the stop threshold [N], and whether the PD obeys the latch (1) or the stop
 #: input (0).
 STOP_PARAMS = Layout(("stop_threshold", 1), ("internal_stop", 1))
+#: An injected fault of the force estimate (``faults.estimate``): its code (0 none, 1 zero,
+#: 2 frozen: the index in :data:`hrisafe.defaults.ESTIMATE_FAULTS`) and the tick it starts on.
+FAULT_PARAMS = Layout(("estimate_fault", 1), ("fault_tick", 1))
 
 #: The fused loop: the measured state, the reference motion [p_d; v_d] the admittance filter
 #: tracks, the desired orientation, an external stop and the measured torque; the
@@ -117,12 +120,14 @@ LOOP_MEMORY = Layout(
     *_layout_fields(EST_MEMORY),
     ("admittance", ADM_STATES),
     ("latch", 1),
+    ("tick", 1),  # periodic updates done so far: the index of the next tick
 )
 LOOP_PARAMS = Layout(
     *_layout_fields(PD_PARAMS),
     *_layout_fields(EST_PARAMS),
     *_layout_fields(ADM_PARAMS),
     *_layout_fields(STOP_PARAMS),
+    *_layout_fields(FAULT_PARAMS),
 )
 
 
@@ -276,7 +281,23 @@ def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> d
     tick = periodic > 0.5
     new["admittance"] = ca.if_else(tick, A @ m["admittance"] + B @ adm_u, m["admittance"])
     new["latch"] = ca.if_else(tick, ca.fmax(m["latch"], tripped), m["latch"])
+    new["wrench"] = ca.if_else(tick, _estimate_fault(m, new["wrench"], p), m["wrench"])
+    new["tick"] = ca.if_else(tick, m["tick"] + 1.0, m["tick"])
     return new
+
+
+def _estimate_fault(m: dict, wrench: ca.SX, p: dict) -> ca.SX:
+    """The wrench served to the next tick (index ``m["tick"] + 1``) under the estimate fault
+    (:data:`FAULT_PARAMS`): its force 0 from the fault's tick (``zero``), or the force served
+    to that tick kept from then on (``frozen``); the moment is the estimator's."""
+    reader = m["tick"][0] + 1.0
+    start = p["fault_tick"][0]
+    code = p["estimate_fault"][0]
+    force = wrench[3:6]
+    zero = ca.if_else(reader >= start, ca.SX.zeros(3), force)
+    frozen = ca.if_else(reader > start, m["wrench"][3:6], force)
+    faulted = ca.if_else(code > 1.5, frozen, ca.if_else(code > 0.5, zero, force))
+    return ca.vertcat(wrench[0:3], faulted)
 
 
 @cache

@@ -32,8 +32,14 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.codegen import CompiledKernel, compile_kernel
-from hrisafe.defaults import TIME_STEP
-from hrisafe.errors import ParameterError, require_positive, require_vector
+from hrisafe.defaults import ESTIMATE_FAULTS, TIME_STEP
+from hrisafe.errors import (
+    ParameterError,
+    require_choice,
+    require_integer,
+    require_positive,
+    require_vector,
+)
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
@@ -120,6 +126,8 @@ class KernelSystem(LeafSystem):
         initialize: bool,
         check: Callable[[np.ndarray], None] | None = None,
         params_input: bool = False,
+        estimate_fault: str = "none",
+        fault_tick: int = 0,
     ):
         super().__init__()
         self._kernel = kernel
@@ -217,6 +225,10 @@ class CartesianLoop(Diagram):
         params_input: add an input ``params`` carrying the kernel's parameters each tick
             (:func:`loop_parameters`: scheduled gains and stop threshold); the admittance's
             output port keeps ``admittance``'s C and D (its p and v rows do not depend on them).
+        estimate_fault: ``none``, ``zero`` or ``frozen``: the force estimate the filter and
+            the stop read (and ``external_force`` serves) from tick ``fault_tick`` on, as
+            :func:`hrisafe.diagrams.faults.estimate_fault` makes it for the Python systems.
+        fault_tick: the first faulted tick (tick k at t = k ``time_step``).
     """
 
     def __init__(
@@ -231,6 +243,8 @@ class CartesianLoop(Diagram):
         time_step: float = TIME_STEP,
         initial_state=None,
         params_input: bool = False,
+        estimate_fault: str = "none",
+        fault_tick: int = 0,
     ):
         super().__init__()
         actuator = ActuatorModel() if actuator is None else actuator
@@ -242,7 +256,15 @@ class CartesianLoop(Diagram):
             raise ParameterError(f"stop_threshold must be > 0 [N]; got {stop_threshold!r}")
         A, B, C, D, z0 = _admittance_matrices(admittance)
         params = loop_parameters(
-            actuator, gains, estimator, admittance, threshold, stop_from_latch, dt
+            actuator,
+            gains,
+            estimator,
+            admittance,
+            threshold,
+            stop_from_latch,
+            dt,
+            estimate_fault=estimate_fault,
+            fault_tick=fault_tick,
         )
         memory0 = initial_memory(actuator, gains, initial_state)
         memory0[LOOP_MEMORY.admittance] = z0
@@ -313,9 +335,12 @@ def loop_parameters(
     stop_threshold: float,
     stop_from_latch: bool,
     time_step: float,
+    *,
+    estimate_fault: str = "none",
+    fault_tick: int = 0,
 ) -> np.ndarray:
     """The kernel's p: the PD's gains, the estimator's settings, the admittance's discrete
-    matrices (A, B, C, D) and the stop latch's threshold [N] (arguments as
+    matrices (A, B, C, D), the stop latch's threshold [N] and the estimate fault (arguments as
     :class:`CartesianLoop`'s)."""
     A, B, C, D, _ = _admittance_matrices(admittance)
     return np.concatenate(
@@ -324,8 +349,15 @@ def loop_parameters(
             estimator.vector(actuator, time_step),
             flatten_matrices(A, B, C, D),
             [float(stop_threshold), 1.0 if stop_from_latch else 0.0],
+            _fault_vector(estimate_fault, fault_tick),
         ]
     )
+
+
+def _fault_vector(estimate_fault: str, fault_tick) -> list[float]:
+    """The kernel's :data:`FAULT_PARAMS`: the estimate fault's code and its first tick."""
+    code = ESTIMATE_FAULTS.index(require_choice("estimate_fault", estimate_fault, ESTIMATE_FAULTS))
+    return [float(code), float(require_integer("fault_tick", fault_tick, lower=0))]
 
 
 def initial_memory(actuator: ActuatorModel, gains: pd_law.PdGains, initial_state) -> np.ndarray:

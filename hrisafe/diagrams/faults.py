@@ -1,0 +1,90 @@
+"""The injected faults of a scenario's ``faults`` section, as C++ systems on the loop's signals.
+
+Each fault begins on the control tick ``k0`` = :func:`fault_tick` (the first tick at or after
+``faults.start_time``; tick k is at t = k dt) and is a ``SymbolicVectorSystem`` whose law reads
+the time, so nothing runs in Python on the 1 kHz loop. Its thresholds sit half a tick from the
+tick times, so a tick's rounding never moves a fault by a tick:
+
+* :func:`estimate_fault`: the estimated force (3) [N] the filter and the stop read, ``zero``
+  from tick k0, or ``frozen`` at its value on tick k0 (a state that follows the input up to
+  k0 and is then kept). The compiled loop applies the same law inside its kernel
+  (:mod:`hrisafe.systems.kernel_laws`, ``FAULT_PARAMS``).
+* :func:`lost_signal`: one entry of a measured signal (a joint's torque) reads 0 from k0.
+* :func:`missed_cycles_hold`: the torque (7) [N m] the arm gets is the one of tick k0 - 1 on
+  ticks k0 .. k0 + n - 1 (the commands of those ticks never reach it), then the command again.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.symbolic import MakeVectorVariable, Variable, if_then_else, logical_and
+from pydrake.systems.primitives import SymbolicVectorSystem
+
+from hrisafe.errors import ParameterError, require_integer, require_positive
+
+
+def fault_tick(start_time: float, time_step: float) -> int:
+    """The first control tick at or after ``start_time`` [s] (ticks at k ``time_step``)."""
+    start = float(require_positive("faults.start_time [s]", start_time, allow_zero=True))
+    dt = float(require_positive("time_step [s]", time_step))
+    return max(0, math.ceil(start / dt - 1e-9))
+
+
+def estimate_fault(mode: str, start_tick: int, time_step: float) -> SymbolicVectorSystem:
+    """The force estimate (3) [N] under fault ``mode`` (``zero`` or ``frozen``) from tick
+    ``start_tick``; input and output the force."""
+    require_integer("start_tick", start_tick, lower=0)
+    t = Variable("t")
+    u = MakeVectorVariable(3, "force")
+    if mode == "zero":
+        on = t >= (start_tick - 0.5) * time_step
+        return SymbolicVectorSystem(
+            time=t, input=u, output=[if_then_else(on, 0.0, u[i]) for i in range(3)]
+        )
+    if mode != "frozen":
+        raise ParameterError(
+            f"faults.estimate must be zero or frozen here; got {mode!r}", key="faults.estimate"
+        )
+    held = MakeVectorVariable(3, "held")
+    following = t < (start_tick + 0.5) * time_step  # up to and with tick k0: the input
+    law = [if_then_else(following, u[i], held[i]) for i in range(3)]
+    return SymbolicVectorSystem(
+        time=t, state=held, input=u, dynamics=law, output=law, time_period=time_step
+    )
+
+
+def lost_signal(size: int, entry: int, start_tick: int, time_step: float) -> SymbolicVectorSystem:
+    """The signal (``size``) with entry ``entry`` (0-based) reading 0 from tick ``start_tick``."""
+    require_integer("entry", entry, lower=0, upper=size - 1)
+    t = Variable("t")
+    u = MakeVectorVariable(size, "signal")
+    on = t >= (start_tick - 0.5) * time_step
+    out = [if_then_else(on, 0.0, u[i]) if i == entry else u[i] + 0.0 for i in range(size)]
+    return SymbolicVectorSystem(time=t, input=u, output=out)
+
+
+def missed_cycles_hold(
+    count: int, start_tick: int, time_step: float, initial: np.ndarray
+) -> SymbolicVectorSystem:
+    """The torque the arm gets when ``count`` cycles from ``start_tick`` are missed: the
+    command outside the burst, the last command received (that of tick ``start_tick`` - 1, or
+    ``initial`` when the burst starts on tick 0) inside it.
+
+    State: the last command received, stored as its difference from ``initial`` (a
+    ``SymbolicVectorSystem``'s state starts at 0).
+    """
+    require_integer("faults.missed_cycles", count, lower=1)
+    x0 = np.asarray(initial, dtype=float)
+    t = Variable("t")
+    u = MakeVectorVariable(x0.size, "command")
+    last = MakeVectorVariable(x0.size, "last")
+    missed = logical_and(
+        t >= (start_tick - 0.5) * time_step, t < (start_tick + count - 0.5) * time_step
+    )
+    output = [if_then_else(missed, last[i] + x0[i], u[i]) for i in range(x0.size)]
+    dynamics = [if_then_else(missed, last[i], u[i] - x0[i]) for i in range(x0.size)]
+    return SymbolicVectorSystem(
+        time=t, state=last, input=u, dynamics=dynamics, output=output, time_period=time_step
+    )
