@@ -15,7 +15,7 @@ import argparse
 import dataclasses
 
 import hrisafe
-from hrisafe.analysis.assessment import RunEvidence
+from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.optimization.design_io import assess_design
 
 

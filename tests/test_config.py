@@ -217,8 +217,8 @@ def test_every_numeric_key_rejects_nan_naming_the_key(key):
 def test_stop_threshold_and_the_limit_it_protects_are_separate_keys(tmp_path):
     cfg = load_scenario("clamping", overrides=["safety.stop_threshold=30", "safety.force_limit=35"])
     assert (cfg.safety.stop_threshold, cfg.safety.force_limit) == (30.0, 35.0)
-    # A file from before the split (safety.force_limit meant the threshold) is ambiguous:
-    # refused with the new key named, not silently read one way or the other.
+    # A file giving safety.force_limit alone may mean the threshold by it: ambiguous, so it is
+    # refused with the threshold's key named, not silently read one way or the other.
     old = tmp_path / "old_design.yaml"
     old.write_text("safety:\n  force_limit: 32.7008\n  stop: true\n")
     with pytest.raises(ConfigError, match="safety.stop_threshold") as err:

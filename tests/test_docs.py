@@ -1,10 +1,14 @@
 """The README and docs/ say what the code does: the README stays short (under 6,000
 characters, lines under 100), its quickstart is the two make targets, its Python runs, every
 link and every named file exists, and the reference in docs/ names only commands, flags, make
-targets, scenario keys, summary keys and body-region names the code has."""
+targets, scenario keys, summary keys and body-region names the code has. The package's module
+docstrings state a contract in at most 25 lines, and no comment or docstring tells history."""
 
+import ast
 import dataclasses
+import io
 import re
+import tokenize
 from pathlib import Path
 
 import pytest
@@ -151,3 +155,48 @@ def _resolves(name: str, table: str, canonical: str) -> bool:
         return canonical_name(name, table) == canonical
     except ValueError:
         return False
+
+
+MODULES = sorted((ROOT / "hrisafe").rglob("*.py"))
+MAX_MODULE_DOCSTRING = 25  # [lines]; derivations go to docs/derivations.md
+
+
+def test_module_docstrings_are_short():
+    sizes = {}
+    for path in MODULES:
+        doc = ast.get_docstring(ast.parse(_text(path)), clean=False)
+        sizes[str(path.relative_to(ROOT))] = len(doc.splitlines()) if doc else 0
+    assert {p: n for p, n in sizes.items() if n > MAX_MODULE_DOCSTRING} == {}
+
+
+#: Phrases that narrate the code's past instead of stating what it is.
+HISTORY = re.compile(
+    r"\bissue \d+|\bthe issue's\b|before the split|always offered|\bas before\b|\bno longer\b"
+    r"|\bused to be\b|\bpreviously\b|\bformerly\b|re-exported",
+    flags=re.I,
+)
+
+
+def _comments_and_docstrings(path: Path) -> list[tuple[int, str]]:
+    text = _text(path)
+    found = [
+        (tok.start[0], tok.string)
+        for tok in tokenize.generate_tokens(io.StringIO(text).readline)
+        if tok.type == tokenize.COMMENT
+    ]
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            doc = ast.get_docstring(node, clean=False)
+            if doc:
+                found.append((node.body[0].lineno, doc))
+    return found
+
+
+def test_no_history_in_comments_or_docstrings():
+    told = [
+        f"{path.relative_to(ROOT)}:{line}: {HISTORY.search(text).group(0)}"
+        for path in MODULES
+        for line, text in _comments_and_docstrings(path)
+        if HISTORY.search(text)
+    ]
+    assert told == []

@@ -5,30 +5,20 @@ and the tests call it, so they cannot disagree. The verdict is PASS when there i
 applicable check and every applicable one passes, so it is never more optimistic than any of
 its parts. The checks:
 
-* **the request** (a design record, the ``design.json`` object of
-  :mod:`hrisafe.optimization.design_io`): every certificate holds; the discrete closed loop is
-  stable; the stop threshold lies below the force limit (a stop at or above the limit cannot hold
-  it: the force overshoots the threshold); the limits are ones the body-region table permits
-  (the clamping limit within the region's quasi-static limit, the collision limit within its
-  transient limit, and transient contact permitted at all: ISO/TS 15066 permits none with the
-  face, skull or neck); the predicted peaks within the design's limits; the tool pressure at the
-  predicted peaks within the region's pressure limits (the sphere-on-tissue pressure of
-  :func:`hrisafe.analysis.iso15066.contact_pressure`, as the runs are judged); the worst
-  position error (predicted, and verified) smaller than the path; the task speed within Annex
-  A's speed limit; ``design.yaml`` being the file the record was made from;
-* **each run** (:class:`RunEvidence`): no divergence; the body region's peak force within its
-  limit (the design's limit for the design's own runs, else the run's own ``force_limit_N``);
-  the run's stop threshold at or below that limit; no sustained oscillation; the ISO/TS
-  15066 force and pressure limits per contact episode of its log
-  (:func:`hrisafe.analysis.iso15066_runs.assess_run`); the task speed within Annex A's limit; a
-  free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
-  and, for the design's own runs, the designed gains and the record's copy of the run.
+* the request (a design record, the ``design.json`` object of
+  :mod:`hrisafe.optimization.design_io`): the certificates and the closed loop's stability, the
+  stop threshold [N] below the force limit [N], limits the body-region table permits, the
+  predicted peak forces [N] and tool pressures [N/cm^2] within their limits, the worst position
+  error [m] smaller than the path, the task speed [m/s] within Annex A's, and ``design.yaml``
+  being the file the record was made from;
+* each run (:class:`~hrisafe.analysis.run_checks.RunEvidence`): the checks of
+  :func:`~hrisafe.analysis.run_checks.run_checks`, and, for the design's own runs, the designed
+  gains and the record's copy of the run;
+* a campaign (``campaign``, the facts of ``campaign.json``): the checks of
+  :mod:`hrisafe.analysis.campaign_checks`.
 
-* **a campaign** (``campaign``, the facts of ``campaign.json``): no violation in the nominal
-  world or a corner, none in the sampled worlds, no missed or false stop, every run finished and
-  passing its own run checks (:func:`run_checks`, applied per run in the campaign's workers),
-  every planned world run, and (with the design folder's design.yaml) that it ran that design
-  (:mod:`hrisafe.analysis.campaign_checks`).
+Each check names what it compares and with what; the list with the reasons behind each is in
+docs/design.md, section "The front door, the verdict and the design folder".
 """
 
 from __future__ import annotations
@@ -38,12 +28,11 @@ from dataclasses import dataclass, field
 
 from hrisafe.analysis import iso15066, iso15066_runs
 from hrisafe.analysis.campaign_checks import campaign_checks
-from hrisafe.analysis.run_checks import (  # noqa: F401 (the run's records, re-exported)
+from hrisafe.analysis.run_checks import (
     Check,
     RegionAssessment,
     RunEvidence,
     assess_region,
-    body_force,
     design_limits,
     run_checks,
     speed_check,

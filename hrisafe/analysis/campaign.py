@@ -3,32 +3,25 @@ of an uncertainty set, and what they say about the chance of hurting someone.
 
 A campaign runs every scenario of a design (its verification configs) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
-(:mod:`hrisafe.analysis.uncertainty`), on the run engine (:func:`hrisafe.analysis.batch.run_jobs`:
-worker processes or a Dask cluster, journal, resume, progress bar).
+(:mod:`hrisafe.analysis.uncertainty`), on the run engine (:func:`hrisafe.analysis.batch.run_jobs`).
 Each run is judged from its log:
 
-* **violation**: the body region's peak force on the tool is above the scenario's limit [N];
-* **false stop**: the stop tripped while nobody touched the arm (no body-region force before
-  the stop: the estimate alone tripped it, from bias, noise, payload or friction);
-* **missed stop**: the true force on the tool passed the stop threshold and the stop never
-  tripped;
-* **stop latency** [s]: from the true force passing the threshold to the stop.
+* violation: the body region's peak force on the tool is above the scenario's limit [N];
+* false stop: the stop tripped while nobody touched the arm (the estimate alone tripped it);
+* missed stop: the true force on the tool passed the stop threshold and the stop never tripped;
+* stop latency [s]: from the true force passing the threshold to the stop;
+* the run checks every verification run gets (:func:`hrisafe.analysis.run_checks.run_checks`).
 
-The probability statement is the scenario approach for a fixed design: with N sampled worlds of
-which k violate (in any scenario), P(violation) <= ``violation_probability_bound`` with
-confidence ``1 - beta`` (the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are
-checked, not counted: a violation in any corner fails the campaign whatever the bound.
+With N sampled worlds of which k violate (in any scenario), P(violation) <=
+``violation_probability_bound`` with confidence ``1 - beta`` (the scenario approach for a fixed
+design: the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are checked, not counted:
+a violation in any corner fails the campaign whatever the bound. The verdict is
+:func:`hrisafe.analysis.assessment.assess` over the design's record, its own verification runs
+and these facts, so a campaign is never more optimistic than the design it verifies.
 
-Each run is also judged by the run checks every verification run gets
-(:func:`hrisafe.analysis.run_checks.run_checks`: divergence, the body-region force limit,
-oscillation, ISO/TS 15066 force and pressure per contact episode, speed), in the worker, on its
-log. The verdict is :func:`hrisafe.analysis.assessment.assess` over the design's record, its own
-verification runs and these facts (:mod:`hrisafe.analysis.campaign_checks`), so a campaign is
-never more optimistic than the design it verifies.
-
-Determinism: a run's config depends only on (design, uncertainty set, seed, world), never on
-the number of workers or the order runs finish in, and rows are written in plan order; the
-table omits wall-clock figures, so the same seed gives the same CSV bytes.
+A run's config depends only on (design, uncertainty set, seed, world), never on the number of
+workers or the order runs finish in; rows are written in plan order without wall-clock figures,
+so the same seed gives the same CSV bytes.
 """
 
 import dataclasses as dc
@@ -42,8 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from hrisafe.analysis.assessment import RunEvidence, assess, run_checks
+from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
+from hrisafe.analysis.run_checks import RunEvidence, run_checks
 from hrisafe.analysis.uncertainty import (
     UncertaintySet,
     World,

@@ -1,23 +1,9 @@
 """Uncertainty sets: how the world may differ from the model, as distributions over config keys.
 
-An uncertainty set is a strict YAML file (unknown keys are errors)::
-
-    name: gen3_realistic
-    description: ...
-    parameters:
-      sensing.torque_noise_std:          # any numeric scenario key
-        distribution: uniform            # uniform | integer | normal | fixed
-        low: 0.0
-        high: 0.1                        # [N m]
-        source: "where the numbers come from, or ASSUMPTION: why"
-      sensing.torque_bias:
-        distribution: uniform
-        low: -0.2
-        high: 0.2
-        per_joint: true                  # one draw per entry of a list key
-        source: ...
-    corners:                             # named worlds, each a few keys at fixed values
-      worst_sensing: {sensing.latency_steps: 2, sensing.torque_noise_std: 0.1}
+An uncertainty set is a strict YAML file (unknown keys are errors): ``name``, ``description``,
+``parameters`` (each a numeric scenario key with its ``distribution``, bounds and ``source``) and
+named ``corners`` (worlds with a few keys at fixed values). The format, with an example:
+docs/configuration.md, section "Uncertainty sets".
 
 ``uniform`` draws in [low, high]; ``integer`` a whole number in [low, high] (both included);
 ``normal`` a normal (``mean``, ``std``) truncated to [low, high]; ``fixed`` always ``value``.

@@ -83,10 +83,11 @@ def campaign(design_dir: Path, samples: int = DEMO_SAMPLES, extra: tuple = ()) -
 
 def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.assessment import Assessment
+    from hrisafe.formatting import fmt
     from hrisafe.io import resolve_out_dir
+    from hrisafe.optimization.design_io import load_design
     from hrisafe.reports.campaign_page import load_campaign
-    from hrisafe.reports.formatting import fmt
-    from hrisafe.reports.inputs import load_design, load_run
+    from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import build_report
 
     out = resolve_out_dir(

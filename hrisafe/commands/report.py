@@ -135,8 +135,9 @@ def _command_line(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.assessment import Assessment
     from hrisafe.errors import ConfigError
+    from hrisafe.optimization.design_io import load_design
     from hrisafe.optimization.schedule_io import is_schedule_folder
-    from hrisafe.reports.inputs import load_design, load_run
+    from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import build_report
 
     if args.design is None and not args.scenarios and not args.runs:

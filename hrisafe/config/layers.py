@@ -219,16 +219,16 @@ def config_from_dict(data: dict) -> ScenarioConfig:
 
 def check_safety_keys(data: dict, source: str) -> None:
     """Refuse ``safety.force_limit`` without ``safety.stop_threshold`` in one source (a file, or
-    the ``--set`` overrides together): ambiguous, since files from before the split
-    (:class:`SafetyConfig`) meant the stop threshold by ``safety.force_limit``."""
+    the ``--set`` overrides together): ambiguous, since such a file may mean the stop threshold
+    by ``safety.force_limit`` (:class:`SafetyConfig` keeps the two apart)."""
     safety = data.get("safety") if isinstance(data, dict) else None
     if isinstance(safety, dict) and "force_limit" in safety and "stop_threshold" not in safety:
         raise ConfigError(
             f"{source}: safety.force_limit ({safety['force_limit']!r}) is given without "
-            "safety.stop_threshold: safety.force_limit is now the contact-force limit the stop "
-            "protects and safety.stop_threshold the force that trips the stop (files from "
-            "before the split used safety.force_limit for the threshold: rename it to "
-            "safety.stop_threshold); give safety.stop_threshold too",
+            "safety.stop_threshold: safety.force_limit is the contact-force limit the stop "
+            "protects and safety.stop_threshold the force that trips the stop (a file that "
+            "means the threshold by safety.force_limit: rename it to safety.stop_threshold); "
+            "give safety.stop_threshold too",
             key="safety.force_limit",
         )
 

@@ -83,10 +83,9 @@ def _vec3(x: float, y: float | None = None, z: float | None = None):
 class PlantConfig:
     """The discrete MultibodyPlant: the fields of Drake's ``MultibodyPlantConfig`` we set.
 
-    Defaults are the plant every hrisafe result so far was computed with: a 1 ms step (the
-    arm's 1 kHz loop), point contact, and Drake's SAP solver with its lagged approximation
-    (the default ``MultibodyPlantConfig`` of drake 1.51, written out so that a newer Drake
-    with other defaults simulates the same plant).
+    Defaults: a 1 ms step (the arm's 1 kHz loop), point contact, and Drake's SAP solver with
+    its lagged approximation (the default ``MultibodyPlantConfig`` of drake 1.51, written out so
+    that a newer Drake with other defaults simulates the same plant).
     """
 
     time_step: float = TIME_STEP  # [s] discrete plant period

@@ -3,9 +3,9 @@
 :func:`run_scenario` is the one entry point for the CLI (``hrisafe simulate``), the demo, sweeps
 and the optimiser's verification. It returns a :class:`RunResult` with
 
-* ``summary``: the ``summary.json`` keys (module :data:`SUMMARY_KEYS`, see issue 3);
-* ``log``: ``{"time": (N,), signal: (N, k)}`` numpy arrays (signals of
-  :mod:`hrisafe.diagrams.station`);
+* ``summary``: the ``summary.json`` keys (module :data:`SUMMARY_KEYS`);
+* ``log``: ``{"time": (N,), signal: (N, k)}`` numpy arrays (the signals of docs/outputs.md,
+  section "Logged signals");
 * ``config``: the resolved :class:`~hrisafe.config.ScenarioConfig`.
 
 With ``out_dir`` the run folder holds ``scenario.yaml`` (resolved), ``log.npz``, ``log.csv``,
@@ -56,7 +56,7 @@ CHUNK = 0.25
 #: Runs of at least this simulated duration get a progress bar when ``progress`` is on [s].
 PROGRESS_MIN_DURATION = 3.0
 
-#: The summary keys issue 3 guarantees (more may follow them).
+#: The summary keys every run's summary.json starts with (more may follow them).
 SUMMARY_KEYS = (
     "scenario",
     "sim_time_s",

@@ -3,7 +3,7 @@
 Pure data (the ``reaction`` section of a scenario); the systems that apply it are
 :mod:`hrisafe.systems.link_reaction` and :mod:`hrisafe.diagrams.reaction`.
 
-* ``none``: the tool-force stop alone (``safety``), as before.
+* ``none``: the tool-force stop alone (``safety``).
 * ``stop``: also a stop latched the first tick any joint's residual (the estimator's external
   joint torque) passes ``joint_threshold``.
 * ``yield_then_stop``: the touched link yields first (null-space compliance on the residual,

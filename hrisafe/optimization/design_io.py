@@ -182,7 +182,7 @@ def assess_design(design: GainDesign, runs=(), verification=None, certificates=N
 
     Args:
         design: the design.
-        runs: runs of it (``assessment.RunEvidence``), e.g. ``RunEvidence.from_run(result)``.
+        runs: runs of it (``run_checks.RunEvidence``), e.g. ``RunEvidence.from_run(result)``.
         verification: its ``verify.Verification`` (its runs are judged too), or None.
         certificates: name -> certificate; computed (``certify_design``) when None.
     """

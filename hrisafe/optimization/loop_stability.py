@@ -1,31 +1,19 @@
 """The coupled 1 kHz interaction loop along one axis, and the upper bound on K it sets.
 
-The admittance filter (M, B, K) feeds the Cartesian PD (Kp, Kd), which acts with one sample of
-delay (plus ``latency`` samples of measurement delay) on the arm's operational-space mass
-Lambda along the axis (with the reflected rotor inertia and the joint damping b seen at the
-tool, :func:`arm_axis.arm_axis`). The person presses back with the region's spring k
-(wall-backed in clamping, a free mass m_H behind it in collision), and the momentum observer
-(first-order, ``alpha = 1 - exp(-g dt)`` per tick as ``ExternalWrenchEstimator`` discretises it,
-optionally followed by its low-pass) closes the loop: it reports the contact force plus what its
-model of the arm gets wrong, ``(Lambda_model - Lambda) a + (b_model - b) v`` (an unknown payload
-or a rotor inertia off by 30 % is read as an external force proportional to the acceleration).
-Linearised with the contact engaged (and the stop off), one tick is ``z+ = A z``; the loop is
-stable iff the spectral radius of A is below 1.
+The admittance filter (M [kg], B [N s/m], K [N/m]) feeds the Cartesian PD (Kp, Kd), which acts
+with one sample of delay (plus ``latency`` samples) on the arm's operational-space mass Lambda
+[kg] along the axis (:func:`arm_axis.arm_axis`); the person presses back with the region's
+spring k [N/m], and the momentum observer closes the loop, reporting the contact force plus
+what its model of the arm gets wrong. Linearised with the contact engaged (the stop off), one
+tick is ``z+ = A z``; the loop is stable iff the spectral radius of A is below 1.
 
-A is affine in K and in k for fixed (B, M, arm, estimator, latency), so a batch of (K, k) pairs
-costs one batched eigenvalue call. :func:`stiffness_interval` scans K upward at fixed (B, M)
-over every corner of :class:`LoopBands` (arm-mass band, latency samples, body mass band) and a
-grid of the person's stiffness range, and returns the first interval of K where every
-oscillating mode stays inside ``1 - margin`` (:data:`DECAY_MARGIN`) and every real one inside
-the unit circle, its ends bisected to :data:`K_RESOLUTION`. Below it the damping is too small
-for the lagged contact stiffness; above it, at low damping, the filter's mode sqrt((K + k)/M)
-meets the PD's contact mode sqrt((Kp + k)/Lambda) and the estimator's lag and the delays pump
-energy into it (an unstable band of K); at any damping the semi-implicit filter itself leaves
-the unit circle at ``K dt^2 / M = 4 - 2 B dt / M`` (its Jury bound).
-
-The other axes differ only through Lambda and b (at HOME_Q: 0.91 kg, 34.7 N s/m along -y;
-2.67 kg, 12.5 N s/m along x; 0.89 kg, 24.7 N s/m along z): :func:`axis_bands` builds the bands
-of any axis.
+:func:`stiffness_interval` scans K upward at fixed (B, M) over every corner of
+:class:`LoopBands` (arm-mass band, latency samples, body mass band) and a grid of the person's
+stiffness range, and returns the first interval of K [N/m] where every oscillating mode stays
+inside ``1 - margin`` (:data:`DECAY_MARGIN`) and every real one inside the unit circle, its
+ends bisected to :data:`K_RESOLUTION`. :func:`axis_bands` builds the bands of any axis. Why the
+interval has two ends, and the observer's model error: docs/derivations.md, section "Loop
+stability".
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from pathlib import Path
 
-from hrisafe.analysis.assessment import RunEvidence
+from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
 from hrisafe.optimization import gain_design as gd
@@ -62,7 +62,7 @@ class Verification:
         verify_time_s: wall time of the whole verification, re-designs included [s].
         run_dirs: scenario -> run folder (when ``out_dir`` was given).
         configs: scenario -> the config its last run was built with.
-        runs: the last round's runs as :class:`~hrisafe.analysis.assessment.RunEvidence`
+        runs: the last round's runs as :class:`~hrisafe.analysis.run_checks.RunEvidence`
             (summary with the verification's extras, config, log), for
             :func:`~hrisafe.analysis.assessment.assess`.
         notes: what was done on the way (disturbance, shortening, re-runs, re-designs).

@@ -1,7 +1,7 @@
 """The appendix: provenance (date, command, versions, config hashes) and every configuration.
 
 Each ``scenario.yaml`` and ``design.yaml`` is printed in two columns with its decimal numbers
-rounded by :func:`hrisafe.reports.formatting.fmt`; the sha256 shown is that of the exact file.
+rounded by :func:`hrisafe.formatting.fmt`; the sha256 shown is that of the exact file.
 """
 
 from __future__ import annotations
@@ -12,10 +12,11 @@ import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from hrisafe.formatting import SIGNIFICANT, fmt
+from hrisafe.optimization.design_io import DesignFolder
 from hrisafe.provenance import versions
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import SIGNIFICANT, fmt
-from hrisafe.reports.inputs import DesignFolder, RunFolder
+from hrisafe.reports.inputs import RunFolder
 
 #: Page title.
 APPENDIX = "Appendix: configurations"

@@ -25,9 +25,10 @@ from hrisafe.analysis.campaign import CSV_NAME, JSON_NAME, WORST_NAME
 from hrisafe.analysis.uncertainty import samples_needed
 from hrisafe.config.units import key_unit as config_unit
 from hrisafe.errors import ConfigError
+from hrisafe.formatting import fmt
+from hrisafe.optimization.design_io import read_json, require_keys
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt
-from hrisafe.reports.inputs import RunFolder, load_run, read_json, require_keys
+from hrisafe.reports.inputs import RunFolder, load_run
 from hrisafe.reports.run_pages import add_run_pages
 
 CAMPAIGN = "Campaign"

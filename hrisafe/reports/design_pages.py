@@ -10,10 +10,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from hrisafe.formatting import fmt, verdict
 from hrisafe.models.body_regions import load_region
+from hrisafe.optimization.design_io import DESIGN_METRICS, DesignFolder
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt, key_header, key_unit, verdict
-from hrisafe.reports.inputs import DESIGN_METRICS, DesignFolder
+from hrisafe.reports.formatting import key_header, key_unit
 
 #: Page titles.
 GAIN_DESIGN = "Gain design"

@@ -168,7 +168,7 @@ class Document:
 
         Args:
             header: column titles.
-            rows: cells as text (format numbers with :func:`hrisafe.reports.formatting.fmt`).
+            rows: cells as text (format numbers with :func:`hrisafe.formatting.fmt`).
             align: one character per column, ``l`` or ``r`` (default: first column left, the
                 others right).
             size: font size [pt]; a table wider than the body is set smaller (down to

@@ -1,18 +1,5 @@
-"""The report's number formatter (:mod:`hrisafe.formatting`, the one formatter, re-exported)
-and the units the project's key names carry (``steady_error_m`` -> ``m``), so that a table's
+"""The units the project's key names carry (``steady_error_m`` -> ``m``), so that a table's
 header can say ``steady error [m]``."""
-
-from hrisafe.formatting import FIXED_MAX, FIXED_MIN, SIGNIFICANT, fmt, verdict
-
-__all__ = [
-    "FIXED_MAX",
-    "FIXED_MIN",
-    "SIGNIFICANT",
-    "fmt",
-    "key_header",
-    "key_unit",
-    "verdict",
-]
 
 #: Unit suffixes of key names and their units, the longest first (``_N_m`` before ``_m``).
 KEY_UNITS = (

@@ -21,11 +21,8 @@ import numpy as np
 
 from hrisafe.config import load_scenario
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.design_io import (  # noqa: F401 (the design folder, re-exported)
-    DESIGN_METRICS,
-    DesignFolder,
+from hrisafe.optimization.design_io import (
     is_number,
-    load_design,
     one_line,
     read_json,
     read_text,

@@ -10,12 +10,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from hrisafe.analysis import iso15066_limits
-from hrisafe.analysis.assessment import RegionAssessment
 from hrisafe.analysis.iso15066 import TRANSIENT
+from hrisafe.analysis.run_checks import RegionAssessment
+from hrisafe.formatting import fmt, verdict
 from hrisafe.models import gen3
 from hrisafe.models.body_regions import table_source
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt, verdict
 from hrisafe.reports.run_pages import numbered
 
 #: Page titles (the Annex A page adds its table's name after ": ").

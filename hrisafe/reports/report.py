@@ -6,7 +6,7 @@ in order, and what each shows are listed in docs/outputs.md, section "The report
 
 Numbers are taken from the files as they are (``summary.json``, ``design.json``,
 ``pareto.csv``), never retyped, and printed with the one formatter
-:func:`hrisafe.reports.formatting.fmt`. The ISO/TS 15066 episodes are computed from each run's
+:func:`hrisafe.formatting.fmt`. The ISO/TS 15066 episodes are computed from each run's
 ``log.npz``, as :func:`hrisafe.analysis.iso15066_runs.assess_run` does; everything else is read.
 
 The overall verdict and every check behind it come from
@@ -27,8 +27,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from hrisafe.analysis import assessment
-from hrisafe.analysis.assessment import Check
+from hrisafe.analysis.run_checks import Check, RunEvidence
 from hrisafe.errors import ConfigError
+from hrisafe.formatting import verdict
+from hrisafe.optimization.design_io import DesignFolder
 from hrisafe.reports.appendix import (
     ReportSources,
     add_appendix,
@@ -39,8 +41,7 @@ from hrisafe.reports.design_pages import (
     add_gain_design_pages,
 )
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import verdict
-from hrisafe.reports.inputs import DesignFolder, RunFolder
+from hrisafe.reports.inputs import RunFolder
 from hrisafe.reports.iso_pages import add_annex_a_page, add_iso_pages
 from hrisafe.reports.reaction_page import add_reaction_page
 from hrisafe.reports.robust_pages import (
@@ -77,15 +78,11 @@ class ReportResult:
     page_fill: list[float] = field(default_factory=list)
 
 
-def run_evidence(
-    design: DesignFolder | None, runs: Sequence[RunFolder]
-) -> list[assessment.RunEvidence]:
+def run_evidence(design: DesignFolder | None, runs: Sequence[RunFolder]) -> list[RunEvidence]:
     """The run folders as the assessment reads them (the design's own marked ``in_design``)."""
     design_runs = {p.resolve() for p in design.run_dirs} if design is not None else set()
     return [
-        assessment.RunEvidence(
-            r.name, r.summary, r.config, r.log, in_design=r.path.resolve() in design_runs
-        )
+        RunEvidence(r.name, r.summary, r.config, r.log, in_design=r.path.resolve() in design_runs)
         for r in runs
     ]
 
@@ -116,7 +113,7 @@ def build_report(
 
     Args:
         out: the PDF path.
-        design: a design folder (:func:`hrisafe.reports.inputs.load_design`), or None.
+        design: a design folder (:func:`hrisafe.optimization.design_io.load_design`), or None.
         runs: run folders (:func:`hrisafe.reports.inputs.load_run`), in the order shown.
         campaign: a campaign folder (:func:`hrisafe.reports.campaign_page.load_campaign`):
             its checks join the verdict and its pages follow the design's.

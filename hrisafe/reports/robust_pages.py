@@ -4,10 +4,10 @@ the precision fronts and the neighbour-dominance table (when ``optimize --fronts
 
 from __future__ import annotations
 
+from hrisafe.formatting import fmt
+from hrisafe.optimization.design_io import DesignFolder
 from hrisafe.optimization.fronts import draw_fronts
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt
-from hrisafe.reports.inputs import DesignFolder
 
 #: Page title of the fronts and neighbours.
 ROBUSTNESS = "Robustness: fronts and neighbours"

@@ -12,9 +12,9 @@ from collections.abc import Sequence
 from hrisafe.config import builtin_scenarios, load_scenario
 from hrisafe.diagrams import plots
 from hrisafe.diagrams.placement import approach_direction
+from hrisafe.formatting import fmt
 from hrisafe.models.gen3 import EFFORT_LIMITS
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt
 from hrisafe.reports.inputs import RunFolder
 
 #: Page title (the run's name is added after ": ").

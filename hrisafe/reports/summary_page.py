@@ -10,10 +10,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from hrisafe.analysis.assessment import Check, RegionAssessment
+from hrisafe.analysis.run_checks import Check, RegionAssessment
+from hrisafe.formatting import fmt, verdict
+from hrisafe.optimization.design_io import DesignFolder
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import fmt, verdict
-from hrisafe.reports.inputs import DesignFolder, RunFolder
+from hrisafe.reports.inputs import RunFolder
 from hrisafe.reports.run_pages import run_labels
 
 SUMMARY = "Summary"

@@ -1,55 +1,26 @@
 """Cartesian admittance filter: a virtual mass-spring-damper driven by the external force.
 
-The filter turns the desired tool trajectory (p_d, v_d) and the force a person exerts on the tool
-into an *admittance reference* (p_adm, v_adm) for the Cartesian position controller, axis by axis:
+The filter turns the desired tool trajectory (p_d [m], v_d [m/s]) and the force F [N] a person
+exerts on the tool into an admittance reference (p_adm, v_adm) for the Cartesian position
+controller, axis by axis, with mass M [kg], damping B [N s/m] and stiffness K [N/m]:
 
-* ``law="thesis"`` (thesis section 5.4.5, the C++ ``admittance_fcn``; eq. 5.6)::
+* ``law="thesis"`` (thesis section 5.4.5, the C++ ``admittance_fcn``; eq. 5.6):
+  ``a = M^-1 (F - B v_adm - K (p_adm - p_d))``; a ramp of speed v lags by B v / K.
+* ``law="tracking"`` (thesis eq. 6.1) in error coordinates, e = p_adm - p_d:
+  ``M e'' + B e' + K e = F``, ``p_adm = p_d + e``, ``v_adm = v_d + e'``; with no force the
+  reference is the desired trajectory exactly. ``admittance_acceleration`` is then e''.
 
-      a = M^-1 (F - B v_adm - K (p_adm - p_d))
-
-  The damping acts on the admittance velocity itself, so a ramp reference of speed v lags by
-  B v / K in steady state.
-
-* ``law="tracking"`` (thesis eq. 6.1) in error coordinates: the filter's state is the offset
-  e = p_adm - p_d from the desired motion, and::
-
-      M e'' + B e' + K e = F,    p_adm = p_d + e,   v_adm = v_d + e'
-
-  The damping acts on the velocity *error*; no steady lag on a ramp. With no force the offset
-  stays exactly zero, so the reference *is* the desired trajectory, at its corners and velocity
-  steps too (no desired acceleration is needed: the law never differentiates p_d). Its state
-  starts at zero: the reference starts on the desired motion. ``admittance_acceleration`` is
-  then the offset's acceleration e''.
-
-Discretisation: semi-implicit (symplectic) Euler as in the thesis code and eqs. 5.4-5.6, with
-a_k computed from the state and inputs at t_k, then v_{k+1} = v_k + a_k h and
-p_{k+1} = p_k + v_{k+1} h (h = ``time_step``), on (p, v) for the thesis law and on (e, e') for
-the tracking law. Per axis this is the linear discrete system::
-
-    x = [p; v] (thesis) or [e; e'] (tracking),  u = [p_d; v_d; F],  y = [p_adm; v_adm; a]
-    x_{k+1} = A x_k + B u_k,   y_k = C x_k + D u_k
-
-(for the tracking law B acts on F alone and D passes p_d and v_d to the output).
-
-held for all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block),
-assembled from the one-axis law :func:`axis_law`. The same matrices drive this Python system and
-the C++ ``LinearSystem`` from :meth:`AdmittanceFilter.as_linear_system`, and ``axis_law`` itself
-runs symbolically in the optimiser's reduced model: one law, three hosts. Gains that change
-during a run (a gain schedule) come as those matrices too: with ``matrices_input`` the filter
-reads them, flattened by :func:`flatten_matrices` (the layout of the compiled loop's
-parameters), from an input port before every update.
-
-Stability of the discretisation (per axis, with kappa = K h^2 / M and beta = B h / M): the
-eigenvalues of A solve z^2 - (2 - kappa - beta) z + (1 - beta) = 0, so (Jury's test) the filter
-is asymptotically stable iff
-
-    kappa > 0,  beta > 0  and  kappa + 2 beta < 4      i.e.  K h^2 + 2 B h < 4 M.
-
-With complex eigenvalues |z| = sqrt(1 - beta). B = 0 gives det A = 1: a conserved oscillation
-(|z| = 1, the symplectic scheme neither damps nor pumps energy) while K h^2 < 4 M. K = 0 gives
-z = {1, 1 - beta}: the position is neutral (stays where a force pulse leaves it).
-:func:`discrete_spectral_radius` returns max |z| over the axes; the gain optimiser must keep it
-below 1.
+Discretisation: semi-implicit Euler as in the thesis code and eqs. 5.4-5.6, per axis the
+linear discrete system ``x_{k+1} = A x_k + B u_k``, ``y_k = C x_k + D u_k`` with
+x = [p; v] (thesis) or [e; e'] (tracking), u = [p_d; v_d; F], y = [p_adm; v_adm; a], held for
+all three axes in one set of matrices (x 6, u 9, y 9, ordered [x y z] within each block) from
+the one-axis law :func:`axis_law`. The same matrices drive this Python system and the C++
+``LinearSystem`` of :meth:`AdmittanceFilter.as_linear_system`, and ``axis_law`` runs
+symbolically in the optimiser's reduced model. With ``matrices_input`` the filter reads them,
+flattened by :func:`flatten_matrices`, from an input port before every update (a gain
+schedule). The filter is asymptotically stable iff K h^2 + 2 B h < 4 M (h the period [s]);
+:func:`discrete_spectral_radius` returns max |z| over the axes. The derivation:
+docs/derivations.md, section "Admittance filter".
 """
 
 from __future__ import annotations

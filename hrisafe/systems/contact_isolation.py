@@ -1,29 +1,20 @@
 """Which part of the arm is touched, where and how hard, from the joint-torque residual alone.
 
 The momentum observer's residual r [N m] (the estimator's ``external_joint_torque``) is what a
-contact force f at a point p of link i does to the joints: r = J_p(q)^T f, where the columns of
-J_p beyond joint i are zero (those joints do not move the point). So the last joint with a
-significant residual bounds the touched link from below (Haddadin et al., "Robot collisions: a
-survey on detection, isolation, and identification", IEEE T-RO 2017: isolation). It is a
-bound, not the answer: a force whose line of action crosses joint i's axis leaves r_i = 0 (the
-tool pushed sideways, its line through the joint-7 axis), so the parts from that link outwards
-are all candidates.
+contact force f [N] at a point p of link i does to the joints: r = J_p(q)^T f, where the columns
+of J_p beyond joint i are zero. So the last joint with a significant residual bounds the touched
+link from below (Haddadin et al., "Robot collisions: a survey on detection, isolation, and
+identification", IEEE T-RO 2017: isolation); a force whose line of action crosses joint i's axis
+leaves r_i = 0, so the parts from that link outwards are all candidates.
 
-On each candidate part the contact point is found by least squares over candidate points of its
-collision capsule (:mod:`hrisafe.models.gen3.links`). On the lateral surface the force is along
-the inward normal, f = lambda (-n), lambda >= 0 (ASSUMPTION: frictionless contact, as the
-project's tissue model, Annex A's one-dimensional spring): lambda = max(0, a.r / a.a) with
-a = -J_p^T n, and the point's misfit |r - lambda a|; the best few points are refined by least
-squares over the surface coordinates. A sphere (a hemisphere of the capsule, the tool tip) is
-met by any force through its centre c: f from J_c^T f = r by least squares, the point
-c - R f/|f|. The most proximal part whose misfit is
-within ``tie`` of the best wins (the last-joint rule when the data cannot tell).
-
-A link reached by fewer than three joints (the shoulder, the first half-arm) gives one or two
-equations for a surface of candidate points: many points fit exactly and the torques cannot
-say which. ``hint`` (a point near the contact, e.g. the region's position from perception)
-then picks the fitting point nearest it: the force at the nearest point of that link to the
-region.
+On each candidate part the contact point p [m] is the least-squares fit over its collision
+capsule (:mod:`hrisafe.models.gen3.links`): on the lateral surface f is along the inward normal
+(ASSUMPTION: frictionless contact, as the project's tissue model); a sphere (a hemisphere of the
+capsule, the tool tip) is met by any force through its centre. The most proximal part whose
+misfit is within ``tie`` of the best wins. A link reached by fewer than three joints gives too
+few equations to place the point; ``hint`` (a point near the contact, e.g. the region's
+position from perception) then picks the fitting point nearest it. The fits' equations:
+docs/derivations.md, section "Contact isolation".
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 :class:`ContactSafetyMonitor` runs the IFA classification of
 :mod:`hrisafe.models.contact_classification` (its step function, with the memory in the Drake
 context's discrete state) on the estimated contact force, latches the stop, and checks each
-contact against the selected body region's limits. ``classify_contact`` (the same
-classification on a recorded trace) is re-exported here.
+contact against the selected body region's limits. The same classification of a
+recorded trace is :func:`hrisafe.models.contact_classification.classify_contact`.
 """
 
 from __future__ import annotations
@@ -16,16 +16,14 @@ from pydrake.systems.framework import Context, LeafSystem
 
 from hrisafe.defaults import FORCE_LIMIT, TIME_STEP
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive
-from hrisafe.models.contact_classification import (  # noqa: F401 (classify_contact re-exported)
+from hrisafe.models.contact_classification import (
     BOOK_SIZE,
     EP_PEAK,
     EP_QUASI,
     EVENT_END,
     EVENT_IMPACT,
     IN_CONTACT,
-    ContactEpisode,
     check_classifier_parameters,
-    classify_contact,
     classify_step,
     initial_bookkeeping,
 )

@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from hrisafe.analysis.assessment import RunEvidence, assess, overall, require_permitted
+from hrisafe.analysis.assessment import assess, overall, require_permitted
+from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError
 

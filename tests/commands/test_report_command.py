@@ -37,7 +37,7 @@ def test_report_of_a_design_folder(design, tmp_path, capsys):
     summary = "\n".join(p for p in pages if p.splitlines()[0].endswith(("Summary", "(continued)")))
     assert "hrisafe report --design" in summary  # the command line on the summary page
     verified = json.loads((design / "design.json").read_text())["verified"]
-    from hrisafe.reports.formatting import fmt
+    from hrisafe.formatting import fmt
 
     assert fmt(verified["peak_contact_force_N"]) in "\n".join(pages)
 

@@ -14,7 +14,8 @@ import pytest
 
 from hrisafe.cli import main
 from hrisafe.commands.demo import THESIS_QUESTION as THESIS
-from hrisafe.reports.inputs import load_design, load_run
+from hrisafe.optimization.design_io import load_design
+from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import assess_folders, build_report
 
 #: (optimize arguments, phrases of the binding reason and of the nearest feasible request).

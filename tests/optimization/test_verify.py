@@ -191,7 +191,7 @@ def test_runs_follow_the_task_at_any_speed(speed):
 def test_at_2_cm_s_the_goal_error_is_taken_after_the_line_ends():
     """0.02 m/s: the line ends at 13.2 s; the run lasts past it and its goal error is the settled
     one, without the ramp lag it would read mid-motion; the one verdict agrees."""
-    from hrisafe.analysis.assessment import RunEvidence, run_checks
+    from hrisafe.analysis.run_checks import RunEvidence, run_checks
 
     design = gd.design_gains(DesignSpec(speed=0.02))
     v = vf.verify_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=1)

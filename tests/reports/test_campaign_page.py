@@ -9,6 +9,7 @@ import json
 import pypdf
 
 from hrisafe.cli import main
+from hrisafe.formatting import fmt
 from hrisafe.reports.campaign_page import (
     CAMPAIGN,
     CampaignFolder,
@@ -18,7 +19,6 @@ from hrisafe.reports.campaign_page import (
     with_unit,
     worst_world,
 )
-from hrisafe.reports.formatting import fmt
 
 
 def test_coverage_text_by_hand():

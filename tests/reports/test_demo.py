@@ -9,7 +9,7 @@ import pypdf
 import pytest
 
 from hrisafe.cli import main
-from hrisafe.reports.formatting import fmt
+from hrisafe.formatting import fmt
 
 SCENARIOS = ("move_to_position", "clamping", "collision")
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hrisafe.reports.formatting import fmt, verdict
+from hrisafe.formatting import fmt, verdict
 
 
 @pytest.mark.parametrize(

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from hrisafe.errors import ConfigError
-from hrisafe.reports.inputs import load_design, load_run, sha256_text
+from hrisafe.optimization.design_io import load_design, sha256_text
+from hrisafe.reports.inputs import load_run
 
 
 @pytest.fixture

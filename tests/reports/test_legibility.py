@@ -25,13 +25,14 @@ from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
+from hrisafe.formatting import fmt
 from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import fronts
+from hrisafe.optimization.design_io import load_design
 from hrisafe.reports import document
 from hrisafe.reports.campaign_page import load_campaign
 from hrisafe.reports.design_pages import certificate_coverage
-from hrisafe.reports.formatting import fmt
-from hrisafe.reports.inputs import load_design, load_run
+from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import assess_folders, build_report
 from hrisafe.reports.robust_pages import floor_text
 

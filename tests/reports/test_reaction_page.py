@@ -5,7 +5,7 @@ import pytest
 from hrisafe.analysis.link_reactions import COLUMNS, ReactionRow, reaction_row, row_cells
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.reports.formatting import fmt
+from hrisafe.formatting import fmt
 from hrisafe.reports.inputs import load_run
 from hrisafe.reports.reaction_page import LINK_REACTIONS, reaction_runs
 from hrisafe.reports.report import build_report

@@ -19,9 +19,10 @@ import pytest
 import yaml
 
 from hrisafe.errors import ConfigError
+from hrisafe.formatting import fmt
+from hrisafe.optimization.design_io import load_design
 from hrisafe.reports.appendix import APPENDIX_COLUMN, rounded_yaml
-from hrisafe.reports.formatting import fmt
-from hrisafe.reports.inputs import load_design, load_run
+from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import build_report
 
 EXPECTED_SECTIONS = [

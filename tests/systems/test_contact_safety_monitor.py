@@ -9,7 +9,8 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe.errors import HrisafeError, UnknownNameError
 from hrisafe.models.body_regions import load_region
-from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor, classify_contact
+from hrisafe.models.contact_classification import classify_contact
+from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
 
 H = 1e-3  # [s]
 #: ISO/TS 15066 Table A.2 chest: 140 N quasi-static, transient twice that (Table A.2 note).
