@@ -12,13 +12,19 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# The demo's exit status is its verdict's: 0 PASS; on a FAIL (hrisafe demo exits 1 with
-# everything written) make says so, names the report that says why, and fails.
+# hrisafe demo's exit status is its verdict's: 0 PASS, 1 FAIL, 3 INCONCLUSIVE (its small campaign
+# is short of the 0.01 target: what the demo gives when nothing fails). make says which and
+# where the report is; it fails on FAIL and on bad input, not on an INCONCLUSIVE demo.
 DEMO_OUT := runs/demo
 demo: $(STAMP)
 	@status=0; $(PY) -m hrisafe demo --out $(DEMO_OUT) --overwrite || status=$$?; \
 	if [ $$status -eq 1 ]; then \
 	  echo "make demo: the verdict is FAIL; everything is written, $(DEMO_OUT)/report.pdf says why" >&2; \
+	elif [ $$status -eq 3 ]; then \
+	  echo "make demo: the verdict is INCONCLUSIVE: nothing failed, but the demo's few sampled worlds" \
+	    "are short of the campaign's target (P(violation) <= 0.01 at 0.99 needs 459);" \
+	    "$(DEMO_OUT)/report.pdf says so; 'hrisafe verify $(DEMO_OUT)' runs the full campaign" >&2; \
+	  status=0; \
 	fi; \
 	exit $$status
 

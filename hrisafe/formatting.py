@@ -90,8 +90,16 @@ def _float(x: float) -> str:
     return f"{mantissa}e{exp}"
 
 
-def verdict(passed: bool | None) -> str:
-    """``"PASS"`` for True, ``"FAIL"`` for False, ``"-"`` for None (not assessed)."""
+#: The verdict of evidence that holds so far but is short of its target (a campaign with too
+#: few sampled worlds for its epsilon): never a PASS.
+INCONCLUSIVE = "INCONCLUSIVE"
+
+
+def verdict(passed: bool | None, inconclusive: bool = False) -> str:
+    """``"PASS"`` for True, ``"FAIL"`` for False, ``"INCONCLUSIVE"`` for evidence short of its
+    target (``inconclusive``, unless False), ``"-"`` for None (not assessed)."""
+    if inconclusive and passed is not False:
+        return INCONCLUSIVE
     if passed is None:
         return "-"
     return "PASS" if passed else "FAIL"

@@ -66,7 +66,8 @@ def optimize_folder(tmp_path_factory):
 
 
 #: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
-#: ``--samples 0`` is the design's own runs in the nominal world (3 runs).
+#: ``--samples 1`` is the design's own runs in the nominal world twice (6 runs); its target
+#: ``--epsilon 0.995`` is one that a single world without a violation meets (a PASS).
 NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
 
 
@@ -82,6 +83,7 @@ def demo_folder(optimize_folder, tmp_path_factory):
     spec = root / "nominal.yaml"
     spec.write_text(NOMINAL_ONLY)
     folder = shutil.copytree(optimize_folder, root / "design")
-    code = demo.campaign(folder, samples=0, extra=("--uncertainty", str(spec), "--workers", "1"))
+    extra = ("--uncertainty", str(spec), "--workers", "1", "--epsilon", "0.995")
+    code = demo.campaign(folder, samples=1, extra=extra)
     assert code in (0, 1), code
     return folder

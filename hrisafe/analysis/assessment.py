@@ -69,9 +69,16 @@ class Assessment:
     regions: list[RegionAssessment] = field(default_factory=list)
 
     @property
+    def inconclusive(self) -> bool:
+        """No check failed, but one's evidence is short of its target (``Check.inconclusive``)."""
+        return not self.failures and any(c.inconclusive for c in self.checks)
+
+    @property
     def verdict(self) -> str:
-        """``"PASS"`` or ``"FAIL"``."""
-        return verdict(self.passed)
+        """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"`` (never PASS with inconclusive evidence)."""
+        if self.inconclusive:
+            return verdict(None, inconclusive=True)
+        return verdict(self.passed and not any(c.inconclusive for c in self.checks))
 
     @property
     def failures(self) -> list[Check]:
@@ -79,7 +86,10 @@ class Assessment:
         return [c for c in self.checks if c.passed is False]
 
     def reason(self) -> str:
-        """One line: PASS, or FAIL and what failed."""
+        """One line: PASS, FAIL and what failed, or INCONCLUSIVE and what is short."""
+        if self.inconclusive:
+            short = [c.what for c in self.checks if c.inconclusive]
+            return f"{self.verdict}: " + "; ".join(short)
         if self.passed:
             return "PASS"
         failed = self.failures
@@ -89,13 +99,14 @@ class Assessment:
 
     def text(self) -> str:
         """Every check on its own line, the verdict last."""
-        lines = [f"{verdict(c.passed):>4}  {c.what}" for c in self.checks]
+        lines = [f"{verdict(c.passed, c.inconclusive):>4}  {c.what}" for c in self.checks]
         return "\n".join([*lines, f"verdict: {self.reason()}"])
 
     def to_dict(self) -> dict:
-        """JSON-ready: ``passed``, ``verdict``, ``reason`` and ``checks``."""
+        """JSON-ready: ``passed``, ``inconclusive``, ``verdict``, ``reason`` and ``checks``."""
         return {
             "passed": self.passed,
+            "inconclusive": self.inconclusive,
             "verdict": self.verdict,
             "reason": self.reason(),
             "checks": [c.to_dict() for c in self.checks],
@@ -103,9 +114,10 @@ class Assessment:
 
 
 def overall(checks: Sequence[Check]) -> bool:
-    """True when there is at least one applicable check and every applicable one passed."""
+    """True when there is at least one applicable check, every applicable one passed and none
+    is inconclusive (an inconclusive check is never a pass)."""
     applicable = [c.passed for c in checks if c.passed is not None]
-    return bool(applicable) and all(applicable)
+    return bool(applicable) and all(applicable) and not any(c.inconclusive for c in checks)
 
 
 def assess(

@@ -49,7 +49,9 @@ from hrisafe.analysis.uncertainty import (
     World,
     applicable,
     applies,
+    samples_needed,
     violation_bound,
+    violation_interval,
 )
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.simulate import run_scenario
@@ -70,6 +72,8 @@ TOUCH_FORCE = 1e-3
 PERCENTILES = (50, 90, 99)
 #: Default confidence 1 - beta of the probability bound.
 DEFAULT_CONFIDENCE = 0.99
+#: Default target epsilon on P(violation): the bound a PASS must reach.
+DEFAULT_EPSILON = 0.01
 #: Per-run metrics in the table, in order (after the world columns).
 METRICS = (
     "peak_body_force_N",
@@ -324,6 +328,7 @@ def summarize_campaign(
     confidence: float,
     uncertainty: UncertaintySet,
     seed: int,
+    epsilon: float = DEFAULT_EPSILON,
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
     design_yaml_hash: str | None = None,
@@ -360,7 +365,10 @@ def summarize_campaign(
         ],
         "violating_samples": k,
         "violation_probability_bound": violation_bound(n, k, beta) if n else 1.0,
+        "violation_interval": list(violation_interval(n, k, confidence)),
         "confidence": confidence,
+        "epsilon": epsilon,
+        "target_samples": samples_needed(epsilon, beta),
         "design_yaml_sha256": design_yaml_hash,  # the design it ran (the report checks it)
     }
     verdict = assess(design, evidence, design_yaml_hash=design_yaml_hash, campaign=summary)
@@ -384,6 +392,7 @@ def run_campaign(
     scheduler: str | None = None,
     resume: bool = False,
     confidence: float = DEFAULT_CONFIDENCE,
+    epsilon: float = DEFAULT_EPSILON,
     progress: bool = True,
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
@@ -397,12 +406,16 @@ def run_campaign(
     facts: the verdict is the design's and the campaign's together.
 
     Raises:
-        ParameterError: bad ``samples``, ``workers`` or ``confidence`` (nothing has run).
+        ParameterError: bad ``samples``, ``workers``, ``confidence`` or ``epsilon`` (nothing has
+            run).
         RunsInterrupted: on Ctrl-C; the finished runs are in the journal
             (``resume=True`` runs only the rest).
     """
     require_in_range(
         "confidence", confidence, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
+    )
+    require_in_range(
+        "epsilon", epsilon, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
     limits = {sc.name: sc.limit for sc in scenarios}
@@ -438,6 +451,7 @@ def run_campaign(
         confidence=confidence,
         uncertainty=uncertainty,
         seed=seed,
+        epsilon=epsilon,
         design=design,
         evidence=evidence,
         design_yaml_hash=design_yaml_hash,

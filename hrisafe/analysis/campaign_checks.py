@@ -52,20 +52,36 @@ def _corner_check(summary: Mapping) -> Check:
 
 
 def _sample_check(summary: Mapping) -> Check:
+    """No violation in the sampled worlds, and enough of them for the target: a violation
+    fails (with the exact interval on P(violation)); none, but a bound above ``epsilon``, is
+    inconclusive (more worlds are needed); none and a bound at or below it passes."""
     n, k = int(summary.get("samples") or 0), int(summary.get("violating_samples") or 0)
-    if n == 0:
+    epsilon, target = summary.get("epsilon"), summary.get("target_samples")
+    bound_value = float(summary.get("violation_probability_bound", 1.0))
+    bound = f"P(violation) <= {fmt(bound_value)} with confidence {fmt(summary.get('confidence'))}"
+    if k > 0:
+        low, high = summary.get("violation_interval") or (None, None)
+        bad = list(summary.get("sample_violations") or [])
+        detail = f": {_named(bad, _violation)}" if bad else ""
         return Check(
-            "campaign: no sampled worlds, so no bound on P(violation)", None, "--samples 0"
+            f"campaign: no violation in {n} sampled worlds ({k} violate; P(violation) in "
+            f"[{fmt(low)}, {fmt(high)}], the exact interval at confidence "
+            f"{fmt(summary.get('confidence'))}){detail}",
+            False,
+            SOURCE,
         )
-    bound = (
-        f"P(violation) <= {fmt(summary.get('violation_probability_bound'))} with confidence "
-        f"{fmt(summary.get('confidence'))}"
-    )
-    bad = list(summary.get("sample_violations") or [])
-    detail = f": {_named(bad, _violation)}" if bad else ""
+    if epsilon is None or bound_value > float(epsilon):
+        return Check(
+            f"campaign: no violation in {n} sampled worlds, but {bound} is short of the target "
+            f"epsilon {fmt(epsilon)} ({fmt(target)} worlds without a violation reach it)",
+            None,
+            SOURCE + " epsilon",
+            inconclusive=True,
+        )
     return Check(
-        f"campaign: no violation in {n} sampled worlds ({k} violate; {bound}){detail}",
-        k == 0,
+        f"campaign: no violation in {n} sampled worlds ({bound}, at or below the target "
+        f"epsilon {fmt(epsilon)})",
+        True,
         SOURCE,
     )
 

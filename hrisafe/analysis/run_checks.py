@@ -46,14 +46,22 @@ class Check:
         what: what was checked, in words (numbers through :func:`hrisafe.formatting.fmt`).
         passed: True / False (None: not applicable, shown but not counted).
         source: the file (and key) the values come from.
+        inconclusive: the evidence is short of its target (``passed`` is then None): the
+            verdict it joins can be INCONCLUSIVE at best, never PASS.
     """
 
     what: str
     passed: bool | None
     source: str
+    inconclusive: bool = False
 
     def to_dict(self) -> dict:
-        return {"what": self.what, "passed": self.passed, "source": self.source}
+        return {
+            "what": self.what,
+            "passed": self.passed,
+            "source": self.source,
+            "inconclusive": self.inconclusive,
+        }
 
 
 @dataclass(frozen=True)

@@ -327,3 +327,19 @@ def violation_bound(runs: int, violations: int, beta: float) -> float:
     if violations >= runs:
         return 1.0
     return float(beta_distribution.ppf(1.0 - beta, violations + 1, runs - violations))
+
+
+def violation_interval(runs: int, violations: int, confidence: float) -> tuple[float, float]:
+    """The exact (Clopper-Pearson) two-sided interval on P(violation) at ``confidence``.
+
+    ``violations`` of ``runs`` worlds violate; (0, 1) without worlds. The ends are the beta
+    distribution's quantiles (alpha = 1 - confidence split evenly), as
+    ``scipy.stats.binomtest(k, n).proportion_ci(confidence, "exact")`` gives them.
+    """
+    if runs <= 0:
+        return (0.0, 1.0)
+    alpha = 1.0 - confidence
+    k, n = violations, runs
+    low = 0.0 if k == 0 else float(beta_distribution.ppf(alpha / 2.0, k, n - k + 1))
+    high = 1.0 if k >= n else float(beta_distribution.ppf(1.0 - alpha / 2.0, k + 1, n - k))
+    return (low, high)

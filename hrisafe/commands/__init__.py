@@ -48,19 +48,35 @@ def add_force_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def say_failure(command: str, verdict, where: Path) -> bool:
-    """On a FAIL ``verdict`` (an :class:`~hrisafe.analysis.assessment.Assessment`, or its JSON
-    form: the ``assessment`` of design.json or campaign.json), its reason on stderr,
-    ``hrisafe <command>: FAIL: <what failed>; see <where>``, as every command that gives a
-    verdict says it. True when it failed."""
+#: Exit codes of a verdict: PASS, FAIL, and INCONCLUSIVE (evidence short of its target).
+EXIT_PASS, EXIT_FAIL, EXIT_INCONCLUSIVE = 0, 1, 3
+
+
+def worst_exit(*codes: int) -> int:
+    """The exit code of several steps: any code but a verdict's first (2: bad input), then FAIL,
+    INCONCLUSIVE, PASS."""
+    for code in codes:
+        if code not in (EXIT_PASS, EXIT_FAIL, EXIT_INCONCLUSIVE):
+            return code
+    for code in (EXIT_FAIL, EXIT_INCONCLUSIVE):
+        if code in codes:
+            return code
+    return EXIT_PASS
+
+
+def say_verdict(command: str, verdict, where: Path) -> int:
+    """The exit code of ``verdict`` (an :class:`~hrisafe.analysis.assessment.Assessment`, or its
+    JSON form: the ``assessment`` of design.json or campaign.json): 0 on PASS; on FAIL (1) or
+    INCONCLUSIVE (3) its reason on stderr, ``hrisafe <command>: FAIL: <what failed>; see
+    <where>``, as every command that gives a verdict says it."""
     if isinstance(verdict, Mapping):
-        passed, reason = verdict["passed"], verdict["reason"]
+        word, reason = verdict["verdict"], verdict["reason"]
     else:
-        passed, reason = verdict.passed, verdict.reason()
-    if passed:
-        return False
+        word, reason = verdict.verdict, verdict.reason()
+    if word == "PASS":
+        return EXIT_PASS
     print(f"hrisafe {command}: {reason}; see {where}", file=sys.stderr)
-    return True
+    return EXIT_INCONCLUSIVE if word == "INCONCLUSIVE" else EXIT_FAIL
 
 
 def check_task_arguments(args: argparse.Namespace) -> None:
@@ -89,4 +105,4 @@ def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -
     else:
         print(summary(record))
         print(f"wrote {record_file.parent}")
-    return 1 if say_failure(command, record["assessment"], record_file) else 0
+    return say_verdict(command, record["assessment"], record_file)

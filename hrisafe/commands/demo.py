@@ -15,6 +15,11 @@ path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N?
 3. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`), with the
    campaign's page: how many worlds it covered and the bound on P(violation) that gives.
 
+A few sampled worlds bound P(violation) far above the campaign's target (epsilon 0.01 at
+confidence 0.99 needs 459 worlds without a violation), so the demo's verdict is INCONCLUSIVE
+when nothing fails: never PASS on evidence short of its target. ``hrisafe verify DIR`` then runs
+the full campaign.
+
 It prints what it did and where (a few lines on stdout; progress on stderr). The folder is a new
 ``runs/demo/thesis_question-<UTC time>`` unless ``--out`` names one (new or empty, or moved aside
 with ``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
@@ -22,7 +27,8 @@ with ``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
 
 Exit codes: 0 the verdict is PASS; 1 it is FAIL (a verified peak above its limit, a diverged
 run, or a campaign that found a violation; everything is still written and the report says
-why); 2 bad input (nothing written).
+why); 3 INCONCLUSIVE (nothing failed, the campaign is short of its target); 2 bad input
+(nothing written).
 """
 
 from __future__ import annotations
@@ -32,7 +38,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.commands import add_out_arguments, say_verdict, worst_exit
 from hrisafe.commands.optimize import THESIS_REGION, THESIS_TABLE
 
 NAME = "demo"
@@ -102,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     if runs:  # a design that failed its own checks was not verified: nothing to vary
         _say(f"campaign: hrisafe verify {out} --samples {DEMO_SAMPLES} --out "
              f"{out / CAMPAIGN_FOLDER}")  # fmt: skip
-        rc = max(rc, campaign(out))
+        rc = worst_exit(rc, campaign(out))
         found = load_campaign(out / CAMPAIGN_FOLDER)
     d = design.design
     g = d["gains"]
@@ -126,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     _say("report: building the PDF")
     pdf = out / "report.pdf"
     result = build_report(pdf, design, runs, campaign=found, command=f"hrisafe demo --out {out}")
-    word = "PASS" if result.passed else "FAIL"
-    print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
-    failed = say_failure("demo", Assessment(result.passed, result.checks), result.path)
-    return max(rc, 1 if failed else 0)
+    print(f"wrote {result.path} ({result.pages} pages); verdict {result.verdict}")
+    return worst_exit(
+        rc, say_verdict("demo", Assessment(result.passed, result.checks), result.path)
+    )

@@ -26,7 +26,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.commands import add_out_arguments, say_verdict
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
             move_aside(out)  # an earlier file is kept as <name>.old-<time>
         write_text(out, export.text)
         print(f"wrote {out}")
-    return 1 if say_failure("export", export.verdict, Path(args.design)) else 0
+    return say_verdict("export", export.verdict, Path(args.design))
 
 
 def _export(folder: str, fmt: str) -> Export:

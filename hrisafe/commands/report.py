@@ -42,7 +42,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_force_argument, add_out_arguments, say_failure
+from hrisafe.commands import add_force_argument, add_out_arguments, say_verdict, worst_exit
 
 NAME = "report"
 HELP = "build a PDF report"
@@ -192,10 +192,9 @@ def run(args: argparse.Namespace) -> int:
 
         move_aside(out)  # an earlier PDF is kept as <name>.old-<time>
     result = build_report(out, design, runs, campaign=campaign, command=command)
-    word = "PASS" if result.passed else "FAIL"
-    print(f"wrote {result.path} ({result.pages} pages); verdict {word}")
-    failed = say_failure("report", Assessment(result.passed, result.checks), result.path)
-    return 1 if diverged or failed else 0
+    print(f"wrote {result.path} ({result.pages} pages); verdict {result.verdict}")
+    code = say_verdict("report", Assessment(result.passed, result.checks), result.path)
+    return worst_exit(1 if diverged else 0, code)
 
 
 def _schedule_report(args: argparse.Namespace) -> int:
@@ -219,4 +218,4 @@ def _schedule_report(args: argparse.Namespace) -> int:
         out, folder, record, campaign, command=_command_line(args)
     )
     print(f"wrote {out} ({pages} pages); verdict {verdict.verdict}")
-    return 1 if say_failure("report", verdict, out) else 0
+    return say_verdict("report", verdict, out)

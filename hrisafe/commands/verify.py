@@ -1,5 +1,6 @@
-"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--samples N] [--seed S] [--workers N]
-[--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo campaign of a design.
+"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--epsilon E] [--confidence C]
+[--samples N] [--seed S] [--workers N] [--scheduler ADDRESS] [--resume] [--out DIR] [--json]``:
+a Monte Carlo campaign of a design.
 
 A schedule folder (``hrisafe optimize --schedule``) runs each designed region's scheduled
 clamping and collision (:mod:`hrisafe.optimization.schedule_runs`: the gains from the whole
@@ -20,9 +21,13 @@ verification runs (read as ``hrisafe report`` reads them) and the campaign's fac
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
 design that fails its own checks.
 
+The target ``--epsilon`` at ``--confidence`` fixes the sampled worlds a PASS needs (459 for
+0.01 at 0.99, without a violation); ``--samples`` below that gives INCONCLUSIVE at best.
+
 Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, or
-a design that fails its own checks; everything is still written); 2 bad input (nothing run);
-130 interrupted (finished runs kept in the journal; re-run with ``--resume``).
+a design that fails its own checks; everything is still written); 3 INCONCLUSIVE (no check
+failed, but fewer sampled worlds than the target needs); 2 bad input (nothing run); 130
+interrupted (finished runs kept in the journal; re-run with ``--resume``).
 """
 
 import argparse
@@ -30,7 +35,7 @@ import json
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.commands import add_out_arguments, say_verdict
 
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
@@ -50,11 +55,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"schedule folder, {SCHEDULE_UNCERTAINTY})",
     )
     parser.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.01,
+        metavar="E",
+        help="target bound on P(violation), in (0, 1): a PASS needs it at --confidence (default "
+        "0.01)",
+    )
+    parser.add_argument(
         "--samples",
         type=int,
-        default=20,
+        default=None,
         metavar="N",
-        help="worlds sampled from the set, besides the nominal one and every corner (default 20)",
+        help="worlds sampled from the set, besides the nominal one and every corner, >= 1 "
+        "(default: the number --epsilon needs at --confidence; fewer can only be INCONCLUSIVE)",
     )
     parser.add_argument(
         "--seed", type=int, default=0, metavar="S", help="sampling seed (default 0)"
@@ -189,21 +203,19 @@ def _out_dir(args: argparse.Namespace, design_dir: Path) -> Path:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.batch import RunsInterrupted
     from hrisafe.analysis.campaign import run_campaign
-    from hrisafe.analysis.uncertainty import load_uncertainty
+    from hrisafe.analysis.uncertainty import load_uncertainty, samples_needed
     from hrisafe.errors import ParameterError, require_in_range
     from hrisafe.optimization.design_io import load_design
     from hrisafe.optimization.schedule_io import is_schedule_folder, schedule_yaml_hash
 
     design_dir = Path(args.design_dir)
-    require_in_range("--samples", args.samples, lower=0)
-    require_in_range(
-        "--confidence",
-        args.confidence,
-        lower=0.0,
-        upper=1.0,
-        lower_inclusive=False,
-        upper_inclusive=False,
-    )
+    for flag, value in (("--confidence", args.confidence), ("--epsilon", args.epsilon)):
+        require_in_range(
+            flag, value, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
+        )
+    if args.samples is None:
+        args.samples = samples_needed(args.epsilon, 1.0 - args.confidence)
+    require_in_range("--samples", args.samples, lower=1)
     if args.scheduler is None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
     if is_schedule_folder(design_dir):
@@ -233,6 +245,7 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             resume=args.resume,
             confidence=args.confidence,
+            epsilon=args.epsilon,
             progress=not args.json,
             design=record,
             evidence=evidence,
@@ -246,7 +259,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(s, indent=2, allow_nan=False))
     else:
         print(_text(s, result.paths["json"]))
-    return 1 if say_failure("verify", s["assessment"], result.paths["json"]) else 0
+    return say_verdict("verify", s["assessment"], result.paths["json"])
 
 
 def _text(s: dict, path: Path) -> str:
@@ -265,7 +278,9 @@ def _text(s: dict, path: Path) -> str:
         )
     lines.append(
         f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
-        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate)"
+        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate; "
+        f"target epsilon {s.get('epsilon')}: {s.get('target_samples')} worlds without a "
+        "violation)"
     )
     lines.append(f"verdict {s['assessment']['reason']}")
     lines.append(f"wrote {path}")

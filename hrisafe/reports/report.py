@@ -81,7 +81,6 @@ from hrisafe.reports.design_pages import (
     add_gain_design_pages,
 )
 from hrisafe.reports.document import Document
-from hrisafe.reports.formatting import verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
 from hrisafe.reports.iso_pages import ANNEX_A, ISO_ASSESSMENT, add_annex_a_page, add_iso_pages
 from hrisafe.reports.reaction_page import LINK_REACTIONS, add_reaction_page
@@ -158,6 +157,11 @@ class ReportResult:
     passed: bool
     checks: list[Check] = field(default_factory=list)
     page_fill: list[float] = field(default_factory=list)
+
+    @property
+    def verdict(self) -> str:
+        """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"``, as :func:`assessment.assess` words it."""
+        return assessment.Assessment(self.passed, self.checks).verdict
 
 
 def run_evidence(
@@ -256,7 +260,7 @@ def build_report(
     pages = doc.save(
         path,
         metadata={
-            "Subject": f"verdict {verdict(passed)}",
+            "Subject": f"verdict {verdict_.verdict}",
             "CreationDate": now,
             "Keywords": "ISO/TS 15066; Kinova Gen3; admittance control; hrisafe",
         },

@@ -13,7 +13,7 @@ import os
 from datetime import UTC, datetime
 from pathlib import Path
 
-from hrisafe.analysis.assessment import assess
+from hrisafe.analysis.assessment import Assessment, assess
 from hrisafe.formatting import fmt, verdict
 from hrisafe.optimization.schedule_io import schedule_yaml_hash
 from hrisafe.reports.campaign_page import CampaignFolder, add_campaign_pages
@@ -46,12 +46,17 @@ def schedule_rows(record: dict) -> list[tuple[str, ...]]:
     return rows
 
 
+def assessment_word(passed: bool, checks) -> str:
+    """The verdict word of ``checks`` (PASS, FAIL or INCONCLUSIVE)."""
+    return Assessment(passed, list(checks)).verdict
+
+
 def add_schedule_page(
     doc: Document, record: dict, checks, passed: bool, folder: Path, simulated: bool = False
 ) -> None:
     """The schedule page (module docstring); ``simulated``: a campaign (Drake runs) follows."""
     doc.new_page(SCHEDULE)
-    add_verdict_line(doc, passed)
+    add_verdict_line(doc, assessment_word(passed, checks))
     doc.paragraph(
         f"Admittance gains per body region for one task ({record['table']}, "
         f"{fmt(record['speed_m_s'], 'm/s')}, law {record['law']}; schedule folder {folder}): "

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from hrisafe.analysis.assessment import Check, RegionAssessment
+from hrisafe.analysis.assessment import Assessment, Check, RegionAssessment
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import fmt, verdict
 from hrisafe.reports.inputs import DesignFolder, RunFolder
@@ -80,14 +80,18 @@ def campaign_headline(summary: Mapping) -> str:
     )
 
 
-def add_verdict_line(doc: Document, passed: bool) -> None:
-    """``Overall verdict: PASS`` (green) or ``FAIL`` (red), large: what a reader looks for
-    first."""
+#: The verdict line's colour per verdict word.
+VERDICT_COLORS = {"PASS": "#1a7f37", "INCONCLUSIVE": "#b26a00", "FAIL": "#c62828"}
+
+
+def add_verdict_line(doc: Document, word: str) -> None:
+    """``Overall verdict: PASS`` (green), ``INCONCLUSIVE`` (amber) or ``FAIL`` (red), large:
+    what a reader looks for first."""
     doc.paragraph(
-        f"Overall verdict: {verdict(passed)}",
+        f"Overall verdict: {word}",
         size=16,
         weight="bold",
-        color="#1a7f37" if passed else "#c62828",
+        color=VERDICT_COLORS.get(word, VERDICT_COLORS["FAIL"]),
     )
 
 
@@ -113,8 +117,8 @@ def add_summary_page(
         size=9,
     )
     doc.space(4)
-    word = verdict(passed)
-    add_verdict_line(doc, passed)
+    word = Assessment(passed, list(checks)).verdict
+    add_verdict_line(doc, word)
     failed = [c for c in checks if c.passed is False]
     if failed:
         doc.paragraph(
@@ -122,12 +126,19 @@ def add_summary_page(
             + "; ".join(c.what for c in failed),
             size=8.5,
         )
-    doc.paragraph(
-        (
-            "PASS: every check behind the verdict holds (next page)"
-            if passed
-            else "FAIL: the checks named above fail (every check: next page)"
+    short = [c for c in checks if c.inconclusive]
+    if short and not failed:
+        doc.paragraph(
+            "INCONCLUSIVE: no check failed, but the evidence is short of its target, so this is "
+            "not a PASS: " + "; ".join(c.what for c in short),
+            size=8.5,
         )
+    doc.paragraph(
+        {
+            "PASS": "PASS: every check behind the verdict holds (next page)",
+            "INCONCLUSIVE": "INCONCLUSIVE: every check run holds, the evidence named above is "
+            "short of its target (every check: next page)",
+        }.get(word, "FAIL: the checks named above fail (every check: next page)")
         + ", in the simulated worlds they name. This is evidence for a risk assessment, not a "
         "measurement on the physical cell (ISO/TS 15066 asks for force and pressure measured "
         "on the real application).",
@@ -174,7 +185,9 @@ def add_summary_page(
         size=8,
     )
     for c in checks:
-        doc.lines([f"{verdict(c.passed):<4}  {c.what} [{c.source}]"], size=7, indent=2)
+        doc.lines(
+            [f"{verdict(c.passed, c.inconclusive):<4}  {c.what} [{c.source}]"], size=7, indent=2
+        )
     doc.paragraph(
         "Provenance (date, command, package versions, the sha256 of every configuration) is in "
         "the appendix.",

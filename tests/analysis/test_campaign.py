@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import binomtest
 
 from hrisafe.analysis.campaign import (
     CSV_NAME,
@@ -87,24 +88,32 @@ def test_summary_counts_bound_and_verdict():
     u = parse_uncertainty(TINY, base)
     rows = [_row(0, "clamping", "nominal", None, 30.0)]
     rows += [_row(1 + i, "clamping", f"sample_{i}", i, 30.0 + 0.1 * i) for i in range(10)]
-    s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
+    s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0, epsilon=0.5)
     c = s["scenarios"]["clamping"]
     assert (c["runs"], c["violations"], c["worst_sample"]) == (11, 0, "sample_9")
     assert c["worst_peak_body_force_N"] == pytest.approx(30.9)
     assert c["margin_N"]["min"] == pytest.approx(35.0 - 30.9)
-    assert s["verdict"] == "PASS"
+    assert s["verdict"] == "PASS"  # 0.369 <= 0.5
     assert s["violation_probability_bound"] == pytest.approx(1 - 0.01 ** (1 / 10))
+    # The same clean worlds against the default target 0.01: short of the 459 it needs, so
+    # INCONCLUSIVE, never PASS; the verdict names the target.
+    short = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
+    assert short["verdict"] == "INCONCLUSIVE" and short["target_samples"] == 459
+    assert short["assessment"]["passed"] is False and short["assessment"]["inconclusive"]
+    assert "epsilon 0.01" in short["assessment"]["reason"]
     # Two sampled worlds violate: the binomial bound, and FAIL.
     rows[3]["peak_body_force_N"], rows[3]["violation"] = 36.0, True
     rows[5]["peak_body_force_N"], rows[5]["violation"] = 35.5, True
     s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
     assert s["violating_samples"] == 2 and s["verdict"] == "FAIL"
     assert s["violation_probability_bound"] == pytest.approx(violation_bound(10, 2, 0.01))
+    exact = binomtest(2, 10).proportion_ci(confidence_level=0.99, method="exact")
+    assert s["violation_interval"] == pytest.approx([exact.low, exact.high], rel=1e-9)
     # A corner's violation fails the campaign even with every sample clean; so do a design
     # that fails its own checks (its certificate), a missed stop, a false stop, a run failing
     # its run checks, and a campaign cut short. Each part's check is the one that fails.
     clean = [r | {"violation": False, "peak_body_force_N": 30.0} for r in rows]
-    kw = dict(samples=10, confidence=0.99, uncertainty=u, seed=0)
+    kw = dict(samples=10, confidence=0.99, uncertainty=u, seed=0, epsilon=0.5)
     assert summarize_campaign(clean, **kw)["verdict"] == "PASS"
     failing_design = {"certificates": {"passivity": {"holds": False, "margin": -1.0}}}
     cases = [

@@ -111,7 +111,7 @@ def test_report_keeps_files_beside_the_pdf_and_moves_an_old_pdf_aside(
     # The folder policy, not the pages (tests/commands/test_report_command.py builds real PDFs).
     def fake_build_report(out, design, runs, command, campaign=None):
         write_text(out, f"%PDF {len(runs)} run(s)")
-        return SimpleNamespace(path=out, pages=1, passed=True, checks=[])
+        return SimpleNamespace(path=out, pages=1, passed=True, checks=[], verdict="PASS")
 
     monkeypatch.setattr("hrisafe.reports.report.build_report", fake_build_report)
     run = tmp_path / "run"

@@ -100,7 +100,7 @@ def test_verify_agrees_with_optimize_and_report(demo_folder):
     is assess's over design.json, the design's runs and campaign.json: the report's over the
     same files, and never better than optimize's."""
     summary = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
-    assert summary["runs"] == 3 and summary["samples"] == 0
+    assert summary["runs"] == 6 and summary["samples"] == 1
     record = json.loads((demo_folder / "design.json").read_text())
     campaign = summary["assessment"]
     assert campaign["verdict"] == summary["verdict"]

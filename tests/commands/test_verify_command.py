@@ -60,6 +60,8 @@ def _design(root, limit=35.0, simulate=False):
     "extra, message",
     [
         (["--samples", "-1"], "--samples"),
+        (["--samples", "0"], "--samples must be >= 1"),
+        (["--epsilon", "0"], "--epsilon"),
         (["--uncertainty", "nope"], "uncertainty set 'nope'"),
         (["--confidence", "1.5"], "confidence"),
     ],
@@ -242,3 +244,26 @@ def test_summary_text_has_no_python_none_for_a_scenario_without_contact(tmp_path
     clamp_line = next(line for line in lines if line.lstrip().startswith("clamping"))
     assert "worst peak 33.131 N (limit 35.0 N)" in clamp_line
     assert "worst world sensing.torque_bias=-0.2" in clamp_line
+
+
+def test_evidence_short_of_its_target_is_inconclusive_never_pass(tmp_path, capsys):
+    from hrisafe.analysis.assessment import Assessment, overall
+    from hrisafe.analysis.run_checks import Check
+    from hrisafe.commands import EXIT_INCONCLUSIVE, say_verdict, worst_exit
+
+    held = Check("design: certificate holds", True, "design.json")
+    short = Check("campaign: 4 worlds, short of epsilon 0.01", None, "campaign.json", True)
+    broken = Check("campaign: a corner violates", False, "campaign.json")
+    a = Assessment(overall([held, short]), [held, short])
+    assert (a.passed, a.inconclusive, a.verdict) == (False, True, "INCONCLUSIVE")
+    assert a.to_dict()["verdict"] == "INCONCLUSIVE"
+    assert say_verdict("verify", a, tmp_path / "c.json") == EXIT_INCONCLUSIVE == 3
+    assert capsys.readouterr().err.strip() == (
+        f"hrisafe verify: INCONCLUSIVE: {short.what}; see {tmp_path / 'c.json'}"
+    )
+    # A failure beside it is a FAIL; the JSON form gives the same exit code.
+    b = Assessment(overall([held, short, broken]), [held, short, broken])
+    assert b.verdict == "FAIL" and say_verdict("verify", b.to_dict(), tmp_path) == 1
+    assert say_verdict("verify", Assessment(True, [held]), tmp_path) == 0
+    # Steps combine: bad input first, then FAIL, then INCONCLUSIVE.
+    assert worst_exit(0, 3) == 3 and worst_exit(3, 1) == 1 and worst_exit(1, 2) == 2

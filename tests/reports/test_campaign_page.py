@@ -54,7 +54,7 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
     assert find_campaign(demo_folder) == demo_folder / "campaign"
     campaign = load_campaign(demo_folder / "campaign")
     s = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
-    assert campaign.summary == s and len(campaign.rows) == s["runs"] == 3
+    assert campaign.summary == s and len(campaign.rows) == s["runs"] == 6
     # `hrisafe report --design DIR` finds the campaign in DIR/campaign by itself.
     pdf = tmp_path / "r.pdf"
     assert main(["report", "--design", str(demo_folder), "--out", str(pdf)]) == 0
@@ -70,3 +70,21 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
     # The campaign's checks are on the summary page, the verdict theirs.
     assert f"Overall verdict: {s['verdict']}" in pages[0]
     assert all(c["what"] in text for c in s["assessment"]["checks"] if "campaign:" in c["what"])
+
+
+def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(demo_folder, tmp_path):
+    """The same clean campaign against the default target (epsilon 0.01 needs 459 worlds; it
+    has 1): the report's verdict is INCONCLUSIVE, on page 1 and in the exit code, never PASS."""
+    import shutil
+
+    campaign = shutil.copytree(demo_folder / "campaign", tmp_path / "campaign")
+    summary = json.loads((campaign / "campaign.json").read_text())
+    assert summary["verdict"] == "PASS" and summary["epsilon"] == 0.995
+    summary["epsilon"] = 0.01
+    (campaign / "campaign.json").write_text(json.dumps(summary))
+    pdf = tmp_path / "r.pdf"
+    args = ["report", "--design", str(demo_folder), "--campaign", str(campaign), "--out", str(pdf)]
+    assert main(args) == 3
+    first = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
+    assert "Overall verdict: INCONCLUSIVE" in first and "Overall verdict: PASS" not in first
+    assert "short of the target epsilon 0.01" in first
