@@ -29,7 +29,6 @@ from pathlib import Path
 from hrisafe.analysis import assessment
 from hrisafe.analysis.run_checks import Check, RunEvidence
 from hrisafe.errors import ConfigError
-from hrisafe.formatting import verdict
 from hrisafe.optimization.design_io import DesignFolder
 from hrisafe.reports.appendix import (
     ReportSources,
@@ -76,6 +75,11 @@ class ReportResult:
     passed: bool
     checks: list[Check] = field(default_factory=list)
     page_fill: list[float] = field(default_factory=list)
+
+    @property
+    def verdict(self) -> str:
+        """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"``, as :func:`assessment.assess` words it."""
+        return assessment.Assessment(self.passed, self.checks).verdict
 
 
 def run_evidence(design: DesignFolder | None, runs: Sequence[RunFolder]) -> list[RunEvidence]:
@@ -170,7 +174,7 @@ def build_report(
     pages = doc.save(
         path,
         metadata={
-            "Subject": f"verdict {verdict(passed)}",
+            "Subject": f"verdict {verdict_.verdict}",
             "CreationDate": now,
             "Keywords": "ISO/TS 15066; Kinova Gen3; admittance control; hrisafe",
         },
