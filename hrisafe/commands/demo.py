@@ -4,26 +4,19 @@ The thesis question (section 6.2): which admittance gains move the Gen3's tool 0
 (``move_to_position``) with the smallest position error while a person pressed against the
 path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N? The demo
 
-1. designs the gains for it with ``hrisafe optimize --table thesis_table_1 --region
-   neck_front_larynx`` (35 N, 0.03 m/s, move_to_position) and verifies them in the Drake
-   scenarios ``move_to_position``, ``clamping`` and ``collision``, writing the optimiser's
-   output layout under ``DIR`` (``design.json``, ``design.yaml``, ``pareto.csv``,
-   ``pareto.png``, ``runs/<scenario>/``);
+1. designs and verifies the gains with ``hrisafe optimize --table thesis_table_1 --region
+   neck_front_larynx``, writing the optimiser's design folder under ``DIR``;
 2. runs a small Monte Carlo campaign of the design, ``hrisafe verify DIR --samples
-   DEMO_SAMPLES --out DIR/campaign`` (the ``gen3_realistic`` set's corners and a few sampled
-   worlds: a realistic arm, its sensors and the person; :mod:`hrisafe.commands.verify`);
-3. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`), with the
-   campaign's page: how many worlds it covered and the bound on P(violation) that gives.
+   DEMO_SAMPLES --out DIR/campaign`` (the ``gen3_realistic`` corners and a few sampled worlds);
+3. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
 
 A few sampled worlds bound P(violation) far above the campaign's target (epsilon 0.01 at
 confidence 0.99 needs 459 worlds without a violation), so the demo's verdict is INCONCLUSIVE
 when nothing fails: never PASS on evidence short of its target. ``hrisafe verify DIR`` then runs
 the full campaign.
 
-It prints what it did and where (a few lines on stdout; progress on stderr). The folder is a new
-``runs/demo/thesis_question-<UTC time>`` unless ``--out`` names one (new or empty, or moved aside
-with ``--overwrite``: the policy of :mod:`hrisafe.io`). ``make demo`` runs
-``hrisafe demo --out runs/demo --overwrite``.
+It prints what it did and where. The folder is a new ``runs/demo/thesis_question-<UTC time>``
+unless ``--out`` names one (the policy of :mod:`hrisafe.io`).
 
 Exit codes: 0 the verdict is PASS; 1 it is FAIL (a verified peak above its limit, a diverged
 run, or a campaign that found a violation; everything is still written and the report says

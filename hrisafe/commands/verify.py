@@ -1,28 +1,22 @@
-"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--epsilon E] [--confidence C]
-[--samples N] [--seed S] [--workers N] [--scheduler ADDRESS] [--resume] [--out DIR] [--json]``:
-a Monte Carlo campaign of a design.
-
-A schedule folder (``hrisafe optimize --schedule``) runs each designed region's scheduled
-clamping and collision (:mod:`hrisafe.optimization.schedule_runs`: the gains from the whole
-schedule through the simulated camera) over ``schedule_perception`` by default
-(misclassification, latency, lost frames), judged against that region's limits; the verdict is
-the schedule's (switching certificate, fallback, each region) with the campaign's facts.
+"""``hrisafe verify DESIGN_DIR``: a Monte Carlo campaign of a design (flags: ``hrisafe verify
+--help`` and docs/commands.md).
 
 Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
-(:mod:`hrisafe.analysis.campaign`). Writes into ``--out`` (default
-``runs/verify/<design>-<UTC time>``; an existing one needs ``--overwrite``, which moves it
-aside, or ``--resume``, which finishes it): ``runs.jsonl`` (journal), ``campaign.csv``
-(+ ``.parquet`` with pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's folder).
+(:mod:`hrisafe.analysis.campaign`). A schedule folder (``hrisafe optimize --schedule``) runs
+each designed region's scheduled clamping and collision through the simulated camera
+(:mod:`hrisafe.optimization.schedule_runs`) over ``schedule_perception`` by default. Writes into
+``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume`` finishes an earlier one):
+``runs.jsonl`` (journal), ``campaign.csv`` (+ ``.parquet`` with pyarrow), ``campaign.json`` and
+``worst_run/`` (the worst run's folder).
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
-design that fails its own checks.
-
-The target ``--epsilon`` at ``--confidence`` fixes the sampled worlds a PASS needs (459 for
-0.01 at 0.99, without a violation); ``--samples`` below that gives INCONCLUSIVE at best.
+design that fails its own checks. The target ``--epsilon`` at ``--confidence`` fixes the sampled
+worlds a PASS needs (459 for 0.01 at 0.99, without a violation); ``--samples`` below that gives
+INCONCLUSIVE at best.
 
 Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, or
 a design that fails its own checks; everything is still written); 3 INCONCLUSIVE (no check
