@@ -304,8 +304,6 @@ def test_assess_episodes_thesis_table_uses_psp():
 
 
 def test_assess_run_on_synthetic_traces():
-    csm = pytest.importorskip("hrisafe.systems.contact_safety_monitor")
-    assert hasattr(csm, "classify_contact")
     dt = 1e-3
     t = np.arange(0.0, 3.0, dt)
     f = np.zeros_like(t)
