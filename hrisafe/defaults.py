@@ -10,7 +10,8 @@ from __future__ import annotations
 
 #: Period of the arm's low-level loop and of the discrete plant [s]: the thesis, section 5.1
 #: ("low-level ... at a frequency of 1000 Hz") and Table 2 ("real-time 1 kHz control").
-TIME_STEP = 1e-3
+CONTROL_PERIOD = 1e-3
+TIME_STEP = CONTROL_PERIOD
 #: Start and end of the move to position [m], world frame: the thesis, section 6.2.
 THESIS_P_HOME = (0.447, 0.003, 0.431)
 THESIS_P_DESIRED = (0.447, -0.251, 0.431)

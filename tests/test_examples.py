@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hrisafe.optimization.design_spec import STIFFNESS_BOUNDS
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 M = 2.0  # [kg] thesis Table 7
 
@@ -24,11 +26,11 @@ def _load(name: str):
 def test_design_and_verify_example(capsys):
     out = _load("design_and_verify").main(["--duration", "5.5"])
     design, cfg, run = out["design"], out["config"], out["run"]
-    # The lowest damping ratio 0.7 and the largest K the filter's Jury condition allows with
-    # its 0.05 margin (tests/optimization/test_gain_design.py solves it in closed form).
+    # The lowest damping ratio 0.7 and the largest K allowed, the stiffness box's end
+    # (tests/optimization/test_gain_design.py says why).
     K, B = design.stiffness[1], design.damping[1]
     assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
-    assert 4.0 - 2.0 * B * 1e-3 / M - K * 1e-6 / M == pytest.approx(0.05, abs=1e-4)
+    assert K == pytest.approx(STIFFNESS_BOUNDS[1], rel=1e-4)
     # apply_to: the gains, the stop at the design's threshold, the 2 N push along the motion.
     assert cfg.admittance.stiffness == design.stiffness
     assert cfg.safety.stop and cfg.safety.stop_threshold == design.stop_threshold

@@ -47,7 +47,8 @@ from hrisafe.diagrams.station_parts import (
 )
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import NUM_JOINTS, TOOL_TIP_OFFSET
-from hrisafe.systems.admittance_filter import AdmittanceFilter
+from hrisafe.systems.admittance_filter import AdmittanceFilter, linear_admittance
+from hrisafe.systems.admittance_law import AdmittanceLaw
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
 from hrisafe.systems.human_push import HumanPush
@@ -128,15 +129,17 @@ class _CartesianLoop:
 
 @dataclass(frozen=True)
 class _LoopInputs:
-    """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the filter,
-    the initial state (14), whether the PD obeys the stop latch, a torque added to its command
+    """What the loop tracks: the trajectory's [p_d; v_d], the desired orientation, the
+    admittance law and the thesis law's initial admittance position [m] (None for the tracking
+    law), the initial state (14), whether the PD obeys the stop latch, a torque added to its command
     (the link reaction's yield; None: none), and in a scheduled run the scheduler's parameter
     vector and, where the Python systems or the online monitor read them, its scheduled parts
     (None: the gains are the filter's and the config's)."""
 
     reference: OutputPort
     orientation: OutputPort
-    admittance: object  # AdmittanceFilter
+    admittance: AdmittanceLaw
+    admittance_start: np.ndarray | None
     x0: np.ndarray
     obey_latch: bool
     extra_torque: OutputPort | None = None
@@ -265,7 +268,9 @@ def _python_admittance(builder: DiagramBuilder, inputs: _LoopInputs) -> _PythonA
     """The filter's ``LinearSystem`` (C++, fixed gains), or with scheduled gains the
     ``AdmittanceFilter`` itself, its ``matrices`` input fed by the scheduler."""
     if inputs.scheduled is None:
-        linear = builder.AddNamedSystem("admittance", inputs.admittance.as_linear_system())
+        linear = builder.AddNamedSystem(
+            "admittance", linear_admittance(inputs.admittance, inputs.admittance_start)
+        )
         mux = builder.AddNamedSystem("admittance_input", Multiplexer([6, 3]))
         demux = builder.AddNamedSystem("admittance_output", Demultiplexer([3, 3, 3]))
         builder.Connect(inputs.reference, mux.get_input_port(0))
@@ -273,7 +278,10 @@ def _python_admittance(builder: DiagramBuilder, inputs: _LoopInputs) -> _PythonA
         builder.Connect(linear.get_output_port(), demux.get_input_port(0))
         position, velocity = demux.get_output_port(0), demux.get_output_port(1)
         return _PythonAdmittance(mux.get_input_port(1), position, velocity, linear)
-    filt = builder.AddNamedSystem("admittance", inputs.admittance)
+    filt = builder.AddNamedSystem(
+        "admittance",
+        AdmittanceFilter(inputs.admittance, inputs.admittance_start, matrices_input=True),
+    )
     reference = builder.AddNamedSystem("admittance_reference", Demultiplexer([3, 3]))
     builder.Connect(inputs.reference, reference.get_input_port(0))
     builder.Connect(reference.get_output_port(0), filt.get_desired_position_input_port())
@@ -321,6 +329,7 @@ def _add_loop_kernel(
             gains=gains,
             estimator=estimator,
             admittance=inputs.admittance,
+            admittance_start=inputs.admittance_start,
             stop_threshold=cfg.safety.stop_threshold,
             stop_from_latch=inputs.obey_latch,
             time_step=TIME_STEP,
@@ -400,15 +409,7 @@ def wire_cartesian(
     traj = builder.AddNamedSystem("trajectory", TrajectorySource(line, output_derivative_order=1))
     a = fallback_admittance(cfg) if scheduled(cfg) else cfg.admittance
     start = t.start if a.law == "thesis" else None  # tracking: starts on the line (offset 0)
-    admittance = AdmittanceFilter(
-        a.mass,
-        a.damping,
-        a.stiffness,
-        law=a.law,
-        time_step=TIME_STEP,
-        initial_position=start,
-        matrices_input=scheduled(cfg),
-    )
+    admittance = AdmittanceLaw.from_config(a, TIME_STEP)
     quat = RotationMatrix(R0).ToQuaternion()
     orientation = builder.AddNamedSystem(
         "desired_orientation",
@@ -421,6 +422,7 @@ def wire_cartesian(
         reference=traj.get_output_port(),
         orientation=orientation.get_output_port(),
         admittance=admittance,
+        admittance_start=None if start is None else np.asarray(start, dtype=float),
         x0=np.concatenate([station.q0, np.zeros(NUM_JOINTS)]),
         obey_latch=obey_latch,
         extra_torque=reaction.torque,
@@ -438,7 +440,7 @@ def wire_cartesian(
     reaction.connect(builder, state, loop.external_joint_torque)
     builder.Connect(loop.joint_torque, plant.get_actuation_input_port(gen3.model_instance))
     force_hat = loop.external_force
-    station.systems.update(trajectory=traj, admittance_filter=admittance, **loop.systems)
+    station.systems.update(trajectory=traj, **loop.systems)
 
     stop_port = loop.latch
     if online_monitor:

@@ -24,7 +24,7 @@ from hrisafe.config import AdmittanceConfig, ScenarioConfig
 from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import Station, log_signal
 from hrisafe.errors import ParameterError
-from hrisafe.systems.admittance_filter import AdmittanceFilter
+from hrisafe.systems.admittance_law import AdmittanceLaw
 from hrisafe.systems.gain_scheduler import GainScheduler
 from hrisafe.systems.kernel_laws import ADM_PARAMS, LOOP_PARAMS
 from hrisafe.systems.region_perception import RegionPerception
@@ -66,7 +66,7 @@ class ScheduleTable:
 
 
 def schedule_table(cfg: ScenarioConfig, parameters) -> ScheduleTable:
-    """The gain sets of ``cfg.schedule``; ``parameters(admittance_filter, stop_threshold)`` gives
+    """The gain sets of ``cfg.schedule``; ``parameters(admittance_law, stop_threshold)`` gives
     the loop's parameter vector of one set (:func:`loop_kernels.loop_parameters`)."""
     sched = cfg.schedule
     regions = tuple(sched.regions)
@@ -78,11 +78,8 @@ def schedule_table(cfg: ScenarioConfig, parameters) -> ScheduleTable:
         gains = fallback if stop else entry
         adm = gains.admittance
         threshold = PROTECTIVE_STOP_THRESHOLD if stop else float(entry.stop_threshold)
-        filt = AdmittanceFilter(  # its matrices only: the run's filter holds the state
-            adm.mass, adm.damping, adm.stiffness, law=adm.law, time_step=TIME_STEP
-        )
         sets.append(len(rows))
-        rows.append(parameters(filt, threshold))
+        rows.append(parameters(AdmittanceLaw.from_config(adm, TIME_STEP), threshold))
         summary.append([adm.stiffness[1], adm.damping[1], threshold])
     return ScheduleTable(
         regions,
@@ -159,7 +156,7 @@ class ScheduledParts:
 
     Attributes:
         admittance: the admittance filter's (A, B, C, D), flattened as
-            :func:`~hrisafe.systems.admittance_filter.flatten_matrices` does
+            :func:`~hrisafe.systems.admittance_law.flatten_matrices` does
             (``AdmittanceFilter``'s ``matrices`` input).
         stop_threshold: the stop latch's threshold [N] (1).
     """

@@ -78,9 +78,8 @@ class Station:
         human: the body-region handles, or ``None``.
         systems: the loop's systems by name. Cartesian task: ``trajectory``, ``admittance``
             (the C++ LinearSystem), ``controller``, ``estimator``, ``monitor`` (the stop latch,
-            or the ContactSafetyMonitor with ``online_monitor``), ``push`` (with a push); also
-            ``admittance_filter``, the ``AdmittanceFilter`` whose matrices the LinearSystem
-            runs (not itself in the diagram). Joint task: ``joint_controller``,
+            or the ContactSafetyMonitor with ``online_monitor``), ``push`` (with a push).
+            Joint task: ``joint_controller``,
             ``joint_admittance``, ``sampler``, ``estimator``, ``push_torque``.
         loggers: the logged signals by name (module docstring), once built: each reads like a
             ``VectorLogSink`` (``FindLog(context)`` -> ``sample_times()``, ``data()``). The

@@ -9,10 +9,10 @@
 
   certifies every constant stiffness in [k_a, k_b] (and, within a piece, a stiffness varying in
   time); [0, k_max] is bisected into pieces when one P cannot serve the whole interval.
-* Passivity of the admittance port (force F [N] to the velocity v_adm [m/s] with which the
-  filter moves during the step): the discrete KYP lemma in output-strict form,
-  ``Delta V <= F y - t y^2``, an LMI in (P, t); maximise t [N s/m]. t >= 0 is passivity, t > 0
-  output-strict passivity.
+* Passivity of the admittance port (force F [N] held over the step to the filter's mean
+  velocity over it, y = (p_k+1 - p_k) / dt [m/s]): the discrete KYP lemma in output-strict
+  form, ``Delta V <= F y - t y^2``, an LMI in (P, t); maximise t [N s/m]. t >= 0 is passivity,
+  t > 0 output-strict passivity; the closed form is t = B.
 
 Every certificate passes ``solver=cp.CLARABEL``; any status other than ``optimal`` (also
 ``optimal_inaccurate``) is a failure, and the LMIs are re-checked with numpy eigenvalues at the
@@ -217,9 +217,9 @@ def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
     lmi = _kyp(A, Bs, C, Ds, P, ts)
     prob = cp.Problem(cp.Maximize(ts), [P >> 0, lmi << 0, ts <= 4.0])
     status = solve_clarabel(prob)
-    dt, M, K, Bd = params.dt, params.mass, params.stiffness, params.damping
-    closed = min(Bd - K * dt / 2.0, 2.0 * M / dt - Bd - K * dt / 2.0)
-    indep = f"closed form min Re(1/G) = {closed:.6g} N s/m"
+    Bd = params.damping  # [N s/m]
+    closed = Bd  # the module docstring
+    indep = f"closed form t_max = B = {closed:.6g} N s/m"
     if status != cp.OPTIMAL or P.value is None:
         return Certificate(False, float("nan"), f"Clarabel status {status!r}; {indep}")
     Pv = 0.5 * (P.value + P.value.T)
@@ -236,8 +236,6 @@ def passivity(params: rm.LoopParams, tol: float = EIG_TOL) -> Certificate:
         what = "lossless at best: not strictly passive"
     else:
         what = "NOT passive: the filter can return more energy than it absorbed"
-    if params.damping == 0.0:
-        what += " (B = 0: no damping removes the energy the semi-implicit step injects)"
     detail = (
         f"port F -> v_adm(k+1), KYP LMI: Clarabel {status}, index t = {tv:.6g} N s/m; "
         f"re-check (scaled by M/dt) max eig(LMI) = {worst:.2e}, min eig(P) = {lam_p:.2e} "

@@ -5,9 +5,10 @@
   ``Kp (p_adm - x) + F_d = 0`` i.e. ``x - p_adm = F_d / Kp``. The two offsets add like two
   springs in series carrying the same force: ``e = x - p_d = F_d (1/K + 1/Kp)``.
 * Ramp lag of the thesis law: at constant reference speed v, a = 0 and v_adm = v, so
-  ``K (p_d - p_adm) = B v``: the reference lags by ``B v / K``. The tool lags the filter by a
-  further ``b_u v / Kp`` (the PD must push against the joint damping). The tracking law has no
-  B-lag (B multiplies v_adm - v_d = 0).
+  ``K (p_d - p_adm) = B v``: the reference lags by ``B v / K`` (at the sampling instants too: the
+  discrete law follows p_d's ramp over each period). The tool lags the filter by a further
+  ``b_u v / Kp`` (the PD must push against the joint damping). The tracking law has no B-lag
+  (B multiplies v_adm - v_d = 0).
 * Quasi-static clamping force, reference a depth delta = p_d - s_c past the contact (F_d = 0):
   filter, PD and body are three springs in series carrying f:
   ``f = delta / (1/K + 1/Kp + 1/k_H)``; with F_d: ``f = (delta + F_d (1/K + 1/Kp)) / c_total``.
@@ -19,7 +20,7 @@
 
 from __future__ import annotations
 
-from hrisafe.defaults import KP_POSITION, TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD, KP_POSITION
 
 #: Generalised-momentum observer bandwidth [1/s] (hrisafe.config.EstimatorConfig.gain).
 ESTIMATOR_GAIN = 200.0
@@ -68,7 +69,7 @@ def transient_peak(speed, m_h, m_r, human_stiffness):
     return speed * (reduced_mass(m_h, m_r) * human_stiffness) ** 0.5
 
 
-def detection_delay(estimator_gain=ESTIMATOR_GAIN, dt=TIME_STEP) -> float:
+def detection_delay(estimator_gain=ESTIMATOR_GAIN, dt=CONTROL_PERIOD) -> float:
     """Time [s] from a ramping contact force crossing the threshold to the held stop torque.
 
     The first-order lag sees a ramp 1/(g dt) samples late (= 1/g); the monitor latches one

@@ -13,13 +13,14 @@ in the comment block (:func:`export_schedule`).
 from __future__ import annotations
 
 import json
-import math
 
 from pydrake.common.yaml import yaml_dump
 
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ConfigError, UnknownNameError
 from hrisafe.formatting import fmt
 from hrisafe.optimization.design_io import DesignFolder
+from hrisafe.systems.admittance_law import AdmittanceLaw
 
 #: Formats of :func:`export_design`.
 EXPORT_FORMATS = ("ros2-admittance", "yaml", "json")
@@ -32,22 +33,28 @@ ROS2_CONTROLLER = "admittance_controller"
 ROTATIONAL_PLACEHOLDER = {"mass": 1.0, "damping_ratio": 1.0, "stiffness": 1.0}
 
 
-def damping_ratios(gains: dict) -> list[float]:
+def record_law(record: dict) -> AdmittanceLaw:
+    """The admittance law of a design.json or schedule entry: its ``gains`` (mass, damping,
+    stiffness), ``law`` and ``period_s`` [s] (the default period where it states none)."""
+    g = record["gains"]
+    period = record.get("period_s", CONTROL_PERIOD)
+    return AdmittanceLaw(g["mass"], g["damping"], g["stiffness"], record["law"], period)
+
+
+def damping_ratios(law: AdmittanceLaw) -> list[float]:
     """zeta = D / (2 sqrt(K M)) per translational axis (the ros2 admittance_controller's zeta).
 
     Raises:
-        ConfigError: an axis with K M <= 0 (no damping ratio is defined).
+        ConfigError: an axis with K = 0 (no damping ratio is defined).
     """
-    out = []
-    triples = zip(gains["mass"], gains["damping"], gains["stiffness"], strict=True)
-    for axis, (m, d, k) in enumerate(triples):
-        if not (m > 0.0 and k > 0.0):
+    zeta = law.damping_ratio()
+    for axis, k in enumerate(law.stiffness):
+        if not k > 0.0:
             raise ConfigError(
-                f"gains of axis {'xyz'[axis]}: the damping ratio D / (2 sqrt(K M)) needs K > 0 "
-                f"and M > 0; got K = {k!r} N/m, M = {m!r} kg"
+                f"gains of axis {'xyz'[axis]}: the damping ratio D / (2 sqrt(K M)) needs K > 0; "
+                f"got K = {k!r} N/m"
             )
-        out.append(float(d) / (2.0 * math.sqrt(float(k) * float(m))))
-    return out
+    return [float(z) for z in zeta]
 
 
 def plain_design(folder: DesignFolder, verdict: str | None = None) -> dict:
@@ -57,6 +64,7 @@ def plain_design(folder: DesignFolder, verdict: str | None = None) -> dict:
     the one design.json recorded when it was written.
     """
     d = folder.design
+    law = record_law(d)
     if verdict is None:
         verdict = _recorded_verdict(d)
     return {
@@ -66,12 +74,13 @@ def plain_design(folder: DesignFolder, verdict: str | None = None) -> dict:
         "table": d.get("table"),
         "force_limit_N": d.get("force_limit_N"),
         "speed_m_s": d.get("speed_m_s"),
-        "law": d.get("law"),
+        "law": law.law,
+        "period_s": law.period,
         "stop_threshold_N": d.get("stop_threshold_N"),
-        "mass_kg": list(d["gains"]["mass"]),
-        "damping_N_s_per_m": list(d["gains"]["damping"]),
-        "stiffness_N_per_m": list(d["gains"]["stiffness"]),
-        "damping_ratio": damping_ratios(d["gains"]),
+        "mass_kg": list(law.mass),
+        "damping_N_s_per_m": list(law.damping),
+        "stiffness_N_per_m": list(law.stiffness),
+        "damping_ratio": damping_ratios(law),
     }
 
 
@@ -82,13 +91,13 @@ def ros2_admittance_parameters(folder: DesignFolder) -> dict:
     damping ratio zeta = D / (2 sqrt(K M)) that the controller turns back into D; the
     rotational axes not selected (:data:`ROTATIONAL_PLACEHOLDER`).
     """
-    g = folder.design["gains"]
+    law = record_law(folder.design)
     rot = ROTATIONAL_PLACEHOLDER
     return {
         "selected_axes": [True, True, True, False, False, False],
-        "mass": [float(v) for v in g["mass"]] + [rot["mass"]] * 3,
-        "damping_ratio": damping_ratios(g) + [rot["damping_ratio"]] * 3,
-        "stiffness": [float(v) for v in g["stiffness"]] + [rot["stiffness"]] * 3,
+        "mass": list(law.mass) + [rot["mass"]] * 3,
+        "damping_ratio": damping_ratios(law) + [rot["damping_ratio"]] * 3,
+        "stiffness": list(law.stiffness) + [rot["stiffness"]] * 3,
     }
 
 
@@ -144,13 +153,14 @@ def plain_schedule(record: dict, name: str) -> dict:
     for e in record["regions"]:
         item = {"action": e["action"], "status": e["status"]}
         if e.get("gains") is not None:
+            law = record_law(e)
             item.update(
-                mass_kg=list(e["gains"]["mass"]),
-                damping_N_s_per_m=list(e["gains"]["damping"]),
-                stiffness_N_per_m=list(e["gains"]["stiffness"]),
-                damping_ratio=damping_ratios(e["gains"]),
+                mass_kg=list(law.mass),
+                damping_N_s_per_m=list(law.damping),
+                stiffness_N_per_m=list(law.stiffness),
+                damping_ratio=damping_ratios(law),
                 stop_threshold_N=e["stop_threshold_N"],
-                law=e["law"],
+                law=law.law,
             )
         else:
             item["reason"] = e["reason"]

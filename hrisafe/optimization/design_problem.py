@@ -26,9 +26,6 @@ from hrisafe.optimization.design_spec import NOMINAL_MIN_THRESHOLD, DesignSpec, 
 from hrisafe.optimization.force_capacity import force_capacity
 from hrisafe.optimization.robust_bounds import RobustBounds, robust_bounds
 
-#: Jury-condition margin of the filter's stability constraints [-].
-JURY_MARGIN = 0.05
-
 NLP_PARAMS = (
     "Kp",
     "Lam",
@@ -52,7 +49,6 @@ NLP_PARAMS = (
     "u_m_scale",
     "u_b0",
     "u_b_scale",
-    "dt",
     "time_weight",
     "reg",
     "max_err",
@@ -91,8 +87,6 @@ def surrogates(w, P):
     zeta = B / (2.0 * ca.sqrt(K * M))
     err = p["F_d"] * c_ctrl + p["c_thesis"] * B * v / K + p["b_arm"] * v / p["Kp"]
     obj = err + p["time_weight"] * p["L"] / v + p["reg"] * (ca.log(zeta)) ** 2
-    b = B * p["dt"] / M
-    kap = K * p["dt"] ** 2 / M
     u = ca.vertcat((w[2] - p["u_m0"]) * p["u_m_scale"], (w[1] - p["u_b0"]) * p["u_b_scale"])
     log_k_low = _k_limit_interpolant()(u, table_low)
     log_k_high = _k_limit_interpolant()(u, table_high)
@@ -101,8 +95,6 @@ def surrogates(w, P):
         coll - p["lim_coll"],  # <= 0
         zeta - p["zeta_min"],  # >= 0
         p["zeta_max"] - zeta,  # >= 0
-        2.0 - JURY_MARGIN - b,  # >= 0
-        4.0 - 2.0 * b - kap - JURY_MARGIN,  # >= 0
         w[0] - log_k_low,  # >= 0: K within the coupled loop's robustly stable interval
         log_k_high - w[0],  # >= 0
         p["max_err"] - err,  # >= 0 (the error stays within what the request admits)
@@ -133,8 +125,8 @@ def nlp(verbose: bool = False):
     return solver, parts
 
 
-LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf, np.inf, np.inf])
+LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0])
+UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -209,7 +201,6 @@ class DesignProblem:
             zeta_min=self.spec.zeta_bounds[0],
             zeta_max=self.spec.zeta_bounds[1],
             **self._table_coordinates(),
-            dt=lp.dt,
             time_weight=self.spec.time_weight,
             reg=1e-7 if lp.law == "tracking" else 1e-9,
             max_err=self.max_error,
@@ -404,16 +395,12 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
         B, v, K, loop.law, loop.kp, loop.arm_damping
     )
     zeta = cf.damping_ratio(B, K, M)
-    zeta_min, zeta_max = problem.spec.zeta_bounds
-    b, kap = B * loop.dt / M, K * loop.dt**2 / M
     ok = (
         pc <= problem.lim_clamp
         and ph <= problem.lim_coll
         and problem.spec.zeta_bounds[0] * (1 - 1e-6)
         <= zeta
         <= problem.spec.zeta_bounds[1] * (1 + 1e-6)
-        and b <= 2.0 - JURY_MARGIN
-        and 4.0 - 2.0 * b - kap >= JURY_MARGIN
         and problem.boundary.stable(M, B, K)
         and err <= problem.max_error
     )

@@ -21,11 +21,10 @@ from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import reduced_model as rm
 
 #: Default box bounds.
-#: K's box bound is not what caps it: the coupled loop's robust bound and the filter's Jury
-#: bound (K < 4 M / dt^2 = 4e7 N/m for M = 10 kg at 1 kHz) do; 1e8 only keeps ln K finite.
+#: K's box bound is not what caps it: the coupled loop's robust bound does; 1e8 only keeps
+#: ln K finite.
 STIFFNESS_BOUNDS = (1.0, 1e8)  # [N/m]
-#: B is capped by the filter's passivity and Jury bound B < 2 M / dt - K dt / 2 (4000 N s/m at
-#: M = 2 kg), which the NLP keeps; the box only keeps ln B finite.
+#: B is capped by the damping ratio's upper bound; the box only keeps ln B finite.
 DAMPING_BOUNDS = (0.1, 1e5)  # [N s/m]
 MASS_BOUNDS = (0.5, 10.0)  # [kg]
 SPEED_BOUNDS = (0.005, 0.25)  # [m/s]

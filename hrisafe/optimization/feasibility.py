@@ -24,10 +24,8 @@ import numpy as np
 from hrisafe.errors import InfeasibleError
 from hrisafe.formatting import fmt
 from hrisafe.optimization import closed_forms as cf
-from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_problem import (
-    JURY_MARGIN,
     DesignProblem,
     loop_for,
     rest_position,
@@ -124,8 +122,8 @@ def lowest_clamping_limit(
     The search ends at the first design whose peak is at most ``enough`` [N] (when only
     whether a limit can be met matters).
 
-    Admissible: stiffness in the box up to the filter's Jury bound at the lowest admissible
-    damping ratio, robustly stable (the problem's boundary), worst error within the problem's
+    Admissible: stiffness in the box at the lowest admissible damping ratio, robustly stable
+    (the problem's boundary), worst error within the problem's
     bound, and the stop threshold at the false-stop floor (the lowest it may be), which the
     limit must exceed.
     """
@@ -133,7 +131,6 @@ def lowest_clamping_limit(
     v = lp.speed if v is None else float(v)
     lo, hi = problem.bounds["stiffness"]
     zeta = problem.spec.zeta_bounds[0]
-    hi = min(hi, ls.jury_stiffness_at_zeta(lp.mass, zeta, JURY_MARGIN, lp.dt))
     threshold = _lowest_threshold(problem)
     best = LowestLimit(math.inf, math.nan, False)
     for K in np.geomspace(lo, max(lo, hi), GRID_POINTS):

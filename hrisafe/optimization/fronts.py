@@ -24,10 +24,9 @@ from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError
-from hrisafe.optimization.design_problem import JURY_MARGIN, make_problem
+from hrisafe.optimization.design_problem import make_problem
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign
 from hrisafe.optimization.gain_design import design_gains
-from hrisafe.optimization.loop_stability import jury_stiffness_at_zeta
 from hrisafe.optimization.verify_runs import scenario_config
 
 #: The fronts' axes and their default values.
@@ -135,23 +134,16 @@ def flat_span(points: Sequence[FrontPoint]) -> list[FrontPoint]:
 
 
 def _holding_bound(spec: DesignSpec, point: FrontPoint) -> str:
-    """Which bound holds the point's K: the filter's Jury bound at the lowest damping ratio,
-    the coupled loop's robustly stable interval, or the stiffness box."""
+    """Which bound holds the point's K: the coupled loop's robustly stable interval or the
+    stiffness box."""
     problem = make_problem(spec)
     M, B, K = problem.loop.mass, point.damping, point.stiffness
-    zeta_min = spec.zeta_bounds[0]
-    k_jury = jury_stiffness_at_zeta(M, zeta_min, JURY_MARGIN, problem.loop.dt)  # [N/m]
     k_loop = problem.boundary.interval(M, B).high  # [N/m]
     k_box = problem.bounds["stiffness"][1]  # [N/m]
-    if math.isclose(K, k_jury, rel_tol=1e-3):
-        return (
-            f"the admittance filter's Jury condition at the lowest damping ratio {zeta_min:g} "
-            f"(K = {k_jury:.4g} N/m)"
-        )
+    if math.isclose(K, k_box, rel_tol=1e-3):  # the boundary's table starts at the box
+        return f"the stiffness box's upper end ({k_box:g} N/m)"
     if math.isclose(K, k_loop, rel_tol=1e-2):
         return f"the coupled loop's robust stability bound (K = {k_loop:.4g} N/m)"
-    if math.isclose(K, k_box, rel_tol=1e-3):
-        return f"the stiffness box's upper end ({k_box:g} N/m)"
     return f"K = {K:.4g} N/m, B = {B:.4g} N s/m"
 
 

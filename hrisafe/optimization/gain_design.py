@@ -14,8 +14,8 @@ subject to, on the reduced model of :mod:`hrisafe.optimization.reduced_model`:
   highest stop threshold [N] that keeps the peak under the limit;
 * peak collision force <= the transient limit [N];
 * damping ratio in [zeta_min, zeta_max] (default 0.7-2, thesis 6.1.1);
-* stability of the 1 kHz filter (Jury conditions) and robust stability of the coupled loop,
-  ``K <= K_max(M, B)`` (:mod:`hrisafe.optimization.loop_stability`);
+* robust stability of the coupled loop, ``K <= K_max(M, B)``
+  (:mod:`hrisafe.optimization.loop_stability`; the filter alone is stable at every K);
 * positivity and box bounds on K, B (and M, v).
 
 Each IPOPT solve is re-simulated in the discrete reduced model and the NLP re-solved with the

@@ -16,7 +16,6 @@ import numpy as np
 
 from hrisafe.errors import require_positive
 from hrisafe.optimization.reduced_model import IDX, NP, NX, PARAM_NAMES, LoopParams, step_expr
-from hrisafe.systems.admittance_filter import axis_law
 
 
 @functools.cache
@@ -56,19 +55,19 @@ def interaction_matrices(params: LoopParams, human_stiffness: float):
 
 
 def admittance_port_matrices(params: LoopParams):
-    """The admittance filter alone as the discrete port F -> v_adm (reference fixed at 0).
+    """The admittance filter alone as the discrete port F -> y (reference fixed at 0).
 
-    State (p_adm, v_adm) (either law's, the reference being 0); input F_hat [N]; output
-    y_k = v_adm,k+1 [m/s], the velocity with which the filter moves during the step the force
-    acts over (the work of F_k over the step is exactly F_k (p_k+1 - p_k) = F_k y_k dt, so this
-    output gives the discrete power pairing). The law is the arm's
-    (:func:`hrisafe.systems.admittance_filter.axis_law`).
+    State (p_adm, v_adm) (either law's, the reference being 0); input F_hat [N] held over the
+    step; output y_k = (p_k+1 - p_k) / dt [m/s], the mean velocity over the step, so the work of
+    F_k over the step is exactly F_k y_k dt (the discrete power pairing). The law is the arm's
+    (:meth:`LoopParams.admittance_law`).
 
     Returns:
         (A 2x2, B 2x1, C 1x2, D 1x1) numpy arrays.
     """
-    law = axis_law(params.mass, params.damping, params.stiffness, params.dt, 0.0)
+    law = params.admittance_law().axis(1)
     A = np.array(law.A, dtype=float)
     Bm = np.array([[law.B[0][2]], [law.B[1][2]]])  # the force column of B
-    C, D = A[1:2, :], Bm[1:2, :]  # y = v_adm,k+1, the next state's velocity
+    C = (A[0:1, :] - np.array([[1.0, 0.0]])) / params.dt
+    D = Bm[0:1, :] / params.dt
     return A, Bm, C, D

@@ -5,7 +5,9 @@ with one sample of delay (plus ``latency`` samples) on the arm's operational-spa
 [kg] along the axis (:func:`arm_axis.arm_axis`); the person presses back with the region's
 spring k [N/m], and the momentum observer closes the loop, reporting the contact force plus
 what its model of the arm gets wrong. Linearised with the contact engaged (the stop off), one
-tick is ``z+ = A z``; the loop is stable iff the spectral radius of A is below 1.
+tick is ``z+ = A z``; the loop is stable iff the spectral radius of A is below 1. The filter
+runs the arm's discrete law (:class:`~hrisafe.systems.admittance_law.AdmittanceLaw`), stable
+alone for every positive M, B, K; A is affine in k and K enters only the filter's two rows.
 
 :func:`stiffness_interval` scans K upward at fixed (B, M) over every corner of
 :class:`LoopBands` (arm-mass band, latency samples, body mass band) and a grid of the person's
@@ -30,6 +32,7 @@ from hrisafe.models.gen3 import ActuatorModel
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
 from hrisafe.optimization.reduced_model import KD_POSITION
+from hrisafe.systems.admittance_law import discretise
 
 #: Stated stability margin: every oscillating or alternating mode inside 1 - DECAY_MARGIN
 #: per tick (its amplitude time constant under dt / DECAY_MARGIN = 10 s at 1 kHz); slow real
@@ -43,7 +46,7 @@ NUM_STIFFNESS_SAMPLES = 13
 #: factor 10**(1/SCAN_PER_DECADE) in K can fall between two points; the final design is
 #: checked at its own gains by :func:`robust_radius` and certified by Clarabel).
 SCAN_PER_DECADE = 6
-#: Largest K the scan looks at [N/m] (beyond every filter's Jury bound for M <= 10 kg).
+#: Largest K the scan looks at [N/m] (ten times the design's stiffness box).
 K_SCAN_MAX = 1e9
 
 
@@ -92,8 +95,29 @@ class _Layout:
         return {n: i for i, n in enumerate(self.names)}
 
 
-def _parts(loop: AxisLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A0, A_K, A_k): the tick is A0 + K A_K + k A_k (module docstring)."""
+@dc.dataclass(frozen=True)
+class _Parts:
+    """The tick of a loop as A0 + k A_k with the filter's rows (zero in A0) set per K."""
+
+    A0: np.ndarray
+    Ak: np.ndarray
+    rows: tuple[int, int]  # filter_p, filter_v
+    cols: tuple[int, int, int]  # filter_p, filter_v, the filter's force input
+    free_body: bool
+
+
+def _filter_blocks(mass: float, damping: float, stiffnesses, dt: float) -> np.ndarray:
+    """(n, 2, 3): per K, the filter's rows [A | B_F] of the arm's discrete law (reference 0)."""
+    out = np.empty((len(stiffnesses), 2, 3))
+    for i, K in enumerate(stiffnesses):
+        A, B = discretise(mass, damping, float(K), dt, tracking=False)
+        out[i, :, 0:2] = A
+        out[i, :, 2] = B[:, 2]
+    return out
+
+
+def _parts(loop: AxisLoop) -> _Parts:
+    """The tick without the filter's rows, its k part and where the filter's rows go."""
     lay = _Layout(loop.latency, loop.lowpass_alpha > 0.0, loop.human_mass is not None)
     ix = lay.index()
     n = len(ix)
@@ -102,7 +126,7 @@ def _parts(loop: AxisLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     d_damp = (
         loop.arm_damping if loop.model_arm_damping is None else loop.model_arm_damping
     ) - loop.arm_damping
-    mats = {name: np.zeros((n, n)) for name in ("0", "K", "k")}
+    mats = {name: np.zeros((n, n)) for name in ("0", "k")}
 
     def add(which, row, col, value):
         mats[which][ix[row], ix[col]] += value
@@ -129,16 +153,8 @@ def _parts(loop: AxisLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         add("0", "f_lp", "f_lp", 1.0 - beta)
         add("0", "f_lp", "f_hat", beta)
         force_in = "f_lp"
-    # Filter (semi-implicit Euler, reference at 0, where either law's state is (p_adm, v_adm)):
-    # v+ = v + dt/M (F - B v - K p).
-    M, B = loop.mass, loop.damping
-    filter_v_row = {force_in: dt / M, "filter_v": 1.0 - dt * B / M}
-    for col, val in filter_v_row.items():
-        add("0", "filter_v", col, val)
-        add("0", "filter_p", col, dt * val)
-    add("0", "filter_p", "filter_p", 1.0)
-    add("K", "filter_v", "filter_p", -dt / M)
-    add("K", "filter_p", "filter_p", -dt * dt / M)
+    # Filter (reference at 0, where either law's state is (p_adm, v_adm)): its rows are the
+    # discrete law's [A | B_F], set per K (_filter_blocks).
     # PD from the measured state, held for the next plant step.
     for col, val in {
         "filter_p": loop.kp,
@@ -174,7 +190,13 @@ def _parts(loop: AxisLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                 add("k", "e_d1", col, -val)
         else:
             add("0", f"e_d{i}", f"e_d{i - 1}", 1.0)
-    return mats["0"], mats["K"], mats["k"]
+    return _Parts(
+        mats["0"],
+        mats["k"],
+        (ix["filter_p"], ix["filter_v"]),
+        (ix["filter_p"], ix["filter_v"], ix[force_in]),
+        lay.body,
+    )
 
 
 def state_names(loop: AxisLoop) -> tuple[str, ...]:
@@ -184,8 +206,11 @@ def state_names(loop: AxisLoop) -> tuple[str, ...]:
 
 def tick_matrix(loop: AxisLoop) -> np.ndarray:
     """The closed-loop tick ``z+ = A z`` of ``loop`` (states :func:`state_names`)."""
-    A0, AK, Ak = _parts(loop)
-    return A0 + loop.stiffness * AK + loop.human_stiffness * Ak
+    parts = _parts(loop)
+    A = parts.A0 + loop.human_stiffness * parts.Ak
+    block = _filter_blocks(loop.mass, loop.damping, [loop.stiffness], loop.dt)[0]
+    A[np.ix_(parts.rows, parts.cols)] = block
+    return A
 
 
 def spectral_radius(loop: AxisLoop) -> float:
@@ -302,8 +327,9 @@ def _human_grid(bands: LoopBands) -> np.ndarray:
     return np.linspace(0.0, bands.human_stiffness_max, NUM_STIFFNESS_SAMPLES)
 
 
-def _batched_radius(parts, stiffnesses: np.ndarray, human: np.ndarray, margin: float = 0.0):
-    """Robust margin radius for each K of ``stiffnesses`` (max over corners and ``human``).
+def _batched_radius(parts, blocks: np.ndarray, human: np.ndarray, margin: float = 0.0):
+    """Robust margin radius for each K of the filter's ``blocks`` (max over corners and
+    ``human``).
 
     The radius of an eigenvalue is |z|, except that a positive real one counts as
     ``z - margin``: slow real modes (an overdamped filter creeping back, time constant B/K)
@@ -312,14 +338,14 @@ def _batched_radius(parts, stiffnesses: np.ndarray, human: np.ndarray, margin: f
     radius. A free body (``parts`` of a loop with a body mass) is checked at k > 0 only:
     detached, it drifts (two eigenvalues at 1), which is no property of the loop.
     """
-    worst = np.zeros(stiffnesses.size)
-    for A0, AK, Ak, free_body in parts:
-        k = human[human > 0.0] if free_body else human
-        A = (
-            A0[None, None]
-            + stiffnesses[:, None, None, None] * AK[None, None]
-            + k[None, :, None, None] * Ak[None, None]
+    worst = np.zeros(blocks.shape[0])
+    for part in parts:
+        k = human[human > 0.0] if part.free_body else human
+        A = np.repeat(
+            (part.A0[None] + k[:, None, None] * part.Ak[None])[None], blocks.shape[0], axis=0
         )
+        rows, cols = np.ix_(part.rows, part.cols)
+        A[:, :, rows, cols] = blocks[:, None]
         z = np.linalg.eigvals(A)
         radius = np.abs(z)
         slow = (np.abs(z.imag) <= 1e-12) & (z.real > 0.0)
@@ -328,14 +354,15 @@ def _batched_radius(parts, stiffnesses: np.ndarray, human: np.ndarray, margin: f
     return worst
 
 
-def _corner_parts(bands: LoopBands, mass: float, damping: float) -> list:
-    return [(*_parts(loop), loop.human_mass is not None) for loop in bands.loops(mass, damping)]
+def _corner_parts(bands: LoopBands, mass: float, damping: float) -> list[_Parts]:
+    return [_parts(loop) for loop in bands.loops(mass, damping)]
 
 
 def robust_radius(bands: LoopBands, mass: float, damping: float, stiffness: float) -> float:
     """Largest spectral radius over the bands' corners and the person's stiffness range [-]."""
     parts = _corner_parts(bands, mass, damping)
-    return float(_batched_radius(parts, np.array([float(stiffness)]), _human_grid(bands))[0])
+    blocks = _filter_blocks(mass, damping, [stiffness], bands.dt)
+    return float(_batched_radius(parts, blocks, _human_grid(bands))[0])
 
 
 def robustly_stable(
@@ -344,18 +371,9 @@ def robustly_stable(
     """Every corner and sampled k keeps every oscillating mode within ``1 - margin`` (and every
     real one inside the unit circle)."""
     parts = _corner_parts(bands, mass, damping)
-    radius = _batched_radius(parts, np.array([float(stiffness)]), _human_grid(bands), margin)
+    blocks = _filter_blocks(mass, damping, [stiffness], bands.dt)
+    radius = _batched_radius(parts, blocks, _human_grid(bands), margin)
     return bool(radius[0] <= 1.0 - margin)
-
-
-def filter_jury_limit(mass: float, damping: float, dt: float = TIME_STEP) -> float:
-    """K [N/m] at which the semi-implicit filter alone reaches the unit circle (Jury, order 2).
-
-    Characteristic polynomial z^2 - (2 - b - kap) z + (1 - b), b = B dt/M, kap = K dt^2/M:
-    stable iff b < 2 and kap < 4 - 2 b, so K < (4 - 2 B dt / M) M / dt^2 (0 when b >= 2).
-    """
-    b = damping * dt / mass
-    return max(0.0, (4.0 - 2.0 * b) * mass / dt**2)
 
 
 @dc.dataclass(frozen=True)
@@ -368,18 +386,6 @@ class StiffnessInterval:
     @property
     def empty(self) -> bool:
         return self.low > self.high
-
-
-def jury_stiffness_at_zeta(
-    mass: float, zeta: float, margin: float = 0.0, dt: float = TIME_STEP
-) -> float:
-    """The K [N/m] where B = 2 zeta sqrt(K M) meets the filter's Jury bound with ``margin``.
-
-    K dt^2/M = 4 - 2 B dt/M - margin with B = 2 zeta sqrt(K M): in x = sqrt(K),
-    (dt^2/M) x^2 + (4 zeta dt / sqrt(M)) x - (4 - margin) = 0, the positive root squared.
-    """
-    a, b, c = dt**2 / mass, 4.0 * zeta * dt / math.sqrt(mass), -(4.0 - margin)
-    return ((-b + math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)) ** 2
 
 
 def stiffness_interval(
@@ -395,25 +401,27 @@ def stiffness_interval(
 
     The test is :func:`robustly_stable` (every corner of ``bands``, the person's stiffness on
     :data:`NUM_STIFFNESS_SAMPLES` points of [0, max]), on a log grid of K
-    (:data:`SCAN_PER_DECADE`) from ``k_min`` to top, the lower of ``k_top`` and the filter's
-    Jury bound; both ends are bisected in log K to ``resolution`` (inwards: every K of the
-    returned interval passed). Below ``low`` the damping is too small for the lagged contact
-    stiffness (B under about k_eff times the estimator's and the loop's delays); above
-    ``high`` the filter's mode meets the PD's contact mode, or the filter's Jury bound.
+    (:data:`SCAN_PER_DECADE`) from ``k_min`` to ``k_top``; both ends are bisected in log K to
+    ``resolution`` (inwards: every K of the returned interval passed). Below ``low`` the damping
+    is too small for the lagged contact stiffness (B under about k_eff times the estimator's
+    and the loop's delays); above ``high`` the filter's mode meets the PD's contact mode.
     """
     require_positive("mass", mass)
     require_positive("damping", damping, allow_zero=True)
     require_in_range("margin", margin, lower=0.0, upper=1.0, upper_inclusive=False)
     require_positive("resolution", resolution)
-    top = min(k_top, filter_jury_limit(mass, damping, bands.dt))
+    top = float(k_top)
     if top <= k_min:
         return StiffnessInterval(math.inf, 0.0)
     parts = _corner_parts(bands, mass, damping)
     human = _human_grid(bands)
 
+    def radius(stiffnesses) -> np.ndarray:
+        blocks = _filter_blocks(mass, damping, stiffnesses, bands.dt)
+        return _batched_radius(parts, blocks, human, margin)
+
     def stable(k: float) -> bool:
-        radius = _batched_radius(parts, np.array([k]), human, margin)[0]
-        return bool(radius <= 1.0 - margin)
+        return bool(radius([k])[0] <= 1.0 - margin)
 
     def edge(good: float, bad: float) -> float:
         while max(good, bad) / min(good, bad) > 1.0 + resolution:
@@ -423,7 +431,7 @@ def stiffness_interval(
 
     num = max(2, int(math.ceil(SCAN_PER_DECADE * math.log10(top / k_min))) + 1)
     grid = np.geomspace(k_min, top, num)
-    ok = _batched_radius(parts, grid, human, margin) <= 1.0 - margin
+    ok = radius(grid) <= 1.0 - margin
     if not ok.any():
         return StiffnessInterval(math.inf, 0.0)
     first = int(np.argmax(ok))

@@ -58,7 +58,7 @@ class NeighbourRow:
     false_stop: bool  # the stop tripped in free motion
     diverged: bool
     within: bool  # within both limits, no divergence, no false stop
-    admissible: bool = True  # damping ratio within the request's bounds
+    admissible: bool = True  # damping ratio and stiffness within the request's bounds
 
 
 def neighbour(design: GainDesign, k_factor: float, b_factor: float) -> GainDesign:
@@ -172,6 +172,7 @@ def _row(design, label, kf, bf, world, by_key, limits) -> NeighbourRow:
     K, B, M = kf * design.stiffness[1], bf * design.damping[1], design.mass[1]
     zeta_min, zeta_max = design.spec.zeta_bounds
     zeta = damping_ratio(B, K, M)
+    k_low, k_high = design.spec.box_bounds()["stiffness"]  # [N/m]
     return NeighbourRow(
         name=label,
         stiffness=K,
@@ -183,7 +184,10 @@ def _row(design, label, kf, bf, world, by_key, limits) -> NeighbourRow:
         false_stop=false_stop,
         diverged=diverged,
         within=within,
-        admissible=bool(zeta_min * (1 - 1e-6) <= zeta <= zeta_max * (1 + 1e-6)),
+        admissible=bool(
+            zeta_min * (1 - 1e-6) <= zeta <= zeta_max * (1 + 1e-6)
+            and k_low * (1 - 1e-6) <= K <= k_high * (1 + 1e-6)
+        ),
     )
 
 

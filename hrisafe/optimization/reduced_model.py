@@ -3,8 +3,8 @@
 Along the task's motion axis it keeps every element of the 1 kHz loop that sets the contact
 force and the position error, and nothing else:
 
-* the admittance filter (M [kg], B [N s/m], K [N/m]): the arm's own discrete law,
-  :func:`hrisafe.systems.admittance_filter.axis_law`, for the ``thesis`` and ``tracking`` laws;
+* the admittance filter (M [kg], B [N s/m], K [N/m]): the arm's own discrete law, the one-axis
+  matrices of :meth:`LoopParams.admittance_law` as the tick's parameters, either law;
 * the tool: the operational-space mass Lambda [kg] and joint damping b_u [N s/m] at the flange
   (:mod:`hrisafe.optimization.arm_axis`), stepped as Drake's discrete plant steps free motion;
 * the inner Cartesian PD (Kp [N/m], Kd = 1.6 sqrt(Kp)) with one sample of delay;
@@ -49,7 +49,7 @@ from hrisafe.errors import (
 )
 from hrisafe.optimization.arm_axis import arm_axis
 from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN, clamping_force
-from hrisafe.systems.admittance_filter import axis_law
+from hrisafe.systems.admittance_law import AXIS_ENTRIES, AdmittanceLaw, AxisLaw
 
 #: Inner Cartesian PD damping (the thesis, eq. 5.9: kd = 1.6 sqrt(kp)).
 KD_POSITION = KD_POSITION_FACTOR * math.sqrt(KP_POSITION)  # [N s/m] = 67.88
@@ -82,12 +82,10 @@ STATE_NAMES = (
 NX = len(STATE_NAMES)
 IDX = {name: i for i, name in enumerate(STATE_NAMES)}
 
-#: Names of the parameter vector of the simulation, in order.
+#: Names of the parameter vector of the simulation, in order: the admittance law's one-axis
+#: matrices (``AxisLaw.entries``: A, B, C, D row-major), then the loop's scalars.
 PARAM_NAMES = (
-    "M",  # [kg] admittance virtual mass
-    "B",  # [N s/m] admittance damping
-    "K",  # [N/m] admittance stiffness
-    "c_track",  # [-] 0: thesis law, 1: tracking law
+    *(f"adm_{i}" for i in range(AXIS_ENTRIES)),  # the admittance law's discrete matrices
     "Kp",  # [N/m] inner PD stiffness
     "Kd",  # [N s/m] inner PD damping
     "Lam",  # [kg] operational-space mass of the arm along the axis
@@ -178,6 +176,10 @@ class LoopParams:
         """A copy with some fields changed (validated again)."""
         return dc.replace(self, **changes)
 
+    def admittance_law(self) -> AdmittanceLaw:
+        """The admittance law of the loop (the same M, B, K on every axis), at ``dt``."""
+        return AdmittanceLaw(self.mass, self.damping, self.stiffness, self.law, self.dt)
+
     def vector(self, mode: str) -> np.ndarray:
         """The parameter vector of the simulation for contact ``mode`` (see :data:`MODES`)."""
         if mode not in MODES:
@@ -188,11 +190,9 @@ class LoopParams:
             if self.human_mass is None:
                 raise UnknownNameError("contact mode without a body mass", mode, ("clamping",))
             inv_m_h = 1.0 / self.human_mass
+        entries = self.admittance_law().axis(1).entries()
         values = dict(
-            M=self.mass,
-            B=self.damping,
-            K=self.stiffness,
-            c_track=1.0 if self.law == "tracking" else 0.0,
+            **{f"adm_{i}": e for i, e in enumerate(entries)},
             Kp=self.kp,
             Kd=self.kd,
             Lam=self.arm_mass,
@@ -244,7 +244,7 @@ def step_expr(z, p, linear: bool = False):
         trip = ca.logic_and(P["stop_on"] > 0.5, ca.fabs(S["f_hat"]) > P["T"])
         stop_n = ca.fmax(stopped, ca.if_else(trip, 1.0, 0.0))
     # Admittance filter: the arm's law (thesis: state (p_adm, v_adm); tracking: the offset).
-    law = axis_law(P["M"], P["B"], P["K"], dt, P["c_track"])
+    law = AxisLaw.from_entries([P[f"adm_{i}"] for i in range(AXIS_ENTRIES)])
     filter_x = (S["filter_p"], S["filter_v"])
     filter_u = (s_cmd, v_cmd, S["f_hat"])
     p_adm, v_adm, _ = law.output(filter_x, filter_u)

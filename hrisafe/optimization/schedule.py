@@ -230,9 +230,8 @@ def cross_check(design: GainDesign, other: GainDesign) -> CrossCheck:
         design.stop_threshold,
     )
     # What depends on the other region: its limits and its stiffness band's stability. The
-    # gains' own constraints (damping ratio, the filter's Jury bound, the error) are the
-    # design's, checked by its own assessment (evaluate's margins would reject a design that
-    # sits on its Jury bound within IPOPT's tolerance).
+    # gains' own constraints (damping ratio, the error) are the design's, checked by its own
+    # assessment.
     within = (
         ev.peak_force_clamping <= problem.lim_clamp and ev.peak_force_collision <= problem.lim_coll
     )

@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg
 
 from hrisafe.errors import ParameterError, require_positive
 from hrisafe.optimization import loop_matrices as lm
@@ -137,8 +138,15 @@ def switching_certificate(
         raise ParameterError("switching certificate needs at least one gain set; got none")
     require_positive("k_max", k_max, allow_zero=True)
 
+    # One balancing similarity for every set (LAPACK's gebal on the first set at k_max): it
+    # changes neither whether a common P exists nor the dwell-time LMIs, only Clarabel's
+    # accuracy, which the filter's fast states otherwise spoil at stiff bodies.
+    _, (scale, _) = scipy.linalg.matrix_balance(
+        closed_loop(loops[0], float(k_max)), permute=False, separate=True
+    )
+
     def matrices(k: float) -> list[np.ndarray]:
-        return [closed_loop(p, k) for p in loops]
+        return [closed_loop(p, k) * scale[None, :] / scale[:, None] for p in loops]
 
     grid = sorted({0.0, float(k_max), *(float(k) for k in stiffnesses if 0.0 <= k <= k_max)})
     rho = max(_rho(A) for k in np.linspace(0.0, k_max, 51) for A in matrices(float(k)))

@@ -8,7 +8,7 @@
 # while it is uncertain or stale (no frame for 0.2 s) the fallback region's gains serve.
 # The schedule below is `hrisafe optimize --schedule --regions hand_fingers,lower_arm_wrist,chest
 # --table iso_ts_15066` (3 cm/s): the hand gets a softer filter (K 6.27e5 N/m) than the forearm
-# and chest (K 2.13e6 N/m, the filter's Jury bound at damping ratio 0.7), stop thresholds from each
+# and chest (K 2.13e6 N/m, stiff at damping ratio 0.7), stop thresholds from each
 # region's quasi-static limit (140, 160, 140 N), fallback hand_fingers (its gains keep every
 # region's limits). No common Lyapunov function exists for the three, so each gain set is kept at
 # least the certificate's dwell time, 2 ticks. Run another design with --config DIR/schedule.yaml.

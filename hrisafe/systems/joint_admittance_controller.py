@@ -33,7 +33,18 @@ from pydrake.systems.framework import Context, LeafSystem
 from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS
-from hrisafe.systems.admittance_filter import discrete_spectral_radius
+
+
+def semi_implicit_spectral_radius(inertia, damping, stiffness, time_step) -> float:
+    """max |z| of the frozen-K tick (module docstring) [-]: < 1 stable, 1 marginal."""
+    h = time_step
+    A = np.array(
+        [
+            [1.0 - stiffness * h * h / inertia, h - damping * h * h / inertia],
+            [-stiffness * h / inertia, 1.0 - damping * h / inertia],
+        ]
+    )
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
 class JointAdmittanceController(LeafSystem):
@@ -107,7 +118,7 @@ class JointAdmittanceController(LeafSystem):
                 f"softening_rate must be > 0 (inf allowed); got {softening_rate!r}"
             )
         self._h = float(require_positive("time_step", time_step))
-        rho = discrete_spectral_radius(self._I, self._D, self._K0, self._h)
+        rho = semi_implicit_spectral_radius(self._I, self._D, self._K0, self._h)
         if not rho < 1.0:
             raise ParameterError(
                 "stiffness * time_step^2 + 2 * damping * time_step must be < 4 * inertia for a "

@@ -28,7 +28,7 @@ from hrisafe.models.gen3 import NUM_JOINTS
 from hrisafe.models.gen3.symbolic import SymbolicArm, symbolic_arm
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
-from hrisafe.systems.admittance_filter import MATRIX_SHAPES
+from hrisafe.systems.admittance_law import MATRIX_SHAPES
 from hrisafe.systems.robot_sample import SAMPLE
 
 _N = NUM_JOINTS
@@ -98,9 +98,9 @@ def _layout_fields(layout: Layout) -> list[tuple[str, int]]:
     return list(zip(layout.fields, layout.sizes(), strict=True))
 
 
-#: The admittance filter's discrete LinearSystem (``AdmittanceFilter.as_linear_system``):
+#: The admittance law's discrete system (``admittance_filter.linear_admittance``):
 #: state [p; v] (6) [m; m/s], input [p_d; v_d; F] (9), output [p; v; a] (9); the matrices are
-#: parameters, laid out as :func:`~hrisafe.systems.admittance_filter.flatten_matrices` does.
+#: parameters, laid out as :func:`~hrisafe.systems.admittance_law.flatten_matrices` does.
 ADM_STATES, ADM_INPUTS = MATRIX_SHAPES["B"]
 ADM_OUTPUTS = MATRIX_SHAPES["C"][0]
 ADM_PARAMS = Layout(*((name, rows * cols) for name, (rows, cols) in MATRIX_SHAPES.items()))

@@ -20,6 +20,7 @@ ports of the loop around one kernel computing every part.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -43,7 +44,7 @@ from hrisafe.errors import (
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
-from hrisafe.systems.admittance_filter import flatten_matrices
+from hrisafe.systems.admittance_law import AdmittanceLaw, flatten_matrices
 from hrisafe.systems.kernel_laws import (
     ADM_INPUTS,
     ADM_OUTPUTS,
@@ -216,8 +217,10 @@ class CartesianLoop(Diagram):
             ``ActuatorModel()``.
         gains: the PD's gains (``PdGains.resolve(...)``); default the controller's defaults.
         estimator: the estimator's settings; default :class:`EstimatorSettings`.
-        admittance: the ``AdmittanceFilter`` whose discrete matrices and initial state the
-            kernel runs; ``None``: the reference goes straight to the PD.
+        admittance: the admittance law the kernel runs (its discrete matrices); ``None``: the
+            reference goes straight to the PD.
+        admittance_start: the thesis law's initial admittance position p_0 [m] (None: the
+            origin; the tracking law takes none: its offset starts at zero).
         stop_threshold: the stop latch's threshold [N]; default inf (never trips).
         stop_from_latch: the PD obeys the latch instead of the ``stop`` input.
         time_step: update period [s].
@@ -237,7 +240,8 @@ class CartesianLoop(Diagram):
         *,
         gains: pd_law.PdGains | None = None,
         estimator: EstimatorSettings | None = None,
-        admittance=None,
+        admittance: AdmittanceLaw | None = None,
+        admittance_start=None,
         stop_threshold: float = np.inf,
         stop_from_latch: bool = False,
         time_step: float = TIME_STEP,
@@ -254,7 +258,12 @@ class CartesianLoop(Diagram):
         threshold = float(stop_threshold)
         if not threshold > 0.0:  # inf allowed: a latch that never trips
             raise ParameterError(f"stop_threshold must be > 0 [N]; got {stop_threshold!r}")
-        A, B, C, D, z0 = _admittance_matrices(admittance)
+        A, B, C, D = _admittance_matrices(admittance)
+        z0 = (
+            np.zeros(ADM_STATES)
+            if admittance is None
+            else admittance.initial_state(admittance_start)
+        )
         params = loop_parameters(
             actuator,
             gains,
@@ -331,7 +340,7 @@ def loop_parameters(
     actuator: ActuatorModel,
     gains: pd_law.PdGains,
     estimator: EstimatorSettings,
-    admittance,
+    admittance: AdmittanceLaw | None,
     stop_threshold: float,
     stop_from_latch: bool,
     time_step: float,
@@ -342,12 +351,12 @@ def loop_parameters(
     """The kernel's p: the PD's gains, the estimator's settings, the admittance's discrete
     matrices (A, B, C, D), the stop latch's threshold [N] and the estimate fault (arguments as
     :class:`CartesianLoop`'s)."""
-    A, B, C, D, _ = _admittance_matrices(admittance)
+    _require_period(admittance, time_step)
     return np.concatenate(
         [
             gains.vector(),
             estimator.vector(actuator, time_step),
-            flatten_matrices(A, B, C, D),
+            flatten_matrices(*_admittance_matrices(admittance)),
             [float(stop_threshold), 1.0 if stop_from_latch else 0.0],
             _fault_vector(estimate_fault, fault_tick),
         ]
@@ -375,18 +384,26 @@ def initial_memory(actuator: ActuatorModel, gains: pd_law.PdGains, initial_state
     return memory
 
 
-def _admittance_matrices(admittance):
-    """(A, B, C, D, z0) of ``admittance`` (an ``AdmittanceFilter``), or of the pass-through
-    y = [p_d; v_d; 0] when it is None."""
+def _admittance_matrices(admittance: AdmittanceLaw | None):
+    """(A, B, C, D) of ``admittance``, or of the pass-through y = [p_d; v_d; 0] when it is
+    None."""
     if admittance is None:
         D = np.zeros((ADM_OUTPUTS, ADM_INPUTS))
         D[:6, :6] = np.eye(6)
         A = np.zeros((ADM_STATES, ADM_STATES))
         B = np.zeros((ADM_STATES, ADM_INPUTS))
         C = np.zeros((ADM_OUTPUTS, ADM_STATES))
-        return A, B, C, D, np.zeros(ADM_STATES)
-    A, B, C, D = admittance.discrete_matrices()
-    return A, B, C, D, admittance.initial_state()
+        return A, B, C, D
+    return admittance.matrices()
+
+
+def _require_period(admittance: AdmittanceLaw | None, time_step: float) -> None:
+    """The law must be discretised at the loop's period (ParameterError naming both)."""
+    if admittance is not None and not math.isclose(admittance.period, time_step, rel_tol=1e-12):
+        raise ParameterError(
+            f"admittance.period must equal the loop's time_step {time_step:g} s; got "
+            f"{admittance.period:g} s"
+        )
 
 
 #: Where the kernel's state holds |desired quaternion|^2 (an int: read every tick).

@@ -9,7 +9,7 @@ Closed forms (admittance law of thesis eq. 5.6, ``M a = F - B v - K (p - p_d)``,
 
 * B = 0, a push F held for T from rest, then released: the reference swings about p_d with
   amplitude ``2 F / K |sin(omega T / 2)|``, omega = sqrt(K / M), and never decays (the
-  semi-implicit filter has |z| = 1 when B = 0; see :mod:`hrisafe.systems.admittance_filter`).
+  discrete filter has |z| = 1 when B = 0; see :mod:`hrisafe.systems.admittance_law`).
 * K = 0, any push of impulse J = integral F dt: the reference ends ``J / B`` away, at rest
   (integrate M dv = (F - B v) dt from rest to rest: B * displacement = J).
 * Three springs in series (admittance K, Cartesian PD Kp, human k_H), the reference driven a

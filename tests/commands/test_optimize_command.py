@@ -13,6 +13,7 @@ import pytest
 from hrisafe.cli import main
 from hrisafe.commands.demo import THESIS_QUESTION as THESIS
 from hrisafe.config import load_scenario
+from hrisafe.optimization.design_spec import STIFFNESS_BOUNDS
 
 KP = 1800.0  # [N/m] thesis section 6
 M = 2.0  # [kg] thesis Table 7
@@ -62,12 +63,12 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     )
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
-    # With the stop trusted the optimum has the lowest damping ratio 0.7 and the largest K the
-    # 1 kHz filter's Jury condition allows with its margin (the error falls with K, rises
-    # with B): 4 - 2 B dt / M - K dt^2 / M = 0.05.
+    # With the stop trusted the optimum has the lowest damping ratio 0.7 and the largest K
+    # allowed (the error falls with K, rises with B): the stiffness box's end, the coupled
+    # loop's robust bound being out of reach at zeta 0.7.
     K, B = cfg.admittance.stiffness[1], cfg.admittance.damping[1]
     assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
-    assert 4.0 - 2.0 * B * 1e-3 / M - K * 1e-6 / M == pytest.approx(0.05, abs=1e-4)
+    assert K == pytest.approx(STIFFNESS_BOUNDS[1], rel=1e-4)
     assert cfg.admittance.stiffness == pytest.approx([K] * 3)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])

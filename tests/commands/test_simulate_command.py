@@ -144,7 +144,7 @@ def test_a_diverged_run_exits_1_and_keeps_its_log(tmp_path, capsys):
             "--set",
             "duration=1.5",
             "--set",
-            "admittance.stiffness=10000000.0",
+            "push.force=1e12",  # from 0.5 s: no controller holds it
             "--out",
             str(out),
             "--json",

@@ -109,8 +109,8 @@ def test_a_frozen_estimate_keeps_its_value_on_the_fault_tick(intact):
             logs["estimated_force"][:k], intact[mode]["estimated_force"][:k]
         )
         assert np.linalg.norm(frozen) < 3.0 and logs["stop"].max() == 0.0  # frozen below 3 N
-    if len(runs) == 2:
-        _same(runs["off"], runs["on"])
+    if len(runs) == 2:  # the frozen force drives the filter on into the contact: the paths'
+        _same(runs["off"], runs["on"], TOL_RUNAWAY)  # rounding grows to 4e-11 (measured)
 
 
 @pytest.mark.parametrize("joint", [2, 6])

@@ -165,9 +165,9 @@ def test_both_paths_run_the_schedule_alike(python_schedule):
 
 def test_python_path_runs_the_scheduled_gains(python_schedule):
     """On the Python systems, the gains in force are the logged set's: with no contact (the
-    ideal world's estimate is ~1e-14 N) the thesis law trails the 3 cm/s line by B v / K of that
-    set once its transient has died (the forearm's filter pole at z = -0.965: 0.3 s leave
-    0.965^300 ~ 2e-5 of the 34 um step between the hand's 75 um and the forearm's 41 um lag).
+    ideal world's estimate is ~1e-14 N) the thesis law trails the 3 cm/s line by B v / K of
+    that set once its transient has died (the sets' filters decay at zeta omega >= 390 1/s:
+    0.3 s leave e^-117 of the 34 um step between the hand's lag and the forearm's).
     The stop waits for the protective stop's set (0 N), then latches on the next tick (logged
     every 2 ms)."""
     station, sim, logs = python_schedule

@@ -215,10 +215,10 @@ def test_clamping_stop_latches_at_the_stop_threshold():
 
 
 def test_divergence_is_reported_and_the_log_kept():
-    # K h^2 > 4 M: the discrete admittance is unstable (admittance_filter docstring).
-    r = _run("static_push", "duration=1.5", "admittance.stiffness=10000000.0")
+    # A 1e12 N push from 0.5 s: no controller holds it; the plant's state leaves every bound.
+    r = _run("static_push", "duration=1.5", "push.force=1e12")
     s = r.summary
-    assert s["diverged"] and "diverged" in s["message"] and "NaN or infinite" in s["message"]
+    assert s["diverged"] and "diverged" in s["message"] and "NaN" in s["message"]
     assert 0.5 < r.log["time"][-1] < 1.5
     assert all(np.all(np.isfinite(v)) for v in r.log.values())
 

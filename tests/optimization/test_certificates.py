@@ -32,11 +32,13 @@ def test_accepts_the_thesis_gains_and_they_are_stable():
     assert cert.holds and cert.margin > 0
 
 
-def test_no_damping_is_not_passive_and_matches_closed_form():
+def test_no_damping_is_lossless_not_strictly_passive():
+    # The exact filter conserves M v^2 / 2 + K p^2 / 2 at B = 0: index 0 (closed form t = B).
     p = rm.LoopParams(damping=0.0, stiffness=150.0)
     cert = ce.passivity(p)
     assert not cert.holds
-    assert cert.margin == pytest.approx(-150.0 * p.dt / 2, rel=1e-3)  # -K dt / 2
+    assert cert.margin == pytest.approx(0.0, abs=1e-4)
+    assert "lossless" in cert.detail
 
 
 @pytest.mark.parametrize(
@@ -56,10 +58,15 @@ def test_passivity_index_matches_frequency_domain(M, B, K):
     assert cert.margin == pytest.approx(min(re), rel=1e-3, abs=1e-4)
 
 
-def test_passivity_boundary_b_equals_k_dt_over_two():
-    K = 1000.0  # K dt / 2 = 0.5 N s/m
-    assert not ce.passivity(rm.LoopParams(stiffness=K, damping=0.3)).holds
-    assert ce.passivity(rm.LoopParams(stiffness=K, damping=0.8)).holds
+@pytest.mark.parametrize("K", [1000.0, 1e6])
+def test_passivity_index_is_the_damping_at_any_stiffness(K):
+    # Continuous law, sampled exactly: the work of F over a step exceeds the stored energy's
+    # change by B * integral v^2 >= B dt y^2, so t = B (the semi-implicit filter needed
+    # B >= K dt / 2: 0.5 and 500 N s/m here).
+    cert = ce.passivity(rm.LoopParams(stiffness=K, damping=0.3))
+    assert cert.holds
+    # Clarabel solves the LMI scaled by M / dt = 2000 N s/m: ~1e-3 N s/m of it.
+    assert cert.margin == pytest.approx(0.3, abs=1e-3)
 
 
 def test_certify_returns_both():

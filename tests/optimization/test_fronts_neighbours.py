@@ -14,8 +14,8 @@ from hrisafe.optimization.robust_bounds import OVERSHOOT_SIGMAS
 
 
 def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_rate():
-    # More latency to tolerate: the gains stay on their upper bound (the filter's Jury bound; the
-    # coupled loop stays stable with the extra samples), so the error is flat, and
+    # More latency to tolerate: the gains stay on their upper bound (the stiffness box's end;
+    # the coupled loop stays stable with the extra samples), so the error is flat, and
     # the threshold drops by the force's rise during the extra samples, rate x dt per sample.
     spec = DesignSpec()
     points = fr.front(spec, "latency_steps", (0, 2, 4))
@@ -27,7 +27,7 @@ def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_ra
     drops = [a.stop_threshold - b.stop_threshold for a, b in zip(points, points[1:], strict=False)]
     assert drops == pytest.approx([2 * 1e-3 * rate] * 2, rel=0.02)
     reason = fr.flat_reason(spec, points)
-    assert reason is not None and "Jury condition" in reason and "threshold absorbs" in reason
+    assert reason is not None and "stiffness box" in reason and "threshold absorbs" in reason
 
 
 def test_estimate_error_front_bends_where_the_stop_window_closes():
@@ -89,10 +89,8 @@ def test_neighbours_scale_the_gains_and_keep_the_rest():
 
 @pytest.mark.slow
 def test_no_drake_neighbour_dominates_the_default_design():
-    # Measured 2026-12-16 (30 runs, 196 s): K x 1.25 and B x 1.25 leave the filter's Jury bound
-    # and diverge; K x 0.8 has the larger error; B x 0.8 is 0.008 mm better but its damping
-    # ratio 0.56 is below the request's 0.7. (Before the coupled loop's stability bound replaced
-    # the bandwidth cap, K x 1.25 dominated: 3.00 against 3.29 mm.)
+    # The design sits on the stiffness box's end: K x 1.25 is past it (not admissible); K x 0.8
+    # has the larger error; B x 0.8 has a damping ratio 0.56, below the request's 0.7.
     d = gd.design_gains()
     rows = nb.neighbour_table(d, workers=2)
     design = [r for r in rows if r.name == "design"]
@@ -111,5 +109,5 @@ def test_optimize_fronts_writes_the_fronts_and_says_why_flat(tmp_path, capsys):
     assert main([*argv, "--no-verify", "--fronts", "--out", str(out)]) == 0
     record = json.loads((out / "design.json").read_text())
     assert set(record["fronts"]) == set(fr.AXES) and (out / "fronts.png").is_file()
-    assert "Jury condition" in record["fronts"]["latency_steps"]["flat_reason"]
+    assert "stiffness box" in record["fronts"]["latency_steps"]["flat_reason"]
     assert "front latency_steps: flat" in capsys.readouterr().err

@@ -12,7 +12,7 @@ from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import design_problem as dp
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.design_spec import DesignSpec
+from hrisafe.optimization.design_spec import STIFFNESS_BOUNDS, DesignSpec
 
 
 def _grid_check(spec, design, Ks, zetas, rel=0.01):
@@ -46,18 +46,16 @@ def test_failed_stop_design_beats_a_brute_force_grid():
 
 
 def test_trusted_stop_design_is_the_closed_form_optimum():
-    # With the stop trusted, e(K, B) = F_d (1/K + 1/Kp) + B v / K + b v / Kp falls with K and
-    # rises with B, so the optimum has the lowest damping ratio, B = 2 * 0.7 sqrt(K M), and the
-    # largest K the coupled loop allows. Its robust bound is out of reach at zeta 0.7, so K sits
-    # on the filter's Jury condition with its margin, K dt^2/M = 4 - 2 B dt/M - 0.05: with
-    # x = sqrt(K), (dt^2/M) x^2 + (2.8 dt / sqrt(M)) x - 3.95 = 0.
+    # With the stop trusted, e(K, B) = F_d (1/K + 1/Kp) + B v / K + b v / Kp falls
+    # with K and rises with B, so the optimum has the lowest damping ratio, B = 2 * 0.7
+    # sqrt(K M), and the largest K allowed. The coupled loop's robust bound is out of reach at
+    # zeta 0.7 and the exact filter has none of its own, so K sits on the stiffness box's end.
     d = gd.design_gains()
-    M, dt = 2.0, 1e-3
-    a, b, c = dt**2 / M, 2.8 * dt / math.sqrt(M), -(4.0 - dp.JURY_MARGIN)
-    K_jury = ((-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)) ** 2
-    assert d.stiffness[1] == pytest.approx(K_jury, rel=1e-4)
-    assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_jury * 2.0), rel=1e-4)
-    expected = 2.0 * (1 / K_jury + 1 / 1800.0) + d.damping[1] * 0.03 / K_jury
+    M = 2.0
+    K_top = STIFFNESS_BOUNDS[1]
+    assert d.stiffness[1] == pytest.approx(K_top, rel=1e-4)
+    assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_top * M), rel=1e-4)
+    expected = 2.0 * (1 / K_top + 1 / 1800.0) + d.damping[1] * 0.03 / K_top
     expected += rm.LoopParams().arm_damping * 0.03 / 1800.0
     assert d.steady_error == pytest.approx(expected, rel=1e-6)
     assert d.peak_force_clamping <= 35.0 and d.peak_force_collision <= 35.0

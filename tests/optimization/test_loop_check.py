@@ -8,6 +8,7 @@ from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import loop_check as lc
+from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import verify_prediction as vp
 
 pytestmark = pytest.mark.slow
@@ -35,11 +36,14 @@ def test_thesis_gains_oscillate_when_clamped_along_x_as_predicted():
     assert not lc.stability_run(FACTOR * edge, 25.0, "clamping", "x").unstable
 
 
-def test_filter_jury_bound_is_where_drake_diverges():
-    # Free motion at B 140: the bound is the filter's own (2nd-order Jury), exact in Drake.
+def test_free_filter_has_no_stiffness_edge_and_drake_stays_bounded():
+    # Free motion at B 140: the filter drives the PD (a cascade), and its exact discretisation
+    # is stable at every K, so no edge up to the scan's top; Drake stays bounded at 2e7 N/m,
+    # 2.6 times the semi-implicit filter's Jury bound there ((4 - 2 B dt / M) M / dt^2).
     edge = lc.predicted_limit(140.0, "free", "y").high
-    assert not lc.stability_run(0.98 * edge, 140.0, "free", "y").unstable
-    assert lc.stability_run(1.02 * edge, 140.0, "free", "y").unstable
+    assert edge == ls.K_SCAN_MAX
+    assert 2e7 > 2.5 * (4.0 - 2.0 * 140.0 * 1e-3 / 2.0) * 2.0 / 1e-6
+    assert not lc.stability_run(2e7, 140.0, "free", "y").unstable
 
 
 def test_drake_settles_within_the_stated_factor_of_the_prediction():

@@ -1,5 +1,5 @@
-"""The coupled-loop model against the reduced model's CasADi tick, the 2nd-order Jury bound and
-hand-stepped delays and observer errors."""
+"""The coupled-loop model against the reduced model's CasADi tick, the filter's exact
+discretisation and hand-stepped delays and observer errors."""
 
 import dataclasses as dc
 
@@ -44,9 +44,10 @@ def test_tick_equals_the_reduced_models_casadi_jacobian(K, k, law):
 
 
 @pytest.mark.parametrize("B", [10.0, 124.5, 1500.0])
-def test_free_filter_bound_is_the_second_order_jury_bound(B):
+def test_free_filter_sets_no_bound_on_stiffness(B):
     # Free motion, exact observer, no latency: the filter drives the PD (a cascade), so the
-    # loop's bound on K is the filter's own: z^2 - (2 - b - kap) z + (1 - b), K < (4-2b) M/dt^2.
+    # loop is stable iff the filter is, and its exact discretisation is at every K > 0 (the
+    # semi-implicit filter's Jury bound (4 - 2 B dt / M) M / dt^2 was 4e6-8e6 N/m here).
     bands = ls.LoopBands(
         arm_masses=(0.91,),
         model_arm_mass=0.91,
@@ -54,11 +55,10 @@ def test_free_filter_bound_is_the_second_order_jury_bound(B):
         latencies=(0,),
         human_stiffness_max=0.0,
     )
-    jury = (4.0 - 2.0 * B * 1e-3 / 2.0) * 2.0 / 1e-6
-    assert ls.filter_jury_limit(2.0, B) == pytest.approx(jury)
-    k_max = ls.stiffness_limit(bands, 2.0, B, margin=1e-9, resolution=1e-3)
-    assert k_max <= jury
-    assert k_max == pytest.approx(jury, rel=2e-3)
+    assert ls.stiffness_limit(bands, 2.0, B, margin=1e-9, resolution=1e-3) == ls.K_SCAN_MAX
+    # The tick itself at K 1e8 N/m (12 to 25 times the old bound):
+    loop = _loop(damping=B, stiffness=1e8, human_stiffness=0.0, estimator_alpha=0.2)
+    assert ls.spectral_radius(loop) < 1.0
 
 
 def test_low_damping_opens_an_unstable_band_that_damping_closes():
@@ -81,10 +81,8 @@ def test_low_damping_opens_an_unstable_band_that_damping_closes():
     assert 4000.0 < low < 25000.0
     assert ls.robust_radius(bands, 2.0, 25.0, low) <= 1.0 - ls.DECAY_MARGIN
     assert ls.robust_radius(bands, 2.0, 25.0, low * 1.02) > 1.0 - ls.DECAY_MARGIN
-    # With B = 124.5 the same loop is stable up to the filter's own Jury bound.
-    assert ls.stiffness_limit(bands, 2.0, 124.5) == pytest.approx(
-        ls.filter_jury_limit(2.0, 124.5), rel=0.02
-    )
+    # With B = 124.5 the same loop is stable over the whole scan.
+    assert ls.stiffness_limit(bands, 2.0, 124.5) == ls.K_SCAN_MAX
 
 
 @pytest.mark.parametrize("latency", [0, 1, 3])

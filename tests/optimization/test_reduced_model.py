@@ -13,7 +13,7 @@ from hrisafe.optimization import arm_axis as ax
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import reduced_model as rm
-from hrisafe.systems.admittance_filter import admittance_matrices
+from hrisafe.systems.admittance_law import AdmittanceLaw
 
 KP = rm.KP_POSITION
 
@@ -130,9 +130,8 @@ def test_interaction_matrix_is_affine_in_body_stiffness():
     A1, _ = lm.interaction_matrices(p, 1.0)
     A5k, _ = lm.interaction_matrices(p, 5000.0)
     np.testing.assert_allclose(A5k, A0 + 5000.0 * (A1 - A0), rtol=1e-12, atol=1e-12)
-    # The filter block is the semi-implicit scheme: char. poly z^2 - (2 - b - kap) z + (1 - b).
-    b, kap = p.damping * p.dt / p.mass, p.stiffness * p.dt**2 / p.mass
-    roots = np.roots([1.0, -(2.0 - b - kap), 1.0 - b])
+    # The filter block is the exact discretisation of M s^2 + B s + K: eigenvalues exp(s dt).
+    roots = np.exp(np.roots([p.mass, p.damping, p.stiffness]) * p.dt)
     np.testing.assert_allclose(
         np.sort_complex(np.linalg.eigvals(A0[:2, :2])), np.sort_complex(roots), rtol=1e-12
     )
@@ -222,16 +221,16 @@ def test_tracking_reference_is_the_path_bit_for_bit_through_its_speed_steps():
 
 def test_reduced_filter_is_the_arms_filter():
     # The same (p_d, v_d, F_hat) the reduced model fed its filter, through the arm's
-    # AdmittanceFilter matrices (the C++ LinearSystem's): the same reference at every tick.
+    # admittance law's matrices (the C++ LinearSystem's): the same reference at every tick.
     # A disturbance makes the force non-zero (the offset moves).
     for law in ("thesis", "tracking"):
         tr = _free_run(law, disturbance=2.0)
-        p = rm.LoopParams(law=law)
-        A, B, C, D = admittance_matrices(p.mass, p.damping, p.stiffness, p.dt, law)
+        p = rm.LoopParams(law=law, speed=0.25)  # _free_run's
+        A, B, C, D = AdmittanceLaw(p.mass, p.damping, p.stiffness, law, p.dt).matrices()
         z = tr.states
         x = np.zeros(6)
         x[[1, 4]] = z[0, rm.IDX["filter_p"]], z[0, rm.IDX["filter_v"]]  # the axis: y
-        t = tr.time[:-1]
+        t = tr.column("t")[:-1]  # the tick's own clock, as the model decides v_d
         v_d = np.where((t >= 0.0) & (p.speed * t < p.path_length), p.speed, 0.0)  # [m/s]
         reference = []
         for k in range(len(z) - 1):

@@ -26,6 +26,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from hrisafe.diagrams.ik import flange_pose
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import HOME_Q, ActuatorModel, add_gen3
+from hrisafe.systems.admittance_law import AdmittanceLaw
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGains
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
 from hrisafe.systems.joint_sensors import SampledSignalSensor
@@ -183,6 +184,12 @@ def test_kernel_loop_refuses_a_zero_quaternion():
         loop.GetInputPort(name).FixValue(ctx, value)
     with pytest.raises(ParameterError, match="desired_orientation"):
         sim.Initialize()
+
+
+def test_an_admittance_law_of_another_period_is_refused():
+    law = AdmittanceLaw(2.0, 25.0, 150.0, period=2e-3)
+    with pytest.raises(ParameterError, match=r"admittance.period .* 0.001 s; got 0.002 s"):
+        CartesianLoop(admittance=law, time_step=1e-3)
 
 
 def test_estimator_settings_are_checked():

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from hrisafe.defaults import VIRTUAL_MASS
-from hrisafe.systems.admittance_filter import admittance_matrices
+from hrisafe.systems.admittance_law import AdmittanceLaw
 from hrisafe.thesis import b0, k0, table8
 from hrisafe.thesis import metrics as rm
 from hrisafe.thesis.runner import experiment_names, reproduce
@@ -43,15 +43,16 @@ def test_b0_release_amplitude_matches_the_undamped_oscillator():
         )
 
 
-def _filter_response(m, b, k, p_d, force):
-    """Run the admittance filter's discrete recursion (systems layer) on one axis."""
-    A, B, _, _ = admittance_matrices(m, b, k, 1e-3, law="thesis")
+def _filter_response(m, b, k, p_d, force, v_d=None):
+    """Run the admittance filter's discrete recursion (systems layer) on one axis (``v_d``
+    the desired velocity, default none)."""
+    A, B, _, _ = AdmittanceLaw(m, b, k, "thesis", 1e-3).matrices()
     x = np.zeros(6)
     out = []
-    for pd_k, f_k in zip(p_d, force, strict=True):
+    v_d = np.zeros(len(p_d)) if v_d is None else v_d
+    for pd_k, vd_k, f_k in zip(p_d, v_d, force, strict=True):
         u = np.zeros(9)
-        u[1] = pd_k
-        u[7] = f_k
+        u[1], u[4], u[7] = pd_k, vd_k, f_k
         x = A @ x + B @ u
         out.append(x[1])
     return np.array(out)
@@ -108,12 +109,14 @@ def test_thesis_law_error_matches_the_discrete_filter():
     h = 1e-3
     t = np.arange(n) * h  # the input of step i is sampled at t_i; its output is x(t_i + h)
     p_d = -np.clip(0.03 * t, 0.0, 0.06)  # along -y (the law is odd in p_d)
-    y = _filter_response(2.0, 25.0, 150.0, p_d, np.zeros(n))
+    v_d = np.where(0.03 * t < 0.06, -0.03, 0.0)  # [m/s] the ramp's derivative
+    y = _filter_response(2.0, 25.0, 150.0, p_d, np.zeros(n), v_d)
     for i in (1000, 1999, 3000, 5998):
+        # The discrete law follows the ramp over each period (v_d is its derivative).
         t_out = t[i] + h
         p_out = -min(0.03 * t_out, 0.06)
         expected = -rm.thesis_law_error(2.0, 25.0, 150.0, 0.06, 0.03, t_out)
-        assert y[i] - p_out == pytest.approx(expected, abs=5e-6)
+        assert y[i] - p_out == pytest.approx(expected, abs=1e-9)
 
 
 def test_series_force_hand_example():
