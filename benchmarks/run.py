@@ -63,7 +63,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from hrisafe.codegen import MODE_ENV
 from hrisafe.commands.demo import THESIS_QUESTION
 from hrisafe.config import load_scenario
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.diagrams.joint_task import JOINT_KD, JOINT_KP
 from hrisafe.diagrams.simulate import simulate_station
 from hrisafe.diagrams.station import build_station
@@ -103,7 +103,7 @@ class Stopwatch:
 
     def per_tick(self, simulated: float) -> Cost:
         """The cost per tick of ``simulated`` seconds run since the start."""
-        ticks = simulated / TIME_STEP
+        ticks = simulated / CONTROL_PERIOD
         return Cost(
             (time.perf_counter() - self.wall) / ticks, (time.process_time() - self.cpu) / ticks
         )
@@ -119,7 +119,7 @@ def floor_cost(seconds: float = 3.0, pressed: bool = False) -> Cost:
     actuator = ActuatorModel()
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=TIME_STEP, contact_model="point"), builder
+        MultibodyPlantConfig(time_step=CONTROL_PERIOD, contact_model="point"), builder
     )
     gen3 = add_gen3(plant, actuator)
     if pressed:
@@ -332,7 +332,7 @@ def _row(label: str, runs: list[Cost], reference: list[Cost]) -> str:
     spread = ", ".join(f"{r.cpu * 1e6:.0f}" for r in runs)
     wall_ratio = round_ratio(runs, reference, "wall")
     return (
-        f"  {label:<44}{_us(wall)}{TIME_STEP / wall:7.1f}{wall_ratio:6.2f}"
+        f"  {label:<44}{_us(wall)}{CONTROL_PERIOD / wall:7.1f}{wall_ratio:6.2f}"
         f"{_us(cpu)}{round_ratio(runs, reference):6.2f}   ({spread})"
     )
 
@@ -376,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
     print(_row("pressed floor: one SAP contact, C++ only", pressed, pressed))
     print(_row("clamping, tool pressed (6-9 s), kernel", stacks["clamping kernel"], pressed))
     print(_row("clamping, tool pressed (6-9 s), Python", stacks["clamping python"], pressed))
-    rtf = TIME_STEP / _median(stacks["move_to_position kernel"], "wall")
+    rtf = CONTROL_PERIOD / _median(stacks["move_to_position kernel"], "wall")
     mtp = {c: round_ratio(stacks["move_to_position kernel"], floor, c) for c in ("cpu", "wall")}
     clamp = {c: round_ratio(stacks["clamping kernel"], pressed, c) for c in ("cpu", "wall")}
     print(

@@ -1,4 +1,4 @@
-"""Package-wide defaults: the loop period, the task, the PD gains, the admittance and the stop.
+"""Package-wide defaults: the control period, the task, the PD gains, the admittance and the stop.
 
 Each value cites where it comes from (most from the thesis, whose reproduction lives in
 :mod:`hrisafe.thesis`). This module imports nothing from hrisafe, so every layer may import it.
@@ -8,10 +8,11 @@ from __future__ import annotations
 
 # The set-up every experiment shares
 
-#: Period of the arm's low-level loop and of the discrete plant [s]: the thesis, section 5.1
-#: ("low-level ... at a frequency of 1000 Hz") and Table 2 ("real-time 1 kHz control").
+#: Default period of the controller and of the discrete plant [s] (the ``controller.period`` and
+#: ``plant.time_step`` keys; the systems' default arguments): the Gen3's low-level loop, the
+#: thesis, section 5.1 ("low-level ... at a frequency of 1000 Hz") and Table 2 ("real-time 1 kHz
+#: control").
 CONTROL_PERIOD = 1e-3
-TIME_STEP = CONTROL_PERIOD
 #: Start and end of the move to position [m], world frame: the thesis, section 6.2.
 THESIS_P_HOME = (0.447, 0.003, 0.431)
 THESIS_P_DESIRED = (0.447, -0.251, 0.431)

@@ -79,6 +79,12 @@ def test_unknown_keys_list_the_valid_ones():
         ("admittance.damping=nan,1,2", ConfigError, "admittance.damping must be a list of 3"),
         ("actuator.joint_damping=-1", ParameterError, "actuator.joint_damping must be >= 0"),
         ("plant.time_step=0", ParameterError, r"plant.time_step \[s\] must be > 0"),
+        ("controller.period=0", ParameterError, r"controller.period \[s\] must be > 0; got 0"),
+        (
+            "controller.period=0.02",
+            ParameterError,
+            r"controller.period \[s\] must be <= 0.01; got 0.02",
+        ),
         ("plant.discrete_contact_approximation=tamsi", UnknownNameError, "known: lagged, sap"),
         (
             "joint_admittance.joint=9",
@@ -173,6 +179,9 @@ def test_plant_section_reaches_drake():
     station = build_station(cfg)
     plants = [s for s in station.diagram.GetSystems() if isinstance(s, MultibodyPlant)]
     assert [p.time_step() for p in plants] == [0.0005]
+    # The controllers keep their own period (controller.period, default 1 ms).
+    controller = station.systems["controller"]
+    assert controller.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 1e-3
     mbp = cfg.plant.multibody_plant_config()
     assert (mbp.contact_model, mbp.discrete_contact_approximation) == ("point", "lagged")
 

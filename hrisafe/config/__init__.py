@@ -41,6 +41,7 @@ from hrisafe.config.sections import (
     CONTACT_MODELS,
     ESTIMATE_FAULTS,
     HUMAN_MODES,
+    MAX_CONTROL_PERIOD,
     MAX_DURATION,
     MAX_PLANT_TIME_STEP,
     MAX_TOOL_SPEED,
@@ -50,6 +51,7 @@ from hrisafe.config.sections import (
     TASKS,
     AdmittanceConfig,
     CartesianPdConfig,
+    ControllerConfig,
     EstimatorConfig,
     FaultsConfig,
     HumanConfig,
@@ -60,12 +62,12 @@ from hrisafe.config.sections import (
     ScenarioConfig,
     TrajectoryConfig,
 )
-from hrisafe.defaults import TIME_STEP
 
 __all__ = [
     "CONTACT_MODELS",
     "ESTIMATE_FAULTS",
     "HUMAN_MODES",
+    "MAX_CONTROL_PERIOD",
     "MAX_DURATION",
     "MAX_PLANT_TIME_STEP",
     "MAX_TOOL_SPEED",
@@ -73,10 +75,10 @@ __all__ = [
     "SAP_APPROXIMATIONS",
     "SHOULDER_POINT",
     "TASKS",
-    "TIME_STEP",
     "AdmittanceConfig",
     "CartesianPdConfig",
     "ConfigLayer",
+    "ControllerConfig",
     "EstimatorConfig",
     "FaultsConfig",
     "HumanConfig",

@@ -19,6 +19,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 
 from hrisafe.defaults import (
     ADMITTANCE_LAWS,
+    CONTROL_PERIOD,
     DAMPING,
     ESTIMATE_FAULTS,
     FORCE_LIMIT,
@@ -28,7 +29,6 @@ from hrisafe.defaults import (
     STIFFNESS,
     THESIS_P_DESIRED,
     THESIS_P_HOME,
-    TIME_STEP,
     VIRTUAL_MASS,
 )
 from hrisafe.errors import (
@@ -57,8 +57,10 @@ MAX_TOOL_SPEED = 0.5
 #: Longest simulated duration a command runs without ``--force`` [s]: ten times the longest
 #: built-in scenario (12 s). A typo such as ``duration=1e9`` would otherwise run for days.
 MAX_DURATION = 120.0
-#: Largest discrete plant step accepted [s]: ten arm-loop periods.
-MAX_PLANT_TIME_STEP = 10 * TIME_STEP
+#: Largest discrete plant step accepted [s]: ten default controller periods.
+MAX_PLANT_TIME_STEP = 10 * CONTROL_PERIOD
+#: Longest controller period accepted [s]: a 100 Hz loop, ten times the Gen3's 1 ms.
+MAX_CONTROL_PERIOD = 0.01
 
 PUSH_PROFILES = ("none", "impulse", "constant", "hold_release")
 HUMAN_MODES = ("none", "collision", "clamping")
@@ -88,7 +90,7 @@ class PlantConfig:
     that a newer Drake with other defaults simulates the same plant).
     """
 
-    time_step: float = TIME_STEP  # [s] discrete plant period
+    time_step: float = CONTROL_PERIOD  # [s] discrete plant period
     contact_model: str = "point"  # point | hydroelastic | hydroelastic_with_fallback
     discrete_contact_approximation: str = "lagged"  # sap | similar | lagged (all solved by SAP)
     penetration_allowance: float = 1e-3  # [m]
@@ -114,6 +116,24 @@ class PlantConfig:
     def multibody_plant_config(self) -> MultibodyPlantConfig:
         """The same settings as Drake's ``MultibodyPlantConfig`` (for ``AddMultibodyPlant``)."""
         return MultibodyPlantConfig(**dc.asdict(self))
+
+
+@dc.dataclass
+class ControllerConfig:
+    """The controllers' update period: every controller system (admittance filter, Cartesian PD,
+    wrench estimator, stop latch, monitor, joint sensors' sampling, gain scheduler) updates at
+    it; the plant steps at its own ``plant.time_step``."""
+
+    period: float = CONTROL_PERIOD  # [s] (the Gen3's 1 kHz low-level loop, thesis section 5.1)
+
+    def validate(self, key: str = "controller") -> None:
+        require_in_range(
+            f"{key}.period [s]",
+            self.period,
+            lower=0.0,
+            upper=MAX_CONTROL_PERIOD,
+            lower_inclusive=False,
+        )
 
 
 @dc.dataclass
@@ -366,6 +386,7 @@ class ScenarioConfig:
     seed: int = 0  # seed of the random generators (sensor noise)
     log_period: float = 0.002  # [s] sample period of the loggers
     plant: PlantConfig = dc.field(default_factory=PlantConfig)
+    controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     admittance: AdmittanceConfig = dc.field(default_factory=AdmittanceConfig)
     cartesian_pd: CartesianPdConfig = dc.field(default_factory=CartesianPdConfig)
     trajectory: TrajectoryConfig = dc.field(default_factory=TrajectoryConfig)

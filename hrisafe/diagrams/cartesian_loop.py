@@ -25,7 +25,7 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.config import ScenarioConfig
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.diagrams.faults import estimate_fault, fault_tick, missed_cycles_hold
 from hrisafe.diagrams.gain_schedule import (
     GainSchedule,
@@ -71,7 +71,7 @@ def add_push(builder: DiagramBuilder, station: Station):
             p.duration,
             ee_body.index(),
             p_BoBq_B=[0.0, 0.0, TOOL_TIP_OFFSET],
-            time_step=TIME_STEP,
+            time_step=station.config.plant.time_step,  # the world's force, at the plant's step
         ),
     )
     builder.Connect(
@@ -82,7 +82,9 @@ def add_push(builder: DiagramBuilder, station: Station):
     return push
 
 
-def stop_latch(stop_threshold: float | None, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
+def stop_latch(
+    stop_threshold: float | None, time_step: float = CONTROL_PERIOD
+) -> SymbolicVectorSystem:
     """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > stop_threshold]).
 
     The same law as ``ContactSafetyMonitor``'s ``stop`` output (latched 0/1 the first tick the
@@ -156,6 +158,7 @@ def _applied_torque(
     the arm holds the last torque it received over the burst (:func:`missed_cycles_hold`): the
     sensors read what it applies."""
     faults = station.config.faults
+    period = station.config.controller.period  # [s]
     if extra is None and faults.missed_cycles == 0:
         return command, measured_torque(builder, station, command)
     initial = command.Eval(command.get_system().CreateDefaultContext())  # extra starts at 0
@@ -166,9 +169,9 @@ def _applied_torque(
         builder.Connect(extra, adder.get_input_port(1))
         applied = adder.get_output_port()
     if faults.missed_cycles > 0:
-        start = fault_tick(faults.start_time, TIME_STEP)
+        start = fault_tick(faults.start_time, period)
         hold = builder.AddNamedSystem(
-            "missed_cycles", missed_cycles_hold(faults.missed_cycles, start, TIME_STEP, initial)
+            "missed_cycles", missed_cycles_hold(faults.missed_cycles, start, period, initial)
         )
         builder.Connect(applied, hold.get_input_port())
         applied = hold.get_output_port()
@@ -182,10 +185,9 @@ def _faulted_estimate(builder: DiagramBuilder, station: Station, force: OutputPo
     faults = station.config.faults
     if faults.estimate == "none":
         return force
-    start = fault_tick(faults.start_time, TIME_STEP)
-    fault = builder.AddNamedSystem(
-        "estimate_fault", estimate_fault(faults.estimate, start, TIME_STEP)
-    )
+    period = station.config.controller.period  # [s]
+    start = fault_tick(faults.start_time, period)
+    fault = builder.AddNamedSystem("estimate_fault", estimate_fault(faults.estimate, start, period))
     builder.Connect(force, fault.get_input_port())
     return fault.get_output_port()
 
@@ -215,7 +217,7 @@ def _add_python_loop(
         "controller",
         CartesianPdController(
             actuator=cfg.actuator,
-            time_step=TIME_STEP,
+            time_step=cfg.controller.period,
             initial_state=inputs.x0,
             **_pd_gains(cfg, station.q0),
         ),
@@ -232,7 +234,9 @@ def _add_python_loop(
     builder.Connect(measured, estimator.GetInputPort("joint_torque"))
     force_hat = _faulted_estimate(builder, station, estimator.GetOutputPort("external_force"))
     builder.Connect(force_hat, admittance.force)
-    latch = _python_latch(builder, force_hat, cfg.safety.stop_threshold, inputs.scheduled)
+    latch = _python_latch(
+        builder, force_hat, cfg.safety.stop_threshold, inputs.scheduled, cfg.controller.period
+    )
     stop = pd.GetInputPort("stop")
     if inputs.obey_latch:
         builder.Connect(latch.get_output_port(), stop)
@@ -300,13 +304,15 @@ def _python_latch(
     force: OutputPort,
     threshold: float,
     schedule: ScheduledParts | None,
+    period: float,
 ):
-    """The C++ :func:`stop_latch` on ``force``: at ``threshold`` [N], or at the scheduled one."""
+    """The C++ :func:`stop_latch` on ``force`` updated every ``period`` [s]: at ``threshold``
+    [N], or at the scheduled one."""
     if schedule is None:
-        latch = builder.AddNamedSystem("monitor", stop_latch(threshold))
+        latch = builder.AddNamedSystem("monitor", stop_latch(threshold, period))
         builder.Connect(force, latch.get_input_port())
         return latch
-    latch = builder.AddNamedSystem("monitor", stop_latch(None))
+    latch = builder.AddNamedSystem("monitor", stop_latch(None, period))
     terms = builder.AddNamedSystem("monitor_input", Multiplexer([3, 1]))
     builder.Connect(force, terms.get_input_port(0))
     builder.Connect(schedule.stop_threshold, terms.get_input_port(1))
@@ -332,7 +338,7 @@ def _add_loop_kernel(
             admittance_start=inputs.admittance_start,
             stop_threshold=cfg.safety.stop_threshold,
             stop_from_latch=inputs.obey_latch,
-            time_step=TIME_STEP,
+            time_step=cfg.controller.period,
             initial_state=inputs.x0,
             params_input=inputs.params is not None,
             **_kernel_faults(cfg),
@@ -369,7 +375,7 @@ def _kernel_faults(cfg: ScenarioConfig) -> dict:
     """The compiled loop's fault arguments of ``cfg.faults`` (the estimate fault)."""
     return dict(
         estimate_fault=cfg.faults.estimate,
-        fault_tick=fault_tick(cfg.faults.start_time, TIME_STEP),
+        fault_tick=fault_tick(cfg.faults.start_time, cfg.controller.period),
     )
 
 
@@ -388,7 +394,7 @@ def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -
             admittance,
             threshold,
             obey_latch,
-            TIME_STEP,
+            cfg.controller.period,
             **_kernel_faults(cfg),
         )
 
@@ -409,7 +415,7 @@ def wire_cartesian(
     traj = builder.AddNamedSystem("trajectory", TrajectorySource(line, output_derivative_order=1))
     a = fallback_admittance(cfg) if scheduled(cfg) else cfg.admittance
     start = t.start if a.law == "thesis" else None  # tracking: starts on the line (offset 0)
-    admittance = AdmittanceLaw.from_config(a, TIME_STEP)
+    admittance = AdmittanceLaw.from_config(a, cfg.controller.period)
     quat = RotationMatrix(R0).ToQuaternion()
     orientation = builder.AddNamedSystem(
         "desired_orientation",
@@ -452,7 +458,7 @@ def wire_cartesian(
             ContactSafetyMonitor(
                 stop_threshold=cfg.safety.stop_threshold,
                 region=region,
-                time_step=TIME_STEP,
+                time_step=cfg.controller.period,
                 threshold_input=inputs.scheduled is not None,
             ),
         )

@@ -21,7 +21,6 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Demultiplexer
 
 from hrisafe.config import AdmittanceConfig, ScenarioConfig
-from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import Station, log_signal
 from hrisafe.errors import ParameterError
 from hrisafe.systems.admittance_law import AdmittanceLaw
@@ -79,7 +78,7 @@ def schedule_table(cfg: ScenarioConfig, parameters) -> ScheduleTable:
         adm = gains.admittance
         threshold = PROTECTIVE_STOP_THRESHOLD if stop else float(entry.stop_threshold)
         sets.append(len(rows))
-        rows.append(parameters(AdmittanceLaw.from_config(adm, TIME_STEP), threshold))
+        rows.append(parameters(AdmittanceLaw.from_config(adm, cfg.controller.period), threshold))
         summary.append([adm.stiffness[1], adm.damping[1], threshold])
     return ScheduleTable(
         regions,
@@ -117,7 +116,7 @@ def add_gain_schedule(builder: DiagramBuilder, station: Station, parameters) -> 
             [n.start for n in p.nearest],
             [index[n.region] for n in p.nearest],
             len(table.regions),
-            frame_period=frame_period(p.frame_rate),
+            frame_period=frame_period(p.frame_rate, cfg.controller.period),
             latency=p.latency,
             misclassification_rate=p.misclassification_rate,
             drop_rate=p.drop_rate,
@@ -134,7 +133,7 @@ def add_gain_schedule(builder: DiagramBuilder, station: Station, parameters) -> 
             table.region_sets,
             table.fallback,
             min_interval=cfg.schedule.min_switch_interval_s,
-            time_step=TIME_STEP,
+            time_step=cfg.controller.period,
         ),
     )
     builder.Connect(camera.GetOutputPort("region"), scheduler.GetInputPort("region"))
@@ -193,7 +192,8 @@ def scheduled_parts(builder: DiagramBuilder, schedule: GainSchedule) -> Schedule
     return ScheduledParts(port[admittance.start], port[threshold.start])
 
 
-def frame_period(frame_rate: float) -> float:
-    """The camera's frame period [s], a whole number of loop ticks (so frames fall on ticks)."""
-    ticks = max(1, round(1.0 / (frame_rate * TIME_STEP)))
-    return ticks * TIME_STEP
+def frame_period(frame_rate: float, period: float) -> float:
+    """The camera's frame period [s], a whole number of loop ticks of ``period`` [s] (so frames
+    fall on ticks)."""
+    ticks = max(1, round(1.0 / (frame_rate * period)))
+    return ticks * period

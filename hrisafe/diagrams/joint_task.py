@@ -18,7 +18,6 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import (
     Station,
     log_signal,
@@ -58,12 +57,12 @@ def wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
             min_stiffness=j.min_stiffness,
             softening_torque=j.softening_torque,
             recovery_rate=j.recovery_rate,
-            time_step=TIME_STEP,
+            time_step=cfg.controller.period,
         ),
     )
     x0 = np.concatenate([station.q0, np.zeros(NUM_JOINTS)])
     sampler = builder.AddNamedSystem(
-        "sampler", RobotSampler(cfg.actuator, time_step=TIME_STEP, initial_state=x0)
+        "sampler", RobotSampler(cfg.actuator, time_step=cfg.controller.period, initial_state=x0)
     )
     # The held joint-controller torque starts at zero (the torque_delay hold's initial value).
     estimator = builder.AddNamedSystem(
@@ -77,7 +76,7 @@ def wire_joint_task(builder: DiagramBuilder, station: Station) -> None:
     )
     # One sample of delay between reading the state and applying the torque, as on the arm (and
     # as the Cartesian PD holds its command): the joint controller's output is held for a tick.
-    delay = builder.AddNamedSystem("torque_delay", ZeroOrderHold(TIME_STEP, NUM_JOINTS))
+    delay = builder.AddNamedSystem("torque_delay", ZeroOrderHold(cfg.controller.period, NUM_JOINTS))
     builder.Connect(holder.get_output_port_actuation(), delay.get_input_port())
     applied = delay.get_output_port()
     builder.Connect(applied, plant.get_actuation_input_port(gen3.model_instance))

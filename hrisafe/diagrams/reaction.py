@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Multiplexer
 
-from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.station_parts import Station, log_signal
 from hrisafe.systems.link_reaction import NullSpaceYield, any_stop, residual_latch
 
@@ -45,7 +44,7 @@ class LinkReaction:
                     cfg.reaction.yield_gain,
                     cfg.reaction.yield_deadband,
                     actuator=cfg.actuator,
-                    time_step=TIME_STEP,
+                    time_step=cfg.controller.period,
                 ),
             )
             station.systems["link_yield"] = reaction.yielding
@@ -71,7 +70,7 @@ class LinkReaction:
         if not cfg.reaction.stops:
             return tool_stop
         latch = builder.AddNamedSystem(
-            "link_stop_latch", residual_latch(cfg.reaction.joint_threshold, TIME_STEP)
+            "link_stop_latch", residual_latch(cfg.reaction.joint_threshold, cfg.controller.period)
         )
         builder.Connect(self.residual, latch.get_input_port())
         self.station.systems["link_stop"] = latch

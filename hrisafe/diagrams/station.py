@@ -2,7 +2,7 @@
 
 :func:`build_station` turns a :class:`~hrisafe.config.ScenarioConfig` into a Drake ``Diagram``.
 The plant is the scenario's ``plant`` section (Drake's ``MultibodyPlantConfig``); the
-controllers run at the arm's 1 kHz loop.
+controllers run at ``controller.period`` (default 1 ms, the arm's 1 kHz loop).
 
 * Cartesian task (``task: cartesian``; thesis sections 6.1-6.2): the admittance filter, the
   Cartesian PD, the wrench estimator and the stop latch, as one compiled kernel

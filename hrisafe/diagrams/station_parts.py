@@ -21,7 +21,6 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.config import ScenarioConfig
-from hrisafe.defaults import TIME_STEP
 from hrisafe.diagrams.faults import fault_tick, lost_signal
 from hrisafe.diagrams.human import Human
 from hrisafe.diagrams.placement import DEFAULT_APPROACH
@@ -199,7 +198,7 @@ def measured_state(builder: DiagramBuilder, station: Station) -> OutputPort:
         sensing=cfg.sensing,
         sensor=encoder_sensor(cfg.sensing),
         seed=cfg.seed,
-        time_step=TIME_STEP,
+        time_step=cfg.controller.period,
     )
 
 
@@ -222,14 +221,14 @@ def measured_torque(
         sensing=cfg.sensing,
         sensor=torque_sensor(cfg.sensing),
         seed=cfg.seed,
-        time_step=TIME_STEP,
+        time_step=cfg.controller.period,
     )
     joint = cfg.faults.lost_joint
     if joint is None:
         return measured
-    start = fault_tick(cfg.faults.start_time, TIME_STEP)
+    start = fault_tick(cfg.faults.start_time, cfg.controller.period)
     lost = builder.AddNamedSystem(
-        "lost_torque_signal", lost_signal(NUM_JOINTS, joint - 1, start, TIME_STEP)
+        "lost_torque_signal", lost_signal(NUM_JOINTS, joint - 1, start, cfg.controller.period)
     )
     builder.Connect(measured, lost.get_input_port())
     return lost.get_output_port()
@@ -275,6 +274,7 @@ def make_estimator(cfg: ScenarioConfig, initial_state: np.ndarray, initial_torqu
     """The estimator of ``cfg``, its sample hold starting from the initial (state, torque)."""
     return ExternalWrenchEstimator(
         actuator=cfg.actuator,
+        time_step=cfg.controller.period,
         initial_state=initial_state,
         initial_torque=initial_torque,
         **estimator_settings(cfg),

@@ -289,6 +289,7 @@ def design_loop(design, disturbance: float | None = None) -> rm.LoopParams:
         human_mass=region.effective_mass,
         stop_threshold=design.stop_threshold if design.rely_on_stop else None,
         force_capacity=design.force_capacity,
+        dt=design.period,
     )
 
 

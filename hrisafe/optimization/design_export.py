@@ -114,6 +114,8 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
         + ("" if folder.design.get("verified") else " (not verified in Drake: --no-verify)"),
         f"request: {d['region']} ({d['table']}), force limit {fmt(d['force_limit_N'], 'N')}, "
         f"speed {fmt(d['speed_m_s'], 'm/s')}",
+        f"update rate {fmt(1.0 / d['period_s'], 'Hz')} (period {fmt(d['period_s'], 's')}): the "
+        "rate the gains were designed and verified at; run the controller at it.",
         "axes x, y, z (base frame): the design's M [kg], K [N/m] and zeta = D / (2 sqrt(K M))",
         f"[-] (D = {fmt(d['damping_N_s_per_m'][1], 'N s/m')}); rx, ry, rz are not admittance",
         "axes in this design (the orientation is held by the Cartesian PD): not selected,",

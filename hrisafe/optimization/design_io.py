@@ -154,6 +154,7 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
         "force_limits_N": limits,
         "force_limit_given": design.spec.force_limit is not None,
         "stop_threshold_N": design.stop_threshold,
+        "period_s": design.period,
         "rely_on_stop": design.rely_on_stop,
         "disturbance_N": design.disturbance,
         "path_length_m": design_path_length(design),

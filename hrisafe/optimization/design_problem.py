@@ -291,6 +291,7 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         human_mass=m_h,
         disturbance=abs(spec.disturbance),
         speed=spec.speed,
+        dt=spec.period,
         **(spec.loop_overrides or {}),
     )
     bounds = spec.box_bounds()

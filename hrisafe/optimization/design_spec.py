@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import dataclasses as dc
 
-from hrisafe.config import PushConfig, ScenarioConfig
-from hrisafe.defaults import ADMITTANCE_LAWS, FORCE_LIMIT, SPEED, VIRTUAL_MASS
+from hrisafe.config import MAX_CONTROL_PERIOD, PushConfig, ScenarioConfig
+from hrisafe.defaults import ADMITTANCE_LAWS, CONTROL_PERIOD, FORCE_LIMIT, SPEED, VIRTUAL_MASS
 from hrisafe.diagrams.placement import approach_direction
 from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
 from hrisafe.models.body_regions import load_region
@@ -48,6 +48,8 @@ class DesignSpec:
         speed: task speed [m/s] (start value if ``optimise_speed``).
         law: ``thesis`` or ``tracking``.
         mass: virtual mass M [kg] (start value if ``optimise_mass``).
+        period: the controller's update period [s] (``controller.period``) the filter, the
+            reduced loop, the stability bound and the certificates run at.
         optimise_mass, optimise_speed: make M / v decision variables (the objective then adds
             ``time_weight * L / v`` [m], ``time_weight`` in m/s: 1e-4 trades 1 mm for 10 s).
         rely_on_stop: trust the stop (True) or bound the force as if it failed (False).
@@ -81,6 +83,7 @@ class DesignSpec:
     speed: float = SPEED  # [m/s] (the thesis, section 6.2)
     law: str = "thesis"
     mass: float = VIRTUAL_MASS  # [kg] (the thesis, Table 7)
+    period: float = CONTROL_PERIOD  # [s] (the Gen3's 1 kHz loop, thesis section 5.1)
     optimise_mass: bool = False
     optimise_speed: bool = False
     rely_on_stop: bool = True
@@ -115,6 +118,9 @@ class DesignSpec:
         )
         require_positive("speed", self.speed)
         require_positive("mass", self.mass)
+        require_in_range(
+            "period [s]", self.period, lower=0.0, upper=MAX_CONTROL_PERIOD, lower_inclusive=False
+        )
         require_positive("disturbance magnitude", abs(self.disturbance), allow_zero=True)
         zmin, zmax = self.zeta_bounds
         require_positive("zeta_bounds[0]", zmin)
@@ -214,10 +220,16 @@ class GainDesign:
     force_capacity: list[float] | None = None  # [N] largest PD force along +s, -s (None: any)
     robustness: dict | None = None
 
+    @property
+    def period(self) -> float:
+        """The controller's update period the design is for [s]."""
+        return self.spec.period
+
     def to_config_dict(self) -> dict:
         """The scenario keys this design sets, as a nested mapping (a partial scenario).
 
-        ``admittance`` (M, B, K, law), ``trajectory.speed`` (the design holds for this speed),
+        ``controller.period`` [s], ``admittance`` (M, B, K, law), ``trajectory.speed`` (the
+        design holds for this speed),
         ``human.region`` / ``human.table`` and ``safety``: the stop threshold the design
         assumes with the force limit the request named (``safety.force_limit``; without one
         each scenario's body-region limit applies), or a disabled stop when ``rely_on_stop``
@@ -236,6 +248,7 @@ class GainDesign:
         elif not self.rely_on_stop:
             safety = {"stop": False}
         out: dict = {
+            "controller": {"period": float(self.period)},
             "admittance": {
                 "mass": [float(v) for v in self.mass],
                 "damping": [float(v) for v in self.damping],
@@ -252,12 +265,14 @@ class GainDesign:
     def apply_to(self, cfg: ScenarioConfig) -> ScenarioConfig:
         """``cfg`` run with this design, as the verification runs it (a new, validated config).
 
-        Sets the admittance gains and law, the task speed, the body region and the stop (see
+        Sets the controller's period, the admittance gains and law, the task speed, the body
+        region and the stop (see
         :meth:`to_config_dict`), and the disturbance push :meth:`disturbance_push`.
         """
         keys = self.to_config_dict()
         out = dc.replace(
             cfg,
+            controller=dc.replace(cfg.controller, **keys["controller"]),
             admittance=dc.replace(cfg.admittance, **keys["admittance"]),
             trajectory=dc.replace(cfg.trajectory, **keys["trajectory"]),
             human=dc.replace(cfg.human, **keys["human"]),

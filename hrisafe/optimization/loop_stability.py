@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from hrisafe.defaults import KP_POSITION, TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD, KP_POSITION
 from hrisafe.errors import require_in_range, require_positive
 from hrisafe.models.gen3 import ActuatorModel
 from hrisafe.optimization.arm_axis import arm_axis
@@ -68,10 +68,10 @@ class AxisLoop:
     kd: float = KD_POSITION  # [N s/m]
     model_arm_mass: float | None = None  # [kg] the observer's Lambda
     model_arm_damping: float | None = None  # [N s/m] the observer's b
-    estimator_alpha: float = 1.0 - math.exp(-ESTIMATOR_GAIN * TIME_STEP)  # [-] per tick
+    estimator_alpha: float = 1.0 - math.exp(-ESTIMATOR_GAIN * CONTROL_PERIOD)  # [-] per tick
     lowpass_alpha: float = 0.0  # [-] per tick, 1 - exp(-2 pi f_c dt); 0: no low-pass
     latency: int = 0  # [samples] of measurement delay beyond the loop's own one
-    dt: float = TIME_STEP  # [s]
+    dt: float = CONTROL_PERIOD  # [s]
 
 
 @dc.dataclass(frozen=True)
@@ -244,9 +244,9 @@ class LoopBands:
     human_masses: tuple[float | None, ...] = (None,)
     kp: float = KP_POSITION
     kd: float = KD_POSITION
-    estimator_alpha: float = 1.0 - math.exp(-ESTIMATOR_GAIN * TIME_STEP)
+    estimator_alpha: float = 1.0 - math.exp(-ESTIMATOR_GAIN * CONTROL_PERIOD)
     lowpass_alpha: float = 0.0
-    dt: float = TIME_STEP
+    dt: float = CONTROL_PERIOD
 
     def loops(self, mass: float, damping: float) -> list[AxisLoop]:
         """One :class:`AxisLoop` per corner at K = 0, k = 0 (the affine parts carry K and k)."""

@@ -33,11 +33,11 @@ import numpy as np
 
 from hrisafe.defaults import (
     ADMITTANCE_LAWS,
+    CONTROL_PERIOD,
     FORCE_LIMIT,
     KD_POSITION_FACTOR,
     KP_POSITION,
     SPEED,
-    TIME_STEP,
     VIRTUAL_MASS,
 )
 from hrisafe.errors import (
@@ -133,7 +133,7 @@ class LoopParams:
     stop_threshold: float | None = FORCE_LIMIT  # [N] None: no stop
     stop_mode: str = "hold"
     estimator_gain: float = ESTIMATOR_GAIN  # [1/s]
-    dt: float = TIME_STEP  # [s]
+    dt: float = CONTROL_PERIOD  # [s]
     #: Largest PD force [N] the actuators deliver along +s and -s (force_capacity.py); None:
     #: unlimited. Beyond it the PD force is held there, as the arm's direction-preserving
     #: torque saturation holds the flange force.

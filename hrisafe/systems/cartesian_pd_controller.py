@@ -36,11 +36,11 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 from scipy.linalg.lapack import dposv
 
 from hrisafe.defaults import (
+    CONTROL_PERIOD,
     KD_ORIENTATION_FACTOR,
     KD_POSITION_FACTOR,
     KP_ORIENTATION,
     KP_POSITION,
-    TIME_STEP,
 )
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, NUM_JOINTS
@@ -229,7 +229,9 @@ class CartesianPdController(LeafSystem):
         torque_limits: symmetric saturation per joint [N m]; default ``EFFORT_LIMITS``.
     """
 
-    def __init__(self, actuator=None, *, time_step: float = TIME_STEP, initial_state=None, **gains):
+    def __init__(
+        self, actuator=None, *, time_step: float = CONTROL_PERIOD, initial_state=None, **gains
+    ):
         super().__init__()
         require_positive("time_step", time_step)
         gains = PdGains.resolve(**gains)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import Context, LeafSystem
 
-from hrisafe.defaults import FORCE_LIMIT, TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD, FORCE_LIMIT
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive
 from hrisafe.models.contact_classification import (
     BOOK_SIZE,
@@ -112,7 +112,7 @@ class ContactSafetyMonitor(LeafSystem):
         stop_threshold: float = FORCE_LIMIT,
         region=None,
         contact_threshold: float = 2.0,
-        time_step: float = TIME_STEP,
+        time_step: float = CONTROL_PERIOD,
         window: float = 0.5,
         spread: float = 5.0,
         limit_kind: str = "auto",

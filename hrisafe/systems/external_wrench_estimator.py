@@ -38,7 +38,7 @@ from pydrake.systems.primitives import (
 )
 from scipy.linalg.lapack import dposv
 
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ParameterError, require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems.robot_sample import SAMPLE, fill_robot_sample, initial_robot_state
@@ -198,7 +198,7 @@ class ExternalWrenchEstimator(Diagram):
         actuator: ActuatorModel | None = None,
         *,
         gain: float = 200.0,
-        time_step: float = TIME_STEP,
+        time_step: float = CONTROL_PERIOD,
         cutoff_hz: float = 0.0,
         deadband: float = 0.0,
         initial_state=None,

@@ -33,7 +33,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import UnknownNameError, require_positive, require_vector
 
 PROFILES = ("none", "impulse", "constant", "hold_release")
@@ -43,7 +43,7 @@ _ONE_SHOT_PERIOD = 1.0e9
 
 
 def push_force(
-    profile: str, force, start: float, duration: float, t: float, time_step: float = TIME_STEP
+    profile: str, force, start: float, duration: float, t: float, time_step: float = CONTROL_PERIOD
 ) -> np.ndarray:
     """The profile's force at time ``t`` [s], as :class:`HumanPush` applies it (held samples).
 
@@ -100,7 +100,7 @@ class HumanPush(LeafSystem):
         duration: float,
         body_index: BodyIndex,
         p_BoBq_B=(0.0, 0.0, 0.0),
-        time_step: float = TIME_STEP,
+        time_step: float = CONTROL_PERIOD,
     ):
         """Build the source.
 

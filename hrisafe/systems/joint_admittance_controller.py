@@ -30,7 +30,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import Context, LeafSystem
 
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ParameterError, require_in_range, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS
 
@@ -95,7 +95,7 @@ class JointAdmittanceController(LeafSystem):
         softening_torque: float = 3.0,
         recovery_rate: float = 20.0,
         softening_rate: float = math.inf,
-        time_step: float = TIME_STEP,
+        time_step: float = CONTROL_PERIOD,
     ):
         super().__init__()
         if isinstance(joint, bool) or not isinstance(joint, int | np.integer):

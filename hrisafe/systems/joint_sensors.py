@@ -16,6 +16,7 @@ of that sample together).
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import require_in_range, require_positive, require_vector
 
 #: Ticks of random draws made at once [-].
@@ -90,7 +91,7 @@ class SampledSignalSensor(LeafSystem):
         resolution=0.0,
         drop_rate: float = 0.0,
         seed: int = 0,
-        time_step: float = 1e-3,
+        time_step: float = CONTROL_PERIOD,
     ):
         super().__init__()
         self._size = int(size)

@@ -26,7 +26,7 @@ from pydrake.symbolic import max as symbolic_max
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import SymbolicVectorSystem
 
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import require_positive, require_vector
 from hrisafe.models.gen3 import EFFORT_LIMITS, NUM_JOINTS, ActuatorModel, make_gen3_plant
 from hrisafe.systems.cartesian_pd_controller import DLS_DAMPING
@@ -36,7 +36,7 @@ from hrisafe.systems.cartesian_pd_controller import DLS_DAMPING
 YIELD_LIMIT = 0.25
 
 
-def residual_latch(threshold, time_step: float = TIME_STEP) -> SymbolicVectorSystem:
+def residual_latch(threshold, time_step: float = CONTROL_PERIOD) -> SymbolicVectorSystem:
     """The per-joint residual stop as a C++ system (module docstring). Input: r (7) [N m];
     output: stop (1), 0/1, from discrete state."""
     limits = require_positive(
@@ -93,7 +93,7 @@ class NullSpaceYield(LeafSystem):
         gain: float,
         deadband: float,
         actuator: ActuatorModel | None = None,
-        time_step: float = TIME_STEP,
+        time_step: float = CONTROL_PERIOD,
     ):
         super().__init__()
         self.gain = float(require_positive("reaction.yield_gain", gain, allow_zero=True))

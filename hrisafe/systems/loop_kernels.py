@@ -33,7 +33,7 @@ from pydrake.systems.primitives import (
 )
 
 from hrisafe.codegen import CompiledKernel, compile_kernel
-from hrisafe.defaults import ESTIMATE_FAULTS, TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD, ESTIMATE_FAULTS
 from hrisafe.errors import (
     ParameterError,
     require_choice,
@@ -244,7 +244,7 @@ class CartesianLoop(Diagram):
         admittance_start=None,
         stop_threshold: float = np.inf,
         stop_from_latch: bool = False,
-        time_step: float = TIME_STEP,
+        time_step: float = CONTROL_PERIOD,
         initial_state=None,
         params_input: bool = False,
         estimate_fault: str = "none",

@@ -32,7 +32,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
 
@@ -186,7 +186,7 @@ class RobotSampler(LeafSystem):
             HOME_Q at rest.
     """
 
-    def __init__(self, actuator=None, *, time_step: float = TIME_STEP, initial_state=None):
+    def __init__(self, actuator=None, *, time_step: float = CONTROL_PERIOD, initial_state=None):
         super().__init__()
         require_positive("time_step", time_step)
         self._plant, self._frame_E = robot_only_plant(actuator)

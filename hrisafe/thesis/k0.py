@@ -3,7 +3,7 @@ reference stays where the push left it, J / B away."""
 
 from __future__ import annotations
 
-from hrisafe.defaults import KP_POSITION, TIME_STEP, VIRTUAL_MASS
+from hrisafe.defaults import CONTROL_PERIOD, KP_POSITION, VIRTUAL_MASS
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis.prose import mm, templates
 from hrisafe.thesis.release import ReleaseExperiment, ReleaseParts, analyse_release, release_class
@@ -49,7 +49,7 @@ def families(plan: Plan) -> list[Family]:
     return EXPERIMENT.families(plan)
 
 
-def impulse(hold: float = HOLD, force: float = PUSH_FORCE, dt: float = TIME_STEP) -> float:
+def impulse(hold: float = HOLD, force: float = PUSH_FORCE, dt: float = CONTROL_PERIOD) -> float:
     """Impulse [N s] of the hold_release push as HumanPush applies it (whole 1 ms samples)."""
     return force * max(1, round(hold / dt)) * dt
 

@@ -41,6 +41,7 @@ def test_ros2_admittance_file(optimize_folder, capsys):
     assert f"design '{optimize_folder.name}': verdict {record['assessment']['verdict']}" in head
     assert fmt(record["stop_threshold_N"], "N") in head and "safety stop" in head
     assert f"admittance law '{record['law']}'" in head
+    assert record["period_s"] == 1e-3 and "update rate 1000 Hz (period 0.001 s)" in head
 
 
 def test_plain_design_as_yaml_and_json(optimize_folder, capsys, tmp_path):

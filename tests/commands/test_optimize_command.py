@@ -74,6 +74,7 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
     assert cfg.safety.stop
     assert cfg.safety.stop_threshold == pytest.approx(record["stop_threshold_N"])
+    assert cfg.controller.period == record["period_s"] == 1e-3  # the period it was designed at
     # No --force-limit: the region's own limits apply (Table 1 row 1.4: 35 N for both kinds).
     assert cfg.safety.force_limit is None and record["force_limit_N"] == 35.0
     assert cfg.trajectory.speed == pytest.approx(0.03)

@@ -15,7 +15,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import VectorLogSink
 
 from hrisafe import codegen
-from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.config import load_scenario
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.diagrams.faults import fault_tick
 from hrisafe.diagrams.station import build_station
 from hrisafe.errors import ParameterError
@@ -140,7 +141,7 @@ def test_a_lost_joint_reads_zero_and_its_residual_takes_the_whole_torque(intact,
         # rounding), so the joint's unfiltered residual is the torque its sensor missed: the
         # filter r_k = (1 - alpha) r_(k-1) + alpha tau, tau the applied torque the held pair
         # carries (logged two samples back: the log shows the state before each tick).
-        alpha = 1.0 - np.exp(-200.0 * TIME_STEP)  # estimator.gain 200 [1/s]
+        alpha = 1.0 - np.exp(-200.0 * CONTROL_PERIOD)  # estimator.gain 200 [1/s]
         k = np.flatnonzero((t > start + 0.01) & (t < 0.38))
         r = logs["estimated_joint_torque"]
         missed = (r[k, j] - (1.0 - alpha) * r[k - 1, j]) / alpha
@@ -157,10 +158,10 @@ def test_missed_cycles_hold_the_torque_over_the_burst(intact, start):
         mode: _run(mode, f"faults.missed_cycles={count}", f"faults.start_time={start}")
         for mode in PATHS
     }
-    k0 = fault_tick(start, TIME_STEP)
+    k0 = fault_tick(start, CONTROL_PERIOD)
     for mode, logs in runs.items():
         t, tau = logs["time"], logs["joint_torque"]
-        assert np.allclose(np.diff(t), TIME_STEP)  # one log sample per tick
+        assert np.allclose(np.diff(t), CONTROL_PERIOD)  # one log sample per tick
         k = int(np.argmax(t >= start - 1e-9))
         assert k == k0
         # the command received before the burst (from tick 0: the one the loop starts with)

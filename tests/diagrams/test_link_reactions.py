@@ -6,7 +6,7 @@ import pytest
 from hrisafe import codegen
 from hrisafe.analysis.link_reactions import compare_reactions
 from hrisafe.config import load_scenario
-from hrisafe.defaults import TIME_STEP
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.diagrams.simulate import run_scenario, simulate_station, summarize
 from hrisafe.diagrams.station import build_station
 
@@ -34,7 +34,7 @@ def test_the_residual_stop_latches_when_a_joint_passes_its_threshold():
     stop = r.summary["stop_time_s"]
     # The latch reads the residual of the tick it updates on; a log sample shows the value
     # just before the updates at its time: within one log period and one tick.
-    assert crossing - TIME_STEP <= stop <= crossing + cfg.log_period + TIME_STEP
+    assert crossing - CONTROL_PERIOD <= stop <= crossing + cfg.log_period + CONTROL_PERIOD
     assert np.array_equal(log["link_stop"], log["stop"])  # the tool stop is off: this one
     # Held after the stop: the flange does not move on.
     i = int(np.searchsorted(log["time"], stop + 0.2))

@@ -9,9 +9,12 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from hrisafe import codegen
-from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.config import load_scenario
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.diagrams.station import build_station
 from hrisafe.models.perception import ScheduledGains
+from hrisafe.optimization.arm_axis import arm_axis
+from hrisafe.optimization.closed_forms import ramp_lag
 from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 from hrisafe.systems.loop_kernels import CartesianLoop
@@ -61,9 +64,48 @@ def test_kernel_and_python_paths_give_the_same_run(name, seconds):
     if name == "clamping":
         assert np.linalg.norm(kernel["body_force"], axis=0).max() > 1.0  # the contact happened
     # Every system updates on the plant's ticks: one simulator step per 1 ms tick.
-    ticks = round(seconds / TIME_STEP)
+    ticks = round(seconds / CONTROL_PERIOD)
     assert python_sim.get_num_steps_taken() == ticks
     assert kernel_sim.get_num_steps_taken() == ticks
+
+
+def _wobble(x: np.ndarray) -> float:
+    """Peak-to-peak of ``x`` about its straight-line fit."""
+    n = np.arange(x.size)
+    return float(np.ptp(x - np.polyval(np.polyfit(n, x, 1), n)))
+
+
+@needs_compiler
+@pytest.mark.parametrize(
+    ("name", "seconds", "period"),
+    [("move_to_position", 4.0, 0.002), ("clamping", 5.0, 0.002), ("clamping", 5.0, 0.004)],
+)
+def test_both_paths_agree_and_stay_stable_at_a_longer_period(name, seconds, period):
+    """``controller.period`` 2 or 4 ms: every controller updates at it (the plant keeps its
+    1 ms step), the two paths give the same run, and it stays stable: the tool lags the line by
+    the closed form and, clamped, the body force rises with a decaying wobble at most."""
+    overrides = [f"controller.period={period}"]
+    runs = [_run(name, seconds, mode, overrides) for mode in ("off", "on")]
+    _assert_same_logs(runs[0][2], runs[1][2])
+    for station, sim, logs in runs:
+        controller = station.systems["controller"]
+        assert controller.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == period
+        assert sim.get_num_steps_taken() == round(seconds / CONTROL_PERIOD)  # the plant's 1 ms
+        assert not np.isnan(logs["actual_position"]).any()
+        lag = np.linalg.norm(logs["actual_position"] - logs["desired_position"], axis=0)
+        if name == "move_to_position":  # the thesis law's ramp lag, closed form
+            cfg = station.config
+            B, K = cfg.admittance.damping[1], cfg.admittance.stiffness[1]
+            expected = ramp_lag(B, cfg.trajectory.speed, K, "thesis", 1800.0, arm_axis().damping)
+            assert lag[-1] == pytest.approx(expected, rel=0.02)  # [m] mid-line at 4 s
+            assert lag.max() < 1.1 * expected  # the start's transient included
+        else:
+            force = np.linalg.norm(logs["body_force"], axis=0)
+            assert 1.0 < force.max() < 100.0  # [N] the contact happened and stayed bounded
+            # The tool keeps pressing at 3 cm/s: about the force's linear rise, the contact's
+            # onset leaves a wobble that decays (or none), where an unstable loop's grows.
+            late, early = _wobble(force[-100:]), _wobble(force[-200:-100])  # [N]
+            assert late < max(early, 0.01)
 
 
 @needs_compiler
@@ -194,7 +236,7 @@ def test_python_path_runs_the_scheduled_gains(python_schedule):
     first = t[np.argmax(logs["gain_set"][0] == chest)]
     assert np.all(threshold[t < first] > 100.0) and np.all(stop[t < first] == 0.0)
     stopped = t[np.argmax(stop > 0.5)]
-    assert first <= stopped <= first + 2 * TIME_STEP + 1e-9  # the latch's tick after the set's
+    assert first <= stopped <= first + 2 * CONTROL_PERIOD + 1e-9  # the latch's tick after the set's
 
 
 def test_online_monitor_stops_at_the_scheduled_threshold():
@@ -219,6 +261,6 @@ def test_online_monitor_stops_at_the_scheduled_threshold():
         first = t[np.argmax(logs["gain_set"][0] == forearm)]
         assert 0.1 < first < 0.4  # [s] the camera's latency and votes
         stopped = t[np.argmax(logs["stop"][0] > 0.5)]
-        assert first <= stopped <= first + 2 * TIME_STEP + 1e-9
+        assert first <= stopped <= first + 2 * CONTROL_PERIOD + 1e-9
     if len(runs) == 2:
         _assert_same_logs(runs[0][2], runs[1][2])

@@ -11,7 +11,8 @@ by n samples, so the clamping peak grows by dF/dt n dt.
 import numpy as np
 import pytest
 
-from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.config import load_scenario
+from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.diagrams.station import build_station
 from hrisafe.errors import ParameterError
@@ -88,7 +89,7 @@ def test_torque_noise_variance_and_bias_match_the_first_order_filter():
     )
     tau_hat = run.log["estimated_joint_torque"][run.log["time"] > 0.2]
     cfg = run.config
-    alpha = 1.0 - np.exp(-cfg.estimator.gain * TIME_STEP)
+    alpha = 1.0 - np.exp(-cfg.estimator.gain * CONTROL_PERIOD)
     variance = alpha * sigma**2 / (2.0 - alpha)  # stationary variance of r = (1-a) r + a n
     residual = tau_hat + bias  # the estimate sees -(b + n) through the filter
     measured = np.mean(residual**2, axis=0)
@@ -130,7 +131,7 @@ def test_latency_grows_the_clamping_overshoot_by_dfdt_n_dt():
     # The stop trips on a 1 ms tick, so the peak moves in steps of rate * dt: one tick of slack
     # (measured: +0.112 N against 3 x 0.045 N).
     assert rate > 20.0
-    assert abs(growth - rate * n * TIME_STEP) <= rate * TIME_STEP
+    assert abs(growth - rate * n * CONTROL_PERIOD) <= rate * CONTROL_PERIOD
 
 
 def test_ideal_world_adds_no_system():
