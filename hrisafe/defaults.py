@@ -33,6 +33,10 @@ STIFFNESS = 150.0
 #: ("stop the movement of the arm whenever the force sensor perceives a force greater than
 #: 35 N").
 FORCE_LIMIT = 35.0
+#: How far the safe hold backs away from the person after a stop [m]. ASSUMPTION (not the
+#: thesis's, whose arm held its pose): 1 cm, more than a clamped region is compressed at its
+#: limit (35 N at the thesis's 10 N/mm neck: 3.5 mm), so the tool leaves the skin.
+RETRACT_DISTANCE = 0.01
 #: The admittance laws: "thesis" (damping on the admittance velocity, the code of the thesis,
 #: section 5.4.5) and "tracking" (damping on the velocity error, the thesis, eq. 6.1).
 ADMITTANCE_LAWS = ("thesis", "tracking")

@@ -23,6 +23,7 @@ from hrisafe.defaults import (
     FORCE_LIMIT,
     KP_ORIENTATION,
     KP_POSITION,
+    RETRACT_DISTANCE,
     SPEED,
     STIFFNESS,
     THESIS_P_DESIRED,
@@ -58,6 +59,9 @@ MAX_TOOL_SPEED = 0.5
 MAX_DURATION = 120.0
 #: Largest discrete plant step accepted [s]: ten arm-loop periods.
 MAX_PLANT_TIME_STEP = 10 * TIME_STEP
+#: Longest retraction after a stop [m]. ASSUMPTION: 5 cm, several times the few millimetres a
+#: clamped region is compressed at its limit, short enough not to reach into something else.
+MAX_RETRACT_DISTANCE = 0.05
 
 PUSH_PROFILES = ("none", "impulse", "constant", "hold_release")
 HUMAN_MODES = ("none", "collision", "clamping")
@@ -142,6 +146,10 @@ class CartesianPdConfig:
     kd_position: float | None = None  # [N s/m]; None: 1.6 sqrt(kp_position), eq. 5.9
     kd_orientation: float | None = None  # [N m s/rad]; None: 0.4 sqrt(kp_orientation), eq. 5.10
     nullspace: bool = True  # null-space posture/damping term for the redundant joint
+    # [N] bound on the PD's translational force |Kp e_p + Kd e_p_dot|, scaled down (direction
+    # kept) before J^T: bounds what the arm can press a person with whatever the wrench
+    # estimate says, in the safe hold too. None: no cap (the built-in scenarios).
+    force_cap: float | None = None
 
     def validate(self, key: str = "cartesian_pd") -> None:
         require_positive(f"{key}.kp_position", self.kp_position)
@@ -149,6 +157,8 @@ class CartesianPdConfig:
         for name in ("kd_position", "kd_orientation"):
             if getattr(self, name) is not None:
                 require_positive(f"{key}.{name}", getattr(self, name), allow_zero=True)
+        if self.force_cap is not None:
+            require_positive(f"{key}.force_cap [N]", self.force_cap)
 
 
 @dc.dataclass
@@ -267,11 +277,21 @@ class SafetyConfig:
     stop_threshold: float = FORCE_LIMIT  # [N] |F_hat| that latches the stop (thesis section 6.2.2)
     force_limit: float | None = None  # [N] limit the stop protects; None: the region's limit
     stop: bool = True  # latch a stop when the estimated contact force passes stop_threshold
+    # [m] after a stop, the hold backs the tool away from the person by this much along the
+    # estimated contact force of the stop tick (over 0.2 s), so a clamped person is freed;
+    # 0: hold the pose the stop latched (the person stays pressed).
+    retract_distance: float = RETRACT_DISTANCE
 
     def validate(self, key: str = "safety") -> None:
         require_positive(f"{key}.stop_threshold", self.stop_threshold)
         if self.force_limit is not None:
             require_positive(f"{key}.force_limit", self.force_limit)
+        require_in_range(
+            f"{key}.retract_distance [m]",
+            self.retract_distance,
+            lower=0.0,
+            upper=MAX_RETRACT_DISTANCE,
+        )
 
 
 @dc.dataclass

@@ -111,6 +111,7 @@ class _CartesianLoop:
         external_force, external_joint_torque: the estimator's outputs.
         admittance_position: the admittance filter's p [m].
         latch: the stop latch's output (0/1).
+        commanded_force: the PD's translational force after the cap [N].
         systems: handles for :attr:`Station.systems`.
     """
 
@@ -122,6 +123,7 @@ class _CartesianLoop:
     external_joint_torque: OutputPort
     admittance_position: OutputPort
     latch: OutputPort
+    commanded_force: OutputPort
     systems: dict
 
 
@@ -168,6 +170,8 @@ def _pd_gains(cfg: ScenarioConfig, q_posture: np.ndarray) -> dict:
         kd_orientation=pd_cfg.kd_orientation,
         nullspace=pd_cfg.nullspace,
         q_posture=q_posture,
+        force_cap=pd_cfg.force_cap,
+        retract_distance=cfg.safety.retract_distance,
     )
 
 
@@ -201,6 +205,7 @@ def _add_python_loop(
     builder.Connect(measured, estimator.GetInputPort("joint_torque"))
     force_hat = estimator.GetOutputPort("external_force")
     builder.Connect(force_hat, admittance.force)
+    builder.Connect(force_hat, pd.get_contact_force_input_port())  # the hold's retraction
     latch = _python_latch(builder, force_hat, cfg.safety.stop_threshold, inputs.scheduled)
     stop = pd.GetInputPort("stop")
     if inputs.obey_latch:
@@ -214,6 +219,7 @@ def _add_python_loop(
         external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
         admittance_position=admittance.position,
         latch=latch.get_output_port(),
+        commanded_force=pd.get_commanded_force_output_port(),
         systems={
             "admittance": admittance.system,
             "controller": pd,
@@ -323,6 +329,7 @@ def _add_loop_kernel(
         external_joint_torque=loop.GetOutputPort("external_joint_torque"),
         admittance_position=adm.get_output_port(0),
         latch=loop.GetOutputPort("stop"),
+        commanded_force=loop.GetOutputPort("commanded_force"),
         systems={"admittance": loop, "controller": loop, "estimator": loop, "monitor": loop},
     )
 
@@ -434,4 +441,5 @@ def wire_cartesian(
     log_signal(builder, station, "estimated_force", force_hat)
     log_signal(builder, station, "estimated_joint_torque", loop.external_joint_torque)
     log_signal(builder, station, "joint_torque", loop.joint_torque)
+    log_signal(builder, station, "commanded_force", loop.commanded_force)
     log_signal(builder, station, "stop", stop_port)

@@ -56,6 +56,10 @@ CHUNK = 0.25
 #: Runs of at least this simulated duration get a progress bar when ``progress`` is on [s].
 PROGRESS_MIN_DURATION = 3.0
 
+#: The body force a person counts as freed below, as a fraction of the force limit (issue 18:
+#: "the body force falls below 10 % of the limit within 1 s of the stop").
+FREED_FRACTION = 0.1
+
 #: The summary keys issue 3 guarantees (more may follow them).
 SUMMARY_KEYS = (
     "scenario",
@@ -290,6 +294,21 @@ def _body_force_summary(t: np.ndarray, body: np.ndarray) -> dict:
     }
 
 
+def _freed_time(
+    t: np.ndarray, body: np.ndarray, stop_time: float | None, limit: float | None
+) -> float | None:
+    """Time from the stop until the body force falls below ``FREED_FRACTION`` of the limit and
+    stays there to the end of the log [s]; None without a stop or a limit, or when it does not
+    (a force that dips under the bound and comes back has not freed the person)."""
+    if stop_time is None or limit is None or not t.size:
+        return None
+    pressed = np.flatnonzero(metrics.norms(body) >= FREED_FRACTION * limit)
+    first = 0 if not pressed.size else int(pressed[-1]) + 1  # first sample of the last run below
+    if first >= t.size:
+        return None
+    return float(max(t[first], stop_time) - stop_time)
+
+
 def _oscillation_summary(t: np.ndarray, state: np.ndarray) -> dict:
     """The sustained-oscillation verdict on the joint speeds (``metrics.sustained_oscillation``)."""
     if t.size < 2:
@@ -384,6 +403,10 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "body_region_table": r.table if r is not None else None,
         "body_region_limit_N": region_limit,
         **body_summary,
+        # A stop the arm obeyed (safety.stop), not the latch logged with the stop disabled.
+        "freed_time_s": (
+            _freed_time(t, body, stop_time, limit) if region and cfg.safety.stop else None
+        ),
         "within_body_region_limit": _within(peak_body, region_limit, permitted) if region else None,
         **_oscillation_summary(t, state),
         "final_estimation_error_N": float(np.linalg.norm(estimated[-1] - contact[-1]))

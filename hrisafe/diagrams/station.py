@@ -54,6 +54,8 @@ its input holds just before the updates at t):
 ``contact_force``               3     ground-truth force on the tool, W [N]
 ``estimated_force``             3     estimator's force on the tool, W [N]
 ``joint_torque``                7     torque command [N m]
+``commanded_force``             3     Cartesian task: the PD's translational force after
+                                      ``cartesian_pd.force_cap``, W [N]
 ``robot_state``                 14    [q; v] [rad; rad/s]
 ``contact_joint_torque``        7     ground-truth joint torque of the contact [N m]
 ``estimated_joint_torque``      7     estimator's external joint torque [N m]

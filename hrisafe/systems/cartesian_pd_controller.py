@@ -47,10 +47,24 @@ samples the state the plant has just reached and the plant applies the result in
 would lag one more sample.) An initialization event samples the state once at
 ``Simulator.Initialize()``, so the first step applies the command for the initial state.
 
+Force cap: the translational part of the PD wrench, ``F_p = Kp_p e_p + Kd_p e_p_dot`` [N], is
+scaled to ``|F_p| <= force_cap`` (direction kept) before ``J^T``; the orientation part is not
+capped. It bounds the force the arm presses with whatever the wrench estimate says, and holds
+in the safe hold too. The ``commanded_force`` output is F_p after the cap (before the
+null-space correction and the torque saturation, which only reduce what reaches the flange).
+
 Safe hold: when ``stop`` > 0.5 is first seen, the controller latches the flange pose of that
-sample as its target, with zero desired velocity, and holds there whatever the inputs do later
-(the latch is discrete state; a new context, or ``Simulator.Initialize`` on a reset state,
-clears it).
+sample, with zero desired velocity, and holds there whatever the inputs do later (the latch is
+discrete state; a new context, or ``Simulator.Initialize`` on a reset state, clears it). With
+``retract_distance`` d > 0 it then backs away from the person: if the estimated contact force
+f (the ``contact_force`` input, read on the latch tick only) exceeds
+:data:`RETRACT_FORCE_FLOOR`, the hold target moves from the latched position p_0 to
+``p_0 + d f/|f|`` (f is the force the person exerts on the tool, so it points away from the
+person) along the smooth step ``p_d = p_0 + d f/|f| sigma(s)``, ``sigma = 3 s^2 - 2 s^3``,
+``s = min(1, k dt / RETRACT_TIME)`` after k ticks, with the matching feed-forward velocity
+``v_d = d f/|f| 6 s (1 - s) / RETRACT_TIME``: the target's velocity starts and ends at zero,
+so the command has no step beyond the latch's own. Below the floor (no contact, or an
+estimate that failed to zero) the hold is the latched pose.
 
 Stability (measured with ``python benchmarks/controller_loop.py --stability``: 1 ms SAP plant,
 the one-sample delay, thesis gains Kp 1800 / 200, Kd 67.9 / 5.66, 5 cm step, max |v| over the
@@ -102,6 +116,14 @@ from hrisafe.systems.robot_sample import (
 #: ASSUMPTION: small next to the smallest singular value of J_WE over the workspace (0.16 at
 #: HOME_Q), large enough to keep J J^T + lambda^2 I well conditioned at a singularity.
 DLS_DAMPING = 0.01
+#: Duration of the retraction's smooth step [s]. ASSUMPTION: 0.2 s, long beside the PD's own
+#: settling at the thesis's gains (1/(zeta omega) ~ 0.1 s) so it follows the target without
+#: overshoot, short beside the 1 s the person must be freed within (issue 18); for 1 cm the
+#: peak target speed is 1.5 d / RETRACT_TIME = 0.075 m/s.
+RETRACT_TIME = 0.2
+#: Estimated contact force [N] below which the hold does not retract (no direction to trust).
+#: ASSUMPTION: 1 N, above the estimate's noise in free motion and far below any stop threshold.
+RETRACT_FORCE_FLOOR = 1.0
 
 # Levi-Civita symbol eps[k, a, b].
 _EPS = np.zeros((3, 3, 3))
@@ -167,6 +189,8 @@ class PdGains:
     nullspace_damping: np.ndarray  # [N m s/rad]
     q_posture: np.ndarray  # [rad]
     torque_limits: np.ndarray  # [N m]
+    force_cap: float  # [N] bound on |F_p|; inf: no cap
+    retract_distance: float  # [m] the hold's retraction; 0: hold the latched pose
 
     @classmethod
     def resolve(
@@ -181,9 +205,11 @@ class PdGains:
         nullspace_damping=1.0,
         q_posture=None,
         torque_limits=None,
+        force_cap=None,
+        retract_distance=0.0,
     ) -> PdGains:
         """Check the gains; default Kd from eqs. 5.9-5.10, the posture HOME_Q, the limits
-        EFFORT_LIMITS."""
+        EFFORT_LIMITS, no force cap (None) and no retraction."""
         kp_p = _gain("kp_position", kp_position, 3)
         kp_o = _gain("kp_orientation", kp_orientation, 3)
         kd_p = (
@@ -209,11 +235,16 @@ class PdGains:
         limits = _gain(
             "torque_limits", EFFORT_LIMITS if torque_limits is None else torque_limits, 7
         )
-        return cls(kp_p, kd_p, kp_o, kd_o, bool(nullspace), k_ns, d_ns, q_post, limits)
+        cap = np.inf if force_cap is None else float(require_positive("force_cap", force_cap))
+        retract = float(require_positive("retract_distance", retract_distance, allow_zero=True))
+        return cls(
+            kp_p, kd_p, kp_o, kd_o, bool(nullspace), k_ns, d_ns, q_post, limits, cap, retract
+        )
 
-    def vector(self) -> np.ndarray:
+    def vector(self, time_step: float) -> np.ndarray:
         """Every gain in one vector: Kp_p, Kd_p, Kp_o, Kd_o, K_ns, D_ns, q_posture, limits,
-        nullspace (1/0) (the compiled loop's parameter order)."""
+        nullspace (1/0), force_cap [N], retract_distance [m], and the retraction's progress
+        per tick ``time_step / RETRACT_TIME`` (the compiled loop's parameter order)."""
         return np.concatenate(
             [
                 self.kp_position,
@@ -225,6 +256,8 @@ class PdGains:
                 self.q_posture,
                 self.torque_limits,
                 [1.0 if self.nullspace else 0.0],
+                [self.force_cap, self.retract_distance],
+                [float(require_positive("time_step", time_step)) / RETRACT_TIME],
             ]
         )
 
@@ -241,9 +274,11 @@ class CartesianPdController(LeafSystem):
         - desired_velocity
         - desired_orientation
         - stop
+        - contact_force
         output_ports:
         - joint_torque
         - robot_sample
+        - commanded_force
 
     Ports:
         robot_state (14): [q; v] of the arm [rad, rad/s].
@@ -251,9 +286,14 @@ class CartesianPdController(LeafSystem):
         desired_velocity (3): desired translational velocity of E in W [m/s].
         desired_orientation (4): desired R_WE as a quaternion [w, x, y, z] (normalized here).
         stop (1): > 0.5 latches the safe hold (module docstring).
+        contact_force (3): the estimated force the person exerts on the tool, in W [N]; read
+            on the tick the hold latches, and only with ``retract_distance`` > 0 (it may stay
+            unconnected otherwise).
         joint_torque (7): the torque command [N m], discrete state (one sample of delay).
         robot_sample (:data:`~hrisafe.systems.robot_sample.SAMPLE`.size): the robot sample bus
             of the last update.
+        commanded_force (3): the translational PD force F_p after the cap, in W [N], of the
+            last update (discrete state).
 
     Args:
         actuator: ``ActuatorModel`` of the simulated arm, or a robot-only plant; default
@@ -274,6 +314,9 @@ class CartesianPdController(LeafSystem):
         nullspace_damping: D_ns, scalar or per joint [N m s/rad]. ASSUMPTION: 1.
         q_posture: posture the null-space term pulls to [rad]; default ``HOME_Q``.
         torque_limits: symmetric saturation per joint [N m]; default ``EFFORT_LIMITS``.
+        force_cap: bound on the translational PD force |F_p| [N], > 0; default None (no cap).
+        retract_distance: how far the safe hold backs away along the estimated contact force
+            [m], >= 0; default 0 (hold the latched pose).
     """
 
     def __init__(self, actuator=None, *, time_step: float = TIME_STEP, initial_state=None, **gains):
@@ -290,6 +333,9 @@ class CartesianPdController(LeafSystem):
         self.nullspace = gains.nullspace
         self.torque_limits = limits.copy()
         self.time_step = float(time_step)
+        self.force_cap = gains.force_cap
+        self.retract_distance = gains.retract_distance
+        self._retract_step = self.time_step / RETRACT_TIME  # progress s per tick
 
         self._plant, self._frame_E = robot_only_plant(actuator)
         # The controller's own plant context. The architecture prefers a cache entry keyed on
@@ -324,6 +370,7 @@ class CartesianPdController(LeafSystem):
         self._kp_o_col = kp_o[:, None]
         self._Ft = np.zeros(13)
         self._F = self._Ft[0:6]
+        self._F_p = self._Ft[3:6]
         self._t0 = self._Ft[6:13]
         self._J = self._bus[SAMPLE.J_WE].reshape(6, 7)
         self._x = self._bus[0 : 2 * NUM_JOINTS]
@@ -351,12 +398,16 @@ class CartesianPdController(LeafSystem):
         self._velocity_in = self.DeclareVectorInputPort("desired_velocity", 3)
         self._orientation_in = self.DeclareVectorInputPort("desired_orientation", 4)
         self._stop_in = self.DeclareVectorInputPort("stop", 1)
+        self._contact_force_in = self.DeclareVectorInputPort("contact_force", 3)
         self._torque_index = self.DeclareDiscreteState(BasicVector(tau0))
         self._bus_index = self.DeclareDiscreteState(BasicVector(bus0))
-        # Hold latch: [latched 0/1, p_hold (3) [m], R_hold row-major (9)].
-        self._hold_index = self.DeclareDiscreteState(13)
+        # Hold latch: [latched 0/1, p_0 (3) [m], R_hold row-major (9), retraction d f/|f| (3)
+        # [m], progress s of the retraction (1)].
+        self._hold_index = self.DeclareDiscreteState(HOLD_SIZE)
+        self._force_index = self.DeclareDiscreteState(3)
         self._torque_out = self.DeclareStateOutputPort("joint_torque", self._torque_index)
         self._sample_out = self.DeclareStateOutputPort("robot_sample", self._bus_index)
+        self._force_out = self.DeclareStateOutputPort("commanded_force", self._force_index)
         self.DeclarePeriodicDiscreteUpdateEvent(self.time_step, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
 
@@ -376,8 +427,14 @@ class CartesianPdController(LeafSystem):
     def get_stop_input_port(self):
         return self._stop_in
 
+    def get_contact_force_input_port(self):
+        return self._contact_force_in
+
     def get_joint_torque_output_port(self):
         return self._torque_out
+
+    def get_commanded_force_output_port(self):
+        return self._force_out
 
     def get_robot_sample_output_port(self):
         return self._sample_out
@@ -387,9 +444,10 @@ class CartesianPdController(LeafSystem):
         return bool(context.get_discrete_state(self._hold_index).get_value()[0] > 0.5)
 
     def hold_pose(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
-        """The latched hold target (p_WE [m], R_WE 3x3); meaningful once :meth:`is_holding`."""
+        """The hold's final target (p_WE [m]: the latched position plus the retraction, R_WE
+        3x3: the latched orientation); meaningful once :meth:`is_holding`."""
         h = context.get_discrete_state(self._hold_index).get_value()
-        return h[1:4].copy(), h[4:13].reshape(3, 3).copy()
+        return h[1:4] + h[13:16], h[4:13].reshape(3, 3).copy()
 
     def _set_desired_orientation(self, R_d: np.ndarray) -> None:
         self._B_R[:] = self._kp_o_col * orientation_error_map(R_d)
@@ -411,13 +469,21 @@ class CartesianPdController(LeafSystem):
             hold[0] = 1.0
             hold[1:4] = self._p_WE
             hold[4:13] = self._R_WE
+            hold[13:17] = 0.0
+            if self.retract_distance > 0.0:
+                f = self._contact_force_in.Eval(context)
+                norm = float(np.sqrt(f @ f))
+                if norm > RETRACT_FORCE_FLOOR:
+                    hold[13:16] = (self.retract_distance / norm) * f
         if hold[0] > 0.5:
             key = tuple(hold[4:13].tolist())
             if key != self._rot_key:
                 self._set_desired_orientation(hold[4:13].reshape(3, 3))
                 self._rot_key = key
-            self._pd[:] = hold[1:4]
-            self._vd[:] = 0.0
+            s = hold[16]
+            self._pd[:] = hold[1:4] + (s * s * (3.0 - 2.0 * s)) * hold[13:16]
+            self._vd[:] = (6.0 * s * (1.0 - s) / RETRACT_TIME) * hold[13:16]
+            hold[16] = min(1.0, s + self._retract_step)
         else:
             quat = self._orientation_in.Eval(context)
             key = tuple(quat.tolist())
@@ -427,6 +493,11 @@ class CartesianPdController(LeafSystem):
             self._pd[:] = self._position_in.Eval(context)
             self._vd[:] = self._velocity_in.Eval(context)
         np.matmul(self._B, self._z, out=self._Ft)
+        F_p = self._F_p
+        norm2 = float(F_p @ F_p)
+        if norm2 > self.force_cap * self.force_cap:
+            F_p *= self.force_cap / np.sqrt(norm2)
+        discrete_state.set_value(self._force_index, F_p)
         F, J, tau = self._F, self._J, self._tau
         if self.nullspace:
             JJt = self._JJt
@@ -446,6 +517,8 @@ class CartesianPdController(LeafSystem):
 
 
 _Z0 = 7  # offset of the bus in the controller's work buffer [1, p_d, v_d, bus]
+#: Size of the hold latch's state [latched, p_0 (3), R row-major (9), retraction (3), s].
+HOLD_SIZE = 17
 
 
 def _scale_into_limits(tau: np.ndarray, tau_g: np.ndarray, limits: np.ndarray, room) -> None:

@@ -62,11 +62,21 @@ class Layout:
 
 
 #: The PD part's inputs: measured [q; v] [rad, rad/s], desired p_WE [m] and translational
-#: velocity [m/s], desired orientation quaternion wxyz, stop (> 0.5 latches the hold).
-PD_INPUT = Layout(("x", 2 * _N), ("p_d", 3), ("v_d", 3), ("quat", 4), ("stop", 1))
+#: velocity [m/s], desired orientation quaternion wxyz, stop (> 0.5 latches the hold), the
+#: estimated contact force [N] (the retraction's direction).
+PD_INPUT = Layout(
+    ("x", 2 * _N), ("p_d", 3), ("v_d", 3), ("quat", 4), ("stop", 1), ("contact_force", 3)
+)
 #: The PD part's memory: torque command [N m], the robot sample bus, the hold latch
-#: [latched, p_hold [m], R_hold row-major], and the squared norm of the desired quaternion.
-PD_MEMORY = Layout(("tau", _N), ("bus", SAMPLE.size), ("hold", 13), ("quat_norm2", 1))
+#: [latched, p_0 [m], R_hold row-major, retraction [m], progress], the squared norm of the
+#: desired quaternion, and the translational PD force after the cap [N].
+PD_MEMORY = Layout(
+    ("tau", _N),
+    ("bus", SAMPLE.size),
+    ("hold", pd_law.HOLD_SIZE),
+    ("quat_norm2", 1),
+    ("commanded_force", 3),
+)
 #: The estimator's inputs: the bus of the last PD update and the measured joint torque [N m].
 EST_INPUT = Layout(("bus", SAMPLE.size), ("tau_meas", _N))
 #: The estimator's memory: the held [bus, torque], the residual r [N m], the wrench map's
@@ -82,6 +92,9 @@ PD_PARAMS = Layout(
     ("q_post", _N),
     ("limits", _N),
     ("nullspace", 1),
+    ("force_cap", 1),
+    ("retract_distance", 1),
+    ("retract_step", 1),
 )
 EST_PARAMS = Layout(
     ("alpha", 1),
@@ -185,26 +198,45 @@ def pd_step(arm: SymbolicArm, u: dict, m: dict, p: dict) -> dict:
     tau_g = arm.gravity(q, kin)
     twist = J @ v
     bus = ca.vertcat(u["x"], pose.p, _row_major(pose.R), twist, _row_major(J))
-    # Safe hold: latch this sample's pose on the first tick stop is seen.
+    # Safe hold: latch this sample's pose on the first tick stop is seen, and the retraction
+    # along the estimated contact force (none at or below the floor).
     latched = m["hold"][0] > 0.5
     start = ca.logic_and(ca.logic_not(latched), u["stop"][0] > 0.5)
-    hold = ca.if_else(start, ca.vertcat(1.0, pose.p, _row_major(pose.R)), m["hold"])
+    f = u["contact_force"]
+    f_norm = ca.sqrt(ca.dot(f, f))
+    retract = ca.if_else(
+        f_norm > pd_law.RETRACT_FORCE_FLOOR,
+        (p["retract_distance"][0] / ca.fmax(f_norm, pd_law.RETRACT_FORCE_FLOOR)) * f,
+        ca.SX.zeros(3),
+    )
+    latch = ca.vertcat(1.0, pose.p, _row_major(pose.R), retract, 0.0)
+    hold = ca.if_else(start, latch, m["hold"])
     holding = hold[0] > 0.5
+    s = hold[16]
     R_quat, norm2 = _quaternion_rotation(u["quat"])
     R_d = ca.if_else(holding, _from_row_major(hold[4:13], 3, 3), R_quat)
-    p_d = ca.if_else(holding, hold[1:4], u["p_d"])
-    v_d = ca.if_else(holding, ca.SX.zeros(3), u["v_d"])
+    p_d = ca.if_else(holding, hold[1:4] + (s * s * (3.0 - 2.0 * s)) * hold[13:16], u["p_d"])
+    v_d = ca.if_else(holding, (6.0 * s * (1.0 - s) / pd_law.RETRACT_TIME) * hold[13:16], u["v_d"])
+    hold = ca.vertcat(hold[0:16], ca.if_else(holding, ca.fmin(1.0, s + p["retract_step"][0]), s))
     S = R_d @ pose.R.T
     e_o = 0.5 * ca.vertcat(S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1])
-    F = ca.vertcat(
-        p["kp_o"] * e_o - p["kd_o"] * twist[0:3],
-        p["kp_p"] * (p_d - pose.p) + p["kd_p"] * (v_d - twist[3:6]),
-    )
+    # The force cap: F_p scaled to |F_p| <= force_cap (inf: never scaled).
+    F_p = p["kp_p"] * (p_d - pose.p) + p["kd_p"] * (v_d - twist[3:6])
+    cap = p["force_cap"][0]
+    F_p_norm2 = ca.dot(F_p, F_p)
+    F_p = ca.if_else(F_p_norm2 > cap * cap, (cap / ca.sqrt(ca.fmax(F_p_norm2, 1e-300))) * F_p, F_p)
+    F = ca.vertcat(p["kp_o"] * e_o - p["kd_o"] * twist[0:3], F_p)
     t0 = p["nullspace"][0] * (p["k_ns"] * (p["q_post"] - q) - p["d_ns"] * v)
     JJt = J @ J.T + pd_law.DLS_DAMPING**2 * ca.SX.eye(6)
     task = J.T @ (F - _cholesky_solve(JJt, J @ t0)) + t0
     tau = _scale_into_limits(task, tau_g, p["limits"])
-    return {"tau": tau, "bus": bus, "hold": hold, "quat_norm2": norm2}
+    return {
+        "tau": tau,
+        "bus": bus,
+        "hold": hold,
+        "quat_norm2": norm2,
+        "commanded_force": F_p,
+    }
 
 
 def _deadband(w: ca.SX, deadband: ca.SX) -> ca.SX:
@@ -268,7 +300,14 @@ def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> d
     limit = p["stop_threshold"][0]
     tripped = ca.if_else(ca.dot(force, force) > limit * limit, 1.0, 0.0)
     stop = ca.if_else(p["internal_stop"][0] > 0.5, m["latch"], u["stop"])
-    pd_u = {"x": u["x"], "p_d": y[0:3], "v_d": y[3:6], "quat": u["quat"], "stop": stop}
+    pd_u = {
+        "x": u["x"],
+        "p_d": y[0:3],
+        "v_d": y[3:6],
+        "quat": u["quat"],
+        "stop": stop,
+        "contact_force": force,
+    }
     new = pd_step(arm, pd_u, m, p)
     est_u = {"bus": m["bus"], "tau_meas": u["tau_meas"]}
     new.update(estimator_step(arm, est_u, m, p, periodic))

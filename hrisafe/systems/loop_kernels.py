@@ -187,6 +187,7 @@ class CartesianLoop(Diagram):
         - external_force
         - stop
         - admittance_output
+        - commanded_force
 
     Ports:
         robot_state (14): measured [q; v] of the arm [rad, rad/s].
@@ -202,6 +203,9 @@ class CartesianLoop(Diagram):
         stop (1): the stop latch, 1 from the tick after |external_force| first exceeded
             ``stop_threshold`` (as ``stop_latch``).
         admittance_output (9): the filter's [p; v; a] [m; m/s; m/s^2] (C++ feedthrough).
+        commanded_force (3): as the PD controller's (the translational PD force after the
+            cap [N]). The hold's retraction reads the estimate served since the last tick,
+            as the Python PD's ``contact_force`` input does.
 
     Args:
         actuator: the model's drive train (reflected inertia, joint damping); default
@@ -275,6 +279,7 @@ class CartesianLoop(Diagram):
             ("external_joint_torque", "r"),
             ("external_wrench", "wrench"),
             ("stop", "latch"),
+            ("commanded_force", "commanded_force"),
         ):
             b.ExportOutput(split.get_output_port(field(out)), name)
         force = b.AddNamedSystem("force_part", Demultiplexer([3, 3]))
@@ -300,9 +305,9 @@ class CartesianLoop(Diagram):
         return bool(self.memory(context)["hold"][0] > 0.5)
 
     def hold_pose(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
-        """The latched hold target (p_WE [m], R_WE 3x3)."""
+        """The hold's final target (p_WE [m], R_WE 3x3), as the PD controller's."""
         hold = self.memory(context)["hold"]
-        return hold[1:4].copy(), hold[4:13].reshape(3, 3).copy()
+        return hold[1:4] + hold[13:16], hold[4:13].reshape(3, 3).copy()
 
 
 def loop_parameters(
@@ -320,7 +325,7 @@ def loop_parameters(
     A, B, C, D, _ = _admittance_matrices(admittance)
     return np.concatenate(
         [
-            gains.vector(),
+            gains.vector(time_step),
             estimator.vector(actuator, time_step),
             flatten_matrices(A, B, C, D),
             [float(stop_threshold), 1.0 if stop_from_latch else 0.0],

@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import codegen
 from hrisafe.config import TIME_STEP, load_scenario
+from hrisafe.defaults import KP_POSITION
 from hrisafe.diagrams.station import build_station
 from hrisafe.models.perception import ScheduledGains
 from hrisafe.systems.admittance_filter import AdmittanceFilter
@@ -39,10 +40,15 @@ def _simulate(cfg, kernels: str, online_monitor=False):
     return station, sim, logs
 
 
+#: Signals whose rounding is another's amplified, by the scale of that one: the PD's commanded
+#: force is Kp (p_d - p), the flange positions' rounding (of their ~1 m scale) times Kp.
+AMPLIFIED_SCALE = {"commanded_force": KP_POSITION * 1.0}  # [N]
+
+
 def _assert_same_logs(reference: dict, other: dict, tol: float = TOL) -> None:
     assert reference.keys() == other.keys()
     for key, ref in reference.items():
-        scale = max(1.0, float(np.abs(ref).max()))
+        scale = max(1.0, float(np.abs(ref).max()), AMPLIFIED_SCALE.get(key, 0.0))
         np.testing.assert_allclose(other[key], ref, atol=tol * scale, rtol=0, err_msg=key)
 
 

@@ -106,16 +106,43 @@ def test_default_damping_follows_thesis_equations():
 # --- one update, no simulation -------------------------------------------------------------
 
 
-def _one_update(ctrl, x, p_d, quat, v_d=(0, 0, 0), stop=0.0):
+def _one_update(ctrl, x, p_d, quat, v_d=(0, 0, 0), stop=0.0, contact_force=None):
     ctx = ctrl.CreateDefaultContext()
     ctrl.get_robot_state_input_port().FixValue(ctx, x)
     ctrl.get_desired_position_input_port().FixValue(ctx, p_d)
     ctrl.get_desired_velocity_input_port().FixValue(ctx, v_d)
     ctrl.get_desired_orientation_input_port().FixValue(ctx, quat)
     ctrl.get_stop_input_port().FixValue(ctx, [stop])
+    if contact_force is not None:
+        ctrl.get_contact_force_input_port().FixValue(ctx, contact_force)
     values = ctrl.EvalUniquePeriodicDiscreteUpdate(ctx)
     ctx.SetDiscreteState(values)
     return ctrl.get_joint_torque_output_port().Eval(ctx), ctx
+
+
+def _updates(ctrl, ctx, n):
+    """``n`` more updates in ``ctx``; the commanded force after each (n, 3) [N]."""
+    forces = []
+    for _ in range(n):
+        ctx.SetDiscreteState(ctrl.EvalUniquePeriodicDiscreteUpdate(ctx))
+        forces.append(ctrl.get_commanded_force_output_port().Eval(ctx).copy())
+    return np.array(forces)
+
+
+def _home_jacobian():
+    plant, gen3 = make_gen3_plant()
+    pctx = plant.CreateDefaultContext()
+    plant.SetPositions(pctx, HOME_Q)
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    return plant.CalcJacobianSpatialVelocity(
+        pctx,
+        JacobianWrtVariable.kV,
+        gen3.end_effector_frame,
+        np.zeros(3),
+        plant.world_frame(),
+        plant.world_frame(),
+    )
 
 
 def test_gravity_compensation_equals_inverse_dynamics_at_rest():
@@ -166,6 +193,85 @@ def test_task_wrench_is_jacobian_transpose_of_pd_law():
     ]
     expected = J.T @ F - plant.CalcGravityGeneralizedForces(pctx)
     np.testing.assert_allclose(tau, expected, atol=1e-9)
+
+
+def test_force_cap_scales_the_translational_force_and_keeps_its_direction():
+    # 0.1 m of error: Kp e = 180 N uncapped; the cap keeps 20 N of it along e; the torque is
+    # J^T [Kp_o e_o; F_capped] - tau_g (the orientation part is not capped).
+    X = _home_pose()
+    x = np.r_[HOME_Q, np.zeros(7)]
+    p_d = X.translation() + np.array([0.06, -0.08, 0.0])
+    R_d = RotationMatrix(RollPitchYaw(0.01, 0.0, 0.0)).matrix() @ X.rotation().matrix()
+    quat = RotationMatrix(R_d).ToQuaternion().wxyz()
+    ctrl = CartesianPdController(nullspace=False, force_cap=20.0)
+    tau, ctx = _one_update(ctrl, x, p_d, quat)
+    F_free = 1800.0 * (p_d - X.translation())  # at rest: Kp e [N]
+    F_cap = ctrl.get_commanded_force_output_port().Eval(ctx)
+    np.testing.assert_allclose(F_cap, 20.0 * F_free / np.linalg.norm(F_free), atol=1e-9)
+    plant, _ = make_gen3_plant()
+    pctx = plant.CreateDefaultContext()
+    plant.SetPositions(pctx, HOME_Q)
+    F = np.r_[200.0 * orientation_error(X.rotation().matrix(), R_d), F_cap]
+    expected = _home_jacobian().T @ F - plant.CalcGravityGeneralizedForces(pctx)
+    assert np.all(np.abs(expected) < EFFORT_LIMITS)  # not saturated
+    np.testing.assert_allclose(tau, expected, atol=1e-9)
+
+
+def test_force_cap_above_the_force_changes_nothing():
+    X = _home_pose()
+    x = np.r_[HOME_Q, np.linspace(-0.1, 0.1, 7)]
+    p_d = X.translation() + np.array([0.002, -0.003, 0.001])
+    quat = X.rotation().ToQuaternion().wxyz()
+    free_ctrl = CartesianPdController()
+    free, free_ctx = _one_update(free_ctrl, x, p_d, quat)
+    F = free_ctrl.get_commanded_force_output_port().Eval(free_ctx)
+    capped_ctrl = CartesianPdController(force_cap=1.001 * np.linalg.norm(F))
+    capped, ctx = _one_update(capped_ctrl, x, p_d, quat)
+    np.testing.assert_array_equal(capped, free)  # bit for bit
+    np.testing.assert_array_equal(capped_ctrl.get_commanded_force_output_port().Eval(ctx), F)
+
+
+def _hold_forces(retract_distance, contact_force, n=260, **kwargs):
+    """The commanded force over ``n`` updates after the stop, the arm at rest at home with no
+    pose error (so the force is the hold target's pull alone); the latched position and the
+    final hold target."""
+    X = _home_pose()
+    ctrl = CartesianPdController(nullspace=False, retract_distance=retract_distance, **kwargs)
+    x = np.r_[HOME_Q, np.zeros(7)]
+    quat = X.rotation().ToQuaternion().wxyz()
+    _, ctx = _one_update(ctrl, x, X.translation(), quat, stop=1.0, contact_force=contact_force)
+    first = ctrl.get_commanded_force_output_port().Eval(ctx).copy()
+    forces = np.vstack([first, _updates(ctrl, ctx, n)])
+    return forces, X.translation(), ctrl.hold_pose(ctx)[0]
+
+
+def test_hold_retracts_along_the_contact_force_over_a_smooth_step():
+    from hrisafe.systems.cartesian_pd_controller import RETRACT_TIME
+
+    d, f = 0.01, np.array([3.0, 24.0, -4.0])  # [m], [N]
+    n_hat = f / np.linalg.norm(f)
+    forces, p_latch, target = _hold_forces(d, f)
+    np.testing.assert_allclose(target - p_latch, d * n_hat, atol=1e-15)
+    # Tick k: s = k dt / T; F = Kp d sigma(s) + Kd d sigma'(s) along n (the arm at rest).
+    s = np.minimum(1.0, np.arange(forces.shape[0]) * DT / RETRACT_TIME)
+    kp, kd = 1800.0, 1.6 * np.sqrt(1800.0)
+    along = kp * d * (3 * s**2 - 2 * s**3) + kd * d * 6 * s * (1 - s) / RETRACT_TIME
+    # (along[0] = 0: on the latch tick the target is the old hold's, no jump.)
+    np.testing.assert_allclose(forces, along[:, None] * n_hat, atol=1e-9)
+    np.testing.assert_allclose(forces[-1], kp * d * n_hat, atol=1e-9)  # the ramp is done
+
+
+def test_hold_does_not_retract_without_a_force_or_distance_and_stays_capped():
+    from hrisafe.systems.cartesian_pd_controller import RETRACT_FORCE_FLOOR
+
+    weak = np.array([0.0, 0.9 * RETRACT_FORCE_FLOOR, 0.0])
+    for d, f in ((0.01, weak), (0.0, np.array([0.0, 30.0, 0.0]))):
+        forces, p_latch, target = _hold_forces(d, f, n=20)
+        np.testing.assert_array_equal(target, p_latch)  # the old hold
+        assert np.abs(forces).max() < 1e-9
+    # The cap holds in the hold: 1 cm at Kp 1800 pulls 18 N, capped to 5 N.
+    forces, _, _ = _hold_forces(0.01, np.array([0.0, 30.0, 0.0]), force_cap=5.0)
+    assert np.linalg.norm(forces, axis=1).max() == pytest.approx(5.0, abs=1e-12)
 
 
 def test_nullspace_torque_makes_no_flange_wrench():
@@ -299,6 +405,10 @@ def test_bad_input():
         CartesianPdController(time_step=-1e-3)
     with pytest.raises(ParameterError, match="nullspace_stiffness"):
         CartesianPdController(nullspace_stiffness=-1.0)
+    with pytest.raises(ParameterError, match="force_cap"):
+        CartesianPdController(force_cap=0.0)
+    with pytest.raises(ParameterError, match="retract_distance"):
+        CartesianPdController(retract_distance=-0.01)
     with pytest.raises(ParameterError, match="desired_orientation"):
         _one_update(
             CartesianPdController(), np.r_[HOME_Q, np.zeros(7)], [0.4, 0, 0.4], [0, 0, 0, 0]

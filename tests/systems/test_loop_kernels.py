@@ -38,10 +38,12 @@ F_APPLIED = np.array([6.0, -9.0, 14.0])  # [N] at the flange, in W
 TOL = 1e-12
 
 
-def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, -0.03)):
+def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, -0.03), gains=None):
     """Plant + the loop (``python`` or ``kernel``) holding home + offset, pushed at the flange;
     returns the logs and the loop's handles. ``estimator``: the estimator's settings, and under
-    ``sensor`` a torque sensor's (``SampledSignalSensor``) between the command and the estimate."""
+    ``sensor`` a torque sensor's (``SampledSignalSensor``) between the command and the estimate;
+    ``gains``: keywords of ``PdGains.resolve``."""
+    gains = {} if gains is None else gains
     actuator = ActuatorModel()
     estimator = {} if estimator is None else dict(estimator)
     sensor = estimator.pop("sensor", None)
@@ -52,13 +54,18 @@ def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, 
     p0, R0 = flange_pose(HOME_Q, actuator)
     quat = RotationMatrix(R0).ToQuaternion().wxyz()
     if kind == "python":
-        loop = builder.AddSystem(CartesianPdController(actuator))
+        loop = builder.AddSystem(CartesianPdController(actuator, **gains))
         est = builder.AddSystem(ExternalWrenchEstimator(actuator, **estimator))
         builder.Connect(loop.get_robot_sample_output_port(), est.get_robot_sample_input_port())
+        builder.Connect(est.GetOutputPort("external_force"), loop.get_contact_force_input_port())
         command, measured_in = loop.get_joint_torque_output_port(), est.GetInputPort("joint_torque")
     else:
         loop = est = builder.AddSystem(
-            CartesianLoop(actuator, estimator=EstimatorSettings(**estimator))
+            CartesianLoop(
+                actuator,
+                gains=PdGains.resolve(**gains),
+                estimator=EstimatorSettings(**estimator),
+            )
         )
         command, measured_in = (
             loop.GetOutputPort("joint_torque"),
@@ -78,6 +85,7 @@ def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, 
         "r": est.GetOutputPort("external_joint_torque"),
         "wrench": est.GetOutputPort("external_wrench"),
         "force": est.GetOutputPort("external_force"),
+        "commanded_force": loop.GetOutputPort("commanded_force"),
     }
     builder.Connect(plant.get_state_output_port(), inputs["robot_state"])
     builder.Connect(outputs["tau"], plant.get_actuation_input_port())
@@ -166,6 +174,29 @@ def test_kernel_loop_latches_the_same_hold():
     tick = int(np.argmin(gap))
     assert gap[tick] == 0.0
     assert abs(tick * DT - 0.15) <= 2 * DT
+
+
+@needs_compiler
+def test_kernel_loop_caps_and_retracts_as_the_python_systems():
+    """A 6 N cap (the offset's pull reaches ~65 N) and a 1 cm retraction after the stop at
+    0.15 s, along the estimate of the 18.1 N applied at the flange."""
+    gains = {"force_cap": 6.0, "retract_distance": 0.01}
+    python, pd, pd_ctx = _run("python", stop_at=0.15, gains=gains)
+    kernel, loop, loop_ctx = _run("kernel", stop_at=0.15, gains=gains)
+    _assert_same(python, kernel)
+    norms = np.linalg.norm(kernel["commanded_force"], axis=0)
+    assert norms.max() == pytest.approx(6.0, abs=1e-12)  # the cap acted and held
+    for a, b in zip(pd.hold_pose(pd_ctx), loop.hold_pose(loop_ctx), strict=True):
+        np.testing.assert_allclose(b, a, atol=TOL)
+    # The hold's target: the latched flange position + 1 cm along the estimated force, which
+    # within the observer's settling is the applied force's direction.
+    target, _ = loop.hold_pose(loop_ctx)
+    gap = np.abs(kernel["bus"][14:17] - (target - 0.01 * _unit(F_APPLIED))[:, None]).max(axis=0)
+    assert abs(int(np.argmin(gap)) * DT - 0.15) <= 2 * DT and gap.min() < 1e-4  # [m]
+
+
+def _unit(v):
+    return np.asarray(v) / np.linalg.norm(v)
 
 
 @needs_compiler
