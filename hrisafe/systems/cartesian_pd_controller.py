@@ -243,8 +243,9 @@ class PdGains:
 
     def vector(self, time_step: float) -> np.ndarray:
         """Every gain in one vector: Kp_p, Kd_p, Kp_o, Kd_o, K_ns, D_ns, q_posture, limits,
-        nullspace (1/0), force_cap [N], retract_distance [m], and the retraction's progress
-        per tick ``time_step / RETRACT_TIME`` (the compiled loop's parameter order)."""
+        nullspace (1/0), 1 / force_cap [1/N] (0: no cap; finite, as every entry a gain
+        schedule holds in its state must be), retract_distance [m], and the retraction's
+        progress per tick ``time_step / RETRACT_TIME`` (the compiled loop's parameter order)."""
         return np.concatenate(
             [
                 self.kp_position,
@@ -256,7 +257,7 @@ class PdGains:
                 self.q_posture,
                 self.torque_limits,
                 [1.0 if self.nullspace else 0.0],
-                [self.force_cap, self.retract_distance],
+                [1.0 / self.force_cap, self.retract_distance],
                 [float(require_positive("time_step", time_step)) / RETRACT_TIME],
             ]
         )
@@ -334,6 +335,7 @@ class CartesianPdController(LeafSystem):
         self.torque_limits = limits.copy()
         self.time_step = float(time_step)
         self.force_cap = gains.force_cap
+        self._inverse_cap = 1.0 / gains.force_cap  # [1/N]; 0: no cap
         self.retract_distance = gains.retract_distance
         self._retract_step = self.time_step / RETRACT_TIME  # progress s per tick
 
@@ -494,9 +496,9 @@ class CartesianPdController(LeafSystem):
             self._vd[:] = self._velocity_in.Eval(context)
         np.matmul(self._B, self._z, out=self._Ft)
         F_p = self._F_p
-        norm2 = float(F_p @ F_p)
-        if norm2 > self.force_cap * self.force_cap:
-            F_p *= self.force_cap / np.sqrt(norm2)
+        excess = np.sqrt(float(F_p @ F_p)) * self._inverse_cap  # |F_p| / force_cap
+        if excess > 1.0:
+            F_p *= 1.0 / excess
         discrete_state.set_value(self._force_index, F_p)
         F, J, tau = self._F, self._J, self._tau
         if self.nullspace:

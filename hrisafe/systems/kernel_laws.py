@@ -92,7 +92,7 @@ PD_PARAMS = Layout(
     ("q_post", _N),
     ("limits", _N),
     ("nullspace", 1),
-    ("force_cap", 1),
+    ("inverse_force_cap", 1),
     ("retract_distance", 1),
     ("retract_step", 1),
 )
@@ -220,11 +220,10 @@ def pd_step(arm: SymbolicArm, u: dict, m: dict, p: dict) -> dict:
     hold = ca.vertcat(hold[0:16], ca.if_else(holding, ca.fmin(1.0, s + p["retract_step"][0]), s))
     S = R_d @ pose.R.T
     e_o = 0.5 * ca.vertcat(S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1])
-    # The force cap: F_p scaled to |F_p| <= force_cap (inf: never scaled).
+    # The force cap: F_p scaled to |F_p| <= force_cap (1 / force_cap = 0: never scaled).
     F_p = p["kp_p"] * (p_d - pose.p) + p["kd_p"] * (v_d - twist[3:6])
-    cap = p["force_cap"][0]
-    F_p_norm2 = ca.dot(F_p, F_p)
-    F_p = ca.if_else(F_p_norm2 > cap * cap, (cap / ca.sqrt(ca.fmax(F_p_norm2, 1e-300))) * F_p, F_p)
+    excess = ca.sqrt(ca.dot(F_p, F_p)) * p["inverse_force_cap"][0]
+    F_p = (1.0 / ca.fmax(excess, 1.0)) * F_p
     F = ca.vertcat(p["kp_o"] * e_o - p["kd_o"] * twist[0:3], F_p)
     t0 = p["nullspace"][0] * (p["k_ns"] * (p["q_post"] - q) - p["d_ns"] * v)
     JJt = J @ J.T + pd_law.DLS_DAMPING**2 * ca.SX.eye(6)
