@@ -148,14 +148,16 @@ def plot_forces(
     limit_label: str | None = None,
     stop_time: float | None = None,
     impact: tuple[float, float] | None = None,
+    freed_time: float | None = None,
     title: str | None = None,
     fig: FigureBase | None = None,
 ):
     """Force magnitudes [N]: the body region's own force (what its limit applies to), the total
     contact force (simulated truth), the estimate (what the stop acts on); the stop threshold
     (dashed) and the force limit it protects (dash-dotted), the stop instant, the peak body
-    force and the body force left after a stop; ``impact`` (time [s], force [N]), the first
-    contact's peak, is marked when it is not the overall peak."""
+    force and the body force left after a stop, or when the person was freed (``freed_time``
+    [s] after the stop, the summary's ``freed_time_s``); ``impact`` (time [s], force [N]), the
+    first contact's peak, is marked when it is not the overall peak."""
     t = log["time"]
     fig, (ax,) = _panels(fig, 1, height=3.0)
     body = np.linalg.norm(log["body_force"], axis=1) if "body_force" in log else None
@@ -226,6 +228,20 @@ def plot_forces(
                 ha="right",
                 fontsize="x-small",
                 bbox=LABEL_BOX,
+            )
+        elif stop_time is not None and freed_time is not None:
+            freed = stop_time + freed_time
+            k = min(int(np.searchsorted(t, freed)), t.size - 1)
+            ax.plot([t[k]], [body[k]], "^", color=BODY_COLOR, ms=5)
+            ax.annotate(
+                f"freed {freed_time:.3f} s after the stop",
+                (t[k], body[k]),
+                textcoords="offset points",
+                xytext=(6, 14),
+                ha="left" if t[k] < t[0] + 0.6 * (t[-1] - t[0]) else "right",
+                fontsize="x-small",
+                bbox=LABEL_BOX,
+                color=BODY_COLOR,
             )
     top = max([*ax.get_ylim(), 1.0])
     ax.set_ylim(0.0, FORCE_HEADROOM * top)  # head room for the legend above the traces
@@ -317,6 +333,7 @@ def force_plot_arguments(summary: dict) -> dict:
         limit_label=summary.get("force_limit_source"),
         stop_time=summary.get("stop_time_s"),
         impact=(summary.get("impact_time_s"), summary.get("impact_peak_body_force_N")),
+        freed_time=summary.get("freed_time_s"),
     )
 
 

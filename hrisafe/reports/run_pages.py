@@ -171,10 +171,10 @@ def run_remarks(run: RunFolder) -> list[str]:
     residual = s.get("final_body_force_N")
     if s.get("stopped") and residual is not None and residual > RESIDUAL_REMARK_N:
         out.append(
-            f"After the stop at {fmt(s.get('stop_time_s'), 's')} the arm holds where it stopped "
-            f"and the person stays clamped: {fmt(residual, 'N')} on the body region at the end "
-            f"of the run ({fmt(simulated, 's')}). Nothing in the simulated stack backs the "
-            "tool off; releasing the person is left to the application."
+            f"After the stop at {fmt(s.get('stop_time_s'), 's')} the person stays clamped: "
+            f"{fmt(residual, 'N')} on the body region at the end of the run "
+            f"({fmt(simulated, 's')}). The hold did not back the tool off far enough "
+            "(safety.retract_distance, 0: the hold keeps the stopped pose)."
         )
     if s.get("sustained_oscillation"):
         how = "" if s.get("oscillation_resolved_in_log") else " (faster than the log resolves)"

@@ -22,6 +22,7 @@ from hrisafe.errors import ConfigError
 from hrisafe.reports.formatting import fmt
 from hrisafe.reports.inputs import load_design, load_run
 from hrisafe.reports.report import APPENDIX_COLUMN, build_report, rounded_yaml
+from hrisafe.reports.run_pages import run_remarks
 
 EXPECTED_SECTIONS = [
     "Summary",
@@ -213,7 +214,8 @@ def test_no_near_empty_pages_and_vector_run_plots(report):
 
 def test_shortened_runs_and_a_person_left_clamped_are_remarked(report, design_dir):
     # The verification shortens its clamping run to shortly after the stop (of the scenario's
-    # 12 s); the run stops and the arm holds the person against the wall to the end.
+    # 12 s); the run stops and the hold backs off (safety.retract_distance): the person is
+    # freed and not called clamped. A run whose hold keeps pressing is.
     result, pages = report
     clamping = "\n".join(p for p in pages if "Run: clamping" in p).replace("\n", " ")
     summary = json.loads((design_dir / "runs" / "clamping" / "summary.json").read_text())
@@ -222,8 +224,11 @@ def test_shortened_runs_and_a_person_left_clamped_are_remarked(report, design_di
     assert f"Shortened run: {fmt(simulated, 's')} simulated of the clamping scenario's 12 s" in (
         clamping
     )
-    assert summary["stopped"] and summary["final_body_force_N"] > 0.5
-    assert f"stays clamped: {fmt(summary['final_body_force_N'], 'N')}" in clamping
+    assert summary["stopped"] and summary["freed_time_s"] is not None
+    assert summary["final_body_force_N"] < 0.5 and "stays clamped" not in clamping
+    run = load_run(design_dir / "runs" / "clamping")
+    run.summary = {**run.summary, "final_body_force_N": 4.48, "freed_time_s": None}
+    assert any("stays clamped: 4.48 N" in r for r in run_remarks(run))
     annex = "\n".join(p for p in pages if "Annex A limits" in p).replace("\n", " ")
     assert "A. Abbate" in annex and "section 2.4, Table 1" in annex
     assert "7a30b0b5" not in "\n".join(pages)
