@@ -56,7 +56,7 @@ from hrisafe.systems.robot_sample import (
 DLS_DAMPING = 0.01
 #: Duration of the retraction's smooth step [s]. ASSUMPTION: 0.2 s, long beside the PD's own
 #: settling at the thesis's gains (1/(zeta omega) ~ 0.1 s) so it follows the target without
-#: overshoot, short beside the 1 s the person must be freed within (issue 18); for 1 cm the
+#: overshoot, short beside the 1 s within which a clamped person must be freed; for 1 cm the
 #: peak target speed is 1.5 d / RETRACT_TIME = 0.075 m/s.
 RETRACT_TIME = 0.2
 #: Estimated contact force [N] below which the hold does not retract (no direction to trust).
