@@ -40,6 +40,7 @@ import numpy as np
 from scipy.special import ndtr, ndtri
 from scipy.stats import beta as beta_distribution
 
+from hrisafe.analysis.single_faults import is_fault_list
 from hrisafe.config import ScenarioConfig, yaml_file_data
 from hrisafe.config.schema import refuse_moved_key
 from hrisafe.errors import (
@@ -208,7 +209,8 @@ def uncertainty_dir() -> Path:
 
 
 def builtin_uncertainty_sets() -> list[str]:
-    return sorted(p.stem for p in uncertainty_dir().glob("*.yaml"))
+    """Names of the built-in uncertainty sets (the fault lists beside them left out)."""
+    return sorted(p.stem for p in uncertainty_dir().glob("*.yaml") if not is_fault_list(p))
 
 
 def load_uncertainty(name_or_path: str | Path, base: ScenarioConfig | None = None):

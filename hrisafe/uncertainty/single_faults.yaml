@@ -1,0 +1,52 @@
+# The single faults a design must survive (issue 18: single-fault tolerance is the design rule).
+# Each entry takes one protective measure away, or moves one gain or the loop period to the
+# edge of the design's stability margins; `hrisafe verify` runs every entry on the design's
+# clamping and collision and fails a design whose body force passes the limit or whose run
+# diverges under any of them (unless the design was made with --single-layer).
+# Keys: hrisafe/analysis/single_faults.py. Layers: compliance (the admittance yielding to the
+# estimated force), stop (the force stop), force_cap (the cap on the PD's Cartesian force).
+name: single_faults
+description: >-
+  One failed protective measure at a time (the stop disabled; the force estimate stuck at zero
+  or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact), and the
+  stability margins of the design's admittance (stiffness x2, damping x0.5, mass x0.5).
+faults:
+  - name: stop_disabled
+    description: the force stop never acts (a failed stop channel)
+    set: {safety.stop: false}
+    disables: [stop]
+  - name: estimate_zero
+    description: the force estimate reads zero from the start of the motion
+    set: {faults.estimate: zero}
+    disables: [compliance, stop]
+  - name: estimate_frozen
+    description: the force estimate is frozen at its value when the motion starts
+    set: {faults.estimate: frozen}
+    disables: [compliance, stop]
+  # Joint 1 matters most at the task's pose: its axis is vertical, so it carries no gravity
+  # torque and a lost reading trips no false stop (joints 2 and 4, which hold the arm up, read
+  # their whole gravity torque as contact and stop at once), while the -y contact force at the
+  # tool, 0.45 m from that axis, loads it more than any other joint: without it the estimate
+  # loses most of the contact (measured with the thesis's gains in clamping: 65.7 N against
+  # 12.5 N intact, the stop late at 4.5 s).
+  - name: lost_joint_1
+    description: joint 1's measured torque reads zero from the start of the motion
+    set: {faults.lost_joint: 1}
+    disables: [compliance, stop]
+  - name: missed_cycles_20
+    description: 20 consecutive control cycles (20 ms) missed from the contact, the torque held
+    set: {faults.missed_cycles: 20}
+    start: contact
+    disables: [compliance, stop]
+  - name: stiffness_x2
+    description: the admittance stiffness K twice the design's (a stability margin)
+    scale: {admittance.stiffness: 2.0}
+    disables: []
+  - name: damping_half
+    description: the admittance damping B half the design's (a stability margin)
+    scale: {admittance.damping: 0.5}
+    disables: []
+  - name: mass_half
+    description: the admittance mass M half the design's (a stability margin)
+    scale: {admittance.mass: 0.5}
+    disables: []
