@@ -68,12 +68,19 @@ def optimize_folder(tmp_path_factory):
 #: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
 #: ``--samples 0`` is the design's own runs in the nominal world (3 runs).
 NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
+#: A fault list of one fault (the stop disabled): the demo campaign's single faults in 2 runs
+#: (its clamping and collision) instead of the built-in list's 16.
+ONE_FAULT = (
+    "name: one_fault\nfaults:\n  - name: stop_disabled\n    description: the stop never acts\n"
+    "    set: {safety.stop: false}\n    disables: [stop]\n"
+)
 
 
 @pytest.fixture(scope="session")
 def demo_folder(optimize_folder, tmp_path_factory):
     """The shared design folder in ``hrisafe demo``'s layout: a copy with the demo's campaign
-    step run into ``campaign/`` (on a nominal-only set, so that it is 3 runs)."""
+    step run into ``campaign/`` (on a nominal-only set, so that it is 3 runs, and one single
+    fault, 2 runs more)."""
     import shutil
 
     from hrisafe.commands import demo
@@ -81,7 +88,10 @@ def demo_folder(optimize_folder, tmp_path_factory):
     root = tmp_path_factory.mktemp("demo")
     spec = root / "nominal.yaml"
     spec.write_text(NOMINAL_ONLY)
+    faults = root / "one_fault.yaml"
+    faults.write_text(ONE_FAULT)
     folder = shutil.copytree(optimize_folder, root / "design")
-    code = demo.campaign(folder, samples=0, extra=("--uncertainty", str(spec), "--workers", "1"))
+    extra = ("--uncertainty", str(spec), "--faults", str(faults), "--workers", "1")
+    code = demo.campaign(folder, samples=0, extra=extra)
     assert code in (0, 1), code
     return folder

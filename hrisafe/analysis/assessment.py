@@ -27,8 +27,9 @@ its parts. The checks:
 * **a campaign** (``campaign``, the facts of ``campaign.json``): no violation in the nominal
   world or a corner, none in the sampled worlds, no missed or false stop, every run finished and
   passing its own run checks (:func:`run_checks`, applied per run in the campaign's workers),
-  every planned world run, and (with the design folder's design.yaml) that it ran that design
-  (:mod:`hrisafe.analysis.campaign_checks`).
+  every planned world run, (with the design folder's design.yaml) that it ran that design, and
+  (with a fault list) that every single fault keeps the limit without a divergence, unless the
+  design accepts one layer (:mod:`hrisafe.analysis.campaign_checks`).
 """
 
 from __future__ import annotations

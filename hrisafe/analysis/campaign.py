@@ -44,6 +44,7 @@ import numpy as np
 
 from hrisafe.analysis.assessment import RunEvidence, assess, run_checks
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
+from hrisafe.analysis.single_faults import FaultList
 from hrisafe.analysis.uncertainty import (
     UncertaintySet,
     World,
@@ -70,6 +71,13 @@ TOUCH_FORCE = 1e-3
 PERCENTILES = (50, 90, 99)
 #: Default confidence 1 - beta of the probability bound.
 DEFAULT_CONFIDENCE = 0.99
+#: A fault run has reached the safe state once the body-region force stays below this share
+#: of its limit to the end of the run (or once the stop has tripped) [-] (issue 18: a clamped
+#: person is freed when the force falls below 10 % of the limit).
+SAFE_FORCE_SHARE = 0.1
+#: The PD's commanded force counts as at its cap from this share of the cap on [-] (the cap
+#: scales the force to exactly the cap; the share leaves room for rounding).
+AT_CAP = 1.0 - 1e-6
 #: Per-run metrics in the table, in order (after the world columns).
 METRICS = (
     "peak_body_force_N",
@@ -88,6 +96,8 @@ METRICS = (
     "diverged",
     "rerun_full",
     "failed_checks",
+    "time_to_safe_state_s",
+    "force_cap_acted",
 )
 
 
@@ -118,6 +128,7 @@ class CampaignRun:
     world: World
     config: ScenarioConfig
     key: str  # SHA-256 of the resolved config YAML: the run's identity in the journal
+    fault: str = ""  # the single fault it runs (a fault list's entry), "" for a world
 
 
 @dc.dataclass
@@ -159,6 +170,25 @@ def plan_campaign(
     return runs
 
 
+def plan_fault_runs(
+    scenarios: Sequence[CampaignScenario], faults: FaultList, start: int = 0
+) -> list[CampaignRun]:
+    """The single-fault runs: every fault of ``faults`` in every scenario with a body region,
+    in the nominal world (the scenario's config with the fault's overrides), numbered from
+    ``start``. A fault that changes nothing in a scenario has the nominal run's key, so the
+    run engine runs it once for both."""
+    runs = []
+    for sc in scenarios:
+        if sc.config.human.mode == "none":
+            continue
+        for fault in faults.faults:
+            cfg = fault.apply(sc.config, where=f"fault list {faults.name}")
+            key = hashlib.sha256(f"{sc.name}\n{dump_scenario(cfg)}".encode()).hexdigest()
+            world = World(f"fault {fault.name}", None, {})
+            runs.append(CampaignRun(start + len(runs), sc.name, world, cfg, key, fault.name))
+    return runs
+
+
 # ----------------------------------------------------------------------------------------------
 # One run (in a worker)
 
@@ -173,12 +203,13 @@ def judge_log(log: Mapping[str, np.ndarray], summary: Mapping, threshold: float)
     force = np.linalg.norm(np.asarray(log["contact_force"]), axis=1)  # [N] true, on the tool
     body = log.get("body_force")
     touched = np.zeros(t.size, bool) if body is None else np.linalg.norm(body, axis=1) > TOUCH_FORCE
-    stop = summary.get("stop_time_s")
+    # A disabled stop (infinite threshold) never stopped the arm, whatever the latch logged.
+    stop = summary.get("stop_time_s") if math.isfinite(threshold) else None
     crossing = _first_time(t, force > threshold)
     first_touch = _first_time(t, touched)
     return {
         "stop_threshold_N": float(threshold),
-        "stopped": bool(summary.get("stopped")),
+        "stopped": bool(summary.get("stopped")) and stop is not None,
         "stop_time_s": stop,
         "true_crossing_s": crossing,
         "stop_latency_s": None if stop is None or crossing is None else float(stop - crossing),
@@ -195,6 +226,7 @@ class CampaignRunner:
 
     full_durations: dict  # scenario name -> full duration [s] or None
     design: Mapping | None = None  # the design record (design.json) the runs are judged with
+    limits: Mapping = dc.field(default_factory=dict)  # scenario name -> force limit [N] or None
 
     def __call__(self, cfg: ScenarioConfig) -> dict:
         result = run_scenario(cfg)
@@ -212,15 +244,67 @@ class CampaignRunner:
         threshold = cfg.safety.stop_threshold if cfg.safety.stop else math.inf
         evidence = RunEvidence.from_run(result, in_design=False)
         failed = [c.what for c in run_checks(evidence, design=self.design) if c.passed is False]
+        judged = judge_log(result.log, s, threshold)
         return {
+            "time_to_safe_state_s": time_to_safe_state(
+                result.log, self.limits.get(cfg.name), judged["stop_time_s"]
+            ),
+            "force_cap_acted": force_cap_acted(result.log, cfg),
             "peak_body_force_N": s.get("peak_body_force_N"),
             "peak_estimated_force_N": s.get("peak_estimated_force_N"),
             "max_tracking_error_m": s.get("max_tracking_error_m"),
             "diverged": bool(s.get("diverged")),
             "rerun_full": rerun,
             "failed_checks": "; ".join(failed),
-            **judge_log(result.log, s, threshold),
+            **judged,
         }
+
+
+def _body_norms(log: Mapping[str, np.ndarray]) -> np.ndarray | None:
+    body = log.get("body_force")
+    return None if body is None else np.linalg.norm(np.asarray(body), axis=1)
+
+
+def time_to_safe_state(
+    log: Mapping[str, np.ndarray], limit: float | None, stop_time: float | None
+) -> float | None:
+    """From the first touch of the body region to the safe state [s]: the stop (``stop_time``,
+    an obeyed stop's), or else the time from which the body-region force stays below
+    :data:`SAFE_FORCE_SHARE` of ``limit`` to the end of the run; 0 when the stop came first;
+    None when nobody was touched, or the force never fell back (or there is no limit)."""
+    body = _body_norms(log)
+    if body is None:
+        return None
+    t = np.asarray(log["time"])
+    touch = _first_time(t, body > TOUCH_FORCE)
+    if touch is None:
+        return None
+    if stop_time is not None:
+        return max(0.0, float(stop_time) - touch)
+    if limit is None:
+        return None
+    high = np.flatnonzero(body >= SAFE_FORCE_SHARE * float(limit))
+    if high.size == 0:
+        return 0.0
+    if high[-1] + 1 >= t.size:
+        return None  # still above it at the end of the run
+    return max(0.0, float(t[high[-1] + 1]) - touch)
+
+
+def force_cap_acted(log: Mapping[str, np.ndarray], cfg: ScenarioConfig) -> bool | None:
+    """Whether the PD's commanded Cartesian force reached its cap (``cartesian_pd.force_cap``
+    [N]) while the body region was touched; None without a cap or without the
+    ``commanded_force`` log."""
+    cap = getattr(cfg.cartesian_pd, "force_cap", None)
+    command = log.get("commanded_force")
+    body = _body_norms(log)
+    if cap is None or command is None or body is None:
+        return None
+    touched = body > TOUCH_FORCE
+    if not touched.any():
+        return False
+    commanded = np.linalg.norm(np.asarray(command), axis=1)[touched]
+    return bool(commanded.max() >= AT_CAP * float(cap))
 
 
 def _peak_time(log: Mapping[str, np.ndarray]) -> float:
@@ -244,6 +328,7 @@ def _row(run: CampaignRun, metrics: dict | None, error: str | None, limit, keys)
         "run": run.index,
         "scenario": run.scenario,
         "world": run.world.name,
+        "fault": run.fault,
         "sample": run.world.sample,
         "seed": cfg.seed,
     }
@@ -327,10 +412,14 @@ def summarize_campaign(
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
     design_yaml_hash: str | None = None,
+    faults: FaultList | None = None,
 ) -> dict:
-    """campaign.json: per scenario figures, the probability bound, and the verdict of
-    :func:`hrisafe.analysis.assessment.assess` over the design record, its own verification
-    runs (``evidence``) and these facts."""
+    """campaign.json: per scenario figures, the probability bound, the single-fault table
+    (with ``faults``: the rows whose ``fault`` names one of its entries; the other figures are
+    the worlds' alone), and the verdict of :func:`hrisafe.analysis.assessment.assess` over the
+    design record, its own verification runs (``evidence``) and these facts."""
+    fault_rows = [r for r in rows if r.get("fault")]
+    rows = [r for r in rows if not r.get("fault")]
     beta = 1.0 - confidence
     names = list(dict.fromkeys(r["scenario"] for r in rows))
     per_scenario = {n: scenario_summary([r for r in rows if r["scenario"] == n]) for n in names}
@@ -363,10 +452,64 @@ def summarize_campaign(
         "confidence": confidence,
         "design_yaml_sha256": design_yaml_hash,  # the design it ran (the report checks it)
     }
+    if faults is not None:
+        single_layer = bool((design or {}).get("single_layer"))
+        summary["single_faults"] = single_fault_table(fault_rows, faults, single_layer)
     verdict = assess(design, evidence, design_yaml_hash=design_yaml_hash, campaign=summary)
     summary["assessment"] = verdict.to_dict()
     summary["verdict"] = verdict.verdict
     return summary
+
+
+def layer_held(row: Mapping) -> str:
+    """Which protective layer held the person under the limit in a fault run: ``stop`` (the
+    stop tripped), ``force_cap`` (the PD's commanded force reached its cap), else
+    ``compliance``; ``none`` when the limit broke or the run failed or diverged."""
+    if row.get("violation") or _bad(row):
+        return "none"
+    if row.get("stopped"):
+        return "stop"
+    if row.get("force_cap_acted"):
+        return "force_cap"
+    return "compliance"
+
+
+def single_fault_table(rows: Sequence[dict], faults: FaultList, single_layer: bool) -> dict:
+    """campaign.json's ``single_faults``: one entry per fault run (fault, scenario, peak body
+    force against the limit, margin, whether the stop tripped, the layer that held, the time
+    from the first touch to the safe state, the verdict: PASS when the limit held and the run
+    finished without an error or a divergence)."""
+    by_name = {f.name: f for f in faults.faults}
+    table = []
+    for r in rows:
+        fault = by_name.get(r["fault"])
+        failed = bool(r["violation"]) or _bad(r)
+        table.append(
+            {
+                "fault": r["fault"],
+                "description": "" if fault is None else fault.description,
+                "disables": [] if fault is None else list(fault.disables),
+                "scenario": r["scenario"],
+                "run": r["run"],
+                "peak_body_force_N": r["peak_body_force_N"],
+                "limit_N": r["limit_N"],
+                "margin_N": r["margin_N"],
+                "stopped": bool(r.get("stopped")),
+                "stop_time_s": r.get("stop_time_s"),
+                "layer_held": layer_held(r),
+                "time_to_safe_state_s": None if _bad(r) else r.get("time_to_safe_state_s"),
+                "diverged": bool(r.get("diverged")),
+                "error": r.get("error") or "",
+                "verdict": "FAIL" if failed else "PASS",
+            }
+        )
+    return {
+        "fault_list": faults.name,
+        "single_layer": single_layer,
+        "runs": len(table),
+        "failing": sum(e["verdict"] == "FAIL" for e in table),
+        "rows": table,
+    }
 
 
 # ----------------------------------------------------------------------------------------------
@@ -389,8 +532,13 @@ def run_campaign(
     evidence: Sequence[RunEvidence] = (),
     design_yaml_hash: str | None = None,
     worst_run_folder: bool = True,
+    faults: FaultList | None = None,
 ) -> CampaignResult:
     """Plan, run (journaled, resumable) and summarise a campaign into ``out_dir``.
+
+    With ``faults`` (a fault list, :mod:`hrisafe.analysis.single_faults`) every fault also runs
+    in every scenario with a body region (:func:`plan_fault_runs`), after the worlds: its rows
+    in campaign.csv (``fault`` names it) and campaign.json's ``single_faults`` table.
 
     ``design`` (the design record, design.json), ``evidence`` (its own verification runs) and
     ``design_yaml_hash`` go to :func:`hrisafe.analysis.assessment.assess` with the campaign's
@@ -405,12 +553,15 @@ def run_campaign(
         "confidence", confidence, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
+    if faults is not None:
+        runs += plan_fault_runs(scenarios, faults, start=len(runs))
     limits = {sc.name: sc.limit for sc in scenarios}
-    runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios}, design)
+    runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios}, design, limits)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     journal_path = out / JOURNAL_NAME
     jobs = [Job(r.config, {"scenario": r.scenario, "world": r.world.name}, r.key) for r in runs]
+    # (a fault run with a world's config shares its key: the engine runs it once for both)
     results = run_jobs(
         jobs,
         runner,
@@ -441,9 +592,10 @@ def run_campaign(
         design=design,
         evidence=evidence,
         design_yaml_hash=design_yaml_hash,
+        faults=faults,
     )
     if worst_run_folder:
-        worst = _worst_run(rows)
+        worst = _worst_run([r for r in rows if not r["fault"]])  # the worlds' worst
         if worst is not None:
             paths["worst_run"] = _write_worst(runs[worst["run"]], worst, out / WORST_NAME, runner)
             summary["worst_run"] = {

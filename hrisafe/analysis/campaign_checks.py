@@ -9,7 +9,9 @@ so that :func:`hrisafe.analysis.assessment.assess` decides a campaign's verdict 
 Corners are checked, not counted: one violation in the nominal world or any corner fails. The
 sampled worlds fail on any violation too (the bound is reported beside it, it does not excuse
 one). A false stop (the estimate alone tripped the stop while nobody touched the arm) fails: the
-estimator the stop relies on was wrong by more than the threshold.
+estimator the stop relies on was wrong by more than the threshold. With a fault list
+(``single_faults``), one check more: every single fault keeps the limit and finishes, unless the
+design accepts one layer, when the check is shown and decides nothing.
 """
 
 from __future__ import annotations
@@ -99,6 +101,38 @@ def _run_checks_check(summary: Mapping) -> Check:
     )
 
 
+def _fault_row(r: Mapping) -> str:
+    if r.get("error") or r.get("diverged"):
+        return f"{r['fault']} in {r['scenario']} failed or diverged"
+    return (
+        f"{r['fault']} in {r['scenario']} {fmt(r['peak_body_force_N'], 'N')} "
+        f"(limit {fmt(r['limit_N'], 'N')})"
+    )
+
+
+def single_faults_check(summary: Mapping) -> Check | None:
+    """Single-fault tolerance (issue 18): the limit holds and no run diverges with any one
+    fault of the fault list (campaign.json ``single_faults``); reported without deciding when
+    the design accepts one layer (design.json ``single_layer``: ``optimize --single-layer``);
+    None when the campaign ran no fault list."""
+    table = summary.get("single_faults")
+    if not table:
+        return None
+    bad = [r for r in table.get("rows") or [] if r.get("verdict") != "PASS"]
+    what = (
+        f"campaign: the limit holds with any single fault of {table.get('fault_list')} "
+        f"({table.get('runs')} runs)"
+    )
+    detail = f": {len(bad)} fail: {_named(bad, _fault_row)}" if bad else ""
+    if table.get("single_layer"):
+        return Check(
+            what + detail + " (not required: the design accepts one layer, --single-layer)",
+            None,
+            SOURCE + " single_faults",
+        )
+    return Check(what + detail, not bad, SOURCE + " single_faults")
+
+
 def design_check(summary: Mapping, design_yaml_hash: str) -> Check:
     """The campaign ran this design: the sha256 of the design.yaml it ran (a schedule's
     schedule.yaml), which campaign.json records, is the one of the folder judged with it (a
@@ -133,4 +167,5 @@ def campaign_checks(summary: Mapping, design_yaml_hash: str | None = None) -> li
         ),
         _run_checks_check(summary),
         _planned_check(summary),
+        *filter(None, [single_faults_check(summary)]),
     ]

@@ -89,8 +89,12 @@ class Fault:
         return t0 if arrival is None else t0 + arrival
 
     def apply(self, cfg: ScenarioConfig, where: str = "fault list") -> ScenarioConfig:
-        """``cfg`` with this fault: its overrides and ``faults.start_time``, validated."""
-        values = {**self.overrides(cfg), "faults.start_time": self.start_time(cfg)}
+        """``cfg`` with this fault: its overrides, and ``faults.start_time`` when it injects
+        a ``faults`` fault (so a fault that changes nothing leaves ``cfg`` as it was),
+        validated."""
+        values = self.overrides(cfg)
+        if any(key.startswith("faults.") for key in values):
+            values["faults.start_time"] = self.start_time(cfg)
         data: dict = {}
         for key, value in values.items():
             node = data

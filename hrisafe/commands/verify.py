@@ -1,5 +1,6 @@
-"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--samples N] [--seed S] [--workers N]
-[--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo campaign of a design.
+"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--faults NAME|FILE|none] [--samples N]
+[--seed S] [--workers N] [--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo
+campaign of a design, and its single faults.
 
 A schedule folder (``hrisafe optimize --schedule``) runs each designed region's scheduled
 clamping and collision (:mod:`hrisafe.optimization.schedule_runs`: the gains from the whole
@@ -10,7 +11,10 @@ the schedule's (switching certificate, fallback, each region) with the campaign'
 Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
-(:mod:`hrisafe.analysis.campaign`). Writes into ``--out`` (default
+(:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``, default the
+built-in ``single_faults``, :mod:`hrisafe.analysis.single_faults`) in the nominal world of the
+scenarios with a body region (clamping, collision): their rows in campaign.csv and the
+``single_faults`` table in campaign.json. Writes into ``--out`` (default
 ``runs/verify/<design>-<UTC time>``; an existing one needs ``--overwrite``, which moves it
 aside, or ``--resume``, which finishes it): ``runs.jsonl`` (journal), ``campaign.csv``
 (+ ``.parquet`` with pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's folder).
@@ -20,8 +24,9 @@ verification runs (read as ``hrisafe report`` reads them) and the campaign's fac
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
 design that fails its own checks.
 
-Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, or
-a design that fails its own checks; everything is still written); 2 bad input (nothing run);
+Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, a
+single fault that breaks the limit or diverges (unless the design accepts one layer), or a
+design that fails its own checks; everything is still written); 2 bad input (nothing run);
 130 interrupted (finished runs kept in the journal; re-run with ``--resume``).
 """
 
@@ -37,6 +42,8 @@ HELP = "Monte Carlo verification of a design over an uncertainty set"
 #: Default uncertainty sets of a design folder and of a schedule folder.
 DESIGN_UNCERTAINTY = "gen3_realistic"
 SCHEDULE_UNCERTAINTY = "schedule_perception"
+#: The fault list a design folder's campaign runs by default (``--faults none``: none).
+DESIGN_FAULTS = "single_faults"
 #: Scenarios of a design folder, in the order they run.
 DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
 
@@ -48,6 +55,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME|FILE",
         help=f"built-in uncertainty set or YAML file (default: {DESIGN_UNCERTAINTY}; for a "
         f"schedule folder, {SCHEDULE_UNCERTAINTY})",
+    )
+    parser.add_argument(
+        "--faults",
+        metavar="NAME|FILE|none",
+        help=f"fault list whose single faults run on the design's clamping and collision "
+        f"(default: {DESIGN_FAULTS}; none: no fault runs; a schedule folder runs none)",
     )
     parser.add_argument(
         "--samples",
@@ -190,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.batch import RunsInterrupted
     from hrisafe.analysis.campaign import run_campaign
     from hrisafe.analysis.uncertainty import load_uncertainty
-    from hrisafe.errors import ParameterError, require_in_range
+    from hrisafe.errors import ConfigError, ParameterError, require_in_range
     from hrisafe.optimization.design_io import load_design
     from hrisafe.optimization.schedule_io import is_schedule_folder, schedule_yaml_hash
 
@@ -207,6 +220,12 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
     if is_schedule_folder(design_dir):
+        if args.faults not in (None, "none"):
+            raise ConfigError(
+                f"--faults {args.faults}: a schedule folder's runs take their gains from the "
+                "schedule, which a fault list's overrides do not reach; give --faults none or "
+                "verify one region's design folder (DESIGN_DIR/regions/<region>)"
+            )
         record, scenarios = schedule_campaign(design_dir)
         name, evidence = args.uncertainty or SCHEDULE_UNCERTAINTY, ()
         yaml_hash = schedule_yaml_hash(design_dir, what="DESIGN_DIR")
@@ -216,6 +235,7 @@ def run(args: argparse.Namespace) -> int:
         name, evidence = args.uncertainty or DESIGN_UNCERTAINTY, design_evidence(folder)
         yaml_hash = folder.config_hash
     uncertainty = load_uncertainty(name, scenarios[0].config)
+    faults = _fault_list(args.faults, scenarios, is_schedule_folder(design_dir))
     if args.scheduler is not None:  # an unreachable one before the folder is made
         from hrisafe.analysis.batch.workers import check_scheduler
 
@@ -237,6 +257,7 @@ def run(args: argparse.Namespace) -> int:
             design=record,
             evidence=evidence,
             design_yaml_hash=yaml_hash,
+            faults=faults,
         )
     except RunsInterrupted as stop:
         print(f"hrisafe verify: {stop}", file=sys.stderr)
@@ -247,6 +268,43 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(_text(s, result.paths["json"]))
     return 1 if say_failure("verify", s["assessment"], result.paths["json"]) else 0
+
+
+def _fault_list(choice: str | None, scenarios, schedule: bool):
+    """The fault list ``--faults`` names (default :data:`DESIGN_FAULTS`; none for a schedule
+    folder, or with ``none``), checked against the first scenario with a body region."""
+    from hrisafe.analysis.single_faults import load_fault_list
+    from hrisafe.errors import HrisafeError
+
+    if schedule or choice == "none":
+        return None
+    touched = [sc.config for sc in scenarios if sc.config.human.mode != "none"]
+    if not touched:
+        return None
+    try:
+        return load_fault_list(choice or DESIGN_FAULTS, touched[0])
+    except HrisafeError as err:
+        raise err.at("--faults") from None
+
+
+def _fault_lines(s: dict) -> list[str]:
+    table = s.get("single_faults")
+    if not table:
+        return []
+    lines = [
+        f"single faults {table['fault_list']}: {table['runs']} runs, {table['failing']} fail"
+        + (" (the design accepts one layer: not required)" if table["single_layer"] else "")
+    ]
+    for r in table["rows"]:
+        peak = "-" if r["peak_body_force_N"] is None else f"{r['peak_body_force_N']:.2f} N"
+        limit = "" if r["limit_N"] is None else f" / {r['limit_N']:.1f} N"
+        safe = r["time_to_safe_state_s"]
+        lines.append(
+            f"  {r['fault']:<17} {r['scenario']:<10} peak {peak}{limit}  held by "
+            f"{r['layer_held']:<10} safe after {'-' if safe is None else f'{safe:.3f} s'}  "
+            f"{r['verdict']}"
+        )
+    return lines
 
 
 def _text(s: dict, path: Path) -> str:
@@ -267,6 +325,7 @@ def _text(s: dict, path: Path) -> str:
         f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
         f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate)"
     )
+    lines += _fault_lines(s)
     lines.append(f"verdict {s['assessment']['reason']}")
     lines.append(f"wrote {path}")
     return "\n".join(lines)

@@ -5,9 +5,12 @@ A campaign folder holds ``campaign.json`` (the facts and the verdict's checks), 
 run folder). The pages show how many worlds the campaign covered and the probability bound they
 give, per scenario the runs, violations, worst peak, margin, false and missed stops and stop
 latency, a histogram of the peak body-region force against the limit, and the worst run: the
-world that made it worst (its values unlike the nominal world's) and its plots. The verdict is
-not decided here: the campaign's checks are :func:`hrisafe.analysis.assessment.assess`'s, on the
-summary page.
+world that made it worst (its values unlike the nominal world's) and its plots. A campaign that
+ran a fault list (``single_faults`` in campaign.json) gets a page of its own with the fault table:
+each fault, what it disables, the peak against the limit, the layer that held, the time to the
+safe state and the row's verdict (the fault runs are left out of the worlds' figures). The
+verdict is not decided here: the campaign's checks are
+:func:`hrisafe.analysis.assessment.assess`'s, on the summary page.
 """
 
 from __future__ import annotations
@@ -52,7 +55,7 @@ HISTOGRAM_HEADROOM = 1.6
 #: The probability the page says how many clean worlds would bound P(violation) below [-].
 TARGET_EPSILON = 0.01
 #: Columns of campaign.csv that are not world values.
-_NOT_WORLD = {"run", "scenario", "world", "sample", "seed", "error"}
+_NOT_WORLD = {"run", "scenario", "world", "fault", "sample", "seed", "error"}
 
 
 @dataclass
@@ -189,12 +192,17 @@ def _histograms(campaign: CampaignFolder):
     for name, sc in campaign.summary["scenarios"].items():
         if sc.get("limit_N") is None:
             continue
-        rows = [r for r in campaign.rows if r["scenario"] == name]
+        rows = [r for r in world_rows(campaign) if r["scenario"] == name]
         peaks = [p for p in (_number(r.get("peak_body_force_N")) for r in rows) if p is not None]
         thresholds = {_number(r.get("stop_threshold_N")) for r in rows} - {None}
         if peaks:
             out.append((name, peaks, float(sc["limit_N"]), min(thresholds, default=None)))
     return out
+
+
+def world_rows(campaign: CampaignFolder) -> list[dict]:
+    """The campaign.csv rows of the worlds (not of a fault list's single faults)."""
+    return [r for r in campaign.rows if not r.get("fault")]
 
 
 def histogram_bins(peaks, limit: float, threshold: float | None) -> np.ndarray:
@@ -237,7 +245,7 @@ def worst_world(campaign: CampaignFolder) -> list[tuple[str, str]]:
     """The worst run's world values that differ from its scenario's nominal world, as (key,
     value) pairs: what made it worst."""
     worst = campaign.summary.get("worst_run") or {}
-    rows = [r for r in campaign.rows if r["scenario"] == worst.get("scenario")]
+    rows = [r for r in world_rows(campaign) if r["scenario"] == worst.get("scenario")]
     mine = next((r for r in rows if r["world"] == worst.get("world")), None)
     nominal = next((r for r in rows if r["world"] == "nominal"), None)
     if mine is None or nominal is None:
@@ -277,6 +285,76 @@ def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
     if panels:
         doc.figure(HISTOGRAM_HEIGHT, lambda fig: _draw_histograms(fig, panels))
     _worst_section(doc, campaign)
+    _single_faults_page(doc, s.get("single_faults"))
+
+
+#: The single-fault table (units in the header).
+FAULT_HEADER = (
+    "fault",
+    "scenario",
+    "disables",
+    "peak [N]",
+    "limit [N]",
+    "margin [N]",
+    "stop",
+    "held by",
+    "safe after [s]",
+    "verdict",
+)
+
+
+def fault_rows(table: Mapping) -> list[tuple[str, ...]]:
+    """The single-fault table's rows (campaign.json ``single_faults``), as text."""
+    out = []
+    for r in table.get("rows") or []:
+        held = "diverged" if r.get("diverged") else ("error" if r.get("error") else None)
+        out.append(
+            (
+                r["fault"],
+                r["scenario"],
+                ", ".join(r.get("disables") or []) or "-",
+                fmt(r.get("peak_body_force_N")),
+                fmt(r.get("limit_N")),
+                fmt(r.get("margin_N")),
+                "tripped" if r.get("stopped") else "no",
+                held or r.get("layer_held") or "-",
+                fmt(r.get("time_to_safe_state_s")),
+                r.get("verdict", "-"),
+            )
+        )
+    return out
+
+
+def _single_faults_page(doc: Document, table: Mapping | None) -> None:
+    if not table:
+        return
+    doc.new_page(f"{CAMPAIGN}: single faults ({table.get('fault_list')})")
+    failing, runs = table.get("failing", 0), table.get("runs", 0)
+    doc.paragraph(
+        "Each protective measure failed alone (and each admittance gain moved to its stability "
+        "margin), on the design's clamping and collision in the nominal world: whether the "
+        f"person stays under the limit when one layer is gone. {failing} of {runs} runs break "
+        "the limit or diverge."
+        + (
+            " The design accepts one layer (optimize --single-layer): these rows are reported, "
+            "they do not decide the verdict."
+            if table.get("single_layer")
+            else " Any such run fails the campaign's verdict."
+        ),
+        size=8.5,
+    )
+    doc.table(FAULT_HEADER, fault_rows(table), align="lll" + "r" * 3 + "llrl")
+    doc.paragraph(
+        "Disables: the protective layers the fault takes away (compliance: the admittance "
+        "yielding to the estimated force; stop: the force stop; force_cap: the cap on the PD's "
+        "Cartesian force). Held by: the stop if it tripped, the force cap if the PD's commanded "
+        "force reached it, else the compliance; none when the limit broke. Safe after: from the "
+        "first touch to the stop, or to the time from which the body force stays under 10 % of "
+        "the limit (blank: never within the run, or nobody touched).",
+        size=7.5,
+    )
+    descriptions = {r["fault"]: r.get("description", "") for r in table.get("rows") or []}
+    doc.key_values([(name, text) for name, text in descriptions.items() if text])
 
 
 def _worst_section(doc: Document, campaign: CampaignFolder) -> None:

@@ -60,7 +60,9 @@ def test_values_scales_and_start_times_apply_to_the_given_config():
     faults = {f.name: f for f in load_fault_list(DEFAULT_FAULT_LIST).faults}
     off = faults["stop_disabled"].apply(cfg)
     assert off.safety.stop is False and cfg.safety.stop is True
-    assert off.faults.start_time == cfg.trajectory.start_time  # motion: before the contact
+    assert off.faults == cfg.faults  # no injected fault: nothing else changes
+    frozen = faults["estimate_frozen"].apply(cfg)
+    assert frozen.faults.start_time == cfg.trajectory.start_time  # motion: before the contact
     stiff = faults["stiffness_x2"].apply(cfg)
     np.testing.assert_array_equal(stiff.admittance.stiffness, [200.0, 400.0, 600.0])
     soft = faults["mass_half"].apply(cfg)

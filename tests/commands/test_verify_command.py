@@ -62,6 +62,8 @@ def _design(root, limit=35.0, simulate=False):
         (["--samples", "-1"], "--samples"),
         (["--uncertainty", "nope"], "uncertainty set 'nope'"),
         (["--confidence", "1.5"], "confidence"),
+        (["--faults", "nope"], "--faults: unknown fault list 'nope'; known: single_faults"),
+        (["--faults", "gen3_realistic"], "fault list 'gen3_realistic'"),
     ],
 )
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys, extra, message):
@@ -242,3 +244,14 @@ def test_summary_text_has_no_python_none_for_a_scenario_without_contact(tmp_path
     clamp_line = next(line for line in lines if line.lstrip().startswith("clamping"))
     assert "worst peak 33.131 N (limit 35.0 N)" in clamp_line
     assert "worst world sensing.torque_bias=-0.2" in clamp_line
+
+
+def test_a_bad_fault_list_file_exits_2_naming_it(tmp_path, capsys):
+    design = _design(tmp_path / "d")
+    bad = tmp_path / "faults.yaml"
+    bad.write_text("faults:\n  - {name: x, description: y, set: {safety.stop: 0}, disables: [z]}\n")
+    out = tmp_path / "c"
+    assert main(["verify", str(design), "--faults", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(bad) in err and "'z'" in err and "force_cap" in err
+    assert not out.exists()

@@ -1,6 +1,6 @@
 """The report's campaign pages: the coverage sentence's arithmetic by hand, what made the worst
 run worst from hand-made rows, and the pages of a real (nominal-only) campaign in the demo's
-layout, found by ``hrisafe report`` in the design folder."""
+layout, found by ``hrisafe report`` in the design folder, its single faults on their own page."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from hrisafe.reports.campaign_page import (
     find_campaign,
     load_campaign,
     with_unit,
+    world_rows,
     worst_world,
 )
 from hrisafe.reports.formatting import fmt
@@ -54,10 +55,12 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
     assert find_campaign(demo_folder) == demo_folder / "campaign"
     campaign = load_campaign(demo_folder / "campaign")
     s = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
-    assert campaign.summary == s and len(campaign.rows) == s["runs"] == 3
+    assert campaign.summary == s and len(world_rows(campaign)) == s["runs"] == 3
+    assert len(campaign.rows) == 3 + s["single_faults"]["runs"] == 5  # 1 fault x 2 scenarios
     # `hrisafe report --design DIR` finds the campaign in DIR/campaign by itself.
     pdf = tmp_path / "r.pdf"
-    assert main(["report", "--design", str(demo_folder), "--out", str(pdf)]) == 0
+    code = main(["report", "--design", str(demo_folder), "--out", str(pdf)])
+    assert code == (0 if s["verdict"] == "PASS" else 1)
     assert capsys.readouterr().out.strip().endswith(f"verdict {s['verdict']}")
     pages = [" ".join(p.extract_text().split()) for p in pypdf.PdfReader(pdf).pages]
     text = " ".join(pages)
@@ -67,6 +70,12 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
     clamping = s["scenarios"]["clamping"]
     assert fmt(clamping["worst_peak_body_force_N"], "N") in text
     assert "It is the nominal world" in text  # nothing but the nominal world ran
+    # The single faults on a page of their own, one table row per fault run.
+    faults = s["single_faults"]
+    page = next(p for p in pages if f"{CAMPAIGN}: single faults (one_fault)" in p)
+    for r in faults["rows"]:
+        cells = (r["fault"], r["scenario"], "stop", fmt(r["peak_body_force_N"]), r["verdict"])
+        assert " ".join(cells[:3]) in page and cells[3] in page and r["layer_held"] in page
     # The campaign's checks are on the summary page, the verdict theirs.
     assert f"Overall verdict: {s['verdict']}" in pages[0]
     assert all(c["what"] in text for c in s["assessment"]["checks"] if "campaign:" in c["what"])

@@ -1,0 +1,190 @@
+"""The single-fault table of a campaign: time to the safe state and the layer that held, by hand;
+the table and its check from hand-made rows (the worlds' figures leave the fault rows out, a
+fault that breaks the limit fails the verdict unless the design accepts one layer); and one short
+campaign that runs a tiny fault list, a fault that changes nothing sharing the nominal run."""
+
+import numpy as np
+import pytest
+
+from hrisafe.analysis.campaign import (
+    SAFE_FORCE_SHARE,
+    CampaignScenario,
+    layer_held,
+    run_campaign,
+    summarize_campaign,
+    time_to_safe_state,
+)
+from hrisafe.analysis.single_faults import parse_fault_list
+from hrisafe.analysis.uncertainty import parse_uncertainty
+from hrisafe.config import load_scenario
+
+TINY = {
+    "name": "tiny",
+    "parameters": {"sensing.torque_noise_std": {"distribution": "uniform", "low": 0, "high": 0}},
+}
+FAULTS = {
+    "name": "tiny_faults",
+    "faults": [
+        {
+            "name": "stop_disabled",
+            "description": "the stop never acts",
+            "set": {"safety.stop": False},
+            "disables": ["stop"],
+        },
+        {
+            "name": "estimate_zero",
+            "description": "the estimate reads zero",
+            "set": {"faults.estimate": "zero"},
+            "disables": ["compliance", "stop"],
+        },
+        {
+            "name": "nothing",
+            "description": "a factor of one: the nominal run itself",
+            "scale": {"admittance.mass": 1.0},
+            "disables": [],
+        },
+    ],
+}
+
+
+def _log(body_y, dt=1e-3):
+    n = len(body_y)
+    body = np.zeros((n, 3))
+    body[:, 1] = body_y
+    return {"time": np.arange(n) * dt, "body_force": body, "contact_force": body}
+
+
+def test_time_to_safe_state_by_hand():
+    limit = 35.0
+    low = SAFE_FORCE_SHARE * limit  # 3.5 N
+    # Touched at 2 ms, above 10 % of the limit until 5 ms, then under it to the end: 3 ms.
+    force = [0.0, 0.0, 1.0, 20.0, 30.0, 10.0, 2.0, 1.0, 0.5, 0.0]
+    assert time_to_safe_state(_log(force), limit, None) == pytest.approx(0.004)
+    assert force[6] < low <= force[5]
+    # The stop at 3 ms is the safe state, whatever the force does after it: 1 ms.
+    assert time_to_safe_state(_log(force), limit, 0.003) == pytest.approx(0.001)
+    # A stop before the first touch: 0; still above 10 % at the end: never (None).
+    assert time_to_safe_state(_log(force), limit, 0.001) == 0.0
+    assert time_to_safe_state(_log([0.0, 5.0, 20.0, 30.0]), limit, None) is None
+    assert time_to_safe_state(_log([0.0] * 5), limit, None) is None  # nobody touched
+
+
+def _row(run, fault, peak, *, limit=35.0, sample=None, world=None, **extra):
+    row = {
+        "run": run,
+        "scenario": "clamping",
+        "world": world or (f"fault {fault}" if fault else "nominal"),
+        "fault": fault,
+        "sample": sample,
+        "peak_body_force_N": peak,
+        "limit_N": limit,
+        "margin_N": limit - peak,
+        "violation": peak > limit,
+        "stopped": False,
+        "stop_time_s": None,
+        "false_stop": False,
+        "missed_stop": False,
+        "stop_latency_s": None,
+        "diverged": False,
+        "error": "",
+        "time_to_safe_state_s": None,
+        "force_cap_acted": None,
+    }
+    return row | extra
+
+
+def test_layer_held():
+    assert layer_held(_row(0, "x", 40.0, stopped=True)) == "none"  # the limit broke
+    assert layer_held(_row(0, "x", 20.0, diverged=True)) == "none"
+    assert layer_held(_row(0, "x", 20.0, stopped=True, force_cap_acted=True)) == "stop"
+    assert layer_held(_row(0, "x", 20.0, force_cap_acted=True)) == "force_cap"
+    assert layer_held(_row(0, "x", 20.0)) == "compliance"
+
+
+def test_the_fault_table_and_its_check():
+    base = load_scenario("clamping")
+    u = parse_uncertainty(TINY, base)
+    faults = parse_fault_list(FAULTS, base)
+    rows = [
+        _row(0, "", 30.0, stopped=True, stop_time_s=1.0),
+        _row(1, "stop_disabled", 50.0),
+        _row(2, "estimate_zero", 20.0, diverged=True),
+        _row(3, "nothing", 30.0, stopped=True, stop_time_s=1.0, time_to_safe_state_s=0.2),
+    ]
+    kw = dict(samples=0, confidence=0.99, uncertainty=u, seed=0, faults=faults)
+    s = summarize_campaign(rows, **kw)
+    # The worlds' figures are the nominal run's alone.
+    assert s["runs"] == 1 and s["scenarios"]["clamping"]["runs"] == 1
+    assert s["scenarios"]["clamping"]["worst_peak_body_force_N"] == 30.0
+    assert s["corner_violations"] == []
+    table = s["single_faults"]
+    assert (table["fault_list"], table["runs"], table["failing"]) == ("tiny_faults", 3, 2)
+    by_fault = {r["fault"]: r for r in table["rows"]}
+    assert by_fault["stop_disabled"]["verdict"] == "FAIL"
+    assert by_fault["stop_disabled"]["disables"] == ["stop"]
+    assert by_fault["estimate_zero"]["verdict"] == "FAIL"  # diverged
+    nothing = by_fault["nothing"]
+    assert (nothing["verdict"], nothing["layer_held"], nothing["time_to_safe_state_s"]) == (
+        "PASS",
+        "stop",
+        0.2,
+    )
+    failed = [c for c in s["assessment"]["checks"] if c["passed"] is False]
+    assert s["verdict"] == "FAIL" and len(failed) == 1
+    assert "single fault of tiny_faults" in failed[0]["what"]
+    assert "stop_disabled in clamping 50" in failed[0]["what"]
+    # Every fault holding: PASS; a design that accepts one layer: reported, not deciding.
+    clean = [r | {"violation": False, "peak_body_force_N": 30.0, "diverged": False} for r in rows]
+    assert summarize_campaign(clean, **kw)["verdict"] == "PASS"
+    one_layer = summarize_campaign(rows, **kw, design={"single_layer": True})
+    check = next(c for c in one_layer["assessment"]["checks"] if "single fault" in c["what"])
+    assert check["passed"] is None and "--single-layer" in check["what"]
+    assert one_layer["single_faults"]["single_layer"] is True
+    # Without a fault list: no table, no check.
+    bare = summarize_campaign(rows[:1], **(kw | {"faults": None}))
+    assert "single_faults" not in bare
+    assert not any("single fault" in c["what"] for c in bare["assessment"]["checks"])
+
+
+def test_a_campaign_runs_the_fault_list(tmp_path):
+    """A 1 s clamping of the thesis's soft admittance (the face 5 mm ahead, contact from
+    ~0.55 s) with a 3 N stop and a 5 N limit: the stop trips intact; with the stop disabled the
+    admittance's compliance alone holds the limit; with a zero estimate the admittance does not
+    yield and the arm presses past it. The factor-one fault is the nominal run: run once."""
+    overrides = [
+        "duration=1.0",
+        "trajectory.start_time=0.2",
+        "human.position=[0.447, -0.022, 0.431]",
+        "safety.stop_threshold=3.0",
+    ]
+    cfg = load_scenario("clamping", overrides=overrides)
+    scenario = CampaignScenario("clamping", cfg, 5.0)
+    u = parse_uncertainty(TINY, cfg)
+    faults = parse_fault_list(FAULTS, cfg)
+    result = run_campaign(
+        [scenario],
+        u,
+        samples=0,
+        out_dir=tmp_path,
+        workers=1,
+        progress=False,
+        worst_run_folder=False,
+        faults=faults,
+    )
+    assert [r["fault"] for r in result.rows] == ["", "stop_disabled", "estimate_zero", "nothing"]
+    journal = (tmp_path / "runs.jsonl").read_text().splitlines()
+    assert len(journal) == 3  # "nothing" shares the nominal run's config: simulated once
+    table = {r["fault"]: r for r in result.summary["single_faults"]["rows"]}
+    nominal = result.rows[0]
+    assert nominal["stopped"] and nominal["peak_body_force_N"] < 5.0
+    assert table["nothing"]["peak_body_force_N"] == nominal["peak_body_force_N"]
+    assert table["nothing"]["layer_held"] == "stop"
+    off = table["stop_disabled"]  # the latch still logs a trip; the stop did not act
+    assert (off["stopped"], off["layer_held"], off["verdict"]) == (False, "compliance", "PASS")
+    blind = table["estimate_zero"]
+    assert (blind["stopped"], blind["layer_held"], blind["verdict"]) == (False, "none", "FAIL")
+    assert blind["peak_body_force_N"] > 5.0 > off["peak_body_force_N"]
+    assert result.summary["verdict"] == "FAIL"
+    assert result.summary["single_faults"]["failing"] == 1
+    header = (tmp_path / "campaign.csv").read_text().splitlines()[0].split(",")
+    assert "fault" in header and "time_to_safe_state_s" in header
