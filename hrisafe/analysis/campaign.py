@@ -50,7 +50,9 @@ from hrisafe.analysis.uncertainty import (
     World,
     applicable,
     applies,
+    samples_needed,
     violation_bound,
+    violation_interval,
 )
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.simulate import run_scenario
@@ -78,6 +80,8 @@ SAFE_FORCE_SHARE = 0.1
 #: The PD's commanded force counts as at its cap from this share of the cap on [-] (the cap
 #: scales the force to exactly the cap; the share leaves room for rounding).
 AT_CAP = 1.0 - 1e-6
+#: Default target epsilon on P(violation): the bound a PASS must reach.
+DEFAULT_EPSILON = 0.01
 #: Per-run metrics in the table, in order (after the world columns).
 METRICS = (
     "peak_body_force_N",
@@ -409,6 +413,7 @@ def summarize_campaign(
     confidence: float,
     uncertainty: UncertaintySet,
     seed: int,
+    epsilon: float = DEFAULT_EPSILON,
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
     design_yaml_hash: str | None = None,
@@ -449,7 +454,10 @@ def summarize_campaign(
         ],
         "violating_samples": k,
         "violation_probability_bound": violation_bound(n, k, beta) if n else 1.0,
+        "violation_interval": list(violation_interval(n, k, confidence)),
         "confidence": confidence,
+        "epsilon": epsilon,
+        "target_samples": samples_needed(epsilon, beta),
         "design_yaml_sha256": design_yaml_hash,  # the design it ran (the report checks it)
     }
     if faults is not None:
@@ -527,6 +535,7 @@ def run_campaign(
     scheduler: str | None = None,
     resume: bool = False,
     confidence: float = DEFAULT_CONFIDENCE,
+    epsilon: float = DEFAULT_EPSILON,
     progress: bool = True,
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
@@ -545,12 +554,16 @@ def run_campaign(
     facts: the verdict is the design's and the campaign's together.
 
     Raises:
-        ParameterError: bad ``samples``, ``workers`` or ``confidence`` (nothing has run).
+        ParameterError: bad ``samples``, ``workers``, ``confidence`` or ``epsilon`` (nothing has
+            run).
         RunsInterrupted: on Ctrl-C; the finished runs are in the journal
             (``resume=True`` runs only the rest).
     """
     require_in_range(
         "confidence", confidence, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
+    )
+    require_in_range(
+        "epsilon", epsilon, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
     if faults is not None:
@@ -589,6 +602,7 @@ def run_campaign(
         confidence=confidence,
         uncertainty=uncertainty,
         seed=seed,
+        epsilon=epsilon,
         design=design,
         evidence=evidence,
         design_yaml_hash=design_yaml_hash,

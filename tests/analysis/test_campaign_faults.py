@@ -107,15 +107,17 @@ def test_the_fault_table_and_its_check():
     faults = parse_fault_list(FAULTS, base)
     rows = [
         _row(0, "", 30.0, stopped=True, stop_time_s=1.0),
+        _row(4, "", 31.0, stopped=True, stop_time_s=1.0, sample=0, world="sample_0"),
         _row(1, "stop_disabled", 50.0),
         _row(2, "estimate_zero", 20.0, diverged=True),
         _row(3, "nothing", 30.0, stopped=True, stop_time_s=1.0, time_to_safe_state_s=0.2),
     ]
-    kw = dict(samples=0, confidence=0.99, uncertainty=u, seed=0, faults=faults)
+    # One sampled world meets the target epsilon 0.995 (1 - 0.01 = 0.99 at confidence 0.99).
+    kw = dict(samples=1, confidence=0.99, epsilon=0.995, uncertainty=u, seed=0, faults=faults)
     s = summarize_campaign(rows, **kw)
-    # The worlds' figures are the nominal run's alone.
-    assert s["runs"] == 1 and s["scenarios"]["clamping"]["runs"] == 1
-    assert s["scenarios"]["clamping"]["worst_peak_body_force_N"] == 30.0
+    # The worlds' figures are the worlds' alone.
+    assert s["runs"] == 2 and s["scenarios"]["clamping"]["runs"] == 2
+    assert s["scenarios"]["clamping"]["worst_peak_body_force_N"] == 31.0
     assert s["corner_violations"] == []
     table = s["single_faults"]
     assert (table["fault_list"], table["runs"], table["failing"]) == ("tiny_faults", 3, 2)
@@ -141,7 +143,7 @@ def test_the_fault_table_and_its_check():
     assert check["passed"] is None and "--single-layer" in check["what"]
     assert one_layer["single_faults"]["single_layer"] is True
     # Without a fault list: no table, no check.
-    bare = summarize_campaign(rows[:1], **(kw | {"faults": None}))
+    bare = summarize_campaign(rows[:2], **(kw | {"faults": None}))
     assert "single_faults" not in bare
     assert not any("single fault" in c["what"] for c in bare["assessment"]["checks"])
 
@@ -164,16 +166,18 @@ def test_a_campaign_runs_the_fault_list(tmp_path):
     result = run_campaign(
         [scenario],
         u,
-        samples=0,
+        samples=1,
+        epsilon=0.995,
         out_dir=tmp_path,
         workers=1,
         progress=False,
         worst_run_folder=False,
         faults=faults,
     )
-    assert [r["fault"] for r in result.rows] == ["", "stop_disabled", "estimate_zero", "nothing"]
+    faults_run = ["stop_disabled", "estimate_zero", "nothing"]
+    assert [r["fault"] for r in result.rows] == ["", "", *faults_run]  # nominal, 1 sample
     journal = (tmp_path / "runs.jsonl").read_text().splitlines()
-    assert len(journal) == 3  # "nothing" shares the nominal run's config: simulated once
+    assert len(journal) == 4  # "nothing" shares the nominal run's config: simulated once
     table = {r["fault"]: r for r in result.summary["single_faults"]["rows"]}
     nominal = result.rows[0]
     assert nominal["stopped"] and nominal["peak_body_force_N"] < 5.0
