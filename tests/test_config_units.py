@@ -35,9 +35,11 @@ def test_unknown_keys_have_no_unit():
 
 
 def test_every_key_the_uncertainty_sets_vary_has_a_unit():
+    from hrisafe.analysis.uncertainty import builtin_uncertainty_sets
+
     folder = Path(hrisafe.__file__).parent / "uncertainty"
     keys = set()
-    for path in folder.glob("*.yaml"):
-        keys |= set(yaml.safe_load(path.read_text())["parameters"])
+    for name in builtin_uncertainty_sets():  # not the fault lists kept beside them
+        keys |= set(yaml.safe_load((folder / f"{name}.yaml").read_text())["parameters"])
     assert len(keys) >= 10
     assert {k: key_unit(k) for k in keys if key_unit(k) is None} == {}
