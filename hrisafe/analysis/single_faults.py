@@ -1,31 +1,14 @@
 """Fault lists: named single faults of a design's protections, as config overrides.
 
-A fault list is a strict YAML file beside the uncertainty sets (built-in ``single_faults``)::
-
-    name: single_faults
-    description: ...
-    faults:
-      - name: stop_disabled
-        description: the force stop never acts
-        set: {safety.stop: false}        # config values, as --set gives them
-        disables: [stop]                 # the protective layers this fault takes away
-      - name: stiffness_x2
-        description: the admittance stiffness twice the design's
-        scale: {admittance.stiffness: 2.0}   # factors of the design's own values
-        disables: []
-      - name: missed_cycles_20
-        set: {faults.missed_cycles: 20}
-        start: contact                   # when the fault begins: motion (default) | contact
-        disables: [compliance, stop]
-
-Every entry has a ``name`` (a word, unique in the list), a one-line ``description``, at least one
-of ``set`` and ``scale``, and ``disables``: a list drawn from :data:`LAYERS` (``compliance``: the
-admittance yielding to the estimated force; ``stop``: the force stop; ``force_cap``: the cap on
-the Cartesian force the PD may command). ``faults.start_time`` is not set by the entry: it is
-:meth:`Fault.start_time` of the scenario (``motion``: when the arm begins to move, before any
-contact; ``contact``: when the planned path reaches the body region's face, for a fault that
-must meet the contact's onset, such as a burst of missed cycles; the tool touches a few
-milliseconds off that, ahead of its plan under a push, behind it through the admittance's lag).
+A fault list is a strict YAML file beside the uncertainty sets (built-in ``single_faults``; its
+format: docs/configuration.md, "Fault lists"). Each entry has a ``name`` (a word, unique in the
+list), a one-line ``description``, the overrides that make it (``set``: config values, as
+``--set`` gives them; ``scale``: factors of the config's own values), when it starts (``start``:
+``motion``, when the arm begins to move, before any contact, the default; or ``contact``, when
+the planned path reaches the body region's face) and ``disables``: the protective layers it
+takes away, from :data:`LAYERS` (``compliance``: the admittance yielding to the estimated force;
+``stop``: the force stop; ``force_cap``: the cap on the Cartesian force the PD may command).
+``faults.start_time`` is the campaign's (:meth:`Fault.start_time`), never an entry's.
 """
 
 from __future__ import annotations

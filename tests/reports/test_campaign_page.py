@@ -9,6 +9,7 @@ import json
 import pypdf
 
 from hrisafe.cli import main
+from hrisafe.formatting import fmt
 from hrisafe.reports.campaign_page import (
     CAMPAIGN,
     CampaignFolder,
@@ -19,7 +20,6 @@ from hrisafe.reports.campaign_page import (
     world_rows,
     worst_world,
 )
-from hrisafe.reports.formatting import fmt
 
 
 def test_coverage_text_by_hand():
