@@ -68,8 +68,9 @@ PERCENTILES = (50, 90, 99)
 #: Default confidence 1 - beta of the probability bound.
 DEFAULT_CONFIDENCE = 0.99
 #: A fault run has reached the safe state once the body-region force stays below this share
-#: of its limit to the end of the run (or once the stop has tripped) [-] (issue 18: a clamped
-#: person is freed when the force falls below 10 % of the limit).
+#: of its limit to the end of the run (or once the stop has tripped) [-]: a clamped person
+#: counts as freed when the force falls below 10 % of the limit (ASSUMPTION: the project's
+#: release criterion, not a figure of ISO/TS 15066).
 SAFE_FORCE_SHARE = 0.1
 #: The PD's commanded force counts as at its cap from this share of the cap on [-] (the cap
 #: scales the force to exactly the cap; the share leaves room for rounding).

@@ -127,7 +127,7 @@ def _fault_row(r: Mapping) -> str:
 
 
 def single_faults_check(summary: Mapping) -> Check | None:
-    """Single-fault tolerance (issue 18): the limit holds and no run diverges with any one
+    """Single-fault tolerance: the limit holds and no run diverges with any one
     fault of the fault list (campaign.json ``single_faults``); reported without deciding when
     the design accepts one layer (design.json ``single_layer``: ``optimize --single-layer``);
     None when the campaign ran no fault list."""

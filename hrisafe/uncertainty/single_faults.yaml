@@ -1,4 +1,4 @@
-# The single faults a design must survive (issue 18: single-fault tolerance is the design rule).
+# The single faults a design must survive (single-fault tolerance is the design rule).
 # Each entry takes one protective measure away, or moves one gain or the loop period to the
 # edge of the design's stability margins; `hrisafe verify` runs every entry on the design's
 # clamping and collision and fails a design whose body force passes the limit or whose run
