@@ -131,6 +131,7 @@ def base_overrides(name: str) -> list[str]:
         "human.mode=none",
         f"safety.stop_threshold={FORCE_LIMIT}",
         "safety.stop=false",
+        "safety.retract_distance=0.0",  # the thesis's arm held its pose after the stop
         "estimator.gain=200.0",
         "estimator.cutoff_hz=0.0",
         "estimator.deadband=0.0",
