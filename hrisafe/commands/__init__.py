@@ -80,12 +80,20 @@ def check_task_arguments(args: argparse.Namespace) -> None:
         require_positive("--force-limit [N]", args.force_limit)
 
 
+def print_json_record(record: Mapping, folder: Path) -> None:
+    """``record`` as JSON on stdout with ``out_dir`` (the folder written) added, and
+    ``wrote FOLDER`` on stderr: a ``--json`` command says where it wrote, as the text does."""
+    print(json.dumps({**record, "out_dir": str(folder)}, indent=2, allow_nan=False))
+    print(f"wrote {folder}", file=sys.stderr)
+
+
 def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -> int:
-    """Print the record (``text``, its JSON) or its ``summary(record)`` and where it is; the
-    exit code of its verdict (1 with the reason on stderr when it fails)."""
+    """Print the record (``text``, its JSON, with ``out_dir``: :func:`print_json_record`) or
+    its ``summary(record)`` and where it is; the exit code of its verdict (1 with the reason on
+    stderr when it fails)."""
     record = json.loads(text)
     if as_json:
-        sys.stdout.write(text)
+        print_json_record(record, record_file.parent)
     else:
         print(summary(record))
         print(f"wrote {record_file.parent}")

@@ -1,13 +1,15 @@
-"""``hrisafe export DESIGN_DIR [--format ros2-admittance|yaml|json] [--out FILE] [--overwrite]``:
+"""``hrisafe export DESIGN_DIR [--format ros2-admittance|yaml|json] [--out FILE|-] [--overwrite]``:
 the gains where integrators use them (a schedule folder of ``optimize --schedule`` too).
 
-``ros2-admittance`` (default) writes the parameter file of ros2_controllers'
-``admittance_controller`` (``admittance.selected_axes``, ``mass``, ``damping_ratio`` with
-zeta = D / (2 sqrt(K M)), ``stiffness``; six entries each) with a comment block naming the
-design, its verdict and what the file cannot carry (the stop threshold, the law); ``yaml`` and
-``json`` give the plain design (:func:`hrisafe.optimization.design_export.plain_design`). The text
-goes to stdout, or to ``--out FILE`` (written atomically; an existing file is refused, or moved
-aside with ``--overwrite``: the policy of :mod:`hrisafe.io`).
+``ros2-admittance`` (default) writes a controller_manager parameter file for ros2_controllers'
+``admittance_controller`` on the Gen3 (:func:`hrisafe.optimization.design_export.ros2_parameters`)
+with a comment block naming the design, its verdict and what ROS's controller does differently
+from the loop hrisafe verified; ``yaml`` and ``json`` give the plain design
+(:func:`~hrisafe.optimization.design_export.plain_design`). The text goes to a new folder
+``runs/export/<design>-<UTC time>/`` (the file named by
+:data:`~hrisafe.optimization.design_export.EXPORT_FILES`), to ``--out FILE`` (written
+atomically; an existing file is refused, or moved aside with ``--overwrite``: the policy of
+:mod:`hrisafe.io`), or to stdout with ``--out -``.
 
 The verdict the file states is the folder's as ``hrisafe report --design DIR`` gives it (the one
 assessment over design.json, design.yaml, the verification runs and the folder's ``campaign/``),
@@ -39,7 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="ros2-admittance (a ros2_controllers admittance_controller parameter file), yaml or "
         "json (the plain design); default ros2-admittance",
     )
-    add_out_arguments(parser, "stdout", metavar="FILE")
+    add_out_arguments(
+        parser, "a new runs/export/<design>-<UTC time>/ folder; '-': stdout", metavar="FILE"
+    )
 
 
 @dataclasses.dataclass
@@ -52,15 +56,22 @@ class Export:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.errors import UnknownNameError
-    from hrisafe.io import check_out_file, move_aside, write_text
-    from hrisafe.optimization.design_export import EXPORT_FORMATS
+    from hrisafe.errors import ConfigError, UnknownNameError
+    from hrisafe.io import check_out_file, move_aside, new_out_dir, write_text
+    from hrisafe.optimization.design_export import EXPORT_FILES, EXPORT_FORMATS
 
     if args.format not in EXPORT_FORMATS:
         raise UnknownNameError("--format", args.format, EXPORT_FORMATS)
-    out = None if args.out is None else check_out_file(args.out, overwrite=args.overwrite)
+    to_stdout = args.out == "-"
+    if to_stdout and args.overwrite:
+        raise ConfigError("--out - writes to stdout; drop --overwrite")
+    if args.out is None:
+        name = Path(args.design).resolve().name
+        out = check_out_file(new_out_dir("export", name) / EXPORT_FILES[args.format])
+    elif not to_stdout:
+        out = check_out_file(args.out, overwrite=args.overwrite)
     export = _export(args.design, args.format)
-    if out is None:
+    if to_stdout:
         sys.stdout.write(export.text)
     else:
         if args.overwrite:

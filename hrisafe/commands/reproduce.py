@@ -16,9 +16,10 @@ written); 2 bad input (unknown experiment, bad --workers, --out not empty), noth
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from hrisafe.commands import add_out_arguments
+from hrisafe.commands import add_out_arguments, print_json_record
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -58,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         out, args.only, workers=args.workers, quick=args.quick, progress=not args.json
     )
     if args.json:
-        sys.stdout.write(result.paths["json"].read_text(encoding="utf-8"))
+        record = json.loads(result.paths["json"].read_text(encoding="utf-8"))
+        print_json_record(record, out)
     else:
         for r in result.reports:
             agree = sum(1 for c in r.comparisons if c.agree is True)

@@ -16,9 +16,15 @@ Exit codes: 0 done; 1 the simulation diverged (the folder keeps the log up to th
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from hrisafe.commands import add_force_argument, add_out_arguments, add_set_argument
+from hrisafe.commands import (
+    add_force_argument,
+    add_out_arguments,
+    add_set_argument,
+    print_json_record,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,8 +52,8 @@ def run(args: argparse.Namespace) -> int:
     )
     s = result.summary
     if args.json:
-        sys.stdout.write((result.out_dir / "summary.json").read_text(encoding="utf-8"))
-        print(f"wrote {result.out_dir}", file=sys.stderr)
+        record = json.loads((result.out_dir / "summary.json").read_text(encoding="utf-8"))
+        print_json_record(record, result.out_dir)
     else:
         print(_text_summary(s))
         print(f"wrote {result.out_dir}")

@@ -26,11 +26,10 @@ a design that fails its own checks; everything is still written); 2 bad input (n
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, say_failure
+from hrisafe.commands import add_out_arguments, print_json_record, say_failure
 
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
@@ -243,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
         raise
     s = result.summary
     if args.json:
-        print(json.dumps(s, indent=2, allow_nan=False))
+        print_json_record(s, result.paths["json"].parent)
     else:
         print(_text(s, result.paths["json"]))
     return 1 if say_failure("verify", s["assessment"], result.paths["json"]) else 0

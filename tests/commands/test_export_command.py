@@ -17,7 +17,7 @@ from hrisafe.formatting import fmt
 
 
 def _export(capsys, *argv) -> str:
-    assert main(["export", *argv]) == 0
+    assert main(["export", *argv, "--out", "-"]) == 0
     return capsys.readouterr().out
 
 
@@ -26,8 +26,8 @@ def test_ros2_admittance_file(optimize_folder, capsys):
     record = json.loads((optimize_folder / "design.json").read_text())
     g = record["gains"]
     params = yaml_load(data=text)["admittance_controller"]["ros__parameters"]["admittance"]
-    assert set(params) == {"selected_axes", "mass", "damping_ratio", "stiffness"}
-    assert all(len(v) == 6 for v in params.values())
+    assert set(params) == {"selected_axes", "mass", "damping_ratio", "stiffness", "joint_damping"}
+    assert all(len(v) == 6 for k, v in params.items() if k != "joint_damping")
     assert params["selected_axes"] == [True, True, True, False, False, False]
     assert params["mass"][:3] == g["mass"] and params["stiffness"][:3] == g["stiffness"]
     for axis in range(3):
@@ -39,8 +39,10 @@ def test_ros2_admittance_file(optimize_folder, capsys):
     comments = [ln for ln in text.splitlines() if ln.startswith("#")]
     head = "\n".join(comments)
     assert f"design '{optimize_folder.name}': verdict {record['assessment']['verdict']}" in head
-    assert fmt(record["stop_threshold_N"], "N") in head and "safety stop" in head
-    assert f"admittance law '{record['law']}'" in head
+    assert fmt(record["stop_threshold_N"], "N") in head and "no force stop" in head
+    assert f"law '{record['law']}'" in " ".join(ln[2:] for ln in comments) or (
+        record["law"] == "tracking" and "the same law" in head
+    )
 
 
 def test_plain_design_as_yaml_and_json(optimize_folder, capsys, tmp_path):
@@ -87,8 +89,27 @@ def test_the_verdict_is_the_folders_and_a_fail_exits_1(optimize_folder, tmp_path
     assert json.loads((edited / "design.json").read_text())["assessment"]["verdict"] == "PASS"
     for form, verdict in (("ros2-admittance", "# hrisafe design 'edited': verdict FAIL\n"),
                           ("json", '"verdict": "FAIL"')):  # fmt: skip
-        assert main(["export", str(edited), "--format", form]) == 1
+        assert main(["export", str(edited), "--format", form, "--out", "-"]) == 1
         out, err = capsys.readouterr()
         assert verdict in out
         assert err == f"hrisafe export: FAIL: design.yaml is the file design.json was made " \
             f"from (sha256); see {edited}\n"  # fmt: skip
+
+
+def test_without_out_it_writes_a_new_runs_folder_and_says_where(
+    optimize_folder, tmp_path, monkeypatch, capsys
+):
+    # The README's policy: every command writes runs/<command>/<name>-<UTC time>; export
+    # printed to stdout instead. stdout now needs an explicit --out -.
+    monkeypatch.chdir(tmp_path)
+    for form, name in (("ros2-admittance", "admittance_controller.yaml"),
+                       ("json", "design_export.json")):  # fmt: skip
+        assert main(["export", str(optimize_folder), "--format", form]) == 0
+        out = capsys.readouterr().out
+        assert out.startswith("wrote runs/export/design-") and out.endswith(f"/{name}\n")
+        written = tmp_path / out.split()[1]
+        assert written.is_file() and written.parent.parent == tmp_path / "runs" / "export"
+        assert main(["export", str(optimize_folder), "--format", form, "--out", "-"]) == 0
+        assert capsys.readouterr().out == written.read_text()
+    assert main(["export", str(optimize_folder), "--out", "-", "--overwrite"]) == 2
+    assert "--out -" in capsys.readouterr().err

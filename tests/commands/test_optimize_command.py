@@ -56,7 +56,7 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     assert verdict.split(None, 1)[1] == (
         "PASS (not verified in Drake: run optimize without --no-verify before trusting the gains)"
     )
-    assert main(["export", str(out)]) == 0
+    assert main(["export", str(out), "--out", "-"]) == 0
     assert capsys.readouterr().out.startswith(
         "# hrisafe design 'opt': verdict PASS (not verified in Drake: --no-verify)\n"
     )
@@ -90,8 +90,9 @@ def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
     out = tmp_path / "opt"
     assert main(["optimize", "--no-verify", "--json", *THESIS, "--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert captured.err == ""  # --json: no progress lines
+    assert captured.err == f"wrote {out}\n"  # --json: no progress lines, only where it wrote
     record = json.loads(captured.out)
+    assert record.pop("out_dir") == str(out)
     assert record == json.loads((out / "design.json").read_text())
     assert CONTRACT <= set(record)
     for key in ("mass", "damping", "stiffness"):

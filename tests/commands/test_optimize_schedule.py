@@ -40,10 +40,10 @@ def test_schedule_folder(schedule_folder):
 
 
 def test_export_schedule(schedule_folder, capsys):
-    assert main(["export", str(schedule_folder), "--format", "json"]) == 0
+    assert main(["export", str(schedule_folder), "--format", "json", "--out", "-"]) == 0
     plain = json.loads(capsys.readouterr().out)
     assert set(plain["regions"]) == {"hand_fingers", "chest", "neck"}
-    assert main(["export", str(schedule_folder)]) == 0
+    assert main(["export", str(schedule_folder), "--out", "-"]) == 0
     text = capsys.readouterr().out
     fallback = plain["fallback"]
     params = yaml_load(data=text)["admittance_controller"]["ros__parameters"]["admittance"]

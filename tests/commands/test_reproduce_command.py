@@ -17,6 +17,7 @@ def test_quick_k0_writes_tables_figures_and_summary(tmp_path, capsys):
     captured = capsys.readouterr()
     assert code == 0, captured.err
     doc = json.loads(captured.out)
+    assert doc.pop("out_dir") == str(out)
     assert doc == json.loads((out / "reproduce.json").read_text())
     assert [e["name"] for e in doc["experiments"]] == ["k0"]
     for name in ("k0/k0.csv", "k0/k0_release.png", "reproduce.md", "runs/k0/results.csv"):

@@ -30,6 +30,7 @@ def test_simulate_json_writes_the_run_folder(tmp_path, capsys):
     assert rc == 0
     assert captured.err == f"wrote {out}\n"  # no progress bar with --json, only where it wrote
     summary = json.loads(captured.out)  # exactly one JSON object on stdout
+    assert summary.pop("out_dir") == str(out)  # where it wrote, in the JSON too
     assert list(summary)[: len(SUMMARY_KEYS)] == list(SUMMARY_KEYS)
     assert summary["scenario"] == "static_push" and summary["sim_time_s"] == pytest.approx(0.8)
     assert len(summary["max_joint_torque_Nm"]) == 7

@@ -38,9 +38,10 @@ DESIGN_UNRECORDED = (
     "ipopt_last_solve_s",
     "versions",
     "config_hash",
+    "out_dir",  # where --json says it wrote
 )
 #: Keys of reproduce.json that are not figures.
-DOCUMENT_UNRECORDED = ("wall_time_s", "workers")
+DOCUMENT_UNRECORDED = ("wall_time_s", "workers", "out_dir")
 #: The design the thesis asks for (section 6.2: 35 N at the neck front, 3 cm/s), the default of
 #: ``hrisafe optimize`` when it was recorded (its default region is now ISO/TS 15066's neck).
 THESIS_DESIGN = (

@@ -182,3 +182,56 @@ def make_gen3_plant(
     gen3 = add_gen3(plant, actuator)
     plant.Finalize()
     return plant, gen3
+
+
+@dataclass(frozen=True)
+class KinematicChain:
+    """The serial chain of a URDF, root to leaf, as a kinematics library names it.
+
+    Attributes:
+        base: the root link (no joint's child).
+        tip: the link at the chain's end (no joint's parent).
+        joints: the moving (non-fixed) joints from base to tip, in order.
+    """
+
+    base: str
+    tip: str
+    joints: tuple[str, ...]
+
+
+#: The namespace of Drake's URDF extensions.
+_DRAKE_XMLNS = "http://drake.mit.edu"
+
+
+def kinematic_chain(path: str | Path = MODEL_PATH) -> KinematicChain:
+    """The serial chain of the URDF at ``path`` (default the Gen3's :data:`MODEL_PATH`).
+
+    Read from the file itself (plain XML, no Drake), so that what an export names (ros2's
+    ``joints``, ``kinematics.base`` and ``tip``) is what the model Drake simulates holds.
+
+    Raises:
+        ValueError: the file's joints do not form one unbranched chain.
+    """
+    import xml.etree.ElementTree as ET
+
+    text = Path(path).read_text(encoding="utf-8")
+    # Drake's extension elements (drake:capsule) use a prefix the file leaves undeclared.
+    robot = ET.fromstring(text.replace("<robot ", f'<robot xmlns:drake="{_DRAKE_XMLNS}" ', 1))
+    child_of = {}  # parent link -> (joint element, child link)
+    children = set()
+    for joint in robot.findall("joint"):
+        parent = joint.find("parent").get("link")
+        child = joint.find("child").get("link")
+        if parent in child_of:
+            raise ValueError(f"{path}: link {parent!r} has more than one child joint")
+        child_of[parent] = (joint, child)
+        children.add(child)
+    roots = [link.get("name") for link in robot.findall("link") if link.get("name") not in children]
+    if len(roots) != 1:
+        raise ValueError(f"{path}: expected one root link; got {roots}")
+    link, moving = roots[0], []
+    while link in child_of:
+        joint, link = child_of[link]
+        if joint.get("type") != "fixed":
+            moving.append(joint.get("name"))
+    return KinematicChain(base=roots[0], tip=link, joints=tuple(moving))
