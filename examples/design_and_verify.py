@@ -4,7 +4,9 @@ The Python front door of hrisafe in a few lines: a :class:`hrisafe.DesignSpec` (
 :func:`hrisafe.design_gains` (IPOPT on the reduced model), :meth:`GainDesign.apply_to` (the
 scenario run with the design's gains, body region, stop threshold and disturbance push, as the
 verification runs it), :func:`hrisafe.run_scenario` (Drake), and :func:`hrisafe.assess` (the one
-verdict). ``--verify`` also runs the full verification (three Drake scenarios).
+verdict). ``--verify`` also runs the full verification (three Drake scenarios). A request the
+body-region table does not permit is refused as ``hrisafe optimize`` refuses it: the same one
+line, exit code 2.
 
     python examples/design_and_verify.py [--force-limit N] [--speed M_S] [--duration S] [--verify]
 """
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 
 import hrisafe
 from hrisafe.analysis.assessment import RunEvidence
@@ -37,7 +40,8 @@ def main(argv: list[str] | None = None) -> dict:
     print(
         f"K = {design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, stop threshold "
         f"{design.stop_threshold:.2f} N; clamping peak body force "
-        f"{run.summary['peak_body_force_N']:.2f} N (limit {args.force_limit:g} N)"
+        f"{run.summary['peak_body_force_N']:.2f} N (limit {args.force_limit:g} N, designed "
+        f"against {design.force_limit_clamping:.2f} N)"
     )
     # The one verdict over the design and this run (the report and optimize use the same).
     verdict = assess_design(design, runs=[RunEvidence.from_run(run)])
@@ -51,4 +55,10 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    from hrisafe.errors import HrisafeError
+
+    try:
+        main()
+    except HrisafeError as err:  # bad or unpermitted input: one line, as the command line does
+        print(f"design_and_verify: error: {' '.join(str(err).split())}", file=sys.stderr)
+        sys.exit(2)

@@ -81,8 +81,11 @@ def main(argv: list[str] | None = None) -> int:
     if cli.module is None:
         cli.parser.print_help()
         return 0 if not argv else 2
+    from hrisafe.processes import sigterm_interrupts
+
     try:
-        return int(cli.module.run(args) or 0)
+        with sigterm_interrupts():  # SIGTERM ends the command as Ctrl-C does, cleaned up
+            return int(cli.module.run(args) or 0)
     except HrisafeError as err:
         print(f"hrisafe {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
@@ -95,9 +98,26 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    except KeyboardInterrupt:
-        print(f"hrisafe {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        terminated = _terminated(stop)
+        print(
+            f"hrisafe {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}",
+            file=sys.stderr,
+        )
+        return 143 if terminated else 130
+
+
+def _terminated(stop: BaseException) -> bool:
+    """Whether the interrupt ``stop`` is (or was raised while handling) a SIGTERM."""
+    from hrisafe.processes import Terminated
+
+    seen = set()
+    while stop is not None and id(stop) not in seen:
+        if isinstance(stop, Terminated):
+            return True
+        seen.add(id(stop))
+        stop = stop.__cause__ or stop.__context__
+    return False
 
 
 if __name__ == "__main__":

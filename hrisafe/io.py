@@ -17,6 +17,7 @@ place (``os.replace`` is atomic on POSIX within one file system).
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -81,9 +82,49 @@ def check_writable(path: str | os.PathLike, flag: str = "--out") -> Path:
         os.rmdir(tempfile.mkdtemp(prefix=".hrisafe-probe-", dir=parent))
     except OSError as err:
         raise ConfigError(
-            f"{flag} {str(path)!r}: cannot write in {str(parent)!r} ({err.strerror})"
+            f"{flag} {str(path)!r}: cannot write in {str(parent)!r} ({_why_not(parent, err)})"
         ) from None
     return path
+
+
+#: File systems that hold no user files: the kernel's views (a new entry in them is refused,
+#: often as "No such file or directory").
+_VIRTUAL_FILE_SYSTEMS = ("proc", "sysfs", "devpts", "cgroup", "cgroup2", "debugfs", "securityfs")
+
+
+def _why_not(folder: Path, err: OSError) -> str:
+    """Why ``folder`` refused a new entry: the system's reason, and the file system's kind when
+    it is one of the kernel's views (``/proc`` refuses with ENOENT, which reads as if the
+    folder were missing)."""
+    kind = _file_system_type(folder)
+    if kind in _VIRTUAL_FILE_SYSTEMS:
+        return (
+            f"it is on the kernel's {kind!r} file system, which holds no user files; the "
+            f"system said: {err.strerror}"
+        )
+    if err.errno == errno.EROFS:
+        return f"the file system is read-only: {err.strerror}"
+    return err.strerror or str(err)
+
+
+def _file_system_type(folder: Path) -> str | None:
+    """The type of the file system ``folder`` is on (Linux's ``/proc/self/mounts``; None
+    elsewhere or when unreadable)."""
+    try:
+        lines = Path("/proc/self/mounts").read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return None
+    target = os.path.realpath(folder)
+    best, kind = "", None
+    for line in lines:
+        fields = line.split()
+        if len(fields) < 3:
+            continue
+        mount = fields[1].replace("\\040", " ")
+        inside = target == mount or target.startswith(mount.rstrip("/") + "/")
+        if inside and len(mount) >= len(best):
+            best, kind = mount, fields[2]
+    return kind
 
 
 def check_out_dir(path: str | os.PathLike, *, overwrite: bool = False, flag: str = "--out") -> Path:
@@ -178,6 +219,7 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    _PENDING.add(tmp)
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
     try:
@@ -190,6 +232,25 @@ def atomic_open(path: str | os.PathLike, mode: str = "w", **kwargs) -> Iterator[
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+    finally:
+        _PENDING.discard(tmp)
+
+
+#: The temporary files and folders of this process's atomic writes in progress.
+_PENDING: set[str] = set()
+
+
+def remove_pending() -> None:
+    """Remove the temporary files and folders of the atomic writes this process has in
+    progress: for a process ended by a signal, which runs no ``finally`` clause (a worker
+    stopped while it draws a plot or writes a run folder)."""
+    for tmp in list(_PENDING):
+        if os.path.isdir(tmp) and not os.path.islink(tmp):
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        _PENDING.discard(tmp)
 
 
 @contextlib.contextmanager
@@ -206,6 +267,7 @@ def atomic_folder(path: str | os.PathLike, *, overwrite: bool = False) -> Iterat
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    _PENDING.add(str(tmp))
     try:
         yield tmp
         mask = _umask()
@@ -215,6 +277,7 @@ def atomic_folder(path: str | os.PathLike, *, overwrite: bool = False) -> Iterat
                 os.chmod(os.path.join(root, name), 0o666 & ~mask)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        _PENDING.discard(str(tmp))
         raise
     aside = None
     try:
@@ -237,6 +300,8 @@ def atomic_folder(path: str | os.PathLike, *, overwrite: bool = False) -> Iterat
         if aside is not None and not (path.exists() or path.is_symlink()):
             os.replace(aside, path)
         raise
+    finally:
+        _PENDING.discard(str(tmp))
 
 
 def _umask() -> int:

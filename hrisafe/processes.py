@@ -25,6 +25,7 @@ from concurrent.futures import ProcessPoolExecutor, wait
 from multiprocessing import forkserver
 
 from hrisafe.errors import ParameterError
+from hrisafe.io import remove_pending
 
 #: Start methods a pool may be given: a fork server (Linux) or a fresh interpreter per worker.
 START_METHODS = ("forkserver", "spawn")
@@ -81,15 +82,48 @@ def prepare_workers(method: str = START_METHOD) -> None:
 
 
 def init_worker(preload: Sequence[str] = (), environment: dict[str, str] | None = None) -> None:
-    """Worker start-up: leave Ctrl-C to the parent, take the parent's ``environment`` (a worker
-    forked from the fork server has the server's, from the time it started), import the
-    ``preload`` modules once."""
+    """Worker start-up: leave Ctrl-C to the parent, end at once on SIGTERM (what
+    :func:`stop_pool` sends) leaving no temporary file of a write in progress
+    (:func:`hrisafe.io.remove_pending`), take the parent's ``environment`` (a worker forked
+    from the fork server has the server's, from the time it started), import the ``preload``
+    modules once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _end_worker)
     if environment is not None and environment != os.environ:
         os.environ.clear()
         os.environ.update(environment)
     for module in preload:
         importlib.import_module(module)
+
+
+def _end_worker(signum, _frame) -> None:
+    remove_pending()
+    os._exit(128 + signum)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM received by a command (:func:`sigterm_interrupts`): handled as Ctrl-C is, so the
+    workers are stopped, finished runs kept and temporary files removed on the way out."""
+
+
+def _raise_terminated(signum, _frame) -> None:
+    raise Terminated(f"terminated by signal {signum}")
+
+
+@contextlib.contextmanager
+def sigterm_interrupts() -> Iterator[None]:
+    """Inside the block SIGTERM raises :class:`Terminated` (a ``KeyboardInterrupt``) in the main
+    thread, instead of ending the process on the spot: the worker pools, the fork server's
+    folder (``/tmp/pymp-*``) and their semaphores are then released as after Ctrl-C. Outside the
+    main thread the block runs as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _ready() -> int:
@@ -151,6 +185,9 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.join(timeout=5.0)
+            if proc.is_alive():  # a worker stuck in C++ past its SIGTERM
+                proc.kill()
+                proc.join(timeout=5.0)
 
 
 @contextlib.contextmanager
@@ -176,7 +213,8 @@ def worker_pool(
 
 @contextlib.contextmanager
 def deferred_interrupt() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) that arrives inside the block until the block has finished.
+    """Hold a Ctrl-C (SIGINT) or SIGTERM that arrives inside the block until the block has
+    finished.
 
     For bookkeeping that must not be cut in two, such as a journal record and the result it
     stands for. The held signal is then raised again to the handler that was in place (the
@@ -187,10 +225,14 @@ def deferred_interrupt() -> Iterator[None]:
         yield
         return
     held = []
-    previous = signal.signal(signal.SIGINT, lambda signum, _frame: held.append(signum))
+    previous = {
+        sig: signal.signal(sig, lambda signum, _frame: held.append(signum))
+        for sig in (signal.SIGINT, signal.SIGTERM)
+    }
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-        if held:
-            signal.raise_signal(signal.SIGINT)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for sig in dict.fromkeys(held):
+            signal.raise_signal(sig)

@@ -4,8 +4,12 @@ object of the module that defines it, and the import itself loads neither Drake 
 
 import dataclasses
 import importlib
+import inspect
+import pydoc
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -37,3 +41,64 @@ def test_a_redesign_is_a_replaced_spec():
     assert dataclasses.asdict(softer) == {**dataclasses.asdict(spec), "force_limit": 50.0}
     with pytest.raises(ParameterError, match="speed"):
         dataclasses.replace(spec, speed=-1.0)
+
+
+#: What a public function's docstring says about Drake (the user must know what is slow).
+_DRAKE_STATEMENT = re.compile(r"Runs (no Drake simulation|(one )?Drake simulations?)")
+
+
+def test_every_public_function_says_whether_it_runs_drake():
+    for name in hrisafe.__all__:
+        value = getattr(hrisafe, name, None)
+        if not inspect.isfunction(value):
+            continue
+        doc = " ".join((value.__doc__ or "").split())
+        assert _DRAKE_STATEMENT.search(doc), f"hrisafe.{name}'s docstring"
+    assert "Runs no Drake simulation" in pydoc.render_doc(hrisafe.design_gains)
+    method = hrisafe.GainDesign.apply_to
+    assert _DRAKE_STATEMENT.search(" ".join(method.__doc__.split()))
+
+
+def test_design_gains_runs_no_drake_simulation():
+    # Drake's simulator replaced by one that refuses to start, before hrisafe is imported: the
+    # design succeeds, and a scenario run (which does simulate) trips it.
+    code = (
+        "import pydrake.systems.analysis as a\n"
+        "class Boom:\n"
+        "    def __init__(self, *args, **kwargs):\n"
+        "        raise RuntimeError('a Drake simulation was started')\n"
+        "a.Simulator = Boom\n"
+        "a.Simulator_ = {float: Boom}\n"
+        "import hrisafe\n"
+        "print(hrisafe.design_gains(hrisafe.DesignSpec()).stiffness[1] > 0)\n"
+        "try:\n"
+        "    hrisafe.run_scenario(hrisafe.load_scenario('clamping'))\n"
+        "except RuntimeError as err:\n"
+        "    print(err)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.splitlines() == ["True", "a Drake simulation was started"]
+
+
+def test_the_python_door_refuses_what_the_command_refuses(tmp_path, capsys):
+    # 100 N at the front of the neck (thesis_table_1 permits 35 N): the command exits 2; the
+    # library designed against a silently capped limit instead.
+    from hrisafe.cli import main
+    from hrisafe.errors import InfeasibleError
+
+    assert main(["optimize", "--force-limit", "100", "--no-verify", "--out", str(tmp_path)]) == 2
+    cli_line = capsys.readouterr().err.splitlines()[-1]
+    with pytest.raises(InfeasibleError) as refused:
+        hrisafe.design_gains(hrisafe.DesignSpec(force_limit=100.0))
+    assert cli_line == f"hrisafe optimize: error: {refused.value}"
+    assert "35 N" in cli_line and "100 N" in cli_line
+    # The example script (the door's walk-through) says the same, exit 2, before any run.
+    example = Path(__file__).resolve().parents[1] / "examples" / "design_and_verify.py"
+    out = subprocess.run(
+        [sys.executable, str(example), "--force-limit", "100", "--verify"],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr == f"design_and_verify: error: {refused.value}\n"
+    assert not any(tmp_path.iterdir())  # the command wrote nothing either

@@ -103,3 +103,29 @@ def test_deferred_interrupt_holds_ctrl_c_to_the_end_of_the_block():
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def _write_slowly(path: str) -> None:
+    """An atomic write that stays open: a plot being drawn when the worker is stopped."""
+    from hrisafe.io import atomic_open
+
+    with atomic_open(path, "w") as f:
+        f.write("half a plot")
+        f.flush()
+        time.sleep(60.0)
+
+
+def test_a_worker_stopped_mid_write_leaves_no_temporary_file(tmp_path):
+    # Ctrl-C while the sweep's workers drew its plots left zero-byte .plot_*.png.*.tmp files:
+    # the workers were terminated inside atomic_open, whose clean-up never ran.
+    target = tmp_path / "plot_peak.png"
+    pool = start_pool(1, wait_ready=True)
+    try:
+        pool.submit(_write_slowly, str(target))
+        deadline = time.monotonic() + 20.0
+        while not list(tmp_path.glob(".plot_peak.png.*.tmp")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert list(tmp_path.glob(".plot_peak.png.*.tmp"))  # the write is under way
+    finally:
+        stop_pool(pool)
+    assert list(tmp_path.iterdir()) == []  # neither the plot nor its temporary

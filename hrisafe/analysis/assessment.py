@@ -117,6 +117,8 @@ def assess(
 ) -> Assessment:
     """The one verdict over a design record, runs and a campaign (module docstring).
 
+    Runs no Drake simulation: it judges the records and runs it is given.
+
     Args:
         design: the design record (``design.json``), or None (runs only).
         runs: the runs to judge; those with ``in_design`` are the design's own.

@@ -23,6 +23,9 @@ Outputs, all in ``out_dir``:
   present against the first grid key, drawn on the sweep's workers.
 * ``sweep.json`` (what was swept, how the table is encoded) and ``scenario.yaml`` (the resolved
   base config, before the grid values).
+* ``sweep_request.json``: the request (scenario, config file, overrides, grid), written before
+  the first point runs, so that an interrupted sweep resumes from its folder alone
+  (:func:`read_request`).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses as dc
 import functools
+import json
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
@@ -57,7 +61,7 @@ from hrisafe.analysis.batch.tables import (
 from hrisafe.analysis.batch.workers import runner_ref
 from hrisafe.config import ScenarioConfig, dump_scenario, load_scenario
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.errors import HrisafeError
+from hrisafe.errors import ConfigError, HrisafeError
 from hrisafe.io import write_json, write_text
 from hrisafe.processes import SIMULATION_MODULES, START_METHOD, check_workers, worker_pool
 from hrisafe.progress import ProgressBar
@@ -66,6 +70,7 @@ __all__ = [
     "CSV_NAME",
     "JOURNAL_NAME",
     "MANIFEST_NAME",
+    "REQUEST_NAME",
     "PARQUET_NAME",
     "PLOT_METRICS",
     "START_METHOD",
@@ -90,6 +95,9 @@ JOURNAL_NAME = "rows.jsonl"
 CSV_NAME = "results.csv"
 PARQUET_NAME = "results.parquet"
 MANIFEST_NAME = "sweep.json"
+#: The request (scenario, config file, overrides, grid), written before the first point runs:
+#: ``hrisafe sweep --resume DIR`` takes what it needs from it.
+REQUEST_NAME = "sweep_request.json"
 
 
 def run_scenario_summary(cfg: ScenarioConfig) -> dict:
@@ -152,6 +160,8 @@ def run_sweep(
 ) -> SweepResult:
     """Run ``scenario`` at every point of ``grid``; write the journal, tables and plots.
 
+    Runs Drake simulations, one per grid point (on worker processes or a Dask cluster).
+
     Args:
         scenario: built-in scenario name or YAML file (as :func:`hrisafe.config.load_scenario`).
         grid: ``{"dotted.key": [values]}`` or ``KEY=VALUES`` strings
@@ -195,10 +205,19 @@ def run_sweep(
     if resume:  # before scenario.yaml is written: another sweep's folder is left as it was
         check_resumable(journal, {p.key for p in points})
     paths = {"journal": journal}
+    grid_keys = list(points[0].values)
+    paths["request"] = write_json(
+        out / REQUEST_NAME,
+        {
+            "scenario": _stable_path(scenario),
+            "config_file": None if config_file is None else _stable_path(config_file),
+            "overrides": list(overrides),
+            "grid": {k: _unique_values(p.values[k] for p in points) for k in grid_keys},
+        },
+    )
     if base_yaml is not None:
         paths["scenario"] = write_text(out / "scenario.yaml", base_yaml)
     jobs = [Job(p.config, p.values, p.key) for p in points]
-    grid_keys = list(points[0].values)
     left = _points_left(points, journal, resume)
     bar = functools.partial(ProgressBar, label="sweep", unit="points", enabled=progress)
 
@@ -245,6 +264,48 @@ def run_sweep(
         },
     )
     return SweepResult(rows, columns, paths, ran=ran, reused=reused, failed=failed)
+
+
+def _stable_path(name) -> str:
+    """A scenario or config file as an absolute path (a resume may run from another folder);
+    a built-in scenario's name as it is."""
+    path = Path(name)
+    return str(path.resolve()) if path.is_file() else str(name)
+
+
+def _unique_values(values) -> list:
+    """The distinct values, in their first order (JSON form)."""
+    out = []
+    for value in values:
+        value = plain(value)
+        if value not in out:
+            out.append(value)
+    return out
+
+
+def read_request(folder: str | os.PathLike) -> dict:
+    """The request of the sweep in ``folder`` (:data:`REQUEST_NAME`): ``scenario``,
+    ``config_file``, ``overrides`` and ``grid`` (``{key: [values]}``, for :func:`run_sweep`).
+
+    Raises:
+        ConfigError: the folder holds none (a sweep of an earlier version), or a broken one.
+    """
+    path = Path(folder) / REQUEST_NAME
+    if not (Path(folder) / JOURNAL_NAME).is_file():
+        raise ConfigError(f"--resume {str(folder)!r} is not a sweep folder (no {JOURNAL_NAME})")
+    if not path.is_file():
+        raise ConfigError(
+            f"--resume {str(folder)!r} holds no {REQUEST_NAME} (a sweep started before it was "
+            "written): give its SCENARIO and --grid again"
+        )
+    try:
+        request = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ConfigError(f"--resume: cannot read {str(path)!r}: {err}") from None
+    keys = ("scenario", "config_file", "overrides", "grid")
+    if not isinstance(request, dict) or any(k not in request for k in keys):
+        raise ConfigError(f"--resume: {str(path)!r} must hold {', '.join(keys)}")
+    return request
 
 
 def _base_yaml(scenario, config_file, overrides) -> str | None:

@@ -26,10 +26,18 @@ from hrisafe.commands import add_force_argument, add_out_arguments, add_set_argu
 
 NAME = "sweep"
 HELP = "run a scenario over a grid of config values"
+#: Grid points resolved and checked before the plan is printed (about 40 ms each): a larger
+#: grid prints its plan first, then checks its points.
+RESOLVE_QUIETLY = 100
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", help="built-in scenario name or scenario YAML file")
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        help="built-in scenario name or scenario YAML file (with --resume DIR and no --grid: "
+        "taken from DIR)",
+    )
     parser.add_argument(
         "--grid",
         action="append",
@@ -59,9 +67,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume",
         metavar="DIR",
         help="continue the sweep in DIR (an earlier --out): keep the points in DIR/rows.jsonl "
-        "and run only the missing ones",
+        "and run only the missing ones; without --grid its scenario, --config, --set and grid "
+        "are DIR's",
     )
-    add_force_argument(parser)
+    add_force_argument(parser, runs=True)
     parser.add_argument(
         "--json",
         action="store_true",
@@ -74,10 +83,18 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.config import check_duration
     from hrisafe.errors import ConfigError, require_integer
 
+    if not args.grid and args.resume is not None:
+        _take_request(args)
+    if args.scenario is None:
+        raise ConfigError("a sweep needs a SCENARIO (or --resume DIR of an earlier sweep)")
     if not args.grid:
         raise ConfigError("a sweep needs at least one --grid KEY=VALUES; got none")
     if args.workers is not None:
         require_integer("--workers", args.workers, lower=1)
+    plan = _plan(args)
+    plan.check_size(args.force)
+    if plan.runs > RESOLVE_QUIETLY:  # checking every point takes a while: say the plan first
+        print(plan.text(), file=sys.stderr, flush=True)
     points = resolve_points(
         args.scenario, args.grid, config_file=args.config, overrides=args.overrides
     )
@@ -88,6 +105,13 @@ def run(args: argparse.Namespace) -> int:
 
         check_scheduler(args.scheduler)
     out = _out_dir(args)
+    if args.resume is not None:  # another sweep's folder: refused before the plan is said
+        from hrisafe.analysis.batch.journal import check_resumable
+        from hrisafe.analysis.sweep import JOURNAL_NAME
+
+        check_resumable(out / JOURNAL_NAME, {p.key for p in points})
+    if plan.runs <= RESOLVE_QUIETLY:  # every input checked: bad input stays one line
+        print(plan.text(), file=sys.stderr, flush=True)
     try:
         result = run_sweep(
             args.scenario,
@@ -129,6 +153,63 @@ def run(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def _take_request(args: argparse.Namespace) -> None:
+    """``--resume DIR`` without ``--grid``: the scenario, config file, overrides and grid of
+    DIR's request (those given on the command line must be the same)."""
+    from hrisafe.analysis.sweep import read_request
+    from hrisafe.errors import ConfigError
+
+    request = read_request(args.resume)
+    for flag, given, held in (
+        ("SCENARIO", args.scenario, request["scenario"]),
+        ("--config", args.config, request["config_file"]),
+    ):
+        if given is not None and Path(given).resolve() != Path(held).resolve() and given != held:
+            raise ConfigError(
+                f"--resume {args.resume!r} is a sweep of {flag} {held!r}, not {given!r}; drop "
+                f"{flag} (it is taken from the folder) or give --grid"
+            )
+    if args.overrides and list(args.overrides) != list(request["overrides"]):
+        raise ConfigError(
+            f"--resume {args.resume!r} was run with --set {request['overrides']}; drop --set "
+            "(it is taken from the folder) or give --grid"
+        )
+    args.scenario, args.config = request["scenario"], request["config_file"]
+    args.overrides = list(request["overrides"])
+    args.grid = request["grid"]
+
+
+def _plan(args: argparse.Namespace):
+    """The sweep's :class:`~hrisafe.analysis.batch.plan.Plan`, from the grid's sizes and the
+    base scenario's duration (no point resolved yet: a large grid takes a while to check)."""
+    import math
+
+    from hrisafe.analysis.batch.grid import normalize_grid
+    from hrisafe.analysis.batch.plan import Plan
+    from hrisafe.config import load_scenario
+    from hrisafe.errors import HrisafeError
+    from hrisafe.processes import check_workers
+
+    grid = normalize_grid(args.grid)
+    sizes = [len(values) for values in grid.values()]
+    runs = math.prod(sizes)
+    try:
+        base = load_scenario(args.scenario, args.config, args.overrides).duration
+    except HrisafeError:  # a grid key may be what makes the base valid: known per point
+        base = None
+    if "duration" in grid:
+        per_value = [v for v, _text in grid["duration"]]
+        simulated = sum(float(v) for v in per_value) * runs / len(per_value)
+    else:
+        simulated = None if base is None else base * runs
+    shape = " x ".join(str(n) for n in sizes)
+    what = f"{shape} grid point(s) of {args.scenario}"
+    if args.resume is not None:
+        what += ", the journal's finished ones kept"
+    workers = None if args.scheduler is not None else check_workers(args.workers)
+    return Plan("sweep", runs, what, simulated, workers)
 
 
 def _out_dir(args: argparse.Namespace) -> Path:

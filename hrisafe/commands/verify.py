@@ -29,7 +29,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, print_json_record, say_failure
+from hrisafe.commands import (
+    add_force_argument,
+    add_out_arguments,
+    print_json_record,
+    say_failure,
+)
 
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
@@ -78,6 +83,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume", action="store_true", help="finish the campaign in --out (its runs.jsonl)"
     )
     add_out_arguments(parser, "a new runs/verify/<design>-<UTC time>")
+    add_force_argument(parser, duration=False, runs=True)
     parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
 
 
@@ -150,6 +156,45 @@ def _say_if_failing(record, evidence, yaml_hash) -> None:
         )
 
 
+def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: Path):
+    """The campaign's :class:`~hrisafe.analysis.batch.plan.Plan`, counted before a world is
+    drawn: per scenario the nominal world, its corners and ``--samples`` sampled worlds; the
+    cost per simulated second measured on the design's own runs when it has them."""
+    from hrisafe.analysis.batch.plan import WALL_PER_SIMULATED_S, Plan, measured_cost
+    from hrisafe.analysis.uncertainty import applies
+    from hrisafe.optimization.design_io import read_json
+
+    runs, simulated, corners = 0, 0.0, 0
+    for sc in scenarios:
+        worlds = uncertainty.corners(sc.config)
+        n_corners = sum(1 for w in worlds if any(applies(k, sc.config) for k in w.values))
+        corners += n_corners
+        n = 1 + n_corners + args.samples
+        runs += n
+        simulated += n * sc.config.duration
+    summaries = []
+    for path in sorted((design_dir / "runs").glob("*/summary.json")):
+        try:
+            summaries.append(read_json(path, "DESIGN_DIR"))
+        except ValueError:
+            continue
+    cost = measured_cost(summaries)
+    what = (
+        f"{len(scenarios)} scenario(s) x (nominal + their {corners} corner(s) of "
+        f"{uncertainty.name} + {args.samples} sampled worlds)"
+    )
+    workers = None if args.scheduler is not None else args.workers
+    return Plan(
+        "verify",
+        runs,
+        what,
+        simulated,
+        workers,
+        wall_per_simulated_s=WALL_PER_SIMULATED_S if cost is None else cost,
+        measured=cost is not None,
+    )
+
+
 def _holds(folder: Path, inner: Path) -> bool:
     """Whether ``folder`` is ``inner`` or one of its parents."""
     inner = inner.resolve()
@@ -215,11 +260,14 @@ def run(args: argparse.Namespace) -> int:
         name, evidence = args.uncertainty or DESIGN_UNCERTAINTY, design_evidence(folder)
         yaml_hash = folder.config_hash
     uncertainty = load_uncertainty(name, scenarios[0].config)
+    plan = campaign_plan(scenarios, uncertainty, args, design_dir)
+    plan.check_size(args.force)
     if args.scheduler is not None:  # an unreachable one before the folder is made
         from hrisafe.analysis.batch.workers import check_scheduler
 
         check_scheduler(args.scheduler)
     out = _out_dir(args, design_dir)
+    print(plan.text(), file=sys.stderr, flush=True)  # after every input check: one error line
     _say_if_failing(record, evidence, yaml_hash)  # after every input check: one error line
     try:
         result = run_campaign(

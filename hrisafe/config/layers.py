@@ -49,6 +49,12 @@ def builtin_scenarios() -> list[str]:
 
 def scenario_layer(scenario: str | Path) -> ConfigLayer:
     """The layer of a built-in scenario name or a scenario YAML file (``name`` defaulted)."""
+    if not str(scenario).strip():  # Path("") is the working folder: say what was given
+        raise ConfigError(
+            f"the scenario name is empty ({str(scenario)!r}); give a built-in scenario name "
+            f"({', '.join(builtin_scenarios()[:3])}, ...: hrisafe scenarios lists them) or a "
+            ".yaml scenario file"
+        )
     path = Path(scenario)
     if path.suffix in (".yaml", ".yml"):
         layer = file_layer(path, what="scenario file")
@@ -189,6 +195,8 @@ def load_scenario(
     overrides: typing.Sequence[str] = (),
 ) -> ScenarioConfig:
     """Resolve a scenario: built-in name or YAML path, then ``config_file``, then overrides.
+
+    Runs no Drake simulation (Drake's YAML loader reads the layers; nothing is built).
 
     Args:
         scenario: a built-in scenario name (see :func:`builtin_scenarios`) or a YAML file path.

@@ -455,6 +455,8 @@ def run_scenario(
 ) -> RunResult:
     """Build, simulate and summarise ``cfg``; write the run folder if ``out_dir`` is given.
 
+    Runs one Drake simulation, in this process.
+
     Bad input (any ``HrisafeError``) is raised before anything is written. A diverged simulation
     is not an exception: ``result.summary["diverged"]`` is True and ``["message"]`` says why.
 

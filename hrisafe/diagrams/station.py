@@ -138,6 +138,9 @@ def build_station(
 ) -> Station:
     """Build the scenario's diagram (see the module docstring).
 
+    Runs no Drake simulation: it builds the Drake diagram (plant, controllers, loggers); a
+    simulator advances it (:func:`hrisafe.run_scenario`).
+
     The station is open to extension before ``Build()``: ``prebuild(builder, station)`` is
     called with every system added and wired (add loggers or systems, connect them to
     ``station.ports`` / ``station.systems``); or ``build=False`` returns the station open,

@@ -19,10 +19,12 @@ import json
 import math
 import textwrap
 
-from pydrake.common.yaml import yaml_dump
+from pydrake.common.yaml import yaml_dump, yaml_load
 
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import ConfigError, UnknownNameError
 from hrisafe.formatting import fmt
+from hrisafe.models.gen3 import kinematic_chain
 from hrisafe.optimization.design_io import DesignFolder
 
 #: Formats of :func:`export_design`.
@@ -67,10 +69,6 @@ ROTATIONAL_PLACEHOLDER = {"mass": 1.0, "damping_ratio": 1.0, "stiffness": 1.0}
 def control_period(folder: DesignFolder) -> float:
     """The loop period [s] the design was verified at: design.yaml's ``controller.period``, or
     the package's :data:`hrisafe.defaults.TIME_STEP` when the file sets none."""
-    from pydrake.common.yaml import yaml_load
-
-    from hrisafe.defaults import TIME_STEP
-
     doc = yaml_load(data=folder.design_yaml) or {}
     period = (doc.get("controller") or {}).get("period")
     return TIME_STEP if period is None else float(period)
@@ -164,8 +162,6 @@ def ros2_parameters(folder: DesignFolder) -> dict:
     -z), gravity compensation of a massless tool (hrisafe's model has no payload) and the
     ``admittance`` block (:func:`ros2_admittance_parameters`).
     """
-    from hrisafe.models.gen3 import kinematic_chain
-
     chain = kinematic_chain()
     rate = update_rate(control_period(folder))
     params = {

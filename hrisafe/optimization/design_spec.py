@@ -253,6 +253,8 @@ class GainDesign:
     def apply_to(self, cfg: ScenarioConfig) -> ScenarioConfig:
         """``cfg`` run with this design, as the verification runs it (a new, validated config).
 
+        Runs no Drake simulation (the config only: :func:`hrisafe.run_scenario` runs it).
+
         Sets the admittance gains and law, the task speed, the body region and the stop (see
         :meth:`to_config_dict`), and the disturbance push :meth:`disturbance_push`.
         """

@@ -69,6 +69,7 @@ import time
 
 import numpy as np
 
+from hrisafe.analysis.assessment import require_permitted
 from hrisafe.errors import InfeasibleError, require_positive
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import feasibility
@@ -136,14 +137,28 @@ def _starts(problem: DesignProblem):
 
 
 def design_gains(
-    spec: DesignSpec | None = None, *, max_rounds: int = 8, verbose: bool = False
+    spec: DesignSpec | None = None,
+    *,
+    max_rounds: int = 8,
+    verbose: bool = False,
+    permitted_only: bool = True,
 ) -> GainDesign:
     """Design admittance gains (B, K; optionally M and v) for the thesis task under a limit.
+
+    Runs no Drake simulation: IPOPT (CasADi) on the reduced model, whose peaks are checked by
+    simulating that model, not the arm. :func:`hrisafe.verify_design` runs the design in Drake.
+
+    A request the body-region table does not permit is refused as ``hrisafe optimize`` refuses
+    it, by the same function and with the same message
+    (:func:`hrisafe.analysis.assessment.require_permitted`: a force limit above the region's,
+    or a region the table permits no transient contact with).
 
     Args:
         spec: the request (:class:`DesignSpec`; None: the thesis's, 35 N at 3 cm/s).
         max_rounds: simulate-and-correct rounds.
         verbose: print IPOPT's iterations.
+        permitted_only: refuse a request the table does not permit (False designs it anyway:
+            for fronts that go past the limit, and for showing ``assess`` fail such a design).
 
     Returns:
         :class:`GainDesign` (``design.spec`` is ``spec``); its ``force_limit_*`` are the limits
@@ -151,9 +166,13 @@ def design_gains(
 
     Raises:
         InfeasibleError: no admissible gains meet the limits; the message gives the lowest
-            limit that can be met at this speed and the highest speed for this limit.
+            limit that can be met at this speed and the highest speed for this limit. Or
+            (``permitted_only``) the table does not permit the request.
     """
     require_positive("max_rounds", max_rounds)
+    spec = require_spec(spec)
+    if permitted_only:
+        require_permitted(spec.region, spec.table, spec.force_limit)
     return _design(make_problem(spec), int(max_rounds), verbose)
 
 
@@ -433,7 +452,7 @@ def pareto_front(
     for lim in limits:
         require_positive("limit", lim)
         try:
-            d = design_gains(dc.replace(spec, force_limit=float(lim)))
+            d = design_gains(dc.replace(spec, force_limit=float(lim)), permitted_only=False)
         except InfeasibleError:
             points.append(ParetoPoint(float(lim), math.nan, math.nan, math.nan, math.nan))
             continue

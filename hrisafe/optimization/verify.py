@@ -145,6 +145,8 @@ def verify_design(
 ) -> Verification:
     """Run the Drake scenarios with the design; re-design with a growing margin if a peak breaks.
 
+    Runs Drake simulations (one per scenario and round, on ``workers`` processes).
+
     Args:
         design: from :func:`gain_design.design_gains`.
         scenarios: any of :data:`SCENARIOS`.

@@ -65,10 +65,13 @@ CASES = [
     (["simulate", "syntax.yaml"], "syntax.yaml:4:1: YAML syntax error"),
     (["simulate", "afile"], "scenario 'afile' is a file, not a built-in scenario name or a .yaml"),
     (["simulate", "full"], "scenario 'full' is a folder"),
+    (["simulate", ""], "the scenario name is empty"),  # said "scenario '' is a folder"
     (["simulate", "static_push", *FAST, "--out", "afile"], "--out"),
     (["simulate", "static_push", *FAST, "--out", "afile/sub"], "--out"),
     (["simulate", "static_push", *FAST, "--out", "full"], "--overwrite"),
     (["simulate", "static_push", *FAST, "--out", "/sys/hrisafe-run"], "--out"),
+    # /proc refuses a new folder with ENOENT, which read as if /proc were missing.
+    (["simulate", "static_push", *FAST, "--out", "/proc/x"], "the kernel's 'proc' file system"),
     # optimize
     # --table alone takes its neck: ISO/TS 15066 permits no transient contact with it.
     (
@@ -99,6 +102,8 @@ CASES = [
     (["scenarios", "--bogus"], "--bogus"),
     # sweep
     (["sweep", "static_push"], "--grid"),
+    (["sweep"], "SCENARIO"),
+    (["sweep", "--resume", "full"], "--resume"),
     (["sweep", "static_push", "--grid", "admittance.stifness=1,2"], "stifness"),
     (["sweep", "static_push", "--grid", "admittance.damping=25,-1"], "admittance.damping"),
     (["sweep", "static_push", *GRID, "--set", "duration=fast"], "duration"),

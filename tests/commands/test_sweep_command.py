@@ -73,7 +73,10 @@ def test_json_output_is_the_table(scenario, tmp_path, cheap_runner, capsys):
     )
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    assert captured.err == ""  # no progress bar with --json
+    # No progress bar with --json: only the plan, before it runs.
+    assert captured.err == f"{captured.err.splitlines()[0]}\n"
+    assert captured.err.startswith("hrisafe sweep: plan: 10 run(s) (5 x 2 grid point(s) of ")
+    assert ", 2 s simulated, on 2 worker(s): about " in captured.err  # 10 points x 0.2 s
     doc = json.loads(captured.out)
     assert (doc["points"], doc["ran"], doc["reused"], doc["failed"]) == (10, 10, 0, 0)
     assert doc["columns"][:2] == ["admittance.stiffness", "admittance.damping"]
@@ -243,3 +246,90 @@ def test_real_cli_sweep_of_a_built_in_scenario(tmp_path):
     assert doc["failed"] == 0
     assert [r["sim_time_s"] for r in doc["rows"]] == pytest.approx([0.2, 0.2], abs=1e-9)
     assert Path(doc["paths"]["csv"]).is_file()
+
+
+def test_resume_takes_the_grid_from_the_folder(
+    scenario, tmp_path, cheap_runner, capsys, monkeypatch
+):
+    # After Ctrl-C, `sweep --resume DIR` alone said "a sweep needs at least one --grid": the
+    # grid had to be retyped though the folder holds it.
+    out = tmp_path / "out"
+    grid = ["--grid", "admittance.stiffness=100,200,400", "--set", "push.force=[0,8,0]"]
+    assert main(["sweep", scenario, *grid, "--workers", "1", "--out", str(out)]) == 0
+    journal = out / "rows.jsonl"
+    first = journal.read_text().splitlines()[0]
+    journal.write_text(first + "\n")  # as if interrupted after the first point
+    capsys.readouterr()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # the scenario file is found from any working folder
+    assert main(["sweep", "--resume", str(out), "--workers", "1", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert (doc["points"], doc["ran"], doc["reused"]) == (3, 2, 1)
+    errors = [row["final_position_error_m"] for row in doc["rows"]]
+    assert errors == pytest.approx([8 / 100, 8 / 200, 8 / 400])  # F / K, the --set push kept
+    # Another grid or --set with --resume and no --grid is refused, naming what differs.
+    assert main(["sweep", "--resume", str(out), "--set", "push.force=[0,9,0]"]) == 2
+    assert "drop --set" in capsys.readouterr().err
+    assert main(["sweep", "--resume", str(tmp_path)]) == 2  # not a sweep folder
+    assert "no rows.jsonl" in capsys.readouterr().err
+
+
+def test_a_grid_past_the_size_is_refused_before_anything(scenario, tmp_path, capsys):
+    # A 10 x 10 x 10 x 10 grid printed nothing for 180 s: refused at once with its size.
+    values = ",".join(str(v) for v in range(1, 11))
+    keys = ("admittance.stiffness", "admittance.damping", "admittance.mass", "push.force")
+    argv = ["sweep", scenario, *[a for k in keys for a in ("--grid", f"{k}={values}")]]
+    out = tmp_path / "out"
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "10000 runs (10 x 10 x 10 x 10 grid point(s)" in err and "add --force" in err
+    assert "about " in err  # 10000 x 0.2 s simulated: the estimate is known
+    assert not out.exists()
+
+
+def test_sigterm_stops_the_workers_and_leaves_nothing_behind(tmp_path):
+    # A SIGTERM'd sweep leaked its fork server's /tmp/pymp-* folder and its semaphores (the
+    # process died without running its clean-up). Now SIGTERM ends it as Ctrl-C does.
+    import signal
+    import time
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    out = tmp_path / "out"
+    env = {**os.environ, "TMPDIR": str(scratch), "PYTHONPATH": str(Path(sweep.__file__).parents[2])}
+    argv = [sys.executable, "-m", "hrisafe", "sweep", "static_push", "--set", "duration=1",
+            "--grid", "admittance.stiffness=" + ",".join(str(50 + k) for k in range(30)),
+            "--workers", "1", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120.0
+    journal = out / "rows.jsonl"
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.is_file() and journal.read_text().strip():
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, proc.communicate()
+    assert any(p.name.startswith("pymp-") for p in scratch.iterdir())  # the pool's folder
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    err = err.decode()
+    assert proc.returncode == 143, err
+    assert err.rstrip().endswith("hrisafe sweep: terminated (SIGTERM)")
+    assert "finished and kept in" in err  # the finished points are kept
+    time.sleep(1.0)  # the fork server and the resource tracker end after the parent
+    assert [p.name for p in scratch.iterdir()] == []
+    assert "leaked" not in err
+    assert not _processes_with(f"TMPDIR={scratch}")
+
+
+def _processes_with(entry: str) -> list[int]:
+    """Processes whose environment holds ``entry`` (Linux /proc)."""
+    found = []
+    for environ in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if entry.encode() in environ.read_bytes().split(b"\0"):
+                found.append(int(environ.parent.name))
+        except OSError:
+            continue
+    return found

@@ -67,12 +67,18 @@ def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "iso_ts_15066 permits no transient contact" in err
     assert not out.exists()  # nothing written
-    # The same request through the Python API: designed, but its assessment fails.
+    # The same request through the Python API: refused with the command's message; designed
+    # anyway (permitted_only=False), its assessment fails.
     from hrisafe.analysis.assessment import assess
+    from hrisafe.errors import InfeasibleError
     from hrisafe.optimization import design_io
     from hrisafe.optimization.gain_design import DesignSpec, design_gains
 
-    design = design_gains(DesignSpec(region="face", table="iso_ts_15066", force_limit=65.0))
+    spec = DesignSpec(region="face", table="iso_ts_15066", force_limit=65.0)
+    with pytest.raises(InfeasibleError) as refused:
+        design_gains(spec)
+    assert err == f"hrisafe optimize: error: {refused.value}\n"
+    design = design_gains(spec, permitted_only=False)
     record = design_io.design_record(design, {}, None, {"ipopt_total_s": 0.0, "design_s": 0.0})
     result = assess(record)
     assert not result.passed

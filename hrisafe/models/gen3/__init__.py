@@ -16,6 +16,7 @@ Frames (monogram notation, W = world = base_link of a welded arm):
     tool_tip       centre of the spherical tool tip, 0.02 m along +z of end_effector.
 """
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -212,8 +213,6 @@ def kinematic_chain(path: str | Path = MODEL_PATH) -> KinematicChain:
     Raises:
         ValueError: the file's joints do not form one unbranched chain.
     """
-    import xml.etree.ElementTree as ET
-
     text = Path(path).read_text(encoding="utf-8")
     # Drake's extension elements (drake:capsule) use a prefix the file leaves undeclared.
     robot = ET.fromstring(text.replace("<robot ", f'<robot xmlns:drake="{_DRAKE_XMLNS}" ', 1))
