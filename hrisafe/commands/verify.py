@@ -267,8 +267,8 @@ def run(args: argparse.Namespace) -> int:
 
         check_scheduler(args.scheduler)
     out = _out_dir(args, design_dir)
-    print(plan.text(), file=sys.stderr, flush=True)  # after every input check: one error line
     _say_if_failing(record, evidence, yaml_hash)  # after every input check: one error line
+    print(plan.text(), file=sys.stderr, flush=True)
     try:
         result = run_campaign(
             scenarios,
