@@ -26,9 +26,12 @@ from hrisafe.commands import add_force_argument, add_out_arguments, add_set_argu
 
 NAME = "sweep"
 HELP = "run a scenario over a grid of config values"
-#: Grid points resolved and checked before the plan is printed (about 40 ms each): a larger
-#: grid prints its plan first, then checks its points.
+#: Grid points resolved and checked before the plan is printed: a larger grid prints its plan
+#: first, then checks its points.
 RESOLVE_QUIETLY = 100
+#: Time to resolve and check one grid point's config [s]. ASSUMPTION: measured, 1000 points of
+#: static_push took 43 s on a two-core machine.
+RESOLVE_S = 0.043
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -95,6 +98,12 @@ def run(args: argparse.Namespace) -> int:
     plan.check_size(args.force)
     if plan.runs > RESOLVE_QUIETLY:  # checking every point takes a while: say the plan first
         print(plan.text(), file=sys.stderr, flush=True)
+        print(
+            f"hrisafe sweep: checking the {plan.runs} points' configs before the first runs "
+            f"(about {plan.runs * RESOLVE_S:.0f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
     points = resolve_points(
         args.scenario, args.grid, config_file=args.config, overrides=args.overrides
     )

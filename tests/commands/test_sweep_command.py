@@ -333,3 +333,19 @@ def _processes_with(entry: str) -> list[int]:
         except OSError:
             continue
     return found
+
+
+def test_a_large_grid_says_its_plan_before_checking_its_points(
+    scenario, tmp_path, capsys, monkeypatch
+):
+    # A 1000-point grid printed nothing for 43 s (checking every point) before its first line.
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt  # the user gives up while the points are checked
+
+    monkeypatch.setattr(sweep, "resolve_points", interrupted)
+    grid = "admittance.stiffness=" + ",".join(str(50 + k) for k in range(101))
+    assert main(["sweep", scenario, "--grid", grid, "--out", str(tmp_path / "out")]) == 130
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith("hrisafe sweep: plan: 101 run(s) (101 grid point(s) of ")
+    assert lines[1].startswith("hrisafe sweep: checking the 101 points' configs")
+    assert not (tmp_path / "out").exists()
