@@ -18,7 +18,7 @@ import dataclasses
 import sys
 
 import hrisafe
-from hrisafe.analysis.assessment import RunEvidence
+from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.optimization.design_io import assess_design
 
 

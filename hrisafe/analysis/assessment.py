@@ -5,30 +5,20 @@ and the tests call it, so they cannot disagree. The verdict is PASS when there i
 applicable check and every applicable one passes, so it is never more optimistic than any of
 its parts. The checks:
 
-* **the request** (a design record, the ``design.json`` object of
-  :mod:`hrisafe.optimization.design_io`): every certificate holds; the discrete closed loop is
-  stable; the stop threshold lies below the force limit (a stop at or above the limit cannot hold
-  it: the force overshoots the threshold); the limits are ones the body-region table permits
-  (the clamping limit within the region's quasi-static limit, the collision limit within its
-  transient limit, and transient contact permitted at all: ISO/TS 15066 permits none with the
-  face, skull or neck); the predicted peaks within the design's limits; the tool pressure at the
-  predicted peaks within the region's pressure limits (the sphere-on-tissue pressure of
-  :func:`hrisafe.analysis.iso15066.contact_pressure`, as the runs are judged); the worst
-  position error (predicted, and verified) smaller than the path; the task speed within Annex
-  A's speed limit; ``design.yaml`` being the file the record was made from;
-* **each run** (:class:`RunEvidence`): no divergence; the body region's peak force within its
-  limit (the design's limit for the design's own runs, else the run's own ``force_limit_N``);
-  the run's stop threshold at or below that limit; no sustained oscillation; the ISO/TS
-  15066 force and pressure limits per contact episode of its log
-  (:func:`hrisafe.analysis.iso15066_runs.assess_run`); the task speed within Annex A's limit; a
-  free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
-  and, for the design's own runs, the designed gains and the record's copy of the run.
+* the request (a design record, the ``design.json`` object of
+  :mod:`hrisafe.optimization.design_io`): the certificates and the closed loop's stability, the
+  stop threshold [N] below the force limit [N], limits the body-region table permits, the
+  predicted peak forces [N] and tool pressures [N/cm^2] within their limits, the worst position
+  error [m] smaller than the path, the task speed [m/s] within Annex A's, and ``design.yaml``
+  being the file the record was made from;
+* each run (:class:`~hrisafe.analysis.run_checks.RunEvidence`): the checks of
+  :func:`~hrisafe.analysis.run_checks.run_checks`, and, for the design's own runs, the designed
+  gains and the record's copy of the run;
+* a campaign (``campaign``, the facts of ``campaign.json``): the checks of
+  :mod:`hrisafe.analysis.campaign_checks`.
 
-* **a campaign** (``campaign``, the facts of ``campaign.json``): no violation in the nominal
-  world or a corner, none in the sampled worlds, no missed or false stop, every run finished and
-  passing its own run checks (:func:`run_checks`, applied per run in the campaign's workers),
-  every planned world run, and (with the design folder's design.yaml) that it ran that design
-  (:mod:`hrisafe.analysis.campaign_checks`).
+Each check names what it compares and with what; the list with the reasons behind each is in
+docs/design.md, section "The front door, the verdict and the design folder".
 """
 
 from __future__ import annotations
@@ -38,12 +28,11 @@ from dataclasses import dataclass, field
 
 from hrisafe.analysis import iso15066, iso15066_runs
 from hrisafe.analysis.campaign_checks import campaign_checks
-from hrisafe.analysis.run_checks import (  # noqa: F401 (the run's records, re-exported)
+from hrisafe.analysis.run_checks import (
     Check,
     RegionAssessment,
     RunEvidence,
     assess_region,
-    body_force,
     design_limits,
     run_checks,
     speed_check,
@@ -69,9 +58,16 @@ class Assessment:
     regions: list[RegionAssessment] = field(default_factory=list)
 
     @property
+    def inconclusive(self) -> bool:
+        """No check failed, but one's evidence is short of its target (``Check.inconclusive``)."""
+        return not self.failures and any(c.inconclusive for c in self.checks)
+
+    @property
     def verdict(self) -> str:
-        """``"PASS"`` or ``"FAIL"``."""
-        return verdict(self.passed)
+        """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"`` (never PASS with inconclusive evidence)."""
+        if self.inconclusive:
+            return verdict(None, inconclusive=True)
+        return verdict(self.passed and not any(c.inconclusive for c in self.checks))
 
     @property
     def failures(self) -> list[Check]:
@@ -79,7 +75,10 @@ class Assessment:
         return [c for c in self.checks if c.passed is False]
 
     def reason(self) -> str:
-        """One line: PASS, or FAIL and what failed."""
+        """One line: PASS, FAIL and what failed, or INCONCLUSIVE and what is short."""
+        if self.inconclusive:
+            short = [c.what for c in self.checks if c.inconclusive]
+            return f"{self.verdict}: " + "; ".join(short)
         if self.passed:
             return "PASS"
         failed = self.failures
@@ -89,13 +88,14 @@ class Assessment:
 
     def text(self) -> str:
         """Every check on its own line, the verdict last."""
-        lines = [f"{verdict(c.passed):>4}  {c.what}" for c in self.checks]
+        lines = [f"{verdict(c.passed, c.inconclusive):>4}  {c.what}" for c in self.checks]
         return "\n".join([*lines, f"verdict: {self.reason()}"])
 
     def to_dict(self) -> dict:
-        """JSON-ready: ``passed``, ``verdict``, ``reason`` and ``checks``."""
+        """JSON-ready: ``passed``, ``inconclusive``, ``verdict``, ``reason`` and ``checks``."""
         return {
             "passed": self.passed,
+            "inconclusive": self.inconclusive,
             "verdict": self.verdict,
             "reason": self.reason(),
             "checks": [c.to_dict() for c in self.checks],
@@ -103,9 +103,10 @@ class Assessment:
 
 
 def overall(checks: Sequence[Check]) -> bool:
-    """True when there is at least one applicable check and every applicable one passed."""
+    """True when there is at least one applicable check, every applicable one passed and none
+    is inconclusive (an inconclusive check is never a pass)."""
     applicable = [c.passed for c in checks if c.passed is not None]
-    return bool(applicable) and all(applicable)
+    return bool(applicable) and all(applicable) and not any(c.inconclusive for c in checks)
 
 
 def assess(

@@ -3,32 +3,25 @@ of an uncertainty set, and what they say about the chance of hurting someone.
 
 A campaign runs every scenario of a design (its verification configs) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
-(:mod:`hrisafe.analysis.uncertainty`), on the run engine (:func:`hrisafe.analysis.batch.run_jobs`:
-worker processes or a Dask cluster, journal, resume, progress bar).
+(:mod:`hrisafe.analysis.uncertainty`), on the run engine (:func:`hrisafe.analysis.batch.run_jobs`).
 Each run is judged from its log:
 
-* **violation**: the body region's peak force on the tool is above the scenario's limit [N];
-* **false stop**: the stop tripped while nobody touched the arm (no body-region force before
-  the stop: the estimate alone tripped it, from bias, noise, payload or friction);
-* **missed stop**: the true force on the tool passed the stop threshold and the stop never
-  tripped;
-* **stop latency** [s]: from the true force passing the threshold to the stop.
+* violation: the body region's peak force on the tool is above the scenario's limit [N];
+* false stop: the stop tripped while nobody touched the arm (the estimate alone tripped it);
+* missed stop: the true force on the tool passed the stop threshold and the stop never tripped;
+* stop latency [s]: from the true force passing the threshold to the stop;
+* the run checks every verification run gets (:func:`hrisafe.analysis.run_checks.run_checks`).
 
-The probability statement is the scenario approach for a fixed design: with N sampled worlds of
-which k violate (in any scenario), P(violation) <= ``violation_probability_bound`` with
-confidence ``1 - beta`` (the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are
-checked, not counted: a violation in any corner fails the campaign whatever the bound.
+With N sampled worlds of which k violate (in any scenario), P(violation) <=
+``violation_probability_bound`` with confidence ``1 - beta`` (the scenario approach for a fixed
+design: the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are checked, not counted:
+a violation in any corner fails the campaign whatever the bound. The verdict is
+:func:`hrisafe.analysis.assessment.assess` over the design's record, its own verification runs
+and these facts, so a campaign is never more optimistic than the design it verifies.
 
-Each run is also judged by the run checks every verification run gets
-(:func:`hrisafe.analysis.run_checks.run_checks`: divergence, the body-region force limit,
-oscillation, ISO/TS 15066 force and pressure per contact episode, speed), in the worker, on its
-log. The verdict is :func:`hrisafe.analysis.assessment.assess` over the design's record, its own
-verification runs and these facts (:mod:`hrisafe.analysis.campaign_checks`), so a campaign is
-never more optimistic than the design it verifies.
-
-Determinism: a run's config depends only on (design, uncertainty set, seed, world), never on
-the number of workers or the order runs finish in, and rows are written in plan order; the
-table omits wall-clock figures, so the same seed gives the same CSV bytes.
+A run's config depends only on (design, uncertainty set, seed, world), never on the number of
+workers or the order runs finish in; rows are written in plan order without wall-clock figures,
+so the same seed gives the same CSV bytes.
 """
 
 import dataclasses as dc
@@ -42,14 +35,17 @@ from typing import Any
 
 import numpy as np
 
-from hrisafe.analysis.assessment import RunEvidence, assess, run_checks
+from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
+from hrisafe.analysis.run_checks import RunEvidence, run_checks
 from hrisafe.analysis.uncertainty import (
     UncertaintySet,
     World,
     applicable,
     applies,
+    samples_needed,
     violation_bound,
+    violation_interval,
 )
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.simulate import run_scenario
@@ -70,6 +66,8 @@ TOUCH_FORCE = 1e-3
 PERCENTILES = (50, 90, 99)
 #: Default confidence 1 - beta of the probability bound.
 DEFAULT_CONFIDENCE = 0.99
+#: Default target epsilon on P(violation): the bound a PASS must reach.
+DEFAULT_EPSILON = 0.01
 #: Per-run metrics in the table, in order (after the world columns).
 METRICS = (
     "peak_body_force_N",
@@ -324,6 +322,7 @@ def summarize_campaign(
     confidence: float,
     uncertainty: UncertaintySet,
     seed: int,
+    epsilon: float = DEFAULT_EPSILON,
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
     design_yaml_hash: str | None = None,
@@ -360,7 +359,10 @@ def summarize_campaign(
         ],
         "violating_samples": k,
         "violation_probability_bound": violation_bound(n, k, beta) if n else 1.0,
+        "violation_interval": list(violation_interval(n, k, confidence)),
         "confidence": confidence,
+        "epsilon": epsilon,
+        "target_samples": samples_needed(epsilon, beta),
         "design_yaml_sha256": design_yaml_hash,  # the design it ran (the report checks it)
     }
     verdict = assess(design, evidence, design_yaml_hash=design_yaml_hash, campaign=summary)
@@ -384,6 +386,7 @@ def run_campaign(
     scheduler: str | None = None,
     resume: bool = False,
     confidence: float = DEFAULT_CONFIDENCE,
+    epsilon: float = DEFAULT_EPSILON,
     progress: bool = True,
     design: Mapping | None = None,
     evidence: Sequence[RunEvidence] = (),
@@ -397,12 +400,16 @@ def run_campaign(
     facts: the verdict is the design's and the campaign's together.
 
     Raises:
-        ParameterError: bad ``samples``, ``workers`` or ``confidence`` (nothing has run).
+        ParameterError: bad ``samples``, ``workers``, ``confidence`` or ``epsilon`` (nothing has
+            run).
         RunsInterrupted: on Ctrl-C; the finished runs are in the journal
             (``resume=True`` runs only the rest).
     """
     require_in_range(
         "confidence", confidence, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
+    )
+    require_in_range(
+        "epsilon", epsilon, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
     limits = {sc.name: sc.limit for sc in scenarios}
@@ -438,6 +445,7 @@ def run_campaign(
         confidence=confidence,
         uncertainty=uncertainty,
         seed=seed,
+        epsilon=epsilon,
         design=design,
         evidence=evidence,
         design_yaml_hash=design_yaml_hash,

@@ -1,23 +1,9 @@
 """Uncertainty sets: how the world may differ from the model, as distributions over config keys.
 
-An uncertainty set is a strict YAML file (unknown keys are errors)::
-
-    name: gen3_realistic
-    description: ...
-    parameters:
-      sensing.torque_noise_std:          # any numeric scenario key
-        distribution: uniform            # uniform | integer | normal | fixed
-        low: 0.0
-        high: 0.1                        # [N m]
-        source: "where the numbers come from, or ASSUMPTION: why"
-      sensing.torque_bias:
-        distribution: uniform
-        low: -0.2
-        high: 0.2
-        per_joint: true                  # one draw per entry of a list key
-        source: ...
-    corners:                             # named worlds, each a few keys at fixed values
-      worst_sensing: {sensing.latency_steps: 2, sensing.torque_noise_std: 0.1}
+An uncertainty set is a strict YAML file (unknown keys are errors): ``name``, ``description``,
+``parameters`` (each a numeric scenario key with its ``distribution``, bounds and ``source``) and
+named ``corners`` (worlds with a few keys at fixed values). The format, with an example:
+docs/configuration.md, section "Uncertainty sets".
 
 ``uniform`` draws in [low, high]; ``integer`` a whole number in [low, high] (both included);
 ``normal`` a normal (``mean``, ``std``) truncated to [low, high]; ``fixed`` always ``value``.
@@ -327,3 +313,19 @@ def violation_bound(runs: int, violations: int, beta: float) -> float:
     if violations >= runs:
         return 1.0
     return float(beta_distribution.ppf(1.0 - beta, violations + 1, runs - violations))
+
+
+def violation_interval(runs: int, violations: int, confidence: float) -> tuple[float, float]:
+    """The exact (Clopper-Pearson) two-sided interval on P(violation) at ``confidence``.
+
+    ``violations`` of ``runs`` worlds violate; (0, 1) without worlds. The ends are the beta
+    distribution's quantiles (alpha = 1 - confidence split evenly), as
+    ``scipy.stats.binomtest(k, n).proportion_ci(confidence, "exact")`` gives them.
+    """
+    if runs <= 0:
+        return (0.0, 1.0)
+    alpha = 1.0 - confidence
+    k, n = violations, runs
+    low = 0.0 if k == 0 else float(beta_distribution.ppf(alpha / 2.0, k, n - k + 1))
+    high = 1.0 if k >= n else float(beta_distribution.ppf(1.0 - alpha / 2.0, k + 1, n - k))
+    return (low, high)

@@ -1,28 +1,27 @@
-"""``hrisafe verify DESIGN_DIR [--uncertainty NAME|FILE] [--samples N] [--seed S] [--workers N]
-[--scheduler ADDRESS] [--resume] [--out DIR] [--json]``: a Monte Carlo campaign of a design.
-
-A schedule folder (``hrisafe optimize --schedule``) runs each designed region's scheduled
-clamping and collision (:mod:`hrisafe.optimization.schedule_runs`: the gains from the whole
-schedule through the simulated camera) over ``schedule_perception`` by default
-(misclassification, latency, lost frames), judged against that region's limits; the verdict is
-the schedule's (switching certificate, fallback, each region) with the campaign's facts.
+"""``hrisafe verify DESIGN_DIR``: a Monte Carlo campaign of a design (flags: ``hrisafe verify
+--help`` and docs/commands.md).
 
 Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
-(:mod:`hrisafe.analysis.campaign`). Writes into ``--out`` (default
-``runs/verify/<design>-<UTC time>``; an existing one needs ``--overwrite``, which moves it
-aside, or ``--resume``, which finishes it): ``runs.jsonl`` (journal), ``campaign.csv``
-(+ ``.parquet`` with pyarrow), ``campaign.json`` and ``worst_run/`` (the worst run's folder).
+(:mod:`hrisafe.analysis.campaign`). A schedule folder (``hrisafe optimize --schedule``) runs
+each designed region's scheduled clamping and collision through the simulated camera
+(:mod:`hrisafe.optimization.schedule_runs`) over ``schedule_perception`` by default. Writes into
+``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume`` finishes an earlier one):
+``runs.jsonl`` (journal), ``campaign.csv`` (+ ``.parquet`` with pyarrow), ``campaign.json`` and
+``worst_run/`` (the worst run's folder).
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
-design that fails its own checks.
+design that fails its own checks. The target ``--epsilon`` at ``--confidence`` fixes the sampled
+worlds a PASS needs (459 for 0.01 at 0.99, without a violation); ``--samples`` below that gives
+INCONCLUSIVE at best.
 
 Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, or
-a design that fails its own checks; everything is still written); 2 bad input (nothing run);
-130 interrupted (finished runs kept in the journal; re-run with ``--resume``).
+a design that fails its own checks; everything is still written); 3 INCONCLUSIVE (no check
+failed, but fewer sampled worlds than the target needs); 2 bad input (nothing run); 130
+interrupted (finished runs kept in the journal; re-run with ``--resume``).
 """
 
 import argparse
@@ -33,7 +32,7 @@ from hrisafe.commands import (
     add_force_argument,
     add_out_arguments,
     print_json_record,
-    say_failure,
+    say_verdict,
 )
 
 NAME = "verify"
@@ -54,11 +53,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"schedule folder, {SCHEDULE_UNCERTAINTY})",
     )
     parser.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.01,
+        metavar="E",
+        help="target bound on P(violation), in (0, 1): a PASS needs it at --confidence (default "
+        "0.01)",
+    )
+    parser.add_argument(
         "--samples",
         type=int,
-        default=20,
+        default=None,
         metavar="N",
-        help="worlds sampled from the set, besides the nominal one and every corner (default 20)",
+        help="worlds sampled from the set, besides the nominal one and every corner, >= 1 "
+        "(default: the number --epsilon needs at --confidence; fewer can only be INCONCLUSIVE)",
     )
     parser.add_argument(
         "--seed", type=int, default=0, metavar="S", help="sampling seed (default 0)"
@@ -233,21 +241,19 @@ def _out_dir(args: argparse.Namespace, design_dir: Path) -> Path:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.batch import RunsInterrupted
     from hrisafe.analysis.campaign import run_campaign
-    from hrisafe.analysis.uncertainty import load_uncertainty
+    from hrisafe.analysis.uncertainty import load_uncertainty, samples_needed
     from hrisafe.errors import ParameterError, require_in_range
     from hrisafe.optimization.design_io import load_design
     from hrisafe.optimization.schedule_io import is_schedule_folder, schedule_yaml_hash
 
     design_dir = Path(args.design_dir)
-    require_in_range("--samples", args.samples, lower=0)
-    require_in_range(
-        "--confidence",
-        args.confidence,
-        lower=0.0,
-        upper=1.0,
-        lower_inclusive=False,
-        upper_inclusive=False,
-    )
+    for flag, value in (("--confidence", args.confidence), ("--epsilon", args.epsilon)):
+        require_in_range(
+            flag, value, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
+        )
+    if args.samples is None:
+        args.samples = samples_needed(args.epsilon, 1.0 - args.confidence)
+    require_in_range("--samples", args.samples, lower=1)
     if args.scheduler is None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
     if is_schedule_folder(design_dir):
@@ -280,6 +286,7 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             resume=args.resume,
             confidence=args.confidence,
+            epsilon=args.epsilon,
             progress=not args.json,
             design=record,
             evidence=evidence,
@@ -293,7 +300,7 @@ def run(args: argparse.Namespace) -> int:
         print_json_record(s, result.paths["json"].parent)
     else:
         print(_text(s, result.paths["json"]))
-    return 1 if say_failure("verify", s["assessment"], result.paths["json"]) else 0
+    return say_verdict("verify", s["assessment"], result.paths["json"])
 
 
 def _text(s: dict, path: Path) -> str:
@@ -312,7 +319,9 @@ def _text(s: dict, path: Path) -> str:
         )
     lines.append(
         f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
-        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate)"
+        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate; "
+        f"target epsilon {s.get('epsilon')}: {s.get('target_samples')} worlds without a "
+        "violation)"
     )
     lines.append(f"verdict {s['assessment']['reason']}")
     lines.append(f"wrote {path}")

@@ -14,7 +14,8 @@ import pytest
 
 from hrisafe.cli import main
 from hrisafe.commands.demo import THESIS_QUESTION as THESIS
-from hrisafe.reports.inputs import load_design, load_run
+from hrisafe.optimization.design_io import load_design
+from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import assess_folders, build_report
 
 #: (optimize arguments, phrases of the binding reason and of the nearest feasible request).
@@ -106,7 +107,7 @@ def test_verify_agrees_with_optimize_and_report(demo_folder):
     is assess's over design.json, the design's runs and campaign.json: the report's over the
     same files, and never better than optimize's."""
     summary = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
-    assert summary["runs"] == 3 and summary["samples"] == 0
+    assert summary["runs"] == 6 and summary["samples"] == 1
     record = json.loads((demo_folder / "design.json").read_text())
     campaign = summary["assessment"]
     assert campaign["verdict"] == summary["verdict"]
