@@ -5,9 +5,8 @@ A sweep takes a scenario (built-in name or YAML file), an optional ``--config`` 
 :mod:`hrisafe.analysis.batch.grid`). Every point is resolved into a validated config **before
 anything runs**, then each point is one job of the run engine (:mod:`hrisafe.analysis.batch`):
 a *runner* ``(ScenarioConfig) -> dict`` called in a worker process, or on a Dask cluster with
-``scheduler="tcp://..."``. The rows do not depend on where or in what order the points ran:
-each point's config carries its ``seed`` and the runner is deterministic (wall-clock keys such
-as ``wall_time_s`` excepted).
+``scheduler="tcp://..."``. The rows do not depend on where or in what order the points ran
+(each point's config carries its ``seed``; wall-clock keys excepted).
 
 Outputs, all in ``out_dir``:
 
@@ -21,11 +20,9 @@ Outputs, all in ``out_dir``:
 * ``results.parquet``: the same table, only if ``pyarrow`` is importable.
 * ``plot_<metric>.png``: each metric of :data:`~hrisafe.analysis.batch.plots.PLOT_METRICS`
   present against the first grid key, drawn on the sweep's workers.
-* ``sweep.json`` (what was swept, how the table is encoded) and ``scenario.yaml`` (the resolved
-  base config, before the grid values).
-* ``sweep_request.json``: the request (scenario, config file, overrides, grid), written before
-  the first point runs, so that an interrupted sweep resumes from its folder alone
-  (:func:`read_request`).
+* ``sweep.json`` (what was swept, how the table is encoded), ``scenario.yaml`` (the base
+  config) and ``sweep_request.json`` (the request, written before the first point runs: a
+  resume reads it, :func:`read_request`).
 """
 
 from __future__ import annotations
