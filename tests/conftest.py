@@ -69,12 +69,20 @@ def optimize_folder(tmp_path_factory):
 #: ``--samples 1`` is the design's own runs in the nominal world twice (6 runs); its target
 #: ``--epsilon 0.995`` is one that a single world without a violation meets (a PASS).
 NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
+#: A fault list of one fault (20 missed control cycles at the contact, which the designs hold):
+#: the demo campaign's single faults in 2 runs (its clamping and collision), not the built-in
+#: list's 16.
+ONE_FAULT = (
+    "name: one_fault\nfaults:\n  - name: missed_cycles_20\n    description: 20 cycles missed\n"
+    "    set: {faults.missed_cycles: 20}\n    start: contact\n    disables: [stop]\n"
+)
 
 
 @pytest.fixture(scope="session")
 def demo_folder(optimize_folder, tmp_path_factory):
     """The shared design folder in ``hrisafe demo``'s layout: a copy with the demo's campaign
-    step run into ``campaign/`` (on a nominal-only set, so that it is 3 runs)."""
+    step run into ``campaign/`` (on a nominal-only set, so that it is 6 runs, and one single
+    fault, 2 runs more)."""
     import shutil
 
     from hrisafe.commands import demo
@@ -82,8 +90,10 @@ def demo_folder(optimize_folder, tmp_path_factory):
     root = tmp_path_factory.mktemp("demo")
     spec = root / "nominal.yaml"
     spec.write_text(NOMINAL_ONLY)
+    faults = root / "one_fault.yaml"
+    faults.write_text(ONE_FAULT)
     folder = shutil.copytree(optimize_folder, root / "design")
-    extra = ("--uncertainty", str(spec), "--workers", "1", "--epsilon", "0.995")
-    code = demo.campaign(folder, samples=1, extra=extra)
+    extra = ("--uncertainty", str(spec), "--faults", str(faults), "--workers", "1")
+    code = demo.campaign(folder, samples=1, extra=(*extra, "--epsilon", "0.995"))
     assert code in (0, 1), code
     return folder

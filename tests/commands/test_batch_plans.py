@@ -11,19 +11,21 @@ from hrisafe.cli import main
 
 
 def test_verify_past_the_size_is_refused_at_once_with_its_plan(optimize_folder, tmp_path, capsys):
-    from hrisafe.analysis.campaign import plan_campaign
+    from hrisafe.analysis.campaign import plan_campaign, plan_fault_runs
     from hrisafe.analysis.uncertainty import load_uncertainty
-    from hrisafe.commands.verify import design_scenarios
+    from hrisafe.commands.verify import _fault_list, design_scenarios
     from hrisafe.optimization.design_io import load_design
 
     out = tmp_path / "campaign"
     assert main(["verify", str(optimize_folder), "--samples", "100000", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "add --force" in err
-    # The count the campaign would run: its own planner at 0 samples, plus 100000 per scenario.
+    # The count the campaign would run: its own planners at 0 samples (the worlds, the single
+    # faults), plus 100000 per scenario.
     scenarios = design_scenarios(load_design(optimize_folder))
     fixed = len(plan_campaign(scenarios, load_uncertainty("gen3_realistic"), 0, 0))
-    expected = fixed + 100000 * len(scenarios)
+    faults = len(plan_fault_runs(scenarios, _fault_list(None, scenarios, False)))
+    expected = fixed + faults + 100000 * len(scenarios)
     assert err.startswith(f"hrisafe verify: error: {expected} runs (") and f" {MAX_RUNS} " in err
     assert not out.exists()
 
@@ -31,9 +33,9 @@ def test_verify_past_the_size_is_refused_at_once_with_its_plan(optimize_folder, 
 def test_a_small_verify_says_its_plan_before_it_runs(
     optimize_folder, tmp_path, capsys, monkeypatch
 ):
-    from hrisafe.analysis.campaign import plan_campaign
+    from hrisafe.analysis.campaign import plan_campaign, plan_fault_runs
     from hrisafe.analysis.uncertainty import load_uncertainty
-    from hrisafe.commands.verify import design_scenarios
+    from hrisafe.commands.verify import _fault_list, design_scenarios
     from hrisafe.optimization.design_io import load_design
 
     # Stopped before a single run: the plan is the first line, with the measured cost.
@@ -52,6 +54,7 @@ def test_a_small_verify_says_its_plan_before_it_runs(
     first = capsys.readouterr().err.splitlines()[0]
     scenarios = design_scenarios(load_design(optimize_folder))
     runs = len(plan_campaign(scenarios, load_uncertainty("gen3_realistic"), 3, 0))
+    runs += len(plan_fault_runs(scenarios, _fault_list(None, scenarios, False)))
     assert first.startswith(f"hrisafe verify: plan: {runs} run(s) (3 scenario(s) x (nominal + ")
     assert "measured on this design's runs" in first and "on 2 worker(s): about " in first
 
