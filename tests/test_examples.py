@@ -24,11 +24,13 @@ def _load(name: str):
 def test_design_and_verify_example(capsys):
     out = _load("design_and_verify").main(["--duration", "5.5"])
     design, cfg, run = out["design"], out["config"], out["run"]
-    # The lowest damping ratio 0.7 and the largest K the filter's Jury condition allows with
-    # its 0.05 margin (tests/optimization/test_gain_design.py solves it in closed form).
+    # The lowest damping ratio 0.7 and the stiffest K whose compliance alone holds 35 N with
+    # the stop failed over the whole 0.254 m path (tests/optimization/test_protective_layers.py
+    # checks it by hand): a soft admittance, under the thesis's 151 N/m bound.
     K, B = design.stiffness[1], design.damping[1]
     assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
-    assert 4.0 - 2.0 * B * 1e-3 / M - K * 1e-6 / M == pytest.approx(0.05, abs=1e-4)
+    assert 100.0 < K < 151.5
+    assert all(layer["holds"] for layer in design.layers)
     # apply_to: the gains, the stop at the design's threshold, the 2 N push along the motion.
     assert cfg.admittance.stiffness == design.stiffness
     assert cfg.safety.stop and cfg.safety.stop_threshold == design.stop_threshold
@@ -36,8 +38,10 @@ def test_design_and_verify_example(capsys):
     u = np.subtract(cfg.trajectory.goal, cfg.trajectory.start)
     assert np.asarray(cfg.push.force) == pytest.approx(2.0 * u / np.linalg.norm(u))
     s = run.summary
-    assert s["stopped"] and not s["diverged"]
-    assert design.stop_threshold < s["peak_body_force_N"] < 35.0
+    # The soft admittance yields: 5.5 s into the built-in clamping (contact at ~4.6 s) the body
+    # feels a few newtons, far under both the threshold and the limit.
+    assert not s["diverged"] and not s["stopped"]
+    assert 0.0 < s["peak_body_force_N"] < design.stop_threshold < 35.0
     printed = capsys.readouterr().out
     assert f"{s['peak_body_force_N']:.2f} N" in printed
     # The verdict over the design and this run: a stop below the limit, the body force within it.

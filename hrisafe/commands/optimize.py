@@ -114,6 +114,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "neighbours",
     )
     parser.add_argument(
+        "--single-layer",
+        action="store_true",
+        help="accept the stop alone as the protection: neither the admittance's compliance nor "
+        "a force cap must hold the limit on its own (design.json single_layer; by default each "
+        "protective layer alone holds it)",
+    )
+    parser.add_argument(
+        "--clamp-position",
+        type=float,
+        metavar="M",
+        help="where along the path a clamped body meets the tool [m], 0 to the path's length "
+        "(default 0: the worst case, the reference runs the whole path past the contact)",
+    )
+    parser.add_argument(
         "--no-verify",
         action="store_true",
         help="skip the Drake verification runs (design.json's verified is then null)",
@@ -148,12 +162,21 @@ def design_spec(args: argparse.Namespace):
         region, table = args.region or DEFAULT_REGION, args.table or DEFAULT_TABLE
     region = _check_region(region, table, named=args.region is not None)
     check_task_arguments(args)
+    extra = {}
+    if getattr(args, "clamp_position", None) is not None:
+        from hrisafe.errors import require_in_range
+        from hrisafe.optimization.reduced_model import PATH_LENGTH
+
+        require_in_range("--clamp-position [m]", args.clamp_position, lower=0.0, upper=PATH_LENGTH)
+        extra["clamp_position"] = float(args.clamp_position)
     return DesignSpec(
         force_limit=None if args.force_limit is None else float(args.force_limit),
         region=region,
         table=table,
         speed=float(args.speed),
         law=args.law,
+        single_layer=bool(getattr(args, "single_layer", False)),
+        **extra,
     )
 
 
@@ -386,6 +409,18 @@ def _num(value, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
+def _layers_line(record: dict) -> str:
+    """Each layer's peak with the others failed, and whether it holds (design.json layers)."""
+    layers = record.get("layers") or []
+    parts = [
+        f"{x['name']} {_num(x['peak_N'])} N {'holds' if x['holds'] else 'FAILS'}"
+        + ("" if x["required"] else " (not required)")
+        for x in layers
+    ]
+    rule = "single layer: the limit rests on the stop alone" if record.get("single_layer") else ""
+    return "; ".join(parts + ([rule] if rule else [])) or "-"
+
+
 def _unverified(record: dict) -> str:
     """What a verdict without the Drake runs leaves out (empty when they ran)."""
     if record["verified"] is not None:
@@ -406,6 +441,8 @@ def _text_summary(r: dict) -> str:
             f"{g['mass'][1]:g} / {g['damping'][1]:.2f} / {g['stiffness'][1]:.1f} (every axis)",
         ),
         ("stop threshold [N]", _num(r["stop_threshold_N"])),
+        ("force cap [N]", _num(r.get("force_cap_N"))),
+        ("protective layers", _layers_line(r)),
         ("region", f"{r['region']} ({r['table']}), limit {r['force_limit_N']:g} N"),
         ("", "predicted     verified"),
         (

@@ -11,6 +11,8 @@
 * Quasi-static clamping force, reference a depth delta = p_d - s_c past the contact (F_d = 0):
   filter, PD and body are three springs in series carrying f:
   ``f = delta / (1/K + 1/Kp + 1/k_H)``; with F_d: ``f = (delta + F_d (1/K + 1/Kp)) / c_total``.
+* The same with the estimate reading e low (the filter sees F_hat = F_d - f + e and yields
+  e / K less): ``f = (delta + F_d (1/K + 1/Kp) + e / K) / c_total``.
 * Admittance filter: ``omega_n = sqrt(K / M)`` [rad/s], ``zeta = B / (2 sqrt(K M))``.
 * Two-body transient peak (free tool of mass m_R at speed v hitting a free body mass m_H behind
   k_H): energy balance ``1/2 mu v^2 = f^2 / (2 k_H)`` with ``mu = (1/m_H + 1/m_R)^-1``, so
@@ -56,6 +58,29 @@ def clamping_force(depth, stiffness, human_stiffness, kp=KP_POSITION, disturbanc
     """
     c_ctrl = 1.0 / stiffness + 1.0 / kp
     return (depth + disturbance * c_ctrl) / (c_ctrl + 1.0 / human_stiffness)
+
+
+def compliance_force(
+    over_travel, stiffness, human_stiffness, kp=KP_POSITION, disturbance=0.0, estimate_error=0.0
+):
+    """Quasi-static clamp force [N] with the stop failed, the reference ``over_travel`` [m] past
+    the contact and the estimate reading ``estimate_error`` [N] low (the filter yields
+    ``estimate_error / K`` less): ``clamping_force`` plus ``(e / K) / (1/K + 1/Kp + 1/k_H)``."""
+    c_total = 1.0 / stiffness + 1.0 / kp + 1.0 / human_stiffness
+    base = clamping_force(over_travel, stiffness, human_stiffness, kp, disturbance)
+    return base + estimate_error / (stiffness * c_total)
+
+
+def compliance_stiffness(limit, over_travel, human_stiffness, kp=KP_POSITION, disturbance=0.0):
+    """Largest K [N/m] whose :func:`compliance_force` (no estimate error) is ``limit`` [N]:
+    ``1/K = (delta + F_d / Kp - limit (1/Kp + 1/k_H)) / (limit - F_d)``; inf if any K holds,
+    0 if none does (the limit at or under F_d)."""
+    if limit <= disturbance:
+        return 0.0
+    inv_k = (over_travel + disturbance / kp - limit * (1.0 / kp + 1.0 / human_stiffness)) / (
+        limit - disturbance
+    )
+    return float("inf") if inv_k <= 0.0 else 1.0 / inv_k
 
 
 def reduced_mass(m_h, m_r):

@@ -20,6 +20,7 @@ from hrisafe.analysis.iso15066 import pressure_limited_force
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import TOOL_TIP_RADIUS
 from hrisafe.optimization import closed_forms as cf
+from hrisafe.optimization import protective_layers as pl
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import stiffness_boundary as sb
 from hrisafe.optimization.design_spec import NOMINAL_MIN_THRESHOLD, DesignSpec, require_spec
@@ -56,6 +57,9 @@ NLP_PARAMS = (
     "time_weight",
     "reg",
     "max_err",
+    "comply",  # 1: the compliance layer is required (the no-stop clamping bound below)
+    "off_end",  # [N] the discrete model's offset on the no-stop clamping force
+    "e_est",  # [N] how far the estimate may read low (worst world): the filter yields less
 )
 
 
@@ -86,6 +90,9 @@ def surrogates(w, P):
     f_stop = p["T_use"] + p["F_d"] + rate * p["tau"]
     f_end = (p["L"] - p["s_clamp"] + p["F_d"] * c_ctrl) / c_tot
     clamp = p["rely"] * f_stop + (1.0 - p["rely"]) * f_end
+    # The compliance layer: the stop failed, the estimate reading e_est low, so the filter
+    # yields e_est / K less (closed_forms.compliance_force).
+    f_comply = f_end + p["e_est"] / (K * c_tot)
     mu = 1.0 / (1.0 / p["m_h"] + 1.0 / p["Lam"])
     coll = p["fac_coll"] * v * ca.sqrt(mu * p["k_h"])
     zeta = B / (2.0 * ca.sqrt(K * M))
@@ -106,15 +113,16 @@ def surrogates(w, P):
         w[0] - log_k_low,  # >= 0: K within the coupled loop's robustly stable interval
         log_k_high - w[0],  # >= 0
         p["max_err"] - err,  # >= 0 (the error stays within what the request admits)
+        p["comply"] * (p["lim_clamp"] - p["off_end"] - f_comply),  # >= 0: compliance layer
     )
-    return obj, g, err, clamp, coll
+    return obj, g, err, clamp, coll, f_end
 
 
 @functools.cache
 def nlp(verbose: bool = False):
     w = ca.SX.sym("w", 4)
     P = ca.SX.sym("P", len(NLP_PARAMS) + NUM_TABLE)
-    obj, g, err, clamp, coll = surrogates(w, P)
+    obj, g, err, clamp, coll, f_end = surrogates(w, P)
     solver = ca.nlpsol(
         "gain_design",
         "ipopt",
@@ -128,13 +136,20 @@ def nlp(verbose: bool = False):
         },
     )
     parts = ca.Function(
-        "parts", [w, P], [err, clamp, coll, g], ["w", "P"], ["err", "clamp", "coll", "g"]
+        "parts",
+        [w, P],
+        [err, clamp, coll, g, f_end],
+        ["w", "P"],
+        ["err", "clamp", "coll", "g", "clamp_end"],
     )
     return solver, parts
 
 
 LBG = np.array([-np.inf, -np.inf, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 UBG = np.array([0.0, 0.0, np.inf, np.inf, np.inf, np.inf, np.inf, np.inf, np.inf])
+#: The compliance layer's row, last in g (>= 0).
+LBG = np.append(LBG, 0.0)
+UBG = np.append(UBG, np.inf)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -158,6 +173,50 @@ class DesignProblem:
     boundary: sb.StiffnessBoundary  # stable K(M, B) of the coupled loop (filled where needed)
     robust: RobustBounds | None = None
     limit_sources: dict[str, str] = dc.field(default_factory=dict)  # kind -> why it is lower
+    #: [N] cap on the PD's translational force (None: no cap, ``single_layer``)
+    force_cap: float | None = None
+    #: the compliance layer's constraint is imposed (None: unless ``single_layer``)
+    compliance_required: bool | None = None
+
+    @property
+    def needs_stop(self) -> bool:
+        """The stop layer is part of the design (``rely_on_stop``)."""
+        return bool(self.spec.rely_on_stop)
+
+    @property
+    def needs_compliance(self) -> bool:
+        """The compliance layer must hold the limit alone (not ``single_layer``)."""
+        if self.compliance_required is not None:
+            return self.compliance_required
+        return not self.spec.single_layer
+
+    @property
+    def compliance_estimate_error(self) -> float:
+        """How far the estimate may read low in a quasi-static clamp [N]: the worst world's bias
+        along the task axis (its noise averages out through the filter's slow compliance)."""
+        return 0.0 if self.robust is None else float(self.robust.bias_axis)
+
+    @property
+    def over_travel(self) -> float:
+        """How far the reference runs past the contact in clamping [m]: L - s_c."""
+        return float(self.loop.path_length - self.spec.clamp_position)
+
+    @property
+    def capacity(self) -> float:
+        """The actuators' largest PD force along the motion [N] (inf: unlimited)."""
+        cap = self.loop.force_capacity
+        return float("inf") if cap is None else float(cap[0])
+
+    def reachable_threshold(self) -> float:
+        """Highest stop threshold a press reaches [N] (:mod:`protective_layers`)."""
+        return pl.reachable_threshold(self.force_cap, self.capacity, self.robust)
+
+    def capped_loop(self, loop: rm.LoopParams) -> rm.LoopParams:
+        """``loop`` with its PD force saturating at min(the actuators' capacity, the cap)."""
+        if self.force_cap is None:
+            return loop
+        cap = loop.force_capacity or (math.inf, math.inf)
+        return loop.replace(force_capacity=tuple(min(c, self.force_cap) for c in cap))
 
     @property
     def max_error(self) -> float:
@@ -186,7 +245,13 @@ class DesignProblem:
         return 0.0 if self.robust is None else self.robust.overshoot(self.clamping_rate(K, v))
 
     def nlp_params(
-        self, off_clamp: float, fac_coll: float, t_use: float, margin: float, stop_branch: bool
+        self,
+        off_clamp: float,
+        fac_coll: float,
+        t_use: float,
+        margin: float,
+        stop_branch: bool,
+        off_end: float = 0.0,
     ):
         lp = self.loop
         values = dict(
@@ -213,6 +278,9 @@ class DesignProblem:
             time_weight=self.spec.time_weight,
             reg=1e-7 if lp.law == "tracking" else 1e-9,
             max_err=self.max_error,
+            comply=1.0 if self.needs_compliance else 0.0,
+            off_end=off_end,
+            e_est=self.compliance_estimate_error,
         )
         scalars = np.array([values[n] for n in NLP_PARAMS])
         low, high = self.boundary.tables()
@@ -322,6 +390,9 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
             human_mass=loop.human_mass * robust.mass_scale,
         )
         notes.append(_robust_note(robust))
+    force_cap = None
+    if not spec.single_layer:
+        force_cap = pl.force_cap_for(lim_clamp, robust, loop.disturbance)
     return DesignProblem(
         spec=spec,
         loop=loop,
@@ -332,6 +403,7 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         boundary=boundary,
         robust=robust,
         limit_sources=limit_sources,
+        force_cap=force_cap,
     )
 
 
@@ -349,6 +421,8 @@ class Evaluation:
     damping_ratio: float
     feasible: bool
     stopped: bool
+    peak_force_compliance: float | None = None  # [N] the stop failed, no cap
+    peak_force_stop: float | None = None  # [N] the stop alone, no cap
 
 
 def loop_for(problem: DesignProblem, K, B, M, v, threshold) -> rm.LoopParams:
@@ -377,6 +451,39 @@ def sim_peaks(problem: DesignProblem, loop: rm.LoopParams) -> tuple[float, float
     return peak, coll.peak_force, clamp.stopped
 
 
+def compliance_peak(problem: DesignProblem, K, B, M, v) -> float:
+    """The compliance layer's peak [N]: the stop failed, no cap, the reference running the
+    over-travel past the contact; the discrete reduced model in the worst world, plus what the
+    estimate's worst bias adds (the filter yields bias / K less)."""
+    loop = loop_for(problem, K, B, M, v, None)
+    peak = rm.simulate(loop, "clamping", problem.spec.clamp_position).peak_force
+    return float(peak + bias_share(problem, K))
+
+
+def bias_share(problem: DesignProblem, K: float) -> float:
+    """What the estimate's worst bias adds to the compliance layer's clamp force [N]."""
+    lp = problem.loop
+    c_total = 1.0 / K + 1.0 / lp.kp + 1.0 / lp.human_stiffness
+    return problem.compliance_estimate_error / (K * c_total)
+
+
+def stop_peak(problem: DesignProblem, K, B, M, v, threshold: float) -> float:
+    """The stop layer's peak [N]: the stop alone (no cap), on an over-travel long enough for the
+    quasi-static force to pass the threshold by half again (the task's own if longer), plus the
+    worst world's overshoot."""
+    lp = problem.loop
+    c_total = 1.0 / K + 1.0 / lp.kp + 1.0 / lp.human_stiffness
+    depth = 1.5 * (threshold + lp.disturbance) * c_total  # [m] past the contact
+    s_c = problem.spec.clamp_position
+    loop = loop_for(problem, K, B, M, v, threshold)
+    loop = loop.replace(path_length=max(lp.path_length, s_c + depth))
+    run = rm.simulate(loop, "clamping", s_c)
+    peak = run.peak_force
+    if run.stopped:
+        peak += problem.robust_overshoot(K, v)
+    return float(peak)
+
+
 def free_peak_acceleration(loop: rm.LoopParams) -> float:
     """Largest tool acceleration of the free motion on the reduced loop [m/s^2]."""
     v = rm.simulate(loop.replace(stop_threshold=None), "free").column("v")
@@ -398,8 +505,15 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
         threshold = None
     elif threshold is None:
         threshold = problem.spec.stop_threshold
-    loop = loop_for(problem, K, B, M, v, threshold)
+    loop = problem.capped_loop(loop_for(problem, K, B, M, v, threshold))
     pc, ph, stopped = sim_peaks(problem, loop)
+    if not stopped:
+        pc += bias_share(problem, K)
+    p_end = compliance_peak(problem, K, B, M, v)
+    p_stop = None if threshold is None else stop_peak(problem, K, B, M, v, threshold)
+    layers_hold = (not problem.needs_compliance or p_end <= problem.lim_clamp) and (
+        p_stop is None or p_stop <= problem.lim_clamp
+    )
     err = cf.steady_error(loop.disturbance, K, loop.kp) + cf.ramp_lag(
         B, v, K, loop.law, loop.kp, loop.arm_damping
     )
@@ -416,8 +530,10 @@ def evaluate(problem: DesignProblem, K, B, M=None, v=None, threshold=None) -> Ev
         and 4.0 - 2.0 * b - kap >= JURY_MARGIN
         and problem.boundary.stable(M, B, K)
         and err <= problem.max_error
+        and layers_hold
+        and (threshold is None or threshold <= problem.reachable_threshold() * (1 + 1e-9))
     )
-    return Evaluation(err, pc, ph, zeta, bool(ok), stopped)
+    return Evaluation(err, pc, ph, zeta, bool(ok), stopped, p_end, p_stop)
 
 
 def rest_position(loop: rm.LoopParams) -> float:

@@ -51,7 +51,11 @@ class DesignSpec:
         mass: virtual mass M [kg] (start value if ``optimise_mass``).
         optimise_mass, optimise_speed: make M / v decision variables (the objective then adds
             ``time_weight * L / v`` [m], ``time_weight`` in m/s: 1e-4 trades 1 mm for 10 s).
-        rely_on_stop: trust the stop (True) or bound the force as if it failed (False).
+        rely_on_stop: the stop is a protective layer (True) or is left out, the force bounded
+            as if it failed (False).
+        single_layer: the user accepts the stop alone: neither the compliance layer nor the
+            force cap is required (:mod:`hrisafe.optimization.protective_layers`); needs
+            ``rely_on_stop``. By default each layer alone must hold the limit.
         stop_threshold: fixed stop threshold [N]; None: the design returns the highest
             threshold that keeps the clamping peak under the limit over the uncertainty set
             (at least ``min_stop_threshold``).
@@ -85,6 +89,7 @@ class DesignSpec:
     optimise_mass: bool = False
     optimise_speed: bool = False
     rely_on_stop: bool = True
+    single_layer: bool = False
     stop_threshold: float | None = None
     min_stop_threshold: float | None = None
     uncertainty: str | None = DEFAULT_UNCERTAINTY
@@ -111,6 +116,11 @@ class DesignSpec:
             )
         if self.force_limit is not None:
             require_positive("force_limit", self.force_limit)
+        if self.single_layer and not self.rely_on_stop:
+            raise ParameterError(
+                "single_layer accepts the stop alone as the protection, so it needs "
+                "rely_on_stop=True; got rely_on_stop=False"
+            )
         require_in_range(
             "limit_margin", self.limit_margin, lower=0.0, upper=1.0, upper_inclusive=False
         )
@@ -182,6 +192,11 @@ class GainDesign:
         notes: decisions taken on the way (fallbacks, conservative choices).
         robustness: the uncertainty set's bounds the design holds over
             (:meth:`RobustBounds.summary` plus the threshold window), None for a nominal one.
+        force_cap: the cap on the PD's translational force [N] (``cartesian_pd.force_cap``;
+            None: no cap, the user accepted the stop alone).
+        layers: each protective layer with the others failed
+            (:meth:`protective_layers.Layer.record`: name, relies_on, peak_N, holds, ...).
+        single_layer: the user accepted the stop alone (``DesignSpec.single_layer``).
     """
 
     mass: list[float]
@@ -214,6 +229,9 @@ class GainDesign:
     notes: list[str] = dc.field(default_factory=list)
     force_capacity: list[float] | None = None  # [N] largest PD force along +s, -s (None: any)
     robustness: dict | None = None
+    force_cap: float | None = None  # [N] cap on the PD's translational force (None: no cap)
+    layers: list[dict] = dc.field(default_factory=list)
+    single_layer: bool = False
 
     def to_config_dict(self) -> dict:
         """The scenario keys this design sets, as a nested mapping (a partial scenario).

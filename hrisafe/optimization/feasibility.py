@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -25,13 +26,17 @@ from hrisafe.errors import InfeasibleError
 from hrisafe.formatting import fmt
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import loop_stability as ls
+from hrisafe.optimization import protective_layers as pl
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.design_problem import (
     JURY_MARGIN,
     DesignProblem,
+    compliance_peak,
     loop_for,
     rest_position,
+    stop_peak,
 )
+from hrisafe.optimization.design_spec import DesignSpec
 
 #: Stiffnesses [N/m] tried for the lowest clamping limit (log-spaced over the admissible box).
 GRID_POINTS = 10
@@ -39,6 +44,12 @@ GRID_POINTS = 10
 SPEED_STEPS = 6
 #: A limit must clear the lowest stop threshold by this fraction to be reported feasible [-].
 FLOOR_CLEARANCE = 1e-3
+#: Factors on a computed nearest limit tried until a design exists there [-].
+CONFIRM_STEPS = (1.0, 1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2.0)
+#: True while a nearest limit is being confirmed (its own refusals need no suggestion).
+_confirming = False
+#: The design function confirming suggestions (:func:`register_designer`).
+_designer: Callable[[DesignSpec], object] | None = None
 
 
 @dc.dataclass(frozen=True)
@@ -85,7 +96,8 @@ def check_collision_feasible(problem: DesignProblem) -> None:
         # One force limit for both kinds: it must also hold the clamping at this speed.
         needed = peak
         if problem.spec.force_limit is not None:
-            needed = max(peak, lowest_clamping_limit(problem, v).peak)
+            needed = max(peak, lowest_clamping_limit(problem, v).peak, _layers_limit(problem))
+            needed = _confirmed_limit(problem, needed) or needed
         speed = (
             f"the highest speed meeting it is about {vmax:.4f} m/s"
             if vmax > 0.0
@@ -142,18 +154,25 @@ def lowest_clamping_limit(
         err += cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)
         if err > problem.max_error or not problem.boundary.stable(lp.mass, B, K):
             continue
-        loop = loop_for(problem, K, B, lp.mass, v, threshold)
-        clamp = rm.simulate(loop, "clamping", problem.spec.clamp_position)
-        peak = clamp.peak_force
-        if clamp.stopped:
-            peak += problem.robust_overshoot(K, v)
+        peak = layers_peak(problem, K, B, lp.mass, v, threshold)
         if threshold is not None:
             peak = max(peak, threshold * (1.0 + FLOOR_CLEARANCE))  # the threshold < the limit
         if peak < best.peak:
-            best = LowestLimit(float(peak), float(K), clamp.stopped)
+            best = LowestLimit(float(peak), float(K), threshold is not None)
         if best.peak <= enough:
             break
     return best
+
+
+def layers_peak(problem: DesignProblem, K, B, M, v, threshold: float | None) -> float:
+    """The largest peak [N] over the layers the rule requires, each with the others failed:
+    the stop alone (with a threshold) and the compliance (unless the stop alone is accepted)."""
+    peaks = []
+    if threshold is not None:
+        peaks.append(stop_peak(problem, K, B, M, v, threshold))
+    if problem.needs_compliance or threshold is None:
+        peaks.append(compliance_peak(problem, K, B, M, v))
+    return max(peaks)
 
 
 def _lowest_threshold(problem: DesignProblem) -> float | None:
@@ -185,6 +204,12 @@ def speed_for_limit(problem: DesignProblem, v: float | None = None) -> float:
 def infeasible(problem: DesignProblem, status: str) -> InfeasibleError:
     """The error of a request no design meets: the binding reason and the nearest requests."""
     lp = problem.loop
+    why = compliance_reason(problem)
+    if why is not None:
+        return InfeasibleError(
+            f"{problem.lim_clamp:g} N{_source(problem, 'clamping')} cannot be met at "
+            f"{lp.speed:g} m/s{_worst(problem)}: {why}"
+        )
     low = lowest_clamping_limit(problem)
     v_ok = speed_for_limit(problem)
     floor = _lowest_threshold(problem)
@@ -240,4 +265,257 @@ def _floor_source(problem: DesignProblem) -> str:
     return (
         f" (what {problem.robust.set_name}'s disturbance, payload, friction, torque bias and "
         "noise make the estimate read in free motion)"
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# The protective layers (protective_layers.py): the threshold's window, the cap, the compliance
+
+
+def check_force_cap_budget(problem: DesignProblem) -> None:
+    """Raise InfeasibleError when the world's forces alone reach the limit (no cap is left)."""
+    if problem.force_cap is None or problem.force_cap > 0.0:
+        return
+    world = pl.world_force(problem.robust, problem.loop.disturbance)
+    lim = _confirmed_limit(problem, _layers_limit(problem))
+    higher = "" if lim is None else f"a force limit of at least {lim:.1f} N; or "
+    raise InfeasibleError(
+        f"{problem.lim_clamp:g} N cannot be met{_worst(problem)}: the disturbance, payload "
+        f"weight and friction alone reach {world:.2f} N, so no force cap holds the limit if the "
+        f"estimate fails; nearest feasible requests: {higher}--single-layer (no cap: the stop "
+        "alone protects, the limit on one layer)"
+    )
+
+
+def register_designer(designer: Callable[[DesignSpec], object]) -> None:
+    """Set the function that designs a request (``gain_design.design_gains``, which calls this
+    module and so registers itself rather than being imported), used to confirm suggestions."""
+    global _designer
+    _designer = designer
+
+
+def _confirmed_limit(problem: DesignProblem, lim_clamp: float) -> float | None:
+    """The requested force limit [N] nearest above the one whose designed-against clamping limit
+    is ``lim_clamp`` for which a design exists (tried at the factors :data:`CONFIRM_STEPS`,
+    rounded up to 0.1 N as printed; None: none of them, or a pressure limit sets the clamping
+    limit). Unconfirmed inside a confirmation or without a registered designer."""
+    global _confirming
+    lim = _requested_limit(problem, lim_clamp)
+    if lim is None or _confirming or _designer is None:
+        return lim
+    _confirming = True
+    try:
+        for factor in CONFIRM_STEPS:
+            candidate = math.ceil(10.0 * lim * factor) / 10.0  # [N] as printed (0.1 N)
+            try:
+                _designer(dc.replace(problem.spec, force_limit=candidate))
+            except InfeasibleError:
+                continue
+            return candidate
+    finally:
+        _confirming = False
+    return None
+
+
+def check_threshold_window(problem: DesignProblem, floor: float | None = None) -> None:
+    """Raise InfeasibleError when no stop threshold is both above the false-stop floor (at rest,
+    or ``floor`` [N], the floor at a design's gains) and reachable by a press (min(the force
+    cap, the actuators' capacity) less the estimate's error), naming the nearest request that
+    opens the window."""
+    if not problem.needs_stop:
+        return
+    floor = problem.stop_floor() if floor is None else float(floor)
+    reach = problem.reachable_threshold()
+    fixed = problem.spec.stop_threshold
+    if fixed is not None and fixed > reach:
+        raise InfeasibleError(
+            f"stop threshold {fmt(fixed, 'N')} cannot be reached: a press produces an estimate "
+            f"of at most {fmt(reach, 'N')} ({_press(problem)}); use at most {fmt(reach, 'N')}"
+        )
+    if fixed is not None or floor <= reach:
+        return
+    raise InfeasibleError(
+        f"{problem.lim_clamp:g} N{_source(problem, 'clamping')} cannot be met at "
+        f"{problem.loop.speed:g} m/s{_worst(problem)}: the stop threshold must stay above the "
+        f"false-stop floor {fmt(floor, 'N')}{_floor_source(problem)} and at most "
+        f"{fmt(reach, 'N')}, the estimate a press reaches ({_press(problem)}); "
+        + _window_nearest(problem, floor)
+    )
+
+
+def _window_limit(problem: DesignProblem) -> float:
+    """The lowest clamping limit [N] whose force cap opens the threshold's window at rest (0
+    without a stop or a cap): the floor over (1 - REACH_MARGIN), plus the estimate's error and
+    the world's forces."""
+    if not problem.needs_stop or problem.force_cap is None:
+        return 0.0
+    e = pl.estimate_error(problem.robust)
+    world = pl.world_force(problem.robust, problem.loop.disturbance)
+    return problem.stop_floor() / (1.0 - pl.REACH_MARGIN) + e + world
+
+
+def _layers_limit(problem: DesignProblem) -> float:
+    """The lowest clamping limit [N] the force cap admits before any gains are known: the
+    world's forces, the cap covering them again with its margin, and the threshold's window."""
+    if problem.force_cap is None:
+        return 0.0
+    world = pl.world_force(problem.robust, problem.loop.disturbance)
+    return max(world * (2.0 + pl.CAP_MARGIN), _window_limit(problem))
+
+
+def _press(problem: DesignProblem) -> str:
+    e = pl.estimate_error(problem.robust)
+    cap = "" if problem.force_cap is None else f"the force cap {fmt(problem.force_cap, 'N')}, "
+    return (
+        f"min({cap}the actuators' {fmt(problem.capacity, 'N')} along the motion) less the "
+        f"estimate's error {fmt(e, 'N')}, less {100 * pl.REACH_MARGIN:g} %"
+    )
+
+
+def _window_nearest(problem: DesignProblem, floor: float) -> str:
+    """The nearest requests that open the threshold's window (limit, single layer)."""
+    e = pl.estimate_error(problem.robust)
+    press = floor / (1.0 - pl.REACH_MARGIN) + e  # [N] the PD force the press needs
+    out = []
+    if problem.force_cap is not None and press <= problem.capacity:
+        world = pl.world_force(problem.robust, problem.loop.disturbance)
+        lim = _confirmed_limit(problem, max(_window_limit(problem), press + world))
+        if lim is not None:
+            out.append(
+                f"a force limit of at least {lim:.1f} N (its force cap, the limit less "
+                f"{world:.2f} N of disturbance, payload weight and friction, then lets a press "
+                "reach a threshold above the floor)"
+            )
+    v_ok = _confirmed_speed(problem)
+    if v_ok is not None:
+        out.append(f"a speed of at most {v_ok:.4f} m/s (less acceleration in free motion)")
+    if (
+        problem.force_cap is not None
+        and pl.reachable_threshold(None, problem.capacity, problem.robust) >= floor
+    ):
+        out.append("--single-layer (no cap: the stop alone protects, the limit on one layer)")
+    if not out:
+        return (
+            f"no request opens it: the actuators' {fmt(problem.capacity, 'N')} along the motion "
+            "is below what the floor needs"
+        )
+    return "nearest feasible requests: " + "; or ".join(out)
+
+
+def _confirmed_speed(problem: DesignProblem) -> float | None:
+    """The highest speed [m/s] below the requested one (geometric bisection, :data:`SPEED_STEPS`
+    steps) at which a design exists; None when not even the lowest admissible speed has one, or
+    unconfirmed (inside a confirmation, no designer)."""
+    global _confirming
+    if _confirming or _designer is None or problem.spec.optimise_speed:
+        return None
+    _confirming = True
+
+    def ok(v: float) -> bool:
+        try:
+            _designer(dc.replace(problem.spec, speed=float(v)))
+        except InfeasibleError:
+            return False
+        return True
+
+    try:
+        lo, hi = problem.spec.speed_bounds[0], problem.loop.speed
+        v = _bisect_speed(ok, lo, hi, SPEED_STEPS) if lo < hi else 0.0
+    finally:
+        _confirming = False
+    return v if 0.0 < v < problem.loop.speed else None
+
+
+def _requested_limit(problem: DesignProblem, lim_clamp: float) -> float | None:
+    """The requested force limit [N] whose designed-against clamping limit is ``lim_clamp``
+    (None when a pressure limit, not the force limit, sets it)."""
+    if "clamping" in problem.limit_sources:
+        return None
+    return lim_clamp / (1.0 - problem.spec.limit_margin) * (1.0 + FLOOR_CLEARANCE)
+
+
+def check_force_cap(problem: DesignProblem, loop: rm.LoopParams) -> None:
+    """Raise InfeasibleError when the force cap leaves free motion (at ``loop``'s gains) less
+    than :data:`protective_layers.CAP_MARGIN` above the force it needs."""
+    if problem.force_cap is None:
+        return
+    need = pl.free_motion_force(loop, problem.robust)
+    if need * (1.0 + pl.CAP_MARGIN) <= problem.force_cap:
+        return
+    world = pl.world_force(problem.robust, problem.loop.disturbance)
+    out = []
+    lim = _confirmed_limit(problem, need * (1.0 + pl.CAP_MARGIN) + world)
+    if lim is not None:
+        out.append(f"a force limit of at least {lim:.1f} N")
+    v_ok = _bisect_speed(
+        lambda v: (
+            pl.free_motion_force(loop.replace(speed=v), problem.robust) * (1.0 + pl.CAP_MARGIN)
+            <= problem.force_cap
+        ),
+        problem.spec.speed_bounds[0],
+        loop.speed,
+        SPEED_STEPS,
+    )
+    if v_ok > 0.0:
+        out.append(f"a speed of at most {v_ok:.4f} m/s (these gains)")
+    out.append("--single-layer (no cap: the stop alone protects, the limit on one layer)")
+    raise InfeasibleError(
+        f"{problem.lim_clamp:g} N cannot be met at {loop.speed:g} m/s{_worst(problem)}: the "
+        f"force cap, the limit less {world:.2f} N of disturbance, payload weight and friction, is"
+        f" {fmt(problem.force_cap, 'N')}, and free motion needs {fmt(need, 'N')} plus "
+        f"{100 * pl.CAP_MARGIN:.0f} %; nearest feasible requests: " + "; or ".join(out)
+    )
+
+
+def softest_stiffness(problem: DesignProblem) -> float:
+    """The softest K [N/m] whose worst error (at the lowest damping ratio) is admissible."""
+    lp = problem.loop
+    zeta = problem.spec.zeta_bounds[0]
+    lo, hi = problem.bounds["stiffness"]
+
+    def error(K: float) -> float:
+        B = zeta * 2.0 * math.sqrt(K * lp.mass)
+        err = cf.steady_error(lp.disturbance, K, lp.kp)
+        return err + cf.ramp_lag(B, lp.speed, K, lp.law, lp.kp, lp.arm_damping)
+
+    if error(hi) > problem.max_error:
+        return math.inf
+    if error(lo) <= problem.max_error:
+        return lo
+    for _ in range(60):  # geometric bisection
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if error(mid) <= problem.max_error else (mid, hi)
+    return hi
+
+
+def compliance_reason(problem: DesignProblem) -> str | None:
+    """Why the compliance layer cannot hold the limit, with the nearest requests (None: it can,
+    at the softest admissible stiffness, in closed form)."""
+    if not problem.needs_compliance:
+        return None
+    lp = problem.loop
+    K = softest_stiffness(problem)
+    e = problem.compliance_estimate_error
+    k_h = lp.human_stiffness
+    if math.isinf(K):
+        return None
+    f = cf.compliance_force(problem.over_travel, K, k_h, lp.kp, lp.disturbance, e)
+    if f <= problem.lim_clamp:
+        return None
+    c_ctrl = 1.0 / K + 1.0 / lp.kp
+    depth = problem.lim_clamp * (c_ctrl + 1.0 / k_h) - lp.disturbance * c_ctrl - e / K
+    out = []
+    if depth > 0.0:
+        s_c = lp.path_length - depth
+        out.append(f"a clamp position of at least {s_c:.3f} m (over-travel {depth:.3f} m)")
+    lim = _confirmed_limit(problem, f)
+    if lim is not None:
+        out.append(f"a force limit of at least {lim:.1f} N")
+    if problem.needs_stop:
+        out.append("--single-layer (the stop alone, the limit on one layer)")
+    return (
+        f"with the stop failed the clamp force after {problem.over_travel:.3f} m of over-travel "
+        f"is {f:.1f} N even at the softest stiffness whose error is admissible "
+        f"({K:.3g} N/m, worst error {1e3 * problem.max_error:.0f} mm); nearest feasible "
+        "requests: " + "; or ".join(out)
     )

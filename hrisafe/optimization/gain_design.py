@@ -39,16 +39,20 @@ from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import feasibility
 from hrisafe.optimization import loop_matrices as lm
 from hrisafe.optimization import loop_stability as ls
+from hrisafe.optimization import protective_layers as pl
 from hrisafe.optimization import stiffness_boundary as sb
 from hrisafe.optimization.design_problem import (
     LBG,
     UBG,
     DesignProblem,
+    bias_share,
+    compliance_peak,
     free_peak_acceleration,
     loop_for,
     make_problem,
     nlp,
     sim_peaks,
+    stop_peak,
 )
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign, require_spec
 
@@ -119,17 +123,21 @@ def design_gains(
 
 
 @dc.dataclass
-class _Branch:
-    """The outcome of one branch of the clamping bound (:func:`_design_branch`)."""
+class _Outcome:
+    """One round of :func:`_design_layers`: the gains, the threshold and each layer's peak."""
 
     stiffness: float  # [N/m]
     damping: float  # [N s/m]
     mass: float  # [kg]
     speed: float  # [m/s]
     threshold: float | None  # [N] stop threshold (None: no stop)
-    peak_clamping: float  # [N] simulated on the reduced model
+    peak_clamping: float  # [N] the loop as built (every layer working), reduced model
     peak_collision: float  # [N]
     stats: dict  # IPOPT's stats of the last solve
+    peak_compliance: float | None = None  # [N] the stop failed, no cap (None: not required)
+    peak_stop: float | None = None  # [N] the stop alone, no cap (None: no stop)
+    floor: float = 0.0  # [N] the false-stop floor at these gains
+    reach: float = math.inf  # [N] the highest reachable threshold
     solve_times: list[float] = dc.field(default_factory=list)  # [s] every IPOPT solve
     stable: bool = True  # robustly stable coupled loop (problem.boundary.refine found it so)
 
@@ -138,123 +146,132 @@ class _Branch:
         return bool(self.stats.get("success", False))
 
     def meets(self, problem: DesignProblem) -> bool:
-        """IPOPT succeeded, the simulated peaks are within the limits, the error admitted and
-        the stop threshold below the limit."""
+        """IPOPT succeeded, every required layer holds the limit alone, the collision peak and
+        the error are admitted, and the stop threshold lies in [floor, reach] under the limit."""
+        lim = problem.lim_clamp
+        comply = not problem.needs_compliance or (
+            self.peak_compliance is not None and self.peak_compliance <= lim
+        )
+        layers_hold = comply and (self.peak_stop is None or self.peak_stop <= lim)
+        threshold_ok = self.threshold is None or (
+            self.floor * (1 - 1e-9) <= self.threshold < lim
+            and self.threshold <= self.reach * (1 + 1e-9)
+        )
         return (
             self.solved
             and self.stable
-            and self.peak_clamping <= problem.lim_clamp
+            and layers_hold
+            and self.peak_clamping <= lim
             and self.peak_collision <= problem.lim_coll
             and self.error(problem) <= problem.max_error * (1 + 1e-6)
-            and (self.threshold is None or self.threshold < problem.lim_clamp)
+            and threshold_ok
         )
 
     def error(self, problem: DesignProblem) -> float:
-        """Worst position error over the task at this branch's gains [m]."""
+        """Worst position error over the task at these gains [m]."""
         lp = problem.loop
         err = cf.steady_error(lp.disturbance, self.stiffness, lp.kp)
         return err + cf.ramp_lag(
             self.damping, self.speed, self.stiffness, lp.law, lp.kp, lp.arm_damping
         )
 
-    def objective(self, problem: DesignProblem) -> float:
-        """The design objective at this branch's gains [m]."""
-        task_time = problem.loop.path_length / self.speed  # [s]
-        return self.error(problem) + problem.spec.time_weight * task_time
-
 
 def _design(problem: DesignProblem, max_rounds: int = 8, verbose: bool = False) -> GainDesign:
-    """Solve; with the stop trusted, also try the branch where the force never reaches it."""
+    """Solve for gains meeting every required layer at once; refuse with the reason if none."""
     feasibility.check_threshold(problem)
     feasibility.check_collision_feasible(problem)
-    branches = [True, False] if problem.spec.rely_on_stop else [False]
-    results = [_design_branch(problem, b, max_rounds, verbose) for b in branches]
-    times = [t for r in results for t in r.solve_times]
-    found = [r for r in results if r.meets(problem)]
-    if not found:
-        raise feasibility.infeasible(problem, results[-1].stats.get("return_status", "?"))
-    best = min(found, key=lambda r: r.objective(problem))
-    return _result(problem, best, times)
+    feasibility.check_force_cap_budget(problem)
+    feasibility.check_threshold_window(problem)
+    best = _design_layers(problem, max_rounds, verbose)
+    if problem.spec.single_layer and not best.meets(problem):
+        # The stop alone with stiff gains may fail where soft gains, whose free motion keeps
+        # the false-stop floor low, hold: try the stop with the compliance's constraint too.
+        soft = _design_layers(dc.replace(problem, compliance_required=True), max_rounds, verbose)
+        soft.solve_times = best.solve_times + soft.solve_times
+        best = soft
+    if not best.meets(problem) and best.threshold is not None and best.floor > best.reach:
+        feasibility.check_threshold_window(problem, best.floor)
+    if not best.meets(problem):
+        raise feasibility.infeasible(problem, best.stats.get("return_status", "?"))
+    feasibility.check_force_cap(problem, loop_for(problem, *_gains(best), None))
+    return _result(problem, best, best.solve_times)
 
 
-def _design_branch(
-    problem: DesignProblem, stop_branch: bool, max_rounds: int, verbose: bool
-) -> _Branch:
-    """One branch of the clamping bound.
+def _gains(o: _Outcome) -> tuple[float, float, float, float]:
+    return o.stiffness, o.damping, o.mass, o.speed
 
-    ``stop_branch`` True: the stop fires (peak = T + F_d + rise during the delay). False: the
-    peak is the quasi-static force at the end of the path, which the stop never needs to cut
-    (with ``rely_on_stop`` this is the soft-gain branch; without, the failed-stop bound).
+
+def _design_layers(problem: DesignProblem, max_rounds: int, verbose: bool) -> _Outcome:
+    """Simulate-and-correct rounds of the NLP with every required layer's constraint.
+
+    The stop layer's constraint is the closed form at the lowest threshold (the false-stop
+    floor; a fixed threshold if the spec has one), the compliance layer's the series-spring
+    force at the end of the over-travel; each gets the offset the discrete model measured.
     """
+    rely = problem.needs_stop
     t_fixed = problem.spec.stop_threshold
     floor = problem.stop_floor()
     t_use = floor if t_fixed is None else t_fixed
-    off, fac = 0.0, 1.0
+    off_stop, off_end, fac = 0.0, 0.0, 1.0
     margin = AIM_MARGIN
     times: list[float] = []
     starts = _starts(problem)
     _, parts = nlp()
     last = None
     for _ in range(max_rounds):
-        P = problem.nlp_params(off, fac, t_use, margin, stop_branch)
+        P = problem.nlp_params(off_stop if rely else off_end, fac, t_use, margin, rely, off_end)
         w, stats, t = _solve_nlp(problem, P, starts, verbose)
         times += t
-        K, B, M, v = np.exp(w)
+        K, B, M, v = (float(x) for x in np.exp(w))
         stable = not problem.boundary.refine(M, B, K)  # False: the table now excludes (M, B, K)
-        _, clamp_sur, coll_sur, g = parts(w, P)
-        clamp_sur, coll_sur = float(clamp_sur), float(coll_sur)
-        active = float(g[0]) > -1e-3 * problem.lim_clamp
+        _, clamp_sur, coll_sur, g, end_sur = parts(w, P)
+        clamp_sur, coll_sur, end_sur = float(clamp_sur), float(coll_sur), float(end_sur)
+        g = np.array(g).ravel()
+        active = float(g[0]) > -1e-3 * problem.lim_clamp or float(g[-1]) < 1e-3 * problem.lim_clamp
         floor = problem.stop_floor(free_peak_acceleration(loop_for(problem, K, B, M, v, None)))
+        reach = problem.reachable_threshold() if rely else math.inf
         threshold = None
-        if problem.spec.rely_on_stop:
+        if rely:
             threshold = t_fixed
             if t_fixed is None:
-                threshold = _highest_threshold(problem, K, v, off, clamp_sur - t_use, stop_branch)
-                threshold = max(threshold, floor)
-        loop = loop_for(problem, K, B, M, v, threshold)
-        pc, ph, _stopped = sim_peaks(problem, loop)
-        last = _Branch(float(K), float(B), float(M), float(v), threshold, pc, ph, dict(stats))
+                high = problem.lim_clamp * (1 - margin) - off_stop - (clamp_sur - t_use)
+                threshold = max(min(high, reach), floor)
+        as_built = problem.capped_loop(loop_for(problem, K, B, M, v, threshold))
+        pc, ph, stopped = sim_peaks(problem, as_built)
+        if not stopped:
+            pc += bias_share(problem, K)
+        p_end = compliance_peak(problem, K, B, M, v)  # recorded even when not required
+        p_stop = None if threshold is None else stop_peak(problem, K, B, M, v, threshold)
+        last = _Outcome(K, B, M, v, threshold, pc, ph, dict(stats), p_end, p_stop, floor, reach)
         last.stable = stable
         # Feedback: what the closed forms miss, measured on the discrete model.
-        sur_at_sim = clamp_sur
-        if stop_branch and threshold is not None:
-            sur_at_sim = clamp_sur - t_use + threshold
-        new_off = pc - sur_at_sim
+        new_off_stop = off_stop
+        if p_stop is not None:
+            new_off_stop = p_stop - (clamp_sur - t_use + threshold)
+        new_off_end = off_end
+        if problem.needs_compliance or not rely:
+            new_off_end = p_end - bias_share(problem, K) - end_sur
         new_fac = fac * ph / max(coll_sur, 1e-12)
-        converged = abs(new_off - off) < 2e-4 * problem.lim_clamp and abs(new_fac - fac) < 2e-4
-        off, fac = new_off, max(new_fac, 1e-6)
+        tol = 2e-4 * problem.lim_clamp
+        converged = (
+            abs(new_off_stop - off_stop) < tol
+            and abs(new_off_end - off_end) < tol
+            and abs(new_fac - fac) < 2e-4
+        )
+        off_stop, off_end, fac = new_off_stop, new_off_end, max(new_fac, 1e-6)
         settled = converged or not active
-        if last.meets(problem) and settled and (threshold is None or threshold >= floor):
+        if last.meets(problem) and settled:
             break
         if t_fixed is None:
             t_use = max(t_use, floor)  # the floor rose with the new gains' acceleration
         if not last.solved and stable:
-            break  # infeasible branch: more rounds will not help
+            break  # infeasible: more rounds will not help
         starts = [np.exp(w)] + _starts(problem)
     last.solve_times = times
     return last
 
 
-def _highest_threshold(
-    problem: DesignProblem, K: float, v: float, off: float, rise: float, stop_branch: bool
-) -> float:
-    """Highest stop threshold [N] that keeps the clamping peak under the limit.
-
-    Stop branch: the limit less the offset the discrete model adds and the closed form's rise
-    above the threshold (F_d plus the rise during the detection delay). Other branch: the limit
-    less F_d and the rise during the delay. Both less the worst world's overshoot
-    (:meth:`DesignProblem.robust_overshoot`), which ``off`` holds already on the stop branch.
-    """
-    margin = AIM_MARGIN
-    if stop_branch:
-        return problem.lim_clamp * (1 - margin) - off - rise
-    tau = cf.detection_delay(problem.loop.estimator_gain, problem.loop.dt)
-    rate = problem.clamping_rate(K, v)
-    threshold = problem.lim_clamp * (1 - margin) - problem.loop.disturbance - rate * tau
-    return threshold - problem.robust_overshoot(K, v)
-
-
-def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDesign:
+def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainDesign:
     lp = problem.loop
     K, B, M, v, threshold = best.stiffness, best.damping, best.mass, best.speed, best.threshold
     stats = best.stats
@@ -279,6 +296,8 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         )
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
+    layers = _layers(problem, best)
+    notes += _layer_notes(problem, layers)
     notes += _other_axes_notes(lp, M, B, K)
     notes += _saturation_notes(lp, best.peak_clamping)
     return GainDesign(
@@ -312,7 +331,77 @@ def _result(problem: DesignProblem, best: _Branch, times: list[float]) -> GainDe
         notes=notes,
         force_capacity=None if lp.force_capacity is None else list(lp.force_capacity),
         robustness=_robustness(problem, K, v, threshold, floor),
+        force_cap=problem.force_cap,
+        layers=[layer.record() for layer in layers],
+        single_layer=problem.spec.single_layer,
     )
+
+
+def _layers(problem: DesignProblem, best: _Outcome) -> list[pl.Layer]:
+    """Each protective layer with the others failed (:mod:`protective_layers`)."""
+    lim = problem.lim_clamp
+    lp = problem.loop
+    K = best.stiffness
+    over = problem.over_travel
+    out = [
+        pl.Layer(
+            "compliance",
+            pl.RELIES_ON["compliance"],
+            best.peak_compliance,
+            lim,
+            problem.needs_compliance,
+            f"stop failed, no cap: the reference runs {over:.3f} m past the contact; series "
+            f"springs 1/K + 1/Kp + 1/k_H = 1/{K:.4g} + 1/{lp.kp:g} + 1/{lp.human_stiffness:g} m/N"
+            f" with F_d {lp.disturbance:g} N and the estimate reading "
+            f"{problem.compliance_estimate_error:.2f} N low; reduced model, worst world",
+        )
+    ]
+    if best.threshold is not None:
+        out.append(
+            pl.Layer(
+                "stop",
+                pl.RELIES_ON["stop"],
+                best.peak_stop,
+                lim,
+                True,
+                f"the stop alone, no cap: threshold {best.threshold:.2f} N, "
+                f"{1e3 * cf.detection_delay(lp.estimator_gain, lp.dt):.0f} ms detection delay, "
+                f"worst world's overshoot {problem.robust_overshoot(K, best.speed):.2f} N, over "
+                "an over-travel long enough to reach the threshold",
+            )
+        )
+    if problem.force_cap is not None:
+        world = pl.world_force(problem.robust, lp.disturbance)
+        need = pl.free_motion_force(loop_for(problem, *_gains(best), None), problem.robust)
+        out.append(
+            pl.Layer(
+                "force_cap",
+                pl.RELIES_ON["force_cap"],
+                problem.force_cap + world,
+                lim,
+                True,
+                f"estimate failed (no yield, no stop): cap {problem.force_cap:.2f} N on the PD's "
+                f"translational force plus {world:.2f} N of disturbance, payload weight and "
+                f"friction; free motion needs {need:.2f} N of it (margin "
+                f"{100 * pl.CAP_MARGIN:.0f} % required)",
+            )
+        )
+    return out
+
+
+def _layer_notes(problem: DesignProblem, layers: list[pl.Layer]) -> list[str]:
+    """The design rule in words: which layers hold the limit alone."""
+    names = [layer.name for layer in layers if layer.required]
+    if problem.spec.single_layer:
+        return [
+            "single layer (--single-layer): the force limit rests on one protective layer, the "
+            "stop; if it or the estimate fails, nothing else is designed to hold the limit"
+        ]
+    return [
+        "each protective layer alone holds the limit (single-fault tolerance): "
+        + ", ".join(f"{x.name} {x.peak_N:.2f} N" for x in layers if x.name in names)
+        + f" against {problem.lim_clamp:g} N"
+    ]
 
 
 def _saturation_notes(lp, peak_clamping: float) -> list[str]:
@@ -404,6 +493,9 @@ def pareto_front(
             )
         )
     return points
+
+
+feasibility.register_designer(design_gains)
 
 
 def median_solve_time(design: GainDesign) -> float:

@@ -6,6 +6,7 @@ Everything is read from the design folder (``design.json``, ``pareto.csv``) as w
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -139,10 +140,11 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
         f"The Pareto front ({design.path / 'pareto.csv'}): each row re-solves the design "
         "for another force limit, everything else the same: "
         "what a tighter limit costs in position error, and where the limit stops binding "
-        "(the peak then stays under it).",
+        "(the peak then stays under it); a dash: no design meets that limit.",
         size=8,
     )
-    doc.table([key_header(h) for h in header], [[fmt(v) for v in r] for r in rows])
+    cells = [[fmt(None if math.isnan(v) else v) for v in r] for r in rows]
+    doc.table([key_header(h) for h in header], cells)
     doc.plot(PARETO_HEIGHT, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
 
 

@@ -1,5 +1,5 @@
 """``hrisafe optimize``: design.yaml loads as a scenario config with the designed gains (checked
-against the closed-form optimum K = Kp M / Lambda, B = 2 * 0.7 sqrt(K M)), design.json carries
+against the compliance layer's closed form, B = 2 * 0.7 sqrt(K M)), design.json carries
 every key of the contract, bad input and infeasible requests exit 2 naming the parameter, and
 the default run (slow) verifies under 35 N in Drake."""
 
@@ -62,12 +62,22 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     )
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
-    # With the stop trusted the optimum has the lowest damping ratio 0.7 and the largest K the
-    # 1 kHz filter's Jury condition allows with its margin (the error falls with K, rises
-    # with B): 4 - 2 B dt / M - K dt^2 / M = 0.05.
+    # Each layer alone holds the limit; the compliance binds: with the stop failed, the whole
+    # 0.254 m path past the contact, three springs in series (1/K + 1/Kp + 1/k_H, k_H at the
+    # set's 12.5 N/mm) carry F_d 2 N and the estimate's worst bias to 35 N (the discrete model
+    # adds a little), at the lowest damping ratio 0.7.
     K, B = cfg.admittance.stiffness[1], cfg.admittance.damping[1]
     assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
-    assert 4.0 - 2.0 * B * 1e-3 / M - K * 1e-6 / M == pytest.approx(0.05, abs=1e-4)
+    c_total = 1.0 / K + 1.0 / KP + 1.0 / 12500.0
+    bias = record["robustness"]["bias_axis"]
+    closed = (0.254 + 2.0 * (1.0 / K + 1.0 / KP) + bias / K) / c_total
+    assert closed == pytest.approx(35.0, abs=0.5)
+    assert {x["name"]: x["holds"] for x in record["layers"]} == {
+        "compliance": True,
+        "stop": True,
+        "force_cap": True,
+    }
+    assert record["single_layer"] is False and 0.0 < record["force_cap_N"] < 35.0
     assert cfg.admittance.stiffness == pytest.approx([K] * 3)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
@@ -82,7 +92,9 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     # The Pareto table: the force limit column holds the thesis's 35 N; peaks within limits.
     rows = np.genfromtxt(out / "pareto.csv", delimiter=",", names=True)
     assert 35.0 in rows["force_limit_N"]
-    assert np.all(rows["peak_force_N"] <= rows["force_limit_N"])
+    ok = np.isfinite(rows["peak_force_N"])  # the lower limits leave no force cap: refused
+    assert ok[rows["force_limit_N"] == 35.0].all()
+    assert np.all(rows["peak_force_N"][ok] <= rows["force_limit_N"][ok])
     assert (out / "pareto.png").stat().st_size > 0
 
 
@@ -169,9 +181,10 @@ def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "collision limit 1 N cannot be met" in err
     assert not out.exists()
-    # The limit it offers instead is feasible: optimize designs it (and writes the folder).
+    # The limit it offers instead is feasible (the refusal designed it): optimize designs it
+    # (and writes the folder).
     offered = float(err.split("raise force_limit to at least ")[1].split(" N")[0])
-    limit = f"{1.01 * offered:.2f}"
+    limit = f"{offered:g}"
     argv = ["optimize", "--force-limit", limit, "--no-verify", *THESIS, "--out", str(out)]
     assert main(argv) == 0
     record = json.loads((out / "design.json").read_text())

@@ -22,6 +22,11 @@ from hrisafe.reports.report import assess_folders, build_report
 REFUSED = [
     (
         [*THESIS, "--force-limit", "4", "--no-verify"],
+        ("alone reach 13.67 N", "no force cap holds the limit"),
+        "a force limit of at least",
+    ),
+    (
+        [*THESIS, "--force-limit", "4", "--no-verify", "--single-layer"],
         ("must stay above", "no threshold lets free motion run"),
         "the lowest limit met at 0.03 m/s is",
     ),

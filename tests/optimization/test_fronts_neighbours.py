@@ -17,7 +17,9 @@ def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_ra
     # More latency to tolerate: the gains stay on their upper bound (the filter's Jury bound; the
     # coupled loop stays stable with the extra samples), so the error is flat, and
     # the threshold drops by the force's rise during the extra samples, rate x dt per sample.
-    spec = DesignSpec()
+    # The stop alone (single layer): the compliance and the cap would hold K soft and the
+    # threshold under the cap's reach.
+    spec = DesignSpec(single_layer=True)
     points = fr.front(spec, "latency_steps", (0, 2, 4))
     assert all(p.feasible for p in points)
     assert len({round(p.predicted_error_m, 12) for p in points}) == 1
@@ -32,13 +34,16 @@ def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_ra
 
 def test_estimate_error_front_bends_where_the_stop_window_closes():
     # Three times the set's bias and noise lift the false-stop floor and the overshoot until no
-    # stop threshold fits under 35 N with the stiff gains: the design turns soft (lower K), and
-    # the error grows; below that it is flat.
-    spec = DesignSpec()
+    # stop threshold fits under 35 N: with the stop alone (single layer) the request is refused
+    # there (soft gains whose force never reaches the stop would lean on the compliance, not the
+    # stop); below that the front is flat. The stop alone then peaks at floor + F_d + overshoot.
+    spec = DesignSpec(single_layer=True)
     points = fr.front(spec, "estimate_error_scale", (0.0, 1.0, 3.0))
-    stiff, soft = points[1], points[2]
-    assert soft.feasible and soft.stiffness < 0.1 * stiff.stiffness
-    assert soft.predicted_error_m > 5 * stiff.predicted_error_m
+    stiff, refused = points[1], points[2]
+    assert stiff.feasible and not refused.feasible
+    problem3 = dp.make_problem(dc.replace(spec, robust_overrides={"estimate_error_scale": 3.0}))
+    lowest = problem3.stop_floor() + 2.0 + problem3.robust.overshoot(0.0)
+    assert lowest > 35.0
     b1 = dp.make_problem(spec).robust
     b3 = b1.scaled(estimate_error_scale=3.0)
     assert b3.bias_axis == pytest.approx(3 * b1.bias_axis)
@@ -48,7 +53,7 @@ def test_estimate_error_front_bends_where_the_stop_window_closes():
 
 
 def test_limit_front_refuses_limits_the_table_does_not_permit():
-    points = fr.front(DesignSpec(), "force_limit", (30.0, 50.0))  # thesis neck: 35 N
+    points = fr.front(DesignSpec(single_layer=True), "force_limit", (30.0, 50.0))  # 35 N neck
     assert points[0].feasible
     assert not points[1].feasible and "use at most 35 N" in points[1].infeasible
 

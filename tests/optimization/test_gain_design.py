@@ -45,13 +45,16 @@ def test_failed_stop_design_beats_a_brute_force_grid():
     assert not dp.evaluate(dp.make_problem(spec), K2, B2).feasible
 
 
-def test_trusted_stop_design_is_the_closed_form_optimum():
-    # With the stop trusted, e(K, B) = F_d (1/K + 1/Kp) + B v / K + b v / Kp falls with K and
-    # rises with B, so the optimum has the lowest damping ratio, B = 2 * 0.7 sqrt(K M), and the
-    # largest K the coupled loop allows. Its robust bound is out of reach at zeta 0.7, so K sits
-    # on the filter's Jury condition with its margin, K dt^2/M = 4 - 2 B dt/M - 0.05: with
-    # x = sqrt(K), (dt^2/M) x^2 + (2.8 dt / sqrt(M)) x - 3.95 = 0.
-    d = gd.design_gains()
+def test_single_layer_design_is_the_closed_form_optimum():
+    # With the stop alone accepted (single_layer), e(K, B) = F_d (1/K + 1/Kp) + B v / K
+    # + b v / Kp falls with K and rises with B, so the optimum has the lowest damping ratio,
+    # B = 2 * 0.7 sqrt(K M), and the largest K the coupled loop allows. Its robust bound is out
+    # of reach at zeta 0.7, so K sits on the filter's Jury condition with its margin,
+    # K dt^2/M = 4 - 2 B dt/M - 0.05: with x = sqrt(K), (dt^2/M) x^2 + (2.8 dt / sqrt(M)) x
+    # - 3.95 = 0.
+    spec = DesignSpec(single_layer=True)
+    d = gd.design_gains(spec)
+    assert d.single_layer and d.force_cap is None
     M, dt = 2.0, 1e-3
     a, b, c = dt**2 / M, 2.8 * dt / math.sqrt(M), -(4.0 - dp.JURY_MARGIN)
     K_jury = ((-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)) ** 2
@@ -64,13 +67,17 @@ def test_trusted_stop_design_is_the_closed_form_optimum():
     assert d.stop_threshold is not None and d.stop_threshold < 35.0 - 2.0  # F_d + overshoot
     # The threshold it returns is tight: 0.5 N higher breaks the limit.
     ev = dp.evaluate(
-        dp.make_problem(), d.stiffness[1], d.damping[1], threshold=d.stop_threshold + 0.5
+        dp.make_problem(spec), d.stiffness[1], d.damping[1], threshold=d.stop_threshold + 0.5
     )
     assert ev.peak_force_clamping > 35.0
+    # One layer: with the stop failed this stiff design presses the actuators' limit.
+    (compliance,) = [x for x in d.layers if x["name"] == "compliance"]
+    assert not compliance["required"] and not compliance["holds"]
+    assert any("rests on one protective layer" in n for n in d.notes)
 
 
 def test_fixed_threshold_design_beats_grid():
-    spec = DesignSpec(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0))
+    spec = DesignSpec(stop_threshold=25.0, stiffness_bounds=(1.0, 1200.0), single_layer=True)
     d = gd.design_gains(spec)
     assert d.stop_threshold == 25.0
     _grid_check(spec, d, Ks=np.geomspace(200.0, 1200.0, 6), zetas=np.linspace(0.7, 2.0, 4))
@@ -88,7 +95,13 @@ def test_infeasible_collision_limit_says_the_highest_speed():
     # stop trusted at a 0.5 N threshold, the nominal world: the collision binds. (With the stop
     # failed, 1 N needs K < 4 N/m, whose damping at zeta <= 2 is too small for the estimator-
     # lagged contact stiffness: no robustly stable gains exist, at any speed.)
-    spec = DesignSpec(force_limit=1.0, disturbance=0.0, uncertainty=None, min_stop_threshold=0.5)
+    spec = DesignSpec(
+        force_limit=1.0,
+        disturbance=0.0,
+        uncertainty=None,
+        min_stop_threshold=0.5,
+        single_layer=True,
+    )
     with pytest.raises(InfeasibleError, match="highest speed") as err:
         gd.design_gains(spec)
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
@@ -105,34 +118,52 @@ def _lowest_suggested(err) -> float:
 
 
 def test_infeasible_clamping_limit_says_the_lowest_limit():
-    # F_d = 2 N presses the body even at rest, so 1.5 N cannot hold if the stop fails.
-    spec = DesignSpec(force_limit=1.5, speed=0.005, rely_on_stop=False)
-    with pytest.raises(InfeasibleError, match="lowest limit met") as err:
+    # F_d = 2 N presses the body even at rest, so 1.5 N cannot hold if the stop fails (nominal
+    # world, no cap: the single layer here is the compliance).
+    spec = DesignSpec(
+        force_limit=1.5, speed=0.005, rely_on_stop=False, uncertainty=None, disturbance=2.0
+    )
+    with pytest.raises(InfeasibleError, match="1.5 N") as err:
         gd.design_gains(spec)
-    low = _lowest_suggested(err)
+    text = str(err.value)
+    assert "force limit of at least" in text
+    low = float(text.split("force limit of at least ")[1].split(" N")[0])
     assert low > 1.5
-    d = gd.design_gains(dc.replace(spec, force_limit=1.1 * low))
-    assert d.peak_force_clamping <= 1.1 * low
+    d = gd.design_gains(dc.replace(spec, force_limit=low))
+    assert d.peak_force_clamping <= low
 
 
 def test_low_limit_with_the_stop_names_the_floor_and_a_feasible_limit():
-    # 4 N at 3 cm/s (the audit's request): the stop threshold cannot go below the false-stop
-    # floor, and soft gains that keep the force under 4 N leave an error above the path.
+    # 4 N at 3 cm/s (the audit's request) with the stop alone: the stop threshold cannot go
+    # below the false-stop floor, and soft gains that keep the force under 4 N leave an error
+    # above the path.
     with pytest.raises(InfeasibleError) as err:
-        gd.design_gains(DesignSpec(force_limit=4.0))
+        gd.design_gains(DesignSpec(force_limit=4.0, single_layer=True))
     text = str(err.value)
     floor = dp.make_problem(DesignSpec(force_limit=4.0)).stop_floor()
     assert f"{floor:.3f}" in text or f"{floor:.4g}" in text
     low = _lowest_suggested(err)
     assert 4.0 < low
     # The suggestion is feasible: a design at it exists and keeps its limit.
-    d = gd.design_gains(DesignSpec(force_limit=1.01 * low))
+    d = gd.design_gains(DesignSpec(force_limit=1.01 * low, single_layer=True))
     assert d.peak_force_clamping <= 1.01 * low
     assert d.stop_threshold is not None and floor <= d.stop_threshold < 1.01 * low
 
 
+def test_the_world_forces_above_the_limit_leave_no_cap_and_name_a_feasible_limit():
+    # 4 N with every layer: the disturbance, payload weight and friction of gen3_realistic
+    # alone (13.67 N) exceed it; the refusal names a limit at which a design exists.
+    with pytest.raises(InfeasibleError, match="no force cap") as err:
+        gd.design_gains(DesignSpec(force_limit=4.0))
+    text = str(err.value)
+    assert "--single-layer" in text
+    low = float(text.split("force limit of at least ")[1].split(" N")[0])
+    d = gd.design_gains(DesignSpec(force_limit=low))
+    assert all(x["holds"] for x in d.layers)
+
+
 def test_pareto_front_is_monotone():
-    rows = gd.pareto_front(DesignSpec(rely_on_stop=False), limits=(20.0, 30.0, 45.0, 70.0))
+    rows = gd.pareto_front(DesignSpec(rely_on_stop=False), limits=(35.0, 45.0, 70.0, 100.0))
     errors = [r.steady_error for r in rows]
     assert all(np.isfinite(errors))
     assert all(b <= a * (1 + 1e-6) for a, b in zip(errors, errors[1:], strict=False))

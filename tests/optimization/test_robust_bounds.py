@@ -101,10 +101,13 @@ def test_robust_threshold_gives_up_the_worst_overshoot():
     # Same request, nominal world against gen3_realistic: with the same gains (the bandwidth
     # bound sets them either way), the threshold drops by the worst world's overshoot, whose
     # closed form is latency x rate + bias + 3 sigma, and stays above the false-stop floor.
-    robust = gd.design_gains()
-    nominal = gd.design_gains(DesignSpec(uncertainty=None))
+    # The stop alone (single layer): the compliance would hold K soft, where the threshold
+    # stays under the force cap's reach instead.
+    spec = DesignSpec(single_layer=True)
+    robust = gd.design_gains(spec)
+    nominal = gd.design_gains(DesignSpec(uncertainty=None, single_layer=True))
     assert robust.stiffness[1] == pytest.approx(nominal.stiffness[1], rel=1e-6)
-    problem = dp.make_problem()
+    problem = dp.make_problem(spec)
     K, v = robust.stiffness[1], robust.speed
     rate = v / (1 / K + 1 / rm.KP_POSITION + 1 / (1e4 * problem.robust.stiffness_scale))
     b = problem.robust

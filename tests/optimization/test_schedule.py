@@ -9,6 +9,7 @@ import pytest
 
 from hrisafe.analysis.assessment import assess
 from hrisafe.models.body_regions import load_region
+from hrisafe.optimization import design_problem as dp
 from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization import schedule as sc
 from hrisafe.optimization.design_problem import rest_position
@@ -34,11 +35,15 @@ def test_entries_follow_the_table(schedule):
         assert d.peak_force_clamping <= r.quasi_static_force
         assert d.peak_force_collision <= r.transient_force
         assert e.record["assessment"]["passed"]
-    # The forearm's higher limit (160 N against 140 N) gives it a higher stop threshold.
-    assert (
-        schedule.entry("lower_arm_wrist").design.stop_threshold
-        > schedule.entry("hand_fingers").design.stop_threshold + 15.0
-    )
+    # The forearm's and the hand's limits (160 N, 140 N) are above what the arm presses with
+    # (~65.6 N along the motion): the threshold of both is the reachable one, under that press
+    # less the estimate's error (issue 18: a threshold the arm cannot reach is never returned).
+    for name in ("lower_arm_wrist", "hand_fingers"):
+        d = schedule.entry(name).design
+        problem = dp.make_problem(d.spec)
+        reach = problem.reachable_threshold()
+        assert reach < problem.capacity - problem.robust.bias_axis
+        assert d.stop_threshold == pytest.approx(reach, rel=1e-6)
 
 
 def test_fallback_keeps_every_region_limit(schedule):

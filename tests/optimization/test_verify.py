@@ -172,7 +172,9 @@ def test_runs_follow_the_task_at_any_speed(speed):
     its tail: the settling of move_to_position, the collision's aftermath, and a full length
     with FULL_TAIL after the motion; at 0.02 m/s the thesis's 0.254 m takes to 13.2 s, past the
     scenarios' 12 s."""
-    design = gd.design_gains(DesignSpec(speed=speed))
+    # At 0.25 m/s the free motion's acceleration lifts the false-stop floor past what the force
+    # cap lets a press reach: the stop alone (single layer) is designed there.
+    design = gd.design_gains(DesignSpec(speed=speed, single_layer=speed > 0.2))
     spec = design.spec
     jobs = vr.make_jobs(
         design, vr.SCENARIOS, None, design.disturbance, spec.clamp_position,

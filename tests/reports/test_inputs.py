@@ -36,7 +36,8 @@ def test_valid_folders_read_back_as_written(design_dir):
     with open(design_dir / "pareto.csv", newline="") as f:
         table = list(csv.reader(f))
     assert d.pareto_header == table[0]
-    assert d.pareto_rows == [[float(c) for c in r] for r in table[1:]]
+    written = [[float(c) if c else np.nan for c in r] for r in table[1:]]  # '': no design
+    np.testing.assert_array_equal(np.array(d.pareto_rows), np.array(written))
     assert d.config_hash == sha256_text((design_dir / "design.yaml").read_text())
     run = load_run(design_dir / "runs" / "clamping")
     assert run.name == "clamping"

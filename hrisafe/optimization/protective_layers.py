@@ -1,0 +1,117 @@
+"""The design's protective layers, each shown to hold the force limit with the others failed.
+
+A design names three layers (single-fault tolerance: any one protective measure may fail):
+
+* ``compliance``: the stop failed and no force cap. The reference runs the over-travel
+  delta = L - s_c past the contact; filter, PD and body are springs in series, so the
+  quasi-static clamp force is ``(delta + F_d (1/K + 1/Kp) + e / K) / (1/K + 1/Kp + 1/k_H)``
+  (:func:`closed_forms.compliance_force`; e is how far the estimate may read low, so the
+  filter yields less), checked on the discrete reduced model. It relies on the estimate.
+* ``stop``: the stop alone (threshold T, detection delay, the worst world's overshoot), on an
+  over-travel long enough for the force to reach T. It relies on the estimate and the stop.
+* ``force_cap``: the estimate failed (no admittance yield, no stop). The PD's translational
+  force is capped at F_cap, so the body feels at most F_cap plus the disturbance and the world's
+  unmodelled forces (payload weight, joint friction: :mod:`robust_bounds`' floor parts). It
+  relies on nothing but the controller's arithmetic.
+
+F_cap is the limit less those forces (the most force the PD may keep); it must leave the PD
+:data:`CAP_MARGIN` more than free motion needs (the disturbance, the world's forces, the arm's
+acceleration and joint damping along the path). A stop threshold must be reachable: quasi-
+statically the estimate reads the PD force itself (F_hat = F_d - f and f = u + F_d), so the
+largest estimate a press produces is min(F_cap, the actuators' capacity) less the estimate's
+error (bias and noise reading low), which T must stay :data:`REACH_MARGIN` under.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+
+from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.robust_bounds import OVERSHOOT_SIGMAS, RobustBounds
+
+#: Layer names, in the order design.json lists them.
+LAYERS = ("compliance", "stop", "force_cap")
+#: What each layer relies on to work (design.json ``layers[].relies_on``).
+RELIES_ON = {"compliance": "estimate", "stop": "stop", "force_cap": "nothing"}
+#: ASSUMPTION: the force cap must exceed what free motion needs by 25 % (the PD's tracking
+#: stays linear below the cap; margin for a payload or friction above the set's bounds).
+CAP_MARGIN = 0.25
+#: A stop threshold stays 2 % under the largest estimate a press produces [-] (ASSUMPTION:
+#: beyond the estimate's own bias and 3 sigma noise, already subtracted).
+REACH_MARGIN = 0.02
+#: The world's forces on the tool the cap adds to (robust_bounds floor parts) [-].
+WORLD_FORCE_PARTS = ("disturbance", "payload weight", "friction")
+
+
+@dc.dataclass(frozen=True)
+class Layer:
+    """One protective layer with the other layers failed.
+
+    Attributes:
+        name: a name of :data:`LAYERS`.
+        relies_on: ``estimate``, ``stop`` or ``nothing``.
+        peak_N: predicted peak body force with the other layers failed [N] (None: not built).
+        limit_N: the limit it must hold [N].
+        required: the design rule requires this layer (``--single-layer``: the stop only).
+        detail: how the peak was found, in words.
+    """
+
+    name: str
+    relies_on: str
+    peak_N: float | None
+    limit_N: float
+    required: bool
+    detail: str
+
+    @property
+    def holds(self) -> bool:
+        return self.peak_N is not None and self.peak_N <= self.limit_N
+
+    def record(self) -> dict:
+        """design.json ``layers[]`` entry."""
+        return {**dc.asdict(self), "holds": self.holds}
+
+
+def world_force(robust: RobustBounds | None, disturbance: float) -> float:
+    """Largest unmodelled force on the tool besides the PD's [N]: F_d, payload weight, friction.
+
+    Without an uncertainty set only |F_d|.
+    """
+    if robust is None:
+        return abs(float(disturbance))
+    return float(sum(robust.floor_parts.get(k, 0.0) for k in WORLD_FORCE_PARTS))
+
+
+def estimate_error(robust: RobustBounds | None) -> float:
+    """How far the estimate may read low at a crossing [N]: bias + 3 sigma noise (0 nominal)."""
+    if robust is None:
+        return 0.0
+    return float(robust.bias_axis + OVERSHOOT_SIGMAS * robust.noise_axis)
+
+
+def force_cap_for(limit: float, robust: RobustBounds | None, disturbance: float) -> float:
+    """The cap on the PD's translational force [N]: the limit less the world's forces."""
+    return float(limit - world_force(robust, disturbance))
+
+
+def reachable_threshold(
+    force_cap: float | None, capacity: float, robust: RobustBounds | None
+) -> float:
+    """Highest stop threshold a press reaches with :data:`REACH_MARGIN` [N] (module docstring)."""
+    press = capacity if force_cap is None else min(force_cap, capacity)
+    return float((1.0 - REACH_MARGIN) * (press - estimate_error(robust)))
+
+
+def free_motion_force(loop: rm.LoopParams, robust: RobustBounds | None) -> float:
+    """The PD force free motion needs [N]: the reduced model's largest |u| along the path (F_d,
+    the arm's acceleration and joint damping), plus the world's payload weight and friction and
+    the unmodelled mass times the peak acceleration."""
+    run = rm.simulate(loop.replace(stop_threshold=None, force_capacity=None), "free")
+    u = float(np.max(np.abs(run.column("u"))))
+    if robust is None:
+        return u
+    accel = float(np.max(np.abs(np.diff(run.column("v"))))) / loop.dt  # [m/s^2]
+    extra = world_force(robust, 0.0) - robust.floor_parts.get("disturbance", 0.0)
+    return u + extra + robust.unmodelled_mass * accel
