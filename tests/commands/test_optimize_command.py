@@ -1,5 +1,5 @@
 """``hrisafe optimize``: design.yaml loads as a scenario config with the designed gains (checked
-against the closed-form optimum K = Kp M / Lambda, B = 2 * 0.7 sqrt(K M)), design.json carries
+against the compliance layer's closed form, B = 2 * 0.7 sqrt(K M)), design.json carries
 every key of the contract, bad input and infeasible requests exit 2 naming the parameter, and
 the default run (slow) verifies under 35 N in Drake."""
 
@@ -13,7 +13,6 @@ import pytest
 from hrisafe.cli import main
 from hrisafe.commands.demo import THESIS_QUESTION as THESIS
 from hrisafe.config import load_scenario
-from hrisafe.optimization.design_spec import STIFFNESS_BOUNDS
 
 KP = 1800.0  # [N/m] thesis section 6
 M = 2.0  # [kg] thesis Table 7
@@ -57,18 +56,28 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     assert verdict.split(None, 1)[1] == (
         "PASS (not verified in Drake: run optimize without --no-verify before trusting the gains)"
     )
-    assert main(["export", str(out)]) == 0
+    assert main(["export", str(out), "--out", "-"]) == 0
     assert capsys.readouterr().out.startswith(
         "# hrisafe design 'opt': verdict PASS (not verified in Drake: --no-verify)\n"
     )
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
-    # With the stop trusted the optimum has the lowest damping ratio 0.7 and the largest K
-    # allowed (the error falls with K, rises with B): the stiffness box's end, the coupled
-    # loop's robust bound being out of reach at zeta 0.7.
+    # Each layer alone holds the limit; the compliance binds: with the stop failed, the whole
+    # 0.254 m path past the contact, three springs in series (1/K + 1/Kp + 1/k_H, k_H at the
+    # set's 12.5 N/mm) carry F_d 2 N and the estimate's worst bias to 35 N (the discrete model
+    # adds a little), at the lowest damping ratio 0.7.
     K, B = cfg.admittance.stiffness[1], cfg.admittance.damping[1]
     assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
-    assert K == pytest.approx(STIFFNESS_BOUNDS[1], rel=1e-4)
+    c_total = 1.0 / K + 1.0 / KP + 1.0 / 12500.0
+    bias = record["robustness"]["bias_axis"]
+    closed = (0.254 + 2.0 * (1.0 / K + 1.0 / KP) + bias / K) / c_total
+    assert closed == pytest.approx(35.0, abs=0.5)
+    assert {x["name"]: x["holds"] for x in record["layers"]} == {
+        "compliance": True,
+        "stop": True,
+        "force_cap": True,
+    }
+    assert record["single_layer"] is False and 0.0 < record["force_cap_N"] < 35.0
     assert cfg.admittance.stiffness == pytest.approx([K] * 3)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
@@ -84,7 +93,9 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     # The Pareto table: the force limit column holds the thesis's 35 N; peaks within limits.
     rows = np.genfromtxt(out / "pareto.csv", delimiter=",", names=True)
     assert 35.0 in rows["force_limit_N"]
-    assert np.all(rows["peak_force_N"] <= rows["force_limit_N"])
+    ok = np.isfinite(rows["peak_force_N"])  # the lower limits leave no force cap: refused
+    assert ok[rows["force_limit_N"] == 35.0].all()
+    assert np.all(rows["peak_force_N"][ok] <= rows["force_limit_N"][ok])
     assert (out / "pareto.png").stat().st_size > 0
 
 
@@ -92,8 +103,9 @@ def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
     out = tmp_path / "opt"
     assert main(["optimize", "--no-verify", "--json", *THESIS, "--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert captured.err == ""  # --json: no progress lines
+    assert captured.err == f"wrote {out}\n"  # --json: no progress lines, only where it wrote
     record = json.loads(captured.out)
+    assert record.pop("out_dir") == str(out)
     assert record == json.loads((out / "design.json").read_text())
     assert CONTRACT <= set(record)
     for key in ("mass", "damping", "stiffness"):
@@ -171,9 +183,10 @@ def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "collision limit 1 N cannot be met" in err
     assert not out.exists()
-    # The limit it offers instead is feasible: optimize designs it (and writes the folder).
+    # The limit it offers instead is feasible (the refusal designed it): optimize designs it
+    # (and writes the folder).
     offered = float(err.split("raise force_limit to at least ")[1].split(" N")[0])
-    limit = f"{1.01 * offered:.2f}"
+    limit = f"{offered:g}"
     argv = ["optimize", "--force-limit", limit, "--no-verify", *THESIS, "--out", str(out)]
     assert main(argv) == 0
     record = json.loads((out / "design.json").read_text())
