@@ -59,6 +59,12 @@ MAX_DURATION = 120.0
 #: Largest discrete plant step accepted [s]: ten arm-loop periods.
 MAX_PLANT_TIME_STEP = 10 * TIME_STEP
 
+#: Largest admittance gains accepted: stiffness [N/m], damping [N s/m], virtual mass [kg].
+#: No physical admittance needs more: 1e9 N/m is over 6,000 times the stiffest body region of
+#: ISO/TS 15066 Table A.3 (150 N/mm, skull and forehead) and far stiffer than the arm itself, so
+#: a larger K changes nothing but the numbers' conditioning (``1e300`` overflows in the filter).
+#: ASSUMPTION for damping (the same 1e9) and mass (1e6 kg, a million times the thesis's 2 kg).
+MAX_ADMITTANCE = {"stiffness": 1e9, "damping": 1e9, "mass": 1e6}
 PUSH_PROFILES = ("none", "impulse", "constant", "hold_release")
 HUMAN_MODES = ("none", "collision", "clamping")
 TASKS = ("cartesian", "joint_admittance")
@@ -131,6 +137,8 @@ class AdmittanceConfig:
         for name in ("damping", "stiffness"):
             value = require_vector(f"{key}.{name}", getattr(self, name), 3)
             require_positive(f"{key}.{name}", value, allow_zero=True)
+        for name, upper in MAX_ADMITTANCE.items():  # MAX_ADMITTANCE says why
+            require_in_range(f"{key}.{name}", getattr(self, name), upper=upper)
 
 
 @dc.dataclass

@@ -109,7 +109,7 @@ class _CartesianLoop:
         stop: the PD's stop input still to be wired (``None`` when it obeys the latch inside).
         joint_torque, robot_sample: the PD's command and bus.
         external_force, external_joint_torque: the estimator's outputs.
-        admittance_position: the admittance filter's p [m].
+        admittance_position, admittance_velocity: the admittance filter's p [m] and v [m/s].
         latch: the stop latch's output (0/1).
         systems: handles for :attr:`Station.systems`.
     """
@@ -121,6 +121,7 @@ class _CartesianLoop:
     external_force: OutputPort
     external_joint_torque: OutputPort
     admittance_position: OutputPort
+    admittance_velocity: OutputPort
     latch: OutputPort
     systems: dict
 
@@ -213,6 +214,7 @@ def _add_python_loop(
         external_force=force_hat,
         external_joint_torque=estimator.GetOutputPort("external_joint_torque"),
         admittance_position=admittance.position,
+        admittance_velocity=admittance.velocity,
         latch=latch.get_output_port(),
         systems={
             "admittance": admittance.system,
@@ -322,6 +324,7 @@ def _add_loop_kernel(
         external_force=loop.GetOutputPort("external_force"),
         external_joint_torque=loop.GetOutputPort("external_joint_torque"),
         admittance_position=adm.get_output_port(0),
+        admittance_velocity=adm.get_output_port(1),
         latch=loop.GetOutputPort("stop"),
         systems={"admittance": loop, "controller": loop, "estimator": loop, "monitor": loop},
     )
@@ -430,6 +433,7 @@ def wire_cartesian(
     builder.Connect(traj.get_output_port(), desired.get_input_port(0))
     log_signal(builder, station, "desired_position", desired.get_output_port(0))
     log_signal(builder, station, "admittance_position", loop.admittance_position)
+    station.ports["admittance_velocity"] = loop.admittance_velocity  # bounded, not logged
     log_tool_position(builder, station, loop.robot_sample)
     log_signal(builder, station, "estimated_force", force_hat)
     log_signal(builder, station, "estimated_joint_torque", loop.external_joint_torque)

@@ -15,10 +15,12 @@ written into a temporary sibling and renamed into place at the end, so a failure
 half-written; an existing folder that holds anything is refused, or with ``overwrite`` moved
 aside (the policy of :mod:`hrisafe.io`).
 
-Divergence: the run advances in chunks; after each it checks the plant state for NaN and the
-joint positions against their limits (+ :data:`JOINT_LIMIT_MARGIN`); a solver failure counts as
-divergence too. A diverged run stops there, keeps the log up to the last finite sample, and says
-so in ``summary["diverged"]`` / ``summary["message"]``.
+Divergence: the run ends the moment a bounded signal (joint positions and speeds, the tool's
+speed, the commanded position and velocity, the estimate, the body region's state) leaves its
+physical bound (:mod:`hrisafe.diagrams.state_bounds`, a Simulator monitor), or when a state of
+any system is no longer finite; a solver or geometry error ends it as failed. The log is kept up
+to the last finite sample, and ``summary["diverged"]`` / ``["failed"]`` / ``["divergence"]`` /
+``["message"]`` say what happened; the force verdicts of such a run are null.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.link_summary import isolation_summary
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.diagrams.schedule_plots import schedule_summary
+from hrisafe.diagrams.state_bounds import BoundMonitor
 from hrisafe.diagrams.station import build_station
 from hrisafe.diagrams.station_parts import true_flange_positions
 from hrisafe.io import atomic_folder, check_out_dir, write_json, write_npz, write_text
@@ -48,10 +51,7 @@ from hrisafe.models.gen3 import NUM_JOINTS, VELOCITY_LIMITS
 from hrisafe.models.gen3.links import TOOL
 from hrisafe.progress import ProgressBar
 
-#: How far past a joint limit the state may go before the run counts as diverged [rad].
-#: ASSUMPTION: SAP holds joint limits as stiff constraints; 0.05 rad beyond one is a blow-through.
-JOINT_LIMIT_MARGIN = 0.05
-#: Simulated time between divergence checks and progress updates [s].
+#: Simulated time between the checks that every state is finite, and progress updates [s].
 CHUNK = 0.25
 #: Runs of at least this simulated duration get a progress bar when ``progress`` is on [s].
 PROGRESS_MIN_DURATION = 3.0
@@ -100,86 +100,87 @@ class RunResult:
 # Running
 
 
-def _divergence(context, plant, plant_context, gen3, lower, upper) -> str | None:
-    x = plant.GetPositionsAndVelocities(plant_context)
-    if not np.all(np.isfinite(x)):
-        return "the plant state became NaN or infinite"
-    state = context.get_discrete_state()
-    for i in range(state.num_groups()):
-        if not np.all(np.isfinite(state.get_vector(i).value())):
-            return "a controller state became NaN or infinite"
-    q = plant.GetPositions(plant_context, gen3.model_instance)
-    bad = np.flatnonzero((q < lower - JOINT_LIMIT_MARGIN) | (q > upper + JOINT_LIMIT_MARGIN))
-    if bad.size:
-        j = int(bad[0])
-        return (
-            f"joint_{j + 1} at {q[j]:.3f} rad blew through its limit "
-            f"[{lower[j]:.3f}, {upper[j]:.3f}] rad"
-        )
+def _nonfinite_state(diagram, context) -> str | None:
+    """The first system with a NaN or infinite discrete state, in words, or None."""
+    for system in diagram.GetSystems():
+        sub = system.GetMyContextFromRoot(context)
+        for i in range(sub.num_discrete_state_groups()):
+            if not np.all(np.isfinite(sub.get_discrete_state(i).value())):
+                return f"the state of {system.get_name()} became NaN or infinite"
     return None
 
 
 def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     """Advance a built station to ``config.duration``; return (log, run info).
 
-    The run info holds ``sim_time_s``, ``wall_time_s``, ``realtime_factor``, ``diverged`` and
-    ``message`` (None unless diverged).
+    The run ends early when a bounded signal leaves its physical bound (the Simulator monitor
+    of :mod:`hrisafe.diagrams.state_bounds`, checked after every step), when any system's
+    discrete state is not finite (checked every :data:`CHUNK`), or when the simulation raises
+    (a solver or geometry error).
+
+    The run info holds ``sim_time_s``, ``wall_time_s``, ``realtime_factor``, ``diverged`` (a
+    state left its bound), ``failed`` (the simulation raised), ``divergence`` (the bound left:
+    :meth:`Violation.to_dict`, or None) and ``message`` (None unless diverged or failed).
     """
     cfg = station.config
-    plant, gen3 = station.plant, station.gen3
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
-    plant_context = plant.GetMyContextFromRoot(context)
-    lower = plant.GetPositionsFromArray(gen3.model_instance, plant.GetPositionLowerLimits())
-    upper = plant.GetPositionsFromArray(gen3.model_instance, plant.GetPositionUpperLimits())
+    monitor = None
+    if station.bounded is not None:
+        monitor = BoundMonitor(station.bounded, context)
+        simulator.set_monitor(monitor)
     visualizer = station.systems.get("visualizer")
     if visualizer is not None:
         visualizer.StartRecording()
     bar = ProgressBar(
         cfg.duration, unit="s simulated", enabled=progress and cfg.duration >= PROGRESS_MIN_DURATION
     )
-    message = None
+    reason = failure = None
     wall0 = time.perf_counter()
     try:
         simulator.Initialize()
         t = 0.0
-        while t < cfg.duration - 1e-12:
+        while t < cfg.duration - 1e-12 and (monitor is None or monitor.violation is None):
             t = min(t + CHUNK, cfg.duration)
             simulator.AdvanceTo(t)
-            bar.update(t)
-            message = _divergence(context, plant, plant_context, gen3, lower, upper)
-            if message is not None:
+            bar.update(float(context.get_time()))
+            if monitor is not None and monitor.violation is not None:
                 break
-    except RuntimeError as err:  # SAP failure or a NaN caught by Drake
-        message = f"the simulation failed: {' '.join(str(err).split())[:300]}"
+            reason = _nonfinite_state(station.diagram, context)
+            if reason is not None:
+                break
+    except RuntimeError as err:  # SAP failure, a geometry error or a NaN caught by Drake
+        failure = " ".join(str(err).split())[:300]
     wall = time.perf_counter() - wall0
     bar.close()
     sim_time = float(context.get_time())
     if visualizer is not None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
-    log = _collect(station, context)
+    log = _truncate_at_nonfinite(_collect(station, context))
     if "measured_position" in log:  # imperfect sensing: the true flange position, from the state
         log["actual_position"] = true_flange_positions(station, log["robot_state"])
-    if message is not None:
-        full = log["time"].size
-        log = _truncate_at_nonfinite(log)
-        n = log["time"].size
-        last = float(log["time"][-1]) if n else 0.0
-        onset = _limit_crossing(log, lower, upper)
-        if n < full:
-            onset = float(_collect_times(station, context)[n])
-        where = (
-            f"near t = {onset:.3f} s (detected at {sim_time:.3f} s)"
-            if onset
-            else (f"at t = {sim_time:.3f} s")
+    violation = None if monitor is None else monitor.violation
+    last = float(log["time"][-1]) if log["time"].size else 0.0
+    message = None
+    if failure is not None:
+        message = (
+            f"the simulation failed at t = {sim_time:.3f} s: {failure}; log kept to {last:.3f} s"
         )
-        message = f"simulation diverged {where}: {message}; log kept to {last:.3f} s"
+    elif violation is not None:
+        message = (
+            f"simulation diverged at t = {violation.time_s:.3f} s: {violation.sentence()}; "
+            f"log kept to {last:.3f} s"
+        )
+    elif reason is not None:
+        message = f"simulation diverged by t = {sim_time:.3f} s: {reason}; log kept to {last:.3f} s"
     info = dict(
         sim_time_s=sim_time,
         wall_time_s=wall,
         realtime_factor=sim_time / wall if wall > 0 else math.inf,
-        diverged=message is not None,
+        diverged=failure is None and (violation is not None or reason is not None),
+        failed=failure is not None,
+        divergence=None if violation is None else violation.to_dict(),
         message=message,
     )
     return log, info
@@ -199,22 +200,6 @@ def _collect(station, context) -> dict:
     for name, values in data.items():
         out[name] = values[:n]
     return out
-
-
-def _collect_times(station, context) -> np.ndarray:
-    sink = next(iter(station.loggers.values()))
-    return sink.FindLog(context).sample_times()
-
-
-def _limit_crossing(log: dict, lower, upper) -> float | None:
-    """First logged time a joint is beyond its limit by more than the margin, or None."""
-    if "robot_state" not in log or not log["time"].size:
-        return None
-    q = log["robot_state"][:, : len(lower)]
-    bad = np.flatnonzero(
-        np.any((q < lower - JOINT_LIMIT_MARGIN) | (q > upper + JOINT_LIMIT_MARGIN), axis=1)
-    )
-    return float(log["time"][bad[0]]) if bad.size else None
 
 
 def _truncate_at_nonfinite(log: dict) -> dict:
@@ -243,33 +228,57 @@ def _contact_type(times, forces) -> str:
     return str(worst.kind)
 
 
-def _protected_limit(cfg: ScenarioConfig, region) -> tuple[float | None, str | None]:
-    """(the contact-force limit the stop protects [N] or None, where it comes from).
+#: The contact kind each human mode is designed for: its limit applies before any contact.
+MODE_KINDS = {"clamping": "quasi_static", "collision": "transient"}
 
-    ``safety.force_limit`` when given, else the body region's limit for the contact kind of the
-    run's mode (quasi-static for clamping, transient for collision); ``None`` without a region,
-    or when the region permits no transient contact (any collision then breaks the limit).
-    """
-    if cfg.safety.force_limit is not None:
-        return float(cfg.safety.force_limit), "safety.force_limit"
+
+def _kind_limit(given: float | None, region, kind: str) -> tuple[float | None, str | None]:
+    """(the force limit of a contact of ``kind`` [N] or None, where it comes from): ``given``
+    (``safety.force_limit``) when not None, else the body region's limit for that kind;
+    ``None`` without a region, or when the region permits no transient contact."""
+    if given is not None:
+        return float(given), "safety.force_limit"
     if region is None:
         return None, None
     where = f"{region.name} ({region.table})"
-    if cfg.human.mode == "clamping":
+    if kind == "quasi_static":
         return region.quasi_static_force, f"quasi-static limit of {where}"
     if region.transient_force is None:
         return None, f"transient contact with {where} not permitted"
     return region.transient_force, f"transient limit of {where}"
 
 
-def _within(peak: float | None, limit: float | None, permitted: bool = True) -> bool | None:
-    """peak <= limit; with no limit: True only when nothing touched (``permitted`` False) or
-    None when there is nothing to compare."""
-    if peak is None:
-        return None
-    if limit is None:
-        return None if permitted else bool(peak <= 0.0)
-    return bool(peak <= limit)
+@dataclass(frozen=True)
+class _Binding:
+    """The contact episode the run's force verdict rests on."""
+
+    kind: str  # "none", "quasi_static" or "transient"
+    limit: float | None  # [N] the limit of its kind (None: none given, or not permitted)
+    source: str | None  # where the limit comes from
+    within: bool | None  # every episode within its own kind's limit (None: no region)
+
+
+def _binding_contact(
+    given: float | None, mode: str, region, t: np.ndarray, body: np.ndarray
+) -> _Binding:
+    """Each contact episode of the body force (IFA classification) against its own kind's
+    limit; the binding one is the episode nearest its limit (one not permitted binds first).
+
+    Without contact the limit is that of the kind the mode is designed for (quasi-static for
+    clamping, transient for collision), so the stop threshold can still be compared with it.
+    """
+    episodes = classify_contact(t, metrics.norms(body)) if t.size > 1 else []
+    if not episodes:
+        limit, source = _kind_limit(given, region, MODE_KINDS.get(mode, "transient"))
+        return _Binding("none", limit, source, None if region is None else True)
+    judged = []
+    for e in episodes:
+        limit, source = _kind_limit(given, region, str(e.kind))
+        ratio = math.inf if limit is None else float(e.peak_force) / max(limit, 1e-300)
+        judged.append((ratio, e, limit, source))
+    within = all(limit is not None and e.peak_force <= limit for _, e, limit, _ in judged)
+    _, e, limit, source = max(judged, key=lambda j: j[0])
+    return _Binding(str(e.kind), limit, source, within)
 
 
 def _body_force_summary(t: np.ndarray, body: np.ndarray) -> dict:
@@ -332,19 +341,23 @@ def _summarize(station, log: dict, info: dict) -> dict:
     body = log.get("body_force", np.zeros((n, 3)))
     peak_contact = metrics.peak(t, contact)[0] if n else 0.0
     peak_est = metrics.peak(t, estimated)[0] if n else 0.0
-    stop_time = metrics.first_crossing(t, stop, 0.5) if n else None
+    latch_time = metrics.first_crossing(t, stop, 0.5) if n else None
+    # The log's stop is the latch; the arm obeys it only with the stop enabled (or the link
+    # reaction's own stop, which the log then holds).
+    stop_armed = bool(cfg.safety.stop or (cfg.task == "cartesian" and cfg.reaction.stops))
+    stop_time = latch_time if stop_armed else None
     r = None
     if cfg.human.mode != "none":
         r = load_region(cfg.human.region, cfg.human.table)
     region = None if r is None else r.name
-    region_limit = None
-    if r is not None:
-        region_limit = r.quasi_static_force if cfg.human.mode == "clamping" else r.transient_force
-    permitted = cfg.human.mode != "collision" or (r is not None and r.transient_permitted)
-    limit, limit_source = _protected_limit(cfg, r)
+    finished = not (info["diverged"] or info.get("failed", False))
+    given = cfg.safety.force_limit
+    binding = _binding_contact(given, cfg.human.mode, r, t, body) if r is not None else None
+    own = _binding_contact(None, cfg.human.mode, r, t, body) if r is not None else None
     body_summary = _body_force_summary(t, body) if region else {}
-    peak_body = body_summary.get("peak_body_force_N")
+    push = log.get("push_force")
     threshold = float(cfg.safety.stop_threshold)
+    limit = None if binding is None else binding.limit
     state = log.get("robot_state", np.zeros((n, 2 * NUM_JOINTS)))
     summary = {
         "scenario": cfg.name,
@@ -362,29 +375,38 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "settling_time_s": metrics.settling_time(t, actual, final) if n > 1 else None,
         "peak_contact_force_N": peak_contact,
         "peak_estimated_force_N": peak_est,
-        "contact_type": _contact_type(t, body if region else contact),
+        # The kind of the binding episode of the body-region force (the one nearest its
+        # kind's limit), so contact_type and force_limit_source name the same contact.
+        "contact_type": binding.kind if binding is not None else _contact_type(t, contact),
         "stopped": stop_time is not None,
         "stop_time_s": stop_time,
         "max_joint_torque_Nm": np.max(np.abs(torque), axis=0, initial=0.0).tolist(),
         "body_region": region,
         # The stop acts on the estimate; the limit it protects applies to the body region's
-        # own force (contact_force less the person's push), peak_body_force_N.
+        # own force, peak_body_force_N (contact_force is body force + push, as vectors).
         "stop_threshold_N": threshold if cfg.safety.stop else None,
         "force_limit_N": limit,
-        "within_force_limit": _within(peak_body, limit, permitted) if region else None,
+        # Every contact episode within its kind's limit; None for a run that did not finish.
+        "within_force_limit": binding.within if binding is not None and finished else None,
         # Extras.
-        "force_limit_source": limit_source,
-        "stop_threshold_within_force_limit": (
-            None if limit is None or not cfg.safety.stop else bool(threshold <= limit)
+        "force_limit_source": None if binding is None else binding.source,
+        "completed": finished,
+        "stop_enabled": bool(cfg.safety.stop),
+        "stop_latched": latch_time is not None,
+        "stop_latch_time_s": latch_time,
+        # The design check's rule: a stop at the limit cannot hold it (the force overshoots).
+        "stop_threshold_below_force_limit": (
+            None if limit is None or not cfg.safety.stop else bool(threshold < limit)
         ),
+        "peak_push_force_N": metrics.peak(t, push)[0] if push is not None and n else 0.0,
         "task": cfg.task,
         "human_mode": cfg.human.mode,
         "contact_part": cfg.human.link if region else None,  # tool, or the link met
         **(isolation_summary(cfg, log) if region and cfg.human.link != TOOL else {}),
         "body_region_table": r.table if r is not None else None,
-        "body_region_limit_N": region_limit,
+        "body_region_limit_N": None if own is None else own.limit,
         **body_summary,
-        "within_body_region_limit": _within(peak_body, region_limit, permitted) if region else None,
+        "within_body_region_limit": own.within if own is not None and finished else None,
         **_oscillation_summary(t, state),
         "final_estimation_error_N": float(np.linalg.norm(estimated[-1] - contact[-1]))
         if n
@@ -397,6 +419,8 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "samples": int(n),
         "log_period_s": float(cfg.log_period),
         "diverged": bool(info["diverged"]),
+        "failed": bool(info.get("failed", False)),
+        "divergence": info.get("divergence"),
         "message": info["message"],
     }
     return summary

@@ -31,6 +31,7 @@ from hrisafe.diagrams.sensing import (
     measured_signal,
     torque_sensor,
 )
+from hrisafe.diagrams.state_bounds import BoundedSignals, add_bounded_signals
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import NUM_JOINTS, Gen3
 from hrisafe.systems.external_wrench_estimator import ExternalWrenchEstimator
@@ -87,12 +88,16 @@ class Station:
             event per sample for all of them, not one per signal); a ``VectorLogSink`` you add
             (before building) is collected with them.
         ports: the output port each logged signal comes from, by the same names (connect
-            your own systems to them before the diagram is built).
+            your own systems to them before the diagram is built), and two signals that are
+            not logged: ``robot_sample`` (the robot sample bus) and, in the Cartesian task,
+            ``admittance_velocity`` (the admittance filter's v [m/s]).
         logged: the signals :func:`log_signal` recorded for the shared sink, in order.
         approach: unit approach direction u [-].
         start_position: flange p_WE at ``q0`` [m].
         builder: the ``DiagramBuilder`` while the station is open (``build_station(...,
             build=False)``); None once :meth:`build` has made ``diagram``.
+        bounded: the signals the run's divergence monitor reads, gathered when the station is
+            built (:mod:`hrisafe.diagrams.state_bounds`).
     """
 
     config: ScenarioConfig
@@ -110,6 +115,7 @@ class Station:
     generalized_forces: list = field(default_factory=list)  # joint-torque sources [N m]
     logged: list = field(default_factory=list)  # (name, OutputPort) for the shared log sink
     builder: DiagramBuilder | None = None
+    bounded: BoundedSignals | None = None  # the signals the run's divergence monitor reads
 
     def log_names(self) -> list[str]:
         """Names of the logged signals."""
@@ -122,6 +128,7 @@ class Station:
         if self.builder is None:
             raise ParameterError("the station is already built (build_station(..., build=True))")
         self._add_log_sink()
+        self.bounded = add_bounded_signals(self.builder, self)
         self.diagram = self.builder.Build()
         self.diagram.set_name(f"station_{self.config.name}")
         self.builder = None
@@ -238,6 +245,7 @@ def log_tool_position(builder: DiagramBuilder, station: Station, bus: OutputPort
     p_WE = builder.AddNamedSystem(name, MatrixGain(selector(SAMPLE.p_WE, SAMPLE.size)))
     builder.Connect(bus, p_WE.get_input_port())
     log_signal(builder, station, name, p_WE.get_output_port())
+    station.ports["robot_sample"] = bus  # not logged; its flange speed is bounded
 
 
 def true_flange_positions(station: Station, states: np.ndarray) -> np.ndarray:

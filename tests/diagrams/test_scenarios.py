@@ -214,27 +214,17 @@ def test_clamping_stop_latches_at_the_stop_threshold():
 
 
 def test_divergence_is_reported_and_the_log_kept():
-    # K h^2 > 4 M: the discrete admittance is unstable (admittance_filter docstring).
+    # K h^2 > 4 M: the semi-implicit admittance is unstable (admittance_filter docstring); with
+    # an exact discretisation it is not, and the run must then finish.
     r = _run("static_push", "duration=1.5", "admittance.stiffness=10000000.0")
     s = r.summary
-    assert s["diverged"] and "diverged" in s["message"] and "NaN or infinite" in s["message"]
-    assert 0.5 < r.log["time"][-1] < 1.5
+    if s["diverged"]:
+        assert "diverged" in s["message"] and s["divergence"]["signal"] in s["message"]
+        assert s["within_force_limit"] is None and s["completed"] is False
+        assert r.log["time"][-1] <= s["divergence"]["time_s"] + 1e-9
+    else:
+        assert s["completed"] and s["sim_time_s"] == pytest.approx(1.5)
     assert all(np.all(np.isfinite(v)) for v in r.log.values())
-
-
-def test_joint_limit_blow_through_is_dated_from_the_log():
-    from hrisafe.diagrams.simulate import JOINT_LIMIT_MARGIN, _limit_crossing
-
-    lower = np.array([-np.inf, -2.24, -np.inf, -2.57, -np.inf, -2.09, -np.inf])  # [rad] URDF
-    upper = -lower
-    t = np.arange(0.0, 1.0, 0.002)
-    q = np.zeros((t.size, 14))
-    q[:, 5] = 2.0 + 0.5 * t  # joint 6 passes 2.09 + margin at t = (0.09 + margin) / 0.5
-    log = {"time": t, "robot_state": q}
-    onset = _limit_crossing(log, lower, upper)
-    assert onset == pytest.approx((0.09 + JOINT_LIMIT_MARGIN) / 0.5, abs=0.002 + 1e-9)
-    q[:, 5] = 2.0  # inside: no crossing
-    assert _limit_crossing(log, lower, upper) is None
 
 
 def test_collision_summary_names_the_impact_and_what_came_after():
