@@ -16,9 +16,12 @@ its parts. The checks:
   :func:`hrisafe.analysis.iso15066.contact_pressure`, as the runs are judged); the worst
   position error (predicted, and verified) smaller than the path; the task speed within Annex
   A's speed limit; ``design.yaml`` being the file the record was made from;
-* **each run** (:class:`RunEvidence`): no divergence; the body region's peak force within its
-  limit (the design's limit for the design's own runs, else the run's own ``force_limit_N``);
-  the run's stop threshold at or below that limit; no sustained oscillation; the ISO/TS
+* **each run** (:class:`RunEvidence`): it finished (no state left its physical bound, no
+  solver failure); the body region's peak force within its limit (the design's limit for the
+  design's own runs, else the run's own ``force_limit_N``); the run's stop threshold below that
+  limit; no missed stop (the true force past the threshold plus the stop's expected overshoot
+  while the stop was armed, and no stop); the body-region and contact forces consistent
+  (contact = body + push); no sustained oscillation; the ISO/TS
   15066 force and pressure limits per contact episode of its log
   (:func:`hrisafe.analysis.iso15066_runs.assess_run`); the task speed within Annex A's limit; a
   free-motion run long enough to finish the motion (its goal error is not taken mid-motion);
@@ -392,8 +395,8 @@ def _record_run_checks(design: Mapping, given: set[str]) -> list[Check]:
             continue
         checks.append(
             Check(
-                f"run {name} (design.json): simulation did not diverge",
-                not bool(rec.get("diverged", False)),
+                f"run {name} (design.json): simulation finished (did not diverge or fail)",
+                not (bool(rec.get("diverged", False)) or bool(rec.get("failed", False))),
                 f"design.json verified.runs.{name}.diverged",
             )
         )

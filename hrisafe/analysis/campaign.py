@@ -52,7 +52,7 @@ from hrisafe.analysis.uncertainty import (
     violation_bound,
 )
 from hrisafe.config import ScenarioConfig, dump_scenario
-from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.diagrams.simulate import run_finished, run_scenario
 from hrisafe.errors import require_in_range
 from hrisafe.io import write_json
 
@@ -216,7 +216,7 @@ class CampaignRunner:
             "peak_body_force_N": s.get("peak_body_force_N"),
             "peak_estimated_force_N": s.get("peak_estimated_force_N"),
             "max_tracking_error_m": s.get("max_tracking_error_m"),
-            "diverged": bool(s.get("diverged")),
+            "diverged": not run_finished(s),  # diverged, or the simulation failed
             "rerun_full": rerun,
             "failed_checks": "; ".join(failed),
             **judge_log(result.log, s, threshold),

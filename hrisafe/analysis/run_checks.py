@@ -1,11 +1,15 @@
 """The checks of one run (and the records they share with the request's checks).
 
-:func:`run_checks` judges a :class:`RunEvidence` (a run's summary, config and log): no
-divergence; the body region's peak force within its limit (the design's for the design's own
-runs, else the run's ``force_limit_N``); the stop threshold at or below that limit; no sustained
-oscillation; the ISO/TS 15066 force and pressure limits per contact episode of the log
-(:func:`assess_region`); Annex A's speed; a free-motion run lasting past the motion; and, for
-the design's own runs, the designed gains and the record's copy of the run.
+:func:`run_checks` judges a :class:`RunEvidence` (a run's summary, config and log): the run
+finished (no state left its physical bound, no solver failure); the body region's peak force
+within its limit (the design's for the design's own runs, else the run's ``force_limit_N``);
+the stop threshold below that limit (:func:`threshold_check`); no missed stop (the true force
+past the threshold plus the stop's expected overshoot and no stop: :func:`missed_stop`); the
+body-region and contact forces obeying their definitions (contact = body + push:
+:func:`body_contact_check`); no sustained oscillation; the ISO/TS 15066 force and pressure
+limits per contact episode of the log (:func:`assess_region`); Annex A's speed; a free-motion
+run lasting past the motion; and, for the design's own runs, the designed gains and the
+record's copy of the run.
 :func:`hrisafe.analysis.assessment.assess` gathers them into the one verdict.
 """
 
@@ -19,6 +23,7 @@ import numpy as np
 
 from hrisafe.analysis import iso15066_limits, iso15066_runs
 from hrisafe.config import ScenarioConfig
+from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import HrisafeError
 from hrisafe.formatting import fmt
 from hrisafe.models.gen3.links import contact_radius
@@ -34,6 +39,8 @@ RUN_IDENTITY_KEYS = (
     "peak_estimated_force_N",
     "max_joint_torque_Nm",
 )
+#: Relative tolerance of "contact force = body force + push" [-] (rounding of a C++ Adder).
+BODY_FORCE_TOL = 1e-9
 #: Scenario name -> the kind of limit its body force is checked against.
 CONTACT_LIMITS = {"clamping": "clamping", "collision": "collision"}
 
@@ -192,23 +199,8 @@ def run_checks(
     """The checks of one run (module docstring); ``region`` from :func:`assess_region`."""
     region = assess_region(run, design) if region is None else region
     s = run.summary
-    checks = [
-        Check(
-            f"run {run.name}: simulation did not diverge",
-            not bool(s.get("diverged", False)),
-            "summary.json diverged",
-        )
-    ]
-    checks.append(_force_check(run, design))
-    if s.get("stop_threshold_within_force_limit") is False:
-        checks.append(
-            Check(
-                f"run {run.name}: stop threshold {fmt(s.get('stop_threshold_N'), 'N')} at or "
-                f"below the force limit {fmt(s.get('force_limit_N'), 'N')} it protects",
-                False,
-                "summary.json stop_threshold_within_force_limit",
-            )
-        )
+    checks = [finished_check(run), _force_check(run, design)]
+    checks += [threshold_check(run), missed_stop_check(run), body_contact_check(run)]
     if "sustained_oscillation" in s:
         checks.append(
             Check(
@@ -238,6 +230,169 @@ def run_checks(
     return checks
 
 
+def finished_check(run: RunEvidence) -> Check:
+    """The run reached its duration: no state left its physical bound, no solver failure."""
+    s = run.summary
+    bad = bool(s.get("diverged", False)) or bool(s.get("failed", False))
+    what = "diverged" if s.get("diverged") else "failed"
+    return Check(
+        f"run {run.name}: simulation finished (no state left its physical bound, no solver "
+        "failure)" + (f"; it {what}: {s.get('message')}" if bad else ""),
+        not bad,
+        "summary.json diverged, failed, message",
+    )
+
+
+def threshold_check(run: RunEvidence) -> Check:
+    """The stop threshold lies below the force limit it protects (the design's rule: a stop
+    at or above the limit cannot hold it, the force overshoots the threshold)."""
+    s = run.summary
+    threshold, limit = s.get("stop_threshold_N"), s.get("force_limit_N")
+    below = s.get("stop_threshold_below_force_limit")
+    if below is None and threshold is not None and limit is not None:
+        below = bool(threshold < limit)  # a summary written before the key existed
+    if threshold is None or limit is None or below is None:
+        why = "the stop is disabled" if threshold is None else "no force limit applies"
+        return Check(
+            f"run {run.name}: stop threshold below the force limit: not applicable ({why})",
+            None,
+            "summary.json stop_threshold_N, force_limit_N",
+        )
+    return Check(
+        f"run {run.name}: stop threshold {fmt(threshold, 'N')} below the force limit "
+        f"{fmt(limit, 'N')} it protects ({s.get('force_limit_source')})",
+        bool(below),
+        "summary.json stop_threshold_below_force_limit",
+    )
+
+
+@dataclass(frozen=True)
+class MissedStop:
+    """The missed-stop test of one run (:func:`missed_stop`).
+
+    Attributes:
+        threshold: the stop threshold [N].
+        detection_time: how long a working stop may take to see a force above its threshold
+            [s]: three time constants of the estimator (and of its low-pass), the sensing
+            latency and one tick.
+        time: when the true force first passed the threshold and stayed above it for the
+            detection time [s] (None: it never did, with the detection time left in the run).
+        overshoot: how far the true force rose past the threshold within the detection time
+            from ``time`` [N]: the expected overshoot of a stop that works.
+        peak: the largest true force [N].
+        missed: the stop was armed, the force passed threshold + overshoot (stayed above the
+            threshold past the detection time) and the arm never stopped.
+    """
+
+    threshold: float
+    detection_time: float
+    time: float | None
+    overshoot: float
+    peak: float
+    missed: bool
+
+
+def detection_time(config: ScenarioConfig) -> float:
+    """How long a working stop may take to see a force above its threshold [s]
+    (:class:`MissedStop`)."""
+    e = config.estimator
+    slow = 3.0 / float(e.gain)  # the observer: 95 % of a step in three time constants
+    if e.cutoff_hz > 0.0:
+        slow += 3.0 / (2.0 * math.pi * float(e.cutoff_hz))
+    return slow + (int(config.sensing.latency_steps) + 1) * TIME_STEP
+
+
+def missed_stop(run: RunEvidence) -> MissedStop | None:
+    """Whether the armed stop missed a force it should have seen, from the log's true external
+    force on the tool (``contact_force``: what the estimate estimates and the stop acts on);
+    None without a log, or with the stop disabled."""
+    s, log = run.summary, run.log
+    if log is None or "contact_force" not in log or not len(log["time"]):
+        return None
+    if not s.get("stop_enabled", run.config.safety.stop) or s.get("stop_threshold_N") is None:
+        return None
+    t = np.asarray(log["time"], dtype=float)
+    force = np.linalg.norm(np.asarray(log["contact_force"], dtype=float), axis=1)
+    threshold = float(s["stop_threshold_N"])
+    delay = detection_time(run.config)
+    above = force > threshold
+    # Each interval above the threshold: [first sample, last sample].
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], above, [False]]).astype(int)))
+    when = overshoot = None
+    for first, stop in zip(edges[::2], edges[1::2] - 1, strict=True):
+        if t[stop] - t[first] >= delay - 1e-12:
+            seen = (t >= t[first]) & (t <= t[first] + delay + 1e-12)
+            when, overshoot = float(t[first]), float(force[seen].max() - threshold)
+            break
+    missed = when is not None and not bool(s.get("stopped"))
+    return MissedStop(threshold, delay, when, overshoot or 0.0, float(force.max()), missed)
+
+
+def missed_stop_check(run: RunEvidence) -> Check:
+    """The armed stop came when the true force passed its threshold plus the expected
+    overshoot (:func:`missed_stop`)."""
+    m = missed_stop(run)
+    if m is None:
+        why = "no log" if run.log is None else "the stop is disabled"
+        return Check(f"run {run.name}: no missed stop: not applicable ({why})", None, "log.npz")
+    est = run.summary.get("peak_estimated_force_N")
+    if m.time is None:
+        what = (
+            f"run {run.name}: no missed stop (the true force, peak {fmt(m.peak, 'N')}, never "
+            f"stayed above the threshold {fmt(m.threshold, 'N')} for the stop's detection time "
+            f"{fmt(m.detection_time, 's')})"
+        )
+    else:
+        what = (
+            f"run {run.name}: no missed stop: the true force passed the threshold "
+            f"{fmt(m.threshold, 'N')} at {fmt(m.time, 's')} and the expected overshoot "
+            f"{fmt(m.overshoot, 'N')} (its rise within the detection time "
+            f"{fmt(m.detection_time, 's')}), reaching {fmt(m.peak, 'N')} (the estimate's peak "
+            f"{fmt(est, 'N')}), "
+            + ("and the arm stopped" if not m.missed else "and the arm never stopped")
+        )
+    return Check(
+        what,
+        not m.missed,
+        "log.npz contact_force; summary.json stopped, stop_threshold_N; scenario.yaml estimator",
+    )
+
+
+def body_contact_check(run: RunEvidence) -> Check:
+    """The forces obey their definitions: the external (contact) force on the tool is the body
+    region's force plus the person's push, sample by sample (from the log), and so the peak
+    body force is at most the peak contact force plus the peak push (from the summary)."""
+    s = run.summary
+    if s.get("peak_body_force_N") is None:
+        return Check(
+            f"run {run.name}: body and contact forces consistent: not applicable (no body region)",
+            None,
+            "summary.json",
+        )
+    body, contact = float(s["peak_body_force_N"]), float(s.get("peak_contact_force_N") or 0.0)
+    push = float(s.get("peak_push_force_N") or 0.0)
+    tol = BODY_FORCE_TOL * max(1.0, contact, body)
+    ok = body <= contact + push + tol
+    detail = (
+        f"peak body {fmt(body, 'N')} <= peak contact {fmt(contact, 'N')} + push {fmt(push, 'N')}"
+    )
+    source = "summary.json peak_body_force_N, peak_contact_force_N, peak_push_force_N"
+    log = run.log
+    if log is not None and {"contact_force", "body_force"} <= set(log) and len(log["time"]):
+        total = np.asarray(log["body_force"], dtype=float)
+        if "push_force" in log:
+            total = total + np.asarray(log["push_force"], dtype=float)
+        gap = float(np.max(np.linalg.norm(np.asarray(log["contact_force"]) - total, axis=1)))
+        ok = ok and gap <= tol
+        detail += f"; contact - (body + push) at most {fmt(gap, 'N')} over the log"
+        source += "; log.npz contact_force, body_force, push_force"
+    return Check(
+        f"run {run.name}: body and contact forces consistent (contact = body + push): {detail}",
+        ok,
+        source,
+    )
+
+
 def _force_check(run: RunEvidence, design: Mapping | None) -> Check:
     """The body region's peak force against the design's limit, or the run's own stop limit."""
     s = run.summary
@@ -254,6 +409,16 @@ def _force_check(run: RunEvidence, design: Mapping | None) -> Check:
             f"{kind} limit {fmt(limit, 'N')}",
             peak is not None and peak <= limit,
             f"{source}; design.json force_limits_N",
+        )
+    if (
+        s.get("within_force_limit") is None
+        and s.get("body_region")
+        and (s.get("diverged") or s.get("failed"))
+    ):
+        return Check(
+            f"run {run.name}: peak body-region force not judged: the run did not finish",
+            None,
+            "summary.json within_force_limit",
         )
     if s.get("within_force_limit") is None:
         return Check(

@@ -182,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
             folder = run_dir_for(out, cfg.name)
             print(f"simulating {cfg.name} ({cfg.duration:g} s) into {folder}", file=sys.stderr)
             result = run_scenario(cfg, out_dir=folder, progress=True, overwrite=args.overwrite)
-            diverged |= result.diverged
+            diverged |= not result.finished
             if folder.resolve() not in seen:
                 runs.append(load_run(folder, what=f"--scenario {cfg.name!r}"))
                 seen.add(folder.resolve())

@@ -9,8 +9,13 @@ new or empty unless ``--overwrite``, see :mod:`hrisafe.io`) gets the resolved ``
 an unreachable start, a duration above 120 s without ``--force``) is a one-line error with exit
 code 2 and nothing written.
 
-Exit codes: 0 done; 1 the simulation diverged (the folder keeps the log up to the divergence);
-2 bad input.
+The run's verdict is :func:`hrisafe.assess`'s (its run checks: finished, the body-region force
+within the limit, the stop threshold below it, no missed stop, body and contact forces
+consistent, no sustained oscillation, ISO/TS 15066 per contact episode), printed with the checks
+that failed and written to ``assessment.json`` in the folder.
+
+Exit codes: 0 the verdict is PASS; 1 it is FAIL, or the simulation diverged or failed (the folder
+keeps the log up to that moment and the summary says what left which bound when); 2 bad input.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.config import check_duration, load_scenario
     from hrisafe.diagrams.simulate import run_scenario
-    from hrisafe.io import resolve_out_dir
+    from hrisafe.io import resolve_out_dir, write_json
 
     cfg = load_scenario(args.scenario, args.config, args.overrides)
     check_duration(cfg, args.force)
@@ -45,16 +50,35 @@ def run(args: argparse.Namespace) -> int:
         cfg, out_dir=out, progress=not args.json, replay=args.replay, overwrite=args.overwrite
     )
     s = result.summary
+    verdict = run_verdict(result)
+    write_json(result.out_dir / "assessment.json", verdict.to_dict())
     if args.json:
         sys.stdout.write((result.out_dir / "summary.json").read_text(encoding="utf-8"))
         print(f"wrote {result.out_dir}", file=sys.stderr)
     else:
         print(_text_summary(s))
+        for check in verdict.failures:
+            print(f"FAIL  {check.what}")
+        print(
+            f"verdict: {verdict.verdict} ({len(verdict.failures)} of "
+            f"{sum(c.passed is not None for c in verdict.checks)} checks failed; "
+            "assessment.json lists every check)"
+        )
         print(f"wrote {result.out_dir}")
-    if result.diverged:
+    if not result.finished:
         print(f"hrisafe simulate: {s['message']}", file=sys.stderr)
         return 1
+    if not verdict.passed:
+        print(f"hrisafe simulate: verdict {verdict.reason()}", file=sys.stderr)
+        return 1
     return 0
+
+
+def run_verdict(result):
+    """The run's verdict: :func:`hrisafe.analysis.assessment.assess` of its evidence."""
+    from hrisafe.analysis.assessment import RunEvidence, assess
+
+    return assess(runs=[RunEvidence.from_run(result, in_design=False)])
 
 
 def _fmt(value) -> str:
@@ -88,6 +112,21 @@ def _limit_text(s: dict) -> str | None:
     return f"{_fmt(s.get('force_limit_N'))} ({s.get('force_limit_source')})"
 
 
+def _stop_text(s: dict) -> str | None:
+    """When the arm stopped; with the stop disabled, when the latch tripped instead."""
+    if s["stopped"]:
+        return f"{s['stop_time_s']:.3f}"
+    if s.get("stop_latched") and not s.get("stop_enabled", True):
+        return f"- (stop disabled; the latch tripped at {s['stop_latch_time_s']:.3f} s)"
+    return None
+
+
+def _within_text(s: dict):
+    if s["within_force_limit"] is None and (s.get("diverged") or s.get("failed")):
+        return "not judged: the run " + ("diverged" if s.get("diverged") else "failed")
+    return s["within_force_limit"]
+
+
 def _oscillation_text(s: dict) -> str:
     if not s.get("sustained_oscillation"):
         return "no"
@@ -114,10 +153,10 @@ def _text_summary(s: dict) -> str:
         ("max tracking error [m]", s["max_tracking_error_m"]),
         ("max admittance deviation [m]", s["max_admittance_deviation_m"]),
         ("settling time [s]", s["settling_time_s"]),
-        ("peak contact force [N]", s["peak_contact_force_N"]),
+        ("peak contact force [N]", s["peak_contact_force_N"]),  # body + push, as vectors
         ("peak estimated force [N]", s["peak_estimated_force_N"]),
         ("contact type", s["contact_type"]),
-        ("stopped at [s]", s["stop_time_s"] if s["stopped"] else None),
+        ("stopped at [s]", _stop_text(s)),
         ("stop threshold [N]", s["stop_threshold_N"]),
         ("body region", _region_text(s)),
         (
@@ -131,7 +170,7 @@ def _text_summary(s: dict) -> str:
         ),
         ("  at the end [N]", s.get("final_body_force_N")),
         ("force limit [N]", _limit_text(s)),
-        ("within the force limit", s["within_force_limit"]),
+        ("within the force limit", _within_text(s)),
         ("sustained oscillation", _oscillation_text(s)),
     ]
     if s.get("contact_part") not in (None, "tool"):

@@ -93,7 +93,23 @@ class RunResult:
 
     @property
     def diverged(self) -> bool:
+        """A state left its physical bound (:mod:`hrisafe.diagrams.state_bounds`)."""
         return bool(self.summary.get("diverged", False))
+
+    @property
+    def failed(self) -> bool:
+        """The simulation raised (a solver or geometry error)."""
+        return bool(self.summary.get("failed", False))
+
+    @property
+    def finished(self) -> bool:
+        """Neither diverged nor failed: the run reached its duration."""
+        return run_finished(self.summary)
+
+
+def run_finished(summary) -> bool:
+    """A run summary's run reached its duration: it neither diverged nor failed."""
+    return not (bool(summary.get("diverged", False)) or bool(summary.get("failed", False)))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -101,7 +101,7 @@ def stability_run(stiffness: float, damping: float, mode: str = "clamping", axis
         float(damping),
         mode,
         axis,
-        bool(run.diverged),
+        not run.finished,  # diverged, or the simulation failed
         swing(end - 0.5, end),
         swing(end - 1.0, end - 0.5),
         peak,

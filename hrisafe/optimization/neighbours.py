@@ -161,7 +161,10 @@ def _row(design, label, kf, bf, world, by_key, limits) -> NeighbourRow:
         "clamping": float(_metric(clamp, "peak_body_force_N")),
         "collision": float(_metric(coll, "peak_body_force_N")),
     }
-    diverged = any(bool(_metric(r, "diverged", True)) for r in (move, clamp, coll))
+    diverged = any(
+        bool(_metric(r, "diverged", True)) or bool(_metric(r, "failed", False))
+        for r in (move, clamp, coll)
+    )
     false_stop = bool(_metric(move, "false_stop", False))
     within = (
         not diverged

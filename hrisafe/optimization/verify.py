@@ -42,6 +42,7 @@ from pathlib import Path
 
 from hrisafe.analysis.assessment import RunEvidence
 from hrisafe.config import ScenarioConfig
+from hrisafe.diagrams.simulate import run_finished
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
 from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import reduced_model as rm
@@ -96,7 +97,7 @@ class Verification:
     @property
     def diverged(self) -> bool:
         """True if any verification run diverged."""
-        return any(r.get("diverged", False) for r in self.verified["runs"].values())
+        return any(not run_finished(r) for r in self.verified["runs"].values())
 
 
 def _limits(design: gd.GainDesign, margin0: float, scenarios) -> dict[str, float]:
@@ -116,7 +117,7 @@ def _verified(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool
     move = runs.get("move_to_position", {})
     contact = [runs[n] for n in ("clamping", "collision") if n in runs]
     ok = all(run["within_design_limit"] for run in contact)
-    ok = ok and not any(run.get("diverged", False) for run in runs.values())
+    ok = ok and all(run_finished(run) for run in runs.values())
     verified = {
         "steady_error_m": move.get("steady_error_m"),
         "goal_error_m": move.get("goal_error_m"),
@@ -209,7 +210,7 @@ def verify_design(
                 "within_limit": ok,
             }
         )
-        diverged = any(r["summary"].get("diverged", False) for r in results)
+        diverged = any(not run_finished(r["summary"]) for r in results)
         if ok or diverged or redesigns >= max_redesigns:
             break
         ratio = min(limits[n] / max(peaks[n], 1e-12) for n in limits)

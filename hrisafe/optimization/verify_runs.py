@@ -209,7 +209,7 @@ def _run_job(job: _Job) -> dict:
         extras, conclusive = analyse_run(
             job.scenario, result, job.limit, shortened=duration < job.full_duration
         )
-        if conclusive is True or k == len(durations) - 1 or result.diverged:
+        if conclusive is True or k == len(durations) - 1 or not result.finished:
             break
         rerun = f"{job.scenario}: a {duration:g} s run was inconclusive ({conclusive!r})"
     extras.update(
@@ -343,6 +343,6 @@ def _done_line(r: dict) -> str:
         text += f", worst error {1e3 * e['steady_error_m']:.3f} mm"
     if e.get("rerun"):
         text += f" (re-run at full length: {e['rerun']})"
-    if s.get("diverged"):
-        text += f"; DIVERGED: {s.get('message')}"
+    if s.get("diverged") or s.get("failed"):
+        text += f"; {'DIVERGED' if s.get('diverged') else 'FAILED'}: {s.get('message')}"
     return text
