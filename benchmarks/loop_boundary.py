@@ -7,7 +7,9 @@ interval (:func:`hrisafe.optimization.loop_check.predicted_limit`: the nominal l
 clamping scenario's neck at 10 kN/m) and runs Drake at K = edge x each factor of the case
 (:func:`loop_check.stability_run`: 6 s, stop off, logged every tick), then prints the table
 (predicted edge, the Drake bracket: last K on the stable side, first on the unstable side,
-and the bracket's ratio to the prediction) and writes ``loop_boundary.csv`` and
+and the bracket's ratio to the prediction; a run is unstable when it diverged, i.e. any state
+left its physical bound as in every run (:mod:`hrisafe.diagrams.state_bounds`), or oscillates
+on; under the table, what each diverged run left) and writes ``loop_boundary.csv`` and
 ``loop_boundary.png`` into DIR (default ``runs/loop_boundary``). About 30 runs, 1-3 min on a
 free core.
 """
@@ -91,6 +93,7 @@ def main() -> None:
                     oscillation_m=r.oscillation,
                     previous_m=r.previous,
                     peak_force_N=r.peak_force,
+                    divergence=r.message or "",
                 )
             )
             ax.scatter(
@@ -100,6 +103,9 @@ def main() -> None:
                 color="tab:red" if r.unstable else "tab:green",
                 zorder=3,
             )
+        for r in runs:
+            if r.diverged:
+                print(f"{'':>8} K {r.stiffness:.4g}: {r.message}")
         labels.append(f"B {B:g}, {mode}, {axis} ({edge} edge {k_edge:.3g} N/m)")
     with (out / "loop_boundary.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))

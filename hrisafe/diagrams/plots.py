@@ -151,8 +151,10 @@ def plot_forces(
     title: str | None = None,
     fig: FigureBase | None = None,
 ):
-    """Force magnitudes [N]: the body region's own force (what its limit applies to), the total
-    contact force (simulated truth), the estimate (what the stop acts on); the stop threshold
+    """Force magnitudes [N]: the body region's own force (truth; what its limit applies to), the
+    contact force on the tool (truth: the vector sum of the body-region force and the person's
+    push, so with a push into the body it lies below the body line), the estimate (what the
+    stop acts on); the stop threshold
     (dashed) and the force limit it protects (dash-dotted), the stop instant, the peak body
     force and the body force left after a stop; ``impact`` (time [s], force [N]), the first
     contact's peak, is marked when it is not the overall peak."""
@@ -166,10 +168,12 @@ def plot_forces(
             color=TRUTH_COLOR,
             lw=2.4,
             alpha=0.5,
-            label="contact force (simulated truth, push included)",
+            label="contact force (truth: body-region force + push)",
         )
     if body is not None:
-        ax.plot(t, body, color=BODY_COLOR, lw=1.4, label="body-region force (the limit applies)")
+        ax.plot(
+            t, body, color=BODY_COLOR, lw=1.4, label="body-region force (truth; the limit applies)"
+        )
     if "estimated_force" in log:
         ax.plot(
             t,

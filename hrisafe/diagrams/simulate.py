@@ -246,6 +246,8 @@ def _contact_type(times, forces) -> str:
 
 #: The contact kind each human mode is designed for: its limit applies before any contact.
 MODE_KINDS = {"clamping": "quasi_static", "collision": "transient"}
+#: Each contact kind as ``force_limit_source`` words it.
+KIND_WORDS = {"quasi_static": "quasi-static", "transient": "transient"}
 
 
 def _kind_limit(given: float | None, region, kind: str) -> tuple[float | None, str | None]:

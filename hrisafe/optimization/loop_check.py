@@ -3,7 +3,8 @@
 :func:`stability_run` runs the station with given admittance gains either pressed into the
 clamping scenario's body region (stop off, the reference 5 mm past the region's face, so the
 contact stays engaged at a moderate force) or in free motion (a 5 cm line), logged every tick,
-and classifies its end: **unstable** when the simulation diverged, or when the tool's
+and classifies its end: **unstable** when the simulation diverged (a state left its physical
+bound, :mod:`hrisafe.diagrams.state_bounds`, or the simulation failed), or when the tool's
 oscillation over the last 0.5 s (peak to peak about its mean) is above :data:`OSCILLATION_TOL`
 and has not decayed to less than :data:`DECAY_RATIO` of the 0.5 s before (sustained or growing).
 :func:`predicted_limit` is the same loop's bound from :mod:`loop_stability` (nominal world, the
@@ -48,6 +49,7 @@ class StabilityRun:
     oscillation: float  # [m] peak-to-peak tool position about its mean, last 0.5 s
     previous: float  # [m] the same over the 0.5 s before
     peak_force: float  # [N] largest body force (0 in free motion)
+    message: str | None = None  # what left which bound when (None: finished)
 
     @property
     def unstable(self) -> bool:
@@ -105,6 +107,7 @@ def stability_run(stiffness: float, damping: float, mode: str = "clamping", axis
         swing(end - 0.5, end),
         swing(end - 1.0, end - 0.5),
         peak,
+        run.summary.get("message"),
     )
 
 

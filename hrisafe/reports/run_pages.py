@@ -41,6 +41,7 @@ RUN_KEYS = (
     ("peak_body_force_N", "N"),
     ("peak_body_force_time_s", "s"),
     ("within_force_limit", None),
+    ("completed", None),
     ("within_body_region_limit", None),
     ("impact_peak_body_force_N", "N"),
     ("impact_time_s", "s"),
@@ -48,10 +49,14 @@ RUN_KEYS = (
     ("after_impact_peak_time_s", "s"),
     ("final_body_force_N", "N"),
     ("peak_contact_force_N", "N"),
+    ("peak_push_force_N", "N"),
     ("peak_estimated_force_N", "N"),
     ("contact_type", None),
     ("stopped", None),
     ("stop_time_s", "s"),
+    ("stop_enabled", None),
+    ("stop_latched", None),
+    ("stop_latch_time_s", "s"),
     ("final_position_error_m", "m"),
     ("max_tracking_error_m", "m"),
     ("max_admittance_deviation_m", "m"),
@@ -60,6 +65,7 @@ RUN_KEYS = (
     ("sustained_oscillation", None),
     ("oscillation_amplitude_rad_s", "rad/s"),
     ("diverged", None),
+    ("failed", None),
     ("message", None),
     ("wall_time_s", "s"),
 )
@@ -92,10 +98,12 @@ def add_run_pages(doc: Document, run: RunFolder, title: str) -> None:
     doc.paragraph(
         f"Run folder {run.path} (summary.json, log.npz, scenario.yaml). The tool moves along "
         f"u = {fmt([float(x) for x in u])} (trajectory start -> goal); forces are magnitudes. "
-        "The contact force is the simulated ground truth of every external force on the tool "
-        "(a configured push included); the body-region force is the region's own part of it, "
-        "which the force limit applies to; the estimate is what the arm's "
-        "joint-torque-based observer reports and what the stop acts on. The stop threshold "
+        "Both simulated truths: the body-region force is the force between the body region and "
+        "the arm alone, which the force limit applies to; the contact force is the external "
+        "force on the tool, the vector sum of the body-region force and a configured push "
+        "(peak_push_force_N), so a push pressing the tool into the body makes the body-region "
+        "force the larger; the estimate is what the arm's joint-torque-based observer reports "
+        "of the contact force and what the stop acts on. The stop threshold "
         "(stop_threshold_N) is what trips the stop; the force limit (force_limit_N, from "
         "force_limit_source) is what it protects; within_force_limit compares the peak "
         "body-region force with it. The ISO/TS 15066 page assesses every contact episode.",
@@ -183,9 +191,22 @@ def run_remarks(run: RunFolder) -> list[str]:
             f"{fmt(s.get('oscillation_amplitude_rad_s'), 'rad/s')}{how}. The run did not "
             "diverge, but the arm does not come to rest."
         )
-    if s.get("stop_threshold_within_force_limit") is False:
+    threshold, limit = s.get("stop_threshold_N"), s.get("force_limit_N")
+    below = s.get("stop_threshold_below_force_limit")
+    if below is None and threshold is not None and limit is not None:
+        below = threshold < limit  # a summary written before the key existed
+    if below is False:
         out.append(
-            f"The stop threshold {fmt(s.get('stop_threshold_N'), 'N')} is above the force limit "
-            f"{fmt(s.get('force_limit_N'), 'N')} it protects."
+            f"The stop threshold {fmt(threshold, 'N')} is not below the force limit "
+            f"{fmt(limit, 'N')} it protects: the force overshoots a stop, so a stop at the "
+            "limit cannot hold it."
         )
+    if s.get("stop_latched") and not s.get("stop_enabled", True):
+        out.append(
+            f"The stop was disabled (safety.stop false): its latch tripped at "
+            f"{fmt(s.get('stop_latch_time_s'), 's')} and the arm did not stop."
+        )
+    if s.get("diverged") or s.get("failed"):
+        what = "diverged" if s.get("diverged") else "failed"
+        out.append(f"The run {what}: {s.get('message')} Its force verdicts are not judged.")
     return out

@@ -136,27 +136,31 @@ def test_a_folder_that_is_not_a_run_is_refused(tmp_path, capsys):
 
 
 def test_a_diverged_run_exits_1_and_keeps_its_log(tmp_path, capsys):
+    # Pressed into the neck along x at K = 13.1 kN/m, B = 25 N s/m: half the coupled loop's
+    # lower stable edge (loop_check.predicted_limit); the filter alone is stable (K h^2 << 4 M).
     out = tmp_path / "div"
-    rc = main(
-        [
-            "simulate",
-            "static_push",
-            "--set",
-            "duration=1.5",
-            "--set",
-            "admittance.stiffness=10000000.0",
-            "--out",
-            str(out),
-            "--json",
-        ]
-    )
+    sets = [
+        "trajectory.goal=[0.555, 0.003, 0.431]",
+        "human.position=[0.55, 0.003, 0.431]",
+        "admittance.stiffness=13090",
+        "admittance.damping=25",
+        "safety.stop=false",
+        "duration=6",
+    ]
+    argv = ["simulate", "clamping", *[a for s in sets for a in ("--set", s)]]
+    rc = main([*argv, "--out", str(out), "--json"])
     captured = capsys.readouterr()
     assert rc == 1
-    assert "diverged" in captured.err.strip().splitlines()[-1]
+    last = captured.err.strip().splitlines()[-1]
     summary = json.loads(captured.out)
-    assert summary["diverged"] and summary["sim_time_s"] < 1.5
+    assert summary["diverged"] and summary["sim_time_s"] < 6.0 and not summary["completed"]
+    assert "diverged" in last and summary["divergence"]["signal"] in last  # named
+    assert summary["within_force_limit"] is None  # a diverged run is not "within"
     log = np.load(out / "log.npz")
-    assert 0.5 < log["time"][-1] < 1.5 and np.all(np.isfinite(log["admittance_position"]))
+    assert log["time"][-1] <= summary["divergence"]["time_s"] + 1e-9
+    assert np.all(np.isfinite(log["admittance_position"]))
+    verdict = json.loads((out / "assessment.json").read_text())
+    assert verdict["verdict"] == "FAIL" and "diverged" in verdict["reason"]
 
 
 def test_config_file_and_default_out_folder(tmp_path, capsys, monkeypatch):
@@ -189,8 +193,11 @@ def test_clamping_runs_against_the_iso_table_by_the_same_region_name(tmp_path, c
     # Table A.2 150 N quasi-static, Table A.3 50 N/mm.
     out = tmp_path / "run"
     argv = ["simulate", "clamping", "--set", "human.table=iso_ts_15066", "--set", "duration=0.6"]
-    assert main([*argv, "--out", str(out), "--json"]) == 0
-    summary = json.loads(capsys.readouterr().out)
+    # ISO/TS 15066 permits no transient contact with the neck: no task speed is permissible.
+    assert main([*argv, "--out", str(out), "--json"]) == 1
+    captured = capsys.readouterr()
+    assert "Annex A speed limit" in captured.err.strip().splitlines()[-1]
+    summary = json.loads(captured.out)
     assert (summary["body_region"], summary["body_region_table"]) == ("neck", "iso_ts_15066")
     assert summary["force_limit_N"] == 150.0 and summary["stop_threshold_N"] == 35.0
     assert summary["force_limit_source"] == "quasi-static limit of neck (iso_ts_15066)"
