@@ -383,8 +383,9 @@ def body_contact_check(run: RunEvidence) -> Check:
         if "push_force" in log:
             total = total + np.asarray(log["push_force"], dtype=float)
         gap = float(np.max(np.linalg.norm(np.asarray(log["contact_force"]) - total, axis=1)))
-        ok = ok and gap <= tol
-        detail += f"; contact - (body + push) at most {fmt(gap, 'N')} over the log"
+        if not gap <= tol:  # the text stays the summary's, the same with or without a log
+            ok = False
+            detail += f"; contact - (body + push) reaches {fmt(gap, 'N')} in the log"
         source += "; log.npz contact_force, body_force, push_force"
     return Check(
         f"run {run.name}: body and contact forces consistent (contact = body + push): {detail}",
