@@ -363,7 +363,7 @@ def body_contact_check(run: RunEvidence) -> Check:
     region's force plus the person's push, sample by sample (from the log), and so the peak
     body force is at most the peak contact force plus the peak push (from the summary)."""
     s = run.summary
-    if s.get("peak_body_force_N") is None:
+    if not s.get("body_region") or s.get("peak_body_force_N") is None:
         return Check(
             f"run {run.name}: body and contact forces consistent: not applicable (no body region)",
             None,
