@@ -1,23 +1,16 @@
 """Physical bounds on a run's states, and the Simulator monitor that ends the run on leaving one.
 
-A run has diverged the moment any bounded signal leaves its bound (:data:`BOUND_SOURCES` says
+A run has diverged the moment any bounded signal leaves its bound (the constants below say
 where each number comes from):
 
-===========================  =====================================================  =========
-signal (station port)        bound                                                  source
-===========================  =====================================================  =========
-``robot_state`` q            each joint within its limits + :data:`JOINT_LIMIT_MARGIN`  model
-``robot_state`` v            each joint speed below :data:`JOINT_SPEED_FACTOR` x its  model
-                             limit (``VELOCITY_LIMITS``, the model file's)
-``robot_sample`` v_WE        flange speed below :data:`TOOL_SPEED_BOUND`               Kinova
-``admittance_position``      the commanded position within :data:`COMMAND_REACH` of    Kinova
-                             the shoulder (the Gen3's 0.902 m reach + a margin)
-``admittance_velocity``      the commanded velocity below :data:`TOOL_SPEED_BOUND`     Kinova
-``joint_desired_state``      the joint task's command: as ``robot_state``              model
-``estimated_force``          the estimate below :data:`ESTIMATE_BOUND`                 ASSUMPTION
-``human_state``              the region's displacement within :data:`MAX_REACH`, its   Kinova
-                             rate below :data:`TOOL_SPEED_BOUND`
-===========================  =====================================================  =========
+* ``robot_state``: each joint within its limits + :data:`JOINT_LIMIT_MARGIN`, each joint
+  speed below :data:`JOINT_SPEED_FACTOR` x its limit (both from the model file);
+* ``robot_sample``: the flange speed below :data:`TOOL_SPEED_BOUND` (Kinova's 0.5 m/s x 4);
+* ``admittance_position``: the commanded position within :data:`COMMAND_REACH` of the
+  shoulder (Kinova's 0.902 m reach + 0.1 m); ``admittance_velocity`` below the tool's bound;
+* ``joint_desired_state`` (the joint task's command): as ``robot_state``;
+* ``estimated_force``: below :data:`ESTIMATE_BOUND`;
+* ``human_state``: the region's displacement within the reach, its rate below the tool's bound.
 
 Every check is a strict inequality, so a NaN or an infinite value leaves its bound too. The
 bounded signals are gathered by one C++ ``Multiplexer`` when the station is built
