@@ -21,9 +21,15 @@ keeps the log up to that moment and the summary says what left which bound when)
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 
-from hrisafe.commands import add_force_argument, add_out_arguments, add_set_argument
+from hrisafe.commands import (
+    add_force_argument,
+    add_out_arguments,
+    add_set_argument,
+    print_json_record,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,8 +59,8 @@ def run(args: argparse.Namespace) -> int:
     verdict = run_verdict(result)
     write_json(result.out_dir / "assessment.json", verdict.to_dict())
     if args.json:
-        sys.stdout.write((result.out_dir / "summary.json").read_text(encoding="utf-8"))
-        print(f"wrote {result.out_dir}", file=sys.stderr)
+        record = json.loads((result.out_dir / "summary.json").read_text(encoding="utf-8"))
+        print_json_record(record, result.out_dir)
     else:
         print(_text_summary(s))
         for check in verdict.failures:

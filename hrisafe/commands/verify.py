@@ -26,11 +26,15 @@ interrupted (finished runs kept in the journal; re-run with ``--resume``).
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from hrisafe.commands import add_out_arguments, say_verdict
+from hrisafe.commands import (
+    add_force_argument,
+    add_out_arguments,
+    print_json_record,
+    say_verdict,
+)
 
 NAME = "verify"
 HELP = "Monte Carlo verification of a design over an uncertainty set"
@@ -96,6 +100,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume", action="store_true", help="finish the campaign in --out (its runs.jsonl)"
     )
     add_out_arguments(parser, "a new runs/verify/<design>-<UTC time>")
+    add_force_argument(parser, duration=False, runs=True)
     parser.add_argument("--json", action="store_true", help="print campaign.json on stdout")
 
 
@@ -168,6 +173,52 @@ def _say_if_failing(record, evidence, yaml_hash) -> None:
         )
 
 
+def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: Path, faults=None):
+    """The campaign's :class:`~hrisafe.analysis.batch.plan.Plan`, counted before a world is
+    drawn: per scenario the nominal world, its corners and ``--samples`` sampled worlds, then
+    the fault list's runs; the cost per simulated second measured on the design's own runs
+    when it has them."""
+    from hrisafe.analysis.batch.plan import WALL_PER_SIMULATED_S, Plan, measured_cost
+    from hrisafe.analysis.campaign import plan_fault_runs
+    from hrisafe.analysis.uncertainty import applies
+    from hrisafe.optimization.design_io import read_json
+
+    runs, simulated, corners = 0, 0.0, 0
+    for sc in scenarios:
+        worlds = uncertainty.corners(sc.config)
+        n_corners = sum(1 for w in worlds if any(applies(k, sc.config) for k in w.values))
+        corners += n_corners
+        n = 1 + n_corners + args.samples
+        runs += n
+        simulated += n * sc.config.duration
+    summaries = []
+    for path in sorted((design_dir / "runs").glob("*/summary.json")):
+        try:
+            summaries.append(read_json(path, "DESIGN_DIR"))
+        except ValueError:
+            continue
+    cost = measured_cost(summaries)
+    what = (
+        f"{len(scenarios)} scenario(s) x (nominal + their {corners} corner(s) of "
+        f"{uncertainty.name} + {args.samples} sampled worlds)"
+    )
+    if faults is not None:
+        fault_runs = plan_fault_runs(scenarios, faults)
+        runs += len(fault_runs)
+        simulated += sum(r.config.duration for r in fault_runs)
+        what += f" + {len(fault_runs)} single-fault run(s) of {faults.name}"
+    workers = None if args.scheduler is not None else args.workers
+    return Plan(
+        "verify",
+        runs,
+        what,
+        simulated,
+        workers,
+        wall_per_simulated_s=WALL_PER_SIMULATED_S if cost is None else cost,
+        measured=cost is not None,
+    )
+
+
 def _holds(folder: Path, inner: Path) -> bool:
     """Whether ``folder`` is ``inner`` or one of its parents."""
     inner = inner.resolve()
@@ -238,12 +289,15 @@ def run(args: argparse.Namespace) -> int:
         yaml_hash = folder.config_hash
     uncertainty = load_uncertainty(name, scenarios[0].config)
     faults = _fault_list(args.faults, scenarios, is_schedule_folder(design_dir))
+    plan = campaign_plan(scenarios, uncertainty, args, design_dir, faults)
+    plan.check_size(args.force)
     if args.scheduler is not None:  # an unreachable one before the folder is made
         from hrisafe.analysis.batch.workers import check_scheduler
 
         check_scheduler(args.scheduler)
     out = _out_dir(args, design_dir)
     _say_if_failing(record, evidence, yaml_hash)  # after every input check: one error line
+    print(plan.text(), file=sys.stderr, flush=True)
     try:
         result = run_campaign(
             scenarios,
@@ -267,7 +321,7 @@ def run(args: argparse.Namespace) -> int:
         raise
     s = result.summary
     if args.json:
-        print(json.dumps(s, indent=2, allow_nan=False))
+        print_json_record(s, result.paths["json"].parent)
     else:
         print(_text(s, result.paths["json"]))
     return say_verdict("verify", s["assessment"], result.paths["json"])
