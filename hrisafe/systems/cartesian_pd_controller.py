@@ -420,9 +420,10 @@ class CartesianPdController(LeafSystem):
             if key != self._rot_key:
                 self._set_desired_orientation(hold[4:13].reshape(3, 3))
                 self._rot_key = key
-            s = hold[16]
-            self._pd[:] = hold[1:4] + (s * s * (3.0 - 2.0 * s)) * hold[13:16]
-            self._vd[:] = (6.0 * s * (1.0 - s) / RETRACT_TIME) * hold[13:16]
+            s = hold[16]  # the retraction's progress: target p_0 + sigma(s) r, velocity sigma' r
+            np.multiply(hold[13:16], s * s * (3.0 - 2.0 * s), out=self._pd)
+            self._pd += hold[1:4]
+            np.multiply(hold[13:16], 6.0 * s * (1.0 - s) / RETRACT_TIME, out=self._vd)
             hold[16] = min(1.0, s + self._retract_step)
         else:
             quat = self._orientation_in.Eval(context)
