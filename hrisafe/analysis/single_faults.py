@@ -4,8 +4,8 @@ A fault list is a strict YAML file beside the uncertainty sets (built-in ``singl
 format: docs/configuration.md, "Fault lists"). Each entry has a ``name`` (a word, unique in the
 list), a one-line ``description``, the overrides that make it (``set``: config values, as
 ``--set`` gives them; ``scale``: factors of the config's own values), when it starts (``start``:
-``motion``, when the arm begins to move, before any contact, the default; or ``contact``, when
-the planned path reaches the body region's face) and ``disables``: the protective layers it
+``run``, from the run's first tick, before any contact (a push may press the tool on the region
+before the arm moves), the default; or ``contact``, when the planned path reaches the face) and ``disables``: the protective layers it
 takes away, from :data:`LAYERS` (``compliance``: the admittance yielding to the estimated force;
 ``stop``: the force stop; ``force_cap``: the cap on the Cartesian force the PD may command).
 ``faults.start_time`` is the campaign's (:meth:`Fault.start_time`), never an entry's.
@@ -31,7 +31,7 @@ from hrisafe.models.gen3.links import TOOL
 #: The protective layers a design names (the ``design`` record's layer names).
 LAYERS = ("compliance", "stop", "force_cap")
 #: When a fault begins (:meth:`Fault.start_time`).
-STARTS = ("motion", "contact")
+STARTS = ("run", "contact")
 #: The built-in fault list ``verify`` runs.
 DEFAULT_FAULT_LIST = "single_faults"
 _TOP_KEYS = {"name", "description", "faults"}
@@ -48,7 +48,7 @@ class Fault:
     values: dict  # dotted key -> value (the ``set`` overrides)
     scale: dict  # dotted key -> factor of the config's own value (the ``scale`` overrides)
     disables: tuple[str, ...]
-    start: str = "motion"
+    start: str = "run"
 
     def overrides(self, cfg: ScenarioConfig) -> dict:
         """The dotted ``key: value`` pairs this fault sets on ``cfg`` (scales resolved)."""
@@ -62,14 +62,13 @@ class Fault:
         return out
 
     def start_time(self, cfg: ScenarioConfig) -> float:
-        """When this fault begins in ``cfg`` [s]: the motion's start, or the time the planned
-        path meets the region's face (for a region met by the tool; otherwise the motion's
-        start)."""
-        t0 = float(cfg.trajectory.start_time)
-        if self.start == "motion" or cfg.human.mode == "none" or cfg.human.link != TOOL:
-            return t0
+        """When this fault begins in ``cfg`` [s]: 0 (``run``), or (``contact``) the time the
+        planned path meets the region's face (for a region met by the tool, when it is met;
+        otherwise 0)."""
+        if self.start == "run" or cfg.human.mode == "none" or cfg.human.link != TOOL:
+            return 0.0
         arrival = path_arrival(cfg)
-        return t0 if arrival is None else t0 + arrival
+        return 0.0 if arrival is None else float(cfg.trajectory.start_time) + arrival
 
     def apply(self, cfg: ScenarioConfig, where: str = "fault list") -> ScenarioConfig:
         """``cfg`` with this fault: its overrides, and ``faults.start_time`` when it injects
@@ -223,7 +222,7 @@ def _entry(entry, i: int) -> Fault:
             raise ParameterError(f"{at}.scale.{key} must be a number; got {factor!r}", key=key)
         if not (math.isfinite(factor) and factor > 0.0):
             raise ParameterError(f"{at}.scale.{key} must be > 0; got {factor!r}", key=key)
-    start = entry.get("start", "motion")
+    start = entry.get("start", "run")
     if start not in STARTS:
         raise UnknownNameError(f"start of {at}", str(start), STARTS)
     disables = entry.get("disables")

@@ -16,11 +16,11 @@ faults:
     set: {safety.stop: false}
     disables: [stop]
   - name: estimate_zero
-    description: the force estimate reads zero from the start of the motion
+    description: the force estimate reads zero from the start of the run
     set: {faults.estimate: zero}
     disables: [compliance, stop]
   - name: estimate_frozen
-    description: the force estimate is frozen at its value when the motion starts
+    description: the force estimate is frozen at its value when the run starts
     set: {faults.estimate: frozen}
     disables: [compliance, stop]
   # Joint 1 matters most at the task's pose: its axis is vertical, so it carries no gravity
@@ -30,7 +30,7 @@ faults:
   # loses most of the contact (measured with the thesis's gains in clamping: 65.7 N against
   # 12.5 N intact, the stop late at 4.5 s).
   - name: lost_joint_1
-    description: joint 1's measured torque reads zero from the start of the motion
+    description: joint 1's measured torque reads zero from the start of the run
     set: {faults.lost_joint: 1}
     disables: [compliance, stop]
   - name: missed_cycles_20

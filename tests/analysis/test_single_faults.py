@@ -1,6 +1,6 @@
 """Fault lists: the built-in single_faults and the loader's errors.
 
-Truths: a scale factor multiplies the config's own value; a fault begins when the motion starts
+Truths: a scale factor multiplies the config's own value; a fault begins when the run starts
 or when the planned path meets the face, which a simulated run's first touch confirms; every bad
 entry is refused with its file, entry and key named.
 """
@@ -62,7 +62,7 @@ def test_values_scales_and_start_times_apply_to_the_given_config():
     assert off.safety.stop is False and cfg.safety.stop is True
     assert off.faults == cfg.faults  # no injected fault: nothing else changes
     frozen = faults["estimate_frozen"].apply(cfg)
-    assert frozen.faults.start_time == cfg.trajectory.start_time  # motion: before the contact
+    assert frozen.faults.start_time == 0.0  # run: before any contact
     stiff = faults["stiffness_x2"].apply(cfg)
     np.testing.assert_array_equal(stiff.admittance.stiffness, [200.0, 400.0, 600.0])
     soft = faults["mass_half"].apply(cfg)
