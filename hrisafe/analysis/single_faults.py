@@ -5,9 +5,10 @@ format: docs/configuration.md, "Fault lists"). Each entry has a ``name`` (a word
 list), a one-line ``description``, the overrides that make it (``set``: config values, as
 ``--set`` gives them; ``scale``: factors of the config's own values), when it starts (``start``:
 ``run``, from the run's first tick, before any contact (a push may press the tool on the region
-before the arm moves), the default; or ``contact``, when the planned path reaches the face) and ``disables``: the protective layers it
-takes away, from :data:`LAYERS` (``compliance``: the admittance yielding to the estimated force;
-``stop``: the force stop; ``force_cap``: the cap on the Cartesian force the PD may command).
+before the arm moves), the default; or ``contact``, when the planned path reaches the face) and
+``disables``: the protective layers it takes away, from :data:`LAYERS` (``compliance``: the
+admittance yielding to the estimated force; ``stop``: the force stop; ``force_cap``: the cap on
+the Cartesian force the PD may command).
 ``faults.start_time`` is the campaign's (:meth:`Fault.start_time`), never an entry's.
 """
 
