@@ -8,8 +8,8 @@
 name: single_faults
 description: >-
   One failed protective measure at a time (the stop disabled; the force estimate stuck at zero
-  or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact), and the
-  stability margins of the design's admittance (stiffness x2, damping x0.5, mass x0.5).
+  or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact; the PD's
+  force cap removed), and the stability margins of the design's admittance (stiffness x2, damping x0.5, mass x0.5).
 faults:
   - name: stop_disabled
     description: the force stop never acts (a failed stop channel)
@@ -38,6 +38,10 @@ faults:
     set: {faults.missed_cycles: 20}
     start: contact
     disables: [compliance, stop]
+  - name: force_cap_disabled
+    description: the cap on the PD's Cartesian force removed (a failed cap)
+    set: {cartesian_pd.force_cap: null}
+    disables: [force_cap]
   - name: stiffness_x2
     description: the admittance stiffness K twice the design's (a stability margin)
     scale: {admittance.stiffness: 2.0}

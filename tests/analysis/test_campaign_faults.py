@@ -9,6 +9,7 @@ import pytest
 from hrisafe.analysis.campaign import (
     SAFE_FORCE_SHARE,
     CampaignScenario,
+    force_cap_acted,
     layer_held,
     run_campaign,
     summarize_campaign,
@@ -17,6 +18,7 @@ from hrisafe.analysis.campaign import (
 from hrisafe.analysis.single_faults import parse_fault_list
 from hrisafe.analysis.uncertainty import parse_uncertainty
 from hrisafe.config import load_scenario
+from hrisafe.diagrams.simulate import run_scenario
 
 TINY = {
     "name": "tiny",
@@ -192,3 +194,23 @@ def test_a_campaign_runs_the_fault_list(tmp_path):
     assert result.summary["single_faults"]["failing"] == 1
     header = (tmp_path / "campaign.csv").read_text().splitlines()[0].split(",")
     assert "fault" in header and "time_to_safe_state_s" in header
+
+
+def test_force_cap_acted_reads_the_commanded_force():
+    """With the stop disabled the PD presses on: a 3 N cap is reached during the contact, a
+    1000 N cap is not, and without a cap the question does not arise."""
+    overrides = [
+        "duration=1.0",
+        "trajectory.start_time=0.2",
+        "human.position=[0.447, -0.022, 0.431]",
+        "safety.stop=false",
+        "admittance.stiffness=1e5",  # stiff: the reference does not yield, the PD presses
+    ]
+    for cap, expected in ((3.0, True), (1000.0, False), (None, None)):
+        extra = [] if cap is None else [f"cartesian_pd.force_cap={cap}"]
+        cfg = load_scenario("clamping", overrides=[*overrides, *extra])
+        log = run_scenario(cfg).log
+        assert force_cap_acted(log, cfg) is expected
+        if cap == 3.0:
+            commanded = np.linalg.norm(log["commanded_force"], axis=1)
+            assert commanded.max() == pytest.approx(3.0, rel=1e-9)  # the cap, exactly

@@ -35,6 +35,7 @@ def test_the_builtin_list_loads_and_is_package_data():
     names = faults.names()
     assert len(names) == len(set(names)) >= 8
     assert {"stop_disabled", "estimate_zero", "estimate_frozen", "missed_cycles_20"} <= set(names)
+    assert "force_cap_disabled" in names
     for fault in faults.faults:
         assert set(fault.disables) <= set(LAYERS) and fault.description
     assert DEFAULT_FAULT_LIST in builtin_fault_lists()
