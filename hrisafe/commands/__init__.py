@@ -37,14 +37,23 @@ def add_set_argument(parser: argparse.ArgumentParser, help: str) -> None:
     )
 
 
-def add_force_argument(parser: argparse.ArgumentParser) -> None:
-    """``--force``: run a scenario longer than :data:`hrisafe.config.MAX_DURATION`."""
-    from hrisafe.config import MAX_DURATION
+def add_force_argument(
+    parser: argparse.ArgumentParser, *, duration: bool = True, runs: bool = False
+) -> None:
+    """``--force``: run a scenario longer than :data:`hrisafe.config.MAX_DURATION`
+    (``duration``) and a batch of more than :data:`hrisafe.analysis.batch.plan.MAX_RUNS` runs
+    (``runs``); both are refused without it."""
+    what = []
+    if duration:
+        from hrisafe.config import MAX_DURATION
 
+        what.append(f"a simulated duration above {MAX_DURATION:g} s")
+    if runs:
+        from hrisafe.analysis.batch.plan import MAX_RUNS
+
+        what.append(f"more than {MAX_RUNS} runs")
     parser.add_argument(
-        "--force",
-        action="store_true",
-        help=f"run a simulated duration above {MAX_DURATION:g} s (refused without it)",
+        "--force", action="store_true", help=f"run {' or '.join(what)} (refused without it)"
     )
 
 
@@ -96,12 +105,20 @@ def check_task_arguments(args: argparse.Namespace) -> None:
         require_positive("--force-limit [N]", args.force_limit)
 
 
+def print_json_record(record: Mapping, folder: Path) -> None:
+    """``record`` as JSON on stdout with ``out_dir`` (the folder written) added, and
+    ``wrote FOLDER`` on stderr: a ``--json`` command says where it wrote, as the text does."""
+    print(json.dumps({**record, "out_dir": str(folder)}, indent=2, allow_nan=False))
+    print(f"wrote {folder}", file=sys.stderr)
+
+
 def finish(text: str, record_file: Path, as_json: bool, summary, command: str) -> int:
-    """Print the record (``text``, its JSON) or its ``summary(record)`` and where it is; the
-    exit code of its verdict (1 with the reason on stderr when it fails)."""
+    """Print the record (``text``, its JSON, with ``out_dir``: :func:`print_json_record`) or
+    its ``summary(record)`` and where it is; the exit code of its verdict (1 with the reason on
+    stderr when it fails)."""
     record = json.loads(text)
     if as_json:
-        sys.stdout.write(text)
+        print_json_record(record, record_file.parent)
     else:
         print(summary(record))
         print(f"wrote {record_file.parent}")
