@@ -8,19 +8,19 @@
 name: single_faults
 description: >-
   One failed protective measure at a time (the stop disabled; the force estimate stuck at zero
-  or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact), and the
-  stability margins of the design's admittance (stiffness x2, damping x0.5, mass x0.5).
+  or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact; the PD's
+  force cap removed), and the stability margins of the design's admittance (stiffness x2, damping x0.5, mass x0.5).
 faults:
   - name: stop_disabled
     description: the force stop never acts (a failed stop channel)
     set: {safety.stop: false}
     disables: [stop]
   - name: estimate_zero
-    description: the force estimate reads zero from the start of the motion
+    description: the force estimate reads zero from the start of the run
     set: {faults.estimate: zero}
     disables: [compliance, stop]
   - name: estimate_frozen
-    description: the force estimate is frozen at its value when the motion starts
+    description: the force estimate is frozen at its value when the run starts
     set: {faults.estimate: frozen}
     disables: [compliance, stop]
   # Joint 1 matters most at the task's pose: its axis is vertical, so it carries no gravity
@@ -30,7 +30,7 @@ faults:
   # loses most of the contact (measured with the thesis's gains in clamping: 65.7 N against
   # 12.5 N intact, the stop late at 4.5 s).
   - name: lost_joint_1
-    description: joint 1's measured torque reads zero from the start of the motion
+    description: joint 1's measured torque reads zero from the start of the run
     set: {faults.lost_joint: 1}
     disables: [compliance, stop]
   - name: missed_cycles_20
@@ -38,6 +38,10 @@ faults:
     set: {faults.missed_cycles: 20}
     start: contact
     disables: [compliance, stop]
+  - name: force_cap_disabled
+    description: the cap on the PD's Cartesian force removed (a failed cap)
+    set: {cartesian_pd.force_cap: null}
+    disables: [force_cap]
   - name: stiffness_x2
     description: the admittance stiffness K twice the design's (a stability margin)
     scale: {admittance.stiffness: 2.0}
