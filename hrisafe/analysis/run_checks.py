@@ -23,7 +23,6 @@ import numpy as np
 
 from hrisafe.analysis import iso15066_limits, iso15066_runs
 from hrisafe.config import ScenarioConfig
-from hrisafe.defaults import TIME_STEP
 from hrisafe.errors import HrisafeError
 from hrisafe.formatting import fmt
 from hrisafe.models.gen3.links import contact_radius
@@ -307,7 +306,7 @@ def detection_time(config: ScenarioConfig) -> float:
     slow = 3.0 / float(e.gain)  # the observer: 95 % of a step in three time constants
     if e.cutoff_hz > 0.0:
         slow += 3.0 / (2.0 * math.pi * float(e.cutoff_hz))
-    return slow + (int(config.sensing.latency_steps) + 1) * TIME_STEP
+    return slow + (int(config.sensing.latency_steps) + 1) * config.controller.period
 
 
 def missed_stop(run: RunEvidence) -> MissedStop | None:
