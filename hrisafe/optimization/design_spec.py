@@ -21,9 +21,10 @@ from hrisafe.models.body_regions import load_region
 from hrisafe.optimization import reduced_model as rm
 
 #: Default box bounds.
-#: K's box bound is not what caps it: the coupled loop's robust bound does; 1e8 only keeps
-#: ln K finite.
-STIFFNESS_BOUNDS = (1.0, 1e8)  # [N/m]
+#: K's box. ASSUMPTION: 3e6 N/m on top, where the admittance is a position reference
+#: (K > 1000 Kp) and past which the design's lazily refined stability table (its coupled
+#: loop's robust bound) needs more rounds than the design runs.
+STIFFNESS_BOUNDS = (1.0, 3e6)  # [N/m]
 #: B is capped by the damping ratio's upper bound; the box only keeps ln B finite.
 DAMPING_BOUNDS = (0.1, 1e5)  # [N s/m]
 MASS_BOUNDS = (0.5, 10.0)  # [kg]
