@@ -125,6 +125,15 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     }
     if per_run:
         doc.heading("Verified per scenario (design.json verified.runs)")
+        doc.paragraph(
+            "Body peak: the force between the body region and the arm alone, what the limit "
+            "applies to. Contact peak: the external force on the tool, the vector sum of the "
+            "body-region force and the verification's constant push (with a body region, a "
+            "disturbance pressing the tool into it), so the body peak may exceed it by up to "
+            "the push. "
+            "Estimate peak: the observer's estimate of the contact force, what the stop acts on.",
+            size=8,
+        )
         for keys in (VERIFIED_FORCE_KEYS, VERIFIED_MOTION_KEYS):
             present = [(k, label) for k, label in keys if any(k in v for v in per_run.values())]
             doc.table(
