@@ -74,13 +74,19 @@ class Assessment:
         """The checks that failed, in order."""
         return [c for c in self.checks if c.passed is False]
 
+    @property
+    def qualifiers(self) -> list[str]:
+        """The checks not made that a PASS names beside it (``Check.qualifies``)."""
+        return [c.what for c in self.checks if c.qualifies]
+
     def reason(self) -> str:
-        """One line: PASS, FAIL and what failed, or INCONCLUSIVE and what is short."""
+        """One line: PASS (and what was not checked, e.g. ``PASS (verified in Drake: not
+        run)``), FAIL and what failed, or INCONCLUSIVE and what is short."""
         if self.inconclusive:
             short = [c.what for c in self.checks if c.inconclusive]
             return f"{self.verdict}: " + "; ".join(short)
         if self.passed:
-            return "PASS"
+            return "PASS" + (f" ({'; '.join(self.qualifiers)})" if self.qualifiers else "")
         failed = self.failures
         if not failed:
             return "FAIL: nothing applicable was checked"
@@ -92,12 +98,14 @@ class Assessment:
         return "\n".join([*lines, f"verdict: {self.reason()}"])
 
     def to_dict(self) -> dict:
-        """JSON-ready: ``passed``, ``inconclusive``, ``verdict``, ``reason`` and ``checks``."""
+        """JSON-ready: ``passed``, ``inconclusive``, ``verdict``, ``reason``, ``qualifiers`` and
+        ``checks``."""
         return {
             "passed": self.passed,
             "inconclusive": self.inconclusive,
             "verdict": self.verdict,
             "reason": self.reason(),
+            "qualifiers": self.qualifiers,
             "checks": [c.to_dict() for c in self.checks],
         }
 
@@ -255,7 +263,9 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
             )
         )
     if design.get("verified") is None:
-        checks.append(Check("verified in Drake: not run", None, "design.json verified"))
+        checks.append(
+            Check("verified in Drake: not run", None, "design.json verified", qualifies=True)
+        )
     return checks
 
 

@@ -55,20 +55,24 @@ class Check:
         source: the file (and key) the values come from.
         inconclusive: the evidence is short of its target (``passed`` is then None): the
             verdict it joins can be INCONCLUSIVE at best, never PASS.
+        qualifies: a check not made (``passed`` None) that a PASS must name beside it, e.g.
+            "verified in Drake: not run".
     """
 
     what: str
     passed: bool | None
     source: str
     inconclusive: bool = False
+    qualifies: bool = False
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "what": self.what,
             "passed": self.passed,
             "source": self.source,
             "inconclusive": self.inconclusive,
         }
+        return {**out, "qualifies": True} if self.qualifies else out
 
 
 @dataclass(frozen=True)

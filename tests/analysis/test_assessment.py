@@ -164,3 +164,10 @@ def test_a_run_breaking_the_designs_limit_fails_from_its_log():
 def test_nothing_applicable_is_not_a_pass():
     assert overall([]) is False
     assert not assess(None, []).passed
+
+
+def test_a_pass_without_the_drake_verification_says_so():
+    result = assess(_record())  # verified None: optimize --no-verify
+    assert result.passed and result.verdict == "PASS"
+    assert result.reason() == "PASS (verified in Drake: not run)"
+    assert result.to_dict()["qualifiers"] == ["verified in Drake: not run"]
