@@ -267,27 +267,26 @@ def _body_norms(log: Mapping[str, np.ndarray]) -> np.ndarray | None:
 def time_to_safe_state(
     log: Mapping[str, np.ndarray], limit: float | None, stop_time: float | None
 ) -> float | None:
-    """From the first touch of the body region to the safe state [s]: the stop (``stop_time``,
-    an obeyed stop's), or else the time from which the body-region force stays below
-    :data:`SAFE_FORCE_SHARE` of ``limit`` to the end of the run; 0 when the stop came first;
-    None when nobody was touched, or the force never fell back (or there is no limit)."""
+    """How long the person was at risk [s]: from the first time the body-region force reaches
+    :data:`SAFE_FORCE_SHARE` of ``limit`` to the safe state, the stop (``stop_time``, an obeyed
+    stop's) or else the time from which the force stays below that share to the end of the
+    run; 0 when the force never reached it or the stop came first; None when nobody was
+    touched, there is no limit, or the force never fell back within the run."""
     body = _body_norms(log)
-    if body is None:
+    if body is None or limit is None:
         return None
     t = np.asarray(log["time"])
-    touch = _first_time(t, body > TOUCH_FORCE)
-    if touch is None:
-        return None
-    if stop_time is not None:
-        return max(0.0, float(stop_time) - touch)
-    if limit is None:
+    if not (body > TOUCH_FORCE).any():
         return None
     high = np.flatnonzero(body >= SAFE_FORCE_SHARE * float(limit))
     if high.size == 0:
         return 0.0
+    at_risk = float(t[high[0]])
+    if stop_time is not None:
+        return max(0.0, float(stop_time) - at_risk)
     if high[-1] + 1 >= t.size:
         return None  # still above it at the end of the run
-    return max(0.0, float(t[high[-1] + 1]) - touch)
+    return float(t[high[-1] + 1]) - at_risk
 
 
 def force_cap_acted(log: Mapping[str, np.ndarray], cfg: ScenarioConfig) -> bool | None:
@@ -479,9 +478,9 @@ def layer_held(row: Mapping) -> str:
 
 def single_fault_table(rows: Sequence[dict], faults: FaultList, single_layer: bool) -> dict:
     """campaign.json's ``single_faults``: one entry per fault run (fault, scenario, peak body
-    force against the limit, margin, whether the stop tripped, the layer that held, the time
-    from the first touch to the safe state, the verdict: PASS when the limit held and the run
-    finished without an error or a divergence)."""
+    force against the limit, margin, whether the stop tripped, the layer that held, how long
+    the person was at risk before the safe state (:func:`time_to_safe_state`), the verdict:
+    PASS when the limit held and the run finished without an error or a divergence)."""
     by_name = {f.name: f for f in faults.faults}
     table = []
     for r in rows:

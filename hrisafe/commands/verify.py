@@ -357,7 +357,7 @@ def _fault_lines(s: dict) -> list[str]:
         limit = "" if r["limit_N"] is None else f" / {r['limit_N']:.1f} N"
         safe = r["time_to_safe_state_s"]
         lines.append(
-            f"  {r['fault']:<17} {r['scenario']:<10} peak {peak}{limit}  held by "
+            f"  {r['fault']:<19} {r['scenario']:<10} peak {peak}{limit}  held by "
             f"{r['layer_held']:<10} safe after {'-' if safe is None else f'{safe:.3f} s'}  "
             f"{r['verdict']}"
         )

@@ -349,9 +349,10 @@ def _single_faults_page(doc: Document, table: Mapping | None) -> None:
         "Disables: the protective layers the fault takes away (compliance: the admittance "
         "yielding to the estimated force; stop: the force stop; force_cap: the cap on the PD's "
         "Cartesian force). Held by: the stop if it tripped, the force cap if the PD's commanded "
-        "force reached it, else the compliance; none when the limit broke. Safe after: from the "
-        "first touch to the stop, or to the time from which the body force stays under 10 % of "
-        "the limit (blank: never within the run, or nobody touched).",
+        "force reached it, else the compliance; none when the limit broke. Safe after: how long "
+        "the person was at risk, from the body force first reaching 10 % of the limit to the "
+        "stop, or to the time from which it stays under 10 % (blank: never within the run, or "
+        "nobody touched).",
         size=7.5,
     )
     descriptions = {r["fault"]: r.get("description", "") for r in table.get("rows") or []}

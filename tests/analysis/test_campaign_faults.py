@@ -59,16 +59,19 @@ def _log(body_y, dt=1e-3):
 def test_time_to_safe_state_by_hand():
     limit = 35.0
     low = SAFE_FORCE_SHARE * limit  # 3.5 N
-    # Touched at 2 ms, above 10 % of the limit until 5 ms, then under it to the end: 3 ms.
+    # Touched at 2 ms, at 10 % of the limit or more from 3 ms to 5 ms, under it from 6 ms to
+    # the end: at risk 3 ms.
     force = [0.0, 0.0, 1.0, 20.0, 30.0, 10.0, 2.0, 1.0, 0.5, 0.0]
-    assert time_to_safe_state(_log(force), limit, None) == pytest.approx(0.004)
-    assert force[6] < low <= force[5]
-    # The stop at 3 ms is the safe state, whatever the force does after it: 1 ms.
-    assert time_to_safe_state(_log(force), limit, 0.003) == pytest.approx(0.001)
-    # A stop before the first touch: 0; still above 10 % at the end: never (None).
+    assert force[2] < low <= force[3] and force[6] < low <= force[5]
+    assert time_to_safe_state(_log(force), limit, None) == pytest.approx(0.003)
+    # The stop at 4 ms is the safe state, whatever the force does after it: 1 ms.
+    assert time_to_safe_state(_log(force), limit, 0.004) == pytest.approx(0.001)
+    # A stop before the risk: 0; a touch that never reaches 10 %: 0; still above 10 % at the
+    # end: never (None); nobody touched: None.
     assert time_to_safe_state(_log(force), limit, 0.001) == 0.0
+    assert time_to_safe_state(_log([0.0, 1.0, 2.0, 0.0]), limit, None) == 0.0
     assert time_to_safe_state(_log([0.0, 5.0, 20.0, 30.0]), limit, None) is None
-    assert time_to_safe_state(_log([0.0] * 5), limit, None) is None  # nobody touched
+    assert time_to_safe_state(_log([0.0] * 5), limit, None) is None
 
 
 def _row(run, fault, peak, *, limit=35.0, sample=None, world=None, **extra):

@@ -85,9 +85,7 @@ def test_a_reduced_model_check_of_the_compliance_layer(thesis_design):
 def test_an_unreachable_threshold_is_never_returned():
     # The wrist at 160 N (issue 18): the arm presses at most ~65.6 N along the motion, so the
     # threshold stays under what that press makes the estimate read.
-    spec = DesignSpec(
-        region="lower_arm_wrist", table="iso_ts_15066", force_limit=160.0, speed=0.2
-    )
+    spec = DesignSpec(region="lower_arm_wrist", table="iso_ts_15066", force_limit=160.0, speed=0.2)
     d = gd.design_gains(spec)
     problem = dp.make_problem(spec)
     capacity = problem.loop.force_capacity[0]
