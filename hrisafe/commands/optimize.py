@@ -428,6 +428,13 @@ def _unverified(record: dict) -> str:
     return " (not verified in Drake: run optimize without --no-verify before trusting the gains)"
 
 
+def _verdict_text(record: dict) -> str:
+    """The verdict's line: its reason, with what the missing Drake runs leave out said once."""
+    a = record["assessment"]
+    reason = a["verdict"] if a["verdict"] == "PASS" else a["reason"]
+    return reason + _unverified(record)
+
+
 def _text_summary(r: dict) -> str:
     p, v = r["predicted"], r["verified"] or {}
     g = r["gains"]
@@ -459,7 +466,7 @@ def _text_summary(r: dict) -> str:
             f"{_num(p['settling_time_s'], 3):>9}  {_num(v.get('settling_time_s'), 3):>11}",
         ),
         ("within limit", "yes" if r["within_limit"] else "NO"),
-        ("verdict", r["assessment"]["reason"] + _unverified(r)),
+        ("verdict", _verdict_text(r)),
         ("re-designs", str(r["redesigns"])),
         (
             "certificates",
