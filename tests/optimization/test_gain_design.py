@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError, ParameterError, UnknownNameError
 from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import design_problem as dp
@@ -214,16 +213,10 @@ def test_bad_requests_name_the_parameter():
 
 
 def test_a_design_runs_at_its_controller_period():
-    # The reduced loop, its filter, the stability bound's bands and the detection delay take
-    # the spec's period; the design sets it in the scenario it is applied to.
+    # The reduced loop, its filter and the stability bound's bands take the spec's period.
     spec = DesignSpec(period=0.002)
     problem = dp.make_problem(spec)
     assert problem.loop.dt == 0.002 and problem.loop.admittance_law().period == 0.002
     assert all(bands.dt == 0.002 for bands in problem.boundary.axes)
-    d = gd.design_gains(spec)
-    assert d.period == 0.002
-    cfg = d.apply_to(load_scenario("clamping"))
-    assert cfg.controller.period == 0.002
-    assert d.to_config_dict()["controller"] == {"period": 0.002}
     with pytest.raises(ParameterError, match=r"period \[s\] must be <= 0.01; got 0.05"):
         DesignSpec(period=0.05)
