@@ -121,6 +121,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "protective layer alone holds it)",
     )
     parser.add_argument(
+        "--max-push-stiffness",
+        type=float,
+        metavar="N_MM",
+        help="largest apparent stiffness at the tool under a push [N/mm], 1/(1/K + 1/Kp) (the "
+        "admittance and the PD in series); default: no bound",
+    )
+    parser.add_argument(
         "--clamp-position",
         type=float,
         metavar="M",
@@ -169,6 +176,11 @@ def design_spec(args: argparse.Namespace):
 
         require_in_range("--clamp-position [m]", args.clamp_position, lower=0.0, upper=PATH_LENGTH)
         extra["clamp_position"] = float(args.clamp_position)
+    if getattr(args, "max_push_stiffness", None) is not None:
+        from hrisafe.errors import require_positive
+
+        require_positive("--max-push-stiffness [N/mm]", args.max_push_stiffness)
+        extra["max_push_stiffness"] = float(args.max_push_stiffness)
     return DesignSpec(
         force_limit=None if args.force_limit is None else float(args.force_limit),
         region=region,
@@ -379,7 +391,10 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
     if args.fronts:
         from hrisafe.optimization import fronts
 
-        say("fronts: re-solving along the force limit, latency and estimate error")
+        say(
+            "fronts: re-solving along the force limit, the apparent stiffness, latency and "
+            "estimate error"
+        )
         found = fronts.design_fronts(design.spec)
         if not args.no_verify:
             fronts.verify_fronts(found, pool=pool, workers=VERIFY_WORKERS)
@@ -442,6 +457,11 @@ def _text_summary(r: dict) -> str:
         ),
         ("stop threshold [N]", _num(r["stop_threshold_N"])),
         ("force cap [N]", _num(r.get("force_cap_N"))),
+        (
+            "apparent stiffness at the tool",
+            f"{_num(r.get('push_stiffness_N_per_mm'), 4)} N/mm (the admittance "
+            f"{_num(r.get('admittance_compliance_share_pct'), 1)} % of the compliance)",
+        ),
         ("protective layers", _layers_line(r)),
         ("region", f"{r['region']} ({r['table']}), limit {r['force_limit_N']:g} N"),
         ("", "predicted     verified"),

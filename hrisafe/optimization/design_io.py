@@ -72,7 +72,8 @@ DESIGN_YAML_HEADER = (
     "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
     "# safety.stop_threshold is the stop threshold the design assumes, below the force limit\n"
     "# safety.force_limit it protects (null: the body region's own limit); the force overshoots\n"
-    "# the threshold by the disturbance and the detection delay.\n"
+    "# the threshold by the disturbance and the detection delay. cartesian_pd.force_cap caps the\n"
+    "# PD's translational force so the limit holds with the wrench estimate failed (null: none).\n"
     "# The verification also pushes the tool with the design's constant disturbance\n"
     "# (GainDesign.apply_to); this file cannot carry it (its direction depends on the scenario).\n"
 )
@@ -158,6 +159,12 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
         "single_layer": design.single_layer,
         "force_cap_N": design.force_cap,
         "layers": design.layers,
+        "push_stiffness_N_per_mm": None
+        if design.push_stiffness is None
+        else 1e-3 * design.push_stiffness,
+        "admittance_compliance_share_pct": None
+        if design.admittance_share is None
+        else 100.0 * design.admittance_share,
         "disturbance_N": design.disturbance,
         "path_length_m": design_path_length(design),
         "margin": margin,

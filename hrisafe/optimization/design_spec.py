@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses as dc
 
 from hrisafe.config import PushConfig, ScenarioConfig
-from hrisafe.defaults import ADMITTANCE_LAWS, FORCE_LIMIT, SPEED, VIRTUAL_MASS
+from hrisafe.defaults import ADMITTANCE_LAWS, FORCE_LIMIT, KP_POSITION, SPEED, VIRTUAL_MASS
 from hrisafe.diagrams.placement import approach_direction
 from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
 from hrisafe.models.body_regions import load_region
@@ -56,6 +56,9 @@ class DesignSpec:
         single_layer: the user accepts the stop alone: neither the compliance layer nor the
             force cap is required (:mod:`hrisafe.optimization.protective_layers`); needs
             ``rely_on_stop``. By default each layer alone must hold the limit.
+        max_push_stiffness: bound on the apparent stiffness at the tool under a push [N/mm]:
+            1 / (1/K + 1/Kp) (the admittance and the PD in series), an upper bound on K; None:
+            no bound.
         stop_threshold: fixed stop threshold [N]; None: the design returns the highest
             threshold that keeps the clamping peak under the limit over the uncertainty set
             (at least ``min_stop_threshold``).
@@ -90,6 +93,7 @@ class DesignSpec:
     optimise_speed: bool = False
     rely_on_stop: bool = True
     single_layer: bool = False
+    max_push_stiffness: float | None = None  # [N/mm] bound on the apparent stiffness at the tool
     stop_threshold: float | None = None
     min_stop_threshold: float | None = None
     uncertainty: str | None = DEFAULT_UNCERTAINTY
@@ -132,6 +136,8 @@ class DesignSpec:
         require_in_range("zeta_bounds[1]", zmax, lower=zmin)
         if self.min_stop_threshold is not None:
             require_positive("min_stop_threshold", self.min_stop_threshold)
+        if self.max_push_stiffness is not None:
+            require_positive("max_push_stiffness [N/mm]", self.max_push_stiffness)
         if self.max_error is not None:
             require_positive("max_error", self.max_error)
         unknown = set(self.robust_overrides or {}) - set(ROBUST_OVERRIDES)
@@ -154,8 +160,13 @@ class DesignSpec:
         """Bounds of the decision variables K, B, M, v (M and v fixed unless optimised)."""
         mass = self.mass_bounds if self.optimise_mass else (self.mass, self.mass)
         speed = self.speed_bounds if self.optimise_speed else (self.speed, self.speed)
+        stiffness = self.stiffness_bounds
+        if self.max_push_stiffness is not None:
+            kp = (self.loop_overrides or {}).get("kp", KP_POSITION)  # [N/m]
+            k_push = stiffness_for_push(self.max_push_stiffness, kp)  # [N/m]
+            stiffness = (stiffness[0], min(stiffness[1], k_push))
         pairs = {
-            "stiffness": self.stiffness_bounds,
+            "stiffness": stiffness,
             "damping": self.damping_bounds,
             "mass": mass,
             "speed": speed,
@@ -197,6 +208,8 @@ class GainDesign:
         layers: each protective layer with the others failed
             (:meth:`protective_layers.Layer.record`: name, relies_on, peak_N, holds, ...).
         single_layer: the user accepted the stop alone (``DesignSpec.single_layer``).
+        push_stiffness: apparent stiffness at the tool under a push, 1 / (1/K + 1/Kp) [N/m].
+        admittance_share: the admittance's share of the tool's compliance, (1/K) / (1/K + 1/Kp).
     """
 
     mass: list[float]
@@ -232,6 +245,8 @@ class GainDesign:
     force_cap: float | None = None  # [N] cap on the PD's translational force (None: no cap)
     layers: list[dict] = dc.field(default_factory=list)
     single_layer: bool = False
+    push_stiffness: float | None = None  # [N/m] apparent stiffness at the tool, 1/(1/K + 1/Kp)
+    admittance_share: float | None = None  # [-] the admittance's share of that compliance
 
     def to_config_dict(self) -> dict:
         """The scenario keys this design sets, as a nested mapping (a partial scenario).
@@ -240,8 +255,9 @@ class GainDesign:
         ``human.region`` / ``human.table`` and ``safety``: the stop threshold the design
         assumes with the force limit the request named (``safety.force_limit``; without one
         each scenario's body-region limit applies), or a disabled stop when ``rely_on_stop``
-        is False (the case it was checked for). The disturbance push is left out: its
-        direction depends on the scenario (:meth:`apply_to` adds it).
+        is False (the case it was checked for); ``cartesian_pd.force_cap``, the cap on the PD's
+        translational force (null: no cap, the stop alone accepted). The disturbance push is
+        left out: its direction depends on the scenario (:meth:`apply_to` adds it).
         """
         safety: dict[str, object] = {}
         if self.stop_threshold is not None:
@@ -261,6 +277,9 @@ class GainDesign:
                 "stiffness": [float(v) for v in self.stiffness],
                 "law": self.law,
             },
+            "cartesian_pd": {
+                "force_cap": None if self.force_cap is None else float(self.force_cap)
+            },
             "trajectory": {"speed": float(self.speed)},
             "human": {"region": self.region, "table": self.table},
         }
@@ -273,13 +292,15 @@ class GainDesign:
 
         Runs no Drake simulation (the config only: :func:`hrisafe.run_scenario` runs it).
 
-        Sets the admittance gains and law, the task speed, the body region and the stop (see
-        :meth:`to_config_dict`), and the disturbance push :meth:`disturbance_push`.
+        Sets the admittance gains and law, the PD's force cap, the task speed, the body region
+        and the stop (see :meth:`to_config_dict`), and the disturbance push
+        :meth:`disturbance_push`.
         """
         keys = self.to_config_dict()
         out = dc.replace(
             cfg,
             admittance=dc.replace(cfg.admittance, **keys["admittance"]),
+            cartesian_pd=dc.replace(cfg.cartesian_pd, **keys["cartesian_pd"]),
             trajectory=dc.replace(cfg.trajectory, **keys["trajectory"]),
             human=dc.replace(cfg.human, **keys["human"]),
             safety=dc.replace(cfg.safety, **keys.get("safety", {})),
@@ -311,6 +332,23 @@ class GainDesign:
     def summary(self) -> dict:
         """Plain dict of every field (JSON-ready)."""
         return dc.asdict(self)
+
+
+def push_stiffness(stiffness: float, kp: float) -> float:
+    """Apparent stiffness at the tool under a push [N/m]: 1 / (1/K + 1/Kp) (series springs)."""
+    return 1.0 / (1.0 / stiffness + 1.0 / kp)
+
+
+def admittance_share(stiffness: float, kp: float) -> float:
+    """The admittance's share of the tool's compliance under a push [-]: (1/K) / (1/K + 1/Kp)."""
+    return (1.0 / stiffness) / (1.0 / stiffness + 1.0 / kp)
+
+
+def stiffness_for_push(max_push_stiffness: float, kp: float) -> float:
+    """Largest K [N/m] whose :func:`push_stiffness` is at most ``max_push_stiffness`` [N/mm]
+    (inf when the PD's own Kp is below the bound)."""
+    k_max = 1e3 * float(max_push_stiffness)  # [N/m]
+    return float("inf") if k_max >= kp else 1.0 / (1.0 / k_max - 1.0 / kp)
 
 
 def require_spec(spec) -> DesignSpec:

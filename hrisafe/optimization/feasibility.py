@@ -16,6 +16,7 @@ limit. What binds:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses as dc
 import math
 from collections.abc import Callable
@@ -285,6 +286,18 @@ def check_force_cap_budget(problem: DesignProblem) -> None:
         f"estimate fails; nearest feasible requests: {higher}--single-layer (no cap: the stop "
         "alone protects, the limit on one layer)"
     )
+
+
+@contextlib.contextmanager
+def unconfirmed():
+    """Within it refusals name their nearest requests without designing them (fronts and
+    tables that only record whether a request is met)."""
+    global _confirming
+    before, _confirming = _confirming, True
+    try:
+        yield
+    finally:
+        _confirming = before
 
 
 def register_designer(designer: Callable[[DesignSpec], object]) -> None:

@@ -1,4 +1,5 @@
-"""Pareto fronts of precision: the worst position error against the force limit and against
+"""Pareto fronts of precision: the worst position error against the force limit, against the
+apparent stiffness at the tool (with the peak force; ``max_push_stiffness``), and against
 robustness (the latency and the torque sensors' estimate error the design must tolerate).
 
 Each point re-solves the request with one thing changed (:func:`design_gains`): the force
@@ -7,7 +8,8 @@ scaled by a factor. Its **predicted** error is the design's objective; its **ver
 is the largest |p_WE - p_d| of the ``move_to_position`` run in full Drake
 (:func:`verify_fronts`; points with the same gains share one run). Where the error does not
 change along a front, :func:`flat_reason` says which bound holds the gains there: when K sits on
-its upper bound the stop threshold absorbs the change, so the precision cannot.
+its upper bound the stop threshold absorbs the change, so the precision cannot. The stiffness
+front's flat part is where the bound is above what the compliance layer allows already.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError
 from hrisafe.optimization.design_problem import JURY_MARGIN, make_problem
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign
+from hrisafe.optimization.feasibility import unconfirmed
 from hrisafe.optimization.gain_design import design_gains
 from hrisafe.optimization.loop_stability import jury_stiffness_at_zeta
 from hrisafe.optimization.verify_runs import scenario_config
@@ -34,7 +37,9 @@ from hrisafe.optimization.verify_runs import scenario_config
 LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0, 140.0)  # [N]
 LATENCIES = (0, 1, 2, 3, 4, 6)  # [samples] beyond the loop's own
 ERROR_SCALES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)  # [-] on the torque bias and noise
+PUSH_STIFFNESSES = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)  # [N/mm] bounds on the apparent one
 AXES = {
+    "max_push_stiffness": "apparent stiffness at the tool [N/mm]",
     "force_limit": "force limit [N]",
     "latency_steps": "tolerated latency [samples]",
     "estimate_error_scale": "tolerated torque bias and noise [x the set's]",
@@ -57,6 +62,9 @@ class FrontPoint:
     predicted_error_m: float | None = None
     verified_error_m: float | None = None
     infeasible: str | None = None  # the refusal's message
+    push_stiffness_N_per_mm: float | None = None  # apparent stiffness at the tool, 1/(1/K+1/Kp)
+    peak_force_N: float | None = None  # predicted clamping peak, every layer working
+    stop_off_peak_N: float | None = None  # predicted peak with the stop failed (compliance)
     design: GainDesign | None = dc.field(default=None, repr=False)  # not written
 
     @property
@@ -67,6 +75,8 @@ class FrontPoint:
 def _spec_at(spec: DesignSpec, axis: str, value: float) -> DesignSpec:
     if axis == "force_limit":
         return dc.replace(spec, force_limit=float(value))
+    if axis == "max_push_stiffness":
+        return dc.replace(spec, max_push_stiffness=float(value))
     overrides = dict(spec.robust_overrides or {})
     overrides[axis] = int(value) if axis == "latency_steps" else float(value)
     return dc.replace(spec, robust_overrides=overrides)
@@ -80,12 +90,18 @@ def front(spec: DesignSpec, axis: str, values: Sequence[float]) -> list[FrontPoi
         try:
             if axis == "force_limit":
                 require_permitted(spec.region, spec.table, float(value))
-            d = design_gains(_spec_at(spec, axis, value))
+            with unconfirmed():  # a refused point records why, not a confirmed alternative
+                d = design_gains(_spec_at(spec, axis, value))
         except InfeasibleError as err:
             point.infeasible = str(err)
         else:
             point.stiffness, point.damping = d.stiffness[1], d.damping[1]
             point.stop_threshold, point.predicted_error_m = d.stop_threshold, d.steady_error
+            point.push_stiffness_N_per_mm = 1e-3 * d.push_stiffness
+            point.peak_force_N = d.peak_force_clamping
+            point.stop_off_peak_N = next(
+                (x["peak_N"] for x in d.layers if x["name"] == "compliance"), None
+            )
             point.design = d
         points.append(point)
     return points
@@ -94,6 +110,7 @@ def front(spec: DesignSpec, axis: str, values: Sequence[float]) -> list[FrontPoi
 def design_fronts(spec: DesignSpec, *, with_robustness: bool = True) -> dict[str, list]:
     """The three fronts of ``spec`` (the robustness ones only with an uncertainty set)."""
     out = {"force_limit": front(spec, "force_limit", LIMITS)}
+    out["max_push_stiffness"] = front(spec, "max_push_stiffness", PUSH_STIFFNESSES)
     if with_robustness and spec.uncertainty is not None:
         out["latency_steps"] = front(spec, "latency_steps", LATENCIES)
         out["estimate_error_scale"] = front(spec, "estimate_error_scale", ERROR_SCALES)
@@ -203,14 +220,23 @@ def draw_fronts(fig, records: dict) -> None:
         fig.subplots_adjust(left=0.08, right=0.99, bottom=0.24, top=0.96, wspace=0.42)
     for ax, rec in zip(axes, records.values(), strict=True):
         pts = [p for p in rec["points"] if p["infeasible"] is None]
-        x = [p["value"] for p in pts]
+        x_key = "push_stiffness_N_per_mm" if rec["label"] == AXES["max_push_stiffness"] else "value"
+        x = [p[x_key] for p in pts]
         ax.plot(x, [1e3 * p["predicted_error_m"] for p in pts], "o-", label="predicted")
-        verified = [(p["value"], p["verified_error_m"]) for p in pts if p["verified_error_m"]]
+        verified = [(p[x_key], p["verified_error_m"]) for p in pts if p["verified_error_m"]]
         if verified:
             ax.plot([v[0] for v in verified], [1e3 * v[1] for v in verified], "s--", label="Drake")
         for p in rec["points"]:
             if p["infeasible"] is not None:
                 ax.axvline(p["value"], color="#c62828", lw=0.6, ls=":")
+        if x_key != "value" and pts:  # the peak force on a second axis
+            twin = ax.twinx()
+            twin.plot(x, [p["peak_force_N"] for p in pts], "^:", color="#d62728", label="peak")
+            twin.plot(x, [p["stop_off_peak_N"] for p in pts], "v:", color="#8c564b",
+                      label="peak, stop off")  # fmt: skip
+            twin.set_ylabel("predicted peak force [N]", fontsize=7.5)
+            twin.tick_params(labelsize=7)
+            twin.legend(loc="lower right", fontsize=6.5)
         ax.set_xlabel(textwrap.fill(rec["label"], FRONT_LABEL_WIDTH), fontsize=7.5)
         ax.set_ylabel("worst position error [mm]", fontsize=7.5)
         ax.tick_params(labelsize=7)

@@ -55,7 +55,13 @@ from hrisafe.optimization.design_problem import (
     sim_peaks,
     stop_peak,
 )
-from hrisafe.optimization.design_spec import DesignSpec, GainDesign, require_spec
+from hrisafe.optimization.design_spec import (
+    DesignSpec,
+    GainDesign,
+    admittance_share,
+    push_stiffness,
+    require_spec,
+)
 
 #: The NLP aims this fraction under the limits, so the simulated peaks end at or below them.
 AIM_MARGIN = 1e-3
@@ -353,6 +359,8 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
         force_cap=problem.force_cap,
         layers=[layer.record() for layer in layers],
         single_layer=problem.spec.single_layer,
+        push_stiffness=push_stiffness(K, lp.kp),
+        admittance_share=admittance_share(K, lp.kp),
     )
 
 

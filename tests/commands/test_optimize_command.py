@@ -78,6 +78,7 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
         "force_cap": True,
     }
     assert record["single_layer"] is False and 0.0 < record["force_cap_N"] < 35.0
+    assert cfg.cartesian_pd.force_cap == pytest.approx(record["force_cap_N"])
     assert cfg.admittance.stiffness == pytest.approx([K] * 3)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])

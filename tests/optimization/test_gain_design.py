@@ -200,6 +200,9 @@ def test_design_that_does_not_trust_the_stop_disarms_it(tmp_path):
     path.write_text(design_yaml(d))
 
     assert load_scenario("clamping", config_file=path).safety.stop is False
+    # The cap travels with it (the compliance and the cap are its layers), and apply_to sets it.
+    assert load_scenario("clamping", config_file=path).cartesian_pd.force_cap == d.force_cap
+    assert d.apply_to(load_scenario("clamping")).cartesian_pd.force_cap == d.force_cap
 
 
 def test_bad_requests_name_the_parameter():

@@ -85,9 +85,7 @@ def test_a_reduced_model_check_of_the_compliance_layer(thesis_design):
 def test_an_unreachable_threshold_is_never_returned():
     # The wrist at 160 N (issue 18): the arm presses at most ~65.6 N along the motion, so the
     # threshold stays under what that press makes the estimate read.
-    spec = DesignSpec(
-        region="lower_arm_wrist", table="iso_ts_15066", force_limit=160.0, speed=0.2
-    )
+    spec = DesignSpec(region="lower_arm_wrist", table="iso_ts_15066", force_limit=160.0, speed=0.2)
     d = gd.design_gains(spec)
     problem = dp.make_problem(spec)
     capacity = problem.loop.force_capacity[0]
@@ -102,3 +100,22 @@ def test_an_unreachable_threshold_is_never_returned():
 def test_single_layer_records_the_choice_and_needs_the_stop():
     with pytest.raises(ParameterError, match="single_layer"):
         DesignSpec(single_layer=True, rely_on_stop=False)
+
+
+def test_the_apparent_stiffness_at_the_tool_and_its_bound(thesis_design):
+    # Series springs under a push: 1/k = 1/K + 1/Kp; the admittance's share of the compliance.
+    d = thesis_design
+    K = d.stiffness[1]
+    assert d.push_stiffness == pytest.approx(1.0 / (1.0 / K + 1.0 / 1800.0), rel=1e-12)
+    assert d.admittance_share == pytest.approx(1800.0 / (1800.0 + K), rel=1e-12)
+    assert d.admittance_share > 0.9  # the admittance, not the PD, yields
+    # A bound below it: K drops to 1 / (1 / 50 - 1 / 1800) and the error grows.
+    soft = gd.design_gains(DesignSpec(max_push_stiffness=0.05))
+    assert soft.push_stiffness <= 50.0 * (1 + 1e-6)
+    assert soft.stiffness[1] == pytest.approx(1.0 / (1.0 / 50.0 - 1.0 / 1800.0), rel=1e-4)
+    assert soft.steady_error > d.steady_error
+    # A bound above it changes nothing (the compliance layer binds).
+    same = gd.design_gains(DesignSpec(max_push_stiffness=0.5))
+    assert same.stiffness[1] == pytest.approx(K, rel=1e-9)
+    with pytest.raises(ParameterError, match="max_push_stiffness"):
+        DesignSpec(max_push_stiffness=-1.0)
