@@ -67,7 +67,15 @@ def test_misclassified_neck_is_clamped_past_its_limit(scheduled):
         perception=dc.replace(cfg.perception, misclassification_rate=1.0),
         schedule=dc.replace(cfg.schedule, regions=others),
     ).validate()
-    run = run_scenario(wrong)
+    # The neck's design caps the PD's force (its force_cap layer, kept in the config): the
+    # misclassification's stiff forearm gains press at most the cap plus the 2 N push.
+    cap = cfg.cartesian_pd.force_cap
+    assert cap is not None and cap + 2.0 <= neck
+    capped = run_scenario(wrong).summary["peak_body_force_N"]
+    assert capped <= cap + 2.0 + 1.0 and capped <= neck
+    # Without the cap, the neck is clamped past its limit.
+    wrong = dc.replace(wrong, cartesian_pd=dc.replace(wrong.cartesian_pd, force_cap=None))
+    run = run_scenario(wrong.validate())
     peak = run.summary["peak_body_force_N"]
     assert run.summary["gains_at_peak_body_force"]["gain_set_region"] == "lower_arm_wrist"
     assert peak > neck + 5.0  # well past the neck's limit
