@@ -400,6 +400,12 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
             fronts.verify_fronts(found, pool=pool, workers=VERIFY_WORKERS)
         out["fronts"] = fronts.front_records(design.spec, found)
         save_figure(fronts.fronts_figure(out["fronts"]), folder / "fronts.png", dpi=110)
+        stiff = fronts.stiffness_front(design.spec)
+        if not args.no_verify:
+            fronts.verify_fronts(stiff, pool=pool, workers=VERIFY_WORKERS)
+        out["stiffness_front"] = fronts.front_records(design.spec, stiff)
+        figure = fronts.stiffness_figure(out["stiffness_front"])
+        save_figure(figure, folder / "stiffness_front.png", dpi=110)
         for axis, rec in out["fronts"].items():
             if rec["flat_reason"]:
                 say(f"front {axis}: {rec['flat_reason']}")

@@ -110,11 +110,16 @@ def front(spec: DesignSpec, axis: str, values: Sequence[float]) -> list[FrontPoi
 def design_fronts(spec: DesignSpec, *, with_robustness: bool = True) -> dict[str, list]:
     """The three fronts of ``spec`` (the robustness ones only with an uncertainty set)."""
     out = {"force_limit": front(spec, "force_limit", LIMITS)}
-    out["max_push_stiffness"] = front(spec, "max_push_stiffness", PUSH_STIFFNESSES)
     if with_robustness and spec.uncertainty is not None:
         out["latency_steps"] = front(spec, "latency_steps", LATENCIES)
         out["estimate_error_scale"] = front(spec, "estimate_error_scale", ERROR_SCALES)
     return out
+
+
+def stiffness_front(spec: DesignSpec) -> dict[str, list]:
+    """The precision front against the apparent stiffness at the tool (with its peak forces),
+    the request re-solved at each bound of :data:`PUSH_STIFFNESSES`."""
+    return {"max_push_stiffness": front(spec, "max_push_stiffness", PUSH_STIFFNESSES)}
 
 
 def verify_fronts(fronts: dict[str, list], *, workers: int = 2, pool=None) -> None:
@@ -220,25 +225,45 @@ def draw_fronts(fig, records: dict) -> None:
         fig.subplots_adjust(left=0.08, right=0.99, bottom=0.24, top=0.96, wspace=0.42)
     for ax, rec in zip(axes, records.values(), strict=True):
         pts = [p for p in rec["points"] if p["infeasible"] is None]
-        x_key = "push_stiffness_N_per_mm" if rec["label"] == AXES["max_push_stiffness"] else "value"
-        x = [p[x_key] for p in pts]
+        x = [p["value"] for p in pts]
         ax.plot(x, [1e3 * p["predicted_error_m"] for p in pts], "o-", label="predicted")
-        verified = [(p[x_key], p["verified_error_m"]) for p in pts if p["verified_error_m"]]
+        verified = [(p["value"], p["verified_error_m"]) for p in pts if p["verified_error_m"]]
         if verified:
             ax.plot([v[0] for v in verified], [1e3 * v[1] for v in verified], "s--", label="Drake")
         for p in rec["points"]:
             if p["infeasible"] is not None:
                 ax.axvline(p["value"], color="#c62828", lw=0.6, ls=":")
-        if x_key != "value" and pts:  # the peak force on a second axis
-            twin = ax.twinx()
-            twin.plot(x, [p["peak_force_N"] for p in pts], "^:", color="#d62728", label="peak")
-            twin.plot(x, [p["stop_off_peak_N"] for p in pts], "v:", color="#8c564b",
-                      label="peak, stop off")  # fmt: skip
-            twin.set_ylabel("predicted peak force [N]", fontsize=7.5)
-            twin.tick_params(labelsize=7)
-            twin.legend(loc="lower right", fontsize=6.5)
         ax.set_xlabel(textwrap.fill(rec["label"], FRONT_LABEL_WIDTH), fontsize=7.5)
         ax.set_ylabel("worst position error [mm]", fontsize=7.5)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=6.5)
+
+
+def stiffness_figure(records: dict):
+    """The stiffness front: the worst error and the predicted peak forces (every layer working,
+    and with the stop failed) against the apparent stiffness at the tool, two panels."""
+    (rec,) = records.values()
+    pts = [p for p in rec["points"] if p["infeasible"] is None]
+    x = [_num(p["push_stiffness_N_per_mm"]) for p in pts]
+    fig = Figure(figsize=(7.2, 3.2), layout="constrained")
+    ax_e, ax_f = fig.subplots(1, 2)
+    ax_e.plot(x, [1e3 * p["predicted_error_m"] for p in pts], "o-", label="predicted")
+    verified = [(_num(p["push_stiffness_N_per_mm"]), p["verified_error_m"]) for p in pts]
+    verified = [v for v in verified if v[1]]
+    if verified:
+        ax_e.plot([v[0] for v in verified], [1e3 * v[1] for v in verified], "s--", label="Drake")
+    ax_e.set_ylabel("worst position error [mm]")
+    ax_f.plot(x, [_num(p["peak_force_N"]) for p in pts], "^-", label="every layer")
+    ax_f.plot(x, [_num(p["stop_off_peak_N"]) for p in pts], "v--", label="stop failed")
+    ax_f.set_ylabel("predicted peak force [N]")
+    for ax in (ax_e, ax_f):
+        ax.set_xlabel(rec["label"])
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=7)
+    return fig
+
+
+def _num(value) -> float:
+    """A plotted number (NaN for a missing one)."""
+    return math.nan if value is None else float(value)

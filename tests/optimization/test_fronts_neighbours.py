@@ -132,5 +132,5 @@ def test_the_stiffness_front_trades_precision_for_softness():
     assert soft.stop_off_peak_N < free.stop_off_peak_N <= 35.0
     records = fr.front_records(spec, {"max_push_stiffness": points})
     assert records["max_push_stiffness"]["flat_reason"] is not None
-    fig = fr.fronts_figure(records)
-    assert len(fig.axes) == 2  # the error and its twin, the peak force
+    fig = fr.stiffness_figure(records)
+    assert len(fig.axes) == 2  # the error, and the peak forces
