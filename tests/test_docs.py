@@ -21,8 +21,6 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = sorted((ROOT / "docs").glob("*.md"))
 MAX_LINE = 100  # [characters]
-# Long table rows of docs/design.md are cut to lines in its own step; until then it is exempt.
-LINE_EXEMPT = {"design.md"}
 
 
 def _text(path: Path) -> str:
@@ -51,8 +49,6 @@ def test_readme_is_short():
 
 @pytest.mark.parametrize("path", [README, *DOCS], ids=lambda p: p.name)
 def test_lines_are_short(path):
-    if path.name in LINE_EXEMPT:
-        pytest.skip("cut in its own step")
     sizes = [(n, len(line)) for n, line in enumerate(_text(path).splitlines(), 1)]
     assert [(n, size) for n, size in sizes if size > MAX_LINE] == []
 
@@ -198,5 +194,11 @@ def test_no_history_in_comments_or_docstrings():
         for path in MODULES
         for line, text in _comments_and_docstrings(path)
         if HISTORY.search(text)
+    ]
+    told += [
+        f"{path.relative_to(ROOT)}:{n}: {HISTORY.search(line).group(0)}"
+        for path in [README, *DOCS]
+        for n, line in enumerate(_text(path).splitlines(), 1)
+        if HISTORY.search(line)
     ]
     assert told == []
