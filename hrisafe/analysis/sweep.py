@@ -40,13 +40,10 @@ from typing import Any
 from hrisafe.analysis.batch.engine import Job, JobResult, RunsInterrupted, check_backend, run_jobs
 from hrisafe.analysis.batch.grid import (
     SweepPoint,
-    expand_grid,
-    normalize_grid,
-    parse_grid_spec,
     resolve_points,
 )
-from hrisafe.analysis.batch.journal import check_resumable, finished_records, read_journal
-from hrisafe.analysis.batch.plots import PLOT_METRICS, metrics_present, plot_metric, plot_sweep
+from hrisafe.analysis.batch.journal import check_resumable, finished_records
+from hrisafe.analysis.batch.plots import metrics_present, plot_metric, plot_sweep
 from hrisafe.analysis.batch.tables import (
     ENCODING,
     build_table,
@@ -60,32 +57,8 @@ from hrisafe.config import ScenarioConfig, dump_scenario, load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import ConfigError, HrisafeError
 from hrisafe.io import write_json, write_text
-from hrisafe.processes import SIMULATION_MODULES, START_METHOD, check_workers, worker_pool
+from hrisafe.processes import SIMULATION_MODULES, check_workers, worker_pool
 from hrisafe.progress import ProgressBar
-
-__all__ = [
-    "CSV_NAME",
-    "JOURNAL_NAME",
-    "MANIFEST_NAME",
-    "REQUEST_NAME",
-    "PARQUET_NAME",
-    "PLOT_METRICS",
-    "START_METHOD",
-    "SweepInterrupted",
-    "SweepPoint",
-    "SweepResult",
-    "build_table",
-    "expand_grid",
-    "normalize_grid",
-    "parse_grid_spec",
-    "plot_sweep",
-    "read_journal",
-    "resolve_points",
-    "run_scenario_summary",
-    "run_sweep",
-    "write_csv",
-    "write_parquet",
-]
 
 #: Journal, table and manifest file names inside the sweep's output folder.
 JOURNAL_NAME = "rows.jsonl"

@@ -82,7 +82,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.analysis.sweep import SweepInterrupted, resolve_points, run_sweep
+    from hrisafe.analysis.batch.grid import resolve_points
+    from hrisafe.analysis.sweep import SweepInterrupted, run_sweep
     from hrisafe.config import check_duration
     from hrisafe.errors import ConfigError, require_integer
 

@@ -20,7 +20,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
 
-from hrisafe.analysis.sweep import resolve_points, run_sweep
+from hrisafe.analysis.batch.grid import resolve_points
+from hrisafe.analysis.sweep import run_sweep
 from hrisafe.errors import ConfigError, UnknownNameError
 from hrisafe.io import write_json, write_text
 from hrisafe.processes import check_workers

@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrisafe.analysis.sweep import SweepInterrupted, read_journal, run_sweep
+from hrisafe.analysis.batch.journal import read_journal
+from hrisafe.analysis.sweep import SweepInterrupted, run_sweep
 from hrisafe.config import load_scenario
 from hrisafe.errors import ConfigError, HrisafeError, ParameterError
 from hrisafe.processes import SIMULATION_MODULES, START_METHODS, worker_pool
