@@ -395,8 +395,8 @@ def _record_run_checks(design: Mapping, given: set[str]) -> list[Check]:
             continue
         checks.append(
             Check(
-                f"run {name} (design.json): simulation did not diverge",
-                not bool(rec.get("diverged", False)),
+                f"run {name} (design.json): simulation finished (did not diverge or fail)",
+                not (bool(rec.get("diverged", False)) or bool(rec.get("failed", False))),
                 f"design.json verified.runs.{name}.diverged",
             )
         )
