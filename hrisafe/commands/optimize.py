@@ -391,21 +391,12 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
     if args.fronts:
         from hrisafe.optimization import fronts
 
-        say(
-            "fronts: re-solving along the force limit, the apparent stiffness, latency and "
-            "estimate error"
-        )
+        say("fronts: re-solving along the force limit, latency and estimate error")
         found = fronts.design_fronts(design.spec)
         if not args.no_verify:
             fronts.verify_fronts(found, pool=pool, workers=VERIFY_WORKERS)
         out["fronts"] = fronts.front_records(design.spec, found)
         save_figure(fronts.fronts_figure(out["fronts"]), folder / "fronts.png", dpi=110)
-        stiff = fronts.stiffness_front(design.spec)
-        if not args.no_verify:
-            fronts.verify_fronts(stiff, pool=pool, workers=VERIFY_WORKERS)
-        out["stiffness_front"] = fronts.front_records(design.spec, stiff)
-        figure = fronts.stiffness_figure(out["stiffness_front"])
-        save_figure(figure, folder / "stiffness_front.png", dpi=110)
         for axis, rec in out["fronts"].items():
             if rec["flat_reason"]:
                 say(f"front {axis}: {rec['flat_reason']}")

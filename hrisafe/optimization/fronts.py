@@ -1,5 +1,4 @@
-"""Pareto fronts of precision: the worst position error against the force limit, against the
-apparent stiffness at the tool (with the peak force; ``max_push_stiffness``), and against
+"""Pareto fronts of precision: the worst position error against the force limit and against
 robustness (the latency and the torque sensors' estimate error the design must tolerate).
 
 Each point re-solves the request with one thing changed (:func:`design_gains`): the force
@@ -8,8 +7,7 @@ scaled by a factor. Its **predicted** error is the design's objective; its **ver
 is the largest |p_WE - p_d| of the ``move_to_position`` run in full Drake
 (:func:`verify_fronts`; points with the same gains share one run). Where the error does not
 change along a front, :func:`flat_reason` says which bound holds the gains there: when K sits on
-its upper bound the stop threshold absorbs the change, so the precision cannot. The stiffness
-front's flat part is where the bound is above what the compliance layer allows already.
+its upper bound the stop threshold absorbs the change, so the precision cannot.
 """
 
 from __future__ import annotations
@@ -28,7 +26,6 @@ from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError
 from hrisafe.optimization.design_problem import JURY_MARGIN, make_problem
 from hrisafe.optimization.design_spec import DesignSpec, GainDesign
-from hrisafe.optimization.feasibility import unconfirmed
 from hrisafe.optimization.gain_design import design_gains
 from hrisafe.optimization.loop_stability import jury_stiffness_at_zeta
 from hrisafe.optimization.verify_runs import scenario_config
@@ -37,9 +34,7 @@ from hrisafe.optimization.verify_runs import scenario_config
 LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0, 140.0)  # [N]
 LATENCIES = (0, 1, 2, 3, 4, 6)  # [samples] beyond the loop's own
 ERROR_SCALES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)  # [-] on the torque bias and noise
-PUSH_STIFFNESSES = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)  # [N/mm] bounds on the apparent one
 AXES = {
-    "max_push_stiffness": "apparent stiffness at the tool [N/mm]",
     "force_limit": "force limit [N]",
     "latency_steps": "tolerated latency [samples]",
     "estimate_error_scale": "tolerated torque bias and noise [x the set's]",
@@ -62,9 +57,6 @@ class FrontPoint:
     predicted_error_m: float | None = None
     verified_error_m: float | None = None
     infeasible: str | None = None  # the refusal's message
-    push_stiffness_N_per_mm: float | None = None  # apparent stiffness at the tool, 1/(1/K+1/Kp)
-    peak_force_N: float | None = None  # predicted clamping peak, every layer working
-    stop_off_peak_N: float | None = None  # predicted peak with the stop failed (compliance)
     design: GainDesign | None = dc.field(default=None, repr=False)  # not written
 
     @property
@@ -75,8 +67,6 @@ class FrontPoint:
 def _spec_at(spec: DesignSpec, axis: str, value: float) -> DesignSpec:
     if axis == "force_limit":
         return dc.replace(spec, force_limit=float(value))
-    if axis == "max_push_stiffness":
-        return dc.replace(spec, max_push_stiffness=float(value))
     overrides = dict(spec.robust_overrides or {})
     overrides[axis] = int(value) if axis == "latency_steps" else float(value)
     return dc.replace(spec, robust_overrides=overrides)
@@ -90,18 +80,12 @@ def front(spec: DesignSpec, axis: str, values: Sequence[float]) -> list[FrontPoi
         try:
             if axis == "force_limit":
                 require_permitted(spec.region, spec.table, float(value))
-            with unconfirmed():  # a refused point records why, not a confirmed alternative
-                d = design_gains(_spec_at(spec, axis, value))
+            d = design_gains(_spec_at(spec, axis, value))
         except InfeasibleError as err:
             point.infeasible = str(err)
         else:
             point.stiffness, point.damping = d.stiffness[1], d.damping[1]
             point.stop_threshold, point.predicted_error_m = d.stop_threshold, d.steady_error
-            point.push_stiffness_N_per_mm = 1e-3 * d.push_stiffness
-            point.peak_force_N = d.peak_force_clamping
-            point.stop_off_peak_N = next(
-                (x["peak_N"] for x in d.layers if x["name"] == "compliance"), None
-            )
             point.design = d
         points.append(point)
     return points
@@ -114,12 +98,6 @@ def design_fronts(spec: DesignSpec, *, with_robustness: bool = True) -> dict[str
         out["latency_steps"] = front(spec, "latency_steps", LATENCIES)
         out["estimate_error_scale"] = front(spec, "estimate_error_scale", ERROR_SCALES)
     return out
-
-
-def stiffness_front(spec: DesignSpec) -> dict[str, list]:
-    """The precision front against the apparent stiffness at the tool (with its peak forces),
-    the request re-solved at each bound of :data:`PUSH_STIFFNESSES`."""
-    return {"max_push_stiffness": front(spec, "max_push_stiffness", PUSH_STIFFNESSES)}
 
 
 def verify_fronts(fronts: dict[str, list], *, workers: int = 2, pool=None) -> None:
@@ -238,32 +216,3 @@ def draw_fronts(fig, records: dict) -> None:
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=6.5)
-
-
-def stiffness_figure(records: dict):
-    """The stiffness front: the worst error and the predicted peak forces (every layer working,
-    and with the stop failed) against the apparent stiffness at the tool, two panels."""
-    (rec,) = records.values()
-    pts = [p for p in rec["points"] if p["infeasible"] is None]
-    x = [_num(p["push_stiffness_N_per_mm"]) for p in pts]
-    fig = Figure(figsize=(7.2, 3.2), layout="constrained")
-    ax_e, ax_f = fig.subplots(1, 2)
-    ax_e.plot(x, [1e3 * p["predicted_error_m"] for p in pts], "o-", label="predicted")
-    verified = [(_num(p["push_stiffness_N_per_mm"]), p["verified_error_m"]) for p in pts]
-    verified = [v for v in verified if v[1]]
-    if verified:
-        ax_e.plot([v[0] for v in verified], [1e3 * v[1] for v in verified], "s--", label="Drake")
-    ax_e.set_ylabel("worst position error [mm]")
-    ax_f.plot(x, [_num(p["peak_force_N"]) for p in pts], "^-", label="every layer")
-    ax_f.plot(x, [_num(p["stop_off_peak_N"]) for p in pts], "v--", label="stop failed")
-    ax_f.set_ylabel("predicted peak force [N]")
-    for ax in (ax_e, ax_f):
-        ax.set_xlabel(rec["label"])
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
-    return fig
-
-
-def _num(value) -> float:
-    """A plotted number (NaN for a missing one)."""
-    return math.nan if value is None else float(value)

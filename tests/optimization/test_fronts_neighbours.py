@@ -119,18 +119,3 @@ def test_optimize_fronts_writes_the_fronts_and_says_why_flat(tmp_path, capsys):
     assert "Jury condition" in record["fronts"]["latency_steps"]["flat_reason"]
     assert "front latency_steps: flat" in capsys.readouterr().err
 
-
-def test_the_stiffness_front_trades_precision_for_softness():
-    # Below the compliance layer's own bound each softer tool costs error; above it the design
-    # is the same (flat). Drawn with the peak force on its second axis.
-    spec = DesignSpec()
-    points = fr.front(spec, "max_push_stiffness", (0.05, 0.5, 1.0))
-    soft, free, free2 = points
-    assert soft.push_stiffness_N_per_mm == pytest.approx(0.05, rel=1e-6)
-    assert soft.predicted_error_m > free.predicted_error_m
-    assert free.stiffness == pytest.approx(free2.stiffness, rel=1e-9)
-    assert soft.stop_off_peak_N < free.stop_off_peak_N <= 35.0
-    records = fr.front_records(spec, {"max_push_stiffness": points})
-    assert records["max_push_stiffness"]["flat_reason"] is not None
-    fig = fr.stiffness_figure(records)
-    assert len(fig.axes) == 2  # the error, and the peak forces
