@@ -318,6 +318,12 @@ class EstimatorConfig:
             require_positive(f"{key}.{name}", getattr(self, name), allow_zero=True)
 
 
+#: Longest burst of missed control cycles a fault may ask for [control ticks]. ASSUMPTION: a
+#: burst is a transient loss (at most 1 s at 1 kHz); a longer one is a lost controller, which
+#: the arm's own watchdog (not modelled) answers by braking.
+MAX_MISSED_CYCLES = 1000
+
+
 @dc.dataclass
 class FaultsConfig:
     """One injected fault of a protective measure, from ``start_time`` to the end of the run.
@@ -337,14 +343,16 @@ class FaultsConfig:
 
     estimate: str = "none"  # none | zero | frozen
     lost_joint: int | None = None  # 1..7; None: every torque signal intact
-    missed_cycles: int = 0  # [control ticks] length of the burst; 0: none
+    missed_cycles: int = 0  # [control ticks] length of the burst; 0: none; <= MAX_MISSED_CYCLES
     start_time: float = 0.0  # [s] when the fault begins
 
     def validate(self, key: str = "faults") -> None:
         require_choice(f"{key}.estimate", self.estimate, ESTIMATE_FAULTS)
         if self.lost_joint is not None:
             require_integer(f"{key}.lost_joint", self.lost_joint, lower=1, upper=7)
-        require_integer(f"{key}.missed_cycles", self.missed_cycles, lower=0)
+        require_integer(
+            f"{key}.missed_cycles", self.missed_cycles, lower=0, upper=MAX_MISSED_CYCLES
+        )
         require_positive(f"{key}.start_time [s]", self.start_time, allow_zero=True)
 
     def any(self) -> bool:

@@ -128,6 +128,14 @@ def add_summary_page(
             + "; ".join(c.what for c in failed),
             size=8.5,
         )
+    if design is not None and design.design.get("single_layer"):
+        doc.paragraph(
+            "SINGLE LAYER: this design was made with --single-layer; the force limit rests on "
+            "the stop alone. With the stop or the force estimate failed it is not held (the "
+            "single-fault table, where run, shows by how much).",
+            size=9,
+            weight="bold",
+        )
     short = [c for c in checks if c.inconclusive]
     if short and not failed:
         doc.paragraph(

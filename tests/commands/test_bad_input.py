@@ -24,6 +24,7 @@ CASES = [
     (["simulate", "static_push", "--set", "duration=.nan"], "duration"),
     (["simulate", "static_push", "--set", "duration=.inf"], "duration"),
     (["simulate", "static_push", "--set", "duration=-1"], "duration"),
+    (["simulate", "clamping", "--set", "faults.missed_cycles=1000000000"], "in 0..1000"),
     (["simulate", "static_push", "--set", "duration=0"], "duration"),
     (["simulate", "static_push", "--set", "duration=1e9"], "--force"),
     (["simulate", "static_push", "--set", "duration="], "duration"),

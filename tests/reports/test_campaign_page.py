@@ -97,3 +97,22 @@ def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(demo_fold
     first = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
     assert "Overall verdict: INCONCLUSIVE" in first and "Overall verdict: PASS" not in first
     assert "short of the target epsilon 0.01" in first
+
+
+def test_a_single_layer_design_says_so_on_page_1(demo_folder, tmp_path):
+    """A design made with --single-layer: page 1 says in words that the limit rests on the stop
+    alone (design.json single_layer); a design without it does not."""
+    import shutil
+
+    folder = shutil.copytree(demo_folder, tmp_path / "design")
+    record = json.loads((folder / "design.json").read_text())
+    assert not record.get("single_layer")
+    first_pages = {}
+    for flag in (False, True):
+        record["single_layer"] = flag
+        (folder / "design.json").write_text(json.dumps(record))
+        pdf = tmp_path / f"r{flag}.pdf"
+        main(["report", "--design", str(folder), "--out", str(pdf)])
+        first_pages[flag] = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
+    assert "the force limit rests on the stop alone" in first_pages[True]
+    assert "SINGLE LAYER" not in first_pages[False]
