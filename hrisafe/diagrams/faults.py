@@ -72,19 +72,22 @@ def missed_cycles_hold(
     command outside the burst, the last command received (that of tick ``start_tick`` - 1, or
     ``initial`` when the burst starts on tick 0) inside it.
 
-    State: the last command received, stored as its difference from ``initial`` (a
-    ``SymbolicVectorSystem``'s state starts at 0).
+    State: the last command received, and whether one was (a ``SymbolicVectorSystem``'s state
+    starts at 0; before the first, ``initial`` stands in).
     """
     require_integer("faults.missed_cycles", count, lower=1)
     x0 = np.asarray(initial, dtype=float)
+    n = x0.size
     t = Variable("t")
-    u = MakeVectorVariable(x0.size, "command")
-    last = MakeVectorVariable(x0.size, "last")
+    u = MakeVectorVariable(n, "command")
+    state = MakeVectorVariable(n + 1, "last")  # [last command; received (0/1)]
     missed = logical_and(
         t >= (start_tick - 0.5) * time_step, t < (start_tick + count - 0.5) * time_step
     )
-    output = [if_then_else(missed, last[i] + x0[i], u[i]) for i in range(x0.size)]
-    dynamics = [if_then_else(missed, last[i], u[i] - x0[i]) for i in range(x0.size)]
+    held = [if_then_else(state[n] > 0.5, state[i], x0[i]) for i in range(n)]
+    output = [if_then_else(missed, held[i], u[i]) for i in range(n)]
+    dynamics = [if_then_else(missed, state[i], u[i]) for i in range(n)]
+    dynamics.append(if_then_else(missed, state[n], 1.0))
     return SymbolicVectorSystem(
-        time=t, state=last, input=u, dynamics=dynamics, output=output, time_period=time_step
+        time=t, state=state, input=u, dynamics=dynamics, output=output, time_period=time_step
     )
