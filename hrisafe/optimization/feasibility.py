@@ -380,7 +380,8 @@ def _press(problem: DesignProblem) -> str:
     e = pl.estimate_error(problem.robust)
     cap = "" if problem.force_cap is None else f"the force cap {fmt(problem.force_cap, 'N')}, "
     return (
-        f"min({cap}the actuators' {fmt(problem.capacity, 'N')} along the motion) less the "
+        f"min({cap}{100 * (1 - pl.CAPACITY_MARGIN):g} % of the actuators' "
+        f"{fmt(problem.capacity, 'N')} along the motion) less the "
         f"estimate's error {fmt(e, 'N')}, less {100 * pl.REACH_MARGIN:g} %"
     )
 
@@ -390,7 +391,7 @@ def _window_nearest(problem: DesignProblem, floor: float) -> str:
     e = pl.estimate_error(problem.robust)
     press = floor / (1.0 - pl.REACH_MARGIN) + e  # [N] the PD force the press needs
     out = []
-    if problem.force_cap is not None and press <= problem.capacity:
+    if problem.force_cap is not None and press <= (1.0 - pl.CAPACITY_MARGIN) * problem.capacity:
         world = pl.world_force(problem.robust, problem.loop.disturbance)
         lim = _confirmed_limit(problem, max(_window_limit(problem), press + world))
         if lim is not None:

@@ -18,8 +18,9 @@ F_cap is the limit less those forces (the most force the PD may keep); it must l
 :data:`CAP_MARGIN` more than free motion needs (the disturbance, the world's forces, the arm's
 acceleration and joint damping along the path). A stop threshold must be reachable: quasi-
 statically the estimate reads the PD force itself (F_hat = F_d - f and f = u + F_d), so the
-largest estimate a press produces is min(F_cap, the actuators' capacity) less the estimate's
-error (bias and noise reading low), which T must stay :data:`REACH_MARGIN` under.
+largest estimate a press produces is min(F_cap, the actuators' capacity less
+:data:`CAPACITY_MARGIN`) less the estimate's error (bias and noise reading low), which T must
+stay :data:`REACH_MARGIN` under.
 """
 
 from __future__ import annotations
@@ -41,6 +42,11 @@ CAP_MARGIN = 0.25
 #: A stop threshold stays 2 % under the largest estimate a press produces [-] (ASSUMPTION:
 #: beyond the estimate's own bias and 3 sigma noise, already subtracted).
 REACH_MARGIN = 0.02
+#: The actuators' capacity (``force_capacity``) is an upper bound: it leaves out the
+#: orientation and null-space torques and is taken at the home pose. A threshold counts on
+#: 85 % of it (ASSUMPTION, from one Drake run: the wrist request's design pressed at most
+#: 58.8 N in ``clamping`` where the capacity gives 65.6 N, 10 % less).
+CAPACITY_MARGIN = 0.15
 #: The world's forces on the tool the cap adds to (robust_bounds floor parts) [-].
 WORLD_FORCE_PARTS = ("disturbance", "payload weight", "friction")
 
@@ -100,7 +106,9 @@ def reachable_threshold(
     force_cap: float | None, capacity: float, robust: RobustBounds | None
 ) -> float:
     """Highest stop threshold a press reaches with :data:`REACH_MARGIN` [N] (module docstring)."""
-    press = capacity if force_cap is None else min(force_cap, capacity)
+    press = (1.0 - CAPACITY_MARGIN) * capacity
+    if force_cap is not None:
+        press = min(force_cap, press)
     return float((1.0 - REACH_MARGIN) * (press - estimate_error(robust)))
 
 

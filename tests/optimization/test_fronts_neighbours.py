@@ -118,4 +118,3 @@ def test_optimize_fronts_writes_the_fronts_and_says_why_flat(tmp_path, capsys):
     assert set(record["fronts"]) == set(fr.AXES) and (out / "fronts.png").is_file()
     assert "Jury condition" in record["fronts"]["latency_steps"]["flat_reason"]
     assert "front latency_steps: flat" in capsys.readouterr().err
-

@@ -91,7 +91,8 @@ def test_an_unreachable_threshold_is_never_returned():
     capacity = problem.loop.force_capacity[0]
     assert 60.0 < capacity < 70.0
     err = problem.robust.bias_axis + 3.0 * problem.robust.noise_axis
-    assert d.stop_threshold <= (1 - pl.REACH_MARGIN) * (capacity - err) * (1 + 1e-9)
+    reach = (1 - pl.CAPACITY_MARGIN) * capacity - err
+    assert d.stop_threshold <= (1 - pl.REACH_MARGIN) * reach * (1 + 1e-9)
     # A fixed threshold above the reach is refused with the reach.
     with pytest.raises(InfeasibleError, match="cannot be reached"):
         gd.design_gains(DesignSpec(**{**spec.__dict__, "stop_threshold": 100.0}))
