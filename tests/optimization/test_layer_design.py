@@ -91,7 +91,8 @@ def test_an_unreachable_threshold_is_never_returned():
     capacity = problem.loop.force_capacity[0]
     assert 60.0 < capacity < 70.0
     err = problem.robust.bias_axis + 3.0 * problem.robust.noise_axis
-    assert d.stop_threshold <= (1 - pl.REACH_MARGIN) * (capacity - err) * (1 + 1e-9)
+    reach = (1 - pl.CAPACITY_MARGIN) * capacity - err
+    assert d.stop_threshold <= (1 - pl.REACH_MARGIN) * reach * (1 + 1e-9)
     # A fixed threshold above the reach is refused with the reach.
     with pytest.raises(InfeasibleError, match="cannot be reached"):
         gd.design_gains(DesignSpec(**{**spec.__dict__, "stop_threshold": 100.0}))
@@ -100,3 +101,22 @@ def test_an_unreachable_threshold_is_never_returned():
 def test_single_layer_records_the_choice_and_needs_the_stop():
     with pytest.raises(ParameterError, match="single_layer"):
         DesignSpec(single_layer=True, rely_on_stop=False)
+
+
+def test_the_apparent_stiffness_at_the_tool_and_its_bound(thesis_design):
+    # Series springs under a push: 1/k = 1/K + 1/Kp; the admittance's share of the compliance.
+    d = thesis_design
+    K = d.stiffness[1]
+    assert d.push_stiffness == pytest.approx(1.0 / (1.0 / K + 1.0 / 1800.0), rel=1e-12)
+    assert d.admittance_share == pytest.approx(1800.0 / (1800.0 + K), rel=1e-12)
+    assert d.admittance_share > 0.9  # the admittance, not the PD, yields
+    # A bound below it: K drops to 1 / (1 / 50 - 1 / 1800) and the error grows.
+    soft = gd.design_gains(DesignSpec(max_push_stiffness=0.05))
+    assert soft.push_stiffness <= 50.0 * (1 + 1e-6)
+    assert soft.stiffness[1] == pytest.approx(1.0 / (1.0 / 50.0 - 1.0 / 1800.0), rel=1e-4)
+    assert soft.steady_error > d.steady_error
+    # A bound above it changes nothing (the compliance layer binds).
+    same = gd.design_gains(DesignSpec(max_push_stiffness=0.5))
+    assert same.stiffness[1] == pytest.approx(K, rel=1e-9)
+    with pytest.raises(ParameterError, match="max_push_stiffness"):
+        DesignSpec(max_push_stiffness=-1.0)
