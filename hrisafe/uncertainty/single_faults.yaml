@@ -9,7 +9,8 @@ name: single_faults
 description: >-
   One failed protective measure at a time (the stop disabled; the force estimate stuck at zero
   or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact; the PD's
-  force cap removed), and the stability margins of the design's admittance (stiffness x2, damping x0.5, mass x0.5).
+  force cap removed), and the stability margins of the design's admittance (stiffness x2,
+  damping x0.5, mass x0.5, a 2 ms control period).
 faults:
   - name: stop_disabled
     description: the force stop never acts (a failed stop channel)
@@ -53,4 +54,8 @@ faults:
   - name: mass_half
     description: the admittance mass M half the design's (a stability margin)
     scale: {admittance.mass: 0.5}
+    disables: []
+  - name: period_2ms
+    description: the control loop at 2 ms (500 Hz, as Kortex API clients report) instead of 1 ms
+    set: {controller.period: 0.002}
     disables: []

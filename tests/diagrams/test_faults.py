@@ -173,6 +173,24 @@ def test_missed_cycles_hold_the_torque_over_the_burst(intact, start):
         _same(runs["off"], runs["on"])
 
 
+def test_missed_cycles_at_a_2ms_period_count_its_ticks():
+    """At controller.period 2 ms a burst of 20 cycles holds the torque for 20 of its ticks
+    (40 ms), on both paths alike."""
+    period, count, start = 0.002, 20, 0.4
+    fault = (f"controller.period={period}", f"log_period={period}")
+    fault += (f"faults.missed_cycles={count}", f"faults.start_time={start}")
+    runs = {mode: _run(mode, *fault) for mode in PATHS}
+    k0 = fault_tick(start, period)
+    for logs in runs.values():
+        t, tau = logs["time"], logs["joint_torque"]
+        assert np.allclose(np.diff(t), period)  # one log sample per tick
+        assert int(np.argmax(t >= start - 1e-9)) == k0 == 200
+        np.testing.assert_array_equal(tau[k0 : k0 + count], np.tile(tau[k0 - 1], (count, 1)))
+        assert np.abs(tau[k0 + count] - tau[k0 - 1]).max() > 1e-6
+    if len(runs) == 2:
+        _same(runs["off"], runs["on"])
+
+
 def test_the_joint_task_refuses_a_fault():
     with pytest.raises(ParameterError, match="faults"):
         load_scenario("joint6_admittance", overrides=["faults.estimate=zero"])
