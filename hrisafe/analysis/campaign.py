@@ -49,7 +49,7 @@ from hrisafe.analysis.uncertainty import (
     violation_interval,
 )
 from hrisafe.config import ScenarioConfig, dump_scenario
-from hrisafe.diagrams.simulate import run_finished, run_scenario
+from hrisafe.diagrams.simulate import FREED_FRACTION, run_finished, run_scenario
 from hrisafe.errors import require_in_range
 from hrisafe.io import write_json
 
@@ -67,11 +67,6 @@ TOUCH_FORCE = 1e-3
 PERCENTILES = (50, 90, 99)
 #: Default confidence 1 - beta of the probability bound.
 DEFAULT_CONFIDENCE = 0.99
-#: A fault run has reached the safe state once the body-region force stays below this share
-#: of its limit to the end of the run (or once the stop has tripped) [-]: a clamped person
-#: counts as freed when the force falls below 10 % of the limit (ASSUMPTION: the project's
-#: release criterion, not a figure of ISO/TS 15066).
-SAFE_FORCE_SHARE = 0.1
 #: The PD's commanded force counts as at its cap from this share of the cap on [-] (the cap
 #: scales the force to exactly the cap; the share leaves room for rounding).
 AT_CAP = 1.0 - 1e-6
@@ -268,8 +263,8 @@ def time_to_safe_state(
     log: Mapping[str, np.ndarray], limit: float | None, stop_time: float | None
 ) -> float | None:
     """How long the person was at risk [s]: from the first time the body-region force reaches
-    :data:`SAFE_FORCE_SHARE` of ``limit`` to the safe state, the stop (``stop_time``, an obeyed
-    stop's) or else the time from which the force stays below that share to the end of the
+    :data:`~hrisafe.diagrams.simulate.FREED_FRACTION` of ``limit`` to the safe state, the stop
+    (``stop_time``, an obeyed stop's) or else the time from which the force stays below that share to the end of the
     run; 0 when the force never reached it or the stop came first; None when nobody was
     touched, there is no limit, or the force never fell back within the run."""
     body = _body_norms(log)
@@ -278,7 +273,7 @@ def time_to_safe_state(
     t = np.asarray(log["time"])
     if not (body > TOUCH_FORCE).any():
         return None
-    high = np.flatnonzero(body >= SAFE_FORCE_SHARE * float(limit))
+    high = np.flatnonzero(body >= FREED_FRACTION * float(limit))
     if high.size == 0:
         return 0.0
     at_risk = float(t[high[0]])

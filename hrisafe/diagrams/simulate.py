@@ -57,7 +57,9 @@ CHUNK = 0.25
 PROGRESS_MIN_DURATION = 3.0
 
 #: The body force a person counts as freed below, as a fraction of the force limit: a clamped
-#: person is to be freed within 1 s of the stop, their body force below 10 % of the limit.
+#: person is to be freed within 1 s of the stop, their body force below 10 % of the limit
+#: (ASSUMPTION: the project's release criterion, not a figure of ISO/TS 15066). The run's
+#: ``freed_time_s`` and a fault run's time to the safe state both use it.
 FREED_FRACTION = 0.1
 
 #: The summary keys every run's summary.json starts with (more may follow them).

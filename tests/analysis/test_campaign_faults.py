@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from hrisafe.analysis.campaign import (
-    SAFE_FORCE_SHARE,
     CampaignScenario,
     force_cap_acted,
     layer_held,
@@ -18,7 +17,7 @@ from hrisafe.analysis.campaign import (
 from hrisafe.analysis.single_faults import parse_fault_list
 from hrisafe.analysis.uncertainty import parse_uncertainty
 from hrisafe.config import load_scenario
-from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.diagrams.simulate import FREED_FRACTION, run_scenario
 
 TINY = {
     "name": "tiny",
@@ -58,7 +57,7 @@ def _log(body_y, dt=1e-3):
 
 def test_time_to_safe_state_by_hand():
     limit = 35.0
-    low = SAFE_FORCE_SHARE * limit  # 3.5 N
+    low = FREED_FRACTION * limit  # 3.5 N
     # Touched at 2 ms, at 10 % of the limit or more from 3 ms to 5 ms, under it from 6 ms to
     # the end: at risk 3 ms.
     force = [0.0, 0.0, 1.0, 20.0, 30.0, 10.0, 2.0, 1.0, 0.5, 0.0]
