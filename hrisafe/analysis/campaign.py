@@ -264,9 +264,9 @@ def time_to_safe_state(
 ) -> float | None:
     """How long the person was at risk [s]: from the first time the body-region force reaches
     :data:`~hrisafe.diagrams.simulate.FREED_FRACTION` of ``limit`` to the safe state, the stop
-    (``stop_time``, an obeyed stop's) or else the time from which the force stays below that share to the end of the
-    run; 0 when the force never reached it or the stop came first; None when nobody was
-    touched, there is no limit, or the force never fell back within the run."""
+    (``stop_time``, an obeyed stop's) or else the time from which the force stays below that
+    share to the end of the run; 0 when the force never reached it or the stop came first; None
+    when nobody was touched, there is no limit, or the force never fell back within the run."""
     body = _body_norms(log)
     if body is None or limit is None:
         return None
