@@ -151,6 +151,7 @@ def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, named):
     assert not out.exists()
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_defaults_ask_the_thesis_question_and_a_named_region_uses_iso(tmp_path, capsys):
     # Nothing named: the thesis's question, 35 N at the front of the neck (its Table 1, row 1.4).
     out0 = tmp_path / "opt0"
@@ -177,6 +178,7 @@ def test_defaults_ask_the_thesis_question_and_a_named_region_uses_iso(tmp_path, 
     assert (record["region"], record["table"]) == ("hand_fingers", "iso_ts_15066")
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     out = tmp_path / "opt"
     argv = ["optimize", "--force-limit", "1", "--no-verify", *THESIS, "--out", str(out)]

@@ -32,6 +32,7 @@ def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_ra
     assert reason is not None and "stiffness box" in reason and "threshold absorbs" in reason
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_estimate_error_front_bends_where_the_stop_window_closes():
     # Three times the set's bias and noise lift the false-stop floor and the overshoot until no
     # stop threshold fits under 35 N: with the stop alone (single layer) the request is refused

@@ -131,6 +131,7 @@ def test_infeasible_clamping_limit_says_the_lowest_limit():
     assert d.peak_force_clamping <= low
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_low_limit_with_the_stop_names_the_floor_and_a_feasible_limit():
     # 4 N at 3 cm/s (the audit's request) with the stop alone: the stop threshold cannot go
     # below the false-stop floor, and soft gains that keep the force under 4 N leave an error

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import pypdf
+import pytest
 
 from hrisafe.cli import main
 from hrisafe.formatting import fmt
@@ -99,6 +100,7 @@ def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(demo_fold
     assert "short of the target epsilon 0.01" in first
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_a_single_layer_design_says_so_on_page_1(demo_folder, tmp_path):
     """A design made with --single-layer: page 1 says in words that the limit rests on the stop
     alone (design.json single_layer); a design without it does not."""
