@@ -18,8 +18,8 @@ import time
 
 from hrisafe.errors import HrisafeError
 from hrisafe.models.body_regions import load_region, region_names
-from hrisafe.optimization.design_spec import DesignSpec
-from hrisafe.optimization.gain_design import design_gains
+from hrisafe.optimization.design.design_spec import DesignSpec
+from hrisafe.optimization.design.gain_design import design_gains
 
 #: The requests of issue 18 (name, spec keywords).
 ISSUE = [

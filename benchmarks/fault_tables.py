@@ -16,7 +16,7 @@ from pathlib import Path
 from hrisafe.analysis.campaign import run_campaign
 from hrisafe.analysis.uncertainty import UncertaintySet
 from hrisafe.commands.verify import design_scenarios
-from hrisafe.optimization.design_io import load_design
+from hrisafe.optimization.design.design_io import load_design
 
 #: The faults, each alone: (row label, config values).
 FAULTS = (

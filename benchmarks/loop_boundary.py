@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/loop_boundary.py [--out DIR]
 
 For each case (damping B, contact mode, axis) it takes the edge of the predicted stable K
-interval (:func:`hrisafe.optimization.loop_check.predicted_limit`: the nominal loop, the
+interval (:func:`hrisafe.optimization.model.loop_check.predicted_limit`: the nominal loop, the
 clamping scenario's neck at 10 kN/m) and runs Drake at K = edge x each factor of the case
 (:func:`loop_check.stability_run`: 6 s, stop off, logged every tick), then prints the table
 (predicted edge, the Drake bracket: last K on the stable side, first on the unstable side,

@@ -19,7 +19,7 @@ import sys
 
 import hrisafe
 from hrisafe.analysis.run_checks import RunEvidence
-from hrisafe.optimization.design_io import assess_design
+from hrisafe.optimization.design.design_io import assess_design
 
 
 def main(argv: list[str] | None = None) -> dict:

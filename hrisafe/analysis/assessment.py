@@ -6,7 +6,8 @@ applicable check and every applicable one passes, so it is never more optimistic
 its parts. The checks:
 
 * the request (a design record, the ``design.json`` object of
-  :mod:`hrisafe.optimization.design_io`): the certificates and the closed loop's stability, the
+  :mod:`hrisafe.optimization.design.design_io`): the certificates and the closed loop's stability,
+  the
   stop threshold [N] below the force limit [N], limits the body-region table permits, the
   predicted peak forces [N] and tool pressures [N/cm^2] within their limits, the worst position
   error [m] smaller than the path, the task speed [m/s] within Annex A's, and ``design.yaml``

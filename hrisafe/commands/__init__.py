@@ -93,7 +93,7 @@ def check_task_arguments(args: argparse.Namespace) -> None:
     from hrisafe.config import MAX_TOOL_SPEED
     from hrisafe.defaults import ADMITTANCE_LAWS
     from hrisafe.errors import UnknownNameError, require_in_range, require_positive
-    from hrisafe.optimization.design_spec import SPEED_BOUNDS
+    from hrisafe.optimization.design.design_spec import SPEED_BOUNDS
 
     if args.law not in ADMITTANCE_LAWS:
         raise UnknownNameError("--law", args.law, ADMITTANCE_LAWS)

@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.assessment import Assessment
     from hrisafe.formatting import fmt
     from hrisafe.io import resolve_out_dir
-    from hrisafe.optimization.design_io import load_design
+    from hrisafe.optimization.design.design_io import load_design
     from hrisafe.reports.campaign_page import load_campaign
     from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import build_report

@@ -2,12 +2,13 @@
 the gains where integrators use them (a schedule folder of ``optimize --schedule`` too).
 
 ``ros2-admittance`` (default) writes a controller_manager parameter file for ros2_controllers'
-``admittance_controller`` on the Gen3 (:func:`hrisafe.optimization.design_export.ros2_parameters`)
+``admittance_controller`` on the Gen3
+(:func:`hrisafe.optimization.design.design_export.ros2_parameters`)
 with a comment block naming the design, its verdict and what ROS's controller does differently
 from the loop hrisafe verified; ``yaml`` and ``json`` give the plain design
-(:func:`~hrisafe.optimization.design_export.plain_design`). The text goes to a new folder
+(:func:`~hrisafe.optimization.design.design_export.plain_design`). The text goes to a new folder
 ``runs/export/<design>-<UTC time>/`` (the file named by
-:data:`~hrisafe.optimization.design_export.EXPORT_FILES`), to ``--out FILE`` (written
+:data:`~hrisafe.optimization.design.design_export.EXPORT_FILES`), to ``--out FILE`` (written
 atomically; an existing file is refused, or moved aside with ``--overwrite``: the policy of
 :mod:`hrisafe.io`), or to stdout with ``--out -``.
 
@@ -58,7 +59,7 @@ class Export:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.errors import ConfigError, UnknownNameError
     from hrisafe.io import check_out_file, move_aside, new_out_dir, write_text
-    from hrisafe.optimization.design_export import EXPORT_FILES, EXPORT_FORMATS
+    from hrisafe.optimization.design.design_export import EXPORT_FILES, EXPORT_FORMATS
 
     if args.format not in EXPORT_FORMATS:
         raise UnknownNameError("--format", args.format, EXPORT_FORMATS)
@@ -84,9 +85,9 @@ def run(args: argparse.Namespace) -> int:
 def _export(folder: str, fmt: str) -> Export:
     """The export of a design folder, or of a schedule folder (``schedule.json``)."""
     from hrisafe.analysis.assessment import assess
-    from hrisafe.optimization.design_export import export_design, export_schedule
-    from hrisafe.optimization.design_io import load_design
-    from hrisafe.optimization.schedule_io import is_schedule_folder, load_schedule
+    from hrisafe.optimization.design.design_export import export_design, export_schedule
+    from hrisafe.optimization.design.design_io import load_design
+    from hrisafe.optimization.schedule.schedule_io import is_schedule_folder, load_schedule
 
     if not is_schedule_folder(folder):
         design = load_design(folder, what="DESIGN_DIR")

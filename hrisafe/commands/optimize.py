@@ -11,9 +11,9 @@ is ``iso_ts_15066`` unless given: naming a region never switches tables. A ``--t
 region's own: quasi-static for clamping, transient for collision (the quasi-static one where
 the table permits no transient contact); ``--force-limit`` sets both.
 
-The gains come from :func:`hrisafe.optimization.gain_design.design_gains`, the certificates from
-:mod:`hrisafe.optimization.certificates`, the verification from
-:func:`hrisafe.optimization.verify.verify_design`; the verdict is
+The gains come from :func:`hrisafe.optimization.design.gain_design.design_gains`, the certificates
+from :mod:`hrisafe.optimization.certificates`, the verification from
+:func:`hrisafe.optimization.verification.verify.verify_design`; the verdict is
 :func:`hrisafe.analysis.assessment.assess`'s over the design record and the verification runs.
 A design that fails its own checks is not run in Drake.
 
@@ -160,8 +160,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def design_spec(args: argparse.Namespace):
-    """The :class:`~hrisafe.optimization.design_spec.DesignSpec` of the command line, checked."""
-    from hrisafe.optimization.design_spec import DesignSpec
+    """The :class:`~hrisafe.optimization.design.design_spec.DesignSpec` of the command line,
+    checked."""
+    from hrisafe.optimization.design.design_spec import DesignSpec
 
     if args.region is None and args.table is None:
         region, table = THESIS_REGION, THESIS_TABLE  # the default question: 35 N
@@ -172,7 +173,7 @@ def design_spec(args: argparse.Namespace):
     extra = {}
     if getattr(args, "clamp_position", None) is not None:
         from hrisafe.errors import require_in_range
-        from hrisafe.optimization.reduced_model import PATH_LENGTH
+        from hrisafe.optimization.model.reduced_model import PATH_LENGTH
 
         require_in_range("--clamp-position [m]", args.clamp_position, lower=0.0, upper=PATH_LENGTH)
         extra["clamp_position"] = float(args.clamp_position)
@@ -306,7 +307,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.no_verify:
         return _run(args, spec, out, say, None)
-    from hrisafe.optimization.verify_runs import stop_workers, verification_workers
+    from hrisafe.optimization.verification.verify_runs import stop_workers, verification_workers
 
     pool = verification_workers(VERIFY_WORKERS)  # the workers import Drake during the design
     try:
@@ -321,9 +322,9 @@ def run(args: argparse.Namespace) -> int:
 def _run(args, spec, out: Path, say, pool) -> int:
     from hrisafe.analysis.assessment import assess, require_permitted
     from hrisafe.io import save_figure
-    from hrisafe.optimization import design_io
-    from hrisafe.optimization import gain_design as gd
     from hrisafe.optimization.certificates import certify_design
+    from hrisafe.optimization.design import design_io
+    from hrisafe.optimization.design import gain_design as gd
 
     require_permitted(spec.region, spec.table, spec.force_limit)
     t0 = time.perf_counter()
@@ -358,7 +359,7 @@ def _run(args, spec, out: Path, say, pool) -> int:
         nonlocal design
         verification = None
         if verify:
-            from hrisafe.optimization.verify import verify_design
+            from hrisafe.optimization.verification.verify import verify_design
 
             verification = verify_design(
                 design, out_dir=tmp, executor=pool, progress=say, meanwhile=meanwhile
@@ -389,7 +390,7 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
 
     out: dict = {}
     if args.fronts:
-        from hrisafe.optimization import fronts
+        from hrisafe.optimization.design import fronts
 
         say("fronts: re-solving along the force limit, latency and estimate error")
         found = fronts.design_fronts(design.spec)
@@ -401,7 +402,7 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
             if rec["flat_reason"]:
                 say(f"front {axis}: {rec['flat_reason']}")
     if args.neighbours:
-        from hrisafe.optimization import neighbours
+        from hrisafe.optimization.design import neighbours
 
         say("neighbours: the design and K x 0.8/1.25, B x 0.8/1.25 in the nominal and worst world")
         rows = neighbours.neighbour_table(design, pool=pool, workers=VERIFY_WORKERS)

@@ -3,7 +3,7 @@
 Designs (B, K, stop threshold) for each region (every region of the table with ``--all`` or
 without ``--regions``) for the same task (``--speed``, ``--law``, ``--force-limit`` as for one
 design), certifies switching between them and writes the schedule folder
-(:mod:`hrisafe.optimization.schedule_io`): ``schedule.json`` (what ``--json`` prints),
+(:mod:`hrisafe.optimization.schedule.schedule_io`): ``schedule.json`` (what ``--json`` prints),
 ``schedule.yaml`` and ``regions/<region>/`` (one design folder per designed region). Regions
 the table does not permit contact with, or whose limits no gains meet, are listed with the
 reason and fall back to a protective stop. The designs are not run in Drake here: ``hrisafe
@@ -39,7 +39,7 @@ def check_arguments(args: argparse.Namespace) -> None:
 def schedule_regions(args: argparse.Namespace):
     """The regions of the command line (canonical names), or None for every region."""
     from hrisafe.errors import ParameterError
-    from hrisafe.optimization.schedule import schedule_regions as resolve
+    from hrisafe.optimization.schedule.schedule import schedule_regions as resolve
 
     if args.regions is None or args.all:
         return None
@@ -54,8 +54,8 @@ def run(args: argparse.Namespace, table: str) -> int:
     from hrisafe.errors import UnknownNameError
     from hrisafe.io import atomic_folder, resolve_out_dir
     from hrisafe.models.body_regions import TABLES
-    from hrisafe.optimization.schedule import design_schedule
-    from hrisafe.optimization.schedule_io import write_schedule_files
+    from hrisafe.optimization.schedule.schedule import design_schedule
+    from hrisafe.optimization.schedule.schedule_io import write_schedule_files
 
     if table not in TABLES:
         raise UnknownNameError("--table", table, TABLES)

@@ -135,8 +135,8 @@ def _command_line(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.assessment import Assessment
     from hrisafe.errors import ConfigError
-    from hrisafe.optimization.design_io import load_design
-    from hrisafe.optimization.schedule_io import is_schedule_folder
+    from hrisafe.optimization.design.design_io import load_design
+    from hrisafe.optimization.schedule.schedule_io import is_schedule_folder
     from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import build_report
 
@@ -190,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
 def _schedule_report(args: argparse.Namespace) -> int:
     """The report of a schedule folder (:mod:`hrisafe.reports.schedule_pages`)."""
     from hrisafe.errors import ConfigError
-    from hrisafe.optimization.schedule_io import load_schedule
+    from hrisafe.optimization.schedule.schedule_io import load_schedule
     from hrisafe.reports.campaign_page import load_campaign
     from hrisafe.reports.schedule_pages import build_schedule_report
 

@@ -7,8 +7,8 @@ each corner of the uncertainty set and in N worlds sampled from it
 (:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``, default
 ``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
 --schedule``) runs each designed region's scheduled clamping and collision through the simulated
-camera (:mod:`hrisafe.optimization.schedule_runs`) over ``schedule_perception`` by default, and no
-fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume``
+camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
+default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume``
 finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``, ``worst_run/``.
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
@@ -110,7 +110,7 @@ def design_scenarios(folder):
     from hrisafe.analysis.campaign import CampaignScenario
     from hrisafe.config import load_scenario
     from hrisafe.errors import ConfigError
-    from hrisafe.optimization.design_io import read_json
+    from hrisafe.optimization.design.design_io import read_json
 
     verified = (folder.design.get("verified") or {}).get("runs") or {}
     scenarios = []
@@ -141,8 +141,8 @@ def schedule_campaign(folder: Path):
     """(schedule.json, the campaign scenarios) of a schedule folder: every designed region's
     scheduled clamping and collision, judged against that region's limits."""
     from hrisafe.analysis.campaign import CampaignScenario
-    from hrisafe.optimization.schedule_io import load_schedule
-    from hrisafe.optimization.schedule_runs import load_scheduled_runs
+    from hrisafe.optimization.schedule.schedule_io import load_schedule
+    from hrisafe.optimization.schedule.schedule_runs import load_scheduled_runs
 
     record = load_schedule(folder, what="DESIGN_DIR")
     runs = load_scheduled_runs(folder, record)
@@ -181,7 +181,7 @@ def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: 
     from hrisafe.analysis.batch.plan import WALL_PER_SIMULATED_S, Plan, measured_cost
     from hrisafe.analysis.campaign import plan_fault_runs
     from hrisafe.analysis.uncertainty import applies
-    from hrisafe.optimization.design_io import read_json
+    from hrisafe.optimization.design.design_io import read_json
 
     runs, simulated, corners = 0, 0.0, 0
     for sc in scenarios:
@@ -259,8 +259,8 @@ def run(args: argparse.Namespace) -> int:
     from hrisafe.analysis.campaign import run_campaign
     from hrisafe.analysis.uncertainty import load_uncertainty, samples_needed
     from hrisafe.errors import ConfigError, ParameterError, require_in_range
-    from hrisafe.optimization.design_io import load_design
-    from hrisafe.optimization.schedule_io import is_schedule_folder, schedule_yaml_hash
+    from hrisafe.optimization.design.design_io import load_design
+    from hrisafe.optimization.schedule.schedule_io import is_schedule_folder, schedule_yaml_hash
 
     design_dir = Path(args.design_dir)
     for flag, value in (("--confidence", args.confidence), ("--epsilon", args.epsilon)):

@@ -50,7 +50,7 @@ TOOL_SPEED_BOUND = 4.0 * MAX_TOOL_SPEED
 COMMAND_REACH = MAX_REACH + 0.1
 #: Largest estimated contact force that is a reading, not a numerical blow-up [N].
 #: ASSUMPTION: over a hundred times what the Gen3's actuators can press at the tool (~66 N along
-#: the task axis, :func:`hrisafe.optimization.force_capacity.force_capacity`).
+#: the task axis, :func:`hrisafe.optimization.model.force_capacity.force_capacity`).
 ESTIMATE_BOUND = 1.0e4
 
 

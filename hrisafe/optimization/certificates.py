@@ -30,8 +30,8 @@ import scipy.linalg
 
 from hrisafe.errors import require_positive
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import reduced_model as rm
 
 #: Tolerance of the eigenvalue re-check of an LMI (relative to the size of its terms).
 EIG_TOL = 1e-7
@@ -269,7 +269,7 @@ def design_loop(design, disturbance: float | None = None) -> rm.LoopParams:
     """The reduced loop of a design along its motion axis, with its region's k_H and m_H.
 
     Args:
-        design: a :class:`~hrisafe.optimization.design_spec.GainDesign`.
+        design: a :class:`~hrisafe.optimization.design.design_spec.GainDesign`.
         disturbance: F_d along the motion [N] (signed); the design's by default.
 
     The stop threshold is the design's when it relies on the stop, else none (the certificates'

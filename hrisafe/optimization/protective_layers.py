@@ -29,8 +29,8 @@ import dataclasses as dc
 
 import numpy as np
 
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.robust_bounds import OVERSHOOT_SIGMAS, RobustBounds
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model.robust_bounds import OVERSHOOT_SIGMAS, RobustBounds
 
 #: Layer names, in the order design.json lists them.
 LAYERS = ("compliance", "stop", "force_cap")

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from hrisafe.formatting import SIGNIFICANT, fmt
-from hrisafe.optimization.design_io import DesignFolder
+from hrisafe.optimization.design.design_io import DesignFolder
 from hrisafe.provenance import versions
 from hrisafe.reports.document import Document
 from hrisafe.reports.inputs import RunFolder

@@ -29,7 +29,7 @@ from hrisafe.analysis.uncertainty import samples_needed
 from hrisafe.config.units import key_unit as config_unit
 from hrisafe.errors import ConfigError
 from hrisafe.formatting import fmt
-from hrisafe.optimization.design_io import read_json, require_keys
+from hrisafe.optimization.design.design_io import read_json, require_keys
 from hrisafe.reports.document import Document
 from hrisafe.reports.inputs import RunFolder, load_run
 from hrisafe.reports.run_pages import add_run_pages

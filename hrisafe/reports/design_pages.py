@@ -13,7 +13,7 @@ import numpy as np
 
 from hrisafe.formatting import fmt, verdict
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization.design_io import DESIGN_METRICS, DesignFolder
+from hrisafe.optimization.design.design_io import DESIGN_METRICS, DesignFolder
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import key_header, key_unit
 

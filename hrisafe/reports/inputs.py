@@ -21,7 +21,7 @@ import numpy as np
 
 from hrisafe.config import load_scenario
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.design_io import (
+from hrisafe.optimization.design.design_io import (
     is_number,
     one_line,
     read_json,

@@ -29,7 +29,7 @@ from pathlib import Path
 from hrisafe.analysis import assessment
 from hrisafe.analysis.run_checks import Check, RunEvidence
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.design_io import DesignFolder
+from hrisafe.optimization.design.design_io import DesignFolder
 from hrisafe.reports.appendix import (
     ReportSources,
     add_appendix,
@@ -117,7 +117,8 @@ def build_report(
 
     Args:
         out: the PDF path.
-        design: a design folder (:func:`hrisafe.optimization.design_io.load_design`), or None.
+        design: a design folder (:func:`hrisafe.optimization.design.design_io.load_design`), or
+        None.
         runs: run folders (:func:`hrisafe.reports.inputs.load_run`), in the order shown.
         campaign: a campaign folder (:func:`hrisafe.reports.campaign_page.load_campaign`):
             its checks join the verdict and its pages follow the design's.

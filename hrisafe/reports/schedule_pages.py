@@ -15,7 +15,7 @@ from pathlib import Path
 
 from hrisafe.analysis.assessment import Assessment, assess
 from hrisafe.formatting import fmt, verdict
-from hrisafe.optimization.schedule_io import schedule_yaml_hash
+from hrisafe.optimization.schedule.schedule_io import schedule_yaml_hash
 from hrisafe.reports.campaign_page import CampaignFolder, add_campaign_pages
 from hrisafe.reports.document import Document
 from hrisafe.reports.summary_page import add_verdict_line

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from hrisafe.analysis.assessment import Assessment
 from hrisafe.analysis.run_checks import Check, RegionAssessment
 from hrisafe.formatting import fmt, verdict
-from hrisafe.optimization.design_io import DesignFolder
+from hrisafe.optimization.design.design_io import DesignFolder
 from hrisafe.reports.document import Document
 from hrisafe.reports.inputs import RunFolder
 from hrisafe.reports.run_pages import run_labels

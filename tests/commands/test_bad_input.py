@@ -170,9 +170,11 @@ def workdir(tmp_path, monkeypatch):
     monkeypatch.setattr("hrisafe.diagrams.station.build_station", refuse)
     # Also where a module holds the function by name: patching those imports the module with
     # the real one first, so a module first imported under the patch cannot keep ``refuse``.
-    for where in ("schedule", "fronts", "gain_design"):  # the holders first
+    for where in ("schedule.schedule", "design.fronts", "design.gain_design"):  # holders first
         monkeypatch.setattr(f"hrisafe.optimization.{where}.design_gains", refuse)
-    monkeypatch.setattr("hrisafe.optimization.verify_runs.verification_workers", refuse)
+    monkeypatch.setattr(
+        "hrisafe.optimization.verification.verify_runs.verification_workers", refuse
+    )
     return tmp_path
 
 

@@ -14,7 +14,7 @@ def test_verify_past_the_size_is_refused_at_once_with_its_plan(optimize_folder, 
     from hrisafe.analysis.campaign import plan_campaign, plan_fault_runs
     from hrisafe.analysis.uncertainty import load_uncertainty
     from hrisafe.commands.verify import _fault_list, design_scenarios
-    from hrisafe.optimization.design_io import load_design
+    from hrisafe.optimization.design.design_io import load_design
 
     out = tmp_path / "campaign"
     assert main(["verify", str(optimize_folder), "--samples", "100000", "--out", str(out)]) == 2
@@ -36,7 +36,7 @@ def test_a_small_verify_says_its_plan_before_it_runs(
     from hrisafe.analysis.campaign import plan_campaign, plan_fault_runs
     from hrisafe.analysis.uncertainty import load_uncertainty
     from hrisafe.commands.verify import _fault_list, design_scenarios
-    from hrisafe.optimization.design_io import load_design
+    from hrisafe.optimization.design.design_io import load_design
 
     # Stopped before a single run: the plan is the first line, with the measured cost.
     def stop(*args, **kwargs):

@@ -26,7 +26,7 @@ from pydrake.common.yaml import yaml_load
 
 from hrisafe.cli import main
 from hrisafe.defaults import CONTROL_PERIOD
-from hrisafe.optimization.design_io import load_design
+from hrisafe.optimization.design.design_io import load_design
 
 #: key path -> (type, required, validation): fixed_size, element_bounds (lo, hi), gt_eq.
 SCHEMA = {
@@ -237,7 +237,7 @@ def test_the_header_says_what_ros_does_differently(optimize_folder, capsys):
 
 @pytest.mark.parametrize(("period", "rate"), [(0.001, 1000), (0.002, 500), (0.004, 250)])
 def test_the_update_rate_is_the_designs_period(optimize_folder, period, rate):
-    from hrisafe.optimization.design_export import ros2_parameters
+    from hrisafe.optimization.design.design_export import ros2_parameters
 
     design = load_design(optimize_folder)
     edited = dataclasses.replace(
@@ -250,7 +250,7 @@ def test_the_update_rate_is_the_designs_period(optimize_folder, period, rate):
 
 def test_a_period_of_no_whole_rate_is_refused(optimize_folder):
     from hrisafe.errors import ConfigError
-    from hrisafe.optimization.design_export import ros2_parameters
+    from hrisafe.optimization.design.design_export import ros2_parameters
 
     design = load_design(optimize_folder)
     edited = dataclasses.replace(

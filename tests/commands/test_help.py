@@ -28,7 +28,7 @@ def test_every_option_with_a_default_names_it(command):
 def test_the_ranges_the_help_states_are_the_checked_ones():
     from hrisafe.config import MAX_TOOL_SPEED
     from hrisafe.models.gen3 import MAX_PAYLOAD
-    from hrisafe.optimization.design_spec import SPEED_BOUNDS
+    from hrisafe.optimization.design.design_spec import SPEED_BOUNDS
 
     speed = next(a for a in _options("optimize") if "--speed" in a.option_strings)
     assert f"{SPEED_BOUNDS[0]:g} to {MAX_TOOL_SPEED:g}" in speed.help

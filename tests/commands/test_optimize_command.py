@@ -42,7 +42,7 @@ VERSIONS = {"hrisafe", "drake", "casadi", "cvxpy", "clarabel", "numpy"}
 
 
 def _arm_mass() -> float:
-    from hrisafe.optimization import reduced_model as rm
+    from hrisafe.optimization.model import reduced_model as rm
 
     return rm.LoopParams().arm_mass
 

@@ -14,7 +14,7 @@ import pytest
 
 from hrisafe.cli import main
 from hrisafe.commands.demo import THESIS_QUESTION as THESIS
-from hrisafe.optimization.design_io import load_design
+from hrisafe.optimization.design.design_io import load_design
 from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import assess_folders, build_report
 
@@ -77,8 +77,8 @@ def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
     # anyway (permitted_only=False), its assessment fails.
     from hrisafe.analysis.assessment import assess
     from hrisafe.errors import InfeasibleError
-    from hrisafe.optimization import design_io
-    from hrisafe.optimization.gain_design import DesignSpec, design_gains
+    from hrisafe.optimization.design import design_io
+    from hrisafe.optimization.design.gain_design import DesignSpec, design_gains
 
     spec = DesignSpec(region="face", table="iso_ts_15066", force_limit=65.0)
     with pytest.raises(InfeasibleError) as refused:

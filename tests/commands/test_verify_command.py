@@ -211,7 +211,7 @@ def test_the_demo_layout_is_a_design_folder_verify_reads(demo_folder):
     """``hrisafe verify runs/demo`` after ``make demo``: the demo's folder (a design folder with
     its campaign in campaign/) gives verify the design's three scenarios and their runs."""
     from hrisafe.commands.verify import DESIGN_SCENARIOS, design_evidence, design_scenarios
-    from hrisafe.optimization.design_io import load_design
+    from hrisafe.optimization.design.design_io import load_design
 
     assert (demo_folder / "campaign" / "campaign.json").is_file()
     folder = load_design(demo_folder, what="DESIGN_DIR")

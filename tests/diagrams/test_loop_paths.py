@@ -13,8 +13,8 @@ from hrisafe.config import load_scenario
 from hrisafe.defaults import CONTROL_PERIOD, KP_POSITION
 from hrisafe.diagrams.station import build_station
 from hrisafe.models.perception import ScheduledGains
-from hrisafe.optimization.arm_axis import arm_axis
-from hrisafe.optimization.closed_forms import ramp_lag
+from hrisafe.optimization.model.arm_axis import arm_axis
+from hrisafe.optimization.model.closed_forms import ramp_lag
 from hrisafe.systems.admittance_filter import AdmittanceFilter
 from hrisafe.systems.cartesian_pd_controller import CartesianPdController
 from hrisafe.systems.loop_kernels import CartesianLoop

@@ -2,7 +2,8 @@
 
 Truths: the bounds are the cited numbers (Kinova's reach and speed, the model file's joint
 limits); a state placed beyond one is caught at the first check, named, and dated; a coupled
-loop driven past the edge :mod:`hrisafe.optimization.loop_stability` predicts (the filter alone
+loop driven past the edge :mod:`hrisafe.optimization.model.loop_stability` predicts (the filter
+alone
 stable: K h^2 << 4 M) leaves a bound and is reported as diverged.
 """
 
@@ -91,7 +92,7 @@ def test_a_loop_past_its_stable_edge_is_caught_as_diverged():
     # loop's lower stable edge (26.2 kN/m, loop_check.predicted_limit); the filter alone is
     # stable there (K h^2 = 0.013 << 4 M = 8), so the run diverges through the loop, below
     # every validation bound.
-    from hrisafe.optimization import loop_check as lc
+    from hrisafe.optimization.model import loop_check as lc
 
     cfg = lc.stability_config(13090.0, 25.0, "clamping", "x")
     r = run_scenario(cfg)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hrisafe.optimization import certificates as ce
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import reduced_model as rm
 
 
 def _max_rho(p, k_max=10000.0, num=401):

@@ -4,8 +4,8 @@ PD force held at it."""
 import numpy as np
 import pytest
 
-from hrisafe.optimization import force_capacity as fc
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.model import force_capacity as fc
+from hrisafe.optimization.model import reduced_model as rm
 
 
 def test_largest_force_is_the_first_joint_to_reach_its_limit():

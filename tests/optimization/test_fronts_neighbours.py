@@ -5,12 +5,12 @@ import dataclasses as dc
 
 import pytest
 
-from hrisafe.optimization import design_problem as dp
-from hrisafe.optimization import fronts as fr
-from hrisafe.optimization import gain_design as gd
-from hrisafe.optimization import neighbours as nb
-from hrisafe.optimization.design_spec import DesignSpec
-from hrisafe.optimization.robust_bounds import OVERSHOOT_SIGMAS
+from hrisafe.optimization.design import design_problem as dp
+from hrisafe.optimization.design import fronts as fr
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design import neighbours as nb
+from hrisafe.optimization.design.design_spec import DesignSpec
+from hrisafe.optimization.model.robust_bounds import OVERSHOOT_SIGMAS
 
 
 def test_latency_front_keeps_the_gains_and_gives_up_threshold_at_the_clamping_rate():

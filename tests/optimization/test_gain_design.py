@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from hrisafe.errors import InfeasibleError, ParameterError, UnknownNameError
-from hrisafe.optimization import closed_forms as cf
-from hrisafe.optimization import design_problem as dp
-from hrisafe.optimization import gain_design as gd
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.design_spec import STIFFNESS_BOUNDS, DesignSpec
+from hrisafe.optimization.design import design_problem as dp
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design.design_spec import STIFFNESS_BOUNDS, DesignSpec
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model import reduced_model as rm
 
 
 def _grid_check(spec, design, Ks, zetas, rel=0.01):
@@ -171,7 +171,7 @@ def test_pareto_front_is_monotone():
 
 def test_design_yaml_loads_as_a_scenario_config(tmp_path):
     from hrisafe.config import load_scenario
-    from hrisafe.optimization.design_io import design_yaml
+    from hrisafe.optimization.design.design_io import design_yaml
 
     d = gd.design_gains()
     path = tmp_path / "design.yaml"
@@ -193,7 +193,7 @@ def test_design_that_does_not_trust_the_stop_disarms_it(tmp_path):
     d = gd.design_gains(DesignSpec(rely_on_stop=False))
     assert d.stop_threshold is None
     from hrisafe.config import load_scenario
-    from hrisafe.optimization.design_io import design_yaml
+    from hrisafe.optimization.design.design_io import design_yaml
 
     path = tmp_path / "design.yaml"
     path.write_text(design_yaml(d))

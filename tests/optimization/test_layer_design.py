@@ -6,12 +6,12 @@ import math
 import pytest
 
 from hrisafe.errors import InfeasibleError, ParameterError
-from hrisafe.optimization import closed_forms as cf
-from hrisafe.optimization import design_problem as dp
-from hrisafe.optimization import gain_design as gd
 from hrisafe.optimization import protective_layers as pl
-from hrisafe.optimization.design_spec import DesignSpec
-from hrisafe.optimization.robust_bounds import GRAVITY
+from hrisafe.optimization.design import design_problem as dp
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design.design_spec import DesignSpec
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model.robust_bounds import GRAVITY
 
 
 def test_the_thesis_stiffness_is_the_compliance_bound_by_hand():

@@ -6,10 +6,10 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
-from hrisafe.optimization import arm_axis as ax
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import loop_stability as ls
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.model import arm_axis as ax
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import loop_stability as ls
+from hrisafe.optimization.model import reduced_model as rm
 
 
 def _loop(**changes) -> ls.AxisLoop:

@@ -9,10 +9,10 @@ import pytest
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import ParameterError, UnknownNameError
-from hrisafe.optimization import arm_axis as ax
-from hrisafe.optimization import closed_forms as cf
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.model import arm_axis as ax
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import reduced_model as rm
 from hrisafe.systems.admittance_law import AdmittanceLaw
 
 KP = rm.KP_POSITION

@@ -11,12 +11,12 @@ from hrisafe.analysis.uncertainty import parse_uncertainty, with_values
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.models.gen3 import HOME_Q
-from hrisafe.optimization import closed_forms as cf
-from hrisafe.optimization import design_problem as dp
-from hrisafe.optimization import gain_design as gd
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization import robust_bounds as rb
-from hrisafe.optimization.design_spec import DesignSpec
+from hrisafe.optimization.design import design_problem as dp
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design.design_spec import DesignSpec
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model import robust_bounds as rb
 
 
 def test_observer_noise_factor_matches_a_monte_carlo_filter():

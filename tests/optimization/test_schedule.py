@@ -9,11 +9,11 @@ import pytest
 
 from hrisafe.analysis.assessment import assess
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization import design_problem as dp
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization import schedule as sc
-from hrisafe.optimization.design_problem import rest_position
-from hrisafe.optimization.schedule_io import schedule_record
+from hrisafe.optimization.design import design_problem as dp
+from hrisafe.optimization.design.design_problem import rest_position
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.schedule import schedule as sc
+from hrisafe.optimization.schedule.schedule_io import schedule_record
 
 REGIONS = ("hand_finger", "lower_arm_wrist", "chest", "face")
 

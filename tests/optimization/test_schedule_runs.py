@@ -11,9 +11,9 @@ import pytest
 
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization import schedule as sc
-from hrisafe.optimization import schedule_runs as sr
-from hrisafe.optimization.schedule_io import schedule_record
+from hrisafe.optimization.schedule import schedule as sc
+from hrisafe.optimization.schedule import schedule_runs as sr
+from hrisafe.optimization.schedule.schedule_io import schedule_record
 
 TABLE = "thesis_table_1"
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization import switching as sw
 from hrisafe.optimization.certificates import state_scaling
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.schedule import switching as sw
 
 
 def _loop(K, zeta, M=2.0):

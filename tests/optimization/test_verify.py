@@ -11,12 +11,12 @@ import pytest
 
 from hrisafe.config import load_scenario
 from hrisafe.errors import ParameterError, UnknownNameError
-from hrisafe.optimization import gain_design as gd
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization import verify as vf
-from hrisafe.optimization import verify_prediction as vp
-from hrisafe.optimization import verify_runs as vr
-from hrisafe.optimization.design_spec import DesignSpec
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design.design_spec import DesignSpec
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.verification import verify as vf
+from hrisafe.optimization.verification import verify_prediction as vp
+from hrisafe.optimization.verification import verify_runs as vr
 
 KP = 1800.0  # [N/m] thesis section 6, the scenarios' cartesian_pd.kp_position
 DT = 1e-3  # [s]

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.design_io import load_design, sha256_text
+from hrisafe.optimization.design.design_io import load_design, sha256_text
 from hrisafe.reports.inputs import load_run
 
 

@@ -20,7 +20,7 @@ import yaml
 
 from hrisafe.errors import ConfigError
 from hrisafe.formatting import fmt
-from hrisafe.optimization.design_io import load_design
+from hrisafe.optimization.design.design_io import load_design
 from hrisafe.reports.appendix import APPENDIX_COLUMN, rounded_yaml
 from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import build_report

@@ -15,8 +15,8 @@ from t = 0: against the motion in ``move_to_position``, along the motion into th
 If a verified peak breaks its limit, the design is re-solved against ``limit * (1 - margin)``
 with a margin grown from the observed overshoot (``1 - (1 - margin) * limit / peak`` times
 ``1 - MARGIN_STEP``), at most ``max_redesigns`` times; every round is kept in ``history``.
-The runs are :mod:`hrisafe.optimization.verify_runs`, the prediction
-:mod:`hrisafe.optimization.verify_prediction`; this module is the loop.
+The runs are :mod:`hrisafe.optimization.verification.verify_runs`, the prediction
+:mod:`hrisafe.optimization.verification.verify_prediction`; this module is the loop.
 """
 
 from __future__ import annotations
@@ -32,11 +32,15 @@ from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import run_finished
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
-from hrisafe.optimization import gain_design as gd
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.design_spec import GainDesign
-from hrisafe.optimization.verify_prediction import prediction
-from hrisafe.optimization.verify_runs import SCENARIOS, make_jobs, run_verification_jobs
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.verification.verify_prediction import prediction
+from hrisafe.optimization.verification.verify_runs import (
+    SCENARIOS,
+    make_jobs,
+    run_verification_jobs,
+)
 
 #: Extra tightening of each re-design beyond the observed overshoot [-].
 MARGIN_STEP = 0.005
@@ -147,7 +151,8 @@ def verify_design(
             docstring); the design spec's by default.
         shorten: shorten the runs where the answer cannot change (module docstring).
         workers: processes for the runs when no ``executor`` is given (1: in this process).
-        executor: a pool from :func:`~hrisafe.optimization.verify_runs.verification_workers`
+        executor: a pool from
+        :func:`~hrisafe.optimization.verification.verify_runs.verification_workers`
             to run them on.
         progress: called with one line per event (design, each run started and finished).
         meanwhile: called once while the first round's runs are running (other work to

@@ -24,8 +24,8 @@ from hrisafe.models.perception import (
     ScheduledAdmittance,
     ScheduledGains,
 )
-from hrisafe.optimization.schedule import GainSchedule
-from hrisafe.optimization.verify_runs import scenario_config
+from hrisafe.optimization.schedule.schedule import GainSchedule
+from hrisafe.optimization.verification.verify_runs import scenario_config
 
 #: Contact scenarios of a schedule's campaign, and the limit each is judged against.
 SCHEDULED_SCENARIOS = {"clamping": "clamping", "collision": "collision"}

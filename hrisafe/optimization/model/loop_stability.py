@@ -29,9 +29,9 @@ import numpy as np
 from hrisafe.defaults import CONTROL_PERIOD, KP_POSITION
 from hrisafe.errors import require_in_range, require_positive
 from hrisafe.models.gen3 import ActuatorModel
-from hrisafe.optimization.arm_axis import arm_axis
-from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN
-from hrisafe.optimization.reduced_model import KD_POSITION
+from hrisafe.optimization.model.arm_axis import arm_axis
+from hrisafe.optimization.model.closed_forms import ESTIMATOR_GAIN
+from hrisafe.optimization.model.reduced_model import KD_POSITION
 from hrisafe.systems.admittance_law import discretise
 
 #: Stated stability margin: every oscillating or alternating mode inside 1 - DECAY_MARGIN

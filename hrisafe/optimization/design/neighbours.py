@@ -2,7 +2,8 @@
 
 The design and its four neighbours (K x 0.8 / 1.25 at the same B, B x 0.8 / 1.25 at the same K;
 the same stop threshold and law) run the verification's scenarios (``move_to_position``,
-``clamping``, ``collision``: :func:`hrisafe.optimization.verify_runs.scenario_config`) in full
+``clamping``, ``collision``: :func:`hrisafe.optimization.verification.verify_runs.scenario_config`)
+in full
 Drake, in the nominal world and in the uncertainty set's worst corner (``all_at_worst``, or the
 set's first named corner). A neighbour **dominates** the design when it is admissible for the
 request (its damping ratio within ``DesignSpec.zeta_bounds``) and, in every world, within the
@@ -27,10 +28,15 @@ from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.analysis.uncertainty import UncertaintySet, World, load_uncertainty
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.closed_forms import damping_ratio
-from hrisafe.optimization.design_spec import GainDesign
-from hrisafe.optimization.verify_prediction import MOVE_TAIL, predicted_stop_time
-from hrisafe.optimization.verify_runs import CLAMP_TAIL, COLLISION_TAIL, SCENARIOS, scenario_config
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.model.closed_forms import damping_ratio
+from hrisafe.optimization.verification.verify_prediction import MOVE_TAIL, predicted_stop_time
+from hrisafe.optimization.verification.verify_runs import (
+    CLAMP_TAIL,
+    COLLISION_TAIL,
+    SCENARIOS,
+    scenario_config,
+)
 
 #: (name, stiffness factor, damping factor) of the design and its neighbours.
 NEIGHBOURS = (

@@ -32,15 +32,15 @@ import numpy as np
 import scipy.linalg
 
 from hrisafe.errors import ParameterError, require_positive
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import loop_stability as ls
-from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import (
     EIG_TOL,
     piecewise_common_lyapunov,
     solve_clarabel,
     state_scaling,
 )
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import loop_stability as ls
+from hrisafe.optimization.model import reduced_model as rm
 
 #: Longest dwell time searched [ticks] (20 s at 1 kHz).
 MAX_DWELL_STEPS = 20000

@@ -6,7 +6,7 @@ force and the position error, and nothing else:
 * the admittance filter (M [kg], B [N s/m], K [N/m]): the arm's own discrete law, the one-axis
   matrices of :meth:`LoopParams.admittance_law` as the tick's parameters, either law;
 * the tool: the operational-space mass Lambda [kg] and joint damping b_u [N s/m] at the flange
-  (:mod:`hrisafe.optimization.arm_axis`), stepped as Drake's discrete plant steps free motion;
+  (:mod:`hrisafe.optimization.model.arm_axis`), stepped as Drake's discrete plant steps free motion;
 * the inner Cartesian PD (Kp [N/m], Kd = 1.6 sqrt(Kp)) with one sample of delay;
 * the body region (ISO/TS 15066 Annex A): ``clamping``, a spring k_H [N/m] backed by a wall at
   s_c; ``collision``, a free mass m_H [kg] behind k_H; unilateral contact;
@@ -18,8 +18,8 @@ force and the position error, and nothing else:
 Coordinates: s [m] is the distance along the motion direction from the start of the path. Each
 CasADi :class:`casadi.Function` is built once (per horizon length) and re-evaluated with numeric
 parameters. The equations of each element: docs/derivations.md, section "Reduced model"; closed
-forms in :mod:`hrisafe.optimization.closed_forms`, the linearised loop in
-:mod:`hrisafe.optimization.loop_matrices`.
+forms in :mod:`hrisafe.optimization.model.closed_forms`, the linearised loop in
+:mod:`hrisafe.optimization.model.loop_matrices`.
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ from hrisafe.errors import (
     require_positive,
     require_vector,
 )
-from hrisafe.optimization.arm_axis import arm_axis
-from hrisafe.optimization.closed_forms import ESTIMATOR_GAIN, clamping_force
+from hrisafe.optimization.model.arm_axis import arm_axis
+from hrisafe.optimization.model.closed_forms import ESTIMATOR_GAIN, clamping_force
 from hrisafe.systems.admittance_law import AXIS_ENTRIES, AdmittanceLaw, AxisLaw
 
 #: Inner Cartesian PD damping (the thesis, eq. 5.9: kd = 1.6 sqrt(kp)).

@@ -2,7 +2,8 @@
 
 :func:`nlp` is the IPOPT problem over w = ln(K, B, M, v) built once from the smooth closed forms
 of the reduced model (:func:`surrogates`; the problem is stated in
-:mod:`hrisafe.optimization.gain_design`); :func:`make_problem` turns a :class:`DesignSpec` into
+:mod:`hrisafe.optimization.design.gain_design`); :func:`make_problem` turns a :class:`DesignSpec`
+into
 a :class:`DesignProblem` (its reduced loop, limits and box bounds); :func:`evaluate` checks one
 gain set on the discrete reduced model.
 """
@@ -19,13 +20,13 @@ import numpy as np
 from hrisafe.analysis.iso15066 import pressure_limited_force
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import TOOL_TIP_RADIUS
-from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import protective_layers as pl
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization import stiffness_boundary as sb
-from hrisafe.optimization.design_spec import NOMINAL_MIN_THRESHOLD, DesignSpec, require_spec
-from hrisafe.optimization.force_capacity import force_capacity
-from hrisafe.optimization.robust_bounds import RobustBounds, robust_bounds
+from hrisafe.optimization.design.design_spec import NOMINAL_MIN_THRESHOLD, DesignSpec, require_spec
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model import stiffness_boundary as sb
+from hrisafe.optimization.model.force_capacity import force_capacity
+from hrisafe.optimization.model.robust_bounds import RobustBounds, robust_bounds
 
 NLP_PARAMS = (
     "Kp",

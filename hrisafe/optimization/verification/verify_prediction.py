@@ -1,6 +1,7 @@
 """What a gain design predicts, in the terms its Drake verification measures.
 
-The reduced model (:mod:`hrisafe.optimization.reduced_model`) of a design along its motion axis
+The reduced model (:mod:`hrisafe.optimization.model.reduced_model`) of a design along its motion
+axis
 with its body region (:func:`hrisafe.optimization.certificates.design_loop`): its free-motion
 run measured like the Drake run (:func:`prediction`), the 2 % settling time after the motion
 (:func:`settling_after`, applied to both) and the time of the reduced clamping run's latched
@@ -18,9 +19,9 @@ import math
 import numpy as np
 
 from hrisafe import metrics
-from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import design_loop
-from hrisafe.optimization.design_spec import GainDesign
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.model import reduced_model as rm
 
 #: Simulated time after the end of the motion [s], of the prediction and of the Drake
 #: ``move_to_position`` run alike. ASSUMPTION: enough for the 2 % settling plus its 0.5 s hold

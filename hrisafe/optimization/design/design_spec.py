@@ -1,6 +1,7 @@
 """What a gain design is asked for (:class:`DesignSpec`) and what it answers (:class:`GainDesign`).
 
-A :class:`DesignSpec` holds every input of :func:`hrisafe.optimization.gain_design.design_gains`
+A :class:`DesignSpec` holds every input of
+:func:`hrisafe.optimization.design.gain_design.design_gains`
 and checks its bounds in one place, when it is made (also by ``dataclasses.replace``). A
 :class:`GainDesign` keeps the spec it was designed for, so a re-design is
 ``design_gains(dataclasses.replace(design.spec, ...))``, and :meth:`GainDesign.apply_to` turns a
@@ -25,7 +26,7 @@ from hrisafe.defaults import (
 from hrisafe.diagrams.placement import approach_direction
 from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization import reduced_model as rm
+from hrisafe.optimization.model import reduced_model as rm
 
 #: Default box bounds.
 #: K's box. ASSUMPTION: 3e6 N/m on top, where the admittance is a position reference
@@ -72,7 +73,7 @@ class DesignSpec:
             threshold that keeps the clamping peak under the limit over the uncertainty set
             (at least ``min_stop_threshold``).
         min_stop_threshold: lowest admissible threshold [N]; None: the uncertainty set's
-            false-stop floor (:mod:`hrisafe.optimization.robust_bounds`), or without a set
+            false-stop floor (:mod:`hrisafe.optimization.model.robust_bounds`), or without a set
             :data:`NOMINAL_MIN_THRESHOLD`.
         uncertainty: the uncertainty set the force limit and the no-false-stop condition must
             hold over (a built-in name or a YAML file; :mod:`hrisafe.analysis.uncertainty`);

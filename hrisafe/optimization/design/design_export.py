@@ -25,7 +25,7 @@ from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ConfigError, UnknownNameError
 from hrisafe.formatting import fmt
 from hrisafe.models.gen3 import kinematic_chain
-from hrisafe.optimization.design_io import DesignFolder
+from hrisafe.optimization.design.design_io import DesignFolder
 
 #: Formats of :func:`export_design`.
 EXPORT_FORMATS = ("ros2-admittance", "yaml", "json")

@@ -24,10 +24,10 @@ from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError
-from hrisafe.optimization.design_problem import make_problem
-from hrisafe.optimization.design_spec import DesignSpec, GainDesign
-from hrisafe.optimization.gain_design import design_gains
-from hrisafe.optimization.verify_runs import scenario_config
+from hrisafe.optimization.design.design_problem import make_problem
+from hrisafe.optimization.design.design_spec import DesignSpec, GainDesign
+from hrisafe.optimization.design.gain_design import design_gains
+from hrisafe.optimization.verification.verify_runs import scenario_config
 
 #: The fronts' axes and their default values.
 LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0, 140.0)  # [N]

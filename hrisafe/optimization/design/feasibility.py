@@ -25,17 +25,17 @@ import numpy as np
 
 from hrisafe.errors import InfeasibleError
 from hrisafe.formatting import fmt
-from hrisafe.optimization import closed_forms as cf
 from hrisafe.optimization import protective_layers as pl
-from hrisafe.optimization import reduced_model as rm
-from hrisafe.optimization.design_problem import (
+from hrisafe.optimization.design.design_problem import (
     DesignProblem,
     compliance_peak,
     loop_for,
     rest_position,
     stop_peak,
 )
-from hrisafe.optimization.design_spec import DesignSpec
+from hrisafe.optimization.design.design_spec import DesignSpec
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model import reduced_model as rm
 
 #: Stiffnesses [N/m] tried for the lowest clamping limit (log-spaced over the admissible box).
 GRID_POINTS = 10

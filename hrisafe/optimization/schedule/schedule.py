@@ -11,8 +11,9 @@ schedule needs beyond its entries:
 * the **conservative gains**, used while the perception is uncertain or stale: among the designed
   entries, the one whose gains keep every designed region's limits on the reduced model, with
   the largest smallest margin (checked against each region, not assumed);
-* the **switching certificate** (:mod:`hrisafe.optimization.switching`) over the designed gain
-  sets on the coupled 1 kHz loop (:mod:`hrisafe.optimization.loop_stability`), for body
+* the **switching certificate** (:mod:`hrisafe.optimization.schedule.switching`) over the designed
+gain
+  sets on the coupled 1 kHz loop (:mod:`hrisafe.optimization.model.loop_stability`), for body
   stiffnesses up to the stiffest scheduled region's.
 """
 
@@ -24,17 +25,17 @@ import math
 from hrisafe.analysis.assessment import assess, require_permitted
 from hrisafe.errors import InfeasibleError, ParameterError
 from hrisafe.models.body_regions import canonical_name, region_names
-from hrisafe.optimization import design_io
 from hrisafe.optimization.certificates import (
     Certificate,
     certified_stiffness,
     certify_design,
     design_loop,
 )
-from hrisafe.optimization.design_problem import evaluate, make_problem
-from hrisafe.optimization.design_spec import DesignSpec, GainDesign
-from hrisafe.optimization.gain_design import design_gains
-from hrisafe.optimization.switching import (
+from hrisafe.optimization.design import design_io
+from hrisafe.optimization.design.design_problem import evaluate, make_problem
+from hrisafe.optimization.design.design_spec import DesignSpec, GainDesign
+from hrisafe.optimization.design.gain_design import design_gains
+from hrisafe.optimization.schedule.switching import (
     SwitchingCertificate,
     coupled_closed_loop,
     switching_certificate,

@@ -11,7 +11,7 @@
 * ``regions/<region>/``: each designed region's design folder (design.json, design.yaml), which
   ``hrisafe simulate --config``, ``hrisafe verify`` and ``hrisafe export`` read, and its
   ``scheduled/<scenario>.yaml``, the runs of the schedule's campaign
-  (:mod:`hrisafe.optimization.schedule_runs`).
+  (:mod:`hrisafe.optimization.schedule.schedule_runs`).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from pydrake.common.yaml import yaml_dump
 from hrisafe.analysis.assessment import assess
 from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
-from hrisafe.optimization import design_io
-from hrisafe.optimization.schedule import GainSchedule, ScheduleEntry
-from hrisafe.optimization.schedule_runs import scheduled_configs, write_scheduled_configs
+from hrisafe.optimization.design import design_io
+from hrisafe.optimization.schedule.schedule import GainSchedule, ScheduleEntry
+from hrisafe.optimization.schedule.schedule_runs import scheduled_configs, write_scheduled_configs
 from hrisafe.provenance import versions
 
 #: What identifies a schedule record (``kind``).
@@ -46,7 +46,7 @@ SCHEDULE_KEYS = (
 )
 SCHEDULE_YAML_HEADER = (
     "# hrisafe optimize --schedule: admittance gains per body region "
-    "(hrisafe.optimization.schedule).\n"
+    "(hrisafe.optimization.schedule.schedule).\n"
     "# Use with: hrisafe simulate region_switch --config schedule.yaml\n"
     "# regions.<name>: the gains while that region is nearest the tool; protective_stop: no\n"
     "# contact admitted (hold). fallback: the region whose gains serve while the perception is\n"

@@ -2,7 +2,7 @@
 
 :func:`interaction_matrices` is the discrete closed loop pressed on a wall-backed body spring
 (contact engaged, no stop), the Jacobian of the reduced model's own tick
-(:func:`hrisafe.optimization.reduced_model.step_expr`), so the certificates and the simulation
+(:func:`hrisafe.optimization.model.reduced_model.step_expr`), so the certificates and the simulation
 share one law; :func:`admittance_port_matrices` is the admittance filter alone as the port
 F -> v_adm of the passivity certificate.
 """
@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from hrisafe.errors import require_positive
-from hrisafe.optimization.reduced_model import IDX, NP, NX, PARAM_NAMES, LoopParams, step_expr
+from hrisafe.optimization.model.reduced_model import IDX, NP, NX, PARAM_NAMES, LoopParams, step_expr
 
 
 @functools.cache

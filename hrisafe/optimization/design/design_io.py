@@ -30,10 +30,10 @@ from pydrake.common.yaml import yaml_dump
 from hrisafe.analysis.assessment import assess
 from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
-from hrisafe.optimization import reduced_model as rm
 from hrisafe.optimization.certificates import certify_design
-from hrisafe.optimization.design_spec import GainDesign
-from hrisafe.optimization.verify_prediction import prediction
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.verification.verify_prediction import prediction
 from hrisafe.provenance import versions
 
 #: Keys of design.json (the contract shared with the report builder).
@@ -68,7 +68,7 @@ PARETO_COLUMNS = (
     "stiffness_N_m",
 )
 DESIGN_YAML_HEADER = (
-    "# hrisafe optimize: admittance design (hrisafe.optimization.gain_design).\n"
+    "# hrisafe optimize: admittance design (hrisafe.optimization.design.gain_design).\n"
     "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
     "# safety.stop_threshold is the stop threshold the design assumes, below the force limit\n"
     "# safety.force_limit it protects (null: the body region's own limit); the force overshoots\n"

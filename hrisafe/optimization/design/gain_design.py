@@ -6,7 +6,7 @@ task of thesis section 6.2 to minimise the largest position error [m] over the t
 
     e(K, B) = F_d (1/K + 1/Kp) + [thesis law] B v / K + b_u v / Kp
 
-subject to, on the reduced model of :mod:`hrisafe.optimization.reduced_model`:
+subject to, on the reduced model of :mod:`hrisafe.optimization.model.reduced_model`:
 
 * peak clamping force <= the limit [N] (region backed by a wall), with the stop and its
   detection delay (``rely_on_stop=True``) or with the stop failed (``rely_on_stop=False``:
@@ -15,7 +15,7 @@ subject to, on the reduced model of :mod:`hrisafe.optimization.reduced_model`:
 * peak collision force <= the transient limit [N];
 * damping ratio in [zeta_min, zeta_max] (default 0.7-2, thesis 6.1.1);
 * robust stability of the coupled loop, ``K <= K_max(M, B)``
-  (:mod:`hrisafe.optimization.loop_stability`; the filter alone is stable at every K);
+  (:mod:`hrisafe.optimization.model.loop_stability`; the filter alone is stable at every K);
 * positivity and box bounds on K, B (and M, v).
 
 Each IPOPT solve is re-simulated in the discrete reduced model and the NLP re-solved with the
@@ -36,13 +36,9 @@ import numpy as np
 
 from hrisafe.analysis.assessment import require_permitted
 from hrisafe.errors import InfeasibleError, require_positive
-from hrisafe.optimization import closed_forms as cf
-from hrisafe.optimization import feasibility
-from hrisafe.optimization import loop_matrices as lm
-from hrisafe.optimization import loop_stability as ls
 from hrisafe.optimization import protective_layers as pl
-from hrisafe.optimization import stiffness_boundary as sb
-from hrisafe.optimization.design_problem import (
+from hrisafe.optimization.design import feasibility
+from hrisafe.optimization.design.design_problem import (
     LBG,
     UBG,
     DesignProblem,
@@ -55,13 +51,17 @@ from hrisafe.optimization.design_problem import (
     sim_peaks,
     stop_peak,
 )
-from hrisafe.optimization.design_spec import (
+from hrisafe.optimization.design.design_spec import (
     DesignSpec,
     GainDesign,
     admittance_share,
     push_stiffness,
     require_spec,
 )
+from hrisafe.optimization.model import closed_forms as cf
+from hrisafe.optimization.model import loop_matrices as lm
+from hrisafe.optimization.model import loop_stability as ls
+from hrisafe.optimization.model import stiffness_boundary as sb
 
 #: The NLP aims this fraction under the limits, so the simulated peaks end at or below them.
 AIM_MARGIN = 1e-3

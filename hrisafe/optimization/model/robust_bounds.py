@@ -40,7 +40,7 @@ from hrisafe.defaults import THESIS_P_DESIRED, THESIS_P_HOME
 from hrisafe.diagrams.ik import solve_flange_position
 from hrisafe.errors import require_positive
 from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
-from hrisafe.optimization.arm_axis import arm_axis
+from hrisafe.optimization.model.arm_axis import arm_axis
 from hrisafe.systems.external_wrench_estimator import DLS_DAMPING
 
 #: Standard gravity [m/s^2] (ISO 80000-3).

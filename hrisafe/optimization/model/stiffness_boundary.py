@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from hrisafe.optimization.loop_stability import (
+from hrisafe.optimization.model.loop_stability import (
     DECAY_MARGIN,
     LoopBands,
     StiffnessInterval,
@@ -23,7 +23,7 @@ from hrisafe.optimization.loop_stability import (
     robustly_stable,
     stiffness_interval,
 )
-from hrisafe.optimization.reduced_model import LoopParams
+from hrisafe.optimization.model.reduced_model import LoopParams
 
 #: Size of the NLP's table (fixed: the NLP is built once): masses x dampings, log-spaced over
 #: the design's box bounds (a fixed mass fills every row).

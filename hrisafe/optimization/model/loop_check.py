@@ -21,8 +21,8 @@ import numpy as np
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization import loop_stability as ls
-from hrisafe.optimization.arm_axis import arm_axis
+from hrisafe.optimization.model import loop_stability as ls
+from hrisafe.optimization.model.arm_axis import arm_axis
 
 #: Peak-to-peak tool oscillation over the last 0.5 s above which a run is oscillating [m].
 OSCILLATION_TOL = 1e-4

@@ -1,0 +1,1 @@
+"""The gain design: the request, the NLP, its solution, fronts and the design files."""

@@ -1,0 +1,1 @@
+"""Gain schedules: gains per body region, their files, runs and switching."""

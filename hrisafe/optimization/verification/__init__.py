@@ -1,0 +1,1 @@
+"""The design's verification runs in Drake, prediction beside result."""
