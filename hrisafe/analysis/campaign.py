@@ -48,6 +48,7 @@ from hrisafe.analysis.uncertainty import (
     violation_bound,
     violation_interval,
 )
+from hrisafe.analysis.worst_search import SEARCH_WORLD
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.simulate import FREED_FRACTION, run_finished, run_scenario
 from hrisafe.errors import require_in_range
@@ -88,6 +89,7 @@ METRICS = (
     "peak_estimated_force_N",
     "max_tracking_error_m",
     "diverged",
+    "sustained_oscillation",
     "rerun_full",
     "failed_checks",
     "time_to_safe_state_s",
@@ -142,10 +144,16 @@ class CampaignResult:
 
 
 def plan_campaign(
-    scenarios: Sequence[CampaignScenario], uncertainty: UncertaintySet, samples: int, seed: int
+    scenarios: Sequence[CampaignScenario],
+    uncertainty: UncertaintySet,
+    samples: int,
+    seed: int,
+    searched: Mapping[str, World] | None = None,
 ) -> list[CampaignRun]:
     """Every run of the campaign in a fixed order: per scenario the nominal world, the corners,
-    then sampled worlds 0..samples-1 (corners that change nothing in a scenario are left out)."""
+    the worst world the search found in it (``searched``, by scenario name; named
+    :data:`~hrisafe.analysis.worst_search.SEARCH_WORLD`), then sampled worlds 0..samples-1
+    (corners that change nothing in a scenario are left out)."""
     require_in_range("samples", samples, lower=0)
     runs = []
     for sc in scenarios:
@@ -155,6 +163,8 @@ def plan_campaign(
             for w in uncertainty.corners(sc.config)
             if any(applies(k, sc.config) for k in w.values)
         ]
+        if searched and sc.name in searched:
+            worlds.append(searched[sc.name])
         worlds += [uncertainty.sample(sc.config, seed, i) for i in range(samples)]
         for drawn in worlds:
             world = dc.replace(drawn, values=applicable(drawn.values, sc.config))
@@ -248,6 +258,7 @@ class CampaignRunner:
             "peak_estimated_force_N": s.get("peak_estimated_force_N"),
             "max_tracking_error_m": s.get("max_tracking_error_m"),
             "diverged": not run_finished(s),  # diverged, or the simulation failed
+            "sustained_oscillation": s.get("sustained_oscillation"),
             "rerun_full": rerun,
             "failed_checks": "; ".join(failed),
             **judged,
@@ -418,7 +429,8 @@ def summarize_campaign(
     names = list(dict.fromkeys(r["scenario"] for r in rows))
     per_scenario = {n: scenario_summary([r for r in rows if r["scenario"] == n]) for n in names}
     sampled = [r for r in rows if r["sample"] is not None]
-    corners = [r for r in rows if r["sample"] is None]
+    found = [r for r in rows if r["sample"] is None and r["world"] == SEARCH_WORLD]
+    corners = [r for r in rows if r["sample"] is None and r["world"] != SEARCH_WORLD]
     n = len({r["sample"] for r in sampled})
     k = len({r["sample"] for r in sampled if _fails(r)})
     summary = {
@@ -431,6 +443,8 @@ def summarize_campaign(
         "scenarios": per_scenario,
         "corner_violations": [_violation_entry(r) for r in corners if r["violation"]],
         "sample_violations": [_violation_entry(r) for r in sampled if r["violation"]],
+        "searched_worlds": len(found),
+        "search_violations": [_violation_entry(r) for r in found if r["violation"]],
         "runs_failing_checks": [
             {
                 "run": r["run"],
@@ -461,8 +475,9 @@ def summarize_campaign(
 def layer_held(row: Mapping) -> str:
     """Which protective layer held the person under the limit in a fault run: ``stop`` (the
     stop tripped), ``force_cap`` (the PD's commanded force reached its cap), else
-    ``compliance``; ``none`` when the limit broke or the run failed or diverged."""
-    if row.get("violation") or _bad(row):
+    ``compliance``; ``none`` when the limit broke, the run failed or diverged, or the arm ended
+    in a sustained oscillation (:func:`hrisafe.metrics.sustained_oscillation`)."""
+    if row.get("violation") or _bad(row) or row.get("sustained_oscillation"):
         return "none"
     if row.get("stopped"):
         return "stop"
@@ -475,12 +490,14 @@ def single_fault_table(rows: Sequence[dict], faults: FaultList, single_layer: bo
     """campaign.json's ``single_faults``: one entry per fault run (fault, scenario, peak body
     force against the limit, margin, whether the stop tripped, the layer that held, how long
     the person was at risk before the safe state (:func:`time_to_safe_state`), the verdict:
-    PASS when the limit held and the run finished without an error or a divergence)."""
+    PASS when the limit held and the run finished without an error, a divergence or a
+    sustained oscillation)."""
     by_name = {f.name: f for f in faults.faults}
     table = []
     for r in rows:
         fault = by_name.get(r["fault"])
-        failed = bool(r["violation"]) or _bad(r)
+        oscillating = bool(r.get("sustained_oscillation"))
+        failed = bool(r["violation"]) or _bad(r) or oscillating
         table.append(
             {
                 "fault": r["fault"],
@@ -496,6 +513,7 @@ def single_fault_table(rows: Sequence[dict], faults: FaultList, single_layer: bo
                 "layer_held": layer_held(r),
                 "time_to_safe_state_s": None if _bad(r) else r.get("time_to_safe_state_s"),
                 "diverged": bool(r.get("diverged")),
+                "sustained_oscillation": oscillating,
                 "error": r.get("error") or "",
                 "verdict": "FAIL" if failed else "PASS",
             }
@@ -531,6 +549,7 @@ def run_campaign(
     design_yaml_hash: str | None = None,
     worst_run_folder: bool = True,
     faults: FaultList | None = None,
+    search: Mapping[str, Mapping] | None = None,
 ) -> CampaignResult:
     """Plan, run (journaled, resumable) and summarise a campaign into ``out_dir``.
 
@@ -541,6 +560,11 @@ def run_campaign(
     ``design`` (the design record, design.json), ``evidence`` (its own verification runs) and
     ``design_yaml_hash`` go to :func:`hrisafe.analysis.assessment.assess` with the campaign's
     facts: the verdict is the design's and the campaign's together.
+
+    ``search`` (by scenario name, each :meth:`~hrisafe.analysis.worst_search.SearchResult.to_dict`
+    of :func:`~hrisafe.analysis.worst_search.search_worlds`) adds each scenario's worst world
+    found to its runs (judged like a corner, by its own check) and to campaign.json's
+    ``worst_search``.
 
     Raises:
         ParameterError: bad ``samples``, ``workers``, ``confidence`` or ``epsilon`` (nothing has
@@ -554,7 +578,11 @@ def run_campaign(
     require_in_range(
         "epsilon", epsilon, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
-    runs = plan_campaign(scenarios, uncertainty, samples, seed)
+    searched = {
+        name: World(SEARCH_WORLD, None, dict(entry["world"]))
+        for name, entry in (search or {}).items()
+    }
+    runs = plan_campaign(scenarios, uncertainty, samples, seed, searched)
     if faults is not None:
         runs += plan_fault_runs(scenarios, faults, start=len(runs))
     limits = {sc.name: sc.limit for sc in scenarios}
@@ -597,6 +625,8 @@ def run_campaign(
         design_yaml_hash=design_yaml_hash,
         faults=faults,
     )
+    if search:
+        summary["worst_search"] = search_summary(search, rows)
     if worst_run_folder:
         worst = _worst_run([r for r in rows if not r["fault"]])  # the worlds' worst
         if worst is not None:
@@ -610,6 +640,20 @@ def run_campaign(
             }
     paths["json"] = write_json(out / JSON_NAME, summary)
     return CampaignResult(summary, rows, columns, paths, ran=ran, reused=reused)
+
+
+def search_summary(search: Mapping[str, Mapping], rows: Sequence[dict]) -> dict:
+    """campaign.json's ``worst_search``: per scenario the search's entry and the campaign's own
+    run of that world (its peak and margin, which the replay command reproduces)."""
+    out = {}
+    for name, entry in search.items():
+        ran = [r for r in rows if r["scenario"] == name and r["world"] == SEARCH_WORLD]
+        out[name] = dict(entry) | {
+            "campaign_run": ran[0]["run"] if ran else None,
+            "campaign_peak_body_force_N": ran[0]["peak_body_force_N"] if ran else None,
+            "campaign_margin_N": ran[0]["margin_N"] if ran else None,
+        }
+    return out
 
 
 def _worst_run(rows: Sequence[dict]) -> dict | None:

@@ -6,7 +6,8 @@ each run's own failed checks) become :class:`~hrisafe.analysis.run_checks.Check`
 so that :func:`hrisafe.analysis.assessment.assess` decides a campaign's verdict like every other:
 ``hrisafe verify`` and ``hrisafe report --campaign`` read the same facts and cannot disagree.
 
-Corners are checked, not counted: one violation in the nominal world or any corner fails. The
+Corners are checked, not counted: one violation in the nominal world or any corner fails, and
+so does one in the worst world the search found (its own check). The
 sampled worlds fail on any violation too (the bound is reported beside it, it does not excuse
 one). A false stop (the estimate alone tripped the stop while nobody touched the arm) fails: the
 estimator the stop relies on was wrong by more than the threshold. With a fault list
@@ -51,6 +52,20 @@ def _corner_check(summary: Mapping) -> Check:
         f"({summary.get('corners')} worlds)"
     )
     return Check(what + (f": {_named(bad, _violation)}" if bad else ""), not bad, SOURCE)
+
+
+def search_check(summary: Mapping) -> Check | None:
+    """No violation in the worst world the search found in each scenario (campaign.json
+    ``search_violations``; the search: :mod:`hrisafe.analysis.worst_search`); None when the
+    campaign searched nothing (``--search-budget 0``)."""
+    n = int(summary.get("searched_worlds") or 0)
+    if n == 0:
+        return None
+    bad = list(summary.get("search_violations") or [])
+    what = f"campaign: no violation in the worst world the search found ({n} scenario(s))"
+    return Check(
+        what + (f": {_named(bad, _violation)}" if bad else ""), not bad, SOURCE + " worst_search"
+    )
 
 
 def _sample_check(summary: Mapping) -> Check:
@@ -120,6 +135,8 @@ def _run_checks_check(summary: Mapping) -> Check:
 def _fault_row(r: Mapping) -> str:
     if r.get("error") or r.get("diverged"):
         return f"{r['fault']} in {r['scenario']} failed or diverged"
+    if r.get("sustained_oscillation"):
+        return f"{r['fault']} in {r['scenario']} ends in a sustained oscillation"
     return (
         f"{r['fault']} in {r['scenario']} {fmt(r['peak_body_force_N'], 'N')} "
         f"(limit {fmt(r['limit_N'], 'N')})"
@@ -127,8 +144,8 @@ def _fault_row(r: Mapping) -> str:
 
 
 def single_faults_check(summary: Mapping) -> Check | None:
-    """Single-fault tolerance: the limit holds and no run diverges with any one
-    fault of the fault list (campaign.json ``single_faults``); reported without deciding when
+    """Single-fault tolerance: the limit holds and no run diverges or ends oscillating with any
+    one fault of the fault list (campaign.json ``single_faults``); reported without deciding when
     the design accepts one layer (design.json ``single_layer``: ``optimize --single-layer``);
     None when the campaign ran no fault list."""
     table = summary.get("single_faults")
@@ -136,8 +153,8 @@ def single_faults_check(summary: Mapping) -> Check | None:
         return None
     bad = [r for r in table.get("rows") or [] if r.get("verdict") != "PASS"]
     what = (
-        f"campaign: the limit holds with any single fault of {table.get('fault_list')} "
-        f"({table.get('runs')} runs)"
+        f"campaign: the limit holds, without a sustained oscillation, with any single fault of "
+        f"{table.get('fault_list')} ({table.get('runs')} runs)"
     )
     detail = f": {len(bad)} fail: {_named(bad, _fault_row)}" if bad else ""
     if table.get("single_layer"):
@@ -171,6 +188,7 @@ def campaign_checks(summary: Mapping, design_yaml_hash: str | None = None) -> li
     identity = [] if design_yaml_hash is None else [design_check(summary, design_yaml_hash)]
     return identity + [
         _corner_check(summary),
+        *filter(None, [search_check(summary)]),
         _sample_check(summary),
         _count_check(
             summary, "missed_stops", "no missed stop (true force over the threshold and no stop)"

@@ -7,7 +7,8 @@ path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N?
 1. designs and verifies the gains with ``hrisafe optimize --table thesis_table_1 --region
    neck_front_larynx``, writing the optimiser's design folder under ``DIR``;
 2. runs a small Monte Carlo campaign of the design, ``hrisafe verify DIR --samples
-   DEMO_SAMPLES --out DIR/campaign`` (the ``gen3_realistic`` corners and a few sampled worlds);
+   DEMO_SAMPLES --search-budget DEMO_SEARCH_BUDGET --out DIR/campaign`` (the
+   ``gen3_realistic`` corners, a short search for the worst world and a few sampled worlds);
 3. writes ``DIR/report.pdf`` from those files (:mod:`hrisafe.reports.report`).
 
 A few sampled worlds bound P(violation) far above the campaign's target (epsilon 0.01 at
@@ -42,6 +43,9 @@ THESIS_QUESTION = ("--table", THESIS_TABLE, "--region", THESIS_REGION)
 #: Sampled worlds of the demo's campaign (besides every corner): a small campaign that shows
 #: the page and its bound in reasonable time; a sign-off campaign takes hundreds.
 DEMO_SAMPLES = 4
+#: Simulations of the demo campaign's worst-world search per scenario: a short search that
+#: shows the world found and its replay command; ``hrisafe verify`` searches longer by default.
+DEMO_SEARCH_BUDGET = 20
 #: The demo's campaign folder inside the design folder (``hrisafe report`` finds it there).
 CAMPAIGN_FOLDER = "campaign"
 
@@ -75,7 +79,7 @@ def campaign(design_dir: Path, samples: int = DEMO_SAMPLES, extra: tuple = ()) -
     verify.add_arguments(parser)
     out = design_dir / CAMPAIGN_FOLDER
     args = parser.parse_args([str(design_dir), "--samples", str(samples), "--out", str(out),
-                              *extra])  # fmt: skip
+                              "--search-budget", str(DEMO_SEARCH_BUDGET), *extra])  # fmt: skip
     with contextlib.redirect_stdout(sys.stderr):
         return int(verify.run(args) or 0)
 
@@ -100,8 +104,8 @@ def run(args: argparse.Namespace) -> int:
     runs = [load_run(p, what=f"run {p.name!r}") for p in design.run_dirs]
     found = None
     if runs:  # a design that failed its own checks was not verified: nothing to vary
-        _say(f"campaign: hrisafe verify {out} --samples {DEMO_SAMPLES} --out "
-             f"{out / CAMPAIGN_FOLDER}")  # fmt: skip
+        _say(f"campaign: hrisafe verify {out} --samples {DEMO_SAMPLES} --search-budget "
+             f"{DEMO_SEARCH_BUDGET} --out {out / CAMPAIGN_FOLDER}")  # fmt: skip
         rc = worst_exit(rc, campaign(out))
         found = load_campaign(out / CAMPAIGN_FOLDER)
     d = design.design
@@ -123,6 +127,11 @@ def run(args: argparse.Namespace) -> int:
             f" P(violation) <= {fmt(c['violation_probability_bound'])} with confidence "
             f"{fmt(c['confidence'])}; verdict {c['verdict']}"
         )
+        for name, e in (c.get("worst_search") or {}).items():
+            print(
+                f"worst world found in {name} ({e['evaluations']} simulations): margin "
+                f"{fmt(e['margin_N'], 'N')}; replay: {e['replay']}"
+            )
     _say("report: building the PDF")
     pdf = out / "report.pdf"
     result = build_report(pdf, design, runs, campaign=found, command=f"hrisafe demo --out {out}")

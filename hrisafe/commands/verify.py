@@ -3,13 +3,16 @@
 
 Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
-each corner of the uncertainty set and in N worlds sampled from it
+each corner of the uncertainty set, in the worst world a search of the set finds
+(``--search-budget`` simulations per scenario, :mod:`hrisafe.analysis.worst_search`; printed with
+the ``hrisafe simulate`` command that replays it) and in N worlds sampled from it
 (:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``, default
 ``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
 --schedule``) runs each designed region's scheduled clamping and collision through the simulated
 camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
-default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume``
-finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``, ``worst_run/``.
+default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``;
+``--resume`` finishes an earlier one, its search run again): ``runs.jsonl``, ``campaign.csv``,
+``campaign.json``, ``worst_run/``.
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
@@ -18,11 +21,11 @@ design that fails its own checks. The target ``--epsilon`` at ``--confidence`` f
 worlds a PASS needs (459 for 0.01 at 0.99, without a violation); ``--samples`` below that gives
 INCONCLUSIVE at best.
 
-Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, a
-single fault that breaks the limit or diverges (unless the design accepts one layer), or a
-design that fails its own checks; everything is still written); 3 INCONCLUSIVE (no check
-failed, but fewer sampled worlds than the target needs); 2 bad input (nothing run); 130
-interrupted (finished runs kept in the journal; re-run with ``--resume``).
+Exit codes: 0 PASS; 1 FAIL (a violation, in the worst world found too, a missed or false stop, a
+failed run or run check, a single fault that breaks the limit or diverges (unless the design
+accepts one layer), or a design that fails its own checks; everything is still written); 3
+INCONCLUSIVE (no check failed, but fewer sampled worlds than the target needs); 2 bad input
+(nothing run); 130 interrupted (finished runs kept in the journal; re-run with ``--resume``).
 """
 
 import argparse
@@ -45,6 +48,8 @@ SCHEDULE_UNCERTAINTY = "schedule_perception"
 DESIGN_FAULTS = "single_faults"
 #: Scenarios of a design folder, in the order they run.
 DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
+#: Default simulations of the worst-world search per scenario (``--search-budget``).
+DEFAULT_SEARCH_BUDGET = 60
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,7 +83,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the number --epsilon needs at --confidence; fewer can only be INCONCLUSIVE)",
     )
     parser.add_argument(
-        "--seed", type=int, default=0, metavar="S", help="sampling seed (default 0)"
+        "--seed",
+        type=int,
+        default=0,
+        metavar="S",
+        help="seed of the search and the sampling (default 0)",
+    )
+    parser.add_argument(
+        "--search-budget",
+        type=int,
+        default=DEFAULT_SEARCH_BUDGET,
+        metavar="N",
+        help="simulations per scenario of the search for the worst world in the set, before "
+        f"sampling (0: no search; default {DEFAULT_SEARCH_BUDGET})",
     )
     parser.add_argument(
         "--confidence",
@@ -181,6 +198,7 @@ def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: 
     from hrisafe.analysis.batch.plan import WALL_PER_SIMULATED_S, Plan, measured_cost
     from hrisafe.analysis.campaign import plan_fault_runs
     from hrisafe.analysis.uncertainty import applies
+    from hrisafe.analysis.worst_search import searchable
     from hrisafe.optimization.design.design_io import read_json
 
     runs, simulated, corners = 0, 0.0, 0
@@ -188,7 +206,8 @@ def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: 
         worlds = uncertainty.corners(sc.config)
         n_corners = sum(1 for w in worlds if any(applies(k, sc.config) for k in w.values))
         corners += n_corners
-        n = 1 + n_corners + args.samples
+        searched = getattr(args, "search_budget", 0) and searchable(sc.config, sc.limit)
+        n = 1 + n_corners + args.samples + (args.search_budget + 1 if searched else 0)
         runs += n
         simulated += n * sc.config.duration
     summaries = []
@@ -202,6 +221,8 @@ def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: 
         f"{len(scenarios)} scenario(s) x (nominal + their {corners} corner(s) of "
         f"{uncertainty.name} + {args.samples} sampled worlds)"
     )
+    if getattr(args, "search_budget", 0):
+        what += f" + a search of up to {args.search_budget} worlds per scenario"
     if faults is not None:
         fault_runs = plan_fault_runs(scenarios, faults)
         runs += len(fault_runs)
@@ -270,6 +291,11 @@ def run(args: argparse.Namespace) -> int:
     if args.samples is None:
         args.samples = samples_needed(args.epsilon, 1.0 - args.confidence)
     require_in_range("--samples", args.samples, lower=1)
+    if args.search_budget < 0:
+        raise ParameterError(
+            f"--search-budget must be >= 0 simulations per scenario (0: no search); got "
+            f"{args.search_budget}"
+        )
     if args.scheduler is None and args.workers < 1:
         raise ParameterError(f"--workers must be >= 1; got {args.workers}")
     if is_schedule_folder(design_dir):
@@ -280,11 +306,13 @@ def run(args: argparse.Namespace) -> int:
                 "verify one region's design folder (DESIGN_DIR/regions/<region>)"
             )
         record, scenarios = schedule_campaign(design_dir)
+        files = {}
         name, evidence = args.uncertainty or SCHEDULE_UNCERTAINTY, ()
         yaml_hash = schedule_yaml_hash(design_dir, what="DESIGN_DIR")
     else:
         folder = load_design(design_dir, what="DESIGN_DIR")
         record, scenarios = folder.design, design_scenarios(folder)
+        files = {p.name: p / "scenario.yaml" for p in folder.run_dirs}
         name, evidence = args.uncertainty or DESIGN_UNCERTAINTY, design_evidence(folder)
         yaml_hash = folder.config_hash
     uncertainty = load_uncertainty(name, scenarios[0].config)
@@ -299,6 +327,7 @@ def run(args: argparse.Namespace) -> int:
     _say_if_failing(record, evidence, yaml_hash)  # after every input check: one error line
     print(plan.text(), file=sys.stderr, flush=True)
     try:
+        search = _search(args, scenarios, uncertainty, record, files)
         result = run_campaign(
             scenarios,
             uncertainty,
@@ -315,6 +344,7 @@ def run(args: argparse.Namespace) -> int:
             evidence=evidence,
             design_yaml_hash=yaml_hash,
             faults=faults,
+            search=search,
         )
     except RunsInterrupted as stop:
         print(f"hrisafe verify: {stop}", file=sys.stderr)
@@ -325,6 +355,51 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(_text(s, result.paths["json"]))
     return say_verdict("verify", s["assessment"], result.paths["json"])
+
+
+def _search(args, scenarios, uncertainty, record, files) -> dict:
+    """The worst-world search of every scenario (:mod:`hrisafe.analysis.worst_search`), each
+    with the command that replays its world (a schedule's runs have no scenario file: None)."""
+    from hrisafe.analysis.campaign import CampaignRunner
+    from hrisafe.analysis.worst_search import batch_runner, replay_command, search_worlds
+    from hrisafe.processes import start_pool, stop_pool
+
+    if args.search_budget == 0:
+        return {}
+    runner = CampaignRunner(
+        {sc.name: sc.full_duration for sc in scenarios},
+        record,
+        {sc.name: sc.limit for sc in scenarios},
+    )
+    pool = None if args.scheduler is not None else start_pool(args.workers)
+    try:
+        found = search_worlds(
+            scenarios,
+            uncertainty,
+            runner,
+            budget=args.search_budget,
+            seed=args.seed,
+            run_batch=batch_runner(scheduler=args.scheduler, pool=pool),
+        )
+    finally:
+        if pool is not None:
+            stop_pool(pool)
+    out = {}
+    for sc in scenarios:
+        if sc.name not in found:
+            continue
+        r = found[sc.name]
+        file = files.get(sc.name)
+        command = None if file is None else replay_command(r, str(file), sc.full_duration)
+        out[sc.name] = r.to_dict(command)
+        if not args.json:
+            print(
+                f"hrisafe verify: search {sc.name}: smallest {r.what} margin {r.margin:.3f} N "
+                f"after {r.evaluations} simulations",
+                file=sys.stderr,
+                flush=True,
+            )
+    return out
 
 
 def _fault_list(choice: str | None, scenarios, schedule: bool):
@@ -364,6 +439,21 @@ def _fault_lines(s: dict) -> list[str]:
     return lines
 
 
+def _search_lines(s: dict) -> list[str]:
+    lines = []
+    for name, e in (s.get("worst_search") or {}).items():
+        peak = e.get("campaign_peak_body_force_N")
+        what = "peak body force" if e["margin_of"] == "body_force" else "peak estimated force"
+        lines.append(
+            f"worst world found in {name} ({e['evaluations']} simulations): {what} "
+            f"{'-' if e['peak_N'] is None else format(e['peak_N'], '.3f')} N, margin "
+            f"{e['margin_N']:.3f} N" + ("" if peak is None else f" (campaign run: {peak:.3f} N)")
+        )
+        if e.get("replay"):
+            lines.append(f"  replay: {e['replay']}")
+    return lines
+
+
 def _text(s: dict, path: Path) -> str:
     lines = [
         f"campaign {s['uncertainty_set']} (seed {s['seed']}): {s['runs']} runs, "
@@ -384,6 +474,7 @@ def _text(s: dict, path: Path) -> str:
         f"target epsilon {s.get('epsilon')}: {s.get('target_samples')} worlds without a "
         "violation)"
     )
+    lines += _search_lines(s)
     lines += _fault_lines(s)
     lines.append(f"verdict {s['assessment']['reason']}")
     lines.append(f"wrote {path}")

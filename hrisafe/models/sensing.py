@@ -11,6 +11,9 @@ from hrisafe.models.gen3 import NUM_JOINTS
 
 #: Largest latency a scenario may ask for [samples] (a latency of 50 ms is a broken arm).
 MAX_LATENCY_STEPS = 50
+#: Bounds of a joint torque sensor's gain (reading / true torque) [-]: a gain off by more than
+#: half is a broken or miswired sensor, not a calibration error.
+TORQUE_SCALE_BOUNDS = (0.5, 1.5)
 
 
 @dc.dataclass
@@ -23,6 +26,7 @@ class SensingConfig:
 
     torque_noise_std: float = 0.0  # [N m] white noise on each joint torque sample
     torque_bias: list[float] = dc.field(default_factory=lambda: [0.0] * NUM_JOINTS)  # [N m]
+    torque_scale: list[float] = dc.field(default_factory=lambda: [1.0] * NUM_JOINTS)  # [-] gain
     torque_resolution: float = 0.0  # [N m] quantum of the torque reading; 0: exact
     encoder_resolution: float = 0.0  # [rad] quantum of the joint position reading; 0: exact
     latency_steps: int = 0  # [samples] delay of every measurement beyond the loop's own
@@ -33,6 +37,9 @@ class SensingConfig:
         for key in ("torque_noise_std", "torque_resolution", "encoder_resolution"):
             require_positive(f"{prefix}.{key}", getattr(self, key), allow_zero=True)
         require_vector(f"{prefix}.torque_bias", self.torque_bias, NUM_JOINTS)
+        require_vector(f"{prefix}.torque_scale", self.torque_scale, NUM_JOINTS)
+        low, high = TORQUE_SCALE_BOUNDS
+        require_in_range(f"{prefix}.torque_scale", self.torque_scale, lower=low, upper=high)
         require_integer(
             f"{prefix}.latency_steps", self.latency_steps, lower=0, upper=MAX_LATENCY_STEPS
         )

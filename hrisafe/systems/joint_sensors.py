@@ -1,9 +1,9 @@
 """What the arm's sensors report: joint encoders and joint torque sensors, with their faults.
 
 :class:`~hrisafe.models.sensing.SensingConfig` describes how badly the arm measures (torque
-noise, bias and resolution, encoder resolution, latency in whole samples, dropped samples).
-:class:`SampledSignalSensor` is the
-per-tick corruption of one sampled vector signal: an additive bias, white Gaussian noise,
+noise, gain, bias and resolution, encoder resolution, latency in whole samples, dropped
+samples). :class:`SampledSignalSensor` is the per-tick corruption of one sampled vector signal:
+a gain, an additive bias, white Gaussian noise,
 quantization to a resolution, and dropped samples that hold the last reading. The latency is not
 here: it is a C++ shift register (:func:`hrisafe.diagrams.sensing.delay_line`).
 
@@ -56,7 +56,7 @@ def _quantize(x: np.ndarray, resolution: np.ndarray, mask: np.ndarray) -> None:
 
 
 class SampledSignalSensor(LeafSystem):
-    """One sampled signal as a sensor reports it: ``y_k = Q(u_k + b + n_k)`` or, when sample k is
+    """One sampled signal as a sensor reports it: ``y_k = Q(s u_k + b + n_k)`` or, when sample k is
     dropped, the last reading ``y_{k-1}``.
 
     .. pydrake_system::
@@ -75,6 +75,7 @@ class SampledSignalSensor(LeafSystem):
     Args:
         size: length of the signal.
         noise_std: per entry (or scalar) standard deviation of white Gaussian noise, >= 0.
+        scale: per entry (or scalar) gain on the true signal, finite (1: exact).
         bias: per entry (or scalar) constant offset.
         resolution: per entry (or scalar) quantum, >= 0 (0: no quantization).
         drop_rate: probability that a sample is lost, in [0, 0.5].
@@ -87,6 +88,7 @@ class SampledSignalSensor(LeafSystem):
         size: int,
         *,
         noise_std=0.0,
+        scale=1.0,
         bias=0.0,
         resolution=0.0,
         drop_rate: float = 0.0,
@@ -101,6 +103,8 @@ class SampledSignalSensor(LeafSystem):
             allow_zero=True,
         )
         self._bias = require_vector("bias", bias, size, broadcast_scalar=True)
+        self._scale = require_vector("scale", scale, size, broadcast_scalar=True)
+        self._scaled = bool(np.any(self._scale != 1.0))
         self._resolution = require_positive(
             "resolution",
             require_vector("resolution", resolution, size, broadcast_scalar=True),
@@ -131,6 +135,8 @@ class SampledSignalSensor(LeafSystem):
                 y[:] = context.get_discrete_state(self._last).get_value()
                 return y
         y[:] = self._in.Eval(context)
+        if self._scaled:
+            y *= self._scale
         y += self._bias
         if np.any(self._noise_std):
             y += self._noise_std * self._noise(tick)

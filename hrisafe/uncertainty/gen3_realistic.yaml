@@ -7,8 +7,10 @@ description: >-
   torque noise up to 0.1 N m std and bias up to 0.2 N m per joint, an unknown payload up to
   0.5 kg, unmodelled Coulomb friction up to 0.5 N m per joint, reflected rotor inertia off by
   up to 30 %, the person's region stiffness and effective mass within +-25 % of the table,
-  the body's face up to 15 degrees off square to the path, and a clamped region resting up to
-  2 cm in front of its support.
+  the body's face up to 15 degrees off square to the path, a clamped region resting up to
+  2 cm in front of its support, a torque-sensor gain off by up to 2 % per joint, link masses
+  within 5 %, viscous friction up to 0.2 N m s/rad, a disturbance of up to 2 N per axis at any
+  time of the first 4 s, and a burst of up to 3 missed control cycles.
 parameters:
   sensing.latency_steps:
     distribution: integer
@@ -34,6 +36,63 @@ parameters:
     source: >-
       ASSUMPTION: offset drift of a strain-gauge torque sensor between calibrations (zeroing at
       start-up); 0.2 N m is about 2 % of the small actuators' 9 N m peak torque.
+  sensing.torque_scale:
+    distribution: uniform
+    low: 0.98
+    high: 1.02
+    per_joint: true
+    source: >-
+      ASSUMPTION: the gain of each joint's strain-gauge torque sensor off by up to 2 % after
+      calibration (Kinova publishes no accuracy figure for it); at the 14 N m a large actuator
+      carries in the clamp, 2 % is 0.28 N m, the size of the bias above.
+  world.link_mass_scale:
+    distribution: uniform
+    low: 0.95
+    high: 1.05
+    per_joint: true
+    source: >-
+      ASSUMPTION: each moving link's mass and inertia (scaled together) within 5 % of the model
+      file's, which comes from the manufacturer's CAD (GEN3_URDF_V12); cables and covers the
+      CAD leaves out.
+  world.viscous_friction:
+    distribution: uniform
+    low: 0.0
+    high: 0.2
+    per_joint: true
+    source: >-
+      ASSUMPTION: unmodelled viscous friction of a harmonic-drive joint, up to 0.2 N m s/rad;
+      at the path's joint speeds (below 0.2 rad/s) that is below 0.04 N m, small beside the
+      Coulomb part.
+  push.force:
+    distribution: uniform
+    low: -2.0
+    high: 2.0
+    per_joint: true
+    source: >-
+      ASSUMPTION: the disturbance on the tool (the scenario's push, nominally 2 N along the
+      path) in any direction, up to 2 N on each axis (3.5 N at the box's corners): a hand or a
+      cable resting on the tool.
+  push.start:
+    distribution: uniform
+    low: 0.0
+    high: 4.0
+    source: >-
+      ASSUMPTION: when the disturbance begins; up to 4 s, so that its 2 s can overlap the
+      contact (the clamp closes at about 4-5 s), where the nominal has it before the motion.
+  faults.missed_cycles:
+    distribution: integer
+    low: 0
+    high: 3
+    source: >-
+      ASSUMPTION: a burst of up to 3 consecutive control cycles whose command never reaches the
+      arm (frames lost on the 1 kHz Ethernet link, Kinova's low-level loop, thesis Table 2); a
+      burst of 20 is in the single-fault list instead.
+  faults.start_time:
+    distribution: uniform
+    low: 0.0
+    high: 6.0
+    source: >-
+      ASSUMPTION: when the missed-cycle burst happens: any time of the motion and the contact.
   world.payload_mass:
     distribution: uniform
     low: 0.0

@@ -103,6 +103,8 @@ def test_layer_held():
     assert layer_held(_row(0, "x", 20.0, stopped=True, force_cap_acted=True)) == "stop"
     assert layer_held(_row(0, "x", 20.0, force_cap_acted=True)) == "force_cap"
     assert layer_held(_row(0, "x", 20.0)) == "compliance"
+    # Within the limit, but the arm ends oscillating: no layer held it.
+    assert layer_held(_row(0, "x", 20.0, stopped=True, sustained_oscillation=True)) == "none"
 
 
 def test_the_fault_table_and_its_check():
@@ -146,6 +148,16 @@ def test_the_fault_table_and_its_check():
     check = next(c for c in one_layer["assessment"]["checks"] if "single fault" in c["what"])
     assert check["passed"] is None and "--single-layer" in check["what"]
     assert one_layer["single_faults"]["single_layer"] is True
+    # A fault run within the limit that ends in a sustained oscillation fails, and says so.
+    shaking = [*clean[:4], clean[4] | {"sustained_oscillation": True}]
+    s = summarize_campaign(shaking, **kw)
+    row = next(r for r in s["single_faults"]["rows"] if r["fault"] == "nothing")
+    assert (row["verdict"], row["layer_held"], row["sustained_oscillation"]) == (
+        "FAIL", "none", True
+    )  # fmt: skip
+    assert s["verdict"] == "FAIL"
+    failed = [c for c in s["assessment"]["checks"] if c["passed"] is False]
+    assert "nothing in clamping ends in a sustained oscillation" in failed[0]["what"]
     # Without a fault list: no table, no check.
     bare = summarize_campaign(rows[:2], **(kw | {"faults": None}))
     assert "single_faults" not in bare

@@ -151,3 +151,23 @@ def test_a_push_into_the_body_makes_the_body_force_the_larger():
     s = result.summary
     assert s["peak_body_force_N"] == pytest.approx(s["peak_contact_force_N"] + 2.0, abs=0.05)
     assert body_contact_check(RunEvidence.from_run(result, in_design=False)).passed
+
+
+@pytest.mark.parametrize("latency, oscillates", [(5, True), (3, False)])
+def test_a_run_that_oscillates_at_latency_5_fails_its_oscillation_check(latency, oscillates):
+    """From 4 samples of latency beyond the loop's own, the thesis's orientation PD (Kd = 0.4
+    sqrt(Kp), eq. 5.10) makes the wrist ring in free motion; 3 samples stay still."""
+    cfg = load_scenario(
+        "move_to_position", overrides=["duration=3.0", f"sensing.latency_steps={latency}"]
+    )
+    result = run_scenario(cfg)
+    verdict = assess(runs=[RunEvidence.from_run(result, in_design=False)])
+    check = next(c for c in verdict.checks if "sustained oscillation" in c.what)
+    assert check.passed is (not oscillates)
+    assert verdict.passed is False if oscillates else check.passed
+    # Independently of the detector: joint 7's speed over the last second swings by over
+    # 0.5 rad/s (half peak to peak) when it oscillates, under the detector's 0.05 when not.
+    t = result.log["time"]
+    v7 = result.log["robot_state"][t > t[-1] - 1.0, 13]  # [rad/s]
+    swing = 0.5 * float(np.ptp(v7))
+    assert swing > 0.5 if oscillates else swing < 0.05

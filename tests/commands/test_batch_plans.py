@@ -10,6 +10,16 @@ from hrisafe.analysis.batch.plan import MAX_RUNS, RUN_OVERHEAD_S, Plan, duration
 from hrisafe.cli import main
 
 
+def _search_runs(scenarios) -> int:
+    """The search's runs: its default budget and the campaign's run of the world found, per
+    scenario with a margin (a force limit, or a stop that is on)."""
+    from hrisafe.analysis.worst_search import searchable
+    from hrisafe.commands.verify import DEFAULT_SEARCH_BUDGET
+
+    searched = [sc for sc in scenarios if searchable(sc.config, sc.limit)]
+    return len(searched) * (DEFAULT_SEARCH_BUDGET + 1)
+
+
 def test_verify_past_the_size_is_refused_at_once_with_its_plan(optimize_folder, tmp_path, capsys):
     from hrisafe.analysis.campaign import plan_campaign, plan_fault_runs
     from hrisafe.analysis.uncertainty import load_uncertainty
@@ -25,7 +35,7 @@ def test_verify_past_the_size_is_refused_at_once_with_its_plan(optimize_folder, 
     scenarios = design_scenarios(load_design(optimize_folder))
     fixed = len(plan_campaign(scenarios, load_uncertainty("gen3_realistic"), 0, 0))
     faults = len(plan_fault_runs(scenarios, _fault_list(None, scenarios, False)))
-    expected = fixed + faults + 100000 * len(scenarios)
+    expected = fixed + faults + 100000 * len(scenarios) + _search_runs(scenarios)
     assert err.startswith(f"hrisafe verify: error: {expected} runs (") and f" {MAX_RUNS} " in err
     assert not out.exists()
 
@@ -55,6 +65,7 @@ def test_a_small_verify_says_its_plan_before_it_runs(
     scenarios = design_scenarios(load_design(optimize_folder))
     runs = len(plan_campaign(scenarios, load_uncertainty("gen3_realistic"), 3, 0))
     runs += len(plan_fault_runs(scenarios, _fault_list(None, scenarios, False)))
+    runs += _search_runs(scenarios)
     assert first.startswith(f"hrisafe verify: plan: {runs} run(s) (3 scenario(s) x (nominal + ")
     assert "measured on this design's runs" in first and "on 2 worker(s): about " in first
 

@@ -61,6 +61,7 @@ def _design(root, limit=35.0, simulate=False):
     [
         (["--samples", "-1"], "--samples"),
         (["--samples", "0"], "--samples must be >= 1"),
+        (["--search-budget", "-1"], "--search-budget must be >= 0 simulations per scenario"),
         (["--epsilon", "0"], "--epsilon"),
         (["--uncertainty", "nope"], "uncertainty set 'nope'"),
         (["--confidence", "1.5"], "confidence"),
@@ -186,6 +187,8 @@ def test_campaign_on_a_design_folder(tmp_path, capsys):
             str(spec),
             "--samples",
             "1",
+            "--search-budget",
+            "0",
             "--workers",
             "1",
             "--out",
@@ -196,6 +199,7 @@ def test_campaign_on_a_design_folder(tmp_path, capsys):
     captured = capsys.readouterr()
     s = json.loads(captured.out)
     assert code == 1 and s["verdict"] == "FAIL"
+    assert "worst_search" not in s and s["searched_worlds"] == 0
     # The reason on stderr, as optimize and report give it (also with --json).
     assert captured.err.splitlines()[-1] == (
         f"hrisafe verify: {s['assessment']['reason']}; see {out / 'campaign.json'}"
@@ -280,3 +284,32 @@ def test_evidence_short_of_its_target_is_inconclusive_never_pass(tmp_path, capsy
     assert say_verdict("verify", Assessment(True, [held]), tmp_path) == 0
     # Steps combine: bad input first, then FAIL, then INCONCLUSIVE.
     assert worst_exit(0, 3) == 3 and worst_exit(3, 1) == 1 and worst_exit(1, 2) == 2
+
+
+@pytest.mark.slow
+def test_the_worst_world_found_is_replayed_by_its_command_and_fails_the_verdict(tmp_path, capsys):
+    import shlex
+
+    design = _design(tmp_path / "d", limit=1.0, simulate=True)  # a limit the contact breaks
+    spec = tmp_path / "u.yaml"
+    spec.write_text(
+        "parameters:\n"
+        "  sensing.torque_bias: {distribution: uniform, low: -0.2, high: 0.2, per_joint: true}\n"
+        "  human.stiffness_scale: {distribution: uniform, low: 0.75, high: 1.25}\n"
+    )
+    out = tmp_path / "c"
+    argv = ["verify", str(design), "--uncertainty", str(spec), "--samples", "1", "--faults",
+            "none", "--search-budget", "6", "--workers", "1", "--out", str(out)]  # fmt: skip
+    code = main(argv)
+    text = capsys.readouterr().out
+    s = json.loads((out / "campaign.json").read_text())
+    found = s["worst_search"]["clamping"]
+    assert code == 1 and s["search_violations"] and found["evaluations"] <= 6
+    assert f"  replay: {found['replay']}" in text.splitlines()
+    # The campaign's own run of the world found has the search's peak.
+    assert found["campaign_peak_body_force_N"] == pytest.approx(found["peak_N"], rel=1e-9)
+    words = shlex.split(found["replay"])
+    assert words[:2] == ["hrisafe", "simulate"]
+    assert main([*words[2:], "--out", str(tmp_path / "replay"), "--json"]) in (0, 1)
+    replayed = json.loads(capsys.readouterr().out)
+    assert replayed["peak_body_force_N"] == pytest.approx(found["peak_N"], rel=1e-9)

@@ -133,6 +133,36 @@ def test_both_paths_stop_alike(overrides, online_monitor, stops):
         assert holding == stops
 
 
+#: A world far from the nominal in every key of ``gen3_realistic`` the sensors and the arm
+#: add: per-joint torque gains and biases of both signs, noise, link-mass errors, viscous and
+#: Coulomb friction, a disturbance off the path, a burst of missed control cycles, latency.
+REALISTIC_WORLD = [
+    "sensing.torque_scale=[1.02,0.98,1.02,0.98,1.01,0.99,1.02]",
+    "sensing.torque_bias=[-0.2,0.2,-0.2,0.2,-0.1,0.1,0.2]",
+    "sensing.torque_noise_std=0.05",
+    "sensing.latency_steps=2",
+    "world.link_mass_scale=[1.05,0.95,1.05,0.95,1.05,0.95,1.05]",
+    "world.viscous_friction=[0.2,0.1,0.2,0.1,0.2,0.1,0.2]",
+    "world.coulomb_friction=[0.3,0.3,0.3,0.3,0.3,0.3,0.3]",
+    "push.force=[1.5,-2.0,1.0]",
+    "push.start=0.2",
+    "faults.missed_cycles=3",
+    "faults.start_time=0.7",
+]
+
+
+@needs_compiler
+def test_both_paths_agree_in_a_realistic_world():
+    """The sensors' gains, biases and noise, the arm's errors and a missed-cycle burst reach the
+    kernel and the Python loop alike (they act outside the loop, on what both read)."""
+    _, _, python = _run("move_to_position", 1.5, "off", REALISTIC_WORLD)
+    _, _, kernel = _run("move_to_position", 1.5, "on", REALISTIC_WORLD)
+    _, _, nominal = _run("move_to_position", 1.5, "on")
+    _assert_same_logs(python, kernel)
+    # The world changed the run (the comparison is not of two nominal runs).
+    assert np.abs(kernel["estimated_force"] - nominal["estimated_force"]).max() > 0.1  # [N]
+
+
 @needs_compiler
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["move_to_position", "clamping", "collision"])

@@ -38,6 +38,23 @@ def test_bias_and_resolution_give_the_rounded_reading():
     np.testing.assert_array_equal(y[:, 1], 4.0 * np.round(-2 * k / 4.0))
 
 
+def test_the_gain_scales_the_true_signal_before_the_bias():
+    # y_k = s u_k + b, per entry: [1.02 k + 0.1, -2 (0.97) k - 0.2].
+    y = _run(lambda: SampledSignalSensor(2, scale=[1.02, 0.97], bias=[0.1, -0.2]))
+    k = np.arange(y.shape[0])
+    np.testing.assert_allclose(y[:, 0], 1.02 * k + 0.1, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(y[:, 1], 0.97 * (-2 * k) - 0.2, rtol=0, atol=1e-12)
+
+
+def test_a_torque_gain_outside_its_bounds_names_the_key():
+    from hrisafe.config import load_scenario
+
+    with pytest.raises(ParameterError, match=r"sensing.torque_scale must be <= 1.5; got"):
+        load_scenario("clamping", overrides=["sensing.torque_scale=[1,1,1,1,1,1,1.6]"])
+    with pytest.raises(ParameterError, match=r"sensing.torque_scale must .*length 7"):
+        load_scenario("clamping", overrides=["sensing.torque_scale=[1,1]"])
+
+
 def test_dropped_samples_hold_the_last_reading():
     seed, rate = 3, 0.3
     y = _run(lambda: SampledSignalSensor(2, drop_rate=rate, seed=seed))

@@ -1,0 +1,167 @@
+"""The worst-world search: its variables, its budget, that it finds a planted worst world, that
+the printed command replays the world's config exactly, and that a violating world found fails
+the campaign's verdict."""
+
+import shlex
+
+import numpy as np
+import pytest
+
+from hrisafe.analysis.assessment import assess
+from hrisafe.analysis.campaign import CampaignScenario, summarize_campaign
+from hrisafe.analysis.campaign_checks import search_check
+from hrisafe.analysis.uncertainty import World, parse_uncertainty
+from hrisafe.analysis.worst_search import (
+    FAILED_MARGIN,
+    SEARCH_WORLD,
+    margin_of,
+    replay_command,
+    search_scenario,
+    search_space,
+    world_values,
+)
+from hrisafe.config import ScenarioConfig, dump_scenario, load_scenario
+
+SET = {
+    "parameters": {
+        "sensing.torque_bias": {
+            "distribution": "uniform", "low": -0.2, "high": 0.2, "per_joint": True
+        },
+        "sensing.latency_steps": {"distribution": "integer", "low": 0, "high": 2},
+        "human.stiffness_scale": {"distribution": "uniform", "low": 0.75, "high": 1.25},
+        "world.payload_mass": {"distribution": "fixed", "value": 0.1},
+    }
+}  # fmt: skip
+#: The planted worst sign pattern of the per-joint bias.
+SIGNS = np.array([-1, 1, -1, 1, -1, 1, 1])
+
+
+class _Result:
+    def __init__(self, summary, error=None):
+        self.summary, self.error = summary, error
+
+
+def _planted(jobs, runner):
+    """A stand-in for the simulator: the peak grows with the bias along SIGNS and with the
+    latency, and is largest at a stiffness scale inside the band (1.1); its largest value over
+    the box is known in closed form."""
+    out = []
+    for job in jobs:
+        cfg = job.config
+        peak = (
+            20.0
+            + 10.0 * float(np.dot(SIGNS, cfg.sensing.torque_bias))
+            + 1.5 * cfg.sensing.latency_steps
+            + 8.0 * (1.0 - ((cfg.human.stiffness_scale - 1.1) / 0.35) ** 2)
+        )
+        out.append(_Result({"peak_body_force_N": peak}))
+    return out
+
+
+#: limit - the planted peak at its worst: bias 0.2 along SIGNS, latency 2, stiffness x1.1.
+PLANTED_WORST = 35.0 - (20.0 + 10.0 * 0.2 * 7 + 1.5 * 2 + 8.0)
+
+
+def _clamping():
+    cfg = load_scenario("clamping", overrides=["duration=0.6"])
+    return CampaignScenario("clamping", cfg, 35.0, None)
+
+
+def test_every_joint_of_a_per_joint_key_is_a_variable_and_fixed_or_absent_keys_are_not():
+    sc = _clamping()
+    u = parse_uncertainty(SET, sc.config)
+    dims = search_space(u, sc.config)
+    assert [(d.key, d.joint) for d in dims] == [
+        ("human.stiffness_scale", None),
+        ("sensing.latency_steps", None),
+        *[("sensing.torque_bias", j) for j in range(7)],
+    ]
+    free = ScenarioConfig()  # nobody there: the person's band changes nothing
+    assert [d.key for d in search_space(u, free)].count("human.stiffness_scale") == 0
+    values = world_values(dims, [0.0, 0.74, *[1.0] * 7])
+    assert values == {
+        "human.stiffness_scale": 0.75,
+        "sensing.latency_steps": 1,  # 1.48 rounds to the nearest whole sample
+        "sensing.torque_bias": [0.2] * 7,
+    }
+
+
+def test_the_search_finds_the_planted_worst_world_within_its_budget():
+    sc = _clamping()
+    u = parse_uncertainty(SET, sc.config)
+    found = search_scenario(sc, u, None, budget=150, seed=3, run_batch=_planted)
+    assert found.evaluations <= 150 and len(found.history) == found.evaluations
+    assert all(b <= a for a, b in zip(found.history, found.history[1:], strict=False))
+    # Its margin is its world's (re-evaluated), and near the closed-form worst.
+    cfg = u.apply(sc.config, found.world)
+    assert _planted([type("J", (), {"config": cfg})], None)[0].summary["peak_body_force_N"] == (
+        pytest.approx(35.0 - found.margin)
+    )
+    assert found.margin == pytest.approx(PLANTED_WORST, abs=0.05 * abs(PLANTED_WORST))
+    assert np.array_equal(np.sign(found.world.values["sensing.torque_bias"]), SIGNS)
+    # Better than the Latin hypercube it starts from (its first generation).
+    assert found.margin < found.history[19]
+    # The same seed, the same world.
+    again = search_scenario(sc, u, None, budget=150, seed=3, run_batch=_planted)
+    assert again.world.values == found.world.values
+
+
+def test_a_failed_run_is_the_worst_margin_and_free_motion_uses_the_stop():
+    cfg = ScenarioConfig()
+    assert margin_of(None, "RuntimeError: x", 35.0, cfg) == FAILED_MARGIN
+    assert margin_of({"diverged": True, "peak_body_force_N": 1.0}, None, 35.0, cfg) == (
+        FAILED_MARGIN
+    )
+    assert margin_of({"peak_body_force_N": 30.0}, None, 35.0, cfg) == pytest.approx(5.0)
+    estimate = {"peak_estimated_force_N": 4.0}
+    assert margin_of(estimate, None, None, cfg) == pytest.approx(cfg.safety.stop_threshold - 4.0)
+
+
+def test_the_replay_command_gives_the_campaigns_config_of_the_world(tmp_path):
+    sc = _clamping()
+    file = tmp_path / "scenario.yaml"
+    file.write_text(dump_scenario(sc.config))
+    u = parse_uncertainty(SET, sc.config)
+    found = search_scenario(sc, u, None, budget=10, seed=1, run_batch=_planted)
+    words = shlex.split(replay_command(found, str(file)))
+    assert words[:3] == ["hrisafe", "simulate", str(file)]
+    overrides = [w for i, w in enumerate(words) if i > 0 and words[i - 1] == "--set"]
+    replayed = load_scenario(file, overrides=overrides)
+    assert dump_scenario(replayed) == dump_scenario(u.apply(sc.config, found.world))
+
+
+def _row(world, sample, peak, limit=35.0):
+    return {"run": 0, "scenario": "clamping", "world": world, "fault": "", "sample": sample,
+            "peak_body_force_N": peak, "limit_N": limit, "margin_N": limit - peak,
+            "violation": peak > limit, "error": "", "diverged": False, "false_stop": False,
+            "missed_stop": False, "stop_latency_s": None, "failed_checks": ""}  # fmt: skip
+
+
+def test_a_violating_world_found_fails_the_verdict_by_its_own_check():
+    u = parse_uncertainty(SET, ScenarioConfig())
+    rows = [_row("nominal", None, 20.0), _row(SEARCH_WORLD, None, 36.0), _row("sample_0", 0, 21.0)]
+    s = summarize_campaign(rows, samples=1, confidence=0.99, uncertainty=u, seed=0, epsilon=0.995)
+    assert s["corners"] == 1 and s["corner_violations"] == []  # the search's world is not one
+    check = search_check(s)
+    assert check.passed is False and SEARCH_WORLD in check.what
+    assert s["verdict"] == "FAIL" == assess(None, (), campaign=s).verdict
+    rows[1] = _row(SEARCH_WORLD, None, 34.0)
+    s = summarize_campaign(rows, samples=1, confidence=0.99, uncertainty=u, seed=0, epsilon=0.995)
+    assert search_check(s).passed is True and s["verdict"] == "PASS"
+    no_search = [rows[0], rows[2]]
+    s = summarize_campaign(
+        no_search, samples=1, confidence=0.99, uncertainty=u, seed=0, epsilon=0.995
+    )
+    assert search_check(s) is None
+
+
+def test_the_world_found_is_run_by_the_campaign_after_the_corners():
+    from hrisafe.analysis.campaign import plan_campaign
+
+    sc = _clamping()
+    u = parse_uncertainty(SET, sc.config)
+    world = World(SEARCH_WORLD, None, {"sensing.torque_bias": [0.1] * 7})
+    runs = plan_campaign([sc], u, 2, 0, {"clamping": world})
+    names = [r.world.name for r in runs]
+    assert names.index(SEARCH_WORLD) == len(names) - 3  # then the two sampled worlds
+    assert runs[names.index(SEARCH_WORLD)].config.sensing.torque_bias == [0.1] * 7
