@@ -1,35 +1,25 @@
 """Worst-world search: before a campaign samples, look for the world with the smallest margin.
 
-Per scenario the search varies every parameter of the uncertainty set that applies to it
-(:func:`search_space`): a scalar key is one variable in its [low, high], a per-joint key one
-variable per joint (so the sign pattern of a per-joint bias is part of the world), an integer key
-one variable rounded to the nearest whole number. The objective is the scenario's margin
-(:func:`margin_of`):
+Per scenario every parameter of the uncertainty set that applies to it is a variable
+(:func:`search_space`): a scalar key one in [low, high], a per-joint key one per joint (the sign
+pattern of a per-joint bias is part of the world), an integer key one rounded to a whole number.
+The margin (:func:`margin_of`) is ``limit - peak body-region force`` [N] with a force limit,
+``stop_threshold - peak estimated force`` [N] in free motion (how near the estimate alone came
+to a false stop), :data:`FAILED_MARGIN` for a run that failed or diverged.
 
-* with a force limit (a person is there): ``limit - peak body-region force`` [N];
-* without one (free motion): the stop's margin, ``stop_threshold - peak estimated force`` [N]
-  (how close the estimate alone came to a false stop); no search where the stop is off;
-* a run that failed or diverged: :data:`FAILED_MARGIN` (a counterexample whatever its forces).
+At most ``budget`` simulations per scenario (:func:`search_scenario`): a Latin hypercube of
+:func:`population_size` worlds; a fifth of the budget on steps to the minimum of a separable
+quadratic model of the margin (:func:`_model_minimum`: near-monotone effects such as a bias's
+sign or the latency have their worst on a face of the box, which it reaches in a few runs);
+scipy's differential evolution (``best1bin``, deferred updating, so that a generation is one
+batch for the run engine; no polishing) from the best worlds so far, on a box
+:data:`OVERSHOOT` wider than the unit box whose overshoot reads as the bound; model steps again
+with what is left. Differential evolution rather than CMA-ES: scipy is already a dependency,
+it takes box bounds as they are, and a whole generation goes to the worker pool at once. A
+world seen before is not simulated again; the same seed gives the same worlds.
 
-The search spends at most ``budget`` simulations per scenario, in four steps:
-
-1. a Latin hypercube of :func:`population_size` worlds, drawn with the search's seed;
-2. model steps (a fifth of the budget): a separable quadratic model of the margin fitted to
-   every run so far, and the best world moved to the model's minimum in the box, all the way
-   or half of it (:func:`_model_minimum`); near-monotone effects (a per-joint bias's sign, the
-   latency) have their worst at a face of the box, which this finds in a few runs;
-3. scipy's differential evolution (``scipy.optimize.differential_evolution``, ``best1bin``,
-   deferred updating: a generation is one batch for the run engine, no polishing), its
-   population the best worlds so far, on a box :data:`OVERSHOOT` wider than the unit box
-   whose overshoot reads as the bound, so that faces and vertices are reachable;
-4. model steps again with what is left.
-
-Differential evolution, not CMA-ES: scipy is already a dependency, it takes box bounds as they
-are, and a whole generation goes to the worker pool at once. A world seen before is not
-simulated again; the same seed gives the same worlds.
-
-The world found is replayed by the command :func:`replay_command` prints: the scenario's
-``scenario.yaml`` with ``--set key=value`` for every searched key (values printed exactly).
+The world found is replayed by :func:`replay_command`: ``hrisafe simulate SCENARIO_FILE`` with
+``--set key=value`` for every searched key, values printed exactly.
 """
 
 from __future__ import annotations

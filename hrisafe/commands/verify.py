@@ -2,23 +2,20 @@
 (flags: ``hrisafe verify --help`` and docs/commands.md).
 
 Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
-``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
-each corner of the uncertainty set, in the worst world a search of the set finds
-(``--search-budget`` simulations per scenario, :mod:`hrisafe.analysis.worst_search`; printed with
-the ``hrisafe simulate`` command that replays it) and in N worlds sampled from it
-(:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``, default
-``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
---schedule``) runs each designed region's scheduled clamping and collision through the simulated
-camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
-default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``;
-``--resume`` finishes an earlier one, its search run again): ``runs.jsonl``, ``campaign.csv``,
-``campaign.json``, ``worst_run/``.
+``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, the
+corners of the uncertainty set, the worst world a search finds (``--search-budget`` runs per
+scenario, :mod:`hrisafe.analysis.worst_search`, printed with its replay command) and N sampled
+worlds (:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``,
+default ``single_faults``) on its clamping and collision. A schedule folder runs each designed
+region's scheduled clamping and collision over ``schedule_perception`` by default, and no fault
+list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume`` finishes
+an earlier one, its search run again): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``,
+``worst_run/``.
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
-``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
-design that fails its own checks. The target ``--epsilon`` at ``--confidence`` fixes the sampled
-worlds a PASS needs (459 for 0.01 at 0.99, without a violation); ``--samples`` below that gives
+``optimize``, ``verify`` and ``report --campaign`` cannot disagree. ``--epsilon`` at
+``--confidence`` fixes the sampled worlds a PASS needs (459 for 0.01 at 0.99); fewer:
 INCONCLUSIVE at best.
 
 Exit codes: 0 PASS; 1 FAIL (a violation, in the worst world found too, a missed or false stop, a
@@ -49,7 +46,7 @@ DESIGN_FAULTS = "single_faults"
 #: Scenarios of a design folder, in the order they run.
 DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
 #: Default simulations of the worst-world search per scenario (``--search-budget``).
-DEFAULT_SEARCH_BUDGET = 60
+DEFAULT_SEARCH_BUDGET = 80
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
