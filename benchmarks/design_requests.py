@@ -1,5 +1,5 @@
 """Run a set of design requests end to end and print one table: each request's gains, threshold,
-prediction, Drake verification (nominal world) and its realistic campaign (worst case).
+prediction, Drake confirmation (nominal world) and its realistic campaign (worst case).
 
     .venv/bin/python benchmarks/design_requests.py [--samples N] [--workers W] [--out DIR]
         [--only I ...]
@@ -64,8 +64,8 @@ def run_request(label: str, argv: list[str], folder: Path, samples: int, workers
         row["passes"] = row["reason"] != "?"  # refused with a reason
         return row
     record = json.loads((design_dir / "design.json").read_text())
-    verified = record.get("verified") or {}
-    runs = verified.get("runs") or {}
+    confirmed = record.get("confirmed") or {}
+    runs = confirmed.get("runs") or {}
     row.update(
         K=record["gains"]["stiffness"][1],
         B=record["gains"]["damping"][1],
@@ -73,9 +73,9 @@ def run_request(label: str, argv: list[str], folder: Path, samples: int, workers
         predicted_error=record["predicted"]["steady_error_m"],
         predicted_clamp=record["predicted"]["peak_force_clamping_N"],
         predicted_coll=record["predicted"]["peak_force_collision_N"],
-        verified_error=verified.get("steady_error_m"),
-        verified_clamp=(runs.get("clamping") or {}).get("peak_body_force_N"),
-        verified_coll=(runs.get("collision") or {}).get("peak_body_force_N"),
+        confirmed_error=confirmed.get("steady_error_m"),
+        confirmed_clamp=(runs.get("clamping") or {}).get("peak_body_force_N"),
+        confirmed_coll=(runs.get("collision") or {}).get("peak_body_force_N"),
         verdict=record["assessment"]["verdict"],
     )
     if opt.returncode != 0:
@@ -102,7 +102,7 @@ def run_request(label: str, argv: list[str], folder: Path, samples: int, workers
 def table(rows: list[dict]) -> str:
     head = (
         "| request | exit | K [N/m] | B [N s/m] | T [N] | predicted err [mm] / clamp / coll [N] "
-        "| verified nominal err [mm] / clamp / coll [N] | campaign worst clamp / coll [N] "
+        "| confirmed nominal err [mm] / clamp / coll [N] | campaign worst clamp / coll [N] "
         "| campaign | pass |"
     )
     out = [head, "|" + " --- |" * 10]
@@ -117,8 +117,8 @@ def table(rows: list[dict]) -> str:
             f"| {r['request']} | {r['optimize_exit']} | {_num(r['K'], 1)} | {_num(r['B'])} | "
             f"{_num(r['threshold'])} | {_num(r['predicted_error'], 3, 1e3)} / "
             f"{_num(r['predicted_clamp'])} / {_num(r['predicted_coll'])} | "
-            f"{_num(r.get('verified_error'), 3, 1e3)} / {_num(r.get('verified_clamp'))} / "
-            f"{_num(r.get('verified_coll'))} | {_num(r.get('worst_clamp'))} / "
+            f"{_num(r.get('confirmed_error'), 3, 1e3)} / {_num(r.get('confirmed_clamp'))} / "
+            f"{_num(r.get('confirmed_coll'))} | {_num(r.get('worst_clamp'))} / "
             f"{_num(r.get('worst_coll'))} | {r.get('campaign', r.get('reason', '-'))} "
             f"({r.get('campaign_runs', '-')} runs, {r.get('false_stops', '-')} false stops) | "
             f"{'yes' if r['passes'] else 'NO'} |"

@@ -31,7 +31,7 @@ Then the worker pool and the command: a real 12-point sweep (``benchmarks/sweep_
 ``static_push`` at its own 4 s over 12 stiffnesses, 1 and 2 workers alternating, 3 each, from
 the warm fork server) and its speed-up (target >= 1.8x on 2 workers); and ``hrisafe optimize``
 on the thesis's question (``hrisafe.commands.demo.THESIS_QUESTION``) with its Drake
-verification, as a user runs it (a fresh interpreter each time), median of 3 (target < 8 s).
+confirmation, as a user runs it (a fresh interpreter each time), median of 3 (target < 8 s).
 The machine's load average is printed at the start and the end.
 
 Usage: ``python benchmarks/run.py [--quick] [--repeats N]`` (``--quick``: 3 s instead of the
@@ -76,7 +76,7 @@ TARGET_RTF = 15.0  # [-] move_to_position, x real time
 TARGET_FLOOR_RATIO = 2.0  # [-] move_to_position per tick / floor per tick
 TARGET_PRESSED_RATIO = 1.6  # [-] clamping (pressed window) per tick / pressed floor per tick
 TARGET_SWEEP_SPEEDUP = 1.8  # [-] 12-point sweep, 1 worker's wall time / 2 workers'
-TARGET_OPTIMIZE_S = 8.0  # [s] hrisafe optimize with verification, wall time
+TARGET_OPTIMIZE_S = 8.0  # [s] hrisafe optimize with confirmation, wall time
 COMMAND_REPEATS = 3  # sweeps of each worker count, optimize runs (median)
 SWEEP_GRID = {
     "admittance.stiffness": [150, 300, 750, 3000, 50, 1500, 100, 500, 200, 1000, 400, 2000]
@@ -284,7 +284,7 @@ class CommandRun:
 
 
 def optimize_run(out: Path) -> CommandRun:
-    """``hrisafe optimize`` on the thesis's question with its verification, in a fresh
+    """``hrisafe optimize`` on the thesis's question with its confirmation, in a fresh
     interpreter as a user runs it, under ``tree_cpu.py`` (which counts its workers' CPU too)."""
     command = [sys.executable, "-m", "hrisafe", "optimize", *THESIS_QUESTION, "--out", str(out)]
     tree_cpu = Path(__file__).resolve().parent / "tree_cpu.py"
@@ -457,7 +457,7 @@ def main(argv: list[str] | None = None) -> int:
         runs = [optimize_run(Path(tmp) / f"optimize{i}") for i in range(COMMAND_REPEATS)]
     optimize_s = statistics.median(r.wall for r in runs)
     print(
-        f"hrisafe optimize {' '.join(THESIS_QUESTION)} (with verification, fresh interpreter): "
+        f"hrisafe optimize {' '.join(THESIS_QUESTION)} (with confirmation, fresh interpreter): "
         f"{optimize_s:.2f} s wall, median of {', '.join(f'{r.wall:.2f}' for r in runs)}; CPU "
         f"of its process tree {statistics.median(r.cpu for r in runs):.2f} s (median of "
         f"{', '.join(f'{r.cpu:.2f}' for r in runs)}; exit codes "

@@ -30,7 +30,7 @@ _EXPORTS = {
     "DesignSpec": "hrisafe.optimization.design.design_spec",
     "GainDesign": "hrisafe.optimization.design.design_spec",
     "design_gains": "hrisafe.optimization.design.gain_design",
-    "verify_design": "hrisafe.optimization.verification.verify",
+    "confirm_design": "hrisafe.optimization.confirmation.confirm",
     "run_sweep": "hrisafe.analysis.sweep",
     "assess": "hrisafe.analysis.assessment",
 }

@@ -1,4 +1,4 @@
-"""Worker-process pools shared by sweeps, design verification and campaigns.
+"""Worker-process pools shared by sweeps, design confirmation and campaigns.
 
 Drake's Python systems hold the GIL, so parallel simulations run in processes. On Linux the
 workers are forked from a fork server (``forkserver``), a fresh single-threaded interpreter

@@ -49,14 +49,14 @@ def _kernel_cache(tmp_path_factory):
 
 
 #: The request of the shared optimize run: the thesis's (35 N, neck front of thesis_table_1,
-#: law thesis) at 0.1 m/s, so that the verification's Drake runs are short (about 4.5 s
+#: law thesis) at 0.1 m/s, so that the confirmation's Drake runs are short (about 4.5 s
 #: simulated each instead of 10.5 s at 0.03 m/s).
 OPTIMIZE_ARGS = (*THESIS_QUESTION, "--speed", "0.1")
 
 
 @pytest.fixture(scope="session")
 def optimize_folder(tmp_path_factory):
-    """A design folder written by one real ``hrisafe optimize`` run, verified in Drake."""
+    """A design folder written by one real ``hrisafe optimize`` run, confirmed in Drake."""
     from hrisafe.cli import main
 
     out = tmp_path_factory.mktemp("optimize") / "design"

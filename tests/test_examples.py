@@ -1,4 +1,4 @@
-"""The example scripts run as shown and say what the library says: examples/design_and_verify.py
+"""The example scripts run as shown and say what the library says: examples/design_and_assess.py
 designs the thesis's request (the closed-form optimum K = Kp M / Lambda), applies it to the
 clamping scenario with the design's stop and 2 N push into the body, the Drake run stops with
 the body force between the stop threshold and the 35 N limit, and the verdict passes."""
@@ -21,8 +21,8 @@ def _load(name: str):
     return module
 
 
-def test_design_and_verify_example(capsys):
-    out = _load("design_and_verify").main(["--duration", "5.5"])
+def test_design_and_assess_example(capsys):
+    out = _load("design_and_assess").main(["--duration", "5.5"])
     design, cfg, run = out["design"], out["config"], out["run"]
     # The lowest damping ratio 0.7 and the stiffest K whose compliance alone holds 35 N with
     # the stop failed over the whole 0.254 m path (tests/optimization/test_protective_layers.py

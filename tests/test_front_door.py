@@ -86,19 +86,19 @@ def test_the_python_door_refuses_what_the_command_refuses(tmp_path, capsys):
     from hrisafe.cli import main
     from hrisafe.errors import InfeasibleError
 
-    assert main(["optimize", "--force-limit", "100", "--no-verify", "--out", str(tmp_path)]) == 2
+    assert main(["optimize", "--force-limit", "100", "--no-confirm", "--out", str(tmp_path)]) == 2
     cli_line = capsys.readouterr().err.splitlines()[-1]
     with pytest.raises(InfeasibleError) as refused:
         hrisafe.design_gains(hrisafe.DesignSpec(force_limit=100.0))
     assert cli_line == f"hrisafe optimize: error: {refused.value}"
     assert "35 N" in cli_line and "100 N" in cli_line
     # The example script (the door's walk-through) says the same, exit 2, before any run.
-    example = Path(__file__).resolve().parents[1] / "examples" / "design_and_verify.py"
+    example = Path(__file__).resolve().parents[1] / "examples" / "design_and_assess.py"
     out = subprocess.run(
-        [sys.executable, str(example), "--force-limit", "100", "--verify"],
+        [sys.executable, str(example), "--force-limit", "100", "--confirm"],
         capture_output=True,
         text=True,
     )
     assert out.returncode == 2 and out.stdout == ""
-    assert out.stderr == f"design_and_verify: error: {refused.value}\n"
+    assert out.stderr == f"design_and_assess: error: {refused.value}\n"
     assert not any(tmp_path.iterdir())  # the command wrote nothing either

@@ -1,6 +1,6 @@
 """One verdict: a design's record and its runs turned into PASS or FAIL, with every check behind it.
 
-:func:`assess` is the one place that decides; ``hrisafe optimize``, the verification, the report
+:func:`assess` is the one place that decides; ``hrisafe optimize``, the confirmation, the report
 and the tests call it, so they cannot disagree. The verdict is PASS when there is at least one
 applicable check and every applicable one passes, so it is never more optimistic than any of
 its parts. The checks:
@@ -81,7 +81,7 @@ class Assessment:
         return [c.what for c in self.checks if c.qualifies]
 
     def reason(self) -> str:
-        """One line: PASS (and what was not checked, e.g. ``PASS (verified in Drake: not
+        """One line: PASS (and what was not checked, e.g. ``PASS (Drake confirmation: not
         run)``), FAIL and what failed, or INCONCLUSIVE and what is short."""
         if self.inconclusive:
             short = [c.what for c in self.checks if c.inconclusive]
@@ -263,9 +263,9 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
                 "design.json config_hash" if recorded else "design.json has no config_hash",
             )
         )
-    if design.get("verified") is None:
+    if design.get("confirmed") is None:
         checks.append(
-            Check("verified in Drake: not run", None, "design.json verified", qualifies=True)
+            Check("Drake confirmation: not run", None, "design.json confirmed", qualifies=True)
         )
     return checks
 
@@ -381,7 +381,7 @@ def _pressure_checks(peaks: Mapping, region) -> list[Check]:
 def _error_checks(design: Mapping) -> list[Check]:
     path = design.get("path_length_m")
     errors = {
-        part: (design.get(part) or {}).get("steady_error_m") for part in ("predicted", "verified")
+        part: (design.get(part) or {}).get("steady_error_m") for part in ("predicted", "confirmed")
     }
     errors = {part: err for part, err in errors.items() if err is not None}
     if path is None or not errors:
@@ -398,8 +398,8 @@ def _error_checks(design: Mapping) -> list[Check]:
 
 
 def _record_run_checks(design: Mapping, given: set[str]) -> list[Check]:
-    """The record's own verdict on the verification runs not given as evidence."""
-    runs = (design.get("verified") or {}).get("runs") or {}
+    """The record's own verdict on the confirmation runs not given as evidence."""
+    runs = (design.get("confirmed") or {}).get("runs") or {}
     checks = []
     for name, rec in runs.items():
         if name in given or not isinstance(rec, Mapping):
@@ -408,7 +408,7 @@ def _record_run_checks(design: Mapping, given: set[str]) -> list[Check]:
             Check(
                 f"run {name} (design.json): simulation finished (did not diverge or fail)",
                 not (bool(rec.get("diverged", False)) or bool(rec.get("failed", False))),
-                f"design.json verified.runs.{name}.diverged",
+                f"design.json confirmed.runs.{name}.diverged",
             )
         )
         within = rec.get("within_design_limit")
@@ -419,7 +419,7 @@ def _record_run_checks(design: Mapping, given: set[str]) -> list[Check]:
                     f"{fmt(rec.get('peak_body_force_N'), 'N')} within its limit "
                     f"{fmt(rec.get('limit_N'), 'N')}",
                     bool(within),
-                    f"design.json verified.runs.{name}.within_design_limit",
+                    f"design.json confirmed.runs.{name}.within_design_limit",
                 )
             )
     return checks

@@ -1,7 +1,7 @@
 """Monte Carlo verification campaigns: a design's scenarios over the corners and sampled worlds
 of an uncertainty set, and what they say about the chance of hurting someone.
 
-A campaign runs every scenario of a design (its verification configs) in the nominal world, in
+A campaign runs every scenario of a design (its confirmation configs) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
 (:mod:`hrisafe.analysis.uncertainty`), on the run engine (:func:`hrisafe.analysis.batch.run_jobs`).
 Each run is judged from its log:
@@ -10,13 +10,13 @@ Each run is judged from its log:
 * false stop: the stop tripped while nobody touched the arm (the estimate alone tripped it);
 * missed stop: the true force on the tool passed the stop threshold and the stop never tripped;
 * stop latency [s]: from the true force passing the threshold to the stop;
-* the run checks every verification run gets (:func:`hrisafe.analysis.run_checks.run_checks`).
+* the run checks every confirmation run gets (:func:`hrisafe.analysis.run_checks.run_checks`).
 
 With N sampled worlds of which k violate (in any scenario), P(violation) <=
 ``violation_probability_bound`` with confidence ``1 - beta`` (the scenario approach for a fixed
 design: the exact binomial bound; 1 - beta^(1/N) when k = 0). Corners are checked, not counted:
 a violation in any corner fails the campaign whatever the bound. The verdict is
-:func:`hrisafe.analysis.assessment.assess` over the design's record, its own verification runs
+:func:`hrisafe.analysis.assessment.assess` over the design's record, its own confirmation runs
 and these facts, so a campaign is never more optimistic than the design it verifies.
 
 A run's config depends only on (design, uncertainty set, seed, world), never on the number of
@@ -97,11 +97,11 @@ METRICS = (
 
 @dc.dataclass(frozen=True)
 class CampaignScenario:
-    """One scenario of the design, as its verification ran it.
+    """One scenario of the design, as its confirmation ran it.
 
     Attributes:
         name: scenario name (``clamping``).
-        config: the verification's resolved config (the design's gains, region, push, stop).
+        config: the confirmation's resolved config (the design's gains, region, push, stop).
         limit: the body region's force limit the design must keep [N]; None without a region.
         full_duration: the scenario's full length [s], for re-running an inconclusive
             shortened run; None: never re-run.
@@ -411,7 +411,7 @@ def summarize_campaign(
     """campaign.json: per scenario figures, the probability bound, the single-fault table
     (with ``faults``: the rows whose ``fault`` names one of its entries; the other figures are
     the worlds' alone), and the verdict of :func:`hrisafe.analysis.assessment.assess` over the
-    design record, its own verification runs (``evidence``) and these facts."""
+    design record, its own confirmation runs (``evidence``) and these facts."""
     fault_rows = [r for r in rows if r.get("fault")]
     rows = [r for r in rows if not r.get("fault")]
     beta = 1.0 - confidence
@@ -538,7 +538,7 @@ def run_campaign(
     in every scenario with a body region (:func:`plan_fault_runs`), after the worlds: its rows
     in campaign.csv (``fault`` names it) and campaign.json's ``single_faults`` table.
 
-    ``design`` (the design record, design.json), ``evidence`` (its own verification runs) and
+    ``design`` (the design record, design.json), ``evidence`` (its own confirmation runs) and
     ``design_yaml_hash`` go to :func:`hrisafe.analysis.assessment.assess` with the campaign's
     facts: the verdict is the design's and the campaign's together.
 

@@ -29,8 +29,8 @@ from hrisafe.models.gen3.links import contact_radius
 
 #: Relative tolerance for "the run used the designed gains" [-].
 GAIN_RTOL = 1e-9
-#: Keys by which a design record's copy of a run (verified.runs) is matched to the run's summary:
-#: the run's own outputs, which the verification does not redefine.
+#: Keys by which a design record's copy of a run (confirmed.runs) is matched to the run's summary:
+#: the run's own outputs, which the confirmation does not redefine.
 RUN_IDENTITY_KEYS = (
     "sim_time_s",
     "final_position_m",
@@ -55,7 +55,7 @@ class Check:
         inconclusive: the evidence is short of its target (``passed`` is then None): the
             verdict it joins can be INCONCLUSIVE at best, never PASS.
         qualifies: a check not made (``passed`` None) that a PASS must name beside it, e.g.
-            "verified in Drake: not run".
+            "Drake confirmation: not run".
     """
 
     what: str
@@ -80,10 +80,10 @@ class RunEvidence:
 
     Attributes:
         name: the scenario name (``summary["scenario"]``).
-        summary: its summary (``summary.json``; a verification run's extras included).
+        summary: its summary (``summary.json``; a confirmation run's extras included).
         config: the config it ran (``scenario.yaml``).
         log: its time series (``log.npz``); None: judged on the summary alone.
-        in_design: one of the design's own verification runs.
+        in_design: one of the design's own confirmation runs.
     """
 
     name: str
@@ -138,7 +138,7 @@ def body_force(log: Mapping) -> np.ndarray:
     """The body region's force on the tool [N], (N, 3): ``contact_force - push_force``.
 
     The logged ``contact_force`` is the sum of every external force on the tool (the station's
-    ground truth), so it includes a configured push (in the verification runs a constant
+    ground truth), so it includes a configured push (in the confirmation runs a constant
     disturbance standing for a payload); the push is not a contact with the body region.
     """
     force = np.asarray(log["contact_force"], dtype=float)
@@ -480,7 +480,7 @@ def _region_checks(
 def _provenance_checks(run: RunEvidence, design: Mapping) -> list[Check]:
     """The run used the designed gains and is the run the record describes."""
     gains = design.get("gains")
-    copy = ((design.get("verified") or {}).get("runs") or {}).get(run.name)
+    copy = ((design.get("confirmed") or {}).get("runs") or {}).get(run.name)
     parts, ok = [], True
     if gains is not None:
         parts.append("with the designed gains")
@@ -495,7 +495,7 @@ def _provenance_checks(run: RunEvidence, design: Mapping) -> list[Check]:
         Check(
             f"run {run.name}: simulated " + " and is ".join(parts),
             ok,
-            "scenario.yaml admittance; design.json gains, verified.runs; summary.json",
+            "scenario.yaml admittance; design.json gains, confirmed.runs; summary.json",
         )
     ]
 

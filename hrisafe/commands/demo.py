@@ -4,7 +4,7 @@ The thesis question (section 6.2): which admittance gains move the Gen3's tool 0
 (``move_to_position``) with the smallest position error while a person pressed against the
 path (``neck_front_larynx`` of the thesis's Table 1) never feels more than 35 N? The demo
 
-1. designs and verifies the gains with ``hrisafe optimize --table thesis_table_1 --region
+1. designs and confirms the gains with ``hrisafe optimize --table thesis_table_1 --region
    neck_front_larynx``, writing the optimiser's design folder under ``DIR``;
 2. runs a small Monte Carlo campaign of the design, ``hrisafe verify DIR --samples
    DEMO_SAMPLES --out DIR/campaign`` (the ``gen3_realistic`` corners and a few sampled worlds);
@@ -18,7 +18,7 @@ the full campaign.
 It prints what it did and where. The folder is a new ``runs/demo/thesis_question-<UTC time>``
 unless ``--out`` names one (the policy of :mod:`hrisafe.io`).
 
-Exit codes: 0 the verdict is PASS; 1 it is FAIL (a verified peak above its limit, a diverged
+Exit codes: 0 the verdict is PASS; 1 it is FAIL (a confirmed peak above its limit, a diverged
 run, or a campaign that found a violation; everything is still written and the report says
 why); 3 INCONCLUSIVE (nothing failed, the campaign is short of its target); 2 bad input
 (nothing written).
@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     design = load_design(out)
     runs = [load_run(p, what=f"run {p.name!r}") for p in design.run_dirs]
     found = None
-    if runs:  # a design that failed its own checks was not verified: nothing to vary
+    if runs:  # a design that failed its own checks was not confirmed: nothing to vary
         _say(f"campaign: hrisafe verify {out} --samples {DEMO_SAMPLES} --out "
              f"{out / CAMPAIGN_FOLDER}")  # fmt: skip
         rc = worst_exit(rc, campaign(out))
@@ -112,8 +112,8 @@ def run(args: argparse.Namespace) -> int:
         f"{fmt(d.get('speed_m_s'), 'm/s')}"
     )
     print(
-        f"verified in {len(runs)} Drake runs ({', '.join(r.name for r in runs)}): peak body "
-        f"force {fmt((d['verified'] or {}).get('peak_contact_force_N'), 'N')}, within the limit: "
+        f"confirmed in {len(runs)} Drake runs ({', '.join(r.name for r in runs)}): peak body "
+        f"force {fmt((d['confirmed'] or {}).get('peak_contact_force_N'), 'N')}, within the limit: "
         f"{fmt(d.get('within_limit'))}; files in {out}"
     )
     if found is not None:

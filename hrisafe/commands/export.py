@@ -5,7 +5,7 @@ the gains where integrators use them (a schedule folder of ``optimize --schedule
 ``admittance_controller`` on the Gen3
 (:func:`hrisafe.optimization.design.design_export.ros2_parameters`)
 with a comment block naming the design, its verdict and what ROS's controller does differently
-from the loop hrisafe verified; ``yaml`` and ``json`` give the plain design
+from the loop hrisafe confirmed; ``yaml`` and ``json`` give the plain design
 (:func:`~hrisafe.optimization.design.design_export.plain_design`). The text goes to a new folder
 ``runs/export/<design>-<UTC time>/`` (the file named by
 :data:`~hrisafe.optimization.design.design_export.EXPORT_FILES`), to ``--out FILE`` (written
@@ -13,7 +13,7 @@ atomically; an existing file is refused, or moved aside with ``--overwrite``: th
 :mod:`hrisafe.io`), or to stdout with ``--out -``.
 
 The verdict the file states is the folder's as ``hrisafe report --design DIR`` gives it (the one
-assessment over design.json, design.yaml, the verification runs and the folder's ``campaign/``),
+assessment over design.json, design.yaml, the confirmation runs and the folder's ``campaign/``),
 not the one design.json recorded when optimize wrote it: a design.yaml edited since, or a
 campaign that found a violation, fails it.
 
@@ -104,7 +104,7 @@ def _export(folder: str, fmt: str) -> Export:
 
 def _folder_verdict(design):
     """The verdict ``hrisafe report --design DIR`` gives the design folder: design.json,
-    design.yaml, its verification runs and its ``campaign/`` (when it holds one)."""
+    design.yaml, its confirmation runs and its ``campaign/`` (when it holds one)."""
     from hrisafe.reports.campaign_page import find_campaign, load_campaign
     from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import assess_folders

@@ -1,4 +1,4 @@
-"""``hrisafe optimize``: design admittance gains under a contact-force limit and verify them in the
+"""``hrisafe optimize``: design admittance gains under a contact-force limit and confirm them in the
 full Drake scenarios; ``--schedule`` designs a gain schedule instead
 (:mod:`hrisafe.commands.optimize_schedule`). Flags: ``hrisafe optimize --help`` and
 docs/commands.md; the design folder's files: docs/outputs.md, section "The design folder".
@@ -12,9 +12,9 @@ region's own: quasi-static for clamping, transient for collision (the quasi-stat
 the table permits no transient contact); ``--force-limit`` sets both.
 
 The gains come from :func:`hrisafe.optimization.design.gain_design.design_gains`, the certificates
-from :mod:`hrisafe.optimization.certificates`, the verification from
-:func:`hrisafe.optimization.verification.verify.verify_design`; the verdict is
-:func:`hrisafe.analysis.assessment.assess`'s over the design record and the verification runs.
+from :mod:`hrisafe.optimization.certificates`, the confirmation from
+:func:`hrisafe.optimization.confirmation.confirm.confirm_design`; the verdict is
+:func:`hrisafe.analysis.assessment.assess`'s over the design record and the confirmation runs.
 A design that fails its own checks is not run in Drake.
 
 Exit codes: 0 PASS; 1 FAIL (the reason printed, everything written); 2 bad input or an
@@ -45,8 +45,8 @@ DEFAULT_TABLE = body_regions.DEFAULT_TABLE
 DEFAULT_SPEED = SPEED  # [m/s] thesis section 6.2
 #: Force limits of the Pareto front [N] (the design's own limit is added).
 PARETO_LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
-#: Worker processes of the verification runs.
-VERIFY_WORKERS = 2
+#: Worker processes of the confirmation runs.
+CONFIRM_WORKERS = 2
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -103,7 +103,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fronts",
         action="store_true",
         help="also re-solve along the precision fronts (force limit, tolerated latency, "
-        "tolerated torque bias and noise) and verify their gains in Drake's move_to_position; "
+        "tolerated torque bias and noise) and confirm their gains in Drake's move_to_position; "
         "fronts.png, design.json fronts",
     )
     parser.add_argument(
@@ -135,9 +135,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default 0: the worst case, the reference runs the whole path past the contact)",
     )
     parser.add_argument(
-        "--no-verify",
+        "--no-confirm",
         action="store_true",
-        help="skip the Drake verification runs (design.json's verified is then null)",
+        help="skip the Drake confirmation runs (design.json's confirmed is then null)",
     )
     parser.add_argument(
         "--schedule",
@@ -305,11 +305,11 @@ def run(args: argparse.Namespace) -> int:
             f"(--table {THESIS_TABLE} --region {THESIS_REGION}, its Table 1 row 1.4)"
         )
 
-    if args.no_verify:
+    if args.no_confirm:
         return _run(args, spec, out, say, None)
-    from hrisafe.optimization.verification.verify_runs import stop_workers, verification_workers
+    from hrisafe.optimization.confirmation.runs import confirmation_workers, stop_workers
 
-    pool = verification_workers(VERIFY_WORKERS)  # the workers import Drake during the design
+    pool = confirmation_workers(CONFIRM_WORKERS)  # the workers import Drake during the design
     try:
         code = _run(args, spec, out, say, pool)
     except BaseException:
@@ -340,10 +340,10 @@ def _run(args, spec, out: Path, say, pool) -> int:
     )
     timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
     own = assess(design_io.design_record(design, {}, None, timing))
-    verify = not args.no_verify and own.passed
+    confirm = not args.no_confirm and own.passed
     skipped = None
-    if not args.no_verify and not own.passed:
-        skipped = f"not verified in Drake: the design fails its own checks ({own.reason()})"
+    if not args.no_confirm and not own.passed:
+        skipped = f"not confirmed in Drake: the design fails its own checks ({own.reason()})"
         say(skipped)
     extra: dict = {}
 
@@ -357,23 +357,23 @@ def _run(args, spec, out: Path, say, pool) -> int:
 
     def build(tmp: Path) -> str:
         nonlocal design
-        verification = None
-        if verify:
-            from hrisafe.optimization.verification.verify import verify_design
+        confirmation = None
+        if confirm:
+            from hrisafe.optimization.confirmation.confirm import confirm_design
 
-            verification = verify_design(
+            confirmation = confirm_design(
                 design, out_dir=tmp, executor=pool, progress=say, meanwhile=meanwhile
             )
-            design = verification.design
+            design = confirmation.design
         else:
             meanwhile()
         if extra["certified"] != _gains(design):
             extra["certificates"] = certify_design(design)  # the re-design changed the gains
         timing["ipopt_total_s"] = float(sum(design.solve_times))
-        record = design_io.design_record(design, extra["certificates"], verification, timing)
+        record = design_io.design_record(design, extra["certificates"], confirmation, timing)
         if skipped:
             record["notes"].append(skipped)
-        runs = verification.runs if verification is not None else ()
+        runs = confirmation.runs if confirmation is not None else ()
         record.update(_optional_studies(args, design, tmp, pool, say))
         record["assessment"] = assess(record, runs).to_dict()
         text = design_io.write_design_files(tmp, design, record, extra["pareto"])
@@ -394,8 +394,8 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
 
         say("fronts: re-solving along the force limit, latency and estimate error")
         found = fronts.design_fronts(design.spec)
-        if not args.no_verify:
-            fronts.verify_fronts(found, pool=pool, workers=VERIFY_WORKERS)
+        if not args.no_confirm:
+            fronts.confirm_fronts(found, pool=pool, workers=CONFIRM_WORKERS)
         out["fronts"] = fronts.front_records(design.spec, found)
         save_figure(fronts.fronts_figure(out["fronts"]), folder / "fronts.png", dpi=110)
         for axis, rec in out["fronts"].items():
@@ -405,7 +405,7 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
         from hrisafe.optimization.design import neighbours
 
         say("neighbours: the design and K x 0.8/1.25, B x 0.8/1.25 in the nominal and worst world")
-        rows = neighbours.neighbour_table(design, pool=pool, workers=VERIFY_WORKERS)
+        rows = neighbours.neighbour_table(design, pool=pool, workers=CONFIRM_WORKERS)
         out["neighbours"] = neighbours.neighbour_record(rows)
         who = out["neighbours"]["dominated_by"]
         say("neighbours: " + (f"dominated by {', '.join(who)}" if who else "none dominates"))
@@ -434,22 +434,22 @@ def _layers_line(record: dict) -> str:
     return "; ".join(parts + ([rule] if rule else [])) or "-"
 
 
-def _unverified(record: dict) -> str:
+def _unconfirmed(record: dict) -> str:
     """What a verdict without the Drake runs leaves out (empty when they ran)."""
-    if record["verified"] is not None:
+    if record["confirmed"] is not None:
         return ""
-    return " (not verified in Drake: run optimize without --no-verify before trusting the gains)"
+    return " (not confirmed in Drake: run optimize without --no-confirm before trusting the gains)"
 
 
 def _verdict_text(record: dict) -> str:
     """The verdict's line: its reason, with what the missing Drake runs leave out said once."""
     a = record["assessment"]
     reason = a["verdict"] if a["verdict"] == "PASS" else a["reason"]
-    return reason + _unverified(record)
+    return reason + _unconfirmed(record)
 
 
 def _text_summary(r: dict) -> str:
-    p, v = r["predicted"], r["verified"] or {}
+    p, v = r["predicted"], r["confirmed"] or {}
     g = r["gains"]
 
     def mm(x):
@@ -469,7 +469,7 @@ def _text_summary(r: dict) -> str:
         ),
         ("protective layers", _layers_line(r)),
         ("region", f"{r['region']} ({r['table']}), limit {r['force_limit_N']:g} N"),
-        ("", "predicted     verified"),
+        ("", "predicted     confirmed"),
         (
             "worst position error [mm]",
             f"{mm(p['steady_error_m']):>9}  {mm(v.get('steady_error_m')):>11}",
@@ -492,7 +492,7 @@ def _text_summary(r: dict) -> str:
                 f"{k} {'holds' if c['holds'] else 'FAILS'}" for k, c in r["certificates"].items()
             ),
         ),
-        ("IPOPT / verification [s]", f"{r['solve_time_s']:.3f} / {_num(r['verify_time_s'], 1)}"),
+        ("IPOPT / confirmation [s]", f"{r['solve_time_s']:.3f} / {_num(r['confirm_time_s'], 1)}"),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {val}" for k, val in rows)

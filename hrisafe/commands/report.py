@@ -1,4 +1,4 @@
-"""``hrisafe report``: a PDF report of a gain design, its verification runs, its campaign and run
+"""``hrisafe report``: a PDF report of a gain design, its confirmation runs, its campaign and run
 folders; ``--design SCHEDULE_DIR`` reports a gain schedule
 (:mod:`hrisafe.reports.schedule_pages`). Flags: ``hrisafe report --help`` and docs/commands.md;
 the pages: docs/outputs.md, section "The report". Example::
@@ -8,7 +8,7 @@ the pages: docs/outputs.md, section "The report". Example::
     hrisafe report --run runs/clamping-20260101-120000 --scenario collision --out collision.pdf
 
 * ``--design``: a folder of ``hrisafe optimize --out`` (or its ``design.json``), with its
-  verification runs (``DIR/runs/<scenario>/``).
+  confirmation runs (``DIR/runs/<scenario>/``).
 * ``--campaign DIR``: a folder of ``hrisafe verify --out``; without it, the design folder's own
   ``campaign/`` when it holds one. Its checks join the verdict and its pages are added.
 * ``--scenario NAME`` (repeatable): simulate the scenario (with the design's ``design.yaml``

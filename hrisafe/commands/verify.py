@@ -1,18 +1,19 @@
 """``hrisafe verify DESIGN_DIR``: a Monte Carlo campaign of a design, and its single faults
 (flags: ``hrisafe verify --help`` and docs/commands.md).
 
-Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
+Runs the design's confirmation scenarios (the run folders ``hrisafe optimize`` wrote under
 ``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
 each corner of the uncertainty set and in N worlds sampled from it
 (:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``, default
 ``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
 --schedule``) runs each designed region's scheduled clamping and collision through the simulated
 camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
-default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume``
-finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``, ``worst_run/``.
+default, and no fault list. Writes into ``--out`` (default
+``runs/verify/<design>-<UTC time>``; ``--resume`` finishes an earlier one): ``runs.jsonl``,
+``campaign.csv``, ``campaign.json``, ``worst_run/``.
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
-verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
+confirmation runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
 design that fails its own checks. The target ``--epsilon`` at ``--confidence`` fixes the sampled
 worlds a PASS needs (459 for 0.01 at 0.99, without a violation); ``--samples`` below that gives
@@ -105,21 +106,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def design_scenarios(folder):
-    """The verification scenarios of a design folder (:class:`DesignFolder`), with the force
+    """The confirmation scenarios of a design folder (:class:`DesignFolder`), with the force
     limit each is judged against."""
     from hrisafe.analysis.campaign import CampaignScenario
     from hrisafe.config import load_scenario
     from hrisafe.errors import ConfigError
     from hrisafe.optimization.design.design_io import read_json
 
-    verified = (folder.design.get("verified") or {}).get("runs") or {}
+    confirmed = (folder.design.get("confirmed") or {}).get("runs") or {}
     scenarios = []
     for run_dir in folder.run_dirs:
         name = run_dir.name
         if name not in DESIGN_SCENARIOS or not (run_dir / "scenario.yaml").is_file():
             continue
         cfg = load_scenario(run_dir / "scenario.yaml")
-        run = verified.get(name) or read_json(run_dir / "summary.json", "DESIGN_DIR")
+        run = confirmed.get(name) or read_json(run_dir / "summary.json", "DESIGN_DIR")
         limit = run.get("limit_N", cfg.safety.force_limit)
         if limit is None:
             limit = run.get("body_region_limit_N")
@@ -131,8 +132,8 @@ def design_scenarios(folder):
         scenarios.append(CampaignScenario(name, cfg, limit, run.get("full_duration_s")))
     if not scenarios:
         raise ConfigError(
-            f"DESIGN_DIR {str(folder.path)!r} has no verification runs under runs/ "
-            f"({', '.join(DESIGN_SCENARIOS)}); re-run hrisafe optimize with verification"
+            f"DESIGN_DIR {str(folder.path)!r} has no confirmation runs under runs/ "
+            f"({', '.join(DESIGN_SCENARIOS)}); re-run hrisafe optimize without --no-confirm"
         )
     return scenarios
 
@@ -150,7 +151,7 @@ def schedule_campaign(folder: Path):
 
 
 def design_evidence(folder):
-    """The design's own verification runs, read and checked as ``hrisafe report`` reads them
+    """The design's own confirmation runs, read and checked as ``hrisafe report`` reads them
     (:func:`hrisafe.reports.report.run_evidence`): the campaign's verdict includes theirs."""
     from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import run_evidence

@@ -1,7 +1,7 @@
 """Run a scenario: build its station, simulate, summarise, and optionally write the run folder.
 
 :func:`run_scenario` is the one entry point for the CLI (``hrisafe simulate``), the demo, sweeps
-and the optimiser's verification. It returns a :class:`RunResult` with
+and the optimiser's confirmation. It returns a :class:`RunResult` with
 
 * ``summary``: the ``summary.json`` keys (module :data:`SUMMARY_KEYS`);
 * ``log``: ``{"time": (N,), signal: (N, k)}`` numpy arrays (the signals of docs/outputs.md,

@@ -266,7 +266,7 @@ def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
     s = campaign.summary
     doc.new_page(f"{CAMPAIGN}: {s['uncertainty_set']}")
     doc.paragraph(
-        "The design's verification scenarios re-run in worlds unlike the nominal model (the "
+        "The design's confirmation scenarios re-run in worlds unlike the nominal model (the "
         "arm's payload, friction and drive train, its sensors, the person): whether the "
         "design keeps the person under the limit when the world is not what the controller "
         f"assumes. Campaign folder {campaign.path} (campaign.json, campaign.csv).",

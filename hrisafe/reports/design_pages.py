@@ -1,4 +1,4 @@
-"""The design's pages: its gains, predicted beside verified, the Pareto front, its certificates.
+"""The design's pages: its gains, predicted beside confirmed, the Pareto front, its certificates.
 
 Everything is read from the design folder (``design.json``, ``pareto.csv``) as written by
 ``hrisafe optimize``; the Pareto front is drawn as a vector plot with named axes.
@@ -23,10 +23,10 @@ PARETO = "Pareto front"
 CERTIFICATES = "Certificates"
 #: Height of the Pareto front's plots [pt].
 PARETO_HEIGHT = 200.0
-#: Columns of the per-scenario verified table (those present are shown).
-#: Columns of the per-scenario verified tables (those present are shown): the forces, then
+#: Columns of the per-scenario confirmed table (those present are shown).
+#: Columns of the per-scenario confirmed tables (those present are shown): the forces, then
 #: the motion (two tables: one would be set too small to read).
-VERIFIED_FORCE_KEYS = (
+CONFIRMED_FORCE_KEYS = (
     ("peak_body_force_N", "body peak [N]"),
     ("limit_N", "limit [N]"),
     ("within_design_limit", "within limit"),
@@ -34,24 +34,24 @@ VERIFIED_FORCE_KEYS = (
     ("peak_estimated_force_N", "estimate peak [N]"),
     ("stopped", "stopped"),
 )
-VERIFIED_MOTION_KEYS = (
+CONFIRMED_MOTION_KEYS = (
     ("steady_error_m", "steady error [m]"),
     ("settling_time_s", "settled at [s]"),
     ("duration_s", "simulated [s]"),
     ("full_duration_s", "full run [s]"),
 )
-VERIFIED_RUN_KEYS = VERIFIED_FORCE_KEYS + VERIFIED_MOTION_KEYS
+CONFIRMED_RUN_KEYS = CONFIRMED_FORCE_KEYS + CONFIRMED_MOTION_KEYS
 #: Labels of design.json keys on the gain design page.
 DESIGN_LABELS = {
-    "within_limit": "verified peaks within their limits",
+    "within_limit": "confirmed peaks within their limits",
     "force_limit_N": "force limit",
     "speed_m_s": "task speed",
     "law": "admittance law",
     "table": "body-region table",
     "iterations": "IPOPT iterations",
-    "redesigns": "re-designs after verification",
+    "redesigns": "re-designs after confirmation",
     "solve_time_s": "solve time",
-    "verify_time_s": "verification time",
+    "confirm_time_s": "confirmation time",
 }
 #: Units of each certificate's margin (hrisafe.optimization.certificates).
 CERTIFICATE_UNITS = {"robust_stability": "- (decay per step)", "passivity": "N s/m"}
@@ -66,14 +66,14 @@ PARETO_LABELS = {
 
 
 def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
-    """Add the gain design pages: gains, predicted beside verified, the Pareto front."""
+    """Add the gain design pages: gains, predicted beside confirmed, the Pareto front."""
     d = design.design
     g = d["gains"]
     doc.new_page(GAIN_DESIGN)
     doc.paragraph(
         f"Admittance gains designed by hrisafe optimize ({design.path / 'design.json'}): the "
         "values to set on the arm's controller. Predicted: the reduced loop model the "
-        "optimiser solves; verified: the Drake simulations of the verification scenarios. "
+        "optimiser solves; confirmed: the Drake simulations of the confirmation scenarios. "
         "How far the two agree says how far the optimiser's margins can be trusted.",
         size=8.5,
     )
@@ -98,20 +98,20 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
         ("iterations", None),
         ("redesigns", None),
         ("solve_time_s", "s"),
-        ("verify_time_s", "s"),
+        ("confirm_time_s", "s"),
     ):
         if key in d:
             pairs.append((DESIGN_LABELS.get(key, key), fmt(d[key], unit)))
     doc.key_values(pairs)
-    doc.heading("Predicted beside verified")
-    pred, ver = d["predicted"], d["verified"] or {}  # None: not verified in Drake
+    doc.heading("Predicted beside confirmed")
+    pred, ver = d["predicted"], d["confirmed"] or {}  # None: not confirmed in Drake
     shared = [
         k
         for k in pred
         if k in ver and k not in DESIGN_METRICS and _is_scalar(pred[k]) and _is_scalar(ver[k])
     ]
     doc.table(
-        ("quantity", "predicted", "verified", "unit"),
+        ("quantity", "predicted", "confirmed", "unit"),
         [
             (k, fmt(pred.get(k)), fmt(ver.get(k)), key_unit(k) or "-")
             for k in (*DESIGN_METRICS, *shared)
@@ -120,21 +120,21 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     )
     per_run = {
         name: v
-        for name, v in ((d["verified"] or {}).get("runs") or {}).items()
+        for name, v in ((d["confirmed"] or {}).get("runs") or {}).items()
         if isinstance(v, dict)
     }
     if per_run:
-        doc.heading("Verified per scenario (design.json verified.runs)")
+        doc.heading("Confirmed per scenario (design.json confirmed.runs)")
         doc.paragraph(
             "Body peak: the force between the body region and the arm alone, what the limit "
             "applies to. Contact peak: the external force on the tool, the vector sum of the "
-            "body-region force and the verification's constant push (with a body region, a "
+            "body-region force and the confirmation's constant push (with a body region, a "
             "disturbance pressing the tool into it), so the body peak may exceed it by up to "
             "the push. "
             "Estimate peak: the observer's estimate of the contact force, what the stop acts on.",
             size=8,
         )
-        for keys in (VERIFIED_FORCE_KEYS, VERIFIED_MOTION_KEYS):
+        for keys in (CONFIRMED_FORCE_KEYS, CONFIRMED_MOTION_KEYS):
             present = [(k, label) for k, label in keys if any(k in v for v in per_run.values())]
             doc.table(
                 ("scenario", *(label for _, label in present)),
@@ -160,7 +160,7 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
 def _design_notes(doc: Document, d: dict) -> None:
     notes = [str(n) for n in d.get("notes") or ()]
     if notes:
-        doc.heading("Notes of the design and its verification (design.json notes)", size=10)
+        doc.heading("Notes of the design and its confirmation (design.json notes)", size=10)
         for note in notes:
             doc.paragraph(f"- {note}", size=7.5)
 
@@ -225,7 +225,7 @@ def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
 
 
 def add_certificates_page(doc: Document, design: DesignFolder) -> None:
-    """Add the certificates page, with the notes of the design and its verification."""
+    """Add the certificates page, with the notes of the design and its confirmation."""
     certs = design.design["certificates"]
     doc.new_page(CERTIFICATES)
     doc.paragraph(

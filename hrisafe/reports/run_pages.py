@@ -173,7 +173,7 @@ def run_remarks(run: RunFolder) -> list[str]:
         if simulated < full - 1e-9:
             out.append(
                 f"Shortened run: {fmt(simulated, 's')} simulated of the {run.name} scenario's "
-                f"{fmt(full, 's')} (the verification ends a run once its outcome cannot change; "
+                f"{fmt(full, 's')} (the confirmation ends a run once its outcome cannot change; "
                 "see the design's notes)."
             )
     residual = s.get("final_body_force_N")

@@ -210,14 +210,14 @@ def contents_text(design: bool, runs: bool, campaign: bool) -> str:
     parts = []
     if design:
         parts.append(
-            "the gain design (the gains, predicted beside verified, the Pareto front) and its "
+            "the gain design (the gains, predicted beside confirmed, the Pareto front) and its "
             "certificates"
         )
     if campaign:
         parts.append("the campaign (the design in uncertain worlds) and its worst run")
     if runs:
         parts.append(
-            "each verification run (positions, forces against the threshold and the limit, "
+            "each confirmation run (positions, forces against the threshold and the limit, "
             "joint torques), then the ISO/TS 15066 assessment of every contact"
         )
     parts.append("the Annex A limits of the body-region table and the configurations")

@@ -28,7 +28,7 @@ def _record(**changes) -> dict:
             "peak_force_clamping_N": 34.9,
             "peak_force_collision_N": 2.3,
         },
-        "verified": None,
+        "confirmed": None,
         "force_limit_N": 35.0,
         "force_limits_N": {"clamping": 35.0, "collision": 35.0},
         "certificates": {"robust_stability": {"holds": True, "margin": 1e-5, "detail": ""}},
@@ -167,7 +167,7 @@ def test_nothing_applicable_is_not_a_pass():
 
 
 def test_a_pass_without_the_drake_verification_says_so():
-    result = assess(_record())  # verified None: optimize --no-verify
+    result = assess(_record())  # confirmed None: optimize --no-confirm
     assert result.passed and result.verdict == "PASS"
-    assert result.reason() == "PASS (verified in Drake: not run)"
-    assert result.to_dict()["qualifiers"] == ["verified in Drake: not run"]
+    assert result.reason() == "PASS (Drake confirmation: not run)"
+    assert result.to_dict()["qualifiers"] == ["Drake confirmation: not run"]

@@ -172,9 +172,7 @@ def workdir(tmp_path, monkeypatch):
     # the real one first, so a module first imported under the patch cannot keep ``refuse``.
     for where in ("schedule.schedule", "design.fronts", "design.gain_design"):  # holders first
         monkeypatch.setattr(f"hrisafe.optimization.{where}.design_gains", refuse)
-    monkeypatch.setattr(
-        "hrisafe.optimization.verification.verify_runs.verification_workers", refuse
-    )
+    monkeypatch.setattr("hrisafe.optimization.confirmation.runs.confirmation_workers", refuse)
     return tmp_path
 
 

@@ -181,7 +181,7 @@ def test_the_export_loads_against_the_controllers_schema(optimize_folder, capsys
     params = doc["admittance_controller"]["ros__parameters"]
     assert schema_problems(params) == []
     assert manager["admittance_controller"] == {"type": CONTROLLER_TYPE}
-    # The rate is the verified period's: the design sets none, so the package's 1 ms loop.
+    # The rate is the confirmed period's: the design sets none, so the package's 1 ms loop.
     assert manager["update_rate"] == params["update_rate"] == round(1.0 / CONTROL_PERIOD)
     assert 1.0 / manager["update_rate"] == pytest.approx(CONTROL_PERIOD, rel=1e-12)
     # The frames and joints are the model file's (read here with Drake, not with the export's
@@ -198,7 +198,7 @@ def test_the_export_loads_against_the_controllers_schema(optimize_folder, capsys
     assert arm.HasFrameNamed(params["kinematics"]["base"])
     assert arm.HasFrameNamed(params["kinematics"]["tip"])
     assert params["kinematics"]["tip"] == params["ft_sensor"]["frame"]["id"] == "end_effector"
-    # hrisafe's admittance axes are the base frame's; no joint-space damping was verified.
+    # hrisafe's admittance axes are the base frame's; no joint-space damping was confirmed.
     assert params["control"]["frame"]["id"] == params["kinematics"]["base"]
     assert params["admittance"]["joint_damping"] == 0.0
 

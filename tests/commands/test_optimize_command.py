@@ -1,7 +1,7 @@
 """``hrisafe optimize``: design.yaml loads as a scenario config with the designed gains (checked
 against the compliance layer's closed form, B = 2 * 0.7 sqrt(K M)), design.json carries
 every key of the contract, bad input and infeasible requests exit 2 naming the parameter, and
-the default run (slow) verifies under 35 N in Drake."""
+the default run (slow) confirms under 35 N in Drake."""
 
 import hashlib
 import json
@@ -22,12 +22,12 @@ M = 2.0  # [kg] thesis Table 7
 CONTRACT = {
     "gains",
     "predicted",
-    "verified",
+    "confirmed",
     "force_limit_N",
     "within_limit",
     "certificates",
     "solve_time_s",
-    "verify_time_s",
+    "confirm_time_s",
     "iterations",
     "region",
     "table",
@@ -49,16 +49,16 @@ def _arm_mass() -> float:
 
 def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     out = tmp_path / "opt"
-    assert main(["optimize", "--no-verify", *THESIS, "--out", str(out)]) == 0
+    assert main(["optimize", "--no-confirm", *THESIS, "--out", str(out)]) == 0
     # Its PASS leaves the Drake runs out, and says so (it read as a plain PASS), as does the
     # export's header.
     verdict = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("verdict"))
     assert verdict.split(None, 1)[1] == (
-        "PASS (not verified in Drake: run optimize without --no-verify before trusting the gains)"
+        "PASS (not confirmed in Drake: run optimize without --no-confirm before trusting the gains)"
     )
     assert main(["export", str(out), "--out", "-"]) == 0
     assert capsys.readouterr().out.startswith(
-        "# hrisafe design 'opt': verdict PASS (not verified in Drake: --no-verify)\n"
+        "# hrisafe design 'opt': verdict PASS (not confirmed in Drake: --no-confirm)\n"
     )
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")
@@ -102,7 +102,7 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
 
 def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
     out = tmp_path / "opt"
-    assert main(["optimize", "--no-verify", "--json", *THESIS, "--out", str(out)]) == 0
+    assert main(["optimize", "--no-confirm", "--json", *THESIS, "--out", str(out)]) == 0
     captured = capsys.readouterr()
     assert captured.err == f"wrote {out}\n"  # --json: no progress lines, only where it wrote
     record = json.loads(captured.out)
@@ -112,7 +112,7 @@ def test_json_prints_design_json_with_every_contract_key(tmp_path, capsys):
     for key in ("mass", "damping", "stiffness"):
         assert len(record["gains"][key]) == 3
     assert METRICS <= set(record["predicted"])
-    assert record["verified"] is None  # --no-verify
+    assert record["confirmed"] is None  # --no-confirm
     assert set(record["versions"]) == VERSIONS
     assert set(record["certificates"]) == {"robust_stability", "passivity"}
     for cert in record["certificates"].values():
@@ -155,7 +155,7 @@ def test_bad_input_exits_2_naming_the_parameter(tmp_path, capsys, argv, named):
 def test_defaults_ask_the_thesis_question_and_a_named_region_uses_iso(tmp_path, capsys):
     # Nothing named: the thesis's question, 35 N at the front of the neck (its Table 1, row 1.4).
     out0 = tmp_path / "opt0"
-    assert main(["optimize", "--no-verify", "--json", "--out", str(out0)]) == 0
+    assert main(["optimize", "--no-confirm", "--json", "--out", str(out0)]) == 0
     captured = capsys.readouterr()
     record = json.loads(captured.out)
     assert (record["region"], record["table"]) == ("neck_front_larynx", "thesis_table_1")
@@ -164,14 +164,14 @@ def test_defaults_ask_the_thesis_question_and_a_named_region_uses_iso(tmp_path, 
     # multiplier: the standard permits no transient contact with the neck, so the request
     # (which includes a collision) is refused as infeasible, naming why.
     out = tmp_path / "opt"
-    argv = ["optimize", "--no-verify", "--json", "--table", "iso_ts_15066", "--out", str(out)]
+    argv = ["optimize", "--no-confirm", "--json", "--table", "iso_ts_15066", "--out", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "neck: iso_ts_15066 permits no transient contact" in err and not out.exists()
     # The thesis's name of a part selects the same row.
     out2 = tmp_path / "opt2"
     assert (
-        main(["optimize", "--no-verify", "--json", "--region", "hand_finger", "--out", str(out2)])
+        main(["optimize", "--no-confirm", "--json", "--region", "hand_finger", "--out", str(out2)])
         == 0
     )
     record = json.loads(capsys.readouterr().out)
@@ -181,7 +181,7 @@ def test_defaults_ask_the_thesis_question_and_a_named_region_uses_iso(tmp_path, 
 @pytest.mark.slow  # a full design or a report per case: make test-all
 def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     out = tmp_path / "opt"
-    argv = ["optimize", "--force-limit", "1", "--no-verify", *THESIS, "--out", str(out)]
+    argv = ["optimize", "--force-limit", "1", "--no-confirm", *THESIS, "--out", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "collision limit 1 N cannot be met" in err
@@ -190,7 +190,7 @@ def test_infeasible_limit_exits_2_with_what_is_feasible(tmp_path, capsys):
     # (and writes the folder).
     offered = float(err.split("raise force_limit to at least ")[1].split(" N")[0])
     limit = f"{offered:g}"
-    argv = ["optimize", "--force-limit", limit, "--no-verify", *THESIS, "--out", str(out)]
+    argv = ["optimize", "--force-limit", limit, "--no-confirm", *THESIS, "--out", str(out)]
     assert main(argv) == 0
     record = json.loads((out / "design.json").read_text())
     assert record["predicted"]["peak_force_clamping_N"] <= float(limit)
@@ -200,7 +200,7 @@ def test_out_folder_with_foreign_files_is_refused(tmp_path, capsys):
     out = tmp_path / "opt"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
-    assert main(["optimize", "--no-verify", "--out", str(out)]) == 2
+    assert main(["optimize", "--no-confirm", "--out", str(out)]) == 2
     assert "--out" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
 
@@ -212,7 +212,7 @@ def test_default_optimize_verifies_under_35_N(tmp_path, capsys):
     out = tmp_path / "opt"
     assert main(["optimize", "--json", *THESIS, "--out", str(out)]) == 0
     record = json.loads(capsys.readouterr().out)
-    v = record["verified"]
+    v = record["confirmed"]
     assert METRICS <= set(v) and record["within_limit"]
     assert v["peak_contact_force_N"] < 35.0
     assert set(v["runs"]) == {"move_to_position", "clamping", "collision"}
@@ -221,4 +221,4 @@ def test_default_optimize_verifies_under_35_N(tmp_path, capsys):
         folder = out / "runs" / name
         for f in ("scenario.yaml", "summary.json", "log.npz", "log.csv", "positions.png"):
             assert (folder / f).is_file(), (name, f)
-    assert record["verify_time_s"] > 0.0
+    assert record["confirm_time_s"] > 0.0

@@ -99,7 +99,15 @@ def test_sweep_overwrite_and_resume_keep_user_files(tmp_path, monkeypatch, capsy
 def test_optimize_overwrite_moves_the_earlier_design_aside(tmp_path):
     out = tmp_path / "opt"
     before = _user_folder(out, "design.json")
-    argv = ["optimize", "--no-verify", *THESIS_QUESTION, "--out", str(out), "--overwrite", "--json"]
+    argv = [
+        "optimize",
+        "--no-confirm",
+        *THESIS_QUESTION,
+        "--out",
+        str(out),
+        "--overwrite",
+        "--json",
+    ]
     assert main(argv) == 0
     assert tree_digest(_aside(out)) == before
     assert json.loads((out / "design.json").read_text())["gains"]

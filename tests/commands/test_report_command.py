@@ -36,10 +36,10 @@ def test_report_of_a_design_folder(design, tmp_path, capsys):
     assert sum("Run: clamping" in p and "(continued)" not in p for p in pages) == 1
     summary = "\n".join(p for p in pages if p.splitlines()[0].endswith(("Summary", "(continued)")))
     assert "hrisafe report --design" in summary  # the command line on the summary page
-    verified = json.loads((design / "design.json").read_text())["verified"]
+    confirmed = json.loads((design / "design.json").read_text())["confirmed"]
     from hrisafe.formatting import fmt
 
-    assert fmt(verified["peak_contact_force_N"]) in "\n".join(pages)
+    assert fmt(confirmed["peak_contact_force_N"]) in "\n".join(pages)
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,7 @@
 """One verdict: for a set of requests, ``hrisafe optimize`` (its exit code and design.json's
-assessment), the verification's runs and ``hrisafe report`` on the same folder agree, and no
+assessment), the confirmation's runs and ``hrisafe report`` on the same folder agree, and no
 request that should fail exits 0. The requests include the ones an audit found passing wrongly:
-limits of 2.5-5 N with --no-verify (a failing certificate, a 10 N stop above the limit, a worst
+limits of 2.5-5 N with --no-confirm (a failing certificate, a 10 N stop above the limit, a worst
 error larger than the 254 mm path), the face of ISO/TS 15066 (no transient contact permitted),
 and the hand at 100 N and 0.1 m/s (tool pressure over the thesis table's 60 N/cm^2): all are
 now refused (exit 2) with the binding reason and the nearest feasible request."""
@@ -21,17 +21,17 @@ from hrisafe.reports.report import assess_folders, build_report
 #: (optimize arguments, phrases of the binding reason and of the nearest feasible request).
 REFUSED = [
     (
-        [*THESIS, "--force-limit", "4", "--no-verify"],
+        [*THESIS, "--force-limit", "4", "--no-confirm"],
         ("alone reach 13.67 N", "no force cap holds the limit"),
         "a force limit of at least",
     ),
     (
-        [*THESIS, "--force-limit", "4", "--no-verify", "--single-layer"],
+        [*THESIS, "--force-limit", "4", "--no-confirm", "--single-layer"],
         ("must stay above", "no threshold lets free motion run"),
         "the lowest limit met at 0.03 m/s is",
     ),
     (
-        [*THESIS, "--force-limit", "2.5", "--no-verify"],
+        [*THESIS, "--force-limit", "2.5", "--no-confirm"],
         ("collision limit 2.5 N cannot be met",),
         "raise force_limit to at least",
     ),
@@ -93,7 +93,7 @@ def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
 
 def test_a_passing_design_passes_everywhere(optimize_folder, tmp_path):
     record = json.loads((optimize_folder / "design.json").read_text())
-    # The verification's verdict (in memory, over the runs it made) is the report's (over the
+    # The confirmation's verdict (in memory, over the runs it made) is the report's (over the
     # folders written), check for check.
     design = load_design(optimize_folder)
     runs = [load_run(p) for p in design.run_dirs]

@@ -26,7 +26,7 @@ def _placeholder_run(folder, cfg):
 
 
 def _design(root, limit=35.0, simulate=False):
-    """A design folder in optimize's layout with one short clamping verification run (simulated,
+    """A design folder in optimize's layout with one short clamping confirmation run (simulated,
     or a placeholder for the tests that stop before anything runs)."""
     cfg = load_scenario(
         "clamping",
@@ -46,7 +46,7 @@ def _design(root, limit=35.0, simulate=False):
         {
             "gains": {"mass": [2.0] * 3, "damping": [25.0] * 3, "stiffness": [150.0] * 3},
             "predicted": metrics,
-            "verified": metrics | {"runs": {"clamping": {"limit_N": limit}}},
+            "confirmed": metrics | {"runs": {"clamping": {"limit_N": limit}}},
             "force_limit_N": 35.0,
             "within_limit": True,
             "certificates": {"passivity": {"holds": True, "margin": 1.0, "detail": ""}},
@@ -217,7 +217,7 @@ def test_the_demo_layout_is_a_design_folder_verify_reads(demo_folder):
     folder = load_design(demo_folder, what="DESIGN_DIR")
     scenarios = design_scenarios(folder)
     assert tuple(s.name for s in scenarios) == DESIGN_SCENARIOS
-    verified = json.loads((demo_folder / "design.json").read_text())["verified"]["runs"]
+    verified = json.loads((demo_folder / "design.json").read_text())["confirmed"]["runs"]
     assert {s.name: s.limit for s in scenarios if s.config.human.mode != "none"} == {
         name: verified[name]["limit_N"] for name in ("clamping", "collision")
     }

@@ -112,7 +112,7 @@ def test_optimize_fronts_writes_the_fronts_and_says_why_flat(tmp_path, capsys):
 
     out = tmp_path / "opt"
     argv = ["optimize", "--table", "thesis_table_1", "--region", "neck_front_larynx"]
-    assert main([*argv, "--no-verify", "--fronts", "--out", str(out)]) == 0
+    assert main([*argv, "--no-confirm", "--fronts", "--out", str(out)]) == 0
     record = json.loads((out / "design.json").read_text())
     assert set(record["fronts"]) == set(fr.AXES) and (out / "fronts.png").is_file()
     assert "stiffness box" in record["fronts"]["latency_steps"]["flat_reason"]

@@ -6,10 +6,10 @@ import pytest
 
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
+from hrisafe.optimization.confirmation import prediction as vp
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.model import loop_check as lc
 from hrisafe.optimization.model import loop_stability as ls
-from hrisafe.optimization.verification import verify_prediction as vp
 
 pytestmark = pytest.mark.slow
 

@@ -29,7 +29,7 @@ def test_demo_writes_the_design_layout_and_its_report(tmp_path, capsys):
     design = json.loads((out / "design.json").read_text())
     g = design["gains"]
     assert lines[0].startswith(f"designed: M {fmt(g['mass'][1], 'kg')}, B ")
-    assert fmt(design["verified"]["peak_contact_force_N"], "N") in lines[1]
+    assert fmt(design["confirmed"]["peak_contact_force_N"], "N") in lines[1]
     pages = [p.extract_text() for p in pypdf.PdfReader(out / "report.pdf").pages]
     word = re.fullmatch(rf"wrote {re.escape(str(out / 'report.pdf'))} \((\d+) pages\); "
                         r"verdict (PASS|FAIL)", lines[2])  # fmt: skip

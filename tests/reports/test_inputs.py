@@ -32,7 +32,7 @@ def _raises(fn, *match):
 def test_valid_folders_read_back_as_written(design_dir):
     d = load_design(design_dir)
     assert d.design == json.loads((design_dir / "design.json").read_text())
-    assert [p.name for p in d.run_dirs] == list(d.design["verified"]["runs"])
+    assert [p.name for p in d.run_dirs] == list(d.design["confirmed"]["runs"])
     with open(design_dir / "pareto.csv", newline="") as f:
         table = list(csv.reader(f))
     assert d.pareto_header == table[0]
@@ -80,9 +80,9 @@ def test_missing_and_corrupt_design_files(copy):
     (copy / "design.json").write_text(json.dumps(data))
     _raises(lambda: load_design(copy), "design.json", "gains.damping must be 3 numbers")
     data = json.loads(good)
-    del data["verified"]["settling_time_s"]
+    del data["confirmed"]["settling_time_s"]
     (copy / "design.json").write_text(json.dumps(data))
-    _raises(lambda: load_design(copy), "(verified)", "lacks key(s) settling_time_s")
+    _raises(lambda: load_design(copy), "(confirmed)", "lacks key(s) settling_time_s")
     (copy / "design.json").write_text("[1, 2]")
     _raises(lambda: load_design(copy), "design.json", "must hold a JSON object; got list")
     (copy / "design.json").write_text(good)

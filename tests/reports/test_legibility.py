@@ -94,7 +94,7 @@ def _with_fronts(folder: Path, copy: Path) -> Path:
             "flat_reason": None,
             "points": [
                 {"value": v, "infeasible": "infeasible" if i == 3 else None}
-                | {"predicted_error_m": 1e-3 * (1.7 + 0.1 * i), "verified_error_m": 1.9e-3}
+                | {"predicted_error_m": 1e-3 * (1.7 + 0.1 * i), "confirmed_error_m": 1.9e-3}
                 for i, v in enumerate((0.0, 1.0, 2.0, 3.0))
             ],
         }

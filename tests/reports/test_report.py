@@ -75,7 +75,7 @@ def test_design_numbers_appear_exactly_as_in_design_json(report, design_dir):
     assert rows["mass"][2:5] == [fmt(v) for v in gains["mass"]]
     assert rows["damping"][2:5] == [fmt(v) for v in gains["damping"]]
     assert rows["stiffness"][2:5] == [fmt(v) for v in gains["stiffness"]]
-    peak = design["verified"]["peak_contact_force_N"]
+    peak = design["confirmed"]["peak_contact_force_N"]
     line = next(ln for ln in gain_page.splitlines() if ln.startswith("peak_contact_force_N"))
     assert line.split()[1:] == [fmt(design["predicted"]["peak_contact_force_N"]), fmt(peak), "N"]
     for name, cert in design["certificates"].items():
@@ -115,9 +115,9 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
     assert all(r[-1] == "PASS" for r in rows)
     assert re.search(r"move_to_position\s+no contact", iso)
     # The body-region peak against the design's clamping limit, from the log, as optimize's
-    # verification measured it (design.json's copy of the run).
+    # confirmation measured it (design.json's copy of the run).
     record = json.loads((design_dir / "design.json").read_text())
-    assert record["verified"]["runs"]["clamping"]["peak_body_force_N"] == pytest.approx(peak)
+    assert record["confirmed"]["runs"]["clamping"]["peak_body_force_N"] == pytest.approx(peak)
     assert (
         f"PASS  run clamping: peak body-region force {fmt(peak, 'N')} within the design's "
         f"clamping limit {fmt(record['force_limits_N']['clamping'], 'N')}"
@@ -216,7 +216,7 @@ def test_no_near_empty_pages_and_vector_run_plots(report):
 
 
 def test_shortened_runs_and_a_person_left_clamped_are_remarked(report, design_dir):
-    # The verification shortens its clamping run to shortly after the stop (of the scenario's
+    # The confirmation shortens its clamping run to shortly after the stop (of the scenario's
     # 12 s); the run stops and the hold backs off (safety.retract_distance): the person is
     # freed and not called clamped. A run whose hold keeps pressing is.
     result, pages = report
@@ -297,7 +297,7 @@ def test_fronts_and_neighbours_get_their_page_with_the_json_figures(design_dir, 
     shutil.copytree(design_dir, folder)
     record = json.loads((folder / "design.json").read_text())
     point = {"axis": "latency_steps", "stiffness": 3955.4, "damping": 124.52}
-    point |= {"stop_threshold": 29.8, "predicted_error_m": 3.1e-3, "verified_error_m": 3.3e-3}
+    point |= {"stop_threshold": 29.8, "predicted_error_m": 3.1e-3, "confirmed_error_m": 3.3e-3}
     points = [{**point, "value": v, "infeasible": None} for v in (0.0, 2.0)]
     record["fronts"] = {
         "latency_steps": {"label": "latency", "points": points, "flat_reason": "flat: held"}

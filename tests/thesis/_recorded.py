@@ -33,7 +33,7 @@ WALL_MASK = "<wall> s wall"
 #: Keys of design.json that are timings, versions or a hash of them, not figures.
 DESIGN_UNRECORDED = (
     "solve_time_s",
-    "verify_time_s",
+    "confirm_time_s",
     "design_time_s",
     "ipopt_last_solve_s",
     "versions",
@@ -50,7 +50,7 @@ THESIS_DESIGN = (
     "thesis_table_1",
     "--region",
     "neck_front_larynx",
-    "--no-verify",
+    "--no-confirm",
     "--json",
 )
 RERECORD = "if this change is intended, re-record: .venv/bin/python tests/thesis/record_figures.py"

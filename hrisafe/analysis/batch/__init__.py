@@ -1,4 +1,4 @@
-"""The run engine shared by sweeps, design verification and campaigns.
+"""The run engine shared by sweeps, design confirmation and campaigns.
 
 :func:`run_jobs` runs a list of :class:`Job` on a local process pool (its own, or a warm one the
 command started once), in this process, or on a Dask cluster, with a journal for resume, a

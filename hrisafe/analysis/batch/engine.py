@@ -1,6 +1,6 @@
 """The run engine: a list of jobs, each one call of a runner, on worker processes or a Dask cluster.
 
-Sweeps, design verification and Monte Carlo campaigns all run through :func:`run_jobs`. A
+Sweeps, design confirmation and Monte Carlo campaigns all run through :func:`run_jobs`. A
 :class:`Job` is what the runner is called with (a :class:`~hrisafe.config.ScenarioConfig` for
 sweeps and campaigns) plus a label (the row values: grid point, sample) and a key (its identity in
 the journal). The engine
@@ -262,7 +262,7 @@ class _Collector:
         job = self.jobs[index]
         result = JobResult(index, job, None if summary is None else dict(summary), error)
         # The record (JSON-able: every array as lists) only when it is journaled; a
-        # verification run's summary carries its whole log.
+        # confirmation run's summary carries its whole log.
         record = None if self.journal is None else result.record()
         with deferred_interrupt():  # journaled means kept: a Ctrl-C cannot fall in between
             if record is not None:

@@ -7,7 +7,7 @@ otherwise kept the machine busy for hours with nothing said.
 
 The estimate is ``runs x (RUN_OVERHEAD_S + simulated seconds x wall per simulated second) /
 workers``. The wall time per simulated second is measured when the command has runs of the
-same loop to measure (a design folder's verification runs record ``wall_time_s`` and
+same loop to measure (a design folder's confirmation runs record ``wall_time_s`` and
 ``sim_time_s``), else :data:`WALL_PER_SIMULATED_S`, a stated constant.
 """
 

@@ -2,11 +2,11 @@
 
 :func:`export_design` writes a controller_manager parameter file for ros2_controllers'
 ``admittance_controller`` on the Gen3 (:func:`ros2_parameters`: the controller's ``type`` and
-``update_rate`` = 1 / the verified loop period, the joints and frames of the model file, the
+``update_rate`` = 1 / the confirmed loop period, the joints and frames of the model file, the
 interfaces, the KDL kinematics plugin, the wrench's name and frame, gravity compensation and
 the ``admittance`` block, zeta = D / (2 sqrt(K M)); key names, types and bounds from the
 controller's ``admittance_controller_parameters.yaml``) with a comment block naming the design,
-its verdict and what ROS's controller does differently from the loop hrisafe verified (a wrist
+its verdict and what ROS's controller does differently from the loop hrisafe confirmed (a wrist
 force/torque sensor instead of the estimated wrench, no stop, its own inner loop, its law), or
 the plain design (:func:`plain_design`) as YAML or JSON. A gain schedule exports as its plain table
 (:func:`plain_schedule`), or as its fallback region's ros2 parameters with the schedule listed
@@ -56,7 +56,7 @@ ROS2_COMMAND_INTERFACES = ["position"]
 ROS2_STATE_INTERFACES = ["position", "velocity"]
 ROS2_CHAINABLE_INTERFACES = ["position", "velocity"]
 #: ``admittance.joint_damping`` [1/s] (ROS subtracts joint_damping x joint velocity from the
-#: joint accelerations it integrates; its default is 5). hrisafe's verified admittance has no
+#: joint accelerations it integrates; its default is 5). hrisafe's confirmed admittance has no
 #: joint-space damping term, so the file sets none.
 ROS2_JOINT_DAMPING = 0.0
 #: Entries of the rotational axes rx, ry, rz in the ros2 file (mass [kg m^2], damping ratio
@@ -67,7 +67,7 @@ ROTATIONAL_PLACEHOLDER = {"mass": 1.0, "damping_ratio": 1.0, "stiffness": 1.0}
 
 
 def control_period(folder: DesignFolder) -> float:
-    """The loop period [s] the design was verified at: design.yaml's ``controller.period``, or
+    """The loop period [s] the design was confirmed at: design.yaml's ``controller.period``, or
     the package's :data:`hrisafe.defaults.CONTROL_PERIOD` when the file sets none."""
     doc = yaml_load(data=folder.design_yaml) or {}
     period = (doc.get("controller") or {}).get("period")
@@ -79,7 +79,7 @@ def update_rate(period: float) -> int:
 
     Raises:
         ConfigError: 1 / period is not a whole number of hertz (the rate would not be the
-            period the gains were verified at).
+            period the gains were confirmed at).
     """
     rate = round(1.0 / period)
     if rate < 1 or abs(1.0 / rate - period) > 1e-12:
@@ -208,7 +208,7 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
             f"without one the {fmt(d['force_limit_N'], 'N')} limit is not held"
         )
     else:
-        stop = f"the verified loop also latched a stop at an estimated {fmt(threshold, 'N')}"
+        stop = f"the confirmed loop also latched a stop at an estimated {fmt(threshold, 'N')}"
     law = (
         "the same law"
         if d["law"] == "tracking"
@@ -217,21 +217,21 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
     rate = update_rate(period)
     head = [
         f"hrisafe design {d['design']!r}: verdict {d['verdict']}"
-        + ("" if folder.design.get("verified") else " (not verified in Drake: --no-verify)"),
+        + ("" if folder.design.get("confirmed") else " (not confirmed in Drake: --no-confirm)"),
         f"request: {d['region']} ({d['table']}), force limit {fmt(d['force_limit_N'], 'N')}, "
         f"speed {fmt(d['speed_m_s'], 'm/s')}.",
-        f"update_rate {rate} Hz: the loop period {fmt(period, 's')} the gains were verified "
-        "at; at another rate they are not verified.",
+        f"update_rate {rate} Hz: the loop period {fmt(period, 's')} the gains were confirmed "
+        "at; at another rate they are not confirmed.",
         "admittance: axes x, y, z in the base frame (control.frame.id): the design's M [kg], "
         "K [N/m] and zeta = D / (2 sqrt(K M)) [-] "
         f"(D = {fmt(d['damping_N_s_per_m'][1], 'N s/m')}); rx, ry, rz are not admittance axes "
         "in this design (the Cartesian PD holds the orientation): not selected, their "
         "entries placeholders.",
         f"joint_damping {ROS2_JOINT_DAMPING:g}: hrisafe's admittance has no joint-space "
-        "damping (ROS's default, 5 [1/s], was never verified).",
+        "damping (ROS's default, 5 [1/s], was never confirmed).",
         "gravity_compensation: a massless tool, as hrisafe modelled it; set your tool's CoG "
         "and weight.",
-        "What ROS's admittance_controller does differently from the loop hrisafe verified:",
+        "What ROS's admittance_controller does differently from the loop hrisafe confirmed:",
     ]
     bullets = [
         "it reads the wrench from a wrist force/torque sensor's state interfaces "
@@ -239,10 +239,10 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
         "(ft_sensor.filter_coefficient). The Gen3 has no such sensor: hrisafe estimated the "
         "wrench from the joint torques (momentum observer, low-pass, deadband). Something must "
         "export that estimate under this name, and the verdict holds only for an estimate as "
-        "good as the one verified;",
+        "good as the one confirmed;",
         f"it has no force stop: {stop};",
         "it integrates the admittance in joint space (KDL Jacobian pseudo-inverse) and "
-        "commands joint positions to the arm's own joint loop; hrisafe verified a Cartesian PD "
+        "commands joint positions to the arm's own joint loop; hrisafe confirmed a Cartesian PD "
         "through J^T with gravity compensation, commanding joint torques;",
         "its damping acts on the velocity of the admittance offset (hrisafe's 'tracking' "
         f"law): {law}.",

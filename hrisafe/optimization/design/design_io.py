@@ -8,7 +8,7 @@ A design folder holds
   extras), with ``config_hash``, the sha256 of ``design.yaml``, and ``assessment``, the verdict
   of :func:`hrisafe.analysis.assessment.assess` and every check behind it;
 * ``pareto.csv``: the design re-solved with the force limit as a parameter;
-* ``runs/<scenario>/``: one run folder per verification scenario.
+* ``runs/<scenario>/``: one run folder per confirmation scenario.
 
 :func:`load_design` reads a folder back and checks it; every problem raises
 :class:`~hrisafe.errors.ConfigError` with one line naming the file and what was found.
@@ -31,21 +31,21 @@ from hrisafe.analysis.assessment import assess
 from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
 from hrisafe.optimization.certificates import certify_design
+from hrisafe.optimization.confirmation.prediction import prediction
 from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.optimization.model import reduced_model as rm
-from hrisafe.optimization.verification.verify_prediction import prediction
 from hrisafe.provenance import versions
 
 #: Keys of design.json (the contract shared with the report builder).
 JSON_KEYS = (
     "gains",
     "predicted",
-    "verified",
+    "confirmed",
     "force_limit_N",
     "within_limit",
     "certificates",
     "solve_time_s",
-    "verify_time_s",
+    "confirm_time_s",
     "iterations",
     "region",
     "table",
@@ -56,8 +56,8 @@ JSON_KEYS = (
     "config_hash",
 )
 #: Keys of ``design.json`` a reader needs.
-REQUIRED_DESIGN_KEYS = ("gains", "predicted", "verified", "force_limit_N", "certificates")
-#: The three metrics ``predicted`` and ``verified`` of design.json carry.
+REQUIRED_DESIGN_KEYS = ("gains", "predicted", "confirmed", "force_limit_N", "certificates")
+#: The three metrics ``predicted`` and ``confirmed`` of design.json carry.
 DESIGN_METRICS = ("steady_error_m", "peak_contact_force_N", "settling_time_s")
 #: Columns of pareto.csv (SI units in the names), the fields of ``gain_design.ParetoPoint``.
 PARETO_COLUMNS = (
@@ -74,7 +74,7 @@ DESIGN_YAML_HEADER = (
     "# safety.force_limit it protects (null: the body region's own limit); the force overshoots\n"
     "# the threshold by the disturbance and the detection delay. cartesian_pd.force_cap caps the\n"
     "# PD's translational force so the limit holds with the wrench estimate failed (null: none).\n"
-    "# The verification also pushes the tool with the design's constant disturbance\n"
+    "# The confirmation also pushes the tool with the design's constant disturbance\n"
     "# (GainDesign.apply_to); this file cannot carry it (its direction depends on the scenario).\n"
 )
 
@@ -99,24 +99,24 @@ def pareto_csv(points) -> str:
     return buf.getvalue()
 
 
-def design_record(design: GainDesign, certificates: dict, verification, timing: dict) -> dict:
+def design_record(design: GainDesign, certificates: dict, confirmation, timing: dict) -> dict:
     """The design.json object, without ``config_hash`` and ``assessment`` (added on writing).
 
     Args:
-        design: the design (the re-designed one after a verification that re-designed).
+        design: the design (the re-designed one after a confirmation that re-designed).
         certificates: name -> ``certificates.Certificate`` of this design.
-        verification: the ``verify.Verification``, or None (not verified).
+        confirmation: the ``confirm.Confirmation``, or None (not confirmed).
         timing: ``ipopt_total_s`` and ``design_s`` [s].
     """
-    if verification is not None:
-        predicted, verified = verification.predicted, verification.verified
-        limits = dict(verification.force_limits)
-        within = verification.within_limit
-        redesigns, margin = verification.redesigns, verification.margin
-        verify_time, history = verification.verify_time_s, verification.history
-        notes = list(design.notes) + list(verification.notes)
+    if confirmation is not None:
+        predicted, confirmed = confirmation.predicted, confirmation.confirmed
+        limits = dict(confirmation.force_limits)
+        within = confirmation.within_limit
+        redesigns, margin = confirmation.redesigns, confirmation.margin
+        confirm_time, history = confirmation.confirm_time_s, confirmation.history
+        notes = list(design.notes) + list(confirmation.notes)
     else:
-        predicted, verified = prediction(design), None
+        predicted, confirmed = prediction(design), None
         limits = {
             "clamping": design.force_limit_clamping,
             "collision": design.force_limit_collision,
@@ -125,8 +125,8 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
             design.peak_force_clamping <= limits["clamping"]
             and design.peak_force_collision <= limits["collision"]
         )
-        redesigns, margin, verify_time, history = 0, 0.0, None, []
-        notes = list(design.notes) + ["not verified in Drake"]
+        redesigns, margin, confirm_time, history = 0, 0.0, None, []
+        notes = list(design.notes) + ["not confirmed in Drake"]
     return {
         "gains": {
             "mass": list(design.mass),
@@ -134,7 +134,7 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
             "stiffness": list(design.stiffness),
         },
         "predicted": predicted,
-        "verified": verified,
+        "confirmed": confirmed,
         "force_limit_N": limits.get("clamping", design.force_limit_clamping),
         "within_limit": bool(within),
         "certificates": {
@@ -143,7 +143,7 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
             for name, c in certificates.items()
         },
         "solve_time_s": timing["ipopt_total_s"],
-        "verify_time_s": verify_time,
+        "confirm_time_s": confirm_time,
         "iterations": design.iterations,
         "region": design.region,
         "table": design.table,
@@ -188,21 +188,21 @@ def design_path_length(design: GainDesign) -> float:
     return float(overrides.get("path_length", rm.PATH_LENGTH))
 
 
-def assess_design(design: GainDesign, runs=(), verification=None, certificates=None):
+def assess_design(design: GainDesign, runs=(), confirmation=None, certificates=None):
     """The one verdict (:func:`hrisafe.analysis.assessment.assess`) of a design made in Python.
 
     Args:
         design: the design.
         runs: runs of it (``run_checks.RunEvidence``), e.g. ``RunEvidence.from_run(result)``.
-        verification: its ``verify.Verification`` (its runs are judged too), or None.
+        confirmation: its ``confirm.Confirmation`` (its runs are judged too), or None.
         certificates: name -> certificate; computed (``certify_design``) when None.
     """
     if certificates is None:
         certificates = certify_design(design)
     timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": None}
-    record = design_record(design, certificates, verification, timing)
-    verified = list(verification.runs) if verification is not None else []
-    return assess(record, [*verified, *runs])
+    record = design_record(design, certificates, confirmation, timing)
+    confirmed = list(confirmation.runs) if confirmation is not None else []
+    return assess(record, [*confirmed, *runs])
 
 
 def write_design_files(folder: Path, design: GainDesign, record: dict, pareto=None) -> str:
@@ -237,7 +237,7 @@ class DesignFolder:
         pareto_header, pareto_rows: ``pareto.csv`` (rows as floats; NaN for empty cells);
             empty when the folder has no ``pareto.csv``.
         run_dirs: the folders ``runs/<scenario>/`` holding a ``summary.json``, in the order of
-            ``design["verified"]["runs"]`` (then any others, by name).
+            ``design["confirmed"]["runs"]`` (then any others, by name).
     """
 
     path: Path
@@ -348,10 +348,10 @@ def _check_record(design: dict, json_path: Path, what: str) -> None:
             raise ConfigError(
                 f"{what}: {str(json_path)!r} gains.{key} must be 3 numbers; got {values!r}"
             )
-    for part in ("predicted", "verified"):
+    for part in ("predicted", "confirmed"):
         block = design[part]
-        if block is None and part == "verified":
-            continue  # not verified in Drake
+        if block is None and part == "confirmed":
+            continue  # not confirmed in Drake
         if not isinstance(block, dict):
             raise ConfigError(f"{what}: {str(json_path)!r} '{part}' must be an object")
         require_keys(block, DESIGN_METRICS, json_path, f"{what} ({part})")
@@ -395,6 +395,6 @@ def _design_runs(folder: Path, design: dict) -> list[Path]:
     if not root.is_dir():
         return []
     found = {p.name: p for p in sorted(root.iterdir()) if (p / "summary.json").is_file()}
-    order = list((design.get("verified") or {}).get("runs") or {})
+    order = list((design.get("confirmed") or {}).get("runs") or {})
     names = [n for n in order if n in found] + [n for n in found if n not in order]
     return [found[n] for n in names]

@@ -90,7 +90,7 @@ class DesignSpec:
         time_weight: weight of the task time in the objective [m/s].
         loop_overrides: extra :class:`reduced_model.LoopParams` fields (kp, arm_mass, ...).
         limit_margin: design against ``limit * (1 - limit_margin)`` (both limits), in [0, 1);
-            the verification raises it when a full Drake simulation breaks the limit.
+            the confirmation raises it when a full Drake simulation breaks the limit.
     """
 
     force_limit: float | None = FORCE_LIMIT  # [N] (the thesis, section 6.2.2)
@@ -309,7 +309,7 @@ class GainDesign:
         return out
 
     def apply_to(self, cfg: ScenarioConfig) -> ScenarioConfig:
-        """``cfg`` run with this design, as the verification runs it (a new, validated config).
+        """``cfg`` run with this design, as the confirmation runs it (a new, validated config).
 
         Runs no Drake simulation (the config only: :func:`hrisafe.run_scenario` runs it).
 
@@ -332,7 +332,7 @@ class GainDesign:
     def disturbance_push(self, cfg: ScenarioConfig, magnitude: float | None = None) -> PushConfig:
         """The constant push |F_d| on the tool tip from t = 0 that the design assumes.
 
-        ``magnitude`` [N] replaces the design's |F_d| (a verification against another push).
+        ``magnitude`` [N] replaces the design's |F_d| (a confirmation against another push).
 
         Without a body region (``human.mode`` none) it opposes the motion, the sign for which
         the design's error bound is the worst case; with one it points along the motion, into

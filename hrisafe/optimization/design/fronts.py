@@ -3,9 +3,9 @@ robustness (the latency and the torque sensors' estimate error the design must t
 
 Each point re-solves the request with one thing changed (:func:`design_gains`): the force
 limit; the extra latency of the uncertainty set [samples]; or the set's torque bias and noise
-scaled by a factor. Its **predicted** error is the design's objective; its **verified** error
+scaled by a factor. Its **predicted** error is the design's objective; its **confirmed** error
 is the largest |p_WE - p_d| of the ``move_to_position`` run in full Drake
-(:func:`verify_fronts`; points with the same gains share one run). Where the error does not
+(:func:`confirm_fronts`; points with the same gains share one run). Where the error does not
 change along a front, :func:`flat_reason` says which bound holds the gains there: when K sits on
 its upper bound the stop threshold absorbs the change, so the precision cannot.
 """
@@ -24,10 +24,10 @@ from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.config import load_scenario
 from hrisafe.errors import InfeasibleError
+from hrisafe.optimization.confirmation.runs import scenario_config
 from hrisafe.optimization.design.design_problem import make_problem
 from hrisafe.optimization.design.design_spec import DesignSpec, GainDesign
 from hrisafe.optimization.design.gain_design import design_gains
-from hrisafe.optimization.verification.verify_runs import scenario_config
 
 #: The fronts' axes and their default values.
 LIMITS = (20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0, 140.0)  # [N]
@@ -54,7 +54,7 @@ class FrontPoint:
     damping: float | None = None  # [N s/m]
     stop_threshold: float | None = None  # [N]
     predicted_error_m: float | None = None
-    verified_error_m: float | None = None
+    confirmed_error_m: float | None = None
     infeasible: str | None = None  # the refusal's message
     design: GainDesign | None = dc.field(default=None, repr=False)  # not written
 
@@ -99,8 +99,8 @@ def design_fronts(spec: DesignSpec, *, with_robustness: bool = True) -> dict[str
     return out
 
 
-def verify_fronts(fronts: dict[str, list], *, workers: int = 2, pool=None) -> None:
-    """Fill every feasible point's ``verified_error_m`` from a Drake ``move_to_position`` run."""
+def confirm_fronts(fronts: dict[str, list], *, workers: int = 2, pool=None) -> None:
+    """Fill every feasible point's ``confirmed_error_m`` from a Drake ``move_to_position`` run."""
     points = [p for pts in fronts.values() for p in pts if p.feasible]
     configs = {}
     for p in points:
@@ -114,7 +114,7 @@ def verify_fronts(fronts: dict[str, list], *, workers: int = 2, pool=None) -> No
         for k, r in zip(keys, results, strict=True)
     }
     for p in points:
-        p.verified_error_m = error[_gains_key(p.design)]
+        p.confirmed_error_m = error[_gains_key(p.design)]
 
 
 def _gains_key(d: GainDesign) -> tuple:
@@ -182,7 +182,7 @@ def front_records(spec: DesignSpec, fronts: dict[str, list]) -> dict:
 
 
 def fronts_figure(records: dict):
-    """Predicted and verified worst error along each front (one panel per axis)."""
+    """Predicted and confirmed worst error along each front (one panel per axis)."""
     fig = Figure(figsize=(3.2 * len(records) + 0.8, 3.2), layout="constrained")
     draw_fronts(fig, records)
     return fig
@@ -197,9 +197,11 @@ def draw_fronts(fig, records: dict) -> None:
         pts = [p for p in rec["points"] if p["infeasible"] is None]
         x = [p["value"] for p in pts]
         ax.plot(x, [1e3 * p["predicted_error_m"] for p in pts], "o-", label="predicted")
-        verified = [(p["value"], p["verified_error_m"]) for p in pts if p["verified_error_m"]]
-        if verified:
-            ax.plot([v[0] for v in verified], [1e3 * v[1] for v in verified], "s--", label="Drake")
+        confirmed = [(p["value"], p["confirmed_error_m"]) for p in pts if p["confirmed_error_m"]]
+        if confirmed:
+            ax.plot(
+                [v[0] for v in confirmed], [1e3 * v[1] for v in confirmed], "s--", label="Drake"
+            )
         for p in rec["points"]:
             if p["infeasible"] is not None:
                 ax.axvline(p["value"], color="#c62828", lw=0.6, ls=":")

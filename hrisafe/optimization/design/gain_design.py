@@ -117,7 +117,7 @@ def design_gains(
     """Design admittance gains (B, K; optionally M and v) for the thesis task under a limit.
 
     Runs no Drake simulation: IPOPT (CasADi) on the reduced model, whose peaks are checked by
-    simulating that model, not the arm. :func:`hrisafe.verify_design` runs the design in Drake.
+    simulating that model, not the arm. :func:`hrisafe.confirm_design` runs the design in Drake.
 
     A request the body-region table does not permit is refused as ``hrisafe optimize`` refuses
     it, by the same function and with the same message

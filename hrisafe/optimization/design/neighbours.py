@@ -1,8 +1,8 @@
 """Does a Drake neighbour dominate the design? Its gains scaled, in the nominal and the worst world.
 
 The design and its four neighbours (K x 0.8 / 1.25 at the same B, B x 0.8 / 1.25 at the same K;
-the same stop threshold and law) run the verification's scenarios (``move_to_position``,
-``clamping``, ``collision``: :func:`hrisafe.optimization.verification.verify_runs.scenario_config`)
+the same stop threshold and law) run the confirmation's scenarios (``move_to_position``,
+``clamping``, ``collision``: :func:`hrisafe.optimization.confirmation.runs.scenario_config`)
 in full
 Drake, in the nominal world and in the uncertainty set's worst corner (``all_at_worst``, or the
 set's first named corner). A neighbour **dominates** the design when it is admissible for the
@@ -11,7 +11,7 @@ limits (clamping and collision peaks, no divergence, no false stop in free motio
 position error lower than the design's. An optimal design has no dominating
 neighbour; one that has is not optimal (the bound that shaped it is not a physical one).
 
-Runs are shortened as the verification's (to the stop plus its tail, or the motion plus its
+Runs are shortened as the confirmation's (to the stop plus its tail, or the motion plus its
 tail) and re-run at full length by the campaign's runner when a peak falls at the end.
 """
 
@@ -28,15 +28,15 @@ from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.analysis.uncertainty import UncertaintySet, World, load_uncertainty
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.design.design_spec import GainDesign
-from hrisafe.optimization.model.closed_forms import damping_ratio
-from hrisafe.optimization.verification.verify_prediction import MOVE_TAIL, predicted_stop_time
-from hrisafe.optimization.verification.verify_runs import (
+from hrisafe.optimization.confirmation.prediction import MOVE_TAIL, predicted_stop_time
+from hrisafe.optimization.confirmation.runs import (
     CLAMP_TAIL,
     COLLISION_TAIL,
     SCENARIOS,
     scenario_config,
 )
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.model.closed_forms import damping_ratio
 
 #: (name, stiffness factor, damping factor) of the design and its neighbours.
 NEIGHBOURS = (
@@ -89,7 +89,7 @@ def worst_world(uncertainty: UncertaintySet) -> World:
 
 
 def _short_duration(design: GainDesign, name: str, cfg: ScenarioConfig) -> float:
-    """Run length [s] after which the scenario's answer cannot change (as the verification)."""
+    """Run length [s] after which the scenario's answer cannot change (as the confirmation)."""
     t = cfg.trajectory
     t_end = t.start_time + float(np.linalg.norm(np.subtract(t.goal, t.start))) / t.speed
     if name == "move_to_position":
@@ -130,7 +130,7 @@ def neighbour_table(
         uncertainty: the set whose worst corner is the worst world (default: the design's own,
             ``design.spec.uncertainty``, or ``gen3_realistic``).
         workers: worker processes (ignored with ``pool``).
-        pool: a warm pool the caller owns (``verify_runs.verification_workers``).
+        pool: a warm pool the caller owns (``runs.confirmation_workers``).
         progress: show a progress bar.
     """
     if uncertainty is None:

@@ -1,8 +1,8 @@
-"""The runs a gain schedule is verified with: each region's contact scenarios, gains from a camera.
+"""The runs a gain schedule is confirmed with: each region's contact scenarios, gains from a camera.
 
 For each designed region r the schedule folder holds ``regions/<r>/scheduled/<scenario>.yaml``
-(``clamping``, ``collision``): the scenario as the region's own verification runs it
-(:func:`verify_runs.scenario_config`: the body region r, placed as its design assumed, the
+(``clamping``, ``collision``): the scenario as the region's own confirmation runs it
+(:func:`runs.scenario_config`: the body region r, placed as its design assumed, the
 disturbance push), with the loop's gains taken from the whole schedule through the perception
 (``perception.enabled``, the truth "r is nearest" for the whole run, the camera's defaults).
 ``hrisafe verify SCHEDULE_DIR`` runs them over an uncertainty set whose keys may include the
@@ -24,8 +24,8 @@ from hrisafe.models.perception import (
     ScheduledAdmittance,
     ScheduledGains,
 )
+from hrisafe.optimization.confirmation.runs import scenario_config
 from hrisafe.optimization.schedule.schedule import GainSchedule
-from hrisafe.optimization.verification.verify_runs import scenario_config
 
 #: Contact scenarios of a schedule's campaign, and the limit each is judged against.
 SCHEDULED_SCENARIOS = {"clamping": "clamping", "collision": "collision"}

@@ -3,12 +3,12 @@
 The Python front door of hrisafe in a few lines: a :class:`hrisafe.DesignSpec` (the request),
 :func:`hrisafe.design_gains` (IPOPT on the reduced model), :meth:`GainDesign.apply_to` (the
 scenario run with the design's gains, body region, stop threshold and disturbance push, as the
-verification runs it), :func:`hrisafe.run_scenario` (Drake), and :func:`hrisafe.assess` (the one
-verdict). ``--verify`` also runs the full verification (three Drake scenarios). A request the
+confirmation runs it), :func:`hrisafe.run_scenario` (Drake), and :func:`hrisafe.assess` (the one
+verdict). ``--confirm`` also runs the full confirmation (three Drake scenarios). A request the
 body-region table does not permit is refused as ``hrisafe optimize`` refuses it: the same one
 line, exit code 2.
 
-    python examples/design_and_verify.py [--force-limit N] [--speed M_S] [--duration S] [--verify]
+    python examples/design_and_assess.py [--force-limit N] [--speed M_S] [--duration S] [--confirm]
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--force-limit", type=float, default=35.0, help="[N] (thesis: 35 N)")
     parser.add_argument("--speed", type=float, default=0.03, help="[m/s] (thesis: 0.03 m/s)")
     parser.add_argument("--duration", type=float, help="[s] simulated time of the clamping run")
-    parser.add_argument("--verify", action="store_true", help="also run the full verification")
+    parser.add_argument("--confirm", action="store_true", help="also run the full confirmation")
     args = parser.parse_args(argv)
 
     design = hrisafe.design_gains(
@@ -47,10 +47,10 @@ def main(argv: list[str] | None = None) -> dict:
     verdict = assess_design(design, runs=[RunEvidence.from_run(run)])
     print(verdict.reason())
     out = {"design": design, "config": cfg, "run": run, "verdict": verdict}
-    if args.verify:  # the three verification scenarios, as hrisafe optimize runs them
-        verification = hrisafe.verify_design(design, workers=2)
-        out["verification"] = verification
-        print(assess_design(verification.design, verification=verification).text())
+    if args.confirm:  # the three confirmation scenarios, as hrisafe optimize runs them
+        confirmation = hrisafe.confirm_design(design, workers=2)
+        out["confirmation"] = confirmation
+        print(assess_design(confirmation.design, confirmation=confirmation).text())
     return out
 
 
@@ -60,5 +60,5 @@ if __name__ == "__main__":
     try:
         main()
     except HrisafeError as err:  # bad or unpermitted input: one line, as the command line does
-        print(f"design_and_verify: error: {' '.join(str(err).split())}", file=sys.stderr)
+        print(f"design_and_assess: error: {' '.join(str(err).split())}", file=sys.stderr)
         sys.exit(2)

@@ -1,4 +1,4 @@
-"""What a gain design predicts, in the terms its Drake verification measures.
+"""What a gain design predicts, in the terms its Drake confirmation measures.
 
 The reduced model (:mod:`hrisafe.optimization.model.reduced_model`) of a design along its motion
 axis
@@ -56,7 +56,7 @@ def settling_after(t, x, t_end) -> float | None:
 
 
 def prediction(design: GainDesign, tail: float = MOVE_TAIL) -> dict:
-    """What the design predicts, in the verification's terms.
+    """What the design predicts, in the confirmation's terms.
 
     Keys: ``steady_error_m`` (the design's objective, worst error over the task),
     ``goal_error_m``, ``peak_contact_force_N`` (max of the two simulated peaks below),

@@ -1,4 +1,4 @@
-"""Verification of gain designs in Drake against closed forms: the 2 % settling time of an
+"""Confirmation of gain designs in Drake against closed forms: the 2 % settling time of an
 exponential, the face placement by Drake's own signed distance, the stopped clamping peak
 T + F_d + r (1/g + 3 dt), the one-sample stop latch, the two-body transient peak v sqrt(mu k_H),
 the series-spring goal offset F_d (1/K + 1/Kp), and the re-design loop against a disturbance the
@@ -11,12 +11,12 @@ import pytest
 
 from hrisafe.config import load_scenario
 from hrisafe.errors import ParameterError, UnknownNameError
+from hrisafe.optimization.confirmation import confirm as cf
+from hrisafe.optimization.confirmation import prediction as vp
+from hrisafe.optimization.confirmation import runs as vr
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.model import reduced_model as rm
-from hrisafe.optimization.verification import verify as vf
-from hrisafe.optimization.verification import verify_prediction as vp
-from hrisafe.optimization.verification import verify_runs as vr
 
 KP = 1800.0  # [N/m] thesis section 6, the scenarios' cartesian_pd.kp_position
 DT = 1e-3  # [s]
@@ -71,8 +71,8 @@ def test_face_sits_the_requested_gap_ahead_of_the_tool_tip(design):
 
 
 def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_path):
-    v = vf.verify_design(design, scenarios=("clamping",), out_dir=tmp_path)
-    run = v.verified["runs"]["clamping"]
+    v = cf.confirm_design(design, scenarios=("clamping",), out_dir=tmp_path)
+    run = v.confirmed["runs"]["clamping"]
     T, K = design.stop_threshold, design.stiffness[1]
     # The force rises quasi-statically at r = v / (1/K + 1/Kp + 1/k_H) through the threshold
     # plus F_d (the estimator sees F_d - f) and for the detection delay 1/g + 3 dt after it.
@@ -95,11 +95,11 @@ def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_pat
 
 
 def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit():
-    # Verified against a 3 N disturbance the 2 N design did not expect: the stopped peak is
+    # Confirmed against a 3 N disturbance the 2 N design did not expect: the stopped peak is
     # ~1 N above the closed form's 35 N, so the loop must lower the threshold by about that.
     # (A nominal design: one robust over gen3_realistic keeps ~2.9 N for the worst world.)
     design = gd.design_gains(DesignSpec(uncertainty=None))
-    v = vf.verify_design(design, scenarios=("clamping",), disturbance=3.0)
+    v = cf.confirm_design(design, scenarios=("clamping",), disturbance=3.0)
     first, last = v.history[0], v.history[-1]
     assert first["peaks_N"]["clamping"] > 35.0 and not first["within_limit"]
     assert v.redesigns >= 1 and v.margin > 0.0 and v.within_limit
@@ -111,39 +111,39 @@ def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit():
 
 @pytest.mark.slow
 def test_default_design_holds_35_N_in_the_full_drake_scenarios(design):
-    v = vf.verify_design(design, workers=2)
-    runs = v.verified["runs"]
+    v = cf.confirm_design(design, workers=2)
+    runs = v.confirmed["runs"]
     assert set(runs) == set(vr.SCENARIOS) and not v.diverged
-    assert v.verified["peak_contact_force_N"] < 35.0 and v.within_limit
+    assert v.confirmed["peak_contact_force_N"] < 35.0 and v.within_limit
     K = design.stiffness[1]
     # Goal offset: series springs (filter + PD) carrying F_d = 2 N.
-    assert v.verified["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=0.06)
+    assert v.confirmed["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=0.06)
     # Collision: the ISO/TS 15066 Annex A two-body peak v sqrt(mu k_H).
     lam = design.arm_mass
     mu = 1.0 / (1.0 / M_H + 1.0 / lam)
     assert runs["collision"]["transient_peak_N"] == pytest.approx(
         0.03 * math.sqrt(mu * K_H), rel=0.1
     )
-    assert v.verified["settling_time_s"] is not None
+    assert v.confirmed["settling_time_s"] is not None
 
 
 @pytest.mark.slow
 def test_shortened_runs_give_the_full_runs_answer(design):
-    short = vf.verify_design(design, scenarios=("clamping", "collision"), workers=2)
-    full = vf.verify_design(design, scenarios=("clamping", "collision"), workers=2, shorten=False)
+    short = cf.confirm_design(design, scenarios=("clamping", "collision"), workers=2)
+    full = cf.confirm_design(design, scenarios=("clamping", "collision"), workers=2, shorten=False)
     for name in ("clamping", "collision"):
-        a, b = short.verified["runs"][name], full.verified["runs"][name]
+        a, b = short.confirmed["runs"][name], full.confirmed["runs"][name]
         assert a["shortened"] and not b["shortened"]
         assert a["peak_body_force_N"] == pytest.approx(b["peak_body_force_N"], rel=1e-9)
 
 
 def test_bad_arguments_name_the_parameter(design):
     with pytest.raises(UnknownNameError, match="move_to_position"):
-        vf.verify_design(design, scenarios=("static_push",))
+        cf.confirm_design(design, scenarios=("static_push",))
     with pytest.raises(ParameterError, match="max_redesigns"):
-        vf.verify_design(design, scenarios=("clamping",), max_redesigns=-1)
+        cf.confirm_design(design, scenarios=("clamping",), max_redesigns=-1)
     with pytest.raises(ParameterError, match="collision_position"):
-        vf.verify_design(design, scenarios=("collision",), collision_position=1.0)
+        cf.confirm_design(design, scenarios=("collision",), collision_position=1.0)
 
 
 @pytest.mark.slow
@@ -152,8 +152,8 @@ def test_a_shortened_run_that_has_not_settled_is_rerun_at_full_length(design):
     import dataclasses as dc
 
     slow = dc.replace(design, damping=[25.0] * 3, stiffness=[36.0] * 3, stop_threshold=35.0)
-    v = vf.verify_design(slow, scenarios=("move_to_position",), max_redesigns=0)
-    run = v.verified["runs"]["move_to_position"]
+    v = cf.confirm_design(slow, scenarios=("move_to_position",), max_redesigns=0)
+    run = v.confirmed["runs"]["move_to_position"]
     assert run["rerun"] is not None and not run["shortened"] and run["duration_s"] == 12.0
     # Closed form of the filter after the ramp stops: M y'' + B y' + K y = 0 with the ramp lag
     # y(0) = -B v / K and y'(0) = v; the slow mode falls to 2 % of |y(0)| at t_2.
@@ -168,7 +168,7 @@ def test_a_shortened_run_that_has_not_settled_is_rerun_at_full_length(design):
 
 @pytest.mark.parametrize("speed", [0.01, 0.02, 0.25])
 def test_runs_follow_the_task_at_any_speed(speed):
-    """Every verification run lasts past the end of its motion (start time + path / speed) by
+    """Every confirmation run lasts past the end of its motion (start time + path / speed) by
     its tail: the settling of move_to_position, the collision's aftermath, and a full length
     with FULL_TAIL after the motion; at 0.02 m/s the thesis's 0.254 m takes to 13.2 s, past the
     scenarios' 12 s."""
@@ -196,8 +196,8 @@ def test_at_2_cm_s_the_goal_error_is_taken_after_the_line_ends():
     from hrisafe.analysis.run_checks import RunEvidence, run_checks
 
     design = gd.design_gains(DesignSpec(speed=0.02))
-    v = vf.verify_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=1)
-    run = v.verified["runs"]["move_to_position"]
+    v = cf.confirm_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=1)
+    run = v.confirmed["runs"]["move_to_position"]
     end = 0.5 + 0.254 / 0.02
     assert run["sim_time_s"] >= end + vp.MOVE_TAIL - 1e-9
     # Settled at the goal: the series-spring offset of the 2 N disturbance push, F_d (1/K + 1/Kp)

@@ -1,6 +1,6 @@
-"""Verification of a gain design in the full Drake scenarios, beside the reduced model's prediction.
+"""Confirmation of a gain design in the full Drake scenarios, beside the reduced model's prediction.
 
-:func:`verify_design` runs the built-in scenarios ``move_to_position``, ``clamping`` and
+:func:`confirm_design` runs the built-in scenarios ``move_to_position``, ``clamping`` and
 ``collision`` (:func:`hrisafe.diagrams.simulate.run_scenario`: the full 7-DoF Gen3 with SAP
 contact at 1 kHz) with exactly the design's loop (:meth:`GainDesign.apply_to`), and compares,
 per scenario, the steady error [m], the peak force on the body region [N] and the settling time
@@ -12,11 +12,11 @@ has exact gravity compensation, so every run applies a constant push of |F_d| on
 from t = 0: against the motion in ``move_to_position``, along the motion into the body in
 ``clamping`` and ``collision`` (the signs the design's bounds take as the worst case).
 
-If a verified peak breaks its limit, the design is re-solved against ``limit * (1 - margin)``
+If a confirmed peak breaks its limit, the design is re-solved against ``limit * (1 - margin)``
 with a margin grown from the observed overshoot (``1 - (1 - margin) * limit / peak`` times
 ``1 - MARGIN_STEP``), at most ``max_redesigns`` times; every round is kept in ``history``.
-The runs are :mod:`hrisafe.optimization.verification.verify_runs`, the prediction
-:mod:`hrisafe.optimization.verification.verify_prediction`; this module is the loop.
+The runs are :mod:`hrisafe.optimization.confirmation.runs`, the prediction
+:mod:`hrisafe.optimization.confirmation.prediction`; this module is the loop.
 """
 
 from __future__ import annotations
@@ -32,31 +32,31 @@ from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import run_finished
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
+from hrisafe.optimization.confirmation.prediction import prediction
+from hrisafe.optimization.confirmation.runs import (
+    SCENARIOS,
+    make_jobs,
+    run_confirmation_jobs,
+)
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.optimization.model import reduced_model as rm
-from hrisafe.optimization.verification.verify_prediction import prediction
-from hrisafe.optimization.verification.verify_runs import (
-    SCENARIOS,
-    make_jobs,
-    run_verification_jobs,
-)
 
 #: Extra tightening of each re-design beyond the observed overshoot [-].
 MARGIN_STEP = 0.005
 
 
 @dc.dataclass
-class Verification:
-    """Outcome of :func:`verify_design`.
+class Confirmation:
+    """Outcome of :func:`confirm_design`.
 
     Attributes:
-        design: the design verified last (the re-designed one after a redesign).
+        design: the design confirmed last (the re-designed one after a redesign).
         predicted: what the design predicts (keys in :func:`prediction`).
-        verified: what the Drake runs gave: ``steady_error_m``, ``goal_error_m``,
+        confirmed: what the Drake runs gave: ``steady_error_m``, ``goal_error_m``,
             ``peak_contact_force_N`` (largest body-region force over the contact scenarios),
             ``settling_time_s`` and ``runs`` (scenario -> its ``summary.json`` keys plus the
-            verification's own: ``peak_body_force_N``, ``limit_N``, ``within_design_limit``,
+            confirmation's own: ``peak_body_force_N``, ``limit_N``, ``within_design_limit``,
             ...); a metric whose scenario was not run is None.
         force_limits: scenario -> the limit its peak is checked against [N].
         within_limit: every contact scenario's peak body force is within its limit and no run
@@ -64,24 +64,24 @@ class Verification:
         redesigns: how many times the margin was tightened and the design re-solved.
         margin: the final margin (the design was made against limit * (1 - margin)).
         history: one entry per round: margin, stop threshold, gains and peaks.
-        verify_time_s: wall time of the whole verification, re-designs included [s].
+        confirm_time_s: wall time of the whole confirmation, re-designs included [s].
         run_dirs: scenario -> run folder (when ``out_dir`` was given).
         configs: scenario -> the config its last run was built with.
         runs: the last round's runs as :class:`~hrisafe.analysis.run_checks.RunEvidence`
-            (summary with the verification's extras, config, log), for
+            (summary with the confirmation's extras, config, log), for
             :func:`~hrisafe.analysis.assessment.assess`.
         notes: what was done on the way (disturbance, shortening, re-runs, re-designs).
     """
 
     design: GainDesign
     predicted: dict
-    verified: dict
+    confirmed: dict
     force_limits: dict[str, float]
     within_limit: bool
     redesigns: int
     margin: float
     history: list[dict]
-    verify_time_s: float
+    confirm_time_s: float
     run_dirs: dict[str, Path] = dc.field(default_factory=dict)
     configs: dict[str, ScenarioConfig] = dc.field(default_factory=dict)
     runs: list[RunEvidence] = dc.field(default_factory=list)
@@ -89,8 +89,8 @@ class Verification:
 
     @property
     def diverged(self) -> bool:
-        """True if any verification run diverged."""
-        return any(not run_finished(r) for r in self.verified["runs"].values())
+        """True if any confirmation run diverged."""
+        return any(not run_finished(r) for r in self.confirmed["runs"].values())
 
 
 def _limits(design: GainDesign, margin0: float, scenarios) -> dict[str, float]:
@@ -103,7 +103,7 @@ def _limits(design: GainDesign, margin0: float, scenarios) -> dict[str, float]:
     return out
 
 
-def _verified(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool]:
+def _confirmed(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool]:
     runs = {}
     for r in results:
         runs[r["scenario"]] = {**r["summary"], **r["extras"]}
@@ -111,7 +111,7 @@ def _verified(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool
     contact = [runs[n] for n in ("clamping", "collision") if n in runs]
     ok = all(run["within_design_limit"] for run in contact)
     ok = ok and all(run_finished(run) for run in runs.values())
-    verified = {
+    confirmed = {
         "steady_error_m": move.get("steady_error_m"),
         "goal_error_m": move.get("goal_error_m"),
         "peak_contact_force_N": max((run["peak_body_force_N"] for run in contact), default=None),
@@ -119,10 +119,10 @@ def _verified(results: list[dict], limits: dict[str, float]) -> tuple[dict, bool
         "within_limit": bool(ok),
         "runs": runs,
     }
-    return verified, bool(ok)
+    return confirmed, bool(ok)
 
 
-def verify_design(
+def confirm_design(
     design: GainDesign,
     scenarios: Sequence[str] = SCENARIOS,
     out_dir: str | os.PathLike | None = None,
@@ -136,7 +136,7 @@ def verify_design(
     executor: Executor | None = None,
     progress: Callable[[str], None] | None = None,
     meanwhile: Callable[[], None] | None = None,
-) -> Verification:
+) -> Confirmation:
     """Run the Drake scenarios with the design; re-design with a growing margin if a peak breaks.
 
     Runs Drake simulations (one per scenario and round, on ``workers`` processes).
@@ -145,21 +145,21 @@ def verify_design(
         design: from :func:`gain_design.design_gains`.
         scenarios: any of :data:`SCENARIOS`.
         out_dir: folder whose ``runs/<scenario>/`` receive the run folders; None: none written.
-        max_redesigns: bound on the re-design loop (0: verify only).
+        max_redesigns: bound on the re-design loop (0: confirm only).
         disturbance: |F_d| pushed on the tool in the runs [N]; the design's by default.
         clamp_position, collision_position: where the body meets the tool [m] (module
             docstring); the design spec's by default.
         shorten: shorten the runs where the answer cannot change (module docstring).
         workers: processes for the runs when no ``executor`` is given (1: in this process).
         executor: a pool from
-        :func:`~hrisafe.optimization.verification.verify_runs.verification_workers`
+        :func:`~hrisafe.optimization.confirmation.runs.confirmation_workers`
             to run them on.
         progress: called with one line per event (design, each run started and finished).
         meanwhile: called once while the first round's runs are running (other work to
             overlap with them, e.g. the Pareto front); before them when ``workers`` is 1.
 
     Returns:
-        The :class:`Verification`.
+        The :class:`Confirmation`.
 
     Raises:
         UnknownNameError: a scenario not in :data:`SCENARIOS`.
@@ -167,9 +167,9 @@ def verify_design(
     """
     for name in scenarios:
         if name not in SCENARIOS:
-            raise UnknownNameError("verification scenario", name, SCENARIOS)
+            raise UnknownNameError("confirmation scenario", name, SCENARIOS)
     if not scenarios:
-        raise UnknownNameError("verification scenario", "(none)", SCENARIOS)
+        raise UnknownNameError("confirmation scenario", "(none)", SCENARIOS)
     require_positive("max_redesigns", max_redesigns, allow_zero=True)
     require_positive("workers", workers)
     margin = float(design.spec.limit_margin)
@@ -193,9 +193,9 @@ def verify_design(
     while True:
         jobs = make_jobs(design, scenarios, out_dir, f_d, clamp, coll, limits, shorten)
         overlap = meanwhile if not history else None
-        results = run_verification_jobs(jobs, workers, executor, say, overlap)
-        verified, ok = _verified(results, limits)
-        peaks = {n: verified["runs"][n]["peak_body_force_N"] for n in limits}
+        results = run_confirmation_jobs(jobs, workers, executor, say, overlap)
+        confirmed, ok = _confirmed(results, limits)
+        peaks = {n: confirmed["runs"][n]["peak_body_force_N"] for n in limits}
         history.append(
             {
                 "margin": margin,
@@ -212,7 +212,7 @@ def verify_design(
         ratio = min(limits[n] / max(peaks[n], 1e-12) for n in limits)
         new_margin = 1.0 - (1.0 - margin) * ratio * (1.0 - MARGIN_STEP)
         say(
-            f"verify: peak {max(peaks.values()):.3f} N breaks the limit; re-design with margin "
+            f"confirm: peak {max(peaks.values()):.3f} N breaks the limit; re-design with margin "
             f"{100 * new_margin:.2f} % (was {100 * margin:.2f} %)"
         )
         try:
@@ -243,21 +243,23 @@ def verify_design(
             + ", ".join(f"{n} {p:.3f} N" for h in history[:-1] for n, p in h["peaks_N"].items())
         )
     if not ok:
-        notes.append("verification FAILED: a peak breaks its limit or a run diverged")
-    return Verification(
+        notes.append("confirmation FAILED: a peak breaks its limit or a run diverged")
+    return Confirmation(
         design=design,
         predicted=prediction(design),
-        verified=verified,
+        confirmed=confirmed,
         force_limits=limits,
         within_limit=ok,
         redesigns=redesigns,
         margin=margin,
         history=history,
-        verify_time_s=time.perf_counter() - t0,
+        confirm_time_s=time.perf_counter() - t0,
         run_dirs={r["scenario"]: Path(r["out_dir"]) for r in results if r["out_dir"]},
         configs={r["scenario"]: r["config"] for r in results},
         runs=[
-            RunEvidence(r["scenario"], verified["runs"][r["scenario"]], r["config"], r["log"], True)
+            RunEvidence(
+                r["scenario"], confirmed["runs"][r["scenario"]], r["config"], r["log"], True
+            )
             for r in results
         ],
         notes=notes,

@@ -1,4 +1,4 @@
-"""The Drake runs of a design's verification: one job per scenario, its config, its metrics.
+"""The Drake runs of a design's confirmation: one job per scenario, its config, its metrics.
 
 Each job is a built-in scenario as :func:`scenario_config` builds it (the design applied by
 :meth:`GainDesign.apply_to`, the disturbance push, the body's face placed on the path as the
@@ -16,7 +16,7 @@ after the predicted stop, the others :data:`MOVE_TAIL` / :data:`COLLISION_TAIL` 
 motion) and re-run at :func:`full_duration` when a shortened run is inconclusive. They go to
 ``out_dir/runs/<scenario>/``, in parallel worker processes when ``workers > 1``. The metrics'
 definitions, the face placement and when a run is inconclusive: docs/derivations.md, section
-"Verification runs".
+"Confirmation runs".
 """
 
 from __future__ import annotations
@@ -37,15 +37,15 @@ from hrisafe.diagrams.placement import approach_direction
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import require_positive
 from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
-from hrisafe.optimization.design.design_spec import GainDesign
-from hrisafe.optimization.verification.verify_prediction import (
+from hrisafe.optimization.confirmation.prediction import (
     MOVE_TAIL,
     predicted_stop_time,
     settling_after,
 )
+from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.processes import SIMULATION_MODULES, start_pool, stop_pool
 
-#: The scenarios a design is verified in (built-in scenario names).
+#: The scenarios a design is confirmed in (built-in scenario names).
 SCENARIOS = ("move_to_position", "clamping", "collision")
 #: Simulated time after the end of the collision's motion [s].
 COLLISION_TAIL = 1.0
@@ -86,7 +86,7 @@ def _motion_end(cfg: ScenarioConfig) -> float:
 
 
 def full_duration(cfg: ScenarioConfig) -> float:
-    """A verification run's full length [s]: the task's, its motion (start time + path length /
+    """A confirmation run's full length [s]: the task's, its motion (start time + path length /
     speed) and :data:`FULL_TAIL` after it, and never less than the scenario's own duration; so a
     slow motion is never cut off mid-line (0.02 m/s needs 13.2 s for the thesis's path)."""
     return max(float(cfg.duration), _motion_end(cfg) + FULL_TAIL)
@@ -100,7 +100,7 @@ def scenario_config(
     clamp_position: float | None = None,
     collision_position: float | None = None,
 ) -> ScenarioConfig:
-    """The built-in ``scenario`` as the verification runs it, at its full length
+    """The built-in ``scenario`` as the confirmation runs it, at its full length
     (:func:`full_duration`: the whole motion and its aftermath, at any speed).
 
     :meth:`GainDesign.apply_to` (gains, region, stop, the disturbance push, of magnitude
@@ -173,7 +173,7 @@ def place_face(cfg: ScenarioConfig, gap: float) -> ScenarioConfig:
 
 
 def _run_job(job: _Job) -> dict:
-    """Run one verification scenario (a worker's task); re-run at full length if inconclusive."""
+    """Run one confirmation scenario (a worker's task); re-run at full length if inconclusive."""
     durations = [job.duration] + ([job.full_duration] if job.duration < job.full_duration else [])
     rerun = None
     for k, duration in enumerate(durations):
@@ -207,7 +207,7 @@ def _run_job(job: _Job) -> dict:
 def analyse_run(
     scenario: str, result, limit: float | None, shortened: bool = False
 ) -> tuple[dict, bool | str]:
-    """Verification metrics of one run's log (module docstring).
+    """Confirmation metrics of one run's log (module docstring).
 
     Args:
         scenario: which of :data:`SCENARIOS` the run is.
@@ -272,8 +272,8 @@ def analyse_run(
     return out, conclusive
 
 
-def verification_workers(workers: int = 2) -> ProcessPoolExecutor:
-    """A warm worker pool for :func:`verify_design` (``executor=``): Drake imported once each.
+def confirmation_workers(workers: int = 2) -> ProcessPoolExecutor:
+    """A warm worker pool for :func:`confirm_design` (``executor=``): Drake imported once each.
 
     Start it early (e.g. before the design solve): its workers import Drake meanwhile. The
     caller ends it: ``shutdown()`` when done, :func:`stop_workers` on an error or interrupt.
@@ -286,7 +286,7 @@ def verification_workers(workers: int = 2) -> ProcessPoolExecutor:
 stop_workers = stop_pool
 
 
-def run_verification_jobs(
+def run_confirmation_jobs(
     jobs, workers: int, executor: Executor | None, progress, meanwhile
 ) -> list[dict]:
     """Run the jobs on the run engine, longest first; call ``meanwhile`` once they run; report
@@ -294,7 +294,7 @@ def run_verification_jobs(
     order = sorted(jobs, key=lambda j: -j.duration)
     say = progress or (lambda _msg: None)
     for job in order:
-        say(f"verify {job.scenario}: queued, {job.duration:.2f} s to simulate")
+        say(f"confirm {job.scenario}: queued, {job.duration:.2f} s to simulate")
     results = run_jobs(
         [Job(job, {"scenario": job.scenario}) for job in order],
         _run_job,
@@ -311,7 +311,9 @@ def run_verification_jobs(
 
 def _done_line(r: dict) -> str:
     e, s = r["extras"], r["summary"]
-    text = f"verify {r['scenario']}: done, {e['duration_s']:.2f} s simulated in {e['wall_s']:.1f} s"
+    text = (
+        f"confirm {r['scenario']}: done, {e['duration_s']:.2f} s simulated in {e['wall_s']:.1f} s"
+    )
     if e.get("limit_N") is not None:
         text += f", peak body force {e['peak_body_force_N']:.2f} N (limit {e['limit_N']:g} N)"
     if "steady_error_m" in e:

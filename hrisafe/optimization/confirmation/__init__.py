@@ -1,0 +1,1 @@
+"""The design's confirmation runs in Drake, prediction beside result."""

@@ -1,1 +1,0 @@
-"""The design's verification runs in Drake, prediction beside result."""
