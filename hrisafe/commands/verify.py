@@ -8,9 +8,8 @@ each corner of the uncertainty set and in N worlds sampled from it
 ``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
 --schedule``) runs each designed region's scheduled clamping and collision through the simulated
 camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
-default, and no fault list. Writes into ``--out`` (default
-``runs/verify/<design>-<UTC time>``; ``--resume`` finishes an earlier one): ``runs.jsonl``,
-``campaign.csv``, ``campaign.json``, ``worst_run/``.
+default, and no fault list. Writes ``runs.jsonl``, ``campaign.csv``, ``campaign.json`` and
+``worst_run/`` into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume`` goes on).
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 confirmation runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
