@@ -28,8 +28,12 @@ demo: $(STAMP)
 	fi; \
 	exit $$status
 
+# The suite runs on every core (pytest-xdist); a test file stays on one worker, so the fixtures
+# a file shares are built once per worker that runs it.
+PARALLEL := -n auto --dist loadfile
+
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(PARALLEL)
 
 # The fast suite as on a machine without a C compiler: PATH holds links to every program on it
 # but the C compilers, $$CC is unset and the kernel cache is a new empty folder (a cached
@@ -44,11 +48,11 @@ test-nocc: $(STAMP)
 	  done; \
 	done; \
 	status=0; env -u CC PATH="$$tmp/bin" HRISAFE_CACHE_DIR="$$tmp/cache" \
-	  $(PY) -m pytest -q $(PYTEST_ARGS) || status=$$?; \
+	  $(PY) -m pytest -q $(PARALLEL) $(PYTEST_ARGS) || status=$$?; \
 	rm -rf "$$tmp"; exit $$status
 
 test-all: $(STAMP)
-	$(PY) -m pytest -q -m ''
+	$(PY) -m pytest -q -m '' $(PARALLEL)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py

@@ -290,8 +290,8 @@ def test_a_grid_past_the_size_is_refused_before_anything(scenario, tmp_path, cap
 
 
 def test_sigterm_stops_the_workers_and_leaves_nothing_behind(tmp_path):
-    # A SIGTERM'd sweep leaked its fork server's /tmp/pymp-* folder and its semaphores (the
-    # process died without running its clean-up). Now SIGTERM ends it as Ctrl-C does.
+    # SIGTERM ends a sweep as Ctrl-C does: finished points kept, the fork server's /tmp/pymp-*
+    # folder and semaphores released, no worker left behind.
     import signal
     import time
 
@@ -317,7 +317,13 @@ def test_sigterm_stops_the_workers_and_leaves_nothing_behind(tmp_path):
     assert proc.returncode == 143, err
     assert err.rstrip().endswith("hrisafe sweep: terminated (SIGTERM)")
     assert "finished and kept in" in err  # the finished points are kept
-    time.sleep(1.0)  # the fork server and the resource tracker end after the parent
+    # The fork server and the resource tracker end after the parent: wait for them (a loaded
+    # machine takes seconds), then nothing of the sweep may remain.
+    settle = time.monotonic() + 30.0
+    while time.monotonic() < settle and (
+        any(scratch.iterdir()) or _processes_with(f"TMPDIR={scratch}")
+    ):
+        time.sleep(0.2)
     assert [p.name for p in scratch.iterdir()] == []
     assert "leaked" not in err
     assert not _processes_with(f"TMPDIR={scratch}")
