@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrisafe.config import ScenarioConfig, apply_layer, yaml_file_data
+from hrisafe.config import ScenarioConfig, apply_layer, load_named_yaml, yaml_file_data
 from hrisafe.config.layers import ConfigLayer
 from hrisafe.diagrams.ik import flange_pose
 from hrisafe.errors import ConfigError, HrisafeError, ParameterError, UnknownNameError
@@ -152,19 +152,13 @@ def load_fault_list(name_or_path: str | Path, base: ScenarioConfig | None = None
         ConfigError, ParameterError: a malformed entry or a value its key refuses; the message
             names the file and the entry.
     """
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        names = builtin_fault_lists()
-        if str(name_or_path) not in names:
-            raise UnknownNameError("fault list", str(name_or_path), names)
-        path = fault_list_dir() / f"{name_or_path}.yaml"
-    data = yaml_file_data(path, what="fault list")
-    try:
-        return parse_fault_list(data, base or ScenarioConfig(), where=str(path))
-    except HrisafeError as err:
-        if str(path) in str(err):
-            raise
-        raise err.at(str(path)) from None
+    return load_named_yaml(
+        name_or_path,
+        what="fault list",
+        folder=fault_list_dir(),
+        names=builtin_fault_lists(),
+        parse=lambda data, where: parse_fault_list(data, base or ScenarioConfig(), where=where),
+    )
 
 
 def parse_fault_list(data, base: ScenarioConfig, where: str = "fault list") -> FaultList:

@@ -27,11 +27,10 @@ from scipy.special import ndtr, ndtri
 from scipy.stats import beta as beta_distribution
 
 from hrisafe.analysis.single_faults import is_fault_list
-from hrisafe.config import ScenarioConfig, yaml_file_data
+from hrisafe.config import ScenarioConfig, load_named_yaml
 from hrisafe.config.schema import refuse_moved_key
 from hrisafe.errors import (
     ConfigError,
-    HrisafeError,
     ParameterError,
     UnknownNameError,
     require_in_range,
@@ -201,19 +200,13 @@ def builtin_uncertainty_sets() -> list[str]:
 
 def load_uncertainty(name_or_path: str | Path, base: ScenarioConfig | None = None):
     """A built-in set by name, or a YAML file; checked against ``base`` (default config)."""
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        names = builtin_uncertainty_sets()
-        if str(name_or_path) not in names:
-            raise UnknownNameError("uncertainty set", str(name_or_path), names)
-        path = uncertainty_dir() / f"{name_or_path}.yaml"
-    data = yaml_file_data(path, what="uncertainty file")
-    try:
-        return parse_uncertainty(data, base or ScenarioConfig(), where=str(path))
-    except HrisafeError as err:
-        if str(path) in str(err):
-            raise
-        raise err.at(str(path)) from None  # which file, for every error of its content
+    return load_named_yaml(
+        name_or_path,
+        what="uncertainty set",
+        folder=uncertainty_dir(),
+        names=builtin_uncertainty_sets(),
+        parse=lambda data, where: parse_uncertainty(data, base or ScenarioConfig(), where=where),
+    )
 
 
 def parse_uncertainty(data, base: ScenarioConfig, where: str = "uncertainty set"):

@@ -8,15 +8,15 @@ each corner of the uncertainty set and in N worlds sampled from it
 ``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
 --schedule``) runs each designed region's scheduled clamping and collision through the simulated
 camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
-default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume``
-finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``, ``worst_run/``.
+default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``;
+``--resume`` finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``,
+``worst_run/``.
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree and a campaign never passes a
-design that fails its own checks. The target ``--epsilon`` at ``--confidence`` fixes the sampled
-worlds a PASS needs (459 for 0.01 at 0.99, without a violation); ``--samples`` below that gives
-INCONCLUSIVE at best.
+design that fails its own checks. ``--epsilon`` at ``--confidence`` fixes the sampled worlds a
+PASS needs (459 for 0.01 at 0.99); fewer give INCONCLUSIVE at best.
 
 Exit codes: 0 PASS; 1 FAIL (a violation, a missed or false stop, a failed run or run check, a
 single fault that breaks the limit or diverges (unless the design accepts one layer), or a

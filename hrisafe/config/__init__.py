@@ -28,6 +28,7 @@ from hrisafe.config.layers import (
     config_from_dict,
     dump_scenario,
     file_layer,
+    load_named_yaml,
     load_scenario,
     override_layer,
     scenario_dir,
@@ -102,5 +103,6 @@ __all__ = [
     "stack_layers",
     "text_layer",
     "to_dict",
+    "load_named_yaml",
     "yaml_file_data",
 ]

@@ -85,6 +85,36 @@ def yaml_file_data(path: str | Path, what: str) -> object:
         return yaml_load_data(text)
 
 
+def load_named_yaml(
+    name_or_path: str | Path,
+    *,
+    what: str,
+    folder: Path,
+    names: typing.Sequence[str],
+    parse: typing.Callable[[object, str], typing.Any],
+):
+    """``parse(data, where)`` of a built-in YAML file by name (``folder/<name>.yaml``) or of a
+    ``.yaml``/``.yml`` path; every error of the content names the file.
+
+    Raises:
+        UnknownNameError: a name that is not one of ``names``.
+        ConfigError: a missing, unreadable or malformed file.
+        HrisafeError: whatever ``parse`` raises, located at the file.
+    """
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        if str(name_or_path) not in names:
+            raise UnknownNameError(what, str(name_or_path), list(names))
+        path = folder / f"{name_or_path}.yaml"
+    data = yaml_file_data(path, what=f"{what} file")
+    try:
+        return parse(data, str(path))
+    except HrisafeError as err:
+        if str(path) in str(err):
+            raise
+        raise err.at(str(path)) from None
+
+
 def _file_text(path: str | Path, what: str) -> str:
     path = Path(path)
     if not path.is_file():

@@ -18,7 +18,7 @@ KP = 1800.0  # [N/m] thesis section 6
 M = 2.0  # [kg] thesis Table 7
 #: The thesis's question (section 6.2): Table 1 row 1.4, neck front/larynx, 35 N.
 
-#: The design.json contract (issue 4), written out here on purpose.
+#: The design.json contract, written out here on purpose (an independent copy of JSON_KEYS).
 CONTRACT = {
     "gains",
     "predicted",
