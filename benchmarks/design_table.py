@@ -70,7 +70,7 @@ def _row(name: str, kw: dict) -> str:
     cap = "-" if d.force_cap is None else f"{d.force_cap:.2f}"
     thr = "-" if d.stop_threshold is None else f"{d.stop_threshold:.2f}"
     return (
-        f"{name:<52} 0  K {d.stiffness[1]:10.4g}  B {d.damping[1]:9.4g}  M {d.mass[1]:g}  "
+        f"{name:<52} 0  K {d.stiffness:10.4g}  B {d.damping:9.4g}  M {d.mass:g}  "
         f"T {thr:>6}  cap {cap:>6}  holds {'+'.join(held) or '-':<28} stop-off {off:6.2f} N  "
         f"k_app {1e-3 * d.push_stiffness:7.4f} N/mm ({100 * d.admittance_share:4.1f} % adm)  "
         f"err {1e3 * d.steady_error:7.2f} mm{'  single layer' if d.single_layer else ''}"

@@ -268,7 +268,8 @@ def direct_callback_seconds(repeats: int = 2000) -> dict[str, float]:
 
 def ipopt_solve_seconds() -> list[float]:
     """Wall time of every IPOPT solve of the thesis request's failed-stop design [s]."""
-    from hrisafe.optimization.design.gain_design import DesignSpec, design_gains
+    from hrisafe.optimization.design.design_spec import DesignSpec
+    from hrisafe.optimization.design.gain_design import design_gains
 
     design_gains(DesignSpec(rely_on_stop=False))  # build the NLP once (CasADi code generation)
     return design_gains(DesignSpec(rely_on_stop=False)).solve_times

@@ -4,7 +4,8 @@ The Python front door of hrisafe in a few lines: a :class:`hrisafe.DesignSpec` (
 :func:`hrisafe.design_gains` (IPOPT on the reduced model), :meth:`GainDesign.apply_to` (the
 scenario run with the design's gains, body region, stop threshold and disturbance push, as the
 confirmation runs it), :func:`hrisafe.run_scenario` (Drake), and :func:`hrisafe.assess` (the one
-verdict). ``--confirm`` also runs the full confirmation (three Drake scenarios). A request the
+verdict, over the design and the run as they were returned). ``--confirm`` also runs the
+design's confirmation (three Drake scenarios, :func:`hrisafe.confirm_design`). A request the
 body-region table does not permit is refused as ``hrisafe optimize`` refuses it: the same one
 line, exit code 2.
 
@@ -18,8 +19,6 @@ import dataclasses
 import sys
 
 import hrisafe
-from hrisafe.analysis.run_checks import RunEvidence
-from hrisafe.optimization.design.design_io import assess_design
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -38,27 +37,25 @@ def main(argv: list[str] | None = None) -> dict:
         cfg = dataclasses.replace(cfg, duration=args.duration)
     run = hrisafe.run_scenario(cfg)
     print(
-        f"K = {design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, stop threshold "
+        f"K = {design.stiffness:.1f} N/m, B = {design.damping:.2f} N s/m, stop threshold "
         f"{design.stop_threshold:.2f} N; clamping peak body force "
         f"{run.summary['peak_body_force_N']:.2f} N (limit {args.force_limit:g} N, designed "
         f"against {design.force_limit_clamping:.2f} N)"
     )
     # The one verdict over the design and this run (the report and optimize use the same).
-    verdict = assess_design(design, runs=[RunEvidence.from_run(run)])
+    verdict = hrisafe.assess(design, [run])
     print(verdict.reason())
     out = {"design": design, "config": cfg, "run": run, "verdict": verdict}
     if args.confirm:  # the three confirmation scenarios, as hrisafe optimize runs them
         confirmation = hrisafe.confirm_design(design, workers=2)
         out["confirmation"] = confirmation
-        print(assess_design(confirmation.design, confirmation=confirmation).text())
+        print(hrisafe.assess(confirmation).text())
     return out
 
 
 if __name__ == "__main__":
-    from hrisafe.errors import HrisafeError
-
     try:
         main()
-    except HrisafeError as err:  # bad or unpermitted input: one line, as the command line does
+    except hrisafe.HrisafeError as err:  # bad or unpermitted input: one line, as the CLI does
         print(f"design_and_assess: error: {' '.join(str(err).split())}", file=sys.stderr)
         sys.exit(2)

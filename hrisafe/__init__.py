@@ -33,6 +33,7 @@ _EXPORTS = {
     "confirm_design": "hrisafe.optimization.confirmation.confirm",
     "run_sweep": "hrisafe.analysis.sweep",
     "assess": "hrisafe.analysis.assessment",
+    "HrisafeError": "hrisafe.errors",
 }
 
 __all__ = [*_EXPORTS, "__version__"]

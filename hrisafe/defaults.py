@@ -42,6 +42,17 @@ RETRACT_DISTANCE = 0.01
 #: The admittance laws: "thesis" (damping on the admittance velocity, the code of the thesis,
 #: section 5.4.5) and "tracking" (damping on the velocity error, the thesis, eq. 6.1).
 ADMITTANCE_LAWS = ("thesis", "tracking")
+
+# What a command runs without --force (the command line states them in its --help)
+
+#: Longest simulated duration a command runs without ``--force`` [s]: ten times the longest
+#: built-in scenario (12 s). A typo such as ``duration=1e9`` would otherwise run for days.
+MAX_DURATION = 120.0
+#: Runs a command starts without ``--force``. ASSUMPTION: about an hour and a half on two
+#: workers at a 2 s run (:mod:`hrisafe.analysis.batch.plan`'s constants); a mistyped size is
+#: rarely smaller.
+MAX_RUNS = 2000
+
 #: The faults of the force estimate (``faults.estimate``): intact, stuck at zero, frozen at its
 #: value when the fault starts; the compiled loop codes each by its index here.
 ESTIMATE_FAULTS = ("none", "zero", "frozen")

@@ -27,12 +27,12 @@ def test_design_and_assess_example(capsys):
     # The lowest damping ratio 0.7 and the stiffest K whose compliance alone holds 35 N with
     # the stop failed over the whole 0.254 m path (tests/optimization/test_protective_layers.py
     # checks it by hand): a soft admittance, under the thesis's 151 N/m bound.
-    K, B = design.stiffness[1], design.damping[1]
+    K, B = design.stiffness, design.damping
     assert B == pytest.approx(1.4 * math.sqrt(K * M), rel=1e-4)
     assert 100.0 < K < 151.5
     assert all(layer["holds"] for layer in design.layers)
     # apply_to: the gains, the stop at the design's threshold, the 2 N push along the motion.
-    assert cfg.admittance.stiffness == design.stiffness
+    assert cfg.admittance.stiffness == [design.stiffness] * 3
     assert cfg.safety.stop and cfg.safety.stop_threshold == design.stop_threshold
     assert cfg.push.profile == "constant" and cfg.push.start == 0.0
     u = np.subtract(cfg.trajectory.goal, cfg.trajectory.start)

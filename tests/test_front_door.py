@@ -2,6 +2,7 @@
 object of the module that defines it, and the import itself loads neither Drake nor CasADi (so
 ``hrisafe --help`` stays quick)."""
 
+import ast
 import dataclasses
 import importlib
 import inspect
@@ -70,7 +71,7 @@ def test_design_gains_runs_no_drake_simulation():
         "a.Simulator = Boom\n"
         "a.Simulator_ = {float: Boom}\n"
         "import hrisafe\n"
-        "print(hrisafe.design_gains(hrisafe.DesignSpec()).stiffness[1] > 0)\n"
+        "print(hrisafe.design_gains(hrisafe.DesignSpec()).stiffness > 0)\n"
         "try:\n"
         "    hrisafe.run_scenario(hrisafe.load_scenario('clamping'))\n"
         "except RuntimeError as err:\n"
@@ -102,3 +103,21 @@ def test_the_python_door_refuses_what_the_command_refuses(tmp_path, capsys):
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr == f"design_and_assess: error: {refused.value}\n"
     assert not any(tmp_path.iterdir())  # the command wrote nothing either
+
+
+def test_the_example_needs_nothing_from_inside_the_package():
+    example = Path(__file__).resolve().parents[1] / "examples" / "design_and_assess.py"
+    tree = ast.parse(example.read_text(encoding="utf-8"))
+    imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    imported |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert {m for m in imported if m.startswith("hrisafe")} == {"hrisafe"}
+
+
+def test_assess_takes_a_design_as_design_gains_returns_it():
+    # The verdict over the object is the verdict over its record (the mapping optimize writes).
+    design = hrisafe.design_gains(hrisafe.DesignSpec())
+    record = design.record()
+    assert record["confirmed"] is None and record["gains"]["stiffness"] == [design.stiffness] * 3
+    by_object, by_record = hrisafe.assess(design), hrisafe.assess(record)
+    assert by_object.to_dict() == by_record.to_dict()
+    assert by_object.passed and by_object.qualifiers == ["Drake confirmation: not run"]

@@ -119,8 +119,8 @@ def overall(checks: Sequence[Check]) -> bool:
 
 
 def assess(
-    design: Mapping | None = None,
-    runs: Sequence[RunEvidence] = (),
+    design=None,
+    runs: Sequence = (),
     *,
     design_yaml_hash: str | None = None,
     campaign: Mapping | None = None,
@@ -130,8 +130,13 @@ def assess(
     Runs no Drake simulation: it judges the records and runs it is given.
 
     Args:
-        design: the design record (``design.json``), or None (runs only).
-        runs: the runs to judge; those with ``in_design`` are the design's own.
+        design: the design record (``design.json``'s mapping); or what ``hrisafe.design_gains``
+            or ``hrisafe.confirm_design`` returned (a ``GainDesign``, a ``Confirmation``: any
+            object with a ``record()`` method giving that mapping; a ``Confirmation``'s own
+            ``runs`` are judged too); or None (runs only).
+        runs: the runs to judge: :class:`RunEvidence` (those with ``in_design`` are the
+            design's own) or what ``hrisafe.run_scenario`` returned (a ``RunResult``, taken
+            as one of the design's own runs, :meth:`RunEvidence.from_run`).
         design_yaml_hash: sha256 of the design.yaml read beside the record (checked against
             the record's ``config_hash``); None: not checked.
         campaign: a campaign's summary (``campaign.json``), or None.
@@ -139,6 +144,10 @@ def assess(
     Returns:
         The :class:`Assessment`.
     """
+    if design is not None and not isinstance(design, Mapping):
+        runs = [*getattr(design, "runs", ()), *runs]
+        design = design.record()
+    runs = [r if isinstance(r, RunEvidence) else RunEvidence.from_run(r) for r in runs]
     checks: list[Check] = []
     if design is not None and design.get("kind") == "schedule":
         checks += schedule_checks(design)

@@ -14,6 +14,8 @@ import sys
 from collections.abc import Mapping
 from pathlib import Path
 
+from hrisafe.defaults import MAX_DURATION, MAX_RUNS
+
 
 def add_out_arguments(parser: argparse.ArgumentParser, default: str, metavar: str = "DIR") -> None:
     """``--out`` (``default`` says what is written without it) and ``--overwrite``."""
@@ -40,17 +42,13 @@ def add_set_argument(parser: argparse.ArgumentParser, help: str) -> None:
 def add_force_argument(
     parser: argparse.ArgumentParser, *, duration: bool = True, runs: bool = False
 ) -> None:
-    """``--force``: run a scenario longer than :data:`hrisafe.config.MAX_DURATION`
-    (``duration``) and a batch of more than :data:`hrisafe.analysis.batch.plan.MAX_RUNS` runs
+    """``--force``: run a scenario longer than :data:`hrisafe.defaults.MAX_DURATION`
+    (``duration``) and a batch of more than :data:`hrisafe.defaults.MAX_RUNS` runs
     (``runs``); both are refused without it."""
     what = []
     if duration:
-        from hrisafe.config import MAX_DURATION
-
         what.append(f"a simulated duration above {MAX_DURATION:g} s")
     if runs:
-        from hrisafe.analysis.batch.plan import MAX_RUNS
-
         what.append(f"more than {MAX_RUNS} runs")
     parser.add_argument(
         "--force", action="store_true", help=f"run {' or '.join(what)} (refused without it)"

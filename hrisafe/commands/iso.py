@@ -21,9 +21,7 @@ import json
 
 import numpy as np
 
-from hrisafe.analysis import iso15066, iso15066_limits
 from hrisafe.errors import ParameterError, require_in_range, require_positive
-from hrisafe.models import gen3
 from hrisafe.models.body_regions import DEFAULT_TABLE, TABLES, load_table, table_source
 
 NAME = "iso"
@@ -45,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=0.0,
         metavar="KG",
-        help=f"payload m_L [kg], 0 to the arm's rated {gen3.MAX_PAYLOAD:g} kg (default 0)",
+        help="payload m_L [kg], 0 to the arm's rated 4 kg (default 0)",  # test_help checks it
     )
     parser.add_argument(
         "--effective-mass",
@@ -64,6 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def parse_direction(text: str) -> np.ndarray:
     """``"x,y,z"`` as a unit 3-vector; raises :class:`ParameterError` naming ``--direction``."""
+    # Drake's arm model loads when the command runs, not for --help
+    from hrisafe.analysis import iso15066_limits
+
     parts = [p.strip() for p in str(text).split(",")]
     try:
         values = [float(p) for p in parts]
@@ -80,6 +81,10 @@ def parse_direction(text: str) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
+    # Drake's arm model loads when the command runs, not for --help
+    from hrisafe.analysis import iso15066_limits
+    from hrisafe.models import gen3
+
     payload = float(
         require_in_range("--payload [kg]", args.payload, lower=0.0, upper=gen3.MAX_PAYLOAD)
     )
@@ -108,6 +113,10 @@ def _num(value, fmt: str) -> str:
 
 def format_table(limits, table: str, m_u: float, u, payload: float, effective_mass) -> str:
     """The aligned text table of ``hrisafe iso``, with the robot mass and source above it."""
+    # Drake's arm model loads when the command runs, not for --help
+    from hrisafe.analysis import iso15066
+    from hrisafe.models import gen3
+
     if effective_mass is not None:
         robot = f"m_R = {effective_mass:g} kg (given with --effective-mass)"
     else:

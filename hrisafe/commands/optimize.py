@@ -325,21 +325,22 @@ def _run(args, spec, out: Path, say, pool) -> int:
     from hrisafe.optimization.certificates import certify_design
     from hrisafe.optimization.design import design_io
     from hrisafe.optimization.design import gain_design as gd
+    from hrisafe.optimization.design.record import design_record
 
     require_permitted(spec.region, spec.table, spec.force_limit)
     t0 = time.perf_counter()
     design = gd.design_gains(spec)
     design_s = time.perf_counter() - t0
     say(
-        f"design: K = {design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, "
-        f"M = {design.mass[1]:g} kg (zeta {design.damping_ratio:.2f}), stop threshold "
+        f"design: K = {design.stiffness:.1f} N/m, B = {design.damping:.2f} N s/m, "
+        f"M = {design.mass:g} kg (zeta {design.damping_ratio:.2f}), stop threshold "
         f"{_num(design.stop_threshold)} N; predicted peaks {design.peak_force_clamping:.2f} N "
         f"clamping, {design.peak_force_collision:.2f} N collision; worst error "
         f"{1e3 * design.steady_error:.3f} mm ({len(design.solve_times)} IPOPT solves, "
         f"{sum(design.solve_times):.3f} s; design {design_s:.2f} s)"
     )
     timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": design_s}
-    own = assess(design_io.design_record(design, {}, None, timing))
+    own = assess(design_record(design, {}, None, timing))
     confirm = not args.no_confirm and own.passed
     skipped = None
     if not args.no_confirm and not own.passed:
@@ -370,7 +371,7 @@ def _run(args, spec, out: Path, say, pool) -> int:
         if extra["certified"] != _gains(design):
             extra["certificates"] = certify_design(design)  # the re-design changed the gains
         timing["ipopt_total_s"] = float(sum(design.solve_times))
-        record = design_io.design_record(design, extra["certificates"], confirmation, timing)
+        record = design_record(design, extra["certificates"], confirmation, timing)
         if skipped:
             record["notes"].append(skipped)
         runs = confirmation.runs if confirmation is not None else ()
@@ -413,7 +414,7 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
 
 
 def _gains(design) -> tuple:
-    return (tuple(design.mass), tuple(design.damping), tuple(design.stiffness))
+    return (design.mass, design.damping, design.stiffness)
 
 
 def _num(value, digits: int = 2) -> str:

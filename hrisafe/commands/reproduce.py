@@ -20,17 +20,16 @@ import json
 import sys
 
 from hrisafe.commands import add_out_arguments, print_json_record
+from hrisafe.thesis import EXPERIMENT_NAMES
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from hrisafe.thesis.runner import experiment_names
-
     add_out_arguments(parser, "a new runs/reproduce/<experiments>-<UTC time>")
     parser.add_argument(
         "--only",
         nargs="+",
         metavar="NAME",
-        help=f"run only these experiments (of: {', '.join(experiment_names())}); runs they "
+        help=f"run only these experiments (of: {', '.join(EXPERIMENT_NAMES)}); runs they "
         "depend on are run too",
     )
     parser.add_argument(

@@ -82,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
 
 def run_verdict(result):
     """The run's verdict: :func:`hrisafe.analysis.assessment.assess` of its evidence."""
-    from hrisafe.analysis.assessment import RunEvidence, assess
+    from hrisafe.analysis.assessment import assess
+    from hrisafe.analysis.run_checks import RunEvidence
 
     return assess(runs=[RunEvidence.from_run(result, in_design=False)])
 

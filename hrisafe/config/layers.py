@@ -17,7 +17,8 @@ import yaml
 from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_data, yaml_load_typed
 
 from hrisafe.config.schema import checked_mapping, kind_of, leaf_keys, yaml_marks
-from hrisafe.config.sections import MAX_DURATION, ScenarioConfig
+from hrisafe.config.sections import ScenarioConfig
+from hrisafe.defaults import MAX_DURATION
 from hrisafe.errors import ConfigError, HrisafeError, ParameterError, UnknownNameError
 
 

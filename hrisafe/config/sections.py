@@ -55,9 +55,6 @@ from hrisafe.models.world import WorldConfig
 SHOULDER_POINT = (0.0, 0.0, 0.15643 + 0.12838)
 #: Kinova's maximum Cartesian translation speed [m/s] (thesis Table 2).
 MAX_TOOL_SPEED = 0.5
-#: Longest simulated duration a command runs without ``--force`` [s]: ten times the longest
-#: built-in scenario (12 s). A typo such as ``duration=1e9`` would otherwise run for days.
-MAX_DURATION = 120.0
 #: Largest discrete plant step accepted [s]: ten default controller periods.
 MAX_PLANT_TIME_STEP = 10 * CONTROL_PERIOD
 #: Longest controller period accepted [s]: a 100 Hz loop, ten times the Gen3's 1 ms.

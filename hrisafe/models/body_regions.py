@@ -29,8 +29,6 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load
-
 from hrisafe.errors import ConfigError, UnknownNameError
 
 #: The tables this module knows, in the order they are listed.
@@ -115,6 +113,9 @@ class BodyRegion:
 @functools.cache
 def _raw() -> dict:
     """The YAML file, parsed once (callers must not modify it)."""
+    # Drake loads on the first table read, not with the table names (the command line's --help)
+    from pydrake.common.yaml import yaml_load
+
     data = yaml_load(filename=str(DATA_PATH))
     tables = data.get("tables", {})
     if set(tables) != set(TABLES):

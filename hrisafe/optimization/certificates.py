@@ -278,9 +278,9 @@ def design_loop(design, disturbance: float | None = None) -> rm.LoopParams:
     """
     region = load_region(design.region, design.table)
     return rm.LoopParams(
-        mass=design.mass[1],
-        damping=design.damping[1],
-        stiffness=design.stiffness[1],
+        mass=design.mass,
+        damping=design.damping,
+        stiffness=design.stiffness,
         law=design.law,
         speed=design.speed,
         disturbance=design.disturbance if disturbance is None else float(disturbance),

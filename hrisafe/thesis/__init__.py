@@ -5,3 +5,9 @@ imports nothing from hrisafe, so every layer may use it. The other modules repro
 experiments (chapters 5.3.1 and 6) and sit above the analysis layer; this file imports none of
 them, so importing the constants never pulls in the reproduction.
 """
+
+from __future__ import annotations
+
+#: The experiments ``hrisafe reproduce`` runs (its ``--only`` names), in report order; the
+#: runner maps each to its module (``hrisafe.thesis.runner.EXPERIMENTS``).
+EXPERIMENT_NAMES = ("table7", "figures25_27", "b0", "k0", "table8", "table9", "table10")

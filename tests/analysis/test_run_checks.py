@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hrisafe.analysis.assessment import RunEvidence, assess
+from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.run_checks import (
+    RunEvidence,
     body_contact_check,
     detection_time,
     finished_check,

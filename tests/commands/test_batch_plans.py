@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from hrisafe.analysis.batch.plan import MAX_RUNS, RUN_OVERHEAD_S, Plan, duration_text
+from hrisafe.analysis.batch.plan import RUN_OVERHEAD_S, Plan, duration_text
 from hrisafe.cli import main
+from hrisafe.defaults import MAX_RUNS
 
 
 def test_verify_past_the_size_is_refused_at_once_with_its_plan(optimize_folder, tmp_path, capsys):

@@ -77,15 +77,16 @@ def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
     # anyway (permitted_only=False), its assessment fails.
     from hrisafe.analysis.assessment import assess
     from hrisafe.errors import InfeasibleError
-    from hrisafe.optimization.design import design_io
-    from hrisafe.optimization.design.gain_design import DesignSpec, design_gains
+    from hrisafe.optimization.design.design_spec import DesignSpec
+    from hrisafe.optimization.design.gain_design import design_gains
+    from hrisafe.optimization.design.record import design_record
 
     spec = DesignSpec(region="face", table="iso_ts_15066", force_limit=65.0)
     with pytest.raises(InfeasibleError) as refused:
         design_gains(spec)
     assert err == f"hrisafe optimize: error: {refused.value}\n"
     design = design_gains(spec, permitted_only=False)
-    record = design_io.design_record(design, {}, None, {"ipopt_total_s": 0.0, "design_s": 0.0})
+    record = design_record(design, {}, None, {"ipopt_total_s": 0.0, "design_s": 0.0})
     result = assess(record)
     assert not result.passed
     assert any("permits no transient contact with face" in c.what for c in result.failures)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from hrisafe.analysis.assessment import assess
 from hrisafe.config import load_scenario
 from hrisafe.errors import ParameterError, UnknownNameError
 from hrisafe.optimization.confirmation import confirm as cf
@@ -43,11 +44,11 @@ def test_settling_after_is_the_two_percent_time_of_an_exponential():
 
 def test_prediction_measures_the_reduced_model_like_the_drake_run(design):
     p = vp.prediction(design)
-    K = design.stiffness[1]
+    K = design.stiffness
     # At the goal the series springs (filter, PD) carry F_d: e = F_d (1/K + 1/Kp).
     assert p["reduced_model"]["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=1e-3)
     # During the ramp the lag B v / K + b v / Kp adds to it (thesis law; start overshoot aside).
-    lag = design.damping[1] * 0.03 / K + rm.LoopParams().arm_damping * 0.03 / KP
+    lag = design.damping * 0.03 / K + rm.LoopParams().arm_damping * 0.03 / KP
     assert p["reduced_model"]["steady_error_m"] >= 2.0 * (1 / K + 1 / KP) + lag - 1e-6
     assert p["steady_error_m"] == pytest.approx(design.steady_error)
     assert p["peak_contact_force_N"] == max(design.peak_force_clamping, design.peak_force_collision)
@@ -73,7 +74,7 @@ def test_face_sits_the_requested_gap_ahead_of_the_tool_tip(design):
 def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_path):
     v = cf.confirm_design(design, scenarios=("clamping",), out_dir=tmp_path)
     run = v.confirmed["runs"]["clamping"]
-    T, K = design.stop_threshold, design.stiffness[1]
+    T, K = design.stop_threshold, design.stiffness
     # The force rises quasi-statically at r = v / (1/K + 1/Kp + 1/k_H) through the threshold
     # plus F_d (the estimator sees F_d - f) and for the detection delay 1/g + 3 dt after it.
     r = 0.03 / (1 / K + 1 / KP + 1 / K_H)  # [N/s]
@@ -87,11 +88,14 @@ def test_stopped_clamping_peak_is_the_closed_form_and_under_35_N(design, tmp_pat
     assert 1 / GAIN - DT <= run["estimator_lag_s"] <= 1 / GAIN + 2 * DT
     # The run folder reproduces the run: the design's gains and threshold, the 2 N push.
     cfg = load_scenario(tmp_path / "runs" / "clamping" / "scenario.yaml")
-    assert cfg.admittance.stiffness == pytest.approx(design.stiffness)
+    assert cfg.admittance.stiffness == pytest.approx([design.stiffness] * 3)
     assert cfg.safety.stop_threshold == pytest.approx(T)
     assert np.linalg.norm(cfg.push.force) == pytest.approx(2.0)
     assert cfg.push.force[1] < 0  # into the body: the motion is along -y
     assert (tmp_path / "runs" / "clamping" / "summary.json").is_file()
+    # The front door judges the confirmation as optimize does: its record with its own runs.
+    assert assess(v).to_dict() == assess(v.record(), v.runs).to_dict()
+    assert v.record()["confirmed"] == v.confirmed
 
 
 def test_redesign_tightens_the_margin_when_a_peak_breaks_the_limit():
@@ -115,7 +119,7 @@ def test_default_design_holds_35_N_in_the_full_drake_scenarios(design):
     runs = v.confirmed["runs"]
     assert set(runs) == set(vr.SCENARIOS) and not v.diverged
     assert v.confirmed["peak_contact_force_N"] < 35.0 and v.within_limit
-    K = design.stiffness[1]
+    K = design.stiffness
     # Goal offset: series springs (filter + PD) carrying F_d = 2 N.
     assert v.confirmed["goal_error_m"] == pytest.approx(2.0 * (1 / K + 1 / KP), rel=0.06)
     # Collision: the ISO/TS 15066 Annex A two-body peak v sqrt(mu k_H).
@@ -151,7 +155,7 @@ def test_a_shortened_run_that_has_not_settled_is_rerun_at_full_length(design):
     # The thesis's K = 36 N/m, B = 25 N s/m settles too slowly for the 1.5 s tail.
     import dataclasses as dc
 
-    slow = dc.replace(design, damping=[25.0] * 3, stiffness=[36.0] * 3, stop_threshold=35.0)
+    slow = dc.replace(design, damping=25.0, stiffness=36.0, stop_threshold=35.0)
     v = cf.confirm_design(slow, scenarios=("move_to_position",), max_redesigns=0)
     run = v.confirmed["runs"]["move_to_position"]
     assert run["rerun"] is not None and not run["shortened"] and run["duration_s"] == 12.0
@@ -202,8 +206,8 @@ def test_at_2_cm_s_the_goal_error_is_taken_after_the_line_ends():
     assert run["sim_time_s"] >= end + vp.MOVE_TAIL - 1e-9
     # Settled at the goal: the series-spring offset of the 2 N disturbance push, F_d (1/K + 1/Kp)
     # (as at 3 cm/s); mid-motion the thesis law's ramp lag B v / K would come on top of it.
-    K = design.stiffness[1]
-    offset, lag = 2.0 * (1 / K + 1 / KP), design.damping[1] * 0.02 / K  # [m]
+    K = design.stiffness
+    offset, lag = 2.0 * (1 / K + 1 / KP), design.damping * 0.02 / K  # [m]
     assert run["goal_error_m"] == pytest.approx(offset, rel=0.06)
     assert run["steady_error_m"] >= offset + 0.9 * lag
     cfg = load_scenario("move_to_position", overrides=["trajectory.speed=0.02"])

@@ -88,8 +88,8 @@ def test_a_neighbour_dominates_only_with_lower_error_within_limits_in_every_worl
 def test_neighbours_scale_the_gains_and_keep_the_rest():
     d = gd.design_gains()
     n = nb.neighbour(d, 1.25, 0.8)
-    assert n.stiffness == pytest.approx([1.25 * k for k in d.stiffness])
-    assert n.damping == pytest.approx([0.8 * b for b in d.damping])
+    assert n.stiffness == pytest.approx(1.25 * d.stiffness)
+    assert n.damping == pytest.approx(0.8 * d.damping)
     assert dc.replace(n, stiffness=d.stiffness, damping=d.damping) == d
 
 

@@ -22,7 +22,7 @@ def _grid_check(spec, design, Ks, zetas, rel=0.01):
     n_feasible = 0
     for K in Ks:
         for z in zetas:
-            B = z * 2.0 * math.sqrt(K * design.mass[1])
+            B = z * 2.0 * math.sqrt(K * design.mass)
             ev = dp.evaluate(problem, K, B, threshold=threshold)
             if ev.feasible:
                 n_feasible += 1
@@ -34,14 +34,14 @@ def test_failed_stop_design_beats_a_brute_force_grid():
     spec = DesignSpec(rely_on_stop=False)
     d = gd.design_gains(spec)
     # Its constraints, re-checked on the discrete model.
-    ev = dp.evaluate(dp.make_problem(spec), d.stiffness[1], d.damping[1])
+    ev = dp.evaluate(dp.make_problem(spec), d.stiffness, d.damping)
     assert ev.feasible and ev.peak_force_clamping <= 35.0
     assert 0.7 - 1e-6 <= d.damping_ratio <= 2.0
     n = _grid_check(spec, d, Ks=np.geomspace(90.0, 220.0, 9), zetas=np.linspace(0.7, 2.0, 6))
     assert n > 0  # the grid is not vacuous
     # The clamping bound is active: 3 % more stiffness at the same zeta breaks it.
-    K2 = 1.03 * d.stiffness[1]
-    B2 = d.damping_ratio * 2 * math.sqrt(K2 * d.mass[1])
+    K2 = 1.03 * d.stiffness
+    B2 = d.damping_ratio * 2 * math.sqrt(K2 * d.mass)
     assert not dp.evaluate(dp.make_problem(spec), K2, B2).feasible
 
 
@@ -56,16 +56,16 @@ def test_single_layer_design_is_the_closed_form_optimum():
     assert d.single_layer and d.force_cap is None
     M = 2.0
     K_top = STIFFNESS_BOUNDS[1]
-    assert d.stiffness[1] == pytest.approx(K_top, rel=1e-4)
-    assert d.damping[1] == pytest.approx(1.4 * math.sqrt(K_top * M), rel=1e-4)
-    expected = 2.0 * (1 / K_top + 1 / 1800.0) + d.damping[1] * 0.03 / K_top
+    assert d.stiffness == pytest.approx(K_top, rel=1e-4)
+    assert d.damping == pytest.approx(1.4 * math.sqrt(K_top * M), rel=1e-4)
+    expected = 2.0 * (1 / K_top + 1 / 1800.0) + d.damping * 0.03 / K_top
     expected += rm.LoopParams().arm_damping * 0.03 / 1800.0
     assert d.steady_error == pytest.approx(expected, rel=1e-6)
     assert d.peak_force_clamping <= 35.0 and d.peak_force_collision <= 35.0
     assert d.stop_threshold is not None and d.stop_threshold < 35.0 - 2.0  # F_d + overshoot
     # The threshold it returns is tight: 0.5 N higher breaks the limit.
     ev = dp.evaluate(
-        dp.make_problem(spec), d.stiffness[1], d.damping[1], threshold=d.stop_threshold + 0.5
+        dp.make_problem(spec), d.stiffness, d.damping, threshold=d.stop_threshold + 0.5
     )
     assert ev.peak_force_clamping > 35.0
     # One layer: with the stop failed this stiff design presses the actuators' limit.
@@ -177,8 +177,8 @@ def test_design_yaml_loads_as_a_scenario_config(tmp_path):
     path = tmp_path / "design.yaml"
     path.write_text(design_yaml(d))
     cfg = load_scenario("move_to_position", config_file=path)
-    assert cfg.admittance.stiffness == pytest.approx(d.stiffness)
-    assert cfg.admittance.damping == pytest.approx(d.damping)
+    assert cfg.admittance.stiffness == pytest.approx([d.stiffness] * 3)
+    assert cfg.admittance.damping == pytest.approx([d.damping] * 3)
     assert cfg.admittance.law == d.law
     assert cfg.safety.stop_threshold == pytest.approx(d.stop_threshold)
     # The limit the threshold protects travels with it: the thesis's 35 N (both kinds).

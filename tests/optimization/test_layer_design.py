@@ -42,7 +42,7 @@ def test_the_thesis_question_holds_with_each_layer_alone(thesis_design):
     assert set(layers) == set(pl.LAYERS)
     assert all(x["holds"] and x["required"] for x in layers.values())
     assert layers["force_cap"]["relies_on"] == "nothing"
-    K = d.stiffness[1]
+    K = d.stiffness
     # Compliance: the closed form in the worst world (k_H x 1.25, F_d, the bias) at the design's
     # K is within the limit up to the discrete model's offset, and K is below the bound without
     # the bias (hand formula above with F_d 2 N and k_H 12.5 N/mm).
@@ -61,7 +61,7 @@ def test_the_thesis_question_holds_with_each_layer_alone(thesis_design):
     assert d.force_cap == pytest.approx(35.0 - world, rel=1e-9)
     assert layers["force_cap"]["peak_N"] == pytest.approx(35.0, rel=1e-9)
     # ... which leaves free motion its margin.
-    loop = dp.loop_for(problem, K, d.damping[1], d.mass[1], d.speed, None)
+    loop = dp.loop_for(problem, K, d.damping, d.mass, d.speed, None)
     assert pl.free_motion_force(loop, problem.robust) * (1 + pl.CAP_MARGIN) <= d.force_cap
     # The threshold is reachable: a press reads at most the capped PD force less the error.
     err = problem.robust.bias_axis + 3.0 * problem.robust.noise_axis
@@ -74,7 +74,7 @@ def test_a_reduced_model_check_of_the_compliance_layer(thesis_design):
     # stays under the limit less what the bias adds; 5 % stiffer breaks the layer.
     d = thesis_design
     problem = dp.make_problem(d.spec)
-    K, B, M, v = d.stiffness[1], d.damping[1], d.mass[1], d.speed
+    K, B, M, v = d.stiffness, d.damping, d.mass, d.speed
     assert dp.compliance_peak(problem, K, B, M, v) <= 35.0
     K2 = 1.05 * K
     B2 = d.damping_ratio * 2.0 * math.sqrt(K2 * M)
@@ -106,17 +106,17 @@ def test_single_layer_records_the_choice_and_needs_the_stop():
 def test_the_apparent_stiffness_at_the_tool_and_its_bound(thesis_design):
     # Series springs under a push: 1/k = 1/K + 1/Kp; the admittance's share of the compliance.
     d = thesis_design
-    K = d.stiffness[1]
+    K = d.stiffness
     assert d.push_stiffness == pytest.approx(1.0 / (1.0 / K + 1.0 / 1800.0), rel=1e-12)
     assert d.admittance_share == pytest.approx(1800.0 / (1800.0 + K), rel=1e-12)
     assert d.admittance_share > 0.9  # the admittance, not the PD, yields
     # A bound below it: K drops to 1 / (1 / 50 - 1 / 1800) and the error grows.
     soft = gd.design_gains(DesignSpec(max_push_stiffness=0.05))
     assert soft.push_stiffness <= 50.0 * (1 + 1e-6)
-    assert soft.stiffness[1] == pytest.approx(1.0 / (1.0 / 50.0 - 1.0 / 1800.0), rel=1e-4)
+    assert soft.stiffness == pytest.approx(1.0 / (1.0 / 50.0 - 1.0 / 1800.0), rel=1e-4)
     assert soft.steady_error > d.steady_error
     # A bound above it changes nothing (the compliance layer binds).
     same = gd.design_gains(DesignSpec(max_push_stiffness=0.5))
-    assert same.stiffness[1] == pytest.approx(K, rel=1e-9)
+    assert same.stiffness == pytest.approx(K, rel=1e-9)
     with pytest.raises(ParameterError, match="max_push_stiffness"):
         DesignSpec(max_push_stiffness=-1.0)

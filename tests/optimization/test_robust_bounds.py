@@ -106,9 +106,9 @@ def test_robust_threshold_gives_up_the_worst_overshoot():
     spec = DesignSpec(single_layer=True)
     robust = gd.design_gains(spec)
     nominal = gd.design_gains(DesignSpec(uncertainty=None, single_layer=True))
-    assert robust.stiffness[1] == pytest.approx(nominal.stiffness[1], rel=1e-6)
+    assert robust.stiffness == pytest.approx(nominal.stiffness, rel=1e-6)
     problem = dp.make_problem(spec)
-    K, v = robust.stiffness[1], robust.speed
+    K, v = robust.stiffness, robust.speed
     rate = v / (1 / K + 1 / rm.KP_POSITION + 1 / (1e4 * problem.robust.stiffness_scale))
     b = problem.robust
     expected = 2 * 1e-3 * rate + b.bias_axis + rb.OVERSHOOT_SIGMAS * b.noise_axis

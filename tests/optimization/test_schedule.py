@@ -53,9 +53,9 @@ def test_fallback_keeps_every_region_limit(schedule):
     for e in schedule.designed:
         r = load_region(e.region, "iso_ts_15066")
         loop = rm.LoopParams(
-            mass=fallback.mass[1],
-            damping=fallback.damping[1],
-            stiffness=fallback.stiffness[1],
+            mass=fallback.mass,
+            damping=fallback.damping,
+            stiffness=fallback.stiffness,
             human_stiffness=r.spring_constant,
             human_mass=r.effective_mass,
             stop_threshold=fallback.stop_threshold,

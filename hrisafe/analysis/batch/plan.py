@@ -16,11 +16,9 @@ from __future__ import annotations
 import dataclasses as dc
 import math
 
+from hrisafe.defaults import MAX_RUNS
 from hrisafe.errors import ConfigError
 
-#: Runs a command starts without ``--force``. ASSUMPTION: about an hour and a half on two
-#: workers at the constants below (a 2 s run); a mistyped size is rarely smaller.
-MAX_RUNS = 2000
 #: Wall time per simulated second of one run [s] when none is measured. ASSUMPTION: the
 #: compiled loop kernel runs the station 5 to 15 times faster than real time on one core
 #: (the ``realtime_factor`` of the built-in scenarios' summaries); 0.2 s is the slow end.

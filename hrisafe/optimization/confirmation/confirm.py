@@ -40,6 +40,7 @@ from hrisafe.optimization.confirmation.runs import (
 )
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.record import python_record
 from hrisafe.optimization.model import reduced_model as rm
 
 #: Extra tightening of each re-design beyond the observed overshoot [-].
@@ -91,6 +92,17 @@ class Confirmation:
     def diverged(self) -> bool:
         """True if any confirmation run diverged."""
         return any(not run_finished(r) for r in self.confirmed["runs"].values())
+
+    def record(self, certificates: dict | None = None) -> dict:
+        """The design.json record of :attr:`design` with this confirmation, for
+        :func:`hrisafe.assess` (which judges :attr:`runs` with it).
+
+        Runs no Drake simulation.
+
+        Args:
+            certificates: name -> certificate of :attr:`design`; computed when None.
+        """
+        return python_record(self.design, self, certificates)
 
 
 def _limits(design: GainDesign, margin0: float, scenarios) -> dict[str, float]:
@@ -200,8 +212,8 @@ def confirm_design(
             {
                 "margin": margin,
                 "stop_threshold_N": design.stop_threshold,
-                "damping": design.damping[1],
-                "stiffness": design.stiffness[1],
+                "damping": design.damping,
+                "stiffness": design.stiffness,
                 "peaks_N": peaks,
                 "within_limit": ok,
             }
@@ -226,7 +238,7 @@ def confirm_design(
         threshold = "none" if design.stop_threshold is None else f"{design.stop_threshold:.2f} N"
         say(
             f"design: re-solved in {time.perf_counter() - t_d:.2f} s, K = "
-            f"{design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, stop {threshold}"
+            f"{design.stiffness:.1f} N/m, B = {design.damping:.2f} N s/m, stop {threshold}"
         )
     for r in results:
         e = r["extras"]

@@ -20,7 +20,6 @@ import numpy as np
 
 from hrisafe import metrics
 from hrisafe.optimization.certificates import design_loop
-from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.optimization.model import reduced_model as rm
 
 #: Simulated time after the end of the motion [s], of the prediction and of the Drake
@@ -55,8 +54,9 @@ def settling_after(t, x, t_end) -> float | None:
     return None if ts is None else float(ts - t_end)
 
 
-def prediction(design: GainDesign, tail: float = MOVE_TAIL) -> dict:
-    """What the design predicts, in the confirmation's terms.
+def prediction(design, tail: float = MOVE_TAIL) -> dict:
+    """What ``design`` (a :class:`~hrisafe.optimization.design.design_spec.GainDesign`) predicts,
+    in the confirmation's terms.
 
     Keys: ``steady_error_m`` (the design's objective, worst error over the task),
     ``goal_error_m``, ``peak_contact_force_N`` (max of the two simulated peaks below),
@@ -92,7 +92,7 @@ def prediction(design: GainDesign, tail: float = MOVE_TAIL) -> dict:
     }
 
 
-def predicted_stop_time(design: GainDesign, clamp_position: float) -> float | None:
+def predicted_stop_time(design, clamp_position: float) -> float | None:
     """Time from the start of the motion to the latched stop in the reduced clamping run [s]."""
     if not design.rely_on_stop or design.stop_threshold is None:
         return None

@@ -114,7 +114,7 @@ def scenario_config(
     cfg = design.apply_to(load_scenario(scenario))
     cfg = dc.replace(cfg, push=design.disturbance_push(cfg, f_d))
     if scenario == "collision":
-        rest = abs(f_d) * (1.0 / design.stiffness[1] + 1.0 / cfg.cartesian_pd.kp_position)
+        rest = abs(f_d) * (1.0 / design.stiffness + 1.0 / cfg.cartesian_pd.kp_position)
         cfg = place_face(cfg, coll + rest)  # ahead of the tool's rest position
     elif scenario == "clamping":
         cfg = dc.replace(place_face(cfg, max(clamp, MIN_CLAMP_GAP)), log_period=CLAMP_LOG_PERIOD)

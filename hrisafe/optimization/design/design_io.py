@@ -4,8 +4,9 @@ A design folder holds
 
 * ``design.yaml``: the design as a partial scenario (:meth:`GainDesign.to_config_dict`),
   loadable with ``hrisafe simulate SCENARIO --config DIR/design.yaml``;
-* ``design.json``: the design record (:func:`design_record`; keys :data:`JSON_KEYS` first, then
-  extras), with ``config_hash``, the sha256 of ``design.yaml``, and ``assessment``, the verdict
+* ``design.json``: the design record
+  (:func:`~hrisafe.optimization.design.record.design_record`; keys :data:`JSON_KEYS` first,
+  then extras), with ``config_hash``, the sha256 of ``design.yaml``, and ``assessment``, the verdict
   of :func:`hrisafe.analysis.assessment.assess` and every check behind it;
 * ``pareto.csv``: the design re-solved with the force limit as a parameter;
 * ``runs/<scenario>/``: one run folder per confirmation scenario.
@@ -27,14 +28,9 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump
 
-from hrisafe.analysis.assessment import assess
 from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
-from hrisafe.optimization.certificates import certify_design
-from hrisafe.optimization.confirmation.prediction import prediction
 from hrisafe.optimization.design.design_spec import GainDesign
-from hrisafe.optimization.model import reduced_model as rm
-from hrisafe.provenance import versions
 
 #: Keys of design.json (the contract shared with the report builder).
 JSON_KEYS = (
@@ -97,112 +93,6 @@ def pareto_csv(points) -> str:
     for point in points:
         w.writerow(["" if not math.isfinite(v) else f"{v:.9g}" for v in dc.astuple(point)])
     return buf.getvalue()
-
-
-def design_record(design: GainDesign, certificates: dict, confirmation, timing: dict) -> dict:
-    """The design.json object, without ``config_hash`` and ``assessment`` (added on writing).
-
-    Args:
-        design: the design (the re-designed one after a confirmation that re-designed).
-        certificates: name -> ``certificates.Certificate`` of this design.
-        confirmation: the ``confirm.Confirmation``, or None (not confirmed).
-        timing: ``ipopt_total_s`` and ``design_s`` [s].
-    """
-    if confirmation is not None:
-        predicted, confirmed = confirmation.predicted, confirmation.confirmed
-        limits = dict(confirmation.force_limits)
-        within = confirmation.within_limit
-        redesigns, margin = confirmation.redesigns, confirmation.margin
-        confirm_time, history = confirmation.confirm_time_s, confirmation.history
-        notes = list(design.notes) + list(confirmation.notes)
-    else:
-        predicted, confirmed = prediction(design), None
-        limits = {
-            "clamping": design.force_limit_clamping,
-            "collision": design.force_limit_collision,
-        }
-        within = (
-            design.peak_force_clamping <= limits["clamping"]
-            and design.peak_force_collision <= limits["collision"]
-        )
-        redesigns, margin, confirm_time, history = 0, 0.0, None, []
-        notes = list(design.notes) + ["not confirmed in Drake"]
-    return {
-        "gains": {
-            "mass": list(design.mass),
-            "damping": list(design.damping),
-            "stiffness": list(design.stiffness),
-        },
-        "predicted": predicted,
-        "confirmed": confirmed,
-        "force_limit_N": limits.get("clamping", design.force_limit_clamping),
-        "within_limit": bool(within),
-        "certificates": {
-            name: {"holds": c.holds, "margin": c.margin, "detail": c.detail}
-            | ({} if c.stiffness_max is None else {"stiffness_max_N_per_m": c.stiffness_max})
-            for name, c in certificates.items()
-        },
-        "solve_time_s": timing["ipopt_total_s"],
-        "confirm_time_s": confirm_time,
-        "iterations": design.iterations,
-        "region": design.region,
-        "table": design.table,
-        "law": design.law,
-        "speed_m_s": design.speed,
-        "redesigns": redesigns,
-        "versions": versions(),
-        # Extras (after the contract's keys).
-        "force_limits_N": limits,
-        "force_limit_given": design.spec.force_limit is not None,
-        "stop_threshold_N": design.stop_threshold,
-        "period_s": design.period,
-        "rely_on_stop": design.rely_on_stop,
-        "single_layer": design.single_layer,
-        "force_cap_N": design.force_cap,
-        "layers": design.layers,
-        "push_stiffness_N_per_mm": None
-        if design.push_stiffness is None
-        else 1e-3 * design.push_stiffness,
-        "admittance_compliance_share_pct": None
-        if design.admittance_share is None
-        else 100.0 * design.admittance_share,
-        "disturbance_N": design.disturbance,
-        "path_length_m": design_path_length(design),
-        "margin": margin,
-        "design_time_s": timing["design_s"],
-        "ipopt_solves": len(design.solve_times),
-        "ipopt_last_solve_s": design.solve_time,
-        "solver_status": design.solver_status,
-        "damping_ratio": design.damping_ratio,
-        "natural_frequency_rad_s": design.natural_frequency,
-        "spectral_radius": design.spectral_radius,
-        "history": history,
-        "robustness": design.robustness,
-        "notes": notes,
-    }
-
-
-def design_path_length(design: GainDesign) -> float:
-    """Length of the task's path [m] the design was made for."""
-    overrides = design.spec.loop_overrides or {}
-    return float(overrides.get("path_length", rm.PATH_LENGTH))
-
-
-def assess_design(design: GainDesign, runs=(), confirmation=None, certificates=None):
-    """The one verdict (:func:`hrisafe.analysis.assessment.assess`) of a design made in Python.
-
-    Args:
-        design: the design.
-        runs: runs of it (``run_checks.RunEvidence``), e.g. ``RunEvidence.from_run(result)``.
-        confirmation: its ``confirm.Confirmation`` (its runs are judged too), or None.
-        certificates: name -> certificate; computed (``certify_design``) when None.
-    """
-    if certificates is None:
-        certificates = certify_design(design)
-    timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": None}
-    record = design_record(design, certificates, confirmation, timing)
-    confirmed = list(confirmation.runs) if confirmation is not None else []
-    return assess(record, [*confirmed, *runs])
 
 
 def write_design_files(folder: Path, design: GainDesign, record: dict, pareto=None) -> str:

@@ -190,10 +190,11 @@ class DesignSpec:
 
 @dc.dataclass
 class GainDesign:
-    """A designed admittance (per axis x, y, z) and what the reduced model predicts for it.
+    """A designed isotropic admittance and what the reduced model predicts for it.
 
     Attributes:
-        mass, damping, stiffness: M [kg], B [N s/m], K [N/m] per axis.
+        mass, damping, stiffness: M [kg], B [N s/m], K [N/m], the same on every axis x, y, z
+            (the scenario's per-axis lists: :meth:`to_config_dict`).
         law: admittance law the design is for.
         speed: task speed [m/s].
         steady_error: the objective, worst position error over the task [m].
@@ -226,9 +227,9 @@ class GainDesign:
         admittance_share: the admittance's share of the tool's compliance, (1/K) / (1/K + 1/Kp).
     """
 
-    mass: list[float]
-    damping: list[float]
-    stiffness: list[float]
+    mass: float  # [kg]
+    damping: float  # [N s/m]
+    stiffness: float  # [N/m]
     law: str
     speed: float
     steady_error: float
@@ -293,9 +294,9 @@ class GainDesign:
         out: dict = {
             "controller": {"period": float(self.period)},
             "admittance": {
-                "mass": [float(v) for v in self.mass],
-                "damping": [float(v) for v in self.damping],
-                "stiffness": [float(v) for v in self.stiffness],
+                "mass": [float(self.mass)] * 3,
+                "damping": [float(self.damping)] * 3,
+                "stiffness": [float(self.stiffness)] * 3,
                 "law": self.law,
             },
             "cartesian_pd": {
@@ -354,6 +355,20 @@ class GainDesign:
     def summary(self) -> dict:
         """Plain dict of every field (JSON-ready)."""
         return dc.asdict(self)
+
+    def record(self, certificates: dict | None = None) -> dict:
+        """This design's design.json record, not confirmed in Drake (``confirmed`` None), for
+        :func:`hrisafe.assess`.
+
+        Runs no Drake simulation (the reduced model's prediction and the certificates).
+
+        Args:
+            certificates: name -> certificate; computed (``certify_design``) when None.
+        """
+        # cvxpy and the reduced model's prediction load only when a record is asked for
+        from hrisafe.optimization.design.record import python_record
+
+        return python_record(self, certificates=certificates)
 
 
 def push_stiffness(stiffness: float, kp: float) -> float:

@@ -83,7 +83,7 @@ def front(spec: DesignSpec, axis: str, values: Sequence[float]) -> list[FrontPoi
         except InfeasibleError as err:
             point.infeasible = str(err)
         else:
-            point.stiffness, point.damping = d.stiffness[1], d.damping[1]
+            point.stiffness, point.damping = d.stiffness, d.damping
             point.stop_threshold, point.predicted_error_m = d.stop_threshold, d.steady_error
             point.design = d
         points.append(point)
@@ -118,7 +118,7 @@ def confirm_fronts(fronts: dict[str, list], *, workers: int = 2, pool=None) -> N
 
 
 def _gains_key(d: GainDesign) -> tuple:
-    return (round(d.stiffness[1], 6), round(d.damping[1], 6), d.law, d.speed)
+    return (round(d.stiffness, 6), round(d.damping, 6), d.law, d.speed)
 
 
 def flat_span(points: Sequence[FrontPoint]) -> list[FrontPoint]:

@@ -326,9 +326,9 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
     notes += _other_axes_notes(lp, M, B, K)
     notes += _saturation_notes(lp, best.peak_clamping)
     return GainDesign(
-        mass=[float(M)] * 3,
-        damping=[float(B)] * 3,
-        stiffness=[float(K)] * 3,
+        mass=float(M),
+        damping=float(B),
+        stiffness=float(K),
         law=lp.law,
         speed=float(v),
         steady_error=float(goal + lag),
@@ -515,9 +515,7 @@ def pareto_front(
             points.append(ParetoPoint(float(lim), math.nan, math.nan, math.nan, math.nan))
             continue
         points.append(
-            ParetoPoint(
-                float(lim), d.steady_error, d.peak_force_clamping, d.damping[1], d.stiffness[1]
-            )
+            ParetoPoint(float(lim), d.steady_error, d.peak_force_clamping, d.damping, d.stiffness)
         )
     return points
 

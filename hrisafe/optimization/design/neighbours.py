@@ -68,11 +68,9 @@ class NeighbourRow:
 
 
 def neighbour(design: GainDesign, k_factor: float, b_factor: float) -> GainDesign:
-    """The design with K and B scaled on every axis (the rest, threshold included, kept)."""
+    """The design with K and B scaled (the rest, threshold included, kept)."""
     return dc.replace(
-        design,
-        stiffness=[k_factor * k for k in design.stiffness],
-        damping=[b_factor * b for b in design.damping],
+        design, stiffness=k_factor * design.stiffness, damping=b_factor * design.damping
     )
 
 
@@ -178,7 +176,7 @@ def _row(design, label, kf, bf, world, by_key, limits) -> NeighbourRow:
         and all(peaks[k] <= limits[k] for k in peaks)
         and math.isfinite(error)
     )
-    K, B, M = kf * design.stiffness[1], bf * design.damping[1], design.mass[1]
+    K, B, M = kf * design.stiffness, bf * design.damping, design.mass
     zeta_min, zeta_max = design.spec.zeta_bounds
     zeta = damping_ratio(B, K, M)
     k_low, k_high = design.spec.box_bounds()["stiffness"]  # [N/m]

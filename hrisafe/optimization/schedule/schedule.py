@@ -31,10 +31,10 @@ from hrisafe.optimization.certificates import (
     certify_design,
     design_loop,
 )
-from hrisafe.optimization.design import design_io
 from hrisafe.optimization.design.design_problem import evaluate, make_problem
 from hrisafe.optimization.design.design_spec import DesignSpec, GainDesign
 from hrisafe.optimization.design.gain_design import design_gains
+from hrisafe.optimization.design.record import design_record
 from hrisafe.optimization.schedule.switching import (
     SwitchingCertificate,
     coupled_closed_loop,
@@ -205,7 +205,7 @@ def _design_entry(spec: DesignSpec) -> ScheduleEntry:
         return ScheduleEntry(spec.region, INFEASIBLE, _one_line(err), PROTECTIVE_STOP)
     certificates = certify_design(design)
     timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": None}
-    record = design_io.design_record(design, certificates, None, timing)
+    record = design_record(design, certificates, None, timing)
     record["assessment"] = assess(record).to_dict()
     return ScheduleEntry(spec.region, DESIGNED, None, OWN_GAINS, design, certificates, record)
 
@@ -224,9 +224,9 @@ def cross_check(design: GainDesign, other: GainDesign) -> CrossCheck:
     problem = make_problem(other.spec)
     ev = evaluate(
         problem,
-        design.stiffness[1],
-        design.damping[1],
-        design.mass[1],
+        design.stiffness,
+        design.damping,
+        design.mass,
         design.speed,
         design.stop_threshold,
     )
@@ -236,7 +236,7 @@ def cross_check(design: GainDesign, other: GainDesign) -> CrossCheck:
     within = (
         ev.peak_force_clamping <= problem.lim_clamp and ev.peak_force_collision <= problem.lim_coll
     )
-    stable = problem.boundary.stable(design.mass[1], design.damping[1], design.stiffness[1])
+    stable = problem.boundary.stable(design.mass, design.damping, design.stiffness)
     return CrossCheck(
         other.region,
         ev.peak_force_clamping,
@@ -285,11 +285,11 @@ def _entry_line(entry: ScheduleEntry) -> str:
     d = entry.design
     verdict = entry.record["assessment"]["verdict"]
     return (
-        f"{entry.region}: K = {d.stiffness[1]:.1f} N/m, B = {d.damping[1]:.2f} N s/m, stop "
+        f"{entry.region}: K = {d.stiffness:.1f} N/m, B = {d.damping:.2f} N s/m, stop "
         f"threshold {d.stop_threshold:.2f} N (limits {d.force_limit_clamping:g} / "
         f"{d.force_limit_collision:g} N), {verdict}"
         if d.stop_threshold is not None
-        else f"{entry.region}: K = {d.stiffness[1]:.1f} N/m, B = {d.damping[1]:.2f} N s/m, "
+        else f"{entry.region}: K = {d.stiffness:.1f} N/m, B = {d.damping:.2f} N s/m, "
         f"no stop, {verdict}"
     )
 
