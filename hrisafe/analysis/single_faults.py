@@ -8,7 +8,8 @@ list), a one-line ``description``, the overrides that make it (``set``: config v
 before the arm moves), the default; or ``contact``, when the planned path reaches the face) and
 ``disables``: the protective layers it takes away, from :data:`LAYERS` (``compliance``: the
 admittance yielding to the estimated force; ``stop``: the force stop; ``force_cap``: the cap on
-the Cartesian force the PD may command).
+the Cartesian force the PD may command; ``speed``: the speed supervision latching the stop
+from the joint encoders).
 ``faults.start_time`` is the campaign's (:meth:`Fault.start_time`), never an entry's.
 """
 
@@ -30,7 +31,7 @@ from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
 from hrisafe.models.gen3.links import TOOL
 
 #: The protective layers a design names (the ``design`` record's layer names).
-LAYERS = ("compliance", "stop", "force_cap")
+LAYERS = ("compliance", "stop", "force_cap", "speed")
 #: When a fault begins (:meth:`Fault.start_time`).
 STARTS = ("run", "contact")
 #: The built-in fault list ``verify`` runs.

@@ -309,11 +309,23 @@ class SafetyConfig:
     # estimated contact force of the stop tick (over 0.2 s), so a clamped person is freed;
     # 0: hold the pose the stop latched (the person stays pressed).
     retract_distance: float = RETRACT_DISTANCE
+    # [m/s] speed supervision from the joint encoders alone: the stop also latches the first
+    # tick the measured tool speed |v_WE| passes this (None: no speed supervision); a design
+    # derives it from the region's transient limit (protective_layers.speed_bound).
+    max_tool_speed: float | None = None
 
     def validate(self, key: str = "safety") -> None:
         require_positive(f"{key}.stop_threshold", self.stop_threshold)
         if self.force_limit is not None:
             require_positive(f"{key}.force_limit", self.force_limit)
+        if self.max_tool_speed is not None:
+            require_in_range(
+                f"{key}.max_tool_speed [m/s]",
+                self.max_tool_speed,
+                lower=0.0,
+                upper=MAX_TOOL_SPEED,
+                lower_inclusive=False,
+            )
         require_in_range(
             f"{key}.retract_distance [m]",
             self.retract_distance,

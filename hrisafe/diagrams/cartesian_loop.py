@@ -19,6 +19,7 @@ from pydrake.systems.primitives import (
     Adder,
     ConstantVectorSource,
     Demultiplexer,
+    MatrixGain,
     Multiplexer,
     SymbolicVectorSystem,
     TrajectorySource,
@@ -53,7 +54,11 @@ from hrisafe.systems.cartesian_pd_controller import CartesianPdController, PdGai
 from hrisafe.systems.contact_safety_monitor import ContactSafetyMonitor
 from hrisafe.systems.human_push import HumanPush
 from hrisafe.systems.loop_kernels import CartesianLoop, EstimatorSettings, loop_parameters
+from hrisafe.systems.robot_sample import SAMPLE, tool_tip_velocity
 from hrisafe.systems.trajectories import cartesian_line
+
+#: Entries of the robot sample the speed supervision reads (R_WE, V_WE).
+TIP_KINEMATICS_SIZE = SAMPLE.tip_kinematics.stop - SAMPLE.tip_kinematics.start
 
 
 def add_push(builder: DiagramBuilder, station: Station):
@@ -83,24 +88,47 @@ def add_push(builder: DiagramBuilder, station: Station):
 
 
 def stop_latch(
-    stop_threshold: float | None, time_step: float = CONTROL_PERIOD
+    stop_threshold: float | None,
+    time_step: float = CONTROL_PERIOD,
+    max_tool_speed: float | None = None,
 ) -> SymbolicVectorSystem:
-    """The thesis's force stop as a C++ system: s_{k+1} = max(s_k, [|F_k| > stop_threshold]).
+    """The thesis's force stop, with the speed supervision, as a C++ system:
+    s_{k+1} = max(s_k, [|F_k| > stop_threshold or |v_tip,k| > max_tool_speed]).
 
     The same law as ``ContactSafetyMonitor``'s ``stop`` output (latched 0/1 the first tick the
     force magnitude passes ``stop_threshold`` [N], served from discrete state), without a Python
-    callback on the 1 kHz loop. Input: the force (3) [N], and with ``stop_threshold`` None the
-    threshold [N] as a fourth entry (a scheduled threshold); output: stop (1).
+    callback on the 1 kHz loop. Input: the force (3) [N]; with ``stop_threshold`` None the
+    threshold [N] as the next entry (a scheduled threshold); with ``max_tool_speed`` [m/s] the
+    robot sample's ``tip_kinematics`` (15: R_WE, V_WE, from the encoders) last, whose
+    :func:`tool_tip_velocity` is supervised. Output: stop (1).
     """
     stop = MakeVectorVariable(1, "stop")
     scheduled_limit = stop_threshold is None
-    u = MakeVectorVariable(4 if scheduled_limit else 3, "u")  # [force [N]; threshold [N]]
+    speed = max_tool_speed is not None
+    size = 3 + (1 if scheduled_limit else 0) + (TIP_KINEMATICS_SIZE if speed else 0)
+    u = MakeVectorVariable(size, "u")  # [force [N]; threshold [N]; tip kinematics]
     limit2 = u[3] * u[3] if scheduled_limit else float(stop_threshold) ** 2  # [N^2]
     norm2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]  # [N^2]
-    latch = symbolic_max(stop[0], if_then_else(norm2 > limit2, 1.0, 0.0))
+    tripped = if_then_else(norm2 > limit2, 1.0, 0.0)
+    if speed:
+        tip = tool_tip_velocity(u[size - TIP_KINEMATICS_SIZE :])
+        speed2 = tip[0] * tip[0] + tip[1] * tip[1] + tip[2] * tip[2]  # [m^2/s^2]
+        limit_v2 = float(max_tool_speed) ** 2
+        tripped = symbolic_max(tripped, if_then_else(speed2 > limit_v2, 1.0, 0.0))
+    latch = symbolic_max(stop[0], tripped)
     return SymbolicVectorSystem(
         state=stop, input=u, dynamics=[latch], output=stop, time_period=time_step
     )
+
+
+def tip_kinematics(builder: DiagramBuilder, robot_sample: OutputPort, name: str) -> OutputPort:
+    """The robot sample's R_WE and V_WE (``SAMPLE.tip_kinematics``, 15 entries) as a C++
+    ``MatrixGain`` named ``name``: what the speed supervision reads."""
+    pick = np.zeros((TIP_KINEMATICS_SIZE, SAMPLE.size))
+    pick[:, SAMPLE.tip_kinematics] = np.eye(TIP_KINEMATICS_SIZE)
+    kin = builder.AddNamedSystem(name, MatrixGain(pick))
+    builder.Connect(robot_sample, kin.get_input_port())
+    return kin.get_output_port()
 
 
 @dataclass(frozen=True)
@@ -241,7 +269,13 @@ def _add_python_loop(
     builder.Connect(force_hat, admittance.force)
     builder.Connect(force_hat, pd.get_contact_force_input_port())  # the hold's retraction
     latch = _python_latch(
-        builder, force_hat, cfg.safety.stop_threshold, inputs.scheduled, cfg.controller.period
+        builder,
+        force_hat,
+        cfg.safety.stop_threshold,
+        inputs.scheduled,
+        cfg.controller.period,
+        pd.GetOutputPort("robot_sample"),
+        cfg.safety.max_tool_speed,
     )
     stop = pd.GetInputPort("stop")
     if inputs.obey_latch:
@@ -313,17 +347,28 @@ def _python_latch(
     threshold: float,
     schedule: ScheduledParts | None,
     period: float,
+    robot_sample: OutputPort,
+    max_tool_speed: float | None,
 ):
     """The C++ :func:`stop_latch` on ``force`` updated every ``period`` [s]: at ``threshold``
-    [N], or at the scheduled one."""
-    if schedule is None:
-        latch = builder.AddNamedSystem("monitor", stop_latch(threshold, period))
+    [N], or at the scheduled one; with ``max_tool_speed`` [m/s] also on the tool tip's speed
+    from ``robot_sample`` (the PD's bus of the last tick, as the kernel reads it)."""
+    latch = builder.AddNamedSystem(
+        "monitor", stop_latch(None if schedule is not None else threshold, period, max_tool_speed)
+    )
+    parts = [(force, 3)]
+    if schedule is not None:
+        parts.append((schedule.stop_threshold, 1))
+    if max_tool_speed is not None:
+        parts.append(
+            (tip_kinematics(builder, robot_sample, "monitor_tip_kinematics"), TIP_KINEMATICS_SIZE)
+        )
+    if len(parts) == 1:
         builder.Connect(force, latch.get_input_port())
         return latch
-    latch = builder.AddNamedSystem("monitor", stop_latch(None, period))
-    terms = builder.AddNamedSystem("monitor_input", Multiplexer([3, 1]))
-    builder.Connect(force, terms.get_input_port(0))
-    builder.Connect(schedule.stop_threshold, terms.get_input_port(1))
+    terms = builder.AddNamedSystem("monitor_input", Multiplexer([n for _, n in parts]))
+    for i, (port, _) in enumerate(parts):
+        builder.Connect(port, terms.get_input_port(i))
     builder.Connect(terms.get_output_port(0), latch.get_input_port())
     return latch
 
@@ -345,6 +390,7 @@ def _add_loop_kernel(
             admittance=inputs.admittance,
             admittance_start=inputs.admittance_start,
             stop_threshold=cfg.safety.stop_threshold,
+            max_tool_speed=cfg.safety.max_tool_speed,
             stop_from_latch=inputs.obey_latch,
             time_step=cfg.controller.period,
             initial_state=inputs.x0,
@@ -405,6 +451,7 @@ def _add_schedule(builder: DiagramBuilder, station: Station, obey_latch: bool) -
             threshold,
             obey_latch,
             cfg.controller.period,
+            max_tool_speed=cfg.safety.max_tool_speed,
             **_kernel_faults(cfg),
         )
 
@@ -470,9 +517,13 @@ def wire_cartesian(
                 region=region,
                 time_step=cfg.controller.period,
                 threshold_input=inputs.scheduled is not None,
+                max_tool_speed=cfg.safety.max_tool_speed,
             ),
         )
         builder.Connect(force_hat, monitor.GetInputPort("contact_force"))
+        if cfg.safety.max_tool_speed is not None:
+            tip = tip_kinematics(builder, loop.robot_sample, "monitor_online_tip_kinematics")
+            builder.Connect(tip, monitor.GetInputPort("tip_kinematics"))
         if inputs.scheduled is not None:
             builder.Connect(inputs.scheduled.stop_threshold, monitor.GetInputPort("threshold"))
         stop_port = monitor.GetOutputPort("stop")

@@ -13,6 +13,14 @@ A design names three layers (single-fault tolerance: any one protective measure 
   force is capped at F_cap, so the body feels at most F_cap plus the disturbance and the world's
   unmodelled forces (payload weight, joint friction: :mod:`robust_bounds`' floor parts). It
   relies on nothing but the controller's arithmetic.
+* ``speed``: the estimate failed, the arm driven by the capped PD where the estimate sends it.
+  The cap bounds the PD's force, not the arm's momentum: a free arm the cap keeps accelerating
+  meets a body with the transient peak of ISO/TS 15066 Annex A, F = v sqrt(mu k_H)
+  (:func:`closed_forms.transient_peak`; mu the reduced mass of the region's m_H and the arm's
+  Lambda). The speed supervision latches the stop the first tick the tool tip's speed from the
+  joint encoders passes ``max_tool_speed`` = :func:`speed_bound`, the speed whose transient
+  peak is (1 - :data:`SPEED_MARGIN`) of the collision limit, so an impact after the trip is
+  at most that whatever the estimate reads. It relies on the encoders (and the safe hold).
 
 F_cap is the limit less those forces (the most force the PD may keep); it must leave the PD
 :data:`CAP_MARGIN` more than free motion needs (the disturbance, the world's forces, the arm's
@@ -29,13 +37,29 @@ import dataclasses as dc
 
 import numpy as np
 
+from hrisafe.config.sections import MAX_TOOL_SPEED
+from hrisafe.optimization.model import closed_forms as cf
 from hrisafe.optimization.model import reduced_model as rm
 from hrisafe.optimization.model.robust_bounds import OVERSHOOT_SIGMAS, RobustBounds
 
 #: Layer names, in the order design.json lists them.
-LAYERS = ("compliance", "stop", "force_cap")
+LAYERS = ("compliance", "stop", "force_cap", "speed")
 #: What each layer relies on to work (design.json ``layers[].relies_on``).
-RELIES_ON = {"compliance": "estimate", "stop": "stop", "force_cap": "nothing"}
+RELIES_ON = {
+    "compliance": "estimate",
+    "stop": "stop",
+    "force_cap": "nothing",
+    "speed": "encoders",
+}
+#: Share of the collision limit the speed bound leaves to what its transient peak leaves out
+#: [-]. ASSUMPTION: half, for the capped PD's drive during the impact (the drive moves the
+#: relative coordinate with up to m_H / (m_H + Lambda) of the cap, 46 % of 21.3 N for the
+#: default design) and the speed's growth over the tick the trip takes and the hold's braking.
+SPEED_MARGIN = 0.5
+#: The speed bound is never below this multiple of the task speed [-], so that free motion does
+#: not trip it. ASSUMPTION: the default design's runs reach 1.9 x its 0.03 m/s task speed when
+#: the admittance yields to the disturbance at the start (0.057 m/s at 0.16 s).
+SPEED_HEADROOM = 2.0
 #: ASSUMPTION: the force cap must exceed what free motion needs by 25 % (the PD's tracking
 #: stays linear below the cap; margin for a payload or friction above the set's bounds).
 CAP_MARGIN = 0.25
@@ -123,3 +147,24 @@ def free_motion_force(loop: rm.LoopParams, robust: RobustBounds | None) -> float
     accel = float(np.max(np.abs(np.diff(run.column("v"))))) / loop.dt  # [m/s^2]
     extra = world_force(robust, 0.0) - robust.floor_parts.get("disturbance", 0.0)
     return u + extra + robust.unmodelled_mass * accel
+
+
+def speed_bound(limit: float, human_mass: float | None, arm_mass: float, k_h: float) -> float:
+    """The speed supervision's ``max_tool_speed`` [m/s]: the speed whose Annex A transient peak
+    v sqrt(mu k_H) is (1 - :data:`SPEED_MARGIN`) ``limit`` [N].
+
+    Args:
+        limit: the collision's force limit [N], > 0.
+        human_mass: the region's effective mass m_H [kg] (None: a fixed body, mu = Lambda).
+        arm_mass: the arm's effective mass Lambda along the motion [kg], > 0.
+        k_h: the region's effective spring constant [N/m], > 0.
+    """
+    mu = float(arm_mass) if human_mass is None else cf.reduced_mass(human_mass, arm_mass)
+    return float((1.0 - SPEED_MARGIN) * limit / np.sqrt(mu * k_h))
+
+
+def supervised_speed(bound: float, task_speed: float) -> float:
+    """The ``max_tool_speed`` a design sets [m/s]: ``bound`` (:func:`speed_bound`), but at least
+    :data:`SPEED_HEADROOM` x the task speed (no false trips in free motion) and at most the
+    arm's own :data:`MAX_TOOL_SPEED`."""
+    return float(min(MAX_TOOL_SPEED, max(bound, SPEED_HEADROOM * float(task_speed))))

@@ -27,6 +27,7 @@ from hrisafe.models.contact_classification import (
     classify_step,
     initial_bookkeeping,
 )
+from hrisafe.systems.robot_sample import tool_tip_velocity
 
 #: Ways ``within_limit`` picks the limit a force is compared with.
 LIMIT_KINDS = ("auto", "quasi_static", "transient")
@@ -63,6 +64,7 @@ class ContactSafetyMonitor(LeafSystem):
         input_ports:
         - contact_force
         - threshold (with threshold_input)
+        - tip_kinematics (with max_tool_speed)
         output_ports:
         - stop
         - contact_type
@@ -73,8 +75,11 @@ class ContactSafetyMonitor(LeafSystem):
         contact_force (3) [N]: force on the tool (its magnitude is what is judged).
         threshold (1) [N], only with ``threshold_input``: the stop threshold in force, read
         every tick (a gain scheduler's); ``stop_threshold`` is then not the stop's.
+        tip_kinematics (15), only with ``max_tool_speed``: the robot sample's R_WE and V_WE
+        (:attr:`~hrisafe.systems.robot_sample.RobotSampleLayout.tip_kinematics`, from the
+        encoders).
         stop (1): 0, latched to 1 the first tick |F| > ``stop_threshold`` (the thesis's 35 N stop,
-        section 6.2.2).
+        section 6.2.2) or the tool tip's speed passes ``max_tool_speed``.
         contact_type (1): 0 no contact; 1 in contact, transient (not, or not yet, quasi-static);
         2 the current episode has become quasi-static (stays 2 until the episode ends).
         peak_force (1) [N]: largest |F| since the start.
@@ -105,6 +110,8 @@ class ContactSafetyMonitor(LeafSystem):
         spread: IFA force spread [N], > 0 (5 N).
         limit_kind: one of ``LIMIT_KINDS``.
         threshold_input: declare the ``threshold`` input (scheduled stop thresholds).
+        max_tool_speed: the speed supervision [m/s], > 0 (declares ``tip_kinematics``); None:
+            none.
     """
 
     def __init__(
@@ -118,8 +125,12 @@ class ContactSafetyMonitor(LeafSystem):
         limit_kind: str = "auto",
         *,
         threshold_input: bool = False,
+        max_tool_speed: float | None = None,
     ):
         super().__init__()
+        self._speed2 = None  # [m^2/s^2] max_tool_speed squared; None: no speed supervision
+        if max_tool_speed is not None:
+            self._speed2 = float(require_positive("max_tool_speed", max_tool_speed)) ** 2
         self._stop_threshold = float(require_positive("stop_threshold", stop_threshold))
         self._threshold, self._window, self._spread = check_classifier_parameters(
             contact_threshold, window, spread
@@ -139,6 +150,9 @@ class ContactSafetyMonitor(LeafSystem):
         self._force_port = self.DeclareVectorInputPort("contact_force", 3)
         self._threshold_port = (
             self.DeclareVectorInputPort("threshold", 1) if threshold_input else None
+        )
+        self._tip_port = (
+            self.DeclareVectorInputPort("tip_kinematics", 15) if self._speed2 is not None else None
         )
         self._stop_index = self.DeclareDiscreteState(np.zeros(1))
         self._type_index = self.DeclareDiscreteState(np.zeros(1))
@@ -191,7 +205,11 @@ class ContactSafetyMonitor(LeafSystem):
         threshold = self._stop_threshold
         if self._threshold_port is not None:
             threshold = self._threshold_port.Eval(context)[0]
-        if f > threshold:
+        tripped = f > threshold
+        if self._tip_port is not None and not tripped:
+            tip = tool_tip_velocity(self._tip_port.Eval(context))
+            tripped = tip[0] * tip[0] + tip[1] * tip[1] + tip[2] * tip[2] > self._speed2
+        if tripped:
             discrete_state.get_mutable_vector(self._stop_i).SetAtIndex(0, 1.0)
         contact_type = (2.0 if quasi else 1.0) if in_contact else 0.0
         if contact_type != s[_HOST_TYPE]:

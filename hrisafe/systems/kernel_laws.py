@@ -29,7 +29,7 @@ from hrisafe.models.gen3.symbolic import SymbolicArm, symbolic_arm
 from hrisafe.systems import cartesian_pd_controller as pd_law
 from hrisafe.systems import external_wrench_estimator as estimator_law
 from hrisafe.systems.admittance_law import MATRIX_SHAPES
-from hrisafe.systems.robot_sample import SAMPLE
+from hrisafe.systems.robot_sample import SAMPLE, tool_tip_velocity
 
 _N = NUM_JOINTS
 _HELD = SAMPLE.size + _N  # the estimator's held pair [bus, torque]
@@ -117,9 +117,9 @@ def _layout_fields(layout: Layout) -> list[tuple[str, int]]:
 ADM_STATES, ADM_INPUTS = MATRIX_SHAPES["B"]
 ADM_OUTPUTS = MATRIX_SHAPES["C"][0]
 ADM_PARAMS = Layout(*((name, rows * cols) for name, (rows, cols) in MATRIX_SHAPES.items()))
-#: The stop latch: the stop threshold [N], and whether the PD obeys the latch (1) or the stop
-#: input (0).
-STOP_PARAMS = Layout(("stop_threshold", 1), ("internal_stop", 1))
+#: The stop latch: the stop threshold [N], whether the PD obeys the latch (1) or the stop
+#: input (0), and the speed supervision's 1 / max_tool_speed [s/m] (0: none).
+STOP_PARAMS = Layout(("stop_threshold", 1), ("internal_stop", 1), ("inverse_max_tool_speed", 1))
 #: An injected fault of the force estimate (``faults.estimate``): its code (0 none, 1 zero,
 #: 2 frozen: the index in :data:`hrisafe.defaults.ESTIMATE_FAULTS`) and the tick it starts on.
 FAULT_PARAMS = Layout(("estimate_fault", 1), ("fault_tick", 1))
@@ -303,6 +303,11 @@ def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> d
     y = C @ m["admittance"] + D @ adm_u  # the filter's output, the PD's desired motion
     limit = p["stop_threshold"][0]
     tripped = ca.if_else(ca.dot(force, force) > limit * limit, 1.0, 0.0)
+    # The speed supervision: the tool tip's speed from the last bus (the encoders), against
+    # max_tool_speed as |v| / max_tool_speed > 1 (never with 1 / max_tool_speed = 0).
+    tip = ca.vertcat(*tool_tip_velocity(m["bus"][SAMPLE.tip_kinematics]))
+    speed_ratio2 = ca.dot(tip, tip) * p["inverse_max_tool_speed"][0] ** 2
+    tripped = ca.fmax(tripped, ca.if_else(speed_ratio2 > 1.0, 1.0, 0.0))
     stop = ca.if_else(p["internal_stop"][0] > 0.5, m["latch"], u["stop"])
     pd_u = {
         "x": u["x"],

@@ -210,7 +210,7 @@ class CartesianLoop(Diagram):
         external_joint_torque (7), external_wrench (6), external_force (3): as the
             estimator's.
         stop (1): the stop latch, 1 from the tick after |external_force| first exceeded
-            ``stop_threshold`` (as ``stop_latch``).
+            ``stop_threshold`` or the tool tip's speed ``max_tool_speed`` (as ``stop_latch``).
         admittance_output (9): the filter's [p; v; a] [m; m/s; m/s^2] (C++ feedthrough).
         commanded_force (3): as the PD controller's (the translational PD force after the
             cap [N]). The hold's retraction reads the estimate served since the last tick,
@@ -226,6 +226,8 @@ class CartesianLoop(Diagram):
         admittance_start: the thesis law's initial admittance position p_0 [m] (None: the
             origin; the tracking law takes none: its offset starts at zero).
         stop_threshold: the stop latch's threshold [N]; default inf (never trips).
+        max_tool_speed: the speed supervision [m/s]: the latch also trips the first tick the
+            tool tip's speed from the last robot sample (the encoders) passes it; None: none.
         stop_from_latch: the PD obeys the latch instead of the ``stop`` input.
         time_step: update period [s].
         initial_state: robot state (14) the states start from; default HOME_Q at rest.
@@ -247,6 +249,7 @@ class CartesianLoop(Diagram):
         admittance: AdmittanceLaw | None = None,
         admittance_start=None,
         stop_threshold: float = np.inf,
+        max_tool_speed: float | None = None,
         stop_from_latch: bool = False,
         time_step: float = CONTROL_PERIOD,
         initial_state=None,
@@ -276,6 +279,7 @@ class CartesianLoop(Diagram):
             threshold,
             stop_from_latch,
             dt,
+            max_tool_speed=max_tool_speed,
             estimate_fault=estimate_fault,
             fault_tick=fault_tick,
         )
@@ -350,19 +354,23 @@ def loop_parameters(
     stop_from_latch: bool,
     time_step: float,
     *,
+    max_tool_speed: float | None = None,
     estimate_fault: str = "none",
     fault_tick: int = 0,
 ) -> np.ndarray:
     """The kernel's p: the PD's gains, the estimator's settings, the admittance's discrete
-    matrices (A, B, C, D), the stop latch's threshold [N] and the estimate fault (arguments as
-    :class:`CartesianLoop`'s)."""
+    matrices (A, B, C, D), the stop latch's threshold [N] and speed supervision, and the
+    estimate fault (arguments as :class:`CartesianLoop`'s)."""
     _require_period(admittance, time_step)
+    inverse_speed = 0.0
+    if max_tool_speed is not None:
+        inverse_speed = 1.0 / float(require_positive("max_tool_speed", max_tool_speed))
     return np.concatenate(
         [
             gains.vector(time_step),
             estimator.vector(actuator, time_step),
             flatten_matrices(*_admittance_matrices(admittance)),
-            [float(stop_threshold), 1.0 if stop_from_latch else 0.0],
+            [float(stop_threshold), 1.0 if stop_from_latch else 0.0, inverse_speed],
             _fault_vector(estimate_fault, fault_tick),
         ]
     )

@@ -34,7 +34,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 
 from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ParameterError, UnknownNameError, require_positive, require_vector
-from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, ActuatorModel, make_gen3_plant
+from hrisafe.models.gen3 import HOME_Q, NUM_JOINTS, TOOL_TIP_OFFSET, ActuatorModel, make_gen3_plant
 
 
 class RobotSampleLayout:
@@ -50,6 +50,9 @@ class RobotSampleLayout:
     size = 74
     #: Field names in bus order.
     fields = ("q", "v", "p_WE", "R_WE", "V_WE", "J_WE")
+
+    #: ``R_WE`` and ``V_WE`` together (contiguous): what :func:`tool_tip_velocity` reads.
+    tip_kinematics = slice(17, 32)
 
     def view(self, sample: np.ndarray, name: str) -> np.ndarray:
         """A view of one field of ``sample``, shaped (3, 3), (6, 7) or flat."""
@@ -216,3 +219,25 @@ class RobotSampler(LeafSystem):
             self._state_in.Eval(context),
             discrete_state.get_mutable_value(self._bus_index),
         )
+
+
+def tool_tip_velocity(kinematics) -> list:
+    """Translational velocity of the tool tip's centre in W [m/s]: ``v_WE + w_WE x (R_WE p_ET)``,
+    with p_ET = [0, 0, TOOL_TIP_OFFSET] in E (rigid-body kinematics).
+
+    Args:
+        kinematics: the bus's :attr:`RobotSampleLayout.tip_kinematics` entries, ``[R_WE
+            row-major (9); w_WE (3); v_WE (3)]``, as numbers or symbolic scalars (Drake's
+            ``Expression``, CasADi's ``SX``: only + and * are used, so both loop paths share it).
+
+    Returns:
+        The three components [m/s].
+    """
+    k = list(kinematics[i] for i in range(15))
+    r = [TOOL_TIP_OFFSET * k[2], TOOL_TIP_OFFSET * k[5], TOOL_TIP_OFFSET * k[8]]  # R e_z d
+    w, v = k[9:12], k[12:15]
+    return [
+        v[0] + w[1] * r[2] - w[2] * r[1],
+        v[1] + w[2] * r[0] - w[0] * r[2],
+        v[2] + w[0] * r[1] - w[1] * r[0],
+    ]

@@ -4,18 +4,21 @@
 # clamping and collision and fails a design whose body force passes the limit or whose run
 # diverges under any of them (unless the design was made with --single-layer).
 # Keys: hrisafe/analysis/single_faults.py. Layers: compliance (the admittance yielding to the
-# estimated force), stop (the force stop), force_cap (the cap on the PD's Cartesian force).
+# estimated force), stop (the force stop), force_cap (the cap on the PD's Cartesian force),
+# speed (the speed supervision: the stop also latches when the tool tip's speed from the joint
+# encoders passes safety.max_tool_speed; it acts through the same safe hold, so a failed stop
+# takes it too).
 name: single_faults
 description: >-
   One failed protective measure at a time (the stop disabled; the force estimate stuck at zero
   or frozen; joint 1's torque signal lost; 20 missed control cycles at the contact; the PD's
-  force cap removed), and the stability margins of the design's admittance (stiffness x2,
+  force cap removed; the speed supervision removed), and the stability margins of the design's admittance (stiffness x2,
   damping x0.5, mass x0.5, a 2 ms control period).
 faults:
   - name: stop_disabled
     description: the force stop never acts (a failed stop channel)
     set: {safety.stop: false}
-    disables: [stop]
+    disables: [stop, speed]
   - name: estimate_zero
     description: the force estimate reads zero from the start of the run
     set: {faults.estimate: zero}
@@ -43,6 +46,10 @@ faults:
     description: the cap on the PD's Cartesian force removed (a failed cap)
     set: {cartesian_pd.force_cap: null}
     disables: [force_cap]
+  - name: speed_supervision_disabled
+    description: the speed supervision removed (a failed encoder channel; the force stop stays)
+    set: {safety.max_tool_speed: null}
+    disables: [speed]
   - name: stiffness_x2
     description: the admittance stiffness K twice the design's (a stability margin)
     scale: {admittance.stiffness: 2.0}

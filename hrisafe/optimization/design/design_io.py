@@ -159,6 +159,7 @@ def design_record(design: GainDesign, certificates: dict, verification, timing: 
         "rely_on_stop": design.rely_on_stop,
         "single_layer": design.single_layer,
         "force_cap_N": design.force_cap,
+        "max_tool_speed_m_s": design.max_tool_speed,
         "layers": design.layers,
         "push_stiffness_N_per_mm": None
         if design.push_stiffness is None

@@ -224,6 +224,8 @@ class GainDesign:
         single_layer: the user accepted the stop alone (``DesignSpec.single_layer``).
         push_stiffness: apparent stiffness at the tool under a push, 1 / (1/K + 1/Kp) [N/m].
         admittance_share: the admittance's share of the tool's compliance, (1/K) / (1/K + 1/Kp).
+        max_tool_speed: the speed supervision's bound on the tool tip's speed [m/s]
+            (``safety.max_tool_speed``, :func:`protective_layers.supervised_speed`; None: none).
     """
 
     mass: list[float]
@@ -261,6 +263,7 @@ class GainDesign:
     single_layer: bool = False
     push_stiffness: float | None = None  # [N/m] apparent stiffness at the tool, 1/(1/K + 1/Kp)
     admittance_share: float | None = None  # [-] the admittance's share of that compliance
+    max_tool_speed: float | None = None  # [m/s] the speed supervision (None: none)
 
     @property
     def period(self) -> float:
@@ -274,7 +277,8 @@ class GainDesign:
         design holds for this speed),
         ``human.region`` / ``human.table`` and ``safety``: the stop threshold the design
         assumes with the force limit the request named (``safety.force_limit``; without one
-        each scenario's body-region limit applies), or a disabled stop when ``rely_on_stop``
+        each scenario's body-region limit applies) and the speed supervision
+        (``safety.max_tool_speed``), or a disabled stop when ``rely_on_stop``
         is False (the case it was checked for); ``cartesian_pd.force_cap``, the cap on the PD's
         translational force (null: no cap, the stop alone accepted). The disturbance push is
         left out: its direction depends on the scenario (:meth:`apply_to` adds it).
@@ -288,6 +292,8 @@ class GainDesign:
                 else float(self.spec.force_limit),
                 "stop": True,
             }
+            if self.max_tool_speed is not None:
+                safety["max_tool_speed"] = float(self.max_tool_speed)
         elif not self.rely_on_stop:
             safety = {"stop": False}
         out: dict = {

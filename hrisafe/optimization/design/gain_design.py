@@ -321,7 +321,10 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
         )
     if not problem.spec.rely_on_stop:
         notes.append("clamping bound assumes the stop fails: the reference goes on to the goal")
-    layers = _layers(problem, best)
+    max_speed = None
+    if best.threshold is not None:
+        max_speed = pl.supervised_speed(_speed_bound(problem), v)
+    layers = _layers(problem, best, max_speed)
     notes += _layer_notes(problem, layers)
     notes += _other_axes_notes(lp, M, B, K)
     notes += _saturation_notes(lp, best.peak_clamping)
@@ -361,11 +364,21 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
         single_layer=problem.spec.single_layer,
         push_stiffness=push_stiffness(K, lp.kp),
         admittance_share=admittance_share(K, lp.kp),
+        max_tool_speed=max_speed,
     )
 
 
-def _layers(problem: DesignProblem, best: _Outcome) -> list[pl.Layer]:
-    """Each protective layer with the others failed (:mod:`protective_layers`)."""
+def _speed_bound(problem: DesignProblem) -> float:
+    """:func:`protective_layers.speed_bound` of the problem's collision limit and worst world
+    (the region's largest k_H and m_H, the arm's Lambda plus the unmodelled mass) [m/s]."""
+    lp = problem.loop
+    extra = 0.0 if problem.robust is None else problem.robust.unmodelled_mass
+    return pl.speed_bound(problem.lim_coll, lp.human_mass, lp.arm_mass + extra, lp.human_stiffness)
+
+
+def _layers(problem: DesignProblem, best: _Outcome, max_speed: float | None) -> list[pl.Layer]:
+    """Each protective layer with the others failed (:mod:`protective_layers`); ``max_speed``
+    the speed supervision's bound [m/s] (None: no stop, so no speed layer)."""
     lim = problem.lim_clamp
     lp = problem.loop
     K = best.stiffness
@@ -413,6 +426,31 @@ def _layers(problem: DesignProblem, best: _Outcome) -> list[pl.Layer]:
                 f"{100 * pl.CAP_MARGIN:.0f} % required)",
             )
         )
+    if max_speed is not None:
+        lp = problem.loop
+        extra = 0.0 if problem.robust is None else problem.robust.unmodelled_mass
+        m_h = lp.human_mass
+        arm = lp.arm_mass + extra
+        peak = (
+            max_speed * np.sqrt(arm * lp.human_stiffness)
+            if m_h is None
+            else cf.transient_peak(max_speed, m_h, arm, lp.human_stiffness)
+        )
+        out.append(
+            pl.Layer(
+                "speed",
+                pl.RELIES_ON["speed"],
+                float(peak),
+                problem.lim_coll,
+                not problem.spec.single_layer,
+                f"estimate failed, the capped PD free to accelerate the arm: the stop latches "
+                f"when the tool tip's speed from the encoders passes {max_speed:.3f} m/s; an "
+                f"impact at that speed peaks at v sqrt(mu k_H) = {peak:.2f} N (ISO/TS 15066 "
+                f"Annex A; m_H {m_h if m_h is not None else 'fixed'} kg, Lambda {arm:.3f} kg, "
+                f"k_H {lp.human_stiffness:g} N/m), {100 * pl.SPEED_MARGIN:.0f} % of the "
+                "collision limit left to the capped drive and the trip's overshoot",
+            )
+        )
     return out
 
 
@@ -426,7 +464,12 @@ def _layer_notes(problem: DesignProblem, layers: list[pl.Layer]) -> list[str]:
         ]
     return [
         "each protective layer alone holds the limit (single-fault tolerance): "
-        + ", ".join(f"{x.name} {x.peak_N:.2f} N" for x in layers if x.name in names)
+        + ", ".join(
+            f"{x.name} {x.peak_N:.2f} N"
+            + ("" if x.limit_N == problem.lim_clamp else f" (against {x.limit_N:g} N)")
+            for x in layers
+            if x.name in names
+        )
         + f" against {problem.lim_clamp:g} N"
     ]
 
