@@ -76,9 +76,11 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
         "compliance": True,
         "stop": True,
         "force_cap": True,
+        "speed": True,
     }
     assert record["single_layer"] is False and 0.0 < record["force_cap_N"] < 35.0
     assert cfg.cartesian_pd.force_cap == pytest.approx(record["force_cap_N"])
+    assert 0.0 < cfg.safety.max_tool_speed == pytest.approx(record["max_tool_speed_m_s"])
     assert cfg.admittance.stiffness == pytest.approx([K] * 3)
     assert cfg.admittance.mass == pytest.approx([M] * 3)
     assert cfg.admittance.stiffness == pytest.approx(record["gains"]["stiffness"])
