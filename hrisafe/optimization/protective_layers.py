@@ -1,34 +1,25 @@
 """The design's protective layers, each shown to hold the force limit with the others failed.
 
-A design names three layers (single-fault tolerance: any one protective measure may fail):
+A design names four layers (single-fault tolerance: any one protective measure may fail):
 
 * ``compliance``: the stop failed and no force cap. The reference runs the over-travel
   delta = L - s_c past the contact; filter, PD and body are springs in series, so the
   quasi-static clamp force is ``(delta + F_d (1/K + 1/Kp) + e / K) / (1/K + 1/Kp + 1/k_H)``
-  (:func:`closed_forms.compliance_force`; e is how far the estimate may read low, so the
-  filter yields less), checked on the discrete reduced model. It relies on the estimate.
+  (:func:`closed_forms.compliance_force`; e: how far the estimate may read low), checked on
+  the discrete reduced model. It relies on the estimate.
 * ``stop``: the stop alone (threshold T, detection delay, the worst world's overshoot), on an
   over-travel long enough for the force to reach T. It relies on the estimate and the stop.
-* ``force_cap``: the estimate failed (no admittance yield, no stop). The PD's translational
-  force is capped at F_cap, so the body feels at most F_cap plus the disturbance and the world's
-  unmodelled forces (payload weight, joint friction: :mod:`robust_bounds`' floor parts). It
-  relies on nothing but the controller's arithmetic.
-* ``speed``: the estimate failed, the arm driven by the capped PD where the estimate sends it.
-  The cap bounds the PD's force, not the arm's momentum: a free arm the cap keeps accelerating
-  meets a body with the transient peak of ISO/TS 15066 Annex A, F = v sqrt(mu k_H)
-  (:func:`closed_forms.transient_peak`; mu the reduced mass of the region's m_H and the arm's
-  Lambda). The speed supervision latches the stop the first tick the tool tip's speed from the
-  joint encoders passes ``max_tool_speed`` = :func:`speed_bound`, the speed whose transient
-  peak is (1 - :data:`SPEED_MARGIN`) of the collision limit, so an impact after the trip is
-  at most that whatever the estimate reads. It relies on the encoders (and the safe hold).
+* ``force_cap``: the estimate failed (no yield, no stop). The PD's translational force is
+  capped at F_cap, the limit less the disturbance and the world's forces (payload weight,
+  friction), with :data:`CAP_MARGIN` over what free motion needs. It relies on nothing.
+* ``speed``: the estimate failed and the capped PD accelerates the free arm; the cap bounds
+  its force, not its momentum (ISO/TS 15066 Annex A: F = v sqrt(mu k_H)). The stop latches
+  when the tool tip's speed from the encoders passes :func:`speed_bound`, whose transient
+  peak is (1 - :data:`SPEED_MARGIN`) of the collision limit. It relies on the encoders.
 
-F_cap is the limit less those forces (the most force the PD may keep); it must leave the PD
-:data:`CAP_MARGIN` more than free motion needs (the disturbance, the world's forces, the arm's
-acceleration and joint damping along the path). A stop threshold must be reachable: quasi-
-statically the estimate reads the PD force itself (F_hat = F_d - f and f = u + F_d), so the
-largest estimate a press produces is min(F_cap, the actuators' capacity less
-:data:`CAPACITY_MARGIN`) less the estimate's error (bias and noise reading low), which T must
-stay :data:`REACH_MARGIN` under.
+A stop threshold must be reachable: quasi-statically the estimate reads the PD force (F_hat =
+F_d - f, f = u + F_d), so a press reads at most min(F_cap, the capacity less
+:data:`CAPACITY_MARGIN`) less the estimate's error; T stays :data:`REACH_MARGIN` under it.
 """
 
 from __future__ import annotations
