@@ -391,7 +391,7 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
 
     out: dict = {}
     if args.fronts:
-        from hrisafe.optimization.design import fronts
+        from hrisafe.optimization.confirmation import fronts
 
         say("fronts: re-solving along the force limit, latency and estimate error")
         found = fronts.design_fronts(design.spec)
@@ -403,7 +403,7 @@ def _optional_studies(args, design, folder: Path, pool, say) -> dict:
             if rec["flat_reason"]:
                 say(f"front {axis}: {rec['flat_reason']}")
     if args.neighbours:
-        from hrisafe.optimization.design import neighbours
+        from hrisafe.optimization.confirmation import neighbours
 
         say("neighbours: the design and K x 0.8/1.25, B x 0.8/1.25 in the nominal and worst world")
         rows = neighbours.neighbour_table(design, pool=pool, workers=CONFIRM_WORKERS)

@@ -5,8 +5,8 @@ the precision fronts and the neighbour-dominance table (when ``optimize --fronts
 from __future__ import annotations
 
 from hrisafe.formatting import fmt
+from hrisafe.optimization.confirmation.fronts import draw_fronts
 from hrisafe.optimization.design.design_io import DesignFolder
-from hrisafe.optimization.design.fronts import draw_fronts
 from hrisafe.reports.document import Document
 
 #: Page title of the fronts and neighbours.

@@ -170,7 +170,11 @@ def workdir(tmp_path, monkeypatch):
     monkeypatch.setattr("hrisafe.diagrams.station.build_station", refuse)
     # Also where a module holds the function by name: patching those imports the module with
     # the real one first, so a module first imported under the patch cannot keep ``refuse``.
-    for where in ("schedule.schedule", "design.fronts", "design.gain_design"):  # holders first
+    for where in (
+        "schedule.schedule",
+        "confirmation.fronts",
+        "design.gain_design",
+    ):  # holders first
         monkeypatch.setattr(f"hrisafe.optimization.{where}.design_gains", refuse)
     monkeypatch.setattr("hrisafe.optimization.confirmation.runs.confirmation_workers", refuse)
     return tmp_path

@@ -13,9 +13,9 @@ from hrisafe.analysis.assessment import assess
 from hrisafe.config import load_scenario
 from hrisafe.errors import ParameterError, UnknownNameError
 from hrisafe.optimization.confirmation import confirm as cf
-from hrisafe.optimization.confirmation import prediction as vp
 from hrisafe.optimization.confirmation import runs as vr
 from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design import prediction as vp
 from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.model import reduced_model as rm
 

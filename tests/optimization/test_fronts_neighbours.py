@@ -5,10 +5,10 @@ import dataclasses as dc
 
 import pytest
 
+from hrisafe.optimization.confirmation import fronts as fr
+from hrisafe.optimization.confirmation import neighbours as nb
 from hrisafe.optimization.design import design_problem as dp
-from hrisafe.optimization.design import fronts as fr
 from hrisafe.optimization.design import gain_design as gd
-from hrisafe.optimization.design import neighbours as nb
 from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.model.robust_bounds import OVERSHOOT_SIGMAS
 

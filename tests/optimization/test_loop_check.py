@@ -6,8 +6,8 @@ import pytest
 
 from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
-from hrisafe.optimization.confirmation import prediction as vp
 from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design import prediction as vp
 from hrisafe.optimization.model import loop_check as lc
 from hrisafe.optimization.model import loop_stability as ls
 

@@ -27,7 +27,7 @@ from matplotlib.patches import Rectangle
 
 from hrisafe.formatting import fmt
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization.design import fronts
+from hrisafe.optimization.confirmation import fronts
 from hrisafe.optimization.design.design_io import load_design
 from hrisafe.reports import document
 from hrisafe.reports.campaign_page import load_campaign

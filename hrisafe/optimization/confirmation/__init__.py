@@ -1,1 +1,1 @@
-"""The design's confirmation runs in Drake, prediction beside result."""
+"""The design in Drake: its confirmation (three runs, the re-design loop), fronts, neighbours."""

@@ -16,7 +16,7 @@ If a confirmed peak breaks its limit, the design is re-solved against ``limit * 
 with a margin grown from the observed overshoot (``1 - (1 - margin) * limit / peak`` times
 ``1 - MARGIN_STEP``), at most ``max_redesigns`` times; every round is kept in ``history``.
 The runs are :mod:`hrisafe.optimization.confirmation.runs`, the prediction
-:mod:`hrisafe.optimization.confirmation.prediction`; this module is the loop.
+:mod:`hrisafe.optimization.design.prediction`; this module is the loop.
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import run_finished
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
-from hrisafe.optimization.confirmation.prediction import prediction
 from hrisafe.optimization.confirmation.runs import (
     SCENARIOS,
     make_jobs,
@@ -40,6 +39,7 @@ from hrisafe.optimization.confirmation.runs import (
 )
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import prediction
 from hrisafe.optimization.design.record import python_record
 from hrisafe.optimization.model import reduced_model as rm
 

@@ -37,12 +37,12 @@ from hrisafe.diagrams.placement import approach_direction
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import require_positive
 from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
-from hrisafe.optimization.confirmation.prediction import (
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import (
     MOVE_TAIL,
     predicted_stop_time,
     settling_after,
 )
-from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.processes import SIMULATION_MODULES, start_pool, stop_pool
 
 #: The scenarios a design is confirmed in (built-in scenario names).

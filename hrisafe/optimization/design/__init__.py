@@ -1,1 +1,1 @@
-"""The gain design: the request, the NLP, its solution, fronts and the design files."""
+"""The gain design: the request, the NLP, its solution, its prediction and the design files."""

@@ -10,7 +10,7 @@ design type: ``design_spec`` imports it.
 from __future__ import annotations
 
 from hrisafe.optimization.certificates import certify_design
-from hrisafe.optimization.confirmation.prediction import prediction
+from hrisafe.optimization.design.prediction import prediction
 from hrisafe.optimization.model import reduced_model as rm
 from hrisafe.provenance import versions
 

@@ -28,7 +28,6 @@ from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.analysis.uncertainty import UncertaintySet, World, load_uncertainty
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.confirmation.prediction import MOVE_TAIL, predicted_stop_time
 from hrisafe.optimization.confirmation.runs import (
     CLAMP_TAIL,
     COLLISION_TAIL,
@@ -36,6 +35,7 @@ from hrisafe.optimization.confirmation.runs import (
     scenario_config,
 )
 from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import MOVE_TAIL, predicted_stop_time
 from hrisafe.optimization.model.closed_forms import damping_ratio
 
 #: (name, stiffness factor, damping factor) of the design and its neighbours.
