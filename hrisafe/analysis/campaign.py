@@ -30,6 +30,7 @@ import json
 import math
 import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
@@ -49,9 +50,14 @@ from hrisafe.analysis.uncertainty import (
     violation_interval,
 )
 from hrisafe.config import ScenarioConfig, dump_scenario
-from hrisafe.diagrams.simulate import FREED_FRACTION, run_finished, run_scenario
-from hrisafe.errors import require_in_range
-from hrisafe.io import write_json
+from hrisafe.diagrams.simulate import (
+    FREED_FRACTION,
+    run_finished,
+    run_scenario,
+    write_run_folder,
+)
+from hrisafe.errors import require_choice, require_in_range
+from hrisafe.io import move_aside, write_json
 
 #: Output names inside the campaign folder.
 JOURNAL_NAME = "runs.jsonl"
@@ -59,6 +65,12 @@ CSV_NAME = "campaign.csv"
 PARQUET_NAME = "campaign.parquet"
 JSON_NAME = "campaign.json"
 WORST_NAME = "worst_run"
+#: Folder of the per-scenario worst runs (one run folder per scenario) in the campaign folder.
+WORST_RUNS_NAME = "worst_runs"
+#: Folder of the runs written in the workers (failing ones; every one on request).
+RUNS_NAME = "runs"
+#: What ``write_runs`` may ask for: a run folder for every run, for failing runs, or for none.
+WRITE_RUNS = ("all", "failing", "none")
 #: A shortened run whose peak falls this close to its end is re-run at full length [s].
 INCONCLUSIVE_TAIL = 0.25
 #: A body-region force below this counts as no touch [N] (the contact solver's idle force is 0).
@@ -92,6 +104,7 @@ METRICS = (
     "failed_checks",
     "time_to_safe_state_s",
     "force_cap_acted",
+    "sim_time_s",
 )
 
 
@@ -159,8 +172,7 @@ def plan_campaign(
         for drawn in worlds:
             world = dc.replace(drawn, values=applicable(drawn.values, sc.config))
             cfg = uncertainty.apply(sc.config, world)
-            key = hashlib.sha256(f"{sc.name}\n{dump_scenario(cfg)}".encode()).hexdigest()
-            runs.append(CampaignRun(len(runs), sc.name, world, cfg, key))
+            runs.append(CampaignRun(len(runs), sc.name, world, cfg, run_key(sc.name, cfg)))
     return runs
 
 
@@ -177,7 +189,7 @@ def plan_fault_runs(
             continue
         for fault in faults.faults:
             cfg = fault.apply(sc.config, where=f"fault list {faults.name}")
-            key = hashlib.sha256(f"{sc.name}\n{dump_scenario(cfg)}".encode()).hexdigest()
+            key = run_key(sc.name, cfg)
             world = World(f"fault {fault.name}", None, {})
             runs.append(CampaignRun(start + len(runs), sc.name, world, cfg, key, fault.name))
     return runs
@@ -221,8 +233,27 @@ class CampaignRunner:
     full_durations: dict  # scenario name -> full duration [s] or None
     design: Mapping | None = None  # the design record (design.json) the runs are judged with
     limits: Mapping = dc.field(default_factory=dict)  # scenario name -> force limit [N] or None
+    runs_dir: str | None = None  # where run folders go (RUNS_NAME in the campaign folder)
+    write_runs: str = "failing"  # which runs get a run folder: one of WRITE_RUNS
 
     def __call__(self, cfg: ScenarioConfig) -> dict:
+        metrics, result = self._judged(cfg)
+        metrics["run_folder"] = self._write(cfg, metrics, result)
+        return metrics
+
+    def _write(self, cfg: ScenarioConfig, metrics: dict, result) -> str | None:
+        """The run's folder under :attr:`runs_dir` (its name, relative to the campaign folder)
+        when :attr:`write_runs` asks for it: ``all`` runs, or ``failing`` ones
+        (:func:`run_fails`); None when none is written."""
+        if self.runs_dir is None or self.write_runs == "none":
+            return None
+        if self.write_runs == "failing" and not run_fails(metrics, self.limits.get(cfg.name)):
+            return None
+        name = f"{cfg.name}-{run_key(cfg.name, cfg)[:12]}"
+        write_run_folder(result, Path(self.runs_dir) / name, None, overwrite=True)
+        return f"{RUNS_NAME}/{name}"
+
+    def _judged(self, cfg: ScenarioConfig):
         result = run_scenario(cfg)
         full = self.full_durations.get(cfg.name)
         rerun = False
@@ -240,6 +271,8 @@ class CampaignRunner:
         failed = [c.what for c in run_checks(evidence, design=self.design) if c.passed is False]
         judged = judge_log(result.log, s, threshold)
         return {
+            "sim_time_s": s.get("sim_time_s"),
+            "ended_early": s.get("ended_early"),
             "time_to_safe_state_s": time_to_safe_state(
                 result.log, self.limits.get(cfg.name), judged["stop_time_s"]
             ),
@@ -251,7 +284,20 @@ class CampaignRunner:
             "rerun_full": rerun,
             "failed_checks": "; ".join(failed),
             **judged,
-        }
+        }, result
+
+
+def run_fails(metrics: Mapping, limit: float | None) -> bool:
+    """Whether a run's metrics (:class:`CampaignRunner`'s) count against the design, as its row
+    will (:func:`_fails`): the peak above ``limit`` [N], a divergence or a failed run check."""
+    peak = metrics.get("peak_body_force_N")
+    violation = limit is not None and peak is not None and peak > limit
+    return bool(violation or metrics.get("diverged") or metrics.get("failed_checks"))
+
+
+def run_key(scenario: str, cfg: ScenarioConfig) -> str:
+    """A run's identity: SHA-256 of its scenario name and resolved config YAML."""
+    return hashlib.sha256(f"{scenario}\n{dump_scenario(cfg)}".encode()).hexdigest()
 
 
 def _body_norms(log: Mapping[str, np.ndarray]) -> np.ndarray | None:
@@ -522,6 +568,7 @@ def run_campaign(
     out_dir: str | os.PathLike,
     workers: int = 1,
     scheduler: str | None = None,
+    pool: Executor | None = None,
     resume: bool = False,
     confidence: float = DEFAULT_CONFIDENCE,
     epsilon: float = DEFAULT_EPSILON,
@@ -531,8 +578,21 @@ def run_campaign(
     design_yaml_hash: str | None = None,
     worst_run_folder: bool = True,
     faults: FaultList | None = None,
+    full_runs: bool = False,
+    write_runs: str = "failing",
 ) -> CampaignResult:
     """Plan, run (journaled, resumable) and summarise a campaign into ``out_dir``.
+
+    The runs go where ``workers``, ``scheduler`` and ``pool`` say, as for every batch of runs
+    (:func:`hrisafe.analysis.batch.run_jobs`): local processes (0: in this process), a Dask
+    cluster, or a warm pool the caller started.
+
+    Every run ends once its outcome is decided (``end_when_decided``, the rule of
+    :mod:`hrisafe.diagrams.end_rule`) unless ``full_runs``, which simulates every run to its
+    duration. Run folders (log, plots, scenario.yaml): ``worst_run/`` (the worlds' worst),
+    ``worst_runs/<scenario>/`` (each scenario's worst world) and, by ``write_runs``, under
+    ``runs/`` every failing run (``failing``, the default), every run (``all``) or none
+    (``none``); campaign.json's ``run_folders`` lists them.
 
     With ``faults`` (a fault list, :mod:`hrisafe.analysis.single_faults`) every fault also runs
     in every scenario with a body region (:func:`plan_fault_runs`), after the worlds: its rows
@@ -554,12 +614,16 @@ def run_campaign(
     require_in_range(
         "epsilon", epsilon, lower=0.0, upper=1.0, lower_inclusive=False, upper_inclusive=False
     )
+    require_choice("write_runs", write_runs, WRITE_RUNS)
+    if not full_runs:
+        scenarios = ended_when_decided(scenarios)
     runs = plan_campaign(scenarios, uncertainty, samples, seed)
     if faults is not None:
         runs += plan_fault_runs(scenarios, faults, start=len(runs))
     limits = {sc.name: sc.limit for sc in scenarios}
-    runner = CampaignRunner({sc.name: sc.full_duration for sc in scenarios}, design, limits)
     out = Path(out_dir)
+    durations = {sc.name: sc.full_duration for sc in scenarios}
+    runner = CampaignRunner(durations, design, limits, str(out / RUNS_NAME), write_runs)
     out.mkdir(parents=True, exist_ok=True)
     journal_path = out / JOURNAL_NAME
     jobs = [Job(r.config, {"scenario": r.scenario, "world": r.world.name}, r.key) for r in runs]
@@ -569,6 +633,7 @@ def run_campaign(
         runner,
         workers=workers,
         scheduler=scheduler,
+        pool=pool,
         journal=journal_path,
         resume=resume,
         progress=progress,
@@ -597,6 +662,7 @@ def run_campaign(
         design_yaml_hash=design_yaml_hash,
         faults=faults,
     )
+    summary["run_folders"] = _run_folders(runs, rows, results)
     if worst_run_folder:
         worst = _worst_run([r for r in rows if not r["fault"]])  # the worlds' worst
         if worst is not None:
@@ -608,6 +674,7 @@ def run_campaign(
                 "margin_N": worst["margin_N"],
                 "folder": WORST_NAME,
             }
+        summary["worst_runs"] = write_worst_runs(runs, rows, out, runner, worst)
     paths["json"] = write_json(out / JSON_NAME, summary)
     return CampaignResult(summary, rows, columns, paths, ran=ran, reused=reused)
 
@@ -627,3 +694,62 @@ def _write_worst(run: CampaignRun, row: dict, folder: Path, runner: CampaignRunn
     if row["rerun_full"]:
         cfg = dc.replace(cfg, duration=float(runner.full_durations[cfg.name]))
     return run_scenario(cfg, out_dir=folder, overwrite=True).out_dir  # a resume's: moved aside
+
+
+def ended_when_decided(scenarios: Sequence[CampaignScenario]) -> list[CampaignScenario]:
+    """``scenarios`` with every config ending once its outcome is decided
+    (``end_when_decided``, :mod:`hrisafe.diagrams.end_rule`)."""
+    return [dc.replace(sc, config=dc.replace(sc.config, end_when_decided=True)) for sc in scenarios]
+
+
+def _run_folders(runs: Sequence[CampaignRun], rows: Sequence[dict], results) -> list[dict]:
+    """campaign.json's ``run_folders``: each run folder the workers wrote (its run, scenario,
+    world and folder relative to the campaign folder)."""
+    folders = []
+    for run, row, result in zip(runs, rows, results, strict=True):
+        folder = (result.summary or {}).get("run_folder")
+        if folder:
+            folders.append(
+                {
+                    "run": run.index,
+                    "scenario": run.scenario,
+                    "world": row["world"],
+                    "folder": folder,
+                }
+            )
+    return folders
+
+
+def write_worst_runs(
+    runs: Sequence[CampaignRun],
+    rows: Sequence[dict],
+    out: Path,
+    runner: CampaignRunner,
+    overall: dict | None,
+) -> dict:
+    """Each scenario's worst world (:func:`_worst_run` over its rows, faults aside) as a run
+    folder ``worst_runs/<scenario>/``; the overall worst's is a copy of ``worst_run/``.
+    Returns campaign.json's ``worst_runs``: per scenario its run, world, peak, margin, folder."""
+    import shutil
+
+    entries = {}
+    names = list(dict.fromkeys(r["scenario"] for r in rows if not r["fault"]))
+    for name in names:
+        worst = _worst_run([r for r in rows if not r["fault"] and r["scenario"] == name])
+        if worst is None:
+            continue
+        folder = out / WORST_RUNS_NAME / name
+        if overall is not None and worst["run"] == overall["run"] and (out / WORST_NAME).is_dir():
+            move_aside(folder)  # a resumed campaign's earlier one
+            folder.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copytree(out / WORST_NAME, folder)
+        else:
+            _write_worst(runs[worst["run"]], worst, folder, runner)
+        entries[name] = {
+            "run": worst["run"],
+            "world": worst["world"],
+            "peak_body_force_N": worst["peak_body_force_N"],
+            "margin_N": worst["margin_N"],
+            "folder": f"{WORST_RUNS_NAME}/{name}",
+        }
+    return entries

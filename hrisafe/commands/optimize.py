@@ -362,7 +362,7 @@ def _run(args, spec, out: Path, say, pool) -> int:
             from hrisafe.optimization.verification.verify import verify_design
 
             verification = verify_design(
-                design, out_dir=tmp, executor=pool, progress=say, meanwhile=meanwhile
+                design, out_dir=tmp, pool=pool, progress=say, meanwhile=meanwhile
             )
             design = verification.design
         else:

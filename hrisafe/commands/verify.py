@@ -1,15 +1,15 @@
-"""``hrisafe verify DESIGN_DIR``: a Monte Carlo campaign of a design, and its single faults
-(flags: ``hrisafe verify --help`` and docs/commands.md).
+"""``hrisafe verify DESIGN_DIR``: a Monte Carlo campaign of a design, and its single faults.
 
-Runs the design's verification scenarios (the run folders ``hrisafe optimize`` wrote under
-``DESIGN_DIR/runs/``, with the design's gains, region, push and stop) in the nominal world, in
-each corner of the uncertainty set and in N worlds sampled from it
+Runs the design's verification scenarios (``DESIGN_DIR/runs/``: the design's gains, region,
+push and stop) in the nominal world, each corner of the uncertainty set and N sampled worlds
 (:mod:`hrisafe.analysis.campaign`), and every fault of a fault list (``--faults``, default
-``single_faults``) on its clamping and collision. A schedule folder (``hrisafe optimize
+``single_faults``) on its clamping and collision; a run ends once its outcome is decided
+(:mod:`hrisafe.diagrams.end_rule`) unless ``--full-runs``. A schedule folder (``hrisafe optimize
 --schedule``) runs each designed region's scheduled clamping and collision through the simulated
 camera (:mod:`hrisafe.optimization.schedule.schedule_runs`) over ``schedule_perception`` by
-default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``; ``--resume``
-finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``, ``worst_run/``.
+default, and no fault list. Writes into ``--out`` (default ``runs/verify/<design>-<UTC time>``;
+``--resume`` finishes an earlier one): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``,
+``worst_run/``, ``worst_runs/<scenario>/`` and ``runs/`` (by ``--write-runs``).
 
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 verification runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
@@ -98,6 +98,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--resume", action="store_true", help="finish the campaign in --out (its runs.jsonl)"
+    )
+    parser.add_argument(
+        "--full-runs",
+        action="store_true",
+        help="simulate every run to its duration (default: a run ends once its outcome is "
+        "decided, the rule of hrisafe.diagrams.end_rule)",
+    )
+    parser.add_argument(
+        "--write-runs",
+        choices=("all", "failing", "none"),
+        default="failing",
+        help="which runs get a run folder (log, plots) under runs/: every run, the failing ones "
+        "or none (default: failing); each scenario's worst world is always in worst_runs/",
     )
     add_out_arguments(parser, "a new runs/verify/<design>-<UTC time>")
     add_force_argument(parser, duration=False, runs=True)
@@ -315,6 +328,8 @@ def run(args: argparse.Namespace) -> int:
             evidence=evidence,
             design_yaml_hash=yaml_hash,
             faults=faults,
+            full_runs=args.full_runs,
+            write_runs=args.write_runs,
         )
     except RunsInterrupted as stop:
         print(f"hrisafe verify: {stop}", file=sys.stderr)

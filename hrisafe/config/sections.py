@@ -421,6 +421,9 @@ class ScenarioConfig:
     duration: float = 10.0  # [s] simulated time
     seed: int = 0  # seed of the random generators (sensor noise)
     log_period: float = 0.002  # [s] sample period of the loggers
+    # End the run once its outcome is decided (the rule of hrisafe.diagrams.end_rule); false:
+    # always simulate the whole duration.
+    end_when_decided: bool = False
     plant: PlantConfig = dc.field(default_factory=PlantConfig)
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     admittance: AdmittanceConfig = dc.field(default_factory=AdmittanceConfig)

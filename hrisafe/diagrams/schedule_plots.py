@@ -9,7 +9,6 @@ gain set's K and stop threshold (``schedule.png``).
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.figure import Figure, FigureBase
 
 from hrisafe.config import ScenarioConfig
 
@@ -52,9 +51,11 @@ def schedule_summary(cfg: ScenarioConfig, log: dict) -> dict:
     }
 
 
-def plot_schedule(log: dict, regions, title: str | None = None, fig: FigureBase | None = None):
+def plot_schedule(log: dict, regions, title: str | None = None, fig=None):
     """Regions (true, each frame, the certain report; -1 = uncertain) and the active gains."""
     if fig is None:
+        from matplotlib.figure import Figure  # matplotlib (~0.7 s) only to draw
+
         fig = Figure(figsize=(FIG_WIDTH, 6.0), layout="constrained")
     ax_r, ax_k, ax_t = fig.subplots(3, 1, sharex=True)
     t = log["time"]

@@ -38,6 +38,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.diagrams.end_rule import CHECK_PERIOD, EndRule
 from hrisafe.diagrams.link_summary import isolation_summary
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.diagrams.schedule_plots import schedule_summary
@@ -140,9 +141,15 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     discrete state is not finite (checked every :data:`CHUNK`), or when the simulation raises
     (a solver or geometry error).
 
-    The run info holds ``sim_time_s``, ``wall_time_s``, ``realtime_factor``, ``diverged`` (a
-    state left its bound), ``failed`` (the simulation raised), ``divergence`` (the bound left:
-    :meth:`Violation.to_dict`, or None) and ``message`` (None unless diverged or failed).
+    With ``config.end_when_decided`` the run also ends at the first check where its outcome is
+    decided (:class:`~hrisafe.diagrams.end_rule.EndRule`, checked every
+    :data:`~hrisafe.diagrams.end_rule.CHECK_PERIOD`).
+
+    The run info holds ``sim_time_s``, ``wall_time_s`` and ``cpu_time_s`` (this process's, while
+    stepping), ``realtime_factor``, ``diverged`` (a state left its bound), ``failed`` (the
+    simulation raised), ``divergence`` (the bound left: :meth:`Violation.to_dict`, or None),
+    ``message`` (None unless diverged or failed) and ``ended_early`` (the end rule's reason, or
+    None).
     """
     cfg = station.config
     simulator = Simulator(station.diagram)
@@ -157,13 +164,15 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     bar = ProgressBar(
         cfg.duration, unit="s simulated", enabled=progress and cfg.duration >= PROGRESS_MIN_DURATION
     )
-    reason = failure = None
-    wall0 = time.perf_counter()
+    rule = EndRule(station) if cfg.end_when_decided else None
+    reason = failure = decided = None
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     try:
         simulator.Initialize()
         t = 0.0
+        step = CHECK_PERIOD if rule is not None else CHUNK
         while t < cfg.duration - 1e-12 and (monitor is None or monitor.violation is None):
-            t = min(t + CHUNK, cfg.duration)
+            t = min(t + step, cfg.duration)
             simulator.AdvanceTo(t)
             bar.update(float(context.get_time()))
             if monitor is not None and monitor.violation is not None:
@@ -171,9 +180,13 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
             reason = _nonfinite_state(station.diagram, context)
             if reason is not None:
                 break
+            if rule is not None:
+                decided = rule.decided(context)
+                if decided is not None:
+                    break
     except RuntimeError as err:  # SAP failure, a geometry error or a NaN caught by Drake
         failure = " ".join(str(err).split())[:300]
-    wall = time.perf_counter() - wall0
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     bar.close()
     sim_time = float(context.get_time())
     if visualizer is not None:
@@ -199,11 +212,13 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     info = dict(
         sim_time_s=sim_time,
         wall_time_s=wall,
+        cpu_time_s=cpu,
         realtime_factor=sim_time / wall if wall > 0 else math.inf,
         diverged=failure is None and (violation is not None or reason is not None),
         failed=failure is not None,
         divergence=None if violation is None else violation.to_dict(),
         message=message,
+        ended_early=decided,
     )
     return log, info
 
@@ -465,6 +480,10 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "failed": bool(info.get("failed", False)),
         "divergence": info.get("divergence"),
         "message": info["message"],
+        "cpu_time_s": info.get("cpu_time_s"),  # [s] this process's CPU time while stepping
+        # The end rule (hrisafe.diagrams.end_rule): why the run ended before its duration.
+        "planned_duration_s": float(cfg.duration),
+        "ended_early": info.get("ended_early"),
     }
     return summary
 

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
-from scipy.optimize import least_squares
 
 from hrisafe.errors import require_positive, require_vector
 from hrisafe.models.gen3 import NUM_JOINTS, TOOL_TIP_RADIUS, ActuatorModel, make_gen3_plant
@@ -224,6 +223,8 @@ class _LinkSurface:
             return np.concatenate([out, HINT_WEIGHT * scale * (p_W[0] - hint)])
 
         x0 = [np.clip(z0, -half, half), phi0]
+        from scipy.optimize import least_squares  # scipy.optimize: ~0.8 s, only to isolate
+
         x = least_squares(residual, x0, bounds=([-half, -np.inf], [half, np.inf])).x
         A, p_W, n_W = self.rows(x[0], x[1], with_geometry=True)
         lam, misfit = _normal_fit(A, r)

@@ -15,10 +15,12 @@ from hrisafe.analysis.campaign import (
     CampaignScenario,
     judge_log,
     run_campaign,
+    run_fails,
     summarize_campaign,
 )
 from hrisafe.analysis.uncertainty import parse_uncertainty, violation_bound
 from hrisafe.config import load_scenario
+from hrisafe.errors import UnknownNameError
 
 #: A short clamping run: the face 5 mm ahead of the tool tip, contact from ~0.4 s.
 SHORT_CLAMPING = [
@@ -164,3 +166,35 @@ def test_same_seed_same_csv_with_1_and_2_workers_and_after_resume(tmp_path):
     summary = json.loads((tmp_path / "two" / "campaign.json").read_text())
     assert summary["samples"] == 2 and summary["runs"] == 4
     assert math.isclose(summary["confidence"], 0.99)
+
+
+def test_run_fails_by_hand():
+    assert run_fails({"peak_body_force_N": 36.0}, 35.0)
+    assert not run_fails({"peak_body_force_N": 35.0}, 35.0)  # at the limit: within
+    assert not run_fails({"peak_body_force_N": 90.0}, None)  # no limit, nothing to break
+    assert run_fails({"peak_body_force_N": 1.0, "diverged": True}, 35.0)
+    assert run_fails({"peak_body_force_N": 1.0, "failed_checks": "run x: no missed stop"}, 35.0)
+
+
+def test_run_folders_on_request_and_the_worst_per_scenario(tmp_path):
+    cfg = load_scenario("clamping", overrides=SHORT_CLAMPING)
+    scenario = CampaignScenario("clamping", cfg, 35.0)
+    u = parse_uncertainty(TINY, cfg)
+    with pytest.raises(UnknownNameError, match="write_runs"):
+        run_campaign([scenario], u, samples=1, out_dir=tmp_path / "bad", write_runs="some")
+    out = tmp_path / "all"
+    result = run_campaign(
+        [scenario], u, samples=1, out_dir=out, workers=0, progress=False, write_runs="all"
+    )
+    s = result.summary
+    assert [f["run"] for f in s["run_folders"]] == [r["run"] for r in result.rows]
+    for entry in s["run_folders"]:
+        written = json.loads((out / entry["folder"] / "summary.json").read_text())
+        row = result.rows[entry["run"]]
+        assert written["peak_body_force_N"] == row["peak_body_force_N"]
+        assert written["sim_time_s"] == row["sim_time_s"] <= cfg.duration
+    worst = max(result.rows, key=lambda r: r["peak_body_force_N"])
+    entry = s["worst_runs"]["clamping"]
+    assert entry["run"] == worst["run"] and entry["folder"] == "worst_runs/clamping"
+    shown = json.loads((out / "worst_runs" / "clamping" / "summary.json").read_text())
+    assert shown["peak_body_force_N"] == worst["peak_body_force_N"]

@@ -196,7 +196,7 @@ def test_at_2_cm_s_the_goal_error_is_taken_after_the_line_ends():
     from hrisafe.analysis.run_checks import RunEvidence, run_checks
 
     design = gd.design_gains(DesignSpec(speed=0.02))
-    v = vf.verify_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=1)
+    v = vf.verify_design(design, scenarios=("move_to_position",), max_redesigns=0, workers=0)
     run = v.verified["runs"]["move_to_position"]
     end = 0.5 + 0.254 / 0.02
     assert run["sim_time_s"] >= end + vp.MOVE_TAIL - 1e-9

@@ -132,14 +132,15 @@ def verify_design(
     clamp_position: float | None = None,
     collision_position: float | None = None,
     shorten: bool = True,
-    workers: int = 1,
-    executor: Executor | None = None,
+    workers: int = 0,
+    scheduler: str | None = None,
+    pool: Executor | None = None,
     progress: Callable[[str], None] | None = None,
     meanwhile: Callable[[], None] | None = None,
 ) -> Verification:
     """Run the Drake scenarios with the design; re-design with a growing margin if a peak breaks.
 
-    Runs Drake simulations (one per scenario and round, on ``workers`` processes).
+    Runs Drake simulations (one per scenario and round, where the execution options say).
 
     Args:
         design: from :func:`gain_design.design_gains`.
@@ -150,13 +151,13 @@ def verify_design(
         clamp_position, collision_position: where the body meets the tool [m] (module
             docstring); the design spec's by default.
         shorten: shorten the runs where the answer cannot change (module docstring).
-        workers: processes for the runs when no ``executor`` is given (1: in this process).
-        executor: a pool from
-        :func:`~hrisafe.optimization.verification.verify_runs.verification_workers`
-            to run them on.
+        workers, scheduler, pool: where the runs go, as for every batch of runs
+            (:func:`hrisafe.analysis.batch.run_jobs`): ``workers`` local processes (0: in this
+            process), or the Dask cluster at ``scheduler``, or a warm ``pool``
+            (:func:`~hrisafe.optimization.verification.verify_runs.verification_workers`).
         progress: called with one line per event (design, each run started and finished).
         meanwhile: called once while the first round's runs are running (other work to
-            overlap with them, e.g. the Pareto front); before them when ``workers`` is 1.
+            overlap with them, e.g. the Pareto front); before them when ``workers`` is 0.
 
     Returns:
         The :class:`Verification`.
@@ -171,7 +172,7 @@ def verify_design(
     if not scenarios:
         raise UnknownNameError("verification scenario", "(none)", SCENARIOS)
     require_positive("max_redesigns", max_redesigns, allow_zero=True)
-    require_positive("workers", workers)
+    require_positive("workers", workers, allow_zero=True)
     margin = float(design.spec.limit_margin)
     clamp = float(design.spec.clamp_position if clamp_position is None else clamp_position)
     coll = design.spec.collision_position if collision_position is None else collision_position
@@ -193,7 +194,7 @@ def verify_design(
     while True:
         jobs = make_jobs(design, scenarios, out_dir, f_d, clamp, coll, limits, shorten)
         overlap = meanwhile if not history else None
-        results = run_verification_jobs(jobs, workers, executor, say, overlap)
+        results = run_verification_jobs(jobs, say, overlap, workers, scheduler, pool)
         verified, ok = _verified(results, limits)
         peaks = {n: verified["runs"][n]["peak_body_force_N"] for n in limits}
         history.append(

@@ -273,7 +273,7 @@ def analyse_run(
 
 
 def verification_workers(workers: int = 2) -> ProcessPoolExecutor:
-    """A warm worker pool for :func:`verify_design` (``executor=``): Drake imported once each.
+    """A warm worker pool for :func:`verify_design` (``pool=``): Drake imported once each.
 
     Start it early (e.g. before the design solve): its workers import Drake meanwhile. The
     caller ends it: ``shutdown()`` when done, :func:`stop_workers` on an error or interrupt.
@@ -287,10 +287,16 @@ stop_workers = stop_pool
 
 
 def run_verification_jobs(
-    jobs, workers: int, executor: Executor | None, progress, meanwhile
+    jobs,
+    progress,
+    meanwhile,
+    workers: int = 0,
+    scheduler: str | None = None,
+    pool: Executor | None = None,
 ) -> list[dict]:
-    """Run the jobs on the run engine, longest first; call ``meanwhile`` once they run; report
-    each as it ends. Results in the order of ``jobs``."""
+    """Run the jobs on the run engine (``workers``, ``scheduler``, ``pool`` as
+    :func:`~hrisafe.analysis.batch.run_jobs` takes them), longest first; call ``meanwhile`` once
+    they run; report each as it ends. Results in the order of ``jobs``."""
     order = sorted(jobs, key=lambda j: -j.duration)
     say = progress or (lambda _msg: None)
     for job in order:
@@ -298,8 +304,9 @@ def run_verification_jobs(
     results = run_jobs(
         [Job(job, {"scenario": job.scenario}) for job in order],
         _run_job,
-        workers=0 if workers <= 1 else workers,
-        pool=executor,
+        workers=workers,
+        scheduler=scheduler,
+        pool=pool,
         preload=SIMULATION_MODULES,
         on_result=lambda r: say(_done_line(r.summary)),
         meanwhile=meanwhile,
