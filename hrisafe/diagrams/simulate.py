@@ -297,16 +297,18 @@ class _Binding:
     within: bool | None  # every episode within its own kind's limit (None: no region)
 
 
-def _binding_contact(
-    given: float | None, mode: str, region, t: np.ndarray, body: np.ndarray
-) -> _Binding:
+def _episodes(t: np.ndarray, body: np.ndarray) -> list:
+    """The contact episodes of the body force (IFA classification of its magnitude)."""
+    return classify_contact(t, metrics.norms(body)) if t.size > 1 else []
+
+
+def _binding_contact(given: float | None, mode: str, region, episodes: list) -> _Binding:
     """Each contact episode of the body force (IFA classification) against its own kind's
     limit; the binding one is the episode nearest its limit (one not permitted binds first).
 
     Without contact the limit is that of the kind the mode is designed for (quasi-static for
     clamping, transient for collision), so the stop threshold can still be compared with it.
     """
-    episodes = classify_contact(t, metrics.norms(body)) if t.size > 1 else []
     if not episodes:
         limit, source = _kind_limit(given, region, MODE_KINDS.get(mode, "transient"))
         return _Binding("none", limit, source, None if region is None else True)
@@ -320,11 +322,12 @@ def _binding_contact(
     return _Binding(str(e.kind), limit, source, within)
 
 
-def _body_force_summary(t: np.ndarray, body: np.ndarray) -> dict:
+def _body_force_summary(t: np.ndarray, body: np.ndarray, episodes: list | None = None) -> dict:
     """The body region's force: overall peak, the impact (the first contact episode) and what
-    came after it, and the force left at the end (e.g. a person still clamped after a stop)."""
+    came after it, and the force left at the end (e.g. a person still clamped after a stop).
+    ``episodes``: :func:`_episodes` of ``body``, if already classified."""
     peak, peak_t = metrics.peak(t, body) if t.size else (0.0, None)
-    episodes = classify_contact(t, metrics.norms(body)) if t.size > 1 else []
+    episodes = _episodes(t, body) if episodes is None else episodes
     impact = episodes[0] if episodes else None
     later = max(episodes[1:], key=lambda e: e.peak_force, default=None)
     return {
@@ -406,9 +409,10 @@ def _summarize(station, log: dict, info: dict) -> dict:
     region = None if r is None else r.name
     finished = not (info["diverged"] or info.get("failed", False))
     given = cfg.safety.force_limit
-    binding = _binding_contact(given, cfg.human.mode, r, t, body) if r is not None else None
-    own = _binding_contact(None, cfg.human.mode, r, t, body) if r is not None else None
-    body_summary = _body_force_summary(t, body) if region else {}
+    episodes = _episodes(t, body) if r is not None else []
+    binding = _binding_contact(given, cfg.human.mode, r, episodes) if r is not None else None
+    own = _binding_contact(None, cfg.human.mode, r, episodes) if r is not None else None
+    body_summary = _body_force_summary(t, body, episodes) if region else {}
     push = log.get("push_force")
     threshold = float(cfg.safety.stop_threshold)
     limit = None if binding is None else binding.limit
@@ -480,7 +484,6 @@ def _summarize(station, log: dict, info: dict) -> dict:
         "failed": bool(info.get("failed", False)),
         "divergence": info.get("divergence"),
         "message": info["message"],
-        "cpu_time_s": info.get("cpu_time_s"),  # [s] this process's CPU time while stepping
         # The end rule (hrisafe.diagrams.end_rule): why the run ended before its duration.
         "planned_duration_s": float(cfg.duration),
         "ended_early": info.get("ended_early"),
