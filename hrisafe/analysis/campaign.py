@@ -29,6 +29,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
 from pathlib import Path
@@ -730,8 +731,6 @@ def write_worst_runs(
     """Each scenario's worst world (:func:`_worst_run` over its rows, faults aside) as a run
     folder ``worst_runs/<scenario>/``; the overall worst's is a copy of ``worst_run/``.
     Returns campaign.json's ``worst_runs``: per scenario its run, world, peak, margin, folder."""
-    import shutil
-
     entries = {}
     names = list(dict.fromkeys(r["scenario"] for r in rows if not r["fault"]))
     for name in names:
