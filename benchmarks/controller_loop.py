@@ -183,11 +183,6 @@ def _pd_kernel_system(builder, actuator, kwargs):
     )
     gather = builder.AddSystem(Multiplexer(kl.PD_INPUT.sizes()))
     builder.Connect(gather.get_output_port(0), kernel.get_input_port(0))
-    no_contact = builder.AddSystem(ConstantVectorSource(np.zeros(3)))  # the retraction is off
-    builder.Connect(
-        no_contact.get_output_port(),
-        gather.get_input_port(kl.PD_INPUT.fields.index("contact_force")),
-    )
     split = builder.AddSystem(Demultiplexer(kl.PD_MEMORY.sizes()))
     builder.Connect(kernel.get_output_port(0), split.get_input_port(0))
     field = kl.PD_MEMORY.fields.index

@@ -267,7 +267,6 @@ def _add_python_loop(
     builder.Connect(measured, estimator.GetInputPort("joint_torque"))
     force_hat = _faulted_estimate(builder, station, estimator.GetOutputPort("external_force"))
     builder.Connect(force_hat, admittance.force)
-    builder.Connect(force_hat, pd.get_contact_force_input_port())  # the hold's retraction
     latch = _python_latch(
         builder,
         force_hat,

@@ -17,8 +17,12 @@ Control law (thesis section 4.5, corrected: its eq. 4.9 swaps the gains), angula
   kept; orientation part uncapped) before J^T, in the hold too (output ``commanded_force``).
 * Safe hold: when ``stop`` > 0.5 is first seen, the flange pose of that sample is latched, with
   zero desired velocity, until a new context or ``Simulator.Initialize``; the target then backs
-  off by ``retract_distance`` along that tick's ``contact_force`` (above
-  :data:`RETRACT_FORCE_FLOOR`) over a smooth step of :data:`RETRACT_TIME`.
+  off by ``retract_distance`` against the translational force F_p the PD commanded on the
+  tick before (above :data:`RETRACT_FORCE_FLOOR`) over a smooth step of :data:`RETRACT_TIME`.
+  In a press at rest the tool's forces balance (J^T F = tau, gravity compensated), so the body
+  pushes back with F_p plus the world's forces: -F_p is the way out of the clamp from the
+  controller's own arithmetic and the encoders, whatever the torque sensors (and the force
+  estimate) read.
 
 The controller holds its own robot-only plant and one context of it, written only from the
 update callback. Derivations: docs/derivations.md, section "Cartesian PD controller".
@@ -59,8 +63,9 @@ DLS_DAMPING = 0.01
 #: overshoot, short beside the 1 s within which a clamped person must be freed; for 1 cm the
 #: peak target speed is 1.5 d / RETRACT_TIME = 0.075 m/s.
 RETRACT_TIME = 0.2
-#: Estimated contact force [N] below which the hold does not retract (no direction to trust).
-#: ASSUMPTION: 1 N, above the estimate's noise in free motion and far below any stop threshold.
+#: The PD's commanded force [N] below which the hold does not retract (no direction to trust).
+#: ASSUMPTION: 1 N, above the PD's force in slow free motion at rest and far below any stop
+#: threshold.
 RETRACT_FORCE_FLOOR = 1.0
 
 # Levi-Civita symbol eps[k, a, b].
@@ -213,7 +218,6 @@ class CartesianPdController(LeafSystem):
         - desired_velocity
         - desired_orientation
         - stop
-        - contact_force
         output_ports:
         - joint_torque
         - robot_sample
@@ -225,9 +229,6 @@ class CartesianPdController(LeafSystem):
         desired_velocity (3): desired translational velocity of E in W [m/s].
         desired_orientation (4): desired R_WE as a quaternion [w, x, y, z] (normalized here).
         stop (1): > 0.5 latches the safe hold (module docstring).
-        contact_force (3): the estimated force the person exerts on the tool, in W [N]; read
-            on the tick the hold latches, and only with ``retract_distance`` > 0 (it may stay
-            unconnected otherwise).
         joint_torque (7): the torque command [N m], discrete state (one sample of delay).
         robot_sample (:data:`~hrisafe.systems.robot_sample.SAMPLE`.size): the robot sample bus
             of the last update.
@@ -254,8 +255,8 @@ class CartesianPdController(LeafSystem):
         q_posture: posture the null-space term pulls to [rad]; default ``HOME_Q``.
         torque_limits: symmetric saturation per joint [N m]; default ``EFFORT_LIMITS``.
         force_cap: bound on the translational PD force |F_p| [N], > 0; default None (no cap).
-        retract_distance: how far the safe hold backs away along the estimated contact force
-            [m], >= 0; default 0 (hold the latched pose).
+        retract_distance: how far the safe hold backs away against the PD's last commanded
+            force [m], >= 0; default 0 (hold the latched pose).
     """
 
     def __init__(
@@ -340,7 +341,6 @@ class CartesianPdController(LeafSystem):
         self._velocity_in = self.DeclareVectorInputPort("desired_velocity", 3)
         self._orientation_in = self.DeclareVectorInputPort("desired_orientation", 4)
         self._stop_in = self.DeclareVectorInputPort("stop", 1)
-        self._contact_force_in = self.DeclareVectorInputPort("contact_force", 3)
         self._torque_index = self.DeclareDiscreteState(BasicVector(tau0))
         self._bus_index = self.DeclareDiscreteState(BasicVector(bus0))
         # Hold latch: [latched 0/1, p_0 (3) [m], R_hold row-major (9), retraction d f/|f| (3)
@@ -368,9 +368,6 @@ class CartesianPdController(LeafSystem):
 
     def get_stop_input_port(self):
         return self._stop_in
-
-    def get_contact_force_input_port(self):
-        return self._contact_force_in
 
     def get_joint_torque_output_port(self):
         return self._torque_out
@@ -413,10 +410,10 @@ class CartesianPdController(LeafSystem):
             hold[4:13] = self._R_WE
             hold[13:17] = 0.0
             if self.retract_distance > 0.0:
-                f = self._contact_force_in.Eval(context)
+                f = discrete_state.get_value(self._force_index)  # F_p of the last tick [N]
                 norm = float(np.sqrt(f @ f))
                 if norm > RETRACT_FORCE_FLOOR:
-                    hold[13:16] = (self.retract_distance / norm) * f
+                    hold[13:16] = (-self.retract_distance / norm) * f
         if hold[0] > 0.5:
             key = tuple(hold[4:13].tolist())
             if key != self._rot_key:

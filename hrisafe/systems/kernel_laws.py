@@ -62,11 +62,8 @@ class Layout:
 
 
 #: The PD part's inputs: measured [q; v] [rad, rad/s], desired p_WE [m] and translational
-#: velocity [m/s], desired orientation quaternion wxyz, stop (> 0.5 latches the hold), the
-#: estimated contact force [N] (the retraction's direction).
-PD_INPUT = Layout(
-    ("x", 2 * _N), ("p_d", 3), ("v_d", 3), ("quat", 4), ("stop", 1), ("contact_force", 3)
-)
+#: velocity [m/s], desired orientation quaternion wxyz, stop (> 0.5 latches the hold).
+PD_INPUT = Layout(("x", 2 * _N), ("p_d", 3), ("v_d", 3), ("quat", 4), ("stop", 1))
 #: The PD part's memory: torque command [N m], the robot sample bus, the hold latch
 #: [latched, p_0 [m], R_hold row-major, retraction [m], progress], the squared norm of the
 #: desired quaternion, and the translational PD force after the cap [N].
@@ -204,10 +201,10 @@ def pd_step(arm: SymbolicArm, u: dict, m: dict, p: dict) -> dict:
     twist = J @ v
     bus = ca.vertcat(u["x"], pose.p, _row_major(pose.R), twist, _row_major(J))
     # Safe hold: latch this sample's pose on the first tick stop is seen, and the retraction
-    # along the estimated contact force (none at or below the floor).
+    # against the translational force commanded on the last tick (none at or below the floor).
     latched = m["hold"][0] > 0.5
     start = ca.logic_and(ca.logic_not(latched), u["stop"][0] > 0.5)
-    f = u["contact_force"]
+    f = -m["commanded_force"]
     f_norm = ca.sqrt(ca.dot(f, f))
     retract = ca.if_else(
         f_norm > pd_law.RETRACT_FORCE_FLOOR,
@@ -315,7 +312,6 @@ def loop_step(arm: SymbolicArm, u: dict, m: dict, p: dict, periodic: ca.SX) -> d
         "v_d": y[3:6],
         "quat": u["quat"],
         "stop": stop,
-        "contact_force": force,
     }
     new = pd_step(arm, pd_u, m, p)
     est_u = {"bus": m["bus"], "tau_meas": u["tau_meas"]}

@@ -213,8 +213,8 @@ class CartesianLoop(Diagram):
             ``stop_threshold`` or the tool tip's speed ``max_tool_speed`` (as ``stop_latch``).
         admittance_output (9): the filter's [p; v; a] [m; m/s; m/s^2] (C++ feedthrough).
         commanded_force (3): as the PD controller's (the translational PD force after the
-            cap [N]). The hold's retraction reads the estimate served since the last tick,
-            as the Python PD's ``contact_force`` input does.
+            cap [N]); the hold retracts against its value of the tick before the stop, as the
+            Python PD does.
 
     Args:
         actuator: the model's drive train (reflected inertia, joint damping); default

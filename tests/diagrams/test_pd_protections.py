@@ -1,8 +1,9 @@
 """The PD's protective layers on the whole station, both loop paths: the force cap bounds a static
 press against a rigid obstacle whatever the reference asks (statics: at rest J^T F = tau, gravity
 compensated, so the body force is the cap plus the person's own push), leaves a run it never
-reaches alone, and the stop's hold frees a clamped person by backing off along the contact
-normal (without the retraction the old hold keeps pressing with the series-spring force)."""
+reaches alone, and the stop's hold frees a clamped person by backing off against the PD's own
+commanded force, the contact normal whatever the force estimate reads (without the retraction
+the old hold keeps pressing with the series-spring force)."""
 
 import numpy as np
 import pytest
@@ -141,14 +142,39 @@ def test_the_stop_frees_a_clamped_person(gains):
     assert s["freed_time_s"] is not None and s["freed_time_s"] <= 1.0
     assert np.all(body[t >= stop + s["freed_time_s"]] < freed)
     assert body[t < stop + s["freed_time_s"]].max() >= freed
-    # The tool backs off along the estimated contact force at the stop (the neck's normal, +y)
+    # The tool backs off against the PD's commanded force at the stop (the neck's normal, +y)
     # by the retraction, to within the PD's residual error at rest.
     k = np.searchsorted(t, stop)
-    normal = log["estimated_force"][k] / np.linalg.norm(log["estimated_force"][k])
+    # (The last sample before the stop: the PD reads the latch a tick later, within a log period.)
+    normal = -log["commanded_force"][k - 1] / np.linalg.norm(log["commanded_force"][k - 1])
     assert normal[1] > 0.999
     moved = log["actual_position"][-1] - log["actual_position"][k]
     assert moved @ normal == pytest.approx(d, abs=3e-4)
     assert np.linalg.norm(moved - (moved @ normal) * normal) < 1e-4
+
+
+@needs_compiler
+def test_the_stop_frees_a_clamped_person_with_a_lost_joint():
+    """Joint 1's torque lost (``faults.lost_joint``, the thesis's gains): the estimate misses
+    most of the neck's +y force and reads mostly -x when it trips the stop (4.5 s, with the
+    neck at ~60 N), so a retraction along it would slide the tool across the neck. The PD's
+    own commanded force still points into the neck (statics, whatever the sensors read), and
+    backing off against it frees the person within 1 s."""
+    cfg = load_scenario("clamping", overrides=["faults.lost_joint=1", "duration=5.7"])
+    result = run_scenario(cfg)
+    s, log = result.summary, result.log
+    t, stop = log["time"], s["stop_time_s"]
+    assert s["stopped"] and t[-1] >= stop + 1.0
+    k = np.searchsorted(t, stop)
+    estimate = log["estimated_force"][k] / np.linalg.norm(log["estimated_force"][k])
+    assert estimate[1] < 0.5  # the lost joint: the estimate is off the neck's normal
+    away = -log["commanded_force"][k - 1] / np.linalg.norm(log["commanded_force"][k - 1])
+    assert away[1] > 0.9  # the commanded force is not
+    body = np.linalg.norm(log["body_force"], axis=1)
+    freed = FREED_FRACTION * s["force_limit_N"]
+    assert body[k] > 10 * freed
+    assert s["freed_time_s"] is not None and s["freed_time_s"] <= 1.0
+    assert np.all(body[t >= stop + 1.0] < freed)
 
 
 @needs_compiler

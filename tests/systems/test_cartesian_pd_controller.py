@@ -106,15 +106,13 @@ def test_default_damping_follows_thesis_equations():
 # --- one update, no simulation -------------------------------------------------------------
 
 
-def _one_update(ctrl, x, p_d, quat, v_d=(0, 0, 0), stop=0.0, contact_force=None):
+def _one_update(ctrl, x, p_d, quat, v_d=(0, 0, 0), stop=0.0):
     ctx = ctrl.CreateDefaultContext()
     ctrl.get_robot_state_input_port().FixValue(ctx, x)
     ctrl.get_desired_position_input_port().FixValue(ctx, p_d)
     ctrl.get_desired_velocity_input_port().FixValue(ctx, v_d)
     ctrl.get_desired_orientation_input_port().FixValue(ctx, quat)
     ctrl.get_stop_input_port().FixValue(ctx, [stop])
-    if contact_force is not None:
-        ctrl.get_contact_force_input_port().FixValue(ctx, contact_force)
     values = ctrl.EvalUniquePeriodicDiscreteUpdate(ctx)
     ctx.SetDiscreteState(values)
     return ctrl.get_joint_torque_output_port().Eval(ctx), ctx
@@ -232,20 +230,26 @@ def test_force_cap_above_the_force_changes_nothing():
 
 
 def _hold_forces(retract_distance, contact_force, n=260, **kwargs):
-    """The commanded force over ``n`` updates after the stop, the arm at rest at home with no
-    pose error (so the force is the hold target's pull alone); the latched position and the
+    """The commanded force over ``n`` updates after the stop, the arm at rest at home: one
+    update pressing with F_p = -``contact_force`` (the desired position Kp^-1 F_p past the
+    flange: the reaction of a body pushing the tool with ``contact_force``), then the stop with
+    no pose error (so the force is the hold target's pull alone); the latched position and the
     final hold target."""
     X = _home_pose()
     ctrl = CartesianPdController(nullspace=False, retract_distance=retract_distance, **kwargs)
     x = np.r_[HOME_Q, np.zeros(7)]
     quat = X.rotation().ToQuaternion().wxyz()
-    _, ctx = _one_update(ctrl, x, X.translation(), quat, stop=1.0, contact_force=contact_force)
+    press = X.translation() - np.asarray(contact_force) / ctrl.kp_position  # [m]
+    _, ctx = _one_update(ctrl, x, press, quat)
+    ctrl.get_desired_position_input_port().FixValue(ctx, X.translation())
+    ctrl.get_stop_input_port().FixValue(ctx, [1.0])
+    ctx.SetDiscreteState(ctrl.EvalUniquePeriodicDiscreteUpdate(ctx))
     first = ctrl.get_commanded_force_output_port().Eval(ctx).copy()
     forces = np.vstack([first, _updates(ctrl, ctx, n)])
     return forces, X.translation(), ctrl.hold_pose(ctx)[0]
 
 
-def test_hold_retracts_along_the_contact_force_over_a_smooth_step():
+def test_hold_retracts_against_the_commanded_force_over_a_smooth_step():
     from hrisafe.systems.cartesian_pd_controller import RETRACT_TIME
 
     d, f = 0.01, np.array([3.0, 24.0, -4.0])  # [m], [N]

@@ -58,7 +58,6 @@ def _run(kind, *, seconds=0.4, estimator=None, stop_at=None, offset=(0.0, 0.02, 
         loop = builder.AddSystem(CartesianPdController(actuator, **gains))
         est = builder.AddSystem(ExternalWrenchEstimator(actuator, **estimator))
         builder.Connect(loop.get_robot_sample_output_port(), est.get_robot_sample_input_port())
-        builder.Connect(est.GetOutputPort("external_force"), loop.get_contact_force_input_port())
         command, measured_in = loop.get_joint_torque_output_port(), est.GetInputPort("joint_torque")
     else:
         loop = est = builder.AddSystem(
@@ -180,7 +179,7 @@ def test_kernel_loop_latches_the_same_hold():
 @needs_compiler
 def test_kernel_loop_caps_and_retracts_as_the_python_systems():
     """A 6 N cap (the offset's pull reaches ~65 N) and a 1 cm retraction after the stop at
-    0.15 s, along the estimate of the 18.1 N applied at the flange."""
+    0.15 s, against the PD's commanded force of the tick before."""
     gains = {"force_cap": 6.0, "retract_distance": 0.01}
     python, pd, pd_ctx = _run("python", stop_at=0.15, gains=gains)
     kernel, loop, loop_ctx = _run("kernel", stop_at=0.15, gains=gains)
@@ -189,11 +188,15 @@ def test_kernel_loop_caps_and_retracts_as_the_python_systems():
     assert norms.max() == pytest.approx(6.0, abs=1e-12)  # the cap acted and held
     for a, b in zip(pd.hold_pose(pd_ctx), loop.hold_pose(loop_ctx), strict=True):
         np.testing.assert_allclose(b, a, atol=TOL)
-    # The hold's target: the latched flange position + 1 cm along the estimated force, which
-    # within the observer's settling is the applied force's direction.
+    # The hold's target: the latched flange position (the bus of the stop's tick) + 1 cm
+    # against the force the PD commanded on the tick before (capped, 6 N).
     target, _ = loop.hold_pose(loop_ctx)
-    gap = np.abs(kernel["bus"][14:17] - (target - 0.01 * _unit(F_APPLIED))[:, None]).max(axis=0)
-    assert abs(int(np.argmin(gap)) * DT - 0.15) <= 2 * DT and gap.min() < 1e-4  # [m]
+    force = kernel["commanded_force"]
+    away = -0.01 * force[:, :-1] / np.linalg.norm(force[:, :-1], axis=0)
+    gap = np.abs(kernel["bus"][14:17, 1:] + away - target[:, None]).max(axis=0)
+    k = int(np.argmin(gap)) + 1  # the latch's tick, whose bus and the force before it match
+    assert abs(k * DT - 0.15) <= 2 * DT and gap.min() < 1e-12
+    assert np.linalg.norm(force[:, k - 1]) == pytest.approx(6.0, abs=1e-9)  # capped
 
 
 def _unit(v):
