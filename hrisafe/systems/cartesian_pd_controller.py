@@ -17,12 +17,9 @@ Control law (thesis section 4.5, corrected: its eq. 4.9 swaps the gains), angula
   kept; orientation part uncapped) before J^T, in the hold too (output ``commanded_force``).
 * Safe hold: when ``stop`` > 0.5 is first seen, the flange pose of that sample is latched, with
   zero desired velocity, until a new context or ``Simulator.Initialize``; the target then backs
-  off by ``retract_distance`` against the translational force F_p the PD commanded on the
-  tick before (above :data:`RETRACT_FORCE_FLOOR`) over a smooth step of :data:`RETRACT_TIME`.
-  In a press at rest the tool's forces balance (J^T F = tau, gravity compensated), so the body
-  pushes back with F_p plus the world's forces: -F_p is the way out of the clamp from the
-  controller's own arithmetic and the encoders, whatever the torque sensors (and the force
-  estimate) read.
+  off by ``retract_distance`` against the PD's F_p of the tick before (above
+  :data:`RETRACT_FORCE_FLOOR`; in a press at rest the body pushes back with F_p, whatever the
+  torque sensors read) over a smooth step of :data:`RETRACT_TIME`.
 
 The controller holds its own robot-only plant and one context of it, written only from the
 update callback. Derivations: docs/derivations.md, section "Cartesian PD controller".
