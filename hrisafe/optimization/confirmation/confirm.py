@@ -144,14 +144,15 @@ def confirm_design(
     clamp_position: float | None = None,
     collision_position: float | None = None,
     shorten: bool = True,
-    workers: int = 1,
-    executor: Executor | None = None,
+    workers: int = 0,
+    scheduler: str | None = None,
+    pool: Executor | None = None,
     progress: Callable[[str], None] | None = None,
     meanwhile: Callable[[], None] | None = None,
 ) -> Confirmation:
     """Run the Drake scenarios with the design; re-design with a growing margin if a peak breaks.
 
-    Runs Drake simulations (one per scenario and round, on ``workers`` processes).
+    Runs Drake simulations (one per scenario and round, where the execution options say).
 
     Args:
         design: from :func:`gain_design.design_gains`.
@@ -162,13 +163,13 @@ def confirm_design(
         clamp_position, collision_position: where the body meets the tool [m] (module
             docstring); the design spec's by default.
         shorten: shorten the runs where the answer cannot change (module docstring).
-        workers: processes for the runs when no ``executor`` is given (1: in this process).
-        executor: a pool from
-        :func:`~hrisafe.optimization.confirmation.runs.confirmation_workers`
-            to run them on.
+        workers, scheduler, pool: where the runs go, as for every batch of runs
+            (:func:`hrisafe.analysis.batch.run_jobs`): ``workers`` local processes (0: in this
+            process), or the Dask cluster at ``scheduler``, or a warm ``pool``
+            (:func:`~hrisafe.optimization.confirmation.runs.confirmation_workers`).
         progress: called with one line per event (design, each run started and finished).
         meanwhile: called once while the first round's runs are running (other work to
-            overlap with them, e.g. the Pareto front); before them when ``workers`` is 1.
+            overlap with them, e.g. the Pareto front); before them when ``workers`` is 0.
 
     Returns:
         The :class:`Confirmation`.
@@ -183,7 +184,7 @@ def confirm_design(
     if not scenarios:
         raise UnknownNameError("confirmation scenario", "(none)", SCENARIOS)
     require_positive("max_redesigns", max_redesigns, allow_zero=True)
-    require_positive("workers", workers)
+    require_positive("workers", workers, allow_zero=True)
     margin = float(design.spec.limit_margin)
     clamp = float(design.spec.clamp_position if clamp_position is None else clamp_position)
     coll = design.spec.collision_position if collision_position is None else collision_position
@@ -205,7 +206,7 @@ def confirm_design(
     while True:
         jobs = make_jobs(design, scenarios, out_dir, f_d, clamp, coll, limits, shorten)
         overlap = meanwhile if not history else None
-        results = run_confirmation_jobs(jobs, workers, executor, say, overlap)
+        results = run_confirmation_jobs(jobs, say, overlap, workers, scheduler, pool)
         confirmed, ok = _confirmed(results, limits)
         peaks = {n: confirmed["runs"][n]["peak_body_force_N"] for n in limits}
         history.append(
