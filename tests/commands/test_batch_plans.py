@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from hrisafe.analysis.batch.plan import MAX_RUNS, RUN_OVERHEAD_S, Plan, duration_text
+from hrisafe.analysis.batch.plan import RUN_OVERHEAD_S, Plan, duration_text
 from hrisafe.cli import main
+from hrisafe.defaults import MAX_RUNS
 
 
 def _search_runs(scenarios) -> int:

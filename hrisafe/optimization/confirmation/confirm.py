@@ -16,7 +16,7 @@ If a confirmed peak breaks its limit, the design is re-solved against ``limit * 
 with a margin grown from the observed overshoot (``1 - (1 - margin) * limit / peak`` times
 ``1 - MARGIN_STEP``), at most ``max_redesigns`` times; every round is kept in ``history``.
 The runs are :mod:`hrisafe.optimization.confirmation.runs`, the prediction
-:mod:`hrisafe.optimization.confirmation.prediction`; this module is the loop.
+:mod:`hrisafe.optimization.design.prediction`; this module is the loop.
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import run_finished
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
-from hrisafe.optimization.confirmation.prediction import prediction
 from hrisafe.optimization.confirmation.runs import (
     SCENARIOS,
     make_jobs,
@@ -40,6 +39,8 @@ from hrisafe.optimization.confirmation.runs import (
 )
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import prediction
+from hrisafe.optimization.design.record import python_record
 from hrisafe.optimization.model import reduced_model as rm
 
 #: Extra tightening of each re-design beyond the observed overshoot [-].
@@ -92,6 +93,17 @@ class Confirmation:
         """True if any confirmation run diverged."""
         return any(not run_finished(r) for r in self.confirmed["runs"].values())
 
+    def record(self, certificates: dict | None = None) -> dict:
+        """The design.json record of :attr:`design` with this confirmation, for
+        :func:`hrisafe.assess` (which judges :attr:`runs` with it).
+
+        Runs no Drake simulation.
+
+        Args:
+            certificates: name -> certificate of :attr:`design`; computed when None.
+        """
+        return python_record(self.design, self, certificates)
+
 
 def _limits(design: GainDesign, margin0: float, scenarios) -> dict[str, float]:
     scale = 1.0 / (1.0 - margin0)
@@ -132,14 +144,15 @@ def confirm_design(
     clamp_position: float | None = None,
     collision_position: float | None = None,
     shorten: bool = True,
-    workers: int = 1,
-    executor: Executor | None = None,
+    workers: int = 0,
+    scheduler: str | None = None,
+    pool: Executor | None = None,
     progress: Callable[[str], None] | None = None,
     meanwhile: Callable[[], None] | None = None,
 ) -> Confirmation:
     """Run the Drake scenarios with the design; re-design with a growing margin if a peak breaks.
 
-    Runs Drake simulations (one per scenario and round, on ``workers`` processes).
+    Runs Drake simulations (one per scenario and round, where the execution options say).
 
     Args:
         design: from :func:`gain_design.design_gains`.
@@ -150,13 +163,13 @@ def confirm_design(
         clamp_position, collision_position: where the body meets the tool [m] (module
             docstring); the design spec's by default.
         shorten: shorten the runs where the answer cannot change (module docstring).
-        workers: processes for the runs when no ``executor`` is given (1: in this process).
-        executor: a pool from
-        :func:`~hrisafe.optimization.confirmation.runs.confirmation_workers`
-            to run them on.
+        workers, scheduler, pool: where the runs go, as for every batch of runs
+            (:func:`hrisafe.analysis.batch.run_jobs`): ``workers`` local processes (0: in this
+            process), or the Dask cluster at ``scheduler``, or a warm ``pool``
+            (:func:`~hrisafe.optimization.confirmation.runs.confirmation_workers`).
         progress: called with one line per event (design, each run started and finished).
         meanwhile: called once while the first round's runs are running (other work to
-            overlap with them, e.g. the Pareto front); before them when ``workers`` is 1.
+            overlap with them, e.g. the Pareto front); before them when ``workers`` is 0.
 
     Returns:
         The :class:`Confirmation`.
@@ -171,7 +184,7 @@ def confirm_design(
     if not scenarios:
         raise UnknownNameError("confirmation scenario", "(none)", SCENARIOS)
     require_positive("max_redesigns", max_redesigns, allow_zero=True)
-    require_positive("workers", workers)
+    require_positive("workers", workers, allow_zero=True)
     margin = float(design.spec.limit_margin)
     clamp = float(design.spec.clamp_position if clamp_position is None else clamp_position)
     coll = design.spec.collision_position if collision_position is None else collision_position
@@ -193,15 +206,15 @@ def confirm_design(
     while True:
         jobs = make_jobs(design, scenarios, out_dir, f_d, clamp, coll, limits, shorten)
         overlap = meanwhile if not history else None
-        results = run_confirmation_jobs(jobs, workers, executor, say, overlap)
+        results = run_confirmation_jobs(jobs, say, overlap, workers, scheduler, pool)
         confirmed, ok = _confirmed(results, limits)
         peaks = {n: confirmed["runs"][n]["peak_body_force_N"] for n in limits}
         history.append(
             {
                 "margin": margin,
                 "stop_threshold_N": design.stop_threshold,
-                "damping": design.damping[1],
-                "stiffness": design.stiffness[1],
+                "damping": design.damping,
+                "stiffness": design.stiffness,
                 "peaks_N": peaks,
                 "within_limit": ok,
             }
@@ -226,7 +239,7 @@ def confirm_design(
         threshold = "none" if design.stop_threshold is None else f"{design.stop_threshold:.2f} N"
         say(
             f"design: re-solved in {time.perf_counter() - t_d:.2f} s, K = "
-            f"{design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, stop {threshold}"
+            f"{design.stiffness:.1f} N/m, B = {design.damping:.2f} N s/m, stop {threshold}"
         )
     for r in results:
         e = r["extras"]

@@ -190,10 +190,11 @@ class DesignSpec:
 
 @dc.dataclass
 class GainDesign:
-    """A designed admittance (per axis x, y, z) and what the reduced model predicts for it.
+    """A designed isotropic admittance and what the reduced model predicts for it.
 
     Attributes:
-        mass, damping, stiffness: M [kg], B [N s/m], K [N/m] per axis.
+        mass, damping, stiffness: M [kg], B [N s/m], K [N/m], the same on every axis x, y, z
+            (the scenario's per-axis lists: :meth:`to_config_dict`).
         law: admittance law the design is for.
         speed: task speed [m/s].
         steady_error: the objective, worst position error over the task [m].
@@ -224,11 +225,13 @@ class GainDesign:
         single_layer: the user accepted the stop alone (``DesignSpec.single_layer``).
         push_stiffness: apparent stiffness at the tool under a push, 1 / (1/K + 1/Kp) [N/m].
         admittance_share: the admittance's share of the tool's compliance, (1/K) / (1/K + 1/Kp).
+        max_tool_speed: the speed supervision's bound on the tool tip's speed [m/s]
+            (``safety.max_tool_speed``, :func:`protective_layers.supervised_speed`; None: none).
     """
 
-    mass: list[float]
-    damping: list[float]
-    stiffness: list[float]
+    mass: float  # [kg]
+    damping: float  # [N s/m]
+    stiffness: float  # [N/m]
     law: str
     speed: float
     steady_error: float
@@ -261,6 +264,7 @@ class GainDesign:
     single_layer: bool = False
     push_stiffness: float | None = None  # [N/m] apparent stiffness at the tool, 1/(1/K + 1/Kp)
     admittance_share: float | None = None  # [-] the admittance's share of that compliance
+    max_tool_speed: float | None = None  # [m/s] the speed supervision (None: none)
 
     @property
     def period(self) -> float:
@@ -274,7 +278,8 @@ class GainDesign:
         design holds for this speed),
         ``human.region`` / ``human.table`` and ``safety``: the stop threshold the design
         assumes with the force limit the request named (``safety.force_limit``; without one
-        each scenario's body-region limit applies), or a disabled stop when ``rely_on_stop``
+        each scenario's body-region limit applies) and the speed supervision
+        (``safety.max_tool_speed``), or a disabled stop when ``rely_on_stop``
         is False (the case it was checked for); ``cartesian_pd.force_cap``, the cap on the PD's
         translational force (null: no cap, the stop alone accepted). The disturbance push is
         left out: its direction depends on the scenario (:meth:`apply_to` adds it).
@@ -288,14 +293,16 @@ class GainDesign:
                 else float(self.spec.force_limit),
                 "stop": True,
             }
+            if self.max_tool_speed is not None:
+                safety["max_tool_speed"] = float(self.max_tool_speed)
         elif not self.rely_on_stop:
             safety = {"stop": False}
         out: dict = {
             "controller": {"period": float(self.period)},
             "admittance": {
-                "mass": [float(v) for v in self.mass],
-                "damping": [float(v) for v in self.damping],
-                "stiffness": [float(v) for v in self.stiffness],
+                "mass": [float(self.mass)] * 3,
+                "damping": [float(self.damping)] * 3,
+                "stiffness": [float(self.stiffness)] * 3,
                 "law": self.law,
             },
             "cartesian_pd": {
@@ -354,6 +361,20 @@ class GainDesign:
     def summary(self) -> dict:
         """Plain dict of every field (JSON-ready)."""
         return dc.asdict(self)
+
+    def record(self, certificates: dict | None = None) -> dict:
+        """This design's design.json record, not confirmed in Drake (``confirmed`` None), for
+        :func:`hrisafe.assess`.
+
+        Runs no Drake simulation (the reduced model's prediction and the certificates).
+
+        Args:
+            certificates: name -> certificate; computed (``certify_design``) when None.
+        """
+        # cvxpy and the reduced model's prediction load only when a record is asked for
+        from hrisafe.optimization.design.record import python_record
+
+        return python_record(self, certificates=certificates)
 
 
 def push_stiffness(stiffness: float, kp: float) -> float:

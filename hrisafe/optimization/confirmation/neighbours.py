@@ -28,7 +28,6 @@ from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.analysis.uncertainty import UncertaintySet, World, load_uncertainty
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.errors import ConfigError
-from hrisafe.optimization.confirmation.prediction import MOVE_TAIL, predicted_stop_time
 from hrisafe.optimization.confirmation.runs import (
     CLAMP_TAIL,
     COLLISION_TAIL,
@@ -36,6 +35,7 @@ from hrisafe.optimization.confirmation.runs import (
     scenario_config,
 )
 from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import MOVE_TAIL, predicted_stop_time
 from hrisafe.optimization.model.closed_forms import damping_ratio
 
 #: (name, stiffness factor, damping factor) of the design and its neighbours.
@@ -68,11 +68,9 @@ class NeighbourRow:
 
 
 def neighbour(design: GainDesign, k_factor: float, b_factor: float) -> GainDesign:
-    """The design with K and B scaled on every axis (the rest, threshold included, kept)."""
+    """The design with K and B scaled (the rest, threshold included, kept)."""
     return dc.replace(
-        design,
-        stiffness=[k_factor * k for k in design.stiffness],
-        damping=[b_factor * b for b in design.damping],
+        design, stiffness=k_factor * design.stiffness, damping=b_factor * design.damping
     )
 
 
@@ -178,7 +176,7 @@ def _row(design, label, kf, bf, world, by_key, limits) -> NeighbourRow:
         and all(peaks[k] <= limits[k] for k in peaks)
         and math.isfinite(error)
     )
-    K, B, M = kf * design.stiffness[1], bf * design.damping[1], design.mass[1]
+    K, B, M = kf * design.stiffness, bf * design.damping, design.mass
     zeta_min, zeta_max = design.spec.zeta_bounds
     zeta = damping_ratio(B, K, M)
     k_low, k_high = design.spec.box_bounds()["stiffness"]  # [N/m]
