@@ -299,7 +299,8 @@ def test_the_worst_world_found_is_replayed_by_its_command_and_fails_the_verdict(
     )
     out = tmp_path / "c"
     argv = ["verify", str(design), "--uncertainty", str(spec), "--samples", "1", "--faults",
-            "none", "--search-budget", "6", "--full-runs", "--workers", "1", "--out", str(out)]  # fmt: skip
+            "none", "--search-budget", "6", "--full-runs", "--workers", "1",
+            "--out", str(out)]  # fmt: skip
     code = main(argv)
     text = capsys.readouterr().out
     s = json.loads((out / "campaign.json").read_text())
