@@ -205,6 +205,16 @@ def schedule_checks(schedule: Mapping) -> list[Check]:
 # The request
 
 
+def permitted_force_limit(region: str, table: str) -> float:
+    """The highest force limit [N] ``table`` permits a design for ``region``: the smaller of its
+    quasi-static and transient limits (a design's limit holds for its clamping and its
+    collision alike); the quasi-static one where no transient contact is permitted."""
+    r = load_region(region, table)
+    if r.transient_force is None:
+        return float(r.quasi_static_force)
+    return float(min(r.quasi_static_force, r.transient_force))
+
+
 def require_permitted(region: str, table: str, force_limit: float | None = None) -> None:
     """Raise InfeasibleError for a request the body-region table does not permit.
 
@@ -219,7 +229,7 @@ def require_permitted(region: str, table: str, force_limit: float | None = None)
             "collision; plan to avoid contact or choose another region"
         )
     if force_limit is not None:
-        highest = min(r.quasi_static_force, r.transient_force)
+        highest = permitted_force_limit(region, table)
         if force_limit > highest:
             raise InfeasibleError(
                 f"force limit {fmt(force_limit, 'N')} is above what {table} permits for "

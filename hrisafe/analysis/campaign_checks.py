@@ -47,8 +47,8 @@ def _violation(v: Mapping) -> str:
 def _corner_check(summary: Mapping) -> Check:
     bad = list(summary.get("corner_violations") or [])
     what = (
-        "campaign: no violation in the nominal world and the uncertainty set's corners "
-        f"({summary.get('corners')} worlds)"
+        f"campaign: no violation in the {summary.get('corners')} fixed worlds (the nominal "
+        "world and the uncertainty set's corners)"
     )
     return Check(what + (f": {_named(bad, _violation)}" if bad else ""), not bad, SOURCE)
 

@@ -463,13 +463,24 @@ def _region_checks(
                 "log.npz",
             )
         ]
-    checks = [
-        Check(
-            f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} ({ra.table})",
-            bool(ra.assessment.passed),
-            "log.npz contact_force - push_force; assess_run",
-        )
-    ]
+    if not ra.assessment.episodes:  # nothing touched the region: nothing to hold to its limits
+        checks = [
+            Check(
+                f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} "
+                f"({ra.table}): not applicable (no contact with the body region in the run)",
+                None,
+                "log.npz contact_force - push_force; assess_run",
+            )
+        ]
+    else:
+        checks = [
+            Check(
+                f"run {run.name}: ISO/TS 15066 force and pressure limits of {ra.region} "
+                f"({ra.table})",
+                bool(ra.assessment.passed),
+                "log.npz contact_force - push_force; assess_run",
+            )
+        ]
     if speed_checked is None or ra.speed != speed_checked:
         checks.append(
             speed_check(f"run {run.name}", ra.speed, ra.region, ra.table, "scenario.yaml speed")

@@ -20,6 +20,7 @@ with fixed margins (the report places them as vector graphics on its pages).
 from __future__ import annotations
 
 import os
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -47,10 +48,31 @@ ROW_HEIGHT = 2.2
 PNG_MARGINS = {"left": 0.95, "right": 0.2, "top": 0.45, "bottom": 0.5}
 PNG_HSPACE = 0.12
 SUBFIGURE_HSPACE = 0.3  # [-] the report's panels: room for a legend between them
-#: Head room above the traces for a legend drawn inside the axes, as a multiple of the range
-#: the data needs [-]: the legend then sits above the data, not on it.
-FORCE_HEADROOM = 1.45
+#: Head room above the traces, as a multiple of the range the data needs [-]: room for the
+#: peak's label (the force plot's legend sits above the axes, off the data).
+FORCE_HEADROOM = 1.2
 TORQUE_HEADROOM = 1.75  # [-] top of a torque panel / its actuator limit
+#: The position panels' lines: (log key, label, colour, width [pt], style, zorder). The
+#: admittance reference lies on the desired path until a force acts; the desired line is drawn
+#: dashed on top of it, so both stay visible where they coincide (the real position, on top of
+#: the admittance one when it tracks, is thinner than both).
+POSITION_SERIES = (
+    ("desired_position", "desired", DESIRED_COLOR, 1.6, (0, (4, 2)), 3.0),
+    ("admittance_position", "admittance", ADMITTANCE_COLOR, 2.4, "-", 2.0),
+    ("actual_position", "real", ACTUAL_COLOR, 1.1, "-", 2.5),
+)
+#: A force plot shows its stop threshold and force limit when they lie within this multiple of
+#: the traces' peak [-]; farther up they are named in the legend as above the axis, and the
+#: axis spans the traces (a 2 N contact is not drawn on a 0-50 N axis).
+REFERENCE_NEAR = 2.0
+#: Characters per line of a long legend entry (a limit's source), so that two legend columns
+#: fit the axes' width.
+LEGEND_WIDTH = 40
+#: An annotation of an instant within this share of the run's start is set to its right [-].
+EARLY_SHARE = 0.15
+#: Legends and annotations [pt]: the smallest text a report page sets (its figures are drawn
+#: at their printed size, so points are points on the page).
+SMALL_TEXT = 8.0
 #: Behind an annotation: a white box, so that it reads over the lines it crosses.
 LABEL_BOX = {"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8}
 #: A body force left after the stop above this is remarked on the force plot [N].
@@ -105,22 +127,23 @@ def plot_positions(log: dict, title: str | None = None, fig: FigureBase | None =
     t = log["time"]
     fig, axes = _panels(fig, 4, height=1.7)
     start = log["actual_position"][0] if "actual_position" in log else log["desired_position"][0]
-    series = (
-        ("desired_position", "desired", DESIRED_COLOR, 2.0),
-        ("admittance_position", "admittance", ADMITTANCE_COLOR, 1.4),
-        ("actual_position", "real", ACTUAL_COLOR, 1.1),
-    )
     for i, ax in enumerate(axes[:3]):
-        for key, label, color, width in series:
+        for key, label, color, width, style, z in POSITION_SERIES:
             if key in log:
                 ax.plot(
-                    t, _deviation_mm(log[key][:, i], start[i]), color=color, lw=width, label=label
+                    t,
+                    _deviation_mm(log[key][:, i], start[i]),
+                    color=color,
+                    lw=width,
+                    ls=style,
+                    zorder=z,
+                    label=label,
                 )
         # Short: a label longer than its panel runs into the next one's.
         ax.set_ylabel(f"{AXES[i]} - {M_TO_MM * start[i]:.1f}\n[mm]", fontsize="small")
     # Above the top panel, right-aligned (the title is centred above it): off the data.
     axes[0].legend(
-        loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="x-small", ncol=3, frameon=False
+        loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=SMALL_TEXT, ncol=3, frameon=False
     )
     if {"actual_position", "desired_position"} <= set(log):
         err = np.linalg.norm(log["actual_position"] - log["desired_position"], axis=1)
@@ -163,96 +186,175 @@ def plot_forces(
     t = log["time"]
     fig, (ax,) = _panels(fig, 1, height=3.0)
     body = np.linalg.norm(log["body_force"], axis=1) if "body_force" in log else None
+    traces = []  # every plotted magnitude [N], for the axis's span
     if "contact_force" in log:
+        traces.append(np.linalg.norm(log["contact_force"], axis=1))
         ax.plot(
             t,
-            np.linalg.norm(log["contact_force"], axis=1),
+            traces[-1],
             color=TRUTH_COLOR,
             lw=2.4,
             alpha=0.5,
             label="contact force (truth: body-region force + push)",
         )
     if body is not None:
+        traces.append(body)
         ax.plot(
             t, body, color=BODY_COLOR, lw=1.4, label="body-region force (truth; the limit applies)"
         )
     if "estimated_force" in log:
+        traces.append(np.linalg.norm(log["estimated_force"], axis=1))
         ax.plot(
             t,
-            np.linalg.norm(log["estimated_force"], axis=1),
+            traces[-1],
             color=ACTUAL_COLOR,
             lw=1.0,
             ls="--",
             label="estimated force (the stop acts on it)",
         )
+    peak = max([float(np.max(x)) for x in traces if x.size and np.all(np.isfinite(x))] or [0.0])
+    top = force_axis_top(peak, stop_threshold, force_limit)
+    refs = []  # the reference lines drawn within the axis [N]
     if stop_threshold is not None:
-        label = f"stop threshold {stop_threshold:.4g} N"
+        label = f"stop threshold {stop_threshold:.4g} N" + _off_scale(stop_threshold, top)
         ax.axhline(stop_threshold, color=LIMIT_COLOR, ls="--", lw=1.0, label=label)
+        refs.append(stop_threshold)
     if force_limit is not None:
-        label = f"force limit {force_limit:.4g} N" + (f"\n({limit_label})" if limit_label else "")
+        label = (
+            f"force limit {force_limit:.4g} N"
+            + _off_scale(force_limit, top)
+            + ("\n" + textwrap.fill(f"({limit_label})", LEGEND_WIDTH) if limit_label else "")
+        )
         ax.axhline(force_limit, color=ADMITTANCE_COLOR, ls="-.", lw=1.2, label=label)
+        refs.append(force_limit)
     else:  # say so, rather than leave the reader looking for the line
         ax.plot([], [], " ", label="no force limit given for this run")
+    ax.set_ylim(0.0, top)
     if stop_time is not None:
         ax.axvline(
             stop_time, color=ADMITTANCE_COLOR, ls=":", lw=1.2, label=f"stop at {stop_time:.3f} s"
         )
+    refs = [r for r in refs if r < top]
+    _legend_above(ax, fig)
     if body is not None and np.any(body > 0):
         i = int(np.argmax(body))
         ax.plot([t[i]], [body[i]], "o", color=BODY_COLOR, ms=5)
         late = t[i] > t[0] + 0.6 * (t[-1] - t[0])  # label on the side with room for it
-        ax.annotate(
+        side = ((-6, "right"), (6, "left")) if late else ((6, "left"), (-6, "right"))
+        _annotate_clear(
+            ax,
             f"peak body force {body[i]:.2f} N at {t[i]:.3f} s",
             (t[i], body[i]),
-            textcoords="offset points",
-            xytext=(-6, 6) if late else (6, -10),
-            ha="right" if late else "left",
-            fontsize="x-small",
-            bbox=LABEL_BOX,
+            refs,
+            [(dx, dy, ha) for dy in (6, -14) for dx, ha in side],
             color=BODY_COLOR,
         )
         if impact is not None and None not in impact and abs(impact[0] - t[i]) > 1e-9:
             ax.plot([impact[0]], [impact[1]], "v", color=BODY_COLOR, ms=5)
-            ax.annotate(
+            _annotate_clear(
+                ax,
                 f"impact {impact[1]:.2f} N at {impact[0]:.3f} s",
                 impact,
-                textcoords="offset points",
-                xytext=(0, 18),  # above the peak's label, which may run to the left
-                ha="center",
-                fontsize="x-small",
-                bbox=LABEL_BOX,
+                refs,
+                # above the peak's label, which may run to the left; else beside it (to the
+                # right of an impact early in the run, whose centred label would leave the axes)
+                [(6, 8, "left"), (6, -14, "left"), (6, 22, "left")]
+                if impact[0] < t[0] + EARLY_SHARE * (t[-1] - t[0])
+                else [(0, 18, "center"), (6, 8, "left"), (6, -14, "left"), (0, -24, "center")],
                 color=BODY_COLOR,
             )
         if stop_time is not None and body[-1] > RESIDUAL_FORCE:
-            ax.annotate(
+            _annotate_clear(
+                ax,
                 f"held after the stop: {body[-1]:.2f} N at the end",
                 (t[-1], body[-1]),
-                textcoords="offset points",
-                xytext=(-4, 8),
-                ha="right",
-                fontsize="x-small",
-                bbox=LABEL_BOX,
+                refs,
+                [(-4, 8, "right"), (-4, -14, "right")],
             )
         elif stop_time is not None and freed_time is not None:
             freed = stop_time + freed_time
             k = min(int(np.searchsorted(t, freed)), t.size - 1)
             ax.plot([t[k]], [body[k]], "^", color=BODY_COLOR, ms=5)
-            ax.annotate(
+            ha = "left" if t[k] < t[0] + 0.6 * (t[-1] - t[0]) else "right"
+            dx = 6 if ha == "left" else -6
+            _annotate_clear(
+                ax,
                 f"freed {freed_time:.3f} s after the stop",
                 (t[k], body[k]),
-                textcoords="offset points",
-                xytext=(6, 14),
-                ha="left" if t[k] < t[0] + 0.6 * (t[-1] - t[0]) else "right",
-                fontsize="x-small",
-                bbox=LABEL_BOX,
+                refs,
+                [(dx, 14, ha), (dx, -16, ha), (dx, 30, ha)],
                 color=BODY_COLOR,
             )
-    top = max([*ax.get_ylim(), 1.0])
-    ax.set_ylim(0.0, FORCE_HEADROOM * top)  # head room for the legend above the traces
     ax.set_ylabel("force magnitude [N]")
-    ax.legend(loc="upper left", fontsize="x-small", ncol=2)
     _finish(fig, [ax], title)
     return fig
+
+
+def _legend_above(ax, fig) -> None:
+    """The axes' legend in two columns above it, under the title, the axes shortened from the
+    top by the legend's height (its taller column's lines at :data:`SMALL_TEXT`), so that no
+    legend covers the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    half = (len(labels) + 1) // 2
+    lines = max(
+        sum(label.count("\n") + 1 for label in labels[:half]),
+        sum(label.count("\n") + 1 for label in labels[half:]),
+    )
+    # Lines at 1.2 em, 0.5 em between entries, 0.4 em of border above and below [pt -> in].
+    entries = max(half, len(labels) - half)
+    height = ((1.2 * lines + 0.5 * max(entries - 1, 0) + 1.2) * SMALL_TEXT + 4.0) / 72.0
+    _, fig_height = _size_in(fig)
+    pos = ax.get_position()
+    ax.set_position((pos.x0, pos.y0, pos.width, pos.height - height / fig_height))
+    ax.legend(
+        handles,
+        labels,
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.0),
+        fontsize=SMALL_TEXT,
+        ncol=2,
+        frameon=False,
+        borderaxespad=0.2,
+    )
+
+
+def force_axis_top(peak: float, *references: float | None) -> float:
+    """Top of a force plot's axis [N]: :data:`FORCE_HEADROOM` times the largest of the traces'
+    ``peak`` [N] and each reference (a threshold, a limit [N]) within :data:`REFERENCE_NEAR`
+    times it (or within 1 N of 0 for traces at rest), at least 1 N."""
+    near = max(REFERENCE_NEAR * peak, 1.0)
+    shown = [float(r) for r in references if r is not None and float(r) <= near]
+    return FORCE_HEADROOM * max([peak, *shown, 1.0 / FORCE_HEADROOM])
+
+
+def _off_scale(value: float, top: float) -> str:
+    return " (above the axis)" if value >= top else ""
+
+
+def _annotate_clear(ax, text: str, xy, refs, offsets, color: str = "black") -> None:
+    """Annotate ``xy`` with ``text`` at the first of ``offsets`` ((dx, dy) [pt], ha) whose text
+    box crosses none of the horizontal lines at ``refs`` [N] (the first offset if all do)."""
+    points = ax.figure.dpi / 72.0  # [display units / pt]
+    y0 = float(ax.transData.transform((xy[0], xy[1]))[1])
+    lines = [float(ax.transData.transform((xy[0], r))[1]) for r in refs]
+    low, high = -0.35 * SMALL_TEXT, 1.1 * SMALL_TEXT  # the box about its baseline [pt]
+    chosen = offsets[0]
+    for dx, dy, ha in offsets:
+        bottom, top = y0 + (dy + low) * points, y0 + (dy + high) * points
+        if not any(bottom - points <= y <= top + points for y in lines):
+            chosen = (dx, dy, ha)
+            break
+    dx, dy, ha = chosen
+    ax.annotate(
+        text,
+        xy,
+        textcoords="offset points",
+        xytext=(dx, dy),
+        ha=ha,
+        fontsize=SMALL_TEXT,
+        bbox=LABEL_BOX,
+        color=color,
+    )
 
 
 def torque_groups() -> list[tuple[float, list[int]]]:
@@ -289,7 +391,7 @@ def plot_joint_torques(log: dict, title: str | None = None, fig: FigureBase | No
             )
         ax.set_ylim(-1.15 * limit, TORQUE_HEADROOM * limit)  # the legend above the limit
         ax.set_ylabel("torque [N m]")
-        ax.legend(loc="upper left", fontsize="x-small", ncol=len(joints) + 1)
+        ax.legend(loc="upper left", fontsize=SMALL_TEXT, ncol=len(joints) + 1)
     _finish(fig, axes, title)
     return fig
 

@@ -22,8 +22,8 @@ from hrisafe.reports.inputs import RunFolder
 APPENDIX = "Appendix: configurations"
 #: The appendix's configuration text: font size [pt] and characters per column (two columns
 #: fill the body width at this size in DejaVu Sans Mono).
-APPENDIX_SIZE = 6.5
-APPENDIX_COLUMN = 61
+APPENDIX_SIZE = 8.0
+APPENDIX_COLUMN = 50
 
 
 def package_versions() -> dict[str, str]:
@@ -69,7 +69,7 @@ def _provenance(doc: Document, sources: ReportSources) -> None:
     hashes = [(str(r.path / "scenario.yaml"), r.config_hash) for r in runs]
     if design is not None:
         hashes.append((str(design.path / "design.yaml"), design.config_hash))
-    doc.table(("file", "sha256"), hashes, align="ll", size=6.5)
+    doc.table(("file", "sha256"), hashes, align="ll", size=8)
 
 
 def add_appendix(doc: Document, sources: ReportSources) -> None:
@@ -92,25 +92,55 @@ def add_appendix(doc: Document, sources: ReportSources) -> None:
     files += [(r.path / "scenario.yaml", r.scenario_text, r.config_hash) for r in runs]
     for path, text, digest in files:
         doc.heading(str(path), size=9.5)
-        doc.paragraph(f"sha256 {digest}", size=7)
+        doc.paragraph(f"sha256 {digest}", size=8)
         lines = rounded_yaml(text).rstrip("\n").splitlines()
         doc.lines(two_columns(lines, APPENDIX_COLUMN), size=APPENDIX_SIZE)
         doc.space(8)
 
 
 def two_columns(lines: Sequence[str], width: int, gap: int = 3) -> list[str]:
-    """``lines`` set in two columns ``width`` characters wide (longer lines wrap with an
-    indent), the first half on the left, read down then across."""
-    cells: list[str] = []
-    for line in lines:
+    """YAML ``lines`` set in two columns ``width`` characters wide (longer lines wrap with an
+    indent), the first half on the left, read down then across. The columns break between two
+    lines, never inside a wrapped one, and the right column opens with the parent keys of its
+    first line (:func:`yaml_parents`, marked ``# (continued)``), so that each of its keys reads
+    with its section."""
+    cells: list[tuple[str, int]] = []  # (text, index of its line in ``lines``)
+    for i, line in enumerate(lines):
         indent = " " * (len(line) - len(line.lstrip()) + 4)
-        cells += textwrap.wrap(line, width, subsequent_indent=indent, drop_whitespace=False) or [""]
+        wrapped = textwrap.wrap(line, width, subsequent_indent=indent, drop_whitespace=False)
+        cells += [(c, i) for c in wrapped or [""]]
     half = (len(cells) + 1) // 2
-    left, right = cells[:half], cells[half:]
+    while 0 < half < len(cells) and cells[half][1] == cells[half - 1][1]:
+        half += 1
+    left = [c for c, _ in cells[:half]]
+    right = [c for c, _ in cells[half:]]
+    if half < len(cells):
+        right = [f"{p}  # (continued)" for p in yaml_parents(lines, cells[half][1])] + right
+    rows = max(len(left), len(right))
+    left += [""] * (rows - len(left))
+    right += [""] * (rows - len(right))
     return [
         f"{a.rstrip():<{width}}{' ' * gap}{b.rstrip()}".rstrip()
-        for a, b in zip(left, right + [""] * (half - len(right)), strict=True)
+        for a, b in zip(left, right, strict=True)
     ]
+
+
+def yaml_parents(lines: Sequence[str], index: int) -> list[str]:
+    """The block-style parent keys of ``lines[index]`` (outermost first): each nearest line
+    above it that is less indented, up to the top level; blank and comment lines skipped."""
+    out = []
+    depth = len(lines[index]) - len(lines[index].lstrip())
+    for line in reversed(lines[:index]):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        indent = len(line) - len(line.lstrip())
+        if indent < depth:
+            out.append(line.rstrip())
+            depth = indent
+            if depth == 0:
+                break
+    return out[::-1]
 
 
 def rounded_yaml(text: str) -> str:

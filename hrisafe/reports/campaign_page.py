@@ -112,14 +112,128 @@ def _number(text: str | None) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def worlds_text(s: Mapping) -> str:
+    """The campaign's worlds, counted one way (every page that counts them uses this):
+    ``21 worlds: 17 fixed (the nominal world and 16 corners of SET) and 4 sampled from it``
+    (campaign.json ``corners`` counts the fixed worlds, the nominal one included)."""
+    fixed, n = int(s["corners"]), int(s.get("samples") or 0)
+    corners = max(fixed - 1, 0)
+    return (
+        f"{fixed + n} worlds: {fixed} fixed (the nominal world and {corners} corner"
+        f"{'' if corners == 1 else 's'} of {s['uncertainty_set']}) and {n} sampled from it"
+    )
+
+
+@dataclass(frozen=True)
+class ScenarioWorlds:
+    """How many of the campaign's worlds one scenario ran in (campaign.csv).
+
+    Attributes:
+        fixed, sampled: its runs in fixed and in sampled worlds.
+        left_out: the fixed worlds it did not run in (each changes nothing in it).
+    """
+
+    fixed: int
+    sampled: int
+    left_out: tuple[str, ...]
+
+    @property
+    def runs(self) -> int:
+        return self.fixed + self.sampled
+
+
+def scenario_worlds(campaign: CampaignFolder) -> dict[str, ScenarioWorlds]:
+    """Per scenario of campaign.csv (its world rows): its runs in fixed and sampled worlds and
+    the fixed worlds left out of it, which is why the scenarios' run counts differ."""
+    rows = world_rows(campaign)
+    fixed_all = list(dict.fromkeys(r["world"] for r in rows if not r.get("sample")))
+    out = {}
+    for name in dict.fromkeys(r["scenario"] for r in rows):
+        mine = [r for r in rows if r["scenario"] == name]
+        fixed = {r["world"] for r in mine if not r.get("sample")}
+        out[name] = ScenarioWorlds(
+            len([r for r in mine if not r.get("sample")]),
+            len([r for r in mine if r.get("sample")]),
+            tuple(w for w in fixed_all if w not in fixed),
+        )
+    return out
+
+
+def runs_per_scenario_text(worlds: Mapping[str, ScenarioWorlds], fixed: int) -> str:
+    """Why the scenarios' run counts differ: each runs in every sampled world and in the fixed
+    worlds that change something in it (a corner of a key the scenario does not use, e.g. the
+    person's in a run without one, would repeat its nominal run and is left out)."""
+    parts = []
+    for name, w in worlds.items():
+        text = f"{name} {w.runs} = {w.fixed} fixed + {w.sampled} sampled"
+        if w.left_out:
+            text += f" (left out: {', '.join(w.left_out)})"
+        parts.append(text)
+    return (
+        f"Runs per scenario: each scenario runs in every sampled world and in those of the "
+        f"{fixed} fixed worlds that change something in it (a corner of a key it does not use, "
+        "such as the person's in a run without one, would repeat its nominal run): "
+        + "; ".join(parts)
+        + "."
+    )
+
+
+def worst_latency(s: Mapping) -> tuple[str, float] | None:
+    """(scenario, seconds) of the campaign's longest stop latency (campaign.json per scenario
+    ``stop_latency_s`` max), or None when no run stopped after its force crossed."""
+    worst = [
+        (name, float(sc["stop_latency_s"]["max"]))
+        for name, sc in s["scenarios"].items()
+        if (sc.get("stop_latency_s") or {}).get("max") is not None
+    ]
+    return max(worst, key=lambda w: w[1], default=None)
+
+
+def latency_longer(s: Mapping, detection_delay_s: float | None) -> bool:
+    """Whether the campaign's longest stop latency exceeds the design's detection delay [s]."""
+    worst = worst_latency(s)
+    return worst is not None and detection_delay_s is not None and worst[1] > detection_delay_s
+
+
+def latency_text(s: Mapping, detection_delay_s: float | None) -> str:
+    """The design's assumed detection delay beside the campaign's longest stop latency, and
+    what it means when the campaign's is the longer."""
+    worst = worst_latency(s)
+    text = (
+        "Detection delay: the design assumed "
+        + (
+            "none (no design given)"
+            if detection_delay_s is None
+            else f"{fmt(1e3 * detection_delay_s, 'ms')} from the true force crossing the "
+            "threshold to the stop (the estimator's lag 1/g and three control periods, "
+            "hrisafe.optimization.model.closed_forms.detection_delay)"
+        )
+        + "; the campaign's longest stop latency is "
+        + (
+            "none (no run stopped)"
+            if worst is None
+            else f"{fmt(1e3 * worst[1], 'ms')} ({worst[0]})"
+        )
+        + "."
+    )
+    if latency_longer(s, detection_delay_s):
+        text += (
+            " LONGER THAN THE DESIGN ASSUMED: in that world the estimate reached the threshold "
+            "later than the true force (a bias or noise reading low delays the stop on a slowly "
+            "rising force). The design budgets that error as force (the worst overshoot of its "
+            "stop threshold window), not as time; whether the budget held is the peaks "
+            "against the limit above, and the verdict's checks."
+        )
+    return text
+
+
 def coverage_text(s: Mapping) -> str:
     """How many worlds the campaign covered and the bound that gives, in one paragraph."""
     n, beta = int(s["samples"]), 1.0 - float(s["confidence"])
     needed = samples_needed(TARGET_EPSILON, beta)
     text = (
-        f"The campaign ran {s['runs']} runs: the design's scenarios in the nominal world and "
-        f"the corners of the uncertainty set {s['uncertainty_set']} ({s['corners']} fixed "
-        f"worlds, each checked) and in {n} worlds sampled from it (seed {s['seed']}). "
+        f"The campaign ran {s['runs']} runs of the design's scenarios in {worlds_text(s)} "
+        f"(seed {s['seed']}); every fixed world is checked. "
     )
     if n:
         text += (
@@ -140,6 +254,8 @@ def coverage_text(s: Mapping) -> str:
 FORCE_HEADER = (
     "scenario",
     "runs",
+    "fixed",
+    "sampled",
     "violations",
     "worst peak [N]",
     "limit [N]",
@@ -153,14 +269,17 @@ def _ms(seconds: float | None) -> float | None:
     return None if seconds is None else 1e3 * seconds  # [s -> ms]
 
 
-def _force_rows(s: Mapping) -> list[tuple[str, ...]]:
+def _force_rows(s: Mapping, worlds: Mapping[str, ScenarioWorlds]) -> list[tuple[str, ...]]:
     out = []
     for name, sc in s["scenarios"].items():
         margin = sc.get("margin_N") or {}
+        w = worlds.get(name)
         out.append(
             (
                 name,
                 fmt(sc.get("runs")),
+                fmt(None if w is None else w.fixed),
+                fmt(None if w is None else w.sampled),
                 fmt(sc.get("violations")),
                 fmt(sc.get("worst_peak_body_force_N")),
                 fmt(sc.get("limit_N")),
@@ -236,10 +355,10 @@ def _draw_histograms(fig, panels) -> None:
             )
         ax.set_ylim(0.0, HISTOGRAM_HEADROOM * max(float(np.max(counts)), 1.0))
         ax.set_title(f"{name}: peak body-region force", fontsize=8)
-        ax.set_xlabel("peak body-region force [N]", fontsize=7)
-        ax.set_ylabel("runs (count)", fontsize=7)
-        ax.tick_params(labelsize=6.5)
-        ax.legend(loc="upper left", fontsize=6.5)
+        ax.set_xlabel("peak body-region force [N]", fontsize=8)
+        ax.set_ylabel("runs (count)", fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.legend(loc="upper left", fontsize=8)
 
 
 def worst_world(campaign: CampaignFolder) -> list[tuple[str, str]]:
@@ -261,10 +380,13 @@ def with_unit(key: str, value: str) -> str:
     return f"{value} {unit}" if unit and unit != "-" else value
 
 
-def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
-    """Add the campaign's pages (module docstring)."""
+def add_campaign_pages(
+    doc: Document, campaign: CampaignFolder, detection_delay_s: float | None = None
+) -> None:
+    """Add the campaign's pages (module docstring); ``detection_delay_s`` [s]: the design's
+    assumed detection delay, stated beside the campaign's stop latency."""
     s = campaign.summary
-    doc.new_page(f"{CAMPAIGN}: {s['uncertainty_set']}")
+    doc.new_page(f"{CAMPAIGN}: {s['uncertainty_set']}", pack=True)
     doc.paragraph(
         "The design's verification scenarios re-run in worlds unlike the nominal model (the "
         "arm's payload, friction and drive train, its sensors, the person): whether the "
@@ -273,14 +395,20 @@ def add_campaign_pages(doc: Document, campaign: CampaignFolder) -> None:
         size=8,
     )
     doc.paragraph(coverage_text(s), size=8.5)
-    doc.table(FORCE_HEADER, _force_rows(s))
+    worlds = scenario_worlds(campaign)
+    doc.paragraph(runs_per_scenario_text(worlds, int(s["corners"])), size=8)
+    doc.table(FORCE_HEADER, _force_rows(s, worlds))
     doc.table(STOP_HEADER, _stop_rows(s))
     doc.paragraph(
         "Margin: the limit minus the run's peak body-region force (negative: a violation). "
         "False stop: the stop tripped while nobody touched the arm. Missed stop: the true "
         "force passed the stop threshold and the stop never tripped. Stop latency: from the "
         "true force passing the threshold to the stop.",
-        size=7.5,
+        size=8,
+    )
+    longer = latency_longer(s, detection_delay_s)
+    doc.paragraph(
+        latency_text(s, detection_delay_s), size=8.5, weight="bold" if longer else "normal"
     )
     panels = _histograms(campaign)
     if panels:
@@ -329,7 +457,7 @@ def fault_rows(table: Mapping) -> list[tuple[str, ...]]:
 def _single_faults_page(doc: Document, table: Mapping | None) -> None:
     if not table:
         return
-    doc.new_page(f"{CAMPAIGN}: single faults ({table.get('fault_list')})")
+    doc.new_page(f"{CAMPAIGN}: single faults ({table.get('fault_list')})", pack=True)
     failing, runs = table.get("failing", 0), table.get("runs", 0)
     doc.paragraph(
         "Each protective measure failed alone (and each admittance gain moved to its stability "
@@ -353,7 +481,7 @@ def _single_faults_page(doc: Document, table: Mapping | None) -> None:
         "the person was at risk, from the body force first reaching 10 % of the limit to the "
         "stop, or to the time from which it stays under 10 % (blank: never within the run, or "
         "nobody touched).",
-        size=7.5,
+        size=8,
     )
     descriptions = {r["fault"]: r.get("description", "") for r in table.get("rows") or []}
     doc.key_values([(name, text) for name, text in descriptions.items() if text])
@@ -363,19 +491,21 @@ def _worst_section(doc: Document, campaign: CampaignFolder) -> None:
     worst = campaign.summary.get("worst_run")
     if not worst:
         return
-    doc.heading("The worst run")
     made = worst_world(campaign)
-    doc.paragraph(
-        f"{worst['scenario']} in the world {worst['world']}: peak body-region force "
-        f"{fmt(worst.get('peak_body_force_N'), 'N')}, margin {fmt(worst.get('margin_N'), 'N')}. "
+    text = (
+        f"The worst run: {worst['scenario']} in the world {worst['world']}, peak body-region "
+        f"force {fmt(worst.get('peak_body_force_N'), 'N')}, margin "
+        f"{fmt(worst.get('margin_N'), 'N')}. "
         + (
             "What made it worst (the values unlike the nominal world's): "
             + "; ".join(f"{k} = {with_unit(k, v)}" for k, v in made)
             + "."
             if made
             else "It is the nominal world: no uncertain value made it worse."
-        ),
-        size=8.5,
+        )
     )
     if campaign.worst is not None:
-        add_run_pages(doc, campaign.worst, f"{CAMPAIGN}: worst run, {worst['scenario']}")
+        add_run_pages(doc, campaign.worst, f"{CAMPAIGN}: worst run, {worst['scenario']}", text)
+    else:
+        doc.heading("The worst run")
+        doc.paragraph(text, size=8.5)

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from hrisafe.analysis.assessment import permitted_force_limit
 from hrisafe.formatting import fmt, verdict
 from hrisafe.models.body_regions import load_region
 from hrisafe.optimization.design.design_io import DESIGN_METRICS, DesignFolder
@@ -56,6 +57,15 @@ DESIGN_LABELS = {
 #: Units of each certificate's margin (hrisafe.optimization.certificates).
 CERTIFICATE_UNITS = {"robust_stability": "- (decay per step)", "passivity": "N s/m"}
 #: Axis labels of pareto.csv columns (the column name where none is listed).
+#: Headers of pareto.csv columns in the table (:func:`key_header` where none is listed).
+PARETO_HEADERS = {
+    "force_limit_N": "limit [N]",
+    "steady_error_m": "error [m]",
+    "peak_force_N": "peak [N]",
+    "damping_Ns_m": "B [N s/m]",
+    "stiffness_N_m": "K [N/m]",
+    "stop_threshold_N": "stop threshold [N]",
+}
 PARETO_LABELS = {
     "force_limit_N": "force limit of the design [N]",
     "steady_error_m": "worst steady position error [m]",
@@ -69,7 +79,7 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     """Add the gain design pages: gains, predicted beside verified, the Pareto front."""
     d = design.design
     g = d["gains"]
-    doc.new_page(GAIN_DESIGN)
+    doc.new_page(GAIN_DESIGN, pack=True)
     doc.paragraph(
         f"Admittance gains designed by hrisafe optimize ({design.path / 'design.json'}): the "
         "values to set on the arm's controller. Predicted: the reduced loop model the "
@@ -140,21 +150,49 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
                 ("scenario", *(label for _, label in present)),
                 [(name, *(fmt(v.get(k)) for k, _ in present)) for name, v in per_run.items()],
             )
-    doc.new_page(PARETO)
+    doc.new_page(PARETO, pack=True)
     if not design.pareto_header:
         doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
         return
     header, rows = design.pareto_header, design.pareto_rows
     doc.paragraph(
         f"The Pareto front ({design.path / 'pareto.csv'}): each row re-solves the design "
-        "for another force limit, everything else the same: "
+        "for another force limit (limit), everything else the same: the worst steady position "
+        "error (error), the predicted peak body force (peak), the damping B, the stiffness K "
+        "and the stop threshold the design sets; "
         "what a tighter limit costs in position error, and where the limit stops binding "
         "(the peak then stays under it); a dash: no design meets that limit.",
         size=8,
     )
-    cells = [[fmt(None if math.isnan(v) else v) for v in r] for r in rows]
-    doc.table([key_header(h) for h in header], cells)
+    cells, permitted = pareto_cells(header, rows, d)
+    names = [PARETO_HEADERS.get(h, key_header(h)) for h in header]
+    if permitted is None:
+        doc.table(names, cells)
+    else:
+        doc.table([*names, "permitted"], cells, align="l" + "r" * (len(names) - 1) + "l")
+        doc.paragraph(
+            f"Permitted: whether {d.get('table')} permits the row's force limit for "
+            f"{d.get('region')}: at most {fmt(permitted, 'N')} (the smaller of its "
+            "quasi-static and transient limits); a row marked NO is a design the body-region "
+            "table does not allow, shown for what the limit costs.",
+            size=8,
+        )
     doc.plot(PARETO_HEIGHT, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
+
+
+def pareto_cells(header, rows, design: dict) -> tuple[list[list[str]], float | None]:
+    """The Pareto table's cells (pareto.csv's values, a dash for an empty cell) and the highest
+    force limit the design's body-region table permits for its region [N]; with a region, each
+    row ends with ``yes`` or ``NO`` (its force limit above that), else the limit is None."""
+    cells = [[fmt(None if math.isnan(v) else v) for v in r] for r in rows]
+    region, table = design.get("region"), design.get("table")
+    if not region or not table or "force_limit_N" not in header:
+        return cells, None
+    permitted = permitted_force_limit(str(region), str(table))
+    i = list(header).index("force_limit_N")
+    for r, c in zip(rows, cells, strict=True):
+        c.append("yes" if r[i] <= permitted else "NO")
+    return cells, permitted
 
 
 def _design_notes(doc: Document, d: dict) -> None:
@@ -162,7 +200,7 @@ def _design_notes(doc: Document, d: dict) -> None:
     if notes:
         doc.heading("Notes of the design and its verification (design.json notes)", size=10)
         for note in notes:
-            doc.paragraph(f"- {note}", size=7.5)
+            doc.paragraph(f"- {note}", size=8)
 
 
 def _is_scalar(value) -> bool:
@@ -206,7 +244,7 @@ def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
     ax.set_xlabel(_pareto_label(header[x_i]))
     ax.set_ylabel(_pareto_label(header[e_i]))
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="x-small")
+    ax.legend(fontsize=8)
     if p_i is not None:
         ax2 = fig.add_axes(
             (left + 0.6 * width, bottom + 0.17 * height, 0.38 * width, 0.75 * height)
@@ -217,17 +255,17 @@ def _draw_pareto(fig, rect, header, rows, design: dict) -> None:
         ax2.set_xlabel(_pareto_label(header[x_i]))
         ax2.set_ylabel(_pareto_label(header[p_i]))
         ax2.grid(True, alpha=0.3)
-        ax2.legend(fontsize="x-small")
+        ax2.legend(fontsize=8)
     for a in fig.axes[-2:]:
-        a.tick_params(labelsize=7)
-        a.xaxis.label.set_size(7.5)
-        a.yaxis.label.set_size(7.5)
+        a.tick_params(labelsize=8)
+        a.xaxis.label.set_size(8)
+        a.yaxis.label.set_size(8)
 
 
 def add_certificates_page(doc: Document, design: DesignFolder) -> None:
     """Add the certificates page, with the notes of the design and its verification."""
     certs = design.design["certificates"]
-    doc.new_page(CERTIFICATES)
+    doc.new_page(CERTIFICATES, pack=True)
     doc.paragraph(
         "What simulations cannot show: that the loop is stable and the admittance port "
         "passive for every body stiffness in a range, not only at the ones simulated. "

@@ -42,10 +42,18 @@ BODY_WIDTH = PAGE_WIDTH - MARGIN_LEFT - MARGIN_RIGHT
 MONO_ADVANCE = 0.602
 SANS_ADVANCE = 0.56
 LINE_SPACING = 1.32  # [-] baseline distance / font size
-MIN_TABLE_SIZE = 5.0  # [pt] smallest font a wide table is shrunk to
+#: Smallest text on a page [pt]: every size asked for below it is set at it (legibility; a
+#: table too wide at this size is split into column groups, :meth:`Document.table`).
+MIN_TEXT_SIZE = 8.0
+MIN_TABLE_SIZE = MIN_TEXT_SIZE  # [pt] smallest font a wide table is shrunk to
 FONT = "DejaVu Sans"
 MONO = "DejaVu Sans Mono"
 CONTINUED = " (continued)"
+#: A page that packs a second section (:meth:`Document.new_page`): its header joins the titles.
+SECTION_SEPARATOR = "; "
+#: A page less full than this share of its body, with this share left, may take the next section.
+PACK_FILL = 0.5
+PACK_ROOM = 0.4
 
 
 @dataclass
@@ -82,19 +90,39 @@ class Document:
         self.title = title
         self.footer = footer
         self.pages: list[_Page] = []
+        self._sections: list[str] = []
         self._y = BODY_TOP
 
     # ------------------------------------------------------------------------------------------
     # Pages and space
 
-    def new_page(self, title: str) -> None:
-        """Start a page titled ``title`` (shown in its header; a section of the report)."""
+    def new_page(self, title: str, pack: bool = False) -> None:
+        """Start a section titled ``title`` on a new page (the title shown in its header).
+
+        With ``pack``, a current page less than :data:`PACK_FILL` full, with at least
+        :data:`PACK_ROOM` left, takes the section instead: under a heading, the page's header
+        naming both sections (``A; B``), its continuation pages ``B (continued)``.
+        """
+        self._sections.append(title)
+        if pack and self.pages and self.pages[-1].items:
+            body = BODY_BOTTOM - BODY_TOP
+            if (self._y - BODY_TOP) / body < PACK_FILL and self._room() >= PACK_ROOM * body:
+                page = self.pages[-1]
+                page.title = f"{page.title.removesuffix(CONTINUED)}{SECTION_SEPARATOR}{title}"
+                self._y += 12.0
+                self.heading(title, size=13.0)
+                return
         self.pages.append(_Page(title))
         self._y = BODY_TOP
 
+    def sections(self) -> list[str]:
+        """The sections' titles, in order (:meth:`new_page`)."""
+        return list(self._sections)
+
     def _continue(self) -> None:
-        base = self.pages[-1].title.removesuffix(CONTINUED)
-        self.new_page(base + CONTINUED)
+        base = self.pages[-1].title.split(SECTION_SEPARATOR)[-1].removesuffix(CONTINUED)
+        self.pages.append(_Page(base + CONTINUED))
+        self._y = BODY_TOP
 
     def _room(self) -> float:
         return BODY_BOTTOM - self._y
@@ -128,6 +156,7 @@ class Document:
         self, text: str, size: float = 8.5, weight: str = "normal", color: str = "black"
     ) -> None:
         """Text wrapped to the body width (sans serif); may continue on the next page."""
+        size = legible(size)
         width = max(int(BODY_WIDTH / (SANS_ADVANCE * size)), 20)
         for para in str(text).split("\n"):
             lines = textwrap.wrap(para, width, break_long_words=True) or [""]
@@ -135,8 +164,9 @@ class Document:
                 self._line(line, size, FONT, weight, color)
         self.space(3.0)
 
-    def lines(self, lines: Sequence[str], size: float = 7.5, indent: int = 0) -> None:
+    def lines(self, lines: Sequence[str], size: float = 8.0, indent: int = 0) -> None:
         """Pre-formatted monospace lines; lines wider than the body wrap with an indent."""
+        size = legible(size)
         width = max(int(BODY_WIDTH / (MONO_ADVANCE * size) + 1e-6), 20)
         for raw in lines:
             raw = str(raw).expandtabs(4)
@@ -152,6 +182,7 @@ class Document:
                 self._line(line.rstrip(), size, MONO)
 
     def _line(self, text: str, size: float, family: str, weight="normal", color="black"):
+        size = legible(size)
         h = size * LINE_SPACING
         self._ensure(h)
         self._place(h, _text_drawer(text, size, family, weight=weight, color=color))
@@ -162,7 +193,7 @@ class Document:
         rows: Sequence[Sequence[str]],
         *,
         align: str | None = None,
-        size: float = 7.5,
+        size: float = 8.0,
     ) -> None:
         """An aligned monospace table; the header repeats on a continuation page.
 
@@ -172,7 +203,8 @@ class Document:
             align: one character per column, ``l`` or ``r`` (default: first column left, the
                 others right).
             size: font size [pt]; a table wider than the body is set smaller (down to
-                :data:`MIN_TABLE_SIZE`), then its cells wrap.
+                :data:`MIN_TABLE_SIZE`); one still too wide is set as several tables of
+                consecutive columns, each led by the first column (:func:`column_groups`).
         """
         ncol = len(header)
         align = align or ("l" + "r" * (ncol - 1))
@@ -183,6 +215,12 @@ class Document:
         widths = [max(len(r[i]) for r in cells) for i in range(ncol)]
         total = sum(widths) + 2 * (ncol - 1)
         size = max(min(size, BODY_WIDTH / (MONO_ADVANCE * max(total, 1))), MIN_TABLE_SIZE)
+        fits = int(BODY_WIDTH / (MONO_ADVANCE * size) + 1e-6)
+        for group in column_groups(widths, fits):
+            self._table([[r[i] for i in group] for r in cells], [align[i] for i in group], size)
+
+    def _table(self, cells: list[list[str]], align: Sequence[str], size: float) -> None:
+        widths = [max(len(r[i]) for r in cells) for i in range(len(align))]
 
         def fmt_row(r):
             out = []
@@ -201,12 +239,49 @@ class Document:
             self.lines([fmt_row(r)], size)
         self.space(4.0)
 
-    def key_values(self, pairs: Sequence[tuple[str, str]], size: float = 7.5) -> None:
-        """``key  value`` lines, keys padded to one width (monospace)."""
+    def key_values(
+        self, pairs: Sequence[tuple[str, str]], size: float = 8.0, columns: int = 1
+    ) -> None:
+        """``key  value`` lines, keys padded to one width (monospace); with ``columns`` 2, set
+        in two columns read down then across (a pair never split between them), each pair
+        wrapping within its column."""
         if not pairs:
             return
         w = max(len(k) for k, _ in pairs)
-        self.lines([f"{k.ljust(w)}  {v}" for k, v in pairs], size, indent=w + 2)
+        if columns == 1:
+            self.lines([f"{k.ljust(w)}  {v}" for k, v in pairs], size, indent=w + 2)
+            self.space(4.0)
+            return
+        if columns != 2:
+            raise ValueError(f"key_values: columns must be 1 or 2, got {columns!r}")
+        size = legible(size)
+        gap = 3
+        width = (int(BODY_WIDTH / (MONO_ADVANCE * size) + 1e-6) - gap) // 2
+        entries = [
+            textwrap.wrap(
+                f"{k.ljust(w)}  {v}",
+                width,
+                subsequent_indent=" " * min(w + 2, width // 2),
+                break_on_hyphens=False,
+            )
+            or [k]
+            for k, v in pairs
+        ]
+        total, split, count = sum(len(e) for e in entries), len(entries), 0
+        for i, e in enumerate(entries):  # the first pair that starts past half the lines
+            if count >= total / 2:
+                split = i
+                break
+            count += len(e)
+        left = [line for e in entries[:split] for line in e]
+        right = [line for e in entries[split:] for line in e]
+        rows = max(len(left), len(right))
+        left += [""] * (rows - len(left))
+        right += [""] * (rows - len(right))
+        self.lines(
+            [f"{a:<{width}}{' ' * gap}{b}".rstrip() for a, b in zip(left, right, strict=True)],
+            size,
+        )
         self.space(4.0)
 
     # ------------------------------------------------------------------------------------------
@@ -330,11 +405,15 @@ class Document:
     def _frame(self, fig: Figure, title: str, number: int, count: int) -> None:
         top = 40.0
         fig.text(_fx(MARGIN_LEFT), _fy(top), self.title, size=8, color="0.35", parse_math=False)
+        # The page's title at 10 pt, smaller (down to MIN_TEXT_SIZE) if it would meet the
+        # report's title at the left (bold DejaVu Sans: ~0.62 em a character).
+        room = BODY_WIDTH - SANS_ADVANCE * 8 * len(self.title) - 12.0  # [pt]
+        size = min(10.0, max(MIN_TEXT_SIZE, room / (0.62 * max(len(title), 1))))
         fig.text(
             _fx(PAGE_WIDTH - MARGIN_RIGHT),
             _fy(top),
             title,
-            size=10,
+            size=size,
             weight="bold",
             ha="right",
             parse_math=False,
@@ -350,14 +429,42 @@ class Document:
             )
         )
         bottom = PAGE_HEIGHT - 34.0
-        fig.text(_fx(MARGIN_LEFT), _fy(bottom), self.footer, size=7, color="0.35", parse_math=False)
+        fig.text(
+            _fx(MARGIN_LEFT),
+            _fy(bottom),
+            self.footer,
+            size=MIN_TEXT_SIZE,
+            color="0.35",
+            parse_math=False,
+        )
         fig.text(
             _fx(PAGE_WIDTH - MARGIN_RIGHT),
             _fy(bottom),
             f"page {number} of {count}",
-            size=7.5,
+            size=MIN_TEXT_SIZE,
             ha="right",
         )
+
+
+def legible(size: float) -> float:
+    """``size`` [pt], or :data:`MIN_TEXT_SIZE` if smaller."""
+    return max(float(size), MIN_TEXT_SIZE)
+
+
+def column_groups(widths: Sequence[int], fits: int, gap: int = 2) -> list[list[int]]:
+    """Columns of a table (their ``widths`` [characters]) in groups that each fit ``fits``
+    characters: consecutive columns, every group after the first led by column 0 (the row's
+    name); one group when the whole table fits. A column wider than the rest of a line gets a
+    group of its own (its cells then wrap)."""
+    groups: list[list[int]] = [[0]]
+    used = widths[0] if widths else 0
+    for i in range(1, len(widths)):
+        if used + gap + widths[i] > fits and len(groups[-1]) > 1:
+            groups.append([0])
+            used = widths[0]
+        groups[-1].append(i)
+        used += gap + widths[i]
+    return groups
 
 
 def _text_drawer(text: str, size: float, family: str, weight="normal", color="black"):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from hrisafe.analysis import iso15066_limits
+from hrisafe.analysis import iso15066, iso15066_limits
 from hrisafe.analysis.iso15066 import TRANSIENT
 from hrisafe.analysis.run_checks import RegionAssessment
 from hrisafe.formatting import fmt, verdict
@@ -23,9 +23,33 @@ ISO_ASSESSMENT = "ISO/TS 15066 assessment"
 ANNEX_A = "Annex A limits"
 
 
+def pressure_model_text(spring_constant: float, force: float | None = None) -> str:
+    """Why the pressures hardly follow the forces under the area model of
+    :func:`hrisafe.analysis.iso15066.contact_area`, with its numbers for a region of spring
+    constant ``spring_constant`` [N/m] under the tool tip, at ``force`` [N] when given."""
+    k, r = float(spring_constant), float(gen3.TOOL_TIP_RADIUS)
+    light = iso15066.contact_pressure(1e-9 * k * r, k, r)  # the limit F -> 0+ [N/cm^2]
+    text = (
+        "Pressure model (ASSUMPTION, hrisafe.analysis.iso15066.contact_area): the region is "
+        "Annex A's linear spring k, so a force F presses the tool sphere of radius R in by "
+        "d = F/k and the contact area is the sphere's cap at that depth, A = pi d (2R - d). "
+        "The mean pressure p = F/A = k / (pi (2R - F/k)) starts at k / (2 pi R) and grows only "
+        "as F/k approaches R: the area grows almost in proportion to the force, so the "
+        "pressure barely follows the force (tool tip R = "
+        f"{fmt(1e3 * r, 'mm')}, k = {fmt(k / 1e3, 'N/mm')}: {fmt(light, 'N/cm^2')} for a "
+        "light touch"
+    )
+    if force is not None and force > 0.0:
+        text += f", {fmt(iso15066.contact_pressure(force, k, r), 'N/cm^2')} at {fmt(force, 'N')}"
+    return text + (
+        "). A Hertzian contact, whose mean pressure grows as F^(1/3), is not modelled: it "
+        "needs the tissue's elastic modulus, which Annex A does not give."
+    )
+
+
 def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> None:
     """Add the ISO/TS 15066 assessment: each run's episodes, grouped by body region."""
-    doc.new_page(ISO_ASSESSMENT)
+    doc.new_page(ISO_ASSESSMENT, pack=True)
     doc.paragraph(
         "Each run's body-region force trace (log.npz contact_force - push_force: the simulated "
         "truth, without a configured push standing for a payload or a hand) is split "
@@ -34,7 +58,7 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
         "pressure under the spherical tool tip (a link: a sphere of its capsule's radius) at "
         "the peak force (ISO/TS 15066 Annex A; "
         "hrisafe.analysis.iso15066_runs.assess_run). Margin = limit - value; a run passes when "
-        "every episode passes (also when there was no contact).",
+        "every episode passes; a run without contact is not applicable ('-').",
         size=8,
     )
     # Runs named as their pages are (a repeated name numbered), grouped by body region.
@@ -70,52 +94,70 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
                     ("Annex A speed limit v_max", fmt(lim.max_speed_m_s, "m/s")),
                 ]
             )
-        rows = []
+        if lim is not None:
+            peaks = [
+                e.peak_force_N for ra, _ in items if ra.assessment for e in ra.assessment.episodes
+            ]
+            doc.paragraph(
+                pressure_model_text(lim.spring_constant_N_per_m, max(peaks, default=None)), size=8
+            )
+        forces, pressures = [], []
         for ra, name in items:
             if ra.assessment is None:
-                rows.append((name, "error", "-", "-", "-", "-", "-", "-", "-", "FAIL"))
+                forces.append((name, "error", "-", "-", "-", "-", "FAIL"))
                 continue
             if not ra.assessment.episodes:
-                rows.append((name, "no contact", "-", "-", "-", "-", "-", "-", "-", "PASS"))
+                forces.append((name, "no contact", "-", "-", "-", "-", "-"))
             for e in ra.assessment.episodes:
-                rows.append(
+                kind = "transient" if e.kind == TRANSIENT else "quasi-static"
+                when = f"{fmt(e.start_time_s)}-{fmt(e.end_time_s)}"
+                forces.append(
                     (
                         name,
-                        "transient" if e.kind == TRANSIENT else "quasi-static",
-                        f"{fmt(e.start_time_s)}-{fmt(e.end_time_s)}",
+                        kind,
+                        when,
                         fmt(e.peak_force_N),
                         fmt(e.force_limit_N),
                         fmt(e.force_margin_N),
-                        fmt(e.peak_pressure_N_per_cm2),
-                        fmt(e.pressure_limit_N_per_cm2),
-                        fmt(e.pressure_margin_N_per_cm2),
                         verdict(e.passed),
                     )
                 )
+                pressures.append(
+                    (
+                        name,
+                        kind,
+                        when,
+                        fmt(e.peak_pressure_N_per_cm2),
+                        fmt(e.pressure_limit_N_per_cm2),
+                        fmt(e.pressure_margin_N_per_cm2),
+                    )
+                )
+        # Two tables (one would be too wide to read): the force with the episode's verdict
+        # (force and pressure), then the pressure.
         doc.table(
-            (
-                "run",
-                "episode",
-                "time [s]",
-                "peak F [N]",
-                "limit [N]",
-                "margin [N]",
-                "p [N/cm^2]",
-                "p_lim [N/cm^2]",
-                "p margin [N/cm^2]",
-                "verdict",
-            ),
-            rows,
-            align="lllrrrrrrl",
+            ("run", "episode", "time [s]", "peak F [N]", "limit [N]", "margin [N]", "verdict"),
+            forces,
+            align="lllrrrl",
         )
+        if pressures:
+            doc.table(
+                ("run", "episode", "time [s]", "p [N/cm^2]", "p_lim [N/cm^2]", "p margin [N/cm^2]"),
+                pressures,
+                align="lllrrr",
+            )
         for ra, name in items:
             if ra.error:
                 doc.paragraph(f"{name}: could not be assessed: {ra.error}", size=8)
             elif ra.assessment is not None:
                 notes = [e.note for e in ra.assessment.episodes if e.note]
                 v_max = ra.limits.max_speed_m_s
+                judged = (
+                    f"{verdict(ra.assessment.passed)} against {region}"
+                    if ra.assessment.episodes
+                    else f"no contact with {region}: not applicable"
+                )
                 doc.paragraph(
-                    f"{name}: {verdict(ra.assessment.passed)} against {region}; task "
+                    f"{name}: {judged}; task "
                     f"speed {fmt(ra.speed, 'm/s')} vs Annex A v_max {fmt(v_max, 'm/s')}: "
                     f"{verdict(v_max is not None and ra.speed <= v_max)} (region: {ra.basis})."
                     + (f" Notes: {'; '.join(notes)}." if notes else ""),
@@ -125,7 +167,7 @@ def add_iso_pages(doc: Document, assessments: Sequence[RegionAssessment]) -> Non
 
 def add_annex_a_page(doc: Document, table: str, highlight: set[str]) -> None:
     """Add the Annex A limits of ``table``, the regions in ``highlight`` marked."""
-    doc.new_page(f"{ANNEX_A}: {table}")
+    doc.new_page(f"{ANNEX_A}: {table}", pack=True)
     limits = iso15066_limits.all_region_limits(table)
     m_r = limits[0].robot_effective_mass_kg if limits else None
     doc.paragraph(
@@ -139,7 +181,7 @@ def add_annex_a_page(doc: Document, table: str, highlight: set[str]) -> None:
         "in this report.",
         size=8,
     )
-    doc.paragraph(f"Source: {table_source(table)}", size=7.5)
+    doc.paragraph(f"Source: {table_source(table)}", size=8)
     rows = []
     for lim in limits:
         rows.append(

@@ -44,4 +44,4 @@ def add_reaction_page(doc: Document, runs: Sequence[RunFolder]) -> None:
     rows = [reaction_row(r.config, r.summary, r.log) for r in chosen]
     doc.table(COLUMNS, [row_cells(r) for r in rows], align="ll" + "r" * 6 + "ll")
     for r in chosen:
-        doc.paragraph(f"{r.config.reaction.mode}: {r.path}", size=7)
+        doc.paragraph(f"{r.config.reaction.mode}: {r.path}", size=8)

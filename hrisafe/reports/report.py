@@ -30,6 +30,7 @@ from hrisafe.analysis import assessment
 from hrisafe.analysis.run_checks import Check, RunEvidence
 from hrisafe.errors import ConfigError
 from hrisafe.optimization.design.design_io import DesignFolder
+from hrisafe.optimization.model import closed_forms as cf
 from hrisafe.reports.appendix import (
     ReportSources,
     add_appendix,
@@ -67,6 +68,8 @@ class ReportResult:
         passed: the overall verdict.
         checks: every check behind it.
         page_fill: how much of each page's body is covered, in [0, 1].
+        sections: the title of every section, in order (a page may hold two:
+            its title is then both, ``A; B``).
     """
 
     path: Path
@@ -75,11 +78,28 @@ class ReportResult:
     passed: bool
     checks: list[Check] = field(default_factory=list)
     page_fill: list[float] = field(default_factory=list)
+    sections: list[str] = field(default_factory=list)
 
     @property
     def verdict(self) -> str:
         """``"PASS"``, ``"FAIL"`` or ``"INCONCLUSIVE"``, as :func:`assessment.assess` words it."""
         return assessment.Assessment(self.passed, self.checks).verdict
+
+
+def design_detection_delay(design: DesignFolder | None, runs: Sequence[RunFolder]) -> float | None:
+    """The detection delay [s] the design assumed (its stop threshold's overshoot budget):
+    :func:`hrisafe.optimization.model.closed_forms.detection_delay` at the estimator gain of
+    the design's runs and the design's control period (design.json ``period_s``); None without
+    a design."""
+    if design is None:
+        return None
+    mine = {p.resolve() for p in design.run_dirs}
+    configs = [r.config for r in runs if r.path.resolve() in mine]
+    gain = configs[0].estimator.gain if configs else cf.ESTIMATOR_GAIN
+    period = design.design.get("period_s") or (
+        configs[0].controller.period if configs else cf.CONTROL_PERIOD
+    )
+    return cf.detection_delay(float(gain), float(period))
 
 
 def run_evidence(design: DesignFolder | None, runs: Sequence[RunFolder]) -> list[RunEvidence]:
@@ -139,6 +159,7 @@ def build_report(
     assessments, checks, passed = verdict_.regions, verdict_.checks, verdict_.passed
     anchor = design.config_hash if design is not None else runs[0].config_hash
     doc = Document(REPORT_TITLE, footer=f"{generated}; config sha256 {anchor[:16]}...")
+    delay = design_detection_delay(design, runs)
     add_summary_page(
         doc,
         design,
@@ -148,6 +169,7 @@ def build_report(
         passed,
         f"{generated} by {command or '-'}",
         campaign=None if campaign is None else campaign.summary,
+        detection_delay_s=delay,
     )
     if design is not None:
         add_gain_design_pages(doc, design)
@@ -155,7 +177,7 @@ def build_report(
         add_threshold_window(doc, design)
         add_robustness_page(doc, design)
     if campaign is not None:
-        add_campaign_pages(doc, campaign)
+        add_campaign_pages(doc, campaign, delay)
     for run, title in zip(runs, run_titles(runs), strict=True):
         add_run_pages(doc, run, title)
     if runs:
@@ -180,4 +202,6 @@ def build_report(
             "Keywords": "ISO/TS 15066; Kinova Gen3; admittance control; hrisafe",
         },
     )
-    return ReportResult(path, pages, doc.page_titles(), passed, list(checks), doc.page_fill())
+    return ReportResult(
+        path, pages, doc.page_titles(), passed, list(checks), doc.page_fill(), doc.sections()
+    )

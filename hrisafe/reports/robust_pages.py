@@ -11,6 +11,8 @@ from hrisafe.reports.document import Document
 
 #: Page title of the fronts and neighbours.
 ROBUSTNESS = "Robustness: fronts and neighbours"
+#: How the false-stop floor's parts (design.json robustness floor_parts) are named on the page.
+FLOOR_PART_LABELS = {"bias": "bias (norm)"}
 
 
 def add_threshold_window(doc: Document, design: DesignFolder) -> None:
@@ -26,13 +28,30 @@ def add_threshold_window(doc: Document, design: DesignFolder) -> None:
             ("stop threshold", fmt(d.get("stop_threshold_N"), "N")),
             (
                 "worst overshoot",
-                f"{fmt(r['overshoot_N'], 'N')} ({r['latency_steps']} samples of latency, bias "
-                f"{fmt(r['bias_axis'], 'N')}, {r['overshoot_sigmas']:g} x noise "
-                f"{fmt(r['noise_axis'], 'N')})",
+                f"{fmt(r['overshoot_N'], 'N')} ({r['latency_steps']} samples of latency, "
+                f"bias along the task axis {fmt(r['bias_axis'], 'N')}, "
+                f"{r['overshoot_sigmas']:g} x noise {fmt(r['noise_axis'], 'N')})",
             ),
             ("region bands", f"k_H x {r['stiffness_scale']:g}, m_H x {r['mass_scale']:g}"),
         ],
-        size=7,
+        size=8,
+    )
+    doc.paragraph(bias_text(r), size=8)
+
+
+def bias_text(robustness: dict) -> str:
+    """The estimate's bias in the set's worst world, the two ways the design uses it (design.json
+    robustness, hrisafe.optimization.model.robust_bounds): along the task axis, how far the
+    estimate of a force along it may read low (the overshoot); its norm, how much it may read
+    with nobody touching the arm (the false-stop floor)."""
+    r = robustness
+    return (
+        f"The estimate's bias over {r['set_name']}: {fmt(r['bias_axis'], 'N')} along the task "
+        "axis (bias_axis: how far the estimate of a force along the axis may read low, in the "
+        f"overshoot) and {fmt(r['floor_parts'].get('bias'), 'N')} in norm (floor_parts bias: "
+        "what it may read with nobody touching the arm, in the false-stop floor); one torque "
+        "bias per joint seen through the arm's Jacobian, once projected on the axis, once as a "
+        "vector's length."
     )
 
 
@@ -42,7 +61,7 @@ def add_robustness_page(doc: Document, design: DesignFolder) -> None:
     fronts, neighbours = d.get("fronts"), d.get("neighbours")
     if not fronts and not neighbours:
         return
-    doc.new_page(ROBUSTNESS)
+    doc.new_page(ROBUSTNESS, pack=True)
     if fronts:
         doc.paragraph(
             "Precision fronts: the request re-solved along each axis (design.json fronts); "
@@ -52,7 +71,7 @@ def add_robustness_page(doc: Document, design: DesignFolder) -> None:
         doc.figure(190.0, lambda sub: draw_fronts(sub, fronts))
         for axis, rec in fronts.items():
             if rec["flat_reason"]:
-                doc.paragraph(f"- {axis}: {rec['flat_reason']}", size=7.5)
+                doc.paragraph(f"- {axis}: {rec['flat_reason']}", size=8)
     if neighbours:
         doc.heading("Neighbour dominance (full Drake; design.json neighbours)", size=10)
         doc.table(
@@ -85,7 +104,9 @@ def floor_text(robustness: dict) -> str:
     the arm (design.json robustness ``floor``, the sum the design's notes quote) plus the
     unmodelled mass times the free motion's peak acceleration (``floor_N``, the floor)."""
     r = robustness
-    parts = " + ".join(f"{k} {fmt(v, 'N')}" for k, v in r["floor_parts"].items())
+    parts = " + ".join(
+        f"{FLOOR_PART_LABELS.get(k, k)} {fmt(v, 'N')}" for k, v in r["floor_parts"].items()
+    )
     static = r.get("floor")
     if static is None:
         return f"{fmt(r['floor_N'], 'N')} ({parts}, + unmodelled mass x acceleration)"

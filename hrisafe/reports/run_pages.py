@@ -21,7 +21,7 @@ from hrisafe.reports.inputs import RunFolder
 RUN = "Run"
 #: Heights of the run plots on the page [pt] (vector graphics, hrisafe.diagrams.plots).
 POSITIONS_HEIGHT = 330.0
-FORCES_HEIGHT = 250.0
+FORCES_HEIGHT = 290.0
 TORQUES_HEIGHT = 250.0
 JOINT_TASK_HEIGHT = 300.0
 #: A body-region force left at the end of a stopped run above this is remarked on [N].
@@ -90,10 +90,13 @@ def run_titles(runs: Sequence[RunFolder]) -> list[str]:
     return [f"{RUN}: {label}" for label in run_labels(runs)]
 
 
-def add_run_pages(doc: Document, run: RunFolder, title: str) -> None:
-    """Add the pages of one run, titled ``title`` (:func:`run_titles`)."""
+def add_run_pages(doc: Document, run: RunFolder, title: str, lead: str | None = None) -> None:
+    """Add the pages of one run, titled ``title`` (:func:`run_titles`); ``lead``: a paragraph
+    first on its page (why the run is shown)."""
     s = run.summary
     doc.new_page(title)
+    if lead:
+        doc.paragraph(lead, size=8.5)
     u = approach_direction(run.config)
     doc.paragraph(
         f"Run folder {run.path} (summary.json, log.npz, scenario.yaml). The tool moves along "
@@ -111,7 +114,7 @@ def add_run_pages(doc: Document, run: RunFolder, title: str) -> None:
     )
     for remark in run_remarks(run):
         doc.paragraph(remark, size=8, weight="bold")
-    doc.key_values([(k, fmt(s[k], unit)) for k, unit in RUN_KEYS if k in s])
+    doc.key_values([(k, fmt(s[k], unit)) for k, unit in RUN_KEYS if k in s], columns=2)
     log = run.log
     name = run.name
     if log["time"].size < 2:
@@ -157,7 +160,7 @@ def add_run_pages(doc: Document, run: RunFolder, title: str) -> None:
     doc.paragraph(
         "Limits: peak actuator torques of Kinova's GEN3_URDF_V12 (39 N m joints 1-4, 9 N m "
         "joints 5-7); max |tau| from summary.json max_joint_torque_Nm.",
-        size=7.5,
+        size=8,
     )
 
 

@@ -94,9 +94,9 @@ def add_schedule_page(
             ),
         ]
     )
-    doc.paragraph(sw.get("detail", "no switching certificate"), size=7.5)
+    doc.paragraph(sw.get("detail", "no switching certificate"), size=8)
     doc.heading("Checks")
-    doc.lines([f"{verdict(ch.passed):>4}  {ch.what}" for ch in checks], size=7.0, indent=6)
+    doc.lines([f"{verdict(ch.passed):>4}  {ch.what}" for ch in checks], size=8, indent=6)
 
 
 def build_schedule_report(

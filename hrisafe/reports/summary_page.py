@@ -14,6 +14,7 @@ from hrisafe.analysis.assessment import Assessment
 from hrisafe.analysis.run_checks import Check, RegionAssessment
 from hrisafe.formatting import fmt, verdict
 from hrisafe.optimization.design.design_io import DesignFolder
+from hrisafe.reports.campaign_page import latency_longer, worlds_text, worst_latency
 from hrisafe.reports.document import Document
 from hrisafe.reports.inputs import RunFolder
 from hrisafe.reports.run_pages import run_labels
@@ -61,8 +62,8 @@ def campaign_headline(summary: Mapping) -> str:
     n = int(summary.get("samples") or 0)
     violations = sum(int(sc.get("violations") or 0) for sc in summary["scenarios"].values())
     text = (
-        f"Campaign over {summary['uncertainty_set']}: {summary['runs']} runs over the nominal "
-        f"world, {summary['corners']} fixed worlds and {n} sampled worlds, {violations} of the "
+        f"Campaign over {summary['uncertainty_set']}: {summary['runs']} runs in "
+        f"{worlds_text(summary)} (runs per scenario: campaign page), {violations} of the "
         "runs over the limit"
         + (f" ({summary.get('violating_samples', 0)} of the {n} sampled worlds). " if n else ". ")
     )
@@ -106,6 +107,7 @@ def add_summary_page(
     passed: bool,
     generated: str,
     campaign: Mapping | None = None,
+    detection_delay_s: float | None = None,
 ) -> None:
     """Add the summary page (the verdict, the key results, what was assessed) and the checks
     page (every check behind the verdict)."""
@@ -159,6 +161,15 @@ def add_summary_page(
         doc.table(KEY_RESULTS_HEADER, key_result_rows(runs))
     if campaign is not None:
         doc.paragraph(campaign_headline(campaign), size=8.5)
+        if latency_longer(campaign, detection_delay_s):
+            name, seconds = worst_latency(campaign)
+            doc.paragraph(
+                f"Stop latency: the campaign's longest ({fmt(1e3 * seconds, 'ms')}, {name}) is "
+                f"longer than the {fmt(1e3 * detection_delay_s, 'ms')} detection delay the "
+                "design assumed (campaign page).",
+                size=8.5,
+                weight="bold",
+            )
     doc.paragraph(contents_text(design is not None, bool(runs), campaign is not None), size=8)
     doc.heading("What was assessed")
     pairs = [
@@ -196,12 +207,12 @@ def add_summary_page(
     )
     for c in checks:
         doc.lines(
-            [f"{verdict(c.passed, c.inconclusive):<4}  {c.what} [{c.source}]"], size=7, indent=2
+            [f"{verdict(c.passed, c.inconclusive):<4}  {c.what} [{c.source}]"], size=8, indent=2
         )
     doc.paragraph(
         "Provenance (date, command, package versions, the sha256 of every configuration) is in "
         "the appendix.",
-        size=7.5,
+        size=8,
     )
 
 

@@ -11,6 +11,7 @@ pages pass them to ``Document.table``.
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 from dataclasses import dataclass
@@ -24,6 +25,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
+from matplotlib.text import Text
 
 from hrisafe.formatting import fmt
 from hrisafe.models.body_regions import load_region
@@ -53,6 +55,7 @@ class Drawn:
     figures: list
     tables: list
     pdf: Path
+    result: object = None  # build_report's ReportResult
 
 
 @pytest.fixture(scope="module")
@@ -79,8 +82,8 @@ def drawn(demo_folder, tmp_path_factory) -> Drawn:
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(PdfPages, "savefig", keep_figure)
         mp.setattr(document.Document, "table", keep_table)
-        build_report(out, design, runs, campaign=campaign)
-    return Drawn(figures, tables, out)
+        result = build_report(out, design, runs, campaign=campaign)
+    return Drawn(figures, tables, out, result)
 
 
 def _with_fronts(folder: Path, copy: Path) -> Path:
@@ -352,3 +355,219 @@ def test_a_failing_report_names_its_failed_checks_on_the_first_page(demo_folder,
     assert "Overall verdict: FAIL" in first and "1 of" in first and failed[:40] in first
     assert "FAIL: the checks named above fail" in first
     assert f"FAIL {failed[:40]}" in checks
+
+
+#: The smallest text a page may set [pt] (printed, the figures drawn at their page size).
+MIN_TEXT_PT = 8.0
+
+
+def _font_sizes(pdf: Path) -> list[tuple[float, str]]:
+    """(size [pt], text) of every text run the PDF draws: the font size times the scale of its
+    text and current transformation matrices, as a reader renders it."""
+    sizes = []
+
+    def visit(text, cm, tm, font, size):
+        if text.strip():
+            a, b = tm[0] * cm[0] + tm[1] * cm[2], tm[0] * cm[1] + tm[1] * cm[3]
+            sizes.append((float(size) * float(np.hypot(a, b)), text.strip()))
+
+    for page in pypdf.PdfReader(pdf).pages:
+        page.extract_text(visitor_text=visit)
+    return sizes
+
+
+def test_no_text_under_8_pt_on_any_page(drawn):
+    # Every text object of the figures as drawn (legends, annotations, ticks, titles) ...
+    small = []
+    for fig in drawn.figures:
+        for text in fig.findobj(lambda a: isinstance(a, Text)):
+            if text.get_visible() and text.get_text().strip():
+                if text.get_fontsize() < MIN_TEXT_PT - 1e-9:
+                    small.append((text.get_text(), text.get_fontsize()))
+    assert small == []
+    # ... and every text run in the PDF itself, tables and the appendix included.
+    sizes = _font_sizes(drawn.pdf)
+    assert len(sizes) > 500
+    assert [s for s in sizes if s[0] < MIN_TEXT_PT - 1e-3] == []
+
+
+def _force_axes(figures) -> list[Axes]:
+    return [ax for ax in _plotted_axes(figures) if ax.get_ylabel() == "force magnitude [N]"]
+
+
+def _references(ax) -> list[Line2D]:
+    """The horizontal reference lines (threshold, limit) of a force plot: axhline's two points
+    at one height."""
+    out = []
+    for line in ax.get_lines():
+        y = np.asarray(line.get_ydata(), dtype=float)
+        if len(y) == 2 and y[0] == y[1] and list(line.get_xdata()) == [0, 1]:
+            out.append(line)
+    return out
+
+
+def test_force_axes_span_their_data_and_show_near_references(drawn):
+    axes = _force_axes(drawn.figures)
+    assert len(axes) >= 4  # three runs and the campaign's worst
+    for ax in axes:
+        traces = [
+            np.asarray(line.get_ydata(), dtype=float)
+            for line in ax.get_lines()
+            if len(line.get_ydata()) > 2
+        ]
+        peak = max(float(np.nanmax(y)) for y in traces)
+        low, top = ax.get_ylim()
+        assert low == 0.0 and top >= peak
+        refs = [float(line.get_ydata()[0]) for line in _references(ax)]
+        # A reference within 1.5 x the peak is on the axis; the axis is not stretched past
+        # twice the largest of the peak and those references (the collision's 2 N on 0-50 N).
+        near = [r for r in refs if r <= 1.5 * max(peak, 1.0)]
+        assert all(r < top for r in near), (ax.get_title(), refs, top)
+        shown = [r for r in refs if r < top]
+        assert top <= 2.0 * max([peak, *shown, 1.0]), (ax.get_title(), peak, refs, top)
+        assert all(r <= 2.0 * max(peak, 1.0) for r in shown)  # not stretched to a far limit
+
+
+def test_annotations_do_not_cross_the_reference_lines(drawn):
+    renderer = drawn.figures[0].canvas.get_renderer()
+    checked = 0
+    for ax in _force_axes(drawn.figures):
+        heights = [
+            float(ax.transData.transform((0.0, float(line.get_ydata()[0])))[1])
+            for line in _references(ax)
+        ]
+        for text in ax.texts:
+            box = text.get_window_extent(renderer)
+            for y in heights:
+                assert not box.y0 < y < box.y1, (ax.get_title(), text.get_text())
+            checked += 1
+    assert checked >= 4
+
+
+def test_the_desired_line_shows_where_the_admittance_line_lies_on_it(drawn):
+    checked = 0
+    for ax in _plotted_axes(drawn.figures):
+        lines = {line.get_label(): line for line in ax.get_lines()}
+        if {"desired", "admittance"} <= set(lines):
+            desired, admittance = lines["desired"], lines["admittance"]
+            # Drawn over it, dashed: the admittance line shows through its gaps.
+            assert desired.get_zorder() > admittance.get_zorder()
+            assert desired.get_linestyle() not in ("-", "solid")
+            assert desired.get_linewidth() < admittance.get_linewidth()
+            checked += 1
+    assert checked >= 3 * 4  # x, y, z of the three runs and the worst run
+
+
+def _pdf_pages(pdf: Path) -> list[str]:
+    return [" ".join(p.extract_text().split()) for p in pypdf.PdfReader(pdf).pages]
+
+
+def test_the_worlds_read_one_way_on_every_page(drawn, demo_folder):
+    # campaign.json counts the fixed worlds (the nominal one included) as "corners"; the
+    # campaign.csv rows give each scenario's runs, counted here.
+    s = json.loads((demo_folder / "campaign" / "campaign.json").read_text())
+    text = " ".join(_pdf_pages(drawn.pdf))
+    fixed, n = s["corners"], s["samples"]
+    phrase = f"{fixed + n} worlds: {fixed} fixed (the nominal world and {fixed - 1} corner"
+    assert text.count(phrase) >= 2  # the summary and the campaign page
+    assert f"{fixed} fixed worlds" in text  # the check behind the verdict
+    # No other count of worlds: every "<number> worlds" / "<number> fixed worlds" is one of them.
+    # (and the sampled worlds a bound of 0.01 needs, ceil(ln(1 - confidence) / ln(0.99))).
+    needed = math.ceil(math.log(1.0 - s["confidence"]) / math.log(1.0 - 0.01))
+    counts = {int(m) for m in re.findall(r"(\d+) (?:fixed |sampled )?worlds\b", text)}
+    assert counts <= {fixed, n, fixed + n, needed}, counts
+    rows = [r for r in load_campaign(demo_folder / "campaign").rows if not r.get("fault")]
+    for name, sc in s["scenarios"].items():
+        mine = [r for r in rows if r["scenario"] == name]
+        fixed_runs = sum(not r["sample"] for r in mine)
+        assert sc["runs"] == len(mine)
+        assert f"{name} {len(mine)} = {fixed_runs} fixed + {len(mine) - fixed_runs} sampled" in text
+
+
+def test_a_check_not_applicable_is_not_then_passed(drawn, demo_folder):
+    # A run whose body-region trace (contact - push, from its log) never leaves zero touched
+    # nothing: its ISO/TS 15066 check is not applicable, and no line of the report passes it.
+    design = load_design(demo_folder)
+    verdict = assess_folders(design, [load_run(p) for p in design.run_dirs])
+    text = " ".join(_pdf_pages(drawn.pdf))
+    untouched = 0
+    for path in design.run_dirs:
+        with np.load(path / "log.npz") as log:
+            body = np.linalg.norm(log["contact_force"] - log["push_force"], axis=1)
+        name = path.name
+        iso = [c for c in verdict.checks if c.what.startswith(f"run {name}: ISO/TS 15066 force")]
+        assert len(iso) == 1
+        if float(body.max()) < 1e-9:
+            untouched += 1
+            assert iso[0].passed is None, iso[0].what
+            assert f"PASS run {name}: ISO/TS 15066 force" not in text
+            assert re.search(rf"{name} no contact - - - - -(?! -)", text)
+            assert f"{name}: PASS against" not in text
+        else:
+            assert iso[0].passed is not None
+    assert untouched == 1  # move_to_position: nobody on the path
+
+
+def test_the_pareto_front_carries_the_stop_threshold_and_marks_rows_not_permitted(
+    drawn, demo_folder
+):
+    import csv
+
+    with (demo_folder / "pareto.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert "stop_threshold_N" in rows[0]
+    design = json.loads((demo_folder / "design.json").read_text())
+    assert any(r["stop_threshold_N"] for r in rows)
+    # The design's own row carries the design's threshold.
+    mine = next(r for r in rows if float(r["force_limit_N"]) == design["force_limit_N"])
+    assert float(mine["stop_threshold_N"]) == pytest.approx(design["stop_threshold_N"], rel=1e-6)
+    region = load_region(design["region"], design["table"])
+    permitted = min(region.quasi_static_force, region.transient_force)
+    titles = drawn.result.page_titles
+    page = next(
+        p for p, t in zip(_pdf_pages(drawn.pdf), titles, strict=True) if "Pareto front" in t
+    )
+    assert "stop threshold [N]" in page and "permitted" in page
+    for r in rows:
+        cells = [fmt(float(v)) if v else "-" for v in r.values()]
+        mark = "yes" if float(r["force_limit_N"]) <= permitted else "NO"
+        assert " ".join([*cells, mark]) in page, (cells, mark)
+    assert any(float(r["force_limit_N"]) > permitted for r in rows)  # the test marks some NO
+
+
+def test_the_bias_reads_one_way_and_the_delays_side_by_side(drawn, demo_folder):
+    design = json.loads((demo_folder / "design.json").read_text())
+    r = design["robustness"]
+    text = " ".join(_pdf_pages(drawn.pdf))
+    along, norm = fmt(r["bias_axis"]), fmt(r["floor_parts"]["bias"])
+    quoted = re.findall(r"bias along the task axis (\S+) N", text)
+    quoted += re.findall(r"up to (\S+) N low \(its bias", text)
+    quoted += re.findall(r"(\S+) N along the task axis \(bias_axis", text)
+    assert len(quoted) >= 3 and set(quoted) == {along}, quoted
+    in_norm = re.findall(r"bias \(norm\) (\S+) N", text) + re.findall(r"(\S+) N in norm", text)
+    assert len(in_norm) >= 2 and set(in_norm) == {norm}, in_norm
+    assert not re.search(r"\d N low \(bias\)", text)  # the old, second rounding
+    # The design's detection delay (1/g + 3 dt, written out here) beside the campaign's.
+    config = load_run(load_design(demo_folder).run_dirs[0]).config
+    delay = 1.0 / config.estimator.gain + 3.0 * design["period_s"]
+    assert f"the design assumed {fmt(1e3 * delay, 'ms')}" in text
+    assert "the campaign's longest stop latency is" in text
+
+
+def test_runs_take_two_pages_and_pages_are_packed(drawn):
+    result = drawn.result
+    sections = [t.split("; ")[-1].removesuffix(" (continued)") for t in result.page_titles]
+    for name in ("move_to_position", "clamping", "collision"):
+        assert sections.count(f"Run: {name}") == 2, name  # was three, the last half empty
+    # The worst run opens with why it is shown, not a page of its own for that paragraph.
+    worst = [i for i, t in enumerate(sections) if t.startswith("Campaign: worst run")]
+    assert worst and "The worst run: " in _pdf_pages(drawn.pdf)[worst[0]]
+    # A page under half full is followed by a run's first page (a run, the campaign's worst
+    # too, is laid out from the top of a page of its own): any other section is packed onto it.
+    titles, fill = result.page_titles, result.page_fill
+    half = [
+        (t, titles[i + 1])
+        for i, (t, f) in enumerate(zip(titles[:-1], fill[:-1], strict=True))
+        if f < 0.5 and not titles[i + 1].startswith(("Run:", "Campaign: worst run"))
+    ]
+    assert half == []

@@ -57,8 +57,10 @@ def test_pages_open_with_titles_in_order_and_numbered(report):
     n = len(pages)
     for i, text in enumerate(pages, start=1):
         assert f"page {i} of {n}" in text
-    sections = [t.removesuffix(" (continued)") for t in result.page_titles]
-    assert list(dict.fromkeys(sections)) == EXPECTED_SECTIONS
+    sections = [
+        part.removesuffix(" (continued)") for t in result.page_titles for part in t.split("; ")
+    ]
+    assert list(dict.fromkeys(sections)) == EXPECTED_SECTIONS == result.sections
     for text, title in zip(pages, result.page_titles, strict=True):
         assert title in text  # the header carries the page's title
     # A run takes two or three pages (summary, positions, forces, torques, the torque table).
@@ -111,8 +113,10 @@ def test_run_and_iso_numbers_come_from_each_run(report, design_dir):
     iso = "\n".join(p for p, t in zip(pages, titles, strict=True) if t.startswith("ISO/TS"))
     rows = [ln.split() for ln in iso.splitlines() if ln.startswith("clamping ")]
     assert all(r[1] in ("quasi-static", "transient") for r in rows)  # one row per episode
-    assert fmt(peak) in [r[3] for r in rows]  # the largest episode's peak
-    assert all(r[-1] == "PASS" for r in rows)
+    forces = [r for r in rows if r[-1] in ("PASS", "FAIL")]  # the force table, with verdicts
+    assert len(forces) == len(rows) / 2  # and as many rows of the pressure table
+    assert fmt(peak) in [r[3] for r in forces]  # the largest episode's peak
+    assert all(r[-1] == "PASS" for r in forces)
     assert re.search(r"move_to_position\s+no contact", iso)
     # The body-region peak against the design's clamping limit, from the log, as optimize's
     # verification measured it (design.json's copy of the run).
@@ -149,8 +153,9 @@ def test_the_text_has_no_contradictory_verdicts(report):
     assert_consistent_verdicts(pages)
     runs = "\n".join(p for p, t in zip(pages, result.page_titles, strict=True) if "Run:" in t)
     assert not re.search(r"^within_limit\b", runs, flags=re.M)  # said nothing of what against
-    assert re.search(r"^within_force_limit\s+(yes|no)$", runs, flags=re.M)
-    assert re.search(r"^stop_threshold_N\s+\d", runs, flags=re.M)
+    # The summary's keys are set in two columns: a key opens a line or follows a gap.
+    assert re.search(r"(?:^|\s)within_force_limit\s+(yes|no)(?:\s|$)", runs, flags=re.M)
+    assert re.search(r"(?:^|\s)stop_threshold_N\s+\d", runs, flags=re.M)
 
 
 def assert_consistent_verdicts(pages):
@@ -160,8 +165,8 @@ def assert_consistent_verdicts(pages):
     checks = re.findall(r"^(PASS|FAIL|-)\s{2}(?:design|certificate|run)", checks_text, flags=re.M)
     failed_checks = checks.count("FAIL")
     bad_keys = re.findall(
-        r"^(within_force_limit|within_body_region_limit)\s+no$|"
-        r"^(sustained_oscillation|diverged)\s+yes$",
+        r"(?:^|\s)(within_force_limit|within_body_region_limit)\s+no(?=\s|$)|"
+        r"(?:^|\s)(sustained_oscillation|diverged)\s+yes(?=\s|$)",
         text,
         flags=re.M,
     )
@@ -250,7 +255,7 @@ def test_a_failed_check_turns_the_verdict(design_dir, tmp_path):
     first = pypdf.PdfReader(tmp_path / "r.pdf").pages[0].extract_text()
     assert "Overall verdict: FAIL" in first
     # Without runs: no run, ISO assessment pages; the design's table is still shown.
-    assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
+    assert result.sections == [
         "Summary",
         "Checks behind the verdict",
         "Gain design",
@@ -270,7 +275,7 @@ def test_nothing_to_report_is_an_error(tmp_path):
 def test_runs_only_report_has_no_design_pages(design_dir, tmp_path):
     run = load_run(design_dir / "runs" / "clamping")
     result = build_report(tmp_path / "r.pdf", None, [run])
-    assert [t for t in result.page_titles if not t.endswith("(continued)")] == [
+    assert result.sections == [
         "Summary",
         "Checks behind the verdict",
         "Run: clamping",

@@ -66,6 +66,7 @@ PARETO_COLUMNS = (
     "peak_force_N",
     "damping_Ns_m",
     "stiffness_N_m",
+    "stop_threshold_N",
 )
 DESIGN_YAML_HEADER = (
     "# hrisafe optimize: admittance design (hrisafe.optimization.design.gain_design).\n"

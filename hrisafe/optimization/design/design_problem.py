@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from hrisafe.analysis.iso15066 import pressure_limited_force
+from hrisafe.formatting import fmt
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import TOOL_TIP_RADIUS
 from hrisafe.optimization import protective_layers as pl
@@ -328,8 +329,9 @@ def _robust_note(b: RobustBounds) -> str:
     return (
         f"robust over {b.set_name}: region stiffness x{b.stiffness_scale:g} and mass "
         f"x{b.mass_scale:g}, {b.latency_steps} samples of extra latency, the estimate reading "
-        f"up to {b.bias_axis:.2f} N low (bias) and {b.noise_axis:.3f} N noise std along the "
-        f"task axis; false-stop floor {b.floor:.2f} N" + (unmodelled if b.unmodelled else "")
+        f"up to {fmt(b.bias_axis, 'N')} low (its bias along the task axis) and "
+        f"{fmt(b.noise_axis, 'N')} noise std along the task axis; false-stop floor at rest "
+        f"{fmt(b.floor, 'N')}" + (unmodelled if b.unmodelled else "")
     )
 
 

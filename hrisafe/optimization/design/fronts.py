@@ -203,8 +203,8 @@ def draw_fronts(fig, records: dict) -> None:
         for p in rec["points"]:
             if p["infeasible"] is not None:
                 ax.axvline(p["value"], color="#c62828", lw=0.6, ls=":")
-        ax.set_xlabel(textwrap.fill(rec["label"], FRONT_LABEL_WIDTH), fontsize=7.5)
-        ax.set_ylabel("worst position error [mm]", fontsize=7.5)
-        ax.tick_params(labelsize=7)
+        ax.set_xlabel(textwrap.fill(rec["label"], FRONT_LABEL_WIDTH), fontsize=8)
+        ax.set_ylabel("worst position error [mm]", fontsize=8)
+        ax.tick_params(labelsize=8)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=6.5)
+        ax.legend(loc="best", fontsize=8)

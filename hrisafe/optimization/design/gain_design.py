@@ -495,6 +495,7 @@ class ParetoPoint:
     peak_force: float  # [N] simulated clamping peak
     damping: float  # [N s/m]
     stiffness: float  # [N/m]
+    stop_threshold: float = math.nan  # [N] the design's stop threshold (NaN: none)
 
     @property
     def feasible(self) -> bool:
@@ -516,7 +517,12 @@ def pareto_front(
             continue
         points.append(
             ParetoPoint(
-                float(lim), d.steady_error, d.peak_force_clamping, d.damping[1], d.stiffness[1]
+                float(lim),
+                d.steady_error,
+                d.peak_force_clamping,
+                d.damping[1],
+                d.stiffness[1],
+                math.nan if d.stop_threshold is None else float(d.stop_threshold),
             )
         )
     return points
