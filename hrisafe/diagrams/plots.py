@@ -236,6 +236,7 @@ def plot_forces(
         )
     refs = [r for r in refs if r < top]
     _legend_above(ax, fig)
+    placed: list = []  # the labels' boxes so far (display units)
     if body is not None and np.any(body > 0):
         i = int(np.argmax(body))
         ax.plot([t[i]], [body[i]], "o", color=BODY_COLOR, ms=5)
@@ -248,6 +249,7 @@ def plot_forces(
             refs,
             [(dx, dy, ha) for dy in (6, -14) for dx, ha in side],
             color=BODY_COLOR,
+            placed=placed,
         )
         if impact is not None and None not in impact and abs(impact[0] - t[i]) > 1e-9:
             ax.plot([impact[0]], [impact[1]], "v", color=BODY_COLOR, ms=5)
@@ -262,6 +264,7 @@ def plot_forces(
                 if impact[0] < t[0] + EARLY_SHARE * (t[-1] - t[0])
                 else [(0, 18, "center"), (6, 8, "left"), (6, -14, "left"), (0, -24, "center")],
                 color=BODY_COLOR,
+                placed=placed,
             )
         if stop_time is not None and body[-1] > RESIDUAL_FORCE:
             _annotate_clear(
@@ -270,6 +273,7 @@ def plot_forces(
                 (t[-1], body[-1]),
                 refs,
                 [(-4, 8, "right"), (-4, -14, "right")],
+                placed=placed,
             )
         elif stop_time is not None and freed_time is not None:
             freed = stop_time + freed_time
@@ -284,6 +288,7 @@ def plot_forces(
                 refs,
                 [(dx, 14, ha), (dx, -16, ha), (dx, 30, ha)],
                 color=BODY_COLOR,
+                placed=placed,
             )
     ax.set_ylabel("force magnitude [N]")
     _finish(fig, [ax], title)
@@ -331,19 +336,29 @@ def _off_scale(value: float, top: float) -> str:
     return " (above the axis)" if value >= top else ""
 
 
-def _annotate_clear(ax, text: str, xy, refs, offsets, color: str = "black") -> None:
+def _annotate_clear(ax, text: str, xy, refs, offsets, color: str = "black", placed=None) -> None:
     """Annotate ``xy`` with ``text`` at the first of ``offsets`` ((dx, dy) [pt], ha) whose text
-    box crosses none of the horizontal lines at ``refs`` [N] (the first offset if all do)."""
+    box crosses none of the horizontal lines at ``refs`` [N] and overlaps none of the boxes in
+    ``placed`` (display units; the chosen box is added to it); the first offset if none is
+    clear. The box is estimated from the text's length (DejaVu Sans at :data:`SMALL_TEXT`)."""
     points = ax.figure.dpi / 72.0  # [display units / pt]
-    y0 = float(ax.transData.transform((xy[0], xy[1]))[1])
+    x0, y0 = (float(v) for v in ax.transData.transform((xy[0], xy[1])))
     lines = [float(ax.transData.transform((xy[0], r))[1]) for r in refs]
     low, high = -0.35 * SMALL_TEXT, 1.1 * SMALL_TEXT  # the box about its baseline [pt]
-    chosen = offsets[0]
-    for dx, dy, ha in offsets:
-        bottom, top = y0 + (dy + low) * points, y0 + (dy + high) * points
-        if not any(bottom - points <= y <= top + points for y in lines):
-            chosen = (dx, dy, ha)
-            break
+    width = (0.58 * SMALL_TEXT * len(text) + 2.0) * points
+    placed = [] if placed is None else placed
+
+    def box(dx, dy, ha):
+        left = x0 + dx * points - {"left": 0.0, "center": 0.5, "right": 1.0}[ha] * width
+        return left, left + width, y0 + (dy + low) * points, y0 + (dy + high) * points
+
+    def clear(b):
+        crosses = any(b[2] - points <= y <= b[3] + points for y in lines)
+        hits = any(b[0] < p[1] and p[0] < b[1] and b[2] < p[3] and p[2] < b[3] for p in placed)
+        return not crosses and not hits
+
+    chosen = next((o for o in offsets if clear(box(*o))), offsets[0])
+    placed.append(box(*chosen))
     dx, dy, ha = chosen
     ax.annotate(
         text,
