@@ -388,7 +388,7 @@ def add_campaign_pages(
     s = campaign.summary
     doc.new_page(f"{CAMPAIGN}: {s['uncertainty_set']}", pack=True)
     doc.paragraph(
-        "The design's verification scenarios re-run in worlds unlike the nominal model (the "
+        "The design's confirmation scenarios re-run in worlds unlike the nominal model (the "
         "arm's payload, friction and drive train, its sensors, the person): whether the "
         "design keeps the person under the limit when the world is not what the controller "
         f"assumes. Campaign folder {campaign.path} (campaign.json, campaign.csv).",
