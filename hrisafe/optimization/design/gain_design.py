@@ -329,9 +329,9 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
     notes += _other_axes_notes(lp, M, B, K)
     notes += _saturation_notes(lp, best.peak_clamping)
     return GainDesign(
-        mass=[float(M)] * 3,
-        damping=[float(B)] * 3,
-        stiffness=[float(K)] * 3,
+        mass=float(M),
+        damping=float(B),
+        stiffness=float(K),
         law=lp.law,
         speed=float(v),
         steady_error=float(goal + lag),
@@ -563,8 +563,8 @@ def pareto_front(
                 float(lim),
                 d.steady_error,
                 d.peak_force_clamping,
-                d.damping[1],
-                d.stiffness[1],
+                d.damping,
+                d.stiffness,
                 math.nan if d.stop_threshold is None else float(d.stop_threshold),
             )
         )
