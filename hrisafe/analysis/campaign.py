@@ -40,7 +40,7 @@ import numpy as np
 from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
 from hrisafe.analysis.run_checks import RunEvidence, run_checks
-from hrisafe.analysis.single_faults import FaultList
+from hrisafe.analysis.single_faults import FaultList, unexpected_failures
 from hrisafe.analysis.uncertainty import (
     UncertaintySet,
     World,
@@ -521,18 +521,22 @@ def layer_held(row: Mapping) -> str:
 def single_fault_table(rows: Sequence[dict], faults: FaultList, single_layer: bool) -> dict:
     """campaign.json's ``single_faults``: one entry per fault run (fault, scenario, peak body
     force against the limit, margin, whether the stop tripped, the layer that held, how long
-    the person was at risk before the safe state (:func:`time_to_safe_state`), the verdict:
-    PASS when the limit held and the run finished without an error or a divergence)."""
+    the person was at risk before the safe state (:func:`time_to_safe_state`), the run checks
+    it failed that the fault does not disable (:func:`~hrisafe.analysis.single_faults.
+    unexpected_failures`), the verdict: PASS when the limit held, the run finished without an
+    error or a divergence and it failed no such check)."""
     by_name = {f.name: f for f in faults.faults}
     table = []
     for r in rows:
         fault = by_name.get(r["fault"])
-        failed = bool(r["violation"]) or _bad(r)
+        disables = [] if fault is None else list(fault.disables)
+        unexpected = unexpected_failures(r.get("failed_checks"), disables)
+        failed = bool(r["violation"]) or _bad(r) or bool(unexpected)
         table.append(
             {
                 "fault": r["fault"],
                 "description": "" if fault is None else fault.description,
-                "disables": [] if fault is None else list(fault.disables),
+                "disables": disables,
                 "scenario": r["scenario"],
                 "run": r["run"],
                 "peak_body_force_N": r["peak_body_force_N"],
@@ -544,6 +548,7 @@ def single_fault_table(rows: Sequence[dict], faults: FaultList, single_layer: bo
                 "time_to_safe_state_s": None if _bad(r) else r.get("time_to_safe_state_s"),
                 "diverged": bool(r.get("diverged")),
                 "error": r.get("error") or "",
+                "failed_checks": unexpected,
                 "verdict": "FAIL" if failed else "PASS",
             }
         )

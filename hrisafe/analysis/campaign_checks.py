@@ -120,6 +120,10 @@ def _run_checks_check(summary: Mapping) -> Check:
 def _fault_row(r: Mapping) -> str:
     if r.get("error") or r.get("diverged"):
         return f"{r['fault']} in {r['scenario']} failed or diverged"
+    if r.get("failed_checks"):
+        return f"{r['fault']} in {r['scenario']} failed its run check: " + " / ".join(
+            r["failed_checks"]
+        )
     return (
         f"{r['fault']} in {r['scenario']} {fmt(r['peak_body_force_N'], 'N')} "
         f"(limit {fmt(r['limit_N'], 'N')})"
@@ -127,8 +131,9 @@ def _fault_row(r: Mapping) -> str:
 
 
 def single_faults_check(summary: Mapping) -> Check | None:
-    """Single-fault tolerance: the limit holds and no run diverges with any one
-    fault of the fault list (campaign.json ``single_faults``); reported without deciding when
+    """Single-fault tolerance: the limit holds, no run diverges and no run fails a run check
+    its fault does not disable, with any one fault of the fault list (campaign.json
+    ``single_faults``); reported without deciding when
     the design accepts one layer (design.json ``single_layer``: ``optimize --single-layer``);
     None when the campaign ran no fault list."""
     table = summary.get("single_faults")
@@ -136,8 +141,8 @@ def single_faults_check(summary: Mapping) -> Check | None:
         return None
     bad = [r for r in table.get("rows") or [] if r.get("verdict") != "PASS"]
     what = (
-        f"campaign: the limit holds with any single fault of {table.get('fault_list')} "
-        f"({table.get('runs')} runs)"
+        f"campaign: the limit holds and every run passes its checks with any single fault of "
+        f"{table.get('fault_list')} ({table.get('runs')} runs)"
     )
     detail = f": {len(bad)} fail: {_named(bad, _fault_row)}" if bad else ""
     if table.get("single_layer"):

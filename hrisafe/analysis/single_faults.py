@@ -32,6 +32,10 @@ from hrisafe.models.gen3.links import TOOL
 
 #: The protective layers a design names (the ``design`` record's layer names).
 LAYERS = ("compliance", "stop", "force_cap", "speed")
+#: Layer -> the run checks (by what they check, after ``run <name>: ``) a fault that disables
+#: it fails by design: with the stop taken away the true force passes the threshold unstopped.
+#: Every other run check a fault run fails counts against the design.
+EXPECTED_FAILURES = {"stop": ("no missed stop",)}
 #: When a fault begins (:meth:`Fault.start_time`).
 STARTS = ("run", "contact")
 #: The built-in fault list ``verify`` runs.
@@ -39,6 +43,23 @@ DEFAULT_FAULT_LIST = "single_faults"
 _TOP_KEYS = {"name", "description", "faults"}
 _ENTRY_KEYS = {"name", "description", "set", "scale", "start", "disables"}
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
+
+
+def split_failed_checks(failed: str | None) -> list[str]:
+    """A run's failed checks, one per item, from campaign.csv's ``failed_checks`` (the checks'
+    ``what``, each beginning ``run <name>: ``, joined with ``; ``)."""
+    return [part for part in re.split(r"; (?=run )", failed or "") if part]
+
+
+def unexpected_failures(failed: str | None, disables) -> list[str]:
+    """The failed run checks of a fault run that the fault's ``disables`` do not explain
+    (:data:`EXPECTED_FAILURES`): each one fails the single-fault check."""
+    excused = [what for layer in disables for what in EXPECTED_FAILURES.get(layer, ())]
+    return [
+        c
+        for c in split_failed_checks(failed)
+        if not any(c.partition(": ")[2].startswith(what) for what in excused)
+    ]
 
 
 @dc.dataclass(frozen=True)

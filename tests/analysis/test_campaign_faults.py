@@ -216,3 +216,31 @@ def test_force_cap_acted_reads_the_commanded_force():
         if cap == 3.0:
             commanded = np.linalg.norm(log["commanded_force"], axis=1)
             assert commanded.max() == pytest.approx(3.0, rel=1e-9)  # the cap, exactly
+
+
+def test_a_fault_run_failing_its_own_checks_fails_the_fault_check():
+    """A fault row whose run fails a run check the fault does not disable (an oscillation)
+    fails the single-fault check, naming the row and the check; a missed stop under a fault
+    that disables the stop is by design and does not."""
+    base = load_scenario("clamping")
+    u = parse_uncertainty(TINY, base)
+    faults = parse_fault_list(FAULTS, base)
+    wobble = "run clamping: no sustained oscillation at the end of the run (2.11 rad/s)"
+    missed = "run clamping: no missed stop: the true force passed the threshold at 1 s"
+    rows = [
+        _row(0, "", 30.0, stopped=True, stop_time_s=1.0),
+        _row(4, "", 31.0, stopped=True, stop_time_s=1.0, sample=0, world="sample_0"),
+        _row(1, "stop_disabled", 20.0, failed_checks=missed),
+        _row(2, "estimate_zero", 20.0, failed_checks=missed),
+        _row(3, "nothing", 30.0, failed_checks=wobble),
+    ]
+    kw = dict(samples=1, confidence=0.99, epsilon=0.995, uncertainty=u, seed=0, faults=faults)
+    s = summarize_campaign(rows, **kw)
+    by_fault = {r["fault"]: r for r in s["single_faults"]["rows"]}
+    assert by_fault["stop_disabled"]["verdict"] == "PASS"
+    assert by_fault["estimate_zero"]["verdict"] == "PASS"
+    assert by_fault["nothing"]["verdict"] == "FAIL"
+    assert by_fault["nothing"]["failed_checks"] == [wobble]
+    check = next(c for c in s["assessment"]["checks"] if "single fault" in c["what"])
+    assert check["passed"] is False and s["verdict"] == "FAIL"
+    assert "nothing in clamping" in check["what"] and "oscillation" in check["what"]
