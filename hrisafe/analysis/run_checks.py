@@ -23,6 +23,8 @@ import numpy as np
 
 from hrisafe.analysis import iso15066_limits, iso15066_runs
 from hrisafe.config import ScenarioConfig
+from hrisafe.diagrams.end_rule import FREED_WITHIN
+from hrisafe.diagrams.simulate import FREED_FRACTION
 from hrisafe.errors import HrisafeError
 from hrisafe.formatting import fmt
 from hrisafe.models.gen3.links import contact_radius
@@ -212,6 +214,7 @@ def run_checks(
     s = run.summary
     checks = [finished_check(run), _force_check(run, design)]
     checks += [threshold_check(run), missed_stop_check(run), body_contact_check(run)]
+    checks += filter(None, [freed_check(run)])
     if "sustained_oscillation" in s:
         checks.append(
             Check(
@@ -239,6 +242,35 @@ def run_checks(
     if run.in_design and design is not None:
         checks += _provenance_checks(run, design)
     return checks
+
+
+def freed_check(run: RunEvidence) -> Check | None:
+    """The person is freed: after the stop latched on a clamp (``human.mode: clamping``, the
+    stop obeyed), the body force falls below ``FREED_FRACTION`` of the force limit within
+    ``FREED_WITHIN`` [s] of the stop and stays there (summary.json ``freed_time_s``); a run
+    that ends while still pressed, however soon after the stop, fails. None when it does not
+    apply (no clamp, no stop, the stop disabled)."""
+    s = run.summary
+    if s.get("human_mode") != "clamping" or not s.get("stopped") or not run.config.safety.stop:
+        return None
+    freed = s.get("freed_time_s")
+    what = (
+        f"run {run.name}: the person freed within {fmt(FREED_WITHIN, 's')} of the stop at "
+        f"{fmt(s.get('stop_time_s'), 's')} (body force below {fmt(FREED_FRACTION * 100)} % of the "
+        f"force limit {fmt(s.get('force_limit_N'), 'N')})"
+    )
+    if freed is None:
+        what += (
+            f": still pressed at the end of the run ({fmt(s.get('final_body_force_N'), 'N')} "
+            f"at {fmt(s.get('sim_time_s'), 's')})"
+        )
+    elif freed > FREED_WITHIN:
+        what += f": freed only after {fmt(freed, 's')}"
+    return Check(
+        what,
+        freed is not None and freed <= FREED_WITHIN,
+        "summary.json freed_time_s, stop_time_s",
+    )
 
 
 def finished_check(run: RunEvidence) -> Check:

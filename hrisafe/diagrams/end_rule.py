@@ -8,7 +8,9 @@ four have held for :data:`HOLD_CHECKS` consecutive checks (:meth:`EndRule.decide
    with perception (a camera schedule) and joint-task runs are never ended early.
 2. Arm at rest: every joint of the true arm slower than :data:`REST_SPEED`.
 3. Reference done: the stop latched and is obeyed (``safety.stop``: the arm holds its retract
-   pose whatever the line does); or the line has ended (start time + path length / speed) and
+   pose whatever the line does), and, while a body is still pressed, :data:`FREED_WITHIN` has
+   passed since the first check that saw the latch (the person's release is judged); or the
+   line has ended (start time + path length / speed) and
    the stop cannot trip: disabled, or the estimate below :data:`QUIET_SHARE` of the threshold.
 4. Body decided: no body region; or its force not rising (at most :data:`FORCE_TOL` above the
    last check) and the region pressed and at rest (slower than :data:`BODY_REST_SPEED`), or
@@ -49,6 +51,10 @@ FORCE_TOL = 1e-3
 #: With the stop armed and not latched, the estimate must stay below this share of the stop
 #: threshold [-] (ASSUMPTION: at rest the estimate is steady; the margin is left to sensor noise).
 QUIET_SHARE = 0.8
+#: A person clamped when the stop latched is to be freed within this time of it [s] (with the
+#: release fraction ``hrisafe.diagrams.simulate.FREED_FRACTION``; ASSUMPTION: the project's
+#: release criterion): while the body is pressed the rule does not end a run sooner.
+FREED_WITHIN = 1.0
 #: Clearance required beyond the farthest a free region can come back [m] (ASSUMPTION).
 GAP_MARGIN = 1e-3
 
@@ -90,6 +96,7 @@ class EndRule:
         self.quiet = QUIET_SHARE * float(cfg.safety.stop_threshold)
         self.held = 0
         self.last_force: float | None = None
+        self.latch_seen: float | None = None  # [s] the first check that saw the stop latched
 
     def decided(self, root) -> str | None:
         """The reason the outcome is decided at this check (rules 1-4 held for
@@ -115,6 +122,11 @@ class EndRule:
         if np.max(np.abs(v)) >= REST_SPEED:
             return None
         latched = self.stop_armed and "stop" in ports and _eval(ports["stop"], root)[0] >= 0.5
+        if latched and self.latch_seen is None:
+            self.latch_seen = t
+        if latched and force is not None and force > FORCE_TOL:
+            if t < self.latch_seen + FREED_WITHIN:  # pressed: not decided before the release
+                return None
         if latched:
             reason = "the stop latched and the arm is at rest"
         elif t >= self.motion_end and self._stop_quiet(root):

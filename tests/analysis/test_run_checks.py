@@ -152,3 +152,21 @@ def test_a_push_into_the_body_makes_the_body_force_the_larger():
     s = result.summary
     assert s["peak_body_force_N"] == pytest.approx(s["peak_contact_force_N"] + 2.0, abs=0.05)
     assert body_contact_check(RunEvidence.from_run(result, in_design=False)).passed
+
+
+def test_a_clamped_person_not_freed_within_a_second_fails_the_freed_check():
+    """After the stop on a clamp the body force must fall below 10 % of the limit within 1 s
+    (summary freed_time_s, by the rule's definition); a run ending pressed fails; no stop or
+    no clamp: not applicable."""
+    from hrisafe.analysis.run_checks import freed_check
+
+    base = {"human_mode": "clamping", "stopped": True, "stop_time_s": 5.9, "force_limit_N": 35}
+    assert freed_check(_run({**base, "freed_time_s": 0.4})).passed is True
+    late = freed_check(_run({**base, "freed_time_s": 1.5}))
+    assert late.passed is False and "freed only after 1.5" in late.what
+    pressed = freed_check(_run({**base, "freed_time_s": None, "final_body_force_N": 3.7}))
+    assert pressed.passed is False and "still pressed" in pressed.what
+    assert freed_check(_run({**base, "stopped": False, "freed_time_s": None})) is None
+    assert freed_check(_run({**base, "human_mode": "collision", "freed_time_s": None})) is None
+    checks = assess(runs=[_run({**base, "freed_time_s": None})]).failures
+    assert any("person freed" in c.what for c in checks)
