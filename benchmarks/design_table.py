@@ -1,12 +1,16 @@
 """The gains issue 18 asks for across requests: each layer alone holding the limit.
 
-    PYTHONPATH=. python benchmarks/design_table.py [--quick]
+    PYTHONPATH=. python benchmarks/design_table.py [--quick] [--drake N] [--only N]
 
-Prints one row per request (the issue's three, then the regions of both tables at 10-160 N,
-0.01-0.25 m/s and both laws): the exit ``hrisafe optimize`` would give (0 designed, 2 refused,
-with the binding reason's start), K, B, M, the stop threshold, the force cap, the layers that
-hold alone, the predicted peak with the stop failed, the apparent stiffness at the tool and the
-worst position error. Reduced model only (no Drake). Figures printed, never asserted.
+Prints a Markdown table, one row per request (the issue's requests, then the regions of both
+tables at 10-160 N, 0.01-0.25 m/s and both laws): the exit ``hrisafe optimize`` would give (0
+designed, 2 refused, with the binding reason's start), K, B, M, the stop threshold, the layers
+that hold alone, the predicted peak with the stop failed (reduced model), the stability
+margins (K x2, B x0.5, M x0.5, 2 ms: "ok" or the edge factor when not stable there) and, for
+the first ``--drake N`` requests only (Drake runs, about two minutes each), the time the
+clamped person is freed after the stop in the design's ``clamping`` and the verdict of the
+``single_faults`` list on its clamping and collision. ``--only N``: the first N rows only.
+Figures printed, never asserted.
 """
 
 from __future__ import annotations
@@ -16,8 +20,12 @@ import itertools
 import sys
 import time
 
+from hrisafe.analysis.single_faults import load_fault_list
+from hrisafe.config import load_scenario
+from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import HrisafeError
 from hrisafe.models.body_regions import load_region, region_names
+from hrisafe.optimization.design.design_io import design_margins
 from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.design.gain_design import design_gains
 
@@ -57,36 +65,81 @@ def _grid(quick: bool):
                                  law=law)  # fmt: skip
 
 
-def _row(name: str, kw: dict) -> str:
+#: Short names of the stability margins, in the table's order.
+MARGINS = (("stiffness_x2", "K"), ("damping_x0.5", "B"), ("mass_x0.5", "M"), ("period_0.002s", "T"))
+
+
+def _margins(design) -> str:
+    """'ok' when every margin holds, else each failing one with its edge factor."""
+    margins = design_margins(design)
+    bad = []
+    for name, short in MARGINS:
+        m = margins[name]
+        if not m["stable"]:
+            edge = m["edge_factor"]
+            bad.append(short if edge is None else f"{short} edge x{edge:.2g}")
+    return "ok" if not bad else "; ".join(bad)
+
+
+def _drake(design) -> tuple[str, str]:
+    """(freed-by time after the stop in clamping [s], the single-fault list's verdict)."""
+    limits = {"clamping": design.force_limit_clamping, "collision": design.force_limit_collision}
+    configs = {name: design.apply_to(load_scenario(name)) for name in limits}
+    clamp = run_scenario(configs["clamping"]).summary
+    freed = clamp.get("freed_time_s")
+    freed_text = (
+        "no stop" if not clamp["stopped"] else ("not freed" if freed is None else f"{freed:.3f}")
+    )
+    faults = load_fault_list("single_faults").faults
+    failing = []
+    for fault in faults:
+        for name, cfg in configs.items():
+            s = run_scenario(fault.apply(cfg)).summary
+            if s.get("diverged") or s["peak_body_force_N"] > limits[name]:
+                failing.append(f"{fault.name}/{name}")
+    runs = 2 * len(faults)
+    verdict = f"PASS {runs}/{runs}" if not failing else f"FAIL {', '.join(failing)}"
+    return freed_text, verdict
+
+
+def _row(name: str, kw: dict, drake: bool) -> str:
     t0 = time.perf_counter()
     try:
         d = design_gains(DesignSpec(**kw))
     except HrisafeError as err:
         why = " ".join(str(err).split())
         why = why.split(": ", 1)[1] if ": " in why else why
-        return f"{name:<52} 2  refused: {why[:150]}  ({time.perf_counter() - t0:.1f} s)"
+        why = why.replace("|", "/")
+        return f"| {name} | 2 | refused: {why[:150]} ({time.perf_counter() - t0:.1f} s) |" + (
+            " |" * 8
+        )
     held = [x["name"] for x in d.layers if x["holds"]]
     off = next((x["peak_N"] for x in d.layers if x["name"] == "compliance"), None)
-    cap = "-" if d.force_cap is None else f"{d.force_cap:.2f}"
     thr = "-" if d.stop_threshold is None else f"{d.stop_threshold:.2f}"
+    freed, verdict = _drake(d) if drake else ("-", "-")
+    layers = "+".join(held) or "-"
     return (
-        f"{name:<52} 0  K {d.stiffness[1]:10.4g}  B {d.damping[1]:9.4g}  M {d.mass[1]:g}  "
-        f"T {thr:>6}  cap {cap:>6}  holds {'+'.join(held) or '-':<28} stop-off {off:6.2f} N  "
-        f"k_app {1e-3 * d.push_stiffness:7.4f} N/mm ({100 * d.admittance_share:4.1f} % adm)  "
-        f"err {1e3 * d.steady_error:7.2f} mm{'  single layer' if d.single_layer else ''}"
+        f"| {name} | 0 | {d.stiffness[1]:.4g} | {d.damping[1]:.4g} | {d.mass[1]:g} | {thr} | "
+        f"{layers}{' (single layer)' if d.single_layer else ''} | "
+        f"{'-' if off is None else f'{off:.2f}'} | {freed} | {_margins(d)} | {verdict} |"
     )
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="two regions a table, fewer points")
+    parser.add_argument("--drake", type=int, default=0, help="Drake runs for the first N rows")
+    parser.add_argument("--only", type=int, default=None, help="the first N rows only")
     args = parser.parse_args(argv)
     print(
-        "request | exit | K [N/m] | B [N s/m] | M [kg] | threshold T [N] | force cap [N] | "
-        "layers holding alone | predicted stop-off peak | apparent stiffness | worst error"
+        "| request | exit | K [N/m] | B [N s/m] | M [kg] | threshold T [N] | layers holding "
+        "alone | stop-off peak [N] | freed by [s] | margins K x2 / B x0.5 / M x0.5 / 2 ms | "
+        "single faults |"
     )
-    for name, kw in [*ISSUE, *_grid(args.quick)]:
-        print(_row(name, kw), flush=True)
+    print("|" + " --- |" * 11)
+    rows = [*ISSUE, *_grid(args.quick)][: args.only]
+    for i, (name, kw) in enumerate(rows):
+        print(_row(name, kw, i < args.drake), flush=True)
     return 0
 
 

@@ -434,6 +434,17 @@ def _layers_line(record: dict) -> str:
     return "; ".join(parts + ([rule] if rule else [])) or "-"
 
 
+def _margins_line(record: dict) -> str:
+    """design.json stability_margins: stable or not at each changed gain, and the nearest edge."""
+    parts = []
+    for m in (record.get("stability_margins") or {}).values():
+        edge = m.get("edge_factor")
+        where = "no edge" if edge is None else f"edge x{edge:.3g}"
+        state = "stable" if m["stable"] else "UNSTABLE"
+        parts.append(f"{m['parameter']} x{m['factor']:g} {state} ({where})")
+    return "; ".join(parts) or "-"
+
+
 def _unconfirmed(record: dict) -> str:
     """What a verdict without the Drake runs leaves out (empty when they ran)."""
     if record["confirmed"] is not None:
@@ -468,6 +479,7 @@ def _text_summary(r: dict) -> str:
             f"{_num(r.get('admittance_compliance_share_pct'), 1)} % of the compliance)",
         ),
         ("protective layers", _layers_line(r)),
+        ("stability margins", _margins_line(r)),
         ("region", f"{r['region']} ({r['table']}), limit {r['force_limit_N']:g} N"),
         ("", "predicted     confirmed"),
         (

@@ -103,6 +103,8 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
         if key in d:
             pairs.append((DESIGN_LABELS.get(key, key), fmt(d[key], unit)))
     doc.key_values(pairs)
+    _layers_table(doc, d)
+    _margins_table(doc, d)
     doc.heading("Predicted beside confirmed")
     pred, ver = d["predicted"], d["confirmed"] or {}  # None: not confirmed in Drake
     shared = [
@@ -155,6 +157,78 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     cells = [[fmt(None if math.isnan(v) else v) for v in r] for r in rows]
     doc.table([key_header(h) for h in header], cells)
     doc.plot(PARETO_HEIGHT, lambda fig, rect: _draw_pareto(fig, rect, header, rows, d))
+
+
+def _layers_table(doc: Document, d: dict) -> None:
+    """design.json ``layers``: each protective layer with the others failed, and the speed
+    supervision's bound (``max_tool_speed_m_s``)."""
+    layers = d.get("layers") or []
+    if not layers:
+        return
+    doc.heading("Protective layers, each alone (design.json layers)")
+    doc.table(
+        ("layer", "relies on", "peak [N]", "limit [N]", "required", "holds"),
+        [
+            (
+                x["name"],
+                x["relies_on"],
+                fmt(x.get("peak_N")),
+                fmt(x.get("limit_N")),
+                "yes" if x.get("required") else "no",
+                "yes" if x.get("holds") else "NO",
+            )
+            for x in layers
+        ],
+        align="llrrll",
+    )
+    speed = d.get("max_tool_speed_m_s")
+    doc.paragraph(
+        "Peak: the predicted body force with the other layers failed. "
+        + (
+            f"The speed supervision latches the stop when the tool tip passes {fmt(speed)} m/s."
+            if speed is not None
+            else "No speed supervision."
+        ),
+        size=8,
+    )
+
+
+#: Labels of design.json ``stability_margins`` entries.
+MARGIN_LABELS = {
+    "stiffness": "K (stiffness)",
+    "damping": "B (damping)",
+    "mass": "M (virtual mass)",
+    "period": "control period",
+}
+
+
+def _margins_table(doc: Document, d: dict) -> None:
+    """design.json ``stability_margins``: stable at K x2, B x0.5, M x0.5 and a 2 ms period, and
+    the factor to the nearest edge in that direction."""
+    margins = d.get("stability_margins") or {}
+    if not margins:
+        return
+    doc.heading("Stability margins (design.json stability_margins)")
+    doc.table(
+        ("parameter", "factor", "stable there", "edge at factor", "searched to"),
+        [
+            (
+                MARGIN_LABELS.get(m["parameter"], m["parameter"]),
+                f"x{fmt(m['factor'])}",
+                "yes" if m["stable"] else "NO",
+                "none" if m.get("edge_factor") is None else f"x{fmt(m['edge_factor'])}",
+                f"x{fmt(m['searched_to'])}",
+            )
+            for m in margins.values()
+        ],
+        align="lrlrr",
+    )
+    doc.paragraph(
+        "The coupled loop (filter, delayed PD, observer, the region's stiffness range, the "
+        "uncertainty bands) checked for robust stability with one parameter changed; edge: the "
+        "factor in the same direction at which it first loses it.",
+        size=8,
+    )
 
 
 def _design_notes(doc: Document, d: dict) -> None:

@@ -30,10 +30,11 @@ from pydrake.common.yaml import yaml_dump
 from hrisafe.analysis.assessment import assess
 from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
-from hrisafe.optimization.certificates import certify_design
+from hrisafe.optimization.certificates import certify_design, design_loop
 from hrisafe.optimization.confirmation.prediction import prediction
 from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model.stability_margins import stability_margins
 from hrisafe.provenance import versions
 
 #: Keys of design.json (the contract shared with the report builder).
@@ -156,6 +157,7 @@ def design_record(design: GainDesign, certificates: dict, confirmation, timing: 
         "force_limit_given": design.spec.force_limit is not None,
         "stop_threshold_N": design.stop_threshold,
         "period_s": design.period,
+        "stability_margins": design_margins(design),
         "rely_on_stop": design.rely_on_stop,
         "single_layer": design.single_layer,
         "force_cap_N": design.force_cap,
@@ -399,3 +401,11 @@ def _design_runs(folder: Path, design: dict) -> list[Path]:
     order = list((design.get("confirmed") or {}).get("runs") or {})
     names = [n for n in order if n in found] + [n for n in found if n not in order]
     return [found[n] for n in names]
+
+
+def design_margins(design: GainDesign) -> dict:
+    """:func:`~hrisafe.optimization.model.stability_margins.stability_margins` of ``design``:
+    its reduced loop along the motion axis (:func:`certificates.design_loop`) over the
+    latencies of its uncertainty set (0-2 samples without one)."""
+    steps = int((design.robustness or {}).get("latency_steps", 2))
+    return stability_margins(design_loop(design), tuple(range(steps + 1)))
