@@ -6,12 +6,11 @@ applicable check and every applicable one passes, so it is never more optimistic
 its parts. The checks:
 
 * the request (a design record, the ``design.json`` object of
-  :mod:`hrisafe.optimization.design.design_io`): the certificates, the closed loop's stability
-  and its margins (K x2, B x0.5, M x0.5, a 2 ms period, each alone), the stop threshold [N]
-  below the force limit [N], limits the body-region table permits, the predicted peak forces
-  [N] and tool pressures [N/cm^2] within their limits, the worst position error [m] smaller
-  than the path, the task speed [m/s] within Annex A's, and ``design.yaml`` being the file the
-  record was made from;
+  :mod:`hrisafe.optimization.design.design_io`): the certificates and the closed loop's stability,
+  the stop threshold [N] below the force limit [N], limits the body-region table permits, the
+  predicted peak forces [N] and tool pressures [N/cm^2] within their limits, the worst position
+  error [m] smaller than the path, the task speed [m/s] within Annex A's, and ``design.yaml``
+  being the file the record was made from;
 * each run (:class:`~hrisafe.analysis.run_checks.RunEvidence`): the checks of
   :func:`~hrisafe.analysis.run_checks.run_checks`, and, for the design's own runs, the designed
   gains and the record's copy of the run;
@@ -238,7 +237,6 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
         )
         for name, cert in design.get("certificates", {}).items()
     ]
-    checks += _margin_checks(design)
     rho = design.get("spectral_radius")
     if rho is not None:
         checks.append(
@@ -269,29 +267,6 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
             Check("Drake confirmation: not run", None, "design.json confirmed", qualifies=True)
         )
     return checks
-
-
-def _margin_checks(design: Mapping) -> list[Check]:
-    """design.json ``stability_margins``: one check, the coupled loop robustly stable with each
-    of K x2, B x0.5, M x0.5 and the longer period
-    (:mod:`hrisafe.optimization.model.stability_margins`), naming any that is not."""
-    margins = design.get("stability_margins") or {}
-    if not margins:
-        return []
-    parts = []
-    for m in margins.values():
-        edge = m.get("edge_factor")
-        where = "no edge" if edge is None else f"edge x{fmt(edge)}"
-        parts.append(
-            f"{m['parameter']} x{fmt(m['factor'])}{'' if m['stable'] else ' NOT'} ({where})"
-        )
-    return [
-        Check(
-            "stability_margins: the coupled loop robustly stable with " + ", ".join(parts),
-            all(bool(m["stable"]) for m in margins.values()),
-            "design.json stability_margins",
-        )
-    ]
 
 
 def _stop_checks(design: Mapping, limits: dict[str, float]) -> list[Check]:

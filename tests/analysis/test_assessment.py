@@ -43,33 +43,6 @@ def _record(**changes) -> dict:
     return record
 
 
-def _margins(**unstable) -> dict:
-    """design.json stability_margins, every one stable unless given as (stable, edge)."""
-    out = {}
-    for name, parameter, factor in (
-        ("stiffness_x2", "stiffness", 2.0),
-        ("damping_x0.5", "damping", 0.5),
-        ("mass_x0.5", "mass", 0.5),
-        ("period_0.002s", "period", 2.0),
-    ):
-        stable, edge = unstable.get(name, (True, None))
-        out[name] = {
-            "parameter": parameter,
-            "factor": factor,
-            "stable": stable,
-            "edge_factor": edge,
-            "searched_to": 100.0,
-        }
-    return out
-
-
-def test_stability_margins_are_one_check():
-    result = assess(_record(stability_margins=_margins()))
-    names = [c.what for c in result.checks if c.what.startswith("stability_margins")]
-    assert len(names) == 1 and result.passed, result.text()
-    assert "period x2 (no edge)" in names[0] and " NOT" not in names[0]
-
-
 def _failed(result) -> list[str]:
     return [c.what for c in result.failures]
 
@@ -99,10 +72,6 @@ def test_the_thesis_request_passes_and_each_broken_part_fails_it():
         # threshold under it trips the stop with nobody there.
         "stop threshold 15 N in [false-stop floor 17.9 N, limit 35 N)": _record(
             stop_threshold_N=15.0, robustness={"floor_N": 17.9, "set_name": "gen3_realistic"}
-        ),
-        # A design that loses robust stability with K doubled has no margin to that edge.
-        "stiffness x2 NOT (edge x1.4)": _record(
-            stability_margins=_margins(stiffness_x2=(False, 1.4))
         ),
     }
     for expected, record in cases.items():

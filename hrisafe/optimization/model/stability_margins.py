@@ -9,7 +9,7 @@ set to :data:`LONG_PERIOD`. For each it reports whether the loop stays robustly 
 and the factor on that parameter, in the same direction, at which it first stops being so
 (scanned, then bisected in log factor to :data:`FACTOR_RESOLUTION`; None when it stays stable
 up to the searched limit). ``optimize`` writes the result into design.json
-(``stability_margins``); ``assess`` fails a design that is not stable at any of them.
+(``stability_margins``), its summary and the report print it.
 """
 
 from __future__ import annotations
