@@ -25,9 +25,9 @@ from hrisafe.config import load_scenario
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import HrisafeError
 from hrisafe.models.body_regions import load_region, region_names
-from hrisafe.optimization.design.design_io import design_margins
 from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.design.gain_design import design_gains
+from hrisafe.optimization.design.record import design_margins
 
 #: The requests of issue 18 (name, spec keywords).
 ISSUE = [
@@ -119,7 +119,7 @@ def _row(name: str, kw: dict, drake: bool) -> str:
     freed, verdict = _drake(d) if drake else ("-", "-")
     layers = "+".join(held) or "-"
     return (
-        f"| {name} | 0 | {d.stiffness[1]:.4g} | {d.damping[1]:.4g} | {d.mass[1]:g} | {thr} | "
+        f"| {name} | 0 | {d.stiffness:.4g} | {d.damping:.4g} | {d.mass:g} | {thr} | "
         f"{layers}{' (single layer)' if d.single_layer else ''} | "
         f"{'-' if off is None else f'{off:.2f}'} | {freed} | {_margins(d)} | {verdict} |"
     )

@@ -16,7 +16,7 @@ If a confirmed peak breaks its limit, the design is re-solved against ``limit * 
 with a margin grown from the observed overshoot (``1 - (1 - margin) * limit / peak`` times
 ``1 - MARGIN_STEP``), at most ``max_redesigns`` times; every round is kept in ``history``.
 The runs are :mod:`hrisafe.optimization.confirmation.runs`, the prediction
-:mod:`hrisafe.optimization.confirmation.prediction`; this module is the loop.
+:mod:`hrisafe.optimization.design.prediction`; this module is the loop.
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from hrisafe.analysis.run_checks import RunEvidence
 from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import run_finished
 from hrisafe.errors import InfeasibleError, UnknownNameError, require_in_range, require_positive
-from hrisafe.optimization.confirmation.prediction import prediction
 from hrisafe.optimization.confirmation.runs import (
     SCENARIOS,
     make_jobs,
@@ -40,6 +39,8 @@ from hrisafe.optimization.confirmation.runs import (
 )
 from hrisafe.optimization.design import gain_design as gd
 from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import prediction
+from hrisafe.optimization.design.record import python_record
 from hrisafe.optimization.model import reduced_model as rm
 
 #: Extra tightening of each re-design beyond the observed overshoot [-].
@@ -91,6 +92,17 @@ class Confirmation:
     def diverged(self) -> bool:
         """True if any confirmation run diverged."""
         return any(not run_finished(r) for r in self.confirmed["runs"].values())
+
+    def record(self, certificates: dict | None = None) -> dict:
+        """The design.json record of :attr:`design` with this confirmation, for
+        :func:`hrisafe.assess` (which judges :attr:`runs` with it).
+
+        Runs no Drake simulation.
+
+        Args:
+            certificates: name -> certificate of :attr:`design`; computed when None.
+        """
+        return python_record(self.design, self, certificates)
 
 
 def _limits(design: GainDesign, margin0: float, scenarios) -> dict[str, float]:
@@ -201,8 +213,8 @@ def confirm_design(
             {
                 "margin": margin,
                 "stop_threshold_N": design.stop_threshold,
-                "damping": design.damping[1],
-                "stiffness": design.stiffness[1],
+                "damping": design.damping,
+                "stiffness": design.stiffness,
                 "peaks_N": peaks,
                 "within_limit": ok,
             }
@@ -227,7 +239,7 @@ def confirm_design(
         threshold = "none" if design.stop_threshold is None else f"{design.stop_threshold:.2f} N"
         say(
             f"design: re-solved in {time.perf_counter() - t_d:.2f} s, K = "
-            f"{design.stiffness[1]:.1f} N/m, B = {design.damping[1]:.2f} N s/m, stop {threshold}"
+            f"{design.stiffness:.1f} N/m, B = {design.damping:.2f} N s/m, stop {threshold}"
         )
     for r in results:
         e = r["extras"]

@@ -37,12 +37,12 @@ from hrisafe.diagrams.placement import approach_direction
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import require_positive
 from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
-from hrisafe.optimization.confirmation.prediction import (
+from hrisafe.optimization.design.design_spec import GainDesign
+from hrisafe.optimization.design.prediction import (
     MOVE_TAIL,
     predicted_stop_time,
     settling_after,
 )
-from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.processes import SIMULATION_MODULES, start_pool, stop_pool
 
 #: The scenarios a design is confirmed in (built-in scenario names).
@@ -114,7 +114,7 @@ def scenario_config(
     cfg = design.apply_to(load_scenario(scenario))
     cfg = dc.replace(cfg, push=design.disturbance_push(cfg, f_d))
     if scenario == "collision":
-        rest = abs(f_d) * (1.0 / design.stiffness[1] + 1.0 / cfg.cartesian_pd.kp_position)
+        rest = abs(f_d) * (1.0 / design.stiffness + 1.0 / cfg.cartesian_pd.kp_position)
         cfg = place_face(cfg, coll + rest)  # ahead of the tool's rest position
     elif scenario == "clamping":
         cfg = dc.replace(place_face(cfg, max(clamp, MIN_CLAMP_GAP)), log_period=CLAMP_LOG_PERIOD)
