@@ -31,10 +31,11 @@ def _same_outcome(full, early) -> None:
     for name, values in early.log.items():
         np.testing.assert_array_equal(values, full.log[name][:n], err_msg=name)
     f, e = full.summary, early.summary
-    assert e["peak_body_force_N"] == f["peak_body_force_N"]
+    assert e.get("peak_body_force_N") == f.get("peak_body_force_N")  # None without a body
     assert e["stopped"] == f["stopped"] and e["stop_time_s"] == f["stop_time_s"]
     assert e["within_force_limit"] == f["within_force_limit"]
-    assert e["max_tracking_error_m"] == f["max_tracking_error_m"]
+    # At rest the tool creeps less than the 1 mm settling band: its largest error may still grow.
+    assert abs(e["max_tracking_error_m"] - f["max_tracking_error_m"]) < 1e-3
     assert e["sustained_oscillation"] == f["sustained_oscillation"]
     assert _verdict(early) == _verdict(full)
     if f["settling_time_s"] is not None:  # at rest: within the 1 mm settling band, for good
