@@ -4,8 +4,9 @@
 
 Prints a Markdown table, one row per request (the issue's requests, then the regions of both
 tables at 10-160 N, 0.01-0.25 m/s and both laws): the exit ``hrisafe optimize`` would give (0
-designed, 2 refused, with the binding reason's start), K, B, M, the stop threshold, the layers
-that hold alone, the predicted peak with the stop failed (reduced model), the stability
+designed; 2 refused, the reason numbered under the table), K, B, M, the stop threshold, the
+layers that hold alone (c compliance, s stop, f force_cap, v speed; 1L: the user accepted one
+layer), the predicted peak with the stop failed (reduced model), the stability
 margins (K x2, B x0.5, M x0.5, 2 ms: "ok" or the edge factor when not stable there) and, for
 the first ``--drake N`` requests only (Drake runs, about two minutes each), the time the
 clamped person is freed after the stop in the design's ``clamping`` and the verdict of the
@@ -18,7 +19,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import sys
-import time
+import textwrap
 
 from hrisafe.analysis.single_faults import load_fault_list
 from hrisafe.config import load_scenario
@@ -60,7 +61,8 @@ def _grid(quick: bool):
                 continue  # no transient contact permitted: refused before any design
             limits = sorted({LIMITS[0], min(LIMITS[-1], r.quasi_static_force)})
             for limit, speed, law in itertools.product(limits, SPEEDS, LAWS):
-                name = f"{table[:6]} {region} {limit:g} N {speed:g} m/s {law}"
+                short = "T1" if table == "thesis_table_1" else "ISO"
+                name = f"{short} {region} {limit:g} N {speed:g} {law[:2]}"
                 yield name, dict(region=region, table=table, force_limit=limit, speed=speed,
                                  law=law)  # fmt: skip
 
@@ -97,31 +99,34 @@ def _drake(design) -> tuple[str, str]:
             s = run_scenario(fault.apply(cfg)).summary
             if s.get("diverged") or s["peak_body_force_N"] > limits[name]:
                 failing.append(f"{fault.name}/{name}")
+    if failing:
+        print("failing single faults: " + ", ".join(failing), file=sys.stderr)
     runs = 2 * len(faults)
-    verdict = f"PASS {runs}/{runs}" if not failing else f"FAIL {', '.join(failing)}"
+    verdict = f"PASS {runs}/{runs}" if not failing else f"FAIL {len(failing)}/{runs}"
     return freed_text, verdict
 
 
-def _row(name: str, kw: dict, drake: bool) -> str:
-    t0 = time.perf_counter()
+#: One letter a layer in the table's "layers" column.
+LAYER_LETTERS = {"compliance": "c", "stop": "s", "force_cap": "f", "speed": "v"}
+
+
+def _row(name: str, kw: dict, drake: bool, notes: list[str]) -> str:
+    """One Markdown row (under 100 characters); a refusal's reason goes to ``notes``."""
     try:
         d = design_gains(DesignSpec(**kw))
     except HrisafeError as err:
         why = " ".join(str(err).split())
         why = why.split(": ", 1)[1] if ": " in why else why
-        why = why.replace("|", "/")
-        return f"| {name} | 2 | refused: {why[:150]} ({time.perf_counter() - t0:.1f} s) |" + (
-            " |" * 8
-        )
-    held = [x["name"] for x in d.layers if x["holds"]]
+        notes.append(f"{len(notes) + 1}. {name}: {why}")
+        return f"| {name} | 2 | refused ({len(notes)}) | | | | | | | |"
+    held = "".join(LAYER_LETTERS.get(x["name"], "?") for x in d.layers if x["holds"])
     off = next((x["peak_N"] for x in d.layers if x["name"] == "compliance"), None)
     thr = "-" if d.stop_threshold is None else f"{d.stop_threshold:.2f}"
     freed, verdict = _drake(d) if drake else ("-", "-")
-    layers = "+".join(held) or "-"
     return (
-        f"| {name} | 0 | {d.stiffness:.4g} | {d.damping:.4g} | {d.mass:g} | {thr} | "
-        f"{layers}{' (single layer)' if d.single_layer else ''} | "
-        f"{'-' if off is None else f'{off:.2f}'} | {freed} | {_margins(d)} | {verdict} |"
+        f"| {name} | 0 | {d.stiffness:.3g} | {d.damping:.3g} | {d.mass:g} | {thr} | "
+        f"{held or '-'}{' (1L)' if d.single_layer else ''} | "
+        f"{'-' if off is None else f'{off:.1f}'} | {freed} | {_margins(d)} | {verdict} |"
     )
 
 
@@ -131,15 +136,15 @@ def main(argv=None) -> int:
     parser.add_argument("--drake", type=int, default=0, help="Drake runs for the first N rows")
     parser.add_argument("--only", type=int, default=None, help="the first N rows only")
     args = parser.parse_args(argv)
-    print(
-        "| request | exit | K [N/m] | B [N s/m] | M [kg] | threshold T [N] | layers holding "
-        "alone | stop-off peak [N] | freed by [s] | margins K x2 / B x0.5 / M x0.5 / 2 ms | "
-        "single faults |"
-    )
+    print("| request | exit | K | B | M | T | layers | stop-off | freed | margins | faults |")
     print("|" + " --- |" * 11)
+    notes: list[str] = []
     rows = [*ISSUE, *_grid(args.quick)][: args.only]
     for i, (name, kw) in enumerate(rows):
-        print(_row(name, kw, i < args.drake), flush=True)
+        print(_row(name, kw, i < args.drake, notes), flush=True)
+    print()
+    for note in notes:
+        print(textwrap.fill(note, width=100, subsequent_indent="   "))
     return 0
 
 
