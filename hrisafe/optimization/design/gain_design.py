@@ -538,6 +538,7 @@ class ParetoPoint:
     peak_force: float  # [N] simulated clamping peak
     damping: float  # [N s/m]
     stiffness: float  # [N/m]
+    stop_threshold: float = math.nan  # [N] the design's stop threshold (NaN: none)
 
     @property
     def feasible(self) -> bool:
@@ -558,7 +559,14 @@ def pareto_front(
             points.append(ParetoPoint(float(lim), math.nan, math.nan, math.nan, math.nan))
             continue
         points.append(
-            ParetoPoint(float(lim), d.steady_error, d.peak_force_clamping, d.damping, d.stiffness)
+            ParetoPoint(
+                float(lim),
+                d.steady_error,
+                d.peak_force_clamping,
+                d.damping,
+                d.stiffness,
+                math.nan if d.stop_threshold is None else float(d.stop_threshold),
+            )
         )
     return points
 
