@@ -81,7 +81,8 @@ class Assessment:
 
     def reason(self) -> str:
         """One line: PASS (and what was not checked, e.g. ``PASS (Drake confirmation: not
-        run)``), FAIL and what failed, or INCONCLUSIVE and what is short."""
+        run)``), ``FAIL, not met:`` and the claims that failed, or INCONCLUSIVE and what is
+        short."""
         if self.inconclusive:
             short = [c.what for c in self.checks if c.inconclusive]
             return f"{self.verdict}: " + "; ".join(short)
@@ -90,7 +91,9 @@ class Assessment:
         failed = self.failures
         if not failed:
             return "FAIL: nothing applicable was checked"
-        return "FAIL: " + "; ".join(c.what for c in failed)
+        # A check's ``what`` states the claim ("peak ... within the force limit ..."): a failure
+        # says it is not met, so the line cannot read as the opposite of what happened.
+        return "FAIL, not met: " + "; ".join(c.what for c in failed)
 
     def text(self) -> str:
         """Every check on its own line, the verdict last."""

@@ -74,7 +74,7 @@ def worst_exit(*codes: int) -> int:
 def say_verdict(command: str, verdict, where: Path) -> int:
     """The exit code of ``verdict`` (an :class:`~hrisafe.analysis.assessment.Assessment`, or its
     JSON form: the ``assessment`` of design.json or campaign.json): 0 on PASS; on FAIL (1) or
-    INCONCLUSIVE (3) its reason on stderr, ``hrisafe <command>: FAIL: <what failed>; see
+    INCONCLUSIVE (3) its reason on stderr, ``hrisafe <command>: FAIL, not met: <what failed>; see
     <where>``, as every command that gives a verdict says it."""
     if isinstance(verdict, Mapping):
         word, reason = verdict["verdict"], verdict["reason"]

@@ -78,7 +78,7 @@ def test_the_thesis_request_passes_and_each_broken_part_fails_it():
         result = assess(record)
         assert not result.passed, expected
         assert any(expected in what for what in _failed(result)), (expected, _failed(result))
-        assert result.reason().startswith("FAIL: ")
+        assert result.reason().startswith("FAIL, not met: ")
 
 
 def test_a_collision_with_the_face_fails_iso_ts_15066_permits_no_transient_contact():

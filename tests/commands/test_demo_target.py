@@ -49,5 +49,8 @@ def test_a_fail_verdict_fails_make_demo_after_writing_everything(optimize_folder
     assert done.stdout.splitlines()[-1].endswith("; verdict FAIL")
     pdf = out / "report.pdf"
     assert pdf.is_file() and (out / "design.json").is_file()
-    assert "hrisafe demo: FAIL: design.yaml is the file design.json was made from" in done.stderr
+    assert (
+        "hrisafe demo: FAIL, not met: design.yaml is the file design.json was made from"
+        in done.stderr
+    )
     assert f"make demo: the verdict is FAIL; everything is written, {pdf} says why" in done.stderr

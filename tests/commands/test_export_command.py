@@ -92,8 +92,8 @@ def test_the_verdict_is_the_folders_and_a_fail_exits_1(optimize_folder, tmp_path
         assert main(["export", str(edited), "--format", form, "--out", "-"]) == 1
         out, err = capsys.readouterr()
         assert verdict in out
-        assert err == f"hrisafe export: FAIL: design.yaml is the file design.json was made " \
-            f"from (sha256); see {edited}\n"  # fmt: skip
+        assert err == f"hrisafe export: FAIL, not met: design.yaml is the file design.json was " \
+            f"made from (sha256); see {edited}\n"  # fmt: skip
 
 
 def test_without_out_it_writes_a_new_runs_folder_and_says_where(

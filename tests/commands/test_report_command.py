@@ -120,6 +120,6 @@ def test_a_fail_verdict_exits_1_as_optimize_and_verify_do(design, tmp_path, caps
     out, err = capsys.readouterr()
     assert rc == 1
     assert out == f"wrote {pdf} ({len(_texts(pdf))} pages); verdict FAIL\n"
-    assert err == f"hrisafe report: FAIL: design.yaml is the file design.json was made from " \
-        f"(sha256); see {pdf}\n"  # fmt: skip
+    assert err == f"hrisafe report: FAIL, not met: design.yaml is the file design.json was made " \
+        f"from (sha256); see {pdf}\n"  # fmt: skip
     assert "Overall verdict: FAIL" in _texts(pdf)[0]

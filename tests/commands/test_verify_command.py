@@ -133,7 +133,9 @@ def test_a_design_failing_its_own_checks_is_said_before_the_campaign(tmp_path, c
     write_json(design / "design.json", record)
     assert main(["verify", str(design), "--out", str(tmp_path / "c")]) == 130
     note = capsys.readouterr().err.splitlines()[0]
-    assert note.startswith("hrisafe verify: the design already fails its own checks (FAIL: ")
+    assert note.startswith(
+        "hrisafe verify: the design already fails its own checks (FAIL, not met: "
+    )
     assert "certificate passivity holds" in note
     assert note.endswith("verdict is FAIL whatever it finds")
 
