@@ -7,8 +7,7 @@ its parts. The checks:
 
 * the request (a design record, the ``design.json`` object of
   :mod:`hrisafe.optimization.design.design_io`): the certificates and the closed loop's stability,
-  the
-  stop threshold [N] below the force limit [N], limits the body-region table permits, the
+  the stop threshold [N] below the force limit [N], limits the body-region table permits, the
   predicted peak forces [N] and tool pressures [N/cm^2] within their limits, the worst position
   error [m] smaller than the path, the task speed [m/s] within Annex A's, and ``design.yaml``
   being the file the record was made from;
@@ -82,7 +81,8 @@ class Assessment:
 
     def reason(self) -> str:
         """One line: PASS (and what was not checked, e.g. ``PASS (Drake confirmation: not
-        run)``), FAIL and what failed, or INCONCLUSIVE and what is short."""
+        run)``), ``FAIL, not met:`` and the claims that failed, or INCONCLUSIVE and what is
+        short."""
         if self.inconclusive:
             short = [c.what for c in self.checks if c.inconclusive]
             return f"{self.verdict}: " + "; ".join(short)
@@ -91,7 +91,9 @@ class Assessment:
         failed = self.failures
         if not failed:
             return "FAIL: nothing applicable was checked"
-        return "FAIL: " + "; ".join(c.what for c in failed)
+        # A check's ``what`` states the claim ("peak ... within the force limit ..."): a failure
+        # says it is not met, so the line cannot read as the opposite of what happened.
+        return "FAIL, not met: " + "; ".join(c.what for c in failed)
 
     def text(self) -> str:
         """Every check on its own line, the verdict last."""

@@ -9,9 +9,10 @@ design type: ``design_spec`` imports it.
 
 from __future__ import annotations
 
-from hrisafe.optimization.certificates import certify_design
+from hrisafe.optimization.certificates import certify_design, design_loop
 from hrisafe.optimization.design.prediction import prediction
 from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model.stability_margins import stability_margins
 from hrisafe.provenance import versions
 
 
@@ -72,6 +73,7 @@ def design_record(design, certificates: dict, confirmation, timing: dict) -> dic
         "force_limit_given": design.spec.force_limit is not None,
         "stop_threshold_N": design.stop_threshold,
         "period_s": design.period,
+        "stability_margins": design_margins(design),
         "rely_on_stop": design.rely_on_stop,
         "single_layer": design.single_layer,
         "force_cap_N": design.force_cap,
@@ -117,3 +119,11 @@ def python_record(design, confirmation=None, certificates: dict | None = None) -
         certificates = certify_design(design)
     timing = {"ipopt_total_s": float(sum(design.solve_times)), "design_s": None}
     return design_record(design, certificates, confirmation, timing)
+
+
+def design_margins(design) -> dict:
+    """:func:`~hrisafe.optimization.model.stability_margins.stability_margins` of ``design``:
+    its reduced loop along the motion axis (:func:`certificates.design_loop`) over the
+    latencies of its uncertainty set (0-2 samples without one)."""
+    steps = int((design.robustness or {}).get("latency_steps", 2))
+    return stability_margins(design_loop(design), tuple(range(steps + 1)))
