@@ -1,5 +1,4 @@
 """When a run's outcome is decided: the rule that ends a run early (``end_when_decided: true``).
-
 Checked every :data:`CHECK_PERIOD` of simulated time, a run ends at the first check where all
 four have held for :data:`HOLD_CHECKS` consecutive checks (:meth:`EndRule.decided`):
 
@@ -10,8 +9,8 @@ four have held for :data:`HOLD_CHECKS` consecutive checks (:meth:`EndRule.decide
 3. Reference done: the stop latched and is obeyed (``safety.stop``: the arm holds its retract
    pose whatever the line does), and, while a body is still pressed, :data:`FREED_WITHIN` has
    passed since the first check that saw the latch (the person's release is judged); or the
-   line has ended (start time + path length / speed) and
-   the stop cannot trip: disabled, or the estimate below :data:`QUIET_SHARE` of the threshold.
+   line has ended (start time + path length / speed) and the stop cannot trip: disabled, or
+   the estimate below :data:`QUIET_SHARE` of the threshold.
 4. Body decided: no body region; or its force not rising (at most :data:`FORCE_TOL` above the
    last check) and the region pressed and at rest (slower than :data:`BODY_REST_SPEED`), or
    free of the arm and unable to come back: its signed distance to the arm's contact geometry
@@ -21,10 +20,9 @@ four have held for :data:`HOLD_CHECKS` consecutive checks (:meth:`EndRule.decide
    moving towards the arm.
 
 Everything comes from the root context at the check (true plant state, stop latch, estimate,
-body force, the region's joint, SceneGraph's signed distance), never from the sensors. A run
-that never meets the rule runs to its duration. The thresholds are ASSUMPTION: values under
-which early-ended runs of every built-in scenario keep the full run's peak and verdict
-(tests/diagrams/test_end_rule.py).
+body force, the region's joint, SceneGraph's signed distance), never from the sensors. The
+thresholds are ASSUMPTION: early-ended runs of every built-in scenario keep the full run's peak
+and verdict (tests/diagrams/test_end_rule.py).
 """
 
 from __future__ import annotations

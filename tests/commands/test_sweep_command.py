@@ -8,8 +8,10 @@ under a constant push, F / K, so every number checked is a hand computation.
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -292,11 +294,19 @@ def test_a_grid_past_the_size_is_refused_before_anything(scenario, tmp_path, cap
 def test_sigterm_stops_the_workers_and_leaves_nothing_behind(tmp_path):
     # SIGTERM ends a sweep as Ctrl-C does: finished points kept, the fork server's /tmp/pymp-*
     # folder and semaphores released, no worker left behind.
+    # A short TMPDIR of its own: the fork server's socket path must fit AF_UNIX's 108 bytes,
+    # which a pytest-xdist worker's tmp_path does not.
+    scratch = Path(tempfile.mkdtemp(prefix="hrisafe-sigterm-", dir="/tmp"))
+    try:
+        _sigterm_sweep(tmp_path, scratch)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _sigterm_sweep(tmp_path: Path, scratch: Path) -> None:
     import signal
     import time
 
-    scratch = tmp_path / "tmp"
-    scratch.mkdir()
     out = tmp_path / "out"
     env = {**os.environ, "TMPDIR": str(scratch), "PYTHONPATH": str(Path(sweep.__file__).parents[2])}
     argv = [sys.executable, "-m", "hrisafe", "sweep", "static_push", "--set", "duration=1",
