@@ -231,8 +231,14 @@ def test_the_header_says_what_ros_does_differently(optimize_folder, capsys):
         "joint_damping 0",
     ):
         assert phrase in head
-    if record["rely_on_stop"]:
+    # The header agrees with design.json: a single-layer design relies on its stop; otherwise
+    # every layer that holds the limit alone is named, and none is said to be indispensable.
+    if record["rely_on_stop"] and record["single_layer"]:
         assert "RELIES on a latched stop" in head
+    else:
+        assert "RELIES" not in head and "limit is not held" not in head
+        held = [x["name"] for x in record["layers"] if x["holds"]]
+        assert f"protective layers ({', '.join(held)}), each of which alone holds" in head
 
 
 @pytest.mark.parametrize(("period", "rate"), [(0.001, 1000), (0.002, 500), (0.004, 250)])

@@ -200,12 +200,21 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
     period = control_period(folder)
     threshold = d["stop_threshold_N"]
     relies = bool(folder.design.get("rely_on_stop"))
+    layers = [x["name"] for x in folder.design.get("layers") or [] if x.get("holds")]
     if threshold is None:
         stop = "this design assumes no stop (it holds the limit with the stop failed)"
-    elif relies:
+    elif relies and folder.design.get("single_layer"):
         stop = (
             f"this design RELIES on a latched stop at an estimated {fmt(threshold, 'N')}: "
-            f"without one the {fmt(d['force_limit_N'], 'N')} limit is not held"
+            f"without one the {fmt(d['force_limit_N'], 'N')} limit is not held "
+            "(--single-layer)"
+        )
+    elif relies:
+        # design.json ``layers``: each named layer alone holds the limit (single-fault rule).
+        stop = (
+            f"the latched stop at an estimated {fmt(threshold, 'N')} is one of this design's "
+            f"protective layers ({', '.join(layers)}), each of which alone holds the "
+            f"{fmt(d['force_limit_N'], 'N')} limit in hrisafe's worst world"
         )
     else:
         stop = f"the confirmed loop also latched a stop at an estimated {fmt(threshold, 'N')}"
