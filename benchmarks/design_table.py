@@ -52,13 +52,16 @@ LAWS = ("thesis", "tracking")
 
 def _grid(quick: bool):
     """Every region with a transient limit of both tables at 10 N and at its own limit (at most
-    160 N), at 0.01 and 0.25 m/s, both laws (``quick``: two regions a table)."""
+    160 N), at 0.01 and 0.25 m/s, both laws (``quick``: the first two such regions a table)."""
     for table in ("thesis_table_1", "iso_ts_15066"):
-        regions = region_names(table)[: 2 if quick else None]
-        for region in regions:
+        regions = [
+            name
+            for name in region_names(table)
+            if load_region(name, table).effective_mass is not None
+            and load_region(name, table).transient_force is not None
+        ]  # the others permit no transient contact: refused before any design
+        for region in regions[: 2 if quick else None]:
             r = load_region(region, table)
-            if r.effective_mass is None or r.transient_force is None:
-                continue  # no transient contact permitted: refused before any design
             limits = sorted({LIMITS[0], min(LIMITS[-1], r.quasi_static_force)})
             for limit, speed, law in itertools.product(limits, SPEEDS, LAWS):
                 short = "T1" if table == "thesis_table_1" else "ISO"
@@ -132,7 +135,11 @@ def _row(name: str, kw: dict, drake: bool, notes: list[str]) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="two regions a table, fewer points")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="the first two regions a table with a transient limit",
+    )
     parser.add_argument("--drake", type=int, default=0, help="Drake runs for the first N rows")
     parser.add_argument("--only", type=int, default=None, help="the first N rows only")
     args = parser.parse_args(argv)
