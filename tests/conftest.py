@@ -67,7 +67,8 @@ def optimize_folder(tmp_path_factory):
 
 #: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
 #: ``--samples 1`` is the design's own runs in the nominal world twice (6 runs); its target
-#: ``--epsilon 0.995`` is one that a single world without a violation meets (a PASS).
+#: ``--epsilon 0.995`` is one that a single world without a violation meets, but weaker than
+#: the least a PASS accepts, so that a clean campaign is INCONCLUSIVE.
 NOMINAL_ONLY = "parameters:\n  human.stiffness_scale: {distribution: fixed, value: 1.0}\n"
 #: A fault list of one fault (20 missed control cycles at the contact, which the designs hold):
 #: the demo campaign's single faults in 2 runs (its clamping and collision), not the built-in
@@ -95,5 +96,5 @@ def demo_folder(optimize_folder, tmp_path_factory):
     folder = shutil.copytree(optimize_folder, root / "design")
     extra = ("--uncertainty", str(spec), "--faults", str(faults), "--workers", "1")
     code = demo.campaign(folder, samples=1, extra=(*extra, "--epsilon", "0.995"))
-    assert code in (0, 1), code
+    assert code in (1, 3), code  # never PASS: the target is weaker than 0.01 at 0.99
     return folder

@@ -39,6 +39,7 @@ import numpy as np
 
 from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.batch import Job, run_jobs, write_csv, write_parquet
+from hrisafe.analysis.campaign_checks import WEAKEST_CONFIDENCE, WEAKEST_EPSILON
 from hrisafe.analysis.run_checks import RunEvidence, run_checks
 from hrisafe.analysis.single_faults import FaultList, unexpected_failures
 from hrisafe.analysis.uncertainty import (
@@ -79,13 +80,13 @@ INCONCLUSIVE_TAIL = 0.25
 TOUCH_FORCE = 1e-3
 #: Percentiles reported for the peak force, the margin and the stop latency [%].
 PERCENTILES = (50, 90, 99)
-#: Default confidence 1 - beta of the probability bound.
-DEFAULT_CONFIDENCE = 0.99
+#: Default confidence 1 - beta of the probability bound (the weakest a PASS accepts).
+DEFAULT_CONFIDENCE = WEAKEST_CONFIDENCE
 #: The PD's commanded force counts as at its cap from this share of the cap on [-] (the cap
 #: scales the force to exactly the cap; the share leaves room for rounding).
 AT_CAP = 1.0 - 1e-6
-#: Default target epsilon on P(violation): the bound a PASS must reach.
-DEFAULT_EPSILON = 0.01
+#: Default target epsilon on P(violation) (the weakest a PASS accepts).
+DEFAULT_EPSILON = WEAKEST_EPSILON
 #: Per-run metrics in the table, in order (after the world columns).
 METRICS = (
     "peak_body_force_N",

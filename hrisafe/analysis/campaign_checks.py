@@ -26,6 +26,12 @@ from hrisafe.formatting import fmt
 SOURCE = "campaign.json"
 #: How many failing runs a check names before it only counts.
 NAMED = 3
+#: The weakest evidence target a PASS accepts: P(violation) <= WEAKEST_EPSILON at confidence
+#: WEAKEST_CONFIDENCE (459 sampled worlds without a violation). A campaign run against a weaker
+#: target of its own (a larger ``epsilon`` or a smaller ``confidence``) can at best be
+#: INCONCLUSIVE: its bound is weaker than the evidence a reviewer is promised by a PASS.
+WEAKEST_EPSILON = 0.01
+WEAKEST_CONFIDENCE = 0.99
 
 
 def _scenario_total(summary: Mapping, key: str) -> int:
@@ -70,8 +76,9 @@ def search_check(summary: Mapping) -> Check | None:
 
 def _sample_check(summary: Mapping) -> Check:
     """No violation in the sampled worlds, and enough of them for the target: a violation
-    fails (with the exact interval on P(violation)); none, but a bound above ``epsilon``, is
-    inconclusive (more worlds are needed); none and a bound at or below it passes."""
+    fails (with the exact interval on P(violation)); none, but a bound above ``epsilon`` or a
+    target weaker than :data:`WEAKEST_EPSILON` at :data:`WEAKEST_CONFIDENCE`, is inconclusive
+    (more worlds are needed); none and a bound at or below a target that strong passes."""
     n, k = int(summary.get("samples") or 0), int(summary.get("violating_samples") or 0)
     epsilon, target = summary.get("epsilon"), summary.get("target_samples")
     bound_value = float(summary.get("violation_probability_bound", 1.0))
@@ -91,6 +98,17 @@ def _sample_check(summary: Mapping) -> Check:
         return Check(
             f"campaign: no violation in {n} sampled worlds, but {bound} is short of the target "
             f"epsilon {fmt(epsilon)} ({fmt(target)} worlds without a violation reach it)",
+            None,
+            SOURCE + " epsilon",
+            inconclusive=True,
+        )
+    confidence = float(summary.get("confidence") or 0.0)
+    if float(epsilon) > WEAKEST_EPSILON or confidence < WEAKEST_CONFIDENCE:
+        return Check(
+            f"campaign: no violation in {n} sampled worlds ({bound}), but the campaign's "
+            f"target epsilon {fmt(epsilon)} at confidence {fmt(confidence)} is weaker than the "
+            f"least a PASS needs (epsilon {fmt(WEAKEST_EPSILON)} at confidence "
+            f"{fmt(WEAKEST_CONFIDENCE)})",
             None,
             SOURCE + " epsilon",
             inconclusive=True,

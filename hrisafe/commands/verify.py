@@ -15,14 +15,15 @@ run again): ``runs.jsonl``, ``campaign.csv``, ``campaign.json``, ``worst_run/``,
 The verdict is :func:`hrisafe.analysis.assessment.assess` over the design record, its own
 confirmation runs (read as ``hrisafe report`` reads them) and the campaign's facts, so
 ``optimize``, ``verify`` and ``report --campaign`` cannot disagree. ``--epsilon`` at
-``--confidence`` fixes the sampled worlds a PASS needs (459 for 0.01 at 0.99); fewer:
-INCONCLUSIVE at best.
+``--confidence`` fixes the sampled worlds a PASS needs (459 for 0.01 at 0.99); fewer, or a
+target weaker than 0.01 at 0.99: INCONCLUSIVE at best.
 
 Exit codes: 0 PASS; 1 FAIL (a violation, in the worst world found too, a missed or false stop, a
 failed run or run check, a single fault that breaks the limit or diverges (unless the design
 accepts one layer), or a design that fails its own checks; everything is still written); 3
-INCONCLUSIVE (no check failed, but fewer sampled worlds than the target needs); 2 bad input
-(nothing run); 130 interrupted (finished runs kept in the journal; re-run with ``--resume``).
+INCONCLUSIVE (no check failed, but fewer sampled worlds than the target needs, or a target
+weaker than 0.01 at 0.99); 2 bad input (nothing run); 130 interrupted (finished runs kept in
+the journal; re-run with ``--resume``).
 """
 
 import argparse
@@ -68,8 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=0.01,
         metavar="E",
-        help="target bound on P(violation), in (0, 1): a PASS needs it at --confidence (default "
-        "0.01)",
+        help="target bound on P(violation), in (0, 1): a PASS needs it at --confidence, and a "
+        "target at most 0.01 at confidence at least 0.99 (default 0.01; a weaker target runs, but "
+        "is INCONCLUSIVE at best)",
     )
     parser.add_argument(
         "--samples",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from hrisafe.config import ScenarioConfig
-from hrisafe.diagrams.human import BOX_SIZE, HumanRegionSpec
+from hrisafe.diagrams.human import BOX_SIZE, HumanRegionSpec, frame_with_x_along
 from hrisafe.errors import ParameterError
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.gen3 import TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
@@ -84,6 +84,14 @@ def check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) -
             f"human.position {face.tolist()} must lie ahead of the tool tip along the approach "
             f"direction {np.round(u, 3).tolist()}; the tool tip starts {-gap:.4f} m inside it"
         )
+    clearance = _tip_clearance(start, face, _tilted(u, cfg.human.approach_angle))
+    if clearance <= 0.0:
+        widest = _widest_clear_angle(start, face, u, cfg.human.approach_angle)
+        raise ParameterError(
+            f"human.approach_angle [rad] {cfg.human.approach_angle:g} tilts the region's box onto "
+            f"the tool tip's start ({-clearance:.4f} m inside it); at this placement "
+            f"|human.approach_angle| must stay below {widest:.3f} rad"
+        )
     travel = float((goal - start) @ u)  # [m]
     lateral = (start + gap * u) - face
     lateral -= (lateral @ u) * u
@@ -95,3 +103,32 @@ def check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) -
             f"{float(np.linalg.norm(lateral)):.4f} m beside the face centre (face half-width "
             f"{half:g} m)"
         )
+
+
+def _tip_clearance(tip: np.ndarray, face: np.ndarray, normal: np.ndarray) -> float:
+    """Distance [m] from the tool-tip sphere at ``tip`` to the region's box (negative: they
+    overlap), the box's face through ``face`` with inward normal ``normal`` (unit), its depth
+    along it and its width and height across (:data:`BOX_SIZE`, as the station places it)."""
+    R = frame_with_x_along(np.asarray(normal, dtype=float)).matrix()
+    p = R.T @ (np.asarray(tip) - face)  # [m] in the box's frame, the face at x = 0
+    centre = np.array([0.5 * BOX_SIZE[0], 0.0, 0.0])
+    half = 0.5 * np.asarray(BOX_SIZE)
+    outside = np.abs(p - centre) - half
+    distance = float(np.linalg.norm(np.maximum(outside, 0.0))) + min(float(outside.max()), 0.0)
+    return distance - TOOL_TIP_RADIUS
+
+
+def _widest_clear_angle(tip: np.ndarray, face: np.ndarray, u: np.ndarray, angle: float) -> float:
+    """The largest |approach angle| [rad] below ``|angle|``, on the side of ``angle``, at which
+    the tool tip starts clear of the box (bisection to 1e-4 rad; 0 if square is not clear)."""
+    sign = 1.0 if angle >= 0.0 else -1.0
+    low, high = 0.0, abs(angle)
+    if _tip_clearance(tip, face, u) <= 0.0:
+        return 0.0
+    while high - low > 1e-4:
+        mid = 0.5 * (low + high)
+        if _tip_clearance(tip, face, _tilted(u, sign * mid)) > 0.0:
+            low = mid
+        else:
+            high = mid
+    return low

@@ -88,34 +88,42 @@ TINY = {
 def test_summary_counts_bound_and_verdict():
     base = load_scenario("clamping")
     u = parse_uncertainty(TINY, base)
+    n = 459  # the fewest clean worlds that bound P(violation) <= 0.01 at 0.99 (ln 0.01 / ln 0.99)
     rows = [_row(0, "clamping", "nominal", None, 30.0)]
-    rows += [_row(1 + i, "clamping", f"sample_{i}", i, 30.0 + 0.1 * i) for i in range(10)]
-    s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0, epsilon=0.5)
+    rows += [_row(1 + i, "clamping", f"sample_{i}", i, 30.0 + 0.1 * (i < 10) * i) for i in range(n)]
+    s = summarize_campaign(rows, samples=n, confidence=0.99, uncertainty=u, seed=0)
     c = s["scenarios"]["clamping"]
-    assert (c["runs"], c["violations"], c["worst_sample"]) == (11, 0, "sample_9")
+    assert (c["runs"], c["violations"], c["worst_sample"]) == (n + 1, 0, "sample_9")
     assert c["worst_peak_body_force_N"] == pytest.approx(30.9)
     assert c["margin_N"]["min"] == pytest.approx(35.0 - 30.9)
-    assert s["verdict"] == "PASS"  # 0.369 <= 0.5
-    assert s["violation_probability_bound"] == pytest.approx(1 - 0.01 ** (1 / 10))
-    # The same clean worlds against the default target 0.01: short of the 459 it needs, so
-    # INCONCLUSIVE, never PASS; the verdict names the target.
-    short = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
-    assert short["verdict"] == "INCONCLUSIVE" and short["target_samples"] == 459
+    assert s["violation_probability_bound"] == pytest.approx(1 - 0.01 ** (1 / n))
+    assert s["verdict"] == "PASS" and s["target_samples"] == n  # 0.00998 <= 0.01
+    # One world fewer: short of the target, so INCONCLUSIVE, never PASS; the verdict names it.
+    short = summarize_campaign(rows[:-1], samples=n - 1, confidence=0.99, uncertainty=u, seed=0)
+    assert short["verdict"] == "INCONCLUSIVE" and short["target_samples"] == n
     assert short["assessment"]["passed"] is False and short["assessment"]["inconclusive"]
     assert "epsilon 0.01" in short["assessment"]["reason"]
+    # Ten clean worlds meet a target of their own (0.369 <= 0.5), or the same worlds a bound at
+    # a lower confidence: both weaker than 0.01 at 0.99, so INCONCLUSIVE too.
+    weak = summarize_campaign(rows[:11], samples=10, confidence=0.99, uncertainty=u, seed=0,
+                              epsilon=0.5)  # fmt: skip
+    assert weak["violation_probability_bound"] <= 0.5 and weak["verdict"] == "INCONCLUSIVE"
+    assert "weaker than the least a PASS needs" in weak["assessment"]["reason"]
+    low = summarize_campaign(rows, samples=n, confidence=0.9, uncertainty=u, seed=0)
+    assert low["violation_probability_bound"] <= 0.01 and low["verdict"] == "INCONCLUSIVE"
     # Two sampled worlds violate: the binomial bound, and FAIL.
     rows[3]["peak_body_force_N"], rows[3]["violation"] = 36.0, True
     rows[5]["peak_body_force_N"], rows[5]["violation"] = 35.5, True
-    s = summarize_campaign(rows, samples=10, confidence=0.99, uncertainty=u, seed=0)
+    s = summarize_campaign(rows, samples=n, confidence=0.99, uncertainty=u, seed=0)
     assert s["violating_samples"] == 2 and s["verdict"] == "FAIL"
-    assert s["violation_probability_bound"] == pytest.approx(violation_bound(10, 2, 0.01))
-    exact = binomtest(2, 10).proportion_ci(confidence_level=0.99, method="exact")
+    assert s["violation_probability_bound"] == pytest.approx(violation_bound(n, 2, 0.01))
+    exact = binomtest(2, n).proportion_ci(confidence_level=0.99, method="exact")
     assert s["violation_interval"] == pytest.approx([exact.low, exact.high], rel=1e-9)
     # A corner's violation fails the campaign even with every sample clean; so do a design
     # that fails its own checks (its certificate), a missed stop, a false stop, a run failing
     # its run checks, and a campaign cut short. Each part's check is the one that fails.
     clean = [r | {"violation": False, "peak_body_force_N": 30.0} for r in rows]
-    kw = dict(samples=10, confidence=0.99, uncertainty=u, seed=0, epsilon=0.5)
+    kw = dict(samples=n, confidence=0.99, uncertainty=u, seed=0)
     assert summarize_campaign(clean, **kw)["verdict"] == "PASS"
     failing_design = {"certificates": {"passivity": {"holds": False, "margin": -1.0}}}
     cases = [
@@ -124,7 +132,7 @@ def test_summary_counts_bound_and_verdict():
         ([clean[0] | {"missed_stop": True}, *clean[1:]], {}, "no missed stop"),
         ([*clean[:4], clean[4] | {"false_stop": True}, *clean[5:]], {}, "no false stop"),
         ([clean[0] | {"failed_checks": "run clamping: x"}, *clean[1:]], {}, "its own checks"),
-        (clean, {"samples": 11}, "every planned sampled world ran (10 of 11)"),
+        (clean, {"samples": n + 1}, f"every planned sampled world ran ({n} of {n + 1})"),
     ]
     for case, extra, phrase in cases:
         s = summarize_campaign(case, **(kw | extra))
@@ -135,7 +143,7 @@ def test_summary_counts_bound_and_verdict():
     # A sampled world failing a run check counts against the bound like a violation.
     s = summarize_campaign([*clean[:2], clean[2] | {"failed_checks": "x"}, *clean[3:]], **kw)
     assert s["violating_samples"] == 1
-    assert s["violation_probability_bound"] == pytest.approx(violation_bound(10, 1, 0.01))
+    assert s["violation_probability_bound"] == pytest.approx(violation_bound(n, 1, 0.01))
     # The verdict is assess's over the same facts: the same checks, the same answer.
     from hrisafe.analysis.assessment import assess
 

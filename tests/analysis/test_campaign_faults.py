@@ -118,7 +118,8 @@ def test_the_fault_table_and_its_check():
         _row(2, "estimate_zero", 20.0, diverged=True),
         _row(3, "nothing", 30.0, stopped=True, stop_time_s=1.0, time_to_safe_state_s=0.2),
     ]
-    # One sampled world meets the target epsilon 0.995 (1 - 0.01 = 0.99 at confidence 0.99).
+    # One sampled world meets the target epsilon 0.995 (1 - 0.01 = 0.99 at confidence 0.99),
+    # a target weaker than a PASS needs: nothing but a failure decides these verdicts.
     kw = dict(samples=1, confidence=0.99, epsilon=0.995, uncertainty=u, seed=0, faults=faults)
     s = summarize_campaign(rows, **kw)
     # The worlds' figures are the worlds' alone.
@@ -141,9 +142,12 @@ def test_the_fault_table_and_its_check():
     assert s["verdict"] == "FAIL" and len(failed) == 1
     assert "single fault of tiny_faults" in failed[0]["what"]
     assert "stop_disabled in clamping 50" in failed[0]["what"]
-    # Every fault holding: PASS; a design that accepts one layer: reported, not deciding.
+    # Every fault holding: the check passes (the verdict is INCONCLUSIVE, one sampled world
+    # short of the evidence a PASS needs); a design that accepts one layer: reported, not deciding.
     clean = [r | {"violation": False, "peak_body_force_N": 30.0, "diverged": False} for r in rows]
-    assert summarize_campaign(clean, **kw)["verdict"] == "PASS"
+    held = summarize_campaign(clean, **kw)
+    check = next(c for c in held["assessment"]["checks"] if "single fault" in c["what"])
+    assert check["passed"] is True and held["verdict"] == "INCONCLUSIVE"
     one_layer = summarize_campaign(rows, **kw, design={"single_layer": True})
     check = next(c for c in one_layer["assessment"]["checks"] if "single fault" in c["what"])
     assert check["passed"] is None and "--single-layer" in check["what"]

@@ -139,19 +139,19 @@ def _row(world, sample, peak, limit=35.0):
 
 def test_a_violating_world_found_fails_the_verdict_by_its_own_check():
     u = parse_uncertainty(SET, ScenarioConfig())
-    rows = [_row("nominal", None, 20.0), _row(SEARCH_WORLD, None, 36.0), _row("sample_0", 0, 21.0)]
-    s = summarize_campaign(rows, samples=1, confidence=0.99, uncertainty=u, seed=0, epsilon=0.995)
+    n = 459  # clean sampled worlds enough for the default target (0.01 at 0.99)
+    samples = [_row(f"sample_{i}", i, 21.0) for i in range(n)]
+    rows = [_row("nominal", None, 20.0), _row(SEARCH_WORLD, None, 36.0), *samples]
+    kw = dict(samples=n, confidence=0.99, uncertainty=u, seed=0)
+    s = summarize_campaign(rows, **kw)
     assert s["corners"] == 1 and s["corner_violations"] == []  # the search's world is not one
     check = search_check(s)
     assert check.passed is False and SEARCH_WORLD in check.what
     assert s["verdict"] == "FAIL" == assess(None, (), campaign=s).verdict
     rows[1] = _row(SEARCH_WORLD, None, 34.0)
-    s = summarize_campaign(rows, samples=1, confidence=0.99, uncertainty=u, seed=0, epsilon=0.995)
+    s = summarize_campaign(rows, **kw)
     assert search_check(s).passed is True and s["verdict"] == "PASS"
-    no_search = [rows[0], rows[2]]
-    s = summarize_campaign(
-        no_search, samples=1, confidence=0.99, uncertainty=u, seed=0, epsilon=0.995
-    )
+    s = summarize_campaign([rows[0], *samples], **kw)
     assert search_check(s) is None
 
 

@@ -28,7 +28,7 @@ REFUSED = [
     (
         [*THESIS, "--force-limit", "4", "--no-confirm", "--single-layer"],
         ("must stay above", "no threshold lets free motion run"),
-        "the lowest limit met at 0.03 m/s is",
+        "the lowest force limit with a design at 0.03 m/s is",
     ),
     (
         [*THESIS, "--force-limit", "2.5", "--no-confirm"],
@@ -122,8 +122,13 @@ def test_verify_agrees_with_optimize_and_report(demo_folder):
     theirs = {c["what"]: c["passed"] for c in campaign["checks"]}
     mine = {c["what"]: c["passed"] for c in record["assessment"]["checks"]}
     assert mine.items() <= theirs.items()
-    own = [c["passed"] for c in campaign["checks"] if c["what"].startswith("campaign:")]
-    assert campaign["passed"] == (record["assessment"]["passed"] and False not in own)
+    own = [c for c in campaign["checks"] if c["what"].startswith("campaign:")]
+    failed = [c for c in own if c["passed"] is False]
+    short = [c for c in own if c.get("inconclusive")]
+    passed = record["assessment"]["passed"] and not failed and not short
+    assert campaign["passed"] == passed and (campaign["verdict"] == "INCONCLUSIVE") == (
+        record["assessment"]["passed"] and not failed and bool(short)
+    )
     # The report's verdict over the same folders and campaign.json: the same checks (the PDF
     # itself, found by `hrisafe report --design`, in tests/reports/test_campaign_page.py).
     design = load_design(demo_folder)

@@ -33,7 +33,7 @@ def test_the_force_on_the_tool_is_along_the_tilted_face_normal():
         "clamping",
         overrides=[
             f"human.approach_angle={ANGLE}",
-            "human.contact_offset=[0, 0.1, 0]",
+            "human.contact_offset=[0, 0.08, 0]",
             "admittance.stiffness=1e5",  # near-rigid: the tool presses on (the region yields)
             "admittance.damping=2000",
             "trajectory.start_time=0.1",
@@ -56,3 +56,42 @@ def test_the_force_on_the_tool_is_along_the_tilted_face_normal():
     angle = np.arccos(np.clip((arm @ -u) / magnitude, -1.0, 1.0))
     np.testing.assert_allclose(angle, ANGLE, atol=2e-3)
     assert run.summary["peak_body_force_N"] == pytest.approx(magnitude.max(), rel=0.05)
+
+
+#: The face 3 mm ahead of the tool tip's start (the built-in clamping's face moved 0.1 m nearer).
+NEAR_FACE = "human.contact_offset=[0, 0.1, 0]"
+
+
+def _near(angle: float):
+    return load_scenario("clamping", overrides=[NEAR_FACE, f"human.approach_angle={angle}"])
+
+
+def _start_clearance(angle: float) -> float:
+    """Drake's signed distance [m] between the tool tip and the region's box at the start, the
+    face tilted by ``angle`` [rad] (the station's own geometry, independent of the check)."""
+    from hrisafe.diagrams.station import build_station
+
+    station = build_station(_near(angle))
+    context = station.diagram.CreateDefaultContext()
+    sg_context = station.scene_graph.GetMyContextFromRoot(context)
+    query = station.scene_graph.get_query_output_port().Eval(sg_context)
+    h = station.human
+    return query.ComputeSignedDistancePairClosestPoints(
+        h.geometry_id, h.tool_tip_geometry_id
+    ).distance
+
+
+def test_an_approach_angle_that_tilts_the_box_onto_the_tool_is_refused_at_its_bound():
+    """Tilted far enough, the region's box reaches back over the tool tip's start (a face 3 mm
+    ahead): refused with the widest angle that is clear, and that bound agrees with Drake's
+    geometry (clear just below it, within 0.1 mm of touching)."""
+    from hrisafe.diagrams.station import build_station
+    from hrisafe.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"human\.approach_angle") as err:
+        build_station(_near(0.5))
+    widest = float(str(err.value).rsplit("below ", 1)[1].split(" rad")[0])
+    assert 0.0 < widest < 0.5
+    assert 0.0 < _start_clearance(widest - 1e-3) < 1e-4
+    with pytest.raises(ParameterError, match=r"human\.approach_angle"):
+        build_station(_near(widest + 1e-3))

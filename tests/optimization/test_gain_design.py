@@ -3,6 +3,7 @@ requests, the Pareto front's monotonicity and the config round trip."""
 
 import dataclasses as dc
 import math
+import re
 
 import numpy as np
 import pytest
@@ -112,7 +113,8 @@ def test_infeasible_collision_limit_says_the_highest_speed():
 
 
 def _lowest_suggested(err) -> float:
-    return float(str(err.value).split("lowest limit met at ")[1].split(" is ")[1].split(" N")[0])
+    text = str(err.value).split("lowest force limit with a design at ")[1]
+    return float(text.split(" is ")[1].split(" N")[0])
 
 
 def test_infeasible_clamping_limit_says_the_lowest_limit():
@@ -224,3 +226,30 @@ def test_a_design_runs_at_its_controller_period():
     assert all(bands.dt == 0.002 for bands in problem.boundary.axes)
     with pytest.raises(ParameterError, match=r"period \[s\] must be <= 0.01; got 0.05"):
         DesignSpec(period=0.05)
+
+
+@pytest.mark.slow  # a full design or a report per case: make test-all
+@pytest.mark.parametrize(
+    "spec",
+    [
+        DesignSpec(force_limit=20.0, single_layer=True),  # the clamping binds
+        DesignSpec(force_limit=10.0, speed=0.25),  # the collision binds
+    ],
+    ids=["single_layer_20N", "collision_10N_at_0.25"],
+)
+def test_every_request_a_refusal_names_has_a_design(spec):
+    """A refusal names only requests that design: each force limit and speed it offers is
+    designed here, independently of the refusal, and the design holds the offered limit."""
+    with pytest.raises(InfeasibleError) as err:
+        gd.design_gains(spec)
+    text = str(err.value)
+    limits = re.findall(r"raise force_limit to at least ([0-9.]+) N", text)
+    limits += re.findall(r"with a design at [0-9.]+ m/s is ([0-9.]+) N", text)
+    speeds = re.findall(r"about ([0-9.]+) m/s", text) + re.findall(r"or ([0-9.]+) m/s meets", text)
+    offered = [dc.replace(spec, force_limit=float(f)) for f in limits]
+    offered += [dc.replace(spec, speed=float(v)) for v in speeds]
+    for request in offered:
+        d = gd.design_gains(request)
+        assert d.peak_force_clamping <= request.force_limit
+    if not limits:  # then the refusal says that no higher limit has one
+        assert "no higher force limit has a design" in text, text

@@ -61,7 +61,7 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
     # `hrisafe report --design DIR` finds the campaign in DIR/campaign by itself.
     pdf = tmp_path / "r.pdf"
     code = main(["report", "--design", str(demo_folder), "--out", str(pdf)])
-    assert code == (0 if s["verdict"] == "PASS" else 1)
+    assert code == {"PASS": 0, "FAIL": 1, "INCONCLUSIVE": 3}[s["verdict"]]
     assert capsys.readouterr().out.strip().endswith(f"verdict {s['verdict']}")
     pages = [" ".join(p.extract_text().split()) for p in pypdf.PdfReader(pdf).pages]
     text = " ".join(pages)
@@ -83,21 +83,25 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
 
 
 def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(demo_folder, tmp_path):
-    """The same clean campaign against the default target (epsilon 0.01 needs 459 worlds; it
-    has 1): the report's verdict is INCONCLUSIVE, on page 1 and in the exit code, never PASS."""
+    """A clean campaign whose one sampled world meets its own target (epsilon 0.995) is
+    INCONCLUSIVE, because that target is weaker than 0.01 at 0.99; against the default target
+    (0.01 needs 459 worlds; it has 1) it is INCONCLUSIVE for being short. Either way page 1 and
+    the exit code say so, never PASS."""
     import shutil
 
     campaign = shutil.copytree(demo_folder / "campaign", tmp_path / "campaign")
     summary = json.loads((campaign / "campaign.json").read_text())
-    assert summary["verdict"] == "PASS" and summary["epsilon"] == 0.995
-    summary["epsilon"] = 0.01
-    (campaign / "campaign.json").write_text(json.dumps(summary))
-    pdf = tmp_path / "r.pdf"
-    args = ["report", "--design", str(demo_folder), "--campaign", str(campaign), "--out", str(pdf)]
-    assert main(args) == 3
-    first = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
-    assert "Overall verdict: INCONCLUSIVE" in first and "Overall verdict: PASS" not in first
-    assert "short of the target epsilon 0.01" in first
+    assert summary["epsilon"] == 0.995 and summary["violation_probability_bound"] <= 0.995
+    weaker = "is weaker than the least a PASS needs (epsilon 0.01 at confidence 0.99)"
+    for epsilon, why in ((0.995, weaker), (0.01, "short of the target epsilon 0.01")):
+        summary["epsilon"] = epsilon
+        (campaign / "campaign.json").write_text(json.dumps(summary))
+        pdf = tmp_path / f"r{epsilon}.pdf"
+        args = ["report", "--design", str(demo_folder), "--campaign", str(campaign)]
+        assert main([*args, "--out", str(pdf)]) == 3
+        first = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
+        assert "Overall verdict: INCONCLUSIVE" in first and "Overall verdict: PASS" not in first
+        assert why in first
 
 
 @pytest.mark.slow  # a full design or a report per case: make test-all

@@ -91,22 +91,23 @@ def check_collision_feasible(problem: DesignProblem) -> None:
     v = problem.bounds["speed"][0]  # the speed itself unless optimise_speed
     peak = collision_peak(problem, v)
     if peak > problem.lim_coll:
-        vmax = speed_for_limit(problem, v)
+        vmax = _confirmed_speed(problem, speed_for_limit(problem, v))
         # One force limit for both kinds: it must also hold the clamping at this speed.
         needed = peak
         if problem.spec.force_limit is not None:
             needed = max(peak, lowest_clamping_limit(problem, v).peak, _layers_limit(problem))
-            needed = _confirmed_limit(problem, needed) or needed
+            needed = _confirmed_limit(problem, needed)
         speed = (
             f"the highest speed meeting it is about {vmax:.4f} m/s"
-            if vmax > 0.0
-            else f"no speed down to {problem.spec.speed_bounds[0]:g} m/s meets every limit"
+            if vmax is not None
+            else f"no speed down to {problem.spec.speed_bounds[0]:g} m/s has a design"
         )
-        limit = (
-            "; a higher force limit would not lift the pressure limit"
-            if "collision" in problem.limit_sources
-            else f", or raise force_limit to at least {needed:.1f} N"
-        )
+        if "collision" in problem.limit_sources:
+            limit = "; a higher force limit would not lift the pressure limit"
+        elif needed is None:
+            limit = f"; no higher force limit has a design at {v:g} m/s either"
+        else:
+            limit = f", or raise force_limit to at least {needed:.1f} N"
         raise InfeasibleError(
             f"collision limit {problem.lim_coll:g} N{_source(problem, 'collision')} cannot be "
             f"met at speed {v:g} m/s "
@@ -209,7 +210,7 @@ def infeasible(problem: DesignProblem, status: str) -> InfeasibleError:
             f"{lp.speed:g} m/s{_worst(problem)}: {why}"
         )
     low = lowest_clamping_limit(problem)
-    v_ok = speed_for_limit(problem)
+    v_ok = _confirmed_speed(problem, speed_for_limit(problem))
     floor = _lowest_threshold(problem)
     if floor is not None and floor >= problem.lim_clamp:
         reason = (
@@ -235,16 +236,23 @@ def infeasible(problem: DesignProblem, status: str) -> InfeasibleError:
             "if the stop fails, the clamping force at the end of the path stays under the limit "
             f"only with gains whose error exceeds {1e3 * problem.max_error:.0f} mm"
         )
-    lowest = "no admissible design" if math.isinf(low.peak) else f"{low.peak:.1f} N"
     speed = (
-        f"no speed down to {problem.spec.speed_bounds[0]:g} m/s meets it"
-        if v_ok <= 0.0
+        f"no speed down to {problem.spec.speed_bounds[0]:g} m/s has a design"
+        if v_ok is None
         else f"or {v_ok:.4f} m/s meets {problem.lim_clamp:g} N"
     )
+    if "clamping" in problem.limit_sources:
+        lowest = "a higher force limit would not lift the pressure limit"
+    else:
+        found = None if math.isinf(low.peak) else _confirmed_limit(problem, low.peak)
+        lowest = (
+            f"no higher force limit has a design at {lp.speed:g} m/s"
+            if found is None
+            else f"the lowest force limit with a design at {lp.speed:g} m/s is {found:.1f} N"
+        )
     return InfeasibleError(
         f"{problem.lim_clamp:g} N{_source(problem, 'clamping')} cannot be met at {lp.speed:g} "
-        f"m/s{_worst(problem)}: {reason}; "
-        f"the lowest limit met at {lp.speed:g} m/s is {lowest}; {speed}"
+        f"m/s{_worst(problem)}: {reason}; {lowest}; {speed}"
     )
 
 
@@ -397,7 +405,7 @@ def _window_nearest(problem: DesignProblem, floor: float) -> str:
                 f"{world:.2f} N of disturbance, payload weight and friction, then lets a press "
                 "reach a threshold above the floor)"
             )
-    v_ok = _confirmed_speed(problem)
+    v_ok = _highest_designed_speed(problem)
     if v_ok is not None:
         out.append(f"a speed of at most {v_ok:.4f} m/s (less acceleration in free motion)")
     if (
@@ -413,7 +421,35 @@ def _window_nearest(problem: DesignProblem, floor: float) -> str:
     return "nearest feasible requests: " + "; or ".join(out)
 
 
-def _confirmed_speed(problem: DesignProblem) -> float | None:
+def _designs_at(problem: DesignProblem, v: float) -> bool:
+    """Whether the request has a design at speed ``v`` [m/s] (the registered designer)."""
+    try:
+        _designer(dc.replace(problem.spec, speed=float(v)))
+    except InfeasibleError:
+        return False
+    return True
+
+
+def _confirmed_speed(problem: DesignProblem, v: float) -> float | None:
+    """The reduced model's nearest speed ``v`` [m/s], or the first of v / 2, v / 4 at which
+    the request has a design; None when none does (or ``v`` is 0). Unconfirmed (``v`` as
+    given) inside a confirmation or without a registered designer."""
+    global _confirming
+    if v <= 0.0:
+        return None
+    if _confirming or _designer is None or problem.spec.optimise_speed:
+        return v
+    _confirming = True
+    try:
+        for candidate in (v, v / 2.0, v / 4.0):
+            if candidate >= problem.spec.speed_bounds[0] and _designs_at(problem, candidate):
+                return candidate
+    finally:
+        _confirming = False
+    return None
+
+
+def _highest_designed_speed(problem: DesignProblem) -> float | None:
     """The highest speed [m/s] below the requested one (geometric bisection, :data:`SPEED_STEPS`
     steps) at which a design exists; None when not even the lowest admissible speed has one, or
     unconfirmed (inside a confirmation, no designer)."""
@@ -423,11 +459,7 @@ def _confirmed_speed(problem: DesignProblem) -> float | None:
     _confirming = True
 
     def ok(v: float) -> bool:
-        try:
-            _designer(dc.replace(problem.spec, speed=float(v)))
-        except InfeasibleError:
-            return False
-        return True
+        return _designs_at(problem, v)
 
     try:
         lo, hi = problem.spec.speed_bounds[0], problem.loop.speed
