@@ -1,5 +1,8 @@
 """Shared fixtures: a headless matplotlib backend and figures closed after every test."""
 
+import fcntl
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -54,15 +57,34 @@ def _kernel_cache(tmp_path_factory):
 OPTIMIZE_ARGS = (*THESIS_QUESTION, "--speed", "0.1")
 
 
+def _built_once(tmp_path_factory, worker_id: str, name: str, build) -> Path:
+    """``root/name``, made by ``build(root)`` the first time any pytest-xdist worker of this
+    test run asks (the others wait on a lock and read it; nothing a test may write to). root:
+    the run's temporary folder that every worker shares."""
+    base = tmp_path_factory.getbasetemp()
+    root = base if worker_id == "master" else base.parent
+    done = root / f"{name}.done"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            path = build(root / name)
+            done.write_text(str(path))
+        return Path(done.read_text())
+
+
 @pytest.fixture(scope="session")
-def optimize_folder(tmp_path_factory):
-    """A design folder written by one real ``hrisafe optimize`` run, confirmed in Drake."""
+def optimize_folder(tmp_path_factory, worker_id):
+    """A design folder written by one real ``hrisafe optimize`` run, confirmed in Drake (one
+    for the whole test run; read it, copy it to change it)."""
     from hrisafe.cli import main
 
-    out = tmp_path_factory.mktemp("optimize") / "design"
-    code = main(["optimize", *OPTIMIZE_ARGS, "--json", "--out", str(out)])
-    assert code in (0, 1), code  # a verdict either way; the tests read it from design.json
-    return out
+    def build(root: Path) -> Path:
+        out = root / "design"
+        code = main(["optimize", *OPTIMIZE_ARGS, "--json", "--out", str(out)])
+        assert code in (0, 1), code  # a verdict either way; the tests read it from design.json
+        return out
+
+    return _built_once(tmp_path_factory, worker_id, "optimize", build)
 
 
 #: An uncertainty set whose only key sits at its nominal value: no corners, so a campaign with
@@ -80,21 +102,24 @@ ONE_FAULT = (
 
 
 @pytest.fixture(scope="session")
-def demo_folder(optimize_folder, tmp_path_factory):
+def demo_folder(optimize_folder, tmp_path_factory, worker_id):
     """The shared design folder in ``hrisafe demo``'s layout: a copy with the demo's campaign
     step run into ``campaign/`` (on a nominal-only set, so that it is 6 runs, and one single
-    fault, 2 runs more)."""
+    fault, 2 runs more); one for the whole test run."""
     import shutil
 
     from hrisafe.commands import demo
 
-    root = tmp_path_factory.mktemp("demo")
-    spec = root / "nominal.yaml"
-    spec.write_text(NOMINAL_ONLY)
-    faults = root / "one_fault.yaml"
-    faults.write_text(ONE_FAULT)
-    folder = shutil.copytree(optimize_folder, root / "design")
-    extra = ("--uncertainty", str(spec), "--faults", str(faults), "--workers", "1")
-    code = demo.campaign(folder, samples=1, extra=(*extra, "--epsilon", "0.995"))
-    assert code in (1, 3), code  # never PASS: the target is weaker than 0.01 at 0.99
-    return folder
+    def build(root: Path) -> Path:
+        root.mkdir()
+        spec = root / "nominal.yaml"
+        spec.write_text(NOMINAL_ONLY)
+        faults = root / "one_fault.yaml"
+        faults.write_text(ONE_FAULT)
+        folder = shutil.copytree(optimize_folder, root / "design")
+        extra = ("--uncertainty", str(spec), "--faults", str(faults), "--workers", "1")
+        code = demo.campaign(folder, samples=1, extra=(*extra, "--epsilon", "0.995"))
+        assert code in (1, 3), code  # never PASS: the target is weaker than 0.01 at 0.99
+        return folder
+
+    return _built_once(tmp_path_factory, worker_id, "demo", build)

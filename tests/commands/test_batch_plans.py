@@ -49,12 +49,14 @@ def test_a_small_verify_says_its_plan_before_it_runs(
     from hrisafe.commands.verify import _fault_list, design_scenarios
     from hrisafe.optimization.design.design_io import load_design
 
-    # Stopped before a single run: the plan is the first line, with the measured cost.
+    # Stopped before a single run (the search's first, or the campaign's): the plan is the
+    # first line, with the measured cost.
     def stop(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch = pytest.MonkeyPatch()
     monkeypatch.setattr("hrisafe.analysis.campaign.run_campaign", stop)
+    monkeypatch.setattr("hrisafe.analysis.worst_search.search_worlds", stop)
     try:
         code = main(
             ["verify", str(optimize_folder), "--samples", "3", "--out", str(tmp_path / "c")]

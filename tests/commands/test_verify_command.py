@@ -128,6 +128,7 @@ def test_a_design_failing_its_own_checks_is_said_before_the_campaign(tmp_path, c
         raise KeyboardInterrupt
 
     monkeypatch.setattr("hrisafe.analysis.campaign.run_campaign", interrupted)
+    monkeypatch.setattr("hrisafe.analysis.worst_search.search_worlds", interrupted)
     design = _design(tmp_path / "d")
     record = json.loads((design / "design.json").read_text())
     record["certificates"]["passivity"]["holds"] = False
