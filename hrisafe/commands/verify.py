@@ -21,9 +21,8 @@ target weaker than 0.01 at 0.99: INCONCLUSIVE at best.
 Exit codes: 0 PASS; 1 FAIL (a violation, in the worst world found too, a missed or false stop, a
 failed run or run check, a single fault that breaks the limit or diverges (unless the design
 accepts one layer), or a design that fails its own checks; everything is still written); 3
-INCONCLUSIVE (no check failed, but fewer sampled worlds than the target needs, or a target
-weaker than 0.01 at 0.99); 2 bad input (nothing run); 130 interrupted (finished runs kept in
-the journal; re-run with ``--resume``).
+INCONCLUSIVE (nothing failed, but the evidence is short of the target or the target weaker
+than 0.01 at 0.99); 2 bad input (nothing run); 130 interrupted (``--resume`` goes on).
 """
 
 import argparse
