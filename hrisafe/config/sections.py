@@ -250,7 +250,9 @@ class HumanConfig:
     stiffness_scale: float = 1.0  # [-] true / table effective spring constant
     mass_scale: float = 1.0  # [-] true / table effective mass
     contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
-    approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
+    # [rad] tilt of the face normal from the approach, about z (about the point the tool first
+    # touches: the tool meets the face after the same travel as a square one)
+    approach_angle: float = 0.0
     # The clamping gap: clamping only, how far the region moves freely along the approach before
     # its wall stops it (a hand resting near a table, not on it); 0: pinned from the start.
     wall_gap: float = 0.0  # [m]

@@ -30,11 +30,12 @@ def approach_direction(cfg: ScenarioConfig) -> np.ndarray:
 
 
 def region_spec(
-    cfg: ScenarioConfig, approach: np.ndarray, surface_point=None, box_size=BOX_SIZE
+    cfg: ScenarioConfig, approach: np.ndarray, surface_point, box_size=BOX_SIZE
 ) -> HumanRegionSpec:
     """The body region of ``cfg.human`` as a :class:`HumanRegionSpec` (table values in SI);
-    its face through ``surface_point`` [m] (default :func:`face_point`, the tool's), its box
-    ``box_size`` [m]."""
+    its face through ``surface_point`` [m] (:func:`face_point` for the tool's), its box
+    ``box_size`` [m]; ``approach`` is the tool's motion (the face's normal is it turned by
+    ``human.approach_angle``)."""
     h = cfg.human
     region = load_region(h.region, h.table)
     if region.effective_mass is None:
@@ -48,7 +49,7 @@ def region_spec(
         stiffness=region.spring_constant * h.stiffness_scale,
         mass=region.effective_mass * h.mass_scale,
         mode=h.mode,
-        surface_point=tuple(face_point(cfg) if surface_point is None else surface_point),
+        surface_point=tuple(float(v) for v in surface_point),
         approach=tuple(_tilted(approach, h.approach_angle)),
         contact_part=h.link,
         box_size=tuple(box_size),
@@ -56,9 +57,32 @@ def region_spec(
     )
 
 
-def face_point(cfg: ScenarioConfig) -> np.ndarray:
-    """The point of the face the tool meets: ``human.position`` + ``contact_offset`` [m]."""
-    return np.add(cfg.human.position, cfg.human.contact_offset)
+def tip_start(cfg: ScenarioConfig, R_WE: np.ndarray) -> np.ndarray:
+    """The tool tip's centre at the start [m], the flange at ``trajectory.start`` held at the
+    orientation ``R_WE``."""
+    return np.asarray(cfg.trajectory.start) + R_WE @ np.array([0.0, 0.0, TOOL_TIP_OFFSET])
+
+
+def face_point(cfg: ScenarioConfig, u: np.ndarray, tip: np.ndarray) -> np.ndarray:
+    """The centre [m] of the face the tool tip meets, moving along ``u`` (unit) from ``tip``
+    (its centre at the start): ``human.position`` + ``contact_offset`` for a square face. A face
+    turned by ``human.approach_angle`` turns about the point the tip first touches, so the tip
+    meets it after the same travel as the square face (turned about its centre, it would meet
+    the tip's side sooner, by r (1 / cos(angle) - 1) plus the tip's lateral offset from the
+    centre times tan(angle), and a face placed that near would start inside the tip): its
+    centre moves along ``u`` by that much."""
+    square = np.add(cfg.human.position, cfg.human.contact_offset)
+    return _turned_face(square, np.asarray(u, dtype=float), tip, cfg.human.approach_angle)
+
+
+def _turned_face(square: np.ndarray, u: np.ndarray, tip: np.ndarray, angle: float) -> np.ndarray:
+    """:func:`face_point`'s centre of the face turned by ``angle`` [rad], from the square
+    face's centre ``square`` [m]."""
+    n = _tilted(u, angle)
+    cos = float(n @ u)
+    crossing = tip + float((square - tip) @ u) * u  # the tip's centre line on the square face
+    shift = float((crossing - square) @ n) / cos + TOOL_TIP_RADIUS * (1.0 / cos - 1.0)  # [m]
+    return square + shift * u
 
 
 def _tilted(u: np.ndarray, angle: float) -> np.ndarray:
@@ -74,61 +98,29 @@ def check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) -
             f"human.mode {cfg.human.mode!r} needs task 'cartesian' (the tool must move to meet "
             f"the region); got task {cfg.task!r}"
         )
-    tip = R_WE @ np.array([0.0, 0.0, TOOL_TIP_OFFSET])  # [m] flange -> tool-tip centre, in W
-    start = np.asarray(cfg.trajectory.start) + tip
-    goal = np.asarray(cfg.trajectory.goal) + tip
-    face = face_point(cfg)
+    start = tip_start(cfg, R_WE)
+    goal = np.asarray(cfg.trajectory.goal) + (start - np.asarray(cfg.trajectory.start))
+    face = np.add(cfg.human.position, cfg.human.contact_offset)  # [m] the square face's centre
     gap = float((face - start) @ u) - TOOL_TIP_RADIUS  # [m] along u, before contact
     if gap <= 0.0:
         raise ParameterError(
             f"human.position {face.tolist()} must lie ahead of the tool tip along the approach "
             f"direction {np.round(u, 3).tolist()}; the tool tip starts {-gap:.4f} m inside it"
         )
-    clearance = _tip_clearance(start, face, _tilted(u, cfg.human.approach_angle))
-    if clearance <= 0.0:
-        widest = _widest_clear_angle(start, face, u, cfg.human.approach_angle)
-        raise ParameterError(
-            f"human.approach_angle [rad] {cfg.human.approach_angle:g} tilts the region's box onto "
-            f"the tool tip's start ({-clearance:.4f} m inside it); at this placement "
-            f"|human.approach_angle| must stay below {widest:.3f} rad"
-        )
+    angle = cfg.human.approach_angle
+    # The turned face is placed (face_point) so that it is gap cos(angle) from the tip, the box
+    # behind it: a tip clear of the square face is clear of the turned one.
+    turned, n = _turned_face(face, u, start, angle), _tilted(u, angle)
     travel = float((goal - start) @ u)  # [m]
-    lateral = (start + gap * u) - face
-    lateral -= (lateral @ u) * u
+    # Where the tip's centre line crosses the (turned) face, from the face's centre, in the face.
+    hit = start + float((turned - start) @ n) / float(u @ n) * u
+    lateral = float(np.linalg.norm((frame_with_x_along(n).matrix().T @ (hit - turned))[1:]))
     half = 0.5 * min(BOX_SIZE[1], BOX_SIZE[2])
-    if travel < gap or float(np.linalg.norm(lateral)) > half:
+    if travel < gap or lateral > half:
         raise ParameterError(
             f"human.position {face.tolist()} is not on the tool's path: the tool tip travels "
             f"{travel:.4f} m along {np.round(u, 3).tolist()} and would need {gap:.4f} m, "
-            f"{float(np.linalg.norm(lateral)):.4f} m beside the face centre (face half-width "
-            f"{half:g} m)"
+            f"{lateral:.4f} m beside the face centre (face half-width {half:g} m; "
+            f"human.approach_angle {angle:g} rad)"
         )
 
-
-def _tip_clearance(tip: np.ndarray, face: np.ndarray, normal: np.ndarray) -> float:
-    """Distance [m] from the tool-tip sphere at ``tip`` to the region's box (negative: they
-    overlap), the box's face through ``face`` with inward normal ``normal`` (unit), its depth
-    along it and its width and height across (:data:`BOX_SIZE`, as the station places it)."""
-    R = frame_with_x_along(np.asarray(normal, dtype=float)).matrix()
-    p = R.T @ (np.asarray(tip) - face)  # [m] in the box's frame, the face at x = 0
-    centre = np.array([0.5 * BOX_SIZE[0], 0.0, 0.0])
-    half = 0.5 * np.asarray(BOX_SIZE)
-    outside = np.abs(p - centre) - half
-    distance = float(np.linalg.norm(np.maximum(outside, 0.0))) + min(float(outside.max()), 0.0)
-    return distance - TOOL_TIP_RADIUS
-
-
-def _widest_clear_angle(tip: np.ndarray, face: np.ndarray, u: np.ndarray, angle: float) -> float:
-    """The largest |approach angle| [rad] below ``|angle|``, on the side of ``angle``, at which
-    the tool tip starts clear of the box (bisection to 1e-4 rad; 0 if square is not clear)."""
-    sign = 1.0 if angle >= 0.0 else -1.0
-    low, high = 0.0, abs(angle)
-    if _tip_clearance(tip, face, u) <= 0.0:
-        return 0.0
-    while high - low > 1e-4:
-        mid = 0.5 * (low + high)
-        if _tip_clearance(tip, face, _tilted(u, sign * mid)) > 0.0:
-            low = mid
-        else:
-            high = mid
-    return low

@@ -41,7 +41,9 @@ from hrisafe.diagrams.link_placement import place_link_region
 from hrisafe.diagrams.placement import (
     approach_direction,
     check_region_on_path,
+    face_point,
     region_spec,
+    tip_start,
 )
 from hrisafe.diagrams.station_parts import (
     Station,
@@ -58,7 +60,7 @@ def _placed_region(cfg: ScenarioConfig, q0, R0, u) -> HumanRegionSpec:
     """The region of ``cfg.human`` on the tool's path, or across its link point's path."""
     if cfg.human.link == TOOL:
         check_region_on_path(cfg, R0, u)
-        return region_spec(cfg, u)
+        return region_spec(cfg, u, face_point(cfg, u, tip_start(cfg, R0)))
     if cfg.task != "cartesian":
         check_region_on_path(cfg, R0, u)  # the same error: the arm must move to meet it
     placed = place_link_region(cfg, q0, R0)

@@ -33,7 +33,7 @@ def test_the_force_on_the_tool_is_along_the_tilted_face_normal():
         "clamping",
         overrides=[
             f"human.approach_angle={ANGLE}",
-            "human.contact_offset=[0, 0.08, 0]",
+            "human.contact_offset=[0, 0.1, 0]",
             "admittance.stiffness=1e5",  # near-rigid: the tool presses on (the region yields)
             "admittance.damping=2000",
             "trajectory.start_time=0.1",
@@ -58,20 +58,20 @@ def test_the_force_on_the_tool_is_along_the_tilted_face_normal():
     assert run.summary["peak_body_force_N"] == pytest.approx(magnitude.max(), rel=0.05)
 
 
-#: The face 3 mm ahead of the tool tip's start (the built-in clamping's face moved 0.1 m nearer).
-NEAR_FACE = "human.contact_offset=[0, 0.1, 0]"
+#: Square faces 3 mm ahead of the tool tip's start (the built-in clamping's face moved 0.1 m
+#: nearer), on the tip's line and beside it (the built-in face's centre is 2 cm off that line).
+NEAR_FACES = ("[0, 0.1, 0]", "[0.05, 0.1, 0]", "[-0.05, 0.1, 0]")
 
 
-def _near(angle: float):
-    return load_scenario("clamping", overrides=[NEAR_FACE, f"human.approach_angle={angle}"])
-
-
-def _start_clearance(angle: float) -> float:
+def _start_distance(angle: float, offset: str) -> float:
     """Drake's signed distance [m] between the tool tip and the region's box at the start, the
-    face tilted by ``angle`` [rad] (the station's own geometry, independent of the check)."""
+    face turned by ``angle`` [rad] (the station's own geometry, independent of the placement)."""
     from hrisafe.diagrams.station import build_station
 
-    station = build_station(_near(angle))
+    cfg = load_scenario(
+        "clamping", overrides=[f"human.contact_offset={offset}", f"human.approach_angle={angle}"]
+    )
+    station = build_station(cfg)
     context = station.diagram.CreateDefaultContext()
     sg_context = station.scene_graph.GetMyContextFromRoot(context)
     query = station.scene_graph.get_query_output_port().Eval(sg_context)
@@ -81,17 +81,24 @@ def _start_clearance(angle: float) -> float:
     ).distance
 
 
-def test_an_approach_angle_that_tilts_the_box_onto_the_tool_is_refused_at_its_bound():
-    """Tilted far enough, the region's box reaches back over the tool tip's start (a face 3 mm
-    ahead): refused with the widest angle that is clear, and that bound agrees with Drake's
-    geometry (clear just below it, within 0.1 mm of touching)."""
+@pytest.mark.parametrize("offset", NEAR_FACES)
+def test_a_turned_face_starts_as_far_from_the_tool_as_the_square_one(offset):
+    """A face turned about the point the tool tip first touches: Drake's distance from the tip to
+    the box at the start is the square face's gap times cos(angle), on both sides and whether
+    the tip's line passes through the face's centre or beside it (a face turned about its centre
+    started inside the tip from 0.17 rad here)."""
+    gap = _start_distance(0.0, offset)
+    assert gap == pytest.approx(3e-3, abs=1e-6)
+    for angle in (0.26, -0.26, 0.6, -0.6):
+        assert _start_distance(angle, offset) == pytest.approx(gap * np.cos(angle), abs=1e-6)
+
+
+def test_a_face_turned_so_far_that_the_tool_misses_it_is_refused():
+    """Turned by 1.45 rad, the 0.2 m face spans 1.8 cm across the tool's line: a tip 2 cm beside
+    the face's centre meets the face 16 cm from its centre, off it; refused, naming the angle."""
     from hrisafe.diagrams.station import build_station
     from hrisafe.errors import ParameterError
 
-    with pytest.raises(ParameterError, match=r"human\.approach_angle") as err:
-        build_station(_near(0.5))
-    widest = float(str(err.value).rsplit("below ", 1)[1].split(" rad")[0])
-    assert 0.0 < widest < 0.5
-    assert 0.0 < _start_clearance(widest - 1e-3) < 1e-4
-    with pytest.raises(ParameterError, match=r"human\.approach_angle"):
-        build_station(_near(widest + 1e-3))
+    near = "human.contact_offset=[0, 0.1, 0]"
+    with pytest.raises(ParameterError, match=r"not on the tool's path.*approach_angle 1\.45 rad"):
+        build_station(load_scenario("clamping", overrides=[near, "human.approach_angle=1.45"]))
