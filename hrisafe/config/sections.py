@@ -250,9 +250,9 @@ class HumanConfig:
     stiffness_scale: float = 1.0  # [-] true / table effective spring constant
     mass_scale: float = 1.0  # [-] true / table effective mass
     contact_offset: list[float] = _vec3(0.0)  # [m] shift of the face point, in W
-    # [rad] tilt of the face normal from the approach, about z (about the point the tool first
-    # touches: the tool meets the face after the same travel as a square one)
-    approach_angle: float = 0.0
+    # The face turns about the point the tool tip first touches: it meets the tip after the same
+    # travel as the square face (hrisafe.diagrams.placement.face_point).
+    approach_angle: float = 0.0  # [rad] tilt of the face normal from the approach, about z
     # The clamping gap: clamping only, how far the region moves freely along the approach before
     # its wall stops it (a hand resting near a table, not on it); 0: pinned from the start.
     wall_gap: float = 0.0  # [m]
