@@ -153,7 +153,7 @@ def test_summary_counts_bound_and_verdict():
     assert "certificate" in failed[0] and "1 violate" in failed[1] and "x" in failed[2]
 
 
-def test_same_seed_same_csv_with_1_and_2_workers_and_after_resume(tmp_path):
+def test_same_seed_same_csv_with_1_and_2_workers_after_resume_and_on_dask(tmp_path):
     cfg = load_scenario("clamping", overrides=SHORT_CLAMPING)
     scenario = CampaignScenario("clamping", cfg, 35.0)
     u = parse_uncertainty(TINY, cfg)
@@ -174,6 +174,16 @@ def test_same_seed_same_csv_with_1_and_2_workers_and_after_resume(tmp_path):
     summary = json.loads((tmp_path / "two" / "campaign.json").read_text())
     assert summary["samples"] == 2 and summary["runs"] == 4
     assert math.isclose(summary["confidence"], 0.99)
+    # On a Dask cluster (two worker processes of a LocalCluster, reached by its address as
+    # `--scheduler ADDRESS` reaches a remote one): the same rows, byte for byte.
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        dask = run_campaign(
+            [scenario], u, out_dir=tmp_path / "dask", scheduler=cluster.scheduler_address, **kwargs
+        )
+    assert dask.ran == 4 and (tmp_path / "dask" / CSV_NAME).read_bytes() == text
 
 
 def test_run_fails_by_hand():
