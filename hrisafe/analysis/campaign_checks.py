@@ -88,7 +88,8 @@ def _sample_check(summary: Mapping) -> Check:
         bad = list(summary.get("sample_violations") or [])
         detail = f": {_named(bad, _violation)}" if bad else ""
         return Check(
-            f"campaign: no violation in {n} sampled worlds ({k} violate; P(violation) in "
+            f"campaign: no violation in {n} sampled worlds ({k} count against the design: a "
+            f"run over the limit, failed or failing a run check; P(violation) in "
             f"[{fmt(low)}, {fmt(high)}], the exact interval at confidence "
             f"{fmt(summary.get('confidence'))}){detail}",
             False,

@@ -229,8 +229,8 @@ def campaign_plan(scenarios, uncertainty, args: argparse.Namespace, design_dir: 
             continue
     cost = measured_cost(summaries)
     what = (
-        f"{len(scenarios)} scenario(s) x (nominal + their {corners} corner(s) of "
-        f"{uncertainty.name} + {args.samples} sampled worlds)"
+        f"{len(scenarios)} scenario(s), each in the nominal world, its corners of "
+        f"{uncertainty.name} ({corners} in all) and {args.samples} sampled worlds"
     )
     if getattr(args, "search_budget", 0):
         what += f" + a search of up to {args.search_budget} worlds per scenario"
@@ -470,7 +470,8 @@ def _search_lines(s: dict) -> list[str]:
 def _text(s: dict, path: Path) -> str:
     lines = [
         f"campaign {s['uncertainty_set']} (seed {s['seed']}): {s['runs']} runs, "
-        f"{s['samples']} sampled worlds, {s['corners']} corners"
+        f"{s['samples']} sampled worlds, {s['corners']} fixed worlds (the nominal one and "
+        f"{max(int(s['corners']) - 1, 0)} corners)"
     ]
     for name, sc in s["scenarios"].items():
         worst = sc["worst_peak_body_force_N"]
@@ -483,9 +484,9 @@ def _text(s: dict, path: Path) -> str:
         )
     lines.append(
         f"P(violation) <= {s['violation_probability_bound']:.4f} with confidence "
-        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds violate; "
-        f"target epsilon {s.get('epsilon')}: {s.get('target_samples')} worlds without a "
-        "violation)"
+        f"{s['confidence']:g} ({s['violating_samples']} of {s['samples']} worlds count against "
+        f"the design; target epsilon {s.get('epsilon')}: {s.get('target_samples')} worlds "
+        "without a violation)"
     )
     lines += _search_lines(s)
     lines += _fault_lines(s)

@@ -123,4 +123,3 @@ def check_region_on_path(cfg: ScenarioConfig, R_WE: np.ndarray, u: np.ndarray) -
             f"{lateral:.4f} m beside the face centre (face half-width {half:g} m; "
             f"human.approach_angle {angle:g} rad)"
         )
-

@@ -26,6 +26,7 @@ import numpy as np
 
 from hrisafe.analysis.campaign import CSV_NAME, JSON_NAME, WORST_NAME
 from hrisafe.analysis.uncertainty import samples_needed
+from hrisafe.analysis.worst_search import SEARCH_WORLD
 from hrisafe.config.units import key_unit as config_unit
 from hrisafe.errors import ConfigError
 from hrisafe.formatting import fmt
@@ -131,30 +132,37 @@ class ScenarioWorlds:
     Attributes:
         fixed, sampled: its runs in fixed and in sampled worlds.
         left_out: the fixed worlds it did not run in (each changes nothing in it).
+        searched: its runs in the worst world the search found (0 or 1; not a fixed world).
     """
 
     fixed: int
     sampled: int
     left_out: tuple[str, ...]
+    searched: int = 0
 
     @property
     def runs(self) -> int:
-        return self.fixed + self.sampled
+        return self.fixed + self.sampled + self.searched
 
 
 def scenario_worlds(campaign: CampaignFolder) -> dict[str, ScenarioWorlds]:
     """Per scenario of campaign.csv (its world rows): its runs in fixed and sampled worlds and
     the fixed worlds left out of it, which is why the scenarios' run counts differ."""
     rows = world_rows(campaign)
-    fixed_all = list(dict.fromkeys(r["world"] for r in rows if not r.get("sample")))
+
+    def is_fixed(r) -> bool:
+        return not r.get("sample") and r["world"] != SEARCH_WORLD
+
+    fixed_all = list(dict.fromkeys(r["world"] for r in rows if is_fixed(r)))
     out = {}
     for name in dict.fromkeys(r["scenario"] for r in rows):
         mine = [r for r in rows if r["scenario"] == name]
-        fixed = {r["world"] for r in mine if not r.get("sample")}
+        fixed = {r["world"] for r in mine if is_fixed(r)}
         out[name] = ScenarioWorlds(
-            len([r for r in mine if not r.get("sample")]),
+            len([r for r in mine if is_fixed(r)]),
             len([r for r in mine if r.get("sample")]),
             tuple(w for w in fixed_all if w not in fixed),
+            len([r for r in mine if r["world"] == SEARCH_WORLD]),
         )
     return out
 
@@ -165,7 +173,8 @@ def runs_per_scenario_text(worlds: Mapping[str, ScenarioWorlds], fixed: int) -> 
     person's in a run without one, would repeat its nominal run and is left out)."""
     parts = []
     for name, w in worlds.items():
-        text = f"{name} {w.runs} = {w.fixed} fixed + {w.sampled} sampled"
+        found = f" + {w.searched} found by the search" if w.searched else ""
+        text = f"{name} {w.runs} = {w.fixed} fixed{found} + {w.sampled} sampled"
         if w.left_out:
             text += f" (left out: {', '.join(w.left_out)})"
         parts.append(text)

@@ -65,7 +65,12 @@ def campaign_headline(summary: Mapping) -> str:
         f"Campaign over {summary['uncertainty_set']}: {summary['runs']} runs in "
         f"{worlds_text(summary)} (runs per scenario: campaign page), {violations} of the "
         "runs over the limit"
-        + (f" ({summary.get('violating_samples', 0)} of the {n} sampled worlds). " if n else ". ")
+        + (
+            f"; {summary.get('violating_samples', 0)} of the {n} sampled worlds count against "
+            "the design (a run over the limit, failed or failing a run check). "
+            if n
+            else ". "
+        )
     )
     worst = summary.get("worst_run")
     if worst:

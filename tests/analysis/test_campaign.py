@@ -150,7 +150,7 @@ def test_summary_counts_bound_and_verdict():
     again = assess(failing_design, campaign=s)
     failed = [c.what for c in again.failures]
     assert again.verdict == "FAIL" and len(failed) == 3  # the certificate, the sample, the run
-    assert "certificate" in failed[0] and "1 violate" in failed[1] and "x" in failed[2]
+    assert "certificate" in failed[0] and "(1 count against" in failed[1] and "x" in failed[2]
 
 
 def test_same_seed_same_csv_with_1_and_2_workers_after_resume_and_on_dask(tmp_path):

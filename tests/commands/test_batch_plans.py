@@ -69,7 +69,9 @@ def test_a_small_verify_says_its_plan_before_it_runs(
     runs = len(plan_campaign(scenarios, load_uncertainty("gen3_realistic"), 3, 0))
     runs += len(plan_fault_runs(scenarios, _fault_list(None, scenarios, False)))
     runs += _search_runs(scenarios)
-    assert first.startswith(f"hrisafe verify: plan: {runs} run(s) (3 scenario(s) x (nominal + ")
+    assert first.startswith(
+        f"hrisafe verify: plan: {runs} run(s) (3 scenario(s), each in the nominal world, "
+    )
     assert "measured on this design's runs" in first and "on 2 worker(s): about " in first
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from hrisafe.analysis.worst_search import SEARCH_WORLD
 from hrisafe.formatting import fmt
 from hrisafe.reports.appendix import two_columns, yaml_parents
 from hrisafe.reports.campaign_page import (
@@ -35,6 +36,7 @@ def _rows():
     for sc in ("clamp", "move"):
         out += [row | {"scenario": sc, "world": f"sample_{i}", "sample": str(i)} for i in (0, 1)]
     out.append(row | {"scenario": "clamp", "world": "fault x", "fault": "x"})  # not a world
+    out.append(row | {"scenario": "clamp", "world": SEARCH_WORLD})  # found, not a fixed world
     return out
 
 
@@ -46,11 +48,12 @@ def test_worlds_are_counted_one_way_and_the_run_counts_explained():
         == "6 worlds: 4 fixed (the nominal world and 3 corners of u) and 2 sampled from it"
     )
     worlds = scenario_worlds(CampaignFolder(None, s, _rows(), None))
-    assert (worlds["clamp"].fixed, worlds["clamp"].sampled, worlds["clamp"].runs) == (4, 2, 6)
+    clamp = worlds["clamp"]
+    assert (clamp.fixed, clamp.searched, clamp.sampled, clamp.runs) == (4, 1, 2, 7)
     assert (worlds["move"].fixed, worlds["move"].sampled) == (3, 2)
     assert worlds["move"].left_out == ("human.mass_scale=1.25",) and not worlds["clamp"].left_out
     text = runs_per_scenario_text(worlds, 4)
-    assert "clamp 6 = 4 fixed + 2 sampled;" in text
+    assert "clamp 7 = 4 fixed + 1 found by the search + 2 sampled;" in text
     assert "move 5 = 3 fixed + 2 sampled (left out: human.mass_scale=1.25)" in text
 
 
