@@ -108,9 +108,15 @@ def _timed(value, time_s) -> str | None:
 
 
 def _region_text(s: dict) -> str | None:
+    """The body region the tool meets; with a region schedule, also the regions whose gains the
+    loop switched between (the force limit and the checks are the region met's)."""
     if s.get("body_region") is None:
         return None
-    return f"{s['body_region']} ({s.get('body_region_table')})"
+    text = f"{s['body_region']} ({s.get('body_region_table')})"
+    regions = s.get("schedule_regions")
+    if regions and len(regions) > 1:
+        text += f"; gains scheduled over {', '.join(regions)}"
+    return text
 
 
 def _limit_text(s: dict) -> str | None:

@@ -203,3 +203,17 @@ def test_clamping_runs_against_the_iso_table_by_the_same_region_name(tmp_path, c
     assert summary["force_limit_N"] == 150.0 and summary["stop_threshold_N"] == 35.0
     assert summary["force_limit_source"] == "quasi-static limit of neck (iso_ts_15066)"
     assert load_scenario(out / "scenario.yaml").human.region == "neck_front_larynx"
+
+
+def test_a_scheduled_run_names_every_region_it_switched_between():
+    from hrisafe.commands.simulate import _region_text
+
+    scheduled = {
+        "body_region": "chest",
+        "body_region_table": "iso_ts_15066",
+        "schedule_regions": ["chest", "hand_fingers", "lower_arm_wrist"],
+    }
+    assert _region_text(scheduled) == (
+        "chest (iso_ts_15066); gains scheduled over chest, hand_fingers, lower_arm_wrist"
+    )
+    assert _region_text({"body_region": "neck", "body_region_table": "t"}) == "neck (t)"
