@@ -6,7 +6,7 @@ DIR``). The campaign is ``hrisafe verify DESIGN --samples N --workers 1 --faults
 user runs it, in a fresh interpreter under ``tree_cpu.py``, which counts the CPU time of its
 whole process tree (the worker processes too): that CPU time is the campaign's core-seconds.
 
-The floor (issue 22) is the C++-only loop of ``benchmarks/run.py``'s :func:`floor_cost` (the
+The floor (issue 22) is the C++-only loop of ``benchmarks/floor.py``'s :func:`floor_cost` (the
 station's plant held by Drake's ``JointStiffnessController`` at 1 ms) stepping the campaign's
 planned simulated time (every run at its planned duration, :func:`plan_campaign`); the fraction
 of the floor is that CPU time over the campaign's. Ending runs early (the default; ``--full-runs``
@@ -62,7 +62,7 @@ def planned_simulated_s(design: Path, samples: int) -> float:
 def measure(design: Path, samples: int, out: Path, full_runs: bool = False) -> dict:
     """Run the campaign; its runs, core-seconds, simulated time and the floor's figures."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from run import floor_cost
+    from floor import floor_cost
 
     command = [sys.executable, "-m", "hrisafe", "verify", str(design), "--samples", str(samples)]
     command += ["--workers", "1", "--faults", "none", "--out", str(out)]
