@@ -374,8 +374,14 @@ def _search(args, scenarios, uncertainty, record, files) -> dict:
     """The worst-world search of every scenario (:mod:`hrisafe.analysis.worst_search`), each
     with the command that replays its world (a schedule's runs have no scenario file: None)."""
     from hrisafe.analysis.campaign import CampaignRunner
-    from hrisafe.analysis.worst_search import batch_runner, replay_command, search_worlds
+    from hrisafe.analysis.worst_search import (
+        batch_runner,
+        replay_command,
+        search_worlds,
+        searchable,
+    )
     from hrisafe.processes import start_pool, stop_pool
+    from hrisafe.progress import ProgressBar
 
     if args.search_budget == 0:
         return {}
@@ -384,7 +390,19 @@ def _search(args, scenarios, uncertainty, record, files) -> dict:
         record,
         {sc.name: sc.limit for sc in scenarios},
     )
+    searched = sum(1 for sc in scenarios if searchable(sc.config, sc.limit))
+    bar = ProgressBar(searched * args.search_budget, "search", enabled=not args.json)
+    done = 0
     pool = None if args.scheduler is not None else start_pool(args.workers)
+    run_batch = batch_runner(scheduler=args.scheduler, pool=pool)
+
+    def run_and_count(jobs, runner):
+        nonlocal done
+        results = run_batch(jobs, runner)
+        done += len(jobs)
+        bar.update(min(done, bar.total))
+        return results
+
     try:
         found = search_worlds(
             scenarios,
@@ -392,9 +410,10 @@ def _search(args, scenarios, uncertainty, record, files) -> dict:
             runner,
             budget=args.search_budget,
             seed=args.seed,
-            run_batch=batch_runner(scheduler=args.scheduler, pool=pool),
+            run_batch=run_and_count,
         )
     finally:
+        bar.close()
         if pool is not None:
             stop_pool(pool)
     out = {}

@@ -2,6 +2,7 @@
 on a design folder writes the table, campaign.json and the worst run's folder."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -305,15 +306,18 @@ def test_the_worst_world_found_is_replayed_by_its_command_and_fails_the_verdict(
             "none", "--search-budget", "6", "--full-runs", "--workers", "1",
             "--out", str(out)]  # fmt: skip
     code = main(argv)
-    text = capsys.readouterr().out
+    captured = capsys.readouterr()
+    text = captured.out
     s = json.loads((out / "campaign.json").read_text())
     found = s["worst_search"]["clamping"]
     assert code == 1 and s["search_violations"] and found["evaluations"] <= 6
+    # The search says how far it has got while it runs (its own bar, before the campaign's).
+    assert re.search(r"^search \[[#.]+\] [1-6]/6 runs", captured.err, re.MULTILINE)
     assert f"  replay: {found['replay']}" in text.splitlines()
     # The campaign's own run of the world found has the search's peak.
     assert found["campaign_peak_body_force_N"] == pytest.approx(found["peak_N"], rel=1e-9)
     words = shlex.split(found["replay"])
     assert words[:2] == ["hrisafe", "simulate"]
-    assert main([*words[2:], "--out", str(tmp_path / "replay"), "--json"]) in (0, 1)
+    assert main([*words[1:], "--out", str(tmp_path / "replay"), "--json"]) in (0, 1)
     replayed = json.loads(capsys.readouterr().out)
     assert replayed["peak_body_force_N"] == pytest.approx(found["peak_N"], rel=1e-9)
