@@ -72,13 +72,22 @@ def prepare_workers(method: str = START_METHOD) -> None:
     while the caller goes on; nothing for ``spawn``. Returns at once; later calls do nothing.
 
     The server is started from a fresh interpreter (never forked from this process), keeps the
-    modules of its first start for the life of this process, and ends with it.
+    modules of its first start for the life of this process, and ends with it. It starts with
+    Ctrl-C ignored (an ignored signal stays ignored across exec), so that a Ctrl-C while it
+    imports leaves the interrupt to this process instead of printing the server's traceback.
     """
     if check_start_method(method) != "forkserver":
         return
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(list(SIMULATION_MODULES))
-    forkserver.ensure_running()
+    if threading.current_thread() is not threading.main_thread():
+        forkserver.ensure_running()
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def init_worker(preload: Sequence[str] = (), environment: dict[str, str] | None = None) -> None:

@@ -129,3 +129,27 @@ def test_a_worker_stopped_mid_write_leaves_no_temporary_file(tmp_path):
     finally:
         stop_pool(pool)
     assert list(tmp_path.iterdir()) == []  # neither the plot nor its temporary
+
+
+def test_the_fork_server_starts_with_ctrl_c_ignored():
+    """A Ctrl-C reaches the whole process group: the fork server, still importing Drake, must
+    leave it to the parent (it printed a KeyboardInterrupt traceback). Read from the kernel: its
+    SigIgn mask in /proc holds SIGINT; and the parent's own handler is back afterwards."""
+    import subprocess
+    import sys
+
+    code = (
+        "import signal, multiprocessing.forkserver as f\n"
+        "from hrisafe.processes import prepare_workers\n"
+        "before = signal.getsignal(signal.SIGINT)\n"
+        "prepare_workers()\n"
+        "pid = f._forkserver._forkserver_pid\n"
+        "status = open(f'/proc/{pid}/status').read()\n"
+        "line = next(l for l in status.splitlines() if l.startswith('SigIgn'))\n"
+        "mask = int(line.split()[1], 16)\n"
+        "back = signal.getsignal(signal.SIGINT) is before\n"
+        "print(bool(mask & (1 << (signal.SIGINT - 1))), back)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "True"]
