@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from hrisafe.analysis.run_checks import Check
+from hrisafe.analysis.uncertainty import samples_needed, violation_bound
 from hrisafe.formatting import fmt
 
 #: Where every campaign check's values come from.
@@ -75,14 +76,20 @@ def search_check(summary: Mapping) -> Check | None:
 
 
 def _sample_check(summary: Mapping) -> Check:
-    """No violation in the sampled worlds, and enough of them for the target: a violation
+    """No violation in the sampled worlds, and enough of them for the target (the bound and
+    the target computed here from the counts and the confidence): a violation
     fails (with the exact interval on P(violation)); none, but a bound above ``epsilon`` or a
     target weaker than :data:`WEAKEST_EPSILON` at :data:`WEAKEST_CONFIDENCE`, is inconclusive
     (more worlds are needed); none and a bound at or below a target that strong passes."""
     n, k = int(summary.get("samples") or 0), int(summary.get("violating_samples") or 0)
-    epsilon, target = summary.get("epsilon"), summary.get("target_samples")
-    bound_value = float(summary.get("violation_probability_bound", 1.0))
-    bound = f"P(violation) <= {fmt(bound_value)} with confidence {fmt(summary.get('confidence'))}"
+    epsilon, confidence = summary.get("epsilon"), float(summary.get("confidence") or 0.0)
+    # The bound and the target from the counts, never the figures written beside them.
+    if epsilon is not None and 0.0 < float(epsilon) < 1.0 and 0.0 < confidence < 1.0:
+        target = samples_needed(float(epsilon), 1.0 - confidence)
+        bound_value = violation_bound(n, k, 1.0 - confidence)
+    else:
+        target, bound_value = None, 1.0
+    bound = f"P(violation) <= {fmt(bound_value)} with confidence {fmt(confidence)}"
     if k > 0:
         low, high = summary.get("violation_interval") or (None, None)
         bad = list(summary.get("sample_violations") or [])
@@ -103,7 +110,6 @@ def _sample_check(summary: Mapping) -> Check:
             SOURCE + " epsilon",
             inconclusive=True,
         )
-    confidence = float(summary.get("confidence") or 0.0)
     if float(epsilon) > WEAKEST_EPSILON or confidence < WEAKEST_CONFIDENCE:
         return Check(
             f"campaign: no violation in {n} sampled worlds ({bound}), but the campaign's "

@@ -90,9 +90,12 @@ def _export(folder: str, fmt: str) -> Export:
     from hrisafe.optimization.schedule.schedule_io import is_schedule_folder, load_schedule
 
     if not is_schedule_folder(folder):
+        from hrisafe.reports.campaign_page import find_campaign
+
         design = load_design(folder, what="DESIGN_DIR")
         verdict = _folder_verdict(design)
-        return Export(export_design(design, fmt, verdict.verdict), verdict)
+        campaign = find_campaign(design.path) is not None
+        return Export(export_design(design, fmt, verdict.verdict, campaign), verdict)
     record = load_schedule(folder, what="DESIGN_DIR")
     name = Path(folder).resolve().name
     region = record["conservative"]["region"]

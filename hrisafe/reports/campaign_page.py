@@ -100,9 +100,37 @@ def load_campaign(path: str | os.PathLike, what: str = "--campaign") -> Campaign
         raise ConfigError(f"{what}: {str(csv_path)!r} is missing")
     with csv_path.open(newline="") as f:
         rows = list(csv.DictReader(f))
+    _check_counts(summary, rows, folder, what)
     worst_dir = folder / WORST_NAME
     worst = load_run(worst_dir, what=f"{what} worst run") if worst_dir.is_dir() else None
     return CampaignFolder(folder, summary, rows, worst)
+
+
+def _check_counts(summary: Mapping, rows: list[dict], folder: Path, what: str) -> None:
+    """campaign.json's counts of sampled worlds, and of those that count against the design,
+    must be campaign.csv's (the verdict rests on them).
+
+    Raises:
+        ConfigError: the two files disagree.
+    """
+    sampled = [r for r in rows if r.get("sample") and not r.get("fault")]
+
+    def fails(r) -> bool:
+        flags = ("violation", "diverged")
+        return any(r.get(f) == "true" for f in flags) or bool(
+            r.get("error") or r.get("failed_checks")
+        )
+
+    counts = {
+        "samples": len({r["sample"] for r in sampled}),
+        "violating_samples": len({r["sample"] for r in sampled if fails(r)}),
+    }
+    for key, count in counts.items():
+        if int(summary.get(key) or 0) != count:
+            raise ConfigError(
+                f"{what}: {JSON_NAME} {key} is {summary.get(key)}, but {CSV_NAME} in "
+                f"{str(folder)!r} holds {count}: they are not one campaign's"
+            )
 
 
 def _number(text: str | None) -> float | None:

@@ -113,3 +113,17 @@ def test_without_out_it_writes_a_new_runs_folder_and_says_where(
         assert capsys.readouterr().out == written.read_text()
     assert main(["export", str(optimize_folder), "--out", "-", "--overwrite"]) == 2
     assert "--out -" in capsys.readouterr().err
+
+
+def test_a_pass_without_a_campaign_says_so_in_the_header(optimize_folder, demo_folder, capsys):
+    """A design optimize confirmed but verify never ran on: its PASS is the design's alone, and
+    the file a robot loads says so; with the folder's campaign the header does not."""
+    alone = "no campaign in DESIGN_DIR/campaign (hrisafe verify not run)"
+    heads = {}
+    for name, folder in (("alone", optimize_folder), ("verified", demo_folder)):
+        main(["export", str(folder), "--out", "-"])
+        header = capsys.readouterr().out.split("# request:")[0]
+        heads[name] = " ".join(line.removeprefix("# ") for line in header.splitlines())
+    record = json.loads((optimize_folder / "design.json").read_text())
+    assert (alone in heads["alone"]) == (record["assessment"]["verdict"] == "PASS")
+    assert alone not in heads["verified"] and "campaign" not in heads["verified"]

@@ -122,3 +122,28 @@ def test_a_single_layer_design_says_so_on_page_1(demo_folder, tmp_path):
         first_pages[flag] = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
     assert "the force limit rests on the stop alone" in first_pages[True]
     assert "SINGLE LAYER" not in first_pages[False]
+
+
+def test_a_campaign_json_edited_to_a_pass_is_not_believed(demo_folder, tmp_path, capsys):
+    """The verdict rests on counts, not on the figures written beside them: a bound edited down
+    to the target is recomputed from the 1 sampled world (INCONCLUSIVE, exit 3), and counts that
+    campaign.csv does not hold are refused (exit 2, nothing written)."""
+    import shutil
+
+    for n, (edit, code) in enumerate(
+        [
+            ({"epsilon": 0.01, "confidence": 0.99, "violation_probability_bound": 0.01}, 3),
+            ({"samples": 459, "planned_samples": 459, "violation_probability_bound": 0.01}, 2),
+        ]
+    ):
+        campaign = shutil.copytree(demo_folder / "campaign", tmp_path / f"c{n}")
+        summary = json.loads((campaign / "campaign.json").read_text())
+        (campaign / "campaign.json").write_text(json.dumps(summary | edit))
+        pdf = tmp_path / f"r{n}.pdf"
+        argv = ["report", "--design", str(demo_folder), "--campaign", str(campaign)]
+        assert main([*argv, "--out", str(pdf)]) == code
+        err = capsys.readouterr().err
+        if code == 3:
+            assert "P(violation) <= 0.99 with confidence 0.99 is short of" in err
+        else:
+            assert "campaign.json samples is 459, but campaign.csv" in err and not pdf.exists()

@@ -195,7 +195,7 @@ def _recorded_verdict(record: dict) -> str:
     return (record.get("assessment") or {}).get("verdict", "not assessed")
 
 
-def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
+def _ros2_comment(folder: DesignFolder, verdict: str | None, campaign: bool | None) -> str:
     d = plain_design(folder, verdict)
     period = control_period(folder)
     threshold = d["stop_threshold_N"]
@@ -226,7 +226,12 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
     rate = update_rate(period)
     head = [
         f"hrisafe design {d['design']!r}: verdict {d['verdict']}"
-        + ("" if folder.design.get("confirmed") else " (not confirmed in Drake: --no-confirm)"),
+        + ("" if folder.design.get("confirmed") else " (not confirmed in Drake: --no-confirm)")
+        + (
+            "; no campaign in DESIGN_DIR/campaign (hrisafe verify not run)"
+            if campaign is False and str(d["verdict"]).startswith("PASS")
+            else ""
+        ),
         f"request: {d['region']} ({d['table']}), force limit {fmt(d['force_limit_N'], 'N')}, "
         f"speed {fmt(d['speed_m_s'], 'm/s')}.",
         f"update_rate {rate} Hz: the loop period {fmt(period, 's')} the gains were confirmed "
@@ -262,11 +267,14 @@ def _ros2_comment(folder: DesignFolder, verdict: str | None) -> str:
     return "".join(f"# {line}\n" for line in lines)
 
 
-def export_design(folder: DesignFolder, fmt: str, verdict: str | None = None) -> str:
+def export_design(
+    folder: DesignFolder, fmt: str, verdict: str | None = None, campaign: bool | None = None
+) -> str:
     """The design as text in ``fmt`` (:data:`EXPORT_FORMATS`), stating ``verdict``
-    (:func:`plain_design`)."""
+    (:func:`plain_design`); with ``campaign`` False the ROS 2 file's header also says beside a
+    PASS that the folder holds no campaign (None: says nothing of one)."""
     if fmt == "ros2-admittance":
-        return _ros2_comment(folder, verdict) + yaml_dump(ros2_parameters(folder))
+        return _ros2_comment(folder, verdict, campaign) + yaml_dump(ros2_parameters(folder))
     if fmt == "yaml":
         return yaml_dump(plain_design(folder, verdict))
     if fmt == "json":
