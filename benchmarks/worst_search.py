@@ -103,6 +103,8 @@ def main() -> None:
         (f"search (DE, seed {args.seed})", found.history, search_wall),
         ("uniform sampling", uniform_history, uniform_wall),
     ):
+        if not history:  # --uniform 0
+            continue
         n = needed(history, reference)
         print(
             f"{name:<28} {('>' + str(len(history))) if n is None else n:>12} {len(history):>9} "
