@@ -47,7 +47,7 @@ FLOOR_CLEARANCE = 1e-3
 CONFIRM_STEPS = (1.0, 1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2.0)
 #: True while a nearest limit is being confirmed (its own refusals need no suggestion).
 _confirming = False
-#: The design function confirming suggestions (:func:`register_designer`).
+#: The designer confirming suggestions (:func:`register_designer`).
 _designer: Callable[[DesignSpec], object] | None = None
 
 
@@ -96,7 +96,7 @@ def check_collision_feasible(problem: DesignProblem) -> None:
         needed = peak
         if problem.spec.force_limit is not None:
             needed = max(peak, lowest_clamping_limit(problem, v).peak, _layers_limit(problem))
-            needed = _confirmed_limit(problem, needed)
+        needed = _confirmed_limit(problem, needed)
         speed = (
             f"the highest speed meeting it is about {vmax:.4f} m/s"
             if vmax is not None
@@ -284,12 +284,13 @@ def check_force_cap_budget(problem: DesignProblem) -> None:
         return
     world = pl.world_force(problem.robust, problem.loop.disturbance)
     lim = _confirmed_limit(problem, _layers_limit(problem))
-    higher = "" if lim is None else f"a force limit of at least {lim:.1f} N; or "
+    out = [] if lim is None else [f"a force limit of at least {lim:.1f} N"]
+    if _single_layer_designs(problem):
+        out.append("--single-layer (no cap: the stop alone protects, the limit on one layer)")
     raise InfeasibleError(
         f"{problem.lim_clamp:g} N cannot be met{_worst(problem)}: the disturbance, payload "
         f"weight and friction alone reach {world:.2f} N, so no force cap holds the limit if the "
-        f"estimate fails; nearest feasible requests: {higher}--single-layer (no cap: the stop "
-        "alone protects, the limit on one layer)"
+        f"estimate fails; {_nearest(out)}"
     )
 
 
@@ -306,8 +307,9 @@ def unconfirmed():
 
 
 def register_designer(designer: Callable[[DesignSpec], object]) -> None:
-    """Set the function that designs a request (``gain_design.design_gains``, which calls this
-    module and so registers itself rather than being imported), used to confirm suggestions."""
+    """Set the function that designs a request and raises InfeasibleError when it has no design
+    whose certificates hold (``gain_design``'s, which calls this module and so registers itself
+    rather than being imported), used to confirm suggestions."""
     global _designer
     _designer = designer
 
@@ -411,14 +413,41 @@ def _window_nearest(problem: DesignProblem, floor: float) -> str:
     if (
         problem.force_cap is not None
         and pl.reachable_threshold(None, problem.capacity, problem.robust) >= floor
+        and _single_layer_designs(problem)
     ):
         out.append("--single-layer (no cap: the stop alone protects, the limit on one layer)")
-    if not out:
+    if not out and press > (1.0 - pl.CAPACITY_MARGIN) * problem.capacity:
         return (
             f"no request opens it: the actuators' {fmt(problem.capacity, 'N')} along the motion "
             "is below what the floor needs"
         )
-    return "nearest feasible requests: " + "; or ".join(out)
+    return _nearest(out)
+
+
+def _nearest(requests: list[str]) -> str:
+    """The nearer requests, each designed before it is named, or that none has a design."""
+    if not requests:
+        return (
+            "no nearer request tried (a higher force limit, a lower speed, --single-layer) has "
+            "a design"
+        )
+    return "nearest feasible requests: " + "; or ".join(requests)
+
+
+def _single_layer_designs(problem: DesignProblem) -> bool:
+    """Whether the request with ``--single-layer`` has a design (True unconfirmed: inside a
+    confirmation, without a registered designer, or when it is single-layer already)."""
+    global _confirming
+    if _confirming or _designer is None or problem.spec.single_layer:
+        return not problem.spec.single_layer
+    _confirming = True
+    try:
+        _designer(dc.replace(problem.spec, single_layer=True))
+    except InfeasibleError:
+        return False
+    finally:
+        _confirming = False
+    return True
 
 
 def _designs_at(problem: DesignProblem, v: float) -> bool:
@@ -501,12 +530,13 @@ def check_force_cap(problem: DesignProblem, loop: rm.LoopParams) -> None:
     )
     if v_ok > 0.0:
         out.append(f"a speed of at most {v_ok:.4f} m/s (these gains)")
-    out.append("--single-layer (no cap: the stop alone protects, the limit on one layer)")
+    if _single_layer_designs(problem):
+        out.append("--single-layer (no cap: the stop alone protects, the limit on one layer)")
     raise InfeasibleError(
         f"{problem.lim_clamp:g} N cannot be met at {loop.speed:g} m/s{_worst(problem)}: the "
         f"force cap, the limit less {world:.2f} N of disturbance, payload weight and friction, is"
         f" {fmt(problem.force_cap, 'N')}, and free motion needs {fmt(need, 'N')} plus "
-        f"{100 * pl.CAP_MARGIN:.0f} %; nearest feasible requests: " + "; or ".join(out)
+        f"{100 * pl.CAP_MARGIN:.0f} %; {_nearest(out)}"
     )
 
 
@@ -554,11 +584,10 @@ def compliance_reason(problem: DesignProblem) -> str | None:
     lim = _confirmed_limit(problem, f)
     if lim is not None:
         out.append(f"a force limit of at least {lim:.1f} N")
-    if problem.needs_stop:
+    if problem.needs_stop and _single_layer_designs(problem):
         out.append("--single-layer (the stop alone, the limit on one layer)")
     return (
         f"with the stop failed the clamp force after {problem.over_travel:.3f} m of over-travel "
         f"is {f:.1f} N even at the softest stiffness whose error is admissible "
-        f"({K:.3g} N/m, worst error {1e3 * problem.max_error:.0f} mm); nearest feasible "
-        "requests: " + "; or ".join(out)
+        f"({K:.3g} N/m, worst error {1e3 * problem.max_error:.0f} mm); {_nearest(out)}"
     )

@@ -571,7 +571,23 @@ def pareto_front(
     return points
 
 
-feasibility.register_designer(design_gains)
+def _certified_design(spec: DesignSpec) -> GainDesign:
+    """A design of ``spec`` whose certificates hold (what a refusal may offer instead: a request
+    whose design ``hrisafe optimize`` would then fail is not one to name).
+
+    Raises:
+        InfeasibleError: no design, or a design whose certificates do not hold.
+    """
+    from hrisafe.optimization.certificates import certify_design
+
+    design = design_gains(spec)
+    failing = [name for name, c in certify_design(design).items() if not c.holds]
+    if failing:
+        raise InfeasibleError(f"the design's certificates fail: {', '.join(failing)}")
+    return design
+
+
+feasibility.register_designer(_certified_design)
 
 
 def median_solve_time(design: GainDesign) -> float:
