@@ -58,7 +58,7 @@ def test_design_yaml_loads_with_the_designed_gains(tmp_path, capsys):
     )
     assert main(["export", str(out), "--out", "-"]) == 0
     assert capsys.readouterr().out.startswith(
-        "# hrisafe design 'opt': verdict PASS (not confirmed in Drake: --no-confirm)\n"
+        "# hrisafe design 'opt': verdict PASS (not confirmed in Drake: --no-confirm); no campaign"
     )
     record = json.loads((out / "design.json").read_text())
     cfg = load_scenario("move_to_position", config_file=out / "design.yaml")

@@ -104,9 +104,11 @@ def test_infeasible_collision_limit_says_the_highest_speed():
     with pytest.raises(InfeasibleError, match="highest speed") as err:
         gd.design_gains(spec)
     vmax = float(str(err.value).split("about ")[1].split(" m/s")[0])
-    # Independent check of the suggestion: two-body peak v sqrt(mu k_H) at that speed ~ 1 N.
+    # Independent check of the suggestion: the two-body peak v sqrt(mu k_H) at that speed is
+    # within the 1 N limit and near it (the speed offered is the reduced model's edge, or a
+    # little below it where a design there fails its certificates).
     lam = rm.LoopParams().arm_mass
-    assert cf.transient_peak(vmax, 1.2, lam, 1e4) == pytest.approx(1.0, rel=0.1)
+    assert 0.8 <= cf.transient_peak(vmax, 1.2, lam, 1e4) <= 1.0 * 1.05
     # Below that speed both limits hold.
     d = gd.design_gains(dc.replace(spec, speed=0.95 * vmax))
     assert d.peak_force_collision <= 1.0 and d.peak_force_clamping <= 1.0
@@ -153,11 +155,14 @@ def test_low_limit_with_the_stop_names_the_floor_and_a_feasible_limit():
 
 def test_the_world_forces_above_the_limit_leave_no_cap_and_name_a_feasible_limit():
     # 4 N with every layer: the disturbance, payload weight and friction of gen3_realistic
-    # alone (13.67 N) exceed it; the refusal names a limit at which a design exists.
+    # alone (13.67 N) exceed it; the refusal names a limit at which a design exists, and not
+    # --single-layer, which has none at 4 N (the false-stop floor is 17.6 N).
     with pytest.raises(InfeasibleError, match="no force cap") as err:
         gd.design_gains(DesignSpec(force_limit=4.0))
     text = str(err.value)
-    assert "--single-layer" in text
+    assert "--single-layer" not in text
+    with pytest.raises(InfeasibleError):
+        gd.design_gains(DesignSpec(force_limit=4.0, single_layer=True))
     low = float(text.split("force limit of at least ")[1].split(" N")[0])
     d = gd.design_gains(DesignSpec(force_limit=low))
     assert all(x["holds"] for x in d.layers)

@@ -45,6 +45,8 @@ SPEED_STEPS = 6
 FLOOR_CLEARANCE = 1e-3
 #: Factors on a computed nearest limit tried until a design exists there [-].
 CONFIRM_STEPS = (1.0, 1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2.0)
+#: Factors on a computed nearest speed tried until a design exists there [-].
+SPEED_CONFIRM_STEPS = (1.0, 0.95, 0.9, 0.8, 0.65, 0.5, 0.35, 0.25)
 #: True while a nearest limit is being confirmed (its own refusals need no suggestion).
 _confirming = False
 #: The designer confirming suggestions (:func:`register_designer`).
@@ -435,11 +437,14 @@ def _nearest(requests: list[str]) -> str:
 
 
 def _single_layer_designs(problem: DesignProblem) -> bool:
-    """Whether the request with ``--single-layer`` has a design (True unconfirmed: inside a
-    confirmation, without a registered designer, or when it is single-layer already)."""
+    """Whether the request with ``--single-layer`` has a design (False when it is single-layer
+    already or relies on no stop; True unconfirmed: inside a confirmation, without a registered
+    designer)."""
     global _confirming
-    if _confirming or _designer is None or problem.spec.single_layer:
-        return not problem.spec.single_layer
+    if problem.spec.single_layer or not problem.spec.rely_on_stop:
+        return False  # single-layer already, or no stop to rely on alone
+    if _confirming or _designer is None:
+        return True
     _confirming = True
     try:
         _designer(dc.replace(problem.spec, single_layer=True))
@@ -460,9 +465,10 @@ def _designs_at(problem: DesignProblem, v: float) -> bool:
 
 
 def _confirmed_speed(problem: DesignProblem, v: float) -> float | None:
-    """The reduced model's nearest speed ``v`` [m/s], or the first of v / 2, v / 4 at which
-    the request has a design; None when none does (or ``v`` is 0). Unconfirmed (``v`` as
-    given) inside a confirmation or without a registered designer."""
+    """The first of the reduced model's nearest speed ``v`` [m/s] times
+    :data:`SPEED_CONFIRM_STEPS` at which the request has a design; None when none does (or
+    ``v`` is 0). Unconfirmed (``v`` as given) inside a confirmation or without a registered
+    designer."""
     global _confirming
     if v <= 0.0:
         return None
@@ -470,7 +476,7 @@ def _confirmed_speed(problem: DesignProblem, v: float) -> float | None:
         return v
     _confirming = True
     try:
-        for candidate in (v, v / 2.0, v / 4.0):
+        for candidate in (v * f for f in SPEED_CONFIRM_STEPS):
             if candidate >= problem.spec.speed_bounds[0] and _designs_at(problem, candidate):
                 return candidate
     finally:
