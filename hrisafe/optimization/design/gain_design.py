@@ -37,6 +37,7 @@ import numpy as np
 from hrisafe.analysis.assessment import require_permitted
 from hrisafe.errors import InfeasibleError, require_positive
 from hrisafe.optimization import protective_layers as pl
+from hrisafe.optimization.certificates import certify_design
 from hrisafe.optimization.design import feasibility
 from hrisafe.optimization.design.design_problem import (
     LBG,
@@ -578,8 +579,6 @@ def _certified_design(spec: DesignSpec) -> GainDesign:
     Raises:
         InfeasibleError: no design, or a design whose certificates do not hold.
     """
-    from hrisafe.optimization.certificates import certify_design
-
     design = design_gains(spec)
     failing = [name for name, c in certify_design(design).items() if not c.holds]
     if failing:
