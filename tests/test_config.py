@@ -316,7 +316,7 @@ def test_the_torque_signals_noise_and_bias_have_one_place(tmp_path):
     cfg = load_scenario(
         "static_push", overrides=["sensing.torque_noise_std=0.05", "sensing.torque_bias=0.1"]
     )
-    assert cfg.sensing.torque_noise_std == 0.05 and cfg.sensing.torque_bias == [0.1] * 7
+    assert cfg.sensing.torque_noise_std == [0.05] * 7 and cfg.sensing.torque_bias == [0.1] * 7
     assert not hasattr(cfg.estimator, "noise_std") and not hasattr(cfg.estimator, "bias")
     old = tmp_path / "old.yaml"
     old.write_text("estimator:\n  gain: 200.0\n  noise_std: 0.05\n")

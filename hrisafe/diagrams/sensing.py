@@ -119,7 +119,7 @@ def encoder_sensor(sensing: SensingConfig) -> dict | None:
 def torque_sensor(sensing: SensingConfig) -> dict | None:
     """Sensor keywords of the joint torques: gain, bias, white noise and resolution."""
     exact = (
-        sensing.torque_noise_std == 0.0
+        not np.any(sensing.torque_noise_std)
         and not np.any(sensing.torque_bias)
         and np.all(np.asarray(sensing.torque_scale) == 1.0)
         and sensing.torque_resolution == 0.0
@@ -127,7 +127,7 @@ def torque_sensor(sensing: SensingConfig) -> dict | None:
     if exact:
         return None
     return {
-        "noise_std": sensing.torque_noise_std,
+        "noise_std": np.asarray(sensing.torque_noise_std, dtype=float),
         "scale": np.asarray(sensing.torque_scale, dtype=float),
         "bias": np.asarray(sensing.torque_bias, dtype=float),
         "resolution": sensing.torque_resolution,

@@ -24,7 +24,8 @@ class SensingConfig:
     always there; ``latency_steps`` is latency beyond it.
     """
 
-    torque_noise_std: float = 0.0  # [N m] white noise on each joint torque sample
+    # The std of the white noise on each joint's torque samples (one number: every joint's).
+    torque_noise_std: list[float] = dc.field(default_factory=lambda: [0.0] * NUM_JOINTS)  # [N m]
     torque_bias: list[float] = dc.field(default_factory=lambda: [0.0] * NUM_JOINTS)  # [N m]
     torque_scale: list[float] = dc.field(default_factory=lambda: [1.0] * NUM_JOINTS)  # [-] gain
     torque_resolution: float = 0.0  # [N m] quantum of the torque reading; 0: exact
@@ -34,8 +35,10 @@ class SensingConfig:
 
     def validate(self, prefix: str = "sensing") -> "SensingConfig":
         """Check every bound; raise a ``ParameterError`` naming the key, bound and value."""
-        for key in ("torque_noise_std", "torque_resolution", "encoder_resolution"):
+        for key in ("torque_resolution", "encoder_resolution"):
             require_positive(f"{prefix}.{key}", getattr(self, key), allow_zero=True)
+        require_vector(f"{prefix}.torque_noise_std", self.torque_noise_std, NUM_JOINTS)
+        require_in_range(f"{prefix}.torque_noise_std", self.torque_noise_std, lower=0.0)
         require_vector(f"{prefix}.torque_bias", self.torque_bias, NUM_JOINTS)
         require_vector(f"{prefix}.torque_scale", self.torque_scale, NUM_JOINTS)
         low, high = TORQUE_SCALE_BOUNDS

@@ -24,10 +24,12 @@ parameters:
     distribution: uniform
     low: 0.0
     high: 0.1
+    per_joint: true
     source: >-
       ASSUMPTION: Kinova publishes no noise figure for its actuators' joint torque sensors; 0.1 N m
       std is about 1 % of the small actuators' 9 N m peak torque (GEN3_URDF_V12 effort limit), the
-      order of strain-gauge joint torque sensors of lightweight arms.
+      order of strain-gauge joint torque sensors of lightweight arms. Each joint's sensor its
+      own noise (drawn per joint).
   sensing.torque_bias:
     distribution: uniform
     low: -0.2

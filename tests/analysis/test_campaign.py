@@ -161,8 +161,9 @@ def test_same_seed_same_csv_with_1_and_2_workers_after_resume_and_on_dask(tmp_pa
     one = run_campaign([scenario], u, out_dir=tmp_path / "one", workers=1, **kwargs)
     assert one.ran == 4  # nominal, the noise corner, two samples
     text = (tmp_path / "one" / CSV_NAME).read_bytes()
-    noise = [r["sensing.torque_noise_std"] for r in one.rows]
-    assert noise[:2] == [0.0, 0.1] and len(set(noise)) == 4
+    noise = [r["sensing.torque_noise_std"] for r in one.rows]  # one number for every joint
+    noise = [json.loads(v) if isinstance(v, str) else v for v in noise]
+    assert noise[:2] == [[0.0] * 7, [0.1] * 7] and len({tuple(v) for v in noise}) == 4
     assert all(r["peak_body_force_N"] > 1.0 for r in one.rows)  # the contact happened
     # Interrupted after two runs (and a torn third line): resume on two workers.
     (tmp_path / "two").mkdir()

@@ -83,9 +83,15 @@ def test_unknown_payload_at_rest_reads_as_its_weight():
 
 
 def test_torque_noise_variance_and_bias_match_the_first_order_filter():
-    sigma, bias = 0.05, np.array([0.2, -0.1, 0.0, 0.05, 0.0, -0.2, 0.1])  # [N m]
+    """Each joint's own noise (sensing.torque_noise_std per joint, one joint silent) and bias,
+    through the estimator's first-order filter: each joint's stationary variance is the
+    closed form's for its own sigma."""
+    sigma = np.array([0.05, 0.08, 0.0, 0.05, 0.03, 0.05, 0.06])  # [N m]
+    bias = np.array([0.2, -0.1, 0.0, 0.05, 0.0, -0.2, 0.1])  # [N m]
     run = _at_rest(
-        f"sensing.torque_noise_std={sigma}", f"sensing.torque_bias={bias.tolist()}", "duration=2"
+        f"sensing.torque_noise_std={sigma.tolist()}",
+        f"sensing.torque_bias={bias.tolist()}",
+        "duration=2",
     )
     tau_hat = run.log["estimated_joint_torque"][run.log["time"] > 0.2]
     cfg = run.config
@@ -93,9 +99,12 @@ def test_torque_noise_variance_and_bias_match_the_first_order_filter():
     variance = alpha * sigma**2 / (2.0 - alpha)  # stationary variance of r = (1-a) r + a n
     residual = tau_hat + bias  # the estimate sees -(b + n) through the filter
     measured = np.mean(residual**2, axis=0)
-    # 1800 samples per joint with a correlation time of ~5 samples: ~4 % sampling error pooled.
-    np.testing.assert_allclose(np.mean(measured), variance, rtol=0.15)
-    np.testing.assert_allclose(tau_hat.mean(axis=0), -bias, atol=4 * np.sqrt(variance / 150))
+    # 1800 samples per joint with a correlation time of ~5 samples: ~10 % sampling error each.
+    noisy = sigma > 0
+    np.testing.assert_allclose(measured[noisy], variance[noisy], rtol=0.35)
+    np.testing.assert_allclose(np.mean(measured[noisy] / variance[noisy]), 1.0, rtol=0.15)
+    assert measured[~noisy].max() < 1e-6 * variance.max()  # the silent joint reads its bias
+    np.testing.assert_allclose(tau_hat.mean(axis=0), -bias, atol=4 * np.sqrt(variance.max() / 150))
 
 
 def _clamping_peak(latency: int):
