@@ -100,7 +100,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=0.99,
         metavar="C",
-        help="confidence 1 - beta of the violation probability bound, in (0, 1) (default 0.99)",
+        help="confidence 1 - beta of the violation probability bound, in (0, 1) (default 0.99; "
+        "below 0.99 a campaign is INCONCLUSIVE at best)",
     )
     parser.add_argument(
         "--workers", type=int, default=2, metavar="N", help="worker processes (default 2)"
