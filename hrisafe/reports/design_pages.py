@@ -14,7 +14,7 @@ import numpy as np
 from hrisafe.analysis.assessment import permitted_force_limit
 from hrisafe.formatting import fmt, verdict
 from hrisafe.models.body_regions import load_region
-from hrisafe.optimization.design.design_io import DESIGN_METRICS, DesignFolder
+from hrisafe.optimization.design.design_io import DESIGN_METRICS, PARETO_PERMITTED, DesignFolder
 from hrisafe.reports.document import Document
 from hrisafe.reports.formatting import key_header, key_unit
 
@@ -156,7 +156,10 @@ def add_gain_design_pages(doc: Document, design: DesignFolder) -> None:
     if not design.pareto_header:
         doc.paragraph(f"No pareto.csv in {design.path}: the Pareto front was not computed.")
         return
-    header, rows = design.pareto_header, design.pareto_rows
+    # The table's own permitted column is computed from the region (pareto_cells).
+    keep = [i for i, h in enumerate(design.pareto_header) if h != PARETO_PERMITTED]
+    header = [design.pareto_header[i] for i in keep]
+    rows = [[r[i] for i in keep] for r in design.pareto_rows]
     doc.paragraph(
         f"The Pareto front ({design.path / 'pareto.csv'}): each row re-solves the design "
         "for another force limit (limit), everything else the same: the worst steady position "

@@ -529,6 +529,9 @@ def test_the_pareto_front_carries_the_stop_threshold_and_marks_rows_not_permitte
     )
     assert "stop threshold [N]" in page and "permitted" in page
     for r in rows:
+        # pareto.csv's own permitted column (1/0) is the table's limit, as the page marks it.
+        flag = r.pop("permitted")
+        assert flag == ("1" if float(r["force_limit_N"]) <= permitted else "0")
         cells = [fmt(float(v)) if v else "-" for v in r.values()]
         mark = "yes" if float(r["force_limit_N"]) <= permitted else "NO"
         assert " ".join([*cells, mark]) in page, (cells, mark)

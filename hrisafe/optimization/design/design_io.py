@@ -28,6 +28,7 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump
 
+from hrisafe.analysis.assessment import permitted_force_limit
 from hrisafe.errors import ConfigError
 from hrisafe.io import write_json, write_text
 from hrisafe.optimization.design.design_spec import GainDesign
@@ -64,6 +65,8 @@ PARETO_COLUMNS = (
     "stiffness_N_m",
     "stop_threshold_N",
 )
+#: pareto.csv's last column: 1 where the body-region table permits the row's force limit.
+PARETO_PERMITTED = "permitted"
 DESIGN_YAML_HEADER = (
     "# hrisafe optimize: admittance design (hrisafe.optimization.design.gain_design).\n"
     "# Use with: hrisafe simulate SCENARIO --config design.yaml\n"
@@ -86,13 +89,18 @@ def design_yaml(design: GainDesign) -> str:
     return DESIGN_YAML_HEADER + yaml_dump(design.to_config_dict())
 
 
-def pareto_csv(points) -> str:
-    """The Pareto points (``gain_design.ParetoPoint``) as CSV text, :data:`PARETO_COLUMNS`."""
+def pareto_csv(points, permitted: float | None = None) -> str:
+    """The Pareto points (``gain_design.ParetoPoint``) as CSV text, :data:`PARETO_COLUMNS`;
+    with ``permitted`` [N] (the highest force limit the body-region table permits the region) a
+    last column ``permitted``: 1 where the row's force limit is at most that, else 0."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(PARETO_COLUMNS)
+    w.writerow(PARETO_COLUMNS + (() if permitted is None else (PARETO_PERMITTED,)))
     for point in points:
-        w.writerow(["" if not math.isfinite(v) else f"{v:.9g}" for v in dc.astuple(point)])
+        row = ["" if not math.isfinite(v) else f"{v:.9g}" for v in dc.astuple(point)]
+        if permitted is not None:
+            row.append("1" if point.force_limit <= permitted else "0")
+        w.writerow(row)
     return buf.getvalue()
 
 
@@ -108,7 +116,8 @@ def write_design_files(folder: Path, design: GainDesign, record: dict, pareto=No
     record = {**record, "config_hash": sha256_text(text)}
     write_json(folder / "design.json", record)
     if pareto is not None:
-        write_text(folder / "pareto.csv", pareto_csv(pareto))
+        permitted = permitted_force_limit(design.region, design.table)
+        write_text(folder / "pareto.csv", pareto_csv(pareto, permitted))
     return (folder / "design.json").read_text(encoding="utf-8")
 
 
