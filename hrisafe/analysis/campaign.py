@@ -61,6 +61,7 @@ from hrisafe.diagrams.simulate import (
 )
 from hrisafe.errors import require_choice, require_in_range
 from hrisafe.io import move_aside, write_json
+from hrisafe.progress import ProgressBar
 
 #: Output names inside the campaign folder.
 JOURNAL_NAME = "runs.jsonl"
@@ -76,6 +77,8 @@ RUNS_NAME = "runs"
 WRITE_RUNS = ("all", "failing", "none")
 #: A shortened run whose peak falls this close to its end is re-run at full length [s].
 INCONCLUSIVE_TAIL = 0.25
+#: Sampled runs from which the planning shows a progress bar (a second or more of planning).
+PLAN_BAR = 1000
 #: A body-region force below this counts as no touch [N] (the contact solver's idle force is 0).
 TOUCH_FORCE = 1e-3
 #: Percentiles reported for the peak force, the margin and the stop latency [%].
@@ -164,13 +167,18 @@ def plan_campaign(
     samples: int,
     seed: int,
     searched: Mapping[str, World] | None = None,
+    progress: bool = False,
 ) -> list[CampaignRun]:
     """Every run of the campaign in a fixed order: per scenario the nominal world, the corners,
     the worst world the search found in it (``searched``, by scenario name; named
     :data:`~hrisafe.analysis.worst_search.SEARCH_WORLD`), then sampled worlds 0..samples-1
-    (corners that change nothing in a scenario are left out)."""
+    (corners that change nothing in a scenario are left out). ``progress``: a bar on stderr
+    while the worlds are drawn and their configs checked, from :data:`PLAN_BAR` sampled runs."""
     require_in_range("samples", samples, lower=0)
     runs = []
+    total = len(scenarios) * samples
+    bar = ProgressBar(total, "planning", "sampled runs", enabled=progress and total >= PLAN_BAR)
+    step, drawn_runs = max(1, total // 100), 0  # at most 100 lines in a log file
     for sc in scenarios:
         worlds = [World("nominal", None, {})]
         worlds += [
@@ -185,6 +193,11 @@ def plan_campaign(
             world = dc.replace(drawn, values=applicable(drawn.values, sc.config))
             cfg = uncertainty.apply(sc.config, world)
             runs.append(CampaignRun(len(runs), sc.name, world, cfg, run_key(sc.name, cfg)))
+            if drawn.sample is not None:
+                drawn_runs += 1
+                if drawn_runs % step == 0 or drawn_runs == total:
+                    bar.update(drawn_runs)
+    bar.close()
     return runs
 
 
@@ -651,7 +664,7 @@ def run_campaign(
         name: World(SEARCH_WORLD, None, dict(entry["world"]))
         for name, entry in (search or {}).items()
     }
-    runs = plan_campaign(scenarios, uncertainty, samples, seed, searched)
+    runs = plan_campaign(scenarios, uncertainty, samples, seed, searched, progress=progress)
     if faults is not None:
         runs += plan_fault_runs(scenarios, faults, start=len(runs))
     limits = {sc.name: sc.limit for sc in scenarios}

@@ -217,3 +217,22 @@ def test_run_folders_on_request_and_the_worst_per_scenario(tmp_path):
     assert entry["run"] == worst["run"] and entry["folder"] == "worst_runs/clamping"
     shown = json.loads((out / "worst_runs" / "clamping" / "summary.json").read_text())
     assert shown["peak_body_force_N"] == worst["peak_body_force_N"]
+
+
+def test_a_large_campaign_says_how_far_its_planning_has_got(capsys, monkeypatch):
+    """Planning draws every world and checks its config before the first run (milliseconds a
+    run; 300,000 runs were minutes of silence): from PLAN_BAR sampled runs (here 100) a bar
+    shows it, in at most about a hundred lines of a log; a smaller campaign plans without one."""
+    from hrisafe.analysis import campaign
+
+    monkeypatch.setattr(campaign, "PLAN_BAR", 100)
+    cfg = load_scenario("clamping", overrides=SHORT_CLAMPING)
+    u = parse_uncertainty(TINY, cfg)
+    scenario = CampaignScenario("clamping", cfg, 35.0)
+    runs = campaign.plan_campaign([scenario], u, 100, 0, progress=True)
+    lines = capsys.readouterr().err.splitlines()
+    assert len(runs) == 1 + 1 + 100  # nominal, the noise corner, the samples
+    assert lines and all(ln.startswith("planning [") for ln in lines) and len(lines) <= 101
+    assert lines[-1].split("] ")[1].startswith("100/100 sampled runs")
+    campaign.plan_campaign([scenario], u, 99, 0, progress=True)
+    assert capsys.readouterr().err == ""
