@@ -52,7 +52,7 @@ from hrisafe.analysis.uncertainty import (
     violation_interval,
 )
 from hrisafe.analysis.worst_search import SEARCH_WORLD
-from hrisafe.config import ScenarioConfig, dump_scenario
+from hrisafe.config import ScenarioConfig
 from hrisafe.diagrams.simulate import (
     FREED_FRACTION,
     run_finished,
@@ -77,6 +77,8 @@ RUNS_NAME = "runs"
 WRITE_RUNS = ("all", "failing", "none")
 #: A shortened run whose peak falls this close to its end is re-run at full length [s].
 INCONCLUSIVE_TAIL = 0.25
+#: campaign.json's key holding the SHA-256 of campaign.csv (the rows its figures are from).
+CSV_DIGEST = "csv_sha256"
 #: Sampled runs from which the planning shows a progress bar (a second or more of planning).
 PLAN_BAR = 1000
 #: A body-region force below this counts as no touch [N] (the contact solver's idle force is 0).
@@ -322,8 +324,23 @@ def run_fails(metrics: Mapping, limit: float | None) -> bool:
 
 
 def run_key(scenario: str, cfg: ScenarioConfig) -> str:
-    """A run's identity: SHA-256 of its scenario name and resolved config YAML."""
-    return hashlib.sha256(f"{scenario}\n{dump_scenario(cfg)}".encode()).hexdigest()
+    """A run's identity: SHA-256 of its scenario name and its resolved config, every field with
+    every number as a float (so 20 and 20.0 are one run), as sorted JSON."""
+    text = json.dumps(_canonical(dc.asdict(cfg)), sort_keys=True)
+    return hashlib.sha256(f"{scenario}\n{text}".encode()).hexdigest()
+
+
+def _canonical(value):
+    """``value`` with every number a float, tuples as lists and numpy scalars as Python's."""
+    if isinstance(value, Mapping):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_canonical(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | float | np.integer | np.floating):
+        return float(value)
+    return value
 
 
 def _body_norms(log: Mapping[str, np.ndarray]) -> np.ndarray | None:
@@ -424,8 +441,11 @@ def _percentiles(values: Sequence[float]) -> dict | None:
 
 
 def _bad(row: dict) -> bool:
-    """A run that says nothing reliable (failed or diverged): counted against the design."""
-    return bool(row["error"]) or bool(row["diverged"])
+    """A run that says nothing reliable (failed, diverged, or a peak force that is not a
+    number): counted against the design."""
+    peak = row.get("peak_body_force_N")
+    nan = isinstance(peak, float) and math.isnan(peak)
+    return bool(row["error"]) or bool(row["diverged"]) or nan
 
 
 def scenario_summary(rows: Sequence[dict]) -> dict:
@@ -492,7 +512,10 @@ def summarize_campaign(
     sampled = [r for r in rows if r["sample"] is not None]
     found = [r for r in rows if r["sample"] is None and r["world"] == SEARCH_WORLD]
     corners = [r for r in rows if r["sample"] is None and r["world"] != SEARCH_WORLD]
-    n = len({r["sample"] for r in sampled})
+    # A sampled world counts once every scenario that runs sampled worlds has run it.
+    ran = [{r["sample"] for r in sampled if r["scenario"] == name} for name in names]
+    ran = [worlds for worlds in ran if worlds]
+    n = len(set.intersection(*ran)) if ran else 0
     k = len({r["sample"] for r in sampled if _fails(r)})
     summary = {
         "uncertainty_set": uncertainty.name,
@@ -709,6 +732,7 @@ def run_campaign(
         design_yaml_hash=design_yaml_hash,
         faults=faults,
     )
+    summary[CSV_DIGEST] = hashlib.sha256(paths["csv"].read_bytes()).hexdigest()
     summary["run_folders"] = _run_folders(runs, rows, results)
     if search:
         summary["worst_search"] = search_summary(search, rows)

@@ -16,6 +16,7 @@ verdict is not decided here: the campaign's checks are
 from __future__ import annotations
 
 import csv
+import hashlib
 import math
 import os
 from collections.abc import Mapping
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrisafe.analysis.campaign import CSV_NAME, JSON_NAME, WORST_NAME
+from hrisafe.analysis.campaign import CSV_DIGEST, CSV_NAME, JSON_NAME, WORST_NAME
 from hrisafe.analysis.uncertainty import samples_needed
 from hrisafe.analysis.worst_search import SEARCH_WORLD
 from hrisafe.config.units import key_unit as config_unit
@@ -98,6 +99,13 @@ def load_campaign(path: str | os.PathLike, what: str = "--campaign") -> Campaign
     csv_path = folder / CSV_NAME
     if not csv_path.is_file():
         raise ConfigError(f"{what}: {str(csv_path)!r} is missing")
+    digest = hashlib.sha256(csv_path.read_bytes()).hexdigest()
+    if summary.get(CSV_DIGEST) != digest:
+        raise ConfigError(
+            f"{what}: {str(csv_path)!r} is not the {CSV_NAME} {JSON_NAME} was made from (its "
+            f"sha256 {digest[:12]} against {JSON_NAME} {CSV_DIGEST} "
+            f"{str(summary.get(CSV_DIGEST))[:12]}): re-run hrisafe verify"
+        )
     with csv_path.open(newline="") as f:
         rows = list(csv.DictReader(f))
     _check_counts(summary, rows, folder, what)
@@ -107,8 +115,8 @@ def load_campaign(path: str | os.PathLike, what: str = "--campaign") -> Campaign
 
 
 def _check_counts(summary: Mapping, rows: list[dict], folder: Path, what: str) -> None:
-    """campaign.json's counts of sampled worlds, and of those that count against the design,
-    must be campaign.csv's (the verdict rests on them).
+    """campaign.json's counts of sampled worlds (those every scenario ran), and of those that
+    count against the design, must be campaign.csv's (the verdict rests on them).
 
     Raises:
         ConfigError: the two files disagree.
@@ -121,8 +129,12 @@ def _check_counts(summary: Mapping, rows: list[dict], folder: Path, what: str) -
             r.get("error") or r.get("failed_checks")
         )
 
+    # A sampled world counts once every scenario that runs sampled worlds has run it.
+    names = dict.fromkeys(r["scenario"] for r in rows)
+    ran = [{r["sample"] for r in sampled if r["scenario"] == name} for name in names]
+    ran = [worlds for worlds in ran if worlds]
     counts = {
-        "samples": len({r["sample"] for r in sampled}),
+        "samples": len(set.intersection(*ran)) if ran else 0,
         "violating_samples": len({r["sample"] for r in sampled if fails(r)}),
     }
     for key, count in counts.items():

@@ -236,3 +236,18 @@ def test_a_large_campaign_says_how_far_its_planning_has_got(capsys, monkeypatch)
     assert lines[-1].split("] ")[1].startswith("100/100 sampled runs")
     campaign.plan_campaign([scenario], u, 99, 0, progress=True)
     assert capsys.readouterr().err == ""
+
+
+def test_a_sampled_world_counts_once_every_scenario_has_run_it():
+    """459 sampled worlds in clamping but 2 in collision are 2 worlds of evidence, not 459: the
+    bound is the collision's (and a NaN peak counts against the design)."""
+    u = parse_uncertainty(TINY, load_scenario("clamping"))
+    rows = [_row(0, "clamping", "nominal", None, 30.0), _row(1, "collision", "nominal", None, 3.0)]
+    rows += [_row(2 + i, "clamping", f"sample_{i}", i, 30.0) for i in range(459)]
+    rows += [_row(500 + i, "collision", f"sample_{i}", i, 3.0) for i in range(2)]
+    s = summarize_campaign(rows, samples=459, confidence=0.99, uncertainty=u, seed=0)
+    assert s["samples"] == 2 and s["verdict"] != "PASS"
+    assert s["violation_probability_bound"] == pytest.approx(violation_bound(2, 0, 0.01))
+    rows[-1] = rows[-1] | {"peak_body_force_N": float("nan")}
+    s = summarize_campaign(rows, samples=459, confidence=0.99, uncertainty=u, seed=0)
+    assert s["violating_samples"] == 1 and s["verdict"] == "FAIL"

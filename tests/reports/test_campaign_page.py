@@ -147,3 +147,22 @@ def test_a_campaign_json_edited_to_a_pass_is_not_believed(demo_folder, tmp_path,
             assert "P(violation) <= 0.99 with confidence 0.99 is short of" in err
         else:
             assert "campaign.json samples is 459, but campaign.csv" in err and not pdf.exists()
+
+
+def test_a_campaign_csv_edited_after_the_fact_is_refused(demo_folder, tmp_path, capsys):
+    """campaign.json carries the SHA-256 of the campaign.csv its figures are from: a row edited
+    afterwards (a peak of 80 N written in, its violation left false) is refused, not read."""
+    import shutil
+
+    campaign = shutil.copytree(demo_folder / "campaign", tmp_path / "c")
+    path = campaign / "campaign.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    header = lines[0].rstrip("\n").split(",")
+    assert "peak_body_force_N" in header
+    lines[-1] = lines[-1].replace(",false,", ",false ,", 1)  # any change of a byte
+    path.write_text("".join(lines))
+    argv = ["report", "--design", str(demo_folder), "--campaign", str(campaign)]
+    assert main([*argv, "--out", str(tmp_path / "r.pdf")]) == 2
+    err = capsys.readouterr().err
+    assert "is not the campaign.csv campaign.json was made from" in err
+    assert not (tmp_path / "r.pdf").exists()
