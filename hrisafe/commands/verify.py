@@ -338,6 +338,8 @@ def run(args: argparse.Namespace) -> int:
     out = _out_dir(args, design_dir)
     _say_if_failing(record, evidence, yaml_hash)  # after every input check: one error line
     print(plan.text(), file=sys.stderr, flush=True)
+    out.mkdir(parents=True, exist_ok=True)  # where it writes exists before the long work
+    print(f"hrisafe verify: writing {out}", file=sys.stderr, flush=True)
     try:
         search = _search(args, scenarios, uncertainty, record, files)
         result = run_campaign(

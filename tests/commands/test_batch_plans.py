@@ -64,7 +64,10 @@ def test_a_small_verify_says_its_plan_before_it_runs(
     finally:
         monkeypatch.undo()
     assert code == 130
-    first = capsys.readouterr().err.splitlines()[0]
+    lines = capsys.readouterr().err.splitlines()
+    first = lines[0]
+    # The folder it writes into is there, and named, before the first run (search or campaign).
+    assert (tmp_path / "c").is_dir() and lines[1] == f"hrisafe verify: writing {tmp_path / 'c'}"
     scenarios = design_scenarios(load_design(optimize_folder))
     runs = len(plan_campaign(scenarios, load_uncertainty("gen3_realistic"), 3, 0))
     runs += len(plan_fault_runs(scenarios, _fault_list(None, scenarios, False)))
