@@ -123,10 +123,13 @@ def _check_counts(summary: Mapping, rows: list[dict], folder: Path, what: str) -
     """
     sampled = [r for r in rows if r.get("sample") and not r.get("fault")]
 
-    def fails(r) -> bool:
+    def fails(r) -> bool:  # as the campaign counts it (hrisafe.analysis.campaign._fails)
         flags = ("violation", "diverged")
-        return any(r.get(f) == "true" for f in flags) or bool(
-            r.get("error") or r.get("failed_checks")
+        nan = r.get("peak_body_force_N") == "nan"
+        return (
+            any(r.get(f) == "true" for f in flags)
+            or nan
+            or bool(r.get("error") or r.get("failed_checks"))
         )
 
     # A sampled world counts once every scenario that runs sampled worlds has run it.

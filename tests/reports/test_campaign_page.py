@@ -166,3 +166,45 @@ def test_a_campaign_csv_edited_after_the_fact_is_refused(demo_folder, tmp_path, 
     err = capsys.readouterr().err
     assert "is not the campaign.csv campaign.json was made from" in err
     assert not (tmp_path / "r.pdf").exists()
+
+
+def test_the_report_counts_a_campaigns_failing_worlds_as_the_campaign_did(tmp_path):
+    """load_campaign's count of the sampled worlds that count against the design, read from
+    campaign.csv's text, is the campaign's own (summarize_campaign), a NaN peak included: a
+    genuine campaign is never refused as inconsistent."""
+    import hashlib
+
+    from hrisafe.analysis.batch import write_csv
+    from hrisafe.analysis.campaign import CSV_DIGEST, summarize_campaign
+    from hrisafe.analysis.uncertainty import parse_uncertainty
+    from hrisafe.config import load_scenario
+    from hrisafe.io import write_json
+
+    base = {
+        "fault": "", "limit_N": 35.0, "false_stop": False, "missed_stop": False,
+        "stop_latency_s": 0.005, "diverged": False, "error": "", "failed_checks": "",
+    }  # fmt: skip
+    peaks = [30.0, 36.0, float("nan"), 30.0, 30.0]  # a violation and a NaN among 4 samples
+    rows = [
+        base
+        | {
+            "run": i,
+            "scenario": "clamping",
+            "world": "nominal" if i == 0 else f"sample_{i}",
+            "sample": None if i == 0 else i - 1,
+            "peak_body_force_N": p,
+            "margin_N": 35.0 - p,
+            "violation": p > 35.0,
+        }  # fmt: skip
+        for i, p in enumerate(peaks)
+    ]
+    spec = {"parameters": {"human.stiffness_scale": {"distribution": "uniform", "low": 0.9,
+                                                      "high": 1.1}}}  # fmt: skip
+    u = parse_uncertainty(spec, load_scenario("clamping"))
+    s = summarize_campaign(rows, samples=4, confidence=0.99, uncertainty=u, seed=0)
+    assert (s["samples"], s["violating_samples"]) == (4, 2)
+    csv_path = write_csv(tmp_path / "campaign.csv", rows, list(rows[0]))
+    s[CSV_DIGEST] = hashlib.sha256(csv_path.read_bytes()).hexdigest()
+    write_json(tmp_path / "campaign.json", s)
+    loaded = load_campaign(tmp_path)
+    assert loaded.summary["violating_samples"] == 2 and len(loaded.rows) == 5
