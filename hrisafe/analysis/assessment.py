@@ -269,6 +269,7 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
                 "design.json spectral_radius",
             )
         )
+    checks += _margin_checks(design)
     limits = design_limits(design)
     checks += _stop_checks(design, limits)
     region, table = design.get("region"), design.get("table")
@@ -288,6 +289,24 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
         checks.append(
             Check("Drake confirmation: not run", None, "design.json confirmed", qualifies=True)
         )
+    return checks
+
+
+def _margin_checks(design: Mapping) -> list[Check]:
+    """Whether the coupled loop stays robustly stable with each gain and the control period off
+    by the factors design.json's ``stability_margins`` names (K x2, B x0.5, M x0.5, twice the
+    period). Where it does not, the design sits near a stability edge: named beside a PASS
+    (a qualifier), not yet deciding it (designs are not constrained to these margins)."""
+    checks = []
+    for name, m in (design.get("stability_margins") or {}).items():
+        edge = m.get("edge_factor")
+        where = "no edge found" if edge is None else f"its edge x{fmt(edge)}"
+        change = f"{m['parameter']} x{fmt(m['factor'])} ({where})"
+        source = f"design.json stability_margins.{name}"
+        if m["stable"]:
+            checks.append(Check(f"robustly stable with {change}", True, source))
+        else:
+            checks.append(Check(f"NOT robustly stable with {change}", None, source, qualifies=True))
     return checks
 
 

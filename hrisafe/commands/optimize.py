@@ -456,8 +456,10 @@ def _unconfirmed(record: dict) -> str:
 def _verdict_text(record: dict) -> str:
     """The verdict's line: its reason, with what the missing Drake runs leave out said once."""
     a = record["assessment"]
-    reason = a["verdict"] if a["verdict"] == "PASS" else a["reason"]
-    return reason + _unconfirmed(record)
+    if a["verdict"] != "PASS":
+        return a["reason"] + _unconfirmed(record)
+    named = [q for q in a.get("qualifiers") or () if not q.startswith("Drake confirmation")]
+    return "PASS" + (f" ({'; '.join(named)})" if named else "") + _unconfirmed(record)
 
 
 def _text_summary(r: dict) -> str:

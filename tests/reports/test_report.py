@@ -72,7 +72,8 @@ def test_design_numbers_appear_exactly_as_in_design_json(report, design_dir):
     design = json.loads((design_dir / "design.json").read_text())
     text = "\n".join(pages)
     gains = design["gains"]
-    gain_page = next(p for p in pages if "Gains per Cartesian axis" in p)
+    first = next(i for i, p in enumerate(pages) if "Gains per Cartesian axis" in p)
+    gain_page = "\n".join(pages[first : first + 2])  # the section may run onto the next page
     rows = {line.split()[0]: line.split() for line in gain_page.splitlines() if line}
     assert rows["mass"][2:5] == [fmt(v) for v in gains["mass"]]
     assert rows["damping"][2:5] == [fmt(v) for v in gains["damping"]]
