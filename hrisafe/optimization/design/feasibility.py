@@ -321,21 +321,13 @@ def _confirmed_limit(problem: DesignProblem, lim_clamp: float) -> float | None:
     is ``lim_clamp`` for which a design exists (tried at the factors :data:`CONFIRM_STEPS`,
     rounded up to 0.1 N as printed; None: none of them, or a pressure limit sets the clamping
     limit). Unconfirmed inside a confirmation or without a registered designer."""
-    global _confirming
     lim = _requested_limit(problem, lim_clamp)
-    if lim is None or _confirming or _designer is None:
+    if lim is None or not _can_confirm():
         return lim
-    _confirming = True
-    try:
-        for factor in CONFIRM_STEPS:
-            candidate = math.ceil(10.0 * lim * factor) / 10.0  # [N] as printed (0.1 N)
-            try:
-                _designer(dc.replace(problem.spec, force_limit=candidate))
-            except InfeasibleError:
-                continue
+    for factor in CONFIRM_STEPS:
+        candidate = math.ceil(10.0 * lim * factor) / 10.0  # [N] as printed (0.1 N)
+        if _designs(problem, force_limit=candidate):
             return candidate
-    finally:
-        _confirming = False
     return None
 
 
@@ -440,27 +432,25 @@ def _single_layer_designs(problem: DesignProblem) -> bool:
     """Whether the request with ``--single-layer`` has a design (False when it is single-layer
     already or relies on no stop; True unconfirmed: inside a confirmation, without a registered
     designer)."""
-    global _confirming
     if problem.spec.single_layer or not problem.spec.rely_on_stop:
         return False  # single-layer already, or no stop to rely on alone
-    if _confirming or _designer is None:
-        return True
-    _confirming = True
-    try:
-        _designer(dc.replace(problem.spec, single_layer=True))
-    except InfeasibleError:
-        return False
-    finally:
-        _confirming = False
-    return True
+    return _designs(problem, single_layer=True) if _can_confirm() else True
 
 
-def _designs_at(problem: DesignProblem, v: float) -> bool:
-    """Whether the request has a design at speed ``v`` [m/s] (the registered designer)."""
-    try:
-        _designer(dc.replace(problem.spec, speed=float(v)))
-    except InfeasibleError:
-        return False
+def _can_confirm() -> bool:
+    """Whether suggestions are designed before they are named: a designer is registered and
+    this is not a refusal inside another suggestion's design (nor :func:`unconfirmed`)."""
+    return not _confirming and _designer is not None
+
+
+def _designs(problem: DesignProblem, **changes) -> bool:
+    """Whether the request with ``changes`` (DesignSpec fields) has a design (the registered
+    designer), its own refusals unconfirmed."""
+    with unconfirmed():
+        try:
+            _designer(dc.replace(problem.spec, **changes))
+        except InfeasibleError:
+            return False
     return True
 
 
@@ -469,18 +459,13 @@ def _confirmed_speed(problem: DesignProblem, v: float) -> float | None:
     :data:`SPEED_CONFIRM_STEPS` at which the request has a design; None when none does (or
     ``v`` is 0). Unconfirmed (``v`` as given) inside a confirmation or without a registered
     designer."""
-    global _confirming
     if v <= 0.0:
         return None
-    if _confirming or _designer is None or problem.spec.optimise_speed:
+    if not _can_confirm() or problem.spec.optimise_speed:
         return v
-    _confirming = True
-    try:
-        for candidate in (v * f for f in SPEED_CONFIRM_STEPS):
-            if candidate >= problem.spec.speed_bounds[0] and _designs_at(problem, candidate):
-                return candidate
-    finally:
-        _confirming = False
+    for candidate in (v * f for f in SPEED_CONFIRM_STEPS):
+        if candidate >= problem.spec.speed_bounds[0] and _designs(problem, speed=candidate):
+            return candidate
     return None
 
 
@@ -488,20 +473,13 @@ def _highest_designed_speed(problem: DesignProblem) -> float | None:
     """The highest speed [m/s] below the requested one (geometric bisection, :data:`SPEED_STEPS`
     steps) at which a design exists; None when not even the lowest admissible speed has one, or
     unconfirmed (inside a confirmation, no designer)."""
-    global _confirming
-    if _confirming or _designer is None or problem.spec.optimise_speed:
+    if not _can_confirm() or problem.spec.optimise_speed:
         return None
-    _confirming = True
-
-    def ok(v: float) -> bool:
-        return _designs_at(problem, v)
-
-    try:
-        lo, hi = problem.spec.speed_bounds[0], problem.loop.speed
-        v = _bisect_speed(ok, lo, hi, SPEED_STEPS) if lo < hi else 0.0
-    finally:
-        _confirming = False
-    return v if 0.0 < v < problem.loop.speed else None
+    lo, hi = problem.spec.speed_bounds[0], problem.loop.speed
+    if lo >= hi:
+        return None
+    v = _bisect_speed(lambda s: _designs(problem, speed=float(s)), lo, hi, SPEED_STEPS)
+    return v if 0.0 < v < hi else None
 
 
 def _requested_limit(problem: DesignProblem, lim_clamp: float) -> float | None:
