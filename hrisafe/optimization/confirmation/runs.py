@@ -33,10 +33,10 @@ from hrisafe import metrics
 from hrisafe.analysis.batch import Job, run_jobs
 from hrisafe.config import ScenarioConfig, load_scenario
 from hrisafe.diagrams.ik import flange_pose
-from hrisafe.diagrams.placement import approach_direction
+from hrisafe.diagrams.placement import approach_direction, tip_start
 from hrisafe.diagrams.simulate import run_scenario
 from hrisafe.errors import require_positive
-from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_OFFSET, TOOL_TIP_RADIUS
+from hrisafe.models.gen3 import HOME_Q, TOOL_TIP_RADIUS
 from hrisafe.optimization.design.design_spec import GainDesign
 from hrisafe.optimization.design.prediction import (
     MOVE_TAIL,
@@ -167,8 +167,7 @@ def place_face(cfg: ScenarioConfig, gap: float) -> ScenarioConfig:
     """``cfg`` with the body region's face ``gap`` [m] ahead of the tool tip along the motion."""
     u = approach_direction(cfg)
     R_WE = flange_pose(HOME_Q, cfg.actuator)[1]  # the station holds this orientation
-    tip = np.asarray(cfg.trajectory.start) + R_WE @ np.array([0.0, 0.0, TOOL_TIP_OFFSET])
-    face = tip + (gap + TOOL_TIP_RADIUS) * u
+    face = tip_start(cfg, R_WE) + (gap + TOOL_TIP_RADIUS) * u
     return dc.replace(cfg, human=dc.replace(cfg.human, position=[float(v) for v in face]))
 
 
