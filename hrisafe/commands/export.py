@@ -93,9 +93,9 @@ def _export(folder: str, fmt: str) -> Export:
         from hrisafe.reports.campaign_page import find_campaign
 
         design = load_design(folder, what="DESIGN_DIR")
-        verdict = _folder_verdict(design)
-        campaign = find_campaign(design.path) is not None
-        return Export(export_design(design, fmt, verdict.verdict, campaign), verdict)
+        campaign = find_campaign(design.path)
+        verdict = _folder_verdict(design, campaign)
+        return Export(export_design(design, fmt, verdict.verdict, campaign is not None), verdict)
     record = load_schedule(folder, what="DESIGN_DIR")
     name = Path(folder).resolve().name
     region = record["conservative"]["region"]
@@ -105,14 +105,13 @@ def _export(folder: str, fmt: str) -> Export:
     return Export(export_schedule(record, name, fallback, fmt), assess(record))
 
 
-def _folder_verdict(design):
+def _folder_verdict(design, found: Path | None):
     """The verdict ``hrisafe report --design DIR`` gives the design folder: design.json,
-    design.yaml, its confirmation runs and its ``campaign/`` (when it holds one)."""
-    from hrisafe.reports.campaign_page import find_campaign, load_campaign
+    design.yaml, its confirmation runs and its campaign folder ``found`` (None: none)."""
+    from hrisafe.reports.campaign_page import load_campaign
     from hrisafe.reports.inputs import load_run
     from hrisafe.reports.report import assess_folders
 
     runs = [load_run(p, what=f"DESIGN_DIR run {p.name!r}") for p in design.run_dirs]
-    found = find_campaign(design.path)
     campaign = None if found is None else load_campaign(found, what="DESIGN_DIR campaign").summary
     return assess_folders(design, runs, campaign=campaign)
