@@ -323,6 +323,15 @@ def run_fails(metrics: Mapping, limit: float | None) -> bool:
     return bool(violation or metrics.get("diverged") or metrics.get("failed_checks"))
 
 
+def common_samples(sampled: Sequence[Mapping]) -> set:
+    """The sampled worlds (``sample`` of the sampled rows) that every scenario among the rows
+    has run: a world counts as evidence once all of them ran it."""
+    by_scenario: dict[str, set] = {}
+    for r in sampled:
+        by_scenario.setdefault(r["scenario"], set()).add(r["sample"])
+    return set.intersection(*by_scenario.values()) if by_scenario else set()
+
+
 def run_key(scenario: str, cfg: ScenarioConfig) -> str:
     """A run's identity: SHA-256 of its scenario name and its resolved config, every field with
     every number as a float (so 20 and 20.0 are one run), as sorted JSON."""
@@ -512,10 +521,7 @@ def summarize_campaign(
     sampled = [r for r in rows if r["sample"] is not None]
     found = [r for r in rows if r["sample"] is None and r["world"] == SEARCH_WORLD]
     corners = [r for r in rows if r["sample"] is None and r["world"] != SEARCH_WORLD]
-    # A sampled world counts once every scenario that runs sampled worlds has run it.
-    ran = [{r["sample"] for r in sampled if r["scenario"] == name} for name in names]
-    ran = [worlds for worlds in ran if worlds]
-    n = len(set.intersection(*ran)) if ran else 0
+    n = len(common_samples(sampled))
     k = len({r["sample"] for r in sampled if _fails(r)})
     summary = {
         "uncertainty_set": uncertainty.name,

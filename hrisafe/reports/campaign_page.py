@@ -25,7 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hrisafe.analysis.campaign import CSV_DIGEST, CSV_NAME, JSON_NAME, WORST_NAME
+from hrisafe.analysis.campaign import (
+    CSV_DIGEST,
+    CSV_NAME,
+    JSON_NAME,
+    WORST_NAME,
+    common_samples,
+)
 from hrisafe.analysis.uncertainty import samples_needed
 from hrisafe.analysis.worst_search import SEARCH_WORLD
 from hrisafe.config.units import key_unit as config_unit
@@ -132,12 +138,8 @@ def _check_counts(summary: Mapping, rows: list[dict], folder: Path, what: str) -
             or bool(r.get("error") or r.get("failed_checks"))
         )
 
-    # A sampled world counts once every scenario that runs sampled worlds has run it.
-    names = dict.fromkeys(r["scenario"] for r in rows)
-    ran = [{r["sample"] for r in sampled if r["scenario"] == name} for name in names]
-    ran = [worlds for worlds in ran if worlds]
     counts = {
-        "samples": len(set.intersection(*ran)) if ran else 0,
+        "samples": len(common_samples(sampled)),
         "violating_samples": len({r["sample"] for r in sampled if fails(r)}),
     }
     for key, count in counts.items():
