@@ -42,6 +42,9 @@ from hrisafe.formatting import fmt, verdict
 from hrisafe.models.body_regions import load_region
 from hrisafe.models.contact_classification import ContactEpisode
 
+#: The qualifier of a design verdict made without its Drake confirmation runs.
+NOT_CONFIRMED = "Drake confirmation: not run"
+
 
 @dataclass
 class Assessment:
@@ -286,9 +289,7 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
             )
         )
     if design.get("confirmed") is None:
-        checks.append(
-            Check("Drake confirmation: not run", None, "design.json confirmed", qualifies=True)
-        )
+        checks.append(Check(NOT_CONFIRMED, None, "design.json confirmed", qualifies=True))
     return checks
 
 

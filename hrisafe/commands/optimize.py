@@ -455,10 +455,12 @@ def _unconfirmed(record: dict) -> str:
 
 def _verdict_text(record: dict) -> str:
     """The verdict's line: its reason, with what the missing Drake runs leave out said once."""
+    from hrisafe.analysis.assessment import NOT_CONFIRMED  # deferred: --help runs without Drake
+
     a = record["assessment"]
     if a["verdict"] != "PASS":
         return a["reason"] + _unconfirmed(record)
-    named = [q for q in a.get("qualifiers") or () if not q.startswith("Drake confirmation")]
+    named = [q for q in a.get("qualifiers") or () if q != NOT_CONFIRMED]  # said by _unconfirmed
     return "PASS" + (f" ({'; '.join(named)})" if named else "") + _unconfirmed(record)
 
 
