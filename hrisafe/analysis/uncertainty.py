@@ -23,8 +23,9 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy.special import ndtr, ndtri
-from scipy.stats import beta as beta_distribution
+# The beta quantile is scipy.special's betaincinv (scipy.stats.beta.ppf is the same function;
+# importing scipy.stats costs ~0.5 s of every command's start-up).
+from scipy.special import betaincinv, ndtr, ndtri
 
 from hrisafe.analysis.single_faults import is_fault_list
 from hrisafe.config import ScenarioConfig, load_named_yaml
@@ -307,7 +308,7 @@ def violation_bound(runs: int, violations: int, beta: float) -> float:
         return 1.0
     if violations >= runs:
         return 1.0
-    return float(beta_distribution.ppf(1.0 - beta, violations + 1, runs - violations))
+    return float(betaincinv(violations + 1, runs - violations, 1.0 - beta))
 
 
 def violation_interval(runs: int, violations: int, confidence: float) -> tuple[float, float]:
@@ -321,6 +322,6 @@ def violation_interval(runs: int, violations: int, confidence: float) -> tuple[f
         return (0.0, 1.0)
     alpha = 1.0 - confidence
     k, n = violations, runs
-    low = 0.0 if k == 0 else float(beta_distribution.ppf(alpha / 2.0, k, n - k + 1))
-    high = 1.0 if k >= n else float(beta_distribution.ppf(1.0 - alpha / 2.0, k + 1, n - k))
+    low = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, alpha / 2.0))
+    high = 1.0 if k >= n else float(betaincinv(k + 1, n - k, 1.0 - alpha / 2.0))
     return (low, high)
