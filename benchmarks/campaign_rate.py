@@ -2,9 +2,12 @@
 fraction of the floor it reaches. Printed, never asserted.
 
 The design is ``hrisafe optimize``'s default (made once into a temporary folder, or ``--design
-DIR``). The campaign is ``hrisafe verify DESIGN --samples N --workers 1 --faults none`` run as a
-user runs it, in a fresh interpreter under ``tree_cpu.py``, which counts the CPU time of its
-whole process tree (the worker processes too): that CPU time is the campaign's core-seconds.
+DIR``). The campaign is ``hrisafe verify DESIGN --samples N --workers 1 --faults none
+--search-budget 0`` run as a user runs it, in a fresh interpreter under ``tree_cpu.py``, which
+counts the CPU time of its whole process tree (the worker processes too): that CPU time is the
+campaign's core-seconds. The search for the worst world that ``verify`` runs first by default
+is left out: its simulations are not campaign.csv's rows (``benchmarks/worst_search.py``
+measures it).
 
 The floor (issue 22) is the C++-only loop of ``benchmarks/floor.py``'s :func:`floor_cost` (the
 station's plant held by Drake's ``JointStiffnessController`` at 1 ms) stepping the campaign's
@@ -65,7 +68,7 @@ def measure(design: Path, samples: int, out: Path, full_runs: bool = False) -> d
     from floor import floor_cost
 
     command = [sys.executable, "-m", "hrisafe", "verify", str(design), "--samples", str(samples)]
-    command += ["--workers", "1", "--faults", "none", "--out", str(out)]
+    command += ["--workers", "1", "--faults", "none", "--search-budget", "0", "--out", str(out)]
     command += ["--full-runs"] if full_runs else []
     tree = _tree(command)
     summary = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
@@ -97,7 +100,7 @@ def report_line(m: dict, samples: int) -> str:
     """The figure in one line."""
     return (
         f"campaign, default design ({m['runs']} runs: nominal + corners + {samples} sampled worlds "
-        f"of each scenario, 1 worker): {m['runs_per_core_s']:.3f} runs per core-second "
+        f"of each scenario, no search, 1 worker): {m['runs_per_core_s']:.3f} runs per core-second "
         f"({m['core_s']:.1f} core-s, {m['wall_s']:.1f} s wall); {m['simulated_s']:.0f} s "
         f"simulated of {m['planned_simulated_s']:.0f} s planned; the floor steps the plan in "
         f"{m['planned_simulated_s'] * m['floor_core_s_per_simulated_s']:.1f} core-s: "

@@ -32,8 +32,10 @@ Then the worker pool and the command: a real 12-point sweep (``benchmarks/sweep_
 the warm fork server) and its speed-up (target >= 1.8x on 2 workers); and ``hrisafe optimize``
 on the thesis's question (``hrisafe.commands.demo.THESIS_QUESTION``) with its Drake
 confirmation, as a user runs it (a fresh interpreter each time), median of 3 (target < 8 s).
-Last, the campaign figure (``benchmarks/campaign_rate.py``): ``hrisafe verify`` of that design
-on one worker, its runs per core-second and the fraction of the floor (target >= 0.5).
+Then a lone ``hrisafe simulate move_to_position``'s time outside stepping
+(``benchmarks/simulate_overhead.py``, median of 3, target < 1.5 s). Last, the campaign figure
+(``benchmarks/campaign_rate.py``): ``hrisafe verify`` of that design on one worker, without the
+search, its runs per core-second and the fraction of the floor (target >= 0.5).
 The machine's load average is printed at the start and the end.
 
 Usage: ``python benchmarks/run.py [--quick] [--repeats N]`` (``--quick``: 3 s instead of the
@@ -386,6 +388,9 @@ def main(argv: list[str] | None = None) -> int:
         speed = sweep_speedup.measure_speedup("static_push", grid, [], COMMAND_REPEATS, Path(tmp))
         print("\n".join(sweep_speedup.report_lines(speed, "static_push", grid)))
         runs = [optimize_run(Path(tmp) / f"optimize{i}") for i in range(COMMAND_REPEATS)]
+        import simulate_overhead  # a lone simulate's time outside stepping
+
+        lone = simulate_overhead.measure(repeats=COMMAND_REPEATS)
         import campaign_rate  # the default design's campaign, on the design optimize just made
 
         samples = campaign_rate.SAMPLES
@@ -403,6 +408,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{'yes' if speed.ratio >= TARGET_SWEEP_SPEEDUP else 'no'}); optimize {optimize_s:.2f} s "
         f"(< {TARGET_OPTIMIZE_S:.0f} s: {'yes' if optimize_s < TARGET_OPTIMIZE_S else 'no'})"
     )
+    print(simulate_overhead.report_line(lone))
     print(campaign_rate.report_line(rate, samples))
     print(f"load average (1, 5, 15 min) at the end: {_load()}")
     return 0

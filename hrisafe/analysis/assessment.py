@@ -295,9 +295,11 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
 
 def _margin_checks(design: Mapping) -> list[Check]:
     """Whether the coupled loop stays robustly stable with each gain and the control period off
-    by the factors design.json's ``stability_margins`` names (K x2, B x0.5, M x0.5, twice the
-    period). Where it does not, the design sits near a stability edge: named beside a PASS
-    (a qualifier), not yet deciding it (designs are not constrained to these margins)."""
+    by the factors design.json's ``stability_margins`` names (K x2, B x0.5, M x0.5, the longer
+    period). A design is made to hold them (the gain design's stability bound), so one not held
+    fails the design, except the period where the PD alone does not hold it against the region
+    (``pd_holds`` false: no admittance gains would): a limit of the controller, named beside the
+    verdict with the longest period the design holds."""
     checks = []
     for name, m in (design.get("stability_margins") or {}).items():
         edge = m.get("edge_factor")
@@ -306,8 +308,14 @@ def _margin_checks(design: Mapping) -> list[Check]:
         source = f"design.json stability_margins.{name}"
         if m["stable"]:
             checks.append(Check(f"robustly stable with {change}", True, source))
+        elif m.get("pd_holds") is False:
+            what = (
+                f"NOT robustly stable with {change}: the PD alone is not, against this region, "
+                "at the longer period (a controller limit)"
+            )
+            checks.append(Check(what, None, source, qualifies=True))
         else:
-            checks.append(Check(f"NOT robustly stable with {change}", None, source, qualifies=True))
+            checks.append(Check(f"robustly stable with {change}", False, source))
     return checks
 
 

@@ -23,6 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
 # The beta quantile is scipy.special's betaincinv (scipy.stats.beta.ppf is the same function;
 # importing scipy.stats costs ~0.5 s of every command's start-up).
 from scipy.special import betaincinv, ndtr, ndtri

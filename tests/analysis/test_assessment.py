@@ -81,6 +81,39 @@ def test_the_thesis_request_passes_and_each_broken_part_fails_it():
         assert result.reason().startswith("FAIL, not met: ")
 
 
+def _margin(parameter: str, factor: float, stable: bool, edge: float, **extra) -> dict:
+    return {
+        "parameter": parameter,
+        "factor": factor,
+        "stable": stable,
+        "edge_factor": edge,
+        "searched_to": 100.0,
+        **extra,
+    }
+
+
+def test_a_stability_margin_not_held_fails_unless_the_pd_alone_cannot_hold_it():
+    # Designs are made to hold K x2, B x0.5, M x0.5 and the longer period: one not held fails.
+    held = {
+        "stiffness_x2": _margin("stiffness", 2.0, True, 56.2),
+        "period_0.002s": _margin("period", 2.0, True, 3.09, pd_holds=True),
+    }
+    assert assess(_record(stability_margins=held)).passed
+    k_broken = {**held, "stiffness_x2": _margin("stiffness", 2.0, False, 1.05)}
+    result = assess(_record(stability_margins=k_broken))
+    assert not result.passed
+    assert "robustly stable with stiffness x2 (its edge x1.05)" in _failed(result)
+    # The period where the PD alone is not stable against the region at the longer period:
+    # no admittance gains would hold it; named beside the PASS, with the edge.
+    pd_limited = {**held, "period_0.002s": _margin("period", 2.0, False, 1.04, pd_holds=False)}
+    result = assess(_record(stability_margins=pd_limited))
+    assert result.passed and "its edge x1.04" in result.reason()
+    assert "the PD alone is not" in result.reason()
+    # ... but where the PD holds it, the design should have: it fails.
+    unheld = {**held, "period_0.002s": _margin("period", 2.0, False, 1.7, pd_holds=True)}
+    assert not assess(_record(stability_margins=unheld)).passed
+
+
 def test_a_collision_with_the_face_fails_iso_ts_15066_permits_no_transient_contact():
     record = _record(
         region="face",

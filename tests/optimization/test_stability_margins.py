@@ -5,6 +5,11 @@ import math
 
 import pytest
 
+from hrisafe.optimization.certificates import design_loop
+from hrisafe.optimization.design import design_problem as dp
+from hrisafe.optimization.design import gain_design as gd
+from hrisafe.optimization.design import record
+from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.model import loop_stability as ls
 from hrisafe.optimization.model import reduced_model as rm
 from hrisafe.optimization.model import stability_margins as smg
@@ -47,3 +52,45 @@ def test_the_period_margin_is_the_loop_rebuilt_at_the_longer_period():
     assert not _robust_at(loop.replace(dt=1e-3 * edge), (0, 1))
     # The period is searched no further than the estimator's step allows (g dt <= 1).
     assert period["searched_to"] == pytest.approx(min(0.01, 1.0 / loop.estimator_gain) / 1e-3)
+
+
+def _robust_everywhere(axes, M, B, K) -> bool:
+    return all(ls.robustly_stable(b, M, B, K) for b in axes)
+
+
+def test_a_design_holds_its_margins_where_the_unconstrained_one_sat_on_an_edge():
+    # ISO/TS 15066's hand at its own 140 N: unconstrained, the gains went stiff to the K x2
+    # edge (x1.05). Made to hold the margins, each changed gain set is robustly stable on the
+    # design's own bands, checked here directly; the margins' record agrees.
+    spec = DesignSpec(region="hand_fingers", table="iso_ts_15066", force_limit=None)
+    design = gd.design_gains(spec)
+    M, B, K = design.mass, design.damping, design.stiffness
+    axes = dp.make_problem(spec).boundary.axes
+    for m, b, k in ((M, B, K), (M, B, 2 * K), (M, 0.5 * B, K), (0.5 * M, B, K)):
+        assert _robust_everywhere(axes, m, b, k), (m, b, k)
+    margins = record.design_margins(design)
+    assert all(margins[n]["stable"] for n in ("stiffness_x2", "damping_x0.5", "mass_x0.5"))
+    # At 2 ms the PD alone is not robustly stable against the hand (held still admittance),
+    # so no gains on a grid are either: the period is a limit of the controller, not required.
+    period = margins["period_0.002s"]
+    assert period["pd_holds"] is False and not period["stable"]
+    long_axes = sb.loop_axes(design_loop(design).replace(dt=sb.LONG_PERIOD), (0, 1, 2))
+    assert not any(
+        _robust_everywhere(long_axes, M, b, k)
+        for b in (25.0, 300.0, 3000.0, 3e4)
+        for k in (10.0, 1e3, 1e5)
+    )
+
+
+def test_a_design_does_not_depend_on_the_designs_made_before_it():
+    # The stability bound's table is refined by each design alone (its grid values cached):
+    # the hand's design is the same before and after a stiff wrist design refined its cells.
+    hand = DesignSpec(region="hand_fingers", table="iso_ts_15066", force_limit=None)
+    first = gd.design_gains(hand)
+    gd.design_gains(DesignSpec(region="lower_arm_wrist", table="iso_ts_15066", force_limit=160.0))
+    again = gd.design_gains(hand)
+    assert (again.stiffness, again.damping, again.stop_threshold) == (
+        first.stiffness,
+        first.damping,
+        first.stop_threshold,
+    )

@@ -377,7 +377,7 @@ def make_problem(spec: DesignSpec | None = None) -> DesignProblem:
         ).scaled(**(spec.robust_overrides or {}))
         latencies = tuple(range(robust.latency_steps + 1))
     boundary = sb.boundary_for(
-        sb.loop_axes(loop, latencies), bounds["mass"], bounds["damping"], bounds["stiffness"]
+        sb.loop_cases(loop, latencies), bounds["mass"], bounds["damping"], bounds["stiffness"]
     )
     if robust is not None:
         loop = loop.replace(

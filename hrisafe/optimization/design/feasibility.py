@@ -37,8 +37,11 @@ from hrisafe.optimization.design.design_spec import DesignSpec
 from hrisafe.optimization.model import closed_forms as cf
 from hrisafe.optimization.model import reduced_model as rm
 
-#: Stiffnesses [N/m] tried for the lowest clamping limit (log-spaced over the admissible box).
+#: Stiffnesses [N/m] tried for the lowest clamping limit (log-spaced over the admissible box),
+#: then this many again between the best one's two neighbours (the stability margins cut the
+#: soft end of the box at a K the coarse grid can step over).
 GRID_POINTS = 10
+REFINE_POINTS = 10
 #: Bisection steps of the speed search (geometric: the range's ratio to the 1/64 at the end).
 SPEED_STEPS = 6
 #: A limit must clear the lowest stop threshold by this fraction to be reported feasible [-].
@@ -141,15 +144,29 @@ def lowest_clamping_limit(
     Admissible: stiffness in the box at the lowest admissible damping ratio, robustly stable
     (the problem's boundary), worst error within the problem's
     bound, and the stop threshold at the false-stop floor (the lowest it may be), which the
-    limit must exceed.
+    limit must exceed. The stiffnesses: :data:`GRID_POINTS` log-spaced over the box, then
+    :data:`REFINE_POINTS` between the best one's neighbours on that grid.
     """
+    lo, hi = problem.bounds["stiffness"]
+    grid = np.geomspace(lo, max(lo, hi), GRID_POINTS)
+    best = _lowest_on(problem, grid, v, enough)
+    if math.isfinite(best.peak) and best.peak > enough:
+        i = int(np.argmin(np.abs(grid - best.stiffness)))
+        fine = np.geomspace(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)], REFINE_POINTS)
+        finer = _lowest_on(problem, fine, v, enough)
+        best = finer if finer.peak < best.peak else best
+    return best
+
+
+def _lowest_on(problem: DesignProblem, stiffnesses, v: float | None, enough: float) -> LowestLimit:
+    """:func:`lowest_clamping_limit` over these stiffnesses [N/m]."""
     lp = problem.loop
     v = lp.speed if v is None else float(v)
-    lo, hi = problem.bounds["stiffness"]
     zeta = problem.spec.zeta_bounds[0]
     threshold = _lowest_threshold(problem)
     best = LowestLimit(math.inf, math.nan, False)
-    for K in np.geomspace(lo, max(lo, hi), GRID_POINTS):
+    for K in stiffnesses:
+        K = float(K)
         B = zeta * 2.0 * math.sqrt(K * lp.mass)
         err = cf.steady_error(lp.disturbance, K, lp.kp)
         err += cf.ramp_lag(B, v, K, lp.law, lp.kp, lp.arm_damping)

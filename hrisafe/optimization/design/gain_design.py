@@ -66,6 +66,9 @@ from hrisafe.optimization.model import stiffness_boundary as sb
 
 #: The NLP aims this fraction under the limits, so the simulated peaks end at or below them.
 AIM_MARGIN = 1e-3
+#: Rounds whose gains the stability bound's table excluded, at most, in one design: each
+#: computes a cell of the table or narrows one, so a design converges within a few of them.
+MAX_REFINEMENTS = 2 * sb.NUM_MASSES * sb.NUM_DAMPINGS
 
 # ----------------------------------------------------------------------------------------------
 # Solve
@@ -233,6 +236,9 @@ def _design_layers(problem: DesignProblem, max_rounds: int, verbose: bool) -> _O
     The stop layer's constraint is the closed form at the lowest threshold (the false-stop
     floor; a fixed threshold if the spec has one), the compliance layer's the series-spring
     force at the end of the over-travel; each gets the offset the discrete model measured.
+    ``max_rounds`` counts the rounds at robustly stable gains; a round whose gains the
+    stability bound's table then excludes (:meth:`StiffnessBoundary.refine`) is solved again
+    and not counted, up to :data:`MAX_REFINEMENTS` such rounds.
     """
     rely = problem.needs_stop
     t_fixed = problem.spec.stop_threshold
@@ -244,12 +250,14 @@ def _design_layers(problem: DesignProblem, max_rounds: int, verbose: bool) -> _O
     starts = _starts(problem)
     _, parts = nlp()
     last = None
-    for _ in range(max_rounds):
+    rounds = refinements = 0
+    while rounds < max_rounds and refinements <= MAX_REFINEMENTS:
         P = problem.nlp_params(off_stop if rely else off_end, fac, t_use, margin, rely, off_end)
         w, stats, t = _solve_nlp(problem, P, starts, verbose)
         times += t
         K, B, M, v = (float(x) for x in np.exp(w))
         stable = not problem.boundary.refine(M, B, K)  # False: the table now excludes (M, B, K)
+        rounds, refinements = (rounds + 1, refinements) if stable else (rounds, refinements + 1)
         _, clamp_sur, coll_sur, g, end_sur = parts(w, P)
         clamp_sur, coll_sur, end_sur = float(clamp_sur), float(coll_sur), float(end_sur)
         g = np.array(g).ravel()

@@ -5,7 +5,10 @@
 observer, the person's stiffness range, over the uncertainty bands of the design's own
 constraint along the motion axis) with one parameter changed at a time: the stiffness K [N/m]
 doubled, the damping B [N s/m] or the virtual mass M [kg] halved, or the controller's period
-set to :data:`LONG_PERIOD`. For each it reports whether the loop stays robustly stable there
+set to :data:`~hrisafe.optimization.model.stiffness_boundary.LONG_PERIOD` (the factors are
+the design constraint's, :data:`~hrisafe.optimization.model.stiffness_boundary.MARGIN_FACTORS`:
+a design is made to hold them, and this measures how far it is from each edge). For each it
+reports whether the loop stays robustly stable there
 and the factor on that parameter, in the same direction, at which it first stops being so
 (scanned, then bisected in log factor to :data:`FACTOR_RESOLUTION`; None when it stays stable
 up to the searched limit). ``optimize`` writes the result into design.json
@@ -22,12 +25,8 @@ from hrisafe.config import MAX_CONTROL_PERIOD
 from hrisafe.optimization.model import stiffness_boundary as sb
 from hrisafe.optimization.model.loop_stability import robustly_stable
 from hrisafe.optimization.model.reduced_model import LoopParams
+from hrisafe.optimization.model.stiffness_boundary import LONG_PERIOD, MARGIN_FACTORS
 
-#: The factors a design must hold, each alone.
-MARGIN_FACTORS = (("stiffness", 2.0), ("damping", 0.5), ("mass", 0.5))
-#: The longer controller period a design must hold [s]: a 500 Hz loop, the rate ROS users of
-#: the Gen3's Kortex API report running at.
-LONG_PERIOD = 0.002
 #: How far each factor is searched for the edge: K up 100 times, B and M down 100 times (the
 #: period: up to :data:`~hrisafe.config.MAX_CONTROL_PERIOD` or the estimator's step).
 SEARCH_SPAN = 100.0
@@ -84,7 +83,9 @@ def stability_margins(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) 
     Returns:
         ``{name: {"parameter", "factor", "stable", "edge_factor", "searched_to"}}`` for
         ``stiffness_x2``, ``damping_x0.5``, ``mass_x0.5`` and ``period_<LONG_PERIOD>s``:
-        ``stable`` at ``factor``, and the edge factor (None: none up to ``searched_to``).
+        ``stable`` at ``factor``, and the edge factor (None: none up to ``searched_to``); the
+        period's entry also ``pd_holds``: whether the PD alone holds the longer period
+        (:func:`~hrisafe.optimization.model.stiffness_boundary.pd_holds`; if not, no gains do).
     """
     latencies = tuple(int(v) for v in latencies)
     cases = [(p, f, SEARCH_SPAN if f > 1.0 else 1.0 / SEARCH_SPAN) for p, f in MARGIN_FACTORS]
@@ -95,11 +96,14 @@ def stability_margins(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) 
     out = {}
     for parameter, factor, limit in cases:
         name = f"period_{LONG_PERIOD:g}s" if parameter == "period" else f"{parameter}_x{factor:g}"
+        changed = _changed(loop, parameter, factor)
         out[name] = {
             "parameter": parameter,
             "factor": float(factor),
-            "stable": _stable(_changed(loop, parameter, factor), latencies),
+            "stable": _stable(changed, latencies),
             "edge_factor": _edge(loop, latencies, parameter, limit),
             "searched_to": float(limit),
         }
+        if parameter == "period":
+            out[name]["pd_holds"] = sb.pd_holds(sb.loop_axes(changed, latencies), loop.mass)
     return out

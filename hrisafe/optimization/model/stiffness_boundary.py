@@ -6,10 +6,19 @@ bilinearly in (ln M, ln B) the same way by the NLP (a CasADi interpolant whose v
 parameters) and by :meth:`StiffnessBoundary.limit`. Grid values are computed where a design
 lands (:meth:`StiffnessBoundary.refine`), so a bound that does not bind costs one stability
 check of the final gains, not a whole table.
+
+The bound holds with margins (:data:`MARGIN_FACTORS`, :data:`LONG_PERIOD`): a gain set passes
+only if the loop also stays robustly stable with K doubled, B halved, M halved, and rebuilt at
+the longer period, each alone. A design is thereby kept off the stability edges that
+:mod:`hrisafe.optimization.model.stability_margins` measures and the verdict checks. The longer
+period is required only where the Cartesian PD itself holds it against the body region
+(:func:`pd_holds`); against stiff regions (hand, wrist) it does not with any admittance gains,
+and the design's period edge is then a limit of the controller, stated, not designed away.
 """
 
 from __future__ import annotations
 
+import dataclasses as dc
 import functools
 import math
 
@@ -34,10 +43,44 @@ NUM_DAMPINGS = 25
 HUMAN_STIFFNESS_SCALE = 1.25
 #: The task's motion axis (world frame), along which the bound is a design constraint.
 MOTION_AXIS = (0.0, -1.0, 0.0)
+#: The factors a design must hold, each alone: (parameter, factor on it) [-]. K up, B and M down
+#: are the directions in which the filter's mode meets the PD's contact mode or loses damping
+#: (ASSUMPTION: a factor of 2 covers a mis-set gain and the arm's apparent mass error).
+MARGIN_FACTORS = (("stiffness", 2.0), ("damping", 0.5), ("mass", 0.5))
+#: The longer controller period a design must hold [s]: a 500 Hz loop, the rate ROS users of
+#: the Gen3's Kortex API report running at.
+LONG_PERIOD = 0.002
+#: The admittance held still for :func:`pd_holds`: a damping [N s/m] (the design box's top) and
+#: stiffness [N/m] at which its reference barely moves under any contact force.
+STILL_DAMPING = 1e5
+STILL_STIFFNESS = 1.0
 #: The other axes, checked and reported (:func:`other_axes`): along x the arm is three times
 #: heavier (2.67 kg at HOME_Q) and less damped (12.5 N s/m), so its PD contact mode is slower
 #: and lightly damped, and low-damping gains the motion axis accepts can oscillate there.
 OTHER_AXES = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+
+
+@dc.dataclass(frozen=True)
+class MarginCase:
+    """One gain set the loop must hold: the design's (M, B, K) times these factors, on these
+    bands (the design's period, or :data:`LONG_PERIOD`)."""
+
+    axes: tuple[LoopBands, ...]
+    mass_factor: float = 1.0  # [-]
+    damping_factor: float = 1.0  # [-]
+    stiffness_factor: float = 1.0  # [-]
+
+
+def margin_cases(
+    axes: tuple[LoopBands, ...], long_axes: tuple[LoopBands, ...] | None
+) -> tuple[MarginCase, ...]:
+    """The design's own gains on ``axes``, each of :data:`MARGIN_FACTORS` alone, and the gains
+    on ``long_axes`` (the loop rebuilt at :data:`LONG_PERIOD`; None: not required)."""
+    cases = [MarginCase(axes)]
+    cases += [MarginCase(axes, **{f"{parameter}_factor": f}) for parameter, f in MARGIN_FACTORS]
+    if long_axes is not None:
+        cases.append(MarginCase(long_axes))
+    return tuple(cases)
 
 
 class StiffnessBoundary:
@@ -45,7 +88,8 @@ class StiffnessBoundary:
 
     At grid point (``masses[i]`` [kg], ``dampings[j]`` [N s/m]), ``log_low[i, j]`` and
     ``log_high[i, j]`` are ln of the ends of the stable interval of K, the intersection over
-    ``axes`` of :func:`loop_stability.stiffness_interval`; between grid points both are
+    ``cases`` (:func:`margin_cases`: the design's gains and each margin) and their axes of
+    :func:`loop_stability.stiffness_interval`; between grid points both are
     interpolated bilinearly in (ln M, ln B), the same way by :meth:`interval` and by the NLP
     (:meth:`tables`, :meth:`unit_coordinates`). A grid value is computed the first time a
     design lands next to it unstable (:meth:`refine`); until then it is the box (no
@@ -53,8 +97,9 @@ class StiffnessBoundary:
     bound that binds only at low damping ratios.
     """
 
-    def __init__(self, axes, masses, dampings, k_box: tuple[float, float], margin=DECAY_MARGIN):
-        self.axes = tuple(axes)
+    def __init__(self, cases, masses, dampings, k_box: tuple[float, float], margin=DECAY_MARGIN):
+        self.cases = tuple(cases)
+        self.axes = self.cases[0].axes  # the design's own bands (its period)
         self.masses = tuple(float(m) for m in masses)
         self.dampings = tuple(float(b) for b in dampings)
         self.k_box = (float(k_box[0]), float(k_box[1]))  # [N/m]
@@ -91,18 +136,23 @@ class StiffnessBoundary:
         return StiffnessInterval(ends[0], ends[1])
 
     def stable(self, mass: float, damping: float, stiffness: float) -> bool:
-        """:func:`robustly_stable` on every axis, at these gains."""
-        return all(robustly_stable(b, mass, damping, stiffness, self.margin) for b in self.axes)
+        """:func:`robustly_stable` on every axis of every case (the margins), at these gains."""
+        return all(
+            robustly_stable(
+                bands,
+                mass * case.mass_factor,
+                damping * case.damping_factor,
+                stiffness * case.stiffness_factor,
+                self.margin,
+            )
+            for case in self.cases
+            for bands in case.axes
+        )
 
     def exact_interval(self, mass: float, damping: float) -> StiffnessInterval:
-        """The intersection over the axes of their stable intervals at (M, B), in the box."""
-        low, high = self.k_box
-        for bands in self.axes:
-            iv = stiffness_interval(
-                bands, mass, damping, self.margin, k_min=self.k_box[0], k_top=self.k_box[1]
-            )
-            low, high = max(low, iv.low), min(high, iv.high)
-        return StiffnessInterval(low, high)
+        """The K [N/m] at (M, B) stable in every case (the margins), within the box
+        (:func:`exact_interval`)."""
+        return exact_interval(self.cases, float(mass), float(damping), self.k_box, self.margin)
 
     def refine(self, mass: float, damping: float, stiffness: float) -> bool:
         """Make the tables exclude (M, B, K) if the loop is not robustly stable there.
@@ -142,6 +192,34 @@ class StiffnessBoundary:
         return sorted({min(max(j - 1, 0), len(grid) - 1), min(j, len(grid) - 1)})
 
 
+@functools.lru_cache(maxsize=4096)
+def exact_interval(
+    cases: tuple[MarginCase, ...],
+    mass: float,
+    damping: float,
+    k_box: tuple[float, float],
+    margin: float = DECAY_MARGIN,
+) -> StiffnessInterval:
+    """The K [N/m] at (M [kg], B [N s/m]) robustly stable in every case, within ``k_box``: the
+    intersection of each case's stable interval (:func:`loop_stability.stiffness_interval` on
+    each of its axes, at its factors on M and B), divided by its stiffness factor. Cached: a
+    pure function of its arguments, shared by every design that looks at the same point."""
+    low, high = k_box
+    for case in cases:
+        f = case.stiffness_factor
+        for bands in case.axes:
+            iv = stiffness_interval(
+                bands,
+                mass * case.mass_factor,
+                damping * case.damping_factor,
+                margin,
+                k_min=k_box[0] * f,
+                k_top=k_box[1] * f,
+            )
+            low, high = max(low, iv.low / f), min(high, iv.high / f)
+    return StiffnessInterval(low, high)
+
+
 def _log(value):
     return math.log(value) if isinstance(value, (int, float, np.floating)) else value.log()
 
@@ -172,21 +250,38 @@ def loop_axes(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tuple
     return (bands,)
 
 
+def pd_holds(axes: tuple[LoopBands, ...], mass: float) -> bool:
+    """Whether the PD alone is robustly stable on ``axes``: the loop with the admittance's
+    reference held still (:data:`STILL_DAMPING`, :data:`STILL_STIFFNESS`, virtual mass
+    ``mass`` [kg]), so that no admittance gains are to blame for an instability."""
+    return all(robustly_stable(b, mass, STILL_DAMPING, STILL_STIFFNESS) for b in axes)
+
+
+def loop_cases(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tuple[MarginCase, ...]:
+    """:func:`margin_cases` of a reduced loop: its :func:`loop_axes` at its own period and,
+    where the PD holds it (:func:`pd_holds`), rebuilt at :data:`LONG_PERIOD` (the estimator's
+    step and the delays in samples with it)."""
+    long_axes = loop_axes(loop.replace(dt=LONG_PERIOD), latencies)
+    required = long_axes if pd_holds(long_axes, loop.mass) else None
+    return margin_cases(loop_axes(loop, latencies), required)
+
+
 def other_axes(loop: LoopParams) -> tuple[LoopBands, ...]:
     """The bands of :data:`OTHER_AXES` (the arm's own Lambda and b there)."""
     k_max = HUMAN_STIFFNESS_SCALE * loop.human_stiffness
     return tuple(axis_bands(k_max, loop.human_mass, d, **_controller(loop)) for d in OTHER_AXES)
 
 
-@functools.lru_cache(maxsize=32)
 def boundary_for(
-    axes: tuple[LoopBands, ...],
+    cases: tuple[MarginCase, ...],
     mass_bounds: tuple[float, float],
     damping_bounds: tuple[float, float],
     k_box: tuple[float, float],
 ) -> StiffnessBoundary:
-    """The (shared, lazily filled) boundary of these axes over the design's box bounds."""
+    """A new, lazily filled boundary of these cases over the design's box bounds: its tables
+    are refined by one design only, so a design does not depend on the ones made before it
+    (their grid values are shared through :func:`exact_interval`'s cache)."""
     lo, hi = mass_bounds
     masses = (lo,) if hi == lo else tuple(np.geomspace(lo, hi, NUM_MASSES))
     dampings = tuple(np.geomspace(*damping_bounds, NUM_DAMPINGS))
-    return StiffnessBoundary(axes, masses, dampings, k_box)
+    return StiffnessBoundary(cases, masses, dampings, k_box)
