@@ -27,20 +27,14 @@ import sys
 import tempfile
 from pathlib import Path
 
+import tree_cpu
+
 from hrisafe.defaults import CONTROL_PERIOD
 
 #: Sampled worlds of the benchmark's campaign (besides the nominal world and every corner).
 SAMPLES = 2
 #: The fraction of the floor issue 22 asks of the default design's campaign [-].
 TARGET_FLOOR_FRACTION = 0.5
-
-
-def _tree(command: list[str]) -> dict:
-    tree_cpu = Path(__file__).resolve().parent / "tree_cpu.py"
-    done = subprocess.run(
-        [sys.executable, str(tree_cpu), *command], capture_output=True, text=True, check=True
-    )
-    return json.loads(done.stdout)
 
 
 def make_design(out: Path) -> Path:
@@ -70,7 +64,7 @@ def measure(design: Path, samples: int, out: Path, full_runs: bool = False) -> d
     command = [sys.executable, "-m", "hrisafe", "verify", str(design), "--samples", str(samples)]
     command += ["--workers", "1", "--faults", "none", "--search-budget", "0", "--out", str(out)]
     command += ["--full-runs"] if full_runs else []
-    tree = _tree(command)
+    tree = tree_cpu.measure(command)
     summary = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
     rows = _rows(out / "campaign.csv")
     planned = planned_simulated_s(design, samples)

@@ -47,10 +47,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses as dc
-import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -58,6 +56,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
+import tree_cpu
 from floor import Cost, Stopwatch, floor_cost
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector
@@ -220,11 +219,7 @@ def optimize_run(out: Path) -> CommandRun:
     """``hrisafe optimize`` on the thesis's question with its confirmation, in a fresh
     interpreter as a user runs it, under ``tree_cpu.py`` (which counts its workers' CPU too)."""
     command = [sys.executable, "-m", "hrisafe", "optimize", *THESIS_QUESTION, "--out", str(out)]
-    tree_cpu = Path(__file__).resolve().parent / "tree_cpu.py"
-    done = subprocess.run(
-        [sys.executable, str(tree_cpu), *command], capture_output=True, text=True, check=True
-    )
-    record = json.loads(done.stdout)
+    record = tree_cpu.measure(command)
     return CommandRun(record["wall_s"], record["cpu_s"], record["returncode"])
 
 

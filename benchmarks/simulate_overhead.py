@@ -16,10 +16,11 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import tree_cpu
 
 #: The time a lone ``simulate move_to_position`` may spend outside stepping [s] (issue 22).
 TARGET_OUTSIDE_S = 1.5
@@ -27,12 +28,8 @@ TARGET_OUTSIDE_S = 1.5
 
 def one_run(scenario: str, out: Path) -> dict:
     """One fresh-interpreter run: its wall and tree CPU time, stepping time [s], exit code."""
-    tree_cpu = Path(__file__).resolve().parent / "tree_cpu.py"
     command = [sys.executable, "-m", "hrisafe", "simulate", scenario, "--out", str(out)]
-    done = subprocess.run(
-        [sys.executable, str(tree_cpu), *command], capture_output=True, text=True, check=True
-    )
-    tree = json.loads(done.stdout)
+    tree = tree_cpu.measure(command)
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     stepping = float(summary["wall_time_s"])
     return {

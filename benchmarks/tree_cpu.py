@@ -24,6 +24,15 @@ import time
 PR_SET_CHILD_SUBREAPER = 36  # <linux/prctl.h>
 
 
+def measure(command: list[str]) -> dict:
+    """Run ``command`` under this script in a new process; its ``{"wall_s", "cpu_s",
+    "returncode"}``."""
+    done = subprocess.run(
+        [sys.executable, __file__, *command], capture_output=True, text=True, check=True
+    )
+    return json.loads(done.stdout)
+
+
 def main(argv: list[str]) -> int:
     ctypes.CDLL(None, use_errno=True).prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
     start = time.perf_counter()
