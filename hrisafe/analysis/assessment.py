@@ -273,6 +273,7 @@ def request_checks(design: Mapping, design_yaml_hash: str | None = None) -> list
             )
         )
     checks += _margin_checks(design)
+    checks += _transverse_checks(design)
     limits = design_limits(design)
     checks += _stop_checks(design, limits)
     region, table = design.get("region"), design.get("table")
@@ -317,6 +318,26 @@ def _margin_checks(design: Mapping) -> list[Check]:
         else:
             checks.append(Check(f"robustly stable with {change}", False, source))
     return checks
+
+
+def _transverse_checks(design: Mapping) -> list[Check]:
+    """Whether the axes across the motion hold the stability margins in contact at their
+    damping (design.json ``transverse_axes``; designs without the key have none). Where the PD
+    alone does not (``pd_holds`` false: no admittance gains would), a limit of the controller,
+    named beside the verdict as :func:`_margin_checks` names a PD-limited period."""
+    t = design.get("transverse_axes")
+    if t is None:
+        return []
+    b = fmt(t["damping_N_s_per_m"], "N s/m")
+    what = f"robustly stable across the motion (x, z) in contact, with its margins, at B {b}"
+    source = "design.json transverse_axes"
+    if not t["stable"] and t.get("pd_holds") is False:
+        what = (
+            f"NOT {what}: the PD alone is not, against this region, across the motion (a "
+            "controller limit)"
+        )
+        return [Check(what, None, source, qualifies=True)]
+    return [Check(what, bool(t["stable"]), source)]
 
 
 def _stop_checks(design: Mapping, limits: dict[str, float]) -> list[Check]:

@@ -474,7 +474,8 @@ def _text_summary(r: dict) -> str:
     rows = [
         (
             "gains M [kg] / B [N s/m] / K [N/m]",
-            f"{g['mass'][1]:g} / {g['damping'][1]:.2f} / {g['stiffness'][1]:.1f} (every axis)",
+            f"{g['mass'][1]:g} / {g['damping'][1]:.2f} / {g['stiffness'][1]:.1f} (M, K every "
+            f"axis; B along the motion, {g['damping'][0]:.2f} across it)",
         ),
         ("stop threshold [N]", _num(r["stop_threshold_N"])),
         ("force cap [N]", _num(r.get("force_cap_N"))),

@@ -114,6 +114,17 @@ def test_a_stability_margin_not_held_fails_unless_the_pd_alone_cannot_hold_it():
     assert not assess(_record(stability_margins=unheld)).passed
 
 
+def test_a_design_not_robustly_stable_across_the_motion_fails():
+    across = {"damping_N_s_per_m": 22.7, "stable": False}
+    result = assess(_record(transverse_axes=across))
+    assert not result.passed
+    assert any("across the motion" in what for what in _failed(result))
+    assert assess(_record(transverse_axes={**across, "stable": True})).passed
+    # Where the PD alone is not robustly stable across the motion, no gains are: named, a PASS.
+    limited = assess(_record(transverse_axes={**across, "pd_holds": False}))
+    assert limited.passed and "across the motion (a controller limit)" in limited.reason()
+
+
 def test_a_collision_with_the_face_fails_iso_ts_15066_permits_no_transient_contact():
     record = _record(
         region="face",

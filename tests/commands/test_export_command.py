@@ -1,7 +1,7 @@
 """``hrisafe export``: the ros2_controllers admittance_controller parameter file of a real optimize
 run parses as YAML with six entries per key; the damping ratio is the design's
 zeta = D / (2 sqrt(K M)), computed here by hand from design.json (and, for the thesis's request,
-the design's lower bound 0.7); the comment block names the design, its verdict, the stop
+the design's lower bound 0.7 along the motion); the comment block names the design, its verdict, the stop
 threshold and the law; --format yaml|json give the plain design; bad input exits 2."""
 
 from __future__ import annotations
@@ -35,7 +35,10 @@ def test_ros2_admittance_file(optimize_folder, capsys):
         zeta = params["damping_ratio"][axis]
         assert zeta == pytest.approx(d / (2.0 * math.sqrt(k * m)), rel=1e-12)
         assert 2.0 * zeta * math.sqrt(k * m) == pytest.approx(d, rel=1e-12)  # D back
-        assert zeta == pytest.approx(0.7, rel=1e-6)  # the design's lowest damping ratio
+    # Along the motion (y) the design's lowest damping ratio; across it the larger damping that
+    # holds the stability margins there (design.json transverse_axes).
+    assert params["damping_ratio"][1] == pytest.approx(0.7, rel=1e-6)
+    assert g["damping"][0] == g["damping"][2] == record["transverse_axes"]["damping_N_s_per_m"]
     comments = [ln for ln in text.splitlines() if ln.startswith("#")]
     head = "\n".join(comments)
     assert f"design '{optimize_folder.name}': verdict {record['assessment']['verdict']}" in head

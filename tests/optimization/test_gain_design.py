@@ -185,7 +185,9 @@ def test_design_yaml_loads_as_a_scenario_config(tmp_path):
     path.write_text(design_yaml(d))
     cfg = load_scenario("move_to_position", config_file=path)
     assert cfg.admittance.stiffness == pytest.approx([d.stiffness] * 3)
-    assert cfg.admittance.damping == pytest.approx([d.damping] * 3)
+    assert cfg.admittance.damping == pytest.approx(
+        [d.transverse_damping, d.damping, d.transverse_damping]
+    )
     assert cfg.admittance.law == d.law
     assert cfg.safety.stop_threshold == pytest.approx(d.stop_threshold)
     # The limit the threshold protects travels with it: the thesis's 35 N (both kinds).

@@ -94,3 +94,23 @@ def test_a_design_does_not_depend_on_the_designs_made_before_it():
         first.damping,
         first.stop_threshold,
     )
+
+
+def test_the_damping_across_the_motion_is_the_smallest_that_holds_the_margins_there():
+    # The thesis question: along x the arm is heavier and less damped, and the motion's B is
+    # not robustly stable there in contact; the transverse B is, with K x2, B x0.5 and M x0.5,
+    # on both axes across the motion (checked directly on their bands), and one step less is not.
+    design = gd.design_gains(DesignSpec())
+    M, B, K, bt = design.mass, design.damping, design.stiffness, design.transverse_damping
+    axes = sb.other_axes(design_loop(design))
+    assert not _robust_everywhere(axes, M, B, K)
+    for m, b, k in ((M, bt, K), (M, bt, 2 * K), (M, 0.5 * bt, K), (0.5 * M, bt, K)):
+        assert _robust_everywhere(axes, m, b, k), (m, b, k)
+    less = bt / sb.TRANSVERSE_STEP
+    assert not all(
+        _robust_everywhere(axes, m, b, k)
+        for m, b, k in ((M, less, K), (M, less, 2 * K), (M, 0.5 * less, K), (0.5 * M, less, K))
+    )
+    # The scenario gets it on x and z (the motion is along -y); the record checks it.
+    assert design.to_config_dict()["admittance"]["damping"] == [bt, B, bt]
+    assert record.transverse_record(design) == {"damping_N_s_per_m": bt, "stable": True}

@@ -27,6 +27,7 @@ from hrisafe.diagrams.placement import approach_direction
 from hrisafe.errors import ParameterError, UnknownNameError, require_in_range, require_positive
 from hrisafe.models.body_regions import load_region
 from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model import stiffness_boundary as sb
 
 #: Default box bounds.
 #: K's box. ASSUMPTION: 3e6 N/m on top, where the admittance is a position reference
@@ -190,11 +191,14 @@ class DesignSpec:
 
 @dc.dataclass
 class GainDesign:
-    """A designed isotropic admittance and what the reduced model predicts for it.
+    """A designed admittance and what the reduced model predicts for it.
 
     Attributes:
-        mass, damping, stiffness: M [kg], B [N s/m], K [N/m], the same on every axis x, y, z
-            (the scenario's per-axis lists: :meth:`to_config_dict`).
+        mass, damping, stiffness: M [kg], B [N s/m], K [N/m]: M and K the same on every axis
+            x, y, z, B along the motion (the scenario's per-axis lists: :meth:`to_config_dict`).
+        transverse_damping: B across the motion [N s/m] (the axes of
+            ``stiffness_boundary.OTHER_AXES``), the smallest from ``damping`` up at which they
+            hold the stability margins in contact (``stiffness_boundary.transverse_damping``).
         law: admittance law the design is for.
         speed: task speed [m/s].
         steady_error: the objective, worst position error over the task [m].
@@ -230,7 +234,8 @@ class GainDesign:
     """
 
     mass: float  # [kg]
-    damping: float  # [N s/m]
+    damping: float  # [N s/m] along the motion
+    transverse_damping: float  # [N s/m] across the motion
     stiffness: float  # [N/m]
     law: str
     speed: float
@@ -271,6 +276,11 @@ class GainDesign:
         """The controller's update period the design is for [s]."""
         return self.spec.period
 
+    def damping_axes(self) -> list[float]:
+        """B per world axis [x, y, z] [N s/m]: :attr:`damping` along the motion,
+        :attr:`transverse_damping` across it."""
+        return [float(b) for b in sb.axis_values(self.damping, self.transverse_damping)]
+
     def to_config_dict(self) -> dict:
         """The scenario keys this design sets, as a nested mapping (a partial scenario).
 
@@ -301,7 +311,7 @@ class GainDesign:
             "controller": {"period": float(self.period)},
             "admittance": {
                 "mass": [float(self.mass)] * 3,
-                "damping": [float(self.damping)] * 3,
+                "damping": self.damping_axes(),
                 "stiffness": [float(self.stiffness)] * 3,
                 "law": self.law,
             },

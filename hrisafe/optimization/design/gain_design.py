@@ -335,11 +335,14 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
         max_speed = pl.supervised_speed(_speed_bound(problem), v)
     layers = _layers(problem, best, max_speed)
     notes += _layer_notes(problem, layers)
-    notes += _other_axes_notes(lp, M, B, K)
+    latencies = problem.boundary.axes[0].latencies
+    transverse = sb.transverse_damping(lp, M, B, K, problem.bounds["damping"][1], latencies)
+    notes.append(_transverse_note(lp, M, B, K, transverse))
     notes += _saturation_notes(lp, best.peak_clamping)
     return GainDesign(
         mass=float(M),
         damping=float(B),
+        transverse_damping=float(B if transverse is None else transverse),
         stiffness=float(K),
         law=lp.law,
         speed=float(v),
@@ -494,19 +497,26 @@ def _saturation_notes(lp, peak_clamping: float) -> list[str]:
     ]
 
 
-def _other_axes_notes(lp, M: float, B: float, K: float) -> list[str]:
-    """A note for each other axis along which these gains are not robustly stable."""
-    notes = []
-    for name, bands in zip(("x", "z"), sb.other_axes(lp), strict=True):
-        if not ls.robustly_stable(bands, M, B, K):
-            rho = ls.robust_radius(bands, M, B, K)
-            notes.append(
-                f"along {name} (Lambda {bands.model_arm_mass:.2f} kg, b {bands.arm_damping:.1f}"
-                f" N s/m) these gains are not robustly stable in contact: spectral radius up to"
-                f" {rho:.5f} over the uncertainty bands; the stability bound is designed along"
-                " the motion axis only"
-            )
-    return notes
+def _transverse_note(lp, M: float, B: float, K: float, transverse: float | None) -> str:
+    """The note on the damping across the motion (:func:`sb.transverse_damping`)."""
+    axes = sb.other_axes(lp)
+    rho = max(ls.robust_radius(bands, M, B, K) for bands in axes)
+    arm = f"along x Lambda {axes[0].model_arm_mass:.2f} kg, b {axes[0].arm_damping:.1f} N s/m"
+    if transverse is None:
+        return (
+            f"across the motion (x, z) no damping up to the box's top keeps B = {B:.4g} N s/m "
+            f"robustly stable in contact with its margins (spectral radius up to {rho:.5f} "
+            "at the motion's B): the design is not robustly stable across the motion"
+        )
+    if transverse == B:
+        return "across the motion (x, z) the motion's damping holds the stability margins too"
+    zeta = cf.damping_ratio(transverse, K, M)
+    return (
+        f"across the motion (x, z) the damping is {transverse:.4g} N s/m (zeta {zeta:.2f}): the "
+        f"motion's {B:.4g} N s/m leaves the PD's contact mode there not robustly stable "
+        f"(spectral radius up to {rho:.5f}; {arm}); this is the smallest that holds the "
+        "stability margins"
+    )
 
 
 def _worst_overshoot(problem: DesignProblem, K: float, v: float, floor: float) -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from hrisafe.optimization.certificates import certify_design, design_loop
 from hrisafe.optimization.design.prediction import prediction
 from hrisafe.optimization.model import reduced_model as rm
+from hrisafe.optimization.model import stiffness_boundary as sb
 from hrisafe.optimization.model.stability_margins import stability_margins
 from hrisafe.provenance import versions
 
@@ -47,7 +48,7 @@ def design_record(design, certificates: dict, confirmation, timing: dict) -> dic
     return {
         "gains": {
             "mass": [design.mass] * 3,
-            "damping": [design.damping] * 3,
+            "damping": design.damping_axes(),
             "stiffness": [design.stiffness] * 3,
         },
         "predicted": predicted,
@@ -74,6 +75,7 @@ def design_record(design, certificates: dict, confirmation, timing: dict) -> dic
         "stop_threshold_N": design.stop_threshold,
         "period_s": design.period,
         "stability_margins": design_margins(design),
+        "transverse_axes": transverse_record(design),
         "rely_on_stop": design.rely_on_stop,
         "single_layer": design.single_layer,
         "force_cap_N": design.force_cap,
@@ -127,3 +129,20 @@ def design_margins(design) -> dict:
     latencies of its uncertainty set (0-2 samples without one)."""
     steps = int((design.robustness or {}).get("latency_steps", 2))
     return stability_margins(design_loop(design), tuple(range(steps + 1)))
+
+
+def transverse_record(design) -> dict:
+    """design.json ``transverse_axes``: the damping across the motion [N s/m], whether both
+    axes there hold every margin case in contact
+    (:func:`~hrisafe.optimization.model.stiffness_boundary.transverse_cases`), and whether the PD
+    alone does (``pd_holds``: if not, no admittance gains do), over the latencies of the
+    design's uncertainty set (0-2 samples without one)."""
+    steps = int((design.robustness or {}).get("latency_steps", 2))
+    latencies = tuple(range(steps + 1))
+    loop = design_loop(design)
+    cases = sb.transverse_cases(loop, design.mass, latencies)
+    return {
+        "damping_N_s_per_m": design.transverse_damping,
+        "stable": sb.cases_hold(cases, design.mass, design.transverse_damping, design.stiffness),
+        "pd_holds": sb.pd_holds(sb.other_axes(loop, latencies), design.mass),
+    }

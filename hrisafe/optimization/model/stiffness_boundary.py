@@ -54,9 +54,12 @@ LONG_PERIOD = 0.002
 #: stiffness [N/m] at which its reference barely moves under any contact force.
 STILL_DAMPING = 1e5
 STILL_STIFFNESS = 1.0
-#: The other axes, checked and reported (:func:`other_axes`): along x the arm is three times
-#: heavier (2.67 kg at HOME_Q) and less damped (12.5 N s/m), so its PD contact mode is slower
-#: and lightly damped, and low-damping gains the motion axis accepts can oscillate there.
+#: Ratio between the transverse dampings :func:`transverse_damping` tries [-].
+TRANSVERSE_STEP = 1.25
+#: The axes across the motion (:func:`other_axes`): along x the arm is three times heavier
+#: (2.67 kg at HOME_Q) and less damped (12.5 N s/m), so its PD contact mode is slower and
+#: lightly damped, and low-damping gains the motion axis accepts can oscillate there: their
+#: damping is designed apart (:func:`transverse_damping`).
 OTHER_AXES = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
 
 
@@ -81,6 +84,28 @@ def margin_cases(
     if long_axes is not None:
         cases.append(MarginCase(long_axes))
     return tuple(cases)
+
+
+def cases_hold(
+    cases: tuple[MarginCase, ...],
+    mass: float,
+    damping: float,
+    stiffness: float,
+    margin: float = DECAY_MARGIN,
+) -> bool:
+    """:func:`robustly_stable` on every axis of every case, at (M [kg], B [N s/m], K [N/m])
+    times the case's factors."""
+    return all(
+        robustly_stable(
+            bands,
+            mass * case.mass_factor,
+            damping * case.damping_factor,
+            stiffness * case.stiffness_factor,
+            margin,
+        )
+        for case in cases
+        for bands in case.axes
+    )
 
 
 class StiffnessBoundary:
@@ -136,18 +161,8 @@ class StiffnessBoundary:
         return StiffnessInterval(ends[0], ends[1])
 
     def stable(self, mass: float, damping: float, stiffness: float) -> bool:
-        """:func:`robustly_stable` on every axis of every case (the margins), at these gains."""
-        return all(
-            robustly_stable(
-                bands,
-                mass * case.mass_factor,
-                damping * case.damping_factor,
-                stiffness * case.stiffness_factor,
-                self.margin,
-            )
-            for case in self.cases
-            for bands in case.axes
-        )
+        """:func:`cases_hold` for this boundary's cases, at these gains."""
+        return cases_hold(self.cases, mass, damping, stiffness, self.margin)
 
     def exact_interval(self, mass: float, damping: float) -> StiffnessInterval:
         """The K [N/m] at (M, B) stable in every case (the margins), within the box
@@ -266,10 +281,53 @@ def loop_cases(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tupl
     return margin_cases(loop_axes(loop, latencies), required)
 
 
-def other_axes(loop: LoopParams) -> tuple[LoopBands, ...]:
+def other_axes(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tuple[LoopBands, ...]:
     """The bands of :data:`OTHER_AXES` (the arm's own Lambda and b there)."""
     k_max = HUMAN_STIFFNESS_SCALE * loop.human_stiffness
-    return tuple(axis_bands(k_max, loop.human_mass, d, **_controller(loop)) for d in OTHER_AXES)
+    return tuple(
+        axis_bands(k_max, loop.human_mass, d, latencies=tuple(latencies), **_controller(loop))
+        for d in OTHER_AXES
+    )
+
+
+def transverse_damping(
+    loop: LoopParams,
+    mass: float,
+    damping: float,
+    stiffness: float,
+    top: float,
+    latencies: tuple[int, ...] = (0, 1, 2),
+) -> float | None:
+    """The damping [N s/m] of the axes across the motion (:data:`OTHER_AXES`): the smallest of
+    ``damping`` times powers of :data:`TRANSVERSE_STEP`, up to ``top``, at which both axes hold
+    every margin case (:func:`margin_cases`; the longer period where the PD holds it there), at
+    the design's M [kg] and K [N/m]; None when none up to ``top`` does.
+
+    Across the motion the arm is heavier and less damped (along x Lambda 2.67 kg, b 12.5 N s/m
+    at HOME_Q), and the motion axis's B can leave its PD contact mode unstable there."""
+    cases = transverse_cases(loop, mass, latencies)
+    b = float(damping)
+    while b <= top * (1.0 + 1e-12):
+        if cases_hold(cases, mass, b, stiffness):
+            return b
+        b *= TRANSVERSE_STEP
+    return None
+
+
+def transverse_cases(
+    loop: LoopParams, mass: float, latencies: tuple[int, ...] = (0, 1, 2)
+) -> tuple[MarginCase, ...]:
+    """:func:`margin_cases` on :data:`OTHER_AXES`: at the loop's period and, where the PD holds
+    it there (:func:`pd_holds`, virtual mass ``mass`` [kg]), at :data:`LONG_PERIOD`."""
+    long_axes = other_axes(loop.replace(dt=LONG_PERIOD), latencies)
+    required = long_axes if pd_holds(long_axes, mass) else None
+    return margin_cases(other_axes(loop, latencies), required)
+
+
+def axis_values(motion: float, transverse: float) -> list[float]:
+    """A per-axis gain [x, y, z] (world frame): ``motion`` along :data:`MOTION_AXIS`,
+    ``transverse`` along the others."""
+    return [motion if c != 0.0 else transverse for c in MOTION_AXIS]
 
 
 def boundary_for(
