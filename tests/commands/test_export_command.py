@@ -1,8 +1,8 @@
 """``hrisafe export``: the ros2_controllers admittance_controller parameter file of a real optimize
 run parses as YAML with six entries per key; the damping ratio is the design's
 zeta = D / (2 sqrt(K M)), computed here by hand from design.json (and, for the thesis's request,
-the design's lower bound 0.7 along the motion); the comment block names the design, its verdict, the stop
-threshold and the law; --format yaml|json give the plain design; bad input exits 2."""
+the design's lower bound 0.7 along the motion); the comment block names the design, its verdict,
+the stop threshold and the law; --format yaml|json give the plain design; bad input exits 2."""
 
 from __future__ import annotations
 
