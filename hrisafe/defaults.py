@@ -22,9 +22,15 @@ SPEED = 0.03
 KP_POSITION = 1800.0  # [N/m]
 KP_ORIENTATION = 200.0  # [N m/rad]
 #: Cartesian PD damping as a multiple of sqrt(stiffness): the thesis, eqs. 5.9 and 5.10
-#: (k_DPos = 1.6 sqrt(k_PPos), k_DOri = 0.4 sqrt(k_POri)).
+#: (k_DPos = 1.6 sqrt(k_PPos), k_DOri = 0.4 sqrt(k_POri)); the thesis's reproductions use both.
 KD_POSITION_FACTOR = 1.6
-KD_ORIENTATION_FACTOR = 0.4
+THESIS_KD_ORIENTATION_FACTOR = 0.4
+#: hrisafe's orientation damping, half the thesis's: its derivative term, acting through a delayed
+#: measurement on the wrist's small inertia, makes joint 7 oscillate with the thesis's 0.4 from 4
+#: samples of extra measurement latency at 1 ms (and with 2 at a 2 ms period); with 0.2 the first
+#: latency that oscillates is 7 samples, and tracking is unchanged (ASSUMPTION: measured in Drake
+#: on move_to_position, stop off; tests/diagrams/test_orientation_latency.py).
+KD_ORIENTATION_FACTOR = 0.2
 #: Virtual mass of the admittance per axis [kg]: the thesis, Table 7 (kept in all of chapter 6).
 VIRTUAL_MASS = 2.0
 #: The final admittance design [N s/m], [N/m]: the thesis, section 6.2.3 (B = 25 and the K = 150

@@ -169,7 +169,7 @@ class CartesianPdConfig:
     kp_position: float = KP_POSITION  # [N/m]
     kp_orientation: float = KP_ORIENTATION  # [N m/rad]
     kd_position: float | None = None  # [N s/m]; None: 1.6 sqrt(kp_position), eq. 5.9
-    kd_orientation: float | None = None  # [N m s/rad]; None: 0.4 sqrt(kp_orientation), eq. 5.10
+    kd_orientation: float | None = None  # [N m s/rad]; None: KD_ORIENTATION_FACTOR sqrt(kp_ori)
     nullspace: bool = True  # null-space posture/damping term for the redundant joint
     # [N] bound on the PD's translational force |Kp e_p + Kd e_p_dot|, scaled down (direction
     # kept) before J^T: bounds what the arm can press a person with whatever the wrench

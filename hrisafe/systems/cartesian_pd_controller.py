@@ -7,7 +7,7 @@ Control law (thesis section 4.5, corrected: its eq. 4.9 swaps the gains), angula
     tau = sat( J_WE^T F - tau_g + tau_ns )
 
 * ``e_p = p_d - p_WE`` [m] (eq. 4.10); ``e_o = 1/2 (n x n_d + s x s_d + a x a_d)`` with
-  ``R = [n s a]`` (eq. 4.11) [rad]; w_d = 0; Kd defaults 1.6 / 0.4 sqrt(Kp) (eqs. 5.9-5.10).
+  ``R = [n s a]`` (eq. 4.11) [rad]; w_d = 0; Kd defaults: eq. 5.9, half eq. 5.10 (``defaults``).
 * ``tau_ns``: the posture torque with the part J^T can produce removed (damped least squares,
   :data:`DLS_DAMPING`). ``sat``: the task torque is scaled by the largest alpha in [0, 1] that
   keeps every joint within ``torque_limits`` [N m], so the flange wrench keeps its direction.
@@ -148,8 +148,8 @@ class PdGains:
         force_cap=None,
         retract_distance=0.0,
     ) -> PdGains:
-        """Check the gains; default Kd from eqs. 5.9-5.10, the posture HOME_Q, the limits
-        EFFORT_LIMITS, no force cap (None) and no retraction."""
+        """Check the gains; default Kd from eq. 5.9 and ``KD_ORIENTATION_FACTOR``, the posture
+        HOME_Q, the limits EFFORT_LIMITS, no force cap (None) and no retraction."""
         kp_p = _gain("kp_position", kp_position, 3)
         kp_o = _gain("kp_orientation", kp_orientation, 3)
         kd_p = (
@@ -243,8 +243,8 @@ class CartesianPdController(LeafSystem):
         kp_position: translational stiffness, scalar or per axis [N/m] (thesis: 1800).
         kp_orientation: rotational stiffness, scalar or per axis [N m/rad] (thesis: 200).
         kd_position: translational damping [N s/m]; default ``1.6 sqrt(kp_position)`` (eq. 5.9).
-        kd_orientation: rotational damping [N m s/rad]; default ``0.4 sqrt(kp_orientation)``
-            (eq. 5.10).
+        kd_orientation: rotational damping [N m s/rad]; default ``KD_ORIENTATION_FACTOR
+            sqrt(kp_orientation)`` (0.2; the thesis's eq. 5.10 has 0.4).
         nullspace: add the null-space posture term.
         nullspace_stiffness: K_ns, scalar or per joint [N m/rad]. ASSUMPTION: 10, a soft pull
             on the elbow's self-motion, small beside the task stiffness.

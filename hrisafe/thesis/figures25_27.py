@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from hrisafe.defaults import KD_ORIENTATION_FACTOR, KD_POSITION_FACTOR, KP_ORIENTATION
+from hrisafe.defaults import KD_POSITION_FACTOR, KP_ORIENTATION, THESIS_KD_ORIENTATION_FACTOR
 from hrisafe.thesis import metrics as tm
 from hrisafe.thesis import plots as tp
 from hrisafe.thesis.constants import THESIS_FIGURE_KP, THESIS_TABLE_7
@@ -43,7 +43,7 @@ def _result_row(kp: float, row: dict) -> dict:
         "kp_position_N_per_m": kp,
         "kp_orientation_Nm_per_rad": KP_ORIENTATION,
         "kd_position_Ns_per_m": KD_POSITION_FACTOR * math.sqrt(kp),
-        "kd_orientation_Nms_per_rad": KD_ORIENTATION_FACTOR * math.sqrt(KP_ORIENTATION),
+        "kd_orientation_Nms_per_rad": THESIS_KD_ORIENTATION_FACTOR * math.sqrt(KP_ORIENTATION),
         "max_error_to_desired_m": value(row, "max_error_to_desired_m"),
         "max_error_to_admittance_m": value(row, "max_error_to_admittance_m"),
         "error_end_of_line_m": value(row, "error_end_of_line_m"),

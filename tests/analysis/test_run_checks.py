@@ -9,6 +9,8 @@ true force passes the threshold with the estimate below it, the stop disabled, a
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -23,6 +25,7 @@ from hrisafe.analysis.run_checks import (
     threshold_check,
 )
 from hrisafe.config import load_scenario
+from hrisafe.defaults import THESIS_KD_ORIENTATION_FACTOR
 from hrisafe.diagrams.simulate import KIND_WORDS, run_scenario
 
 CLAMPING = load_scenario("clamping")
@@ -157,9 +160,12 @@ def test_a_push_into_the_body_makes_the_body_force_the_larger():
 @pytest.mark.parametrize("latency, oscillates", [(5, True), (3, False)])
 def test_a_run_that_oscillates_at_latency_5_fails_its_oscillation_check(latency, oscillates):
     """From 4 samples of latency beyond the loop's own, the thesis's orientation PD (Kd = 0.4
-    sqrt(Kp), eq. 5.10) makes the wrist ring in free motion; 3 samples stay still."""
+    sqrt(Kp), eq. 5.10; hrisafe's default is half) makes the wrist ring in free motion; 3
+    samples stay still."""
+    thesis_kd = THESIS_KD_ORIENTATION_FACTOR * math.sqrt(200.0)  # [N m s/rad] 5.657
+    overrides = ["duration=3.0", f"sensing.latency_steps={latency}"]
     cfg = load_scenario(
-        "move_to_position", overrides=["duration=3.0", f"sensing.latency_steps={latency}"]
+        "move_to_position", overrides=[*overrides, f"cartesian_pd.kd_orientation={thesis_kd}"]
     )
     result = run_scenario(cfg)
     verdict = assess(runs=[RunEvidence.from_run(result, in_design=False)])

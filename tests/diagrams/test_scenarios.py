@@ -13,6 +13,7 @@ import pytest
 from _impact import first_impact
 
 from hrisafe.config import builtin_scenarios, load_scenario
+from hrisafe.defaults import THESIS_KD_ORIENTATION_FACTOR
 from hrisafe.diagrams.joint_task import JOINT_KP
 from hrisafe.diagrams.simulate import SUMMARY_KEYS, run_scenario
 from hrisafe.diagrams.station import build_station
@@ -252,7 +253,10 @@ def test_a_chattering_arm_is_a_sustained_oscillation_not_a_quiet_run():
     # Below a gear ratio of ~35 the thesis's orientation gains chatter at the 1 kHz loop's
     # period 2 (docs/design.md, drive-train sensitivity): the run does not diverge, but joint 7
     # swings by more than a rad/s for good. The default drive train stays quiet.
-    r = _run("static_push", "duration=2.5", "push.profile=none", "actuator.gear_ratio=30")
+    thesis_kd = f"cartesian_pd.kd_orientation={THESIS_KD_ORIENTATION_FACTOR * math.sqrt(200.0)}"
+    r = _run(
+        "static_push", "duration=2.5", "push.profile=none", "actuator.gear_ratio=30", thesis_kd
+    )
     s = r.summary
     assert not s["diverged"]
     assert s["sustained_oscillation"] and s["oscillation_joint"] == 7

@@ -113,4 +113,8 @@ def test_the_damping_across_the_motion_is_the_smallest_that_holds_the_margins_th
     )
     # The scenario gets it on x and z (the motion is along -y); the record checks it.
     assert design.to_config_dict()["admittance"]["damping"] == [bt, B, bt]
-    assert record.transverse_record(design) == {"damping_N_s_per_m": bt, "stable": True}
+    assert record.transverse_record(design) == {
+        "damping_N_s_per_m": bt,
+        "stable": True,
+        "pd_holds": True,
+    }

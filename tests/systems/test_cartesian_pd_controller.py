@@ -11,6 +11,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
+from hrisafe.defaults import KD_ORIENTATION_FACTOR
 from hrisafe.errors import ParameterError
 from hrisafe.models.gen3 import EFFORT_LIMITS, HOME_Q, ActuatorModel, add_gen3, make_gen3_plant
 from hrisafe.systems.cartesian_pd_controller import (
@@ -95,12 +96,15 @@ def test_orientation_error_forms_agree_and_match_axis_angle(seed):
     np.testing.assert_allclose(orientation_error_map(R_d) @ R.reshape(-1), e_cross, atol=1e-12)
 
 
-def test_default_damping_follows_thesis_equations():
+def test_default_damping_follows_eq_5_9_and_half_eq_5_10():
+    # Position: the thesis's eq. 5.9. Orientation: half its eq. 5.10 (0.2 instead of 0.4), the
+    # factor hrisafe's wrist tolerates measurement latency with (tests/diagrams/
+    # test_orientation_latency.py).
     c = CartesianPdController()
     np.testing.assert_allclose(c.kd_position, 1.6 * np.sqrt(1800.0))  # eq. 5.9: 67.88
-    np.testing.assert_allclose(c.kd_orientation, 0.4 * np.sqrt(200.0))  # eq. 5.10: 5.657
+    np.testing.assert_allclose(c.kd_orientation, 0.2 * np.sqrt(200.0))  # 2.828
     assert c.kd_position[0] == pytest.approx(67.88, abs=0.01)
-    assert c.kd_orientation[0] == pytest.approx(5.657, abs=0.001)
+    assert c.kd_orientation[0] == pytest.approx(2.828, abs=0.001)
 
 
 # --- one update, no simulation -------------------------------------------------------------
@@ -186,7 +190,7 @@ def test_task_wrench_is_jacobian_transpose_of_pd_law():
     tau, _ = _one_update(ctrl, x, p_d, RotationMatrix(R_d).ToQuaternion().wxyz(), v_d=v_d)
     e_o = orientation_error(X.rotation().matrix(), R_d)
     F = np.r_[
-        200.0 * e_o - 0.4 * np.sqrt(200) * V[:3],
+        200.0 * e_o - KD_ORIENTATION_FACTOR * np.sqrt(200) * V[:3],
         1800.0 * (p_d - X.translation()) + 1.6 * np.sqrt(1800) * (v_d - V[3:]),
     ]
     expected = J.T @ F - plant.CalcGravityGeneralizedForces(pctx)
