@@ -311,8 +311,8 @@ def _margin_checks(design: Mapping) -> list[Check]:
             checks.append(Check(f"robustly stable with {change}", True, source))
         elif m.get("pd_holds") is False:
             what = (
-                f"NOT robustly stable with {change}: the PD alone is not, against this region, "
-                "at the longer period (a controller limit)"
+                f"NOT robustly stable with {change}: in the reduced loop model the PD alone is "
+                "not, against this region, at the longer period (a controller limit)"
             )
             checks.append(Check(what, None, source, qualifies=True))
         else:
@@ -333,8 +333,8 @@ def _transverse_checks(design: Mapping) -> list[Check]:
     source = "design.json transverse_axes"
     if not t["stable"] and t.get("pd_holds") is False:
         what = (
-            f"NOT {what}: the PD alone is not, against this region, across the motion (a "
-            "controller limit)"
+            f"NOT {what}: in the reduced loop model the PD alone is not, against this region, "
+            "across the motion (a controller limit)"
         )
         return [Check(what, None, source, qualifies=True)]
     return [Check(what, bool(t["stable"]), source)]

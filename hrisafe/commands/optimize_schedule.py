@@ -99,11 +99,18 @@ def summary_text(record: dict) -> str:
                 f"{g['damping'][1]:.2f}",
                 "-" if stop is None else f"{stop:.2f}",
                 f"{lim['clamping']:g} / {lim['collision']:g}",
-                e["assessment"]["verdict"],
+                e["assessment"]["verdict"]
+                + (" (see below)" if e["assessment"]["qualifiers"] else ""),
             )
         )
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+    # A region's qualifiers (what its PASS does not cover) in full, under the table.
+    lines += [
+        f"{e['region']}: {e['assessment']['reason']}"
+        for e in record["regions"]
+        if e.get("record") is not None and e["assessment"]["qualifiers"]
+    ]
     sw = record["switching"]
     lines += [
         f"fallback (uncertain or stale perception): {record['conservative']['why']}",
