@@ -67,6 +67,18 @@ def test_infeasible_requests_are_refused_with_the_nearest_feasible_one(
     assert not out.exists()
 
 
+@pytest.mark.slow  # the refusal designs every nearer request first (~2 core-minutes)
+def test_a_push_stiffness_bound_that_rules_a_request_out_is_named(tmp_path, capsys):
+    # 0.005 N/mm at the tool leaves no admittance stiffness that keeps the error in the path;
+    # the same request without the bound designs, and the refusal says so.
+    out = tmp_path / "opt"
+    argv = ["optimize", "--max-push-stiffness", "0.005", "--no-confirm", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "without --max-push-stiffness 0.005 N/mm the request has a design" in err
+    assert not out.exists()
+
+
 def test_the_face_is_refused_and_a_face_design_fails(tmp_path, capsys):
     out = tmp_path / "opt"
     assert main(["optimize", "--region", "face", "--table", "iso_ts_15066", "--out", str(out)]) == 2

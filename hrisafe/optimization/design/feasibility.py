@@ -271,8 +271,17 @@ def infeasible(problem: DesignProblem, status: str) -> InfeasibleError:
         )
     return InfeasibleError(
         f"{problem.lim_clamp:g} N{_source(problem, 'clamping')} cannot be met at {lp.speed:g} "
-        f"m/s{_worst(problem)}: {reason}; {lowest}; {speed}"
+        f"m/s{_worst(problem)}: {reason}; {lowest}; {speed}{_push_bound_note(problem)}"
     )
+
+
+def _push_bound_note(problem: DesignProblem) -> str:
+    """Where the request bounds the push stiffness and the same request without the bound has a
+    design (designed first): that the bound is what rules it out."""
+    bound = problem.spec.max_push_stiffness
+    if bound is None or not _can_confirm() or not _designs(problem, max_push_stiffness=None):
+        return ""
+    return f"; without --max-push-stiffness {bound:g} N/mm the request has a design"
 
 
 def _source(problem: DesignProblem, kind: str) -> str:
