@@ -24,6 +24,8 @@ APPENDIX = "Appendix: configurations"
 #: fill the body width at this size in DejaVu Sans Mono).
 APPENDIX_SIZE = 8.0
 APPENDIX_COLUMN = 50
+#: Fewer rows than this left on a page: a configuration's columns start on the next one.
+MIN_YAML_ROWS = 6
 
 
 def package_versions() -> dict[str, str]:
@@ -94,35 +96,84 @@ def add_appendix(doc: Document, sources: ReportSources) -> None:
         doc.heading(str(path), size=9.5)
         doc.paragraph(f"sha256 {digest}", size=8)
         lines = rounded_yaml(text).rstrip("\n").splitlines()
-        doc.lines(two_columns(lines, APPENDIX_COLUMN), size=APPENDIX_SIZE)
+        cells, start = yaml_cells(lines, APPENDIX_COLUMN), 0
+        while start < len(cells):  # page by page: each page's columns open with their sections
+            rows = doc.line_rows(APPENDIX_SIZE, minimum=MIN_YAML_ROWS)
+            page, start = two_column_page(lines, cells, start, rows, APPENDIX_COLUMN)
+            doc.lines(page, size=APPENDIX_SIZE)
         doc.space(8)
 
 
 def two_columns(lines: Sequence[str], width: int, gap: int = 3) -> list[str]:
-    """YAML ``lines`` set in two columns ``width`` characters wide (longer lines wrap with an
-    indent), the first half on the left, read down then across. The columns break between two
-    lines, never inside a wrapped one, and the right column opens with the parent keys of its
-    first line (:func:`yaml_parents`, marked ``# (continued)``), so that each of its keys reads
-    with its section."""
-    cells: list[tuple[str, int]] = []  # (text, index of its line in ``lines``)
+    """YAML ``lines`` set in two balanced columns on one page (:func:`two_column_page` with no
+    limit on its rows)."""
+    page, _ = two_column_page(lines, yaml_cells(lines, width), 0, None, width, gap)
+    return page
+
+
+def yaml_cells(lines: Sequence[str], width: int) -> list[tuple[str, int]]:
+    """``lines`` wrapped to ``width`` characters (with an indent): (text, index of its line)."""
+    cells: list[tuple[str, int]] = []
     for i, line in enumerate(lines):
         indent = " " * (len(line) - len(line.lstrip()) + 4)
         wrapped = textwrap.wrap(line, width, subsequent_indent=indent, drop_whitespace=False)
         cells += [(c, i) for c in wrapped or [""]]
-    half = (len(cells) + 1) // 2
-    while 0 < half < len(cells) and cells[half][1] == cells[half - 1][1]:
-        half += 1
-    left = [c for c, _ in cells[:half]]
-    right = [c for c, _ in cells[half:]]
-    if half < len(cells):
-        right = [f"{p}  # (continued)" for p in yaml_parents(lines, cells[half][1])] + right
-    rows = max(len(left), len(right))
-    left += [""] * (rows - len(left))
-    right += [""] * (rows - len(right))
-    return [
+    return cells
+
+
+def two_column_page(
+    lines: Sequence[str],
+    cells: Sequence[tuple[str, int]],
+    start: int,
+    rows: int | None,
+    width: int,
+    gap: int = 3,
+) -> tuple[list[str], int]:
+    """The page of YAML ``cells`` (:func:`yaml_cells` of ``lines``) from ``cells[start]``, in two
+    columns ``width`` characters wide of at most ``rows`` lines (None: no limit), read down then
+    across; and the index of the first cell left for the next page. A column breaks between two
+    lines, never inside a wrapped one, and one that opens inside a section starts with its
+    parent keys (:func:`yaml_parents`, marked ``# (continued)``), so that each of its keys reads
+    with its section. What fits is split evenly between the two columns."""
+
+    def head(i: int) -> list[str]:
+        if i == 0 or i >= len(cells):
+            return []
+        return [f"{p}  # (continued)" for p in yaml_parents(lines, cells[i][1])]
+
+    def column(i: int, end: int) -> list[str]:
+        return head(i) + [c for c, _ in cells[i:end]]
+
+    def fill(i: int) -> int:
+        """The end of the longest column from ``i`` within ``rows`` (at least one line)."""
+        if rows is None:
+            return len(cells)
+        end = min(len(cells), i + max(rows - len(head(i)), 1))
+        while i + 1 < end < len(cells) and cells[end][1] == cells[end - 1][1]:
+            end -= 1
+        return end
+
+    left_end = fill(start)
+    stop = fill(left_end) if left_end < len(cells) else left_end
+    # Balance the two columns over what fits: the split whose longer column is the shortest.
+    best = None
+    for half in range(start + 1, stop + 1):
+        if half < stop and cells[half][1] == cells[half - 1][1]:
+            continue  # not inside a wrapped line
+        left, right = column(start, half), column(half, stop)
+        if rows is not None and max(len(left), len(right)) > rows and half != left_end:
+            continue
+        if best is None or max(len(left), len(right)) < max(len(best[0]), len(best[1])):
+            best = (left, right)
+    left, right = best if best is not None else (column(start, stop), [])
+    n = max(len(left), len(right))
+    left += [""] * (n - len(left))
+    right += [""] * (n - len(right))
+    page = [
         f"{a.rstrip():<{width}}{' ' * gap}{b.rstrip()}".rstrip()
         for a, b in zip(left, right, strict=True)
     ]
+    return page, stop
 
 
 def yaml_parents(lines: Sequence[str], index: int) -> list[str]:

@@ -164,6 +164,14 @@ class Document:
                 self._line(line, size, FONT, weight, color)
         self.space(3.0)
 
+    def line_rows(self, size: float = 8.0, minimum: int = 1) -> int:
+        """How many monospace lines of ``size`` [pt] fit in what is left of this page; when fewer
+        than ``minimum``, a continuation page starts and its count is returned."""
+        h = legible(size) * LINE_SPACING
+        if int(self._room() // h) < minimum and self.pages[-1].items:
+            self._continue()
+        return int(self._room() // h)
+
     def lines(self, lines: Sequence[str], size: float = 8.0, indent: int = 0) -> None:
         """Pre-formatted monospace lines; lines wider than the body wrap with an indent."""
         size = legible(size)

@@ -14,7 +14,7 @@ import math
 
 from hrisafe.analysis.worst_search import SEARCH_WORLD
 from hrisafe.formatting import fmt
-from hrisafe.reports.appendix import two_columns, yaml_parents
+from hrisafe.reports.appendix import two_column_page, two_columns, yaml_cells, yaml_parents
 from hrisafe.reports.campaign_page import (
     CampaignFolder,
     latency_longer,
@@ -90,6 +90,24 @@ def test_yaml_columns_keep_their_parent_keys():
     long = ["x: " + "w " * 20, "y: 1"]
     cells = two_columns(long, 12)
     assert all("y: 1" not in c[:12] for c in cells) and sum("y: 1" in c for c in cells) == 1
+
+
+def test_yaml_paged_over_short_pages_opens_every_column_with_its_section():
+    # Pages of 3 rows: every line appears once, in order, and each column that opens inside a
+    # section (on a new page too, not only at the column break) starts with its parent keys.
+    lines = ["a: 1", "b:", "  c: 2", "  d:", "    e: 3", "    f: 4", "    g: 5", "  h: 6", "i: 7"]
+    cells, start, columns = yaml_cells(lines, 24), 0, []
+    while start < len(cells):
+        page, start = two_column_page(lines, cells, start, 3, 24)
+        assert len(page) <= 3
+        columns += [[r[:24].rstrip() for r in page], [r[27:] for r in page]]
+    body = [c for col in columns for c in col if c and "(continued)" not in c]
+    assert body == lines
+    for col in columns:
+        col = [c for c in col if c]
+        if col and col[0] not in ("a: 1",) and col[0].startswith(" "):
+            raise AssertionError(f"a column opens inside a section without its parents: {col}")
+    assert ["b:  # (continued)", "  d:  # (continued)", "    f: 4"] in columns
 
 
 def test_wide_tables_split_into_column_groups_led_by_the_row_name():
