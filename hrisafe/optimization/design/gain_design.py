@@ -567,13 +567,15 @@ class ParetoPoint:
 def pareto_front(
     spec: DesignSpec | None = None, limits=(20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 70.0, 100.0)
 ) -> list[ParetoPoint]:
-    """Re-solve ``spec`` with the force limit as a parameter (one point per limit)."""
+    """Re-solve ``spec`` with the force limit as a parameter (one point per limit; a limit with
+    no design is a point without one: its refusal's nearer requests are not designed)."""
     spec = require_spec(spec)
     points = []
     for lim in limits:
         require_positive("limit", lim)
         try:
-            d = design_gains(dc.replace(spec, force_limit=float(lim)), permitted_only=False)
+            with feasibility.unconfirmed():
+                d = design_gains(dc.replace(spec, force_limit=float(lim)), permitted_only=False)
         except InfeasibleError:
             points.append(ParetoPoint(float(lim), math.nan, math.nan, math.nan, math.nan))
             continue

@@ -86,6 +86,7 @@ def margin_cases(
     return tuple(cases)
 
 
+@functools.lru_cache(maxsize=4096)
 def cases_hold(
     cases: tuple[MarginCase, ...],
     mass: float,
@@ -94,7 +95,8 @@ def cases_hold(
     margin: float = DECAY_MARGIN,
 ) -> bool:
     """:func:`robustly_stable` on every axis of every case, at (M [kg], B [N s/m], K [N/m])
-    times the case's factors."""
+    times the case's factors. Cached: a pure function of its arguments (a design asks it again
+    at the same gains: the table's refinement, the design's evaluation, its record)."""
     return all(
         robustly_stable(
             bands,
