@@ -307,17 +307,22 @@ def _margin_checks(design: Mapping) -> list[Check]:
         where = "no edge found" if edge is None else f"its edge x{fmt(edge)}"
         change = f"{m['parameter']} x{fmt(m['factor'])} ({where})"
         source = f"design.json stability_margins.{name}"
-        if m["stable"]:
-            checks.append(Check(f"robustly stable with {change}", True, source))
-        elif m.get("pd_holds") is False:
-            what = (
-                f"NOT robustly stable with {change}: in the reduced loop model the PD alone is "
-                "not, against this region, at the longer period (a controller limit)"
-            )
-            checks.append(Check(what, None, source, qualifies=True))
+        claim = f"robustly stable with {change}"
+        if not m["stable"] and m.get("pd_holds") is False:
+            checks.append(_pd_limit(claim, "at the longer period", source))
         else:
-            checks.append(Check(f"robustly stable with {change}", False, source))
+            checks.append(Check(claim, bool(m["stable"]), source))
     return checks
+
+
+def _pd_limit(claim: str, where: str, source: str) -> Check:
+    """The qualifier for a stability ``claim`` not held where the PD alone (the admittance held
+    still) is not robustly stable either: a limit of the controller, not of the design."""
+    what = (
+        f"NOT {claim}: in the reduced loop model the PD alone is not, against this region, "
+        f"{where} (a controller limit)"
+    )
+    return Check(what, None, source, qualifies=True)
 
 
 def _transverse_checks(design: Mapping) -> list[Check]:
@@ -329,15 +334,11 @@ def _transverse_checks(design: Mapping) -> list[Check]:
     if t is None:
         return []
     b = fmt(t["damping_N_s_per_m"], "N s/m")
-    what = f"robustly stable across the motion (x, z) in contact, with its margins, at B {b}"
+    claim = f"robustly stable across the motion (x, z) in contact, with its margins, at B {b}"
     source = "design.json transverse_axes"
     if not t["stable"] and t.get("pd_holds") is False:
-        what = (
-            f"NOT {what}: in the reduced loop model the PD alone is not, against this region, "
-            "across the motion (a controller limit)"
-        )
-        return [Check(what, None, source, qualifies=True)]
-    return [Check(what, bool(t["stable"]), source)]
+        return [_pd_limit(claim, "across the motion", source)]
+    return [Check(claim, bool(t["stable"]), source)]
 
 
 def _stop_checks(design: Mapping, limits: dict[str, float]) -> list[Check]:

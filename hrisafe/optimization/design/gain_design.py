@@ -337,7 +337,7 @@ def _result(problem: DesignProblem, best: _Outcome, times: list[float]) -> GainD
     notes += _layer_notes(problem, layers)
     latencies = problem.boundary.axes[0].latencies
     transverse = sb.transverse_damping(lp, M, B, K, problem.bounds["damping"][1], latencies)
-    notes.append(_transverse_note(lp, M, B, K, transverse))
+    notes.append(_transverse_note(sb.other_axes(lp, latencies), M, B, K, transverse))
     notes += _saturation_notes(lp, best.peak_clamping)
     return GainDesign(
         mass=float(M),
@@ -497,9 +497,9 @@ def _saturation_notes(lp, peak_clamping: float) -> list[str]:
     ]
 
 
-def _transverse_note(lp, M: float, B: float, K: float, transverse: float | None) -> str:
-    """The note on the damping across the motion (:func:`sb.transverse_damping`)."""
-    axes = sb.other_axes(lp)
+def _transverse_note(axes, M: float, B: float, K: float, transverse: float | None) -> str:
+    """The note on the damping across the motion (:func:`sb.transverse_damping`); ``axes``: the
+    bands there (:func:`sb.other_axes`)."""
     rho = max(ls.robust_radius(bands, M, B, K) for bands in axes)
     arm = f"along x Lambda {axes[0].model_arm_mass:.2f} kg, b {axes[0].arm_damping:.1f} N s/m"
     if transverse is None:

@@ -127,8 +127,7 @@ def design_margins(design) -> dict:
     """:func:`~hrisafe.optimization.model.stability_margins.stability_margins` of ``design``:
     its reduced loop along the motion axis (:func:`certificates.design_loop`) over the
     latencies of its uncertainty set (0-2 samples without one)."""
-    steps = int((design.robustness or {}).get("latency_steps", 2))
-    return stability_margins(design_loop(design), tuple(range(steps + 1)))
+    return stability_margins(design_loop(design), _latencies(design))
 
 
 def transverse_record(design) -> dict:
@@ -137,8 +136,7 @@ def transverse_record(design) -> dict:
     (:func:`~hrisafe.optimization.model.stiffness_boundary.transverse_cases`), and whether the PD
     alone does (``pd_holds``: if not, no admittance gains do), over the latencies of the
     design's uncertainty set (0-2 samples without one)."""
-    steps = int((design.robustness or {}).get("latency_steps", 2))
-    latencies = tuple(range(steps + 1))
+    latencies = _latencies(design)
     loop = design_loop(design)
     cases = sb.transverse_cases(loop, design.mass, latencies)
     return {
@@ -146,3 +144,10 @@ def transverse_record(design) -> dict:
         "stable": sb.cases_hold(cases, design.mass, design.transverse_damping, design.stiffness),
         "pd_holds": sb.pd_holds(sb.other_axes(loop, latencies), design.mass),
     }
+
+
+def _latencies(design) -> tuple[int, ...]:
+    """The extra measurement latencies [samples] a design holds over: 0 to its uncertainty
+    set's ``latency_steps`` (0-2 without a set)."""
+    steps = int((design.robustness or {}).get("latency_steps", 2))
+    return tuple(range(steps + 1))

@@ -274,13 +274,18 @@ def pd_holds(axes: tuple[LoopBands, ...], mass: float) -> bool:
     return all(robustly_stable(b, mass, STILL_DAMPING, STILL_STIFFNESS) for b in axes)
 
 
+def _period_cases(axes_of, loop: LoopParams, mass: float, latencies) -> tuple[MarginCase, ...]:
+    """:func:`margin_cases` on ``axes_of(loop, latencies)`` at the loop's own period and, where
+    the PD holds it there (:func:`pd_holds`, virtual mass ``mass`` [kg]), rebuilt at
+    :data:`LONG_PERIOD` (the estimator's step and the delays in samples with it)."""
+    long_axes = axes_of(loop.replace(dt=LONG_PERIOD), latencies)
+    required = long_axes if pd_holds(long_axes, mass) else None
+    return margin_cases(axes_of(loop, latencies), required)
+
+
 def loop_cases(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tuple[MarginCase, ...]:
-    """:func:`margin_cases` of a reduced loop: its :func:`loop_axes` at its own period and,
-    where the PD holds it (:func:`pd_holds`), rebuilt at :data:`LONG_PERIOD` (the estimator's
-    step and the delays in samples with it)."""
-    long_axes = loop_axes(loop.replace(dt=LONG_PERIOD), latencies)
-    required = long_axes if pd_holds(long_axes, loop.mass) else None
-    return margin_cases(loop_axes(loop, latencies), required)
+    """The margin cases along the motion axis (:func:`loop_axes`), at the loop's virtual mass."""
+    return _period_cases(loop_axes, loop, loop.mass, latencies)
 
 
 def other_axes(loop: LoopParams, latencies: tuple[int, ...] = (0, 1, 2)) -> tuple[LoopBands, ...]:
@@ -319,11 +324,8 @@ def transverse_damping(
 def transverse_cases(
     loop: LoopParams, mass: float, latencies: tuple[int, ...] = (0, 1, 2)
 ) -> tuple[MarginCase, ...]:
-    """:func:`margin_cases` on :data:`OTHER_AXES`: at the loop's period and, where the PD holds
-    it there (:func:`pd_holds`, virtual mass ``mass`` [kg]), at :data:`LONG_PERIOD`."""
-    long_axes = other_axes(loop.replace(dt=LONG_PERIOD), latencies)
-    required = long_axes if pd_holds(long_axes, mass) else None
-    return margin_cases(other_axes(loop, latencies), required)
+    """The margin cases across the motion (:func:`other_axes`), at virtual mass ``mass`` [kg]."""
+    return _period_cases(other_axes, loop, mass, latencies)
 
 
 def axis_values(motion: float, transverse: float) -> list[float]:
