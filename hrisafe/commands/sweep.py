@@ -217,9 +217,25 @@ def _plan(args: argparse.Namespace):
     shape = " x ".join(str(n) for n in sizes)
     what = f"{shape} grid point(s) of {args.scenario}"
     if args.resume is not None:
-        what += ", the journal's finished ones kept"
+        # What is left: the journal's finished points are kept, not run again.
+        finished = min(_finished_points(Path(args.resume)), runs)
+        what += f", {finished} finished in the journal and kept"
+        if simulated is not None and runs:
+            simulated *= (runs - finished) / runs
+        runs -= finished
     workers = None if args.scheduler is not None else check_workers(args.workers)
     return Plan("sweep", runs, what, simulated, workers)
+
+
+def _finished_points(folder: Path) -> int:
+    """Distinct points the sweep journal in ``folder`` holds without an error (0: none)."""
+    from hrisafe.analysis.batch.journal import read_journal
+    from hrisafe.analysis.sweep import JOURNAL_NAME
+
+    journal = folder / JOURNAL_NAME
+    if not journal.is_file():
+        return 0
+    return len({r["key"] for r in read_journal(journal) if r.get("error") is None})
 
 
 def _out_dir(args: argparse.Namespace) -> Path:

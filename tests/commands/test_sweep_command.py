@@ -266,8 +266,12 @@ def test_resume_takes_the_grid_from_the_folder(
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)  # the scenario file is found from any working folder
     assert main(["sweep", "--resume", str(out), "--workers", "1", "--json"]) == 0
-    doc = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
     assert (doc["points"], doc["ran"], doc["reused"]) == (3, 2, 1)
+    # The plan states what is left to run, not the whole grid.
+    plan = next(ln for ln in captured.err.splitlines() if ": plan: " in ln)
+    assert "plan: 2 run(s) (3 grid point(s) of " in plan and "1 finished in the journal" in plan
     errors = [row["final_position_error_m"] for row in doc["rows"]]
     assert errors == pytest.approx([8 / 100, 8 / 200, 8 / 400])  # F / K, the --set push kept
     # Another grid or --set with --resume and no --grid is refused, naming what differs.

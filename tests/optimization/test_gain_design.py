@@ -89,6 +89,7 @@ def test_ipopt_converges():
     assert len(d.solve_times) >= 1 and all(t > 0.0 for t in d.solve_times)
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_infeasible_collision_limit_says_the_highest_speed():
     # No disturbance (F_d = 2 N alone would exceed a 1 N clamping limit, see the next test), the
     # stop trusted at a 0.5 N threshold, the nominal world: the collision binds. (With the stop
@@ -153,6 +154,7 @@ def test_low_limit_with_the_stop_names_the_floor_and_a_feasible_limit():
     assert d.stop_threshold is not None and floor <= d.stop_threshold < 1.01 * low
 
 
+@pytest.mark.slow  # a full design or a report per case: make test-all
 def test_the_world_forces_above_the_limit_leave_no_cap_and_name_a_feasible_limit():
     # 4 N with every layer: the disturbance, payload weight and friction of gen3_realistic
     # alone (13.67 N) exceed it; the refusal names a limit at which a design exists, and not
