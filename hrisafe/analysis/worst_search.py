@@ -7,16 +7,16 @@ The margin (:func:`margin_of`) is ``limit - peak body-region force`` [N] with a 
 ``stop_threshold - peak estimated force`` [N] in free motion (how near the estimate alone came
 to a false stop), :data:`FAILED_MARGIN` for a run that failed or diverged.
 
-At most ``budget`` simulations per scenario (:func:`search_scenario`): a Latin hypercube of
-:func:`population_size` worlds; a fifth of the budget on steps to the minimum of a separable
-quadratic model of the margin (:func:`_model_minimum`: near-monotone effects such as a bias's
-sign or the latency have their worst on a face of the box, which it reaches in a few runs);
-scipy's differential evolution (``best1bin``, deferred updating, so that a generation is one
-batch for the run engine; no polishing) from the best worlds so far, on a box
-:data:`OVERSHOOT` wider than the unit box whose overshoot reads as the bound; model steps again
-with what is left. Differential evolution rather than CMA-ES: scipy is already a dependency,
-it takes box bounds as they are, and a whole generation goes to the worker pool at once. A
-world seen before is not simulated again; the same seed gives the same worlds.
+At most ``budget`` simulations per scenario (:func:`search_scenario`). A two-level orthogonal
+design (:func:`screening_design`, 64 worlds for 33-63 variables) gives every variable's main
+effect, and the vertex they point to is run; then one variable at a time of the best world is
+moved to its other face (:func:`_flip_steps`: interactions make the screening's vertex miss by
+a newton or more); then steps to the minimum of a separable quadratic model of the margin
+(:func:`_model_minimum`) and scipy's differential evolution (``best1bin``, deferred updating,
+so that a generation is one batch for the run engine) from the best worlds, on a box
+:data:`OVERSHOOT` wider than the unit box whose overshoot reads as the bound. A budget too small
+for the design starts from a Latin hypercube instead. A world seen before is not simulated
+again; the same seed gives the same worlds.
 
 The world found is replayed by :func:`replay_command`: ``hrisafe simulate SCENARIO_FILE`` with
 ``--set key=value`` for every searched key, values printed exactly.
@@ -31,6 +31,7 @@ import shlex
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
+from scipy.linalg import hadamard
 from scipy.optimize import differential_evolution
 from scipy.stats import qmc
 
@@ -59,6 +60,12 @@ SURROGATE_SHARE = 5
 #: Ridge weight of the linear model's fit [N^2 per unit of the box]; and the smallest step.
 RIDGE = 1e-3
 MIN_STEP = 0.1
+#: The screening design runs when the budget leaves at least this many simulations after it.
+SCREENING_SPARE = 16
+#: One simulation in this many of the budget goes to flipping one variable of the best world
+#: [-], in rounds of this many variables.
+FLIP_SHARE = 3
+FLIP_ROUND = 12
 
 
 @dc.dataclass(frozen=True)
@@ -234,7 +241,14 @@ def search_scenario(
     ev = _Evaluator(sc, uncertainty, dims, runner, budget, run_batch)
     size = min(population_size(budget), budget)
     rng = np.random.default_rng([int(seed), 0x5EA])
-    ev.evaluate(qmc.LatinHypercube(d=len(dims), seed=rng).random(size))
+    design = screening_design(len(dims), rng)
+    if budget >= len(design) + SCREENING_SPARE:
+        # Every main effect from one orthogonal design, then the vertex it points to.
+        margins = np.asarray(ev.evaluate(design))
+        ev.evaluate([screening_vertex(design, margins)])
+        _flip_steps(ev, screening_effects(design, margins), budget // FLIP_SHARE)
+    else:
+        ev.evaluate(qmc.LatinHypercube(d=len(dims), seed=rng).random(size))
     steps = budget // SURROGATE_SHARE
     _surrogate_steps(ev, steps)
     generations = (ev.left - steps) // size
@@ -267,6 +281,54 @@ def search_scenario(
         list(ev.history),
         bool((metrics or {}).get("rerun_full")),
     )
+
+
+def screening_design(dimensions: int, rng: np.random.Generator) -> np.ndarray:
+    """A two-level orthogonal design on the unit box's faces: ``n`` worlds (the smallest power
+    of two above ``dimensions``), one column per dimension at 0 or 1, every pair of columns
+    balanced (Sylvester's Hadamard matrix without its constant column; which columns, and
+    which way round, drawn from ``rng``)."""
+    n = 1 << int(dimensions).bit_length()
+    columns = rng.permutation(n - 1)[:dimensions] + 1
+    signs = rng.choice([-1, 1], size=dimensions)
+    return (hadamard(n)[:, columns] * signs + 1) / 2.0
+
+
+def screening_effects(design: np.ndarray, margins: np.ndarray) -> np.ndarray:
+    """The main effect of each column of ``design`` on the runs' ``margins``: mean margin at 1
+    minus mean margin at 0 [N]."""
+    return (2.0 * design - 1.0).T @ margins / (len(margins) / 2.0)
+
+
+def screening_vertex(design: np.ndarray, margins: np.ndarray) -> np.ndarray:
+    """The vertex of the unit box where the main effects (:func:`screening_effects`) add up to
+    the smallest margin: each variable at the face its effect lowers the margin on."""
+    return (screening_effects(design, margins) < 0.0).astype(float)
+
+
+def _flip_steps(ev: _Evaluator, effects: np.ndarray, flips: int) -> None:
+    """Up to ``flips`` simulations of the best world with one variable moved to its other face:
+    rounds of :data:`FLIP_ROUND` variables, largest main effect first, each round one batch
+    from the best world so far (the screening's effects are aliased with interactions, and a
+    flip measures the effect at the world itself); the list starts over while flips are left,
+    and ends when a whole pass lowers the margin nowhere."""
+    order = [int(j) for j in np.argsort(-np.abs(effects))]
+    end = ev.left - min(flips, ev.left)
+    while ev.left > end:
+        start = ev.best[0]
+        for k in range(0, len(order), FLIP_ROUND):
+            count = min(FLIP_ROUND, ev.left - end)
+            if count <= 0:
+                return
+            base = ev.best_point
+            trials = []
+            for j in order[k : k + count]:
+                u = base.copy()
+                u[j] = 1.0 - round(float(u[j]))
+                trials.append(u)
+            ev.evaluate(trials)
+        if ev.best[0] >= start:
+            return
 
 
 def _surrogate_steps(ev: _Evaluator, steps: int) -> None:

@@ -45,8 +45,10 @@ SCHEDULE_UNCERTAINTY = "schedule_perception"
 DESIGN_FAULTS = "single_faults"
 #: Scenarios of a design folder, in the order they run.
 DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
-#: Default simulations of the worst-world search per scenario (``--search-budget``).
-DEFAULT_SEARCH_BUDGET = 80
+#: Default simulations of the worst-world search per scenario (``--search-budget``): the
+#: 64-world screening of a design scenario's 57-61 variables, a third of the budget on flips,
+#: the rest on model steps (hrisafe.analysis.worst_search).
+DEFAULT_SEARCH_BUDGET = 120
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

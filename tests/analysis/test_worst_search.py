@@ -16,6 +16,9 @@ from hrisafe.analysis.worst_search import (
     SEARCH_WORLD,
     margin_of,
     replay_command,
+    screening_design,
+    screening_effects,
+    screening_vertex,
     search_scenario,
     search_space,
     world_values,
@@ -165,3 +168,63 @@ def test_the_world_found_is_run_by_the_campaign_after_the_corners():
     names = [r.world.name for r in runs]
     assert names.index(SEARCH_WORLD) == len(names) - 3  # then the two sampled worlds
     assert runs[names.index(SEARCH_WORLD)].config.sensing.torque_bias == [0.1] * 7
+
+
+def test_the_screening_design_is_balanced_and_orthogonal_and_gives_exact_linear_effects():
+    rng = np.random.default_rng(4)
+    design = screening_design(61, rng)
+    assert design.shape == (64, 61) and set(np.unique(design)) == {0.0, 1.0}
+    levels = 2.0 * design - 1.0
+    # Every column half at each face, every pair of columns balanced (Hadamard): X^T X = n I.
+    assert np.array_equal(levels.T @ levels, 64.0 * np.eye(61))
+    assert np.array_equal(screening_design(61, np.random.default_rng(4)), design)
+    # A margin linear in the unit point: each effect is its coefficient, to rounding.
+    coef = np.random.default_rng(5).normal(size=61)
+    margins = 3.0 + design @ coef
+    assert screening_effects(design, margins) == pytest.approx(coef, abs=1e-12)
+    assert np.array_equal(screening_vertex(design, margins), (coef < 0).astype(float))
+
+
+def _interacting(jobs, runner):
+    """Two variables whose main effects both point to their low face, yet whose worst is one of
+    them high (margin 10 - 3 a - 3 b + 8 a b over a, b in [0, 1]); the bias of joints 2-6 adds a
+    small linear term."""
+    out = []
+    for job in jobs:
+        cfg = job.config
+        a = (cfg.human.stiffness_scale - 0.75) / 0.5
+        b = (cfg.human.mass_scale - 0.75) / 0.5
+        rest = float(np.dot(SIGNS[2:], cfg.sensing.torque_bias[2:]))
+        margin = 10.0 - 3.0 * a - 3.0 * b + 8.0 * a * b - rest
+        out.append(_Result({"peak_body_force_N": 35.0 - margin}))
+    return out
+
+
+def test_flips_find_the_worst_world_that_the_main_effects_miss():
+    sc = _clamping()
+    body = {"distribution": "uniform", "low": 0.75, "high": 1.25}
+    u = parse_uncertainty(
+        {
+            "parameters": {
+                "human.stiffness_scale": body,
+                "human.mass_scale": body,
+                "sensing.torque_bias": SET["parameters"]["sensing.torque_bias"],
+            }
+        },
+        sc.config,
+    )
+    margins = []
+
+    def run_batch(jobs, runner):
+        results = _interacting(jobs, runner)
+        margins.extend(35.0 - r.summary["peak_body_force_N"] for r in results)
+        return results
+
+    found = search_scenario(sc, u, None, budget=40, seed=2, run_batch=run_batch)
+    # 16 screening worlds; their vertex has a = b = 0 and the bias at its worst (margin
+    # 10 - 1.0 = 9.0 N); the worst is a = 1, b = 0 or a = 0, b = 1 with that bias, 7 - 1.0 =
+    # 6.0 N, one flip away from the vertex, and below every screening world.
+    assert margins[16] == pytest.approx(9.0)
+    assert min(margins[:16]) > 6.0 + 0.1
+    assert found.margin == pytest.approx(6.0, abs=1e-9)
+    assert found.evaluations <= 40

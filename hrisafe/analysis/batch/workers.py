@@ -12,6 +12,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses as dc
 import importlib
+import itertools
+import os
 import pickle
 import sys
 import types
@@ -132,28 +134,42 @@ def run_here(call: Call, jobs, todo: list[int], finished: Finished, meanwhile) -
 
 
 def run_pool(call: Call, jobs, todo: list[int], pool: Executor, finished: Finished, meanwhile):
-    """Run ``todo`` on ``pool``; journal each batch that completes in job order."""
-    futures = {pool.submit(call, i, jobs[i].config): i for i in todo}
-    pending = set(futures)
+    """Run ``todo`` on ``pool``; journal each batch that completes in job order.
+
+    At most :func:`in_flight` jobs are submitted at a time, the next ones as these finish: a
+    campaign of 10^5 runs neither holds 10^5 futures (each wait would visit them all) nor leaves
+    them queued when it is interrupted."""
+    futures: dict = {}
+    waiting = iter(todo)
+    pending: set = set()
+
+    def submit(count: int) -> None:
+        for i in itertools.islice(waiting, count):
+            try:
+                future = pool.submit(call, i, jobs[i].config)
+            except BrokenProcessPool:
+                raise _worker_died() from None
+            futures[future] = i
+            pending.add(future)
+
     try:
+        submit(in_flight())
         if meanwhile is not None:
             meanwhile()
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            submit(len(done))
             interrupted = False
             # Journal every finished job of this batch before acting on an interrupt raised by
             # one of them.
-            for future in sorted(done, key=futures.__getitem__):
+            for future in sorted(done, key=futures.pop):
                 try:
                     outcome = future.result()
                 except KeyboardInterrupt:
                     interrupted = True
                     continue
                 except BrokenProcessPool:
-                    raise HrisafeError(
-                        "a worker process died (crashed or was killed); the finished runs are "
-                        "in the journal, if any: re-run with --resume"
-                    ) from None
+                    raise _worker_died() from None
                 finished(*outcome)
             if interrupted:
                 raise KeyboardInterrupt
@@ -161,6 +177,19 @@ def run_pool(call: Call, jobs, todo: list[int], pool: Executor, finished: Finish
         for future in pending:
             future.cancel()
         raise
+
+
+def _worker_died() -> HrisafeError:
+    return HrisafeError(
+        "a worker process died (crashed or was killed); the finished runs are in the journal, "
+        "if any: re-run with --resume"
+    )
+
+
+def in_flight() -> int:
+    """Jobs a local pool holds submitted at once: four per core, at least 16 (every worker of
+    a pool no larger than the machine busy, with the next job queued behind it)."""
+    return max(16, 4 * (os.cpu_count() or 1))
 
 
 #: How long connecting to a Dask scheduler may take (a Dask duration string).
