@@ -96,17 +96,18 @@ class Document:
     # ------------------------------------------------------------------------------------------
     # Pages and space
 
-    def new_page(self, title: str, pack: bool = False) -> None:
+    def new_page(self, title: str, pack: bool = False, pack_fill: float = PACK_FILL) -> None:
         """Start a section titled ``title`` on a new page (the title shown in its header).
 
-        With ``pack``, a current page less than :data:`PACK_FILL` full, with at least
-        :data:`PACK_ROOM` left, takes the section instead: under a heading, the page's header
-        naming both sections (``A; B``), its continuation pages ``B (continued)``.
+        With ``pack``, a current page less than ``pack_fill`` full (a fraction of the body;
+        default :data:`PACK_FILL`), with at least :data:`PACK_ROOM` left, takes the section
+        instead: under a heading, the page's header naming both sections (``A; B``), its
+        continuation pages ``B (continued)``.
         """
         self._sections.append(title)
         if pack and self.pages and self.pages[-1].items:
             body = BODY_BOTTOM - BODY_TOP
-            if (self._y - BODY_TOP) / body < PACK_FILL and self._room() >= PACK_ROOM * body:
+            if (self._y - BODY_TOP) / body < pack_fill and self._room() >= PACK_ROOM * body:
                 page = self.pages[-1]
                 page.title = f"{page.title.removesuffix(CONTINUED)}{SECTION_SEPARATOR}{title}"
                 self._y += 12.0

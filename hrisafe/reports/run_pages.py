@@ -19,6 +19,9 @@ from hrisafe.reports.inputs import RunFolder
 
 #: Page title (the run's name is added after ": ").
 RUN = "Run"
+#: A run's first page may be the one before when that is less full than this [-] (a few lines
+#: spilled from the section before; a fuller page would split the run's plots over three).
+RUN_PACK_FILL = 0.2
 #: Heights of the run plots on the page [pt] (vector graphics, hrisafe.diagrams.plots).
 POSITIONS_HEIGHT = 330.0
 FORCES_HEIGHT = 290.0
@@ -94,7 +97,9 @@ def add_run_pages(doc: Document, run: RunFolder, title: str, lead: str | None = 
     """Add the pages of one run, titled ``title`` (:func:`run_titles`); ``lead``: a paragraph
     first on its page (why the run is shown)."""
     s = run.summary
-    doc.new_page(title)
+    # A run's figures are laid out from the top of a page, unless the page before holds only
+    # the few lines the section before spilled onto it.
+    doc.new_page(title, pack=True, pack_fill=RUN_PACK_FILL)
     if lead:
         doc.paragraph(lead, size=8.5)
     u = approach_direction(run.config)

@@ -567,7 +567,10 @@ def test_runs_take_two_pages_and_pages_are_packed(drawn):
     assert worst and "The worst run: " in _pdf_pages(drawn.pdf)[worst[0]]
     # A page under half full is followed by a run's first page (a run, the campaign's worst
     # too, is laid out from the top of a page of its own): any other section is packed onto it.
+    # A run packs onto a page that only a few spilled lines begin (the single-fault table's
+    # last three rows were a page of their own): no page but the last is under a fifth full.
     titles, fill = result.page_titles, result.page_fill
+    assert min(fill[:-1]) >= 0.2, list(zip(titles, fill, strict=True))
     half = [
         (t, titles[i + 1])
         for i, (t, f) in enumerate(zip(titles[:-1], fill[:-1], strict=True))
