@@ -192,3 +192,31 @@ def test_resume_refuses_a_journal_of_other_runs(marks, tmp_path):
     more = run_jobs(jobs_for([150.0, 300.0, 750.0]), spring_runner, workers=0, journal=journal,
                     resume=True)  # fmt: skip
     assert [r.reused for r in more] == [True, True, False]
+
+
+def test_a_pool_holds_at_most_in_flight_jobs_submitted_and_all_run_in_order():
+    # A campaign of 10^5 runs once submitted every job at once: every wait visited them all,
+    # and an interrupt left them queued. The engine keeps in_flight() submitted at a time.
+    from concurrent.futures import ThreadPoolExecutor
+
+    from hrisafe.analysis.batch.workers import in_flight, run_pool
+
+    class Counting(ThreadPoolExecutor):
+        def __init__(self):
+            super().__init__(max_workers=2)
+            self.outstanding, self.most = set(), 0
+
+        def submit(self, fn, *args):
+            future = super().submit(fn, *args)
+            self.outstanding = {f for f in self.outstanding if not f.done()} | {future}
+            self.most = max(self.most, len(self.outstanding))
+            return future
+
+    n = 3 * in_flight() + 5
+    jobs = [type("J", (), {"config": i})() for i in range(n)]
+    done = []
+    with Counting() as pool:
+        run_pool(lambda i, cfg: (i, {"x": cfg}, None), jobs, list(range(n)), pool,
+                 lambda i, s, e: done.append(i), None)  # fmt: skip
+    assert sorted(done) == list(range(n))
+    assert 2 <= pool.most <= in_flight()
