@@ -45,6 +45,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hrisafe.diagrams.plot_helper import PlotHelper
+
+    # Started first, so that it imports matplotlib on another core while this process loads
+    # Drake and simulates.
+    with PlotHelper() as plots:
+        return _run(args, plots)
+
+
+def _run(args: argparse.Namespace, plots) -> int:
     from hrisafe.config import check_duration, load_scenario
     from hrisafe.diagrams.simulate import run_scenario
     from hrisafe.io import resolve_out_dir, write_json
@@ -53,7 +62,12 @@ def run(args: argparse.Namespace) -> int:
     check_duration(cfg, args.force)
     out = resolve_out_dir(args.out, command="simulate", name=cfg.name, overwrite=args.overwrite)
     result = run_scenario(
-        cfg, out_dir=out, progress=not args.json, replay=args.replay, overwrite=args.overwrite
+        cfg,
+        out_dir=out,
+        progress=not args.json,
+        replay=args.replay,
+        overwrite=args.overwrite,
+        plots=plots,
     )
     s = result.summary
     verdict = run_verdict(result)

@@ -40,6 +40,7 @@ from hrisafe import metrics
 from hrisafe.config import ScenarioConfig, dump_scenario
 from hrisafe.diagrams.end_rule import CHECK_PERIOD, EndRule
 from hrisafe.diagrams.link_summary import isolation_summary
+from hrisafe.diagrams.plot_helper import PlotHelper
 from hrisafe.diagrams.replay import recording_meshcat, replay_html
 from hrisafe.diagrams.schedule_plots import schedule_summary
 from hrisafe.diagrams.state_bounds import BoundMonitor
@@ -516,22 +517,33 @@ def write_run_folder(
     out_dir: str | os.PathLike,
     replay_html: str | None,
     overwrite: bool = False,
+    plots: PlotHelper | None = None,
 ) -> Path:
     """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
     renamed into place, usual umask permissions; an earlier folder moved aside with
-    ``overwrite``)."""
-    from hrisafe.diagrams.plots import save_run_plots  # matplotlib (~1 s) only to write plots
-
+    ``overwrite``). The plots are drawn by ``plots`` (a helper process,
+    :mod:`hrisafe.diagrams.plot_helper`) while the rest is written, or here when there is no
+    helper or it did not draw them."""
     final = check_out_dir(out_dir, overwrite=overwrite)
     with atomic_folder(final, overwrite=overwrite) as tmp:
-        write_text(tmp / "scenario.yaml", dump_scenario(result.config))
         write_npz(tmp / "log.npz", **result.log)
-        write_text(tmp / "log.csv", log_csv_text(result.log))
-        write_json(tmp / "summary.json", result.summary)
-        if result.log["time"].size > 1:
+        has_plots = result.log["time"].size > 1
+        asked = has_plots and plots is not None and plots.request(tmp, result.summary)
+        try:
+            write_text(tmp / "scenario.yaml", dump_scenario(result.config))
+            write_text(tmp / "log.csv", log_csv_text(result.log))
+            write_json(tmp / "summary.json", result.summary)
+            if replay_html is not None:
+                write_text(tmp / "replay.html", replay_html)
+            drawn = asked and plots.wait()
+        except BaseException:
+            if asked:  # the helper ends before the temporary folder it draws into is removed
+                plots.close()
+            raise
+        if has_plots and not drawn:
+            from hrisafe.diagrams.plots import save_run_plots  # matplotlib: only to draw here
+
             save_run_plots(result.log, result.summary, tmp)
-        if replay_html is not None:
-            write_text(tmp / "replay.html", replay_html)
     return final
 
 
@@ -541,6 +553,7 @@ def run_scenario(
     progress: bool = False,
     replay: bool = False,
     overwrite: bool = False,
+    plots: PlotHelper | None = None,
 ) -> RunResult:
     """Build, simulate and summarise ``cfg``; write the run folder if ``out_dir`` is given.
 
@@ -556,6 +569,7 @@ def run_scenario(
         replay: record a Meshcat replay (``replay.html`` in the folder; needs ``out_dir``).
         overwrite: move an ``out_dir`` that holds anything aside (``<out>.old-<time>``) instead
             of refusing it.
+        plots: a helper process that draws the folder's plots (:func:`write_run_folder`).
 
     Returns:
         The :class:`RunResult`.
@@ -571,5 +585,5 @@ def run_scenario(
     result = RunResult(config=cfg, summary=summary, log=log)
     if out_dir is not None:
         html = replay_html(meshcat, cfg, log) if meshcat is not None else None
-        result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite)
+        result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite, plots=plots)
     return result
