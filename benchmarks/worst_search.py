@@ -27,7 +27,7 @@ from hrisafe.analysis.batch import Job
 from hrisafe.analysis.campaign import CampaignRunner
 from hrisafe.analysis.uncertainty import applicable, load_uncertainty
 from hrisafe.analysis.worst_search import batch_runner, margin_of, search_scenario
-from hrisafe.commands.verify import design_scenarios
+from hrisafe.commands.verify import DEFAULT_SEARCH_BUDGET, design_scenarios
 from hrisafe.optimization.design.design_io import load_design
 from hrisafe.processes import start_pool, stop_pool
 
@@ -49,7 +49,9 @@ def main() -> None:
     parser.add_argument("design_dir")
     parser.add_argument("--scenario", default="clamping")
     parser.add_argument("--uncertainty", default="gen3_realistic")
-    parser.add_argument("--budget", type=int, default=100, help="search simulations")
+    parser.add_argument(
+        "--budget", type=int, default=DEFAULT_SEARCH_BUDGET, help="search simulations"
+    )
     parser.add_argument("--uniform", type=int, default=50, help="uniformly sampled worlds")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
@@ -100,7 +102,7 @@ def main() -> None:
         f"{'wall [s]':>9}"
     )
     for name, history, wall in (
-        (f"search (DE, seed {args.seed})", found.history, search_wall),
+        (f"search (seed {args.seed})", found.history, search_wall),
         ("uniform sampling", uniform_history, uniform_wall),
     ):
         if not history:  # --uniform 0
