@@ -469,6 +469,13 @@ class ScenarioConfig:
             if dc.is_dataclass(section):
                 section.validate(field.name)
         check_perception(self.perception, self.schedule)
+        if not self.world.command_jitter < self.controller.period:
+            raise ParameterError(
+                f"world.command_jitter must be below controller.period "
+                f"{self.controller.period:g} s (a command that arrives a whole period late is a "
+                f"missed cycle: faults.missed_cycles); got {self.world.command_jitter:g} s",
+                key="world.command_jitter",
+            )
         if self.task != "cartesian" and self.faults.any():
             raise ParameterError(
                 f"faults apply to the cartesian task's protections; task is {self.task!r}: "

@@ -27,7 +27,13 @@ from pydrake.systems.primitives import (
 
 from hrisafe.config import ScenarioConfig
 from hrisafe.defaults import CONTROL_PERIOD
-from hrisafe.diagrams.faults import estimate_fault, fault_tick, missed_cycles_hold
+from hrisafe.diagrams.faults import (
+    estimate_fault,
+    fault_tick,
+    late_commands,
+    late_fractions,
+    missed_cycles_hold,
+)
 from hrisafe.diagrams.gain_schedule import (
     GainSchedule,
     ScheduledParts,
@@ -186,11 +192,12 @@ def _applied_torque(
     """(applied, measured): the torque the plant gets, the loop's command plus ``extra`` (both
     held in discrete state), and that torque as the joint torque sensors read it, so the
     estimator takes the extra torque as applied, not as contact. With ``faults.missed_cycles``
-    the arm holds the last torque it received over the burst (:func:`missed_cycles_hold`): the
+    the arm holds the last torque it received over the burst (:func:`missed_cycles_hold`); with
+    ``world.command_jitter`` each tick's command arrives late (:func:`late_commands`): the
     sensors read what it applies."""
-    faults = station.config.faults
+    faults, jitter = station.config.faults, station.config.world.command_jitter
     period = station.config.controller.period  # [s]
-    if extra is None and faults.missed_cycles == 0:
+    if extra is None and faults.missed_cycles == 0 and jitter == 0.0:
         return command, measured_torque(builder, station, command)
     initial = command.Eval(command.get_system().CreateDefaultContext())  # extra starts at 0
     applied = command
@@ -206,6 +213,10 @@ def _applied_torque(
         )
         builder.Connect(applied, hold.get_input_port())
         applied = hold.get_output_port()
+    if jitter > 0.0:
+        cfg = station.config
+        fractions = late_fractions(jitter, period, cfg.duration, cfg.seed)
+        applied = late_commands(builder, applied, fractions, period, initial)
     return applied, measured_torque(builder, station, applied, initial=initial)
 
 

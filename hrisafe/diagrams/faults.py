@@ -1,4 +1,5 @@
-"""The injected faults of a scenario's ``faults`` section, as C++ systems on the loop's signals.
+"""The injected faults of a scenario's ``faults`` section, and the world's late commands, as C++
+systems on the loop's signals.
 
 Each fault begins on the control tick ``k0`` = :func:`fault_tick` (the first tick at or after
 ``faults.start_time``; tick k is at t = k dt) and is a ``SymbolicVectorSystem`` whose law reads
@@ -12,6 +13,7 @@ tick times, so a tick's rounding never moves a fault by a tick:
 * :func:`lost_signal`: one entry of a measured signal (a joint's torque) reads 0 from k0.
 * :func:`missed_cycles_hold`: the torque (7) [N m] the arm gets is the one of tick k0 - 1 on
   ticks k0 .. k0 + n - 1 (the commands of those ticks never reach it), then the command again.
+* :func:`late_commands`: ``world.command_jitter``, each tick's command arriving d_k late.
 """
 
 from __future__ import annotations
@@ -20,9 +22,14 @@ import math
 
 import numpy as np
 from pydrake.symbolic import MakeVectorVariable, Variable, if_then_else, logical_and
-from pydrake.systems.primitives import SymbolicVectorSystem
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Multiplexer, SymbolicVectorSystem, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from hrisafe.errors import ParameterError, require_integer, require_positive
+
+#: Stream of the late commands' draws (beside the sensors' streams, hrisafe.systems.joint_sensors).
+JITTER_STREAM = 3
 
 
 def fault_tick(start_time: float, time_step: float) -> int:
@@ -91,3 +98,54 @@ def missed_cycles_hold(
     return SymbolicVectorSystem(
         time=t, state=state, input=u, dynamics=dynamics, output=output, time_period=time_step
     )
+
+
+def late_fractions(jitter: float, time_step: float, duration: float, seed: int) -> np.ndarray:
+    """a_k = d_k / ``time_step`` for ticks 0 .. ceil(duration / time_step): the share of tick k
+    for which the arm still applies the previous command, d_k uniform in [0, ``jitter``] [s],
+    drawn from (``seed``, :data:`JITTER_STREAM`) alone, so a run's draws do not depend on what
+    ran before it."""
+    ticks = math.ceil(float(duration) / float(time_step) - 1e-9) + 1
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), JITTER_STREAM]))
+    return rng.random(ticks) * (float(jitter) / float(time_step))
+
+
+def late_commands(
+    builder: DiagramBuilder,
+    command: OutputPort,
+    fractions: np.ndarray,
+    time_step: float,
+    initial: np.ndarray,
+) -> OutputPort:
+    """The torque (n) [N m] the arm applies when tick k's command arrives a_k ``time_step``
+    late (``fractions``, :func:`late_fractions`): the plant, stepped once per tick with its
+    actuation held over the step, gets the step's mean torque (1 - a_k) u_k + a_k u_(k-1)
+    (u_(-1) = ``initial``), exact for the impulse the step delivers.
+
+    The fractions are a zero-order-hold trajectory whose breaks sit half a tick from the tick
+    times (module docstring); past its end the last fraction holds.
+    """
+    x0 = np.asarray(initial, dtype=float)
+    n = x0.size
+    a = np.asarray(fractions, dtype=float)
+    breaks = (np.arange(a.size + 1) - 0.5) * time_step
+    source = builder.AddNamedSystem(
+        "command_lateness",
+        TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, np.append(a, a[-1])[None, :])),
+    )
+    mux = builder.AddSystem(Multiplexer([n, 1]))
+    builder.Connect(command, mux.get_input_port(0))
+    builder.Connect(source.get_output_port(), mux.get_input_port(1))
+    u = MakeVectorVariable(n + 1, "command_and_lateness")
+    state = MakeVectorVariable(n + 1, "previous")  # [previous command; received (0/1)]
+    previous = [if_then_else(state[n] > 0.5, state[i], x0[i]) for i in range(n)]
+    output = [(1.0 - u[n]) * u[i] + u[n] * previous[i] for i in range(n)]
+    dynamics = [u[i] + 0.0 for i in range(n)] + [1.0 + 0.0 * u[n]]
+    late = builder.AddNamedSystem(
+        "late_commands",
+        SymbolicVectorSystem(
+            state=state, input=u, dynamics=dynamics, output=output, time_period=time_step
+        ),
+    )
+    builder.Connect(mux.get_output_port(), late.get_input_port())
+    return late.get_output_port()

@@ -103,9 +103,9 @@ class PlotHelper:
 
 
 def _draw(request: str) -> str:
-    import numpy as np
+    import numpy as np  # the helper's own imports: the command that starts it needs neither
 
-    from hrisafe.diagrams.plots import save_run_plots
+    from hrisafe.diagrams.plots import save_run_plots  # imported by main() before the first request
 
     message = json.loads(request)
     folder = Path(message["folder"])

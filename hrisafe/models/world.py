@@ -66,6 +66,9 @@ class WorldConfig:
     gear_ratio_scale: list[float] = _per_joint(1.0)  # [-] true / nominal gear ratio
     rotor_inertia_scale: list[float] = _per_joint(1.0)  # [-] true / nominal rotor inertia
     joint_damping_scale: list[float] = _per_joint(1.0)  # [-] true / nominal joint damping
+    # Each control tick's torque command reaches the arm up to command_jitter late (uniformly
+    # random per tick; the previous command acts until then); below controller.period.
+    command_jitter: float = 0.0  # [s] 0: every command on time
 
     def validate(self, prefix: str = "world") -> "WorldConfig":
         """Check every bound; raise a ``ParameterError`` naming the key, bound and value."""
@@ -79,6 +82,7 @@ class WorldConfig:
             require_vector(f"{prefix}.{key}", getattr(self, key), NUM_JOINTS)
             require_positive(f"{prefix}.{key}", getattr(self, key), allow_zero=True)
         require_positive(f"{prefix}.friction_velocity", self.friction_velocity)
+        require_positive(f"{prefix}.command_jitter [s]", self.command_jitter, allow_zero=True)
         return self
 
     def has_coulomb_friction(self) -> bool:

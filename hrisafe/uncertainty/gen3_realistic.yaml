@@ -10,7 +10,8 @@ description: >-
   the body's face up to 15 degrees off square to the path, a clamped region resting up to
   2 cm in front of its support, a torque-sensor gain off by up to 2 % per joint, link masses
   within 5 %, viscous friction up to 0.2 N m s/rad, a disturbance of up to 2 N per axis at any
-  time of the first 4 s, and a burst of up to 3 missed control cycles.
+  time of the first 4 s, a burst of up to 3 missed control cycles, and each cycle's command
+  up to half a period late.
 parameters:
   sensing.latency_steps:
     distribution: integer
@@ -89,6 +90,15 @@ parameters:
       ASSUMPTION: a burst of up to 3 consecutive control cycles whose command never reaches the
       arm (frames lost on the 1 kHz Ethernet link, Kinova's low-level loop, thesis Table 2); a
       burst of 20 is in the single-fault list instead.
+  world.command_jitter:
+    distribution: uniform
+    low: 0.0
+    high: 0.0005
+    source: >-
+      ASSUMPTION: control-period jitter of the client's 1 kHz loop (Kinova's low-level loop,
+      thesis Table 2; Kinova publishes no jitter figure): each cycle's command reaches the arm up
+      to half a period late, the previous command acting until then; a whole period late is a
+      missed cycle (faults.missed_cycles).
   faults.start_time:
     distribution: uniform
     low: 0.0
