@@ -15,8 +15,10 @@ a newton or more); then steps to the minimum of a separable quadratic model of t
 (:func:`_model_minimum`) and scipy's differential evolution (``best1bin``, deferred updating,
 so that a generation is one batch for the run engine) from the best worlds, on a box
 :data:`OVERSHOOT` wider than the unit box whose overshoot reads as the bound. A budget too small
-for the design starts from a Latin hypercube instead. A world seen before is not simulated
-again; the same seed gives the same worlds.
+for the design starts from a Latin hypercube instead. What the steps leave of the budget goes to
+Latin hypercubes of the whole box (:func:`_fill`): the steps favour faces and vertices, and a
+worst inside the box (a timing, a gap) is found only by these uniform worlds and the campaign's
+samples. A world seen before is not simulated again; the same seed gives the same worlds.
 
 The world found is replayed by :func:`replay_command`: ``hrisafe simulate SCENARIO_FILE`` with
 ``--set key=value`` for every searched key, values printed exactly.
@@ -66,6 +68,8 @@ SCREENING_SPARE = 16
 #: [-], in rounds of this many variables.
 FLIP_SHARE = 3
 FLIP_ROUND = 12
+#: Latin hypercubes at most that fill the budget the search's steps left [-].
+FILL_ROUNDS = 3
 
 
 @dc.dataclass(frozen=True)
@@ -148,14 +152,17 @@ def world_values(dims: Sequence[Dimension], unit: Sequence[float]) -> dict:
 
 
 def margin_of(metrics: Mapping | None, error: str | None, limit: float | None, cfg) -> float:
-    """The margin of one run (module docstring) [N]; None-safe on a missing metric."""
+    """The margin of one run (module docstring) [N]; a missing, NaN or infinite peak is
+    :data:`FAILED_MARGIN`."""
     if error or metrics is None or metrics.get("diverged"):
         return FAILED_MARGIN
     if limit is not None:
-        peak = metrics.get("peak_body_force_N")
-        return FAILED_MARGIN if peak is None else float(limit) - float(peak)
-    peak = metrics.get("peak_estimated_force_N")
-    return FAILED_MARGIN if peak is None else float(cfg.safety.stop_threshold) - float(peak)
+        peak, bound = metrics.get("peak_body_force_N"), float(limit)
+    else:
+        peak, bound = metrics.get("peak_estimated_force_N"), float(cfg.safety.stop_threshold)
+    if peak is None or not math.isfinite(float(peak)):  # a NaN or infinite peak: a failed run
+        return FAILED_MARGIN
+    return bound - float(peak)
 
 
 def searchable(cfg: ScenarioConfig, limit: float | None) -> bool:
@@ -252,9 +259,10 @@ def search_scenario(
     steps = budget // SURROGATE_SHARE
     _surrogate_steps(ev, steps)
     generations = (ev.left - steps) // size
-    if size >= MIN_POPULATION and generations >= 1:
-        # The population: the best worlds so far (a point already run costs nothing).
-        best = sorted(ev.points, key=lambda p: p[1])[:size]
+    # The population: the best worlds so far (a point already run costs nothing); a box of one
+    # or two variables may hold fewer distinct worlds than the optimiser needs.
+    best = sorted(ev.points, key=lambda p: p[1])[:size]
+    if len(best) >= MIN_POPULATION and generations >= 1:
         differential_evolution(
             lambda u: ev.evaluate([u])[0],
             [(-OVERSHOOT, 1.0 + OVERSHOOT)] * len(dims),
@@ -270,6 +278,7 @@ def search_scenario(
             workers=lambda _f, points: ev.evaluate(list(points)),
         )
     _surrogate_steps(ev, ev.left)
+    _fill(ev, rng)
     margin, values, metrics = ev.best
     return SearchResult(
         sc.name,
@@ -328,6 +337,20 @@ def _flip_steps(ev: _Evaluator, effects: np.ndarray, flips: int) -> None:
                 trials.append(u)
             ev.evaluate(trials)
         if ev.best[0] >= start:
+            return
+
+
+def _fill(ev: _Evaluator, rng: np.random.Generator) -> None:
+    """The budget the steps above left unused, on a Latin hypercube of the whole box: the faces
+    and vertices the design, the flips and the model favour miss a worst inside the box (a
+    timing, a gap), which uniform worlds can reach. A box too small to hold that many distinct
+    worlds ends the search early."""
+    for _ in range(FILL_ROUNDS):
+        if ev.left <= 0:
+            return
+        before = len(ev.seen)
+        ev.evaluate(qmc.LatinHypercube(d=len(ev.dims), seed=rng).random(ev.left))
+        if len(ev.seen) == before:
             return
 
 

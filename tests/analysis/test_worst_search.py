@@ -10,7 +10,7 @@ import pytest
 from hrisafe.analysis.assessment import assess
 from hrisafe.analysis.campaign import CampaignScenario, summarize_campaign
 from hrisafe.analysis.campaign_checks import search_check
-from hrisafe.analysis.uncertainty import World, parse_uncertainty
+from hrisafe.analysis.uncertainty import World, load_uncertainty, parse_uncertainty
 from hrisafe.analysis.worst_search import (
     FAILED_MARGIN,
     SEARCH_WORLD,
@@ -228,3 +228,37 @@ def test_flips_find_the_worst_world_that_the_main_effects_miss():
     assert min(margins[:16]) > 6.0 + 0.1
     assert found.margin == pytest.approx(6.0, abs=1e-9)
     assert found.evaluations <= 40
+
+
+def test_a_nan_or_infinite_peak_is_a_failed_run():
+    cfg = ScenarioConfig()
+    for peak in (float("nan"), float("inf"), -float("inf")):
+        assert margin_of({"peak_body_force_N": peak}, None, 35.0, cfg) == FAILED_MARGIN
+        assert margin_of({"peak_estimated_force_N": peak}, None, None, cfg) == FAILED_MARGIN
+
+
+def _interior(jobs, runner):
+    """Worst (margin 0) inside the band: stiffness scale 1.1 of [0.75, 1.25]."""
+    return [
+        _Result({"peak_body_force_N": 35.0 - 100.0 * (j.config.human.stiffness_scale - 1.1) ** 2})
+        for j in jobs
+    ]
+
+
+def test_the_budget_left_goes_to_uniform_worlds_that_reach_a_worst_inside_the_box():
+    # The design, the flips and the model only visit the faces (margin 2.25 at 1.25); the
+    # Latin hypercube that spends the rest of the budget comes within a stratum of 1.1.
+    sc = _clamping()
+    u = load_uncertainty("gen3_realistic", sc.config)
+    found = search_scenario(sc, u, None, budget=120, seed=0, run_batch=_interior)
+    assert found.evaluations == 120
+    assert found.margin < 0.05
+
+
+def test_a_box_of_one_or_two_variables_is_searched_without_the_optimiser():
+    sc = _clamping()
+    for keys in (("human.stiffness_scale",), ("human.stiffness_scale", "human.mass_scale")):
+        band = {"distribution": "uniform", "low": 0.75, "high": 1.25}
+        u = parse_uncertainty({"parameters": {k: band for k in keys}}, sc.config)
+        found = search_scenario(sc, u, None, budget=120, seed=0, run_batch=_interior)
+        assert found.margin < 0.05 and found.evaluations <= 120
