@@ -26,7 +26,10 @@ class Journal:
 
     def __init__(self, path: str | os.PathLike, resume: bool = False):
         self.path = Path(path)
+        torn = resume and _ends_inside_a_line(self.path)
         self._file: IO[str] = open(self.path, "a" if resume else "w", encoding="utf-8")
+        if torn:  # a write killed mid-line: the next record starts on a line of its own
+            self._file.write("\n")
 
     def append(self, record: dict[str, Any]) -> None:
         self._file.write(json.dumps(record, allow_nan=False) + "\n")
@@ -41,6 +44,15 @@ class Journal:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _ends_inside_a_line(path: Path) -> bool:
+    """Whether the file at ``path`` is non-empty and its last byte is not a newline."""
+    if not path.is_file() or path.stat().st_size == 0:
+        return False
+    with open(path, "rb") as f:
+        f.seek(-1, os.SEEK_END)
+        return f.read(1) != b"\n"
 
 
 def read_journal(path: str | os.PathLike) -> list[dict]:

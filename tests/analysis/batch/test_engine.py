@@ -220,3 +220,22 @@ def test_a_pool_holds_at_most_in_flight_jobs_submitted_and_all_run_in_order():
                  lambda i, s, e: done.append(i), None)  # fmt: skip
     assert sorted(done) == list(range(n))
     assert 2 <= pool.most <= in_flight()
+
+
+def test_resume_after_a_write_killed_mid_line_keeps_every_record(marks, tmp_path):
+    # The first record appended on resume went onto the torn line: both were lost to the
+    # reader, and a second resume ran that job again.
+    jobs = jobs_for([300.0, 750.0, 900.0])
+    journal = tmp_path / "runs.jsonl"
+    run_jobs(jobs, spring_runner, workers=0, journal=journal)
+    lines = journal.read_text().splitlines()
+    journal.write_text(lines[0] + "\n" + lines[1][:40])  # the second record cut off mid-write
+    for p in marks.iterdir():
+        p.unlink()
+    run_jobs(jobs, spring_runner, workers=0, journal=journal, resume=True)
+    assert [k for k, _ in calls(marks)] == [750.0, 900.0]
+    assert sorted(r["key"] for r in read_journal(journal)) == sorted(j.key for j in jobs)
+    for p in marks.iterdir():
+        p.unlink()
+    again = run_jobs(jobs, spring_runner, workers=0, journal=journal, resume=True)
+    assert calls(marks) == [] and all(r.reused for r in again)
