@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, plots) -> int:
     from hrisafe.config import check_duration, load_scenario
     from hrisafe.diagrams.simulate import run_scenario
-    from hrisafe.io import resolve_out_dir, write_json
+    from hrisafe.io import resolve_out_dir
 
     cfg = load_scenario(args.scenario, args.config, args.overrides)
     check_duration(cfg, args.force)
@@ -68,10 +68,10 @@ def _run(args: argparse.Namespace, plots) -> int:
         replay=args.replay,
         overwrite=args.overwrite,
         plots=plots,
+        assessment=run_verdict,
     )
     s = result.summary
-    verdict = run_verdict(result)
-    write_json(result.out_dir / "assessment.json", verdict.to_dict())
+    verdict = result.assessment
     if args.json:
         record = json.loads((result.out_dir / "summary.json").read_text(encoding="utf-8"))
         print_json_record(record, result.out_dir)

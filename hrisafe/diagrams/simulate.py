@@ -30,8 +30,10 @@ import io
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -98,6 +100,9 @@ class RunResult:
     summary: dict
     log: dict = field(default_factory=dict)
     out_dir: Path | None = None
+    #: The run's verdict when the caller asked for one (``run_scenario(assessment=...)``); the
+    #: folder then holds it as ``assessment.json``.
+    assessment: Any = None
 
     @property
     def diverged(self) -> bool:
@@ -533,6 +538,8 @@ def write_run_folder(
             write_text(tmp / "scenario.yaml", dump_scenario(result.config))
             write_text(tmp / "log.csv", log_csv_text(result.log))
             write_json(tmp / "summary.json", result.summary)
+            if result.assessment is not None:
+                write_json(tmp / "assessment.json", result.assessment.to_dict())
             if replay_html is not None:
                 write_text(tmp / "replay.html", replay_html)
             drawn = asked and plots.wait()
@@ -554,6 +561,7 @@ def run_scenario(
     replay: bool = False,
     overwrite: bool = False,
     plots: PlotHelper | None = None,
+    assessment: Callable[[RunResult], Any] | None = None,
 ) -> RunResult:
     """Build, simulate and summarise ``cfg``; write the run folder if ``out_dir`` is given.
 
@@ -570,6 +578,9 @@ def run_scenario(
         overwrite: move an ``out_dir`` that holds anything aside (``<out>.old-<time>``) instead
             of refusing it.
         plots: a helper process that draws the folder's plots (:func:`write_run_folder`).
+        assessment: gives the run's verdict (an object with ``to_dict()``), kept as
+            ``result.assessment`` and written into the folder with the rest, so that a folder
+            under its final name always holds it.
 
     Returns:
         The :class:`RunResult`.
@@ -583,6 +594,8 @@ def run_scenario(
     summary = summarize(station, log, info)
     summary.update(schedule_summary(station.config, log))
     result = RunResult(config=cfg, summary=summary, log=log)
+    if assessment is not None:
+        result.assessment = assessment(result)
     if out_dir is not None:
         html = replay_html(meshcat, cfg, log) if meshcat is not None else None
         result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite, plots=plots)
