@@ -133,7 +133,7 @@ def late_commands(
         "command_lateness",
         TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, np.append(a, a[-1])[None, :])),
     )
-    mux = builder.AddSystem(Multiplexer([n, 1]))
+    mux = builder.AddNamedSystem("command_and_lateness", Multiplexer([n, 1]))
     builder.Connect(command, mux.get_input_port(0))
     builder.Connect(source.get_output_port(), mux.get_input_port(1))
     u = MakeVectorVariable(n + 1, "command_and_lateness")
