@@ -509,6 +509,7 @@ def _alive(pid: int) -> bool:
 # Dask distributed
 
 
+@pytest.mark.slow  # a LocalCluster; the campaign's Dask test stays in the fast suite
 def test_dask_cluster_rows_equal_local_rows(scenario, marks, tmp_path):
     distributed = pytest.importorskip("distributed")
     grid = {"admittance.stiffness": [150, 3000], "seed": [0, 3]}

@@ -31,6 +31,7 @@ def _grid_check(spec, design, Ks, zetas, rel=0.01):
     return n_feasible
 
 
+@pytest.mark.slow  # a brute-force grid of designs: make test-all
 def test_failed_stop_design_beats_a_brute_force_grid():
     spec = DesignSpec(rely_on_stop=False)
     d = gd.design_gains(spec)
