@@ -229,13 +229,10 @@ def _plan(args: argparse.Namespace):
 
 def _finished_points(folder: Path) -> int:
     """Distinct points the sweep journal in ``folder`` holds without an error (0: none)."""
-    from hrisafe.analysis.batch.journal import read_journal
+    from hrisafe.analysis.batch.journal import finished_records
     from hrisafe.analysis.sweep import JOURNAL_NAME
 
-    journal = folder / JOURNAL_NAME
-    if not journal.is_file():
-        return 0
-    return len({r["key"] for r in read_journal(journal) if r.get("error") is None})
+    return len(finished_records(folder / JOURNAL_NAME))
 
 
 def _out_dir(args: argparse.Namespace) -> Path:

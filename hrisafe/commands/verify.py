@@ -46,8 +46,8 @@ DESIGN_FAULTS = "single_faults"
 #: Scenarios of a design folder, in the order they run.
 DESIGN_SCENARIOS = ("move_to_position", "clamping", "collision")
 #: Default simulations of the worst-world search per scenario (``--search-budget``): the
-#: 64-world screening of a design scenario's 57-61 variables, a third of the budget on flips,
-#: the rest on model steps (hrisafe.analysis.worst_search).
+#: 64-world screening of a design scenario's 58-62 variables, a third of the budget on flips,
+#: the rest on model steps and uniform worlds (hrisafe.analysis.worst_search).
 DEFAULT_SEARCH_BUDGET = 120
 
 

@@ -44,7 +44,6 @@ class PlotHelper:
                 stdout=subprocess.PIPE,
                 stderr=subprocess.DEVNULL,
                 text=True,
-                env=dict(os.environ),
             )
         except OSError:
             self._proc = None

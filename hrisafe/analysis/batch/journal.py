@@ -72,13 +72,14 @@ def read_journal(path: str | os.PathLike) -> list[dict]:
     return records
 
 
-def finished_records(path: str | os.PathLike, keys) -> dict[str, dict]:
-    """``{key: record}`` of the journal's records without an error whose key is in ``keys``."""
-    wanted = set(keys)
+def finished_records(path: str | os.PathLike, keys=None) -> dict[str, dict]:
+    """``{key: record}`` of the journal's records without an error whose key is in ``keys``
+    (None: any key); empty when there is no journal at ``path``."""
+    wanted = None if keys is None else set(keys)
     out = {}
     if Path(path).is_file():
         for record in read_journal(path):
-            if record.get("key") in wanted and record.get("error") is None:
+            if (wanted is None or record.get("key") in wanted) and record.get("error") is None:
                 out[record["key"]] = record
     return out
 
