@@ -142,10 +142,11 @@ def _nonfinite_state(diagram, context) -> str | None:
 def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     """Advance a built station to ``config.duration``; return (log, run info).
 
-    The run ends early when a bounded signal leaves its physical bound (the Simulator monitor
-    of :mod:`hrisafe.diagrams.state_bounds`, checked after every step), when any system's
-    discrete state is not finite (checked every :data:`CHUNK`), or when the simulation raises
-    (a solver or geometry error).
+    The run ends early when a bounded signal leaves its physical bound (every step is
+    recorded; :class:`~hrisafe.diagrams.state_bounds.BoundMonitor` scans the record at each
+    check, and the run, its time and its log, ends at the first step outside a bound, also when
+    the simulation raised after it), when any system's discrete state is not finite (checked
+    every :data:`CHUNK`), or when the simulation raises (a solver or geometry error).
 
     With ``config.end_when_decided`` the run also ends at the first check where its outcome is
     decided (:class:`~hrisafe.diagrams.end_rule.EndRule`, checked every
@@ -160,10 +161,7 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     cfg = station.config
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
-    monitor = None
-    if station.bounded is not None:
-        monitor = BoundMonitor(station.bounded, context)
-        simulator.set_monitor(monitor)
+    monitor = None if station.bounded is None else BoundMonitor(station.bounded, context)
     visualizer = station.systems.get("visualizer")
     if visualizer is not None:
         visualizer.StartRecording()
@@ -173,15 +171,20 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     rule = EndRule(station) if cfg.end_when_decided else None
     reason = failure = decided = None
     wall0, cpu0 = time.perf_counter(), time.process_time()
+    violation = None
     try:
         simulator.Initialize()
         t = 0.0
         step = CHECK_PERIOD if rule is not None else CHUNK
-        while t < cfg.duration - 1e-12 and (monitor is None or monitor.violation is None):
+        while t < cfg.duration - 1e-12:
+            violation = None if monitor is None else monitor.scan()
+            if violation is not None:
+                break
             t = min(t + step, cfg.duration)
             simulator.AdvanceTo(t)
             bar.update(float(context.get_time()))
-            if monitor is not None and monitor.violation is not None:
+            violation = None if monitor is None else monitor.scan()
+            if violation is not None:
                 break
             reason = _nonfinite_state(station.diagram, context)
             if reason is not None:
@@ -191,17 +194,23 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
                 if decided is not None:
                     break
     except RuntimeError as err:  # SAP failure, a geometry error or a NaN caught by Drake
-        failure = " ".join(str(err).split())[:300]
+        # A step that left a bound before the failure ends the run there, as a divergence.
+        violation = None if monitor is None else monitor.scan()
+        if violation is None:
+            failure = " ".join(str(err).split())[:300]
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     bar.close()
-    sim_time = float(context.get_time())
+    sim_time = float(context.get_time()) if violation is None else violation.time_s
     if visualizer is not None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
-    log = _truncate_at_nonfinite(_collect(station, context))
+    log = _collect(station, context)
+    if violation is not None:  # the run ends at the step that left the bound
+        keep = int(np.searchsorted(log["time"], sim_time, side="right"))
+        log = {k: v[:keep] for k, v in log.items()}
+    log = _truncate_at_nonfinite(log)
     if "measured_position" in log:  # imperfect sensing: the true flange position, from the state
         log["actual_position"] = true_flange_positions(station, log["robot_state"])
-    violation = None if monitor is None else monitor.violation
     last = float(log["time"][-1]) if log["time"].size else 0.0
     message = None
     if failure is not None:

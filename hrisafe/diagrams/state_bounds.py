@@ -14,9 +14,11 @@ where each number comes from):
 
 Every check is a strict inequality, so a NaN or an infinite value leaves its bound too. The
 bounded signals are gathered by one C++ ``Multiplexer`` when the station is built
-(:func:`add_bounded_signals`); :class:`BoundMonitor`, set as the ``Simulator``'s monitor, reads
-that one port after every step (about 4 us a step) and returns ``ReachedTermination`` with the
-:class:`Violation` it found.
+(:func:`add_bounded_signals`), and a C++ ``VectorLogSink`` records that vector after every
+step. :class:`BoundMonitor` scans what it recorded since its last scan, all steps at once, and
+names the first step outside a bound (:class:`Violation`); the run is then cut back to that
+step (:func:`hrisafe.diagrams.simulate.simulate_station`), so the run ends where a check after
+every step would have ended it, without a Python call per step.
 """
 
 from __future__ import annotations
@@ -24,8 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import EventStatus
-from pydrake.systems.primitives import Multiplexer
+from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
 from hrisafe.config.sections import MAX_TOOL_SPEED, SHOULDER_POINT
 from hrisafe.models.gen3 import MAX_REACH, NUM_JOINTS, VELOCITY_LIMITS
@@ -234,15 +235,18 @@ def station_bounds(station) -> list[StateBound]:
 
 @dataclass(frozen=True)
 class BoundedSignals:
-    """The bounds and the one port that gathers their signals (:func:`add_bounded_signals`)."""
+    """The bounds, the one port that gathers their signals and the sink that records that port
+    after every step (:func:`add_bounded_signals`)."""
 
     bounds: tuple[StateBound, ...]
     system: Multiplexer
     offsets: dict  # signal -> first row in the gathered vector
+    sink: VectorLogSink  # the gathered vector at the end of every step (and at initialisation)
 
 
 def add_bounded_signals(builder, station) -> BoundedSignals | None:
-    """Gather every bounded signal of the open station into one ``Multiplexer`` (C++)."""
+    """Gather every bounded signal of the open station into one ``Multiplexer`` and record it
+    after every step in one ``VectorLogSink`` (both C++)."""
     bounds = station_bounds(station)
     signals = list(dict.fromkeys(b.signal for b in bounds))
     if not signals:
@@ -254,11 +258,13 @@ def add_bounded_signals(builder, station) -> BoundedSignals | None:
         builder.Connect(port, mux.get_input_port(i))
         offsets[name] = start
         start += port.size()
-    return BoundedSignals(tuple(bounds), mux, offsets)
+    sink = builder.AddNamedSystem("bounded_log", VectorLogSink(start, publish_period=0.0))
+    builder.Connect(mux.get_output_port(0), sink.get_input_port())
+    return BoundedSignals(tuple(bounds), mux, offsets, sink)
 
 
 class BoundMonitor:
-    """The ``Simulator`` monitor: ``ReachedTermination`` once any bound is left.
+    """Finds the first recorded step outside a bound (:meth:`scan`).
 
     Args:
         bounded: the station's :class:`BoundedSignals`.
@@ -270,8 +276,7 @@ class BoundMonitor:
 
     def __init__(self, bounded: BoundedSignals, root_context):
         self._bounded = bounded
-        self._port = bounded.system.get_output_port(0)
-        self._context = bounded.system.GetMyContextFromRoot(root_context)
+        self._root = root_context
         entries = [b for b in bounded.bounds if not b.norm]
         norms = [b for b in bounded.bounds if b.norm]
         off = bounded.offsets
@@ -290,26 +295,36 @@ class BoundMonitor:
         ]
         self.violation: Violation | None = None
 
-    def __call__(self, root_context) -> EventStatus:
-        v = self._port.Eval(self._context)
-        if self._inside(v):
-            return EventStatus.DidNothing()
-        self.violation = self.find(v, float(root_context.get_time()))
-        return EventStatus.ReachedTermination(None, self.violation.sentence())
+    def scan(self) -> Violation | None:
+        """The first bound left in the steps recorded since the last scan (which are then
+        dropped from the sink), or None; once found, it is kept as :attr:`violation` and
+        returned by every later scan."""
+        if self.violation is not None:
+            return self.violation
+        log = self._bounded.sink.FindMutableLog(self._root)
+        if log.num_samples() == 0:
+            return None
+        v, times = log.data().T, log.sample_times()
+        log.Clear()
+        bad = np.flatnonzero(~self._inside(v))
+        if bad.size:
+            self.violation = self.find(v[bad[0]], float(times[bad[0]]))
+        return self.violation
 
     def check(self, v: np.ndarray, time_s: float = 0.0) -> Violation | None:
         """The first bound the gathered vector ``v`` breaks at ``time_s`` [s], or None."""
-        return None if self._inside(v) else self.find(np.asarray(v, dtype=float), time_s)
+        v = np.asarray(v, dtype=float)
+        return None if self._inside(v[None, :])[0] else self.find(v, time_s)
 
-    def _inside(self, v: np.ndarray) -> bool:
-        x = v[self._entry_rows]
-        if not np.all((x > self._entry_lower) & (x < self._entry_upper)):
-            return False
-        for rows, centre, r2 in self._norms:
-            d = v[rows] - centre
-            if not d @ d < r2:
-                return False
-        return True
+    def _inside(self, v: np.ndarray) -> np.ndarray:
+        """Per row of ``v`` (one gathered vector a row): inside every bound."""
+        x = v[:, self._entry_rows]
+        inside = np.all((x > self._entry_lower) & (x < self._entry_upper), axis=1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for rows, centre, r2 in self._norms:
+                d = v[:, rows] - centre
+                inside &= np.einsum("ij,ij->i", d, d) < r2
+        return inside
 
     def find(self, v: np.ndarray, time_s: float) -> Violation:
         """The first bound the gathered vector ``v`` breaks (bounds in their listed order)."""

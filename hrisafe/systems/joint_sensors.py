@@ -111,6 +111,8 @@ class SampledSignalSensor(LeafSystem):
             allow_zero=True,
         )
         self._quantized = self._resolution > 0.0
+        self._any_quantized = bool(self._quantized.any())
+        self._noisy = bool(np.any(self._noise_std))
         self._drop_rate = float(require_in_range("drop_rate", drop_rate, lower=0.0, upper=0.5))
         self._time_step = float(require_positive("time_step", time_step))
         self._noise = _CounterDraws(
@@ -138,9 +140,9 @@ class SampledSignalSensor(LeafSystem):
         if self._scaled:
             y *= self._scale
         y += self._bias
-        if np.any(self._noise_std):
+        if self._noisy:
             y += self._noise_std * self._noise(tick)
-        if self._quantized.any():
+        if self._any_quantized:
             _quantize(y, self._resolution, self._quantized)
         return y
 
@@ -148,7 +150,9 @@ class SampledSignalSensor(LeafSystem):
         output.SetFromVector(self._reading(context))
 
     def _update(self, context: Context, discrete_state) -> None:
-        discrete_state.set_value(self._last, self._reading(context))
+        # The tick's reading is the output's value: Drake's cache holds it once the loop has
+        # read it this tick, so the draws and corruption are computed once a tick.
+        discrete_state.set_value(self._last, self._out.Eval(context))
         discrete_state.set_value(self._has_last, [1.0])
 
     def get_signal_input_port(self):

@@ -9,6 +9,8 @@ stable: K h^2 << 4 M) leaves a bound and is reported as diverged.
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
 
 from hrisafe.config import load_scenario
 from hrisafe.config.sections import MAX_TOOL_SPEED, SHOULDER_POINT
@@ -101,9 +103,48 @@ def test_a_loop_past_its_stable_edge_is_caught_as_diverged():
     assert s["sim_time_s"] < cfg.duration
     assert s["divergence"]["what"] in s["message"]
     assert s["within_force_limit"] is None and s["within_body_region_limit"] is None
+    # The run ends at the step a check after every step finds: a Simulator monitor here that
+    # reads the gathered port itself and stops at the first step outside a bound.
+    station = build_station(cfg)
+    simulator = Simulator(station.diagram)
+    root = simulator.get_mutable_context()
+    port = station.bounded.system.get_output_port(0)
+    per_step = sb.BoundMonitor(station.bounded, root)
+    found = []
+
+    def check_step(context):
+        v = port.Eval(station.bounded.system.GetMyContextFromRoot(context))
+        violation = per_step.check(v, context.get_time())
+        if violation is None:
+            return EventStatus.DidNothing()
+        found.append(violation)
+        return EventStatus.ReachedTermination(None, violation.sentence())
+
+    simulator.set_monitor(check_step)
+    simulator.Initialize()
+    simulator.AdvanceTo(cfg.duration)
+    assert found and root.get_time() == s["sim_time_s"] == found[0].time_s
+    assert found[0].to_dict() == s["divergence"]
+    assert r.log["time"][-1] <= s["sim_time_s"] < r.log["time"][-1] + cfg.log_period
 
 
 def test_absurd_admittance_gains_are_refused_naming_the_key():
     with pytest.raises(ParameterError, match=r"admittance\.stiffness must be <= 1e\+09"):
         load_scenario("clamping", overrides=["admittance.stiffness=1e300"])
     load_scenario("clamping", overrides=["admittance.stiffness=1e9"])  # the bound itself
+
+
+def test_a_scan_reads_the_steps_since_the_last_and_drops_them():
+    # Every 1 ms step (and the initialisation) is recorded; a scan reads them and drops them,
+    # so a run holds at most one check's steps.
+    station = _station()
+    simulator = Simulator(station.diagram)
+    root = simulator.get_mutable_context()
+    monitor = sb.BoundMonitor(station.bounded, root)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.1)
+    log = station.bounded.sink.FindLog(root)
+    assert log.num_samples() == 101 and log.sample_times()[-1] == pytest.approx(0.1)
+    assert monitor.scan() is None and log.num_samples() == 0
+    simulator.AdvanceTo(0.15)
+    assert log.num_samples() == 50 and log.sample_times()[0] == pytest.approx(0.101)
