@@ -17,7 +17,7 @@ aside (the policy of :mod:`hrisafe.io`).
 
 Divergence: the run ends the moment a bounded signal (joint positions and speeds, the tool's
 speed, the commanded position and velocity, the estimate, the body region's state) leaves its
-physical bound (:mod:`hrisafe.diagrams.state_bounds`, a Simulator monitor), or when a state of
+physical bound (:mod:`hrisafe.diagrams.state_bounds`: the first step outside it), or when a state of
 any system is not finite; a solver or geometry error ends it as failed. The log is kept up
 to the last finite sample, and ``summary["diverged"]`` / ``["failed"]`` / ``["divergence"]`` /
 ``["message"]`` say what happened; the force verdicts of such a run are null.
