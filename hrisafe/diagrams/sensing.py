@@ -9,7 +9,8 @@ The controllers and the estimator see only measured signals:
   (position quantized to ``encoder_resolution``; velocity as the drive reports it);
 * the joint torque the estimator reads is the torque applied to the arm through the same delay
   line (so each measured torque stays paired with the measured state it was applied from) and a
-  sensor with the torque sensors' bias, noise and resolution.
+  sensor with the torque sensors' gain, bias, noise and resolution: without quantization or
+  drops, the same reading as C++ systems (:func:`linear_reading`).
 
 Where the torque is measured: at the actuator's output, before the joint friction. Friction
 (:class:`~hrisafe.models.world.WorldConfig`) therefore reaches neither the reading nor the
@@ -25,12 +26,20 @@ from __future__ import annotations
 import numpy as np
 from pydrake.symbolic import MakeVectorVariable, tanh
 from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    Gain,
+    LinearSystem,
+    SymbolicVectorSystem,
+    TrajectorySource,
+)
+from pydrake.trajectories import PiecewisePolynomial
 
 from hrisafe.models.gen3 import NUM_JOINTS, Gen3
 from hrisafe.models.sensing import SensingConfig
 from hrisafe.models.world import WorldConfig
-from hrisafe.systems.joint_sensors import SampledSignalSensor
+from hrisafe.systems.joint_sensors import SampledSignalSensor, noise_table
 
 
 def delay_line(initial: np.ndarray, steps: int, time_step: float) -> LinearSystem:
@@ -62,14 +71,19 @@ def measured_signal(
     sensor: dict | None,
     seed: int,
     time_step: float,
+    ticks: int,
 ) -> OutputPort:
     """``port`` as measured: delayed by ``sensing.latency_steps``, then corrupted by a sensor.
+
+    A reading without quantization or dropped samples is :func:`linear_reading` (C++ systems);
+    any other is a :class:`SampledSignalSensor`. Both give the same numbers.
 
     Args:
         name: prefix of the added systems' names (``<name>_latency``, ``<name>_sensor``).
         initial: the signal's value before the first sample (what the delay line holds).
-        sensor: keyword arguments of :class:`SampledSignalSensor` (noise, bias, resolution)
-            or ``None`` for an exact reading; the drop rate comes from ``sensing``.
+        sensor: keyword arguments of :class:`SampledSignalSensor` (noise, scale, bias,
+            resolution) or ``None`` for an exact reading; the drop rate comes from ``sensing``.
+        ticks: samples the run reads, from tick 0 (:func:`linear_reading`'s noise table).
 
     Returns:
         The measured signal's port (``port`` itself when the measurement is exact).
@@ -81,6 +95,11 @@ def measured_signal(
         )
         builder.Connect(out, line.get_input_port())
         out = line.get_output_port()
+    linear = sensor is not None and not np.any(sensor.get("resolution", 0.0))
+    if linear and sensing.drop_rate == 0.0:
+        return linear_reading(
+            builder, out, name=name, sensor=sensor, seed=seed, time_step=time_step, ticks=ticks
+        )
     if sensor is not None or sensing.drop_rate > 0.0:
         system = builder.AddNamedSystem(
             f"{name}_sensor",
@@ -95,6 +114,51 @@ def measured_signal(
         builder.Connect(out, system.get_signal_input_port())
         out = system.get_measured_output_port()
     return out
+
+
+def linear_reading(
+    builder: DiagramBuilder,
+    port: OutputPort,
+    *,
+    name: str,
+    sensor: dict,
+    seed: int,
+    time_step: float,
+    ticks: int,
+) -> OutputPort:
+    """The reading y_k = s u_k + b + sigma n_k of :class:`SampledSignalSensor` without
+    quantization or drops, as C++ systems: a ``Gain`` (when s is not 1), the bias, and the
+    noise as a table of tick n's draw n (``noise_table``, the sensor's own counter-based draws,
+    ``ticks`` rows) held over (n - 1/2, n + 1/2) periods, summed by one ``Adder`` in the
+    sensor's order ((s u + b) + sigma n, the same rounding).
+
+    Returns:
+        The reading's port (``<name>_sensor``, the Adder's output).
+    """
+    size = port.size()
+    scale = np.broadcast_to(np.asarray(sensor.get("scale", 1.0), dtype=float), (size,))
+    bias = np.broadcast_to(np.asarray(sensor.get("bias", 0.0), dtype=float), (size,))
+    noise_std = np.broadcast_to(np.asarray(sensor.get("noise_std", 0.0), dtype=float), (size,))
+    terms = [port]
+    if np.any(scale != 1.0):
+        gain = builder.AddNamedSystem(f"{name}_scale", Gain(np.array(scale)))
+        builder.Connect(port, gain.get_input_port())
+        terms = [gain.get_output_port()]
+    terms.append(
+        builder.AddNamedSystem(
+            f"{name}_bias", ConstantVectorSource(np.array(bias))
+        ).get_output_port()
+    )
+    if np.any(noise_std):
+        rows = noise_std * noise_table(seed, size, ticks)  # [ticks, size], sigma n per tick
+        breaks = (np.arange(rows.shape[0] + 1) - 0.5) * time_step
+        held = PiecewisePolynomial.ZeroOrderHold(breaks, np.vstack([rows, rows[-1:]]).T)
+        noise = builder.AddNamedSystem(f"{name}_noise", TrajectorySource(held))
+        terms.append(noise.get_output_port())
+    adder = builder.AddNamedSystem(f"{name}_sensor", Adder(len(terms), size))
+    for i, term in enumerate(terms):
+        builder.Connect(term, adder.get_input_port(i))
+    return adder.get_output_port()
 
 
 def exact_state(sensing: SensingConfig) -> bool:

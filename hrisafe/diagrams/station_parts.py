@@ -194,6 +194,11 @@ def apply_generalized_forces(builder: DiagramBuilder, station: Station) -> None:
     builder.Connect(port, station.plant.get_applied_generalized_force_input_port())
 
 
+def run_ticks(cfg: ScenarioConfig) -> int:
+    """Control ticks a run of ``cfg`` reads, from tick 0 to one past its duration [-]."""
+    return int(np.ceil(cfg.duration / cfg.controller.period)) + 2
+
+
 def measured_state(builder: DiagramBuilder, station: Station) -> OutputPort:
     """The joint state [q; v] as the arm's encoders report it (``sensing``)."""
     cfg = station.config
@@ -206,6 +211,7 @@ def measured_state(builder: DiagramBuilder, station: Station) -> OutputPort:
         sensor=encoder_sensor(cfg.sensing),
         seed=cfg.seed,
         time_step=cfg.controller.period,
+        ticks=run_ticks(cfg),
     )
 
 
@@ -229,6 +235,7 @@ def measured_torque(
         sensor=torque_sensor(cfg.sensing),
         seed=cfg.seed,
         time_step=cfg.controller.period,
+        ticks=run_ticks(cfg),
     )
     joint = cfg.faults.lost_joint
     if joint is None:

@@ -39,10 +39,26 @@ class _CounterDraws:
     def __call__(self, tick: int):
         block, row = divmod(int(tick), BLOCK)
         if block != self._index:
-            seq = np.random.SeedSequence([self._seed, self._stream, block])
-            self._block = self._draw(np.random.Generator(np.random.PCG64(seq)), BLOCK)
+            self._block = self.block(block)
             self._index = block
         return self._block[row]
+
+    def block(self, index: int) -> np.ndarray:
+        """Rows ``index * BLOCK`` to ``(index + 1) * BLOCK - 1``."""
+        seq = np.random.SeedSequence([self._seed, self._stream, int(index)])
+        return self._draw(np.random.Generator(np.random.PCG64(seq)), BLOCK)
+
+
+def noise_draws(seed: int, size: int) -> _CounterDraws:
+    """A sensor's standard normal draws, ``size`` a tick: ``draws(n)`` is tick n's row."""
+    return _CounterDraws(seed, NOISE_STREAM, lambda rng, n: rng.standard_normal((n, size)))
+
+
+def noise_table(seed: int, size: int, ticks: int) -> np.ndarray:
+    """Rows 0 to ``ticks - 1`` of :func:`noise_draws` at once, shape (ticks, size)."""
+    draws = noise_draws(seed, size)
+    blocks = [draws.block(index) for index in range(-(-int(ticks) // BLOCK))]
+    return np.concatenate(blocks)[: int(ticks)] if blocks else np.zeros((0, size))
 
 
 def dropped_ticks(seed: int, drop_rate: float):
@@ -115,9 +131,7 @@ class SampledSignalSensor(LeafSystem):
         self._noisy = bool(np.any(self._noise_std))
         self._drop_rate = float(require_in_range("drop_rate", drop_rate, lower=0.0, upper=0.5))
         self._time_step = float(require_positive("time_step", time_step))
-        self._noise = _CounterDraws(
-            seed, NOISE_STREAM, lambda rng, n: rng.standard_normal((n, self._size))
-        )
+        self._noise = noise_draws(seed, self._size)
         self._dropped = dropped_ticks(seed, self._drop_rate)
         self._y = np.zeros(self._size)
         self._in = self.DeclareVectorInputPort("signal", self._size)

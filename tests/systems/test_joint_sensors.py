@@ -8,7 +8,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
-from hrisafe.diagrams.sensing import delay_line
+from hrisafe.diagrams.sensing import delay_line, linear_reading
 from hrisafe.errors import ParameterError
 from hrisafe.systems.joint_sensors import SampledSignalSensor, dropped_ticks
 
@@ -115,3 +115,37 @@ def test_bad_sensor_arguments_name_the_parameter():
         SampledSignalSensor(2, drop_rate=0.7)
     with pytest.raises(ParameterError, match="resolution"):
         SampledSignalSensor(2, resolution=-1.0)
+
+
+@pytest.mark.parametrize(
+    "sensor",
+    [
+        {"noise_std": [0.3, 0.05], "scale": [1.02, 0.97], "bias": [0.1, -0.2]},
+        {"noise_std": 0.0, "scale": 1.0, "bias": [0.4, 0.0]},
+        {"noise_std": 0.2, "scale": [1.0, 1.01], "bias": 0.0},
+    ],
+)
+def test_the_linear_reading_in_cpp_is_the_sensor_reading_bit_for_bit(sensor):
+    # linear_reading (C++ Gain, bias, noise table, Adder) against SampledSignalSensor on one
+    # ramp, every tick across a block of draws' boundary (tick 1024), seed 11.
+    ticks, seed = 1500, 11
+    builder = DiagramBuilder()
+    times = np.arange(ticks + 1) * DT
+    ramp = PiecewisePolynomial.FirstOrderHold(times, np.vstack([times / DT, -2 * times / DT]))
+    source = builder.AddSystem(TrajectorySource(ramp)).get_output_port()
+    python = builder.AddSystem(SampledSignalSensor(2, seed=seed, time_step=DT, **sensor))
+    builder.Connect(source, python.get_signal_input_port())
+    cpp = linear_reading(
+        builder, source, name="t", sensor=sensor, seed=seed, time_step=DT, ticks=ticks + 2
+    )
+    logs = []
+    for port in (python.get_measured_output_port(), cpp):
+        logs.append(builder.AddSystem(VectorLogSink(2, DT)))
+        builder.Connect(port, logs[-1].get_input_port())
+    sim = Simulator(builder.Build())
+    sim.AdvanceTo((ticks - 1) * DT + DT / 2)
+    a, b = (log.FindLog(sim.get_context()).data() for log in logs)
+    assert a.shape == (2, ticks)
+    np.testing.assert_array_equal(a, b)
+    if not np.any(sensor["noise_std"]):  # by hand: y_k = u_k + b (the ramp's k within 1e-9)
+        np.testing.assert_allclose(a[0], np.arange(ticks) + 0.4, rtol=0, atol=1e-9)
