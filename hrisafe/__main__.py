@@ -1,7 +1,5 @@
 """``python -m hrisafe`` runs the command-line interface."""
 
-import sys
+from hrisafe.cli import program
 
-from hrisafe.cli import main
-
-sys.exit(main())
+program()

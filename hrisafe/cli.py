@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
+import os
 import sys
+from typing import NoReturn
 
 from hrisafe import __version__
 from hrisafe.errors import HrisafeError
@@ -69,26 +71,45 @@ def _build_parser(argv: list[str]) -> _Cli:
     return cli
 
 
+def program() -> NoReturn:
+    """The ``hrisafe`` program (and ``python -m hrisafe``): :func:`main` on ``sys.argv``, then
+    the process ends with its status. After a command whose module sets ``EXIT_AT_ONCE = True``
+    (it leaves no process, thread or open file behind) and that ran to its end, the process
+    ends without the interpreter's teardown of its modules (a few tenths of a second with Drake
+    loaded): standard output and error are flushed first."""
+    status, module = _run_command(sys.argv[1:])
+    if getattr(module, "EXIT_AT_ONCE", False):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Run the command ``argv`` (default ``sys.argv[1:]``) in this process; its exit status."""
+    return _run_command(sys.argv[1:] if argv is None else list(argv))[0]
+
+
+def _run_command(argv: list[str]) -> tuple[int, object | None]:
+    """The exit status, and the command's module when the command ran to its end (else None)."""
     cli = _build_parser(argv)
     try:
         args, extra = cli.parser.parse_known_args(argv)
         if extra:  # reported by the command's parser, under its name
             (cli.command_parser or cli.parser).error(f"unrecognized arguments: {' '.join(extra)}")
     except SystemExit as stop:  # --help, --version, or a usage error already printed
-        return int(stop.code or 0)
+        return int(stop.code or 0), None
     if cli.module is None:
         cli.parser.print_help()
-        return 0 if not argv else 2
+        return (0 if not argv else 2), None
     from hrisafe.processes import sigterm_interrupts
 
     try:
         with sigterm_interrupts():  # SIGTERM ends the command as Ctrl-C does, cleaned up
-            return int(cli.module.run(args) or 0)
+            return int(cli.module.run(args) or 0), cli.module
     except HrisafeError as err:
         print(f"hrisafe {args.command}: error: {_one_line(err)}", file=sys.stderr)
-        return 2
+        return 2, None
     except OSError as err:  # the system refused a file (disk full, permissions): one line
         where = f" {err.filename!r}" if err.filename else ""
         print(
@@ -97,14 +118,14 @@ def main(argv: list[str] | None = None) -> int:
             "half-written was left",
             file=sys.stderr,
         )
-        return 2
+        return 2, None
     except KeyboardInterrupt as stop:
         terminated = _terminated(stop)
         print(
             f"hrisafe {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}",
             file=sys.stderr,
         )
-        return 143 if terminated else 130
+        return (143 if terminated else 130), None
 
 
 def _terminated(stop: BaseException) -> bool:
@@ -121,4 +142,4 @@ def _terminated(stop: BaseException) -> bool:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    program()

@@ -31,6 +31,10 @@ from hrisafe.commands import (
     print_json_record,
 )
 
+#: The run leaves nothing behind it (the plot helper has ended, every file is closed), so the
+#: program may end without the interpreter's teardown (:func:`hrisafe.cli.program`).
+EXIT_AT_ONCE = True
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(

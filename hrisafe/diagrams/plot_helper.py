@@ -1,17 +1,17 @@
-"""A helper process that draws a run folder's plots while the command goes on.
+"""Helper processes that draw a run folder's plots while the command goes on.
 
-A lone ``hrisafe simulate`` spends about half a second of one core importing matplotlib and
+A lone ``hrisafe simulate`` would spend about a second of one core importing matplotlib and
 drawing its plots after the simulation. :class:`PlotHelper` starts ``python -m
-hrisafe.diagrams.plot_helper`` as the command starts: the helper imports the plot module on
-another core while the command builds and steps the diagram, then draws each run folder it is
-sent while the command writes the rest of the folder. It draws with the same function on the
-same arrays (the folder's ``log.npz``) and the same summary, so the plots are the bytes the
-command would have drawn. If the helper cannot start, dies or reports an error, the command
-draws the plots itself: the helper changes when they are drawn, never what.
+hrisafe.diagrams.plot_helper`` (twice, by default) as the command starts: each helper imports
+the plot module while the command builds and steps the diagram, then draws its share of each
+run folder it is sent while the command writes the rest of the folder. It draws with the same
+function on the same arrays (the log, pickled) and the same summary, so the plots are the bytes
+the command would have drawn. If a helper cannot start, dies or reports an error, the command
+draws the plots itself: the helpers change when they are drawn, never what.
 
-Protocol: one request line on the helper's stdin per folder, JSON ``{"folder": path,
-"summary": base64 pickle of the summary dict}``; one answer line on its stdout, ``ok`` or
-``error: <text>``; the end of its stdin ends it.
+Protocol: per folder, two lines on a helper's stdin: JSON ``{"folder": path, "share": [part,
+parts]}``, then the base64 pickle of ``(log, summary)``; one answer line on its stdout, ``ok``
+or ``error: <text>``; the end of its stdin ends it (at once: it has nothing left to write).
 """
 
 from __future__ import annotations
@@ -30,69 +30,84 @@ CLOSE_TIMEOUT_S = 5.0
 
 
 class PlotHelper:
-    """The helper process (module docstring); use as a context manager, which ends it.
+    """The helper processes (module docstring); use as a context manager, which ends them.
 
-    Every method is safe to call when the helper failed to start or has died: :meth:`request`
-    then returns False and the caller draws the plots itself.
+    ``processes`` helpers (default: two, one on a single-core machine) share each run's plots
+    (``hrisafe.diagrams.plots.save_run_plots``'s ``share``), so that the largest figure and the
+    others are drawn at the same time. Every method is safe to call when a helper failed to
+    start or has died: :meth:`request` then returns False and the caller draws the plots itself.
+    Raises ValueError unless ``processes >= 1``.
     """
 
-    def __init__(self) -> None:
-        try:
-            self._proc: subprocess.Popen | None = subprocess.Popen(
-                [sys.executable, "-m", __name__],
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.DEVNULL,
-                text=True,
-            )
-        except OSError:
-            self._proc = None
-        self._pending = False
+    def __init__(self, processes: int | None = None) -> None:
+        count = min(2, os.cpu_count() or 1) if processes is None else processes
+        if count < 1:
+            raise ValueError(f"processes must be >= 1; got {processes!r}")
+        self._procs: list[subprocess.Popen] = []
+        for _ in range(count):
+            try:
+                self._procs.append(
+                    subprocess.Popen(
+                        [sys.executable, "-m", __name__],
+                        stdin=subprocess.PIPE,
+                        stdout=subprocess.PIPE,
+                        stderr=subprocess.DEVNULL,
+                        text=True,
+                    )
+                )
+            except OSError:
+                break
+        self._pending: list[subprocess.Popen] = []
 
-    def request(self, folder: str | os.PathLike, summary: dict) -> bool:
-        """Ask the helper to draw ``folder``'s plots (its ``log.npz`` must be written); False
-        when the helper is not there to ask."""
-        if self._proc is None or self._proc.poll() is not None:
+    def request(self, folder: str | os.PathLike, log: dict, summary: dict) -> bool:
+        """Ask the helpers to draw the plots of ``log`` and ``summary`` into ``folder``, a share
+        each; False when a helper is not there to ask (none is then drawing)."""
+        procs = self._procs
+        if not procs or any(proc.poll() is not None for proc in procs):
             return False
-        line = json.dumps(
-            {
-                "folder": str(folder),
-                "summary": base64.b64encode(pickle.dumps(summary)).decode("ascii"),
-            }
-        )
-        try:
-            self._proc.stdin.write(line + "\n")
-            self._proc.stdin.flush()
-        except OSError:
-            return False
-        self._pending = True
+        run = base64.b64encode(pickle.dumps((log, summary), protocol=pickle.HIGHEST_PROTOCOL))
+        asked = []
+        for part, proc in enumerate(procs):
+            line = json.dumps({"folder": str(folder), "share": [part, len(procs)]})
+            try:
+                proc.stdin.write(line + "\n" + run.decode("ascii") + "\n")
+                proc.stdin.flush()
+            except OSError:
+                self._pending = asked
+                self.wait()  # those already asked finish before the caller draws in their place
+                return False
+            asked.append(proc)
+        self._pending = asked
         return True
 
     def wait(self) -> bool:
-        """Wait for the answer to the last request: True when the helper drew the plots."""
-        if not self._pending or self._proc is None:
-            return False
-        self._pending = False
-        try:
-            answer = self._proc.stdout.readline()
-        except OSError:
-            return False
-        return answer.strip() == "ok"
+        """Wait for every answer to the last request: True when the helpers drew all plots."""
+        pending, self._pending = self._pending, []
+        answers = []
+        for proc in pending:
+            try:
+                answers.append(proc.stdout.readline().strip())
+            except OSError:
+                answers.append("")
+        return bool(answers) and all(answer == "ok" for answer in answers)
 
     def close(self) -> None:
-        """End the helper: its stdin closed, then killed if it has not ended in
+        """End the helpers: their stdin closed, then killed if one has not ended in
         :data:`CLOSE_TIMEOUT_S`."""
-        if self._proc is None:
-            return
-        proc, self._proc = self._proc, None
-        try:
-            proc.stdin.close()
-            proc.wait(timeout=CLOSE_TIMEOUT_S)
-        except (OSError, subprocess.TimeoutExpired):
-            proc.kill()
-            proc.wait()
-        finally:
-            proc.stdout.close()
+        procs, self._procs, self._pending = self._procs, [], []
+        for proc in procs:
+            try:
+                proc.stdin.close()
+            except OSError:
+                pass
+        for proc in procs:
+            try:
+                proc.wait(timeout=CLOSE_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            finally:
+                proc.stdout.close()
 
     def __enter__(self) -> PlotHelper:
         return self
@@ -101,17 +116,13 @@ class PlotHelper:
         self.close()
 
 
-def _draw(request: str) -> str:
-    import numpy as np  # the helper's own imports: the command that starts it needs neither
-
+def _draw(request: str, run: str) -> str:
+    # The helper's own import: the command that starts it does not need matplotlib.
     from hrisafe.diagrams.plots import save_run_plots  # imported by main() before the first request
 
     message = json.loads(request)
-    folder = Path(message["folder"])
-    summary = pickle.loads(base64.b64decode(message["summary"]))
-    with np.load(folder / "log.npz") as data:
-        log = {name: data[name] for name in data.files}
-    save_run_plots(log, summary, folder)
+    log, summary = pickle.loads(base64.b64decode(run))
+    save_run_plots(log, summary, Path(message["folder"]), share=tuple(message["share"]))
     return "ok"
 
 
@@ -123,11 +134,14 @@ def main() -> None:
 
     for line in sys.stdin:
         try:
-            answer = _draw(line)
+            answer = _draw(line, sys.stdin.readline())
         except Exception as err:  # the command draws the plots itself and reports its own error
             answer = f"error: {type(err).__name__}: {err}".replace("\n", " ")
         sys.stdout.write(answer + "\n")
         sys.stdout.flush()
+    # Every plot is written and answered: end without the interpreter's teardown (a few tenths
+    # of a second with matplotlib loaded), which the command would wait for.
+    os._exit(0)
 
 
 if __name__ == "__main__":

@@ -458,35 +458,58 @@ def force_plot_arguments(summary: dict) -> dict:
     )
 
 
-def save_run_plots(log: dict, summary: dict, out_dir: str | os.PathLike) -> list[Path]:
+def save_run_plots(
+    log: dict, summary: dict, out_dir: str | os.PathLike, share: tuple[int, int] = (0, 1)
+) -> list[Path]:
     """Write the run's plots into ``out_dir``; returns the paths written.
 
     ``positions.png`` and ``forces.png`` always; ``joint_torques.png`` when torques are logged;
     ``joint_admittance.png`` for the joint task (``summary["task"] == "joint_admittance"``);
     ``schedule.png`` when the gains follow a perceived region (:func:`plot_schedule`).
+
+    ``share = (part, parts)`` writes only that part of them, for ``parts`` processes drawing
+    one run: ``positions.png`` (four panels, the largest) is part 0's alone and the others are
+    dealt in turn to parts 1 to ``parts - 1``; the default ``(0, 1)`` writes them all. Raises
+    ValueError unless ``0 <= part < parts``.
     """
+    part, parts = share
+    if not 0 <= part < parts:
+        raise ValueError(f"share must be (part, parts) with 0 <= part < parts; got {share!r}")
     out = Path(out_dir)
     name = summary.get("scenario", "run")
-    part = summary.get("contact_part") or "tool"
-    where = "the tool" if part == "tool" else f"the {part} (a link contact)"
-    paths = []
+    where = _contact_words(summary)
     figures = [
-        ("positions.png", plot_positions(log, title=f"{name}: tool position")),
+        ("positions.png", lambda: plot_positions(log, title=f"{name}: tool position")),
         (
             "forces.png",
-            plot_forces(log, title=f"{name}: force on {where}", **force_plot_arguments(summary)),
+            lambda: plot_forces(
+                log, title=f"{name}: force on {where}", **force_plot_arguments(summary)
+            ),
         ),
     ]
     if "joint_torque" in log:
-        figures.append(("joint_torques.png", plot_joint_torques(log, f"{name}: joint torques")))
+        figures.append(
+            ("joint_torques.png", lambda: plot_joint_torques(log, f"{name}: joint torques"))
+        )
     if summary.get("task") == "joint_admittance" and "robot_state" in log:
         joint = int(summary.get("joint", 6))
         figures.append(
-            ("joint_admittance.png", plot_joint_admittance(log, joint, f"{name}: joint {joint}"))
+            (
+                "joint_admittance.png",
+                lambda: plot_joint_admittance(log, joint, f"{name}: joint {joint}"),
+            )
         )
     if "gain_set" in log:
         regions = summary.get("schedule_regions")
-        figures.append(("schedule.png", plot_schedule(log, regions, f"{name}: gain schedule")))
-    for filename, fig in figures:
-        paths.append(save_figure(fig, out / filename, dpi=120))
-    return paths
+        figures.append(
+            ("schedule.png", lambda: plot_schedule(log, regions, f"{name}: gain schedule"))
+        )
+    if parts > 1:
+        figures = figures[:1] if part == 0 else figures[1:][part - 1 :: parts - 1]
+    return [save_figure(draw(), out / filename, dpi=120) for filename, draw in figures]
+
+
+def _contact_words(summary: dict) -> str:
+    """What the force plot's title names: the tool, or the link the contact is on."""
+    part = summary.get("contact_part") or "tool"
+    return "the tool" if part == "tool" else f"the {part} (a link contact)"

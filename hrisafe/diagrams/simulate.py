@@ -532,18 +532,22 @@ def write_run_folder(
     replay_html: str | None,
     overwrite: bool = False,
     plots: PlotHelper | None = None,
+    assessment: Callable[[RunResult], Any] | None = None,
 ) -> Path:
     """Write the run folder atomically (``hrisafe.io.atomic_folder``: a temporary sibling,
     renamed into place, usual umask permissions; an earlier folder moved aside with
-    ``overwrite``). The plots are drawn by ``plots`` (a helper process,
+    ``overwrite``). The plots are drawn by ``plots`` (helper processes,
     :mod:`hrisafe.diagrams.plot_helper`) while the rest is written, or here when there is no
-    helper or it did not draw them."""
+    helper or it did not draw them. ``assessment``, when given, sets ``result.assessment``
+    (written as ``assessment.json``) while the helpers draw."""
     final = check_out_dir(out_dir, overwrite=overwrite)
     with atomic_folder(final, overwrite=overwrite) as tmp:
-        write_npz(tmp / "log.npz", **result.log)
         has_plots = result.log["time"].size > 1
-        asked = has_plots and plots is not None and plots.request(tmp, result.summary)
+        asked = has_plots and plots is not None and plots.request(tmp, result.log, result.summary)
         try:
+            if assessment is not None:
+                result.assessment = assessment(result)
+            write_npz(tmp / "log.npz", **result.log)
             write_text(tmp / "scenario.yaml", dump_scenario(result.config))
             write_text(tmp / "log.csv", log_csv_text(result.log))
             write_json(tmp / "summary.json", result.summary)
@@ -603,9 +607,12 @@ def run_scenario(
     summary = summarize(station, log, info)
     summary.update(schedule_summary(station.config, log))
     result = RunResult(config=cfg, summary=summary, log=log)
-    if assessment is not None:
-        result.assessment = assessment(result)
-    if out_dir is not None:
-        html = replay_html(meshcat, cfg, log) if meshcat is not None else None
-        result.out_dir = write_run_folder(result, out_dir, html, overwrite=overwrite, plots=plots)
+    if out_dir is None:
+        if assessment is not None:
+            result.assessment = assessment(result)
+        return result
+    html = replay_html(meshcat, cfg, log) if meshcat is not None else None
+    result.out_dir = write_run_folder(
+        result, out_dir, html, overwrite=overwrite, plots=plots, assessment=assessment
+    )
     return result

@@ -2,6 +2,8 @@
 
 import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -72,6 +74,24 @@ def test_simulate_json_writes_the_run_folder(tmp_path, capsys):
     v = np.abs(log["robot_state"][:, 7:])
     assert summary["max_joint_speed_rad_s"] == pytest.approx(v.max(axis=0).tolist())
     assert summary["joint_speed_limit_exceeded"] is bool(np.any(v.max(axis=0) > VELOCITY_LIMITS))
+
+
+def test_the_program_ends_at_once_with_all_its_output_written(tmp_path):
+    # `python -m hrisafe simulate` skips the interpreter's teardown: what it printed into a pipe
+    # (block-buffered) and every file of the run folder, plots included, must still be there.
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "hrisafe", "simulate", "static_push", "--set", "duration=0.3",
+            "--out", str(out), "--json"]  # fmt: skip
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == f"wrote {out}\n"
+    summary = json.loads(done.stdout)
+    assert summary.pop("out_dir") == str(out)
+    assert json.loads((out / "summary.json").read_text()) == summary
+    assert {"log.npz", "log.csv", "positions.png", "forces.png"} <= set(_files(out))
+    bad = subprocess.run(argv[:3] + ["simulate", "nosuch", "--out", str(tmp_path / "bad")],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert bad.returncode == 2 and bad.stderr.startswith("hrisafe simulate: error:")
 
 
 def test_progress_bar_on_stderr_for_longer_runs(tmp_path, capsys):

@@ -21,27 +21,34 @@ def _pngs(folder):
     return {name: (folder / name).read_bytes() for name in PLOTS}
 
 
-def test_the_helper_draws_the_same_bytes_as_the_command(result, tmp_path):
+@pytest.mark.parametrize("processes", [1, 2, 3])
+def test_the_helpers_draw_the_same_bytes_as_the_command(result, tmp_path, processes):
     here = write_run_folder(result, tmp_path / "here", None)
     answers = []
-    with PlotHelper() as helper:
+    with PlotHelper(processes) as helper:
+        assert len(helper._procs) == processes
         wait = helper.wait
         helper.wait = lambda: answers.append(wait()) or answers[-1]
         there = write_run_folder(result, tmp_path / "helper", None, plots=helper)
-    assert answers == [True]  # the helper drew them, not the fallback
+    assert answers == [True]  # the helpers drew them, not the fallback
     assert _pngs(there) == _pngs(here)
+
+
+def test_no_helper_is_refused():
+    with pytest.raises(ValueError, match="processes must be >= 1; got 0"):
+        PlotHelper(0)
 
 
 def test_a_dead_or_failing_helper_leaves_the_plots_to_the_command(result, tmp_path):
     here = write_run_folder(result, tmp_path / "here", None)
-    with PlotHelper() as helper:
-        helper._proc.kill()
-        helper._proc.wait()
-        assert helper.request(tmp_path, {}) is False
+    with PlotHelper(2) as helper:
+        helper._procs[-1].kill()  # one of the two
+        helper._procs[-1].wait()
+        assert helper.request(tmp_path, result.log, {}) is False
         folder = write_run_folder(result, tmp_path / "dead", None, plots=helper)
     assert _pngs(folder) == _pngs(here)
-    with PlotHelper() as helper:
-        assert helper.request(tmp_path / "no such folder", {}) is True
+    with PlotHelper(2) as helper:
+        assert helper.request(tmp_path, {}, {}) is True  # a log without its signals
         assert helper.wait() is False  # it answered with an error
         folder = write_run_folder(result, tmp_path / "after", None, plots=helper)
     assert _pngs(folder) == _pngs(here)

@@ -1,6 +1,7 @@
 """Run plots: the drawn data are the logged signals (thesis colours), limits where they belong."""
 
 import numpy as np
+import pytest
 from matplotlib.colors import to_hex
 
 from hrisafe.diagrams import plots
@@ -99,6 +100,25 @@ def test_save_run_plots_writes_the_applicable_files(tmp_path):
     paths = plots.save_run_plots(_log(), summary, tmp_path)
     assert sorted(p.name for p in paths) == ["forces.png", "joint_torques.png", "positions.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
+
+
+def test_the_shares_of_a_run_draw_its_plots_once_and_the_same_bytes(tmp_path):
+    summary = {"scenario": "x", "stop_threshold_N": 35.0, "stop_time_s": None, "task": "cartesian"}
+    whole = {p.name: p.read_bytes() for p in plots.save_run_plots(_log(), summary, tmp_path / "a")}
+    for parts in (2, 3):
+        drawn = {}
+        for part in range(parts):
+            folder = tmp_path / f"{parts}-{part}"
+            for path in plots.save_run_plots(_log(), summary, folder, share=(part, parts)):
+                assert path.name not in drawn  # no figure in two shares
+                drawn[path.name] = path.read_bytes()
+        assert drawn == whole
+    assert [p.name for p in plots.save_run_plots(_log(), summary, tmp_path, (0, 2))] == [
+        "positions.png"
+    ]
+    for share in ((2, 2), (-1, 2), (0, 0)):
+        with pytest.raises(ValueError, match="share"):
+            plots.save_run_plots(_log(), summary, tmp_path, share)
 
 
 def test_a_diverged_signal_is_not_drawn_past_a_kilometre():
