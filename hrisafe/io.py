@@ -323,9 +323,10 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
 
 
 def write_npz(path: str | os.PathLike, **arrays) -> Path:
-    """Write numpy arrays to a compressed ``.npz`` atomically."""
+    """Write numpy arrays to an ``.npz`` atomically, uncompressed (zlib shrinks a float log
+    little, at many times the cost of writing it)."""
     with atomic_open(path, "wb") as f:
-        np.savez_compressed(f, **arrays)
+        np.savez(f, **arrays)
     return Path(path)
 
 

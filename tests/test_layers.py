@@ -3,8 +3,8 @@
 models <- systems <- diagrams <- analysis <- optimization <- reports <- commands: a module may
 import from its own layer and the layers to its left, never to its right. Below them all sit
 the shared helpers (errors, io, formatting, progress, processes, provenance, metrics, codegen,
-defaults); ``config`` sits between ``models`` (which it reads: body regions, the arm) and
-``systems``; the thesis's reproduction between ``optimization`` and ``reports``.
+matrix_exponential, defaults); ``config`` sits between ``models`` (which it reads: body regions,
+the arm) and ``systems``; the thesis's reproduction between ``optimization`` and ``reports``.
 Every ``import``/``from ... import`` of an ``hrisafe`` module anywhere in a file counts (the AST
 is walked, so an import deferred into a function cannot hide one that runs up). A module whose
 layer is not known fails the test: a new package must say where it sits.
@@ -28,6 +28,7 @@ LAYERS = {
     "hrisafe.provenance": 0,
     "hrisafe.metrics": 0,
     "hrisafe.codegen": 0,
+    "hrisafe.matrix_exponential": 0,
     "hrisafe.formatting": 0,
     "hrisafe.defaults": 0,
     "hrisafe.models": 1,

@@ -24,10 +24,6 @@ from pathlib import Path
 
 import numpy as np
 
-# The beta quantile is scipy.special's betaincinv (scipy.stats.beta.ppf is the same function;
-# importing scipy.stats costs ~0.5 s of every command's start-up).
-from scipy.special import betaincinv, ndtr, ndtri
-
 from hrisafe.analysis.single_faults import is_fault_list
 from hrisafe.config import ScenarioConfig, load_named_yaml
 from hrisafe.config.schema import refuse_moved_key
@@ -72,6 +68,8 @@ class Parameter:
             x = rng.integers(int(self.low), int(self.high), n, endpoint=True)
         elif self.distribution == "normal":
             # Truncated normal by inverting its CDF on a uniform draw (exact, no rejection).
+            from scipy.special import ndtr, ndtri  # deferred: a lone run's verdict needs no scipy
+
             a, b = ((self.low - self.mean) / self.std, (self.high - self.mean) / self.std)
             u = rng.uniform(ndtr(a), ndtr(b), n)
             x = np.clip(self.mean + self.std * ndtri(u), self.low, self.high)
@@ -309,6 +307,10 @@ def violation_bound(runs: int, violations: int, beta: float) -> float:
         return 1.0
     if violations >= runs:
         return 1.0
+    # The beta quantile is scipy.special's betaincinv (scipy.stats.beta.ppf is the same
+    # function); deferred, as scipy's import is most of a lone run's verdict start-up.
+    from scipy.special import betaincinv
+
     return float(betaincinv(violations + 1, runs - violations, 1.0 - beta))
 
 
@@ -321,6 +323,8 @@ def violation_interval(runs: int, violations: int, confidence: float) -> tuple[f
     """
     if runs <= 0:
         return (0.0, 1.0)
+    from scipy.special import betaincinv  # deferred, as in violation_bound
+
     alpha = 1.0 - confidence
     k, n = violations, runs
     low = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, alpha / 2.0))

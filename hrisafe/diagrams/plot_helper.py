@@ -25,6 +25,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+#: How much lower than the command's the helper's scheduling priority is (``os.nice``).
+HELPER_NICENESS = 10
+
 #: How long closing waits for the helper to end before killing it [s].
 CLOSE_TIMEOUT_S = 5.0
 
@@ -130,6 +133,9 @@ def main() -> None:
     """The helper's loop (module docstring). Ctrl-C is left to the command, which closes the
     helper's stdin."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Below the command's priority: on a machine with fewer free cores than processes, the
+    # command's own imports and build come first, the helper's imports fill the idle time.
+    os.nice(HELPER_NICENESS)
     import hrisafe.diagrams.plots  # noqa: F401  (matplotlib: imported while the command steps)
 
     for line in sys.stdin:

@@ -24,10 +24,10 @@ import dataclasses as dc
 import math
 
 import numpy as np
-import scipy.linalg
 
 from hrisafe.defaults import ADMITTANCE_LAWS, CONTROL_PERIOD
 from hrisafe.errors import ParameterError, require_choice, require_positive, require_vector
+from hrisafe.matrix_exponential import expm
 
 NUM_AXES = 3
 #: The discrete matrices' shapes (x 6, u 9, y 9), in the order :func:`flatten_matrices` lays
@@ -118,7 +118,7 @@ def discretise(mass: float, damping: float, stiffness: float, period: float, tra
     w = math.sqrt(k / m) if k > 0.0 else 1.0 / h
     t = np.array([1.0 / w, 1.0, 1.0 / w, 1.0, m])
     scaled = X * t[None, :] / t[:, None]
-    E = scipy.linalg.expm(h * scaled) * t[:, None] / t[None, :]
+    E = expm(h * scaled) * t[:, None] / t[None, :]
     return E[0:2, 0:2], E[0:2, 2:5]
 
 

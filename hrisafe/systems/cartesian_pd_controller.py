@@ -33,7 +33,6 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
-from scipy.linalg.lapack import dposv
 
 from hrisafe.defaults import (
     CONTROL_PERIOD,
@@ -317,6 +316,12 @@ class CartesianPdController(LeafSystem):
         self._tau_g = self._bus_g[SAMPLE.size :]
         self._p_WE = self._bus[SAMPLE.p_WE]
         self._R_WE = self._bus[SAMPLE.R_WE]
+        # LAPACK's Cholesky solve (the null-space term); deferred, as scipy.linalg's import is
+        # a large part of a lone run's start-up and a run on the loop kernel builds no
+        # CartesianPdController.
+        from scipy.linalg.lapack import dposv
+
+        self._dposv = dposv
         self._JJt = np.zeros((6, 6))
         self._Jt0 = np.zeros(6)
         self._lambda2_eye = DLS_DAMPING**2 * np.eye(6)
@@ -441,7 +446,7 @@ class CartesianPdController(LeafSystem):
             np.matmul(J, J.T, out=JJt)
             JJt += self._lambda2_eye
             np.matmul(J, self._t0, out=self._Jt0)
-            _, y, info = dposv(JJt, self._Jt0, overwrite_a=True, overwrite_b=True)
+            _, y, info = self._dposv(JJt, self._Jt0, overwrite_a=True, overwrite_b=True)
             if info == 0:  # always for lambda > 0; never apply a garbage null-space term
                 F -= y
             np.matmul(F, J, out=tau)

@@ -36,7 +36,6 @@ from pydrake.systems.primitives import (
     Multiplexer,
     ZeroOrderHold,
 )
-from scipy.linalg.lapack import dposv
 
 from hrisafe.defaults import CONTROL_PERIOD
 from hrisafe.errors import ParameterError, require_positive, require_vector
@@ -75,6 +74,11 @@ class _WrenchMap(LeafSystem):
         self._deadband = float(deadband)
         self._tau_in = self.DeclareVectorInputPort("external_joint_torque", _N)
         self._held_in = self.DeclareVectorInputPort("held_sample", _HELD)
+        # LAPACK's Cholesky solve; deferred, as scipy.linalg's import is a large part of a lone
+        # run's start-up and a run on the loop kernel builds no _WrenchMap.
+        from scipy.linalg.lapack import dposv
+
+        self._dposv = dposv
         self._JJt = np.zeros((6, 6))
         self._Jr = np.zeros(6)
         self._lambda2_eye = DLS_DAMPING**2 * np.eye(6)
@@ -85,7 +89,7 @@ class _WrenchMap(LeafSystem):
         np.matmul(J, J.T, out=self._JJt)
         self._JJt += self._lambda2_eye
         np.matmul(J, self._tau_in.Eval(context), out=self._Jr)
-        _, w, info = dposv(self._JJt, self._Jr, overwrite_a=True, overwrite_b=True)
+        _, w, info = self._dposv(self._JJt, self._Jr, overwrite_a=True, overwrite_b=True)
         if info != 0:
             w[:] = 0.0
         if self._deadband > 0.0:
