@@ -44,16 +44,20 @@ _COEFFICIENTS = {m: _pade_coefficients(m) for m in THETA}
 
 
 def expm(a) -> np.ndarray:
-    """exp(``a``) of a square real matrix ``a`` (a new array).
+    """exp(``a``) of a square real matrix ``a`` (a new array; entries beyond the double range
+    are infinite).
 
-    Raises ParameterError if ``a`` is not a finite square matrix.
+    Raises ParameterError if ``a`` is not a finite square matrix, or its 1-norm overflows.
     """
     a = np.array(a, dtype=float)
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         raise ParameterError(f"expm needs a square matrix; got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ParameterError("expm needs a finite matrix; got a non-finite entry")
-    norm = float(np.abs(a).sum(axis=0).max()) if a.size else 0.0
+    with np.errstate(over="ignore"):
+        norm = float(np.abs(a).sum(axis=0).max()) if a.size else 0.0
+    if not math.isfinite(norm):
+        raise ParameterError("expm needs a matrix whose 1-norm is finite; got one that overflows")
     for m in (3, 5, 7, 9):
         if norm <= THETA[m]:
             return _pade(a, m)

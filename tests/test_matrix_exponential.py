@@ -10,6 +10,7 @@ import pytest
 
 from hrisafe.errors import ParameterError
 from hrisafe.matrix_exponential import THETA, expm
+from hrisafe.systems.admittance_law import MAX_RATE, discretise
 
 
 def _decimal_expm(a: np.ndarray) -> np.ndarray:
@@ -80,9 +81,47 @@ def test_a_stiff_admittance_law_matches_the_reference():
     assert _normwise_error(expm(a), _decimal_expm(a)) < 1e-13
 
 
+def _augmented_law(m: float, b: float, k: float, tracking: bool) -> np.ndarray:
+    """The continuous one-axis law augmented with its inputs (admittance_law's docstring)."""
+    x = np.zeros((5, 5))
+    x[0, 1] = 1.0
+    x[1] = (-k / m, -b / m, 0.0 if tracking else k / m, 0.0, 1.0 / m)
+    x[2, 3] = 1.0
+    return x
+
+
+@pytest.mark.parametrize(
+    ("m", "b", "k"),
+    [
+        (1.0, MAX_RATE / 1e-3, 1e9),  # B h / M at the limit, sqrt(K/M) h = 31.6
+        (1e-2, 1e3, 1e7),  # sqrt(K/M) h = 31.6, B h / M = 100
+        (2.0, 124.5, 3955.0),  # a designed law
+    ],
+)
+@pytest.mark.parametrize("tracking", [False, True])
+def test_the_admittance_law_up_to_its_rate_limit_matches_the_reference(m, b, k, tracking):
+    """discretise's A and B against the 80-digit exponential of the unscaled law, row by row
+    (each row's error over its largest entry)."""
+    h = 1e-3
+    a, b_in = discretise(m, b, k, h, tracking)
+    want = _decimal_expm(h * _augmented_law(m, b, k, tracking))[0:2]
+    got = np.hstack([a, b_in])
+    error = np.abs(got - want).max(axis=1) / np.abs(want).max(axis=1)
+    assert error.max() < 1e-10
+
+
+def test_a_law_past_the_rate_limit_is_refused():
+    with pytest.raises(ParameterError, match=r"damping 2e\+09 .* <= 1e\+06; got 2e\+06"):
+        discretise(1.0, 2e9, 1e9, 1e-3, False)
+
+
 @pytest.mark.parametrize(
     ("value", "words"),
-    [(np.zeros((2, 3)), "square matrix; got shape (2, 3)"), ([[0.0, np.nan], [0, 0]], "finite")],
+    [
+        (np.zeros((2, 3)), "square matrix; got shape (2, 3)"),
+        ([[0.0, np.nan], [0, 0]], "finite matrix"),
+        ([[1e308, 1e308], [1e308, 1e308]], "1-norm is finite"),
+    ],
 )
 def test_bad_matrices_are_refused(value, words):
     with pytest.raises(ParameterError, match=words.replace("(", r"\(").replace(")", r"\)")):

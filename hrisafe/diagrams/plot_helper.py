@@ -7,7 +7,9 @@ the plot module while the command builds and steps the diagram, then draws its s
 run folder it is sent while the command writes the rest of the folder. It draws with the same
 function on the same arrays (the log, pickled) and the same summary, so the plots are the bytes
 the command would have drawn. If a helper cannot start, dies or reports an error, the command
-draws the plots itself: the helpers change when they are drawn, never what.
+draws the plots itself, as it does when a helper does not take a request or answer it within
+:data:`ANSWER_TIMEOUT_S` (stopped, stuck): the helpers change when the plots are drawn, never
+what.
 
 Protocol: per folder, two lines on a helper's stdin: JSON ``{"folder": path, "share": [part,
 parts]}``, then the base64 pickle of ``(log, summary)``; one answer line on its stdout, ``ok``
@@ -20,13 +22,19 @@ import base64
 import json
 import os
 import pickle
+import select
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 #: How much lower than the command's the helper's scheduling priority is (``os.nice``).
 HELPER_NICENESS = 10
+
+#: How long the command waits for the helpers' answers to a request [s]; then it kills them
+#: and draws the plots itself (a helper stopped or stuck must not hold the command).
+ANSWER_TIMEOUT_S = 60.0
 
 #: How long closing waits for the helper to end before killing it [s].
 CLOSE_TIMEOUT_S = 5.0
@@ -49,50 +57,83 @@ class PlotHelper:
         self._procs: list[subprocess.Popen] = []
         for _ in range(count):
             try:
-                self._procs.append(
-                    subprocess.Popen(
-                        [sys.executable, "-m", __name__],
-                        stdin=subprocess.PIPE,
-                        stdout=subprocess.PIPE,
-                        stderr=subprocess.DEVNULL,
-                        text=True,
-                    )
+                proc = subprocess.Popen(
+                    [sys.executable, "-m", __name__],
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.PIPE,
+                    stderr=subprocess.DEVNULL,
                 )
             except OSError:
                 break
+            os.set_blocking(proc.stdin.fileno(), False)  # a request never blocks: _send
+            self._procs.append(proc)
         self._pending: list[subprocess.Popen] = []
 
-    def request(self, folder: str | os.PathLike, log: dict, summary: dict) -> bool:
+    def request(
+        self,
+        folder: str | os.PathLike,
+        log: dict,
+        summary: dict,
+        timeout: float = ANSWER_TIMEOUT_S,
+    ) -> bool:
         """Ask the helpers to draw the plots of ``log`` and ``summary`` into ``folder``, a share
-        each; False when a helper is not there to ask (none is then drawing)."""
+        each; False when a helper is not there to ask or does not take the request within
+        ``timeout`` seconds (every helper is then ended: none is drawing)."""
         procs = self._procs
         if not procs or any(proc.poll() is not None for proc in procs):
             return False
         run = base64.b64encode(pickle.dumps((log, summary), protocol=pickle.HIGHEST_PROTOCOL))
-        asked = []
+        deadline = time.monotonic() + timeout
         for part, proc in enumerate(procs):
             line = json.dumps({"folder": str(folder), "share": [part, len(procs)]})
-            try:
-                proc.stdin.write(line + "\n" + run.decode("ascii") + "\n")
-                proc.stdin.flush()
-            except OSError:
-                self._pending = asked
-                self.wait()  # those already asked finish before the caller draws in their place
+            if not _send(proc, line.encode("ascii") + b"\n" + run + b"\n", deadline):
+                self._give_up([proc], timeout)
                 return False
-            asked.append(proc)
-        self._pending = asked
+        self._pending = list(procs)
         return True
 
-    def wait(self) -> bool:
-        """Wait for every answer to the last request: True when the helpers drew all plots."""
+    def wait(self, timeout: float = ANSWER_TIMEOUT_S) -> bool:
+        """Wait for every answer to the last request: True when the helpers drew all plots.
+
+        When an answer has not come within ``timeout`` seconds, every helper is ended (none
+        draws into the folder after this returns): False.
+        """
         pending, self._pending = self._pending, []
+        deadline = time.monotonic() + timeout
         answers = []
         for proc in pending:
             try:
-                answers.append(proc.stdout.readline().strip())
-            except OSError:
-                answers.append("")
-        return bool(answers) and all(answer == "ok" for answer in answers)
+                left = max(0.0, deadline - time.monotonic())
+                ready, _, _ = select.select([proc.stdout], [], [], left)
+                answers.append(proc.stdout.readline().strip() if ready else None)
+            except (OSError, ValueError):  # the helper's pipe is gone
+                answers.append(b"")
+        if None in answers:
+            self._give_up(
+                [proc for proc, answer in zip(pending, answers, strict=True) if answer is None],
+                timeout,
+            )
+        return bool(answers) and all(answer == b"ok" for answer in answers)
+
+    def _give_up(self, silent: list[subprocess.Popen], timeout: float) -> None:
+        """End every helper at once (SIGKILL ends a stopped one too); a line on stderr says how
+        many of ``silent`` (those that did not respond) were still alive."""
+        alive = sum(proc.poll() is None for proc in silent)
+        if alive:
+            print(
+                f"hrisafe: {alive} plot helper(s) did not respond within {timeout:g} s; "
+                "they were ended and the plots are drawn here",
+                file=sys.stderr,
+            )
+        procs, self._procs, self._pending = self._procs, [], []
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+            for stream in (proc.stdin, proc.stdout):
+                try:
+                    stream.close()
+                except OSError:
+                    pass
 
     def close(self) -> None:
         """End the helpers: their stdin closed, then killed if one has not ended in
@@ -127,6 +168,26 @@ def _draw(request: str, run: str) -> str:
     log, summary = pickle.loads(base64.b64decode(run))
     save_run_plots(log, summary, Path(message["folder"]), share=tuple(message["share"]))
     return "ok"
+
+
+def _send(proc: subprocess.Popen, data: bytes, deadline: float) -> bool:
+    """Write ``data`` to ``proc``'s non-blocking stdin by ``deadline`` (``time.monotonic``);
+    False when it could not: the deadline passed, or the helper is gone."""
+    fd = proc.stdin.fileno()
+    view = memoryview(data)
+    while view:
+        left = deadline - time.monotonic()
+        if left <= 0.0:
+            return False
+        try:
+            _, writable, _ = select.select([], [fd], [], left)
+            if writable:
+                view = view[os.write(fd, view) :]
+        except BlockingIOError:  # the pipe filled between select and write
+            continue
+        except OSError:  # the helper is gone (broken pipe)
+            return False
+    return True
 
 
 def main() -> None:

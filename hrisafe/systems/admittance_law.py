@@ -39,9 +39,11 @@ MATRICES_SIZE = sum(rows * cols for rows, cols in MATRIX_SHAPES.values())
 AXIS_SHAPES = {"A": (2, 2), "B": (2, 3), "C": (3, 2), "D": (3, 3)}
 #: Entries of one axis's matrices.
 AXIS_ENTRIES = sum(rows * cols for rows, cols in AXIS_SHAPES.values())
-#: Largest sqrt(K/M) h and B h / M the matrix exponential is taken of (its powers stay finite
-#: in double precision below about 1e51; past 1e3 the filter is a static spring anyway).
-MAX_RATE = 1e30
+#: Largest sqrt(K/M) h and B h / M the matrix exponential is taken of. The squarings of the
+#: scaled exponential lose accuracy as the rate grows (tests/test_matrix_exponential.py
+#: holds the law to an 80-digit reference up to this rate); past 1e3 the filter is a static
+#: spring, or a pure damper, anyway.
+MAX_RATE = 1e6
 
 
 @dc.dataclass(frozen=True)

@@ -18,17 +18,21 @@ from hrisafe.optimization.design.design_io import load_design
 from hrisafe.reports.inputs import load_run
 from hrisafe.reports.report import assess_folders, build_report
 
+#: The 4 N refusals design every nearer request first (~25 core-seconds each): make test-all.
+_NEARER_SEARCH = pytest.mark.slow
 #: (optimize arguments, phrases of the binding reason and of the nearest feasible request).
 REFUSED = [
-    (
+    pytest.param(
         [*THESIS, "--force-limit", "4", "--no-confirm"],
         ("alone reach 13.67 N", "no force cap holds the limit"),
         "a force limit of at least",
+        marks=_NEARER_SEARCH,
     ),
-    (
+    pytest.param(
         [*THESIS, "--force-limit", "4", "--no-confirm", "--single-layer"],
         ("must stay above", "no threshold lets free motion run"),
         "the lowest force limit with a design at 0.03 m/s is",
+        marks=_NEARER_SEARCH,
     ),
     (
         [*THESIS, "--force-limit", "2.5", "--no-confirm"],

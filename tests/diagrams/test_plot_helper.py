@@ -3,6 +3,10 @@ helper that is gone or fails leaves the command to draw them (the folder is comp
 
 from __future__ import annotations
 
+import os
+import signal
+import time
+
 import pytest
 
 from hrisafe.config import load_scenario
@@ -52,3 +56,28 @@ def test_a_dead_or_failing_helper_leaves_the_plots_to_the_command(result, tmp_pa
         assert helper.wait() is False  # it answered with an error
         folder = write_run_folder(result, tmp_path / "after", None, plots=helper)
     assert _pngs(folder) == _pngs(here)
+
+
+@pytest.mark.parametrize("stopped_before", ["request", "answer"])
+def test_a_stopped_helper_is_ended_and_the_command_draws_the_plots(
+    result, tmp_path, capsys, stopped_before
+):
+    """A helper that is alive but does not read its request (the pickled log larger than a
+    pipe's buffer) or does not answer it is killed after the timeout; the plots are then the
+    command's own bytes."""
+    here = write_run_folder(result, tmp_path / "here", None)
+    with PlotHelper(2) as helper:
+        procs = list(helper._procs)
+        start = time.monotonic()
+        if stopped_before == "request":
+            os.kill(procs[0].pid, signal.SIGSTOP)
+            assert helper.request(tmp_path / "x", result.log, result.summary, timeout=1.0) is False
+        else:  # a request small enough for the pipe's buffer is taken, never answered
+            os.kill(procs[0].pid, signal.SIGSTOP)
+            assert helper.request(tmp_path / "x", {}, {}) is True
+            assert helper.wait(timeout=1.0) is False
+        assert time.monotonic() - start < 30.0
+        assert all(proc.poll() is not None for proc in procs)  # ended, the stopped one too
+        folder = write_run_folder(result, tmp_path / "after", None, plots=helper)
+    assert _pngs(folder) == _pngs(here)
+    assert "plot helper(s) did not respond within 1 s; they were ended" in capsys.readouterr().err

@@ -82,7 +82,20 @@ def test_campaign_pages_of_the_demo_layout(demo_folder, tmp_path, capsys):
     assert all(c["what"] in text for c in s["assessment"]["checks"] if "campaign:" in c["what"])
 
 
-def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(demo_folder, tmp_path):
+@pytest.mark.parametrize(
+    ("epsilon", "why"),
+    [
+        (0.995, "is weaker than the least a PASS needs (epsilon 0.01 at confidence 0.99)"),
+        pytest.param(
+            0.01,
+            "short of the target epsilon 0.01",
+            marks=pytest.mark.slow,  # a second report (~11 core-seconds): make test-all
+        ),
+    ],
+)
+def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(
+    demo_folder, tmp_path, epsilon, why
+):
     """A clean campaign whose one sampled world meets its own target (epsilon 0.995) is
     INCONCLUSIVE, because that target is weaker than 0.01 at 0.99; against the default target
     (0.01 needs 459 worlds; it has 1) it is INCONCLUSIVE for being short. Either way page 1 and
@@ -92,16 +105,14 @@ def test_a_campaign_short_of_its_target_reports_inconclusive_on_page_1(demo_fold
     campaign = shutil.copytree(demo_folder / "campaign", tmp_path / "campaign")
     summary = json.loads((campaign / "campaign.json").read_text())
     assert summary["epsilon"] == 0.995 and summary["violation_probability_bound"] <= 0.995
-    weaker = "is weaker than the least a PASS needs (epsilon 0.01 at confidence 0.99)"
-    for epsilon, why in ((0.995, weaker), (0.01, "short of the target epsilon 0.01")):
-        summary["epsilon"] = epsilon
-        (campaign / "campaign.json").write_text(json.dumps(summary))
-        pdf = tmp_path / f"r{epsilon}.pdf"
-        args = ["report", "--design", str(demo_folder), "--campaign", str(campaign)]
-        assert main([*args, "--out", str(pdf)]) == 3
-        first = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
-        assert "Overall verdict: INCONCLUSIVE" in first and "Overall verdict: PASS" not in first
-        assert why in first
+    summary["epsilon"] = epsilon
+    (campaign / "campaign.json").write_text(json.dumps(summary))
+    pdf = tmp_path / "report.pdf"
+    args = ["report", "--design", str(demo_folder), "--campaign", str(campaign)]
+    assert main([*args, "--out", str(pdf)]) == 3
+    first = " ".join(pypdf.PdfReader(pdf).pages[0].extract_text().split())
+    assert "Overall verdict: INCONCLUSIVE" in first and "Overall verdict: PASS" not in first
+    assert why in first
 
 
 @pytest.mark.slow  # a full design or a report per case: make test-all
