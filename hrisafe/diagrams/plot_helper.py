@@ -13,7 +13,8 @@ what.
 
 Protocol: per folder, two lines on a helper's stdin: JSON ``{"folder": path, "share": [part,
 parts]}``, then the base64 pickle of ``(log, summary)``; one answer line on its stdout, ``ok``
-or ``error: <text>``; the end of its stdin ends it (at once: it has nothing left to write).
+or ``error: <text>``; the end of its stdin ends it (at once: it has nothing left to write),
+as does the command's SIGKILL when the command is done with it.
 """
 
 from __future__ import annotations
@@ -35,9 +36,6 @@ HELPER_NICENESS = 10
 #: How long the command waits for the helpers' answers to a request [s]; then it kills them
 #: and draws the plots itself (a helper stopped or stuck must not hold the command).
 ANSWER_TIMEOUT_S = 60.0
-
-#: How long closing waits for the helper to end before killing it [s].
-CLOSE_TIMEOUT_S = 5.0
 
 
 class PlotHelper:
@@ -116,8 +114,8 @@ class PlotHelper:
         return bool(answers) and all(answer == b"ok" for answer in answers)
 
     def _give_up(self, silent: list[subprocess.Popen], timeout: float) -> None:
-        """End every helper at once (SIGKILL ends a stopped one too); a line on stderr says how
-        many of ``silent`` (those that did not respond) were still alive."""
+        """:meth:`close`, with a line on stderr saying how many of ``silent`` (those that did
+        not respond within ``timeout`` seconds) were still alive."""
         alive = sum(proc.poll() is None for proc in silent)
         if alive:
             print(
@@ -125,33 +123,23 @@ class PlotHelper:
                 "they were ended and the plots are drawn here",
                 file=sys.stderr,
             )
+        self.close()
+
+    def close(self) -> None:
+        """End the helpers at once (SIGKILL, which ends a stopped one too). A helper has
+        nothing to finish: it writes only while a request is pending, into the caller's
+        temporary folder, and an answered request has nothing left to write. So a command that
+        refuses its input does not wait for its helpers to import matplotlib."""
         procs, self._procs, self._pending = self._procs, [], []
         for proc in procs:
             proc.kill()
+        for proc in procs:
             proc.wait()
             for stream in (proc.stdin, proc.stdout):
                 try:
                     stream.close()
                 except OSError:
                     pass
-
-    def close(self) -> None:
-        """End the helpers: their stdin closed, then killed if one has not ended in
-        :data:`CLOSE_TIMEOUT_S`."""
-        procs, self._procs, self._pending = self._procs, [], []
-        for proc in procs:
-            try:
-                proc.stdin.close()
-            except OSError:
-                pass
-        for proc in procs:
-            try:
-                proc.wait(timeout=CLOSE_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-            finally:
-                proc.stdout.close()
 
     def __enter__(self) -> PlotHelper:
         return self
