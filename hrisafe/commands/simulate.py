@@ -49,22 +49,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hrisafe.diagrams.plot_helper import PlotHelper
-
-    # Started first, so that it imports matplotlib on another core while this process loads
-    # Drake and simulates.
-    with PlotHelper() as plots:
-        return _run(args, plots)
-
-
-def _run(args: argparse.Namespace, plots) -> int:
     from hrisafe.config import check_duration, load_scenario
-    from hrisafe.diagrams.simulate import run_scenario
+    from hrisafe.diagrams.plot_helper import PlotHelper
     from hrisafe.io import resolve_out_dir
 
     cfg = load_scenario(args.scenario, args.config, args.overrides)
     check_duration(cfg, args.force)
     out = resolve_out_dir(args.out, command="simulate", name=cfg.name, overwrite=args.overwrite)
+    # Started once the input is accepted, so that they import matplotlib on the other core
+    # while this process builds and steps the diagram.
+    with PlotHelper() as plots:
+        return _run(args, cfg, out, plots)
+
+
+def _run(args: argparse.Namespace, cfg, out, plots) -> int:
+    from hrisafe.diagrams.simulate import run_scenario
+
     result = run_scenario(
         cfg,
         out_dir=out,
