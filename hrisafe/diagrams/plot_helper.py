@@ -2,14 +2,14 @@
 
 A lone ``hrisafe simulate`` would spend about a second of one core importing matplotlib and
 drawing its plots after the simulation. :class:`PlotHelper` starts ``python -m
-hrisafe.diagrams.plot_helper`` (twice, by default) as the command starts: each helper imports
-the plot module while the command builds and steps the diagram, then draws its share of each
-run folder it is sent while the command writes the rest of the folder. It draws with the same
-function on the same arrays (the log, pickled) and the same summary, so the plots are the bytes
-the command would have drawn. If a helper cannot start, dies or reports an error, the command
-draws the plots itself, as it does when a helper does not take a request or answer it within
-:data:`ANSWER_TIMEOUT_S` (stopped, stuck): the helpers change when the plots are drawn, never
-what.
+hrisafe.diagrams.plot_helper`` (twice, by default) once the command has accepted its input:
+each helper imports the plot module while the command builds and steps the diagram, then draws
+its share of each run folder it is sent while the command writes the rest of the folder. It
+draws with the same function on the same arrays (the log, pickled) and the same summary, so
+the plots are the bytes the command would have drawn. If a helper cannot start, dies or
+reports an error, the command draws the plots itself, as it does when a helper does not take
+a request or answer it within :data:`ANSWER_TIMEOUT_S` (stopped, stuck): the helpers change
+when the plots are drawn, never what.
 
 Protocol: per folder, two lines on a helper's stdin: JSON ``{"folder": path, "share": [part,
 parts]}``, then the base64 pickle of ``(log, summary)``; one answer line on its stdout, ``ok``
