@@ -31,7 +31,7 @@ from hrisafe.commands import (
     print_json_record,
 )
 
-#: The run leaves nothing behind it (the plot helper has ended, every file is closed), so the
+#: The run leaves nothing behind it (the plot helpers have ended, every file is closed), so the
 #: program may end without the interpreter's teardown (:func:`hrisafe.cli.program`).
 EXIT_AT_ONCE = True
 

@@ -179,8 +179,8 @@ def _send(proc: subprocess.Popen, data: bytes, deadline: float) -> bool:
 
 
 def main() -> None:
-    """The helper's loop (module docstring). Ctrl-C is left to the command, which closes the
-    helper's stdin."""
+    """The helper's loop (module docstring). Ctrl-C is left to the command, which ends the
+    helper (:meth:`PlotHelper.close`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Below the command's priority: on a machine with fewer free cores than processes, the
     # command's own imports and build come first, the helper's imports fill the idle time.

@@ -161,7 +161,9 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     cfg = station.config
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
-    monitor = None if station.bounded is None else BoundMonitor(station.bounded, context)
+    scan = (
+        (lambda: None) if station.bounded is None else BoundMonitor(station.bounded, context).scan
+    )
     visualizer = station.systems.get("visualizer")
     if visualizer is not None:
         visualizer.StartRecording()
@@ -174,16 +176,14 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
     violation = None
     try:
         simulator.Initialize()
+        violation = scan()  # the initial state
         t = 0.0
         step = CHECK_PERIOD if rule is not None else CHUNK
-        while t < cfg.duration - 1e-12:
-            violation = None if monitor is None else monitor.scan()
-            if violation is not None:
-                break
+        while violation is None and t < cfg.duration - 1e-12:
             t = min(t + step, cfg.duration)
             simulator.AdvanceTo(t)
             bar.update(float(context.get_time()))
-            violation = None if monitor is None else monitor.scan()
+            violation = scan()
             if violation is not None:
                 break
             reason = _nonfinite_state(station.diagram, context)
@@ -195,7 +195,7 @@ def simulate_station(station, *, progress: bool = False) -> tuple[dict, dict]:
                     break
     except RuntimeError as err:  # SAP failure, a geometry error or a NaN caught by Drake
         # A step that left a bound before the failure ends the run there, as a divergence.
-        violation = None if monitor is None else monitor.scan()
+        violation = scan()
         if violation is None:
             failure = " ".join(str(err).split())[:300]
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
